@@ -1,0 +1,34 @@
+"""scaffscan: inspect steel scaffolds from 3D scans.
+
+>>> import scaffscan
+>>> cloud = scaffscan.PointCloud([[0.0, 0.0, 0.0]])
+>>> len(cloud)
+1
+"""
+
+__version__ = "0.1.0"
+
+from scaffscan.cloud import PointCloud
+from scaffscan.errors import (
+    InvalidInputError,
+    MissingDependencyError,
+    MissingFieldError,
+    ScaffscanError,
+    UnsupportedFormatError,
+)
+from scaffscan.model import Component, ComponentKind, Finding, Report, ScaffoldModel
+
+__all__ = [
+    "Component",
+    "ComponentKind",
+    "Finding",
+    "InvalidInputError",
+    "MissingDependencyError",
+    "MissingFieldError",
+    "PointCloud",
+    "Report",
+    "ScaffoldModel",
+    "ScaffscanError",
+    "UnsupportedFormatError",
+    "__version__",
+]

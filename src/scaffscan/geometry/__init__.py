@@ -1,0 +1,24 @@
+"""Geometric primitives, fits and rigid transforms. Knows nothing of scaffolds."""
+
+from scaffscan.geometry._fit import (
+    Circle2D,
+    FitFailure,
+    Line,
+    Plane,
+    fit_circle,
+    fit_line,
+    fit_plane,
+)
+from scaffscan.geometry._transform import RigidTransform, rotation_matrix
+
+__all__ = [
+    "Circle2D",
+    "FitFailure",
+    "Line",
+    "Plane",
+    "RigidTransform",
+    "fit_circle",
+    "fit_line",
+    "fit_plane",
+    "rotation_matrix",
+]
