@@ -1,0 +1,5 @@
+"""Simulated scaffolds, sites and scans with known truth: how scaffscan tests itself."""
+
+from scaffscan.synth._site import SceneMesh, Site
+
+__all__ = ["SceneMesh", "Site"]
