@@ -37,9 +37,7 @@ def as_points(
     if arr.ndim != 2 or arr.shape[1] != dim:
         raise InvalidInputError(f"{name} must have shape (n, {dim}); got {arr.shape}")
     if arr.shape[0] < min_count:
-        raise InvalidInputError(
-            f"{name} needs at least {min_count} rows; got {arr.shape[0]}"
-        )
+        raise InvalidInputError(f"{name} needs at least {min_count} rows; got {arr.shape[0]}")
     if not np.isfinite(arr).all():
         bad = int(np.count_nonzero(~np.isfinite(arr).all(axis=1)))
         raise InvalidInputError(

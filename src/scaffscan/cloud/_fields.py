@@ -22,7 +22,9 @@ FIELDS: dict[str, FieldSpec] = {
     "intensity": FieldSpec(np.dtype(np.float32), 1, "return strength as the source stored it"),
     "rgb": FieldSpec(np.dtype(np.uint8), 3, "colour, 0..255 per channel"),
     "normal": FieldSpec(np.dtype(np.float32), 3, "unit surface normal"),
-    "label": FieldSpec(np.dtype(np.uint8), 1, "semantic class code (scaffscan.model.SemanticClass)"),
+    "label": FieldSpec(
+        np.dtype(np.uint8), 1, "semantic class code (scaffscan.model.SemanticClass)"
+    ),
     "component": FieldSpec(np.dtype(np.int32), 1, "index of the component hit, -1 for none"),
     "station": FieldSpec(np.dtype(np.int16), 1, "scanner station or SLAM pass index"),
     "gps_time": FieldSpec(np.dtype(np.float64), 1, "acquisition time, seconds"),

@@ -112,9 +112,7 @@ class PointCloud:
             return self._fields[name]
         except KeyError:
             have = ", ".join(self._fields) or "none"
-            raise MissingFieldError(
-                f"the cloud has no field {name!r}; it has: {have}"
-            ) from None
+            raise MissingFieldError(f"the cloud has no field {name!r}; it has: {have}") from None
 
     def __repr__(self) -> str:
         return f"PointCloud(n={len(self)}, fields={list(self._fields)})"
@@ -180,5 +178,7 @@ class PointCloud:
         obj = cls.__new__(cls)
         obj._xyz = _frozen(np.asarray(xyz, dtype=np.float64).view())
         n = len(obj._xyz)
-        obj._fields = MappingProxyType({k: _as_field(k, v, n, copy=False) for k, v in fields.items()})
+        obj._fields = MappingProxyType(
+            {k: _as_field(k, v, n, copy=False) for k, v in fields.items()}
+        )
         return obj

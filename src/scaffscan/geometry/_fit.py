@@ -28,7 +28,7 @@ class FitFailure:
         return False
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Line:
     """A 3D line: ``point`` (3,) on it, unit ``direction`` (3,), ``rms`` residual in metres."""
 
@@ -39,14 +39,15 @@ class Line:
     def distance(self, points: ArrayLike) -> FloatArray:
         """Perpendicular distances (n,) of points (n, 3) to the line, metres."""
         d = as_points(points) - self.point
-        return np.linalg.norm(d - np.outer(d @ self.direction, self.direction), axis=1)
+        out: FloatArray = np.linalg.norm(d - np.outer(d @ self.direction, self.direction), axis=1)
+        return out
 
     def project(self, points: ArrayLike) -> FloatArray:
         """Signed positions (n,) of the points' projections along ``direction`` from ``point``."""
         return (as_points(points) - self.point) @ self.direction
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Plane:
     """``normal · p = offset``, unit ``normal`` (3,) with non-negative z where possible."""
 
@@ -64,7 +65,7 @@ class Plane:
         return float(np.degrees(np.arccos(np.clip(abs(self.normal[2]), 0.0, 1.0))))
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Circle2D:
     """A circle in a plane: ``centre`` (2,), ``radius`` and ``rms`` residual, metres."""
 

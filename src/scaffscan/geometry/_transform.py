@@ -38,7 +38,7 @@ def rotation_matrix(axis: ArrayLike, angle_deg: float) -> FloatArray:
     )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class RigidTransform:
     """``p' = rotation @ p + translation``; rotation (3, 3) orthonormal, translation (3,) metres.
 
@@ -82,13 +82,19 @@ class RigidTransform:
     @classmethod
     def from_yaw_deg(cls, yaw_deg: float, *, translation: ArrayLike = (0, 0, 0)) -> RigidTransform:
         """Rotation about +z by ``yaw_deg`` followed by ``translation``."""
-        return cls(rotation=rotation_matrix([0, 0, 1], yaw_deg), translation=translation)
+        return cls(
+            rotation=rotation_matrix([0, 0, 1], yaw_deg),
+            translation=as_vector(translation, name="translation"),
+        )
 
     @classmethod
     def from_axis_angle_deg(
         cls, axis: ArrayLike, angle_deg: float, *, translation: ArrayLike = (0, 0, 0)
     ) -> RigidTransform:
-        return cls(rotation=rotation_matrix(axis, angle_deg), translation=translation)
+        return cls(
+            rotation=rotation_matrix(axis, angle_deg),
+            translation=as_vector(translation, name="translation"),
+        )
 
     @property
     def matrix(self) -> FloatArray:

@@ -16,8 +16,8 @@ from scaffscan.geometry import RigidTransform
 from scaffscan.typing import FloatArray
 
 __all__ = [
-    "TUBE_DIAMETER",
     "BOARD_KINDS",
+    "TUBE_DIAMETER",
     "TUBE_KINDS",
     "Board",
     "Component",
@@ -107,7 +107,7 @@ def _frozen_points(a: Any, *, shape: tuple[int, ...], name: str) -> FloatArray:
     return arr
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Tube:
     """A tube: its axis from ``start`` to ``end`` (3,), outer ``diameter``, metres.
 
@@ -129,7 +129,7 @@ class Tube:
     def __post_init__(self) -> None:
         s = _frozen_points(self.start, shape=(1, 3), name="tube start")[0]
         e = _frozen_points(self.end, shape=(1, 3), name="tube end")[0]
-        if np.allclose(s, e, atol=1e-9):
+        if float(np.linalg.norm(e - s)) < 1e-9:
             raise InvalidInputError("tube start and end must differ")
         object.__setattr__(self, "start", s)
         object.__setattr__(self, "end", e)
@@ -164,7 +164,7 @@ class Tube:
         return replace(self, start=s, end=e)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Board:
     """A board: an oriented rectangle ``corners`` (4, 3) in order around it, and ``thickness``.
 
@@ -236,13 +236,14 @@ class Board:
         )
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Stair:
     """A stair flight: footprint ``corners`` (4, 3), ``n_steps`` treads, ``rise`` and ``going``.
 
     ``corners[0]`` and ``corners[1]`` are the foot of the flight, ``corners[3]`` and
     ``corners[2]`` its head, so ``corners[3] - corners[0]`` is the walking direction in plan.
-    ``rise`` is the height between consecutive treads and ``going`` their horizontal spacing, metres.
+    ``rise`` is the height between consecutive treads and ``going`` their horizontal spacing,
+    metres.
     """
 
     corners: FloatArray
@@ -281,7 +282,7 @@ _SHAPE_OF = {**dict.fromkeys(TUBE_KINDS, Tube), **dict.fromkeys(BOARD_KINDS, Boa
 _SHAPE_OF[ComponentKind.STAIR] = Stair
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Component:
     """One scaffold component with the evidence for it.
 
@@ -351,4 +352,3 @@ class Component:
 
     def transformed(self, transform: RigidTransform) -> Component:
         return replace(self, shape=self.shape.transformed(transform))
-

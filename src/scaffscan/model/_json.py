@@ -7,7 +7,7 @@ Coordinates are metres in the frame of the input cloud. The schema itself ships 
 from __future__ import annotations
 
 import json
-from collections.abc import Iterable, Mapping
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from importlib import resources
 from typing import Any

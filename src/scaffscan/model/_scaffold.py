@@ -37,7 +37,7 @@ class Lift:
     platform: str | None = None
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class Bay:
     """A bay: the plan rectangle between four uprights and its lifts.
 
@@ -91,7 +91,7 @@ class Bay:
         return replace(self, corners=transform.apply(self.corners), lifts=moved)
 
 
-@dataclass(frozen=True)
+@dataclass(frozen=True, eq=False)
 class ScaffoldModel:
     """A scaffold: components and bays, from one source (truth, as-built or design).
 
