@@ -1,0 +1,216 @@
+"""Argument parsing, error reporting and the subcommands."""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+
+from rich.console import Console
+from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
+from rich.table import Table
+
+from scaffscan import __version__, pipeline
+from scaffscan.errors import ScaffscanError
+
+__all__ = ["main"]
+
+_err = Console(stderr=True, highlight=False)
+
+
+@contextmanager
+def _progress(label: str) -> Iterator[Callable[[float], None]]:
+    """A transient progress bar on stderr, driven by a fraction-done callback."""
+    with Progress(
+        TextColumn("{task.description}"),
+        BarColumn(),
+        TextColumn("{task.percentage:>3.0f}%"),
+        TimeElapsedColumn(),
+        console=_err,
+        transient=True,
+    ) as bar:
+        task = bar.add_task(label, total=1.0)
+        yield lambda fraction: bar.update(task, completed=min(max(fraction, 0.0), 1.0))
+
+
+def _out() -> Console:
+    return Console(highlight=False)
+
+
+# ---------------------------------------------------------------------------------- commands
+def _cmd_demo(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    with _progress("scanning the demo site") as tick:
+        res = pipeline.demo(args.out, rng=args.seed, progress=tick)
+    con = _out()
+    con.print(
+        f"[bold]scaffscan demo[/bold]: a {res.n_bays}-bay, {res.n_lifts}-lift scaffold "
+        f"scanned from terrestrial stations"
+    )
+    con.print(f"  cloud  {res.cloud_path}  ({res.n_points:,} points)")
+    con.print(f"  truth  {res.truth_path}")
+    table = Table(title="points per class (read back from the file)")
+    table.add_column("class")
+    table.add_column("points", justify="right")
+    for name, n in res.points_per_class.items():
+        table.add_row(name, f"{n:,}")
+    con.print(table)
+    kinds = Table(title="components in the truth model")
+    kinds.add_column("kind")
+    kinds.add_column("count", justify="right")
+    for name, n in res.truth_counts.items():
+        kinds.add_row(name, str(n))
+    con.print(kinds)
+    total = sum(res.truth_counts.values())
+    con.print(
+        f"  {res.seen_components} of {total} components have scan points; "
+        f"round-trip error {res.round_trip_error * 1000:.3f} mm; "
+        f"{time.perf_counter() - t0:.1f} s"
+    )
+    return 0
+
+
+def _cmd_info(args: argparse.Namespace) -> int:
+    s = pipeline.describe_cloud(args.file)
+    if args.json:
+        print(json.dumps(s.to_dict()))
+        return 0
+    con = _out()
+    con.print(f"[bold]{s.path}[/bold]  ({s.format})")
+    con.print(f"  points   {s.n_points:,}")
+    if s.bounds is not None:
+        lo, hi = s.bounds
+        con.print("  bounds   " + "  ".join(f"{a:.3f}..{b:.3f}" for a, b in zip(lo, hi, strict=True)))
+        ext = [b - a for a, b in zip(lo, hi, strict=True)]
+        con.print("  extent   " + " x ".join(f"{e:.3f}" for e in ext) + " m")
+    fields = ", ".join(
+        f"{k} ({v['dtype']}{'×' + str(v['shape'][0]) if v['shape'] else ''})"
+        for k, v in s.fields.items()
+    )
+    con.print(f"  fields   {fields or 'none'}")
+    if s.spacing is not None:
+        con.print(f"  spacing  {s.spacing * 1000:.1f} mm median to the nearest neighbour")
+    if s.points_per_m3 is not None:
+        con.print(f"  density  {s.points_per_m3:,.0f} points per m³ of the bounding box")
+    return 0
+
+
+def _cmd_synth(args: argparse.Namespace) -> int:
+    offset = tuple(args.offset) if args.offset else (0.0, 0.0, 0.0)
+    if args.site_grid:
+        offset = (835000.0, 817000.0, offset[2])
+    t0 = time.perf_counter()
+    with _progress(f"simulating a {args.scanner.upper()} scan") as tick:
+        scan, cloud_path, truth_path = pipeline.synth(
+            args.out,
+            n_bays=args.bays,
+            n_lifts=args.lifts,
+            defects=args.defect or (),
+            scanner=args.scanner,
+            stair=not args.no_stair,
+            clutter=not args.no_clutter,
+            noise=args.noise,
+            resolution_deg=args.resolution,
+            yaw_deg=args.yaw,
+            tilt_deg=args.tilt,
+            offset=offset,
+            rng=args.seed,
+            progress=tick,
+        )
+    con = _out()
+    con.print(f"wrote {cloud_path} ({len(scan.cloud):,} points) and {truth_path}")
+    injected = scan.truth.metadata.get("defects", [])
+    for d in injected:
+        where = " ".join(f"{k} {d[k]}" for k in ("bay", "lift") if d.get(k) is not None)
+        con.print(f"  defect {d['defect']} {where}".rstrip())
+    con.print(f"  {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+# ---------------------------------------------------------------------------------- parser
+def _parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(
+        prog="scaffscan",
+        description="Inspect steel scaffolds from 3D scans and check them against their design "
+        "and the safety rules.",
+    )
+    p.add_argument("--version", action="version", version=f"scaffscan {__version__}")
+    sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+
+    d = sub.add_parser(
+        "demo",
+        help="simulate a site, scan it, write it, read it back and summarise it",
+        description="Generate a scaffold site, scan it with simulated terrestrial stations, "
+        "write the cloud and its ground truth, read them back and print a summary.",
+    )
+    d.add_argument("--out", default="scaffscan-demo", help="output folder (default: %(default)s)")
+    d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    d.set_defaults(func=_cmd_demo)
+
+    i = sub.add_parser(
+        "info",
+        help="point count, bounds, fields and density of a cloud",
+        description="Read a point cloud (LAS/LAZ, PLY, PCD, E57, XYZ/PTS/CSV/TXT) and "
+        "summarise it.",
+    )
+    i.add_argument("file", help="the point-cloud file")
+    i.add_argument("--json", action="store_true", help="print one JSON object")
+    i.set_defaults(func=_cmd_info)
+
+    s = sub.add_parser(
+        "synth",
+        help="simulate a scaffold site and its scan, with known truth",
+        description="Generate a system scaffold in a site, optionally inject defects, scan it "
+        "(terrestrial stations or a SLAM walk) and write the cloud plus OUT.truth.json, the "
+        "ground-truth model in the report schema.",
+    )
+    s.add_argument("--bays", type=int, default=5, help="bays along the façade (default: 5)")
+    s.add_argument("--lifts", type=int, default=2, help="lifts / working levels (default: 2)")
+    s.add_argument(
+        "--defect",
+        action="append",
+        metavar="NAME",
+        help="inject a defect (repeatable): missing_platform, tilted_platform, oversized_bay, "
+        "missing_toe_board, missing_guardrail, missing_brace, upright_out_of_plumb, "
+        "extra_stair_step, missing_stair_step",
+    )
+    s.add_argument("--scanner", choices=("tls", "slam"), default="tls", help="default: tls")
+    s.add_argument("--noise", type=float, help="range noise sigma, metres")
+    s.add_argument("--resolution", type=float, help="angular step, degrees")
+    s.add_argument("--yaw", type=float, default=0.0, help="yaw of the delivered cloud, degrees")
+    s.add_argument("--tilt", type=float, default=0.0, help="tilt of the whole cloud, degrees")
+    s.add_argument("--offset", type=float, nargs=3, metavar=("X", "Y", "Z"), help="metres")
+    s.add_argument(
+        "--site-grid", action="store_true", help="deliver at site-grid coordinates (835000, 817000)"
+    )
+    s.add_argument("--no-stair", action="store_true", help="no stair bay")
+    s.add_argument("--no-clutter", action="store_true", help="no material stacks or people")
+    s.add_argument("--seed", type=int, default=None, help="random seed")
+    s.add_argument("--out", required=True, help="cloud file to write, e.g. site.las")
+    s.set_defaults(func=_cmd_synth)
+    return p
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Run the CLI; returns the exit code (2 for bad input, with one line on stderr)."""
+    args = _parser().parse_args(argv)
+    try:
+        code: int = args.func(args)
+    except ScaffscanError as exc:
+        print(f"scaffscan: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f"{exc.filename}: " if exc.filename else ""
+        print(f"scaffscan: error: {where}{exc.strerror or exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("scaffscan: interrupted", file=sys.stderr)
+        return 130
+    return code
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())

@@ -1,0 +1,274 @@
+"""The one orchestrator: plain calls, top to bottom.
+
+Each function here is a job a user runs; the CLI is a thin shell over them.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+
+from scaffscan._validate import check_positive
+from scaffscan.cloud import PointCloud, nearest_spacing
+from scaffscan.errors import InvalidInputError
+from scaffscan.io import cloud_format, read_cloud, write_cloud, write_report
+from scaffscan.model import InputInfo, ModelSource, Report, ScaffoldModel
+from scaffscan.synth import (
+    DEFECTS,
+    build_site,
+    generate_scaffold,
+    inject_defect,
+    place,
+    placement,
+    scan_slam,
+    scan_tls,
+)
+from scaffscan.typing import ArrayLike, RngLike
+
+__all__ = [
+    "CloudSummary",
+    "DemoResult",
+    "SyntheticScan",
+    "demo",
+    "describe_cloud",
+    "simulate",
+    "synth",
+    "truth_path_for",
+    "write_synthetic",
+]
+
+Progress = Callable[[float], None]
+Scanner = Literal["tls", "slam"]
+
+
+@dataclass(frozen=True)
+class SyntheticScan:
+    """A simulated scan and its ground truth, both in the delivered (placed) frame."""
+
+    cloud: PointCloud
+    truth: ScaffoldModel
+
+
+def simulate(
+    *,
+    n_bays: int = 5,
+    n_lifts: int = 2,
+    defects: Sequence[str] = (),
+    scanner: Scanner = "tls",
+    stair: bool = True,
+    clutter: bool = True,
+    noise: float | None = None,
+    resolution_deg: float | None = None,
+    yaw_deg: float = 0.0,
+    tilt_deg: float = 0.0,
+    offset: ArrayLike = (0.0, 0.0, 0.0),
+    rng: RngLike = None,
+    progress: Progress | None = None,
+) -> SyntheticScan:
+    """Generate a scaffold, inject defects, build its site, scan it and place it.
+
+    Parameters
+    ----------
+    n_bays, n_lifts : int
+        Working bays along the façade and lifts (working levels).
+    defects : sequence of str
+        Names from ``scaffscan.synth.DEFECTS``, injected in turn at random places.
+    scanner : {"tls", "slam"}
+        Terrestrial stations or a mobile SLAM walk.
+    noise : float, optional
+        Range noise sigma in metres (default: the scanner's, 2 mm TLS, 15 mm SLAM).
+    resolution_deg : float, optional
+        TLS angular step or SLAM horizontal step, degrees (default: the scanner's).
+    yaw_deg, tilt_deg, offset
+        Where the delivered cloud sits: see :func:`scaffscan.synth.placement`.
+    rng : seed or Generator
+    """
+    gen = np.random.default_rng(rng)
+    unknown = [d for d in defects if d not in DEFECTS]
+    if unknown:
+        raise InvalidInputError(
+            f"unknown defect {unknown[0]!r}; expected one of {', '.join(DEFECTS)}"
+        )
+    if scanner not in ("tls", "slam"):
+        raise InvalidInputError(f"scanner must be 'tls' or 'slam'; got {scanner!r}")
+    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen)
+    for name in defects:
+        model = inject_defect(model, name, rng=gen)
+    site = build_site(model, clutter=clutter, people=clutter, rng=gen)
+    opts: dict[str, Any] = {"rng": gen, "progress": progress}
+    if noise is not None:
+        opts["range_noise"] = check_positive(noise, name="noise", allow_zero=True)
+    if scanner == "tls":
+        if resolution_deg is not None:
+            opts["angular_resolution_deg"] = resolution_deg
+        cloud = scan_tls(site, **opts)
+    else:
+        if resolution_deg is not None:
+            opts["horizontal_resolution_deg"] = resolution_deg
+        cloud = scan_slam(site, **opts)
+    transform = placement(yaw_deg=yaw_deg, tilt_deg=tilt_deg, offset=offset)
+    cloud, truth = place(cloud, site.model, transform)
+    meta = dict(truth.metadata)
+    meta.update(
+        scanner=scanner,
+        placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
+    )
+    truth = ScaffoldModel(truth.components, truth.bays, source=ModelSource.TRUTH, metadata=meta)
+    return SyntheticScan(cloud=cloud, truth=truth)
+
+
+def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
+    """``site.las`` -> ``site.truth.json`` beside it."""
+    p = Path(cloud_path)
+    return p.with_name(p.name[: -len(p.suffix)] + ".truth.json" if p.suffix else p.name + ".truth.json")
+
+
+def synth(
+    out: str | os.PathLike[str], **options: Any
+) -> tuple[SyntheticScan, Path, Path]:
+    """:func:`simulate` with ``options`` and write the result to ``out`` and its truth beside it.
+
+    The output format is checked before the (long) simulation starts.
+    """
+    cloud_format(out)
+    scan = simulate(**options)
+    cloud_path, truth_path = write_synthetic(scan, out)
+    return scan, cloud_path, truth_path
+
+
+def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """Write the cloud to ``path`` and its truth beside it; returns both paths."""
+    fmt = cloud_format(path)
+    out = Path(path)
+    truth = truth_path_for(out)
+    write_cloud(scan.cloud, out)
+    report = Report(
+        model=scan.truth, input=InputInfo(path=str(out), format=fmt, n_points=len(scan.cloud))
+    )
+    try:
+        write_report(report, truth)
+    except BaseException:
+        out.unlink(missing_ok=True)  # nothing half-written
+        raise
+    return out, truth
+
+
+@dataclass(frozen=True)
+class CloudSummary:
+    """What ``scaffscan info`` shows about a cloud."""
+
+    path: str
+    format: str
+    n_points: int
+    bounds: list[list[float]] | None
+    fields: dict[str, dict[str, Any]]
+    spacing: float | None
+    points_per_m3: float | None
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "path": self.path,
+            "format": self.format,
+            "n_points": self.n_points,
+            "bounds": self.bounds,
+            "fields": self.fields,
+            "density": {"median_spacing": self.spacing, "points_per_m3": self.points_per_m3},
+        }
+
+
+def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
+    """Read a cloud and summarise it: count, bounds, fields, density."""
+    fmt = cloud_format(path)
+    cloud = read_cloud(path)
+    n = len(cloud)
+    fields = {
+        name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
+        for name, arr in cloud.fields.items()
+    }
+    if n == 0:
+        return CloudSummary(str(path), fmt, 0, None, fields, None, None)
+    b = cloud.bounds
+    volume = float(np.prod(np.maximum(b[1] - b[0], 1e-3)))
+    spacing = nearest_spacing(cloud) if n > 1 else None
+    return CloudSummary(
+        path=str(path),
+        format=fmt,
+        n_points=n,
+        bounds=b.tolist(),
+        fields=fields,
+        spacing=spacing,
+        points_per_m3=n / volume,
+    )
+
+
+@dataclass(frozen=True)
+class DemoResult:
+    """What ``scaffscan demo`` did and found."""
+
+    cloud_path: Path
+    truth_path: Path
+    n_points: int
+    points_per_class: dict[str, int]
+    truth_counts: dict[str, int]
+    n_bays: int
+    n_lifts: int
+    seen_components: int
+    round_trip_error: float
+
+
+def demo(
+    out_dir: str | os.PathLike[str],
+    *,
+    n_bays: int = 4,
+    n_lifts: int = 2,
+    rng: RngLike = 0,
+    progress: Progress | None = None,
+) -> DemoResult:
+    """Generate a site, scan it, write it, read it back and summarise it.
+
+    The scan is delivered at site-grid coordinates with a random yaw, as a real one would be;
+    reading it back checks that millimetres survive the trip.
+    """
+    from scaffscan.model import SemanticClass
+
+    gen = np.random.default_rng(rng)
+    scan = simulate(
+        n_bays=n_bays,
+        n_lifts=n_lifts,
+        scanner="tls",
+        resolution_deg=0.08,
+        yaw_deg=float(gen.uniform(0, 360)),
+        offset=(835000.0, 817000.0, 35.0),
+        rng=gen,
+        progress=progress,
+    )
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
+    out.mkdir(parents=True, exist_ok=True)
+    cloud_path, truth_path = write_synthetic(scan, out / "site.las")
+    back = read_cloud(cloud_path)
+    if len(back) != len(scan.cloud):
+        raise InvalidInputError(
+            f"{cloud_path}: wrote {len(scan.cloud)} points but read back {len(back)}"
+        )
+    err = float(np.abs(back.xyz - scan.cloud.xyz).max()) if len(back) else 0.0
+    labels = back["label"]
+    per_class = {c.name.lower(): int(np.count_nonzero(labels == c)) for c in SemanticClass}
+    seen = len(np.unique(back["component"][back["component"] >= 0]))
+    return DemoResult(
+        cloud_path=cloud_path,
+        truth_path=truth_path,
+        n_points=len(back),
+        points_per_class=per_class,
+        truth_counts=scan.truth.counts(),
+        n_bays=len(scan.truth.bays),
+        n_lifts=n_lifts,
+        seen_components=seen,
+        round_trip_error=err,
+    )

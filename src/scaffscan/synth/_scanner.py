@@ -1,0 +1,268 @@
+"""What the terrestrial and the SLAM scanner share: the ray caster, returns and intensity.
+
+Rays are cast with Embree (the ``embreex`` package, the engine behind trimesh's fast ray queries)
+in single precision, so the scene is moved to a frame centred on the mesh's bounding box before
+it is handed over; hit distances come back in float32 (micrometre error at tens of metres) and
+points are rebuilt in float64 in the site's local frame.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan._validate import check_positive, check_range
+from scaffscan.errors import InvalidInputError, MissingDependencyError
+from scaffscan.model import SemanticClass
+from scaffscan.synth._site import Site
+from scaffscan.typing import FloatArray, IntArray
+
+__all__ = ["INTENSITY_MAX", "MAX_RAYS"]
+
+INTENSITY_MAX = 65535.0
+"""Intensity is reported on the LAS scale, 0..65535 (stored as float32)."""
+
+MAX_RAYS = 2_000_000_000
+"""A scan that would cast more rays than this is refused as a mistake in its parameters."""
+
+CHUNK_RAYS = 1 << 20
+"""Rays cast per Embree call: bounds memory to a few hundred MB whatever the scan size."""
+
+# Diffuse reflectance per semantic class: galvanised steel tubes are bright, boards less so,
+# ground and wall (background) darker.
+_REFLECTANCE = np.full(256, 0.35, dtype=np.float32)
+_REFLECTANCE[SemanticClass.VERTICAL] = 0.70
+_REFLECTANCE[SemanticClass.HORIZONTAL] = 0.70
+_REFLECTANCE[SemanticClass.BRACING] = 0.70
+_REFLECTANCE[SemanticClass.RAKER] = 0.70
+_REFLECTANCE[SemanticClass.PLATFORM] = 0.55
+_REFLECTANCE[SemanticClass.STAIR] = 0.60
+
+_INTENSITY_RANGE = 30.0  # metres at which the range term has fallen to a half
+_INTENSITY_NOISE = 0.03  # relative
+
+Progress = Callable[[float], None]
+
+
+def _embree() -> tuple[Any, Any]:
+    try:
+        from embreex import rtcore_scene
+        from embreex.mesh_construction import TriangleMesh
+    except ImportError as exc:  # pragma: no cover - embreex is a dependency on x86_64
+        raise MissingDependencyError(
+            "the scanner simulator casts rays with Embree, but the 'embreex' package cannot be "
+            f"imported ({exc}); install it with 'pip install embreex' (wheels exist for x86_64 "
+            "Linux, macOS and Windows)"
+        ) from None
+    return rtcore_scene, TriangleMesh
+
+
+class RayCaster:
+    """First-hit ray casting against a site's mesh, built once per scan.
+
+    Parameters
+    ----------
+    site : Site
+        The scene; its mesh must hold at least one face.
+    """
+
+    def __init__(self, site: Site) -> None:
+        mesh = site.mesh
+        if len(mesh.faces) == 0:
+            raise InvalidInputError("the site's mesh has no faces; there is nothing to scan")
+        rtcore_scene, triangle_mesh = _embree()
+        v = np.asarray(mesh.vertices, dtype=np.float64)
+        f = np.asarray(mesh.faces, dtype=np.int64)
+        if f.min() < 0 or f.max() >= len(v):
+            raise InvalidInputError(
+                f"the site's mesh faces index vertices 0..{len(v) - 1}; got {f.min()}..{f.max()}"
+            )
+        lo, hi = v.min(axis=0), v.max(axis=0)
+        self.offset: FloatArray = (lo + hi) / 2
+        local = v - self.offset
+        self._scene = rtcore_scene.EmbreeScene()
+        triangle_mesh(
+            scene=self._scene,
+            vertices=local.astype(np.float32),
+            indices=f.astype(np.int32),
+        )
+        tri = local[f]
+        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        norm = np.linalg.norm(n, axis=1, keepdims=True)
+        self.face_normal: npt.NDArray[np.float32] = np.divide(
+            n, norm, out=np.zeros_like(n), where=norm > 0
+        ).astype(np.float32)
+        self.face_label: npt.NDArray[np.uint8] = np.asarray(mesh.face_label, dtype=np.uint8)
+        self.face_component: npt.NDArray[np.int32] = np.asarray(
+            mesh.face_component, dtype=np.int32
+        )
+        self.bounds: FloatArray = np.stack([lo, hi])
+
+    def cast(
+        self, origins: FloatArray, directions: npt.NDArray[np.floating[Any]], *, max_range: float
+    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.int32]]:
+        """Distance to and face of the first hit of each ray (inf and -1 for a miss).
+
+        Parameters
+        ----------
+        origins : ndarray of shape (n, 3) or (3,)
+            Ray origins in the site's frame, metres; one row is used for every ray.
+        directions : ndarray of shape (n, 3)
+            Unit directions.
+        max_range : float
+            Hits farther than this, metres, count as misses.
+        """
+        n = len(directions)
+        o = np.asarray(origins, dtype=np.float64) - self.offset
+        o32 = np.empty((n, 3), dtype=np.float32)
+        o32[:] = o.astype(np.float32)
+        d32 = np.ascontiguousarray(directions, dtype=np.float32)
+        dist = np.full(n, max_range, dtype=np.float32)
+        out = self._scene.run(o32, d32, dists=dist, output=1)
+        face = np.asarray(out["primID"], dtype=np.int32)
+        t = np.asarray(out["tfar"], dtype=np.float32)
+        t[face < 0] = np.inf
+        return t, face
+
+
+@dataclass
+class Returns:
+    """Returns of one batch of rays, before they become a PointCloud (internal)."""
+
+    xyz: FloatArray
+    face: npt.NDArray[np.int32]
+    intensity: npt.NDArray[np.float32]
+    ray: IntArray
+
+
+def make_returns(
+    caster: RayCaster,
+    origins: FloatArray,
+    directions: FloatArray,
+    *,
+    min_range: float,
+    max_range: float,
+    range_noise: float,
+    rng: np.random.Generator,
+) -> Returns:
+    """Cast rays and turn first hits into noisy returns with intensity.
+
+    A first hit closer than ``min_range`` blocks the beam and gives no return, as on a real
+    scanner. Noise is Gaussian along the ray with standard deviation ``range_noise``.
+
+    Parameters
+    ----------
+    origins : ndarray of shape (n, 3) or (3,)
+    directions : ndarray of shape (n, 3)
+        Unit vectors, float64.
+    """
+    t, face = caster.cast(origins, directions, max_range=max_range)
+    ray = np.flatnonzero((face >= 0) & (t >= min_range))
+    face = face[ray]
+    r = t[ray].astype(np.float64)
+    if range_noise > 0:
+        r += rng.normal(0.0, range_noise, size=len(ray))
+    d = directions[ray]
+    o = np.asarray(origins, dtype=np.float64)
+    o = o if o.ndim == 1 else o[ray]
+    xyz = o + d * r[:, None]
+    cos_inc = np.abs(np.einsum("ij,ij->i", d.astype(np.float32), caster.face_normal[face]))
+    intensity = _intensity(r, cos_inc, caster.face_label[face], rng)
+    return Returns(xyz=xyz, face=face, intensity=intensity, ray=ray.astype(np.int64))
+
+
+def _intensity(
+    r: FloatArray,
+    cos_inc: npt.NDArray[np.float32],
+    label: npt.NDArray[np.uint8],
+    rng: np.random.Generator,
+) -> npt.NDArray[np.float32]:
+    """Return strength on 0..65535: reflectance x incidence term x range term x noise."""
+    rho = _REFLECTANCE[label]
+    range_term = 1.0 / (1.0 + (r / _INTENSITY_RANGE) ** 2)
+    noise = 1.0 + _INTENSITY_NOISE * rng.standard_normal(len(r))
+    value = rho * (0.2 + 0.8 * cos_inc) * range_term * noise
+    return (np.clip(value, 0.0, 1.0) * INTENSITY_MAX).astype(np.float32)
+
+
+def check_site(site: object) -> Site:
+    if not isinstance(site, Site):
+        raise InvalidInputError(
+            f"site must be a scaffscan.synth.Site; got {type(site).__name__}"
+        )
+    return site
+
+
+def check_progress(progress: object) -> Progress | None:
+    if progress is not None and not callable(progress):
+        raise InvalidInputError(
+            f"progress must be a callable taking a fraction, or None; got {type(progress).__name__}"
+        )
+    return progress  # type: ignore[return-value]
+
+
+def check_ranges(*, min_range: float, max_range: float, range_noise: float) -> tuple[float, ...]:
+    lo = check_positive(min_range, name="min_range", allow_zero=True)
+    hi = check_positive(max_range, name="max_range")
+    if hi <= lo:
+        raise InvalidInputError(
+            f"max_range must exceed min_range; got max_range={max_range!r}, min_range={min_range!r}"
+        )
+    sigma = check_positive(range_noise, name="range_noise", allow_zero=True)
+    return lo, hi, sigma
+
+
+def check_angle_step(value: float, *, name: str) -> float:
+    check_positive(value, name=name)
+    return check_range(value, name=name, low=1e-4, high=45.0)
+
+
+def check_count(value: object, *, name: str, low: int = 1) -> int:
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or int(value) < low:
+        raise InvalidInputError(f"{name} must be an integer >= {low}; got {value!r}")
+    return int(value)
+
+
+def check_ray_budget(n_rays: int) -> None:
+    if n_rays > MAX_RAYS:
+        raise InvalidInputError(
+            f"this scan would cast {n_rays:.3g} rays (more than {MAX_RAYS:.0e}); use a coarser "
+            "angular resolution or fewer stations"
+        )
+
+
+def region_of_interest(site: Site, caster: RayCaster, *, margin: float = 2.0) -> FloatArray:
+    """Box ``[[x0, y0, z0], [x1, y1, z1]]`` that every scan should cover, metres.
+
+    The scaffold's faces (component >= 0) widened by ``margin`` in plan, reaching from just
+    behind the wall (``site.wall_y``) to 1 m above the top and 0.1 m below the lowest point;
+    the whole mesh where there is no scaffold face.
+    """
+    mesh = site.mesh
+    scaffold = mesh.face_component >= 0
+    if not scaffold.any():
+        return caster.bounds.copy()
+    v = np.asarray(mesh.vertices, dtype=np.float64)[np.unique(mesh.faces[scaffold])]
+    lo, hi = v.min(axis=0), v.max(axis=0)
+    lo = lo - [margin, margin, 0.1]
+    hi = hi + [margin, margin, 1.0]
+    if site.wall_y is not None:
+        lo[1] = min(lo[1], float(site.wall_y) - 0.5)
+    return np.stack([lo, hi])
+
+
+def ground_z(caster: RayCaster, xy: FloatArray, *, default: float) -> FloatArray:
+    """Height of the first background face below each plan point (n, 2), or ``default``."""
+    top = caster.bounds[1, 2] + 1.0
+    origins = np.column_stack([xy, np.full(len(xy), top)])
+    down = np.tile([0.0, 0.0, -1.0], (len(xy), 1))
+    t, face = caster.cast(origins, down, max_range=top - caster.bounds[0, 2] + 2.0)
+    ok = (face >= 0) & np.isfinite(t)
+    ok[ok] = caster.face_component[face[ok]] < 0
+    z = np.full(len(xy), float(default))
+    z[ok] = top - t[ok].astype(np.float64)
+    return z
