@@ -125,12 +125,11 @@ def simulate(
 def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
     """``site.las`` -> ``site.truth.json`` beside it."""
     p = Path(cloud_path)
-    return p.with_name(p.name[: -len(p.suffix)] + ".truth.json" if p.suffix else p.name + ".truth.json")
+    stem = p.name[: -len(p.suffix)] if p.suffix else p.name
+    return p.with_name(stem + ".truth.json")
 
 
-def synth(
-    out: str | os.PathLike[str], **options: Any
-) -> tuple[SyntheticScan, Path, Path]:
+def synth(out: str | os.PathLike[str], **options: Any) -> tuple[SyntheticScan, Path, Path]:
     """:func:`simulate` with ``options`` and write the result to ``out`` and its truth beside it.
 
     The output format is checked before the (long) simulation starts.

@@ -83,7 +83,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
     con.print(f"  points   {s.n_points:,}")
     if s.bounds is not None:
         lo, hi = s.bounds
-        con.print("  bounds   " + "  ".join(f"{a:.3f}..{b:.3f}" for a, b in zip(lo, hi, strict=True)))
+        ranges = (f"{a:.3f}..{b:.3f}" for a, b in zip(lo, hi, strict=True))
+        con.print("  bounds   " + "  ".join(ranges))
         ext = [b - a for a, b in zip(lo, hi, strict=True)]
         con.print("  extent   " + " x ".join(f"{e:.3f}" for e in ext) + " m")
     fields = ", ".join(

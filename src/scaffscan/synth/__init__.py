@@ -1,6 +1,33 @@
 """Simulated scaffolds, sites and scans with known truth: how scaffscan tests itself."""
 
+from scaffscan.synth._defects import DEFECTS, inject_defect
 from scaffscan.synth._place import place, placement
+from scaffscan.synth._scaffold import (
+    STANDARD_BAY_SIZES,
+    generate_scaffold,
+    stair_stringers,
+    stair_treads,
+)
+from scaffscan.synth._scene import build_site, mesh_scaffold
 from scaffscan.synth._site import SceneMesh, Site
+from scaffscan.synth._slam import default_path, scan_slam
+from scaffscan.synth._tls import default_stations, scan_tls
 
-__all__ = ["SceneMesh", "Site", "place", "placement"]
+__all__ = [
+    "DEFECTS",
+    "STANDARD_BAY_SIZES",
+    "SceneMesh",
+    "Site",
+    "build_site",
+    "default_path",
+    "default_stations",
+    "generate_scaffold",
+    "inject_defect",
+    "mesh_scaffold",
+    "place",
+    "placement",
+    "scan_slam",
+    "scan_tls",
+    "stair_stringers",
+    "stair_treads",
+]

@@ -97,9 +97,7 @@ class RayCaster:
             n, norm, out=np.zeros_like(n), where=norm > 0
         ).astype(np.float32)
         self.face_label: npt.NDArray[np.uint8] = np.asarray(mesh.face_label, dtype=np.uint8)
-        self.face_component: npt.NDArray[np.int32] = np.asarray(
-            mesh.face_component, dtype=np.int32
-        )
+        self.face_component: npt.NDArray[np.int32] = np.asarray(mesh.face_component, dtype=np.int32)
         self.bounds: FloatArray = np.stack([lo, hi])
 
     def cast(
@@ -191,9 +189,7 @@ def _intensity(
 
 def check_site(site: object) -> Site:
     if not isinstance(site, Site):
-        raise InvalidInputError(
-            f"site must be a scaffscan.synth.Site; got {type(site).__name__}"
-        )
+        raise InvalidInputError(f"site must be a scaffscan.synth.Site; got {type(site).__name__}")
     return site
 
 
@@ -202,7 +198,7 @@ def check_progress(progress: object) -> Progress | None:
         raise InvalidInputError(
             f"progress must be a callable taking a fraction, or None; got {type(progress).__name__}"
         )
-    return progress  # type: ignore[return-value]
+    return progress
 
 
 def check_ranges(*, min_range: float, max_range: float, range_noise: float) -> tuple[float, ...]:
@@ -256,13 +252,34 @@ def region_of_interest(site: Site, caster: RayCaster, *, margin: float = 2.0) ->
 
 
 def ground_z(caster: RayCaster, xy: FloatArray, *, default: float) -> FloatArray:
-    """Height of the first background face below each plan point (n, 2), or ``default``."""
+    """Ground height near each plan point (n, 2), metres, or ``default`` where none is found.
+
+    The lowest background face hit by vertical rays on a 5 x 5 grid 4 m across around the
+    point, so that a pallet or a board stack under the point does not count as the ground.
+    """
     top = caster.bounds[1, 2] + 1.0
-    origins = np.column_stack([xy, np.full(len(xy), top)])
-    down = np.tile([0.0, 0.0, -1.0], (len(xy), 1))
+    offsets = np.stack(np.meshgrid(np.linspace(-2, 2, 5), np.linspace(-2, 2, 5)), -1).reshape(-1, 2)
+    probe = (xy[:, None, :] + offsets[None]).reshape(-1, 2)
+    origins = np.column_stack([probe, np.full(len(probe), top)])
+    down = np.tile([0.0, 0.0, -1.0], (len(probe), 1))
     t, face = caster.cast(origins, down, max_range=top - caster.bounds[0, 2] + 2.0)
-    ok = (face >= 0) & np.isfinite(t)
+    ok = face >= 0
     ok[ok] = caster.face_component[face[ok]] < 0
-    z = np.full(len(xy), float(default))
-    z[ok] = top - t[ok].astype(np.float64)
-    return z
+    z = np.where(ok, top - t.astype(np.float64), np.inf).reshape(len(xy), -1).min(axis=1)
+    # Embree's float32 distances: round to the micrometre so a flat ground reads exactly
+    return np.where(np.isfinite(z), np.round(z, 6), float(default))
+
+
+def clear_spot(caster: RayCaster, head: FloatArray, *, clearance: float = 0.6) -> FloatArray:
+    """``head`` moved along x by up to 4 m, in 0.5 m steps, until nothing lies within
+    ``clearance`` metres of it (tested with a ring of rays around and one up); unchanged where
+    no such spot is found."""
+    ring = np.linspace(0, 2 * np.pi, 48, endpoint=False)
+    dirs = np.column_stack([np.cos(ring), np.sin(ring), np.zeros_like(ring)])
+    dirs = np.concatenate([dirs, [[0.0, 0.0, 1.0]]])
+    for dx in (0.0, *[s * k * 0.5 for k in range(1, 9) for s in (1, -1)]):
+        trial = head + [dx, 0.0, 0.0]
+        t, _ = caster.cast(trial, dirs, max_range=clearance)
+        if not np.isfinite(t).any():
+            return np.asarray(trial, dtype=np.float64)
+    return head

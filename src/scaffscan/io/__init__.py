@@ -1,0 +1,22 @@
+"""Read and write point clouds (LAS/LAZ, PLY, PCD, E57, text) and ``report.json`` files.
+
+One private module per format, registered by suffix in ``_registry``. Every reader checks the
+file's header against its size before allocating, rejects NaN / Inf coordinates and turns a
+library's error into an :class:`~scaffscan.errors.InvalidInputError` whose message starts with
+the file name. Every writer writes to a temporary file and moves it into place.
+
+>>> cloud_format("scan.PLY"), "e57" in SUPPORTED_FORMATS
+('ply', True)
+"""
+
+from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
+from scaffscan.io._report import read_report, write_report
+
+__all__ = [
+    "SUPPORTED_FORMATS",
+    "cloud_format",
+    "read_cloud",
+    "read_report",
+    "write_cloud",
+    "write_report",
+]

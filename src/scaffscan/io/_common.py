@@ -1,0 +1,295 @@
+"""Helpers shared by the format modules: path checks, messages, names, atomic writes."""
+
+from __future__ import annotations
+
+import contextlib
+import os
+import re
+import sys
+import tempfile
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan.cloud import PointCloud
+from scaffscan.errors import InvalidInputError
+
+__all__ = [
+    "atomic_path",
+    "build_cloud",
+    "check_fits",
+    "check_readable",
+    "clean_name",
+    "flat_columns",
+    "group_columns",
+    "label_of",
+    "map_columns",
+    "quiet_stderr",
+    "to_uint8",
+    "unique_names",
+]
+
+_BAD_CHARS = re.compile(r"[^a-z0-9_]")
+_RESERVED = {"x", "y", "z"}
+
+
+def label_of(path: str | os.PathLike[str]) -> str:
+    """The file name as the user gave it, for the start of every message."""
+    return os.fspath(path)
+
+
+def check_readable(path: Path, label: str) -> int:
+    """Check that ``path`` is an existing, non-empty regular file; return its size in bytes."""
+    if not path.exists():
+        raise InvalidInputError(f"{label}: no such file; check the path and the working folder")
+    if path.is_dir():
+        raise InvalidInputError(f"{label}: is a folder, not a point-cloud file; give a file path")
+    try:
+        size = path.stat().st_size
+    except OSError as exc:
+        raise InvalidInputError(f"{label}: cannot read the file ({exc.strerror})") from exc
+    if size == 0:
+        raise InvalidInputError(
+            f"{label}: the file is empty (0 bytes); the export or copy did not finish, redo it"
+        )
+    if not os.access(path, os.R_OK):
+        raise InvalidInputError(f"{label}: permission denied; make the file readable")
+    return size
+
+
+def check_fits(
+    label: str, *, what: str, declared: int, row_bytes: int, available: int, unit: str = "points"
+) -> None:
+    """Raise, before allocating, when ``declared`` rows of ``row_bytes`` exceed ``available``."""
+    if declared < 0:
+        raise InvalidInputError(f"{label}: {what} declares {declared} {unit}; it is corrupt")
+    need = declared * row_bytes
+    if need > available:
+        whole = available // row_bytes if row_bytes else 0
+        raise InvalidInputError(
+            f"{label}: {what} declares {declared} {unit} ({need} bytes) but the file holds "
+            f"only {available} bytes of data ({whole} complete {unit}); the file is truncated "
+            "or its header is wrong, export it again"
+        )
+
+
+def clean_name(raw: str) -> str:
+    """A field name from a file's column / dimension name: lower case, ``[a-z0-9_]`` only.
+
+    Examples
+    --------
+    >>> clean_name("Scan Angle (deg)"), clean_name("3dist"), clean_name("X")
+    ('scan_angle__deg_', 'f_3dist', 'x_')
+    """
+    name = _BAD_CHARS.sub("_", raw.strip().lower()) or "field"
+    if name[0].isdigit():
+        name = "f_" + name
+    if name in _RESERVED:
+        name += "_"
+    return name
+
+
+def unique_names(names: Sequence[str], taken: set[str] | None = None) -> list[str]:
+    """Make names unique by appending ``_2``, ``_3`` ... to repeats (and to ``taken`` names)."""
+    seen = set(taken or ())
+    out = []
+    for name in names:
+        new, k = name, 2
+        while new in seen:
+            new, k = f"{name}_{k}", k + 1
+        seen.add(new)
+        out.append(new)
+    return out
+
+
+def group_columns(names: Sequence[str]) -> list[tuple[str, list[int]]]:
+    """Group columns ``foo_0, foo_1, ... foo_k`` (k >= 1, in order) into one field ``foo``.
+
+    Returns ``(field name, column indices)`` pairs in column order; other columns stand alone.
+    This is how scaffscan writes 2-D fields to formats without array columns.
+
+    Examples
+    --------
+    >>> group_columns(["a", "h_0", "h_1", "b_1"])
+    [('a', [0]), ('h', [1, 2]), ('b_1', [3])]
+    """
+    out: list[tuple[str, list[int]]] = []
+    i = 0
+    while i < len(names):
+        m = re.fullmatch(r"(.+)_0", names[i])
+        if m:
+            base, j = m.group(1), i + 1
+            while j < len(names) and names[j] == f"{base}_{j - i}":
+                j += 1
+            if j - i >= 2:
+                out.append((base, list(range(i, j))))
+                i = j
+                continue
+        out.append((names[i], [i]))
+        i += 1
+    return out
+
+
+def build_cloud(
+    label: str,
+    xyz: npt.NDArray[np.float64],
+    fields: Mapping[str, npt.NDArray[Any]],
+    *,
+    drop_invalid: bool = False,
+) -> PointCloud:
+    """Check coordinates for NaN / Inf and make the cloud (arrays are not copied).
+
+    ``drop_invalid`` drops such points silently (organized PCD clouds mark holes with NaN);
+    otherwise they raise :class:`InvalidInputError` naming the file and the count.
+    """
+    finite = np.isfinite(xyz).all(axis=1)
+    if not finite.all():
+        if not drop_invalid:
+            bad = int(np.count_nonzero(~finite))
+            raise InvalidInputError(
+                f"{label}: {bad} points have NaN or Inf coordinates; remove them in the "
+                "exporting software (e.g. CloudCompare: Edit > Scalar fields > Filter) and "
+                "export again"
+            )
+        xyz = xyz[finite]
+        fields = {k: v[finite] for k, v in fields.items()}
+    try:
+        return PointCloud(np.ascontiguousarray(xyz), fields, copy=False)
+    except InvalidInputError as exc:
+        raise InvalidInputError(f"{label}: {exc}") from exc
+
+
+@contextlib.contextmanager
+def atomic_path(path: Path) -> Iterator[Path]:
+    """Yield a temporary path beside ``path``; move it onto ``path`` only if the block succeeds.
+
+    The temporary name keeps the suffix, so libraries that look at it behave the same.
+    """
+    fd, tmp_name = tempfile.mkstemp(
+        dir=path.parent, prefix=f".{path.name}.", suffix=f".tmp{path.suffix}"
+    )
+    os.close(fd)
+    tmp = Path(tmp_name)
+    try:
+        yield tmp
+        os.replace(tmp, path)
+    except BaseException:
+        with contextlib.suppress(OSError):
+            tmp.unlink()
+        raise
+
+
+@contextlib.contextmanager
+def quiet_stderr() -> Iterator[None]:
+    """Silence file descriptor 2 at the OS level (libE57 prints debug text there on errors)."""
+    sys.stderr.flush()
+    try:
+        saved = os.dup(2)
+    except OSError:  # no fd 2 (e.g. some embedded interpreters): nothing to silence
+        yield
+        return
+    try:
+        with open(os.devnull, "wb") as devnull:
+            os.dup2(devnull.fileno(), 2)
+            try:
+                yield
+            finally:
+                os.dup2(saved, 2)
+    finally:
+        os.close(saved)
+
+
+_NORMAL_SETS = (("nx", "ny", "nz"), ("normal_x", "normal_y", "normal_z"))
+_RGB_SETS = (("red", "green", "blue"), ("r", "g", "b"))
+_INTENSITY = ("intensity", "scalar_intensity")
+
+
+def to_uint8(channel: npt.NDArray[Any]) -> npt.NDArray[np.uint8]:
+    """A colour channel as 0..255: bytes as they are (signed ``char`` reinterpreted), 16-bit
+    values (any above 255) scaled by 1/257, other numbers rounded and clipped."""
+    if channel.dtype.itemsize == 1 and channel.dtype.kind in "iub":
+        return channel.view(np.uint8) if channel.dtype.kind == "i" else channel.astype(np.uint8)
+    v = channel.astype(np.float64)
+    if v.size and np.nanmax(v) > 255:
+        v = v / 257.0
+    return np.clip(np.rint(v), 0, 255).astype(np.uint8)
+
+
+def map_columns(
+    label: str,
+    names: Sequence[str],
+    columns: Sequence[npt.NDArray[Any]],
+    *,
+    what: str = "column",
+) -> tuple[npt.NDArray[np.float64], dict[str, npt.NDArray[Any]]]:
+    """Turn named columns into float64 xyz (n, 3) and scaffscan fields.
+
+    Names are matched case-insensitively: ``x y z``; ``nx ny nz`` or ``normal_x ...`` ->
+    ``normal``; ``red green blue`` or ``r g b`` -> ``rgb``; ``intensity`` or
+    ``scalar_intensity`` -> ``intensity``; other names are cleaned (a CloudCompare ``scalar_``
+    prefix dropped) and columns ``foo_0, foo_1, ...`` become one 2-D field ``foo``.
+    """
+    low = [s.strip().lower() for s in names]
+    index = {s: i for i, s in reversed(list(enumerate(low)))}
+    if not {"x", "y", "z"} <= set(index):
+        have = ", ".join(names) or "none"
+        missing = ", ".join(a for a in "xyz" if a not in index)
+        raise InvalidInputError(
+            f"{label}: no {missing} {what} (it has: {have}); scaffscan needs x, y and z "
+            "coordinates, export them with the cloud"
+        )
+    n = len(columns[index["x"]])
+    xyz = np.empty((n, 3), dtype=np.float64)
+    for j, a in enumerate("xyz"):
+        xyz[:, j] = columns[index[a]]
+    used = {index["x"], index["y"], index["z"]}
+    fields: dict[str, npt.NDArray[Any]] = {}
+    for sets, name in ((_NORMAL_SETS, "normal"), (_RGB_SETS, "rgb")):
+        for trio in sets:
+            if set(trio) <= set(index):
+                cols = [columns[index[t]] for t in trio]
+                if name == "rgb":
+                    fields[name] = np.stack([to_uint8(c) for c in cols], axis=1)
+                else:
+                    fields[name] = np.stack(cols, axis=1).astype(np.float32)
+                used.update(index[t] for t in trio)
+                break
+    for alias in _INTENSITY:
+        if alias in index and "intensity" not in fields:
+            fields["intensity"] = columns[index[alias]]
+            used.add(index[alias])
+    rest = [i for i in range(len(low)) if i not in used]
+    rest_names = [clean_name(low[i].removeprefix("scalar_") or low[i]) for i in rest]
+    rest_names = unique_names(rest_names, set(fields))
+    for base, idx in group_columns(rest_names):
+        cols = [columns[rest[i]] for i in idx]
+        fields[base] = cols[0] if len(cols) == 1 else np.stack(cols, axis=1)
+    return xyz, fields
+
+
+def flat_columns(
+    fields: Mapping[str, npt.NDArray[Any]],
+    *,
+    normal: Sequence[str] = ("nx", "ny", "nz"),
+    rgb: Sequence[str] = ("red", "green", "blue"),
+) -> list[tuple[str, npt.NDArray[Any]]]:
+    """Fields as single columns for writers without array columns: ``normal`` and ``rgb`` by
+    the given names, other 2-D fields as ``foo_0, foo_1, ...`` (which :func:`map_columns`
+    groups back)."""
+    out: list[tuple[str, npt.NDArray[Any]]] = []
+    for name, values in fields.items():
+        if values.ndim == 1:
+            out.append((name, values))
+            continue
+        names = (
+            normal
+            if name == "normal"
+            else rgb
+            if name == "rgb"
+            else [f"{name}_{k}" for k in range(values.shape[1])]
+        )
+        out.extend((c, values[:, k]) for k, c in enumerate(names))
+    return out

@@ -1,0 +1,205 @@
+"""LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs.
+
+Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
+returned. Coordinates are laspy's scaled values, float64, exact to the file's scale.
+
+Field map (LAS dimension -> scaffscan field): ``intensity``, ``red/green/blue`` -> ``rgb``
+(16-bit colour is scaled to 0..255 unless every value is already <= 255), ``gps_time``,
+``classification``, ``point_source_id``, ``return_number``; every extra-bytes dimension by its
+cleaned name (array dimensions become 2-D fields). An extra-bytes dimension whose cleaned name is
+one of those standard fields replaces the standard value: scaffscan writes such a copy when a
+value does not fit the standard dimension (a float intensity, say).
+
+Writing uses LAS 1.4 point format 6 (7 with ``rgb``), scale 0.1 mm and offsets at the floor of the
+minimum, standard dimensions where the values fit and extra bytes for everything else. A
+``scaffscan`` VLR lists the fields written, so the file reads back with the same fields.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+from typing import Any
+
+import laspy
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan.cloud import FIELDS, PointCloud
+from scaffscan.errors import InvalidInputError
+from scaffscan.io._common import build_cloud, check_fits, clean_name, unique_names
+
+__all__ = ["read_las", "write_las"]
+
+_CHUNK = 500_000  # points per chunk: ~16 MB of raw records, fast and small
+_VLR_USER = "scaffscan"
+_VLR_RECORD = 1
+# scaffscan field -> (LAS dimension, dtype it is stored in, largest value that fits in PF 6/7)
+_STANDARD: dict[str, tuple[str, str, float]] = {
+    "intensity": ("intensity", "u2", 65535),
+    "gps_time": ("gps_time", "f8", math.inf),
+    "classification": ("classification", "u1", 255),
+    "point_source_id": ("point_source_id", "u2", 65535),
+    "return_number": ("return_number", "u1", 15),
+}
+_LAS_DIMS = set(laspy.PointFormat(7).dimension_names) | set(laspy.PointFormat(10).dimension_names)
+# A LAZ point takes at least this many bytes; a header claiming more points is corrupt.
+_MIN_LAZ_POINT_BYTES = 1 / 64
+
+
+def read_las(path: Path, label: str, size: int) -> PointCloud:
+    """Read a LAS or LAZ file (see the module docstring for the field map)."""
+    with laspy.open(path) as reader:
+        header = reader.header
+        n = int(header.point_count)
+        scales = np.asarray(header.scales, dtype=np.float64)
+        if not (np.isfinite(scales).all() and (scales != 0).all()):
+            axes = ", ".join(a for a, s in zip("xyz", scales, strict=True) if not s or s != s)
+            raise InvalidInputError(
+                f"{label}: the header's {axes} scale is {scales.tolist()}; every coordinate "
+                "would read the same. The file is corrupt: export it again"
+            )
+        pf = header.point_format
+        available = size - int(header.offset_to_point_data)
+        if header.are_points_compressed:
+            if n * _MIN_LAZ_POINT_BYTES > max(available, 0):
+                raise InvalidInputError(
+                    f"{label}: the header declares {n} points but only {available} bytes of "
+                    "compressed data follow; the header is corrupt or the file is truncated"
+                )
+        else:
+            check_fits(
+                label, what="the LAS header", declared=n, row_bytes=pf.size, available=available
+            )
+        dims = set(pf.dimension_names)
+        wanted = _fields_written(header)
+        std = [f for f, (d, _, _) in _STANDARD.items() if d in dims]
+        has_rgb = {"red", "green", "blue"} <= dims
+        extra = list(pf.extra_dimension_names)
+        extra_names = unique_names([clean_name(e) for e in extra], {"rgb"})
+        std = [f for f in std if f not in extra_names]  # an extra-bytes copy replaces it
+        if wanted is not None:
+            std = [f for f in std if f in wanted]
+            has_rgb = has_rgb and "rgb" in wanted
+
+        xyz = np.empty((n, 3), dtype=np.float64)
+        out: dict[str, npt.NDArray[Any]] = {}
+        rgb16 = np.empty((n, 3), dtype=np.uint16) if has_rgb else None
+        pos = 0
+        for chunk in reader.chunk_iterator(_CHUNK):
+            m = len(chunk)
+            if pos + m > n:
+                break
+            sl = slice(pos, pos + m)
+            xyz[sl, 0] = chunk.x
+            xyz[sl, 1] = chunk.y
+            xyz[sl, 2] = chunk.z
+            for f in std:
+                if f not in out:  # in the cloud's own dtype, so no second copy is made later
+                    spec = FIELDS.get(f)
+                    out[f] = np.empty(n, dtype=_STANDARD[f][1] if spec is None else spec.dtype)
+                out[f][sl] = chunk[_STANDARD[f][0]]
+            if rgb16 is not None:
+                rgb16[sl, 0] = chunk.red
+                rgb16[sl, 1] = chunk.green
+                rgb16[sl, 2] = chunk.blue
+            for dim, name in zip(extra, extra_names, strict=True):
+                a = np.asarray(chunk[dim])
+                if name not in out:
+                    out[name] = np.empty((n, *a.shape[1:]), dtype=a.dtype)
+                out[name][sl] = a
+            pos += m
+        if pos != n:
+            raise InvalidInputError(
+                f"{label}: the header declares {n} points but {pos} could be read; "
+                "the file is truncated, export it again"
+            )
+    if n == 0:  # no chunk came: give the fields their empty arrays
+        out = {f: np.empty(0, dtype=_STANDARD[f][1]) for f in std}
+    if rgb16 is not None:
+        out["rgb"] = _rgb_to_8bit(rgb16)
+    return build_cloud(label, xyz, out)
+
+
+def _fields_written(header: Any) -> set[str] | None:
+    for vlr in header.vlrs:
+        if getattr(vlr, "user_id", "") == _VLR_USER and vlr.record_id == _VLR_RECORD:
+            try:
+                names = json.loads(bytes(vlr.record_data).decode("utf-8"))["fields"]
+            except (ValueError, KeyError, TypeError):
+                return None
+            return {str(s) for s in names}
+    return None
+
+
+def _rgb_to_8bit(rgb16: npt.NDArray[np.uint16]) -> npt.NDArray[np.uint8]:
+    if rgb16.size == 0 or int(rgb16.max()) <= 255:  # 8-bit values stored in 16 bits
+        return rgb16.astype(np.uint8)
+    return ((rgb16.astype(np.uint32) + 128) // 257).astype(np.uint8)
+
+
+def _fits(values: npt.NDArray[Any], dtype: str, high: float) -> bool:
+    if dtype == "f8" or values.size == 0:
+        return values.ndim == 1
+    if values.ndim != 1:
+        return False
+    v = values.astype(np.float64)
+    return bool(np.all((v >= 0) & (v <= high) & (v == np.round(v))))
+
+
+def _extra_type(values: npt.NDArray[Any]) -> str:
+    dt = values.dtype
+    code = "u1" if dt.kind == "b" else f"{dt.kind}{dt.itemsize}"
+    return code if values.ndim == 1 else f"{values.shape[1]}{code}"
+
+
+def write_las(cloud: PointCloud, path: Path, label: str, *, compress: bool) -> None:
+    """Write LAS 1.4 PF 6 / 7 (LAZ when ``compress``); see the module docstring."""
+    fields = dict(cloud.fields)
+    header = laspy.LasHeader(point_format=7 if "rgb" in fields else 6, version="1.4")
+    xyz = cloud.xyz
+    lo = np.floor(xyz.min(axis=0)) if len(xyz) else np.zeros(3)
+    extent = float((xyz.max(axis=0) - lo).max()) if len(xyz) else 0.0
+    scale = 1e-4
+    while extent / scale >= 2**31 - 1:  # keep the integers in int32: coarser only when needed
+        scale *= 10
+    header.offsets = lo
+    header.scales = np.full(3, scale)
+    extras: list[tuple[str, npt.NDArray[Any]]] = []
+    for name, values in fields.items():
+        if name == "rgb":
+            continue
+        std = _STANDARD.get(name)
+        if std is not None and _fits(values, std[1], std[2]):
+            continue
+        # a standard name that does not fit, or one laspy uses itself (``red``, ``user_data``),
+        # is stored as extra bytes under a capitalised name; reading cleans it back to ``name``
+        dim = name.capitalize() if std is not None or name in _LAS_DIMS else name
+        if len(dim) > 32:
+            raise InvalidInputError(
+                f"{label}: field name {name!r} is longer than the 32 characters LAS allows; "
+                "rename it with PointCloud.with_fields before writing"
+            )
+        extras.append((dim, values))
+        header.add_extra_dim(laspy.ExtraBytesParams(name=dim, type=_extra_type(values)))
+    record = json.dumps({"fields": list(fields)}).encode("utf-8")
+    header.vlrs.append(
+        laspy.VLR(
+            user_id=_VLR_USER, record_id=_VLR_RECORD, description="fields", record_data=record
+        )
+    )
+    las = laspy.LasData(header)
+    las.points = laspy.ScaleAwarePointRecord.zeros(len(xyz), header=header)
+    las.x, las.y, las.z = xyz[:, 0], xyz[:, 1], xyz[:, 2]
+    extra_dims = {d for d, _ in extras}
+    for name, values in fields.items():
+        std = _STANDARD.get(name)
+        if std is not None and name.capitalize() not in extra_dims:
+            las[std[0]] = values.astype(std[1])
+    if "rgb" in fields:
+        rgb16 = fields["rgb"].astype(np.uint16) * np.uint16(257)
+        las.red, las.green, las.blue = rgb16[:, 0], rgb16[:, 1], rgb16[:, 2]
+    for dim, values in extras:
+        las[dim] = values.astype(np.uint8) if values.dtype.kind == "b" else values
+    las.write(path, do_compress=compress)

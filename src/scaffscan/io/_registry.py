@@ -1,0 +1,191 @@
+"""The format registry: suffix -> format name -> reader and writer; the public entry points."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from functools import partial
+from pathlib import Path
+
+from scaffscan.cloud import PointCloud
+from scaffscan.errors import InvalidInputError, ScaffscanError, UnsupportedFormatError
+from scaffscan.io._common import atomic_path, check_readable, label_of
+from scaffscan.io._e57 import read_e57, write_e57
+from scaffscan.io._las import read_las, write_las
+from scaffscan.io._pcd import read_pcd, write_pcd
+from scaffscan.io._ply import read_ply, write_ply
+from scaffscan.io._text import read_text, write_text
+
+__all__ = ["SUPPORTED_FORMATS", "cloud_format", "read_cloud", "write_cloud"]
+
+Reader = Callable[[Path, str, int], PointCloud]
+Writer = Callable[[PointCloud, Path, str], None]
+
+_FORMATS: dict[str, tuple[Reader, Writer]] = {
+    "las": (read_las, partial(write_las, compress=False)),
+    "laz": (read_las, partial(write_las, compress=True)),
+    "ply": (read_ply, write_ply),
+    "pcd": (read_pcd, write_pcd),
+    "e57": (read_e57, write_e57),
+    "xyz": (partial(read_text, fmt="xyz"), partial(write_text, fmt="xyz")),
+    "pts": (partial(read_text, fmt="pts"), partial(write_text, fmt="pts")),
+    "csv": (partial(read_text, fmt="csv"), partial(write_text, fmt="csv")),
+    "txt": (partial(read_text, fmt="txt"), partial(write_text, fmt="txt")),
+}
+_SUFFIXES: dict[str, str] = {f".{name}": name for name in _FORMATS}
+
+SUPPORTED_FORMATS: tuple[str, ...] = tuple(_FORMATS)
+"""Format names read and written by :func:`read_cloud` and :func:`write_cloud`."""
+
+
+def cloud_format(path: str | os.PathLike[str]) -> str:
+    """The format name of a point-cloud file from its suffix (case-insensitive).
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file; it need not exist.
+
+    Returns
+    -------
+    str
+        One of :data:`SUPPORTED_FORMATS`.
+
+    Raises
+    ------
+    UnsupportedFormatError
+        For any other suffix; the message lists the supported ones.
+
+    Examples
+    --------
+    >>> cloud_format("site/SCAN_01.LAZ")
+    'laz'
+    """
+    suffix = Path(path).suffix.lower()
+    try:
+        return _SUFFIXES[suffix]
+    except KeyError:
+        known = ", ".join(_SUFFIXES)
+        got = f"suffix {suffix!r}" if suffix else "no suffix"
+        raise UnsupportedFormatError(
+            f"{label_of(path)}: {got} is not a point-cloud format scaffscan reads; supported "
+            f"suffixes: {known}. Convert the file or rename it to its real format"
+        ) from None
+
+
+def _resolve(path: str | os.PathLike[str], format: str | None) -> str:
+    if format is None:
+        return cloud_format(path)
+    name = str(format).lower().lstrip(".")
+    if name not in _FORMATS:
+        raise UnsupportedFormatError(
+            f"{label_of(path)}: format {format!r} is not one of {', '.join(SUPPORTED_FORMATS)}"
+        )
+    return name
+
+
+def read_cloud(path: str | os.PathLike[str], *, format: str | None = None) -> PointCloud:
+    """Read a point cloud from LAS/LAZ, PLY, PCD, E57 or a text file.
+
+    Parameters
+    ----------
+    path : str or path-like
+        The file. Its suffix picks the format unless ``format`` is given.
+    format : str, optional
+        One of :data:`SUPPORTED_FORMATS`, to override the suffix.
+
+    Returns
+    -------
+    PointCloud
+        xyz of shape (n, 3), float64 metres as stored (site-grid coordinates kept exact), and
+        the fields the file holds under scaffscan's names (``intensity``, ``rgb`` (n, 3) uint8,
+        ``normal`` (n, 3), ``gps_time``, ``classification``, ``station``, ...; see each format's
+        module). A valid file with no points gives an empty cloud.
+
+    Raises
+    ------
+    InvalidInputError
+        The file is missing, a folder, empty, truncated, has a header that disagrees with its
+        size, NaN / Inf coordinates, or is otherwise damaged. The message starts with the file
+        name and says what to do.
+    UnsupportedFormatError
+        The suffix (or ``format``) is not supported.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "two.xyz"
+    >>> write_cloud(PointCloud([[835000.1234, 817000.4567, 1.0], [0, 0, 0]]), p)
+    >>> read_cloud(p).xyz[0].round(4).tolist()
+    [835000.1234, 817000.4567, 1.0]
+    """
+    label = label_of(path)
+    p = Path(path)
+    size = check_readable(p, label)
+    fmt = _resolve(path, format)
+    reader = _FORMATS[fmt][0]
+    try:
+        return reader(p, label, size)
+    except ScaffscanError:
+        raise
+    except MemoryError as exc:
+        raise InvalidInputError(
+            f"{label}: not enough memory to read the file; crop or downsample it first"
+        ) from exc
+    except Exception as exc:  # a library's own error: never let it reach the user raw
+        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InvalidInputError(
+            f"{label}: cannot read the {fmt.upper()} file ({text}); the file is damaged or "
+            "not really in that format, export it again"
+        ) from exc
+
+
+def write_cloud(
+    cloud: PointCloud, path: str | os.PathLike[str], *, format: str | None = None
+) -> None:
+    """Write a point cloud; the file appears only when it is complete.
+
+    The data goes to a temporary file in the same folder, moved onto ``path`` at the end, so a
+    failed write leaves neither a partial file nor the temporary one.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The cloud; which fields a format keeps is described in its module (LAS, PLY, PCD and the
+        text formats keep them all; E57 keeps intensity, rgb and station; PTS intensity and rgb).
+    path : str or path-like
+        The target file; its folder must exist. An existing file is replaced.
+    format : str, optional
+        One of :data:`SUPPORTED_FORMATS`, to override the suffix.
+
+    Raises
+    ------
+    InvalidInputError
+        ``cloud`` is not a PointCloud, the folder does not exist, or writing fails.
+    UnsupportedFormatError
+        The suffix (or ``format``) is not supported.
+    """
+    label = label_of(path)
+    p = Path(path)
+    if not isinstance(cloud, PointCloud):
+        raise InvalidInputError(f"{label}: expected a PointCloud to write; got {type(cloud)!r}")
+    fmt = _resolve(path, format)
+    if p.is_dir():
+        raise InvalidInputError(f"{label}: is a folder; give a file path to write the cloud to")
+    if not p.parent.is_dir():
+        raise InvalidInputError(
+            f"{label}: the folder {str(p.parent)!r} does not exist; create it first"
+        )
+    writer = _FORMATS[fmt][1]
+    try:
+        with atomic_path(p) as tmp:
+            writer(cloud, tmp, label)
+    except ScaffscanError:
+        raise
+    except OSError as exc:
+        raise InvalidInputError(
+            f"{label}: cannot write the file ({exc.strerror or exc}); check the folder's "
+            "permissions and free space"
+        ) from exc
+    except Exception as exc:
+        raise InvalidInputError(f"{label}: writing the {fmt.upper()} file failed: {exc}") from exc

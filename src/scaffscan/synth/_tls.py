@@ -1,0 +1,287 @@
+"""Terrestrial laser scanning: a scanner on a tripod at a few stations around the scaffold."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from scaffscan._validate import as_points
+from scaffscan.cloud import PointCloud
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import ComponentKind
+from scaffscan.synth._scanner import (
+    CHUNK_RAYS,
+    Progress,
+    RayCaster,
+    check_angle_step,
+    check_progress,
+    check_ranges,
+    check_ray_budget,
+    check_site,
+    clear_spot,
+    ground_z,
+    make_returns,
+    region_of_interest,
+)
+from scaffscan.synth._site import Site
+from scaffscan.typing import ArrayLike, FloatArray, RngLike
+
+__all__ = ["default_stations", "scan_tls"]
+
+HEAD_HEIGHT = 1.5
+"""Height of the scanner's centre above the ground or the deck it stands on, metres."""
+
+MIN_ELEVATION_DEG = -60.0
+"""Below this the tripod shadows the beam, as on common phase-shift scanners."""
+
+_WINDOW_MARGIN_DEG = 2.0
+
+
+def default_stations(site: Site, *, lift_station: bool = True) -> FloatArray:
+    """Scanner positions a surveyor would choose for this site, shape (k, 3), metres.
+
+    Two to four stations stand in front of the scaffold, 6 to 8 m beyond its outer face (the
+    ends 3 m past the end frames, looking at them at an angle, the others spread evenly between),
+    one for about every 6 m of façade, with the head 1.5 m above the ground there (the lowest
+    background surface within 2 m) and moved along x, where needed, to stand clear of clutter. With
+    ``lift_station``, one more stands on the top working lift, on the platform nearest the
+    middle of the façade, head 1.5 m above the deck, so that the far sides of the tubes and the
+    decks are seen too. Sites without platforms in their model get no lift station.
+
+    Parameters
+    ----------
+    site : Site
+        A site in the local frame: façade along +x, wall at small y, scaffold at larger y.
+    lift_station : bool
+        Add the station on a working lift.
+
+    Returns
+    -------
+    ndarray of shape (k, 3)
+        Scanner centres (the origin of every ray), front stations first.
+
+    Examples
+    --------
+    >>> from scaffscan.synth._testscene import small_site
+    >>> default_stations(small_site(), lift_station=False).shape
+    (2, 3)
+    """
+    site = check_site(site)
+    return _default_stations(site, RayCaster(site), lift_station=bool(lift_station))
+
+
+def _default_stations(site: Site, caster: RayCaster, *, lift_station: bool) -> FloatArray:
+    box = region_of_interest(site, caster, margin=0.0)
+    (x0, _, z0), (x1, y1, _) = box
+    n_front = int(np.clip(round((x1 - x0) / 6.0) + 1, 2, 4))
+    xs = np.linspace(x0 - 3.0, x1 + 3.0, n_front)
+    ys = np.full(n_front, y1 + 8.0)
+    ys[[0, -1]] = y1 + 6.0
+    z = ground_z(caster, np.column_stack([xs, ys]), default=z0 + 0.1) + HEAD_HEIGHT
+    front = np.column_stack([xs, ys, z])
+    stations = [np.array([clear_spot(caster, head) for head in front])]
+    if lift_station:
+        lift = _lift_station(site, xmid=(x0 + x1) / 2)
+        if lift is not None:
+            stations.append(lift[None, :])
+    return np.concatenate(stations)
+
+
+def _lift_station(site: Site, *, xmid: float) -> FloatArray | None:
+    decks = site.model.of_kind(ComponentKind.PLATFORM)
+    if not decks:
+        return None
+    centres = np.array([c.shape.centre for c in decks])
+    top = centres[:, 2].max()
+    level = centres[centres[:, 2] > top - 0.3]
+    best = level[np.argmin(np.abs(level[:, 0] - xmid))]
+    return np.array([best[0], best[1], best[2] + HEAD_HEIGHT])
+
+
+def scan_tls(
+    site: Site,
+    *,
+    stations: ArrayLike | None = None,
+    angular_resolution_deg: float = 0.05,
+    range_noise: float = 0.002,
+    max_range: float = 60.0,
+    min_range: float = 0.6,
+    lift_station: bool = True,
+    mixed_pixel_fraction: float = 0.0,
+    rng: RngLike = None,
+    progress: Progress | None = None,
+) -> PointCloud:
+    """Simulate a terrestrial laser scan of a site from one or more stations.
+
+    At each station the scanner sweeps a regular grid of azimuth and elevation angles, spaced
+    ``angular_resolution_deg`` apart, over the window that covers the scaffold seen from there
+    (the scaffold's box widened by 2 m in plan, down to the ground and back to the wall, plus a
+    2° margin; the full circle from a station inside that box, such as the lift station;
+    elevation never below -60°, where the tripod is). Each ray returns its first hit only, so
+    occlusion comes from the geometry: a tube is seen as a partial cylinder and whatever stands
+    behind it is shadowed. Hits closer than ``min_range`` block the beam without a return, hits
+    beyond ``max_range`` are lost. The range is perturbed by Gaussian noise along the ray.
+
+    Parameters
+    ----------
+    site : Site
+        The scene, in its local frame (coordinates of tens of metres: Embree works in float32).
+    stations : array_like of shape (k, 3), optional
+        Scanner centres, metres. Default: ``default_stations(site, lift_station=lift_station)``.
+    angular_resolution_deg : float
+        Step between neighbouring rays in azimuth and in elevation, degrees, in (0, 45].
+        The point count grows as its inverse square.
+    range_noise : float
+        Standard deviation of the range error, metres (>= 0).
+    max_range, min_range : float
+        Range limits, metres; ``0 <= min_range < max_range``.
+    lift_station : bool
+        With default stations, add one on the top working lift; ignored with ``stations``.
+    mixed_pixel_fraction : float
+        Probability, in [0, 1], that a return on a range discontinuity (its neighbour in azimuth
+        is 0.1 m farther, or missing) is a mixed pixel: its range is drawn uniformly between the
+        two surfaces (up to 1 m beyond, next to a miss). Mixed pixels keep the label and
+        component of the surface the ray hit, so they are the outliers a labelled scan has.
+    rng : int, numpy.random.Generator or None
+        Seed or generator for the noise.
+    progress : callable, optional
+        Called with the fraction of rays cast, in (0, 1], after each batch.
+
+    Returns
+    -------
+    PointCloud
+        Points (n, 3) in the site's frame, metres, with fields ``label`` (uint8 semantic class
+        of the face hit), ``component`` (int32 index into ``site.model.components``, -1 for
+        background), ``station`` (int16 row of ``stations``) and ``intensity`` (float32 on the
+        LAS scale 0..65535, falling with range and incidence angle, 3 % noise).
+
+    Raises
+    ------
+    InvalidInputError
+        Bad parameters or a site without faces.
+    MissingDependencyError
+        Where ``embreex`` cannot be imported.
+
+    Examples
+    --------
+    >>> from scaffscan.synth._testscene import small_site
+    >>> cloud = scan_tls(small_site(), angular_resolution_deg=1.0, rng=0)
+    >>> sorted(cloud.field_names)
+    ['component', 'intensity', 'label', 'station']
+    """
+    site = check_site(site)
+    res = check_angle_step(angular_resolution_deg, name="angular_resolution_deg")
+    min_r, max_r, sigma = check_ranges(
+        min_range=min_range, max_range=max_range, range_noise=range_noise
+    )
+    mixed = float(mixed_pixel_fraction)
+    if not 0.0 <= mixed <= 1.0:
+        raise InvalidInputError(
+            f"mixed_pixel_fraction must be in [0, 1]; got {mixed_pixel_fraction!r}"
+        )
+    report = check_progress(progress)
+    caster = RayCaster(site)
+    if stations is None:
+        heads = _default_stations(site, caster, lift_station=bool(lift_station))
+    else:
+        heads = as_points(stations, min_count=1, name="stations")
+    gen = np.random.default_rng(rng)
+    mix_gen = gen.spawn(1)[0]  # its own stream: mixing leaves every other draw unchanged
+    box = region_of_interest(site, caster)
+    grids = [_angle_grid(head, box, res) for head in heads]
+    total = sum(len(az) * len(el) for az, el in grids)
+    check_ray_budget(total)
+
+    parts: list[PointCloud] = []
+    done = 0
+    for k, (head, (az, el)) in enumerate(zip(heads, grids, strict=True)):
+        cos_az, sin_az = np.cos(az), np.sin(az)
+        rows = max(1, CHUNK_RAYS // max(1, len(az)))
+        for start in range(0, len(el), rows):
+            e = el[start : start + rows]
+            ce, se = np.cos(e)[:, None], np.sin(e)[:, None]
+            grid = np.empty((len(e), len(az), 3))
+            grid[..., 0] = ce * cos_az
+            grid[..., 1] = ce * sin_az
+            grid[..., 2] = se
+            d = grid.reshape(-1, 3)
+            ret = make_returns(
+                caster, head, d, min_range=min_r, max_range=max_r, range_noise=sigma, rng=gen
+            )
+            xyz = ret.xyz
+            if mixed > 0 and len(ret.ray):
+                xyz = _mix_pixels(ret.xyz, ret.ray, head, d, len(az), len(d), mixed, mix_gen)
+            parts.append(
+                PointCloud._make(
+                    xyz,
+                    {
+                        "label": caster.face_label[ret.face],
+                        "component": caster.face_component[ret.face],
+                        "station": np.full(len(xyz), k, dtype=np.int16),
+                        "intensity": ret.intensity,
+                    },
+                )
+            )
+            done += len(d)
+            if report is not None:
+                report(done / total)
+    return PointCloud.concat(parts)
+
+
+def _angle_grid(head: FloatArray, box: FloatArray, res_deg: float) -> tuple[FloatArray, FloatArray]:
+    """Azimuths and elevations (radians) of the rays that cover ``box`` from ``head``.
+
+    Angles are whole multiples of the resolution, as on a real scanner's encoder, so that
+    windows of different stations share one grid.
+    """
+    (x0, y0, z0), (x1, y1, z1) = box
+    hx = min(max(head[0], x0), x1) - head[0]
+    hy = min(max(head[1], y0), y1) - head[1]
+    near = math.hypot(hx, hy)  # plan distance from the head to the box, 0 inside
+    corners = np.array([[x, y] for x in (x0, x1) for y in (y0, y1)]) - head[:2]
+    far = float(np.hypot(corners[:, 0], corners[:, 1]).max())
+    m = math.radians(_WINDOW_MARGIN_DEG)
+    if near <= 1e-9:
+        az_lo, az_hi = -math.pi, math.pi - 1e-12
+    else:
+        centre = math.atan2((y0 + y1) / 2 - head[1], (x0 + x1) / 2 - head[0])
+        rel = np.arctan2(corners[:, 1], corners[:, 0]) - centre
+        rel = (rel + math.pi) % (2 * math.pi) - math.pi
+        az_lo, az_hi = centre + rel.min() - m, centre + rel.max() + m
+    up, down = z1 - head[2], z0 - head[2]
+    el_hi = math.atan2(up, near if up > 0 else far)
+    el_lo = math.atan2(down, near if down < 0 else far)
+    el_lo = max(el_lo - m, math.radians(MIN_ELEVATION_DEG))
+    el_hi = min(el_hi + m, math.pi / 2)
+    step = math.radians(res_deg)
+    az = np.arange(math.ceil(az_lo / step), math.floor(az_hi / step) + 1, dtype=np.float64) * step
+    el = np.arange(math.ceil(el_lo / step), math.floor(el_hi / step) + 1, dtype=np.float64) * step
+    return az, el
+
+
+def _mix_pixels(
+    xyz: FloatArray,
+    ray: np.ndarray,
+    head: FloatArray,
+    d: FloatArray,
+    n_az: int,
+    n_rays: int,
+    fraction: float,
+    gen: np.random.Generator,
+) -> FloatArray:
+    """Move a fraction of the returns on range edges to a range between the two surfaces."""
+    r = np.full(n_rays, np.inf)
+    r[ray] = np.linalg.norm(xyz - head, axis=1)
+    nxt = np.full(n_rays, np.inf)
+    same_row = (np.arange(n_rays) % n_az) < n_az - 1
+    nxt[:-1][same_row[:-1]] = r[1:][same_row[:-1]]
+    rn = nxt[ray]
+    mine = r[ray]
+    edge = ~(rn < mine + 0.1)
+    pick = edge & (gen.random(len(ray)) < fraction)
+    far = np.where(np.isfinite(rn), rn, mine + 1.0)
+    new_r = mine[pick] + gen.random(int(pick.sum())) * (far[pick] - mine[pick])
+    out = xyz.copy()
+    out[pick] = head + d[ray[pick]] * new_r[:, None]
+    return out

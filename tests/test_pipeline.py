@@ -1,0 +1,61 @@
+import numpy as np
+import pytest
+
+from scaffscan import pipeline
+from scaffscan.errors import InvalidInputError
+from scaffscan.io import read_cloud, read_report
+from scaffscan.model import ComponentKind
+
+
+def _small(**kw):
+    opts = {"n_bays": 2, "n_lifts": 1, "resolution_deg": 0.3, "rng": 11}
+    opts.update(kw)
+    return pipeline.simulate(**opts)
+
+
+def test_simulate_is_deterministic_for_a_seed():
+    a, b = _small(), _small()
+    assert len(a.cloud) == len(b.cloud) > 1000
+    np.testing.assert_array_equal(a.cloud.xyz, b.cloud.xyz)
+    np.testing.assert_array_equal(a.cloud["component"], b.cloud["component"])
+
+
+def test_simulate_places_cloud_and_truth_in_one_frame():
+    local = _small()
+    placed = _small(yaw_deg=70.0, tilt_deg=1.0, offset=(835000.0, 817000.0, 12.0))
+    T = np.array(placed.truth.metadata["placement"]["matrix"])
+    back = (placed.cloud.xyz - T[:3, 3]) @ T[:3, :3]
+    np.testing.assert_allclose(back, local.cloud.xyz, atol=1e-6)
+    u_local = local.truth.of_kind(ComponentKind.UPRIGHT)[0].shape.start
+    u_placed = placed.truth.of_kind(ComponentKind.UPRIGHT)[0].shape.start
+    np.testing.assert_allclose((u_placed - T[:3, 3]) @ T[:3, :3], u_local, atol=1e-6)
+
+
+def test_defects_are_recorded_in_the_truth():
+    scan = _small(defects=["missing_toe_board", "missing_brace"])
+    assert [d["defect"] for d in scan.truth.metadata["defects"]] == [
+        "missing_toe_board",
+        "missing_brace",
+    ]
+
+
+def test_slam_scan_has_passes_and_times():
+    scan = _small(scanner="slam", resolution_deg=0.8)
+    assert len(np.unique(scan.cloud["station"])) >= 2
+    assert "gps_time" in scan.cloud
+
+
+def test_unknown_defect_and_scanner_raise():
+    with pytest.raises(InvalidInputError, match="unknown defect"):
+        _small(defects=["missing_wall"])
+    with pytest.raises(InvalidInputError, match="scanner"):
+        _small(scanner="radar")
+
+
+def test_demo_writes_reads_back_and_keeps_millimetres(tmp_path):
+    res = pipeline.demo(tmp_path, n_bays=2, n_lifts=1)
+    assert res.round_trip_error < 0.0005
+    assert res.n_points == len(read_cloud(res.cloud_path))
+    assert read_report(res.truth_path).model.counts() == res.truth_counts
+    assert res.points_per_class["vertical"] > 0
+    assert res.points_per_class["platform"] > 0
