@@ -16,6 +16,7 @@ from scaffscan.errors import (
     ScaffscanError,
     UnsupportedFormatError,
 )
+from scaffscan.io import read_cloud, read_report, write_cloud, write_report
 from scaffscan.model import Component, ComponentKind, Finding, Report, ScaffoldModel
 
 __all__ = [
@@ -31,4 +32,8 @@ __all__ = [
     "ScaffscanError",
     "UnsupportedFormatError",
     "__version__",
+    "read_cloud",
+    "read_report",
+    "write_cloud",
+    "write_report",
 ]

@@ -164,7 +164,7 @@ class CloudSummary:
     path: str
     format: str
     n_points: int
-    bounds: list[list[float]] | None
+    bounds: list[list[float]]
     fields: dict[str, dict[str, Any]]
     spacing: float | None
     points_per_m3: float | None
@@ -182,18 +182,21 @@ class CloudSummary:
 
 def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
     """Read a cloud and summarise it: count, bounds, fields, density."""
-    fmt = cloud_format(path)
     cloud = read_cloud(path)
+    fmt = cloud_format(path)
     n = len(cloud)
     fields = {
         name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
         for name, arr in cloud.fields.items()
     }
     if n == 0:
-        return CloudSummary(str(path), fmt, 0, None, fields, None, None)
+        raise InvalidInputError(
+            f"{path}: the file is a valid {fmt.upper()} file but holds no points; "
+            "check the export settings of the software that wrote it"
+        )
     b = cloud.bounds
     volume = float(np.prod(np.maximum(b[1] - b[0], 1e-3)))
-    spacing = nearest_spacing(cloud) if n > 1 else None
+    spacing = nearest_spacing(cloud) if n > 1 else None  # NaN-free: n >= 2
     return CloudSummary(
         path=str(path),
         format=fmt,
@@ -216,6 +219,7 @@ class DemoResult:
     truth_counts: dict[str, int]
     n_bays: int
     n_lifts: int
+    n_stair_bays: int
     seen_components: int
     round_trip_error: float
 
@@ -240,7 +244,7 @@ def demo(
         n_bays=n_bays,
         n_lifts=n_lifts,
         scanner="tls",
-        resolution_deg=0.08,
+        resolution_deg=0.12,
         yaw_deg=float(gen.uniform(0, 360)),
         offset=(835000.0, 817000.0, 35.0),
         rng=gen,
@@ -250,7 +254,7 @@ def demo(
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
     out.mkdir(parents=True, exist_ok=True)
-    cloud_path, truth_path = write_synthetic(scan, out / "site.las")
+    cloud_path, truth_path = write_synthetic(scan, out / "site.laz")
     back = read_cloud(cloud_path)
     if len(back) != len(scan.cloud):
         raise InvalidInputError(
@@ -266,8 +270,9 @@ def demo(
         n_points=len(back),
         points_per_class=per_class,
         truth_counts=scan.truth.counts(),
-        n_bays=len(scan.truth.bays),
+        n_bays=n_bays,
         n_lifts=n_lifts,
+        n_stair_bays=sum(1 for b in scan.truth.bays if b.stair is not None),
         seen_components=seen,
         round_trip_error=err,
     )

@@ -135,3 +135,58 @@ def test_help_everywhere(capsys):
             main(argv)
         assert exc.value.code == 0
     assert "synth" in capsys.readouterr().out
+
+
+def _truncated_las(p):
+    good = p / "good.las"
+    assert main(["synth", "--bays", "1", "--lifts", "1", "--resolution", "0.5",
+                 "--no-clutter", "--seed", "1", "--out", str(good)]) == 0  # fmt: skip
+    data = good.read_bytes()
+    bad = p / "cut.las"
+    bad.write_bytes(data[: len(data) // 2])
+    return bad
+
+
+def _lying_ply(p):
+    bad = p / "lie.ply"
+    header = b"ply\nformat binary_little_endian 1.0\nelement vertex 100000000000\n"
+    header += b"property double x\nproperty double y\nproperty double z\nend_header\n"
+    bad.write_bytes(header + b"\0" * 48)
+    return bad
+
+
+def _truncated_pcd(p):
+    bad = p / "cut.pcd"
+    header = (
+        "VERSION .7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\nWIDTH 1000\n"
+        "HEIGHT 1\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 1000\nDATA binary\n"
+    )
+    bad.write_bytes(header.encode() + np.zeros(100 * 3, np.float32).tobytes())
+    return bad
+
+
+def _empty_cloud(p):
+    bad = p / "none.xyz"
+    bad.write_text("x y z\n")
+    return bad
+
+
+def _inf_ply(p):
+    bad = p / "inf.ply"
+    bad.write_text(
+        "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+        "property float z\nend_header\n0 0 0\n1 inf 2\n"
+    )
+    return bad
+
+
+@pytest.mark.parametrize(
+    "make",
+    [_truncated_las, _lying_ply, _truncated_pcd, _empty_cloud, _inf_ply],
+    ids=["truncated-las", "lying-ply-header", "truncated-pcd", "empty-cloud", "inf"],
+)
+def test_damaged_files_are_one_line_and_exit_2(tmp_path, capsys, make):
+    bad = make(tmp_path)
+    capsys.readouterr()
+    assert main(["info", str(bad)]) == 2
+    assert bad.name in _one_error_line(capsys)

@@ -97,3 +97,14 @@ def test_voxel_downsample_and_spacing_on_a_grid():
     assert len(voxel_downsample(c, voxel=0.099)) == 125
     with pytest.raises(InvalidInputError, match="voxel"):
         voxel_downsample(c, voxel=0)
+
+
+def test_integer_fields_refuse_values_that_would_wrap():
+    with pytest.raises(InvalidInputError, match=r"'label' holds values 0\.\.300"):
+        PointCloud(np.zeros((2, 3)), fields={"label": [0, 300]})
+    with pytest.raises(InvalidInputError, match="whole numbers"):
+        PointCloud(np.zeros((2, 3)), fields={"station": [0.5, 1.0]})
+    assert PointCloud(np.zeros((2, 3)), fields={"component": [-1, 7]})["component"].tolist() == [
+        -1,
+        7,
+    ]

@@ -124,3 +124,29 @@ def test_wide_extent_coarser_scale(tmp_path: Path) -> None:
     cloud = PointCloud([[0.0, 0.0, 0.0], [300_000.0, 1.0, 2.0]])  # 300 km: 0.1 mm overflows
     write_cloud(cloud, tmp_path / "w.las")
     np.testing.assert_allclose(read_cloud(tmp_path / "w.las").xyz, cloud.xyz, atol=0.001)
+
+
+@pytest.mark.parametrize("point_format", range(11))
+@pytest.mark.parametrize("suffix", [".las", ".laz"])
+def test_every_point_format_reads(tmp_path: Path, point_format: int, suffix: str) -> None:
+    version = "1.2" if point_format <= 3 else "1.3" if point_format <= 5 else "1.4"
+    header = laspy.LasHeader(point_format=point_format, version=version)
+    header.scales = [0.0001] * 3
+    header.offsets = [835000, 817000, 0]
+    las = laspy.LasData(header)
+    n = 50
+    rng = np.random.default_rng(point_format)
+    xyz = np.c_[835000 + rng.uniform(0, 20, n), 817000 + rng.uniform(0, 5, n), rng.uniform(0, 8, n)]
+    las.x, las.y, las.z = xyz.T
+    las.intensity = rng.integers(0, 65535, n).astype(np.uint16)
+    has_rgb = "red" in las.point_format.dimension_names
+    if has_rgb:
+        rgb = rng.integers(0, 65535, (n, 3)).astype(np.uint16)
+        las.red, las.green, las.blue = rgb.T
+    path = tmp_path / f"pf{point_format}{suffix}"
+    las.write(path)
+    cloud = read_cloud(path)
+    assert len(cloud) == n
+    np.testing.assert_allclose(cloud.xyz, xyz, atol=1e-4)
+    np.testing.assert_array_equal(cloud["intensity"], las.intensity)
+    assert ("rgb" in cloud) == has_rgb

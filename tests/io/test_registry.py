@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import csv
 import os
+import stat
 from pathlib import Path
 
 import numpy as np
@@ -222,3 +223,13 @@ def test_corpus(row: dict[str, str], capfd: pytest.CaptureFixture[str]) -> None:
     assert len(cloud) == int(row["point_count"])
     assert cloud.xyz.dtype == np.float64
     assert np.isfinite(cloud.xyz).all()
+
+
+def test_written_files_get_the_usual_mode(tmp_path: Path) -> None:
+    old = os.umask(0o022)
+    try:
+        target = tmp_path / "scan.las"
+        write_cloud(site_cloud(5), target)
+    finally:
+        os.umask(old)
+    assert stat.S_IMODE(target.stat().st_mode) == 0o644

@@ -9,6 +9,7 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
+from rich.columns import Columns
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -46,24 +47,24 @@ def _cmd_demo(args: argparse.Namespace) -> int:
     with _progress("scanning the demo site") as tick:
         res = pipeline.demo(args.out, rng=args.seed, progress=tick)
     con = _out()
+    stair = f" and {res.n_stair_bays} stair bay" if res.n_stair_bays else ""
     con.print(
-        f"[bold]scaffscan demo[/bold]: a {res.n_bays}-bay, {res.n_lifts}-lift scaffold "
-        f"scanned from terrestrial stations"
+        f"[bold]scaffscan demo[/bold]: a scaffold of {res.n_bays} bays{stair}, "
+        f"{res.n_lifts} lifts, scanned from terrestrial stations at site-grid coordinates"
     )
     con.print(f"  cloud  {res.cloud_path}  ({res.n_points:,} points)")
     con.print(f"  truth  {res.truth_path}")
-    table = Table(title="points per class (read back from the file)")
-    table.add_column("class")
-    table.add_column("points", justify="right")
+    table = Table()
+    table.add_column("semantic class")
+    table.add_column("points read back", justify="right")
     for name, n in res.points_per_class.items():
         table.add_row(name, f"{n:,}")
-    con.print(table)
-    kinds = Table(title="components in the truth model")
-    kinds.add_column("kind")
-    kinds.add_column("count", justify="right")
+    kinds = Table()
+    kinds.add_column("component kind")
+    kinds.add_column("in the truth", justify="right")
     for name, n in res.truth_counts.items():
         kinds.add_row(name, str(n))
-    con.print(kinds)
+    con.print(Columns([table, kinds]))
     total = sum(res.truth_counts.values())
     con.print(
         f"  {res.seen_components} of {total} components have scan points; "
@@ -81,7 +82,7 @@ def _cmd_info(args: argparse.Namespace) -> int:
     con = _out()
     con.print(f"[bold]{s.path}[/bold]  ({s.format})")
     con.print(f"  points   {s.n_points:,}")
-    if s.bounds is not None:
+    if s.bounds:
         lo, hi = s.bounds
         ranges = (f"{a:.3f}..{b:.3f}" for a, b in zip(lo, hi, strict=True))
         con.print("  bounds   " + "  ".join(ranges))

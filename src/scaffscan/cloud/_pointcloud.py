@@ -25,13 +25,31 @@ def _frozen(a: npt.NDArray[Any]) -> npt.NDArray[Any]:
     return a
 
 
+def _check_fits(name: str, arr: npt.NDArray[Any], dtype: np.dtype[Any]) -> None:
+    """Refuse a cast to an integer field that would wrap or truncate values."""
+    if dtype.kind not in "iu" or arr.size == 0 or arr.dtype.kind not in "biuf":
+        return
+    info = np.iinfo(dtype)
+    lo, hi = arr.min(), arr.max()
+    if lo < info.min or hi > info.max:
+        raise InvalidInputError(
+            f"field {name!r} holds values {lo}..{hi} that do not fit its type {dtype.name} "
+            f"({info.min}..{info.max}); store them under another field name"
+        )
+    if arr.dtype.kind == "f" and not np.array_equal(arr, np.round(arr)):
+        raise InvalidInputError(f"field {name!r} must hold whole numbers; got fractions")
+
+
 def _as_field(name: str, values: ArrayLike, n: int, *, copy: bool) -> npt.NDArray[Any]:
     if not name or not set(name) <= _NAME_OK or name[0].isdigit() or name in {"x", "y", "z"}:
         raise InvalidInputError(
             f"field name {name!r} must be lower-case letters, digits and '_' (not x, y or z)"
         )
     spec = FIELDS.get(name)
-    arr = np.asarray(values) if spec is None else np.asarray(values, dtype=spec.dtype)
+    arr = np.asarray(values)
+    if spec is not None and arr.dtype != spec.dtype:
+        _check_fits(name, arr, spec.dtype)
+        arr = arr.astype(spec.dtype)
     if arr.dtype.kind not in "biuf":
         raise InvalidInputError(f"field {name!r} must be numeric; got dtype {arr.dtype}")
     if arr.ndim == 0 or arr.shape[0] != n:

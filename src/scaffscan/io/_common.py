@@ -150,9 +150,9 @@ def build_cloud(
         if not drop_invalid:
             bad = int(np.count_nonzero(~finite))
             raise InvalidInputError(
-                f"{label}: {bad} points have NaN or Inf coordinates; remove them in the "
-                "exporting software (e.g. CloudCompare: Edit > Scalar fields > Filter) and "
-                "export again"
+                f"{label}: {bad} {'point has' if bad == 1 else 'points have'} NaN or Inf "
+                "coordinates; drop invalid points in the software that exported the file "
+                "and export it again"
             )
         xyz = xyz[finite]
         fields = {k: v[finite] for k, v in fields.items()}
@@ -175,6 +175,9 @@ def atomic_path(path: Path) -> Iterator[Path]:
     tmp = Path(tmp_name)
     try:
         yield tmp
+        umask = os.umask(0)
+        os.umask(umask)
+        os.chmod(tmp, 0o666 & ~umask)  # mkstemp makes 0600; a written file gets the usual mode
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
