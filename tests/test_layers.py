@@ -19,6 +19,7 @@ RANK = {
     "synth": 4,
     "drawing": 4,
     "detect": 5,
+    "evaluate": 7,
     "segment": 5,
     "register": 6,
     "rules": 7,
@@ -31,7 +32,11 @@ RANK = {
     "__main__": 11,
 }
 # modules of the same rank that must not import each other
-SIBLINGS = [{"io", "synth", "drawing"}, {"detect", "segment"}, {"rules", "compliance"}]
+SIBLINGS = [
+    {"io", "synth", "drawing"},
+    {"detect", "segment"},
+    {"rules", "compliance", "evaluate"},
+]
 
 
 def _layer(path: Path) -> str:
