@@ -49,4 +49,4 @@ class TubeFit:
 
     @property
     def n_points(self) -> int:
-        return int(len(self.point_index))
+        return len(self.point_index)
