@@ -15,8 +15,22 @@ import numpy as np
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud, nearest_spacing
+from scaffscan.detect import (
+    assign_roles,
+    detect_base_plates,
+    detect_bays,
+    detect_platforms,
+    detect_stairs,
+    detect_toe_boards,
+    detect_tubes,
+    fill_lifts,
+    fill_stairs,
+    level_cloud,
+    observe_bays,
+)
 from scaffscan.errors import InvalidInputError
-from scaffscan.io import cloud_format, read_cloud, write_cloud, write_report
+from scaffscan.evaluate import Evaluation, evaluate, points_per_component
+from scaffscan.io import cloud_format, read_cloud, read_report, write_cloud, write_report
 from scaffscan.model import InputInfo, ModelSource, Report, ScaffoldModel
 from scaffscan.synth import (
     DEFECTS,
@@ -31,11 +45,15 @@ from scaffscan.synth import (
 from scaffscan.typing import ArrayLike, RngLike
 
 __all__ = [
+    "UNITS",
     "CloudSummary",
     "DemoResult",
     "SyntheticScan",
     "demo",
     "describe_cloud",
+    "evaluate_report",
+    "inspect",
+    "inspect_file",
     "simulate",
     "synth",
     "truth_path_for",
@@ -276,3 +294,161 @@ def demo(
         seen_components=seen,
         round_trip_error=err,
     )
+
+
+# ------------------------------------------------------------------------------ inspection
+UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "ft": 0.3048, "in": 0.0254}
+"""Length units a cloud may arrive in, and their size in metres."""
+
+MIN_POINTS = 1000
+"""Fewer points than this cannot show a scaffold; the report is empty and says why."""
+
+
+def _to_metres(cloud: PointCloud, units: str) -> PointCloud:
+    if units not in UNITS:
+        raise InvalidInputError(f"unknown units {units!r}; expected one of {', '.join(UNITS)}")
+    if UNITS[units] == 1.0:
+        return cloud
+    return cloud.with_xyz(cloud.xyz * UNITS[units])
+
+
+def _check_scale(cloud: PointCloud, label: str) -> None:
+    """Refuse a cloud whose size says it is not in metres (a scaffold site is metres to 100s)."""
+    if len(cloud) < 2:
+        return
+    sample = cloud.xyz[:: max(len(cloud) // 200_000, 1)]
+    lo, hi = np.percentile(sample, [1, 99], axis=0)
+    extent = float((hi - lo).max())
+    if extent > 2000.0:
+        raise InvalidInputError(
+            f"{label}: the points span {extent:,.0f} units; a scaffold scan in metres spans "
+            "metres to a few hundred; this looks like millimetres: pass --units mm "
+            "(or --units cm / ft / in)"
+        )
+
+
+def inspect(
+    cloud: PointCloud,
+    *,
+    input: InputInfo | None = None,
+    units: str = "m",
+    rng: RngLike = 0,
+    progress: Progress | None = None,
+) -> Report:
+    """Extract the as-built scaffold from a scan.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The scan, in any frame (site-grid coordinates, any yaw, not levelled).
+    input : InputInfo, optional
+        Where the cloud came from, recorded in the report.
+    units : {"m", "cm", "mm", "ft", "in"}
+        The cloud's length unit; everything is reported in metres.
+
+    Returns
+    -------
+    Report
+        The as-built model in the input cloud's frame (metres), bays with per-lift coverage, and
+        ``extra["notes"]`` saying what could not be done.
+    """
+    label = input.path if input is not None else "the cloud"
+    tick = progress or (lambda fraction: None)
+    cloud = _to_metres(cloud, units)
+    _check_scale(cloud, label)
+    notes: list[str] = []
+    if len(cloud) < MIN_POINTS:
+        notes.append(
+            f"{label}: only {len(cloud)} points; at least {MIN_POINTS} are needed to show a "
+            "scaffold, so nothing was extracted"
+        )
+        empty = ScaffoldModel(source=ModelSource.AS_BUILT)
+        return Report(empty, input=input, extra={"notes": notes})
+
+    lev = level_cloud(cloud, rng=rng)
+    tick(0.3)
+    scaffold = lev.cloud.select(lev.masks["scaffold"])
+    wall_y = 0.0 if lev.masks["wall"].any() else None
+
+    tubes = detect_tubes(scaffold, rng=rng)
+    tick(0.6)
+    members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
+    bays, members = detect_bays(members, ground_z=lev.ground_z)
+
+    platforms = detect_platforms(scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, rng=rng)
+    bays = fill_lifts(bays, platforms)
+    toe_boards = detect_toe_boards(scaffold, platforms, wall_y=wall_y)
+    tick(0.85)
+    uprights = [c for c in members if c.kind == "upright"]
+    base_plates = detect_base_plates(lev.cloud, uprights, ground_z=lev.ground_z)
+    stairs = detect_stairs(
+        scaffold, bays=bays, platforms=platforms, uprights=uprights, ground_z=lev.ground_z
+    )
+    bays = fill_stairs(bays, stairs)
+    bays = observe_bays(lev.cloud, bays)
+    tick(1.0)
+
+    if not any(c.kind == "upright" for c in members):
+        notes.append(
+            f"{label}: no upright found, so no scaffold was extracted; if the cloud is in feet "
+            "or inches, pass --units ft or --units in"
+        )
+    local = ScaffoldModel(
+        components=(*members, *base_plates, *platforms, *toe_boards, *stairs),
+        bays=bays,
+        source=ModelSource.AS_BUILT,
+        metadata={"n_tubes_fitted": len(tubes), "units": units},
+    )
+    model = local.transformed(lev.to_input)
+    frame = {"local_to_input": lev.to_input.matrix.tolist()}
+    return Report(model, input=input, extra={"notes": notes, "frame": frame})
+
+
+def inspect_file(
+    path: str | os.PathLike[str],
+    out_dir: str | os.PathLike[str],
+    *,
+    units: str = "m",
+    rng: RngLike = 0,
+    progress: Progress | None = None,
+) -> tuple[Report, Path]:
+    """Read a scan, inspect it and write ``out_dir/report.json``; returns the report and path."""
+    fmt = cloud_format(path)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
+    cloud = read_cloud(path)
+    if len(cloud) == 0:
+        raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
+    info = InputInfo(path=str(path), format=fmt, n_points=len(cloud))
+    report = inspect(cloud, input=info, units=units, rng=rng, progress=progress)
+    out.mkdir(parents=True, exist_ok=True)
+    target = out / "report.json"
+    write_report(report, target)
+    return report, target
+
+
+def evaluate_report(
+    report_path: str | os.PathLike[str],
+    truth_path: str | os.PathLike[str],
+    *,
+    cloud_path: str | os.PathLike[str] | None = None,
+) -> Evaluation:
+    """Compare an as-built report with a truth (or design) report; returns an ``Evaluation``.
+
+    Truth components with too few points in the scan are left out of recall when the scan is
+    at hand (``cloud_path``, or the truth's own ``input.path`` if that file exists).
+    """
+    detected = read_report(report_path)
+    truth = read_report(truth_path)
+    if cloud_path is None and truth.input is not None:
+        guess = Path(truth.input.path)
+        if not guess.is_absolute():
+            guess = Path(truth_path).parent / guess.name
+        cloud_path = guess if guess.is_file() else None
+    seen = None
+    if cloud_path is not None:
+        cloud = read_cloud(cloud_path)
+        if "component" in cloud:
+            seen = points_per_component(cloud, truth.model)
+    return evaluate(detected.model, truth.model, truth_points=seen)

@@ -132,6 +132,40 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_inspect(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    with _progress("inspecting") as tick:
+        report, path = pipeline.inspect_file(
+            args.scan, args.out, units=args.units, rng=args.seed, progress=tick
+        )
+    con = _out()
+    model = report.model
+    con.print(f"[bold]{args.scan}[/bold]: {len(model)} components, {len(model.bays)} bays")
+    table = Table()
+    table.add_column("component kind")
+    table.add_column("found", justify="right")
+    for name, n in model.counts().items():
+        table.add_row(name, str(n))
+    con.print(table)
+    for note in report.extra.get("notes", []):
+        _err.print(f"scaffscan: note: {note}")
+    con.print(f"  wrote {path}; {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _cmd_evaluate(args: argparse.Namespace) -> int:
+    from scaffscan.evaluate import render_error_table, render_table
+
+    ev = pipeline.evaluate_report(args.report, args.truth, cloud_path=args.cloud)
+    if args.json:
+        print(json.dumps(ev.to_dict()))
+        return 0
+    con = _out()
+    con.print(render_table(ev))
+    con.print(render_error_table(ev))
+    return 0
+
+
 # ---------------------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(
@@ -193,6 +227,37 @@ def _parser() -> argparse.ArgumentParser:
     s.add_argument("--seed", type=int, default=None, help="random seed")
     s.add_argument("--out", required=True, help="cloud file to write, e.g. site.las")
     s.set_defaults(func=_cmd_synth)
+
+    n = sub.add_parser(
+        "inspect",
+        help="extract the as-built scaffold from a scan and write report.json",
+        description="Level and clean the scan, find tubes and their roles, bays and lifts, "
+        "platforms and toe-boards, and write OUT/report.json (schema scaffscan.report/1, "
+        "coordinates in the scan's frame).",
+    )
+    n.add_argument("scan", help="the point-cloud file")
+    n.add_argument("--out", required=True, help="output folder")
+    n.add_argument(
+        "--units",
+        choices=tuple(pipeline.UNITS),
+        default="m",
+        help="length unit of the scan (default: m)",
+    )
+    n.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    n.set_defaults(func=_cmd_inspect)
+
+    e = sub.add_parser(
+        "evaluate",
+        help="precision, recall and F1 per kind, and geometric errors, of a report vs truth",
+        description="Match the components of REPORT to those of TRUTH (both report.json "
+        "documents in one frame) and print precision / recall / F1 per kind and the geometric "
+        "errors. Truth components the scan did not see are left out when the scan is found.",
+    )
+    e.add_argument("report", help="the as-built report.json")
+    e.add_argument("truth", help="the truth (e.g. site.truth.json)")
+    e.add_argument("--cloud", help="the scan, to leave out truth components it did not see")
+    e.add_argument("--json", action="store_true", help="print one JSON object")
+    e.set_defaults(func=_cmd_evaluate)
     return p
 
 

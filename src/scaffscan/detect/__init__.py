@@ -1,5 +1,35 @@
 """As-built extraction: levelling, tubes, roles, bays and lifts, platforms, toe-boards, stairs."""
 
+from scaffscan.detect._base_plates import detect_base_plates
+from scaffscan.detect._bays import detect_bays
+from scaffscan.detect._coverage import ZONES, observe_bays
+from scaffscan.detect._features import Features, point_features, spatial_order
+from scaffscan.detect._level import level_cloud
+from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
+from scaffscan.detect._roles import assign_roles, facade_frame
+from scaffscan.detect._stairs import detect_stairs, fill_stairs
+from scaffscan.detect._toe_boards import detect_toe_boards
+from scaffscan.detect._tubes import detect_tubes
 from scaffscan.detect._types import Levelled, TubeFit
 
-__all__ = ["Levelled", "TubeFit"]
+__all__ = [
+    "ZONES",
+    "Features",
+    "Levelled",
+    "TubeFit",
+    "assign_roles",
+    "deck_coverage",
+    "detect_base_plates",
+    "detect_bays",
+    "detect_platforms",
+    "detect_stairs",
+    "detect_toe_boards",
+    "detect_tubes",
+    "facade_frame",
+    "fill_lifts",
+    "fill_stairs",
+    "level_cloud",
+    "observe_bays",
+    "point_features",
+    "spatial_order",
+]

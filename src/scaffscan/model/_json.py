@@ -114,7 +114,10 @@ def _bay_to_dict(b: Bay) -> dict[str, Any]:
         "stair": b.stair,
         "length": b.length,
         "width": b.width,
-        "lifts": [{"lift": lf.lift, "z": lf.z, "platform": lf.platform} for lf in b.lifts],
+        "lifts": [
+            {"lift": lf.lift, "z": lf.z, "platform": lf.platform, "coverage": dict(lf.coverage)}
+            for lf in b.lifts
+        ],
     }
 
 
@@ -122,7 +125,12 @@ def _bay_from_dict(d: Mapping[str, Any]) -> Bay:
     return Bay(
         id=d["id"],
         corners=d["corners"],
-        lifts=tuple(Lift(lift=x["lift"], z=x["z"], platform=x.get("platform")) for x in d["lifts"]),
+        lifts=tuple(
+            Lift(
+                lift=x["lift"], z=x["z"], platform=x.get("platform"), coverage=x.get("coverage", {})
+            )
+            for x in d["lifts"]
+        ),
         uprights=tuple(d.get("uprights", ())),
         stair=d.get("stair"),
     )

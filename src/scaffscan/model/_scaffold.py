@@ -30,11 +30,23 @@ class ModelSource(StrEnum):
 @dataclass(frozen=True)
 class Lift:
     """One lift of a bay: its index (1 = lowest working level), deck level ``z`` in metres, and
-    the id of the platform on it (``None`` where there is none)."""
+    the id of the platform on it (``None`` where there is none).
+
+    ``coverage`` says how well the scan saw the places where this lift's components would be:
+    zone name (``"deck"``, ``"guardrail"``, ``"toe_board"`` …) to the fraction of the zone's
+    cells that hold scan points, 0..1. Empty for a design or truth model. A zone with low
+    coverage and no component is *not observed*, not *missing*.
+    """
 
     lift: int
     z: float
     platform: str | None = None
+    coverage: Mapping[str, float] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        object.__setattr__(
+            self, "coverage", MappingProxyType({k: float(v) for k, v in self.coverage.items()})
+        )
 
 
 @dataclass(frozen=True, eq=False)

@@ -1,0 +1,88 @@
+"""Base plates under the uprights, from the points of the plate and its jack stem."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+
+from scaffscan.cloud import PointCloud
+from scaffscan.model import Board, Component, ComponentKind, Tube
+
+__all__ = ["detect_base_plates"]
+
+PLATE_SIZE = 0.15
+"""Side of a standard base plate, metres (EN 12811: at least 150 × 150 mm)."""
+PLATE_THICKNESS = 0.006
+
+
+def detect_base_plates(
+    cloud: PointCloud,
+    uprights: Sequence[Component],
+    *,
+    ground_z: float = 0.0,
+    max_foot_height: float = 0.5,
+    min_points: int = 8,
+) -> list[Component]:
+    """One base plate under each upright whose foot shows a plate or a jack stem.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The levelled cloud *with* its ground points (plates lie on the ground), metres.
+    uprights : sequence of Component
+        Uprights; those whose lower end is more than ``max_foot_height`` above the ground stand
+        on something else and are skipped.
+    ground_z : float
+        Ground level, metres.
+    min_points : int
+        Points needed above the local ground within the plate's footprint: the stem between the
+        plate and the upright's foot, or the plate's top face standing out of the ground.
+
+    Returns
+    -------
+    list of Component
+        Base plates ``"BP1"``…, a 150 mm square Board centred under the upright, on the local
+        ground, with ``attrs["upright"]`` and ``n_points`` the points that show it.
+    """
+    xyz = cloud.xyz
+    out: list[Component] = []
+    if len(xyz) == 0:
+        return out
+    for up in uprights:
+        if up.kind is not ComponentKind.UPRIGHT or not isinstance(up.shape, Tube):
+            continue
+        s, e = up.shape.start, up.shape.end
+        foot = s if s[2] <= e[2] else e
+        if foot[2] - ground_z > max_foot_height:
+            continue
+        d = np.abs(xyz[:, :2] - foot[:2])
+        near = (d <= 0.3).all(axis=1) & (np.abs(xyz[:, 2] - ground_z) < 0.3)
+        pts = xyz[near]
+        r = np.linalg.norm(pts[:, :2] - foot[:2], axis=1)
+        ring = pts[(r > 0.15) & (r <= 0.3)]
+        if len(ring) < 5:
+            continue  # the ground around the foot was not seen: no evidence either way
+        local_ground = float(np.median(ring[:, 2]))
+        noise = float(np.median(np.abs(ring[:, 2] - local_ground))) * 1.4826
+        inside = pts[(np.abs(pts[:, :2] - foot[:2]) <= PLATE_SIZE / 2).all(axis=1)]
+        lift = inside[:, 2] - local_ground
+        above = (lift > max(PLATE_THICKNESS / 2, 2 * noise)) & (lift < foot[2] - local_ground)
+        n = int(np.count_nonzero(above))
+        if n < min_points:
+            continue
+        z = local_ground + PLATE_THICKNESS
+        h = PLATE_SIZE / 2
+        x, y = foot[0], foot[1]
+        corners = [[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]]
+        out.append(
+            Component(
+                id=f"BP{len(out) + 1}",
+                kind=ComponentKind.BASE_PLATE,
+                shape=Board(corners=corners, thickness=PLATE_THICKNESS),
+                n_points=n,
+                confidence=float(min(1.0, n / (4 * min_points))),
+                attrs={"upright": up.id, "size_assumed": True},
+            )
+        )
+    return out

@@ -1,0 +1,336 @@
+"""Bays and lifts from the uprights and horizontals that :func:`assign_roles` found.
+
+1. **Columns.** Uprights are grouped in plan by their axes extended to the ground (stacked
+   standards and fragments of one column fall together). A column's base is the foot of its
+   lowest tube where that is near the ground (an out-of-plumb upright is tilted about its foot),
+   else the axis extended to the ground.
+2. **Rectangles.** The bases are triangulated (Delaunay); two triangles sharing an edge whose four
+   corners make a rectangle (every angle within ``angle_tolerance_deg`` of 90°, opposite sides
+   equal within ``max(side_tolerance, 5 %)``) are a bay. Best-shaped rectangles are taken first;
+   a triangle serves one bay. Bay size is not judged beyond ``min_side``/``max_side``: an
+   oversized bay is one long bay, a finding for the rules.
+3. **A missing upright.** A triangle left over with a right angle is a bay whose fourth upright was
+   not seen when horizontal members (ledgers, transoms, guardrails) end within
+   ``node_tolerance`` of the missing corner: the frame shows the node the upright should hold.
+   The corner is then completed as a parallelogram and its entry in ``Bay.uprights`` is ``""``
+   (no upright seen there; the rules report it).
+4. **Order and lifts.** Bays are numbered ``B1``, ``B2``, ... along the façade (the direction of
+   the ledgers, pointing towards +x), corners ordered inner-start, inner-end, outer-end,
+   outer-start. A bay's lifts are the deck lifts (``lift >= 1``) of the ledgers and transoms on
+   its edges, at the median of their tops (axis height plus the tube's radius, the deck level).
+   ``stair`` stays ``None`` and ``platform`` ``None``: later stages fill them.
+5. **Members' bays.** A ledger, guardrail or brace lying on the edge of exactly one bay gets that
+   bay; on an edge two bays share (a transom's line), or on no bay's edge, ``bay=None``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+from typing import cast
+
+import numpy as np
+from scipy.spatial import Delaunay, QhullError
+
+from scaffscan._validate import check_positive, check_range
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import Bay, Component, ComponentKind, Lift, Tube
+from scaffscan.typing import FloatArray
+
+__all__ = ["detect_bays"]
+
+_MEMBERS = (ComponentKind.LEDGER, ComponentKind.GUARDRAIL, ComponentKind.BRACE)
+_FRAME = (ComponentKind.LEDGER, ComponentKind.TRANSOM, ComponentKind.GUARDRAIL)
+
+
+def _columns(
+    uprights: list[Component], ground_z: float, eps: float
+) -> tuple[FloatArray, list[str], list[str]]:
+    """Column bases (m, 2), the id of each column's lowest upright, and its side attr."""
+    ends = [_low(cast(Tube, c.shape)) for c in uprights]
+    lo = np.array([e[0] for e in ends]).reshape(-1, 3)
+    hi = np.array([e[1] for e in ends]).reshape(-1, 3)
+    v = hi - lo
+    foot = lo[:, :2] + v[:, :2] * ((ground_z - lo[:, 2]) / v[:, 2])[:, None]
+    n = len(uprights)
+    label = np.arange(n)
+    for i in range(n):  # single linkage, few hundred uprights at most
+        near = np.nonzero(np.linalg.norm(foot - foot[i], axis=1) < eps)[0]
+        label[np.isin(label, label[near])] = label[near].min()
+    bases, ids, sides = [], [], []
+    for g in np.unique(label):
+        members = np.nonzero(label == g)[0]
+        first = members[np.argmin(lo[members, 2])]
+        bases.append(lo[first, :2] if lo[first, 2] - ground_z <= 0.5 else foot[first])
+        ids.append(uprights[first].id)
+        sides.append(str(uprights[first].attrs.get("side", "")))
+    return np.array(bases).reshape(-1, 2), ids, sides
+
+
+def _low(t: Tube) -> tuple[FloatArray, FloatArray]:
+    return (t.start, t.end) if t.start[2] <= t.end[2] else (t.end, t.start)
+
+
+def _frame(components: Sequence[Component], bases: FloatArray) -> FloatArray:
+    """Unit along-façade plan vector (2,), pointing towards +x."""
+    d = [
+        c.shape.end - c.shape.start
+        for c in components
+        if c.kind is ComponentKind.LEDGER and isinstance(c.shape, Tube)
+    ]
+    a: FloatArray
+    if d:
+        dd = np.array(d)
+        w = np.linalg.norm(dd[:, :2], axis=1)
+        th = np.arctan2(dd[:, 1], dd[:, 0])
+        ang = 0.5 * np.arctan2(float(np.sum(w * np.sin(2 * th))), np.sum(w * np.cos(2 * th)))
+        a = np.array([np.cos(ang), np.sin(ang)])
+    elif len(bases) >= 2:
+        _, _, vt = np.linalg.svd(bases - bases.mean(axis=0), full_matrices=False)
+        a = np.asarray(vt[0], dtype=np.float64)
+    else:
+        a = np.array([1.0, 0.0])
+    if a[0] < -1e-9 or (abs(a[0]) <= 1e-9 and a[1] < 0):
+        a = -a
+    return a
+
+
+def _ordered(quad: FloatArray) -> FloatArray:
+    """Four plan points (4, 2) in order around their centre."""
+    c = quad.mean(axis=0)
+    return np.asarray(quad[np.argsort(np.arctan2(quad[:, 1] - c[1], quad[:, 0] - c[0]))])
+
+
+def _rect_error(
+    q: FloatArray, *, angle_tol: float, side_tol: float, min_side: float, max_side: float
+) -> float | None:
+    """Largest corner-angle deviation from 90° (degrees) of an ordered quad, or None."""
+    e = np.roll(q, -1, axis=0) - q
+    side = np.linalg.norm(e, axis=1)
+    if side.min() < min_side or side.max() > max_side:
+        return None
+    for k in (0, 1):
+        if abs(side[k] - side[k + 2]) > max(side_tol, 0.05 * side[k]):
+            return None
+    u = e / side[:, None]
+    cosang = np.abs(np.sum(u * np.roll(u, 1, axis=0), axis=1))
+    dev = float(np.degrees(np.arcsin(np.clip(cosang, 0.0, 1.0))).max())
+    return dev if dev <= angle_tol else None
+
+
+def _touching(segs: FloatArray, quads: list[FloatArray], tol: float) -> FloatArray:
+    """Boolean (m, n_bays): plan segment ``segs[i]`` (2, 2) lies on an edge of bay j."""
+    if not quads or len(segs) == 0:
+        return np.zeros((len(segs), len(quads)), dtype=bool)
+    q = np.array(quads)  # (n, 4, 2)
+    a = q.reshape(-1, 2)
+    e = np.roll(q, -1, axis=1).reshape(-1, 2) - a  # (4n, 2)
+    ln = np.linalg.norm(e, axis=1)
+    u = e / ln[:, None]
+    rel = segs[:, :, None, :] - a[None, None, :, :]  # (m, 2, 4n, 2)
+    off = np.abs(rel[..., 0] * u[:, 1] - rel[..., 1] * u[:, 0]).max(axis=1)  # (m, 4n)
+    mid = (rel * u).sum(axis=-1).mean(axis=1)
+    on = (off <= tol) & (mid > 0.0) & (mid < ln)
+    return np.asarray(on.reshape(len(segs), len(quads), 4).any(axis=2))
+
+
+def detect_bays(
+    components: Sequence[Component],
+    *,
+    ground_z: float = 0.0,
+    angle_tolerance_deg: float = 8.0,
+    side_tolerance: float = 0.06,
+    min_side: float = 0.3,
+    max_side: float = 6.0,
+    merge_distance: float = 0.15,
+    node_tolerance: float = 0.2,
+    edge_tolerance: float = 0.15,
+) -> tuple[tuple[Bay, ...], list[Component]]:
+    """Find the bays between the uprights, their lifts, and the bay of each per-bay member.
+
+    Parameters
+    ----------
+    components : sequence of Component
+        Tube components with roles, as from :func:`assign_roles` (others pass through).
+    ground_z : float
+        Ground level, metres; the bays' corners lie on it.
+    angle_tolerance_deg : float
+        Largest deviation of a bay's corner angles from 90°, degrees.
+    side_tolerance : float
+        Opposite sides of a bay differ by at most ``max(side_tolerance, 5 %)``, metres.
+    min_side, max_side : float
+        Range of a bay's side lengths, metres.
+    merge_distance : float
+        Upright feet closer than this in plan are one column, metres.
+    node_tolerance : float
+        Distance from a missing corner within which horizontal members must end for a bay with
+        three uprights to be reported, metres.
+    edge_tolerance : float
+        Plan distance within which a member lies on a bay's edge, metres.
+
+    Returns
+    -------
+    bays : tuple of Bay
+        Ordered along the façade, ids ``B1``, ``B2``, ...; ``stair=None`` and every
+        ``Lift.platform=None`` (later stages set them).
+    components : list of Component
+        The input, with ``bay`` set from these bays for ledgers, guardrails and braces.
+
+    Examples
+    --------
+    >>> from scaffscan.model import Tube
+    >>> ups = [Component(f"U{i}", "upright", Tube([x, y, 0.15], [x, y, 4.0]))
+    ...        for i, (x, y) in enumerate([(0, .3), (2.07, .3), (0, 1.03), (2.07, 1.03)])]
+    >>> bays, _ = detect_bays(ups)
+    >>> [b.id for b in bays], round(bays[0].length, 2), round(bays[0].width, 2)
+    (['B1'], 2.07, 0.73)
+    """
+    comps = list(components)
+    for i, c in enumerate(comps):
+        if not isinstance(c, Component):
+            raise InvalidInputError(f"components[{i}] must be a Component; got {type(c).__name__}")
+    ground_z = check_range(ground_z, name="ground_z", low=-1e7, high=1e7)
+    angle_tol = check_range(angle_tolerance_deg, name="angle_tolerance_deg", low=0.0, high=45.0)
+    side_tol = check_positive(side_tolerance, name="side_tolerance")
+    eps = check_positive(merge_distance, name="merge_distance")
+    node_tol = check_positive(node_tolerance, name="node_tolerance")
+    edge_tol = check_positive(edge_tolerance, name="edge_tolerance")
+    uprights = [c for c in comps if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
+    if len(uprights) < 3:
+        return (), comps
+    bases, col_ids, col_sides = _columns(uprights, ground_z, eps)
+    if len(bases) < 3:
+        return (), comps
+    try:
+        tri = Delaunay(bases)
+    except QhullError:  # all columns on one line: no bay
+        return (), comps
+    simplices = tri.simplices
+    shape_kw = {
+        "angle_tol": angle_tol,
+        "side_tol": side_tol,
+        "min_side": min_side,
+        "max_side": max_side,
+    }
+
+    # rectangles from pairs of triangles
+    cands: list[tuple[float, int, int, tuple[int, ...]]] = []
+    for t, nbrs in enumerate(tri.neighbors):
+        for u in nbrs:
+            if u <= t:
+                continue
+            verts = tuple(sorted(set(simplices[t]) | set(simplices[u])))
+            if len(verts) != 4:
+                continue
+            q = _ordered(bases[list(verts)])
+            err = _rect_error(q, **shape_kw)
+            if err is not None:
+                cands.append((err, t, int(u), verts))
+    used: set[int] = set()
+    quads: list[tuple[FloatArray, list[str]]] = []
+    for _err, t, u, verts in sorted(cands):
+        if t in used or u in used:
+            continue
+        used |= {t, u}
+        order = np.argsort(
+            np.arctan2(*(bases[list(verts)] - bases[list(verts)].mean(axis=0)).T[::-1])
+        )
+        vs = [verts[k] for k in order]
+        quads.append((bases[vs], [col_ids[v] for v in vs]))
+
+    # a bay whose fourth upright was not seen: a right triangle, the frame at the missing node
+    ends = np.array(
+        [
+            p[:2]
+            for c in comps
+            if c.kind in _FRAME and isinstance(c.shape, Tube)
+            for p in c.shape.axis
+        ]
+    ).reshape(-1, 2)
+    for t, simplex in enumerate(simplices):
+        if t in used:
+            continue
+        for k in range(3):
+            v, p, r = simplex[k], simplex[(k + 1) % 3], simplex[(k + 2) % 3]
+            missing = bases[p] + bases[r] - bases[v]
+            if np.min(np.linalg.norm(bases - missing, axis=1)) < eps:
+                continue  # the corner has an upright; a rectangle would have been found
+            q = _ordered(np.stack([bases[v], bases[p], missing, bases[r]]))
+            if _rect_error(q, **shape_kw) is None:
+                continue
+            if len(ends) == 0 or np.min(np.linalg.norm(ends - missing, axis=1)) > node_tol:
+                continue
+            centre = q.mean(axis=0)
+            if any(_inside(centre, b) or _inside(b.mean(axis=0), q) for b, _ in quads):
+                continue
+            id_at = {
+                tuple(bases[v]): col_ids[v],
+                tuple(bases[p]): col_ids[p],
+                tuple(bases[r]): col_ids[r],
+            }
+            quads.append((q, [id_at.get(tuple(x), "") for x in q]))
+            used.add(t)
+            break
+
+    a = _frame(comps, bases)
+    b = np.array([-a[1], a[0]])
+    inner = [bases[i] for i, s in enumerate(col_sides) if s == "inner"]
+    outer = [bases[i] for i, s in enumerate(col_sides) if s == "outer"]
+    if inner and outer and float(np.mean(outer, axis=0) @ b) < float(np.mean(inner, axis=0) @ b):
+        b = -b
+    quads.sort(key=lambda qd: float(qd[0].mean(axis=0) @ a))
+
+    bays: list[Bay] = []
+    plan_corners: list[FloatArray] = []
+    for n, (q, ids) in enumerate(quads, start=1):
+        rel = q - q.mean(axis=0)
+        s, t = rel @ a, rel @ b
+        slot = np.where(t < 0, np.where(s < 0, 0, 1), np.where(s < 0, 3, 2))
+        if len(set(slot.tolist())) != 4:  # a rectangle turned 45° to the façade
+            slot = np.arange(4)
+        order = np.argsort(slot)
+        corners = np.column_stack([q[order], np.full(4, ground_z)])
+        plan_corners.append(q[order])
+        bays.append(Bay(f"B{n}", corners, uprights=tuple(ids[k] for k in order)))
+
+    # members on bay edges: their bay, and the bays' lifts
+    levels: list[dict[int, list[float]]] = [{} for _ in bays]
+    out: list[Component] = []
+    wanted = [
+        i
+        for i, c in enumerate(comps)
+        if isinstance(c.shape, Tube) and c.kind in (*_MEMBERS, ComponentKind.TRANSOM)
+    ]
+    segs = np.array([cast(Tube, comps[i].shape).axis[:, :2] for i in wanted]).reshape(-1, 2, 2)
+    touch = dict(zip(wanted, _touching(segs, plan_corners, edge_tol), strict=True))
+    for i, c in enumerate(comps):
+        if i not in touch or not isinstance(c.shape, Tube):
+            out.append(c)
+            continue
+        touching = np.nonzero(touch[i])[0].tolist()
+        if c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM) and c.lift and c.lift >= 1:
+            top = float(c.shape.centre[2] + c.shape.diameter / 2)
+            for j in touching:
+                levels[j].setdefault(int(c.lift), []).append(top)
+        if c.kind in _MEMBERS:
+            bay = bays[touching[0]].id if len(touching) == 1 else None
+            c = replace(c, bay=bay)
+        out.append(c)
+    bays = [
+        replace(
+            bay,
+            lifts=tuple(
+                Lift(lift=k, z=float(np.median(zs))) for k, zs in sorted(levels[j].items())
+            ),
+        )
+        for j, bay in enumerate(bays)
+    ]
+    return tuple(bays), out
+
+
+def _inside(p: FloatArray, quad: FloatArray) -> bool:
+    """Whether plan point p (2,) lies inside the convex quad (4, 2) ordered around itself."""
+    e = np.roll(quad, -1, axis=0) - quad
+    r = p - quad
+    cross = e[:, 0] * r[:, 1] - e[:, 1] * r[:, 0]
+    return bool(np.all(cross > 0) or np.all(cross < 0))

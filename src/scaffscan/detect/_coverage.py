@@ -1,0 +1,126 @@
+"""How well the scan saw each bay and lift: the evidence behind *not observed*.
+
+A component that is absent and a component the scanner never saw both leave no points. What
+tells them apart is the frame around the place: if the ledgers and transoms that bound a deck
+were seen and the deck was not, the deck is missing; if the frame was not seen either, the place
+was not observed. This module measures, per bay and lift, the fraction of cells with points in
+each zone where components would be; the rules decide with those numbers.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from scaffscan._validate import check_positive
+from scaffscan.cloud import PointCloud
+from scaffscan.model import Bay
+from scaffscan.typing import FloatArray
+
+__all__ = ["ZONES", "observe_bays"]
+
+ZONES = ("frame", "deck", "guardrail", "toe_board")
+"""Zone names written into ``Lift.coverage``:
+
+- ``frame``: the four bay edges at deck level (where ledgers and transoms run), 5 cm cells along
+  them, points within ±6 cm of the edge line and ±8 cm of the deck level;
+- ``deck``: the bay rectangle shrunk by 8 cm, cells of ``cell`` metres, points within ±6 cm of
+  the deck level;
+- ``guardrail``: the outer edge, cells along it, points 0.35–1.2 m above the deck within ±8 cm;
+- ``toe_board``: the outer edge, cells along it, points 0–0.2 m above the deck within ±8 cm.
+"""
+
+
+def _edge_cells(
+    xyz: FloatArray, a: FloatArray, b: FloatArray, *, cell: float, half_width: float
+) -> float:
+    """Fraction of ``cell``-long pieces of segment a->b (plan) with a point within half_width."""
+    d = b - a
+    length = float(np.linalg.norm(d))
+    if length < cell:
+        return 0.0
+    u = d / length
+    rel = xyz[:, :2] - a
+    t = rel @ u
+    off = np.abs(rel @ np.array([-u[1], u[0]]))
+    keep = (t >= 0) & (t < length) & (off <= half_width)
+    n_cells = max(int(length // cell), 1)
+    hit = np.unique(np.minimum((t[keep] // cell).astype(np.int64), n_cells - 1))
+    return len(hit) / n_cells
+
+
+def _area_cells(xyz: FloatArray, corners: FloatArray, *, cell: float, inset: float) -> float:
+    """Fraction of cells of the (inset) bay rectangle in plan that hold a point."""
+    o = corners[0, :2]
+    e1 = corners[1, :2] - o
+    e2 = corners[3, :2] - o
+    l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    if l1 <= 2 * inset + cell or l2 <= 2 * inset + cell:
+        return 0.0
+    u1, u2 = e1 / l1, e2 / l2
+    rel = xyz[:, :2] - o
+    s, t = rel @ u1 - inset, rel @ u2 - inset
+    w1, w2 = l1 - 2 * inset, l2 - 2 * inset
+    keep = (s >= 0) & (s < w1) & (t >= 0) & (t < w2)
+    n1, n2 = max(int(w1 // cell), 1), max(int(w2 // cell), 1)
+    i = np.minimum((s[keep] // cell).astype(np.int64), n1 - 1)
+    j = np.minimum((t[keep] // cell).astype(np.int64), n2 - 1)
+    return len(np.unique(i * n2 + j)) / (n1 * n2)
+
+
+def observe_bays(
+    cloud: PointCloud,
+    bays: Sequence[Bay],
+    *,
+    outward: tuple[float, float] = (0.0, 1.0),
+    cell: float = 0.05,
+) -> tuple[Bay, ...]:
+    """Each bay with ``coverage`` filled in on every lift (see :data:`ZONES`).
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        The scan in the frame of ``bays`` (the levelled local frame), metres.
+    bays : sequence of Bay
+    outward : (2,) tuple
+        Plan direction away from the building; the bay side furthest along it is the outer side.
+    cell : float
+        Cell size, metres.
+    """
+    check_positive(cell, name="cell")
+    out_dir = np.asarray(outward, dtype=np.float64)
+    out_dir = out_dir / max(float(np.linalg.norm(out_dir)), 1e-12)
+    xyz = cloud.xyz
+    result = []
+    for bay in bays:
+        c = bay.corners
+        lo, hi = c[:, :2].min(axis=0) - 0.3, c[:, :2].max(axis=0) + 0.3
+        near = xyz[((xyz[:, :2] >= lo) & (xyz[:, :2] <= hi)).all(axis=1)]
+        edges = [(c[k], c[(k + 1) % 4]) for k in range(4)]
+        mids = np.array([(a[:2] + b[:2]) / 2 for a, b in edges])
+        outer = edges[int(np.argmax(mids @ out_dir))]
+        lifts = []
+        for lf in bay.lifts:
+            dz = near[:, 2] - lf.z
+            at_deck = near[np.abs(dz) <= 0.08]
+            frame = np.mean(
+                [
+                    _edge_cells(at_deck, a[:2], b[:2], cell=cell, half_width=0.06)
+                    for a, b in edges
+                ]
+            )
+            deck = _area_cells(near[np.abs(dz) <= 0.06], c, cell=cell, inset=0.08)
+            rail = near[(dz >= 0.35) & (dz <= 1.2)]
+            toe = near[(dz >= 0.0) & (dz <= 0.2)]
+            a, b = outer[0][:2], outer[1][:2]
+            cov = {
+                "frame": float(frame),
+                "deck": deck,
+                "guardrail": _edge_cells(rail, a, b, cell=cell, half_width=0.08),
+                "toe_board": _edge_cells(toe, a, b, cell=cell, half_width=0.08),
+            }
+            lifts.append(replace(lf, coverage=cov))
+        result.append(replace(bay, lifts=tuple(lifts)))
+    return tuple(result)

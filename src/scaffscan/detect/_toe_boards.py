@@ -1,0 +1,259 @@
+"""Toe-boards: vertical boards standing on a platform's edges.
+
+For each side of each platform, points within ``reach`` of the edge in plan (outside or inside),
+from just above the deck to ``max_height`` above it, are searched for one or two faces parallel
+to the edge (normals are not used: on a 15 mm-noise SLAM scan a board's normals scatter) (the board's outer and inner faces give its
+thickness). Grid coverage along the edge keeps a continuous band and rejects what is not a board:
+uprights at the corners are short blobs, guardrails stand higher (0.5 and 1 m) than the window,
+the ledger under the edge lies below the deck. The board's height is the band's vertical extent
+from the deck (or from its own lowest point, where it stands clear of a sagging deck).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any
+
+import numpy as np
+
+from scaffscan._validate import check_positive
+from scaffscan.cloud import PointCloud
+from scaffscan.detect._platforms import _check_cloud
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import Board, Component, ComponentKind
+from scaffscan.typing import FloatArray
+
+__all__ = ["detect_toe_boards"]
+
+NOMINAL_TOE_BOARD_THICKNESS = 0.03
+"""Toe-board thickness assumed where only one face is seen, metres."""
+
+
+def detect_toe_boards(
+    cloud: PointCloud,
+    platforms: Sequence[Component],
+    *,
+    wall_y: float | None = None,
+    reach: float = 0.10,
+    max_height: float = 0.35,
+    min_height: float = 0.05,
+    min_coverage: float = 0.6,
+    min_points: int = 20,
+    nominal_thickness: float = NOMINAL_TOE_BOARD_THICKNESS,
+) -> list[Component]:
+    """Toe-boards along the edges of the platforms found, one per platform side that has one.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        In the local levelled frame, metres.
+    platforms : sequence of Component
+        Platforms (from :func:`detect_platforms`); others are ignored.
+    wall_y : float, optional
+        y of the wall face; the long side nearer to it is "inner". Without it the long side at
+        the smaller y is (the local frame has the wall at y < scaffold).
+    reach : float
+        Search distance from the edge, in and out, metres.
+    max_height, min_height : float
+        Heights above the deck searched, and the lowest board reported, metres.
+    min_coverage : float
+        Smallest fraction of 5 cm columns along the edge holding the board's points.
+    min_points : int
+        Fewest points on a board.
+    nominal_thickness : float
+        Thickness where only one face is seen, metres.
+
+    Returns
+    -------
+    list of Component
+        Kind ``toe_board``, ids ``TB1``, ...; ``Board`` corners on the outer face
+        ``[start-bottom, end-bottom, end-top, start-top]``; ``bay`` and ``lift`` of the platform;
+        attrs ``side`` ("outer", "inner", "end"), ``height``, ``length``, ``platform``,
+        ``coverage``, ``thickness_assumed``.
+    """
+    xyz = _check_cloud(cloud)
+    reach = check_positive(reach, name="reach")
+    max_height = check_positive(max_height, name="max_height")
+    min_height = check_positive(min_height, name="min_height")
+    decks = []
+    for p in platforms:
+        if not isinstance(p, Component):
+            raise InvalidInputError(f"platforms must be Components; got {type(p).__name__}")
+        if p.kind is ComponentKind.PLATFORM and isinstance(p.shape, Board):
+            decks.append(p)
+    if not decks:
+        return []
+    sides = []
+    for deck in decks:
+        c = np.asarray(deck.shape.corners)
+        lo = c.min(axis=0) - reach - 0.05
+        hi = c.max(axis=0) + reach + 0.05
+        hi[2] = c[:, 2].max() + max_height
+        box = np.flatnonzero(((xyz >= lo) & (xyz <= hi)).all(axis=1))
+        near = xyz[box]
+        for side in _sides(deck, wall_y):
+            sides.append((deck, side, near[_near_edge(near, side, reach, max_height)]))
+    found: list[tuple[Board, dict[str, Any], Component, int]] = []
+    for deck, side, pts in sides:
+        board = _board(
+            pts, side, min_height=min_height, min_coverage=min_coverage,
+            min_points=min_points, nominal_thickness=nominal_thickness,
+        )
+        if board is not None:
+            found.append((board[0], board[1], deck, board[2]))
+    out = []
+    for i, (b, attrs, deck, n) in enumerate(found):
+        attrs = {**attrs, "side": _Side.label(deck, b, wall_y, attrs), "platform": deck.id}
+        attrs.pop("_long", None)
+        conf = float(np.clip(attrs["coverage"] * min(1.0, n / 100.0), 0.05, 1.0))
+        out.append(
+            Component(
+                f"TB{i + 1}", ComponentKind.TOE_BOARD, b, n_points=n, confidence=conf,
+                bay=deck.bay, lift=deck.lift, attrs=attrs,
+            )
+        )
+    return out
+
+
+class _Side:
+    """One edge of a deck: from ``a`` to ``b`` (3,) on the top face, ``out`` the unit outward
+    normal in plan, ``long`` whether it is a long side, ``z_a``/``z_b`` the deck top there."""
+
+    def __init__(self, a: FloatArray, b: FloatArray, out: FloatArray, long: bool) -> None:
+        self.a, self.b, self.out, self.long = a, b, out, long
+        e = np.array([b[0] - a[0], b[1] - a[1], 0.0])
+        self.length = float(np.linalg.norm(e))
+        self.along = e / self.length
+
+    @staticmethod
+    def label(deck: Component, board: Board, wall_y: float | None, attrs: dict[str, Any]) -> str:
+        if not attrs["_long"]:
+            return "end"
+        c = deck.shape.corners
+        yb = float(board.centre[1])
+        if wall_y is not None:
+            near = abs(yb - wall_y) < abs(float(c[:, 1].mean()) - wall_y)
+        else:
+            near = yb < float(c[:, 1].mean())
+        return "inner" if near else "outer"
+
+
+def _sides(deck: Component, wall_y: float | None) -> list[_Side]:
+    """The four edges of a deck's top rectangle, each from smaller to larger x (y for ends),
+    at the deck's highest level (a tilted deck hangs from its hinge; the boards stay there)."""
+    c = np.asarray(deck.shape.corners).copy()
+    top = float(c[:, 2].max())
+    c[:, 2] = top
+    centre = c.mean(axis=0)
+    lens = [float(np.linalg.norm((c[(i + 1) % 4] - c[i])[:2])) for i in range(4)]
+    out = []
+    for i in range(4):
+        a, b = c[i], c[(i + 1) % 4]
+        e = (b - a)[:2]
+        if (abs(e[0]) >= abs(e[1]) and e[0] < 0) or (abs(e[0]) < abs(e[1]) and e[1] < 0):
+            a, b = b, a
+            e = -e
+        e = e / lens[i]
+        nrm = np.array([e[1], -e[0], 0.0])
+        if nrm[:2] @ ((a + b) / 2 - centre)[:2] < 0:
+            nrm = -nrm
+        out.append(_Side(a, b, nrm, lens[i] >= max(lens) - 1e-9))
+    return out
+
+
+def _near_edge(xyz: FloatArray, side: _Side, reach: float, max_height: float) -> Any:
+    d = xyz - side.a
+    t = d @ side.along
+    w = d @ side.out
+    z = side.a[2]
+    return (
+        (t > -0.05)
+        & (t < side.length + 0.05)
+        & (np.abs(w) < reach)
+        & (xyz[:, 2] > z + 0.01)
+        & (xyz[:, 2] < z + max_height)
+    )
+
+
+def _board(
+    p: FloatArray,
+    side: _Side,
+    *,
+    min_height: float,
+    min_coverage: float,
+    min_points: int,
+    nominal_thickness: float,
+) -> tuple[Board, dict[str, Any], int] | None:
+    if len(p) < min_points:
+        return None
+    d = p - side.a
+    t, w = d @ side.along, d @ side.out
+    h = p[:, 2] - side.a[2]
+    # faces: peaks of the offset from the edge, with a tolerance from their spread
+    k = np.round(w / 0.005).astype(np.int64)
+    vals, counts = np.unique(k, return_counts=True)
+    j = int(np.argmax(counts))
+    near = np.abs(w - vals[j] * 0.005) < 0.04
+    f1 = float(np.median(w[near]))
+    sigma = 1.4826 * float(np.median(np.abs(w[near] - f1)))
+    tol = float(np.clip(2.5 * sigma, 0.008, 0.04))
+    near1 = np.abs(w - f1) < tol
+    faces = [f1]
+    sep = np.abs(vals * 0.005 - f1)
+    other = (sep >= max(0.015, 2 * tol)) & (sep <= 0.06)
+    if other.any():
+        j2 = int(np.argmax(np.where(other, counts, 0)))
+        f2 = float(np.median(w[np.abs(w - vals[j2] * 0.005) < tol]))
+        near2 = np.abs(w - f2) < tol
+        if near2.sum() >= max(10, 0.1 * near1.sum()) and _coverage(t[near2], side.length) > 0.3:
+            faces.append(f2)
+    on = np.zeros(len(p), dtype=bool)
+    for f in faces:
+        on |= np.abs(w - f) < tol
+    t, w, h = t[on], w[on], h[on]
+    if len(t) < min_points:
+        return None
+    # vertical extent: the most populated band of 1 cm bins, away from the uprights at the ends
+    mid = (t > 0.1 * side.length) & (t < 0.9 * side.length)
+    zb = np.floor(h / 0.01).astype(np.int64)
+    counts_z = np.bincount(np.clip(zb[mid] if mid.sum() >= min_points else zb, 0, None))
+    occ = np.flatnonzero(counts_z > max(1, 0.05 * counts_z.max()))
+    runs = np.split(occ, np.flatnonzero(np.diff(occ) > 5) + 1)  # scan lines leave holes
+    run = max(runs, key=lambda r: counts_z[r].sum())
+    in_band = (zb >= run[0]) & (zb <= run[-1])
+    t, w, h = t[in_band], w[in_band], h[in_band]
+    mid = mid[in_band]
+    cov = _coverage(t, side.length)
+    if len(t) < min_points or cov < min_coverage:
+        return None
+    hm = h[mid] if mid.sum() >= min_points else h
+    top = float(np.percentile(hm, 99.5))
+    bottom = float(np.percentile(hm, 0.5))
+    base = bottom if bottom > 0.03 else 0.0
+    height = top - base
+    if height < min_height:
+        return None
+    outer = max(faces)
+    thickness = abs(faces[0] - faces[1]) if len(faces) == 2 else nominal_thickness
+    if len(faces) == 1 and outer < 0.0:  # the inner face seen alone, inside the deck's edge
+        outer += nominal_thickness
+    t0, t1 = float(np.percentile(t, 0.5)), float(np.percentile(t, 99.5))
+    def pt(tt: float, hh: float) -> FloatArray:
+        xy = side.a + tt * side.along + outer * side.out
+        return np.array([xy[0], xy[1], side.a[2] + hh])
+    corners = np.stack([pt(t0, base), pt(t1, base), pt(t1, top), pt(t0, top)])
+    attrs = {
+        "height": round(height, 4),
+        "length": round(t1 - t0, 4),
+        "thickness_assumed": len(faces) == 1,
+        "coverage": round(cov, 4),
+        "_long": side.long,
+    }
+    return Board(corners, thickness), attrs, int(len(t))
+
+
+def _coverage(t: FloatArray, length: float, bin_size: float = 0.05) -> float:
+    n = max(1, int(np.ceil(length / bin_size)))
+    k = np.floor(t / bin_size).astype(np.int64)
+    k = k[(k >= 0) & (k < n)]
+    return float(len(np.unique(k)) / n)

@@ -1,0 +1,859 @@
+"""Tube extraction: linear candidates, direction-aware clustering, merging, iterative slicing."""
+
+from __future__ import annotations
+
+import itertools
+from dataclasses import dataclass
+
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan._validate import check_positive
+from scaffscan.cloud import PointCloud
+from scaffscan.detect._features import point_features
+from scaffscan.detect._types import TubeFit
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import Tube
+from scaffscan.typing import FloatArray, RngLike
+
+__all__ = ["detect_tubes"]
+
+IntArray = npt.NDArray[np.int64]
+
+_COARSE = 0.03
+"""Voxel of the sample whose neighbourhoods decide what is linear, metres."""
+_MIN_LINEARITY = 0.6
+_GROW_DEG = 12.0
+_GROW_OFFSET = 0.025
+_MERGE_DEG = 4.0
+_MERGE_OFFSET = 0.03
+_MERGE_GAP = 1.0
+_SLICE = 0.05
+_MAX_ITER = 8
+_CONVERGED_DEG = 0.1
+_NODE_TOL = 0.03
+
+
+def detect_tubes(
+    cloud: PointCloud,
+    *,
+    diameter_range: tuple[float, float] = (0.035, 0.065),
+    min_length: float = 0.25,
+    projection: bool = True,
+    rng: RngLike = None,
+) -> list[TubeFit]:
+    """Find the tubes in a scaffold cloud: axis, diameter, straightness and their points.
+
+    Parameters
+    ----------
+    cloud : PointCloud
+        Scaffold points, best the ``scaffold`` mask of :func:`level_cloud` (ground, wall and
+        clutter removed); any frame and orientation, 1 cm spacing or so.
+    diameter_range : (float, float)
+        Plausible outer diameters, metres; a fit outside is not a tube.
+    min_length : float
+        Shortest tube reported, metres (the length of its valid, point-backed part).
+    rng : seed or Generator
+        Reserved; the result does not depend on it today.
+
+    Returns
+    -------
+    list of TubeFit
+        Sorted by start (z, then x, then y). ``tube.start`` is the lower end (for horizontal
+        tubes: the end with the smaller x, then y). ``point_index`` indexes ``cloud``.
+
+    Notes
+    -----
+    1. On a 3 cm voxel sample, points whose 16-neighbourhood is linear (linearity >= 0.6) are
+       candidates; a neighbour graph joins two candidates when their directions agree within
+       12° and each lies within 2.5 cm of the other's line; its connected components are the
+       fragments.
+    2. Fragments are merged when collinear (within 4°, ends within 3 cm of the other's line)
+       and the gap between them is at most 1 m, so tubes broken by occlusion or couplers come
+       out whole. Collinear members meeting at a node (a ledger of bay 1 and of bay 2 at their
+       upright) also merge here, and are split again in step 5.
+    3. Every point of the full cloud within the gate radius of a fragment's line is gathered
+       (points near nodes that features called planar included), and the centreline is found by
+       iterative slicing: 5 cm slices along the current axis (10 cm on noisy scans), a circle
+       fitted to each slice's points projected on the plane normal to the axis (arcs are
+       fine: a scanner sees a half cylinder), slices kept where the diameter is plausible and
+       the rms low, a robust line fitted through the kept centres; repeated until the axis turns
+       by less than 0.1°.
+    4. ``diameter`` is the median of the kept slice diameters; the ends come from the extent of
+       the cylinder's inlier points between the first and the last kept slice; ``straightness``
+       is the largest distance of a kept slice centre from the axis; ``rms`` the radial
+       residual of the inliers. Fits with too few kept slices, a diameter out of range or a
+       residual well above the scan's noise (estimated over all fits) are dropped: board
+       edges, people, clutter.
+    5. A horizontal or sloping tube crossed in its interior by an upright (within the two radii
+       plus 3 cm) is split there, and an end that stops at an upright is carried to the
+       upright's axis: members come out node to node, as system scaffolds are built (and as the
+       truth models them).
+    """
+    lo_d, hi_d = (float(v) for v in diameter_range)
+    check_positive(lo_d, name="diameter_range[0]")
+    if not hi_d > lo_d:
+        raise InvalidInputError(
+            f"diameter_range must be (low, high), low < high; got {diameter_range}"
+        )
+    min_length = check_positive(min_length, name="min_length")
+    del rng
+    n = len(cloud)
+    if n < 20:
+        return []
+    origin = np.floor(np.median(cloud.xyz, axis=0))
+    pts = cloud.xyz - origin
+    lines = _fragments(pts)
+    if not lines:
+        return []
+    lines = _merge(lines)
+    fits = _fit_all(pts, lines, lo_d / 2, hi_d / 2)
+    # second look at what is left once the found tubes and the flat, level surfaces (decks) are
+    # taken out: ledgers and transoms right under a deck are not linear while the deck is there
+    rest = np.ones(n, dtype=bool)
+    for f in fits:
+        rest[f.index] = False
+    rest &= ~_level_surface(pts)
+    more = _fragments(pts, subset=np.flatnonzero(rest))
+    if more:
+        fits += _fit_all(pts, _merge(more), lo_d / 2, hi_d / 2)
+    fits = _dedupe(fits)
+    # third look: axis-parallel members by projection along the dominant axes (members whose
+    # neighbourhoods are planar next to a deck, sparse or noisy scans)
+    if projection and fits:
+        noise = float(np.median([f.rms for f in fits]))
+        up_axis = np.array([0.0, 0.0, 1.0])
+        lines_p = _projection_lines(pts, fits, lo_d / 2, hi_d / 2, noise, min_length)
+        if lines_p:
+            gate_p = hi_d / 2 + max(0.012, 3.5 * noise)
+            fits = _dedupe(
+                fits + _fit_all(pts, lines_p, lo_d / 2, hi_d / 2, gate0=gate_p, up=up_axis)
+            )
+    # second round: merge the refined axes (fragments seen from different sides, occlusions)
+    axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
+    if axes:
+        noise = float(np.median([f.rms for f in fits]))
+        refit = _fit_all(
+            pts,
+            _merge(axes, max_deg=2.0, max_offset=0.012),
+            lo_d / 2,
+            hi_d / 2,
+            gate0=hi_d / 2 + max(0.012, 3.5 * noise),
+            up=np.array([0.0, 0.0, 1.0]) if projection else None,
+        )
+        fits = _dedupe(refit + fits)  # a merged group that fails keeps its parts
+    fits = [f for f in fits if f.length >= min_length]
+    fits = _common_radius(fits)
+    fits = _split_at_uprights(pts, fits, min_length)
+    out = [f.to_tubefit(origin) for f in fits]
+    out.sort(
+        key=lambda t: (
+            round(float(t.tube.start[2]), 3),
+            float(t.tube.start[0]),
+            float(t.tube.start[1]),
+        )
+    )
+    return out
+
+
+# ------------------------------------------------------------------------ fragments
+
+
+@dataclass
+class _Line:
+    point: FloatArray  # (3,)
+    direction: FloatArray  # (3,)
+    t0: float
+    t1: float
+    members: IntArray  # coarse points
+
+
+def _line_of(p: FloatArray, members: IntArray) -> _Line:
+    q = p[members]
+    c = q.mean(axis=0)
+    _, _, vt = np.linalg.svd(q - c, full_matrices=False)
+    d = vt[0]
+    t = (q - c) @ d
+    return _Line(c, d, float(t.min()), float(t.max()), members)
+
+
+def _coarse(pts: FloatArray) -> IntArray:
+    g = np.floor((pts - pts.min(axis=0)) / _COARSE).astype(np.int64)
+    dims = g.max(axis=0) + 1
+    key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    _, first = np.unique(key, return_index=True)
+    return first.astype(np.int64)
+
+
+def _level_surface(pts: FloatArray) -> npt.NDArray[np.bool_]:
+    """Points (n,) on flat level surfaces (decks, treads): planar with a vertical normal.
+
+    Judged on the 3 cm sample and spread to every point of the same 3 cm voxel.
+    """
+    g = np.floor((pts - pts.min(axis=0)) / _COARSE).astype(np.int64)
+    dims = g.max(axis=0) + 1
+    key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    _ukey, first, inv = np.unique(key, return_index=True, return_inverse=True)
+    f = point_features(pts[first], k=16, presorted=True)
+    flat = (f.planarity > 0.6) & (f.verticality < 0.1)
+    return np.asarray(flat[inv.ravel()])
+
+
+def _fragments(pts: FloatArray, subset: IntArray | None = None) -> list[_Line]:
+    from pykdtree.kdtree import KDTree
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    if subset is None:
+        first = _coarse(pts)
+    else:
+        if len(subset) < 16:
+            return []
+        first = subset[_coarse(pts[subset])]
+    cp = pts[first]
+    if len(cp) < 16:
+        return []
+    f = point_features(cp, k=16, presorted=True)
+    cand = np.flatnonzero(f.linearity >= _MIN_LINEARITY)
+    if len(cand) < 4:
+        return []
+    p = cp[cand]
+    d = f.direction[cand]
+    k = min(12, len(p))
+    _dist, idx = KDTree(p.astype(np.float32)).query(
+        p.astype(np.float32), k=k, distance_upper_bound=0.1
+    )
+    idx = np.asarray(idx, dtype=np.int64)
+    i = np.repeat(np.arange(len(p)), k)
+    j = idx.ravel()
+    ok = (j < len(p)) & (j != i)
+    i, j = i[ok], j[ok]
+    cos = np.abs((d[i] * d[j]).sum(axis=1))
+    r = p[j] - p[i]
+    off_i = np.linalg.norm(r - (r * d[i]).sum(1, keepdims=True) * d[i], axis=1)
+    off_j = np.linalg.norm(r - (r * d[j]).sum(1, keepdims=True) * d[j], axis=1)
+    keep = (cos > np.cos(np.radians(_GROW_DEG))) & (off_i < _GROW_OFFSET) & (off_j < _GROW_OFFSET)
+    graph = coo_matrix((np.ones(int(keep.sum())), (i[keep], j[keep])), shape=(len(p), len(p)))
+    _, lab = connected_components(graph, directed=False)
+    counts = np.bincount(lab)
+    order = np.argsort(lab, kind="stable")
+    bounds = np.concatenate([[0], np.cumsum(counts)])
+    lines = []
+    for c in np.flatnonzero(counts >= 4):
+        members = order[bounds[c] : bounds[c + 1]]
+        ln = _line_of(p, members)
+        if ln.t1 - ln.t0 >= 0.08:
+            ln.members = first[cand[members]]  # indices into pts
+            lines.append(ln)
+    return lines
+
+
+def _merge(
+    lines: list[_Line], *, max_deg: float = _MERGE_DEG, max_offset: float = _MERGE_OFFSET
+) -> list[_Line]:
+    """Union collinear fragments with small gaps (vectorised pairwise test)."""
+    m = len(lines)
+    c = np.array([ln.point for ln in lines])
+    d = np.array([ln.direction for ln in lines])
+    e0 = c + d * np.array([ln.t0 for ln in lines])[:, None]
+    e1 = c + d * np.array([ln.t1 for ln in lines])[:, None]
+    length = np.array([ln.t1 - ln.t0 for ln in lines])
+    parent = np.arange(m)
+
+    def find(a: int) -> int:
+        while parent[a] != a:
+            parent[a] = parent[parent[a]]
+            a = int(parent[a])
+        return a
+
+    cos = np.abs(d @ d.T)
+    pairs = np.argwhere(np.triu(cos > np.cos(np.radians(max_deg)), 1))
+    for a, b in pairs:
+        # ends of b against line a and vice versa
+        def off(x: FloatArray, i: int) -> float:
+            r = x - c[i]
+            return float(np.linalg.norm(r - (r @ d[i]) * d[i]))
+
+        la, lb = (a, b) if length[a] >= length[b] else (b, a)
+        if max(off(e0[lb], la), off(e1[lb], la)) > max_offset:
+            continue
+        ta = sorted([(e0[la] - c[la]) @ d[la], (e1[la] - c[la]) @ d[la]])
+        tb = sorted([(e0[lb] - c[la]) @ d[la], (e1[lb] - c[la]) @ d[la]])
+        gap = max(tb[0] - ta[1], ta[0] - tb[1])
+        if gap <= _MERGE_GAP:
+            ra, rb = find(int(a)), find(int(b))
+            if ra != rb:
+                parent[rb] = ra
+    groups: dict[int, list[int]] = {}
+    for i in range(m):
+        groups.setdefault(find(i), []).append(i)
+    out = []
+    for members in groups.values():
+        if len(members) == 1:
+            out.append(lines[members[0]])
+            continue
+        big = max(members, key=lambda i: length[i])
+        pts_idx = np.concatenate([lines[i].members for i in members])
+        ln = lines[big]
+        # keep the longest fragment's direction; extent over all members
+        ends = np.concatenate([[e0[i], e1[i]] for i in members])
+        t = (ends - ln.point) @ ln.direction
+        out.append(_Line(ln.point, ln.direction, float(t.min()), float(t.max()), pts_idx))
+    return out
+
+
+# ------------------------------------------------------------------------ projection
+
+_PROJ_CELL = 0.005
+_PROJ_GAP = 0.3
+
+
+def _dominant_axes(fits: list[_Fit]) -> list[FloatArray]:
+    """Up to three perpendicular directions along which most tube length lies."""
+    d = np.array([f.direction for f in fits])
+    w = np.array([f.length for f in fits])
+    axes: list[FloatArray] = []
+    for _ in range(3):
+        ok = np.ones(len(d), dtype=bool)
+        for a in axes:
+            ok &= np.abs(d @ a) < np.sin(np.radians(5))
+        if not ok.any():
+            break
+        if len(axes) == 2:
+            c = np.cross(axes[0], axes[1])
+            cand = c / np.linalg.norm(c)
+        else:
+            cos = np.abs(d[ok] @ d[ok].T) > np.cos(np.radians(3))
+            score = cos @ w[ok]
+            cand = d[ok][int(np.argmax(score))]
+        near = ok & (np.abs(d @ cand) > np.cos(np.radians(3)))
+        if w[near].sum() < 1.0:
+            break
+        s = np.sign(d[near] @ cand)[:, None]
+        m = (d[near] * s * w[near, None]).sum(axis=0)
+        a = m / np.linalg.norm(m)
+        if axes:  # orthogonalise
+            for b in axes:
+                a = a - (a @ b) * b
+            a /= np.linalg.norm(a)
+        axes.append(a)
+    return axes
+
+
+def _ring_kernel(r: float, s: float, cell: float) -> FloatArray:
+    """A ring of radius ``r`` blurred by ``s`` minus an equal-weight disc inside it."""
+    h = int(np.ceil((r + 3 * s) / cell))
+    g = np.arange(-h, h + 1) * cell
+    rad = np.hypot(g[:, None], g[None, :])
+    ring = np.exp(-0.5 * ((rad - r) / s) ** 2)
+    inner = rad < r - 2.5 * s
+    k = ring.copy()
+    if inner.sum() >= 4:
+        k[inner] -= ring.sum() / inner.sum()
+    return k
+
+
+def _projection_lines(
+    pts: FloatArray,
+    fits: list[_Fit],
+    r_lo: float,
+    r_hi: float,
+    noise: float,
+    min_length: float,
+) -> list[_Line]:
+    """Candidate lines along the dominant axes from ring-shaped peaks of projected counts.
+
+    The points are projected on the plane normal to each axis; a tube along it is a ring of its
+    radius there, however sparse or noisy each cross-section is. Peaks of the counts filtered by
+    a ring kernel (minus its interior, so surfaces score low) become lines, cut into runs along
+    the axis where the ring has points (gaps longer than 0.3 m split).
+    """
+    from scipy.ndimage import maximum_filter
+    from scipy.signal import fftconvolve
+
+    r = float(np.median([f.radius for f in fits]))
+    r = float(np.clip(r, r_lo, r_hi))
+    s = max(0.003, 0.8 * noise)
+    band = max(0.006, 2.0 * noise)
+    cell = _PROJ_CELL
+    dens = float(np.median([len(f.index) / max(f.length, 1e-3) for f in fits]))
+    min_score = max(10.0, 0.1 * dens * min_length)
+    lines: list[_Line] = []
+    for a in _dominant_axes(fits):
+        ref = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
+        u = np.cross(a, ref)
+        u /= np.linalg.norm(u)
+        v = np.cross(a, u)
+        pu, pv, pt = pts @ u, pts @ v, pts @ a
+        u0, v0 = pu.min() - 0.1, pv.min() - 0.1
+        iu = ((pu - u0) / cell).astype(np.int64)
+        iv = ((pv - v0) / cell).astype(np.int64)
+        nu, nv = int(iu.max()) + 10, int(iv.max()) + 10
+        if nu * nv > 4e7:
+            continue
+        img = np.bincount(iu * nv + iv, minlength=nu * nv).reshape(nu, nv).astype(np.float64)
+        resp = fftconvolve(img, _ring_kernel(r, s, cell), mode="same")
+        win = max(3, int(round(2 * r / cell)))
+        peak = (resp == maximum_filter(resp, size=win)) & (resp >= min_score)
+        pi_, pj = np.nonzero(peak)
+        if len(pi_) == 0:
+            continue
+        order = np.argsort(-resp[pi_, pj])[:400]
+        cu = u0 + (pi_[order] + 0.5) * cell
+        cv = v0 + (pj[order] + 0.5) * cell
+        # points in each candidate's ring band: a 2D grid lookup
+        lines += _runs_along(pts, pu, pv, pt, cu, cv, a, u, v, r, band, min_length)
+    return lines
+
+
+def _runs_along(
+    pts: FloatArray,
+    pu: FloatArray,
+    pv: FloatArray,
+    pt: FloatArray,
+    cu: FloatArray,
+    cv: FloatArray,
+    a: FloatArray,
+    u: FloatArray,
+    v: FloatArray,
+    r: float,
+    band: float,
+    min_length: float,
+) -> list[_Line]:
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(np.c_[cu, cv])
+    reach = r + band
+    hits = tree.query_ball_point(np.c_[pu, pv], r=reach, workers=-1, return_sorted=False)
+    lens = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+    if lens.sum() == 0:
+        return []
+    cand = np.fromiter((x for h in hits for x in h), dtype=np.int64, count=int(lens.sum()))
+    pidx = np.repeat(np.arange(len(pts)), lens)
+    rad = np.hypot(pu[pidx] - cu[cand], pv[pidx] - cv[cand])
+    inb = np.abs(rad - r) < band
+    cand, pidx = cand[inb], pidx[inb]
+    out: list[_Line] = []
+    order = np.lexsort((pt[pidx], cand))
+    cand, pidx = cand[order], pidx[order]
+    bounds = np.flatnonzero(np.diff(cand)) + 1
+    starts = np.r_[0, bounds]
+    ends = np.r_[bounds, len(cand)]
+    for s0, e0 in zip(starts, ends, strict=True):
+        if e0 - s0 < 10:
+            continue
+        t = pt[pidx[s0:e0]]
+        cut = np.flatnonzero(np.diff(t) > _PROJ_GAP) + 1
+        for ra, rb in zip(np.r_[0, cut], np.r_[cut, len(t)], strict=True):
+            if rb - ra < 10 or t[rb - 1] - t[ra] < min_length:
+                continue
+            c = int(cand[s0])
+            t0, t1 = float(t[ra]), float(t[rb - 1])
+            p0 = cu[c] * u + cv[c] * v
+            out.append(_Line(p0, a.copy(), t0, t1, pidx[s0 + ra : s0 + rb]))
+    return out
+
+
+# ------------------------------------------------------------------------ slicing
+
+
+@dataclass
+class _Fit:
+    point: FloatArray
+    direction: FloatArray
+    radius: float
+    t0: float
+    t1: float
+    rms: float
+    straightness: float
+    index: IntArray
+    t_index: FloatArray
+    n_slices: int
+    n_valid: int
+
+    @property
+    def length(self) -> float:
+        return self.t1 - self.t0
+
+    def to_tubefit(self, origin: FloatArray) -> TubeFit:
+        a = self.point + self.t0 * self.direction + origin
+        b = self.point + self.t1 * self.direction + origin
+        dz = b[2] - a[2]
+        swap = dz < -1e-6 * self.length or (
+            abs(dz) <= 1e-6 * self.length and (b[0], b[1]) < (a[0], a[1])
+        )
+        if swap:
+            a, b = b, a
+        tube = Tube(start=a, end=b, diameter=2 * self.radius, straightness=self.straightness)
+        return TubeFit(
+            tube=tube,
+            point_index=np.sort(self.index).astype(np.int64),
+            rms=self.rms,
+            n_slices=self.n_slices,
+            n_valid_slices=self.n_valid,
+        )
+
+
+def _frames(d: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Two unit vectors (m, 3) completing each direction (m, 3) to an orthonormal frame."""
+    ref = np.where(np.abs(d[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
+    u = np.cross(d, ref)
+    u /= np.linalg.norm(u, axis=1, keepdims=True)
+    v = np.cross(d, u)
+    return u, v
+
+
+def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArray, IntArray]:
+    """(line, point) pairs with the point within ``radius`` of the line's segment (+5 cm)."""
+    from scipy.spatial import cKDTree
+
+    tree = cKDTree(pts)
+    step = radius
+    samples, owner = [], []
+    for i, ln in enumerate(lines):
+        t = np.arange(ln.t0 - 0.05, ln.t1 + 0.05 + step, step)
+        samples.append(ln.point + t[:, None] * ln.direction)
+        owner.append(np.full(len(t), i))
+    s = np.concatenate(samples)
+    o = np.concatenate(owner)
+    hits = tree.query_ball_point(s, r=radius * 1.15, workers=-1, return_sorted=False)
+    lens = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
+    pidx = np.fromiter((x for h in hits for x in h), dtype=np.int64, count=int(lens.sum()))
+    gidx = np.repeat(o, lens)
+    key = np.unique(gidx * len(pts) + pidx)
+    return key // len(pts), key % len(pts)
+
+
+def _circles(
+    x: FloatArray, y: FloatArray, grp: IntArray, m: int, iters: int = 6
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray]:
+    """Batched circle fits: centre (m, 2), radius, rms (m,), and counts, per group id."""
+    cnt = np.bincount(grp, minlength=m).astype(np.float64)
+    c = np.maximum(cnt, 1)
+    mx = np.bincount(grp, x, m) / c
+    my = np.bincount(grp, y, m) / c
+    u = x - mx[grp]
+    v = y - my[grp]
+    z = u * u + v * v
+
+    def s(w: FloatArray) -> FloatArray:
+        return np.bincount(grp, w, m).astype(np.float64)
+
+    a = np.empty((m, 3, 3))
+    a[:, 0, 0], a[:, 0, 1], a[:, 0, 2] = s(u * u), s(u * v), s(u)
+    a[:, 1, 1], a[:, 1, 2], a[:, 2, 2] = s(v * v), s(v), cnt
+    a[:, 1, 0], a[:, 2, 0], a[:, 2, 1] = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
+    b = -np.stack([s(z * u), s(z * v), s(z)], axis=1)
+    a += np.eye(3) * 1e-12
+    sol = np.linalg.solve(a, b[:, :, None])[:, :, 0]
+    cx, cy = -sol[:, 0] / 2, -sol[:, 1] / 2
+    r = np.sqrt(np.maximum(cx * cx + cy * cy - sol[:, 2], 1e-12))
+    for _ in range(iters):
+        du = u - cx[grp]
+        dv = v - cy[grp]
+        dist = np.maximum(np.hypot(du, dv), 1e-12)
+        j0, j1 = -du / dist, -dv / dist
+        res = dist - r[grp]
+        a = np.empty((m, 3, 3))
+        a[:, 0, 0], a[:, 0, 1], a[:, 0, 2] = s(j0 * j0), s(j0 * j1), -s(j0)
+        a[:, 1, 1], a[:, 1, 2], a[:, 2, 2] = s(j1 * j1), -s(j1), cnt
+        a[:, 1, 0], a[:, 2, 0], a[:, 2, 1] = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
+        g = np.stack([s(j0 * res), s(j1 * res), -s(res)], axis=1)
+        a += np.eye(3) * 1e-12
+        step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
+        cx, cy, r = cx + step[:, 0], cy + step[:, 1], r + step[:, 2]
+    du = u - cx[grp]
+    dv = v - cy[grp]
+    res = np.hypot(du, dv) - r[grp]
+    rms = np.sqrt(np.bincount(grp, res * res, m) / c)
+    centre = np.stack([cx + mx, cy + my], axis=1)
+    return centre, r, rms, cnt, cnt.astype(np.int64)
+
+
+def _fit_all(
+    pts: FloatArray,
+    lines: list[_Line],
+    r_lo: float,
+    r_hi: float,
+    *,
+    gate0: float | None = None,
+    up: FloatArray | None = None,
+    min_arc_bins: int = 3,
+) -> list[_Fit]:
+    gate0 = r_hi + 0.05 if gate0 is None else gate0
+    gi, pi = _gather(pts, lines, gate0)
+    m = len(lines)
+    c = np.array([ln.point for ln in lines])
+    d = np.array([ln.direction for ln in lines])
+    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
+    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    gate = np.full(m, gate0)
+    r_est = np.full(m, (r_lo + r_hi) / 2)
+    noise = 0.0
+    slice_len = np.full(m, _SLICE)
+    rel = pts[pi]
+    for it in range(_MAX_ITER):
+        u, v = _frames(d)
+        q = rel - c[gi]
+        t = (q * d[gi]).sum(1)
+        x = (q * u[gi]).sum(1)
+        y = (q * v[gi]).sum(1)
+        rad = np.hypot(x, y)
+        inside = (rad < gate[gi]) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+        if up is not None:  # level tubes: what is above the tube's top is the deck on it
+            w = up[None, :] - (d @ up)[:, None] * d
+            wn = np.linalg.norm(w, axis=1)
+            level = wn > np.cos(np.radians(10))
+            w = w / np.maximum(wn, 1e-9)[:, None]
+            h = (q * w[gi]).sum(1)
+            cap = r_est - max(0.003, noise)
+            inside &= ~(level[gi] & (h > cap[gi]))
+        if it == 0:
+            # slices long enough to hold ~16 points each on sparse scans
+            near_axis = inside & (rad < r_hi + 0.01)
+            dens = np.bincount(gi[near_axis], minlength=m) / np.maximum(t_hi - t_lo, 0.05)
+            slice_len = np.clip(16.0 / np.maximum(dens, 1e-3), _SLICE, 4 * _SLICE)
+        n_sl = np.maximum(np.ceil((t_hi - t_lo) / slice_len).astype(np.int64), 1)
+        off = np.concatenate([[0], np.cumsum(n_sl)])
+        sl = np.clip(np.floor((t - t_lo[gi]) / slice_len[gi]).astype(np.int64), 0, n_sl[gi] - 1)
+        sk = off[gi] + sl
+        sel = np.flatnonzero(inside)
+        n_all = int(off[-1])
+        cen, rr, rms, cnt, _ = _circles(x[sel], y[sel], sk[sel], n_all)
+        if it >= 1:  # trimmed refit: a deck or a coupler touching the tube is not the tube
+            dr = np.hypot(x[sel] - cen[sk[sel], 0], y[sel] - cen[sk[sel], 1]) - rr[sk[sel]]
+            keep = np.abs(dr) < np.maximum(2.5 * rms[sk[sel]], max(0.003, 2.0 * noise))
+            sel = sel[keep]
+            cen, rr, rms, cnt, _ = _circles(x[sel], y[sel], sk[sel], n_all)
+        owner = np.repeat(np.arange(m), n_sl)
+        if it == 0:
+            ok0 = (cnt >= 6) & (rr > r_lo) & (rr < r_hi)
+            noise = float(np.median(rms[ok0])) if ok0.any() else 0.003
+            if noise > 0.005:
+                slice_len = np.maximum(slice_len, 2 * _SLICE)
+        rms_max = max(3.0 * noise, 0.004)
+        valid = (cnt >= 6) & (rr > r_lo * 0.9) & (rr < r_hi * 1.1) & (rms < rms_max)
+        # 3D centres of the slices
+        tmid = t_lo[owner] + (np.arange(n_all) - off[owner] + 0.5) * slice_len[owner]
+        c3 = c[owner] + tmid[:, None] * d[owner] + cen[:, :1] * u[owner] + cen[:, 1:] * v[owner]
+        nc, nd, ok_line = _robust_lines(c3, owner, valid, m, d)
+        turn = np.degrees(np.arccos(np.clip(np.abs((nd * d).sum(1)), -1, 1)))
+        # radius estimate and gate for the next round
+        r_est = _group_median(rr, owner, valid, m, r_est)
+        gate = np.where(ok_line, r_est + max(0.012, 3.5 * noise), gate)
+        moved = ok_line
+        nd = nd * np.where((nd * d).sum(1, keepdims=True) < 0, -1.0, 1.0)
+        # re-centre the axis parameters so t keeps meaning
+        shift = ((nc - c) * nd).sum(1)
+        t_lo = np.where(moved, t_lo - shift, t_lo)
+        t_hi = np.where(moved, t_hi - shift, t_hi)
+        c = np.where(moved[:, None], nc, c)
+        d = np.where(moved[:, None], nd, d)
+        if (turn[moved] < _CONVERGED_DEG).all() and it >= 1:
+            break
+    # final pass: inliers, ends, residuals
+    u, v = _frames(d)
+    q = rel - c[gi]
+    t = (q * d[gi]).sum(1)
+    rad = np.hypot((q * u[gi]).sum(1), (q * v[gi]).sum(1))
+    off = np.concatenate([[0], np.cumsum(n_sl)])  # the last round's slices
+    owner = np.repeat(np.arange(m), n_sl)
+    tol = max(0.006, 2.5 * noise)
+    inl = (np.abs(rad - r_est[gi]) < tol) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    sl = np.clip(np.floor((t - t_lo[gi]) / slice_len[gi]).astype(np.int64), 0, n_sl[gi] - 1)
+    sk = off[gi] + sl
+    fits: list[_Fit] = []
+    consistent = valid & (np.abs(rr - r_est[owner]) < max(0.004, 1.5 * noise))
+    ang = np.arctan2((q * v[gi]).sum(1), (q * u[gi]).sum(1))
+    abin = np.clip(((ang + np.pi) / (2 * np.pi) * 12).astype(np.int64), 0, 11)
+    g_start = np.searchsorted(gi, np.arange(m), side="left")  # gi is sorted (from _gather)
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    for g in range(m):
+        rows = slice(off[g], off[g + 1])
+        vs = np.flatnonzero(consistent[rows])
+        if len(vs) < 3:
+            continue
+        a, b = vs[0], vs[-1]
+        span = np.arange(g_start[g], g_end[g])
+        sel = span[inl[span] & (sk[span] >= off[g] + a) & (sk[span] <= off[g] + b)]
+        if len(sel) < 20:
+            continue
+        # the inliers cover an arc of at least 90 degrees (a tube, not a board's edge)
+        arc = np.bincount(abin[sel], minlength=12)
+        if int((arc >= max(2, 0.02 * len(sel))).sum()) < min_arc_bins:
+            continue
+        tt = t[sel]
+        t0, t1 = float(tt.min()), float(tt.max())
+        nonempty = int((cnt[rows][a : b + 1] >= 3).sum())
+        n_valid = int(consistent[rows][a : b + 1].sum())
+        res = rad[sel] - r_est[g]
+        rms_g = float(np.sqrt(np.mean(res**2)))
+        if n_valid < 0.5 * max(nonempty, 1):
+            continue
+        if rms_g > max(2.5 * noise, 0.005):
+            continue
+        if not (r_lo <= r_est[g] <= r_hi):
+            continue
+        # straightness: centres of the consistent slices from the axis
+        ci = off[g] + vs
+        tm = t_lo[g] + (vs + 0.5) * slice_len[g]
+        cc = c[g] + tm[:, None] * d[g] + cen[ci, :1] * u[g] + cen[ci, 1:] * v[g]
+        rel_c = cc - c[g]
+        dev = np.linalg.norm(rel_c - np.outer(rel_c @ d[g], d[g]), axis=1)
+        fits.append(
+            _Fit(
+                point=c[g].copy(),
+                direction=d[g].copy(),
+                radius=float(r_est[g]),
+                t0=t0,
+                t1=t1,
+                rms=rms_g,
+                straightness=float(dev.max()),
+                index=pi[sel],
+                t_index=tt,
+                n_slices=int(b - a + 1),
+                n_valid=n_valid,
+            )
+        )
+    return _dedupe(fits)
+
+
+def _group_median(
+    val: FloatArray, owner: IntArray, valid: npt.NDArray[np.bool_], m: int, default: FloatArray
+) -> FloatArray:
+    out = default.copy()
+    idx = np.flatnonzero(valid)
+    if len(idx) == 0:
+        return out
+    o = owner[idx]
+    order = np.lexsort((val[idx], o))
+    o_s, v_s = o[order], val[idx][order]
+    starts = np.searchsorted(o_s, np.arange(m), side="left")
+    ends = np.searchsorted(o_s, np.arange(m), side="right")
+    has = ends > starts
+    mid_lo = (starts + (ends - starts - 1) // 2)[has]
+    mid_hi = (starts + (ends - starts) // 2)[has]
+    out[has] = (v_s[mid_lo] + v_s[mid_hi]) / 2
+    return out
+
+
+def _robust_lines(
+    c3: FloatArray, owner: IntArray, valid: npt.NDArray[np.bool_], m: int, d_prev: FloatArray
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """Per group: a line through the valid slice centres, refitted without outliers."""
+    w = valid.astype(np.float64)
+    c = np.zeros((m, 3))
+    d = d_prev.copy()
+    for _ in range(3):
+        sw = np.bincount(owner, w, m)
+        ok = sw >= 3
+        sws = np.maximum(sw, 1)
+        c = np.stack([np.bincount(owner, w * c3[:, k], m) / sws for k in range(3)], axis=1)
+        q = c3 - c[owner]
+        cov = np.empty((m, 3, 3))
+        for a in range(3):
+            for b in range(a, 3):
+                cov[:, a, b] = cov[:, b, a] = np.bincount(owner, w * q[:, a] * q[:, b], m)
+        cov[~ok] = np.eye(3)
+        _, vec = np.linalg.eigh(cov)
+        d = np.where(ok[:, None], vec[:, :, 2], d_prev)
+        r = q - (q * d[owner]).sum(1, keepdims=True) * d[owner]
+        dist = np.linalg.norm(r, axis=1)
+        med = _group_median(dist, owner, valid, m, np.zeros(m))
+        w = (valid & (dist <= np.maximum(3.0 * 1.4826 * med, 0.004)[owner])).astype(np.float64)
+    sw = np.bincount(owner, w, m)
+    return c, d, sw >= 3
+
+
+def _dedupe(fits: list[_Fit]) -> list[_Fit]:
+    """Drop a fit whose points are mostly another's (the same tube found twice)."""
+    fits = sorted(fits, key=lambda f: -len(f.index))
+    if not fits:
+        return fits
+    owned = np.zeros(int(max(f.index.max() for f in fits)) + 1, dtype=bool)
+    kept: list[_Fit] = []
+    for f in fits:
+        if owned[f.index].mean() > 0.5:
+            continue
+        kept.append(f)
+        owned[f.index] = True
+    return kept
+
+
+def _common_radius(fits: list[_Fit]) -> list[_Fit]:
+    """Drop fits whose radius is off the scan's tube radius (a scaffold uses one tube size).
+
+    The scan's radius is the length-weighted median over the fits; the tolerance is 3.5 mm, or
+    half the median residual on noisy scans.
+    """
+    if len(fits) < 5:
+        return fits
+    r = np.array([f.radius for f in fits])
+    w = np.array([f.length for f in fits])
+    o = np.argsort(r)
+    cw = np.cumsum(w[o])
+    r_scan = float(r[o][np.searchsorted(cw, cw[-1] / 2)])
+    noise = float(np.median([f.rms for f in fits]))
+    tol = max(0.0035, 0.6 * noise)
+    return [f for f in fits if abs(f.radius - r_scan) <= tol]
+
+
+# ------------------------------------------------------------------------ nodes
+
+
+def _closest(
+    p1: FloatArray, d1: FloatArray, p2: FloatArray, d2: FloatArray
+) -> tuple[float, float, float]:
+    """Parameters (s, t) of the closest points of two lines and their distance."""
+    w = p1 - p2
+    b = float(d1 @ d2)
+    den = 1 - b * b
+    if den < 1e-9:
+        return 0.0, 0.0, float("inf")
+    dd, e = float(d1 @ w), float(d2 @ w)
+    s = (b * e - dd) / den
+    t = (e - b * dd) / den
+    dist = float(np.linalg.norm(w + s * d1 - t * d2))
+    return s, t, dist
+
+
+def _split_at_uprights(pts: FloatArray, fits: list[_Fit], min_length: float) -> list[_Fit]:
+    ups = [f for f in fits if abs(f.direction[2]) > np.cos(np.radians(5))]
+    out = [f for f in fits if abs(f.direction[2]) > np.cos(np.radians(5))]
+    for f in fits:
+        if abs(f.direction[2]) > np.cos(np.radians(5)):
+            continue
+        cuts: list[float] = []
+        t0, t1 = f.t0, f.t1
+        for u in ups:
+            s, t, dist = _closest(f.point, f.direction, u.point, u.direction)
+            if dist > f.radius + u.radius + _NODE_TOL or not (u.t0 - 0.05 <= t <= u.t1 + 0.05):
+                continue
+            reach = f.radius + u.radius + _NODE_TOL
+            if abs(s - f.t0) < reach:
+                t0 = s
+            elif abs(s - f.t1) < reach:
+                t1 = s
+            elif f.t0 < s < f.t1:
+                cuts.append(s)
+        bounds = [t0, *sorted(cuts), t1]
+        for a, b in itertools.pairwise(bounds):
+            sel = (f.t_index >= a - 0.01) & (f.t_index <= b + 0.01)
+            if b - a < min_length or sel.sum() < 20:
+                continue
+            out.append(
+                _Fit(
+                    point=f.point,
+                    direction=f.direction,
+                    radius=f.radius,
+                    t0=float(a),
+                    t1=float(b),
+                    rms=f.rms,
+                    straightness=f.straightness,
+                    index=f.index[sel],
+                    t_index=f.t_index[sel],
+                    n_slices=max(1, round(f.n_slices * (b - a) / max(f.length, 1e-9))),
+                    n_valid=max(1, round(f.n_valid * (b - a) / max(f.length, 1e-9))),
+                )
+            )
+    return out

@@ -1,0 +1,39 @@
+import numpy as np
+import pytest
+
+from scaffscan.detect import detect_base_plates
+from scaffscan.model import ComponentKind
+from scaffscan.synth import build_site, generate_scaffold, scan_tls
+
+
+@pytest.fixture(scope="module")
+def scene():
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=2)
+    plates = model.of_kind(ComponentKind.BASE_PLATE)
+    removed = plates[0]
+    model = model.with_components(c for c in model if c.id != removed.id)
+    site = build_site(model, clutter=False, people=False, rng=2)
+    cloud = scan_tls(site, angular_resolution_deg=0.1, lift_station=False, rng=2)
+    return site.model, cloud, removed
+
+
+def test_plates_found_under_uprights_and_not_invented(scene):
+    model, cloud, removed = scene
+    uprights = model.of_kind(ComponentKind.UPRIGHT)
+    found = detect_base_plates(cloud, uprights)
+    truth = model.of_kind(ComponentKind.BASE_PLATE)
+    seen = {c.attrs["upright"] for c in found}
+    assert removed.attrs["upright"] not in seen  # no plate, no jack: nothing reported
+    truth_ups = {t.attrs["upright"] for t in truth}
+    assert seen <= truth_ups
+    assert len(seen) >= len(truth_ups) - 1  # a far-side plate may hide behind its upright
+    for c in found:
+        t = next(t for t in truth if t.attrs["upright"] == c.attrs["upright"])
+        assert np.linalg.norm(c.centre - t.centre) < 0.02
+        assert c.n_points > 0
+
+
+def test_an_upright_standing_high_gets_no_plate(scene):
+    model, cloud, _ = scene
+    up = model.of_kind(ComponentKind.UPRIGHT)[0]
+    assert detect_base_plates(cloud, [up], ground_z=-1.0) == []

@@ -1,0 +1,135 @@
+"""Platforms on simulated scans: found per bay and lift, sizes, tilt, gaps, missing decks."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scaffscan.cloud import PointCloud
+from scaffscan.detect import deck_coverage, detect_platforms, fill_lifts
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import Board, ComponentKind, ScaffoldModel
+from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
+
+
+def _scene(seed: int, *, slam: bool = False) -> tuple[ScaffoldModel, PointCloud, float | None]:
+    model = generate_scaffold(n_bays=3, n_lifts=2, stair=True, rng=seed)
+    model = inject_defect(model, "tilted_platform", bay="B2", lift=2, angle_deg=9.0, rng=seed)
+    model = inject_defect(model, "missing_platform", bay="B3", lift=1, rng=seed)
+    site = build_site(model, rng=seed)
+    if slam:
+        cloud = scan_slam(site, horizontal_resolution_deg=0.4, rng=seed)
+    else:
+        cloud = scan_tls(site, angular_resolution_deg=0.12, rng=seed)
+    return model, cloud, site.wall_y
+
+
+@pytest.fixture(scope="module")
+def tls() -> tuple[ScaffoldModel, PointCloud, float | None]:
+    return _scene(4)
+
+
+def _match(model: ScaffoldModel, cloud: PointCloud, found: list) -> tuple[int, int, int, dict]:  # type: ignore[type-arg]
+    truth = {(p.bay, p.lift): p for p in model.of_kind(ComponentKind.PLATFORM)}
+    comp = cloud["component"]
+    seen = {k for k, p in truth.items() if np.count_nonzero(comp == model.index_of(p.id)) > 0}
+    pairs = {(f.bay, f.lift): f for f in found}
+    tp = len(seen & set(pairs))
+    fp = len(set(pairs) - set(truth))
+    fn = len(seen - set(pairs))
+    return tp, fp, fn, {k: (pairs[k], truth[k]) for k in seen & set(pairs)}
+
+
+def test_every_platform_found_none_invented(tls: tuple[ScaffoldModel, PointCloud, float | None]) -> None:
+    model, cloud, wall_y = tls
+    found = detect_platforms(cloud, bays=model.bays, wall_y=wall_y)
+    tp, fp, fn, pairs = _match(model, cloud, found)
+    assert fp == 0 and fn == 0
+    assert 2 * tp / (2 * tp + fp + fn) >= 0.98
+    assert [f.id for f in found] == [f"P{i + 1}" for i in range(len(found))]
+    assert all(f.kind is ComponentKind.PLATFORM and f.n_points > 0 for f in found)
+    # the stair bay (no decks, but treads and tube tops) gives nothing
+    stair_bay = next(b.id for b in model.bays if b.stair is not None)
+    assert not [f for f in found if f.bay == stair_bay]
+    # sizes
+    dl = [abs(f.shape.length - t.shape.length) for f, t in pairs.values()]
+    dw = [abs(f.shape.width - t.shape.width) for f, t in pairs.values()]
+    assert np.mean(dl) <= 0.03 and np.mean(dw) <= 0.03
+    dz = [abs(f.shape.corners[:, 2].max() - t.shape.corners[:, 2].max()) for f, t in pairs.values()]
+    assert max(dz) < 0.02
+    for f, _ in pairs.values():
+        assert f.attrs["wall_gap"] == pytest.approx(0.34, abs=0.02)
+        assert 0.5 <= f.attrs["coverage"] <= 1.0
+
+
+def test_tilted_platform_reported_with_its_tilt(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
+    model, cloud, _ = tls
+    found = detect_platforms(cloud, bays=model.bays)
+    (f,) = [f for f in found if (f.bay, f.lift) == ("B2", 2)]
+    truth = next(p for p in model.of_kind("platform") if (p.bay, p.lift) == ("B2", 2))
+    assert isinstance(truth.shape, Board) and truth.shape.tilt_deg > 8.0
+    assert f.attrs["tilt_deg"] == pytest.approx(truth.shape.tilt_deg, abs=1.0)
+    assert f.shape.tilt_deg == pytest.approx(truth.shape.tilt_deg, abs=1.0)
+    level = [f for f in found if (f.bay, f.lift) != ("B2", 2)]
+    assert max(p.attrs["tilt_deg"] for p in level) < 1.0
+
+
+def test_missing_platform_not_reported_and_its_deck_uncovered(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
+    model, cloud, _ = tls
+    found = detect_platforms(cloud, bays=model.bays)
+    assert ("B3", 1) not in {(f.bay, f.lift) for f in found}
+    cover = deck_coverage(cloud, model.bays)
+    assert set(cover) == {(b.id, lf.lift) for b in model.bays for lf in b.lifts}
+    assert cover["B3", 1] < 0.1
+    assert cover["B1", 1] > 0.8 and cover["B1", 2] > 0.8
+
+
+def test_planks_and_gap_where_the_deck_is_well_seen(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
+    model, cloud, _ = tls
+    gap = model.metadata["spec"]["plank_gap"]
+    found = detect_platforms(cloud, bays=model.bays)
+    resolved = [f for f in found if f.attrs["max_gap"] is not None]
+    assert len(resolved) >= 2
+    for f in resolved:
+        assert f.attrs["max_gap"] == pytest.approx(gap, abs=0.005)
+        assert isinstance(f.shape, Board) and len(f.shape.planks) == 2
+        assert sum(p.width for p in f.shape.planks) + f.attrs["max_gap"] == pytest.approx(
+            f.shape.width, abs=0.01
+        )
+
+
+def test_fill_lifts_names_the_platform_found(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
+    model, cloud, _ = tls
+    found = detect_platforms(cloud, bays=model.bays)
+    bays = fill_lifts(model.bays, found)
+    by_cell = {(f.bay, f.lift): f.id for f in found}
+    for b in bays:
+        for lf in b.lifts:
+            assert lf.platform == by_cell.get((b.id, lf.lift))
+    assert next(b for b in bays if b.id == "B3").lifts[0].platform is None
+
+
+def test_slam_scan() -> None:
+    model, cloud, _ = _scene(5, slam=True)
+    found = detect_platforms(cloud, bays=model.bays)
+    tp, fp, fn, pairs = _match(model, cloud, found)
+    assert 2 * tp / (2 * tp + fp + fn) >= 0.95
+    assert np.mean([abs(f.shape.length - t.shape.length) for f, t in pairs.values()]) <= 0.03
+
+
+def test_bad_input() -> None:
+    model = generate_scaffold(n_bays=1, n_lifts=1, stair=False)
+    cloud = PointCloud(np.zeros((5, 3)))
+    with pytest.raises(InvalidInputError):
+        detect_platforms(cloud, bays=model.bays, normals=np.zeros((4, 3)))
+    with pytest.raises(InvalidInputError):
+        detect_platforms(np.zeros((5, 3)))  # type: ignore[arg-type]
+    assert detect_platforms(cloud, bays=model.bays) == []

@@ -1,0 +1,378 @@
+"""assign_roles on truth tubes perturbed to look like detections, and on a real simulated scan.
+
+The helpers here (``perturbed``, ``role_accuracy``, ``member_keys``) are also loaded by
+test_bays.py.
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections import Counter
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pytest
+
+from scaffscan.detect import TubeFit, assign_roles
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import TUBE_KINDS, Component, ComponentKind, ScaffoldModel, Tube
+from scaffscan.synth import generate_scaffold, inject_defect
+
+PER_BAY = (ComponentKind.LEDGER, ComponentKind.GUARDRAIL, ComponentKind.BRACE)
+
+
+@dataclass
+class Perturbed:
+    """Detections made from truth: tubes, their truth kinds/ids, a cloud of their points."""
+
+    tubes: list[TubeFit]
+    kinds: list[ComponentKind | None]  # None for a false tube
+    truth_ids: list[tuple[str, ...]]
+    xyz: np.ndarray
+    truth: ScaffoldModel  # moved by ``transform``
+    transform: RigidTransform
+    dropped: set[str]  # truth members with no tube at all
+
+
+def _yaw(deg: float, offset: tuple[float, float] = (0.0, 0.0)) -> RigidTransform:
+    c, s = np.cos(np.radians(deg)), np.sin(np.radians(deg))
+    rot = np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
+    return RigidTransform(rot, np.array([offset[0], offset[1], 0.0]))
+
+
+def _tilted(d: np.ndarray, rng: np.random.Generator, max_deg: float) -> np.ndarray:
+    """``d`` turned by a random angle up to ``max_deg`` about a random perpendicular axis."""
+    u = d / np.linalg.norm(d)
+    p = np.cross(u, rng.normal(size=3))
+    p /= np.linalg.norm(p)
+    ang = np.radians(rng.uniform(0, max_deg))
+    return np.asarray(np.linalg.norm(d) * (np.cos(ang) * u + np.sin(ang) * p))
+
+
+def _surface(a: np.ndarray, b: np.ndarray, rng: np.random.Generator, per_m: float) -> np.ndarray:
+    d = b - a
+    n = max(3, int(per_m * np.linalg.norm(d)))
+    u = d / np.linalg.norm(d)
+    p = np.cross(u, [0.0, 0.0, 1.0] if abs(u[2]) < 0.9 else [1.0, 0.0, 0.0])
+    p /= np.linalg.norm(p)
+    q = np.cross(u, p)
+    t = rng.uniform(0, 1, n)[:, None]
+    phi = rng.uniform(0, 2 * np.pi, n)[:, None]
+    r = 0.0483 / 2 + rng.normal(0, 0.002, (n, 1))
+    return np.asarray(a + t * d + r * (np.cos(phi) * p + np.sin(phi) * q))
+
+
+def perturbed(
+    model: ScaffoldModel,
+    *,
+    rng: int,
+    yaw_deg: float | None = None,
+    drop: float = 0.05,
+    cut: float = 0.1,
+    merge: float = 0.15,
+    n_false: int = 4,
+    bridge: bool = False,
+) -> Perturbed:
+    """Truth tubes with detector-like faults: noise, drops, cuts, merges, false tubes, yaw.
+
+    ``bridge`` adds one ledger line fitted across three bays whose middle ledger is absent (its
+    points cover the two outer bays only).
+    """
+    gen = np.random.default_rng(rng)
+    yaw = float(gen.uniform(0, 360)) if yaw_deg is None else yaw_deg
+    tf = _yaw(yaw, offset=(float(gen.uniform(-3, 3)), float(gen.uniform(-3, 3))))
+    comps = [c for c in model.components if c.kind in TUBE_KINDS]
+    segs: list[tuple[np.ndarray, np.ndarray, ComponentKind | None, tuple[str, ...], list[Any]]] = []
+    used: set[str] = set()
+    dropped: set[str] = set()
+    if bridge:
+        lines: dict[tuple[Any, ...], list[Component]] = {}
+        for c in comps:
+            if c.kind is ComponentKind.LEDGER and c.lift == 1:
+                lines.setdefault((c.attrs["side"],), []).append(c)
+        row = sorted(lines[("inner",)], key=lambda c: float(c.centre[0]))
+        if len(row) >= 3:
+            a, m_, b = row[:3]
+            ends = [a.shape.start, b.shape.end]  # type: ignore[union-attr]
+            pieces = [(a.shape.start, a.shape.end), (b.shape.start, b.shape.end)]  # type: ignore[union-attr]
+            segs.append((ends[0], ends[1], ComponentKind.LEDGER, (a.id, b.id), pieces))
+            used |= {a.id, m_.id, b.id}
+            dropped.add(m_.id)
+    # collinear neighbours to merge: same kind, lift, side, rail, consecutive bays
+    line_of: dict[tuple[Any, ...], list[Component]] = {}
+    for c in comps:
+        if c.kind in (ComponentKind.LEDGER, ComponentKind.GUARDRAIL) and c.attrs.get("side") in (
+            "inner",
+            "outer",
+        ):
+            key = (c.kind, c.lift, c.attrs["side"], c.attrs.get("rail"))
+            line_of.setdefault(key, []).append(c)
+    for row in line_of.values():
+        row.sort(key=lambda c: float(c.centre[0]))
+        for a, b in itertools.pairwise(row):
+            if a.id in used or b.id in used or gen.random() > merge:
+                continue
+            sa, sb = a.shape, b.shape
+            assert isinstance(sa, Tube)
+            assert isinstance(sb, Tube)
+            pieces = [(sa.start, sa.end), (sb.start, sb.end)]
+            segs.append((sa.start, sb.end, a.kind, (a.id, b.id), pieces))
+            used |= {a.id, b.id}
+    for c in comps:
+        if c.id in used:
+            continue
+        if gen.random() < drop:
+            dropped.add(c.id)
+            continue
+        s = c.shape
+        assert isinstance(s, Tube)
+        if gen.random() < cut and s.length > 1.0:
+            u = gen.uniform(0.3, 0.7)
+            gap = gen.uniform(0.05, 0.2) / s.length
+            m1 = s.start + (u - gap / 2) * (s.end - s.start)
+            m2 = s.start + (u + gap / 2) * (s.end - s.start)
+            segs.append((s.start, m1, c.kind, (c.id,), [(s.start, m1)]))
+            segs.append((m2, s.end, c.kind, (c.id,), [(m2, s.end)]))
+        else:
+            segs.append((s.start, s.end, c.kind, (c.id,), [(s.start, s.end)]))
+    lo, hi = model.components[0].shape.centre, model.components[0].shape.centre
+    allpts = np.array([p for c in comps for p in c.shape.axis])  # type: ignore[union-attr]
+    lo, hi = allpts.min(axis=0), allpts.max(axis=0)
+    for _ in range(n_false):
+        a = gen.uniform(lo, hi)
+        d = gen.normal(size=3)
+        d = d / np.linalg.norm(d) * gen.uniform(0.08, 0.22)
+        segs.append((a, a + d, None, (), [(a, a + d)]))
+    tubes: list[TubeFit] = []
+    kinds: list[ComponentKind | None] = []
+    ids: list[tuple[str, ...]] = []
+    clouds: list[np.ndarray] = []
+    n0 = 0
+    for a, b, kind, tid, pieces in segs:
+        a = np.asarray(a, dtype=np.float64)
+        b = np.asarray(b, dtype=np.float64)
+        # a tilt of at most 0.5°, and at most 5 mm at the ends (the endpoint noise budget)
+        half = np.linalg.norm(b - a) / 2
+        d = _tilted(b - a, gen, min(0.5, float(np.degrees(np.arctan(0.005 / half)))))
+        mid = (a + b) / 2
+        a2 = mid - d / 2 + gen.uniform(-0.007, 0.007, 3)
+        b2 = mid + d / 2 + gen.uniform(-0.007, 0.007, 3)
+        pts = np.concatenate(
+            [_surface(np.asarray(p), np.asarray(q), gen, 150.0) for p, q in pieces]
+        )
+        pts = tf.apply(pts)
+        clouds.append(pts)
+        a2, b2 = tf.apply(np.stack([a2, b2]))
+        n_slices = max(1, int(np.linalg.norm(b2 - a2) / 0.1))
+        tubes.append(
+            TubeFit(
+                Tube(a2, b2, diameter=0.0483 + gen.uniform(-0.002, 0.002)),
+                np.arange(n0, n0 + len(pts), dtype=np.int64),
+                float(gen.uniform(0.001, 0.003)),
+                n_slices,
+                max(1, n_slices - int(gen.integers(0, 2))),
+            )
+        )
+        n0 += len(pts)
+        kinds.append(kind)
+        ids.append(tid)
+    order = gen.permutation(len(tubes))
+    return Perturbed(
+        tubes=[tubes[i] for i in order],
+        kinds=[kinds[i] for i in order],
+        truth_ids=[ids[i] for i in order],
+        xyz=np.concatenate(clouds),
+        truth=model.transformed(tf),
+        transform=tf,
+        dropped=dropped,
+    )
+
+
+def role_accuracy(p: Perturbed, comps: list[Component]) -> float:
+    """Fraction of the true tubes whose every output component has the truth kind."""
+    got: dict[int, set[ComponentKind]] = {}
+    for c in comps:
+        for i in c.attrs["tubes"]:
+            got.setdefault(int(i), set()).add(c.kind)
+    true = [i for i, k in enumerate(p.kinds) if k is not None]
+    ok = sum(1 for i in true if got.get(i) == {p.kinds[i]})
+    return ok / len(true)
+
+
+def member_keys(comps: Any, bay_name: dict[str, str] | None = None) -> Counter[tuple[Any, ...]]:
+    """(kind, bay, lift, side, rail) of the per-bay members, bays renamed by ``bay_name``."""
+    out: Counter[tuple[Any, ...]] = Counter()
+    for c in comps:
+        if c.kind in PER_BAY:
+            bay = c.bay if bay_name is None or c.bay is None else bay_name.get(c.bay, "?")
+            out[c.kind.value, bay, c.lift, c.attrs.get("side"), c.attrs.get("rail")] += 1
+    return out
+
+
+SITES = [
+    {"n_bays": 2, "n_lifts": 1, "stair": False},
+    {"n_bays": 3, "n_lifts": 2, "stair": True},
+    {"n_bays": 5, "n_lifts": 3, "stair": False},
+    {"n_bays": 8, "n_lifts": 4, "stair": True},
+]
+DEFECTS = ["missing_guardrail", "missing_brace", "oversized_bay", "upright_out_of_plumb"]
+
+
+def site(k: int, defects: tuple[str, ...] = ()) -> ScaffoldModel:
+    m = generate_scaffold(**SITES[k % len(SITES)], rng=k)
+    for j, name in enumerate(defects):
+        m = inject_defect(m, name, rng=100 * k + j)
+    return m
+
+
+CASES = (
+    [(k, ()) for k in range(4)]
+    + [(k, (DEFECTS[k],)) for k in range(4)]
+    + [(3, tuple(DEFECTS)), (1, ("upright_out_of_plumb", "oversized_bay"))]
+)
+
+
+@pytest.mark.parametrize(("k", "defects"), CASES)
+def test_role_accuracy_on_perturbed_truth(k: int, defects: tuple[str, ...]) -> None:
+    p = perturbed(site(k, defects), rng=k + 7 * len(defects))
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    assert role_accuracy(p, comps) >= 0.98
+
+
+def test_per_bay_members_match_truth_without_yaw() -> None:
+    p = perturbed(site(1), rng=3, yaw_deg=0.0)
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    want = member_keys(c for c in p.truth.components if c.id not in p.dropped)
+    assert member_keys(comps) == want
+
+
+def test_split_members_end_at_upright_centrelines() -> None:
+    p = perturbed(site(2), rng=5, yaw_deg=0.0, merge=1.0, n_false=0, drop=0.0)
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    nodes = np.array([c.shape.start[:2] for c in p.truth.of_kind("upright")])
+    for c in comps:
+        if c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM):
+            for end in c.shape.axis:  # type: ignore[union-attr]
+                assert np.min(np.linalg.norm(nodes - end[:2], axis=1)) < 0.03
+    ledgers = [c for c in comps if c.kind is ComponentKind.LEDGER]
+    assert len(ledgers) == len(p.truth.of_kind("ledger"))
+    assert any(len(c.attrs["tubes"]) == 1 and c.attrs["columns"] for c in ledgers)
+
+
+def test_a_bridged_gap_is_not_reported_with_the_cloud() -> None:
+    p = perturbed(site(2), rng=11, yaw_deg=0.0, bridge=True, drop=0.0, n_false=0)
+    gap = next(iter(p.dropped))
+    truth = p.truth[gap]
+    with_cloud = assign_roles(p.tubes, cloud=p.xyz)
+    near = [
+        c
+        for c in with_cloud
+        if c.kind is ComponentKind.LEDGER and np.linalg.norm(c.centre - truth.centre) < 0.1
+    ]
+    assert near == []
+    assert member_keys(with_cloud) == member_keys(
+        c for c in p.truth.components if c.id not in p.dropped
+    )
+    # without the cloud the axis extent is all there is: the bridged member shows up
+    without = assign_roles(p.tubes)
+    assert any(
+        c.kind is ComponentKind.LEDGER and np.linalg.norm(c.centre - truth.centre) < 0.1
+        for c in without
+    )
+
+
+def test_an_out_of_plumb_upright_stays_an_upright() -> None:
+    m = inject_defect(site(1), "upright_out_of_plumb", rng=2, tilt_deg=6.0)
+    uid = m.metadata["defects"][0]["components"][0]
+    p = perturbed(m, rng=2, cut=0.0, drop=0.0)
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    i = next(i for i, t in enumerate(p.truth_ids) if t == (uid,))
+    kinds = {c.kind for c in comps if i in c.attrs["tubes"]}
+    assert kinds == {ComponentKind.UPRIGHT}
+
+
+def test_points_are_shared_and_confidence_is_bounded() -> None:
+    p = perturbed(site(2), rng=4)
+    for cloud in (p.xyz, None):
+        comps = assign_roles(p.tubes, cloud=cloud)
+        assert all(0.0 <= c.confidence <= 1.0 for c in comps)
+        assert all(c.n_points > 0 for c in comps)
+        ids = [c.id for c in comps]
+        assert len(set(ids)) == len(ids)
+    # a tube split over two bays gives each its points, never more than it had
+    merged = [i for i, t in enumerate(p.truth_ids) if len(t) == 2]
+    assert merged
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    for i in merged:
+        parts = [c for c in comps if c.attrs["tubes"] == [i]]
+        assert len(parts) == 2
+        assert sum(c.n_points for c in parts) <= p.tubes[i].n_points
+
+
+def test_without_the_cloud_the_roles_are_the_same() -> None:
+    p = perturbed(site(3), rng=9)
+    assert role_accuracy(p, assign_roles(p.tubes)) >= 0.98
+
+
+def test_sides_follow_the_outer_line_under_any_yaw() -> None:
+    for yaw in (0.0, 90.0, 180.0, 250.0):
+        p = perturbed(site(1), rng=1, yaw_deg=yaw, n_false=0)
+        comps = assign_roles(p.tubes, cloud=p.xyz)
+        got = Counter(c.attrs.get("side") for c in comps if c.kind is ComponentKind.LEDGER)
+        want = Counter(
+            c.attrs.get("side") for c in p.truth.of_kind("ledger") if c.id not in p.dropped
+        )
+        assert got == want, yaw
+
+
+def test_bad_input() -> None:
+    with pytest.raises(InvalidInputError, match="TubeFit"):
+        assign_roles([Tube([0, 0, 0], [0, 0, 1])])  # type: ignore[list-item]
+    t = TubeFit(Tube([0, 0, 0], [0, 0, 2]), np.arange(5, dtype=np.int64), 0.001, 5, 5)
+    with pytest.raises(InvalidInputError, match="outside the cloud"):
+        assign_roles([t], cloud=np.zeros((3, 3)))
+    assert assign_roles([]) == []
+
+
+# --- end to end on a real simulated scan, once the tube detector exists
+
+
+@pytest.fixture(scope="module")
+def scanned() -> Any:
+    detect = pytest.importorskip("scaffscan.detect")
+    if not hasattr(detect, "detect_tubes") or not hasattr(detect, "level_cloud"):
+        pytest.skip("detect_tubes / level_cloud are not exported yet")
+    from scaffscan.synth import build_site, scan_tls
+
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=True, rng=1)
+    scene = build_site(model, rng=1)
+    cloud = scan_tls(scene, angular_resolution_deg=0.2, rng=1)
+    lev = detect.level_cloud(cloud, rng=1)
+    scaffold = lev.cloud.select(lev.masks["scaffold"])
+    return model, lev, scaffold, detect.detect_tubes(scaffold, rng=1)
+
+
+def test_end_to_end_on_a_tls_scan(scanned: Any) -> None:
+    model, lev, scaffold, tubes = scanned
+    comps = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
+    owner = scaffold["component"]
+    got: dict[int, set[ComponentKind]] = {}
+    for c in comps:
+        for i in c.attrs["tubes"]:
+            got.setdefault(int(i), set()).add(c.kind)
+    n_ok = n_all = 0
+    for i, t in enumerate(tubes):
+        own = owner[t.point_index]
+        own = own[own >= 0]
+        if len(own) == 0:
+            continue
+        kind = model.components[int(np.bincount(own).argmax())].kind
+        if kind in TUBE_KINDS:  # a tube on a truth tube: its kind
+            n_all += 1
+            n_ok += got.get(i) == {kind}
+        else:  # a stair stringer, a deck edge: no tube role
+            assert i not in got, (i, kind)
+    assert n_all >= 10
+    assert n_ok / n_all >= 0.9

@@ -1,0 +1,59 @@
+"""Toe-boards along detected platforms on simulated scans."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scaffscan.cloud import PointCloud
+from scaffscan.detect import detect_platforms, detect_toe_boards
+from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel
+from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_tls
+
+
+@pytest.fixture(scope="module")
+def scene() -> tuple[ScaffoldModel, PointCloud, list[Component], float | None]:
+    model = generate_scaffold(n_bays=2, n_lifts=3, stair=True, rng=2)
+    model = inject_defect(model, "tilted_platform", bay="B2", lift=3, angle_deg=8.0, rng=2)
+    model = inject_defect(model, "missing_toe_board", bay="B2", lift=3, side="outer", rng=2)
+    site = build_site(model, rng=2)
+    cloud = scan_tls(site, angular_resolution_deg=0.12, rng=2)
+    platforms = detect_platforms(cloud, bays=model.bays, wall_y=site.wall_y)
+    return model, cloud, platforms, site.wall_y
+
+
+def test_toe_boards_found_with_their_height(
+    scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
+) -> None:
+    model, cloud, platforms, wall_y = scene
+    found = detect_toe_boards(cloud, platforms, wall_y=wall_y)
+    decks = {(p.bay, p.lift) for p in platforms}
+    comp = cloud["component"]
+    truth = {
+        (t.bay, t.lift, t.attrs["side"]): t
+        for t in model.of_kind(ComponentKind.TOE_BOARD)
+        if (t.bay, t.lift) in decks and np.count_nonzero(comp == model.index_of(t.id)) > 0
+    }
+    keys = {(f.bay, f.lift, f.attrs["side"]) for f in found}
+    assert len(keys) == len(found)  # one per platform side
+    tp, fp, fn = len(keys & set(truth)), len(keys - set(truth)), len(set(truth) - keys)
+    assert 2 * tp / (2 * tp + fp + fn) >= 0.97
+    assert ("B2", 3, "outer") not in keys  # removed by the defect
+    for f in found:
+        t = truth.get((f.bay, f.lift, f.attrs["side"]))
+        if t is None:
+            continue
+        assert isinstance(f.shape, Board) and isinstance(t.shape, Board)
+        assert f.attrs["height"] == pytest.approx(t.shape.width, abs=0.02)
+        assert f.shape.tilt_deg == pytest.approx(90.0, abs=2.0)
+        # the outer face: within 2 cm of the truth board's face
+        n = t.shape.normal
+        assert abs((f.shape.centre - t.shape.centre) @ n) < 0.02
+        assert f.id.startswith("TB") and f.attrs["platform"] in {p.id for p in platforms}
+
+
+def test_no_platforms_no_toe_boards(
+    scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
+) -> None:
+    _, cloud, _, _ = scene
+    assert detect_toe_boards(cloud, []) == []

@@ -1,0 +1,129 @@
+"""detect_tubes on simulated cylinders and a simulated terrestrial scan of a scaffold."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from scaffscan.cloud import PointCloud
+from scaffscan.detect import TubeFit, detect_tubes, level_cloud
+from scaffscan.geometry import rotation_matrix
+from scaffscan.model import ComponentKind, ScaffoldModel, Tube
+from scaffscan.synth import build_site, generate_scaffold, scan_tls
+
+
+def _half_cylinder(start: np.ndarray, end: np.ndarray, r: float, rng: np.random.Generator):
+    """Points on the side of a cylinder facing one direction (a scanner's view), 1 cm apart."""
+    axis = end - start
+    length = float(np.linalg.norm(axis))
+    d = axis / length
+    u = np.cross(d, [0, 0, 1] if abs(d[2]) < 0.9 else [1, 0, 0])
+    u /= np.linalg.norm(u)
+    v = np.cross(d, u)
+    t = np.arange(0, length, 0.01)
+    phi = np.linspace(-np.pi / 2, np.pi / 2, 12)
+    tt, pp = np.meshgrid(t, phi)
+    rr = r + rng.normal(0, 0.001, tt.shape)
+    pts = start + tt.ravel()[:, None] * d
+    pts = pts + (rr * np.cos(pp)).ravel()[:, None] * u + (rr * np.sin(pp)).ravel()[:, None] * v
+    return pts
+
+
+@pytest.mark.parametrize(
+    ("direction", "length"),
+    [([0, 0, 1], 2.0), ([1, 0, 0], 1.5), ([1, 0, 1], 1.8), ([0.3, 0.8, 0.2], 1.2)],
+)
+def test_a_half_cylinder_in_any_orientation(direction: list[float], length: float) -> None:
+    rng = np.random.default_rng(3)
+    d = np.asarray(direction, float) / np.linalg.norm(direction)
+    start = np.array([835000.2, 817000.7, 12.3])
+    end = start + length * d
+    fits = detect_tubes(PointCloud(_half_cylinder(start, end, 0.024, rng)))
+    assert len(fits) == 1
+    tube = fits[0].tube
+    assert abs(tube.diameter - 0.048) < 0.002
+    assert abs(tube.length - length) < 0.03
+    mid = (start + end) / 2
+    r = mid - tube.start
+    assert np.linalg.norm(r - (r @ tube.direction) * tube.direction) < 0.003
+    assert abs(abs(tube.direction @ d) - 1) < 1e-4
+
+
+def test_wrong_diameters_are_not_tubes() -> None:
+    rng = np.random.default_rng(4)
+    a, b = np.array([0.0, 0, 0]), np.array([0.0, 0, 1.5])
+    assert detect_tubes(PointCloud(_half_cylinder(a, b, 0.07, rng))) == []  # a person's leg
+    board = np.c_[rng.uniform(0, 2, 4000), rng.uniform(0, 0.15, 4000), np.zeros(4000)]
+    assert detect_tubes(PointCloud(board)) == []  # a toe-board
+
+
+@pytest.fixture(scope="module")
+def scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit], object]:
+    model = generate_scaffold(n_bays=3, n_lifts=2, stair=True, rng=1)
+    cloud = scan_tls(build_site(model, rng=1), angular_resolution_deg=0.12, rng=1)
+    lev = level_cloud(cloud)
+    sc = lev.cloud.select(lev.masks["scaffold"])
+    return model, sc, detect_tubes(sc), lev.to_input.inverse()
+
+
+def _match(model: ScaffoldModel, fits: list[TubeFit], to_local, i: int) -> TubeFit | None:
+    shape = model.components[i].shape
+    assert isinstance(shape, Tube)
+    s, e = to_local.apply(shape.axis)
+    dt = (e - s) / np.linalg.norm(e - s)
+    best = None
+    for f in fits:
+        if abs(f.tube.direction @ dt) < np.cos(np.radians(5)):
+            continue
+        mid = (s + e) / 2 - f.tube.start
+        off = np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction)
+        if off < 0.03 and (best is None or off < best[0]):
+            best = (off, f)
+    return None if best is None else best[1]
+
+
+def test_uprights_braces_guardrails_on_tls(scene) -> None:
+    model, sc, fits, to_local = scene
+    comp = sc["component"]
+    axis_err, diam_err = [], []
+    for kind in (ComponentKind.UPRIGHT, ComponentKind.BRACE, ComponentKind.GUARDRAIL):
+        idx = [i for i, c in enumerate(model.components) if c.kind == kind]
+        idx = [i for i in idx if (comp == i).sum() >= 150]
+        found = [(i, _match(model, fits, to_local, i)) for i in idx]
+        assert sum(f is not None for _, f in found) >= 0.95 * len(idx), kind
+        for i, f in found:
+            if f is None:
+                continue
+            shape = model.components[i].shape
+            s, e = to_local.apply(shape.axis)
+            mid = (s + e) / 2 - f.tube.start
+            axis_err.append(np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction))
+            diam_err.append(abs(f.tube.diameter - shape.diameter))
+    assert np.mean(axis_err) <= 0.01
+    assert np.mean(diam_err) <= 0.003
+
+
+def test_no_tube_on_the_background(scene) -> None:
+    model, sc, fits, _ = scene
+    comp = sc["component"]
+    for f in fits:
+        on = comp[f.point_index]
+        assert (on >= 0).mean() > 0.5
+        kinds = {model.components[c].kind for c in on[on >= 0]}
+        major = model.components[np.bincount(on[on >= 0]).argmax()].kind
+        assert major not in (ComponentKind.PLATFORM, ComponentKind.TOE_BOARD), kinds
+
+
+def test_start_is_the_lower_end(scene) -> None:
+    _, _, fits, _ = scene
+    assert fits
+    for f in fits:
+        assert f.tube.start[2] <= f.tube.end[2] + 1e-3  # level tubes: the smaller x first
+        assert f.n_points == len(f.point_index) > 0
+        assert f.rms < 0.01
+
+
+def test_rotation_helper_is_used_consistently() -> None:
+    # sanity: the helper the tests rely on is a proper rotation
+    r = rotation_matrix([0, 0, 1], 30)
+    assert np.allclose(r @ r.T, np.eye(3))
