@@ -35,7 +35,7 @@ import numpy as np
 from scaffscan.cloud import PointCloud
 from scaffscan.detect import TubeFit, detect_tubes, level_cloud
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import TUBE_KINDS, ComponentKind, ScaffoldModel, Tube
+from scaffscan.model import TUBE_KINDS, ScaffoldModel, Tube
 from scaffscan.synth import build_site, generate_scaffold, placement, scan_slam, scan_tls
 
 GROUPS = {
@@ -155,6 +155,7 @@ def score(
         det_kind[i] for i in range(len(det)) if not tp_det[i] and det_kind[i] not in kinds
     ]
     out["fp_total"] = int((~tp_det).sum())
+    out["precision_all"] = float(tp_det.mean()) if len(det) else 1.0
     out["mean_axis_error"] = float(np.mean(errs["axis"])) if errs["axis"] else float("nan")
     out["mean_diameter_error"] = (
         float(np.mean(errs["diameter"])) if errs["diameter"] else float("nan")
@@ -169,11 +170,11 @@ def show(res: dict[str, Any]) -> None:
         print(f"  {kind:10s} found {v['found']:3d}/{v['truth']:3d}  fp {v['fp']}")
     for g, v in res["groups"].items():
         print(
-            f"  [{g:10s}] recall {v['recall']:.3f} precision {v['precision']:.3f} "
-            f"F1 {v['f1']:.3f}"
+            f"  [{g:10s}] recall {v['recall']:.3f} precision {v['precision']:.3f} F1 {v['f1']:.3f}"
         )
     print(
-        f"  fp total {res['fp_total']} (background {res['fp_background']}, "
+        f"  precision (all fits) {res['precision_all']:.3f}; fp total {res['fp_total']} "
+        f"(background {res['fp_background']}, "
         f"other {res['fp_other']}); axis {1000 * res['mean_axis_error']:.1f} mm, "
         f"diameter {1000 * res['mean_diameter_error']:.1f} mm, "
         f"length {1000 * res['mean_length_error']:.1f} mm"
@@ -211,8 +212,8 @@ def run_scan(name: str) -> dict[str, Any]:
         fits = [
             TubeFit(
                 tube=Tube(
-                    lev.to_input.apply(f.tube.start),
-                    lev.to_input.apply(f.tube.end),
+                    lev.to_input.apply(f.tube.start[None])[0],
+                    lev.to_input.apply(f.tube.end[None])[0],
                     diameter=f.tube.diameter,
                     straightness=f.tube.straightness,
                 ),
@@ -281,7 +282,8 @@ def main() -> None:
         g = r["groups"]
         parts.append(
             f"{name} F1 u/h/b {g['upright']['f1']:.2f}/{g['horizontal']['f1']:.2f}/"
-            f"{g['brace']['f1']:.2f} axis {1000 * r['mean_axis_error']:.1f}mm"
+            f"{g['brace']['f1']:.2f} prec {r['precision_all']:.2f} "
+            f"axis {1000 * r['mean_axis_error']:.1f}mm"
         )
     if "big" in results:
         parts.append(f"big {results['big']['level_s'] + results['big']['tubes_s']:.1f}s")

@@ -226,76 +226,6 @@ def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
     )
 
 
-@dataclass(frozen=True)
-class DemoResult:
-    """What ``scaffscan demo`` did and found."""
-
-    cloud_path: Path
-    truth_path: Path
-    n_points: int
-    points_per_class: dict[str, int]
-    truth_counts: dict[str, int]
-    n_bays: int
-    n_lifts: int
-    n_stair_bays: int
-    seen_components: int
-    round_trip_error: float
-
-
-def demo(
-    out_dir: str | os.PathLike[str],
-    *,
-    n_bays: int = 4,
-    n_lifts: int = 2,
-    rng: RngLike = 0,
-    progress: Progress | None = None,
-) -> DemoResult:
-    """Generate a site, scan it, write it, read it back and summarise it.
-
-    The scan is delivered at site-grid coordinates with a random yaw, as a real one would be;
-    reading it back checks that millimetres survive the trip.
-    """
-    from scaffscan.model import SemanticClass
-
-    gen = np.random.default_rng(rng)
-    scan = simulate(
-        n_bays=n_bays,
-        n_lifts=n_lifts,
-        scanner="tls",
-        resolution_deg=0.12,
-        yaw_deg=float(gen.uniform(0, 360)),
-        offset=(835000.0, 817000.0, 35.0),
-        rng=gen,
-        progress=progress,
-    )
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
-    out.mkdir(parents=True, exist_ok=True)
-    cloud_path, truth_path = write_synthetic(scan, out / "site.laz")
-    back = read_cloud(cloud_path)
-    if len(back) != len(scan.cloud):
-        raise InvalidInputError(
-            f"{cloud_path}: wrote {len(scan.cloud)} points but read back {len(back)}"
-        )
-    err = float(np.abs(back.xyz - scan.cloud.xyz).max()) if len(back) else 0.0
-    labels = back["label"]
-    per_class = {c.name.lower(): int(np.count_nonzero(labels == c)) for c in SemanticClass}
-    seen = len(np.unique(back["component"][back["component"] >= 0]))
-    return DemoResult(
-        cloud_path=cloud_path,
-        truth_path=truth_path,
-        n_points=len(back),
-        points_per_class=per_class,
-        truth_counts=scan.truth.counts(),
-        n_bays=n_bays,
-        n_lifts=n_lifts,
-        n_stair_bays=sum(1 for b in scan.truth.bays if b.stair is not None),
-        seen_components=seen,
-        round_trip_error=err,
-    )
-
-
 # ------------------------------------------------------------------------------ inspection
 UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "ft": 0.3048, "in": 0.0254}
 """Length units a cloud may arrive in, and their size in metres."""
@@ -452,3 +382,90 @@ def evaluate_report(
         if "component" in cloud:
             seen = points_per_component(cloud, truth.model)
     return evaluate(detected.model, truth.model, truth_points=seen)
+
+
+# ------------------------------------------------------------------------------ the demo
+@dataclass(frozen=True)
+class DemoResult:
+    """What ``scaffscan demo`` did and found."""
+
+    cloud_path: Path
+    truth_path: Path
+    report_path: Path
+    n_points: int
+    points_per_class: dict[str, int]
+    truth_counts: dict[str, int]
+    n_bays: int
+    n_lifts: int
+    n_stair_bays: int
+    round_trip_error: float
+    evaluation: Evaluation
+    inspect_seconds: float
+
+
+def demo(
+    out_dir: str | os.PathLike[str],
+    *,
+    n_bays: int = 3,
+    n_lifts: int = 2,
+    rng: RngLike = 0,
+    progress: Progress | None = None,
+) -> DemoResult:
+    """Simulate a site, scan it, write it, read it back, inspect it and score the inspection.
+
+    The scan is delivered at site-grid coordinates with a random yaw, as a real one would be;
+    reading it back checks that millimetres survive the trip. The inspection sees only the
+    coordinates and the intensity, never the simulator's labels.
+    """
+    import time
+
+    from scaffscan.model import SemanticClass
+
+    gen = np.random.default_rng(rng)
+    tick = progress or (lambda fraction: None)
+    out = Path(out_dir)
+    if out.exists() and not out.is_dir():
+        raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
+    scan = simulate(
+        n_bays=n_bays,
+        n_lifts=n_lifts,
+        scanner="tls",
+        resolution_deg=0.12,
+        yaw_deg=float(gen.uniform(0, 360)),
+        offset=(835000.0, 817000.0, 35.0),
+        rng=gen,
+        progress=lambda f: tick(0.2 * f),
+    )
+    out.mkdir(parents=True, exist_ok=True)
+    cloud_path, truth_path = write_synthetic(scan, out / "site.laz")
+    back = read_cloud(cloud_path)
+    tick(0.3)
+    if len(back) != len(scan.cloud):
+        raise InvalidInputError(
+            f"{cloud_path}: wrote {len(scan.cloud)} points but read back {len(back)}"
+        )
+    err = float(np.abs(back.xyz - scan.cloud.xyz).max()) if len(back) else 0.0
+    labels = back["label"]
+    per_class = {c.name.lower(): int(np.count_nonzero(labels == c)) for c in SemanticClass}
+    seen = points_per_component(back, scan.truth)
+    blind = back.without_fields(*(k for k in ("label", "component") if k in back))
+    t0 = time.perf_counter()
+    info = InputInfo(path=str(cloud_path), format="laz", n_points=len(back))
+    report = inspect(blind, input=info, rng=gen, progress=lambda f: tick(0.3 + 0.7 * f))
+    seconds = time.perf_counter() - t0
+    report_path = out / "report.json"
+    write_report(report, report_path)
+    return DemoResult(
+        cloud_path=cloud_path,
+        truth_path=truth_path,
+        report_path=report_path,
+        n_points=len(back),
+        points_per_class=per_class,
+        truth_counts=scan.truth.counts(),
+        n_bays=n_bays,
+        n_lifts=n_lifts,
+        n_stair_bays=sum(1 for b in scan.truth.bays if b.stair is not None),
+        round_trip_error=err,
+        evaluation=evaluate(report.model, scan.truth, truth_points=seen),
+        inspect_seconds=seconds,
+    )

@@ -40,11 +40,14 @@ def _match(model: ScaffoldModel, cloud: PointCloud, found: list) -> tuple[int, i
     return tp, fp, fn, {k: (pairs[k], truth[k]) for k in seen & set(pairs)}
 
 
-def test_every_platform_found_none_invented(tls: tuple[ScaffoldModel, PointCloud, float | None]) -> None:
+def test_every_platform_found_none_invented(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
     model, cloud, wall_y = tls
     found = detect_platforms(cloud, bays=model.bays, wall_y=wall_y)
     tp, fp, fn, pairs = _match(model, cloud, found)
-    assert fp == 0 and fn == 0
+    assert fp == 0
+    assert fn == 0
     assert 2 * tp / (2 * tp + fp + fn) >= 0.98
     assert [f.id for f in found] == [f"P{i + 1}" for i in range(len(found))]
     assert all(f.kind is ComponentKind.PLATFORM and f.n_points > 0 for f in found)
@@ -54,7 +57,8 @@ def test_every_platform_found_none_invented(tls: tuple[ScaffoldModel, PointCloud
     # sizes
     dl = [abs(f.shape.length - t.shape.length) for f, t in pairs.values()]
     dw = [abs(f.shape.width - t.shape.width) for f, t in pairs.values()]
-    assert np.mean(dl) <= 0.03 and np.mean(dw) <= 0.03
+    assert np.mean(dl) <= 0.03
+    assert np.mean(dw) <= 0.03
     dz = [abs(f.shape.corners[:, 2].max() - t.shape.corners[:, 2].max()) for f, t in pairs.values()]
     assert max(dz) < 0.02
     for f, _ in pairs.values():
@@ -69,7 +73,8 @@ def test_tilted_platform_reported_with_its_tilt(
     found = detect_platforms(cloud, bays=model.bays)
     (f,) = [f for f in found if (f.bay, f.lift) == ("B2", 2)]
     truth = next(p for p in model.of_kind("platform") if (p.bay, p.lift) == ("B2", 2))
-    assert isinstance(truth.shape, Board) and truth.shape.tilt_deg > 8.0
+    assert isinstance(truth.shape, Board)
+    assert truth.shape.tilt_deg > 8.0
     assert f.attrs["tilt_deg"] == pytest.approx(truth.shape.tilt_deg, abs=1.0)
     assert f.shape.tilt_deg == pytest.approx(truth.shape.tilt_deg, abs=1.0)
     level = [f for f in found if (f.bay, f.lift) != ("B2", 2)]
@@ -85,7 +90,8 @@ def test_missing_platform_not_reported_and_its_deck_uncovered(
     cover = deck_coverage(cloud, model.bays)
     assert set(cover) == {(b.id, lf.lift) for b in model.bays for lf in b.lifts}
     assert cover["B3", 1] < 0.1
-    assert cover["B1", 1] > 0.8 and cover["B1", 2] > 0.8
+    assert cover["B1", 1] > 0.8
+    assert cover["B1", 2] > 0.8
 
 
 def test_planks_and_gap_where_the_deck_is_well_seen(
@@ -98,7 +104,8 @@ def test_planks_and_gap_where_the_deck_is_well_seen(
     assert len(resolved) >= 2
     for f in resolved:
         assert f.attrs["max_gap"] == pytest.approx(gap, abs=0.005)
-        assert isinstance(f.shape, Board) and len(f.shape.planks) == 2
+        assert isinstance(f.shape, Board)
+        assert len(f.shape.planks) == 2
         assert sum(p.width for p in f.shape.planks) + f.attrs["max_gap"] == pytest.approx(
             f.shape.width, abs=0.01
         )

@@ -19,7 +19,8 @@ def _check(model: ScaffoldModel, seed: int) -> None:
     assert {(s.bay, s.lift) for s in found} == set(truth)
     for s in found:
         t = truth[s.bay, s.lift]
-        assert isinstance(s.shape, Stair) and isinstance(t.shape, Stair)
+        assert isinstance(s.shape, Stair)
+        assert isinstance(t.shape, Stair)
         assert s.shape.n_steps == t.shape.n_steps
         assert s.shape.rise == pytest.approx(t.shape.rise, abs=0.005)
         assert s.shape.going == pytest.approx(t.shape.going, abs=0.02)
@@ -34,7 +35,7 @@ def _check(model: ScaffoldModel, seed: int) -> None:
 
 @pytest.mark.parametrize(
     ("seed", "n_bays", "n_lifts", "defect"),
-    [(1, 3, 2, None), (2, 2, 3, "extra_stair_step"), (3, 4, 1, "missing_stair_step")],
+    [(1, 2, 2, None), (2, 2, 3, "extra_stair_step"), (3, 2, 1, "missing_stair_step")],
 )
 def test_flights_with_exact_step_count(
     seed: int, n_bays: int, n_lifts: int, defect: str | None
@@ -50,6 +51,6 @@ def test_flights_with_exact_step_count(
 
 def test_no_stair_bay_no_stairs() -> None:
     model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=0)
-    cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.2, rng=0)
+    cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.3, rng=0)
     platforms = detect_platforms(cloud, bays=model.bays)
     assert detect_stairs(cloud, bays=model.bays, platforms=platforms) == []

@@ -43,13 +43,16 @@ def test_toe_boards_found_with_their_height(
         t = truth.get((f.bay, f.lift, f.attrs["side"]))
         if t is None:
             continue
-        assert isinstance(f.shape, Board) and isinstance(t.shape, Board)
+        assert isinstance(f.shape, Board)
+        assert isinstance(t.shape, Board)
         assert f.attrs["height"] == pytest.approx(t.shape.width, abs=0.02)
         assert f.shape.tilt_deg == pytest.approx(90.0, abs=2.0)
-        # the outer face: within 2 cm of the truth board's face
+        # the outer face, within a board's thickness (with one face seen, which one it is
+        # is a guess from its place against the deck's edge)
         n = t.shape.normal
-        assert abs((f.shape.centre - t.shape.centre) @ n) < 0.02
-        assert f.id.startswith("TB") and f.attrs["platform"] in {p.id for p in platforms}
+        assert abs((f.shape.centre - t.shape.centre) @ n) < 0.035
+        assert f.id.startswith("TB")
+        assert f.attrs["platform"] in {p.id for p in platforms}
 
 
 def test_no_platforms_no_toe_boards(

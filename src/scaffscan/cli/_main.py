@@ -9,7 +9,6 @@ import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 
-from rich.columns import Columns
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
@@ -43,8 +42,10 @@ def _out() -> Console:
 
 # ---------------------------------------------------------------------------------- commands
 def _cmd_demo(args: argparse.Namespace) -> int:
+    from scaffscan.evaluate import render_table
+
     t0 = time.perf_counter()
-    with _progress("scanning the demo site") as tick:
+    with _progress("simulating, scanning and inspecting the demo site") as tick:
         res = pipeline.demo(args.out, rng=args.seed, progress=tick)
     con = _out()
     stair = f" and {res.n_stair_bays} stair bay" if res.n_stair_bays else ""
@@ -52,24 +53,14 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         f"[bold]scaffscan demo[/bold]: a scaffold of {res.n_bays} bays{stair}, "
         f"{res.n_lifts} lifts, scanned from terrestrial stations at site-grid coordinates"
     )
-    con.print(f"  cloud  {res.cloud_path}  ({res.n_points:,} points)")
-    con.print(f"  truth  {res.truth_path}")
-    table = Table()
-    table.add_column("semantic class")
-    table.add_column("points read back", justify="right")
-    for name, n in res.points_per_class.items():
-        table.add_row(name, f"{n:,}")
-    kinds = Table()
-    kinds.add_column("component kind")
-    kinds.add_column("in the truth", justify="right")
-    for name, n in res.truth_counts.items():
-        kinds.add_row(name, str(n))
-    con.print(Columns([table, kinds]))
-    total = sum(res.truth_counts.values())
+    con.print(f"  cloud   {res.cloud_path}  ({res.n_points:,} points)")
+    con.print(f"  truth   {res.truth_path}")
+    con.print(f"  report  {res.report_path}  (inspected in {res.inspect_seconds:.1f} s)")
+    con.print(render_table(res.evaluation, title="as-built report vs the simulator's truth"))
     con.print(
-        f"  {res.seen_components} of {total} components have scan points; "
-        f"round-trip error {res.round_trip_error * 1000:.3f} mm; "
-        f"{time.perf_counter() - t0:.1f} s"
+        f"  round-trip error {res.round_trip_error * 1000:.3f} mm; "
+        f"{time.perf_counter() - t0:.1f} s in all; compare them yourself with\n"
+        f"  scaffscan evaluate {res.report_path} {res.truth_path}"
     )
     return 0
 

@@ -46,6 +46,7 @@ def detect_base_plates(
         ground, with ``attrs["upright"]`` and ``n_points`` the points that show it.
     """
     xyz = cloud.xyz
+    xyz = xyz[np.abs(xyz[:, 2] - ground_z) < 0.3 + max_foot_height]
     out: list[Component] = []
     if len(xyz) == 0:
         return out
@@ -74,7 +75,9 @@ def detect_base_plates(
         z = local_ground + PLATE_THICKNESS
         h = PLATE_SIZE / 2
         x, y = foot[0], foot[1]
-        corners = [[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]]
+        corners = np.array(
+            [[x - h, y - h, z], [x + h, y - h, z], [x + h, y + h, z], [x - h, y + h, z]]
+        )
         out.append(
             Component(
                 id=f"BP{len(out) + 1}",

@@ -106,10 +106,7 @@ def observe_bays(
             dz = near[:, 2] - lf.z
             at_deck = near[np.abs(dz) <= 0.08]
             frame = np.mean(
-                [
-                    _edge_cells(at_deck, a[:2], b[:2], cell=cell, half_width=0.06)
-                    for a, b in edges
-                ]
+                [_edge_cells(at_deck, a[:2], b[:2], cell=cell, half_width=0.06) for a, b in edges]
             )
             deck = _area_cells(near[np.abs(dz) <= 0.06], c, cell=cell, inset=0.08)
             rail = near[(dz >= 0.35) & (dz <= 1.2)]

@@ -371,8 +371,12 @@ def _fit_deck(
     def rect(t_off: float, lo_a: float, hi_a: float, lo_b: float, hi_b: float) -> FloatArray:
         o = n * t_off
         return np.stack(
-            [o + lo_a * u + lo_b * v, o + hi_a * u + lo_b * v, o + hi_a * u + hi_b * v,
-             o + lo_a * u + hi_b * v]
+            [
+                o + lo_a * u + lo_b * v,
+                o + hi_a * u + lo_b * v,
+                o + hi_a * u + hi_b * v,
+                o + lo_a * u + hi_b * v,
+            ]
         )
 
     corners = rect(top, a0, a1, b0, b1)
@@ -550,9 +554,7 @@ def _component(
         "wall_gap": None if wall_gap is None else round(wall_gap, 4),
         "rms": round(deck.rms, 5),
     }
-    confidence = float(
-        np.clip(min(1.0, cover / 0.6) * min(1.0, deck.n_points / 200.0), 0.05, 1.0)
-    )
+    confidence = float(np.clip(min(1.0, cover / 0.6) * min(1.0, deck.n_points / 200.0), 0.05, 1.0))
     return Component(
         pid,
         ComponentKind.PLATFORM,
@@ -650,19 +652,23 @@ def detect_platforms(
 
     Examples
     --------
-    >>> from scaffscan.synth._testscene import small_site
-    >>> from scaffscan.synth import scan_tls
-    >>> site = small_site()
-    >>> cloud = scan_tls(site, angular_resolution_deg=0.3, rng=0)
-    >>> found = detect_platforms(cloud, bays=site.model.bays)
-    >>> len(found) == len(site.model.of_kind("platform"))
-    True
+    >>> from scaffscan.synth import build_site, generate_scaffold, scan_tls
+    >>> model = generate_scaffold(n_bays=2, n_lifts=1, stair=False)
+    >>> cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.25, rng=0)
+    >>> found = detect_platforms(cloud, bays=model.bays)
+    >>> [(p.id, p.bay, p.lift) for p in found]
+    [('P1', 'B1', 1), ('P2', 'B2', 1)]
     """
     xyz = _check_cloud(cloud)
     nrm = None if normals is None else _check_normals(normals, len(xyz))
     opt = _options(
-        max_tilt_deg, distance_threshold, nominal_thickness, min_length, min_width,
-        min_coverage, min_points,
+        max_tilt_deg,
+        distance_threshold,
+        nominal_thickness,
+        min_length,
+        min_width,
+        min_coverage,
+        min_points,
     )
     gen = np.random.default_rng(rng)
     wy = None if wall_y is None else float(wall_y)
@@ -672,8 +678,9 @@ def detect_platforms(
         for cell in _bay_cells(xyz, nrm, bays_t, opt, max_tilt_deg, gen):
             if cell.deck is not None and _accept(cell.deck, cell.coverage, opt):
                 c = cell.deck.board.centre
-                found.append(((cell.lift, c[0], c[1]), cell.deck, cell.coverage, cell.bay.id,
-                              cell.lift))
+                found.append(
+                    ((cell.lift, c[0], c[1]), cell.deck, cell.coverage, cell.bay.id, cell.lift)
+                )
     else:
         for deck, cover in _free_decks(xyz, nrm, opt, float(ground_z) + float(min_height), gen):
             c = deck.board.centre
@@ -724,8 +731,15 @@ def _free_decks(
             if s.sum() < opt.min_points:
                 continue
             deck = _fit_deck(
-                pts[s], nn[s], axis_u=None, level=None, thr=opt.thr, min_nz=opt.min_nz_plane,
-                nominal_thickness=opt.nominal_thickness, max_hole=_MAX_HOLE, rng=rng,
+                pts[s],
+                nn[s],
+                axis_u=None,
+                level=None,
+                thr=opt.thr,
+                min_nz=opt.min_nz_plane,
+                nominal_thickness=opt.nominal_thickness,
+                max_hole=_MAX_HOLE,
+                rng=rng,
             )
             if deck is None:
                 continue

@@ -93,9 +93,14 @@ def detect_stairs(
         found.extend(_bay_flights(xyz, nrm_all, bay, decks.get(bay.id, []), ground_z, min_treads))
     return [
         Component(
-            f"S{i + 1}", ComponentKind.STAIR, s, n_points=n,
+            f"S{i + 1}",
+            ComponentKind.STAIR,
+            s,
+            n_points=n,
             confidence=float(np.clip(attrs["n_treads_seen"] / max(1, s.n_steps), 0.05, 1.0)),
-            bay=bay, lift=lift, attrs=attrs,
+            bay=bay,
+            lift=lift,
+            attrs=attrs,
         )
         for i, (s, bay, lift, attrs, n) in enumerate(found)
     ]
@@ -195,8 +200,14 @@ def _merge_faces(segs: list[list[float]]) -> list[list[float]]:
             overlap = min(cur[1], t[1]) - max(cur[0], t[0])
             if overlap > 0.5 * min(cur[1] - cur[0], t[1] - t[0]):
                 used[j] = True
-                cur = [min(cur[0], t[0]), max(cur[1], t[1]), min(cur[2], t[2]),
-                       max(cur[3], t[3]), cur[4], cur[5] + t[5]]
+                cur = [
+                    min(cur[0], t[0]),
+                    max(cur[1], t[1]),
+                    min(cur[2], t[2]),
+                    max(cur[3], t[3]),
+                    cur[4],
+                    cur[5] + t[5],
+                ]
         out.append(cur)
     return out
 
@@ -221,10 +232,10 @@ def _flight(
     best_n, best_fit = 0, 0
     for n in range(2, int((hi - lo) / 0.08) + 1):
         r = (hi - lo) / n
-        k = np.round((z - lo) / r)
-        fit = int(np.count_nonzero((np.abs(z - lo - k * r) < 0.15 * r) & (k >= 1) & (k < n)))
-        if fit > best_fit:
-            best_n, best_fit = n, fit
+        kk = np.round((z - lo) / r)
+        on = int(np.count_nonzero((np.abs(z - lo - kk * r) < 0.15 * r) & (kk >= 1) & (kk < n)))
+        if on > best_fit:
+            best_n, best_fit = n, on
     n_risers = best_n
     if n_risers < 2:
         return None
@@ -237,9 +248,9 @@ def _flight(
     if len(arr) < min_treads:
         return None
     centre = (arr[:, 0] + arr[:, 1]) / 2
-    fit = np.polyfit(k.astype(np.float64), centre, 1)
-    going_signed, foot = float(fit[0]), float(fit[1])
-    resid = centre - np.polyval(fit, k)
+    line = np.polyfit(k.astype(np.float64), centre, 1)
+    going_signed, foot = float(line[0]), float(line[1])
+    resid = centre - np.polyval(line, k)
     if abs(going_signed) < 0.05 or np.abs(resid).max() > 0.7 * abs(going_signed):
         return None
     n_steps = n_risers - 1
@@ -248,8 +259,10 @@ def _flight(
     attrs: dict[str, Any] = {
         "n_treads_seen": len(seen),
         "missing_treads": [i for i in range(1, n_steps + 1) if i not in seen],
-        "tread_size": [round(float(np.median(arr[:, 3] - arr[:, 2])), 4),
-                       round(float(np.median(arr[:, 1] - arr[:, 0])), 4)],
+        "tread_size": [
+            round(float(np.median(arr[:, 3] - arr[:, 2])), 4),
+            round(float(np.median(arr[:, 1] - arr[:, 0])), 4),
+        ],
         "direction": 1 if going_signed > 0 else -1,
         "_foot_a": foot,
         "_head_a": head,

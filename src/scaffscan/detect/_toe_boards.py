@@ -2,17 +2,18 @@
 
 For each side of each platform, points within ``reach`` of the edge in plan (outside or inside),
 from just above the deck to ``max_height`` above it, are searched for one or two faces parallel
-to the edge (normals are not used: on a 15 mm-noise SLAM scan a board's normals scatter) (the board's outer and inner faces give its
-thickness). Grid coverage along the edge keeps a continuous band and rejects what is not a board:
-uprights at the corners are short blobs, guardrails stand higher (0.5 and 1 m) than the window,
-the ledger under the edge lies below the deck. The board's height is the band's vertical extent
-from the deck (or from its own lowest point, where it stands clear of a sagging deck).
+to the edge (normals are not used: on a 15 mm-noise SLAM scan a board's normals scatter); the
+board's outer and inner faces, where both are seen, give its thickness. Grid coverage along the
+edge keeps a continuous band and rejects what is not a board: uprights at the corners are short
+blobs, guardrails stand higher (0.5 and 1 m) than the window, the ledger under the edge lies below
+the deck. The board's height is the band's vertical extent from the deck (or from its own lowest
+point, where it stands clear of a sagging deck).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -85,7 +86,7 @@ def detect_toe_boards(
         return []
     sides = []
     for deck in decks:
-        c = np.asarray(deck.shape.corners)
+        c = np.asarray(cast(Board, deck.shape).corners)
         lo = c.min(axis=0) - reach - 0.05
         hi = c.max(axis=0) + reach + 0.05
         hi[2] = c[:, 2].max() + max_height
@@ -96,8 +97,12 @@ def detect_toe_boards(
     found: list[tuple[Board, dict[str, Any], Component, int]] = []
     for deck, side, pts in sides:
         board = _board(
-            pts, side, min_height=min_height, min_coverage=min_coverage,
-            min_points=min_points, nominal_thickness=nominal_thickness,
+            pts,
+            side,
+            min_height=min_height,
+            min_coverage=min_coverage,
+            min_points=min_points,
+            nominal_thickness=nominal_thickness,
         )
         if board is not None:
             found.append((board[0], board[1], deck, board[2]))
@@ -108,8 +113,14 @@ def detect_toe_boards(
         conf = float(np.clip(attrs["coverage"] * min(1.0, n / 100.0), 0.05, 1.0))
         out.append(
             Component(
-                f"TB{i + 1}", ComponentKind.TOE_BOARD, b, n_points=n, confidence=conf,
-                bay=deck.bay, lift=deck.lift, attrs=attrs,
+                f"TB{i + 1}",
+                ComponentKind.TOE_BOARD,
+                b,
+                n_points=n,
+                confidence=conf,
+                bay=deck.bay,
+                lift=deck.lift,
+                attrs=attrs,
             )
         )
     return out
@@ -129,7 +140,7 @@ class _Side:
     def label(deck: Component, board: Board, wall_y: float | None, attrs: dict[str, Any]) -> str:
         if not attrs["_long"]:
             return "end"
-        c = deck.shape.corners
+        c = cast(Board, deck.shape).corners
         yb = float(board.centre[1])
         if wall_y is not None:
             near = abs(yb - wall_y) < abs(float(c[:, 1].mean()) - wall_y)
@@ -141,7 +152,7 @@ class _Side:
 def _sides(deck: Component, wall_y: float | None) -> list[_Side]:
     """The four edges of a deck's top rectangle, each from smaller to larger x (y for ends),
     at the deck's highest level (a tilted deck hangs from its hinge; the boards stay there)."""
-    c = np.asarray(deck.shape.corners).copy()
+    c = np.asarray(cast(Board, deck.shape).corners).copy()
     top = float(c[:, 2].max())
     c[:, 2] = top
     centre = c.mean(axis=0)
@@ -235,12 +246,14 @@ def _board(
         return None
     outer = max(faces)
     thickness = abs(faces[0] - faces[1]) if len(faces) == 2 else nominal_thickness
-    if len(faces) == 1 and outer < 0.0:  # the inner face seen alone, inside the deck's edge
+    if len(faces) == 1 and outer < -0.5 * nominal_thickness:  # the inner face seen alone
         outer += nominal_thickness
     t0, t1 = float(np.percentile(t, 0.5)), float(np.percentile(t, 99.5))
+
     def pt(tt: float, hh: float) -> FloatArray:
         xy = side.a + tt * side.along + outer * side.out
         return np.array([xy[0], xy[1], side.a[2] + hh])
+
     corners = np.stack([pt(t0, base), pt(t1, base), pt(t1, top), pt(t0, top)])
     attrs = {
         "height": round(height, 4),
@@ -249,7 +262,7 @@ def _board(
         "coverage": round(cov, 4),
         "_long": side.long,
     }
-    return Board(corners, thickness), attrs, int(len(t))
+    return Board(corners, thickness), attrs, len(t)
 
 
 def _coverage(t: FloatArray, length: float, bin_size: float = 0.05) -> float:

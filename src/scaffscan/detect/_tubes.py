@@ -53,6 +53,9 @@ def detect_tubes(
         Plausible outer diameters, metres; a fit outside is not a tube.
     min_length : float
         Shortest tube reported, metres (the length of its valid, point-backed part).
+    projection : bool
+        Also look for members along the scan's dominant axes by projection (see Notes, 6);
+        assumes +z is up (the :func:`level_cloud` frame) for the deck rule.
     rng : seed or Generator
         Reserved; the result does not depend on it today.
 
@@ -89,6 +92,14 @@ def detect_tubes(
        plus 3 cm) is split there, and an end that stops at an upright is carried to the
        upright's axis: members come out node to node, as system scaffolds are built (and as the
        truth models them).
+    6. Projection (after steps 1-4): along each dominant axis of the fits so far (up to three
+       perpendicular ones), the points are binned (5 mm) on the plane normal to it and filtered
+       by a ring of the scan's tube radius minus its interior; peaks are candidate axes, cut
+       into runs where the ring has points (gaps over 0.3 m split) and fitted as in 3 with a
+       tight gate, a trimmed circle fit per slice and, for level tubes, the points above the
+       tube's top (a deck) left out. Fits must show an arc of at least 90 degrees, and every
+       fit's radius must be within 3.5 mm (or 0.6 x the median residual) of the scan's
+       length-weighted median radius.
     """
     lo_d, hi_d = (float(v) for v in diameter_range)
     check_positive(lo_d, name="diameter_range[0]")
@@ -350,7 +361,7 @@ def _ring_kernel(r: float, s: float, cell: float) -> FloatArray:
     k = ring.copy()
     if inner.sum() >= 4:
         k[inner] -= ring.sum() / inner.sum()
-    return k
+    return np.asarray(k, dtype=np.float64)
 
 
 def _projection_lines(
@@ -393,7 +404,7 @@ def _projection_lines(
             continue
         img = np.bincount(iu * nv + iv, minlength=nu * nv).reshape(nu, nv).astype(np.float64)
         resp = fftconvolve(img, _ring_kernel(r, s, cell), mode="same")
-        win = max(3, int(round(2 * r / cell)))
+        win = max(3, round(2 * r / cell))
         peak = (resp == maximum_filter(resp, size=win)) & (resp >= min_score)
         pi_, pj = np.nonzero(peak)
         if len(pi_) == 0:
