@@ -323,6 +323,11 @@ def inspect(
             f"{label}: no upright found, so no scaffold was extracted; if the cloud is in feet "
             "or inches, pass --units ft or --units in"
         )
+    elif not bays:
+        notes.append(
+            f"{label}: {len(members)} tubes found but no bay (four uprights joined by ledgers "
+            "and transoms), so nothing can be checked bay by bay"
+        )
     local = ScaffoldModel(
         components=(*members, *base_plates, *platforms, *toe_boards, *stairs),
         bays=bays,

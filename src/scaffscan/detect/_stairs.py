@@ -27,11 +27,16 @@ from scaffscan.detect._platforms import (
 )
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Board, Component, ComponentKind, Stair
-from scaffscan.typing import FloatArray
+from scaffscan.typing import BoolArray, FloatArray, IntArray
 
 __all__ = ["detect_stairs", "fill_stairs"]
 
 _INSET = 0.03
+_LEVEL_GAP = 0.05  # heights this close to a level (the ground, a deck) hold no tread
+_BAND = (0.25, 0.75)  # the middle of the bay across, between the stringers
+_MIN_SPAN = 0.6  # a tread's points span this share of the band across
+_MIN_RISE, _MAX_RISE = 0.09, 0.35
+_MIN_GOING = 0.08
 
 
 def detect_stairs(
@@ -90,7 +95,7 @@ def detect_stairs(
     for bay in bays_t:
         if not bay.lifts:
             continue
-        found.extend(_bay_flights(xyz, nrm_all, bay, decks.get(bay.id, []), ground_z, min_treads))
+        found.extend(_bay_flights(xyz, bay, decks.get(bay.id, []), ground_z, min_treads))
     return [
         Component(
             f"S{i + 1}",
@@ -108,69 +113,43 @@ def detect_stairs(
 
 def _bay_flights(
     xyz: FloatArray,
-    normals: FloatArray | None,
     bay: Bay,
     deck_z: list[float],
     ground_z: float,
     min_treads: int,
 ) -> list[tuple[Stair, str, int, dict[str, Any], int]]:
-    from dbscan import DBSCAN
-
     fr = _Frame.of(bay)
     levels = [float(ground_z)] + [lf.z for lf in bay.lifts]
     inside = fr.inside(xyz, (_INSET, _INSET))
-    inside &= (xyz[:, 2] > levels[0] + 0.03) & (xyz[:, 2] < levels[-1] + 0.05)
+    inside &= (xyz[:, 2] > levels[0] + _LEVEL_GAP) & (xyz[:, 2] < levels[-1] - _LEVEL_GAP)
+    for zd in deck_z:
+        inside &= np.abs(xyz[:, 2] - zd) > 0.08
     if inside.sum() < 10:
         return []
-    p_all = xyz[inside]
-    nrm = normals[inside] if normals is not None else _estimate_normals(p_all)
-    # tread faces: tops and undersides (normal vertical), nosings and backs (normal along the
-    # bay); the stringers' sides (normal across) and sloping edges (neither) are left out
-    cos15 = np.cos(np.radians(15.0))
-    keep = (np.abs(nrm[:, 2]) >= cos15) | (np.abs(nrm @ fr.u) >= cos15)
-    for zd in deck_z:
-        keep &= np.abs(p_all[:, 2] - zd) > 0.08
-    p = p_all[keep]
-    if len(p) < 10:
-        return []
+    p = xyz[inside]
     a, b = fr.local(p)
     z = p[:, 2]
-    # a tread's faces (top, nosing, back, underside) share one 4 cm band of heights
-    zz = np.ascontiguousarray(np.stack([z, np.zeros_like(z)], axis=1))
-    labels, _ = DBSCAN(zz, eps=0.01, min_samples=3)
-    labels = np.asarray(labels)
-    segs = []
-    for lab in np.unique(labels[labels >= 0]):
-        sel = labels == lab
-        if sel.sum() < 5:
-            continue
-        a0, a1 = np.percentile(a[sel], [2, 98])
-        b0, b1 = np.percentile(b[sel], [2, 98])
-        z0, z1 = np.percentile(z[sel], [2, 98])
-        if z1 - z0 > 0.08 or a1 - a0 > 0.6 or b1 - b0 < 0.1:
-            continue
-        segs.append([float(a0), float(a1), float(b0), float(b1), float(z1), int(sel.sum())])
-    treads = _merge_faces(segs)
+    order = np.argsort(z, kind="stable")
+    a, b, z = a[order], b[order], z[order]
+    # the central band across the bay: the treads, never the stringers at the sides
+    band = (b > _BAND[0] * fr.width) & (b < _BAND[1] * fr.width)
     out = []
     for k in range(1, len(levels)):
         lo, hi = levels[k - 1], levels[k]
-        cand = [t for t in treads if lo + 0.05 < t[4] < hi - 0.03]
-        flight = _flight(cand, lo, hi, min_treads)
+        i0, i1 = np.searchsorted(z, [lo + _LEVEL_GAP, hi - _LEVEL_GAP])
+        sel = np.flatnonzero(band[i0:i1]) + i0
+        if len(sel) < 10:
+            continue
+        comb = _comb(a[sel], b[sel], z[sel], lo, hi, band_width=(_BAND[1] - _BAND[0]) * fr.width)
+        if comb is None:
+            continue
+        flight = _flight(comb, lo, hi, min_treads)
         if flight is None:
             continue
-        stair, attrs, n = flight
-        # footprint across: the stringers' outer faces where seen, else the treads' ends
+        stair_t, attrs, n = flight
         foot_a, head_a = attrs.pop("_foot_a"), attrs.pop("_head_a")
-        ta, tb = fr.local(p_all)
-        amin, amax = min(foot_a, head_a), max(foot_a, head_a)
-        box = (ta > amin) & (ta < amax) & (p_all[:, 2] > lo + 0.1) & (p_all[:, 2] < hi - 0.1)
-        t_b0 = min(t[2] for t in cand)
-        t_b1 = max(t[3] for t in cand)
-        if box.sum() >= 20:
-            b0, b1 = (float(v) for v in np.percentile(tb[box], [0.5, 99.5]))
-            b0, b1 = min(b0, t_b0), max(b1, t_b1)
-        else:
-            b0, b1 = t_b0, t_b1
+        windows = attrs.pop("_windows")
+        b0, b1 = _across(a[i0:i1], b[i0:i1], z[i0:i1], windows, fr.width)
 
         def pt(aa: float, bb: float, zz: float) -> FloatArray:
             return np.asarray(fr.origin + aa * fr.u + bb * fr.v + np.array([0.0, 0.0, zz]))
@@ -178,98 +157,161 @@ def _bay_flights(
         corners = np.stack(
             [pt(foot_a, b0, lo), pt(foot_a, b1, lo), pt(head_a, b1, hi), pt(head_a, b0, hi)]
         )
-        stair = Stair(corners, n_steps=stair.n_steps, rise=stair.rise, going=stair.going)
+        stair = Stair(corners, n_steps=stair_t.n_steps, rise=stair_t.rise, going=stair_t.going)
+        attrs["tread_size"][0] = round(b1 - b0, 4)
         out.append((stair, bay.id, bay.lifts[k - 1].lift, attrs, n))
     return out
 
 
-def _merge_faces(segs: list[list[float]]) -> list[list[float]]:
-    """Join a tread's top and underside: same place along the bay, 2–7 cm apart in height."""
-    segs = sorted(segs, key=lambda s: -s[4])
-    used = [False] * len(segs)
-    out = []
-    for i, s in enumerate(segs):
-        if used[i]:
-            continue
-        used[i] = True
-        cur = list(s)
-        for j in range(i + 1, len(segs)):
-            t = segs[j]
-            if used[j] or cur[4] - t[4] > 0.07:
-                continue
-            overlap = min(cur[1], t[1]) - max(cur[0], t[0])
-            if overlap > 0.5 * min(cur[1] - cur[0], t[1] - t[0]):
-                used[j] = True
-                cur = [
-                    min(cur[0], t[0]),
-                    max(cur[1], t[1]),
-                    min(cur[2], t[2]),
-                    max(cur[3], t[3]),
-                    cur[4],
-                    cur[5] + t[5],
-                ]
-        out.append(cur)
-    return out
+class _Comb:
+    """The best comb of tread heights between two levels: ``n_risers``, the heights ``zc`` (the
+    centre of each tread's points, positions ``1 .. n_risers - 1``), the half window ``hw``, and
+    per position: ``count``, ``seen`` (a tread there), ``a_mid``, ``a_span``, ``b_span``."""
+
+    def __init__(self, **kw: Any) -> None:
+        self.__dict__.update(kw)
+
+    n_risers: int
+    zc: FloatArray
+    hw: float
+    count: IntArray
+    seen: BoolArray
+    a_mid: FloatArray
+    a_span: FloatArray
+    b_span: FloatArray
+    score: float
+
+
+def _comb(
+    a: FloatArray, b: FloatArray, z: FloatArray, lo: float, hi: float, *, band_width: float
+) -> _Comb | None:
+    """Fit the treads as a comb in height: ``n`` equal risers between the two levels.
+
+    ``z`` is sorted. For each ``n`` the points' phase on the period ``(hi - lo) / n`` gives the
+    comb's offset and how sharply the points gather on it; a position holds a tread when enough
+    points are there and they span most of the band across (a stringer fragment is narrow). The
+    score is the sharpness times the share of positions that hold a tread, so the multiples of the
+    true count (every other position empty) and its neighbours (points off the comb) lose.
+    """
+    climb = hi - lo
+    best: _Comb | None = None
+    n_lo = max(2, int(np.ceil(climb / _MAX_RISE)))
+    n_hi = max(n_lo, int(np.floor(climb / _MIN_RISE)))
+    for n in range(n_lo, n_hi + 1):
+        r = climb / n
+        ph = np.exp(2j * np.pi * (z - lo) / r)
+        m = complex(ph.mean())
+        sharp = abs(m)
+        delta = float(np.angle(m)) / (2 * np.pi) * r  # offset of the treads' centres
+        if delta > 0.25 * r:
+            delta -= r  # the centre lies below the tread's top (at a multiple of r)
+        hw = min(0.35 * r, 0.08)
+        zc = lo + np.arange(1, n) * r + delta
+        s0 = np.searchsorted(z, zc - hw)
+        s1 = np.searchsorted(z, zc + hw)
+        count = (s1 - s0).astype(np.int64)
+        a_mid = np.full(n - 1, np.nan)
+        a_span = np.zeros(n - 1)
+        b_span = np.zeros(n - 1)
+        for j in range(n - 1):
+            if count[j] >= 3:
+                qa = np.percentile(a[s0[j] : s1[j]], [5, 95])
+                qb = np.percentile(b[s0[j] : s1[j]], [2, 98])
+                a_mid[j] = (qa[0] + qa[1]) / 2
+                a_span[j] = qa[1] - qa[0]
+                b_span[j] = qb[1] - qb[0]
+        ref = float(np.percentile(count, 75)) if len(count) else 0.0
+        seen = (count >= max(5.0, 0.2 * ref)) & (b_span >= _MIN_SPAN * band_width)
+        score = sharp * float(seen.mean())
+        if best is None or score > best.score:
+            best = _Comb(
+                n_risers=n,
+                zc=zc,
+                hw=hw,
+                count=count,
+                seen=seen,
+                a_mid=a_mid,
+                a_span=a_span,
+                b_span=b_span,
+                score=score,
+            )
+    return best
 
 
 def _flight(
-    treads: list[list[float]], lo: float, hi: float, min_treads: int
+    comb: _Comb, lo: float, hi: float, min_treads: int
 ) -> tuple[Stair, dict[str, Any], int] | None:
-    if len(treads) < min_treads:
+    """The flight on a comb: its treads must advance by one going per position."""
+    seen = comb.seen
+    if int(seen.sum()) < min_treads:
         return None
-    arr = np.asarray(treads)
-    depth = arr[:, 1] - arr[:, 0]
-    width = arr[:, 3] - arr[:, 2]
-    md, mw = np.max(np.median(depth)), np.median(width)
-    # treads of a flight are alike; a face seen alone (the nosing) is thinner, not wider
-    alike = (depth < 1.6 * md + 0.03) & (width > 0.5 * mw) & (width < 1.5 * mw)
-    arr = arr[alike]
-    if len(arr) < min_treads:
-        return None
-    arr = arr[np.argsort(arr[:, 4])]
-    z = arr[:, 4]
-    # the rise: the fewest equal risers between the levels that put every tread on one
-    best_n, best_fit = 0, 0
-    for n in range(2, int((hi - lo) / 0.08) + 1):
-        r = (hi - lo) / n
-        kk = np.round((z - lo) / r)
-        on = int(np.count_nonzero((np.abs(z - lo - kk * r) < 0.15 * r) & (kk >= 1) & (kk < n)))
-        if on > best_fit:
-            best_n, best_fit = n, on
-    n_risers = best_n
-    if n_risers < 2:
-        return None
-    rise = (hi - lo) / n_risers
-    k = np.round((z - lo) / rise).astype(np.int64)
-    ok = (np.abs(z - lo - k * rise) < 0.3 * rise) & (k >= 1) & (k <= n_risers - 1)
-    arr, k = arr[ok], k[ok]
-    _, first = np.unique(k, return_index=True)
-    arr, k = arr[first], k[first]
-    if len(arr) < min_treads:
-        return None
-    centre = (arr[:, 0] + arr[:, 1]) / 2
-    line = np.polyfit(k.astype(np.float64), centre, 1)
+    k = np.arange(1, comb.n_risers, dtype=np.float64)
+    ks, am = k[seen], comb.a_mid[seen]
+    ok = np.ones(len(ks), dtype=bool)
+    line = np.polyfit(ks, am, 1)
+    for _ in range(3):  # a tread half seen (its nosing alone) is off its centre: refit without
+        resid = np.abs(am - np.polyval(line, ks))
+        tol = max(0.03, 0.3 * abs(float(line[0])))
+        ok = resid < tol
+        if ok.sum() < max(2, min_treads):
+            return None
+        line = np.polyfit(ks[ok], am[ok], 1)
     going_signed, foot = float(line[0]), float(line[1])
-    resid = centre - np.polyval(line, k)
-    if abs(going_signed) < 0.05 or np.abs(resid).max() > 0.7 * abs(going_signed):
+    if abs(going_signed) < _MIN_GOING:
         return None
+    # a tread spans most of a going along the flight; a person or a post does not advance
+    spans = comb.a_span[seen][ok]
+    if float(np.median(spans)) < 0.4 * abs(going_signed):
+        return None
+    n_risers = comb.n_risers
     n_steps = n_risers - 1
-    head = foot + (n_steps + 1) * going_signed
-    seen = set(k.tolist())
+    head = foot + n_risers * going_signed
+    positions = [int(v) for v in ks[ok]]
     attrs: dict[str, Any] = {
-        "n_treads_seen": len(seen),
-        "missing_treads": [i for i in range(1, n_steps + 1) if i not in seen],
-        "tread_size": [
-            round(float(np.median(arr[:, 3] - arr[:, 2])), 4),
-            round(float(np.median(arr[:, 1] - arr[:, 0])), 4),
-        ],
+        "n_treads_seen": len(positions),
+        "missing_treads": [i for i in range(1, n_steps + 1) if i not in positions],
+        "tread_size": [0.0, round(float(np.median(spans)), 4)],
         "direction": 1 if going_signed > 0 else -1,
         "_foot_a": foot,
         "_head_a": head,
+        "_windows": [(float(comb.zc[i - 1] - comb.hw), float(comb.zc[i - 1] + comb.hw),
+                      float(comb.a_mid[i - 1])) for i in positions],
     }
     dummy = np.array([[0, 0, 0], [0, 1, 0], [1, 1, 1], [1, 0, 1]], dtype=np.float64)
-    stair = Stair(dummy, n_steps=n_steps, rise=rise, going=abs(going_signed))
-    return stair, attrs, int(arr[:, 5].sum())
+    stair = Stair(dummy, n_steps=n_steps, rise=(hi - lo) / n_risers, going=abs(going_signed))
+    n_pts = int(comb.count[seen][ok].sum())
+    return stair, attrs, n_pts
+
+
+def _across(
+    a: FloatArray,
+    b: FloatArray,
+    z: FloatArray,
+    windows: list[tuple[float, float, float]],
+    width: float,
+) -> tuple[float, float]:
+    """The flight's extent across the bay: the run of occupied 1 cm columns around the middle in
+    the treads' height windows (treads and the stringers beside them; the uprights and rails on
+    the bay's edges stand clear of it). ``z`` is sorted."""
+    parts = []
+    for z0, z1, am in windows:
+        s0, s1 = np.searchsorted(z, [z0, z1])
+        keep = np.abs(a[s0:s1] - am) < 0.1
+        parts.append(b[s0:s1][keep])
+    bb = np.concatenate(parts) if parts else np.zeros(0)
+    bins = max(1, int(np.ceil(width / 0.01)))
+    hist = np.bincount(np.clip((bb / 0.01).astype(np.int64), 0, bins - 1), minlength=bins)
+    mid = hist[int(_BAND[0] * bins) : int(_BAND[1] * bins)]
+    thr = max(1.0, 0.1 * float(np.median(mid)) if len(mid) else 1.0)
+    occ = hist >= thr
+    c = bins // 2
+    j0 = c
+    while j0 > 0 and occ[j0 - 1]:
+        j0 -= 1
+    j1 = c
+    while j1 < bins - 1 and occ[j1 + 1]:
+        j1 += 1
+    return j0 * 0.01, (j1 + 1) * 0.01
 
 
 def fill_stairs(bays: Sequence[Bay], stairs: Sequence[Component]) -> tuple[Bay, ...]:

@@ -13,7 +13,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.detect._features import point_features
 from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import Tube
+from scaffscan.model import TUBE_DIAMETER, Tube
 from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["detect_tubes"]
@@ -32,6 +32,8 @@ _SLICE = 0.05
 _MAX_ITER = 8
 _CONVERGED_DEG = 0.1
 _NODE_TOL = 0.03
+_NOISY = 0.006
+"""Scans whose range noise is above this (metres) get fixed-radius axis fits."""
 
 
 def detect_tubes(
@@ -118,6 +120,10 @@ def detect_tubes(
     if not lines:
         return []
     lines = _merge(lines)
+    noise = _scan_noise(pts)
+    if noise > _NOISY:
+        fits = _detect_noisy(pts, lines, lo_d / 2, hi_d / 2, noise, projection=projection)
+        return _finish(pts, fits, origin, min_length, common=False)
     fits = _fit_all(pts, lines, lo_d / 2, hi_d / 2)
     # second look at what is left once the found tubes and the flat, level surfaces (decks) are
     # taken out: ledgers and transoms right under a deck are not linear while the deck is there
@@ -153,8 +159,42 @@ def detect_tubes(
             up=np.array([0.0, 0.0, 1.0]) if projection else None,
         )
         fits = _dedupe(refit + fits)  # a merged group that fails keeps its parts
+    return _finish(pts, fits, origin, min_length, common=True)
+
+
+def _detect_noisy(
+    pts: FloatArray,
+    lines: list[_Line],
+    r_lo: float,
+    r_hi: float,
+    noise: float,
+    *,
+    projection: bool,
+) -> list[_Fit]:
+    """Steps 1-2 and the fixed-radius axis fit of noisy scans (SLAM), with a second look."""
+    up = np.array([0.0, 0.0, 1.0]) if projection else None
+    r = float(np.clip(TUBE_DIAMETER / 2, r_lo, r_hi))
+    fits = _fit_fixed(pts, lines, r, noise, up=up)
+    rest = np.ones(len(pts), dtype=bool)
+    for f in fits:
+        rest[f.index] = False
+    rest &= ~_level_surface(pts)
+    more = _fragments(pts, subset=np.flatnonzero(rest))
+    if more:
+        fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up))
+    axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
+    if axes:
+        merged = _merge(axes, max_deg=2.0, max_offset=max(0.012, noise))
+        fits = _dedupe(_fit_fixed(pts, merged, r, noise, up=up) + fits)
+    return fits
+
+
+def _finish(
+    pts: FloatArray, fits: list[_Fit], origin: FloatArray, min_length: float, *, common: bool
+) -> list[TubeFit]:
     fits = [f for f in fits if f.length >= min_length]
-    fits = _common_radius(fits)
+    if common:
+        fits = _common_radius(fits)
     fits = _split_at_uprights(pts, fits, min_length)
     out = [f.to_tubefit(origin) for f in fits]
     out.sort(
@@ -868,3 +908,185 @@ def _split_at_uprights(pts: FloatArray, fits: list[_Fit], min_length: float) -> 
                 )
             )
     return out
+
+
+# ------------------------------------------------------------------------ noisy scans
+
+
+def _scan_noise(pts: FloatArray) -> float:
+    """Range noise of the scan, metres: the thickness of its planar neighbourhoods.
+
+    The square root of the smallest eigenvalue of 16-neighbourhoods on the 3 cm sample that are
+    planar (decks, boards), median over them; 0.002 when there are too few of them.
+    """
+    first = _coarse(pts)
+    if len(first) < 64:
+        return 0.002
+    f = point_features(pts[first], k=16, presorted=True)
+    flat = f.planarity > 0.5
+    if flat.sum() < 32:
+        return 0.002
+    return float(np.sqrt(np.median(np.maximum(f.eigenvalues[flat, 2], 0.0))))
+
+
+def _runs(t: FloatArray, gap: float) -> tuple[float, float, npt.NDArray[np.bool_]]:
+    """The main run of sorted-able values ``t``: ends where isolated points past a gap are cut.
+
+    From each end, a group of points separated from the rest by more than ``gap`` is dropped
+    while it holds less than 15 % of the points (and fewer than 25). Returns (t0, t1, kept).
+    """
+    order = np.argsort(t)
+    ts = t[order]
+    n = len(ts)
+    cut = np.flatnonzero(np.diff(ts) > gap) + 1
+    lo, hi = 0, n
+    small = max(3, min(25, int(0.15 * n)))
+    for c in cut:  # from the low end
+        if c - lo < small:
+            lo = int(c)
+        else:
+            break
+    for c in cut[::-1]:
+        if hi - c < small and c > lo:
+            hi = int(c)
+        else:
+            break
+    keep = np.zeros(n, dtype=bool)
+    keep[order[lo:hi]] = True
+    return float(ts[lo]), float(ts[hi - 1]), keep
+
+
+def _fit_fixed(
+    pts: FloatArray,
+    lines: list[_Line],
+    r: float,
+    noise: float,
+    *,
+    up: FloatArray | None = None,
+    iters: int = 12,
+) -> list[_Fit]:
+    """Cylinder axes of radius ``r`` for noisy scans: robust (Huber) fits of |distance - r|.
+
+    Every line is refined at once: the four axis parameters (offset and tilt in the plane normal
+    to the axis, about the middle of the segment) by iteratively reweighted Gauss-Newton on the
+    radial residuals of the points within ``r + 3.5 noise`` of the axis; the radius is fixed.
+    A fit is kept when its inliers (``|distance - r| < 2.5 noise``) are most of the gathered
+    points, spread over a cross-section that is not flat (a board edge), with a residual
+    close to the noise. Ends from the inliers' extent, isolated points past a gap ignored.
+    """
+    if not lines:
+        return []
+    gate = r + max(0.012, 3.5 * noise)
+    gi, pi = _gather(pts, lines, gate)
+    m = len(lines)
+    c = np.array([ln.point for ln in lines], dtype=np.float64)
+    d = np.array([ln.direction for ln in lines], dtype=np.float64)
+    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
+    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    rel = pts[pi]
+    scale = max(1.5 * noise, 0.002)
+
+    def s(w: FloatArray) -> FloatArray:
+        return np.bincount(gi, w, m).astype(np.float64)
+
+    inside = np.zeros(len(gi), dtype=bool)
+    for _ in range(iters):
+        u, v = _frames(d)
+        tmid = (t_lo + t_hi) / 2
+        p0 = c + tmid[:, None] * d
+        q = rel - p0[gi]
+        t = (q * d[gi]).sum(1)
+        x = (q * u[gi]).sum(1)
+        y = (q * v[gi]).sum(1)
+        rho = np.maximum(np.hypot(x, y), 1e-9)
+        half = (t_hi - t_lo) / 2
+        inside = (rho < gate) & (np.abs(t) <= half[gi])
+        if up is not None:
+            inside &= ~_above_top(q, d, gi, up, r - noise)
+        e = rho - r
+        a_ = np.abs(e) / scale
+        w = np.where(a_ <= 1.0, 1.0, 1.0 / np.maximum(a_, 1e-9)) * inside
+        tn = t / np.maximum(half[gi], 0.05)  # tilt in units of the half length
+        jx, jy = -x / rho, -y / rho
+        j = [jx, jy, jx * tn, jy * tn]
+        a = np.empty((m, 4, 4))
+        for i1 in range(4):
+            for i2 in range(i1, 4):
+                a[:, i1, i2] = a[:, i2, i1] = s(w * j[i1] * j[i2])
+        g = np.stack([s(w * j[i1] * e) for i1 in range(4)], axis=1)
+        a += np.eye(4) * 1e-9
+        step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
+        step = np.clip(step, -0.02, 0.02)
+        hl = np.maximum(half, 0.05)[:, None]
+        p0 = p0 + step[:, :1] * u + step[:, 1:2] * v
+        nd = d + (step[:, 2:3] * u + step[:, 3:4] * v) / hl
+        nd /= np.linalg.norm(nd, axis=1, keepdims=True)
+        c, d = p0, nd
+        t_lo, t_hi = -half, half
+        if np.abs(step).max() < 1e-5:
+            break
+    # final pass
+    u, v = _frames(d)
+    q = rel - c[gi]
+    t = (q * d[gi]).sum(1)
+    x = (q * u[gi]).sum(1)
+    y = (q * v[gi]).sum(1)
+    rho = np.hypot(x, y)
+    inside = (rho < gate) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    if up is not None:
+        inside &= ~_above_top(q, d, gi, up, r - noise)
+    e = rho - r
+    inl = inside & (np.abs(e) < max(2.5 * noise, 0.006))
+    g_start = np.searchsorted(gi, np.arange(m), side="left")
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    fits: list[_Fit] = []
+    for k in range(m):
+        span = np.arange(g_start[k], g_end[k])
+        sel = span[inl[span]]
+        if len(sel) < 20:
+            continue
+        ins = span[inside[span]]
+        if len(sel) < 0.6 * len(ins):
+            continue
+        # a board edge is flat in the cross-section, a tube is round
+        xx, yy = x[ins], y[ins]
+        cov = np.cov(np.c_[xx, yy].T)
+        ev = np.linalg.eigvalsh(cov)
+        if ev[0] < 0.25 * ev[1]:
+            continue
+        rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
+        if rms_k > 1.5 * max(noise, 0.002) + 0.002:
+            continue
+        dens = len(sel) / max(float(t[sel].max() - t[sel].min()), 0.05)
+        t0, t1, keep = _runs(t[sel], max(0.1, 6.0 / dens))
+        sel = sel[keep]
+        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
+        occ = np.unique(np.clip(((t[sel] - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        fits.append(
+            _Fit(
+                point=c[k].copy(),
+                direction=d[k].copy(),
+                radius=r,
+                t0=t0,
+                t1=t1,
+                rms=rms_k,
+                straightness=0.0,
+                index=pi[sel],
+                t_index=t[sel],
+                n_slices=n_sl,
+                n_valid=len(occ),
+            )
+        )
+    return _dedupe(fits)
+
+
+def _above_top(
+    q: FloatArray, d: FloatArray, gi: IntArray, up: FloatArray, cap: float
+) -> npt.NDArray[np.bool_]:
+    """Points above the top of level tubes (a deck resting on them), per gathered point."""
+    w = up[None, :] - (d @ up)[:, None] * d
+    wn = np.linalg.norm(w, axis=1)
+    level = wn > np.cos(np.radians(10))
+    w = w / np.maximum(wn, 1e-9)[:, None]
+    h = (q * w[gi]).sum(1)
+    return np.asarray(level[gi] & (h > cap))
