@@ -18,6 +18,7 @@ from scaffscan.errors import (
 )
 from scaffscan.io import read_cloud, read_report, write_cloud, write_report
 from scaffscan.model import Component, ComponentKind, Finding, Report, ScaffoldModel
+from scaffscan.pipeline import inspect, simulate
 
 __all__ = [
     "Component",
@@ -32,8 +33,10 @@ __all__ = [
     "ScaffscanError",
     "UnsupportedFormatError",
     "__version__",
+    "inspect",
     "read_cloud",
     "read_report",
+    "simulate",
     "write_cloud",
     "write_report",
 ]

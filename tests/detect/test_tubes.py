@@ -149,3 +149,33 @@ def test_rotation_helper_is_used_consistently() -> None:
     # sanity: the helper the tests rely on is a proper rotation
     r = rotation_matrix([0, 0, 1], 30)
     assert np.allclose(r @ r.T, np.eye(3))
+
+
+@pytest.fixture(scope="module")
+def slam_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit]]:
+    from scaffscan.synth import scan_slam
+
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=2)
+    site = build_site(model, rng=2)
+    cloud = scan_slam(site, horizontal_resolution_deg=0.4, rng=2)
+    sc = cloud.select(np.asarray(cloud["component"]) >= 0)  # the scaffold's points (truth)
+    return site.model, sc, detect_tubes(sc)
+
+
+def test_slam_noisy_tubes_are_found(slam_scene) -> None:
+    # SLAM, 15 mm range noise, two passes with 1 cm drift: fixed-radius axis fits
+    from scaffscan.geometry import RigidTransform
+
+    model, sc, fits = slam_scene
+    comp = sc["component"]
+    ident = RigidTransform.identity()
+    idx = [
+        i
+        for i, c in enumerate(model.components)
+        if c.kind in GROUPS["upright"] + GROUPS["horizontal"] and (comp == i).sum() >= 150
+    ]
+    assert idx
+    found = sum(_match(model, fits, ident, i) is not None for i in idx)
+    assert found >= 0.7 * len(idx)  # measured 14 of 18 (uprights 5/6, horizontals 9/12)
+    for f in fits:
+        assert abs(f.tube.diameter - 0.0483) < 0.01

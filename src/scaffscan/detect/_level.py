@@ -15,13 +15,22 @@ from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["level_cloud"]
 
+BoolArray = npt.NDArray[np.bool_]
+IntArray = npt.NDArray[np.int64]
+
 _COARSE = 0.05
-"""Voxel of the sample the frame is estimated from, metres."""
+"""Voxel of the sample the frame is estimated from, metres (doubled on big scans)."""
+_MAX_COARSE = 80_000
+"""The frame sample's voxel grows by half until it holds at most this many points."""
+_MAX_SAMPLE = 1_000_000
+"""Points (every k-th after the voxel step) the frame sample and the fits are drawn from."""
 _NEAR_DEG = 10.0
 _LONG_RUN = 1.5
 """A vertical run of linear structure at least this long (metres) counts as an upright."""
 _CELL = 0.25
 """Plan cell of the scaffold's footprint, metres."""
+_TALL = 2.5
+"""A cluster reaching this height (metres above the ground) is never clutter."""
 
 
 def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) -> Levelled:
@@ -35,7 +44,7 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
     voxel : float
         Edge of the voxel grid the cloud is thinned to (one point, the first, per voxel), metres.
     rng : seed or Generator
-        Reserved for sampling; the result does not depend on it today.
+        Seeds the sample the point spacing is estimated from.
 
     Returns
     -------
@@ -48,22 +57,31 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         axis-aligned façade). ``to_input`` maps local coordinates back to the input's frame
         exactly (float64; the yaw, tilt and offset are all in it). ``ground_z`` is the ground
         level at the scaffold in the local frame (0 by construction). ``masks`` holds boolean
-        (n,) arrays over ``cloud``: ``ground`` (within a few cm of the ground surface),
-        ``wall`` (the building face and everything behind it), ``noise`` (isolated points),
-        ``clutter`` (ground-standing objects away from the scaffold's footprint: material stacks,
-        people) and ``scaffold`` (the rest: what detectors look at).
+        (n,) arrays over ``cloud``: ``ground`` (within a few noise widths of the ground surface,
+        but for the feet of structure standing on it), ``wall`` (the building face and
+        everything behind it), ``noise`` (isolated specks), ``clutter`` (ground-standing objects
+        lower than 2.5 m and away from the scaffold's footprint: material stacks, people) and
+        ``scaffold`` (the rest: what detectors look at).
 
     Notes
     -----
-    The vertical is chosen among the dominant normals of planar patches near the input's three
-    axes (on a 5 cm sample): the one along which long runs of linear structure stand (uprights),
-    signed so the large plane at its low end (the ground) is below most points; it is then
-    refined by a trimmed plane fit of the ground. The façade direction is the normal of the
-    dominant vertical plane (the wall), else the dominant horizontal direction of linear
-    structure (ledgers), and y is signed to point away from the wall (without a wall, the sign
-    nearest the input's own axes is kept). The masks are conservative: a point is called
-    clutter only when its whole connected cluster (5 cm voxels) stands on the ground and lies
-    outside the footprint of the largest cluster (the scaffold) widened by 0.5 m.
+    The frame is estimated on a sample (every k-th thinned point, at most 1M, on 5 cm voxels,
+    coarser on big scans: at most 80k). The vertical is chosen among the dominant normals of planar
+    patches near the input's three axes: the one along which long runs of linear structure
+    (uprights) stand, off the large planes (scan lines on the ground or the wall are linear too);
+    it is signed so the large plane at its low end (the ground) is below most points, then refined
+    by a trimmed plane fit of the ground. The façade direction is the normal of the dominant
+    vertical plane (the wall), refined by a line fit of the wall face, else the dominant
+    horizontal direction of linear structure (ledgers); y points away from the wall (without a
+    wall, the sign nearest the input's own axes is kept).
+
+    Every mask threshold follows the scan: the ground and wall bands are a few times the noise
+    of the fitted planes (at least 2 cm and 6 cm), and the noise and clutter rules group the rest
+    into connected clusters of cubic cells whose edge (the linking distance) grows with the
+    point spacing there (three times its 90th percentile nearest-neighbour distance, 10 to 30 cm). A
+    cluster of fewer than 4 points is noise; a cluster is clutter only when it stands on the
+    ground, stays below 2.5 m and lies mostly outside the footprint (widened by 0.5 m) of the
+    tall clusters (the scaffold) or, when none is tall, of the largest one.
 
     Examples
     --------
@@ -78,60 +96,105 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         raise InvalidInputError(f"levelling needs at least 10 points; got {len(cloud)}")
     if "input_index" in cloud:
         cloud = cloud.without_fields("input_index")
-    del rng
+    gen = np.random.default_rng(rng)
     xyz = cloud.xyz
-    origin = np.floor(np.median(xyz, axis=0))
-    local = xyz - origin
-    keep = _voxel_first(local, v)
-    pts = local[keep]
+    step0 = max(1, len(xyz) // 100_000)
+    origin = np.floor(np.median(xyz[::step0], axis=0))
+    keep = _voxel_first(xyz, v)
+    pts = xyz[keep] - origin
 
-    coarse = pts[_voxel_first(pts, max(_COARSE, v))]
-    feats = point_features(coarse, k=16, presorted=True)
-    up = _find_vertical(coarse, feats)
+    step = max(1, -(-len(pts) // _MAX_SAMPLE))
+    sample = pts[::step]
+    cv = max(_COARSE, v)
+    coarse = sample[_voxel_first(sample, cv)]
+    while len(coarse) > _MAX_COARSE:
+        cv *= 1.5
+        coarse = coarse[_voxel_first(coarse, cv)]
+    feats = point_features(coarse, k=16)
+    up = _find_vertical(coarse, feats, cv)
     rot = _rotation_to_z(up)
-    c_rot = coarse @ rot.T
-    p_rot = pts @ rot.T
     # refine the vertical by the ground plane
-    g0 = _ground_level(c_rot, feats.normal @ rot.T)
-    near = np.abs(p_rot[:, 2] - g0) < 0.15
-    normal, g_off, g_rms, n_ground = _trimmed_plane(p_rot[near])
+    g0 = _ground_level(_rotate(coarse, rot), _rotate(feats.normal, rot))
+    s_rot = _rotate(sample, rot)
+    near = np.abs(s_rot[:, 2] - g0) < 0.15
+    normal, _, _, n_ground = _trimmed_plane(s_rot[near])
     if n_ground >= 500 and normal[2] > np.cos(np.radians(_NEAR_DEG)):
-        rot = _rotation_to_z(rot.T @ normal) if normal[2] < 1 - 1e-15 else rot
-        p_rot = pts @ rot.T
-        c_rot = coarse @ rot.T
-    c_norm = feats.normal @ rot.T
-    c_dir = feats.direction @ rot.T
+        rot = _rotation_to_z(normal) @ rot
+    c_rot = _rotate(coarse, rot)
+    c_norm = _rotate(feats.normal, rot)
+    c_dir = _rotate(feats.direction, rot)
     yaw, wall_y = _facade_yaw(c_rot, c_norm, c_dir, feats)
-    rz = _yaw_matrix(yaw)
-    rot = rz @ rot
-    p_loc = pts @ rot.T
+    rot = _yaw_matrix(yaw) @ rot
+    s_loc = _rotate(sample, rot)
+    wall_sigma = 0.0
+    if wall_y is not None:
+        dyaw, wall_y, wall_sigma = _refine_wall(s_loc, wall_y, g0)
+        rot = _yaw_matrix(dyaw) @ rot
+        s_loc = _rotate(sample, rot)
     # ground level on the final rotation
-    near = np.abs(p_loc[:, 2] - g0) < 0.15
-    _, g_off, g_rms, n_ground = _trimmed_plane(p_loc[near])
+    near = np.abs(s_loc[:, 2] - g0) < 0.15
+    _, g_off, g_rms, n_ground = _trimmed_plane(s_loc[near])
     shift = np.array([0.0, 0.0, -g_off if n_ground >= 3 else -g0])
     if wall_y is not None:
         shift[1] = -wall_y
-    p_loc = p_loc + shift
+    p_loc = _rotate(pts, rot, shift)
+    s_loc = s_loc + shift
     to_local = RigidTransform(rotation=rot, translation=shift - rot @ origin)
     to_input = to_local.inverse()
 
     fields = {k: cloud[k][keep] for k in cloud.field_names}
     fields["input_index"] = keep.astype(np.int64)
     out = PointCloud._make(p_loc, fields)
-    masks = _masks(p_loc, ground_rms=g_rms, has_wall=wall_y is not None)
+    masks = _masks(
+        p_loc,
+        s_loc,
+        ground_rms=g_rms,
+        wall_rms=wall_sigma if wall_y is not None else None,
+        gen=gen,
+    )
     return Levelled(cloud=out, to_input=to_input, ground_z=0.0, masks=masks)
 
 
 # ---------------------------------------------------------------------------- helpers
 
 
-def _voxel_first(p: FloatArray, voxel: float) -> npt.NDArray[np.int64]:
-    """Index of the first point of every occupied voxel, in voxel-key (spatial) order."""
-    g = np.floor((p - p.min(axis=0)) / voxel).astype(np.int64)
-    dims = g.max(axis=0) + 1
-    key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
-    _, first = np.unique(key, return_index=True)
-    return first.astype(np.int64)
+def _rotate(p: FloatArray, rot: FloatArray, shift: FloatArray | None = None) -> FloatArray:
+    """``p @ rot.T (+ shift)``, C-contiguous (n, 3); a BLAS matmul is slow on skinny arrays."""
+    out: FloatArray = np.einsum("ij,nj->ni", rot, p)
+    if shift is not None:
+        out += shift
+    return out
+
+
+def _voxel_first(p: FloatArray, voxel: float) -> IntArray:
+    """Index of the first point of every occupied voxel, in voxel-key (spatial) order.
+
+    The voxel key and the row are packed into one int64 and sorted once (several times faster
+    than ``np.unique(..., return_index=True)``, which needs a stable argsort).
+    """
+    n = len(p)
+    lo = np.array([p[:, i].min() for i in range(3)])
+    g = [((p[:, i] - lo[i]) / voxel).astype(np.int64) for i in range(3)]
+    dims = [int(c.max()) + 1 for c in g]
+    span = float(np.log2(float(dims[0]) * dims[1] * dims[2]))
+    if span > 62.0:  # the key itself would overflow
+        _, first = np.unique(np.stack(g, axis=1), axis=0, return_index=True)
+        return first.astype(np.int64)
+    key = (g[0] * dims[1] + g[1]) * dims[2] + g[2]
+    del g
+    bits = max(int(n - 1).bit_length(), 1)
+    if span + bits > 62.5:
+        _, first = np.unique(key, return_index=True)
+        return first.astype(np.int64)
+    key <<= bits
+    key |= np.arange(n, dtype=np.int64)
+    key.sort()
+    head = key >> bits
+    new = np.empty(n, dtype=bool)
+    new[0] = True
+    np.not_equal(head[1:], head[:-1], out=new[1:])
+    out: IntArray = key[new] & ((1 << bits) - 1)
+    return out
 
 
 def _rotation_to_z(u: FloatArray) -> FloatArray:
@@ -169,8 +232,23 @@ def _dominant_axis(vectors: FloatArray, seed: FloatArray, max_deg: float) -> Flo
     return np.asarray(a)
 
 
-def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray) -> float:
-    """Total length (m) of runs of linear points along ``a`` longer than ``_LONG_RUN``."""
+def _layers(t: FloatArray, *, bin_width: float = 0.05) -> FloatArray:
+    """Centres of the histogram bins of ``t`` holding a large share of it (big planes)."""
+    if len(t) < 10:
+        return np.zeros(0)
+    lo, hi = float(t.min()), float(t.max())
+    bins = max(int((hi - lo) / bin_width), 1)
+    hist, edges = np.histogram(t, bins=bins, range=(lo, hi))
+    big = hist >= max(0.2 * hist.max(), 50)
+    return np.asarray((edges[:-1][big] + edges[1:][big]) / 2)
+
+
+def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray, voxel: float) -> float:
+    """Total length (m) of runs of linear points along ``a`` longer than ``_LONG_RUN``.
+
+    A run is the extent along ``a`` of the points in a cell across it (10 cm, at least the
+    voxel) when they are no sparser than one per ``max(0.25, 2 voxel)`` metres.
+    """
     sel = np.abs(direction @ a) > np.cos(np.radians(_NEAR_DEG))
     if sel.sum() < 5:
         return 0.0
@@ -179,7 +257,7 @@ def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray) -> float:
     b /= np.linalg.norm(b)
     c = np.cross(a, b)
     t = q @ a
-    cell = np.floor(np.c_[q @ b, q @ c] / 0.1).astype(np.int64)
+    cell = np.floor(np.c_[q @ b, q @ c] / max(0.1, voxel)).astype(np.int64)
     _, inv = np.unique(cell, axis=0, return_inverse=True)
     inv = inv.ravel()
     m = inv.max() + 1
@@ -189,31 +267,42 @@ def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray) -> float:
     np.maximum.at(hi, inv, t)
     cnt = np.bincount(inv, minlength=m)
     ext = hi - lo
-    ok = (ext >= _LONG_RUN) & (cnt >= ext / 0.25)
+    ok = (ext >= _LONG_RUN) & (cnt >= ext / max(0.25, 2 * voxel))
     return float(ext[ok].sum())
 
 
-def _find_vertical(p: FloatArray, f: Features) -> FloatArray:
-    """The up direction (3,) of a cloud in any orientation (see :func:`level_cloud`)."""
+def _find_vertical(p: FloatArray, f: Features, voxel: float) -> FloatArray:
+    """The up direction (3,) of a sample on ``voxel`` cubes (see :func:`level_cloud`)."""
     planar = f.planarity > 0.5
     linear = f.linearity > 0.7
     normals = f.normal[planar]
-    cands = []
-    for axis in np.eye(3):
+    pp = p[planar]
+    cands: list[tuple[FloatArray, int, bool]] = []
+    on_plane = np.zeros(len(p), dtype=bool)
+    for i, axis in enumerate(np.eye(3)):
         a = _dominant_axis(normals, axis, 25.0)
         if a is None:
             continue
-        support = int((np.abs(normals @ a) > np.cos(np.radians(_NEAR_DEG))).sum())
-        runs = _long_runs(p[linear], f.direction[linear], a)
-        cands.append((a, support, runs))
+        close = np.abs(normals @ a) > np.cos(np.radians(_NEAR_DEG))
+        t = p @ a
+        for d in _layers(pp[close] @ a):
+            on_plane |= np.abs(t - d) < 0.1
+        cands.append((a, int(close.sum()), i == 2))
     if not cands:  # no planes at all: the dominant linear direction
         a0 = _dominant_axis(f.direction[linear], np.array([0.0, 0.0, 1.0]), 45.0)
         if a0 is None:
             raise InvalidInputError("no planar or linear structure to find the vertical from")
-        cands.append((a0, 0, 0.0))
+        cands.append((a0, 0, True))
+    # runs of linear structure off the big planes (scan lines on the ground are linear too)
+    lin = linear & ~on_plane
+    runs = [_long_runs(p[lin], f.direction[lin], c[0], voxel) for c in cands]
     best_support = max(c[1] for c in cands)
-    good = [c for c in cands if c[1] >= 0.25 * best_support]
-    a, _, _ = max(good, key=lambda c: (c[2], c[1]))
+    good = [j for j, c in enumerate(cands) if c[1] >= 0.25 * best_support]
+    pick = max(good, key=lambda j: (runs[j], cands[j][1]))
+    own = [j for j in good if cands[j][2]]
+    if own and runs[own[0]] >= 0.5 * runs[pick]:  # the input's own z axis where about as good
+        pick = own[0]
+    a = cands[pick][0]
     # sign: the dominant plane perpendicular to a is at the bottom
     t = p @ a
     sel = planar & (np.abs(f.normal @ a) > np.cos(np.radians(_NEAR_DEG)))
@@ -239,25 +328,33 @@ def _ground_level(p: FloatArray, normal: FloatArray) -> float:
 
 
 def _trimmed_plane(p: FloatArray) -> tuple[FloatArray, float, float, int]:
-    """A plane ``n·p = d`` through the bulk of ``p``: normal (up), offset, rms, inliers."""
+    """A plane ``n·p = d`` through the bulk of ``p``: normal (up), offset, rms, inliers.
+
+    Fitted to at most 300k of the points (every k-th), on contiguous columns: indexing and
+    reducing (n, 3) arrays row-wise is several times slower.
+    """
     if len(p) < 3:
         return np.array([0.0, 0.0, 1.0]), 0.0, 0.0, len(p)
-    sel = np.ones(len(p), dtype=bool)
+    cols = np.ascontiguousarray(p[:: max(1, len(p) // 300_000)].T)
     n = np.array([0.0, 0.0, 1.0])
-    d = float(np.median(p[:, 2]))
+    d = float(np.median(cols[2]))
     rms = 0.05
+    count = 0
     for tol in (0.05, None, None):
-        r = p @ n - d
+        r = n[0] * cols[0] + n[1] * cols[1] + n[2] * cols[2] - d
         sel = np.abs(r) < (tol if tol is not None else max(3.0 * rms, 0.005))
-        if sel.sum() < 3:
+        count = int(sel.sum())
+        if count < 3:
             break
-        q = p[sel]
-        c = q.mean(axis=0)
-        _, s, vt = np.linalg.svd(q - c, full_matrices=False)
-        n = vt[2] * np.sign(vt[2, 2] or 1.0)
+        q = [c[sel] for c in cols]
+        c = np.array([v.mean() for v in q])
+        qc = [v - m for v, m in zip(q, c, strict=True)]
+        cov = np.array([[a @ b for b in qc] for a in qc]) / count
+        w, vec = np.linalg.eigh(cov)
+        n = vec[:, 0] * np.sign(vec[2, 0] or 1.0)
         d = float(n @ c)
-        rms = float(s[2] / np.sqrt(len(q)))
-    return n, d, rms, int(sel.sum())
+        rms = float(np.sqrt(max(w[0], 0.0)))
+    return n, d, rms, count
 
 
 def _facade_yaw(
@@ -309,7 +406,7 @@ def _facade_yaw(
     return yaw, wall_y
 
 
-def _wall_offset(p: FloatArray, normal: FloatArray, vert: npt.NDArray[np.bool_]) -> float:
+def _wall_offset(p: FloatArray, normal: FloatArray, vert: BoolArray) -> float:
     """y of the wall's face once the wall normal is +y: the largest y-facing plane."""
     sel = vert & (np.abs(normal[:, 1]) > np.cos(np.radians(5)))
     y = p[sel, 1]
@@ -319,53 +416,93 @@ def _wall_offset(p: FloatArray, normal: FloatArray, vert: npt.NDArray[np.bool_])
     return float(np.median(y[np.abs(y - w) < 0.05]))
 
 
-def _masks(p: FloatArray, *, ground_rms: float, has_wall: bool) -> dict[str, npt.NDArray[np.bool_]]:
-    from dbscan import DBSCAN
-    from pykdtree.kdtree import KDTree
+def _refine_wall(p: FloatArray, wall_y: float, ground: float) -> tuple[float, float, float]:
+    """Yaw correction (radians), face y and noise (m) from a line fit of the wall face in plan.
 
+    ``p`` is the sample with the wall normal near +y; the face is the band of points within a
+    few cm of ``wall_y`` and more than 0.3 m above ``ground``.
+    """
+    dyaw, y0, sigma = 0.0, wall_y, 0.0
+    up = p[:, 2] > ground + 0.3
+    qx, qy = p[:, 0][up], p[:, 1][up]
+    for band in (0.05, 0.03):
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        on = np.abs(s * qx + c * qy - y0) < band
+        if on.sum() < 50:
+            break
+        x, y = qx[on], qy[on]
+        x = x - x.mean()
+        y = y - y.mean()
+        sxx, sxy, syy = x @ x, x @ y, y @ y
+        # the direction of the largest spread, along the face
+        dyaw = -0.5 * float(np.arctan2(2 * sxy, sxx - syy))
+        c, s = np.cos(dyaw), np.sin(dyaw)
+        yy = s * qx[on] + c * qy[on]
+        y0 = float(np.median(yy))
+        sigma = float(1.4826 * np.median(np.abs(yy - y0)))
+    return dyaw, y0, sigma
+
+
+def _grid_index(xy: FloatArray, lo: FloatArray, cell: float, shape: tuple[int, int]) -> IntArray:
+    """Flat index (n,) of the plan cell of each point, clipped into the grid."""
+    ix = np.clip(((xy[:, 0] - lo[0]) / cell).astype(np.int64), 0, shape[0] - 1)
+    iy = np.clip(((xy[:, 1] - lo[1]) / cell).astype(np.int64), 0, shape[1] - 1)
+    out: IntArray = ix * shape[1] + iy
+    return out
+
+
+def _ground_height(sample: FloatArray, tol: float) -> tuple[FloatArray, FloatArray, float]:
+    """Ground height on a 1 m plan grid (the fitted plane is z = 0): grid (nx, ny), origin, cell.
+
+    A cell's height is the mean of the lowest layer (within ``2 tol`` of the lowest point) of
+    the sample points within 0.3 m of z = 0 there; cells with fewer than 10 such points use 0.
+    """
+    cell = 1.0
+    low = sample[np.abs(sample[:, 2]) < 0.3]
+    if len(low) == 0:
+        return np.zeros((1, 1)), np.zeros(2), cell
+    lo = low[:, :2].min(axis=0)
+    span = low[:, :2].max(axis=0) - lo
+    shape = (int(span[0] / cell) + 1, int(span[1] / cell) + 1)
+    if shape[0] * shape[1] > 4_000_000:  # a huge site: the plane alone
+        return np.zeros((1, 1)), lo, cell
+    idx = _grid_index(low, lo, cell, shape)
+    zmin = np.full(shape[0] * shape[1], np.inf)
+    np.minimum.at(zmin, idx, low[:, 2])
+    layer = low[:, 2] < zmin[idx] + 2 * tol
+    cnt = np.bincount(idx[layer], minlength=len(zmin))
+    tot = np.bincount(idx[layer], weights=low[layer, 2], minlength=len(zmin))
+    h = np.where(cnt >= 10, tot / np.maximum(cnt, 1), 0.0)
+    return h.reshape(shape), lo, cell
+
+
+def _masks(
+    p: FloatArray,
+    sample: FloatArray,
+    *,
+    ground_rms: float,
+    wall_rms: float | None,
+    gen: np.random.Generator,
+) -> dict[str, BoolArray]:
+    """The masks of :func:`level_cloud` over the local points ``p`` (n, 3)."""
     n = len(p)
-    tol = float(np.clip(3.5 * ground_rms, 0.02, 0.06))
-    ground = _ground_mask(p, tol)
-    wall = (p[:, 1] < 0.06) if has_wall else np.zeros(n, dtype=bool)
-    wall &= ~ground
-    rest = ~(ground | wall)
+    tol = float(np.clip(3.5 * ground_rms, 0.02, 0.1))
+    h, h_lo, h_cell = _ground_height(sample, tol)
+    z = p[:, 2] - h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
+    if wall_rms is not None:
+        wall_tol = float(np.clip(3.5 * wall_rms + 0.02, 0.06, 0.15))
+        wall = p[:, 1] < wall_tol
+    else:
+        wall = np.zeros(n, dtype=bool)
+    ground = (z < tol) & ~wall
+    ground &= ~_standing_feet(p, z, ground, wall, tol)
+    rest = np.flatnonzero(~(ground | wall))
     noise = np.zeros(n, dtype=bool)
-    ri = np.flatnonzero(rest)
-    if len(ri) >= 5:
-        q = p[ri].astype(np.float32)
-        d, _ = KDTree(q).query(q, k=4)
-        noise[ri[d[:, 3] > 0.15]] = True
     clutter = np.zeros(n, dtype=bool)
-    ri = np.flatnonzero(rest & ~noise)
-    if len(ri) >= 10:
-        g = np.floor(p[ri] / _COARSE).astype(np.int64)
-        ukey, inv = np.unique(g, axis=0, return_inverse=True)
-        inv = inv.ravel()
-        centres = (ukey + 0.5) * _COARSE
-        lab, _ = DBSCAN(centres, eps=_COARSE * 2.05, min_samples=1)
-        lab = np.asarray(lab, dtype=np.int64)
-        m = int(lab.max()) + 1
-        size = np.bincount(lab[inv], minlength=m)
-        zmin = np.full(m, np.inf)
-        np.minimum.at(zmin, lab, centres[:, 2])
-        main = int(np.argmax(size))
-        fp_cells = np.floor(centres[lab == main, :2] / _CELL).astype(np.int64)
-        fp = set(map(tuple, np.unique(fp_cells, axis=0).tolist()))
-        grow = set()
-        for cx, cy in fp:
-            for dx in (-2, -1, 0, 1, 2):
-                for dy in (-2, -1, 0, 1, 2):
-                    grow.add((cx + dx, cy + dy))
-        cells = np.floor(centres[:, :2] / _CELL).astype(np.int64)
-        infp = np.fromiter(
-            ((int(a), int(b)) in grow for a, b in cells), dtype=bool, count=len(cells)
-        )
-        frac = np.bincount(lab, weights=infp, minlength=m) / np.maximum(
-            np.bincount(lab, minlength=m), 1
-        )
-        is_clutter = (zmin < 0.3) & (frac < 0.5)
-        is_clutter[main] = False
-        clutter[ri[is_clutter[lab[inv]]]] = True
+    if len(rest):
+        is_noise, is_clutter = _clusters(p[rest], z[rest], gen)
+        noise[rest[is_noise]] = True
+        clutter[rest[is_clutter]] = True
     scaffold = ~(ground | wall | noise | clutter)
     return {
         "ground": ground,
@@ -376,22 +513,136 @@ def _masks(p: FloatArray, *, ground_rms: float, has_wall: bool) -> dict[str, npt
     }
 
 
-def _ground_mask(p: FloatArray, tol: float) -> npt.NDArray[np.bool_]:
-    """Points within about ``tol`` of the ground: a 1 m grid of minimums (uneven ground).
+def _standing_feet(
+    p: FloatArray, z: FloatArray, ground: BoolArray, wall: BoolArray, tol: float
+) -> BoolArray:
+    """Points of the ground band under structure that rises from it (base plates, upright feet).
 
-    The ground height of a cell is the lowest point within 0.3 m of z = 0 there, clipped to
-    [-0.3, 0.05] m; cells with none use z = 0. Below the ground counts as ground.
+    A 5 cm plan cell holding at least two points between ``tol + 2 cm`` and 0.35 m above the
+    ground, and its eight neighbours, are taken out of the ground band.
     """
-    low = np.abs(p[:, 2]) < 0.3
-    cell = np.floor(p[:, :2]).astype(np.int64)
-    key = (cell[:, 0] << 32) + cell[:, 1]
-    ukey, inv = np.unique(key[low], return_inverse=True)
-    h = np.full(len(ukey), np.inf)
-    np.minimum.at(h, inv.ravel(), p[low, 2])
-    level = np.zeros(len(p))
-    if len(ukey):
-        pos = np.clip(np.searchsorted(ukey, key), 0, len(ukey) - 1)
-        found = ukey[pos] == key
-        level[found] = np.clip(h[pos[found]], -0.3, 0.05)
-    level = np.where(level < 0, level + tol, level)
-    return np.asarray(p[:, 2] < level + tol)
+    out = np.zeros(len(p), dtype=bool)
+    above = (~wall) & (z > tol + 0.02) & (z < 0.35)
+    if above.sum() < 2:
+        return out
+    cell = 0.05
+    q = p[above, :2]
+    lo = q.min(axis=0) - 2 * cell
+    shape = (int((q[:, 0].max() - lo[0]) / cell) + 3, int((q[:, 1].max() - lo[1]) / cell) + 3)
+    if shape[0] * shape[1] > 50_000_000:
+        return out
+    occ = np.bincount(_grid_index(q, lo, cell, shape), minlength=shape[0] * shape[1]) >= 2
+    occ2 = occ.reshape(shape)
+    grown = occ2.copy()
+    grown[1:, :] |= occ2[:-1, :]
+    grown[:-1, :] |= occ2[1:, :]
+    g2 = grown.copy()
+    g2[:, 1:] |= grown[:, :-1]
+    g2[:, :-1] |= grown[:, 1:]
+    gi = np.flatnonzero(ground)
+    gp = p[gi, :2]
+    inside = (
+        (gp[:, 0] >= lo[0])
+        & (gp[:, 1] >= lo[1])
+        & (gp[:, 0] < lo[0] + shape[0] * cell)
+        & (gp[:, 1] < lo[1] + shape[1] * cell)
+    )
+    gi, gp = gi[inside], gp[inside]
+    out[gi[g2.ravel()[_grid_index(gp, lo, cell, shape)]]] = True
+    return out
+
+
+def _clusters(
+    p: FloatArray, z: FloatArray, gen: np.random.Generator
+) -> tuple[BoolArray, BoolArray]:
+    """Noise and clutter flags (m,) of the points ``p`` left after the ground and the wall.
+
+    ``z`` is each point's height above the ground. Clusters are the connected sets of occupied
+    cubic cells (26-neighbourhood) whose edge is the linking distance.
+    """
+    m = len(p)
+    if m < 10:
+        return np.zeros(m, dtype=bool), np.zeros(m, dtype=bool)
+    lab, k = _components(p, _link_distance(p, gen))
+    size = np.bincount(lab, minlength=k)
+    zmin = np.full(k, np.inf)
+    zmax = np.full(k, -np.inf)
+    np.minimum.at(zmin, lab, z)
+    np.maximum.at(zmax, lab, z)
+    is_noise = size < 4
+    tall = zmax >= _TALL
+    main = tall.copy()
+    if not tall.any():
+        main[int(np.argmax(size))] = True
+    # the footprint of the main clusters, widened by two cells
+    cells = np.floor(p[:, :2] / _CELL).astype(np.int64)
+    cells -= cells.min(axis=0) - 2
+    shape = (int(cells[:, 0].max()) + 3, int(cells[:, 1].max()) + 3)
+    flat = cells[:, 0] * shape[1] + cells[:, 1]
+    fp = np.zeros(shape[0] * shape[1], dtype=bool)
+    fp[flat[main[lab]]] = True
+    fp2 = _dilate(fp.reshape(shape), 2)
+    frac = np.bincount(lab, weights=fp2.ravel()[flat], minlength=k) / np.maximum(size, 1)
+    is_clutter = (zmin < 0.3) & ~tall & ~main & (frac < 0.5) & ~is_noise
+    return is_noise[lab], is_clutter[lab]
+
+
+def _dilate(grid: BoolArray, r: int) -> BoolArray:
+    """``grid`` (nx, ny) dilated by a (2r+1)-cell square."""
+    nx, ny = grid.shape
+    a = grid.copy()
+    for d in range(1, r + 1):
+        a[d:, :] |= grid[: nx - d, :]
+        a[: nx - d, :] |= grid[d:, :]
+    b = a.copy()
+    for d in range(1, r + 1):
+        b[:, d:] |= a[:, : ny - d]
+        b[:, : ny - d] |= a[:, d:]
+    return b
+
+
+def _components(p: FloatArray, cell: float) -> tuple[IntArray, int]:
+    """Connected-component label (n,) of each point over occupied ``cell`` cubes, and count."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    g = np.floor(p / cell).astype(np.int64)
+    g -= g.min(axis=0) - 1
+    dims = g.max(axis=0) + 2
+    key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    ukey, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    u = len(ukey)
+    rows, cols = [np.arange(u)], [np.arange(u)]
+    for dx, dy, dz in _HALF_NEIGHBOURS:
+        nk = ukey + (dx * dims[1] + dy) * dims[2] + dz
+        pos = np.minimum(np.searchsorted(ukey, nk), u - 1)
+        hit = ukey[pos] == nk
+        rows.append(np.flatnonzero(hit))
+        cols.append(pos[hit])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(u, u)).tocsr()
+    k, lab = connected_components(graph, directed=False)
+    out: IntArray = np.asarray(lab, dtype=np.int64)[inv]
+    return out, int(k)
+
+
+_HALF_NEIGHBOURS = [
+    (dx, dy, dz)
+    for dx in (-1, 0, 1)
+    for dy in (-1, 0, 1)
+    for dz in (-1, 0, 1)
+    if (dx, dy, dz) > (0, 0, 0)
+]
+"""The 13 cell offsets that, with their negatives, make the 26-neighbourhood."""
+
+
+def _link_distance(p: FloatArray, gen: np.random.Generator) -> float:
+    """Linking distance of the clusters: 3x the 90th percentile nearest-neighbour spacing."""
+    from pykdtree.kdtree import KDTree
+
+    q = np.ascontiguousarray(p - p.mean(axis=0), dtype=np.float32)
+    sel = gen.choice(len(q), min(len(q), 20000), replace=False)
+    d, _ = KDTree(q, leafsize=16).query(q[sel], k=2)
+    s90 = float(np.percentile(d[:, 1], 90))
+    return float(np.clip(3.0 * s90, 0.1, 0.3))

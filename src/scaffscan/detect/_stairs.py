@@ -34,7 +34,7 @@ __all__ = ["detect_stairs", "fill_stairs"]
 _INSET = 0.03
 _LEVEL_GAP = 0.05  # heights this close to a level (the ground, a deck) hold no tread
 _BAND = (0.25, 0.75)  # the middle of the bay across, between the stringers
-_MIN_SPAN = 0.6  # a tread's points span this share of the band across
+_MIN_SPAN = 0.4  # a tread's points span this share of the band across
 _MIN_RISE, _MAX_RISE = 0.09, 0.35
 _MIN_GOING = 0.08
 
@@ -149,7 +149,14 @@ def _bay_flights(
         stair_t, attrs, n = flight
         foot_a, head_a = attrs.pop("_foot_a"), attrs.pop("_head_a")
         windows = attrs.pop("_windows")
-        b0, b1 = _across(a[i0:i1], b[i0:i1], z[i0:i1], windows, fr.width)
+        b0, b1 = _across(
+            a[i0:i1],
+            b[i0:i1],
+            z[i0:i1],
+            (foot_a, head_a, lo, hi),
+            fr.width,
+            fallback=_tread_ends(a[sel], b[sel], z[sel], windows),
+        )
 
         def pt(aa: float, bb: float, zz: float) -> FloatArray:
             return np.asarray(fr.origin + aa * fr.u + bb * fr.v + np.array([0.0, 0.0, zz]))
@@ -215,13 +222,13 @@ def _comb(
         b_span = np.zeros(n - 1)
         for j in range(n - 1):
             if count[j] >= 3:
-                qa = np.percentile(a[s0[j] : s1[j]], [5, 95])
+                qa = np.percentile(a[s0[j] : s1[j]], [1, 99])
                 qb = np.percentile(b[s0[j] : s1[j]], [2, 98])
                 a_mid[j] = (qa[0] + qa[1]) / 2
                 a_span[j] = qa[1] - qa[0]
                 b_span[j] = qb[1] - qb[0]
         ref = float(np.percentile(count, 75)) if len(count) else 0.0
-        seen = (count >= max(5.0, 0.2 * ref)) & (b_span >= _MIN_SPAN * band_width)
+        seen = (count >= max(3.0, 0.15 * ref)) & (b_span >= _MIN_SPAN * band_width)
         score = sharp * float(seen.mean())
         if best is None or score > best.score:
             best = _Comb(
@@ -256,12 +263,12 @@ def _flight(
         if ok.sum() < max(2, min_treads):
             return None
         line = np.polyfit(ks[ok], am[ok], 1)
-    going_signed, foot = float(line[0]), float(line[1])
-    if abs(going_signed) < _MIN_GOING:
+    if abs(float(line[0])) < _MIN_GOING:
         return None
+    going_signed, foot, depth = _edges(ks[ok], comb.a_mid[seen][ok], comb.a_span[seen][ok], line)
     # a tread spans most of a going along the flight; a person or a post does not advance
     spans = comb.a_span[seen][ok]
-    if float(np.median(spans)) < 0.4 * abs(going_signed):
+    if float(np.median(spans)) < 0.25 * abs(going_signed):
         return None
     n_risers = comb.n_risers
     n_steps = n_risers - 1
@@ -270,7 +277,7 @@ def _flight(
     attrs: dict[str, Any] = {
         "n_treads_seen": len(positions),
         "missing_treads": [i for i in range(1, n_steps + 1) if i not in positions],
-        "tread_size": [0.0, round(float(np.median(spans)), 4)],
+        "tread_size": [0.0, round(depth, 4)],
         "direction": 1 if going_signed > 0 else -1,
         "_foot_a": foot,
         "_head_a": head,
@@ -283,35 +290,112 @@ def _flight(
     return stair, attrs, n_pts
 
 
+def _edges(
+    k: FloatArray, mid: FloatArray, span: FloatArray, line: FloatArray
+) -> tuple[float, float, float]:
+    """The going (signed), the foot and the tread depth from the treads' front and back edges.
+
+    Both edges advance one going per tread; a scanner sees a tread's vertical faces best, and
+    often one only, so the midpoints mislead. For each going on a fine grid the edges, less the
+    going times their position, gather at two offsets (the front and the back); the going that
+    gathers most of them into two 3 cm bins wins, and a least-squares fit of two parallel
+    lines to the edges near those offsets refines it.
+    """
+    e = np.concatenate([mid - span / 2, mid + span / 2])
+    kk = np.concatenate([k, k])
+    g0 = float(line[0])
+    gs = np.sign(g0) * np.arange(0.6 * abs(g0), 1.4 * abs(g0), 0.0005)
+    u = e[None, :] - gs[:, None] * kk[None, :]  # (n_g, n_e)
+    best = (-1, g0, 0.0, 0.0)
+    for gi, uu in zip(gs, u, strict=True):
+        # two-peak score: the densest 3 cm window, then the densest one at least 40 % of a
+        # going away from it
+        srt = np.sort(uu)
+        cnt = np.searchsorted(srt, srt + 0.03, side="right") - np.arange(len(srt))
+        p1 = int(np.argmax(cnt))
+        far = np.abs(srt - srt[p1] - 0.015) > 0.4 * abs(gi)
+        p2 = int(np.argmax(np.where(far, cnt, -1)))
+        score = int(cnt[p1] + (cnt[p2] if far[p2] else 0))
+        if score > best[0]:
+            lo_c, hi_c = sorted((float(srt[p1]) + 0.015, float(srt[p2]) + 0.015))
+            best = (score, float(gi), lo_c, hi_c)
+    _, g, c0, c1 = best
+    c = np.array([c0, c1])
+    for _ in range(2):
+        r = e[:, None] - g * kk[:, None] - c[None, :]
+        side = np.argmin(np.abs(r), axis=1)
+        keep = np.abs(r[np.arange(len(e)), side]) < max(0.03, 0.15 * abs(g))
+        if (keep & (side == 0)).sum() < 1 or (keep & (side == 1)).sum() < 1 or keep.sum() < 3:
+            break
+        x = np.stack([kk, side == 0, side == 1], axis=1).astype(np.float64)[keep]
+        sol = np.linalg.lstsq(x, e[keep], rcond=None)[0]
+        g, c = float(sol[0]), np.asarray(sol[1:])
+    if abs(c[1] - c[0]) > abs(g):  # one edge seen only: the treads' points centre the flight
+        return float(line[0]), float(line[1]), float(np.median(span))
+    return g, float(c.mean()), float(abs(c[1] - c[0]))
+
+
+def _tread_ends(
+    a: FloatArray, b: FloatArray, z: FloatArray, windows: list[tuple[float, float, float]]
+) -> tuple[float, float]:
+    """The treads' ends across the bay (points in their windows, ``z`` sorted)."""
+    parts = []
+    for z0, z1, am in windows:
+        s0, s1 = np.searchsorted(z, [z0, z1])
+        parts.append(b[s0:s1][np.abs(a[s0:s1] - am) < 0.2])
+    bb = np.concatenate(parts)
+    q0, q1 = np.percentile(bb, [1, 99]) if len(bb) else (0.0, 0.0)
+    return float(q0), float(q1)
+
+
 def _across(
     a: FloatArray,
     b: FloatArray,
     z: FloatArray,
-    windows: list[tuple[float, float, float]],
+    span: tuple[float, float, float, float],
     width: float,
+    fallback: tuple[float, float],
 ) -> tuple[float, float]:
-    """The flight's extent across the bay: the run of occupied 1 cm columns around the middle in
-    the treads' height windows (treads and the stringers beside them; the uprights and rails on
-    the bay's edges stand clear of it). ``z`` is sorted."""
-    parts = []
-    for z0, z1, am in windows:
-        s0, s1 = np.searchsorted(z, [z0, z1])
-        keep = np.abs(a[s0:s1] - am) < 0.1
-        parts.append(b[s0:s1][keep])
-    bb = np.concatenate(parts) if parts else np.zeros(0)
-    bins = max(1, int(np.ceil(width / 0.01)))
-    hist = np.bincount(np.clip((bb / 0.01).astype(np.int64), 0, bins - 1), minlength=bins)
-    mid = hist[int(_BAND[0] * bins) : int(_BAND[1] * bins)]
-    thr = max(1.0, 0.1 * float(np.median(mid)) if len(mid) else 1.0)
-    occ = hist >= thr
-    c = bins // 2
-    j0 = c
-    while j0 > 0 and occ[j0 - 1]:
-        j0 -= 1
-    j1 = c
-    while j1 < bins - 1 and occ[j1 + 1]:
-        j1 += 1
-    return j0 * 0.01, (j1 + 1) * 0.01
+    """The flight's extent across the bay, ``(b0, b1)``: the stringers' outer faces.
+
+    Points in a slab along the flight's pitch line (``span`` = foot and head along the bay, foot
+    and head heights), away from the levels, are binned across the bay in 1 cm columns. A stringer
+    runs the whole flight: in each half of the bay the column seen along most of the flight is
+    one, and its outer edge is where the count falls below half the stringer's peak (a rail or
+    a ledger on the bay's edge crosses the slab over a short stretch only). ``fallback`` where a
+    stringer is not seen.
+    """
+    foot, head, z_foot, z_head = span
+    t = (a - foot) / (head - foot)
+    zl = z_foot + t * (z_head - z_foot)
+    m = (t > 0.15) & (t < 0.85) & (np.abs(z - zl) < 0.15) & (b > 0.0) & (b < width)
+    n_b = max(2, int(np.ceil(width / 0.01)))
+    n_t = 14
+    jb = np.clip((b[m] / 0.01).astype(np.int64), 0, n_b - 1)
+    jt = np.clip(((t[m] - 0.15) / 0.05).astype(np.int64), 0, n_t - 1)
+    count = np.bincount(jb, minlength=n_b)
+    cells = np.zeros((n_b, n_t), dtype=bool)
+    cells[jb, jt] = True
+    cover = cells.mean(axis=1)
+    out = list(fallback)
+    half = n_b // 2
+    for side, (s0, s1) in enumerate(((0, half), (half, n_b))):
+        cov = cover[s0:s1]
+        if len(cov) == 0 or cov.max() < 0.5:
+            continue
+        strong = np.flatnonzero(cov >= 0.8 * cov.max()) + s0
+        peak = int(strong[np.argmax(count[strong])])
+        thr = 0.5 * count[peak]
+        j = peak
+        if side == 0:
+            while j > 0 and count[j - 1] >= thr:
+                j -= 1
+            out[0] = j * 0.01
+        else:
+            while j < n_b - 1 and count[j + 1] >= thr:
+                j += 1
+            out[1] = (j + 1) * 0.01
+    return out[0], out[1]
 
 
 def fill_stairs(bays: Sequence[Bay], stairs: Sequence[Component]) -> tuple[Bay, ...]:

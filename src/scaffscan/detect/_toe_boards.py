@@ -21,13 +21,22 @@ from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._platforms import _check_cloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import Board, Component, ComponentKind
+from scaffscan.model import TUBE_DIAMETER, Board, Component, ComponentKind
 from scaffscan.typing import FloatArray
 
 __all__ = ["detect_toe_boards"]
 
 NOMINAL_TOE_BOARD_THICKNESS = 0.03
 """Toe-board thickness assumed where only one face is seen, metres."""
+
+_POST_WINDOW = (0.20, 0.42)
+"""Heights above the deck where only the uprights stand on a deck's edge (over the toe-board,
+under the mid rail), metres."""
+_END_REACH = 0.12
+"""How far from a deck's corner, along its edge, the upright at a board's end is looked for."""
+_STANDS_CLEAR = 0.06
+"""A board whose lowest point is this far over the deck stands clear of it (the ledger under
+the edge hides a board's bottom few centimetres from a scanner below), metres."""
 
 
 def detect_toe_boards(
@@ -89,16 +98,18 @@ def detect_toe_boards(
         c = np.asarray(cast(Board, deck.shape).corners)
         lo = c.min(axis=0) - reach - 0.05
         hi = c.max(axis=0) + reach + 0.05
-        hi[2] = c[:, 2].max() + max_height
+        hi[2] = c[:, 2].max() + max(max_height, _POST_WINDOW[1])
         box = np.flatnonzero(((xyz >= lo) & (xyz <= hi)).all(axis=1))
         near = xyz[box]
         for side in _sides(deck, wall_y):
-            sides.append((deck, side, near[_near_edge(near, side, reach, max_height)]))
+            pts = near[_near_edge(near, side, reach, max_height)]
+            sides.append((deck, side, pts, near[_near_ends(near, side, reach)]))
     found: list[tuple[Board, dict[str, Any], Component, int]] = []
-    for deck, side, pts in sides:
+    for deck, side, pts, ends in sides:
         board = _board(
             pts,
             side,
+            ends=ends,
             min_height=min_height,
             min_coverage=min_coverage,
             min_points=min_points,
@@ -177,19 +188,32 @@ def _near_edge(xyz: FloatArray, side: _Side, reach: float, max_height: float) ->
     t = d @ side.along
     w = d @ side.out
     z = side.a[2]
+    # past the corners too: a deck found short of its end still has its board up to the upright
     return (
-        (t > -0.05)
-        & (t < side.length + 0.05)
+        (t > -_END_REACH)
+        & (t < side.length + _END_REACH)
         & (np.abs(w) < reach)
         & (xyz[:, 2] > z + 0.01)
         & (xyz[:, 2] < z + max_height)
     )
 
 
+def _near_ends(xyz: FloatArray, side: _Side, reach: float) -> Any:
+    """Points of the uprights at a side's two ends: in line with the edge, near its corners,
+    between the toe-board's top and the mid rail."""
+    d = xyz - side.a
+    t = d @ side.along
+    w = d @ side.out
+    h = xyz[:, 2] - side.a[2]
+    at_end = (np.abs(t) < _END_REACH) | (np.abs(t - side.length) < _END_REACH)
+    return at_end & (np.abs(w) < reach) & (h > _POST_WINDOW[0]) & (h < _POST_WINDOW[1])
+
+
 def _board(
     p: FloatArray,
     side: _Side,
     *,
+    ends: FloatArray,
     min_height: float,
     min_coverage: float,
     min_points: int,
@@ -225,9 +249,13 @@ def _board(
     if len(t) < min_points:
         return None
     # vertical extent: the most populated band of 1 cm bins, away from the uprights at the ends
+    # (the uprights stand higher than a board: with too few points between them, no board)
     mid = (t > 0.1 * side.length) & (t < 0.9 * side.length)
+    n_mid = max(8, min_points // 2)
+    if mid.sum() < n_mid:
+        return None
     zb = np.floor(h / 0.01).astype(np.int64)
-    counts_z = np.bincount(np.clip(zb[mid] if mid.sum() >= min_points else zb, 0, None))
+    counts_z = np.bincount(np.clip(zb[mid], 0, None))
     occ = np.flatnonzero(counts_z > max(1, 0.05 * counts_z.max()))
     runs = np.split(occ, np.flatnonzero(np.diff(occ) > 5) + 1)  # scan lines leave holes
     run = max(runs, key=lambda r: counts_z[r].sum())
@@ -237,10 +265,10 @@ def _board(
     cov = _coverage(t, side.length)
     if len(t) < min_points or cov < min_coverage:
         return None
-    hm = h[mid] if mid.sum() >= min_points else h
-    top = float(np.percentile(hm, 99.5))
+    hm = h[mid] if mid.sum() >= n_mid else h
+    top = _top(hm)
     bottom = float(np.percentile(hm, 0.5))
-    base = bottom if bottom > 0.03 else 0.0
+    base = bottom if bottom > _STANDS_CLEAR else 0.0
     height = top - base
     if height < min_height:
         return None
@@ -248,7 +276,9 @@ def _board(
     thickness = abs(faces[0] - faces[1]) if len(faces) == 2 else nominal_thickness
     if len(faces) == 1 and outer < -0.5 * nominal_thickness:  # the inner face seen alone
         outer += nominal_thickness
-    t0, t1 = float(np.percentile(t, 0.5)), float(np.percentile(t, 99.5))
+    t0, t1 = _extent(t, ends, side, outer)
+    if t1 - t0 < 0.1:
+        return None
 
     def pt(tt: float, hh: float) -> FloatArray:
         xy = side.a + tt * side.along + outer * side.out
@@ -263,6 +293,62 @@ def _board(
         "_long": side.long,
     }
     return Board(corners, thickness), attrs, len(t)
+
+
+def _top(h: FloatArray) -> float:
+    """The board's top from its points' heights ``h`` above the deck.
+
+    A SLAM scanner's rings cross a board in bands with empty gaps between them; the top lies in
+    the gap over the last band, so where the points come in regular bands the top is put in the
+    middle of that gap (the last band's end alone is low by half a gap). Elsewhere the 99.5th
+    percentile.
+    """
+    top = float(np.percentile(h, 99.5))
+    if len(h) < 50:
+        return top
+    hist = np.bincount(np.clip((h / 0.005).astype(np.int64), 0, None))
+    occ = np.flatnonzero(hist >= 0.1 * hist.max())
+    runs = np.split(occ, np.flatnonzero(np.diff(occ) > 1) + 1)
+    if len(runs) < 3:
+        return top
+    starts = np.array([r[0] for r in runs], dtype=np.float64) * 0.005
+    stops = np.array([r[-1] + 1 for r in runs], dtype=np.float64) * 0.005
+    step = np.diff(starts)
+    gap = float(np.median(starts[1:] - stops[:-1]))
+    if float(np.std(step)) > 0.35 * float(np.median(step)) or gap <= 0:
+        return top
+    return float(np.clip(stops[-1] + gap / 2, top, top + gap))
+
+
+def _extent(t: FloatArray, ends: FloatArray, side: _Side, outer: float) -> tuple[float, float]:
+    """The board's ends along the side: its points' extent, clipped at the uprights it runs
+    between (their points over the board, in line with it) less a tube's radius; the uprights
+    stand in the board's line, so their points would otherwise lengthen it."""
+    t0, t1 = float(np.percentile(t, 0.5)), float(np.percentile(t, 99.5))
+    # without an upright seen, no further than 5 cm past the deck's corner (the next bay's
+    # board runs on in line)
+    lim0, lim1 = -0.05, side.length + 0.05
+    d = ends - side.a
+    te = d @ side.along
+    we = d @ side.out
+    inline = np.abs(we - outer) < 0.06
+    r = TUBE_DIAMETER / 2
+    for at_start in (True, False):
+        sel = inline & ((te < 0.5 * side.length) if at_start else (te >= 0.5 * side.length))
+        if sel.sum() < 5:
+            t0, t1 = (max(t0, lim0), t1) if at_start else (t0, min(t1, lim1))
+            continue
+        # the upright: the densest tube's width of points (a brace crossing the window
+        # near the node is spread along the edge)
+        ts = np.sort(te[sel])
+        n_in = np.searchsorted(ts, ts + 2 * r, side="right") - np.arange(len(ts))
+        j = int(np.argmax(n_in))
+        centre = float(np.median(ts[j : j + n_in[j]]))
+        if at_start:
+            t0 = max(t0, centre + r)
+        else:
+            t1 = min(t1, centre - r)
+    return t0, t1
 
 
 def _coverage(t: FloatArray, length: float, bin_size: float = 0.05) -> float:

@@ -33,6 +33,9 @@ _MAX_ITER = 8
 _CONVERGED_DEG = 0.1
 _NODE_TOL = 0.03
 _NOISY = 0.006
+_SHELL = 0.08
+"""Width of the shell around a noisy fit's gate that must be mostly empty, metres."""
+_MAX_SHELL = 0.5
 """Scans whose range noise is above this (metres) get fixed-radius axis fits."""
 
 
@@ -102,6 +105,15 @@ def detect_tubes(
        tube's top (a deck) left out. Fits must show an arc of at least 90 degrees, and every
        fit's radius must be within 3.5 mm (or 0.6 x the median residual) of the scan's
        length-weighted median radius.
+    7. Noisy scans (radial noise on the tubes, estimated from fixed-radius fits of the
+       fragments, above 6 mm: SLAM): steps 3-6 are replaced by a batched robust (Huber)
+       Gauss-Newton fit of the axis minimising ``|distance - r|`` with ``r`` fixed to the nominal
+       48.3 mm tube; cross-sections flat as a strip (one beam's line) are fitted as the strip's
+       centre line. A fit must hold most of its gathered points as inliers, have an empty shell
+       (8 cm past its gate: a board's edge does not) and a residual near the noise; the ends
+       drop isolated points past a gap. ``diameter`` is then the nominal one.
+    8. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
+       axis (be joined to the frame at a node).
     """
     lo_d, hi_d = (float(v) for v in diameter_range)
     check_positive(lo_d, name="diameter_range[0]")
@@ -120,7 +132,7 @@ def detect_tubes(
     if not lines:
         return []
     lines = _merge(lines)
-    noise = _scan_noise(pts)
+    noise = _tube_noise(pts, lines, float(np.clip(TUBE_DIAMETER / 2, lo_d / 2, hi_d / 2)))
     if noise > _NOISY:
         fits = _detect_noisy(pts, lines, lo_d / 2, hi_d / 2, noise, projection=projection)
         return _finish(pts, fits, origin, min_length, common=False)
@@ -196,6 +208,7 @@ def _finish(
     if common:
         fits = _common_radius(fits)
     fits = _split_at_uprights(pts, fits, min_length)
+    fits = _joined(fits)
     out = [f.to_tubefit(origin) for f in fits]
     out.sort(
         key=lambda t: (
@@ -555,30 +568,106 @@ def _frames(d: FloatArray) -> tuple[FloatArray, FloatArray]:
 
 
 def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArray, IntArray]:
-    """(line, point) pairs with the point within ``radius`` of the line's segment (+5 cm)."""
-    from scipy.spatial import cKDTree
+    """(line, point) pairs with the point within ``radius`` of the line's segment (+5 cm).
 
-    tree = cKDTree(pts)
+    Precisely: within ``1.15 radius`` of one of the points spaced ``radius`` along the segment
+    (from 5 cm before its start to 5 cm past its end). Both arrays (k,) are sorted by line, then
+    point. The points are binned once in cubes of the reach; each sample's 27 surrounding cubes
+    are looked up (sorted keys and ``searchsorted``), so no point is visited for a far line.
+    """
+    m = len(lines)
+    n = len(pts)
+    empty = np.zeros(0, dtype=np.int64)
+    if m == 0 or n == 0:
+        return empty, empty
+    reach = radius * 1.15
     step = radius
-    samples, owner = [], []
-    for i, ln in enumerate(lines):
-        t = np.arange(ln.t0 - 0.05, ln.t1 + 0.05 + step, step)
-        samples.append(ln.point + t[:, None] * ln.direction)
-        owner.append(np.full(len(t), i))
-    s = np.concatenate(samples)
-    o = np.concatenate(owner)
-    hits = tree.query_ball_point(s, r=radius * 1.15, workers=-1, return_sorted=False)
-    lens = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
-    pidx = np.fromiter((x for h in hits for x in h), dtype=np.int64, count=int(lens.sum()))
-    gidx = np.repeat(o, lens)
-    key = np.unique(gidx * len(pts) + pidx)
-    return key // len(pts), key % len(pts)
+    t_first = np.array([ln.t0 - 0.05 for ln in lines])
+    n_samp = np.array(
+        [len(np.arange(ln.t0 - 0.05, ln.t1 + 0.05 + step, step)) for ln in lines], dtype=np.int64
+    )
+    c = np.array([ln.point for ln in lines], dtype=np.float64)
+    d = np.array([ln.direction for ln in lines], dtype=np.float64)
+    owner = np.repeat(np.arange(m), n_samp)
+    k = np.arange(len(owner)) - np.repeat(np.cumsum(n_samp) - n_samp, n_samp)
+    samp = c[owner] + (t_first[owner] + k * step)[:, None] * d[owner]
+    # the cube index of every point, sorted
+    lo = pts.min(axis=0)
+    g = np.floor((pts - lo) / reach).astype(np.int64)
+    dims = g.max(axis=0) + 1
+    pkey = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    order = np.argsort(pkey, kind="stable")
+    ukey, ustart, ucount = np.unique(pkey[order], return_index=True, return_counts=True)
+    # the cubes around each sample: its box of half-width ``reach`` spans 3 cubes per axis
+    sg = np.floor((samp - reach - lo) / reach).astype(np.int64)
+    off3 = np.stack(np.meshgrid([0, 1, 2], [0, 1, 2], [0, 1, 2], indexing="ij"), -1).reshape(-1, 3)
+    cg = (sg[:, None, :] + off3[None]).reshape(-1, 3)
+    inside = ((cg >= 0) & (cg < dims)).all(axis=1)
+    ckey = ((cg[:, 0] * dims[1] + cg[:, 1]) * dims[2] + cg[:, 2])[inside]
+    cown = np.repeat(owner, 27)[inside]
+    n_cells = int(dims.prod())
+    pair = np.unique(cown * n_cells + ckey)
+    cown, ckey = pair // n_cells, pair % n_cells
+    pos = np.minimum(np.searchsorted(ukey, ckey), len(ukey) - 1)
+    hit = ukey[pos] == ckey
+    cown, pos = cown[hit], pos[hit]
+    cnt = ucount[pos]
+    total = int(cnt.sum())
+    if total == 0:
+        return empty, empty
+    first = np.repeat(ustart[pos] - (np.cumsum(cnt) - cnt), cnt)
+    pidx = order[first + np.arange(total)]
+    gidx = np.repeat(cown, cnt)
+    # exact test: distance to the nearest sample (the one nearest along the line)
+    q = pts[pidx] - c[gidx]
+    dg = d[gidx]
+    t = q[:, 0] * dg[:, 0] + q[:, 1] * dg[:, 1] + q[:, 2] * dg[:, 2]
+    ks = np.clip(np.round((t - t_first[gidx]) / step), 0, n_samp[gidx] - 1)
+    ts = t_first[gidx] + ks * step
+    r = q - ts[:, None] * dg
+    ok = (r * r).sum(axis=1) <= reach * reach
+    key = np.sort(gidx[ok] * n + pidx[ok])
+    return key // n, key % n
+
+
+def _solve3(
+    a00: FloatArray,
+    a01: FloatArray,
+    a02: FloatArray,
+    a11: FloatArray,
+    a12: FloatArray,
+    a22: FloatArray,
+    b0: FloatArray,
+    b1: FloatArray,
+    b2: FloatArray,
+) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Solutions (m,) x 3 of symmetric 3 x 3 systems (m of them) by the adjugate.
+
+    A system whose determinant is exactly zero gets the zero solution.
+    """
+    c00 = a11 * a22 - a12 * a12
+    c01 = a02 * a12 - a01 * a22
+    c02 = a01 * a12 - a02 * a11
+    c11 = a00 * a22 - a02 * a02
+    c12 = a01 * a02 - a00 * a12
+    c22 = a00 * a11 - a01 * a01
+    det = a00 * c00 + a01 * c01 + a02 * c02
+    inv = np.divide(1.0, det, out=np.zeros_like(det), where=det != 0)
+    return (
+        (c00 * b0 + c01 * b1 + c02 * b2) * inv,
+        (c01 * b0 + c11 * b1 + c12 * b2) * inv,
+        (c02 * b0 + c12 * b1 + c22 * b2) * inv,
+    )
 
 
 def _circles(
     x: FloatArray, y: FloatArray, grp: IntArray, m: int, iters: int = 6
-) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray, IntArray]:
-    """Batched circle fits: centre (m, 2), radius, rms (m,), and counts, per group id."""
+) -> tuple[FloatArray, FloatArray, FloatArray, FloatArray]:
+    """Batched circle fits: centre (m, 2), radius, rms and point count (m,), per group id.
+
+    An algebraic (Kasa) fit, then up to ``iters`` Gauss-Newton steps on the geometric residual;
+    the steps stop early once no group of six points or more moves by more than 1e-10 m.
+    """
     cnt = np.bincount(grp, minlength=m).astype(np.float64)
     c = np.maximum(cnt, 1)
     mx = np.bincount(grp, x, m) / c
@@ -588,37 +677,48 @@ def _circles(
     z = u * u + v * v
 
     def s(w: FloatArray) -> FloatArray:
-        return np.bincount(grp, w, m).astype(np.float64)
+        return np.bincount(grp, w, m)
 
-    a = np.empty((m, 3, 3))
-    a[:, 0, 0], a[:, 0, 1], a[:, 0, 2] = s(u * u), s(u * v), s(u)
-    a[:, 1, 1], a[:, 1, 2], a[:, 2, 2] = s(v * v), s(v), cnt
-    a[:, 1, 0], a[:, 2, 0], a[:, 2, 1] = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
-    b = -np.stack([s(z * u), s(z * v), s(z)], axis=1)
-    a += np.eye(3) * 1e-12
-    sol = np.linalg.solve(a, b[:, :, None])[:, :, 0]
-    cx, cy = -sol[:, 0] / 2, -sol[:, 1] / 2
-    r = np.sqrt(np.maximum(cx * cx + cy * cy - sol[:, 2], 1e-12))
+    eps = 1e-12
+    s0, s1, s2 = _solve3(
+        s(u * u) + eps, s(u * v), s(u), s(v * v) + eps, s(v), cnt + eps,
+        -s(z * u), -s(z * v), -s(z),
+    )  # fmt: skip
+    cx, cy = -s0 / 2, -s1 / 2
+    r = np.sqrt(np.maximum(cx * cx + cy * cy - s2, 1e-12))
+    big = cnt >= 6
     for _ in range(iters):
         du = u - cx[grp]
         dv = v - cy[grp]
         dist = np.maximum(np.hypot(du, dv), 1e-12)
         j0, j1 = -du / dist, -dv / dist
         res = dist - r[grp]
-        a = np.empty((m, 3, 3))
-        a[:, 0, 0], a[:, 0, 1], a[:, 0, 2] = s(j0 * j0), s(j0 * j1), -s(j0)
-        a[:, 1, 1], a[:, 1, 2], a[:, 2, 2] = s(j1 * j1), -s(j1), cnt
-        a[:, 1, 0], a[:, 2, 0], a[:, 2, 1] = a[:, 0, 1], a[:, 0, 2], a[:, 1, 2]
-        g = np.stack([s(j0 * res), s(j1 * res), -s(res)], axis=1)
-        a += np.eye(3) * 1e-12
-        step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
-        cx, cy, r = cx + step[:, 0], cy + step[:, 1], r + step[:, 2]
+        sj0, sj1 = s(j0), s(j1)
+        e0, e1, e2 = _solve3(
+            s(j0 * j0) + eps, s(j0 * j1), -sj0, s(j1 * j1) + eps, -sj1, cnt + eps,
+            s(j0 * res), s(j1 * res), -s(res),
+        )  # fmt: skip
+        cx, cy, r = cx - e0, cy - e1, r - e2
+        if not big.any() or np.abs(np.stack([e0[big], e1[big], e2[big]])).max() < 1e-10:
+            break
     du = u - cx[grp]
     dv = v - cy[grp]
     res = np.hypot(du, dv) - r[grp]
     rms = np.sqrt(np.bincount(grp, res * res, m) / c)
     centre = np.stack([cx + mx, cy + my], axis=1)
-    return centre, r, rms, cnt, cnt.astype(np.int64)
+    return centre, r, rms, cnt
+
+
+def _ranges(start: IntArray, end: IntArray) -> IntArray:
+    """The concatenated ranges ``start[i]:end[i]`` (k,)."""
+    n = end - start
+    total = int(n.sum())
+    return np.repeat(start - (np.cumsum(n) - n), n) + np.arange(total, dtype=np.int64)
+
+
+def _dot(a: FloatArray, b: FloatArray) -> FloatArray:
+    """Row-wise dot products (k,) of two (k, 3) arrays."""
+    return np.asarray(a[:, 0] * b[:, 0] + a[:, 1] * b[:, 1] + a[:, 2] * b[:, 2])
 
 
 def _fit_all(
@@ -631,9 +731,16 @@ def _fit_all(
     up: FloatArray | None = None,
     min_arc_bins: int = 3,
 ) -> list[_Fit]:
+    """Iterative slicing (step 3 of :func:`detect_tubes`) of every line at once.
+
+    A line whose axis turned by less than 0.1 degrees in a round (or could not be fitted) keeps
+    its axis and last round's slices from then on; the others go on, for eight rounds at most.
+    """
     gate0 = r_hi + 0.05 if gate0 is None else gate0
     gi, pi = _gather(pts, lines, gate0)
     m = len(lines)
+    if m == 0 or len(gi) == 0:
+        return []
     c = np.array([ln.point for ln in lines])
     d = np.array([ln.direction for ln in lines])
     t_lo = np.array([ln.t0 for ln in lines]) - 0.05
@@ -643,71 +750,109 @@ def _fit_all(
     noise = 0.0
     slice_len = np.full(m, _SLICE)
     rel = pts[pi]
+    g_start = np.searchsorted(gi, np.arange(m), side="left")  # gi is sorted (from _gather)
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    active = np.ones(m, dtype=bool)
+    # each line's slices of its last round, laid out by the slice counts of round 1 (fixed on)
+    n_sl = np.ones(m, dtype=np.int64)
+    off = np.zeros(m + 1, dtype=np.int64)
+    cen = np.zeros((0, 2))
+    rr = rms = cnt = np.zeros(0)
+    valid = np.zeros(0, dtype=bool)
     for it in range(_MAX_ITER):
-        u, v = _frames(d)
-        q = rel - c[gi]
-        t = (q * d[gi]).sum(1)
-        x = (q * u[gi]).sum(1)
-        y = (q * v[gi]).sum(1)
+        act = np.flatnonzero(active)
+        ma = len(act)
+        if ma == m:
+            rows = np.arange(len(gi))
+            la = gi
+        else:
+            rows = _ranges(g_start[act], g_end[act])
+            la = np.repeat(np.arange(ma), g_end[act] - g_start[act])
+        ca, da = c[act], d[act]
+        u, v = _frames(da)
+        q = rel[rows] - ca[la]
+        t = _dot(q, da[la])
+        x = _dot(q, u[la])
+        y = _dot(q, v[la])
         rad = np.hypot(x, y)
-        inside = (rad < gate[gi]) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+        inside = (rad < gate[act][la]) & (t >= t_lo[act][la]) & (t <= t_hi[act][la])
         if up is not None:  # level tubes: what is above the tube's top is the deck on it
-            w = up[None, :] - (d @ up)[:, None] * d
+            w = up[None, :] - (da @ up)[:, None] * da
             wn = np.linalg.norm(w, axis=1)
             level = wn > np.cos(np.radians(10))
             w = w / np.maximum(wn, 1e-9)[:, None]
-            h = (q * w[gi]).sum(1)
-            cap = r_est - max(0.003, noise)
-            inside &= ~(level[gi] & (h > cap[gi]))
+            h = _dot(q, w[la])
+            cap = r_est[act] - max(0.003, noise)
+            inside &= ~(level[la] & (h > cap[la]))
         if it == 0:
             # slices long enough to hold ~16 points each on sparse scans
             near_axis = inside & (rad < r_hi + 0.01)
-            dens = np.bincount(gi[near_axis], minlength=m) / np.maximum(t_hi - t_lo, 0.05)
+            dens = np.bincount(la[near_axis], minlength=m) / np.maximum(t_hi - t_lo, 0.05)
             slice_len = np.clip(16.0 / np.maximum(dens, 1e-3), _SLICE, 4 * _SLICE)
-        n_sl = np.maximum(np.ceil((t_hi - t_lo) / slice_len).astype(np.int64), 1)
-        off = np.concatenate([[0], np.cumsum(n_sl)])
-        sl = np.clip(np.floor((t - t_lo[gi]) / slice_len[gi]).astype(np.int64), 0, n_sl[gi] - 1)
-        sk = off[gi] + sl
+        if it <= 1:
+            n_sl = np.maximum(np.ceil((t_hi - t_lo) / slice_len).astype(np.int64), 1)
+            off = np.concatenate([[0], np.cumsum(n_sl)])
+        n_sa = n_sl[act]
+        off_a = np.concatenate([[0], np.cumsum(n_sa)])
+        sl_len = slice_len[act]
+        sl = np.clip(np.floor((t - t_lo[act][la]) / sl_len[la]).astype(np.int64), 0, n_sa[la] - 1)
+        sk = off_a[la] + sl
         sel = np.flatnonzero(inside)
-        n_all = int(off[-1])
-        cen, rr, rms, cnt, _ = _circles(x[sel], y[sel], sk[sel], n_all)
+        n_all = int(off_a[-1])
+        cen_a, rr_a, rms_a, cnt_a = _circles(x[sel], y[sel], sk[sel], n_all)
         if it >= 1:  # trimmed refit: a deck or a coupler touching the tube is not the tube
-            dr = np.hypot(x[sel] - cen[sk[sel], 0], y[sel] - cen[sk[sel], 1]) - rr[sk[sel]]
-            keep = np.abs(dr) < np.maximum(2.5 * rms[sk[sel]], max(0.003, 2.0 * noise))
+            ks = sk[sel]
+            dr = np.hypot(x[sel] - cen_a[ks, 0], y[sel] - cen_a[ks, 1]) - rr_a[ks]
+            keep = np.abs(dr) < np.maximum(2.5 * rms_a[ks], max(0.003, 2.0 * noise))
             sel = sel[keep]
-            cen, rr, rms, cnt, _ = _circles(x[sel], y[sel], sk[sel], n_all)
-        owner = np.repeat(np.arange(m), n_sl)
+            cen_a, rr_a, rms_a, cnt_a = _circles(x[sel], y[sel], sk[sel], n_all)
+        owner = np.repeat(np.arange(ma), n_sa)
         if it == 0:
-            ok0 = (cnt >= 6) & (rr > r_lo) & (rr < r_hi)
-            noise = float(np.median(rms[ok0])) if ok0.any() else 0.003
+            ok0 = (cnt_a >= 6) & (rr_a > r_lo) & (rr_a < r_hi)
+            noise = float(np.median(rms_a[ok0])) if ok0.any() else 0.003
             if noise > 0.005:
                 slice_len = np.maximum(slice_len, 2 * _SLICE)
         rms_max = max(3.0 * noise, 0.004)
-        valid = (cnt >= 6) & (rr > r_lo * 0.9) & (rr < r_hi * 1.1) & (rms < rms_max)
+        valid_a = (cnt_a >= 6) & (rr_a > r_lo * 0.9) & (rr_a < r_hi * 1.1) & (rms_a < rms_max)
         # 3D centres of the slices
-        tmid = t_lo[owner] + (np.arange(n_all) - off[owner] + 0.5) * slice_len[owner]
-        c3 = c[owner] + tmid[:, None] * d[owner] + cen[:, :1] * u[owner] + cen[:, 1:] * v[owner]
-        nc, nd, ok_line = _robust_lines(c3, owner, valid, m, d)
-        turn = np.degrees(np.arccos(np.clip(np.abs((nd * d).sum(1)), -1, 1)))
+        tmid = t_lo[act][owner] + (np.arange(n_all) - off_a[owner] + 0.5) * sl_len[owner]
+        c3 = (
+            ca[owner]
+            + tmid[:, None] * da[owner]
+            + cen_a[:, :1] * u[owner]
+            + cen_a[:, 1:] * v[owner]
+        )
+        nc, nd, ok_line = _robust_lines(c3, owner, valid_a, ma, da)
+        turn = np.degrees(np.arccos(np.clip(np.abs((nd * da).sum(1)), -1, 1)))
         # radius estimate and gate for the next round
-        r_est = _group_median(rr, owner, valid, m, r_est)
-        gate = np.where(ok_line, r_est + max(0.012, 3.5 * noise), gate)
-        moved = ok_line
-        nd = nd * np.where((nd * d).sum(1, keepdims=True) < 0, -1.0, 1.0)
+        r_new = _group_median(rr_a, owner, valid_a, ma, r_est[act])
+        r_est[act] = r_new
+        gate[act] = np.where(ok_line, r_new + max(0.012, 3.5 * noise), gate[act])
+        nd = nd * np.where((nd * da).sum(1, keepdims=True) < 0, -1.0, 1.0)
         # re-centre the axis parameters so t keeps meaning
-        shift = ((nc - c) * nd).sum(1)
-        t_lo = np.where(moved, t_lo - shift, t_lo)
-        t_hi = np.where(moved, t_hi - shift, t_hi)
-        c = np.where(moved[:, None], nc, c)
-        d = np.where(moved[:, None], nd, d)
-        if (turn[moved] < _CONVERGED_DEG).all() and it >= 1:
-            break
+        shift = ((nc - ca) * nd).sum(1)
+        moved = act[ok_line]
+        t_lo[moved] -= shift[ok_line]
+        t_hi[moved] -= shift[ok_line]
+        c[moved] = nc[ok_line]
+        d[moved] = nd[ok_line]
+        if it >= 1:
+            if it == 1:
+                n_tot = int(off[-1])
+                cen, rr, rms = np.zeros((n_tot, 2)), np.zeros(n_tot), np.zeros(n_tot)
+                cnt, valid = np.zeros(n_tot), np.zeros(n_tot, dtype=bool)
+            dst = np.repeat(off[act] - off_a[:-1], n_sa) + np.arange(n_all)
+            cen[dst], rr[dst], rms[dst], cnt[dst], valid[dst] = cen_a, rr_a, rms_a, cnt_a, valid_a
+            active[act[~ok_line | (turn < _CONVERGED_DEG)]] = False
+            if not active.any():
+                break
     # final pass: inliers, ends, residuals
     u, v = _frames(d)
     q = rel - c[gi]
-    t = (q * d[gi]).sum(1)
-    rad = np.hypot((q * u[gi]).sum(1), (q * v[gi]).sum(1))
-    off = np.concatenate([[0], np.cumsum(n_sl)])  # the last round's slices
+    t = _dot(q, d[gi])
+    xq = _dot(q, u[gi])
+    yq = _dot(q, v[gi])
+    rad = np.hypot(xq, yq)
     owner = np.repeat(np.arange(m), n_sl)
     tol = max(0.006, 2.5 * noise)
     inl = (np.abs(rad - r_est[gi]) < tol) & (t >= t_lo[gi]) & (t <= t_hi[gi])
@@ -715,15 +860,12 @@ def _fit_all(
     sk = off[gi] + sl
     fits: list[_Fit] = []
     consistent = valid & (np.abs(rr - r_est[owner]) < max(0.004, 1.5 * noise))
-    ang = np.arctan2((q * v[gi]).sum(1), (q * u[gi]).sum(1))
+    ang = np.arctan2(yq, xq)
     abin = np.clip(((ang + np.pi) / (2 * np.pi) * 12).astype(np.int64), 0, 11)
-    g_start = np.searchsorted(gi, np.arange(m), side="left")  # gi is sorted (from _gather)
-    g_end = np.searchsorted(gi, np.arange(m), side="right")
-    for g in range(m):
-        rows = slice(off[g], off[g + 1])
-        vs = np.flatnonzero(consistent[rows])
-        if len(vs) < 3:
-            continue
+    n_cons = np.bincount(owner[consistent], minlength=m)
+    for g in np.flatnonzero(n_cons >= 3):
+        rows_g = slice(off[g], off[g + 1])
+        vs = np.flatnonzero(consistent[rows_g])
         a, b = vs[0], vs[-1]
         span = np.arange(g_start[g], g_end[g])
         sel = span[inl[span] & (sk[span] >= off[g] + a) & (sk[span] <= off[g] + b)]
@@ -735,8 +877,8 @@ def _fit_all(
             continue
         tt = t[sel]
         t0, t1 = float(tt.min()), float(tt.max())
-        nonempty = int((cnt[rows][a : b + 1] >= 3).sum())
-        n_valid = int(consistent[rows][a : b + 1].sum())
+        nonempty = int((cnt[rows_g][a : b + 1] >= 3).sum())
+        n_valid = int(consistent[rows_g][a : b + 1].sum())
         res = rad[sel] - r_est[g]
         rms_g = float(np.sqrt(np.mean(res**2)))
         if n_valid < 0.5 * max(nonempty, 1):
@@ -851,6 +993,39 @@ def _common_radius(fits: list[_Fit]) -> list[_Fit]:
 
 # ------------------------------------------------------------------------ nodes
 
+_LONG = 1.5
+_JOIN = 0.10
+
+
+def _joined(fits: list[_Fit]) -> list[_Fit]:
+    """Drop short fits not joined to the frame (no point within 10 cm of a long tube's axis).
+
+    A fit of 1.5 m or more stands on its own; a shorter one must meet a longer one at a node
+    (a person's leg, a tread's nosing or a loose pole does not).
+    """
+    long = [f for f in fits if f.length >= _LONG]
+    if not long:
+        return fits
+    a = np.array([f.point + f.t0 * f.direction for f in long])
+    b = np.array([f.point + f.t1 * f.direction for f in long])
+    ab = b - a
+    ll = np.maximum((ab * ab).sum(1), 1e-12)
+    out = []
+    for f in fits:
+        if f.length >= _LONG:
+            out.append(f)
+            continue
+        t = np.linspace(f.t0, f.t1, max(2, int(np.ceil(f.length / 0.05)) + 1))
+        p = f.point + t[:, None] * f.direction  # (k, 3)
+        w = p[:, None, :] - a[None]
+        s = np.clip((w * ab[None]).sum(2) / ll[None], 0.0, 1.0)
+        dist = np.linalg.norm(w - s[..., None] * ab[None], axis=2)
+        mine = np.array([g is f for g in long])
+        dist[:, mine] = np.inf
+        if float(dist.min()) <= _JOIN + f.radius:
+            out.append(f)
+    return out
+
 
 def _closest(
     p1: FloatArray, d1: FloatArray, p2: FloatArray, d2: FloatArray
@@ -913,20 +1088,34 @@ def _split_at_uprights(pts: FloatArray, fits: list[_Fit], min_length: float) -> 
 # ------------------------------------------------------------------------ noisy scans
 
 
-def _scan_noise(pts: FloatArray) -> float:
-    """Range noise of the scan, metres: the thickness of its planar neighbourhoods.
+def _tube_noise(pts: FloatArray, lines: list[_Line], r: float) -> float:
+    """Radial noise of the scan on its tubes, metres, from fixed-radius fits of ``lines``.
 
-    The square root of the smallest eigenvalue of 16-neighbourhoods on the 3 cm sample that are
-    planar (decks, boards), median over them; 0.002 when there are too few of them.
+    The lines longer than 30 cm are fitted with a 1 cm noise guess, then again with the noise
+    found: the median over lines of 1.4826 x the median absolute radial residual of the points
+    near each axis.
     """
-    first = _coarse(pts)
-    if len(first) < 64:
+    long = [ln for ln in lines if ln.t1 - ln.t0 > 0.3]
+    if len(long) < 3:
         return 0.002
-    f = point_features(pts[first], k=16, presorted=True)
-    flat = f.planarity > 0.5
-    if flat.sum() < 32:
-        return 0.002
-    return float(np.sqrt(np.median(np.maximum(f.eigenvalues[flat, 2], 0.0))))
+    noise = 0.01
+    for _ in range(2):
+        c, d, t_lo, t_hi, gi, pi, flat = _refine_fixed(pts, long, r, noise, up=None, iters=6)
+        u, v = _frames(d)
+        q = pts[pi] - c[gi]
+        t = (q * d[gi]).sum(1)
+        rho = np.hypot((q * u[gi]).sum(1), (q * v[gi]).sum(1))
+        ok = (t >= t_lo[gi]) & (t <= t_hi[gi]) & (rho < r + max(0.012, 3.5 * noise))
+        res = np.where(flat[gi], rho, np.abs(rho - r))  # strips: the spread about their line
+        mad = _group_median(res, gi, ok, len(long), np.full(len(long), np.nan))
+        cnt = np.bincount(gi[ok], minlength=len(long))
+        good = (cnt >= 30) & np.isfinite(mad)
+        if (good & ~flat).sum() >= 3:
+            good &= ~flat
+        if good.sum() < 3:
+            return 0.002
+        noise = float(max(1.4826 * np.median(mad[good]), 0.0005))
+    return noise
 
 
 def _runs(t: FloatArray, gap: float) -> tuple[float, float, npt.NDArray[np.bool_]]:
@@ -977,7 +1166,86 @@ def _fit_fixed(
     if not lines:
         return []
     gate = r + max(0.012, 3.5 * noise)
-    gi, pi = _gather(pts, lines, gate)
+    m = len(lines)
+    c, d, t_lo, t_hi, gi, pi, flat = _refine_fixed(pts, lines, r, noise, up=up, iters=iters)
+    rel = pts[pi]
+    # final pass
+    u, v = _frames(d)
+    q = rel - c[gi]
+    t = (q * d[gi]).sum(1)
+    x = (q * u[gi]).sum(1)
+    y = (q * v[gi]).sum(1)
+    rho = np.hypot(x, y)
+    inside = (rho < gate) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    if up is not None:
+        inside &= ~_above_top(q, d, gi, up, r - noise)
+    e = np.where(flat[gi], 0.0, rho - r)
+    inl = inside & (np.abs(e) < max(2.5 * noise, 0.006))
+    shell_m = (rho >= gate) & (rho < gate + _SHELL) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    if up is not None:
+        shell_m &= ~_above_top(q, d, gi, up, r - noise)
+    g_start = np.searchsorted(gi, np.arange(m), side="left")
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    fits: list[_Fit] = []
+    for k in range(m):
+        span = np.arange(g_start[k], g_end[k])
+        sel = span[inl[span]]
+        if len(sel) < 20:
+            continue
+        ins = span[inside[span]]
+        if len(sel) < 0.6 * len(ins):
+            continue
+        # a tube stands free of other surfaces (but at its nodes): a board's edge does not
+        shell = span[shell_m[span]]
+        if len(shell) > _MAX_SHELL * len(ins):
+            continue
+        ck, dk, tk = c[k].copy(), d[k].copy(), t
+        if flat[k]:  # the strip's spread about its centre line
+            rms_k = float(np.sqrt(np.mean(rho[sel] ** 2)))
+            if rms_k > 2.0 * max(noise, 0.002) + 0.003:
+                continue
+        else:
+            rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
+            if rms_k > 1.5 * max(noise, 0.002) + 0.002:
+                continue
+        dens = len(sel) / max(float(tk[sel].max() - tk[sel].min()), 0.05)
+        t0, t1, keep = _runs(tk[sel], max(0.1, 6.0 / dens))
+        sel = sel[keep]
+        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
+        occ = np.unique(np.clip(((tk[sel] - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        fits.append(
+            _Fit(
+                point=ck,
+                direction=dk,
+                radius=r,
+                t0=t0,
+                t1=t1,
+                rms=rms_k,
+                straightness=0.0,
+                index=pi[sel],
+                t_index=tk[sel],
+                n_slices=n_sl,
+                n_valid=len(occ),
+            )
+        )
+    return _dedupe(fits)
+
+
+def _refine_fixed(
+    pts: FloatArray,
+    lines: list[_Line],
+    r: float,
+    noise: float,
+    *,
+    up: FloatArray | None,
+    iters: int,
+) -> tuple[
+    FloatArray, FloatArray, FloatArray, FloatArray, IntArray, IntArray, npt.NDArray[np.bool_]
+]:
+    """Refined axes (point (m, 3) at the middle, direction (m, 3), t range) and the
+    gathered (line, point) pairs of the fixed-radius robust fit (see :func:`_fit_fixed`)."""
+    gate = r + max(0.012, 3.5 * noise)
+    gi, pi = _gather(pts, lines, gate + _SHELL)
     m = len(lines)
     c = np.array([ln.point for ln in lines], dtype=np.float64)
     d = np.array([ln.direction for ln in lines], dtype=np.float64)
@@ -990,7 +1258,8 @@ def _fit_fixed(
         return np.bincount(gi, w, m).astype(np.float64)
 
     inside = np.zeros(len(gi), dtype=bool)
-    for _ in range(iters):
+    flat = np.zeros(m, dtype=bool)
+    for it in range(iters):
         u, v = _frames(d)
         tmid = (t_lo + t_hi) / 2
         p0 = c + tmid[:, None] * d
@@ -1015,8 +1284,21 @@ def _fit_fixed(
                 a[:, i1, i2] = a[:, i2, i1] = s(w * j[i1] * j[i2])
         g = np.stack([s(w * j[i1] * e) for i1 in range(4)], axis=1)
         a += np.eye(4) * 1e-9
+        if it == 0:
+            # a cross-section flat as a strip (one beam's line, noise along the ray) holds no
+            # radius: those lines are fitted as the strip's centre line instead
+            sw = np.maximum(s(inside * 1.0), 1.0)
+            mx, my = s(inside * x) / sw, s(inside * y) / sw
+            cxx = s(inside * x * x) / sw - mx * mx
+            cyy = s(inside * y * y) / sw - my * my
+            cxy = s(inside * x * y) / sw - mx * my
+            tr, det = cxx + cyy, cxx * cyy - cxy * cxy
+            disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+            flat = (tr / 2 - disc) < 0.25 * (tr / 2 + disc)
         step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
         step = np.clip(step, -0.02, 0.02)
+        if flat.any():
+            step[flat] = _line_step(x, y, tn, inside, gi, flat, m)
         hl = np.maximum(half, 0.05)[:, None]
         p0 = p0 + step[:, :1] * u + step[:, 1:2] * v
         nd = d + (step[:, 2:3] * u + step[:, 3:4] * v) / hl
@@ -1025,59 +1307,35 @@ def _fit_fixed(
         t_lo, t_hi = -half, half
         if np.abs(step).max() < 1e-5:
             break
-    # final pass
-    u, v = _frames(d)
-    q = rel - c[gi]
-    t = (q * d[gi]).sum(1)
-    x = (q * u[gi]).sum(1)
-    y = (q * v[gi]).sum(1)
-    rho = np.hypot(x, y)
-    inside = (rho < gate) & (t >= t_lo[gi]) & (t <= t_hi[gi])
-    if up is not None:
-        inside &= ~_above_top(q, d, gi, up, r - noise)
-    e = rho - r
-    inl = inside & (np.abs(e) < max(2.5 * noise, 0.006))
-    g_start = np.searchsorted(gi, np.arange(m), side="left")
-    g_end = np.searchsorted(gi, np.arange(m), side="right")
-    fits: list[_Fit] = []
-    for k in range(m):
-        span = np.arange(g_start[k], g_end[k])
-        sel = span[inl[span]]
-        if len(sel) < 20:
-            continue
-        ins = span[inside[span]]
-        if len(sel) < 0.6 * len(ins):
-            continue
-        # a board edge is flat in the cross-section, a tube is round
-        xx, yy = x[ins], y[ins]
-        cov = np.cov(np.c_[xx, yy].T)
-        ev = np.linalg.eigvalsh(cov)
-        if ev[0] < 0.25 * ev[1]:
-            continue
-        rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
-        if rms_k > 1.5 * max(noise, 0.002) + 0.002:
-            continue
-        dens = len(sel) / max(float(t[sel].max() - t[sel].min()), 0.05)
-        t0, t1, keep = _runs(t[sel], max(0.1, 6.0 / dens))
-        sel = sel[keep]
-        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
-        occ = np.unique(np.clip(((t[sel] - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
-        fits.append(
-            _Fit(
-                point=c[k].copy(),
-                direction=d[k].copy(),
-                radius=r,
-                t0=t0,
-                t1=t1,
-                rms=rms_k,
-                straightness=0.0,
-                index=pi[sel],
-                t_index=t[sel],
-                n_slices=n_sl,
-                n_valid=len(occ),
-            )
-        )
-    return _dedupe(fits)
+    return c, d, t_lo, t_hi, gi, pi, flat
+
+
+def _line_step(
+    x: FloatArray,
+    y: FloatArray,
+    tn: FloatArray,
+    inside: npt.NDArray[np.bool_],
+    gi: IntArray,
+    flat: npt.NDArray[np.bool_],
+    m: int,
+) -> FloatArray:
+    """Steps (n_flat, 4) moving flat lines to the least-squares line of their inside points.
+
+    Offsets and tilts solve ``x = a + alpha tn`` and ``y = b + beta tn`` per line.
+    """
+    w = inside & flat[gi]
+
+    def s(v: FloatArray) -> FloatArray:
+        return np.bincount(gi, v * w, m).astype(np.float64)
+
+    n0, n1, n2 = s(np.ones_like(x)), s(tn), s(tn * tn)
+    den = np.where(np.abs(n0 * n2 - n1 * n1) > 1e-12, n0 * n2 - n1 * n1, 1.0)
+    out = np.zeros((m, 4))
+    for k, val in enumerate((x, y)):
+        s0, s1 = s(val), s(val * tn)
+        out[:, k] = (n2 * s0 - n1 * s1) / den
+        out[:, k + 2] = (n0 * s1 - n1 * s0) / den
+    return np.clip(out[flat], -0.05, 0.05)
 
 
 def _above_top(
