@@ -5,16 +5,26 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
+from scaffscan.cloud import PointCloud
 from scaffscan.detect import detect_platforms, detect_stairs, fill_stairs
-from scaffscan.model import ComponentKind, ScaffoldModel, Stair
-from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_tls
+from scaffscan.model import Component, ComponentKind, ScaffoldModel, Stair
+from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
 
 
 def _check(model: ScaffoldModel, seed: int) -> None:
     site = build_site(model, rng=seed)
     cloud = scan_tls(site, angular_resolution_deg=0.12, rng=seed)
-    platforms = detect_platforms(cloud, bays=model.bays)
-    found = detect_stairs(cloud, bays=model.bays, platforms=platforms)
+    found = detect_stairs(cloud, bays=model.bays)
+    _compare(model, found, going_tol=0.01, corner_tol=0.06)
+    bays = fill_stairs(model.bays, found)
+    first = {s.bay: s.id for s in sorted(found, key=lambda s: s.lift or 0, reverse=True)}
+    for b in bays:
+        assert b.stair == first.get(b.id)
+
+
+def _compare(
+    model: ScaffoldModel, found: list[Component], *, going_tol: float, corner_tol: float
+) -> None:
     truth = {(s.bay, s.lift): s for s in model.of_kind(ComponentKind.STAIR)}
     assert {(s.bay, s.lift) for s in found} == set(truth)
     for s in found:
@@ -23,14 +33,10 @@ def _check(model: ScaffoldModel, seed: int) -> None:
         assert isinstance(t.shape, Stair)
         assert s.shape.n_steps == t.shape.n_steps
         assert s.shape.rise == pytest.approx(t.shape.rise, abs=0.005)
-        assert s.shape.going == pytest.approx(t.shape.going, abs=0.02)
+        assert s.shape.going == pytest.approx(t.shape.going, abs=going_tol)
         assert float(s.shape.direction @ t.shape.direction) > 0.99
-        assert np.abs(s.shape.corners - t.shape.corners).max() < 0.15
+        assert np.abs(s.shape.corners - t.shape.corners).max() < corner_tol
         assert s.attrs["n_treads_seen"] >= 3
-    bays = fill_stairs(model.bays, found)
-    first = {s.bay: s.id for s in sorted(found, key=lambda s: s.lift or 0, reverse=True)}
-    for b in bays:
-        assert b.stair == first.get(b.id)
 
 
 @pytest.mark.parametrize(
@@ -54,3 +60,43 @@ def test_no_stair_bay_no_stairs() -> None:
     cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.3, rng=0)
     platforms = detect_platforms(cloud, bays=model.bays)
     assert detect_stairs(cloud, bays=model.bays, platforms=platforms) == []
+
+
+@pytest.fixture(scope="module")
+def slam_scene() -> tuple[ScaffoldModel, PointCloud]:
+    """A 15 mm-noise SLAM scan of two bays and a stair bay, two lifts, one flight with an extra
+    tread (the stringers' noisy fragments once counted as treads here)."""
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=True, rng=7)
+    model = inject_defect(model, "extra_stair_step", lift=2, rng=7)
+    cloud = scan_slam(build_site(model, rng=7), horizontal_resolution_deg=0.4, rng=7)
+    return model, cloud
+
+
+def test_slam_flights_with_exact_step_count(slam_scene: tuple[ScaffoldModel, PointCloud]) -> None:
+    model, cloud = slam_scene
+    steps = sorted(s.shape.n_steps for s in model.of_kind("stair"))  # type: ignore[union-attr]
+    assert steps == [9, 10]  # the extra step is in
+    found = detect_stairs(cloud, bays=model.bays)
+    _compare(model, found, going_tol=0.01, corner_tol=0.06)
+
+
+def test_slam_stringers_alone_are_no_flight(slam_scene: tuple[ScaffoldModel, PointCloud]) -> None:
+    """Without the treads' points (only the stringers and the rest of the scaffold) no flight
+    is reported."""
+    model, cloud = slam_scene
+    comp = cloud["component"]
+    kinds = np.array([c.kind.value for c in model.components] + ["none"])
+    stair = kinds[np.where(comp >= 0, comp, len(kinds) - 1)] == "stair"
+    bay = model.bay(model.of_kind("stair")[0].bay or "")
+    from scaffscan.synth import stair_stringers
+
+    # keep the stringers' points: those near the flights' two stringer lines in plan
+    v = bay.corners[3, :2] - bay.corners[0, :2]
+    v = v / np.linalg.norm(v)
+    near_side = np.zeros(len(cloud), dtype=bool)
+    for s in model.of_kind("stair"):
+        assert isinstance(s.shape, Stair)
+        for line in stair_stringers(s.shape):
+            off = (cloud.xyz[:, :2] - line[0, :2]) @ v
+            near_side |= np.abs(off) < 0.06
+    assert detect_stairs(cloud.select(~stair | near_side), bays=model.bays) == []

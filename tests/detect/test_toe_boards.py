@@ -8,7 +8,7 @@ import pytest
 from scaffscan.cloud import PointCloud
 from scaffscan.detect import detect_platforms, detect_toe_boards
 from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel
-from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_tls
+from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
 
 
 @pytest.fixture(scope="module")
@@ -22,10 +22,53 @@ def scene() -> tuple[ScaffoldModel, PointCloud, list[Component], float | None]:
     return model, cloud, platforms, site.wall_y
 
 
+@pytest.fixture(scope="module")
+def slam_scene() -> tuple[ScaffoldModel, PointCloud, list[Component], float | None]:
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=True, rng=4)
+    site = build_site(model, rng=4)
+    cloud = scan_slam(site, horizontal_resolution_deg=0.4, rng=4)
+    platforms = detect_platforms(cloud, bays=model.bays, wall_y=site.wall_y)
+    return model, cloud, platforms, site.wall_y
+
+
 def test_toe_boards_found_with_their_height(
     scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
 ) -> None:
-    model, cloud, platforms, wall_y = scene
+    _check(*scene, f1=0.97, length_tol=0.05)
+    assert ("B2", 3, "outer") not in {
+        (f.bay, f.lift, f.attrs["side"]) for f in detect_toe_boards(scene[1], scene[2])
+    }  # removed by the defect
+
+
+def test_slam_toe_boards_found_with_their_height_and_length(
+    slam_scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
+) -> None:
+    """15 mm noise, scan rings crossing the boards in bands: the top lies in the gap over the
+    last band; the boards' ends stop at the uprights they run between. Every outer board is
+    found; an end board the passes along the facade see edge-on (some 30 points) may be missed,
+    so F1 >= 0.9 here (issue 3 asks for 0.95: not reached yet)."""
+    _check(*slam_scene, f1=0.9, length_tol=0.02)
+    model, cloud, platforms, wall_y = slam_scene
+    found = detect_toe_boards(cloud, platforms, wall_y=wall_y)
+    keys = {(f.bay, f.lift, f.attrs["side"]) for f in found}
+    outer = {
+        (t.bay, t.lift, "outer")
+        for t in model.of_kind(ComponentKind.TOE_BOARD)
+        if t.attrs["side"] == "outer"
+    }
+    assert len(outer) == 4
+    assert outer <= keys
+
+
+def _check(
+    model: ScaffoldModel,
+    cloud: PointCloud,
+    platforms: list[Component],
+    wall_y: float | None,
+    *,
+    f1: float,
+    length_tol: float,
+) -> None:
     found = detect_toe_boards(cloud, platforms, wall_y=wall_y)
     decks = {(p.bay, p.lift) for p in platforms}
     comp = cloud["component"]
@@ -37,8 +80,7 @@ def test_toe_boards_found_with_their_height(
     keys = {(f.bay, f.lift, f.attrs["side"]) for f in found}
     assert len(keys) == len(found)  # one per platform side
     tp, fp, fn = len(keys & set(truth)), len(keys - set(truth)), len(set(truth) - keys)
-    assert 2 * tp / (2 * tp + fp + fn) >= 0.97
-    assert ("B2", 3, "outer") not in keys  # removed by the defect
+    assert 2 * tp / (2 * tp + fp + fn) >= f1
     for f in found:
         t = truth.get((f.bay, f.lift, f.attrs["side"]))
         if t is None:
@@ -46,6 +88,7 @@ def test_toe_boards_found_with_their_height(
         assert isinstance(f.shape, Board)
         assert isinstance(t.shape, Board)
         assert f.attrs["height"] == pytest.approx(t.shape.width, abs=0.02)
+        assert f.attrs["length"] == pytest.approx(t.shape.length, abs=length_tol)
         assert f.shape.tilt_deg == pytest.approx(90.0, abs=2.0)
         # the outer face, within a board's thickness (with one face seen, which one it is
         # is a guess from its place against the deck's edge)

@@ -1,18 +1,22 @@
 """Stair flights: treads at regularly spaced heights inside a bay, one flight per lift.
 
-In each bay (every bay: the evidence decides), near-horizontal points away from the bay's decks
-are clustered with DBSCAN in (position along the bay, height): each cluster is one face of a
-tread. Faces at the same place 4–7 cm apart (a tread's top and underside) are merged, treads of
-unequal size are dropped (the treads of a flight are all alike), and between two deck levels
-(the ground and the lifts) the treads that fall on a regular rise make the flight. The number of
-steps counts the tread positions on that rise between the two levels, so one tread hidden from
-the scanner does not change it (``attrs["n_treads_seen"]`` says how many were seen).
+Between two levels of a bay (the ground and the lifts' decks) the points in the middle of the bay
+across (clear of the stringers at the sides, whose noisy fragments would pass for treads) are
+fitted with a comb of ``n`` equal risers over the climb: for each ``n`` the points' phase on the
+period ``climb / n`` says how sharply they gather on it, and a position holds a tread where
+enough points span most of the band across. The ``n`` with the best sharpness times share of
+positions held wins (multiples of the count leave every other position empty; neighbours scatter
+the points off the comb), so a tread hidden from the scanner does not change the count
+(``attrs["n_treads_seen"]`` says how many were seen). The going comes from the treads' front and
+back edges (a scanner sees a tread's vertical faces best, often one only), fitted as two parallel
+lines; the footprint across from the stringers, which run the whole flight. No normals are
+needed: on a 15 mm-noise SLAM scan they scatter.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -22,7 +26,6 @@ from scaffscan.detect._platforms import (
     _check_bays,
     _check_cloud,
     _check_normals,
-    _estimate_normals,
     _Frame,
 )
 from scaffscan.errors import InvalidInputError
@@ -63,7 +66,7 @@ def detect_stairs(
     uprights : sequence of Component, optional
         Accepted for the pipeline; the bay corners already bound the search.
     normals : array_like of shape (n, 3), optional
-        Unit normals of ``cloud``; estimated in the bays if not given.
+        Unit normals of ``cloud``; checked, not needed (the comb fit uses positions only).
     ground_z : float
         Ground level, metres.
     min_treads : int
@@ -79,7 +82,8 @@ def detect_stairs(
         bay's first side, -1 against).
     """
     xyz = _check_cloud(cloud)
-    nrm_all = None if normals is None else _check_normals(normals, len(xyz))
+    if normals is not None:
+        _check_normals(normals, len(xyz))
     bays_t = _check_bays(bays)
     for p in platforms:
         if not isinstance(p, Component):
@@ -170,13 +174,11 @@ def _bay_flights(
     return out
 
 
+@dataclass(frozen=True)
 class _Comb:
     """The best comb of tread heights between two levels: ``n_risers``, the heights ``zc`` (the
     centre of each tread's points, positions ``1 .. n_risers - 1``), the half window ``hw``, and
     per position: ``count``, ``seen`` (a tread there), ``a_mid``, ``a_span``, ``b_span``."""
-
-    def __init__(self, **kw: Any) -> None:
-        self.__dict__.update(kw)
 
     n_risers: int
     zc: FloatArray
@@ -213,7 +215,7 @@ def _comb(
         if delta > 0.25 * r:
             delta -= r  # the centre lies below the tread's top (at a multiple of r)
         hw = min(0.35 * r, 0.08)
-        zc = lo + np.arange(1, n) * r + delta
+        zc = np.asarray(lo + np.arange(1, n) * r + delta, dtype=np.float64)
         s0 = np.searchsorted(z, zc - hw)
         s1 = np.searchsorted(z, zc + hw)
         count = (s1 - s0).astype(np.int64)
@@ -281,8 +283,14 @@ def _flight(
         "direction": 1 if going_signed > 0 else -1,
         "_foot_a": foot,
         "_head_a": head,
-        "_windows": [(float(comb.zc[i - 1] - comb.hw), float(comb.zc[i - 1] + comb.hw),
-                      float(comb.a_mid[i - 1])) for i in positions],
+        "_windows": [
+            (
+                float(comb.zc[i - 1] - comb.hw),
+                float(comb.zc[i - 1] + comb.hw),
+                float(comb.a_mid[i - 1]),
+            )
+            for i in positions
+        ],
     }
     dummy = np.array([[0, 0, 0], [0, 1, 0], [1, 1, 1], [1, 0, 1]], dtype=np.float64)
     stair = Stair(dummy, n_steps=n_steps, rise=(hi - lo) / n_risers, going=abs(going_signed))

@@ -31,11 +31,18 @@ _MERGE_GAP = 1.0
 _SLICE = 0.05
 _MAX_ITER = 8
 _CONVERGED_DEG = 0.1
+_SETTLED = 2e-4
+_PRUNE = 0.02
+"""Margin past the widest later gate within which gathered points are kept after round 0, m."""
+"""A line whose axis moved and whose radius changed by less than this (metres) in a round of
+slicing, turning by less than ``_CONVERGED_DEG``, keeps its fit."""
 _NODE_TOL = 0.03
 _NOISY = 0.006
 _SHELL = 0.08
 """Width of the shell around a noisy fit's gate that must be mostly empty, metres."""
 _MAX_SHELL = 0.5
+_NOISE_SAMPLE = 30_000
+"""Points the quick noise estimate of :func:`detect_tubes` looks at (every k-th)."""
 """Scans whose range noise is above this (metres) get fixed-radius axis fits."""
 
 
@@ -132,7 +139,13 @@ def detect_tubes(
     if not lines:
         return []
     lines = _merge(lines)
-    noise = _tube_noise(pts, lines, float(np.clip(TUBE_DIAMETER / 2, lo_d / 2, hi_d / 2)))
+    r_nom = float(np.clip(TUBE_DIAMETER / 2, lo_d / 2, hi_d / 2))
+    # a quick estimate on every k-th point decides clear cases; near the threshold (and for the
+    # noisy fits, which use its value) the estimate on all points
+    step = max(1, n // _NOISE_SAMPLE)
+    noise = _tube_noise(pts[::step], lines, r_nom) if step > 1 else _NOISY
+    if noise > 0.6 * _NOISY:
+        noise = _tube_noise(pts, lines, r_nom)
     if noise > _NOISY:
         fits = _detect_noisy(pts, lines, lo_d / 2, hi_d / 2, noise, projection=projection)
         return _finish(pts, fits, origin, min_length, common=False)
@@ -312,6 +325,21 @@ def _fragments(pts: FloatArray, subset: IntArray | None = None) -> list[_Line]:
     return lines
 
 
+def _components(m: int, i: IntArray, j: IntArray) -> list[list[int]]:
+    """Connected components of ``m`` nodes joined by edges ``(i, j)``: members ascending, the
+    components in the order of their first member."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    graph = coo_matrix((np.ones(len(i)), (i, j)), shape=(m, m))
+    _, lab = connected_components(graph, directed=False)
+    order = np.argsort(lab, kind="stable")
+    bounds = np.flatnonzero(np.diff(lab[order])) + 1
+    parts = np.split(order, bounds)
+    parts.sort(key=lambda q: int(q[0]))
+    return [q.tolist() for q in parts]
+
+
 def _merge(
     lines: list[_Line], *, max_deg: float = _MERGE_DEG, max_offset: float = _MERGE_OFFSET
 ) -> list[_Line]:
@@ -322,37 +350,30 @@ def _merge(
     e0 = c + d * np.array([ln.t0 for ln in lines])[:, None]
     e1 = c + d * np.array([ln.t1 for ln in lines])[:, None]
     length = np.array([ln.t1 - ln.t0 for ln in lines])
-    parent = np.arange(m)
-
-    def find(a: int) -> int:
-        while parent[a] != a:
-            parent[a] = parent[parent[a]]
-            a = int(parent[a])
-        return a
-
     cos = np.abs(d @ d.T)
-    pairs = np.argwhere(np.triu(cos > np.cos(np.radians(max_deg)), 1))
-    for a, b in pairs:
-        # ends of b against line a and vice versa
-        def off(x: FloatArray, i: int) -> float:
-            r = x - c[i]
-            return float(np.linalg.norm(r - (r @ d[i]) * d[i]))
+    ia, ib = np.nonzero(np.triu(cos > np.cos(np.radians(max_deg)), 1))
+    # the longer of each pair is the reference line; the other's ends must lie near it
+    swap = length[ia] < length[ib]
+    la, lb = np.where(swap, ib, ia), np.where(swap, ia, ib)
+    cl, dl = c[la], d[la]
 
-        la, lb = (a, b) if length[a] >= length[b] else (b, a)
-        if max(off(e0[lb], la), off(e1[lb], la)) > max_offset:
-            continue
-        ta = sorted([(e0[la] - c[la]) @ d[la], (e1[la] - c[la]) @ d[la]])
-        tb = sorted([(e0[lb] - c[la]) @ d[la], (e1[lb] - c[la]) @ d[la]])
-        gap = max(tb[0] - ta[1], ta[0] - tb[1])
-        if gap <= _MERGE_GAP:
-            ra, rb = find(int(a)), find(int(b))
-            if ra != rb:
-                parent[rb] = ra
-    groups: dict[int, list[int]] = {}
-    for i in range(m):
-        groups.setdefault(find(i), []).append(i)
+    def along(x: FloatArray) -> FloatArray:
+        return _dot(x - cl, dl)
+
+    def off(x: FloatArray) -> FloatArray:
+        r = x - cl
+        return np.asarray(np.linalg.norm(r - _dot(r, dl)[:, None] * dl, axis=1))
+
+    near = np.maximum(off(e0[lb]), off(e1[lb])) <= max_offset
+    a0, a1 = along(e0[la]), along(e1[la])
+    b0, b1 = along(e0[lb]), along(e1[lb])
+    ta0, ta1 = np.minimum(a0, a1), np.maximum(a0, a1)
+    tb0, tb1 = np.minimum(b0, b1), np.maximum(b0, b1)
+    gap = np.maximum(tb0 - ta1, ta0 - tb1)
+    join = near & (gap <= _MERGE_GAP)
+    groups = _components(m, ia[join], ib[join])
     out = []
-    for members in groups.values():
+    for members in groups:
         if len(members) == 1:
             out.append(lines[members[0]])
             continue
@@ -417,6 +438,23 @@ def _ring_kernel(r: float, s: float, cell: float) -> FloatArray:
     return np.asarray(k, dtype=np.float64)
 
 
+def _convolve_same(img: FloatArray, kernel: FloatArray) -> FloatArray:
+    """``img`` (h, w) convolved with ``kernel`` by FFT, cropped to the shape of ``img``.
+
+    What ``scipy.signal.fftconvolve(img, kernel, mode="same")`` computes, without importing
+    ``scipy.signal`` (a second on a cold start).
+    """
+    from scipy import fft
+
+    s1 = np.array(img.shape)
+    full = s1 + np.array(kernel.shape) - 1
+    fshape = [fft.next_fast_len(int(k), True) for k in full]
+    spec = fft.rfft2(img, fshape) * fft.rfft2(kernel, fshape)
+    ret = fft.irfft2(spec, fshape)
+    st = (full - s1) // 2
+    return np.asarray(ret[st[0] : st[0] + s1[0], st[1] : st[1] + s1[1]], dtype=np.float64)
+
+
 def _projection_lines(
     pts: FloatArray,
     fits: list[_Fit],
@@ -433,7 +471,6 @@ def _projection_lines(
     the axis where the ring has points (gaps longer than 0.3 m split).
     """
     from scipy.ndimage import maximum_filter
-    from scipy.signal import fftconvolve
 
     r = float(np.median([f.radius for f in fits]))
     r = float(np.clip(r, r_lo, r_hi))
@@ -456,7 +493,7 @@ def _projection_lines(
         if nu * nv > 4e7:
             continue
         img = np.bincount(iu * nv + iv, minlength=nu * nv).reshape(nu, nv).astype(np.float64)
-        resp = fftconvolve(img, _ring_kernel(r, s, cell), mode="same")
+        resp = _convolve_same(img, _ring_kernel(r, s, cell))
         win = max(3, round(2 * r / cell))
         peak = (resp == maximum_filter(resp, size=win)) & (resp >= min_score)
         pi_, pj = np.nonzero(peak)
@@ -484,21 +521,34 @@ def _runs_along(
     band: float,
     min_length: float,
 ) -> list[_Line]:
-    from scipy.spatial import cKDTree
-
-    tree = cKDTree(np.c_[cu, cv])
     reach = r + band
-    hits = tree.query_ball_point(np.c_[pu, pv], r=reach, workers=-1, return_sorted=False)
-    lens = np.fromiter((len(h) for h in hits), dtype=np.int64, count=len(hits))
-    if lens.sum() == 0:
+    # candidates against the points binned in squares of the reach (sorted keys, ranges)
+    u0, v0 = float(pu.min()), float(pv.min())
+    iu = np.floor((pu - u0) / reach).astype(np.int64)
+    iv = np.floor((pv - v0) / reach).astype(np.int64)
+    nv = int(iv.max()) + 1
+    nu = int(iu.max()) + 1
+    pkey = iu * nv + iv
+    porder = np.argsort(pkey, kind="stable")
+    ukey, ustart, ucount = np.unique(pkey[porder], return_index=True, return_counts=True)
+    gu = np.floor((cu - reach - u0) / reach).astype(np.int64)[:, None] + np.repeat([0, 1, 2], 3)
+    gv = np.floor((cv - reach - v0) / reach).astype(np.int64)[:, None] + np.tile([0, 1, 2], 3)
+    ok = (gu >= 0) & (gu < nu) & (gv >= 0) & (gv < nv)
+    ckey = (gu * nv + gv)[ok]
+    cown = np.repeat(np.arange(len(cu)), 9)[ok.ravel()]
+    pos = np.minimum(np.searchsorted(ukey, ckey), len(ukey) - 1)
+    hit = ukey[pos] == ckey
+    cown, pos = cown[hit], pos[hit]
+    cnt = ucount[pos]
+    if cnt.sum() == 0:
         return []
-    cand = np.fromiter((x for h in hits for x in h), dtype=np.int64, count=int(lens.sum()))
-    pidx = np.repeat(np.arange(len(pts)), lens)
+    pidx = porder[_ranges(ustart[pos], ustart[pos] + cnt)]
+    cand = np.repeat(cown, cnt)
     rad = np.hypot(pu[pidx] - cu[cand], pv[pidx] - cv[cand])
     inb = np.abs(rad - r) < band
     cand, pidx = cand[inb], pidx[inb]
     out: list[_Line] = []
-    order = np.lexsort((pt[pidx], cand))
+    order = np.lexsort((pidx, pt[pidx], cand))
     cand, pidx = cand[order], pidx[order]
     bounds = np.flatnonzero(np.diff(cand)) + 1
     starts = np.r_[0, bounds]
@@ -812,6 +862,7 @@ def _fit_all(
             noise = float(np.median(rms_a[ok0])) if ok0.any() else 0.003
             if noise > 0.005:
                 slice_len = np.maximum(slice_len, 2 * _SLICE)
+                sl_len = slice_len[act]  # (the slice centres of this round use it too)
         rms_max = max(3.0 * noise, 0.004)
         valid_a = (cnt_a >= 6) & (rr_a > r_lo * 0.9) & (rr_a < r_hi * 1.1) & (rms_a < rms_max)
         # 3D centres of the slices
@@ -826,16 +877,26 @@ def _fit_all(
         turn = np.degrees(np.arccos(np.clip(np.abs((nd * da).sum(1)), -1, 1)))
         # radius estimate and gate for the next round
         r_new = _group_median(rr_a, owner, valid_a, ma, r_est[act])
+        dr_est = np.abs(r_new - r_est[act])
         r_est[act] = r_new
         gate[act] = np.where(ok_line, r_new + max(0.012, 3.5 * noise), gate[act])
         nd = nd * np.where((nd * da).sum(1, keepdims=True) < 0, -1.0, 1.0)
         # re-centre the axis parameters so t keeps meaning
         shift = ((nc - ca) * nd).sum(1)
+        disp = np.linalg.norm(nc - ca - shift[:, None] * nd, axis=1)
         moved = act[ok_line]
         t_lo[moved] -= shift[ok_line]
         t_hi[moved] -= shift[ok_line]
         c[moved] = nc[ok_line]
         d[moved] = nd[ok_line]
+        if it == 0:
+            # from now on the gates are tight: rows well outside any later gate go
+            gmax = np.where(ok_line, r_hi * 1.1 + max(0.012, 3.5 * noise), gate0) + _PRUNE
+            keep = rad < gmax[la]
+            if not keep.all():
+                gi, pi, rel = gi[keep], pi[keep], rel[keep]
+                g_start = np.searchsorted(gi, np.arange(m), side="left")
+                g_end = np.searchsorted(gi, np.arange(m), side="right")
         if it >= 1:
             if it == 1:
                 n_tot = int(off[-1])
@@ -843,7 +904,8 @@ def _fit_all(
                 cnt, valid = np.zeros(n_tot), np.zeros(n_tot, dtype=bool)
             dst = np.repeat(off[act] - off_a[:-1], n_sa) + np.arange(n_all)
             cen[dst], rr[dst], rms[dst], cnt[dst], valid[dst] = cen_a, rr_a, rms_a, cnt_a, valid_a
-            active[act[~ok_line | (turn < _CONVERGED_DEG)]] = False
+            settled = ((turn < _CONVERGED_DEG) & (disp < _SETTLED) | ~ok_line) & (dr_est < _SETTLED)
+            active[act[settled]] = False
             if not active.any():
                 break
     # final pass: inliers, ends, residuals
