@@ -1,7 +1,6 @@
 """Benchmark: simulate a ~10M-point terrestrial scan of a 6-bay, 3-lift site (target <= 60 s).
 
-Builds the site with ``generate_scaffold(n_bays=6, n_lifts=3)`` and ``build_site`` where the
-synth package has them (a hand-built 6 x 3 frame otherwise, and the JSON says which), picks the
+Builds the site with ``generate_scaffold(n_bays=6, n_lifts=3)`` and ``build_site``, picks the
 angular resolution that gives about 10M points from a coarse calibration scan (points grow as the
 inverse square of the step), times ``scan_tls`` with the default stations (front stations and a
 lift station), then times a default ``scan_slam`` of the same site.
@@ -37,12 +36,8 @@ CALIBRATION_DEG = 0.25
 
 
 def _site(seed: int) -> tuple[Site, str]:
-    if hasattr(synth, "build_site") and hasattr(synth, "generate_scaffold"):
-        model = synth.generate_scaffold(n_bays=6, n_lifts=3, rng=seed)
-        return synth.build_site(model, rng=seed), "generate_scaffold+build_site"
-    from scaffscan.synth._testscene import small_site
-
-    return small_site(n_bays=6, n_lifts=3), "hand-built frame (synth.build_site not available)"
+    model = synth.generate_scaffold(n_bays=6, n_lifts=3, rng=seed)
+    return synth.build_site(model, rng=seed), "generate_scaffold+build_site"
 
 
 def _peak_rss_gb() -> float:

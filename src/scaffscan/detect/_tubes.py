@@ -32,8 +32,6 @@ _SLICE = 0.05
 _MAX_ITER = 8
 _CONVERGED_DEG = 0.1
 _SETTLED = 2e-4
-_PRUNE = 0.02
-"""Margin past the widest later gate within which gathered points are kept after round 0, m."""
 """A line whose axis moved and whose radius changed by less than this (metres) in a round of
 slicing, turning by less than ``_CONVERGED_DEG``, keeps its fit."""
 _NODE_TOL = 0.03
@@ -120,7 +118,14 @@ def detect_tubes(
        (8 cm past its gate: a board's edge does not) and a residual near the noise; the ends
        drop isolated points past a gap. ``diameter`` is then the nominal one.
     8. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
-       axis (be joined to the frame at a node).
+       axis (be joined to the frame at a node); on scans that are not noisy a vertical one may
+       instead continue another vertical fit (an upright broken into pieces) or, from 1 m long,
+       meet any other fit.
+
+    Speed: points are looked up through a grid of sorted cell keys (no per-line pass over the
+    cloud), circles are fitted for all slices at once, and a line whose axis has settled
+    (turns by less than 0.1 degrees, moves and changes radius by less than 0.2 mm in a round)
+    is not sliced again.
     """
     lo_d, hi_d = (float(v) for v in diameter_range)
     check_positive(lo_d, name="diameter_range[0]")
@@ -221,7 +226,7 @@ def _finish(
     if common:
         fits = _common_radius(fits)
     fits = _split_at_uprights(pts, fits, min_length)
-    fits = _joined(fits)
+    fits = _joined(fits, pieces=common)
     out = [f.to_tubefit(origin) for f in fits]
     out.sort(
         key=lambda t: (
@@ -727,7 +732,7 @@ def _circles(
     z = u * u + v * v
 
     def s(w: FloatArray) -> FloatArray:
-        return np.bincount(grp, w, m)
+        return np.asarray(np.bincount(grp, w, m), dtype=np.float64)
 
     eps = 1e-12
     s0, s1, s2 = _solve3(
@@ -889,14 +894,6 @@ def _fit_all(
         t_hi[moved] -= shift[ok_line]
         c[moved] = nc[ok_line]
         d[moved] = nd[ok_line]
-        if it == 0:
-            # from now on the gates are tight: rows well outside any later gate go
-            gmax = np.where(ok_line, r_hi * 1.1 + max(0.012, 3.5 * noise), gate0) + _PRUNE
-            keep = rad < gmax[la]
-            if not keep.all():
-                gi, pi, rel = gi[keep], pi[keep], rel[keep]
-                g_start = np.searchsorted(gi, np.arange(m), side="left")
-                g_end = np.searchsorted(gi, np.arange(m), side="right")
         if it >= 1:
             if it == 1:
                 n_tot = int(off[-1])
@@ -1059,34 +1056,69 @@ _LONG = 1.5
 _JOIN = 0.10
 
 
-def _joined(fits: list[_Fit]) -> list[_Fit]:
+def _joined(fits: list[_Fit], *, pieces: bool = True) -> list[_Fit]:
     """Drop short fits not joined to the frame (no point within 10 cm of a long tube's axis).
 
     A fit of 1.5 m or more stands on its own; a shorter one must meet a longer one at a node
-    (a person's leg, a tread's nosing or a loose pole does not).
+    (a person's leg, a tread's nosing or a loose pole does not), or, if vertical, continue
+    another vertical fit (a piece of an upright broken by occlusion: within 3 degrees, both of
+    its ends within 3 cm of the other's axis, overlapping it by less than 10 cm). A vertical fit
+    of 1 m or more may also meet a short fit (an end upright whose transom is all it meets).
+    These two vertical rules apply with ``pieces`` only (not on noisy scans, whose pieces of
+    uprights are too far off the axis to count).
     """
     long = [f for f in fits if f.length >= _LONG]
     if not long:
         return fits
-    a = np.array([f.point + f.t0 * f.direction for f in long])
-    b = np.array([f.point + f.t1 * f.direction for f in long])
-    ab = b - a
-    ll = np.maximum((ab * ab).sum(1), 1e-12)
+    cos_v = np.cos(np.radians(5))
+    vert = [f for f in fits if abs(f.direction[2]) > cos_v]
     out = []
     for f in fits:
         if f.length >= _LONG:
             out.append(f)
             continue
-        t = np.linspace(f.t0, f.t1, max(2, int(np.ceil(f.length / 0.05)) + 1))
-        p = f.point + t[:, None] * f.direction  # (k, 3)
-        w = p[:, None, :] - a[None]
-        s = np.clip((w * ab[None]).sum(2) / ll[None], 0.0, 1.0)
-        dist = np.linalg.norm(w - s[..., None] * ab[None], axis=2)
-        mine = np.array([g is f for g in long])
-        dist[:, mine] = np.inf
-        if float(dist.min()) <= _JOIN + f.radius:
+        upright = pieces and abs(f.direction[2]) > cos_v
+        if upright and any(
+            g is not f and _collinear(f, g, max_deg=3.0, max_offset=0.03) for g in vert
+        ):
+            out.append(f)
+            continue
+        pool = fits if upright and f.length >= 1.0 else long
+        if _meets(f, [g for g in pool if g is not f]):
             out.append(f)
     return out
+
+
+def _meets(f: _Fit, others: list[_Fit]) -> bool:
+    """Whether a point of ``f``'s axis (every 5 cm) comes within 10 cm (plus its radius) of one
+    of the ``others``' axis segments."""
+    if not others:
+        return False
+    a = np.array([g.point + g.t0 * g.direction for g in others])
+    b = np.array([g.point + g.t1 * g.direction for g in others])
+    ab = b - a
+    ll = np.maximum((ab * ab).sum(1), 1e-12)
+    t = np.linspace(f.t0, f.t1, max(2, int(np.ceil(f.length / 0.05)) + 1))
+    p = f.point + t[:, None] * f.direction  # (k, 3)
+    w = p[:, None, :] - a[None]
+    s = np.clip((w * ab[None]).sum(2) / ll[None], 0.0, 1.0)
+    dist = np.linalg.norm(w - s[..., None] * ab[None], axis=2)
+    return bool(float(dist.min()) <= _JOIN + f.radius)
+
+
+def _collinear(f: _Fit, g: _Fit, *, max_deg: float, max_offset: float) -> bool:
+    """Whether ``f`` lies on ``g``'s axis: directions within ``max_deg``, ``f``'s ends within
+    ``max_offset`` (metres) of ``g``'s line."""
+    if abs(float(f.direction @ g.direction)) < np.cos(np.radians(max_deg)):
+        return False
+    ends = f.point + np.array([f.t0, f.t1])[:, None] * f.direction - g.point
+    along = ends @ g.direction
+    perp = ends - along[:, None] * g.direction
+    if np.linalg.norm(perp, axis=1).max() > max_offset:
+        return False
+    # pieces of one tube follow each other; a second fit over the same stretch is no support
+    overlap = min(along.max(), g.t1) - max(along.min(), g.t0)
+    return bool(overlap < 0.1)
 
 
 def _closest(
