@@ -169,3 +169,82 @@ def test_speed_on_many_bays() -> None:
     bays, _ = detect_bays(comps)
     assert time.perf_counter() - t0 < 5.0
     assert len(bays) == 30
+
+
+def _with_deck_edges(p: Any, *, y_in: float = 0.08, z_up: tuple[float, ...] = (0.04, 0.15)) -> Any:
+    """``p`` plus tubes fitted to the outer deck edge and toe-board beside each lift-1 ledger."""
+    from scaffscan.detect import TubeFit
+
+    gen = np.random.default_rng(0)
+    inv = p.transform.inverse()
+    tubes, clouds, n0 = list(p.tubes), [p.xyz], len(p.xyz)
+    for c in p.truth.components:
+        if c.kind is not ComponentKind.LEDGER or c.lift != 1 or c.attrs["side"] != "outer":
+            continue
+        s, e = inv.apply(np.stack([c.shape.start, c.shape.end]))
+        for dz in z_up:
+            a = s + np.array([0.0, -y_in + dz / 4, dz])
+            b = e + np.array([0.0, -y_in + dz / 4, dz])
+            t = gen.uniform(0, 1, (300, 1))
+            pts = p.transform.apply(a + t * (b - a) + gen.normal(0, 0.002, (300, 3)))
+            a2, b2 = p.transform.apply(np.stack([a, b]))
+            tubes.append(
+                TubeFit(Tube(a2, b2, diameter=0.05), np.arange(n0, n0 + 300), 0.004, 20, 20)
+            )
+            clouds.append(pts)
+            n0 += 300
+    return tubes, np.concatenate(clouds)
+
+
+def test_an_eight_bay_run_with_an_oversized_bay_and_deck_edges_gives_the_truth_bays() -> None:
+    # tubes fitted to the deck's outer edge and the toe-board, a few cm inside and above the
+    # outer ledgers, neither make a lift of their own nor replace the ledgers
+    from scaffscan.synth import generate_scaffold, inject_defect
+
+    m = generate_scaffold(n_bays=8, n_lifts=1, stair=True, rng=0)
+    m = inject_defect(m, "oversized_bay", bay="B4", length=3.7)
+    p = H.perturbed(m, rng=5, drop=0.0, n_false=0)
+    tubes, xyz = _with_deck_edges(p)
+    comps = assign_roles(tubes, cloud=xyz)
+    bays, comps = detect_bays(comps)
+    assert len(bays) == len(p.truth.bays) == 9
+    name = match_bays(bays, p.truth.bays)
+    assert sorted(name.values()) == sorted(b.id for b in p.truth.bays)
+    for b in bays:
+        assert corner_error(b, p.truth.bay(name[b.id])) < 0.02
+        assert [lf.lift for lf in b.lifts] == [1]  # one deck level: one platform per bay
+        assert abs(b.lifts[0].z - 2.0) < 0.02
+    assert {c.lift for c in comps if c.kind is ComponentKind.LEDGER} == {0, 1}
+    want = H.member_keys(c for c in p.truth.components if c.kind is ComponentKind.LEDGER)
+    assert H.member_keys((c for c in comps if c.kind is ComponentKind.LEDGER), name) == want
+    truth_outer = [c for c in p.truth.components if c.kind is ComponentKind.LEDGER and c.lift == 1]
+    for c in comps:
+        if c.kind is ComponentKind.LEDGER and c.lift == 1:
+            d = [np.linalg.norm(t.shape.centre - c.shape.centre) for t in truth_outer]
+            assert min(d) < 0.02  # on the ledger's own line, not the deck edge's
+
+
+def test_a_lift_whose_ledgers_were_missed_comes_from_the_run_and_the_guardrails() -> None:
+    from scaffscan.synth import generate_scaffold
+
+    m = generate_scaffold(n_bays=3, n_lifts=3, stair=False, rng=2)
+    x_end = float(m.bays[2].corners[1, 0])
+    # lift 1: only B3's ledgers and the end transom seen; B2 keeps its guardrails, B1 has none
+    gone = {
+        c.id
+        for c in m.components
+        if c.lift == 1
+        and (
+            (c.kind is ComponentKind.LEDGER and c.bay in ("B1", "B2"))
+            or (c.kind is ComponentKind.TRANSOM and abs(c.centre[0] - x_end) > 0.1)
+            or (c.kind is ComponentKind.GUARDRAIL and c.bay == "B1")
+        )
+    }
+    m = m.with_components(c for c in m.components if c.id not in gone)
+    p = H.perturbed(m, rng=4, drop=0.0, cut=0.0, merge=0.0, n_false=0, yaw_deg=40.0)
+    bays, _ = detect_bays(assign_roles(p.tubes, cloud=p.xyz))
+    lifts = {b.id: [lf.lift for lf in b.lifts] for b in bays}
+    assert lifts == {"B1": [2, 3], "B2": [1, 2, 3], "B3": [1, 2, 3]}
+    for b in bays:
+        for lf in b.lifts:
+            assert abs(lf.z - 2.0 * lf.lift) < 0.02

@@ -111,6 +111,24 @@ def test_planks_and_gap_where_the_deck_is_well_seen(
         )
 
 
+@pytest.mark.parametrize("dz", [0.05, 0.15])
+def test_a_second_level_beside_a_deck_finds_it_once(
+    tls: tuple[ScaffoldModel, PointCloud, float | None], dz: float
+) -> None:
+    # a lift taken from a deck edge or toe-board, a few cm above lift 1, would find its planks
+    # again: the deck is one platform, at lift 1
+    from dataclasses import replace
+
+    from scaffscan.model import Lift
+
+    model, cloud, wall_y = tls
+    bays = [replace(b, lifts=(*b.lifts, Lift(lift=3, z=b.lifts[0].z + dz))) for b in model.bays]
+    found = detect_platforms(cloud, bays=bays, wall_y=wall_y)
+    tp, fp, fn, _ = _match(model, cloud, found)
+    assert (fp, fn) == (0, 0)
+    assert len(found) == tp
+
+
 def test_fill_lifts_names_the_platform_found(
     tls: tuple[ScaffoldModel, PointCloud, float | None],
 ) -> None:

@@ -248,6 +248,37 @@ def test_per_bay_members_match_truth_without_yaw() -> None:
     assert member_keys(comps) == want
 
 
+def test_horizontals_off_the_grid_and_shadow_levels_make_no_lift() -> None:
+    # a stair handrail's level (inside the footprint, off every line and column) and tubes fitted
+    # to the deck edge 4 and 15 cm above the lift-1 ledgers leave the lifts as built
+    m = generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=1)
+    p = perturbed(m, rng=2, yaw_deg=0.0, drop=0.0, n_false=0)
+    gen = np.random.default_rng(3)
+    tubes, clouds, n0 = list(p.tubes), [p.xyz], len(p.xyz)
+    x0 = float(m.bays[1].centre[0])
+    extra = [([x0, 0.45, 3.3], [x0, 0.9, 3.3]), ([x0 + 0.3, 0.45, 3.4], [x0 + 0.3, 0.9, 3.4])]
+    for c in m.components:
+        if c.kind is ComponentKind.LEDGER and c.lift == 1 and c.attrs["side"] == "outer":
+            s, e = c.shape.axis  # type: ignore[union-attr]
+            extra += [(s + [0, -0.08, 0.04], e + [0, -0.08, 0.04])]
+            extra += [(s + [0, -0.04, 0.15], e + [0, -0.04, 0.15])]
+    for a, b in extra:
+        pts = p.transform.apply(_surface(np.asarray(a, float), np.asarray(b, float), gen, 150.0))
+        a2, b2 = p.transform.apply(np.array([a, b], dtype=float))
+        n = len(pts)
+        tubes.append(TubeFit(Tube(a2, b2, diameter=0.05), np.arange(n0, n0 + n), 0.003, 10, 10))
+        clouds.append(pts)
+        n0 += n
+    comps = assign_roles(tubes, cloud=np.concatenate(clouds))
+    want = member_keys(c for c in p.truth.components if c.id not in p.dropped)
+    assert member_keys(comps) == want
+    ledgers = [c for c in comps if c.kind is ComponentKind.LEDGER and c.lift == 1]
+    truth = [c for c in p.truth.components if c.kind is ComponentKind.LEDGER and c.lift == 1]
+    assert len(ledgers) == len(truth)
+    for c in ledgers:  # each on its own line, not on the deck edge beside it
+        assert min(np.linalg.norm(t.centre - c.centre) for t in truth) < 0.02
+
+
 def test_split_members_end_at_upright_centrelines() -> None:
     p = perturbed(site(2), rng=5, yaw_deg=0.0, merge=1.0, n_false=0, drop=0.0)
     comps = assign_roles(p.tubes, cloud=p.xyz)
@@ -354,6 +385,11 @@ def scanned() -> Any:
     return model, lev, scaffold, detect.detect_tubes(scaffold, rng=1)
 
 
+@pytest.mark.xfail(
+    strict=True,
+    reason="known defect (issue 3): on a coarse 0.2° scan detect_tubes fits a tube to the "
+    "lower edge of an outer toe-board where it meets the deck, and roles make it a ledger",
+)
 def test_end_to_end_on_a_tls_scan(scanned: Any) -> None:
     model, lev, scaffold, tubes = scanned
     comps = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)

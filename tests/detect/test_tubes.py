@@ -179,3 +179,51 @@ def test_slam_noisy_tubes_are_found(slam_scene) -> None:
     assert found >= 0.7 * len(idx)  # measured 14 of 18 (uprights 5/6, horizontals 9/12)
     for f in fits:
         assert abs(f.tube.diameter - 0.0483) < 0.01
+
+
+@pytest.fixture(scope="module")
+def deck_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit], object]:
+    # 2 bays x 2 lifts, no stair, TLS 0.12 degrees (2 mm noise): the top lift's transoms lie
+    # under the deck, flanked by the ends of its planks a few millimetres from the tube
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=2)
+    site = build_site(model, rng=2)
+    cloud = scan_tls(site, angular_resolution_deg=0.12, rng=2)
+    lev = level_cloud(cloud)
+    sc = lev.cloud.select(lev.masks["scaffold"])
+    return site.model, sc, detect_tubes(sc), lev.to_input.inverse()
+
+
+def test_transoms_under_a_deck_are_found(deck_scene) -> None:
+    # measured: the three top-lift transoms (59, 419 and 52 points) are found with the tight
+    # projection gate; without it none of them is (the plank ends pull the fit off)
+    model, sc, fits, to_local = deck_scene
+    comp = sc["component"]
+    top = max(float(c.shape.start[2]) for c in model.components if c.kind is ComponentKind.TRANSOM)
+    idx = [
+        i
+        for i, c in enumerate(model.components)
+        if c.kind is ComponentKind.TRANSOM and float(c.shape.start[2]) > top - 0.1
+    ]
+    idx = [i for i in idx if (comp == i).sum() >= 40]
+    assert len(idx) >= 3
+    for i in idx:
+        f = _match(model, fits, to_local, i)
+        assert f is not None, model.components[i].id
+        # the plank ends still widen these fits: measured up to 54 mm (truth 48.3 mm)
+        assert abs(f.tube.diameter - 0.0483) < 0.007
+
+
+def test_no_tubes_on_the_planks(deck_scene) -> None:
+    # the tight projection gate fits the planks' edges too: those must not come out as tubes
+    # (measured: none on the planks, one on a toe-board)
+    model, sc, fits, _ = deck_scene
+    comp = sc["component"]
+    toe = 0
+    for f in fits:
+        on = comp[f.point_index]
+        on = on[on >= 0]
+        assert len(on)
+        major = model.components[np.bincount(on).argmax()].kind
+        assert major is not ComponentKind.PLATFORM
+        toe += major is ComponentKind.TOE_BOARD
+    assert toe <= 1

@@ -16,8 +16,12 @@
    (no upright seen there; the rules report it).
 4. **Order and lifts.** Bays are numbered ``B1``, ``B2``, ... along the façade (the direction of
    the ledgers, pointing towards +x), corners ordered inner-start, inner-end, outer-end,
-   outer-start. A bay's lifts are the deck lifts (``lift >= 1``) of the ledgers and transoms on
-   its edges, at the median of their tops (axis height plus the tube's radius, the deck level).
+   outer-start. The lift levels are shared along the run: lift k lies at the median top (axis
+   height plus the tube's radius, the deck level) of every ledger and transom of lift k in the
+   scaffold. A bay has lift k where its frame shows it: a ledger or transom of that lift on one
+   of its edges (the bay's level is then the median of those), or a guardrail of that lift on
+   one of its edges (standing above the deck; the shared level is used). A full ring of members
+   is not needed, and a lift with no member on the bay's edges is not given.
    ``stair`` stays ``None`` and ``platform`` ``None``: later stages fill them.
 5. **Members' bays.** A ledger, guardrail or brace lying on the edge of exactly one bay gets that
    bay; on an edge two bays share (a transom's line), or on no bay's edge, ``bay=None``.
@@ -303,6 +307,8 @@ def detect_bays(
     ]
     segs = np.array([cast(Tube, comps[i].shape).axis[:, :2] for i in wanted]).reshape(-1, 2, 2)
     touch = dict(zip(wanted, _touching(segs, plan_corners, edge_tol), strict=True))
+    shared: dict[int, list[float]] = {}  # lift -> deck tops of every ledger and transom
+    framed: list[set[int]] = [set() for _ in bays]  # lifts with a guardrail on the bay's edge
     for i, c in enumerate(comps):
         if i not in touch or not isinstance(c.shape, Tube):
             out.append(c)
@@ -310,21 +316,27 @@ def detect_bays(
         touching = np.nonzero(touch[i])[0].tolist()
         if c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM) and c.lift and c.lift >= 1:
             top = float(c.shape.centre[2] + c.shape.diameter / 2)
+            shared.setdefault(int(c.lift), []).append(top)
             for j in touching:
                 levels[j].setdefault(int(c.lift), []).append(top)
+        if c.kind is ComponentKind.GUARDRAIL and c.lift and c.lift >= 1:
+            for j in touching:
+                framed[j].add(int(c.lift))
         if c.kind in _MEMBERS:
             bay = bays[touching[0]].id if len(touching) == 1 else None
             c = replace(c, bay=bay)
         out.append(c)
-    bays = [
-        replace(
-            bay,
-            lifts=tuple(
-                Lift(lift=k, z=float(np.median(zs))) for k, zs in sorted(levels[j].items())
-            ),
+    level_z = {k: float(np.median(zs)) for k, zs in shared.items()}
+    lifts_of: list[tuple[Lift, ...]] = []
+    for j in range(len(bays)):
+        ks = sorted((set(levels[j]) | framed[j]) & set(level_z))
+        lifts_of.append(
+            tuple(
+                Lift(lift=k, z=float(np.median(levels[j][k])) if k in levels[j] else level_z[k])
+                for k in ks
+            )
         )
-        for j, bay in enumerate(bays)
-    ]
+    bays = [replace(bay, lifts=lifts_of[j]) for j, bay in enumerate(bays)]
     return tuple(bays), out
 
 

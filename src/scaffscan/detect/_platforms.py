@@ -10,6 +10,9 @@ for (the plank top against its underside gives the thickness), row and column co
 2.5 cm grid keeps the main run of the deck and rejects tube tops (a ledger's top is a strip a few
 centimetres wide), and the rectangle is aligned with the bay (or the minimum-area rectangle of
 the convex hull without bays). Gaps between planks come from the point profile across the deck.
+A bay's deck is reported once: where two of its lifts are closer than their search windows (a
+level taken from a deck edge), the planks found from both are one platform, at the lift whose
+level they lie nearest.
 """
 
 from __future__ import annotations
@@ -42,6 +45,8 @@ _RUN_BIN = 0.025
 _MAX_HOLE = 0.25
 _MAX_HOLE_BAY = float("inf")
 _FREE_MIN_COVERAGE = 0.75
+_SAME_DECK = 0.1
+"""Decks of one bay whose centres are closer in height than this are one deck, metres."""
 _GAP_MAX_SIGMA = 0.008
 """Gaps between planks are looked for only where the face's noise is below this, metres."""
 
@@ -535,6 +540,32 @@ def _accept(deck: _Deck | None, cover: float, opt: _Options) -> bool:
     )
 
 
+def _one_deck_per_surface(cells: list[_Cell]) -> list[_Cell]:
+    """The cells whose deck is not one already found in the same bay at another lift.
+
+    Two lifts of a bay closer than their search windows (a level taken from a deck edge or a
+    toe-board) find the same planks; the deck is kept once, at the lift whose level it lies
+    nearest (then the better covered).
+    """
+
+    def key(c: _Cell) -> tuple[float, float]:
+        assert c.deck is not None
+        return abs(float(c.deck.board.centre[2]) - c.level), -c.coverage
+
+    kept: list[_Cell] = []
+    for cell in sorted(cells, key=key):
+        assert cell.deck is not None
+        z = float(cell.deck.board.centre[2])
+        if not any(
+            k.bay.id == cell.bay.id
+            and k.deck is not None
+            and abs(float(k.deck.board.centre[2]) - z) < _SAME_DECK
+            for k in kept
+        ):
+            kept.append(cell)
+    return kept
+
+
 def _component(
     pid: str, deck: _Deck, cover: float, bay: str | None, lift: int | None, wall_y: float | None
 ) -> Component:
@@ -675,12 +706,17 @@ def detect_platforms(
     found: list[tuple[tuple[float, ...], _Deck, float, str | None, int | None]] = []
     if bays is not None:
         bays_t = _check_bays(bays)
-        for cell in _bay_cells(xyz, nrm, bays_t, opt, max_tilt_deg, gen):
-            if cell.deck is not None and _accept(cell.deck, cell.coverage, opt):
-                c = cell.deck.board.centre
-                found.append(
-                    ((cell.lift, c[0], c[1]), cell.deck, cell.coverage, cell.bay.id, cell.lift)
-                )
+        cells = [
+            cell
+            for cell in _bay_cells(xyz, nrm, bays_t, opt, max_tilt_deg, gen)
+            if cell.deck is not None and _accept(cell.deck, cell.coverage, opt)
+        ]
+        for cell in _one_deck_per_surface(cells):
+            assert cell.deck is not None
+            c = cell.deck.board.centre
+            found.append(
+                ((cell.lift, c[0], c[1]), cell.deck, cell.coverage, cell.bay.id, cell.lift)
+            )
     else:
         for deck, cover in _free_decks(xyz, nrm, opt, float(ground_z) + float(min_height), gen):
             c = deck.board.centre

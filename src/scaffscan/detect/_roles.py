@@ -17,12 +17,15 @@ them and gives every tube its trade role:
    whose lower part was not detected; isolated short verticals are left out). A tilted upright
    stays an upright: its tilt is a finding for the rules, not a change of role. Upright lines
    (across) and columns (along) are 1-D clusters of the column bases.
-3. **Levels.** Horizontal tubes are clustered by height. A level is a ledger level where the
-   inner line carries a horizontal (guardrails run on the outer side only) or where a tube crosses
-   between the lines at an inner column (end guardrails only stand at the end columns); a level
-   without either is a rail level when it lies a rail height above a ledger level, else a ledger
-   level. A ledger level is a deck (lift 1, 2, ... from below) when rails stand above it or it is
-   at least ``min_deck_height`` above the ground; lower ledger frames without rails are lift 0.
+3. **Levels.** Horizontal tubes are clustered by height; only tubes on the grid (an upright line
+   or column) make a level, and a level within 0.35 m of one with more tube length on the grid
+   is its shadow (a deck edge or toe-board fitted as a tube) and left out. A level is a ledger
+   level where the inner line carries a horizontal (guardrails run on the outer side only) or
+   where a tube crosses between the lines at an inner column (end guardrails only stand at the
+   end columns); a level without either is a rail level when it lies a rail height above a
+   ledger level, else a ledger level. A ledger level is a deck (lift 1, 2, ... from below) when
+   rails stand above it or it is at least ``min_deck_height`` above the ground; lower ledger
+   frames without rails are lift 0.
 4. **Per-bay members.** A horizontal line is split at the upright columns it crosses (or, across,
    at the upright lines), as system members are: one member per bay, each ending at the upright
    centrelines. A sub-member is reported only where points show it: with ``cloud`` given, the
@@ -31,6 +34,8 @@ them and gives every tube its trade role:
    The 10 cm next to each upright do not count (a member fitted a little past its node shows
    nothing in the next bay), and a tenth is enough by default: a partly seen member is shown.
    A ledger the fit bridged across a bay where none was built therefore leaves that bay empty.
+   A member's geometry is that of the tube nearest the grid line and level among those that
+   show most of the bay (a deck edge fitted beside a ledger does not replace it).
 5. **Inclined tubes.** A tube whose low end lies outside the footprint in plan is a raker (or a
    fragment of one); one lying in the plane of an upright line or of a column's end frame (on it
    or outside it, at most ``face_inset`` inside) is a brace, and collinear fragments of one brace
@@ -67,6 +72,8 @@ _BIN = 0.05
 _LINE_GAP = 0.3
 """Upright lines and columns closer than this are one, metres."""
 _ALONG_COS = float(np.cos(np.radians(20.0)))
+_SHADOW = 0.35
+"""A level of horizontals closer than this to a stronger one is its shadow, metres."""
 
 
 def facade_frame(
@@ -441,6 +448,19 @@ def assign_roles(
             key = ("across", col, int(level_of[i]))
         groups_h.setdefault(key, _Group(*key)).tubes.append(int(i))
     n_levels = len(level_z)
+    # a level counts only where tubes lie on the grid; one just above a stronger level (a deck's
+    # edge or a toe-board fitted as a tube) is a shadow of it, not a lift of its own
+    strength = np.zeros(n_levels)
+    for (_o, _w, lev), grp in groups_h.items():
+        strength[lev] += float(length[grp.tubes].sum())
+    shadow = np.zeros(n_levels, dtype=bool)
+    for k in np.nonzero(strength > 0)[0].tolist():
+        near_lv = (np.abs(level_z - level_z[k]) < _SHADOW) & (strength > strength[k])
+        shadow[k] = bool(near_lv.any())
+    groups_h = {key: g for key, g in groups_h.items() if not shadow[key[2]]}
+    on_grid = np.zeros(n_levels, dtype=bool)
+    for _o, _w, lev in groups_h:
+        on_grid[lev] = True
     inner_along = np.zeros(n_levels, dtype=bool)
     inner_col_across = np.zeros(n_levels, dtype=bool)
     for (orient, where, lev), _g in groups_h.items():
@@ -449,12 +469,12 @@ def assign_roles(
         if orient == "across" and 0 < where < n_cols - 1:
             inner_col_across[lev] = True
     is_ledger = inner_along | inner_col_across
-    for k in np.nonzero(~is_ledger)[0].tolist():
+    for k in np.nonzero(~is_ledger & on_grid)[0].tolist():
         below = level_z[is_ledger & (level_z < level_z[k])]
         off = level_z[k] - below.max() if len(below) else np.inf
         is_ledger[k] = not (mid_rail[0] <= off <= top_rail[1])
     rails_above = np.zeros(n_levels, dtype=bool)
-    for k in np.nonzero(~is_ledger)[0].tolist():
+    for k in np.nonzero(~is_ledger & on_grid)[0].tolist():
         below = np.nonzero(is_ledger & (level_z < level_z[k]))[0]
         if len(below):
             rails_above[below[np.argmax(level_z[below])]] = True
@@ -478,6 +498,7 @@ def assign_roles(
         grid = col_s if orient == "along" else line_t
         axis = 0 if orient == "along" else 1
         ledger_level = bool(is_ledger[lev])
+        grid_at = float((line_t if orient == "along" else col_s)[where])
         if orient == "along":
             kind = (
                 ComponentKind.LEDGER
@@ -542,8 +563,11 @@ def assign_roles(
             if coverage < min_coverage:
                 continue
             contributing = [int(i) for i, ok in zip(ti, show, strict=True) if ok]
+            # the geometry of the tube on the grid line (not a deck edge fitted beside it)
             ov = np.where(show, overlap, -1.0)
-            ref = int(ti[np.argmax(ov)])
+            off_line = np.hypot(stt(mid[ti])[:, 1 - axis] - grid_at, mid[ti, 2] - level_z[lev])
+            good = show & (ov >= 0.5 * ov.max())
+            ref = int(ti[np.argmin(np.where(good, off_line, np.inf))])
             c0, c1 = stt(lo[ref])[axis], stt(hi[ref])[axis]
             if k >= 0 and abs(c1 - c0) > 1e-9:
                 p0 = lo[ref] + (g0 - c0) / (c1 - c0) * vec[ref]

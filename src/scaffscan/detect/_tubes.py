@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import itertools
 from dataclasses import dataclass
+from typing import TypeVar
 
 import numpy as np
 import numpy.typing as npt
@@ -19,6 +20,7 @@ from scaffscan.typing import FloatArray, RngLike
 __all__ = ["detect_tubes"]
 
 IntArray = npt.NDArray[np.int64]
+_T = TypeVar("_T", "_Line", "_Fit")
 
 _COARSE = 0.03
 """Voxel of the sample whose neighbourhoods decide what is linear, metres."""
@@ -107,9 +109,14 @@ def detect_tubes(
        by a ring of the scan's tube radius minus its interior; peaks are candidate axes, cut
        into runs where the ring has points (gaps over 0.3 m split) and fitted as in 3 with a
        tight gate, a trimmed circle fit per slice and, for level tubes, the points above the
-       tube's top (a deck) left out. Fits must show an arc of at least 90 degrees, and every
+       tube's top (a deck) left out. Each candidate is also fitted with a gate 5 mm (or 3 x the
+       noise) past the scan's tube radius, which leaves out the ends of a deck's planks that
+       flank a transom under the deck a few millimetres from it; such a fit counts for a level
+       member whose axis passes within 2 cm of two upright axes, where no wide-gate fit of the
+       scan's radius holds its points. Fits must show an arc of at least 90 degrees, and every
        fit's radius must be within 3.5 mm (or 0.6 x the median residual) of the scan's
-       length-weighted median radius.
+       length-weighted median radius (wide refits of merged axes off it are dropped before
+       they can hide their parts).
     7. Noisy scans (radial noise on the tubes, estimated from fixed-radius fits of the
        fragments, above 6 mm: SLAM): steps 3-6 are replaced by a batched robust (Huber)
        Gauss-Newton fit of the axis minimising ``|distance - r|`` with ``r`` fixed to the nominal
@@ -173,9 +180,34 @@ def detect_tubes(
         lines_p = _projection_lines(pts, fits, lo_d / 2, hi_d / 2, noise, min_length)
         if lines_p:
             gate_p = hi_d / 2 + max(0.012, 3.5 * noise)
-            fits = _dedupe(
-                fits + _fit_all(pts, lines_p, lo_d / 2, hi_d / 2, gate0=gate_p, up=up_axis)
+            wide = _fit_all(pts, lines_p, lo_d / 2, hi_d / 2, gate0=gate_p, up=up_axis)
+            # and with a gate tight about the scan's tube radius: the ends of the deck's planks
+            # flank a transom under a deck within millimetres and pull the wide fit off; such a
+            # fit must join two uprights, and is preferred to a wide fit of the same points
+            r_typ = float(np.median([f.radius for f in fits]))
+            pad_p = max(_PROJ_PAD, 3.0 * noise)
+            # only level candidates near two upright axes (the fits are checked again below)
+            lines_t = _between_uprights(lines_p, fits, tol=_NODE_AXIS + 0.03)
+            r_scan, tol = _scan_radius(fits)
+            tight = _fit_all(
+                pts,
+                lines_t,
+                lo_d / 2,
+                hi_d / 2,
+                gate0=r_typ + pad_p,
+                up=up_axis,
+                pad=pad_p,
+                dedupe=False,
             )
+            tight = _dedupe(_between_uprights(tight, fits))
+            # a wide fit off the scan's radius is dropped at the end anyway: here already, so
+            # it does not hide a tight fit of the same points; a good wide fit is preferred
+            wide = [f for f in wide if abs(f.radius - r_scan) <= tol]
+            owned = np.zeros(len(pts), dtype=bool)
+            for f in wide:
+                owned[f.index] = True
+            tight = [f for f in tight if owned[f.index].mean() <= 0.5]
+            fits = _dedupe(fits + wide + tight)
     # second round: merge the refined axes (fragments seen from different sides, occlusions)
     axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
     if axes:
@@ -188,7 +220,11 @@ def detect_tubes(
             gate0=hi_d / 2 + max(0.012, 3.5 * noise),
             up=np.array([0.0, 0.0, 1.0]) if projection else None,
         )
-        fits = _dedupe(refit + fits)  # a merged group that fails keeps its parts
+        # a merged group that fails keeps its parts; so does one whose wider gate took in what
+        # flanks the tube (plank ends beside a transom) and whose radius is off the scan's
+        r_scan, tol = _scan_radius(fits)
+        refit = [f for f in refit if abs(f.radius - r_scan) <= tol]
+        fits = _dedupe(refit + fits)
     return _finish(pts, fits, origin, min_length, common=True)
 
 
@@ -396,6 +432,10 @@ def _merge(
 
 _PROJ_CELL = 0.005
 _PROJ_GAP = 0.3
+_PROJ_PAD = 0.005
+_NODE_AXIS = 0.02
+"""A projection member's axis passes this close (metres) to the uprights it joins."""
+"""Gate of the projection fits past the scan's tube radius, metres (at least; 3 x noise)."""
 
 
 def _dominant_axes(fits: list[_Fit]) -> list[FloatArray]:
@@ -785,11 +825,15 @@ def _fit_all(
     gate0: float | None = None,
     up: FloatArray | None = None,
     min_arc_bins: int = 3,
+    pad: float | None = None,
+    dedupe: bool = True,
 ) -> list[_Fit]:
     """Iterative slicing (step 3 of :func:`detect_tubes`) of every line at once.
 
     A line whose axis turned by less than 0.1 degrees in a round (or could not be fitted) keeps
     its axis and last round's slices from then on; the others go on, for eight rounds at most.
+    ``pad``: the gate past each line's radius estimate after the first round (default
+    ``max(12 mm, 3.5 x noise)``); ``dedupe=False`` returns every fit (duplicates included).
     """
     gate0 = r_hi + 0.05 if gate0 is None else gate0
     gi, pi = _gather(pts, lines, gate0)
@@ -884,7 +928,8 @@ def _fit_all(
         r_new = _group_median(rr_a, owner, valid_a, ma, r_est[act])
         dr_est = np.abs(r_new - r_est[act])
         r_est[act] = r_new
-        gate[act] = np.where(ok_line, r_new + max(0.012, 3.5 * noise), gate[act])
+        pad_k = max(0.012, 3.5 * noise) if pad is None else pad
+        gate[act] = np.where(ok_line, r_new + pad_k, gate[act])
         nd = nd * np.where((nd * da).sum(1, keepdims=True) < 0, -1.0, 1.0)
         # re-centre the axis parameters so t keeps meaning
         shift = ((nc - ca) * nd).sum(1)
@@ -967,7 +1012,7 @@ def _fit_all(
                 n_valid=n_valid,
             )
         )
-    return _dedupe(fits)
+    return _dedupe(fits) if dedupe else fits
 
 
 def _group_median(
@@ -1040,14 +1085,22 @@ def _common_radius(fits: list[_Fit]) -> list[_Fit]:
     """
     if len(fits) < 5:
         return fits
+    r_scan, tol = _scan_radius(fits)
+    return [f for f in fits if abs(f.radius - r_scan) <= tol]
+
+
+def _scan_radius(fits: list[_Fit]) -> tuple[float, float]:
+    """The scan's tube radius (length-weighted median over ``fits``) and the tolerance about
+    it (3.5 mm, or 0.6 x the median residual), metres; no tolerance (inf) under five fits."""
+    if len(fits) < 5:
+        return 0.0, float("inf")
     r = np.array([f.radius for f in fits])
     w = np.array([f.length for f in fits])
     o = np.argsort(r)
     cw = np.cumsum(w[o])
     r_scan = float(r[o][np.searchsorted(cw, cw[-1] / 2)])
     noise = float(np.median([f.rms for f in fits]))
-    tol = max(0.0035, 0.6 * noise)
-    return [f for f in fits if abs(f.radius - r_scan) <= tol]
+    return r_scan, max(0.0035, 0.6 * noise)
 
 
 # ------------------------------------------------------------------------ nodes
@@ -1086,6 +1139,33 @@ def _joined(fits: list[_Fit], *, pieces: bool = True) -> list[_Fit]:
         pool = fits if upright and f.length >= 1.0 else long
         if _meets(f, [g for g in pool if g is not f]):
             out.append(f)
+    return out
+
+
+def _between_uprights(new: list[_T], fits: list[_Fit], *, tol: float = 0.02) -> list[_T]:
+    """The ``new`` lines or fits that are level (within 10 degrees) and cross the axes of two
+    vertical ``fits``.
+
+    A level member found by projection with the tight gate must run from one upright to
+    another (a ledger, a transom, a guardrail): its axis passes within ``tol`` (metres) of two
+    upright axes between its ends (10 cm slack) and within their height. The edges of a deck's
+    planks next to a transom, and the planks themselves, fit such a tube but stop short of the
+    nodes or lie beside them; other directions are left to the wide-gate fits.
+    """
+    cos_v = np.cos(np.radians(5))
+    ups = [g for g in fits if abs(g.direction[2]) > cos_v]
+    out = []
+    for f in new:
+        if abs(f.direction[2]) > np.sin(np.radians(10)):
+            continue
+        hits = 0
+        for u in ups:
+            s, t, dist = _closest(f.point, f.direction, u.point, u.direction)
+            if dist < tol and f.t0 - 0.1 <= s <= f.t1 + 0.1 and u.t0 - 0.1 <= t <= u.t1 + 0.1:
+                hits += 1
+                if hits >= 2:
+                    out.append(f)
+                    break
     return out
 
 
