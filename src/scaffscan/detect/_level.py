@@ -144,7 +144,7 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
 
     fields = {k: cloud[k][keep] for k in cloud.field_names}
     fields["input_index"] = keep.astype(np.int64)
-    out = PointCloud._make(p_loc, fields)
+    out = PointCloud(p_loc, fields, copy=False)
     masks = _masks(
         p_loc,
         s_loc,

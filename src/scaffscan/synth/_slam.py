@@ -206,7 +206,7 @@ def scan_slam(
             )
             xyz = ret.xyz if drift_tf is None else drift_tf.apply(ret.xyz)
             parts.append(
-                PointCloud._make(
+                PointCloud(
                     xyz,
                     {
                         "label": caster.face_label[ret.face],
@@ -215,6 +215,7 @@ def scan_slam(
                         "intensity": ret.intensity,
                         "gps_time": t0 + t[ret.ray // beams],
                     },
+                    copy=False,
                 )
             )
             done += len(d)

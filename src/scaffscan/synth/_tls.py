@@ -213,7 +213,7 @@ def scan_tls(
             if mixed > 0 and len(ret.ray):
                 xyz = _mix_pixels(ret.xyz, ret.ray, head, d, len(az), len(d), mixed, mix_gen)
             parts.append(
-                PointCloud._make(
+                PointCloud(
                     xyz,
                     {
                         "label": caster.face_label[ret.face],
@@ -221,6 +221,7 @@ def scan_tls(
                         "station": np.full(len(xyz), k, dtype=np.int16),
                         "intensity": ret.intensity,
                     },
+                    copy=False,
                 )
             )
             done += len(d)
