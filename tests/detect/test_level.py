@@ -205,3 +205,28 @@ def test_point_features_shapes() -> None:
     assert f.linearity[520:680].min() > 0.99
     assert np.abs(f.direction[600, 0]) > 0.999
     assert np.allclose(f.linearity + f.planarity + f.scattering, 1.0)
+
+
+@pytest.fixture(scope="module")
+def no_ground() -> PointCloud:
+    """A scan with the ground cut away (a roof, a crop): only the decks face up."""
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=1)
+    site = build_site(model, ground=False, rng=1)
+    return scan_tls(site, angular_resolution_deg=0.2, rng=1)
+
+
+def test_no_ground_takes_the_uprights_as_vertical(no_ground: PointCloud) -> None:
+    # measured: kept 1.000, removed 0.996, z 0.44 degrees off, z = 0 at truth z -0.016 m
+    lev = level_cloud(_bare(no_ground), rng=0)
+    on = np.asarray(no_ground["label"][lev.cloud["input_index"]] > 0)
+    assert lev.masks["scaffold"][on].mean() >= 0.99
+    assert not lev.masks["ground"].any()
+    # the local +z in the simulator's frame (the input is the simulator's frame)
+    z_in = lev.to_input.rotation @ np.array([0.0, 0.0, 1.0])
+    assert np.degrees(np.arccos(np.clip(z_in[2], -1.0, 1.0))) < 1.0
+    # z = 0 at the lowest base of the uprights (the base plates stand at the truth's z = 0)
+    diff = lev.cloud.xyz - no_ground.xyz[lev.cloud["input_index"]]
+    assert abs(float(np.median(diff[on, 2]))) < 0.05
+    assert np.abs(diff[on, 2]).max() < 0.1
+    # the façade along x, the wall at y = 0 and +y away from it
+    assert np.abs(diff[on, 1]).max() < 0.05

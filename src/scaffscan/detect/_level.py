@@ -31,6 +31,10 @@ _CELL = 0.25
 """Plan cell of the scaffold's footprint, metres."""
 _TALL = 2.5
 """A cluster reaching this height (metres above the ground) is never clutter."""
+_MIN_AREA = 20
+"""Interior plane cells (see ``_plane_area``) that make a candidate's planes extended."""
+_NO_GROUND = 0.3
+"""A lowest large level this far (metres) above the uprights' base is not the ground."""
 
 
 def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) -> Levelled:
@@ -56,7 +60,11 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         wall's face at y = 0 where a wall is seen (detectors downstream assume this
         axis-aligned façade). ``to_input`` maps local coordinates back to the input's frame
         exactly (float64; the yaw, tilt and offset are all in it). ``ground_z`` is the ground
-        level at the scaffold in the local frame (0 by construction). ``masks`` holds boolean
+        level at the scaffold in the local frame (0 by construction). Where no ground is seen
+        (a scaffold on a roof, a scan cropped above the ground: the lowest large level is a
+        deck, more than 0.3 m above the feet of the uprights), z = 0 is the lowest common base
+        of the uprights (the lowest low end of their runs that another is within 10 cm of) and
+        the ``ground`` mask is empty. ``masks`` holds boolean
         (n,) arrays over ``cloud``: ``ground`` (within a few noise widths of the ground surface,
         but for the feet of structure standing on it), ``wall`` (the building face and
         everything behind it), ``noise`` (isolated specks), ``clutter`` (ground-standing objects
@@ -68,12 +76,19 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
     The frame is estimated on a sample (every k-th thinned point, at most 1M, on 5 cm voxels,
     coarser on big scans: at most 80k). The vertical is chosen among the dominant normals of planar
     patches near the input's three axes: the one along which long runs of linear structure
-    (uprights) stand, off the large planes (scan lines on the ground or the wall are linear too);
-    it is signed so the large plane at its low end (the ground) is below most points, then refined
-    by a trimmed plane fit of the ground. The façade direction is the normal of the dominant
-    vertical plane (the wall), refined by a line fit of the wall face, else the dominant
-    horizontal direction of linear structure (ledgers); y points away from the wall (without a
-    wall, the sign nearest the input's own axes is kept).
+    (uprights) stand, off the large planes (scan lines on the ground or the wall are linear too).
+    The upright evidence outranks plane size: where the candidate with the largest planes (the
+    wall's normal, when no ground is seen) has under half the run length of another, the
+    vertical is, among the candidates with at least half the most run length (the uprights; the
+    ledgers along the façade run as long) and an extended plane across them, the one whose
+    planes (the decks) have the largest area. It is signed so the large plane at its low end (the
+    ground) is below most points; where that plane is not at the uprights' base (no ground),
+    so that the uprights rise further below the lowest deck (a lift) than above the highest (the
+    guardrails). It is then refined by a trimmed plane fit of the ground where there is one.
+    The façade direction is the normal of the dominant vertical plane (the wall), refined by a
+    line fit of the wall face, else the dominant horizontal direction of linear structure
+    (ledgers); y points away from the wall, to the side most points off the wall lie on
+    (without a wall, the sign nearest the input's own axes is kept).
 
     Every mask threshold follows the scan: the ground and wall bands are a few times the noise
     of the fitted planes (at least 2 cm and 6 cm), and the noise and clutter rules group the rest
@@ -111,15 +126,24 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         cv *= 1.5
         coarse = coarse[_voxel_first(coarse, cv)]
     feats = point_features(coarse, k=16)
-    up = _find_vertical(coarse, feats, cv)
+    up, base, plan = _find_vertical(coarse, feats, cv)
     rot = _rotation_to_z(up)
-    # refine the vertical by the ground plane
-    g0 = _ground_level(_rotate(coarse, rot), _rotate(feats.normal, rot))
-    s_rot = _rotate(sample, rot)
-    near = np.abs(s_rot[:, 2] - g0) < 0.15
-    normal, _, _, n_ground = _trimmed_plane(s_rot[near])
-    if n_ground >= 500 and normal[2] > np.cos(np.radians(_NEAR_DEG)):
-        rot = _rotation_to_z(normal) @ rot
+    c_rot, c_norm = _rotate(coarse, rot), _rotate(feats.normal, rot)
+    g0 = _ground_level(c_rot, c_norm)
+    # no ground: the lowest large level stands well above the uprights' feet (a deck), or it is
+    # smaller than their plan (the tops of ledgers and stacks)
+    no_ground = base is not None and (
+        g0 > base + _NO_GROUND or _ground_area(c_rot, c_norm, g0, cv) < plan
+    )
+    if no_ground:
+        assert base is not None
+        g0 = base
+    else:  # refine the vertical by the ground plane
+        s_rot = _rotate(sample, rot)
+        near = np.abs(s_rot[:, 2] - g0) < 0.15
+        normal, _, _, n_ground = _trimmed_plane(s_rot[near])
+        if n_ground >= 500 and normal[2] > np.cos(np.radians(_NEAR_DEG)):
+            rot = _rotation_to_z(normal) @ rot
     c_rot = _rotate(coarse, rot)
     c_norm = _rotate(feats.normal, rot)
     c_dir = _rotate(feats.direction, rot)
@@ -131,9 +155,12 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         dyaw, wall_y, wall_sigma = _refine_wall(s_loc, wall_y, g0)
         rot = _yaw_matrix(dyaw) @ rot
         s_loc = _rotate(sample, rot)
-    # ground level on the final rotation
-    near = np.abs(s_loc[:, 2] - g0) < 0.15
-    _, g_off, g_rms, n_ground = _trimmed_plane(s_loc[near])
+    # ground level on the final rotation (no ground: the uprights' base)
+    if no_ground:
+        g_off, g_rms, n_ground = g0, 0.0, 0
+    else:
+        near = np.abs(s_loc[:, 2] - g0) < 0.15
+        _, g_off, g_rms, n_ground = _trimmed_plane(s_loc[near])
     shift = np.array([0.0, 0.0, -g_off if n_ground >= 3 else -g0])
     if wall_y is not None:
         shift[1] = -wall_y
@@ -150,6 +177,7 @@ def level_cloud(cloud: PointCloud, *, voxel: float = 0.01, rng: RngLike = None) 
         s_loc,
         ground_rms=g_rms,
         wall_rms=wall_sigma if wall_y is not None else None,
+        no_ground=no_ground,
         gen=gen,
     )
     return Levelled(cloud=out, to_input=to_input, ground_z=0.0, masks=masks)
@@ -243,15 +271,18 @@ def _layers(t: FloatArray, *, bin_width: float = 0.05) -> FloatArray:
     return np.asarray((edges[:-1][big] + edges[1:][big]) / 2)
 
 
-def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray, voxel: float) -> float:
-    """Total length (m) of runs of linear points along ``a`` longer than ``_LONG_RUN``.
+def _long_runs(
+    p: FloatArray, direction: FloatArray, a: FloatArray, voxel: float
+) -> tuple[float, FloatArray, FloatArray, FloatArray]:
+    """Total length (m) of runs of linear points along ``a`` longer than ``_LONG_RUN``, the
+    low and high ends (coordinates along ``a``, m) of each such run and its mean point (k, 3).
 
     A run is the extent along ``a`` of the points in a cell across it (10 cm, at least the
     voxel) when they are no sparser than one per ``max(0.25, 2 voxel)`` metres.
     """
     sel = np.abs(direction @ a) > np.cos(np.radians(_NEAR_DEG))
     if sel.sum() < 5:
-        return 0.0
+        return 0.0, np.zeros(0), np.zeros(0), np.zeros((0, 3))
     q = p[sel]
     b = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
     b /= np.linalg.norm(b)
@@ -268,16 +299,63 @@ def _long_runs(p: FloatArray, direction: FloatArray, a: FloatArray, voxel: float
     cnt = np.bincount(inv, minlength=m)
     ext = hi - lo
     ok = (ext >= _LONG_RUN) & (cnt >= ext / max(0.25, 2 * voxel))
-    return float(ext[ok].sum())
+    mid = np.c_[[np.bincount(inv, weights=q[:, i], minlength=m) for i in range(3)]].T
+    mid /= np.maximum(cnt, 1)[:, None]
+    return float(ext[ok].sum()), np.asarray(lo[ok]), np.asarray(hi[ok]), np.asarray(mid[ok])
 
 
-def _find_vertical(p: FloatArray, f: Features, voxel: float) -> FloatArray:
-    """The up direction (3,) of a sample on ``voxel`` cubes (see :func:`level_cloud`)."""
+def _across(a: FloatArray) -> tuple[FloatArray, FloatArray]:
+    """Two unit vectors (3,) completing the unit ``a`` to an orthonormal basis."""
+    b = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    b /= np.linalg.norm(b)
+    return b, np.cross(a, b)
+
+
+def _plane_area(p: FloatArray, a: FloatArray, voxel: float) -> int:
+    """Interior cells of the planes ``p`` (points whose normal is near ``a``) seen across ``a``.
+
+    The points are binned on square cells (``max(0.1, 1.5 voxel)``) in the plane across ``a``;
+    a cell counts when it and its four neighbours are occupied. Extended planes (decks, the
+    ground, a wall) have many such cells; the flat-looking strips of tube surfaces, a few cm
+    wide, have none.
+    """
+    if len(p) < 10:
+        return 0
+    b = np.cross(a, [1.0, 0.0, 0.0] if abs(a[0]) < 0.9 else [0.0, 1.0, 0.0])
+    b /= np.linalg.norm(b)
+    c = np.cross(a, b)
+    g = np.floor(np.c_[p @ b, p @ c] / max(0.1, 1.5 * voxel)).astype(np.int64)
+    g -= g.min(axis=0) - 1
+    shape = (int(g[:, 0].max()) + 2, int(g[:, 1].max()) + 2)
+    if shape[0] * shape[1] > 20_000_000:
+        return len(p)  # a huge plane
+    occ = np.zeros(shape, dtype=bool)
+    occ[g[:, 0], g[:, 1]] = True
+    inner = occ[1:-1, 1:-1] & occ[:-2, 1:-1] & occ[2:, 1:-1] & occ[1:-1, :-2] & occ[1:-1, 2:]
+    return int(inner.sum())
+
+
+def _upright_base(lo: FloatArray) -> float | None:
+    """The lowest common base of the runs' low ends ``lo``: the lowest one another is near."""
+    s = np.sort(lo)
+    if len(s) < 2:
+        return None
+    near = np.flatnonzero(np.diff(s) < 0.1)
+    return float(s[near[0]]) if len(near) else None
+
+
+def _find_vertical(
+    p: FloatArray, f: Features, voxel: float
+) -> tuple[FloatArray, float | None, float]:
+    """The up direction (3,) of a sample on ``voxel`` cubes (see :func:`level_cloud`), the
+    coordinate along it of the uprights' lowest common base (None: no uprights seen) and the
+    area (m^2) of their plan's bounding box, widened by 0.1 m (0 where not known)."""
     planar = f.planarity > 0.5
     linear = f.linearity > 0.7
     normals = f.normal[planar]
     pp = p[planar]
     cands: list[tuple[FloatArray, int, bool]] = []
+    areas: list[int] = []
     on_plane = np.zeros(len(p), dtype=bool)
     for i, axis in enumerate(np.eye(3)):
         a = _dominant_axis(normals, axis, 25.0)
@@ -285,23 +363,37 @@ def _find_vertical(p: FloatArray, f: Features, voxel: float) -> FloatArray:
             continue
         close = np.abs(normals @ a) > np.cos(np.radians(_NEAR_DEG))
         t = p @ a
-        for d in _layers(pp[close] @ a):
+        tc = pp[close] @ a
+        layer = np.zeros(len(tc), dtype=bool)
+        for d in _layers(tc):
             on_plane |= np.abs(t - d) < 0.1
+            layer |= np.abs(tc - d) < 0.1
         cands.append((a, int(close.sum()), i == 2))
+        areas.append(_plane_area(pp[close][layer], a, voxel))
     if not cands:  # no planes at all: the dominant linear direction
         a0 = _dominant_axis(f.direction[linear], np.array([0.0, 0.0, 1.0]), 45.0)
         if a0 is None:
             raise InvalidInputError("no planar or linear structure to find the vertical from")
         cands.append((a0, 0, True))
+        areas.append(0)
     # runs of linear structure off the big planes (scan lines on the ground are linear too)
     lin = linear & ~on_plane
-    runs = [_long_runs(p[lin], f.direction[lin], c[0], voxel) for c in cands]
+    runs = [_long_runs(p[lin], f.direction[lin], c[0], voxel)[0] for c in cands]
     best_support = max(c[1] for c in cands)
     good = [j for j, c in enumerate(cands) if c[1] >= 0.25 * best_support]
     pick = max(good, key=lambda j: (runs[j], cands[j][1]))
     own = [j for j in good if cands[j][2]]
     if own and runs[own[0]] >= 0.5 * runs[pick]:  # the input's own z axis where about as good
         pick = own[0]
+    # the upright evidence outranks plane size: where the largest planes have few long runs
+    # across them (the wall's normal, when no ground is seen and only the decks face up), the
+    # vertical is among the directions with about the most runs (the uprights; the ledgers
+    # along the façade run as long) that an extended plane is across: the one whose planes
+    # (the decks) are the largest
+    backed = [j for j in range(len(cands)) if areas[j] >= _MIN_AREA]
+    most = max((runs[j] for j in backed), default=0.0)
+    if most > 0.0 and runs[pick] < 0.5 * most:
+        pick = max((j for j in backed if runs[j] >= 0.5 * most), key=lambda j: areas[j])
     a = cands[pick][0]
     # sign: the dominant plane perpendicular to a is at the bottom
     t = p @ a
@@ -311,7 +403,34 @@ def _find_vertical(p: FloatArray, f: Features, voxel: float) -> FloatArray:
     peak = (edges[np.argmax(hist)] + edges[np.argmax(hist) + 1]) / 2
     if (t > peak + 0.15).sum() < (t < peak - 0.15).sum():
         a = -a
-    return np.asarray(a / np.linalg.norm(a))
+    a = np.asarray(a / np.linalg.norm(a))
+    _, lo, hi, mid = _long_runs(p[lin], f.direction[lin], a, voxel)
+    base, top = _upright_base(lo), _upright_base(-hi)
+    plan = 0.0
+    if base is not None and top is not None:
+        # the decks: large planes across a, within the plan extent of the uprights
+        b, c = _across(a)
+        box_lo = np.array([(mid @ b).min(), (mid @ c).min()]) - 0.1
+        box_hi = np.array([(mid @ b).max(), (mid @ c).max()]) + 0.1
+        q = np.c_[p[sel] @ b, p[sel] @ c]
+        inside = ((q >= box_lo) & (q <= box_hi)).all(axis=1)
+        levels = _layers(p[sel][inside] @ a)
+        plan = float(np.prod(box_hi - box_lo))
+        top = -top
+        # no ground at the low end: the uprights rise further below the lowest deck (a lift)
+        # than above the highest one (the guardrails); a shorter gap below means upside down
+        low = len(levels) > 0 and float(levels.min()) > base + _NO_GROUND
+        if low and levels.min() - base < top - levels.max():
+            a = -a
+            base = -top
+    return a, base, plan
+
+
+def _ground_area(p: FloatArray, normal: FloatArray, z: float, voxel: float) -> float:
+    """Area (m^2) of the plane (see ``_plane_area``) of the upward-facing points at ``z``."""
+    sel = (np.abs(normal[:, 2]) > np.cos(np.radians(_NEAR_DEG))) & (np.abs(p[:, 2] - z) < 0.1)
+    cell = max(0.1, 1.5 * voxel)
+    return _plane_area(p[sel], np.array([0.0, 0.0, 1.0]), voxel) * cell**2
 
 
 def _ground_level(p: FloatArray, normal: FloatArray) -> float:
@@ -381,8 +500,9 @@ def _facade_yaw(
         w = (e2[j] + e2[j + 1]) / 2
         on = np.abs(tc - w) < 0.1
         if on.sum() >= max(200, 0.05 * len(t)):
-            tt = p[:, :2] @ n2
-            if np.median(tt - w) < 0:
+            tt = p[:, :2] @ n2 - w
+            off = tt[np.abs(tt) > 0.1]  # the wall's own points say nothing of its side
+            if np.median(off if len(off) >= 10 else tt) < 0:
                 n2, w = -n2, -w
             theta = float(np.arctan2(n2[1], n2[0]))
             wall_y = 0.0
@@ -482,20 +602,28 @@ def _masks(
     *,
     ground_rms: float,
     wall_rms: float | None,
+    no_ground: bool = False,
     gen: np.random.Generator,
 ) -> dict[str, BoolArray]:
-    """The masks of :func:`level_cloud` over the local points ``p`` (n, 3)."""
+    """The masks of :func:`level_cloud` over the local points ``p`` (n, 3).
+
+    With ``no_ground`` the ground mask is empty and heights are ``z`` itself.
+    """
     n = len(p)
     tol = float(np.clip(3.5 * ground_rms, 0.02, 0.1))
-    h, h_lo, h_cell = _ground_height(sample, tol)
-    z = p[:, 2] - h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
+    if no_ground:
+        z = p[:, 2].copy()
+    else:
+        h, h_lo, h_cell = _ground_height(sample, tol)
+        z = p[:, 2] - h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
     if wall_rms is not None:
         wall_tol = float(np.clip(3.5 * wall_rms + 0.02, 0.06, 0.15))
         wall = p[:, 1] < wall_tol
     else:
         wall = np.zeros(n, dtype=bool)
-    ground = (z < tol) & ~wall
-    ground &= ~_standing_feet(p, z, ground, wall, tol)
+    ground = (z < tol) & ~wall & (not no_ground)
+    if not no_ground:
+        ground &= ~_standing_feet(p, z, ground, wall, tol)
     rest = np.flatnonzero(~(ground | wall))
     noise = np.zeros(n, dtype=bool)
     clutter = np.zeros(n, dtype=bool)
