@@ -227,3 +227,31 @@ def test_no_tubes_on_the_planks(deck_scene) -> None:
         assert major is not ComponentKind.PLATFORM
         toe += major is ComponentKind.TOE_BOARD
     assert toe <= 1
+
+
+def test_slam_uprights_come_out_whole(slam_scene) -> None:
+    # one beam pass sees an upright in pieces: collinear noisy pieces are joined, so most
+    # uprights are one fit spanning at least half their length within 5 cm of the axis
+    model, sc, fits = slam_scene
+    comp = sc["component"]
+    whole = total = 0
+    for i, c in enumerate(model.components):
+        if c.kind is not ComponentKind.UPRIGHT or (comp == i).sum() < 150:
+            continue
+        assert isinstance(c.shape, Tube)
+        s, e = c.shape.axis
+        length = float(np.linalg.norm(e - s))
+        dt = (e - s) / length
+        total += 1
+        for f in fits:
+            if abs(f.tube.direction @ dt) < np.cos(np.radians(10)):
+                continue
+            w = (s + e) / 2 - f.tube.start
+            if np.linalg.norm(w - (w @ f.tube.direction) * f.tube.direction) > 0.05:
+                continue
+            ta, tb = sorted([(f.tube.start - s) @ dt, (f.tube.end - s) @ dt])
+            if (min(tb, length) - max(ta, 0.0)) / length >= 0.5:
+                whole += 1
+                break
+    assert total >= 4
+    assert whole >= total - 2  # measured 5 of 6

@@ -121,9 +121,15 @@ def detect_tubes(
        fragments, above 6 mm: SLAM): steps 3-6 are replaced by a batched robust (Huber)
        Gauss-Newton fit of the axis minimising ``|distance - r|`` with ``r`` fixed to the nominal
        48.3 mm tube; cross-sections flat as a strip (one beam's line) are fitted as the strip's
-       centre line. A fit must hold most of its gathered points as inliers, have an empty shell
-       (8 cm past its gate: a board's edge does not) and a residual near the noise; the ends
-       drop isolated points past a gap. ``diameter`` is then the nominal one.
+       centre line (which lies on the scanner's side of the axis, up to a radius off; moving it
+       back is implemented, see ``_strip_shift``, but off: it costs F1 on TLS). A fit must hold
+       most of its gathered points as inliers, have an empty shell (8 cm past its gate: a
+       board's edge does not) and a residual near the noise; the ends drop isolated points past
+       a gap. Collinear fits (within 3°, or
+       10° for pieces under 0.6 m) whose ends (a short piece's middle) lie within
+       ``max(2 cm, 2 x noise)`` of the longer one's axis and that overlap or are apart by up to
+       0.5 m are joined (twice over): one beam pass sees a tube in pieces. ``diameter`` is then
+       the nominal one.
     8. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
        axis (be joined to the frame at a node); on scans that are not noisy a vertical one may
        instead continue another vertical fit (an upright broken into pieces) or, from 1 m long,
@@ -240,19 +246,118 @@ def _detect_noisy(
     """Steps 1-2 and the fixed-radius axis fit of noisy scans (SLAM), with a second look."""
     up = np.array([0.0, 0.0, 1.0]) if projection else None
     r = float(np.clip(TUBE_DIAMETER / 2, r_lo, r_hi))
-    fits = _fit_fixed(pts, lines, r, noise, up=up)
+    # moving strips back by the radius (``away`` = -y, the levelled frame's scanner side) cuts
+    # the SLAM axis error (21 -> 15 mm on the benchmark's slam-basic) but costs F1 on TLS with
+    # 15 mm noise (horizontals 0.874 -> 0.863, platforms 1.0 -> 0.91): off for now
+    away: FloatArray | None = None
+    fits = _fit_fixed(pts, lines, r, noise, up=up, away=away)
     rest = np.ones(len(pts), dtype=bool)
     for f in fits:
         rest[f.index] = False
     rest &= ~_level_surface(pts)
     more = _fragments(pts, subset=np.flatnonzero(rest))
     if more:
-        fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up))
+        fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up, away=away))
     axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
     if axes:
         merged = _merge(axes, max_deg=2.0, max_offset=max(0.012, noise))
-        fits = _dedupe(_fit_fixed(pts, merged, r, noise, up=up) + fits)
+        fits = _dedupe(_fit_fixed(pts, merged, r, noise, up=up, away=away) + fits)
+    for _ in range(2):  # again: pieces whose joint now passes near the longer axis
+        fits = _join_collinear(pts, fits, max_offset=max(0.02, 2.0 * noise))
     return fits
+
+
+_JOIN_DEG = 3.0
+_JOIN_DEG_SHORT = 10.0
+_JOIN_SHORT = 0.6
+"""Pieces shorter than this (metres) may turn by up to ``_JOIN_DEG_SHORT`` degrees from the
+longer one; their midpoint (not their ends) must lie near its axis."""
+_JOIN_GAP = 0.5
+"""Collinear noisy fits (within 3 degrees) whose ends are at most this far apart (metres)
+along the axis are one tube (a beam pass seen in pieces)."""
+
+
+def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> list[_Fit]:
+    """Join noisy fits that are pieces of one tube: collinear within 3 degrees, each one's ends
+    within ``max_offset`` (metres) of the other's axis, overlapping or apart by up to 0.5 m.
+
+    A joined fit's axis is the length-weighted mean of its pieces', its points their union,
+    its ends the pieces' outermost ends on the new axis.
+    """
+    m = len(fits)
+    if m < 2:
+        return fits
+    c = np.array([f.point for f in fits])
+    d = np.array([f.direction for f in fits])
+    a = c + np.array([f.t0 for f in fits])[:, None] * d
+    b = c + np.array([f.t1 for f in fits])[:, None] * d
+    ln_all = np.array([f.length for f in fits])
+    i, j = np.triu_indices(m, 1)
+    # i the longer of each pair: the shorter piece's ends are measured from its axis (a short
+    # piece's own direction is poor on a noisy scan)
+    sw = ln_all[j] > ln_all[i]
+    i, j = np.where(sw, j, i), np.where(sw, i, j)
+    par = np.abs((d[i] * d[j]).sum(1)) >= np.cos(np.radians(_JOIN_DEG_SHORT))
+
+    def off(p: FloatArray, k: IntArray) -> FloatArray:
+        w = p - c[k]
+        return np.asarray(np.linalg.norm(w - (w * d[k]).sum(1)[:, None] * d[k], axis=1))
+
+    short = ln_all[j] < _JOIN_SHORT
+    near = np.where(short, off(0.5 * (a[j] + b[j]), i), np.maximum(off(a[j], i), off(b[j], i)))
+    tilt = np.degrees(np.arccos(np.clip(np.abs((d[i] * d[j]).sum(1)), 0.0, 1.0)))
+    par &= (tilt <= _JOIN_DEG) | short
+    ta = np.sort(np.stack([((a[j] - c[i]) * d[i]).sum(1), ((b[j] - c[i]) * d[i]).sum(1)]), 0)
+    t0i = np.array([f.t0 for f in fits])[i]
+    t1i = np.array([f.t1 for f in fits])[i]
+    gap = np.maximum(ta[0] - t1i, t0i - ta[1])
+    ok = par & (near <= max_offset) & (gap <= _JOIN_GAP)
+    if not ok.any():
+        return fits
+    out: list[_Fit] = []
+    for part in _components(m, i[ok], j[ok]):
+        if len(part) == 1:
+            out.append(fits[part[0]])
+            continue
+        ps = [fits[k] for k in part]
+        ref = ps[int(np.argmax([f.length for f in ps]))].direction
+        ln = np.array([f.length for f in ps])
+        dirs = np.array([f.direction * np.sign(f.direction @ ref) for f in ps])
+        wd = np.where(ln >= _JOIN_SHORT, ln, 1e-3 * ln)  # a short piece's direction is poor
+        dk = (dirs * wd[:, None]).sum(0)
+        dk /= np.linalg.norm(dk)
+        mids = np.array([f.point + 0.5 * (f.t0 + f.t1) * f.direction for f in ps])
+        ck = (mids * ln[:, None]).sum(0) / ln.sum()
+        # the direction through the pieces' middles (each about its own length) where they
+        # spread along the axis: steadier than any one piece's
+        tm = (mids - ck) @ dk
+        if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > 0.5:
+            _, _, vt = np.linalg.svd((mids - ck) * np.sqrt(ln)[:, None], full_matrices=False)
+            if abs(float(vt[0] @ dk)) > np.cos(np.radians(_JOIN_DEG)):
+                dk = vt[0] * np.sign(float(vt[0] @ dk))
+        ends = np.concatenate([a[part], b[part]]) - ck
+        te = ends @ dk
+        t0, t1 = float(te.min()), float(te.max())
+        idx = np.unique(np.concatenate([f.index for f in ps]))
+        ti = (pts[idx] - ck) @ dk
+        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
+        occ = np.unique(np.clip(((ti - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        out.append(
+            _Fit(
+                point=ck,
+                direction=dk,
+                radius=ps[0].radius,
+                t0=t0,
+                t1=t1,
+                rms=float(np.sqrt((ln * np.array([f.rms for f in ps]) ** 2).sum() / ln.sum())),
+                straightness=0.0,
+                index=idx,
+                t_index=ti,
+                n_slices=n_sl,
+                n_valid=len(occ),
+            )
+        )
+    return out
 
 
 def _finish(
@@ -1326,6 +1431,7 @@ def _fit_fixed(
     noise: float,
     *,
     up: FloatArray | None = None,
+    away: FloatArray | None = None,
     iters: int = 12,
 ) -> list[_Fit]:
     """Cylinder axes of radius ``r`` for noisy scans: robust (Huber) fits of |distance - r|.
@@ -1336,6 +1442,8 @@ def _fit_fixed(
     A fit is kept when its inliers (``|distance - r| < 2.5 noise``) are most of the gathered
     points, spread over a cross-section that is not flat (a board edge), with a residual
     close to the noise. Ends from the inliers' extent, isolated points past a gap ignored.
+    With ``away`` (unit (3,), the direction away from the scanner: -y in the levelled frame), a
+    strip's centre line (the visible surface) is moved back by ``r`` (see :func:`_strip_shift`).
     """
     if not lines:
         return []
@@ -1378,6 +1486,8 @@ def _fit_fixed(
             rms_k = float(np.sqrt(np.mean(rho[sel] ** 2)))
             if rms_k > 2.0 * max(noise, 0.002) + 0.003:
                 continue
+            if away is not None and abs(float(dk[2])) < 0.7:  # level and sloping tubes
+                ck = ck + _strip_shift(x[sel], y[sel], u[k], v[k], dk, away, r)
         else:
             rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
             if rms_k > 1.5 * max(noise, 0.002) + 0.002:
@@ -1403,6 +1513,36 @@ def _fit_fixed(
             )
         )
     return _dedupe(fits)
+
+
+def _strip_shift(
+    x: FloatArray,
+    y: FloatArray,
+    u: FloatArray,
+    v: FloatArray,
+    d: FloatArray,
+    away: FloatArray,
+    r: float,
+) -> FloatArray:
+    """Offset (3,) from a strip's centre line to the axis of the tube it lies on, metres.
+
+    A strip (one beam pass) lies on the scanner's side of its tube: the axis is ``r`` behind it.
+    ``away`` projected on the cross-section plane (``x``, ``y`` are the strip's points along the
+    unit vectors ``u``, ``v`` normal to ``d``) gives the side; the principal axis of the strip's
+    cross-section closest to it (the ray) the direction, where it agrees within 45 degrees.
+    No offset where the cross-section plane is near normal to ``away``.
+    """
+    g = away - (away @ d) * d
+    gn = float(np.linalg.norm(g))
+    if gn < 0.5:
+        return np.zeros(3)
+    g2 = np.array([g @ u, g @ v]) / gn
+    cov = np.cov(np.stack([x, y])) if len(x) > 2 else np.eye(2)
+    _, vecs = np.linalg.eigh(cov)
+    cos = vecs.T @ g2
+    i = int(np.argmax(np.abs(cos)))
+    e = vecs[:, i] * np.sign(cos[i]) if abs(cos[i]) > np.cos(np.radians(45)) else g2
+    return np.asarray(r * (e[0] * u + e[1] * v), dtype=np.float64)
 
 
 def _refine_fixed(
