@@ -279,6 +279,23 @@ def test_horizontals_off_the_grid_and_shadow_levels_make_no_lift() -> None:
         assert min(np.linalg.norm(t.centre - c.centre) for t in truth) < 0.02
 
 
+def test_a_person_standing_on_a_deck_is_no_upright() -> None:
+    # a 1.7 m vertical fitted to a person on the lift-1 deck, mid-bay, off every upright line
+    m = generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=1)
+    p = perturbed(m, rng=2, yaw_deg=0.0, drop=0.0, n_false=0)
+    gen = np.random.default_rng(4)
+    x0 = float(m.bays[1].centre[0]) + 0.3
+    a, b = np.array([x0, 0.67, 2.05]), np.array([x0, 0.67, 3.75])
+    pts = p.transform.apply(_surface(a, b, gen, 150.0))
+    a2, b2 = p.transform.apply(np.array([a, b]))
+    n0 = len(p.xyz)
+    person = TubeFit(Tube(a2, b2, diameter=0.05), np.arange(n0, n0 + len(pts)), 0.003, 10, 10)
+    comps = assign_roles([*p.tubes, person], cloud=np.concatenate([p.xyz, pts]))
+    assert len(p.tubes) not in {i for c in comps for i in c.attrs["tubes"]}
+    want = member_keys(c for c in p.truth.components if c.id not in p.dropped)
+    assert member_keys(comps) == want  # transoms are not split at the person either
+
+
 def test_split_members_end_at_upright_centrelines() -> None:
     p = perturbed(site(2), rng=5, yaw_deg=0.0, merge=1.0, n_false=0, drop=0.0)
     comps = assign_roles(p.tubes, cloud=p.xyz)

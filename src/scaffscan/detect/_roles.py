@@ -12,9 +12,10 @@ them and gives every tube its trade role:
 2. **Uprights.** Tubes within ``max_upright_tilt_deg`` of the vertical, grouped in plan by their
    axes extended to the ground (fragments and stacked standards of one column fall together).
    A group is an upright column when its lowest tube starts within ``max_foot_height`` of the
-   ground or its tubes total ``min_upright_length`` (a column whose foot was not seen); a shorter
-   group only when it stands on the upright line or column of those (a fragment of a standard
-   whose lower part was not detected; isolated short verticals are left out). A tilted upright
+   ground (where no foot was seen anywhere, when its tubes total ``min_upright_length``); any
+   other group only when it stands on an upright line or column of those (a fragment of a
+   standard, or a column whose foot was not seen; isolated verticals off the grid, such as a
+   person standing on a deck, are left out). A tilted upright
    stays an upright: its tilt is a finding for the rules, not a change of role. Upright lines
    (across) and columns (along) are 1-D clusters of the column bases.
 3. **Levels.** Horizontal tubes are clustered by height; only tubes on the grid (an upright line
@@ -339,8 +340,10 @@ def assign_roles(
         k = int(np.nonzero(vi == first)[0][0])
         base[g] = lo[first, :2] if lo[first, 2] - ground_z <= 0.5 else foot[k]
     st_base = np.stack([base @ a, base @ b], axis=1) if n_groups else np.zeros((0, 2))
-    # first the columns that stand on the ground or are long; then short fragments on their grid
-    keep_group = grounded | (total >= min_upright_length)
+    # first the columns that stand on the ground (or, where no foot was seen at all, the long
+    # ones); then the rest only where they stand on their grid: a fragment of a standard, or a
+    # column whose foot is hidden. A long vertical off the grid (a person on a deck) is no upright.
+    keep_group = grounded.copy() if grounded.any() else total >= min_upright_length
     if keep_group.any():
         _, grid_t = _clusters_1d(st_base[keep_group, 1], _LINE_GAP)
         _, grid_s = _clusters_1d(st_base[keep_group, 0], _LINE_GAP)
