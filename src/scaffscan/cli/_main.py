@@ -169,9 +169,10 @@ def _parser() -> argparse.ArgumentParser:
 
     d = sub.add_parser(
         "demo",
-        help="simulate a site, scan it, write it, read it back and summarise it",
+        help="simulate a site, scan it, inspect it and score the inspection against the truth",
         description="Generate a scaffold site, scan it with simulated terrestrial stations, "
-        "write the cloud and its ground truth, read them back and print a summary.",
+        "write the cloud and its ground truth, read the cloud back, inspect it (without the "
+        "simulator's labels) and print precision / recall / F1 per component kind.",
     )
     d.add_argument("--out", default="scaffscan-demo", help="output folder (default: %(default)s)")
     d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")

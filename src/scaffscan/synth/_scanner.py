@@ -16,6 +16,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan._validate import check_positive, check_range
+from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, MissingDependencyError
 from scaffscan.model import SemanticClass
 from scaffscan.synth._site import Site
@@ -135,6 +136,27 @@ class Returns:
     face: npt.NDArray[np.int32]
     intensity: npt.NDArray[np.float32]
     ray: IntArray
+
+    def to_cloud(
+        self,
+        caster: RayCaster,
+        *,
+        station: int,
+        xyz: FloatArray | None = None,
+        **extra: npt.ArrayLike,
+    ) -> PointCloud:
+        """The returns as a labelled cloud: ``label``, ``component`` from the faces hit,
+        ``station``, ``intensity`` and any ``extra`` fields; ``xyz`` replaces the hit points
+        (after drift or mixed pixels)."""
+        pts = self.xyz if xyz is None else xyz
+        fields: dict[str, npt.ArrayLike] = {
+            "label": caster.face_label[self.face],
+            "component": caster.face_component[self.face],
+            "station": np.full(len(pts), station, dtype=np.int16),
+            "intensity": self.intensity,
+            **extra,
+        }
+        return PointCloud(pts, fields, copy=False)
 
 
 def make_returns(

@@ -206,17 +206,7 @@ def scan_slam(
             )
             xyz = ret.xyz if drift_tf is None else drift_tf.apply(ret.xyz)
             parts.append(
-                PointCloud(
-                    xyz,
-                    {
-                        "label": caster.face_label[ret.face],
-                        "component": caster.face_component[ret.face],
-                        "station": np.full(len(xyz), p, dtype=np.int16),
-                        "intensity": ret.intensity,
-                        "gps_time": t0 + t[ret.ray // beams],
-                    },
-                    copy=False,
-                )
+                ret.to_cloud(caster, station=p, xyz=xyz, gps_time=t0 + t[ret.ray // beams])
             )
             done += len(d)
             if report is not None:

@@ -212,18 +212,7 @@ def scan_tls(
             xyz = ret.xyz
             if mixed > 0 and len(ret.ray):
                 xyz = _mix_pixels(ret.xyz, ret.ray, head, d, len(az), len(d), mixed, mix_gen)
-            parts.append(
-                PointCloud(
-                    xyz,
-                    {
-                        "label": caster.face_label[ret.face],
-                        "component": caster.face_component[ret.face],
-                        "station": np.full(len(xyz), k, dtype=np.int16),
-                        "intensity": ret.intensity,
-                    },
-                    copy=False,
-                )
-            )
+            parts.append(ret.to_cloud(caster, station=k, xyz=xyz))
             done += len(d)
             if report is not None:
                 report(done / total)
