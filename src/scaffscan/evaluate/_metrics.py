@@ -42,8 +42,15 @@ import numpy as np
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.evaluate._match import MatchedPair, Matching, MatchTolerances, match_components
-from scaffscan.model import TUBE_KINDS, ComponentKind, ScaffoldModel
+from scaffscan.model import (
+    TUBE_KINDS,
+    ComponentKind,
+    MatchedPair,
+    Matching,
+    MatchTolerances,
+    ScaffoldModel,
+    match_components,
+)
 
 __all__ = [
     "GROUPS",

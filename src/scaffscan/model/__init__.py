@@ -28,6 +28,7 @@ from scaffscan.model._json import (
     finding_to_dict,
     report_schema,
 )
+from scaffscan.model._match import MatchedPair, Matching, MatchTolerances, match_components
 from scaffscan.model._scaffold import Bay, Lift, ModelSource, ScaffoldModel
 
 __all__ = [
@@ -42,6 +43,9 @@ __all__ = [
     "Finding",
     "InputInfo",
     "Lift",
+    "MatchTolerances",
+    "MatchedPair",
+    "Matching",
     "ModelSource",
     "Report",
     "ScaffoldModel",
@@ -54,6 +58,7 @@ __all__ = [
     "component_to_dict",
     "finding_from_dict",
     "finding_to_dict",
+    "match_components",
     "report_schema",
     "semantic_class",
 ]

@@ -30,15 +30,8 @@ from scipy.optimize import linear_sum_assignment
 
 from scaffscan._validate import check_positive, check_range
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import (
-    TUBE_KINDS,
-    Board,
-    Component,
-    ComponentKind,
-    ScaffoldModel,
-    Stair,
-    Tube,
-)
+from scaffscan.model._component import TUBE_KINDS, Board, Component, ComponentKind, Stair, Tube
+from scaffscan.model._scaffold import ScaffoldModel
 from scaffscan.typing import BoolArray, FloatArray
 
 __all__ = ["MatchTolerances", "MatchedPair", "Matching", "match_components"]

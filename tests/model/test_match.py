@@ -8,8 +8,15 @@ import numpy as np
 import pytest
 
 from scaffscan.errors import InvalidInputError
-from scaffscan.evaluate import MatchTolerances, match_components
-from scaffscan.model import Board, Component, ScaffoldModel, Stair, Tube
+from scaffscan.model import (
+    Board,
+    Component,
+    MatchTolerances,
+    ScaffoldModel,
+    Stair,
+    Tube,
+    match_components,
+)
 from scaffscan.synth import generate_scaffold, place, placement
 
 
