@@ -1,9 +1,9 @@
 """Compare a scaffold model with the truth: one-to-one matching, detection scores, errors.
 
-:func:`match_components` (from :mod:`scaffscan.model`) pairs two models' components (it knows nothing of detection, so design
-compliance uses it too); :func:`evaluate` turns a matching into precision, recall and F1 per
-kind, role accuracy and geometric errors; :func:`render_table` and :func:`render_error_table`
-show them.
+:func:`match_components` (from :mod:`scaffscan.model`) pairs two models' components (it knows
+nothing of detection, so design compliance uses it too); :func:`evaluate` turns a matching into
+precision, recall and F1 per kind, role accuracy and geometric errors; :func:`render_table` and
+:func:`render_error_table` show them.
 """
 
 from scaffscan.evaluate._metrics import (
