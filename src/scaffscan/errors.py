@@ -9,6 +9,7 @@ and exits with code 2.
 from __future__ import annotations
 
 __all__ = [
+    "DesignMismatchError",
     "InvalidInputError",
     "MissingDependencyError",
     "MissingFieldError",
@@ -38,3 +39,10 @@ class MissingFieldError(ScaffscanError, KeyError):
 
 class MissingDependencyError(ScaffscanError, ImportError):
     """An optional library needed for this operation is not installed."""
+
+
+class DesignMismatchError(InvalidInputError):
+    """A design that cannot be aligned to the scan: another scaffold, other units, no overlap.
+
+    Raised instead of forcing an alignment and reporting every designed component missing.
+    """

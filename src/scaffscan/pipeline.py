@@ -6,7 +6,7 @@ Each function here is a job a user runs; the CLI is a thin shell over them.
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any, Literal
@@ -15,6 +15,7 @@ import numpy as np
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud, nearest_spacing
+from scaffscan.compliance import Compliance, ComplianceTolerances, check_compliance
 from scaffscan.detect import (
     assign_roles,
     detect_base_plates,
@@ -29,11 +30,28 @@ from scaffscan.detect import (
     mask_surfaces,
     observe_bays,
 )
-from scaffscan.drawing import DesignResult
-from scaffscan.errors import InvalidInputError
+from scaffscan.drawing import DesignResult, design_origin
+from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
+from scaffscan.geometry import RigidTransform
 from scaffscan.io import cloud_format, read_cloud, read_report, write_cloud, write_report
-from scaffscan.model import Finding, InputInfo, ModelSource, Report, ScaffoldModel
+from scaffscan.model import (
+    Board,
+    Component,
+    Finding,
+    InputInfo,
+    ModelSource,
+    Report,
+    ScaffoldModel,
+    Stair,
+    Tube,
+)
+from scaffscan.register import (
+    AlignmentFailure,
+    align_design,
+    mirror_model,
+    upright_positions,
+)
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.synth import (
     DEFECTS,
@@ -51,6 +69,8 @@ __all__ = [
     "UNITS",
     "CloudSummary",
     "DemoResult",
+    "DesignInput",
+    "PlannedDesign",
     "SyntheticScan",
     "demo",
     "describe_cloud",
@@ -59,6 +79,7 @@ __all__ = [
     "inspect",
     "inspect_file",
     "read_design",
+    "read_designs",
     "simulate",
     "synth",
     "truth_path_for",
@@ -66,6 +87,9 @@ __all__ = [
 ]
 
 Progress = Callable[[float], None]
+DesignInput = ScaffoldModel | str | os.PathLike[str] | Sequence[str | os.PathLike[str]]
+"""A design: a model, one file, or several files (up to three view images, or designs of the
+same scaffold to be checked against each other)."""
 Scanner = Literal["tls", "slam"]
 
 
@@ -75,6 +99,9 @@ class SyntheticScan:
 
     cloud: PointCloud
     truth: ScaffoldModel
+    design: ScaffoldModel
+    """The scaffold as designed, before any defect was injected, in its design frame (origin at
+    the minimum corner, as drawings are read): what ``inspect(..., design=...)`` checks against."""
 
 
 def simulate(
@@ -125,6 +152,10 @@ def simulate(
     if scanner not in ("tls", "slam"):
         raise InvalidInputError(f"scanner must be 'tls' or 'slam'; got {scanner!r}")
     model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen)
+    planned = replace(
+        model.transformed(RigidTransform(translation=-design_origin(model))),
+        source=ModelSource.DESIGN,
+    )
     for name in defects:
         model = inject_defect(model, name, rng=gen)
     site = build_site(
@@ -149,7 +180,7 @@ def simulate(
         placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
     )
     truth = ScaffoldModel(truth.components, truth.bays, source=ModelSource.TRUTH, metadata=meta)
-    return SyntheticScan(cloud=cloud, truth=truth)
+    return SyntheticScan(cloud=cloud, truth=truth, design=planned)
 
 
 def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
@@ -275,10 +306,14 @@ def inspect(
     input: InputInfo | None = None,
     units: str = "m",
     rules: str | os.PathLike[str] | RulePack | None = DEFAULT_PACK,
+    design: DesignInput | PlannedDesign | None = None,
+    design_units: str | None = None,
+    tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> Report:
-    """Extract the as-built scaffold from a scan and check it against a rule pack.
+    """Extract the as-built scaffold from a scan, check it against a rule pack and, where a
+    design is given, against the design.
 
     Parameters
     ----------
@@ -291,17 +326,40 @@ def inspect(
     rules : str, path, RulePack or None
         The rule pack: a built-in id (``"en"``, ``"osha"``, ``"hk"``, ``"kr"``), a pack file,
         a loaded pack, or ``None`` for no safety checks.
+    design : ScaffoldModel, path or sequence of paths, optional
+        The approved design (see :func:`read_design`), or several designs of the same scaffold
+        (they are checked to agree). Each designed component is judged present, deviates,
+        missing or not observed; as-built components not in the design are listed as extra.
+    design_units : {"m", "cm", "mm", "ft", "in"}, optional
+        The design's length unit where it is not metres (a DXF that does not declare its
+        units, a model or design.json written in millimetres).
+    tolerances : ComplianceTolerances or mapping, optional
+        Deviation tolerances and matching gates (see
+        :class:`scaffscan.compliance.ComplianceTolerances`); unknown names are refused.
 
     Returns
     -------
     Report
         The as-built model in the input cloud's frame (metres), bays with per-lift coverage,
         the findings, ``extra["status"]`` (each bay and lift safe, unsafe or not observed),
-        ``extra["rules"]`` (the pack and the values used) and ``extra["notes"]`` saying what
-        could not be done.
+        ``extra["rules"]`` (the pack and the values used), ``extra["compliance"]`` (with a
+        design: the alignment, an item per component and a summary per kind, in the input
+        frame) and ``extra["notes"]`` saying what could not be done.
+
+    Raises
+    ------
+    DesignMismatchError
+        When the design cannot be aligned to the scan (another scaffold, other units, no
+        overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
+    planned = (
+        design
+        if design is None or isinstance(design, PlannedDesign)
+        else read_designs(design, units=design_units)
+    )
+    tol = _tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
     cloud = _to_metres(cloud, units)
     _check_scale(cloud, label)
@@ -313,6 +371,11 @@ def inspect(
         )
         empty = ScaffoldModel(source=ModelSource.AS_BUILT)
         extra: dict[str, Any] = {"notes": notes}
+        if planned is not None:
+            raise DesignMismatchError(
+                f"{label}: only {len(cloud)} points, no scaffold to check the design against; "
+                "rescan, or inspect without --design"
+            )
         if pack is not None:
             checked = check_rules(empty, pack)
             extra.update(rules=pack.to_dict(), status=checked.status_dict())
@@ -390,6 +453,8 @@ def inspect(
             "angle_deg": round(angle_tol, 4),
         }
         extra.update(rules=used, status=checked.status_dict())
+    if planned is not None and tol is not None:
+        extra["compliance"] = _comply(planned, local, scaffold, lev.to_input, lev.ground_z, tol)
     return Report(model, findings=findings, input=input, extra=extra)
 
 
@@ -399,23 +464,39 @@ def inspect_file(
     *,
     units: str = "m",
     rules: str | os.PathLike[str] | RulePack | None = DEFAULT_PACK,
+    design: DesignInput | None = None,
+    design_units: str | None = None,
+    tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> tuple[Report, Path]:
-    """Read a scan, inspect it and write ``out_dir/report.json``; returns the report and path.
+    """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
+    the report and path.
 
-    The rule pack is loaded before the scan is read, so a bad pack fails at once.
+    The rule pack, the tolerances and the design are read before the scan, so a bad one fails
+    at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
+    planned = None if design is None else read_designs(design, units=design_units)
+    tol = _tolerances(tolerances, planned)
     cloud = read_cloud(path)
     if len(cloud) == 0:
         raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
     info = InputInfo(path=str(path), format=fmt, n_points=len(cloud))
-    report = inspect(cloud, input=info, units=units, rules=pack, rng=rng, progress=progress)
+    report = inspect(
+        cloud,
+        input=info,
+        units=units,
+        rules=pack,
+        design=planned,
+        tolerances=tol,
+        rng=rng,
+        progress=progress,
+    )
     out.mkdir(parents=True, exist_ok=True)
     target = out / "report.json"
     write_report(report, target)
@@ -532,6 +613,133 @@ def design(
     return result, target
 
 
+@dataclass(frozen=True)
+class PlannedDesign:
+    """A design ready to check a scan against: the model (design frame, metres) and where it
+    came from (``info``: path, format, n_components, units), recorded in the report."""
+
+    model: ScaffoldModel
+    info: Mapping[str, Any]
+
+
+def _scaled(model: ScaffoldModel, k: float) -> ScaffoldModel:
+    """Every length of ``model`` multiplied by ``k`` (a change of units)."""
+
+    def shape(s: Tube | Board | Stair) -> Tube | Board | Stair:
+        if isinstance(s, Tube):
+            st = None if s.straightness is None else s.straightness * k
+            return replace(
+                s, start=s.start * k, end=s.end * k, diameter=s.diameter * k, straightness=st
+            )
+        if isinstance(s, Board):
+            planks = tuple(
+                replace(q, corners=q.corners * k, thickness=q.thickness * k) for q in s.planks
+            )
+            return replace(s, corners=s.corners * k, thickness=s.thickness * k, planks=planks)
+        return replace(s, corners=s.corners * k, rise=s.rise * k, going=s.going * k)
+
+    comps: list[Component] = [replace(c, shape=shape(c.shape)) for c in model.components]
+    bays = tuple(
+        replace(b, corners=b.corners * k, lifts=tuple(replace(lf, z=lf.z * k) for lf in b.lifts))
+        for b in model.bays
+    )
+    return replace(model, components=tuple(comps), bays=bays)
+
+
+def read_designs(design: DesignInput, *, units: str | None = None) -> PlannedDesign:
+    """Read the design(s) given to :func:`inspect` into one :class:`PlannedDesign`.
+
+    Several files that are not all drawing images are several designs of one scaffold (a DXF
+    and an IFC, say): each is aligned to the first, and designs that do not coincide are an
+    error, not a guess.
+    """
+    if units is not None and units not in UNITS:
+        raise InvalidInputError(
+            f"unknown design units {units!r}; expected one of {', '.join(UNITS)}"
+        )
+
+    factor = 1.0 if units is None else UNITS[units]
+    if isinstance(design, ScaffoldModel):
+        model = design if factor == 1.0 else _scaled(design, factor)
+        info = {"path": None, "format": "model", "n_components": len(model), "units": units or "m"}
+        return PlannedDesign(model, info)
+    items = [design] if isinstance(design, str | os.PathLike) else list(design)
+    if not items:
+        raise InvalidInputError("no design given; pass a drawing, a DXF, an IFC or a design.json")
+    raster = all(Path(p).suffix.lower() in _RASTER for p in items)
+    groups = [items] if raster else [[p] for p in items]
+    models = []
+    for group in groups:
+        suffix = Path(group[0]).suffix.lower()
+        result = read_design(group, units=units if suffix == ".dxf" else None)
+        model = result.model
+        if factor != 1.0 and suffix != ".dxf":
+            model = _scaled(model, factor)
+        models.append(model)
+    first = models[0]
+    for other, group in zip(models[1:], groups[1:], strict=True):
+        fit = align_design(other, first, allow_mirror=False, inlier_distance=0.05)
+        n_up = len(other.of_kind("upright"))
+        if not fit or fit.n_inliers < n_up or len(other) != len(first):
+            raise DesignMismatchError(
+                f"{groups[0][0]} and {group[0]} are designs of different scaffolds "
+                f"({len(first)} and {len(other)} components; "
+                f"{fit.n_inliers} of {n_up} uprights coincide); give the design of this scaffold"
+            )
+    info = {
+        "path": ", ".join(str(p) for p in items),
+        "format": "drawings" if raster else Path(items[0]).suffix.lower().lstrip("."),
+        "n_components": len(first),
+        "units": units or "m",
+    }
+    return PlannedDesign(first, info)
+
+
+def _tolerances(
+    tolerances: ComplianceTolerances | Mapping[str, float] | None,
+    planned: PlannedDesign | None,
+) -> ComplianceTolerances | None:
+    if planned is None:
+        if tolerances:
+            raise InvalidInputError(
+                "compliance tolerances apply to a check against a design; pass --design too"
+            )
+        return None
+
+    if tolerances is None:
+        return ComplianceTolerances()
+    if isinstance(tolerances, ComplianceTolerances):
+        return tolerances
+    return ComplianceTolerances.from_mapping(tolerances)
+
+
+def _comply(
+    planned: PlannedDesign,
+    local: ScaffoldModel,
+    scaffold: PointCloud,
+    to_input: RigidTransform,
+    ground_z: float,
+    tolerances: ComplianceTolerances,
+) -> dict[str, Any]:
+    """Align the design to the as-built scaffold (local frame), judge every designed component
+    and return the report's ``compliance`` section in the input frame."""
+
+    where = planned.info.get("path") or "the design"
+    positions = upright_positions(scaffold, ground_z=ground_z)
+    fit = align_design(planned.model, local, uprights=positions, ground_z=ground_z)
+    if isinstance(fit, AlignmentFailure):
+        raise DesignMismatchError(f"{where}: {fit.message}")
+    model = mirror_model(planned.model) if fit.mirrored else planned.model
+    result: Compliance = check_compliance(
+        model.transformed(fit.transform), local, scaffold, tolerances=tolerances
+    )
+    section: dict[str, Any] = {"design": dict(planned.info)}
+    section.update(fit.to_dict())
+    section["transform"] = (to_input @ fit.transform).matrix.tolist()
+    section.update(result.transformed(to_input).to_dict())
+    return section
+
+
 # ------------------------------------------------------------------------------ the demo
 @dataclass(frozen=True)
 class DemoResult:
@@ -551,6 +759,7 @@ class DemoResult:
     inspect_seconds: float
     report: Report
     defects: tuple[dict[str, Any], ...] = ()
+    design_path: Path | None = None
 
 
 def demo(
@@ -567,7 +776,9 @@ def demo(
     The scan is delivered at site-grid coordinates with a random yaw, as a real one would be;
     reading it back checks that millimetres survive the trip. The inspection sees only the
     coordinates and the intensity, never the simulator's labels. ``defects`` are injected
-    (default: one missing guardrail) so the safety findings have something to find.
+    (default: one missing guardrail) so the safety findings have something to find, and the
+    scaffold as designed (before the defects) is written as ``design.json`` and checked against
+    the scan, so the design compliance has something to find too.
     """
     import time
 
@@ -602,9 +813,17 @@ def demo(
     per_class = {c.name.lower(): int(np.count_nonzero(labels == c)) for c in SemanticClass}
     seen = points_per_component(back, scan.truth)
     blind = back.without_fields(*(k for k in ("label", "component") if k in back))
+    design_path = out / "design.json"
+    write_report(Report(scan.design), design_path)
     t0 = time.perf_counter()
     info = InputInfo(path=str(cloud_path), format="laz", n_points=len(back))
-    report = inspect(blind, input=info, rng=gen, progress=lambda f: tick(0.3 + 0.7 * f))
+    report = inspect(
+        blind,
+        input=info,
+        design=design_path,
+        rng=gen,
+        progress=lambda f: tick(0.3 + 0.7 * f),
+    )
     seconds = time.perf_counter() - t0
     report_path = out / "report.json"
     write_report(report, report_path)
@@ -623,4 +842,5 @@ def demo(
         inspect_seconds=seconds,
         report=report,
         defects=tuple(scan.truth.metadata.get("defects", ())),
+        design_path=design_path,
     )

@@ -36,6 +36,8 @@ def test_defect_names_are_fixed() -> None:
         "upright_out_of_plumb",
         "extra_stair_step",
         "missing_stair_step",
+        "missing_member",
+        "moved_upright",
     )
 
 
@@ -207,5 +209,92 @@ def test_defects_compose_and_are_seeded(model: ScaffoldModel) -> None:
     assert model.metadata["defects"] == []
     # the components changed in place carry the defect (none of them was removed later)
     for rec in a.metadata["defects"]:
-        if rec["defect"] in ("tilted_platform", "upright_out_of_plumb", "extra_stair_step"):
+        if rec["defect"] in ("tilted_platform", "extra_stair_step", "moved_upright"):
             assert all(i in a for i in rec["components"])
+
+
+@pytest.mark.parametrize("kind", ["ledger", "transom", "guardrail", "brace", "upright"])
+def test_missing_member_removes_one_tube_of_the_kind(model: ScaffoldModel, kind: str) -> None:
+    m = inject_defect(model, "missing_member", kind=kind, rng=4)
+    gone = _ids(model) - _ids(m)
+    assert len(gone) == 1
+    (cid,) = gone
+    assert model[cid].kind.value == kind
+    assert len(m) == len(model) - 1
+    rec = _record(m)
+    assert rec["components"] == [cid]
+    assert rec["params"] == {"kind": kind}
+    assert rec["value"] is None
+    assert rec["bay"] is not None
+    assert [c for c in m if c != model[c.id]] == []  # nothing else changes
+
+
+def test_missing_member_default_and_restrictions(model: ScaffoldModel) -> None:
+    kinds = set()
+    for seed in range(12):
+        m = inject_defect(model, "missing_member", rng=seed)
+        (cid,) = _ids(model) - _ids(m)
+        kinds.add(model[cid].kind.value)
+    assert kinds == {"ledger", "transom", "brace"}
+    b2 = model.bay("B2")
+    cols = {model[u].attrs["column"] for u in b2.uprights}
+    for seed in range(6):
+        t = inject_defect(model, "missing_member", kind="transom", bay="B2", lift=1, rng=seed)
+        (cid,) = _ids(model) - _ids(t)
+        assert model[cid].attrs["column"] in cols
+        assert model[cid].lift == 1
+        u = inject_defect(model, "missing_member", kind="upright", bay="B2", lift=1, rng=seed)
+        (uid,) = _ids(model) - _ids(u)
+        assert uid in b2.uprights
+        assert _record(u)["lift"] is None
+    g = inject_defect(model, "missing_member", kind="guardrail", bay="B3", lift=2, rng=0)
+    (gid,) = _ids(model) - _ids(g)
+    assert (model[gid].bay, model[gid].lift) == ("B3", 2)
+    assert _record(g)["bay"] == "B3"
+    with pytest.raises(InvalidInputError, match="kind must be one of"):
+        inject_defect(model, "missing_member", kind="platform")
+    with pytest.raises(InvalidInputError, match="no brace in bay B2"):
+        inject_defect(model, "missing_member", kind="brace", bay="B2")
+
+
+def test_moved_upright_drags_the_ends_that_join_it(model: ScaffoldModel) -> None:
+    # U5, U6: column 3, between B2 and B3 (both 2.07 m long)
+    m = inject_defect(model, "moved_upright", upright="U5", offset=0.3)
+    rec = _record(m)
+    assert rec["value"] == pytest.approx(0.3)
+    assert rec["unit"] == "m"
+    assert rec["components"][0] == "U5"  # type: ignore[index]
+    before, after = model["U5"].shape, m["U5"].shape
+    assert isinstance(before, Tube)
+    assert isinstance(after, Tube)
+    np.testing.assert_allclose(after.start - before.start, [0.3, 0.0, 0.0], atol=1e-12)
+    np.testing.assert_allclose(after.end - before.end, [0.3, 0.0, 0.0], atol=1e-12)
+    followers = set(rec["components"][1:])  # type: ignore[index]
+    kinds = {m[i].kind.value for i in followers}
+    assert {"ledger", "transom"} <= kinds
+    n_levels = 3  # the base ledger frame and two lifts
+    ledgers = [m[i] for i in followers if m[i].kind.value == "ledger"]
+    assert len(ledgers) == 2 * n_levels  # one each side, inner line only
+    for c in ledgers:
+        old, new = model[c.id].shape, c.shape
+        assert isinstance(old, Tube)
+        assert isinstance(new, Tube)
+        grow = 0.3 if c.bay == "B2" else -0.3
+        assert new.length == pytest.approx(old.length + grow)
+    changed = {c.id for c in m if c != model[c.id]}
+    plate = next(c.id for c in model.of_kind("base_plate") if c.attrs["upright"] == "U5")
+    assert changed == {"U5", plate} | followers
+    assert all(model[i].kind.value not in ("platform", "toe_board", "stair") for i in changed)
+    assert m.bay("B2").corners[1, 0] == pytest.approx(model.bay("B2").corners[1, 0] + 0.3)
+    assert m.bay("B3").corners[0, 0] == pytest.approx(model.bay("B3").corners[0, 0] + 0.3)
+
+
+def test_moved_upright_default_offset_and_limits(model: ScaffoldModel) -> None:
+    for seed in range(8):
+        rec = _record(inject_defect(model, "moved_upright", bay="B2", rng=seed))
+        assert 0.2 <= abs(rec["value"]) <= 0.4  # type: ignore[arg-type]
+        assert rec["components"][0] in model.bay("B2").uprights  # type: ignore[index]
+    with pytest.raises(InvalidInputError, match="offset"):
+        inject_defect(model, "moved_upright", upright="U5", offset=1.5)
+    with pytest.raises(InvalidInputError, match="not an upright"):
+        inject_defect(model, "moved_upright", upright="L1")

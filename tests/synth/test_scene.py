@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
 
@@ -154,11 +152,7 @@ def test_defective_model_meshes() -> None:
     assert v[:, 2].min() < deck - 0.1
 
 
-def test_a_six_bay_three_lift_site_is_small_and_fast() -> None:
-    m = generate_scaffold(n_bays=6, n_lifts=3)
-    build_site(m, rng=0)  # warm up
-    t0 = time.perf_counter()
+def test_a_six_bay_three_lift_site_is_small() -> None:
+    m = generate_scaffold(n_bays=6, n_lifts=3)  # its speed: benchmarks/bench_simulate.py
     site = build_site(m, rng=0)
-    elapsed = time.perf_counter() - t0
-    assert elapsed < 1.0
     assert len(site.mesh.faces) < 1_000_000

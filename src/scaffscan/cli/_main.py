@@ -8,13 +8,14 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
 from scaffscan import __version__, pipeline
-from scaffscan.errors import ScaffscanError
+from scaffscan.errors import InvalidInputError, ScaffscanError
 from scaffscan.model import Report
 
 __all__ = ["main"]
@@ -62,6 +63,8 @@ def _cmd_demo(args: argparse.Namespace) -> int:
         where = " ".join(f"{k} {d[k]}" for k in ("bay", "lift") if d.get(k) is not None)
         con.print(f"  injected defect: {d['defect']} ({where}, the truth's bay numbering)")
     _print_findings(con, res.report)
+    if "compliance" in res.report.extra:
+        _print_compliance(con, res.report.extra["compliance"])
     con.print(
         f"  round-trip error {res.round_trip_error * 1000:.3f} mm; "
         f"{time.perf_counter() - t0:.1f} s in all; compare them yourself with\n"
@@ -136,6 +139,9 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             args.out,
             units=args.units,
             rules=None if args.no_rules else args.rules,
+            design=args.design,
+            design_units=args.design_units,
+            tolerances=_tolerance_args(args.tolerance),
             rng=args.seed,
             progress=tick,
         )
@@ -150,10 +156,87 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
     con.print(table)
     if "rules" in report.extra:
         _print_findings(con, report)
+    if "compliance" in report.extra:
+        _print_compliance(con, report.extra["compliance"])
     for note in report.extra.get("notes", []):
         _err.print(f"scaffscan: note: {note}")
     con.print(f"  wrote {path}; {time.perf_counter() - t0:.1f} s")
     return 0
+
+
+def _tolerance_args(items: Sequence[str] | None) -> dict[str, float] | None:
+    """``NAME=VALUE`` pairs from ``--tolerance`` as a mapping (names are checked later)."""
+    if not items:
+        return None
+    out: dict[str, float] = {}
+    for item in items:
+        name, sep, value = item.partition("=")
+        try:
+            out[name.strip()] = float(value)
+        except ValueError:
+            sep = ""
+        if not sep or not name.strip():
+            raise InvalidInputError(
+                f"--tolerance {item!r}: expected NAME=VALUE in metres or degrees, "
+                "e.g. --tolerance position=0.05"
+            )
+    return out
+
+
+_VERDICT_COLOUR = {
+    "present": "green",
+    "deviates": "yellow",
+    "missing": "red",
+    "not_observed": "cyan",
+    "extra": "magenta",
+}
+
+
+def _print_compliance(con: Console, section: dict[str, Any]) -> None:
+    """The alignment, the study's table per kind, then one line per item that is not present."""
+    mirrored = " [yellow]mirrored[/yellow]" if section["mirrored"] else ""
+    con.print(
+        f"[bold]design compliance[/bold] against {section['design'].get('path') or 'the design'}: "
+        f"aligned on {section['n_inliers']} of {section['n_design_uprights']} uprights, "
+        f"rmse {1000 * section['rmse']:.1f} mm{mirrored}"
+    )
+    for warning in section.get("warnings", []):
+        _err.print(f"scaffscan: warning: {warning}")
+    table = Table()
+    names = (
+        "kind",
+        "design",
+        "detected",
+        "matched",
+        "present",
+        "deviates",
+        "missing",
+        "not_observed",
+        "extra",
+    )
+    for name in names:
+        table.add_column(name.replace("_", " "), justify="left" if name == "kind" else "right")
+    for row in section["summary"]:
+        table.add_row(*(str(row[n]) for n in names))
+    con.print(table)
+    for item in section["items"]:
+        status = item["status"]
+        if status == "present":
+            continue
+        colour = _VERDICT_COLOUR.get(status, "white")
+        name = item["design_id"] or item["as_built"] or ""
+        where = " ".join(
+            x
+            for x in (
+                item.get("bay") or "",
+                "" if item.get("lift") is None else f"lift {item['lift']}",
+            )
+            if x
+        )
+        con.print(
+            f"  [{colour}]{status:<12}[/{colour}] {item['kind']:<10} {name:<8} {where:<10} "
+            f"{item.get('message', '')}"
+        )
 
 
 def _print_findings(con: Console, report: Report) -> None:
@@ -340,6 +423,26 @@ def _parser() -> argparse.ArgumentParser:
         "'scaffscan rules')",
     )
     n.add_argument("--no-rules", action="store_true", help="extract only; run no safety rule")
+    n.add_argument(
+        "--design",
+        nargs="+",
+        metavar="DESIGN",
+        help="check the scan against its design: design.json, a DXF, an IFC, or one drawing "
+        "sheet or up to three view images (several designs of one scaffold are checked to agree)",
+    )
+    n.add_argument(
+        "--design-units",
+        choices=tuple(pipeline.UNITS),
+        help="length unit of the design where it is not metres (a DXF without units, a model "
+        "in millimetres)",
+    )
+    n.add_argument(
+        "--tolerance",
+        action="append",
+        metavar="NAME=VALUE",
+        help="a compliance tolerance, e.g. position=0.05 (m) or orientation_deg=2; repeatable; "
+        "see docs/compliance.md for the names and defaults",
+    )
     n.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     n.set_defaults(func=_cmd_inspect)
 

@@ -1110,7 +1110,8 @@ def _ranges(start: IntArray, end: IntArray) -> IntArray:
     """The concatenated ranges ``start[i]:end[i]`` (k,)."""
     n = end - start
     total = int(n.sum())
-    return np.repeat(start - (np.cumsum(n) - n), n) + np.arange(total, dtype=np.int64)
+    out = np.repeat(start - (np.cumsum(n) - n), n) + np.arange(total, dtype=np.int64)
+    return np.asarray(out, dtype=np.int64)
 
 
 def _dot(a: FloatArray, b: FloatArray) -> FloatArray:

@@ -23,6 +23,7 @@ from scaffscan._validate import check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import rotation_matrix
 from scaffscan.model import (
+    Bay,
     Board,
     Component,
     ComponentKind,
@@ -44,6 +45,8 @@ DEFECTS: tuple[str, ...] = (
     "upright_out_of_plumb",
     "extra_stair_step",
     "missing_stair_step",
+    "missing_member",
+    "moved_upright",
 )
 """The defects :func:`inject_defect` knows."""
 
@@ -57,6 +60,8 @@ _PARAMS: dict[str, tuple[str, ...]] = {
     "upright_out_of_plumb": ("tilt_deg", "azimuth_deg", "upright"),
     "extra_stair_step": (),
     "missing_stair_step": (),
+    "missing_member": ("kind",),
+    "moved_upright": ("offset", "upright"),
 }
 
 _Result = tuple[ScaffoldModel, dict[str, Any]]
@@ -106,6 +111,20 @@ def inject_defect(
             One flight gets one tread more or fewer over the same footprint and climb, so
             ``rise`` and ``going`` shrink or grow to ``climb / (n_steps + 1)`` and
             ``run / (n_steps + 1)``.
+        ``missing_member``
+            Removes one tube of ``kind`` ("ledger", "transom", "guardrail", "brace" or
+            "upright"; default a random ledger, transom or brace). ``bay`` restricts it to the
+            members of that bay (for members shared by two bays, transoms and uprights, those on
+            the bay's upright lines), ``lift`` to that lift (ignored for uprights). Nothing else
+            changes (a removed upright's base plate stays).
+        ``moved_upright``
+            Moves one upright (``upright`` names it) along the façade (+x) by ``offset`` metres
+            (default +-0.2 to 0.4, less than half the shorter bay beside it minus 0.1 m); the
+            ends of the tubes that join it (within 5 cm of its axis: ledgers,
+            transoms, guardrails, braces, rakers) and its base plate follow, so those members'
+            lengths change, and so do the corners of its bays. Platforms, toe-boards and stairs
+            stay. ``value`` is the offset (m); ``components`` the upright first, then the
+            members that followed it.
     rng : seed or Generator
         Chooses the target and defaults not given.
     bay, lift : str, int, optional
@@ -469,6 +488,151 @@ def _stair_step(change: int) -> Callable[..., _Result]:
     return handler
 
 
+_MEMBER_KINDS = ("ledger", "transom", "guardrail", "brace", "upright")
+_JOIN_DISTANCE = 0.05
+"""A tube end within this of an upright's axis joins it, metres."""
+
+
+def _bay_members(model: ScaffoldModel, bay: str) -> set[str]:
+    """Ids of the tubes on a bay: its own members, and shared ones on its upright lines."""
+    b = model.bay(bay)
+    ups = set(b.uprights)
+    cols = {model[u].attrs.get("column") for u in ups if u in model}
+    out = set(ups)
+    for c in model.components:
+        shared = c.bay is None and c.kind is ComponentKind.TRANSOM
+        if c.bay == bay or (shared and c.attrs.get("column") in cols):
+            out.add(c.id)
+    return out
+
+
+def _owner_bay(model: ScaffoldModel, c: Component) -> str | None:
+    if c.bay is not None:
+        return c.bay
+    if c.kind is ComponentKind.UPRIGHT:
+        return next((b.id for b in model.bays if c.id in b.uprights), None)
+    col = c.attrs.get("column")
+    for b in model.bays:
+        cols = {model[u].attrs.get("column") for u in b.uprights if u in model}
+        if col is not None and col in cols:
+            return b.id
+    return None
+
+
+def _missing_member(
+    model: ScaffoldModel, rng: np.random.Generator, bay: str | None, lift: int | None, p: Any
+) -> _Result:
+    kind = p.get("kind")
+    if kind is not None and kind not in _MEMBER_KINDS:
+        raise InvalidInputError(f"kind must be one of {', '.join(_MEMBER_KINDS)}; got {kind!r}")
+    on_bay = None if bay is None else _bay_members(model, bay)
+
+    def keep(c: Component) -> bool:
+        return (on_bay is None or c.id in on_bay) and (
+            lift is None or c.kind is ComponentKind.UPRIGHT or c.lift == lift
+        )
+
+    kinds = [kind] if kind is not None else ["ledger", "transom", "brace"]
+    present = [k for k in kinds if any(keep(c) for c in model.of_kind(k))]
+    if not present:
+        where = "".join(
+            [f" in bay {bay}" if bay else "", f" at lift {lift}" if lift is not None else ""]
+        )
+        raise InvalidInputError(
+            f"the model has no {' or '.join(kinds)}{where}; choose another kind, bay or lift"
+        )
+    chosen = present[int(rng.integers(len(present)))]
+    c = _pick(model, rng, ComponentKind(chosen), chosen, None, None, keep=keep)
+    owner = bay or _owner_bay(model, c)
+    lift_of = None if c.kind is ComponentKind.UPRIGHT else c.lift
+    rec = _record(c, bay=owner, lift=lift_of, kind=chosen)
+    rec["lift"] = lift_of
+    return _without(model, {c.id}), rec
+
+
+def _axis_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
+    """Distance of each point (k, 3) from the segment a-b, metres."""
+    d = b - a
+    t = np.clip((points - a) @ d / float(d @ d), 0.0, 1.0)
+    return np.asarray(np.linalg.norm(points - (a + t[:, None] * d), axis=1))
+
+
+def _moved_upright(
+    model: ScaffoldModel, rng: np.random.Generator, bay: str | None, lift: int | None, p: Any
+) -> _Result:
+    uid = p.get("upright")
+    if uid is not None:
+        c = model[uid]
+        if c.kind is not ComponentKind.UPRIGHT:
+            raise InvalidInputError(f"{uid} is a {c.kind.value}, not an upright")
+    else:
+        ids = set(model.bay(bay).uprights) if bay is not None else None
+        c = _pick(
+            model,
+            rng,
+            ComponentKind.UPRIGHT,
+            "upright",
+            None,
+            None,
+            keep=lambda c: ids is None or c.id in ids,
+        )
+    beside = [b.length for b in model.bays if c.id in b.uprights]
+    room = (min(beside) if beside else 1.0) / 2 - 0.1
+    offset = p.get("offset")
+    if offset is None:
+        offset = float(rng.uniform(0.2, 0.4)) * (1.0 if rng.random() < 0.5 else -1.0)
+        offset = float(np.clip(offset, -room, room))
+    offset = check_range(offset, name="offset", low=-room, high=room)
+    if abs(offset) < 1e-3:
+        raise InvalidInputError(f"offset must be at least 1 mm; got {offset!r}")
+    tube = cast(Tube, c.shape)
+    shift = np.array([float(offset), 0.0, 0.0])
+    changed: dict[str, Component] = {
+        c.id: replace(
+            c,
+            shape=replace(tube, start=tube.start + shift, end=tube.end + shift),
+            attrs=_mark(c, "moved_upright", offset=float(offset)),
+        )
+    }
+    followers: list[Component] = []
+    for m in model.components:
+        s = m.shape
+        if m.id == c.id:
+            continue
+        if m.kind is ComponentKind.BASE_PLATE and m.attrs.get("upright") == c.id:
+            plate = cast(Board, s)
+            changed[m.id] = replace(m, shape=replace(plate, corners=plate.corners + shift))
+            continue
+        if not isinstance(s, Tube) or m.kind is ComponentKind.UPRIGHT:
+            continue
+        near = _axis_distance(s.axis, tube.start, tube.end) <= _JOIN_DISTANCE
+        if not near.any():
+            continue
+        a = s.start + shift if near[0] else s.start
+        e = s.end + shift if near[1] else s.end
+        moved = replace(m, shape=replace(s, start=a, end=e), attrs=_mark(m, "moved_upright"))
+        changed[m.id] = moved
+        followers.append(moved)
+    bays: list[Bay] = []
+    for bb in model.bays:
+        if c.id in bb.uprights:
+            corners = np.array(bb.corners)
+            corners[bb.uprights.index(c.id)] += shift
+            bb = replace(bb, corners=corners)
+        bays.append(bb)
+    owner = bay or _owner_bay(model, c)
+    rec = _record(
+        [c, *followers],
+        bay=owner,
+        value=float(offset),
+        unit="m",
+        offset=float(offset),
+        upright=c.id,
+    )
+    rec["lift"] = None
+    return replace(_with(model, changed), bays=tuple(bays)), rec
+
+
 _HANDLERS: dict[str, Callable[..., _Result]] = {
     "missing_platform": _missing_platform,
     "tilted_platform": _tilted_platform,
@@ -479,4 +643,6 @@ _HANDLERS: dict[str, Callable[..., _Result]] = {
     "upright_out_of_plumb": _upright_out_of_plumb,
     "extra_stair_step": _stair_step(+1),
     "missing_stair_step": _stair_step(-1),
+    "missing_member": _missing_member,
+    "moved_upright": _moved_upright,
 }

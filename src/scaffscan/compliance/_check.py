@@ -1,0 +1,803 @@
+"""Judge every designed component against the as-built model and the scan.
+
+Steps
+-----
+1. **Anchors.** The design's uprights are grouped into façade lines (rows along the façade,
+   split where their cross-façade positions differ by more than 0.2 m). In each line the
+   designed and as-built uprights (their plan position at the designed foot level) are paired
+   in order along the façade by dynamic programming: the cost of a pairing is the change of the
+   along-façade shift between consecutive pairs plus ``skip_cost`` for every upright left
+   unpaired, plus a tenth of each pair's shift. A longer bay then costs one change of shift
+   and everything beyond it stays paired, where a nearest-neighbour match would pair each
+   upright with its neighbour's. Each designed upright gets a plan shift (its partner's
+   position minus its own; unpaired: interpolated along its line).
+2. **Matching.** Every designed point (tube ends, board and stair corners) is moved by the
+   shift of the nearest designed upright; the moved design is matched one to one with the
+   as-built model (:func:`scaffscan.model.match_components`, gates from the tolerances).
+3. **Deviations** of a matched pair are measured against the design *relative to its anchor*:
+   ``position`` is the distance from the anchored design centre to the as-built axis (tubes),
+   centre (boards, stairs); an upright's own ``position`` is its plan distance at the designed
+   foot, unanchored, so a moved upright shows its move. ``length`` is as-built minus designed
+   length (a stretched ledger in a longer bay), ``orientation_deg`` the angle between axes
+   (tubes) or normals (boards), ``width`` a platform's width and ``height`` a toe-board's height
+   error, ``steps`` the difference in treads. Beyond a tolerance: ``deviates``.
+4. **Evidence** for a designed component without a match. Its *place* is sampled in pieces:
+   every 5 cm along a tube's axis (leaving the last 10 cm at each end, where joints are), cells
+   of 5 cm over a board (inset 5 cm) or stair footprint. A piece is *seen* when a scan point lies
+   within the component's radius (tubes: half the diameter; boards: 1 cm; stairs:
+   0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 8 cm of another designed
+   component's pieces (a brace crossing a rail, a ledger under a deck edge) are left out of
+   the place: points there cannot tell the two apart; a place with under 30 % of its pieces
+   left is ``not_observed``. Its *surroundings* are the pieces of the other
+   designed components within ``surround_radius`` (0.8 m) of its place that lie inside its
+   bay's footprint (10 cm margin across the façade) and clear of the bay's end columns by
+   10 cm (the columns are shared with the neighbour bay and seen from it): the deck, rails,
+   toe-boards, ledgers around it. A member on a column (transom, upright) belongs to every
+   bay around it and the least seen of them counts; with no piece in reach the surround
+   coverage is 0 (no evidence: ``not_observed``). The surround coverage is the mean over those
+   components of the fraction of their pieces seen (each counts once). Then:
+
+   - place coverage <= ``max_place_coverage`` (0.08) and surround coverage >=
+     ``min_surround_coverage`` (0.4): ``missing`` (the scan saw around it, nothing is there);
+   - place coverage above 0.08: ``not_observed`` (points are there but nothing was resolved,
+     e.g. a transom flush under the deck planks, a base plate on the ground);
+   - surround coverage below 0.4: ``not_observed`` (the scan did not see the place, e.g. a
+     bay wrapped in sheeting).
+
+   A third number tells a place the scanners could not reach (an inner ledger under the deck
+   edge, behind the outer ledger) from an empty place: *see-through*, the fraction of its
+   pieces with scan points behind them, within 4 cm of rays from the piece towards the
+   building (level, rising 10° and 25°: the scanners stand outside and below), 8 cm to 1.5 m
+   away. An absent component leaves its line of sight open and what lies behind it (the
+   inner ledger, the deck, the wall) is scanned; a hidden one shadows it. ``missing`` also
+   needs see-through >= ``min_see_through`` (0.5). The building side is the side with a wall
+   of points beyond the scaffold (both sides where neither stands out).
+
+   The numbers go into the item's ``evidence``.
+5. Every as-built component left unmatched is ``extra``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import replace
+
+import numpy as np
+
+from scaffscan.cloud import PointCloud
+from scaffscan.compliance._types import (
+    Compliance,
+    ComplianceItem,
+    ComplianceTolerances,
+    Verdict,
+)
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import (
+    Bay,
+    Board,
+    Component,
+    ComponentKind,
+    MatchTolerances,
+    ScaffoldModel,
+    Stair,
+    Tube,
+    match_components,
+)
+from scaffscan.typing import BoolArray, FloatArray, IntArray
+
+__all__ = ["check_compliance"]
+
+_PIECE = 0.05
+"""Length of a place piece along a tube, and cell size over a board, metres."""
+_END_CLEAR = 0.10
+"""Pieces this close to a tube's ends (joints, couplers) are left out, metres."""
+_BOARD_INSET = 0.05
+_STAIR_RADIUS = 0.12
+_ROW_GAP = 0.2
+_ROW_GATE = 0.25
+_SHIFT_WEIGHT = 0.1
+_MAX_STEP = 3
+_VERTICAL_DEG = 45.0
+_SHARED = 0.08
+"""Place pieces this close to another designed component's pieces are not counted, metres."""
+_MIN_OWN = 0.3
+"""A place with fewer than this fraction of its pieces its own is ``not_observed``."""
+_BEHIND = 1.5
+"""How far behind a place (towards the building) points count as seen through it, metres."""
+_BEHIND_RADIUS = 0.04
+_BEHIND_TILTS_DEG = (0.0, 10.0, 25.0)
+_COLUMN_CLEAR = 0.1
+"""Surround pieces within this distance of a bay's end columns are left out: the columns and
+the members on them are shared with the neighbour bay and seen from it, metres."""
+_JACK = 0.2
+_BOARD_ROW = 0.12
+"""A row or column of a board's inner cells holding points in this fraction of them shows the
+board going on (a deck seen at a grazing angle from the ground holds a point in 15 to 45 %
+of its cells; where a deck is not, the scan sees through and the cells hold none)."""
+_BOARD_EDGE = 0.1
+"""Cells this close to a board's sides are left out of its rows and columns (the ledgers and
+transoms under its edges), metres."""
+"""An as-built upright may run this far below its designed foot (the base jack), metres."""
+
+
+def check_compliance(
+    design: ScaffoldModel,
+    as_built: ScaffoldModel,
+    cloud: PointCloud,
+    *,
+    tolerances: ComplianceTolerances | None = None,
+) -> Compliance:
+    """Say for every designed component whether the scan shows it, and how far off it is.
+
+    Parameters
+    ----------
+    design : ScaffoldModel
+        The design, already transformed into the as-built model's frame (z up, metres).
+    as_built : ScaffoldModel
+        The detected scaffold, in the same frame.
+    cloud : PointCloud
+        The scan in that frame (the levelled scan, surfaces masked), metres: the evidence for
+        ``missing`` versus ``not_observed``.
+    tolerances : ComplianceTolerances, optional
+        Deviation tolerances, gates and evidence thresholds (defaults documented there).
+
+    Returns
+    -------
+    Compliance
+        One item per designed component in design order, then one ``extra`` item per unmatched
+        as-built component. See the module docstring for how each verdict is reached.
+
+    Examples
+    --------
+    >>> import numpy as np
+    >>> from scaffscan.cloud import PointCloud
+    >>> from scaffscan.model import Component, ScaffoldModel, Tube
+    >>> design = ScaffoldModel([Component("L1", "ledger", Tube([0, 0, 2], [2, 0, 2]))])
+    >>> built = ScaffoldModel([Component("d1", "ledger", Tube([0, 0.01, 2], [2.3, 0.01, 2]))])
+    >>> pts = np.c_[np.linspace(0, 2.3, 200), np.full(200, 0.01), np.full(200, 2.02)]
+    >>> item = check_compliance(design, built, PointCloud(pts)).items[0]
+    >>> item.status.value, item.exceeded, round(item.deviation["length"], 2)
+    ('deviates', ('length',), 0.3)
+    """
+    for name, model in (("design", design), ("as_built", as_built)):
+        if not isinstance(model, ScaffoldModel):
+            raise InvalidInputError(f"{name} must be a ScaffoldModel; got {type(model).__name__}")
+    if not isinstance(cloud, PointCloud):
+        raise InvalidInputError(f"cloud must be a PointCloud; got {type(cloud).__name__}")
+    tol = ComplianceTolerances() if tolerances is None else tolerances
+    if not isinstance(tol, ComplianceTolerances):
+        raise InvalidInputError(
+            f"tolerances must be a ComplianceTolerances; got {type(tolerances).__name__}"
+        )
+
+    along, across = _facade(design)
+    d_up = [c for c in design if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
+    a_up = [c for c in as_built if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
+    feet, shift = _upright_shifts(d_up, a_up, along, across, tol)
+    expected = _anchored(design, d_up, feet, shift)
+    gates = MatchTolerances(
+        tube_angle_deg=tol.tube_angle_deg,
+        tube_offset=tol.tube_offset,
+        tube_overlap=tol.tube_overlap,
+        board_centre=tol.board_centre,
+        board_size=tol.board_size_gate,
+        board_angle_deg=tol.board_angle_deg,
+        stair_centre=tol.stair_centre,
+        stair_angle_deg=tol.stair_angle_deg,
+    )
+    matching = match_components(as_built, expected, tolerances=gates)
+    by_truth = matching.by_truth
+    unmatched = [design[i] for i in matching.unmatched_truth]
+    scan = _scan_near(expected, cloud.xyz)
+    evidence = _evidence(expected, [c.id for c in unmatched], scan, cloud.xyz, along, tol)
+
+    items: list[ComplianceItem] = []
+    for comp in design:
+        pair = by_truth.get(comp.id)
+        if pair is None:
+            items.append(_unmatched_item(comp, evidence[comp.id], tol))
+        else:
+            built = as_built[pair.detected]
+            items.append(_matched_item(comp, expected[comp.id], built, scan, tol))
+    for cid in matching.unmatched_detected:
+        c = as_built[cid]
+        items.append(
+            ComplianceItem(
+                design_id=None,
+                kind=c.kind,
+                status=Verdict.EXTRA,
+                location=c.centre,
+                as_built=c.id,
+                bay=c.bay,
+                lift=c.lift,
+                message=f"{c.kind.value} {c.id} is not in the design",
+            )
+        )
+    detected: dict[str, int] = {}
+    for c in as_built:
+        detected[c.kind.value] = detected.get(c.kind.value, 0) + 1
+    return Compliance(items=tuple(items), tolerances=tol, detected=detected)
+
+
+# --------------------------------------------------------------------------- anchors
+def _facade(design: ScaffoldModel) -> tuple[FloatArray, FloatArray]:
+    """Plan unit vectors along and across the façade (principal axis of the uprights)."""
+    ups = [c.shape for c in design if c.kind is ComponentKind.UPRIGHT]
+    feet = np.array([_foot(t) for t in ups if isinstance(t, Tube)]).reshape(-1, 3)[:, :2]
+    along = np.array([1.0, 0.0])
+    if len(feet) >= 2:
+        w, v = np.linalg.eigh(np.cov((feet - feet.mean(axis=0)).T))
+        if w[1] > 2.0 * max(w[0], 1e-12):
+            along = v[:, 1]
+    elif design.bays:
+        e = design.bays[0].corners[1, :2] - design.bays[0].corners[0, :2]
+        if np.linalg.norm(e) > 1e-9:
+            along = e / np.linalg.norm(e)
+    if abs(along[0]) >= abs(along[1]):
+        along = along if along[0] >= 0 else -along
+    else:
+        along = along if along[1] >= 0 else -along
+    return along, np.array([-along[1], along[0]])
+
+
+def _foot(t: Tube) -> FloatArray:
+    return np.asarray(t.start if t.start[2] <= t.end[2] else t.end)
+
+
+def _at_height(t: Tube, z: float) -> FloatArray | None:
+    """Plan point of the tube's axis line at height ``z`` (None for a near-horizontal tube)."""
+    d = t.end - t.start
+    if abs(d[2]) < 1e-6 or np.degrees(np.arccos(min(1.0, abs(d[2]) / np.linalg.norm(d)))) > 30:
+        return None
+    s = (z - t.start[2]) / d[2]
+    return np.asarray((t.start + s * d)[:2])
+
+
+def _upright_shifts(
+    d_up: Sequence[Component],
+    a_up: Sequence[Component],
+    along: FloatArray,
+    across: FloatArray,
+    tol: ComplianceTolerances,
+) -> tuple[FloatArray, FloatArray]:
+    """Designed upright feet (k, 3) and each one's plan shift to its as-built partner (k, 2)."""
+    if not d_up:
+        return np.zeros((0, 3)), np.zeros((0, 2))
+    feet = np.array([_foot(c.shape) for c in d_up if isinstance(c.shape, Tube)])
+    shift = np.zeros((len(d_up), 2))
+    paired = np.zeros(len(d_up), dtype=bool)
+    z0 = float(feet[:, 2].min())
+    a_xy = [_at_height(c.shape, z0) for c in a_up if isinstance(c.shape, Tube)]
+    a_pts = np.array([p for p in a_xy if p is not None]).reshape(-1, 2)
+    s_d, t_d = feet[:, :2] @ along, feet[:, :2] @ across
+    rows = _rows(t_d)
+    if len(a_pts):
+        s_a, t_a = a_pts @ along, a_pts @ across
+        row_t = np.array([np.median(t_d[r]) for r in rows])
+        nearest = np.argmin(np.abs(t_a[:, None] - row_t[None]), axis=1)
+        close = np.abs(t_a - row_t[nearest]) <= _ROW_GATE
+        for k, r in enumerate(rows):
+            cand = np.flatnonzero(close & (nearest == k))
+            if not len(cand):
+                continue
+            r_sorted = r[np.argsort(s_d[r])]
+            c_sorted = cand[np.argsort(s_a[cand])]
+            for i, j in _pair_in_order(s_d[r_sorted], s_a[c_sorted], tol.skip_cost):
+                di, aj = r_sorted[i], c_sorted[j]
+                shift[di] = a_pts[aj] - feet[di, :2]
+                paired[di] = True
+    # unpaired uprights: interpolate along their line, else along all lines, else no shift
+    for r in rows:
+        for group in (r, np.arange(len(d_up))):
+            ok = group[paired[group]]
+            if len(ok):
+                order = ok[np.argsort(s_d[ok])]
+                todo = r[~paired[r]]
+                for dim in range(2):
+                    shift[todo, dim] = np.interp(s_d[todo], s_d[order], shift[order, dim])
+                break
+    return feet, shift
+
+
+def _rows(t: FloatArray) -> list[IntArray]:
+    order = np.argsort(t)
+    cuts = np.flatnonzero(np.diff(t[order]) > _ROW_GAP) + 1
+    return [np.asarray(g, dtype=np.int64) for g in np.split(order, cuts)]
+
+
+def _pair_in_order(sd: FloatArray, sa: FloatArray, skip: float) -> list[tuple[int, int]]:
+    """Monotone pairing of two sorted position lists minimising shift changes plus skips."""
+    nd, na = len(sd), len(sa)
+    sh = sa[None, :] - sd[:, None]
+    cost = np.full((nd, na), np.inf)
+    back: dict[tuple[int, int], tuple[int, int] | None] = {}
+    for i in range(nd):
+        for j in range(na):
+            best = skip * (i + j) + _SHIFT_WEIGHT * abs(sh[i, j])
+            arg: tuple[int, int] | None = None
+            for pi in range(max(0, i - _MAX_STEP), i):
+                for pj in range(max(0, j - _MAX_STEP), j):
+                    c = (
+                        cost[pi, pj]
+                        + abs(sh[i, j] - sh[pi, pj])
+                        + _SHIFT_WEIGHT * abs(sh[i, j])
+                        + skip * (i - pi - 1 + j - pj - 1)
+                    )
+                    if c < best:
+                        best, arg = c, (pi, pj)
+            cost[i, j] = best
+            back[(i, j)] = arg
+    if nd == 0 or na == 0:
+        return []
+    total = cost + skip * ((nd - 1 - np.arange(nd))[:, None] + (na - 1 - np.arange(na))[None])
+    flat = int(np.argmin(total))
+    i, j = flat // na, flat % na
+    if total[i, j] >= skip * (nd + na):
+        return []
+    out: list[tuple[int, int]] = []
+    node: tuple[int, int] | None = (int(i), int(j))
+    while node is not None:
+        out.append(node)
+        node = back[node]
+    return out[::-1]
+
+
+def _point_shift(pts: FloatArray, feet: FloatArray, shift: FloatArray) -> FloatArray:
+    """(n, 3) offsets: each point moves by the shift of the nearest designed upright (plan)."""
+    out = np.zeros((len(pts), 3))
+    if len(feet):
+        d = np.linalg.norm(pts[:, None, :2] - feet[None, :, :2], axis=2)
+        out[:, :2] = shift[np.argmin(d, axis=1)]
+    return out
+
+
+def _anchored(
+    design: ScaffoldModel, d_up: Sequence[Component], feet: FloatArray, shift: FloatArray
+) -> ScaffoldModel:
+    """The design with every point moved by its anchor's shift (uprights by their own)."""
+    own = {c.id: k for k, c in enumerate(d_up)}
+    comps = []
+    for c in design:
+        s = c.shape
+        if isinstance(s, Tube):
+            if c.id in own:
+                off = np.zeros(3)
+                off[:2] = shift[own[c.id]]
+                new: Tube | Board | Stair = replace(s, start=s.start + off, end=s.end + off)
+            else:
+                o = _point_shift(s.axis, feet, shift)
+                new = replace(s, start=s.start + o[0], end=s.end + o[1])
+        elif isinstance(s, Board):
+            new = replace(s, corners=s.corners + _point_shift(s.corners, feet, shift), planks=())
+        else:
+            new = replace(s, corners=s.corners + _point_shift(s.corners, feet, shift))
+        comps.append(replace(c, shape=new))
+    return replace(design, components=tuple(comps))
+
+
+# --------------------------------------------------------------------------- deviations
+def _angle(u: FloatArray, v: FloatArray) -> float:
+    c = abs(float(u @ v)) / max(float(np.linalg.norm(u) * np.linalg.norm(v)), 1e-12)
+    return float(np.degrees(np.arccos(min(1.0, c))))
+
+
+def _line_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    u = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
+    w = p - a
+    return float(np.linalg.norm(w - (w @ u) * u))
+
+
+def _matched_item(
+    comp: Component,
+    anchored: Component,
+    built: Component,
+    scan: _Scan,
+    tol: ComplianceTolerances,
+) -> ComplianceItem:
+    dev: dict[str, float] = {}
+    lim: dict[str, float] = {}
+    d, a, b = comp.shape, anchored.shape, built.shape
+    if isinstance(d, Tube) and isinstance(b, Tube) and isinstance(a, Tube):
+        vertical = _angle(d.end - d.start, np.array([0.0, 0.0, 1.0])) <= _VERTICAL_DEG
+        foot_b = _at_height(b, float(_foot(d)[2])) if vertical else None
+        if comp.kind is ComponentKind.UPRIGHT and foot_b is not None:
+            dev["position"] = float(np.linalg.norm(foot_b - _foot(d)[:2]))
+        else:
+            dev["position"] = _line_distance((a.start + a.end) / 2, b.start, b.end)
+        upright = comp.kind is ComponentKind.UPRIGHT
+        dev["length"] = _tube_span(a, b, scan, tol, upright=upright) - d.length
+        dev["orientation_deg"] = _angle(b.end - b.start, d.end - d.start)
+        diagonal = comp.kind in (ComponentKind.BRACE, ComponentKind.RAKER)
+        lim = {
+            "position": tol.position,
+            "length": tol.diagonal_length if diagonal else tol.length,
+            "orientation_deg": tol.orientation_deg,
+        }
+    elif isinstance(d, Board) and isinstance(b, Board) and isinstance(a, Board):
+        centre, length, width = _board_extent(a, b, scan, tol)
+        dev["position"] = float(np.linalg.norm(centre - a.centre))
+        dev["length"] = length - d.length
+        size = "height" if comp.kind is ComponentKind.TOE_BOARD else "width"
+        dev[size] = width - d.width
+        dev["orientation_deg"] = _angle(b.normal, d.normal)
+        lim = {
+            "position": tol.position,
+            "length": tol.length,
+            size: tol.board_size,
+            "orientation_deg": tol.orientation_deg,
+        }
+    elif isinstance(d, Stair) and isinstance(b, Stair) and isinstance(a, Stair):
+        dev["position"] = float(np.linalg.norm(b.centre - a.centre))
+        dev["steps"] = float(b.n_steps - d.n_steps)
+        lim = {"position": tol.stair_position, "steps": float(tol.steps)}
+    exceeded = tuple(k for k, v in dev.items() if abs(v) > lim[k] + 1e-9)
+    status = Verdict.DEVIATES if exceeded else Verdict.PRESENT
+    if exceeded:
+        parts = ", ".join(f"{k} {_fmt(k, dev[k])} (tolerance {_fmt(k, lim[k])})" for k in exceeded)
+        msg = f"{comp.kind.value} {comp.id} deviates: {parts}"
+    else:
+        msg = f"{comp.kind.value} {comp.id} present as {built.id}"
+    return ComplianceItem(
+        design_id=comp.id,
+        kind=comp.kind,
+        status=status,
+        location=comp.centre,
+        as_built=built.id,
+        deviation=dev,
+        tolerance=lim,
+        exceeded=exceeded,
+        bay=comp.bay,
+        lift=comp.lift,
+        message=msg,
+    )
+
+
+def _grown(
+    lo: float, hi: float, centres: FloatArray, covered: BoolArray, end: float
+) -> tuple[float, float]:
+    """The span [lo, hi] grown through the covered pieces (centres along [0, end]) next to it,
+    one uncovered piece bridged; a growth that reaches the first or last piece reaches 0 or
+    ``end``. Never shrinks."""
+    n = len(centres)
+    if not n:
+        return lo, hi
+    inside = (centres >= lo) & (centres <= hi)
+    idx = np.flatnonzero(inside)
+    first = int(idx[0]) if len(idx) else int(np.searchsorted(centres, lo))
+    last = int(idx[-1]) if len(idx) else first - 1
+    k, gap = first - 1, 0
+    new_lo = lo
+    while k >= 0 and gap <= 1:
+        if covered[k]:
+            new_lo, gap = min(new_lo, float(centres[k]) - _PIECE / 2), 0
+        else:
+            gap += 1
+        k -= 1
+    k, gap = last + 1, 0
+    new_hi = hi
+    while k < n and gap <= 1:
+        if covered[k]:
+            new_hi, gap = max(new_hi, float(centres[k]) + _PIECE / 2), 0
+        else:
+            gap += 1
+        k += 1
+    if new_lo < lo and new_lo <= float(centres[0]):
+        new_lo = min(lo, 0.0)
+    if new_hi > hi and new_hi >= float(centres[-1]):
+        new_hi = max(hi, end)
+    return new_lo, new_hi
+
+
+def _tube_span(a: Tube, b: Tube, scan: _Scan, tol: ComplianceTolerances, *, upright: bool) -> float:
+    """The as-built tube's length as the points show it, metres.
+
+    The as-built axis projected on the anchored designed one, grown through the designed
+    pieces (5 cm) beyond it that hold scan points within the tube's radius plus
+    ``place_radius``: a tube the detector resolved only in part (a shadow, a coupler) is not
+    a short tube where the points show it going on. An upright's run down into its base jack
+    (up to ``_JACK`` below the designed foot) is not counted.
+    """
+    u, length = a.direction, a.length
+    ts = sorted(float((p - a.start) @ u) for p in (b.start, b.end))
+    lo, hi = ts
+    if upright and -_JACK <= lo < 0.0 and u[2] > 0:
+        lo = 0.0
+    n = max(int(length // _PIECE), 1)
+    centres = (np.arange(n) + 0.5) * length / n
+    covered = scan.near(a.start + centres[:, None] * u, a.diameter / 2 + tol.place_radius)
+    lo2, hi2 = _grown(max(lo, 0.0), min(hi, length), centres, covered, length)
+    return float(max(hi, hi2) - min(lo, lo2))
+
+
+def _board_extent(
+    a: Board, b: Board, scan: _Scan, tol: ComplianceTolerances
+) -> tuple[FloatArray, float, float]:
+    """Centre (3,), length and width of the as-built board as the points show it, metres.
+
+    The as-built rectangle, in the anchored designed board's axes, grown through the rows and
+    columns of the designed board's 5 cm cells (on the as-built plane) where ``_BOARD_ROW`` of
+    the inner cells hold scan points within 1 cm plus ``place_radius``: a deck the detector cut
+    short (a fused plane split, a shadow) is not a short deck where the points cover the design.
+    """
+    o, e1, e2 = a.corners[0], a.corners[1] - a.corners[0], a.corners[3] - a.corners[0]
+    l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    if l1 < 1e-9 or l2 < 1e-9:
+        return np.asarray(b.centre), b.length, b.width
+    u1, u2 = e1 / l1, e2 / l2
+    n = a.normal
+    lift = float((b.centre - a.centre) @ n)
+    q = b.corners - o
+    iv1 = (float((q @ u1).min()), float((q @ u1).max()))
+    iv2 = (float((q @ u2).min()), float((q @ u2).max()))
+    n1, n2 = max(int(l1 // _PIECE), 1), max(int(l2 // _PIECE), 1)
+    c1 = (np.arange(n1) + 0.5) * l1 / n1
+    c2 = (np.arange(n2) + 0.5) * l2 / n2
+    g1, g2 = np.meshgrid(c1, c2, indexing="ij")
+    cells = o + lift * n + g1.reshape(-1, 1) * u1 + g2.reshape(-1, 1) * u2
+    hit = scan.near(cells, 0.01 + tol.place_radius).reshape(n1, n2)
+    # rows and columns are judged on their inner cells: tubes run under a board's edges
+    m1, m2 = min(_BOARD_EDGE, l1 / 4), min(_BOARD_EDGE, l2 / 4)
+    inside2 = (c2 >= max(iv2[0], m2)) & (c2 <= min(iv2[1], l2 - m2))
+    inside1 = (c1 >= max(iv1[0], m1)) & (c1 <= min(iv1[1], l1 - m1))
+    cols = hit[:, inside2].mean(axis=1) >= _BOARD_ROW if inside2.any() else np.zeros(n1, bool)
+    rows = hit[inside1, :].mean(axis=0) >= _BOARD_ROW if inside1.any() else np.zeros(n2, bool)
+    lo1, hi1 = _grown(max(iv1[0], 0.0), min(iv1[1], l1), c1, cols, l1)
+    lo2, hi2 = _grown(max(iv2[0], 0.0), min(iv2[1], l2), c2, rows, l2)
+    lo1, hi1 = min(lo1, iv1[0]), max(hi1, iv1[1])
+    lo2, hi2 = min(lo2, iv2[0]), max(hi2, iv2[1])
+    # the as-built board's offsets off the designed plane and along it stay its own
+    base = b.centre - ((b.centre - o) @ u1) * u1 - ((b.centre - o) @ u2) * u2
+    centre = base + (lo1 + hi1) / 2 * u1 + (lo2 + hi2) / 2 * u2
+    s1, s2 = hi1 - lo1, hi2 - lo2
+    return np.asarray(centre), float(max(s1, s2)), float(min(s1, s2))
+
+
+def _fmt(key: str, v: float) -> str:
+    if key == "steps":
+        return f"{round(v):+d}"
+    if key.endswith("_deg"):
+        return f"{v:.1f}°"
+    return f"{v:+.3f} m" if key == "length" else f"{v:.3f} m"
+
+
+# --------------------------------------------------------------------------- evidence
+def _samples(c: Component) -> tuple[FloatArray, float]:
+    """Place pieces of a component (m, 3) and the radius a scan point must be within."""
+    s = c.shape
+    if isinstance(s, Tube):
+        length = s.length
+        clear = min(_END_CLEAR, length / 4)
+        n = max(int((length - 2 * clear) // _PIECE), 1)
+        t = clear + (np.arange(n) + 0.5) * (length - 2 * clear) / n
+        return s.start + t[:, None] * s.direction[None], s.diameter / 2
+    if isinstance(s, Board):
+        return _grid(s.corners, _BOARD_INSET), 0.01
+    return _grid(s.corners, 0.0), _STAIR_RADIUS
+
+
+def _grid(corners: FloatArray, inset: float) -> FloatArray:
+    o, e1, e2 = corners[0], corners[1] - corners[0], corners[3] - corners[0]
+    l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    i1, i2 = min(inset, 0.3 * l1), min(inset, 0.3 * l2)
+    n1 = max(int((l1 - 2 * i1) // _PIECE), 1)
+    n2 = max(int((l2 - 2 * i2) // _PIECE), 1)
+    a = (i1 + (np.arange(n1) + 0.5) * (l1 - 2 * i1) / n1) / l1
+    b = (i2 + (np.arange(n2) + 0.5) * (l2 - 2 * i2) / n2) / l2
+    aa, bb = np.meshgrid(a, b, indexing="ij")
+    return np.asarray(o + aa.ravel()[:, None] * e1 + bb.ravel()[:, None] * e2)
+
+
+class _Scan:
+    """The scan points near the design, in one kd-tree, for batched "is a point near" queries."""
+
+    def __init__(self, xyz: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
+        from pykdtree.kdtree import KDTree
+
+        near = xyz[((xyz >= lo) & (xyz <= hi)).all(axis=1)]
+        self.empty = not len(near)
+        self.centre = near.mean(axis=0) if len(near) else np.zeros(3)
+        q = near - self.centre
+        if not self.empty:
+            # a spatial sort makes the tree's build and queries cache-friendly
+            key = np.floor((q - q.min(axis=0)) / 0.5).astype(np.int64)
+            q = q[np.lexsort((key[:, 2], key[:, 1], key[:, 0]))]
+        self.tree = KDTree(np.ascontiguousarray(q if len(q) else np.zeros((1, 3))))
+
+    def near(self, pts: FloatArray, radius: FloatArray | float) -> BoolArray:
+        """For each point, whether a scan point lies within ``radius`` of it."""
+        if self.empty or not len(pts):
+            return np.zeros(len(pts), dtype=bool)
+        r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(pts),))
+        dist, _ = self.tree.query(
+            np.ascontiguousarray(pts - self.centre), k=1, distance_upper_bound=float(r.max())
+        )
+        return np.asarray(dist <= r)
+
+
+def _inward(
+    xyz: FloatArray, pts: FloatArray, along: FloatArray, across: FloatArray
+) -> list[FloatArray]:
+    """Plan direction(s) from the scaffold towards the building: the side with a wall of points
+    beyond the scaffold's last line of pieces (both sides where neither stands out)."""
+    s, t = pts[:, :2] @ along, pts[:, :2] @ across
+    z0 = float(pts[:, 2].min()) + 0.5
+    ps, pt = xyz[:, :2] @ along, xyz[:, :2] @ across
+    body = (ps >= s.min()) & (ps <= s.max()) & (xyz[:, 2] > z0)
+    n_lo = int(np.count_nonzero(body & (pt >= t.min() - 0.6) & (pt <= t.min() - 0.1)))
+    n_hi = int(np.count_nonzero(body & (pt >= t.max() + 0.1) & (pt <= t.max() + 0.6)))
+    if n_lo > 2 * n_hi:
+        return [-across]
+    if n_hi > 2 * n_lo:
+        return [across]
+    return [-across, across]
+
+
+def _see_through(scan: _Scan, pts: FloatArray, inward: Sequence[FloatArray]) -> BoolArray:
+    """For each place piece, whether the scan holds points behind it (seen from outside):
+    within ``_BEHIND_RADIUS`` of rays from the piece towards the building, level or rising
+    (the scanners stand outside and below), from 8 cm to ``_BEHIND`` away."""
+    if not len(pts):
+        return np.zeros(0, dtype=bool)
+    dist = np.arange(0.08, _BEHIND + 1e-9, _PIECE)
+    rays = []
+    for w in inward:
+        for tilt in np.radians(_BEHIND_TILTS_DEG):
+            rays.append(np.array([w[0] * np.cos(tilt), w[1] * np.cos(tilt), np.sin(tilt)]))
+    ray = np.array(rays)  # (r, 3)
+    q = pts[:, None, None, :] + dist[None, None, :, None] * ray[None, :, None, :]
+    hit = scan.near(q.reshape(-1, 3), _BEHIND_RADIUS).reshape(len(pts), -1)
+    return np.asarray(hit.any(axis=1))
+
+
+def _scan_near(expected: ScaffoldModel, xyz: FloatArray) -> _Scan:
+    """The scan points within reach of the (anchored) design, in one kd-tree."""
+    pts = [_samples(c)[0] for c in expected]
+    if not pts:
+        return _Scan(xyz, np.zeros(3), -np.ones(3))
+    allp = np.concatenate(pts)
+    reach = _BEHIND + _BEHIND_RADIUS + 0.2
+    return _Scan(xyz, allp.min(axis=0) - reach, allp.max(axis=0) + reach)
+
+
+def _evidence(
+    expected: ScaffoldModel,
+    ids: Sequence[str],
+    scan: _Scan,
+    xyz: FloatArray,
+    along: FloatArray,
+    tol: ComplianceTolerances,
+) -> dict[str, dict[str, float]]:
+    """Place and surround coverage of each unmatched designed component (see module doc)."""
+    if not ids:
+        return {}
+    from scipy.spatial import cKDTree
+
+    pieces, radii, owner = [], [], []
+    for k, c in enumerate(expected):
+        p, r = _samples(c)
+        pieces.append(p)
+        radii.append(np.full(len(p), r + tol.place_radius))
+        owner.append(np.full(len(p), k))
+    pts = np.concatenate(pieces)
+    who = np.concatenate(owner)
+    seen = scan.near(pts, np.concatenate(radii))
+    inward = _inward(xyz, pts, along, np.array([-along[1], along[0]]))
+    # pieces within _SHARED of another component's pieces cannot tell the two apart
+    dist, nb = cKDTree(pts).query(pts, k=16, distance_upper_bound=_SHARED)
+    nb = np.where(np.isfinite(dist), nb, np.arange(len(pts))[:, None])
+    shared = (who[nb] != who[:, None]).any(axis=1)
+    bays = {b.id: b for b in expected.bays}
+    out: dict[str, dict[str, float]] = {}
+    reach = tol.surround_radius
+    for cid in ids:
+        k = expected.index_of(cid)
+        c = expected.components[k]
+        own = who == k
+        place = seen[own & ~shared]
+        through = _see_through(scan, pts[own & ~shared], inward)
+        # surroundings: other components' pieces within reach of the place
+        mine = pts[own]
+        box = ((pts >= mine.min(axis=0) - reach) & (pts <= mine.max(axis=0) + reach)).all(axis=1)
+        cand = np.flatnonzero(box & ~own)
+        if len(cand):
+            dist, _ = cKDTree(mine).query(pts[cand], k=1, distance_upper_bound=reach)
+            cand = cand[np.isfinite(dist)]
+        around = _surround(seen[cand], pts[cand], who[cand], c, bays, along)
+        out[cid] = {
+            "place_coverage": float(place.mean()) if len(place) else 0.0,
+            "place_pieces": float(len(place)),
+            "shared_pieces": float(np.count_nonzero(own & shared)),
+            "see_through": float(through.mean()) if len(through) else 0.0,
+            "surround_coverage": around[0],
+            "surround_pieces": around[1],
+        }
+    return out
+
+
+def _surround(
+    seen: BoolArray,
+    pts: FloatArray,
+    who: IntArray,
+    c: Component,
+    bays: dict[str, Bay],
+    along: FloatArray,
+) -> tuple[float, float]:
+    """Coverage and count of surround pieces: per bay the component belongs to (its own, or
+    for a shared member such as a transom every bay around it), the pieces inside that bay
+    clear of its end columns; the least seen bay decides. Without bays: all pieces."""
+    if c.bay is not None and c.bay in bays:
+        mine = [bays[c.bay]]
+    else:
+        centre = c.centre
+        mine = [b for b in bays.values() if _in_bay(centre[None], b.corners, along, 0.1, 0.1)[0]]
+    if not mine:
+        return _per_component(seen, who), float(len(seen))
+    worst = (np.inf, 0.0)
+    for b in mine:
+        inside = _in_bay(pts, b.corners, along, -_COLUMN_CLEAR, 0.1)
+        cov = _per_component(seen[inside], who[inside])
+        if cov < worst[0]:
+            worst = (cov, float(inside.sum()))
+    return worst
+
+
+def _per_component(seen: BoolArray, who: IntArray) -> float:
+    """Mean over components of the fraction of their pieces seen (each component counts once,
+    so a large deck does not outweigh the rails around it); 0 without pieces."""
+    if not len(who):
+        return 0.0
+    _, inv = np.unique(who, return_inverse=True)
+    hits = np.bincount(inv, weights=seen.astype(np.float64))
+    return float(np.mean(hits / np.bincount(inv)))
+
+
+def _in_bay(
+    pts: FloatArray, corners: FloatArray, along: FloatArray, margin_s: float, margin_t: float
+) -> BoolArray:
+    across = np.array([-along[1], along[0]])
+    s, t = corners[:, :2] @ along, corners[:, :2] @ across
+    ps, pt = pts[:, :2] @ along, pts[:, :2] @ across
+    in_s = (ps >= s.min() - margin_s) & (ps <= s.max() + margin_s)
+    return np.asarray(in_s & (pt >= t.min() - margin_t) & (pt <= t.max() + margin_t))
+
+
+def _unmatched_item(
+    comp: Component, ev: dict[str, float], tol: ComplianceTolerances
+) -> ComplianceItem:
+    place, around = ev["place_coverage"], ev["surround_coverage"]
+    name = f"{comp.kind.value} {comp.id}"
+    total = ev["place_pieces"] + ev["shared_pieces"]
+    if ev["place_pieces"] < _MIN_OWN * total:
+        status = Verdict.NOT_OBSERVED
+        msg = f"{name} not resolved: its place lies against other components, the scan cannot tell"
+    elif place > tol.max_place_coverage:
+        status = Verdict.NOT_OBSERVED
+        msg = (
+            f"{name} not resolved: {place:.0%} of its place holds points but no matching "
+            "component was found there"
+        )
+    elif around < tol.min_surround_coverage:
+        status = Verdict.NOT_OBSERVED
+        msg = f"{name} not observed: the scan saw only {around:.0%} of its surroundings"
+    elif ev["see_through"] < tol.min_see_through:
+        status = Verdict.NOT_OBSERVED
+        msg = (
+            f"{name} not observed: no points at its place, but the scan saw through only "
+            f"{ev['see_through']:.0%} of it (hidden behind other members?)"
+        )
+    else:
+        status = Verdict.MISSING
+        msg = (
+            f"{name} missing: {place:.0%} of its place holds points, the scan saw through "
+            f"{ev['see_through']:.0%} of it and {around:.0%} of its surroundings"
+        )
+    return ComplianceItem(
+        design_id=comp.id,
+        kind=comp.kind,
+        status=status,
+        location=comp.centre,
+        evidence=ev,
+        bay=comp.bay,
+        lift=comp.lift,
+        message=msg,
+    )

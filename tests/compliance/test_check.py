@@ -1,0 +1,354 @@
+"""check_compliance on truth-versus-perturbed models with clouds sampled from the as-built."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+
+import numpy as np
+import pytest
+
+from scaffscan.cloud import PointCloud
+from scaffscan.compliance import (
+    Compliance,
+    ComplianceTolerances,
+    Verdict,
+    check_compliance,
+)
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import Board, ComponentKind, ScaffoldModel, Stair, Tube
+from scaffscan.synth import generate_scaffold, inject_defect
+
+
+@pytest.fixture(scope="module")
+def design() -> ScaffoldModel:
+    return generate_scaffold(n_bays=3, n_lifts=2, stair=True, rng=1)
+
+
+def _as_built(
+    model: ScaffoldModel, rng: np.random.Generator, jitter: float = 0.004
+) -> ScaffoldModel:
+    """The model with detector-like ids (d1, d2, ...) and a few mm of jitter on every point."""
+    comps = []
+    for k, c in enumerate(model):
+        s = c.shape
+        if isinstance(s, Tube):
+            a, b = s.axis + rng.normal(0, jitter, (2, 3))
+            new: Tube | Board | Stair = replace(s, start=a, end=b)
+        elif isinstance(s, Board):
+            new = replace(s, corners=s.corners + rng.normal(0, jitter, 3), planks=())
+        else:
+            new = replace(s, corners=s.corners + rng.normal(0, jitter, 3))
+        comps.append(replace(c, id=f"d{k}", shape=new))
+    return replace(model, components=tuple(comps), bays=())
+
+
+def _cloud(model: ScaffoldModel, rng: np.random.Generator, *, wall: bool = True) -> PointCloud:
+    """Points on every component's surface (tubes: around the axis; boards, stairs: a grid),
+    and the building wall behind the scaffold (the plane y = 0 of the simulator's frame)."""
+    parts = []
+    if wall:
+        ends = np.concatenate(
+            [c.shape.axis if isinstance(c.shape, Tube) else c.shape.corners for c in model]
+        )
+        lo, hi = ends.min(axis=0), ends.max(axis=0)
+        n = int((hi[0] - lo[0] + 1) * (hi[2] + 1) / 0.03**2)
+        xs = rng.uniform(lo[0] - 0.5, hi[0] + 0.5, n)
+        zs = rng.uniform(0.0, hi[2] + 1.0, n)
+        parts.append(np.c_[xs, np.zeros(n), zs])
+    for c in model:
+        s = c.shape
+        if isinstance(s, Tube):
+            n = max(int(s.length / 0.01), 2)
+            t = rng.uniform(0, 1, n)
+            phi = rng.uniform(0, 2 * np.pi, n)
+            d = s.direction
+            e1 = np.cross(d, [0.0, 0.0, 1.0] if abs(d[2]) < 0.9 else [1.0, 0.0, 0.0])
+            e1 /= np.linalg.norm(e1)
+            e2 = np.cross(d, e1)
+            r = s.diameter / 2
+            parts.append(
+                s.start
+                + t[:, None] * (s.end - s.start)
+                + r * (np.cos(phi)[:, None] * e1 + np.sin(phi)[:, None] * e2)
+            )
+        else:
+            o, a, b = s.corners[0], s.corners[1] - s.corners[0], s.corners[3] - s.corners[0]
+            n = max(int(np.linalg.norm(a) * np.linalg.norm(b) / 0.02**2), 4)
+            u, v = rng.uniform(0, 1, (2, n))
+            parts.append(o + u[:, None] * a + v[:, None] * b)
+    xyz = np.concatenate(parts)
+    return PointCloud(xyz + rng.normal(0, 0.002, xyz.shape))
+
+
+def _statuses(result: Compliance) -> dict[str, Verdict]:
+    return {i.design_id: i.status for i in result.items if i.design_id is not None}
+
+
+def test_identical_scaffold_is_all_present(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(3)
+    built = _as_built(design, rng)
+    result = check_compliance(design, built, _cloud(built, rng))
+    assert len(result.items) == len(design)
+    assert all(i.status is Verdict.PRESENT for i in result.items)
+    item = result.by_design["L5"]
+    assert item.as_built == "d" + str(design.index_of("L5"))
+    assert item.deviation["position"] < 0.02
+    assert set(item.tolerance) == {"position", "length", "orientation_deg"}
+    rows = {r["kind"]: r for r in result.summary()}
+    assert rows["ledger"] == {
+        "kind": "ledger",
+        "design": 24,
+        "detected": 24,
+        "matched": 24,
+        "present": 24,
+        "deviates": 0,
+        "missing": 0,
+        "not_observed": 0,
+        "extra": 0,
+    }
+
+
+def test_removed_components_are_missing_where_the_surroundings_were_seen(
+    design: ScaffoldModel,
+) -> None:
+    rng = np.random.default_rng(4)
+    built = _as_built(design, rng)
+    gone = {"L5", "P2", "TB7", "G8", "BR3", "T1"}
+    kept = ScaffoldModel([c for c, d in zip(built, design, strict=True) if d.id not in gone])
+    result = check_compliance(design, kept, _cloud(kept, rng))
+    status = _statuses(result)
+    for cid in gone:
+        item = result.by_design[cid]
+        assert status[cid] is Verdict.MISSING, item.message
+        assert item.evidence["place_coverage"] <= 0.08
+        assert item.evidence["surround_coverage"] >= 0.4
+        assert item.as_built is None
+    assert sum(s is Verdict.MISSING for s in status.values()) == len(gone)
+    assert not result.of_status(Verdict.EXTRA)
+
+
+def test_without_anything_behind_a_removed_toe_board_is_not_observed(
+    design: ScaffoldModel,
+) -> None:
+    # a free-standing scaffold: nothing behind the place shows the line of sight was open
+    rng = np.random.default_rng(4)
+    built = _as_built(design, rng)
+    kept = ScaffoldModel([c for c, d in zip(built, design, strict=True) if d.id != "TB7"])
+    item = check_compliance(design, kept, _cloud(kept, rng, wall=False)).by_design["TB7"]
+    assert item.status is Verdict.NOT_OBSERVED
+    assert item.evidence["see_through"] < 0.5
+    assert "saw through" in item.message
+
+
+def test_points_without_a_component_are_not_observed_not_missing(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(5)
+    built = _as_built(design, rng)
+    cloud = _cloud(built, rng)  # the points of L12 stay: something is there, unresolved
+    keep = [c for c, d in zip(built, design, strict=True) if d.id != "L12"]
+    item = check_compliance(design, ScaffoldModel(keep), cloud).by_design["L12"]
+    assert item.status is Verdict.NOT_OBSERVED
+    assert item.evidence["place_coverage"] > 0.9
+
+
+def test_an_unseen_bay_is_not_observed(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(6)
+    built = _as_built(design, rng)
+    cloud = _cloud(built, rng)
+    # nothing of bay B2 (x 2.07..4.14) was scanned or detected: as if wrapped in sheeting
+    x = cloud.xyz[:, 0]
+    cloud = cloud.select((x < 2.1) | (x > 4.11))
+    b2 = {c.id for c in design if c.bay == "B2"}
+    keep = [c for c, d in zip(built, design, strict=True) if d.id not in b2]
+    result = check_compliance(design, ScaffoldModel(keep), cloud)
+    for cid in b2:
+        assert result.by_design[cid].status is Verdict.NOT_OBSERVED, cid
+    assert not result.of_status(Verdict.MISSING)
+
+
+def test_longer_bay_stretches_its_members_and_moves_nothing_else(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(7)
+    erected = inject_defect(design, "oversized_bay", bay="B2", length=3.8, rng=1)
+    stretched = set(erected.metadata["defects"][0]["components"])
+    built = _as_built(erected, rng)
+    result = check_compliance(design, built, _cloud(built, rng))
+    assert not result.of_status(Verdict.MISSING)
+    assert not result.of_status(Verdict.EXTRA)
+    for cid in stretched:
+        item = result.by_design[cid]
+        assert item.status is Verdict.DEVIATES, cid
+        assert "length" in item.exceeded
+        assert item.deviation["length"] == pytest.approx(1.73, abs=0.05)
+    # members beyond the long bay are where their anchors say: present
+    for cid in ("L5", "L6", "G3", "P3", "TB3", "S1"):
+        assert result.by_design[cid].status is Verdict.PRESENT, cid
+    # the uprights beyond show the shift
+    beyond = result.by_design["U7"]
+    assert beyond.status is Verdict.DEVIATES
+    assert beyond.deviation["position"] == pytest.approx(1.73, abs=0.02)
+
+
+def test_moved_upright_and_its_ledgers_deviate(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(8)
+    move = np.array([0.3, 0.0, 0.0])
+    x0 = design["U5"].shape.start[:2]
+    comps = []
+    for c in design:
+        s = c.shape
+        if c.id == "U5":
+            s = replace(s, start=s.start + move, end=s.end + move)
+        elif isinstance(s, Tube) and c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM):
+            ends = [p + move if np.linalg.norm(p[:2] - x0) < 0.05 else p for p in s.axis]
+            s = replace(s, start=ends[0], end=ends[1])
+        comps.append(replace(c, shape=s))
+    erected = replace(design, components=tuple(comps))
+    built = _as_built(erected, rng)
+    result = check_compliance(design, built, _cloud(built, rng))
+    up = result.by_design["U5"]
+    assert up.status is Verdict.DEVIATES
+    assert up.exceeded == ("position",)
+    assert up.deviation["position"] == pytest.approx(0.3, abs=0.02)
+    for cid, sign in (("L3", 1), ("L11", 1), ("L5", -1), ("L13", -1)):
+        item = result.by_design[cid]
+        assert item.status is Verdict.DEVIATES, cid
+        assert item.exceeded == ("length",)
+        assert item.deviation["length"] == pytest.approx(sign * 0.3, abs=0.02)
+    assert result.by_design["U6"].status is Verdict.PRESENT
+    assert not result.of_status(Verdict.MISSING)
+    assert not result.of_status(Verdict.EXTRA)
+
+
+@pytest.mark.parametrize(
+    ("defect", "kind", "key"),
+    [
+        ("upright_out_of_plumb", ComponentKind.UPRIGHT, "orientation_deg"),
+        ("tilted_platform", ComponentKind.PLATFORM, "orientation_deg"),
+        ("extra_stair_step", ComponentKind.STAIR, "steps"),
+        ("missing_stair_step", ComponentKind.STAIR, "steps"),
+    ],
+)
+def test_injected_deviation_has_the_right_kind(
+    design: ScaffoldModel, defect: str, kind: ComponentKind, key: str
+) -> None:
+    rng = np.random.default_rng(9)
+    erected = inject_defect(design, defect, rng=2)
+    target = erected.metadata["defects"][0]["components"][0]
+    built = _as_built(erected, rng)
+    result = check_compliance(design, built, _cloud(built, rng))
+    item = result.by_design[target]
+    assert item.kind is kind
+    assert item.status is Verdict.DEVIATES
+    assert key in item.exceeded, item.message
+    if key == "steps":
+        assert abs(item.deviation["steps"]) == 1
+    others = [i for i in result.items if i.design_id != target]
+    assert all(i.status is Verdict.PRESENT for i in others), [
+        i.message for i in others if i.status is not Verdict.PRESENT
+    ]
+
+
+def test_unknown_as_built_component_is_extra(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(10)
+    built = _as_built(design, rng)
+    odd = replace(built.components[0], id="odd", shape=Tube([20, 5, 0], [20, 5, 2]))
+    built = built.with_components([*built.components, odd])
+    result = check_compliance(design, built, _cloud(built, rng))
+    extra = result.of_status(Verdict.EXTRA)
+    assert [(i.as_built, i.design_id) for i in extra] == [("odd", None)]
+    assert np.allclose(extra[0].location, [20, 5, 1])
+    assert result.items[-1] is extra[0]
+    assert {r["kind"]: r["extra"] for r in result.summary()}["upright"] == 1
+
+
+def test_tolerances_from_mapping_and_errors() -> None:
+    tol = ComplianceTolerances.from_mapping({"position": 0.03, "steps": 1})
+    assert tol.position == 0.03
+    assert tol.steps == 1
+    assert ComplianceTolerances.from_mapping(tol.to_dict()) == tol
+    with pytest.raises(InvalidInputError, match=r"unknown compliance tolerance posn; allowed: "):
+        ComplianceTolerances.from_mapping({"posn": 0.03})
+    with pytest.raises(InvalidInputError, match="position"):
+        ComplianceTolerances(position=-1)
+    with pytest.raises(InvalidInputError, match="steps"):
+        ComplianceTolerances(steps=0.5)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="tolerances must be a ComplianceTolerances"):
+        check_compliance(
+            ScaffoldModel(),
+            ScaffoldModel(),
+            PointCloud(np.zeros((0, 3))),
+            tolerances={},  # type: ignore[arg-type]
+        )
+
+
+def test_tighter_tolerance_turns_present_into_deviates(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(11)
+    built = _as_built(design, rng, jitter=0.01)
+    cloud = _cloud(built, rng)
+    loose = check_compliance(design, built, cloud)
+    tight = check_compliance(design, built, cloud, tolerances=ComplianceTolerances(position=0.001))
+    assert len(tight.of_status(Verdict.DEVIATES)) > len(loose.of_status(Verdict.DEVIATES))
+    item = next(i for i in tight.items if i.status is Verdict.DEVIATES)
+    assert "position" in item.exceeded
+    assert item.tolerance["position"] == 0.001
+
+
+def test_to_dict_and_transformed(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(12)
+    built = _as_built(design, rng)
+    result = check_compliance(design, built, _cloud(built, rng))
+    d = result.to_dict()
+    assert set(d) == {"tolerances", "items", "summary"}
+    assert set(d["items"][0]) == {
+        "design_id",
+        "kind",
+        "status",
+        "location",
+        "as_built",
+        "deviation",
+        "tolerance",
+        "exceeded",
+        "evidence",
+        "bay",
+        "lift",
+        "message",
+    }
+    T = RigidTransform.from_matrix(
+        [[0, -1, 0, 100.0], [1, 0, 0, 50.0], [0, 0, 1, 2.0], [0, 0, 0, 1]]
+    )
+    moved = result.transformed(T)
+    assert np.allclose(moved.items[0].location, T.apply(result.items[0].location[None])[0])
+    assert moved.items[0].deviation == result.items[0].deviation
+
+
+def _shortened(c, by: float):
+    """The component with its far end pulled back by ``by`` metres along its length."""
+    s = c.shape
+    if isinstance(s, Tube):
+        return replace(c, shape=replace(s, end=s.end - by * s.direction))
+    k = np.array(s.corners)
+    e1 = k[1] - k[0]
+    e1 /= np.linalg.norm(e1)
+    k[1] -= by * e1
+    k[2] -= by * e1
+    return replace(c, shape=replace(s, corners=k, planks=()))
+
+
+@pytest.mark.parametrize("cid", ["P2", "U3"])
+def test_a_component_resolved_in_part_is_measured_by_its_points(
+    design: ScaffoldModel, cid: str
+) -> None:
+    rng = np.random.default_rng(13)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of(cid)
+    cloud = _cloud(built, rng)  # the points show the whole component
+    short = built.with_components(
+        [_shortened(c, 0.6) if i == k else c for i, c in enumerate(built.components)]
+    )
+    item = check_compliance(design, short, cloud).by_design[cid]
+    assert item.status is Verdict.PRESENT, item.message
+    assert abs(item.deviation["length"]) < 0.06
+    # built short for real: the points end where the component ends
+    item = check_compliance(design, short, _cloud(short, rng)).by_design[cid]
+    assert item.status is Verdict.DEVIATES, item.message
+    assert "length" in item.exceeded
+    assert item.deviation["length"] == pytest.approx(-0.6, abs=0.06)
