@@ -454,7 +454,9 @@ def inspect(
         }
         extra.update(rules=used, status=checked.status_dict())
     if planned is not None and tol is not None:
-        extra["compliance"] = _comply(planned, local, scaffold, lev.to_input, lev.ground_z, tol)
+        extra["compliance"] = _comply(
+            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol
+        )
     return Report(model, findings=findings, input=input, extra=extra)
 
 
@@ -717,12 +719,18 @@ def _comply(
     planned: PlannedDesign,
     local: ScaffoldModel,
     scaffold: PointCloud,
+    levelled: PointCloud,
     to_input: RigidTransform,
     ground_z: float,
     tolerances: ComplianceTolerances,
 ) -> dict[str, Any]:
     """Align the design to the as-built scaffold (local frame), judge every designed component
-    and return the report's ``compliance`` section in the input frame."""
+    and return the report's ``compliance`` section in the input frame.
+
+    The uprights are found in ``scaffold`` (the scaffold's points); the evidence for missing
+    versus not observed comes from ``levelled``, every point of the levelled scan: the wall
+    seen behind an empty place is what shows it empty.
+    """
 
     where = planned.info.get("path") or "the design"
     positions = upright_positions(scaffold, ground_z=ground_z)
@@ -731,7 +739,7 @@ def _comply(
         raise DesignMismatchError(f"{where}: {fit.message}")
     model = mirror_model(planned.model) if fit.mirrored else planned.model
     result: Compliance = check_compliance(
-        model.transformed(fit.transform), local, scaffold, tolerances=tolerances
+        model.transformed(fit.transform), local, levelled, tolerances=tolerances
     )
     section: dict[str, Any] = {"design": dict(planned.info)}
     section.update(fit.to_dict())

@@ -352,3 +352,76 @@ def test_a_component_resolved_in_part_is_measured_by_its_points(
     assert item.status is Verdict.DEVIATES, item.message
     assert "length" in item.exceeded
     assert item.deviation["length"] == pytest.approx(-0.6, abs=0.06)
+
+
+def test_a_tube_detected_in_two_pieces_is_one_present_component(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(14)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("L5")
+    s = built.components[k].shape
+    mid = s.start + 0.45 * (s.end - s.start)
+    first = replace(built.components[k], shape=replace(s, end=mid))
+    second = replace(
+        built.components[k], id="d_piece", shape=replace(s, start=mid + 0.1 * s.direction)
+    )
+    split = built.with_components(
+        [*built.components[:k], first, *built.components[k + 1 :], second]
+    )
+    result = check_compliance(design, split, _cloud(built, rng))
+    item = result.by_design["L5"]
+    assert item.status is Verdict.PRESENT, item.message
+    assert abs(item.deviation["length"]) < 0.06
+    assert "d_piece" in item.message
+    assert not result.of_status(Verdict.EXTRA)
+
+
+def test_a_removed_ledger_beside_an_unseen_deck_is_not_observed(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(15)
+    built = _as_built(design, rng, jitter=0.0)
+    deck = next(c for c in design.of_kind("platform"))
+    k = design.index_of(deck.id)
+    lo, hi = deck.shape.corners.min(axis=0), deck.shape.corners.max(axis=0)
+    # the inner ledger under the deck's edge
+    ledger = next(
+        c
+        for c in design.of_kind("ledger")
+        if abs(c.shape.start[2] - lo[2]) < 0.1
+        and min(abs(c.shape.start[1] - lo[1]), abs(c.shape.start[1] - hi[1])) < 0.06
+        and lo[0] - 0.1 <= c.centre[0] <= hi[0] + 0.1
+    )
+    gone = design.index_of(ledger.id)
+    kept = ScaffoldModel([c for i, c in enumerate(built) if i != gone])
+    seen = _cloud(kept, rng)
+    item = check_compliance(design, kept, seen).by_design[ledger.id]
+    assert item.status is Verdict.MISSING, item.message  # the deck's points are the deck's
+    # the deck beside it not seen (nor detected): it could hide the ledger
+    unseen = ScaffoldModel([c for i, c in enumerate(kept) if c.id != built.components[k].id])
+    xyz = seen.xyz
+    inside = ((xyz >= lo - [0.0, 0.0, 0.1]) & (xyz <= hi + [0.0, 0.0, 0.02])).all(axis=1)
+    item = check_compliance(design, unseen, seen.select(~inside)).by_design[ledger.id]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["neighbour_coverage"] < 0.4
+
+
+def test_a_detected_ledger_without_its_own_points_is_not_confirmed(design: ScaffoldModel) -> None:
+    # a detector took the deck's edge for the ledger: the points at its place are the deck's
+    rng = np.random.default_rng(16)
+    built = _as_built(design, rng, jitter=0.0)
+    deck = next(c for c in design.of_kind("platform"))
+    lo, hi = deck.shape.corners.min(axis=0), deck.shape.corners.max(axis=0)
+    ledger = next(
+        c
+        for c in design.of_kind("ledger")
+        if abs(c.shape.start[2] - lo[2]) < 0.1
+        and min(abs(c.shape.start[1] - lo[1]), abs(c.shape.start[1] - hi[1])) < 0.06
+        and lo[0] - 0.1 <= c.centre[0] <= hi[0] + 0.1
+    )
+    gone = design.index_of(ledger.id)
+    without = ScaffoldModel([c for i, c in enumerate(built) if i != gone])
+    item = check_compliance(design, built, _cloud(without, rng)).by_design[ledger.id]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["own_share"] < 0.3
+    assert item.as_built == built.components[gone].id
+    # with its own points it is present
+    item = check_compliance(design, built, _cloud(built, rng)).by_design[ledger.id]
+    assert item.status is Verdict.PRESENT, item.message

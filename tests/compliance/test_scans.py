@@ -62,10 +62,12 @@ def test_transoms_under_the_decks_are_not_missing(clean: Compliance) -> None:
     assert unresolved  # the detector misses some transoms flush under the planks
     for item in unresolved:
         assert item.status is Verdict.NOT_OBSERVED
-        # the deck lies against its place, or points lie there: no evidence of absence
+        # the deck lies against its place, points lie there, or the deck beside it was barely
+        # seen: no evidence of absence
         ev = item.evidence
         shared = ev["shared_pieces"] > 0.7 * (ev["place_pieces"] + ev["shared_pieces"])
-        assert shared or ev["place_coverage"] > 0.08, item.message
+        hidden = ev["neighbour_coverage"] < 0.4
+        assert shared or hidden or ev["place_coverage"] > 0.08, item.message
 
 
 def test_removed_rail_in_open_view_is_missing(open_scene: Scene, clean: Compliance) -> None:

@@ -11,8 +11,9 @@ Steps
    and everything beyond it stays paired, where a nearest-neighbour match would pair each
    upright with its neighbour's. Each designed upright gets a plan shift (its partner's
    position minus its own; unpaired: interpolated along its line).
-2. **Matching.** Every designed point (tube ends, board and stair corners) is moved by the
-   shift of the nearest designed upright; the moved design is matched one to one with the
+2. **Matching.** Every tube end is moved by the shift of the nearest designed upright, every
+   board and flight whole by the median of its corners' shifts; the moved design is matched
+   one to one with the
    as-built model (:func:`scaffscan.model.match_components`, gates from the tolerances).
 3. **Deviations** of a matched pair are measured against the design *relative to its anchor*:
    ``position`` is the distance from the anchored design centre to the as-built axis (tubes),
@@ -24,12 +25,13 @@ Steps
 4. **Evidence** for a designed component without a match. Its *place* is sampled in pieces:
    every 5 cm along a tube's axis (leaving the last 10 cm at each end, where joints are), cells
    of 5 cm over a board (inset 5 cm) or stair footprint. A piece is *seen* when a scan point lies
-   within the component's radius (tubes: half the diameter; boards: 1 cm; stairs:
-   0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 8 cm of another designed
-   component's pieces (a brace crossing a rail, a ledger under a deck edge) are left out of
-   the place: points there cannot tell the two apart; a place with under 30 % of its pieces
-   left is ``not_observed``. Its *surroundings* are the pieces of the other
-   designed components within ``surround_radius`` (0.8 m) of its place that lie inside its
+   within the component's radius (tubes: half the diameter; boards: their slab, half the
+   thickness plus 1 cm about the middle of a platform, a thickness plus 1 cm about a
+   toe-board's face; stairs: 0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 8 cm
+   of another designed component's pieces (a brace crossing a rail, a ledger under a deck
+   edge) are left out of the place: points there cannot tell the two apart; a place with
+   under 30 % of its pieces left is ``not_observed``. Its *surroundings* are the pieces of the
+   other designed components within ``surround_radius`` (0.8 m) of its place that lie inside its
    bay's footprint (10 cm margin across the façade) and clear of the bay's end columns by
    10 cm (the columns are shared with the neighbour bay and seen from it): the deck, rails,
    toe-boards, ledgers around it. A member on a column (transom, upright) belongs to every
@@ -54,7 +56,14 @@ Steps
    of points beyond the scaffold (both sides where neither stands out).
 
    The numbers go into the item's ``evidence``.
-5. Every as-built component left unmatched is ``extra``.
+5. **Pieces and parts.** A spare as-built tube along a designed one (or a spare board inside a
+   designed board) is a further piece of it, not an ``extra``; lengths and sizes come from all
+   its pieces and from the points along the designed place (a tube or deck the detector
+   resolved only in part is not short where the points go on). Where a matched component is
+   still shorter or narrower than its tolerance allows, the rest of its designed place must
+   show it absent as ``missing`` would (no points, seen through); otherwise it is
+   ``not_observed`` (seen in part), not ``deviates``.
+6. Every as-built component left unmatched is ``extra``.
 """
 
 from __future__ import annotations
@@ -98,7 +107,7 @@ _ROW_GATE = 0.25
 _SHIFT_WEIGHT = 0.1
 _MAX_STEP = 3
 _VERTICAL_DEG = 45.0
-_SHARED = 0.08
+_SHARED = 0.03
 """Place pieces this close to another designed component's pieces are not counted, metres."""
 _MIN_OWN = 0.3
 """A place with fewer than this fraction of its pieces its own is ``not_observed``."""
@@ -186,20 +195,44 @@ def check_compliance(
         stair_angle_deg=tol.stair_angle_deg,
     )
     matching = match_components(as_built, expected, tolerances=gates)
-    by_truth = matching.by_truth
-    unmatched = [design[i] for i in matching.unmatched_truth]
+    parts = {p.truth: [p.detected] for p in matching.pairs}
+    spare = _assign_parts(expected, as_built, parts, matching.unmatched_detected, tol)
+    unmatched = [c.id for c in design if c.id not in parts]
     scan = _scan_near(expected, cloud.xyz)
-    evidence = _evidence(expected, [c.id for c in unmatched], scan, cloud.xyz, along, tol)
+    allp = [_samples(c)[0] for c in expected]
+    inward = _inward(cloud.xyz, np.concatenate(allp), along, across) if allp else [-across, across]
+    evidence = _evidence(expected, unmatched, scan, inward, along, tol)
 
+    boards = _board_pieces(expected, tol)
     items: list[ComplianceItem] = []
     for comp in design:
-        pair = by_truth.get(comp.id)
-        if pair is None:
+        ids = parts.get(comp.id)
+        if ids is None:
             items.append(_unmatched_item(comp, evidence[comp.id], tol))
-        else:
-            built = as_built[pair.detected]
-            items.append(_matched_item(comp, expected[comp.id], built, scan, tol))
-    for cid in matching.unmatched_detected:
+            continue
+        built = [as_built[i] for i in ids]
+        share = _own_share(expected[comp.id], scan, boards, expected, tol)
+        if share is not None and share < _MIN_OWN_SHARE:
+            items.append(
+                ComplianceItem(
+                    design_id=comp.id,
+                    kind=comp.kind,
+                    status=Verdict.NOT_OBSERVED,
+                    location=comp.centre,
+                    as_built=built[0].id,
+                    evidence={"own_share": share},
+                    bay=comp.bay,
+                    lift=comp.lift,
+                    message=(
+                        f"{comp.kind.value} {comp.id} not confirmed: the points of {built[0].id} "
+                        f"lie on the board beside its place ({share:.0%} its own); the scan "
+                        "cannot tell it is there"
+                    ),
+                )
+            )
+            continue
+        items.append(_matched_item(comp, expected[comp.id], built, scan, inward, tol))
+    for cid in spare:
         c = as_built[cid]
         items.append(
             ComplianceItem(
@@ -354,7 +387,10 @@ def _point_shift(pts: FloatArray, feet: FloatArray, shift: FloatArray) -> FloatA
 def _anchored(
     design: ScaffoldModel, d_up: Sequence[Component], feet: FloatArray, shift: FloatArray
 ) -> ScaffoldModel:
-    """The design with every point moved by its anchor's shift (uprights by their own)."""
+    """The design with every point moved by its anchor's shift: uprights by their own, tube
+    ends by their nearest upright's, boards and flights whole by the median of their corners'
+    (one moved upright does not move or skew the deck beside it; a bay built longer upstream
+    moves it)."""
     own = {c.id: k for k, c in enumerate(d_up)}
     comps = []
     for c in design:
@@ -367,10 +403,12 @@ def _anchored(
             else:
                 o = _point_shift(s.axis, feet, shift)
                 new = replace(s, start=s.start + o[0], end=s.end + o[1])
-        elif isinstance(s, Board):
-            new = replace(s, corners=s.corners + _point_shift(s.corners, feet, shift), planks=())
-        else:
-            new = replace(s, corners=s.corners + _point_shift(s.corners, feet, shift))
+        else:  # a board or flight moves whole, as the median of its corners' uprights
+            off = np.median(_point_shift(s.corners, feet, shift), axis=0)
+            if isinstance(s, Board):
+                new = replace(s, corners=s.corners + off, planks=())
+            else:
+                new = replace(s, corners=s.corners + off)
         comps.append(replace(c, shape=new))
     return replace(design, components=tuple(comps))
 
@@ -387,16 +425,85 @@ def _line_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
     return float(np.linalg.norm(w - (w @ u) * u))
 
 
+def _assign_parts(
+    expected: ScaffoldModel,
+    as_built: ScaffoldModel,
+    parts: dict[str, list[str]],
+    unmatched: Sequence[str],
+    tol: ComplianceTolerances,
+) -> list[str]:
+    """Give each unmatched as-built piece of a designed component to it (in place in ``parts``:
+    designed id -> as-built ids, the matched one first); return the pieces left (extras).
+
+    A tube detected in pieces (a shadow, a coupler) or a deck detected as two boards is one
+    designed component: a spare tube lying along a designed one of the same family (within
+    ``tube_angle_deg`` and ``_PART_OFFSET`` of its axis, at least half of it within its
+    length), or a spare board of the same kind with its centre inside a designed board's
+    rectangle, is a part of it.
+    """
+    spare: list[str] = []
+    for bid in unmatched:
+        piece = as_built[bid]
+        best: tuple[float, str] | None = None
+        for c in expected:
+            fit = _part_fit(piece, c, tol)
+            if fit is not None and (best is None or fit < best[0]):
+                best = (fit, c.id)
+        if best is None:
+            spare.append(bid)
+        else:
+            parts.setdefault(best[1], []).append(bid)
+    return spare
+
+
+_HORIZONTAL = {ComponentKind.LEDGER, ComponentKind.TRANSOM, ComponentKind.GUARDRAIL}
+_PART_OFFSET = 0.08
+"""A piece of a designed tube lies this close to its axis, metres."""
+
+
+def _part_fit(piece: Component, c: Component, tol: ComplianceTolerances) -> float | None:
+    """How far (m) ``piece`` lies from designed ``c`` where it can be a part of it, else None."""
+    p, d = piece.shape, c.shape
+    same = piece.kind is c.kind or {piece.kind, c.kind} <= _HORIZONTAL
+    if not same:
+        return None
+    if isinstance(p, Tube) and isinstance(d, Tube):
+        if _angle(p.end - p.start, d.end - d.start) > tol.tube_angle_deg:
+            return None
+        off = max(_line_distance(q, d.start, d.end) for q in (p.start, p.end))
+        if off > _PART_OFFSET:
+            return None
+        t = np.sort([(q - d.start) @ d.direction for q in (p.start, p.end)])
+        inside = max(0.0, min(t[1], d.length) - max(t[0], 0.0))
+        return off if inside >= 0.5 * max(t[1] - t[0], 1e-9) else None
+    if isinstance(p, Board) and isinstance(d, Board):
+        if _angle(p.normal, d.normal) > tol.board_angle_deg:
+            return None
+        o, e1, e2 = d.corners[0], d.corners[1] - d.corners[0], d.corners[3] - d.corners[0]
+        q = p.centre - o
+        u, v = (q @ e1) / (e1 @ e1), (q @ e2) / (e2 @ e2)
+        dist = abs(float(q @ d.normal))
+        if 0 <= u <= 1 and 0 <= v <= 1 and dist <= 0.1:
+            return dist
+    return None
+
+
 def _matched_item(
     comp: Component,
     anchored: Component,
-    built: Component,
+    built: Sequence[Component],
     scan: _Scan,
+    inward: Sequence[FloatArray],
     tol: ComplianceTolerances,
 ) -> ComplianceItem:
+    """The verdict on a designed component matched with ``built`` (the matched as-built
+    component first, then any further pieces of it)."""
     dev: dict[str, float] = {}
     lim: dict[str, float] = {}
-    d, a, b = comp.shape, anchored.shape, built.shape
+    d, a, b = comp.shape, anchored.shape, built[0].shape
+    short = np.zeros((0, 3))  # designed pieces beyond what the as-built shows
+    short_seen = np.zeros(0, dtype=bool)
+    ref = 0.0
     if isinstance(d, Tube) and isinstance(b, Tube) and isinstance(a, Tube):
         vertical = _angle(d.end - d.start, np.array([0.0, 0.0, 1.0])) <= _VERTICAL_DEG
         foot_b = _at_height(b, float(_foot(d)[2])) if vertical else None
@@ -405,7 +512,9 @@ def _matched_item(
         else:
             dev["position"] = _line_distance((a.start + a.end) / 2, b.start, b.end)
         upright = comp.kind is ComponentKind.UPRIGHT
-        dev["length"] = _tube_span(a, b, scan, tol, upright=upright) - d.length
+        tubes = [c.shape for c in built if isinstance(c.shape, Tube)]
+        length, short, short_seen, ref = _tube_span(a, tubes, scan, tol, upright=upright)
+        dev["length"] = length - d.length
         dev["orientation_deg"] = _angle(b.end - b.start, d.end - d.start)
         diagonal = comp.kind in (ComponentKind.BRACE, ComponentKind.RAKER)
         lim = {
@@ -414,7 +523,8 @@ def _matched_item(
             "orientation_deg": tol.orientation_deg,
         }
     elif isinstance(d, Board) and isinstance(b, Board) and isinstance(a, Board):
-        centre, length, width = _board_extent(a, b, scan, tol)
+        boards = [c.shape for c in built if isinstance(c.shape, Board)]
+        centre, length, width, short, short_seen, ref = _board_extent(a, boards, scan, tol)
         dev["position"] = float(np.linalg.norm(centre - a.centre))
         dev["length"] = length - d.length
         size = "height" if comp.kind is ComponentKind.TOE_BOARD else "width"
@@ -431,21 +541,58 @@ def _matched_item(
         dev["steps"] = float(b.n_steps - d.n_steps)
         lim = {"position": tol.stair_position, "steps": float(tol.steps)}
     exceeded = tuple(k for k, v in dev.items() if abs(v) > lim[k] + 1e-9)
+    ids = ", ".join(c.id for c in built)
+    name = f"{comp.kind.value} {comp.id}"
+    evidence: dict[str, float] = {}
+    shorter = [k for k in exceeded if k in ("length", "width", "height") and dev[k] < 0]
+    if shorter and len(short):
+        # "built short" claims the rest of the designed place is empty: the evidence "missing"
+        # needs (no points there, the scan saw through it, and saw the part that is there well)
+        cover = float(short_seen.mean())
+        through = float(_see_through(scan, short, inward).mean())
+        evidence = {"short_coverage": cover, "short_see_through": through, "seen_part": ref}
+        if cover > tol.max_place_coverage:
+            why = f"{cover:.0%} of the rest of its place holds points"
+        elif through < tol.min_see_through:
+            why = f"the scan saw through only {through:.0%} of the rest of its place"
+        elif ref < tol.min_surround_coverage:
+            why = f"points cover only {ref:.0%} of the part seen, too few to call the rest empty"
+        else:
+            why = ""
+        if why:
+            what = " and ".join(shorter)
+            return ComplianceItem(
+                design_id=comp.id,
+                kind=comp.kind,
+                status=Verdict.NOT_OBSERVED,
+                location=comp.centre,
+                as_built=built[0].id,
+                deviation=dev,
+                tolerance=lim,
+                evidence=evidence,
+                bay=comp.bay,
+                lift=comp.lift,
+                message=(
+                    f"{name} seen only in part as {ids} ({what} {_fmt('length', dev[shorter[0]])}"
+                    f"); not judged: {why}"
+                ),
+            )
     status = Verdict.DEVIATES if exceeded else Verdict.PRESENT
     if exceeded:
         parts = ", ".join(f"{k} {_fmt(k, dev[k])} (tolerance {_fmt(k, lim[k])})" for k in exceeded)
-        msg = f"{comp.kind.value} {comp.id} deviates: {parts}"
+        msg = f"{name} deviates: {parts}"
     else:
-        msg = f"{comp.kind.value} {comp.id} present as {built.id}"
+        msg = f"{name} present as {ids}"
     return ComplianceItem(
         design_id=comp.id,
         kind=comp.kind,
         status=status,
         location=comp.centre,
-        as_built=built.id,
+        as_built=built[0].id,
         deviation=dev,
         tolerance=lim,
         exceeded=exceeded,
+        evidence=evidence,
         bay=comp.bay,
         lift=comp.lift,
         message=msg,
@@ -453,29 +600,33 @@ def _matched_item(
 
 
 def _grown(
-    lo: float, hi: float, centres: FloatArray, covered: BoolArray, end: float
+    lo: float,
+    hi: float,
+    centres: FloatArray,
+    covered: BoolArray,
+    end: float,
+    *,
+    bridge: int = 1,
 ) -> tuple[float, float]:
     """The span [lo, hi] grown through the covered pieces (centres along [0, end]) next to it,
-    one uncovered piece bridged; a growth that reaches the first or last piece reaches 0 or
-    ``end``. Never shrinks."""
+    gaps of up to ``bridge`` uncovered pieces bridged; a growth that reaches the first or last
+    piece reaches 0 or ``end``. Never shrinks."""
     n = len(centres)
     if not n:
         return lo, hi
-    inside = (centres >= lo) & (centres <= hi)
-    idx = np.flatnonzero(inside)
+    idx = np.flatnonzero((centres >= lo) & (centres <= hi))
     first = int(idx[0]) if len(idx) else int(np.searchsorted(centres, lo))
     last = int(idx[-1]) if len(idx) else first - 1
+    new_lo, new_hi = lo, hi
     k, gap = first - 1, 0
-    new_lo = lo
-    while k >= 0 and gap <= 1:
+    while k >= 0 and gap <= bridge:
         if covered[k]:
             new_lo, gap = min(new_lo, float(centres[k]) - _PIECE / 2), 0
         else:
             gap += 1
         k -= 1
     k, gap = last + 1, 0
-    new_hi = hi
-    while k < n and gap <= 1:
+    while k < n and gap <= bridge:
         if covered[k]:
             new_hi, gap = max(new_hi, float(centres[k]) + _PIECE / 2), 0
         else:
@@ -488,53 +639,76 @@ def _grown(
     return new_lo, new_hi
 
 
-def _tube_span(a: Tube, b: Tube, scan: _Scan, tol: ComplianceTolerances, *, upright: bool) -> float:
-    """The as-built tube's length as the points show it, metres.
+_UPRIGHT_BRIDGE = 10
+"""Gaps of up to this many pieces (0.5 m) are bridged along an upright, where decks and
+toe-boards hide it at every lift; along other tubes one piece is (their ends are at joints)."""
 
-    The as-built axis projected on the anchored designed one, grown through the designed
-    pieces (5 cm) beyond it that hold scan points within the tube's radius plus
+
+def _tube_span(
+    a: Tube, built: Sequence[Tube], scan: _Scan, tol: ComplianceTolerances, *, upright: bool
+) -> tuple[float, FloatArray, BoolArray, float]:
+    """The as-built tube's length as the points show it (m), the designed pieces beyond it
+    (k, 3) with whether each holds points (k,), and the fraction of the pieces within it that
+    hold points (how well the part seen was seen).
+
+    The as-built pieces' axes projected on the anchored designed one, their span grown through
+    the designed pieces (5 cm) beyond it that hold scan points within the tube's radius plus
     ``place_radius``: a tube the detector resolved only in part (a shadow, a coupler) is not
     a short tube where the points show it going on. An upright's run down into its base jack
-    (up to ``_JACK`` below the designed foot) is not counted.
+    (up to ``_JACK`` below the designed foot) is not counted. The pieces beyond leave out the
+    last ``_END_CLEAR`` at each designed end (the joints, where other members' points lie).
     """
     u, length = a.direction, a.length
-    ts = sorted(float((p - a.start) @ u) for p in (b.start, b.end))
-    lo, hi = ts
+    ts = [float((p - a.start) @ u) for t in built for p in (t.start, t.end)]
+    lo, hi = min(ts), max(ts)
     if upright and -_JACK <= lo < 0.0 and u[2] > 0:
         lo = 0.0
     n = max(int(length // _PIECE), 1)
     centres = (np.arange(n) + 0.5) * length / n
-    covered = scan.near(a.start + centres[:, None] * u, a.diameter / 2 + tol.place_radius)
-    lo2, hi2 = _grown(max(lo, 0.0), min(hi, length), centres, covered, length)
-    return float(max(hi, hi2) - min(lo, lo2))
+    pts = a.start + centres[:, None] * u
+    covered = scan.near(pts, a.diameter / 2 + tol.place_radius)
+    bridge = _UPRIGHT_BRIDGE if upright else 1
+    lo2, hi2 = _grown(max(lo, 0.0), min(hi, length), centres, covered, length, bridge=bridge)
+    lo2, hi2 = min(lo, lo2), max(hi, hi2)
+    clear = min(_END_CLEAR, length / 4)
+    inner = (centres > clear) & (centres < length - clear)
+    beyond = ((centres < lo2) | (centres > hi2)) & inner
+    within = ~beyond & inner
+    ref = float(covered[within].mean()) if within.any() else 0.0
+    return float(hi2 - lo2), np.asarray(pts[beyond]), np.asarray(covered[beyond]), ref
 
 
 def _board_extent(
-    a: Board, b: Board, scan: _Scan, tol: ComplianceTolerances
-) -> tuple[FloatArray, float, float]:
-    """Centre (3,), length and width of the as-built board as the points show it, metres.
+    a: Board, built: Sequence[Board], scan: _Scan, tol: ComplianceTolerances
+) -> tuple[FloatArray, float, float, FloatArray, BoolArray, float]:
+    """Centre (3,), length and width (m) of the as-built board as the points show it, the
+    designed cells beyond it (k, 3) with whether each holds points (k,), and the fraction of
+    the cells within it that hold points.
 
-    The as-built rectangle, in the anchored designed board's axes, grown through the rows and
-    columns of the designed board's 5 cm cells (on the as-built plane) where ``_BOARD_ROW`` of
-    the inner cells hold scan points within 1 cm plus ``place_radius``: a deck the detector cut
-    short (a fused plane split, a shadow) is not a short deck where the points cover the design.
+    The as-built pieces' rectangles, in the anchored designed board's axes, their extent grown
+    through the rows and columns of the designed board's 5 cm cells (in its slab, see
+    :func:`_slab`) where ``_BOARD_ROW`` of the inner cells hold scan points within the slab
+    plus ``place_radius``: a deck the detector cut short (a fused plane split, a shadow) is not
+    a short deck where the points cover the design. The cells beyond leave out the designed
+    board's 5 cm margin.
     """
+    b = built[0]
     o, e1, e2 = a.corners[0], a.corners[1] - a.corners[0], a.corners[3] - a.corners[0]
     l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    none = np.zeros((0, 3))
     if l1 < 1e-9 or l2 < 1e-9:
-        return np.asarray(b.centre), b.length, b.width
+        return np.asarray(b.centre), b.length, b.width, none, np.zeros(0, dtype=bool), 0.0
     u1, u2 = e1 / l1, e2 / l2
-    n = a.normal
-    lift = float((b.centre - a.centre) @ n)
-    q = b.corners - o
+    off, radius = _slab(a)
+    q = np.concatenate([p.corners for p in built]) - o
     iv1 = (float((q @ u1).min()), float((q @ u1).max()))
     iv2 = (float((q @ u2).min()), float((q @ u2).max()))
     n1, n2 = max(int(l1 // _PIECE), 1), max(int(l2 // _PIECE), 1)
     c1 = (np.arange(n1) + 0.5) * l1 / n1
     c2 = (np.arange(n2) + 0.5) * l2 / n2
     g1, g2 = np.meshgrid(c1, c2, indexing="ij")
-    cells = o + lift * n + g1.reshape(-1, 1) * u1 + g2.reshape(-1, 1) * u2
-    hit = scan.near(cells, 0.01 + tol.place_radius).reshape(n1, n2)
+    cells = o + off + g1.reshape(-1, 1) * u1 + g2.reshape(-1, 1) * u2
+    hit = scan.near(cells, radius + tol.place_radius).reshape(n1, n2)
     # rows and columns are judged on their inner cells: tubes run under a board's edges
     m1, m2 = min(_BOARD_EDGE, l1 / 4), min(_BOARD_EDGE, l2 / 4)
     inside2 = (c2 >= max(iv2[0], m2)) & (c2 <= min(iv2[1], l2 - m2))
@@ -545,11 +719,25 @@ def _board_extent(
     lo2, hi2 = _grown(max(iv2[0], 0.0), min(iv2[1], l2), c2, rows, l2)
     lo1, hi1 = min(lo1, iv1[0]), max(hi1, iv1[1])
     lo2, hi2 = min(lo2, iv2[0]), max(hi2, iv2[1])
-    # the as-built board's offsets off the designed plane and along it stay its own
+    # the as-built board's offset off the designed plane stays its own
     base = b.centre - ((b.centre - o) @ u1) * u1 - ((b.centre - o) @ u2) * u2
     centre = base + (lo1 + hi1) / 2 * u1 + (lo2 + hi2) / 2 * u2
     s1, s2 = hi1 - lo1, hi2 - lo2
-    return np.asarray(centre), float(max(s1, s2)), float(min(s1, s2))
+    out1 = (c1 < lo1) | (c1 > hi1)
+    out2 = (c2 < lo2) | (c2 > hi2)
+    margin1 = (c1 > _BOARD_INSET) & (c1 < l1 - _BOARD_INSET)
+    margin2 = (c2 > _BOARD_INSET) & (c2 < l2 - _BOARD_INSET)
+    inner = (margin1[:, None] & margin2[None, :]).ravel()
+    beyond = (out1[:, None] | out2[None, :]).ravel() & inner
+    within = ~beyond & inner
+    return (
+        np.asarray(centre),
+        float(max(s1, s2)),
+        float(min(s1, s2)),
+        np.asarray(cells[beyond], dtype=np.float64),
+        np.asarray(hit.ravel()[beyond], dtype=bool),
+        float(hit.ravel()[within].mean()) if within.any() else 0.0,
+    )
 
 
 def _fmt(key: str, v: float) -> str:
@@ -571,8 +759,20 @@ def _samples(c: Component) -> tuple[FloatArray, float]:
         t = clear + (np.arange(n) + 0.5) * (length - 2 * clear) / n
         return s.start + t[:, None] * s.direction[None], s.diameter / 2
     if isinstance(s, Board):
-        return _grid(s.corners, _BOARD_INSET), 0.01
+        off, radius = _slab(s)
+        return _grid(s.corners, _BOARD_INSET) + off, radius
     return _grid(s.corners, 0.0), _STAIR_RADIUS
+
+
+def _slab(b: Board) -> tuple[FloatArray, float]:
+    """Where a board's points lie: the offset (3,) from its corners' face to the middle of its
+    slab and the slab's half-thickness plus 1 cm, metres. A platform's corners lie on its top
+    face (a scanner below sees its underside, a thickness lower); a toe-board's on one face,
+    so its slab is taken a thickness either side."""
+    n = b.normal
+    if abs(float(n[2])) >= np.cos(np.radians(45.0)):
+        return np.asarray(-n * b.thickness / 2), b.thickness / 2 + 0.01
+    return np.zeros(3), b.thickness + 0.01
 
 
 def _grid(corners: FloatArray, inset: float) -> FloatArray:
@@ -601,7 +801,34 @@ class _Scan:
             # a spatial sort makes the tree's build and queries cache-friendly
             key = np.floor((q - q.min(axis=0)) / 0.5).astype(np.int64)
             q = q[np.lexsort((key[:, 2], key[:, 1], key[:, 0]))]
-        self.tree = KDTree(np.ascontiguousarray(q if len(q) else np.zeros((1, 3))))
+        self.q = np.ascontiguousarray(q if len(q) else np.zeros((1, 3)))
+        self.tree = KDTree(self.q)
+
+    def around(self, pts: FloatArray, radius: float, k: int) -> tuple[BoolArray, FloatArray]:
+        """The ``k`` nearest scan points of each point within ``radius``: a mask (n, k) and the
+        points (n, k, 3) (meaningless where the mask is off)."""
+        if self.empty or not len(pts):
+            return np.zeros((len(pts), k), dtype=bool), np.zeros((len(pts), k, 3))
+        dist, idx = self.tree.query(
+            np.ascontiguousarray(pts - self.centre), k=k, distance_upper_bound=float(radius)
+        )
+        dist, idx = dist.reshape(len(pts), k), idx.reshape(len(pts), k)
+        ok = np.asarray(dist <= radius)
+        safe = np.where(ok, idx, 0).astype(np.int64)
+        return ok, np.asarray(self.q[safe] + self.centre)
+
+    def nearest(self, pts: FloatArray, radius: FloatArray | float) -> tuple[BoolArray, FloatArray]:
+        """For each point, whether a scan point lies within ``radius`` of it, and the nearest
+        scan point (n, 3) (meaningless where not)."""
+        if self.empty or not len(pts):
+            return np.zeros(len(pts), dtype=bool), np.zeros((len(pts), 3))
+        r = np.broadcast_to(np.asarray(radius, dtype=np.float64), (len(pts),))
+        dist, idx = self.tree.query(
+            np.ascontiguousarray(pts - self.centre), k=1, distance_upper_bound=float(r.max())
+        )
+        ok = np.asarray(dist <= r)
+        safe = np.where(ok, idx, 0).astype(np.int64)
+        return ok, np.asarray(self.q[safe] + self.centre)
 
     def near(self, pts: FloatArray, radius: FloatArray | float) -> BoolArray:
         """For each point, whether a scan point lies within ``radius`` of it."""
@@ -663,7 +890,7 @@ def _evidence(
     expected: ScaffoldModel,
     ids: Sequence[str],
     scan: _Scan,
-    xyz: FloatArray,
+    inward: Sequence[FloatArray],
     along: FloatArray,
     tol: ComplianceTolerances,
 ) -> dict[str, dict[str, float]]:
@@ -680,29 +907,36 @@ def _evidence(
         owner.append(np.full(len(p), k))
     pts = np.concatenate(pieces)
     who = np.concatenate(owner)
-    seen = scan.near(pts, np.concatenate(radii))
-    inward = _inward(xyz, pts, along, np.array([-along[1], along[0]]))
+    radii_all = np.concatenate(radii)
+    seen = scan.near(pts, radii_all)
     # pieces within _SHARED of another component's pieces cannot tell the two apart
     dist, nb = cKDTree(pts).query(pts, k=16, distance_upper_bound=_SHARED)
     nb = np.where(np.isfinite(dist), nb, np.arange(len(pts))[:, None])
     shared = (who[nb] != who[:, None]).any(axis=1)
     bays = {b.id: b for b in expected.bays}
+    board = np.array([isinstance(c.shape, Board) for c in expected], dtype=bool)
     out: dict[str, dict[str, float]] = {}
     reach = tol.surround_radius
     for cid in ids:
         k = expected.index_of(cid)
         c = expected.components[k]
         own = who == k
-        place = seen[own & ~shared]
+        mine = pts[own]
+        place = _own_points(
+            scan, c, pts[own & ~shared], radii_all[own & ~shared], mine, pts, who, expected
+        )
         through = _see_through(scan, pts[own & ~shared], inward)
         # surroundings: other components' pieces within reach of the place
-        mine = pts[own]
         box = ((pts >= mine.min(axis=0) - reach) & (pts <= mine.max(axis=0) + reach)).all(axis=1)
         cand = np.flatnonzero(box & ~own)
         if len(cand):
             dist, _ = cKDTree(mine).query(pts[cand], k=1, distance_upper_bound=reach)
             cand = cand[np.isfinite(dist)]
         around = _surround(seen[cand], pts[cand], who[cand], c, bays, along)
+        beside = 1.0
+        if isinstance(c.shape, Tube):  # a tube hides behind a board; a board behind no tube
+            boards = cand[board[who[cand]]]
+            beside = _neighbour_coverage(seen[boards], pts[boards], who[boards], mine)
         out[cid] = {
             "place_coverage": float(place.mean()) if len(place) else 0.0,
             "place_pieces": float(len(place)),
@@ -710,8 +944,166 @@ def _evidence(
             "see_through": float(through.mean()) if len(through) else 0.0,
             "surround_coverage": around[0],
             "surround_pieces": around[1],
+            "neighbour_coverage": beside,
         }
     return out
+
+
+def _own_points(
+    scan: _Scan,
+    c: Component,
+    place: FloatArray,
+    radius: FloatArray,
+    mine: FloatArray,
+    pts: FloatArray,
+    who: IntArray,
+    expected: ScaffoldModel,
+    *,
+    confirm: bool = False,
+) -> BoolArray:
+    """For each place piece of ``c``, whether its nearest scan point (within ``radius``) is
+    its own: nearer its designed surface than any designed neighbour's.
+
+    A point within ``_TIE`` of as near both is what the scan cannot tell apart, and it goes
+    the safe way: to the component when absence is being shown (a transom flush inside a
+    deck's slab is ``not_observed``, never ``missing``), to the neighbour when presence is
+    being confirmed (``confirm``: the foot of a toe-board does not confirm a ledger). The
+    edge of a deck 4 cm beside a ledger is the deck's either way."""
+    if not len(place):
+        return np.zeros(0, dtype=bool)
+    ok, q = scan.nearest(place, radius)
+    if not ok.any():
+        return ok
+    lo, hi = mine.min(axis=0) - _BESIDE_REACH, mine.max(axis=0) + _BESIDE_REACH
+    box = ((pts >= lo) & (pts <= hi)).all(axis=1)
+    k_self = expected.index_of(c.id)
+    others = [int(k) for k in np.unique(who[box]) if k != k_self]
+    if not others:
+        return ok
+    qo = q[ok]
+    own = _surface_distance(c, qo)
+    other = np.min([_surface_distance(expected.components[k], qo) for k in others], axis=0)
+    out = ok.copy()
+    out[ok] = (own + _TIE < other) if confirm else (own <= other + _TIE)
+    return out
+
+
+def _surface_distance(c: Component, p: FloatArray) -> FloatArray:
+    """Distance (n,) of points (n, 3) from a designed component's surface, metres: a tube's
+    cylinder, a board's slab (see :func:`_slab`), a flight's footprint 0.12 m either side."""
+    s = c.shape
+    if isinstance(s, Tube):
+        d = s.end - s.start
+        t = np.clip((p - s.start) @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
+        axis = np.linalg.norm(p - (s.start + t[:, None] * d), axis=1)
+        return np.asarray(np.abs(axis - s.diameter / 2))
+    o, e1, e2 = s.corners[0], s.corners[1] - s.corners[0], s.corners[3] - s.corners[0]
+    l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
+    n = np.cross(e1, e2)
+    n = n / max(float(np.linalg.norm(n)), 1e-12)
+    if isinstance(s, Board):
+        off, half = _slab(s)
+        centre_h = float(off @ n)
+    else:
+        centre_h, half = 0.0, _STAIR_RADIUS
+    q = p - o
+    a = q @ (e1 / l1)
+    b = q @ (e2 / l2)
+    h = q @ n - centre_h
+    da = np.maximum(np.maximum(-a, a - l1), 0.0)
+    db = np.maximum(np.maximum(-b, b - l2), 0.0)
+    dh = np.maximum(np.abs(h) - half, 0.0)
+    return np.asarray(np.sqrt(da**2 + db**2 + dh**2))
+
+
+_TIE = 0.005
+"""A scan point this much nearer a neighbour's surface than a component's is still as near
+both, metres (a few times the noise of a terrestrial scan)."""
+_BESIDE = 0.15
+"""Designed components with pieces this close to a place are beside it (and could hide it)."""
+_BESIDE_REACH = 0.3
+"""Their pieces this close to the place show how well the scan saw beside it, metres."""
+
+
+_AROUND = 8
+_MIN_OWN_SHARE = 0.3
+"""A matched tube beside a board needs at least this share of the scan points at its place to
+be its own (nearer its surface than the board's), else it is not confirmed (measured: a
+ledger made up from a toe-board's foot 0.11; real ledgers beside decks 0.38 to 1 on SLAM,
+0.53 to 1 on terrestrial scans)."""
+
+
+def _board_pieces(
+    expected: ScaffoldModel, tol: ComplianceTolerances
+) -> tuple[FloatArray, IntArray]:
+    """Place pieces (m, 3) of the designed boards and the index of the board of each (m,)."""
+    pts, who = [], []
+    for k, c in enumerate(expected):
+        if isinstance(c.shape, Board) and c.kind is not ComponentKind.BASE_PLATE:
+            p, _ = _samples(c)
+            pts.append(p)
+            who.append(np.full(len(p), k))
+    if not pts:
+        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
+    return np.concatenate(pts), np.concatenate(who).astype(np.int64)
+
+
+def _own_share(
+    c: Component,
+    scan: _Scan,
+    boards: tuple[FloatArray, IntArray],
+    expected: ScaffoldModel,
+    tol: ComplianceTolerances,
+) -> float | None:
+    """For a tube with a designed board beside its place (within ``_BESIDE``), the share of
+    the scan points at its place (the ``_AROUND`` nearest each piece within its radius plus
+    ``place_radius``, averaged over the pieces holding any) that are its own: nearer its
+    surface than the board's by ``_TIE`` (see :func:`_own_points`); ``None`` for a board, a
+    tube with no board beside it, or a place with under 3 pieces holding points. A
+    toe-board's foot and a deck's edge make a line of points that a detector can take for a
+    ledger: this is where they show it."""
+    if not isinstance(c.shape, Tube) or not len(boards[0]):
+        return None
+    from scipy.spatial import cKDTree
+
+    place, r = _samples(c)
+    dist, _ = cKDTree(place).query(boards[0], k=1, distance_upper_bound=_BESIDE)
+    near = np.isfinite(dist)
+    if not near.any():
+        return None
+    ok, q = scan.around(place, r + tol.place_radius, _AROUND)
+    held = ok.any(axis=1)
+    if held.sum() < 3:
+        return None
+    flat = q[ok]
+    own = _surface_distance(c, flat)
+    ks = np.unique(boards[1][near])
+    other = np.min([_surface_distance(expected.components[int(k)], flat) for k in ks], axis=0)
+    mine = np.zeros(ok.shape)
+    mine[ok] = own + _TIE < other
+    share = mine[held].sum(axis=1) / ok[held].sum(axis=1)
+    return float(share.mean())
+
+
+def _neighbour_coverage(
+    seen: BoolArray, pts: FloatArray, who: IntArray, place: FloatArray
+) -> float:
+    """The least seen designed board beside a tube's place: per board with pieces within
+    ``_BESIDE`` of the place, the fraction of its pieces within ``_BESIDE_REACH`` that hold
+    points; the minimum over them (1 where none is beside it). A ledger hidden under the edge
+    of a deck the scan barely saw leaves no points either: the deck beside it says so."""
+    if not len(pts) or not len(place):
+        return 1.0
+    from scipy.spatial import cKDTree
+
+    dist, _ = cKDTree(place).query(pts, k=1, distance_upper_bound=_BESIDE_REACH)
+    near = np.isfinite(dist)
+    close = dist <= _BESIDE
+    worst = 1.0
+    for k in np.unique(who[close]):
+        mine = near & (who == k)
+        worst = min(worst, float(seen[mine].mean()))
+    return worst
 
 
 def _surround(
@@ -779,6 +1171,12 @@ def _unmatched_item(
     elif around < tol.min_surround_coverage:
         status = Verdict.NOT_OBSERVED
         msg = f"{name} not observed: the scan saw only {around:.0%} of its surroundings"
+    elif ev.get("neighbour_coverage", 1.0) < tol.min_surround_coverage:
+        status = Verdict.NOT_OBSERVED
+        msg = (
+            f"{name} not observed: no points at its place, but a component beside it (which "
+            f"could hide it) was seen at only {ev['neighbour_coverage']:.0%}"
+        )
     elif ev["see_through"] < tol.min_see_through:
         status = Verdict.NOT_OBSERVED
         msg = (
