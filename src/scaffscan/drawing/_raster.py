@@ -59,6 +59,15 @@ RING_MIN = 0.55
 _OCR: Any = None
 
 
+def _label(
+    mask: npt.NDArray[Any], *, connectivity: int
+) -> tuple[int, npt.NDArray[np.int32], npt.NDArray[np.int32]]:
+    """Connected components of a mask (H, W): their number, the label image and the stats
+    (``cv2.connectedComponentsWithStats``), as plain numpy arrays."""
+    n, lab, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=connectivity)
+    return int(n), np.asarray(lab, dtype=np.int32), np.asarray(stats, dtype=np.int32)
+
+
 def _a(values: Any) -> FloatArray:
     return np.asarray(values, dtype=np.float64)
 
@@ -186,7 +195,7 @@ def _mono_masks(img: U8) -> _Masks:
     interior = cv2.erode(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     lines = blk & ~hatch_px & ~interior
     # dashes: small pieces of line on their own
-    _, lab, stats, _ = cv2.connectedComponentsWithStats(lines.astype(np.uint8), connectivity=8)
+    _, lab, stats = _label(lines.astype(np.uint8), connectivity=8)
     small = (np.maximum(stats[:, 2], stats[:, 3]) <= 12) & (stats[:, 4] <= 30)
     small[0] = False
     dash = small[lab]
@@ -206,7 +215,7 @@ def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA) -> BoolA:
     reg = cv2.morphologyEx(px.astype(np.uint8), cv2.MORPH_CLOSE, k11)
     reg[cuts] = 0
     reg = cv2.morphologyEx(reg, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(reg, connectivity=8)
+    n, lab, stats = _label(reg, connectivity=8)
     out = np.zeros(px.shape, bool)
     for i in range(1, n):
         u, v, w, h, area = (int(x) for x in stats[i])
@@ -327,7 +336,7 @@ def _texts(img: U8, black: BoolA, exclude: BoolA) -> list[_Text]:
     for vertical in (False, True):
         k = np.ones((5, 15), np.uint8) if not vertical else np.ones((15, 5), np.uint8)
         blob = cv2.dilate(rest, k)
-        n, _, stats, _ = cv2.connectedComponentsWithStats(blob, connectivity=8)
+        n, _, stats = _label(blob, connectivity=8)
         for i in range(1, n):
             u, v, w, h, _area = (int(x) for x in stats[i])
             long_side, short_side = (w, h) if not vertical else (h, w)
@@ -769,7 +778,7 @@ def _fill_rects(
     m = cv2.morphologyEx(fill.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     if kernel is not None:
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones(kernel, np.uint8))
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(m, connectivity=4)
+    n, lab, stats = _label(m, connectivity=4)
     cross = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
     out = []
     for i in range(1, n):
@@ -803,7 +812,7 @@ def _mono_view(v: _View) -> None:
             > 0
         )
         return
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(solid.astype(np.uint8), connectivity=8)
+    n, lab, stats = _label(solid.astype(np.uint8), connectivity=8)
     vv = np.flatnonzero(m.black.any(axis=1))
     bottom = int(vv.max()) if len(vv) else 0
     plat = np.zeros(n, bool)
@@ -1340,14 +1349,14 @@ def _find_views(m: _Masks) -> list[tuple[int, int, int, int]]:
     geo = m.tube | m.platform | m.toe | m.stair | m.base
     if not m.colour:
         geo = m.black.copy()
-        n, lab, stats, _ = cv2.connectedComponentsWithStats(geo.astype(np.uint8), connectivity=8)
+        n, lab, stats = _label(geo.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         for i in range(1, n):
             w, h = stats[i, 2], stats[i, 3]
             keep[i] = min(w, h) >= 120
         geo = keep[lab]
     d = cv2.dilate(geo.astype(np.uint8), np.ones((31, 31), np.uint8))
-    n, lab, stats, _ = cv2.connectedComponentsWithStats(d, connectivity=8)
+    n, lab, stats = _label(d, connectivity=8)
     boxes = []
     for i in range(1, n):
         u, v, w, h, _ = (int(x) for x in stats[i])
