@@ -22,7 +22,8 @@ score ``report.extra["compliance"]`` against what was changed:
 - **bad designs**: another scaffold's design must raise ``DesignMismatchError``; the design in
   millimetres must raise it and name the units; a mirrored design must be aligned with
   ``mirrored`` set;
-- **speed**: the big site (about 10M TLS points, a 283-component design): inspect wall time,
+- **speed**: the big site (at least 10M TLS points, a design of at least 300 components):
+  inspect wall time,
   target <= 90 s (skipped by ``--quick``).
 
 Design ids: a design.json keeps the clean model's ids; for DXF and sheets the read design is
@@ -554,12 +555,13 @@ def check_targets(rows: Sequence[Mapping[str, Any]], *, big_run: bool) -> list[d
     if big_run:
         big = [r for r in good if str(r["site"]).startswith("big")]
         secs = max((r["inspect_seconds"] for r in big), default=None)
+        sized = bool(big) and all(r["points"] >= 10e6 and r["n_design"] >= 300 for r in big)
         out.append(
             _check(
-                "10M points vs a 283-component design: inspect (s)",
+                "10M points vs a 300-component design: inspect (s)",
                 secs,
                 "<= 90",
-                secs is not None and secs <= BIG_TARGET_S,
+                secs is not None and secs <= BIG_TARGET_S and sized,
             )
         )
     failed = [r for r in rows if not r.get("ok")]

@@ -26,7 +26,7 @@ and against the bad designs in ``bad`` (each must be refused or flagged, never f
 The suite: 10 designs (1 to 8 bays, 1 to 4 lifts, with and without a stair; ``study-1x1-7to8``
 is the study's: one working bay and a stair bay, one lift, a flight designed with 7 steps and
 built with 8), TLS at 0.12 to 0.16 degrees and SLAM at 0.3, one site with a bay wrapped in
-sheeting (``sheeted_bays``), and the ``big`` site: about 10M TLS points against a 283-component
+sheeting (``sheeted_bays``), and the ``big`` site: about 10M TLS points against a 354-component
 design, the speed case (skipped by ``--quick``).
 """
 
@@ -336,7 +336,7 @@ SITES: tuple[ComplianceSite, ...] = (
         yaw_deg=121.0, formats=("json",), seed=101,
     ),
     ComplianceSite(
-        name="big-8x3-10M", n_bays=8, n_lifts=3,
+        name="big-8x4-10M", n_bays=8, n_lifts=4,
         changes=(
             _c("missing_platform", bay="B4", lift=2),
             _c("missing_member", kind="ledger", bay="B6", lift=3),

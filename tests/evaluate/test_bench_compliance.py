@@ -79,7 +79,7 @@ def test_the_suite_covers_what_issue_6_asks(suite) -> None:
     assert all(0.12 <= s.resolution_deg <= 0.2 for s in sites if s.scanner == "tls" and not s.big)
     (big,) = [s for s in sites if s.big]
     assert not big.quick
-    assert 250 <= len(big.clean()) <= 350
+    assert len(big.clean()) >= 300
     quick = [s for s in sites if s.quick]
     assert {s.scanner for s in quick} == {"tls", "slam"}
     assert any(s.bad for s in quick)
@@ -361,4 +361,4 @@ def test_targets_from_rows(bench) -> None:
     rows.append({"site": "c", "scanner": "tls", "format": "-", "ok": False, "error": "boom"})
     t = {x["target"]: x for x in bench.check_targets(rows, big_run=True)}
     assert not t["no run failed"]["met"]
-    assert not t["10M points vs a 283-component design: inspect (s)"]["met"]  # none ran
+    assert not t["10M points vs a 300-component design: inspect (s)"]["met"]  # none ran
