@@ -81,6 +81,7 @@ from scaffscan.compliance._types import (
     Verdict,
 )
 from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import Line, segment_distance
 from scaffscan.model import (
     Bay,
     Board,
@@ -420,9 +421,9 @@ def _angle(u: FloatArray, v: FloatArray) -> float:
 
 
 def _line_distance(p: FloatArray, a: FloatArray, b: FloatArray) -> float:
+    """Distance of point ``p`` (3,) from the infinite line through ``a`` and ``b``, metres."""
     u = (b - a) / max(float(np.linalg.norm(b - a)), 1e-12)
-    w = p - a
-    return float(np.linalg.norm(w - (w @ u) * u))
+    return float(Line(point=a, direction=u, rms=0.0).distance(p[None])[0])
 
 
 def _assign_parts(
@@ -993,10 +994,7 @@ def _surface_distance(c: Component, p: FloatArray) -> FloatArray:
     cylinder, a board's slab (see :func:`_slab`), a flight's footprint 0.12 m either side."""
     s = c.shape
     if isinstance(s, Tube):
-        d = s.end - s.start
-        t = np.clip((p - s.start) @ d / max(float(d @ d), 1e-12), 0.0, 1.0)
-        axis = np.linalg.norm(p - (s.start + t[:, None] * d), axis=1)
-        return np.asarray(np.abs(axis - s.diameter / 2))
+        return np.asarray(np.abs(segment_distance(p, s.start, s.end) - s.diameter / 2))
     o, e1, e2 = s.corners[0], s.corners[1] - s.corners[0], s.corners[3] - s.corners[0]
     l1, l2 = float(np.linalg.norm(e1)), float(np.linalg.norm(e2))
     n = np.cross(e1, e2)

@@ -1,5 +1,6 @@
 """Geometric primitives, fits and rigid transforms. Knows nothing of scaffolds."""
 
+from scaffscan.geometry._distance import segment_distance
 from scaffscan.geometry._fit import (
     Circle2D,
     FitFailure,
@@ -21,4 +22,5 @@ __all__ = [
     "fit_line",
     "fit_plane",
     "rotation_matrix",
+    "segment_distance",
 ]

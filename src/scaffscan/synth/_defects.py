@@ -21,7 +21,7 @@ import numpy as np
 
 from scaffscan._validate import check_range
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import rotation_matrix
+from scaffscan.geometry import rotation_matrix, segment_distance
 from scaffscan.model import (
     Bay,
     Board,
@@ -420,25 +420,31 @@ def _missing_brace(
     return _without(model, {c.id}), _record(c)
 
 
-def _upright_out_of_plumb(
-    model: ScaffoldModel, rng: np.random.Generator, bay: str | None, lift: int | None, p: Any
-) -> _Result:
-    uid = p.get("upright")
+def _pick_upright(
+    model: ScaffoldModel, rng: np.random.Generator, bay: str | None, uid: str | None
+) -> Component:
+    """The upright ``uid`` names, else a random one (of ``bay`` where given)."""
     if uid is not None:
         c = model[uid]
         if c.kind is not ComponentKind.UPRIGHT:
             raise InvalidInputError(f"{uid} is a {c.kind.value}, not an upright")
-    else:
-        ids = set(model.bay(bay).uprights) if bay is not None else None
-        c = _pick(
-            model,
-            rng,
-            ComponentKind.UPRIGHT,
-            "upright",
-            None,
-            None,
-            keep=lambda c: ids is None or c.id in ids,
-        )
+        return c
+    ids = set(model.bay(bay).uprights) if bay is not None else None
+    return _pick(
+        model,
+        rng,
+        ComponentKind.UPRIGHT,
+        "upright",
+        None,
+        None,
+        keep=lambda c: ids is None or c.id in ids,
+    )
+
+
+def _upright_out_of_plumb(
+    model: ScaffoldModel, rng: np.random.Generator, bay: str | None, lift: int | None, p: Any
+) -> _Result:
+    c = _pick_upright(model, rng, bay, p.get("upright"))
     tilt = p.get("tilt_deg")
     tilt = float(rng.uniform(2.5, 6.0)) if tilt is None else tilt
     tilt = check_range(tilt, name="tilt_deg", low=0.0, high=45.0)
@@ -550,32 +556,10 @@ def _missing_member(
     return _without(model, {c.id}), rec
 
 
-def _axis_distance(points: FloatArray, a: FloatArray, b: FloatArray) -> FloatArray:
-    """Distance of each point (k, 3) from the segment a-b, metres."""
-    d = b - a
-    t = np.clip((points - a) @ d / float(d @ d), 0.0, 1.0)
-    return np.asarray(np.linalg.norm(points - (a + t[:, None] * d), axis=1))
-
-
 def _moved_upright(
     model: ScaffoldModel, rng: np.random.Generator, bay: str | None, lift: int | None, p: Any
 ) -> _Result:
-    uid = p.get("upright")
-    if uid is not None:
-        c = model[uid]
-        if c.kind is not ComponentKind.UPRIGHT:
-            raise InvalidInputError(f"{uid} is a {c.kind.value}, not an upright")
-    else:
-        ids = set(model.bay(bay).uprights) if bay is not None else None
-        c = _pick(
-            model,
-            rng,
-            ComponentKind.UPRIGHT,
-            "upright",
-            None,
-            None,
-            keep=lambda c: ids is None or c.id in ids,
-        )
+    c = _pick_upright(model, rng, bay, p.get("upright"))
     beside = [b.length for b in model.bays if c.id in b.uprights]
     room = (min(beside) if beside else 1.0) / 2 - 0.1
     offset = p.get("offset")
@@ -605,7 +589,7 @@ def _moved_upright(
             continue
         if not isinstance(s, Tube) or m.kind is ComponentKind.UPRIGHT:
             continue
-        near = _axis_distance(s.axis, tube.start, tube.end) <= _JOIN_DISTANCE
+        near = segment_distance(s.axis, tube.start, tube.end) <= _JOIN_DISTANCE
         if not near.any():
             continue
         a = s.start + shift if near[0] else s.start
