@@ -69,7 +69,7 @@ Steps
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -87,7 +87,6 @@ from scaffscan.model import (
     Board,
     Component,
     ComponentKind,
-    MatchTolerances,
     ScaffoldModel,
     Stair,
     Tube,
@@ -185,26 +184,15 @@ def check_compliance(
     a_up = [c for c in as_built if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
     feet, shift = _upright_shifts(d_up, a_up, along, across, tol)
     expected = _anchored(design, d_up, feet, shift)
-    gates = MatchTolerances(
-        tube_angle_deg=tol.tube_angle_deg,
-        tube_offset=tol.tube_offset,
-        tube_overlap=tol.tube_overlap,
-        board_centre=tol.board_centre,
-        board_size=tol.board_size_gate,
-        board_angle_deg=tol.board_angle_deg,
-        stair_centre=tol.stair_centre,
-        stair_angle_deg=tol.stair_angle_deg,
-    )
-    matching = match_components(as_built, expected, tolerances=gates)
+    matching = match_components(as_built, expected, tolerances=tol.match_gates())
     parts = {p.truth: [p.detected] for p in matching.pairs}
     spare = _assign_parts(expected, as_built, parts, matching.unmatched_detected, tol)
     unmatched = [c.id for c in design if c.id not in parts]
-    scan = _scan_near(expected, cloud.xyz)
-    allp = [_samples(c)[0] for c in expected]
-    inward = _inward(cloud.xyz, np.concatenate(allp), along, across) if allp else [-across, across]
-    evidence = _evidence(expected, unmatched, scan, inward, along, tol)
+    pieces = _pieces(expected, tol)
+    scan = _scan_near(pieces, cloud.xyz)
+    inward = _inward(cloud.xyz, pieces.pts, along, across) if len(pieces.pts) else [-across, across]
+    evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol)
 
-    boards = _board_pieces(expected, tol)
     items: list[ComplianceItem] = []
     for comp in design:
         ids = parts.get(comp.id)
@@ -212,7 +200,7 @@ def check_compliance(
             items.append(_unmatched_item(comp, evidence[comp.id], tol))
             continue
         built = [as_built[i] for i in ids]
-        share = _own_share(expected[comp.id], scan, boards, expected, tol)
+        share = _own_share(expected[comp.id], scan, pieces, expected, tol)
         if share is not None and share < _MIN_OWN_SHARE:
             items.append(
                 ComplianceItem(
@@ -877,20 +865,46 @@ def _see_through(scan: _Scan, pts: FloatArray, inward: Sequence[FloatArray]) -> 
     return np.asarray(hit.any(axis=1))
 
 
-def _scan_near(expected: ScaffoldModel, xyz: FloatArray) -> _Scan:
-    """The scan points within reach of the (anchored) design, in one kd-tree."""
-    pts = [_samples(c)[0] for c in expected]
-    if not pts:
+@dataclass(frozen=True, eq=False)
+class _Pieces:
+    """The place pieces of every designed component, made once: positions ``pts`` (m, 3), the
+    index of the component of each ``who`` (m,), the radius a scan point must be within
+    ``radius`` (m,) (the component's own plus ``place_radius``), and per component whether
+    it is a board ``board`` (k,) (base plates are not: they hide nothing)."""
+
+    pts: FloatArray
+    who: IntArray
+    radius: FloatArray
+    board: BoolArray
+
+
+def _pieces(expected: ScaffoldModel, tol: ComplianceTolerances) -> _Pieces:
+    pts, who, radius = [np.zeros((0, 3))], [np.zeros(0, dtype=np.int64)], [np.zeros(0)]
+    for k, c in enumerate(expected):
+        p, r = _samples(c)
+        pts.append(p)
+        who.append(np.full(len(p), k, dtype=np.int64))
+        radius.append(np.full(len(p), r + tol.place_radius))
+    board = np.array(
+        [isinstance(c.shape, Board) and c.kind is not ComponentKind.BASE_PLATE for c in expected],
+        dtype=bool,
+    )
+    return _Pieces(np.concatenate(pts), np.concatenate(who), np.concatenate(radius), board)
+
+
+def _scan_near(pieces: _Pieces, xyz: FloatArray) -> _Scan:
+    """The scan points within reach of the (anchored) design's pieces, in one kd-tree."""
+    if not len(pieces.pts):
         return _Scan(xyz, np.zeros(3), -np.ones(3))
-    allp = np.concatenate(pts)
     reach = _BEHIND + _BEHIND_RADIUS + 0.2
-    return _Scan(xyz, allp.min(axis=0) - reach, allp.max(axis=0) + reach)
+    return _Scan(xyz, pieces.pts.min(axis=0) - reach, pieces.pts.max(axis=0) + reach)
 
 
 def _evidence(
     expected: ScaffoldModel,
     ids: Sequence[str],
     scan: _Scan,
+    pieces: _Pieces,
     inward: Sequence[FloatArray],
     along: FloatArray,
     tol: ComplianceTolerances,
@@ -900,22 +914,13 @@ def _evidence(
         return {}
     from scipy.spatial import cKDTree
 
-    pieces, radii, owner = [], [], []
-    for k, c in enumerate(expected):
-        p, r = _samples(c)
-        pieces.append(p)
-        radii.append(np.full(len(p), r + tol.place_radius))
-        owner.append(np.full(len(p), k))
-    pts = np.concatenate(pieces)
-    who = np.concatenate(owner)
-    radii_all = np.concatenate(radii)
+    pts, who, radii_all = pieces.pts, pieces.who, pieces.radius
     seen = scan.near(pts, radii_all)
     # pieces within _SHARED of another component's pieces cannot tell the two apart
     dist, nb = cKDTree(pts).query(pts, k=16, distance_upper_bound=_SHARED)
     nb = np.where(np.isfinite(dist), nb, np.arange(len(pts))[:, None])
     shared = (who[nb] != who[:, None]).any(axis=1)
     bays = {b.id: b for b in expected.bays}
-    board = np.array([isinstance(c.shape, Board) for c in expected], dtype=bool)
     out: dict[str, dict[str, float]] = {}
     reach = tol.surround_radius
     for cid in ids:
@@ -936,7 +941,7 @@ def _evidence(
         around = _surround(seen[cand], pts[cand], who[cand], c, bays, along)
         beside = 1.0
         if isinstance(c.shape, Tube):  # a tube hides behind a board; a board behind no tube
-            boards = cand[board[who[cand]]]
+            boards = cand[pieces.board[who[cand]]]
             beside = _neighbour_coverage(seen[boards], pts[boards], who[boards], mine)
         out[cid] = {
             "place_coverage": float(place.mean()) if len(place) else 0.0,
@@ -959,17 +964,9 @@ def _own_points(
     pts: FloatArray,
     who: IntArray,
     expected: ScaffoldModel,
-    *,
-    confirm: bool = False,
 ) -> BoolArray:
     """For each place piece of ``c``, whether its nearest scan point (within ``radius``) is
-    its own: nearer its designed surface than any designed neighbour's.
-
-    A point within ``_TIE`` of as near both is what the scan cannot tell apart, and it goes
-    the safe way: to the component when absence is being shown (a transom flush inside a
-    deck's slab is ``not_observed``, never ``missing``), to the neighbour when presence is
-    being confirmed (``confirm``: the foot of a toe-board does not confirm a ledger). The
-    edge of a deck 4 cm beside a ledger is the deck's either way."""
+    its own (see :func:`_own`, ties to the component: absence is being shown)."""
     if not len(place):
         return np.zeros(0, dtype=bool)
     ok, q = scan.nearest(place, radius)
@@ -981,12 +978,23 @@ def _own_points(
     others = [int(k) for k in np.unique(who[box]) if k != k_self]
     if not others:
         return ok
-    qo = q[ok]
-    own = _surface_distance(c, qo)
-    other = np.min([_surface_distance(expected.components[k], qo) for k in others], axis=0)
     out = ok.copy()
-    out[ok] = (own + _TIE < other) if confirm else (own <= other + _TIE)
+    out[ok] = _own(c, [expected.components[k] for k in others], q[ok], confirm=False)
     return out
+
+
+def _own(c: Component, others: Sequence[Component], q: FloatArray, *, confirm: bool) -> BoolArray:
+    """For each scan point (n, 3), whether it is ``c``'s: nearer its designed surface than any
+    of ``others``'.
+
+    A point within ``_TIE`` of as near both is what the scan cannot tell apart, and it goes
+    the safe way: to the component when absence is being shown (a transom flush inside a
+    deck's slab is ``not_observed``, never ``missing``), to the neighbour when presence is
+    being confirmed (``confirm``: the foot of a toe-board does not confirm a ledger). The
+    edge of a deck 4 cm beside a ledger is the deck's either way."""
+    own = _surface_distance(c, q)
+    other = np.min([_surface_distance(k, q) for k in others], axis=0)
+    return np.asarray((own + _TIE < other) if confirm else (own <= other + _TIE))
 
 
 def _surface_distance(c: Component, p: FloatArray) -> FloatArray:
@@ -1031,41 +1039,27 @@ ledger made up from a toe-board's foot 0.11; real ledgers beside decks 0.38 to 1
 0.53 to 1 on terrestrial scans)."""
 
 
-def _board_pieces(
-    expected: ScaffoldModel, tol: ComplianceTolerances
-) -> tuple[FloatArray, IntArray]:
-    """Place pieces (m, 3) of the designed boards and the index of the board of each (m,)."""
-    pts, who = [], []
-    for k, c in enumerate(expected):
-        if isinstance(c.shape, Board) and c.kind is not ComponentKind.BASE_PLATE:
-            p, _ = _samples(c)
-            pts.append(p)
-            who.append(np.full(len(p), k))
-    if not pts:
-        return np.zeros((0, 3)), np.zeros(0, dtype=np.int64)
-    return np.concatenate(pts), np.concatenate(who).astype(np.int64)
-
-
 def _own_share(
     c: Component,
     scan: _Scan,
-    boards: tuple[FloatArray, IntArray],
+    pieces: _Pieces,
     expected: ScaffoldModel,
     tol: ComplianceTolerances,
 ) -> float | None:
     """For a tube with a designed board beside its place (within ``_BESIDE``), the share of
     the scan points at its place (the ``_AROUND`` nearest each piece within its radius plus
     ``place_radius``, averaged over the pieces holding any) that are its own: nearer its
-    surface than the board's by ``_TIE`` (see :func:`_own_points`); ``None`` for a board, a
+    surface than the board's by ``_TIE`` (see :func:`_own`); ``None`` for a board, a
     tube with no board beside it, or a place with under 3 pieces holding points. A
     toe-board's foot and a deck's edge make a line of points that a detector can take for a
     ledger: this is where they show it."""
-    if not isinstance(c.shape, Tube) or not len(boards[0]):
+    on_board = pieces.board[pieces.who]
+    if not isinstance(c.shape, Tube) or not on_board.any():
         return None
     from scipy.spatial import cKDTree
 
     place, r = _samples(c)
-    dist, _ = cKDTree(place).query(boards[0], k=1, distance_upper_bound=_BESIDE)
+    dist, _ = cKDTree(place).query(pieces.pts[on_board], k=1, distance_upper_bound=_BESIDE)
     near = np.isfinite(dist)
     if not near.any():
         return None
@@ -1073,12 +1067,9 @@ def _own_share(
     held = ok.any(axis=1)
     if held.sum() < 3:
         return None
-    flat = q[ok]
-    own = _surface_distance(c, flat)
-    ks = np.unique(boards[1][near])
-    other = np.min([_surface_distance(expected.components[int(k)], flat) for k in ks], axis=0)
+    beside = [expected.components[int(k)] for k in np.unique(pieces.who[on_board][near])]
     mine = np.zeros(ok.shape)
-    mine[ok] = own + _TIE < other
+    mine[ok] = _own(c, beside, q[ok], confirm=True)
     share = mine[held].sum(axis=1) / ok[held].sum(axis=1)
     return float(share.mean())
 

@@ -13,7 +13,7 @@ import numpy as np
 from scaffscan._validate import as_vector, check_positive, check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import ComponentKind
+from scaffscan.model import ComponentKind, MatchTolerances
 from scaffscan.typing import FloatArray
 
 __all__ = ["Compliance", "ComplianceItem", "ComplianceTolerances", "Verdict"]
@@ -172,6 +172,19 @@ class ComplianceTolerances:
 
     def to_dict(self) -> dict[str, float]:
         return {k: (int(v) if k == "steps" else float(v)) for k, v in asdict(self).items()}
+
+    def match_gates(self) -> MatchTolerances:
+        """The matching gates as :func:`scaffscan.model.match_components` takes them."""
+        return MatchTolerances(
+            tube_angle_deg=self.tube_angle_deg,
+            tube_offset=self.tube_offset,
+            tube_overlap=self.tube_overlap,
+            board_centre=self.board_centre,
+            board_size=self.board_size_gate,
+            board_angle_deg=self.board_angle_deg,
+            stair_centre=self.stair_centre,
+            stair_angle_deg=self.stair_angle_deg,
+        )
 
 
 def _frozen_map(m: Mapping[str, float]) -> Mapping[str, float]:
