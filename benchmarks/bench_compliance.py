@@ -54,6 +54,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _provenance import json_default, src_state
 from compliance_sites import BY_NAME, SITES, ComplianceSite, describe
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -681,41 +682,6 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "scaffscan"
-
-
-def src_state() -> dict[str, Any]:
-    """The commit, the uncommitted src files and a digest of the src tree (others edit it)."""
-    import hashlib
-    import subprocess
-
-    h = hashlib.sha256()
-    for f in sorted([*SRC.rglob("*.py"), *SRC.rglob("*.json")]):
-        h.update(str(f.relative_to(SRC)).encode())
-        h.update(f.read_bytes())
-
-    def git(*args: str) -> str | None:
-        try:
-            out = subprocess.run(
-                ["git", *args],
-                cwd=SRC.parents[1],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-            )
-        except (OSError, subprocess.SubprocessError):
-            return None
-        return out.stdout.rstrip()
-
-    dirty = git("status", "--porcelain", "--", "src")
-    return {
-        "commit": git("rev-parse", "HEAD"),
-        "digest": h.hexdigest()[:16],
-        "uncommitted": [] if not dirty else [ln[3:] for ln in dirty.splitlines()],
-    }
-
-
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the quick sites only (no big site)")
@@ -773,7 +739,7 @@ def main(argv: list[str] | None = None) -> int:
         },
         "machine": {"python": platform.python_version(), "platform": platform.platform()},
     }
-    (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=_json) + "\n")
+    (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=json_default) + "\n")
     md = markdown(rows, targets, info)
     md += f"\nsrc {str(src_start['commit'])[:10]} digest {src_start['digest']}"
     md += (
@@ -789,14 +755,6 @@ def main(argv: list[str] | None = None) -> int:
         f"{info['extras']}; wall {wall:.0f} s"
     )
     return 0 if met == len(targets) else 1
-
-
-def _json(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON: {type(o).__name__}")
 
 
 if __name__ == "__main__":

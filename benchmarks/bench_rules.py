@@ -64,6 +64,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _provenance import SRC, digest, json_default, src_state
 from rule_sites import BY_NAME, RULE_DEFECTS, SITES, defect_bays
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Bay, Finding, Report, ScaffoldModel, Severity, Tube
@@ -678,18 +679,6 @@ def markdown(
 
 # ---------------------------------------------------------------- the code measured
 
-SRC = Path(__file__).resolve().parents[1] / "src" / "scaffscan"
-
-
-def _digest(root: Path) -> str:
-    import hashlib
-
-    h = hashlib.sha256()
-    for f in sorted([*root.rglob("*.py"), *root.rglob("*.toml")]):
-        h.update(str(f.relative_to(root)).encode())
-        h.update(f.read_bytes())
-    return h.hexdigest()[:16]
-
 
 def snapshot_src() -> Path:
     """Copy ``src/scaffscan`` to a temporary folder and put it first on ``sys.path``.
@@ -704,32 +693,6 @@ def snapshot_src() -> Path:
     shutil.copytree(SRC, folder / "scaffscan", ignore=shutil.ignore_patterns("__pycache__"))
     sys.path.insert(0, str(folder))
     return folder
-
-
-def src_state(root: Path = SRC) -> dict[str, Any]:
-    """The commit, the uncommitted src files and a digest of the src tree (py and toml)."""
-    import subprocess
-
-    def git(*args: str) -> str | None:
-        try:
-            out = subprocess.run(
-                ["git", *args],
-                cwd=SRC.parents[1],
-                capture_output=True,
-                text=True,
-                timeout=10,
-                check=True,
-            )
-        except (OSError, subprocess.SubprocessError):
-            return None
-        return out.stdout.rstrip()
-
-    dirty = git("status", "--porcelain", "--", "src")
-    return {
-        "commit": git("rev-parse", "HEAD"),
-        "uncommitted": [] if not dirty else [ln[3:] for ln in dirty.splitlines()],
-        "digest": _digest(root),
-    }
 
 
 # ---------------------------------------------------------------- main
@@ -764,7 +727,7 @@ def main(argv: list[str] | None = None) -> int:
 
     snap = None if args.live or args.rescore or args.in_process else snapshot_src()
     src_start = src_state()
-    measured = None if snap is None else _digest(snap / "scaffscan")
+    measured = None if snap is None else digest(snap / "scaffscan")
     t0 = time.perf_counter()
     records = []
     for site in chosen:
@@ -819,7 +782,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_rules_quick" if args.quick or args.sites else "bench_rules"
-    (out / f"{stem}.json").write_text(json.dumps(result, indent=2, default=_json) + "\n")
+    (out / f"{stem}.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
     md = markdown(pooled, targets, records)
     md += f"\nsrc {src_start['commit'] and src_start['commit'][:10]} digest {src_start['digest']}"
     if src_start["uncommitted"]:
@@ -832,14 +795,6 @@ def main(argv: list[str] | None = None) -> int:
     if failed:
         return 1
     return 0 if all(t["met"] for t in targets) else 1
-
-
-def _json(o: Any) -> Any:
-    if isinstance(o, np.generic):
-        return o.item()
-    if isinstance(o, np.ndarray):
-        return o.tolist()
-    raise TypeError(f"not JSON: {type(o).__name__}")
 
 
 def _cpus() -> int:
