@@ -6,10 +6,6 @@ the simulator, so the counts it must give are known.
 
 from __future__ import annotations
 
-import importlib.util
-import sys
-from pathlib import Path
-
 import numpy as np
 import pytest
 
@@ -17,31 +13,15 @@ from scaffscan.geometry import RigidTransform
 from scaffscan.model import ScaffoldModel
 from scaffscan.synth import generate_scaffold, inject_defect, placement
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
-
-def _load(name: str):
-    if name in sys.modules:
-        return sys.modules[name]
-    if str(BENCH) not in sys.path:
-        sys.path.insert(0, str(BENCH))
-    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture(scope="module")
+def bench(load_bench):
+    return load_bench("bench_compliance")
 
 
 @pytest.fixture(scope="module")
-def bench():
-    return _load("bench_compliance")
-
-
-@pytest.fixture(scope="module")
-def suite():
-    return _load("compliance_sites")
+def suite(load_bench):
+    return load_bench("compliance_sites")
 
 
 # ---------------------------------------------------------------- the suite

@@ -2,31 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
 import json
-import sys
-from pathlib import Path
 
 import pytest
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
-
-
-def _load(name: str):
-    if name in sys.modules:
-        return sys.modules[name]
-    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
-
 
 @pytest.fixture(scope="module")
-def bench():
-    return _load("bench_inspect")
+def bench(load_bench):
+    return load_bench("bench_inspect")
 
 
 @pytest.fixture(scope="module")
@@ -36,8 +19,8 @@ def tiny(bench):
     )
 
 
-def test_the_suite_covers_what_issue_3_asks() -> None:
-    sites = _load("sites")
+def test_the_suite_covers_what_issue_3_asks(load_bench) -> None:
+    sites = load_bench("sites")
     suite = sites.SITES
     names = [s.name for s in suite]
     assert len(set(names)) == len(names)

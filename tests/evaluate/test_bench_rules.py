@@ -2,10 +2,7 @@
 
 from __future__ import annotations
 
-import importlib.util
-import sys
 from dataclasses import replace
-from pathlib import Path
 
 import numpy as np
 import pytest
@@ -13,31 +10,15 @@ import pytest
 from scaffscan.model import Finding, ScaffoldModel, Severity, Tube
 from scaffscan.synth import generate_scaffold, inject_defect, placement
 
-BENCH = Path(__file__).resolve().parents[2] / "benchmarks"
 
-
-def _load(name: str):
-    if name in sys.modules:
-        return sys.modules[name]
-    if str(BENCH) not in sys.path:
-        sys.path.insert(0, str(BENCH))
-    spec = importlib.util.spec_from_file_location(name, BENCH / f"{name}.py")
-    assert spec is not None
-    assert spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    sys.modules[name] = module
-    spec.loader.exec_module(module)
-    return module
+@pytest.fixture(scope="module")
+def bench(load_bench):
+    return load_bench("bench_rules")
 
 
 @pytest.fixture(scope="module")
-def bench():
-    return _load("bench_rules")
-
-
-@pytest.fixture(scope="module")
-def suite():
-    return _load("rule_sites")
+def suite(load_bench):
+    return load_bench("rule_sites")
 
 
 def test_the_suite_covers_what_issue_4_asks(suite) -> None:
