@@ -1,7 +1,5 @@
 """`scaffscan inspect --design`, end to end: the compliance section, the table, bad designs."""
 
-import contextlib
-import io
 import json
 
 import jsonschema
@@ -9,28 +7,10 @@ import numpy as np
 import pytest
 
 from scaffscan import pipeline
-from scaffscan.cli import main
 from scaffscan.geometry import RigidTransform
 from scaffscan.io import write_report
 from scaffscan.model import Report, report_schema
 from scaffscan.synth import generate_scaffold, inject_defect
-
-
-def _err_line(capsys):
-    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.strip()]
-    assert len(err) == 1, err
-    assert err[0].startswith("scaffscan: error: ")
-    assert "Traceback" not in err[0]
-    return err[0]
-
-
-def _run(argv):
-    buf = io.StringIO()
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("COLUMNS", "200")
-        with contextlib.redirect_stdout(buf):
-            code = main(argv)
-    return code, buf.getvalue()
 
 
 @pytest.fixture(scope="module")
@@ -59,10 +39,12 @@ def _design_file(model, path):
     return path
 
 
-def test_inspect_with_design_writes_the_compliance_section(site, tmp_path):
+def test_inspect_with_design_writes_the_compliance_section(site, tmp_path, run_cli):
     scan, cloud_path, design_path = site
     out = tmp_path / "out"
-    code, text = _run(["inspect", str(cloud_path), "--design", str(design_path), "--out", str(out)])
+    code, text = run_cli(
+        ["inspect", str(cloud_path), "--design", str(design_path), "--out", str(out)]
+    )
     assert code == 0
     doc = json.loads((out / "report.json").read_text())
     jsonschema.validate(doc, report_schema())
@@ -91,7 +73,7 @@ def test_inspect_with_design_writes_the_compliance_section(site, tmp_path):
     assert all(it["as_built"] for it in comp["items"] if it["status"] in ("present", "deviates"))
 
 
-def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys):
+def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys, run_cli, error_line):
     _, cloud_path, _ = site
     other = generate_scaffold(n_bays=1, n_lifts=3, bay_length=1.57, bay_width=1.09, rng=2)
     other = other.transformed(RigidTransform(translation=[40.0, 0.0, 0.0]))
@@ -100,27 +82,29 @@ def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys):
     other = replace(other, source="design")
     design = _design_file(other, tmp_path / "other.json")
     out = tmp_path / "out"
-    code, _ = _run(["inspect", str(cloud_path), "--design", str(design), "--out", str(out)])
+    code, _ = run_cli(["inspect", str(cloud_path), "--design", str(design), "--out", str(out)])
     assert code == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert "other.json" in line
     assert "does not fit" in line
     assert not out.exists()
 
 
-def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(site, tmp_path, capsys):
+def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(
+    site, tmp_path, capsys, run_cli, error_line
+):
     scan, cloud_path, _ = site
     mm = pipeline._scaled(scan.design, 1000.0)
     design = _design_file(mm, tmp_path / "mm.json")
     out = tmp_path / "out"
-    code, _ = _run(["inspect", str(cloud_path), "--design", str(design), "--out", str(out)])
+    code, _ = run_cli(["inspect", str(cloud_path), "--design", str(design), "--out", str(out)])
     assert code == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert "mm.json" in line
     assert "--design-units mm" in line
     assert not out.exists()
     argv = ["inspect", str(cloud_path), "--design", str(design), "--design-units", "mm"]
-    code, _ = _run([*argv, "--no-rules", "--out", str(out)])
+    code, _ = run_cli([*argv, "--no-rules", "--out", str(out)])
     assert code == 0
     doc = json.loads((out / "report.json").read_text())
     assert doc["compliance"]["n_inliers"] == len(scan.design.of_kind("upright"))
@@ -134,32 +118,36 @@ def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(site
         (["--tolerance", "position=abc"], "NAME=VALUE"),
     ],
 )
-def test_bad_tolerances_fail_before_the_scan_is_read(site, tmp_path, capsys, extra, words):
+def test_bad_tolerances_fail_before_the_scan_is_read(
+    site, tmp_path, capsys, extra, words, run_cli, error_line
+):
     _, cloud_path, design_path = site
     out = tmp_path / "out"
     argv = ["inspect", str(cloud_path), "--design", str(design_path), *extra, "--out", str(out)]
-    code, _ = _run(argv)
+    code, _ = run_cli(argv)
     assert code == 2
-    assert words in _err_line(capsys)
+    assert words in error_line(capsys)
     assert not out.exists()
 
 
-def test_tolerance_without_design_is_refused(site, tmp_path, capsys):
+def test_tolerance_without_design_is_refused(site, tmp_path, capsys, run_cli, error_line):
     _, cloud_path, _ = site
     argv = ["inspect", str(cloud_path), "--tolerance", "position=0.05", "--out", str(tmp_path)]
-    assert _run(argv)[0] == 2
-    assert "--design" in _err_line(capsys)
+    assert run_cli(argv)[0] == 2
+    assert "--design" in error_line(capsys)
 
 
-def test_two_designs_of_different_scaffolds_are_refused(site, tmp_path, capsys):
+def test_two_designs_of_different_scaffolds_are_refused(
+    site, tmp_path, capsys, run_cli, error_line
+):
     scan, cloud_path, design_path = site
     other = inject_defect(scan.design, "oversized_bay", rng=1, length=3.0)
     second = _design_file(other, tmp_path / "second.json")
     out = tmp_path / "out"
     argv = ["inspect", str(cloud_path), "--design", str(design_path), str(second)]
-    code, _ = _run([*argv, "--out", str(out)])
+    code, _ = run_cli([*argv, "--out", str(out)])
     assert code == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert "different scaffolds" in line
     assert "second.json" in line
     assert not out.exists()

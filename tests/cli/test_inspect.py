@@ -13,13 +13,6 @@ from scaffscan.io import read_cloud, read_report, write_cloud
 from scaffscan.model import report_schema
 
 
-def _err_line(capsys):
-    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.strip()]
-    assert len(err) == 1, err
-    assert err[0].startswith("scaffscan: error: ")
-    return err[0]
-
-
 @pytest.fixture(scope="module")
 def site(tmp_path_factory):
     d = tmp_path_factory.mktemp("site")
@@ -65,13 +58,13 @@ def test_evaluate_prints_scores_and_json(site, inspected, capsys):
     assert doc["scores"]["platform"]["f1"] >= 0.9
 
 
-def test_a_cloud_in_millimetres_is_named_and_units_fix_it(site, tmp_path, capsys):
+def test_a_cloud_in_millimetres_is_named_and_units_fix_it(site, tmp_path, capsys, error_line):
     cloud = read_cloud(site)
     local = cloud.xyz - np.floor(cloud.xyz.min(axis=0))
     mm = tmp_path / "mm.laz"
     write_cloud(PointCloud(local * 1000.0), mm)
     assert main(["inspect", str(mm), "--out", str(tmp_path / "a")]) == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert "mm.laz" in line
     assert "--units mm" in line
     assert not (tmp_path / "a").exists()
@@ -107,12 +100,12 @@ def test_no_scaffold_gives_a_valid_empty_report_and_a_note(tmp_path, capsys, cas
     assert not [c for c in doc["components"] if c["kind"] in ("platform", "stair")]
 
 
-def test_inspect_bad_paths(tmp_path, capsys):
+def test_inspect_bad_paths(tmp_path, capsys, error_line):
     assert main(["inspect", str(tmp_path / "none.las"), "--out", str(tmp_path / "o")]) == 2
-    assert "none.las" in _err_line(capsys)
+    assert "none.las" in error_line(capsys)
     f = tmp_path / "file"
     f.write_text("x")
     good = tmp_path / "g.xyz"
     write_cloud(PointCloud(np.random.default_rng(0).uniform(0, 5, (2000, 3))), good)
     assert main(["inspect", str(good), "--out", str(f)]) == 2
-    assert "not a folder" in _err_line(capsys)
+    assert "not a folder" in error_line(capsys)

@@ -1,7 +1,5 @@
 """`scaffscan rules` and the rule options of `scaffscan inspect`, end to end."""
 
-import contextlib
-import io
 import json
 import re
 
@@ -34,63 +32,45 @@ clause = "SITE-1"
 """
 
 
-def _err_line(capsys):
-    err = [ln for ln in capsys.readouterr().err.strip().splitlines() if ln.strip()]
-    assert len(err) == 1, err
-    assert err[0].startswith("scaffscan: error: ")
-    assert "Traceback" not in err[0]
-    return err[0]
-
-
-def _run(argv):
-    """Run the CLI in-process; the exit code and what it printed on stdout."""
-    buf = io.StringIO()
-    with pytest.MonkeyPatch.context() as mp:
-        mp.setenv("COLUMNS", "200")
-        with contextlib.redirect_stdout(buf):
-            code = main(argv)
-    return code, buf.getvalue()
-
-
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
+def site(tmp_path_factory, run_cli):
     out = tmp_path_factory.mktemp("rules_site") / "site.laz"
     argv = ["synth", "--bays", "2", "--lifts", "1", "--resolution", "0.15", "--site-grid"]
     argv += ["--yaw", "20", "--tilt", "1.0", "--seed", "8", "--out", str(out)]
-    assert _run(argv)[0] == 0
+    assert run_cli(argv)[0] == 0
     return out
 
 
 @pytest.fixture(scope="module")
-def default_run(site):
+def default_run(site, run_cli):
     """The scan inspected with the default pack: (report.json path, stdout)."""
     out = site.parent / "default"
-    code, text = _run(["inspect", str(site), "--out", str(out)])
+    code, text = run_cli(["inspect", str(site), "--out", str(out)])
     assert code == 0
     return out / "report.json", text
 
 
 @pytest.fixture(scope="module")
-def custom_run(site):
+def custom_run(site, run_cli):
     """The scan inspected with a custom pack file: (pack path, report.json path)."""
     pack = site.parent / "mypack.toml"
     pack.write_text(CUSTOM, encoding="utf-8")
     out = site.parent / "custom"
-    code, _ = _run(["inspect", str(site), "--out", str(out), "--rules", str(pack)])
+    code, _ = run_cli(["inspect", str(site), "--out", str(out), "--rules", str(pack)])
     assert code == 0
     return pack, out / "report.json"
 
 
-def test_rules_lists_the_built_in_packs():
-    code, text = _run(["rules"])
+def test_rules_lists_the_built_in_packs(run_cli):
+    code, text = run_cli(["rules"])
     assert code == 0
     for pid, what in PACKS.items():
         assert re.search(rf"\b{pid}\b", text)
         assert what.split(":")[0] in text
 
 
-def test_rules_osha_prints_its_clauses_and_values():
-    code, text = _run(["rules", "osha"])
+def test_rules_osha_prints_its_clauses_and_values(run_cli):
+    code, text = run_cli(["rules", "osha"])
     assert code == 0
     assert "1926.451(g)(4)(ii)" in text  # top rail clause
     assert ">= 38 in, <= 45 in" in text
@@ -101,11 +81,11 @@ def test_rules_osha_prints_its_clauses_and_values():
     assert "mid_rail_height" in text
 
 
-def test_rules_with_a_bad_pack_file_is_one_line_and_exit_2(tmp_path, capsys):
+def test_rules_with_a_bad_pack_file_is_one_line_and_exit_2(tmp_path, capsys, error_line):
     bad = tmp_path / "bad.toml"
     bad.write_text(CUSTOM.replace("min = 300", "mni = 300"), encoding="utf-8")
     assert main(["rules", str(bad)]) == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert str(bad) in line
     assert "toe_board_height" in line
     assert "'mni'" in line
@@ -113,9 +93,9 @@ def test_rules_with_a_bad_pack_file_is_one_line_and_exit_2(tmp_path, capsys):
     assert capsys.readouterr().out == ""
 
 
-def test_rules_with_an_unknown_pack_id(capsys):
+def test_rules_with_an_unknown_pack_id(capsys, error_line):
     assert main(["rules", "osah"]) == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert "'osah'" in line
     assert "osha" in line
 
@@ -125,7 +105,9 @@ def _no_work(*args, **kwargs):
 
 
 @pytest.mark.parametrize("rules", ["nosuch", "bad.toml"])
-def test_inspect_refuses_a_bad_pack_before_any_work(site, tmp_path, capsys, monkeypatch, rules):
+def test_inspect_refuses_a_bad_pack_before_any_work(
+    site, tmp_path, capsys, monkeypatch, rules, error_line
+):
     if rules == "bad.toml":
         (tmp_path / rules).write_text(CUSTOM.replace('unit = "mm"', ""), encoding="utf-8")
         rules = str(tmp_path / rules)
@@ -133,7 +115,7 @@ def test_inspect_refuses_a_bad_pack_before_any_work(site, tmp_path, capsys, monk
     monkeypatch.setattr(pipeline, "level_cloud", _no_work)
     out = tmp_path / "out"
     assert main(["inspect", str(site), "--out", str(out), "--rules", rules]) == 2
-    line = _err_line(capsys)
+    line = error_line(capsys)
     assert rules in line
     if rules == "nosuch":
         assert all(p in line for p in PACKS)
@@ -211,14 +193,14 @@ def test_inspect_with_a_custom_pack_uses_it_and_records_it(custom_run):
         assert np.linalg.norm(np.asarray(f["location"]) - centre) < 0.5
 
 
-def test_no_rules_writes_a_report_without_rules_or_status(site, tmp_path):
+def test_no_rules_writes_a_report_without_rules_or_status(site, tmp_path, run_cli):
     # a thinned copy of the scan keeps this quick; it is far above the minimum point count, so
     # the whole pipeline runs, and without --no-rules it would record the pack and the status
     cloud = read_cloud(site)
     thin = tmp_path / "thin.laz"
     write_cloud(cloud.select(np.arange(len(cloud)) % 30 == 0), thin)
     assert len(read_cloud(thin)) > 20 * pipeline.MIN_POINTS
-    code, text = _run(["inspect", str(thin), "--out", str(tmp_path / "out"), "--no-rules"])
+    code, text = run_cli(["inspect", str(thin), "--out", str(tmp_path / "out"), "--no-rules"])
     assert code == 0
     doc = json.loads((tmp_path / "out" / "report.json").read_text())
     jsonschema.validate(doc, report_schema())
