@@ -59,3 +59,18 @@ def test_demo_writes_reads_back_and_keeps_millimetres(tmp_path):
     assert read_report(res.truth_path).model.counts() == res.truth_counts
     assert res.points_per_class["vertical"] > 0
     assert res.points_per_class["platform"] > 0
+
+
+def test_a_removed_outer_rail_is_missing_against_the_design():
+    # the wall seen behind the empty place is what shows it empty: the compliance evidence is
+    # every levelled point, not only the scaffold's
+    from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_tls
+
+    design = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=5)
+    erected = inject_defect(design, "missing_guardrail", bay="B2", lift=2, rail="top", side="outer")
+    cloud = scan_tls(build_site(erected, rng=5), angular_resolution_deg=0.15, rng=5)
+    removed = erected.metadata["defects"][0]["components"]
+    report = pipeline.inspect(cloud, design=design, rules=None)
+    items = {i["design_id"]: i for i in report.extra["compliance"]["items"]}
+    for cid in removed:
+        assert items[cid]["status"] == "missing", items[cid]["message"]

@@ -425,3 +425,75 @@ def test_a_detected_ledger_without_its_own_points_is_not_confirmed(design: Scaff
     # with its own points it is present
     item = check_compliance(design, built, _cloud(built, rng)).by_design[ledger.id]
     assert item.status is Verdict.PRESENT, item.message
+
+
+def test_a_deck_seen_only_from_below_is_not_missing(design: ScaffoldModel) -> None:
+    # a scanner on the ground sees a deck's underside, a thickness below its corners' face
+    rng = np.random.default_rng(17)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("P2")
+    deck = design["P2"].shape
+    rest = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    under = _cloud(ScaffoldModel([design["P2"]]), rng, wall=False).xyz - [0, 0, deck.thickness]
+    cloud = PointCloud(np.concatenate([_cloud(rest, rng).xyz, under]))
+    item = check_compliance(design, rest, cloud).by_design["P2"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["place_coverage"] > 0.9
+
+
+def test_a_moved_upright_leaves_the_decks_beside_it_in_place(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(18)
+    move = np.array([0.3, 0.0, 0.0])
+    comps = [
+        replace(c, shape=replace(c.shape, start=c.shape.start + move, end=c.shape.end + move))
+        if c.id == "U5"
+        else c
+        for c in design
+    ]
+    erected = replace(design, components=tuple(comps))
+    built = _as_built(erected, rng, jitter=0.0)
+    result = check_compliance(design, built, _cloud(built, rng))
+    assert result.by_design["U5"].status is Verdict.DEVIATES
+    for cid in ("P2", "P3"):  # the decks either side of U5 did not move
+        item = result.by_design[cid]
+        assert item.status is Verdict.PRESENT, item.message
+        assert item.deviation["position"] < 0.02
+
+
+def test_an_upright_hidden_at_a_deck_is_not_short(design: ScaffoldModel) -> None:
+    # detected below the deck only; its points go on above the deck's shadow
+    rng = np.random.default_rng(19)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("U3")
+    s = built.components[k].shape
+    lower = built.with_components(
+        [
+            replace(c, shape=replace(s, end=np.array([*s.end[:2], 1.8]))) if i == k else c
+            for i, c in enumerate(built.components)
+        ]
+    )
+    xyz = _cloud(built, rng).xyz
+    shadow = (np.hypot(xyz[:, 0] - s.start[0], xyz[:, 1] - s.start[1]) < 0.05) & (
+        (xyz[:, 2] > 1.85) & (xyz[:, 2] < 2.2)
+    )
+    item = check_compliance(design, lower, PointCloud(xyz[~shadow])).by_design["U3"]
+    assert item.status is Verdict.PRESENT, item.message
+    assert abs(item.deviation["length"]) < 0.06
+
+
+def test_a_short_part_seen_sparsely_is_not_judged(design: ScaffoldModel) -> None:
+    rng = np.random.default_rng(20)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("P2")
+    short = built.with_components(
+        [_shortened(c, 0.6) if i == k else c for i, c in enumerate(built.components)]
+    )
+    rest = ScaffoldModel([c for i, c in enumerate(short) if i != k])
+    deck = _cloud(ScaffoldModel([short.components[k]]), rng, wall=False).xyz
+    sparse = deck[rng.random(len(deck)) < 0.01]  # a deck barely seen
+    cloud = PointCloud(np.concatenate([_cloud(rest, rng).xyz, sparse]))
+    item = check_compliance(design, short, cloud).by_design["P2"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert "seen only in part" in item.message
+    assert item.evidence["seen_part"] < 0.4
+    assert item.deviation["length"] == pytest.approx(-0.6, abs=0.06)
