@@ -48,8 +48,6 @@ __all__ = [
     "SITES",
     "Change",
     "ComplianceSite",
-    "mirrored",
-    "scaled",
 ]
 
 GRID = (835000.0, 817000.0, 35.0)
@@ -156,9 +154,11 @@ class ComplianceSite:
             synth.write_sheet(synth.render_sheet(clean, rng=self.seed), path)
             return path
         if fmt == "mm":
-            return _write_json(scaled(clean, 1000.0), folder / f"{self.name}.mm.design.json")
+            return _write_json(clean.scaled(1000.0), folder / f"{self.name}.mm.design.json")
         if fmt == "mirrored":
-            return _write_json(mirrored(clean), folder / f"{self.name}.mirrored.design.json")
+            from scaffscan.register import mirror_model
+
+            return _write_json(mirror_model(clean), folder / f"{self.name}.mirrored.design.json")
         if fmt == "other":
             return _write_json(other_scaffold(self), folder / f"{self.name}.other.design.json")
         raise ValueError(f"unknown design format {fmt!r}")
@@ -191,50 +191,6 @@ def other_scaffold(site: ComplianceSite) -> Any:
         n_bays=max(2, site.n_bays), n_lifts=site.n_lifts, bay_length=1.57, bay_width=1.09,
         stair=False, rng=site.seed,
     )  # fmt: skip
-
-
-def scaled(model: Any, k: float) -> Any:
-    """Every length of ``model`` times ``k`` (a model written in other units)."""
-    from scaffscan.model import Board, Tube
-
-    def shape(s: Any) -> Any:
-        if isinstance(s, Tube):
-            return replace(s, start=s.start * k, end=s.end * k, diameter=s.diameter * k)
-        if isinstance(s, Board):
-            planks = tuple(
-                replace(q, corners=q.corners * k, thickness=q.thickness * k) for q in s.planks
-            )
-            return replace(s, corners=s.corners * k, thickness=s.thickness * k, planks=planks)
-        return replace(s, corners=s.corners * k, rise=s.rise * k, going=s.going * k)
-
-    comps = tuple(replace(c, shape=shape(c.shape)) for c in model.components)
-    bays = tuple(
-        replace(b, corners=b.corners * k, lifts=tuple(replace(lf, z=lf.z * k) for lf in b.lifts))
-        for b in model.bays
-    )
-    return replace(model, components=comps, bays=bays)
-
-
-def mirrored(model: Any) -> Any:
-    """``model`` reflected in the plane x = 0 (a drawing read from the back); ids kept."""
-    from scaffscan.model import Board, Tube
-
-    flip = np.diag([-1.0, 1.0, 1.0])
-
-    def pts(a: Any) -> Any:
-        return np.asarray(a) @ flip
-
-    def shape(s: Any) -> Any:
-        if isinstance(s, Tube):
-            return replace(s, start=pts(s.start), end=pts(s.end))
-        if isinstance(s, Board):
-            planks = tuple(replace(q, corners=pts(q.corners)) for q in s.planks)
-            return replace(s, corners=pts(s.corners), planks=planks)
-        return replace(s, corners=pts(s.corners))
-
-    comps = tuple(replace(c, shape=shape(c.shape)) for c in model.components)
-    bays = tuple(replace(b, corners=pts(b.corners)) for b in model.bays)
-    return replace(model, components=comps, bays=bays)
 
 
 # ---------------------------------------------------------------- the suite

@@ -36,15 +36,11 @@ from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.geometry import RigidTransform
 from scaffscan.io import cloud_format, read_cloud, read_report, write_cloud, write_report
 from scaffscan.model import (
-    Board,
-    Component,
     Finding,
     InputInfo,
     ModelSource,
     Report,
     ScaffoldModel,
-    Stair,
-    Tube,
 )
 from scaffscan.register import (
     AlignmentFailure,
@@ -624,30 +620,6 @@ class PlannedDesign:
     info: Mapping[str, Any]
 
 
-def _scaled(model: ScaffoldModel, k: float) -> ScaffoldModel:
-    """Every length of ``model`` multiplied by ``k`` (a change of units)."""
-
-    def shape(s: Tube | Board | Stair) -> Tube | Board | Stair:
-        if isinstance(s, Tube):
-            st = None if s.straightness is None else s.straightness * k
-            return replace(
-                s, start=s.start * k, end=s.end * k, diameter=s.diameter * k, straightness=st
-            )
-        if isinstance(s, Board):
-            planks = tuple(
-                replace(q, corners=q.corners * k, thickness=q.thickness * k) for q in s.planks
-            )
-            return replace(s, corners=s.corners * k, thickness=s.thickness * k, planks=planks)
-        return replace(s, corners=s.corners * k, rise=s.rise * k, going=s.going * k)
-
-    comps: list[Component] = [replace(c, shape=shape(c.shape)) for c in model.components]
-    bays = tuple(
-        replace(b, corners=b.corners * k, lifts=tuple(replace(lf, z=lf.z * k) for lf in b.lifts))
-        for b in model.bays
-    )
-    return replace(model, components=tuple(comps), bays=bays)
-
-
 def read_designs(design: DesignInput, *, units: str | None = None) -> PlannedDesign:
     """Read the design(s) given to :func:`inspect` into one :class:`PlannedDesign`.
 
@@ -662,7 +634,7 @@ def read_designs(design: DesignInput, *, units: str | None = None) -> PlannedDes
 
     factor = 1.0 if units is None else UNITS[units]
     if isinstance(design, ScaffoldModel):
-        model = design if factor == 1.0 else _scaled(design, factor)
+        model = design if factor == 1.0 else design.scaled(factor)
         info = {"path": None, "format": "model", "n_components": len(model), "units": units or "m"}
         return PlannedDesign(model, info)
     items = [design] if isinstance(design, str | os.PathLike) else list(design)
@@ -676,7 +648,7 @@ def read_designs(design: DesignInput, *, units: str | None = None) -> PlannedDes
         result = read_design(group, units=units if suffix == ".dxf" else None)
         model = result.model
         if factor != 1.0 and suffix != ".dxf":
-            model = _scaled(model, factor)
+            model = model.scaled(factor)
         models.append(model)
     first = models[0]
     for other, group in zip(models[1:], groups[1:], strict=True):

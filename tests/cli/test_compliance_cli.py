@@ -94,7 +94,7 @@ def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(
     site, tmp_path, capsys, run_cli, error_line
 ):
     scan, cloud_path, _ = site
-    mm = pipeline._scaled(scan.design, 1000.0)
+    mm = scan.design.scaled(1000.0)
     design = _design_file(mm, tmp_path / "mm.json")
     out = tmp_path / "out"
     code, _ = run_cli(["inspect", str(cloud_path), "--design", str(design), "--out", str(out)])

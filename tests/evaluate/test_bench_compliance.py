@@ -11,6 +11,7 @@ import pytest
 
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import ScaffoldModel
+from scaffscan.register import mirror_model
 from scaffscan.synth import generate_scaffold, inject_defect, placement
 
 
@@ -83,11 +84,11 @@ def test_every_site_can_be_erected_and_its_changes_are_scored(suite, bench) -> N
 def test_bad_designs_differ_as_intended(suite) -> None:
     site = suite.BY_NAME["c-3x2-tls"]
     clean = site.clean()
-    mm = suite.scaled(clean, 1000.0)
+    mm = clean.scaled(1000.0)
     np.testing.assert_allclose(mm["U1"].shape.end, clean["U1"].shape.end * 1000)
-    back = suite.mirrored(suite.mirrored(clean))
+    back = mirror_model(mirror_model(clean))
     np.testing.assert_allclose(back["L1"].shape.start, clean["L1"].shape.start)
-    m = suite.mirrored(clean)
+    m = mirror_model(clean)
     assert m["L1"].shape.start[0] == pytest.approx(-clean["L1"].shape.start[0])
     other = suite.other_scaffold(site)
     xs = {round(float(c.shape.start[0]), 3) for c in other.of_kind("upright")}

@@ -13,7 +13,7 @@ import numpy as np
 from scaffscan._validate import as_points
 from scaffscan.errors import InvalidInputError, MissingFieldError
 from scaffscan.geometry import RigidTransform
-from scaffscan.model._component import Component, ComponentKind
+from scaffscan.model._component import Board, Component, ComponentKind, Stair, Tube
 from scaffscan.typing import FloatArray
 
 __all__ = ["Bay", "Lift", "ModelSource", "ScaffoldModel"]
@@ -181,4 +181,44 @@ class ScaffoldModel:
             self,
             components=tuple(c.transformed(transform) for c in self.components),
             bays=tuple(b.transformed(transform) for b in self.bays),
+        )
+
+    def scaled(self, factor: float) -> ScaffoldModel:
+        """Every length multiplied by ``factor`` (a change of units: 1000 from m to mm).
+
+        Examples
+        --------
+        >>> from scaffscan.model import Tube
+        >>> m = ScaffoldModel([Component("U1", "upright", Tube([1, 2, 0], [1, 2, 2]))])
+        >>> u = m.scaled(1000.0)["U1"].shape
+        >>> u.end.tolist(), round(u.diameter, 1)
+        ([1000.0, 2000.0, 2000.0], 48.3)
+        """
+        k = float(factor)
+        if not np.isfinite(k) or k <= 0:
+            raise InvalidInputError(f"scale factor must be a positive number; got {factor!r}")
+
+        def shape(s: Tube | Board | Stair) -> Tube | Board | Stair:
+            if isinstance(s, Tube):
+                st = None if s.straightness is None else s.straightness * k
+                return replace(
+                    s, start=s.start * k, end=s.end * k, diameter=s.diameter * k, straightness=st
+                )
+            if isinstance(s, Board):
+                planks = tuple(
+                    replace(q, corners=q.corners * k, thickness=q.thickness * k) for q in s.planks
+                )
+                return replace(s, corners=s.corners * k, thickness=s.thickness * k, planks=planks)
+            return replace(s, corners=s.corners * k, rise=s.rise * k, going=s.going * k)
+
+        bays = tuple(
+            replace(
+                b, corners=b.corners * k, lifts=tuple(replace(lf, z=lf.z * k) for lf in b.lifts)
+            )
+            for b in self.bays
+        )
+        return replace(
+            self,
+            components=tuple(replace(c, shape=shape(c.shape)) for c in self.components),
+            bays=bays,
         )
