@@ -72,6 +72,8 @@ from collections.abc import Sequence
 from dataclasses import dataclass, replace
 
 import numpy as np
+from pykdtree.kdtree import KDTree
+from scipy.spatial import cKDTree
 
 from scaffscan.cloud import PointCloud
 from scaffscan.compliance._types import (
@@ -780,8 +782,6 @@ class _Scan:
     """The scan points near the design, in one kd-tree, for batched "is a point near" queries."""
 
     def __init__(self, xyz: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
-        from pykdtree.kdtree import KDTree
-
         near = xyz[((xyz >= lo) & (xyz <= hi)).all(axis=1)]
         self.empty = not len(near)
         self.centre = near.mean(axis=0) if len(near) else np.zeros(3)
@@ -912,8 +912,6 @@ def _evidence(
     """Place and surround coverage of each unmatched designed component (see module doc)."""
     if not ids:
         return {}
-    from scipy.spatial import cKDTree
-
     pts, who, radii_all = pieces.pts, pieces.who, pieces.radius
     seen = scan.near(pts, radii_all)
     # pieces within _SHARED of another component's pieces cannot tell the two apart
@@ -1056,8 +1054,6 @@ def _own_share(
     on_board = pieces.board[pieces.who]
     if not isinstance(c.shape, Tube) or not on_board.any():
         return None
-    from scipy.spatial import cKDTree
-
     place, r = _samples(c)
     dist, _ = cKDTree(place).query(pieces.pts[on_board], k=1, distance_upper_bound=_BESIDE)
     near = np.isfinite(dist)
@@ -1083,8 +1079,6 @@ def _neighbour_coverage(
     of a deck the scan barely saw leaves no points either: the deck beside it says so."""
     if not len(pts) or not len(place):
         return 1.0
-    from scipy.spatial import cKDTree
-
     dist, _ = cKDTree(place).query(pts, k=1, distance_upper_bound=_BESIDE_REACH)
     near = np.isfinite(dist)
     close = dist <= _BESIDE
