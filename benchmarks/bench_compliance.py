@@ -302,6 +302,19 @@ def score_compliance(
         for c in unchanged
         if status(c) == "deviates"
     ]
+    # the share of a matched tube's points that are its own (beside a board): on unchanged
+    # present tubes and on tubes matched to a removed component (what the threshold separates)
+    removed_ids = {i for e in expected if e["expect"] == "missing" for i in e["ids"]}
+    own_present = [
+        float(verdict[c]["evidence"]["own_share"])
+        for c in unchanged
+        if status(c) == "present" and "own_share" in (verdict[c].get("evidence") or {})
+    ]
+    own_removed = [
+        float(verdict[c]["evidence"]["own_share"])
+        for c in sorted(removed_ids)
+        if c in verdict and "own_share" in (verdict[c].get("evidence") or {})
+    ]
     unchanged_counts: dict[str, int] = {}
     for c in unchanged:
         unchanged_counts[status(c)] = unchanged_counts.get(status(c), 0) + 1
@@ -323,6 +336,8 @@ def score_compliance(
         "extras": extras,
         "unmapped_design_ids": unmapped,
         "no_verdict": sorted(c for c in clean_set if c not in verdict),
+        "own_share_present": own_present,
+        "own_share_removed": own_removed,
     }
 
 
@@ -594,6 +609,15 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         ),
         "extras": sum(len(r["score"]["extras"]) for r in good),
         "extras by kind": _by_kind(x for r in good for x in r["score"]["extras"]),
+        "own share of present tubes beside boards, TLS (min / 5th percentile)": _spread(
+            x for r in good if r["scanner"] == "tls" for x in r["score"]["own_share_present"]
+        ),
+        "own share of present tubes beside boards, SLAM (min / 5th percentile)": _spread(
+            x for r in good if r["scanner"] == "slam" for x in r["score"]["own_share_present"]
+        ),
+        "own share of tubes detected where one was removed (max)": max(
+            (round(x, 2) for r in good for x in r["score"]["own_share_removed"]), default=None
+        ),
         "SLAM alignment: box-corner error (m, max)": max(
             (round(r["alignment"]["corner_m"], 4) for r in slam), default=None
         ),
@@ -601,6 +625,13 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             (round(r["alignment"]["rotation_deg"], 4) for r in slam), default=None
         ),
     }
+
+
+def _spread(values: Iterable[float]) -> str | None:
+    v = np.asarray(list(values), dtype=np.float64)
+    if not len(v):
+        return None
+    return f"{v.min():.2f} / {np.percentile(v, 5):.2f} (n={len(v)})"
 
 
 def _by_kind(items: Iterable[Mapping[str, Any]]) -> str:

@@ -425,6 +425,7 @@ def test_a_detected_ledger_without_its_own_points_is_not_confirmed(design: Scaff
     # with its own points it is present
     item = check_compliance(design, built, _cloud(built, rng)).by_design[ledger.id]
     assert item.status is Verdict.PRESENT, item.message
+    assert item.evidence["own_share"] >= 0.3  # the evidence it was confirmed with
 
 
 def test_a_deck_seen_only_from_below_is_not_missing(design: ScaffoldModel) -> None:

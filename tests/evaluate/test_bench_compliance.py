@@ -343,3 +343,28 @@ def test_targets_from_rows(bench) -> None:
     t = {x["target"]: x for x in bench.check_targets(rows, big_run=True)}
     assert not t["no run failed"]["met"]
     assert not t["10M points vs a 300-component design: inspect (s)"]["met"]  # none ran
+
+
+def test_own_shares_are_collected_for_present_and_removed_tubes(changed, bench) -> None:
+    clean, erected = changed
+    items = _perfect(clean, erected, bench)
+    expected = bench.expectations(clean, erected)
+    removed = next(i for e in expected if e["expect"] == "missing" for i in e["ids"])
+    touched = bench.touched(clean, erected)
+    kept = next(c.id for c in clean.of_kind("ledger") if c.id not in touched)
+    items[kept]["evidence"] = {"own_share": 0.8}
+    items[removed] = {**_item(removed, "not_observed"), "evidence": {"own_share": 0.1}}
+    s = bench.score_compliance(
+        {"items": list(items.values())},
+        expected=expected,
+        clean_ids=[c.id for c in clean],
+        touched_ids=touched,
+    )
+    assert s["own_share_present"] == [0.8]
+    assert s["own_share_removed"] == [0.1]
+    row = {"ok": True, "bad": False, "score": s, "scanner": "tls", "site": "x"}
+    figures = bench.info_figures([row])
+    assert figures["own share of present tubes beside boards, TLS (min / 5th percentile)"] == (
+        "0.80 / 0.80 (n=1)"
+    )
+    assert figures["own share of tubes detected where one was removed (max)"] == 0.1

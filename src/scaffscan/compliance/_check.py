@@ -222,7 +222,10 @@ def check_compliance(
                 )
             )
             continue
-        items.append(_matched_item(comp, expected[comp.id], built, scan, inward, tol))
+        item = _matched_item(comp, expected[comp.id], built, scan, inward, tol)
+        if share is not None:  # the evidence it was confirmed with
+            item = replace(item, evidence={**item.evidence, "own_share": share})
+        items.append(item)
     for cid in spare:
         c = as_built[cid]
         items.append(
