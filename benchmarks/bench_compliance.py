@@ -310,6 +310,11 @@ def score_compliance(
         for c in unchanged
         if status(c) == "present" and "own_share" in (verdict[c].get("evidence") or {})
     ]
+    own_refused = [  # unchanged tubes left not_observed because they were not confirmed
+        float(verdict[c]["evidence"]["own_share"])
+        for c in unchanged
+        if status(c) == "not_observed" and "own_share" in (verdict[c].get("evidence") or {})
+    ]
     own_removed = [
         float(verdict[c]["evidence"]["own_share"])
         for c in sorted(removed_ids)
@@ -337,6 +342,7 @@ def score_compliance(
         "unmapped_design_ids": unmapped,
         "no_verdict": sorted(c for c in clean_set if c not in verdict),
         "own_share_present": own_present,
+        "own_share_refused": own_refused,
         "own_share_removed": own_removed,
     }
 
@@ -614,6 +620,9 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         ),
         "own share of present tubes beside boards, SLAM (min / 5th percentile)": _spread(
             x for r in good if r["scanner"] == "slam" for x in r["score"]["own_share_present"]
+        ),
+        "unchanged tubes not confirmed (own share below 0.3)": sum(
+            len(r["score"]["own_share_refused"]) for r in good
         ),
         "own share of tubes detected where one was removed (max)": max(
             (round(x, 2) for r in good for x in r["score"]["own_share_removed"]), default=None

@@ -362,6 +362,7 @@ def test_own_shares_are_collected_for_present_and_removed_tubes(changed, bench) 
     )
     assert s["own_share_present"] == [0.8]
     assert s["own_share_removed"] == [0.1]
+    assert s["own_share_refused"] == []
     row = {"ok": True, "bad": False, "score": s, "scanner": "tls", "site": "x"}
     figures = bench.info_figures([row])
     assert figures["own share of present tubes beside boards, TLS (min / 5th percentile)"] == (
