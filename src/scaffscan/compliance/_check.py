@@ -1035,9 +1035,9 @@ _BESIDE_REACH = 0.3
 _AROUND = 8
 _MIN_OWN_SHARE = 0.3
 """A matched tube beside a board needs at least this share of the scan points at its place to
-be its own (nearer its surface than the board's), else it is not confirmed (measured: a
-ledger made up from a toe-board's foot 0.11; real ledgers beside decks 0.38 to 1 on SLAM,
-0.53 to 1 on terrestrial scans)."""
+be its own (nearer its surface than the board's), else it is not confirmed. On
+benchmarks/bench_compliance.py: at most 0.11 where a tube was removed, at least 0.31 on the
+present tubes beside boards (SLAM; 0.39 terrestrial)."""
 
 
 def _own_share(
