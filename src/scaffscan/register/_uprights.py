@@ -42,8 +42,8 @@ def upright_positions(
     Parameters
     ----------
     cloud : PointCloud
-        A levelled scan (+z up), e.g. ``level_cloud(...).cloud``, metres; thinned to about 1 cm
-        for speed (a 2M-point cloud takes about a second).
+        A levelled scan (+z up), e.g. ``level_cloud(...).cloud``, metres; a cloud thinned to
+        about 1 cm is as good and faster (its time is part of benchmarks/bench_compliance.py).
     ground_z : float
         Ground level in the cloud's frame, metres.
     start_height : float
