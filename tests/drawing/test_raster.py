@@ -28,6 +28,11 @@ CASES = {
         {"n_bays": 3, "n_lifts": 1, "stair": False, "rng": 2},
         {"line_px": 2, "skew_deg": 0.5},
     ),
+    # all three at once on thin lines, as from a scanned print (the benchmark's degraded sheet)
+    "scanned_2x2": (
+        {"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1},
+        {"jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5},
+    ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),
@@ -97,6 +102,17 @@ def test_degraded_sheet_accuracy(read, case):
     assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.005
     assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.005
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
+
+
+def test_scanned_sheet_errors_bounded(read):
+    """JPEG, blur and skew on one-pixel lines: every count right (above) and the errors within
+    twice the single degradations' (a line faded into a fill is read from the fill's border)."""
+    truth, res, _, _ = read["scanned_2x2"]
+    _, tubes, boards = _errors(truth, res.model)
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.010
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.010
+    assert max(p.deviations["angle_deg"] for p in tubes) <= 0.1
+    assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
 
 
 def test_design_model_and_time(read):

@@ -108,6 +108,7 @@ class _Masks:
     colour: bool
     ink: npt.NDArray[np.float32]
     solid: BoolA | None = None  # monochrome: solid fills (classified per view)
+    core: BoolA | None = None  # colour: the tube lines within their half-darkness width
 
     def lines(self) -> BoolA:
         return self.tube | self.black | self.stair
@@ -130,13 +131,144 @@ def _masks(img: U8) -> _Masks:
         platform = (cv2.subtract(r, b) > 120) & (cv2.subtract(g, b) > 90)
         toe = cv2.subtract(g, cv2.max(b, r)) > 70
         tube = (blue > thr) & (b > 60)
+        pure = tube.copy()
         stair = (cv2.subtract(r, g) > 90) & (cv2.subtract(r, b) > 90)
+        # the thin lines of a blurred or JPEG-compressed sheet, faded out of those colour
+        # tests: by the hue of what they do to their background, or (a tube line between
+        # two fills) by being bluer than both; never a pixel drawn in another colour
+        by_ink, line = _ink_lines(img, (TUBE_INK, STAIR_INK, BLACK_INK))
+        bluer = _bluer_lines(
+            np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
+        ) & (mn < 160)
+        tube |= (by_ink[0] | bluer) & ~_in_palette(img, [c for c in PALETTE if c != TUBE_INK])
+        stair |= by_ink[1] & ~_in_palette(img, [c for c in PALETTE if c != STAIR_INK])
         grey = (sat < 30) & (mx < 190) & (mn > 70)
+        # a base plate is a fill, not the thin greyish seam blur leaves along a line
+        grey = (
+            cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+        )
         base = grey & ~tube
         black = (mx < 150) & (sat < 60)
-        ink = cv2.subtract(b, cv2.max(g, r)).astype(np.float32)
-        return _Masks(tube, platform, toe, stair, base, black, True, ink)
+        # the tubes' ink for their end-on rings (:func:`_ring`): their darkness, within the
+        # lines' half-darkness width (a blurred line's flanks, JPEG's ringing around it,
+        # would fill a crossing's diagonals); or the tube colour where it is pure
+        dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
+        core = tube & (line | pure)
+        ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
+        return _Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
     return _mono_masks(img)
+
+
+TUBE_INK = (160, 0, 0)
+STAIR_INK = (0, 0, 200)
+BLACK_INK = (0, 0, 0)
+"""The sheet's line colours (BGR), as :mod:`scaffscan.synth` draws them (docs/drawings.md)."""
+PALETTE = (TUBE_INK, STAIR_INK, BLACK_INK, (0, 200, 255), (0, 160, 0), (128, 128, 128), (255,) * 3)
+"""Every colour a colour sheet is drawn in (BGR): the inks, the platform, toe-board and base
+plate fills, the paper."""
+
+
+def _in_palette(img: U8, colours: Sequence[tuple[int, ...]], *, tol: int = 24) -> BoolA:
+    """Where an image (H, W, 3) shows one of ``colours`` (BGR) to within ``tol`` in every
+    channel (H, W): a pixel drawn in that colour, no mixture of it with a line."""
+    out = np.zeros(img.shape[:2], bool)
+    for c in colours:
+        out |= cv2.absdiff(img, np.full_like(img, c)).max(axis=2) <= tol
+    return out
+
+
+_LUMA = np.array([0.114, 0.587, 0.299], np.float32)  # BGR weights of the luminance
+
+
+def _ink_lines(
+    img: U8,
+    inks: Sequence[tuple[int, int, int]],
+    *,
+    min_contrast: float = 20.0,
+    chroma_sigma: float = 2.0,
+    dilution: tuple[float, float] = (0.25, 1.25),
+    max_residual: float = 0.4,
+) -> tuple[list[BoolA], BoolA]:
+    """Thin lines of an image (H, W, 3) BGR told apart by their ink: for each of ``inks``
+    a mask (H, W), and the mask of all the lines (H, W).
+
+    A line is where the luminance lies at least ``min_contrast`` (grey levels) and at least
+    half its local peak below its closing (7 px: lines up to about 5 px wide; a fill is no
+    line); JPEG keeps the luminance sharp where it smears the colour. Its ink is the one that
+    best explains the change of colour the line makes to its background (a 9 px median):
+    the change (smoothed by ``chroma_sigma`` pixels, over JPEG's colour blocks) has the
+    luminance of ``alpha`` times the ink's change and a chroma along the ink's, shrunk by a
+    factor in ``dilution`` (blur and JPEG spread a thin line's colour thinner than its
+    darkness); the residual of the chroma, over the line's luminance change, decides (none
+    within ``max_residual``: a line of another colour, a board seen on edge, is in none). A
+    line in one ink keeps its hue over any fill (a blue line over a yellow deck is bluer
+    than the deck, a red one redder), so no fixed colour threshold is needed.
+    """
+    gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
+    k7 = np.ones((7, 7), np.uint8)
+    drop = cv2.morphologyEx(gray, cv2.MORPH_CLOSE, k7).astype(np.float32) - gray
+    peak = cv2.dilate(drop, np.ones((3, 3), np.uint8))
+    line = (drop >= min_contrast) & (drop >= 0.5 * peak)
+    vv, uu = np.nonzero(line)
+    out = [np.zeros(line.shape, bool) for _ in inks]
+    if not len(vv):
+        return out, line
+    bg_img = cv2.medianBlur(img, 9).astype(np.float32)
+    change = cv2.GaussianBlur(img.astype(np.float32) - bg_img, (0, 0), chroma_sigma)
+    d = change[vv, uu]
+    bg = bg_img[vv, uu]
+
+    def split(x: FloatArray) -> tuple[FloatArray, FloatArray]:
+        y = x @ _LUMA
+        return y, np.stack([x[:, 0] - y, x[:, 2] - y], axis=1)  # (B - Y, R - Y)
+
+    dy, dc = split(d.astype(np.float64))
+    res = []
+    for ink in inks:
+        ey, ec = split(np.asarray(ink, np.float64)[None, :] - bg)
+        alpha = dy / np.where(np.abs(ey) > 1.0, ey, -1.0)
+        ee = np.maximum((ec * ec).sum(axis=1), 1e-6)
+        gamma = (dc * ec).sum(axis=1) / ee / np.where(np.abs(alpha) > 1e-6, alpha, 1e-6)
+        gamma = np.clip(gamma, *dilution)
+        fit = dc - (alpha * gamma)[:, None] * ec
+        r = np.linalg.norm(fit, axis=1) / np.maximum(np.abs(dy), 1.0)
+        res.append(np.where((alpha > 0) & (ey < -1.0), r, np.inf))
+    rs = np.stack(res, axis=1)
+    best = np.where(rs.min(axis=1) <= max_residual, np.argmin(rs, axis=1), -1)
+    for k, m in enumerate(out):
+        sel = best == k
+        m[vv[sel], uu[sel]] = True
+    return out, line
+
+
+def _middle(x: npt.NDArray[np.float32]) -> BoolA:
+    """Where a line strength ``x`` (H, W) peaks across its line: a maximum (ties kept) along
+    the row or the column, whichever it bends more along."""
+    pad = np.pad(x, 1, mode="edge")
+    c = pad[1:-1, 1:-1]
+    lf, rt, up, dn = pad[1:-1, :-2], pad[1:-1, 2:], pad[:-2, 1:-1], pad[2:, 1:-1]
+    across_row = (2 * c - lf - rt) >= (2 * c - up - dn)
+    return np.asarray(np.where(across_row, (c >= lf) & (c >= rt), (c >= up) & (c >= dn)))
+
+
+def _bluer_lines(blueness: npt.NDArray[np.float32], *, min_rise: float = 12.0) -> BoolA:
+    """Thin lines bluer than what is on both sides of them (H, W): where the blueness (blue
+    less the larger of green and red, (H, W)), smoothed over JPEG's colour blocks (1 px),
+    rises at least ``min_rise`` over both its values 3 px away (up and down, or left and
+    right: a line across a thin fill is bluer than the fill next to it, if not than the paper
+    past the fill), at its middle (:func:`_middle`: the
+    smoothing widens no line). Only the tube ink is bluer than every
+    fill, so this finds a tube line where it runs between two fills (a deck seen on edge
+    under a toe-board) and shows no darker than them (the caller keeps the coloured pixels:
+    white between two red lines is bluer than they are)."""
+    sm = cv2.GaussianBlur(blueness, (0, 0), 1.0)
+    d = 3
+    pad = np.pad(sm, d, mode="edge")
+    c = pad[d:-d, d:-d]
+    across_v = c - np.maximum(pad[: -2 * d, d:-d], pad[2 * d :, d:-d])
+    across_h = c - np.maximum(pad[d:-d, : -2 * d], pad[d:-d, 2 * d :])
+    rise = np.maximum(across_v, across_h)
+    return (rise >= min_rise) & _middle(rise)
 
 
 def _mono_masks(img: U8) -> _Masks:
@@ -594,12 +726,24 @@ class _Seg:
 
 
 def _centrelines(
-    mask: BoolA, width_px: float, weight: float = 1.0
+    mask: BoolA,
+    width_px: float,
+    weight: float = 1.0,
+    *,
+    borders: BoolA | None = None,
 ) -> list[tuple[FloatArray, FloatArray]]:
-    """Pixel centrelines (p, q) of tube outlines: parallel edge pairs a tube width apart."""
+    """Pixel centrelines (p, q) of tube outlines: parallel edge pairs a tube width apart.
+
+    ``borders`` (H, W), optional: the borders of fills where no outline shows, each a stand-in
+    for a tube edge (a fill is drawn to the tube's edge, and under blur an outline along a
+    fill's border can fade into it); they pair with outlines only, never with one another.
+    """
     lines = _lines(mask, weight)
+    n_lines = len(lines)
+    if borders is not None and borders.any():
+        lines += _lines(borders)
     out: list[tuple[FloatArray, FloatArray]] = []
-    for i, a in enumerate(lines):
+    for i, a in enumerate(lines[:n_lines]):
         for b in lines[i + 1 :]:
             if abs(a.theta - b.theta) > np.radians(0.6):
                 continue
@@ -637,6 +781,7 @@ class _View:
     stair_px: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
     image: int = 0
     weight: float = 1.0  # line weight of the tube outlines, pixels
+    fills_px: BoolA | None = None  # colour: the boards' and treads' fills (crop pixels)
 
     def ab(self, uv: FloatArray) -> FloatArray:
         return np.array([(uv[0] - self.u_ref) * self.s, (self.v_ref - uv[1]) * self.s])
@@ -857,9 +1002,22 @@ def _read_view(v: _View) -> None:
     m = v.masks
     if not m.colour:
         _mono_view(v)
-    v.weight = _thickness(m.tube)
+    # the line weight: of the lines' cores where known (a blurred line's mask is wider)
+    v.weight = _thickness(m.tube if m.core is None or not m.core.any() else m.core)
     wpx = TUBE_DIAMETER / v.s
-    px = _centrelines(m.tube, wpx, v.weight)
+    borders = None
+    if m.colour:
+        # the fills' borders (boards and treads) with no outline within two pixels of them
+        k5 = np.ones((5, 5), np.uint8)
+        tread_fill = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_OPEN, k5) > 0
+        fill = (m.platform | m.toe | tread_fill).astype(np.uint8)
+        v.fills_px = fill > 0
+        edge = (fill > 0) & ~(cv2.erode(fill, np.ones((3, 3), np.uint8)) > 0)
+        lined = cv2.dilate(m.tube.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        borders = edge & ~lined
+    # in plan the boards lie on their faces, edge to edge with the tubes beside them (in the
+    # front and side views most fill borders are a board's end or top, at no tube's edge)
+    px = _centrelines(m.tube, wpx, v.weight, borders=borders if v.name == "plan" else None)
     lines = m.lines()
     k_base = int(2 * v.weight) + 5  # bridge the tube lines drawn over a base plate
     nl = max(1, round((v.weight + 1) / 2)) if m.colour else 0
@@ -902,10 +1060,61 @@ def _finish_view(v: _View) -> None:
     """The view's segments in view metres (after its reference pixel is set)."""
     px, stair_px = v.px, v.stair_px
     tol = 3 * v.s
-    v.tubes = _merge_segs(
-        [_Seg(v.ab(p), v.ab(q), _orient(v.ab(p), v.ab(q))) for p, q in px], tol, gap=0.5
+    v.tubes = _bridge_fills(
+        v,
+        _merge_segs(
+            [_Seg(v.ab(p), v.ab(q), _orient(v.ab(p), v.ab(q))) for p, q in px], tol, gap=0.5
+        ),
+        tol,
     )
     v.stringers = [_Seg(v.ab(p), v.ab(q), _orient(v.ab(p), v.ab(q))) for p, q in stair_px]
+
+
+def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8) -> list[_Seg]:
+    """Collinear axis-parallel segments one tube where the gap between them lies over a fill
+    (a board or a tread: ``v.fills_px``): along the gap, the centreline or one of the tube's
+    edges is over the fill for at least ``cover`` of its length (an outline drawn over a
+    fill's border, or across a thin fill, can fade into it under blur and JPEG)."""
+    if v.fills_px is None:
+        return segs
+    fill = v.fills_px
+    h, w = fill.shape
+    out = [s for s in segs if s.orient == "i"]
+    for orient, ax in (("h", 0), ("v", 1)):
+        lanes: list[list[_Seg]] = []
+        for sg in sorted((s for s in segs if s.orient == orient), key=lambda s: s.p[1 - ax]):
+            if lanes and abs(lanes[-1][0].p[1 - ax] - sg.p[1 - ax]) < tol:
+                lanes[-1].append(sg)
+            else:
+                lanes.append([sg])
+        for lane in lanes:
+            lane.sort(key=lambda s: min(s.p[ax], s.q[ax]))
+            cur = lane[0]
+            for nxt in lane[1:]:
+                lo = max(cur.p[ax], cur.q[ax])
+                hi = min(nxt.p[ax], nxt.q[ax])
+                over = False
+                if hi > lo:
+                    t = np.linspace(lo, hi, max(5, int((hi - lo) / v.s)))
+                    for off in (0.0, _R, -_R):
+                        ab = np.zeros((len(t), 2))
+                        ab[:, ax] = t
+                        ab[:, 1 - ax] = float(cur.p[1 - ax]) + off
+                        uv = np.array([v.uv(x) for x in ab])
+                        uu = np.clip(np.rint(uv[:, 0]).astype(int), 0, w - 1)
+                        vv = np.clip(np.rint(uv[:, 1]).astype(int), 0, h - 1)
+                        over = over or float(fill[vv, uu].mean()) >= cover
+                if over:
+                    p = cur.p.copy()
+                    q = cur.q.copy()
+                    p[ax] = min(cur.p[ax], cur.q[ax])
+                    q[ax] = max(nxt.p[ax], nxt.q[ax])
+                    cur = _Seg(p, q, orient)
+                else:
+                    out.append(cur)
+                    cur = nxt
+            out.append(cur)
+    return out
 
 
 def _offsets(view: _View, orient: str) -> list[float]:
@@ -1375,6 +1584,7 @@ def _crop(m: _Masks, box: tuple[int, int, int, int]) -> _Masks:
     return _Masks(
         m.tube[sl], m.platform[sl], m.toe[sl], m.stair[sl], m.base[sl], m.black[sl], m.colour,
         m.ink[sl], None if m.solid is None else m.solid[sl],
+        None if m.core is None else m.core[sl],
     )  # fmt: skip
 
 
