@@ -136,12 +136,19 @@ def _masks(img: U8) -> _Masks:
         # the thin lines of a blurred or JPEG-compressed sheet, faded out of those colour
         # tests: by the hue of what they do to their background, or (a tube line between
         # two fills) by being bluer than both; never a pixel drawn in another colour
-        by_ink, line = _ink_lines(img, (TUBE_INK, STAIR_INK, BLACK_INK))
-        bluer = _bluer_lines(
-            np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
-        ) & (mn < 160)
-        tube |= (by_ink[0] | bluer) & ~_in_palette(img, [c for c in PALETTE if c != TUBE_INK])
-        stair |= by_ink[1] & ~_in_palette(img, [c for c in PALETTE if c != STAIR_INK])
+        # (a sheet drawn in its palette alone, every ink pixel a pure colour, has none)
+        line = np.zeros(tube.shape, bool)
+        sample = img[::4, ::4][mn[::4, ::4] < 200]
+        if len(sample) and _in_palette(sample[None], np.ones((1, len(sample)), bool),
+                                       PALETTE).mean() < SHARP:  # fmt: skip
+            by_ink, line = _ink_lines(img, (TUBE_INK, STAIR_INK, BLACK_INK))
+            bluer = _bluer_lines(
+                np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
+            ) & (mn < 160)
+            more = (by_ink[0] | bluer) & ~tube
+            tube |= more & ~_in_palette(img, more, [c for c in PALETTE if c != TUBE_INK])
+            more = by_ink[1] & ~stair
+            stair |= more & ~_in_palette(img, more, [c for c in PALETTE if c != STAIR_INK])
         grey = (sat < 30) & (mx < 190) & (mn > 70)
         # a base plate is a fill, not the thin greyish seam blur leaves along a line
         grey = (
@@ -168,12 +175,24 @@ PALETTE = (TUBE_INK, STAIR_INK, BLACK_INK, (0, 200, 255), (0, 160, 0), (128, 128
 plate fills, the paper."""
 
 
-def _in_palette(img: U8, colours: Sequence[tuple[int, ...]], *, tol: int = 24) -> BoolA:
-    """Where an image (H, W, 3) shows one of ``colours`` (BGR) to within ``tol`` in every
-    channel (H, W): a pixel drawn in that colour, no mixture of it with a line."""
+SHARP = 0.95
+"""Fraction of a colour sheet's ink pixels in a pure palette colour above which its lines are
+taken as drawn (no blur, no JPEG, no rotation blending them): no faded lines sought."""
+
+
+def _in_palette(
+    img: U8, where: BoolA, colours: Sequence[tuple[int, ...]], *, tol: int = 24
+) -> BoolA:
+    """Of the pixels ``where`` (H, W), those an image (H, W, 3) shows in one of ``colours``
+    (BGR) to within ``tol`` in every channel (H, W): a pixel drawn in that colour, no mixture
+    of it with a line."""
     out = np.zeros(img.shape[:2], bool)
+    vv, uu = np.nonzero(where)
+    px = img[vv, uu].astype(np.int16)
+    hit = np.zeros(len(vv), bool)
     for c in colours:
-        out |= cv2.absdiff(img, np.full_like(img, c)).max(axis=2) <= tol
+        hit |= np.abs(px - np.asarray(c, np.int16)).max(axis=1) <= tol
+    out[vv[hit], uu[hit]] = True
     return out
 
 
