@@ -9,6 +9,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.detect import TubeFit, detect_tubes, level_cloud
 from scaffscan.geometry import rotation_matrix
 from scaffscan.model import ComponentKind, ScaffoldModel, Tube
+from scaffscan.pipeline import simulate
 from scaffscan.synth import build_site, generate_scaffold, scan_tls
 
 
@@ -227,6 +228,74 @@ def test_no_tubes_on_the_planks(deck_scene) -> None:
         assert major is not ComponentKind.PLATFORM
         toe += major is ComponentKind.TOE_BOARD
     assert toe <= 1
+
+
+@pytest.fixture(scope="module")
+def sparse_scene() -> tuple[ScaffoldModel, PointCloud, object]:
+    # 2 bays x 2 lifts at 0.15 degrees: some transoms are seen by one or two scan lines
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=3)
+    site = build_site(model, rng=3)
+    cloud = scan_tls(site, angular_resolution_deg=0.15, rng=3)
+    lev = level_cloud(cloud)
+    return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
+
+
+def _sparse_transoms(model: ScaffoldModel, sc: PointCloud) -> list[int]:
+    comp = sc["component"]
+    return [
+        i
+        for i, c in enumerate(model.components)
+        if c.kind is ComponentKind.TRANSOM and 20 <= (comp == i).sum() < 120
+    ]
+
+
+def test_transoms_seen_by_a_few_scan_lines_are_found(sparse_scene) -> None:
+    # measured: seven transoms of 26 to 54 points; T9 (34 points, two or three a 5 cm slice)
+    # was missed before the sparse-member search and is found on 19 of them, axis within 2 mm
+    model, sc, to_local = sparse_scene
+    fits = detect_tubes(sc)
+    idx = _sparse_transoms(model, sc)
+    assert len(idx) >= 6
+    for i in idx:
+        f = _match(model, fits, to_local, i)
+        assert f is not None, model.components[i].id
+        s, e = to_local.apply(model.components[i].shape.axis)
+        mid = (s + e) / 2 - f.tube.start
+        assert np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction) < 0.005
+        assert abs(f.tube.length - np.linalg.norm(e - s)) < 0.2
+
+
+def test_no_member_where_the_transoms_were_removed(sparse_scene) -> None:
+    # the same scan without those transoms' points: the deck's plank ends and the toe-boards
+    # beside the nodes must not come out as a member (measured: none)
+    model, sc, to_local = sparse_scene
+    idx = _sparse_transoms(model, sc)
+    fits = detect_tubes(sc.select(~np.isin(sc["component"], idx)))
+    assert [model.components[i].id for i in idx if _match(model, fits, to_local, i)] == []
+
+
+def test_ledgers_under_toe_boards_are_found() -> None:
+    # 2 bays x 4 lifts, yaw 75, tilt 3 (bench site tls-tall-tilt3): the first lift's three
+    # outer ledgers (472 to 641 points) merge into one wide fit that takes in the toe-boards'
+    # feet, 28 mm in radius; it hid the good fit of the scan's radius (23.5 mm) of the same
+    # points and was then dropped for its radius, and the ledgers were lost (measured)
+    scan = simulate(n_bays=2, n_lifts=4, scanner="tls", resolution_deg=0.1, yaw_deg=75.0,
+                    tilt_deg=3.0, rng=10)  # fmt: skip
+    lev = level_cloud(scan.cloud.without_fields("label"))
+    sc = lev.cloud.select(lev.masks["scaffold"])
+    to_local = lev.to_input.inverse()
+    fits = detect_tubes(sc)
+    comp = sc["component"]
+    idx = [
+        i
+        for i, c in enumerate(scan.truth.components)
+        if c.kind is ComponentKind.LEDGER and c.lift == 1 and (comp == i).sum() >= 150
+    ]
+    assert len(idx) >= 3
+    missed = [
+        scan.truth.components[i].id for i in idx if _match(scan.truth, fits, to_local, i) is None
+    ]
+    assert missed == []
 
 
 def test_slam_uprights_come_out_whole(slam_scene) -> None:

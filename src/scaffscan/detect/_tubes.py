@@ -160,7 +160,12 @@ def detect_tubes(
        a mobile scanner over the outer one's top) are kept where they are level, run from one
        upright axis to another (within the radius plus 2 cm of both), hold few points of other
        fits or of level surfaces (planks) and have a mostly empty shell.
-    9. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
+    9. Scans that are not noisy, last: level members seen by a few scan lines (20 to 80 points
+       on a transom, too few for the slices' circles) are looked for between every two upright
+       fits, where the axis is known up to its height and its offset: circles of the scan's
+       radius fitted to the unheld points of the corridor, seen as an arc, not a straight line,
+       apart from the heights of the surfaces beside (see :func:`_sparse_members`).
+    10. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
        axis (be joined to the frame at a node); on scans that are not noisy a vertical one may
        instead continue another vertical fit (an upright broken into pieces) or, from 1 m long,
        meet any other fit.
@@ -204,7 +209,7 @@ def detect_tubes(
     rest = np.ones(n, dtype=bool)
     for f in fits:
         rest[f.index] = False
-    level = _level_surface(pts)
+    level, sheer = _flat_surfaces(pts)
     rest &= ~level
     more = _fragments(pts, subset=np.flatnonzero(rest))
     if more:
@@ -246,7 +251,7 @@ def detect_tubes(
             for f in wide:
                 owned[f.index] = True
             tight = [f for f in tight if owned[f.index].mean() <= 0.5]
-            fits = _dedupe(fits + wide + tight)
+            fits = _dedupe(fits + wide + tight, radius=(r_scan, tol))
     # second round: merge the refined axes (fragments seen from different sides, occlusions)
     axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
     if axes:
@@ -263,9 +268,13 @@ def detect_tubes(
         # flanks the tube (plank ends beside a transom) and whose radius is off the scan's
         r_scan, tol = _scan_radius(fits)
         refit = [f for f in refit if abs(f.radius - r_scan) <= tol]
-        fits = _dedupe(refit + fits)
+        fits = _dedupe(refit + fits, radius=(r_scan, tol))
     if projection:  # level members between uprights: +z is up
         fits += _strips(pts, lines + more, fits, r_nom, noise0, level, up=np.array([0.0, 0.0, 1.0]))
+        r_scan, _tol = _scan_radius(fits)
+        if r_scan > 0:
+            noise = float(np.median([f.rms for f in fits]))
+            fits += _sparse_members(pts, fits, r_scan, noise, sheer=sheer)
     return _finish(pts, fits, origin, min_length, common=True)
 
 
@@ -314,6 +323,244 @@ def _strips(
     return out
 
 
+_SPARSE_SPAN = (0.5, 3.2)
+"""Plan distances (metres) between two uprights a level member may join: a transom to a bay."""
+_SPARSE_MIN = 15
+"""Fewest points on the surface of a sparse member's fit."""
+_SPARSE_ARC_DEG = 75.0
+"""Least arc (degrees) of the cross-section its points cover: a plank's face or edge has none."""
+_SPARSE_COVER = 0.6
+"""Least fraction of tenths of the span between the uprights that hold one of its points."""
+_SPARSE_INSIDE = 0.15
+"""Most points (as a fraction of the surface points) inside the tube: a solid is not a tube."""
+_SPARSE_END = 0.08
+"""Points this close (metres, in plan) to an upright's axis are the node's, not the member's."""
+_SPARSE_AXIS = 0.015
+"""A sparse member's axis passes within this (metres) of the plane through the two upright
+axes: a system scaffold's members meet at the uprights' nodes."""
+_SPARSE_WIDE = 0.05
+"""The corridor reaches this far (metres) past the tube's surface, to see the surfaces beside."""
+_SPARSE_LINE = 0.6
+"""Most of a sparse member's surface points (a fraction) one straight line may hold: within
+1.5 mm, a line holds 40 degrees of the tube's arc, a board's face all of its points."""
+_SPARSE_BIN = 0.004
+"""Height bins (metres) in which a point past the tube's surface marks a surface."""
+
+
+def _sparse_members(
+    pts: FloatArray,
+    fits: list[_Fit],
+    r: float,
+    noise: float,
+    *,
+    sheer: npt.NDArray[np.bool_],
+) -> list[_Fit]:
+    """Level members seen by a few scan lines, between two uprights, on a scan that is not noisy.
+
+    A transom under a deck seen from afar holds 20 to 80 points on its 0.73 m: one or two scan
+    lines winding round it, a couple of points per 5 cm slice, too few for the slices' circles
+    or for a linear neighbourhood, and no line of points for a strip. Its axis, though, is
+    known up to two numbers: it runs level between two uprights (+z is up). For every pair of
+    upright fits (vertical within 5 degrees, 1 m or longer) 0.5 to 3.2 m apart in plan, along
+    or square to a level fit of 1 m or more (within 3 degrees: the scaffold's grid) and with no
+    upright between them, the points no fit holds are taken in the corridor between the two
+    axes (8 cm off each node, within the radius plus 5 cm of the plane through both axes,
+    within both uprights' heights) and projected along the corridor. Points past the tube's
+    surface (the radius plus 1.5 cm plus the inlier band from the plane) or on a flat upright
+    surface (``sheer`` (n,): toe-boards, plank ends) mark a surface at their height: the points
+    within 4 to 8 mm of those heights are left out (a deck's top or bottom, a board beside).
+    Every height the rest's histogram (2 cm bins) peaks at gets a circle of the scan's radius
+    ``r`` fitted to the points within 4 cm (robust Gauss-Newton from an algebraic start), its
+    centre within 1.5 cm of the plane. The fit is a member when at least 15 points lie on its
+    surface (within ``max(3 mm, 2.5 noise)``), covering an arc of 75 degrees or more and six
+    tenths of the span, with few points inside it (a solid), and no straight line holds 60 %
+    of them within 1.5 mm (a board's face tangent to the circle, an edge seen end-on: on a
+    tube's arc such a line holds 40 degrees). It runs from one upright's axis to the other.
+
+    What this leaves: a tube flush in a deck's planks (a steel deck's hooks), whose only
+    visible part is its bottom a few millimetres below the planks' bottom, is not reported.
+    """
+    cos_v, sin_h = np.cos(np.radians(5.0)), np.sin(np.radians(3.0))
+    ups = [f for f in fits if abs(f.direction[2]) > cos_v and f.length >= 1.0]
+    grid = [f.direction for f in fits if abs(f.direction[2]) < sin_h and f.length >= 1.0]
+    if len(ups) < 2 or not grid:
+        return []
+    dirs = np.array(grid)[:, :2]
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    owned = np.zeros(len(pts), dtype=bool)
+    for f in fits:
+        owned[f.index] = True
+    free = np.flatnonzero(~owned)
+    free = free[np.argsort(pts[free, 0], kind="stable")]
+    fx = pts[free, 0]
+    lo_z = np.array([min(f.point[2] + f.t0 * f.direction[2], f.point[2] + f.t1 * f.direction[2])
+                     for f in ups])  # fmt: skip
+    hi_z = np.array([max(f.point[2] + f.t0 * f.direction[2], f.point[2] + f.t1 * f.direction[2])
+                     for f in ups])  # fmt: skip
+    tol_in = max(0.003, 2.5 * noise)
+    out: list[_Fit] = []
+    for i, j in itertools.combinations(range(len(ups)), 2):
+        z0, z1 = max(lo_z[i], lo_z[j]), min(hi_z[i], hi_z[j])
+        if z1 - z0 < 0.3:
+            continue
+        zm = 0.5 * (z0 + z1)
+        a, b = _xy_at(ups[i], zm), _xy_at(ups[j], zm)
+        span = float(np.linalg.norm(b - a))
+        if not _SPARSE_SPAN[0] <= span <= _SPARSE_SPAN[1]:
+            continue
+        u = (b - a) / span
+        along = np.abs(dirs @ u)  # along a long level fit, or square to it
+        if along.max() < np.cos(np.radians(3.0)) and along.min() > np.sin(np.radians(3.0)):
+            continue
+        if any(_between(_xy_at(g, zm), a, u, span, 0.1) for k, g in enumerate(ups)
+               if k not in (i, j)):  # fmt: skip
+            continue
+        k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
+        cand = free[k0:k1]
+        q = pts[cand]
+        t = (q[:, :2] - a) @ u
+        side = (q[:, :2] - a) @ np.array([-u[1], u[0]])
+        m = ((t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < r + _SPARSE_WIDE)
+             & (q[:, 2] > z0) & (q[:, 2] < z1))  # fmt: skip
+        if m.sum() < _SPARSE_MIN:
+            continue
+        cand, t, side, z = cand[m], t[m], side[m], q[m, 2]
+        # heights where points reach past the tube's surface (beside the plane through the
+        # axes), or lie on an upright flat surface, are a surface's (a deck's top or bottom, a
+        # plank's end, a toe-board): not the member's evidence
+        wide = (np.abs(side) > r + _SPARSE_AXIS + tol_in) | sheer[cand]
+        zb = np.floor((z - z.min()) / _SPARSE_BIN).astype(np.int64)
+        busy = np.zeros(int(zb.max()) + 3, dtype=bool)
+        busy[zb[wide] + 1] = True
+        busy = busy[2:] | busy[1:-1] | busy[:-2]
+        use = ~wide & ~busy[zb]
+        if use.sum() < _SPARSE_MIN:
+            continue
+        cand, t, side, z = cand[use], t[use], side[use], z[use]
+        for zc in _peaks(z, bin_=0.02, least=_SPARSE_MIN):
+            near = np.abs(z - zc) < 0.04
+            c = _fixed_circle(np.column_stack([side[near], z[near]]), r)
+            if c is None or abs(c[0]) > _SPARSE_AXIS:
+                continue
+            d = np.hypot(side - c[0], z - c[1])
+            on = (d < r + tol_in) & (d > r - tol_in)
+            if on.sum() < _SPARSE_MIN:
+                continue
+            inside = d < r - tol_in
+            ang = np.degrees(np.arctan2(z[on] - c[1], side[on] - c[0]))
+            cover = np.unique(np.floor(t[on] / span * 10)).size / 10
+            if (_arc_deg(ang) < _SPARSE_ARC_DEG or cover < _SPARSE_COVER
+                    or inside.sum() > _SPARSE_INSIDE * on.sum()):  # fmt: skip
+                continue
+            # an arc, not a straight line: a board's face tangent to the circle, an edge seen
+            # end-on as one spot
+            if _on_a_line(np.column_stack([side[on], z[on]]), max(0.0015, noise)) > _SPARSE_LINE:
+                continue
+            res = d[on] - r
+            rms = float(np.sqrt(np.mean(res**2)))
+            n3 = np.array([-u[1], u[0], 0.0])
+            d3 = np.array([u[0], u[1], 0.0])
+            start = np.array([a[0], a[1], c[1]]) + c[0] * n3
+            out.append(
+                _Fit(
+                    point=start,
+                    direction=d3,
+                    radius=r,
+                    t0=0.0,
+                    t1=span,
+                    rms=rms,
+                    straightness=0.0,
+                    index=cand[on].astype(np.int64),
+                    t_index=t[on],
+                    n_slices=10,
+                    n_valid=max(1, round(cover * 10)),
+                )
+            )
+    return _dedupe(out)
+
+
+def _xy_at(f: _Fit, z: float) -> FloatArray:
+    """Plan position (2,) of a near-vertical fit's axis at height ``z``."""
+    p = f.point + (z - f.point[2]) / f.direction[2] * f.direction
+    return np.asarray(p[:2])
+
+
+def _between(p: FloatArray, a: FloatArray, u: FloatArray, span: float, tol: float) -> bool:
+    """Whether plan point ``p`` lies within ``tol`` of the segment from ``a`` along ``u``,
+    inside its ends."""
+    v = p - a
+    t = float(v @ u)
+    return tol < t < span - tol and abs(float(v @ np.array([-u[1], u[0]]))) < tol
+
+
+def _peaks(z: FloatArray, *, bin_: float, least: int) -> list[float]:
+    """Heights (metres) where a histogram of ``z`` peaks with at least ``least`` points in the
+    bin and its two neighbours, from the highest count down, 6 cm apart at least."""
+    lo = float(z.min())
+    h = np.bincount(np.floor((z - lo) / bin_).astype(np.int64))
+    s = np.convolve(h, np.ones(3), mode="same")
+    out: list[float] = []
+    for k in np.argsort(-s, kind="stable"):
+        if s[k] < least:
+            break
+        zc = lo + (k + 0.5) * bin_
+        if all(abs(zc - o) >= 0.06 for o in out):
+            out.append(zc)
+    return out
+
+
+def _fixed_circle(xy: FloatArray, r: float, iters: int = 15) -> FloatArray | None:
+    """Centre (2,) of a circle of radius ``r`` through the points ``xy`` (m, 2): an algebraic
+    (Kasa) fit for the start, then Gauss-Newton with Huber weights on ``|p - c| - r``; None
+    when there are too few points or the algebraic fit is degenerate."""
+    if len(xy) < 5:
+        return None
+    A = np.column_stack([2 * xy, np.ones(len(xy))])
+    sol, *_ = np.linalg.lstsq(A, (xy**2).sum(axis=1), rcond=None)
+    c = sol[:2]
+    if not np.all(np.isfinite(c)):
+        return None
+    rk = np.sqrt(max(float(sol[2] + c @ c), 0.0))
+    if abs(rk - r) > r:  # a line or a corner: start from the points' side of the centroid
+        c = xy.mean(axis=0)
+    for _ in range(iters):
+        v = c - xy
+        dist = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
+        res = dist - r
+        w = np.minimum(1.0, 0.003 / np.maximum(np.abs(res), 1e-12))
+        J = v / dist[:, None]
+        step, *_ = np.linalg.lstsq(J * w[:, None] ** 0.5, -res * w**0.5, rcond=None)
+        c = c + step
+        if np.linalg.norm(step) < 1e-5:
+            break
+    return np.asarray(c) if np.all(np.isfinite(c)) else None
+
+
+def _on_a_line(xy: FloatArray, tol: float, most: int = 40) -> float:
+    """The largest fraction of the points ``xy`` (m, 2) within ``tol`` (metres) of one straight
+    line through two of them (every pair of up to ``most`` of them, evenly picked)."""
+    m = len(xy)
+    if m < 3:
+        return 1.0
+    sub = xy[np.linspace(0, m - 1, min(m, most)).astype(np.int64)]
+    i, j = np.triu_indices(len(sub), 1)
+    d = sub[j] - sub[i]
+    norm = np.linalg.norm(d, axis=1)
+    ok = norm > 1e-9
+    n = np.column_stack([-d[ok, 1], d[ok, 0]]) / norm[ok, None]
+    if not len(n):
+        return 1.0
+    dist = np.abs(np.einsum("kj,knj->kn", n, xy[None, :, :] - sub[i[ok]][:, None, :]))
+    return float((dist < tol).mean(axis=1).max())
+
+
+def _arc_deg(ang: FloatArray) -> float:
+    """Arc (degrees) covered by angles ``ang`` (degrees): 360 less the widest empty gap."""
+    a = np.sort(np.mod(ang, 360.0))
+    gaps = np.diff(np.r_[a, a[0] + 360.0])
+    return float(360.0 - gaps.max())
+
+
 def _detect_noisy(
     pts: FloatArray,
     lines: list[_Line],
@@ -338,7 +585,7 @@ def _detect_noisy(
     rest = np.ones(len(pts), dtype=bool)
     for f in fits:
         rest[f.index] = False
-    rest &= ~_level_surface(pts)
+    rest &= ~_flat_surfaces(pts)[0]
     more = _fragments(pts, subset=np.flatnonzero(rest))
     if more:
         fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up, away=away))
@@ -596,8 +843,9 @@ def _coarse(pts: FloatArray, voxel: float = _COARSE) -> IntArray:
     return first.astype(np.int64)
 
 
-def _level_surface(pts: FloatArray) -> npt.NDArray[np.bool_]:
-    """Points (n,) on flat level surfaces (decks, treads): planar with a vertical normal.
+def _flat_surfaces(pts: FloatArray) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+    """Points (n,) on flat level surfaces (decks, treads: planar with a vertical normal) and on
+    flat upright ones (toe-boards, plank ends: planar with a level normal).
 
     Judged on the 3 cm sample and spread to every point of the same 3 cm voxel.
     """
@@ -606,8 +854,9 @@ def _level_surface(pts: FloatArray) -> npt.NDArray[np.bool_]:
     key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
     _ukey, first, inv = np.unique(key, return_index=True, return_inverse=True)
     f = point_features(pts[first], k=16, presorted=True)
-    flat = (f.planarity > 0.6) & (f.verticality < 0.1)
-    return np.asarray(flat[inv.ravel()])
+    level = (f.planarity > 0.6) & (f.verticality < 0.1)
+    upright = (f.planarity > 0.6) & (f.verticality > 0.9)
+    return np.asarray(level[inv.ravel()]), np.asarray(upright[inv.ravel()])
 
 
 def _fragments(
@@ -1365,9 +1614,19 @@ def _robust_lines(
     return c, d, sw >= 3
 
 
-def _dedupe(fits: list[_Fit]) -> list[_Fit]:
-    """Drop a fit whose points are mostly another's (the same tube found twice)."""
-    fits = sorted(fits, key=lambda f: -len(f.index))
+def _dedupe(fits: list[_Fit], *, radius: tuple[float, float] | None = None) -> list[_Fit]:
+    """Drop a fit whose points are mostly another's (the same tube found twice).
+
+    The fit with more points wins; with ``radius`` (the scan's tube radius and its tolerance,
+    metres, from :func:`_scan_radius`), a fit of that radius wins over one off it first (a wide
+    fit that took in a toe-board's foot above a ledger is dropped at the end for its radius, and
+    must not hide a good fit of the same tube).
+    """
+    if radius is None:
+        fits = sorted(fits, key=lambda f: -len(f.index))
+    else:
+        r_scan, tol = radius
+        fits = sorted(fits, key=lambda f: (abs(f.radius - r_scan) > tol, -len(f.index)))
     if not fits:
         return fits
     owned = np.zeros(int(max(f.index.max() for f in fits)) + 1, dtype=bool)
@@ -1542,7 +1801,7 @@ def _split_at_uprights(pts: FloatArray, fits: list[_Fit], min_length: float) -> 
         bounds = [t0, *sorted(cuts), t1]
         for a, b in itertools.pairwise(bounds):
             sel = (f.t_index >= a - 0.01) & (f.t_index <= b + 0.01)
-            if b - a < min_length or sel.sum() < 20:
+            if b - a < min_length or sel.sum() < min(20, len(f.index)):
                 continue
             out.append(
                 _Fit(
