@@ -274,28 +274,47 @@ def test_no_member_where_the_transoms_were_removed(sparse_scene) -> None:
     assert [model.components[i].id for i in idx if _match(model, fits, to_local, i)] == []
 
 
-def test_ledgers_under_toe_boards_are_found() -> None:
-    # 2 bays x 4 lifts, yaw 75, tilt 3 (bench site tls-tall-tilt3): the first lift's three
-    # outer ledgers (472 to 641 points) merge into one wide fit that takes in the toe-boards'
-    # feet, 28 mm in radius; it hid the good fit of the scan's radius (23.5 mm) of the same
-    # points and was then dropped for its radius, and the ledgers were lost (measured)
+@pytest.fixture(scope="module")
+def tall_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit], object]:
+    # 2 bays x 4 lifts, yaw 75, tilt 3 (bench site tls-tall-tilt3), TLS 0.1 degrees
     scan = simulate(n_bays=2, n_lifts=4, scanner="tls", resolution_deg=0.1, yaw_deg=75.0,
                     tilt_deg=3.0, rng=10)  # fmt: skip
     lev = level_cloud(scan.cloud.without_fields("label"))
     sc = lev.cloud.select(lev.masks["scaffold"])
-    to_local = lev.to_input.inverse()
-    fits = detect_tubes(sc)
+    return scan.truth, sc, detect_tubes(sc), lev.to_input.inverse()
+
+
+def test_ledgers_under_toe_boards_are_found(tall_scene) -> None:
+    # the first lift's three outer ledgers (472 to 641 points) merge into one wide fit that
+    # takes in the toe-boards' feet, 28 mm in radius; it hid the good fit of the scan's radius
+    # (23.5 mm) of the same points and was then dropped for its radius, and the ledgers were
+    # lost (measured)
+    truth, sc, fits, to_local = tall_scene
     comp = sc["component"]
     idx = [
         i
-        for i, c in enumerate(scan.truth.components)
+        for i, c in enumerate(truth.components)
         if c.kind is ComponentKind.LEDGER and c.lift == 1 and (comp == i).sum() >= 150
     ]
     assert len(idx) >= 3
-    missed = [
-        scan.truth.components[i].id for i in idx if _match(scan.truth, fits, to_local, i) is None
-    ]
+    missed = [truth.components[i].id for i in idx if _match(truth, fits, to_local, i) is None]
     assert missed == []
+
+
+def test_no_member_on_the_planks_of_a_tall_scan(tall_scene) -> None:
+    # where two bays' planks meet over a transom the scan does not see, their end faces and
+    # bottoms fit a tube's circle; the heights of those surfaces are left out of the sparse
+    # search (measured: none; without that, one fit of 66 plank points at the top lift)
+    truth, sc, fits, _ = tall_scene
+    comp = sc["component"]
+    boards = (ComponentKind.PLATFORM, ComponentKind.TOE_BOARD)
+    on_boards = []
+    for f in fits:
+        on = comp[f.point_index]
+        on = on[on >= 0]
+        if len(on) and truth.components[np.bincount(on).argmax()].kind in boards:
+            on_boards.append(len(on))
+    assert on_boards == []
 
 
 def test_slam_uprights_come_out_whole(slam_scene) -> None:
