@@ -15,6 +15,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.detect._features import point_features
 from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import Circle2D, fit_circle
 from scaffscan.model import TUBE_DIAMETER, Tube
 from scaffscan.typing import FloatArray, RngLike
 
@@ -393,10 +394,8 @@ def _sparse_members(
     free = np.flatnonzero(~owned)
     free = free[np.argsort(pts[free, 0], kind="stable")]
     fx = pts[free, 0]
-    lo_z = np.array([min(f.point[2] + f.t0 * f.direction[2], f.point[2] + f.t1 * f.direction[2])
-                     for f in ups])  # fmt: skip
-    hi_z = np.array([max(f.point[2] + f.t0 * f.direction[2], f.point[2] + f.t1 * f.direction[2])
-                     for f in ups])  # fmt: skip
+    ends_z = np.array([f.point[2] + np.array([f.t0, f.t1]) * f.direction[2] for f in ups])
+    lo_z, hi_z = ends_z.min(axis=1), ends_z.max(axis=1)
     tol_in = max(0.003, 2.5 * noise)
     out: list[_Fit] = []
     for i, j in itertools.combinations(range(len(ups)), 2):
@@ -510,19 +509,15 @@ def _peaks(z: FloatArray, *, bin_: float, least: int) -> list[float]:
 
 
 def _fixed_circle(xy: FloatArray, r: float, iters: int = 15) -> FloatArray | None:
-    """Centre (2,) of a circle of radius ``r`` through the points ``xy`` (m, 2): an algebraic
-    (Kasa) fit for the start, then Gauss-Newton with Huber weights on ``|p - c| - r``; None
-    when there are too few points or the algebraic fit is degenerate."""
+    """Centre (2,) of a circle of radius ``r`` through the points ``xy`` (m, 2): Gauss-Newton
+    with Huber weights on ``|p - c| - r`` from :func:`scaffscan.geometry.fit_circle`'s centre
+    (from the points' centroid where that fit fails or is off ``r`` by more than ``r``: a line,
+    a corner); None with fewer than five points."""
     if len(xy) < 5:
         return None
-    A = np.column_stack([2 * xy, np.ones(len(xy))])
-    sol, *_ = np.linalg.lstsq(A, (xy**2).sum(axis=1), rcond=None)
-    c = sol[:2]
-    if not np.all(np.isfinite(c)):
-        return None
-    rk = np.sqrt(max(float(sol[2] + c @ c), 0.0))
-    if abs(rk - r) > r:  # a line or a corner: start from the points' side of the centroid
-        c = xy.mean(axis=0)
+    free = fit_circle(xy)
+    near_r = isinstance(free, Circle2D) and abs(free.radius - r) <= r
+    c = free.centre if near_r and isinstance(free, Circle2D) else xy.mean(axis=0)
     for _ in range(iters):
         v = c - xy
         dist = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
