@@ -38,6 +38,10 @@ from scaffscan.drawing._model import DesignResult, assemble_design, checked_file
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
+    BLACK,
+    SHEET_PALETTE,
+    STAIR_BGR,
+    TUBE_BGR,
     TUBE_DIAMETER,
     Board,
     Component,
@@ -140,15 +144,15 @@ def _masks(img: U8) -> _Masks:
         line = np.zeros(tube.shape, bool)
         sample = img[::4, ::4][mn[::4, ::4] < 200]
         if len(sample) and _in_palette(sample[None], np.ones((1, len(sample)), bool),
-                                       PALETTE).mean() < SHARP:  # fmt: skip
-            by_ink, line = _ink_lines(img, (TUBE_INK, STAIR_INK, BLACK_INK))
+                                       SHEET_PALETTE).mean() < SHARP:  # fmt: skip
+            by_ink, line = _ink_lines(img, (TUBE_BGR, STAIR_BGR, BLACK))
             bluer = _bluer_lines(
                 np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
             ) & (mn < 160)
             more = (by_ink[0] | bluer) & ~tube
-            tube |= more & ~_in_palette(img, more, [c for c in PALETTE if c != TUBE_INK])
+            tube |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != TUBE_BGR])
             more = by_ink[1] & ~stair
-            stair |= more & ~_in_palette(img, more, [c for c in PALETTE if c != STAIR_INK])
+            stair |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != STAIR_BGR])
         grey = (sat < 30) & (mx < 190) & (mn > 70)
         # a base plate is a fill, not the thin greyish seam blur leaves along a line
         grey = (
@@ -164,15 +168,6 @@ def _masks(img: U8) -> _Masks:
         ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
         return _Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
     return _mono_masks(img)
-
-
-TUBE_INK = (160, 0, 0)
-STAIR_INK = (0, 0, 200)
-BLACK_INK = (0, 0, 0)
-"""The sheet's line colours (BGR), as :mod:`scaffscan.synth` draws them (docs/drawings.md)."""
-PALETTE = (TUBE_INK, STAIR_INK, BLACK_INK, (0, 200, 255), (0, 160, 0), (128, 128, 128), (255,) * 3)
-"""Every colour a colour sheet is drawn in (BGR): the inks, the platform, toe-board and base
-plate fills, the paper."""
 
 
 SHARP = 0.95

@@ -26,7 +26,14 @@ from scaffscan._validate import check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
+    BASE_PLATE_BGR,
+    BLACK,
+    PLATFORM_BGR,
+    STAIR_BGR,
+    TOE_BOARD_BGR,
+    TUBE_BGR,
     TUBE_KINDS,
+    WHITE,
     Board,
     Component,
     ComponentKind,
@@ -49,14 +56,6 @@ VIEWS = ("front", "side", "plan")
 
 UInt8Array = npt.NDArray[np.uint8]
 
-# BGR colours (docs/drawings.md gives them as RGB hex)
-TUBE_BGR = (160, 0, 0)  # #0000A0
-PLATFORM_BGR = (0, 200, 255)  # #FFC800
-TOE_BOARD_BGR = (0, 160, 0)  # #00A000
-STAIR_BGR = (0, 0, 200)  # #C80000
-BASE_PLATE_BGR = (128, 128, 128)
-BLACK = (0, 0, 0)
-WHITE = (255, 255, 255)
 HATCH_PITCH = 8
 """Monochrome hatch pitch, pixels along a row."""
 CROSS_HATCH_PITCH = 4
