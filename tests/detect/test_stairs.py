@@ -55,6 +55,17 @@ def test_flights_with_exact_step_count(
     _check(model, seed)
 
 
+def test_flights_on_a_noisy_scan_with_rails_across_the_treads() -> None:
+    """15 mm range noise on a TLS scan: the upper flight's lowest treads are seen too poorly to
+    count, and the end frame's top rail crosses one tread's window at the far end of the bay, so
+    that tread's midpoint lies far off the flight; a least-squares start for the treads' line
+    followed it and the flight was lost."""
+    model = generate_scaffold(n_bays=1, n_lifts=2, stair=True, rng=5)
+    cloud = scan_tls(build_site(model, rng=5), angular_resolution_deg=0.2, range_noise=0.015, rng=5)
+    found = detect_stairs(cloud, bays=model.bays)
+    _compare(model, found, going_tol=0.01, corner_tol=0.06)
+
+
 def test_no_stair_bay_no_stairs() -> None:
     model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=0)
     cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.3, rng=0)

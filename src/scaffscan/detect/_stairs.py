@@ -7,7 +7,10 @@ period ``climb / n`` says how sharply they gather on it, and a position holds a 
 enough points span most of the band across. The ``n`` with the best sharpness times share of
 positions held wins (multiples of the count leave every other position empty; neighbours scatter
 the points off the comb), so a tread hidden from the scanner does not change the count
-(``attrs["n_treads_seen"]`` says how many were seen). The going comes from the treads' front and
+(``attrs["n_treads_seen"]`` says how many were seen). The treads must advance one going per
+position, on a line started from a least-squares fit and from the pair of treads most others
+agree with (a rail or a transom crossing a tread's window moves its midpoint far off the
+flight), whichever keeps more treads. The going comes from the treads' front and
 back edges (a scanner sees a tread's vertical faces best, often one only), fitted as two parallel
 lines; the footprint across from the stringers, which run the whole flight. No normals are
 needed: on a 15 mm-noise SLAM scan they scatter.
@@ -260,17 +263,15 @@ def _flight(
         return None
     k = np.arange(1, comb.n_risers, dtype=np.float64)
     ks, am = k[seen], comb.a_mid[seen]
-    ok = np.ones(len(ks), dtype=bool)
-    line = np.polyfit(ks, am, 1)
-    for _ in range(3):  # a tread half seen (its nosing alone) is off its centre: refit without
-        resid = np.abs(am - np.polyval(line, ks))
-        tol = max(0.03, 0.3 * abs(float(line[0])))
-        ok = resid < tol
-        if ok.sum() < max(2, min_treads):
-            return None
-        line = np.polyfit(ks[ok], am[ok], 1)
-    if abs(float(line[0])) < _MIN_GOING:
+    # from a least-squares start and from the pair of treads most others agree with (a member
+    # crossing a tread's window throws the least-squares start off); more treads win, the first
+    # on a tie
+    starts = (np.polyfit(ks, am, 1), _pitch_line(ks, am))
+    fits = [_refit(ks, am, s, max(2, min_treads)) for s in starts if s is not None]
+    kept = [f for f in fits if f is not None]
+    if not kept:
         return None
+    line, ok = max(kept, key=lambda f: int(f[1].sum()))
     going_signed, foot, depth = _edges(ks[ok], comb.a_mid[seen][ok], comb.a_span[seen][ok], line)
     # a tread spans most of a going along the flight; a person or a post does not advance
     spans = comb.a_span[seen][ok]
@@ -306,6 +307,45 @@ def _flight(
     stair = Stair(dummy, n_steps=n_steps, rise=(hi - lo) / n_risers, going=abs(going_signed))
     n_pts = int(comb.count[seen][ok].sum())
     return stair, attrs, n_pts
+
+
+def _refit(
+    k: FloatArray, mid: FloatArray, line: FloatArray, need: int
+) -> tuple[FloatArray, BoolArray] | None:
+    """Refit the treads' line from ``line`` on the treads near it: the line and those treads,
+    ``None`` where fewer than ``need`` stay or the line climbs less than a going."""
+    for _ in range(3):  # a tread half seen (its nosing alone) is off its centre: refit without
+        resid = np.abs(mid - np.polyval(line, k))
+        ok = resid < max(0.03, 0.3 * abs(float(line[0])))
+        if ok.sum() < need:
+            return None
+        line = np.polyfit(k[ok], mid[ok], 1)
+    if abs(float(line[0])) < _MIN_GOING:
+        return None
+    return line, ok
+
+
+def _pitch_line(k: FloatArray, mid: FloatArray) -> FloatArray | None:
+    """The treads' line ``mid = going * k + foot`` through the pair of treads most others agree
+    with (within 3 cm or 30 % of a going), ``None`` where no pair climbs a going.
+
+    A member crossing the bay at a tread's height (an end guardrail, a transom) widens that
+    tread's window along the bay and moves its midpoint far off the flight; a least-squares
+    start would follow those windows and lose the treads that are right.
+    """
+    i, j = np.triu_indices(len(k), 1)
+    g = (mid[j] - mid[i]) / (k[j] - k[i])
+    c = mid[i] - g * k[i]
+    climbs = np.abs(g) >= _MIN_GOING
+    if not climbs.any():
+        return None
+    g, c = g[climbs], c[climbs]
+    resid = np.abs(mid[None, :] - g[:, None] * k[None, :] - c[:, None])  # (n_pairs, n_treads)
+    ok = resid < np.maximum(0.03, 0.3 * np.abs(g))[:, None]
+    n_ok = ok.sum(axis=1)
+    cost = np.where(ok, resid, 0.0).sum(axis=1)
+    best = int(np.lexsort((cost, -n_ok))[0])
+    return np.array([g[best], c[best]])
 
 
 def _edges(
