@@ -142,9 +142,7 @@ def _masks(img: U8) -> _Masks:
         # two fills) by being bluer than both; never a pixel drawn in another colour
         # (a sheet drawn in its palette alone, every ink pixel a pure colour, has none)
         line = np.zeros(tube.shape, bool)
-        sample = img[::4, ::4][mn[::4, ::4] < 200]
-        if len(sample) and _in_palette(sample[None], np.ones((1, len(sample)), bool),
-                                       SHEET_PALETTE).mean() < SHARP:  # fmt: skip
+        if not _sharp(img, np.asarray(mn, np.uint8)):
             by_ink, line = _ink_lines(img, (TUBE_BGR, STAIR_BGR, BLACK))
             bluer = _bluer_lines(
                 np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
@@ -173,6 +171,17 @@ def _masks(img: U8) -> _Masks:
 SHARP = 0.95
 """Fraction of a colour sheet's ink pixels in a pure palette colour above which its lines are
 taken as drawn (no blur, no JPEG, no rotation blending them): no faded lines sought."""
+
+
+def _sharp(img: U8, mn: U8) -> bool:
+    """Whether a sheet (H, W, 3) is drawn as it was drawn: at least :data:`SHARP` of its ink
+    pixels (a sample of those whose darkest channel ``mn`` (H, W) is below 200) show a pure
+    palette colour (black on a monochrome sheet)."""
+    sample = img[::4, ::4][mn[::4, ::4] < 200]
+    if not len(sample):
+        return True
+    hit = _in_palette(sample[None], np.ones((1, len(sample)), bool), SHEET_PALETTE)
+    return bool(hit.mean() >= SHARP)
 
 
 def _in_palette(
@@ -291,15 +300,18 @@ def _mono_masks(img: U8) -> _Masks:
     least 3 px thick) are boards seen on edge, treads and base plates (told apart per view, see
     :func:`_mono_view`); short isolated dashes are stringers; the rest of the black lines are
     tube outlines."""
-    gray = cv2.cvtColor(img, cv2.COLOR_BGR2GRAY)
-    blk = gray < 170
+    gray = np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), np.uint8)
+    ink_ = _mono_ink(gray, sharp=_sharp(img, gray))
+    blk, tone = ink_.black, ink_.tone
     b8 = blk.astype(np.uint8)
-    solid = cv2.morphologyEx(b8, cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+    k3 = np.ones((3, 3), np.uint8)
+    solid = cv2.morphologyEx(ink_.fill.astype(np.uint8), cv2.MORPH_OPEN, k3) > 0
     near_solid = cv2.dilate(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     kd = np.eye(7, dtype=np.uint8)  # along (1, 1): u - v constant
     ka = np.ascontiguousarray(np.fliplr(kd))  # along (1, -1): u + v constant
-    dm = (cv2.morphologyEx(b8, cv2.MORPH_OPEN, kd) > 0) & ~near_solid
-    da = (cv2.morphologyEx(b8, cv2.MORPH_OPEN, ka) > 0) & ~near_solid
+    w8 = ink_.wide.astype(np.uint8)
+    dm = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, kd) > 0) & ~near_solid
+    da = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, ka) > 0) & ~near_solid
 
     def shifted(m: BoolA, du: int) -> BoolA:
         out = np.zeros_like(m)
@@ -311,7 +323,6 @@ def _mono_masks(img: U8) -> _Masks:
 
     # a hatch: parallel diagonals a pitch apart (a brace's two edges are farther apart); a
     # cross-hatch: diagonals crossed by diagonals a few pixels away
-    k3 = np.ones((3, 3), np.uint8)
     per_a = da & (shifted(da, 8) | shifted(da, -8))
     per_m = dm & (shifted(dm, 8) | shifted(dm, -8))
     dmd = cv2.dilate(per_m.astype(np.uint8), k3) > 0
@@ -335,6 +346,8 @@ def _mono_masks(img: U8) -> _Masks:
     dense = cv2.blur(xpx.astype(np.float32), (9, 9)) > 0.25
     through = long_v & ~cuts
     cross = _hatch_rects(xpx & dense, blk, cuts, through)
+    if tone.any():  # a fused cross-hatch is solid grey: no pitch to close, no paper gap over
+        cross |= _hatch_rects(tone, blk, cuts, through, close=1)
     hatch = _hatch_rects(((per_a & ~dmd) | (per_m & ~dad)) & ~cross, blk, cuts, through)
     grown = cv2.dilate((hatch | cross).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     hatch_px = (da | dm) & grown & ~long_hv
@@ -353,12 +366,58 @@ def _mono_masks(img: U8) -> _Masks:
     return m
 
 
-def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA) -> BoolA:
+@dataclass
+class _MonoInk:
+    """What a monochrome sheet (H, W) shows in black, each (H, W): ``black`` its lines and
+    fills as drawn (lines about a pixel wide); ``fill`` the pixels its solid fills are found
+    in; ``wide`` its lines at their full width (where hatch lines are sought); ``tone`` its
+    even grey fills (a hatch too fine for the sheet's blur, fused)."""
+
+    black: BoolA
+    fill: BoolA
+    wide: BoolA
+    tone: BoolA
+
+
+def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
+    """The black ink of a monochrome sheet's grey image (H, W) (see :class:`_MonoInk`).
+
+    A sharp sheet's ink is its dark pixels (below 170), all of it, and it has no tone. On a
+    blurred or JPEG-compressed one (not ``sharp``, see :func:`_sharp`) a thin line is grey and
+    spread over its flanks, so the ink is read against the sheet's own levels, the paper (the
+    median grey: a drawing is mostly paper) and the ink (the 2nd percentile of the darker
+    pixels): a line is where the grey lies at least 15 % of that contrast below its closing
+    (7 px, as :func:`_ink_lines`), drawn at its middle (:func:`_middle`: one pixel wide, as
+    drawn) and, at full width, wherever it lies at least half its local peak below; a fill is
+    darker than the midpoint of the two levels (blur moves no edge of a wide fill off its
+    half-way grey); a tone is grey at least 20 % of the contrast below the paper, not as dark
+    as a fill and on no line, over at least 5 x 5 px (no blurred line is that wide).
+    """
+    if sharp:
+        blk = gray < 170
+        return _MonoInk(blk, blk, blk, np.zeros(gray.shape, bool))
+    paper = float(np.median(gray))
+    darker = gray[gray < paper - 40]
+    ink = float(np.percentile(darker, 2)) if darker.size else 0.0
+    contrast = max(paper - ink, 1.0)
+    drop = cv2.morphologyEx(gray, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)).astype(np.float32)
+    drop -= gray
+    lined = drop >= 0.15 * contrast
+    line = lined & _middle(drop)
+    wide = lined & (drop >= 0.5 * cv2.dilate(drop, np.ones((3, 3), np.uint8)))
+    fill = gray < (paper + ink) / 2
+    grey = (gray < paper - 0.2 * contrast) & ~fill & ~line
+    k5 = np.ones((5, 5), np.uint8)
+    tone = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, k5) > 0
+    return _MonoInk(line | fill, fill, wide | fill, tone)
+
+
+def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA, *, close: int = 11) -> BoolA:
     """The rectangles a hatch's pixels fill: regions of hatch lines (closed across their
-    pitch, bounded by the long lines ``cuts``), each as the extent of its own hatch pixels (a
-    hatch is drawn to its border), out to its outline (past the long lines ``through`` it)."""
-    k11 = np.ones((11, 11), np.uint8)
-    reg = cv2.morphologyEx(px.astype(np.uint8), cv2.MORPH_CLOSE, k11)
+    pitch, ``close`` pixels, bounded by the long lines ``cuts``), each as the extent of its own
+    hatch pixels (a hatch is drawn to its border), out to its outline (past the long lines
+    ``through`` it)."""
+    reg = cv2.morphologyEx(px.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((close, close), np.uint8))
     reg[cuts] = 0
     reg = cv2.morphologyEx(reg, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     n, lab, stats = _label(reg, connectivity=8)
