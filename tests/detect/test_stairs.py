@@ -8,6 +8,7 @@ import pytest
 from scaffscan.cloud import PointCloud
 from scaffscan.detect import detect_platforms, detect_stairs, fill_stairs
 from scaffscan.model import Component, ComponentKind, ScaffoldModel, Stair
+from scaffscan.pipeline import inspect
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
 
 
@@ -64,6 +65,19 @@ def test_flights_on_a_noisy_scan_with_rails_across_the_treads() -> None:
     cloud = scan_tls(build_site(model, rng=5), angular_resolution_deg=0.2, range_noise=0.015, rng=5)
     found = detect_stairs(cloud, bays=model.bays)
     _compare(model, found, going_tol=0.01, corner_tol=0.06)
+
+
+def test_stair_bay_beside_the_stringers_at_a_landing() -> None:
+    """Where the lower flight's stringers meet the upper flight's at the landing they stack up
+    into a short vertical near an upright line; taken for an upright whose foot was hidden, it
+    stood inside the stair bay, the bay was not found and neither were its flights."""
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=True, rng=0)
+    cloud = scan_tls(build_site(model, rng=0), angular_resolution_deg=0.14, rng=0)
+    report = inspect(cloud.without_fields("label", "component"), rules=None)
+    assert len(report.model.bays) == len(model.bays)
+    assert len(report.model.of_kind("upright")) == len(model.of_kind("upright"))
+    steps = {(s.bay, s.lift, s.shape.n_steps) for s in report.model.of_kind("stair")}  # type: ignore[union-attr]
+    assert steps == {(s.bay, s.lift, s.shape.n_steps) for s in model.of_kind("stair")}  # type: ignore[union-attr]
 
 
 def test_no_stair_bay_no_stairs() -> None:

@@ -13,13 +13,15 @@ them and gives every tube its trade role:
    axes extended to the ground (fragments and stacked standards of one column fall together).
    A group is an upright column when its lowest tube starts within ``max_foot_height`` of the
    ground (where no foot was seen anywhere, when its tubes total ``min_upright_length``); any
-   other group only when it stands on an upright line or column of those (a fragment of a
-   standard, or a column whose foot was not seen; isolated verticals off the grid, such as a
-   person standing on a deck, are left out). Collinear pieces of one column (within 5°, ends
-   within 5 cm of the longest piece's axis, apart by up to 1 m) are one upright, as the standard
-   is one member. A tilted upright stays an upright: its tilt is a finding for the rules, not a
-   change of role. Upright lines
-   (across) and columns (along) are 1-D clusters of the column bases.
+   other group only when it stands on an upright line or column of those: at a node of the grid
+   (on both) as a fragment of a standard, on a line or a column only as a column whose foot was
+   not seen, when its tubes total ``min_upright_length`` (a stair's stringers meeting the next
+   flight's at a landing stack up into a short vertical near an upright line; isolated verticals
+   off the grid, such as a person standing on a deck, are left out). Collinear pieces of one
+   column (within 5°, ends within 5 cm of the longest piece's axis, apart by up to 1 m) are one
+   upright, as the standard is one member. A tilted upright stays an upright: its tilt is a
+   finding for the rules, not a change of role. Upright lines (across) and columns (along) are
+   1-D clusters of the column bases.
 3. **Levels.** Horizontal tubes are clustered by height; only tubes on the grid (an upright line
    or column) make a level, and a level within 0.35 m of one with more tube length on the grid
    is its shadow (a deck edge or toe-board fitted as a tube) and left out. A level is a ledger
@@ -248,7 +250,8 @@ def assign_roles(
         Shorter tubes are left out (uprights' fragments in a column excepted), metres.
     min_upright_length : float
         Total length a vertical group needs to count as an upright when its foot is not seen and
-        it is off the grid of the others, metres.
+        it does not stand at a node of the grid of the others (on an upright line and a column),
+        metres.
     max_foot_height : float
         An upright column's lowest tube starts at most this far above the ground, metres.
     grid_tolerance : float
@@ -361,7 +364,8 @@ def assign_roles(
         for g in np.nonzero(~keep_group)[0].tolist():
             on_line = np.min(np.abs(grid_t - st_base[g, 1])) <= tol
             on_col = np.min(np.abs(grid_s - st_base[g, 0])) <= tol
-            keep_group[g] = bool(total[g] >= min_length and (on_line or on_col))
+            need = min_length if on_line and on_col else min_upright_length
+            keep_group[g] = bool(total[g] >= need and (on_line or on_col))
 
     def stt(p: FloatArray) -> FloatArray:
         return np.stack([p[..., :2] @ a, p[..., :2] @ b], axis=-1)
