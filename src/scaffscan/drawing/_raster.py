@@ -330,8 +330,8 @@ def _mono_masks(img: U8) -> _Masks:
     # the outlines and tube lines through a hatch stay whole; the hatch's regions end at the
     # long horizontal lines and at the uprights' (transoms') edge pairs, a tube width apart
     # (the most common spacing of long vertical lines), not at a stringer's narrower pair
-    long_h = cv2.morphologyEx(b8, cv2.MORPH_OPEN, np.ones((1, 15), np.uint8)) > 0
-    long_v = cv2.morphologyEx(b8, cv2.MORPH_OPEN, np.ones((15, 1), np.uint8)) > 0
+    long_h = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((1, 15), np.uint8)) > 0
+    long_v = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((15, 1), np.uint8)) > 0
     long_hv = long_h | long_v
     vv, uu = np.nonzero(long_v)
     gaps = np.diff(uu)[np.diff(vv) == 0]
@@ -359,7 +359,13 @@ def _mono_masks(img: U8) -> _Masks:
     small[0] = False
     dash = small[lab]
     tube = lines & ~dash
-    ink = np.where(tube, 255 - gray, 0).astype(np.float32)
+    if not ink_.sharp:
+        # the tubes' ink for their end-on rings (:func:`_ring`): their darkness over their
+        # lines' full width (a line's middle alone misses a ring drawn between two pixels)
+        near = cv2.dilate(tube.astype(np.uint8), k3) > 0
+        ink = np.where(near & ink_.wide, 255 - gray, 0).astype(np.float32)
+    else:
+        ink = np.where(tube, 255 - gray, 0).astype(np.float32)
     z = np.zeros_like(blk)
     m = _Masks(tube, hatch, cross, dash, z.copy(), blk, False, ink)
     m.solid = solid
@@ -377,6 +383,7 @@ class _MonoInk:
     fill: BoolA
     wide: BoolA
     tone: BoolA
+    sharp: bool
 
 
 def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
@@ -395,7 +402,7 @@ def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
     """
     if sharp:
         blk = gray < 170
-        return _MonoInk(blk, blk, blk, np.zeros(gray.shape, bool))
+        return _MonoInk(blk, blk, blk, np.zeros(gray.shape, bool), True)
     paper = float(np.median(gray))
     darker = gray[gray < paper - 40]
     ink = float(np.percentile(darker, 2)) if darker.size else 0.0
@@ -403,13 +410,23 @@ def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
     drop = cv2.morphologyEx(gray, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)).astype(np.float32)
     drop -= gray
     lined = drop >= 0.15 * contrast
-    line = lined & _middle(drop)
-    wide = lined & (drop >= 0.5 * cv2.dilate(drop, np.ones((3, 3), np.uint8)))
-    fill = gray < (paper + ink) / 2
-    grey = (gray < paper - 0.2 * contrast) & ~fill & ~line
+    line = lined & _middle(cv2.GaussianBlur(drop, (0, 0), 1.0))
+    wide = (lined & (drop >= 0.5 * cv2.dilate(drop, np.ones((3, 3), np.uint8)))).astype(np.uint8)
+    # a line's pixel short of half the peak where another line joins it is still on it
+    wide = (cv2.morphologyEx(wide, cv2.MORPH_CLOSE, np.ones((1, 3), np.uint8)) > 0) | (
+        cv2.morphologyEx(wide, cv2.MORPH_CLOSE, np.ones((3, 1), np.uint8)) > 0
+    )
+    # a fill is solid ink at its core (where blurred lines cross they darken, never to ink)
+    half = gray < (paper + ink) / 2
+    n, lab, _ = _label(half.astype(np.uint8), connectivity=8)
+    core = np.zeros(n, bool)
+    core[lab[gray < ink + 0.15 * contrast]] = True
+    core[0] = False
+    fill = core[lab]
+    grey = (gray < paper - 0.2 * contrast) & ~half & ~line
     k5 = np.ones((5, 5), np.uint8)
     tone = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, k5) > 0
-    return _MonoInk(line | fill, fill, wide | fill, tone)
+    return _MonoInk(line | half, fill, wide | half, tone, False)
 
 
 def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA, *, close: int = 11) -> BoolA:
@@ -435,6 +452,8 @@ def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA, *, close: i
         for idx, sgn in ((0, -1), (1, -1), (2, 1), (3, 1)):
             column = idx in (0, 2)
             lo, hi = (r[1], r[3]) if column else (r[0], r[2])
+            if hi < lo:  # a sliver, its sides met
+                break
             size = blk.shape[1] if column else blk.shape[0]
             start = r[idx]
             for step in range(-2, 17):
