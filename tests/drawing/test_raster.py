@@ -31,6 +31,12 @@ CASES = {
         {"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1},
         {"jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5},
     ),
+    # monochrome and scanned (the benchmark's degraded monochrome design): lines grey and
+    # spread, the cross-hatch fused into an even grey, the 45° hatch faint
+    "scanned_mono_5x3": (
+        {"n_bays": 5, "n_lifts": 3, "stair": True, "rng": 8},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 8},
+    ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),
@@ -65,7 +71,14 @@ def _errors(truth, design):
     return m, tubes, boards
 
 
-@pytest.mark.parametrize("case", list(CASES))
+# the scanned monochrome sheet reads with every count right from the benchmark's JPEG file
+# (bench_design), not yet from this PNG of it: two tubes short (issue 5, what is left)
+SCANNED_MONO = pytest.mark.xfail(reason="scanned monochrome: counts not yet right", strict=True)
+
+
+@pytest.mark.parametrize(
+    "case", [pytest.param(c, marks=SCANNED_MONO) if c == "scanned_mono_5x3" else c for c in CASES]
+)
 def test_every_component_found_once(read, case):
     truth, res, _, _ = read[case]
     d = res.model
@@ -112,6 +125,19 @@ def test_scanned_sheet_errors_bounded(read):
     assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.010
     assert max(p.deviations["angle_deg"] for p in tubes) <= 0.1
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
+
+
+def test_scanned_monochrome_sheet_errors_bounded(read):
+    """A scanned monochrome sheet: every count right (above), read against its own ink and
+    paper levels; tubes within the colour scan's bounds, boards within a few centimetres (a
+    faded hatch's ends are read from its outline)."""
+    truth, res, _, _ = read["scanned_mono_5x3"]
+    _, tubes, boards = _errors(truth, res.model)
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.010
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.005
+    assert max(p.deviations["angle_deg"] for p in tubes) <= 0.1
+    assert max(abs(p.deviations["centre"]) for p in boards) <= 0.05
+    assert np.mean([abs(p.deviations["width"]) for p in boards]) <= 0.1
 
 
 def test_design_model(read):

@@ -303,7 +303,6 @@ def _mono_masks(img: U8) -> _Masks:
     gray = np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), np.uint8)
     ink_ = _mono_ink(gray, sharp=_sharp(img, gray))
     blk, tone = ink_.black, ink_.tone
-    b8 = blk.astype(np.uint8)
     k3 = np.ones((3, 3), np.uint8)
     solid = cv2.morphologyEx(ink_.fill.astype(np.uint8), cv2.MORPH_OPEN, k3) > 0
     near_solid = cv2.dilate(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
@@ -410,11 +409,12 @@ def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
     drop = cv2.morphologyEx(gray, cv2.MORPH_CLOSE, np.ones((7, 7), np.uint8)).astype(np.float32)
     drop -= gray
     lined = drop >= 0.15 * contrast
-    line = lined & _middle(cv2.GaussianBlur(drop, (0, 0), 1.0))
-    wide = (lined & (drop >= 0.5 * cv2.dilate(drop, np.ones((3, 3), np.uint8)))).astype(np.uint8)
+    line = lined & _middle(np.asarray(cv2.GaussianBlur(drop, (0, 0), 1.0), np.float32))
+    peak = cv2.dilate(drop, np.ones((3, 3), np.uint8))
+    w8 = (lined & (drop >= 0.5 * peak)).astype(np.uint8)
     # a line's pixel short of half the peak where another line joins it is still on it
-    wide = (cv2.morphologyEx(wide, cv2.MORPH_CLOSE, np.ones((1, 3), np.uint8)) > 0) | (
-        cv2.morphologyEx(wide, cv2.MORPH_CLOSE, np.ones((3, 1), np.uint8)) > 0
+    wide = np.asarray(cv2.morphologyEx(w8, cv2.MORPH_CLOSE, np.ones((1, 3), np.uint8)) > 0) | (
+        np.asarray(cv2.morphologyEx(w8, cv2.MORPH_CLOSE, np.ones((3, 1), np.uint8)) > 0)
     )
     # a fill is solid ink at its core (where blurred lines cross they darken, never to ink)
     half = gray < (paper + ink) / 2
@@ -1244,7 +1244,12 @@ def _align(views: dict[str, _View]) -> None:
             long_h = [
                 float(t.p[1]) for t in pl.tubes if t.orient == "h" and abs(t.q[0] - t.p[0]) > 0.5
             ]
-            d = _median_shift(_offsets(sd, "v"), long_h, 2 * tol)
+            # on the side view's uprights: its long verticals (a stringer's outline, read as
+            # a tube's where its dashes run together, is a flight's height at most)
+            side_v = [t for t in sd.tubes if t.orient == "v"]
+            tallest = max((abs(t.q[1] - t.p[1]) for t in side_v), default=0.0)
+            uprights = [float(t.p[0]) for t in side_v if abs(t.q[1] - t.p[1]) >= 0.5 * tallest]
+            d = _median_shift(uprights, long_h, 2 * tol)
             pl.v_ref -= d / pl.s
             _finish_view(pl)
         elif pl is not None:
