@@ -317,6 +317,75 @@ def test_no_member_on_the_planks_of_a_tall_scan(tall_scene) -> None:
     assert on_boards == []
 
 
+def _lift_scan(model: ScaffoldModel, seed: int) -> tuple[ScaffoldModel, PointCloud, object]:
+    """A TLS scan at 0.12 degrees with the default stations (one on the top working lift)."""
+    site = build_site(model, rng=seed)
+    lev = level_cloud(scan_tls(site, angular_resolution_deg=0.12, rng=seed))
+    return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
+
+
+def test_transoms_flush_in_the_deck_seen_from_the_lift_are_found() -> None:
+    # 3 bays x 1 lift: the station on the deck sees the transoms under it from above, their
+    # crowns between the planks' ends at the deck's top (380 points each, 97 % on the top);
+    # measured: T7 was missed before the node-pinned search (its fits were drawn to the plank
+    # tops beside), found with it within 2 mm (T6, found by the projection fits before too:
+    # 4.8 mm)
+    model, sc, to_local = _lift_scan(generate_scaffold(n_bays=3, n_lifts=1, stair=False, rng=4), 4)
+    fits = detect_tubes(sc)
+    comp = sc["component"]
+    idx = [
+        i
+        for i, c in enumerate(model.components)
+        if c.kind is ComponentKind.TRANSOM and c.lift == 1 and (comp == i).sum() >= 300
+    ]
+    assert len(idx) >= 2
+    for i in idx:
+        f = _match(model, fits, to_local, i)
+        assert f is not None, model.components[i].id
+        s, e = to_local.apply(model.components[i].shape.axis)
+        mid = (s + e) / 2 - f.tube.start
+        assert np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction) < 0.006
+
+
+def _fits_near(fits: list[TubeFit], shape: Tube, to_local) -> list[int]:
+    """Points of the fits within 10 degrees whose axis passes within 4 cm of the tube's
+    midpoint."""
+    s, e = to_local.apply(shape.axis)
+    dt = (e - s) / np.linalg.norm(e - s)
+    out = []
+    for f in fits:
+        mid = (s + e) / 2 - f.tube.start
+        along = mid @ f.tube.direction
+        off = np.linalg.norm(mid - along * f.tube.direction)
+        if (abs(f.tube.direction @ dt) > np.cos(np.radians(10)) and off < 0.04
+                and -0.05 <= along <= f.tube.length + 0.05):  # fmt: skip
+            out.append(len(f.point_index))
+    return out
+
+
+@pytest.mark.parametrize(
+    ("seed", "n_bays", "n_lifts", "lift"), [(5, 4, 2, 2), (7, 4, 2, 2), (10, 2, 3, 2)]
+)
+def test_no_transom_where_it_was_removed_under_a_deck(
+    seed: int, n_bays: int, n_lifts: int, lift: int
+) -> None:
+    # the scaffold scanned again without a lift's transoms: the ends of the planks that met
+    # over them (one end face, or two facing ones 5 cm apart) fitted a tube's circle (measured
+    # before the bend test: seed 5 a projection fit of 300 points, seed 7 a sparse member of
+    # 108, seed 10 a projection fit of 59 between two end faces); a tube's points bend, a
+    # face runs straight
+    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=False, rng=seed)
+    gone = [c for c in model.components if c.kind is ComponentKind.TRANSOM and c.lift == lift]
+    assert gone
+    ids = {c.id for c in gone}
+    _, sc, to_local = _lift_scan(
+        model.with_components(c for c in model.components if c.id not in ids), seed
+    )
+    fits = detect_tubes(sc)
+    found = {c.id: _fits_near(fits, c.shape, to_local) for c in gone}
+    assert {k: v for k, v in found.items() if v} == {}
+
+
 def test_slam_uprights_come_out_whole(slam_scene) -> None:
     # one beam pass sees an upright in pieces: collinear noisy pieces are joined, so most
     # uprights are one fit spanning at least half their length within 5 cm of the axis

@@ -127,10 +127,12 @@ def detect_tubes(
        noise) past the scan's tube radius, which leaves out the ends of a deck's planks that
        flank a transom under the deck a few millimetres from it; such a fit counts for a level
        member whose axis passes within 2 cm of two upright axes, where no wide-gate fit of the
-       scan's radius holds its points. Fits must show an arc of at least 90 degrees, and every
-       fit's radius must be within 3.5 mm (or 0.6 x the median residual) of the scan's
-       length-weighted median radius (wide refits of merged axes off it are dropped before
-       they can hide their parts).
+       scan's radius holds its points, and whose points, where they are mostly on its sides,
+       bend as a tube's cross-section does (the end faces of two bays' planks meeting over a
+       removed transom fit a circle between them, but run straight: :func:`_bends`). Fits must
+       show an arc of at least 90 degrees, and every fit's radius must be within 3.5 mm (or
+       0.6 x the median residual) of the scan's length-weighted median radius (wide refits of
+       merged axes off it are dropped before they can hide their parts).
     7. Noisy scans (radial noise on the tubes, estimated from fixed-radius fits of the
        fragments, above 6 mm: SLAM): fragments are also looked for on a 4.5 cm sample (the
        range noise smears a tube's cross-section along the ray into a ribbon several cm wide,
@@ -165,7 +167,8 @@ def detect_tubes(
        on a transom, too few for the slices' circles) are looked for between every two upright
        fits, where the axis is known up to its height and its offset: circles of the scan's
        radius fitted to the unheld points of the corridor, seen as an arc, not a straight line,
-       apart from the heights of the surfaces beside (see :func:`_sparse_members`).
+       apart from the heights of the surfaces beside, or, flush in a deck, at a node height
+       both uprights share (see :func:`_sparse_members`).
     10. A fit shorter than 1.5 m must come within 10 cm (plus its radius) of a longer fit's
        axis (be joined to the frame at a node); on scans that are not noisy a vertical one may
        instead continue another vertical fit (an upright broken into pieces) or, from 1 m long,
@@ -245,6 +248,9 @@ def detect_tubes(
                 dedupe=False,
             )
             tight = _dedupe(_between_uprights(tight, fits))
+            # the end faces of two bays' planks that meet over a node (a transom removed under
+            # a deck) fit a circle between them; a tube's points bend, a face runs straight
+            tight = [f for f in tight if not _straight_section(pts, f, noise)]
             # a wide fit off the scan's radius is dropped at the end anyway: here already, so
             # it does not hide a tight fit of the same points; a good wide fit is preferred
             wide = [f for f in wide if abs(f.radius - r_scan) <= tol]
@@ -374,9 +380,19 @@ def _sparse_members(
     ``r`` fitted to the points within 4 cm (robust Gauss-Newton from an algebraic start), its
     centre within 1.5 cm of the plane. The fit is a member when at least 15 points lie on its
     surface (within ``max(3 mm, 2.5 noise)``), covering an arc of 75 degrees or more and six
-    tenths of the span, with few points inside it (a solid), and no straight line holds 60 %
-    of them within 1.5 mm (a board's face tangent to the circle, an edge seen end-on: on a
-    tube's arc such a line holds 40 degrees). It runs from one upright's axis to the other.
+    tenths of the span, with few points inside it (a solid), its points bending as the
+    circle does (:func:`_bends`: a plank's end face beside a removed member runs straight), and
+    no straight line holds 60 % of them within 1.5 mm (a board's face tangent to the circle,
+    an edge seen end-on: on a tube's arc such a line holds 40 degrees). It runs from one
+    upright's axis to the other.
+
+    A member flush in a deck (its crown at the planks' top, seen from a station on the lift)
+    lies at a surface's height and is left out above; its axis, though, is pinned: at a node
+    height both uprights share (a level fit meets each of them within 1 cm of it), in the
+    plane through their axes. There the circle's centre is the one within 3 mm of the node
+    that most of the corridor's points (surface points past the tube left out) lie on, and it
+    is a member on the tests above, the straight-line test replaced by the bend test (a
+    crown seen from above is nearly straight; the plank's top beside it is straight).
 
     What this leaves: a tube flush in a deck's planks (a steel deck's hooks), whose only
     visible part is its bottom a few millimetres below the planks' bottom, is not reported.
@@ -389,7 +405,7 @@ def _sparse_members(
     dirs = np.array(grid)[:, :2]
     dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
     owned = np.zeros(len(pts), dtype=bool)
-    for f in fits:
+    for f in _common_radius(fits):  # a fit off the scan's radius is dropped at the end
         owned[f.index] = True
     free = np.flatnonzero(~owned)
     free = free[np.argsort(pts[free, 0], kind="stable")]
@@ -397,6 +413,7 @@ def _sparse_members(
     ends_z = np.array([f.point[2] + np.array([f.t0, f.t1]) * f.direction[2] for f in ups])
     lo_z, hi_z = ends_z.min(axis=1), ends_z.max(axis=1)
     tol_in = max(0.003, 2.5 * noise)
+    nodes = _node_heights(ups, fits, r)
     out: list[_Fit] = []
     for i, j in itertools.combinations(range(len(ups)), 2):
         z0, z1 = max(lo_z[i], lo_z[j]), min(hi_z[i], hi_z[j])
@@ -433,49 +450,180 @@ def _sparse_members(
         busy[zb[wide] + 1] = True
         busy = busy[2:] | busy[1:-1] | busy[:-2]
         use = ~wide & ~busy[zb]
-        if use.sum() < _SPARSE_MIN:
-            continue
-        cand, t, side, z = cand[use], t[use], side[use], z[use]
-        for zc in _peaks(z, bin_=0.02, least=_SPARSE_MIN):
-            near = np.abs(z - zc) < 0.04
-            c = _fixed_circle(np.column_stack([side[near], z[near]]), r)
-            if c is None or abs(c[0]) > _SPARSE_AXIS:
+        found: list[float] = []
+        if use.sum() >= _SPARSE_MIN:
+            cu, tu, su, zu = cand[use], t[use], side[use], z[use]
+            for zc in _peaks(zu, bin_=0.02, least=_SPARSE_MIN):
+                near = np.abs(zu - zc) < 0.04
+                c = _fixed_circle(np.column_stack([su[near], zu[near]]), r)
+                if c is None or abs(c[0]) > _SPARSE_AXIS:
+                    continue
+                hit = _arc_member(cu, tu, su, zu, c, a, u, span, r, tol_in, noise)
+                if hit is not None:
+                    out.append(hit)
+                    found.append(float(c[1]))
+        # a member flush in a deck (planks on both sides up to its top, seen from a station on
+        # the lift): its surface is at the deck's height, but its axis is pinned to a node
+        # height both uprights share; its crown must show between the planks
+        keep = ~wide
+        for zc in _shared(nodes[i], nodes[j]):
+            if any(abs(zc - o) < 0.04 for o in found):
                 continue
-            d = np.hypot(side - c[0], z - c[1])
-            on = (d < r + tol_in) & (d > r - tol_in)
-            if on.sum() < _SPARSE_MIN:
+            near = keep & (np.abs(z - zc) < r + 0.01)
+            if near.sum() < _SPARSE_MIN:
                 continue
-            inside = d < r - tol_in
-            ang = np.degrees(np.arctan2(z[on] - c[1], side[on] - c[0]))
-            cover = np.unique(np.floor(t[on] / span * 10)).size / 10
-            if (_arc_deg(ang) < _SPARSE_ARC_DEG or cover < _SPARSE_COVER
-                    or inside.sum() > _SPARSE_INSIDE * on.sum()):  # fmt: skip
+            c = _pinned_circle(np.column_stack([side[near], z[near]]), np.array([0.0, zc]), r,
+                               max(0.002, 1.5 * noise))  # fmt: skip
+            if c is None or np.hypot(c[0], c[1] - zc) > _FLUSH_PIN:
                 continue
-            # an arc, not a straight line: a board's face tangent to the circle, an edge seen
-            # end-on as one spot
-            if _on_a_line(np.column_stack([side[on], z[on]]), max(0.0015, noise)) > _SPARSE_LINE:
-                continue
-            res = d[on] - r
-            rms = float(np.sqrt(np.mean(res**2)))
-            n3 = np.array([-u[1], u[0], 0.0])
-            d3 = np.array([u[0], u[1], 0.0])
-            start = np.array([a[0], a[1], c[1]]) + c[0] * n3
-            out.append(
-                _Fit(
-                    point=start,
-                    direction=d3,
-                    radius=r,
-                    t0=0.0,
-                    t1=span,
-                    rms=rms,
-                    straightness=0.0,
-                    index=cand[on].astype(np.int64),
-                    t_index=t[on],
-                    n_slices=10,
-                    n_valid=max(1, round(cover * 10)),
-                )
-            )
+            hit = _arc_member(
+                cand[near], t[near], side[near], z[near], c, a, u, span, r, tol_in, noise,
+                crown=True,
+            )  # fmt: skip
+            if hit is not None:
+                out.append(hit)
     return _dedupe(out)
+
+
+_FLUSH_PIN = 0.003
+"""A flush member's axis lies within this (metres) of the node both uprights share (the
+plane through their axes at the node's height)."""
+
+
+def _arc_member(
+    cand: IntArray,
+    t: FloatArray,
+    side: FloatArray,
+    z: FloatArray,
+    c: FloatArray,
+    a: FloatArray,
+    u: FloatArray,
+    span: float,
+    r: float,
+    tol_in: float,
+    noise: float,
+    *,
+    crown: bool = False,
+) -> _Fit | None:
+    """The level member of radius ``r`` whose cross-section centre is ``c`` (side, z) in the
+    corridor from plan point ``a`` along ``u`` (``span`` metres), if its points show it: see
+    :func:`_sparse_members` (with ``crown``, the bend test without the straight-line one)."""
+    d = np.hypot(side - c[0], z - c[1])
+    on = (d < r + tol_in) & (d > r - tol_in)
+    if on.sum() < _SPARSE_MIN:
+        return None
+    inside = d < r - tol_in
+    ang = np.degrees(np.arctan2(z[on] - c[1], side[on] - c[0]))
+    cover = np.unique(np.floor(t[on] / span * 10)).size / 10
+    if (_arc_deg(ang) < _SPARSE_ARC_DEG or cover < _SPARSE_COVER
+            or inside.sum() > _SPARSE_INSIDE * on.sum()):  # fmt: skip
+        return None
+    # an arc, not a straight line: a board's face or a plank's end tangent to the circle, an
+    # edge seen end-on as one spot
+    if not _bends(np.column_stack([side[on] - c[0], z[on] - c[1]]), r):
+        return None
+    xy = np.column_stack([side[on], z[on]])
+    if not crown and _on_a_line(xy, max(0.0015, noise)) > _SPARSE_LINE:
+        return None
+    res = d[on] - r
+    n3 = np.array([-u[1], u[0], 0.0])
+    return _Fit(
+        point=np.array([a[0], a[1], c[1]]) + c[0] * n3,
+        direction=np.array([u[0], u[1], 0.0]),
+        radius=r,
+        t0=0.0,
+        t1=span,
+        rms=float(np.sqrt(np.mean(res**2))),
+        straightness=0.0,
+        index=cand[on].astype(np.int64),
+        t_index=t[on],
+        n_slices=10,
+        n_valid=max(1, round(cover * 10)),
+    )
+
+
+def _sector(xy: FloatArray) -> float:
+    """Middle (radians) of the 74-degree sector (every 5 degrees) holding most of the points
+    ``xy`` (m, 2; from a circle's centre)."""
+    ang = np.arctan2(xy[:, 1], xy[:, 0])
+    centres = np.radians(np.arange(0.0, 360.0, 5.0))
+    gap = np.abs(np.angle(np.exp(1j * (ang[None, :] - centres[:, None]))))
+    return float(centres[int(np.argmax((gap <= np.arcsin(0.6)).sum(axis=1)))])
+
+
+def _bends(xy: FloatArray, r: float) -> bool:
+    """Whether the points ``xy`` (m, 2; metres from a circle's centre) bend as a tube of radius
+    ``r`` does: those in the 74-degree sector most of them are in (:func:`_sector`; within
+    0.6 r of its middle), turned so that it points up, fit ``h = a + b s + k s^2`` with ``k``
+    towards the centre nearer the circle's ``1 / (2 r)`` than straight (0), and known well
+    enough to tell the two apart (standard error under a third of ``1 / (2 r)``); 15 points at
+    least. A board's face or a plank's end tangent to the circle runs straight."""
+    if len(xy) < _SPARSE_MIN:
+        return False
+    best = _sector(xy)
+    c, s_ = np.cos(best), np.sin(best)
+    h = xy @ np.array([c, s_])  # along the sector's middle (out from the centre)
+    x = xy @ np.array([-s_, c])  # across it
+    sel = (np.abs(x) < 0.6 * r) & (h > 0)
+    m = int(sel.sum())
+    if m < _SPARSE_MIN:
+        return False
+    A = np.column_stack([np.ones(m), x[sel], x[sel] ** 2])
+    coef, *_ = np.linalg.lstsq(A, h[sel], rcond=None)
+    res = h[sel] - A @ coef
+    cov = np.linalg.pinv(A.T @ A) * float(res @ res) / max(1, m - 3)
+    k, se = -float(coef[2]), float(np.sqrt(max(cov[2, 2], 1e-18)))
+    kc = 1.0 / (2.0 * r)
+    return k >= 0.5 * kc and se <= kc / 3.0
+
+
+def _pinned_circle(xy: FloatArray, pin: FloatArray, r: float, tol: float) -> FloatArray | None:
+    """Centre (2,) of a circle of radius ``r`` near ``pin`` through the points ``xy`` (m, 2):
+    of the centres within ``_FLUSH_PIN`` of the pin (0.5 mm steps), the one most points lie on
+    (within ``tol`` of the circle; the nearest to the pin among equals); None with fewer than
+    ``_SPARSE_MIN`` on it. A free fit would be drawn to the planks beside."""
+    g = np.arange(-_FLUSH_PIN, _FLUSH_PIN + 1e-9, 0.0005)
+    off = np.stack(np.meshgrid(g, g, indexing="ij"), axis=-1).reshape(-1, 2)
+    off = off[np.linalg.norm(off, axis=1) <= _FLUSH_PIN + 1e-9]
+    d = np.linalg.norm(xy[None, :, :] - (pin + off)[:, None, :], axis=2)
+    votes = (np.abs(d - r) < tol).sum(axis=1)
+    best = int(np.lexsort((np.linalg.norm(off, axis=1), -votes))[0])
+    if votes[best] < _SPARSE_MIN:
+        return None
+    return np.asarray(pin + off[best])
+
+
+def _node_heights(ups: list[_Fit], fits: list[_Fit], r: float) -> list[list[float]]:
+    """Per upright fit, the heights (metres) of the level fits (1 m or longer, within 3
+    degrees of level) whose axis meets its axis (within the radius plus 3 cm in plan, inside
+    the fit's extent): the scaffold's nodes on it."""
+    sin_h = np.sin(np.radians(3.0))
+    levels = [f for f in fits if abs(f.direction[2]) < sin_h and f.length >= 1.0]
+    out: list[list[float]] = []
+    for g in ups:
+        zs = []
+        for f in levels:
+            p = _xy_at(g, float(f.point[2]))
+            d2 = f.direction[:2] / np.linalg.norm(f.direction[:2])
+            v = p - f.point[:2]
+            tt = float(v @ d2)
+            off = abs(float(v @ np.array([-d2[1], d2[0]])))
+            if off < r + 0.03 and f.t0 - 0.15 < tt < f.t1 + 0.15:
+                zs.append(float(f.point[2] + tt * f.direction[2]))
+        out.append(zs)
+    return out
+
+
+def _shared(a: list[float], b: list[float], tol: float = 0.01) -> list[float]:
+    """Heights (metres) of ``a`` and ``b`` within ``tol`` of each other (each pair's mean),
+    4 cm apart at least."""
+    out: list[float] = []
+    for za in sorted(a):
+        for zb in b:
+            zc = 0.5 * (za + zb)
+            if abs(za - zb) < tol and all(abs(zc - o) >= 0.04 for o in out):
+                out.append(zc)
+    return out
 
 
 def _xy_at(f: _Fit, z: float) -> FloatArray:
@@ -508,16 +656,22 @@ def _peaks(z: FloatArray, *, bin_: float, least: int) -> list[float]:
     return out
 
 
-def _fixed_circle(xy: FloatArray, r: float, iters: int = 15) -> FloatArray | None:
+def _fixed_circle(
+    xy: FloatArray, r: float, iters: int = 15, *, start: FloatArray | None = None
+) -> FloatArray | None:
     """Centre (2,) of a circle of radius ``r`` through the points ``xy`` (m, 2): Gauss-Newton
-    with Huber weights on ``|p - c| - r`` from :func:`scaffscan.geometry.fit_circle`'s centre
-    (from the points' centroid where that fit fails or is off ``r`` by more than ``r``: a line,
-    a corner); None with fewer than five points."""
+    with Huber weights on ``|p - c| - r`` from ``start`` or else from
+    :func:`scaffscan.geometry.fit_circle`'s centre (from the points' centroid where that fit
+    fails or is off ``r`` by more than ``r``: a line, a corner); None with fewer than five
+    points."""
     if len(xy) < 5:
         return None
-    free = fit_circle(xy)
-    near_r = isinstance(free, Circle2D) and abs(free.radius - r) <= r
-    c = free.centre if near_r and isinstance(free, Circle2D) else xy.mean(axis=0)
+    if start is not None:
+        c = np.asarray(start, dtype=np.float64)
+    else:
+        free = fit_circle(xy)
+        near_r = isinstance(free, Circle2D) and abs(free.radius - r) <= r
+        c = free.centre if near_r and isinstance(free, Circle2D) else xy.mean(axis=0)
     for _ in range(iters):
         v = c - xy
         dist = np.maximum(np.linalg.norm(v, axis=1), 1e-9)
@@ -547,6 +701,24 @@ def _on_a_line(xy: FloatArray, tol: float, most: int = 40) -> float:
         return 1.0
     dist = np.abs(np.einsum("kj,knj->kn", n, xy[None, :, :] - sub[i[ok]][:, None, :]))
     return float((dist < tol).mean(axis=1).max())
+
+
+def _straight_section(pts: FloatArray, f: _Fit, noise: float) -> bool:
+    """Whether a level fit's points on its surface (within ``max(3 mm, 2.5 noise)``), across
+    its axis, are mostly on one side of it (the sector most of them are in, :func:`_sector`,
+    within 37 degrees of level) and do not bend there as a tube does (:func:`_bends`): a
+    plank's end face beside the node (or two facing ends), not a tube. A tube under or over a
+    deck shows its bottom or its crown."""
+    e1, e2 = _frames(f.direction[None, :])
+    q = pts[f.index] - f.point
+    xy = np.column_stack([q @ e1[0], q @ e2[0]])
+    xy = xy[np.abs(np.linalg.norm(xy, axis=1) - f.radius) < max(0.003, 2.5 * noise)]
+    if len(xy) < _SPARSE_MIN:
+        return False
+    up = e2[0] @ np.array([0.0, 0.0, 1.0]), e1[0] @ np.array([0.0, 0.0, 1.0])
+    mid = _sector(xy)
+    rise = abs(np.cos(mid) * up[1] + np.sin(mid) * up[0])  # the sector's middle's vertical part
+    return bool(rise < np.sin(np.radians(37.0))) and not _bends(xy, f.radius)
 
 
 def _arc_deg(ang: FloatArray) -> float:
