@@ -60,6 +60,9 @@ _R = TUBE_DIAMETER / 2
 STRINGER_WIDTH = 0.04
 RING_MIN = 0.55
 """Diagonal-to-axis ink ratio above which a tube is seen end on (see :func:`_ring`)."""
+RING_CLOSED = 0.65
+"""On a blurred monochrome sheet, the darkness a ring keeps all the way round, as a fraction
+of its tube lines' (see :func:`_ring_closed`)."""
 _OCR: Any = None
 
 
@@ -113,6 +116,10 @@ class _Masks:
     ink: npt.NDArray[np.float32]
     solid: BoolA | None = None  # monochrome: solid fills (classified per view)
     core: BoolA | None = None  # colour: the tube lines within their half-darkness width
+    # blurred monochrome: the darkness (H, W) over the sheet's paper-to-ink contrast, and
+    # its typical value on the tube lines' middles (for :func:`_ring_closed`)
+    darkness: npt.NDArray[np.float32] | None = None
+    line_dark: float = 0.0
 
     def lines(self) -> BoolA:
         return self.tube | self.black | self.stair
@@ -368,6 +375,9 @@ def _mono_masks(img: U8) -> _Masks:
     z = np.zeros_like(blk)
     m = _Masks(tube, hatch, cross, dash, z.copy(), blk, False, ink)
     m.solid = solid
+    if ink_.darkness is not None and tube.any():
+        m.darkness = ink_.darkness
+        m.line_dark = float(np.median(ink_.darkness[tube]))
     return m
 
 
@@ -383,6 +393,7 @@ class _MonoInk:
     wide: BoolA
     tone: BoolA
     sharp: bool
+    darkness: npt.NDArray[np.float32] | None = None  # blurred: (paper - grey) / contrast
 
 
 def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
@@ -426,7 +437,8 @@ def _mono_ink(gray: U8, *, sharp: bool) -> _MonoInk:
     grey = (gray < paper - 0.2 * contrast) & ~half & ~line
     k5 = np.ones((5, 5), np.uint8)
     tone = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, k5) > 0
-    return _MonoInk(line | half, fill, wide | half, tone, False)
+    darkness = np.clip((paper - gray.astype(np.float32)) / contrast, 0.0, 1.0)
+    return _MonoInk(line | half, fill, wide | half, tone, False, darkness.astype(np.float32))
 
 
 def _hatch_rects(px: BoolA, blk: BoolA, cuts: BoolA, through: BoolA, *, close: int = 11) -> BoolA:
@@ -791,6 +803,40 @@ def _ring(ink: npt.NDArray[np.float32], centre: FloatArray, r: float) -> float:
     diag = at(np.array([45.0 + 90 * k + d for k in range(4) for d in (-4.0, 0.0, 4.0)]))
     axis = at(np.array([90.0 * k + d for k in range(4) for d in (-15.0, 0.0, 15.0)]))
     return diag / axis if axis > 0 else 0.0
+
+
+_ROUND = np.radians(np.arange(32) * 360.0 / 32)
+
+
+def _ring_closed(
+    dark: npt.NDArray[np.float32],
+    centre: FloatArray,
+    r: float,
+    *,
+    search: float = 1.5,
+    spare: int = 2,
+) -> float:
+    """How dark a circle of radius ``r`` (pixels) about ``centre`` (u, v) stays all the way
+    round (a tube seen end on is a closed ring): over 32 directions, the darkness ``dark``
+    (H, W) at its inner flank (the darkest of ``r - 1.5`` to ``r``, where two lines crossing
+    there leave the diagonals light whatever the blur: their corner lies at ``r √2``), the
+    ``spare``-th lowest (a JPEG block may break a ring), for the centre within ``search``
+    pixels (0.5 px steps) that keeps it darkest (the views' alignment is good to a pixel or
+    so). A T or a cross of two tubes leaves whole quadrants light; a ring does not."""
+    h, w = dark.shape
+    offs = np.arange(-search, search + 1e-9, 0.5)
+    cu, cv = (x.ravel() for x in np.meshgrid(offs + centre[0], offs + centre[1]))
+    rr = r + np.array([-1.5, -1.0, -0.5, 0.0])
+    u = cu[:, None, None] + rr * np.cos(_ROUND)[None, :, None]
+    v = cv[:, None, None] + rr * np.sin(_ROUND)[None, :, None]
+    if u.min() < 1 or v.min() < 1 or u.max() > w - 2 or v.max() > h - 2:
+        return 0.0
+    at = cv2.remap(
+        dark, u.astype(np.float32).reshape(1, -1), v.astype(np.float32).reshape(1, -1),
+        cv2.INTER_LINEAR,
+    )  # fmt: skip
+    ring = np.asarray(at, np.float32).reshape(u.shape).max(axis=2)
+    return float(np.sort(ring, axis=1)[:, spare].max())
 
 
 def _edges_cover(mask: BoolA, p: FloatArray, q: FloatArray, r: float) -> float:
@@ -1274,10 +1320,12 @@ def _snap(x: float, grid: Sequence[float], tol: float) -> float:
 
 def _split(lo: float, hi: float, grid: Sequence[float], tol: float) -> list[tuple[float, float]]:
     """The pieces of [lo, hi] between consecutive grid lines it spans: members end at nodes
-    (a stub past the end line, the outline of a crossing tube, is no member)."""
+    (a stub past the end line, the outline of a crossing tube, is no member). An end within
+    the upright's outline (a tube radius of its line) reaches it: under blur the last of a
+    tube's edges can merge into the upright's they end inside."""
     if not grid:
         return [(lo, hi)] if hi - lo > 2 * tol else []
-    inside = [g for g in sorted(grid) if lo - tol <= g <= hi + tol]
+    inside = [g for g in sorted(grid) if lo - tol - _R <= g <= hi + tol + _R]
     return [(a, b) for a, b in itertools.pairwise(inside) if b - a > 2 * tol]
 
 
@@ -1348,7 +1396,14 @@ def _build(views: dict[str, _View], problems: list[str]) -> list[Component]:
     def ring(view: _View, ab: FloatArray) -> bool:
         # sample the ring's inner edge: a crossing's edges pass the diagonals at (r - t/2) √2
         rs = max(r_px - view.weight / 2 + 0.5, 2.0)
-        return _ring(view.masks.ink, view.uv(ab), rs) >= RING_MIN
+        if _ring(view.masks.ink, view.uv(ab), rs) < RING_MIN:
+            return False
+        m = view.masks
+        if m.darkness is None:
+            return True
+        # blurred ink: the ratio alone takes a T of two tubes' lines for a ring
+        closed = _ring_closed(m.darkness, view.uv(ab), r_px)
+        return closed >= RING_CLOSED * m.line_dark
 
     dil = {
         k: cv2.dilate(v.masks.tube.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
@@ -1682,6 +1737,7 @@ def _crop(m: _Masks, box: tuple[int, int, int, int]) -> _Masks:
         m.tube[sl], m.platform[sl], m.toe[sl], m.stair[sl], m.base[sl], m.black[sl], m.colour,
         m.ink[sl], None if m.solid is None else m.solid[sl],
         None if m.core is None else m.core[sl],
+        None if m.darkness is None else m.darkness[sl], m.line_dark,
     )  # fmt: skip
 
 
