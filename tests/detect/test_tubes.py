@@ -347,6 +347,36 @@ def test_transoms_flush_in_the_deck_seen_from_the_lift_are_found() -> None:
         assert np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction) < 0.006
 
 
+def test_a_ledger_seen_from_below_at_a_lift_whose_other_members_were_not_found() -> None:
+    # an outer ledger of which the scan saw only the bottom (as tls-big-6x3's lift-2 outer
+    # ledgers, 250 points each), and none of the level members at its two uprights at that
+    # height: its node height is the lift's, found on the other uprights; measured: the
+    # middle bay's (86 points left of 514) is found, and is not without the lift heights
+    model, sc, to_local = _lift_scan(generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=5), 5)
+    comp = sc["component"]
+    level = (ComponentKind.LEDGER, ComponentKind.TRANSOM, ComponentKind.GUARDRAIL)
+    outer = [
+        (i, c)
+        for i, c in enumerate(model.components)
+        if c.kind is ComponentKind.LEDGER and c.lift == 2 and c.shape.start[1] < 0.5
+    ]
+    i, ledger = sorted(outer, key=lambda ic: float(ic[1].shape.start[0]))[1]
+    ends = np.array([ledger.shape.start[:2], ledger.shape.end[:2]])
+    drop = np.zeros(len(sc), dtype=bool)
+    for k, c in enumerate(model.components):
+        if k == i or c.kind not in level or abs(c.shape.start[2] - ledger.shape.start[2]) > 0.05:
+            continue
+        pts = np.array([c.shape.start[:2], c.shape.end[:2]])
+        if np.min(np.linalg.norm(pts[:, None, :] - ends[None, :, :], axis=2)) < 0.1:
+            drop |= comp == k  # every level member meeting the ledger's two uprights there
+    s, e = to_local.apply(ledger.shape.axis)
+    below = (sc.xyz[:, 2] - (s[2] + e[2]) / 2) < -0.004
+    drop |= (comp == i) & ~below  # only the ledger's bottom is left
+    assert ((comp == i) & ~drop).sum() >= 60
+    fits = detect_tubes(sc.select(~drop))
+    assert _match(model, fits, to_local, i) is not None, ledger.id
+
+
 def _fits_near(fits: list[TubeFit], shape: Tube, to_local) -> list[int]:
     """Points of the fits within 10 degrees whose axis passes within 4 cm of the tube's
     midpoint."""

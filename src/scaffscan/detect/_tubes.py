@@ -388,11 +388,13 @@ def _sparse_members(
 
     A member flush in a deck (its crown at the planks' top, seen from a station on the lift)
     lies at a surface's height and is left out above; its axis, though, is pinned: at a node
-    height both uprights share (a level fit meets each of them within 1 cm of it), in the
-    plane through their axes. There the circle's centre is the one within 3 mm of the node
-    that most of the corridor's points (surface points past the tube left out) lie on, and it
-    is a member on the tests above, the straight-line test replaced by the bend test (a
-    crown seen from above is nearly straight; the plank's top beside it is straight).
+    height both uprights share (a level fit meets each of them within 1 cm of it, or it is a
+    lift: a node of two uprights or more, :func:`_lift_heights`), in the plane through their
+    axes. There the circle's centre is the one within 3 mm of the node that most of the
+    corridor's points (surface points past the tube left out) lie on, and it is a member on
+    the tests above with an arc of 45 degrees (its crown, or its bottom between the planks'
+    ends), the straight-line test replaced by the bend test (a crown seen from above is
+    nearly straight; the plank's top beside it is straight).
 
     What this leaves: a tube flush in a deck's planks (a steel deck's hooks), whose only
     visible part is its bottom a few millimetres below the planks' bottom, is not reported.
@@ -414,6 +416,7 @@ def _sparse_members(
     lo_z, hi_z = ends_z.min(axis=1), ends_z.max(axis=1)
     tol_in = max(0.003, 2.5 * noise)
     nodes = _node_heights(ups, fits, r)
+    lifts = _lift_heights(nodes)
     out: list[_Fit] = []
     for i, j in itertools.combinations(range(len(ups)), 2):
         z0, z1 = max(lo_z[i], lo_z[j]), min(hi_z[i], hi_z[j])
@@ -466,7 +469,8 @@ def _sparse_members(
         # the lift): its surface is at the deck's height, but its axis is pinned to a node
         # height both uprights share; its crown must show between the planks
         keep = ~wide
-        for zc in _shared(nodes[i], nodes[j]):
+        for zc in _shared(nodes[i] + [z_ for z_ in lifts if z0 < z_ < z1], nodes[j]
+                          + [z_ for z_ in lifts if z0 < z_ < z1]):  # fmt: skip
             if any(abs(zc - o) < 0.04 for o in found):
                 continue
             near = keep & (np.abs(z - zc) < r + 0.01)
@@ -488,6 +492,9 @@ def _sparse_members(
 _FLUSH_PIN = 0.003
 """A flush member's axis lies within this (metres) of the node both uprights share (the
 plane through their axes at the node's height)."""
+_FLUSH_ARC_DEG = 45.0
+"""Least arc (degrees) of a flush member's cross-section: its crown or its bottom between the
+planks (its place pinned, its points bending as the circle does)."""
 
 
 def _arc_member(
@@ -515,7 +522,8 @@ def _arc_member(
     inside = d < r - tol_in
     ang = np.degrees(np.arctan2(z[on] - c[1], side[on] - c[0]))
     cover = np.unique(np.floor(t[on] / span * 10)).size / 10
-    if (_arc_deg(ang) < _SPARSE_ARC_DEG or cover < _SPARSE_COVER
+    least = _FLUSH_ARC_DEG if crown else _SPARSE_ARC_DEG
+    if (_arc_deg(ang) < least or cover < _SPARSE_COVER
             or inside.sum() > _SPARSE_INSIDE * on.sum()):  # fmt: skip
         return None
     # an arc, not a straight line: a board's face or a plank's end tangent to the circle, an
@@ -611,6 +619,24 @@ def _node_heights(ups: list[_Fit], fits: list[_Fit], r: float) -> list[list[floa
             if off < r + 0.03 and f.t0 - 0.15 < tt < f.t1 + 0.15:
                 zs.append(float(f.point[2] + tt * f.direction[2]))
         out.append(zs)
+    return out
+
+
+def _lift_heights(nodes: list[list[float]], tol: float = 0.01) -> list[float]:
+    """Heights (metres) that are nodes of two uprights or more (within ``tol``): the lifts,
+    level across the scaffold, where a member may meet uprights none of whose level fits at
+    that height was found."""
+    allz = sorted(z for zs in nodes for z in zs)
+    out: list[float] = []
+    k = 0
+    while k < len(allz):
+        m = k
+        while m + 1 < len(allz) and allz[m + 1] - allz[k] < tol:
+            m += 1
+        owners = sum(any(abs(z - allz[k]) < tol for z in zs) for zs in nodes)
+        if owners >= 2:
+            out.append(float(np.mean(allz[k : m + 1])))
+        k = m + 1
     return out
 
 
