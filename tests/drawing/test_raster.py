@@ -37,6 +37,16 @@ CASES = {
         {"n_bays": 5, "n_lifts": 3, "stair": True, "rng": 8},
         {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 8},
     ),
+    # small scanned monochrome sheets: the side view's end guardrails meet the uprights in a
+    # T of blurred lines (no ring: no ledger there), the deck's lines fade into its edge
+    "scanned_mono_2x2": (
+        {"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 11},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 11},
+    ),
+    "scanned_mono_3x1": (
+        {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
+    ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),
@@ -71,8 +81,9 @@ def _errors(truth, design):
     return m, tubes, boards
 
 
-# the scanned monochrome sheet reads with every count right from the benchmark's JPEG file
-# (bench_design), not yet from this PNG of it: two tubes short (issue 5, what is left)
+# the big scanned monochrome sheet reads with every count right from the benchmark's JPEG file
+# (bench_design), not yet from this PNG of it: two ledgers short at a stair head, where the
+# front view's deck-level line starts late (issue 5, what is left)
 SCANNED_MONO = pytest.mark.xfail(reason="scanned monochrome: counts not yet right", strict=True)
 
 
@@ -127,11 +138,12 @@ def test_scanned_sheet_errors_bounded(read):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
 
 
-def test_scanned_monochrome_sheet_errors_bounded(read):
+@pytest.mark.parametrize("case", ["scanned_mono_5x3", "scanned_mono_2x2", "scanned_mono_3x1"])
+def test_scanned_monochrome_sheet_errors_bounded(read, case):
     """A scanned monochrome sheet: every count right (above), read against its own ink and
     paper levels; tubes within the colour scan's bounds, boards within a few centimetres (a
     faded hatch's ends are read from its outline)."""
-    truth, res, _, _ = read["scanned_mono_5x3"]
+    truth, res, _, _ = read[case]
     _, tubes, boards = _errors(truth, res.model)
     assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.010
     assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.005
