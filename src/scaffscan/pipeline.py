@@ -391,7 +391,7 @@ def inspect(
 
     platforms = detect_platforms(scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, rng=rng)
     bays = fill_lifts(bays, platforms)
-    toe_boards = detect_toe_boards(scaffold, platforms, wall_y=wall_y)
+    toe_boards = detect_toe_boards(scaffold, platforms, bays=bays, wall_y=wall_y)
     tick(0.85)
     uprights = [c for c in members if c.kind == "upright"]
     base_plates = detect_base_plates(lev.cloud, uprights, ground_z=lev.ground_z)

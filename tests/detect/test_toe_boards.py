@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import detect_platforms, detect_toe_boards
+from scaffscan.detect import detect_platforms, detect_toe_boards, fill_lifts
 from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
 
@@ -103,3 +103,36 @@ def test_no_platforms_no_toe_boards(
 ) -> None:
     _, cloud, _, _ = scene
     assert detect_toe_boards(cloud, []) == []
+
+
+def test_toe_boards_of_a_lift_whose_deck_was_removed() -> None:
+    # the deck of B1 lift 2 taken away, its toe-boards left standing: searched along the bay's
+    # edges at the lift's level (measured: the outer and the end board found, their heights
+    # within 2 cm; without the bays neither is)
+    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=5)
+    model = inject_defect(model, "missing_platform", bay="B1", lift=2, rng=5)
+    site = build_site(model, rng=5)
+    cloud = scan_tls(site, angular_resolution_deg=0.12, rng=5)
+    platforms = detect_platforms(cloud, bays=model.bays, wall_y=site.wall_y)
+    assert ("B1", 2) not in {(p.bay, p.lift) for p in platforms}
+    bays = fill_lifts(model.bays, platforms)
+    found = detect_toe_boards(cloud, platforms, bays=bays, wall_y=site.wall_y)
+    keys = [(f.bay, f.lift, f.attrs["side"]) for f in found]
+    assert len(keys) == len(set(keys))
+    truth = {(t.bay, t.lift, t.attrs["side"]): t for t in model.of_kind(ComponentKind.TOE_BOARD)}
+    bare = [f for f in found if (f.bay, f.lift) == ("B1", 2)]
+    sides = {f.attrs["side"] for f in bare}
+    assert "outer" in sides
+    assert sides <= {k[2] for k in truth if k[:2] == ("B1", 2)}
+    for f in bare:
+        t = truth[(f.bay, f.lift, f.attrs["side"])]
+        assert f.attrs["platform"] is None
+        assert f.attrs["height"] == pytest.approx(t.shape.width, abs=0.02)
+        assert f.attrs["length"] == pytest.approx(t.shape.length, abs=0.05)
+        assert abs((f.shape.centre - t.shape.centre) @ t.shape.normal) < 0.035
+    without = detect_toe_boards(cloud, platforms, wall_y=site.wall_y)
+    assert not [f for f in without if (f.bay, f.lift) == ("B1", 2)]
+    # everywhere else the same boards as before
+    assert sorted(k for k in keys if k[:2] != ("B1", 2)) == sorted(
+        (f.bay, f.lift, f.attrs["side"]) for f in without
+    )

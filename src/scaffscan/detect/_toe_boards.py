@@ -8,6 +8,11 @@ edge keeps a continuous band and rejects what is not a board: uprights at the co
 blobs, guardrails stand higher (0.5 and 1 m) than the window, the ledger under the edge lies below
 the deck. The board's height is the band's vertical extent from the deck (or from its own lowest
 point, where it stands clear of a sagging deck).
+
+A lift where no deck was found (the planks taken away, the toe-boards left) is searched the same
+way along its bay's edges, the upright axes standing in for the deck's edges and the lift's level
+(its ledgers' tops) for the deck's top; with no deck to hide its foot, a board there must reach
+down to that level, or it is only part of a board (its height would be read short).
 """
 
 from __future__ import annotations
@@ -21,7 +26,7 @@ from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._platforms import _check_cloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import TUBE_DIAMETER, Board, Component, ComponentKind
+from scaffscan.model import TUBE_DIAMETER, Bay, Board, Component, ComponentKind
 from scaffscan.typing import FloatArray
 
 __all__ = ["detect_toe_boards"]
@@ -34,6 +39,10 @@ _POST_WINDOW = (0.20, 0.42)
 under the mid rail), metres."""
 _END_REACH = 0.12
 """How far from a deck's corner, along its edge, the upright at a board's end is looked for."""
+_BARE_FOOT = 0.03
+"""On a lift with no deck found, a board's points reach down to within this of the lift's
+level (its ledgers' tops), metres: nothing hides its foot, and a band higher up is only part of
+a board, whose height would be read short."""
 _STANDS_CLEAR = 0.06
 """A board whose lowest point is this far over the deck stands clear of it (the ledger under
 the edge hides a board's bottom few centimetres from a scanner below), metres."""
@@ -43,6 +52,7 @@ def detect_toe_boards(
     cloud: PointCloud,
     platforms: Sequence[Component],
     *,
+    bays: Sequence[Bay] = (),
     wall_y: float | None = None,
     reach: float = 0.10,
     max_height: float = 0.35,
@@ -59,6 +69,11 @@ def detect_toe_boards(
         In the local levelled frame, metres.
     platforms : sequence of Component
         Platforms (from :func:`detect_platforms`); others are ignored.
+    bays : sequence of Bay
+        Bays with their lifts (:func:`fill_lifts`): a lift with no platform found (a deck
+        removed, its toe-boards left) is searched along the bay's edges at its level, the
+        upright axes standing in for the deck's edges (not in stair bays, whose stringers
+        cross the window). Such a board's ``platform`` is None.
     wall_y : float, optional
         y of the wall face; the long side nearer to it is "inner". Without it the long side at
         the smaller y is (the local frame has the wall at y < scaffold).
@@ -91,10 +106,23 @@ def detect_toe_boards(
             raise InvalidInputError(f"platforms must be Components; got {type(p).__name__}")
         if p.kind is ComponentKind.PLATFORM and isinstance(p.shape, Board):
             decks.append(p)
-    if not decks:
+    bare = [
+        Component(
+            f"{bay.id}@{lf.lift}",
+            ComponentKind.PLATFORM,
+            Board(np.column_stack([np.asarray(bay.corners)[:, :2], np.full(4, lf.z)])),
+            bay=bay.id,
+            lift=lf.lift,
+        )
+        for bay in bays
+        if bay.stair is None
+        for lf in bay.lifts
+        if lf.platform is None
+    ]
+    if not decks and not bare:
         return []
     sides = []
-    for deck in decks:
+    for deck in decks + bare:
         c = np.asarray(cast(Board, deck.shape).corners)
         lo = c.min(axis=0) - reach - 0.05
         hi = c.max(axis=0) + reach + 0.05
@@ -104,12 +132,14 @@ def detect_toe_boards(
         for side in _sides(deck, wall_y):
             pts = near[_near_edge(near, side, reach, max_height)]
             sides.append((deck, side, pts, near[_near_ends(near, side, reach)]))
+    real = {d.id for d in decks}
     found: list[tuple[Board, dict[str, Any], Component, int]] = []
     for deck, side, pts, ends in sides:
         board = _board(
             pts,
             side,
             ends=ends,
+            bare=deck.id not in real,
             min_height=min_height,
             min_coverage=min_coverage,
             min_points=min_points,
@@ -117,9 +147,14 @@ def detect_toe_boards(
         )
         if board is not None:
             found.append((board[0], board[1], deck, board[2]))
+    kept: list[tuple[Board, dict[str, Any], Component, int]] = []
+    for b, attrs, deck, n in found:  # a bare lift's board found along a deck already: once
+        if deck.id in real or not any(_same_board(b, k[0]) for k in kept if k[2].id in real):
+            kept.append((b, attrs, deck, n))
     out = []
-    for i, (b, attrs, deck, n) in enumerate(found):
-        attrs = {**attrs, "side": _Side.label(deck, b, wall_y, attrs), "platform": deck.id}
+    for i, (b, attrs, deck, n) in enumerate(kept):
+        platform = deck.id if deck.id in real else None
+        attrs = {**attrs, "side": _Side.label(deck, b, wall_y, attrs), "platform": platform}
         attrs.pop("_long", None)
         conf = float(np.clip(attrs["coverage"] * min(1.0, n / 100.0), 0.05, 1.0))
         out.append(
@@ -135,6 +170,22 @@ def detect_toe_boards(
             )
         )
     return out
+
+
+def _same_board(a: Board, b: Board) -> bool:
+    """Whether two boards' bottom edges lie within 5 cm of each other over half the shorter."""
+    pa, pb = np.asarray(a.corners)[:2], np.asarray(b.corners)[:2]
+    u = pa[1] - pa[0]
+    la = float(np.linalg.norm(u[:2]))
+    if la < 1e-9:
+        return False
+    u = u / la
+    off = np.abs((pb - pa[0])[:, :2] @ np.array([-u[1], u[0]]))
+    if off.max() > 0.05 or abs(float(pb[:, 2].mean() - pa[:, 2].mean())) > 0.05:
+        return False
+    tb = np.sort((pb - pa[0])[:, :2] @ u[:2])
+    overlap = min(la, tb[1]) - max(0.0, tb[0])
+    return overlap > 0.5 * min(la, tb[1] - tb[0])
 
 
 class _Side:
@@ -179,7 +230,10 @@ def _sides(deck: Component, wall_y: float | None) -> list[_Side]:
         nrm = np.array([e[1], -e[0], 0.0])
         if nrm[:2] @ ((a + b) / 2 - centre)[:2] < 0:
             nrm = -nrm
-        out.append(_Side(a, b, nrm, lens[i] >= max(lens) - 1e-9))
+        # the longer pair of opposite sides (a bay's sides, from measured uprights, differ by
+        # millimetres)
+        pair, other = lens[i] + lens[(i + 2) % 4], lens[(i + 1) % 4] + lens[(i + 3) % 4]
+        out.append(_Side(a, b, nrm, pair >= other - 1e-9))
     return out
 
 
@@ -214,6 +268,7 @@ def _board(
     side: _Side,
     *,
     ends: FloatArray,
+    bare: bool = False,
     min_height: float,
     min_coverage: float,
     min_points: int,
@@ -268,6 +323,8 @@ def _board(
     hm = h[mid] if mid.sum() >= n_mid else h
     top = _top(hm)
     bottom = float(np.percentile(hm, 0.5))
+    if bare and bottom > _BARE_FOOT:
+        return None  # no deck hides a board's foot on a bare lift: a band higher up is a part
     base = bottom if bottom > _STANDS_CLEAR else 0.0
     height = top - base
     if height < min_height:
