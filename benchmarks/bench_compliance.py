@@ -13,7 +13,10 @@ score ``report.extra["compliance"]`` against what was changed:
 - **changes**: each removed component (``missing_*``) must be ``missing`` (and is counted when
   reported ``present``, target 0); a stair with a step more or fewer must be ``deviates`` with
   ``steps`` exceeded, a moved upright ``deviates`` with ``position``, a longer bay's ledgers
-  ``deviates`` with ``length``; the study's 7-versus-8 steps case must be reported;
+  ``deviates`` with ``length``; the study's 7-versus-8 steps case must be reported; a changed
+  component the scan did not show (fewer than ``MIN_POINTS`` = 20 of its points, as
+  bench_inspect leaves unobservable truth out: a longer bay's ledger under its deck) may be
+  ``not_observed`` instead, and their number is a figure;
 - **hidden bay**: the components of a sheeted bay (seen by no station) must be ``not_observed``,
   none ``missing``, none ``present``;
 - **false verdicts** on components the changes did not touch (same geometry in the design and
@@ -62,6 +65,9 @@ RESULTS = Path(__file__).resolve().parent / "results"
 ALIGN_TARGET_M = 0.01
 ALIGN_TARGET_DEG = 0.1
 BIG_TARGET_S = 90.0
+MIN_POINTS = 20
+"""A changed component with fewer scan points than this was not shown by the scan (as
+bench_inspect's ``--min-points``): ``not_observed`` is a right verdict for it."""
 REMOVED = (
     "missing_member",
     "missing_platform",
@@ -211,6 +217,7 @@ def score_compliance(
     touched_ids: Iterable[str] = (),
     sheeted: Iterable[str] = (),
     id_map: Mapping[str, str] | None = None,
+    unseen: Iterable[str] = (),
 ) -> dict[str, Any]:
     """Score a report's ``compliance`` section against the changes made.
 
@@ -229,6 +236,10 @@ def score_compliance(
         Clean ids in a sheeted bay.
     id_map : mapping, optional
         Report design id -> clean id (``None``: the same ids).
+    unseen : iterable of str
+        Changed (not removed) components the scan did not show (fewer than ``MIN_POINTS`` of
+        its points on them): for those ``not_observed`` is the right verdict, as is the
+        expected one where the detector resolved them anyway.
     """
     clean_set = set(clean_ids)
     verdict: dict[str, dict[str, Any]] = {}
@@ -258,12 +269,15 @@ def score_compliance(
     changes = []
     removed_total = removed_missing = removed_present = 0
     dev_total = dev_ok = 0
+    hidden_changed = set(unseen)
     for e in expected:
         got = []
         for cid in e["ids"]:
             it = verdict.get(cid)
             exceeded = list(it.get("exceeded") or ()) if it else []
             ok = (status(cid) == e["expect"]) and (e["key"] is None or e["key"] in exceeded)
+            if e["expect"] != "missing" and cid in hidden_changed:
+                ok = ok or status(cid) == "not_observed"
             got.append(
                 {
                     "id": cid,
@@ -438,7 +452,11 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
     expected = expectations(clean, erected)
     changed = touched(clean, erected)
     hidden = sheeted_ids(clean, site.sheeted_bays)
-    cloud = site.scan(erected)
+    cloud, counts = site.scan_and_counts(erected)
+    unseen = sorted(
+        i for e in expected if e["expect"] != "missing" for i in e["ids"]
+        if counts.get(i, 0) < MIN_POINTS
+    )  # fmt: skip
     scan_s = time.perf_counter() - t0
     base = {
         "site": site.name,
@@ -446,6 +464,7 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
         "points": len(cloud),
         "n_design": len(clean),
         "scan_seconds": round(scan_s, 1),
+        "unseen_changed": unseen,
     }
     rows = []
     for fmt in site.formats:
@@ -464,6 +483,7 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
                 touched_ids=changed,
                 sheeted=hidden,
                 id_map=id_map,
+                unseen=unseen,
             )
             align = alignment_error(
                 comp["transform"],
@@ -612,6 +632,9 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             {"kind": f"{x['kind']} ({', '.join(x['exceeded'])})"}
             for r in good
             for x in r["score"]["false_deviates"]
+        ),
+        "changed components the scan did not show (< 20 points; not_observed is right)": sum(
+            len(r.get("unseen_changed", ())) for r in good
         ),
         "extras": sum(len(r["score"]["extras"]) for r in good),
         "extras by kind": _by_kind(x for r in good for x in r["score"]["extras"]),

@@ -126,6 +126,11 @@ class ComplianceSite:
 
     def scan(self, erected: Any) -> Any:
         """The placed scan of the erected scaffold, simulator truth fields removed."""
+        return self.scan_and_counts(erected)[0]
+
+    def scan_and_counts(self, erected: Any) -> tuple[Any, dict[str, int]]:
+        """The placed scan (truth fields removed) and the number of its points on each
+        component of the erected scaffold (by id)."""
         from scaffscan.synth import build_site, scan_slam, scan_tls
 
         site = build_site(erected, rng=self.seed, sheeted_bays=self.sheeted_bays)
@@ -133,8 +138,11 @@ class ComplianceSite:
             cloud = scan_tls(site, angular_resolution_deg=self.resolution_deg, rng=self.seed)
         else:
             cloud = scan_slam(site, horizontal_resolution_deg=self.resolution_deg, rng=self.seed)
+        comp = np.asarray(cloud["component"])
+        hits = np.bincount(comp[comp >= 0], minlength=len(site.model.components))
+        counts = {c.id: int(hits[k]) for k, c in enumerate(site.model.components)}
         cloud = cloud.without_fields(*(f for f in ("label", "component") if f in cloud))
-        return cloud.transformed(self.placement())
+        return cloud.transformed(self.placement()), counts
 
     # ---------------------------------------------------------------- design files
 

@@ -128,6 +128,26 @@ def test_removed_components_are_missing_where_the_surroundings_were_seen(
     assert not result.of_status(Verdict.EXTRA)
 
 
+def test_a_removed_upright_is_missing_though_its_members_still_meet_there(
+    design: ScaffoldModel,
+) -> None:
+    # the ledgers and transoms that met the upright are left in place (as the simulator's
+    # missing_member leaves them), their ends standing in the upright's place at every node;
+    # those joints are left out of the place as a tube's own ends are (measured: without
+    # that, 14 % of c-5x3-tls's U6 held points and it was not_observed)
+    rng = np.random.default_rng(5)
+    built = _as_built(design, rng)
+    up = [c for c in design if c.kind is ComponentKind.UPRIGHT]
+    gone = sorted(up, key=lambda c: float(c.shape.start[0]))[len(up) // 2].id
+    kept = ScaffoldModel([c for c, d in zip(built, design, strict=True) if d.id != gone])
+    result = check_compliance(design, kept, _cloud(kept, rng))
+    item = result.by_design[gone]
+    assert item.status is Verdict.MISSING, item.message
+    assert item.evidence["shared_pieces"] > 0
+    assert item.evidence["place_coverage"] <= 0.08
+    assert sum(i.status is Verdict.MISSING for i in result.items) == 1
+
+
 def test_without_anything_behind_a_removed_toe_board_is_not_observed(
     design: ScaffoldModel,
 ) -> None:

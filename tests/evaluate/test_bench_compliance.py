@@ -209,6 +209,25 @@ def test_wrong_verdicts_are_counted(changed, bench) -> None:
     assert s["false_deviates"] == []
 
 
+def test_a_changed_component_the_scan_did_not_show_may_be_not_observed(changed, bench) -> None:
+    # the moved upright reported not_observed: wrong where the scan showed it, right where it
+    # did not (fewer than MIN_POINTS of its points); a removed component is never excused
+    clean, erected = changed
+    items = _perfect(clean, erected, bench)
+    items["U5"] = _item("U5", "not_observed", "upright")
+    items["L17"] = _item("L17", "not_observed")
+    kw = {
+        "expected": bench.expectations(clean, erected),
+        "clean_ids": [c.id for c in clean],
+        "touched_ids": bench.touched(clean, erected),
+    }
+    s = bench.score_compliance({"items": list(items.values())}, **kw)
+    assert (s["deviations"], s["deviations_reported"]) == (2, 1)
+    s = bench.score_compliance({"items": list(items.values())}, unseen=["U5", "L17"], **kw)
+    assert (s["deviations"], s["deviations_reported"]) == (2, 2)
+    assert (s["removed"], s["removed_missing"]) == (2, 1)
+
+
 def test_ids_are_translated_for_read_designs(changed, bench) -> None:
     clean, erected = changed
     items = [

@@ -27,9 +27,11 @@ Steps
    of 5 cm over a board (inset 5 cm) or stair footprint. A piece is *seen* when a scan point lies
    within the component's radius (tubes: half the diameter; boards: their slab, half the
    thickness plus 1 cm about the middle of a platform, a thickness plus 1 cm about a
-   toe-board's face; stairs: 0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 8 cm
-   of another designed component's pieces (a brace crossing a rail, a ledger under a deck
-   edge) are left out of the place: points there cannot tell the two apart; a place with
+   toe-board's face; stairs: 0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 3 cm
+   of another designed component's pieces (a ledger under a deck edge), and a tube's pieces
+   within 10 cm of another designed tube's axis (a node: a ledger's end at an upright, a brace
+   crossing a rail), are left out of the place: points there cannot tell the two apart (the
+   other member's end stands in the place, as at a tube's own ends); a place with
    under 30 % of its pieces left is ``not_observed``. Its *surroundings* are the pieces of the
    other designed components within ``surround_radius`` (0.8 m) of its place that lie inside its
    bay's footprint (10 cm margin across the façade) and clear of the bay's end columns by
@@ -920,7 +922,7 @@ def _evidence(
     # pieces within _SHARED of another component's pieces cannot tell the two apart
     dist, nb = cKDTree(pts).query(pts, k=16, distance_upper_bound=_SHARED)
     nb = np.where(np.isfinite(dist), nb, np.arange(len(pts))[:, None])
-    shared = (who[nb] != who[:, None]).any(axis=1)
+    shared = (who[nb] != who[:, None]).any(axis=1) | _joints(expected, pts, who)
     bays = {b.id: b for b in expected.bays}
     out: dict[str, dict[str, float]] = {}
     reach = tol.surround_radius
@@ -953,6 +955,34 @@ def _evidence(
             "surround_pieces": around[1],
             "neighbour_coverage": beside,
         }
+    return out
+
+
+def _joints(expected: ScaffoldModel, pts: FloatArray, who: IntArray) -> BoolArray:
+    """For each place piece (m,) of a tube, whether it lies within ``_END_CLEAR`` of another
+    designed tube's axis: a node inside it (a ledger's end at an upright, a brace's coupler on
+    a rail), where the other member's end stands in its place, as a tube's own ends are left
+    out."""
+    out = np.zeros(len(pts), dtype=bool)
+    tubes = [(k, c.shape) for k, c in enumerate(expected) if isinstance(c.shape, Tube)]
+    if len(tubes) < 2:
+        return out
+    a = np.array([t.start for _, t in tubes])
+    d = np.array([t.end - t.start for _, t in tubes])
+    ids = np.array([k for k, _ in tubes])
+    lo = np.minimum(a, a + d) - _END_CLEAR
+    hi = np.maximum(a, a + d) + _END_CLEAR
+    for k, _t in tubes:
+        mine = np.flatnonzero(who == k)
+        if not len(mine):
+            continue
+        q = pts[mine]
+        near = (ids != k) & (lo <= q.max(axis=0)).all(axis=1) & (hi >= q.min(axis=0)).all(axis=1)
+        for j in np.flatnonzero(near):
+            v = q - a[j]
+            t = np.clip(v @ d[j] / max(float(d[j] @ d[j]), 1e-12), 0.0, 1.0)
+            gap = np.linalg.norm(v - t[:, None] * d[j][None, :], axis=1)
+            out[mine[gap < _END_CLEAR]] = True
     return out
 
 
