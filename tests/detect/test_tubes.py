@@ -87,6 +87,13 @@ def _match(model: ScaffoldModel, fits: list[TubeFit], to_local, i: int) -> TubeF
     return None if best is None else best[1]
 
 
+def _axis_offset(model: ScaffoldModel, f: TubeFit, to_local, i: int) -> float:
+    """Distance (m) from the truth tube's midpoint to the fit's axis."""
+    s, e = to_local.apply(model.components[i].shape.axis)
+    mid = (s + e) / 2 - f.tube.start
+    return float(np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction))
+
+
 GROUPS = {
     "upright": (ComponentKind.UPRIGHT,),
     "horizontal": (ComponentKind.LEDGER, ComponentKind.TRANSOM, ComponentKind.GUARDRAIL),
@@ -259,9 +266,8 @@ def test_transoms_seen_by_a_few_scan_lines_are_found(sparse_scene) -> None:
     for i in idx:
         f = _match(model, fits, to_local, i)
         assert f is not None, model.components[i].id
+        assert _axis_offset(model, f, to_local, i) < 0.005
         s, e = to_local.apply(model.components[i].shape.axis)
-        mid = (s + e) / 2 - f.tube.start
-        assert np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction) < 0.005
         assert abs(f.tube.length - np.linalg.norm(e - s)) < 0.2
 
 
@@ -342,9 +348,7 @@ def test_transoms_flush_in_the_deck_seen_from_the_lift_are_found() -> None:
     for i in idx:
         f = _match(model, fits, to_local, i)
         assert f is not None, model.components[i].id
-        s, e = to_local.apply(model.components[i].shape.axis)
-        mid = (s + e) / 2 - f.tube.start
-        assert np.linalg.norm(mid - (mid @ f.tube.direction) * f.tube.direction) < 0.006
+        assert _axis_offset(model, f, to_local, i) < 0.006
 
 
 def test_a_ledger_seen_from_below_at_a_lift_whose_other_members_were_not_found() -> None:

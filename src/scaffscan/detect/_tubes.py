@@ -552,11 +552,14 @@ def _arc_member(
 
 def _sector(xy: FloatArray) -> float:
     """Middle (radians) of the 74-degree sector (every 5 degrees) holding most of the points
-    ``xy`` (m, 2; from a circle's centre)."""
-    ang = np.arctan2(xy[:, 1], xy[:, 0])
-    centres = np.radians(np.arange(0.0, 360.0, 5.0))
-    gap = np.abs(np.angle(np.exp(1j * (ang[None, :] - centres[:, None]))))
-    return float(centres[int(np.argmax((gap <= np.arcsin(0.6)).sum(axis=1)))])
+    ``xy`` (m, 2; from a circle's centre): 5-degree bins of their angles summed over the
+    window about each middle."""
+    deg = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
+    # bin k holds the angles nearest 5 k degrees; the window: middles within 36.87 degrees
+    hist = np.bincount(np.round(np.mod(deg, 360.0) / 5.0).astype(np.int64) % 72, minlength=72)
+    half = int(np.degrees(np.arcsin(0.6)) // 5.0)
+    count = sum(np.roll(hist, k) for k in range(-half, half + 1))
+    return float(np.radians(5.0 * int(np.argmax(count))))
 
 
 def _bends(xy: FloatArray, r: float) -> bool:
