@@ -47,11 +47,24 @@ CASES = {
         {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
         {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
     ),
+    # written as JPEG on top (as a scan is saved): the plan's fused cross-hatch gives Hough
+    # segments at many angles, the lines one (the skew read from them, not from the texture)
+    "scanned_mono_3x1_jpeg": (
+        {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
+    ),
+    # a deck-level line of the front view broken where a bay's deck edge blurs into it, and
+    # two bays' deck edges fused across the upright between them
+    "scanned_mono_3x3": (
+        {"n_bays": 3, "n_lifts": 3, "stair": True, "rng": 3},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5, "rng": 3},
+    ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),
 }
 DEGRADED = ["jpeg_2x2", "blur_2x2", "skew_3x1"]
+JPEG = {"scanned_mono_3x1_jpeg"}  # written as .jpg (the others as .png)
 
 
 def _truth(model):
@@ -68,7 +81,7 @@ def read(tmp_path_factory):
     for name, (spec, opts) in CASES.items():
         model = generate_scaffold(**spec)
         sheet = render_sheet(model, **opts)
-        (path,) = write_sheet(sheet, folder / f"{name}.png")
+        (path,) = write_sheet(sheet, folder / f"{name}.{'jpg' if name in JPEG else 'png'}")
         res = read_raster_design(path)
         out[name] = (_truth(model), res, None, sheet)
     return out
@@ -81,15 +94,7 @@ def _errors(truth, design):
     return m, tubes, boards
 
 
-# the big scanned monochrome sheet reads with every count right from the benchmark's JPEG file
-# (bench_design), not yet from this PNG of it: two ledgers short at a stair head, where the
-# front view's deck-level line starts late (issue 5, what is left)
-SCANNED_MONO = pytest.mark.xfail(reason="scanned monochrome: counts not yet right", strict=True)
-
-
-@pytest.mark.parametrize(
-    "case", [pytest.param(c, marks=SCANNED_MONO) if c == "scanned_mono_5x3" else c for c in CASES]
-)
+@pytest.mark.parametrize("case", list(CASES))
 def test_every_component_found_once(read, case):
     truth, res, _, _ = read[case]
     d = res.model
@@ -138,7 +143,7 @@ def test_scanned_sheet_errors_bounded(read):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
 
 
-@pytest.mark.parametrize("case", ["scanned_mono_5x3", "scanned_mono_2x2", "scanned_mono_3x1"])
+@pytest.mark.parametrize("case", [c for c in CASES if c.startswith("scanned_mono")])
 def test_scanned_monochrome_sheet_errors_bounded(read, case):
     """A scanned monochrome sheet: every count right (above), read against its own ink and
     paper levels; tubes within the colour scan's bounds, boards within a few centimetres (a

@@ -526,9 +526,21 @@ def _skew(gray: U8) -> float:
     if not est:
         return 0.0
     a_, w_ = np.asarray(est), np.asarray(wts)
-    order = np.argsort(a_)
-    cw = np.cumsum(w_[order])
-    return float(a_[order][np.searchsorted(cw, cw[-1] / 2)])
+
+    def median(a: FloatArray, w: FloatArray) -> float:
+        order = np.argsort(a)
+        cw = np.cumsum(w[order])
+        return float(a[order][np.searchsorted(cw, cw[-1] / 2)])
+
+    # the lines share one angle, the densest 0.5° window of the estimates: a fused
+    # cross-hatch gives many segments at whatever angles its texture allows, over degrees,
+    # and can pull the median off it
+    near = np.abs(a_[:, None] - a_[None, :]) <= 0.25
+    inwin = near[int(np.argmax(near.astype(np.float64) @ w_))]
+    med = median(a_, w_)
+    if a_[inwin].min() <= med <= a_[inwin].max():
+        return med
+    return median(a_[inwin], w_[inwin])
 
 
 def _deskew(img: U8) -> tuple[U8, float]:
@@ -1153,6 +1165,9 @@ def _read_view(v: _View) -> None:
         edge = (fill > 0) & ~(cv2.erode(fill, np.ones((3, 3), np.uint8)) > 0)
         lined = cv2.dilate(m.tube.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
         borders = edge & ~lined
+    elif m.darkness is not None and v.name != "plan":
+        # blurred monochrome: a tube's line along a board's hatch or a tread fades into it
+        v.fills_px = m.platform | m.toe | m.stair
     # in plan the boards lie on their faces, edge to edge with the tubes beside them (in the
     # front and side views most fill borders are a board's end or top, at no tube's edge)
     px = _centrelines(m.tube, wpx, v.weight, borders=borders if v.name == "plan" else None)
@@ -1212,11 +1227,32 @@ def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8)
     """Collinear axis-parallel segments one tube where the gap between them lies over a fill
     (a board or a tread: ``v.fills_px``): along the gap, the centreline or one of the tube's
     edges is over the fill for at least ``cover`` of its length (an outline drawn over a
-    fill's border, or across a thin fill, can fade into it under blur and JPEG)."""
+    fill's border, or across a thin fill, can fade into it under blur and JPEG).
+
+    On a blurred monochrome sheet (``v.masks.darkness`` set) a horizontal tube's end short of
+    the nearest upright line across it (within half a metre) reaches that line the same way:
+    where a deck's hatched edge and a stair head blur into a tube's line, its start fades too,
+    and a member ends at a node, never over a board."""
     if v.fills_px is None:
         return segs
     fill = v.fills_px
     h, w = fill.shape
+
+    def over(lo: float, hi: float, ax: int, at: float) -> bool:
+        if hi <= lo:
+            return False
+        t = np.linspace(lo, hi, max(5, int((hi - lo) / v.s)))
+        for off in (0.0, _R, -_R):
+            ab = np.zeros((len(t), 2))
+            ab[:, ax] = t
+            ab[:, 1 - ax] = at + off
+            uv = np.array([v.uv(x) for x in ab])
+            uu = np.clip(np.rint(uv[:, 0]).astype(int), 0, w - 1)
+            vv = np.clip(np.rint(uv[:, 1]).astype(int), 0, h - 1)
+            if float(fill[vv, uu].mean()) >= cover:
+                return True
+        return False
+
     out = [s for s in segs if s.orient == "i"]
     for orient, ax in (("h", 0), ("v", 1)):
         lanes: list[list[_Seg]] = []
@@ -1231,18 +1267,7 @@ def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8)
             for nxt in lane[1:]:
                 lo = max(cur.p[ax], cur.q[ax])
                 hi = min(nxt.p[ax], nxt.q[ax])
-                over = False
-                if hi > lo:
-                    t = np.linspace(lo, hi, max(5, int((hi - lo) / v.s)))
-                    for off in (0.0, _R, -_R):
-                        ab = np.zeros((len(t), 2))
-                        ab[:, ax] = t
-                        ab[:, 1 - ax] = float(cur.p[1 - ax]) + off
-                        uv = np.array([v.uv(x) for x in ab])
-                        uu = np.clip(np.rint(uv[:, 0]).astype(int), 0, w - 1)
-                        vv = np.clip(np.rint(uv[:, 1]).astype(int), 0, h - 1)
-                        over = over or float(fill[vv, uu].mean()) >= cover
-                if over:
+                if over(lo, hi, ax, float(cur.p[1 - ax])):
                     p = cur.p.copy()
                     q = cur.q.copy()
                     p[ax] = min(cur.p[ax], cur.q[ax])
@@ -1252,6 +1277,30 @@ def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8)
                     out.append(cur)
                     cur = nxt
             out.append(cur)
+    if v.masks.darkness is None:
+        return out
+    cross = [s for s in out if s.orient == "v"]
+    for k, sg in enumerate(out):
+        if sg.orient != "h":
+            continue
+        z = float(sg.p[1])
+        lo, hi = sorted((float(sg.p[0]), float(sg.q[0])))
+        ups = [
+            float(c.p[0])
+            for c in cross
+            if min(c.p[1], c.q[1]) - tol <= z <= max(c.p[1], c.q[1]) + tol
+        ]
+        left = [x for x in ups if lo - 0.5 <= x < lo - tol - _R]
+        right = [x for x in ups if hi + tol + _R < x <= hi + 0.5]
+        if any(abs(x - lo) <= tol + _R for x in ups):
+            left = []
+        if any(abs(x - hi) <= tol + _R for x in ups):
+            right = []
+        if left and over(max(left), lo, 0, z):
+            lo = max(left)
+        if right and over(hi, min(right), 0, z):
+            hi = min(right)
+        out[k] = _Seg(np.array([lo, z]), np.array([hi, z]), "h")
     return out
 
 
@@ -1547,16 +1596,28 @@ def _build(views: dict[str, _View], problems: list[str]) -> list[Component]:
     # level, each confirmed by a plan fill
     plan_p = [pl.rect(r) for r in pl.fills["platform"]]
     side_p = [sd.rect(r) for r in sd.fills["platform"]]
+    pieces: list[tuple[float, float, float, float, list[tuple[float, float, float, float]]]] = []
     for fa0, fb0, fa1, fb1 in (fr.rect(r) for r in fr.fills["platform"]):
         if fa1 - fa0 < 0.1:
             continue
-        inplan = [
-            r for r in plan_p if _overlap((fa0, fa1), (r[0], r[2]))[1]
-            - _overlap((fa0, fa1), (r[0], r[2]))[0] > 0.5 * (fa1 - fa0)
-        ]  # fmt: skip
-        if not inplan:
+
+        def shared(r: tuple[float, float, float, float]) -> float:
+            lo, hi = _overlap((fa0, fa1), (r[0], r[2]))  # noqa: B023
+            return hi - lo
+
+        inplan = [r for r in plan_p if shared(r) > 0.5 * (fa1 - fa0)]
+        if inplan:
+            pieces.append((fa0, fb0, fa1, fb1, inplan))
+            continue
+        # the edges of boards side by side fused across the upright between them (blurred
+        # monochrome): one piece per plan fill within the edge
+        within = [r for r in plan_p if shared(r) > 0.5 * (r[2] - r[0])]
+        if len(within) < 2:
             problems.append(f"a platform edge at x {fa0:.2f}-{fa1:.2f} m has no plan fill")
             continue
+        for r in within:
+            pieces.append((max(fa0, r[0]), fb0, min(fa1, r[2]), fb1, [r]))
+    for fa0, fb0, fa1, fb1, inplan in pieces:
         level = [r for r in side_p if abs(r[3] - fb1) <= tol]
         if level:
             b0, b1 = min(r[0] for r in level), max(r[2] for r in level)
@@ -1723,7 +1784,16 @@ def _find_views(m: _Masks) -> list[tuple[int, int, int, int]]:
         u, v, w, h, _ = (int(x) for x in stats[i])
         if w < 80 or h < 80:
             continue
-        if int(np.count_nonzero(geo[v : v + h, u : u + w])) < 300:
+        sub = geo[v : v + h, u : u + w]
+        total = int(np.count_nonzero(sub))
+        if total < 300:
+            continue
+        # a dimension (a long line between its extension lines: blurred, their ink joins
+        # into one piece as wide as a view) has most of its ink in a band of a few pixels
+        band = max(
+            float(np.convolve(sub.sum(axis=ax), np.ones(5), mode="valid").max()) for ax in (0, 1)
+        )
+        if band >= 0.6 * total:
             continue
         boxes.append((u, v, u + w, v + h))
     boxes.sort(key=lambda b: -(b[2] - b[0]) * (b[3] - b[1]))
