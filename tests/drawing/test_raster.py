@@ -82,7 +82,10 @@ def read(tmp_path_factory):
         model = generate_scaffold(**spec)
         sheet = render_sheet(model, **opts)
         (path,) = write_sheet(sheet, folder / f"{name}.{'jpg' if name in JPEG else 'png'}")
-        res = read_raster_design(path)
+        try:
+            res = read_raster_design(path)
+        except InvalidInputError as exc:  # one sheet's strict read failing fails its own tests
+            res = exc
         out[name] = (_truth(model), res, None, sheet)
     return out
 
@@ -97,6 +100,8 @@ def _errors(truth, design):
 @pytest.mark.parametrize("case", list(CASES))
 def test_every_component_found_once(read, case):
     truth, res, _, _ = read[case]
+    if isinstance(res, Exception):
+        raise res
     d = res.model
     assert res.problems == ()
     n_tubes = sum(1 for c in truth if c.kind in TUBE_KINDS)

@@ -1296,9 +1296,10 @@ def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8)
             left = []
         if any(abs(x - hi) <= tol + _R for x in ups):
             right = []
-        if left and over(max(left), lo, 0, z):
+        # the gap from the upright's outline (its line's pixels are no fill)
+        if left and over(max(left) + _R, lo, 0, z):
             lo = max(left)
-        if right and over(hi, min(right), 0, z):
+        if right and over(hi, min(right) - _R, 0, z):
             hi = min(right)
         out[k] = _Seg(np.array([lo, z]), np.array([hi, z]), "h")
     return out
