@@ -1246,9 +1246,8 @@ def _bridge_fills(v: _View, segs: list[_Seg], tol: float, *, cover: float = 0.8)
             ab = np.zeros((len(t), 2))
             ab[:, ax] = t
             ab[:, 1 - ax] = at + off
-            uv = np.array([v.uv(x) for x in ab])
-            uu = np.clip(np.rint(uv[:, 0]).astype(int), 0, w - 1)
-            vv = np.clip(np.rint(uv[:, 1]).astype(int), 0, h - 1)
+            uu = np.clip(np.rint(v.u_ref + ab[:, 0] / v.s).astype(int), 0, w - 1)
+            vv = np.clip(np.rint(v.v_ref - ab[:, 1] / v.s).astype(int), 0, h - 1)
             if float(fill[vv, uu].mean()) >= cover:
                 return True
         return False
