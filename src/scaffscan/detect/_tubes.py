@@ -465,20 +465,19 @@ def _sparse_members(
                 if hit is not None:
                     out.append(hit)
                     found.append(float(c[1]))
-        # a member flush in a deck (planks on both sides up to its top, seen from a station on
-        # the lift): its surface is at the deck's height, but its axis is pinned to a node
-        # height both uprights share; its crown must show between the planks
-        keep = ~wide
-        for zc in _shared(nodes[i] + [z_ for z_ in lifts if z0 < z_ < z1], nodes[j]
-                          + [z_ for z_ in lifts if z0 < z_ < z1]):  # fmt: skip
+        # a member flush in a deck (planks on both sides up to its top or its bottom): its
+        # surface is at the deck's height, but its axis is pinned to a node height both
+        # uprights share, or a lift's; its crown or bottom must show between the planks
+        for zc in _shared(nodes[i], nodes[j]) + [z_ for z_ in lifts if z0 < z_ < z1]:
             if any(abs(zc - o) < 0.04 for o in found):
                 continue
-            near = keep & (np.abs(z - zc) < r + 0.01)
+            found.append(zc)  # each height once
+            near = ~wide & (np.abs(z - zc) < r + 0.01)
             if near.sum() < _SPARSE_MIN:
                 continue
             c = _pinned_circle(np.column_stack([side[near], z[near]]), np.array([0.0, zc]), r,
                                max(0.002, 1.5 * noise))  # fmt: skip
-            if c is None or np.hypot(c[0], c[1] - zc) > _FLUSH_PIN:
+            if c is None:
                 continue
             hit = _arc_member(
                 cand[near], t[near], side[near], z[near], c, a, u, span, r, tol_in, noise,
