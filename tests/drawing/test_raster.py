@@ -53,11 +53,12 @@ CASES = {
         {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
         {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
     ),
-    # a deck-level line of the front view broken where a bay's deck edge blurs into it, and
-    # two bays' deck edges fused across the upright between them
-    "scanned_mono_3x3": (
-        {"n_bays": 3, "n_lifts": 3, "stair": True, "rng": 3},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5, "rng": 3},
+    # deck-level lines of the front view broken or starting late where a deck's edge and a
+    # stair head blur into them, two bays' deck edges fused across the upright between them,
+    # pieces of the side view's upright outlines a degree or two off vertical (no rakers)
+    "scanned_mono_5x3_s15": (
+        {"n_bays": 5, "n_lifts": 3, "stair": True, "rng": 15},
+        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5, "rng": 15},
     ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),

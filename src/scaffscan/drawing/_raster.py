@@ -1550,6 +1550,9 @@ def _build(views: dict[str, _View], problems: list[str]) -> list[Component]:
     # rakers: inclined in the side view
     for g in (t for t in sd.tubes if t.orient == "i"):
         ya, yb = sorted((g.p[0], g.q[0]))
+        run, rise = yb - ya, abs(float(g.q[1] - g.p[1]))
+        if min(run, rise) < np.tan(np.radians(5.0)) * max(run, rise):
+            continue  # a raker leans; a blurred piece of an upright's outline a degree off is none
         for h in (t for t in pl.tubes if t.orient == "v"):
             hy = sorted((h.p[1], h.q[1]))
             if hy[0] <= ya + tol and hy[1] >= yb - tol:
