@@ -11,6 +11,16 @@ from scaffscan.model import TUBE_KINDS
 from scaffscan.synth import generate_scaffold, render_sheet, write_sheet
 
 KINDS = ("platform", "toe_board", "stair", "base_plate")
+
+
+def _scanned_mono(n_bays: int, n_lifts: int, *, rng: int, skew_deg: float) -> tuple[dict, dict]:
+    """A design with a stair and its sheet options as a scanned monochrome print (the
+    benchmark's degradation: JPEG 70, 1 px blur, a half-degree skew)."""
+    design = {"n_bays": n_bays, "n_lifts": n_lifts, "stair": True, "rng": rng}
+    sheet = {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": skew_deg, "rng": rng}
+    return design, sheet
+
+
 CASES = {
     "stair_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {}),
     "plain_3x1": ({"n_bays": 3, "n_lifts": 1, "stair": False, "rng": 2}, {}),
@@ -33,33 +43,18 @@ CASES = {
     ),
     # monochrome and scanned (the benchmark's degraded monochrome design): lines grey and
     # spread, the cross-hatch fused into an even grey, the 45° hatch faint
-    "scanned_mono_5x3": (
-        {"n_bays": 5, "n_lifts": 3, "stair": True, "rng": 8},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 8},
-    ),
+    "scanned_mono_5x3": _scanned_mono(5, 3, rng=8, skew_deg=-0.5),
     # small scanned monochrome sheets: the side view's end guardrails meet the uprights in a
     # T of blurred lines (no ring: no ledger there), the deck's lines fade into its edge
-    "scanned_mono_2x2": (
-        {"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 11},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 11},
-    ),
-    "scanned_mono_3x1": (
-        {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
-    ),
+    "scanned_mono_2x2": _scanned_mono(2, 2, rng=11, skew_deg=-0.5),
+    "scanned_mono_3x1": _scanned_mono(3, 1, rng=12, skew_deg=-0.5),
     # written as JPEG on top (as a scan is saved): the plan's fused cross-hatch gives Hough
     # segments at many angles, the lines one (the skew read from them, not from the texture)
-    "scanned_mono_3x1_jpeg": (
-        {"n_bays": 3, "n_lifts": 1, "stair": True, "rng": 12},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": -0.5, "rng": 12},
-    ),
+    "scanned_mono_3x1_jpeg": _scanned_mono(3, 1, rng=12, skew_deg=-0.5),
     # deck-level lines of the front view broken or starting late where a deck's edge and a
     # stair head blur into them, two bays' deck edges fused across the upright between them,
     # pieces of the side view's upright outlines a degree or two off vertical (no rakers)
-    "scanned_mono_5x3_s15": (
-        {"n_bays": 5, "n_lifts": 3, "stair": True, "rng": 15},
-        {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5, "rng": 15},
-    ),
+    "scanned_mono_5x3_s15": _scanned_mono(5, 3, rng=15, skew_deg=0.5),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),

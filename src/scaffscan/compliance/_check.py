@@ -967,11 +967,9 @@ def _joints(expected: ScaffoldModel, pts: FloatArray, who: IntArray) -> BoolArra
     tubes = [(k, c.shape) for k, c in enumerate(expected) if isinstance(c.shape, Tube)]
     if len(tubes) < 2:
         return out
-    a = np.array([t.start for _, t in tubes])
-    d = np.array([t.end - t.start for _, t in tubes])
+    ends = np.array([t.axis for _, t in tubes])  # (k, 2, 3)
     ids = np.array([k for k, _ in tubes])
-    lo = np.minimum(a, a + d) - _END_CLEAR
-    hi = np.maximum(a, a + d) + _END_CLEAR
+    lo, hi = ends.min(axis=1) - _END_CLEAR, ends.max(axis=1) + _END_CLEAR
     for k, _t in tubes:
         mine = np.flatnonzero(who == k)
         if not len(mine):
@@ -979,10 +977,7 @@ def _joints(expected: ScaffoldModel, pts: FloatArray, who: IntArray) -> BoolArra
         q = pts[mine]
         near = (ids != k) & (lo <= q.max(axis=0)).all(axis=1) & (hi >= q.min(axis=0)).all(axis=1)
         for j in np.flatnonzero(near):
-            v = q - a[j]
-            t = np.clip(v @ d[j] / max(float(d[j] @ d[j]), 1e-12), 0.0, 1.0)
-            gap = np.linalg.norm(v - t[:, None] * d[j][None, :], axis=1)
-            out[mine[gap < _END_CLEAR]] = True
+            out[mine[segment_distance(q, ends[j, 0], ends[j, 1]) < _END_CLEAR]] = True
     return out
 
 

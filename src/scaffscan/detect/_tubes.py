@@ -743,9 +743,8 @@ def _straight_section(pts: FloatArray, f: _Fit, noise: float) -> bool:
     xy = xy[np.abs(np.linalg.norm(xy, axis=1) - f.radius) < max(0.003, 2.5 * noise)]
     if len(xy) < _SPARSE_MIN:
         return False
-    up = e2[0] @ np.array([0.0, 0.0, 1.0]), e1[0] @ np.array([0.0, 0.0, 1.0])
     mid = _sector(xy)
-    rise = abs(np.cos(mid) * up[1] + np.sin(mid) * up[0])  # the sector's middle's vertical part
+    rise = abs(np.cos(mid) * e1[0, 2] + np.sin(mid) * e2[0, 2])  # the middle's vertical part
     return bool(rise < np.sin(np.radians(37.0))) and not _bends(xy, f.radius)
 
 
