@@ -13,10 +13,12 @@ from scaffscan.synth import generate_scaffold, render_sheet, write_sheet
 KINDS = ("platform", "toe_board", "stair", "base_plate")
 
 
-def _scanned_mono(n_bays: int, n_lifts: int, *, rng: int, skew_deg: float) -> tuple[dict, dict]:
-    """A design with a stair and its sheet options as a scanned monochrome print (the
-    benchmark's degradation: JPEG 70, 1 px blur, a half-degree skew)."""
-    design = {"n_bays": n_bays, "n_lifts": n_lifts, "stair": True, "rng": rng}
+def _scanned_mono(
+    n_bays: int, n_lifts: int, *, rng: int, skew_deg: float, stair: bool = True
+) -> tuple[dict, dict]:
+    """A design (with a stair unless told) and its sheet options as a scanned monochrome print
+    (the benchmark's degradation: JPEG 70, 1 px blur, a half-degree skew)."""
+    design = {"n_bays": n_bays, "n_lifts": n_lifts, "stair": stair, "rng": rng}
     sheet = {"colour": False, "jpeg_quality": 70, "blur_px": 1.0, "skew_deg": skew_deg, "rng": rng}
     return design, sheet
 
@@ -55,6 +57,14 @@ CASES = {
     # stair head blur into them, two bays' deck edges fused across the upright between them,
     # pieces of the side view's upright outlines a degree or two off vertical (no rakers)
     "scanned_mono_5x3_s15": _scanned_mono(5, 3, rng=15, skew_deg=0.5),
+    # a raker's edge fitted twice, its lower part 0.4° off the whole line and a pixel from it,
+    # paired with it as a tube's other edge by their offsets at the image's origin (there 9 px
+    # apart): a second raker an edge off the first at each end upright
+    "scanned_mono_2x2_s1": _scanned_mono(2, 2, rng=1, skew_deg=0.5),
+    # the ledgers' top edge under the decks' hatched edges seen in pieces, fitted half a degree
+    # off and settled between the ledgers' two edges: the deck-level line in two lanes, its
+    # middle bay lost (four ledgers missing)
+    "scanned_mono_3x1_s2": _scanned_mono(3, 1, rng=2, skew_deg=0.5, stair=False),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),

@@ -9,8 +9,9 @@ The method of the design-compliance study, without its hand step and its board b
    two extension lines; the scale is the annotated length over the pixel length (over all
    dimensions; the title block's scale a check).
 4. Per view: segmentation by colour (tube, platform, toe-board, stair, base plate), Canny +
-   probabilistic Hough, each line refined by least squares on its pixels, the two edges of a tube
-   paired into one centreline (parallel, a tube width apart), endpoints from the pixel runs;
+   probabilistic Hough, each line refined by least squares on its pixels (along the view's axes
+   where within a degree of them), the two edges of a tube paired into one centreline
+   (parallel, a tube width apart where they run together), endpoints from the pixel runs;
    boards as the rectangles of their fills, edge to edge (the tube line over a fill's border is
    counted in, so no edge-versus-centreline bias).
 5. 3D: endpoints matched across two views (front and plan share x, front and side z, side and
@@ -706,7 +707,31 @@ def _canon(theta: float, rho: float) -> tuple[float, float]:
     return theta, rho
 
 
+AXIS_SNAP_DEG = 1.0
+"""Angle (degrees) within which a deskewed view's line is drawn along its axes (as
+:func:`_orient` reads it): an upright's, a ledger's or a guardrail's edge."""
+
+
+def _snapped(theta: float, rho: float, at: FloatArray) -> tuple[float, float]:
+    """A line (``theta``, ``rho``: :class:`_Line`'s) through the point ``at`` (u, v) within
+    :data:`AXIS_SNAP_DEG` of an image axis, as drawn: along that axis through ``at``; any
+    other as it is."""
+    for axis in (0.0, np.pi / 2):
+        if abs(theta - axis) <= np.radians(AXIS_SNAP_DEG):
+            return axis, float(-np.sin(axis) * at[0] + np.cos(axis) * at[1])
+    return theta, rho
+
+
 def _lines(mask: BoolA, weight: float = 1.0) -> list[_Line]:
+    """The straight lines of a mask of thin lines (H, W): Hough segments clustered by angle
+    and offset, each refined by least squares on the pixels near it, with its runs.
+
+    A line within :data:`AXIS_SNAP_DEG` of an axis is drawn along it (the view is deskewed;
+    its residual skew is hundredths of a degree), so it is sought and refined along the axis:
+    a tube edge seen in pieces (the ledger's top edge under a deck's hatched edge) gives short
+    Hough segments a fraction of a degree off, whose least-squares line, swept across the
+    view, picks up the tube's other edge a tube width away and settles between the two (a
+    deck-level line read as pieces drifting down a pixel a metre, in two lanes)."""
     m8 = mask.astype(np.uint8) * 255
     edges = cv2.Canny(m8, 50, 150)
     hl = cv2.HoughLinesP(edges, 1, np.pi / 720, 14, minLineLength=14, maxLineGap=3)
@@ -722,6 +747,7 @@ def _lines(mask: BoolA, weight: float = 1.0) -> list[_Line]:
         th = float(np.arctan2(y1 - y0, x1 - x0))
         rho = -np.sin(th) * x0 + np.cos(th) * y0
         th, rho = _canon(th, rho)
+        th, rho = _snapped(th, rho, np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
         for c in clusters:
             if abs(c[0] - th) < np.radians(0.8) and abs(c[1] - rho) < max(2.5, weight):
                 break
@@ -749,6 +775,7 @@ def _lines(mask: BoolA, weight: float = 1.0) -> list[_Line]:
             dd = vt[0]
             th2 = float(np.arctan2(dd[1], dd[0]))
             th, rho = _canon(th2, float(-np.sin(th2) * c[0] + np.cos(th2) * c[1]))
+            th, rho = _snapped(th, rho, c)
         else:
             d = np.array([np.cos(th), np.sin(th)])
             n = np.array([-np.sin(th), np.cos(th)])
@@ -756,10 +783,18 @@ def _lines(mask: BoolA, weight: float = 1.0) -> list[_Line]:
             runs = _runs(pts[near] @ d)
             if runs:
                 out.append(_Line(th, rho, runs))
+    # one drawn line fitted twice (a part of it refitted a fraction of a degree off) is one:
+    # the one seen longer, the other within two pixels of it all along its own runs (where it
+    # is seen, not at the image's origin: there two lines 0.4° apart differ by their distance
+    # from it times that angle, and the refit would pair with the line as a tube's two edges)
+    out.sort(key=lambda ln: -sum(b - a for a, b in ln.runs))
     uniq: list[_Line] = []
     for ln in out:
+        ends = [ln.rho * ln.n + t * ln.d for t in (ln.runs[0][0], ln.runs[-1][1])]
         for u in uniq:
-            if abs(u.theta - ln.theta) < np.radians(0.3) and abs(u.rho - ln.rho) < max(2.0, weight):
+            if abs(u.theta - ln.theta) < np.radians(0.8) and all(
+                abs(e @ u.n - u.rho) < max(2.0, weight) for e in ends
+            ):
                 break
         else:
             uniq.append(ln)
@@ -897,9 +932,6 @@ def _centrelines(
         for b in lines[i + 1 :]:
             if abs(a.theta - b.theta) > np.radians(0.6):
                 continue
-            gap = abs(a.rho - b.rho)
-            if not 0.75 * width_px <= gap <= 1.25 * width_px:
-                continue
             th = (a.theta + b.theta) / 2
             rho = (a.rho + b.rho) / 2
             d = np.array([np.cos(th), np.sin(th)])
@@ -907,7 +939,15 @@ def _centrelines(
             for s0, s1 in a.runs:
                 for t0, t1 in b.runs:
                     lo, hi = max(s0, t0), min(s1, t1)
-                    if hi - lo >= max(10.0, 0.8 * width_px):
+                    if hi - lo < max(10.0, 0.8 * width_px):
+                        continue
+                    # the edges a tube width apart where they run together, not at the
+                    # image's origin: two lines a fraction of a degree apart in angle differ
+                    # there in offset by their distance from it times that angle (a line's
+                    # lower part refitted at 0.4° off, a pixel from the whole line, paired
+                    # with it as a tube's other edge: a raker one edge off the true one)
+                    gaps = [abs((a.rho * a.n + t * a.d) @ b.n - b.rho) for t in (lo, hi)]
+                    if all(0.75 * width_px <= g <= 1.25 * width_px for g in gaps):
                         out.append((rho * n + lo * d, rho * n + hi * d))
     return out
 
@@ -1037,7 +1077,36 @@ def _merge_segs(segs: list[_Seg], tol: float, gap: float) -> list[_Seg]:
         )  # fmt: skip
         if not clash:
             kept.append(e)
-    return incl + [e[5] for e in kept]
+    return _alongside(incl) + [e[5] for e in kept]
+
+
+def _alongside(segs: list[_Seg]) -> list[_Seg]:
+    """Of inclined segments (view metres), the longer of any two where the shorter lies
+    along it, both its ends within 0.6 of a tube's width of the longer's line and within its
+    extent: two tubes never lie side by side closer than that (the axis-parallel lanes' rule,
+    :func:`_merge_segs`). A blurred thick line's edges give line fits a degree off along
+    parts of a raker, two of them a tube width apart paired as a second, shorter raker on the
+    first, a lane of its own at that angle."""
+    kept: list[_Seg] = []
+    for s in sorted(segs, key=lambda s: -float(np.linalg.norm(s.q - s.p))):
+        clash = False
+        for k in kept:
+            d = k.q - k.p
+            length = float(np.linalg.norm(d))
+            d = d / length
+            n = np.array([-d[1], d[0]])
+            ends = np.array([s.p, s.q]) - k.p
+            t = ends @ d
+            if (
+                np.all(np.abs(ends @ n) < 0.6 * TUBE_DIAMETER)
+                and t.min() >= -TUBE_DIAMETER
+                and t.max() <= length + TUBE_DIAMETER
+            ):
+                clash = True
+                break
+        if not clash:
+            kept.append(s)
+    return kept
 
 
 def _rect_of(comp: BoolA, u_off: int, v_off: int) -> tuple[float, float, float, float]:
