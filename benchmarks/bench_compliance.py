@@ -16,7 +16,11 @@ score ``report.extra["compliance"]`` against what was changed:
   ``deviates`` with ``length``; the study's 7-versus-8 steps case must be reported; a changed
   component the scan did not show (fewer than ``MIN_POINTS`` = 20 of its points, as
   bench_inspect leaves unobservable truth out: a longer bay's ledger under its deck) may be
-  ``not_observed`` instead, and their number is a figure;
+  ``not_observed`` instead, and their number is a figure; likewise a removed component whose
+  place the scan could not have shown: where one was not reported ``missing``, the design as
+  drawn is scanned from the same stations, and under ``MIN_POINTS`` of its points on it there
+  (c-3x2-tls T9: 4, at the stair's head under the deck's end) its absence cannot be shown
+  either; it may be ``not_observed`` (never ``present``) and is counted apart, in a figure;
 - **hidden bay**: the components of a sheeted bay (seen by no station) must be ``not_observed``,
   none ``missing``, none ``present``;
 - **false verdicts** on components the changes did not touch (same geometry in the design and
@@ -218,6 +222,8 @@ def score_compliance(
     sheeted: Iterable[str] = (),
     id_map: Mapping[str, str] | None = None,
     unseen: Iterable[str] = (),
+    points: Mapping[str, int] | None = None,
+    unobservable: Iterable[str] = (),
 ) -> dict[str, Any]:
     """Score a report's ``compliance`` section against the changes made.
 
@@ -240,6 +246,15 @@ def score_compliance(
         Changed (not removed) components the scan did not show (fewer than ``MIN_POINTS`` of
         its points on them): for those ``not_observed`` is the right verdict, as is the
         expected one where the detector resolved them anyway.
+    points : mapping, optional
+        Clean id -> the scan's points on it (the simulator's); recorded with each false
+        ``missing`` (a present component the scan did not see at all was judged absent).
+    unobservable : iterable of str
+        Removed components whose place the scan could not have shown: a scan of the design
+        as drawn (the same stations) holds fewer than ``MIN_POINTS`` of its points on them.
+        Their absence cannot be shown, so ``not_observed`` is right for them (as ``missing``
+        is: they are gone; ``present`` is wrong). They are counted apart
+        (``removed_unobservable``, ``removed_unobservable_ok``), not in ``removed``.
     """
     clean_set = set(clean_ids)
     verdict: dict[str, dict[str, Any]] = {}
@@ -268,6 +283,7 @@ def score_compliance(
 
     changes = []
     removed_total = removed_missing = removed_present = 0
+    blind, blind_ok = set(unobservable), 0
     dev_total = dev_ok = 0
     hidden_changed = set(unseen)
     for e in expected:
@@ -278,6 +294,8 @@ def score_compliance(
             ok = (status(cid) == e["expect"]) and (e["key"] is None or e["key"] in exceeded)
             if e["expect"] != "missing" and cid in hidden_changed:
                 ok = ok or status(cid) == "not_observed"
+            if e["expect"] == "missing" and cid in blind:
+                ok = ok or status(cid) == "not_observed"
             got.append(
                 {
                     "id": cid,
@@ -285,11 +303,14 @@ def score_compliance(
                     "exceeded": exceeded,
                     "ok": ok,
                     "deviation": dict(it.get("deviation") or {}) if it else {},
+                    "evidence": dict(it.get("evidence") or {}) if it else {},
                 }
             )
         if e["expect"] == "missing":
-            removed_total += len(got)
-            removed_missing += sum(g["ok"] for g in got)
+            seen = [g for g in got if g["id"] not in blind]
+            removed_total += len(seen)
+            removed_missing += sum(g["ok"] for g in seen)
+            blind_ok += sum(g["ok"] for g in got if g["id"] in blind)
             removed_present += sum(g["status"] == "present" for g in got)
         elif e["expect"] == "deviates":
             dev_total += 1
@@ -305,7 +326,14 @@ def score_compliance(
         hidden_counts[s] = hidden_counts.get(s, 0) + 1
     unchanged = sorted(clean_set - set(touched_ids) - hidden)
     false_missing = [
-        {"id": c, "kind": verdict[c].get("kind")} for c in unchanged if status(c) == "missing"
+        {
+            "id": c,
+            "kind": verdict[c].get("kind"),
+            "points": None if points is None else int(points.get(c, 0)),
+            "evidence": dict(verdict[c].get("evidence") or {}),
+        }
+        for c in unchanged
+        if status(c) == "missing"
     ]
     false_dev = [
         {
@@ -342,6 +370,8 @@ def score_compliance(
         "removed": removed_total,
         "removed_missing": removed_missing,
         "removed_present": removed_present,
+        "removed_unobservable": len(blind & removed_ids),
+        "removed_unobservable_ok": blind_ok,
         "deviations": dev_total,
         "deviations_reported": dev_ok,
         "hidden": {
@@ -466,7 +496,22 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
         "scan_seconds": round(scan_s, 1),
         "unseen_changed": unseen,
     }
-    rows = []
+
+    def _score(comp: Mapping[str, Any], id_map: Any, blind: Sequence[str]) -> dict[str, Any]:
+        return score_compliance(
+            comp,
+            expected=expected,
+            clean_ids=[c.id for c in clean],
+            touched_ids=changed,
+            sheeted=hidden,
+            id_map=id_map,
+            unseen=unseen,
+            points=counts,
+            unobservable=blind,
+        )
+
+    rows: list[dict[str, Any]] = []
+    scored: list[tuple[dict[str, Any], Mapping[str, Any], Any]] = []
     for fmt in site.formats:
         row: dict[str, Any] = {**base, "format": fmt, "bad": False}
         try:
@@ -476,15 +521,8 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
             report = inspect(cloud, design=str(path), rules=None)
             row["inspect_seconds"] = round(time.perf_counter() - t1, 2)
             comp = report.extra["compliance"]
-            score = score_compliance(
-                comp,
-                expected=expected,
-                clean_ids=[c.id for c in clean],
-                touched_ids=changed,
-                sheeted=hidden,
-                id_map=id_map,
-                unseen=unseen,
-            )
+            score = _score(comp, id_map, ())
+            scored.append((row, comp, id_map))
             align = alignment_error(
                 comp["transform"],
                 true_transform(site, clean, fmt),
@@ -510,6 +548,8 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
                 ok=False, error=f"{type(exc).__name__}: {exc}", trace=traceback.format_exc(limit=8)
             )
         rows.append(row)
+    _unobservable(site, clean, scored, _score)
+    for row in rows:
         print(run_line(row), flush=True)
     for fmt in site.bad:
         path = site.write_design(fmt, clean, folder)
@@ -517,6 +557,36 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
         rows.append(row)
         print(run_line(row), flush=True)
     return rows
+
+
+def _unobservable(
+    site: ComplianceSite,
+    clean: Any,
+    scored: Sequence[tuple[dict[str, Any], Mapping[str, Any], Any]],
+    score: Any,
+) -> None:
+    """Where a removed component was not reported ``missing``, scan the design as drawn (the
+    same stations and seed) and count its points there: under ``MIN_POINTS`` the scan could
+    not have shown it had it stood, so its absence cannot be shown either (see
+    :func:`score_compliance`'s ``unobservable``); the rows are scored again with those."""
+    missed = {
+        g["id"]
+        for row, _, _ in scored
+        for ch in row["score"]["changes"]
+        if ch["expect"] == "missing"
+        for g in ch["verdicts"]
+        if not g["ok"]
+    }
+    if not missed:
+        return
+    _, drawn = site.scan_and_counts(clean)
+    blind = sorted(i for i in missed if drawn.get(i, 0) < MIN_POINTS)
+    for row, comp, id_map in scored:
+        row["missed_removed_drawn_points"] = {i: int(drawn.get(i, 0)) for i in sorted(missed)}
+        if blind:
+            row["score"] = score(comp, id_map, blind)
+            if row.get("study") is not None:
+                row["study"] = study_case(row["score"])
 
 
 # ---------------------------------------------------------------- targets and printing
@@ -554,7 +624,12 @@ def check_targets(rows: Sequence[Mapping[str, Any]], *, big_run: bool) -> list[d
         got = sum(r["score"]["removed_missing"] for r in good)
         pres = sum(r["score"]["removed_present"] for r in good)
         out.append(
-            _check("removed components reported missing", f"{got}/{rem}", "100 %", got == rem)
+            _check(
+                "removed components reported missing (where the scan could show them)",
+                f"{got}/{rem}",
+                "100 %",
+                got == rem,
+            )
         )
         out.append(_check("removed components reported present", pres, "0", pres == 0))
     dev = sum(r["score"]["deviations"] for r in good)
@@ -628,6 +703,16 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             r["score"]["unchanged"]["statuses"].get("not_observed", 0) for r in good
         ),
         "false missing by kind": _by_kind(x for r in good for x in r["score"]["false_missing"]),
+        "removed components the scan could not have shown (< 20 points on them in a scan of "
+        "the design as drawn; not_observed or missing is right)": sum(
+            r["score"].get("removed_unobservable", 0) for r in good
+        ),
+        "  of those reported not_observed or missing": sum(
+            r["score"].get("removed_unobservable_ok", 0) for r in good
+        ),
+        "false missing the scan held no point of (not seen at all)": sum(
+            x.get("points") == 0 for r in good for x in r["score"]["false_missing"]
+        ),
         "false deviates by kind (exceeded)": _by_kind(
             {"kind": f"{x['kind']} ({', '.join(x['exceeded'])})"}
             for r in good

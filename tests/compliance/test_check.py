@@ -18,6 +18,7 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Board, ComponentKind, ScaffoldModel, Stair, Tube
 from scaffscan.synth import generate_scaffold, inject_defect
+from scaffscan.typing import FloatArray
 
 
 @pytest.fixture(scope="module")
@@ -518,3 +519,81 @@ def test_a_short_part_seen_sparsely_is_not_judged(design: ScaffoldModel) -> None
     assert "seen only in part" in item.message
     assert item.evidence["seen_part"] < 0.4
     assert item.deviation["length"] == pytest.approx(-0.6, abs=0.06)
+
+
+def _end_faces(decks: list[Board], rng: np.random.Generator, spacing: float = 0.008) -> FloatArray:
+    """Points (n, 3) on the two short end faces of each deck's slab (its planks' ends), with
+    2 mm of noise: where a deck ends at a transom's side the scanner sees them only where
+    the transom is not."""
+    out = []
+    for b in decks:
+        lo, hi = b.corners.min(axis=0), b.corners.max(axis=0)
+        n = int((hi[1] - lo[1]) / spacing) * int(b.thickness / spacing)
+        for x in (lo[0], hi[0]):
+            y = rng.uniform(lo[1], hi[1], n)
+            z = rng.uniform(hi[2] - b.thickness, hi[2], n)
+            out.append(np.c_[np.full(n, x), y, z])
+    xyz = np.concatenate(out)
+    return np.asarray(xyz + rng.normal(0, 0.002, xyz.shape))
+
+
+def test_a_removed_transom_between_plank_ends_is_missing(design: ScaffoldModel) -> None:
+    # the decks either side end at the transom's sides (P2 to x 4.116, P3 from 4.164; T8 at
+    # 4.14, 24 mm radius): the planks' end faces touch where the transom stood, and the
+    # points on them are as near its surface as the deck's. A present transom would hide
+    # them, so they show it gone (measured: c-8x1-mixed T17 read 100 % covered by them)
+    rng = np.random.default_rng(21)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("T8")
+    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    decks = [c.shape for c in design.of_kind("platform") if c.id in ("P2", "P3")]
+    faces = _end_faces([d for d in decks if isinstance(d, Board)], rng)
+    cloud = PointCloud(np.concatenate([_cloud(kept, rng).xyz, faces]))
+    item = check_compliance(design, kept, cloud).by_design["T8"]
+    assert item.status is Verdict.MISSING, item.message
+    assert item.evidence["place_coverage"] <= 0.08
+    # the transom there but not resolved: its own surface holds points, not missing
+    there = PointCloud(np.concatenate([_cloud(built, rng).xyz, faces]))
+    item = check_compliance(design, kept, there).by_design["T8"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["place_coverage"] > 0.5
+    # a design whose deck runs over the transom's axis: flush inside the slab, the points
+    # there cannot tell the two apart, and the tie stays the transom's
+    p3 = design["P3"]
+    assert isinstance(p3.shape, Board)
+    over = p3.shape.corners.copy()
+    over[over[:, 0] < 4.2, 0] = 4.13
+    covered = replace(design, components=tuple(
+        replace(c, shape=replace(p3.shape, corners=over)) if c.id == "P3" else c
+        for c in design
+    ))  # fmt: skip
+    item = check_compliance(covered, kept, cloud).by_design["T8"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+
+
+def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
+    design: ScaffoldModel,
+) -> None:
+    # a handheld scan's 13 mm range noise smears the crown of the ledger under the toe-board
+    # up to its foot; a piece of the board's place stands for its own cell, so those points
+    # are not the board's (measured: c-slam-3x2-long TB1 read 100 % covered by L10's crown)
+    rng = np.random.default_rng(22)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("TB2")
+    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    ledger = design["L12"].shape
+    assert isinstance(ledger, Tube)
+    n = 4000
+    t = rng.uniform(0, 1, n)
+    phi = rng.uniform(0.2, np.pi - 0.2, n)  # its upper half, from the front
+    crown = ledger.start + t[:, None] * (ledger.end - ledger.start)
+    crown += ledger.diameter / 2 * np.c_[np.zeros(n), np.cos(phi), np.sin(phi)]
+    crown += rng.normal(0, 0.013, crown.shape)
+    cloud = PointCloud(np.concatenate([_cloud(kept, rng).xyz, crown]))
+    item = check_compliance(design, kept, cloud).by_design["TB2"]
+    assert item.status is Verdict.MISSING, item.message
+    assert item.evidence["place_coverage"] <= 0.08
+    # the toe-board there but not resolved: its face holds points
+    there = PointCloud(np.concatenate([_cloud(built, rng).xyz, crown]))
+    item = check_compliance(design, kept, there).by_design["TB2"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message

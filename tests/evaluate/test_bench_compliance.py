@@ -178,6 +178,7 @@ def test_wrong_verdicts_are_counted(changed, bench) -> None:
     items["U5"] = _item("U5", "deviates", "upright", ("orientation_deg",), orientation_deg=2.0)
     items["S1"]["exceeded"] = ["steps"]
     items["U1"] = _item("U1", "missing", "upright")  # unchanged, reported missing
+    items["U1"]["evidence"] = {"place_coverage": 0.0}
     items["L1"] = _item("L1", "deviates", "ledger", ("length",), length=0.2)
     del items["T1"]  # no verdict at all
     extra = {"design_id": None, "kind": "brace", "status": "extra", "as_built": "b9"}
@@ -187,11 +188,15 @@ def test_wrong_verdicts_are_counted(changed, bench) -> None:
         expected=bench.expectations(clean, erected),
         clean_ids=[c.id for c in clean],
         touched_ids=bench.touched(clean, erected),
+        points={"U1": 0},
     )
     assert (s["removed"], s["removed_missing"], s["removed_present"]) == (2, 0, 1)
     assert (s["deviations"], s["deviations_reported"]) == (2, 1)  # U5 broke the wrong key
     assert [c["reported"] for c in s["changes"]] == [False, False, False, True]
-    assert s["false_missing"] == [{"id": "U1", "kind": "upright"}]
+    # with the scan's points on it (none: the scan did not see it) and the evidence judged
+    assert s["false_missing"] == [
+        {"id": "U1", "kind": "upright", "points": 0, "evidence": {"place_coverage": 0.0}}
+    ]
     assert s["false_deviates"] == [{"id": "L1", "kind": "ledger", "exceeded": ["length"]}]
     assert len(s["extras"]) == 1
     assert s["no_verdict"] == ["T1"]
@@ -226,6 +231,30 @@ def test_a_changed_component_the_scan_did_not_show_may_be_not_observed(changed, 
     s = bench.score_compliance({"items": list(items.values())}, unseen=["U5", "L17"], **kw)
     assert (s["deviations"], s["deviations_reported"]) == (2, 2)
     assert (s["removed"], s["removed_missing"]) == (2, 1)
+
+
+def test_a_removed_component_a_scan_of_the_design_would_not_show_is_counted_apart(
+    changed, bench
+) -> None:
+    # L17 removed and reported not_observed: wrong where a scan of the design as drawn shows
+    # it (its absence could be shown), right where that scan would not have (unobservable);
+    # counted apart then, not in the removed total; present stays wrong either way
+    clean, erected = changed
+    items = _perfect(clean, erected, bench)
+    items["L17"] = _item("L17", "not_observed")
+    kw = {
+        "expected": bench.expectations(clean, erected),
+        "clean_ids": [c.id for c in clean],
+        "touched_ids": bench.touched(clean, erected),
+    }
+    s = bench.score_compliance({"items": list(items.values())}, **kw)
+    assert (s["removed"], s["removed_missing"], s["removed_unobservable"]) == (2, 1, 0)
+    s = bench.score_compliance({"items": list(items.values())}, unobservable=["L17"], **kw)
+    assert (s["removed"], s["removed_missing"]) == (1, 1)
+    assert (s["removed_unobservable"], s["removed_unobservable_ok"]) == (1, 1)
+    items["L17"] = _item("L17", "present")
+    s = bench.score_compliance({"items": list(items.values())}, unobservable=["L17"], **kw)
+    assert (s["removed_unobservable_ok"], s["removed_present"]) == (0, 1)
 
 
 def test_ids_are_translated_for_read_designs(changed, bench) -> None:
@@ -354,7 +383,9 @@ def test_targets_from_rows(bench) -> None:
     ]
     t = {x["target"]: x for x in bench.check_targets(rows, big_run=False)}
     assert t["TLS alignment: box-corner error (m, max)"]["met"]  # SLAM is not held to it
-    assert t["removed components reported missing"]["value"] == "4/4"
+    assert (
+        t["removed components reported missing (where the scan could show them)"]["value"] == "4/4"
+    )
     assert not t["removed components reported present"]["met"]
     assert t["another scaffold's design refused"]["met"]
     assert t["no run failed"]["met"]

@@ -27,7 +27,13 @@ Steps
    of 5 cm over a board (inset 5 cm) or stair footprint. A piece is *seen* when a scan point lies
    within the component's radius (tubes: half the diameter; boards: their slab, half the
    thickness plus 1 cm about the middle of a platform, a thickness plus 1 cm about a
-   toe-board's face; stairs: 0.12 m) plus ``place_radius`` (3 cm) of it. Pieces within 3 cm
+   toe-board's face; stairs: 0.12 m) plus ``place_radius`` (3 cm) of it (a board's or a
+   flight's piece stands for its cell: within ``place_radius`` of it along the face). The
+   point must be the component's own: no nearer another designed component's surface (a
+   tie within 5 mm goes to the component: absence is being shown), of a tube's 8 nearest
+   points any one, of a board's the nearest. One tie goes to the neighbour: a board's end
+   face that touches a tube's side (the board stops short of the axis), level with the axis,
+   which a present tube would hide. Pieces within 3 cm
    of another designed component's pieces (a ledger under a deck edge), and a tube's pieces
    within 10 cm of another designed tube's axis (a node: a ledger's end at an upright, a brace
    crossing a rail), are left out of the place: points there cannot tell the two apart (the
@@ -932,7 +938,15 @@ def _evidence(
         own = who == k
         mine = pts[own]
         place = _own_points(
-            scan, c, pts[own & ~shared], radii_all[own & ~shared], mine, pts, who, expected
+            scan,
+            c,
+            pts[own & ~shared],
+            radii_all[own & ~shared],
+            mine,
+            pts,
+            who,
+            expected,
+            tol.place_radius,
         )
         through = _see_through(scan, pts[own & ~shared], inward)
         # surroundings: other components' pieces within reach of the place
@@ -990,22 +1004,101 @@ def _own_points(
     pts: FloatArray,
     who: IntArray,
     expected: ScaffoldModel,
+    reach: float,
 ) -> BoolArray:
-    """For each place piece of ``c``, whether its nearest scan point (within ``radius``) is
-    its own (see :func:`_own`, ties to the component: absence is being shown)."""
+    """For each place piece of ``c``, whether it holds a scan point (within ``radius``) that
+    is its own (see :func:`_own`, ties to the component: absence is being shown). A board's
+    piece is judged by its nearest point on its cell (see :func:`_board_nearest`); a tube's
+    by its ``_AROUND`` nearest, any of them its own (see :func:`_tube_own`)."""
     if not len(place):
         return np.zeros(0, dtype=bool)
-    ok, q = scan.nearest(place, radius)
-    if not ok.any():
-        return ok
     lo, hi = mine.min(axis=0) - _BESIDE_REACH, mine.max(axis=0) + _BESIDE_REACH
     box = ((pts >= lo) & (pts <= hi)).all(axis=1)
     k_self = expected.index_of(c.id)
-    others = [int(k) for k in np.unique(who[box]) if k != k_self]
-    if not others:
+    others = [expected.components[int(k)] for k in np.unique(who[box]) if k != k_self]
+    if isinstance(c.shape, Tube):
+        near, q = scan.around(place, float(radius.max()), _AROUND)
+        near &= np.linalg.norm(q - place[:, None], axis=2) <= radius[:, None]
+        if not others or not near.any():
+            return np.asarray(near.any(axis=1))
+        return _tube_own(c, others, place, q, near)
+    ok, q = _board_nearest(scan, c, place, radius, reach)
+    if not ok.any() or not others:
         return ok
     out = ok.copy()
-    out[ok] = _own(c, [expected.components[k] for k in others], q[ok], confirm=False)
+    out[ok] = _own(c, others, q[ok], confirm=False)
+    return out
+
+
+def _board_nearest(
+    scan: _Scan, c: Component, place: FloatArray, radius: FloatArray, reach: float
+) -> tuple[BoolArray, FloatArray]:
+    """For each place piece (n, 3) of a board, whether a scan point lies within ``radius``
+    of it across the board's face and within ``reach`` (``place_radius``) along it, and the
+    nearest such point (n, 3). Along the face a piece stands for its own cell: a ball of the
+    slab's radius around a toe-board's one row of pieces reached the crown of the ledger
+    under its foot, 7 cm down (c-slam-3x2-long TB1, removed: its place read 100 % covered
+    by the ledger's points)."""
+    near, q = scan.around(place, float(radius.max()), _AROUND)
+    d = q - place[:, None]
+    assert not isinstance(c.shape, Tube)
+    k = c.shape.corners  # a board's or a flight's footprint
+    n = np.cross(k[1] - k[0], k[3] - k[0])
+    n = n / max(float(np.linalg.norm(n)), 1e-12)
+    across = np.abs(d @ n)
+    along = np.sqrt(np.maximum(np.einsum("nkj,nkj->nk", d, d) - across**2, 0.0))
+    near &= (across <= radius[:, None]) & (along <= reach)
+    first = np.argmax(near, axis=1)
+    return np.asarray(near.any(axis=1)), np.asarray(q[np.arange(len(place)), first])
+
+
+def _tube_own(
+    c: Component,
+    others: Sequence[Component],
+    place: FloatArray,
+    q: FloatArray,
+    near: BoolArray,
+) -> BoolArray:
+    """For each place piece (n, 3) of a tube, whether one of its scan points ``q`` (n, k, 3)
+    (those where ``near`` (n, k), nearest first) is the tube's own.
+
+    As :func:`_own` (ties to the tube), but for one case: a piece whose points are at best
+    ties (none decisively the tube's), the nearest of them with a designed board whose slab
+    stops short of the tube's axis (by more than half its radius) and level with the axis
+    across that board (within half the radius along its normal). The board's end face then
+    touches the tube's side, and the tie is that face at the tangent line, which a present
+    tube hides (a ray to it from any side but a steep one passes through the tube): it shows
+    the tube absent, and the piece holds nothing of it. Elsewhere the tie stays the tube's:
+    where the board covers the axis (a transom flush inside a deck's slab: ``not_observed``,
+    never ``missing``) and at a board's corner above or below the axis, which a scanner sees
+    past a present tube. (c-8x1-mixed T17, removed under the lift-1 deck: every piece held
+    only the plank ends' faces, 22 to 24 mm from its axis, and its place read 100 %
+    covered.)"""
+    assert isinstance(c.shape, Tube)
+    t = c.shape
+    piece = np.nonzero(near)[0]  # row-major: each piece's points nearest first
+    flat = q[near]
+    own = _surface_distance(c, flat)
+    dist = np.stack([_surface_distance(o, flat) for o in others])
+    nb = dist.argmin(axis=0)
+    other = dist[nb, np.arange(len(flat))]
+    decisive = own + _TIE < other
+    tie = (own <= other + _TIE) & ~decisive
+    r = t.diameter / 2
+    along = np.clip((flat - t.start) @ t.direction, 0.0, t.length)
+    off = flat - (t.start + along[:, None] * t.direction[None])  # from the axis to the point
+    face = np.zeros(len(flat), dtype=bool)
+    for j, o in enumerate(others):
+        if not isinstance(o.shape, Board) or o.kind is ComponentKind.BASE_PLATE:
+            continue
+        mine = np.flatnonzero(tie & (nb == j))
+        short = _surface_distance(o, place[piece[mine]]) > r / 2
+        face[mine] = short & (np.abs(off[mine] @ o.shape.normal) <= r / 2)
+    out = np.zeros(len(place), dtype=bool)
+    out[piece[decisive]] = True
+    ties = np.flatnonzero(tie)
+    pieces, first = np.unique(piece[ties], return_index=True)  # each piece's nearest tie
+    out[pieces] |= ~face[ties[first]]
     return out
 
 
