@@ -597,3 +597,20 @@ def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
     there = PointCloud(np.concatenate([_cloud(built, rng).xyz, crown]))
     item = check_compliance(design, kept, there).by_design["TB2"]
     assert item.status is Verdict.NOT_OBSERVED, item.message
+
+
+def test_a_board_behind_a_removed_tube_does_not_hide_it(design: ScaffoldModel) -> None:
+    # the outer ledger L12 removed, the deck P2 and toe-board TB2 behind it (towards the wall,
+    # y = 0) not seen: the scanners stand outside, so boards behind the place hide nothing in
+    # front of them and the ledger is missing; the inner ledger L11 removed beside the same
+    # unseen deck, which stands between it and the scanners, is not observed
+    rng = np.random.default_rng(23)
+    built = _as_built(design, rng, jitter=0.0)
+    boards = {design.index_of(i) for i in ("P2", "TB2")}
+    unseen = ScaffoldModel([c for i, c in enumerate(built) if i not in boards])
+    for gone, verdict in (("L12", Verdict.MISSING), ("L11", Verdict.NOT_OBSERVED)):
+        k = design.index_of(gone)
+        kept = ScaffoldModel([c for c in unseen if c.id != built.components[k].id])
+        item = check_compliance(design, kept, _cloud(kept, rng)).by_design[gone]
+        assert item.status is verdict, item.message
+        assert item.evidence["place_coverage"] <= 0.08

@@ -959,7 +959,7 @@ def _evidence(
         beside = 1.0
         if isinstance(c.shape, Tube):  # a tube hides behind a board; a board behind no tube
             boards = cand[pieces.board[who[cand]]]
-            beside = _neighbour_coverage(seen[boards], pts[boards], who[boards], mine)
+            beside = _neighbour_coverage(seen[boards], pts[boards], who[boards], mine, inward)
         out[cid] = {
             "place_coverage": float(place.mean()) if len(place) else 0.0,
             "place_pieces": float(len(place)),
@@ -1192,20 +1192,34 @@ def _own_share(
 
 
 def _neighbour_coverage(
-    seen: BoolArray, pts: FloatArray, who: IntArray, place: FloatArray
+    seen: BoolArray,
+    pts: FloatArray,
+    who: IntArray,
+    place: FloatArray,
+    inward: Sequence[FloatArray],
 ) -> float:
     """The least seen designed board beside a tube's place: per board with pieces within
     ``_BESIDE`` of the place, the fraction of its pieces within ``_BESIDE_REACH`` that hold
     points; the minimum over them (1 where none is beside it). A ledger hidden under the edge
-    of a deck the scan barely saw leaves no points either: the deck beside it says so."""
+    of a deck the scan barely saw leaves no points either: the deck beside it says so.
+
+    A board whose close pieces all lie behind the place, towards the building (``inward``,
+    one side known), is left out: the scanners stand outside, and from there it hides nothing
+    in front of it (a brace in the outer face before the toe-board: c-4x2-long's brace, read
+    from the drawing sheet, removed, was ``not_observed`` for a toe-board seen at 31 %)."""
     if not len(pts) or not len(place):
         return 1.0
-    dist, _ = cKDTree(place).query(pts, k=1, distance_upper_bound=_BESIDE_REACH)
+    dist, at = cKDTree(place).query(pts, k=1, distance_upper_bound=_BESIDE_REACH)
     near = np.isfinite(dist)
     close = dist <= _BESIDE
     worst = 1.0
     for k in np.unique(who[close]):
         mine = near & (who == k)
+        if len(inward) == 1:
+            c = np.flatnonzero(close & (who == k))
+            depth = (pts[c, :2] - place[at[c], :2]) @ inward[0][:2]
+            if depth.min() > 0.0:
+                continue
         worst = min(worst, float(seen[mine].mean()))
     return worst
 
