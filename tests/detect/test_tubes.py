@@ -510,3 +510,72 @@ def test_slam_with_little_noise() -> None:
     assert r["upright"][0] == 6
     assert r["ledger"][0] + r["guardrail"][0] >= 20
     assert r["transom"][0] >= 1
+
+
+def _slam_scan(model: ScaffoldModel, seed: int) -> tuple[ScaffoldModel, PointCloud, object]:
+    """A SLAM scan at 0.4 degrees (15 mm range noise), levelled, its scaffold points."""
+    from scaffscan.synth import scan_slam
+
+    site = build_site(model, rng=seed)
+    lev = level_cloud(scan_slam(site, horizontal_resolution_deg=0.4, rng=seed))
+    return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
+
+
+def test_slam_transoms_flush_under_a_deck_are_found() -> None:
+    # 3 bays x 2 lifts, SLAM from the ground: the top lift's transoms lie in the gap between the
+    # planks' ends, seen from below inside the deck's smear (86 to 108 points); measured: none
+    # of T9-T12 was found before the noisy flush search, T9, T10 and T11 are with it
+    model, sc, to_local = _slam_scan(
+        generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=11), 11
+    )
+    fits = detect_tubes(sc)
+    idx = [
+        i for i, c in enumerate(model.components) if c.kind is ComponentKind.TRANSOM and c.lift == 2
+    ]
+    assert len(idx) == 4
+    found = [model.components[i].id for i in idx if _match(model, fits, to_local, i)]
+    assert len(found) >= 3, found
+    for i in idx:
+        f = _match(model, fits, to_local, i)
+        if f is not None:
+            assert _axis_offset(model, f, to_local, i) < 0.03
+
+
+def test_no_slam_transom_where_it_was_removed_under_a_deck() -> None:
+    # the same scaffold without the top lift's transoms: the column over the gap between the
+    # planks' ends is empty (measured: no fit near any of the four)
+    model = generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=11)
+    gone = [c for c in model.components if c.kind is ComponentKind.TRANSOM and c.lift == 2]
+    ids = {c.id for c in gone}
+    _, sc, to_local = _slam_scan(
+        model.with_components(c for c in model.components if c.id not in ids), 11
+    )
+    fits = detect_tubes(sc)
+    found = {c.id: _fits_near(fits, c.shape, to_local) for c in gone}
+    assert {k: v for k, v in found.items() if v} == {}
+
+
+@pytest.mark.parametrize(("sign", "face"), [(1.0, 1), (-1.0, -1), (0.0, 0)])
+def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) -> None:
+    from scaffscan.detect._tubes import _face
+
+    # generate, perturb, recover: 80 points across a 4 cm column over a tube's axis (radius
+    # 24 mm), its bottom (rising away from the plane), its crown (falling) or a flat face (a
+    # plank's, no curvature), under 8 mm of height noise (the SLAM sites' band)
+    rng = np.random.default_rng(5)
+    r = 0.024
+    side = rng.uniform(-0.85 * r, 0.85 * r, 80)
+    dz = sign * (r - np.sqrt(r**2 - side**2)) + rng.normal(0.0, 0.008, 80)
+    assert _face(side, dz - np.median(dz), r) == face
+
+
+def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
+    from scaffscan.detect._tubes import _sensor_z
+
+    # rays of level strips lying in one plane (ground clutter) meet among the strips: no height
+    # for the flush search's fallback; a place metres from every strip is the sensor's
+    c = np.array([[3.4, -3.0], [3.8, -3.0], [2.9, -3.0], [4.2, -3.0], [1.0, 1.0]])
+    res = np.array([0.02, 0.03, 0.01, 0.05, 0.1])
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res)) is None
+    far = c + np.array([0.0, 5.0])
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res)) == pytest.approx(-2.94)

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import dataclasses
 import itertools
+from collections.abc import Iterator
 from dataclasses import dataclass
 from typing import TypeVar
 
@@ -156,7 +157,12 @@ def detect_tubes(
        place across the façade is where the strips' rays meet in the (y, z) plane (a mobile
        scanner walks along the façade), and only strips whose ray passes within 0.5 m of it
        move (a fixed side, -y, costs F1 on terrestrial scans whose station on a lift sees
-       tubes from inside). ``diameter`` is then the nominal one.
+       tubes from inside). Level members flush in a deck
+       (a transom in the gap between the planks' ends, inside the deck's smear) are looked
+       for between every two uprights at their shared node heights: the column over the gap
+       is empty where the member was removed and filled by its bottom or crown where it is
+       there, told apart by the band's curvature or, where that is unclear, by the sensor's
+       height (:func:`_flush_noisy`). ``diameter`` is then the nominal one.
     8. Scans that are not noisy, after step 6: linear fragments (of the first and the second
        look) that no fit holds, at least 0.5 m long, are fitted as in 7; strips among them
        (a tube seen as one or two lines of points, no arc for a circle: an inner ledger seen by
@@ -399,41 +405,19 @@ def _sparse_members(
     What this leaves: a tube flush in a deck's planks (a steel deck's hooks), whose only
     visible part is its bottom a few millimetres below the planks' bottom, is not reported.
     """
-    cos_v, sin_h = np.cos(np.radians(5.0)), np.sin(np.radians(3.0))
-    ups = [f for f in fits if abs(f.direction[2]) > cos_v and f.length >= 1.0]
-    grid = [f.direction for f in fits if abs(f.direction[2]) < sin_h and f.length >= 1.0]
-    if len(ups) < 2 or not grid:
-        return []
-    dirs = np.array(grid)[:, :2]
-    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    ups = _uprights(fits)
     owned = np.zeros(len(pts), dtype=bool)
     for f in _common_radius(fits):  # a fit off the scan's radius is dropped at the end
         owned[f.index] = True
     free = np.flatnonzero(~owned)
     free = free[np.argsort(pts[free, 0], kind="stable")]
     fx = pts[free, 0]
-    ends_z = np.array([f.point[2] + np.array([f.t0, f.t1]) * f.direction[2] for f in ups])
-    lo_z, hi_z = ends_z.min(axis=1), ends_z.max(axis=1)
     tol_in = max(0.003, 2.5 * noise)
     nodes = _node_heights(ups, fits, r)
     lifts = _lift_heights(nodes)
     out: list[_Fit] = []
-    for i, j in itertools.combinations(range(len(ups)), 2):
-        z0, z1 = max(lo_z[i], lo_z[j]), min(hi_z[i], hi_z[j])
-        if z1 - z0 < 0.3:
-            continue
-        zm = 0.5 * (z0 + z1)
-        a, b = _xy_at(ups[i], zm), _xy_at(ups[j], zm)
-        span = float(np.linalg.norm(b - a))
-        if not _SPARSE_SPAN[0] <= span <= _SPARSE_SPAN[1]:
-            continue
-        u = (b - a) / span
-        along = np.abs(dirs @ u)  # along a long level fit, or square to it
-        if along.max() < np.cos(np.radians(3.0)) and along.min() > np.sin(np.radians(3.0)):
-            continue
-        if any(_between(_xy_at(g, zm), a, u, span, 0.1) for k, g in enumerate(ups)
-               if k not in (i, j)):  # fmt: skip
-            continue
+    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
+        b = a + span * u
         k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
         cand = free[k0:k1]
         q = pts[cand]
@@ -486,6 +470,47 @@ def _sparse_members(
             if hit is not None:
                 out.append(hit)
     return _dedupe(out)
+
+
+def _uprights(fits: list[_Fit]) -> list[_Fit]:
+    """The fits within 5 degrees of vertical, 1 m or longer (+z is up)."""
+    cos_v = np.cos(np.radians(5.0))
+    return [f for f in fits if abs(f.direction[2]) > cos_v and f.length >= 1.0]
+
+
+def _upright_pairs(
+    ups: list[_Fit], fits: list[_Fit]
+) -> Iterator[tuple[int, int, FloatArray, FloatArray, float, float, float]]:
+    """Pairs of upright fits ``ups`` a level member may join: 0.5 to 3.2 m apart in plan, along
+    or square to a level fit of ``fits`` 1 m or longer (within 3 degrees: the scaffold's grid),
+    no upright between them, sharing 0.3 m of height at least. Yields ``(i, j, a, u, span, z0,
+    z1)``: the indices, the plan point (2,) of the first axis, the unit plan direction (2,) to
+    the second, their plan distance and the heights both span (metres)."""
+    sin_h = np.sin(np.radians(3.0))
+    grid = [f.direction for f in fits if abs(f.direction[2]) < sin_h and f.length >= 1.0]
+    if len(ups) < 2 or not grid:
+        return
+    dirs = np.array(grid)[:, :2]
+    dirs /= np.linalg.norm(dirs, axis=1, keepdims=True)
+    ends_z = np.array([f.point[2] + np.array([f.t0, f.t1]) * f.direction[2] for f in ups])
+    lo_z, hi_z = ends_z.min(axis=1), ends_z.max(axis=1)
+    for i, j in itertools.combinations(range(len(ups)), 2):
+        z0, z1 = max(lo_z[i], lo_z[j]), min(hi_z[i], hi_z[j])
+        if z1 - z0 < 0.3:
+            continue
+        zm = 0.5 * (z0 + z1)
+        a, b = _xy_at(ups[i], zm), _xy_at(ups[j], zm)
+        span = float(np.linalg.norm(b - a))
+        if not _SPARSE_SPAN[0] <= span <= _SPARSE_SPAN[1]:
+            continue
+        u = (b - a) / span
+        along = np.abs(dirs @ u)  # along a long level fit, or square to it
+        if along.max() < np.cos(np.radians(3.0)) and along.min() > np.sin(np.radians(3.0)):
+            continue
+        if any(_between(_xy_at(g, zm), a, u, span, 0.1) for k, g in enumerate(ups)
+               if k not in (i, j)):  # fmt: skip
+            continue
+        yield i, j, a, u, span, float(z0), float(z1)
 
 
 _FLUSH_PIN = 0.003
@@ -791,7 +816,9 @@ def _detect_noisy(
         fits = _join_collinear(pts, fits, max_offset=max(0.02, 2.0 * noise))
     if up is not None:
         fits = [_levelled(pts, f, up) for f in fits]
-        fits = _behind_strips(fits, r)
+        place = _sensor_place(fits)
+        fits = _behind_strips(fits, r, place)
+        fits += _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place))
     return fits
 
 
@@ -800,17 +827,14 @@ _SENSOR_NEAR = 0.5
 place for its line to be moved back."""
 
 
-def _behind_strips(fits: list[_Fit], r: float) -> list[_Fit]:
-    """Level strips along the façade (x) moved back by ``r`` along their ray, away from the
-    sensor: a strip is the tube's visible side, the axis lies a radius behind it.
-
-    The sensor's place across the façade (y, z) is where the strips' rays meet: a mobile
-    scanner walks along the façade, so in the (y, z) plane every ray of a level tube along x
-    points to its path. It is the robust least-squares meeting point of those rays (at least 5,
-    not all parallel, most passing within 0.5 m of it); a strip is moved only where its ray
-    passes within 0.5 m of it too (strips a second scanner saw from elsewhere, such as a
-    terrestrial station on a lift, keep their line).
-    """
+def _sensor_place(
+    fits: list[_Fit],
+) -> tuple[FloatArray, list[int], FloatArray, FloatArray] | None:
+    """The mobile sensor's place across the façade (y, z), where the rays of the level strips
+    along the façade (x) meet (see :func:`_behind_strips`): the place (2,), the strips' indices
+    in ``fits``, their middles (m, 2) and their rays' distances from the place (m,), metres;
+    None with fewer than 5 such strips, rays nearly parallel or most of them more than 0.5 m
+    from it."""
     idx: list[int] = []
     rays: list[FloatArray] = []
     for k, f in enumerate(fits):
@@ -818,7 +842,7 @@ def _behind_strips(fits: list[_Fit], r: float) -> list[_Fit]:
             idx.append(k)
             rays.append(f.ray[1:])
     if len(idx) < 5:
-        return fits
+        return None
     c = np.array([(fits[k].point + 0.5 * (fits[k].t0 + fits[k].t1) * fits[k].direction)[1:]
                   for k in idx])  # fmt: skip
     e = np.array(rays)
@@ -830,14 +854,36 @@ def _behind_strips(fits: list[_Fit], r: float) -> list[_Fit]:
         a = (w[:, None, None] * n[:, :, None] * n[:, None, :]).sum(0)
         ev = np.linalg.eigvalsh(a)
         if ev[0] < 1e-3 * ev[1]:
-            return fits
+            return None
         b = (w[:, None] * n * (n * c).sum(1, keepdims=True)).sum(0)
         sensor = np.linalg.solve(a, b)
         res = np.abs(((sensor - c) * n).sum(1))
         w = np.array([fits[k].length for k in idx]) / (1.0 + (res / _SENSOR_NEAR) ** 2)
     res = np.abs(((sensor - c) * n).sum(1))
     if (res <= _SENSOR_NEAR).mean() < 0.5:
+        return None
+    return np.asarray(sensor), idx, c, res
+
+
+def _behind_strips(
+    fits: list[_Fit],
+    r: float,
+    place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None,
+) -> list[_Fit]:
+    """Level strips along the façade (x) moved back by ``r`` along their ray, away from the
+    sensor: a strip is the tube's visible side, the axis lies a radius behind it.
+
+    The sensor's place across the façade (y, z) is where the strips' rays meet
+    (``place``, from :func:`_sensor_place`): a mobile scanner walks along the façade, so in the
+    (y, z) plane every ray of a level tube along x points to its path. It is the robust
+    least-squares meeting point of those rays (at least 5, not all parallel, most passing
+    within 0.5 m of it); a strip is moved only where its ray passes within 0.5 m of it too
+    (strips a second scanner saw from elsewhere, such as a terrestrial station on a lift, keep
+    their line).
+    """
+    if place is None:
         return fits
+    sensor, idx, c, res = place
     out = list(fits)
     for j, k in enumerate(idx):
         to_sensor = sensor - c[j]
@@ -849,6 +895,204 @@ def _behind_strips(fits: list[_Fit], r: float) -> list[_Fit]:
         sign = 1.0 if float(f.ray[1:] @ to_sensor) > 0 else -1.0
         out[k] = dataclasses.replace(f, point=f.point - sign * r * f.ray)
     return out
+
+
+_FLUSH_COLUMN = 0.5
+"""Half-width of the column over or under a noisy flush member's axis, in radii (12 mm): inside
+the gap of a diameter (48 mm) between the ends of the planks that flank a transom, clear of
+their end faces (measured: truth axes within 7 mm of the plane through the uprights' axes; the
+smear along the ray runs along a transom's axis and leaves the gap's edges sharp)."""
+_FLUSH_BAND = 0.01
+"""Half-height (metres) of the band about the column's densest height: a deck's bottom under
+the 1.05 cm range noise of the SLAM sites spreads over about +-1 cm (measured)."""
+_FLUSH_REACH = 0.07
+"""How far (metres) from the node height the column is searched: noisy fits of the ledgers set
+the node 0.5 cm above to 3.9 cm below the truth axis (measured on three SLAM sites), and the
+crown or bottom lies a radius farther."""
+_FLUSH_NODE = 0.045
+"""Most (metres) the member's axis may lie from the node height (the bias above, 3.9 cm)."""
+_FLUSH_CONC = 0.6
+"""Least fraction of the column's points (within 8 cm of the node) in the band: a surface
+crossing the corridor upright (a stair's stringer, a board) spreads over the heights
+(measured: 0.65 to 0.96 on transoms, 0.1 to 0.58 on toe-board heights)."""
+_FLUSH_HALF = 0.2
+"""Least fraction of the band's points on either side of the axis: a tube's bottom or crown
+fills the column's width, a line of points beside the axis does not (measured 0.25 to 0.5 on
+transoms)."""
+_FLUSH_HELD = 0.1
+"""A corridor is searched only where no level fit runs along it this close (metres) to the
+node: a member found already, or pieces of it (a ledger's strips, 6 to 10 cm off its axis)."""
+_FLUSH_SENSOR = 0.3
+"""A band this close (metres) in height to the sensor's path is not taken: whether it is the
+member's bottom (seen from below) or its crown (from above) is unknown."""
+_FLUSH_SAG = 0.85
+"""The curvature of the band is read across the column out to this many radii from the plane
+(2 cm): the tube's bottom rises 0.47 of a radius there, its crown falls as much; inside the gap of
+a diameter between the planks' ends, clear of their end faces by 4 mm."""
+_FLUSH_SAG_T = 2.0
+"""Least t-statistic (the fitted rise over its standard error) for the band's curvature to
+decide bottom or crown by itself (measured: +2.5 to +3.6 on bottoms seen from below, -4.4 on a
+crown seen from above, -11 on ledgers' crowns seen from a lift station; -0.6 to +1.9 on members
+whose faces blur, and +0.9 on a transom a terrestrial scan saw from above and below)."""
+_SENSOR_CLEAR = 1.0
+"""Least distance (metres) from the sensor place to every strip whose ray agrees with it, for
+that place to be a sensor's: level strips in one plane (ground clutter lying flat, seen edge-on
+from far off) have rays that run together and meet among the strips themselves, while a scanner
+sees its tubes from metres away (measured: 4.15 to 5.5 m on slam-basic, whose path is 4 m in
+front of the face; on tls-noise15 12 of the 21 agreeing strips lie within 1 m of the place, the
+nearest 0.09 m)."""
+
+
+def _sensor_z(place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None) -> float | None:
+    """The height (metres) of the sensor's path from :func:`_sensor_place`, or None where there is
+    no place or it lies among the strips that define it (within ``_SENSOR_CLEAR`` of one)."""
+    if place is None:
+        return None
+    sensor, _, c, res = place
+    near = res <= _SENSOR_NEAR
+    if np.linalg.norm(c[near] - sensor, axis=1).min() < _SENSOR_CLEAR:
+        return None
+    return float(sensor[1])
+
+
+def _flush_noisy(
+    pts: FloatArray, fits: list[_Fit], r: float, *, sensor_z: float | None
+) -> list[_Fit]:
+    """Level members flush in a deck between two uprights on a noisy (SLAM) scan.
+
+    A transom under a deck lies in the gap between the ends of the planks of the two bays it
+    carries (its top at their top), so its points are inside the deck's smear: no linear
+    fragment, and the shell of any fit is full. Its place, though, is known up to its height:
+    between two uprights (pairs as in :func:`_sparse_members`), in the plane through their
+    axes, at a node height both share or a lift's (:func:`_node_heights`,
+    :func:`_lift_heights`), where no level fit runs along the corridor already (within
+    10 cm). The free points (no fit holds them) of the column within half a radius of that
+    plane, 8 cm off each node, are the evidence: where the member was removed the column over
+    the gap is empty (measured: at most 7 points, a tenth or two of the span, on three SLAM
+    sites' lifts scanned without their transoms), with it the tube's bottom (seen from
+    below) or crown fills it. The densest 2 cm of the column within 7 cm of the node height
+    is the band; it is a member when the band holds at least 15 points over six tenths of the
+    span or more, 60 % of the column's points (within 8 cm), a fifth at least on either side
+    of the plane, and the axis a radius over the band (its bottom) or under it (its crown) lies
+    within 4.5 cm of the node. Which face the band is, is read from its curvature across the
+    column (:func:`_face`: a bottom rises away from the plane, a crown falls); where that is
+    not clear, from the sensor's path at ``sensor_z`` (a band above it is a bottom seen from
+    below), and the two must not disagree; with neither the band is not taken. It runs from one
+    upright's axis to the other.
+    """
+    ups = _uprights(fits)
+    owned = np.zeros(len(pts), dtype=bool)
+    for f in fits:
+        owned[f.index] = True
+    free = np.flatnonzero(~owned)
+    free = free[np.argsort(pts[free, 0], kind="stable")]
+    fx = pts[free, 0]
+    nodes = _node_heights(ups, fits, r)
+    lifts = _lift_heights(nodes)
+    level = [f for f in fits if abs(f.direction[2]) < 0.1]
+    out: list[_Fit] = []
+    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
+        b = a + span * u
+        k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
+        cand = free[k0:k1]
+        q = pts[cand]
+        t = (q[:, :2] - a) @ u
+        side = (q[:, :2] - a) @ np.array([-u[1], u[0]])
+        wide = (t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < _FLUSH_SAG * r)
+        w_side, w_z = side[wide], q[wide, 2]
+        col = wide & (np.abs(side) < _FLUSH_COLUMN * r)
+        cand, t, side, z = cand[col], t[col], side[col], q[col, 2]
+        done: list[float] = []
+        for zc in _shared(nodes[i], nodes[j]) + [z_ for z_ in lifts if z0 < z_ < z1]:
+            if any(abs(zc - o) < 0.04 for o in done):
+                continue
+            done.append(zc)  # each height once
+            mid = np.array([*(a + 0.5 * span * u), zc])
+            if any(_held(f, mid, u, span) for f in level):
+                continue
+            near = np.abs(z - zc) < 0.08
+            m = (np.abs(z - zc) < _FLUSH_REACH) & near
+            if m.sum() < _SPARSE_MIN:
+                continue
+            # the densest 2 cm of the column (5 mm steps), then the median height there
+            lo = zc - _FLUSH_REACH
+            h = np.bincount(((z[m] - lo) / 0.005).astype(np.int64),
+                            minlength=int(2 * _FLUSH_REACH / 0.005) + 1)  # fmt: skip
+            w = np.convolve(h, np.ones(4), mode="valid")
+            zb = lo + 0.005 * int(np.argmax(w)) + _FLUSH_BAND
+            zb = float(np.median(z[m][np.abs(z[m] - zb) < _FLUSH_BAND]))
+            band = np.abs(z - zb) < _FLUSH_BAND
+            n_band = int(band.sum())
+            cover = np.unique(np.floor(t[band] / span * 10)).size / 10
+            halves = min(int((side[band] < 0).sum()), int((side[band] >= 0).sum()))
+            if n_band < max(_SPARSE_MIN, _FLUSH_CONC * near.sum()) or cover < _SPARSE_COVER:
+                continue
+            if halves < _FLUSH_HALF * n_band:
+                continue
+            face = _face(w_side, w_z - zb, r)
+            if sensor_z is not None and abs(zb - sensor_z) >= _FLUSH_SENSOR:
+                seen = 1 if zb > sensor_z else -1  # its bottom seen from below the band
+                if face == -seen:
+                    continue  # the shape and the sensor disagree
+                face = seen
+            if face == 0:
+                continue
+            zc_axis = zb + face * r
+            if abs(zc_axis - zc) > _FLUSH_NODE:
+                continue
+            res = z[band] - zb
+            out.append(
+                _Fit(
+                    point=np.array([a[0], a[1], zc_axis]),
+                    direction=np.array([u[0], u[1], 0.0]),
+                    radius=r,
+                    t0=0.0,
+                    t1=span,
+                    rms=float(np.sqrt(np.mean(res**2))),
+                    straightness=0.0,
+                    index=cand[band].astype(np.int64),
+                    t_index=t[band],
+                    n_slices=10,
+                    n_valid=max(1, round(cover * 10)),
+                )
+            )
+    return _dedupe(out)
+
+
+def _face(side: FloatArray, dz: FloatArray, r: float) -> int:
+    """Which face of a level tube a band of points across its column shows: +1 its bottom (the
+    points rise away from the axis's plane), -1 its crown (they fall), 0 where the curvature is
+    not clear (``_FLUSH_SAG_T``). ``side`` (m,) are the points' offsets from the plane through the
+    axis, ``dz`` (m,) their heights over the band's, ``r`` the radius (metres); the points within
+    3 cm of the band are read, as ``dz = c0 + c1 * (r - sqrt(r**2 - side**2)) / r`` (the tube's
+    bottom: ``c1 = r``)."""
+    m = np.abs(dz) < 0.03
+    if m.sum() < 2 * _SPARSE_MIN:
+        return 0
+    x = (r - np.sqrt(np.clip(r**2 - side[m] ** 2, 0.0, None))) / r
+    xc = x - x.mean()
+    sxx = float(xc @ xc)
+    if sxx <= 0.0:
+        return 0
+    c1 = float(xc @ dz[m]) / sxx
+    res = dz[m] - dz[m].mean() - c1 * xc
+    se = float(np.sqrt(res.var() / sxx))
+    if se <= 0.0 or abs(c1) < _FLUSH_SAG_T * se:
+        return 0
+    return 1 if c1 > 0 else -1
+
+
+def _held(f: _Fit, p: FloatArray, u: FloatArray, span: float) -> bool:
+    """Whether the level fit ``f`` runs along plan direction ``u`` (within 10 degrees) with its
+    axis within ``_FLUSH_HELD`` of point ``p`` (3,), overlapping the ``span`` about it."""
+    d2 = f.direction[:2]
+    if abs(float(d2 @ u)) < np.cos(np.radians(10.0)) * float(np.linalg.norm(d2)):
+        return False
+    w = p - f.point
+    tt = float(w @ f.direction)
+    off = float(np.linalg.norm(w - tt * f.direction))
+    half = 0.5 * span * abs(float(d2 @ u))
+    return off < _FLUSH_HELD and max(f.t0, tt - half) < min(f.t1, tt + half)
 
 
 _LEVEL_SHORT = 1.0
