@@ -424,8 +424,12 @@ def test_a_removed_ledger_beside_an_unseen_deck_is_not_observed(design: Scaffold
     assert item.evidence["neighbour_coverage"] < 0.4
 
 
-def test_a_detected_ledger_without_its_own_points_is_not_confirmed(design: ScaffoldModel) -> None:
-    # a detector took the deck's edge for the ledger: the points at its place are the deck's
+def test_a_detected_ledger_without_its_own_points_is_judged_by_its_place(
+    design: ScaffoldModel,
+) -> None:
+    # a detector took the deck's edge for the ledger: the points at its place are the deck's,
+    # so it is not confirmed; its place is then judged as with no match, and here it is empty
+    # (none of its own points, seen through, surroundings seen): missing, not present
     rng = np.random.default_rng(16)
     built = _as_built(design, rng, jitter=0.0)
     deck = next(c for c in design.of_kind("platform"))
@@ -440,9 +444,11 @@ def test_a_detected_ledger_without_its_own_points_is_not_confirmed(design: Scaff
     gone = design.index_of(ledger.id)
     without = ScaffoldModel([c for i, c in enumerate(built) if i != gone])
     item = check_compliance(design, built, _cloud(without, rng)).by_design[ledger.id]
-    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.status is Verdict.MISSING, item.message
     assert item.evidence["own_share"] < 0.3
-    assert item.as_built == built.components[gone].id
+    assert item.evidence["place_coverage"] <= 0.08
+    assert item.as_built is None
+    assert built.components[gone].id in item.message
     # with its own points it is present
     item = check_compliance(design, built, _cloud(built, rng)).by_design[ledger.id]
     assert item.status is Verdict.PRESENT, item.message

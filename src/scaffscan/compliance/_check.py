@@ -14,7 +14,11 @@ Steps
 2. **Matching.** Every tube end is moved by the shift of the nearest designed upright, every
    board and flight whole by the median of its corners' shifts; the moved design is matched
    one to one with the
-   as-built model (:func:`scaffscan.model.match_components`, gates from the tolerances).
+   as-built model (:func:`scaffscan.model.match_components`, gates from the tolerances). A
+   matched tube with a designed board beside it is confirmed only where at least 30 % of the
+   scan points at its place are its own (see :func:`_own_share`); one that is not is judged
+   by its place as an unmatched one (4.): ``missing`` where that shows it gone, else
+   ``not_observed`` ("not confirmed").
 3. **Deviations** of a matched pair are measured against the design *relative to its anchor*:
    ``position`` is the distance from the anchored design centre to the as-built axis (tubes),
    centre (boards, stairs); an upright's own ``position`` is its plan distance at the designed
@@ -197,10 +201,12 @@ def check_compliance(
     matching = match_components(as_built, expected, tolerances=tol.match_gates())
     parts = {p.truth: [p.detected] for p in matching.pairs}
     spare = _assign_parts(expected, as_built, parts, matching.unmatched_detected, tol)
-    unmatched = [c.id for c in design if c.id not in parts]
     pieces = _pieces(expected, tol)
     scan = _scan_near(pieces, cloud.xyz)
     inward = _inward(cloud.xyz, pieces.pts, along, across) if len(pieces.pts) else [-across, across]
+    shares = {cid: _own_share(expected[cid], scan, pieces, expected, tol) for cid in parts}
+    refused = {cid for cid, v in shares.items() if v is not None and v < _MIN_OWN_SHARE}
+    unmatched = [c.id for c in design if c.id not in parts or c.id in refused]
     evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol)
 
     items: list[ComplianceItem] = []
@@ -210,8 +216,23 @@ def check_compliance(
             items.append(_unmatched_item(comp, evidence[comp.id], tol))
             continue
         built = [as_built[i] for i in ids]
-        share = _own_share(expected[comp.id], scan, pieces, expected, tol)
-        if share is not None and share < _MIN_OWN_SHARE:
+        share = shares[comp.id]
+        if comp.id in refused and share is not None:
+            # the detected tube is the board's points: the place is judged as with no match
+            alone = _unmatched_item(comp, evidence[comp.id], tol)
+            if alone.status is Verdict.MISSING:
+                items.append(
+                    replace(
+                        alone,
+                        as_built=None,
+                        evidence={**alone.evidence, "own_share": share},
+                        message=(
+                            f"{alone.message}; {built[0].id}, detected there, is the points of "
+                            f"the board beside it ({share:.0%} its own)"
+                        ),
+                    )
+                )
+                continue
             items.append(
                 ComplianceItem(
                     design_id=comp.id,
@@ -219,7 +240,7 @@ def check_compliance(
                     status=Verdict.NOT_OBSERVED,
                     location=comp.centre,
                     as_built=built[0].id,
-                    evidence={"own_share": share},
+                    evidence={**evidence[comp.id], "own_share": share},
                     bay=comp.bay,
                     lift=comp.lift,
                     message=(
