@@ -579,3 +579,54 @@ def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
     assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res)) is None
     far = c + np.array([0.0, 5.0])
     assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res)) == pytest.approx(-2.94)
+
+
+def _line_fit(a: list[float], b: list[float]):
+    """A noisy-path fit (``_Fit``) from ``a`` to ``b`` (metres), holding no points."""
+    from scaffscan.detect._tubes import _Fit
+
+    a_, b_ = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
+    d = (b_ - a_) / np.linalg.norm(b_ - a_)
+    empty = np.zeros(0, dtype=np.int64)
+    return _Fit(a_, d, 0.024, 0.0, float(np.linalg.norm(b_ - a_)), 0.01, 0.0, empty,
+                np.zeros(0), 10, 10)  # fmt: skip
+
+
+def test_a_ledger_fit_stopping_short_of_its_uprights_sets_their_nodes_on_noisy_scans() -> None:
+    from scaffscan.detect._tubes import _FLUSH_END, _node_heights
+
+    # slam-defects' second lift: every ledger fit stops 0.18 to 0.44 m short of the uprights it
+    # meets (the node's coupler and smears), which left that lift no node height at all
+    ups = [_line_fit([0.0, 0.0, 0.0], [0.0, 0.0, 6.0]), _line_fit([2.0, 0.0, 0.0], [2.0, 0.0, 6.0])]
+    ledger = _line_fit([0.3, 0.0, 3.97], [1.7, 0.0, 3.97])
+    assert _node_heights(ups, [*ups, ledger], 0.024) == [[], []]
+    nodes = _node_heights(ups, [*ups, ledger], 0.024, reach=_FLUSH_END)
+    assert nodes == [[pytest.approx(3.97)], [pytest.approx(3.97)]]
+
+
+def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
+    from scaffscan.detect._tubes import _flush_noisy
+
+    # generate, perturb, recover: a bay 2 m long and 0.73 m deep, its ledgers fitted at 3.97 m,
+    # the transoms' bottoms (radius 24 mm, axis 3.975 m) in the gap between the planks' ends:
+    # one shows its curvature (1 mm noise), the other is a flat band (no curvature, 8 mm
+    # noise, as on slam-defects' T13); no sensor height. The flat one is the bottom: its axis
+    # a radius over it is level with the clear one's, a crown's would lie 4.8 cm lower
+    rng = np.random.default_rng(3)
+    r, z_axis = 0.024, 3.975
+    corners = [(0.0, 0.0), (0.0, 0.73), (2.0, 0.0), (2.0, 0.73)]
+    ups = [_line_fit([x, y, 0.0], [x, y, 6.0]) for x, y in corners]
+    ledgers = [_line_fit([0.0, y, 3.97], [2.0, y, 3.97]) for y in (0.0, 0.73)]
+    n = 150
+    y = rng.uniform(0.1, 0.63, 2 * n)
+    side = rng.uniform(-0.85 * r, 0.85 * r, 2 * n)
+    z = np.concatenate([
+        z_axis - np.sqrt(r**2 - side[:n] ** 2) + rng.normal(0.0, 0.001, n),
+        z_axis - r + rng.normal(0.0, 0.008, n),
+    ])  # fmt: skip
+    x = side + np.repeat([2.0, 0.0], n)
+    members = _flush_noisy(np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None)
+    assert len(members) == 2
+    for f in members:
+        assert f.point[2] == pytest.approx(z_axis, abs=0.01)
+        assert abs(f.direction[1]) == pytest.approx(1.0)

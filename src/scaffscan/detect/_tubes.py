@@ -628,10 +628,12 @@ def _pinned_circle(xy: FloatArray, pin: FloatArray, r: float, tol: float) -> Flo
     return np.asarray(pin + off[best])
 
 
-def _node_heights(ups: list[_Fit], fits: list[_Fit], r: float) -> list[list[float]]:
+def _node_heights(
+    ups: list[_Fit], fits: list[_Fit], r: float, *, reach: float = 0.15
+) -> list[list[float]]:
     """Per upright fit, the heights (metres) of the level fits (1 m or longer, within 3
     degrees of level) whose axis meets its axis (within the radius plus 3 cm in plan, inside
-    the fit's extent): the scaffold's nodes on it."""
+    the fit's extent or up to ``reach`` metres past its end): the scaffold's nodes on it."""
     sin_h = np.sin(np.radians(3.0))
     levels = [f for f in fits if abs(f.direction[2]) < sin_h and f.length >= 1.0]
     out: list[list[float]] = []
@@ -643,7 +645,7 @@ def _node_heights(ups: list[_Fit], fits: list[_Fit], r: float) -> list[list[floa
             v = p - f.point[:2]
             tt = float(v @ d2)
             off = abs(float(v @ np.array([-d2[1], d2[0]])))
-            if off < r + 0.03 and f.t0 - 0.15 < tt < f.t1 + 0.15:
+            if off < r + 0.03 and f.t0 - reach < tt < f.t1 + reach:
                 zs.append(float(f.point[2] + tt * f.direction[2]))
         out.append(zs)
     return out
@@ -943,6 +945,20 @@ front of the face; on tls-noise15 12 of the 21 agreeing strips lie within 1 m of
 nearest 0.09 m)."""
 
 
+_FLUSH_END = 0.5
+"""A level fit may stop this far (metres) short of an upright in its line and still set a node
+on it for the flush search: near a node the coupler, the transom's end and the smears of the
+deck and the toe-board crowd a noisy ledger's points and its fit's ends drop them (measured on
+the SLAM sites: ledgers and guardrails 0.1 to 0.44 m short of an upright they meet; every ledger
+fit of slam-defects' second lift stops 0.18 to 0.44 m short, which left that lift no node
+height). Denser scans keep 0.15 m (:func:`_node_heights`)."""
+_FLUSH_LIFT = 0.015
+"""A band whose face is unclear takes the face that sets its axis within this (metres) of a
+flush member's axis of the same lift whose face was clear (where the other face does not): a
+lift's members are level, and its bottom and crown are a diameter (4.8 cm) apart (measured on
+slam-defects: two transoms' bottoms 0.6 cm from the clear ledgers' axes, their crowns 4.2 cm)."""
+
+
 def _sensor_z(place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None) -> float | None:
     """The height (metres) of the sensor's path from :func:`_sensor_place`, or None where there is
     no place or it lies among the strips that define it (within ``_SENSOR_CLEAR`` of one)."""
@@ -977,8 +993,11 @@ def _flush_noisy(
     within 4.5 cm of the node. Which face the band is, is read from its curvature across the
     column (:func:`_face`: a bottom rises away from the plane, a crown falls); where that is
     not clear, from the sensor's path at ``sensor_z`` (a band above it is a bottom seen from
-    below), and the two must not disagree; with neither the band is not taken. It runs from one
-    upright's axis to the other.
+    below), and the two must not disagree; with neither, it is the face that puts the axis
+    within 1.5 cm of a member of the same lift whose face was clear (a lift's members are
+    level), where the other face does not, else the band is not taken. It runs from one
+    upright's axis to the other. The nodes here come from level fits that stop up to 0.5 m
+    short of an upright in their line (``_FLUSH_END``): a noisy ledger's fit often does.
     """
     ups = _uprights(fits)
     owned = np.zeros(len(pts), dtype=bool)
@@ -987,10 +1006,11 @@ def _flush_noisy(
     free = np.flatnonzero(~owned)
     free = free[np.argsort(pts[free, 0], kind="stable")]
     fx = pts[free, 0]
-    nodes = _node_heights(ups, fits, r)
+    nodes = _node_heights(ups, fits, r, reach=_FLUSH_END)
     lifts = _lift_heights(nodes)
     level = [f for f in fits if abs(f.direction[2]) < 0.1]
     out: list[_Fit] = []
+    unclear: list[tuple[float, float, _Fit]] = []  # (node, band) heights and the bottom's fit
     for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
         b = a + span * u
         k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
@@ -1035,26 +1055,36 @@ def _flush_noisy(
                 if face == -seen:
                     continue  # the shape and the sensor disagree
                 face = seen
-            if face == 0:
-                continue
-            zc_axis = zb + face * r
-            if abs(zc_axis - zc) > _FLUSH_NODE:
-                continue
             res = z[band] - zb
+            hit = _Fit(
+                point=np.array([a[0], a[1], zb + (face or 1) * r]),
+                direction=np.array([u[0], u[1], 0.0]),
+                radius=r,
+                t0=0.0,
+                t1=span,
+                rms=float(np.sqrt(np.mean(res**2))),
+                straightness=0.0,
+                index=cand[band].astype(np.int64),
+                t_index=t[band],
+                n_slices=10,
+                n_valid=max(1, round(cover * 10)),
+            )
+            if face == 0:
+                unclear.append((zc, zb, hit))
+            elif abs(zb + face * r - zc) <= _FLUSH_NODE:
+                out.append(hit)
+    # a lift's members are level: a band whose face is unclear is the face that sets its axis
+    # at the height of a member of the same lift whose face was clear, where the other does not
+    clear = [float(f.point[2]) for f in out]
+    for zc, zb, hit in unclear:
+        faces = [
+            fc for fc in (1, -1)
+            if abs(zb + fc * r - zc) <= _FLUSH_NODE
+            and any(abs(zb + fc * r - o) < _FLUSH_LIFT for o in clear)
+        ]  # fmt: skip
+        if len(faces) == 1:
             out.append(
-                _Fit(
-                    point=np.array([a[0], a[1], zc_axis]),
-                    direction=np.array([u[0], u[1], 0.0]),
-                    radius=r,
-                    t0=0.0,
-                    t1=span,
-                    rms=float(np.sqrt(np.mean(res**2))),
-                    straightness=0.0,
-                    index=cand[band].astype(np.int64),
-                    t_index=t[band],
-                    n_slices=10,
-                    n_valid=max(1, round(cover * 10)),
-                )
+                dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r]))
             )
     return _dedupe(out)
 
