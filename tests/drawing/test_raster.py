@@ -1,13 +1,15 @@
 """Raster design sheets read back into the design they were drawn from (issue 5)."""
 
+import cv2
 import numpy as np
 import pytest
 
 from scaffscan.drawing import design_origin, read_raster_design
+from scaffscan.drawing._raster import _masks
 from scaffscan.errors import InvalidInputError
 from scaffscan.evaluate import match_components
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import TUBE_KINDS
+from scaffscan.model import STAIR_BGR, TUBE_BGR, TUBE_KINDS
 from scaffscan.synth import generate_scaffold, render_sheet, write_sheet
 
 KINDS = ("platform", "toe_board", "stair", "base_plate")
@@ -65,12 +67,20 @@ CASES = {
     # off and settled between the ledgers' two edges: the deck-level line in two lanes, its
     # middle bay lost (four ledgers missing)
     "scanned_mono_3x1_s2": _scanned_mono(3, 1, rng=2, skew_deg=0.5, stair=False),
+    # a scanned colour sheet saved as JPEG on top (as a scan is saved): the plan's transom
+    # line a pixel from the front view's upright, whose top the top guardrail crosses under
+    # its cap; a ring sought a pixel off that crossing's centre has its diagonals on the
+    # upright's outline (an end guardrail read where there is none)
+    "scanned_2x2_jpeg": (
+        {"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1},
+        {"jpeg_quality": 70, "blur_px": 1.0, "skew_deg": 0.5, "rng": 1},
+    ),
     # monochrome: platforms 45° hatched, toe-boards cross-hatched, stringers dashed, all black
     "mono_2x2": ({"n_bays": 2, "n_lifts": 2, "stair": True, "rng": 1}, {"colour": False}),
     "mono_4x3": ({"n_bays": 4, "n_lifts": 3, "stair": False, "rng": 4}, {"colour": False}),
 }
 DEGRADED = ["jpeg_2x2", "blur_2x2", "skew_3x1"]
-JPEG = {"scanned_mono_3x1_jpeg"}  # written as .jpg (the others as .png)
+JPEG = {"scanned_mono_3x1_jpeg", "scanned_2x2_jpeg"}  # written as .jpg (the others as .png)
 
 
 def _truth(model):
@@ -166,6 +176,25 @@ def test_scanned_monochrome_sheet_errors_bounded(read, case):
     assert max(p.deviations["angle_deg"] for p in tubes) <= 0.1
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.05
     assert np.mean([abs(p.deviations["width"]) for p in boards]) <= 0.1
+
+
+def test_tube_line_inside_a_tread_on_a_jpeg_sheet():
+    """A guardrail's lower edge drawn inside a stair tread seen on edge (the side view), the
+    sheet blurred and JPEG-compressed: the edge is found as tube ink along the tread. It
+    darkens the dark tread too little to be a luminance line, and JPEG smears its blue into
+    the tread's red; only its blue in excess of green (zero on the red, on the paper and on
+    the pink fringe between them) still rises over both its sides."""
+    img = np.full((80, 240, 3), 255, np.uint8)
+    img[35:45, 40:200] = STAIR_BGR  # a tread 40 mm thick at 4 mm/px
+    for v in (28, 40):  # the guardrail's two edges, a tube's width apart
+        img[v, 10:230] = TUBE_BGR
+    img[28:41, (10, 229)] = TUBE_BGR
+    img = cv2.GaussianBlur(img, (0, 0), 1.0)
+    for _ in range(2):  # JPEG 70 rendered, then saved as JPEG
+        img = cv2.imdecode(cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 70])[1], 1)
+    tube = _masks(img).tube
+    assert tube[26:31, 50:190].any(axis=0).mean() == 1.0  # the upper edge, over paper
+    assert tube[38:43, 50:190].any(axis=0).mean() >= 0.9  # the lower edge, in the tread
 
 
 def test_design_model(read):

@@ -80,6 +80,10 @@ def _a(values: Any) -> FloatArray:
     return np.asarray(values, dtype=np.float64)
 
 
+def _f32(values: Any) -> npt.NDArray[np.float32]:
+    return np.asarray(values, dtype=np.float32)
+
+
 def _ocr() -> Any:
     global _OCR
     if _OCR is None:
@@ -152,8 +156,17 @@ def _masks(img: U8) -> _Masks:
         line = np.zeros(tube.shape, bool)
         if not _sharp(img, np.asarray(mn, np.uint8)):
             by_ink, line = _ink_lines(img, (TUBE_BGR, STAIR_BGR, BLACK))
-            bluer = _bluer_lines(
-                np.asarray(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F), np.float32)
+            # bluer by two measures: blue less the larger of green and red (over a deck or
+            # a toe-board), and blue in excess of green (none below zero), which is zero on
+            # paper, on the red and black inks, on their blurred blends with paper and on
+            # every fill: a tube line inside a thin red fill (a stair tread seen on edge in
+            # the side view, a guardrail's edge over it) is no bluer by the first than the
+            # pink fringe 3 px away where the tread fades into the paper, and by its
+            # luminance no line (the tread is dark), so under JPEG the edge, and the
+            # guardrail with it, was lost
+            bluer = (
+                _bluer_lines(_f32(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F)))
+                | _bluer_lines(_f32(cv2.subtract(b, g)))
             ) & (mn < 160)
             more = (by_ink[0] | bluer) & ~tube
             tube |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != TUBE_BGR])
@@ -283,15 +296,15 @@ def _middle(x: npt.NDArray[np.float32]) -> BoolA:
 
 
 def _bluer_lines(blueness: npt.NDArray[np.float32], *, min_rise: float = 12.0) -> BoolA:
-    """Thin lines bluer than what is on both sides of them (H, W): where the blueness (blue
-    less the larger of green and red, (H, W)), smoothed over JPEG's colour blocks (1 px),
-    rises at least ``min_rise`` over both its values 3 px away (up and down, or left and
-    right: a line across a thin fill is bluer than the fill next to it, if not than the paper
-    past the fill), at its middle (:func:`_middle`: the
-    smoothing widens no line). Only the tube ink is bluer than every
+    """Thin lines bluer than what is on both sides of them (H, W): where a blueness (H, W)
+    (blue less the larger of green and red, or blue in excess of green: see :func:`_masks`),
+    smoothed over JPEG's colour blocks (1 px), rises at least ``min_rise`` over both its
+    values 3 px away (up and down, or left and right: a line across a thin fill is bluer than
+    the fill next to it, if not than the paper past the fill), at its middle
+    (:func:`_middle`: the smoothing widens no line). Only the tube ink is bluer than every
     fill, so this finds a tube line where it runs between two fills (a deck seen on edge
-    under a toe-board) and shows no darker than them (the caller keeps the coloured pixels:
-    white between two red lines is bluer than they are)."""
+    under a toe-board) or inside one, and shows no darker than them (the caller keeps the
+    coloured pixels: white between two red lines is bluer than they are)."""
     sm = cv2.GaussianBlur(blueness, (0, 0), 1.0)
     d = 3
     pad = np.pad(sm, d, mode="edge")
@@ -707,9 +720,13 @@ def _canon(theta: float, rho: float) -> tuple[float, float]:
     return theta, rho
 
 
-AXIS_SNAP_DEG = 1.0
-"""Angle (degrees) within which a deskewed view's line is drawn along its axes (as
-:func:`_orient` reads it): an upright's, a ledger's or a guardrail's edge."""
+AXIS_SNAP_DEG = 1.5
+"""Angle (degrees) within which a deskewed view's line is drawn along its axes: an upright's,
+a ledger's or a guardrail's edge. Past the 1° within which :func:`_orient` reads a segment
+as axis-parallel: a horizontal edge refitted from a Hough seed through the ticks where
+stringers cross it settled 1.03° off and paired with nothing (5x3 seed 8 colour PNG: the top
+deck's transom edge in the side view, seven transoms lost); no member leans that little (a
+brace or raker within 5° of an axis is none)."""
 
 
 def _snapped(theta: float, rho: float, at: FloatArray) -> tuple[float, float]:
@@ -1511,9 +1528,32 @@ def _build(views: dict[str, _View], problems: list[str]) -> list[Component]:
     r_px = _R / s
     comps: list[tuple[ComponentKind, Any, dict[str, Any]]] = []
 
+    def own(view: _View, ab: FloatArray) -> FloatArray:
+        """Where ``view`` itself draws a tube seen end on at ``ab`` (from the other two
+        views): at its own lines across it within ``tol`` (its uprights' a, its members' b).
+        The views align to a pixel or so, and a crossing's ring ratio climbs steeply off its
+        centre: at an upright's top, where the top guardrail crosses it under its cap, a
+        pixel left of the upright's line the circle's left diagonals lie on its outline
+        (0.64 for 0.32, read as a ring on a JPEG sheet: an end guardrail where there is
+        none); a ring's stays high a pixel or two off."""
+        out = ab.copy()
+        for orient, ax in (("v", 0), ("h", 1)):
+            at = [
+                float(t.p[ax])
+                for t in view.tubes
+                if t.orient == orient
+                and abs(float(t.p[ax]) - ab[ax]) <= tol
+                and min(t.p[1 - ax], t.q[1 - ax]) - tol <= ab[1 - ax]
+                and ab[1 - ax] <= max(t.p[1 - ax], t.q[1 - ax]) + tol
+            ]
+            if at:
+                out[ax] = min(at, key=lambda a: abs(a - ab[ax]))
+        return out
+
     def ring(view: _View, ab: FloatArray) -> bool:
         # sample the ring's inner edge: a crossing's edges pass the diagonals at (r - t/2) √2
         rs = max(r_px - view.weight / 2 + 0.5, 2.0)
+        ab = own(view, ab)
         if _ring(view.masks.ink, view.uv(ab), rs) < RING_MIN:
             return False
         m = view.masks
@@ -1601,6 +1641,12 @@ def _build(views: dict[str, _View], problems: list[str]) -> list[Component]:
     # braces: inclined in the front view, on the outer face
     for f in (t for t in fr.tubes if t.orient == "i"):
         xa, xb = sorted((f.p[0], f.q[0]))
+        run, rise = xb - xa, abs(float(f.q[1] - f.p[1]))
+        if min(run, rise) < np.tan(np.radians(5.0)) * max(run, rise):
+            # a brace leans across its bay (as a raker, below): a blurred piece of an
+            # upright's outline a degree off vertical, paired with its other edge, is none
+            # (5x3 seed 15 JPEG: one by the stair bay's upright, its ends on one node column)
+            continue
         ok_y = []
         for g in (t for t in pl.tubes if t.orient == "h"):
             gx = sorted((g.p[0], g.q[0]))
