@@ -557,18 +557,34 @@ def _arc_member(
     xy = np.column_stack([side[on], z[on]])
     if not crown and _on_a_line(xy, max(0.0015, noise)) > _SPARSE_LINE:
         return None
-    res = d[on] - r
     n3 = np.array([-u[1], u[0], 0.0])
+    point = np.array([a[0], a[1], c[1]]) + c[0] * n3
+    return _level_member(point, u, r, span, d[on] - r, cand[on], t[on], cover)
+
+
+def _level_member(
+    point: FloatArray,
+    u: FloatArray,
+    r: float,
+    span: float,
+    res: FloatArray,
+    index: IntArray,
+    t_index: FloatArray,
+    cover: float,
+) -> _Fit:
+    """A level member found between two uprights: its axis from ``point`` (3,) along the plan
+    direction ``u`` (2,) over ``span`` metres, radius ``r``, fit residuals ``res`` (m,), the
+    indices of its points and their positions along it, covering ``cover`` of the span."""
     return _Fit(
-        point=np.array([a[0], a[1], c[1]]) + c[0] * n3,
+        point=point,
         direction=np.array([u[0], u[1], 0.0]),
         radius=r,
         t0=0.0,
         t1=span,
         rms=float(np.sqrt(np.mean(res**2))),
         straightness=0.0,
-        index=cand[on].astype(np.int64),
-        t_index=t[on],
+        index=index.astype(np.int64),
+        t_index=t_index,
         n_slices=10,
         n_valid=max(1, round(cover * 10)),
     )
@@ -1055,20 +1071,8 @@ def _flush_noisy(
                 if face == -seen:
                     continue  # the shape and the sensor disagree
                 face = seen
-            res = z[band] - zb
-            hit = _Fit(
-                point=np.array([a[0], a[1], zb + (face or 1) * r]),
-                direction=np.array([u[0], u[1], 0.0]),
-                radius=r,
-                t0=0.0,
-                t1=span,
-                rms=float(np.sqrt(np.mean(res**2))),
-                straightness=0.0,
-                index=cand[band].astype(np.int64),
-                t_index=t[band],
-                n_slices=10,
-                n_valid=max(1, round(cover * 10)),
-            )
+            point = np.array([a[0], a[1], zb + (face or 1) * r])
+            hit = _level_member(point, u, r, span, z[band] - zb, cand[band], t[band], cover)
             if face == 0:
                 unclear.append((zc, zb, hit))
             elif abs(zb + face * r - zc) <= _FLUSH_NODE:
