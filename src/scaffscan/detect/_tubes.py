@@ -18,7 +18,7 @@ from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import Circle2D, fit_circle
 from scaffscan.model import TUBE_DIAMETER, Tube
-from scaffscan.typing import FloatArray, RngLike
+from scaffscan.typing import BoolArray, FloatArray, RngLike
 
 __all__ = ["detect_tubes"]
 
@@ -409,20 +409,13 @@ def _sparse_members(
     owned = np.zeros(len(pts), dtype=bool)
     for f in _common_radius(fits):  # a fit off the scan's radius is dropped at the end
         owned[f.index] = True
-    free = np.flatnonzero(~owned)
-    free = free[np.argsort(pts[free, 0], kind="stable")]
-    fx = pts[free, 0]
+    free, fx = _free_by_x(pts, owned)
     tol_in = max(0.003, 2.5 * noise)
     nodes = _node_heights(ups, fits, r)
     lifts = _lift_heights(nodes)
     out: list[_Fit] = []
     for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
-        b = a + span * u
-        k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
-        cand = free[k0:k1]
-        q = pts[cand]
-        t = (q[:, :2] - a) @ u
-        side = (q[:, :2] - a) @ np.array([-u[1], u[0]])
+        cand, q, t, side = _corridor(pts, free, fx, a, u, span)
         m = ((t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < r + _SPARSE_WIDE)
              & (q[:, 2] > z0) & (q[:, 2] < z1))  # fmt: skip
         if m.sum() < _SPARSE_MIN:
@@ -560,6 +553,34 @@ def _arc_member(
     n3 = np.array([-u[1], u[0], 0.0])
     point = np.array([a[0], a[1], c[1]]) + c[0] * n3
     return _level_member(point, u, r, span, d[on] - r, cand[on], t[on], cover)
+
+
+def _free_by_x(pts: FloatArray, owned: BoolArray) -> tuple[IntArray, FloatArray]:
+    """The indices of the points no fit owns, sorted by x, and their x (m,), for
+    :func:`_corridor`'s range lookups."""
+    free = np.flatnonzero(~owned)
+    free = free[np.argsort(pts[free, 0], kind="stable")]
+    return free, np.asarray(pts[free, 0])
+
+
+def _corridor(
+    pts: FloatArray,
+    free: IntArray,
+    fx: FloatArray,
+    a: FloatArray,
+    u: FloatArray,
+    span: float,
+) -> tuple[IntArray, FloatArray, FloatArray, FloatArray]:
+    """The free points (:func:`_free_by_x`) within 10 cm in x of the plan segment from ``a``
+    (2,) along ``u`` (2,) over ``span`` between two uprights: their indices, positions (m, 3),
+    and their distance along it and across it (m,), metres."""
+    b = a + span * u
+    k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
+    cand = free[k0:k1]
+    q = pts[cand]
+    t = (q[:, :2] - a) @ u
+    side = (q[:, :2] - a) @ np.array([-u[1], u[0]])
+    return cand, q, np.asarray(t), np.asarray(side)
 
 
 def _level_member(
@@ -1019,21 +1040,14 @@ def _flush_noisy(
     owned = np.zeros(len(pts), dtype=bool)
     for f in fits:
         owned[f.index] = True
-    free = np.flatnonzero(~owned)
-    free = free[np.argsort(pts[free, 0], kind="stable")]
-    fx = pts[free, 0]
+    free, fx = _free_by_x(pts, owned)
     nodes = _node_heights(ups, fits, r, reach=_FLUSH_END)
     lifts = _lift_heights(nodes)
     level = [f for f in fits if abs(f.direction[2]) < 0.1]
     out: list[_Fit] = []
     unclear: list[tuple[float, float, _Fit]] = []  # (node, band) heights and the bottom's fit
     for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
-        b = a + span * u
-        k0, k1 = np.searchsorted(fx, [min(a[0], b[0]) - 0.1, max(a[0], b[0]) + 0.1])
-        cand = free[k0:k1]
-        q = pts[cand]
-        t = (q[:, :2] - a) @ u
-        side = (q[:, :2] - a) @ np.array([-u[1], u[0]])
+        cand, q, t, side = _corridor(pts, free, fx, a, u, span)
         wide = (t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < _FLUSH_SAG * r)
         w_side, w_z = side[wide], q[wide, 2]
         col = wide & (np.abs(side) < _FLUSH_COLUMN * r)
