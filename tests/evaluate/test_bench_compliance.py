@@ -214,6 +214,15 @@ def test_wrong_verdicts_are_counted(changed, bench) -> None:
     assert s["false_deviates"] == []
 
 
+def _scoring(clean, erected, bench) -> dict:
+    """The keyword arguments score_compliance takes for the changed scaffold."""
+    return {
+        "expected": bench.expectations(clean, erected),
+        "clean_ids": [c.id for c in clean],
+        "touched_ids": bench.touched(clean, erected),
+    }
+
+
 def test_a_changed_component_the_scan_did_not_show_may_be_not_observed(changed, bench) -> None:
     # the moved upright reported not_observed: wrong where the scan showed it, right where it
     # did not (fewer than MIN_POINTS of its points); a removed component is never excused
@@ -221,11 +230,7 @@ def test_a_changed_component_the_scan_did_not_show_may_be_not_observed(changed, 
     items = _perfect(clean, erected, bench)
     items["U5"] = _item("U5", "not_observed", "upright")
     items["L17"] = _item("L17", "not_observed")
-    kw = {
-        "expected": bench.expectations(clean, erected),
-        "clean_ids": [c.id for c in clean],
-        "touched_ids": bench.touched(clean, erected),
-    }
+    kw = _scoring(clean, erected, bench)
     s = bench.score_compliance({"items": list(items.values())}, **kw)
     assert (s["deviations"], s["deviations_reported"]) == (2, 1)
     s = bench.score_compliance({"items": list(items.values())}, unseen=["U5", "L17"], **kw)
@@ -242,11 +247,7 @@ def test_a_removed_component_a_scan_of_the_design_would_not_show_is_counted_apar
     clean, erected = changed
     items = _perfect(clean, erected, bench)
     items["L17"] = _item("L17", "not_observed")
-    kw = {
-        "expected": bench.expectations(clean, erected),
-        "clean_ids": [c.id for c in clean],
-        "touched_ids": bench.touched(clean, erected),
-    }
+    kw = _scoring(clean, erected, bench)
     s = bench.score_compliance({"items": list(items.values())}, **kw)
     assert (s["removed"], s["removed_missing"], s["removed_unobservable"]) == (2, 1, 0)
     s = bench.score_compliance({"items": list(items.values())}, unobservable=["L17"], **kw)
