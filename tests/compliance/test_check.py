@@ -16,7 +16,7 @@ from scaffscan.compliance import (
 )
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import Board, ComponentKind, ScaffoldModel, Stair, Tube
+from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel, Stair, Tube
 from scaffscan.synth import generate_scaffold, inject_defect
 from scaffscan.typing import FloatArray
 
@@ -620,3 +620,52 @@ def test_a_board_behind_a_removed_tube_does_not_hide_it(design: ScaffoldModel) -
         item = check_compliance(design, kept, _cloud(kept, rng)).by_design[gone]
         assert item.status is verdict, item.message
         assert item.evidence["place_coverage"] <= 0.08
+
+
+def test_a_removed_ledger_under_a_toe_board_seen_with_slam_noise_is_missing(
+    design: ScaffoldModel,
+) -> None:
+    # a handheld scan's 13 mm noise smears the toe-board's foot and the deck's edge into the
+    # place of the outer ledger under them: within the noise they are as near the ledger as the
+    # boards. The ledger's outer face, clear of the boards, would hold its own points: with it
+    # empty the ledger is missing (measured: c-slam-4x2 L12, removed, read 75 % covered)
+    rng = np.random.default_rng(24)
+    built = _as_built(design, rng, jitter=0.0)
+    k = design.index_of("L12")
+    without = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+
+    def noisy(model: ScaffoldModel) -> PointCloud:
+        xyz = _cloud(model, rng).xyz
+        return PointCloud(xyz + rng.normal(0, 0.013, xyz.shape))
+
+    # the detector took the deck's edge and the toe-board's foot for the ledger
+    item = check_compliance(design, built, noisy(without)).by_design["L12"]
+    assert item.status is Verdict.MISSING, item.message
+    assert item.evidence["place_coverage"] <= 0.08
+    # the ledger there, with the same noise: confirmed by its own points
+    there = noisy(built)
+    item = check_compliance(design, built, there).by_design["L12"]
+    assert item.status is Verdict.PRESENT, item.message
+    # there but not detected: its outer face holds its points, so it is not missing
+    item = check_compliance(design, without, there).by_design["L12"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["place_coverage"] > 0.5
+
+
+@pytest.mark.parametrize("sigma", [0.0015, 0.013])
+def test_scan_noise_is_measured_on_the_uprights(sigma: float) -> None:
+    # terrestrial (1.5 mm) and handheld (13 mm) radial noise about an upright's surface
+    from scaffscan.compliance._check import _Scan, _scan_noise
+
+    rng = np.random.default_rng(25)
+    ups = [Tube([x, 0.0, 0.0], [x, 0.0, 4.0], diameter=0.0483) for x in (0.0, 2.0)]
+    model = ScaffoldModel([Component(f"U{k}", "upright", t) for k, t in enumerate(ups)])
+    n = 20000
+    xyz = []
+    for t in ups:
+        z, phi = rng.uniform(0, 4, n), rng.uniform(0, np.pi, n)  # the half seen from the front
+        rho = 0.02415 + rng.normal(0, sigma, n)
+        xyz.append(np.c_[t.start[0] + rho * np.cos(phi), rho * np.sin(phi), z])
+    scan = _Scan(np.concatenate(xyz), np.full(3, -1.0), np.full(3, 5.0))
+    assert _scan_noise(model, scan) == pytest.approx(sigma, rel=0.15)
+    assert _scan_noise(ScaffoldModel([]), scan) == 0.0  # no upright: no measure

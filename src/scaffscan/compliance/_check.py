@@ -37,7 +37,10 @@ Steps
    tie within 5 mm goes to the component: absence is being shown), of a tube's 8 nearest
    points any one, of a board's the nearest. One tie goes to the neighbour: a board's end
    face that touches a tube's side (the board stops short of the axis), level with the axis,
-   which a present tube would hide. Pieces within 3 cm
+   which a present tube would hide. On a noisy scan (a SLAM map: noise measured on the
+   as-built uprights) a point must be nearer a tube than a board by twice the noise to be
+   decisively its own; a tube piece with only ties with boards is judged by its open face
+   (towards the scanners, clear of the boards: see :func:`_open_face`). Pieces within 3 cm
    of another designed component's pieces (a ledger under a deck edge), and a tube's pieces
    within 10 cm of another designed tube's axis (a node: a ledger's end at an upright, a brace
    crossing a rail), are left out of the place: points there cannot tell the two apart (the
@@ -87,6 +90,7 @@ import numpy as np
 from pykdtree.kdtree import KDTree
 from scipy.spatial import cKDTree
 
+from scaffscan._validate import as_points
 from scaffscan.cloud import PointCloud
 from scaffscan.compliance._types import (
     Compliance,
@@ -106,7 +110,7 @@ from scaffscan.model import (
     Tube,
     match_components,
 )
-from scaffscan.typing import BoolArray, FloatArray, IntArray
+from scaffscan.typing import ArrayLike, BoolArray, FloatArray, IntArray
 
 __all__ = ["check_compliance"]
 
@@ -121,6 +125,9 @@ _ROW_GATE = 0.25
 _SHIFT_WEIGHT = 0.1
 _MAX_STEP = 3
 _VERTICAL_DEG = 45.0
+_TIE = 0.005
+"""A scan point this much nearer a neighbour's surface than a component's is still as near
+both, metres (a few times the noise of a terrestrial scan)."""
 _SHARED = 0.03
 """Place pieces this close to another designed component's pieces are not counted, metres."""
 _MIN_OWN = 0.3
@@ -149,6 +156,7 @@ def check_compliance(
     cloud: PointCloud,
     *,
     tolerances: ComplianceTolerances | None = None,
+    stations: ArrayLike | None = None,
 ) -> Compliance:
     """Say for every designed component whether the scan shows it, and how far off it is.
 
@@ -163,6 +171,10 @@ def check_compliance(
         ``missing`` versus ``not_observed``.
     tolerances : ComplianceTolerances, optional
         Deviation tolerances, gates and evidence thresholds (defaults documented there).
+    stations : array_like of shape (k, 3), optional
+        Where the scanner stood (terrestrial stations), metres, same frame. A piece of a place
+        that no station has a line of sight to, past the other designed components, is left
+        out of it (a place hidden from every station is ``not_observed``, never ``missing``).
 
     Returns
     -------
@@ -187,6 +199,7 @@ def check_compliance(
             raise InvalidInputError(f"{name} must be a ScaffoldModel; got {type(model).__name__}")
     if not isinstance(cloud, PointCloud):
         raise InvalidInputError(f"cloud must be a PointCloud; got {type(cloud).__name__}")
+    heads = None if stations is None else as_points(stations, min_count=1, name="stations")
     tol = ComplianceTolerances() if tolerances is None else tolerances
     if not isinstance(tol, ComplianceTolerances):
         raise InvalidInputError(
@@ -207,7 +220,9 @@ def check_compliance(
     shares = {cid: _own_share(expected[cid], scan, pieces, expected, tol) for cid in parts}
     refused = {cid for cid, v in shares.items() if v is not None and v < _MIN_OWN_SHARE}
     unmatched = [c.id for c in design if c.id not in parts or c.id in refused]
-    evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol)
+    margin = max(_TIE, _NOISE_TIES * _scan_noise(as_built, scan))
+    sight = _in_sight(expected, unmatched, pieces, heads)
+    evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol, margin, sight)
 
     items: list[ComplianceItem] = []
     for comp in design:
@@ -897,6 +912,64 @@ def _see_through(scan: _Scan, pts: FloatArray, inward: Sequence[FloatArray]) -> 
     return np.asarray(hit.any(axis=1))
 
 
+def _in_sight(
+    expected: ScaffoldModel, ids: Sequence[str], pieces: _Pieces, stations: FloatArray | None
+) -> BoolArray | None:
+    """For each place piece (m,), whether a scanner station has a line of sight to it past
+    the other designed components (computed for the pieces of ``ids``; the others are
+    ``True``); ``None`` without stations.
+
+    The target is the point of the piece's surface nearest the station (a tube's side facing
+    it, a board's face towards it); the ray from the station to it must not meet another
+    component of the design's mesh (:func:`scaffscan.synth.mesh_scaffold`) more than
+    ``_SIGHT_CLEAR`` short of it. The design as drawn stands in for what was built: a
+    component that is missing still blocks the view (the safe side: ``not_observed``). An
+    inner ledger at the first lift, flush with the deck's underside, is hidden from stations
+    on the ground in front: every ray to it passes through the deck."""
+    if stations is None:
+        return None
+    out = np.ones(len(pieces.pts), dtype=bool)
+    keys = [expected.index_of(i) for i in ids]
+    idx = np.flatnonzero(np.isin(pieces.who, keys))
+    if not len(idx) or not len(expected):
+        return out
+    from scaffscan.synth import RayCaster, Site, mesh_scaffold
+
+    caster = RayCaster(Site(expected, mesh_scaffold(expected, tube_sections=12)))
+    who, p = pieces.who[idx], pieces.pts[idx]
+    seen = np.zeros(len(idx), dtype=bool)
+    for head in stations:
+        target = _facing(expected, who, p, head)
+        ray = target - head
+        dist = np.linalg.norm(ray, axis=1)
+        t, face = caster.cast(
+            head, ray / np.maximum(dist, 1e-9)[:, None], max_range=float(dist.max()) + 1.0
+        )
+        hit = np.where(face >= 0, caster.face_component[np.maximum(face, 0)], -1)
+        seen |= (hit < 0) | (hit == who) | (t >= dist - _SIGHT_CLEAR)
+    out[idx] = seen
+    return out
+
+
+def _facing(expected: ScaffoldModel, who: IntArray, p: FloatArray, head: FloatArray) -> FloatArray:
+    """For place pieces ``p`` (n, 3) of components ``who`` (n,), the point of each piece's
+    surface nearest ``head`` (3,): a tube's side, a board's face, a stair's piece itself."""
+    out = p.copy()
+    for k in np.unique(who):
+        sel = who == k
+        s = expected.components[int(k)].shape
+        to = head - p[sel]
+        if isinstance(s, Tube):
+            across = to - (to @ s.direction)[:, None] * s.direction[None]
+            n = np.linalg.norm(across, axis=1, keepdims=True)
+            out[sel] = p[sel] + s.diameter / 2 * across / np.maximum(n, 1e-9)
+        elif isinstance(s, Board):
+            normal = s.normal
+            half = _slab(s)[1] - 0.01
+            out[sel] = p[sel] + np.sign(to @ normal)[:, None] * half * normal[None]
+    return out
+
+
 @dataclass(frozen=True, eq=False)
 class _Pieces:
     """The place pieces of every designed component, made once: positions ``pts`` (m, 3), the
@@ -940,8 +1013,13 @@ def _evidence(
     inward: Sequence[FloatArray],
     along: FloatArray,
     tol: ComplianceTolerances,
+    margin: float = _TIE,
+    sight: BoolArray | None = None,
 ) -> dict[str, dict[str, float]]:
-    """Place and surround coverage of each unmatched designed component (see module doc)."""
+    """Place and surround coverage of each unmatched designed component (see module doc);
+    ``margin``: how much nearer a tube than a board a scan point must be to be decisively the
+    tube's (see :func:`_tube_own`); ``sight`` (m,): whether each piece is in sight of a
+    scanner station (see :func:`_in_sight`), ``None`` where the stations are not known."""
     if not ids:
         return {}
     pts, who, radii_all = pieces.pts, pieces.who, pieces.radius
@@ -958,18 +1036,25 @@ def _evidence(
         c = expected.components[k]
         own = who == k
         mine = pts[own]
+        free = own & ~shared
+        n_free = int(free.sum())
+        in_sight = float(sight[free].mean()) if sight is not None and n_free else 1.0
+        if sight is not None and in_sight >= _MIN_OWN:
+            free &= sight  # judged where a station could see
         place = _own_points(
             scan,
             c,
-            pts[own & ~shared],
-            radii_all[own & ~shared],
+            pts[free],
+            radii_all[free],
             mine,
             pts,
             who,
             expected,
             tol.place_radius,
+            margin=margin,
+            outward=-inward[0] if len(inward) == 1 else None,
         )
-        through = _see_through(scan, pts[own & ~shared], inward)
+        through = _see_through(scan, pts[free], inward)
         # surroundings: other components' pieces within reach of the place
         box = ((pts >= mine.min(axis=0) - reach) & (pts <= mine.max(axis=0) + reach)).all(axis=1)
         cand = np.flatnonzero(box & ~own)
@@ -990,6 +1075,9 @@ def _evidence(
             "surround_pieces": around[1],
             "neighbour_coverage": beside,
         }
+        if sight is not None:
+            out[cid]["in_sight"] = in_sight
+            out[cid]["hidden_pieces"] = float(n_free - len(place))
     return out
 
 
@@ -1016,6 +1104,32 @@ def _joints(expected: ScaffoldModel, pts: FloatArray, who: IntArray) -> BoolArra
     return out
 
 
+def _scan_noise(as_built: ScaffoldModel, scan: _Scan) -> float:
+    """Radial noise of the scan on the as-built uprights, metres: 1.4826 x the median distance
+    from an upright's surface of the scan points within ``_NOISE_WINDOW`` of it (uprights over
+    1 m long, 20 cm clear of their ends; at most ``_NOISE_SAMPLE`` scan points looked at), 0
+    with under 50 points. A SLAM map (range noise, passes a centimetre apart) spreads a
+    surface over centimetres, a terrestrial scan over millimetres: the margin by which a
+    point must be nearer a tube than a board to be the tube's follows it (:func:`_tube_own`).
+    """
+    q = scan.q[:: max(1, len(scan.q) // _NOISE_SAMPLE)] + scan.centre
+    res = [np.zeros(0)]
+    for c in as_built:
+        t = c.shape
+        if c.kind is not ComponentKind.UPRIGHT or not isinstance(t, Tube) or t.length < 1.0:
+            continue
+        r = t.diameter / 2
+        a, b = t.start + 0.2 * t.direction, t.end - 0.2 * t.direction
+        box = (
+            (q >= np.minimum(a, b) - r - _NOISE_WINDOW)
+            & (q <= np.maximum(a, b) + r + _NOISE_WINDOW)
+        ).all(axis=1)
+        d = np.abs(segment_distance(q[box], a, b) - r)
+        res.append(d[d <= _NOISE_WINDOW])
+    d = np.concatenate(res)
+    return float(1.4826 * np.median(d)) if len(d) >= 50 else 0.0
+
+
 def _own_points(
     scan: _Scan,
     c: Component,
@@ -1026,6 +1140,9 @@ def _own_points(
     who: IntArray,
     expected: ScaffoldModel,
     reach: float,
+    *,
+    margin: float = _TIE,
+    outward: FloatArray | None = None,
 ) -> BoolArray:
     """For each place piece of ``c``, whether it holds a scan point (within ``radius``) that
     is its own (see :func:`_own`, ties to the component: absence is being shown). A board's
@@ -1042,7 +1159,11 @@ def _own_points(
         near &= np.linalg.norm(q - place[:, None], axis=2) <= radius[:, None]
         if not others or not near.any():
             return np.asarray(near.any(axis=1))
-        return _tube_own(c, others, place, q, near)
+        boards = [o for o in others if isinstance(o.shape, Board)]
+        face = None
+        if outward is not None and boards:
+            face = _open_face(scan, c.shape, place, boards, margin, outward)
+        return _tube_own(c, others, place, q, near, margin=margin, open_face=face)
     ok, q = _board_nearest(scan, c, place, radius, reach)
     if not ok.any() or not others:
         return ok
@@ -1079,6 +1200,9 @@ def _tube_own(
     place: FloatArray,
     q: FloatArray,
     near: BoolArray,
+    *,
+    margin: float = _TIE,
+    open_face: tuple[BoolArray, BoolArray] | None = None,
 ) -> BoolArray:
     """For each place piece (n, 3) of a tube, whether one of its scan points ``q`` (n, k, 3)
     (those where ``near`` (n, k), nearest first) is the tube's own.
@@ -1103,7 +1227,7 @@ def _tube_own(
     dist = np.stack([_surface_distance(o, flat) for o in others])
     nb = dist.argmin(axis=0)
     other = dist[nb, np.arange(len(flat))]
-    decisive = own + _TIE < other
+    decisive = own + margin < other
     tie = (own <= other + _TIE) & ~decisive
     r = t.diameter / 2
     along = np.clip((flat - t.start) @ t.direction, 0.0, t.length)
@@ -1112,15 +1236,69 @@ def _tube_own(
     for j, o in enumerate(others):
         if not isinstance(o.shape, Board) or o.kind is ComponentKind.BASE_PLATE:
             continue
-        mine = np.flatnonzero(tie & (nb == j))
+        mine = np.flatnonzero(tie & (other <= own + _TIE) & (nb == j))  # the face: as near
         short = _surface_distance(o, place[piece[mine]]) > r / 2
         face[mine] = short & (np.abs(off[mine] @ o.shape.normal) <= r / 2)
     out = np.zeros(len(place), dtype=bool)
     out[piece[decisive]] = True
     ties = np.flatnonzero(tie)
     pieces, first = np.unique(piece[ties], return_index=True)  # each piece's nearest tie
-    out[pieces] |= ~face[ties[first]]
+    nearer = np.bincount(piece[ties], weights=own[ties] + _TIE < other[ties], minlength=len(place))
+    held = ~face[ties[first]] | (nearer[pieces] > 0)  # a face's tie or nearer the tube (noise)
+    if open_face is not None and len(pieces):
+        # ties all with boards: the tube's open face (clear of them) shows it or not
+        on_board = np.array([isinstance(o.shape, Board) for o in others])[nb[ties]]
+        with_board = np.bincount(piece[ties], weights=on_board, minlength=len(place))
+        n_ties = np.bincount(piece[ties], minlength=len(place))
+        judged = open_face[0][pieces] & (with_board[pieces] == n_ties[pieces])
+        held = np.where(judged, open_face[1][pieces], held)
+    out[pieces] |= held
     return out
+
+
+def _open_face(
+    scan: _Scan,
+    t: Tube,
+    pts: FloatArray,
+    boards: Sequence[Component],
+    margin: float,
+    outward: FloatArray,
+) -> tuple[BoolArray, BoolArray]:
+    """For each axis point (n, 3) of a tube: whether the tube's surface there has an *open
+    face*, a part that faces the scanners (its normal within 60° of ``outward`` in plan) and
+    lies farther than ``margin`` from every board in ``boards``; and whether that face shows
+    the tube: some point of it (sampled every 22.5° around) has at least two scan points
+    within ``margin``, each farther than ``margin`` from every board. A present tube puts its
+    points there; the smear of the boards beside an empty place reaches it rarely."""
+    n = len(pts)
+    none = np.zeros(n, dtype=bool)
+    if not n:
+        return none, none
+    d = t.direction
+    e1 = np.cross([0.0, 0.0, 1.0], d)
+    if np.linalg.norm(e1) < 1e-6:  # a vertical tube
+        e1 = np.array([1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(d, e1)
+    ang = np.radians(np.arange(0.0, 360.0, 22.5))
+    normal = np.cos(ang)[:, None] * e1[None] + np.sin(ang)[:, None] * e2[None]  # (a, 3)
+    w = np.array([outward[0], outward[1], 0.0]) / max(float(np.linalg.norm(outward[:2])), 1e-12)
+    facing = normal @ w >= 0.5
+    if not facing.any():
+        return none, none
+    surf = (pts[:, None, :] + (t.diameter / 2) * normal[facing][None]).reshape(-1, 3)
+    clear = np.ones(len(surf), dtype=bool)
+    for b in boards:
+        clear &= _surface_distance(b, surf) > margin
+    shown = np.zeros(len(surf), dtype=bool)
+    if clear.any():
+        ok, q = scan.around(surf[clear], margin, _AROUND)
+        free = ok.copy()
+        for b in boards:
+            free[ok] &= _surface_distance(b, q[ok]) > margin
+        shown[clear] = free.sum(axis=1) >= 2
+    f = int(facing.sum())
+    return np.asarray(clear.reshape(n, f).any(axis=1)), np.asarray(shown.reshape(n, f).any(axis=1))
 
 
 def _own(c: Component, others: Sequence[Component], q: FloatArray, *, confirm: bool) -> BoolArray:
@@ -1162,9 +1340,6 @@ def _surface_distance(c: Component, p: FloatArray) -> FloatArray:
     return np.asarray(np.sqrt(da**2 + db**2 + dh**2))
 
 
-_TIE = 0.005
-"""A scan point this much nearer a neighbour's surface than a component's is still as near
-both, metres (a few times the noise of a terrestrial scan)."""
 _BESIDE = 0.15
 """Designed components with pieces this close to a place are beside it (and could hide it)."""
 _BESIDE_REACH = 0.3
@@ -1172,6 +1347,15 @@ _BESIDE_REACH = 0.3
 
 
 _AROUND = 8
+_SIGHT_CLEAR = 0.02
+"""A ray to a place piece may meet another component this close short of it, metres (a board
+touching a tube's side)."""
+_NOISE_TIES = 2.0
+"""On a noisy scan a point must be nearer a tube than a board by this many times the scan's
+noise (:func:`_scan_noise`), and at least ``_TIE``, to be decisively the tube's."""
+_NOISE_WINDOW = 0.04
+"""Scan points this close to an as-built upright's surface measure the scan's noise, metres."""
+_NOISE_SAMPLE = 500_000
 _MIN_OWN_SHARE = 0.3
 """A matched tube beside a board needs at least this share of the scan points at its place to
 be its own (nearer its surface than the board's), else it is not confirmed. On
@@ -1297,10 +1481,17 @@ def _unmatched_item(
 ) -> ComplianceItem:
     place, around = ev["place_coverage"], ev["surround_coverage"]
     name = f"{comp.kind.value} {comp.id}"
-    total = ev["place_pieces"] + ev["shared_pieces"]
-    if ev["place_pieces"] < _MIN_OWN * total:
+    hidden = ev.get("hidden_pieces", 0.0)
+    total = ev["place_pieces"] + ev["shared_pieces"] + hidden
+    if ev["place_pieces"] + hidden < _MIN_OWN * total:
         status = Verdict.NOT_OBSERVED
         msg = f"{name} not resolved: its place lies against other components, the scan cannot tell"
+    elif ev.get("in_sight", 1.0) < _MIN_OWN:
+        status = Verdict.NOT_OBSERVED
+        msg = (
+            f"{name} not observed: only {ev['in_sight']:.0%} of its place is in sight of a "
+            "scanner station (hidden by other components)"
+        )
     elif place > tol.max_place_coverage:
         status = Verdict.NOT_OBSERVED
         msg = (

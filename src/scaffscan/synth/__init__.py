@@ -10,6 +10,7 @@ from scaffscan.synth._scaffold import (
     stair_stringers,
     stair_treads,
 )
+from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
 from scaffscan.synth._site import SceneMesh, Site
 from scaffscan.synth._slam import default_path, scan_slam
@@ -17,6 +18,7 @@ from scaffscan.synth._tls import default_stations, scan_tls
 
 __all__ = [
     "DEFECTS",
+    "RayCaster",
     "STANDARD_BAY_SIZES",
     "SceneMesh",
     "Sheet",
