@@ -4,7 +4,9 @@ For each site of ``benchmarks/compliance_sites.py``: generate the design (the cl
 erect it with the site's changes (``inject_defect``), build the site, scan it (TLS or SLAM),
 place the scan (yaw, site grid, tilt), write the design as design.json, DXF and/or a rendered
 sheet, and run ``scaffscan.pipeline.inspect(cloud, design=path, rules=None)`` for each; then
-score ``report.extra["compliance"]`` against what was changed:
+score ``report.extra["compliance"]`` against what was changed (the targets). TLS runs are also
+checked with the simulator's stations given (``stations=``, placed as the scan is, as
+``scaffscan inspect --stations`` takes them), scored the same way, as figures:
 
 - **alignment**: the reported design -> input transform against the true one (the placement,
   after the design origin ``scaffscan.drawing.design_origin`` for drawings and DXF): the largest
@@ -483,6 +485,7 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
     changed = touched(clean, erected)
     hidden = sheeted_ids(clean, site.sheeted_bays)
     cloud, counts = site.scan_and_counts(erected)
+    heads = site.stations(erected)
     unseen = sorted(
         i for e in expected if e["expect"] != "missing" for i in e["ids"]
         if counts.get(i, 0) < MIN_POINTS
@@ -494,6 +497,7 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
         "points": len(cloud),
         "n_design": len(clean),
         "scan_seconds": round(scan_s, 1),
+        "stations": 0 if heads is None else len(heads),
         "unseen_changed": unseen,
     }
 
@@ -522,6 +526,20 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
             row["inspect_seconds"] = round(time.perf_counter() - t1, 2)
             comp = report.extra["compliance"]
             score = _score(comp, id_map, ())
+            if heads is not None:  # the same with the stations given (--stations): a figure
+                seen = inspect(cloud, design=str(path), rules=None, stations=heads)
+                s2 = _score(seen.extra["compliance"], id_map, ())
+                row["with_stations"] = {
+                    "removed": s2["removed"],
+                    "removed_missing": s2["removed_missing"],
+                    "removed_present": s2["removed_present"],
+                    "false_missing": s2["false_missing"],
+                    "not_missing": [
+                        {"ids": c["ids"], "verdicts": c["verdicts"]}
+                        for c in s2["changes"]
+                        if c["expect"] == "missing" and not c["reported"]
+                    ],
+                }
             scored.append((row, comp, id_map))
             align = alignment_error(
                 comp["transform"],
@@ -686,6 +704,10 @@ def check_targets(rows: Sequence[Mapping[str, Any]], *, big_run: bool) -> list[d
     return out
 
 
+def _ratio(a: int, b: int) -> str:
+    return f"{a}/{b}"
+
+
 def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
     """Figures with no target: false verdicts on unchanged components, extras, SLAM alignment."""
     good = [r for r in rows if r.get("ok") and not r.get("bad") and "score" in r]
@@ -720,6 +742,19 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         ),
         "changed components the scan did not show (< 20 points; not_observed is right)": sum(
             len(r.get("unseen_changed", ())) for r in good
+        ),
+        "with the scanner stations (--stations, TLS runs): removed reported missing": _ratio(
+            sum(r["with_stations"]["removed_missing"] for r in good if "with_stations" in r),
+            sum(r["with_stations"]["removed"] for r in good if "with_stations" in r),
+        ),
+        "  removed reported present": sum(
+            r["with_stations"]["removed_present"] for r in good if "with_stations" in r
+        ),
+        "  false missing": sum(
+            len(r["with_stations"]["false_missing"]) for r in good if "with_stations" in r
+        ),
+        "  the same TLS runs without the stations: false missing": sum(
+            len(r["score"]["false_missing"]) for r in good if "with_stations" in r
         ),
         "extras": sum(len(r["score"]["extras"]) for r in good),
         "extras by kind": _by_kind(x for r in good for x in r["score"]["extras"]),

@@ -144,6 +144,16 @@ class ComplianceSite:
         cloud = cloud.without_fields(*(f for f in ("label", "component") if f in cloud))
         return cloud.transformed(self.placement()), counts
 
+    def stations(self, erected: Any) -> Any:
+        """Where the terrestrial scanner of :meth:`scan` stood (k, 3), placed as the scan is;
+        ``None`` for a SLAM scan (its path is not given to the check)."""
+        from scaffscan.synth import build_site, default_stations
+
+        if self.scanner != "tls":
+            return None
+        site = build_site(erected, rng=self.seed, sheeted_bays=self.sheeted_bays)
+        return self.placement().apply(default_stations(site))
+
     # ---------------------------------------------------------------- design files
 
     def write_design(self, fmt: str, clean: Any, folder: Path) -> Path:

@@ -13,7 +13,7 @@ from typing import Any, Literal
 
 import numpy as np
 
-from scaffscan._validate import check_positive
+from scaffscan._validate import as_points, check_positive
 from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import Compliance, ComplianceTolerances, check_compliance
 from scaffscan.detect import (
@@ -34,7 +34,14 @@ from scaffscan.drawing import DesignResult, design_origin
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.geometry import RigidTransform
-from scaffscan.io import cloud_format, read_cloud, read_report, write_cloud, write_report
+from scaffscan.io import (
+    cloud_format,
+    read_cloud,
+    read_report,
+    read_stations,
+    write_cloud,
+    write_report,
+)
 from scaffscan.model import (
     Finding,
     InputInfo,
@@ -52,6 +59,7 @@ from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.synth import (
     DEFECTS,
     build_site,
+    default_stations,
     generate_scaffold,
     inject_defect,
     place,
@@ -59,7 +67,7 @@ from scaffscan.synth import (
     scan_slam,
     scan_tls,
 )
-from scaffscan.typing import ArrayLike, RngLike
+from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
 __all__ = [
     "UNITS",
@@ -77,6 +85,7 @@ __all__ = [
     "read_design",
     "read_designs",
     "simulate",
+    "stations_path_for",
     "synth",
     "truth_path_for",
     "write_synthetic",
@@ -158,12 +167,14 @@ def simulate(
         model, clutter=clutter, people=clutter, rng=gen, sheeted_bays=tuple(sheeted_bays)
     )
     opts: dict[str, Any] = {"rng": gen, "progress": progress}
+    heads = None
     if noise is not None:
         opts["range_noise"] = check_positive(noise, name="noise", allow_zero=True)
     if scanner == "tls":
         if resolution_deg is not None:
             opts["angular_resolution_deg"] = resolution_deg
-        cloud = scan_tls(site, **opts)
+        heads = default_stations(site)
+        cloud = scan_tls(site, stations=heads, **opts)
     else:
         if resolution_deg is not None:
             opts["horizontal_resolution_deg"] = resolution_deg
@@ -175,6 +186,8 @@ def simulate(
         scanner=scanner,
         placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
     )
+    if heads is not None:  # row i: where the points with ``station`` i were scanned from
+        meta["stations"] = transform.apply(heads).tolist()
     truth = ScaffoldModel(truth.components, truth.bays, source=ModelSource.TRUTH, metadata=meta)
     return SyntheticScan(cloud=cloud, truth=truth, design=planned)
 
@@ -184,6 +197,13 @@ def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
     p = Path(cloud_path)
     stem = p.name[: -len(p.suffix)] if p.suffix else p.name
     return p.with_name(stem + ".truth.json")
+
+
+def stations_path_for(cloud_path: str | os.PathLike[str]) -> Path:
+    """``site.las`` -> ``site.stations.txt`` beside it (terrestrial scans)."""
+    p = Path(cloud_path)
+    stem = p.name[: -len(p.suffix)] if p.suffix else p.name
+    return p.with_name(stem + ".stations.txt")
 
 
 def synth(out: str | os.PathLike[str], **options: Any) -> tuple[SyntheticScan, Path, Path]:
@@ -198,7 +218,9 @@ def synth(out: str | os.PathLike[str], **options: Any) -> tuple[SyntheticScan, P
 
 
 def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[Path, Path]:
-    """Write the cloud to ``path`` and its truth beside it; returns both paths."""
+    """Write the cloud to ``path`` and its truth beside it; returns both paths. A terrestrial
+    scan's stations go beside them too (:func:`stations_path_for`: x y z per line, row i the
+    station of the points whose ``station`` is i), for ``scaffscan inspect --stations``."""
     fmt = cloud_format(path)
     out = Path(path)
     truth = truth_path_for(out)
@@ -206,10 +228,18 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
     report = Report(
         model=scan.truth, input=InputInfo(path=str(out), format=fmt, n_points=len(scan.cloud))
     )
+    heads = scan.truth.metadata.get("stations")
+    where = stations_path_for(out)
     try:
         write_report(report, truth)
+        if heads:
+            rows = "".join(f"{x:.4f} {y:.4f} {z:.4f}\n" for x, y, z in heads)
+            tmp = where.with_name(where.name + ".part")
+            tmp.write_text("# scanner stations: x y z, metres, the cloud's frame\n" + rows)
+            tmp.replace(where)
     except BaseException:
         out.unlink(missing_ok=True)  # nothing half-written
+        truth.unlink(missing_ok=True)
         raise
     return out, truth
 
@@ -305,6 +335,7 @@ def inspect(
     design: DesignInput | PlannedDesign | None = None,
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
+    stations: ArrayLike | None = None,
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> Report:
@@ -332,6 +363,10 @@ def inspect(
     tolerances : ComplianceTolerances or mapping, optional
         Deviation tolerances and matching gates (see
         :class:`scaffscan.compliance.ComplianceTolerances`); unknown names are refused.
+    stations : array_like of shape (k, 3), optional
+        Where the terrestrial scanner stood, in the cloud's frame and ``units`` (see
+        :func:`read_stations`). With a design, a place no station had a line of sight to is
+        ``not_observed``, not ``missing``.
 
     Returns
     -------
@@ -358,6 +393,9 @@ def inspect(
     tol = _tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
     cloud = _to_metres(cloud, units)
+    heads = None
+    if stations is not None:
+        heads = as_points(stations, min_count=1, name="stations") * UNITS[units]
     _check_scale(cloud, label)
     notes: list[str] = []
     if len(cloud) < MIN_POINTS:
@@ -451,7 +489,7 @@ def inspect(
         extra.update(rules=used, status=checked.status_dict())
     if planned is not None and tol is not None:
         extra["compliance"] = _comply(
-            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol
+            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
         )
     return Report(model, findings=findings, input=input, extra=extra)
 
@@ -465,14 +503,16 @@ def inspect_file(
     design: DesignInput | None = None,
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
+    stations: str | os.PathLike[str] | None = None,
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> tuple[Report, Path]:
     """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
-    the report and path.
+    the report and path. ``stations``: a text file of scanner positions (see
+    :func:`scaffscan.io.read_stations`).
 
-    The rule pack, the tolerances and the design are read before the scan, so a bad one fails
-    at once; nothing is written when anything fails.
+    The rule pack, the tolerances, the design and the stations are read before the scan, so a
+    bad one fails at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
     out = Path(out_dir)
@@ -481,6 +521,11 @@ def inspect_file(
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = None if design is None else read_designs(design, units=design_units)
     tol = _tolerances(tolerances, planned)
+    heads = None if stations is None else read_stations(stations)
+    if heads is not None and planned is None:
+        raise InvalidInputError(
+            f"{stations}: scanner stations decide what a design check could see; pass --design too"
+        )
     cloud = read_cloud(path)
     if len(cloud) == 0:
         raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
@@ -492,6 +537,7 @@ def inspect_file(
         rules=pack,
         design=planned,
         tolerances=tol,
+        stations=heads,
         rng=rng,
         progress=progress,
     )
@@ -695,6 +741,7 @@ def _comply(
     to_input: RigidTransform,
     ground_z: float,
     tolerances: ComplianceTolerances,
+    stations: FloatArray | None = None,
 ) -> dict[str, Any]:
     """Align the design to the as-built scaffold (local frame), judge every designed component
     and return the report's ``compliance`` section in the input frame.
@@ -710,10 +757,13 @@ def _comply(
     if isinstance(fit, AlignmentFailure):
         raise DesignMismatchError(f"{where}: {fit.message}")
     model = mirror_model(planned.model) if fit.mirrored else planned.model
+    heads = None if stations is None else to_input.inverse().apply(stations)
     result: Compliance = check_compliance(
-        model.transformed(fit.transform), local, levelled, tolerances=tolerances
+        model.transformed(fit.transform), local, levelled, tolerances=tolerances, stations=heads
     )
     section: dict[str, Any] = {"design": dict(planned.info)}
+    if stations is not None:
+        section["n_stations"] = len(stations)
     section.update(fit.to_dict())
     section["transform"] = (to_input @ fit.transform).matrix.tolist()
     section.update(result.transformed(to_input).to_dict())

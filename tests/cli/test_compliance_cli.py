@@ -151,3 +151,57 @@ def test_two_designs_of_different_scaffolds_are_refused(
     assert "different scaffolds" in line
     assert "second.json" in line
     assert not out.exists()
+
+
+def test_stations_decide_what_the_scan_could_see(site, tmp_path, run_cli):
+    # the simulator writes where its stations stood beside the cloud; given them, the removed
+    # platform (in sight) stays missing; given stations 50 m under the ground, whose beams
+    # left no point on any ray to it, nothing is in sight and nothing is called missing
+    scan, cloud_path, design_path = site
+    stations = pipeline.stations_path_for(cloud_path)
+    heads = np.loadtxt(stations)
+    np.testing.assert_allclose(heads, scan.truth.metadata["stations"], atol=1e-4)
+    removed = scan.truth.metadata["defects"][0]["components"][0]
+    for name, rows, want in (("true", heads, "missing"), ("below", heads - [0, 0, 50], None)):
+        path = tmp_path / f"{name}.txt"
+        np.savetxt(path, rows)
+        out = tmp_path / name
+        argv = ["inspect", str(cloud_path), "--design", str(design_path), "--no-rules"]
+        code, _ = run_cli([*argv, "--stations", str(path), "--out", str(out)])
+        assert code == 0
+        doc = json.loads((out / "report.json").read_text())
+        jsonschema.validate(doc, report_schema())
+        comp = doc["compliance"]
+        assert comp["n_stations"] == len(heads)
+        by_id = {it["design_id"]: it for it in comp["items"] if it["design_id"]}
+        if want:
+            assert by_id[removed]["status"] == want
+            assert by_id[removed]["evidence"]["in_sight"] > 0.9
+        else:
+            assert not any(it["status"] == "missing" for it in comp["items"])
+            assert by_id[removed]["status"] == "not_observed"
+
+
+@pytest.mark.parametrize(
+    ("text", "with_design", "words"),
+    [
+        ("1 2\n", True, "line 1 is not three numbers"),
+        (None, True, "no such file"),
+        ("1 2 3\n", False, "--design"),
+    ],
+)
+def test_bad_stations_fail_before_the_scan_is_read(
+    site, tmp_path, capsys, text, with_design, words, run_cli, error_line
+):
+    _, cloud_path, design_path = site
+    path = tmp_path / "st.txt"
+    if text is not None:
+        path.write_text(text)
+    out = tmp_path / "out"
+    argv = ["inspect", str(cloud_path), "--stations", str(path), "--out", str(out)]
+    if with_design:
+        argv += ["--design", str(design_path)]
+    assert run_cli(argv)[0] == 2
+    line = error_line(capsys)
+    assert "st.txt" in line and words in line
+    assert not out.exists()

@@ -669,3 +669,36 @@ def test_scan_noise_is_measured_on_the_uprights(sigma: float) -> None:
     scan = _Scan(np.concatenate(xyz), np.full(3, -1.0), np.full(3, 5.0))
     assert _scan_noise(model, scan) == pytest.approx(sigma, rel=0.15)
     assert _scan_noise(ScaffoldModel([]), scan) == 0.0  # no upright: no measure
+
+
+def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> None:
+    # a station on the ground in front (1.5 m up, 8 m out): every ray to the inner ledger at
+    # the first lift passes through the deck, flush with the ledger's underside; without the
+    # stations the empty place, seen through, looks like a removed ledger (measured:
+    # c-5x3-tls L15 and c-4x2-long L15, present with 1 scan point, read missing)
+    rng = np.random.default_rng(26)
+    built = _as_built(design, rng, jitter=0.0)
+    front = np.array([[3.0, 8.0, 1.5]])
+    for gone, hidden in (("L11", True), ("L12", False)):
+        k = design.index_of(gone)
+        kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+        cloud = _cloud(kept, rng)
+        assert check_compliance(design, kept, cloud).by_design[gone].status is Verdict.MISSING
+        item = check_compliance(design, kept, cloud, stations=front).by_design[gone]
+        if hidden:
+            assert item.status is Verdict.NOT_OBSERVED, item.message
+            assert item.evidence["in_sight"] < 0.3
+            assert "in sight of a scanner station" in item.message
+        else:  # the outer ledger, in plain view
+            assert item.status is Verdict.MISSING, item.message
+            assert item.evidence["in_sight"] == 1.0
+        # the station's own points: every point scanned from another station, this one's
+        # beam left nothing on its rays (stopped short), so it says nothing of the place
+        other = cloud.with_fields(station=np.full(len(cloud), 1, dtype=np.int16))
+        item = check_compliance(design, kept, other, stations=front).by_design[gone]
+        assert item.status is Verdict.NOT_OBSERVED, item.message
+        mine = cloud.with_fields(station=np.zeros(len(cloud), dtype=np.int16))
+        item = check_compliance(design, kept, mine, stations=front).by_design[gone]
+        assert item.status is (Verdict.NOT_OBSERVED if hidden else Verdict.MISSING)
+    with pytest.raises(InvalidInputError, match="stations"):
+        check_compliance(design, built, _cloud(built, rng), stations=[[0.0, 1.0]])

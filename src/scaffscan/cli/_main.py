@@ -123,6 +123,8 @@ def _cmd_synth(args: argparse.Namespace) -> int:
         )
     con = _out()
     con.print(f"wrote {cloud_path} ({len(scan.cloud):,} points) and {truth_path}")
+    if scan.truth.metadata.get("stations"):
+        con.print(f"  scanner stations in {pipeline.stations_path_for(cloud_path)} (--stations)")
     injected = scan.truth.metadata.get("defects", [])
     for d in injected:
         where = " ".join(f"{k} {d[k]}" for k in ("bay", "lift") if d.get(k) is not None)
@@ -142,6 +144,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             design=args.design,
             design_units=args.design_units,
             tolerances=_tolerance_args(args.tolerance),
+            stations=args.stations,
             rng=args.seed,
             progress=tick,
         )
@@ -442,6 +445,12 @@ def _parser() -> argparse.ArgumentParser:
         metavar="NAME=VALUE",
         help="a compliance tolerance, e.g. position=0.05 (m) or orientation_deg=2; repeatable; "
         "see docs/compliance.md for the names and defaults",
+    )
+    n.add_argument(
+        "--stations",
+        metavar="FILE",
+        help="with --design: where the terrestrial scanner stood, a text file of x y z per line "
+        "(scan frame and units); a place no station could see is not_observed, never missing",
     )
     n.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     n.set_defaults(func=_cmd_inspect)

@@ -215,13 +215,16 @@ def check_compliance(
     parts = {p.truth: [p.detected] for p in matching.pairs}
     spare = _assign_parts(expected, as_built, parts, matching.unmatched_detected, tol)
     pieces = _pieces(expected, tol)
-    scan = _scan_near(pieces, cloud.xyz)
+    tag = None
+    if heads is not None and "station" in cloud:
+        tag = np.asarray(cloud["station"], dtype=np.int64)
+    scan = _scan_near(pieces, cloud.xyz, tag)
     inward = _inward(cloud.xyz, pieces.pts, along, across) if len(pieces.pts) else [-across, across]
     shares = {cid: _own_share(expected[cid], scan, pieces, expected, tol) for cid in parts}
     refused = {cid for cid, v in shares.items() if v is not None and v < _MIN_OWN_SHARE}
     unmatched = [c.id for c in design if c.id not in parts or c.id in refused]
     margin = max(_TIE, _NOISE_TIES * _scan_noise(as_built, scan))
-    sight = _in_sight(expected, unmatched, pieces, heads)
+    sight = _in_sight(expected, unmatched, pieces, heads, scan)
     evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol, margin, sight)
 
     items: list[ComplianceItem] = []
@@ -828,17 +831,37 @@ def _grid(corners: FloatArray, inset: float) -> FloatArray:
 class _Scan:
     """The scan points near the design, in one kd-tree, for batched "is a point near" queries."""
 
-    def __init__(self, xyz: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
-        near = xyz[((xyz >= lo) & (xyz <= hi)).all(axis=1)]
+    def __init__(
+        self, xyz: FloatArray, lo: FloatArray, hi: FloatArray, tag: IntArray | None = None
+    ) -> None:
+        inside = ((xyz >= lo) & (xyz <= hi)).all(axis=1)
+        near = xyz[inside]
         self.empty = not len(near)
         self.centre = near.mean(axis=0) if len(near) else np.zeros(3)
         q = near - self.centre
+        order = np.arange(len(q))
         if not self.empty:
             # a spatial sort makes the tree's build and queries cache-friendly
             key = np.floor((q - q.min(axis=0)) / 0.5).astype(np.int64)
-            q = q[np.lexsort((key[:, 2], key[:, 1], key[:, 0]))]
+            order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
+            q = q[order]
         self.q = np.ascontiguousarray(q if len(q) else np.zeros((1, 3)))
         self.tree = KDTree(self.q)
+        # per point, e.g. the station that scanned it (-1 for none)
+        self.tag = np.full(len(self.q), -1, dtype=np.int64)
+        if tag is not None and len(q):
+            self.tag = np.asarray(tag, dtype=np.int64)[inside][order]
+
+    def tags_around(self, pts: FloatArray, radius: float, k: int) -> tuple[BoolArray, IntArray]:
+        """Like :meth:`around`, the tags of the points (n, k) instead of the points."""
+        if self.empty or not len(pts):
+            return np.zeros((len(pts), k), dtype=bool), np.full((len(pts), k), -1)
+        dist, idx = self.tree.query(
+            np.ascontiguousarray(pts - self.centre), k=k, distance_upper_bound=float(radius)
+        )
+        dist, idx = dist.reshape(len(pts), k), idx.reshape(len(pts), k)
+        ok = np.asarray(dist <= radius)
+        return ok, np.asarray(self.tag[np.where(ok, idx, 0).astype(np.int64)])
 
     def around(self, pts: FloatArray, radius: float, k: int) -> tuple[BoolArray, FloatArray]:
         """The ``k`` nearest scan points of each point within ``radius``: a mask (n, k) and the
@@ -913,19 +936,29 @@ def _see_through(scan: _Scan, pts: FloatArray, inward: Sequence[FloatArray]) -> 
 
 
 def _in_sight(
-    expected: ScaffoldModel, ids: Sequence[str], pieces: _Pieces, stations: FloatArray | None
+    expected: ScaffoldModel,
+    ids: Sequence[str],
+    pieces: _Pieces,
+    stations: FloatArray | None,
+    scan: _Scan,
 ) -> BoolArray | None:
-    """For each place piece (m,), whether a scanner station has a line of sight to it past
-    the other designed components (computed for the pieces of ``ids``; the others are
-    ``True``); ``None`` without stations.
+    """For each place piece (m,), whether a scanner station's beam reached it (computed for
+    the pieces of ``ids``; the others are ``True``); ``None`` without stations.
 
     The target is the point of the piece's surface nearest the station (a tube's side facing
-    it, a board's face towards it); the ray from the station to it must not meet another
-    component of the design's mesh (:func:`scaffscan.synth.mesh_scaffold`) more than
-    ``_SIGHT_CLEAR`` short of it. The design as drawn stands in for what was built: a
-    component that is missing still blocks the view (the safe side: ``not_observed``). An
-    inner ledger at the first lift, flush with the deck's underside, is hidden from stations
-    on the ground in front: every ray to it passes through the deck."""
+    it, a board's face towards it). A station's beam reached it when the ray from the station
+    to it meets no other component of the design's mesh (:func:`scaffscan.synth.mesh_scaffold`)
+    more than ``_SIGHT_CLEAR`` short of it, and the scan holds a point of that station (its
+    ``station`` field; any point where the cloud has none) on the ray from 3 cm before the
+    target to ``_SIGHT_BEYOND`` past it, within ``_SIGHT_RADIUS`` plus 0.2 % of the range (at
+    most twice ``_SIGHT_RADIUS``; a 0.1° scan's rays are 0.17 % of the range apart): the
+    component itself, or what lies behind its empty place. A ray that meets neither was
+    stopped short (a person or a stack next to the scanner, inside its minimum range, returns
+    nothing) or left the scanner's field: that station says nothing of the place. The design
+    as drawn stands in for what was built: a missing component still blocks the view (the
+    safe side: ``not_observed``). (An inner ledger at the first lift, flush with the deck's
+    underside, is hidden from stations on the ground in front: every ray to it passes through
+    the deck.)"""
     if stations is None:
         return None
     out = np.ones(len(pieces.pts), dtype=bool)
@@ -937,16 +970,25 @@ def _in_sight(
 
     caster = RayCaster(Site(expected, mesh_scaffold(expected, tube_sections=12)))
     who, p = pieces.who[idx], pieces.pts[idx]
+    tagged = bool((scan.tag >= 0).any())
+    steps = np.arange(-0.03, _SIGHT_BEYOND + 1e-9, _SIGHT_RADIUS)
     seen = np.zeros(len(idx), dtype=bool)
-    for head in stations:
+    for i, head in enumerate(stations):
         target = _facing(expected, who, p, head)
         ray = target - head
         dist = np.linalg.norm(ray, axis=1)
-        t, face = caster.cast(
-            head, ray / np.maximum(dist, 1e-9)[:, None], max_range=float(dist.max()) + 1.0
-        )
+        u = ray / np.maximum(dist, 1e-9)[:, None]
+        t, face = caster.cast(head, u, max_range=float(dist.max()) + 1.0)
         hit = np.where(face >= 0, caster.face_component[np.maximum(face, 0)], -1)
-        seen |= (hit < 0) | (hit == who) | (t >= dist - _SIGHT_CLEAR)
+        open_ = (hit < 0) | (hit == who) | (t >= dist - _SIGHT_CLEAR)
+        todo = np.flatnonzero(open_ & ~seen)
+        if not len(todo):
+            continue
+        at = target[todo, None, :] + steps[None, :, None] * u[todo, None, :]  # (n, s, 3)
+        radius = min(_SIGHT_RADIUS + 0.002 * float(dist[todo].max()), 2 * _SIGHT_RADIUS)
+        ok, tags = scan.tags_around(at.reshape(-1, 3), radius, _AROUND)
+        mine = ok & (tags == i) if tagged else ok
+        seen[todo] = mine.reshape(len(todo), -1).any(axis=1)
     out[idx] = seen
     return out
 
@@ -997,12 +1039,13 @@ def _pieces(expected: ScaffoldModel, tol: ComplianceTolerances) -> _Pieces:
     return _Pieces(np.concatenate(pts), np.concatenate(who), np.concatenate(radius), board)
 
 
-def _scan_near(pieces: _Pieces, xyz: FloatArray) -> _Scan:
-    """The scan points within reach of the (anchored) design's pieces, in one kd-tree."""
+def _scan_near(pieces: _Pieces, xyz: FloatArray, tag: IntArray | None = None) -> _Scan:
+    """The scan points within reach of the (anchored) design's pieces, in one kd-tree (with
+    ``tag``, each point's station)."""
     if not len(pieces.pts):
         return _Scan(xyz, np.zeros(3), -np.ones(3))
-    reach = _BEHIND + _BEHIND_RADIUS + 0.2
-    return _Scan(xyz, pieces.pts.min(axis=0) - reach, pieces.pts.max(axis=0) + reach)
+    reach = max(_BEHIND + _BEHIND_RADIUS, _SIGHT_BEYOND) + 0.2
+    return _Scan(xyz, pieces.pts.min(axis=0) - reach, pieces.pts.max(axis=0) + reach, tag)
 
 
 def _evidence(
@@ -1350,6 +1393,12 @@ _AROUND = 8
 _SIGHT_CLEAR = 0.02
 """A ray to a place piece may meet another component this close short of it, metres (a board
 touching a tube's side)."""
+_SIGHT_RADIUS = 0.025
+"""A station's point this close to its ray (plus 0.2 % of the range) shows the beam got there,
+metres; also the step along the ray."""
+_SIGHT_BEYOND = 2.5
+"""How far past a place piece a station's point on its ray shows the beam got through, metres
+(the ground 2 m below a deck seen from a station on the lift above)."""
 _NOISE_TIES = 2.0
 """On a noisy scan a point must be nearer a tube than a board by this many times the scan's
 noise (:func:`_scan_noise`), and at least ``_TIE``, to be decisively the tube's."""

@@ -1,5 +1,5 @@
 """Read and write point clouds (LAS/LAZ, PLY, PCD, E57, text) and ``report.json`` files; read
-TOML data files (rule packs).
+TOML data files (rule packs) and scanner station positions.
 
 One private module per format, registered by suffix in ``_registry``. Every reader checks the
 file's header against its size before allocating, rejects NaN / Inf coordinates and turns a
@@ -12,6 +12,7 @@ the file name. Every writer writes to a temporary file and moves it into place.
 
 from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
 from scaffscan.io._report import read_report, write_report
+from scaffscan.io._stations import read_stations
 from scaffscan.io._toml import read_toml
 
 __all__ = [
@@ -19,6 +20,7 @@ __all__ = [
     "cloud_format",
     "read_cloud",
     "read_report",
+    "read_stations",
     "read_toml",
     "write_cloud",
     "write_report",

@@ -60,6 +60,18 @@ def check_readable(path: Path, label: str) -> int:
     return size
 
 
+def read_utf8(path: Path, label: str, *, what: str, fix: str) -> str:
+    """The text of a small UTF-8 file, or a one-line error naming it: a folder (``what``: the
+    kind of file expected), missing or unreadable, not UTF-8 (``fix``: how to save it)."""
+    if path.is_dir():
+        raise InvalidInputError(f"{label}: is a folder, not {what}; give a file path")
+    check_readable(path, label)
+    try:
+        return path.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        raise InvalidInputError(f"{label}: not a UTF-8 text file; {fix}") from None
+
+
 def check_fits(
     label: str, *, what: str, declared: int, row_bytes: int, available: int, unit: str = "points"
 ) -> None:

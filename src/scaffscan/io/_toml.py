@@ -8,7 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from scaffscan.errors import InvalidInputError
-from scaffscan.io._common import check_readable, label_of
+from scaffscan.io._common import label_of, read_utf8
 
 __all__ = ["read_toml"]
 
@@ -32,13 +32,7 @@ def read_toml(path: str | os.PathLike[str]) -> dict[str, Any]:
     """
     p = Path(path)
     label = label_of(p)
-    if p.is_dir():
-        raise InvalidInputError(f"{label}: is a folder, not a TOML file; give a file path")
-    check_readable(p, label)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except UnicodeDecodeError:
-        raise InvalidInputError(f"{label}: not a UTF-8 text file; save it as UTF-8 TOML") from None
+    text = read_utf8(p, label, what="a TOML file", fix="save it as UTF-8 TOML")
     try:
         return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:

@@ -18,8 +18,8 @@ from scaffscan.synth._tls import default_stations, scan_tls
 
 __all__ = [
     "DEFECTS",
-    "RayCaster",
     "STANDARD_BAY_SIZES",
+    "RayCaster",
     "SceneMesh",
     "Sheet",
     "Site",
