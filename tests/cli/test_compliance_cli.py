@@ -203,5 +203,6 @@ def test_bad_stations_fail_before_the_scan_is_read(
         argv += ["--design", str(design_path)]
     assert run_cli(argv)[0] == 2
     line = error_line(capsys)
-    assert "st.txt" in line and words in line
+    assert "st.txt" in line
+    assert words in line
     assert not out.exists()

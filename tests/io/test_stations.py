@@ -31,11 +31,13 @@ def test_bad_stations_files_name_the_file_and_line(tmp_path, text, needle):
     with pytest.raises(InvalidInputError) as exc:
         read_stations(p)
     msg = str(exc.value)
-    assert "st.txt" in msg and needle in msg and "\n" not in msg
+    assert "st.txt" in msg
+    assert needle in msg
+    assert "\n" not in msg
 
 
 def test_a_missing_or_binary_stations_file_is_refused(tmp_path):
-    with pytest.raises(InvalidInputError, match="nope.txt"):
+    with pytest.raises(InvalidInputError, match=r"nope\.txt"):
         read_stations(tmp_path / "nope.txt")
     bad = tmp_path / "bin.txt"
     bad.write_bytes(b"\xff\xfe\x00\x01")
