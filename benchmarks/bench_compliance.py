@@ -527,9 +527,11 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
             comp = report.extra["compliance"]
             score = _score(comp, id_map, ())
             if heads is not None:  # the same with the stations given (--stations): a figure
+                t2 = time.perf_counter()
                 seen = inspect(cloud, design=str(path), rules=None, stations=heads)
                 s2 = _score(seen.extra["compliance"], id_map, ())
                 row["with_stations"] = {
+                    "inspect_seconds": round(time.perf_counter() - t2, 2),
                     "removed": s2["removed"],
                     "removed_missing": s2["removed_missing"],
                     "removed_present": s2["removed_present"],
@@ -753,6 +755,11 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "  false missing": sum(
             len(r["with_stations"]["false_missing"]) for r in good if "with_stations" in r
         ),
+        "  inspect (s) on the big site with its stations": [
+            r["with_stations"]["inspect_seconds"]
+            for r in good
+            if "with_stations" in r and r["site"].startswith("big")
+        ],
         "  the same TLS runs without the stations: false missing": sum(
             len(r["score"]["false_missing"]) for r in good if "with_stations" in r
         ),

@@ -702,3 +702,36 @@ def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> 
         assert item.status is (Verdict.NOT_OBSERVED if hidden else Verdict.MISSING)
     with pytest.raises(InvalidInputError, match="stations"):
         check_compliance(design, built, _cloud(built, rng), stations=[[0.0, 1.0]])
+
+
+def test_a_beam_stopped_short_of_a_place_says_nothing_of_it(design: ScaffoldModel) -> None:
+    # a person beside the scanner, inside its minimum range, stops its beams without a return
+    # (c-2x1-nostair T5, 0 points, read missing without the stations): the station's points in
+    # the directions of the removed outer ledger are gone, so nothing shows the place empty
+    from scaffscan.compliance._check import _angular_step
+
+    rng = np.random.default_rng(27)
+    built = _as_built(design, rng, jitter=0.0)
+    head = np.array([3.0, 8.0, 1.5])
+    k = design.index_of("L12")
+    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    cloud = _cloud(kept, rng)
+    ledger = design["L12"].shape
+    assert isinstance(ledger, Tube)
+    along = ledger.start + np.linspace(0, 1, 200)[:, None] * (ledger.end - ledger.start)
+    to_place = (along - head) / np.linalg.norm(along - head, axis=1, keepdims=True)
+    rays = (cloud.xyz - head) / np.linalg.norm(cloud.xyz - head, axis=1, keepdims=True)
+    blocked = (rays @ to_place.T).max(axis=1) > np.cos(np.radians(1.0))
+    item = check_compliance(design, kept, cloud.select(~blocked), stations=head[None]).by_design[
+        "L12"
+    ]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["in_sight"] < 0.3
+    # the same station, its beams through the empty place: missing
+    item = check_compliance(design, kept, cloud, stations=head[None]).by_design["L12"]
+    assert item.status is Verdict.MISSING, item.message
+    # the angular step of a scan on a 0.1 degree grid
+    az, el = np.meshgrid(np.radians(np.arange(0, 40, 0.1)), np.radians(np.arange(-10, 30, 0.1)))
+    grid = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1)
+    step = np.degrees(_angular_step(grid.reshape(-1, 3)))
+    assert step == pytest.approx(0.1 * np.cos(np.radians(10)), rel=0.15)

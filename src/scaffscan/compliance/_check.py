@@ -40,7 +40,9 @@ Steps
    which a present tube would hide. On a noisy scan (a SLAM map: noise measured on the
    as-built uprights) a point must be nearer a tube than a board by twice the noise to be
    decisively its own; a tube piece with only ties with boards is judged by its open face
-   (towards the scanners, clear of the boards: see :func:`_open_face`). Pieces within 3 cm
+   (towards the scanners, clear of the boards: see :func:`_open_face`). With the scanner
+   stations given, a piece no station's beam reached is left out of the place, and a place
+   under 30 % in sight is ``not_observed`` (:func:`_in_sight`). Pieces within 3 cm
    of another designed component's pieces (a ledger under a deck edge), and a tube's pieces
    within 10 cm of another designed tube's axis (a node: a ledger's end at an upright, a brace
    crossing a rail), are left out of the place: points there cannot tell the two apart (the
@@ -172,9 +174,11 @@ def check_compliance(
     tolerances : ComplianceTolerances, optional
         Deviation tolerances, gates and evidence thresholds (defaults documented there).
     stations : array_like of shape (k, 3), optional
-        Where the scanner stood (terrestrial stations), metres, same frame. A piece of a place
-        that no station has a line of sight to, past the other designed components, is left
-        out of it (a place hidden from every station is ``not_observed``, never ``missing``).
+        Where the scanner stood (terrestrial stations), metres, same frame; row i scanned the
+        points whose ``station`` field is i. A piece of a place no station's beam reached (its
+        angular grid re-cast on the design, checked against its points: see
+        :func:`_in_sight`) is left out of it; a place hidden from every station is
+        ``not_observed``, never ``missing``.
 
     Returns
     -------
@@ -215,16 +219,13 @@ def check_compliance(
     parts = {p.truth: [p.detected] for p in matching.pairs}
     spare = _assign_parts(expected, as_built, parts, matching.unmatched_detected, tol)
     pieces = _pieces(expected, tol)
-    tag = None
-    if heads is not None and "station" in cloud:
-        tag = np.asarray(cloud["station"], dtype=np.int64)
-    scan = _scan_near(pieces, cloud.xyz, tag)
+    scan = _scan_near(pieces, cloud.xyz)
     inward = _inward(cloud.xyz, pieces.pts, along, across) if len(pieces.pts) else [-across, across]
     shares = {cid: _own_share(expected[cid], scan, pieces, expected, tol) for cid in parts}
     refused = {cid for cid, v in shares.items() if v is not None and v < _MIN_OWN_SHARE}
     unmatched = [c.id for c in design if c.id not in parts or c.id in refused]
     margin = max(_TIE, _NOISE_TIES * _scan_noise(as_built, scan))
-    sight = _in_sight(expected, unmatched, pieces, heads, scan)
+    sight = _in_sight(expected, unmatched, pieces, heads, cloud)
     evidence = _evidence(expected, unmatched, scan, pieces, inward, along, tol, margin, sight)
 
     items: list[ComplianceItem] = []
@@ -831,37 +832,17 @@ def _grid(corners: FloatArray, inset: float) -> FloatArray:
 class _Scan:
     """The scan points near the design, in one kd-tree, for batched "is a point near" queries."""
 
-    def __init__(
-        self, xyz: FloatArray, lo: FloatArray, hi: FloatArray, tag: IntArray | None = None
-    ) -> None:
-        inside = ((xyz >= lo) & (xyz <= hi)).all(axis=1)
-        near = xyz[inside]
+    def __init__(self, xyz: FloatArray, lo: FloatArray, hi: FloatArray) -> None:
+        near = xyz[((xyz >= lo) & (xyz <= hi)).all(axis=1)]
         self.empty = not len(near)
         self.centre = near.mean(axis=0) if len(near) else np.zeros(3)
         q = near - self.centre
-        order = np.arange(len(q))
         if not self.empty:
             # a spatial sort makes the tree's build and queries cache-friendly
             key = np.floor((q - q.min(axis=0)) / 0.5).astype(np.int64)
-            order = np.lexsort((key[:, 2], key[:, 1], key[:, 0]))
-            q = q[order]
+            q = q[np.lexsort((key[:, 2], key[:, 1], key[:, 0]))]
         self.q = np.ascontiguousarray(q if len(q) else np.zeros((1, 3)))
         self.tree = KDTree(self.q)
-        # per point, e.g. the station that scanned it (-1 for none)
-        self.tag = np.full(len(self.q), -1, dtype=np.int64)
-        if tag is not None and len(q):
-            self.tag = np.asarray(tag, dtype=np.int64)[inside][order]
-
-    def tags_around(self, pts: FloatArray, radius: float, k: int) -> tuple[BoolArray, IntArray]:
-        """Like :meth:`around`, the tags of the points (n, k) instead of the points."""
-        if self.empty or not len(pts):
-            return np.zeros((len(pts), k), dtype=bool), np.full((len(pts), k), -1)
-        dist, idx = self.tree.query(
-            np.ascontiguousarray(pts - self.centre), k=k, distance_upper_bound=float(radius)
-        )
-        dist, idx = dist.reshape(len(pts), k), idx.reshape(len(pts), k)
-        ok = np.asarray(dist <= radius)
-        return ok, np.asarray(self.tag[np.where(ok, idx, 0).astype(np.int64)])
 
     def around(self, pts: FloatArray, radius: float, k: int) -> tuple[BoolArray, FloatArray]:
         """The ``k`` nearest scan points of each point within ``radius``: a mask (n, k) and the
@@ -940,25 +921,27 @@ def _in_sight(
     ids: Sequence[str],
     pieces: _Pieces,
     stations: FloatArray | None,
-    scan: _Scan,
+    cloud: PointCloud,
 ) -> BoolArray | None:
     """For each place piece (m,), whether a scanner station's beam reached it (computed for
     the pieces of ``ids``; the others are ``True``); ``None`` without stations.
 
-    The target is the point of the piece's surface nearest the station (a tube's side facing
-    it, a board's face towards it). A station's beam reached it when the ray from the station
-    to it meets no other component of the design's mesh (:func:`scaffscan.synth.mesh_scaffold`)
-    more than ``_SIGHT_CLEAR`` short of it, and the scan holds a point of that station (its
-    ``station`` field; any point where the cloud has none) on the ray from 3 cm before the
-    target to ``_SIGHT_BEYOND`` past it, within ``_SIGHT_RADIUS`` plus 0.2 % of the range (at
-    most twice ``_SIGHT_RADIUS``; a 0.1° scan's rays are 0.17 % of the range apart): the
-    component itself, or what lies behind its empty place. A ray that meets neither was
-    stopped short (a person or a stack next to the scanner, inside its minimum range, returns
-    nothing) or left the scanner's field: that station says nothing of the place. The design
-    as drawn stands in for what was built: a missing component still blocks the view (the
-    safe side: ``not_observed``). (An inner ledger at the first lift, flush with the deck's
-    underside, is hidden from stations on the ground in front: every ray to it passes through
-    the deck.)"""
+    Each station's scan is re-cast on the design as drawn: rays on its angular grid (the step
+    measured from its points, :func:`_angular_step`; at most ``_SIGHT_RAYS`` rays per
+    component, a coarser grid weighted to match) over the component's angular box, against the
+    design's mesh (:func:`scaffscan.synth.mesh_scaffold`, the component included). A ray whose
+    first hit is the component would have put a point on the piece it hits. It counts where
+    the scan shows the beam got there: the station's point in that direction (within 0.75 of
+    a step) lies no nearer than 3 cm short of the hit (the component itself, or what lies
+    behind its empty place). A return well short of it is something in the way; none at all is
+    a beam stopped inside the scanner's minimum range (a person beside it) or lost; either
+    way that ray says nothing. A piece is in sight with at least ``_SIGHT_HITS`` such rays from
+    one station. With several stations and no ``station`` field to tell their points apart,
+    the rays are not checked against the scan.
+
+    An inner ledger at the first lift, flush with the deck's underside, is hidden from stations
+    on the ground in front: their rays meet the deck. The design as drawn stands in for what
+    was built: a missing component still blocks the view (the safe side)."""
     if stations is None:
         return None
     out = np.ones(len(pieces.pts), dtype=bool)
@@ -968,48 +951,86 @@ def _in_sight(
         return out
     from scaffscan.synth import RayCaster, Site, mesh_scaffold
 
-    caster = RayCaster(Site(expected, mesh_scaffold(expected, tube_sections=12)))
-    who, p = pieces.who[idx], pieces.pts[idx]
-    tagged = bool((scan.tag >= 0).any())
-    steps = np.arange(-0.03, _SIGHT_BEYOND + 1e-9, _SIGHT_RADIUS)
-    seen = np.zeros(len(idx), dtype=bool)
+    caster = RayCaster(Site(expected, mesh_scaffold(expected, tube_sections=16)))
+    tag = np.asarray(cloud["station"], dtype=np.int64) if "station" in cloud else None
+    check = tag is not None or len(stations) == 1
+    hits = np.zeros(len(pieces.pts))
     for i, head in enumerate(stations):
-        target = _facing(expected, who, p, head)
-        ray = target - head
-        dist = np.linalg.norm(ray, axis=1)
-        u = ray / np.maximum(dist, 1e-9)[:, None]
-        t, face = caster.cast(head, u, max_range=float(dist.max()) + 1.0)
-        hit = np.where(face >= 0, caster.face_component[np.maximum(face, 0)], -1)
-        open_ = (hit < 0) | (hit == who) | (t >= dist - _SIGHT_CLEAR)
-        todo = np.flatnonzero(open_ & ~seen)
-        if not len(todo):
-            continue
-        at = target[todo, None, :] + steps[None, :, None] * u[todo, None, :]  # (n, s, 3)
-        radius = min(_SIGHT_RADIUS + 0.002 * float(dist[todo].max()), 2 * _SIGHT_RADIUS)
-        ok, tags = scan.tags_around(at.reshape(-1, 3), radius, _AROUND)
-        mine = ok & (tags == i) if tagged else ok
-        seen[todo] = mine.reshape(len(todo), -1).any(axis=1)
-    out[idx] = seen
+        own = cloud.xyz if tag is None else cloud.xyz[tag == i]
+        rel = own - head
+        rng_ = np.linalg.norm(rel, axis=1)
+        keep = rng_ > 1e-6
+        dirs, rng_ = rel[keep] / rng_[keep, None], rng_[keep]
+        if check and len(dirs) < 50:
+            continue  # (almost) no point of this station: its beams reached nothing
+        step = _angular_step(dirs) if len(dirs) >= 50 else float(np.radians(0.1))
+        tree = cKDTree(dirs) if check else None
+        counts = np.zeros(len(pieces.pts))
+        for k in keys:
+            mine = np.flatnonzero(pieces.who == k)
+            if not len(mine):
+                continue
+            radius = float(pieces.radius[mine].max())
+            d, weight = _ray_grid(pieces.pts[mine], head, step, radius)
+            far = float(np.linalg.norm(pieces.pts[mine] - head, axis=1).max()) + radius + 1.0
+            t, face = caster.cast(head, d, max_range=far)
+            ok = (face >= 0) & (caster.face_component[np.maximum(face, 0)] == k)
+            if not ok.any():
+                continue
+            t_ok = t[ok].astype(np.float64)
+            at = head + d[ok] * t_ok[:, None]
+            if tree is not None:
+                got, j = tree.query(d[ok], k=1, distance_upper_bound=0.75 * step)
+                found = np.isfinite(got)
+                reach = np.zeros(len(at), dtype=bool)
+                reach[found] = rng_[j[found]] >= t_ok[found] - 0.03
+                at = at[reach]
+            if not len(at):
+                continue
+            gap, which = cKDTree(pieces.pts[mine]).query(at, k=1)
+            near = gap <= pieces.radius[mine][which] + _PIECE
+            np.add.at(counts, mine[which[near]], weight)
+        hits = np.maximum(hits, counts)
+    out[idx] = hits[idx] >= _SIGHT_HITS
     return out
 
 
-def _facing(expected: ScaffoldModel, who: IntArray, p: FloatArray, head: FloatArray) -> FloatArray:
-    """For place pieces ``p`` (n, 3) of components ``who`` (n,), the point of each piece's
-    surface nearest ``head`` (3,): a tube's side, a board's face, a stair's piece itself."""
-    out = p.copy()
-    for k in np.unique(who):
-        sel = who == k
-        s = expected.components[int(k)].shape
-        to = head - p[sel]
-        if isinstance(s, Tube):
-            across = to - (to @ s.direction)[:, None] * s.direction[None]
-            n = np.linalg.norm(across, axis=1, keepdims=True)
-            out[sel] = p[sel] + s.diameter / 2 * across / np.maximum(n, 1e-9)
-        elif isinstance(s, Board):
-            normal = s.normal
-            half = _slab(s)[1] - 0.01
-            out[sel] = p[sel] + np.sign(to @ normal)[:, None] * half * normal[None]
-    return out
+def _angular_step(dirs: FloatArray) -> float:
+    """A terrestrial scan's angular step, radians: the median angle between a sample of its
+    unit ray directions (n, 3) and their nearest neighbours (neighbours on the grid are a step
+    apart, whatever the distances of the surfaces they hit)."""
+    gen = np.random.default_rng(0)
+    sample = dirs[gen.choice(len(dirs), size=min(len(dirs), 20000), replace=False)]
+    dist, _ = cKDTree(dirs).query(sample, k=2)
+    return float(max(np.median(dist[:, 1]), np.radians(0.005)))
+
+
+def _ray_grid(
+    pts: FloatArray, head: FloatArray, step: float, radius: float
+) -> tuple[FloatArray, float]:
+    """Unit ray directions (n, 3) from ``head`` over the angular box of the points ``pts``
+    (grown by ``radius``), on a grid of ``step`` radians or coarser (at most about
+    ``_SIGHT_RAYS`` rays), and the weight of one ray (the rays of the ``step`` grid it stands
+    for)."""
+    rel = pts - head
+    dist = np.linalg.norm(rel, axis=1)
+    centre = rel.mean(axis=0)
+    az0 = float(np.arctan2(centre[1], centre[0]))
+    az = np.angle(np.exp(1j * (np.arctan2(rel[:, 1], rel[:, 0]) - az0)))
+    el = np.arcsin(np.clip(rel[:, 2] / np.maximum(dist, 1e-9), -1.0, 1.0))
+    pad = float(np.arctan2(radius, max(float(dist.min()), 0.1)))
+    lo_a, hi_a = float(az.min()) - pad, float(az.max()) + pad
+    lo_e, hi_e = float(el.min()) - pad, float(el.max()) + pad
+    n = max((hi_a - lo_a) / step, 1.0) * max((hi_e - lo_e) / step, 1.0)
+    coarse = step * max(1.0, float(np.sqrt(n / _SIGHT_RAYS)))
+    a = np.arange(lo_a, hi_a + coarse / 2, coarse) + az0
+    e = np.arange(lo_e, hi_e + coarse / 2, coarse)
+    grid_a, grid_e = np.meshgrid(a, e)
+    d = np.stack(
+        [np.cos(grid_e) * np.cos(grid_a), np.cos(grid_e) * np.sin(grid_a), np.sin(grid_e)],
+        axis=-1,
+    )
+    return d.reshape(-1, 3), (coarse / step) ** 2
 
 
 @dataclass(frozen=True, eq=False)
@@ -1039,13 +1060,12 @@ def _pieces(expected: ScaffoldModel, tol: ComplianceTolerances) -> _Pieces:
     return _Pieces(np.concatenate(pts), np.concatenate(who), np.concatenate(radius), board)
 
 
-def _scan_near(pieces: _Pieces, xyz: FloatArray, tag: IntArray | None = None) -> _Scan:
-    """The scan points within reach of the (anchored) design's pieces, in one kd-tree (with
-    ``tag``, each point's station)."""
+def _scan_near(pieces: _Pieces, xyz: FloatArray) -> _Scan:
+    """The scan points within reach of the (anchored) design's pieces, in one kd-tree."""
     if not len(pieces.pts):
         return _Scan(xyz, np.zeros(3), -np.ones(3))
-    reach = max(_BEHIND + _BEHIND_RADIUS, _SIGHT_BEYOND) + 0.2
-    return _Scan(xyz, pieces.pts.min(axis=0) - reach, pieces.pts.max(axis=0) + reach, tag)
+    reach = _BEHIND + _BEHIND_RADIUS + 0.2
+    return _Scan(xyz, pieces.pts.min(axis=0) - reach, pieces.pts.max(axis=0) + reach)
 
 
 def _evidence(
@@ -1390,15 +1410,12 @@ _BESIDE_REACH = 0.3
 
 
 _AROUND = 8
-_SIGHT_CLEAR = 0.02
-"""A ray to a place piece may meet another component this close short of it, metres (a board
-touching a tube's side)."""
-_SIGHT_RADIUS = 0.025
-"""A station's point this close to its ray (plus 0.2 % of the range) shows the beam got there,
-metres; also the step along the ray."""
-_SIGHT_BEYOND = 2.5
-"""How far past a place piece a station's point on its ray shows the beam got through, metres
-(the ground 2 m below a deck seen from a station on the lift above)."""
+_SIGHT_RAYS = 20000
+"""At most about this many rays per component and station are re-cast on the design (a
+coarser grid, weighted, beyond it)."""
+_SIGHT_HITS = 2.0
+"""A place piece is in sight of a station whose grid puts at least this many rays on it that
+the scan shows reached it."""
 _NOISE_TIES = 2.0
 """On a noisy scan a point must be nearer a tube than a board by this many times the scan's
 noise (:func:`_scan_noise`), and at least ``_TIE``, to be decisively the tube's."""
