@@ -153,16 +153,20 @@ def test_two_designs_of_different_scaffolds_are_refused(
     assert not out.exists()
 
 
-def test_stations_decide_what_the_scan_could_see(site, tmp_path, run_cli):
+def test_stations_decide_what_the_scan_could_see(tmp_path, run_cli):
     # the simulator writes where its stations stood beside the cloud; given them, the removed
-    # platform (in sight) stays missing; given stations 50 m under the ground, whose beams
-    # left no point on any ray to it, nothing is in sight and nothing is called missing
-    scan, cloud_path, design_path = site
-    stations = pipeline.stations_path_for(cloud_path)
-    heads = np.loadtxt(stations)
+    # guardrail (in sight) stays missing; given stations 50 m under the ground, whose beams
+    # left no point on any ray to it, it is not in sight and not called missing
+    scan = pipeline.simulate(
+        n_bays=2, n_lifts=1, stair=False, defects=("missing_guardrail",),
+        resolution_deg=0.15, yaw_deg=-20.0, offset=(835000.0, 817000.0, 12.0), rng=5,
+    )  # fmt: skip
+    cloud_path, _ = pipeline.write_synthetic(scan, tmp_path / "site.laz")
+    design_path = _design_file(scan.design, tmp_path / "design.json")
+    heads = np.loadtxt(pipeline.stations_path_for(cloud_path))
     np.testing.assert_allclose(heads, scan.truth.metadata["stations"], atol=1e-4)
     removed = scan.truth.metadata["defects"][0]["components"][0]
-    for name, rows, want in (("true", heads, "missing"), ("below", heads - [0, 0, 50], None)):
+    for name, rows in (("true", heads), ("below", heads - [0, 0, 50])):
         path = tmp_path / f"{name}.txt"
         np.savetxt(path, rows)
         out = tmp_path / name
@@ -173,13 +177,13 @@ def test_stations_decide_what_the_scan_could_see(site, tmp_path, run_cli):
         jsonschema.validate(doc, report_schema())
         comp = doc["compliance"]
         assert comp["n_stations"] == len(heads)
-        by_id = {it["design_id"]: it for it in comp["items"] if it["design_id"]}
-        if want:
-            assert by_id[removed]["status"] == want
-            assert by_id[removed]["evidence"]["in_sight"] > 0.9
+        item = {it["design_id"]: it for it in comp["items"] if it["design_id"]}[removed]
+        if name == "true":
+            assert item["status"] == "missing"
+            assert item["evidence"]["in_sight"] > 0.9
         else:
-            assert not any(it["status"] == "missing" for it in comp["items"])
-            assert by_id[removed]["status"] == "not_observed"
+            assert item["status"] == "not_observed"
+            assert item["evidence"]["in_sight"] < 0.3
 
 
 @pytest.mark.parametrize(

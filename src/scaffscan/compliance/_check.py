@@ -924,7 +924,11 @@ def _in_sight(
     cloud: PointCloud,
 ) -> BoolArray | None:
     """For each place piece (m,), whether a scanner station's beam reached it (computed for
-    the pieces of ``ids``; the others are ``True``); ``None`` without stations.
+    the pieces of the tubes among ``ids``; the others are ``True``); ``None`` without stations.
+    Boards and stairs are judged as without stations: a deck seen from the ground at a grazing
+    angle holds a point in 15 to 45 % of its cells (c-3x2-tls P2, removed: 117 and 79 rays of
+    the two front stations would have hit its 418 pieces), and its rows and columns of cells
+    carry that evidence already.
 
     Each station's scan is re-cast on the design as drawn: rays on its angular grid (the step
     measured from its points, :func:`_angular_step`; at most ``_SIGHT_RAYS`` rays per
@@ -945,7 +949,9 @@ def _in_sight(
     if stations is None:
         return None
     out = np.ones(len(pieces.pts), dtype=bool)
-    keys = [expected.index_of(i) for i in ids]
+    keys = [
+        k for k in map(expected.index_of, ids) if isinstance(expected.components[k].shape, Tube)
+    ]
     idx = np.flatnonzero(np.isin(pieces.who, keys))
     if not len(idx) or not len(expected):
         return out
