@@ -364,9 +364,10 @@ def inspect(
         Deviation tolerances and matching gates (see
         :class:`scaffscan.compliance.ComplianceTolerances`); unknown names are refused.
     stations : array_like of shape (k, 3), optional
-        Where the terrestrial scanner stood, in the cloud's frame and ``units`` (see
-        :func:`read_stations`). With a design, a place no station had a line of sight to is
-        ``not_observed``, not ``missing``.
+        Where the terrestrial scanner stood, in the cloud's frame and ``units``, row i the
+        station of the points whose ``station`` field is i (see
+        :func:`scaffscan.io.read_stations`). With a design, a tube's place no station's beam
+        reached is ``not_observed``, not ``missing`` (see docs/compliance.md).
 
     Returns
     -------
