@@ -101,7 +101,7 @@ from scaffscan.compliance._types import (
     Verdict,
 )
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import Line, segment_distance
+from scaffscan.geometry import Line, perpendicular_frame, segment_distance
 from scaffscan.model import (
     Bay,
     Board,
@@ -1343,12 +1343,7 @@ def _open_face(
     none = np.zeros(n, dtype=bool)
     if not n:
         return none, none
-    d = t.direction
-    e1 = np.cross([0.0, 0.0, 1.0], d)
-    if np.linalg.norm(e1) < 1e-6:  # a vertical tube
-        e1 = np.array([1.0, 0.0, 0.0])
-    e1 /= np.linalg.norm(e1)
-    e2 = np.cross(d, e1)
+    e1, e2 = (f[0] for f in perpendicular_frame(t.direction))
     ang = np.radians(np.arange(0.0, 360.0, 22.5))
     normal = np.cos(ang)[:, None] * e1[None] + np.sin(ang)[:, None] * e2[None]  # (a, 3)
     w = np.array([outward[0], outward[1], 0.0]) / max(float(np.linalg.norm(outward[:2])), 1e-12)

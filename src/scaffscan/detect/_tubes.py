@@ -16,7 +16,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.detect._features import point_features
 from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import Circle2D, fit_circle
+from scaffscan.geometry import Circle2D, fit_circle, perpendicular_frame
 from scaffscan.model import TUBE_DIAMETER, Tube
 from scaffscan.typing import BoolArray, FloatArray, RngLike
 
@@ -1692,11 +1692,7 @@ class _Fit:
 
 def _frames(d: FloatArray) -> tuple[FloatArray, FloatArray]:
     """Two unit vectors (m, 3) completing each direction (m, 3) to an orthonormal frame."""
-    ref = np.where(np.abs(d[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-    u = np.cross(d, ref)
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = np.cross(d, u)
-    return u, v
+    return perpendicular_frame(d)
 
 
 def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArray, IntArray]:

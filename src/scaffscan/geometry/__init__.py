@@ -10,6 +10,7 @@ from scaffscan.geometry._fit import (
     fit_line,
     fit_plane,
 )
+from scaffscan.geometry._frame import perpendicular_frame
 from scaffscan.geometry._transform import RigidTransform, rotation_matrix
 
 __all__ = [
@@ -21,6 +22,7 @@ __all__ = [
     "fit_circle",
     "fit_line",
     "fit_plane",
+    "perpendicular_frame",
     "rotation_matrix",
     "segment_distance",
 ]

@@ -15,6 +15,7 @@ import numpy.typing as npt
 
 from scaffscan._validate import check_range
 from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import perpendicular_frame
 from scaffscan.model import (
     Board,
     Component,
@@ -140,10 +141,7 @@ def _cylinders(items: list[tuple[FloatArray, FloatArray, float, int, int]], n: i
     r = np.array([t[2] for t in items])
     d = e - s
     d = d / np.linalg.norm(d, axis=1, keepdims=True)
-    ref = np.where(np.abs(d[:, 2:3]) < 0.9, [[0.0, 0.0, 1.0]], [[1.0, 0.0, 0.0]])
-    u = np.cross(d, ref)
-    u /= np.linalg.norm(u, axis=1, keepdims=True)
-    v = np.cross(d, u)
+    u, v = perpendicular_frame(d)
     theta = np.linspace(0.0, 2 * np.pi, n, endpoint=False)
     ring = (
         np.cos(theta)[None, :, None] * u[:, None, :] + np.sin(theta)[None, :, None] * v[:, None, :]
