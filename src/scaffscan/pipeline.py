@@ -41,6 +41,7 @@ from scaffscan.io import (
     read_stations,
     write_cloud,
     write_report,
+    write_stations,
 )
 from scaffscan.model import (
     Finding,
@@ -233,10 +234,7 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
     try:
         write_report(report, truth)
         if heads:
-            rows = "".join(f"{x:.4f} {y:.4f} {z:.4f}\n" for x, y, z in heads)
-            tmp = where.with_name(where.name + ".part")
-            tmp.write_text("# scanner stations: x y z, metres, the cloud's frame\n" + rows)
-            tmp.replace(where)
+            write_stations(heads, where)
     except BaseException:
         out.unlink(missing_ok=True)  # nothing half-written
         truth.unlink(missing_ok=True)

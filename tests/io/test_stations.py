@@ -45,3 +45,15 @@ def test_a_missing_or_binary_stations_file_is_refused(tmp_path):
         read_stations(bad)
     with pytest.raises(InvalidInputError, match="is a folder"):
         read_stations(tmp_path)
+
+
+def test_written_stations_read_back_to_a_tenth_of_a_millimetre(tmp_path):
+    from scaffscan.io import write_stations
+
+    heads = np.array([[835010.51234, 817008.25, 13.5], [-3.08, 8.25, 1.5]])
+    path = write_stations(heads, tmp_path / "site.stations.txt")
+    np.testing.assert_allclose(read_stations(path), heads, atol=5e-5)
+    assert not list(tmp_path.glob(".*tmp*"))  # written in place, no temporary left
+    with pytest.raises(InvalidInputError, match="stations"):
+        write_stations([[1.0, 2.0]], tmp_path / "bad.txt")
+    assert not (tmp_path / "bad.txt").exists()

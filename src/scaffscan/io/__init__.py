@@ -12,7 +12,7 @@ the file name. Every writer writes to a temporary file and moves it into place.
 
 from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
 from scaffscan.io._report import read_report, write_report
-from scaffscan.io._stations import read_stations
+from scaffscan.io._stations import read_stations, write_stations
 from scaffscan.io._toml import read_toml
 
 __all__ = [
@@ -24,4 +24,5 @@ __all__ = [
     "read_toml",
     "write_cloud",
     "write_report",
+    "write_stations",
 ]

@@ -1,4 +1,4 @@
-"""Read scanner station positions: a text file of x, y, z per line."""
+"""Read and write scanner station positions: a text file of x, y, z per line."""
 
 from __future__ import annotations
 
@@ -7,11 +7,12 @@ from pathlib import Path
 
 import numpy as np
 
+from scaffscan._validate import as_points
 from scaffscan.errors import InvalidInputError
-from scaffscan.io._common import label_of, read_utf8
-from scaffscan.typing import FloatArray
+from scaffscan.io._common import atomic_path, label_of, read_utf8
+from scaffscan.typing import ArrayLike, FloatArray
 
-__all__ = ["read_stations"]
+__all__ = ["read_stations", "write_stations"]
 
 
 def read_stations(path: str | os.PathLike[str]) -> FloatArray:
@@ -53,3 +54,22 @@ def read_stations(path: str | os.PathLike[str]) -> FloatArray:
     if not rows:
         raise InvalidInputError(f"{label}: holds no station; write one x y z per line")
     return np.array(rows, dtype=np.float64)
+
+
+def write_stations(stations: ArrayLike, path: str | os.PathLike[str]) -> Path:
+    """Write scanner positions (k, 3) as ``x y z`` lines (0.1 mm) under a ``#`` header, atomically;
+    returns the path. :func:`read_stations` reads it back.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = write_stations([[1, 2, 1.5]], pathlib.Path(tempfile.mkdtemp()) / "st.txt")
+    >>> read_stations(p).tolist()
+    [[1.0, 2.0, 1.5]]
+    """
+    heads = as_points(stations, min_count=1, name="stations")
+    out = Path(path)
+    rows = "".join(f"{x:.4f} {y:.4f} {z:.4f}\n" for x, y, z in heads)
+    with atomic_path(out) as tmp:
+        tmp.write_text("# scanner stations: x y z, the scan's frame and units\n" + rows, encoding="utf-8")
+    return out
