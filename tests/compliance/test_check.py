@@ -44,6 +44,13 @@ def _as_built(
     return replace(model, components=tuple(comps), bays=())
 
 
+def _without(design: ScaffoldModel, built: ScaffoldModel, cid: str) -> ScaffoldModel:
+    """``built`` (made by :func:`_as_built`, one component per designed one, in order) without
+    the counterpart of the designed component ``cid``."""
+    k = design.index_of(cid)
+    return ScaffoldModel([c for i, c in enumerate(built) if i != k])
+
+
 def _cloud(model: ScaffoldModel, rng: np.random.Generator, *, wall: bool = True) -> PointCloud:
     """Points on every component's surface (tubes: around the axis; boards, stairs: a grid),
     and the building wall behind the scaffold (the plane y = 0 of the simulator's frame)."""
@@ -550,8 +557,7 @@ def test_a_removed_transom_between_plank_ends_is_missing(design: ScaffoldModel) 
     # them, so they show it gone (measured: c-8x1-mixed T17 read 100 % covered by them)
     rng = np.random.default_rng(21)
     built = _as_built(design, rng, jitter=0.0)
-    k = design.index_of("T8")
-    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    kept = _without(design, built, "T8")
     decks = [c.shape for c in design.of_kind("platform") if c.id in ("P2", "P3")]
     faces = _end_faces([d for d in decks if isinstance(d, Board)], rng)
     cloud = PointCloud(np.concatenate([_cloud(kept, rng).xyz, faces]))
@@ -585,8 +591,7 @@ def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
     # are not the board's (measured: c-slam-3x2-long TB1 read 100 % covered by L10's crown)
     rng = np.random.default_rng(22)
     built = _as_built(design, rng, jitter=0.0)
-    k = design.index_of("TB2")
-    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    kept = _without(design, built, "TB2")
     ledger = design["L12"].shape
     assert isinstance(ledger, Tube)
     n = 4000
@@ -631,8 +636,7 @@ def test_a_removed_ledger_under_a_toe_board_seen_with_slam_noise_is_missing(
     # empty the ledger is missing (measured: c-slam-4x2 L12, removed, read 75 % covered)
     rng = np.random.default_rng(24)
     built = _as_built(design, rng, jitter=0.0)
-    k = design.index_of("L12")
-    without = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    without = _without(design, built, "L12")
 
     def noisy(model: ScaffoldModel) -> PointCloud:
         xyz = _cloud(model, rng).xyz
@@ -680,8 +684,7 @@ def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> 
     built = _as_built(design, rng, jitter=0.0)
     front = np.array([[3.0, 8.0, 1.5]])
     for gone, hidden in (("L11", True), ("L12", False)):
-        k = design.index_of(gone)
-        kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+        kept = _without(design, built, gone)
         cloud = _cloud(kept, rng)
         assert check_compliance(design, kept, cloud).by_design[gone].status is Verdict.MISSING
         item = check_compliance(design, kept, cloud, stations=front).by_design[gone]
@@ -713,8 +716,7 @@ def test_a_beam_stopped_short_of_a_place_says_nothing_of_it(design: ScaffoldMode
     rng = np.random.default_rng(27)
     built = _as_built(design, rng, jitter=0.0)
     head = np.array([3.0, 8.0, 1.5])
-    k = design.index_of("L12")
-    kept = ScaffoldModel([c for i, c in enumerate(built) if i != k])
+    kept = _without(design, built, "L12")
     cloud = _cloud(kept, rng)
     ledger = design["L12"].shape
     assert isinstance(ledger, Tube)
