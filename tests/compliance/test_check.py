@@ -583,6 +583,24 @@ def test_a_removed_transom_between_plank_ends_is_missing(design: ScaffoldModel) 
     assert item.status is Verdict.NOT_OBSERVED, item.message
 
 
+def test_a_transom_between_plank_ends_seen_with_slam_noise_holds_its_place(
+    design: ScaffoldModel,
+) -> None:
+    # with 13 mm of noise the plank ends' face rule must not take a present transom's own
+    # points: those nearer the transom than the decks (within the noise) still hold it
+    # (measured: c-slam-4x2 T14, 130 points, read 10 % covered before, 80 % now)
+    rng = np.random.default_rng(28)
+    built = _as_built(design, rng, jitter=0.0)
+    kept = _without(design, built, "T8")
+    decks = [c.shape for c in design.of_kind("platform") if c.id in ("P2", "P3")]
+    faces = _end_faces([d for d in decks if isinstance(d, Board)], rng)
+    xyz = np.concatenate([_cloud(built, rng).xyz, faces])
+    there = PointCloud(xyz + rng.normal(0, 0.013, xyz.shape))
+    item = check_compliance(design, kept, there).by_design["T8"]
+    assert item.status is Verdict.NOT_OBSERVED, item.message
+    assert item.evidence["place_coverage"] > 0.5
+
+
 def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
     design: ScaffoldModel,
 ) -> None:
