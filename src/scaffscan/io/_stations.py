@@ -69,7 +69,9 @@ def write_stations(stations: ArrayLike, path: str | os.PathLike[str]) -> Path:
     """
     heads = as_points(stations, min_count=1, name="stations")
     out = Path(path)
-    rows = "".join(f"{x:.4f} {y:.4f} {z:.4f}\n" for x, y, z in heads)
+    text = "# scanner stations: x y z, the scan's frame and units\n" + "".join(
+        f"{x:.4f} {y:.4f} {z:.4f}\n" for x, y, z in heads
+    )
     with atomic_path(out) as tmp:
-        tmp.write_text("# scanner stations: x y z, the scan's frame and units\n" + rows, encoding="utf-8")
+        tmp.write_text(text, encoding="utf-8")
     return out
