@@ -12,6 +12,8 @@ RANK = {
     "errors": 0,
     "typing": 0,
     "_validate": 0,
+    "_version": 0,
+    "_units": 0,
     "geometry": 1,
     "cloud": 2,
     "model": 3,

@@ -6,8 +6,7 @@
 1
 """
 
-__version__ = "0.1.0"
-
+from scaffscan._version import __version__
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import (
     InvalidInputError,

@@ -14,7 +14,8 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from scaffscan import __version__, pipeline
+from scaffscan import pipeline
+from scaffscan._version import __version__
 from scaffscan.errors import InvalidInputError, ScaffscanError
 from scaffscan.model import Report
 

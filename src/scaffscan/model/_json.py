@@ -14,6 +14,7 @@ from typing import Any
 
 import numpy as np
 
+from scaffscan._version import __version__
 from scaffscan.errors import InvalidInputError
 from scaffscan.model._component import Board, Component, ComponentKind, Stair, Tube
 from scaffscan.model._finding import Finding
@@ -194,8 +195,6 @@ class Report:
     extra: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
-        from scaffscan import __version__
-
         m = self.model
         doc: dict[str, Any] = {
             "schema": SCHEMA_ID,

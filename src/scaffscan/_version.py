@@ -1,0 +1,6 @@
+"""The package version, in a module of its own so that any layer may read it without importing
+the package root (which imports every layer)."""
+
+__all__ = ["__version__"]
+
+__version__ = "0.1.0"
