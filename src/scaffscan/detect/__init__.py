@@ -6,7 +6,9 @@ from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
 from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
-from scaffscan.detect._roles import assign_roles, facade_frame
+from scaffscan.detect._role_grid import facade_frame
+from scaffscan.detect._role_params import RoleParams
+from scaffscan.detect._roles import assign_roles
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surfaces import mask_surfaces
 from scaffscan.detect._toe_boards import detect_toe_boards
@@ -17,6 +19,7 @@ __all__ = [
     "ZONES",
     "Features",
     "Levelled",
+    "RoleParams",
     "TubeFit",
     "assign_roles",
     "deck_coverage",
