@@ -10,7 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 
-from scaffscan.detect import assign_roles, detect_bays
+from scaffscan.detect import BayParams, assign_roles, detect_bays
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Component, ComponentKind, Tube
 
@@ -131,6 +131,39 @@ def test_no_frame_at_a_missing_corner_means_no_bay() -> None:
     assert bays[0].uprights.count("") == 1
     assert comps[-1].bay == "B1"
     assert [(lf.lift, round(lf.z, 3)) for lf in bays[0].lifts] == [(1, 2.0)]
+
+
+def _uprights(feet: list[tuple[float, float]], *, z0: float = 0.15) -> list[Component]:
+    return [
+        Component(f"U{i}", ComponentKind.UPRIGHT, Tube([x, y, z0], [x, y, 4.0]))
+        for i, (x, y) in enumerate(feet)
+    ]
+
+
+def test_bay_params_side_share_decides_a_skewed_bay() -> None:
+    # opposite sides 2.07 and 2.16 m: 9 cm apart, more than side_tolerance (6 cm) but within
+    # side_share (5 %) of a side; corner angles 7 degrees off square
+    ups = _uprights([(0, 0.3), (2.07, 0.3), (2.16, 1.03), (0, 1.03)])
+    assert len(detect_bays(ups)[0]) == 1
+    assert len(detect_bays(ups, params=BayParams())[0]) == 1
+    assert detect_bays(ups, params=BayParams(side_share=0.01))[0] == ()
+
+
+def test_bay_params_foot_on_ground_decides_a_base() -> None:
+    # uprights standing 0.4 m up, one leaning: its base is its own low end within
+    # foot_on_ground of the ground (0.5 m), else its axis extended to the ground
+    ups = _uprights([(0, 0.3), (0, 1.03), (2.07, 1.03)], z0=0.4)
+    ups.append(Component("U3", ComponentKind.UPRIGHT, Tube([2.07, 0.3, 0.4], [2.3, 0.3, 4.0])))
+    (own,), _ = detect_bays(ups)
+    (extended,), _ = detect_bays(ups, params=BayParams(foot_on_ground=0.3))
+    d_own = np.linalg.norm(own.corners[:, :2] - [2.07, 0.3], axis=1).min()
+    d_ext = np.linalg.norm(extended.corners[:, :2] - [2.07, 0.3], axis=1).min()
+    assert d_own < 1e-9
+    assert d_ext > 0.02
+    with pytest.raises(InvalidInputError, match="side_share"):
+        BayParams(side_share=2.0)
+    with pytest.raises(InvalidInputError, match="BayParams"):
+        detect_bays(ups, params=0.5)  # type: ignore[arg-type]
 
 
 def test_out_of_plumb_uprights_keep_their_feet() -> None:

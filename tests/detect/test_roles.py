@@ -8,13 +8,13 @@ from __future__ import annotations
 
 import itertools
 from collections import Counter
-from dataclasses import dataclass
+from dataclasses import FrozenInstanceError, dataclass
 from typing import Any
 
 import numpy as np
 import pytest
 
-from scaffscan.detect import TubeFit, assign_roles
+from scaffscan.detect import RoleParams, TubeFit, assign_roles
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import TUBE_KINDS, Component, ComponentKind, ScaffoldModel, Tube
@@ -364,9 +364,9 @@ def test_pieces_of_one_upright_are_one_upright() -> None:
     assert abs(mine.shape.length - float(np.linalg.norm(e - s))) < 0.05
 
 
-def test_a_noisy_ledger_goes_on_its_grid_line() -> None:
-    # SLAM: a ledger's fit is a strip 4 cm in front of its axis and 3 cm low (residual 12 mm,
-    # the strip's spread): the member is put on the uprights' line, 3 cm from the truth axis
+def _noisy_ledger() -> tuple[list[TubeFit], np.ndarray, int, Component]:
+    """Tubes where an outer lift-1 ledger's fit is a strip 4 cm in front of its axis and 3 cm
+    low (residual 12 mm), the cloud, that tube's index and the truth ledger."""
     m = generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=1)
     p = perturbed(m, rng=2, yaw_deg=0.0, drop=0.0, merge=0.0, n_false=0)
     led = next(
@@ -379,11 +379,52 @@ def test_a_noisy_ledger_goes_on_its_grid_line() -> None:
     off = np.array([0.0, 0.04, -0.03])
     tubes = list(p.tubes)
     tubes[k] = TubeFit(Tube(s + off, e + off, diameter=0.048), p.tubes[k].point_index, 0.012, 1, 1)
-    comps = assign_roles(tubes, cloud=p.xyz)
+    return tubes, p.xyz, k, led
+
+
+def test_a_noisy_ledger_goes_on_its_grid_line() -> None:
+    # SLAM: a ledger's fit is a strip 4 cm in front of its axis and 3 cm low (residual 12 mm,
+    # the strip's spread): the member is put on the uprights' line, 3 cm from the truth axis
+    tubes, xyz, k, led = _noisy_ledger()
+    comps = assign_roles(tubes, cloud=xyz)
     mine = next(c for c in comps if k in c.attrs["tubes"])
     assert mine.kind is ComponentKind.LEDGER
     assert np.linalg.norm(mine.shape.centre - led.shape.centre) < 0.035
     assert abs(mine.shape.centre[2] - led.shape.centre[2] + 0.03) < 0.005  # its own height
+
+
+def test_role_params_are_used() -> None:
+    # the defaults are the tuned thresholds: the same components as without params
+    tubes, xyz, k, led = _noisy_ledger()
+    plain = assign_roles(tubes, cloud=xyz)
+    same = assign_roles(tubes, cloud=xyz, params=RoleParams())
+    assert len(plain) == len(same) > 0
+    for c, d in zip(plain, same, strict=True):
+        assert (c.id, c.kind, c.bay, c.lift, c.attrs) == (d.id, d.kind, d.bay, d.lift, d.attrs)
+        assert np.array_equal(c.shape.axis, d.shape.axis)  # type: ignore[union-attr]
+    # a residual of 12 mm is no longer noisy: the member keeps its fit, 5 cm off the truth axis
+    loose = assign_roles(tubes, cloud=xyz, params=RoleParams(noisy_rms=0.02))
+    mine = next(c for c in loose if k in c.attrs["tubes"])
+    assert mine.kind is ComponentKind.LEDGER
+    assert np.linalg.norm(mine.shape.centre - led.shape.centre) > 0.045
+    # fewer points make full evidence: every confidence rises or stays
+    sure = assign_roles(tubes, cloud=xyz, params=RoleParams(confidence_points=3.0))
+    assert [c.id for c in sure] == [c.id for c in plain]
+    assert all(c.confidence >= d.confidence for c, d in zip(sure, plain, strict=True))
+    assert any(c.confidence > d.confidence for c, d in zip(sure, plain, strict=True))
+
+
+def test_role_params_are_checked() -> None:
+    with pytest.raises(InvalidInputError, match="line_gap"):
+        RoleParams(line_gap=0.0)
+    with pytest.raises(InvalidInputError, match="part_share"):
+        RoleParams(part_share=1.5)
+    with pytest.raises(InvalidInputError, match="frame_min_uprights"):
+        RoleParams(frame_min_uprights=2.5)
+    with pytest.raises(FrozenInstanceError):
+        RoleParams().beside = 0.1  # type: ignore[misc]
+    with pytest.raises(InvalidInputError, match="RoleParams"):
+        assign_roles([], params={"beside": 0.1})  # type: ignore[arg-type]
 
 
 def test_split_members_end_at_upright_centrelines() -> None:

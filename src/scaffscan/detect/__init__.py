@@ -1,7 +1,7 @@
 """As-built extraction: levelling, tubes, roles, bays and lifts, platforms, toe-boards, stairs."""
 
 from scaffscan.detect._base_plates import detect_base_plates
-from scaffscan.detect._bays import detect_bays
+from scaffscan.detect._bays import BayParams, detect_bays
 from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
@@ -17,6 +17,7 @@ from scaffscan.detect._types import Levelled, TubeFit
 
 __all__ = [
     "ZONES",
+    "BayParams",
     "Features",
     "Levelled",
     "RoleParams",

@@ -2,11 +2,12 @@
 
 1. **Columns.** Uprights are grouped in plan by their axes extended to the ground (stacked
    standards and fragments of one column fall together). A column's base is the foot of its
-   lowest tube where that is near the ground (an out-of-plumb upright is tilted about its foot),
-   else the axis extended to the ground.
+   lowest tube where that is near the ground (within ``BayParams.foot_on_ground``: an
+   out-of-plumb upright is tilted about its foot), else the axis extended to the ground.
 2. **Rectangles.** The bases are triangulated (Delaunay); two triangles sharing an edge whose four
    corners make a rectangle (every angle within ``angle_tolerance_deg`` of 90°, opposite sides
-   equal within ``max(side_tolerance, 5 %)``) are a bay. Best-shaped rectangles are taken first;
+   equal within ``side_tolerance`` or ``BayParams.side_share`` of a side, whichever is more) are
+   a bay. Best-shaped rectangles are taken first;
    a triangle serves one bay. Bay size is not judged beyond ``min_side``/``max_side``: an
    oversized bay is one long bay, a finding for the rules.
 3. **A missing upright.** A triangle left over with a right angle is a bay whose fourth upright was
@@ -30,7 +31,7 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import replace
+from dataclasses import dataclass, fields, replace
 from typing import cast
 
 import numpy as np
@@ -41,14 +42,78 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Component, ComponentKind, Lift, Tube
 from scaffscan.typing import FloatArray
 
-__all__ = ["detect_bays"]
+__all__ = ["BayParams", "detect_bays"]
 
 _MEMBERS = (ComponentKind.LEDGER, ComponentKind.GUARDRAIL, ComponentKind.BRACE)
+"""Members that take the bay on whose edge they lie."""
 _FRAME = (ComponentKind.LEDGER, ComponentKind.TRANSOM, ComponentKind.GUARDRAIL)
+"""Members whose ends show the node of an upright that was not seen."""
+
+
+@dataclass(frozen=True, kw_only=True)
+class BayParams:
+    """Thresholds of :func:`detect_bays` that are not its keyword options; the defaults are the
+    tuned ones.
+
+    Examples
+    --------
+    >>> BayParams().side_share
+    0.05
+    >>> BayParams(foot_on_ground=0.3).foot_on_ground
+    0.3
+    """
+
+    foot_on_ground: float = 0.5
+    """A column's base is its lowest upright's own low end where that lies within this height of
+    the ground (an out-of-plumb upright is tilted about its foot), else the axis extended to the
+    ground, metres."""
+    side_share: float = 0.05
+    """Opposite sides of a bay may differ by this share of a side where that is more than
+    ``side_tolerance`` (a long bay is allowed a larger error), fraction in (0, 1]."""
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            value = getattr(self, f.name)
+            if isinstance(value, np.number):
+                value = value.item()
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise InvalidInputError(f"bay parameter {f.name} must be a number; got {value!r}")
+            v = check_positive(value, name=f.name)
+            if f.name == "side_share":
+                v = check_range(v, name=f.name, low=0.0, high=1.0)
+            object.__setattr__(self, f.name, v)
+
+
+@dataclass(frozen=True)
+class _RectShape:
+    """What four corners must be to make a bay: corner angles within ``angle_tol`` of 90°
+    (degrees), opposite sides equal within ``max(side_tol, side_share * side)`` and every side
+    from ``min_side`` to ``max_side`` (metres)."""
+
+    angle_tol: float
+    side_tol: float
+    min_side: float
+    max_side: float
+    side_share: float
+
+    def error(self, q: FloatArray) -> float | None:
+        """Largest corner-angle deviation from 90° (degrees) of an ordered quad (4, 2), or None
+        where it is no bay."""
+        e = np.roll(q, -1, axis=0) - q
+        side = np.linalg.norm(e, axis=1)
+        if side.min() < self.min_side or side.max() > self.max_side:
+            return None
+        for k in (0, 1):
+            if abs(side[k] - side[k + 2]) > max(self.side_tol, self.side_share * side[k]):
+                return None
+        u = e / side[:, None]
+        cosang = np.abs(np.sum(u * np.roll(u, 1, axis=0), axis=1))
+        dev = float(np.degrees(np.arcsin(np.clip(cosang, 0.0, 1.0))).max())
+        return dev if dev <= self.angle_tol else None
 
 
 def _columns(
-    uprights: list[Component], ground_z: float, eps: float
+    uprights: list[Component], ground_z: float, eps: float, foot_on_ground: float
 ) -> tuple[FloatArray, list[str], list[str]]:
     """Column bases (m, 2), the id of each column's lowest upright, and its side attr."""
     ends = [_low(cast(Tube, c.shape)) for c in uprights]
@@ -65,7 +130,7 @@ def _columns(
     for g in np.unique(label):
         members = np.nonzero(label == g)[0]
         first = members[np.argmin(lo[members, 2])]
-        bases.append(lo[first, :2] if lo[first, 2] - ground_z <= 0.5 else foot[first])
+        bases.append(lo[first, :2] if lo[first, 2] - ground_z <= foot_on_ground else foot[first])
         ids.append(uprights[first].id)
         sides.append(str(uprights[first].attrs.get("side", "")))
     return np.array(bases).reshape(-1, 2), ids, sides
@@ -105,23 +170,6 @@ def _ordered(quad: FloatArray) -> FloatArray:
     return np.asarray(quad[np.argsort(np.arctan2(quad[:, 1] - c[1], quad[:, 0] - c[0]))])
 
 
-def _rect_error(
-    q: FloatArray, *, angle_tol: float, side_tol: float, min_side: float, max_side: float
-) -> float | None:
-    """Largest corner-angle deviation from 90° (degrees) of an ordered quad, or None."""
-    e = np.roll(q, -1, axis=0) - q
-    side = np.linalg.norm(e, axis=1)
-    if side.min() < min_side or side.max() > max_side:
-        return None
-    for k in (0, 1):
-        if abs(side[k] - side[k + 2]) > max(side_tol, 0.05 * side[k]):
-            return None
-    u = e / side[:, None]
-    cosang = np.abs(np.sum(u * np.roll(u, 1, axis=0), axis=1))
-    dev = float(np.degrees(np.arcsin(np.clip(cosang, 0.0, 1.0))).max())
-    return dev if dev <= angle_tol else None
-
-
 def _touching(segs: FloatArray, quads: list[FloatArray], tol: float) -> FloatArray:
     """Boolean (m, n_bays): plan segment ``segs[i]`` (2, 2) lies on an edge of bay j."""
     if not quads or len(segs) == 0:
@@ -149,6 +197,7 @@ def detect_bays(
     merge_distance: float = 0.15,
     node_tolerance: float = 0.2,
     edge_tolerance: float = 0.15,
+    params: BayParams | None = None,
 ) -> tuple[tuple[Bay, ...], list[Component]]:
     """Find the bays between the uprights, their lifts, and the bay of each per-bay member.
 
@@ -161,7 +210,8 @@ def detect_bays(
     angle_tolerance_deg : float
         Largest deviation of a bay's corner angles from 90°, degrees.
     side_tolerance : float
-        Opposite sides of a bay differ by at most ``max(side_tolerance, 5 %)``, metres.
+        Opposite sides of a bay differ by at most this or ``BayParams.side_share`` of a side,
+        whichever is more, metres.
     min_side, max_side : float
         Range of a bay's side lengths, metres.
     merge_distance : float
@@ -171,6 +221,8 @@ def detect_bays(
         three uprights to be reported, metres.
     edge_tolerance : float
         Plan distance within which a member lies on a bay's edge, metres.
+    params : BayParams, optional
+        The stage's other thresholds (see :class:`BayParams`); default ``BayParams()``.
 
     Returns
     -------
@@ -179,6 +231,12 @@ def detect_bays(
         ``Lift.platform=None`` (later stages set them).
     components : list of Component
         The input, with ``bay`` set from these bays for ledgers, guardrails and braces.
+
+    Raises
+    ------
+    InvalidInputError
+        For components that are not Component, an option out of range or ``params`` that is
+        not a BayParams.
 
     Examples
     --------
@@ -199,25 +257,48 @@ def detect_bays(
     eps = check_positive(merge_distance, name="merge_distance")
     node_tol = check_positive(node_tolerance, name="node_tolerance")
     edge_tol = check_positive(edge_tolerance, name="edge_tolerance")
+    p = _checked_params(params)
     uprights = [c for c in comps if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
     if len(uprights) < 3:
         return (), comps
-    bases, col_ids, col_sides = _columns(uprights, ground_z, eps)
+    bases, col_ids, col_sides = _columns(uprights, ground_z, eps, p.foot_on_ground)
     if len(bases) < 3:
         return (), comps
     try:
         tri = Delaunay(bases)
     except QhullError:  # all columns on one line: no bay
         return (), comps
-    simplices = tri.simplices
-    shape_kw = {
-        "angle_tol": angle_tol,
-        "side_tol": side_tol,
-        "min_side": min_side,
-        "max_side": max_side,
-    }
+    shape = _RectShape(angle_tol, side_tol, min_side, max_side, p.side_share)
+    quads, used = _rectangles(tri, bases, col_ids, shape)
+    _add_bays_missing_an_upright(
+        quads, used, tri.simplices, bases, col_ids, _frame_ends(comps), shape, eps, node_tol
+    )
+    a = _frame(comps, bases)
+    b = _outwards(a, bases, col_sides)
+    quads.sort(key=lambda qd: float(qd[0].mean(axis=0) @ a))
+    bays, plan_corners = _numbered_bays(quads, a, b, ground_z)
+    return _members_and_lifts(comps, bays, plan_corners, edge_tol)
 
-    # rectangles from pairs of triangles
+
+def _checked_params(params: BayParams | None) -> BayParams:
+    if params is None:
+        return BayParams()
+    if not isinstance(params, BayParams):
+        raise InvalidInputError(f"params must be a BayParams; got {type(params).__name__}")
+    return params
+
+
+_Quad = tuple[FloatArray, list[str]]
+"""A bay's plan corners (4, 2) in order around its centre, and the upright id at each ("" where
+none was seen)."""
+
+
+def _rectangles(
+    tri: Delaunay, bases: FloatArray, col_ids: list[str], shape: _RectShape
+) -> tuple[list[_Quad], set[int]]:
+    """Bays from pairs of triangles sharing an edge whose corners make a rectangle, the best
+    shaped first, each triangle in one bay; and the triangles used."""
+    simplices = tri.simplices
     cands: list[tuple[float, int, int, tuple[int, ...]]] = []
     for t, nbrs in enumerate(tri.neighbors):
         for u in nbrs:
@@ -227,11 +308,11 @@ def detect_bays(
             if len(verts) != 4:
                 continue
             q = _ordered(bases[list(verts)])
-            err = _rect_error(q, **shape_kw)
+            err = shape.error(q)
             if err is not None:
                 cands.append((err, t, int(u), verts))
     used: set[int] = set()
-    quads: list[tuple[FloatArray, list[str]]] = []
+    quads: list[_Quad] = []
     for _err, t, u, verts in sorted(cands):
         if t in used or u in used:
             continue
@@ -241,9 +322,12 @@ def detect_bays(
         )
         vs = [verts[k] for k in order]
         quads.append((bases[vs], [col_ids[v] for v in vs]))
+    return quads, used
 
-    # a bay whose fourth upright was not seen: a right triangle, the frame at the missing node
-    ends = np.array(
+
+def _frame_ends(comps: Sequence[Component]) -> FloatArray:
+    """The plan ends (m, 2) of the ledgers, transoms and guardrails."""
+    return np.array(
         [
             p[:2]
             for c in comps
@@ -251,6 +335,22 @@ def detect_bays(
             for p in c.shape.axis
         ]
     ).reshape(-1, 2)
+
+
+def _add_bays_missing_an_upright(
+    quads: list[_Quad],
+    used: set[int],
+    simplices: np.ndarray,
+    bases: FloatArray,
+    col_ids: list[str],
+    ends: FloatArray,
+    shape: _RectShape,
+    eps: float,
+    node_tol: float,
+) -> None:
+    """Add to ``quads`` (and ``used``) the bays whose fourth upright was not seen: a triangle
+    left over with a right angle, the frame's member ``ends`` within ``node_tol`` of the missing
+    corner, overlapping no bay found."""
     for t, simplex in enumerate(simplices):
         if t in used:
             continue
@@ -260,7 +360,7 @@ def detect_bays(
             if np.min(np.linalg.norm(bases - missing, axis=1)) < eps:
                 continue  # the corner has an upright; a rectangle would have been found
             q = _ordered(np.stack([bases[v], bases[p], missing, bases[r]]))
-            if _rect_error(q, **shape_kw) is None:
+            if shape.error(q) is None:
                 continue
             if len(ends) == 0 or np.min(np.linalg.norm(ends - missing, axis=1)) > node_tol:
                 continue
@@ -276,14 +376,23 @@ def detect_bays(
             used.add(t)
             break
 
-    a = _frame(comps, bases)
+
+def _outwards(a: FloatArray, bases: FloatArray, col_sides: list[str]) -> FloatArray:
+    """The across-façade plan vector (2,): ``a`` turned 90° anticlockwise, or the other way
+    where the outer columns lie on the other side of the inner ones."""
     b = np.array([-a[1], a[0]])
     inner = [bases[i] for i, s in enumerate(col_sides) if s == "inner"]
     outer = [bases[i] for i, s in enumerate(col_sides) if s == "outer"]
     if inner and outer and float(np.mean(outer, axis=0) @ b) < float(np.mean(inner, axis=0) @ b):
         b = -b
-    quads.sort(key=lambda qd: float(qd[0].mean(axis=0) @ a))
+    return b
 
+
+def _numbered_bays(
+    quads: list[_Quad], a: FloatArray, b: FloatArray, ground_z: float
+) -> tuple[list[Bay], list[FloatArray]]:
+    """Bays ``B1``, ``B2``, ... of the quads (in façade order), corners ordered inner-start,
+    inner-end, outer-end, outer-start; and their plan corners (4, 2) in that order."""
     bays: list[Bay] = []
     plan_corners: list[FloatArray] = []
     for n, (q, ids) in enumerate(quads, start=1):
@@ -296,8 +405,14 @@ def detect_bays(
         corners = np.column_stack([q[order], np.full(4, ground_z)])
         plan_corners.append(q[order])
         bays.append(Bay(f"B{n}", corners, uprights=tuple(ids[k] for k in order)))
+    return bays, plan_corners
 
-    # members on bay edges: their bay, and the bays' lifts
+
+def _members_and_lifts(
+    comps: list[Component], bays: list[Bay], plan_corners: list[FloatArray], edge_tol: float
+) -> tuple[tuple[Bay, ...], list[Component]]:
+    """The bays with their lifts, and the components with the bays of the members on their
+    edges (a member on one bay's edge gets that bay; on a shared edge or none, ``None``)."""
     levels: list[dict[int, list[float]]] = [{} for _ in bays]
     out: list[Component] = []
     wanted = [
@@ -326,6 +441,21 @@ def detect_bays(
             bay = bays[touching[0]].id if len(touching) == 1 else None
             c = replace(c, bay=bay)
         out.append(c)
+    return _with_lifts(bays, levels, shared, framed), out
+
+
+def _with_lifts(
+    bays: list[Bay],
+    levels: list[dict[int, list[float]]],
+    shared: dict[int, list[float]],
+    framed: list[set[int]],
+) -> tuple[Bay, ...]:
+    """The bays with the lifts their frames show.
+
+    Lift k lies at the median of ``shared[k]`` (the deck tops of every ledger and transom of
+    lift k); a bay has it where a ledger or transom of lift k is on its edges (``levels[j]``,
+    the bay's level then their median) or a guardrail of it (``framed[j]``; the shared level).
+    """
     level_z = {k: float(np.median(zs)) for k, zs in shared.items()}
     lifts_of: list[tuple[Lift, ...]] = []
     for j in range(len(bays)):
@@ -336,8 +466,7 @@ def detect_bays(
                 for k in ks
             )
         )
-    bays = [replace(bay, lifts=lifts_of[j]) for j, bay in enumerate(bays)]
-    return tuple(bays), out
+    return tuple(replace(bay, lifts=lifts_of[j]) for j, bay in enumerate(bays))
 
 
 def _inside(p: FloatArray, quad: FloatArray) -> bool:
