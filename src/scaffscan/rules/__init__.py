@@ -16,7 +16,8 @@ True
 
 from scaffscan.rules import _checks  # noqa: F401  (registers the rules)
 from scaffscan.rules._base import DEFECTS, RULES, Rule, Scene, register
-from scaffscan.rules._pack import DEFAULT_PACK, PACKS, Limit, RulePack, load_rules, parse_rules
+from scaffscan.rules._limit import Limit
+from scaffscan.rules._pack import DEFAULT_PACK, PACKS, RulePack, load_rules, parse_rules
 from scaffscan.rules._run import Assessment, BayStatus, LiftStatus, Status, check_rules
 
 __all__ = [

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any, ClassVar, Literal, cast
+from typing import Any, ClassVar, Literal, cast
 
 import numpy as np
 
@@ -24,10 +24,8 @@ from scaffscan.model import (
     Severity,
     Tube,
 )
+from scaffscan.rules._limit import Limit
 from scaffscan.typing import FloatArray
-
-if TYPE_CHECKING:
-    from scaffscan.rules._pack import Limit
 
 __all__ = [
     "DEFECTS",

@@ -27,7 +27,7 @@ from scaffscan.model import (
     Tube,
 )
 from scaffscan.rules._base import Rule, Scene, Side, finding, register
-from scaffscan.rules._pack import Limit
+from scaffscan.rules._limit import Limit
 from scaffscan.typing import FloatArray
 
 __all__: list[str] = []

@@ -34,8 +34,9 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.io import read_toml
 from scaffscan.model import Severity
 from scaffscan.rules._base import RULES
+from scaffscan.rules._limit import PACK_UNITS, Limit
 
-__all__ = ["PACKS", "Limit", "RulePack", "load_rules", "parse_rules"]
+__all__ = ["DEFAULT_PACK", "PACKS", "RulePack", "load_rules", "parse_rules"]
 
 PACKS: Mapping[str, str] = MappingProxyType(
     {
@@ -49,61 +50,12 @@ PACKS: Mapping[str, str] = MappingProxyType(
 
 DEFAULT_PACK = "en"
 
-_UNITS: Mapping[str, Mapping[str, float]] = {
-    "length": {"m": 1.0, "cm": 0.01, "mm": 0.001, "in": 0.0254, "ft": 0.3048},
-    "angle": {"deg": 1.0},
-    "count": {"bays": 1.0},
-}
 _PACK_KEYS = frozenset({"id", "name", "jurisdiction", "source", "version", "note"})
 _ENTRY_KEYS = frozenset(
     {"clause", "min", "max", "value", "unit", "sizes", "tolerance", "severity", "source"}
     | {"verified", "note", "enabled"}
 )
 _NUMBERS = ("min", "max", "value")
-
-
-@dataclass(frozen=True)
-class Limit:
-    """One rule's values from a pack, in SI (metres, degrees, counts).
-
-    ``unit`` is the unit the pack wrote; :meth:`show` gives a value back in it.
-    """
-
-    rule: str
-    clause: str
-    unit: str | None = None
-    min: float | None = None
-    max: float | None = None
-    value: float | None = None
-    sizes: tuple[float, ...] = ()
-    tolerance: float | None = None
-    severity: Severity | None = None
-    source: str = ""
-    verified: bool = False
-    note: str = ""
-
-    def show(self, si: float) -> str:
-        """``si`` (metres, degrees or a count) in the pack's unit, e.g. ``'38 in'``."""
-        if self.unit is None:
-            return f"{si:g}"
-        scale = next(u[self.unit] for u in _UNITS.values() if self.unit in u)
-        return f"{si / scale:.3g} {self.unit}"
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "rule": self.rule,
-            "clause": self.clause,
-            "unit": self.unit,
-            "min": self.min,
-            "max": self.max,
-            "value": self.value,
-            "sizes": list(self.sizes),
-            "tolerance": self.tolerance,
-            "severity": None if self.severity is None else self.severity.value,
-            "source": self.source,
-            "verified": self.verified,
-            "note": self.note,
-        }
 
 
 @dataclass(frozen=True)
@@ -195,10 +147,10 @@ def _limit(label: str, rule_id: str, entry: Any) -> Limit | None:
         if unit is None:
             raise InvalidInputError(
                 f"{label}: {where}: its values have no unit; add unit = "
-                f"{next(iter(_UNITS[cls.dimension]))!r} (or another "
-                f"{cls.dimension} unit: {', '.join(_UNITS[cls.dimension])})"
+                f"{next(iter(PACK_UNITS[cls.dimension]))!r} (or another "
+                f"{cls.dimension} unit: {', '.join(PACK_UNITS[cls.dimension])})"
             )
-        units = _UNITS.get(cls.dimension, {})
+        units = PACK_UNITS.get(cls.dimension, {})
         if unit not in units:
             raise InvalidInputError(
                 f"{label}: {where}: unit {unit!r} is not a {cls.dimension} unit; use one of "
@@ -207,7 +159,7 @@ def _limit(label: str, rule_id: str, entry: Any) -> Limit | None:
         scale = units[unit]
     elif unit is not None:
         unit = _text(label, where, "unit", unit)
-        if not any(unit in u for u in _UNITS.values()):
+        if not any(unit in u for u in PACK_UNITS.values()):
             raise InvalidInputError(f"{label}: {where}: unit {unit!r} is not known")
     nums = {k: _number(label, rule_id, k, entry[k]) * scale for k in _NUMBERS if k in entry}
     if "min" in nums and "max" in nums and nums["min"] > nums["max"]:
