@@ -25,6 +25,7 @@ from scaffscan.model import (
     Tube,
 )
 from scaffscan.rules._limit import Limit
+from scaffscan.rules._params import CheckParams
 from scaffscan.typing import FloatArray
 
 __all__ = [
@@ -34,6 +35,8 @@ __all__ = [
     "Rule",
     "Scene",
     "Side",
+    "about",
+    "finding",
     "register",
 ]
 
@@ -96,6 +99,8 @@ class Scene:
         (truth, design) count as fully observed.
     length_tolerance, angle_tolerance_deg : float
         A measured value within this of its limit is not reported (the measurement cannot tell).
+    params : CheckParams
+        The checks' own geometry tolerances and evidence thresholds (the defaults unless given).
 
     Derived once: ``sides`` (each bay's edges: outer, inner, end, and which are open), ``order``
     (bay ids along the façade) and ``horizontals`` (the level guardrails, ledgers and transoms,
@@ -110,6 +115,7 @@ class Scene:
     min_coverage: float
     length_tolerance: float
     angle_tolerance_deg: float
+    params: CheckParams = field(default_factory=CheckParams)
     sides: Mapping[str, BaySides] = field(init=False)
     order: tuple[str, ...] = field(init=False)
     horizontals: tuple[tuple[Component, ...], FloatArray, FloatArray] = field(init=False)
@@ -125,7 +131,7 @@ class Scene:
         flat = tuple(
             c
             for c in self.model.of_kind(*kinds)
-            if isinstance(c.shape, Tube) and c.shape.tilt_deg >= 80.0
+            if isinstance(c.shape, Tube) and c.shape.tilt_deg >= self.params.horizontal_tilt_deg
         )
         tubes = [cast(Tube, c.shape) for c in flat]
         top = np.array([float(t.centre[2] + t.diameter / 2) for t in tubes])
@@ -155,11 +161,12 @@ class Scene:
         kinds[int(np.argmax(mids))] = "outer"
         kinds[int(np.argmin(mids))] = "inner"
         others = [o.corners[:, :2] for o in self.model.bays if o.id != bay.id]
+        near = self.params.shared_corner
         is_open = []
         for (a, b), kind in zip(edges, kinds, strict=True):
             shared = any(
-                np.linalg.norm(oc - a, axis=1).min() < 0.2
-                and np.linalg.norm(oc - b, axis=1).min() < 0.2
+                np.linalg.norm(oc - a, axis=1).min() < near
+                and np.linalg.norm(oc - b, axis=1).min() < near
                 for oc in others
             )
             is_open.append(kind != "inner" and not shared)
@@ -217,9 +224,10 @@ class Scene:
 
     def lift_of_height(self, bay: Bay, z: float) -> int | None:
         """The lift whose storey (from the deck below to its own deck) holds height ``z``."""
+        margin = self.params.storey_margin
         below = -np.inf
         for lf in sorted(bay.lifts, key=lambda x: x.z):
-            if below - 0.1 <= z <= lf.z + 0.1:
+            if below - margin <= z <= lf.z + margin:
                 return lf.lift
             below = lf.z
         return None
@@ -290,3 +298,8 @@ def finding(
         clause=pack_limit.clause,
         **fields,
     )
+
+
+def about(c: Component) -> dict[str, Any]:
+    """The finding fields that say which component it is about: its bay, lift and id."""
+    return {"bay": c.bay, "lift": c.lift, "components": (c.id,)}

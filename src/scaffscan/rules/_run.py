@@ -12,6 +12,7 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Finding, ScaffoldModel, Severity
 from scaffscan.rules._base import RULES, Scene
 from scaffscan.rules._pack import RulePack
+from scaffscan.rules._params import CheckParams
 from scaffscan.typing import ArrayLike
 
 __all__ = ["Assessment", "BayStatus", "LiftStatus", "Status", "check_rules"]
@@ -140,6 +141,7 @@ def check_rules(
     min_coverage: float = 0.3,
     length_tolerance: float = 0.01,
     angle_tolerance_deg: float = 0.3,
+    params: CheckParams | None = None,
 ) -> Assessment:
     """Run every rule of ``pack`` over ``model``; collect every finding; judge every bay.
 
@@ -160,6 +162,9 @@ def check_rules(
         A place whose frame the scan covered less than this (0..1) is *not observed*.
     length_tolerance, angle_tolerance_deg : float
         Measured values within this of a limit are not reported, metres and degrees.
+    params : CheckParams, optional
+        The checks' own geometry tolerances and evidence thresholds (how a check finds the
+        rails of a bay side, how much of it must have been seen); the defaults where omitted.
 
     Returns
     -------
@@ -198,6 +203,7 @@ def check_rules(
         min_coverage=float(min_coverage),
         length_tolerance=float(length_tolerance),
         angle_tolerance_deg=float(angle_tolerance_deg),
+        params=params if params is not None else CheckParams(),
     )
     findings: list[Finding] = []
     for rule_id, cls in RULES.items():

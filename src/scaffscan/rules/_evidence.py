@@ -1,0 +1,122 @@
+"""Missing or not observed: the scan's evidence that tells them apart, and the findings that
+say a check could not be made.
+
+Where a check needs a component that is not there, the bay's coverage decides between
+*missing* (the frame around the place was seen) and ``not_observed`` (it was not, or points
+stand where the component would be but none was resolved from them). The thresholds are
+:class:`~scaffscan.rules.CheckParams` fields.
+"""
+
+from __future__ import annotations
+
+from scaffscan.model import Bay, Finding
+from scaffscan.rules._base import Rule, Scene, Side, finding
+from scaffscan.rules._limit import Limit
+from scaffscan.rules._sides import side_name
+
+__all__ = ["part_unseen", "stands_there", "unresolved_finding", "unseen_finding"]
+
+
+def stands_there(scene: Scene, bay: Bay, lift: int, side: Side, zone: str) -> float | None:
+    """The coverage of a rail or toe-board zone on a side where it shows something, else None.
+
+    Points all along a side at rail (or toe-board) height where no rail was resolved mean the
+    detector could not make one out (hidden by netting, too few points, bent): that is not
+    evidence of a missing rail, and the check is reported *not observed*.
+    """
+    name = zone if side == "outer" else f"{zone}_ends"
+    got = scene.coverage(bay, lift, name)
+    return got if got is not None and got >= scene.params.evidence(zone) else None
+
+
+def unresolved_finding(
+    rule: Rule,
+    limit: Limit,
+    scene: Scene,
+    bay: Bay,
+    lift: int,
+    zone: str,
+    side: Side,
+    cov: float,
+) -> Finding:
+    """The not-observed finding for a side where points stand but no component was resolved."""
+    what = zone.replace("_", " ").replace("toe board", "toe-board")
+    return finding(
+        rule,
+        limit,
+        defect="not_observed",
+        location=[*bay.centre[:2], scene.deck_z(bay, lift)],
+        bay=bay.id,
+        lift=lift,
+        measured=cov,
+        limit=scene.params.evidence(zone),
+        unit="fraction",
+        message=(
+            f"bay {bay.id} lift {lift}: points stand along {cov:.0%} of the {side_name(side)} "
+            f"where the {what} would be, but no {what} was resolved from them; check it in person"
+        ),
+    )
+
+
+def part_unseen(scene: Scene, bay: Bay, lift: int, side: Side, shown: float) -> bool:
+    """Whether the part of a bay side that a component does not cover may not have been seen.
+
+    ``shown`` is the fraction of the side the component covers. The side's frame coverage
+    (``frame_outer`` or ``frame_ends``; ``frame`` where those are not measured) less ``shown``
+    is, at worst, what was seen of the rest; at least ``CheckParams.rest_seen`` of the rest
+    must have been seen for the component to be called missing there.
+    """
+    if not scene.observed(bay, lift):
+        return True
+    zone = "frame_outer" if side == "outer" else "frame_ends"
+    seen = scene.coverage(bay, lift, zone)
+    if seen is None:
+        seen = scene.coverage(bay, lift, "frame")
+    if seen is None:
+        return False  # truth or design: everything is known
+    rest = 1.0 - min(shown, 1.0)
+    return seen - min(shown, 1.0) < scene.params.rest_seen * rest
+
+
+def unseen_finding(
+    rule: Rule,
+    limit: Limit,
+    scene: Scene,
+    bay: Bay,
+    lift: int,
+    what: str,
+    sides: tuple[Side, ...] = (),
+) -> Finding:
+    """The not-observed finding for ``what`` at a bay's lift: on ``sides`` too little seen, or
+    (no sides, or the frame not observed) the frame seen too little."""
+    cov = scene.coverage(bay, lift) or 0.0
+    if sides and scene.observed(bay, lift):
+        names = " and the ".join(sorted({side_name(x) for x in sides}))
+        return finding(
+            rule,
+            limit,
+            defect="not_observed",
+            location=[*bay.centre[:2], scene.deck_z(bay, lift)],
+            bay=bay.id,
+            lift=lift,
+            message=(
+                f"bay {bay.id} lift {lift}: {what} not checked on the {names}: too little of "
+                "it was seen where none was found (hidden or missing); rescan or inspect it "
+                "in person"
+            ),
+        )
+    return finding(
+        rule,
+        limit,
+        defect="not_observed",
+        location=[*bay.centre[:2], scene.deck_z(bay, lift)],
+        bay=bay.id,
+        lift=lift,
+        measured=cov,
+        limit=scene.min_coverage,
+        unit="fraction",
+        message=(
+            f"bay {bay.id} lift {lift}: {what} not checked: the scan saw {cov:.0%} of the frame "
+            f"there (at least {scene.min_coverage:.0%} needed); rescan or inspect it in person"
+        ),
+    )
