@@ -17,6 +17,8 @@ from scaffscan._validate import as_points, check_positive
 from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import Compliance, ComplianceTolerances, check_compliance
 from scaffscan.detect import (
+    Levelled,
+    TubeFit,
     assign_roles,
     detect_base_plates,
     detect_bays,
@@ -44,6 +46,8 @@ from scaffscan.io import (
     write_stations,
 )
 from scaffscan.model import (
+    Bay,
+    Component,
     Finding,
     InputInfo,
     ModelSource,
@@ -383,44 +387,116 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
-    pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
-    planned = (
-        design
-        if design is None or isinstance(design, PlannedDesign)
-        else read_designs(design, units=design_units)
-    )
+    pack = _rule_pack(rules)
+    planned = _planned_design(design, design_units)
     tol = _tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
     cloud = _to_metres(cloud, units)
-    heads = None
-    if stations is not None:
-        heads = as_points(stations, min_count=1, name="stations") * UNITS[units]
+    heads = _station_heads(stations, units)
     _check_scale(cloud, label)
-    notes: list[str] = []
     if len(cloud) < MIN_POINTS:
-        notes.append(
-            f"{label}: only {len(cloud)} points; at least {MIN_POINTS} are needed to show a "
-            "scaffold, so nothing was extracted"
-        )
-        empty = ScaffoldModel(source=ModelSource.AS_BUILT)
-        extra: dict[str, Any] = {"notes": notes}
-        if planned is not None:
-            raise DesignMismatchError(
-                f"{label}: only {len(cloud)} points, no scaffold to check the design against; "
-                "rescan, or inspect without --design"
-            )
-        if pack is not None:
-            checked = check_rules(empty, pack)
-            extra.update(rules=pack.to_dict(), status=checked.status_dict())
-        return Report(empty, input=input, extra=extra)
+        return _too_few_points(cloud, label, input, pack, planned)
 
     lev = level_cloud(cloud, rng=rng)
     tick(0.3)
-    keep = lev.masks["scaffold"].copy()
-    keep[keep] = ~mask_surfaces(lev.cloud.select(keep))  # sheeting, hoarding: no scaffold
-    scaffold = lev.cloud.select(keep)
+    scaffold = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
+    found = _detect(scaffold, lev, wall_y, rng, tick)
+    notes = _extraction_notes(label, found)
+    local = ScaffoldModel(
+        components=(*found.members, *found.parts),
+        bays=found.bays,
+        source=ModelSource.AS_BUILT,
+        metadata={"n_tubes_fitted": len(found.tubes), "units": units},
+    )
+    model = local.transformed(lev.to_input)
+    extra: dict[str, Any] = {
+        "notes": notes,
+        "frame": {"local_to_input": lev.to_input.matrix.tolist()},
+    }
+    findings: tuple[Finding, ...] = ()
+    if pack is not None:
+        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes)
+        extra.update(rules=used, status=status)
+    if planned is not None and tol is not None:
+        extra["compliance"] = _comply(
+            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
+        )
+    return Report(model, findings=findings, input=input, extra=extra)
 
+
+# ------------------------------------------------------------------------------ inspect's steps
+def _rule_pack(rules: str | os.PathLike[str] | RulePack | None) -> RulePack | None:
+    """The pack to check against: a loaded one, one loaded by id or path, or none."""
+    return None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
+
+
+def _planned_design(
+    design: DesignInput | PlannedDesign | None, design_units: str | None
+) -> PlannedDesign | None:
+    """The design to check against, read (and checked to agree) unless already read."""
+    if design is None or isinstance(design, PlannedDesign):
+        return design
+    return read_designs(design, units=design_units)
+
+
+def _station_heads(stations: ArrayLike | None, units: str) -> FloatArray | None:
+    """The scanner stations (k, 3) in metres, in the cloud's frame, where given."""
+    if stations is None:
+        return None
+    return as_points(stations, min_count=1, name="stations") * UNITS[units]
+
+
+def _too_few_points(
+    cloud: PointCloud,
+    label: str,
+    info: InputInfo | None,
+    pack: RulePack | None,
+    planned: PlannedDesign | None,
+) -> Report:
+    """The empty report of a cloud too small to show a scaffold; with a design, an error."""
+    notes = [
+        f"{label}: only {len(cloud)} points; at least {MIN_POINTS} are needed to show a "
+        "scaffold, so nothing was extracted"
+    ]
+    empty = ScaffoldModel(source=ModelSource.AS_BUILT)
+    extra: dict[str, Any] = {"notes": notes}
+    if planned is not None:
+        raise DesignMismatchError(
+            f"{label}: only {len(cloud)} points, no scaffold to check the design against; "
+            "rescan, or inspect without --design"
+        )
+    if pack is not None:
+        checked = check_rules(empty, pack)
+        extra.update(rules=pack.to_dict(), status=checked.status_dict())
+    return Report(empty, input=info, extra=extra)
+
+
+def _scaffold_points(lev: Levelled) -> PointCloud:
+    """The levelled cloud's scaffold points, less sheeting and hoarding (no scaffold there)."""
+    keep = lev.masks["scaffold"].copy()
+    keep[keep] = ~mask_surfaces(lev.cloud.select(keep))
+    return lev.cloud.select(keep)
+
+
+@dataclass(frozen=True)
+class _Found:
+    """What the detectors found in the levelled frame."""
+
+    tubes: list[TubeFit]
+    """Every tube fitted, before roles were given (their fit residuals say the scan's noise)."""
+    members: list[Component]
+    """The tubes with their roles (uprights, ledgers, ...), as the bays left them."""
+    bays: tuple[Bay, ...]
+    """The bays, their lifts filled, their stairs and their coverage observed."""
+    parts: tuple[Component, ...]
+    """Base plates, platforms, toe-boards and stairs, in that order."""
+
+
+def _detect(
+    scaffold: PointCloud, lev: Levelled, wall_y: float | None, rng: RngLike, tick: Progress
+) -> _Found:
+    """Tubes and their roles, bays, platforms, toe-boards, base plates and stairs."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
@@ -438,59 +514,56 @@ def inspect(
     bays = fill_stairs(bays, stairs)
     bays = observe_bays(lev.cloud, bays)
     tick(1.0)
+    return _Found(tubes, members, bays, (*base_plates, *platforms, *toe_boards, *stairs))
 
-    if not any(c.kind == "upright" for c in members):
-        notes.append(
+
+def _extraction_notes(label: str, found: _Found) -> list[str]:
+    """What the report must say when no scaffold, or no bay, came out of the scan."""
+    if not any(c.kind == "upright" for c in found.members):
+        return [
             f"{label}: no upright found, so no scaffold was extracted; if the cloud is in feet "
             "or inches, pass --units ft or --units in"
-        )
-    elif not bays:
-        notes.append(
-            f"{label}: {len(members)} tubes found but no bay (four uprights joined by ledgers "
-            "and transoms), so nothing can be checked bay by bay"
-        )
-    local = ScaffoldModel(
-        components=(*members, *base_plates, *platforms, *toe_boards, *stairs),
-        bays=bays,
-        source=ModelSource.AS_BUILT,
-        metadata={"n_tubes_fitted": len(tubes), "units": units},
+        ]
+    if not found.bays:
+        return [
+            f"{label}: {len(found.members)} tubes found but no bay (four uprights joined by "
+            "ledgers and transoms), so nothing can be checked bay by bay"
+        ]
+    return []
+
+
+def _check_safety(
+    local: ScaffoldModel,
+    pack: RulePack,
+    lev: Levelled,
+    wall_y: float | None,
+    tubes: list[TubeFit],
+) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
+    """The rules over the as-built model: its findings in the input frame, the pack and the
+    tolerances used (the report's ``rules``) and each bay's status (its ``status``)."""
+    # a value within the measurement's reach of its limit is not reported: twice the
+    # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
+    noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
+    length_tol = max(0.01, 2.0 * noise)
+    angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
+    checked = check_rules(
+        local,
+        pack,
+        wall=wall_y,
+        ground_z=lev.ground_z,
+        length_tolerance=length_tol,
+        angle_tolerance_deg=angle_tol,
     )
-    model = local.transformed(lev.to_input)
-    extra = {
-        "notes": notes,
-        "frame": {"local_to_input": lev.to_input.matrix.tolist()},
+    findings = tuple(
+        replace(f, location=lev.to_input.apply(f.location[None, :])[0]) for f in checked.findings
+    )
+    used = pack.to_dict()
+    used["tolerance"] = {
+        "noise": round(noise, 5),
+        "length": round(length_tol, 5),
+        "angle_deg": round(angle_tol, 4),
     }
-    findings: tuple[Finding, ...] = ()
-    if pack is not None:
-        # a value within the measurement's reach of its limit is not reported: twice the
-        # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
-        noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
-        length_tol = max(0.01, 2.0 * noise)
-        angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
-        checked = check_rules(
-            local,
-            pack,
-            wall=wall_y,
-            ground_z=lev.ground_z,
-            length_tolerance=length_tol,
-            angle_tolerance_deg=angle_tol,
-        )
-        findings = tuple(
-            replace(f, location=lev.to_input.apply(f.location[None, :])[0])
-            for f in checked.findings
-        )
-        used = pack.to_dict()
-        used["tolerance"] = {
-            "noise": round(noise, 5),
-            "length": round(length_tol, 5),
-            "angle_deg": round(angle_tol, 4),
-        }
-        extra.update(rules=used, status=checked.status_dict())
-    if planned is not None and tol is not None:
-        extra["compliance"] = _comply(
-            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
-        )
-    return Report(model, findings=findings, input=input, extra=extra)
+    return findings, used, checked.status_dict()
 
 
 def inspect_file(
