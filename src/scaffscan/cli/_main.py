@@ -14,7 +14,7 @@ from rich.console import Console
 from rich.progress import BarColumn, Progress, TextColumn, TimeElapsedColumn
 from rich.table import Table
 
-from scaffscan import pipeline
+import scaffscan.pipeline as pipeline
 from scaffscan._version import __version__
 from scaffscan.errors import InvalidInputError, ScaffscanError
 from scaffscan.model import Report
@@ -342,6 +342,7 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
 
 # ---------------------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
+    """The ``scaffscan`` parser: one function below adds each subcommand, in the help's order."""
     p = argparse.ArgumentParser(
         prog="scaffscan",
         description="Inspect steel scaffolds from 3D scans and check them against their design "
@@ -349,38 +350,55 @@ def _parser() -> argparse.ArgumentParser:
     )
     p.add_argument("--version", action="version", version=f"scaffscan {__version__}")
     sub = p.add_subparsers(dest="command", required=True, metavar="COMMAND")
+    _add_demo(sub)
+    _add_info(sub)
+    _add_synth(sub)
+    _add_inspect(sub)
+    _add_rules(sub)
+    _add_design(sub)
+    _add_evaluate(sub)
+    return p
 
-    d = sub.add_parser(
+
+def _add_demo(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``demo`` subcommand and its arguments."""
+    p = sub.add_parser(
         "demo",
         help="simulate a site, scan it, inspect it and score the inspection against the truth",
         description="Generate a scaffold site, scan it with simulated terrestrial stations, "
         "write the cloud and its ground truth, read the cloud back, inspect it (without the "
         "simulator's labels) and print precision / recall / F1 per component kind.",
     )
-    d.add_argument("--out", default="scaffscan-demo", help="output folder (default: %(default)s)")
-    d.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    d.set_defaults(func=_cmd_demo)
+    p.add_argument("--out", default="scaffscan-demo", help="output folder (default: %(default)s)")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
+    p.set_defaults(func=_cmd_demo)
 
-    i = sub.add_parser(
+
+def _add_info(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``info`` subcommand and its arguments."""
+    p = sub.add_parser(
         "info",
         help="point count, bounds, fields and density of a cloud",
         description="Read a point cloud (LAS/LAZ, PLY, PCD, E57, XYZ/PTS/CSV/TXT) and "
         "summarise it.",
     )
-    i.add_argument("file", help="the point-cloud file")
-    i.add_argument("--json", action="store_true", help="print one JSON object")
-    i.set_defaults(func=_cmd_info)
+    p.add_argument("file", help="the point-cloud file")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_info)
 
-    s = sub.add_parser(
+
+def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``synth`` subcommand and its arguments."""
+    p = sub.add_parser(
         "synth",
         help="simulate a scaffold site and its scan, with known truth",
         description="Generate a system scaffold in a site, optionally inject defects, scan it "
         "(terrestrial stations or a SLAM walk) and write the cloud plus OUT.truth.json, the "
         "ground-truth model in the report schema.",
     )
-    s.add_argument("--bays", type=int, default=5, help="bays along the façade (default: 5)")
-    s.add_argument("--lifts", type=int, default=2, help="lifts / working levels (default: 2)")
-    s.add_argument(
+    p.add_argument("--bays", type=int, default=5, help="bays along the façade (default: 5)")
+    p.add_argument("--lifts", type=int, default=2, help="lifts / working levels (default: 2)")
+    p.add_argument(
         "--defect",
         action="append",
         metavar="NAME",
@@ -388,22 +406,25 @@ def _parser() -> argparse.ArgumentParser:
         "missing_toe_board, missing_guardrail, missing_brace, upright_out_of_plumb, "
         "extra_stair_step, missing_stair_step",
     )
-    s.add_argument("--scanner", choices=("tls", "slam"), default="tls", help="default: tls")
-    s.add_argument("--noise", type=float, help="range noise sigma, metres")
-    s.add_argument("--resolution", type=float, help="angular step, degrees")
-    s.add_argument("--yaw", type=float, default=0.0, help="yaw of the delivered cloud, degrees")
-    s.add_argument("--tilt", type=float, default=0.0, help="tilt of the whole cloud, degrees")
-    s.add_argument("--offset", type=float, nargs=3, metavar=("X", "Y", "Z"), help="metres")
-    s.add_argument(
+    p.add_argument("--scanner", choices=("tls", "slam"), default="tls", help="default: tls")
+    p.add_argument("--noise", type=float, help="range noise sigma, metres")
+    p.add_argument("--resolution", type=float, help="angular step, degrees")
+    p.add_argument("--yaw", type=float, default=0.0, help="yaw of the delivered cloud, degrees")
+    p.add_argument("--tilt", type=float, default=0.0, help="tilt of the whole cloud, degrees")
+    p.add_argument("--offset", type=float, nargs=3, metavar=("X", "Y", "Z"), help="metres")
+    p.add_argument(
         "--site-grid", action="store_true", help="deliver at site-grid coordinates (835000, 817000)"
     )
-    s.add_argument("--no-stair", action="store_true", help="no stair bay")
-    s.add_argument("--no-clutter", action="store_true", help="no material stacks or people")
-    s.add_argument("--seed", type=int, default=None, help="random seed")
-    s.add_argument("--out", required=True, help="cloud file to write, e.g. site.las")
-    s.set_defaults(func=_cmd_synth)
+    p.add_argument("--no-stair", action="store_true", help="no stair bay")
+    p.add_argument("--no-clutter", action="store_true", help="no material stacks or people")
+    p.add_argument("--seed", type=int, default=None, help="random seed")
+    p.add_argument("--out", required=True, help="cloud file to write, e.g. site.las")
+    p.set_defaults(func=_cmd_synth)
 
-    n = sub.add_parser(
+
+def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``inspect`` subcommand and its arguments."""
+    p = sub.add_parser(
         "inspect",
         help="extract the as-built scaffold from a scan and write report.json",
         description="Level and clean the scan, find tubes and their roles, bays and lifts, "
@@ -411,61 +432,67 @@ def _parser() -> argparse.ArgumentParser:
         "OUT/report.json (schema scaffscan.report/1, coordinates in the scan's frame) with the "
         "findings and each bay's status (safe, unsafe or not observed).",
     )
-    n.add_argument("scan", help="the point-cloud file")
-    n.add_argument("--out", required=True, help="output folder")
-    n.add_argument(
+    p.add_argument("scan", help="the point-cloud file")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument(
         "--units",
         choices=tuple(pipeline.UNITS),
         default="m",
         help="length unit of the scan (default: m)",
     )
-    n.add_argument(
+    p.add_argument(
         "--rules",
         default="en",
         metavar="PACK",
         help="rule pack: en, osha, hk, kr, or a .toml pack file (default: en; list them with "
         "'scaffscan rules')",
     )
-    n.add_argument("--no-rules", action="store_true", help="extract only; run no safety rule")
-    n.add_argument(
+    p.add_argument("--no-rules", action="store_true", help="extract only; run no safety rule")
+    p.add_argument(
         "--design",
         nargs="+",
         metavar="DESIGN",
         help="check the scan against its design: design.json, a DXF, an IFC, or one drawing "
         "sheet or up to three view images (several designs of one scaffold are checked to agree)",
     )
-    n.add_argument(
+    p.add_argument(
         "--design-units",
         choices=tuple(pipeline.UNITS),
         help="length unit of the design where it is not metres (a DXF without units, a model "
         "in millimetres)",
     )
-    n.add_argument(
+    p.add_argument(
         "--tolerance",
         action="append",
         metavar="NAME=VALUE",
         help="a compliance tolerance, e.g. position=0.05 (m) or orientation_deg=2; repeatable; "
         "see docs/compliance.md for the names and defaults",
     )
-    n.add_argument(
+    p.add_argument(
         "--stations",
         metavar="FILE",
         help="with --design: where the terrestrial scanner stood, a text file of x y z per line "
         "(scan frame and units); a place no station could see is not_observed, never missing",
     )
-    n.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
-    n.set_defaults(func=_cmd_inspect)
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.set_defaults(func=_cmd_inspect)
 
-    r = sub.add_parser(
+
+def _add_rules(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``rules`` subcommand and its arguments."""
+    p = sub.add_parser(
         "rules",
         help="list the built-in rule packs, or the rules and values of one",
         description="Without PACK, list the built-in rule packs; with PACK (an id or a .toml "
         "file), check it and print each rule's clause, value and whether it was verified.",
     )
-    r.add_argument("pack", nargs="?", help="a pack id (en, osha, hk, kr) or a .toml file")
-    r.set_defaults(func=_cmd_rules)
+    p.add_argument("pack", nargs="?", help="a pack id (en, osha, hk, kr) or a .toml file")
+    p.set_defaults(func=_cmd_rules)
 
-    g = sub.add_parser(
+
+def _add_design(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``design`` subcommand and its arguments."""
+    p = sub.add_parser(
         "design",
         help="read a design (drawings, DXF, IFC) into design.json",
         description="Read the approved design: one drawing sheet (front, side and plan views) "
@@ -473,33 +500,35 @@ def _parser() -> argparse.ArgumentParser:
         "model written as design.json (schema scaffscan.report/1, source design; the design "
         "frame: metres, origin at the scaffold's minimum corner, x along the facade, z up).",
     )
-    g.add_argument("drawings", nargs="+", help="SHEET.png [SIDE.png PLAN.png], DESIGN.dxf or .ifc")
-    g.add_argument("--out", required=True, help="design.json to write (or a folder)")
-    g.add_argument(
+    p.add_argument("drawings", nargs="+", help="SHEET.png [SIDE.png PLAN.png], DESIGN.dxf or .ifc")
+    p.add_argument("--out", required=True, help="design.json to write (or a folder)")
+    p.add_argument(
         "--units",
         choices=("mm", "cm", "m", "in", "ft"),
         help="length unit of a DXF that does not declare one",
     )
-    g.add_argument(
+    p.add_argument(
         "--recover",
         action="store_true",
         help="keep going past what cannot be read and list it (strict by default)",
     )
-    g.set_defaults(func=_cmd_design)
+    p.set_defaults(func=_cmd_design)
 
-    e = sub.add_parser(
+
+def _add_evaluate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``evaluate`` subcommand and its arguments."""
+    p = sub.add_parser(
         "evaluate",
         help="precision, recall and F1 per kind, and geometric errors, of a report vs truth",
         description="Match the components of REPORT to those of TRUTH (both report.json "
         "documents in one frame) and print precision / recall / F1 per kind and the geometric "
         "errors. Truth components the scan did not see are left out when the scan is found.",
     )
-    e.add_argument("report", help="the as-built report.json")
-    e.add_argument("truth", help="the truth (e.g. site.truth.json)")
-    e.add_argument("--cloud", help="the scan, to leave out truth components it did not see")
-    e.add_argument("--json", action="store_true", help="print one JSON object")
-    e.set_defaults(func=_cmd_evaluate)
-    return p
+    p.add_argument("report", help="the as-built report.json")
+    p.add_argument("truth", help="the truth (e.g. site.truth.json)")
+    p.add_argument("--cloud", help="the scan, to leave out truth components it did not see")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_evaluate)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
