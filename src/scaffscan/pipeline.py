@@ -387,7 +387,7 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
-    pack = _rule_pack(rules)
+    pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = _planned_design(design, design_units)
     tol = _tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
@@ -426,11 +426,6 @@ def inspect(
 
 
 # ------------------------------------------------------------------------------ inspect's steps
-def _rule_pack(rules: str | os.PathLike[str] | RulePack | None) -> RulePack | None:
-    """The pack to check against: a loaded one, one loaded by id or path, or none."""
-    return None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
-
-
 def _planned_design(
     design: DesignInput | PlannedDesign | None, design_units: str | None
 ) -> PlannedDesign | None:
