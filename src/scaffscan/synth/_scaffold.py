@@ -163,8 +163,81 @@ def generate_scaffold(
     >>> m.counts()["upright"], m.counts()["platform"], [b.id for b in m.bays]
     (6, 2, ['B1', 'B2'])
     """
-    n_bays = _check_int(n_bays, name="n_bays", low=1, high=50)
-    n_lifts = _check_int(n_lifts, name="n_lifts", low=1, high=20)
+    given = dict(locals())  # the keyword arguments exactly as passed, before any is resolved
+    spec = _resolve_spec(given)
+    return _Builder(spec, np.random.default_rng(rng)).build()
+
+
+def _resolve_spec(given: Mapping[str, Any]) -> dict[str, Any]:
+    """Check :func:`generate_scaffold`'s arguments in turn and resolve its defaults.
+
+    The first bad argument raises ``InvalidInputError``. The result is the model's
+    ``metadata["spec"]`` (JSON types): every argument but ``rng``, checked and resolved.
+    """
+    n_bays = _check_int(given["n_bays"], name="n_bays", low=1, high=50)
+    n_lifts = _check_int(given["n_lifts"], name="n_lifts", low=1, high=20)
+    lengths = _bay_lengths(given["bay_length"], n_bays)
+    bay_width = check_positive(given["bay_width"], name="bay_width")
+    stair = given["stair"]
+    stair_bay_length = check_positive(given["stair_bay_length"], name="stair_bay_length")
+    if given["standard_sizes"]:
+        _check_standard_sizes(lengths, bay_width, [stair_bay_length] if stair else [])
+    lift_height = check_range(given["lift_height"], name="lift_height", low=1.2, high=5.0)
+    wall_gap = check_positive(given["wall_gap"], name="wall_gap", allow_zero=True)
+    stair_position = given["stair_position"]
+    if stair_position not in ("start", "end"):
+        raise InvalidInputError(f"stair_position must be 'start' or 'end'; got {stair_position!r}")
+    rise = check_range(given["rise"], name="rise", low=0.1, high=0.3)
+    n_bays_all = n_bays + (1 if stair else 0)
+    going = _stair_going(
+        given["going"],
+        stair=stair,
+        n_risers=max(2, round(lift_height / rise)),
+        stair_bay_length=stair_bay_length,
+    )
+    brace_bays, raker_cols = _brace_bays_and_raker_columns(
+        given["braces"], given["rakers"], n_bays_all=n_bays_all
+    )
+    base_ledger_height, mid_rail, top_rail = _rail_heights(
+        given["base_ledger_height"], given["mid_rail"], given["top_rail"], lift_height=lift_height
+    )
+    spec: dict[str, Any] = {
+        "n_bays": n_bays,
+        "n_lifts": n_lifts,
+        "bay_length": lengths,
+        "bay_width": bay_width,
+        "lift_height": lift_height,
+        "wall_gap": wall_gap,
+        "stair": bool(stair),
+        "stair_position": str(stair_position),
+        "stair_bay_length": stair_bay_length,
+        "rise": rise,
+        "going": float(going),
+        "braces": brace_bays,
+        "rakers": raker_cols,
+        "raker_reach": check_positive(given["raker_reach"], name="raker_reach"),
+        "plank_width": check_positive(given["plank_width"], name="plank_width"),
+        "plank_gap": check_positive(given["plank_gap"], name="plank_gap", allow_zero=True),
+        "plank_thickness": check_positive(given["plank_thickness"], name="plank_thickness"),
+        "base_ledger_height": base_ledger_height,
+        "top_rail": top_rail,
+        "mid_rail": mid_rail,
+        "toe_board_height": check_range(
+            given["toe_board_height"], name="toe_board_height", low=0.01, high=1.0
+        ),
+        "standard_sizes": bool(given["standard_sizes"]),
+        "jitter": check_positive(given["jitter"], name="jitter", allow_zero=True),
+    }
+    if spec["plank_width"] > bay_width - TUBE_DIAMETER:
+        raise InvalidInputError(
+            f"plank_width {given['plank_width']} m does not fit between uprights "
+            f"{bay_width} m apart"
+        )
+    return spec
+
+
+def _bay_lengths(bay_length: float | Sequence[float], n_bays: int) -> list[float]:
+    """One checked length per working bay, metres, from one value or a sequence."""
     if isinstance(bay_length, int | float | np.floating | np.integer):
         lengths = [float(bay_length)] * n_bays
     else:
@@ -173,40 +246,49 @@ def generate_scaffold(
             raise InvalidInputError(
                 f"bay_length needs one value per working bay ({n_bays}); got {len(lengths)}"
             )
-    lengths = [check_positive(v, name="bay_length") for v in lengths]
-    bay_width = check_positive(bay_width, name="bay_width")
-    stair_bay_length = check_positive(stair_bay_length, name="stair_bay_length")
-    if standard_sizes:
-        for name, values in (
-            ("bay_length", lengths),
-            ("bay_width", [bay_width]),
-            ("stair_bay_length", [stair_bay_length] if stair else []),
-        ):
-            for v in values:
-                if min(abs(v - s) for s in STANDARD_BAY_SIZES) > _SIZE_TOL:
-                    sizes = ", ".join(f"{s:.2f}" for s in STANDARD_BAY_SIZES)
-                    raise InvalidInputError(
-                        f"{name} {v} m is not a standard ledger size ({sizes}); "
-                        "pass standard_sizes=False for a special length"
-                    )
-    lift_height = check_range(lift_height, name="lift_height", low=1.2, high=5.0)
-    wall_gap = check_positive(wall_gap, name="wall_gap", allow_zero=True)
-    if stair_position not in ("start", "end"):
-        raise InvalidInputError(f"stair_position must be 'start' or 'end'; got {stair_position!r}")
-    rise = check_range(rise, name="rise", low=0.1, high=0.3)
-    n_bays_all = n_bays + (1 if stair else 0)
-    n_risers = max(2, round(lift_height / rise))
+    return [check_positive(v, name="bay_length") for v in lengths]
+
+
+def _check_standard_sizes(
+    lengths: Sequence[float], bay_width: float, stair_lengths: Sequence[float]
+) -> None:
+    """Raise where a bay length, the width or the stair bay's length is no system size."""
+    for name, values in (
+        ("bay_length", lengths),
+        ("bay_width", [bay_width]),
+        ("stair_bay_length", stair_lengths),
+    ):
+        for v in values:
+            if min(abs(v - s) for s in STANDARD_BAY_SIZES) > _SIZE_TOL:
+                sizes = ", ".join(f"{s:.2f}" for s in STANDARD_BAY_SIZES)
+                raise InvalidInputError(
+                    f"{name} {v} m is not a standard ledger size ({sizes}); "
+                    "pass standard_sizes=False for a special length"
+                )
+
+
+def _stair_going(
+    going: float | None, *, stair: bool, n_risers: int, stair_bay_length: float
+) -> float:
+    """The flights' tread spacing, metres: 0.25 m or shorter to fit, else the checked one."""
     room = stair_bay_length - TUBE_DIAMETER - 2 * 0.01
     if going is None:
-        going_v = min(0.25, room / n_risers)
-    else:
-        going_v = check_range(going, name="going", low=0.1, high=0.5)
-        if stair and going_v * n_risers > room + 1e-9:
-            raise InvalidInputError(
-                f"a flight of {n_risers} risers with going {going_v} m is "
-                f"{going_v * n_risers:.2f} m long; the stair bay has {room:.2f} m between its "
-                "uprights; lengthen stair_bay_length or shorten going"
-            )
+        return min(0.25, room / n_risers)
+    going_v = check_range(going, name="going", low=0.1, high=0.5)
+    if stair and going_v * n_risers > room + 1e-9:
+        raise InvalidInputError(
+            f"a flight of {n_risers} risers with going {going_v} m is "
+            f"{going_v * n_risers:.2f} m long; the stair bay has {room:.2f} m between its "
+            "uprights; lengthen stair_bay_length or shorten going"
+        )
+    return going_v
+
+
+def _brace_bays_and_raker_columns(
+    braces: Sequence[int] | None, rakers: Sequence[int] | None, *, n_bays_all: int
+) -> tuple[list[int], list[int]]:
+    """The braced bays (default every third from the first) and the raker columns (default
+    both ends), 1-based, checked and without repeats."""
     brace_bays = (
         list(range(1, n_bays_all + 1, 3))
         if braces is None
@@ -219,44 +301,20 @@ def generate_scaffold(
     )
     if len(set(brace_bays)) != len(brace_bays) or len(set(raker_cols)) != len(raker_cols):
         raise InvalidInputError("braces and rakers must not repeat a bay or column")
+    return brace_bays, raker_cols
+
+
+def _rail_heights(
+    base_ledger_height: float | None, mid_rail: float, top_rail: float, *, lift_height: float
+) -> tuple[float | None, float, float]:
+    """The checked base ledger, mid-rail and top-rail heights, metres, each within the lift."""
     if base_ledger_height is not None:
         base_ledger_height = check_range(
             base_ledger_height, name="base_ledger_height", low=0.2, high=lift_height - 0.3
         )
     mid_rail = check_range(mid_rail, name="mid_rail", low=0.1, high=lift_height - 0.1)
     top_rail = check_range(top_rail, name="top_rail", low=mid_rail + 0.05, high=lift_height - 0.05)
-    spec: dict[str, Any] = {
-        "n_bays": n_bays,
-        "n_lifts": n_lifts,
-        "bay_length": lengths,
-        "bay_width": bay_width,
-        "lift_height": lift_height,
-        "wall_gap": wall_gap,
-        "stair": bool(stair),
-        "stair_position": str(stair_position),
-        "stair_bay_length": stair_bay_length,
-        "rise": rise,
-        "going": float(going_v),
-        "braces": brace_bays,
-        "rakers": raker_cols,
-        "raker_reach": check_positive(raker_reach, name="raker_reach"),
-        "plank_width": check_positive(plank_width, name="plank_width"),
-        "plank_gap": check_positive(plank_gap, name="plank_gap", allow_zero=True),
-        "plank_thickness": check_positive(plank_thickness, name="plank_thickness"),
-        "base_ledger_height": base_ledger_height,
-        "top_rail": top_rail,
-        "mid_rail": mid_rail,
-        "toe_board_height": check_range(
-            toe_board_height, name="toe_board_height", low=0.01, high=1.0
-        ),
-        "standard_sizes": bool(standard_sizes),
-        "jitter": check_positive(jitter, name="jitter", allow_zero=True),
-    }
-    if spec["plank_width"] > bay_width - TUBE_DIAMETER:
-        raise InvalidInputError(
-            f"plank_width {plank_width} m does not fit between uprights {bay_width} m apart"
-        )
-    return _Builder(spec, np.random.default_rng(rng)).build()
+    return base_ledger_height, mid_rail, top_rail
 
 
 def _check_int(value: Any, *, name: str, low: int, high: int) -> int:
@@ -305,7 +363,7 @@ class _Builder:
     def node(self, col: int, side: str, z: float) -> FloatArray:
         s = 0 if side == "inner" else 1
         dx, dy = self.offset[col, s]
-        return _a([self.x[col] + dx, self.y[side] + dy, z])
+        return _float_array([self.x[col] + dx, self.y[side] + dy, z])
 
     def add(
         self,
@@ -328,9 +386,40 @@ class _Builder:
         return j != self.stair_index
 
     def build(self) -> ScaffoldModel:
-        sp = self.spec
-        n_lifts = sp["n_lifts"]
-        top = self.decks[-1] + sp["top_rail"] + UPRIGHT_STUB
+        """Every component in id order (uprights, base plates, ledgers, ..., stairs), the bays."""
+        upright_ids = self._uprights()
+        self._base_plates(upright_ids)
+        self._ledgers()
+        self._transoms()
+        self._guardrails()
+        brace_levels = self._brace_levels()
+        self._braces(brace_levels)
+        self._rakers(brace_levels, upright_ids)
+        platforms: dict[tuple[int, int], str] = {}
+        for lift in range(1, self.spec["n_lifts"] + 1):
+            for j in range(self.n_all):
+                if self.working(j):
+                    platforms[j, lift] = self._platform(j, lift)
+        self._toe_boards()
+        stairs: list[str] = []
+        if self.stair_index is not None:
+            stairs = [
+                self._flight(self.stair_index, lift) for lift in range(1, self.spec["n_lifts"] + 1)
+            ]
+        return ScaffoldModel(
+            components=tuple(self.components),
+            bays=self._bays(upright_ids, platforms, stairs),
+            source=ModelSource.TRUTH,
+            metadata={
+                "generator": "scaffscan.synth.generate_scaffold",
+                "spec": dict(self.spec),
+                "defects": [],
+            },
+        )
+
+    def _uprights(self) -> dict[tuple[int, str], str]:
+        """Inner and outer uprights of every column, from the foot to above the top rail."""
+        top = self.decks[-1] + self.spec["top_rail"] + UPRIGHT_STUB
         upright_ids: dict[tuple[int, str], str] = {}
         for col in range(self.n_all + 1):
             for side in ("inner", "outer"):
@@ -341,6 +430,10 @@ class _Builder:
                     side=side,
                     column=col + 1,
                 )
+        return upright_ids
+
+    def _base_plates(self, upright_ids: Mapping[tuple[int, str], str]) -> None:
+        """A square base plate on the ground under every upright."""
         h = BASE_PLATE_SIZE / 2
         for (col, side), uid in upright_ids.items():
             cx, cy, _ = self.node(col, side, 0.0)
@@ -354,21 +447,31 @@ class _Builder:
             self.add(
                 "BP",
                 ComponentKind.BASE_PLATE,
-                Board(_a(corners), thickness=BASE_PLATE_THICKNESS),
+                Board(_float_array(corners), thickness=BASE_PLATE_THICKNESS),
                 upright=uid,
                 column=col + 1,
                 jack_height=BASE_HEIGHT - BASE_PLATE_THICKNESS,
             )
+
+    def _ledgers(self) -> None:
+        """Inner and outer ledgers of every bay at every level (the base frame included)."""
         for lift, z in self.levels:
             for j in range(self.n_all):
                 for side in ("inner", "outer"):
                     tube = Tube(self.node(j, side, z), self.node(j + 1, side, z))
                     self.add("L", ComponentKind.LEDGER, tube, bay=j, lift=lift, side=side)
+
+    def _transoms(self) -> None:
+        """A transom across every column at every level."""
         for lift, z in self.levels:
             for col in range(self.n_all + 1):
                 tube = Tube(self.node(col, "inner", z), self.node(col, "outer", z))
                 self.add("T", ComponentKind.TRANSOM, tube, lift=lift, column=col + 1)
-        for lift in range(1, n_lifts + 1):
+
+    def _guardrails(self) -> None:
+        """Top and mid rails of every lift: along the outer face and across both ends."""
+        sp = self.spec
+        for lift in range(1, sp["n_lifts"] + 1):
             deck = self.decks[lift]
             for rail, dz in (("top", sp["top_rail"]), ("mid", sp["mid_rail"])):
                 z = deck + dz
@@ -395,20 +498,31 @@ class _Builder:
                         rail=rail,
                         column=col + 1,
                     )
+
+    def _brace_levels(self) -> list[float]:
+        """Node heights the braces run between, metres: the base frame (or just above the
+        feet), then the ledgers of every lift."""
+        sp = self.spec
         z0 = sp["base_ledger_height"] if sp["base_ledger_height"] is not None else BASE_HEIGHT + 0.1
-        level_z = [z0] + [self.decks[i] - _R for i in range(1, n_lifts + 1)]
-        for b in sp["braces"]:
+        return [z0] + [self.decks[i] - _R for i in range(1, sp["n_lifts"] + 1)]
+
+    def _braces(self, level_z: Sequence[float]) -> None:
+        """A diagonal in the outer face of every braced bay and lift, alternating direction."""
+        for b in self.spec["braces"]:
             j = b - 1
-            for lift in range(1, n_lifts + 1):
+            for lift in range(1, self.spec["n_lifts"] + 1):
                 lo, hi = (j, j + 1) if lift % 2 else (j + 1, j)
                 tube = Tube(
                     self.node(lo, "outer", level_z[lift - 1]), self.node(hi, "outer", level_z[lift])
                 )
                 self.add("BR", ComponentKind.BRACE, tube, bay=j, lift=lift, side="outer")
-        for c in sp["rakers"]:
+
+    def _rakers(self, level_z: Sequence[float], upright_ids: Mapping[tuple[int, str], str]) -> None:
+        """A raker from each chosen outer upright's first lift node down to the ground outside."""
+        for c in self.spec["rakers"]:
             col = c - 1
             head = self.node(col, "outer", level_z[1])
-            foot = _a([head[0], head[1] + sp["raker_reach"], 0.0])
+            foot = _float_array([head[0], head[1] + self.spec["raker_reach"], 0.0])
             self.add(
                 "R",
                 ComponentKind.RAKER,
@@ -417,15 +531,14 @@ class _Builder:
                 column=c,
                 upright=upright_ids[col, "outer"],
             )
-        platforms: dict[tuple[int, int], str] = {}
-        for lift in range(1, n_lifts + 1):
-            for j in range(self.n_all):
-                if self.working(j):
-                    platforms[j, lift] = self._platform(j, lift)
-        self._toe_boards()
-        stairs: list[str] = []
-        if self.stair_index is not None:
-            stairs = [self._flight(self.stair_index, lift) for lift in range(1, n_lifts + 1)]
+
+    def _bays(
+        self,
+        upright_ids: Mapping[tuple[int, str], str],
+        platforms: Mapping[tuple[int, int], str],
+        stairs: Sequence[str],
+    ) -> tuple[Bay, ...]:
+        """The bays along +x with their corners on the ground, lifts, uprights and stair."""
         bays = []
         for j in range(self.n_all):
             cols = (j, j + 1, j + 1, j)
@@ -433,25 +546,18 @@ class _Builder:
             bays.append(
                 Bay(
                     id=f"B{j + 1}",
-                    corners=_a([self.node(c, s, 0.0) for c, s in zip(cols, sides, strict=True)]),
+                    corners=_float_array(
+                        [self.node(c, s, 0.0) for c, s in zip(cols, sides, strict=True)]
+                    ),
                     lifts=tuple(
                         Lift(lift=i, z=self.decks[i], platform=platforms.get((j, i)))
-                        for i in range(1, n_lifts + 1)
+                        for i in range(1, self.spec["n_lifts"] + 1)
                     ),
                     uprights=tuple(upright_ids[c, s] for c, s in zip(cols, sides, strict=True)),
                     stair=stairs[0] if stairs and j == self.stair_index else None,
                 )
             )
-        return ScaffoldModel(
-            components=tuple(self.components),
-            bays=tuple(bays),
-            source=ModelSource.TRUTH,
-            metadata={
-                "generator": "scaffscan.synth.generate_scaffold",
-                "spec": dict(self.spec),
-                "defects": [],
-            },
-        )
+        return tuple(bays)
 
     def _platform(self, j: int, lift: int) -> str:
         sp = self.spec
@@ -486,7 +592,12 @@ class _Builder:
                 x0, x1 = self.x[j] + _R, self.x[j + 1] - _R
                 c = [[x0, yo, z], [x1, yo, z], [x1, yo, z + th], [x0, yo, z + th]]
                 self.add(
-                    "TB", ComponentKind.TOE_BOARD, Board(_a(c), t), bay=j, lift=lift, side="outer"
+                    "TB",
+                    ComponentKind.TOE_BOARD,
+                    Board(_float_array(c), t),
+                    bay=j,
+                    lift=lift,
+                    side="outer",
                 )
             for j, x in ((0, self.x[0] + _R), (self.n_all - 1, self.x[-1] - _R)):
                 if not self.working(j):
@@ -495,7 +606,7 @@ class _Builder:
                 self.add(
                     "TB",
                     ComponentKind.TOE_BOARD,
-                    Board(_a(c), t),
+                    Board(_float_array(c), t),
                     bay=j,
                     lift=lift,
                     side="end",
@@ -518,7 +629,9 @@ class _Builder:
         yb = self.y["outer"] - _R - _STAIR_CLEARANCE
         zf, zh = self.decks[lift - 1], self.decks[lift]
         corners = [[foot_x, ya, zf], [foot_x, yb, zf], [head_x, yb, zh], [head_x, ya, zh]]
-        shape = Stair(_a(corners), n_steps=n_risers - 1, rise=(zh - zf) / n_risers, going=going)
+        shape = Stair(
+            _float_array(corners), n_steps=n_risers - 1, rise=(zh - zf) / n_risers, going=going
+        )
         width = yb - ya
         return self.add(
             "S",
@@ -533,12 +646,13 @@ class _Builder:
         )
 
 
-def _a(values: Any) -> FloatArray:
+def _float_array(values: Any) -> FloatArray:
+    """``values`` as a float64 array."""
     return np.asarray(values, dtype=np.float64)
 
 
 def _rect(x0: float, x1: float, y0: float, y1: float, z: float) -> FloatArray:
-    return _a([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
+    return _float_array([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
 
 
 def stair_treads(stair: Stair) -> FloatArray:
