@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 
 from scaffscan._validate import as_points, check_positive, check_range
@@ -155,6 +157,69 @@ def scan_slam(
     drift_a = check_positive(drift_deg, name="drift_deg", allow_zero=True)
     report = check_progress(progress)
     caster = RayCaster(site)
+    waypoints, length = _walk(path, site, caster)
+    gen = np.random.default_rng(rng)
+    rig = _Rig(
+        caster=caster,
+        elevation=np.radians(np.linspace(fov[0], fov[1], beams)),
+        mount=rotation_matrix([0, 1, 0], tilt),  # sensor z (spin axis) tilts towards body +x
+        rotation_hz=hz,
+        firing_rate=hz * 360.0 / hres,  # firings per second
+        speed=v,
+        ranges=(min_r, max_r, sigma),
+    )
+    parts = _scan_passes(
+        rig, waypoints, length, passes, drift=(drift_m, drift_a), rng=gen, report=report
+    )
+    return PointCloud.concat(parts)
+
+
+@dataclass(frozen=True, eq=False)
+class _Rig:
+    """The spinning multi-beam sensor and how it is carried: what every firing needs."""
+
+    caster: RayCaster
+    """The site's ray caster."""
+    elevation: FloatArray
+    """Beam angles from the sensor's spin plane, radians, shape (n_beams,)."""
+    mount: FloatArray
+    """Sensor frame to body frame, (3, 3): the spin axis (sensor z) tilted towards body +x."""
+    rotation_hz: float
+    """Turns per second."""
+    firing_rate: float
+    """Firings (of all beams at once) per second."""
+    speed: float
+    """Walking speed along the path, m/s."""
+    ranges: tuple[float, float, float]
+    """The least and the greatest range and the range noise's standard deviation, metres."""
+
+    @property
+    def n_beams(self) -> int:
+        return len(self.elevation)
+
+    def directions(self, t: FloatArray, heading: FloatArray) -> FloatArray:
+        """Unit ray directions (f * n_beams, 3) in the site frame, firing by firing, beam by
+        beam, of the firings at times ``t`` (f,) with the body's x along ``heading`` (f, 2)."""
+        elev = self.elevation
+        phi = 2 * np.pi * ((t * self.rotation_hz) % 1.0)
+        # Beam directions in the sensor frame, per beam: elevation from the spin plane.
+        d_sensor = np.empty((len(t), len(elev), 3))
+        ce = np.cos(elev)
+        d_sensor[..., 0] = np.cos(phi)[:, None] * ce
+        d_sensor[..., 1] = np.sin(phi)[:, None] * ce
+        d_sensor[..., 2] = np.sin(elev)
+        d_body = d_sensor @ self.mount.T  # (f, b, 3)
+        # Yaw into the world: body x along the heading, z up.
+        ch, sh = heading[:, 0][:, None], heading[:, 1][:, None]
+        d = np.empty_like(d_body)
+        d[..., 0] = ch * d_body[..., 0] - sh * d_body[..., 1]
+        d[..., 1] = sh * d_body[..., 0] + ch * d_body[..., 1]
+        d[..., 2] = d_body[..., 2]
+        return d.reshape(-1, 3)
+
+
+def _walk(path: ArrayLike | None, site: Site, caster: RayCaster) -> tuple[FloatArray, float]:
+    """The path's waypoints (m, 3) without repeats and its length, metres."""
     if path is None:
         waypoints = _default_path(site, caster)
     else:
@@ -162,56 +227,65 @@ def scan_slam(
     seg = np.linalg.norm(np.diff(waypoints, axis=0), axis=1)
     if seg.sum() <= 0:
         raise InvalidInputError("path must have a length > 0; its waypoints all coincide")
-    waypoints = np.concatenate([waypoints[:1], waypoints[1:][seg > 0]])
-    gen = np.random.default_rng(rng)
+    return np.concatenate([waypoints[:1], waypoints[1:][seg > 0]]), float(seg.sum())
 
-    firing_rate = hz * 360.0 / hres  # firings per second
-    duration = float(seg.sum()) / v
-    n_fire = max(1, int(duration * firing_rate))
-    check_ray_budget(n_fire * beams * passes)
-    total = n_fire * beams * passes
 
-    # Beam directions in the sensor frame, per beam: elevation from the spin plane.
-    elev = np.radians(np.linspace(fov[0], fov[1], beams))
-    mount = rotation_matrix([0, 1, 0], tilt)  # sensor z (spin axis) tilts towards body +x
-    fires_per_chunk = max(1, CHUNK_RAYS // beams)
-
+def _scan_passes(
+    rig: _Rig,
+    waypoints: FloatArray,
+    length: float,
+    n_passes: int,
+    *,
+    drift: tuple[float, float],
+    rng: np.random.Generator,
+    report: Progress | None,
+) -> list[PointCloud]:
+    """The returns of every pass along the path of ``length`` metres, there and back, in
+    batches of firings; a pass after the first moved by its own ``drift`` (metres, degrees).
+    ``report`` hears the fraction of all rays cast after each batch."""
+    n_fire = max(1, int(length / rig.speed * rig.firing_rate))
+    check_ray_budget(n_fire * rig.n_beams * n_passes)
+    total = n_fire * rig.n_beams * n_passes
+    fires_per_chunk = max(1, CHUNK_RAYS // rig.n_beams)
     parts: list[PointCloud] = []
     done = 0
-    for p in range(passes):
+    for p in range(n_passes):
         pts = waypoints if p % 2 == 0 else waypoints[::-1]
-        drift_tf = _drift(gen, pts, drift_m, drift_a) if p > 0 else None
-        t0 = p * n_fire / firing_rate
+        drift_tf = _drift(rng, pts, *drift) if p > 0 else None
+        t0 = p * n_fire / rig.firing_rate
         for start in range(0, n_fire, fires_per_chunk):
             k = np.arange(start, min(n_fire, start + fires_per_chunk))
-            t = k / firing_rate
-            pos, heading = _along(pts, v * t)
-            phi = 2 * np.pi * ((t * hz) % 1.0)
-            d_sensor = np.empty((len(k), beams, 3))
-            ce = np.cos(elev)
-            d_sensor[..., 0] = np.cos(phi)[:, None] * ce
-            d_sensor[..., 1] = np.sin(phi)[:, None] * ce
-            d_sensor[..., 2] = np.sin(elev)
-            d_body = d_sensor @ mount.T  # (f, b, 3)
-            # Yaw into the world: body x along the heading, z up.
-            ch, sh = heading[:, 0][:, None], heading[:, 1][:, None]
-            d = np.empty_like(d_body)
-            d[..., 0] = ch * d_body[..., 0] - sh * d_body[..., 1]
-            d[..., 1] = sh * d_body[..., 0] + ch * d_body[..., 1]
-            d[..., 2] = d_body[..., 2]
-            d = d.reshape(-1, 3)
-            origins = np.repeat(pos, beams, axis=0)
-            ret = make_returns(
-                caster, origins, d, min_range=min_r, max_range=max_r, range_noise=sigma, rng=gen
-            )
-            xyz = ret.xyz if drift_tf is None else drift_tf.apply(ret.xyz)
-            parts.append(
-                ret.to_cloud(caster, station=p, xyz=xyz, gps_time=t0 + t[ret.ray // beams])
-            )
-            done += len(d)
+            t = k / rig.firing_rate
+            parts.append(_scan_firings(rig, pts, t, t0=t0, station=p, drift_tf=drift_tf, rng=rng))
+            done += len(k) * rig.n_beams
             if report is not None:
                 report(done / total)
-    return PointCloud.concat(parts)
+    return parts
+
+
+def _scan_firings(
+    rig: _Rig,
+    waypoints: FloatArray,
+    t: FloatArray,
+    *,
+    t0: float,
+    station: int,
+    drift_tf: RigidTransform | None,
+    rng: np.random.Generator,
+) -> PointCloud:
+    """The returns of the firings at times ``t`` (f,) seconds into the pass (which starts
+    ``t0`` after pass 0), as seen in the pass's drifted map frame."""
+    pos, heading = _along(waypoints, rig.speed * t)
+    d = rig.directions(t, heading)
+    origins = np.repeat(pos, rig.n_beams, axis=0)
+    min_r, max_r, sigma = rig.ranges
+    ret = make_returns(
+        rig.caster, origins, d, min_range=min_r, max_range=max_r, range_noise=sigma, rng=rng
+    )
+    xyz = ret.xyz if drift_tf is None else drift_tf.apply(ret.xyz)
+    return ret.to_cloud(
+        rig.caster, station=station, xyz=xyz, gps_time=t0 + t[ret.ray // rig.n_beams]
+    )
 
 
 def _check_fov(fov: object, *, n_beams: int) -> tuple[float, float]:
