@@ -13,16 +13,24 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
     Board,
-    ComponentKind,
     ScaffoldModel,
     Stair,
     Tube,
 )
-from scaffscan.typing import FloatArray, IntArray
+from scaffscan.register._icp import Target, icp, make_target
+from scaffscan.register._pairs import (
+    pair_search,
+    refine_on_uprights,
+    score_uprights,
+    typical_spacing,
+    yaw_transform,
+)
+from scaffscan.register._params import AlignParams
+from scaffscan.register._samples import member_samples, model_ground, upright_feet
+from scaffscan.typing import FloatArray
 
 __all__ = ["Alignment", "AlignmentFailure", "align_design", "mirror_model"]
 
-# design spacing / scan spacing for a design drawn in another unit than metres
 _UNIT_RATIOS: tuple[tuple[float, str | None], ...] = (
     (1000.0, "mm"),
     (100.0, "cm"),
@@ -30,18 +38,7 @@ _UNIT_RATIOS: tuple[tuple[float, str | None], ...] = (
     (1.0 / 0.3048, "ft"),
     (1.0 / 0.0254, "in"),
 )
-_MAX_CANDIDATES = 60_000  # scored transforms; beyond, a seeded random sample (RANSAC)
-_N_PRESCORE = 40  # distinct candidates pre-ranked by a coarse member agreement
-_N_REFINE = 6  # and the best of them refined by ICP
-_DESIGN_STEP = 0.05  # axis sample spacing on the design, metres
-_SCAN_STEP = 0.025  # and on the as-built (denser: nearest samples lie across the axis)
-_GATES = (0.2, 0.2, 0.15, 0.12, 0.1, 0.08, 0.06, 0.05, 0.05, 0.05, 0.05, 0.05)
-_COARSE_EVERY = 4  # ICP iterations with a wide gate use every 4th design sample
-_FINE_GATE = 0.08
-_DISTINCT_SHIFT = 0.3  # candidates this far apart (m) or ...
-_DISTINCT_DEG = 2.0  # ... this many degrees are clearly different transforms
-_AGREE_TIE = 0.01  # member agreement this close (fraction of samples) is a tie
-_MIRROR_MARGIN = 0.03  # the mirror must agree this much better to be taken
+"""Design spacing / scan spacing of a design drawn in another unit than metres, and the unit."""
 
 
 @dataclass(frozen=True)
@@ -166,220 +163,20 @@ def mirror_model(model: ScaffoldModel) -> ScaffoldModel:
 
 
 # ---------------------------------------------------------------------------------------------
-# samples
+# candidates and their refinement
 
 
-@dataclass(frozen=True, eq=False)
-class _Samples:
-    """Points along the members (n, 3), their unit directions (n, 3) (zero: a point sample)
-    and normals (n, 3) (non-zero: a plane sample)."""
-
-    xyz: FloatArray
-    direction: FloatArray
-    normal: FloatArray
-
-
-def _line_samples(a: FloatArray, b: FloatArray, step: float) -> tuple[FloatArray, FloatArray]:
-    d = b - a
-    length = float(np.linalg.norm(d))
-    n = max(2, int(np.ceil(length / step)) + 1)
-    t = np.linspace(0.0, 1.0, n)[:, None]
-    u = d / length if length > 0 else np.zeros(3)
-    return a + t * d, np.tile(u, (n, 1))
-
-
-def _samples(model: ScaffoldModel, step: float) -> _Samples:
-    xyz: list[FloatArray] = []
-    dirs: list[FloatArray] = []
-    nrm: list[FloatArray] = []
-    for c in model.components:
-        shape = c.shape
-        if isinstance(shape, Tube):
-            p, d = _line_samples(shape.start, shape.end, step)
-            xyz.append(p)
-            dirs.append(d)
-            nrm.append(np.zeros_like(p))
-        elif isinstance(shape, Stair):
-            k = shape.corners
-            for a, b in ((k[0], k[3]), (k[1], k[2])):  # the stringers, foot to head
-                p, d = _line_samples(a, b, step)
-                xyz.append(p)
-                dirs.append(d)
-                nrm.append(np.zeros_like(p))
-        elif isinstance(shape, Board) and c.kind != ComponentKind.BASE_PLATE:
-            k = shape.corners
-            e1, e2 = k[1] - k[0], k[3] - k[0]
-            n1 = max(2, int(np.ceil(np.linalg.norm(e1) / (2 * step))) + 1)
-            n2 = max(2, int(np.ceil(np.linalg.norm(e2) / (2 * step))) + 1)
-            u, v = np.meshgrid(np.linspace(0.05, 0.95, n1), np.linspace(0.05, 0.95, n2))
-            p = k[0] + u.reshape(-1, 1) * e1 + v.reshape(-1, 1) * e2
-            xyz.append(p)
-            dirs.append(np.zeros_like(p))
-            nrm.append(np.tile(shape.normal, (len(p), 1)))
-    if not xyz:
-        return _Samples(np.zeros((0, 3)), np.zeros((0, 3)), np.zeros((0, 3)))
-    return _Samples(np.concatenate(xyz), np.concatenate(dirs), np.concatenate(nrm))
-
-
-def _feet(model: ScaffoldModel) -> FloatArray:
-    """The lowest foot (3,) of the uprights at each plan position (within 5 cm), (k, 3): an
-    upright drawn or detected in pieces, one per lift, counts once."""
-    ups = [c.shape for c in model.components if c.kind == ComponentKind.UPRIGHT]
-    feet = [s.start if s.start[2] <= s.end[2] else s.end for s in ups if isinstance(s, Tube)]
-    f = np.asarray(feet, dtype=np.float64).reshape(-1, 3)
-    if len(f) < 2:
-        return f
-    f = f[np.argsort(f[:, 2], kind="stable")]
-    pairs = KDTree(f[:, :2]).query_pairs(0.05, output_type="ndarray")
-    drop = np.zeros(len(f), dtype=bool)
-    for i, j in sorted(map(tuple, pairs)):  # keep the lower (earlier) of each close pair
-        if not drop[i]:
-            drop[j] = True
-    return np.asarray(f[~drop])
-
-
-def _ground(model: ScaffoldModel, feet: FloatArray) -> float:
-    """The design's ground: its lowest geometry (base plates stand on it), else the feet."""
-    zs = [float(feet[:, 2].min())] if len(feet) else []
-    for c in model.components:
-        s = c.shape
-        if isinstance(s, Tube):
-            zs.append(float(min(s.start[2], s.end[2])))
-        else:
-            zs.append(float(s.corners[:, 2].min()))
-    return min(zs) if zs else 0.0
-
-
-# ---------------------------------------------------------------------------------------------
-# helpers
-
-
-def _rot2(theta: FloatArray) -> tuple[FloatArray, FloatArray]:
-    return np.cos(theta), np.sin(theta)
-
-
-def _typical_spacing(p: FloatArray) -> float:
-    d, _ = KDTree(p).query(p, k=2)
-    return float(np.median(d[:, 1]))
-
-
-def _kabsch2(p: FloatArray, q: FloatArray) -> tuple[float, FloatArray]:
-    """Yaw and translation (2,) taking plan points p (n, 2) onto q (n, 2), least squares."""
-    pm, qm = p.mean(axis=0), q.mean(axis=0)
-    a, b = p - pm, q - qm
-    s = float((a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0]).sum())
-    c = float((a * b).sum())
-    th = float(np.arctan2(s, c))
-    co, si = np.cos(th), np.sin(th)
-    t = qm - np.array([co * pm[0] - si * pm[1], si * pm[0] + co * pm[1]])
-    return th, t
-
-
-def _yaw_transform(theta: float, t: FloatArray, tz: float) -> RigidTransform:
-    return RigidTransform.from_yaw_deg(np.degrees(theta), translation=[t[0], t[1], tz])
-
-
-def _apply2(T: RigidTransform, p: FloatArray) -> FloatArray:
-    return np.asarray(p @ T.rotation[:2, :2].T + T.translation[:2])
-
-
-def _score(
-    T: RigidTransform, d_feet: FloatArray, tree: KDTree, inlier: float
-) -> tuple[int, float, IntArray]:
-    q = _apply2(T, d_feet[:, :2])
-    dist, idx = tree.query(np.ascontiguousarray(q), k=1)
-    ok = dist < inlier
-    n = int(ok.sum())
-    rmse = float(np.sqrt(np.mean(dist[ok] ** 2))) if n else float("inf")
-    return n, rmse, np.where(ok, idx.astype(np.int64), -1)
-
-
-def _apart(a: RigidTransform, b: RigidTransform, corners: FloatArray) -> bool:
-    """Clearly different transforms: the design's corners move > 0.3 m, or > 2 degrees."""
+def _apart(a: RigidTransform, b: RigidTransform, corners: FloatArray, params: AlignParams) -> bool:
+    """Clearly different transforms: the design's corners move more than ``distinct_shift``
+    apart, or turn more than ``distinct_deg``."""
     shift = float(np.linalg.norm(a.apply(corners) - b.apply(corners), axis=1).max())
-    return shift > _DISTINCT_SHIFT or (a.inverse() @ b).angle_deg > _DISTINCT_DEG
+    return shift > params.distinct_shift or (a.inverse() @ b).angle_deg > params.distinct_deg
 
 
 def _bbox_corners(p: FloatArray) -> FloatArray:
     lo, hi = p.min(axis=0), p.max(axis=0)
     g = np.array(np.meshgrid([0, 1], [0, 1], [0, 1], indexing="ij")).reshape(3, -1).T
     return np.asarray(lo + g * (hi - lo))
-
-
-# ---------------------------------------------------------------------------------------------
-# pair search
-
-
-def _pair_search(
-    d2: FloatArray, s2: FloatArray, inlier: float, tz: float, tree: KDTree
-) -> list[tuple[int, float, tuple[float, float, float, float]]]:
-    """Candidate transforms from every design pair against every scan pair of the same length,
-    scored by inlier uprights (most first, then RMSE)."""
-    nd, ns = len(d2), len(s2)
-    i, j = np.triu_indices(nd, 1)
-    vd = d2[j] - d2[i]
-    ld = np.linalg.norm(vd, axis=1)
-    good = ld >= 0.5
-    if good.sum() >= 1:
-        i, j, vd, ld = i[good], j[good], vd[good], ld[good]
-    a, b = np.nonzero(~np.eye(ns, dtype=bool))  # ordered scan pairs
-    vs = s2[b] - s2[a]
-    ls = np.linalg.norm(vs, axis=1)
-    order = np.argsort(ls, kind="stable")
-    ls_sorted = ls[order]
-    tol = 2.0 * inlier
-    lo = np.searchsorted(ls_sorted, ld - tol, side="left")
-    hi = np.searchsorted(ls_sorted, ld + tol, side="right")
-    cnt = hi - lo
-    total = int(cnt.sum())
-    if total == 0:
-        return []
-    dp = np.repeat(np.arange(len(ld)), cnt)
-    offs = np.arange(total) - np.repeat(np.cumsum(cnt) - cnt, cnt)
-    sp = order[np.repeat(lo, cnt) + offs]
-    theta = np.arctan2(vs[sp, 1], vs[sp, 0]) - np.arctan2(vd[dp, 1], vd[dp, 0])
-    theta = np.mod(theta + np.pi, 2 * np.pi) - np.pi
-    co, si = _rot2(theta)
-    md = (d2[i[dp]] + d2[j[dp]]) / 2.0
-    ms = (s2[a[sp]] + s2[b[sp]]) / 2.0
-    tx = ms[:, 0] - (co * md[:, 0] - si * md[:, 1])
-    ty = ms[:, 1] - (si * md[:, 0] + co * md[:, 1])
-    key = np.c_[
-        np.round(np.degrees(theta) / 0.5).astype(np.int64) % 720,
-        np.round(tx / 0.05).astype(np.int64),
-        np.round(ty / 0.05).astype(np.int64),
-    ]
-    _, first = np.unique(key, axis=0, return_index=True)
-    if len(first) > _MAX_CANDIDATES:  # RANSAC: a seeded sample of the distinct transforms
-        first = np.random.default_rng(0).choice(first, _MAX_CANDIDATES, replace=False)
-    first = np.sort(first)
-    theta, tx, ty = theta[first], tx[first], ty[first]
-    co, si = _rot2(theta)
-    nc = len(theta)
-    n_in = np.zeros(nc, dtype=np.int64)
-    sq = np.zeros(nc)
-    chunk = max(1, 400_000 // max(nd, 1))
-    for s in range(0, nc, chunk):
-        e = min(nc, s + chunk)
-        c_, s_ = co[s:e, None], si[s:e, None]
-        qx = c_ * d2[None, :, 0] - s_ * d2[None, :, 1] + tx[s:e, None]
-        qy = s_ * d2[None, :, 0] + c_ * d2[None, :, 1] + ty[s:e, None]
-        q = np.ascontiguousarray(np.c_[qx.ravel(), qy.ravel()])
-        dist, _ = tree.query(q, k=1)
-        dist = dist.reshape(e - s, nd)
-        ok = dist < inlier
-        n_in[s:e] = ok.sum(axis=1)
-        sq[s:e] = np.where(ok, dist**2, 0.0).sum(axis=1)
-    rmse = np.sqrt(sq / np.maximum(n_in, 1))
-    rank = np.lexsort((rmse, -n_in))[: 50 * _N_REFINE]
-    return [
-        (int(n_in[r]), float(rmse[r]), (float(theta[r]), float(tx[r]), float(ty[r]), tz))
-        for r in rank
-    ]
-
-
-# ---------------------------------------------------------------------------------------------
-# refinement
 
 
 @dataclass(frozen=True, eq=False)
@@ -394,144 +191,115 @@ class _Fit:
         return (self.n_inliers, self.agreement, -self.rmse)
 
 
-def _refine_uprights(
-    T: RigidTransform, d_feet: FloatArray, s2: FloatArray, tree: KDTree, inlier: float
-) -> RigidTransform:
-    tz = float(T.translation[2])
-    for _ in range(3):
-        _, _, idx = _score(T, d_feet, tree, inlier)
-        ok = idx >= 0
-        if ok.sum() < 2:
-            break
-        th, t = _kabsch2(d_feet[ok, :2], s2[idx[ok]])
-        T = _yaw_transform(th, t, tz)
-    return T
-
-
-@dataclass(frozen=True, eq=False)
-class _Target:
-    """The as-built samples, centred (kd-tree in centred coordinates), with their projectors:
-    I - d d^T for a line sample, n n^T for a plane sample."""
-
-    xyz: FloatArray
-    proj: FloatArray
-    centre: FloatArray
-    tree: KDTree
-
-
-def _target(samples: _Samples, centre: FloatArray) -> _Target:
-    xyz = np.ascontiguousarray(samples.xyz - centre)
-    dd, nn = samples.direction, samples.normal
-    proj = np.eye(3)[None] - dd[:, :, None] * dd[:, None, :]
-    plane = np.abs(nn).sum(axis=1) > 0
-    proj[plane] = nn[plane, :, None] * nn[plane, None, :]
-    return _Target(xyz, proj, centre, KDTree(xyz))
-
-
-def _icp(T: RigidTransform, src: _Samples, dst: _Target) -> tuple[RigidTransform, float, float]:
-    """Point-to-line / point-to-plane ICP, yaw + translation (both models are levelled).
-
-    Returns the transform, the agreement (fraction of source samples matched within the last
-    gate) and the RMS residual of the matched samples, metres.
-    """
-    if len(src.xyz) == 0 or len(dst.xyz) == 0:
-        return T, 0.0, float("inf")
-    c = dst.centre
-    # work in the target's centred frame: q = R (p - c) ... with p0 = source - nothing
-    M = RigidTransform(translation=-c) @ T  # source -> centred target frame
-    p0 = src.xyz
-    n_src = len(p0)
-    coarse = p0[::_COARSE_EVERY]
-    for k, gate in enumerate(_GATES):
-        pk = coarse if gate > _FINE_GATE else p0
-        p = pk @ M.rotation.T + M.translation
-        dist, idx = dst.tree.query(np.ascontiguousarray(p), k=1, distance_upper_bound=gate)
-        ok = dist < gate
-        if ok.sum() < 6:
-            return RigidTransform(translation=c) @ M, float(ok.sum() / n_src), float("inf")
-        pc = p[ok]
-        ii = idx[ok]
-        P = dst.proj[ii]
-        r = dst.xyz[ii] - pc
-        # J = P [e_z x p, e_x, e_y, e_z]
-        J = np.empty((len(pc), 3, 4))
-        J[:, :, 0] = P[:, :, 0] * (-pc[:, 1:2]) + P[:, :, 1] * pc[:, 0:1]
-        J[:, :, 1:] = P
-        J2 = J.reshape(-1, 4)
-        A = J2.T @ J2
-        g = J2.T @ r.reshape(-1)  # P is a symmetric projector: J^T P r = J^T r
-        A += np.eye(4) * (1e-9 * max(float(np.trace(A)), 1.0))
-        delta = np.linalg.solve(A, g)
-        M = RigidTransform.from_yaw_deg(np.degrees(delta[0]), translation=delta[1:4]) @ M
-        if k >= 7 and float(np.abs(delta).max()) < 1e-6:
-            break
-    p = p0 @ M.rotation.T + M.translation
-    dist, idx = dst.tree.query(np.ascontiguousarray(p), k=1, distance_upper_bound=_GATES[-1])
-    ok = dist < _GATES[-1]
-    rms = float("inf")
-    if ok.any():
-        r = dst.xyz[idx[ok]] - p[ok]
-        rp = np.einsum("nij,nj->ni", dst.proj[idx[ok]], r)
-        rms = float(np.sqrt(np.mean((rp**2).sum(axis=1))))
-    return RigidTransform(translation=c) @ M, float(ok.sum() / n_src), rms
-
-
 def _align_one(
     design: ScaffoldModel,
     s2: FloatArray,
     tree: KDTree,
-    dst: _Target | None,
+    dst: Target | None,
     *,
     ground_z: float,
     inlier: float,
+    params: AlignParams,
 ) -> list[_Fit]:
     """Refined candidate fits of one design (proper or mirrored), best first."""
-    d_feet = _feet(design)
-    tz = float(ground_z) - _ground(design, d_feet)
-    cands = _pair_search(d_feet[:, :2], s2, inlier, tz, tree)
+    d_feet = upright_feet(design, merge=params.foot_merge)
+    tz = float(ground_z) - model_ground(design, d_feet)
+    cands = pair_search(d_feet[:, :2], s2, inlier, tz, tree, params)
     if not cands:
         return []
-    corners = _bbox_corners(d_feet)
-    best_n = cands[0][0]
-    floor_n = best_n - max(2, int(np.ceil(0.15 * best_n)))
-    kept: list[RigidTransform] = []
-    n_kept: list[int] = []
-    for n, _, (th, tx, ty, tz_) in cands:
-        if n < floor_n or len(kept) >= _N_PRESCORE:
-            break
-        T = _yaw_transform(th, np.array([tx, ty]), tz_)
-        if all(_apart(T, k, corners) for k in kept):
-            kept.append(T)
-            n_kept.append(n)
-    src = _samples(design, _DESIGN_STEP)
-    if dst is not None and len(kept) > _N_REFINE:
-        # pre-rank by inliers, then by the members' coarse agreement before any ICP
-        coarse = src.xyz[::_COARSE_EVERY]
-        pre = []
-        for T in kept:
-            q = T.apply(coarse) - dst.centre
-            dist, _ = dst.tree.query(np.ascontiguousarray(q), k=1, distance_upper_bound=0.1)
-            pre.append(float(np.mean(dist < 0.1)))
-        order = sorted(range(len(kept)), key=lambda i: (n_kept[i], pre[i]), reverse=True)
-        kept = [kept[i] for i in order[:_N_REFINE]]
+    kept, n_kept = _distinct_candidates(cands, _bbox_corners(d_feet), params)
+    src = member_samples(design, params.design_step)
+    if dst is not None and len(kept) > params.n_refine:
+        kept = _preranked(kept, n_kept, src.xyz[:: params.coarse_every], dst, params)
     fits: list[_Fit] = []
     for T in kept:
-        T = _refine_uprights(T, d_feet, s2, tree, inlier)
+        T = refine_on_uprights(T, d_feet, s2, tree, inlier, params)
         if dst is None:
-            fits.append(_Fit(T, *_score(T, d_feet, tree, inlier)[:2], 0.0, float("inf")))
+            fits.append(_Fit(T, *score_uprights(T, d_feet, tree, inlier)[:2], 0.0, float("inf")))
             continue
-        T, agree, mrms = _icp(T, src, dst)
-        n, rmse, _ = _score(T, d_feet, tree, inlier)
+        T, agree, mrms = icp(T, src, dst, params)
+        n, rmse, _ = score_uprights(T, d_feet, tree, inlier)
         fits.append(_Fit(T, n, rmse, agree, mrms))
     fits.sort(key=lambda f: f.key(), reverse=True)
     return fits
 
 
-def _units_check(sd: float, ss: float) -> tuple[float, str | None] | None:
+def _distinct_candidates(
+    cands: list[tuple[int, float, tuple[float, float, float, float]]],
+    corners: FloatArray,
+    params: AlignParams,
+) -> tuple[list[RigidTransform], list[int]]:
+    """The clearly distinct candidates near the best's inlier count, best first (at most
+    ``n_prescore``), and their inlier counts."""
+    best_n = cands[0][0]
+    floor_n = best_n - max(params.floor_min, int(np.ceil(params.floor_fraction * best_n)))
+    kept: list[RigidTransform] = []
+    n_kept: list[int] = []
+    for n, _, (th, tx, ty, tz_) in cands:
+        if n < floor_n or len(kept) >= params.n_prescore:
+            break
+        T = yaw_transform(th, np.array([tx, ty]), tz_)
+        if all(_apart(T, k, corners, params) for k in kept):
+            kept.append(T)
+            n_kept.append(n)
+    return kept, n_kept
+
+
+def _preranked(
+    kept: list[RigidTransform],
+    n_kept: list[int],
+    coarse: FloatArray,
+    dst: Target,
+    params: AlignParams,
+) -> list[RigidTransform]:
+    """The ``n_refine`` best candidates by inliers, then by the coarse design samples'
+    (m, 3) agreement with the as-built members, before any ICP."""
+    pre = []
+    for T in kept:
+        q = T.apply(coarse) - dst.centre
+        gate = params.prescore_gate
+        dist, _ = dst.tree.query(np.ascontiguousarray(q), k=1, distance_upper_bound=gate)
+        pre.append(float(np.mean(dist < gate)))
+    order = sorted(range(len(kept)), key=lambda i: (n_kept[i], pre[i]), reverse=True)
+    return [kept[i] for i in order[: params.n_refine]]
+
+
+def _best_fits(
+    design: ScaffoldModel,
+    as_built: ScaffoldModel,
+    s2: FloatArray,
+    *,
+    ground_z: float,
+    inlier: float,
+    allow_mirror: bool,
+    params: AlignParams,
+) -> tuple[list[_Fit], bool]:
+    """The design's refined fits, best first; or its mirror image's, where that fits clearly
+    better (more inlier uprights, or as many and a better member agreement), and ``True``."""
+    tree = KDTree(s2)
+    ab = member_samples(as_built, params.scan_step)
+    dst = make_target(ab, ab.xyz.mean(axis=0)) if len(ab.xyz) else None
+    fits = _align_one(design, s2, tree, dst, ground_z=ground_z, inlier=inlier, params=params)
+    if allow_mirror:
+        mdesign = mirror_model(design)
+        mfits = _align_one(mdesign, s2, tree, dst, ground_z=ground_z, inlier=inlier, params=params)
+        if mfits and (
+            not fits
+            or mfits[0].n_inliers > fits[0].n_inliers
+            or (
+                mfits[0].n_inliers == fits[0].n_inliers
+                and mfits[0].agreement > fits[0].agreement + params.mirror_margin
+            )
+        ):
+            return mfits, True
+    return fits, False
+
+
+def _units_check(sd: float, ss: float, params: AlignParams) -> tuple[float, str | None] | None:
     ratio = sd / ss
     for f, unit in _UNIT_RATIOS:
         for g, name in ((f, unit), (1.0 / f, None)):
-            if abs(np.log(ratio / g)) < 0.1:
+            if abs(np.log(ratio / g)) < params.unit_tolerance:
                 return g, name
     return None
 
@@ -554,6 +322,7 @@ def align_design(
     min_inliers: int = 4,
     min_fraction: float = 0.3,
     allow_mirror: bool = True,
+    params: AlignParams | None = None,
 ) -> Alignment | AlignmentFailure:
     """Align a design to an as-built model (and the uprights seen in its scan).
 
@@ -563,10 +332,11 @@ def align_design(
     sorted pair-length index, with a seeded random sample when the candidates are very many),
     scored by the design uprights that land within ``inlier_distance`` of a scan upright, ties
     broken by RMSE. The best distinct candidates are refined by ICP on all members (point-to-line
-    on tube axes and stair stringers, point-to-plane on boards, with a shrinking gate from 0.2 to
-    0.05 m), then ranked by inlier uprights, member agreement (the fraction of the design's axis
-    samples with as-built ones within 5 cm) and RMSE. The design's z offset starts at
-    ``ground_z`` minus the design's ground (its lowest geometry) and is refined by the ICP.
+    on tube axes and stair stringers, point-to-plane on boards, with a shrinking gate:
+    ``AlignParams.gates``), then ranked by inlier uprights, member agreement (the fraction of the
+    design's axis samples with as-built ones within the last gate) and RMSE. The design's z
+    offset starts at ``ground_z`` minus the design's ground (its lowest geometry) and is refined
+    by the ICP.
 
     Parameters
     ----------
@@ -576,7 +346,7 @@ def align_design(
         The detected scaffold (the pipeline's local levelled frame).
     uprights : array_like of shape (k, 2), optional
         Upright plan positions seen in the scan (:func:`upright_positions`), merged with the
-        as-built uprights' feet (a position within 10 cm of one of these counts once).
+        as-built uprights' feet (a foot within ``inlier_distance`` of one of these counts once).
     ground_z : float
         Ground level in the as-built frame, metres.
     inlier_distance : float
@@ -588,6 +358,8 @@ def align_design(
     allow_mirror : bool
         Also try the design's mirror image (x -> -x); it is taken only where it fits clearly
         better (more inlier uprights, or a clearly better member agreement).
+    params : AlignParams, optional
+        The search's, refinement's and ranking's thresholds; default ``AlignParams()``.
 
     Returns
     -------
@@ -606,6 +378,7 @@ def align_design(
     >>> a.n_inliers, np.allclose(a.transform.matrix, T.matrix, atol=1e-6)
     (6, True)
     """
+    p = _check_params(params)
     inl = check_positive(inlier_distance, name="inlier_distance")
     frac = check_range(min_fraction, name="min_fraction", low=0.0, high=1.0)
     if int(min_inliers) < 1:
@@ -613,67 +386,64 @@ def align_design(
     gz = float(ground_z)
     if not np.isfinite(gz):
         raise InvalidInputError(f"ground_z must be finite; got {ground_z!r}")
-    d_feet = _feet(design)
-    s_list = _feet(as_built)[:, :2]
-    if uprights is not None:
-        given = as_points(uprights, dim=2, name="uprights")
-        if len(given) and len(s_list):
-            dist, _ = KDTree(np.ascontiguousarray(given)).query(np.ascontiguousarray(s_list), k=1)
-            s_list = s_list[dist > inl]
-        s_list = np.concatenate([given, s_list]) if len(s_list) else given
-    s2 = np.ascontiguousarray(s_list, dtype=np.float64)
+    d_feet = upright_feet(design, merge=p.foot_merge)
+    s2 = _scan_uprights(as_built, uprights, inlier=inl, params=p)
     nd, ns = len(d_feet), len(s2)
-    if nd < 3 or ns < 3:
-        which = "design" if nd < 3 else "scan"
-        return AlignmentFailure(
-            reason="too_few_uprights",
-            message=(
-                f"cannot align the design: the {which} has {min(nd, ns)} uprights (at least 3 "
-                "needed); check that the design holds uprights and that the scan shows the "
-                "scaffold's uprights"
-            ),
-            n_inliers=0,
-            n_design=nd,
-            n_scan=ns,
-        )
-    sd, ss = _typical_spacing(d_feet[:, :2]), _typical_spacing(s2)
-    units = _units_check(sd, ss) if ss > 0 and sd > 0 else None
-    if units is not None and (units[0] >= 5.0 or units[0] <= 0.2):
+    if nd < p.min_uprights or ns < p.min_uprights:
+        return _too_few_uprights(nd, ns, p)
+    sd, ss = typical_spacing(d_feet[:, :2]), typical_spacing(s2)
+    units = _units_check(sd, ss, p) if ss > 0 and sd > 0 else None
+    if units is not None and (units[0] >= p.unit_ratio_high or units[0] <= p.unit_ratio_low):
         return _units_failure(units, sd, ss, nd, ns)
-
-    tree = KDTree(s2)
-    ab = _samples(as_built, _SCAN_STEP)
-    dst = _target(ab, ab.xyz.mean(axis=0)) if len(ab.xyz) else None
-    fits = _align_one(design, s2, tree, dst, ground_z=gz, inlier=inl)
-    mirrored = False
-    if allow_mirror:
-        mdesign = mirror_model(design)
-        mfits = _align_one(mdesign, s2, tree, dst, ground_z=gz, inlier=inl)
-        if mfits and (
-            not fits
-            or mfits[0].n_inliers > fits[0].n_inliers
-            or (
-                mfits[0].n_inliers == fits[0].n_inliers
-                and mfits[0].agreement > fits[0].agreement + _MIRROR_MARGIN
-            )
-        ):
-            fits, mirrored = mfits, True
+    fits, mirrored = _best_fits(
+        design, as_built, s2, ground_z=gz, inlier=inl, allow_mirror=allow_mirror, params=p
+    )
     need = max(int(min_inliers), int(np.ceil(frac * nd)))
     best_n = fits[0].n_inliers if fits else 0
     if best_n < need:
         if units is not None:
             return _units_failure(units, sd, ss, nd, ns)
-        return AlignmentFailure(
-            reason="no_overlap",
-            message=(
-                f"the design does not fit the scan: at best {best_n} of {nd} design uprights "
-                f"land within {inl * 100:.0f} cm of a scan upright (at least {need} needed); "
-                "check that the design is of this scaffold and in metres"
-            ),
-            n_inliers=best_n,
-            n_design=nd,
-            n_scan=ns,
-        )
+        return _no_overlap(best_n, need, inl, nd, ns)
+    return _alignment(design, fits, mirrored, nd, ns, p)
+
+
+def _check_params(params: object) -> AlignParams:
+    if params is None:
+        return AlignParams()
+    if not isinstance(params, AlignParams):
+        raise InvalidInputError(f"params must be an AlignParams; got {type(params).__name__}")
+    return params
+
+
+def _scan_uprights(
+    as_built: ScaffoldModel,
+    uprights: FloatArray | None,
+    *,
+    inlier: float,
+    params: AlignParams,
+) -> FloatArray:
+    """The scan's upright plan positions (k, 2): those ``uprights`` seen in the scan, then the
+    as-built uprights' feet farther than ``inlier`` from all of them."""
+    s_list = upright_feet(as_built, merge=params.foot_merge)[:, :2]
+    if uprights is not None:
+        given = as_points(uprights, dim=2, name="uprights")
+        if len(given) and len(s_list):
+            dist, _ = KDTree(np.ascontiguousarray(given)).query(np.ascontiguousarray(s_list), k=1)
+            s_list = s_list[dist > inlier]
+        s_list = np.concatenate([given, s_list]) if len(s_list) else given
+    return np.ascontiguousarray(s_list, dtype=np.float64)
+
+
+def _alignment(
+    design: ScaffoldModel,
+    fits: list[_Fit],
+    mirrored: bool,
+    nd: int,
+    ns: int,
+    params: AlignParams,
+) -> Alignment:
+    """The best fit as an :class:`Alignment`, with a warning where it is mirrored and where a
+    clearly different fit ties it."""
     best = fits[0]
     warnings: list[str] = []
     if mirrored:
@@ -681,21 +451,10 @@ def align_design(
             "the design fits only mirrored (x -> -x): the drawing may be drawn from the other "
             "side, or the scaffold was built mirrored"
         )
-    corners = _bbox_corners(_feet(mirror_model(design) if mirrored else design))
-    ambiguous = False
-    for alt in fits[1:]:
-        if (
-            alt.n_inliers >= best.n_inliers
-            and alt.agreement >= best.agreement - _AGREE_TIE
-            and _apart(alt.transform, best.transform, corners)
-        ):
-            ambiguous = True
-            where = _describe(alt.transform, best.transform, corners.mean(axis=0))
-            warnings.append(
-                f"the alignment is ambiguous: the design fits as well {where} (a regular grid "
-                "seen only in part); check the design's position"
-            )
-            break
+    feet = upright_feet(mirror_model(design) if mirrored else design, merge=params.foot_merge)
+    ambiguity = _ambiguity(fits, _bbox_corners(feet), params)
+    if ambiguity is not None:
+        warnings.append(ambiguity)
     return Alignment(
         transform=best.transform,
         rmse=best.rmse,
@@ -704,8 +463,55 @@ def align_design(
         n_design=nd,
         n_scan=ns,
         mirrored=mirrored,
-        ambiguous=ambiguous,
+        ambiguous=ambiguity is not None,
         warnings=tuple(warnings),
+    )
+
+
+def _ambiguity(fits: list[_Fit], corners: FloatArray, params: AlignParams) -> str | None:
+    """The warning where a clearly different fit (the design's box ``corners`` (8, 3) moved
+    apart) has as many inliers and about the best's member agreement; else ``None``."""
+    best = fits[0]
+    for alt in fits[1:]:
+        if (
+            alt.n_inliers >= best.n_inliers
+            and alt.agreement >= best.agreement - params.agreement_tie
+            and _apart(alt.transform, best.transform, corners, params)
+        ):
+            where = _describe(alt.transform, best.transform, corners.mean(axis=0))
+            return (
+                f"the alignment is ambiguous: the design fits as well {where} (a regular grid "
+                "seen only in part); check the design's position"
+            )
+    return None
+
+
+def _too_few_uprights(nd: int, ns: int, params: AlignParams) -> AlignmentFailure:
+    which = "design" if nd < params.min_uprights else "scan"
+    return AlignmentFailure(
+        reason="too_few_uprights",
+        message=(
+            f"cannot align the design: the {which} has {min(nd, ns)} uprights (at least "
+            f"{params.min_uprights} needed); check that the design holds uprights and that the "
+            "scan shows the scaffold's uprights"
+        ),
+        n_inliers=0,
+        n_design=nd,
+        n_scan=ns,
+    )
+
+
+def _no_overlap(best_n: int, need: int, inlier: float, nd: int, ns: int) -> AlignmentFailure:
+    return AlignmentFailure(
+        reason="no_overlap",
+        message=(
+            f"the design does not fit the scan: at best {best_n} of {nd} design uprights "
+            f"land within {inlier * 100:.0f} cm of a scan upright (at least {need} needed); "
+            "check that the design is of this scaffold and in metres"
+        ),
+        n_inliers=best_n,
+        n_design=nd,
+        n_scan=ns,
     )
 
 

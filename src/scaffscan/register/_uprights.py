@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
 from dbscan import DBSCAN
 
@@ -10,7 +12,8 @@ from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import Circle2D, fit_circle
 from scaffscan.model import TUBE_DIAMETER
-from scaffscan.typing import FloatArray
+from scaffscan.register._params import UprightParams
+from scaffscan.typing import FloatArray, IntArray
 
 __all__ = ["upright_positions"]
 
@@ -28,6 +31,7 @@ def upright_positions(
     merge_eps: float = 0.05,
     min_slices: int = 3,
     min_points: int = 4,
+    params: UprightParams | None = None,
 ) -> FloatArray:
     """Plan centres of the uprights standing in a levelled scan.
 
@@ -63,6 +67,8 @@ def upright_positions(
         Slices an upright must be seen in.
     min_points : int
         Points a cross-section needs for a circle fit (>= 3).
+    params : UprightParams, optional
+        The tube tests' other thresholds; default ``UprightParams()``.
 
     Returns
     -------
@@ -78,6 +84,7 @@ def upright_positions(
     >>> upright_positions(PointCloud(xyz)).round(3).tolist()
     [[1.0, 2.0]]
     """
+    p = _check_params(params)
     step = check_positive(slice_step, name="slice_step")
     thick = check_positive(slice_thickness, name="slice_thickness")
     eps = check_positive(cluster_eps, name="cluster_eps")
@@ -100,20 +107,70 @@ def upright_positions(
     xyz = cloud.xyz
     if len(xyz) == 0:
         return empty
-    rel = xyz[:, 2] - (float(ground_z) + float(start_height))
+    sliced = _slices(xyz, float(ground_z) + float(start_height), step, thick)
+    if sliced is None:
+        return empty
+    origin, plan, slc = sliced
+    test = _TubeTest(rlo, rhi, rmax_rms, int(min_points), p)
+    centres, cslice = _slice_centres(plan, slc, eps, test)
+    if not centres:
+        return empty
+    out = _vote(np.asarray(centres), np.asarray(cslice), meps, int(min_slices), test)
+    if not out:
+        return empty
+    res = np.asarray(out) + origin
+    return np.asarray(res[np.lexsort((res[:, 1], res[:, 0]))])
+
+
+def _check_params(params: object) -> UprightParams:
+    if params is None:
+        return UprightParams()
+    if not isinstance(params, UprightParams):
+        raise InvalidInputError(f"params must be an UprightParams; got {type(params).__name__}")
+    return params
+
+
+@dataclass(frozen=True)
+class _TubeTest:
+    """What a slice's cluster must show to be a tube's cross-section."""
+
+    rlo: float
+    """Smallest radius, metres."""
+    rhi: float
+    """Largest radius, metres."""
+    max_rms: float
+    """Largest RMS radial residual, metres."""
+    min_points: int
+    """Fewest points."""
+    params: UprightParams
+
+
+def _slices(
+    xyz: FloatArray, base: float, step: float, thick: float
+) -> tuple[FloatArray, FloatArray, IntArray] | None:
+    """The points of the slices ``thick`` metres thick, every ``step`` from height ``base``:
+    the plan origin (2,), their plan positions from it (n, 2) and slice numbers (n,); ``None``
+    where fewer than 3 points lie in slices."""
+    rel = xyz[:, 2] - base
     idx = np.floor(rel / step)
     keep = (rel >= 0) & (rel - idx * step < thick)
     if np.count_nonzero(keep) < 3:
-        return empty
+        return None
     origin = xyz[keep, :2].min(axis=0)
     plan = xyz[keep, :2] - origin
-    slc = idx[keep].astype(np.int64)
+    return origin, plan, idx[keep].astype(np.int64)
+
+
+def _slice_centres(
+    plan: FloatArray, slc: IntArray, eps: float, test: _TubeTest
+) -> tuple[list[FloatArray], list[int]]:
+    """The centres (2,) of the tube cross-sections found in the slices, and their slices."""
     # one clustering for all slices: slices sit 1 m apart along a third axis
     pts = np.ascontiguousarray(np.c_[plan, slc * (10.0 * eps + 1.0)])
-    labels, _ = DBSCAN(pts, eps=eps, min_samples=2)
+    labels, _ = DBSCAN(pts, eps=eps, min_samples=test.params.min_cluster_points)
     ok = labels >= 0
     if not ok.any():
-        return empty
+        return [], []
     lab = labels[ok]
     order = np.argsort(lab, kind="stable")
     lab = lab[order]
@@ -125,44 +182,46 @@ def upright_positions(
     hi = np.maximum.reduceat(p2, starts, axis=0)
     extent = (hi - lo).max(axis=1)
     # a tube cross-section with noise: at most a diameter and a few noise widths across
-    small = (counts >= int(min_points)) & (extent <= 2.0 * rhi + 4.0 * rmax_rms)
+    wide = 2.0 * test.rhi + test.params.noise_widths * test.max_rms
+    small = (counts >= test.min_points) & (extent <= wide)
     centres: list[FloatArray] = []
     cslice: list[int] = []
     r_tube = TUBE_DIAMETER / 2.0
     for k in np.flatnonzero(small):
         q = p2[starts[k] : starts[k] + counts[k]]
-        centre = _tube_centre(q, rlo, rhi, rmax_rms, r_tube)
+        centre = _tube_centre(q, test, r_tube)
         if centre is not None:
             centres.append(centre)
             cslice.append(int(s2[starts[k]]))
-    if not centres:
-        return empty
-    c = np.asarray(centres)
-    cs = np.asarray(cslice)
+    return centres, cslice
+
+
+def _vote(
+    c: FloatArray, cs: IntArray, meps: float, min_slices: int, test: _TubeTest
+) -> list[FloatArray]:
+    """The uprights: the centres ``c`` (m, 2) clustered in plan, each cluster seen in at least
+    ``min_slices`` of the slices ``cs`` (m,) at the robust mean of its centres."""
     glab, _ = DBSCAN(np.ascontiguousarray(c), eps=meps, min_samples=1)
     out: list[FloatArray] = []
+    near_radius = max(test.params.vote_radius, test.params.vote_rms_factor * test.max_rms)
     for g in np.unique(glab[glab >= 0]):
         members = glab == g
-        if len(np.unique(cs[members])) < int(min_slices):
+        if len(np.unique(cs[members])) < min_slices:
             continue
         pts_g = c[members]
         med = np.median(pts_g, axis=0)
-        near = np.linalg.norm(pts_g - med, axis=1) <= max(0.015, 2.0 * rmax_rms)
+        near = np.linalg.norm(pts_g - med, axis=1) <= near_radius
         out.append(pts_g[near].mean(axis=0) if near.any() else med)
-    if not out:
-        return empty
-    res = np.asarray(out) + origin
-    return np.asarray(res[np.lexsort((res[:, 1], res[:, 0]))])
+    return out
 
 
-def _tube_centre(
-    q: FloatArray, rlo: float, rhi: float, max_rms: float, r_tube: float
-) -> FloatArray | None:
+def _tube_centre(q: FloatArray, test: _TubeTest, r_tube: float) -> FloatArray | None:
     """Centre (2,) of a tube cross-section, or ``None`` where the points are no tube's."""
+    rlo, rhi, max_rms = test.rlo, test.rhi, test.max_rms
     mu = q.mean(axis=0)
     # a straight run of points (a wall or board face between shadows) is no tube
     ev = np.linalg.eigvalsh(np.cov((q - mu).T))
-    if ev[0] < (0.15**2) * ev[1]:
+    if ev[0] < (test.params.min_roundness**2) * ev[1]:
         return None
     fit = fit_circle(q)
     cen = mu
@@ -173,7 +232,7 @@ def _tube_centre(
         if near:
             cen = np.asarray(fit.centre)
     # noisy arc: fit the centre with the radius fixed at the tube's (Gauss-Newton)
-    for _ in range(15):
+    for _ in range(test.params.fixed_radius_iterations):
         d = q - cen
         dist = np.linalg.norm(d, axis=1)
         if (dist < 1e-9).any():
@@ -182,7 +241,7 @@ def _tube_centre(
         res = dist - r_tube
         step, *_ = np.linalg.lstsq(j, -res, rcond=None)
         cen = cen + step
-        if float(np.abs(step).max()) < 1e-7:
+        if float(np.abs(step).max()) < test.params.fixed_radius_converged:
             break
     res = np.linalg.norm(q - cen, axis=1) - r_tube
     rms = float(np.sqrt(np.mean(res**2)))
