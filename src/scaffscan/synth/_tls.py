@@ -212,33 +212,68 @@ def scan_tls(
     mix_gen = gen.spawn(1)[0]  # its own stream: mixing leaves every other draw unchanged
     box = region_of_interest(site, caster)
     grids = [_angle_grid(head, box, res) for head in heads]
+    parts = _scan_stations(
+        caster,
+        heads,
+        grids,
+        ranges=(min_r, max_r, sigma),
+        mixed=mixed,
+        rng=gen,
+        mix_rng=mix_gen,
+        report=report,
+    )
+    return PointCloud.concat(parts)
+
+
+def _scan_stations(
+    caster: RayCaster,
+    heads: FloatArray,
+    grids: list[tuple[FloatArray, FloatArray]],
+    *,
+    ranges: tuple[float, float, float],
+    mixed: float,
+    rng: np.random.Generator,
+    mix_rng: np.random.Generator,
+    report: Progress | None,
+) -> list[PointCloud]:
+    """The returns of every station's grid of azimuths and elevations, in batches of rows.
+
+    ``ranges`` are the least and greatest range and the range noise, metres; ``mixed`` the
+    fraction of edge returns made mixed pixels (drawn from ``mix_rng``); ``report`` hears the
+    fraction of all rays cast after each batch.
+    """
+    min_r, max_r, sigma = ranges
     total = sum(len(az) * len(el) for az, el in grids)
     check_ray_budget(total)
-
     parts: list[PointCloud] = []
     done = 0
     for k, (head, (az, el)) in enumerate(zip(heads, grids, strict=True)):
         cos_az, sin_az = np.cos(az), np.sin(az)
         rows = max(1, CHUNK_RAYS // max(1, len(az)))
         for start in range(0, len(el), rows):
-            e = el[start : start + rows]
-            ce, se = np.cos(e)[:, None], np.sin(e)[:, None]
-            grid = np.empty((len(e), len(az), 3))
-            grid[..., 0] = ce * cos_az
-            grid[..., 1] = ce * sin_az
-            grid[..., 2] = se
-            d = grid.reshape(-1, 3)
+            d = _grid_directions(el[start : start + rows], cos_az, sin_az)
             ret = make_returns(
-                caster, head, d, min_range=min_r, max_range=max_r, range_noise=sigma, rng=gen
+                caster, head, d, min_range=min_r, max_range=max_r, range_noise=sigma, rng=rng
             )
             xyz = ret.xyz
             if mixed > 0 and len(ret.ray):
-                xyz = _mix_pixels(ret.xyz, ret.ray, head, d, len(az), len(d), mixed, mix_gen)
+                xyz = _mix_pixels(ret.xyz, ret.ray, head, d, len(az), len(d), mixed, mix_rng)
             parts.append(ret.to_cloud(caster, station=k, xyz=xyz))
             done += len(d)
             if report is not None:
                 report(done / total)
-    return PointCloud.concat(parts)
+    return parts
+
+
+def _grid_directions(e: FloatArray, cos_az: FloatArray, sin_az: FloatArray) -> FloatArray:
+    """Unit ray directions (len(e) * n_az, 3), row by row, of the elevations ``e`` (radians)
+    and the azimuths given by their cosines and sines (n_az,)."""
+    ce, se = np.cos(e)[:, None], np.sin(e)[:, None]
+    grid = np.empty((len(e), len(cos_az), 3))
+    grid[..., 0] = ce * cos_az
+    grid[..., 1] = ce * sin_az
+    grid[..., 2] = se
+    return grid.reshape(-1, 3)
 
 
 def _angle_grid(head: FloatArray, box: FloatArray, res_deg: float) -> tuple[FloatArray, FloatArray]:
