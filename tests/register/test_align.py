@@ -7,12 +7,14 @@ import pytest
 
 from scaffscan.detect import level_cloud
 from scaffscan.drawing import design_origin
+from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Component, ScaffoldModel, Tube
 from scaffscan.pipeline import inspect
 from scaffscan.register import (
     Alignment,
     AlignmentFailure,
+    AlignParams,
     align_design,
     mirror_model,
     upright_positions,
@@ -283,3 +285,36 @@ def test_a_300_component_design_aligns_at_site_grid_coordinates():
     shift, angle = _error(a.transform, T, design)
     assert shift < 0.005
     assert angle < 0.05
+
+
+# --- the parameter object ---------------------------------------------------------------------
+
+
+def test_default_params_are_the_defaults_and_a_changed_field_changes_the_outcome():
+    rng = np.random.default_rng(10)
+    design = _design(n_bays=3)
+    T = RigidTransform.from_yaw_deg(37, translation=[3.0, -1.0, 0.0])
+    as_built = _jitter(design.transformed(T), rng, sigma=0.01)
+    default = align_design(design, as_built)
+    assert default
+    assert align_design(design, as_built, params=AlignParams()).to_dict() == default.to_dict()
+    # the ICP's gates reach its refinement: one wide iteration leaves a larger residual
+    one_gate = align_design(design, as_built, params=AlignParams(gates=(0.2,)))
+    assert one_gate
+    assert one_gate.member_rmse != default.member_rmse
+    # the uprights a design needs reach the first check
+    n_up = len(design.of_kind("upright"))
+    few = align_design(design, as_built, params=AlignParams(min_uprights=n_up + 1))
+    assert not few
+    assert few.reason == "too_few_uprights"
+    assert f"at least {n_up + 1} needed" in few.message
+
+
+def test_bad_params_are_refused():
+    design = _design(n_bays=2)
+    with pytest.raises(InvalidInputError, match="n_refine"):
+        AlignParams(n_refine=0)
+    with pytest.raises(InvalidInputError, match="gates"):
+        AlignParams(gates=())
+    with pytest.raises(InvalidInputError, match="AlignParams"):
+        align_design(design, design, params={"n_refine": 3})  # type: ignore[arg-type]

@@ -6,7 +6,7 @@ from scipy.spatial import cKDTree
 
 from scaffscan.cloud import PointCloud, voxel_downsample
 from scaffscan.errors import InvalidInputError
-from scaffscan.register import upright_positions
+from scaffscan.register import UprightParams, upright_positions
 from scaffscan.synth import build_site, generate_scaffold, scan_slam, scan_tls
 
 
@@ -58,6 +58,18 @@ def test_empty_and_bad_options():
         upright_positions(cloud, slice_thickness=0.5, slice_step=0.4)
     with pytest.raises(InvalidInputError, match="radius_range"):
         upright_positions(cloud, radius_range=(0.04, 0.01))
+
+
+def test_default_params_are_the_defaults_and_a_changed_field_changes_the_outcome():
+    rng = np.random.default_rng(3)
+    cloud = PointCloud(_arcs([[1.0, 1.0], [3.0, 1.0]], noise=0.002, rng=rng))
+    default = upright_positions(cloud)
+    assert len(default) == 2
+    np.testing.assert_array_equal(upright_positions(cloud, params=UprightParams()), default)
+    # a half arc spreads across about 0.44 of its spread along: no tube where 0.5 is asked
+    assert upright_positions(cloud, params=UprightParams(min_roundness=0.5)).shape == (0, 2)
+    with pytest.raises(InvalidInputError, match="min_roundness"):
+        UprightParams(min_roundness=-0.1)
 
 
 @pytest.fixture(scope="module")
