@@ -1,4 +1,5 @@
-"""Design-to-scan alignment: upright pair search, then ICP on the members' axes."""
+"""Design-to-scan alignment: its result types, the mirror image, and the driver (the upright
+pair search's distinct candidates refined by ICP on the members' axes, then ranked)."""
 
 from __future__ import annotations
 
@@ -19,6 +20,7 @@ from scaffscan.model import (
 )
 from scaffscan.register._icp import Target, icp, make_target
 from scaffscan.register._pairs import (
+    Candidate,
     pair_search,
     refine_on_uprights,
     score_uprights,
@@ -181,6 +183,8 @@ def _bbox_corners(p: FloatArray) -> FloatArray:
 
 @dataclass(frozen=True, eq=False)
 class _Fit:
+    """One refined candidate, ranked by :meth:`key` (inliers, then agreement, then RMSE)."""
+
     transform: RigidTransform
     n_inliers: int
     rmse: float
@@ -225,7 +229,7 @@ def _align_one(
 
 
 def _distinct_candidates(
-    cands: list[tuple[int, float, tuple[float, float, float, float]]],
+    cands: list[Candidate],
     corners: FloatArray,
     params: AlignParams,
 ) -> tuple[list[RigidTransform], list[int]]:
