@@ -80,3 +80,17 @@ def test_the_package_root_only_re_exports():
     tree = ast.parse((SRC / "__init__.py").read_text())
     kinds = {type(n).__name__ for n in tree.body}
     assert kinds <= {"Expr", "ImportFrom", "Import", "Assign"}
+
+
+# pairs of layers that must not import each other even where the ranks allow it: compliance
+# re-casts rays on the design with geometry's RayCaster and model's mesh_scaffold, never synth's
+FORBIDDEN = {("compliance", "synth")}
+
+
+@pytest.mark.parametrize("pair", sorted(FORBIDDEN), ids="->".join)
+def test_forbidden_imports(pair):
+    importer, imported = pair
+    files = [p for p in FILES if _layer(p) == importer]
+    assert files, f"no module of {importer} found"
+    for path in files:
+        assert imported not in set(_imports(path)), f"{path.relative_to(SRC)} imports {imported}"

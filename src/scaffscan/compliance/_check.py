@@ -101,7 +101,7 @@ from scaffscan.compliance._types import (
     Verdict,
 )
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import Line, perpendicular_frame, segment_distance
+from scaffscan.geometry import Line, RayCaster, perpendicular_frame, segment_distance
 from scaffscan.model import (
     Bay,
     Board,
@@ -111,6 +111,7 @@ from scaffscan.model import (
     Stair,
     Tube,
     match_components,
+    mesh_scaffold,
 )
 from scaffscan.typing import ArrayLike, BoolArray, FloatArray, IntArray
 
@@ -933,7 +934,7 @@ def _in_sight(
     Each station's scan is re-cast on the design as drawn: rays on its angular grid (the step
     measured from its points, :func:`_angular_step`; at most ``_SIGHT_RAYS`` rays per
     component, a coarser grid weighted to match) over the component's angular box, against the
-    design's mesh (:func:`scaffscan.synth.mesh_scaffold`, the component included). A ray whose
+    design's mesh (:func:`scaffscan.model.mesh_scaffold`, the component included). A ray whose
     first hit is the component would have put a point on the piece it hits. It counts where
     the scan shows the beam got there: the station's point in that direction (within 0.75 of
     a step) lies no nearer than 3 cm short of the hit (the component itself, or what lies
@@ -955,9 +956,7 @@ def _in_sight(
     idx = np.flatnonzero(np.isin(pieces.who, keys))
     if not len(idx) or not len(expected):
         return out
-    from scaffscan.synth import RayCaster, Site, mesh_scaffold
-
-    caster = RayCaster(Site(expected, mesh_scaffold(expected, tube_sections=16)))
+    caster = RayCaster(mesh_scaffold(expected, tube_sections=16))
     tag = np.asarray(cloud["station"], dtype=np.int64) if "station" in cloud else None
     check = tag is not None or len(stations) == 1
     hits = np.zeros(len(pieces.pts))

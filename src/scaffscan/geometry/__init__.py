@@ -11,6 +11,7 @@ from scaffscan.geometry._fit import (
     fit_plane,
 )
 from scaffscan.geometry._frame import perpendicular_frame
+from scaffscan.geometry._raycast import RayCaster, SceneMesh
 from scaffscan.geometry._transform import RigidTransform, rotation_matrix
 
 __all__ = [
@@ -18,7 +19,9 @@ __all__ = [
     "FitFailure",
     "Line",
     "Plane",
+    "RayCaster",
     "RigidTransform",
+    "SceneMesh",
     "fit_circle",
     "fit_line",
     "fit_plane",

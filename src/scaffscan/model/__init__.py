@@ -29,6 +29,7 @@ from scaffscan.model._json import (
     report_schema,
 )
 from scaffscan.model._match import MatchedPair, Matching, MatchTolerances, match_components
+from scaffscan.model._mesh import mesh_scaffold
 from scaffscan.model._scaffold import Bay, Lift, ModelSource, ScaffoldModel
 from scaffscan.model._sheet import (
     BASE_PLATE_BGR,
@@ -77,6 +78,7 @@ __all__ = [
     "finding_from_dict",
     "finding_to_dict",
     "match_components",
+    "mesh_scaffold",
     "report_schema",
     "semantic_class",
 ]

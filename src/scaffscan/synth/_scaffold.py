@@ -36,10 +36,18 @@ from scaffscan.model import (
     Stair,
     Tube,
 )
+from scaffscan.model._stair_parts import (
+    STRINGER_SECTION,
+    TREAD_THICKNESS,
+    stair_stringers,
+    stair_treads,
+)
 from scaffscan.typing import FloatArray, RngLike
 
 __all__ = [
     "STANDARD_BAY_SIZES",
+    "STRINGER_SECTION",
+    "TREAD_THICKNESS",
     "generate_scaffold",
     "stair_stringers",
     "stair_treads",
@@ -55,9 +63,6 @@ BASE_PLATE_THICKNESS = 0.006
 UPRIGHT_STUB = 0.05
 """How far the uprights reach above the top guardrail, metres."""
 TOE_BOARD_THICKNESS = 0.03
-TREAD_THICKNESS = 0.04
-STRINGER_SECTION = (0.04, 0.2)
-"""Stringer width (across the flight) and depth (in the flight's vertical plane), metres."""
 _STAIR_CLEARANCE = 0.05
 _R = TUBE_DIAMETER / 2
 _SIZE_TOL = 1e-3
@@ -539,41 +544,3 @@ def _a(values: Any) -> FloatArray:
 
 def _rect(x0: float, x1: float, y0: float, y1: float, z: float) -> FloatArray:
     return _a([[x0, y0, z], [x1, y0, z], [x1, y1, z], [x0, y1, z]])
-
-
-def stair_treads(stair: Stair) -> FloatArray:
-    """Centres of the top faces of a flight's treads, shape (n_steps, 3), metres.
-
-    Tread ``k`` (1-based, from the foot) lies ``k * going`` from the foot edge along the walking
-    direction and ``k * rise`` above the foot, midway across the footprint. Computed from the
-    shape, so it follows the model through rigid transforms.
-
-    Examples
-    --------
-    >>> s = Stair([[0, 0, 0], [0, 1, 0], [1, 1, 0.6], [1, 0, 0.6]], n_steps=2, rise=0.2, going=1/3)
-    >>> stair_treads(s).round(3).tolist()
-    [[0.333, 0.5, 0.2], [0.667, 0.5, 0.4]]
-    """
-    c = stair.corners
-    foot = (c[0] + c[1]) / 2
-    k = np.arange(1, stair.n_steps + 1, dtype=np.float64)[:, None]
-    up = np.array([0.0, 0.0, 1.0])
-    return np.asarray(foot + k * stair.going * stair.direction + k * stair.rise * up)
-
-
-def stair_stringers(stair: Stair, *, width: float = STRINGER_SECTION[0]) -> FloatArray:
-    """Centre lines of a flight's two stringers, shape (2, 2, 3): ``[side][foot, head]``, metres.
-
-    They run along the footprint's long sides, ``width / 2`` inside them, from the foot edge to
-    the head edge through the treads' nosing line (the straight line from the foot to the head).
-
-    Examples
-    --------
-    >>> s = Stair([[0, 0, 0], [0, 1, 0], [1, 1, 0.6], [1, 0, 0.6]], n_steps=2, rise=0.2, going=1/3)
-    >>> stair_stringers(s, width=0.04)[:, 0].round(3).tolist()
-    [[0.0, 0.02, 0.0], [0.0, 0.98, 0.0]]
-    """
-    c = stair.corners
-    across = c[1] - c[0]
-    across = across / np.linalg.norm(across) * (width / 2)
-    return np.asarray(np.stack([[c[0] + across, c[3] + across], [c[1] - across, c[2] - across]]))

@@ -1,28 +1,27 @@
-"""What the terrestrial and the SLAM scanner share: the ray caster, returns and intensity.
+"""What the terrestrial and the SLAM scanner share: returns, intensity and the site checks.
 
-Rays are cast with Embree (the ``embreex`` package, the engine behind trimesh's fast ray queries)
-in single precision, so the scene is moved to a frame centred on the mesh's bounding box before
-it is handed over; hit distances come back in float32 (micrometre error at tens of metres) and
-points are rebuilt in float64 in the site's local frame.
+Rays are cast by :class:`scaffscan.geometry.RayCaster` (Embree, single precision, in a frame
+centred on the mesh; points are rebuilt in float64 in the site's local frame); it is imported
+here and re-exported by :mod:`scaffscan.synth` as before.
 """
 
 from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 import numpy.typing as npt
 
 from scaffscan._validate import check_positive, check_range
 from scaffscan.cloud import PointCloud
-from scaffscan.errors import InvalidInputError, MissingDependencyError
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RayCaster
 from scaffscan.model import SemanticClass
 from scaffscan.synth._site import Site
 from scaffscan.typing import FloatArray, IntArray
 
-__all__ = ["INTENSITY_MAX", "MAX_RAYS"]
+__all__ = ["INTENSITY_MAX", "MAX_RAYS", "RayCaster"]
 
 INTENSITY_MAX = 65535.0
 """Intensity is reported on the LAS scale, 0..65535 (stored as float32)."""
@@ -47,85 +46,6 @@ _INTENSITY_RANGE = 30.0  # metres at which the range term has fallen to a half
 _INTENSITY_NOISE = 0.03  # relative
 
 Progress = Callable[[float], None]
-
-
-def _embree() -> tuple[Any, Any]:
-    try:
-        from embreex import rtcore_scene
-        from embreex.mesh_construction import TriangleMesh
-    except ImportError as exc:  # pragma: no cover - embreex is a dependency on x86_64
-        raise MissingDependencyError(
-            "the scanner simulator casts rays with Embree, but the 'embreex' package cannot be "
-            f"imported ({exc}); install it with 'pip install embreex' (wheels exist for x86_64 "
-            "Linux, macOS and Windows)"
-        ) from None
-    return rtcore_scene, TriangleMesh
-
-
-class RayCaster:
-    """First-hit ray casting against a site's mesh, built once per scan.
-
-    Parameters
-    ----------
-    site : Site
-        The scene; its mesh must hold at least one face.
-    """
-
-    def __init__(self, site: Site) -> None:
-        mesh = site.mesh
-        if len(mesh.faces) == 0:
-            raise InvalidInputError("the site's mesh has no faces; there is nothing to scan")
-        rtcore_scene, triangle_mesh = _embree()
-        v = np.asarray(mesh.vertices, dtype=np.float64)
-        f = np.asarray(mesh.faces, dtype=np.int64)
-        if f.min() < 0 or f.max() >= len(v):
-            raise InvalidInputError(
-                f"the site's mesh faces index vertices 0..{len(v) - 1}; got {f.min()}..{f.max()}"
-            )
-        lo, hi = v.min(axis=0), v.max(axis=0)
-        self.offset: FloatArray = (lo + hi) / 2
-        local = v - self.offset
-        self._scene = rtcore_scene.EmbreeScene()
-        triangle_mesh(
-            scene=self._scene,
-            vertices=local.astype(np.float32),
-            indices=f.astype(np.int32),
-        )
-        tri = local[f]
-        n = np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
-        norm = np.linalg.norm(n, axis=1, keepdims=True)
-        self.face_normal: npt.NDArray[np.float32] = np.divide(
-            n, norm, out=np.zeros_like(n), where=norm > 0
-        ).astype(np.float32)
-        self.face_label: npt.NDArray[np.uint8] = np.asarray(mesh.face_label, dtype=np.uint8)
-        self.face_component: npt.NDArray[np.int32] = np.asarray(mesh.face_component, dtype=np.int32)
-        self.bounds: FloatArray = np.stack([lo, hi])
-
-    def cast(
-        self, origins: FloatArray, directions: npt.NDArray[np.floating[Any]], *, max_range: float
-    ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.int32]]:
-        """Distance to and face of the first hit of each ray (inf and -1 for a miss).
-
-        Parameters
-        ----------
-        origins : ndarray of shape (n, 3) or (3,)
-            Ray origins in the site's frame, metres; one row is used for every ray.
-        directions : ndarray of shape (n, 3)
-            Unit directions.
-        max_range : float
-            Hits farther than this, metres, count as misses.
-        """
-        n = len(directions)
-        o = np.asarray(origins, dtype=np.float64) - self.offset
-        o32 = np.empty((n, 3), dtype=np.float32)
-        o32[:] = o.astype(np.float32)
-        d32 = np.ascontiguousarray(directions, dtype=np.float32)
-        dist = np.full(n, max_range, dtype=np.float32)
-        out = self._scene.run(o32, d32, dists=dist, output=1)
-        face = np.asarray(out["primID"], dtype=np.int32)
-        t = np.asarray(out["tfar"], dtype=np.float32)
-        t[face < 0] = np.inf
-        return t, face
 
 
 @dataclass
