@@ -677,7 +677,8 @@ def test_a_removed_ledger_under_a_toe_board_seen_with_slam_noise_is_missing(
 @pytest.mark.parametrize("sigma", [0.0015, 0.013])
 def test_scan_noise_is_measured_on_the_uprights(sigma: float) -> None:
     # terrestrial (1.5 mm) and handheld (13 mm) radial noise about an upright's surface
-    from scaffscan.compliance._check import _Scan, _scan_noise
+    from scaffscan.compliance import EvidenceParams
+    from scaffscan.compliance._scan import Scan, scan_noise
 
     rng = np.random.default_rng(25)
     ups = [Tube([x, 0.0, 0.0], [x, 0.0, 4.0], diameter=0.0483) for x in (0.0, 2.0)]
@@ -688,9 +689,10 @@ def test_scan_noise_is_measured_on_the_uprights(sigma: float) -> None:
         z, phi = rng.uniform(0, 4, n), rng.uniform(0, np.pi, n)  # the half seen from the front
         rho = 0.02415 + rng.normal(0, sigma, n)
         xyz.append(np.c_[t.start[0] + rho * np.cos(phi), rho * np.sin(phi), z])
-    scan = _Scan(np.concatenate(xyz), np.full(3, -1.0), np.full(3, 5.0))
-    assert _scan_noise(model, scan) == pytest.approx(sigma, rel=0.15)
-    assert _scan_noise(ScaffoldModel([]), scan) == 0.0  # no upright: no measure
+    scan = Scan(np.concatenate(xyz), np.full(3, -1.0), np.full(3, 5.0))
+    p = EvidenceParams()
+    assert scan_noise(model, scan, p) == pytest.approx(sigma, rel=0.15)
+    assert scan_noise(ScaffoldModel([]), scan, p) == 0.0  # no upright: no measure
 
 
 def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> None:
@@ -729,7 +731,8 @@ def test_a_beam_stopped_short_of_a_place_says_nothing_of_it(design: ScaffoldMode
     # a person beside the scanner, inside its minimum range, stops its beams without a return
     # (c-2x1-nostair T5, 0 points, read missing without the stations): the station's points in
     # the directions of the removed outer ledger are gone, so nothing shows the place empty
-    from scaffscan.compliance._check import _angular_step
+    from scaffscan.compliance import EvidenceParams
+    from scaffscan.compliance._sight import angular_step
 
     rng = np.random.default_rng(27)
     built = _as_built(design, rng, jitter=0.0)
@@ -753,5 +756,5 @@ def test_a_beam_stopped_short_of_a_place_says_nothing_of_it(design: ScaffoldMode
     # the angular step of a scan on a 0.1 degree grid
     az, el = np.meshgrid(np.radians(np.arange(0, 40, 0.1)), np.radians(np.arange(-10, 30, 0.1)))
     grid = np.stack([np.cos(el) * np.cos(az), np.cos(el) * np.sin(az), np.sin(el)], -1)
-    step = np.degrees(_angular_step(grid.reshape(-1, 3)))
+    step = np.degrees(angular_step(grid.reshape(-1, 3), EvidenceParams()))
     assert step == pytest.approx(0.1 * np.cos(np.radians(10)), rel=0.15)

@@ -5,10 +5,19 @@
 component, ``present``, ``deviates`` (with the deviation and the tolerance it broke),
 ``missing`` (the scan saw the place and nothing is there) or ``not_observed`` (the scan did not
 see it, or saw points there that resolved into nothing), and lists every as-built component not
-in the design as ``extra``.
+in the design as ``extra``. :class:`ComplianceTolerances` holds what a user tunes;
+:class:`EvidenceParams` how the design is anchored and the evidence weighed.
 """
 
 from scaffscan.compliance._check import check_compliance
+from scaffscan.compliance._params import EvidenceParams
 from scaffscan.compliance._types import Compliance, ComplianceItem, ComplianceTolerances, Verdict
 
-__all__ = ["Compliance", "ComplianceItem", "ComplianceTolerances", "Verdict", "check_compliance"]
+__all__ = [
+    "Compliance",
+    "ComplianceItem",
+    "ComplianceTolerances",
+    "EvidenceParams",
+    "Verdict",
+    "check_compliance",
+]
