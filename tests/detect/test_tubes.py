@@ -557,7 +557,7 @@ def test_no_slam_transom_where_it_was_removed_under_a_deck() -> None:
 
 @pytest.mark.parametrize(("sign", "face"), [(1.0, 1), (-1.0, -1), (0.0, 0)])
 def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) -> None:
-    from scaffscan.detect._tubes import _face
+    from scaffscan.detect._tube_noisy import _face
 
     # generate, perturb, recover: 80 points across a 4 cm column over a tube's axis (radius
     # 24 mm), its bottom (rising away from the plane), its crown (falling) or a flat face (a
@@ -570,7 +570,7 @@ def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) ->
 
 
 def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
-    from scaffscan.detect._tubes import _sensor_z
+    from scaffscan.detect._tube_noisy import _sensor_z
 
     # rays of level strips lying in one plane (ground clutter) meet among the strips: no height
     # for the flush search's fallback; a place metres from every strip is the sensor's
@@ -583,7 +583,7 @@ def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
 
 def _line_fit(a: list[float], b: list[float]):
     """A noisy-path fit (``_Fit``) from ``a`` to ``b`` (metres), holding no points."""
-    from scaffscan.detect._tubes import _Fit
+    from scaffscan.detect._tube_base import _Fit
 
     a_, b_ = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     d = (b_ - a_) / np.linalg.norm(b_ - a_)
@@ -593,7 +593,8 @@ def _line_fit(a: list[float], b: list[float]):
 
 
 def test_a_ledger_fit_stopping_short_of_its_uprights_sets_their_nodes_on_noisy_scans() -> None:
-    from scaffscan.detect._tubes import _FLUSH_END, _node_heights
+    from scaffscan.detect._tube_nodes import _node_heights
+    from scaffscan.detect._tube_noisy import _FLUSH_END
 
     # slam-defects' second lift: every ledger fit stops 0.18 to 0.44 m short of the uprights it
     # meets (the node's coupler and smears), which left that lift no node height at all
@@ -605,7 +606,7 @@ def test_a_ledger_fit_stopping_short_of_its_uprights_sets_their_nodes_on_noisy_s
 
 
 def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
-    from scaffscan.detect._tubes import _flush_noisy
+    from scaffscan.detect._tube_noisy import _flush_noisy
 
     # generate, perturb, recover: a bay 2 m long and 0.73 m deep, its ledgers fitted at 3.97 m,
     # the transoms' bottoms (radius 24 mm, axis 3.975 m) in the gap between the planks' ends:

@@ -1,0 +1,398 @@
+"""Slicing fits (steps 3-4 of :func:`scaffscan.detect.detect_tubes`): the points gathered about
+a line, iterative slicing with a circle per slice, a robust line through the slice centres,
+and the choice among fits (duplicates, the scan's tube radius)."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan.detect._tube_base import _Fit, _Line
+from scaffscan.geometry import perpendicular_frame
+from scaffscan.geometry._batched import concat_ranges, row_dot
+from scaffscan.geometry._circle import (
+    fit_circles,
+)
+from scaffscan.typing import FloatArray, IntArray
+
+__all__ = [
+    "_CONVERGED_DEG",
+    "_MAX_ITER",
+    "_SETTLED",
+    "_SLICE",
+    "_common_radius",
+    "_dedupe",
+    "_fit_all",
+    "_gather",
+    "_group_median",
+    "_robust_lines",
+    "_scan_radius",
+]
+
+
+_SLICE = 0.05
+_MAX_ITER = 8
+_CONVERGED_DEG = 0.1
+_SETTLED = 2e-4
+"""A line whose axis moved and whose radius changed by less than this (metres) in a round of
+slicing, turning by less than ``_CONVERGED_DEG``, keeps its fit."""
+
+
+def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArray, IntArray]:
+    """(line, point) pairs with the point within ``radius`` of the line's segment (+5 cm).
+
+    Precisely: within ``1.15 radius`` of one of the points spaced ``radius`` along the segment
+    (from 5 cm before its start to 5 cm past its end). Both arrays (k,) are sorted by line, then
+    point. The points are binned once in cubes of the reach; each sample's 27 surrounding cubes
+    are looked up (sorted keys and ``searchsorted``), so no point is visited for a far line.
+    """
+    m = len(lines)
+    n = len(pts)
+    empty = np.zeros(0, dtype=np.int64)
+    if m == 0 or n == 0:
+        return empty, empty
+    reach = radius * 1.15
+    step = radius
+    t_first = np.array([ln.t0 - 0.05 for ln in lines])
+    n_samp = np.array(
+        [len(np.arange(ln.t0 - 0.05, ln.t1 + 0.05 + step, step)) for ln in lines], dtype=np.int64
+    )
+    c = np.array([ln.point for ln in lines], dtype=np.float64)
+    d = np.array([ln.direction for ln in lines], dtype=np.float64)
+    owner = np.repeat(np.arange(m), n_samp)
+    k = np.arange(len(owner)) - np.repeat(np.cumsum(n_samp) - n_samp, n_samp)
+    samp = c[owner] + (t_first[owner] + k * step)[:, None] * d[owner]
+    # the cube index of every point, sorted
+    lo = pts.min(axis=0)
+    g = np.floor((pts - lo) / reach).astype(np.int64)
+    dims = g.max(axis=0) + 1
+    pkey = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    order = np.argsort(pkey, kind="stable")
+    ukey, ustart, ucount = np.unique(pkey[order], return_index=True, return_counts=True)
+    # the cubes around each sample: its box of half-width ``reach`` spans 3 cubes per axis
+    sg = np.floor((samp - reach - lo) / reach).astype(np.int64)
+    off3 = np.stack(np.meshgrid([0, 1, 2], [0, 1, 2], [0, 1, 2], indexing="ij"), -1).reshape(-1, 3)
+    cg = (sg[:, None, :] + off3[None]).reshape(-1, 3)
+    inside = ((cg >= 0) & (cg < dims)).all(axis=1)
+    ckey = ((cg[:, 0] * dims[1] + cg[:, 1]) * dims[2] + cg[:, 2])[inside]
+    cown = np.repeat(owner, 27)[inside]
+    n_cells = int(dims.prod())
+    pair = np.unique(cown * n_cells + ckey)
+    cown, ckey = pair // n_cells, pair % n_cells
+    pos = np.minimum(np.searchsorted(ukey, ckey), len(ukey) - 1)
+    hit = ukey[pos] == ckey
+    cown, pos = cown[hit], pos[hit]
+    cnt = ucount[pos]
+    total = int(cnt.sum())
+    if total == 0:
+        return empty, empty
+    first = np.repeat(ustart[pos] - (np.cumsum(cnt) - cnt), cnt)
+    pidx = order[first + np.arange(total)]
+    gidx = np.repeat(cown, cnt)
+    # exact test: distance to the nearest sample (the one nearest along the line)
+    q = pts[pidx] - c[gidx]
+    dg = d[gidx]
+    t = q[:, 0] * dg[:, 0] + q[:, 1] * dg[:, 1] + q[:, 2] * dg[:, 2]
+    ks = np.clip(np.round((t - t_first[gidx]) / step), 0, n_samp[gidx] - 1)
+    ts = t_first[gidx] + ks * step
+    r = q - ts[:, None] * dg
+    ok = (r * r).sum(axis=1) <= reach * reach
+    key = np.sort(gidx[ok] * n + pidx[ok])
+    return key // n, key % n
+
+
+def _fit_all(
+    pts: FloatArray,
+    lines: list[_Line],
+    r_lo: float,
+    r_hi: float,
+    *,
+    gate0: float | None = None,
+    up: FloatArray | None = None,
+    min_arc_bins: int = 3,
+    pad: float | None = None,
+    dedupe: bool = True,
+) -> list[_Fit]:
+    """Iterative slicing (step 3 of :func:`detect_tubes`) of every line at once.
+
+    A line whose axis turned by less than 0.1 degrees in a round (or could not be fitted) keeps
+    its axis and last round's slices from then on; the others go on, for eight rounds at most.
+    ``pad``: the gate past each line's radius estimate after the first round (default
+    ``max(12 mm, 3.5 x noise)``); ``dedupe=False`` returns every fit (duplicates included).
+    """
+    gate0 = r_hi + 0.05 if gate0 is None else gate0
+    gi, pi = _gather(pts, lines, gate0)
+    m = len(lines)
+    if m == 0 or len(gi) == 0:
+        return []
+    c = np.array([ln.point for ln in lines])
+    d = np.array([ln.direction for ln in lines])
+    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
+    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    gate = np.full(m, gate0)
+    r_est = np.full(m, (r_lo + r_hi) / 2)
+    noise = 0.0
+    slice_len = np.full(m, _SLICE)
+    rel = pts[pi]
+    g_start = np.searchsorted(gi, np.arange(m), side="left")  # gi is sorted (from _gather)
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    active = np.ones(m, dtype=bool)
+    # each line's slices of its last round, laid out by the slice counts of round 1 (fixed on)
+    n_sl = np.ones(m, dtype=np.int64)
+    off = np.zeros(m + 1, dtype=np.int64)
+    cen = np.zeros((0, 2))
+    rr = rms = cnt = np.zeros(0)
+    valid = np.zeros(0, dtype=bool)
+    for it in range(_MAX_ITER):
+        act = np.flatnonzero(active)
+        ma = len(act)
+        if ma == m:
+            rows = np.arange(len(gi))
+            la = gi
+        else:
+            rows = concat_ranges(g_start[act], g_end[act])
+            la = np.repeat(np.arange(ma), g_end[act] - g_start[act])
+        ca, da = c[act], d[act]
+        u, v = perpendicular_frame(da)
+        q = rel[rows] - ca[la]
+        t = row_dot(q, da[la])
+        x = row_dot(q, u[la])
+        y = row_dot(q, v[la])
+        rad = np.hypot(x, y)
+        inside = (rad < gate[act][la]) & (t >= t_lo[act][la]) & (t <= t_hi[act][la])
+        if up is not None:  # level tubes: what is above the tube's top is the deck on it
+            w = up[None, :] - (da @ up)[:, None] * da
+            wn = np.linalg.norm(w, axis=1)
+            level = wn > np.cos(np.radians(10))
+            w = w / np.maximum(wn, 1e-9)[:, None]
+            h = row_dot(q, w[la])
+            cap = r_est[act] - max(0.003, noise)
+            inside &= ~(level[la] & (h > cap[la]))
+        if it == 0:
+            # slices long enough to hold ~16 points each on sparse scans
+            near_axis = inside & (rad < r_hi + 0.01)
+            dens = np.bincount(la[near_axis], minlength=m) / np.maximum(t_hi - t_lo, 0.05)
+            slice_len = np.clip(16.0 / np.maximum(dens, 1e-3), _SLICE, 4 * _SLICE)
+        if it <= 1:
+            n_sl = np.maximum(np.ceil((t_hi - t_lo) / slice_len).astype(np.int64), 1)
+            off = np.concatenate([[0], np.cumsum(n_sl)])
+        n_sa = n_sl[act]
+        off_a = np.concatenate([[0], np.cumsum(n_sa)])
+        sl_len = slice_len[act]
+        sl = np.clip(np.floor((t - t_lo[act][la]) / sl_len[la]).astype(np.int64), 0, n_sa[la] - 1)
+        sk = off_a[la] + sl
+        sel = np.flatnonzero(inside)
+        n_all = int(off_a[-1])
+        cen_a, rr_a, rms_a, cnt_a = fit_circles(x[sel], y[sel], sk[sel], n_all)
+        if it >= 1:  # trimmed refit: a deck or a coupler touching the tube is not the tube
+            ks = sk[sel]
+            dr = np.hypot(x[sel] - cen_a[ks, 0], y[sel] - cen_a[ks, 1]) - rr_a[ks]
+            keep = np.abs(dr) < np.maximum(2.5 * rms_a[ks], max(0.003, 2.0 * noise))
+            sel = sel[keep]
+            cen_a, rr_a, rms_a, cnt_a = fit_circles(x[sel], y[sel], sk[sel], n_all)
+        owner = np.repeat(np.arange(ma), n_sa)
+        if it == 0:
+            ok0 = (cnt_a >= 6) & (rr_a > r_lo) & (rr_a < r_hi)
+            noise = float(np.median(rms_a[ok0])) if ok0.any() else 0.003
+            if noise > 0.005:
+                slice_len = np.maximum(slice_len, 2 * _SLICE)
+                sl_len = slice_len[act]  # (the slice centres of this round use it too)
+        rms_max = max(3.0 * noise, 0.004)
+        valid_a = (cnt_a >= 6) & (rr_a > r_lo * 0.9) & (rr_a < r_hi * 1.1) & (rms_a < rms_max)
+        # 3D centres of the slices
+        tmid = t_lo[act][owner] + (np.arange(n_all) - off_a[owner] + 0.5) * sl_len[owner]
+        c3 = (
+            ca[owner]
+            + tmid[:, None] * da[owner]
+            + cen_a[:, :1] * u[owner]
+            + cen_a[:, 1:] * v[owner]
+        )
+        nc, nd, ok_line = _robust_lines(c3, owner, valid_a, ma, da)
+        turn = np.degrees(np.arccos(np.clip(np.abs((nd * da).sum(1)), -1, 1)))
+        # radius estimate and gate for the next round
+        r_new = _group_median(rr_a, owner, valid_a, ma, r_est[act])
+        dr_est = np.abs(r_new - r_est[act])
+        r_est[act] = r_new
+        pad_k = max(0.012, 3.5 * noise) if pad is None else pad
+        gate[act] = np.where(ok_line, r_new + pad_k, gate[act])
+        nd = nd * np.where((nd * da).sum(1, keepdims=True) < 0, -1.0, 1.0)
+        # re-centre the axis parameters so t keeps meaning
+        shift = ((nc - ca) * nd).sum(1)
+        disp = np.linalg.norm(nc - ca - shift[:, None] * nd, axis=1)
+        moved = act[ok_line]
+        t_lo[moved] -= shift[ok_line]
+        t_hi[moved] -= shift[ok_line]
+        c[moved] = nc[ok_line]
+        d[moved] = nd[ok_line]
+        if it >= 1:
+            if it == 1:
+                n_tot = int(off[-1])
+                cen, rr, rms = np.zeros((n_tot, 2)), np.zeros(n_tot), np.zeros(n_tot)
+                cnt, valid = np.zeros(n_tot), np.zeros(n_tot, dtype=bool)
+            dst = np.repeat(off[act] - off_a[:-1], n_sa) + np.arange(n_all)
+            cen[dst], rr[dst], rms[dst], cnt[dst], valid[dst] = cen_a, rr_a, rms_a, cnt_a, valid_a
+            settled = ((turn < _CONVERGED_DEG) & (disp < _SETTLED) | ~ok_line) & (dr_est < _SETTLED)
+            active[act[settled]] = False
+            if not active.any():
+                break
+    # final pass: inliers, ends, residuals
+    u, v = perpendicular_frame(d)
+    q = rel - c[gi]
+    t = row_dot(q, d[gi])
+    xq = row_dot(q, u[gi])
+    yq = row_dot(q, v[gi])
+    rad = np.hypot(xq, yq)
+    owner = np.repeat(np.arange(m), n_sl)
+    tol = max(0.006, 2.5 * noise)
+    inl = (np.abs(rad - r_est[gi]) < tol) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    sl = np.clip(np.floor((t - t_lo[gi]) / slice_len[gi]).astype(np.int64), 0, n_sl[gi] - 1)
+    sk = off[gi] + sl
+    fits: list[_Fit] = []
+    consistent = valid & (np.abs(rr - r_est[owner]) < max(0.004, 1.5 * noise))
+    ang = np.arctan2(yq, xq)
+    abin = np.clip(((ang + np.pi) / (2 * np.pi) * 12).astype(np.int64), 0, 11)
+    n_cons = np.bincount(owner[consistent], minlength=m)
+    for g in np.flatnonzero(n_cons >= 3):
+        rows_g = slice(off[g], off[g + 1])
+        vs = np.flatnonzero(consistent[rows_g])
+        a, b = vs[0], vs[-1]
+        span = np.arange(g_start[g], g_end[g])
+        sel = span[inl[span] & (sk[span] >= off[g] + a) & (sk[span] <= off[g] + b)]
+        if len(sel) < 20:
+            continue
+        # the inliers cover an arc of at least 90 degrees (a tube, not a board's edge)
+        arc = np.bincount(abin[sel], minlength=12)
+        if int((arc >= max(2, 0.02 * len(sel))).sum()) < min_arc_bins:
+            continue
+        tt = t[sel]
+        t0, t1 = float(tt.min()), float(tt.max())
+        nonempty = int((cnt[rows_g][a : b + 1] >= 3).sum())
+        n_valid = int(consistent[rows_g][a : b + 1].sum())
+        res = rad[sel] - r_est[g]
+        rms_g = float(np.sqrt(np.mean(res**2)))
+        if n_valid < 0.5 * max(nonempty, 1):
+            continue
+        if rms_g > max(2.5 * noise, 0.005):
+            continue
+        if not (r_lo <= r_est[g] <= r_hi):
+            continue
+        # straightness: centres of the consistent slices from the axis
+        ci = off[g] + vs
+        tm = t_lo[g] + (vs + 0.5) * slice_len[g]
+        cc = c[g] + tm[:, None] * d[g] + cen[ci, :1] * u[g] + cen[ci, 1:] * v[g]
+        rel_c = cc - c[g]
+        dev = np.linalg.norm(rel_c - np.outer(rel_c @ d[g], d[g]), axis=1)
+        fits.append(
+            _Fit(
+                point=c[g].copy(),
+                direction=d[g].copy(),
+                radius=float(r_est[g]),
+                t0=t0,
+                t1=t1,
+                rms=rms_g,
+                straightness=float(dev.max()),
+                index=pi[sel],
+                t_index=tt,
+                n_slices=int(b - a + 1),
+                n_valid=n_valid,
+            )
+        )
+    return _dedupe(fits) if dedupe else fits
+
+
+def _group_median(
+    val: FloatArray, owner: IntArray, valid: npt.NDArray[np.bool_], m: int, default: FloatArray
+) -> FloatArray:
+    out = default.copy()
+    idx = np.flatnonzero(valid)
+    if len(idx) == 0:
+        return out
+    o = owner[idx]
+    order = np.lexsort((val[idx], o))
+    o_s, v_s = o[order], val[idx][order]
+    starts = np.searchsorted(o_s, np.arange(m), side="left")
+    ends = np.searchsorted(o_s, np.arange(m), side="right")
+    has = ends > starts
+    mid_lo = (starts + (ends - starts - 1) // 2)[has]
+    mid_hi = (starts + (ends - starts) // 2)[has]
+    out[has] = (v_s[mid_lo] + v_s[mid_hi]) / 2
+    return out
+
+
+def _robust_lines(
+    c3: FloatArray, owner: IntArray, valid: npt.NDArray[np.bool_], m: int, d_prev: FloatArray
+) -> tuple[FloatArray, FloatArray, npt.NDArray[np.bool_]]:
+    """Per group: a line through the valid slice centres, refitted without outliers."""
+    w = valid.astype(np.float64)
+    c = np.zeros((m, 3))
+    d = d_prev.copy()
+    for _ in range(3):
+        sw = np.bincount(owner, w, m)
+        ok = sw >= 3
+        sws = np.maximum(sw, 1)
+        c = np.stack([np.bincount(owner, w * c3[:, k], m) / sws for k in range(3)], axis=1)
+        q = c3 - c[owner]
+        cov = np.empty((m, 3, 3))
+        for a in range(3):
+            for b in range(a, 3):
+                cov[:, a, b] = cov[:, b, a] = np.bincount(owner, w * q[:, a] * q[:, b], m)
+        cov[~ok] = np.eye(3)
+        _, vec = np.linalg.eigh(cov)
+        d = np.where(ok[:, None], vec[:, :, 2], d_prev)
+        r = q - (q * d[owner]).sum(1, keepdims=True) * d[owner]
+        dist = np.linalg.norm(r, axis=1)
+        med = _group_median(dist, owner, valid, m, np.zeros(m))
+        w = (valid & (dist <= np.maximum(3.0 * 1.4826 * med, 0.004)[owner])).astype(np.float64)
+    sw = np.bincount(owner, w, m)
+    return c, d, sw >= 3
+
+
+def _dedupe(fits: list[_Fit], *, radius: tuple[float, float] | None = None) -> list[_Fit]:
+    """Drop a fit whose points are mostly another's (the same tube found twice).
+
+    The fit with more points wins; with ``radius`` (the scan's tube radius and its tolerance,
+    metres, from :func:`_scan_radius`), a fit of that radius wins over one off it first (a wide
+    fit that took in a toe-board's foot above a ledger is dropped at the end for its radius, and
+    must not hide a good fit of the same tube).
+    """
+    if radius is None:
+        fits = sorted(fits, key=lambda f: -len(f.index))
+    else:
+        r_scan, tol = radius
+        fits = sorted(fits, key=lambda f: (abs(f.radius - r_scan) > tol, -len(f.index)))
+    if not fits:
+        return fits
+    owned = np.zeros(int(max(f.index.max() for f in fits)) + 1, dtype=bool)
+    kept: list[_Fit] = []
+    for f in fits:
+        if owned[f.index].mean() > 0.5:
+            continue
+        kept.append(f)
+        owned[f.index] = True
+    return kept
+
+
+def _common_radius(fits: list[_Fit]) -> list[_Fit]:
+    """Drop fits whose radius is off the scan's tube radius (a scaffold uses one tube size).
+
+    The scan's radius is the length-weighted median over the fits; the tolerance is 3.5 mm, or
+    half the median residual on noisy scans.
+    """
+    if len(fits) < 5:
+        return fits
+    r_scan, tol = _scan_radius(fits)
+    return [f for f in fits if abs(f.radius - r_scan) <= tol]
+
+
+def _scan_radius(fits: list[_Fit]) -> tuple[float, float]:
+    """The scan's tube radius (length-weighted median over ``fits``) and the tolerance about
+    it (3.5 mm, or 0.6 x the median residual), metres; no tolerance (inf) under five fits."""
+    if len(fits) < 5:
+        return 0.0, float("inf")
+    r = np.array([f.radius for f in fits])
+    w = np.array([f.length for f in fits])
+    o = np.argsort(r)
+    cw = np.cumsum(w[o])
+    r_scan = float(r[o][np.searchsorted(cw, cw[-1] / 2)])
+    noise = float(np.median([f.rms for f in fits]))
+    return r_scan, max(0.0035, 0.6 * noise)

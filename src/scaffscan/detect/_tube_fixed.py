@@ -1,0 +1,380 @@
+"""Fixed-radius axis fits for noisy scans: the scan's tube noise, robust (Huber) Gauss-Newton
+fits of ``|distance - r|``, strips fitted as their centre line (step 7 of
+:func:`scaffscan.detect.detect_tubes`)."""
+
+from __future__ import annotations
+
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan.detect._tube_base import _Fit, _Line
+from scaffscan.detect._tube_fits import _dedupe, _gather, _group_median
+from scaffscan.geometry import perpendicular_frame
+from scaffscan.typing import FloatArray, IntArray
+
+__all__ = [
+    "_BAND_PAD",
+    "_MAX_SHELL",
+    "_MAX_SHELL_STRIP",
+    "_SHELL",
+    "_STRIP_RMS",
+    "_STRIP_WIDTH",
+    "_above_top",
+    "_fit_fixed",
+    "_line_step",
+    "_refine_fixed",
+    "_runs",
+    "_strip_shift",
+    "_tube_noise",
+]
+
+
+_SHELL = 0.08
+"""Width of the shell around a noisy fit's gate that must be mostly empty, metres."""
+_MAX_SHELL = 0.5
+_MAX_SHELL_STRIP = 1.0
+"""The shell of a strip (noisy scans) may hold as many points as its gate: an outer ledger's
+smear runs beside the toe-board's and the deck edge's, which fill its shell."""
+_STRIP_RMS = 3.0
+"""A strip's spread about its centre line may be up to this many noise widths (plus 3 mm)."""
+_STRIP_WIDTH = 0.015
+"""A strip's spread may always be this much (metres): two passes' lines a drift apart."""
+_BAND_PAD = 0.005
+"""A strip's band: its points lie within the radius plus this (metres) across the ray."""
+
+
+def _tube_noise(pts: FloatArray, lines: list[_Line], r: float) -> float:
+    """Radial noise of the scan on its tubes, metres, from fixed-radius fits of ``lines``.
+
+    The lines longer than 30 cm are fitted with a 1 cm noise guess, then again with the noise
+    found: the median over lines of 1.4826 x the median absolute radial residual of the points
+    near each axis.
+    """
+    long = [ln for ln in lines if ln.t1 - ln.t0 > 0.3]
+    if len(long) < 3:
+        return 0.002
+    noise = 0.01
+    for _ in range(2):
+        c, d, t_lo, t_hi, gi, pi, flat, _ray = _refine_fixed(pts, long, r, noise, up=None, iters=6)
+        u, v = perpendicular_frame(d)
+        q = pts[pi] - c[gi]
+        t = (q * d[gi]).sum(1)
+        rho = np.hypot((q * u[gi]).sum(1), (q * v[gi]).sum(1))
+        ok = (t >= t_lo[gi]) & (t <= t_hi[gi]) & (rho < r + max(0.012, 3.5 * noise))
+        res = np.where(flat[gi], rho, np.abs(rho - r))  # strips: the spread about their line
+        mad = _group_median(res, gi, ok, len(long), np.full(len(long), np.nan))
+        cnt = np.bincount(gi[ok], minlength=len(long))
+        good = (cnt >= 30) & np.isfinite(mad)
+        if (good & ~flat).sum() >= 3:
+            good &= ~flat
+        if good.sum() < 3:
+            return 0.002
+        noise = float(max(1.4826 * np.median(mad[good]), 0.0005))
+    return noise
+
+
+def _runs(t: FloatArray, gap: float) -> tuple[float, float, npt.NDArray[np.bool_]]:
+    """The main run of sorted-able values ``t``: ends where isolated points past a gap are cut.
+
+    From each end, a group of points separated from the rest by more than ``gap`` is dropped
+    while it holds less than 15 % of the points (and fewer than 25). Returns (t0, t1, kept).
+    """
+    order = np.argsort(t)
+    ts = t[order]
+    n = len(ts)
+    cut = np.flatnonzero(np.diff(ts) > gap) + 1
+    lo, hi = 0, n
+    small = max(3, min(25, int(0.15 * n)))
+    for c in cut:  # from the low end
+        if c - lo < small:
+            lo = int(c)
+        else:
+            break
+    for c in cut[::-1]:
+        if hi - c < small and c > lo:
+            hi = int(c)
+        else:
+            break
+    keep = np.zeros(n, dtype=bool)
+    keep[order[lo:hi]] = True
+    return float(ts[lo]), float(ts[hi - 1]), keep
+
+
+def _fit_fixed(
+    pts: FloatArray,
+    lines: list[_Line],
+    r: float,
+    noise: float,
+    *,
+    up: FloatArray | None = None,
+    away: FloatArray | None = None,
+    iters: int = 12,
+    strips_only: bool = False,
+) -> list[_Fit]:
+    """Cylinder axes of radius ``r`` for noisy scans: robust (Huber) fits of |distance - r|.
+
+    Every line is refined at once: the four axis parameters (offset and tilt in the plane normal
+    to the axis, about the middle of the segment) by iteratively reweighted Gauss-Newton on the
+    radial residuals of the points within ``r + 3.5 noise`` of the axis; the radius is fixed.
+    A fit is kept when its inliers (``|distance - r| < 2.5 noise``) are most of the gathered
+    points, spread over a cross-section that is not flat (a board edge), with a residual
+    close to the noise. Ends from the inliers' extent, isolated points past a gap ignored.
+    With ``away`` (unit (3,), the direction away from the scanner: -y in the levelled frame), a
+    strip's centre line (the visible surface) is moved back by ``r`` (see :func:`_strip_shift`).
+    """
+    if not lines:
+        return []
+    gate = r + max(0.012, 3.5 * noise)
+    m = len(lines)
+    c, d, t_lo, t_hi, gi, pi, flat, ray = _refine_fixed(pts, lines, r, noise, up=up, iters=iters)
+    rel = pts[pi]
+    # final pass
+    u, v = perpendicular_frame(d)
+    q = rel - c[gi]
+    t = (q * d[gi]).sum(1)
+    x = (q * u[gi]).sum(1)
+    y = (q * v[gi]).sum(1)
+    rho = np.hypot(x, y)
+    inside = (rho < gate) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    if up is not None:
+        inside &= ~_above_top(q, d, gi, up, r - noise)
+    if flat.any():
+        across = np.cross(d, ray)
+        across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
+        h = (q * across[gi]).sum(1)
+        inside &= ~flat[gi] | (np.abs(h) < r + _BAND_PAD)
+    e = np.where(flat[gi], 0.0, rho - r)
+    inl = inside & (np.abs(e) < max(2.5 * noise, 0.006))
+    shell_m = (rho >= gate) & (rho < gate + _SHELL) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    if up is not None:
+        shell_m &= ~_above_top(q, d, gi, up, r - noise)
+    g_start = np.searchsorted(gi, np.arange(m), side="left")
+    g_end = np.searchsorted(gi, np.arange(m), side="right")
+    fits: list[_Fit] = []
+    for k in range(m):
+        span = np.arange(g_start[k], g_end[k])
+        sel = span[inl[span]]
+        if len(sel) < 20:
+            continue
+        if strips_only and not flat[k]:
+            continue
+        ins = span[inside[span]]
+        if len(sel) < 0.6 * len(ins):
+            continue
+        # a tube stands free of other surfaces (but at its nodes): a board's edge does not
+        shell = span[shell_m[span]]
+        strip_shell = _MAX_SHELL if strips_only else _MAX_SHELL_STRIP
+        if len(shell) > (strip_shell if flat[k] else _MAX_SHELL) * len(ins):
+            continue
+        ck, dk, tk = c[k].copy(), d[k].copy(), t
+        if flat[k]:  # the strip's spread about its centre line
+            rms_k = float(np.sqrt(np.mean(rho[sel] ** 2)))
+            if rms_k > max(_STRIP_RMS * max(noise, 0.002) + 0.003, _STRIP_WIDTH):
+                continue
+            if away is not None and abs(float(dk[2])) < 0.7:  # level and sloping tubes
+                ck = ck + _strip_shift(x[sel], y[sel], u[k], v[k], dk, away, r)
+        else:
+            rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
+            if rms_k > 1.5 * max(noise, 0.002) + 0.002:
+                continue
+        dens = len(sel) / max(float(tk[sel].max() - tk[sel].min()), 0.05)
+        t0, t1, keep = _runs(tk[sel], max(0.1, 6.0 / dens))
+        sel = sel[keep]
+        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
+        occ = np.unique(np.clip(((tk[sel] - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        ray_k = None
+        if flat[k]:
+            er = ray[k] - (ray[k] @ dk) * dk
+            if float(np.linalg.norm(er)) > 0.5:
+                ray_k = er / np.linalg.norm(er)
+        fits.append(
+            _Fit(
+                point=ck,
+                direction=dk,
+                radius=r,
+                t0=t0,
+                t1=t1,
+                rms=rms_k,
+                straightness=0.0,
+                index=pi[sel],
+                t_index=tk[sel],
+                n_slices=n_sl,
+                n_valid=len(occ),
+                ray=ray_k,
+            )
+        )
+    return _dedupe(fits)
+
+
+def _strip_shift(
+    x: FloatArray,
+    y: FloatArray,
+    u: FloatArray,
+    v: FloatArray,
+    d: FloatArray,
+    away: FloatArray,
+    r: float,
+) -> FloatArray:
+    """Offset (3,) from a strip's centre line to the axis of the tube it lies on, metres.
+
+    A strip (one beam pass) lies on the scanner's side of its tube: the axis is ``r`` behind it.
+    ``away`` projected on the cross-section plane (``x``, ``y`` are the strip's points along the
+    unit vectors ``u``, ``v`` normal to ``d``) gives the side; the principal axis of the strip's
+    cross-section closest to it (the ray) the direction, where it agrees within 45 degrees.
+    No offset where the cross-section plane is near normal to ``away``.
+    """
+    g = away - (away @ d) * d
+    gn = float(np.linalg.norm(g))
+    if gn < 0.5:
+        return np.zeros(3)
+    g2 = np.array([g @ u, g @ v]) / gn
+    cov = np.cov(np.stack([x, y])) if len(x) > 2 else np.eye(2)
+    _, vecs = np.linalg.eigh(cov)
+    cos = vecs.T @ g2
+    i = int(np.argmax(np.abs(cos)))
+    e = vecs[:, i] * np.sign(cos[i]) if abs(cos[i]) > np.cos(np.radians(45)) else g2
+    return np.asarray(r * (e[0] * u + e[1] * v), dtype=np.float64)
+
+
+def _refine_fixed(
+    pts: FloatArray,
+    lines: list[_Line],
+    r: float,
+    noise: float,
+    *,
+    up: FloatArray | None,
+    iters: int,
+) -> tuple[
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    FloatArray,
+    IntArray,
+    IntArray,
+    npt.NDArray[np.bool_],
+    FloatArray,
+]:
+    """Refined axes (point (m, 3) at the middle, direction (m, 3), t range), the gathered
+    (line, point) pairs of the fixed-radius robust fit (see :func:`_fit_fixed`), which lines are
+    strips and, per line, the ray (3,) along which a strip's cross-section is smeared (zeros
+    for lines that are not strips).
+
+    A strip's cross-section is the tube's visible arc smeared along the ray by the range noise;
+    its points are gathered within ``r`` plus a few millimetres of the centre line across the
+    ray (the band), so a board lying parallel beside the tube (a toe-board above an outer
+    ledger, a deck's edge below it: their own smears run along the same ray) does not pull the
+    line off the tube.
+    """
+    gate = r + max(0.012, 3.5 * noise)
+    gi, pi = _gather(pts, lines, gate + _SHELL)
+    m = len(lines)
+    c = np.array([ln.point for ln in lines], dtype=np.float64)
+    d = np.array([ln.direction for ln in lines], dtype=np.float64)
+    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
+    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    rel = pts[pi]
+    scale = max(1.5 * noise, 0.002)
+
+    def s(w: FloatArray) -> FloatArray:
+        return np.bincount(gi, w, m).astype(np.float64)
+
+    inside = np.zeros(len(gi), dtype=bool)
+    flat = np.zeros(m, dtype=bool)
+    ray = np.zeros((m, 3))
+    for it in range(iters):
+        u, v = perpendicular_frame(d)
+        tmid = (t_lo + t_hi) / 2
+        p0 = c + tmid[:, None] * d
+        q = rel - p0[gi]
+        t = (q * d[gi]).sum(1)
+        x = (q * u[gi]).sum(1)
+        y = (q * v[gi]).sum(1)
+        rho = np.maximum(np.hypot(x, y), 1e-9)
+        half = (t_hi - t_lo) / 2
+        inside = (rho < gate) & (np.abs(t) <= half[gi])
+        if up is not None:
+            inside &= ~_above_top(q, d, gi, up, r - noise)
+        e = rho - r
+        a_ = np.abs(e) / scale
+        w = np.where(a_ <= 1.0, 1.0, 1.0 / np.maximum(a_, 1e-9)) * inside
+        tn = t / np.maximum(half[gi], 0.05)  # tilt in units of the half length
+        jx, jy = -x / rho, -y / rho
+        j = [jx, jy, jx * tn, jy * tn]
+        a = np.empty((m, 4, 4))
+        for i1 in range(4):
+            for i2 in range(i1, 4):
+                a[:, i1, i2] = a[:, i2, i1] = s(w * j[i1] * j[i2])
+        g = np.stack([s(w * j[i1] * e) for i1 in range(4)], axis=1)
+        a += np.eye(4) * 1e-9
+        if it == 0:
+            # a cross-section flat as a strip (one beam's line, noise along the ray) holds no
+            # radius: those lines are fitted as the strip's centre line instead
+            sw = np.maximum(s(inside * 1.0), 1.0)
+            mx, my = s(inside * x) / sw, s(inside * y) / sw
+            cxx = s(inside * x * x) / sw - mx * mx
+            cyy = s(inside * y * y) / sw - my * my
+            cxy = s(inside * x * y) / sw - mx * my
+            tr, det = cxx + cyy, cxx * cyy - cxy * cxy
+            disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+            flat = (tr / 2 - disc) < 0.25 * (tr / 2 + disc)
+            theta = 0.5 * np.arctan2(2 * cxy, cxx - cyy)
+            ray = np.cos(theta)[:, None] * u + np.sin(theta)[:, None] * v
+            ray[~flat] = 0.0
+        if flat.any():
+            across = np.cross(d, ray)
+            across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
+            h = (q * across[gi]).sum(1)
+            inside &= ~flat[gi] | (np.abs(h) < r + _BAND_PAD)
+        step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
+        step = np.clip(step, -0.02, 0.02)
+        if flat.any():
+            step[flat] = _line_step(x, y, tn, inside, gi, flat, m)
+        hl = np.maximum(half, 0.05)[:, None]
+        p0 = p0 + step[:, :1] * u + step[:, 1:2] * v
+        nd = d + (step[:, 2:3] * u + step[:, 3:4] * v) / hl
+        nd /= np.linalg.norm(nd, axis=1, keepdims=True)
+        c, d = p0, nd
+        t_lo, t_hi = -half, half
+        if np.abs(step).max() < 1e-5:
+            break
+    return c, d, t_lo, t_hi, gi, pi, flat, ray
+
+
+def _line_step(
+    x: FloatArray,
+    y: FloatArray,
+    tn: FloatArray,
+    inside: npt.NDArray[np.bool_],
+    gi: IntArray,
+    flat: npt.NDArray[np.bool_],
+    m: int,
+) -> FloatArray:
+    """Steps (n_flat, 4) moving flat lines to the least-squares line of their inside points.
+
+    Offsets and tilts solve ``x = a + alpha tn`` and ``y = b + beta tn`` per line.
+    """
+    w = inside & flat[gi]
+
+    def s(v: FloatArray) -> FloatArray:
+        return np.bincount(gi, v * w, m).astype(np.float64)
+
+    n0, n1, n2 = s(np.ones_like(x)), s(tn), s(tn * tn)
+    den = np.where(np.abs(n0 * n2 - n1 * n1) > 1e-12, n0 * n2 - n1 * n1, 1.0)
+    out = np.zeros((m, 4))
+    for k, val in enumerate((x, y)):
+        s0, s1 = s(val), s(val * tn)
+        out[:, k] = (n2 * s0 - n1 * s1) / den
+        out[:, k + 2] = (n0 * s1 - n1 * s0) / den
+    return np.clip(out[flat], -0.05, 0.05)
+
+
+def _above_top(
+    q: FloatArray, d: FloatArray, gi: IntArray, up: FloatArray, cap: float
+) -> npt.NDArray[np.bool_]:
+    """Points above the top of level tubes (a deck resting on them), per gathered point."""
+    w = up[None, :] - (d @ up)[:, None] * d
+    wn = np.linalg.norm(w, axis=1)
+    level = wn > np.cos(np.radians(10))
+    w = w / np.maximum(wn, 1e-9)[:, None]
+    h = (q * w[gi]).sum(1)
+    return np.asarray(level[gi] & (h > cap))

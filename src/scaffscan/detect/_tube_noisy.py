@@ -1,0 +1,524 @@
+"""The noisy (SLAM) path of :func:`scaffscan.detect.detect_tubes` (step 7): fixed-radius fits with a
+second look, collinear pieces joined, short fits levelled, strips moved back from the sensor,
+and members flush in a deck found between uprights."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from scaffscan.detect._tube_base import _Fit, _Line
+from scaffscan.detect._tube_fits import _dedupe
+from scaffscan.detect._tube_fixed import _fit_fixed
+from scaffscan.detect._tube_fragments import _components, _flat_surfaces, _fragments, _merge
+from scaffscan.detect._tube_nodes import (
+    _corridor,
+    _free_by_x,
+    _level_member,
+    _lift_heights,
+    _node_heights,
+    _shared,
+    _upright_pairs,
+    _uprights,
+)
+from scaffscan.detect._tube_sparse import _SPARSE_COVER, _SPARSE_END, _SPARSE_MIN
+from scaffscan.model import TUBE_DIAMETER
+from scaffscan.typing import FloatArray, IntArray
+
+__all__ = [
+    "_FLUSH_BAND",
+    "_FLUSH_COLUMN",
+    "_FLUSH_CONC",
+    "_FLUSH_END",
+    "_FLUSH_HALF",
+    "_FLUSH_HELD",
+    "_FLUSH_LIFT",
+    "_FLUSH_NODE",
+    "_FLUSH_REACH",
+    "_FLUSH_SAG",
+    "_FLUSH_SAG_T",
+    "_FLUSH_SENSOR",
+    "_JOIN_DEG",
+    "_JOIN_DEG_SHORT",
+    "_JOIN_GAP",
+    "_JOIN_SHORT",
+    "_LEVEL_DEG",
+    "_LEVEL_SHORT",
+    "_NOISY_VOXEL",
+    "_SENSOR_CLEAR",
+    "_SENSOR_NEAR",
+    "_behind_strips",
+    "_detect_noisy",
+    "_face",
+    "_flush_noisy",
+    "_held",
+    "_join_collinear",
+    "_levelled",
+    "_sensor_place",
+    "_sensor_z",
+]
+
+
+_NOISY_VOXEL = 0.045
+"""Voxel of the second, coarser sample linear fragments are looked for on noisy scans, metres."""
+
+
+def _detect_noisy(
+    pts: FloatArray,
+    lines: list[_Line],
+    r_lo: float,
+    r_hi: float,
+    noise: float,
+    *,
+    projection: bool,
+) -> list[_Fit]:
+    """Steps 1-2 and the fixed-radius axis fit of noisy scans (SLAM), with a second look."""
+    up = np.array([0.0, 0.0, 1.0]) if projection else None
+    r = float(np.clip(TUBE_DIAMETER / 2, r_lo, r_hi))
+    # range noise smears a tube's cross-section along the ray into a ribbon that is planar on
+    # the 3 cm sample (on dense scans): linear structure is also looked for on a coarser one
+    lines = _merge(lines + _fragments(pts, voxel=_NOISY_VOXEL))
+    # moving every strip back by the radius towards a fixed side (``away`` = -y, the levelled
+    # frame's scanner side) cut the SLAM axis error but cost F1 on TLS with 15 mm noise (its
+    # lift station sees tubes from inside): off; level strips along the facade are moved back
+    # at the end instead, away from the sensor place their rays agree on (_behind_strips)
+    away: FloatArray | None = None
+    fits = _fit_fixed(pts, lines, r, noise, up=up, away=away)
+    rest = np.ones(len(pts), dtype=bool)
+    for f in fits:
+        rest[f.index] = False
+    rest &= ~_flat_surfaces(pts)[0]
+    more = _fragments(pts, subset=np.flatnonzero(rest))
+    if more:
+        fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up, away=away))
+    axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
+    if axes:
+        merged = _merge(axes, max_deg=2.0, max_offset=max(0.012, noise))
+        fits = _dedupe(_fit_fixed(pts, merged, r, noise, up=up, away=away) + fits)
+    for _ in range(2):  # again: pieces whose joint now passes near the longer axis
+        fits = _join_collinear(pts, fits, max_offset=max(0.02, 2.0 * noise))
+    if up is not None:
+        fits = [_levelled(pts, f, up) for f in fits]
+        place = _sensor_place(fits)
+        fits = _behind_strips(fits, r, place)
+        fits += _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place))
+    return fits
+
+
+_SENSOR_NEAR = 0.5
+"""A level strip's ray passes this close (metres, across the façade) to the sensor's estimated
+place for its line to be moved back."""
+
+
+def _sensor_place(
+    fits: list[_Fit],
+) -> tuple[FloatArray, list[int], FloatArray, FloatArray] | None:
+    """The mobile sensor's place across the façade (y, z), where the rays of the level strips
+    along the façade (x) meet (see :func:`_behind_strips`): the place (2,), the strips' indices
+    in ``fits``, their middles (m, 2) and their rays' distances from the place (m,), metres;
+    None with fewer than 5 such strips, rays nearly parallel or most of them more than 0.5 m
+    from it."""
+    idx: list[int] = []
+    rays: list[FloatArray] = []
+    for k, f in enumerate(fits):
+        if f.ray is not None and abs(f.direction[2]) < 0.15 and abs(f.direction[0]) > 0.94:
+            idx.append(k)
+            rays.append(f.ray[1:])
+    if len(idx) < 5:
+        return None
+    c = np.array([(fits[k].point + 0.5 * (fits[k].t0 + fits[k].t1) * fits[k].direction)[1:]
+                  for k in idx])  # fmt: skip
+    e = np.array(rays)
+    e /= np.maximum(np.linalg.norm(e, axis=1, keepdims=True), 1e-12)
+    n = np.stack([-e[:, 1], e[:, 0]], axis=1)  # normals of the rays in (y, z)
+    w = np.array([fits[k].length for k in idx])
+    sensor = c.mean(axis=0)
+    for _ in range(5):
+        a = (w[:, None, None] * n[:, :, None] * n[:, None, :]).sum(0)
+        ev = np.linalg.eigvalsh(a)
+        if ev[0] < 1e-3 * ev[1]:
+            return None
+        b = (w[:, None] * n * (n * c).sum(1, keepdims=True)).sum(0)
+        sensor = np.linalg.solve(a, b)
+        res = np.abs(((sensor - c) * n).sum(1))
+        w = np.array([fits[k].length for k in idx]) / (1.0 + (res / _SENSOR_NEAR) ** 2)
+    res = np.abs(((sensor - c) * n).sum(1))
+    if (res <= _SENSOR_NEAR).mean() < 0.5:
+        return None
+    return np.asarray(sensor), idx, c, res
+
+
+def _behind_strips(
+    fits: list[_Fit],
+    r: float,
+    place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None,
+) -> list[_Fit]:
+    """Level strips along the façade (x) moved back by ``r`` along their ray, away from the
+    sensor: a strip is the tube's visible side, the axis lies a radius behind it.
+
+    The sensor's place across the façade (y, z) is where the strips' rays meet
+    (``place``, from :func:`_sensor_place`): a mobile scanner walks along the façade, so in the
+    (y, z) plane every ray of a level tube along x points to its path. It is the robust
+    least-squares meeting point of those rays (at least 5, not all parallel, most passing
+    within 0.5 m of it); a strip is moved only where its ray passes within 0.5 m of it too
+    (strips a second scanner saw from elsewhere, such as a terrestrial station on a lift, keep
+    their line).
+    """
+    if place is None:
+        return fits
+    sensor, idx, c, res = place
+    out = list(fits)
+    for j, k in enumerate(idx):
+        to_sensor = sensor - c[j]
+        dist = float(np.linalg.norm(to_sensor))
+        if res[j] > _SENSOR_NEAR or dist < 0.5:
+            continue
+        f = fits[k]
+        assert f.ray is not None
+        sign = 1.0 if float(f.ray[1:] @ to_sensor) > 0 else -1.0
+        out[k] = dataclasses.replace(f, point=f.point - sign * r * f.ray)
+    return out
+
+
+_FLUSH_COLUMN = 0.5
+"""Half-width of the column over or under a noisy flush member's axis, in radii (12 mm): inside
+the gap of a diameter (48 mm) between the ends of the planks that flank a transom, clear of
+their end faces (measured: truth axes within 7 mm of the plane through the uprights' axes; the
+smear along the ray runs along a transom's axis and leaves the gap's edges sharp)."""
+_FLUSH_BAND = 0.01
+"""Half-height (metres) of the band about the column's densest height: a deck's bottom under
+the 1.05 cm range noise of the SLAM sites spreads over about +-1 cm (measured)."""
+_FLUSH_REACH = 0.07
+"""How far (metres) from the node height the column is searched: noisy fits of the ledgers set
+the node 0.5 cm above to 3.9 cm below the truth axis (measured on three SLAM sites), and the
+crown or bottom lies a radius farther."""
+_FLUSH_NODE = 0.045
+"""Most (metres) the member's axis may lie from the node height (the bias above, 3.9 cm)."""
+_FLUSH_CONC = 0.6
+"""Least fraction of the column's points (within 8 cm of the node) in the band: a surface
+crossing the corridor upright (a stair's stringer, a board) spreads over the heights
+(measured: 0.65 to 0.96 on transoms, 0.1 to 0.58 on toe-board heights)."""
+_FLUSH_HALF = 0.2
+"""Least fraction of the band's points on either side of the axis: a tube's bottom or crown
+fills the column's width, a line of points beside the axis does not (measured 0.25 to 0.5 on
+transoms)."""
+_FLUSH_HELD = 0.1
+"""A corridor is searched only where no level fit runs along it this close (metres) to the
+node: a member found already, or pieces of it (a ledger's strips, 6 to 10 cm off its axis)."""
+_FLUSH_SENSOR = 0.3
+"""A band this close (metres) in height to the sensor's path is not taken: whether it is the
+member's bottom (seen from below) or its crown (from above) is unknown."""
+_FLUSH_SAG = 0.85
+"""The curvature of the band is read across the column out to this many radii from the plane
+(2 cm): the tube's bottom rises 0.47 of a radius there, its crown falls as much; inside the gap of
+a diameter between the planks' ends, clear of their end faces by 4 mm."""
+_FLUSH_SAG_T = 2.0
+"""Least t-statistic (the fitted rise over its standard error) for the band's curvature to
+decide bottom or crown by itself (measured: +2.5 to +3.6 on bottoms seen from below, -4.4 on a
+crown seen from above, -11 on ledgers' crowns seen from a lift station; -0.6 to +1.9 on members
+whose faces blur, and +0.9 on a transom a terrestrial scan saw from above and below)."""
+_SENSOR_CLEAR = 1.0
+"""Least distance (metres) from the sensor place to every strip whose ray agrees with it, for
+that place to be a sensor's: level strips in one plane (ground clutter lying flat, seen edge-on
+from far off) have rays that run together and meet among the strips themselves, while a scanner
+sees its tubes from metres away (measured: 4.15 to 5.5 m on slam-basic, whose path is 4 m in
+front of the face; on tls-noise15 12 of the 21 agreeing strips lie within 1 m of the place, the
+nearest 0.09 m)."""
+_FLUSH_END = 0.5
+"""A level fit may stop this far (metres) short of an upright in its line and still set a node
+on it for the flush search: near a node the coupler, the transom's end and the smears of the
+deck and the toe-board crowd a noisy ledger's points and its fit's ends drop them (measured on
+the SLAM sites: ledgers and guardrails 0.1 to 0.44 m short of an upright they meet; every ledger
+fit of slam-defects' second lift stops 0.18 to 0.44 m short, which left that lift no node
+height). Denser scans keep 0.15 m (:func:`_node_heights`)."""
+_FLUSH_LIFT = 0.015
+"""A band whose face is unclear takes the face that sets its axis within this (metres) of a
+flush member's axis of the same lift whose face was clear (where the other face does not): a
+lift's members are level, and its bottom and crown are a diameter (4.8 cm) apart (measured on
+slam-defects: two transoms' bottoms 0.6 cm from the clear ledgers' axes, their crowns 4.2 cm)."""
+
+
+def _sensor_z(place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None) -> float | None:
+    """The height (metres) of the sensor's path from :func:`_sensor_place`, or None where there is
+    no place or it lies among the strips that define it (within ``_SENSOR_CLEAR`` of one)."""
+    if place is None:
+        return None
+    sensor, _, c, res = place
+    near = res <= _SENSOR_NEAR
+    if np.linalg.norm(c[near] - sensor, axis=1).min() < _SENSOR_CLEAR:
+        return None
+    return float(sensor[1])
+
+
+def _flush_noisy(
+    pts: FloatArray, fits: list[_Fit], r: float, *, sensor_z: float | None
+) -> list[_Fit]:
+    """Level members flush in a deck between two uprights on a noisy (SLAM) scan.
+
+    A transom under a deck lies in the gap between the ends of the planks of the two bays it
+    carries (its top at their top), so its points are inside the deck's smear: no linear
+    fragment, and the shell of any fit is full. Its place, though, is known up to its height:
+    between two uprights (pairs as in :func:`_sparse_members`), in the plane through their
+    axes, at a node height both share or a lift's (:func:`_node_heights`,
+    :func:`_lift_heights`), where no level fit runs along the corridor already (within
+    10 cm). The free points (no fit holds them) of the column within half a radius of that
+    plane, 8 cm off each node, are the evidence: where the member was removed the column over
+    the gap is empty (measured: at most 7 points, a tenth or two of the span, on three SLAM
+    sites' lifts scanned without their transoms), with it the tube's bottom (seen from
+    below) or crown fills it. The densest 2 cm of the column within 7 cm of the node height
+    is the band; it is a member when the band holds at least 15 points over six tenths of the
+    span or more, 60 % of the column's points (within 8 cm), a fifth at least on either side
+    of the plane, and the axis a radius over the band (its bottom) or under it (its crown) lies
+    within 4.5 cm of the node. Which face the band is, is read from its curvature across the
+    column (:func:`_face`: a bottom rises away from the plane, a crown falls); where that is
+    not clear, from the sensor's path at ``sensor_z`` (a band above it is a bottom seen from
+    below), and the two must not disagree; with neither, it is the face that puts the axis
+    within 1.5 cm of a member of the same lift whose face was clear (a lift's members are
+    level), where the other face does not, else the band is not taken. It runs from one
+    upright's axis to the other. The nodes here come from level fits that stop up to 0.5 m
+    short of an upright in their line (``_FLUSH_END``): a noisy ledger's fit often does.
+    """
+    ups = _uprights(fits)
+    owned = np.zeros(len(pts), dtype=bool)
+    for f in fits:
+        owned[f.index] = True
+    free, fx = _free_by_x(pts, owned)
+    nodes = _node_heights(ups, fits, r, reach=_FLUSH_END)
+    lifts = _lift_heights(nodes)
+    level = [f for f in fits if abs(f.direction[2]) < 0.1]
+    out: list[_Fit] = []
+    unclear: list[tuple[float, float, _Fit]] = []  # (node, band) heights and the bottom's fit
+    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
+        cand, q, t, side = _corridor(pts, free, fx, a, u, span)
+        wide = (t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < _FLUSH_SAG * r)
+        w_side, w_z = side[wide], q[wide, 2]
+        col = wide & (np.abs(side) < _FLUSH_COLUMN * r)
+        cand, t, side, z = cand[col], t[col], side[col], q[col, 2]
+        done: list[float] = []
+        for zc in _shared(nodes[i], nodes[j]) + [z_ for z_ in lifts if z0 < z_ < z1]:
+            if any(abs(zc - o) < 0.04 for o in done):
+                continue
+            done.append(zc)  # each height once
+            mid = np.array([*(a + 0.5 * span * u), zc])
+            if any(_held(f, mid, u, span) for f in level):
+                continue
+            near = np.abs(z - zc) < 0.08
+            m = (np.abs(z - zc) < _FLUSH_REACH) & near
+            if m.sum() < _SPARSE_MIN:
+                continue
+            # the densest 2 cm of the column (5 mm steps), then the median height there
+            lo = zc - _FLUSH_REACH
+            h = np.bincount(((z[m] - lo) / 0.005).astype(np.int64),
+                            minlength=int(2 * _FLUSH_REACH / 0.005) + 1)  # fmt: skip
+            w = np.convolve(h, np.ones(4), mode="valid")
+            zb = lo + 0.005 * int(np.argmax(w)) + _FLUSH_BAND
+            zb = float(np.median(z[m][np.abs(z[m] - zb) < _FLUSH_BAND]))
+            band = np.abs(z - zb) < _FLUSH_BAND
+            n_band = int(band.sum())
+            cover = np.unique(np.floor(t[band] / span * 10)).size / 10
+            halves = min(int((side[band] < 0).sum()), int((side[band] >= 0).sum()))
+            if n_band < max(_SPARSE_MIN, _FLUSH_CONC * near.sum()) or cover < _SPARSE_COVER:
+                continue
+            if halves < _FLUSH_HALF * n_band:
+                continue
+            face = _face(w_side, w_z - zb, r)
+            if sensor_z is not None and abs(zb - sensor_z) >= _FLUSH_SENSOR:
+                seen = 1 if zb > sensor_z else -1  # its bottom seen from below the band
+                if face == -seen:
+                    continue  # the shape and the sensor disagree
+                face = seen
+            point = np.array([a[0], a[1], zb + (face or 1) * r])
+            hit = _level_member(point, u, r, span, z[band] - zb, cand[band], t[band], cover)
+            if face == 0:
+                unclear.append((zc, zb, hit))
+            elif abs(zb + face * r - zc) <= _FLUSH_NODE:
+                out.append(hit)
+    # a lift's members are level: a band whose face is unclear is the face that sets its axis
+    # at the height of a member of the same lift whose face was clear, where the other does not
+    clear = [float(f.point[2]) for f in out]
+    for zc, zb, hit in unclear:
+        faces = [
+            fc for fc in (1, -1)
+            if abs(zb + fc * r - zc) <= _FLUSH_NODE
+            and any(abs(zb + fc * r - o) < _FLUSH_LIFT for o in clear)
+        ]  # fmt: skip
+        if len(faces) == 1:
+            out.append(
+                dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r]))
+            )
+    return _dedupe(out)
+
+
+def _face(side: FloatArray, dz: FloatArray, r: float) -> int:
+    """Which face of a level tube a band of points across its column shows: +1 its bottom (the
+    points rise away from the axis's plane), -1 its crown (they fall), 0 where the curvature is
+    not clear (``_FLUSH_SAG_T``). ``side`` (m,) are the points' offsets from the plane through the
+    axis, ``dz`` (m,) their heights over the band's, ``r`` the radius (metres); the points within
+    3 cm of the band are read, as ``dz = c0 + c1 * (r - sqrt(r**2 - side**2)) / r`` (the tube's
+    bottom: ``c1 = r``)."""
+    m = np.abs(dz) < 0.03
+    if m.sum() < 2 * _SPARSE_MIN:
+        return 0
+    x = (r - np.sqrt(np.clip(r**2 - side[m] ** 2, 0.0, None))) / r
+    xc = x - x.mean()
+    sxx = float(xc @ xc)
+    if sxx <= 0.0:
+        return 0
+    c1 = float(xc @ dz[m]) / sxx
+    res = dz[m] - dz[m].mean() - c1 * xc
+    se = float(np.sqrt(res.var() / sxx))
+    if se <= 0.0 or abs(c1) < _FLUSH_SAG_T * se:
+        return 0
+    return 1 if c1 > 0 else -1
+
+
+def _held(f: _Fit, p: FloatArray, u: FloatArray, span: float) -> bool:
+    """Whether the level fit ``f`` runs along plan direction ``u`` (within 10 degrees) with its
+    axis within ``_FLUSH_HELD`` of point ``p`` (3,), overlapping the ``span`` about it."""
+    d2 = f.direction[:2]
+    if abs(float(d2 @ u)) < np.cos(np.radians(10.0)) * float(np.linalg.norm(d2)):
+        return False
+    w = p - f.point
+    tt = float(w @ f.direction)
+    off = float(np.linalg.norm(w - tt * f.direction))
+    half = 0.5 * span * abs(float(d2 @ u))
+    return off < _FLUSH_HELD and max(f.t0, tt - half) < min(f.t1, tt + half)
+
+
+_LEVEL_SHORT = 1.0
+_LEVEL_DEG = 12.0
+
+
+def _levelled(pts: FloatArray, f: _Fit, up: FloatArray) -> _Fit:
+    """A short noisy fit (under 1 m) within 12 degrees of level, made level about its middle.
+
+    A transom or a piece of a ledger seen by a few beam passes holds too few points to set its
+    slope (measured up to 12 degrees off on 0.3 to 0.7 m pieces); scaffold horizontals are
+    level in the levelled frame, braces climb at 30 degrees or more.
+    """
+    if f.length >= _LEVEL_SHORT:
+        return f
+    dz = float(f.direction @ up)
+    if abs(dz) > np.sin(np.radians(_LEVEL_DEG)) or abs(dz) < 1e-9:
+        return f
+    d = f.direction - dz * up
+    d /= np.linalg.norm(d)
+    mid = f.point + 0.5 * (f.t0 + f.t1) * f.direction
+    t = (pts[f.index] - mid) @ d
+    ray = None
+    if f.ray is not None:
+        e = f.ray - (f.ray @ d) * d
+        ray = e / np.linalg.norm(e) if float(np.linalg.norm(e)) > 0.5 else None
+    return _Fit(
+        point=mid,
+        direction=d,
+        radius=f.radius,
+        t0=float(t.min()),
+        t1=float(t.max()),
+        rms=f.rms,
+        straightness=f.straightness,
+        index=f.index,
+        t_index=t,
+        n_slices=f.n_slices,
+        n_valid=f.n_valid,
+        ray=ray,
+    )
+
+
+_JOIN_DEG = 3.0
+_JOIN_DEG_SHORT = 10.0
+_JOIN_SHORT = 0.6
+"""Pieces shorter than this (metres) may turn by up to ``_JOIN_DEG_SHORT`` degrees from the
+longer one; their midpoint (not their ends) must lie near its axis."""
+_JOIN_GAP = 0.5
+"""Collinear noisy fits (within 3 degrees) whose ends are at most this far apart (metres)
+along the axis are one tube (a beam pass seen in pieces)."""
+
+
+def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> list[_Fit]:
+    """Join noisy fits that are pieces of one tube: collinear within 3 degrees, each one's ends
+    within ``max_offset`` (metres) of the other's axis, overlapping or apart by up to 0.5 m.
+
+    A joined fit's axis is the length-weighted mean of its pieces', its points their union,
+    its ends the pieces' outermost ends on the new axis.
+    """
+    m = len(fits)
+    if m < 2:
+        return fits
+    c = np.array([f.point for f in fits])
+    d = np.array([f.direction for f in fits])
+    a = c + np.array([f.t0 for f in fits])[:, None] * d
+    b = c + np.array([f.t1 for f in fits])[:, None] * d
+    ln_all = np.array([f.length for f in fits])
+    i, j = np.triu_indices(m, 1)
+    # i the longer of each pair: the shorter piece's ends are measured from its axis (a short
+    # piece's own direction is poor on a noisy scan)
+    sw = ln_all[j] > ln_all[i]
+    i, j = np.where(sw, j, i), np.where(sw, i, j)
+    par = np.abs((d[i] * d[j]).sum(1)) >= np.cos(np.radians(_JOIN_DEG_SHORT))
+
+    def off(p: FloatArray, k: IntArray) -> FloatArray:
+        w = p - c[k]
+        return np.asarray(np.linalg.norm(w - (w * d[k]).sum(1)[:, None] * d[k], axis=1))
+
+    short = ln_all[j] < _JOIN_SHORT
+    near = np.where(short, off(0.5 * (a[j] + b[j]), i), np.maximum(off(a[j], i), off(b[j], i)))
+    tilt = np.degrees(np.arccos(np.clip(np.abs((d[i] * d[j]).sum(1)), 0.0, 1.0)))
+    par &= (tilt <= _JOIN_DEG) | short
+    ta = np.sort(np.stack([((a[j] - c[i]) * d[i]).sum(1), ((b[j] - c[i]) * d[i]).sum(1)]), 0)
+    t0i = np.array([f.t0 for f in fits])[i]
+    t1i = np.array([f.t1 for f in fits])[i]
+    gap = np.maximum(ta[0] - t1i, t0i - ta[1])
+    ok = par & (near <= max_offset) & (gap <= _JOIN_GAP)
+    if not ok.any():
+        return fits
+    out: list[_Fit] = []
+    for part in _components(m, i[ok], j[ok]):
+        if len(part) == 1:
+            out.append(fits[part[0]])
+            continue
+        ps = [fits[k] for k in part]
+        ref = ps[int(np.argmax([f.length for f in ps]))].direction
+        ln = np.array([f.length for f in ps])
+        dirs = np.array([f.direction * np.sign(f.direction @ ref) for f in ps])
+        wd = np.where(ln >= _JOIN_SHORT, ln, 1e-3 * ln)  # a short piece's direction is poor
+        dk = (dirs * wd[:, None]).sum(0)
+        dk /= np.linalg.norm(dk)
+        mids = np.array([f.point + 0.5 * (f.t0 + f.t1) * f.direction for f in ps])
+        ck = (mids * ln[:, None]).sum(0) / ln.sum()
+        # the direction through the pieces' middles (each about its own length) where they
+        # spread along the axis: steadier than any one piece's
+        tm = (mids - ck) @ dk
+        if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > 0.5:
+            _, _, vt = np.linalg.svd((mids - ck) * np.sqrt(ln)[:, None], full_matrices=False)
+            if abs(float(vt[0] @ dk)) > np.cos(np.radians(_JOIN_DEG)):
+                dk = vt[0] * np.sign(float(vt[0] @ dk))
+        ends = np.concatenate([a[part], b[part]]) - ck
+        te = ends @ dk
+        t0, t1 = float(te.min()), float(te.max())
+        idx = np.unique(np.concatenate([f.index for f in ps]))
+        ti = (pts[idx] - ck) @ dk
+        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
+        occ = np.unique(np.clip(((ti - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        ray_j = ps[int(np.argmax(ln))].ray  # the longest piece's, made normal to the axis
+        if ray_j is not None:
+            e = ray_j - (ray_j @ dk) * dk
+            ray_j = e / np.linalg.norm(e) if float(np.linalg.norm(e)) > 0.5 else None
+        out.append(
+            _Fit(
+                ray=ray_j,
+                point=ck,
+                direction=dk,
+                radius=ps[0].radius,
+                t0=t0,
+                t1=t1,
+                rms=float(np.sqrt((ln * np.array([f.rms for f in ps]) ** 2).sum() / ln.sum())),
+                straightness=0.0,
+                index=idx,
+                t_index=ti,
+                n_slices=n_sl,
+                n_valid=len(occ),
+            )
+        )
+    return out
