@@ -557,6 +557,7 @@ def test_no_slam_transom_where_it_was_removed_under_a_deck() -> None:
 
 @pytest.mark.parametrize(("sign", "face"), [(1.0, 1), (-1.0, -1), (0.0, 0)])
 def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) -> None:
+    from scaffscan.detect import TubeParams
     from scaffscan.detect._tube_noisy import _face
 
     # generate, perturb, recover: 80 points across a 4 cm column over a tube's axis (radius
@@ -566,19 +567,23 @@ def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) ->
     r = 0.024
     side = rng.uniform(-0.85 * r, 0.85 * r, 80)
     dz = sign * (r - np.sqrt(r**2 - side**2)) + rng.normal(0.0, 0.008, 80)
-    assert _face(side, dz - np.median(dz), r) == face
+    assert _face(side, dz - np.median(dz), r, params=TubeParams()) == face
 
 
 def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
+    from scaffscan.detect import TubeParams
     from scaffscan.detect._tube_noisy import _sensor_z
 
     # rays of level strips lying in one plane (ground clutter) meet among the strips: no height
     # for the flush search's fallback; a place metres from every strip is the sensor's
     c = np.array([[3.4, -3.0], [3.8, -3.0], [2.9, -3.0], [4.2, -3.0], [1.0, 1.0]])
     res = np.array([0.02, 0.03, 0.01, 0.05, 0.1])
-    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res)) is None
+    p = TubeParams()
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res), params=p) is None
     far = c + np.array([0.0, 5.0])
-    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res)) == pytest.approx(-2.94)
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res), params=p) == pytest.approx(
+        -2.94
+    )
 
 
 def _line_fit(a: list[float], b: list[float]):
@@ -593,19 +598,21 @@ def _line_fit(a: list[float], b: list[float]):
 
 
 def test_a_ledger_fit_stopping_short_of_its_uprights_sets_their_nodes_on_noisy_scans() -> None:
+    from scaffscan.detect import TubeParams
     from scaffscan.detect._tube_nodes import _node_heights
-    from scaffscan.detect._tube_noisy import _FLUSH_END
 
     # slam-defects' second lift: every ledger fit stops 0.18 to 0.44 m short of the uprights it
     # meets (the node's coupler and smears), which left that lift no node height at all
     ups = [_line_fit([0.0, 0.0, 0.0], [0.0, 0.0, 6.0]), _line_fit([2.0, 0.0, 0.0], [2.0, 0.0, 6.0])]
     ledger = _line_fit([0.3, 0.0, 3.97], [1.7, 0.0, 3.97])
-    assert _node_heights(ups, [*ups, ledger], 0.024) == [[], []]
-    nodes = _node_heights(ups, [*ups, ledger], 0.024, reach=_FLUSH_END)
+    p = TubeParams()
+    assert _node_heights(ups, [*ups, ledger], 0.024, params=p) == [[], []]
+    nodes = _node_heights(ups, [*ups, ledger], 0.024, reach=p.flush_end, params=p)
     assert nodes == [[pytest.approx(3.97)], [pytest.approx(3.97)]]
 
 
 def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
+    from scaffscan.detect import TubeParams
     from scaffscan.detect._tube_noisy import _flush_noisy
 
     # generate, perturb, recover: a bay 2 m long and 0.73 m deep, its ledgers fitted at 3.97 m,
@@ -626,7 +633,9 @@ def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
         z_axis - r + rng.normal(0.0, 0.008, n),
     ])  # fmt: skip
     x = side + np.repeat([2.0, 0.0], n)
-    members = _flush_noisy(np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None)
+    members = _flush_noisy(
+        np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None, params=TubeParams()
+    )
     assert len(members) == 2
     for f in members:
         assert f.point[2] == pytest.approx(z_axis, abs=0.01)

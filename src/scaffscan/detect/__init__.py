@@ -10,6 +10,7 @@ from scaffscan.detect._roles import assign_roles, facade_frame
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surfaces import mask_surfaces
 from scaffscan.detect._toe_boards import detect_toe_boards
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.detect._tubes import detect_tubes
 from scaffscan.detect._types import Levelled, TubeFit
 
@@ -18,6 +19,7 @@ __all__ = [
     "Features",
     "Levelled",
     "TubeFit",
+    "TubeParams",
     "assign_roles",
     "deck_coverage",
     "detect_base_plates",

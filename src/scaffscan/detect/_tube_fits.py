@@ -8,18 +8,13 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan.detect._tube_base import _Fit, _Line
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry import perpendicular_frame
 from scaffscan.geometry._batched import concat_ranges, row_dot
-from scaffscan.geometry._circle import (
-    fit_circles,
-)
+from scaffscan.geometry._circle import fit_circles
 from scaffscan.typing import FloatArray, IntArray
 
 __all__ = [
-    "_CONVERGED_DEG",
-    "_MAX_ITER",
-    "_SETTLED",
-    "_SLICE",
     "_common_radius",
     "_dedupe",
     "_fit_all",
@@ -30,21 +25,17 @@ __all__ = [
 ]
 
 
-_SLICE = 0.05
-_MAX_ITER = 8
-_CONVERGED_DEG = 0.1
-_SETTLED = 2e-4
-"""A line whose axis moved and whose radius changed by less than this (metres) in a round of
-slicing, turning by less than ``_CONVERGED_DEG``, keeps its fit."""
-
-
-def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArray, IntArray]:
-    """(line, point) pairs with the point within ``radius`` of the line's segment (+5 cm).
+def _gather(
+    pts: FloatArray, lines: list[_Line], radius: float, *, params: TubeParams
+) -> tuple[IntArray, IntArray]:
+    """(line, point) pairs with the point within ``radius`` of the line's segment (and
+    ``params.end_reach`` past its ends).
 
     Precisely: within ``1.15 radius`` of one of the points spaced ``radius`` along the segment
-    (from 5 cm before its start to 5 cm past its end). Both arrays (k,) are sorted by line, then
-    point. The points are binned once in cubes of the reach; each sample's 27 surrounding cubes
-    are looked up (sorted keys and ``searchsorted``), so no point is visited for a far line.
+    (from ``end_reach`` before its start to ``end_reach`` past its end). Both arrays (k,) are
+    sorted by line, then point. The points are binned once in cubes of the reach; each
+    sample's 27 surrounding cubes are looked up (sorted keys and ``searchsorted``), so no point
+    is visited for a far line.
     """
     m = len(lines)
     n = len(pts)
@@ -53,9 +44,10 @@ def _gather(pts: FloatArray, lines: list[_Line], radius: float) -> tuple[IntArra
         return empty, empty
     reach = radius * 1.15
     step = radius
-    t_first = np.array([ln.t0 - 0.05 for ln in lines])
+    ext = params.end_reach
+    t_first = np.array([ln.t0 - ext for ln in lines])
     n_samp = np.array(
-        [len(np.arange(ln.t0 - 0.05, ln.t1 + 0.05 + step, step)) for ln in lines], dtype=np.int64
+        [len(np.arange(ln.t0 - ext, ln.t1 + ext + step, step)) for ln in lines], dtype=np.int64
     )
     c = np.array([ln.point for ln in lines], dtype=np.float64)
     d = np.array([ln.direction for ln in lines], dtype=np.float64)
@@ -109,30 +101,32 @@ def _fit_all(
     *,
     gate0: float | None = None,
     up: FloatArray | None = None,
-    min_arc_bins: int = 3,
     pad: float | None = None,
     dedupe: bool = True,
+    params: TubeParams,
 ) -> list[_Fit]:
     """Iterative slicing (step 3 of :func:`detect_tubes`) of every line at once.
 
-    A line whose axis turned by less than 0.1 degrees in a round (or could not be fitted) keeps
-    its axis and last round's slices from then on; the others go on, for eight rounds at most.
-    ``pad``: the gate past each line's radius estimate after the first round (default
-    ``max(12 mm, 3.5 x noise)``); ``dedupe=False`` returns every fit (duplicates included).
+    A line whose axis turned by less than ``params.converged_deg`` in a round (or could not be
+    fitted) keeps its axis and last round's slices from then on; the others go on, for
+    ``params.max_rounds`` rounds at most. ``pad``: the gate past each line's radius estimate
+    after the first round (default :meth:`TubeParams.gate_pad` of the slices' noise);
+    ``dedupe=False`` returns every fit (duplicates included).
     """
-    gate0 = r_hi + 0.05 if gate0 is None else gate0
-    gi, pi = _gather(pts, lines, gate0)
+    p = params
+    gate0 = r_hi + p.gate_wide if gate0 is None else gate0
+    gi, pi = _gather(pts, lines, gate0, params=p)
     m = len(lines)
     if m == 0 or len(gi) == 0:
         return []
     c = np.array([ln.point for ln in lines])
     d = np.array([ln.direction for ln in lines])
-    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
-    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    t_lo = np.array([ln.t0 for ln in lines]) - p.end_reach
+    t_hi = np.array([ln.t1 for ln in lines]) + p.end_reach
     gate = np.full(m, gate0)
     r_est = np.full(m, (r_lo + r_hi) / 2)
     noise = 0.0
-    slice_len = np.full(m, _SLICE)
+    slice_len = np.full(m, p.slice_length)
     rel = pts[pi]
     g_start = np.searchsorted(gi, np.arange(m), side="left")  # gi is sorted (from _gather)
     g_end = np.searchsorted(gi, np.arange(m), side="right")
@@ -143,7 +137,7 @@ def _fit_all(
     cen = np.zeros((0, 2))
     rr = rms = cnt = np.zeros(0)
     valid = np.zeros(0, dtype=bool)
-    for it in range(_MAX_ITER):
+    for it in range(p.max_rounds):
         act = np.flatnonzero(active)
         ma = len(act)
         if ma == m:
@@ -163,16 +157,18 @@ def _fit_all(
         if up is not None:  # level tubes: what is above the tube's top is the deck on it
             w = up[None, :] - (da @ up)[:, None] * da
             wn = np.linalg.norm(w, axis=1)
-            level = wn > np.cos(np.radians(10))
+            level = wn > np.cos(np.radians(p.level_tube_deg))
             w = w / np.maximum(wn, 1e-9)[:, None]
             h = row_dot(q, w[la])
-            cap = r_est[act] - max(0.003, noise)
+            cap = r_est[act] - max(p.deck_cap_min, noise)
             inside &= ~(level[la] & (h > cap[la]))
         if it == 0:
-            # slices long enough to hold ~16 points each on sparse scans
-            near_axis = inside & (rad < r_hi + 0.01)
+            # slices long enough to hold ``slice_points`` points each on sparse scans
+            near_axis = inside & (rad < r_hi + p.density_reach)
             dens = np.bincount(la[near_axis], minlength=m) / np.maximum(t_hi - t_lo, 0.05)
-            slice_len = np.clip(16.0 / np.maximum(dens, 1e-3), _SLICE, 4 * _SLICE)
+            slice_len = np.clip(
+                p.slice_points / np.maximum(dens, 1e-3), p.slice_length, 4 * p.slice_length
+            )
         if it <= 1:
             n_sl = np.maximum(np.ceil((t_hi - t_lo) / slice_len).astype(np.int64), 1)
             off = np.concatenate([[0], np.cumsum(n_sl)])
@@ -187,18 +183,25 @@ def _fit_all(
         if it >= 1:  # trimmed refit: a deck or a coupler touching the tube is not the tube
             ks = sk[sel]
             dr = np.hypot(x[sel] - cen_a[ks, 0], y[sel] - cen_a[ks, 1]) - rr_a[ks]
-            keep = np.abs(dr) < np.maximum(2.5 * rms_a[ks], max(0.003, 2.0 * noise))
+            keep = np.abs(dr) < np.maximum(
+                p.trim_rms * rms_a[ks], max(p.trim_min, p.trim_noise * noise)
+            )
             sel = sel[keep]
             cen_a, rr_a, rms_a, cnt_a = fit_circles(x[sel], y[sel], sk[sel], n_all)
         owner = np.repeat(np.arange(ma), n_sa)
         if it == 0:
-            ok0 = (cnt_a >= 6) & (rr_a > r_lo) & (rr_a < r_hi)
-            noise = float(np.median(rms_a[ok0])) if ok0.any() else 0.003
-            if noise > 0.005:
-                slice_len = np.maximum(slice_len, 2 * _SLICE)
+            ok0 = (cnt_a >= p.slice_min_points) & (rr_a > r_lo) & (rr_a < r_hi)
+            noise = float(np.median(rms_a[ok0])) if ok0.any() else p.slice_noise_fallback
+            if noise > p.long_slice_noise:
+                slice_len = np.maximum(slice_len, 2 * p.slice_length)
                 sl_len = slice_len[act]  # (the slice centres of this round use it too)
-        rms_max = max(3.0 * noise, 0.004)
-        valid_a = (cnt_a >= 6) & (rr_a > r_lo * 0.9) & (rr_a < r_hi * 1.1) & (rms_a < rms_max)
+        rms_max = max(p.slice_rms_noise * noise, p.slice_rms_min)
+        valid_a = (
+            (cnt_a >= p.slice_min_points)
+            & (rr_a > r_lo * p.slice_radius_lo)
+            & (rr_a < r_hi * p.slice_radius_hi)
+            & (rms_a < rms_max)
+        )
         # 3D centres of the slices
         tmid = t_lo[act][owner] + (np.arange(n_all) - off_a[owner] + 0.5) * sl_len[owner]
         c3 = (
@@ -213,7 +216,7 @@ def _fit_all(
         r_new = _group_median(rr_a, owner, valid_a, ma, r_est[act])
         dr_est = np.abs(r_new - r_est[act])
         r_est[act] = r_new
-        pad_k = max(0.012, 3.5 * noise) if pad is None else pad
+        pad_k = p.gate_pad(noise) if pad is None else pad
         gate[act] = np.where(ok_line, r_new + pad_k, gate[act])
         nd = nd * np.where((nd * da).sum(1, keepdims=True) < 0, -1.0, 1.0)
         # re-centre the axis parameters so t keeps meaning
@@ -231,7 +234,8 @@ def _fit_all(
                 cnt, valid = np.zeros(n_tot), np.zeros(n_tot, dtype=bool)
             dst = np.repeat(off[act] - off_a[:-1], n_sa) + np.arange(n_all)
             cen[dst], rr[dst], rms[dst], cnt[dst], valid[dst] = cen_a, rr_a, rms_a, cnt_a, valid_a
-            settled = ((turn < _CONVERGED_DEG) & (disp < _SETTLED) | ~ok_line) & (dr_est < _SETTLED)
+            still = (turn < p.converged_deg) & (disp < p.settled)
+            settled = (still | ~ok_line) & (dr_est < p.settled)
             active[act[settled]] = False
             if not active.any():
                 break
@@ -243,36 +247,39 @@ def _fit_all(
     yq = row_dot(q, v[gi])
     rad = np.hypot(xq, yq)
     owner = np.repeat(np.arange(m), n_sl)
-    tol = max(0.006, 2.5 * noise)
+    tol = p.inlier_tol(noise)
     inl = (np.abs(rad - r_est[gi]) < tol) & (t >= t_lo[gi]) & (t <= t_hi[gi])
     sl = np.clip(np.floor((t - t_lo[gi]) / slice_len[gi]).astype(np.int64), 0, n_sl[gi] - 1)
     sk = off[gi] + sl
     fits: list[_Fit] = []
-    consistent = valid & (np.abs(rr - r_est[owner]) < max(0.004, 1.5 * noise))
+    consistent = valid & (
+        np.abs(rr - r_est[owner]) < max(p.consistent_min, p.consistent_noise * noise)
+    )
     ang = np.arctan2(yq, xq)
     abin = np.clip(((ang + np.pi) / (2 * np.pi) * 12).astype(np.int64), 0, 11)
     n_cons = np.bincount(owner[consistent], minlength=m)
-    for g in np.flatnonzero(n_cons >= 3):
+    for g in np.flatnonzero(n_cons >= p.min_slices):
         rows_g = slice(off[g], off[g + 1])
         vs = np.flatnonzero(consistent[rows_g])
         a, b = vs[0], vs[-1]
         span = np.arange(g_start[g], g_end[g])
         sel = span[inl[span] & (sk[span] >= off[g] + a) & (sk[span] <= off[g] + b)]
-        if len(sel) < 20:
+        if len(sel) < p.min_fit_points:
             continue
         # the inliers cover an arc of at least 90 degrees (a tube, not a board's edge)
         arc = np.bincount(abin[sel], minlength=12)
-        if int((arc >= max(2, 0.02 * len(sel))).sum()) < min_arc_bins:
+        filled = arc >= max(p.arc_bin_points, p.arc_bin_share * len(sel))
+        if int(filled.sum()) < p.arc_bins:
             continue
         tt = t[sel]
         t0, t1 = float(tt.min()), float(tt.max())
-        nonempty = int((cnt[rows_g][a : b + 1] >= 3).sum())
+        nonempty = int((cnt[rows_g][a : b + 1] >= p.slice_nonempty).sum())
         n_valid = int(consistent[rows_g][a : b + 1].sum())
         res = rad[sel] - r_est[g]
         rms_g = float(np.sqrt(np.mean(res**2)))
-        if n_valid < 0.5 * max(nonempty, 1):
+        if n_valid < p.valid_share * max(nonempty, 1):
             continue
-        if rms_g > max(2.5 * noise, 0.005):
+        if rms_g > max(p.fit_rms_noise * noise, p.fit_rms_min):
             continue
         if not (r_lo <= r_est[g] <= r_hi):
             continue
@@ -297,7 +304,7 @@ def _fit_all(
                 n_valid=n_valid,
             )
         )
-    return _dedupe(fits) if dedupe else fits
+    return _dedupe(fits, params=p) if dedupe else fits
 
 
 def _group_median(
@@ -347,8 +354,11 @@ def _robust_lines(
     return c, d, sw >= 3
 
 
-def _dedupe(fits: list[_Fit], *, radius: tuple[float, float] | None = None) -> list[_Fit]:
-    """Drop a fit whose points are mostly another's (the same tube found twice).
+def _dedupe(
+    fits: list[_Fit], *, params: TubeParams, radius: tuple[float, float] | None = None
+) -> list[_Fit]:
+    """Drop a fit whose points are mostly another's (more than ``params.dedupe_share``: the
+    same tube found twice).
 
     The fit with more points wins; with ``radius`` (the scan's tube radius and its tolerance,
     metres, from :func:`_scan_radius`), a fit of that radius wins over one off it first (a wide
@@ -365,29 +375,27 @@ def _dedupe(fits: list[_Fit], *, radius: tuple[float, float] | None = None) -> l
     owned = np.zeros(int(max(f.index.max() for f in fits)) + 1, dtype=bool)
     kept: list[_Fit] = []
     for f in fits:
-        if owned[f.index].mean() > 0.5:
+        if owned[f.index].mean() > params.dedupe_share:
             continue
         kept.append(f)
         owned[f.index] = True
     return kept
 
 
-def _common_radius(fits: list[_Fit]) -> list[_Fit]:
-    """Drop fits whose radius is off the scan's tube radius (a scaffold uses one tube size).
-
-    The scan's radius is the length-weighted median over the fits; the tolerance is 3.5 mm, or
-    half the median residual on noisy scans.
-    """
-    if len(fits) < 5:
+def _common_radius(fits: list[_Fit], *, params: TubeParams) -> list[_Fit]:
+    """Drop fits whose radius is off the scan's tube radius (a scaffold uses one tube size;
+    :func:`_scan_radius`); all are kept under ``params.radius_min_fits``."""
+    if len(fits) < params.radius_min_fits:
         return fits
-    r_scan, tol = _scan_radius(fits)
+    r_scan, tol = _scan_radius(fits, params=params)
     return [f for f in fits if abs(f.radius - r_scan) <= tol]
 
 
-def _scan_radius(fits: list[_Fit]) -> tuple[float, float]:
+def _scan_radius(fits: list[_Fit], *, params: TubeParams) -> tuple[float, float]:
     """The scan's tube radius (length-weighted median over ``fits``) and the tolerance about
-    it (3.5 mm, or 0.6 x the median residual), metres; no tolerance (inf) under five fits."""
-    if len(fits) < 5:
+    it (``radius_tol``, or ``radius_tol_noise`` x the median residual where more), metres; no
+    tolerance (inf) under ``radius_min_fits`` fits."""
+    if len(fits) < params.radius_min_fits:
         return 0.0, float("inf")
     r = np.array([f.radius for f in fits])
     w = np.array([f.length for f in fits])
@@ -395,4 +403,4 @@ def _scan_radius(fits: list[_Fit]) -> tuple[float, float]:
     cw = np.cumsum(w[o])
     r_scan = float(r[o][np.searchsorted(cw, cw[-1] / 2)])
     noise = float(np.median([f.rms for f in fits]))
-    return r_scan, max(0.0035, 0.6 * noise)
+    return r_scan, max(params.radius_tol, params.radius_tol_noise * noise)

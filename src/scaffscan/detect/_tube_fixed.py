@@ -9,16 +9,11 @@ import numpy.typing as npt
 
 from scaffscan.detect._tube_base import _Fit, _Line
 from scaffscan.detect._tube_fits import _dedupe, _gather, _group_median
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry import perpendicular_frame
 from scaffscan.typing import FloatArray, IntArray
 
 __all__ = [
-    "_BAND_PAD",
-    "_MAX_SHELL",
-    "_MAX_SHELL_STRIP",
-    "_SHELL",
-    "_STRIP_RMS",
-    "_STRIP_WIDTH",
     "_above_top",
     "_fit_fixed",
     "_line_step",
@@ -29,62 +24,54 @@ __all__ = [
 ]
 
 
-_SHELL = 0.08
-"""Width of the shell around a noisy fit's gate that must be mostly empty, metres."""
-_MAX_SHELL = 0.5
-_MAX_SHELL_STRIP = 1.0
-"""The shell of a strip (noisy scans) may hold as many points as its gate: an outer ledger's
-smear runs beside the toe-board's and the deck edge's, which fill its shell."""
-_STRIP_RMS = 3.0
-"""A strip's spread about its centre line may be up to this many noise widths (plus 3 mm)."""
-_STRIP_WIDTH = 0.015
-"""A strip's spread may always be this much (metres): two passes' lines a drift apart."""
-_BAND_PAD = 0.005
-"""A strip's band: its points lie within the radius plus this (metres) across the ray."""
-
-
-def _tube_noise(pts: FloatArray, lines: list[_Line], r: float) -> float:
+def _tube_noise(pts: FloatArray, lines: list[_Line], r: float, *, params: TubeParams) -> float:
     """Radial noise of the scan on its tubes, metres, from fixed-radius fits of ``lines``.
 
-    The lines longer than 30 cm are fitted with a 1 cm noise guess, then again with the noise
-    found: the median over lines of 1.4826 x the median absolute radial residual of the points
-    near each axis.
+    The lines longer than ``params.noise_line_length`` are fitted with a first guess of the
+    noise (``noise_guess``), then again with the noise found: the median over lines of 1.4826 x
+    the median absolute radial residual of the points near each axis.
     """
-    long = [ln for ln in lines if ln.t1 - ln.t0 > 0.3]
-    if len(long) < 3:
-        return 0.002
-    noise = 0.01
+    p = params
+    long = [ln for ln in lines if ln.t1 - ln.t0 > p.noise_line_length]
+    if len(long) < p.noise_min_lines:
+        return p.noise_fallback
+    noise = p.noise_guess
     for _ in range(2):
-        c, d, t_lo, t_hi, gi, pi, flat, _ray = _refine_fixed(pts, long, r, noise, up=None, iters=6)
+        c, d, t_lo, t_hi, gi, pi, flat, _ray = _refine_fixed(
+            pts, long, r, noise, up=None, iters=p.noise_iters, params=p
+        )
         u, v = perpendicular_frame(d)
         q = pts[pi] - c[gi]
         t = (q * d[gi]).sum(1)
         rho = np.hypot((q * u[gi]).sum(1), (q * v[gi]).sum(1))
-        ok = (t >= t_lo[gi]) & (t <= t_hi[gi]) & (rho < r + max(0.012, 3.5 * noise))
+        ok = (t >= t_lo[gi]) & (t <= t_hi[gi]) & (rho < r + p.gate_pad(noise))
         res = np.where(flat[gi], rho, np.abs(rho - r))  # strips: the spread about their line
         mad = _group_median(res, gi, ok, len(long), np.full(len(long), np.nan))
         cnt = np.bincount(gi[ok], minlength=len(long))
-        good = (cnt >= 30) & np.isfinite(mad)
-        if (good & ~flat).sum() >= 3:
+        good = (cnt >= p.noise_min_points) & np.isfinite(mad)
+        if (good & ~flat).sum() >= p.noise_min_lines:
             good &= ~flat
-        if good.sum() < 3:
-            return 0.002
-        noise = float(max(1.4826 * np.median(mad[good]), 0.0005))
+        if good.sum() < p.noise_min_lines:
+            return p.noise_fallback
+        noise = float(max(1.4826 * np.median(mad[good]), p.noise_min))
     return noise
 
 
-def _runs(t: FloatArray, gap: float) -> tuple[float, float, npt.NDArray[np.bool_]]:
+def _runs(
+    t: FloatArray, gap: float, *, params: TubeParams
+) -> tuple[float, float, npt.NDArray[np.bool_]]:
     """The main run of sorted-able values ``t``: ends where isolated points past a gap are cut.
 
     From each end, a group of points separated from the rest by more than ``gap`` is dropped
-    while it holds less than 15 % of the points (and fewer than 25). Returns (t0, t1, kept).
+    while it holds less than ``params.end_group_share`` of the points (and fewer than
+    ``end_group_max``; always with fewer than ``end_group_min``). Returns (t0, t1, kept).
     """
     order = np.argsort(t)
     ts = t[order]
     n = len(ts)
     cut = np.flatnonzero(np.diff(ts) > gap) + 1
     lo, hi = 0, n
-    small = max(3, min(25, int(0.15 * n)))
+    small = max(params.end_group_min, min(params.end_group_max, int(params.end_group_share * n)))
     for c in cut:  # from the low end
         if c - lo < small:
             lo = int(c)
@@ -108,25 +95,29 @@ def _fit_fixed(
     *,
     up: FloatArray | None = None,
     away: FloatArray | None = None,
-    iters: int = 12,
     strips_only: bool = False,
+    params: TubeParams,
 ) -> list[_Fit]:
     """Cylinder axes of radius ``r`` for noisy scans: robust (Huber) fits of |distance - r|.
 
     Every line is refined at once: the four axis parameters (offset and tilt in the plane normal
     to the axis, about the middle of the segment) by iteratively reweighted Gauss-Newton on the
-    radial residuals of the points within ``r + 3.5 noise`` of the axis; the radius is fixed.
-    A fit is kept when its inliers (``|distance - r| < 2.5 noise``) are most of the gathered
-    points, spread over a cross-section that is not flat (a board edge), with a residual
-    close to the noise. Ends from the inliers' extent, isolated points past a gap ignored.
+    radial residuals of the points within ``r`` plus :meth:`TubeParams.gate_pad` of the axis;
+    the radius is fixed. A fit is kept when its inliers (``|distance - r|`` within
+    :meth:`TubeParams.inlier_tol`) are most of the gathered points (``fixed_inlier_share``),
+    its shell is mostly empty, and its residual is close to the noise (``fixed_rms_*``; a
+    strip's spread, ``strip_*``). Ends from the inliers' extent, isolated points past a gap ignored.
     With ``away`` (unit (3,), the direction away from the scanner: -y in the levelled frame), a
     strip's centre line (the visible surface) is moved back by ``r`` (see :func:`_strip_shift`).
     """
     if not lines:
         return []
-    gate = r + max(0.012, 3.5 * noise)
+    p = params
+    gate = r + p.gate_pad(noise)
     m = len(lines)
-    c, d, t_lo, t_hi, gi, pi, flat, ray = _refine_fixed(pts, lines, r, noise, up=up, iters=iters)
+    c, d, t_lo, t_hi, gi, pi, flat, ray = _refine_fixed(
+        pts, lines, r, noise, up=up, iters=p.fixed_iters, params=p
+    )
     rel = pts[pi]
     # final pass
     u, v = perpendicular_frame(d)
@@ -137,51 +128,52 @@ def _fit_fixed(
     rho = np.hypot(x, y)
     inside = (rho < gate) & (t >= t_lo[gi]) & (t <= t_hi[gi])
     if up is not None:
-        inside &= ~_above_top(q, d, gi, up, r - noise)
+        inside &= ~_above_top(q, d, gi, up, r - noise, params=p)
     if flat.any():
         across = np.cross(d, ray)
         across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
         h = (q * across[gi]).sum(1)
-        inside &= ~flat[gi] | (np.abs(h) < r + _BAND_PAD)
+        inside &= ~flat[gi] | (np.abs(h) < r + p.band_pad)
     e = np.where(flat[gi], 0.0, rho - r)
-    inl = inside & (np.abs(e) < max(2.5 * noise, 0.006))
-    shell_m = (rho >= gate) & (rho < gate + _SHELL) & (t >= t_lo[gi]) & (t <= t_hi[gi])
+    inl = inside & (np.abs(e) < p.inlier_tol(noise))
+    shell_m = (rho >= gate) & (rho < gate + p.shell) & (t >= t_lo[gi]) & (t <= t_hi[gi])
     if up is not None:
-        shell_m &= ~_above_top(q, d, gi, up, r - noise)
+        shell_m &= ~_above_top(q, d, gi, up, r - noise, params=p)
     g_start = np.searchsorted(gi, np.arange(m), side="left")
     g_end = np.searchsorted(gi, np.arange(m), side="right")
     fits: list[_Fit] = []
     for k in range(m):
         span = np.arange(g_start[k], g_end[k])
         sel = span[inl[span]]
-        if len(sel) < 20:
+        if len(sel) < p.min_fit_points:
             continue
         if strips_only and not flat[k]:
             continue
         ins = span[inside[span]]
-        if len(sel) < 0.6 * len(ins):
+        if len(sel) < p.fixed_inlier_share * len(ins):
             continue
         # a tube stands free of other surfaces (but at its nodes): a board's edge does not
         shell = span[shell_m[span]]
-        strip_shell = _MAX_SHELL if strips_only else _MAX_SHELL_STRIP
-        if len(shell) > (strip_shell if flat[k] else _MAX_SHELL) * len(ins):
+        strip_shell = p.max_shell if strips_only else p.max_shell_strip
+        if len(shell) > (strip_shell if flat[k] else p.max_shell) * len(ins):
             continue
         ck, dk, tk = c[k].copy(), d[k].copy(), t
         if flat[k]:  # the strip's spread about its centre line
             rms_k = float(np.sqrt(np.mean(rho[sel] ** 2)))
-            if rms_k > max(_STRIP_RMS * max(noise, 0.002) + 0.003, _STRIP_WIDTH):
+            spread = p.strip_rms * max(noise, p.noise_floor) + p.strip_rms_pad
+            if rms_k > max(spread, p.strip_width):
                 continue
             if away is not None and abs(float(dk[2])) < 0.7:  # level and sloping tubes
                 ck = ck + _strip_shift(x[sel], y[sel], u[k], v[k], dk, away, r)
         else:
             rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
-            if rms_k > 1.5 * max(noise, 0.002) + 0.002:
+            if rms_k > p.fixed_rms_noise * max(noise, p.noise_floor) + p.fixed_rms_pad:
                 continue
         dens = len(sel) / max(float(tk[sel].max() - tk[sel].min()), 0.05)
-        t0, t1, keep = _runs(tk[sel], max(0.1, 6.0 / dens))
+        t0, t1, keep = _runs(tk[sel], max(p.run_gap_min, p.run_gap_points / dens), params=p)
         sel = sel[keep]
-        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
-        occ = np.unique(np.clip(((tk[sel] - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        n_sl = max(1, int(np.ceil((t1 - t0) / p.fixed_slice)))
+        occ = np.unique(np.clip(((tk[sel] - t0) / p.fixed_slice).astype(np.int64), 0, n_sl - 1))
         ray_k = None
         if flat[k]:
             er = ray[k] - (ray[k] @ dk) * dk
@@ -203,7 +195,7 @@ def _fit_fixed(
                 ray=ray_k,
             )
         )
-    return _dedupe(fits)
+    return _dedupe(fits, params=p)
 
 
 def _strip_shift(
@@ -244,6 +236,7 @@ def _refine_fixed(
     *,
     up: FloatArray | None,
     iters: int,
+    params: TubeParams,
 ) -> tuple[
     FloatArray,
     FloatArray,
@@ -265,15 +258,16 @@ def _refine_fixed(
     ledger, a deck's edge below it: their own smears run along the same ray) does not pull the
     line off the tube.
     """
-    gate = r + max(0.012, 3.5 * noise)
-    gi, pi = _gather(pts, lines, gate + _SHELL)
+    p = params
+    gate = r + p.gate_pad(noise)
+    gi, pi = _gather(pts, lines, gate + p.shell, params=p)
     m = len(lines)
     c = np.array([ln.point for ln in lines], dtype=np.float64)
     d = np.array([ln.direction for ln in lines], dtype=np.float64)
-    t_lo = np.array([ln.t0 for ln in lines]) - 0.05
-    t_hi = np.array([ln.t1 for ln in lines]) + 0.05
+    t_lo = np.array([ln.t0 for ln in lines]) - p.end_reach
+    t_hi = np.array([ln.t1 for ln in lines]) + p.end_reach
     rel = pts[pi]
-    scale = max(1.5 * noise, 0.002)
+    scale = max(p.huber_noise * noise, p.huber_min)
 
     def s(w: FloatArray) -> FloatArray:
         return np.bincount(gi, w, m).astype(np.float64)
@@ -293,7 +287,7 @@ def _refine_fixed(
         half = (t_hi - t_lo) / 2
         inside = (rho < gate) & (np.abs(t) <= half[gi])
         if up is not None:
-            inside &= ~_above_top(q, d, gi, up, r - noise)
+            inside &= ~_above_top(q, d, gi, up, r - noise, params=p)
         e = rho - r
         a_ = np.abs(e) / scale
         w = np.where(a_ <= 1.0, 1.0, 1.0 / np.maximum(a_, 1e-9)) * inside
@@ -316,7 +310,7 @@ def _refine_fixed(
             cxy = s(inside * x * y) / sw - mx * my
             tr, det = cxx + cyy, cxx * cyy - cxy * cxy
             disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
-            flat = (tr / 2 - disc) < 0.25 * (tr / 2 + disc)
+            flat = (tr / 2 - disc) < p.flat_ratio * (tr / 2 + disc)
             theta = 0.5 * np.arctan2(2 * cxy, cxx - cyy)
             ray = np.cos(theta)[:, None] * u + np.sin(theta)[:, None] * v
             ray[~flat] = 0.0
@@ -324,7 +318,7 @@ def _refine_fixed(
             across = np.cross(d, ray)
             across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
             h = (q * across[gi]).sum(1)
-            inside &= ~flat[gi] | (np.abs(h) < r + _BAND_PAD)
+            inside &= ~flat[gi] | (np.abs(h) < r + p.band_pad)
         step = -np.linalg.solve(a, g[:, :, None])[:, :, 0]
         step = np.clip(step, -0.02, 0.02)
         if flat.any():
@@ -369,12 +363,13 @@ def _line_step(
 
 
 def _above_top(
-    q: FloatArray, d: FloatArray, gi: IntArray, up: FloatArray, cap: float
+    q: FloatArray, d: FloatArray, gi: IntArray, up: FloatArray, cap: float, *, params: TubeParams
 ) -> npt.NDArray[np.bool_]:
-    """Points above the top of level tubes (a deck resting on them), per gathered point."""
+    """Points above the top of level tubes (within ``params.level_tube_deg``; a deck resting
+    on them), per gathered point: higher over the axis than ``cap`` (metres)."""
     w = up[None, :] - (d @ up)[:, None] * d
     wn = np.linalg.norm(w, axis=1)
-    level = wn > np.cos(np.radians(10))
+    level = wn > np.cos(np.radians(params.level_tube_deg))
     w = w / np.maximum(wn, 1e-9)[:, None]
     h = (q * w[gi]).sum(1)
     return np.asarray(level[gi] & (h > cap))

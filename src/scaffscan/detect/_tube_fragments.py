@@ -8,17 +8,11 @@ import numpy.typing as npt
 
 from scaffscan.detect._features import point_features
 from scaffscan.detect._tube_base import _Line
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry._batched import row_dot
 from scaffscan.typing import FloatArray, IntArray
 
 __all__ = [
-    "_COARSE",
-    "_GROW_DEG",
-    "_GROW_OFFSET",
-    "_MERGE_DEG",
-    "_MERGE_GAP",
-    "_MERGE_OFFSET",
-    "_MIN_LINEARITY",
     "_coarse",
     "_components",
     "_flat_surfaces",
@@ -26,16 +20,6 @@ __all__ = [
     "_line_of",
     "_merge",
 ]
-
-
-_COARSE = 0.03
-"""Voxel of the sample whose neighbourhoods decide what is linear, metres."""
-_MIN_LINEARITY = 0.6
-_GROW_DEG = 12.0
-_GROW_OFFSET = 0.025
-_MERGE_DEG = 4.0
-_MERGE_OFFSET = 0.03
-_MERGE_GAP = 1.0
 
 
 def _line_of(p: FloatArray, members: IntArray) -> _Line:
@@ -47,7 +31,7 @@ def _line_of(p: FloatArray, members: IntArray) -> _Line:
     return _Line(c, d, float(t.min()), float(t.max()), members)
 
 
-def _coarse(pts: FloatArray, voxel: float = _COARSE) -> IntArray:
+def _coarse(pts: FloatArray, voxel: float) -> IntArray:
     g = np.floor((pts - pts.min(axis=0)) / voxel).astype(np.int64)
     dims = g.max(axis=0) + 1
     key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
@@ -55,50 +39,59 @@ def _coarse(pts: FloatArray, voxel: float = _COARSE) -> IntArray:
     return first.astype(np.int64)
 
 
-def _flat_surfaces(pts: FloatArray) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
+def _flat_surfaces(
+    pts: FloatArray, *, params: TubeParams
+) -> tuple[npt.NDArray[np.bool_], npt.NDArray[np.bool_]]:
     """Points (n,) on flat level surfaces (decks, treads: planar with a vertical normal) and on
     flat upright ones (toe-boards, plank ends: planar with a level normal).
 
     Judged on the 3 cm sample and spread to every point of the same 3 cm voxel.
     """
-    g = np.floor((pts - pts.min(axis=0)) / _COARSE).astype(np.int64)
+    g = np.floor((pts - pts.min(axis=0)) / params.coarse_voxel).astype(np.int64)
     dims = g.max(axis=0) + 1
     key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
     _ukey, first, inv = np.unique(key, return_index=True, return_inverse=True)
-    f = point_features(pts[first], k=16, presorted=True)
-    level = (f.planarity > 0.6) & (f.verticality < 0.1)
-    upright = (f.planarity > 0.6) & (f.verticality > 0.9)
+    f = point_features(pts[first], k=params.neighbours, presorted=True)
+    flat = f.planarity > params.flat_planarity
+    level = flat & (f.verticality < params.flat_level)
+    upright = flat & (f.verticality > params.flat_upright)
     return np.asarray(level[inv.ravel()]), np.asarray(upright[inv.ravel()])
 
 
 def _fragments(
-    pts: FloatArray, subset: IntArray | None = None, *, voxel: float = _COARSE
+    pts: FloatArray,
+    subset: IntArray | None = None,
+    *,
+    params: TubeParams,
+    voxel: float | None = None,
 ) -> list[_Line]:
-    """Linear fragments of ``pts`` (or of its ``subset``) judged on a ``voxel`` sample (metres);
-    offsets in the growing rule scale with the voxel."""
+    """Linear fragments of ``pts`` (or of its ``subset``) judged on a ``voxel`` sample (metres;
+    by default ``params.coarse_voxel``); offsets in the growing rule scale with the voxel."""
     from pykdtree.kdtree import KDTree
     from scipy.sparse import coo_matrix
     from scipy.sparse.csgraph import connected_components
 
-    scale = voxel / _COARSE
+    voxel = params.coarse_voxel if voxel is None else voxel
+    scale = voxel / params.coarse_voxel
+    least = params.neighbours
     if subset is None:
         first = _coarse(pts, voxel)
     else:
-        if len(subset) < 16:
+        if len(subset) < least:
             return []
         first = subset[_coarse(pts[subset], voxel)]
     cp = pts[first]
-    if len(cp) < 16:
+    if len(cp) < least:
         return []
-    f = point_features(cp, k=16, presorted=True)
-    cand = np.flatnonzero(f.linearity >= _MIN_LINEARITY)
-    if len(cand) < 4:
+    f = point_features(cp, k=params.neighbours, presorted=True)
+    cand = np.flatnonzero(f.linearity >= params.min_linearity)
+    if len(cand) < params.fragment_min_points:
         return []
     p = cp[cand]
     d = f.direction[cand]
-    k = min(12, len(p))
+    k = min(params.graph_neighbours, len(p))
     _dist, idx = KDTree(p.astype(np.float32)).query(
-        p.astype(np.float32), k=k, distance_upper_bound=0.1 * scale
+        p.astype(np.float32), k=k, distance_upper_bound=params.graph_reach * scale
     )
     idx = np.asarray(idx, dtype=np.int64)
     i = np.repeat(np.arange(len(p)), k)
@@ -109,18 +102,18 @@ def _fragments(
     r = p[j] - p[i]
     off_i = np.linalg.norm(r - (r * d[i]).sum(1, keepdims=True) * d[i], axis=1)
     off_j = np.linalg.norm(r - (r * d[j]).sum(1, keepdims=True) * d[j], axis=1)
-    grow = _GROW_OFFSET * scale
-    keep = (cos > np.cos(np.radians(_GROW_DEG))) & (off_i < grow) & (off_j < grow)
+    grow = params.grow_offset * scale
+    keep = (cos > np.cos(np.radians(params.grow_deg))) & (off_i < grow) & (off_j < grow)
     graph = coo_matrix((np.ones(int(keep.sum())), (i[keep], j[keep])), shape=(len(p), len(p)))
     _, lab = connected_components(graph, directed=False)
     counts = np.bincount(lab)
     order = np.argsort(lab, kind="stable")
     bounds = np.concatenate([[0], np.cumsum(counts)])
     lines = []
-    for c in np.flatnonzero(counts >= 4):
+    for c in np.flatnonzero(counts >= params.fragment_min_points):
         members = order[bounds[c] : bounds[c + 1]]
         ln = _line_of(p, members)
-        if ln.t1 - ln.t0 >= 0.08 * scale:
+        if ln.t1 - ln.t0 >= params.fragment_min_length * scale:
             ln.members = first[cand[members]]  # indices into pts
             lines.append(ln)
     return lines
@@ -142,9 +135,18 @@ def _components(m: int, i: IntArray, j: IntArray) -> list[list[int]]:
 
 
 def _merge(
-    lines: list[_Line], *, max_deg: float = _MERGE_DEG, max_offset: float = _MERGE_OFFSET
+    lines: list[_Line],
+    *,
+    params: TubeParams,
+    max_deg: float | None = None,
+    max_offset: float | None = None,
 ) -> list[_Line]:
-    """Union collinear fragments with small gaps (vectorised pairwise test)."""
+    """Union collinear fragments with small gaps (vectorised pairwise test): within
+    ``max_deg`` degrees, the shorter one's ends within ``max_offset`` (metres) of the longer
+    one's line (by default ``params.merge_deg``, ``params.merge_offset``), the gap between them
+    at most ``params.merge_gap``."""
+    max_deg = params.merge_deg if max_deg is None else max_deg
+    max_offset = params.merge_offset if max_offset is None else max_offset
     m = len(lines)
     c = np.array([ln.point for ln in lines])
     d = np.array([ln.direction for ln in lines])
@@ -171,7 +173,7 @@ def _merge(
     ta0, ta1 = np.minimum(a0, a1), np.maximum(a0, a1)
     tb0, tb1 = np.minimum(b0, b1), np.maximum(b0, b1)
     gap = np.maximum(tb0 - ta1, ta0 - tb1)
-    join = near & (gap <= _MERGE_GAP)
+    join = near & (gap <= params.merge_gap)
     groups = _components(m, ia[join], ib[join])
     out = []
     for members in groups:

@@ -22,32 +22,11 @@ from scaffscan.detect._tube_nodes import (
     _upright_pairs,
     _uprights,
 )
-from scaffscan.detect._tube_sparse import _SPARSE_COVER, _SPARSE_END, _SPARSE_MIN
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import FloatArray, IntArray
 
 __all__ = [
-    "_FLUSH_BAND",
-    "_FLUSH_COLUMN",
-    "_FLUSH_CONC",
-    "_FLUSH_END",
-    "_FLUSH_HALF",
-    "_FLUSH_HELD",
-    "_FLUSH_LIFT",
-    "_FLUSH_NODE",
-    "_FLUSH_REACH",
-    "_FLUSH_SAG",
-    "_FLUSH_SAG_T",
-    "_FLUSH_SENSOR",
-    "_JOIN_DEG",
-    "_JOIN_DEG_SHORT",
-    "_JOIN_GAP",
-    "_JOIN_SHORT",
-    "_LEVEL_DEG",
-    "_LEVEL_SHORT",
-    "_NOISY_VOXEL",
-    "_SENSOR_CLEAR",
-    "_SENSOR_NEAR",
     "_behind_strips",
     "_detect_noisy",
     "_face",
@@ -60,10 +39,6 @@ __all__ = [
 ]
 
 
-_NOISY_VOXEL = 0.045
-"""Voxel of the second, coarser sample linear fragments are looked for on noisy scans, metres."""
-
-
 def _detect_noisy(
     pts: FloatArray,
     lines: list[_Line],
@@ -72,60 +47,66 @@ def _detect_noisy(
     noise: float,
     *,
     projection: bool,
+    params: TubeParams,
 ) -> list[_Fit]:
     """Steps 1-2 and the fixed-radius axis fit of noisy scans (SLAM), with a second look."""
+    p = params
     up = np.array([0.0, 0.0, 1.0]) if projection else None
     r = float(np.clip(TUBE_DIAMETER / 2, r_lo, r_hi))
     # range noise smears a tube's cross-section along the ray into a ribbon that is planar on
     # the 3 cm sample (on dense scans): linear structure is also looked for on a coarser one
-    lines = _merge(lines + _fragments(pts, voxel=_NOISY_VOXEL))
+    lines = _merge(lines + _fragments(pts, voxel=p.noisy_voxel, params=p), params=p)
     # moving every strip back by the radius towards a fixed side (``away`` = -y, the levelled
     # frame's scanner side) cut the SLAM axis error but cost F1 on TLS with 15 mm noise (its
     # lift station sees tubes from inside): off; level strips along the facade are moved back
     # at the end instead, away from the sensor place their rays agree on (_behind_strips)
     away: FloatArray | None = None
-    fits = _fit_fixed(pts, lines, r, noise, up=up, away=away)
+    fits = _fit_fixed(pts, lines, r, noise, up=up, away=away, params=p)
     rest = np.ones(len(pts), dtype=bool)
     for f in fits:
         rest[f.index] = False
-    rest &= ~_flat_surfaces(pts)[0]
-    more = _fragments(pts, subset=np.flatnonzero(rest))
+    rest &= ~_flat_surfaces(pts, params=p)[0]
+    more = _fragments(pts, subset=np.flatnonzero(rest), params=p)
     if more:
-        fits = _dedupe(fits + _fit_fixed(pts, _merge(more), r, noise, up=up, away=away))
+        more_fits = _fit_fixed(pts, _merge(more, params=p), r, noise, up=up, away=away, params=p)
+        fits = _dedupe(fits + more_fits, params=p)
     axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
     if axes:
-        merged = _merge(axes, max_deg=2.0, max_offset=max(0.012, noise))
-        fits = _dedupe(_fit_fixed(pts, merged, r, noise, up=up, away=away) + fits)
-    for _ in range(2):  # again: pieces whose joint now passes near the longer axis
-        fits = _join_collinear(pts, fits, max_offset=max(0.02, 2.0 * noise))
+        merged = _merge(
+            axes, max_deg=p.remerge_deg, max_offset=max(p.remerge_offset, noise), params=p
+        )
+        fits = _dedupe(
+            _fit_fixed(pts, merged, r, noise, up=up, away=away, params=p) + fits, params=p
+        )
+    join_offset = max(p.join_offset, p.join_offset_noise * noise)
+    for _ in range(p.join_rounds):  # again: pieces whose joint now passes near the longer axis
+        fits = _join_collinear(pts, fits, max_offset=join_offset, params=p)
     if up is not None:
-        fits = [_levelled(pts, f, up) for f in fits]
-        place = _sensor_place(fits)
-        fits = _behind_strips(fits, r, place)
-        fits += _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place))
+        fits = [_levelled(pts, f, up, params=p) for f in fits]
+        place = _sensor_place(fits, params=p)
+        fits = _behind_strips(fits, r, place, params=p)
+        fits += _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place, params=p), params=p)
     return fits
 
 
-_SENSOR_NEAR = 0.5
-"""A level strip's ray passes this close (metres, across the façade) to the sensor's estimated
-place for its line to be moved back."""
-
-
 def _sensor_place(
-    fits: list[_Fit],
+    fits: list[_Fit], *, params: TubeParams
 ) -> tuple[FloatArray, list[int], FloatArray, FloatArray] | None:
     """The mobile sensor's place across the façade (y, z), where the rays of the level strips
     along the façade (x) meet (see :func:`_behind_strips`): the place (2,), the strips' indices
     in ``fits``, their middles (m, 2) and their rays' distances from the place (m,), metres;
-    None with fewer than 5 such strips, rays nearly parallel or most of them more than 0.5 m
-    from it."""
+    None with fewer than ``sensor_min_strips`` such strips (``sensor_level``,
+    ``sensor_along``), rays nearly parallel or most of them (``sensor_agree``) more than
+    ``sensor_near`` from it."""
+    p = params
     idx: list[int] = []
     rays: list[FloatArray] = []
     for k, f in enumerate(fits):
-        if f.ray is not None and abs(f.direction[2]) < 0.15 and abs(f.direction[0]) > 0.94:
+        level = abs(f.direction[2]) < p.sensor_level
+        if f.ray is not None and level and abs(f.direction[0]) > p.sensor_along:
             idx.append(k)
             rays.append(f.ray[1:])
-    if len(idx) < 5:
+    if len(idx) < p.sensor_min_strips:
         return None
     c = np.array([(fits[k].point + 0.5 * (fits[k].t0 + fits[k].t1) * fits[k].direction)[1:]
                   for k in idx])  # fmt: skip
@@ -142,9 +123,9 @@ def _sensor_place(
         b = (w[:, None] * n * (n * c).sum(1, keepdims=True)).sum(0)
         sensor = np.linalg.solve(a, b)
         res = np.abs(((sensor - c) * n).sum(1))
-        w = np.array([fits[k].length for k in idx]) / (1.0 + (res / _SENSOR_NEAR) ** 2)
+        w = np.array([fits[k].length for k in idx]) / (1.0 + (res / p.sensor_near) ** 2)
     res = np.abs(((sensor - c) * n).sum(1))
-    if (res <= _SENSOR_NEAR).mean() < 0.5:
+    if (res <= p.sensor_near).mean() < p.sensor_agree:
         return None
     return np.asarray(sensor), idx, c, res
 
@@ -153,6 +134,8 @@ def _behind_strips(
     fits: list[_Fit],
     r: float,
     place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None,
+    *,
+    params: TubeParams,
 ) -> list[_Fit]:
     """Level strips along the façade (x) moved back by ``r`` along their ray, away from the
     sensor: a strip is the tube's visible side, the axis lies a radius behind it.
@@ -160,10 +143,11 @@ def _behind_strips(
     The sensor's place across the façade (y, z) is where the strips' rays meet
     (``place``, from :func:`_sensor_place`): a mobile scanner walks along the façade, so in the
     (y, z) plane every ray of a level tube along x points to its path. It is the robust
-    least-squares meeting point of those rays (at least 5, not all parallel, most passing
-    within 0.5 m of it); a strip is moved only where its ray passes within 0.5 m of it too
-    (strips a second scanner saw from elsewhere, such as a terrestrial station on a lift, keep
-    their line).
+    least-squares meeting point of those rays (at least ``sensor_min_strips``, not all
+    parallel, most passing within ``sensor_near`` of it); a strip is moved only where its ray
+    passes within ``sensor_near`` of it too (strips a second scanner saw from elsewhere, such as
+    a terrestrial station on a lift, keep their line), and it lies ``behind_min_dist`` from it
+    at least.
     """
     if place is None:
         return fits
@@ -172,7 +156,7 @@ def _behind_strips(
     for j, k in enumerate(idx):
         to_sensor = sensor - c[j]
         dist = float(np.linalg.norm(to_sensor))
-        if res[j] > _SENSOR_NEAR or dist < 0.5:
+        if res[j] > params.sensor_near or dist < params.behind_min_dist:
             continue
         f = fits[k]
         assert f.ray is not None
@@ -181,78 +165,23 @@ def _behind_strips(
     return out
 
 
-_FLUSH_COLUMN = 0.5
-"""Half-width of the column over or under a noisy flush member's axis, in radii (12 mm): inside
-the gap of a diameter (48 mm) between the ends of the planks that flank a transom, clear of
-their end faces (measured: truth axes within 7 mm of the plane through the uprights' axes; the
-smear along the ray runs along a transom's axis and leaves the gap's edges sharp)."""
-_FLUSH_BAND = 0.01
-"""Half-height (metres) of the band about the column's densest height: a deck's bottom under
-the 1.05 cm range noise of the SLAM sites spreads over about +-1 cm (measured)."""
-_FLUSH_REACH = 0.07
-"""How far (metres) from the node height the column is searched: noisy fits of the ledgers set
-the node 0.5 cm above to 3.9 cm below the truth axis (measured on three SLAM sites), and the
-crown or bottom lies a radius farther."""
-_FLUSH_NODE = 0.045
-"""Most (metres) the member's axis may lie from the node height (the bias above, 3.9 cm)."""
-_FLUSH_CONC = 0.6
-"""Least fraction of the column's points (within 8 cm of the node) in the band: a surface
-crossing the corridor upright (a stair's stringer, a board) spreads over the heights
-(measured: 0.65 to 0.96 on transoms, 0.1 to 0.58 on toe-board heights)."""
-_FLUSH_HALF = 0.2
-"""Least fraction of the band's points on either side of the axis: a tube's bottom or crown
-fills the column's width, a line of points beside the axis does not (measured 0.25 to 0.5 on
-transoms)."""
-_FLUSH_HELD = 0.1
-"""A corridor is searched only where no level fit runs along it this close (metres) to the
-node: a member found already, or pieces of it (a ledger's strips, 6 to 10 cm off its axis)."""
-_FLUSH_SENSOR = 0.3
-"""A band this close (metres) in height to the sensor's path is not taken: whether it is the
-member's bottom (seen from below) or its crown (from above) is unknown."""
-_FLUSH_SAG = 0.85
-"""The curvature of the band is read across the column out to this many radii from the plane
-(2 cm): the tube's bottom rises 0.47 of a radius there, its crown falls as much; inside the gap of
-a diameter between the planks' ends, clear of their end faces by 4 mm."""
-_FLUSH_SAG_T = 2.0
-"""Least t-statistic (the fitted rise over its standard error) for the band's curvature to
-decide bottom or crown by itself (measured: +2.5 to +3.6 on bottoms seen from below, -4.4 on a
-crown seen from above, -11 on ledgers' crowns seen from a lift station; -0.6 to +1.9 on members
-whose faces blur, and +0.9 on a transom a terrestrial scan saw from above and below)."""
-_SENSOR_CLEAR = 1.0
-"""Least distance (metres) from the sensor place to every strip whose ray agrees with it, for
-that place to be a sensor's: level strips in one plane (ground clutter lying flat, seen edge-on
-from far off) have rays that run together and meet among the strips themselves, while a scanner
-sees its tubes from metres away (measured: 4.15 to 5.5 m on slam-basic, whose path is 4 m in
-front of the face; on tls-noise15 12 of the 21 agreeing strips lie within 1 m of the place, the
-nearest 0.09 m)."""
-_FLUSH_END = 0.5
-"""A level fit may stop this far (metres) short of an upright in its line and still set a node
-on it for the flush search: near a node the coupler, the transom's end and the smears of the
-deck and the toe-board crowd a noisy ledger's points and its fit's ends drop them (measured on
-the SLAM sites: ledgers and guardrails 0.1 to 0.44 m short of an upright they meet; every ledger
-fit of slam-defects' second lift stops 0.18 to 0.44 m short, which left that lift no node
-height). Denser scans keep 0.15 m (:func:`_node_heights`)."""
-_FLUSH_LIFT = 0.015
-"""A band whose face is unclear takes the face that sets its axis within this (metres) of a
-flush member's axis of the same lift whose face was clear (where the other face does not): a
-lift's members are level, and its bottom and crown are a diameter (4.8 cm) apart (measured on
-slam-defects: two transoms' bottoms 0.6 cm from the clear ledgers' axes, their crowns 4.2 cm)."""
-
-
-def _sensor_z(place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None) -> float | None:
+def _sensor_z(
+    place: tuple[FloatArray, list[int], FloatArray, FloatArray] | None, *, params: TubeParams
+) -> float | None:
     """The height (metres) of the sensor's path from :func:`_sensor_place`, or None where there is
-    no place or it lies among the strips that define it (within ``_SENSOR_CLEAR`` of one)."""
+    no place or it lies among the strips that define it (within ``params.sensor_clear`` of
+    one)."""
     if place is None:
         return None
     sensor, _, c, res = place
-    near = res <= _SENSOR_NEAR
-    if np.linalg.norm(c[near] - sensor, axis=1).min() < _SENSOR_CLEAR:
+    near = res <= params.sensor_near
+    if np.linalg.norm(c[near] - sensor, axis=1).min() < params.sensor_clear:
         return None
     return float(sensor[1])
 
 
 def _flush_noisy(
-    pts: FloatArray, fits: list[_Fit], r: float, *, sensor_z: float | None
+    pts: FloatArray, fits: list[_Fit], r: float, *, sensor_z: float | None, params: TubeParams
 ) -> list[_Fit]:
     """Level members flush in a deck between two uprights on a noisy (SLAM) scan.
 
@@ -277,53 +206,57 @@ def _flush_noisy(
     within 1.5 cm of a member of the same lift whose face was clear (a lift's members are
     level), where the other face does not, else the band is not taken. It runs from one
     upright's axis to the other. The nodes here come from level fits that stop up to 0.5 m
-    short of an upright in their line (``_FLUSH_END``): a noisy ledger's fit often does.
+    short of an upright in their line (``flush_end``): a noisy ledger's fit often does.
+
+    The thresholds above are the defaults of the ``TubeParams`` fields ``flush_*``,
+    ``held_deg``, ``face_reach``, ``sparse_min``, ``sparse_cover``, ``sparse_end``.
     """
-    ups = _uprights(fits)
+    p = params
+    ups = _uprights(fits, params=p)
     owned = np.zeros(len(pts), dtype=bool)
     for f in fits:
         owned[f.index] = True
     free, fx = _free_by_x(pts, owned)
-    nodes = _node_heights(ups, fits, r, reach=_FLUSH_END)
-    lifts = _lift_heights(nodes)
-    level = [f for f in fits if abs(f.direction[2]) < 0.1]
+    nodes = _node_heights(ups, fits, r, reach=p.flush_end, params=p)
+    lifts = _lift_heights(nodes, params=p)
+    level = [f for f in fits if abs(f.direction[2]) < p.flush_level]
     out: list[_Fit] = []
     unclear: list[tuple[float, float, _Fit]] = []  # (node, band) heights and the bottom's fit
-    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
-        cand, q, t, side = _corridor(pts, free, fx, a, u, span)
-        wide = (t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < _FLUSH_SAG * r)
+    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits, params=p):
+        cand, q, t, side = _corridor(pts, free, fx, a, u, span, params=p)
+        wide = (t > p.sparse_end) & (t < span - p.sparse_end) & (np.abs(side) < p.flush_sag * r)
         w_side, w_z = side[wide], q[wide, 2]
-        col = wide & (np.abs(side) < _FLUSH_COLUMN * r)
+        col = wide & (np.abs(side) < p.flush_column * r)
         cand, t, side, z = cand[col], t[col], side[col], q[col, 2]
         done: list[float] = []
-        for zc in _shared(nodes[i], nodes[j]) + [z_ for z_ in lifts if z0 < z_ < z1]:
-            if any(abs(zc - o) < 0.04 for o in done):
+        for zc in _shared(nodes[i], nodes[j], params=p) + [z_ for z_ in lifts if z0 < z_ < z1]:
+            if any(abs(zc - o) < p.height_sep for o in done):
                 continue
             done.append(zc)  # each height once
             mid = np.array([*(a + 0.5 * span * u), zc])
-            if any(_held(f, mid, u, span) for f in level):
+            if any(_held(f, mid, u, span, params=p) for f in level):
                 continue
-            near = np.abs(z - zc) < 0.08
-            m = (np.abs(z - zc) < _FLUSH_REACH) & near
-            if m.sum() < _SPARSE_MIN:
+            near = np.abs(z - zc) < p.flush_column_reach
+            m = (np.abs(z - zc) < p.flush_reach) & near
+            if m.sum() < p.sparse_min:
                 continue
             # the densest 2 cm of the column (5 mm steps), then the median height there
-            lo = zc - _FLUSH_REACH
+            lo = zc - p.flush_reach
             h = np.bincount(((z[m] - lo) / 0.005).astype(np.int64),
-                            minlength=int(2 * _FLUSH_REACH / 0.005) + 1)  # fmt: skip
+                            minlength=int(2 * p.flush_reach / 0.005) + 1)  # fmt: skip
             w = np.convolve(h, np.ones(4), mode="valid")
-            zb = lo + 0.005 * int(np.argmax(w)) + _FLUSH_BAND
-            zb = float(np.median(z[m][np.abs(z[m] - zb) < _FLUSH_BAND]))
-            band = np.abs(z - zb) < _FLUSH_BAND
+            zb = lo + 0.005 * int(np.argmax(w)) + p.flush_band
+            zb = float(np.median(z[m][np.abs(z[m] - zb) < p.flush_band]))
+            band = np.abs(z - zb) < p.flush_band
             n_band = int(band.sum())
             cover = np.unique(np.floor(t[band] / span * 10)).size / 10
             halves = min(int((side[band] < 0).sum()), int((side[band] >= 0).sum()))
-            if n_band < max(_SPARSE_MIN, _FLUSH_CONC * near.sum()) or cover < _SPARSE_COVER:
+            if n_band < max(p.sparse_min, p.flush_conc * near.sum()) or cover < p.sparse_cover:
                 continue
-            if halves < _FLUSH_HALF * n_band:
+            if halves < p.flush_half * n_band:
                 continue
-            face = _face(w_side, w_z - zb, r)
-            if sensor_z is not None and abs(zb - sensor_z) >= _FLUSH_SENSOR:
+            face = _face(w_side, w_z - zb, r, params=p)
+            if sensor_z is not None and abs(zb - sensor_z) >= p.flush_sensor:
                 seen = 1 if zb > sensor_z else -1  # its bottom seen from below the band
                 if face == -seen:
                     continue  # the shape and the sensor disagree
@@ -332,7 +265,7 @@ def _flush_noisy(
             hit = _level_member(point, u, r, span, z[band] - zb, cand[band], t[band], cover)
             if face == 0:
                 unclear.append((zc, zb, hit))
-            elif abs(zb + face * r - zc) <= _FLUSH_NODE:
+            elif abs(zb + face * r - zc) <= p.flush_node:
                 out.append(hit)
     # a lift's members are level: a band whose face is unclear is the face that sets its axis
     # at the height of a member of the same lift whose face was clear, where the other does not
@@ -340,25 +273,26 @@ def _flush_noisy(
     for zc, zb, hit in unclear:
         faces = [
             fc for fc in (1, -1)
-            if abs(zb + fc * r - zc) <= _FLUSH_NODE
-            and any(abs(zb + fc * r - o) < _FLUSH_LIFT for o in clear)
+            if abs(zb + fc * r - zc) <= p.flush_node
+            and any(abs(zb + fc * r - o) < p.flush_lift for o in clear)
         ]  # fmt: skip
         if len(faces) == 1:
             out.append(
                 dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r]))
             )
-    return _dedupe(out)
+    return _dedupe(out, params=p)
 
 
-def _face(side: FloatArray, dz: FloatArray, r: float) -> int:
+def _face(side: FloatArray, dz: FloatArray, r: float, *, params: TubeParams) -> int:
     """Which face of a level tube a band of points across its column shows: +1 its bottom (the
     points rise away from the axis's plane), -1 its crown (they fall), 0 where the curvature is
-    not clear (``_FLUSH_SAG_T``). ``side`` (m,) are the points' offsets from the plane through the
-    axis, ``dz`` (m,) their heights over the band's, ``r`` the radius (metres); the points within
-    3 cm of the band are read, as ``dz = c0 + c1 * (r - sqrt(r**2 - side**2)) / r`` (the tube's
+    not clear (``params.flush_sag_t``) or fewer than twice ``params.sparse_min`` points are read.
+    ``side`` (m,) are the points' offsets from the plane through the axis, ``dz`` (m,) their
+    heights over the band's, ``r`` the radius (metres); the points within ``params.face_reach``
+    of the band are read, as ``dz = c0 + c1 * (r - sqrt(r**2 - side**2)) / r`` (the tube's
     bottom: ``c1 = r``)."""
-    m = np.abs(dz) < 0.03
-    if m.sum() < 2 * _SPARSE_MIN:
+    m = np.abs(dz) < params.face_reach
+    if m.sum() < 2 * params.sparse_min:
         return 0
     x = (r - np.sqrt(np.clip(r**2 - side[m] ** 2, 0.0, None))) / r
     xc = x - x.mean()
@@ -368,39 +302,37 @@ def _face(side: FloatArray, dz: FloatArray, r: float) -> int:
     c1 = float(xc @ dz[m]) / sxx
     res = dz[m] - dz[m].mean() - c1 * xc
     se = float(np.sqrt(res.var() / sxx))
-    if se <= 0.0 or abs(c1) < _FLUSH_SAG_T * se:
+    if se <= 0.0 or abs(c1) < params.flush_sag_t * se:
         return 0
     return 1 if c1 > 0 else -1
 
 
-def _held(f: _Fit, p: FloatArray, u: FloatArray, span: float) -> bool:
-    """Whether the level fit ``f`` runs along plan direction ``u`` (within 10 degrees) with its
-    axis within ``_FLUSH_HELD`` of point ``p`` (3,), overlapping the ``span`` about it."""
+def _held(f: _Fit, p: FloatArray, u: FloatArray, span: float, *, params: TubeParams) -> bool:
+    """Whether the level fit ``f`` runs along plan direction ``u`` (within ``params.held_deg``)
+    with its axis within ``params.flush_held`` of point ``p`` (3,), overlapping the ``span``
+    about it."""
     d2 = f.direction[:2]
-    if abs(float(d2 @ u)) < np.cos(np.radians(10.0)) * float(np.linalg.norm(d2)):
+    if abs(float(d2 @ u)) < np.cos(np.radians(params.held_deg)) * float(np.linalg.norm(d2)):
         return False
     w = p - f.point
     tt = float(w @ f.direction)
     off = float(np.linalg.norm(w - tt * f.direction))
     half = 0.5 * span * abs(float(d2 @ u))
-    return off < _FLUSH_HELD and max(f.t0, tt - half) < min(f.t1, tt + half)
+    return off < params.flush_held and max(f.t0, tt - half) < min(f.t1, tt + half)
 
 
-_LEVEL_SHORT = 1.0
-_LEVEL_DEG = 12.0
-
-
-def _levelled(pts: FloatArray, f: _Fit, up: FloatArray) -> _Fit:
-    """A short noisy fit (under 1 m) within 12 degrees of level, made level about its middle.
+def _levelled(pts: FloatArray, f: _Fit, up: FloatArray, *, params: TubeParams) -> _Fit:
+    """A short noisy fit (under ``params.levelled_short``) within ``params.levelled_deg`` of
+    level, made level about its middle.
 
     A transom or a piece of a ledger seen by a few beam passes holds too few points to set its
     slope (measured up to 12 degrees off on 0.3 to 0.7 m pieces); scaffold horizontals are
     level in the levelled frame, braces climb at 30 degrees or more.
     """
-    if f.length >= _LEVEL_SHORT:
+    if f.length >= params.levelled_short:
         return f
     dz = float(f.direction @ up)
-    if abs(dz) > np.sin(np.radians(_LEVEL_DEG)) or abs(dz) < 1e-9:
+    if abs(dz) > np.sin(np.radians(params.levelled_deg)) or abs(dz) < 1e-9:
         return f
     d = f.direction - dz * up
     d /= np.linalg.norm(d)
@@ -426,19 +358,13 @@ def _levelled(pts: FloatArray, f: _Fit, up: FloatArray) -> _Fit:
     )
 
 
-_JOIN_DEG = 3.0
-_JOIN_DEG_SHORT = 10.0
-_JOIN_SHORT = 0.6
-"""Pieces shorter than this (metres) may turn by up to ``_JOIN_DEG_SHORT`` degrees from the
-longer one; their midpoint (not their ends) must lie near its axis."""
-_JOIN_GAP = 0.5
-"""Collinear noisy fits (within 3 degrees) whose ends are at most this far apart (metres)
-along the axis are one tube (a beam pass seen in pieces)."""
-
-
-def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> list[_Fit]:
-    """Join noisy fits that are pieces of one tube: collinear within 3 degrees, each one's ends
-    within ``max_offset`` (metres) of the other's axis, overlapping or apart by up to 0.5 m.
+def _join_collinear(
+    pts: FloatArray, fits: list[_Fit], *, max_offset: float, params: TubeParams
+) -> list[_Fit]:
+    """Join noisy fits that are pieces of one tube: collinear within ``params.join_deg``
+    (``join_deg_short`` for pieces under ``join_short``), each one's ends (a short piece's
+    middle) within ``max_offset`` (metres) of the other's axis, overlapping or apart by up to
+    ``join_gap``.
 
     A joined fit's axis is the length-weighted mean of its pieces', its points their union,
     its ends the pieces' outermost ends on the new axis.
@@ -456,21 +382,21 @@ def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> 
     # piece's own direction is poor on a noisy scan)
     sw = ln_all[j] > ln_all[i]
     i, j = np.where(sw, j, i), np.where(sw, i, j)
-    par = np.abs((d[i] * d[j]).sum(1)) >= np.cos(np.radians(_JOIN_DEG_SHORT))
+    par = np.abs((d[i] * d[j]).sum(1)) >= np.cos(np.radians(params.join_deg_short))
 
     def off(p: FloatArray, k: IntArray) -> FloatArray:
         w = p - c[k]
         return np.asarray(np.linalg.norm(w - (w * d[k]).sum(1)[:, None] * d[k], axis=1))
 
-    short = ln_all[j] < _JOIN_SHORT
+    short = ln_all[j] < params.join_short
     near = np.where(short, off(0.5 * (a[j] + b[j]), i), np.maximum(off(a[j], i), off(b[j], i)))
     tilt = np.degrees(np.arccos(np.clip(np.abs((d[i] * d[j]).sum(1)), 0.0, 1.0)))
-    par &= (tilt <= _JOIN_DEG) | short
+    par &= (tilt <= params.join_deg) | short
     ta = np.sort(np.stack([((a[j] - c[i]) * d[i]).sum(1), ((b[j] - c[i]) * d[i]).sum(1)]), 0)
     t0i = np.array([f.t0 for f in fits])[i]
     t1i = np.array([f.t1 for f in fits])[i]
     gap = np.maximum(ta[0] - t1i, t0i - ta[1])
-    ok = par & (near <= max_offset) & (gap <= _JOIN_GAP)
+    ok = par & (near <= max_offset) & (gap <= params.join_gap)
     if not ok.any():
         return fits
     out: list[_Fit] = []
@@ -482,7 +408,7 @@ def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> 
         ref = ps[int(np.argmax([f.length for f in ps]))].direction
         ln = np.array([f.length for f in ps])
         dirs = np.array([f.direction * np.sign(f.direction @ ref) for f in ps])
-        wd = np.where(ln >= _JOIN_SHORT, ln, 1e-3 * ln)  # a short piece's direction is poor
+        wd = np.where(ln >= params.join_short, ln, 1e-3 * ln)  # a short piece's direction is poor
         dk = (dirs * wd[:, None]).sum(0)
         dk /= np.linalg.norm(dk)
         mids = np.array([f.point + 0.5 * (f.t0 + f.t1) * f.direction for f in ps])
@@ -490,17 +416,17 @@ def _join_collinear(pts: FloatArray, fits: list[_Fit], *, max_offset: float) -> 
         # the direction through the pieces' middles (each about its own length) where they
         # spread along the axis: steadier than any one piece's
         tm = (mids - ck) @ dk
-        if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > 0.5:
+        if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > params.join_spread:
             _, _, vt = np.linalg.svd((mids - ck) * np.sqrt(ln)[:, None], full_matrices=False)
-            if abs(float(vt[0] @ dk)) > np.cos(np.radians(_JOIN_DEG)):
+            if abs(float(vt[0] @ dk)) > np.cos(np.radians(params.join_deg)):
                 dk = vt[0] * np.sign(float(vt[0] @ dk))
         ends = np.concatenate([a[part], b[part]]) - ck
         te = ends @ dk
         t0, t1 = float(te.min()), float(te.max())
         idx = np.unique(np.concatenate([f.index for f in ps]))
         ti = (pts[idx] - ck) @ dk
-        n_sl = max(1, int(np.ceil((t1 - t0) / 0.1)))
-        occ = np.unique(np.clip(((ti - t0) / 0.1).astype(np.int64), 0, n_sl - 1))
+        n_sl = max(1, int(np.ceil((t1 - t0) / params.fixed_slice)))
+        occ = np.unique(np.clip(((ti - t0) / params.fixed_slice).astype(np.int64), 0, n_sl - 1))
         ray_j = ps[int(np.argmax(ln))].ray  # the longest piece's, made normal to the axis
         if ray_j is not None:
             e = ray_j - (ray_j @ dk) * dk

@@ -7,14 +7,11 @@ from __future__ import annotations
 import numpy as np
 
 from scaffscan.detect._tube_base import _Fit, _Line
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry._batched import concat_ranges
 from scaffscan.typing import FloatArray
 
 __all__ = [
-    "_NODE_AXIS",
-    "_PROJ_CELL",
-    "_PROJ_GAP",
-    "_PROJ_PAD",
     "_convolve_same",
     "_dominant_axes",
     "_projection_lines",
@@ -23,34 +20,29 @@ __all__ = [
 ]
 
 
-_PROJ_CELL = 0.005
-_PROJ_GAP = 0.3
-_PROJ_PAD = 0.005
-_NODE_AXIS = 0.02
-"""A projection member's axis passes this close (metres) to the uprights it joins."""
-"""Gate of the projection fits past the scan's tube radius, metres (at least; 3 x noise)."""
-
-
-def _dominant_axes(fits: list[_Fit]) -> list[FloatArray]:
-    """Up to three perpendicular directions along which most tube length lies."""
+def _dominant_axes(fits: list[_Fit], *, params: TubeParams) -> list[FloatArray]:
+    """Up to three perpendicular directions along which most tube length lies (at least
+    ``params.axis_min_length`` metres of fits within ``params.axis_deg`` of each)."""
+    sin_perp = np.sin(np.radians(params.axis_perp_deg))
+    cos_near = np.cos(np.radians(params.axis_deg))
     d = np.array([f.direction for f in fits])
     w = np.array([f.length for f in fits])
     axes: list[FloatArray] = []
     for _ in range(3):
         ok = np.ones(len(d), dtype=bool)
         for a in axes:
-            ok &= np.abs(d @ a) < np.sin(np.radians(5))
+            ok &= np.abs(d @ a) < sin_perp
         if not ok.any():
             break
         if len(axes) == 2:
             c = np.cross(axes[0], axes[1])
             cand = c / np.linalg.norm(c)
         else:
-            cos = np.abs(d[ok] @ d[ok].T) > np.cos(np.radians(3))
+            cos = np.abs(d[ok] @ d[ok].T) > cos_near
             score = cos @ w[ok]
             cand = d[ok][int(np.argmax(score))]
-        near = ok & (np.abs(d @ cand) > np.cos(np.radians(3)))
-        if w[near].sum() < 1.0:
+        near = ok & (np.abs(d @ cand) > cos_near)
+        if w[near].sum() < params.axis_min_length:
             break
         s = np.sign(d[near] @ cand)[:, None]
         m = (d[near] * s * w[near, None]).sum(axis=0)
@@ -100,25 +92,28 @@ def _projection_lines(
     r_hi: float,
     noise: float,
     min_length: float,
+    *,
+    params: TubeParams,
 ) -> list[_Line]:
     """Candidate lines along the dominant axes from ring-shaped peaks of projected counts.
 
     The points are projected on the plane normal to each axis; a tube along it is a ring of its
     radius there, however sparse or noisy each cross-section is. Peaks of the counts filtered by
     a ring kernel (minus its interior, so surfaces score low) become lines, cut into runs along
-    the axis where the ring has points (gaps longer than 0.3 m split).
+    the axis where the ring has points (gaps longer than ``params.proj_gap`` split).
     """
+    p = params
     from scipy.ndimage import maximum_filter
 
     r = float(np.median([f.radius for f in fits]))
     r = float(np.clip(r, r_lo, r_hi))
-    s = max(0.003, 0.8 * noise)
-    band = max(0.006, 2.0 * noise)
-    cell = _PROJ_CELL
+    s = max(p.ring_blur_min, p.ring_blur_noise * noise)
+    band = max(p.ring_band_min, p.ring_band_noise * noise)
+    cell = p.proj_cell
     dens = float(np.median([len(f.index) / max(f.length, 1e-3) for f in fits]))
-    min_score = max(10.0, 0.1 * dens * min_length)
+    min_score = max(p.peak_min_score, p.peak_density * dens * min_length)
     lines: list[_Line] = []
-    for a in _dominant_axes(fits):
+    for a in _dominant_axes(fits, params=p):
         ref = np.array([0.0, 0.0, 1.0]) if abs(a[2]) < 0.9 else np.array([1.0, 0.0, 0.0])
         u = np.cross(a, ref)
         u /= np.linalg.norm(u)
@@ -137,11 +132,11 @@ def _projection_lines(
         pi_, pj = np.nonzero(peak)
         if len(pi_) == 0:
             continue
-        order = np.argsort(-resp[pi_, pj])[:400]
+        order = np.argsort(-resp[pi_, pj])[: p.proj_max_peaks]
         cu = u0 + (pi_[order] + 0.5) * cell
         cv = v0 + (pj[order] + 0.5) * cell
         # points in each candidate's ring band: a 2D grid lookup
-        lines += _runs_along(pts, pu, pv, pt, cu, cv, a, u, v, r, band, min_length)
+        lines += _runs_along(pts, pu, pv, pt, cu, cv, a, u, v, r, band, min_length, params=p)
     return lines
 
 
@@ -158,7 +153,14 @@ def _runs_along(
     r: float,
     band: float,
     min_length: float,
+    *,
+    params: TubeParams,
 ) -> list[_Line]:
+    """Lines along the axis ``a`` (3,) through the candidate centres ``(cu, cv)`` (k,) on the
+    plane of ``u``, ``v`` (3,): the points (positions ``pu``, ``pv`` on it and ``pt`` along
+    ``a``, (n,)) within ``band`` of each candidate's ring of radius ``r``, cut where they leave
+    a gap over ``params.proj_gap``; runs of fewer than ``params.run_min_points`` points or
+    shorter than ``min_length`` (metres) are dropped."""
     reach = r + band
     # candidates against the points binned in squares of the reach (sorted keys, ranges)
     u0, v0 = float(pu.min()), float(pv.min())
@@ -192,12 +194,12 @@ def _runs_along(
     starts = np.r_[0, bounds]
     ends = np.r_[bounds, len(cand)]
     for s0, e0 in zip(starts, ends, strict=True):
-        if e0 - s0 < 10:
+        if e0 - s0 < params.run_min_points:
             continue
         t = pt[pidx[s0:e0]]
-        cut = np.flatnonzero(np.diff(t) > _PROJ_GAP) + 1
+        cut = np.flatnonzero(np.diff(t) > params.proj_gap) + 1
         for ra, rb in zip(np.r_[0, cut], np.r_[cut, len(t)], strict=True):
-            if rb - ra < 10 or t[rb - 1] - t[ra] < min_length:
+            if rb - ra < params.run_min_points or t[rb - 1] - t[ra] < min_length:
                 continue
             c = int(cand[s0])
             t0, t1 = float(t[ra]), float(t[rb - 1])

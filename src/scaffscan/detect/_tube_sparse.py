@@ -24,6 +24,7 @@ from scaffscan.detect._tube_nodes import (
     _upright_pairs,
     _uprights,
 )
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry import perpendicular_frame
 from scaffscan.geometry._circle import (
     arc_coverage_deg,
@@ -34,19 +35,6 @@ from scaffscan.geometry._lines import collinear_fraction
 from scaffscan.typing import FloatArray, IntArray
 
 __all__ = [
-    "_FLUSH_ARC_DEG",
-    "_FLUSH_PIN",
-    "_SPARSE_ARC_DEG",
-    "_SPARSE_AXIS",
-    "_SPARSE_BIN",
-    "_SPARSE_COVER",
-    "_SPARSE_END",
-    "_SPARSE_INSIDE",
-    "_SPARSE_LINE",
-    "_SPARSE_MIN",
-    "_SPARSE_WIDE",
-    "_STRIP_LONG",
-    "_STRIP_NODE",
     "_arc_member",
     "_bends",
     "_peaks",
@@ -55,12 +43,6 @@ __all__ = [
     "_straight_section",
     "_strips",
 ]
-
-
-_STRIP_LONG = 0.5
-"""Shortest strip fit (metres) the scans that are not noisy take from leftover fragments."""
-_STRIP_NODE = 0.02
-"""A strip's line passes within the radius plus this (metres) of two upright axes."""
 
 
 def _strips(
@@ -72,13 +54,15 @@ def _strips(
     level: npt.NDArray[np.bool_],
     *,
     up: FloatArray,
+    params: TubeParams,
 ) -> list[_Fit]:
     """Tubes seen as a strip (one scan line or two along the tube, no arc to fit a circle to) on
     a scan that is not noisy: fixed-radius strip fits (see :func:`_fit_fixed`) of the linear
-    ``lines`` whose points no fit holds, at least 0.5 m long, holding little of any fit's points
-    and few points of flat level surfaces (``level`` (n,): a plank seen at a grazing angle is a
-    strip too); only level members running from one upright to another (the strip's line
-    passes within the radius plus 2 cm of two upright axes: it lies on the tube's surface).
+    ``lines`` whose points no fit holds (``strip_held``), at least ``strip_long`` long, holding
+    little of any fit's points (``strip_owned``) and few points of flat level surfaces
+    (``strip_level`` of ``level`` (n,): a plank seen at a grazing angle is a strip too); only
+    level members running from one upright to another (the strip's line passes within the
+    radius plus ``strip_node`` of two upright axes: it lies on the tube's surface).
 
     A mobile scanner with little range noise sees an inner ledger over the outer one's top as
     a line of points; the circle fits of the slices find nothing there. A board's edge is a strip
@@ -89,39 +73,23 @@ def _strips(
     owned = np.zeros(len(pts), dtype=bool)
     for f in fits:
         owned[f.index] = True
-    left = [ln for ln in lines if owned[ln.members].mean() < 0.5 and ln.t1 - ln.t0 >= _STRIP_LONG]
+    p = params
+    left = [
+        ln
+        for ln in lines
+        if owned[ln.members].mean() < p.strip_held and ln.t1 - ln.t0 >= p.strip_long
+    ]
     if not left:
         return []
-    new = _fit_fixed(pts, left, r, max(noise, 0.002), up=up, strips_only=True)
-    r_scan, _ = _scan_radius(fits)
+    new = _fit_fixed(pts, left, r, max(noise, p.noise_floor), up=up, strips_only=True, params=p)
+    r_scan, _ = _scan_radius(fits, params=p)
     out = []
-    for f in _between_uprights(new, fits, tol=r + _STRIP_NODE):
-        if f.length < _STRIP_LONG or owned[f.index].mean() > 0.3 or level[f.index].mean() > 0.2:
+    for f in _between_uprights(new, fits, tol=r + p.strip_node, params=p):
+        held, flat = owned[f.index].mean(), level[f.index].mean()
+        if f.length < p.strip_long or held > p.strip_owned or flat > p.strip_level:
             continue
         out.append(dataclasses.replace(f, radius=r_scan) if r_scan > 0 else f)
     return out
-
-
-_SPARSE_MIN = 15
-"""Fewest points on the surface of a sparse member's fit."""
-_SPARSE_ARC_DEG = 75.0
-"""Least arc (degrees) of the cross-section its points cover: a plank's face or edge has none."""
-_SPARSE_COVER = 0.6
-"""Least fraction of tenths of the span between the uprights that hold one of its points."""
-_SPARSE_INSIDE = 0.15
-"""Most points (as a fraction of the surface points) inside the tube: a solid is not a tube."""
-_SPARSE_END = 0.08
-"""Points this close (metres, in plan) to an upright's axis are the node's, not the member's."""
-_SPARSE_AXIS = 0.015
-"""A sparse member's axis passes within this (metres) of the plane through the two upright
-axes: a system scaffold's members meet at the uprights' nodes."""
-_SPARSE_WIDE = 0.05
-"""The corridor reaches this far (metres) past the tube's surface, to see the surfaces beside."""
-_SPARSE_LINE = 0.6
-"""Most of a sparse member's surface points (a fraction) one straight line may hold: within
-1.5 mm, a line holds 40 degrees of the tube's arc, a board's face all of its points."""
-_SPARSE_BIN = 0.004
-"""Height bins (metres) in which a point past the tube's surface marks a surface."""
 
 
 def _sparse_members(
@@ -131,6 +99,7 @@ def _sparse_members(
     noise: float,
     *,
     sheer: npt.NDArray[np.bool_],
+    params: TubeParams,
 ) -> list[_Fit]:
     """Level members seen by a few scan lines, between two uprights, on a scan that is not noisy.
 
@@ -168,74 +137,70 @@ def _sparse_members(
 
     What this leaves: a tube flush in a deck's planks (a steel deck's hooks), whose only
     visible part is its bottom a few millimetres below the planks' bottom, is not reported.
+
+    The thresholds above are the defaults of the ``TubeParams`` fields ``sparse_*``,
+    ``surface_tol_*``, ``pinned_*``, ``flush_pin``, ``flush_arc_deg``, ``line_tol``.
     """
-    ups = _uprights(fits)
+    p = params
+    ups = _uprights(fits, params=p)
     owned = np.zeros(len(pts), dtype=bool)
-    for f in _common_radius(fits):  # a fit off the scan's radius is dropped at the end
+    for f in _common_radius(fits, params=p):  # a fit off the scan's radius is dropped at the end
         owned[f.index] = True
     free, fx = _free_by_x(pts, owned)
-    tol_in = max(0.003, 2.5 * noise)
-    nodes = _node_heights(ups, fits, r)
-    lifts = _lift_heights(nodes)
+    tol_in = p.surface_tol(noise)
+    nodes = _node_heights(ups, fits, r, params=p)
+    lifts = _lift_heights(nodes, params=p)
     out: list[_Fit] = []
-    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits):
-        cand, q, t, side = _corridor(pts, free, fx, a, u, span)
-        m = ((t > _SPARSE_END) & (t < span - _SPARSE_END) & (np.abs(side) < r + _SPARSE_WIDE)
+    for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits, params=p):
+        cand, q, t, side = _corridor(pts, free, fx, a, u, span, params=p)
+        m = ((t > p.sparse_end) & (t < span - p.sparse_end) & (np.abs(side) < r + p.sparse_wide)
              & (q[:, 2] > z0) & (q[:, 2] < z1))  # fmt: skip
-        if m.sum() < _SPARSE_MIN:
+        if m.sum() < p.sparse_min:
             continue
         cand, t, side, z = cand[m], t[m], side[m], q[m, 2]
         # heights where points reach past the tube's surface (beside the plane through the
         # axes), or lie on an upright flat surface, are a surface's (a deck's top or bottom, a
         # plank's end, a toe-board): not the member's evidence
-        wide = (np.abs(side) > r + _SPARSE_AXIS + tol_in) | sheer[cand]
-        zb = np.floor((z - z.min()) / _SPARSE_BIN).astype(np.int64)
+        wide = (np.abs(side) > r + p.sparse_axis + tol_in) | sheer[cand]
+        zb = np.floor((z - z.min()) / p.sparse_bin).astype(np.int64)
         busy = np.zeros(int(zb.max()) + 3, dtype=bool)
         busy[zb[wide] + 1] = True
         busy = busy[2:] | busy[1:-1] | busy[:-2]
         use = ~wide & ~busy[zb]
         found: list[float] = []
-        if use.sum() >= _SPARSE_MIN:
+        if use.sum() >= p.sparse_min:
             cu, tu, su, zu = cand[use], t[use], side[use], z[use]
-            for zc in _peaks(zu, bin_=0.02, least=_SPARSE_MIN):
-                near = np.abs(zu - zc) < 0.04
+            for zc in _peaks(zu, bin_=p.sparse_peak_bin, least=p.sparse_min, sep=p.peak_sep):
+                near = np.abs(zu - zc) < p.sparse_fit_reach
                 c = fixed_radius_circle(np.column_stack([su[near], zu[near]]), r)
-                if c is None or abs(c[0]) > _SPARSE_AXIS:
+                if c is None or abs(c[0]) > p.sparse_axis:
                     continue
-                hit = _arc_member(cu, tu, su, zu, c, a, u, span, r, tol_in, noise)
+                hit = _arc_member(cu, tu, su, zu, c, a, u, span, r, tol_in, noise, params=p)
                 if hit is not None:
                     out.append(hit)
                     found.append(float(c[1]))
         # a member flush in a deck (planks on both sides up to its top or its bottom): its
         # surface is at the deck's height, but its axis is pinned to a node height both
         # uprights share, or a lift's; its crown or bottom must show between the planks
-        for zc in _shared(nodes[i], nodes[j]) + [z_ for z_ in lifts if z0 < z_ < z1]:
-            if any(abs(zc - o) < 0.04 for o in found):
+        for zc in _shared(nodes[i], nodes[j], params=p) + [z_ for z_ in lifts if z0 < z_ < z1]:
+            if any(abs(zc - o) < p.height_sep for o in found):
                 continue
             found.append(zc)  # each height once
-            near = ~wide & (np.abs(z - zc) < r + 0.01)
-            if near.sum() < _SPARSE_MIN:
+            near = ~wide & (np.abs(z - zc) < r + p.pinned_reach)
+            if near.sum() < p.sparse_min:
                 continue
             c = pinned_circle(np.column_stack([side[near], z[near]]), np.array([0.0, zc]), r,
-                              max(0.002, 1.5 * noise), reach=_FLUSH_PIN,
-                              least=_SPARSE_MIN)  # fmt: skip
+                              max(p.pinned_tol_min, p.pinned_tol_noise * noise),
+                              reach=p.flush_pin, least=p.sparse_min)  # fmt: skip
             if c is None:
                 continue
             hit = _arc_member(
                 cand[near], t[near], side[near], z[near], c, a, u, span, r, tol_in, noise,
-                crown=True,
+                crown=True, params=p,
             )  # fmt: skip
             if hit is not None:
                 out.append(hit)
-    return _dedupe(out)
-
-
-_FLUSH_PIN = 0.003
-"""A flush member's axis lies within this (metres) of the node both uprights share (the
-plane through their axes at the node's height)."""
-_FLUSH_ARC_DEG = 45.0
-"""Least arc (degrees) of a flush member's cross-section: its crown or its bottom between the
-planks (its place pinned, its points bending as the circle does)."""
+    return _dedupe(out, params=p)
 
 
 def _arc_member(
@@ -252,61 +217,64 @@ def _arc_member(
     noise: float,
     *,
     crown: bool = False,
+    params: TubeParams,
 ) -> _Fit | None:
     """The level member of radius ``r`` whose cross-section centre is ``c`` (side, z) in the
     corridor from plan point ``a`` along ``u`` (``span`` metres), if its points show it: see
     :func:`_sparse_members` (with ``crown``, the bend test without the straight-line one)."""
+    p = params
     d = np.hypot(side - c[0], z - c[1])
     on = (d < r + tol_in) & (d > r - tol_in)
-    if on.sum() < _SPARSE_MIN:
+    if on.sum() < p.sparse_min:
         return None
     inside = d < r - tol_in
     ang = np.degrees(np.arctan2(z[on] - c[1], side[on] - c[0]))
     cover = np.unique(np.floor(t[on] / span * 10)).size / 10
-    least = _FLUSH_ARC_DEG if crown else _SPARSE_ARC_DEG
-    if (arc_coverage_deg(ang) < least or cover < _SPARSE_COVER
-            or inside.sum() > _SPARSE_INSIDE * on.sum()):  # fmt: skip
+    least = p.flush_arc_deg if crown else p.sparse_arc_deg
+    if (arc_coverage_deg(ang) < least or cover < p.sparse_cover
+            or inside.sum() > p.sparse_inside * on.sum()):  # fmt: skip
         return None
     # an arc, not a straight line: a board's face or a plank's end tangent to the circle, an
     # edge seen end-on as one spot
-    if not _bends(np.column_stack([side[on] - c[0], z[on] - c[1]]), r):
+    if not _bends(np.column_stack([side[on] - c[0], z[on] - c[1]]), r, params=p):
         return None
     xy = np.column_stack([side[on], z[on]])
-    if not crown and collinear_fraction(xy, max(0.0015, noise)) > _SPARSE_LINE:
+    if not crown and collinear_fraction(xy, max(p.line_tol, noise)) > p.sparse_line:
         return None
     n3 = np.array([-u[1], u[0], 0.0])
     point = np.array([a[0], a[1], c[1]]) + c[0] * n3
     return _level_member(point, u, r, span, d[on] - r, cand[on], t[on], cover)
 
 
-def _sector(xy: FloatArray) -> float:
-    """Middle (radians) of the 74-degree sector (every 5 degrees) holding most of the points
-    ``xy`` (m, 2; from a circle's centre): 5-degree bins of their angles summed over the
-    window about each middle."""
+def _sector(xy: FloatArray, *, width: float) -> float:
+    """Middle (radians) of the sector (every 5 degrees) within ``width`` radii of its middle
+    (74 degrees for 0.6) holding most of the points ``xy`` (m, 2; from a circle's centre):
+    5-degree bins of their angles summed over the window about each middle."""
     deg = np.degrees(np.arctan2(xy[:, 1], xy[:, 0]))
     # bin k holds the angles nearest 5 k degrees; the window: middles within 36.87 degrees
     hist = np.bincount(np.round(np.mod(deg, 360.0) / 5.0).astype(np.int64) % 72, minlength=72)
-    half = int(np.degrees(np.arcsin(0.6)) // 5.0)
+    half = int(np.degrees(np.arcsin(width)) // 5.0)
     count = sum(np.roll(hist, k) for k in range(-half, half + 1))
     return float(np.radians(5.0 * int(np.argmax(count))))
 
 
-def _bends(xy: FloatArray, r: float) -> bool:
+def _bends(xy: FloatArray, r: float, *, params: TubeParams) -> bool:
     """Whether the points ``xy`` (m, 2; metres from a circle's centre) bend as a tube of radius
     ``r`` does: those in the 74-degree sector most of them are in (:func:`_sector`; within
-    0.6 r of its middle), turned so that it points up, fit ``h = a + b s + k s^2`` with ``k``
-    towards the centre nearer the circle's ``1 / (2 r)`` than straight (0), and known well
-    enough to tell the two apart (standard error under a third of ``1 / (2 r)``); 15 points at
-    least. A board's face or a plank's end tangent to the circle runs straight."""
-    if len(xy) < _SPARSE_MIN:
+    ``params.bend_width`` r of its middle), turned so that it points up, fit
+    ``h = a + b s + k s^2`` with ``k`` towards the centre nearer the circle's ``1 / (2 r)``
+    than straight (0), and known well enough to tell the two apart (standard error under a
+    third of ``1 / (2 r)``); ``params.sparse_min`` points at least. A board's face or a plank's
+    end tangent to the circle runs straight."""
+    if len(xy) < params.sparse_min:
         return False
-    best = _sector(xy)
+    best = _sector(xy, width=params.bend_width)
     c, s_ = np.cos(best), np.sin(best)
     h = xy @ np.array([c, s_])  # along the sector's middle (out from the centre)
     x = xy @ np.array([-s_, c])  # across it
-    sel = (np.abs(x) < 0.6 * r) & (h > 0)
+    sel = (np.abs(x) < params.bend_width * r) & (h > 0)
     m = int(sel.sum())
-    if m < _SPARSE_MIN:
+    if m < params.sparse_min:
         return False
     A = np.column_stack([np.ones(m), x[sel], x[sel] ** 2])
     coef, *_ = np.linalg.lstsq(A, h[sel], rcond=None)
@@ -317,9 +285,9 @@ def _bends(xy: FloatArray, r: float) -> bool:
     return k >= 0.5 * kc and se <= kc / 3.0
 
 
-def _peaks(z: FloatArray, *, bin_: float, least: int) -> list[float]:
+def _peaks(z: FloatArray, *, bin_: float, least: int, sep: float) -> list[float]:
     """Heights (metres) where a histogram of ``z`` peaks with at least ``least`` points in the
-    bin and its two neighbours, from the highest count down, 6 cm apart at least."""
+    bin and its two neighbours, from the highest count down, ``sep`` (metres) apart at least."""
     lo = float(z.min())
     h = np.bincount(np.floor((z - lo) / bin_).astype(np.int64))
     s = np.convolve(h, np.ones(3), mode="same")
@@ -328,23 +296,26 @@ def _peaks(z: FloatArray, *, bin_: float, least: int) -> list[float]:
         if s[k] < least:
             break
         zc = lo + (k + 0.5) * bin_
-        if all(abs(zc - o) >= 0.06 for o in out):
+        if all(abs(zc - o) >= sep for o in out):
             out.append(zc)
     return out
 
 
-def _straight_section(pts: FloatArray, f: _Fit, noise: float) -> bool:
-    """Whether a level fit's points on its surface (within ``max(3 mm, 2.5 noise)``), across
-    its axis, are mostly on one side of it (the sector most of them are in, :func:`_sector`,
-    within 37 degrees of level) and do not bend there as a tube does (:func:`_bends`): a
-    plank's end face beside the node (or two facing ends), not a tube. A tube under or over a
-    deck shows its bottom or its crown."""
+def _straight_section(pts: FloatArray, f: _Fit, noise: float, *, params: TubeParams) -> bool:
+    """Whether a level fit's points on its surface (within :meth:`TubeParams.surface_tol`),
+    across its axis, are mostly on one side of it (the sector most of them are in,
+    :func:`_sector`, within ``params.section_side_deg`` of level) and do not bend there as a
+    tube does (:func:`_bends`): a plank's end face beside the node (or two facing ends), not a
+    tube. A tube under or over a deck shows its bottom or its crown."""
+    p = params
     e1, e2 = perpendicular_frame(f.direction[None, :])
     q = pts[f.index] - f.point
     xy = np.column_stack([q @ e1[0], q @ e2[0]])
-    xy = xy[np.abs(np.linalg.norm(xy, axis=1) - f.radius) < max(0.003, 2.5 * noise)]
-    if len(xy) < _SPARSE_MIN:
+    xy = xy[np.abs(np.linalg.norm(xy, axis=1) - f.radius) < p.surface_tol(noise)]
+    if len(xy) < p.sparse_min:
         return False
-    mid = _sector(xy)
+    mid = _sector(xy, width=p.bend_width)
     rise = abs(np.cos(mid) * e1[0, 2] + np.sin(mid) * e2[0, 2])  # the middle's vertical part
-    return bool(rise < np.sin(np.radians(37.0))) and not _bends(xy, f.radius)
+    return bool(rise < np.sin(np.radians(p.section_side_deg))) and not _bends(
+        xy, f.radius, params=p
+    )

@@ -12,7 +12,8 @@ from scaffscan.detect._tube_fixed import _tube_noise
 from scaffscan.detect._tube_fragments import _flat_surfaces, _fragments, _merge
 from scaffscan.detect._tube_nodes import _between_uprights, _joined, _split_at_uprights
 from scaffscan.detect._tube_noisy import _detect_noisy
-from scaffscan.detect._tube_projection import _NODE_AXIS, _PROJ_PAD, _projection_lines
+from scaffscan.detect._tube_params import TubeParams
+from scaffscan.detect._tube_projection import _projection_lines
 from scaffscan.detect._tube_sparse import _sparse_members, _straight_section, _strips
 from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
@@ -20,11 +21,6 @@ from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["detect_tubes"]
-
-_NOISY = 0.006
-_NOISE_SAMPLE = 30_000
-"""Points the quick noise estimate of :func:`detect_tubes` looks at (every k-th)."""
-"""Scans whose range noise is above this (metres) get fixed-radius axis fits."""
 
 
 def detect_tubes(
@@ -34,6 +30,7 @@ def detect_tubes(
     min_length: float = 0.25,
     projection: bool = True,
     rng: RngLike = None,
+    params: TubeParams | None = None,
 ) -> list[TubeFit]:
     """Find the tubes in a scaffold cloud: axis, diameter, straightness and their points.
 
@@ -160,56 +157,61 @@ def detect_tubes(
         )
     min_length = check_positive(min_length, name="min_length")
     del rng
+    if params is None:
+        params = TubeParams()
+    elif not isinstance(params, TubeParams):
+        raise InvalidInputError(f"params must be a TubeParams; got {type(params).__name__}")
+    p = params
     n = len(cloud)
-    if n < 20:
+    if n < p.min_fit_points:
         return []
     origin = np.floor(np.median(cloud.xyz, axis=0))
     pts = cloud.xyz - origin
-    lines = _fragments(pts)
+    lines = _fragments(pts, params=p)
     if not lines:
         return []
-    lines = _merge(lines)
+    lines = _merge(lines, params=p)
     r_nom = float(np.clip(TUBE_DIAMETER / 2, lo_d / 2, hi_d / 2))
     # a quick estimate on every k-th point decides clear cases; near the threshold (and for the
     # noisy fits, which use its value) the estimate on all points
-    step = max(1, n // _NOISE_SAMPLE)
-    noise = _tube_noise(pts[::step], lines, r_nom) if step > 1 else _NOISY
-    if noise > 0.6 * _NOISY:
-        noise = _tube_noise(pts, lines, r_nom)
+    step = max(1, n // p.noise_sample)
+    noise = _tube_noise(pts[::step], lines, r_nom, params=p) if step > 1 else p.noisy
+    if noise > p.noise_recheck * p.noisy:
+        noise = _tube_noise(pts, lines, r_nom, params=p)
     noise0 = noise
-    if noise > _NOISY:
-        fits = _detect_noisy(pts, lines, lo_d / 2, hi_d / 2, noise, projection=projection)
-        return _finish(pts, fits, origin, min_length, common=False)
-    fits = _fit_all(pts, lines, lo_d / 2, hi_d / 2)
+    if noise > p.noisy:
+        fits = _detect_noisy(pts, lines, lo_d / 2, hi_d / 2, noise, projection=projection, params=p)
+        return _finish(pts, fits, origin, min_length, common=False, params=p)
+    fits = _fit_all(pts, lines, lo_d / 2, hi_d / 2, params=p)
     # second look at what is left once the found tubes and the flat, level surfaces (decks) are
     # taken out: ledgers and transoms right under a deck are not linear while the deck is there
     rest = np.ones(n, dtype=bool)
     for f in fits:
         rest[f.index] = False
-    level, sheer = _flat_surfaces(pts)
+    level, sheer = _flat_surfaces(pts, params=p)
     rest &= ~level
-    more = _fragments(pts, subset=np.flatnonzero(rest))
+    more = _fragments(pts, subset=np.flatnonzero(rest), params=p)
     if more:
-        more = _merge(more)
-        fits += _fit_all(pts, more, lo_d / 2, hi_d / 2)
-    fits = _dedupe(fits)
+        more = _merge(more, params=p)
+        fits += _fit_all(pts, more, lo_d / 2, hi_d / 2, params=p)
+    fits = _dedupe(fits, params=p)
     # third look: axis-parallel members by projection along the dominant axes (members whose
     # neighbourhoods are planar next to a deck, sparse or noisy scans)
     if projection and fits:
         noise = float(np.median([f.rms for f in fits]))
         up_axis = np.array([0.0, 0.0, 1.0])
-        lines_p = _projection_lines(pts, fits, lo_d / 2, hi_d / 2, noise, min_length)
+        lines_p = _projection_lines(pts, fits, lo_d / 2, hi_d / 2, noise, min_length, params=p)
         if lines_p:
-            gate_p = hi_d / 2 + max(0.012, 3.5 * noise)
-            wide = _fit_all(pts, lines_p, lo_d / 2, hi_d / 2, gate0=gate_p, up=up_axis)
+            gate_p = hi_d / 2 + p.gate_pad(noise)
+            wide = _fit_all(pts, lines_p, lo_d / 2, hi_d / 2, gate0=gate_p, up=up_axis, params=p)
             # and with a gate tight about the scan's tube radius: the ends of the deck's planks
             # flank a transom under a deck within millimetres and pull the wide fit off; such a
             # fit must join two uprights, and is preferred to a wide fit of the same points
             r_typ = float(np.median([f.radius for f in fits]))
-            pad_p = max(_PROJ_PAD, 3.0 * noise)
+            pad_p = max(p.proj_pad, p.proj_pad_noise * noise)
             # only level candidates near two upright axes (the fits are checked again below)
-            lines_t = _between_uprights(lines_p, fits, tol=_NODE_AXIS + 0.03)
-            r_scan, tol = _scan_radius(fits)
+            lines_t = _between_uprights(lines_p, fits, tol=p.node_axis + p.proj_slack, params=p)
+            r_scan, tol = _scan_radius(fits, params=p)
             tight = _fit_all(
                 pts,
                 lines_t,
@@ -219,53 +221,63 @@ def detect_tubes(
                 up=up_axis,
                 pad=pad_p,
                 dedupe=False,
+                params=p,
             )
-            tight = _dedupe(_between_uprights(tight, fits))
+            tight = _dedupe(_between_uprights(tight, fits, params=p), params=p)
             # the end faces of two bays' planks that meet over a node (a transom removed under
             # a deck) fit a circle between them; a tube's points bend, a face runs straight
-            tight = [f for f in tight if not _straight_section(pts, f, noise)]
+            tight = [f for f in tight if not _straight_section(pts, f, noise, params=p)]
             # a wide fit off the scan's radius is dropped at the end anyway: here already, so
             # it does not hide a tight fit of the same points; a good wide fit is preferred
             wide = [f for f in wide if abs(f.radius - r_scan) <= tol]
             owned = np.zeros(len(pts), dtype=bool)
             for f in wide:
                 owned[f.index] = True
-            tight = [f for f in tight if owned[f.index].mean() <= 0.5]
-            fits = _dedupe(fits + wide + tight, radius=(r_scan, tol))
+            tight = [f for f in tight if owned[f.index].mean() <= p.tight_held]
+            fits = _dedupe(fits + wide + tight, radius=(r_scan, tol), params=p)
     # second round: merge the refined axes (fragments seen from different sides, occlusions)
     axes = [_Line(f.point, f.direction, f.t0, f.t1, f.index) for f in fits]
     if axes:
         noise = float(np.median([f.rms for f in fits]))
         refit = _fit_all(
             pts,
-            _merge(axes, max_deg=2.0, max_offset=0.012),
+            _merge(axes, max_deg=p.remerge_deg, max_offset=p.remerge_offset, params=p),
             lo_d / 2,
             hi_d / 2,
-            gate0=hi_d / 2 + max(0.012, 3.5 * noise),
+            gate0=hi_d / 2 + p.gate_pad(noise),
             up=np.array([0.0, 0.0, 1.0]) if projection else None,
+            params=p,
         )
         # a merged group that fails keeps its parts; so does one whose wider gate took in what
         # flanks the tube (plank ends beside a transom) and whose radius is off the scan's
-        r_scan, tol = _scan_radius(fits)
+        r_scan, tol = _scan_radius(fits, params=p)
         refit = [f for f in refit if abs(f.radius - r_scan) <= tol]
-        fits = _dedupe(refit + fits, radius=(r_scan, tol))
+        fits = _dedupe(refit + fits, radius=(r_scan, tol), params=p)
     if projection:  # level members between uprights: +z is up
-        fits += _strips(pts, lines + more, fits, r_nom, noise0, level, up=np.array([0.0, 0.0, 1.0]))
-        r_scan, _tol = _scan_radius(fits)
+        fits += _strips(
+            pts, lines + more, fits, r_nom, noise0, level, up=np.array([0.0, 0.0, 1.0]), params=p
+        )
+        r_scan, _tol = _scan_radius(fits, params=p)
         if r_scan > 0:
             noise = float(np.median([f.rms for f in fits]))
-            fits += _sparse_members(pts, fits, r_scan, noise, sheer=sheer)
-    return _finish(pts, fits, origin, min_length, common=True)
+            fits += _sparse_members(pts, fits, r_scan, noise, sheer=sheer, params=p)
+    return _finish(pts, fits, origin, min_length, common=True, params=p)
 
 
 def _finish(
-    pts: FloatArray, fits: list[_Fit], origin: FloatArray, min_length: float, *, common: bool
+    pts: FloatArray,
+    fits: list[_Fit],
+    origin: FloatArray,
+    min_length: float,
+    *,
+    common: bool,
+    params: TubeParams,
 ) -> list[TubeFit]:
     fits = [f for f in fits if f.length >= min_length]
     if common:
-        fits = _common_radius(fits)
-    fits = _split_at_uprights(pts, fits, min_length)
-    fits = _joined(fits, pieces=common)
+        fits = _common_radius(fits, params=params)
+    fits = _split_at_uprights(pts, fits, min_length, params=params)
+    fits = _joined(fits, pieces=common, params=params)
     out = [f.to_tubefit(origin) for f in fits]
     out.sort(
         key=lambda t: (
