@@ -640,3 +640,58 @@ def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
     for f in members:
         assert f.point[2] == pytest.approx(z_axis, abs=0.01)
         assert abs(f.direction[1]) == pytest.approx(1.0)
+
+
+def test_tube_params_defaults_and_a_changed_field() -> None:
+    from scaffscan.detect import TubeParams
+
+    # generate, recover: the defaults are what detect_tubes uses without params; a fit must
+    # fill arc_bins of the twelve 30-degree sectors about its axis, and a half cylinder (a
+    # scanner's view) fills six: asking for all twelve leaves no tube
+    rng = np.random.default_rng(3)
+    start = np.array([2.0, 1.0, 0.5])
+    cloud = PointCloud(_half_cylinder(start, start + [0.0, 0.0, 1.5], 0.024, rng))
+    default = detect_tubes(cloud)
+    assert len(default) == 1
+    same = detect_tubes(cloud, params=TubeParams())
+    assert np.array_equal(same[0].tube.start, default[0].tube.start)
+    assert np.array_equal(same[0].point_index, default[0].point_index)
+    assert detect_tubes(cloud, params=TubeParams(arc_bins=12)) == []
+
+
+@pytest.mark.parametrize(
+    "values",
+    [{"noisy": -0.001}, {"neighbours": 16.5}, {"max_rounds": 1}, {"sparse_span": (3.2, 0.5)}],
+)
+def test_tube_params_refuse_bad_values(values: dict[str, object]) -> None:
+    from scaffscan.detect import TubeParams
+    from scaffscan.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError):
+        TubeParams(**values)
+    with pytest.raises(InvalidInputError, match="TubeParams"):
+        detect_tubes(PointCloud(np.zeros((30, 3))), params=values)
+
+
+def test_every_tube_param_is_documented() -> None:
+    import ast
+    import inspect
+    import itertools
+
+    from scaffscan.detect import TubeParams, _tube_params
+
+    body = next(
+        n for n in ast.parse(inspect.getsource(_tube_params)).body if isinstance(n, ast.ClassDef)
+    ).body
+    documented = {
+        a.target.id
+        for a, doc in itertools.pairwise(body)
+        if isinstance(a, ast.AnnAssign)
+        and isinstance(a.target, ast.Name)
+        and isinstance(doc, ast.Expr)
+        and isinstance(doc.value, ast.Constant)
+        and isinstance(doc.value.value, str)
+    }
+    fields = set(TubeParams.__dataclass_fields__)
+    assert len(fields) > 100
+    assert fields - documented == set()

@@ -109,7 +109,7 @@ class TubeParams:
     long_slice_noise: float = 0.005
     """A first round's slice residual above this (metres) doubles the slices (noisy scans)."""
     max_rounds: int = 8
-    """Most rounds of slicing."""
+    """Most rounds of slicing (2 at least: the slices are laid out in the second)."""
     converged_deg: float = 0.1
     """A line whose axis turns by less than this (degrees) in a round..."""
     settled: float = 2e-4
@@ -514,6 +514,10 @@ class TubeParams:
                 if isinstance(v, bool) or not ok_type or not math.isfinite(v) or v < 0:
                     kind = "a whole number" if whole else "a finite number"
                     raise InvalidInputError(f"TubeParams.{f.name} must be {kind} >= 0; got {v!r}")
+        if self.max_rounds < 2:
+            raise InvalidInputError(
+                f"TubeParams.max_rounds must be 2 or more; got {self.max_rounds}"
+            )
         if len(self.sparse_span) != 2 or not self.sparse_span[0] < self.sparse_span[1]:
             raise InvalidInputError(
                 f"TubeParams.sparse_span must be (low, high), low < high; got {self.sparse_span}"
