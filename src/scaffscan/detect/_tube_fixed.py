@@ -4,6 +4,8 @@ fits of ``|distance - r|``, strips fitted as their centre line (step 7 of
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 import numpy.typing as npt
 
@@ -11,7 +13,7 @@ from scaffscan.detect._tube_base import _Fit, _Line
 from scaffscan.detect._tube_fits import _dedupe, _gather, _group_median
 from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry import perpendicular_frame
-from scaffscan.typing import FloatArray, IntArray
+from scaffscan.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "_above_top",
@@ -169,33 +171,51 @@ def _fit_fixed(
             rms_k = float(np.sqrt(np.mean(e[sel] ** 2)))
             if rms_k > p.fixed_rms_noise * max(noise, p.noise_floor) + p.fixed_rms_pad:
                 continue
-        dens = len(sel) / max(float(tk[sel].max() - tk[sel].min()), 0.05)
-        t0, t1, keep = _runs(tk[sel], max(p.run_gap_min, p.run_gap_points / dens), params=p)
-        sel = sel[keep]
-        n_sl = max(1, int(np.ceil((t1 - t0) / p.fixed_slice)))
-        occ = np.unique(np.clip(((tk[sel] - t0) / p.fixed_slice).astype(np.int64), 0, n_sl - 1))
-        ray_k = None
-        if flat[k]:
-            er = ray[k] - (ray[k] @ dk) * dk
-            if float(np.linalg.norm(er)) > 0.5:
-                ray_k = er / np.linalg.norm(er)
-        fits.append(
-            _Fit(
-                point=ck,
-                direction=dk,
-                radius=r,
-                t0=t0,
-                t1=t1,
-                rms=rms_k,
-                straightness=0.0,
-                index=pi[sel],
-                t_index=tk[sel],
-                n_slices=n_sl,
-                n_valid=len(occ),
-                ray=ray_k,
-            )
-        )
+        ray_k = ray[k] if flat[k] else None
+        fits.append(_ended_fit(ck, dk, r, rms_k, tk[sel], pi[sel], ray_k, params=p))
     return _dedupe(fits, params=p)
+
+
+def _ended_fit(
+    point: FloatArray,
+    direction: FloatArray,
+    r: float,
+    rms: float,
+    t: FloatArray,
+    index: IntArray,
+    ray: FloatArray | None,
+    *,
+    params: TubeParams,
+) -> _Fit:
+    """The fixed-radius fit of radius ``r`` along ``direction`` (3,) through ``point`` (3,) of
+    the points ``index`` (k,) at ``t`` (k,) along it: its ends where isolated points past a gap
+    are cut (:func:`_runs`), its valid slices those of ``params.fixed_slice`` holding a point;
+    ``ray`` (3,), a strip's, made normal to the axis."""
+    p = params
+    dens = len(t) / max(float(t.max() - t.min()), 0.05)
+    t0, t1, keep = _runs(t, max(p.run_gap_min, p.run_gap_points / dens), params=p)
+    t, index = t[keep], index[keep]
+    n_sl = max(1, int(np.ceil((t1 - t0) / p.fixed_slice)))
+    occ = np.unique(np.clip(((t - t0) / p.fixed_slice).astype(np.int64), 0, n_sl - 1))
+    ray_k = None
+    if ray is not None:
+        er = ray - (ray @ direction) * direction
+        if float(np.linalg.norm(er)) > 0.5:
+            ray_k = er / np.linalg.norm(er)
+    return _Fit(
+        point=point,
+        direction=direction,
+        radius=r,
+        t0=t0,
+        t1=t1,
+        rms=rms,
+        straightness=0.0,
+        index=index,
+        t_index=t,
+        n_slices=n_sl,
+        n_valid=len(occ),
+        ray=ray_k,
+    )
 
 
 def _strip_shift(
@@ -303,17 +323,7 @@ def _refine_fixed(
         if it == 0:
             # a cross-section flat as a strip (one beam's line, noise along the ray) holds no
             # radius: those lines are fitted as the strip's centre line instead
-            sw = np.maximum(s(inside * 1.0), 1.0)
-            mx, my = s(inside * x) / sw, s(inside * y) / sw
-            cxx = s(inside * x * x) / sw - mx * mx
-            cyy = s(inside * y * y) / sw - my * my
-            cxy = s(inside * x * y) / sw - mx * my
-            tr, det = cxx + cyy, cxx * cyy - cxy * cxy
-            disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
-            flat = (tr / 2 - disc) < p.flat_ratio * (tr / 2 + disc)
-            theta = 0.5 * np.arctan2(2 * cxy, cxx - cyy)
-            ray = np.cos(theta)[:, None] * u + np.sin(theta)[:, None] * v
-            ray[~flat] = 0.0
+            flat, ray = _strip_sections(gi, m, inside, x, y, u, v, params=p)
         if flat.any():
             across = np.cross(d, ray)
             across /= np.maximum(np.linalg.norm(across, axis=1, keepdims=True), 1e-12)
@@ -332,6 +342,39 @@ def _refine_fixed(
         if np.abs(step).max() < 1e-5:
             break
     return c, d, t_lo, t_hi, gi, pi, flat, ray
+
+
+def _strip_sections(
+    gi: IntArray,
+    m: int,
+    inside: BoolArray,
+    x: FloatArray,
+    y: FloatArray,
+    u: FloatArray,
+    v: FloatArray,
+    *,
+    params: TubeParams,
+) -> tuple[BoolArray, FloatArray]:
+    """Which of the ``m`` lines have a cross-section flat as a strip: the smaller spread of
+    their ``inside`` points (at ``x``, ``y`` along the frames ``u``, ``v`` (m, 3); ``gi`` their
+    line) under ``params.flat_ratio`` of the larger; and per line the direction of the larger
+    spread, the ray (m, 3; zeros for lines that are not strips)."""
+
+    def s(w: npt.NDArray[Any]) -> FloatArray:
+        return np.bincount(gi, w, m).astype(np.float64)
+
+    sw = np.maximum(s(inside * 1.0), 1.0)
+    mx, my = s(inside * x) / sw, s(inside * y) / sw
+    cxx = s(inside * x * x) / sw - mx * mx
+    cyy = s(inside * y * y) / sw - my * my
+    cxy = s(inside * x * y) / sw - mx * my
+    tr, det = cxx + cyy, cxx * cyy - cxy * cxy
+    disc = np.sqrt(np.maximum(tr * tr / 4 - det, 0.0))
+    flat = (tr / 2 - disc) < params.flat_ratio * (tr / 2 + disc)
+    theta = 0.5 * np.arctan2(2 * cxy, cxx - cyy)
+    ray = np.cos(theta)[:, None] * u + np.sin(theta)[:, None] * v
+    ray[~flat] = 0.0
+    return flat, ray
 
 
 def _line_step(

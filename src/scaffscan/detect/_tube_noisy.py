@@ -24,7 +24,7 @@ from scaffscan.detect._tube_nodes import (
 )
 from scaffscan.detect._tube_params import TubeParams
 from scaffscan.model import TUBE_DIAMETER
-from scaffscan.typing import FloatArray, IntArray
+from scaffscan.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
     "_behind_strips",
@@ -236,25 +236,10 @@ def _flush_noisy(
             mid = np.array([*(a + 0.5 * span * u), zc])
             if any(_held(f, mid, u, span, params=p) for f in level):
                 continue
-            near = np.abs(z - zc) < p.flush_column_reach
-            m = (np.abs(z - zc) < p.flush_reach) & near
-            if m.sum() < p.sparse_min:
+            found = _flush_band(z, t, side, zc, span, params=p)
+            if found is None:
                 continue
-            # the densest 2 cm of the column (5 mm steps), then the median height there
-            lo = zc - p.flush_reach
-            h = np.bincount(((z[m] - lo) / 0.005).astype(np.int64),
-                            minlength=int(2 * p.flush_reach / 0.005) + 1)  # fmt: skip
-            w = np.convolve(h, np.ones(4), mode="valid")
-            zb = lo + 0.005 * int(np.argmax(w)) + p.flush_band
-            zb = float(np.median(z[m][np.abs(z[m] - zb) < p.flush_band]))
-            band = np.abs(z - zb) < p.flush_band
-            n_band = int(band.sum())
-            cover = np.unique(np.floor(t[band] / span * 10)).size / 10
-            halves = min(int((side[band] < 0).sum()), int((side[band] >= 0).sum()))
-            if n_band < max(p.sparse_min, p.flush_conc * near.sum()) or cover < p.sparse_cover:
-                continue
-            if halves < p.flush_half * n_band:
-                continue
+            zb, band, cover = found
             face = _face(w_side, w_z - zb, r, params=p)
             if sensor_z is not None and abs(zb - sensor_z) >= p.flush_sensor:
                 seen = 1 if zb > sensor_z else -1  # its bottom seen from below the band
@@ -267,20 +252,59 @@ def _flush_noisy(
                 unclear.append((zc, zb, hit))
             elif abs(zb + face * r - zc) <= p.flush_node:
                 out.append(hit)
-    # a lift's members are level: a band whose face is unclear is the face that sets its axis
-    # at the height of a member of the same lift whose face was clear, where the other does not
-    clear = [float(f.point[2]) for f in out]
+    out += _lift_faces(out, unclear, r, params=p)
+    return _dedupe(out, params=p)
+
+
+def _flush_band(
+    z: FloatArray, t: FloatArray, side: FloatArray, zc: float, span: float, *, params: TubeParams
+) -> tuple[float, BoolArray, float] | None:
+    """The band of a flush member's column at node height ``zc`` (see :func:`_flush_noisy`;
+    the column's points at heights ``z``, ``t`` along the corridor of ``span`` metres and
+    ``side`` across it, (m,)): its height (metres), which points are in it (m,) and the
+    fraction of tenths of the span it covers; None where the column holds no such band."""
+    p = params
+    near = np.abs(z - zc) < p.flush_column_reach
+    m = (np.abs(z - zc) < p.flush_reach) & near
+    if m.sum() < p.sparse_min:
+        return None
+    # the densest 2 cm of the column (5 mm steps), then the median height there
+    lo = zc - p.flush_reach
+    h = np.bincount(((z[m] - lo) / 0.005).astype(np.int64),
+                    minlength=int(2 * p.flush_reach / 0.005) + 1)  # fmt: skip
+    w = np.convolve(h, np.ones(4), mode="valid")
+    zb = lo + 0.005 * int(np.argmax(w)) + p.flush_band
+    zb = float(np.median(z[m][np.abs(z[m] - zb) < p.flush_band]))
+    band = np.abs(z - zb) < p.flush_band
+    n_band = int(band.sum())
+    cover = np.unique(np.floor(t[band] / span * 10)).size / 10
+    halves = min(int((side[band] < 0).sum()), int((side[band] >= 0).sum()))
+    if n_band < max(p.sparse_min, p.flush_conc * near.sum()) or cover < p.sparse_cover:
+        return None
+    if halves < p.flush_half * n_band:
+        return None
+    return zb, band, cover
+
+
+def _lift_faces(
+    clear: list[_Fit], unclear: list[tuple[float, float, _Fit]], r: float, *, params: TubeParams
+) -> list[_Fit]:
+    """The flush members whose band's face was unclear (``(node height, band height, fit)``),
+    each with the face that sets its axis within ``params.flush_lift`` of a ``clear`` member's
+    (a lift's members are level), where the other face does not; the others are dropped."""
+    heights = [float(f.point[2]) for f in clear]
+    out: list[_Fit] = []
     for zc, zb, hit in unclear:
         faces = [
             fc for fc in (1, -1)
-            if abs(zb + fc * r - zc) <= p.flush_node
-            and any(abs(zb + fc * r - o) < p.flush_lift for o in clear)
+            if abs(zb + fc * r - zc) <= params.flush_node
+            and any(abs(zb + fc * r - o) < params.flush_lift for o in heights)
         ]  # fmt: skip
         if len(faces) == 1:
             out.append(
                 dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r]))
             )
-    return _dedupe(out, params=p)
+    return out
 
 
 def _face(side: FloatArray, dz: FloatArray, r: float, *, params: TubeParams) -> int:
@@ -404,47 +428,56 @@ def _join_collinear(
         if len(part) == 1:
             out.append(fits[part[0]])
             continue
-        ps = [fits[k] for k in part]
-        ref = ps[int(np.argmax([f.length for f in ps]))].direction
-        ln = np.array([f.length for f in ps])
-        dirs = np.array([f.direction * np.sign(f.direction @ ref) for f in ps])
-        wd = np.where(ln >= params.join_short, ln, 1e-3 * ln)  # a short piece's direction is poor
-        dk = (dirs * wd[:, None]).sum(0)
-        dk /= np.linalg.norm(dk)
-        mids = np.array([f.point + 0.5 * (f.t0 + f.t1) * f.direction for f in ps])
-        ck = (mids * ln[:, None]).sum(0) / ln.sum()
-        # the direction through the pieces' middles (each about its own length) where they
-        # spread along the axis: steadier than any one piece's
-        tm = (mids - ck) @ dk
-        if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > params.join_spread:
-            _, _, vt = np.linalg.svd((mids - ck) * np.sqrt(ln)[:, None], full_matrices=False)
-            if abs(float(vt[0] @ dk)) > np.cos(np.radians(params.join_deg)):
-                dk = vt[0] * np.sign(float(vt[0] @ dk))
-        ends = np.concatenate([a[part], b[part]]) - ck
-        te = ends @ dk
-        t0, t1 = float(te.min()), float(te.max())
-        idx = np.unique(np.concatenate([f.index for f in ps]))
-        ti = (pts[idx] - ck) @ dk
-        n_sl = max(1, int(np.ceil((t1 - t0) / params.fixed_slice)))
-        occ = np.unique(np.clip(((ti - t0) / params.fixed_slice).astype(np.int64), 0, n_sl - 1))
-        ray_j = ps[int(np.argmax(ln))].ray  # the longest piece's, made normal to the axis
-        if ray_j is not None:
-            e = ray_j - (ray_j @ dk) * dk
-            ray_j = e / np.linalg.norm(e) if float(np.linalg.norm(e)) > 0.5 else None
-        out.append(
-            _Fit(
-                ray=ray_j,
-                point=ck,
-                direction=dk,
-                radius=ps[0].radius,
-                t0=t0,
-                t1=t1,
-                rms=float(np.sqrt((ln * np.array([f.rms for f in ps]) ** 2).sum() / ln.sum())),
-                straightness=0.0,
-                index=idx,
-                t_index=ti,
-                n_slices=n_sl,
-                n_valid=len(occ),
-            )
-        )
+        ends = np.concatenate([a[part], b[part]])
+        out.append(_joined_pieces(pts, [fits[k] for k in part], ends, params=params))
     return out
+
+
+def _joined_pieces(
+    pts: FloatArray, ps: list[_Fit], ends: FloatArray, *, params: TubeParams
+) -> _Fit:
+    """The fit joining the pieces ``ps`` of one tube (see :func:`_join_collinear`; ``ends``
+    (2 len(ps), 3) are their start and end points): the length-weighted mean direction (a
+    short piece's barely counts), or the line through the pieces' middles where they spread
+    along it, through their length-weighted middle; the outermost ends; the union of their
+    points."""
+    ref = ps[int(np.argmax([f.length for f in ps]))].direction
+    ln = np.array([f.length for f in ps])
+    dirs = np.array([f.direction * np.sign(f.direction @ ref) for f in ps])
+    wd = np.where(ln >= params.join_short, ln, 1e-3 * ln)  # a short piece's direction is poor
+    dk = (dirs * wd[:, None]).sum(0)
+    dk /= np.linalg.norm(dk)
+    mids = np.array([f.point + 0.5 * (f.t0 + f.t1) * f.direction for f in ps])
+    ck = (mids * ln[:, None]).sum(0) / ln.sum()
+    # the direction through the pieces' middles (each about its own length) where they
+    # spread along the axis: steadier than any one piece's
+    tm = (mids - ck) @ dk
+    if float(np.sqrt((ln * tm**2).sum() / ln.sum())) > params.join_spread:
+        _, _, vt = np.linalg.svd((mids - ck) * np.sqrt(ln)[:, None], full_matrices=False)
+        if abs(float(vt[0] @ dk)) > np.cos(np.radians(params.join_deg)):
+            dk = vt[0] * np.sign(float(vt[0] @ dk))
+    ends = ends - ck
+    te = ends @ dk
+    t0, t1 = float(te.min()), float(te.max())
+    idx = np.unique(np.concatenate([f.index for f in ps]))
+    ti = (pts[idx] - ck) @ dk
+    n_sl = max(1, int(np.ceil((t1 - t0) / params.fixed_slice)))
+    occ = np.unique(np.clip(((ti - t0) / params.fixed_slice).astype(np.int64), 0, n_sl - 1))
+    ray_j = ps[int(np.argmax(ln))].ray  # the longest piece's, made normal to the axis
+    if ray_j is not None:
+        e = ray_j - (ray_j @ dk) * dk
+        ray_j = e / np.linalg.norm(e) if float(np.linalg.norm(e)) > 0.5 else None
+    return _Fit(
+        ray=ray_j,
+        point=ck,
+        direction=dk,
+        radius=ps[0].radius,
+        t0=t0,
+        t1=t1,
+        rms=float(np.sqrt((ln * np.array([f.rms for f in ps]) ** 2).sum() / ln.sum())),
+        straightness=0.0,
+        index=idx,
+        t_index=ti,
+        n_slices=n_sl,
+        n_valid=len(occ),
+    )
