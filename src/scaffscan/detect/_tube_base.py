@@ -15,19 +15,29 @@ __all__ = ["_T", "_Fit", "_Line"]
 
 
 _T = TypeVar("_T", "_Line", "_Fit")
+"""A line or a fit: what :func:`_between_uprights` filters."""
 
 
 @dataclass
 class _Line:
+    """A candidate axis: a fragment's line, or a fit's axis to be fitted again."""
+
     point: FloatArray  # (3,)
     direction: FloatArray  # (3,)
     t0: float
     t1: float
+    """Its extent along ``direction`` from ``point``, ``t0`` to ``t1``, metres."""
     members: IntArray  # coarse points
 
 
 @dataclass
 class _Fit:
+    """A tube found: its axis from ``point`` (3,) along the unit ``direction`` (3,) over
+    ``t0`` to ``t1`` (metres), ``radius``, residual ``rms`` and ``straightness`` (metres), the
+    indices ``index`` (k,) of its points and their positions ``t_index`` (k,) along the axis,
+    and its slices (``n_valid`` of ``n_slices`` consistent). In the frame of the detection
+    (the cloud less its origin); :meth:`to_tubefit` turns it into the public type."""
+
     point: FloatArray
     direction: FloatArray
     radius: float
@@ -45,9 +55,12 @@ class _Fit:
 
     @property
     def length(self) -> float:
+        """The axis' extent, metres."""
         return self.t1 - self.t0
 
     def to_tubefit(self, origin: FloatArray) -> TubeFit:
+        """The public :class:`TubeFit`, ``origin`` (3,) added back; ``start`` the lower end
+        (for a level tube the smaller x, then y)."""
         a = self.point + self.t0 * self.direction + origin
         b = self.point + self.t1 * self.direction + origin
         dz = b[2] - a[2]

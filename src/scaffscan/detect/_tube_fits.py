@@ -16,15 +16,7 @@ from scaffscan.geometry._batched import concat_ranges, row_dot
 from scaffscan.geometry._circle import fit_circles
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = [
-    "_common_radius",
-    "_dedupe",
-    "_fit_all",
-    "_gather",
-    "_group_median",
-    "_robust_lines",
-    "_scan_radius",
-]
+__all__ = ["_common_radius", "_dedupe", "_fit_all", "_gather", "_group_median", "_scan_radius"]
 
 
 def _gather(
@@ -457,6 +449,8 @@ def _final_fits(
 def _group_median(
     val: FloatArray, owner: IntArray, valid: npt.NDArray[np.bool_], m: int, default: FloatArray
 ) -> FloatArray:
+    """Per group ``0 .. m - 1``, the median (m,) of the ``valid`` values ``val`` (k,) of group
+    ``owner`` (k,); ``default`` (m,) for a group with none."""
     out = default.copy()
     idx = np.flatnonzero(valid)
     if len(idx) == 0:

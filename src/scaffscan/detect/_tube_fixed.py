@@ -15,15 +15,7 @@ from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry import perpendicular_frame
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = [
-    "_above_top",
-    "_fit_fixed",
-    "_line_step",
-    "_refine_fixed",
-    "_runs",
-    "_strip_shift",
-    "_tube_noise",
-]
+__all__ = ["_fit_fixed", "_tube_noise"]
 
 
 def _tube_noise(pts: FloatArray, lines: list[_Line], r: float, *, params: TubeParams) -> float:

@@ -12,17 +12,11 @@ from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry._batched import row_dot
 from scaffscan.typing import FloatArray, IntArray
 
-__all__ = [
-    "_coarse",
-    "_components",
-    "_flat_surfaces",
-    "_fragments",
-    "_line_of",
-    "_merge",
-]
+__all__ = ["_components", "_flat_surfaces", "_fragments", "_merge"]
 
 
 def _line_of(p: FloatArray, members: IntArray) -> _Line:
+    """The principal line through the points ``p[members]`` and their extent along it."""
     q = p[members]
     c = q.mean(axis=0)
     _, _, vt = np.linalg.svd(q - c, full_matrices=False)
@@ -32,6 +26,7 @@ def _line_of(p: FloatArray, members: IntArray) -> _Line:
 
 
 def _coarse(pts: FloatArray, voxel: float) -> IntArray:
+    """Indices of one point (the first) in each occupied ``voxel`` (metres) of ``pts``."""
     g = np.floor((pts - pts.min(axis=0)) / voxel).astype(np.int64)
     dims = g.max(axis=0) + 1
     key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]

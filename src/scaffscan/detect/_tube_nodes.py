@@ -15,21 +15,17 @@ from scaffscan.geometry._lines import closest_line_points
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
 __all__ = [
-    "_between",
     "_between_uprights",
-    "_collinear",
     "_corridor",
     "_free_by_x",
     "_joined",
     "_level_member",
     "_lift_heights",
-    "_meets",
     "_node_heights",
     "_shared",
     "_split_at_uprights",
     "_upright_pairs",
     "_uprights",
-    "_xy_at",
 ]
 
 

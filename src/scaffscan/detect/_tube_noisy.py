@@ -26,17 +26,7 @@ from scaffscan.detect._tube_params import TubeParams
 from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = [
-    "_behind_strips",
-    "_detect_noisy",
-    "_face",
-    "_flush_noisy",
-    "_held",
-    "_join_collinear",
-    "_levelled",
-    "_sensor_place",
-    "_sensor_z",
-]
+__all__ = ["_detect_noisy", "_face", "_flush_noisy", "_sensor_z"]
 
 
 def _detect_noisy(

@@ -135,7 +135,8 @@ class TubeParams:
     trim_min: float = 0.003
     """...or this (metres) of it."""
     level_tube_deg: float = 10.0
-    """Tubes within this (degrees) of level have a top: what is above it is a deck on them."""
+    """Tubes within this (degrees) of level have a top: what is above it is a deck on them; a
+    tight projection member between two uprights is level within it too."""
     deck_cap_min: float = 0.003
     """Points higher over a level tube's axis than its radius less the noise, or less this
     (metres) where more, are the deck's."""

@@ -11,13 +11,7 @@ from scaffscan.detect._tube_params import TubeParams
 from scaffscan.geometry._batched import concat_ranges
 from scaffscan.typing import FloatArray
 
-__all__ = [
-    "_convolve_same",
-    "_dominant_axes",
-    "_projection_lines",
-    "_ring_kernel",
-    "_runs_along",
-]
+__all__ = ["_projection_lines"]
 
 
 def _dominant_axes(fits: list[_Fit], *, params: TubeParams) -> list[FloatArray]:

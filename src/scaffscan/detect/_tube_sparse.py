@@ -34,15 +34,7 @@ from scaffscan.geometry._circle import (
 from scaffscan.geometry._lines import collinear_fraction
 from scaffscan.typing import FloatArray, IntArray
 
-__all__ = [
-    "_arc_member",
-    "_bends",
-    "_peaks",
-    "_sector",
-    "_sparse_members",
-    "_straight_section",
-    "_strips",
-]
+__all__ = ["_sparse_members", "_straight_section", "_strips"]
 
 
 def _strips(
