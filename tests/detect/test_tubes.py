@@ -557,7 +557,8 @@ def test_no_slam_transom_where_it_was_removed_under_a_deck() -> None:
 
 @pytest.mark.parametrize(("sign", "face"), [(1.0, 1), (-1.0, -1), (0.0, 0)])
 def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) -> None:
-    from scaffscan.detect._tubes import _face
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_noisy import _face
 
     # generate, perturb, recover: 80 points across a 4 cm column over a tube's axis (radius
     # 24 mm), its bottom (rising away from the plane), its crown (falling) or a flat face (a
@@ -566,24 +567,28 @@ def test_a_flush_band_tells_its_bottom_from_its_crown(sign: float, face: int) ->
     r = 0.024
     side = rng.uniform(-0.85 * r, 0.85 * r, 80)
     dz = sign * (r - np.sqrt(r**2 - side**2)) + rng.normal(0.0, 0.008, 80)
-    assert _face(side, dz - np.median(dz), r) == face
+    assert _face(side, dz - np.median(dz), r, params=TubeParams()) == face
 
 
 def test_a_sensor_place_among_its_strips_is_no_sensor() -> None:
-    from scaffscan.detect._tubes import _sensor_z
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_noisy import _sensor_z
 
     # rays of level strips lying in one plane (ground clutter) meet among the strips: no height
     # for the flush search's fallback; a place metres from every strip is the sensor's
     c = np.array([[3.4, -3.0], [3.8, -3.0], [2.9, -3.0], [4.2, -3.0], [1.0, 1.0]])
     res = np.array([0.02, 0.03, 0.01, 0.05, 0.1])
-    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res)) is None
+    p = TubeParams()
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), c, res), params=p) is None
     far = c + np.array([0.0, 5.0])
-    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res)) == pytest.approx(-2.94)
+    assert _sensor_z((np.array([3.5, -2.94]), list(range(5)), far, res), params=p) == pytest.approx(
+        -2.94
+    )
 
 
 def _line_fit(a: list[float], b: list[float]):
     """A noisy-path fit (``_Fit``) from ``a`` to ``b`` (metres), holding no points."""
-    from scaffscan.detect._tubes import _Fit
+    from scaffscan.detect._tube_base import _Fit
 
     a_, b_ = np.asarray(a, dtype=float), np.asarray(b, dtype=float)
     d = (b_ - a_) / np.linalg.norm(b_ - a_)
@@ -593,19 +598,22 @@ def _line_fit(a: list[float], b: list[float]):
 
 
 def test_a_ledger_fit_stopping_short_of_its_uprights_sets_their_nodes_on_noisy_scans() -> None:
-    from scaffscan.detect._tubes import _FLUSH_END, _node_heights
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_nodes import _node_heights
 
     # slam-defects' second lift: every ledger fit stops 0.18 to 0.44 m short of the uprights it
     # meets (the node's coupler and smears), which left that lift no node height at all
     ups = [_line_fit([0.0, 0.0, 0.0], [0.0, 0.0, 6.0]), _line_fit([2.0, 0.0, 0.0], [2.0, 0.0, 6.0])]
     ledger = _line_fit([0.3, 0.0, 3.97], [1.7, 0.0, 3.97])
-    assert _node_heights(ups, [*ups, ledger], 0.024) == [[], []]
-    nodes = _node_heights(ups, [*ups, ledger], 0.024, reach=_FLUSH_END)
+    p = TubeParams()
+    assert _node_heights(ups, [*ups, ledger], 0.024, params=p) == [[], []]
+    nodes = _node_heights(ups, [*ups, ledger], 0.024, reach=p.flush_end, params=p)
     assert nodes == [[pytest.approx(3.97)], [pytest.approx(3.97)]]
 
 
 def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
-    from scaffscan.detect._tubes import _flush_noisy
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_noisy import _flush_noisy
 
     # generate, perturb, recover: a bay 2 m long and 0.73 m deep, its ledgers fitted at 3.97 m,
     # the transoms' bottoms (radius 24 mm, axis 3.975 m) in the gap between the planks' ends:
@@ -625,8 +633,65 @@ def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
         z_axis - r + rng.normal(0.0, 0.008, n),
     ])  # fmt: skip
     x = side + np.repeat([2.0, 0.0], n)
-    members = _flush_noisy(np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None)
+    members = _flush_noisy(
+        np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None, params=TubeParams()
+    )
     assert len(members) == 2
     for f in members:
         assert f.point[2] == pytest.approx(z_axis, abs=0.01)
         assert abs(f.direction[1]) == pytest.approx(1.0)
+
+
+def test_tube_params_defaults_and_a_changed_field() -> None:
+    from scaffscan.detect import TubeParams
+
+    # generate, recover: the defaults are what detect_tubes uses without params; a fit must
+    # fill arc_bins of the twelve 30-degree sectors about its axis, and a half cylinder (a
+    # scanner's view) fills six: asking for all twelve leaves no tube
+    rng = np.random.default_rng(3)
+    start = np.array([2.0, 1.0, 0.5])
+    cloud = PointCloud(_half_cylinder(start, start + [0.0, 0.0, 1.5], 0.024, rng))
+    default = detect_tubes(cloud)
+    assert len(default) == 1
+    same = detect_tubes(cloud, params=TubeParams())
+    assert np.array_equal(same[0].tube.start, default[0].tube.start)
+    assert np.array_equal(same[0].point_index, default[0].point_index)
+    assert detect_tubes(cloud, params=TubeParams(arc_bins=12)) == []
+
+
+@pytest.mark.parametrize(
+    "values",
+    [{"noisy": -0.001}, {"neighbours": 16.5}, {"max_rounds": 1}, {"sparse_span": (3.2, 0.5)}],
+)
+def test_tube_params_refuse_bad_values(values: dict[str, object]) -> None:
+    from scaffscan.detect import TubeParams
+    from scaffscan.errors import InvalidInputError
+
+    with pytest.raises(InvalidInputError):
+        TubeParams(**values)
+    with pytest.raises(InvalidInputError, match="TubeParams"):
+        detect_tubes(PointCloud(np.zeros((30, 3))), params=values)
+
+
+def test_every_tube_param_is_documented() -> None:
+    import ast
+    import inspect
+    import itertools
+
+    from scaffscan.detect import TubeParams, _tube_params
+
+    body = next(
+        n for n in ast.parse(inspect.getsource(_tube_params)).body if isinstance(n, ast.ClassDef)
+    ).body
+    documented = {
+        a.target.id
+        for a, doc in itertools.pairwise(body)
+        if isinstance(a, ast.AnnAssign)
+        and isinstance(a.target, ast.Name)
+        and isinstance(doc, ast.Expr)
+        and isinstance(doc.value, ast.Constant)
+        and isinstance(doc.value.value, str)
+    }
+    fields = set(TubeParams.__dataclass_fields__)
+    assert len(fields) > 100
+    assert fields - documented == set()

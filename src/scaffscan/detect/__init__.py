@@ -12,6 +12,7 @@ from scaffscan.detect._roles import assign_roles
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surfaces import mask_surfaces
 from scaffscan.detect._toe_boards import detect_toe_boards
+from scaffscan.detect._tube_params import TubeParams
 from scaffscan.detect._tubes import detect_tubes
 from scaffscan.detect._types import Levelled, TubeFit
 
@@ -22,6 +23,7 @@ __all__ = [
     "Levelled",
     "RoleParams",
     "TubeFit",
+    "TubeParams",
     "assign_roles",
     "deck_coverage",
     "detect_base_plates",
