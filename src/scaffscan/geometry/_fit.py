@@ -109,6 +109,11 @@ def fit_plane(points: ArrayLike) -> Plane | FitFailure:
     return Plane(normal=n, offset=float(n @ c), rms=float(s[2] / np.sqrt(len(p))))
 
 
+_COLLINEAR = 1e-9
+"""Points whose smaller principal spread is below this fraction of the larger are collinear
+(unitless; far below any arc a scanner sees: a 48 mm tube's 10° arc spreads 1e-2)."""
+
+
 def fit_circle(points: ArrayLike) -> Circle2D | FitFailure:
     """Algebraic (Kasa) circle fit refined by Gauss-Newton, points (n, 2), n >= 3.
 
@@ -130,6 +135,10 @@ def fit_circle(points: ArrayLike) -> Circle2D | FitFailure:
     if scale == 0.0:
         return FitFailure("all points coincide")
     q = q / scale
+    spread = np.linalg.svd(q, compute_uv=False)
+    if spread[-1] <= _COLLINEAR * spread[0]:
+        # the least-squares circle of collinear points depends on the LAPACK build: refuse it
+        return FitFailure("points are collinear")
     a = np.c_[q, np.ones(len(q))]
     b = (q**2).sum(axis=1)
     sol, *_ = np.linalg.lstsq(a, b, rcond=None)
