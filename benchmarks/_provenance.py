@@ -54,3 +54,39 @@ def json_default(o: Any) -> Any:
     if isinstance(o, np.ndarray):
         return o.tolist()
     raise TypeError(f"not JSON: {type(o).__name__}")
+
+
+def machine() -> str:
+    """This machine in a few words: cores, memory, Python, platform."""
+    import os
+    import platform
+
+    try:
+        pages = os.sysconf("SC_PHYS_PAGES") * os.sysconf("SC_PAGE_SIZE")
+        mem = f", {pages / 2**30:.0f} GiB"
+    except (ValueError, OSError, AttributeError):
+        mem = ""
+    return f"{os.cpu_count()} cores{mem}, Python {platform.python_version()}, {platform.system()}"
+
+
+def report_header(title: str, about: str, *, command: str) -> str:
+    """The opening of a benchmark's Markdown report: what it measures, and the command, machine,
+    date and commit it was measured with (a report without them cannot be rerun or trusted)."""
+    import datetime
+
+    state = src_state()
+    commit = (state["commit"] or "unknown")[:12]
+    if state["uncommitted"]:
+        commit += f" with uncommitted changes to {', '.join(state['uncommitted'])}"
+    return (
+        f"# {title}\n\n{about}\n\n"
+        f"- command: `{command}`\n"
+        f"- machine: {machine()}\n"
+        f"- date: {datetime.date.today().isoformat()}\n"
+        f"- commit: {commit} (source digest {state['digest']})\n\n"
+    )
+
+
+def command_line(script: str, argv: list[str]) -> str:
+    """How this run was started, as a user would type it."""
+    return " ".join(["python", f"benchmarks/{script}", *argv])

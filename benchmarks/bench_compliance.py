@@ -1,4 +1,4 @@
-"""Benchmark: design compliance (issue 6) on simulated sites erected with known differences.
+"""Benchmark: design compliance on simulated sites erected with known differences.
 
 For each site of ``benchmarks/compliance_sites.py``: generate the design (the clean model),
 erect it with the site's changes (``inject_defect``), build the site, scan it (TLS or SLAM),
@@ -63,7 +63,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _provenance import json_default, src_state
+from _provenance import command_line, json_default, report_header, src_state
 from compliance_sites import BY_NAME, SITES, ComplianceSite, describe
 
 RESULTS = Path(__file__).resolve().parent / "results"
@@ -872,6 +872,20 @@ def markdown(
     return "\n".join(lines) + "\n"
 
 
+def _header() -> str:
+    """The report's opening: what it measures, the command, machine, date and commit."""
+    return report_header(
+        "Design compliance",
+        (
+            "Simulated sites erected with known differences from their design (removed and moved "
+            "components, a longer bay, a step more or fewer, a sheeted bay), scanned by "
+            "terrestrial stations or a SLAM walk, each checked against its design given as "
+            "design.json, DXF and drawing sheets, plus designs that must be refused or flagged."
+        ),
+        command=command_line("bench_compliance.py", sys.argv[1:]),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the quick sites only (no big site)")
@@ -936,7 +950,7 @@ def main(argv: list[str] | None = None) -> int:
         f" (uncommitted: {', '.join(src_start['uncommitted'])})" if src_start["uncommitted"] else ""
     )
     md += "; src changed during the run.\n" if doc["src"]["changed_during_run"] else ".\n"
-    (out / f"{stem}.md").write_text(md)
+    (out / f"{stem}.md").write_text(_header() + md)
     met = sum(t["met"] for t in targets)
     print(
         f"bench_compliance: {len(chosen)} sites, {len(rows)} runs; targets met "

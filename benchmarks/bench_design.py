@@ -29,6 +29,7 @@ from typing import Any
 
 import numpy as np
 
+from _provenance import command_line, report_header
 from scaffscan.drawing import design_origin
 from scaffscan.evaluate import evaluate
 from scaffscan.geometry import RigidTransform
@@ -257,6 +258,19 @@ def _markdown(rows: list[dict[str, Any]], targets: dict[str, dict[str, Any]]) ->
     return "\n".join(lines) + "\n"
 
 
+def _header() -> str:
+    """The report's opening: what it measures, the command, machine, date and commit."""
+    return report_header(
+        "Design drawings",
+        (
+            "Rendered designs (1-8 bays, 1-4 lifts, with and without a stair, colour and "
+            "monochrome, clean and degraded) read back from a sheet, a 2D DXF and an IFC, and "
+            "scored against the truth in the design frame."
+        ),
+        command=command_line("bench_design.py", sys.argv[1:]),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the quick designs only")
@@ -300,7 +314,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": {"python": platform.python_version(), "platform": platform.platform()},
     }
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=str))
-    (out / f"{stem}.md").write_text(_markdown(rows, targets))
+    (out / f"{stem}.md").write_text(_header() + _markdown(rows, targets))
     print(f"bench_design: {len(specs)} designs x {len(formats)} formats; targets met "
           f"{met}/{len(targets)}; wall {doc['wall_seconds']} s")  # fmt: skip
     return 0 if met == len(targets) else 1

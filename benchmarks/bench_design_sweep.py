@@ -1,4 +1,4 @@
-"""Benchmark: a wider sweep of degraded drawing sheets, counts and errors (issue 5).
+"""Benchmark: a wider sweep of degraded drawing sheets, counts and errors.
 
 Eleven designs (:data:`CASES`: 2x1 to 5x3 bays x lifts, with and without a stair, seeds other
 than bench_design's), each rendered as a scanned print would be (JPEG 70 inside the renderer,
@@ -28,6 +28,7 @@ from typing import Any
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _provenance import command_line, report_header
 from bench_design import RESULTS, score
 from scaffscan.drawing import design_origin
 from scaffscan.geometry import RigidTransform
@@ -99,6 +100,19 @@ def _markdown(rows: list[dict[str, Any]]) -> str:
     return "\n".join(lines) + "\n"
 
 
+def _header() -> str:
+    """The report's opening: what it measures, the command, machine, date and commit."""
+    return report_header(
+        "Degraded drawing sheets",
+        (
+            "Eleven designs drawn as degraded sheets (JPEG, blur, skew), in colour and "
+            "monochrome, each as PNG and as JPEG, read back and scored: counts, tube and board "
+            "errors, read time."
+        ),
+        command=command_line("bench_design_sweep.py", sys.argv[1:]),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--cases", help="comma-separated case names (default: all)")
@@ -142,7 +156,7 @@ def main(argv: list[str] | None = None) -> int:
         "machine": {"python": platform.python_version(), "platform": platform.platform()},
     }
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=str))
-    (out / f"{stem}.md").write_text(_markdown(rows))
+    (out / f"{stem}.md").write_text(_header() + _markdown(rows))
     print(f"bench_design_sweep: {len(rows)} sheets; every count right, none redundant: "
           f"colour {by_style['colour']}, mono {by_style['mono']}; "
           f"wall {doc['wall_seconds']} s")  # fmt: skip

@@ -41,6 +41,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
+from _provenance import command_line, report_header
 from scaffscan.cloud import PointCloud
 from scaffscan.evaluate import SCORE_KEYS, evaluate, points_per_component
 from scaffscan.model import Component, Report, ScaffoldModel, Stair, Tube
@@ -463,6 +464,20 @@ def _mm(v: float | None) -> float | None:
 # ---------------------------------------------------------------- main
 
 
+def _header() -> str:
+    """The report's opening: what it measures, the command, machine, date and commit."""
+    return report_header(
+        "As-built model",
+        (
+            "Every site of `benchmarks/sites.py` (terrestrial and SLAM scans, 2 mm and 15 mm "
+            "noise, tilt, clutter, site-grid coordinates with yaw, 2-8 bays, 1-4 lifts, defects) "
+            "inspected blind and scored against the truth; truth components with fewer than 20 "
+            "scan points are left out. Scores are pooled per scanner."
+        ),
+        command=command_line("bench_inspect.py", sys.argv[1:]),
+    )
+
+
 def main(argv: list[str] | None = None, *, sites: Sequence[SiteSpec] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--sites", help="comma-separated site names (default: all)")
@@ -524,7 +539,7 @@ def main(argv: list[str] | None = None, *, sites: Sequence[SiteSpec] | None = No
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     (out / "bench_inspect.json").write_text(json.dumps(result, indent=2) + "\n")
-    (out / "bench_inspect.md").write_text(markdown(pooled, targets, big))
+    (out / "bench_inspect.md").write_text(_header() + markdown(pooled, targets, big))
     print(summary_line(pooled, targets, big, len(records)))
     if failed:
         return 1

@@ -8,8 +8,8 @@ more (``warm_s``), with the process CPU time of that best run (``cpu_s``, both c
 Masks: for each scan, on the points that survive the 1 cm voxel step, ``kept`` is the fraction
 of scaffold points (simulator ``label`` > 0) in the ``scaffold`` mask and ``removed`` the
 fraction of background points out of it. Scans (:func:`scaffscan.pipeline.simulate`): TLS at
-0.1, 0.15, 0.2 and 0.3 degrees (2 bays x 1 lift, the scan of issue 3), TLS 15 mm noise, TLS
-without clutter or people (4 x 2), TLS placed in site-grid coordinates with a 37 degree yaw and
+0.1, 0.15, 0.2 and 0.3 degrees (2 bays x 1 lift: its wall once took the vertical), TLS 15 mm noise,
+TLS without clutter or people (4 x 2), TLS placed in site-grid coordinates with a 37 degree yaw and
 a 10 degree tilt (5 x 2), a tall narrow one (1 x 4), a long one (8 x 1), SLAM at its default
 0.2 degrees and at 0.4 degrees (15 mm noise, two passes with drift), and SLAM placed (4 x 4).
 

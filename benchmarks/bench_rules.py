@@ -1,4 +1,4 @@
-"""Benchmark: the safety rules (issue 4) on simulated sites with injected defects.
+"""Benchmark: the safety rules on simulated sites with injected defects.
 
 For each site of ``benchmarks/rule_sites.py``: simulate it (in a child process), hand the cloud,
 with the simulator's ``label`` and ``component`` fields removed, to
@@ -64,7 +64,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from _provenance import SRC, digest, json_default, src_state
+from _provenance import SRC, command_line, digest, json_default, report_header, src_state
 from rule_sites import BY_NAME, RULE_DEFECTS, SITES, defect_bays
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Bay, Finding, Report, ScaffoldModel, Severity, Tube
@@ -492,7 +492,7 @@ def _check(name: str, value: float | None, limit: float, *, at_least: bool) -> d
 
 
 def check_targets(pooled: Mapping[str, Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Issue 4's targets against the pooled figures (per scanner, and overall)."""
+    """The targets against the pooled figures (per scanner, and overall)."""
     out = []
     for scanner in ("tls", "slam"):
         p = pooled.get(scanner)
@@ -698,6 +698,19 @@ def snapshot_src() -> Path:
 # ---------------------------------------------------------------- main
 
 
+def _header() -> str:
+    """The report's opening: what it measures, the command, machine, date and commit."""
+    return report_header(
+        "Safety rules",
+        (
+            "Simulated sites with injected defects (terrestrial and SLAM, 3-5 bays, 1-3 lifts, "
+            "yaw, tilt and site-grid offsets, clean sites, sheeted bays), inspected blind with "
+            "the `en` pack and scored against the injected defects."
+        ),
+        command=command_line("bench_rules.py", sys.argv[1:]),
+    )
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--sites", help="comma-separated site names (default: all)")
@@ -789,7 +802,7 @@ def main(argv: list[str] | None = None) -> int:
         md += f" (uncommitted: {', '.join(src_start['uncommitted'])})"
     md += " (snapshot taken at the start)" if snap is not None else ""
     md += "; the measured src changed during the run.\n" if changed else ".\n"
-    (out / f"{stem}.md").write_text(md)
+    (out / f"{stem}.md").write_text(_header() + md)
     warn = "; WARNING: src changed during the run" if changed else ""
     print(summary_line(pooled, targets, len(records)) + f"; wall {wall:.0f} s{warn}")
     if failed:

@@ -1,7 +1,7 @@
 """The safety-rule benchmark suite: simulated sites with injected defects (``bench_rules.py``).
 
-Each :class:`~sites.SiteSpec` is one call of :func:`scaffscan.pipeline.simulate`. Issue 4 asks
-for recall on seven defects, precision, no defect-bearing bay judged ``safe``, no critical
+Each :class:`~sites.SiteSpec` is one call of :func:`scaffscan.pipeline.simulate`. The targets
+are recall on seven defects, precision, no defect-bearing bay judged ``safe``, no critical
 finding on a clean site and ``not_observed`` for a region no scanner saw, so the suite has:
 
 - 13 TLS sites (0.1 to 0.12 degrees): 10 carry two or three defects, each in a different bay,
@@ -39,7 +39,7 @@ RULE_DEFECTS: tuple[str, ...] = (
     "upright_out_of_plumb",
     "missing_brace",
 )
-"""The injected defects issue 4 sets a recall target for (simulator names = finding codes)."""
+"""The injected defects with a recall target (simulator names = finding codes)."""
 
 _T = 0.12
 _T10 = 0.1
