@@ -25,12 +25,8 @@ from typing import Any
 import numpy as np
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect._platforms import (
-    _check_bays,
-    _check_cloud,
-    _check_normals,
-    _Frame,
-)
+from scaffscan.detect._bay_frame import _Frame
+from scaffscan.detect._inputs import _check_bays, _check_cloud, _check_normals
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Board, Component, ComponentKind, Stair
 from scaffscan.typing import BoolArray, FloatArray, IntArray

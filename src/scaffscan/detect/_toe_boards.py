@@ -24,7 +24,7 @@ import numpy as np
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
-from scaffscan.detect._platforms import _check_cloud
+from scaffscan.detect._inputs import _check_cloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_DIAMETER, Bay, Board, Component, ComponentKind
 from scaffscan.typing import FloatArray
