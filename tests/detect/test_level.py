@@ -8,7 +8,7 @@ import pytest
 from scaffscan import pipeline
 from scaffscan.cloud import PointCloud
 from scaffscan.detect import Levelled, level_cloud, point_features
-from scaffscan.detect._level import _voxel_first
+from scaffscan.detect._level_geometry import _voxel_first
 from scaffscan.geometry import RigidTransform
 from scaffscan.synth import build_site, generate_scaffold, placement, scan_tls
 from scaffscan.synth._testscene import small_site

@@ -5,6 +5,7 @@ from scaffscan.detect._bays import detect_bays
 from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
+from scaffscan.detect._level_params import LevelParams
 from scaffscan.detect._platform_params import PlatformParams
 from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
 from scaffscan.detect._roles import assign_roles, facade_frame
@@ -17,6 +18,7 @@ from scaffscan.detect._types import Levelled, TubeFit
 __all__ = [
     "ZONES",
     "Features",
+    "LevelParams",
     "Levelled",
     "PlatformParams",
     "TubeFit",

@@ -1,0 +1,188 @@
+"""What the detectors ignore in a levelled scan: the ground band (but for the feet of structure
+standing on it), the wall and what is behind it, isolated specks, and clutter (ground-standing
+objects, low and away from the scaffold's footprint), from connected clusters of cubic cells."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from scaffscan.detect._level_geometry import _dilate, _grid_index
+from scaffscan.detect._level_ground import _ground_height
+from scaffscan.detect._level_params import LevelParams
+from scaffscan.typing import BoolArray, FloatArray, IntArray
+
+__all__ = ["_masks"]
+
+
+def _masks(
+    p: FloatArray,
+    sample: FloatArray,
+    *,
+    ground_rms: float,
+    wall_rms: float | None,
+    no_ground: bool = False,
+    gen: np.random.Generator,
+    prm: LevelParams,
+) -> dict[str, BoolArray]:
+    """The masks of :func:`level_cloud` over the local points ``p`` (n, 3).
+
+    With ``no_ground`` the ground mask is empty and heights are ``z`` itself.
+    """
+    n = len(p)
+    tol = float(np.clip(prm.ground_sigmas * ground_rms, prm.ground_tol_min, prm.ground_tol_max))
+    if no_ground:
+        z = p[:, 2].copy()
+    else:
+        h, h_lo, h_cell = _ground_height(sample, tol, prm)
+        z = p[:, 2] - h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
+    if wall_rms is not None:
+        wall_tol = float(
+            np.clip(
+                prm.wall_sigmas * wall_rms + prm.wall_tol_pad, prm.wall_tol_min, prm.wall_tol_max
+            )
+        )
+        wall = p[:, 1] < wall_tol
+    else:
+        wall = np.zeros(n, dtype=bool)
+    ground = (z < tol) & ~wall & (not no_ground)
+    if not no_ground:
+        ground &= ~_standing_feet(p, z, ground, wall, tol, prm)
+    rest = np.flatnonzero(~(ground | wall))
+    noise = np.zeros(n, dtype=bool)
+    clutter = np.zeros(n, dtype=bool)
+    if len(rest):
+        is_noise, is_clutter = _clusters(p[rest], z[rest], gen, prm)
+        noise[rest[is_noise]] = True
+        clutter[rest[is_clutter]] = True
+    scaffold = ~(ground | wall | noise | clutter)
+    return {
+        "ground": ground,
+        "wall": wall,
+        "noise": noise,
+        "clutter": clutter,
+        "scaffold": scaffold,
+    }
+
+
+def _standing_feet(
+    p: FloatArray, z: FloatArray, ground: BoolArray, wall: BoolArray, tol: float, prm: LevelParams
+) -> BoolArray:
+    """Points of the ground band under structure that rises from it (base plates, upright feet).
+
+    A plan cell (``prm.feet_cell``, 5 cm) holding at least ``prm.feet_min_points`` points between
+    ``tol + prm.feet_clearance`` and ``prm.feet_top`` above the ground, and its eight
+    neighbours, are taken out of the ground band.
+    """
+    out = np.zeros(len(p), dtype=bool)
+    above = (~wall) & (z > tol + prm.feet_clearance) & (z < prm.feet_top)
+    if above.sum() < 2:
+        return out
+    cell = prm.feet_cell
+    q = p[above, :2]
+    lo = q.min(axis=0) - 2 * cell
+    shape = (int((q[:, 0].max() - lo[0]) / cell) + 3, int((q[:, 1].max() - lo[1]) / cell) + 3)
+    if shape[0] * shape[1] > 50_000_000:
+        return out
+    counts = np.bincount(_grid_index(q, lo, cell, shape), minlength=shape[0] * shape[1])
+    occ2 = (counts >= prm.feet_min_points).reshape(shape)
+    grown = occ2.copy()
+    grown[1:, :] |= occ2[:-1, :]
+    grown[:-1, :] |= occ2[1:, :]
+    g2 = grown.copy()
+    g2[:, 1:] |= grown[:, :-1]
+    g2[:, :-1] |= grown[:, 1:]
+    gi = np.flatnonzero(ground)
+    gp = p[gi, :2]
+    inside = (
+        (gp[:, 0] >= lo[0])
+        & (gp[:, 1] >= lo[1])
+        & (gp[:, 0] < lo[0] + shape[0] * cell)
+        & (gp[:, 1] < lo[1] + shape[1] * cell)
+    )
+    gi, gp = gi[inside], gp[inside]
+    out[gi[g2.ravel()[_grid_index(gp, lo, cell, shape)]]] = True
+    return out
+
+
+def _clusters(
+    p: FloatArray, z: FloatArray, gen: np.random.Generator, prm: LevelParams
+) -> tuple[BoolArray, BoolArray]:
+    """Noise and clutter flags (m,) of the points ``p`` left after the ground and the wall.
+
+    ``z`` is each point's height above the ground. Clusters are the connected sets of occupied
+    cubic cells (26-neighbourhood) whose edge is the linking distance.
+    """
+    m = len(p)
+    if m < prm.min_points:
+        return np.zeros(m, dtype=bool), np.zeros(m, dtype=bool)
+    lab, k = _components(p, _link_distance(p, gen, prm))
+    size = np.bincount(lab, minlength=k)
+    zmin = np.full(k, np.inf)
+    zmax = np.full(k, -np.inf)
+    np.minimum.at(zmin, lab, z)
+    np.maximum.at(zmax, lab, z)
+    is_noise = size < prm.min_cluster_points
+    tall = zmax >= prm.tall
+    main = tall.copy()
+    if not tall.any():
+        main[int(np.argmax(size))] = True
+    # the footprint of the main clusters, widened by two cells
+    cells = np.floor(p[:, :2] / prm.footprint_cell).astype(np.int64)
+    cells -= cells.min(axis=0) - 2
+    shape = (int(cells[:, 0].max()) + 3, int(cells[:, 1].max()) + 3)
+    flat = cells[:, 0] * shape[1] + cells[:, 1]
+    fp = np.zeros(shape[0] * shape[1], dtype=bool)
+    fp[flat[main[lab]]] = True
+    fp2 = _dilate(fp.reshape(shape), prm.footprint_grow)
+    frac = np.bincount(lab, weights=fp2.ravel()[flat], minlength=k) / np.maximum(size, 1)
+    low = zmin < prm.clutter_foot
+    is_clutter = low & ~tall & ~main & (frac < prm.clutter_inside_share) & ~is_noise
+    return is_noise[lab], is_clutter[lab]
+
+
+def _components(p: FloatArray, cell: float) -> tuple[IntArray, int]:
+    """Connected-component label (n,) of each point over occupied ``cell`` cubes, and count."""
+    from scipy.sparse import coo_matrix
+    from scipy.sparse.csgraph import connected_components
+
+    g = np.floor(p / cell).astype(np.int64)
+    g -= g.min(axis=0) - 1
+    dims = g.max(axis=0) + 2
+    key = (g[:, 0] * dims[1] + g[:, 1]) * dims[2] + g[:, 2]
+    ukey, inv = np.unique(key, return_inverse=True)
+    inv = inv.ravel()
+    u = len(ukey)
+    rows, cols = [np.arange(u)], [np.arange(u)]
+    for dx, dy, dz in _HALF_NEIGHBOURS:
+        nk = ukey + (dx * dims[1] + dy) * dims[2] + dz
+        pos = np.minimum(np.searchsorted(ukey, nk), u - 1)
+        hit = ukey[pos] == nk
+        rows.append(np.flatnonzero(hit))
+        cols.append(pos[hit])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r), dtype=np.int8), (r, c)), shape=(u, u)).tocsr()
+    k, lab = connected_components(graph, directed=False)
+    out: IntArray = np.asarray(lab, dtype=np.int64)[inv]
+    return out, int(k)
+
+
+_HALF_NEIGHBOURS = [
+    (dx, dy, dz)
+    for dx in (-1, 0, 1)
+    for dy in (-1, 0, 1)
+    for dz in (-1, 0, 1)
+    if (dx, dy, dz) > (0, 0, 0)
+]
+"""The 13 cell offsets that, with their negatives, make the 26-neighbourhood."""
+
+
+def _link_distance(p: FloatArray, gen: np.random.Generator, prm: LevelParams) -> float:
+    """Linking distance of the clusters: ``prm.link_factor`` (3) times the
+    ``prm.link_percentile`` (90th) percentile nearest-neighbour spacing, clipped."""
+    from pykdtree.kdtree import KDTree
+
+    q = np.ascontiguousarray(p - p.mean(axis=0), dtype=np.float32)
+    sel = gen.choice(len(q), min(len(q), prm.link_sample), replace=False)
+    d, _ = KDTree(q, leafsize=16).query(q[sel], k=2)
+    s90 = float(np.percentile(d[:, 1], prm.link_percentile))
+    return float(np.clip(prm.link_factor * s90, prm.link_min, prm.link_max))
