@@ -17,31 +17,57 @@ every point within a few noise widths of such a surface, in its cells or the cel
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numpy as np
-import numpy.typing as npt
 from scipy.sparse import coo_matrix
 from scipy.sparse.csgraph import connected_components
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
-from scaffscan.typing import FloatArray
+from scaffscan.detect._param_check import check_param_fields, check_params_type
+from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["mask_surfaces"]
+__all__ = ["SurfaceParams", "mask_surfaces"]
 
-BoolArray = npt.NDArray[np.bool_]
-IntArray = npt.NDArray[np.int64]
 
-_MIN_CELL_POINTS = 12
-_FLAT = 0.4
-"""A planar cell's smallest spread is at most this fraction of its middle one."""
-_SPREAD = 0.035
-"""... and its middle spread (standard deviation) is at least this, metres: more than a tube's
-cross-section (48 mm wide: at most about 17 mm, plus noise) shows."""
-_FILL = 0.5
-"""A surface's cells cover at least this fraction of the rectangle its extent spans: a sheet is
-solid, two stair stringers crossing in one plane are not."""
-_MAX_NZ = 0.3
-"""A vertical surface's normal has at most this vertical component."""
+@dataclass(frozen=True, kw_only=True)
+class SurfaceParams:
+    """Thresholds of :func:`scaffscan.detect.mask_surfaces`, one documented field each.
+
+    The cell size and the smallest surface stay arguments of ``mask_surfaces``; lengths are
+    metres.
+
+    Examples
+    --------
+    >>> SurfaceParams().max_nz
+    0.3
+    """
+
+    min_cell_points: int = 12
+    """Fewest points of a planar cell (and of a cloud worth searching)."""
+    flat: float = 0.4
+    """A planar cell's smallest spread is at most this fraction of its middle one..."""
+    spread: float = 0.035
+    """...and its middle spread (standard deviation) is at least this, metres: more than a
+    tube's cross-section (48 mm wide: at most about 17 mm, plus noise) shows."""
+    max_nz: float = 0.3
+    """A vertical surface's normal (a cell's and the whole surface's) has at most this vertical
+    component."""
+    coplanar_cos: float = 0.9
+    """Neighbouring planar cells join where their normals' dot product exceeds this..."""
+    coplanar_offset: float = 0.25
+    """...and one's mean lies within this fraction of a cell of the other's plane."""
+    fill: float = 0.5
+    """A surface's cells cover at least this fraction of the rectangle its extent spans: a
+    sheet is solid, two stair stringers crossing in one plane are not."""
+    tol_sigmas: float = 2.5
+    """Points within this many rms of a surface's plane are on it..."""
+    min_tol: float = 0.01
+    """...or within this, metres, where more."""
+
+    def __post_init__(self) -> None:
+        check_param_fields(self)
 
 
 def _moments(
@@ -61,12 +87,48 @@ def _moments(
     return count, mean, cov
 
 
+@dataclass(frozen=True)
+class _Cells:
+    """The occupied cubic cells of a cloud: their sorted ``keys`` (k,), the cell of each point
+    ``inverse`` (n,), the grid ``dims`` (3,), and per cell its point ``count``, ``mean`` (k, 3)
+    and covariance ``cov`` (k, 3, 3)."""
+
+    keys: IntArray
+    inverse: IntArray
+    dims: IntArray
+    count: FloatArray
+    mean: FloatArray
+    cov: FloatArray
+
+    @classmethod
+    def of(cls, xyz: FloatArray, cell: float) -> _Cells:
+        ijk = np.floor((xyz - xyz.min(axis=0)) / cell).astype(np.int64)
+        dims = ijk.max(axis=0) + 3
+        ijk += 1
+        keys = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
+        cells, inverse = np.unique(keys, return_inverse=True)
+        count, mean, cov = _moments(xyz, inverse, len(cells))
+        return cls(cells, inverse, dims, count, mean, cov)
+
+    def ijk(self, rows: IntArray) -> IntArray:
+        """Grid indices (m, 3) of the cells ``rows``."""
+        d = self.dims
+        return np.stack(np.unravel_index(self.keys[rows], (d[0], d[1], d[2])), axis=1)
+
+    def key(self, ijk: IntArray) -> IntArray:
+        """Keys (m,) of the grid indices ``ijk`` (m, 3)."""
+        d = self.dims
+        out: IntArray = (ijk[:, 0] * d[1] + ijk[:, 1]) * d[2] + ijk[:, 2]
+        return out
+
+
 def mask_surfaces(
     cloud: PointCloud,
     *,
     cell: float = 0.2,
     min_area: float = 1.0,
     min_width: float = 0.6,
+    params: SurfaceParams | None = None,
 ) -> BoolArray:
     """Points on large vertical surfaces (sheeting, hoarding, cabin walls): see the module notes.
 
@@ -81,6 +143,9 @@ def mask_surfaces(
     min_width : float
         Smallest extent of a surface across its longest direction in its plane, metres
         (measured as sqrt(12) standard deviations of its cells).
+    params : SurfaceParams, optional
+        The inner thresholds (planar cells, coplanar neighbours, solidity, the band masked);
+        ``SurfaceParams()`` where ``None``.
 
     Returns
     -------
@@ -101,48 +166,62 @@ def mask_surfaces(
     check_positive(cell, name="cell")
     check_positive(min_area, name="min_area")
     check_positive(min_width, name="min_width")
+    prm = check_params_type(params, SurfaceParams)
     xyz = cloud.xyz
     out = np.zeros(len(xyz), dtype=bool)
-    if len(xyz) < _MIN_CELL_POINTS:
+    if len(xyz) < prm.min_cell_points:
         return out
-    ijk = np.floor((xyz - xyz.min(axis=0)) / cell).astype(np.int64)
-    dims = ijk.max(axis=0) + 3
-    ijk += 1
-    keys = (ijk[:, 0] * dims[1] + ijk[:, 1]) * dims[2] + ijk[:, 2]
-    cells, inverse = np.unique(keys, return_inverse=True)
-    count, mean, cov = _moments(xyz, inverse, len(cells))
-    w, v = np.linalg.eigh(cov)
+    cs = _Cells.of(xyz, cell)
+    idx, normal = _planar_cells(cs, prm)
+    if len(idx) < min_area / cell**2:
+        return out
+    label, n_comp = _join_coplanar(cs, idx, normal, cell, prm)
+    sizes = np.bincount(label, minlength=n_comp)
+    for g in np.nonzero(sizes * cell**2 >= min_area)[0]:
+        members = idx[label == g]
+        hit = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
+        if hit is not None:
+            out[hit] = True
+    return out
+
+
+def _planar_cells(cs: _Cells, prm: SurfaceParams) -> tuple[IntArray, FloatArray]:
+    """The planar cells with a horizontal normal (rows into ``cs``), and every cell's normal."""
+    w, v = np.linalg.eigh(cs.cov)
     sd = np.sqrt(np.clip(w, 0.0, None))
     normal = v[:, :, 0]
     planar = (
-        (count >= _MIN_CELL_POINTS)
-        & (sd[:, 1] >= _SPREAD)
-        & (sd[:, 0] <= _FLAT * sd[:, 1])
-        & (np.abs(normal[:, 2]) <= _MAX_NZ)
+        (cs.count >= prm.min_cell_points)
+        & (sd[:, 1] >= prm.spread)
+        & (sd[:, 0] <= prm.flat * sd[:, 1])
+        & (np.abs(normal[:, 2]) <= prm.max_nz)
     )
-    idx = np.nonzero(planar)[0]
-    if len(idx) < min_area / cell**2:
-        return out
-    # coplanar neighbours among the 26 around each planar cell
-    pkeys = cells[idx]  # sorted, as np.unique returns them
-    ci = np.stack(np.unravel_index(cells[idx], (dims[0], dims[1], dims[2])), axis=1)
+    return np.nonzero(planar)[0], normal
+
+
+def _join_coplanar(
+    cs: _Cells, idx: IntArray, normal: FloatArray, cell: float, prm: SurfaceParams
+) -> tuple[IntArray, int]:
+    """Surface label (m,) of each planar cell ``idx`` and the count: coplanar neighbours among
+    the 26 around each planar cell join."""
+    pkeys = cs.keys[idx]  # sorted, as np.unique returns them
+    ci = cs.ijk(idx)
     rows, cols = [], []
     for dx in (-1, 0, 1):
         for dy in (-1, 0, 1):
             for dz in (-1, 0, 1):
                 if (dx, dy, dz) <= (0, 0, 0):
                     continue
-                nb = ci + np.array([dx, dy, dz])
-                nk = (nb[:, 0] * dims[1] + nb[:, 1]) * dims[2] + nb[:, 2]
+                nk = cs.key(ci + np.array([dx, dy, dz]))
                 j = np.minimum(np.searchsorted(pkeys, nk), len(pkeys) - 1)
                 j[pkeys[j] != nk] = -1
                 has = np.nonzero(j >= 0)[0]
                 if len(has) == 0:
                     continue
                 a, b = idx[has], idx[j[has]]
-                same = np.abs(np.einsum("ij,ij->i", normal[a], normal[b])) > 0.9
-                off = np.abs(np.einsum("ij,ij->i", mean[b] - mean[a], normal[a])) < 0.25 * cell
-                keep = same & off
+                same = np.abs(np.einsum("ij,ij->i", normal[a], normal[b])) > prm.coplanar_cos
+                gap = np.abs(np.einsum("ij,ij->i", cs.mean[b] - cs.mean[a], normal[a]))
+                keep = same & (gap < prm.coplanar_offset * cell)
                 rows.append(has[keep])
                 cols.append(j[has][keep])
     m = len(idx)
@@ -152,41 +231,51 @@ def mask_surfaces(
         r = c = np.zeros(0, dtype=np.int64)
     graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(m, m))
     n_comp, label = connected_components(graph, directed=False)
-    sizes = np.bincount(label, minlength=n_comp)
-    point_cell = inverse
-    for g in np.nonzero(sizes * cell**2 >= min_area)[0]:
-        members = idx[label == g]
-        # the surface's plane from its cells' points (count-weighted moments)
-        wgt = count[members]
-        centre = (mean[members] * wgt[:, None]).sum(axis=0) / wgt.sum()
-        d = mean[members] - centre
-        scatter = (cov[members] * wgt[:, None, None]).sum(axis=0) + (
-            d[:, :, None] * d[:, None, :] * wgt[:, None, None]
-        ).sum(axis=0)
-        ew, ev = np.linalg.eigh(scatter / wgt.sum())
-        n = ev[:, 0]
-        if abs(n[2]) > _MAX_NZ:
-            continue
-        # extent in the plane: the cells' centres along the plane's two directions
-        spread = np.sqrt(np.clip(ew[1:], 0.0, None)) * np.sqrt(12.0)
-        if spread.min() < min_width or len(members) * cell**2 < _FILL * spread.prod():
-            continue
-        rms = float(np.sqrt(max(ew[0], 0.0)))
-        tol = max(0.01, 2.5 * rms)
-        # the surface's cells and their neighbours (corners where surfaces meet)
-        mc = np.stack(np.unravel_index(cells[members], (dims[0], dims[1], dims[2])), axis=1)
-        near_keys = np.unique(
-            np.concatenate(
-                [
-                    ((mc + o)[:, 0] * dims[1] + (mc + o)[:, 1]) * dims[2] + (mc + o)[:, 2]
-                    for o in np.stack(
-                        np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1], indexing="ij"), -1
-                    ).reshape(-1, 3)
-                ]
-            )
+    return np.asarray(label), int(n_comp)
+
+
+def _surface_points(
+    cs: _Cells,
+    members: IntArray,
+    xyz: FloatArray,
+    *,
+    cell: float,
+    min_width: float,
+    prm: SurfaceParams,
+) -> IntArray | None:
+    """The points on the surface of the cells ``members``, in its cells or the cells next to
+    them (the corners where surfaces meet); ``None`` where it is no vertical, wide, solid
+    surface."""
+    # the surface's plane from its cells' points (count-weighted moments)
+    wgt = cs.count[members]
+    centre = (cs.mean[members] * wgt[:, None]).sum(axis=0) / wgt.sum()
+    d = cs.mean[members] - centre
+    scatter = (cs.cov[members] * wgt[:, None, None]).sum(axis=0) + (
+        d[:, :, None] * d[:, None, :] * wgt[:, None, None]
+    ).sum(axis=0)
+    ew, ev = np.linalg.eigh(scatter / wgt.sum())
+    n = ev[:, 0]
+    if abs(n[2]) > prm.max_nz:
+        return None
+    # extent in the plane: the cells' centres along the plane's two directions
+    spread = np.sqrt(np.clip(ew[1:], 0.0, None)) * np.sqrt(12.0)
+    if spread.min() < min_width or len(members) * cell**2 < prm.fill * spread.prod():
+        return None
+    rms = float(np.sqrt(max(ew[0], 0.0)))
+    tol = max(prm.min_tol, prm.tol_sigmas * rms)
+    # the surface's cells and their neighbours (corners where surfaces meet)
+    mc = cs.ijk(members)
+    near_keys = np.unique(
+        np.concatenate(
+            [
+                cs.key(mc + o)
+                for o in np.stack(
+                    np.meshgrid([-1, 0, 1], [-1, 0, 1], [-1, 0, 1], indexing="ij"), -1
+                ).reshape(-1, 3)
+            ]
         )
-        cand = np.isin(cells[point_cell], near_keys)
-        dist = np.abs((xyz[cand] - centre) @ n)
-        hit = np.nonzero(cand)[0][dist <= tol]
-        out[hit] = True
-    return out
+    )
+    cand = np.isin(cs.keys[cs.inverse], near_keys)
+    dist = np.abs((xyz[cand] - centre) @ n)
+    hit: IntArray = np.nonzero(cand)[0][dist <= tol]
+    return hit
