@@ -10,7 +10,9 @@ from scaffscan.detect._platform_params import PlatformParams
 from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
 from scaffscan.detect._roles import assign_roles, facade_frame
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
-from scaffscan.detect._surfaces import SurfaceParams, mask_surfaces
+from scaffscan.detect._surface_params import SurfaceParams
+from scaffscan.detect._surfaces import mask_surfaces
+from scaffscan.detect._toe_board_params import ToeBoardParams
 from scaffscan.detect._toe_boards import detect_toe_boards
 from scaffscan.detect._tubes import detect_tubes
 from scaffscan.detect._types import Levelled, TubeFit
@@ -22,6 +24,7 @@ __all__ = [
     "Levelled",
     "PlatformParams",
     "SurfaceParams",
+    "ToeBoardParams",
     "TubeFit",
     "assign_roles",
     "deck_coverage",

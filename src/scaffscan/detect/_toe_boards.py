@@ -25,27 +25,16 @@ import numpy as np
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._inputs import _check_cloud
+from scaffscan.detect._param_check import check_params_type
+from scaffscan.detect._toe_board_params import ToeBoardParams
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_DIAMETER, Bay, Board, Component, ComponentKind
-from scaffscan.typing import FloatArray
+from scaffscan.typing import BoolArray, FloatArray
 
 __all__ = ["detect_toe_boards"]
 
 NOMINAL_TOE_BOARD_THICKNESS = 0.03
 """Toe-board thickness assumed where only one face is seen, metres."""
-
-_POST_WINDOW = (0.20, 0.42)
-"""Heights above the deck where only the uprights stand on a deck's edge (over the toe-board,
-under the mid rail), metres."""
-_END_REACH = 0.12
-"""How far from a deck's corner, along its edge, the upright at a board's end is looked for."""
-_BARE_FOOT = 0.03
-"""On a lift with no deck found, a board's points reach down to within this of the lift's
-level (its ledgers' tops), metres: nothing hides its foot, and a band higher up is only part of
-a board, whose height would be read short."""
-_STANDS_CLEAR = 0.06
-"""A board whose lowest point is this far over the deck stands clear of it (the ledger under
-the edge hides a board's bottom few centimetres from a scanner below), metres."""
 
 
 def detect_toe_boards(
@@ -60,6 +49,7 @@ def detect_toe_boards(
     min_coverage: float = 0.6,
     min_points: int = 20,
     nominal_thickness: float = NOMINAL_TOE_BOARD_THICKNESS,
+    params: ToeBoardParams | None = None,
 ) -> list[Component]:
     """Toe-boards along the edges of the platforms found, one per platform side that has one.
 
@@ -87,6 +77,9 @@ def detect_toe_boards(
         Fewest points on a board.
     nominal_thickness : float
         Thickness where only one face is seen, metres.
+    params : ToeBoardParams, optional
+        The inner thresholds (faces, the height band, the top, the ends, confidence);
+        ``ToeBoardParams()`` where ``None``.
 
     Returns
     -------
@@ -100,13 +93,56 @@ def detect_toe_boards(
     reach = check_positive(reach, name="reach")
     max_height = check_positive(max_height, name="max_height")
     min_height = check_positive(min_height, name="min_height")
+    prm = check_params_type(params, ToeBoardParams)
+    decks = _check_platforms(platforms)
+    bare = _bare_decks(bays)
+    if not decks and not bare:
+        return []
+    real = {d.id for d in decks}
+    found: list[_Found] = []
+    for deck, side, pts, ends in _side_points(xyz, decks + bare, wall_y, reach, max_height, prm):
+        board = _board(
+            pts,
+            side,
+            ends=ends,
+            bare=deck.id not in real,
+            min_height=min_height,
+            min_coverage=min_coverage,
+            min_points=min_points,
+            nominal_thickness=nominal_thickness,
+            prm=prm,
+        )
+        if board is not None:
+            found.append((board[0], board[1], deck, board[2]))
+    kept: list[_Found] = []
+    for b, attrs, deck, n in found:  # a bare lift's board found along a deck already: once
+        if deck.id in real or not any(_same_board(b, k[0], prm) for k in kept if k[2].id in real):
+            kept.append((b, attrs, deck, n))
+    return [
+        _component(f"TB{i + 1}", found_board, wall_y, real, prm)
+        for i, found_board in enumerate(kept)
+    ]
+
+
+_Found = tuple[Board, dict[str, Any], Component, int]
+"""A board found: its shape, attrs, the deck (or bare lift) it stands on, its points."""
+
+
+def _check_platforms(platforms: Sequence[Component]) -> list[Component]:
+    """The platforms with a board shape; anything not a Component is refused."""
     decks = []
     for p in platforms:
         if not isinstance(p, Component):
             raise InvalidInputError(f"platforms must be Components; got {type(p).__name__}")
         if p.kind is ComponentKind.PLATFORM and isinstance(p.shape, Board):
             decks.append(p)
-    bare = [
+    return decks
+
+
+def _bare_decks(bays: Sequence[Bay]) -> list[Component]:
+    """A stand-in deck on each lift with no platform found (not in stair bays): the bay's
+    corners at the lift's level, id ``"<bay>@<lift>"``."""
+    return [
         Component(
             f"{bay.id}@{lf.lift}",
             ComponentKind.PLATFORM,
@@ -119,61 +155,56 @@ def detect_toe_boards(
         for lf in bay.lifts
         if lf.platform is None
     ]
-    if not decks and not bare:
-        return []
+
+
+def _side_points(
+    xyz: FloatArray,
+    decks: list[Component],
+    wall_y: float | None,
+    reach: float,
+    max_height: float,
+    prm: ToeBoardParams,
+) -> list[tuple[Component, _Side, FloatArray, FloatArray]]:
+    """Each deck side with the points near its edge and those of the uprights at its ends."""
     sides = []
-    for deck in decks + bare:
+    for deck in decks:
         c = np.asarray(cast(Board, deck.shape).corners)
-        lo = c.min(axis=0) - reach - 0.05
-        hi = c.max(axis=0) + reach + 0.05
-        hi[2] = c[:, 2].max() + max(max_height, _POST_WINDOW[1])
+        lo = c.min(axis=0) - reach - prm.box_margin
+        hi = c.max(axis=0) + reach + prm.box_margin
+        hi[2] = c[:, 2].max() + max(max_height, prm.post_window[1])
         box = np.flatnonzero(((xyz >= lo) & (xyz <= hi)).all(axis=1))
         near = xyz[box]
         for side in _sides(deck, wall_y):
-            pts = near[_near_edge(near, side, reach, max_height)]
-            sides.append((deck, side, pts, near[_near_ends(near, side, reach)]))
-    real = {d.id for d in decks}
-    found: list[tuple[Board, dict[str, Any], Component, int]] = []
-    for deck, side, pts, ends in sides:
-        board = _board(
-            pts,
-            side,
-            ends=ends,
-            bare=deck.id not in real,
-            min_height=min_height,
-            min_coverage=min_coverage,
-            min_points=min_points,
-            nominal_thickness=nominal_thickness,
-        )
-        if board is not None:
-            found.append((board[0], board[1], deck, board[2]))
-    kept: list[tuple[Board, dict[str, Any], Component, int]] = []
-    for b, attrs, deck, n in found:  # a bare lift's board found along a deck already: once
-        if deck.id in real or not any(_same_board(b, k[0]) for k in kept if k[2].id in real):
-            kept.append((b, attrs, deck, n))
-    out = []
-    for i, (b, attrs, deck, n) in enumerate(kept):
-        platform = deck.id if deck.id in real else None
-        attrs = {**attrs, "side": _Side.label(deck, b, wall_y, attrs), "platform": platform}
-        attrs.pop("_long", None)
-        conf = float(np.clip(attrs["coverage"] * min(1.0, n / 100.0), 0.05, 1.0))
-        out.append(
-            Component(
-                f"TB{i + 1}",
-                ComponentKind.TOE_BOARD,
-                b,
-                n_points=n,
-                confidence=conf,
-                bay=deck.bay,
-                lift=deck.lift,
-                attrs=attrs,
-            )
-        )
-    return out
+            pts = near[_near_edge(near, side, reach, max_height, prm)]
+            sides.append((deck, side, pts, near[_near_ends(near, side, reach, prm)]))
+    return sides
 
 
-def _same_board(a: Board, b: Board) -> bool:
-    """Whether two boards' bottom edges lie within 5 cm of each other over half the shorter."""
+def _component(
+    tid: str, found: _Found, wall_y: float | None, real: set[str], prm: ToeBoardParams
+) -> Component:
+    b, attrs, deck, n = found
+    platform = deck.id if deck.id in real else None
+    attrs = {**attrs, "side": _Side.label(deck, b, wall_y, attrs), "platform": platform}
+    attrs.pop("_long", None)
+    conf = float(
+        np.clip(attrs["coverage"] * min(1.0, n / prm.full_points), prm.min_confidence, 1.0)
+    )
+    return Component(
+        tid,
+        ComponentKind.TOE_BOARD,
+        b,
+        n_points=n,
+        confidence=conf,
+        bay=deck.bay,
+        lift=deck.lift,
+        attrs=attrs,
+    )
+
+
+def _same_board(a: Board, b: Board, prm: ToeBoardParams) -> bool:
+    """Whether two boards' bottom edges lie within ``prm.same_board_offset`` (5 cm) of each
+    other over ``prm.same_board_overlap`` (half) of the shorter."""
     pa, pb = np.asarray(a.corners)[:2], np.asarray(b.corners)[:2]
     u = pa[1] - pa[0]
     la = float(np.linalg.norm(u[:2]))
@@ -181,11 +212,12 @@ def _same_board(a: Board, b: Board) -> bool:
         return False
     u = u / la
     off = np.abs((pb - pa[0])[:, :2] @ np.array([-u[1], u[0]]))
-    if off.max() > 0.05 or abs(float(pb[:, 2].mean() - pa[:, 2].mean())) > 0.05:
+    dz = abs(float(pb[:, 2].mean() - pa[:, 2].mean()))
+    if off.max() > prm.same_board_offset or dz > prm.same_board_offset:
         return False
     tb = np.sort((pb - pa[0])[:, :2] @ u[:2])
     overlap = min(la, tb[1]) - max(0.0, tb[0])
-    return overlap > 0.5 * min(la, tb[1] - tb[0])
+    return overlap > prm.same_board_overlap * min(la, tb[1] - tb[0])
 
 
 class _Side:
@@ -237,30 +269,88 @@ def _sides(deck: Component, wall_y: float | None) -> list[_Side]:
     return out
 
 
-def _near_edge(xyz: FloatArray, side: _Side, reach: float, max_height: float) -> Any:
+def _near_edge(
+    xyz: FloatArray, side: _Side, reach: float, max_height: float, prm: ToeBoardParams
+) -> BoolArray:
+    """Points within ``reach`` of a side's edge in plan, from just over the deck to
+    ``max_height`` above it."""
     d = xyz - side.a
     t = d @ side.along
     w = d @ side.out
     z = side.a[2]
     # past the corners too: a deck found short of its end still has its board up to the upright
-    return (
-        (t > -_END_REACH)
-        & (t < side.length + _END_REACH)
+    out: BoolArray = (
+        (t > -prm.end_reach)
+        & (t < side.length + prm.end_reach)
         & (np.abs(w) < reach)
-        & (xyz[:, 2] > z + 0.01)
+        & (xyz[:, 2] > z + prm.min_clearance)
         & (xyz[:, 2] < z + max_height)
     )
+    return out
 
 
-def _near_ends(xyz: FloatArray, side: _Side, reach: float) -> Any:
+def _near_ends(xyz: FloatArray, side: _Side, reach: float, prm: ToeBoardParams) -> BoolArray:
     """Points of the uprights at a side's two ends: in line with the edge, near its corners,
     between the toe-board's top and the mid rail."""
     d = xyz - side.a
     t = d @ side.along
     w = d @ side.out
     h = xyz[:, 2] - side.a[2]
-    at_end = (np.abs(t) < _END_REACH) | (np.abs(t - side.length) < _END_REACH)
-    return at_end & (np.abs(w) < reach) & (h > _POST_WINDOW[0]) & (h < _POST_WINDOW[1])
+    at_end = (np.abs(t) < prm.end_reach) | (np.abs(t - side.length) < prm.end_reach)
+    lo, hi = prm.post_window
+    out: BoolArray = at_end & (np.abs(w) < reach) & (h > lo) & (h < hi)
+    return out
+
+
+def _faces(
+    w: FloatArray, t: FloatArray, length: float, prm: ToeBoardParams
+) -> tuple[list[float], float]:
+    """The offsets from the edge of a board's one or two faces, and their tolerance.
+
+    The faces are peaks of the offsets ``w`` of the points (``t`` along the edge of ``length``),
+    with a tolerance from their spread; a second face must be well covered along the edge.
+    """
+    step = prm.face_bin
+    k = np.round(w / step).astype(np.int64)
+    vals, counts = np.unique(k, return_counts=True)
+    j = int(np.argmax(counts))
+    near = np.abs(w - vals[j] * step) < prm.face_window
+    f1 = float(np.median(w[near]))
+    sigma = 1.4826 * float(np.median(np.abs(w[near] - f1)))
+    tol = float(np.clip(prm.tol_sigmas * sigma, prm.min_tol, prm.face_window))
+    near1 = np.abs(w - f1) < tol
+    faces = [f1]
+    sep = np.abs(vals * step - f1)
+    other = (sep >= max(prm.min_face_gap, 2 * tol)) & (sep <= prm.max_face_gap)
+    if other.any():
+        j2 = int(np.argmax(np.where(other, counts, 0)))
+        f2 = float(np.median(w[np.abs(w - vals[j2] * step) < tol]))
+        near2 = np.abs(w - f2) < tol
+        enough = near2.sum() >= max(prm.min_face_points, prm.min_face_share * near1.sum())
+        if enough and _coverage(t[near2], length, prm.cover_bin) > prm.min_face_coverage:
+            faces.append(f2)
+    return faces, tol
+
+
+def _height_band(
+    t: FloatArray, h: FloatArray, length: float, n_mid: int, prm: ToeBoardParams
+) -> tuple[BoolArray, BoolArray] | None:
+    """The points (mask) in the most populated band of height bins, away from the uprights at
+    the ends, and which of them lie in the edge's middle; ``None``: too few in the middle.
+
+    The uprights stand higher than a board: with too few points between them, no board.
+    """
+    lo, hi = prm.mid_span
+    mid = (t > lo * length) & (t < hi * length)
+    if mid.sum() < n_mid:
+        return None
+    zb = np.floor(h / prm.height_bin).astype(np.int64)
+    counts_z = np.bincount(np.clip(zb[mid], 0, None))
+    occ = np.flatnonzero(counts_z > max(1, prm.band_share * counts_z.max()))
+    runs = np.split(occ, np.flatnonzero(np.diff(occ) > prm.max_band_hole) + 1)  # scan lines
+    run = max(runs, key=lambda r: counts_z[r].sum())
+    in_band = (zb >= run[0]) & (zb <= run[-1])
+    return in_band, mid[in_band]
 
 
 def _board(
@@ -273,30 +363,15 @@ def _board(
     min_coverage: float,
     min_points: int,
     nominal_thickness: float,
+    prm: ToeBoardParams,
 ) -> tuple[Board, dict[str, Any], int] | None:
+    """The board along ``side`` in its points ``p``: its shape, attrs and points; or ``None``."""
     if len(p) < min_points:
         return None
     d = p - side.a
     t, w = d @ side.along, d @ side.out
     h = p[:, 2] - side.a[2]
-    # faces: peaks of the offset from the edge, with a tolerance from their spread
-    k = np.round(w / 0.005).astype(np.int64)
-    vals, counts = np.unique(k, return_counts=True)
-    j = int(np.argmax(counts))
-    near = np.abs(w - vals[j] * 0.005) < 0.04
-    f1 = float(np.median(w[near]))
-    sigma = 1.4826 * float(np.median(np.abs(w[near] - f1)))
-    tol = float(np.clip(2.5 * sigma, 0.008, 0.04))
-    near1 = np.abs(w - f1) < tol
-    faces = [f1]
-    sep = np.abs(vals * 0.005 - f1)
-    other = (sep >= max(0.015, 2 * tol)) & (sep <= 0.06)
-    if other.any():
-        j2 = int(np.argmax(np.where(other, counts, 0)))
-        f2 = float(np.median(w[np.abs(w - vals[j2] * 0.005) < tol]))
-        near2 = np.abs(w - f2) < tol
-        if near2.sum() >= max(10, 0.1 * near1.sum()) and _coverage(t[near2], side.length) > 0.3:
-            faces.append(f2)
+    faces, tol = _faces(w, t, side.length, prm)
     on = np.zeros(len(p), dtype=bool)
     for f in faces:
         on |= np.abs(w - f) < tol
@@ -304,37 +379,31 @@ def _board(
     if len(t) < min_points:
         return None
     # vertical extent: the most populated band of 1 cm bins, away from the uprights at the ends
-    # (the uprights stand higher than a board: with too few points between them, no board)
-    mid = (t > 0.1 * side.length) & (t < 0.9 * side.length)
-    n_mid = max(8, min_points // 2)
-    if mid.sum() < n_mid:
+    n_mid = max(prm.min_mid_points, min_points // 2)
+    band = _height_band(t, h, side.length, n_mid, prm)
+    if band is None:
         return None
-    zb = np.floor(h / 0.01).astype(np.int64)
-    counts_z = np.bincount(np.clip(zb[mid], 0, None))
-    occ = np.flatnonzero(counts_z > max(1, 0.05 * counts_z.max()))
-    runs = np.split(occ, np.flatnonzero(np.diff(occ) > 5) + 1)  # scan lines leave holes
-    run = max(runs, key=lambda r: counts_z[r].sum())
-    in_band = (zb >= run[0]) & (zb <= run[-1])
+    in_band, mid = band
     t, w, h = t[in_band], w[in_band], h[in_band]
-    mid = mid[in_band]
-    cov = _coverage(t, side.length)
+    cov = _coverage(t, side.length, prm.cover_bin)
     if len(t) < min_points or cov < min_coverage:
         return None
     hm = h[mid] if mid.sum() >= n_mid else h
-    top = _top(hm)
+    top = _top(hm, prm)
     bottom = float(np.percentile(hm, 0.5))
-    if bare and bottom > _BARE_FOOT:
+    if bare and bottom > prm.bare_foot:
         return None  # no deck hides a board's foot on a bare lift: a band higher up is a part
-    base = bottom if bottom > _STANDS_CLEAR else 0.0
+    base = bottom if bottom > prm.stands_clear else 0.0
     height = top - base
     if height < min_height:
         return None
     outer = max(faces)
     thickness = abs(faces[0] - faces[1]) if len(faces) == 2 else nominal_thickness
-    if len(faces) == 1 and outer < -0.5 * nominal_thickness:  # the inner face seen alone
+    inner_alone = len(faces) == 1 and outer < -prm.inner_face_share * nominal_thickness
+    if inner_alone:  # the inner face seen alone
         outer += nominal_thickness
-    t0, t1 = _extent(t, ends, side, outer)
-    if t1 - t0 < 0.1:
+    t0, t1 = _extent(t, ends, side, outer, prm)
+    if t1 - t0 < prm.min_length:
         return None
 
     def pt(tt: float, hh: float) -> FloatArray:
@@ -352,7 +421,7 @@ def _board(
     return Board(corners, thickness), attrs, len(t)
 
 
-def _top(h: FloatArray) -> float:
+def _top(h: FloatArray, prm: ToeBoardParams) -> float:
     """The board's top from its points' heights ``h`` above the deck.
 
     A SLAM scanner's rings cross a board in bands with empty gaps between them; the top lies in
@@ -361,38 +430,40 @@ def _top(h: FloatArray) -> float:
     percentile.
     """
     top = float(np.percentile(h, 99.5))
-    if len(h) < 50:
+    if len(h) < prm.min_ring_points:
         return top
-    hist = np.bincount(np.clip((h / 0.005).astype(np.int64), 0, None))
-    occ = np.flatnonzero(hist >= 0.1 * hist.max())
+    hist = np.bincount(np.clip((h / prm.ring_bin).astype(np.int64), 0, None))
+    occ = np.flatnonzero(hist >= prm.ring_share * hist.max())
     runs = np.split(occ, np.flatnonzero(np.diff(occ) > 1) + 1)
-    if len(runs) < 3:
+    if len(runs) < prm.min_rings:
         return top
-    starts = np.array([r[0] for r in runs], dtype=np.float64) * 0.005
-    stops = np.array([r[-1] + 1 for r in runs], dtype=np.float64) * 0.005
+    starts = np.array([r[0] for r in runs], dtype=np.float64) * prm.ring_bin
+    stops = np.array([r[-1] + 1 for r in runs], dtype=np.float64) * prm.ring_bin
     step = np.diff(starts)
     gap = float(np.median(starts[1:] - stops[:-1]))
-    if float(np.std(step)) > 0.35 * float(np.median(step)) or gap <= 0:
+    if float(np.std(step)) > prm.ring_regularity * float(np.median(step)) or gap <= 0:
         return top
     return float(np.clip(stops[-1] + gap / 2, top, top + gap))
 
 
-def _extent(t: FloatArray, ends: FloatArray, side: _Side, outer: float) -> tuple[float, float]:
+def _extent(
+    t: FloatArray, ends: FloatArray, side: _Side, outer: float, prm: ToeBoardParams
+) -> tuple[float, float]:
     """The board's ends along the side: its points' extent, clipped at the uprights it runs
     between (their points over the board, in line with it) less a tube's radius; the uprights
     stand in the board's line, so their points would otherwise lengthen it."""
     t0, t1 = float(np.percentile(t, 0.5)), float(np.percentile(t, 99.5))
     # without an upright seen, no further than 5 cm past the deck's corner (the next bay's
     # board runs on in line)
-    lim0, lim1 = -0.05, side.length + 0.05
+    lim0, lim1 = -prm.past_corner, side.length + prm.past_corner
     d = ends - side.a
     te = d @ side.along
     we = d @ side.out
-    inline = np.abs(we - outer) < 0.06
+    inline = np.abs(we - outer) < prm.inline
     r = TUBE_DIAMETER / 2
     for at_start in (True, False):
         sel = inline & ((te < 0.5 * side.length) if at_start else (te >= 0.5 * side.length))
-        if sel.sum() < 5:
+        if sel.sum() < prm.min_post_points:
             t0, t1 = (max(t0, lim0), t1) if at_start else (t0, min(t1, lim1))
             continue
         # the upright: the densest tube's width of points (a brace crossing the window
@@ -408,7 +479,8 @@ def _extent(t: FloatArray, ends: FloatArray, side: _Side, outer: float) -> tuple
     return t0, t1
 
 
-def _coverage(t: FloatArray, length: float, bin_size: float = 0.05) -> float:
+def _coverage(t: FloatArray, length: float, bin_size: float) -> float:
+    """The share of ``bin_size`` columns along an edge of ``length`` holding a point of ``t``."""
     n = max(1, int(np.ceil(length / bin_size)))
     k = np.floor(t / bin_size).astype(np.int64)
     k = k[(k >= 0) & (k < n)]

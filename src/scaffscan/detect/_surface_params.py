@@ -1,0 +1,48 @@
+"""The tunables of surface masking: one frozen, documented object for :func:`mask_surfaces`."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+from scaffscan.detect._param_check import check_param_fields
+
+__all__ = ["SurfaceParams"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class SurfaceParams:
+    """Thresholds of :func:`scaffscan.detect.mask_surfaces`, one documented field each.
+
+    The cell size and the smallest surface stay arguments of ``mask_surfaces``; lengths are
+    metres.
+
+    Examples
+    --------
+    >>> SurfaceParams().max_nz
+    0.3
+    """
+
+    min_cell_points: int = 12
+    """Fewest points of a planar cell (and of a cloud worth searching)."""
+    flat: float = 0.4
+    """A planar cell's smallest spread is at most this fraction of its middle one..."""
+    spread: float = 0.035
+    """...and its middle spread (standard deviation) is at least this, metres: more than a
+    tube's cross-section (48 mm wide: at most about 17 mm, plus noise) shows."""
+    max_nz: float = 0.3
+    """A vertical surface's normal (a cell's and the whole surface's) has at most this vertical
+    component."""
+    coplanar_cos: float = 0.9
+    """Neighbouring planar cells join where their normals' dot product exceeds this..."""
+    coplanar_offset: float = 0.25
+    """...and one's mean lies within this fraction of a cell of the other's plane."""
+    fill: float = 0.5
+    """A surface's cells cover at least this fraction of the rectangle its extent spans: a
+    sheet is solid, two stair stringers crossing in one plane are not."""
+    tol_sigmas: float = 2.5
+    """Points within this many rms of a surface's plane are on it..."""
+    min_tol: float = 0.01
+    """...or within this, metres, where more."""
+
+    def __post_init__(self) -> None:
+        check_param_fields(self)
