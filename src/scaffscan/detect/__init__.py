@@ -1,14 +1,17 @@
 """As-built extraction: levelling, tubes, roles, bays and lifts, platforms, toe-boards, stairs."""
 
+from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._base_plates import detect_base_plates
 from scaffscan.detect._bays import detect_bays
 from scaffscan.detect._coverage import ZONES, observe_bays
+from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
 from scaffscan.detect._level_params import LevelParams
 from scaffscan.detect._platform_params import PlatformParams
 from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
 from scaffscan.detect._roles import assign_roles, facade_frame
+from scaffscan.detect._stair_params import StairParams
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surface_params import SurfaceParams
 from scaffscan.detect._surfaces import mask_surfaces
@@ -19,10 +22,13 @@ from scaffscan.detect._types import Levelled, TubeFit
 
 __all__ = [
     "ZONES",
+    "BasePlateParams",
+    "CoverageParams",
     "Features",
     "LevelParams",
     "Levelled",
     "PlatformParams",
+    "StairParams",
     "SurfaceParams",
     "ToeBoardParams",
     "TubeFit",

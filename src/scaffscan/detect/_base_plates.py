@@ -7,6 +7,8 @@ from collections.abc import Sequence
 import numpy as np
 
 from scaffscan.cloud import PointCloud
+from scaffscan.detect._base_plate_params import BasePlateParams
+from scaffscan.detect._param_check import check_params_type
 from scaffscan.model import Board, Component, ComponentKind, Tube
 
 __all__ = ["detect_base_plates"]
@@ -14,6 +16,7 @@ __all__ = ["detect_base_plates"]
 PLATE_SIZE = 0.15
 """Side of a standard base plate, metres (EN 12811: at least 150 × 150 mm)."""
 PLATE_THICKNESS = 0.006
+"""Thickness of a standard base plate, metres: its top face stands this far over the ground."""
 
 
 def detect_base_plates(
@@ -23,6 +26,7 @@ def detect_base_plates(
     ground_z: float = 0.0,
     max_foot_height: float = 0.5,
     min_points: int = 8,
+    params: BasePlateParams | None = None,
 ) -> list[Component]:
     """One base plate under each upright whose foot shows a plate or a jack stem.
 
@@ -38,6 +42,9 @@ def detect_base_plates(
     min_points : int
         Points needed above the local ground within the plate's footprint: the stem between the
         plate and the upright's foot, or the plate's top face standing out of the ground.
+    params : BasePlateParams, optional
+        The search band and annulus, the noise rule and confidence; ``BasePlateParams()``
+        where ``None``.
 
     Returns
     -------
@@ -45,8 +52,10 @@ def detect_base_plates(
         Base plates ``"BP1"``…, a 150 mm square Board centred under the upright, on the local
         ground, with ``attrs["upright"]`` and ``n_points`` the points that show it.
     """
+    prm = check_params_type(params, BasePlateParams)
+    r_in, r_out = prm.ring
     xyz = cloud.xyz
-    xyz = xyz[np.abs(xyz[:, 2] - ground_z) < 0.3 + max_foot_height]
+    xyz = xyz[np.abs(xyz[:, 2] - ground_z) < prm.ground_band + max_foot_height]
     out: list[Component] = []
     if len(xyz) == 0:
         return out
@@ -58,17 +67,18 @@ def detect_base_plates(
         if foot[2] - ground_z > max_foot_height:
             continue
         d = np.abs(xyz[:, :2] - foot[:2])
-        near = (d <= 0.3).all(axis=1) & (np.abs(xyz[:, 2] - ground_z) < 0.3)
+        near = (d <= r_out).all(axis=1) & (np.abs(xyz[:, 2] - ground_z) < prm.ground_band)
         pts = xyz[near]
         r = np.linalg.norm(pts[:, :2] - foot[:2], axis=1)
-        ring = pts[(r > 0.15) & (r <= 0.3)]
-        if len(ring) < 5:
+        ring = pts[(r > r_in) & (r <= r_out)]
+        if len(ring) < prm.min_ring_points:
             continue  # the ground around the foot was not seen: no evidence either way
         local_ground = float(np.median(ring[:, 2]))
         noise = float(np.median(np.abs(ring[:, 2] - local_ground))) * 1.4826
         inside = pts[(np.abs(pts[:, :2] - foot[:2]) <= PLATE_SIZE / 2).all(axis=1)]
         lift = inside[:, 2] - local_ground
-        above = (lift > max(PLATE_THICKNESS / 2, 2 * noise)) & (lift < foot[2] - local_ground)
+        stands = max(PLATE_THICKNESS / 2, prm.noise_sigmas * noise)
+        above = (lift > stands) & (lift < foot[2] - local_ground)
         n = int(np.count_nonzero(above))
         if n < min_points:
             continue
@@ -84,7 +94,7 @@ def detect_base_plates(
                 kind=ComponentKind.BASE_PLATE,
                 shape=Board(corners=corners, thickness=PLATE_THICKNESS),
                 n_points=n,
-                confidence=float(min(1.0, n / (4 * min_points))),
+                confidence=float(min(1.0, n / (prm.full_points_factor * min_points))),
                 attrs={"upright": up.id, "size_assumed": True},
             )
         )

@@ -16,6 +16,8 @@ import numpy as np
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
+from scaffscan.detect._coverage_params import CoverageParams
+from scaffscan.detect._param_check import check_params_type
 from scaffscan.model import Bay
 from scaffscan.typing import FloatArray
 
@@ -49,10 +51,9 @@ ZONES = (
 - ``top_rail_ends``, ``mid_rail_ends``, ``toe_board_ends``: the same along the open ends.
 
 The rail and toe-board zones are the evidence that something stands there: a side with points
-all along rail height and no rail resolved is not called missing.
+all along rail height and no rail resolved is not called missing. The distances and heights are
+the defaults of :class:`CoverageParams`.
 """
-
-_BANDS = {"top_rail": (0.8, 1.2), "mid_rail": (0.35, 0.7), "toe_board": (0.05, 0.2)}
 
 
 def _edge_cells(
@@ -98,6 +99,7 @@ def observe_bays(
     *,
     outward: tuple[float, float] = (0.0, 1.0),
     cell: float = 0.05,
+    params: CoverageParams | None = None,
 ) -> tuple[Bay, ...]:
     """Each bay with ``coverage`` filled in on every lift (see :data:`ZONES`).
 
@@ -110,69 +112,88 @@ def observe_bays(
         Plan direction away from the building; the bay side furthest along it is the outer side.
     cell : float
         Cell size, metres.
+    params : CoverageParams, optional
+        The zones' bands and widths; ``CoverageParams()`` where ``None``.
     """
     check_positive(cell, name="cell")
+    prm = check_params_type(params, CoverageParams)
     out_dir = np.asarray(outward, dtype=np.float64)
     out_dir = out_dir / max(float(np.linalg.norm(out_dir)), 1e-12)
     xyz = cloud.xyz
     result = []
     for bay in bays:
         c = bay.corners
-        lo, hi = c[:, :2].min(axis=0) - 0.3, c[:, :2].max(axis=0) + 0.3
+        lo, hi = c[:, :2].min(axis=0) - prm.margin, c[:, :2].max(axis=0) + prm.margin
         near = xyz[((xyz[:, :2] >= lo) & (xyz[:, :2] <= hi)).all(axis=1)]
         edges = [(c[k], c[(k + 1) % 4]) for k in range(4)]
         mids = np.array([(a[:2] + b[:2]) / 2 for a, b in edges])
         k_out, k_in = int(np.argmax(mids @ out_dir)), int(np.argmin(mids @ out_dir))
-        outer = edges[k_out]
         others = [o.corners[:, :2] for o in bays if o is not bay]
         ends = [
             (a, b)
             for k, (a, b) in enumerate(edges)
             if k not in (k_out, k_in)
             and not any(
-                np.linalg.norm(oc - a[:2], axis=1).min() < 0.2
-                and np.linalg.norm(oc - b[:2], axis=1).min() < 0.2
+                np.linalg.norm(oc - a[:2], axis=1).min() < prm.shared_corner
+                and np.linalg.norm(oc - b[:2], axis=1).min() < prm.shared_corner
                 for oc in others
             )
         ]
-        lifts = []
-        for lf in bay.lifts:
-            dz = near[:, 2] - lf.z
-            at_deck = near[np.abs(dz) <= 0.08]
-            per_edge = [
-                _edge_cells(at_deck, a[:2], b[:2], cell=cell, half_width=0.06) for a, b in edges
-            ]
-            frame = np.mean(per_edge)
-            deck = _area_cells(near[np.abs(dz) <= 0.06], c, cell=cell, inset=0.08)
-            rail = near[(dz >= 0.35) & (dz <= 1.2)]
-            a, b = outer[0][:2], outer[1][:2]
-            cov = {
-                "frame": float(frame),
-                "frame_outer": per_edge[k_out],
-                "deck": deck,
-                "guardrail": _edge_cells(rail, a, b, cell=cell, half_width=0.08),
-            }
-            for zone, (z0, z1) in _BANDS.items():
-                band = near[(dz >= z0) & (dz <= z1)]
-                cov[zone] = _edge_cells(band, a, b, cell=cell, half_width=0.08)
-                if ends:
-                    cov[f"{zone}_ends"] = float(
-                        np.mean(
-                            [
-                                _edge_cells(band, e0[:2], e1[:2], cell=cell, half_width=0.08)
-                                for e0, e1 in ends
-                            ]
-                        )
-                    )
-            if ends:
-                cov["frame_ends"] = float(
-                    np.mean(
-                        [
-                            _edge_cells(at_deck, e0[:2], e1[:2], cell=cell, half_width=0.06)
-                            for e0, e1 in ends
-                        ]
-                    )
-                )
-            lifts.append(replace(lf, coverage=cov))
+        lifts = [
+            replace(lf, coverage=_lift_coverage(near, c, lf.z, edges, k_out, ends, cell, prm))
+            for lf in bay.lifts
+        ]
         result.append(replace(bay, lifts=tuple(lifts)))
     return tuple(result)
+
+
+def _lift_coverage(
+    near: FloatArray,
+    corners: FloatArray,
+    z: float,
+    edges: list[tuple[FloatArray, FloatArray]],
+    k_out: int,
+    ends: list[tuple[FloatArray, FloatArray]],
+    cell: float,
+    prm: CoverageParams,
+) -> dict[str, float]:
+    """The zones' coverage (see :data:`ZONES`) of one lift at deck level ``z``, from the bay's
+    points ``near``; ``edges`` the bay's four edges, ``k_out`` the outer one, ``ends`` the
+    open ends."""
+    dz = near[:, 2] - z
+    at_deck = near[np.abs(dz) <= prm.frame_band]
+    frame_w, rail_w = prm.frame_half_width, prm.rail_half_width
+    per_edge = [_edge_cells(at_deck, a[:2], b[:2], cell=cell, half_width=frame_w) for a, b in edges]
+    frame = np.mean(per_edge)
+    deck = _area_cells(near[np.abs(dz) <= prm.deck_band], corners, cell=cell, inset=prm.deck_inset)
+    g_lo, g_hi = prm.guardrail_band
+    rail = near[(dz >= g_lo) & (dz <= g_hi)]
+    a, b = edges[k_out][0][:2], edges[k_out][1][:2]
+    cov = {
+        "frame": float(frame),
+        "frame_outer": per_edge[k_out],
+        "deck": deck,
+        "guardrail": _edge_cells(rail, a, b, cell=cell, half_width=rail_w),
+    }
+    for zone, (z0, z1) in prm.bands.items():
+        band = near[(dz >= z0) & (dz <= z1)]
+        cov[zone] = _edge_cells(band, a, b, cell=cell, half_width=rail_w)
+        if ends:
+            cov[f"{zone}_ends"] = float(
+                np.mean(
+                    [
+                        _edge_cells(band, e0[:2], e1[:2], cell=cell, half_width=rail_w)
+                        for e0, e1 in ends
+                    ]
+                )
+            )
+    if ends:
+        cov["frame_ends"] = float(
+            np.mean(
+                [
+                    _edge_cells(at_deck, e0[:2], e1[:2], cell=cell, half_width=frame_w)
+                    for e0, e1 in ends
+                ]
+            )
+        )
+    return cov

@@ -27,20 +27,13 @@ import numpy as np
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._bay_frame import _Frame
 from scaffscan.detect._inputs import _check_bays, _check_cloud, _check_normals
+from scaffscan.detect._param_check import check_params_type
+from scaffscan.detect._stair_params import StairParams
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Board, Component, ComponentKind, Stair
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
 __all__ = ["detect_stairs", "fill_stairs"]
-
-_INSET = 0.03
-_LEVEL_GAP = 0.05  # heights this close to a level (the ground, a deck) hold no tread
-_BAND = (0.25, 0.75)  # the middle of the bay across, between the stringers
-_MIN_SPAN = 0.4  # a tread's points span this share of the band across
-_EMPTY = 2  # a tread window with at most this many points holds nothing
-_MIN_SHARE = 0.05  # ... and number this share of a well-seen tread's (hidden ones are few)
-_MIN_RISE, _MAX_RISE = 0.09, 0.35
-_MIN_GOING = 0.08
 
 
 def detect_stairs(
@@ -52,6 +45,7 @@ def detect_stairs(
     normals: Any = None,
     ground_z: float = 0.0,
     min_treads: int = 3,
+    params: StairParams | None = None,
 ) -> list[Component]:
     """Stair flights in the bays, one per lift that has one.
 
@@ -72,6 +66,9 @@ def detect_stairs(
         Ground level, metres.
     min_treads : int
         Fewest treads seen for a flight.
+    params : StairParams, optional
+        The inner thresholds (search band, comb, the flight's line, the stringers);
+        ``StairParams()`` where ``None``.
 
     Returns
     -------
@@ -93,6 +90,7 @@ def detect_stairs(
             raise InvalidInputError(f"platforms must be Components; got {type(p).__name__}")
     if int(min_treads) < 2:
         raise InvalidInputError(f"min_treads must be >= 2; got {min_treads}")
+    prm = check_params_type(params, StairParams)
     decks: dict[str, list[float]] = {}
     for p in platforms:
         if p.kind is ComponentKind.PLATFORM and p.bay is not None and isinstance(p.shape, Board):
@@ -102,14 +100,16 @@ def detect_stairs(
     for bay in bays_t:
         if not bay.lifts:
             continue
-        found.extend(_bay_flights(xyz, bay, decks.get(bay.id, []), ground_z, min_treads))
+        found.extend(_bay_flights(xyz, bay, decks.get(bay.id, []), ground_z, min_treads, prm))
     return [
         Component(
             f"S{i + 1}",
             ComponentKind.STAIR,
             s,
             n_points=n,
-            confidence=float(np.clip(attrs["n_treads_seen"] / max(1, s.n_steps), 0.05, 1.0)),
+            confidence=float(
+                np.clip(attrs["n_treads_seen"] / max(1, s.n_steps), prm.min_confidence, 1.0)
+            ),
             bay=bay,
             lift=lift,
             attrs=attrs,
@@ -124,14 +124,17 @@ def _bay_flights(
     deck_z: list[float],
     ground_z: float,
     min_treads: int,
+    prm: StairParams,
 ) -> list[tuple[Stair, str, int, dict[str, Any], int]]:
+    """The flights of one bay, one per lift that has one: shape, bay, lift, attrs, points."""
     fr = _Frame.of(bay)
     levels = [float(ground_z)] + [lf.z for lf in bay.lifts]
-    inside = fr.inside(xyz, (_INSET, _INSET))
-    inside &= (xyz[:, 2] > levels[0] + _LEVEL_GAP) & (xyz[:, 2] < levels[-1] - _LEVEL_GAP)
+    gap = prm.level_gap
+    inside = fr.inside(xyz, (prm.inset, prm.inset))
+    inside &= (xyz[:, 2] > levels[0] + gap) & (xyz[:, 2] < levels[-1] - gap)
     for zd in deck_z:
-        inside &= np.abs(xyz[:, 2] - zd) > 0.08
-    if inside.sum() < 10:
+        inside &= np.abs(xyz[:, 2] - zd) > prm.deck_clearance
+    if inside.sum() < prm.min_points:
         return []
     p = xyz[inside]
     a, b = fr.local(p)
@@ -139,18 +142,20 @@ def _bay_flights(
     order = np.argsort(z, kind="stable")
     a, b, z = a[order], b[order], z[order]
     # the central band across the bay: the treads, never the stringers at the sides
-    band = (b > _BAND[0] * fr.width) & (b < _BAND[1] * fr.width)
+    b_lo, b_hi = prm.band
+    band = (b > b_lo * fr.width) & (b < b_hi * fr.width)
     out = []
     for k in range(1, len(levels)):
         lo, hi = levels[k - 1], levels[k]
-        i0, i1 = np.searchsorted(z, [lo + _LEVEL_GAP, hi - _LEVEL_GAP])
+        i0, i1 = np.searchsorted(z, [lo + gap, hi - gap])
         sel = np.flatnonzero(band[i0:i1]) + i0
-        if len(sel) < 10:
+        if len(sel) < prm.min_points:
             continue
-        comb = _comb(a[sel], b[sel], z[sel], lo, hi, band_width=(_BAND[1] - _BAND[0]) * fr.width)
+        band_width = (b_hi - b_lo) * fr.width
+        comb = _comb(a[sel], b[sel], z[sel], lo, hi, band_width=band_width, prm=prm)
         if comb is None:
             continue
-        flight = _flight(comb, lo, hi, min_treads)
+        flight = _flight(comb, lo, hi, min_treads, prm)
         if flight is None:
             continue
         stair_t, attrs, n = flight
@@ -162,7 +167,8 @@ def _bay_flights(
             z[i0:i1],
             (foot_a, head_a, lo, hi),
             fr.width,
-            fallback=_tread_ends(a[sel], b[sel], z[sel], windows),
+            fallback=_tread_ends(a[sel], b[sel], z[sel], windows, prm),
+            prm=prm,
         )
 
         def pt(aa: float, bb: float, zz: float) -> FloatArray:
@@ -195,7 +201,14 @@ class _Comb:
 
 
 def _comb(
-    a: FloatArray, b: FloatArray, z: FloatArray, lo: float, hi: float, *, band_width: float
+    a: FloatArray,
+    b: FloatArray,
+    z: FloatArray,
+    lo: float,
+    hi: float,
+    *,
+    band_width: float,
+    prm: StairParams,
 ) -> _Comb | None:
     """Fit the treads as a comb in height: ``n`` equal risers between the two levels.
 
@@ -207,17 +220,17 @@ def _comb(
     """
     climb = hi - lo
     best: _Comb | None = None
-    n_lo = max(2, int(np.ceil(climb / _MAX_RISE)))
-    n_hi = max(n_lo, int(np.floor(climb / _MIN_RISE)))
+    n_lo = max(2, int(np.ceil(climb / prm.max_rise)))
+    n_hi = max(n_lo, int(np.floor(climb / prm.min_rise)))
     for n in range(n_lo, n_hi + 1):
         r = climb / n
         ph = np.exp(2j * np.pi * (z - lo) / r)
         m = complex(ph.mean())
         sharp = abs(m)
         delta = float(np.angle(m)) / (2 * np.pi) * r  # offset of the treads' centres
-        if delta > 0.25 * r:
+        if delta > prm.centre_share * r:
             delta -= r  # the centre lies below the tread's top (at a multiple of r)
-        hw = min(0.35 * r, 0.08)
+        hw = min(prm.window_share * r, prm.max_window)
         zc = np.asarray(lo + np.arange(1, n) * r + delta, dtype=np.float64)
         s0 = np.searchsorted(z, zc - hw)
         s1 = np.searchsorted(z, zc + hw)
@@ -226,14 +239,15 @@ def _comb(
         a_span = np.zeros(n - 1)
         b_span = np.zeros(n - 1)
         for j in range(n - 1):
-            if count[j] >= 3:
+            if count[j] >= prm.min_tread_points:
                 qa = np.percentile(a[s0[j] : s1[j]], [1, 99])
                 qb = np.percentile(b[s0[j] : s1[j]], [2, 98])
                 a_mid[j] = (qa[0] + qa[1]) / 2
                 a_span[j] = qa[1] - qa[0]
                 b_span[j] = qb[1] - qb[0]
-        ref = float(np.percentile(count, 75)) if len(count) else 0.0
-        seen = (count >= max(3.0, _MIN_SHARE * ref)) & (b_span >= _MIN_SPAN * band_width)
+        ref = float(np.percentile(count, prm.ref_percentile)) if len(count) else 0.0
+        enough = count >= max(prm.min_tread_points, prm.min_share * ref)
+        seen = enough & (b_span >= prm.min_span * band_width)
         score = sharp * float(seen.mean())
         if best is None or score > best.score:
             best = _Comb(
@@ -251,7 +265,7 @@ def _comb(
 
 
 def _flight(
-    comb: _Comb, lo: float, hi: float, min_treads: int
+    comb: _Comb, lo: float, hi: float, min_treads: int, prm: StairParams
 ) -> tuple[Stair, dict[str, Any], int] | None:
     """The flight on a comb: its treads must advance by one going per position."""
     seen = comb.seen
@@ -262,16 +276,18 @@ def _flight(
     # from a least-squares start and from the pair of treads most others agree with (a member
     # crossing a tread's window throws the least-squares start off); more treads win, the first
     # on a tie
-    starts = (np.polyfit(ks, am, 1), _pitch_line(ks, am))
-    fits = [_refit(ks, am, s, max(2, min_treads)) for s in starts if s is not None]
+    starts = (np.polyfit(ks, am, 1), _pitch_line(ks, am, prm))
+    fits = [_refit(ks, am, s, max(2, min_treads), prm) for s in starts if s is not None]
     kept = [f for f in fits if f is not None]
     if not kept:
         return None
     line, ok = max(kept, key=lambda f: int(f[1].sum()))
-    going_signed, foot, depth = _edges(ks[ok], comb.a_mid[seen][ok], comb.a_span[seen][ok], line)
+    going_signed, foot, depth = _edges(
+        ks[ok], comb.a_mid[seen][ok], comb.a_span[seen][ok], line, prm
+    )
     # a tread spans most of a going along the flight; a person or a post does not advance
     spans = comb.a_span[seen][ok]
-    if float(np.median(spans)) < 0.25 * abs(going_signed):
+    if float(np.median(spans)) < prm.min_tread_span * abs(going_signed):
         return None
     n_risers = comb.n_risers
     n_steps = n_risers - 1
@@ -284,7 +300,7 @@ def _flight(
         "empty_treads": [
             i
             for i in range(1, n_steps + 1)
-            if i not in positions and int(comb.count[i - 1]) <= _EMPTY
+            if i not in positions and int(comb.count[i - 1]) <= prm.empty
         ],
         "tread_size": [0.0, round(depth, 4)],
         "direction": 1 if going_signed > 0 else -1,
@@ -306,22 +322,22 @@ def _flight(
 
 
 def _refit(
-    k: FloatArray, mid: FloatArray, line: FloatArray, need: int
+    k: FloatArray, mid: FloatArray, line: FloatArray, need: int, prm: StairParams
 ) -> tuple[FloatArray, BoolArray] | None:
     """Refit the treads' line from ``line`` on the treads near it: the line and those treads,
     ``None`` where fewer than ``need`` stay or the line climbs less than a going."""
     for _ in range(3):  # a tread half seen (its nosing alone) is off its centre: refit without
         resid = np.abs(mid - np.polyval(line, k))
-        ok = resid < max(0.03, 0.3 * abs(float(line[0])))
+        ok = resid < max(prm.line_tol, prm.line_tol_share * abs(float(line[0])))
         if ok.sum() < need:
             return None
         line = np.polyfit(k[ok], mid[ok], 1)
-    if abs(float(line[0])) < _MIN_GOING:
+    if abs(float(line[0])) < prm.min_going:
         return None
     return line, ok
 
 
-def _pitch_line(k: FloatArray, mid: FloatArray) -> FloatArray | None:
+def _pitch_line(k: FloatArray, mid: FloatArray, prm: StairParams) -> FloatArray | None:
     """The treads' line ``mid = going * k + foot`` through the pair of treads most others agree
     with (within 3 cm or 30 % of a going), ``None`` where no pair climbs a going.
 
@@ -332,12 +348,12 @@ def _pitch_line(k: FloatArray, mid: FloatArray) -> FloatArray | None:
     i, j = np.triu_indices(len(k), 1)
     g = (mid[j] - mid[i]) / (k[j] - k[i])
     c = mid[i] - g * k[i]
-    climbs = np.abs(g) >= _MIN_GOING
+    climbs = np.abs(g) >= prm.min_going
     if not climbs.any():
         return None
     g, c = g[climbs], c[climbs]
     resid = np.abs(mid[None, :] - g[:, None] * k[None, :] - c[:, None])  # (n_pairs, n_treads)
-    ok = resid < np.maximum(0.03, 0.3 * np.abs(g))[:, None]
+    ok = resid < np.maximum(prm.line_tol, prm.line_tol_share * np.abs(g))[:, None]
     n_ok = ok.sum(axis=1)
     cost = np.where(ok, resid, 0.0).sum(axis=1)
     best = int(np.lexsort((cost, -n_ok))[0])
@@ -345,7 +361,7 @@ def _pitch_line(k: FloatArray, mid: FloatArray) -> FloatArray | None:
 
 
 def _edges(
-    k: FloatArray, mid: FloatArray, span: FloatArray, line: FloatArray
+    k: FloatArray, mid: FloatArray, span: FloatArray, line: FloatArray, prm: StairParams
 ) -> tuple[float, float, float]:
     """The going (signed), the foot and the tread depth from the treads' front and back edges.
 
@@ -358,27 +374,29 @@ def _edges(
     e = np.concatenate([mid - span / 2, mid + span / 2])
     kk = np.concatenate([k, k])
     g0 = float(line[0])
-    gs = np.sign(g0) * np.arange(0.6 * abs(g0), 1.4 * abs(g0), 0.0005)
+    g_lo, g_hi = prm.going_search
+    gs = np.sign(g0) * np.arange(g_lo * abs(g0), g_hi * abs(g0), prm.going_step)
+    win, half = prm.edge_bin, prm.edge_bin / 2
     u = e[None, :] - gs[:, None] * kk[None, :]  # (n_g, n_e)
     best = (-1, g0, 0.0, 0.0)
     for gi, uu in zip(gs, u, strict=True):
         # two-peak score: the densest 3 cm window, then the densest one at least 40 % of a
         # going away from it
         srt = np.sort(uu)
-        cnt = np.searchsorted(srt, srt + 0.03, side="right") - np.arange(len(srt))
+        cnt = np.searchsorted(srt, srt + win, side="right") - np.arange(len(srt))
         p1 = int(np.argmax(cnt))
-        far = np.abs(srt - srt[p1] - 0.015) > 0.4 * abs(gi)
+        far = np.abs(srt - srt[p1] - half) > prm.edge_separation * abs(gi)
         p2 = int(np.argmax(np.where(far, cnt, -1)))
         score = int(cnt[p1] + (cnt[p2] if far[p2] else 0))
         if score > best[0]:
-            lo_c, hi_c = sorted((float(srt[p1]) + 0.015, float(srt[p2]) + 0.015))
+            lo_c, hi_c = sorted((float(srt[p1]) + half, float(srt[p2]) + half))
             best = (score, float(gi), lo_c, hi_c)
     _, g, c0, c1 = best
     c = np.array([c0, c1])
     for _ in range(2):
         r = e[:, None] - g * kk[:, None] - c[None, :]
         side = np.argmin(np.abs(r), axis=1)
-        keep = np.abs(r[np.arange(len(e)), side]) < max(0.03, 0.15 * abs(g))
+        keep = np.abs(r[np.arange(len(e)), side]) < max(prm.edge_tol, prm.edge_tol_share * abs(g))
         if (keep & (side == 0)).sum() < 1 or (keep & (side == 1)).sum() < 1 or keep.sum() < 3:
             break
         x = np.stack([kk, side == 0, side == 1], axis=1).astype(np.float64)[keep]
@@ -390,13 +408,17 @@ def _edges(
 
 
 def _tread_ends(
-    a: FloatArray, b: FloatArray, z: FloatArray, windows: list[tuple[float, float, float]]
+    a: FloatArray,
+    b: FloatArray,
+    z: FloatArray,
+    windows: list[tuple[float, float, float]],
+    prm: StairParams,
 ) -> tuple[float, float]:
     """The treads' ends across the bay (points in their windows, ``z`` sorted)."""
     parts = []
     for z0, z1, am in windows:
         s0, s1 = np.searchsorted(z, [z0, z1])
-        parts.append(b[s0:s1][np.abs(a[s0:s1] - am) < 0.2])
+        parts.append(b[s0:s1][np.abs(a[s0:s1] - am) < prm.tread_reach])
     bb = np.concatenate(parts)
     q0, q1 = np.percentile(bb, [1, 99]) if len(bb) else (0.0, 0.0)
     return float(q0), float(q1)
@@ -409,6 +431,7 @@ def _across(
     span: tuple[float, float, float, float],
     width: float,
     fallback: tuple[float, float],
+    prm: StairParams,
 ) -> tuple[float, float]:
     """The flight's extent across the bay, ``(b0, b1)``: the stringers' outer faces.
 
@@ -422,11 +445,13 @@ def _across(
     foot, head, z_foot, z_head = span
     t = (a - foot) / (head - foot)
     zl = z_foot + t * (z_head - z_foot)
-    m = (t > 0.15) & (t < 0.85) & (np.abs(z - zl) < 0.15) & (b > 0.0) & (b < width)
-    n_b = max(2, int(np.ceil(width / 0.01)))
-    n_t = 14
-    jb = np.clip((b[m] / 0.01).astype(np.int64), 0, n_b - 1)
-    jt = np.clip(((t[m] - 0.15) / 0.05).astype(np.int64), 0, n_t - 1)
+    t_lo, t_hi = prm.slab_span
+    col = prm.column
+    m = (t > t_lo) & (t < t_hi) & (np.abs(z - zl) < prm.slab_half_height) & (b > 0.0) & (b < width)
+    n_b = max(2, int(np.ceil(width / col)))
+    n_t = prm.n_slab_steps
+    jb = np.clip((b[m] / col).astype(np.int64), 0, n_b - 1)
+    jt = np.clip(((t[m] - t_lo) / prm.slab_step).astype(np.int64), 0, n_t - 1)
     count = np.bincount(jb, minlength=n_b)
     cells = np.zeros((n_b, n_t), dtype=bool)
     cells[jb, jt] = True
@@ -435,20 +460,20 @@ def _across(
     half = n_b // 2
     for side, (s0, s1) in enumerate(((0, half), (half, n_b))):
         cov = cover[s0:s1]
-        if len(cov) == 0 or cov.max() < 0.5:
+        if len(cov) == 0 or cov.max() < prm.min_stringer_cover:
             continue
-        strong = np.flatnonzero(cov >= 0.8 * cov.max()) + s0
+        strong = np.flatnonzero(cov >= prm.strong_share * cov.max()) + s0
         peak = int(strong[np.argmax(count[strong])])
-        thr = 0.5 * count[peak]
+        thr = prm.edge_drop * count[peak]
         j = peak
         if side == 0:
             while j > 0 and count[j - 1] >= thr:
                 j -= 1
-            out[0] = j * 0.01
+            out[0] = j * col
         else:
             while j < n_b - 1 and count[j + 1] >= thr:
                 j += 1
-            out[1] = (j + 1) * 0.01
+            out[1] = (j + 1) * col
     return out[0], out[1]
 
 
