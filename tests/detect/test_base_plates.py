@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from scaffscan.detect import detect_base_plates
+from scaffscan.detect import BasePlateParams, detect_base_plates
 from scaffscan.model import ComponentKind
 from scaffscan.synth import build_site, generate_scaffold, scan_tls
 
@@ -37,3 +37,17 @@ def test_an_upright_standing_high_gets_no_plate(scene):
     model, cloud, _ = scene
     up = model.of_kind(ComponentKind.UPRIGHT)[0]
     assert detect_base_plates(cloud, [up], ground_z=-1.0) == []
+
+
+def test_base_plate_params_are_used(scene):
+    model, cloud, _ = scene
+    uprights = model.of_kind(ComponentKind.UPRIGHT)
+    found = detect_base_plates(cloud, uprights)
+    assert found
+    same = detect_base_plates(cloud, uprights, params=BasePlateParams())
+    assert [(c.attrs, c.n_points) for c in same] == [(c.attrs, c.n_points) for c in found]
+    # no foot has a million ground points around it: no evidence, no plate
+    blind = BasePlateParams(min_ring_points=10**6)
+    assert detect_base_plates(cloud, uprights, params=blind) == []
+    with pytest.raises(ValueError, match="ring"):
+        BasePlateParams(ring=(-0.15, 0.3))

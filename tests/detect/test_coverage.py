@@ -1,7 +1,7 @@
 import numpy as np
 import pytest
 
-from scaffscan.detect import observe_bays
+from scaffscan.detect import CoverageParams, observe_bays
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_tls
 
 
@@ -37,3 +37,17 @@ def test_a_place_no_point_reaches_is_not_covered(scanned):
     cov = observe_bays(blind, [hidden])[0].lifts[1].coverage
     assert max(cov.values()) == 0.0
     assert np.isfinite(list(cov.values())).all()
+
+
+def test_coverage_params_are_used(scanned):
+    model, cloud = scanned
+    base = observe_bays(cloud, model.bays)[0].lifts[0].coverage
+    same = observe_bays(cloud, model.bays, params=CoverageParams())[0].lifts[0].coverage
+    assert same == base
+    assert base["guardrail"] > 0.8
+    # no point lies exactly on the outer edge's line: the rail zones hold nothing
+    thin = CoverageParams(rail_half_width=0.0)
+    cov = observe_bays(cloud, model.bays, params=thin)[0].lifts[0].coverage
+    assert cov["guardrail"] == cov["top_rail"] == cov["toe_board"] == 0.0
+    assert cov["frame"] == base["frame"]
+    assert CoverageParams(mid_rail_band=(0.3, 0.7)).guardrail_band == (0.3, 1.2)

@@ -7,7 +7,7 @@ import pytest
 
 from scaffscan import pipeline
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import Levelled, level_cloud, point_features
+from scaffscan.detect import Levelled, LevelParams, level_cloud, point_features
 from scaffscan.detect._level_geometry import _voxel_first
 from scaffscan.geometry import RigidTransform
 from scaffscan.synth import build_site, generate_scaffold, placement, scan_tls
@@ -230,3 +230,22 @@ def test_no_ground_takes_the_uprights_as_vertical(no_ground: PointCloud) -> None
     assert np.abs(diff[on, 2]).max() < 0.1
     # the façade along x, the wall at y = 0 and +y away from it
     assert np.abs(diff[on, 1]).max() < 0.05
+
+
+def test_level_params_are_used(small: PointCloud) -> None:
+    base = level_cloud(small, rng=0)
+    same = level_cloud(small, rng=0, params=LevelParams())
+    assert np.array_equal(same.cloud.xyz, base.cloud.xyz)
+    for name in MASKS:
+        assert np.array_equal(same.masks[name], base.masks[name])
+    assert base.masks["scaffold"].any()
+    # every cluster smaller than a million points is noise: nothing is left for the detectors
+    specks = level_cloud(small, rng=0, params=LevelParams(min_cluster_points=10**6))
+    assert not specks.masks["scaffold"].any()
+    assert specks.masks["noise"].sum() > base.masks["noise"].sum()
+
+
+def test_level_params_are_checked() -> None:
+    with pytest.raises(ValueError, match="tall"):
+        LevelParams(tall=-2.5)
+    assert LevelParams(long_run=2.0).min_runs == 8.0

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import deck_coverage, detect_platforms, fill_lifts
+from scaffscan.detect import (
+    LevelParams,
+    PlatformParams,
+    deck_coverage,
+    detect_platforms,
+    fill_lifts,
+)
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Board, ComponentKind, ScaffoldModel
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
@@ -158,3 +164,61 @@ def test_bad_input() -> None:
     with pytest.raises(InvalidInputError):
         detect_platforms(np.zeros((5, 3)))  # type: ignore[arg-type]
     assert detect_platforms(cloud, bays=model.bays) == []
+
+
+def _planked_decks() -> PointCloud:
+    """Two 2.4 x 0.83 m decks of four 0.2 m planks with 1 cm gaps: the top face at z = 2 and,
+    5 cm below, the underside (2 mm noise); beside it, 4 m along x, the same deck tilted by
+    5.7° (without bays, the levels come from a Z histogram: a lone flat deck fills one bin)."""
+    g = np.random.default_rng(0)
+    parts = []
+    for k in range(4):
+        y0, n = k * 0.21, 6000
+        for z, m in ((2.0, n), (1.95, n // 3)):
+            xy = np.c_[g.uniform(0, 2.4, m), g.uniform(y0, y0 + 0.2, m)]
+            parts.append(np.c_[xy, z + g.normal(0, 0.002, m)])
+    flat = np.vstack(parts)
+    tilted = flat + [4.0, 0.0, 0.0]
+    tilted[:, 2] += 0.1 * flat[:, 0]
+    return PointCloud(np.vstack([flat, tilted]))
+
+
+def test_platform_params_are_used() -> None:
+    decks = _planked_decks()
+    found = detect_platforms(decks, rng=1)
+    assert [f.attrs["n_planks"] for f in found] == [4, 4]
+    assert [f.attrs["faces"] for f in found] == ["both", "both"]
+    same = detect_platforms(decks, rng=1, params=PlatformParams())
+    assert [f.attrs for f in same] == [f.attrs for f in found]
+    assert all(
+        np.array_equal(a.shape.corners, b.shape.corners) for a, b in zip(same, found, strict=True)
+    )
+    # gaps are looked for only below this noise: none at all, no planks
+    blind = detect_platforms(decks, rng=1, params=PlatformParams(gap_max_sigma=0.0))
+    assert [f.attrs["max_gap"] for f in blind] == [None, None]
+    assert [f.attrs["n_planks"] for f in blind] == [None, None]
+    # no second face within 1 cm: the underside is not seen, the thickness is assumed
+    one = detect_platforms(decks, rng=1, params=PlatformParams(face_window=0.01))
+    assert [f.attrs["faces"] for f in one] == ["top", "top"]
+    assert all(f.attrs["thickness_assumed"] for f in one)
+
+
+def test_platform_params_in_the_bays(
+    tls: tuple[ScaffoldModel, PointCloud, float | None],
+) -> None:
+    model, cloud, _ = tls
+    cover = deck_coverage(cloud, model.bays)
+    coarse = deck_coverage(cloud, model.bays, params=PlatformParams(cover_bin=0.4))
+    assert set(coarse) == set(cover)
+    assert coarse != cover
+
+
+def test_platform_params_are_checked() -> None:
+    with pytest.raises(InvalidInputError, match="max_hole"):
+        PlatformParams(max_hole=-1.0)
+    with pytest.raises(InvalidInputError, match="msac_trials"):
+        PlatformParams(msac_trials=2.5)  # type: ignore[arg-type]
+    with pytest.raises(InvalidInputError, match="inset"):
+        PlatformParams(inset=(0.01, float("nan")))
+    with pytest.raises(InvalidInputError, match="PlatformParams"):
+        detect_platforms(_planked_decks(), params=LevelParams())  # type: ignore[arg-type]

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import detect_platforms, detect_stairs, fill_stairs
+from scaffscan.detect import StairParams, detect_platforms, detect_stairs, fill_stairs
 from scaffscan.model import Component, ComponentKind, ScaffoldModel, Stair
 from scaffscan.pipeline import inspect
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
@@ -125,3 +125,17 @@ def test_slam_stringers_alone_are_no_flight(slam_scene: tuple[ScaffoldModel, Poi
             off = (cloud.xyz[:, :2] - line[0, :2]) @ v
             near_side |= np.abs(off) < 0.06
     assert detect_stairs(cloud.select(~stair | near_side), bays=model.bays) == []
+
+
+def test_stair_params_are_used(slam_scene: tuple[ScaffoldModel, PointCloud]) -> None:
+    model, cloud = slam_scene
+    found = detect_stairs(cloud, bays=model.bays)
+    steps = sorted(s.shape.n_steps for s in found)  # type: ignore[union-attr]
+    assert steps == [9, 10]
+    same = detect_stairs(cloud, bays=model.bays, params=StairParams())
+    assert [s.attrs for s in same] == [s.attrs for s in found]
+    # risers of 0.3 to 0.35 m only: the 0.2 m risers are never tried, the counts come out wrong
+    tall = detect_stairs(cloud, bays=model.bays, params=StairParams(min_rise=0.3))
+    assert sorted(s.shape.n_steps for s in tall) != steps  # type: ignore[union-attr]
+    with pytest.raises(ValueError, match="min_tread_points"):
+        StairParams(min_tread_points=-3)

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import level_cloud, mask_surfaces
+from scaffscan.detect import SurfaceParams, level_cloud, mask_surfaces
 from scaffscan.model import SemanticClass
 from scaffscan.pipeline import simulate
 
@@ -56,3 +56,17 @@ def test_strips_and_crossing_stringers_are_no_surface() -> None:
 def test_bad_options_are_refused() -> None:
     with pytest.raises(ValueError, match="cell"):
         mask_surfaces(PointCloud(np.zeros((3, 3))), cell=0.0)
+
+
+def test_surface_params_are_used() -> None:
+    rng = np.random.default_rng(0)
+    n = 20000
+    sheet = PointCloud(
+        np.column_stack([rng.uniform(0, 2, n), np.full(n, 1.2), rng.uniform(0, 2, n)])
+    )
+    assert mask_surfaces(sheet).mean() > 0.95
+    assert np.array_equal(mask_surfaces(sheet, params=SurfaceParams()), mask_surfaces(sheet))
+    # a 0.2 m cell of a sheet spreads some 6 cm: asked for 10 cm, no cell is planar
+    assert not mask_surfaces(sheet, params=SurfaceParams(spread=0.1)).any()
+    with pytest.raises(ValueError, match="fill"):
+        SurfaceParams(fill=-0.5)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import detect_platforms, detect_toe_boards, fill_lifts
+from scaffscan.detect import ToeBoardParams, detect_platforms, detect_toe_boards, fill_lifts
 from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel
 from scaffscan.synth import build_site, generate_scaffold, inject_defect, scan_slam, scan_tls
 
@@ -136,3 +136,18 @@ def test_toe_boards_of_a_lift_whose_deck_was_removed() -> None:
     assert sorted(k for k in keys if k[:2] != ("B1", 2)) == sorted(
         (f.bay, f.lift, f.attrs["side"]) for f in without
     )
+
+
+def test_toe_board_params_are_used(
+    scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
+) -> None:
+    _, cloud, platforms, wall_y = scene
+    found = detect_toe_boards(cloud, platforms, wall_y=wall_y)
+    assert found
+    same = detect_toe_boards(cloud, platforms, wall_y=wall_y, params=ToeBoardParams())
+    assert [(f.id, f.attrs) for f in same] == [(f.id, f.attrs) for f in found]
+    # no board on a deck's side is 2.5 m long
+    long = ToeBoardParams(min_length=2.5)
+    assert detect_toe_boards(cloud, platforms, wall_y=wall_y, params=long) == []
+    with pytest.raises(ValueError, match="post_window"):
+        ToeBoardParams(post_window=(0.2, -0.42))

@@ -93,7 +93,8 @@ def _second_face(
     if len(k) == 0:
         return None
     vals, counts = np.unique(k, return_counts=True)
-    far = np.abs(vals) * step >= max(prm.min_face_gap, 2.0 * thr, 4.0 * sigma)
+    gap = max(prm.min_face_gap, prm.face_gap_tols * thr, prm.face_gap_sigmas * sigma)
+    far = np.abs(vals) * step >= gap
     if not far.any():
         return None
     j = int(np.argmax(np.where(far, counts, 0)))

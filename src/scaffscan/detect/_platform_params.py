@@ -88,8 +88,12 @@ class PlatformParams:
     face_bin: float = 0.005
     """Bin of the histogram of offsets from the first face, metres."""
     min_face_gap: float = 0.015
-    """A second face lies at least this far from the first, metres (and two inlier distances,
-    and four noise widths)."""
+    """A second face lies at least this far from the first, metres, and at least
+    ``face_gap_tols`` inlier distances and ``face_gap_sigmas`` noise widths."""
+    face_gap_tols: float = 2.0
+    """See ``min_face_gap``."""
+    face_gap_sigmas: float = 4.0
+    """See ``min_face_gap``."""
     min_face_points: int = 15
     """Fewest points on a second face..."""
     min_face_share: float = 0.01

@@ -48,7 +48,10 @@ class ToeBoardParams:
     min_tol: float = 0.008
     """...at least this, metres."""
     min_face_gap: float = 0.015
-    """A second face lies at least this (and two tolerances) from the first, metres..."""
+    """A second face lies at least this (and ``face_gap_tols`` tolerances) from the first,
+    metres..."""
+    face_gap_tols: float = 2
+    """See ``min_face_gap``."""
     max_face_gap: float = 0.06
     """...and at most this, metres (a board is 2 to 5 cm thick)."""
     min_face_points: int = 10

@@ -321,7 +321,7 @@ def _faces(
     near1 = np.abs(w - f1) < tol
     faces = [f1]
     sep = np.abs(vals * step - f1)
-    other = (sep >= max(prm.min_face_gap, 2 * tol)) & (sep <= prm.max_face_gap)
+    other = (sep >= max(prm.min_face_gap, prm.face_gap_tols * tol)) & (sep <= prm.max_face_gap)
     if other.any():
         j2 = int(np.argmax(np.where(other, counts, 0)))
         f2 = float(np.median(w[np.abs(w - vals[j2] * step) < tol]))
