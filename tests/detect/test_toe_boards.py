@@ -151,3 +151,20 @@ def test_toe_board_params_are_used(
     assert detect_toe_boards(cloud, platforms, wall_y=wall_y, params=long) == []
     with pytest.raises(ValueError, match="post_window"):
         ToeBoardParams(post_window=(0.2, -0.42))
+
+
+def test_a_sparse_edge_with_no_two_points_at_one_height_has_no_band():
+    """A coarse scan can leave one point per 1 cm height bin along a deck's edge: no band of
+    heights stands out, so there is no toe-board there (it raised IndexError before)."""
+    from scaffscan.detect._toe_board_params import ToeBoardParams
+    from scaffscan.detect._toe_boards import _height_band
+
+    rng = np.random.default_rng(3)
+    t = rng.uniform(0.3, 1.7, 20)  # along a 2 m edge, all in its middle
+    h = np.arange(20) * 0.013 + 0.001  # one point per height bin
+    assert _height_band(t, h, 2.0, 8, ToeBoardParams()) is None
+    h2 = np.r_[h, h[:5] + 0.002]  # five bins with two points: a band
+    t2 = np.r_[t, t[:5]]
+    band = _height_band(t2, h2, 2.0, 8, ToeBoardParams())
+    assert band is not None
+    assert band[0].sum() >= 10

@@ -336,7 +336,8 @@ def _height_band(
     t: FloatArray, h: FloatArray, length: float, n_mid: int, prm: ToeBoardParams
 ) -> tuple[BoolArray, BoolArray] | None:
     """The points (mask) in the most populated band of height bins, away from the uprights at
-    the ends, and which of them lie in the edge's middle; ``None``: too few in the middle.
+    the ends, and which of them lie in the edge's middle; ``None``: too few in the middle, or
+    no height bin holding two of them.
 
     The uprights stand higher than a board: with too few points between them, no board.
     """
@@ -347,6 +348,8 @@ def _height_band(
     zb = np.floor(h / prm.height_bin).astype(np.int64)
     counts_z = np.bincount(np.clip(zb[mid], 0, None))
     occ = np.flatnonzero(counts_z > max(1, prm.band_share * counts_z.max()))
+    if len(occ) == 0:  # no bin holds two points: a sparse scan shows no band, so no board
+        return None
     runs = np.split(occ, np.flatnonzero(np.diff(occ) > prm.max_band_hole) + 1)  # scan lines
     run = max(runs, key=lambda r: counts_z[r].sum())
     in_band = (zb >= run[0]) & (zb <= run[-1])
