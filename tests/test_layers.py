@@ -17,6 +17,7 @@ RANK = {
     "geometry": 1,
     "cloud": 2,
     "model": 3,
+    "_sheet_colours": 3.5,
     "io": 4,
     "synth": 4,
     "drawing": 4,

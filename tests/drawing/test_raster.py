@@ -4,12 +4,13 @@ import cv2
 import numpy as np
 import pytest
 
+from scaffscan._sheet_colours import STAIR_BGR, TUBE_BGR
 from scaffscan.drawing import design_origin, read_raster_design
 from scaffscan.drawing._raster import _masks
 from scaffscan.errors import InvalidInputError
 from scaffscan.evaluate import match_components
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import STAIR_BGR, TUBE_BGR, TUBE_KINDS
+from scaffscan.model import TUBE_KINDS
 from scaffscan.synth import generate_scaffold, render_sheet, write_sheet
 
 KINDS = ("platform", "toe_board", "stair", "base_plate")

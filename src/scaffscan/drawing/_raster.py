@@ -35,14 +35,11 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from scaffscan._sheet_colours import BLACK, SHEET_PALETTE, STAIR_BGR, TUBE_BGR
 from scaffscan.drawing._model import DesignResult, assemble_design, checked_file, design_origin
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
-    BLACK,
-    SHEET_PALETTE,
-    STAIR_BGR,
-    TUBE_BGR,
     TUBE_DIAMETER,
     Board,
     Component,

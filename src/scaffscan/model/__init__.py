@@ -30,30 +30,12 @@ from scaffscan.model._json import (
 )
 from scaffscan.model._match import MatchedPair, Matching, MatchTolerances, match_components
 from scaffscan.model._scaffold import Bay, Lift, ModelSource, ScaffoldModel
-from scaffscan.model._sheet import (
-    BASE_PLATE_BGR,
-    BLACK,
-    PLATFORM_BGR,
-    SHEET_PALETTE,
-    STAIR_BGR,
-    TOE_BOARD_BGR,
-    TUBE_BGR,
-    WHITE,
-)
 
 __all__ = [
-    "BASE_PLATE_BGR",
-    "BLACK",
     "BOARD_KINDS",
-    "PLATFORM_BGR",
     "SCHEMA_ID",
-    "SHEET_PALETTE",
-    "STAIR_BGR",
-    "TOE_BOARD_BGR",
-    "TUBE_BGR",
     "TUBE_DIAMETER",
     "TUBE_KINDS",
-    "WHITE",
     "Bay",
     "Board",
     "Component",

@@ -22,18 +22,20 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
-from scaffscan._validate import check_range
-from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import RigidTransform
-from scaffscan.model import (
+from scaffscan._sheet_colours import (
     BASE_PLATE_BGR,
     BLACK,
     PLATFORM_BGR,
     STAIR_BGR,
     TOE_BOARD_BGR,
     TUBE_BGR,
-    TUBE_KINDS,
     WHITE,
+)
+from scaffscan._validate import check_range
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import (
+    TUBE_KINDS,
     Board,
     Component,
     ComponentKind,

@@ -1,7 +1,9 @@
 """The colours of a design sheet (docs/drawings.md gives them as RGB hex), shared by the sheet
 renderer (:mod:`scaffscan.synth`) and the sheet reader (:mod:`scaffscan.drawing`).
 
-BGR, as OpenCV holds images.
+BGR, as OpenCV holds images. A top-level module just above :mod:`scaffscan.model`: the
+renderer and the reader are sibling layers that cannot import each other, and colours are no
+part of the scaffold model.
 """
 
 from __future__ import annotations
