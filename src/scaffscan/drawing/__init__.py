@@ -8,10 +8,12 @@ façade, z up) and what could not be read.
 from scaffscan.drawing._dxf import read_dxf_design
 from scaffscan.drawing._ifc import read_ifc_design
 from scaffscan.drawing._model import DesignResult, assemble_design, design_origin
+from scaffscan.drawing._params import DxfParams
 from scaffscan.drawing._raster import read_raster_design
 
 __all__ = [
     "DesignResult",
+    "DxfParams",
     "assemble_design",
     "design_origin",
     "read_dxf_design",

@@ -7,7 +7,7 @@ from typing import Any
 
 import numpy as np
 
-from scaffscan.drawing._dxf import tubes_to_components
+from scaffscan.drawing._classify import tubes_to_components
 from scaffscan.drawing._model import (
     DesignResult,
     Problems,

@@ -24,13 +24,30 @@ from scaffscan.model import (
 from scaffscan.typing import FloatArray
 
 __all__ = [
+    "ID_PREFIX",
     "DesignResult",
     "Problems",
     "assemble_design",
     "checked_file",
+    "cluster_centres",
     "design_origin",
     "to_design_frame",
 ]
+
+ID_PREFIX = {
+    ComponentKind.UPRIGHT: "U",
+    ComponentKind.BASE_PLATE: "BP",
+    ComponentKind.LEDGER: "L",
+    ComponentKind.TRANSOM: "T",
+    ComponentKind.GUARDRAIL: "G",
+    ComponentKind.BRACE: "BR",
+    ComponentKind.RAKER: "R",
+    ComponentKind.PLATFORM: "P",
+    ComponentKind.TOE_BOARD: "TB",
+    ComponentKind.STAIR: "S",
+}
+"""The id prefix of each kind (``U1``, ``BP1``, ...), in the order the CAD readers list the
+kinds (:func:`scaffscan.drawing._classify.tubes_to_components`)."""
 
 
 class Problems:
@@ -70,11 +87,12 @@ class DesignResult:
     problems: tuple[str, ...] = ()
 
 
-def _groups(values: FloatArray, tol: float) -> list[float]:
-    """Centres of clusters of sorted 1-D values whose neighbours are within ``tol``."""
+def cluster_centres(values: Sequence[float] | FloatArray, tol: float) -> list[float]:
+    """Centres (means) of the clusters of 1-D values (n,) whose sorted neighbours are within
+    ``tol`` of each other, in increasing order: grid lines and levels from coordinates."""
     if len(values) == 0:
         return []
-    v = np.sort(values)
+    v = np.sort(np.asarray(values, dtype=np.float64))
     cuts = np.flatnonzero(np.diff(v) > tol) + 1
     return [float(g.mean()) for g in np.split(v, cuts)]
 
@@ -121,8 +139,8 @@ def assemble_design(
     tubes = [c.shape for c in ups if isinstance(c.shape, Tube)]
     base = np.array([(t.start if t.start[2] <= t.end[2] else t.end)[:2] for t in tubes])
     base = base.reshape(-1, 2)
-    xs = _groups(base[:, 0], tolerance)
-    ys = _groups(base[:, 1], tolerance)
+    xs = cluster_centres(base[:, 0], tolerance)
+    ys = cluster_centres(base[:, 1], tolerance)
     frame = [
         (c, c.shape)
         for c in comps
@@ -132,7 +150,7 @@ def assemble_design(
     tops = np.array([float(t.centre[2] + t.diameter / 2) for _, t in frame])
     levels = [
         z
-        for z in _groups(tops, tolerance)
+        for z in cluster_centres(tops, tolerance)
         if z >= 1.0 or any(abs(float(ctr[2]) - z) < 0.15 for _, ctr in decks)
     ]
     bays: list[Bay] = []
