@@ -6,7 +6,7 @@ import pytest
 
 from scaffscan._sheet_colours import STAIR_BGR, TUBE_BGR
 from scaffscan.drawing import design_origin, read_raster_design
-from scaffscan.drawing._raster import _masks
+from scaffscan.drawing._raster_masks import sheet_masks
 from scaffscan.errors import InvalidInputError
 from scaffscan.evaluate import match_components
 from scaffscan.geometry import RigidTransform
@@ -193,7 +193,7 @@ def test_tube_line_inside_a_tread_on_a_jpeg_sheet():
     img = cv2.GaussianBlur(img, (0, 0), 1.0)
     for _ in range(2):  # JPEG 70 rendered, then saved as JPEG
         img = cv2.imdecode(cv2.imencode(".jpg", img, [cv2.IMWRITE_JPEG_QUALITY, 70])[1], 1)
-    tube = _masks(img).tube
+    tube = sheet_masks(img).tube
     assert tube[26:31, 50:190].any(axis=0).mean() == 1.0  # the upper edge, over paper
     assert tube[38:43, 50:190].any(axis=0).mean() >= 0.9  # the lower edge, in the tread
 

@@ -1,0 +1,199 @@
+"""A sheet's text and dimensions: text lines found and read by OCR, each number matched to its
+dimension line and extension lines, the sheet's scale from them (docs/drawings.md)."""
+
+from __future__ import annotations
+
+import logging
+import re
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import cv2
+import numpy as np
+
+from scaffscan.drawing._raster_masks import BoolImage, UInt8Image, label_components
+from scaffscan.typing import FloatArray
+
+__all__ = ["Dimension", "Text", "find_texts", "parse_number", "read_dimension", "sheet_scale"]
+
+
+_OCR: Any = None
+
+
+def _ocr_engine() -> Any:
+    global _OCR
+    if _OCR is None:
+        logging.getLogger("RapidOCR").setLevel(logging.WARNING)
+        from rapidocr import RapidOCR
+
+        _OCR = RapidOCR()
+        logging.getLogger("RapidOCR").setLevel(logging.WARNING)
+    return _OCR
+
+
+def _read_text(crop: UInt8Image) -> tuple[str, float]:
+    """Recognise one line of text in a crop (BGR); (text, score)."""
+    pad = cv2.copyMakeBorder(crop, 8, 8, 8, 8, cv2.BORDER_CONSTANT, value=(255, 255, 255))
+    out = _ocr_engine()(pad, use_det=False, use_cls=False)
+    txts = getattr(out, "txts", None) or ()
+    scores = getattr(out, "scores", None) or ()
+    if not txts:
+        return "", 0.0
+    return str(txts[0]).strip(), float(scores[0]) if scores else 0.0
+
+
+@dataclass
+class Text:
+    text: str
+    score: float
+    box: tuple[int, int, int, int]  # u0, v0, u1, v1
+    vertical: bool
+
+    @property
+    def centre(self) -> tuple[float, float]:
+        return (self.box[0] + self.box[2]) / 2, (self.box[1] + self.box[3]) / 2
+
+
+def find_texts(img: UInt8Image, black: BoolImage, exclude: BoolImage) -> list[Text]:
+    m = (black & ~exclude).astype(np.uint8)
+    long_h = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((1, 41), np.uint8))
+    long_v = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((41, 1), np.uint8))
+    rest = m & ~(np.asarray(long_h) | np.asarray(long_v))
+    out: list[Text] = []
+    for vertical in (False, True):
+        k = np.ones((5, 15), np.uint8) if not vertical else np.ones((15, 5), np.uint8)
+        blob = cv2.dilate(rest, k)
+        n, _, stats = label_components(blob, connectivity=8)
+        for i in range(1, n):
+            u, v, w, h, _area = (int(x) for x in stats[i])
+            long_side, short_side = (w, h) if not vertical else (h, w)
+            if not (16 <= short_side <= 70 and long_side >= 1.4 * short_side):
+                continue
+            if long_side > 900:
+                continue
+            crop = img[v : v + h, u : u + w]
+            if vertical:
+                crop = np.ascontiguousarray(np.rot90(crop, k=-1))
+            txt, score = _read_text(crop)
+            if txt:
+                out.append(Text(txt, score, (u, v, u + w, v + h), vertical))
+    return out
+
+
+_NUM = re.compile(r"^\d{2,6}$")
+
+
+def parse_number(txt: str) -> int | None:
+    t = txt.replace(" ", "").replace("O", "0").replace("o", "0")
+    return int(t) if _NUM.match(t) else None
+
+
+@dataclass
+class Dimension:
+    value: float  # mm
+    p0: float  # pixel coordinate of the first extension line (u, or v for vertical)
+    p1: float
+    at: float  # the dimension line's row (or column)
+    vertical: bool
+    text: Text
+
+
+def _centroid_1d(profile: FloatArray, centre: int, half: int = 3) -> float:
+    lo, hi = max(0, centre - half), min(len(profile), centre + half + 1)
+    w = profile[lo:hi]
+    if w.sum() <= 0:
+        return float(centre)
+    return float(lo + (w * np.arange(hi - lo)).sum() / w.sum())
+
+
+def read_dimension(t: Text, dark: FloatArray) -> Dimension | None:
+    """The dimension line under (or right of) a number and its extension lines."""
+    value = parse_number(t.text)
+    if value is None:
+        return None
+    h, w = dark.shape
+    u0, v0, u1, v1 = t.box
+    if not t.vertical:
+        uc = int((u0 + u1) / 2)
+        a, b = max(u0 - 15, 0), min(u1 + 15, w)
+        rows = [(float((dark[v, a:b] > 0.15).mean()), -v) for v in range(v1 - 2, min(h, v1 + 35))]
+        best, vl = max(rows)
+        vl = -vl
+        if best < 0.9:
+            return None
+        r = min(h - 1, vl + 8)
+        line = dark[r]
+        left = next((u for u in range(uc, 0, -1) if line[u] > 0.2), None)
+        right = next((u for u in range(uc, w) if line[u] > 0.2), None)
+        if left is None or right is None:
+            return None
+        return Dimension(
+            float(value), _centroid_1d(line, left), _centroid_1d(line, right), vl, False, t
+        )
+    vc = int((v0 + v1) / 2)
+    a, b = max(v0 - 15, 0), min(v1 + 15, h)
+    cols = [(float((dark[a:b, u] > 0.15).mean()), -u) for u in range(u1 - 2, min(w, u1 + 35))]
+    best, ul = max(cols)
+    ul = -ul
+    if best < 0.9:
+        return None
+    c = max(0, ul - 8)
+    col = dark[:, c]
+    top = next((v for v in range(vc, 0, -1) if col[v] > 0.2), None)
+    bot = next((v for v in range(vc, h) if col[v] > 0.2), None)
+    if top is None or bot is None:
+        return None
+    return Dimension(float(value), _centroid_1d(col, top), _centroid_1d(col, bot), ul, True, t)
+
+
+def sheet_scale(
+    name: str,
+    img: UInt8Image,
+    texts: list[Text],
+    views_px: BoolImage,
+    problem: Callable[[str], None],
+) -> float | None:
+    """A sheet's scale, millimetres per pixel: the annotated lengths over the pixel lengths of
+    its dimensions (those within 2 % of their median ratio), or the title block's stated scale
+    where the dimensions confirm it (within 1 %); ``None`` where no dimension can be read.
+
+    ``img`` is the sheet (H, W, 3), ``texts`` its text, ``views_px`` (H, W) the views' boxes
+    (no dimension is drawn inside one). A number with no dimension line, a dimension that
+    disagrees with the others and a title block that disagrees with them are each a
+    ``problem`` (a sentence naming the sheet ``name``).
+    """
+    dark = (255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float64)) / 255.0
+    dark = np.where(views_px, 0.0, dark)
+    dims = []
+    for t in texts:
+        if parse_number(t.text) is None:
+            continue
+        dim = read_dimension(t, dark)
+        if dim is None or dim.p1 - dim.p0 < 20:
+            problem(f"{name}: the dimension {t.text!r} at pixel {t.centre} has no line")
+            continue
+        dims.append(dim)
+    if not dims:
+        return None
+    values = np.array([d.value for d in dims])
+    lengths = np.array([d.p1 - d.p0 for d in dims])
+    ratio = values / lengths
+    good = np.abs(ratio - np.median(ratio)) < 0.02 * np.median(ratio)
+    for d, g in zip(dims, good, strict=True):
+        if not g:
+            problem(f"{name}: the dimension {d.text.text!r} disagrees with the others")
+    scale_mm = float(values[good].sum() / lengths[good].sum())
+    title = next((t for t in texts if "mm/px" in t.text.replace(" ", "")), None)
+    if title is not None:
+        mt = re.search(r"(\d+(?:\.\d+)?)\s*mm/px", title.text)
+        if mt and abs(float(mt.group(1)) - scale_mm) > 0.01 * scale_mm:
+            problem(
+                f"{name}: the title block's scale {mt.group(1)} mm/px disagrees with "
+                f"the dimensions' {scale_mm:.3f} mm/px"
+            )
+        elif mt:
+            # the stated scale, checked by the dimensions, is exact where they are good to
+            # a pixel
+            return float(mt.group(1))
+    return scale_mm

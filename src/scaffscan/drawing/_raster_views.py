@@ -1,0 +1,466 @@
+"""A sheet's views: found (the connected drawing regions), named (their captions, else the
+third-angle layout), each read into tube segments, stringers, board and tread fills in view
+metres, and aligned with the others on the centrelines they share."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+import cv2
+import numpy as np
+
+from scaffscan.drawing._raster_lines import (
+    STRINGER_WIDTH,
+    Seg,
+    centrelines,
+    line_weight,
+    merge_segs,
+    orientation,
+)
+from scaffscan.drawing._raster_masks import BoolImage, Masks, label_components
+from scaffscan.drawing._raster_text import Text
+from scaffscan.drawing._three_view import view_in_caption
+from scaffscan.model import TUBE_DIAMETER
+from scaffscan.typing import FloatArray
+
+__all__ = [
+    "ImageView",
+    "align_views",
+    "fill_rects",
+    "find_view_boxes",
+    "finish_view",
+    "name_views",
+    "read_view",
+    "third_angle_names",
+]
+
+_RADIUS = TUBE_DIAMETER / 2
+_CAPTION_ORDER = ("plan", "side", "front")
+"""A caption naming two views is taken for the first of these (the last of front, side, plan,
+the order the reader has always tried them in)."""
+
+
+@dataclass
+class ImageView:
+    name: str
+    box: tuple[int, int, int, int]
+    masks: Masks  # cropped to box
+    s: float  # metres per pixel
+    u_ref: float = 0.0  # pixel of view coordinate a = 0 (in the crop)
+    v_ref: float = 0.0
+    tubes: list[Seg] = field(default_factory=list)
+    stringers: list[Seg] = field(default_factory=list)
+    fills: dict[str, list[tuple[float, float, float, float]]] = field(default_factory=dict)
+    treads: list[tuple[float, float, float, float]] = field(default_factory=list)
+    px: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
+    stair_px: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
+    image: int = 0
+    weight: float = 1.0  # line weight of the tube outlines, pixels
+    fills_px: BoolImage | None = None  # colour: the boards' and treads' fills (crop pixels)
+
+    def ab(self, uv: FloatArray) -> FloatArray:
+        return np.array([(uv[0] - self.u_ref) * self.s, (self.v_ref - uv[1]) * self.s])
+
+    def uv(self, ab: FloatArray) -> FloatArray:
+        return np.array([self.u_ref + ab[0] / self.s, self.v_ref - ab[1] / self.s])
+
+    def rect(self, r: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
+        """Pixel-edge rectangle (u0, v0, u1, v1) to view metres (a0, b0, a1, b1)."""
+        a0, b1 = self.ab(np.array([r[0], r[1]]))
+        a1, b0 = self.ab(np.array([r[2], r[3]]))
+        return float(a0), float(b0), float(a1), float(b1)
+
+
+def _fill_extent(comp: BoolImage, u_off: int, v_off: int) -> tuple[float, float, float, float]:
+    """Edge-to-edge rectangle (u0, v0, u1, v1) of a filled rectangle's pixels: the first and
+    last pixel centres (a fill covers the pixels whose centres lie in it), as medians over the
+    rows and columns at least half as long as the longest (robust to what is drawn over it)."""
+    h, w = comp.shape
+    cr = comp.sum(axis=1)
+    cc = comp.sum(axis=0)
+    rows = cr >= 0.5 * cr.max()
+    cols = cc >= 0.5 * cc.max()
+    left = np.argmax(comp[rows], axis=1)
+    right = w - 1 - np.argmax(comp[rows, ::-1], axis=1)
+    top = np.argmax(comp[:, cols], axis=0)
+    bot = h - 1 - np.argmax(comp[::-1, cols], axis=0)
+    return (
+        u_off + float(np.median(left)),
+        v_off + float(np.median(top)),
+        u_off + float(np.median(right)),
+        v_off + float(np.median(bot)),
+    )
+
+
+def fill_rects(
+    fill: BoolImage,
+    lines: BoolImage,
+    *,
+    min_area: int = 20,
+    kernel: tuple[int, int] | None = None,
+    solid: float = 0.0,
+    layers: int = 1,
+) -> list[tuple[float, float, float, float]]:
+    m = cv2.morphologyEx(fill.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
+    if kernel is not None:
+        m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones(kernel, np.uint8))
+    n, lab, stats = label_components(m, connectivity=4)
+    cross = np.array([[0, 1, 0], [1, 1, 1], [0, 1, 0]], np.uint8)
+    out = []
+    for i in range(1, n):
+        bu, bv, bw, bh, area = (int(x) for x in stats[i])
+        if area < min_area:
+            continue
+        v0, v1 = max(bv - 1 - layers, 0), bv + bh + 1 + layers
+        u0, u1 = max(bu - 1 - layers, 0), bu + bw + 1 + layers
+        sub = lab[v0:v1, u0:u1] == i
+        for _ in range(layers):  # the lines drawn over the fill's border, to its middle
+            grown = cv2.dilate(sub.astype(np.uint8), cross).astype(bool)
+            sub = sub | (grown & lines[v0:v1, u0:u1])
+        rect = _fill_extent(sub, u0, v0)
+        box_area = (rect[2] - rect[0] + 1) * (rect[3] - rect[1] + 1)
+        if rect[2] - rect[0] >= 2 and rect[3] - rect[1] >= 2 and sub.sum() >= solid * box_area:
+            out.append(rect)
+    return out
+
+
+def _classify_mono_fills(v: ImageView) -> None:
+    """A monochrome view's solid fills by what they can be in it: in plan the toe-boards (on
+    edge), in the front and side views a platform's edge (long), a toe-board on edge (tall), a base
+    plate (at the foot) or a tread; the plan's stairs are its dashes (its base plates, mere
+    outlines, come from the other views: :func:`_mono_plan_bases`)."""
+    m = v.masks
+    solid = m.solid if m.solid is not None else np.zeros_like(m.black)
+    if v.name == "plan":
+        m.toe = solid.copy()
+        m.stair = (
+            cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((13, 13), np.uint8))
+            > 0
+        )
+        return
+    n, lab, stats = label_components(solid.astype(np.uint8), connectivity=8)
+    vv = np.flatnonzero(m.black.any(axis=1))
+    bottom = int(vv.max()) if len(vv) else 0
+    plat = np.zeros(n, bool)
+    base = np.zeros(n, bool)
+    tread = np.zeros(n, bool)
+    toe = np.zeros(n, bool)
+    for i in range(1, n):
+        bu, bv, bw, bh, area = (int(x) for x in stats[i])
+        if area < 12:
+            continue
+        # treads come stacked: solids of the same width over one another
+        alike = (np.abs(stats[1:, 0] - bu) <= 2) & (np.abs(stats[1:, 2] - bw) <= 2)
+        if bw * v.s >= 0.4 and int(alike.sum()) < 3:
+            plat[i] = True
+        elif bh > 1.5 * bw:
+            toe[i] = True  # a toe-board seen on edge
+        elif bv + bh - 1 >= bottom - 3:
+            base[i] = True
+        else:
+            tread[i] = True
+    m.platform = m.platform | plat[lab]
+    m.toe = m.toe | toe[lab]
+    m.base = base[lab]
+    m.stair = tread[lab]
+    # treads and base plates are no tube edges, but a tube line through one (on to both
+    # sides of it) is
+    drop = cv2.dilate((m.base | m.stair).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    h, w = drop.shape
+    keep = np.zeros_like(drop)
+    for j in np.flatnonzero(base | tread):
+        bu, bv, bw, bh = (int(x) for x in stats[j, :4])
+        ua, ub = bu - 3, bu + bw + 2
+        if ua < 0 or ub >= w:
+            continue
+        for r in range(max(bv - 1, 0), min(bv + bh + 1, h)):
+            if m.tube[r, ua] and m.tube[r, ub]:
+                keep[r, bu - 2 : bu + bw + 2] = True
+    m.tube = (m.tube & ~drop) | (keep & m.black)
+
+
+def read_view(v: ImageView) -> None:
+    m = v.masks
+    if not m.colour:
+        _classify_mono_fills(v)
+    # the line weight: of the lines' cores where known (a blurred line's mask is wider)
+    v.weight = line_weight(m.tube if m.core is None or not m.core.any() else m.core)
+    wpx = TUBE_DIAMETER / v.s
+    borders = None
+    if m.colour:
+        # the fills' borders (boards and treads) with no outline within two pixels of them
+        k5 = np.ones((5, 5), np.uint8)
+        tread_fill = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_OPEN, k5) > 0
+        fill = (m.platform | m.toe | tread_fill).astype(np.uint8)
+        v.fills_px = fill > 0
+        edge = (fill > 0) & ~(cv2.erode(fill, np.ones((3, 3), np.uint8)) > 0)
+        lined = cv2.dilate(m.tube.astype(np.uint8), np.ones((5, 5), np.uint8)) > 0
+        borders = edge & ~lined
+    elif m.darkness is not None and v.name != "plan":
+        # blurred monochrome: a tube's line along a board's hatch or a tread fades into it
+        v.fills_px = m.platform | m.toe | m.stair
+    # in plan the boards lie on their faces, edge to edge with the tubes beside them (in the
+    # front and side views most fill borders are a board's end or top, at no tube's edge)
+    px = centrelines(m.tube, wpx, v.weight, borders=borders if v.name == "plan" else None)
+    lines = m.lines()
+    k_base = int(2 * v.weight) + 5  # bridge the tube lines drawn over a base plate
+    nl = max(1, round((v.weight + 1) / 2)) if m.colour else 0
+    v.fills = {
+        "platform": fill_rects(m.platform, lines | m.black, layers=nl),
+        "base": fill_rects(
+            cv2.morphologyEx(
+                m.base.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k_base, k_base), np.uint8)
+            )
+            > 0,
+            lines,
+            min_area=40,
+            solid=0.5,
+        ),
+        "toe": fill_rects(m.toe, lines, layers=nl),
+        "toe_h": fill_rects(m.toe, lines, kernel=(1, 25), layers=nl),
+        "toe_v": fill_rects(m.toe, lines, kernel=(25, 1), layers=nl),
+    }
+    # a tread crossed by a rail's outline is still one tread: bridge the lines across it
+    k = int(2 * v.weight) + 3
+    treads = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
+    tread_m = cv2.morphologyEx(treads, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+    v.treads = fill_rects(tread_m.astype(bool), np.zeros_like(m.stair), min_area=30)
+    stair_px = centrelines(m.stair, STRINGER_WIDTH / v.s)
+    # the view's frame: origin at its minimum centreline end / board corner
+    feats = [np.array(p) for seg in px for p in seg]
+    for key in ("platform", "base", "toe"):
+        for r in v.fills[key]:
+            feats += [np.array([r[0], r[3]]), np.array([r[2], r[1]])]
+    if not feats:
+        return
+    fa = np.array(feats)
+    v.u_ref = float(fa[:, 0].min())
+    v.v_ref = float(fa[:, 1].max())
+    v.px = px
+    v.stair_px = stair_px
+
+
+def finish_view(v: ImageView) -> None:
+    """The view's segments in view metres (after its reference pixel is set)."""
+    px, stair_px = v.px, v.stair_px
+    tol = 3 * v.s
+    v.tubes = _bridge_fills(
+        v,
+        merge_segs(
+            [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q))) for p, q in px], tol, gap=0.5
+        ),
+        tol,
+    )
+    v.stringers = [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q))) for p, q in stair_px]
+
+
+def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, *, cover: float = 0.8) -> list[Seg]:
+    """Collinear axis-parallel segments one tube where the gap between them lies over a fill
+    (a board or a tread: ``v.fills_px``): along the gap, the centreline or one of the tube's
+    edges is over the fill for at least ``cover`` of its length (an outline drawn over a
+    fill's border, or across a thin fill, can fade into it under blur and JPEG).
+
+    On a blurred monochrome sheet (``v.masks.darkness`` set) a horizontal tube's end short of
+    the nearest upright line across it (within half a metre) reaches that line the same way:
+    where a deck's hatched edge and a stair head blur into a tube's line, its start fades too,
+    and a member ends at a node, never over a board."""
+    if v.fills_px is None:
+        return segs
+    fill = v.fills_px
+    h, w = fill.shape
+
+    def over(lo: float, hi: float, ax: int, at: float) -> bool:
+        if hi <= lo:
+            return False
+        t = np.linspace(lo, hi, max(5, int((hi - lo) / v.s)))
+        for off in (0.0, _RADIUS, -_RADIUS):
+            ab = np.zeros((len(t), 2))
+            ab[:, ax] = t
+            ab[:, 1 - ax] = at + off
+            uu = np.clip(np.rint(v.u_ref + ab[:, 0] / v.s).astype(int), 0, w - 1)
+            vv = np.clip(np.rint(v.v_ref - ab[:, 1] / v.s).astype(int), 0, h - 1)
+            if float(fill[vv, uu].mean()) >= cover:
+                return True
+        return False
+
+    out = [s for s in segs if s.orient == "i"]
+    for orient, ax in (("h", 0), ("v", 1)):
+        lanes: list[list[Seg]] = []
+        for sg in sorted((s for s in segs if s.orient == orient), key=lambda s: s.p[1 - ax]):
+            if lanes and abs(lanes[-1][0].p[1 - ax] - sg.p[1 - ax]) < tol:
+                lanes[-1].append(sg)
+            else:
+                lanes.append([sg])
+        for lane in lanes:
+            lane.sort(key=lambda s: min(s.p[ax], s.q[ax]))
+            cur = lane[0]
+            for nxt in lane[1:]:
+                lo = max(cur.p[ax], cur.q[ax])
+                hi = min(nxt.p[ax], nxt.q[ax])
+                if over(lo, hi, ax, float(cur.p[1 - ax])):
+                    p = cur.p.copy()
+                    q = cur.q.copy()
+                    p[ax] = min(cur.p[ax], cur.q[ax])
+                    q[ax] = max(nxt.p[ax], nxt.q[ax])
+                    cur = Seg(p, q, orient)
+                else:
+                    out.append(cur)
+                    cur = nxt
+            out.append(cur)
+    if v.masks.darkness is None:
+        return out
+    cross = [s for s in out if s.orient == "v"]
+    for k, sg in enumerate(out):
+        if sg.orient != "h":
+            continue
+        z = float(sg.p[1])
+        lo, hi = sorted((float(sg.p[0]), float(sg.q[0])))
+        ups = [
+            float(c.p[0])
+            for c in cross
+            if min(c.p[1], c.q[1]) - tol <= z <= max(c.p[1], c.q[1]) + tol
+        ]
+        left = [x for x in ups if lo - 0.5 <= x < lo - tol - _RADIUS]
+        right = [x for x in ups if hi + tol + _RADIUS < x <= hi + 0.5]
+        if any(abs(x - lo) <= tol + _RADIUS for x in ups):
+            left = []
+        if any(abs(x - hi) <= tol + _RADIUS for x in ups):
+            right = []
+        # the gap from the upright's outline (its line's pixels are no fill)
+        if left and over(max(left) + _RADIUS, lo, 0, z):
+            lo = max(left)
+        if right and over(hi, min(right) - _RADIUS, 0, z):
+            hi = min(right)
+        out[k] = Seg(np.array([lo, z]), np.array([hi, z]), "h")
+    return out
+
+
+def _offsets(view: ImageView, orient: str) -> list[float]:
+    ax = 1 if orient == "h" else 0
+    return [float(s.p[ax]) for s in view.tubes if s.orient == orient]
+
+
+def _median_shift(ref: list[float], other: list[float], tol: float) -> float:
+    """Median of (other - nearest ref) over the values of ``other`` within ``tol`` of one."""
+    if not ref or not other:
+        return 0.0
+    r = np.asarray(ref)
+    d = [o - float(r[np.argmin(np.abs(r - o))]) for o in other]
+    near = [x for x in d if abs(x) <= tol]
+    return float(np.median(near)) if near else 0.0
+
+
+def align_views(views: dict[str, ImageView]) -> None:
+    """Align the views on the centrelines they share (sub-pixel): the plan's x on the front
+    view's uprights, the side view's z on the front view's levels, its y on the plan's lines."""
+    fr, pl, sd = views.get("front"), views.get("plan"), views.get("side")
+    if fr is None:
+        return
+    tol = 0.03
+    if pl is not None:
+        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol)
+        pl.u_ref += d / pl.s
+        finish_view(pl)
+    if sd is not None:
+        d = _median_shift(_offsets(fr, "h"), _offsets(sd, "h"), tol)
+        sd.v_ref -= d / sd.s
+        if pl is not None and not pl.masks.colour:
+            # a monochrome plan draws its base plates as mere outlines (no fill gives its
+            # frame's minimum y): the plan's y on the side view's uprights instead
+            long_h = [
+                float(t.p[1]) for t in pl.tubes if t.orient == "h" and abs(t.q[0] - t.p[0]) > 0.5
+            ]
+            # on the side view's uprights: its long verticals (a stringer's outline, read as
+            # a tube's where its dashes run together, is a flight's height at most)
+            side_v = [t for t in sd.tubes if t.orient == "v"]
+            tallest = max((abs(t.q[1] - t.p[1]) for t in side_v), default=0.0)
+            uprights = [float(t.p[0]) for t in side_v if abs(t.q[1] - t.p[1]) >= 0.5 * tallest]
+            d = _median_shift(uprights, long_h, 2 * tol)
+            pl.v_ref -= d / pl.s
+            finish_view(pl)
+        elif pl is not None:
+            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol)
+            sd.u_ref += d / sd.s
+        finish_view(sd)
+
+
+def find_view_boxes(m: Masks) -> list[tuple[int, int, int, int]]:
+    geo = m.tube | m.platform | m.toe | m.stair | m.base
+    if not m.colour:
+        geo = m.black.copy()
+        n, lab, stats = label_components(geo.astype(np.uint8), connectivity=8)
+        keep = np.zeros(n, bool)
+        for i in range(1, n):
+            w, h = stats[i, 2], stats[i, 3]
+            keep[i] = min(w, h) >= 120
+        geo = keep[lab]
+    d = cv2.dilate(geo.astype(np.uint8), np.ones((31, 31), np.uint8))
+    n, lab, stats = label_components(d, connectivity=8)
+    boxes = []
+    for i in range(1, n):
+        u, v, w, h, _ = (int(x) for x in stats[i])
+        if w < 80 or h < 80:
+            continue
+        sub = geo[v : v + h, u : u + w]
+        total = int(np.count_nonzero(sub))
+        if total < 300:
+            continue
+        # a dimension (a long line between its extension lines: blurred, their ink joins
+        # into one piece as wide as a view) has most of its ink in a band of a few pixels
+        band = max(
+            float(np.convolve(sub.sum(axis=ax), np.ones(5), mode="valid").max()) for ax in (0, 1)
+        )
+        if band >= 0.6 * total:
+            continue
+        boxes.append((u, v, u + w, v + h))
+    boxes.sort(key=lambda b: -(b[2] - b[0]) * (b[3] - b[1]))
+    return boxes[:3]
+
+
+def third_angle_names(boxes: list[tuple[int, int, int, int]]) -> list[str]:
+    """Third-angle layout: plan above the front view, side right of it."""
+    cy = [(b[1] + b[3]) / 2 for b in boxes]
+    cx = [(b[0] + b[2]) / 2 for b in boxes]
+    plan = int(np.argmin(cy))
+    rest = [i for i in range(3) if i != plan]
+    side = max(rest, key=lambda i: cx[i])
+    front = next(i for i in rest if i != side)
+    out = [""] * 3
+    out[plan], out[side], out[front] = "plan", "side", "front"
+    return out
+
+
+def name_views(
+    name: str,
+    boxes: list[tuple[int, int, int, int]],
+    texts: list[Text],
+    problem: Callable[[str], None],
+) -> list[str | None]:
+    """Which view each box (u0, v0, u1, v1) of the sheet ``name`` is: the caption under it,
+    else, on a sheet of three views, the third-angle layout (:func:`third_angle_names`); views
+    without a caption are a ``problem`` either way (``None`` where no layout names them)."""
+    names = [_caption_under(box, texts) for box in boxes]
+    if None in names:
+        unknown = [i for i, n in enumerate(names) if n is None]
+        if len(boxes) == 3:
+            lay = third_angle_names(boxes)
+            for i in unknown:
+                names[i] = lay[i]
+        problem(
+            f"{name}: {len(unknown)} view(s) without a readable caption"
+            + (" (identified from the layout)" if len(boxes) == 3 else "")
+        )
+    return names
+
+
+def _caption_under(box: tuple[int, int, int, int], texts: list[Text]) -> str | None:
+    """The view the caption under a box names: a text within 50 px of its sides and 320 px
+    below it (the last such, where several are)."""
+    cap = None
+    for t in texts:
+        word = t.text.upper().replace(" ", "")
+        uc, vc = t.centre
+        if box[0] - 50 <= uc <= box[2] + 50 and box[3] <= vc <= box[3] + 320:
+            cap = view_in_caption(word, _CAPTION_ORDER) or cap
+    return cap
