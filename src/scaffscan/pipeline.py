@@ -13,6 +13,7 @@ from typing import Any, Literal
 
 import numpy as np
 
+from scaffscan._units import LENGTH_UNITS
 from scaffscan._validate import as_points, check_positive
 from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import Compliance, ComplianceTolerances, check_compliance
@@ -30,7 +31,7 @@ from scaffscan.detect import (
     mask_surfaces,
     observe_bays,
 )
-from scaffscan.drawing import DesignResult, design_origin
+from scaffscan.drawing import RASTER_SUFFIXES, DesignResult, design_origin, read_design_file
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.geometry import RigidTransform
@@ -294,7 +295,7 @@ def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
 
 
 # ------------------------------------------------------------------------------ inspection
-UNITS = {"m": 1.0, "cm": 0.01, "mm": 0.001, "ft": 0.3048, "in": 0.0254}
+UNITS = LENGTH_UNITS
 """Length units a cloud may arrive in, and their size in metres."""
 
 MIN_POINTS = 1000
@@ -573,7 +574,7 @@ def evaluate_report(
 
 
 # ------------------------------------------------------------------------------ designs
-_RASTER = (".png", ".jpg", ".jpeg", ".tif", ".tiff", ".bmp")
+_RASTER = RASTER_SUFFIXES
 
 
 def read_design(
@@ -596,33 +597,11 @@ def read_design(
         Keep going past what cannot be read and list it in ``problems`` (strict by default: the
         first problem is an error naming the file).
     """
-    from scaffscan.drawing import read_dxf_design, read_ifc_design, read_raster_design
 
-    items = [paths] if isinstance(paths, str | os.PathLike) else list(paths)
-    if not items:
-        raise InvalidInputError("no design given; pass a drawing, a DXF, an IFC or a design.json")
-    suffixes = {Path(p).suffix.lower() for p in items}
-    for p in items:
-        if not Path(p).is_file():
-            raise InvalidInputError(f"{p}: no such file; check the path")
-    if suffixes <= set(_RASTER):
-        if len(items) > 3:
-            raise InvalidInputError(
-                f"{len(items)} images given; a design is one sheet or up to three views"
-            )
-        return read_raster_design([str(p) for p in items], recover=recover)
-    if len(items) > 1:
-        raise InvalidInputError(
-            "give one DXF, IFC or design.json, or up to three drawing images; got "
-            + ", ".join(str(p) for p in items)
-        )
-    path = items[0]
-    suffix = Path(path).suffix.lower()
-    if suffix == ".dxf":
-        return read_dxf_design(path, units=units, recover=recover)
-    if suffix == ".ifc":
-        return read_ifc_design(path, recover=recover)
-    if suffix == ".json":
+    # a design.json is a report (scaffscan.io, which the drawing readers cannot import)
+    def design_json(
+        path: str | os.PathLike[str], *, units: str | None, recover: bool
+    ) -> DesignResult:
         report = read_report(path)
         if report.model.source is not ModelSource.DESIGN:
             raise InvalidInputError(
@@ -630,10 +609,8 @@ def read_design(
                 "written by scaffscan design"
             )
         return DesignResult(report.model)
-    raise InvalidInputError(
-        f"{path}: unknown design format {suffix or '(no suffix)'}; expected an image (.png, "
-        ".jpg, .tif), .dxf, .ifc or design.json"
-    )
+
+    return read_design_file(paths, units=units, recover=recover, readers={".json": design_json})
 
 
 def design(

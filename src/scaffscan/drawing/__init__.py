@@ -10,12 +10,22 @@ from scaffscan.drawing._ifc import read_ifc_design
 from scaffscan.drawing._model import DesignResult, assemble_design, design_origin
 from scaffscan.drawing._params import DxfParams
 from scaffscan.drawing._raster import read_raster_design
+from scaffscan.drawing._registry import (
+    DESIGN_READERS,
+    RASTER_SUFFIXES,
+    DesignReader,
+    read_design_file,
+)
 
 __all__ = [
+    "DESIGN_READERS",
+    "RASTER_SUFFIXES",
+    "DesignReader",
     "DesignResult",
     "DxfParams",
     "assemble_design",
     "design_origin",
+    "read_design_file",
     "read_dxf_design",
     "read_ifc_design",
     "read_raster_design",
