@@ -8,7 +8,7 @@ façade, z up) and what could not be read.
 from scaffscan.drawing._dxf import read_dxf_design
 from scaffscan.drawing._ifc import read_ifc_design
 from scaffscan.drawing._model import DesignResult, assemble_design, design_origin
-from scaffscan.drawing._params import DxfParams
+from scaffscan.drawing._params import DxfParams, RasterParams
 from scaffscan.drawing._raster import read_raster_design
 from scaffscan.drawing._registry import (
     DESIGN_READERS,
@@ -23,6 +23,7 @@ __all__ = [
     "DesignReader",
     "DesignResult",
     "DxfParams",
+    "RasterParams",
     "assemble_design",
     "design_origin",
     "read_design_file",

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 
-__all__ = ["DxfParams"]
+__all__ = ["DxfParams", "RasterParams"]
 
 
 @dataclass(frozen=True)
@@ -75,3 +75,151 @@ class DxfParams:
     vertical_cos: float = 0.996
     """The tubes whose direction's vertical component is above this fraction of their length
     are the uprights whose middle is the grid's centre (toe-boards face away from it)."""
+
+
+@dataclass(frozen=True)
+class RasterParams:
+    """The thresholds of :func:`~scaffscan.drawing.read_raster_design`: grey levels (0-255),
+    pixels (px), fractions, degrees or metres (in the design, as each field says)."""
+
+    # --- masks: colour sheets -------------------------------------------------------------
+    colour_fraction: float = 0.02
+    """A sheet is in colour where its colourful pixels (:attr:`saturation`) are more than this
+    fraction of its ink pixels (:attr:`ink_below`)."""
+    saturation: int = 80
+    """Grey levels between a pixel's brightest and darkest channels above which it is
+    colourful."""
+    ink_below: int = 200
+    """Grey level below which a pixel is ink, not paper: its darkest channel (the colour test,
+    the sharpness sample) or its grey (the deskew's line fits)."""
+    sharp_fraction: float = 0.95
+    """Fraction of a colour sheet's ink pixels in a pure palette colour above which its lines
+    are taken as drawn (no blur, no JPEG, no rotation blending them): no faded lines sought."""
+    palette_tol: int = 24
+    """Grey levels in every channel within which a pixel shows a palette colour."""
+    blue_floor: int = 25
+    """Grey levels of blue over green and red above which a pixel may be tube ink; the least
+    tube threshold."""
+    blue_line_fraction: float = 0.5
+    """The tube threshold: this fraction of the lines' peak blueness (blurred lines stay about
+    as thin as drawn)."""
+    blue_line_percentile: int = 90
+    """The percentile of the blue pixels' blueness taken as the lines' peak."""
+    tube_blue: int = 60
+    """Grey level of the blue channel above which a blue pixel is tube ink (no dark mix)."""
+    platform_excess: tuple[int, int] = (120, 90)
+    """Grey levels of red and of green over blue above which a pixel is platform fill."""
+    toe_excess: int = 70
+    """Grey levels of green over blue and red above which a pixel is toe-board fill."""
+    stair_excess: tuple[int, int] = (90, 90)
+    """Grey levels of red over green and over blue above which a pixel is stair ink."""
+    bluer_below: int = 160
+    """Grey level of the darkest channel below which a line bluer than both its sides is a
+    tube line (white between two red lines is bluer than they are)."""
+    base_grey: tuple[int, int, int] = (30, 190, 70)
+    """A base plate's grey: saturation below the first, brightest channel below the second,
+    darkest channel above the third (grey levels)."""
+    black_below: tuple[int, int] = (150, 60)
+    """Black ink: brightest channel below the first, saturation below the second."""
+    # --- masks: monochrome sheets ---------------------------------------------------------
+    mono_ink_below: int = 170
+    """Grey level below which a sharp monochrome sheet's pixel is ink."""
+    hatch_pitch: int = 8
+    """Pixels along a row between a hatch's parallel diagonals (the renderer's pitch)."""
+    dash_size: tuple[int, int] = (12, 30)
+    """A piece of line at most this long (px) and this large (px²) on its own is a
+    stringer's dash."""
+    # --- text and dimensions --------------------------------------------------------------
+    text_height: tuple[int, int] = (16, 70)
+    """The height range (px) of a line of text's blob."""
+    text_aspect: float = 1.4
+    """A line of text is at least this many times as long as it is high."""
+    text_max_length: int = 900
+    """Pixels beyond which a blob is no line of text."""
+    dimension_min_px: int = 20
+    """A dimension's extension lines lie at least this far apart (px)."""
+    dimension_agreement: float = 0.02
+    """A dimension's mm per pixel within this fraction of the median agrees with the others."""
+    title_agreement: float = 0.01
+    """The title block's stated scale within this fraction of the dimensions' is confirmed."""
+    caption_reach: tuple[int, int] = (50, 320)
+    """A caption lies within the first (px) of its view's sides and the second below it."""
+    # --- views ------------------------------------------------------------------------------
+    view_pad: int = 6
+    """Pixels of margin a view's crop keeps round its drawing."""
+    view_join_px: int = 31
+    """Drawing pixels this close (px, a square kernel) are one view."""
+    view_min_px: int = 80
+    """A view is at least this wide and high (px)."""
+    view_min_ink: int = 300
+    """A view has at least this many drawing pixels."""
+    dimension_band: float = 0.6
+    """A region with at least this fraction of its ink in a 5 px band is a dimension, no
+    view."""
+    mono_view_min_px: int = 120
+    """On a monochrome sheet, a connected black piece this wide and high (px) is drawing."""
+    mono_platform_length: float = 0.4
+    """On a monochrome sheet, a solid fill this long (metres) and not stacked (treads) is a
+    platform seen on edge."""
+    align_tol: float = 0.03
+    """Views are aligned on their shared centrelines within this (metres)."""
+    fill_cover: float = 0.8
+    """A gap between collinear segments is bridged where a fill lies along this fraction of
+    it."""
+    bridge_reach: float = 0.5
+    """On a blurred monochrome sheet, a horizontal tube's end reaches an upright line this
+    close (metres)."""
+    # --- lines ------------------------------------------------------------------------------
+    skew_max_deg: float = 3.0
+    """Lines within this of the image axes (degrees) give the deskew angle."""
+    axis_snap_deg: float = 1.5
+    """Angle (degrees) within which a deskewed view's line is drawn along its axes: an
+    upright's, a ledger's or a guardrail's edge. Past the 1° within which
+    :attr:`axis_deg` reads a segment as axis-parallel: a horizontal edge refitted from a Hough
+    seed through the ticks where stringers cross it settled 1.03° off and paired with nothing
+    (5x3 seed 8 colour PNG: the top deck's transom edge in the side view, seven transoms
+    lost); no member leans that little (a brace or raker within 5° of an axis is none)."""
+    same_line_deg: float = 0.8
+    """Hough segments (and refitted lines) within this (degrees) and 2 px are one line."""
+    edge_parallel_deg: float = 0.6
+    """Lines within this (degrees) of each other may be a tube's two edges."""
+    edge_spacing: tuple[float, float] = (0.75, 1.25)
+    """Two lines are a tube's edges where they lie this many tube widths apart."""
+    axis_deg: float = 1.0
+    """A segment within this (degrees) of a view axis is horizontal or vertical."""
+    stringer_width: float = 0.04
+    """A stair stringer's drawn width (metres): its two edge lines' spacing."""
+    view_tol_px: int = 3
+    """A view's tolerance (px): segments this close are one lane, positions one node."""
+    merge_gap: float = 0.5
+    """Collinear segments this close (metres) along their line are one."""
+    min_tube_gap: float = 0.6
+    """Two tubes never lie side by side closer than this fraction of a tube's diameter."""
+    # --- 3D -------------------------------------------------------------------------------
+    ring_min: float = 0.55
+    """Diagonal-to-axis ink ratio above which a tube is seen end on
+    (:func:`~scaffscan.drawing._raster_tubes.ring_ratio`)."""
+    ring_closed: float = 0.65
+    """On a blurred monochrome sheet, the darkness a ring keeps all the way round, as a
+    fraction of its tube lines' (:func:`~scaffscan.drawing._raster_tubes.ring_closure`)."""
+    upright_overlap: float = 0.3
+    """A front and a side vertical are one upright where they share this height (metres)."""
+    member_overlap: float = 0.1
+    """Two views' horizontals are one member where they share this length (metres)."""
+    edge_cover: float = 0.8
+    """A tube seen along its length shows both edges along this fraction of it."""
+    min_lean_deg: float = 5.0
+    """A brace or raker leans at least this (degrees) off both axes."""
+    node_tol: float = 0.03
+    """A brace's line passes within this (metres) of its nodes; a base plate's centre lies
+    within it of its upright."""
+    top_rail_height: float = 0.75
+    """A guardrail more than this (metres) above the deck below is the top rail."""
+    base_plate_size: tuple[float, float] = (0.04, 0.6)
+    """A base plate's sides lie between these (metres)."""
+    min_board_length: float = 0.1
+    """A platform's or toe-board's fill is at least this long (metres)."""
+    board_share: float = 0.5
+    """A fill matches another view's where they share more than this fraction of its length."""
+    tread_alike: float = 0.3
+    """Treads are alike: width and height within this fraction of the median."""

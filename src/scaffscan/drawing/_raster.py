@@ -33,6 +33,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan.drawing._model import DesignResult, assemble_design, checked_file, design_origin
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_3d import build_components
 from scaffscan.drawing._raster_lines import deskew
 from scaffscan.drawing._raster_masks import UInt8Image, crop_masks, sheet_masks
@@ -50,9 +51,6 @@ from scaffscan.geometry import RigidTransform
 from scaffscan.model import ScaffoldModel
 
 __all__ = ["read_raster_design"]
-
-_VIEW_PAD = 6
-"""Pixels of margin a view's crop keeps round its drawing."""
 
 
 def _load_image(item: Any, k: int) -> tuple[str, UInt8Image]:
@@ -77,6 +75,7 @@ def read_raster_design(
     paths: str | os.PathLike[str] | npt.NDArray[np.uint8] | Sequence[Any],
     *,
     recover: bool = False,
+    params: RasterParams | None = None,
 ) -> DesignResult:
     """Read a design from raster drawings: one sheet with front, side and plan views, or up to
     three images with one view each (docs/drawings.md).
@@ -88,6 +87,8 @@ def read_raster_design(
     recover : bool
         Keep going past what cannot be read (an unidentified view, an unreadable dimension) and
         list it in ``DesignResult.problems``; by default the first problem raises.
+    params : RasterParams, optional
+        The reader's thresholds; the defaults by default.
 
     Returns
     -------
@@ -104,13 +105,14 @@ def read_raster_design(
     items: list[Any] = [paths] if isinstance(paths, str | os.PathLike | np.ndarray) else list(paths)
     if not 1 <= len(items) <= 3:
         raise InvalidInputError(f"expected one sheet or up to three view images; got {len(items)}")
+    params = RasterParams() if params is None else params
     problems = _Problems(recover)
     views: dict[str, ImageView] = {}
     scales: list[float] = []
     files: list[str] = []
     skews: list[float] = []
     for k, item in enumerate(items):
-        name, scale, skew = _read_image(item, k, views, problems)
+        name, scale, skew = _read_image(item, k, views, problems, params)
         if scale is not None:
             scales.append(scale)
         files.append(name)
@@ -122,12 +124,12 @@ def read_raster_design(
     s = float(np.median(scales)) / 1000.0
     for v in views.values():
         v.s = s
-        read_view(v)
+        read_view(v, params)
     _share_sheet_frame(views)
     for v in views.values():
-        finish_view(v)
-    align_views(views)
-    components = build_components(views, problems.items)
+        finish_view(v, params)
+    align_views(views, params)
+    components = build_components(views, problems.items, params)
     if not recover and problems.items:
         raise InvalidInputError(f"{files[0]}: {problems.items[0]}")
     if components:
@@ -161,15 +163,15 @@ class _Problems:
 
 
 def _read_image(
-    item: Any, k: int, views: dict[str, ImageView], problem: _Problems
+    item: Any, k: int, views: dict[str, ImageView], problem: _Problems, params: RasterParams
 ) -> tuple[str, float | None, float]:
     """Read the ``k``-th image: deskewed, segmented, its views found and named (added to
     ``views``, the first of each name), its scale from its dimensions. Returns its name, its
     scale (mm per pixel, ``None`` without a readable dimension) and its skew (degrees)."""
     name, img = _load_image(item, k)
-    img, skew = deskew(img)
-    m = sheet_masks(img)
-    boxes = find_view_boxes(m)
+    img, skew = deskew(img, params)
+    m = sheet_masks(img, params)
+    boxes = find_view_boxes(m, params)
     if not boxes:
         raise InvalidInputError(
             f"{name}: no drawing found (no tube lines or fills of a scaffold design sheet)"
@@ -177,15 +179,15 @@ def _read_image(
     geo = np.zeros(m.black.shape, bool)
     for u0, v0, u1, v1 in boxes:
         geo[v0:v1, u0:u1] = True
-    texts = find_texts(img, m.black, geo)
-    scale = sheet_scale(name, img, texts, geo, problem)
-    names = name_views(name, boxes, texts, problem)
+    texts = find_texts(img, m.black, geo, params)
+    scale = sheet_scale(name, img, texts, geo, problem, params)
+    names = name_views(name, boxes, texts, problem, params)
     for box, vname in zip(boxes, names, strict=True):
         if vname is None or vname in views:
             if vname is not None:
                 problem(f"{name}: a second {vname} view ignored")
             continue
-        pad = _VIEW_PAD
+        pad = params.view_pad
         b = (
             max(box[0] - pad, 0),
             max(box[1] - pad, 0),

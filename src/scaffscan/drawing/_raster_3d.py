@@ -5,6 +5,7 @@
 from __future__ import annotations
 
 from scaffscan.drawing._model import ID_PREFIX
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_boards import base_plates, platforms, stairs, toe_boards
 from scaffscan.drawing._raster_tubes import Item, assemble_tubes
 from scaffscan.drawing._raster_views import ImageView
@@ -13,7 +14,9 @@ from scaffscan.model import Component
 __all__ = ["build_components"]
 
 
-def build_components(views: dict[str, ImageView], problems: list[str]) -> list[Component]:
+def build_components(
+    views: dict[str, ImageView], problems: list[str], params: RasterParams
+) -> list[Component]:
     """The design's components from its front, side and plan views (aligned, in view metres):
     tubes, base plates, platforms, toe-boards and stairs, with ids by kind (``U1``, ...).
     What cannot be read (a missing view, a platform without a plan fill, ...) is appended to
@@ -23,13 +26,13 @@ def build_components(views: dict[str, ImageView], problems: list[str]) -> list[C
         missing = [k for k in ("front", "side", "plan") if k not in views]
         problems.append(f"views {', '.join(missing)} missing: no 3D design")
         return []
-    tol = 3 * fr.s
-    frame = assemble_tubes(fr, sd, pl, tol)
+    tol = params.view_tol_px * fr.s
+    frame = assemble_tubes(fr, sd, pl, tol, params)
     items = list(frame.items)
-    items += base_plates(fr, sd, pl, frame)
-    items += platforms(fr, sd, pl, frame, tol, problems)
-    items += toe_boards(fr, sd, pl, frame)
-    items += stairs(fr, pl, problems)
+    items += base_plates(fr, sd, pl, frame, params)
+    items += platforms(fr, sd, pl, frame, tol, problems, params)
+    items += toe_boards(fr, sd, pl, frame, params)
+    items += stairs(fr, pl, problems, params)
     return _with_ids(items)
 
 

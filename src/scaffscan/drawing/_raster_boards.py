@@ -8,6 +8,7 @@ from __future__ import annotations
 import cv2
 import numpy as np
 
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_tubes import Item, TubeFrame, as_floats, overlap, snap
 from scaffscan.drawing._raster_views import ImageView, fill_rects
 from scaffscan.model import Board, ComponentKind, Stair
@@ -15,21 +16,27 @@ from scaffscan.model import Board, ComponentKind, Stair
 __all__ = ["base_plates", "platforms", "stairs", "toe_boards"]
 
 Rect = tuple[float, float, float, float]
+_BASE_PLATE_THICKNESS = 0.006
+"""A base plate's thickness (metres): a sheet shows no more than its top."""
 
 
-def base_plates(fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame) -> list[Item]:
-    """Base plates: plan squares (4-60 cm) under an upright x front fills, at the front fills'
-    top."""
+def base_plates(
+    fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame, params: RasterParams
+) -> list[Item]:
+    """Base plates: plan squares (4-60 cm, :attr:`RasterParams.base_plate_size`) under an
+    upright x front fills, at the front fills' top."""
     ups = frame.uprights
+    near = params.node_tol
+    least, most = params.base_plate_size
     plan_b = [pl.rect(r) for r in pl.fills["base"]]
     if not pl.masks.colour:
-        plan_b = _mono_plan_bases(fr, sd, pl, ups)
+        plan_b = _mono_plan_bases(fr, sd, pl, ups, near)
     items: list[Item] = []
     for a0, b0, a1, b1 in plan_b:
         foot = [
-            u for u in ups if abs(u[0] - (a0 + a1) / 2) < 0.03 and abs(u[1] - (b0 + b1) / 2) < 0.03
+            u for u in ups if abs(u[0] - (a0 + a1) / 2) < near and abs(u[1] - (b0 + b1) / 2) < near
         ]
-        if not foot or not 0.04 < a1 - a0 < 0.6 or not 0.04 < b1 - b0 < 0.6:
+        if not foot or not least < a1 - a0 < most or not least < b1 - b0 < most:
             continue  # a base plate lies under an upright
         tops = [
             fb1
@@ -39,7 +46,8 @@ def base_plates(fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame) -
         if tops:
             z = max(tops)
             corners = [[a0, b0, z], [a1, b0, z], [a1, b1, z], [a0, b1, z]]
-            items.append((ComponentKind.BASE_PLATE, Board(as_floats(corners), thickness=0.006), {}))
+            plate = Board(as_floats(corners), thickness=_BASE_PLATE_THICKNESS)
+            items.append((ComponentKind.BASE_PLATE, plate, {}))
     return items
 
 
@@ -50,12 +58,13 @@ def platforms(
     frame: TubeFrame,
     tol: float,
     problems: list[str],
+    params: RasterParams,
 ) -> list[Item]:
     """Platforms: front fills (x, the top on the transoms' tops) x side fills (y) at the same
     level, each confirmed by a plan fill; a front fill with none is a problem."""
     side_p = [sd.rect(r) for r in sd.fills["platform"]]
     items: list[Item] = []
-    for fa0, fb0, fa1, fb1, inplan in _platform_pieces(fr, pl, problems):
+    for fa0, fb0, fa1, fb1, inplan in _platform_pieces(fr, pl, problems, params):
         level = [r for r in side_p if abs(r[3] - fb1) <= tol]
         if level:
             b0, b1 = min(r[0] for r in level), max(r[2] for r in level)
@@ -68,26 +77,27 @@ def platforms(
 
 
 def _platform_pieces(
-    fr: ImageView, pl: ImageView, problems: list[str]
+    fr: ImageView, pl: ImageView, problems: list[str], params: RasterParams
 ) -> list[tuple[float, float, float, float, list[Rect]]]:
     """The front view's platform fills (a0, b0, a1, b1) with the plan fills sharing more than
     half their length; where boards side by side fused across the upright between them
     (blurred monochrome), one piece per plan fill within the edge."""
     plan_p = [pl.rect(r) for r in pl.fills["platform"]]
+    share = params.board_share
     pieces: list[tuple[float, float, float, float, list[Rect]]] = []
     for fa0, fb0, fa1, fb1 in (fr.rect(r) for r in fr.fills["platform"]):
-        if fa1 - fa0 < 0.1:
+        if fa1 - fa0 < params.min_board_length:
             continue
 
         def shared(r: Rect) -> float:
             lo, hi = overlap((fa0, fa1), (r[0], r[2]))  # noqa: B023
             return hi - lo
 
-        inplan = [r for r in plan_p if shared(r) > 0.5 * (fa1 - fa0)]
+        inplan = [r for r in plan_p if shared(r) > share * (fa1 - fa0)]
         if inplan:
             pieces.append((fa0, fb0, fa1, fb1, inplan))
             continue
-        within = [r for r in plan_p if shared(r) > 0.5 * (r[2] - r[0])]
+        within = [r for r in plan_p if shared(r) > share * (r[2] - r[0])]
         if len(within) < 2:
             problems.append(f"a platform edge at x {fa0:.2f}-{fa1:.2f} m has no plan fill")
             continue
@@ -96,7 +106,9 @@ def _platform_pieces(
     return pieces
 
 
-def toe_boards(fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame) -> list[Item]:
+def toe_boards(
+    fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame, params: RasterParams
+) -> list[Item]:
     """Toe-boards: thin plan fills x front (along x) or side (along y) fills sharing at least
     half their length, on the face away from the grid's centre."""
     xs, ys = frame.xs, frame.ys
@@ -108,7 +120,10 @@ def toe_boards(fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame) ->
             lo_p, hi_p = (a0, a1) if ax == 0 else (b0, b1)
             for oa0, ob0, oa1, ob1 in (other.rect(r) for r in other.fills["toe"]):
                 lo, hi = overlap((lo_p, hi_p), (oa0, oa1))
-                if hi - lo < 0.5 * (oa1 - oa0) or oa1 - oa0 < 0.1:
+                if (
+                    hi - lo < params.board_share * (oa1 - oa0)
+                    or oa1 - oa0 < params.min_board_length
+                ):
                     continue
                 if ax == 0:
                     yf = b1 if (b0 + b1) / 2 > cy else b0
@@ -123,7 +138,11 @@ def toe_boards(fr: ImageView, sd: ImageView, pl: ImageView, frame: TubeFrame) ->
 
 
 def _mono_plan_bases(
-    fr: ImageView, sd: ImageView, pl: ImageView, ups: list[tuple[float, float, float, float]]
+    fr: ImageView,
+    sd: ImageView,
+    pl: ImageView,
+    ups: list[tuple[float, float, float, float]],
+    near: float,
 ) -> list[tuple[float, float, float, float]]:
     """Monochrome plan base plates (drawn as outlines, cut by the tubes over them): under an
     upright, the front fill's x extent x the side fill's y extent, where the plan shows the
@@ -134,8 +153,8 @@ def _mono_plan_bases(
     h, w = blk.shape
     out = []
     for x, y, *_ in ups:
-        fx = [r for r in front if abs((r[0] + r[2]) / 2 - x) < 0.03]
-        sy = [r for r in side if abs((r[0] + r[2]) / 2 - y) < 0.03]
+        fx = [r for r in front if abs((r[0] + r[2]) / 2 - x) < near]
+        sy = [r for r in side if abs((r[0] + r[2]) / 2 - y) < near]
         if not fx or not sy:
             continue
         a0, a1 = fx[0][0], fx[0][2]
@@ -149,7 +168,7 @@ def _mono_plan_bases(
     return out
 
 
-def stairs(fr: ImageView, pl: ImageView, problems: list[str]) -> list[Item]:
+def stairs(fr: ImageView, pl: ImageView, problems: list[str], params: RasterParams) -> list[Item]:
     """Stair flights: the front view's treads (alike in size) grouped into flights going one
     way at a steady rise, each fitted (tread k at foot + k step), its width from the plan's
     stair fills over it; a lone tread or a flight with no plan is a problem."""
@@ -162,7 +181,7 @@ def stairs(fr: ImageView, pl: ImageView, problems: list[str]) -> list[Item]:
         rects = [
             r
             for r, a, b in zip(rects, w, h, strict=True)
-            if abs(a - mw) <= 0.3 * mw and abs(b - mh) <= 0.3 * mh
+            if abs(a - mw) <= params.tread_alike * mw and abs(b - mh) <= params.tread_alike * mh
         ]
     treads = [((a0 + a1) / 2, b1) for a0, _, a1, b1 in rects]
     if not treads:

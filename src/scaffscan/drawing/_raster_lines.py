@@ -10,13 +10,12 @@ import cv2
 import numpy as np
 import numpy.typing as npt
 
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_masks import BoolImage, UInt8Image
 from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import FloatArray
 
 __all__ = [
-    "AXIS_SNAP_DEG",
-    "STRINGER_WIDTH",
     "Seg",
     "centrelines",
     "deskew",
@@ -26,10 +25,7 @@ __all__ = [
 ]
 
 
-STRINGER_WIDTH = 0.04
-
-
-def _skew_deg(gray: UInt8Image) -> float:
+def _skew_deg(gray: UInt8Image, params: RasterParams) -> float:
     """Dominant angle of the long straight lines off the image axes, degrees (image coordinates,
     v down): Hough segments, each refined by least squares on its dark pixels."""
     edges = cv2.Canny(gray, 50, 150)
@@ -41,11 +37,11 @@ def _skew_deg(gray: UInt8Image) -> float:
     ang = np.degrees(np.arctan2(d[:, 1], d[:, 0]))
     ang = (ang + 45.0) % 90.0 - 45.0
     length = np.hypot(d[:, 0], d[:, 1])
-    keep = np.flatnonzero(np.abs(ang) < 3.0)
+    keep = np.flatnonzero(np.abs(ang) < params.skew_max_deg)
     if len(keep) == 0:
         return 0.0
     keep = keep[np.argsort(-length[keep])][:60]
-    dark = gray < 200
+    dark = gray < params.ink_below
     h, w = gray.shape
     est, wts = [], []
     for i in keep:
@@ -84,11 +80,13 @@ def _skew_deg(gray: UInt8Image) -> float:
     return median(a_[inwin], w_[inwin])
 
 
-def deskew(img: UInt8Image) -> tuple[UInt8Image, float]:
+def deskew(img: UInt8Image, params: RasterParams) -> tuple[UInt8Image, float]:
+    """A sheet (H, W, 3) rotated back by its skew (:func:`_skew_deg`, twice: the second pass
+    refines the first), and the total skew, degrees."""
     total = 0.0
     out: UInt8Image = img
     for _ in range(2):
-        skew = _skew_deg(np.asarray(cv2.cvtColor(out, cv2.COLOR_BGR2GRAY), dtype=np.uint8))
+        skew = _skew_deg(np.asarray(cv2.cvtColor(out, cv2.COLOR_BGR2GRAY), dtype=np.uint8), params)
         if abs(skew) < 0.01:
             break
         total += skew
@@ -103,6 +101,9 @@ def deskew(img: UInt8Image) -> tuple[UInt8Image, float]:
 
 @dataclass
 class _Line:
+    """A straight line of a mask, image coordinates: its direction angle and offset, and the
+    runs (t0, t1) along it where it is drawn."""
+
     theta: float  # direction angle in [0, pi) (image coordinates, v down)
     rho: float  # offset along the normal (-sin, cos)
     runs: list[tuple[float, float]]
@@ -117,6 +118,8 @@ class _Line:
 
 
 def _runs(t: FloatArray, gap: float = 6.0, min_len: float = 10.0) -> list[tuple[float, float]]:
+    """The runs (t0, t1) of positions ``t`` (n,) along a line: pieces with no gap over ``gap``
+    pixels, at least ``min_len`` long."""
     if len(t) == 0:
         return []
     t = np.sort(t)
@@ -129,6 +132,7 @@ def _runs(t: FloatArray, gap: float = 6.0, min_len: float = 10.0) -> list[tuple[
 
 
 def _canon(theta: float, rho: float) -> tuple[float, float]:
+    """A line's (angle, offset) with its angle in (-2°, 178°] (the offset's sign to match)."""
     theta = theta % (2 * np.pi)
     if theta >= np.pi:
         theta -= np.pi
@@ -139,35 +143,27 @@ def _canon(theta: float, rho: float) -> tuple[float, float]:
     return theta, rho
 
 
-AXIS_SNAP_DEG = 1.5
-"""Angle (degrees) within which a deskewed view's line is drawn along its axes: an upright's,
-a ledger's or a guardrail's edge. Past the 1° within which :func:`orientation` reads a segment
-as axis-parallel: a horizontal edge refitted from a Hough seed through the ticks where
-stringers cross it settled 1.03° off and paired with nothing (5x3 seed 8 colour PNG: the top
-deck's transom edge in the side view, seven transoms lost); no member leans that little (a
-brace or raker within 5° of an axis is none)."""
-
-
-def _snapped(theta: float, rho: float, at: FloatArray) -> tuple[float, float]:
+def _snapped(theta: float, rho: float, at: FloatArray, snap_deg: float) -> tuple[float, float]:
     """A line (``theta``, ``rho``: :class:`_Line`'s) through the point ``at`` (u, v) within
-    :data:`AXIS_SNAP_DEG` of an image axis, as drawn: along that axis through ``at``; any
-    other as it is."""
+    ``snap_deg`` (:attr:`RasterParams.axis_snap_deg`) of an image axis, as drawn: along that
+    axis through ``at``; any other as it is."""
     for axis in (0.0, np.pi / 2):
-        if abs(theta - axis) <= np.radians(AXIS_SNAP_DEG):
+        if abs(theta - axis) <= np.radians(snap_deg):
             return axis, float(-np.sin(axis) * at[0] + np.cos(axis) * at[1])
     return theta, rho
 
 
-def _find_lines(mask: BoolImage, weight: float = 1.0) -> list[_Line]:
+def _find_lines(mask: BoolImage, weight: float, params: RasterParams) -> list[_Line]:
     """The straight lines of a mask of thin lines (H, W): Hough segments clustered by angle
     and offset, each refined by least squares on the pixels near it, with its runs.
 
-    A line within :data:`AXIS_SNAP_DEG` of an axis is drawn along it (the view is deskewed;
-    its residual skew is hundredths of a degree), so it is sought and refined along the axis:
+    A line within :attr:`RasterParams.axis_snap_deg` of an axis is drawn along it (the view is
+    deskewed; its residual skew is hundredths of a degree), so it is sought and refined along it:
     a tube edge seen in pieces (the ledger's top edge under a deck's hatched edge) gives short
     Hough segments a fraction of a degree off, whose least-squares line, swept across the
     view, picks up the tube's other edge a tube width away and settles between the two (a
     deck-level line read as pieces drifting down a pixel a metre, in two lanes)."""
+    snap_deg, same_deg = params.axis_snap_deg, params.same_line_deg
     m8 = mask.astype(np.uint8) * 255
     edges = cv2.Canny(m8, 50, 150)
     hl = cv2.HoughLinesP(edges, 1, np.pi / 720, 14, minLineLength=14, maxLineGap=3)
@@ -183,9 +179,9 @@ def _find_lines(mask: BoolImage, weight: float = 1.0) -> list[_Line]:
         th = float(np.arctan2(y1 - y0, x1 - x0))
         rho = -np.sin(th) * x0 + np.cos(th) * y0
         th, rho = _canon(th, rho)
-        th, rho = _snapped(th, rho, np.array([(x0 + x1) / 2, (y0 + y1) / 2]))
+        th, rho = _snapped(th, rho, np.array([(x0 + x1) / 2, (y0 + y1) / 2]), snap_deg)
         for c in clusters:
-            if abs(c[0] - th) < np.radians(0.8) and abs(c[1] - rho) < max(2.5, weight):
+            if abs(c[0] - th) < np.radians(same_deg) and abs(c[1] - rho) < max(2.5, weight):
                 break
         else:
             clusters.append([th, rho])
@@ -211,7 +207,7 @@ def _find_lines(mask: BoolImage, weight: float = 1.0) -> list[_Line]:
             dd = vt[0]
             th2 = float(np.arctan2(dd[1], dd[0]))
             th, rho = _canon(th2, float(-np.sin(th2) * c[0] + np.cos(th2) * c[1]))
-            th, rho = _snapped(th, rho, c)
+            th, rho = _snapped(th, rho, c, snap_deg)
         else:
             d = np.array([np.cos(th), np.sin(th)])
             n = np.array([-np.sin(th), np.cos(th)])
@@ -228,7 +224,7 @@ def _find_lines(mask: BoolImage, weight: float = 1.0) -> list[_Line]:
     for ln in out:
         ends = [ln.rho * ln.n + t * ln.d for t in (ln.runs[0][0], ln.runs[-1][1])]
         for u in uniq:
-            if abs(u.theta - ln.theta) < np.radians(0.8) and all(
+            if abs(u.theta - ln.theta) < np.radians(same_deg) and all(
                 abs(e @ u.n - u.rho) < max(2.0, weight) for e in ends
             ):
                 break
@@ -265,6 +261,8 @@ def line_weight(mask: BoolImage) -> float:
 
 @dataclass
 class Seg:
+    """A tube's centreline in a view: its ends and its orientation (:func:`orientation`)."""
+
     p: FloatArray  # (2,) view metres (a, b)
     q: FloatArray
     orient: str  # "h", "v", "i"
@@ -273,24 +271,27 @@ class Seg:
 def centrelines(
     mask: BoolImage,
     width_px: float,
-    weight: float = 1.0,
+    weight: float,
+    params: RasterParams,
     *,
     borders: BoolImage | None = None,
 ) -> list[tuple[FloatArray, FloatArray]]:
-    """Pixel centrelines (p, q) of tube outlines: parallel edge pairs a tube width apart.
+    """Pixel centrelines (p, q) of tube outlines: parallel edge pairs a tube width apart
+    (``width_px``; :attr:`RasterParams.edge_spacing`), lines ``weight`` pixels thick.
 
     ``borders`` (H, W), optional: the borders of fills where no outline shows, each a stand-in
     for a tube edge (a fill is drawn to the tube's edge, and under blur an outline along a
     fill's border can fade into it); they pair with outlines only, never with one another.
     """
-    lines = _find_lines(mask, weight)
+    lines = _find_lines(mask, weight, params)
     n_lines = len(lines)
     if borders is not None and borders.any():
-        lines += _find_lines(borders)
+        lines += _find_lines(borders, 1.0, params)
+    near, far = params.edge_spacing
     out: list[tuple[FloatArray, FloatArray]] = []
     for i, a in enumerate(lines[:n_lines]):
         for b in lines[i + 1 :]:
-            if abs(a.theta - b.theta) > np.radians(0.6):
+            if abs(a.theta - b.theta) > np.radians(params.edge_parallel_deg):
                 continue
             th = (a.theta + b.theta) / 2
             rho = (a.rho + b.rho) / 2
@@ -307,23 +308,69 @@ def centrelines(
                     # lower part refitted at 0.4° off, a pixel from the whole line, paired
                     # with it as a tube's other edge: a raker one edge off the true one)
                     gaps = [abs((a.rho * a.n + t * a.d) @ b.n - b.rho) for t in (lo, hi)]
-                    if all(0.75 * width_px <= g <= 1.25 * width_px for g in gaps):
+                    if all(near * width_px <= g <= far * width_px for g in gaps):
                         out.append((rho * n + lo * d, rho * n + hi * d))
     return out
 
 
-def orientation(p: FloatArray, q: FloatArray) -> str:
+def orientation(p: FloatArray, q: FloatArray, axis_deg: float) -> str:
+    """A segment's orientation in a view: ``"h"`` horizontal, ``"v"`` vertical (within
+    ``axis_deg`` degrees), else ``"i"`` inclined."""
     d = q - p
     ang = abs(np.degrees(np.arctan2(d[1], d[0]))) % 180
-    if ang < 1.0 or ang > 179.0:
+    if ang < axis_deg or ang > 180.0 - axis_deg:
         return "h"
-    if abs(ang - 90) < 1.0:
+    if abs(ang - 90) < axis_deg:
         return "v"
     return "i"
 
 
-def merge_segs(segs: list[Seg], tol: float, gap: float) -> list[Seg]:
-    """Collinear, overlapping or touching axis-parallel segments as one."""
+def merge_segs(segs: list[Seg], tol: float, gap: float, *, min_gap: float) -> list[Seg]:
+    """Collinear, overlapping or touching segments (view metres) as one: inclined ones in
+    lanes of one angle and offset (``tol``), axis-parallel ones in lanes of one offset, pieces
+    of a lane ``gap`` or less apart joined; of two tubes side by side closer than ``min_gap``
+    of a tube's diameter, the longer (:func:`_alongside` for the inclined)."""
+    incl = _merge_inclined(segs, tol, gap)
+    axis_parallel = _merge_axis_parallel(segs, tol, gap)
+    # two tubes never lie side by side closer than a tube's width: of two overlapping lanes
+    # that close (an edge paired with a stray line), the longer one is the tube
+    axis_parallel.sort(key=lambda e: -(e[4] - e[3]))
+    kept: list[tuple[str, int, float, float, float, Seg]] = []
+    for e in axis_parallel:
+        clash = any(
+            k[0] == e[0] and abs(k[2] - e[2]) < min_gap * TUBE_DIAMETER
+            and abs(k[2] - e[2]) > 1e-9
+            and min(k[4], e[4]) - max(k[3], e[3]) > 0
+            for k in kept
+        )  # fmt: skip
+        if not clash:
+            kept.append(e)
+    return _alongside(incl, min_gap) + [e[5] for e in kept]
+
+
+_LANE_DEG = 0.5
+"""Inclined segments within this (degrees) of each other's angle share a lane."""
+_MIN_INCLINED = 0.2
+"""A merged inclined segment shorter than this (metres) is none."""
+
+
+def _union(ivs: list[tuple[float, float]], gap: float) -> list[list[float]]:
+    """The union of sorted intervals [lo, hi], those ``gap`` or less apart joined."""
+    cur = list(ivs[0])
+    merged = []
+    for lo, hi in ivs[1:]:
+        if lo <= cur[1] + gap:
+            cur[1] = max(cur[1], hi)
+        else:
+            merged.append(cur)
+            cur = [lo, hi]
+    merged.append(cur)
+    return merged
+
+
+def _merge_inclined(segs: list[Seg], tol: float, gap: float) -> list[Seg]:
+    """The inclined segments merged in lanes of one angle (:data:`_LANE_DEG`) and offset
+    (``tol``), at least :data:`_MIN_INCLINED` long."""
     incl: list[Seg] = []
     lanes_i: list[tuple[float, float, list[tuple[float, float]]]] = []  # angle, offset, ivs
     for s in (s for s in segs if s.orient == "i"):
@@ -334,7 +381,7 @@ def merge_segs(segs: list[Seg], tol: float, gap: float) -> list[Seg]:
         off = float(nv @ s.p)
         iv = tuple(sorted((float(dv @ s.p), float(dv @ s.q))))
         for k, (a, o, ivs) in enumerate(lanes_i):
-            if abs(a - ang) < np.radians(0.5) and abs(o - off) < tol:
+            if abs(a - ang) < np.radians(_LANE_DEG) and abs(o - off) < tol:
                 ivs.append(iv)  # type: ignore[arg-type]
                 lanes_i[k] = (a, o, ivs)
                 break
@@ -344,18 +391,17 @@ def merge_segs(segs: list[Seg], tol: float, gap: float) -> list[Seg]:
         dv = np.array([np.cos(ang), np.sin(ang)])
         nv = np.array([-dv[1], dv[0]])
         ivs.sort()
-        cur = list(ivs[0])
-        merged = []
-        for lo, hi in ivs[1:]:
-            if lo <= cur[1] + gap:
-                cur[1] = max(cur[1], hi)
-            else:
-                merged.append(cur)
-                cur = [lo, hi]
-        merged.append(cur)
-        for lo, hi in merged:
-            if hi - lo >= 0.2:
+        for lo, hi in _union(ivs, gap):
+            if hi - lo >= _MIN_INCLINED:
                 incl.append(Seg(off * nv + lo * dv, off * nv + hi * dv, "i"))
+    return incl
+
+
+def _merge_axis_parallel(
+    segs: list[Seg], tol: float, gap: float
+) -> list[tuple[str, int, float, float, float, Seg]]:
+    """The horizontal and vertical segments merged in lanes of one offset (``tol``, the lane's
+    median), each as (orientation, axis, offset, lo, hi, segment)."""
     axis_parallel: list[tuple[str, int, float, float, float, Seg]] = []
     for orient, ax in (("h", 0), ("v", 1)):
         group = [s for s in segs if s.orient == orient]
@@ -376,41 +422,20 @@ def merge_segs(segs: list[Seg], tol: float, gap: float) -> list[Seg]:
         for lane in lanes:
             off = float(np.median([x[0] for x in lane]))
             ivs = sorted((x[1], x[2]) for x in lane)
-            cur2 = list(ivs[0])
-            merged2: list[list[float]] = []
-            for lo, hi in ivs[1:]:
-                if lo <= cur2[1] + gap:
-                    cur2[1] = max(cur2[1], hi)
-                else:
-                    merged2.append(cur2)
-                    cur2 = [lo, hi]
-            merged2.append(cur2)
-            for lo, hi in merged2:
+            for lo, hi in _union(ivs, gap):
                 p = np.zeros(2)
                 q = np.zeros(2)
                 p[ax], q[ax] = lo, hi
                 p[1 - ax] = q[1 - ax] = off
                 axis_parallel.append((orient, ax, off, lo, hi, Seg(p, q, orient)))
-    # two tubes never lie side by side closer than a tube's width: of two overlapping lanes
-    # that close (an edge paired with a stray line), the longer one is the tube
-    axis_parallel.sort(key=lambda e: -(e[4] - e[3]))
-    kept: list[tuple[str, int, float, float, float, Seg]] = []
-    for e in axis_parallel:
-        clash = any(
-            k[0] == e[0] and abs(k[2] - e[2]) < 0.6 * TUBE_DIAMETER and abs(k[2] - e[2]) > 1e-9
-            and min(k[4], e[4]) - max(k[3], e[3]) > 0
-            for k in kept
-        )  # fmt: skip
-        if not clash:
-            kept.append(e)
-    return _alongside(incl) + [e[5] for e in kept]
+    return axis_parallel
 
 
-def _alongside(segs: list[Seg]) -> list[Seg]:
+def _alongside(segs: list[Seg], min_gap: float) -> list[Seg]:
     """Of inclined segments (view metres), the longer of any two where the shorter lies
-    along it, both its ends within 0.6 of a tube's width of the longer's line and within its
-    extent: two tubes never lie side by side closer than that (the axis-parallel lanes' rule,
-    :func:`merge_segs`). A blurred thick line's edges give line fits a degree off along
+    along it, both its ends within ``min_gap`` (0.6) of a tube's width of the longer's line and
+    within its extent: two tubes never lie side by side closer than that (the axis-parallel
+    lanes' rule, :func:`merge_segs`). A blurred thick line's edges give line fits a degree off along
     parts of a raker, two of them a tube width apart paired as a second, shorter raker on the
     first, a lane of its own at that angle."""
     kept: list[Seg] = []
@@ -424,7 +449,7 @@ def _alongside(segs: list[Seg]) -> list[Seg]:
             ends = np.array([s.p, s.q]) - k.p
             t = ends @ d
             if (
-                np.all(np.abs(ends @ n) < 0.6 * TUBE_DIAMETER)
+                np.all(np.abs(ends @ n) < min_gap * TUBE_DIAMETER)
                 and t.min() >= -TUBE_DIAMETER
                 and t.max() <= length + TUBE_DIAMETER
             ):

@@ -18,6 +18,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan._sheet_colours import BLACK, SHEET_PALETTE, STAIR_BGR, TUBE_BGR
+from scaffscan.drawing._params import RasterParams
 from scaffscan.typing import FloatArray
 
 __all__ = [
@@ -70,83 +71,120 @@ class Masks:
         return self.tube | self.black | self.stair
 
 
-def sheet_masks(img: UInt8Image) -> Masks:
+def sheet_masks(img: UInt8Image, params: RasterParams | None = None) -> Masks:
+    """A sheet's masks (:class:`Masks`) from its image (H, W, 3) BGR: by its palette's hues
+    where it is in colour (:attr:`RasterParams.colour_fraction`), else by texture
+    (:func:`_mono_masks`)."""
+    p = RasterParams() if params is None else params
     b, g, r = cv2.split(img)
     mx = cv2.max(cv2.max(b, g), r)
     mn = cv2.min(cv2.min(b, g), r)
     sat = cv2.subtract(mx, mn)
-    colourful = int(cv2.countNonZero((sat > 80).astype(np.uint8)))
-    inked = int(cv2.countNonZero((mn < 200).astype(np.uint8)))
-    if colourful > 0.02 * max(1, inked):
-        # lines: a quarter of the ink's contrast (thin lines fade under blur and JPEG);
-        # fills: half of it (their borders where they are)
-        blue = cv2.subtract(b, cv2.max(g, r))
-        strong = blue[blue > 25]
-        # half the lines' peak contrast: blurred lines stay about as thin as drawn
-        thr = max(25.0, 0.5 * float(np.percentile(strong, 90))) if strong.size else 25.0
-        platform = (cv2.subtract(r, b) > 120) & (cv2.subtract(g, b) > 90)
-        toe = cv2.subtract(g, cv2.max(b, r)) > 70
-        tube = (blue > thr) & (b > 60)
-        pure = tube.copy()
-        stair = (cv2.subtract(r, g) > 90) & (cv2.subtract(r, b) > 90)
-        # the thin lines of a blurred or JPEG-compressed sheet, faded out of those colour
-        # tests: by the hue of what they do to their background, or (a tube line between
-        # two fills) by being bluer than both; never a pixel drawn in another colour
-        # (a sheet drawn in its palette alone, every ink pixel a pure colour, has none)
-        line = np.zeros(tube.shape, bool)
-        if not _is_sharp(img, np.asarray(mn, np.uint8)):
-            by_ink, line = _ink_lines(img, (TUBE_BGR, STAIR_BGR, BLACK))
-            # bluer by two measures: blue less the larger of green and red (over a deck or
-            # a toe-board), and blue in excess of green (none below zero), which is zero on
-            # paper, on the red and black inks, on their blurred blends with paper and on
-            # every fill: a tube line inside a thin red fill (a stair tread seen on edge in
-            # the side view, a guardrail's edge over it) is no bluer by the first than the
-            # pink fringe 3 px away where the tread fades into the paper, and by its
-            # luminance no line (the tread is dark), so under JPEG the edge, and the
-            # guardrail with it, was lost
-            bluer = (
-                _bluer_lines(_as_float32(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F)))
-                | _bluer_lines(_as_float32(cv2.subtract(b, g)))
-            ) & (mn < 160)
-            more = (by_ink[0] | bluer) & ~tube
-            tube |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != TUBE_BGR])
-            more = by_ink[1] & ~stair
-            stair |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != STAIR_BGR])
-        grey = (sat < 30) & (mx < 190) & (mn > 70)
-        # a base plate is a fill, not the thin greyish seam blur leaves along a line
-        grey = (
-            cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
-        )
-        base = grey & ~tube
-        black = (mx < 150) & (sat < 60)
-        # the tubes' ink for their end-on rings (:func:`ring_ratio`): their darkness, within the
-        # lines' half-darkness width (a blurred line's flanks, JPEG's ringing around it,
-        # would fill a crossing's diagonals); or the tube colour where it is pure
-        dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
-        core = tube & (line | pure)
-        ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
-        return Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
-    return _mono_masks(img)
+    colourful = int(cv2.countNonZero((sat > p.saturation).astype(np.uint8)))
+    inked = int(cv2.countNonZero((mn < p.ink_below).astype(np.uint8)))
+    if colourful > p.colour_fraction * max(1, inked):
+        return _colour_masks(img, (b, g, r), mx, mn, sat, p)
+    return _mono_masks(img, p)
 
 
-SHARP = 0.95
-"""Fraction of a colour sheet's ink pixels in a pure palette colour above which its lines are
-taken as drawn (no blur, no JPEG, no rotation blending them): no faded lines sought."""
+def _colour_masks(
+    img: UInt8Image,
+    bgr: tuple[Any, Any, Any],
+    mx: Any,
+    mn: Any,
+    sat: Any,
+    p: RasterParams,
+) -> Masks:
+    """A colour sheet's masks from its image (H, W, 3), its channels ``bgr``, their maximum
+    ``mx``, minimum ``mn`` and saturation ``sat`` (OpenCV's uint8 images (H, W))."""
+    b, g, r = bgr
+    # lines: a quarter of the ink's contrast (thin lines fade under blur and JPEG);
+    # fills: half of it (their borders where they are)
+    blue = cv2.subtract(b, cv2.max(g, r))
+    strong = blue[blue > p.blue_floor]
+    # half the lines' peak contrast: blurred lines stay about as thin as drawn
+    floor = float(p.blue_floor)
+    thr = (
+        max(floor, p.blue_line_fraction * float(np.percentile(strong, p.blue_line_percentile)))
+        if strong.size
+        else floor
+    )
+    red_over_blue, green_over_blue = p.platform_excess
+    platform = (cv2.subtract(r, b) > red_over_blue) & (cv2.subtract(g, b) > green_over_blue)
+    toe = cv2.subtract(g, cv2.max(b, r)) > p.toe_excess
+    tube = (blue > thr) & (b > p.tube_blue)
+    pure = tube.copy()
+    red_over_green, red_over_blue = p.stair_excess
+    stair = (cv2.subtract(r, g) > red_over_green) & (cv2.subtract(r, b) > red_over_blue)
+    line = np.zeros(tube.shape, bool)
+    if not _is_sharp(img, np.asarray(mn, np.uint8), p):
+        line = _add_faded_lines(img, bgr, mn, tube, stair, p)
+    saturation, brightest, darkest = p.base_grey
+    grey = (sat < saturation) & (mx < brightest) & (mn > darkest)
+    # a base plate is a fill, not the thin greyish seam blur leaves along a line
+    grey = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+    base = grey & ~tube
+    brightest, saturation = p.black_below
+    black = (mx < brightest) & (sat < saturation)
+    # the tubes' ink for their end-on rings (:func:`ring_ratio`): their darkness, within the
+    # lines' half-darkness width (a blurred line's flanks, JPEG's ringing around it,
+    # would fill a crossing's diagonals); or the tube colour where it is pure
+    dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
+    core = tube & (line | pure)
+    ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
+    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
 
 
-def _is_sharp(img: UInt8Image, mn: UInt8Image) -> bool:
-    """Whether a sheet (H, W, 3) is drawn as it was drawn: at least :data:`SHARP` of its ink
-    pixels (a sample of those whose darkest channel ``mn`` (H, W) is below 200) show a pure
-    palette colour (black on a monochrome sheet)."""
-    sample = img[::4, ::4][mn[::4, ::4] < 200]
+def _add_faded_lines(
+    img: UInt8Image,
+    bgr: tuple[Any, Any, Any],
+    mn: Any,
+    tube: BoolImage,
+    stair: BoolImage,
+    p: RasterParams,
+) -> BoolImage:
+    """Add to the ``tube`` and ``stair`` masks (H, W, in place) the thin lines of a blurred or
+    JPEG-compressed sheet, faded out of the colour tests: by the hue of what they do to their
+    background, or (a tube line between two fills) by being bluer than both; never a pixel
+    drawn in another colour (a sheet drawn in its palette alone, every ink pixel a pure
+    colour, has none). Returns the mask of all the thin lines (H, W)."""
+    b, g, r = bgr
+    by_ink, line = _ink_lines(img, (TUBE_BGR, STAIR_BGR, BLACK))
+    # bluer by two measures: blue less the larger of green and red (over a deck or
+    # a toe-board), and blue in excess of green (none below zero), which is zero on
+    # paper, on the red and black inks, on their blurred blends with paper and on
+    # every fill: a tube line inside a thin red fill (a stair tread seen on edge in
+    # the side view, a guardrail's edge over it) is no bluer by the first than the
+    # pink fringe 3 px away where the tread fades into the paper, and by its
+    # luminance no line (the tread is dark), so under JPEG the edge, and the
+    # guardrail with it, was lost
+    bluer = (
+        _bluer_lines(_as_float32(cv2.subtract(b, cv2.max(g, r), dtype=cv2.CV_32F)))
+        | _bluer_lines(_as_float32(cv2.subtract(b, g)))
+    ) & (mn < p.bluer_below)
+    tol = p.palette_tol
+    more = (by_ink[0] | bluer) & ~tube
+    tube |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != TUBE_BGR], tol=tol)
+    more = by_ink[1] & ~stair
+    stair |= more & ~_in_palette(img, more, [c for c in SHEET_PALETTE if c != STAIR_BGR], tol=tol)
+    return line
+
+
+def _is_sharp(img: UInt8Image, mn: UInt8Image, p: RasterParams) -> bool:
+    """Whether a sheet (H, W, 3) is drawn as it was drawn: at least
+    :attr:`RasterParams.sharp_fraction` of its ink pixels (a sample of those whose darkest
+    channel ``mn`` (H, W) is below :attr:`RasterParams.ink_below`) show a pure palette colour
+    (black on a monochrome sheet)."""
+    sample = img[::4, ::4][mn[::4, ::4] < p.ink_below]
     if not len(sample):
         return True
-    hit = _in_palette(sample[None], np.ones((1, len(sample)), bool), SHEET_PALETTE)
-    return bool(hit.mean() >= SHARP)
+    where = np.ones((1, len(sample)), bool)
+    hit = _in_palette(sample[None], where, SHEET_PALETTE, tol=p.palette_tol)
+    return bool(hit.mean() >= p.sharp_fraction)
 
 
 def _in_palette(
-    img: UInt8Image, where: BoolImage, colours: Sequence[tuple[int, ...]], *, tol: int = 24
+    img: UInt8Image, where: BoolImage, colours: Sequence[tuple[int, ...]], *, tol: int
 ) -> BoolImage:
     """Of the pixels ``where`` (H, W), those an image (H, W, 3) shows in one of ``colours``
     (BGR) to within ``tol`` in every channel (H, W): a pixel drawn in that colour, no mixture
@@ -255,67 +293,24 @@ def _bluer_lines(blueness: npt.NDArray[np.float32], *, min_rise: float = 12.0) -
     return (rise >= min_rise) & _middle(rise)
 
 
-def _mono_masks(img: UInt8Image) -> Masks:
+def _mono_masks(img: UInt8Image, p: RasterParams) -> Masks:
     """Monochrome: classes by texture. A 45° hatch (thin anti-diagonal lines a hatch pitch apart
     along a row) is a platform seen on its face, a cross-hatch a toe-board; solid fills (at
     least 3 px thick) are boards seen on edge, treads and base plates (told apart per view, see
     :func:`~scaffscan.drawing._raster_views.read_view`); short isolated dashes are stringers;
     the rest of the black lines are tube outlines."""
     gray = np.asarray(cv2.cvtColor(img, cv2.COLOR_BGR2GRAY), np.uint8)
-    ink_ = _mono_ink(gray, sharp=_is_sharp(img, gray))
-    blk, tone = ink_.black, ink_.tone
+    ink_ = _mono_ink(gray, sharp=_is_sharp(img, gray, p), ink_below=p.mono_ink_below)
+    blk = ink_.black
     k3 = np.ones((3, 3), np.uint8)
     solid = cv2.morphologyEx(ink_.fill.astype(np.uint8), cv2.MORPH_OPEN, k3) > 0
-    near_solid = cv2.dilate(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
-    kd = np.eye(7, dtype=np.uint8)  # along (1, 1): u - v constant
-    ka = np.ascontiguousarray(np.fliplr(kd))  # along (1, -1): u + v constant
-    w8 = ink_.wide.astype(np.uint8)
-    dm = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, kd) > 0) & ~near_solid
-    da = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, ka) > 0) & ~near_solid
-
-    def shifted(m: BoolImage, du: int) -> BoolImage:
-        out = np.zeros_like(m)
-        if du > 0:
-            out[:, du:] = m[:, :-du]
-        else:
-            out[:, :du] = m[:, -du:]
-        return out
-
-    # a hatch: parallel diagonals a pitch apart (a brace's two edges are farther apart); a
-    # cross-hatch: diagonals crossed by diagonals a few pixels away
-    per_a = da & (shifted(da, 8) | shifted(da, -8))
-    per_m = dm & (shifted(dm, 8) | shifted(dm, -8))
-    dmd = cv2.dilate(per_m.astype(np.uint8), k3) > 0
-    dad = cv2.dilate(per_a.astype(np.uint8), k3) > 0
-    # the outlines and tube lines through a hatch stay whole; the hatch's regions end at the
-    # long horizontal lines and at the uprights' (transoms') edge pairs, a tube width apart
-    # (the most common spacing of long vertical lines), not at a stringer's narrower pair
-    long_h = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((1, 15), np.uint8)) > 0
-    long_v = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((15, 1), np.uint8)) > 0
-    long_hv = long_h | long_v
-    vv, uu = np.nonzero(long_v)
-    gaps = np.diff(uu)[np.diff(vv) == 0]
-    gaps = gaps[(gaps >= 6) & (gaps <= 40)]
-    cuts = long_h.copy()
-    if len(gaps):
-        tw = int(np.bincount(gaps).argmax())
-        for g in (tw - 1, tw, tw + 1):
-            cuts |= long_v & (shifted(long_v, g) | shifted(long_v, -g))
-    # crossings everywhere (a brace's edge over a hatch crosses it along one line only)
-    xpx = (per_a & dmd) | (per_m & dad)
-    dense = cv2.blur(xpx.astype(np.float32), (9, 9)) > 0.25
-    through = long_v & ~cuts
-    cross = _hatch_rects(xpx & dense, blk, cuts, through)
-    if tone.any():  # a fused cross-hatch is solid grey: no pitch to close, no paper gap over
-        cross |= _hatch_rects(tone, blk, cuts, through, close=1)
-    hatch = _hatch_rects(((per_a & ~dmd) | (per_m & ~dad)) & ~cross, blk, cuts, through)
-    grown = cv2.dilate((hatch | cross).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
-    hatch_px = (da | dm) & grown & ~long_hv
+    hatch, cross, hatch_px = _hatches(ink_, solid, p.hatch_pitch)
     interior = cv2.erode(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
     lines = blk & ~hatch_px & ~interior
     # dashes: small pieces of line on their own
     _, lab, stats = label_components(lines.astype(np.uint8), connectivity=8)
-    small = (np.maximum(stats[:, 2], stats[:, 3]) <= 12) & (stats[:, 4] <= 30)
+    longest, largest = p.dash_size
+    small = (np.maximum(stats[:, 2], stats[:, 3]) <= longest) & (stats[:, 4] <= largest)
     small[0] = False
     dash = small[lab]
     tube = lines & ~dash
@@ -335,6 +330,64 @@ def _mono_masks(img: UInt8Image) -> Masks:
     return m
 
 
+def _shifted(m: BoolImage, du: int) -> BoolImage:
+    """A mask (H, W) moved ``du`` pixels along its rows (right where positive), filled with
+    False."""
+    out = np.zeros_like(m)
+    if du > 0:
+        out[:, du:] = m[:, :-du]
+    else:
+        out[:, :du] = m[:, -du:]
+    return out
+
+
+def _hatches(
+    ink_: _MonoInk, solid: BoolImage, pitch: int
+) -> tuple[BoolImage, BoolImage, BoolImage]:
+    """A monochrome sheet's hatched rectangles (H, W), its cross-hatched ones (H, W) and the
+    hatch lines' pixels (H, W): parallel diagonals ``pitch`` pixels apart along a row, clear of
+    the solid fills ``solid`` (H, W)."""
+    blk, tone = ink_.black, ink_.tone
+    k3 = np.ones((3, 3), np.uint8)
+    near_solid = cv2.dilate(solid.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    kd = np.eye(7, dtype=np.uint8)  # along (1, 1): u - v constant
+    ka = np.ascontiguousarray(np.fliplr(kd))  # along (1, -1): u + v constant
+    w8 = ink_.wide.astype(np.uint8)
+    dm = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, kd) > 0) & ~near_solid
+    da = (cv2.morphologyEx(w8, cv2.MORPH_OPEN, ka) > 0) & ~near_solid
+    # a hatch: parallel diagonals a pitch apart (a brace's two edges are farther apart); a
+    # cross-hatch: diagonals crossed by diagonals a few pixels away
+    per_a = da & (_shifted(da, pitch) | _shifted(da, -pitch))
+    per_m = dm & (_shifted(dm, pitch) | _shifted(dm, -pitch))
+    dmd = cv2.dilate(per_m.astype(np.uint8), k3) > 0
+    dad = cv2.dilate(per_a.astype(np.uint8), k3) > 0
+    # the outlines and tube lines through a hatch stay whole; the hatch's regions end at the
+    # long horizontal lines and at the uprights' (transoms') edge pairs, a tube width apart
+    # (the most common spacing of long vertical lines), not at a stringer's narrower pair
+    long_h = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((1, 15), np.uint8)) > 0
+    long_v = cv2.morphologyEx(w8, cv2.MORPH_OPEN, np.ones((15, 1), np.uint8)) > 0
+    long_hv = long_h | long_v
+    vv, uu = np.nonzero(long_v)
+    gaps = np.diff(uu)[np.diff(vv) == 0]
+    gaps = gaps[(gaps >= 6) & (gaps <= 40)]
+    cuts = long_h.copy()
+    if len(gaps):
+        tw = int(np.bincount(gaps).argmax())
+        for g in (tw - 1, tw, tw + 1):
+            cuts |= long_v & (_shifted(long_v, g) | _shifted(long_v, -g))
+    # crossings everywhere (a brace's edge over a hatch crosses it along one line only)
+    xpx = (per_a & dmd) | (per_m & dad)
+    dense = cv2.blur(xpx.astype(np.float32), (9, 9)) > 0.25
+    through = long_v & ~cuts
+    cross = _hatch_rects(xpx & dense, blk, cuts, through)
+    if tone.any():  # a fused cross-hatch is solid grey: no pitch to close, no paper gap over
+        cross |= _hatch_rects(tone, blk, cuts, through, close=1)
+    hatch = _hatch_rects(((per_a & ~dmd) | (per_m & ~dad)) & ~cross, blk, cuts, through)
+    grown = cv2.dilate((hatch | cross).astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+    hatch_px = (da | dm) & grown & ~long_hv
+    return hatch, cross, hatch_px
+
+
 @dataclass
 class _MonoInk:
     """What a monochrome sheet (H, W) shows in black, each (H, W): ``black`` its lines and
@@ -350,10 +403,11 @@ class _MonoInk:
     darkness: npt.NDArray[np.float32] | None = None  # blurred: (paper - grey) / contrast
 
 
-def _mono_ink(gray: UInt8Image, *, sharp: bool) -> _MonoInk:
+def _mono_ink(gray: UInt8Image, *, sharp: bool, ink_below: int) -> _MonoInk:
     """The black ink of a monochrome sheet's grey image (H, W) (see :class:`_MonoInk`).
 
-    A sharp sheet's ink is its dark pixels (below 170), all of it, and it has no tone. On a
+    A sharp sheet's ink is its dark pixels (below ``ink_below``), all of it, and it has no
+    tone. On a
     blurred or JPEG-compressed one (not ``sharp``, see :func:`_is_sharp`) a thin line is grey and
     spread over its flanks, so the ink is read against the sheet's own levels, the paper (the
     median grey: a drawing is mostly paper) and the ink (the 2nd percentile of the darker
@@ -365,7 +419,7 @@ def _mono_ink(gray: UInt8Image, *, sharp: bool) -> _MonoInk:
     as a fill and on no line, over at least 5 x 5 px (no blurred line is that wide).
     """
     if sharp:
-        blk = gray < 170
+        blk = gray < ink_below
         return _MonoInk(blk, blk, blk, np.zeros(gray.shape, bool), True)
     paper = float(np.median(gray))
     darker = gray[gray < paper - 40]

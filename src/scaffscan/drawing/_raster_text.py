@@ -12,6 +12,7 @@ from typing import Any
 import cv2
 import numpy as np
 
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_masks import BoolImage, UInt8Image, label_components
 from scaffscan.typing import FloatArray
 
@@ -22,6 +23,7 @@ _OCR: Any = None
 
 
 def _ocr_engine() -> Any:
+    """The OCR engine (RapidOCR), made on first use and kept (its log quietened)."""
     global _OCR
     if _OCR is None:
         logging.getLogger("RapidOCR").setLevel(logging.WARNING)
@@ -45,6 +47,9 @@ def _read_text(crop: UInt8Image) -> tuple[str, float]:
 
 @dataclass
 class Text:
+    """A line of text read on a sheet: its text, the OCR's score, its box in pixels and
+    whether it runs up the sheet."""
+
     text: str
     score: float
     box: tuple[int, int, int, int]  # u0, v0, u1, v1
@@ -55,7 +60,13 @@ class Text:
         return (self.box[0] + self.box[2]) / 2, (self.box[1] + self.box[3]) / 2
 
 
-def find_texts(img: UInt8Image, black: BoolImage, exclude: BoolImage) -> list[Text]:
+def find_texts(
+    img: UInt8Image, black: BoolImage, exclude: BoolImage, params: RasterParams
+) -> list[Text]:
+    """The lines of text of a sheet (H, W, 3), horizontal and vertical: blobs of its black
+    ink ``black`` (H, W) outside ``exclude`` (H, W: the views) and off its long lines, of a
+    line of text's size (:attr:`RasterParams.text_height`, ...), each read by OCR."""
+    low, high = params.text_height
     m = (black & ~exclude).astype(np.uint8)
     long_h = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((1, 41), np.uint8))
     long_v = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones((41, 1), np.uint8))
@@ -68,9 +79,9 @@ def find_texts(img: UInt8Image, black: BoolImage, exclude: BoolImage) -> list[Te
         for i in range(1, n):
             u, v, w, h, _area = (int(x) for x in stats[i])
             long_side, short_side = (w, h) if not vertical else (h, w)
-            if not (16 <= short_side <= 70 and long_side >= 1.4 * short_side):
+            if not (low <= short_side <= high and long_side >= params.text_aspect * short_side):
                 continue
-            if long_side > 900:
+            if long_side > params.text_max_length:
                 continue
             crop = img[v : v + h, u : u + w]
             if vertical:
@@ -85,12 +96,15 @@ _NUM = re.compile(r"^\d{2,6}$")
 
 
 def parse_number(txt: str) -> int | None:
+    """The whole number of 2-6 digits a text reads as (an O read for a 0), else ``None``."""
     t = txt.replace(" ", "").replace("O", "0").replace("o", "0")
     return int(t) if _NUM.match(t) else None
 
 
 @dataclass
 class Dimension:
+    """A dimension: its value (mm), its extension lines' pixel coordinates and its line's."""
+
     value: float  # mm
     p0: float  # pixel coordinate of the first extension line (u, or v for vertical)
     p1: float
@@ -100,6 +114,8 @@ class Dimension:
 
 
 def _centroid_1d(profile: FloatArray, centre: int, half: int = 3) -> float:
+    """The weighted centre of a profile (n,) within ``half`` of index ``centre`` (a line's
+    sub-pixel position); ``centre`` where it holds nothing."""
     lo, hi = max(0, centre - half), min(len(profile), centre + half + 1)
     w = profile[lo:hi]
     if w.sum() <= 0:
@@ -153,10 +169,13 @@ def sheet_scale(
     texts: list[Text],
     views_px: BoolImage,
     problem: Callable[[str], None],
+    params: RasterParams,
 ) -> float | None:
     """A sheet's scale, millimetres per pixel: the annotated lengths over the pixel lengths of
-    its dimensions (those within 2 % of their median ratio), or the title block's stated scale
-    where the dimensions confirm it (within 1 %); ``None`` where no dimension can be read.
+    its dimensions (those within 2 % of their median ratio,
+    :attr:`RasterParams.dimension_agreement`), or the title block's stated scale where the
+    dimensions confirm it (within 1 %, :attr:`RasterParams.title_agreement`); ``None`` where
+    no dimension can be read.
 
     ``img`` is the sheet (H, W, 3), ``texts`` its text, ``views_px`` (H, W) the views' boxes
     (no dimension is drawn inside one). A number with no dimension line, a dimension that
@@ -170,7 +189,7 @@ def sheet_scale(
         if parse_number(t.text) is None:
             continue
         dim = read_dimension(t, dark)
-        if dim is None or dim.p1 - dim.p0 < 20:
+        if dim is None or dim.p1 - dim.p0 < params.dimension_min_px:
             problem(f"{name}: the dimension {t.text!r} at pixel {t.centre} has no line")
             continue
         dims.append(dim)
@@ -179,7 +198,7 @@ def sheet_scale(
     values = np.array([d.value for d in dims])
     lengths = np.array([d.p1 - d.p0 for d in dims])
     ratio = values / lengths
-    good = np.abs(ratio - np.median(ratio)) < 0.02 * np.median(ratio)
+    good = np.abs(ratio - np.median(ratio)) < params.dimension_agreement * np.median(ratio)
     for d, g in zip(dims, good, strict=True):
         if not g:
             problem(f"{name}: the dimension {d.text.text!r} disagrees with the others")
@@ -187,7 +206,7 @@ def sheet_scale(
     title = next((t for t in texts if "mm/px" in t.text.replace(" ", "")), None)
     if title is not None:
         mt = re.search(r"(\d+(?:\.\d+)?)\s*mm/px", title.text)
-        if mt and abs(float(mt.group(1)) - scale_mm) > 0.01 * scale_mm:
+        if mt and abs(float(mt.group(1)) - scale_mm) > params.title_agreement * scale_mm:
             problem(
                 f"{name}: the title block's scale {mt.group(1)} mm/px disagrees with "
                 f"the dimensions' {scale_mm:.3f} mm/px"

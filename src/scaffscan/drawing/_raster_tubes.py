@@ -16,14 +16,13 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan.drawing._model import cluster_centres
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_masks import BoolImage
 from scaffscan.drawing._raster_views import ImageView
 from scaffscan.model import TUBE_DIAMETER, ComponentKind, Tube
 from scaffscan.typing import FloatArray
 
 __all__ = [
-    "RING_CLOSED",
-    "RING_MIN",
     "Item",
     "TubeFrame",
     "as_floats",
@@ -36,14 +35,6 @@ Item = tuple[ComponentKind, Any, dict[str, Any]]
 """A component before its id: its kind, its shape, its attributes."""
 
 _RADIUS = TUBE_DIAMETER / 2
-
-RING_MIN = 0.55
-"""Diagonal-to-axis ink ratio above which a tube is seen end on (see :func:`ring_ratio`)."""
-
-
-RING_CLOSED = 0.65
-"""On a blurred monochrome sheet, the darkness a ring keeps all the way round, as a fraction
-of its tube lines' (see :func:`ring_closure`)."""
 
 
 def as_floats(values: Any) -> FloatArray:
@@ -198,9 +189,12 @@ class _ThirdView:
     ``tol`` is the views' tolerance (metres), ``r_px`` a tube's radius in pixels.
     """
 
-    def __init__(self, views: dict[str, ImageView], tol: float, r_px: float) -> None:
+    def __init__(
+        self, views: dict[str, ImageView], tol: float, r_px: float, params: RasterParams
+    ) -> None:
         self.tol = tol
         self.r_px = r_px
+        self.params = params
         self.lines = {
             k: cv2.dilate(v.masks.tube.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
             for k, v in views.items()
@@ -231,24 +225,25 @@ class _ThirdView:
 
     def ring(self, view: ImageView, ab: FloatArray) -> bool:
         """Whether ``view`` draws a tube seen end on at ``ab`` (view metres): a ring
-        (:func:`ring_ratio` at least :data:`RING_MIN`) and, on a blurred sheet, a closed one
-        (:func:`ring_closure`, :data:`RING_CLOSED`)."""
+        (:func:`ring_ratio` at least :attr:`RasterParams.ring_min`) and, on a blurred sheet,
+        a closed one (:func:`ring_closure`, :attr:`RasterParams.ring_closed`)."""
         r_px = self.r_px
         # sample the ring's inner edge: a crossing's edges pass the diagonals at (r - t/2) √2
         rs = max(r_px - view.weight / 2 + 0.5, 2.0)
         ab = self.own(view, ab)
-        if ring_ratio(view.masks.ink, view.uv(ab), rs) < RING_MIN:
+        if ring_ratio(view.masks.ink, view.uv(ab), rs) < self.params.ring_min:
             return False
         m = view.masks
         if m.darkness is None:
             return True
         # blurred ink: the ratio alone takes a T of two tubes' lines for a ring
         closed = ring_closure(m.darkness, view.uv(ab), r_px)
-        return closed >= RING_CLOSED * m.line_dark
+        return closed >= self.params.ring_closed * m.line_dark
 
     def cover(self, view: ImageView, p: FloatArray, q: FloatArray) -> bool:
         """Whether ``view`` draws a tube's two edges along ``p`` to ``q`` (view metres)."""
-        return edges_cover(self.lines[view.name], view.uv(p), view.uv(q), self.r_px) >= 0.8
+        share = edges_cover(self.lines[view.name], view.uv(p), view.uv(q), self.r_px)
+        return share >= self.params.edge_cover
 
 
 @dataclass
@@ -263,10 +258,12 @@ class TubeFrame:
     decks: list[float]
 
 
-def assemble_tubes(fr: ImageView, sd: ImageView, pl: ImageView, tol: float) -> TubeFrame:
+def assemble_tubes(
+    fr: ImageView, sd: ImageView, pl: ImageView, tol: float, params: RasterParams
+) -> TubeFrame:
     """The tubes of the front, side and plan views: uprights, ledgers, transoms, guardrails,
     braces and rakers, without repeats (``tol``: the views' tolerance, metres)."""
-    check = _ThirdView({"front": fr, "side": sd, "plan": pl}, tol, _RADIUS / fr.s)
+    check = _ThirdView({"front": fr, "side": sd, "plan": pl}, tol, _RADIUS / fr.s, params)
     ups = _upright_candidates(fr, sd, pl, check)
     xs = cluster_centres([u[0] for u in ups], tol)
     ys = cluster_centres([u[1] for u in ups], tol)
@@ -284,7 +281,7 @@ def assemble_tubes(fr: ImageView, sd: ImageView, pl: ImageView, tol: float) -> T
         if len(cluster_centres([y for *_, y, z in along_x if abs(z - lv) <= tol], tol)) >= 2
     ]
     decks = sorted(z + _RADIUS for z in frame_z)
-    items += _horizontal_items(along_x, along_y, frame_z, decks, tol)
+    items += _horizontal_items(along_x, along_y, frame_z, decks, tol, params.top_rail_height)
     zs = sorted(set(levels))
     items += _braces(fr, sd, pl, check, xs, zs)
     items += _rakers(fr, sd, pl, check, xs, ys, zs)
@@ -295,12 +292,12 @@ def _upright_candidates(
     fr: ImageView, sd: ImageView, pl: ImageView, check: _ThirdView
 ) -> list[tuple[float, float, float, float]]:
     """Uprights (x, y, z0, z1): a front vertical x a side vertical sharing at least 0.3 m of
-    height, a ring in plan."""
+    height (:attr:`RasterParams.upright_overlap`), a ring in plan."""
     ups = []
     for f in (t for t in fr.tubes if t.orient == "v"):
         for g in (t for t in sd.tubes if t.orient == "v"):
             z0, z1 = overlap((f.p[1], f.q[1]), (g.p[1], g.q[1]))
-            if z1 - z0 < 0.3:
+            if z1 - z0 < check.params.upright_overlap:
                 continue
             x, y = float(f.p[0]), float(g.p[0])
             if check.ring(pl, np.array([x, y])):
@@ -340,7 +337,7 @@ def _horizontals(
     for f in (t for t in fr.tubes if t.orient == "h"):
         for g in (t for t in pl.tubes if t.orient == "h"):
             x0, x1 = overlap((f.p[0], f.q[0]), (g.p[0], g.q[0]))
-            if x1 - x0 < 0.1:
+            if x1 - x0 < check.params.member_overlap:
                 continue
             y, z = float(g.p[1]), float(f.p[1])
             if check.ring(sd, np.array([y, z])):
@@ -349,7 +346,7 @@ def _horizontals(
     for f in (t for t in sd.tubes if t.orient == "h"):
         for g in (t for t in pl.tubes if t.orient == "v"):
             y0, y1 = overlap((f.p[0], f.q[0]), (g.p[1], g.q[1]))
-            if y1 - y0 < 0.1:
+            if y1 - y0 < check.params.member_overlap:
                 continue
             x, z = float(g.p[0]), float(f.p[1])
             if check.ring(fr, np.array([x, z])):
@@ -363,9 +360,10 @@ def _horizontal_items(
     frame_z: list[float],
     decks: list[float],
     tol: float,
+    top_rail: float,
 ) -> list[Item]:
     """Ledgers (along x) and transoms (along y) at the frame's levels ``frame_z``, guardrails
-    elsewhere (``rail`` top more than 0.75 m above the deck below, else mid)."""
+    elsewhere (``rail`` top more than ``top_rail`` metres above the deck below, else mid)."""
 
     def is_frame(z: float) -> bool:
         return any(abs(z - fz) <= tol for fz in frame_z)
@@ -374,7 +372,7 @@ def _horizontal_items(
         below = [d for d in decks if d < z]
         if not below:
             return {}
-        return {"rail": "top" if z - below[-1] > 0.75 else "mid"}
+        return {"rail": "top" if z - below[-1] > top_rail else "mid"}
 
     items: list[Item] = []
     for x0, x1, y, z in along_x:
@@ -388,11 +386,11 @@ def _horizontal_items(
     return items
 
 
-def _leans(run: float, rise: float) -> bool:
-    """Whether a segment with this run and rise leans (more than 5° off both axes): a brace
-    or raker leans across its bay; a blurred piece of an upright's outline a degree off
+def _leans(run: float, rise: float, min_deg: float) -> bool:
+    """Whether a segment with this run and rise leans (at least ``min_deg`` off both axes): a
+    brace or raker leans across its bay; a blurred piece of an upright's outline a degree off
     vertical, paired with its other edge, is none."""
-    return not min(run, rise) < np.tan(np.radians(5.0)) * max(run, rise)
+    return not min(run, rise) < np.tan(np.radians(min_deg)) * max(run, rise)
 
 
 def _braces(
@@ -410,7 +408,7 @@ def _braces(
     for f in (t for t in fr.tubes if t.orient == "i"):
         xa, xb = sorted((f.p[0], f.q[0]))
         run, rise = xb - xa, abs(float(f.q[1] - f.p[1]))
-        if not _leans(run, rise):
+        if not _leans(run, rise, check.params.min_lean_deg):
             # a blurred piece of an upright's outline a degree off vertical, paired with its
             # other edge (5x3 seed 15 JPEG: one by the stair bay's upright, its ends on one
             # node column)
@@ -425,7 +423,7 @@ def _braces(
         if ok_y:
             # a brace ends at two nodes of the grid (a fragment of one ends at none)
             y = max(ok_y)
-            ends = _span_nodes(f.p, f.q, xs, zs, 0.03)
+            ends = _span_nodes(f.p, f.q, xs, zs, check.params.node_tol)
             if ends is not None:
                 p = [ends[0][0], y, ends[0][1]]
                 q = [ends[1][0], y, ends[1][1]]
@@ -449,7 +447,7 @@ def _rakers(
     for g in (t for t in sd.tubes if t.orient == "i"):
         ya, yb = sorted((g.p[0], g.q[0]))
         run, rise = yb - ya, abs(float(g.q[1] - g.p[1]))
-        if not _leans(run, rise):
+        if not _leans(run, rise, check.params.min_lean_deg):
             continue
         for h in (t for t in pl.tubes if t.orient == "v"):
             hy = sorted((h.p[1], h.q[1]))

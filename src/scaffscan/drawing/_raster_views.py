@@ -10,8 +10,8 @@ from dataclasses import dataclass, field
 import cv2
 import numpy as np
 
+from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_lines import (
-    STRINGER_WIDTH,
     Seg,
     centrelines,
     line_weight,
@@ -125,7 +125,7 @@ def fill_rects(
     return out
 
 
-def _classify_mono_fills(v: ImageView) -> None:
+def _classify_mono_fills(v: ImageView, params: RasterParams) -> None:
     """A monochrome view's solid fills by what they can be in it: in plan the toe-boards (on
     edge), in the front and side views a platform's edge (long), a toe-board on edge (tall), a base
     plate (at the foot) or a tread; the plan's stairs are its dashes (its base plates, mere
@@ -152,7 +152,7 @@ def _classify_mono_fills(v: ImageView) -> None:
             continue
         # treads come stacked: solids of the same width over one another
         alike = (np.abs(stats[1:, 0] - bu) <= 2) & (np.abs(stats[1:, 2] - bw) <= 2)
-        if bw * v.s >= 0.4 and int(alike.sum()) < 3:
+        if bw * v.s >= params.mono_platform_length and int(alike.sum()) < 3:
             plat[i] = True
         elif bh > 1.5 * bw:
             toe[i] = True  # a toe-board seen on edge
@@ -180,10 +180,13 @@ def _classify_mono_fills(v: ImageView) -> None:
     m.tube = (m.tube & ~drop) | (keep & m.black)
 
 
-def read_view(v: ImageView) -> None:
+def read_view(v: ImageView, params: RasterParams) -> None:
+    """Read a view (its scale ``v.s`` set): its line weight, its tubes' pixel centrelines, its
+    board, base plate and tread fills, its stringers, and its reference pixel (the minimum
+    centreline end or board corner: the view's origin)."""
     m = v.masks
     if not m.colour:
-        _classify_mono_fills(v)
+        _classify_mono_fills(v, params)
     # the line weight: of the lines' cores where known (a blurred line's mask is wider)
     v.weight = line_weight(m.tube if m.core is None or not m.core.any() else m.core)
     wpx = TUBE_DIAMETER / v.s
@@ -202,31 +205,11 @@ def read_view(v: ImageView) -> None:
         v.fills_px = m.platform | m.toe | m.stair
     # in plan the boards lie on their faces, edge to edge with the tubes beside them (in the
     # front and side views most fill borders are a board's end or top, at no tube's edge)
-    px = centrelines(m.tube, wpx, v.weight, borders=borders if v.name == "plan" else None)
-    lines = m.lines()
-    k_base = int(2 * v.weight) + 5  # bridge the tube lines drawn over a base plate
-    nl = max(1, round((v.weight + 1) / 2)) if m.colour else 0
-    v.fills = {
-        "platform": fill_rects(m.platform, lines | m.black, layers=nl),
-        "base": fill_rects(
-            cv2.morphologyEx(
-                m.base.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k_base, k_base), np.uint8)
-            )
-            > 0,
-            lines,
-            min_area=40,
-            solid=0.5,
-        ),
-        "toe": fill_rects(m.toe, lines, layers=nl),
-        "toe_h": fill_rects(m.toe, lines, kernel=(1, 25), layers=nl),
-        "toe_v": fill_rects(m.toe, lines, kernel=(25, 1), layers=nl),
-    }
-    # a tread crossed by a rail's outline is still one tread: bridge the lines across it
-    k = int(2 * v.weight) + 3
-    treads = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
-    tread_m = cv2.morphologyEx(treads, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
-    v.treads = fill_rects(tread_m.astype(bool), np.zeros_like(m.stair), min_area=30)
-    stair_px = centrelines(m.stair, STRINGER_WIDTH / v.s)
+    plan_borders = borders if v.name == "plan" else None
+    px = centrelines(m.tube, wpx, v.weight, params, borders=plan_borders)
+    v.fills = _board_fills(m, v.weight)
+    v.treads = _tread_fills(m, v.weight)
+    stair_px = centrelines(m.stair, params.stringer_width / v.s, 1.0, params)
     # the view's frame: origin at its minimum centreline end / board corner
     feats = [np.array(p) for seg in px for p in seg]
     for key in ("platform", "base", "toe"):
@@ -241,25 +224,56 @@ def read_view(v: ImageView) -> None:
     v.stair_px = stair_px
 
 
-def finish_view(v: ImageView) -> None:
+def _board_fills(m: Masks, weight: float) -> dict[str, list[tuple[float, float, float, float]]]:
+    """A view's board fills (pixel rectangles), by kind: ``platform``, ``base``, ``toe`` and
+    the toe-boards along the rows (``toe_h``) and the columns (``toe_v``); a colour sheet's
+    fills out to the middle of the lines drawn over their borders (``weight`` pixels)."""
+    lines = m.lines()
+    k_base = int(2 * weight) + 5  # bridge the tube lines drawn over a base plate
+    nl = max(1, round((weight + 1) / 2)) if m.colour else 0
+    return {
+        "platform": fill_rects(m.platform, lines | m.black, layers=nl),
+        "base": fill_rects(
+            cv2.morphologyEx(
+                m.base.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k_base, k_base), np.uint8)
+            )
+            > 0,
+            lines,
+            min_area=40,
+            solid=0.5,
+        ),
+        "toe": fill_rects(m.toe, lines, layers=nl),
+        "toe_h": fill_rects(m.toe, lines, kernel=(1, 25), layers=nl),
+        "toe_v": fill_rects(m.toe, lines, kernel=(25, 1), layers=nl),
+    }
+
+
+def _tread_fills(m: Masks, weight: float) -> list[tuple[float, float, float, float]]:
+    """A view's stair treads (pixel rectangles): a tread crossed by a rail's outline (lines
+    ``weight`` pixels thick) is still one tread, the lines across it bridged."""
+    k = int(2 * weight) + 3
+    treads = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
+    tread_m = cv2.morphologyEx(treads, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
+    return fill_rects(tread_m.astype(bool), np.zeros_like(m.stair), min_area=30)
+
+
+def finish_view(v: ImageView, params: RasterParams) -> None:
     """The view's segments in view metres (after its reference pixel is set)."""
     px, stair_px = v.px, v.stair_px
-    tol = 3 * v.s
-    v.tubes = _bridge_fills(
-        v,
-        merge_segs(
-            [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q))) for p, q in px], tol, gap=0.5
-        ),
-        tol,
-    )
-    v.stringers = [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q))) for p, q in stair_px]
+    tol = params.view_tol_px * v.s
+    deg = params.axis_deg
+    segs = [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q), deg)) for p, q in px]
+    merged = merge_segs(segs, tol, gap=params.merge_gap, min_gap=params.min_tube_gap)
+    v.tubes = _bridge_fills(v, merged, tol, params)
+    v.stringers = [Seg(v.ab(p), v.ab(q), orientation(v.ab(p), v.ab(q), deg)) for p, q in stair_px]
 
 
-def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, *, cover: float = 0.8) -> list[Seg]:
+def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, params: RasterParams) -> list[Seg]:
     """Collinear axis-parallel segments one tube where the gap between them lies over a fill
     (a board or a tread: ``v.fills_px``): along the gap, the centreline or one of the tube's
-    edges is over the fill for at least ``cover`` of its length (an outline drawn over a
-    fill's border, or across a thin fill, can fade into it under blur and JPEG).
+    edges is over the fill for at least :attr:`RasterParams.fill_cover` of its length (an
+    outline drawn over a fill's border, or across a thin fill, can fade into it under blur and
+    JPEG).
 
     On a blurred monochrome sheet (``v.masks.darkness`` set) a horizontal tube's end short of
     the nearest upright line across it (within half a metre) reaches that line the same way:
@@ -269,6 +283,7 @@ def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, *, cover: float = 0
         return segs
     fill = v.fills_px
     h, w = fill.shape
+    cover, reach = params.fill_cover, params.bridge_reach
 
     def over(lo: float, hi: float, ax: int, at: float) -> bool:
         if hi <= lo:
@@ -321,8 +336,8 @@ def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, *, cover: float = 0
             for c in cross
             if min(c.p[1], c.q[1]) - tol <= z <= max(c.p[1], c.q[1]) + tol
         ]
-        left = [x for x in ups if lo - 0.5 <= x < lo - tol - _RADIUS]
-        right = [x for x in ups if hi + tol + _RADIUS < x <= hi + 0.5]
+        left = [x for x in ups if lo - reach <= x < lo - tol - _RADIUS]
+        right = [x for x in ups if hi + tol + _RADIUS < x <= hi + reach]
         if any(abs(x - lo) <= tol + _RADIUS for x in ups):
             left = []
         if any(abs(x - hi) <= tol + _RADIUS for x in ups):
@@ -351,17 +366,17 @@ def _median_shift(ref: list[float], other: list[float], tol: float) -> float:
     return float(np.median(near)) if near else 0.0
 
 
-def align_views(views: dict[str, ImageView]) -> None:
+def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
     """Align the views on the centrelines they share (sub-pixel): the plan's x on the front
     view's uprights, the side view's z on the front view's levels, its y on the plan's lines."""
     fr, pl, sd = views.get("front"), views.get("plan"), views.get("side")
     if fr is None:
         return
-    tol = 0.03
+    tol = params.align_tol
     if pl is not None:
         d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol)
         pl.u_ref += d / pl.s
-        finish_view(pl)
+        finish_view(pl, params)
     if sd is not None:
         d = _median_shift(_offsets(fr, "h"), _offsets(sd, "h"), tol)
         sd.v_ref -= d / sd.s
@@ -378,14 +393,18 @@ def align_views(views: dict[str, ImageView]) -> None:
             uprights = [float(t.p[0]) for t in side_v if abs(t.q[1] - t.p[1]) >= 0.5 * tallest]
             d = _median_shift(uprights, long_h, 2 * tol)
             pl.v_ref -= d / pl.s
-            finish_view(pl)
+            finish_view(pl, params)
         elif pl is not None:
             d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol)
             sd.u_ref += d / sd.s
-        finish_view(sd)
+        finish_view(sd, params)
 
 
-def find_view_boxes(m: Masks) -> list[tuple[int, int, int, int]]:
+def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int, int]]:
+    """The boxes (u0, v0, u1, v1) of a sheet's views, largest first, three at most: its
+    drawing (in colour, the scaffold's inks and fills; in monochrome, the large black pieces)
+    joined into regions (:attr:`RasterParams.view_join_px`), large enough and no
+    dimension."""
     geo = m.tube | m.platform | m.toe | m.stair | m.base
     if not m.colour:
         geo = m.black.copy()
@@ -393,25 +412,26 @@ def find_view_boxes(m: Masks) -> list[tuple[int, int, int, int]]:
         keep = np.zeros(n, bool)
         for i in range(1, n):
             w, h = stats[i, 2], stats[i, 3]
-            keep[i] = min(w, h) >= 120
+            keep[i] = min(w, h) >= params.mono_view_min_px
         geo = keep[lab]
-    d = cv2.dilate(geo.astype(np.uint8), np.ones((31, 31), np.uint8))
+    join = params.view_join_px
+    d = cv2.dilate(geo.astype(np.uint8), np.ones((join, join), np.uint8))
     n, lab, stats = label_components(d, connectivity=8)
     boxes = []
     for i in range(1, n):
         u, v, w, h, _ = (int(x) for x in stats[i])
-        if w < 80 or h < 80:
+        if w < params.view_min_px or h < params.view_min_px:
             continue
         sub = geo[v : v + h, u : u + w]
         total = int(np.count_nonzero(sub))
-        if total < 300:
+        if total < params.view_min_ink:
             continue
         # a dimension (a long line between its extension lines: blurred, their ink joins
         # into one piece as wide as a view) has most of its ink in a band of a few pixels
         band = max(
             float(np.convolve(sub.sum(axis=ax), np.ones(5), mode="valid").max()) for ax in (0, 1)
         )
-        if band >= 0.6 * total:
+        if band >= params.dimension_band * total:
             continue
         boxes.append((u, v, u + w, v + h))
     boxes.sort(key=lambda b: -(b[2] - b[0]) * (b[3] - b[1]))
@@ -436,11 +456,12 @@ def name_views(
     boxes: list[tuple[int, int, int, int]],
     texts: list[Text],
     problem: Callable[[str], None],
+    params: RasterParams,
 ) -> list[str | None]:
     """Which view each box (u0, v0, u1, v1) of the sheet ``name`` is: the caption under it,
     else, on a sheet of three views, the third-angle layout (:func:`third_angle_names`); views
     without a caption are a ``problem`` either way (``None`` where no layout names them)."""
-    names = [_caption_under(box, texts) for box in boxes]
+    names = [_caption_under(box, texts, params.caption_reach) for box in boxes]
     if None in names:
         unknown = [i for i, n in enumerate(names) if n is None]
         if len(boxes) == 3:
@@ -454,13 +475,16 @@ def name_views(
     return names
 
 
-def _caption_under(box: tuple[int, int, int, int], texts: list[Text]) -> str | None:
-    """The view the caption under a box names: a text within 50 px of its sides and 320 px
-    below it (the last such, where several are)."""
+def _caption_under(
+    box: tuple[int, int, int, int], texts: list[Text], reach: tuple[int, int]
+) -> str | None:
+    """The view the caption under a box names: a text within ``reach`` (50 px) of its sides and
+    (320 px) below it (the last such, where several are)."""
+    side, below = reach
     cap = None
     for t in texts:
         word = t.text.upper().replace(" ", "")
         uc, vc = t.centre
-        if box[0] - 50 <= uc <= box[2] + 50 and box[3] <= vc <= box[3] + 320:
+        if box[0] - side <= uc <= box[2] + side and box[3] <= vc <= box[3] + below:
             cap = view_in_caption(word, _CAPTION_ORDER) or cap
     return cap
