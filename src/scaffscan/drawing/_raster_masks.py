@@ -47,11 +47,16 @@ def label_components(
 
 
 def _as_float32(values: Any) -> npt.NDArray[np.float32]:
+    """``values`` (an OpenCV result) as a float32 array."""
     return np.asarray(values, dtype=np.float32)
 
 
 @dataclass
 class Masks:
+    """A sheet's (or a view's crop's) pixels by class, each (H, W): tube lines, platform,
+    toe-board, stair and base plate ink or fills, black ink; whether the sheet is in colour;
+    the tubes' ink for their end-on rings (:func:`~scaffscan.drawing._raster_tubes.ring_ratio`)."""
+
     tube: BoolImage
     platform: BoolImage
     toe: BoolImage
@@ -68,6 +73,7 @@ class Masks:
     line_dark: float = 0.0
 
     def lines(self) -> BoolImage:
+        """The drawn lines (H, W): tube, black and stair ink."""
         return self.tube | self.black | self.stair
 
 
@@ -499,6 +505,7 @@ def _hatch_rects(
 
 
 def crop_masks(m: Masks, box: tuple[int, int, int, int]) -> Masks:
+    """The masks within a box (u0, v0, u1, v1), pixels (views of the arrays)."""
     u0, v0, u1, v1 = box
     sl = (slice(v0, v1), slice(u0, u1))
     return Masks(

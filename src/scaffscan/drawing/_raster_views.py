@@ -43,6 +43,11 @@ the order the reader has always tried them in)."""
 
 @dataclass
 class ImageView:
+    """One view of a sheet: its name, its box on the sheet (pixels), its masks cropped to the
+    box, its scale ``s`` (metres per pixel) and reference pixel (view coordinates (a, b) =
+    (0, 0), b up), and what is read from it: tube and stringer segments (view metres), board
+    and tread fills (pixel rectangles), the pixel centrelines they came from."""
+
     name: str
     box: tuple[int, int, int, int]
     masks: Masks  # cropped to box
@@ -60,9 +65,11 @@ class ImageView:
     fills_px: BoolImage | None = None  # colour: the boards' and treads' fills (crop pixels)
 
     def ab(self, uv: FloatArray) -> FloatArray:
+        """A crop pixel (u, v) (2,) in view metres (a, b)."""
         return np.array([(uv[0] - self.u_ref) * self.s, (self.v_ref - uv[1]) * self.s])
 
     def uv(self, ab: FloatArray) -> FloatArray:
+        """View metres (a, b) (2,) as a crop pixel (u, v)."""
         return np.array([self.u_ref + ab[0] / self.s, self.v_ref - ab[1] / self.s])
 
     def rect(self, r: tuple[float, float, float, float]) -> tuple[float, float, float, float]:
@@ -102,6 +109,10 @@ def fill_rects(
     solid: float = 0.0,
     layers: int = 1,
 ) -> list[tuple[float, float, float, float]]:
+    """The rectangles (u0, v0, u1, v1, pixel edge to edge) of a fill mask's pieces (H, W),
+    closed over small gaps (5 px, then opened by ``kernel`` where given), at least
+    ``min_area`` pixels, at least ``solid`` of their box filled, each grown ``layers`` pixels
+    into the ``lines`` (H, W) drawn over its border."""
     m = cv2.morphologyEx(fill.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((5, 5), np.uint8))
     if kernel is not None:
         m = cv2.morphologyEx(m, cv2.MORPH_OPEN, np.ones(kernel, np.uint8))
@@ -352,6 +363,8 @@ def _bridge_fills(v: ImageView, segs: list[Seg], tol: float, params: RasterParam
 
 
 def _offsets(view: ImageView, orient: str) -> list[float]:
+    """The offsets (b of the horizontal tubes, a of the vertical ones) of a view's tubes of
+    one orientation, view metres."""
     ax = 1 if orient == "h" else 0
     return [float(s.p[ax]) for s in view.tubes if s.orient == orient]
 
