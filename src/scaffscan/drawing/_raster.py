@@ -19,6 +19,13 @@ The method of the design-compliance study, without its hand step and its board b
    length two edge lines); redundant candidates removed by structural priors: members are split
    at and end on the upright grid's nodes, guardrails and braces lie on the outer face, decks on
    the transoms' tops.
+
+The steps' modules: :mod:`~scaffscan.drawing._raster_lines` (1, the lines of 4),
+:mod:`~scaffscan.drawing._raster_masks` (the segmentation of 2 and 4),
+:mod:`~scaffscan.drawing._raster_views` (2, 4), :mod:`~scaffscan.drawing._raster_text` (3),
+:mod:`~scaffscan.drawing._raster_3d` with :mod:`~scaffscan.drawing._raster_tubes` and
+:mod:`~scaffscan.drawing._raster_boards` (5); their thresholds in
+:class:`~scaffscan.drawing.RasterParams`. This one loads the images and drives them.
 """
 
 from __future__ import annotations
