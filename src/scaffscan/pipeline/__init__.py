@@ -1,0 +1,51 @@
+"""The one orchestrator: plain calls, top to bottom.
+
+Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
+simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``) and the
+built-in example (``_demo``).
+"""
+
+from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
+from scaffscan.pipeline._demo import DemoResult, demo
+from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
+from scaffscan.pipeline._inspect import (
+    MIN_POINTS,
+    CloudSummary,
+    describe_cloud,
+    evaluate_report,
+    inspect,
+    inspect_file,
+)
+from scaffscan.pipeline._simulate import (
+    SyntheticScan,
+    simulate,
+    stations_path_for,
+    synth,
+    truth_path_for,
+    write_synthetic,
+)
+
+__all__ = [
+    "MIN_POINTS",
+    "UNITS",
+    "CloudSummary",
+    "DemoResult",
+    "DesignInput",
+    "PlannedDesign",
+    "Progress",
+    "Scanner",
+    "SyntheticScan",
+    "demo",
+    "describe_cloud",
+    "design",
+    "evaluate_report",
+    "inspect",
+    "inspect_file",
+    "read_design",
+    "read_designs",
+    "simulate",
+    "stations_path_for",
+    "synth",
+    "truth_path_for",
+    "write_synthetic",
+]

@@ -1,0 +1,187 @@
+"""Simulated scans with their truth: make them, and write them beside their truth and stations."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from scaffscan._validate import check_positive
+from scaffscan.cloud import PointCloud
+from scaffscan.drawing import (
+    design_origin,
+)
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.io import (
+    cloud_format,
+    write_cloud,
+    write_report,
+    write_stations,
+)
+from scaffscan.model import (
+    InputInfo,
+    ModelSource,
+    Report,
+    ScaffoldModel,
+)
+from scaffscan.pipeline._common import Progress, Scanner
+from scaffscan.synth import (
+    DEFECTS,
+    build_site,
+    default_stations,
+    generate_scaffold,
+    inject_defect,
+    place,
+    placement,
+    scan_slam,
+    scan_tls,
+)
+from scaffscan.typing import ArrayLike, RngLike
+
+
+@dataclass(frozen=True)
+class SyntheticScan:
+    """A simulated scan and its ground truth, both in the delivered (placed) frame."""
+
+    cloud: PointCloud
+    truth: ScaffoldModel
+    design: ScaffoldModel
+    """The scaffold as designed, before any defect was injected, in its design frame (origin at
+    the minimum corner, as drawings are read): what ``inspect(..., design=...)`` checks against."""
+
+
+def simulate(
+    *,
+    n_bays: int = 5,
+    n_lifts: int = 2,
+    defects: Sequence[str] = (),
+    scanner: Scanner = "tls",
+    stair: bool = True,
+    clutter: bool = True,
+    noise: float | None = None,
+    resolution_deg: float | None = None,
+    yaw_deg: float = 0.0,
+    tilt_deg: float = 0.0,
+    offset: ArrayLike = (0.0, 0.0, 0.0),
+    sheeted_bays: Sequence[str] = (),
+    rng: RngLike = None,
+    progress: Progress | None = None,
+) -> SyntheticScan:
+    """Generate a scaffold, inject defects, build its site, scan it and place it.
+
+    Parameters
+    ----------
+    n_bays, n_lifts : int
+        Working bays along the façade and lifts (working levels).
+    defects : sequence of str
+        Names from ``scaffscan.synth.DEFECTS``, injected in turn at random places.
+    scanner : {"tls", "slam"}
+        Terrestrial stations or a mobile SLAM walk.
+    noise : float, optional
+        Range noise sigma in metres (default: the scanner's, 2 mm TLS, 15 mm SLAM).
+    resolution_deg : float, optional
+        TLS angular step or SLAM horizontal step, degrees (default: the scanner's).
+    yaw_deg, tilt_deg, offset
+        Where the delivered cloud sits: see :func:`scaffscan.synth.placement`.
+    sheeted_bays : sequence of str
+        Bay ids (``"B2"``) wrapped in opaque sheeting, so that no scanner position sees inside
+        them (see :func:`scaffscan.synth.build_site`); the truth's ``metadata["sheeted_bays"]``
+        lists them. An id the scaffold does not have raises ``InvalidInputError``.
+    rng : seed or Generator
+    """
+    gen = np.random.default_rng(rng)
+    unknown = [d for d in defects if d not in DEFECTS]
+    if unknown:
+        raise InvalidInputError(
+            f"unknown defect {unknown[0]!r}; expected one of {', '.join(DEFECTS)}"
+        )
+    if scanner not in ("tls", "slam"):
+        raise InvalidInputError(f"scanner must be 'tls' or 'slam'; got {scanner!r}")
+    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen)
+    planned = replace(
+        model.transformed(RigidTransform(translation=-design_origin(model))),
+        source=ModelSource.DESIGN,
+    )
+    for name in defects:
+        model = inject_defect(model, name, rng=gen)
+    site = build_site(
+        model, clutter=clutter, people=clutter, rng=gen, sheeted_bays=tuple(sheeted_bays)
+    )
+    opts: dict[str, Any] = {"rng": gen, "progress": progress}
+    heads = None
+    if noise is not None:
+        opts["range_noise"] = check_positive(noise, name="noise", allow_zero=True)
+    if scanner == "tls":
+        if resolution_deg is not None:
+            opts["angular_resolution_deg"] = resolution_deg
+        heads = default_stations(site)
+        cloud = scan_tls(site, stations=heads, **opts)
+    else:
+        if resolution_deg is not None:
+            opts["horizontal_resolution_deg"] = resolution_deg
+        cloud = scan_slam(site, **opts)
+    transform = placement(yaw_deg=yaw_deg, tilt_deg=tilt_deg, offset=offset)
+    cloud, truth = place(cloud, site.model, transform)
+    meta = dict(truth.metadata)
+    meta.update(
+        scanner=scanner,
+        placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
+    )
+    if heads is not None:  # row i: where the points with ``station`` i were scanned from
+        meta["stations"] = transform.apply(heads).tolist()
+    truth = ScaffoldModel(truth.components, truth.bays, source=ModelSource.TRUTH, metadata=meta)
+    return SyntheticScan(cloud=cloud, truth=truth, design=planned)
+
+
+def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
+    """``site.las`` -> ``site.truth.json`` beside it."""
+    p = Path(cloud_path)
+    stem = p.name[: -len(p.suffix)] if p.suffix else p.name
+    return p.with_name(stem + ".truth.json")
+
+
+def stations_path_for(cloud_path: str | os.PathLike[str]) -> Path:
+    """``site.las`` -> ``site.stations.txt`` beside it (terrestrial scans)."""
+    p = Path(cloud_path)
+    stem = p.name[: -len(p.suffix)] if p.suffix else p.name
+    return p.with_name(stem + ".stations.txt")
+
+
+def synth(out: str | os.PathLike[str], **options: Any) -> tuple[SyntheticScan, Path, Path]:
+    """:func:`simulate` with ``options`` and write the result to ``out`` and its truth beside it.
+
+    The output format is checked before the (long) simulation starts.
+    """
+    cloud_format(out)
+    scan = simulate(**options)
+    cloud_path, truth_path = write_synthetic(scan, out)
+    return scan, cloud_path, truth_path
+
+
+def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[Path, Path]:
+    """Write the cloud to ``path`` and its truth beside it; returns both paths. A terrestrial
+    scan's stations go beside them too (:func:`stations_path_for`: x y z per line, row i the
+    station of the points whose ``station`` is i), for ``scaffscan inspect --stations``."""
+    fmt = cloud_format(path)
+    out = Path(path)
+    truth = truth_path_for(out)
+    write_cloud(scan.cloud, out)
+    report = Report(
+        model=scan.truth, input=InputInfo(path=str(out), format=fmt, n_points=len(scan.cloud))
+    )
+    heads = scan.truth.metadata.get("stations")
+    where = stations_path_for(out)
+    try:
+        write_report(report, truth)
+        if heads:
+            write_stations(heads, where)
+    except BaseException:
+        out.unlink(missing_ok=True)  # nothing half-written
+        truth.unlink(missing_ok=True)
+        raise
+    return out, truth
