@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 from scipy.spatial import cKDTree as KDTree
 
+from scaffscan._units import LENGTH_UNITS
 from scaffscan._validate import as_points, check_positive, check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
@@ -34,11 +35,11 @@ from scaffscan.typing import FloatArray
 __all__ = ["Alignment", "AlignmentFailure", "align_design", "mirror_model"]
 
 _UNIT_RATIOS: tuple[tuple[float, str | None], ...] = (
-    (1000.0, "mm"),
-    (100.0, "cm"),
-    (10.0, None),
-    (1.0 / 0.3048, "ft"),
-    (1.0 / 0.0254, "in"),
+    (1.0 / LENGTH_UNITS["mm"], "mm"),
+    (1.0 / LENGTH_UNITS["cm"], "cm"),
+    (10.0, None),  # decimetres: a ratio to recognise, not a unit anyone names
+    (1.0 / LENGTH_UNITS["ft"], "ft"),
+    (1.0 / LENGTH_UNITS["in"], "in"),
 )
 """Design spacing / scan spacing of a design drawn in another unit than metres, and the unit."""
 
