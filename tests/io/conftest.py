@@ -1,7 +1,15 @@
-"""Shared fixtures for the io tests: a site-grid cloud with every standard field."""
+"""Shared fixtures for the io tests: a site-grid cloud with every standard field, and the
+shared corpus of real files from other projects (``../shared/data/io-corpus`` beside the
+checkout, or where ``SCAFFSCAN_IO_CORPUS`` points).
+
+Tests that read the corpus carry ``@needs_corpus``. Without the corpus they are skipped, with
+the reason, on a developer's machine, and they fail in CI (``CI`` set, as ``.ci/run`` sets it):
+CI must not pass with the corpus tests quietly left out.
+"""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -9,7 +17,29 @@ import pytest
 
 from scaffscan.cloud import PointCloud
 
-CORPUS = Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "io-corpus"
+CORPUS = Path(
+    os.environ.get("SCAFFSCAN_IO_CORPUS")
+    or Path(__file__).resolve().parents[2] / ".." / "shared" / "data" / "io-corpus"
+)
+
+
+def in_ci() -> bool:
+    """Whether this run is CI's: ``CI`` set to anything but empty, ``0``, ``false`` or ``no``."""
+    return os.environ.get("CI", "").strip().lower() not in ("", "0", "false", "no")
+
+
+@pytest.fixture(scope="session")
+def corpus() -> Path:
+    """The corpus folder; skips the test without it, or fails it in CI."""
+    if CORPUS.is_dir():
+        return CORPUS
+    where = "fetch it there or set SCAFFSCAN_IO_CORPUS"
+    if in_ci():
+        pytest.fail(f"no corpus at {CORPUS} ({where}): CI must run the corpus tests")
+    pytest.skip(f"no corpus at {CORPUS} ({where}); in CI this is a failure")
+
+
+needs_corpus = pytest.mark.usefixtures("corpus")
 
 
 def site_cloud(n: int = 500, *, seed: int = 7) -> PointCloud:

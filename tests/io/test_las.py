@@ -13,9 +13,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import _las, read_cloud, write_cloud
 
-from .conftest import CORPUS, site_cloud
-
-needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason=f"no corpus at {CORPUS}")
+from .conftest import CORPUS, needs_corpus, site_cloud
 
 
 def _las_file(path: Path, *, n: int = 20, rgb: np.ndarray | None = None) -> Path:

@@ -10,9 +10,8 @@ import pytest
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import read_cloud, write_cloud
 
-from .conftest import CORPUS, site_cloud
+from .conftest import CORPUS, needs_corpus, site_cloud
 
-needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason=f"no corpus at {CORPUS}")
 HEAD = "ply\nformat {fmt} 1.0\nelement vertex {n}\nproperty double x\nproperty double y\n"
 HEAD += "property double z\nproperty uchar label\nend_header\n"
 

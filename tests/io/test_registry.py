@@ -14,7 +14,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, UnsupportedFormatError
 from scaffscan.io import SUPPORTED_FORMATS, _registry, cloud_format, read_cloud, write_cloud
 
-from .conftest import CORPUS, site_cloud
+from .conftest import CORPUS, needs_corpus, site_cloud
 
 # which fields each format keeps (E57: xyz, intensity, rgb, station; PTS: intensity, rgb)
 ALL = ("intensity", "rgb", "normal", "label", "component", "station")
@@ -206,9 +206,15 @@ def _manifest() -> list[dict[str, str]]:
 MUST_FAIL = {"pdal__sized_dims.ply"}
 
 
-@pytest.mark.skipif(not (CORPUS / "MANIFEST.tsv").is_file(), reason=f"no corpus at {CORPUS}")
-@pytest.mark.parametrize("row", _manifest(), ids=lambda r: r["file"])
-def test_corpus(row: dict[str, str], capfd: pytest.CaptureFixture[str]) -> None:
+def _corpus_rows() -> list[dict[str, str] | None]:
+    """The manifest's rows; without any, one ``None`` (a test that fails in CI, see conftest)."""
+    return [*_manifest()] or [None]
+
+
+@needs_corpus
+@pytest.mark.parametrize("row", _corpus_rows(), ids=lambda r: r["file"] if r else "no-manifest")
+def test_corpus(row: dict[str, str] | None, capfd: pytest.CaptureFixture[str]) -> None:
+    assert row is not None, f"{CORPUS / 'MANIFEST.tsv'}: no such file, or it lists no file"
     path = CORPUS / row["file"]
     malformed = row["notes"].startswith("MALFORMED")
     intact = "points themselves are intact" in row["notes"]

@@ -10,9 +10,7 @@ import pytest
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import read_cloud
 
-from .conftest import CORPUS
-
-needs_corpus = pytest.mark.skipif(not CORPUS.is_dir(), reason=f"no corpus at {CORPUS}")
+from .conftest import CORPUS, needs_corpus
 
 
 @pytest.mark.parametrize(
