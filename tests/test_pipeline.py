@@ -13,15 +13,22 @@ def _small(**kw):
     return pipeline.simulate(**opts)
 
 
-def test_simulate_is_deterministic_for_a_seed():
-    a, b = _small(), _small()
+@pytest.fixture(scope="module")
+def small():
+    """``_small()``: 2 bays x 1 lift at 0.3 degrees (seed 11), simulated once for the tests that
+    read it."""
+    return _small()
+
+
+def test_simulate_is_deterministic_for_a_seed(small):
+    a, b = small, _small()  # a second run with the same seed
     assert len(a.cloud) == len(b.cloud) > 1000
     np.testing.assert_array_equal(a.cloud.xyz, b.cloud.xyz)
     np.testing.assert_array_equal(a.cloud["component"], b.cloud["component"])
 
 
-def test_simulate_places_cloud_and_truth_in_one_frame():
-    local = _small()
+def test_simulate_places_cloud_and_truth_in_one_frame(small):
+    local = small
     placed = _small(yaw_deg=70.0, tilt_deg=1.0, offset=(835000.0, 817000.0, 12.0))
     T = np.array(placed.truth.metadata["placement"]["matrix"])
     back = (placed.cloud.xyz - T[:3, 3]) @ T[:3, :3]
@@ -39,6 +46,7 @@ def test_defects_are_recorded_in_the_truth():
     ]
 
 
+@pytest.mark.slow
 def test_slam_scan_has_passes_and_times():
     scan = _small(scanner="slam", resolution_deg=0.8)
     assert len(np.unique(scan.cloud["station"])) >= 2
@@ -52,6 +60,7 @@ def test_unknown_defect_and_scanner_raise():
         _small(scanner="radar")
 
 
+@pytest.mark.slow
 def test_demo_writes_reads_back_and_keeps_millimetres(tmp_path):
     res = pipeline.demo(tmp_path, n_bays=2, n_lifts=1)
     assert res.round_trip_error < 0.0005
@@ -61,6 +70,7 @@ def test_demo_writes_reads_back_and_keeps_millimetres(tmp_path):
     assert res.points_per_class["platform"] > 0
 
 
+@pytest.mark.slow
 def test_a_removed_outer_rail_is_missing_against_the_design():
     # the wall seen behind the empty place is what shows it empty: the compliance evidence is
     # every levelled point, not only the scaffold's
@@ -70,6 +80,7 @@ def test_a_removed_outer_rail_is_missing_against_the_design():
     erected = inject_defect(design, "missing_guardrail", bay="B2", lift=2, rail="top", side="outer")
     cloud = scan_tls(build_site(erected, rng=5), angular_resolution_deg=0.15, rng=5)
     removed = erected.metadata["defects"][0]["components"]
+    assert removed
     report = pipeline.inspect(cloud, design=design, rules=None)
     items = {i["design_id"]: i for i in report.extra["compliance"]["items"]}
     for cid in removed:

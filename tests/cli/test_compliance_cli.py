@@ -90,6 +90,7 @@ def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys, run_cli
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(
     site, tmp_path, capsys, run_cli, error_line
 ):
@@ -153,6 +154,7 @@ def test_two_designs_of_different_scaffolds_are_refused(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_stations_decide_what_the_scan_could_see(tmp_path, run_cli):
     # the simulator writes where its stations stood beside the cloud; given them, the removed
     # guardrail (in sight) stays missing; given stations 50 m under the ground, whose beams

@@ -14,20 +14,17 @@ from scaffscan.model import report_schema
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory):
-    d = tmp_path_factory.mktemp("site")
-    out = d / "site.laz"
-    argv = ["synth", "--bays", "2", "--lifts", "1", "--resolution", "0.15", "--site-grid"]
-    argv += ["--yaw", "20", "--tilt", "1.0", "--seed", "8", "--out", str(out)]
-    assert main(argv) == 0
-    return out
+def site(synth_site):
+    """``scaffscan synth --bays 2 --lifts 1 --resolution 0.15 --site-grid --yaw 20 --tilt 1.0
+    --seed 8``, written once for this file and test_rules_cli.py (conftest.py)."""
+    return synth_site
 
 
 @pytest.fixture(scope="module")
-def inspected(site):
-    out = site.parent / "inspected"
-    assert main(["inspect", str(site), "--out", str(out)]) == 0
-    return out / "report.json"
+def inspected(inspected_site):
+    """``scaffscan inspect site.laz``: its report.json (conftest.py, shared with
+    test_rules_cli.py)."""
+    return inspected_site[0]
 
 
 def test_inspect_writes_a_valid_report_in_the_input_frame(site, inspected):
@@ -58,6 +55,7 @@ def test_evaluate_prints_scores_and_json(site, inspected, capsys):
     assert doc["scores"]["platform"]["f1"] >= 0.9
 
 
+@pytest.mark.slow
 def test_a_cloud_in_millimetres_is_named_and_units_fix_it(site, tmp_path, capsys, error_line):
     cloud = read_cloud(site)
     local = cloud.xyz - np.floor(cloud.xyz.min(axis=0))

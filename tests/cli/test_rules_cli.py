@@ -33,21 +33,17 @@ clause = "SITE-1"
 
 
 @pytest.fixture(scope="module")
-def site(tmp_path_factory, run_cli):
-    out = tmp_path_factory.mktemp("rules_site") / "site.laz"
-    argv = ["synth", "--bays", "2", "--lifts", "1", "--resolution", "0.15", "--site-grid"]
-    argv += ["--yaw", "20", "--tilt", "1.0", "--seed", "8", "--out", str(out)]
-    assert run_cli(argv)[0] == 0
-    return out
+def site(synth_site):
+    """``scaffscan synth --bays 2 --lifts 1 --resolution 0.15 --site-grid --yaw 20 --tilt 1.0
+    --seed 8``, written once for this file and test_inspect.py (conftest.py)."""
+    return synth_site
 
 
 @pytest.fixture(scope="module")
-def default_run(site, run_cli):
-    """The scan inspected with the default pack: (report.json path, stdout)."""
-    out = site.parent / "default"
-    code, text = run_cli(["inspect", str(site), "--out", str(out)])
-    assert code == 0
-    return out / "report.json", text
+def default_run(inspected_site):
+    """The scan inspected with the default pack: (report.json path, stdout); shared with
+    test_inspect.py (conftest.py)."""
+    return inspected_site
 
 
 @pytest.fixture(scope="module")
@@ -125,6 +121,7 @@ def test_inspect_refuses_a_bad_pack_before_any_work(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_inspect_with_the_default_pack_writes_findings_rules_and_status(default_run):
     path, text = default_run
     doc = json.loads(path.read_text())
@@ -164,6 +161,7 @@ def test_inspect_with_the_default_pack_writes_findings_rules_and_status(default_
     ]
 
 
+@pytest.mark.slow
 def test_inspect_with_a_custom_pack_uses_it_and_records_it(custom_run):
     pack, path = custom_run
     doc = json.loads(path.read_text())
@@ -193,6 +191,7 @@ def test_inspect_with_a_custom_pack_uses_it_and_records_it(custom_run):
         assert np.linalg.norm(np.asarray(f["location"]) - centre) < 0.5
 
 
+@pytest.mark.slow
 def test_no_rules_writes_a_report_without_rules_or_status(site, tmp_path, run_cli):
     # a thinned copy of the scan keeps this quick; it is far above the minimum point count, so
     # the whole pipeline runs, and without --no-rules it would record the pack and the status

@@ -187,6 +187,7 @@ def test_an_unseen_bay_is_not_observed(design: ScaffoldModel) -> None:
     x = cloud.xyz[:, 0]
     cloud = cloud.select((x < 2.1) | (x > 4.11))
     b2 = {c.id for c in design if c.bay == "B2"}
+    assert b2
     keep = [c for c, d in zip(built, design, strict=True) if d.id not in b2]
     result = check_compliance(design, ScaffoldModel(keep), cloud)
     for cid in b2:
@@ -198,6 +199,7 @@ def test_longer_bay_stretches_its_members_and_moves_nothing_else(design: Scaffol
     rng = np.random.default_rng(7)
     erected = inject_defect(design, "oversized_bay", bay="B2", length=3.8, rng=1)
     stretched = set(erected.metadata["defects"][0]["components"])
+    assert stretched
     built = _as_built(erected, rng)
     result = check_compliance(design, built, _cloud(built, rng))
     assert not result.of_status(Verdict.MISSING)
@@ -403,6 +405,7 @@ def test_a_tube_detected_in_two_pieces_is_one_present_component(design: Scaffold
     assert not result.of_status(Verdict.EXTRA)
 
 
+@pytest.mark.slow
 def test_a_removed_ledger_beside_an_unseen_deck_is_not_observed(design: ScaffoldModel) -> None:
     rng = np.random.default_rng(15)
     built = _as_built(design, rng, jitter=0.0)
@@ -550,6 +553,7 @@ def _end_faces(decks: list[Board], rng: np.random.Generator, spacing: float = 0.
     return np.asarray(xyz + rng.normal(0, 0.002, xyz.shape))
 
 
+@pytest.mark.slow
 def test_a_removed_transom_between_plank_ends_is_missing(design: ScaffoldModel) -> None:
     # the decks either side end at the transom's sides (P2 to x 4.116, P3 from 4.164; T8 at
     # 4.14, 24 mm radius): the planks' end faces touch where the transom stood, and the
@@ -601,6 +605,7 @@ def test_a_transom_between_plank_ends_seen_with_slam_noise_holds_its_place(
     assert item.evidence["place_coverage"] > 0.5
 
 
+@pytest.mark.slow
 def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
     design: ScaffoldModel,
 ) -> None:
@@ -645,6 +650,7 @@ def test_a_board_behind_a_removed_tube_does_not_hide_it(design: ScaffoldModel) -
         assert item.evidence["place_coverage"] <= 0.08
 
 
+@pytest.mark.slow
 def test_a_removed_ledger_under_a_toe_board_seen_with_slam_noise_is_missing(
     design: ScaffoldModel,
 ) -> None:
@@ -693,6 +699,7 @@ def test_scan_noise_is_measured_on_the_uprights(sigma: float) -> None:
     assert _scan_noise(ScaffoldModel([]), scan) == 0.0  # no upright: no measure
 
 
+@pytest.mark.slow
 def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> None:
     # a station on the ground in front (1.5 m up, 8 m out): every ray to the inner ledger at
     # the first lift passes through the deck, flush with the ledger's underside; without the

@@ -48,6 +48,7 @@ def clean(open_scene: Scene) -> Compliance:
     return check_compliance(open_scene.design, open_scene.as_built, open_scene.cloud)
 
 
+@pytest.mark.slow
 def test_clean_scan_has_no_false_missing_and_nothing_extra(clean: Compliance) -> None:
     assert not clean.of_status(Verdict.MISSING), [i.message for i in clean.of_status("missing")]
     assert not clean.of_status(Verdict.EXTRA)
@@ -57,6 +58,7 @@ def test_clean_scan_has_no_false_missing_and_nothing_extra(clean: Compliance) ->
     assert all(i.as_built is not None for i in present)
 
 
+@pytest.mark.slow
 def test_transoms_under_the_decks_are_not_missing(clean: Compliance) -> None:
     unresolved = [i for i in clean.items if i.kind.value == "transom" and i.as_built is None]
     assert unresolved  # the detector misses some transoms flush under the planks
@@ -70,6 +72,7 @@ def test_transoms_under_the_decks_are_not_missing(clean: Compliance) -> None:
         assert shared or hidden or ev["place_coverage"] > 0.08, item.message
 
 
+@pytest.mark.slow
 def test_removed_rail_in_open_view_is_missing(open_scene: Scene, clean: Compliance) -> None:
     target = "G2"  # top rail, outer side of bay B2, lift 1
     built_id = clean.by_design[target].as_built
@@ -84,6 +87,7 @@ def test_removed_rail_in_open_view_is_missing(open_scene: Scene, clean: Complian
     assert item.evidence["surround_coverage"] >= 0.4
 
 
+@pytest.mark.slow
 def test_sheeted_bay_is_not_observed() -> None:
     scene = _scene(sheeted=("B2",))
     result = check_compliance(scene.design, scene.as_built, scene.cloud)

@@ -157,6 +157,7 @@ def test_collinear_or_too_few_uprights_give_no_bay() -> None:
         detect_bays([Tube([0, 0, 0], [0, 0, 1])])  # type: ignore[list-item]
 
 
+@pytest.mark.slow
 def test_many_bays() -> None:
     from scaffscan.synth import generate_scaffold
 

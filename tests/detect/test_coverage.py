@@ -14,6 +14,7 @@ def scanned():
     return site.model, cloud
 
 
+@pytest.mark.slow
 def test_a_missing_deck_has_no_deck_coverage_but_its_frame_is_seen(scanned):
     model, cloud = scanned
     bays = {b.id: b for b in observe_bays(cloud, model.bays)}

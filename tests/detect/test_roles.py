@@ -474,22 +474,21 @@ def test_bad_input() -> None:
     assert assign_roles([]) == []
 
 
-# --- end to end on a real simulated scan, once the tube detector exists
+# --- end to end on a real simulated scan
 
 
 @pytest.fixture(scope="module")
 def scanned() -> Any:
-    detect = pytest.importorskip("scaffscan.detect")
-    if not hasattr(detect, "detect_tubes") or not hasattr(detect, "level_cloud"):
-        pytest.skip("detect_tubes / level_cloud are not exported yet")
+    # the public names, imported here: a lost export fails this test (it is not skipped)
+    from scaffscan.detect import detect_tubes, level_cloud
     from scaffscan.synth import build_site, scan_tls
 
     model = generate_scaffold(n_bays=2, n_lifts=2, stair=True, rng=1)
     scene = build_site(model, rng=1)
     cloud = scan_tls(scene, angular_resolution_deg=0.2, rng=1)
-    lev = detect.level_cloud(cloud, rng=1)
+    lev = level_cloud(cloud, rng=1)
     scaffold = lev.cloud.select(lev.masks["scaffold"])
-    return model, lev, scaffold, detect.detect_tubes(scaffold, rng=1)
+    return model, lev, scaffold, detect_tubes(scaffold, rng=1)
 
 
 def test_end_to_end_on_a_tls_scan(scanned: Any) -> None:

@@ -32,7 +32,7 @@ def test_sheeting_is_masked_and_the_scaffold_kept(sheeted) -> None:
     assert m[scaffold].mean() < 0.01
 
 
-@pytest.mark.parametrize("scanner", ["tls", "slam"])
+@pytest.mark.parametrize("scanner", ["tls", pytest.param("slam", marks=pytest.mark.slow)])
 def test_a_scaffold_without_sheeting_loses_nothing(scanner) -> None:
     opts = {"resolution_deg": 0.2} if scanner == "tls" else {"resolution_deg": 0.8}
     scan = simulate(n_bays=3, n_lifts=2, scanner=scanner, rng=7, **opts)

@@ -31,6 +31,7 @@ def slam_scene() -> tuple[ScaffoldModel, PointCloud, list[Component], float | No
     return model, cloud, platforms, site.wall_y
 
 
+@pytest.mark.slow
 def test_toe_boards_found_with_their_height(
     scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
 ) -> None:
@@ -40,6 +41,7 @@ def test_toe_boards_found_with_their_height(
     }  # removed by the defect
 
 
+@pytest.mark.slow
 def test_slam_toe_boards_found_with_their_height_and_length(
     slam_scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
 ) -> None:
@@ -98,6 +100,7 @@ def _check(
         assert f.attrs["platform"] in {p.id for p in platforms}
 
 
+@pytest.mark.slow
 def test_no_platforms_no_toe_boards(
     scene: tuple[ScaffoldModel, PointCloud, list[Component], float | None],
 ) -> None:
@@ -105,6 +108,7 @@ def test_no_platforms_no_toe_boards(
     assert detect_toe_boards(cloud, []) == []
 
 
+@pytest.mark.slow
 def test_toe_boards_of_a_lift_whose_deck_was_removed() -> None:
     # the deck of B1 lift 2 taken away, its toe-boards left standing: searched along the bay's
     # edges at the lift's level (measured: the outer and the end board found, their heights

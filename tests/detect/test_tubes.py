@@ -132,6 +132,7 @@ def test_few_tubes_on_the_background(scene) -> None:
     # measured: 5 of 66 fits lie mostly on stair treads or toe-boards (work left, see issue 3)
     model, sc, fits, _ = scene
     comp = sc["component"]
+    assert fits
     bad = 0
     for f in fits:
         on = comp[f.point_index]
@@ -170,6 +171,7 @@ def slam_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit]]:
     return site.model, sc, detect_tubes(sc)
 
 
+@pytest.mark.slow
 def test_slam_noisy_tubes_are_found(slam_scene) -> None:
     # SLAM, 15 mm range noise, two passes with 1 cm drift: fixed-radius axis fits
     from scaffscan.geometry import RigidTransform
@@ -201,6 +203,7 @@ def deck_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit], object]:
     return site.model, sc, detect_tubes(sc), lev.to_input.inverse()
 
 
+@pytest.mark.slow
 def test_transoms_under_a_deck_are_found(deck_scene) -> None:
     # measured: the three top-lift transoms (59, 419 and 52 points) are found with the tight
     # projection gate; without it none of them is (the plank ends pull the fit off)
@@ -221,11 +224,13 @@ def test_transoms_under_a_deck_are_found(deck_scene) -> None:
         assert abs(f.tube.diameter - 0.0483) < 0.007
 
 
+@pytest.mark.slow
 def test_no_tubes_on_the_planks(deck_scene) -> None:
     # the tight projection gate fits the planks' edges too: those must not come out as tubes
     # (measured: none on the planks, one on a toe-board)
     model, sc, fits, _ = deck_scene
     comp = sc["component"]
+    assert fits
     toe = 0
     for f in fits:
         on = comp[f.point_index]
@@ -238,10 +243,17 @@ def test_no_tubes_on_the_planks(deck_scene) -> None:
 
 
 @pytest.fixture(scope="module")
-def sparse_scene() -> tuple[ScaffoldModel, PointCloud, object]:
-    # 2 bays x 2 lifts at 0.15 degrees: some transoms are seen by one or two scan lines
+def site_2x2():
+    """2 bays x 2 lifts, no stair (seed 3), on its site (seed 3): the sparse TLS scene's and
+    the two SLAM recall scenes' site, built once."""
     model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=3)
-    site = build_site(model, rng=3)
+    return build_site(model, rng=3)
+
+
+@pytest.fixture(scope="module")
+def sparse_scene(site_2x2) -> tuple[ScaffoldModel, PointCloud, object]:
+    # 2 bays x 2 lifts at 0.15 degrees: some transoms are seen by one or two scan lines
+    site = site_2x2
     cloud = scan_tls(site, angular_resolution_deg=0.15, rng=3)
     lev = level_cloud(cloud)
     return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
@@ -256,6 +268,7 @@ def _sparse_transoms(model: ScaffoldModel, sc: PointCloud) -> list[int]:
     ]
 
 
+@pytest.mark.slow
 def test_transoms_seen_by_a_few_scan_lines_are_found(sparse_scene) -> None:
     # measured: seven transoms of 26 to 54 points; T9 (34 points, two or three a 5 cm slice)
     # was missed before the sparse-member search and is found on 19 of them, axis within 2 mm
@@ -271,6 +284,7 @@ def test_transoms_seen_by_a_few_scan_lines_are_found(sparse_scene) -> None:
         assert abs(f.tube.length - np.linalg.norm(e - s)) < 0.2
 
 
+@pytest.mark.slow
 def test_no_member_where_the_transoms_were_removed(sparse_scene) -> None:
     # the same scan without those transoms' points: the deck's plank ends and the toe-boards
     # beside the nodes must not come out as a member (measured: none)
@@ -290,6 +304,7 @@ def tall_scene() -> tuple[ScaffoldModel, PointCloud, list[TubeFit], object]:
     return scan.truth, sc, detect_tubes(sc), lev.to_input.inverse()
 
 
+@pytest.mark.slow
 def test_ledgers_under_toe_boards_are_found(tall_scene) -> None:
     # the first lift's three outer ledgers (472 to 641 points) merge into one wide fit that
     # takes in the toe-boards' feet, 28 mm in radius; it hid the good fit of the scan's radius
@@ -307,6 +322,7 @@ def test_ledgers_under_toe_boards_are_found(tall_scene) -> None:
     assert missed == []
 
 
+@pytest.mark.slow
 def test_no_member_on_the_planks_of_a_tall_scan(tall_scene) -> None:
     # where two bays' planks meet over a transom the scan does not see, their end faces and
     # bottoms fit a tube's circle; the heights of those surfaces are left out of the sparse
@@ -330,6 +346,7 @@ def _lift_scan(model: ScaffoldModel, seed: int) -> tuple[ScaffoldModel, PointClo
     return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
 
 
+@pytest.mark.slow
 def test_transoms_flush_in_the_deck_seen_from_the_lift_are_found() -> None:
     # 3 bays x 1 lift: the station on the deck sees the transoms under it from above, their
     # crowns between the planks' ends at the deck's top (380 points each, 97 % on the top);
@@ -351,6 +368,7 @@ def test_transoms_flush_in_the_deck_seen_from_the_lift_are_found() -> None:
         assert _axis_offset(model, f, to_local, i) < 0.006
 
 
+@pytest.mark.slow
 def test_a_ledger_seen_from_below_at_a_lift_whose_other_members_were_not_found() -> None:
     # an outer ledger of which the scan saw only the bottom (as tls-big-6x3's lift-2 outer
     # ledgers, 250 points each), and none of the level members at its two uprights at that
@@ -397,6 +415,7 @@ def _fits_near(fits: list[TubeFit], shape: Tube, to_local) -> list[int]:
     return out
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("seed", "n_bays", "n_lifts", "lift"), [(5, 4, 2, 2), (7, 4, 2, 2), (10, 2, 3, 2)]
 )
@@ -420,6 +439,7 @@ def test_no_transom_where_it_was_removed_under_a_deck(
     assert {k: v for k, v in found.items() if v} == {}
 
 
+@pytest.mark.slow
 def test_slam_uprights_come_out_whole(slam_scene) -> None:
     # one beam pass sees an upright in pieces: collinear noisy pieces are joined, so most
     # uprights are one fit spanning at least half their length within 5 cm of the axis
@@ -470,19 +490,19 @@ def _recall(model: ScaffoldModel, sc: PointCloud, fits: list[TubeFit], to_local)
 
 
 @pytest.fixture(scope="module")
-def dense_slam() -> dict:
+def dense_slam(site_2x2) -> dict:
     # 2 bays x 2 lifts, SLAM at the scanner's 0.2 degrees (15 mm range noise, two passes): a
     # tube's cross-section is smeared along the ray into a ribbon that is planar, not linear, on
     # the 3 cm sample, so ledgers and guardrails were found only in pieces or not at all
     from scaffscan.synth import scan_slam
 
-    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=3)
-    site = build_site(model, rng=3)
+    site = site_2x2
     lev = level_cloud(scan_slam(site, horizontal_resolution_deg=0.2, rng=3))
     sc = lev.cloud.select(lev.masks["scaffold"])
     return _recall(site.model, sc, detect_tubes(sc), lev.to_input.inverse())
 
 
+@pytest.mark.slow
 def test_dense_slam_horizontals_are_found(dense_slam) -> None:
     # measured: ledgers 11/12, guardrails 15/16, uprights 6/6, transoms 4/9, braces 2/2 (before
     # the coarse second sample: 7/12, 10/16, 6/6, 2/9, 1/2)
@@ -494,15 +514,15 @@ def test_dense_slam_horizontals_are_found(dense_slam) -> None:
     assert r["brace"][0] == 2
 
 
-def test_slam_with_little_noise() -> None:
+@pytest.mark.slow
+def test_slam_with_little_noise(site_2x2) -> None:
     # SLAM with 2 mm range noise (the path that is not noisy): members seen as a strip (a line
     # of points or two, no arc for the slices' circles) are taken from strip fits of leftover
     # fragments; measured uprights 6/6, transoms 2/8, ledgers and guardrails 21/28 (before:
     # 5/6, 0/8, 21/28)
     from scaffscan.synth import scan_slam
 
-    model = generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=3)
-    site = build_site(model, rng=3)
+    site = site_2x2
     cloud = scan_slam(site, horizontal_resolution_deg=0.4, range_noise=0.002, rng=3)
     lev = level_cloud(cloud)
     sc = lev.cloud.select(lev.masks["scaffold"])
@@ -521,6 +541,7 @@ def _slam_scan(model: ScaffoldModel, seed: int) -> tuple[ScaffoldModel, PointClo
     return site.model, lev.cloud.select(lev.masks["scaffold"]), lev.to_input.inverse()
 
 
+@pytest.mark.slow
 def test_slam_transoms_flush_under_a_deck_are_found() -> None:
     # 3 bays x 2 lifts, SLAM from the ground: the top lift's transoms lie in the gap between the
     # planks' ends, seen from below inside the deck's smear (86 to 108 points); measured: none
@@ -541,6 +562,7 @@ def test_slam_transoms_flush_under_a_deck_are_found() -> None:
             assert _axis_offset(model, f, to_local, i) < 0.03
 
 
+@pytest.mark.slow
 def test_no_slam_transom_where_it_was_removed_under_a_deck() -> None:
     # the same scaffold without the top lift's transoms: the column over the gap between the
     # planks' ends is empty (measured: no fit near any of the four)

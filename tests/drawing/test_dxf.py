@@ -81,7 +81,9 @@ def models() -> dict[str, ScaffoldModel]:
 
 
 @pytest.mark.parametrize("variant", list(VARIANTS))
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize(  # the largest design's four round trips: seconds each
+    "case", [pytest.param(c, marks=pytest.mark.slow) if c == "5x3-low" else c for c in CASES]
+)
 def test_round_trip_finds_every_component(models, tmp_path, case, variant):
     model = models[case]
     path = tmp_path / f"{case}-{variant}.dxf"

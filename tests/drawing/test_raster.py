@@ -81,29 +81,47 @@ CASES = {
 }
 DEGRADED = ["jpeg_2x2", "blur_2x2", "skew_3x1"]
 JPEG = {"scanned_mono_3x1_jpeg", "scanned_2x2_jpeg"}  # written as .jpg (the others as .png)
+FAST = {"stair_2x2"}  # the one sheet the fast tier reads (each read takes seconds)
+
+
+def _cases(names):
+    """``names`` as parameters, each but the ``FAST`` ones marked slow."""
+    return [n if n in FAST else pytest.param(n, marks=pytest.mark.slow) for n in names]
 
 
 def _truth(model):
     return model.transformed(RigidTransform(translation=-design_origin(model)))
 
 
-@pytest.fixture(scope="module")
-def read(tmp_path_factory):
-    """Each case rendered, written and read once: (truth in the design frame, result, sheet).
+class _Sheets(dict):
+    """Case name -> (truth in the design frame, result, None, sheet), each case rendered,
+    written and read on first use, then kept: a run that selects a few cases (``-m "not
+    slow"``, ``-k``) reads only those."""
 
-    Read times are measured by ``benchmarks/bench_design.py``, not here (shared machines)."""
-    out = {}
-    folder = tmp_path_factory.mktemp("sheets")
-    for name, (spec, opts) in CASES.items():
+    def __init__(self, folder):
+        super().__init__()
+        self.folder = folder
+
+    def __missing__(self, name):
+        spec, opts = CASES[name]
         model = generate_scaffold(**spec)
         sheet = render_sheet(model, **opts)
-        (path,) = write_sheet(sheet, folder / f"{name}.{'jpg' if name in JPEG else 'png'}")
+        (path,) = write_sheet(sheet, self.folder / f"{name}.{'jpg' if name in JPEG else 'png'}")
         try:
             res = read_raster_design(path)
         except InvalidInputError as exc:  # one sheet's strict read failing fails its own tests
             res = exc
-        out[name] = (_truth(model), res, None, sheet)
-    return out
+        self[name] = (_truth(model), res, None, sheet)
+        return self[name]
+
+
+@pytest.fixture(scope="module")
+def read(tmp_path_factory):
+    """Each case rendered, written and read once, when a test first asks for it: (truth in
+    the design frame, result, None, sheet).
+
+    Read times are measured by ``benchmarks/bench_design.py``, not here (shared machines)."""
+    return _Sheets(tmp_path_factory.mktemp("sheets"))
 
 
 def _errors(truth, design):
@@ -113,7 +131,7 @@ def _errors(truth, design):
     return m, tubes, boards
 
 
-@pytest.mark.parametrize("case", list(CASES))
+@pytest.mark.parametrize("case", _cases(CASES))
 def test_every_component_found_once(read, case):
     truth, res, _, _ = read[case]
     if isinstance(res, Exception):
@@ -132,7 +150,7 @@ def test_every_component_found_once(read, case):
     assert steps == sorted(c.shape.n_steps for c in truth.of_kind("stair"))
 
 
-@pytest.mark.parametrize("case", ["stair_2x2", "plain_3x1", "mono_2x2", "mono_4x3"])
+@pytest.mark.parametrize("case", _cases(["stair_2x2", "plain_3x1", "mono_2x2", "mono_4x3"]))
 def test_clean_sheet_accuracy(read, case):
     truth, res, _, _ = read[case]
     _, tubes, boards = _errors(truth, res.model)
@@ -144,7 +162,7 @@ def test_clean_sheet_accuracy(read, case):
         assert max(abs(p.deviations[k]) for p in boards) <= 0.010, k  # no edge/centreline bias
 
 
-@pytest.mark.parametrize("case", DEGRADED)
+@pytest.mark.parametrize("case", _cases(DEGRADED))
 def test_degraded_sheet_accuracy(read, case):
     truth, res, _, _ = read[case]
     _, tubes, boards = _errors(truth, res.model)
@@ -153,6 +171,7 @@ def test_degraded_sheet_accuracy(read, case):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
 
 
+@pytest.mark.slow
 def test_scanned_sheet_errors_bounded(read):
     """JPEG, blur and skew on one-pixel lines: every count right (above) and the errors within
     twice the single degradations' (a line faded into a fill is read from the fill's border)."""
@@ -164,7 +183,7 @@ def test_scanned_sheet_errors_bounded(read):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
 
 
-@pytest.mark.parametrize("case", [c for c in CASES if c.startswith("scanned_mono")])
+@pytest.mark.parametrize("case", _cases([c for c in CASES if c.startswith("scanned_mono")]))
 def test_scanned_monochrome_sheet_errors_bounded(read, case):
     """A scanned monochrome sheet: every count right (above), read against its own ink and
     paper levels; tubes within the colour scan's bounds, boards within a few centimetres (a
@@ -206,6 +225,7 @@ def test_design_model(read):
     assert d.metadata["mm_per_px"] == pytest.approx(4.0, rel=1e-3)
 
 
+@pytest.mark.slow
 def test_separate_view_images(read):
     truth, _, _, _ = read["plain_3x1"]
     model = generate_scaffold(**CASES["plain_3x1"][0])
@@ -229,6 +249,7 @@ def test_not_a_drawing(tmp_path):
         read_raster_design(junk)
 
 
+@pytest.mark.slow
 def test_unreadable_caption_strict_and_recover(read):
     truth, _, _, sheet = read["stair_2x2"]
     img = sheet.image.copy()
@@ -241,6 +262,7 @@ def test_unreadable_caption_strict_and_recover(read):
     assert res.model.counts() == truth.counts()  # the layout still tells the views apart
 
 
+@pytest.mark.slow
 def test_monochrome_sheet_reads_as_its_colour_twin(read):
     """The same design drawn in colour and in monochrome reads to the same model."""
     _, colour, _, _ = read["stair_2x2"]

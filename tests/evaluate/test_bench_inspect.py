@@ -110,6 +110,7 @@ def test_pooling_sums_counts_and_weights_errors(bench) -> None:
     assert p["stairs"]["sites_with_stairs"] == 0
 
 
+@pytest.mark.slow
 def test_a_site_runs_in_fresh_child_processes(bench, tiny) -> None:
     rec = bench.run_site(tiny, fake=True)
     assert rec["ok"], rec.get("error")

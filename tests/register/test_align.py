@@ -131,7 +131,7 @@ def test_partial_scan_of_a_regular_grid_is_flagged_ambiguous():
     assert any("ambiguous" in w for w in a.warnings)
 
 
-@pytest.mark.parametrize("part", [(-1.0, 6.3), (6.0, 30.0)])
+@pytest.mark.parametrize("part", [(-1.0, 6.3), pytest.param((6.0, 30.0), marks=pytest.mark.slow)])
 def test_partial_scan_is_resolved_by_the_ends_and_the_stair(part):
     rng = np.random.default_rng(7)
     design = _design(n_bays=6, stair=True)
@@ -144,6 +144,7 @@ def test_partial_scan_is_resolved_by_the_ends_and_the_stair(part):
     assert angle < 0.1
 
 
+@pytest.mark.slow
 def test_design_of_another_scaffold_does_not_fit():
     other = _design(n_bays=4, bay_length=3.07, bay_width=1.09, stair=False)
     a = align_design(other, _design(n_bays=3))
@@ -227,6 +228,7 @@ def scanned():
     return design, as_built, uprights, lev.ground_z, true
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("yaw", [0, 37, 90, 180, 271])
 def test_tls_scan_within_1_cm_and_0_1_degree(scanned, yaw):
     design, as_built, uprights, ground_z, true = scanned
@@ -242,6 +244,7 @@ def test_tls_scan_within_1_cm_and_0_1_degree(scanned, yaw):
     assert a.n_inliers == a.n_design == len(design.of_kind("upright"))
 
 
+@pytest.mark.slow
 def test_tls_scan_of_a_mirrored_drawing(scanned):
     design, as_built, uprights, ground_z, true = scanned
     a = align_design(mirror_model(design), as_built, uprights=uprights, ground_z=ground_z)

@@ -66,6 +66,7 @@ def site():
     return truth, build_site(truth, rng=1)
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(("scanner", "tol"), [("tls", 0.003), ("slam", 0.04)])
 def test_every_upright_of_a_scan_and_nothing_else(site, scanner, tol):
     truth, s = site

@@ -49,6 +49,7 @@ def test_2d_sheet_has_the_views_layers_and_units(tmp_path):
     assert front[:, :, 1].min() == pytest.approx(0.0)
 
 
+@pytest.mark.slow
 def test_variants(tmp_path):
     plain, exploded, drawn, solid = (tmp_path / f"{k}.dxf" for k in ("p", "e", "d", "3"))
     write_design_dxf(MODEL, plain)

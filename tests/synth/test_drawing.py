@@ -76,6 +76,7 @@ def test_colours_and_fills(sheet):
     assert red.sum() > 1000
 
 
+@pytest.mark.slow
 def test_monochrome_hatches_platforms(model):
     mono = render_sheet(model, colour=False)
     img = mono.image.astype(int)

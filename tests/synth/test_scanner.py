@@ -52,6 +52,7 @@ def test_fields_and_dtypes(tls):
     assert len(tls) > 100_000
 
 
+@pytest.mark.slow
 def test_every_point_lies_on_the_surface_it_is_labelled_with(site, tls):
     comps = site.model.components
     comp = tls["component"]
@@ -109,6 +110,7 @@ def _hidden_tube_scene(*, wall: bool):
     return scene_site(comps, background=background, wall_y=0.0 if wall else None)
 
 
+@pytest.mark.slow
 def test_a_tube_behind_the_wall_gets_no_points():
     stations = [[-5, 7, 1.5], [0, 8, 1.5], [6, 7, 1.5], [1, 3, 6.0]]
     walled = scan_tls(
@@ -123,6 +125,7 @@ def test_a_tube_behind_the_wall_gets_no_points():
     assert np.count_nonzero(open_["component"] == 1) > 100
 
 
+@pytest.mark.slow
 def test_one_station_sees_only_the_near_half_of_a_tube():
     x0, y0 = 0.0, 1.0
     site = _hidden_tube_scene(wall=True)
@@ -377,12 +380,12 @@ def test_too_many_rays_are_refused(site):
         scan_tls(site, angular_resolution_deg=0.0002)
 
 
-# ------------------------------------------------- the generator's sites, once they exist
+# ------------------------------------------------------------------ the generator's sites
 def test_on_a_generated_site():
-    synth = pytest.importorskip("scaffscan.synth")
-    if not hasattr(synth, "build_site") or not hasattr(synth, "generate_scaffold"):
-        pytest.skip("scaffscan.synth.build_site is not there yet")
-    site = synth.build_site(synth.generate_scaffold(n_bays=3, n_lifts=2, rng=0), rng=0)
+    # the public names, imported here: a lost export fails this test (it is not skipped)
+    from scaffscan.synth import build_site, generate_scaffold
+
+    site = build_site(generate_scaffold(n_bays=3, n_lifts=2, rng=0), rng=0)
     stations = default_stations(site)
     assert len(stations) >= 3
     decks = [c.shape for c in site.model.of_kind("platform")]

@@ -167,6 +167,7 @@ def test_lift_station_never_stands_in_a_sheeted_bay(model: ScaffoldModel, site: 
     assert len(default_stations(closed)) == 2
 
 
+@pytest.mark.slow
 def test_slam_sees_no_deck_of_the_sheeted_bay(
     model: ScaffoldModel, site: Site, slam: PointCloud
 ) -> None:
