@@ -39,6 +39,7 @@ def _design_file(model, path):
     return path
 
 
+@pytest.mark.slow
 def test_inspect_with_design_writes_the_compliance_section(site, tmp_path, run_cli):
     scan, cloud_path, design_path = site
     out = tmp_path / "out"
@@ -73,6 +74,7 @@ def test_inspect_with_design_writes_the_compliance_section(site, tmp_path, run_c
     assert all(it["as_built"] for it in comp["items"] if it["status"] in ("present", "deviates"))
 
 
+@pytest.mark.slow
 def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys, run_cli, error_line):
     _, cloud_path, _ = site
     other = generate_scaffold(n_bays=1, n_lifts=3, bay_length=1.57, bay_width=1.09, rng=2)

@@ -62,6 +62,7 @@ def test_bad_designs_give_one_line_and_exit_2(files, tmp_path, capsys):
     _one_error(capsys)
 
 
+@pytest.mark.slow
 def test_design_reads_a_rendered_sheet(tmp_path, capsys):
     from scaffscan.synth import render_sheet, write_sheet
 

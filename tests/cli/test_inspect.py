@@ -38,6 +38,7 @@ def test_inspect_writes_a_valid_report_in_the_input_frame(site, inspected):
     assert all(abs(u.shape.start[0] - 835000) < 100 for u in ups)  # site-grid frame kept
     assert all(u.n_points > 0 for u in model)  # nothing without points
     assert model.bays
+    assert any(bay.lifts for bay in model.bays)
     for bay in model.bays:
         for lift in bay.lifts:
             assert {"frame", "frame_outer", "deck", "toe_board"} <= set(lift.coverage) <= set(ZONES)

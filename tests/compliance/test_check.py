@@ -310,6 +310,7 @@ def test_tolerances_from_mapping_and_errors() -> None:
         )
 
 
+@pytest.mark.slow
 def test_tighter_tolerance_turns_present_into_deviates(design: ScaffoldModel) -> None:
     rng = np.random.default_rng(11)
     built = _as_built(design, rng, jitter=0.01)
@@ -363,6 +364,7 @@ def _shortened(c, by: float):
     return replace(c, shape=replace(s, corners=k, planks=()))
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize("cid", ["P2", "U3"])
 def test_a_component_resolved_in_part_is_measured_by_its_points(
     design: ScaffoldModel, cid: str
@@ -434,6 +436,7 @@ def test_a_removed_ledger_beside_an_unseen_deck_is_not_observed(design: Scaffold
     assert item.evidence["neighbour_coverage"] < 0.4
 
 
+@pytest.mark.slow
 def test_a_detected_ledger_without_its_own_points_is_judged_by_its_place(
     design: ScaffoldModel,
 ) -> None:
@@ -633,6 +636,7 @@ def test_a_removed_toe_board_over_a_ledger_seen_with_slam_noise_is_missing(
     assert item.status is Verdict.NOT_OBSERVED, item.message
 
 
+@pytest.mark.slow
 def test_a_board_behind_a_removed_tube_does_not_hide_it(design: ScaffoldModel) -> None:
     # the outer ledger L12 removed, the deck P2 and toe-board TB2 behind it (towards the wall,
     # y = 0) not seen: the scanners stand outside, so boards behind the place hide nothing in
@@ -732,6 +736,7 @@ def test_a_place_no_station_could_see_is_not_observed(design: ScaffoldModel) -> 
         check_compliance(design, built, _cloud(built, rng), stations=[[0.0, 1.0]])
 
 
+@pytest.mark.slow
 def test_a_beam_stopped_short_of_a_place_says_nothing_of_it(design: ScaffoldModel) -> None:
     # a person beside the scanner, inside its minimum range, stops its beams without a return
     # (c-2x1-nostair T5, 0 points, read missing without the stations): the station's points in

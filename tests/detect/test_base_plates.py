@@ -27,6 +27,7 @@ def test_plates_found_under_uprights_and_not_invented(scene):
     truth_ups = {t.attrs["upright"] for t in truth}
     assert seen <= truth_ups
     assert len(seen) >= len(truth_ups) - 1  # a far-side plate may hide behind its upright
+    assert found
     for c in found:
         t = next(t for t in truth if t.attrs["upright"] == c.attrs["upright"])
         assert np.linalg.norm(c.centre - t.centre) < 0.02

@@ -60,6 +60,7 @@ def run(
 def test_bays_corners_lifts_and_members_match_truth(k: int, defects: tuple[str, ...]) -> None:
     p, bays, comps = run(k, defects, rng=k + 7 * len(defects))
     truth = p.truth
+    assert bays
     assert len(bays) == len(truth.bays)
     name = match_bays(bays, truth.bays)
     assert sorted(name.values()) == sorted(b.id for b in truth.bays)

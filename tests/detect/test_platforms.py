@@ -81,6 +81,7 @@ def test_tilted_platform_reported_with_its_tilt(
     assert max(p.attrs["tilt_deg"] for p in level) < 1.0
 
 
+@pytest.mark.slow
 def test_missing_platform_not_reported_and_its_deck_uncovered(
     tls: tuple[ScaffoldModel, PointCloud, float | None],
 ) -> None:
@@ -142,6 +143,7 @@ def test_fill_lifts_names_the_platform_found(
     assert next(b for b in bays if b.id == "B3").lifts[0].platform is None
 
 
+@pytest.mark.slow
 def test_slam_scan() -> None:
     model, cloud, _ = _scene(5, slam=True)
     found = detect_platforms(cloud, bays=model.bays)

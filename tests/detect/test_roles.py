@@ -274,6 +274,7 @@ def test_horizontals_off_the_grid_and_shadow_levels_make_no_lift() -> None:
     assert member_keys(comps) == want
     ledgers = [c for c in comps if c.kind is ComponentKind.LEDGER and c.lift == 1]
     truth = [c for c in p.truth.components if c.kind is ComponentKind.LEDGER and c.lift == 1]
+    assert truth
     assert len(ledgers) == len(truth)
     for c in ledgers:  # each on its own line, not on the deck edge beside it
         assert min(np.linalg.norm(t.centre - c.centre) for t in truth) < 0.02
@@ -390,6 +391,7 @@ def test_split_members_end_at_upright_centrelines() -> None:
     p = perturbed(site(2), rng=5, yaw_deg=0.0, merge=1.0, n_false=0, drop=0.0)
     comps = assign_roles(p.tubes, cloud=p.xyz)
     nodes = np.array([c.shape.start[:2] for c in p.truth.of_kind("upright")])
+    assert any(c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM) for c in comps)
     for c in comps:
         if c.kind in (ComponentKind.LEDGER, ComponentKind.TRANSOM):
             for end in c.shape.axis:  # type: ignore[union-attr]
@@ -491,6 +493,7 @@ def scanned() -> Any:
     return model, lev, scaffold, detect_tubes(scaffold, rng=1)
 
 
+@pytest.mark.slow
 def test_end_to_end_on_a_tls_scan(scanned: Any) -> None:
     # on this coarse 0.2 degree scan two tubes are fitted to the lower edge of the outer
     # toe-boards where they meet the deck, 4 cm above the ledgers: they are beside the ledgers

@@ -27,6 +27,7 @@ def _compare(
     model: ScaffoldModel, found: list[Component], *, going_tol: float, corner_tol: float
 ) -> None:
     truth = {(s.bay, s.lift): s for s in model.of_kind(ComponentKind.STAIR)}
+    assert truth
     assert {(s.bay, s.lift) for s in found} == set(truth)
     for s in found:
         t = truth[s.bay, s.lift]
@@ -42,7 +43,11 @@ def _compare(
 
 @pytest.mark.parametrize(
     ("seed", "n_bays", "n_lifts", "defect"),
-    [(1, 2, 2, None), (2, 2, 3, "extra_stair_step"), (3, 2, 1, "missing_stair_step")],
+    [
+        pytest.param(1, 2, 2, None, marks=pytest.mark.slow),
+        pytest.param(2, 2, 3, "extra_stair_step", marks=pytest.mark.slow),
+        (3, 2, 1, "missing_stair_step"),  # one lift: the fast tier's stair scan
+    ],
 )
 def test_flights_with_exact_step_count(
     seed: int, n_bays: int, n_lifts: int, defect: str | None
@@ -67,6 +72,7 @@ def test_flights_on_a_noisy_scan_with_rails_across_the_treads() -> None:
     _compare(model, found, going_tol=0.01, corner_tol=0.06)
 
 
+@pytest.mark.slow
 def test_stair_bay_beside_the_stringers_at_a_landing() -> None:
     """Where the lower flight's stringers meet the upper flight's at the landing they stack up
     into a short vertical near an upright line; taken for an upright whose foot was hidden, it
@@ -97,6 +103,7 @@ def slam_scene() -> tuple[ScaffoldModel, PointCloud]:
     return model, cloud
 
 
+@pytest.mark.slow
 def test_slam_flights_with_exact_step_count(slam_scene: tuple[ScaffoldModel, PointCloud]) -> None:
     model, cloud = slam_scene
     steps = sorted(s.shape.n_steps for s in model.of_kind("stair"))  # type: ignore[union-attr]
@@ -105,6 +112,7 @@ def test_slam_flights_with_exact_step_count(slam_scene: tuple[ScaffoldModel, Poi
     _compare(model, found, going_tol=0.01, corner_tol=0.06)
 
 
+@pytest.mark.slow
 def test_slam_stringers_alone_are_no_flight(slam_scene: tuple[ScaffoldModel, PointCloud]) -> None:
     """Without the treads' points (only the stringers and the rest of the scaffold) no flight
     is reported."""

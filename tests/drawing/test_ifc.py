@@ -28,6 +28,7 @@ def _check(design, model, *, tol=0.001):
     m = match_components(design, truth)
     assert m.unmatched_detected == ()
     assert m.unmatched_truth == ()
+    assert m.pairs
     assert all(p.same_kind for p in m.pairs)
     for p in m.pairs:
         d = p.deviations

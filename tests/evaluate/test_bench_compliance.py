@@ -68,6 +68,7 @@ def test_the_suite_covers_what_issue_6_asks(suite) -> None:
 
 
 def test_every_site_can_be_erected_and_its_changes_are_scored(suite, bench) -> None:
+    assert suite.SITES
     for site in suite.SITES:
         clean = site.clean()
         erected = site.erected(clean)

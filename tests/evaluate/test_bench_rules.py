@@ -28,6 +28,7 @@ def test_the_suite_covers_what_issue_4_asks(suite) -> None:
     slam = [s for s in sites if s.scanner == "slam"]
     assert len(tls) >= 12
     assert len(slam) >= 4
+    assert suite.RULE_DEFECTS
     for name in suite.RULE_DEFECTS:
         assert sum(s.defects.count(name) for s in tls) >= 3, name
         assert sum(s.defects.count(name) for s in slam) >= 1, name
@@ -44,6 +45,7 @@ def test_the_suite_covers_what_issue_4_asks(suite) -> None:
 
 
 def test_each_site_s_defects_lie_in_different_bays_away_from_its_sheeting(suite) -> None:
+    assert suite.SITES
     for site in suite.SITES:
         records = suite.planned_defects(site)
         assert [r["defect"] for r in records] == list(site.defects), site.name

@@ -46,6 +46,7 @@ def _moved_tube(c: Component, offset) -> Component:
 
 def test_truth_against_itself_scores_one_everywhere(truth: ScaffoldModel) -> None:
     ev = evaluate(truth, truth)
+    assert SCORE_KEYS
     for key in SCORE_KEYS:
         s = ev.scores[key]
         assert (s.tp, s.fp, s.fn) == (s.truth, 0, 0)

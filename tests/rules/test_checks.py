@@ -133,6 +133,7 @@ def test_hk_asks_for_taller_toe_boards_than_the_simulator_builds(seed, n_bays, n
     hk = check_rules(model, PACKS["hk"])
     _check_common(model, hk)
     toe_boards = model.of_kind(ComponentKind.TOE_BOARD)
+    assert toe_boards
     assert [f.defect for f in hk.findings] == ["toe_board_height"] * len(toe_boards)
     assert {f.components[0] for f in hk.findings} == {c.id for c in toe_boards}
     for f in hk.findings:
@@ -148,6 +149,7 @@ def test_kr_allows_shorter_bays_than_the_simulator_builds(seed, n_bays, n_lifts)
     model = _scaffold(seed, n_bays, n_lifts)
     kr = check_rules(model, PACKS["kr"])
     _check_common(model, kr)
+    assert model.bays
     assert [f.defect for f in kr.findings] == ["oversized_bay"] * len(model.bays)
     for f, bay in zip(kr.findings, model.bays, strict=True):
         assert f.bay == bay.id
@@ -281,6 +283,7 @@ def test_unseen_toe_board_and_guardrail_are_not_observed():
 
 
 def test_every_defect_a_rule_emits_is_in_the_vocabulary():
+    assert len(RULES) == 18  # the registry is filled (importing scaffscan.rules registers them)
     for rule_id, cls in RULES.items():
         assert cls.id == rule_id
         assert cls.defects

@@ -56,6 +56,7 @@ def test_every_built_in_pack_loads_with_its_values_in_si(pack_id):
     raw = _raw(pack_id)["rules"]
     enabled = {r for r, e in raw.items() if e.get("enabled", True)}
     assert set(pack.limits) == enabled
+    assert pack.limits
     for rule_id, lim in pack.limits.items():
         assert lim.rule == rule_id
         assert lim.clause.strip()

@@ -100,6 +100,8 @@ def test_oversized_bay_stretches_one_bay_and_moves_the_rest(model: ScaffoldModel
     assert m.bay("B1").length == pytest.approx(2.07)
     assert m.bay("B3").length == pytest.approx(2.07)
     np.testing.assert_allclose(m.bay("B4").corners[:, 0], model.bay("B4").corners[:, 0] + delta)
+    assert m.of_kind("ledger")
+    assert m.of_kind("base_plate")
     for c in m.of_kind("ledger"):
         assert c.shape.length == pytest.approx(m.bay(c.bay).length)  # type: ignore[union-attr, arg-type]
     for c in m.of_kind("base_plate"):

@@ -66,6 +66,7 @@ def test_ids_are_readable_and_placed() -> None:
         "stair": "S",
     }
     bay_ids = {b.id for b in m.bays}
+    assert len(m)
     for c in m:
         assert c.id.startswith(prefix[c.kind.value])
         assert c.id[len(prefix[c.kind.value]) :].isdigit()
@@ -78,6 +79,7 @@ def test_ids_are_readable_and_placed() -> None:
 def test_frame_uprights_and_base_plates() -> None:
     m = generate_scaffold(n_bays=2, n_lifts=2, bay_width=1.09, wall_gap=0.25)
     top = 2 * 2.0 + 1.0
+    assert m.of_kind("upright")
     for u in m.of_kind("upright"):
         t = u.shape
         assert isinstance(t, Tube)
@@ -101,6 +103,8 @@ def test_ledgers_transoms_match_bays_with_per_bay_lengths() -> None:
     lengths = [2.07, 1.57, 3.07]
     m = generate_scaffold(n_bays=3, n_lifts=2, bay_length=lengths, stair=False)
     assert [round(b.length, 9) for b in m.bays] == lengths
+    assert m.of_kind("ledger")
+    assert m.of_kind("transom")
     for c in m.of_kind("ledger"):
         t = c.shape
         assert isinstance(t, Tube)
@@ -115,6 +119,7 @@ def test_ledgers_transoms_match_bays_with_per_bay_lengths() -> None:
 
 def test_platforms_at_lift_levels_with_planks_inside() -> None:
     m = generate_scaffold(n_bays=2, n_lifts=3, bay_width=1.09, stair=False)
+    assert m.bays
     for bay in m.bays:
         assert [lf.lift for lf in bay.lifts] == [1, 2, 3]
         for lf in bay.lifts:
@@ -134,6 +139,7 @@ def test_platforms_at_lift_levels_with_planks_inside() -> None:
                 ys.append((plank.corners[:, 1].min(), plank.corners[:, 1].max()))
             ys.sort()
             gaps = [b0 - a1 for (_, a1), (b0, _) in itertools.pairwise(ys)]
+            assert gaps
             assert all(0.005 <= g <= 0.02 for g in gaps)
             # the deck stays between the uprights' faces
             assert lo[0] >= bay.corners[0, 0] + R - 1e-9
@@ -153,6 +159,7 @@ def test_planks_fill_the_width(bay_width: float, plank_width: float, n: int) -> 
 def test_guardrails_and_toe_boards_above_each_deck() -> None:
     m = generate_scaffold(n_bays=3, n_lifts=2)
     y_out = 0.3 + 0.73
+    assert m.bays
     for bay in m.bays:
         for lf in bay.lifts:
             rails = [g for g in m.of_kind("guardrail") if g.bay == bay.id and g.lift == lf.lift]
@@ -162,6 +169,7 @@ def test_guardrails_and_toe_boards_above_each_deck() -> None:
             assert outer["top"].start[1] == pytest.approx(y_out)  # type: ignore[union-attr]
     ends = [g for g in m.of_kind("guardrail") if g.attrs["side"] == "end"]
     assert {g.bay for g in ends} == {"B1", "B4"}
+    assert m.of_kind("toe_board")
     for tb in m.of_kind("toe_board"):
         b = tb.shape
         assert isinstance(b, Board)
@@ -184,6 +192,7 @@ def test_braces_and_rakers() -> None:
         assert t.start[1] == pytest.approx(y_out)
         assert t.end[1] == pytest.approx(y_out)
         assert 20 < t.tilt_deg < 70
+    assert m.of_kind("raker")
     for c in m.of_kind("raker"):
         t = c.shape
         assert isinstance(t, Tube)

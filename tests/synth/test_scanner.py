@@ -297,6 +297,7 @@ def test_slam_fields_passes_and_time(site):
 def test_slam_first_pass_lies_on_the_truth(site):
     cloud = scan_slam(site, n_passes=1, horizontal_resolution_deg=1.0, speed=1.0, rng=0)
     sigma = 0.015
+    n_checked = 0
     for i, c in enumerate(site.model.components):
         if not isinstance(c.shape, Tube):
             continue
@@ -304,6 +305,8 @@ def test_slam_first_pass_lies_on_the_truth(site):
         side = (along > 0.05) & (along < c.shape.length - 0.05)
         if side.any():
             assert np.abs(res[side]).max() <= 5 * sigma + FACET, c.id
+            n_checked += 1
+    assert n_checked
 
 
 def test_default_path_walks_in_front_of_the_scaffold(site):

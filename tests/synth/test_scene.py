@@ -54,6 +54,7 @@ def test_labels_and_components_agree_with_the_model(model: ScaffoldModel, site: 
 
 def test_each_component_sits_where_the_model_says(model: ScaffoldModel, site: Site) -> None:
     mesh = site.mesh
+    assert len(model)
     for i, c in enumerate(model):
         v = mesh.vertices[np.unique(mesh.faces[mesh.face_component == i])]
         s = c.shape
@@ -75,6 +76,7 @@ def test_mesh_bounds_contain_the_model(model: ScaffoldModel, site: Site) -> None
 
 def test_platforms_are_meshed_plank_by_plank(model: ScaffoldModel) -> None:
     mesh = mesh_scaffold(model, tube_sections=8)
+    assert model.of_kind("platform")
     for c in model.of_kind("platform"):
         b = c.shape
         assert isinstance(b, Board)
@@ -94,6 +96,7 @@ def test_tube_facets_and_toe_boards_inside_the_bay(model: ScaffoldModel) -> None
     mesh = mesh_scaffold(model, tube_sections=12)
     u = model.index_of("U1")
     assert (mesh.face_component == u).sum() == 4 * 12
+    assert model.of_kind("toe_board")
     for c in model.of_kind("toe_board"):
         v = mesh.vertices[np.unique(mesh.faces[mesh.face_component == model.index_of(c.id)])]
         bay = model.bay(c.bay)  # type: ignore[arg-type]

@@ -131,6 +131,7 @@ def test_tls_sees_nothing_inside_the_sheeted_bay(
         assert hidden["guardrail"] + hidden["ledger"] <= 10, hidden
         for bay in ("B1", "B3"):
             seen = _counts(tls, model, bay, lift)
+            assert seen
             assert all(v > 0 for v in seen.values()), (bay, lift, seen)
     # the sheeting itself is scanned: background points on the outer sheet in front of B2
     k = model.bay("B2").corners
