@@ -27,6 +27,7 @@ def inspected(inspected_site):
     return inspected_site[0]
 
 
+@pytest.mark.slow
 def test_inspect_writes_a_valid_report_in_the_input_frame(site, inspected):
     doc = json.loads(inspected.read_text())
     jsonschema.validate(doc, report_schema())
@@ -44,6 +45,7 @@ def test_inspect_writes_a_valid_report_in_the_input_frame(site, inspected):
             assert {"frame", "frame_outer", "deck", "toe_board"} <= set(lift.coverage) <= set(ZONES)
 
 
+@pytest.mark.slow
 def test_evaluate_prints_scores_and_json(site, inspected, capsys):
     truth = site.with_name("site.truth.json")
     assert main(["evaluate", str(inspected), str(truth)]) == 0

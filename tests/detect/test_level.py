@@ -82,6 +82,7 @@ def test_level_recovers_the_frame(scan: PointCloud, transform: RigidTransform) -
     assert diff[:, 0].std() < 0.005  # x: a constant shift only
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("name", "min_removed"),
     # measured: removed 0.998 (TLS 0.3), 0.997 (TLS 0.15), 0.996 (SLAM); kept >= 0.9998
@@ -112,6 +113,7 @@ def test_masks_keep_the_scaffold(
     assert lev.masks["wall"].any()
 
 
+@pytest.mark.slow
 def test_feet_are_not_ground(levelled: dict[str, Levelled], sparse: PointCloud) -> None:
     # base plates and the feet of the uprights lie in the ground band: they stay scaffold
     lev = levelled["tls_0.15"]
@@ -120,6 +122,7 @@ def test_feet_are_not_ground(levelled: dict[str, Levelled], sparse: PointCloud) 
     assert lev.masks["scaffold"][low].mean() >= 0.95
 
 
+@pytest.mark.slow
 def test_clutter_is_removed(levelled: dict[str, Levelled], slam: PointCloud) -> None:
     # background standing in front of the scaffold (material stacks, a person) is clutter
     lev = levelled["slam_0.4"]
@@ -130,6 +133,7 @@ def test_clutter_is_removed(levelled: dict[str, Levelled], slam: PointCloud) -> 
     assert lev.masks["clutter"][front].mean() >= 0.95
 
 
+@pytest.mark.slow
 def test_placed_scan_gives_the_same_masks(
     sparse: PointCloud, levelled: dict[str, Levelled]
 ) -> None:
@@ -188,6 +192,7 @@ def test_voxel_first_matches_unique() -> None:
         assert sorted(_voxel_first(p, voxel).tolist()) == sorted(first.tolist())
 
 
+@pytest.mark.slow
 def test_voxel_thins(scan: PointCloud, levelled: dict[str, Levelled]) -> None:
     a = levelled["tls_0.3"]  # voxel 0.01
     b = level_cloud(scan, voxel=0.05)

@@ -101,6 +101,7 @@ GROUPS = {
 }
 
 
+@pytest.mark.slow
 @pytest.mark.parametrize(
     ("group", "min_recall"), [("upright", 0.7), ("horizontal", 0.9), ("brace", 1.0)]
 )
@@ -128,6 +129,7 @@ def test_recall_and_errors_on_tls(scene, group: str, min_recall: float) -> None:
     assert np.mean(diam_err) <= 0.003
 
 
+@pytest.mark.slow
 def test_few_tubes_on_the_background(scene) -> None:
     # measured: 5 of 66 fits lie mostly on stair treads or toe-boards (work left, see issue 3)
     model, sc, fits, _ = scene
@@ -145,6 +147,7 @@ def test_few_tubes_on_the_background(scene) -> None:
     assert bad <= 6
 
 
+@pytest.mark.slow
 def test_start_is_the_lower_end(scene) -> None:
     _, _, fits, _ = scene
     assert fits

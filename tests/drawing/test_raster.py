@@ -81,12 +81,6 @@ CASES = {
 }
 DEGRADED = ["jpeg_2x2", "blur_2x2", "skew_3x1"]
 JPEG = {"scanned_mono_3x1_jpeg", "scanned_2x2_jpeg"}  # written as .jpg (the others as .png)
-FAST = {"stair_2x2"}  # the one sheet the fast tier reads (each read takes seconds)
-
-
-def _cases(names):
-    """``names`` as parameters, each but the ``FAST`` ones marked slow."""
-    return [n if n in FAST else pytest.param(n, marks=pytest.mark.slow) for n in names]
 
 
 def _truth(model):
@@ -95,8 +89,8 @@ def _truth(model):
 
 class _Sheets(dict):
     """Case name -> (truth in the design frame, result, None, sheet), each case rendered,
-    written and read on first use, then kept: a run that selects a few cases (``-m "not
-    slow"``, ``-k``) reads only those."""
+    written and read on first use, then kept: a run that selects a few cases
+    (``-k stair_2x2``) reads only those."""
 
     def __init__(self, folder):
         super().__init__()
@@ -131,7 +125,8 @@ def _errors(truth, design):
     return m, tubes, boards
 
 
-@pytest.mark.parametrize("case", _cases(CASES))
+@pytest.mark.slow  # each sheet read back takes seconds
+@pytest.mark.parametrize("case", list(CASES))
 def test_every_component_found_once(read, case):
     truth, res, _, _ = read[case]
     if isinstance(res, Exception):
@@ -150,7 +145,8 @@ def test_every_component_found_once(read, case):
     assert steps == sorted(c.shape.n_steps for c in truth.of_kind("stair"))
 
 
-@pytest.mark.parametrize("case", _cases(["stair_2x2", "plain_3x1", "mono_2x2", "mono_4x3"]))
+@pytest.mark.slow
+@pytest.mark.parametrize("case", ["stair_2x2", "plain_3x1", "mono_2x2", "mono_4x3"])
 def test_clean_sheet_accuracy(read, case):
     truth, res, _, _ = read[case]
     _, tubes, boards = _errors(truth, res.model)
@@ -162,7 +158,8 @@ def test_clean_sheet_accuracy(read, case):
         assert max(abs(p.deviations[k]) for p in boards) <= 0.010, k  # no edge/centreline bias
 
 
-@pytest.mark.parametrize("case", _cases(DEGRADED))
+@pytest.mark.slow
+@pytest.mark.parametrize("case", DEGRADED)
 def test_degraded_sheet_accuracy(read, case):
     truth, res, _, _ = read[case]
     _, tubes, boards = _errors(truth, res.model)
@@ -183,7 +180,8 @@ def test_scanned_sheet_errors_bounded(read):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.04
 
 
-@pytest.mark.parametrize("case", _cases([c for c in CASES if c.startswith("scanned_mono")]))
+@pytest.mark.slow
+@pytest.mark.parametrize("case", [c for c in CASES if c.startswith("scanned_mono")])
 def test_scanned_monochrome_sheet_errors_bounded(read, case):
     """A scanned monochrome sheet: every count right (above), read against its own ink and
     paper levels; tubes within the colour scan's bounds, boards within a few centimetres (a
@@ -216,6 +214,7 @@ def test_tube_line_inside_a_tread_on_a_jpeg_sheet():
     assert tube[38:43, 50:190].any(axis=0).mean() >= 0.9  # the lower edge, in the tread
 
 
+@pytest.mark.slow
 def test_design_model(read):
     truth, res, _, _ = read["stair_2x2"]
     d = res.model
