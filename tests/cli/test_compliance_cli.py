@@ -39,6 +39,7 @@ def _design_file(model, path):
     return path
 
 
+@pytest.mark.slow
 def test_inspect_with_design_writes_the_compliance_section(site, tmp_path, run_cli):
     scan, cloud_path, design_path = site
     out = tmp_path / "out"
@@ -73,6 +74,7 @@ def test_inspect_with_design_writes_the_compliance_section(site, tmp_path, run_c
     assert all(it["as_built"] for it in comp["items"] if it["status"] in ("present", "deviates"))
 
 
+@pytest.mark.slow
 def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys, run_cli, error_line):
     _, cloud_path, _ = site
     other = generate_scaffold(n_bays=1, n_lifts=3, bay_length=1.57, bay_width=1.09, rng=2)
@@ -90,6 +92,7 @@ def test_a_design_of_another_scaffold_is_refused(site, tmp_path, capsys, run_cli
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_a_design_in_millimetres_is_named_and_can_be_read_with_design_units(
     site, tmp_path, capsys, run_cli, error_line
 ):
@@ -153,6 +156,7 @@ def test_two_designs_of_different_scaffolds_are_refused(
     assert not out.exists()
 
 
+@pytest.mark.slow
 def test_stations_decide_what_the_scan_could_see(tmp_path, run_cli):
     # the simulator writes where its stations stood beside the cloud; given them, the removed
     # guardrail (in sight) stays missing; given stations 50 m under the ground, whose beams
