@@ -85,6 +85,12 @@ def _imports(path: Path) -> Iterator[str]:
 FILES = sorted(p for p in SRC.rglob("*.py") if p.name != "__init__.py" or p.parent != SRC)
 
 
+def test_there_are_modules_to_check():
+    """An empty FILES would make every parametrised test below a skip, not a failure."""
+    assert len(FILES) > 100
+    assert {_layer(p) for p in FILES} >= set(RANK) - {"__main__"}
+
+
 @pytest.mark.parametrize("path", FILES, ids=lambda p: str(p.relative_to(SRC)))
 def test_module_imports_only_earlier_layers(path):
     own = _layer(path)
