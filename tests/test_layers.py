@@ -30,6 +30,8 @@ RANK = {
     "register": 6,
     "rules": 7,
     "compliance": 7,
+    "report": 8,
+    "export": 8.5,
     "pipeline": 9,
     "cli": 10,
     "__main__": 11,
