@@ -7,7 +7,7 @@
   var D = JSON.parse(document.getElementById("scaffscan-data").textContent);
   var COL = {0: [0.62, 0.64, 0.67], 1: [0.18, 0.62, 0.27], 2: [0.94, 0.46, 0.0],
              3: [0.88, 0.12, 0.12], 4: [0.44, 0.28, 0.91]};
-  var CODE = {ok: 1, finding: 2, missing: 3, not_observed: 4, safe: 1, unsafe: 2};
+  var CODE = {ok: 1, finding: 2, missing: 3, not_observed: 4, safe: 1, unsafe: 3};
   function bytes(b64) {
     if (Uint8Array.fromBase64) return Uint8Array.fromBase64(b64).buffer;
     var s = atob(b64), u = new Uint8Array(s.length);

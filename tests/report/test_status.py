@@ -1,0 +1,50 @@
+"""The verdict, component statuses and places: never safe without every bay judged safe."""
+
+from dataclasses import replace
+
+import pytest
+
+from scaffscan.model import Report, ScaffoldModel
+from scaffscan.report import component_statuses, places, verdict
+
+
+def _with_status(report, statuses):
+    bays = [
+        {"bay": f"B{i}", "status": s, "findings": [], "lifts": []} for i, s in enumerate(statuses)
+    ]
+    return replace(report, extra={**report.extra, "status": {"bays": bays}})
+
+
+@pytest.mark.parametrize(
+    ("statuses", "word"),
+    [
+        (["safe", "safe"], "safe"),
+        (["safe", "unsafe"], "unsafe"),
+        (["safe", "not_observed"], "incomplete"),
+        (["unsafe", "not_observed"], "unsafe"),
+        ([], "incomplete"),
+    ],
+)
+def test_the_verdict_is_safe_only_when_every_bay_was_judged_safe(scene, statuses, word):
+    v = verdict(_with_status(scene.report, statuses))
+    assert v.verdict == word
+    assert v.n_safe == statuses.count("safe")
+    assert v.n_unsafe == statuses.count("unsafe")
+    assert v.n_not_observed == statuses.count("not_observed")
+
+
+def test_without_rules_nothing_is_judged():
+    assert verdict(Report(ScaffoldModel())).verdict == "not_checked"
+
+
+def test_a_component_a_finding_names_is_flagged_and_the_rest_ok(scene):
+    st = component_statuses(scene.report)
+    flagged = {c.id for c, s in zip(scene.report.model.components, st, strict=True) if s != "ok"}
+    assert flagged == {scene.report.findings[0].components[0]}
+
+
+def test_places_are_the_findings_and_the_compliance_items_not_present(scene):
+    ps = places(scene.report)
+    assert [p.key for p in ps] == ["F0", "F1", "C1"]
+    assert [p.status for p in ps] == ["finding", "finding", "missing"]
+    assert ps[0].components == scene.report.findings[0].components
