@@ -10,7 +10,8 @@ from dataclasses import dataclass
 import numpy as np
 import numpy.typing as npt
 
-from scaffscan.model import Component, Report, ScaffoldModel, mesh_scaffold
+from scaffscan.geometry import SceneMesh
+from scaffscan.model import Report, ScaffoldModel, mesh_scaffold
 from scaffscan.report import component_statuses
 from scaffscan.typing import FloatArray
 
@@ -50,6 +51,7 @@ class ExportScene:
     statuses: tuple[str, ...]
     guids: tuple[str, ...]
     origin: FloatArray
+    mesh: SceneMesh
 
     @property
     def model(self) -> ScaffoldModel:
@@ -69,13 +71,15 @@ def scene_of(report: Report) -> ExportScene:
         report=report,
         statuses=component_statuses(report),
         guids=tuple(ifc_guid(key, c.id) for c in comps),
+        mesh=mesh_scaffold(report.model, tube_sections=16),
         origin=np.asarray(np.round(np.asarray(centre, dtype=np.float64)), dtype=np.float64),
     )
 
 
-def component_mesh(
-    c: Component, *, tube_sections: int = 16
-) -> tuple[FloatArray, npt.NDArray[np.int64]]:
-    """The closed solids of one component: vertices (m, 3) metres and triangles (k, 3)."""
-    mesh = mesh_scaffold(ScaffoldModel((c,)), tube_sections=tube_sections)
-    return mesh.vertices, mesh.faces
+def component_mesh(scene: ExportScene, index: int) -> tuple[FloatArray, npt.NDArray[np.int64]]:
+    """The closed solids of component ``index`` as the whole model meshes them (a toe-board
+    knows its bay's side from the model): vertices (m, 3) metres and triangles (k, 3)."""
+    mesh = scene.mesh
+    faces = mesh.faces[mesh.face_component == index]
+    used, inverse = np.unique(faces, return_inverse=True)
+    return mesh.vertices[used], inverse.reshape(-1, 3).astype(np.int64)

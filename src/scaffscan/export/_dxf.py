@@ -41,7 +41,7 @@ def write_dxf(report: Report, path: str | os.PathLike[str]) -> Path:
     for kind in ComponentKind:
         doc.layers.add(layer_of(kind))
     doc.layers.add("SCAFF_FINDING", color=1)
-    for c, status in zip(scene.model.components, scene.statuses, strict=True):
+    for i, (c, status) in enumerate(zip(scene.model.components, scene.statuses, strict=True)):
         attribs = {"layer": layer_of(c.kind), "color": _STATUS_COLOUR.get(status, 7)}
         s = c.shape
         xdata: list[tuple[int, str | float]] = [(1000, c.id), (1000, status)]
@@ -53,7 +53,7 @@ def write_dxf(report: Report, path: str | os.PathLike[str]) -> Path:
             e = msp.add_3dface([tuple(p) for p in s.corners], dxfattribs=attribs)
             xdata.append((1040, float(s.thickness)))
         else:
-            v, t = component_mesh(c)
+            v, t = component_mesh(scene, i)
             mesh = msp.add_mesh(dxfattribs=attribs)
             e = mesh
             with mesh.edit_data() as data:

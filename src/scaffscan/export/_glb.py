@@ -42,8 +42,9 @@ def build_glb_scene(
     scene = scene_of(report)
     o = scene.origin
     out = trimesh.Scene()
-    for c, status, guid in zip(scene.model.components, scene.statuses, scene.guids, strict=True):
-        v, t = component_mesh(c)
+    rows = zip(scene.model.components, scene.statuses, scene.guids, strict=True)
+    for i, (c, status, guid) in enumerate(rows):
+        v, t = component_mesh(scene, i)
         colours = np.tile(np.array(STATUS_RGBA[status], dtype=np.uint8), (len(t), 1))
         mesh = trimesh.Trimesh(vertices=v - o, faces=t, face_colors=colours, process=False)
         extras: dict[str, Any] = {

@@ -107,7 +107,7 @@ class _Writer:
     def run(self, usecase: str, **kw: Any) -> Any:
         return self.api.run(usecase, self.f, **kw)
 
-    def element(self, c: Component, guid: str, status: str) -> Any:
+    def element(self, i: int, c: Component, guid: str, status: str) -> Any:
         cls, predefined = IFC_CLASS[c.kind]
         el = self.run("root.create_entity", ifc_class=cls, predefined_type=predefined, name=c.id)
         el.GlobalId = guid
@@ -130,7 +130,7 @@ class _Writer:
                 faces=[faces],
             )
         else:
-            v, t = component_mesh(c)
+            v, t = component_mesh(self.scene, i)
             rep = self.run(
                 "geometry.add_mesh_representation",
                 context=self.body,
@@ -166,10 +166,8 @@ def build_ifc(report: Report) -> Any:
     scene = scene_of(report)
     w = _Writer(scene)
     model = report.model
-    elements = [
-        w.element(c, g, s)
-        for c, g, s in zip(model.components, scene.guids, scene.statuses, strict=True)
-    ]
+    rows = zip(model.components, scene.guids, scene.statuses, strict=True)
+    elements = [w.element(i, c, g, s) for i, (c, g, s) in enumerate(rows)]
     by_id = {c.id: el for c, el in zip(model.components, elements, strict=True)}
     if elements:
         w.run("spatial.assign_container", products=elements, relating_structure=w.site)
