@@ -129,3 +129,23 @@ def test_model_misuse():
         Tube([1, 1, 1], [1, 1, 1])
     with pytest.raises(MissingFieldError, match="no component 'B'"):
         ScaffoldModel([Component("A", "upright", t)])["B"]
+
+
+@pytest.mark.parametrize("size", [None, [0.0, 0.22], [0.6, 0.22], [0.6, 0.22, 0.04]])
+def test_a_detected_stair_meshes_whatever_tread_size_it_carries(size):
+    """Detection writes ``tread_size`` [width, depth] (width 0 when the ends were not seen), the
+    simulator [width, depth, thickness]: both mesh, treads and stringers inside the footprint."""
+    from scaffscan.model import Component, ScaffoldModel, Stair, mesh_scaffold
+
+    corners = [[0, 0, 0], [0.7, 0, 0], [0.7, 2.0, 2.0], [0, 2.0, 2.0]]
+    attrs = {} if size is None else {"tread_size": size}
+    stair = Component("S1", "stair", Stair(corners, n_steps=9, rise=0.2, going=0.22), attrs=attrs)
+    mesh = mesh_scaffold(ScaffoldModel((stair,)))
+    assert len(mesh.faces) > 0
+    lo, hi = mesh.vertices.min(axis=0), mesh.vertices.max(axis=0)
+    assert lo[0] >= -0.05
+    assert hi[0] <= 0.75
+    want = 0.6 if size and size[0] > 0 else None
+    if want is not None:
+        # the widest tread spans the given width, centred across the flight
+        assert hi[0] - lo[0] >= want - 1e-6

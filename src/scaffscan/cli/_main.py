@@ -8,6 +8,7 @@ import sys
 import time
 from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
+from pathlib import Path
 from typing import Any
 
 from rich.console import Console
@@ -25,8 +26,12 @@ _err = Console(stderr=True, highlight=False)
 
 
 @contextmanager
-def _progress(label: str) -> Iterator[Callable[[float], None]]:
-    """A transient progress bar on stderr, driven by a fraction-done callback."""
+def _progress(label: str, *, quiet: bool = False) -> Iterator[Callable[[float], None]]:
+    """A transient progress bar on stderr, driven by a fraction-done callback; nothing when
+    ``quiet`` or when stderr is not a terminal."""
+    if quiet or not _err.is_terminal:
+        yield lambda fraction: None
+        return
     with Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -134,9 +139,42 @@ def _cmd_synth(args: argparse.Namespace) -> int:
     return 0
 
 
+def _written(quiet: bool) -> Callable[[str, Any, float], None]:
+    """Says each output file as it is written (on a terminal, unless quiet)."""
+
+    def say(fmt: str, path: Any, seconds: float) -> None:
+        if not quiet and _err.is_terminal:
+            _err.print(f"  wrote {path} ({fmt}, {seconds:.1f} s)")
+
+    return say
+
+
+def _summary(report: Report, path: Any, outputs: dict[str, str], seconds: float) -> dict[str, Any]:
+    from scaffscan.report import verdict
+
+    v = verdict(report)
+    return {
+        "report": str(path),
+        "verdict": v.verdict,
+        "bays": {
+            "total": v.n_bays,
+            "safe": v.n_safe,
+            "unsafe": v.n_unsafe,
+            "not_observed": v.n_not_observed,
+        },
+        "components": report.model.counts(),
+        "findings": len(report.findings),
+        "outputs": outputs,
+        "notes": list(report.extra.get("notes", [])),
+        "seconds": round(seconds, 2),
+    }
+
+
 def _cmd_inspect(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
-    with _progress("inspecting") as tick:
+    quiet = args.quiet or args.json
+    formats = pipeline.parse_formats(args.formats)
+    with _progress("inspecting", quiet=quiet) as tick:
         report, path = pipeline.inspect_file(
             args.scan,
             args.out,
@@ -148,7 +186,13 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             stations=args.stations,
             rng=args.seed,
             progress=tick,
+            formats=formats,
+            on_written=_written(quiet),
         )
+    outputs = {f: str(path.parent / pipeline.FILE_NAMES[f]) for f in formats}
+    if args.json:
+        print(json.dumps(_summary(report, path, outputs, time.perf_counter() - t0)))
+        return 0
     con = _out()
     model = report.model
     con.print(f"[bold]{args.scan}[/bold]: {len(model)} components, {len(model.bays)} bays")
@@ -164,7 +208,42 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
         _print_compliance(con, report.extra["compliance"])
     for note in report.extra.get("notes", []):
         _err.print(f"scaffscan: note: {note}")
-    con.print(f"  wrote {path}; {time.perf_counter() - t0:.1f} s")
+    extra = "".join(f", {Path(p).name}" for p in outputs.values())
+    con.print(f"  wrote {path}{extra}; {time.perf_counter() - t0:.1f} s")
+    return 0
+
+
+def _cmd_export(args: argparse.Namespace) -> int:
+    from scaffscan.io import read_cloud, read_report
+
+    t0 = time.perf_counter()
+    fmt = pipeline.parse_formats(args.to)
+    if len(fmt) != 1:
+        raise InvalidInputError(f"--to {args.to}: give one format; --formats takes several")
+    report = read_report(args.report)
+    target = Path(args.out)
+    pipeline.check_out_dir(target.parent if str(target.parent) else ".")
+    cloud_path = args.cloud
+    if cloud_path is None and fmt[0] in ("las", "html", "glb") and report.input is not None:
+        given = Path(report.input.path)
+        beside = Path(args.report).parent / given.name
+        found = [p for p in (given, beside) if p.is_file()]
+        cloud_path = str(found[0]) if found else None
+    if cloud_path is None and fmt[0] in pipeline.NEEDS_CLOUD:
+        raise InvalidInputError(
+            f"{args.report}: a labelled cloud needs the scan and its input file was not found; "
+            "pass --cloud SCAN"
+        )
+    cloud = None
+    if cloud_path is not None:
+        cloud = read_cloud(cloud_path)
+        if args.units != "m":
+            cloud = cloud.with_xyz(cloud.xyz * pipeline.UNITS[args.units])
+    written = pipeline.write_output(report, fmt[0], target, cloud=cloud, rng=args.seed)
+    if args.json:
+        print(json.dumps({"format": fmt[0], "out": str(written), "cloud": cloud_path}))
+    else:
+        _out().print(f"wrote {written} ({fmt[0]}); {time.perf_counter() - t0:.1f} s")
     return 0
 
 
@@ -354,6 +433,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_info(sub)
     _add_synth(sub)
     _add_inspect(sub)
+    _add_export(sub)
     _add_rules(sub)
     _add_design(sub)
     _add_evaluate(sub)
@@ -474,8 +554,41 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         help="with --design: where the terrestrial scanner stood, a text file of x y z per line "
         "(scan frame and units); a place no station could see is not_observed, never missing",
     )
+    p.add_argument(
+        "--formats",
+        default="html",
+        metavar="LIST",
+        help="files to write beside report.json, a comma list of html, ifc, glb, dxf, las "
+        "(labelled.laz), bcf, or all (default: html); see docs/outputs.md",
+    )
+    p.add_argument("--quiet", action="store_true", help="no progress on the terminal")
+    p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.set_defaults(func=_cmd_inspect)
+
+
+def _add_export(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``export`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "export",
+        help="convert a report.json to html, ifc, glb, dxf, bcf or a labelled las/laz/ply",
+        description="Write REPORT (a report.json of scaffscan inspect) as one file: report.html, "
+        "IFC4, GLB, 3D DXF, BCF 3.0 or a labelled cloud (.las/.laz/.ply, which needs the scan: "
+        "--cloud, or the report's input file where it is found). See docs/outputs.md.",
+    )
+    p.add_argument("report", help="the report.json")
+    p.add_argument("--to", required=True, metavar="FORMAT", help="html, ifc, glb, dxf, bcf or las")
+    p.add_argument("--out", required=True, help="the file to write")
+    p.add_argument("--cloud", help="the scan the report came from (las; drawn by html and glb)")
+    p.add_argument(
+        "--units",
+        choices=tuple(pipeline.UNITS),
+        default="m",
+        help="length unit of --cloud, as given to inspect (default: m)",
+    )
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    p.set_defaults(func=_cmd_export)
 
 
 def _add_rules(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -215,7 +215,12 @@ def _add_stair(parts: MeshParts, s: Stair, c: Component, label: int, index: int)
         up = np.cross(axis / np.linalg.norm(axis), across)
         up = up if up[2] >= 0 else -up
         parts.box((foot + head) / 2, [axis / 2, across * sw / 2, up * sd / 2], label, index)
-    tw, td, tt = c.attrs.get("tread_size", (width - 2 * sw, 0.9 * s.going, TREAD_THICKNESS))
+    # tread_size: [width, depth, thickness] from the simulator, [width, depth] from detection
+    # (width 0 where the treads' ends were not seen): what is missing takes the default
+    size = [float(v) for v in c.attrs.get("tread_size", ())]
+    tw = size[0] if size and size[0] > 0 else width - 2 * sw
+    td = size[1] if len(size) > 1 and size[1] > 0 else 0.9 * s.going
+    tt = size[2] if len(size) > 2 and size[2] > 0 else TREAD_THICKNESS
     z = np.array([0.0, 0.0, 1.0])
     for top in stair_treads(s):
         parts.box(

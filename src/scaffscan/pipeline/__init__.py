@@ -16,6 +16,15 @@ from scaffscan.pipeline._inspect import (
     inspect,
     inspect_file,
 )
+from scaffscan.pipeline._outputs import (
+    ALL_FORMATS,
+    FILE_NAMES,
+    NEEDS_CLOUD,
+    check_out_dir,
+    parse_formats,
+    write_output,
+    write_outputs,
+)
 from scaffscan.pipeline._simulate import (
     SyntheticScan,
     simulate,
@@ -26,7 +35,10 @@ from scaffscan.pipeline._simulate import (
 )
 
 __all__ = [
+    "ALL_FORMATS",
+    "FILE_NAMES",
     "MIN_POINTS",
+    "NEEDS_CLOUD",
     "UNITS",
     "CloudSummary",
     "DemoResult",
@@ -35,17 +47,21 @@ __all__ = [
     "Progress",
     "Scanner",
     "SyntheticScan",
+    "check_out_dir",
     "demo",
     "describe_cloud",
     "design",
     "evaluate_report",
     "inspect",
     "inspect_file",
+    "parse_formats",
     "read_design",
     "read_designs",
     "simulate",
     "stations_path_for",
     "synth",
     "truth_path_for",
+    "write_output",
+    "write_outputs",
     "write_synthetic",
 ]

@@ -4,7 +4,7 @@ design; score a report against a truth."""
 from __future__ import annotations
 
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
@@ -55,6 +55,7 @@ from scaffscan.pipeline._design import (
     design_tolerances,
     read_designs,
 )
+from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
@@ -383,18 +384,21 @@ def inspect_file(
     stations: str | os.PathLike[str] | None = None,
     rng: RngLike = 0,
     progress: Progress | None = None,
+    formats: Sequence[str] = (),
+    on_written: Callable[[str, Path, float], None] | None = None,
 ) -> tuple[Report, Path]:
     """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
     the report and path. ``stations``: a text file of scanner positions (see
-    :func:`scaffscan.io.read_stations`).
+    :func:`scaffscan.io.read_stations`). ``formats``: more files to write beside it (``html``,
+    ``ifc``, ``glb``, ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud
+    and the 3D view in metres.
 
     The rule pack, the tolerances, the design and the stations are read before the scan, so a
     bad one fails at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
-    out = Path(out_dir)
-    if out.exists() and not out.is_dir():
-        raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
+    out = check_out_dir(out_dir)
+    formats = parse_formats(formats) if formats else ()
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = None if design is None else read_designs(design, units=design_units)
     tol = design_tolerances(tolerances, planned)
@@ -421,6 +425,9 @@ def inspect_file(
     out.mkdir(parents=True, exist_ok=True)
     target = out / "report.json"
     write_report(report, target)
+    if formats:
+        metres = _to_metres(cloud, units)
+        write_outputs(report, out, formats, cloud=metres, rng=rng, on_written=on_written)
     return report, target
 
 
