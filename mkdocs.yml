@@ -10,6 +10,7 @@ nav:
   - Tutorial: tutorial.md
   - Commands: commands.md
   - The report: report.md
+  - "What people open: HTML, IFC, glTF, DXF, BCF": outputs.md
   - Safety rules:
       - How rules are applied: rules.md
       - "Pack en": packs/en.md

@@ -2,7 +2,7 @@
 
 The as-built model's surfaces (tubes as cylinders, boards as boxes, stairs as treads and
 stringers, :func:`scaffscan.model.mesh_scaffold`) are sampled evenly and every point takes the
-component of its nearest sample when that sample lies within ``reach``; other points are no
+component of its nearest sample when that sample lies within reach (4 cm); other points are no
 component (-1). The labelled cloud exports and the report's 3D view colour points this way.
 """
 
@@ -28,7 +28,8 @@ class LabelParams:
     ----------
     reach : float
         Largest distance from a point to its component's surface, metres (scan noise and the
-        model's fit error together; 3 cm).
+        model's fit error together; 3 cm). A point is given to the component of its nearest
+        surface sample when that sample lies within ``reach + spacing`` (4 cm).
     spacing : float
         Mean spacing of the surface samples, metres (1 cm); widened so no more than
         ``max_samples`` are drawn.
