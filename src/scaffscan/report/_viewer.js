@@ -157,7 +157,10 @@
     controls.update();
     renderer.render(scene, camera);
     state.frames = (state.frames || 0) + 1;
-    if (state.frames === 1) state.ms.first_frame = performance.now() - t0;
+    if (state.frames === 1) {
+      state.ms.first_frame = performance.now() - t0;
+      state.ms.since_navigation = performance.now();  // page load to the first frame drawn
+    }
     state.ready = true;
   }
   state.ms.build = performance.now() - t0;
