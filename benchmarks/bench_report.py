@@ -25,7 +25,7 @@ from typing import Any
 import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parent))
-from _provenance import json_default, machine, report_header, src_state
+from _provenance import command_line, json_default, machine, report_header, src_state
 from scaffscan.cloud import PointCloud
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Finding, InputInfo, ModelSource, Report, mesh_scaffold
