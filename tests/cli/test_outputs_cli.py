@@ -47,7 +47,7 @@ def test_inspect_writes_every_format_and_a_json_summary(all_outputs, synth_site)
 
 
 @pytest.mark.slow
-@pytest.mark.parametrize("fmt", ["html", "ifc", "glb", "dxf", "bcf", "las"])
+@pytest.mark.parametrize("fmt", ["html", "ifc", "fcstd", "glb", "dxf", "bcf", "las"])
 def test_export_converts_a_report_later(all_outputs, synth_site, tmp_path, run_cli, fmt):
     out, _ = all_outputs
     target = tmp_path / f"again.{ {'las': 'laz'}.get(fmt, fmt) }"

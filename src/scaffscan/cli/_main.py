@@ -558,8 +558,8 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "--formats",
         default="html",
         metavar="LIST",
-        help="files to write beside report.json, a comma list of html, ifc, glb, dxf, las "
-        "(labelled.laz), bcf, or all (default: html); see docs/outputs.md",
+        help="files to write beside report.json, a comma list of html, ifc, fcstd, glb, dxf, "
+        "las (labelled.laz), bcf, or all (default: html); see docs/outputs.md",
     )
     p.add_argument("--quiet", action="store_true", help="no progress on the terminal")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
@@ -571,13 +571,16 @@ def _add_export(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     """The ``export`` subcommand and its arguments."""
     p = sub.add_parser(
         "export",
-        help="convert a report.json to html, ifc, glb, dxf, bcf or a labelled las/laz/ply",
-        description="Write REPORT (a report.json of scaffscan inspect) as one file: report.html, "
-        "IFC4, GLB, 3D DXF, BCF 3.0 or a labelled cloud (.las/.laz/.ply, which needs the scan: "
-        "--cloud, or the report's input file where it is found). See docs/outputs.md.",
+        help="convert a report.json to html, ifc, fcstd, glb, dxf, bcf or a labelled las/laz/ply",
+        description="Write REPORT (a report.json of scaffscan inspect) as one file: "
+        "report.html, IFC4, FreeCAD FCStd, GLB, 3D DXF, BCF 3.0 or a labelled cloud "
+        "(.las/.laz/.ply, which needs the scan: --cloud, or the report's input file where it is "
+        "found). See docs/outputs.md.",
     )
     p.add_argument("report", help="the report.json")
-    p.add_argument("--to", required=True, metavar="FORMAT", help="html, ifc, glb, dxf, bcf or las")
+    p.add_argument(
+        "--to", required=True, metavar="FORMAT", help="html, ifc, fcstd, glb, dxf, bcf or las"
+    )
     p.add_argument("--out", required=True, help="the file to write")
     p.add_argument("--cloud", help="the scan the report came from (las; drawn by html and glb)")
     p.add_argument(

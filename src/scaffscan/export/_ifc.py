@@ -77,7 +77,7 @@ def _finding_props(f: Finding) -> dict[str, Any]:
 
 
 class _Writer:
-    def __init__(self, scene: ExportScene) -> None:
+    def __init__(self, scene: ExportScene, *, millimetres: bool = False) -> None:
         import ifcopenshell
         import ifcopenshell.api
         from ifcopenshell.util.shape_builder import ShapeBuilder
@@ -87,7 +87,9 @@ class _Writer:
         self.f = ifcopenshell.file(schema="IFC4")
         f, run = self.f, ifcopenshell.api.run
         self.project = run("root.create_entity", f, ifc_class="IfcProject", name="scaffscan")
-        length = run("unit.add_si_unit", f, unit_type="LENGTHUNIT")
+        prefix = "MILLI" if millimetres else None
+        length = run("unit.add_si_unit", f, unit_type="LENGTHUNIT", prefix=prefix)
+        self.is_si = not millimetres
         run("unit.assign_unit", f, units=[length])
         model = run("context.add_context", f, context_type="Model")
         self.body = run(
@@ -113,7 +115,12 @@ class _Writer:
         el.GlobalId = guid
         if predefined == "USERDEFINED":
             el.ObjectType = c.kind.value
-        self.run("geometry.edit_object_placement", product=el, matrix=self.placement.copy())
+        self.run(
+            "geometry.edit_object_placement",
+            product=el,
+            matrix=self.placement.copy(),
+            is_si=self.is_si,
+        )
         o = self.scene.origin
         s = c.shape
         if isinstance(s, Tube):
@@ -126,6 +133,7 @@ class _Writer:
             rep = self.run(
                 "geometry.add_mesh_representation",
                 context=self.body,
+                unit_scale=1.0,  # the coordinates are already in the file's unit
                 vertices=[rel],
                 faces=[faces],
             )
@@ -134,6 +142,7 @@ class _Writer:
             rep = self.run(
                 "geometry.add_mesh_representation",
                 context=self.body,
+                unit_scale=1.0,  # the coordinates are already in the file's unit
                 vertices=[(v - o).tolist()],
                 faces=[t.tolist()],
             )
@@ -161,10 +170,12 @@ class _Writer:
         return g
 
 
-def build_ifc(report: Report) -> Any:
-    """The IFC4 ``ifcopenshell.file`` of ``report`` (see the module docstring)."""
+def build_ifc(report: Report, *, millimetres: bool = False) -> Any:
+    """The IFC4 ``ifcopenshell.file`` of ``report`` (see the module docstring); with
+    ``millimetres`` the file's length unit is the millimetre and ``report`` must already be in
+    millimetres (the FreeCAD export's way)."""
     scene = scene_of(report)
-    w = _Writer(scene)
+    w = _Writer(scene, millimetres=millimetres)
     model = report.model
     rows = zip(model.components, scene.guids, scene.statuses, strict=True)
     elements = [w.element(i, c, g, s) for i, (c, g, s) in enumerate(rows)]

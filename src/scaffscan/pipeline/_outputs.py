@@ -14,7 +14,14 @@ from pathlib import Path
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.export import write_bcf, write_dxf, write_glb, write_ifc, write_labelled
+from scaffscan.export import (
+    write_bcf,
+    write_dxf,
+    write_fcstd,
+    write_glb,
+    write_ifc,
+    write_labelled,
+)
 from scaffscan.model import Report
 from scaffscan.report import write_html
 from scaffscan.typing import RngLike
@@ -32,6 +39,7 @@ __all__ = [
 FILE_NAMES: Mapping[str, str] = {
     "html": "report.html",
     "ifc": "report.ifc",
+    "fcstd": "report.FCStd",
     "glb": "report.glb",
     "dxf": "report.dxf",
     "las": "labelled.laz",
@@ -40,7 +48,7 @@ FILE_NAMES: Mapping[str, str] = {
 """The file each format is written to in the output folder."""
 
 ALL_FORMATS: tuple[str, ...] = tuple(FILE_NAMES)
-"""What ``--formats all`` writes (FreeCAD ``fcstd`` is not written yet)."""
+"""What ``--formats all`` writes."""
 
 NEEDS_CLOUD = frozenset({"las"})
 """Formats that cannot be written without the scan (html and glb draw it where given)."""
@@ -55,11 +63,7 @@ def parse_formats(text: str | Sequence[str]) -> tuple[str, ...]:
         return ALL_FORMATS
     out: list[str] = []
     for n in names:
-        n = {"laz": "las", "gltf": "glb"}.get(n, n)
-        if n == "fcstd":
-            raise InvalidInputError(
-                "--formats fcstd: FreeCAD output is not written yet; use ifc (FreeCAD opens IFC)"
-            )
+        n = {"laz": "las", "gltf": "glb", "freecad": "fcstd"}.get(n, n)
         if n not in FILE_NAMES:
             raise InvalidInputError(
                 f"--formats: unknown format {n!r}; choose from {', '.join(ALL_FORMATS)} or all"
@@ -101,6 +105,8 @@ def write_output(
         return write_html(report, path, cloud=cloud, rng=rng)
     if fmt == "ifc":
         return write_ifc(report, path)
+    if fmt == "fcstd":
+        return write_fcstd(report, path)
     if fmt == "glb":
         return write_glb(report, path, cloud=cloud, rng=rng)
     if fmt == "dxf":
