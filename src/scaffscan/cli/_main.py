@@ -25,13 +25,34 @@ __all__ = ["main"]
 _err = Console(stderr=True, highlight=False)
 
 
+_INSPECT_STAGES = (
+    (0.3, "levelled and cleaned the cloud"),
+    (0.6, "fitted the tubes"),
+    (0.85, "roles, bays, platforms and toe-boards"),
+    (1.0, "base plates, stairs and coverage"),
+)
+"""The inspection's stages, by the fraction of the work done when each ends."""
+
+
 @contextmanager
-def _progress(label: str, *, quiet: bool = False) -> Iterator[Callable[[float], None]]:
-    """A transient progress bar on stderr, driven by a fraction-done callback; nothing when
-    ``quiet`` or when stderr is not a terminal."""
+def _progress(
+    label: str, *, quiet: bool = False, stages: Sequence[tuple[float, str]] = ()
+) -> Iterator[Callable[[float], None]]:
+    """A transient progress bar on stderr, driven by a fraction-done callback, and a line with
+    the time of each of ``stages`` as it ends; nothing when ``quiet`` or when stderr is not a
+    terminal."""
     if quiet or not _err.is_terminal:
         yield lambda fraction: None
         return
+    pending = list(stages)
+    last = [time.perf_counter()]
+
+    def said(fraction: float) -> None:
+        while pending and fraction >= pending[0][0] - 1e-9:
+            now = time.perf_counter()
+            _err.print(f"  {pending.pop(0)[1]} ({now - last[0]:.1f} s)")
+            last[0] = now
+
     with Progress(
         TextColumn("{task.description}"),
         BarColumn(),
@@ -41,7 +62,12 @@ def _progress(label: str, *, quiet: bool = False) -> Iterator[Callable[[float], 
         transient=True,
     ) as bar:
         task = bar.add_task(label, total=1.0)
-        yield lambda fraction: bar.update(task, completed=min(max(fraction, 0.0), 1.0))
+
+        def tick(fraction: float) -> None:
+            bar.update(task, completed=min(max(fraction, 0.0), 1.0))
+            said(fraction)
+
+        yield tick
 
 
 def _out() -> Console:
@@ -174,7 +200,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     quiet = args.quiet or args.json
     formats = pipeline.parse_formats(args.formats)
-    with _progress("inspecting", quiet=quiet) as tick:
+    with _progress("inspecting", quiet=quiet, stages=_INSPECT_STAGES) as tick:
         report, path = pipeline.inspect_file(
             args.scan,
             args.out,
