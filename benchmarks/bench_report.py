@@ -135,6 +135,16 @@ def main(argv: list[str] | None = None) -> int:
     if chromium is None:
         print("bench_report: no chromium (apt-get install chromium)", file=sys.stderr)
         return 2
+    # the floor: an empty report (no model, no cloud) in the same browser, same machine, same
+    # moment; what it takes is WebGL start-up and three.js, not the data
+    from scaffscan.model import ScaffoldModel
+
+    with tempfile.TemporaryDirectory() as tmp:
+        empty = Path(tmp) / "empty.html"
+        write_html(Report(ScaffoldModel()), empty)
+        floor = load_seconds(empty, chromium, loads)
+    floor_s = float(np.median(floor))
+    print(f"floor: an empty report.html loads in {floor_s:.2f} s (median of {loads})", flush=True)
     records: list[dict[str, Any]] = []
     for seed in seeds:
         report, cloud = make_site(n, seed)
@@ -180,6 +190,7 @@ def main(argv: list[str] | None = None) -> int:
                 "met": load <= MAX_LOAD_S,
             },
         ],
+        "floor_load_s": [round(t, 2) for t in floor],
         "machine": machine(),
         "load_average_1min": load_avg,
         "src": src_state(),
@@ -199,6 +210,9 @@ def main(argv: list[str] | None = None) -> int:
         "",
         f"Machine load average (1 min) at the end: {load_avg:.1f}." if load_avg else "",
         "",
+        f"Floor: an empty report.html (no model, no cloud: WebGL start-up and three.js only) "
+        f"loads in {floor_s:.2f} s (median of {loads}) in the same browser at the same time.",
+        "",
         "| seed | points | drawn | report.html | written in | load (median) |",
         "| --- | --- | --- | --- | --- | --- |",
         *(
@@ -215,7 +229,8 @@ def main(argv: list[str] | None = None) -> int:
     (out / f"{name}.md").write_text("\n".join(md))
     print(
         f"bench_report: {n:,} points, report.html {size:.1f} MB (<= {MAX_MB:.0f}), "
-        f"load {load:.2f} s (<= {MAX_LOAD_S:.0f}) on {machine()}, load average {load_avg}"
+        f"load {load:.2f} s (<= {MAX_LOAD_S:.0f}; empty page {floor_s:.2f} s) on {machine()}, "
+        f"load average {load_avg}"
     )
     return 0
 

@@ -36,7 +36,7 @@ from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["MAX_VIEW_POINTS", "render_html", "write_html"]
 
-MAX_VIEW_POINTS = 250_000
+MAX_VIEW_POINTS = 150_000
 """Points of the cloud drawn in the 3D view at most (a uniform random subset)."""
 
 _COLOURS = {

@@ -34,10 +34,6 @@
   camera.up.set(0, 0, 1);
   var controls = new THREE.OrbitControls(camera, renderer.domElement);
   controls.enableDamping = false;
-  scene.add(new THREE.AmbientLight(0xffffff, 1.4));
-  var sun = new THREE.DirectionalLight(0xffffff, 1.6);
-  sun.position.set(0.4, -0.6, 1.0);
-  scene.add(sun);
 
   state.ms.setup = performance.now() - t0;
   var box = new THREE.Box3(), modelBox = new THREE.Box3();
@@ -55,7 +51,14 @@
     g.setAttribute("color", new THREE.BufferAttribute(colour, 3));
     g.setIndex(new THREE.BufferAttribute(idx, 1));
     g.computeVertexNormals();
-    var mesh = new THREE.Mesh(g, new THREE.MeshLambertMaterial({vertexColors: true, side: THREE.DoubleSide}));
+    // light baked into the colours (one unlit shader program compiles faster than a lit one)
+    var nrm = g.getAttribute("normal").array, L = [0.35, -0.55, 0.76];
+    for (var v = 0; v < comp.length; v++) {
+      var lit = 0.62 + 0.38 * Math.abs(nrm[3 * v] * L[0] + nrm[3 * v + 1] * L[1] + nrm[3 * v + 2] * L[2]);
+      colour[3 * v] *= lit; colour[3 * v + 1] *= lit; colour[3 * v + 2] *= lit;
+    }
+    g.getAttribute("color").needsUpdate = true;
+    var mesh = new THREE.Mesh(g, new THREE.MeshBasicMaterial({vertexColors: true, side: THREE.DoubleSide}));
     scene.add(mesh);
     g.computeBoundingBox();
     modelBox.union(g.boundingBox);
