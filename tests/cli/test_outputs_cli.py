@@ -61,29 +61,51 @@ def test_export_converts_a_report_later(all_outputs, synth_site, tmp_path, run_c
     assert [p.name for p in tmp_path.iterdir()] == [target.name]
 
 
+@pytest.fixture
+def small_scan(tmp_path):
+    """A tiny cloud file: the bad-output checks refuse before the scan is read."""
+    from scaffscan.cloud import PointCloud
+    from scaffscan.io import write_cloud
+
+    path = tmp_path / "scan.las"
+    write_cloud(PointCloud(np.random.default_rng(0).uniform(0, 5, (200, 3))), path)
+    return path
+
+
+@pytest.fixture
+def small_report(scene, tmp_path):
+    """The shared scene's model and findings as a report.json (no scan behind it)."""
+    from scaffscan.io import write_report
+    from scaffscan.model import Report
+
+    path = tmp_path / "small.json"
+    write_report(Report(scene.report.model, findings=scene.report.findings), path)
+    return path
+
+
 def test_a_file_where_the_output_folder_should_be(
-    synth_site, tmp_path, capsys, run_cli, error_line
+    small_scan, tmp_path, capsys, run_cli, error_line
 ):
     blocker = tmp_path / "taken"
     blocker.write_text("x")
     code, _ = run_cli(
-        ["inspect", str(synth_site), "--out", str(blocker / "sub"), "--formats", "all"]
+        ["inspect", str(small_scan), "--out", str(blocker / "sub"), "--formats", "all"]
     )
     assert code == 2
     assert "is a file, not a folder" in error_line(capsys)
-    code, _ = run_cli(["inspect", str(synth_site), "--out", str(blocker)])
+    code, _ = run_cli(["inspect", str(small_scan), "--out", str(blocker)])
     assert code == 2
     assert "is not a folder" in error_line(capsys)
-    assert [p.name for p in tmp_path.iterdir()] == ["taken"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.las", "taken"]
 
 
 @pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_an_output_folder_that_is_not_writable(synth_site, tmp_path, capsys, run_cli, error_line):
+def test_an_output_folder_that_is_not_writable(small_scan, tmp_path, capsys, run_cli, error_line):
     locked = tmp_path / "locked"
     locked.mkdir()
     locked.chmod(0o500)
     try:
-        code, _ = run_cli(["inspect", str(synth_site), "--out", str(locked / "out")])
+        code, _ = run_cli(["inspect", str(small_scan), "--out", str(locked / "out")])
         assert code == 2
         assert "not writable" in error_line(capsys)
     finally:
@@ -91,20 +113,20 @@ def test_an_output_folder_that_is_not_writable(synth_site, tmp_path, capsys, run
 
 
 def test_an_unknown_format_is_refused_before_any_work(
-    synth_site, tmp_path, capsys, run_cli, error_line
+    small_scan, tmp_path, capsys, run_cli, error_line
 ):
     code, _ = run_cli(
-        ["inspect", str(synth_site), "--out", str(tmp_path / "o"), "--formats", "html,stl"]
+        ["inspect", str(small_scan), "--out", str(tmp_path / "o"), "--formats", "html,stl"]
     )
     assert code == 2
     assert "unknown format 'stl'" in error_line(capsys)
-    assert list(tmp_path.iterdir()) == []
+    assert [p.name for p in tmp_path.iterdir()] == ["scan.las"]
 
 
 def test_export_refuses_a_missing_folder_and_a_las_without_the_scan(
-    inspected_site, tmp_path, capsys, run_cli, error_line
+    small_report, tmp_path, capsys, run_cli, error_line
 ):
-    report_json, _ = inspected_site
+    report_json = small_report
     code, _ = run_cli(
         ["export", str(report_json), "--to", "ifc", "--out", str(tmp_path / "no" / "r.ifc")]
     )
@@ -112,16 +134,16 @@ def test_export_refuses_a_missing_folder_and_a_las_without_the_scan(
     assert "does not exist" in error_line(capsys)
     moved = tmp_path / "report.json"
     doc = json.loads(report_json.read_text())
-    doc["input"]["path"] = str(tmp_path / "gone.laz")
+    doc["input"] = {"path": str(tmp_path / "gone.laz"), "format": "laz", "n_points": 5000}
     moved.write_text(json.dumps(doc))
     code, _ = run_cli(["export", str(moved), "--to", "las", "--out", str(tmp_path / "l.laz")])
     assert code == 2
     assert "pass --cloud" in error_line(capsys)
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json"]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["report.json", "small.json"]
 
 
-def test_no_progress_when_not_a_terminal(inspected_site, tmp_path, capsys, run_cli):
-    report_json, _ = inspected_site
+def test_no_progress_when_not_a_terminal(small_report, tmp_path, capsys, run_cli):
+    report_json = small_report
     code, text = run_cli(
         ["export", str(report_json), "--to", "dxf", "--out", str(tmp_path / "r.dxf")]
     )
