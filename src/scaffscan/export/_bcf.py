@@ -6,7 +6,8 @@ GPL-3.0): ``bcf.version``, ``extensions.xml`` and, per topic, ``<guid>/markup.bc
 priority = severity, labels = defect and clause, description = message with measured value and
 limit) and ``<guid>/viewpoint.bcfv`` (a perspective camera 4 m from the finding's place,
 looking at it, z up; the IFC GUIDs of the components the finding names, selected). Topic and
-viewpoint GUIDs are stable for a report, so re-exporting gives the same file.
+viewpoint GUIDs are stable for a report, so a re-export updates the same topics (pass ``when``
+for the same bytes too).
 """
 
 from __future__ import annotations

@@ -1,10 +1,9 @@
 """3D DXF through ezdxf: one layer per kind (``SCAFF_UPRIGHT``, ``SCAFF_PLATFORM``, ...).
 
-Tubes are ``LINE`` entities along their axis (start to end, metres, input frame, float64), with
-their diameter as the line's thickness-free XDATA; boards are ``3DFACE`` entities of their top
-face corners; stairs are ``MESH`` entities of their treads and stringers. Every entity carries
-XDATA under the application ``SCAFFSCAN``: the component id, its status and, for tubes, the
-diameter. Places of findings that name no component are ``POINT`` entities on
+Tubes are ``LINE`` entities along their axis (start to end, metres, input frame, float64);
+boards are ``3DFACE`` entities of their top face corners; stairs are ``MESH`` entities of their
+treads and stringers. Every entity carries XDATA under the application ``SCAFFSCAN``: the
+component id, its status and the tube's diameter or the board's thickness. Places of findings that name no component are ``POINT`` entities on
 ``SCAFF_FINDING``. Units: metres (``$INSUNITS`` 6).
 """
 
