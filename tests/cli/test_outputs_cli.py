@@ -166,3 +166,14 @@ def test_on_a_terminal_the_stages_are_said_with_their_times(monkeypatch, capsys)
     with _main._progress("work", quiet=True, stages=((1.0, "never said"),)) as tick:
         tick(1.0)
     assert "never said" not in capsys.readouterr().err
+
+
+def test_formats_parse_all_aliases_and_refuse_the_unknown():
+    from scaffscan.errors import InvalidInputError
+    from scaffscan.pipeline import parse_formats
+
+    assert parse_formats("all") == ALL_FORMATS
+    assert set(ALL_FORMATS) == {"html", "ifc", "fcstd", "glb", "dxf", "las", "bcf"}
+    assert parse_formats(" IFC, laz,gltf,ifc ") == ("ifc", "las", "glb")
+    with pytest.raises(InvalidInputError, match="unknown format 'step'"):
+        parse_formats("html,step")
