@@ -99,15 +99,24 @@ def test_a_file_where_the_output_folder_should_be(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["scan.las", "taken"]
 
 
-@pytest.mark.skipif(os.geteuid() == 0, reason="root writes into read-only folders")
-def test_an_output_folder_that_is_not_writable(small_scan, tmp_path, capsys, run_cli, error_line):
+def test_an_output_folder_that_is_not_writable(
+    small_scan, tmp_path, capsys, run_cli, error_line, monkeypatch
+):
     locked = tmp_path / "locked"
     locked.mkdir()
     locked.chmod(0o500)
+    if os.geteuid() == 0:  # root writes anywhere: the OS's answer for a user is simulated
+        import scaffscan.pipeline._outputs as outputs
+
+        real = os.access
+        monkeypatch.setattr(
+            outputs.os, "access", lambda p, mode: False if p == locked else real(p, mode)
+        )
     try:
         code, _ = run_cli(["inspect", str(small_scan), "--out", str(locked / "out")])
         assert code == 2
-        assert "not writable" in error_line(capsys)
+        assert "is not writable" in error_line(capsys)
+        assert list(locked.iterdir()) == []
     finally:
         locked.chmod(0o700)
 
