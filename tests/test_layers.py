@@ -30,6 +30,7 @@ RANK = {
     "register": 6,
     "rules": 7,
     "compliance": 7,
+    "bev": 8,
     "pipeline": 9,
     "cli": 10,
     "__main__": 11,

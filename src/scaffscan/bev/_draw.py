@@ -36,7 +36,9 @@ def draw_bev(image: BevImage, units: Sequence[Unit] = ()) -> npt.NDArray[np.uint
         colour = STATUS_COLOURS[None if u.status is None else u.status.value]
         cv2.polylines(rgb, [pts], isClosed=True, color=colour, thickness=2)
         c = np.round(px.mean(axis=0)).astype(int)
-        cv2.putText(rgb, u.id, (int(c[0]) - 8, int(c[1]) + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35, colour, 1)
+        cv2.putText(
+            rgb, u.id, (int(c[0]) - 8, int(c[1]) + 4), cv2.FONT_HERSHEY_SIMPLEX, 0.35, colour, 1
+        )
     return rgb
 
 

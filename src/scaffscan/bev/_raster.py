@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 import numpy.typing as npt
@@ -79,13 +80,14 @@ class BevImage:
     def occupied(self, z_lo: float, z_hi: float) -> npt.NDArray[np.bool_]:
         """Pixels (rows, cols) holding a point in the height band ``z_lo..z_hi`` (at slice
         resolution: the band is widened to whole slices)."""
-        return (self.occupancy & _slice_mask(*self.slices(z_lo, z_hi))) != 0
+        hit: npt.NDArray[np.bool_] = (self.occupancy & _slice_mask(*self.slices(z_lo, z_hi))) != 0
+        return hit
 
     def filled(self, z_lo: float, z_hi: float) -> npt.NDArray[np.int64]:
         """Occupied slices of each pixel (rows, cols) within the band ``z_lo..z_hi``."""
-        return np.bitwise_count(self.occupancy & _slice_mask(*self.slices(z_lo, z_hi))).astype(
-            np.int64
-        )
+        word = self.occupancy & _slice_mask(*self.slices(z_lo, z_hi))
+        out: npt.NDArray[np.int64] = np.bitwise_count(word).astype(np.int64)
+        return out
 
     def floors(self, levels: Sequence[float]) -> npt.NDArray[np.float32]:
         """The highest occupied height of each pixel within each floor's band, metres:
@@ -169,7 +171,7 @@ class BevAccumulator:
     # point's global column is floor(x / res) and its global row floor(-y / res)
     def _grow(self, gc: npt.NDArray[np.int64], gr: npt.NDArray[np.int64]) -> None:
         res = self.params.resolution
-        t = max(int(round(self.params.tile / res)), 1)
+        t = max(round(self.params.tile / res), 1)
         c_lo, c_hi = int(gc.min()) // t * t, (int(gc.max()) // t + 1) * t
         r_lo, r_hi = int(gr.min()) // t * t, (int(gr.max()) // t + 1) * t
         (c0, r0), (rows, cols) = self._ij0, self._shape
@@ -185,7 +187,7 @@ class BevAccumulator:
                 "crop the map, or pass it in a local frame, not site-grid coordinates"
             )
         shape = (r_hi - r_lo, c_hi - c_lo)
-        new = {
+        new: dict[str, npt.NDArray[Any]] = {
             "_count": np.zeros(shape, np.uint32),
             "_max": np.full(shape, -np.inf, np.float32),
             "_min": np.full(shape, np.inf, np.float32),
@@ -228,21 +230,24 @@ class BevAccumulator:
         """A frozen copy of the raster so far."""
         (c0, r0), shape = self._ij0, self._shape
         res = self.params.resolution
-        grid = BevGrid(x0=c0 * res, y1=-r0 * res, resolution=res, shape=shape, to_input=self.to_input)
+        grid = BevGrid(
+            x0=c0 * res, y1=-r0 * res, resolution=res, shape=shape, to_input=self.to_input
+        )
         has = self._count > 0
+        count = self._count.copy()
         mx = np.where(has, self._max, np.nan).astype(np.float32)
         mn = np.where(has, self._min, np.nan).astype(np.float32)
-        arrays = [self._count.copy(), mx, mn, self._occ.copy()]
-        for a in arrays:
+        occ = self._occ.copy()
+        for a in (count, mx, mn, occ):
             a.flags.writeable = False
         return BevImage(
             grid=grid,
             z0=float(self.z0 if self.z0 is not None else 0.0),
             slice_height=self.params.slice_height,
-            count=arrays[0],
-            max_z=arrays[1],
-            min_z=arrays[2],
-            occupancy=arrays[3],
+            count=count,
+            max_z=mx,
+            min_z=mn,
+            occupancy=occ,
             n_points=self.n_points,
         )
 
@@ -284,4 +289,3 @@ def render_bev(
         z0 = lo if z0 is None else z0
     acc = BevAccumulator(z0=z0, params=params, to_input=to_input)
     return acc.add(p).image()
-

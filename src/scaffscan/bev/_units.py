@@ -205,10 +205,12 @@ def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatA
     # one when grown by a pixel are not uprights
     grow = 1
     grown = cv2.dilate(mask, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
-    m, glab, gstats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
-    wide = np.maximum(gstats[:, cv2.CC_STAT_WIDTH], gstats[:, cv2.CC_STAT_HEIGHT]) > biggest + 2 * grow
+    _, glab, gstats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+    wide = (
+        np.maximum(gstats[:, cv2.CC_STAT_WIDTH], gstats[:, cv2.CC_STAT_HEIGHT]) > biggest + 2 * grow
+    )
     wide[0] = True
-    mask[wide[glab]] = 0
+    mask[wide[np.asarray(glab, dtype=np.intp)]] = 0
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
     weight = image.count.astype(np.float64)
     rows, cols = np.indices(image.grid.shape)
@@ -234,11 +236,11 @@ def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatA
     return image.grid.to_metres(np.asarray(out))
 
 
-def _clusters(values: FloatArray, gap: float) -> list[FloatArray]:
+def _clusters(values: FloatArray, gap: float) -> list[npt.NDArray[np.intp]]:
     order = np.argsort(values)
     v = values[order]
     cuts = np.flatnonzero(np.diff(v) > gap) + 1
-    return [order[g] for g in np.split(np.arange(len(v)), cuts)]
+    return [np.asarray(order[g], dtype=np.intp) for g in np.split(np.arange(len(v)), cuts)]
 
 
 def _grid_axis(points: FloatArray, reach: float) -> float:
@@ -281,7 +283,7 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     def seen(u: float, v: float) -> bool:
         return bool((np.hypot(uv[:, 0] - u, uv[:, 1] - v) < near).any())
 
-    units = []
+    units: list[Unit] = []
     for j in range(len(rows) - 1):
         if not p.bay_min <= rows[j + 1] - rows[j] <= p.bay_max:
             continue
@@ -339,7 +341,9 @@ def _expected_pixels(unit: Unit, image: BevImage, p: BevParams) -> tuple[int, in
     la, lb = float(np.hypot(*a)), float(np.hypot(*b))
     r2 = image.grid.resolution**2
     inner = max(la - 2 * p.inset, 0) * max(lb - 2 * p.inset, 0) / r2
-    rim = ((la + 2 * p.edge) * (lb + 2 * p.edge) - max(la - 2 * p.edge, 0) * max(lb - 2 * p.edge, 0)) / r2
+    rim = (
+        (la + 2 * p.edge) * (lb + 2 * p.edge) - max(la - 2 * p.edge, 0) * max(lb - 2 * p.edge, 0)
+    ) / r2
     return max(int(inner), 1), max(int(rim), 1)
 
 
@@ -370,7 +374,7 @@ def site_levels(
     ground = _ground(image)
     on = (best >= p.deck_present) & (zk > ground + 1.0)
     levels: list[float] = []
-    for k in np.flatnonzero(on):
+    for k in np.flatnonzero(on).tolist():
         z = float(image.z0 + (k + 1) * image.slice_height)  # the top of the slice: the deck
         if levels and z - levels[-1] < p.same_level:
             levels[-1] = z
@@ -449,7 +453,10 @@ def _verdict(unit: Unit, p: BevParams) -> Unit:
             reason=f"the map does not show the level at {lf.z:.2f} m: deck {lf.deck:.0%} of "
             f"the bay, frame {lf.frame:.0%} seen",
         )
-    ev = [min((lf.deck if lf.state == "deck" else lf.stair / p.stair_present * p.deck_present), 1.0) for lf in lifts]
+    ev = [
+        min((lf.deck if lf.state == "deck" else lf.stair / p.stair_present * p.deck_present), 1.0)
+        for lf in lifts
+    ]
     kinds = "/".join(lf.state for lf in lifts)
     return replace(
         unit,

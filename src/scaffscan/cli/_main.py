@@ -340,6 +340,97 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_bev(args: argparse.Namespace) -> int:
+    t0 = time.perf_counter()
+    with _progress("judging the scaffold units from the bird's-eye view") as tick:
+        res, js, png = pipeline.bev_file(
+            args.scan,
+            args.out,
+            inspect_scan=not args.no_inspect,
+            units=args.units,
+            rules=args.rules,
+            rng=args.seed,
+            progress=tick,
+        )
+    if args.json:
+        print(json.dumps(res.to_dict()))
+        return 0
+    con = _out()
+    n = res.summary()
+    con.print(
+        f"[bold]{len(res.units)} units[/bold]: {n['safe']} safe, {n['unsafe']} unsafe, "
+        f"{n['not_observed']} not observed ({time.perf_counter() - t0:.1f} s)"
+    )
+    for d in res.units_dicts():
+        insp = f"  inspection {d['inspection_status']}" if d["inspection_status"] else ""
+        con.print(
+            f"  {d['id']:>4} {d['x']:9.2f} {d['y']:9.2f}  {d['status']:<12} {d['reason']}{insp}"
+        )
+    for d in res.disagreements:
+        con.print(
+            f"  [yellow]disagreement[/yellow] {d['unit']}: bev {d['bev']}, "
+            f"inspection {d['inspection']} ({', '.join(d['inspection_findings']) or 'no finding'})"
+        )
+    for note in res.notes:
+        con.print(f"  note: {note}")
+    con.print(f"  units   {js}\n  image   {png}")
+    return 0
+
+
+def _cmd_watch(args: argparse.Namespace) -> int:
+    def update(u: pipeline.WatchUpdate) -> None:
+        print(json.dumps(u.to_dict()), flush=True)
+
+    def note(line: str) -> None:
+        print(f"scaffscan: {line}", file=sys.stderr, flush=True)
+
+    pipeline.watch(
+        args.source,
+        args.out,
+        on_update=update,
+        on_note=note,
+        min_interval=args.interval,
+        timeout=args.timeout,
+        topic=args.topic,
+        bag_messages=args.bag_messages,
+    )
+    return 0
+
+
+def _cmd_patrol(args: argparse.Namespace) -> int:
+    from scaffscan.bev import read_trajectory, record_waypoints, replay_route
+
+    if args.action == "record":
+        t, xyz = read_trajectory(args.trajectory)
+        wps = record_waypoints(t, xyz, every=args.every)
+        text = "x,y,z\n" + "".join(f"{x:.4f},{y:.4f},{z:.4f}\n" for x, y, z in wps)
+        if args.out:
+            from scaffscan.bev import write_atomic
+
+            write_atomic(args.out, text.encode())
+            print(f"{len(wps)} waypoints written to {args.out}")
+        else:
+            sys.stdout.write(text)
+        return 0
+    from scaffscan.bev import read_route
+
+    wps = read_route(args.route)
+    t, xyz = read_trajectory(args.trajectory)
+    last = -1
+    for (i, goal), ti in zip(replay_route(wps, xyz, radius=args.radius), t, strict=True):
+        if i != last:
+            g = None if goal is None else [round(float(v), 3) for v in goal]
+            print(json.dumps({"t": round(float(ti), 3), "goal_index": i, "goal": g}), flush=True)
+            last = i
+    done = last >= len(wps)
+    print(
+        f"{min(last, len(wps))} of {len(wps)} waypoints reached"
+        + ("" if done else " (route not finished)"),
+        file=sys.stderr,
+    )
+    return 0
+
+
 # ---------------------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
     """The ``scaffscan`` parser: one function below adds each subcommand, in the help's order."""
@@ -357,6 +448,9 @@ def _parser() -> argparse.ArgumentParser:
     _add_rules(sub)
     _add_design(sub)
     _add_evaluate(sub)
+    _add_bev(sub)
+    _add_watch(sub)
+    _add_patrol(sub)
     return p
 
 
@@ -529,6 +623,82 @@ def _add_evaluate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     p.add_argument("--cloud", help="the scan, to leave out truth components it did not see")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_evaluate)
+
+
+def _add_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``bev`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "bev",
+        help="bird's-eye view of a scan: units safe / unsafe / not observed, and an image",
+        description="Render the scan's bird's-eye view and judge each scaffold unit (a bay in "
+        "plan, all its lifts): unsafe where a lift lacks both a deck and a stair, not_observed "
+        "where the map does not show enough, safe otherwise. Units are the as-built bays of "
+        "the geometric inspection (whose verdict each unit also carries), or found on the "
+        "image where it finds none. Writes OUT/units.json and OUT/bev.png.",
+    )
+    p.add_argument("scan", help="the scan or map (LAS/LAZ, PLY, PCD, E57, XYZ)")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--units", choices=("mm", "cm", "m", "in", "ft"), default="m")
+    p.add_argument("--rules", default="en", help="the inspection's rule pack (default: en)")
+    p.add_argument(
+        "--no-inspect",
+        action="store_true",
+        help="skip the geometric inspection: find units on the image (the map's z must be up)",
+    )
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--json", action="store_true", help="print units.json instead of a summary")
+    p.set_defaults(func=_cmd_bev)
+
+
+def _add_watch(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``watch`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "watch",
+        help="follow a growing map; print the units once a second as JSON lines",
+        description="Follow a folder that map snapshots (PCD, PLY, LAS) are written into "
+        "(names starting with a dot are still being written), or a ROS 1 / ROS 2 bag of "
+        "sensor_msgs/PointCloud2; at most once per interval print one JSON line "
+        '{"t", "n_points", "units": [...]} and rewrite OUT/bev.png and OUT/units.json. '
+        "Only new points are processed. The map's z must be up.",
+    )
+    p.add_argument("source", help="snapshot folder, or a .bag / .db3 / .mcap bag")
+    p.add_argument("--out", required=True, help="output folder")
+    p.add_argument("--interval", type=float, default=1.0, help="seconds between updates (1)")
+    p.add_argument(
+        "--timeout",
+        type=float,
+        help="folder: stop after this many seconds without a new snapshot (exit 2 if none came)",
+    )
+    p.add_argument("--topic", help="the bag's PointCloud2 topic (default: all)")
+    p.add_argument(
+        "--bag-messages",
+        choices=("scans", "maps"),
+        default="scans",
+        help="a bag's messages are new points (scans) or the whole map so far (maps)",
+    )
+    p.set_defaults(func=_cmd_watch)
+
+
+def _add_patrol(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``patrol`` subcommand (``record`` and ``replay``) and its arguments."""
+    p = sub.add_parser(
+        "patrol",
+        help="waypoints from a trajectory (record) and a route replay (replay)",
+        description="record: keep a waypoint every N seconds of a trajectory (TUM or CSV "
+        "poses). replay: follow a trajectory against a route and print each new goal as a "
+        "JSON line; a goal is reached within the radius in plan.",
+    )
+    acts = p.add_subparsers(dest="action", required=True, metavar="ACTION")
+    r = acts.add_parser("record", help="waypoints from a trajectory")
+    r.add_argument("trajectory", help="TUM (t x y z qx qy qz qw) or CSV (t,x,y,z) poses")
+    r.add_argument("--every", type=float, default=4.0, help="seconds between waypoints (4)")
+    r.add_argument("--out", help="route CSV to write (default: stdout)")
+    r.set_defaults(func=_cmd_patrol)
+    q = acts.add_parser("replay", help="the goals a trajectory reaches along a route")
+    q.add_argument("route", help="route CSV (x,y,z) from patrol record")
+    q.add_argument("trajectory", help="the robot's poses (TUM or CSV)")
+    q.add_argument("--radius", type=float, default=0.6, help="arrival radius, metres (0.6)")
+    q.set_defaults(func=_cmd_patrol)
 
 
 def main(argv: Sequence[str] | None = None) -> int:

@@ -1,10 +1,19 @@
 """The one orchestrator: plain calls, top to bottom.
 
 Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
-simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``) and the
-built-in example (``_demo``).
+simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``), the
+bird's-eye monitor (``_bev``) and the built-in example (``_demo``).
 """
 
+from scaffscan.pipeline._bev import (
+    BEV_SCHEMA,
+    BevResult,
+    WatchUpdate,
+    bev,
+    bev_file,
+    watch,
+    write_bev,
+)
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
 from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
@@ -26,8 +35,10 @@ from scaffscan.pipeline._simulate import (
 )
 
 __all__ = [
+    "BEV_SCHEMA",
     "MIN_POINTS",
     "UNITS",
+    "BevResult",
     "CloudSummary",
     "DemoResult",
     "DesignInput",
@@ -35,6 +46,9 @@ __all__ = [
     "Progress",
     "Scanner",
     "SyntheticScan",
+    "WatchUpdate",
+    "bev",
+    "bev_file",
     "demo",
     "describe_cloud",
     "design",
@@ -47,5 +61,7 @@ __all__ = [
     "stations_path_for",
     "synth",
     "truth_path_for",
+    "watch",
+    "write_bev",
     "write_synthetic",
 ]
