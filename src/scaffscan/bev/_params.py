@@ -57,18 +57,30 @@ class BevParams:
     """A lift's deck window starts this far below its level, metres."""
     deck_above: float = 0.15
     """...and ends this far above it, metres."""
-    deck_present: float = 0.5
-    """A deck is there where its window holds points over this fraction of the bay."""
-    deck_absent: float = 0.12
-    """A deck is missing where its window holds points over less than this fraction (transoms
+    cell: float = 0.25
+    """A bay's interior is judged in cells of about this size, metres, and its outline in
+    segments of this length: a deck is shown where points cover it from end to end, not where
+    half of it is dense."""
+    cell_fill: float = 0.3
+    """A cell holds a deck (or a stair) where this fraction of its pixels holds points."""
+    deck_present: float = 0.9
+    """A deck is there where its window covers this fraction of the bay's cells."""
+    deck_absent: float = 0.2
+    """A deck is missing where its window covers less than this fraction of the cells (transoms
     and boards' edges cross an empty bay); between the two the deck is not observed."""
-    stair_present: float = 0.35
-    """A stair serves a lift where the band below it (clear of both decks) holds points over
-    this fraction of the bay."""
-    frame_seen: float = 0.5
-    """The map shows a lift of a bay where this fraction of the bay's outline holds points at
-    the lift's deck window (its ledgers and transoms): without that, a missing deck is
-    ``not_observed``."""
+    stair_present: float = 0.5
+    """A stair serves a lift where the band below it (clear of both decks) covers this
+    fraction of the bay's cells."""
+    stair_spread: float = 0.5
+    """...and where that many of the band's slices each hold points over 3 % of the bay (a
+    flight climbs through them all; a person on the deck below fills a few pixels of each)."""
+    close_gaps: int = 1
+    """Pixels a point also counts for around its own when shares of a bay are measured (a
+    sparse scan's lines leave gaps on a deck that are not holes in it)."""
+    frame_seen: float = 0.75
+    """The map shows a lift of a bay where this fraction of the segments of the bay's outline
+    hold points at the lift's deck window (its ledgers and transoms): without that, a missing
+    deck is ``not_observed``."""
     edge: float = 0.1
     """Width of the outline band the frame is looked for in, metres."""
     same_level: float = 0.3
@@ -77,10 +89,14 @@ class BevParams:
     def __post_init__(self) -> None:
         for f in fields(self):
             v = getattr(self, f.name)
+            whole = f.type == "int"
+            ok = isinstance(v, int) if whole else isinstance(v, int | float)
             if (
                 isinstance(v, bool)
-                or not isinstance(v, int | float)
+                or not ok
                 or not math.isfinite(v)
-                or v <= 0
+                or v < 0
+                or (v == 0 and not whole)
             ):
-                raise InvalidInputError(f"BevParams.{f.name} must be a number > 0; got {v!r}")
+                kind = "a whole number >= 0" if whole else "a number > 0"
+                raise InvalidInputError(f"BevParams.{f.name} must be {kind}; got {v!r}")

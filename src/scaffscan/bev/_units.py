@@ -30,7 +30,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan.bev._params import BevParams
-from scaffscan.bev._raster import N_SLICES, BevImage
+from scaffscan.bev._raster import N_SLICES, BevImage, _slice_mask
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Bay
@@ -303,84 +303,115 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
 # ------------------------------------------------------------------------------ verdicts
 @dataclass(frozen=True)
 class _Masks:
+    """A unit's pixels: the interior (inset) split into cells of about ``cell`` metres, and
+    the outline band split into segments of about ``cell`` along each side. Pixels off the
+    raster are left out; the counts are those of the whole unit."""
+
     interior: npt.NDArray[np.intp]
+    interior_cell: npt.NDArray[np.intp]
+    n_cells: int
+    cell_pixels: float
     outline: npt.NDArray[np.intp]
+    outline_segment: npt.NDArray[np.intp]
+    n_segments: int
 
 
 def _unit_masks(image: BevImage, unit: Unit, p: BevParams) -> _Masks:
-    """Flat pixel indices of a unit's interior (inset) and of its outline band."""
+    """The flat pixel indices of a unit's interior and outline, and their cells."""
     g = image.grid
+    o, a, b = unit.corners[0], unit.corners[1] - unit.corners[0], unit.corners[3] - unit.corners[0]
+    la, lb = float(np.hypot(*a)), float(np.hypot(*b))
+    ia, ib = max(la - 2 * p.inset, g.resolution), max(lb - 2 * p.inset, g.resolution)
+    nu, nv = max(round(ia / p.cell), 1), max(round(ib / p.cell), 1)
+    sides = np.array([lb, la, lb, la])  # the sides u = 0, v = 0, u = la, v = lb
+    n_seg = np.maximum(np.round(sides / p.cell).astype(np.intp), 1)
+    offsets = np.concatenate([[0], np.cumsum(n_seg)[:-1]])
+    cell_px = ia / nu * ib / nv / g.resolution**2
+    none = np.zeros(0, np.intp)
+    empty = _Masks(none, none, nu * nv, cell_px, none, none, int(n_seg.sum()))
     px = g.to_pixel(unit.corners)
     pad = (p.edge + p.inset) / g.resolution + 2
     c_lo = int(max(np.floor(px[:, 0].min() - pad), 0))
     c_hi = int(min(np.ceil(px[:, 0].max() + pad), g.shape[1]))
     r_lo = int(max(np.floor(px[:, 1].min() - pad), 0))
     r_hi = int(min(np.ceil(px[:, 1].max() + pad), g.shape[0]))
-    empty = _Masks(np.zeros(0, np.intp), np.zeros(0, np.intp))
-    if c_hi <= c_lo or r_hi <= r_lo:
+    if c_hi <= c_lo or r_hi <= r_lo or la < 1e-6 or lb < 1e-6:
         return empty
     rr, cc = np.mgrid[r_lo:r_hi, c_lo:c_hi]
     xy = g.to_metres(np.column_stack([cc.ravel() + 0.5, rr.ravel() + 0.5]))
-    o, a, b = unit.corners[0], unit.corners[1] - unit.corners[0], unit.corners[3] - unit.corners[0]
-    la, lb = float(np.hypot(*a)), float(np.hypot(*b))
-    if la < 1e-6 or lb < 1e-6:
-        return empty
     u = (xy - o) @ (a / la)
     v = (xy - o) @ (b / lb)
     flat = (rr.ravel() * g.shape[1] + cc.ravel()).astype(np.intp)
     inside = (u > p.inset) & (u < la - p.inset) & (v > p.inset) & (v < lb - p.inset)
+    iu = np.clip(((u[inside] - p.inset) / ia * nu).astype(np.intp), 0, nu - 1)
+    iv = np.clip(((v[inside] - p.inset) / ib * nv).astype(np.intp), 0, nv - 1)
     within = (u > -p.edge) & (u < la + p.edge) & (v > -p.edge) & (v < lb + p.edge)
     rim = within & ~((u > p.edge) & (u < la - p.edge) & (v > p.edge) & (v < lb - p.edge))
-    return _Masks(flat[inside], flat[rim])
+    ur, vr = u[rim], v[rim]
+    side = np.argmin(
+        np.column_stack([np.abs(ur), np.abs(vr), np.abs(ur - la), np.abs(vr - lb)]), axis=1
+    )
+    along = np.clip(np.where(side % 2 == 0, vr, ur), 0.0, None)
+    seg = np.minimum((along / sides[side] * n_seg[side]).astype(np.intp), n_seg[side] - 1)
+    return _Masks(
+        flat[inside],
+        (iu * nv + iv).astype(np.intp),
+        nu * nv,
+        cell_px,
+        flat[rim],
+        (seg + offsets[side]).astype(np.intp),
+        int(n_seg.sum()),
+    )
 
 
-def _expected_pixels(unit: Unit, image: BevImage, p: BevParams) -> tuple[int, int]:
-    """How many interior and outline pixels the unit would have on an unbounded raster."""
-    a = unit.corners[1] - unit.corners[0]
-    b = unit.corners[3] - unit.corners[0]
-    la, lb = float(np.hypot(*a)), float(np.hypot(*b))
-    r2 = image.grid.resolution**2
-    inner = max(la - 2 * p.inset, 0) * max(lb - 2 * p.inset, 0) / r2
-    rim = (
-        (la + 2 * p.edge) * (lb + 2 * p.edge) - max(la - 2 * p.edge, 0) * max(lb - 2 * p.edge, 0)
-    ) / r2
-    return max(int(inner), 1), max(int(rim), 1)
+def _closed(image: BevImage, reach: int) -> npt.NDArray[np.uint64]:
+    """The occupancy word of each pixel or'ed with its neighbours' within ``reach`` pixels: a
+    sparse scan's lines leave gaps between them on a deck that are not holes in it."""
+    occ = image.occupancy
+    if reach <= 0 or occ.size == 0:
+        return occ
+    rows, cols = occ.shape
+    pad = np.zeros((rows + 2 * reach, cols + 2 * reach), np.uint64)
+    out = np.zeros_like(occ)
+    pad[reach : reach + rows, reach : reach + cols] = occ
+    for dr in range(2 * reach + 1):
+        for dc in range(2 * reach + 1):
+            out |= pad[dr : dr + rows, dc : dc + cols]
+    return out
 
 
-def _fraction(hit: npt.NDArray[np.bool_], idx: npt.NDArray[np.intp], expected: int) -> float:
-    """Share of the ``expected`` pixels that are hit (pixels off the raster count as empty)."""
-    return min(float(hit.reshape(-1)[idx].sum()) / expected, 1.0) if len(idx) else 0.0
+def _band(image: BevImage, z_lo: float, z_hi: float) -> np.uint64:
+    """The occupancy bits of the slices meeting ``z_lo..z_hi``."""
+    return _slice_mask(*image.slices(z_lo, z_hi))
 
 
-def site_levels(
-    image: BevImage, units: Sequence[Unit], *, params: BevParams | None = None
-) -> tuple[float, ...]:
-    """The deck levels of the site, raster frame, metres: the heights (a metre or more above
-    the ground) where some unit's interior is covered by ``deck_present`` at one slice."""
-    p = params or BevParams()
-    if not units:
-        return ()
-    best = np.zeros(N_SLICES)
-    for u in units:
-        m = _unit_masks(image, u, p)
-        n_in, _ = _expected_pixels(u, image, p)
-        if len(m.interior) == 0:
-            continue
-        words = image.occupancy.reshape(-1)[m.interior]
-        for k in range(N_SLICES):
-            frac = float(((words >> np.uint64(k)) & np.uint64(1)).sum()) / n_in
-            best[k] = max(best[k], frac)
-    zk = image.z0 + (np.arange(N_SLICES) + 0.5) * image.slice_height
-    ground = _ground(image)
-    on = (best >= p.deck_present) & (zk > ground + 1.0)
-    levels: list[float] = []
-    for k in np.flatnonzero(on).tolist():
-        z = float(image.z0 + (k + 1) * image.slice_height)  # the top of the slice: the deck
-        if levels and z - levels[-1] < p.same_level:
-            levels[-1] = z
-        else:
-            levels.append(z)
-    return tuple(levels)
+def _cells_covered(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks, fill: float) -> float:
+    """Share of the unit's interior cells with ``fill`` of their pixels holding a point in
+    the slices of ``word``."""
+    if not len(m.interior):
+        return 0.0
+    hit = (occ.reshape(-1)[m.interior] & word) != 0
+    per = np.bincount(m.interior_cell[hit], minlength=m.n_cells)
+    return float((per >= fill * m.cell_pixels).sum()) / m.n_cells
+
+
+def _pixels_hit(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks) -> float:
+    """Share of the unit's interior pixels (off-raster ones count as empty) holding a point in
+    the slices of ``word``."""
+    if not len(m.interior):
+        return 0.0
+    n = max(m.n_cells * m.cell_pixels, 1.0)
+    return min(float(((occ.reshape(-1)[m.interior] & word) != 0).sum()) / n, 1.0)
+
+
+def _segments_seen(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks) -> float:
+    """Share of the unit's outline segments where two pixels at least hold a point in the
+    slices of ``word``."""
+    if not len(m.outline):
+        return 0.0
+    hit = (occ.reshape(-1)[m.outline] & word) != 0
+    per = np.bincount(m.outline_segment[hit], minlength=m.n_segments)
+    return float((per >= 2).sum()) / m.n_segments
 
 
 def _ground(image: BevImage) -> float:
@@ -389,24 +420,66 @@ def _ground(image: BevImage) -> float:
     return float(np.median(image.min_z[has])) if has.any() else image.z0
 
 
-def _judge(image: BevImage, unit: Unit, levels: Sequence[float], p: BevParams) -> Unit:
+def site_levels(
+    image: BevImage, units: Sequence[Unit], *, params: BevParams | None = None
+) -> tuple[float, ...]:
+    """The deck levels of the site, raster frame, metres: the heights (a metre or more above
+    the ground) where some unit's interior cells are covered by ``deck_present`` within two
+    slices."""
+    p = params or BevParams()
+    if not units:
+        return ()
+    occ = _closed(image, p.close_gaps)
+    best = np.zeros(N_SLICES)
+    for u in units:
+        m = _unit_masks(image, u, p)
+        if len(m.interior) == 0:
+            continue
+        for k in range(N_SLICES - 1):
+            best[k] = max(best[k], _cells_covered(occ, _slice_mask(k, k + 2), m, p.cell_fill))
+    zk = image.z0 + (np.arange(N_SLICES) + 1.0) * image.slice_height
+    on = (best >= p.deck_present) & (zk > _ground(image) + 1.0)
+    levels: list[float] = []
+    for k in np.flatnonzero(on).tolist():
+        z = float(zk[k])  # the boundary between the pair's slices: the deck
+        if levels and z - levels[-1] < p.same_level:
+            levels[-1] = (levels[-1] + z) / 2
+        else:
+            levels.append(z)
+    return tuple(levels)
+
+
+def _stair(
+    image: BevImage, occ: npt.NDArray[np.uint64], m: _Masks, below: float, z: float, p: BevParams
+) -> tuple[float, float]:
+    """The share of the bay's cells holding points in the band between two levels (clear of
+    both decks), and the share of the band's slices that hold points over 3 % of the bay: a
+    flight climbs through them all, a person or a stack on the deck below fills few pixels."""
+    lo = below + p.deck_above + image.slice_height
+    hi = z - p.deck_below - image.slice_height
+    k_lo, k_hi = image.slices(lo, hi)
+    k_lo, k_hi = max(k_lo, 0), min(k_hi, N_SLICES)
+    if hi <= lo or k_hi <= k_lo:
+        return 0.0, 0.0
+    union = _cells_covered(occ, _slice_mask(k_lo, k_hi), m, p.cell_fill)
+    per = [_pixels_hit(occ, _slice_mask(k, k + 1), m) for k in range(k_lo, k_hi)]
+    return union, sum(f >= 0.03 for f in per) / len(per)
+
+
+def _judge(
+    image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, levels: Sequence[float], p: BevParams
+) -> Unit:
     m = _unit_masks(image, unit, p)
-    n_in, n_rim = _expected_pixels(unit, image, p)
-    rim_top = image.max_z.reshape(-1)[m.outline] if len(m.outline) else np.zeros(0)
-    top = float(np.nanmax(rim_top)) if len(rim_top) and np.isfinite(rim_top).any() else -np.inf
-    ground = _ground(image)
-    served = [z for z in sorted(levels) if z <= top - 0.3]
     states = []
-    below = ground
-    for z in served:
-        deck_hit = image.occupied(z - p.deck_below, z + p.deck_above)
-        deck = _fraction(deck_hit, m.interior, n_in)
-        frame = _fraction(deck_hit, m.outline, n_rim)
-        lo, hi = below + p.deck_above + image.slice_height, z - p.deck_below - image.slice_height
-        stair = _fraction(image.occupied(lo, hi), m.interior, n_in) if hi > lo else 0.0
+    below = _ground(image)
+    for z in sorted(levels):
+        window = _band(image, z - p.deck_below, z + p.deck_above)
+        deck = _cells_covered(occ, window, m, p.cell_fill)
+        frame = _segments_seen(occ, window, m)
+        stair, spread = _stair(image, occ, m, below, z, p)
         if deck >= p.deck_present:
             state = "deck"
-        elif stair >= p.stair_present:
+        elif stair >= p.stair_present and spread >= p.stair_spread:
             state = "stair"
         elif frame >= p.frame_seen and deck <= p.deck_absent:
             state = "missing"
@@ -426,16 +499,13 @@ def _verdict(unit: Unit, p: BevParams) -> Unit:
         return replace(
             unit,
             status=UnitStatus.UNSAFE,
-            score=min(lf.frame, 1.0) * (1.0 - lf.deck / max(p.deck_absent, 1e-9)) * 0.5 + 0.5,
-            reason=f"no deck nor stair at {lf.z:.2f} m: {lf.deck:.0%} of the bay holds points "
-            f"at deck level while {lf.frame:.0%} of its frame is seen there",
+            score=0.5 + 0.5 * lf.frame * (1.0 - lf.deck / max(p.deck_absent, 1e-9)),
+            reason=f"no deck nor stair at {lf.z:.2f} m: {lf.deck:.0%} of the bay's cells hold "
+            f"points at deck level while {lf.frame:.0%} of its frame is seen there",
         )
     if not lifts:
         return replace(
-            unit,
-            status=UnitStatus.NOT_OBSERVED,
-            score=0.0,
-            reason="no working level seen in this unit",
+            unit, status=UnitStatus.NOT_OBSERVED, score=0.0, reason="no working level known"
         )
     if unit.n_corners_seen < 4:
         return replace(
@@ -450,13 +520,10 @@ def _verdict(unit: Unit, p: BevParams) -> Unit:
             unit,
             status=UnitStatus.NOT_OBSERVED,
             score=1.0 - len(unseen) / len(lifts),
-            reason=f"the map does not show the level at {lf.z:.2f} m: deck {lf.deck:.0%} of "
-            f"the bay, frame {lf.frame:.0%} seen",
+            reason=f"the map does not show the level at {lf.z:.2f} m: deck on {lf.deck:.0%} of "
+            f"the bay's cells, {lf.frame:.0%} of its frame seen",
         )
-    ev = [
-        min((lf.deck if lf.state == "deck" else lf.stair / p.stair_present * p.deck_present), 1.0)
-        for lf in lifts
-    ]
+    ev = [lf.deck if lf.state == "deck" else lf.stair for lf in lifts]
     kinds = "/".join(lf.state for lf in lifts)
     return replace(
         unit,
@@ -482,19 +549,21 @@ def judge_units(
     units : sequence of Unit
         From :func:`units_from_bays` or :func:`detect_units`.
     levels : array_like of float, optional
-        The site's deck levels, raster frame, metres. Default: the union of the units' own
-        levels, or, where none has any, :func:`site_levels`. A unit serves the levels below
-        its frame's top.
+        The deck levels every unit serves, raster frame, metres. Default: each unit's own
+        (a bay's lifts), else the site's (:func:`site_levels`). A level the map does not show
+        in a unit leaves it ``not_observed``: an unseen top lift is not a lift that is not
+        there.
+    params : BevParams, optional
     """
     p = params or BevParams()
-    if levels is None:
-        own = sorted({z for u in units for z in u.levels})
-        merged: list[float] = []
-        for z in own:
-            if merged and z - merged[-1] < p.same_level:
-                continue
-            merged.append(z)
-        lv: Sequence[float] = merged or site_levels(image, units, params=p)
-    else:
-        lv = [float(z) for z in np.atleast_1d(np.asarray(levels, dtype=np.float64))]
-    return tuple(_judge(image, u, lv, p) for u in units)
+    occ = _closed(image, p.close_gaps)
+    if levels is not None:
+        given = [float(z) for z in np.atleast_1d(np.asarray(levels, dtype=np.float64))]
+        return tuple(_judge(image, occ, u, given, p) for u in units)
+    site: Sequence[float] | None = None
+    out = []
+    for u in units:
+        if not u.levels and site is None:
+            site = site_levels(image, units, params=p)
+        out.append(_judge(image, occ, u, u.levels or site or (), p))
+    return tuple(out)
