@@ -19,7 +19,11 @@ from scaffscan.geometry import RigidTransform
 def _truth_status(sampled):
     """Each truth bay's expected verdict: unsafe where a platform was removed or the stair
     dropped, safe otherwise."""
-    bad = {d["bay"] for d in sampled.truth.metadata.get("defects", []) if d["defect"] == "missing_platform"}
+    bad = {
+        d["bay"]
+        for d in sampled.truth.metadata.get("defects", [])
+        if d["defect"] == "missing_platform"
+    }
     has_stair = any(c.kind.value == "stair" for c in sampled.truth)
     out = {}
     for b in sampled.truth.bays:
@@ -120,7 +124,9 @@ def test_the_background_alone_gives_no_unit():
     rng = np.random.default_rng(12)
     ground = np.column_stack([rng.uniform(-5, 5, (20000, 2)), rng.normal(0, 0.01, 20000)])
     person = np.column_stack([rng.normal([1, 1], 0.12, (3000, 2)), rng.uniform(0, 1.8, 3000)])
-    wall = np.column_stack([rng.uniform(-5, 5, 20000), np.full(20000, -2.0), rng.uniform(0, 6, 20000)])
+    wall = np.column_stack(
+        [rng.uniform(-5, 5, 20000), np.full(20000, -2.0), rng.uniform(0, 6, 20000)]
+    )
     img = render_bev(np.vstack([ground, person, wall]))
     assert len(find_uprights(img)) == 0
     assert detect_units(img) == ()
