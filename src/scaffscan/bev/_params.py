@@ -65,6 +65,9 @@ class BevParams:
     """A cell holds a deck (or a stair) where this fraction of its pixels holds points."""
     deck_present: float = 0.9
     """A deck is there where its window covers this fraction of the bay's cells."""
+    level_present: float = 0.5
+    """A height is one of the site's deck levels where some unit's cells are covered over this
+    fraction there (lenient: a level missed would go unjudged)."""
     deck_absent: float = 0.2
     """A deck is missing where its window covers less than this fraction of the cells (transoms
     and boards' edges cross an empty bay); between the two the deck is not observed."""

@@ -191,11 +191,14 @@ def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatA
     points fill ``upright_min_height`` and ``upright_fill`` of their height span."""
     p = params or BevParams()
     need = int(np.ceil(p.upright_min_height / image.slice_height))
-    filled = np.bitwise_count(image.occupancy).astype(np.int64)
+    # only what stands above the ground counts: a person on clutter is not an upright
+    reach = image.z0 + N_SLICES * image.slice_height
+    above = image.occupancy & _band(image, _ground(image) + 0.3, reach)
+    filled = np.bitwise_count(above).astype(np.int64)
     cand = np.flatnonzero(filled >= need)
     if len(cand) == 0:
         return np.zeros((0, 2))
-    words = image.occupancy.reshape(-1)[cand]
+    words = above.reshape(-1)[cand]
     span = _highest_bit(words) - _lowest_bit(words) + 1
     keep = cand[filled.reshape(-1)[cand] >= p.upright_fill * span]
     mask = np.zeros(image.grid.shape, dtype=np.uint8)
@@ -244,16 +247,22 @@ def _clusters(values: FloatArray, gap: float) -> list[npt.NDArray[np.intp]]:
 
 
 def _grid_axis(points: FloatArray, reach: float) -> float:
-    """The scaffold grid's direction in plan, radians (mod 90 degrees): the mean of the
-    directions between near uprights, folded four times round the circle."""
+    """The scaffold grid's direction in plan, radians (mod 90 degrees): the commonest
+    direction between near uprights, folded four times round the circle (a bay's sides and
+    its diagonals' 45 degrees apart do not mix), refined by the mean within 5 degrees of it."""
     d = points[None, :, :] - points[:, None, :]
     dist = np.hypot(d[..., 0], d[..., 1])
     near = (dist > 0.2) & (dist < reach)
     if not near.any():
         return 0.0
-    phi = np.arctan2(d[..., 1][near], d[..., 0][near])
-    s = np.exp(4j * phi).sum()
-    return float(np.angle(s) / 4.0)
+    phi = np.mod(np.arctan2(d[..., 1][near], d[..., 0][near]), np.pi / 2)  # 0 .. 90 degrees
+    hist, edges = np.histogram(phi, bins=90, range=(0.0, np.pi / 2))
+    # circular (period 90 degrees) smoothing over three bins
+    smooth = hist + np.roll(hist, 1) + np.roll(hist, -1)
+    peak = (edges[int(np.argmax(smooth))] + np.pi / 360) * 4
+    gap = np.angle(np.exp(1j * (4 * phi - peak)))
+    close = np.abs(gap) < np.radians(20)
+    return float((peak + gap[close].mean()) / 4)
 
 
 def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[Unit, ...]:
@@ -275,9 +284,31 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     rot = np.array([[c, s], [-s, c]])
     uv = ups @ rot.T
     tol = p.bay_min / 2
-    cols = [float(uv[g, 0].mean()) for g in _clusters(uv[:, 0], tol)]
-    # a line along the scaffold holds two uprights at least (a lone pole is not a row)
-    rows = [float(uv[g, 1].mean()) for g in _clusters(uv[:, 1], tol) if len(g) >= 2]
+    # rows: lines along the scaffold holding two uprights at least (a lone pole is not a row)
+    # with a neighbour row a bay's width away; columns only from the uprights on those rows
+    # (wall fragments or poles off the grid must not split a bay)
+    kept: list[npt.NDArray[np.intp]] = []
+    for g in sorted(
+        (g for g in _clusters(uv[:, 1], tol) if len(g) >= 2), key=lambda g: uv[g, 1].mean()
+    ):
+        # two lines closer than a bay: the one with more uprights is the scaffold's
+        if kept and uv[g, 1].mean() - uv[kept[-1], 1].mean() < p.bay_min:
+            if len(g) > len(kept[-1]):
+                kept[-1] = g
+            continue
+        kept.append(g)
+    at = [float(uv[g, 1].mean()) for g in kept]
+    paired = [
+        i
+        for i in range(len(at))
+        if (i > 0 and at[i] - at[i - 1] <= p.bay_max)
+        or (i + 1 < len(at) and at[i + 1] - at[i] <= p.bay_max)
+    ]
+    rows = [at[i] for i in paired]
+    if len(rows) < 2:
+        return ()
+    on_rows = np.concatenate([kept[i] for i in paired])
+    cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol)]
     near = p.bay_min / 2
 
     def seen(u: float, v: float) -> bool:
@@ -424,8 +455,9 @@ def site_levels(
     image: BevImage, units: Sequence[Unit], *, params: BevParams | None = None
 ) -> tuple[float, ...]:
     """The deck levels of the site, raster frame, metres: the heights (a metre or more above
-    the ground) where some unit's interior cells are covered by ``deck_present`` within two
-    slices."""
+    the ground) where some unit's interior cells are covered by ``level_present`` within two
+    slices (a level is looked for leniently; each unit's deck on it is then judged
+    strictly)."""
     p = params or BevParams()
     if not units:
         return ()
@@ -438,7 +470,7 @@ def site_levels(
         for k in range(N_SLICES - 1):
             best[k] = max(best[k], _cells_covered(occ, _slice_mask(k, k + 2), m, p.cell_fill))
     zk = image.z0 + (np.arange(N_SLICES) + 1.0) * image.slice_height
-    on = (best >= p.deck_present) & (zk > _ground(image) + 1.0)
+    on = (best >= p.level_present) & (zk > _ground(image) + 1.0)
     levels: list[float] = []
     for k in np.flatnonzero(on).tolist():
         z = float(zk[k])  # the boundary between the pair's slices: the deck
