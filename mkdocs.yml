@@ -18,6 +18,7 @@ nav:
       - "Pack kr": packs/kr.md
   - Design drawings: drawings.md
   - Design compliance: compliance.md
+  - "Bird's-eye monitor": bev.md
   - For researchers:
       - Simulator and benchmarks: research.md
       - "Results: as-built model": benchmarks/bench_inspect.md
@@ -25,6 +26,7 @@ nav:
       - "Results: design drawings": benchmarks/bench_design.md
       - "Results: degraded drawing sweep": benchmarks/bench_design_sweep.md
       - "Results: design compliance": benchmarks/bench_compliance.md
+      - "Results: bird's-eye monitor": benchmarks/bench_bev.md
   - API reference: api.md
 validation:
   omitted_files: warn

@@ -17,9 +17,11 @@ count as wrong), recall over the truth bays of that class (a missed bay or a ``n
 answer counts as a miss). ``unsafe_as_safe`` / ``unseen_as_safe`` count units called safe whose
 truth is unsafe / not observed: the target is zero. The study's test figures stand beside.
 
-Sites are split: ``tuned`` seeds and layouts were looked at while the thresholds of
-:class:`scaffscan.bev.BevParams` were set; ``held_out`` ones never were (other seeds, yaws,
-sizes, both scanners).
+Sites are split: ``tuned`` seeds and layouts were looked at while the thresholds and the
+method of :mod:`scaffscan.bev` were set (the ``t2-`` sites were a first held-out batch: its
+failures, a one-bay tower with its top deck missing called safe among them, changed the method,
+so it joined the tuned set); ``held_out`` ones never were (other seeds, yaws, sizes, both
+scanners).
 
 **Speed.** ``live``: a map of 5 M points growing by 100 k points an update (the target's 100 k
 points a second at one update a second): the seconds of one update (fold the new points in,
@@ -108,19 +110,32 @@ SITES: tuple[BevSite, ...] = (
     BevSite("t-slam-tower", "tuned", "slam", 1, 1, 12, stair=False, resolution_deg=_S),
     BevSite("t-slam-4x2-cut", "tuned", "slam", 4, 2, 13, cut=0.6, resolution_deg=_S),
     BevSite("t-tls-4x3-sheet", "tuned", "tls", 4, 3, 14, missing_platforms=1, sheeted=("B2",), resolution_deg=_T),
+    # ---------------------------------------- tuned: the first held-out batch, looked at once
+    BevSite("t2-slam-1x1-tower", "tuned", "slam", 1, 1, 901, stair=False, yaw_deg=33.0, resolution_deg=_S),
+    BevSite("t2-slam-1x2-tower-plat", "tuned", "slam", 1, 2, 902, stair=False, missing_platforms=1, yaw_deg=-71.0, resolution_deg=_S),
+    BevSite("t2-slam-5x2-plat2", "tuned", "slam", 5, 2, 903, missing_platforms=2, yaw_deg=118.0, resolution_deg=_S),
+    BevSite("t2-slam-8x2-run", "tuned", "slam", 8, 2, 904, missing_platforms=2, yaw_deg=12.0, resolution_deg=_S),
+    BevSite("t2-slam-3x3-nostair", "tuned", "slam", 3, 3, 905, drop_stair=True, yaw_deg=200.0, resolution_deg=_S),
+    BevSite("t2-slam-6x2-cut", "tuned", "slam", 6, 2, 906, missing_platforms=1, cut=0.55, yaw_deg=47.0, resolution_deg=_S),
+    BevSite("t2-tls-2x2-plat", "tuned", "tls", 2, 2, 907, missing_platforms=1, yaw_deg=-20.0, resolution_deg=_T),
+    BevSite("t2-tls-5x2-nostair", "tuned", "tls", 5, 2, 908, drop_stair=True, missing_platforms=1, yaw_deg=75.0, resolution_deg=_T),
+    BevSite("t2-tls-1x1-tower", "tuned", "tls", 1, 1, 909, stair=False, yaw_deg=150.0, resolution_deg=_T),
+    BevSite("t2-tls-4x2-sheet", "tuned", "tls", 4, 2, 910, sheeted=("B3",), yaw_deg=260.0, resolution_deg=_T),
+    BevSite("t2-slam-2x3-sheet", "tuned", "slam", 2, 3, 911, missing_platforms=1, sheeted=("B1",), yaw_deg=95.0, resolution_deg=_S),
+    BevSite("t2-tls-8x1-run", "tuned", "tls", 8, 1, 912, missing_platforms=1, yaw_deg=5.0, resolution_deg=_T),
     # ------------------------------------------------------------------ held out
-    BevSite("h-slam-1x1-tower", "held_out", "slam", 1, 1, 901, stair=False, yaw_deg=33.0, resolution_deg=_S, quick=True),
-    BevSite("h-slam-1x2-tower-plat", "held_out", "slam", 1, 2, 902, stair=False, missing_platforms=1, yaw_deg=-71.0, resolution_deg=_S),
-    BevSite("h-slam-5x2-plat2", "held_out", "slam", 5, 2, 903, missing_platforms=2, yaw_deg=118.0, resolution_deg=_S),
-    BevSite("h-slam-8x2-run", "held_out", "slam", 8, 2, 904, missing_platforms=2, yaw_deg=12.0, resolution_deg=_S),
-    BevSite("h-slam-3x3-nostair", "held_out", "slam", 3, 3, 905, drop_stair=True, yaw_deg=200.0, resolution_deg=_S),
-    BevSite("h-slam-6x2-cut", "held_out", "slam", 6, 2, 906, missing_platforms=1, cut=0.55, yaw_deg=47.0, resolution_deg=_S, quick=True),
-    BevSite("h-tls-2x2-plat", "held_out", "tls", 2, 2, 907, missing_platforms=1, yaw_deg=-20.0, resolution_deg=_T),
-    BevSite("h-tls-5x2-nostair", "held_out", "tls", 5, 2, 908, drop_stair=True, missing_platforms=1, yaw_deg=75.0, resolution_deg=_T),
-    BevSite("h-tls-1x1-tower", "held_out", "tls", 1, 1, 909, stair=False, yaw_deg=150.0, resolution_deg=_T),
-    BevSite("h-tls-4x2-sheet", "held_out", "tls", 4, 2, 910, sheeted=("B3",), yaw_deg=260.0, resolution_deg=_T),
-    BevSite("h-slam-2x3-sheet", "held_out", "slam", 2, 3, 911, missing_platforms=1, sheeted=("B1",), yaw_deg=95.0, resolution_deg=_S),
-    BevSite("h-tls-8x1-run", "held_out", "tls", 8, 1, 912, missing_platforms=1, yaw_deg=5.0, resolution_deg=_T),
+    BevSite("h-slam-1x1-tower", "held_out", "slam", 1, 1, 1201, stair=False, yaw_deg=212.0, resolution_deg=_S, quick=True),
+    BevSite("h-slam-1x3-tower-plat", "held_out", "slam", 1, 3, 1202, stair=False, missing_platforms=1, yaw_deg=-15.0, resolution_deg=_S),
+    BevSite("h-slam-2x2-nostair", "held_out", "slam", 2, 2, 1203, drop_stair=True, yaw_deg=64.0, resolution_deg=_S),
+    BevSite("h-slam-4x2-plat", "held_out", "slam", 4, 2, 1204, missing_platforms=1, yaw_deg=140.0, resolution_deg=_S),
+    BevSite("h-slam-7x2-plat2", "held_out", "slam", 7, 2, 1205, missing_platforms=2, yaw_deg=300.0, resolution_deg=_S),
+    BevSite("h-slam-3x2-cut", "held_out", "slam", 3, 2, 1206, cut=0.5, yaw_deg=23.0, resolution_deg=_S, quick=True),
+    BevSite("h-slam-5x3-sheet-plat", "held_out", "slam", 5, 3, 1207, missing_platforms=1, sheeted=("B4",), yaw_deg=181.0, resolution_deg=_S),
+    BevSite("h-slam-8x1-plat", "held_out", "slam", 8, 1, 1208, missing_platforms=1, yaw_deg=88.0, resolution_deg=_S),
+    BevSite("h-tls-1x2-tower-plat", "held_out", "tls", 1, 2, 1209, stair=False, missing_platforms=1, yaw_deg=37.0, resolution_deg=_T),
+    BevSite("h-tls-3x3-nostair", "held_out", "tls", 3, 3, 1210, drop_stair=True, yaw_deg=-120.0, resolution_deg=_T),
+    BevSite("h-tls-6x2-plat2-cut", "held_out", "tls", 6, 2, 1211, missing_platforms=2, cut=0.7, yaw_deg=10.0, resolution_deg=_T),
+    BevSite("h-tls-2x1-clean", "held_out", "tls", 2, 1, 1212, yaw_deg=250.0, resolution_deg=_T),
 )  # fmt: skip
 BY_NAME = {s.name: s for s in SITES}
 

@@ -68,9 +68,10 @@ class BevParams:
     level_present: float = 0.5
     """A height is one of the site's deck levels where some unit's cells are covered over this
     fraction there (lenient: a level missed would go unjudged)."""
-    deck_absent: float = 0.2
-    """A deck is missing where its window covers less than this fraction of the cells (transoms
-    and boards' edges cross an empty bay); between the two the deck is not observed."""
+    deck_absent: float = 0.35
+    """A deck is missing where its window covers less than this fraction of the cells (the
+    intermediate transoms of an empty bay cover a quarter of them); between the two the deck
+    is not observed."""
     stair_present: float = 0.5
     """A stair serves a lift where the band below it (clear of both decks) covers this
     fraction of the bay's cells."""
@@ -86,6 +87,13 @@ class BevParams:
     deck is ``not_observed``."""
     edge: float = 0.1
     """Width of the outline band the frame is looked for in, metres."""
+    max_lift_gap: float = 2.6
+    """No working level of a scaffold lies further than this above the ground or the level
+    below, metres: a larger gap in a unit holds a lift whose deck the map does not show (it is
+    looked for at the frame's ledgers; without them it is ``not_observed``)."""
+    guard_reach: float = 1.6
+    """Uprights rise at most this far above the top working level (its guard rails), metres;
+    higher, there is a lift above."""
     same_level: float = 0.3
     """Lift levels closer than this, metres, are one level."""
 

@@ -23,6 +23,7 @@ from __future__ import annotations
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from enum import StrEnum
+from itertools import pairwise
 from typing import Any
 
 import cv2
@@ -287,13 +288,25 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     # rows: lines along the scaffold holding two uprights at least (a lone pole is not a row)
     # with a neighbour row a bay's width away; columns only from the uprights on those rows
     # (wall fragments or poles off the grid must not split a bay)
+    lines = [g for g in _clusters(uv[:, 1], tol) if len(g) >= 2]
+    line_of = np.full(len(uv), -1)
+    for i, g in enumerate(lines):
+        line_of[g] = i
+
+    def support(g: npt.NDArray[np.intp]) -> int:
+        """Uprights of a line with a partner across a bay's width on another line (the
+        other upright of their frame): clutter and wall fragments have none."""
+        du = np.abs(uv[g, 0][:, None] - uv[:, 0][None, :])
+        dv = np.abs(uv[g, 1][:, None] - uv[:, 1][None, :])
+        other = (line_of[None, :] >= 0) & (line_of[None, :] != line_of[g][:, None])
+        ok = other & (du < tol) & (dv >= p.bay_min) & (dv <= p.bay_max)
+        return int(ok.any(axis=1).sum())
+
     kept: list[npt.NDArray[np.intp]] = []
-    for g in sorted(
-        (g for g in _clusters(uv[:, 1], tol) if len(g) >= 2), key=lambda g: uv[g, 1].mean()
-    ):
-        # two lines closer than a bay: the one with more uprights is the scaffold's
+    for g in sorted((g for g in lines if support(g) >= 2), key=lambda g: uv[g, 1].mean()):
+        # two lines closer than a bay: the better supported one is the scaffold's
         if kept and uv[g, 1].mean() - uv[kept[-1], 1].mean() < p.bay_min:
-            if len(g) > len(kept[-1]):
+            if support(g) > support(kept[-1]):
                 kept[-1] = g
             continue
         kept.append(g)
@@ -308,7 +321,9 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     if len(rows) < 2:
         return ()
     on_rows = np.concatenate([kept[i] for i in paired])
-    cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol)]
+    # a column crosses two rows at least: a lone blob on a row (clutter beside the run) must
+    # not split a bay
+    cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol) if len(g) >= 2]
     near = p.bay_min / 2
 
     def seen(u: float, v: float) -> bool:
@@ -456,8 +471,8 @@ def site_levels(
 ) -> tuple[float, ...]:
     """The deck levels of the site, raster frame, metres: the heights (a metre or more above
     the ground) where some unit's interior cells are covered by ``level_present`` within two
-    slices (a level is looked for leniently; each unit's deck on it is then judged
-    strictly)."""
+    slices and its frame is seen all round (``frame_seen``) there: a level is looked for
+    leniently, each unit's deck on it is then judged strictly."""
     p = params or BevParams()
     if not units:
         return ()
@@ -468,7 +483,10 @@ def site_levels(
         if len(m.interior) == 0:
             continue
         for k in range(N_SLICES - 1):
-            best[k] = max(best[k], _cells_covered(occ, _slice_mask(k, k + 2), m, p.cell_fill))
+            word = _slice_mask(k, k + 2)
+            # a level holds a deck over much of some bay, and that bay's frame all round
+            if _segments_seen(occ, word, m) >= p.frame_seen:
+                best[k] = max(best[k], _cells_covered(occ, word, m, p.cell_fill))
     zk = image.z0 + (np.arange(N_SLICES) + 1.0) * image.slice_height
     on = (best >= p.level_present) & (zk > _ground(image) + 1.0)
     levels: list[float] = []
@@ -498,13 +516,73 @@ def _stair(
     return union, sum(f >= 0.03 for f in per) / len(per)
 
 
+def _unit_top(image: BevImage, unit: Unit) -> float:
+    """The height the unit's corner uprights reach, metres (the median of the corners seen;
+    ``-inf`` where none is)."""
+    g = image.grid
+    tops = []
+    for col, row in np.floor(g.to_pixel(unit.corners)).astype(int):
+        r0, r1 = max(row - 2, 0), min(row + 3, g.shape[0])
+        c0, c1 = max(col - 2, 0), min(col + 3, g.shape[1])
+        patch = image.max_z[r0:r1, c0:c1]
+        if patch.size and np.isfinite(patch).any():
+            tops.append(float(np.nanmax(patch)))
+    return float(np.median(tops)) if tops else -np.inf
+
+
+def _ledger_level(
+    image: BevImage, occ: npt.NDArray[np.uint64], m: _Masks, lo: float, hi: float, p: BevParams
+) -> float | None:
+    """The lowest height in ``lo..hi`` where the unit's frame is seen all round (its ledgers
+    and transoms: a lift), or ``None``."""
+    k_lo, k_hi = image.slices(lo, hi)
+    for k in range(max(k_lo, 0), min(k_hi, N_SLICES - 1)):
+        if _segments_seen(occ, _slice_mask(k, k + 2), m) >= p.frame_seen:
+            return float(image.z0 + (k + 1) * image.slice_height)
+    return None
+
+
+def _all_levels(
+    image: BevImage,
+    occ: npt.NDArray[np.uint64],
+    m: _Masks,
+    unit: Unit,
+    levels: Sequence[float],
+    p: BevParams,
+) -> list[tuple[float, bool]]:
+    """The unit's levels, each with whether the map shows where it is: the levels given, plus
+    a lift wherever the uprights leave a gap no scaffold leaves between its working levels
+    (over ``max_lift_gap`` from the ground or between two levels, over ``guard_reach`` above
+    the top one): at the frame's level where its ledgers show, else an unseen level there."""
+    ground = _ground(image)
+    top = _unit_top(image, unit)
+    out = [(float(z), True) for z in sorted(levels)]
+    for _ in range(8):  # each pass fills one gap; scaffolds have few lifts
+        zs = [ground, *(z for z, _ in out)]
+        gap = None
+        for lo, hi in pairwise(zs):
+            if hi - lo > p.max_lift_gap:
+                start = lo + 1.0 if lo == ground else lo + p.guard_reach - 0.3
+                gap = (start, hi - 1.0, lo)
+                break
+        if gap is None and np.isfinite(top) and top - zs[-1] > p.guard_reach:
+            start = zs[-1] + p.guard_reach - 0.3 if len(zs) > 1 else ground + 1.0
+            gap = (start, top - 0.3, zs[-1])
+        if gap is None:
+            break
+        z = _ledger_level(image, occ, m, gap[0], gap[1], p)
+        out.append((z, True) if z is not None else (min(gap[2] + 2.0, gap[1]), False))
+        out.sort()
+    return out
+
+
 def _judge(
     image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, levels: Sequence[float], p: BevParams
 ) -> Unit:
     m = _unit_masks(image, unit, p)
     states = []
     below = _ground(image)
-    for z in sorted(levels):
+    for z, shown in _all_levels(image, occ, m, unit, levels, p):
         window = _band(image, z - p.deck_below, z + p.deck_above)
         deck = _cells_covered(occ, window, m, p.cell_fill)
         frame = _segments_seen(occ, window, m)
@@ -513,7 +591,7 @@ def _judge(
             state = "deck"
         elif stair >= p.stair_present and spread >= p.stair_spread:
             state = "stair"
-        elif frame >= p.frame_seen and deck <= p.deck_absent:
+        elif shown and frame >= p.frame_seen and deck <= p.deck_absent:
             state = "missing"
         else:
             state = "not_observed"
