@@ -53,7 +53,6 @@ from _provenance import command_line, json_default, report_header, src_state
 from scaffscan.bev import (
     BevAccumulator,
     BevParams,
-    UnitStatus,
     detect_units,
     judge_units,
     render_bev,
@@ -104,39 +103,291 @@ class BevSite:
 _S, _T = 0.4, 0.1  # SLAM horizontal step and TLS angular step, degrees
 SITES: tuple[BevSite, ...] = (
     # ------------------------------------------------------------------ tuned
-    BevSite("t-slam-3x2-plat", "tuned", "slam", 3, 2, 5, missing_platforms=1, resolution_deg=_S, quick=True),
+    BevSite(
+        "t-slam-3x2-plat",
+        "tuned",
+        "slam",
+        3,
+        2,
+        5,
+        missing_platforms=1,
+        resolution_deg=_S,
+        quick=True,
+    ),
     BevSite("t-tls-3x2-plat", "tuned", "tls", 3, 2, 5, missing_platforms=1, resolution_deg=_T),
     BevSite("t-slam-2x2-nostair", "tuned", "slam", 2, 2, 11, drop_stair=True, resolution_deg=_S),
     BevSite("t-slam-tower", "tuned", "slam", 1, 1, 12, stair=False, resolution_deg=_S),
     BevSite("t-slam-4x2-cut", "tuned", "slam", 4, 2, 13, cut=0.6, resolution_deg=_S),
-    BevSite("t-tls-4x3-sheet", "tuned", "tls", 4, 3, 14, missing_platforms=1, sheeted=("B2",), resolution_deg=_T),
+    BevSite(
+        "t-tls-4x3-sheet",
+        "tuned",
+        "tls",
+        4,
+        3,
+        14,
+        missing_platforms=1,
+        sheeted=("B2",),
+        resolution_deg=_T,
+    ),
     # ---------------------------------------- tuned: the first held-out batch, looked at once
-    BevSite("t2-slam-1x1-tower", "tuned", "slam", 1, 1, 901, stair=False, yaw_deg=33.0, resolution_deg=_S),
-    BevSite("t2-slam-1x2-tower-plat", "tuned", "slam", 1, 2, 902, stair=False, missing_platforms=1, yaw_deg=-71.0, resolution_deg=_S),
-    BevSite("t2-slam-5x2-plat2", "tuned", "slam", 5, 2, 903, missing_platforms=2, yaw_deg=118.0, resolution_deg=_S),
-    BevSite("t2-slam-8x2-run", "tuned", "slam", 8, 2, 904, missing_platforms=2, yaw_deg=12.0, resolution_deg=_S),
-    BevSite("t2-slam-3x3-nostair", "tuned", "slam", 3, 3, 905, drop_stair=True, yaw_deg=200.0, resolution_deg=_S),
-    BevSite("t2-slam-6x2-cut", "tuned", "slam", 6, 2, 906, missing_platforms=1, cut=0.55, yaw_deg=47.0, resolution_deg=_S),
-    BevSite("t2-tls-2x2-plat", "tuned", "tls", 2, 2, 907, missing_platforms=1, yaw_deg=-20.0, resolution_deg=_T),
-    BevSite("t2-tls-5x2-nostair", "tuned", "tls", 5, 2, 908, drop_stair=True, missing_platforms=1, yaw_deg=75.0, resolution_deg=_T),
-    BevSite("t2-tls-1x1-tower", "tuned", "tls", 1, 1, 909, stair=False, yaw_deg=150.0, resolution_deg=_T),
-    BevSite("t2-tls-4x2-sheet", "tuned", "tls", 4, 2, 910, sheeted=("B3",), yaw_deg=260.0, resolution_deg=_T),
-    BevSite("t2-slam-2x3-sheet", "tuned", "slam", 2, 3, 911, missing_platforms=1, sheeted=("B1",), yaw_deg=95.0, resolution_deg=_S),
-    BevSite("t2-tls-8x1-run", "tuned", "tls", 8, 1, 912, missing_platforms=1, yaw_deg=5.0, resolution_deg=_T),
+    BevSite(
+        "t2-slam-1x1-tower",
+        "tuned",
+        "slam",
+        1,
+        1,
+        901,
+        stair=False,
+        yaw_deg=33.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-slam-1x2-tower-plat",
+        "tuned",
+        "slam",
+        1,
+        2,
+        902,
+        stair=False,
+        missing_platforms=1,
+        yaw_deg=-71.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-slam-5x2-plat2",
+        "tuned",
+        "slam",
+        5,
+        2,
+        903,
+        missing_platforms=2,
+        yaw_deg=118.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-slam-8x2-run",
+        "tuned",
+        "slam",
+        8,
+        2,
+        904,
+        missing_platforms=2,
+        yaw_deg=12.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-slam-3x3-nostair",
+        "tuned",
+        "slam",
+        3,
+        3,
+        905,
+        drop_stair=True,
+        yaw_deg=200.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-slam-6x2-cut",
+        "tuned",
+        "slam",
+        6,
+        2,
+        906,
+        missing_platforms=1,
+        cut=0.55,
+        yaw_deg=47.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-tls-2x2-plat",
+        "tuned",
+        "tls",
+        2,
+        2,
+        907,
+        missing_platforms=1,
+        yaw_deg=-20.0,
+        resolution_deg=_T,
+    ),
+    BevSite(
+        "t2-tls-5x2-nostair",
+        "tuned",
+        "tls",
+        5,
+        2,
+        908,
+        drop_stair=True,
+        missing_platforms=1,
+        yaw_deg=75.0,
+        resolution_deg=_T,
+    ),
+    BevSite(
+        "t2-tls-1x1-tower", "tuned", "tls", 1, 1, 909, stair=False, yaw_deg=150.0, resolution_deg=_T
+    ),
+    BevSite(
+        "t2-tls-4x2-sheet",
+        "tuned",
+        "tls",
+        4,
+        2,
+        910,
+        sheeted=("B3",),
+        yaw_deg=260.0,
+        resolution_deg=_T,
+    ),
+    BevSite(
+        "t2-slam-2x3-sheet",
+        "tuned",
+        "slam",
+        2,
+        3,
+        911,
+        missing_platforms=1,
+        sheeted=("B1",),
+        yaw_deg=95.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "t2-tls-8x1-run",
+        "tuned",
+        "tls",
+        8,
+        1,
+        912,
+        missing_platforms=1,
+        yaw_deg=5.0,
+        resolution_deg=_T,
+    ),
     # ------------------------------------------------------------------ held out
-    BevSite("h-slam-1x1-tower", "held_out", "slam", 1, 1, 1201, stair=False, yaw_deg=212.0, resolution_deg=_S, quick=True),
-    BevSite("h-slam-1x3-tower-plat", "held_out", "slam", 1, 3, 1202, stair=False, missing_platforms=1, yaw_deg=-15.0, resolution_deg=_S),
-    BevSite("h-slam-2x2-nostair", "held_out", "slam", 2, 2, 1203, drop_stair=True, yaw_deg=64.0, resolution_deg=_S),
-    BevSite("h-slam-4x2-plat", "held_out", "slam", 4, 2, 1204, missing_platforms=1, yaw_deg=140.0, resolution_deg=_S),
-    BevSite("h-slam-7x2-plat2", "held_out", "slam", 7, 2, 1205, missing_platforms=2, yaw_deg=300.0, resolution_deg=_S),
-    BevSite("h-slam-3x2-cut", "held_out", "slam", 3, 2, 1206, cut=0.5, yaw_deg=23.0, resolution_deg=_S, quick=True),
-    BevSite("h-slam-5x3-sheet-plat", "held_out", "slam", 5, 3, 1207, missing_platforms=1, sheeted=("B4",), yaw_deg=181.0, resolution_deg=_S),
-    BevSite("h-slam-8x1-plat", "held_out", "slam", 8, 1, 1208, missing_platforms=1, yaw_deg=88.0, resolution_deg=_S),
-    BevSite("h-tls-1x2-tower-plat", "held_out", "tls", 1, 2, 1209, stair=False, missing_platforms=1, yaw_deg=37.0, resolution_deg=_T),
-    BevSite("h-tls-3x3-nostair", "held_out", "tls", 3, 3, 1210, drop_stair=True, yaw_deg=-120.0, resolution_deg=_T),
-    BevSite("h-tls-6x2-plat2-cut", "held_out", "tls", 6, 2, 1211, missing_platforms=2, cut=0.7, yaw_deg=10.0, resolution_deg=_T),
+    BevSite(
+        "h-slam-1x1-tower",
+        "held_out",
+        "slam",
+        1,
+        1,
+        1201,
+        stair=False,
+        yaw_deg=212.0,
+        resolution_deg=_S,
+        quick=True,
+    ),
+    BevSite(
+        "h-slam-1x3-tower-plat",
+        "held_out",
+        "slam",
+        1,
+        3,
+        1202,
+        stair=False,
+        missing_platforms=1,
+        yaw_deg=-15.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-slam-2x2-nostair",
+        "held_out",
+        "slam",
+        2,
+        2,
+        1203,
+        drop_stair=True,
+        yaw_deg=64.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-slam-4x2-plat",
+        "held_out",
+        "slam",
+        4,
+        2,
+        1204,
+        missing_platforms=1,
+        yaw_deg=140.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-slam-7x2-plat2",
+        "held_out",
+        "slam",
+        7,
+        2,
+        1205,
+        missing_platforms=2,
+        yaw_deg=300.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-slam-3x2-cut",
+        "held_out",
+        "slam",
+        3,
+        2,
+        1206,
+        cut=0.5,
+        yaw_deg=23.0,
+        resolution_deg=_S,
+        quick=True,
+    ),
+    BevSite(
+        "h-slam-5x3-sheet-plat",
+        "held_out",
+        "slam",
+        5,
+        3,
+        1207,
+        missing_platforms=1,
+        sheeted=("B4",),
+        yaw_deg=181.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-slam-8x1-plat",
+        "held_out",
+        "slam",
+        8,
+        1,
+        1208,
+        missing_platforms=1,
+        yaw_deg=88.0,
+        resolution_deg=_S,
+    ),
+    BevSite(
+        "h-tls-1x2-tower-plat",
+        "held_out",
+        "tls",
+        1,
+        2,
+        1209,
+        stair=False,
+        missing_platforms=1,
+        yaw_deg=37.0,
+        resolution_deg=_T,
+    ),
+    BevSite(
+        "h-tls-3x3-nostair",
+        "held_out",
+        "tls",
+        3,
+        3,
+        1210,
+        drop_stair=True,
+        yaw_deg=-120.0,
+        resolution_deg=_T,
+    ),
+    BevSite(
+        "h-tls-6x2-plat2-cut",
+        "held_out",
+        "tls",
+        6,
+        2,
+        1211,
+        missing_platforms=2,
+        cut=0.7,
+        yaw_deg=10.0,
+        resolution_deg=_T,
+    ),
     BevSite("h-tls-2x1-clean", "held_out", "tls", 2, 1, 1212, yaw_deg=250.0, resolution_deg=_T),
-)  # fmt: skip
+)
 BY_NAME = {s.name: s for s in SITES}
 
 
@@ -215,8 +466,15 @@ def score_site(truth: dict[str, Any], units: list[dict[str, Any]]) -> dict[str, 
         ok = j >= 0 and d[j] < MATCH_DIST and j not in used
         if ok:
             used.add(j)
-        rows.append({"bay": b["bay"], "want": b["want"], "got": units[j]["status"] if ok else "missed",
-                     "reason": units[j]["reason"] if ok else "", "stair": b["stair"]})  # fmt: skip
+        rows.append(
+            {
+                "bay": b["bay"],
+                "want": b["want"],
+                "got": units[j]["status"] if ok else "missed",
+                "reason": units[j]["reason"] if ok else "",
+                "stair": b["stair"],
+            }
+        )
     extra = [u["status"] for i, u in enumerate(units) if i not in used]
     return {"bays": rows, "extra_units": extra}
 
@@ -230,11 +488,18 @@ def tally(scored: list[dict[str, Any]]) -> dict[str, Any]:
         pred = sum(r["got"] == cls for s in scored for r in s["bays"])
         pred += sum(e == cls for s in scored for e in s["extra_units"])
         true = sum(r["want"] == cls for s in scored for r in s["bays"])
-        out[cls] = {"precision": tp / pred if pred else None, "recall": tp / true if true else None,
-                    "tp": tp, "predicted": pred, "truth": true}  # fmt: skip
+        out[cls] = {
+            "precision": tp / pred if pred else None,
+            "recall": tp / true if true else None,
+            "tp": tp,
+            "predicted": pred,
+            "truth": true,
+        }
         all_tp, all_pred, all_true = all_tp + tp, all_pred + pred, all_true + true
-    out["all"] = {"precision": all_tp / all_pred if all_pred else None,
-                  "recall": all_tp / all_true if all_true else None}  # fmt: skip
+    out["all"] = {
+        "precision": all_tp / all_pred if all_pred else None,
+        "recall": all_tp / all_true if all_true else None,
+    }
     rows = [r for s in scored for r in s["bays"]]
     out["unsafe_as_safe"] = sum(r["want"] == "unsafe" and r["got"] == "safe" for r in rows)
     out["unseen_as_safe"] = sum(r["want"] == "not_observed" and r["got"] == "safe" for r in rows)
@@ -277,9 +542,16 @@ def speed_live(n_total: int, step: int, params: BevParams) -> dict[str, Any]:
             write_bev(BevResult(img, units, params), out)
             times.append(time.perf_counter() - t0)
     last = np.asarray(times[-10:])
-    return {"n_points": n_total, "step": step, "updates": len(times), "last_mean_s": float(last.mean()),
-            "last_max_s": float(last.max()), "first_s": times[0], "n_units": len(units),
-            "raster": list(img.grid.shape)}  # fmt: skip
+    return {
+        "n_points": n_total,
+        "step": step,
+        "updates": len(times),
+        "last_mean_s": float(last.mean()),
+        "last_max_s": float(last.max()),
+        "first_s": times[0],
+        "n_units": len(units),
+        "raster": list(img.grid.shape),
+    }
 
 
 def speed_big(n: int, params: BevParams) -> dict[str, Any]:
@@ -292,8 +564,15 @@ def speed_big(n: int, params: BevParams) -> dict[str, Any]:
     with tempfile.TemporaryDirectory() as out:
         write_bev(BevResult(img, units, params), out)
     t3 = time.perf_counter()
-    return {"n_points": n, "render_s": t1 - t0, "units_s": t2 - t1, "write_s": t3 - t2,
-            "total_s": t3 - t0, "n_units": len(units), "raster": list(img.grid.shape)}  # fmt: skip
+    return {
+        "n_points": n,
+        "render_s": t1 - t0,
+        "units_s": t2 - t1,
+        "write_s": t3 - t2,
+        "total_s": t3 - t0,
+        "n_units": len(units),
+        "raster": list(img.grid.shape),
+    }
 
 
 # ---------------------------------------------------------------------------------- main
@@ -323,12 +602,29 @@ def main(argv: list[str] | None = None) -> int:
         s["n_bays_all"] = truth["n_bays_all"]
         scored[site.split].append(s)
         wrong = [f"{r['bay']}:{r['want']}->{r['got']}" for r in s["bays"] if r["want"] != r["got"]]
-        per_site.append({"site": asdict(site), "n_points": len(xyz), "simulate_s": t1 - t0,
-                         "bev_s": t2 - t1, **s})  # fmt: skip
-        print(f"{site.name}: {len(xyz):,} points (simulated in {t1 - t0:.0f} s), {len(s['bays'])} bays, bev {t2 - t1:.2f} s, "
-              f"wrong {wrong or 'none'}, extra {s['extra_units'] or 'none'}", flush=True)  # fmt: skip
-    results: dict[str, Any] = {"benchmark": "bench_bev", "quick": args.quick, "src": src_state(),
-                               "params": asdict(params), "study": STUDY, "sites": per_site}  # fmt: skip
+        per_site.append(
+            {
+                "site": asdict(site),
+                "n_points": len(xyz),
+                "simulate_s": t1 - t0,
+                "bev_s": t2 - t1,
+                **s,
+            }
+        )
+        print(
+            f"{site.name}: {len(xyz):,} points (simulated in {t1 - t0:.0f} s), "
+            f"{len(s['bays'])} bays, bev {t2 - t1:.2f} s, "
+            f"wrong {wrong or 'none'}, extra {s['extra_units'] or 'none'}",
+            flush=True,
+        )
+    results: dict[str, Any] = {
+        "benchmark": "bench_bev",
+        "quick": args.quick,
+        "src": src_state(),
+        "params": asdict(params),
+        "study": STUDY,
+        "sites": per_site,
+    }
     for split, rows in scored.items():
         if rows:
             results[split] = tally(rows)
@@ -348,9 +644,11 @@ def main(argv: list[str] | None = None) -> int:
     for split in ("tuned", "held_out"):
         if split in results:
             r = results[split]
-            parts.append(f"{split} safe P/R {_fmt(r['safe']['precision'])}/{_fmt(r['safe']['recall'])} "
-                         f"unsafe P/R {_fmt(r['unsafe']['precision'])}/{_fmt(r['unsafe']['recall'])} "
-                         f"unsafe->safe {r['unsafe_as_safe']} unseen->safe {r['unseen_as_safe']}")  # fmt: skip
+            parts.append(
+                f"{split} safe P/R {_fmt(r['safe']['precision'])}/{_fmt(r['safe']['recall'])} "
+                f"unsafe P/R {_fmt(r['unsafe']['precision'])}/{_fmt(r['unsafe']['recall'])} "
+                f"unsafe->safe {r['unsafe_as_safe']} unseen->safe {r['unseen_as_safe']}"
+            )
     if "live" in results:
         parts.append(
             f"live {results['live']['last_mean_s']:.3f} s/update at {results['live']['n_points']:,}"
@@ -375,32 +673,45 @@ def _markdown(results: dict[str, Any], command: str) -> str:
             continue
         r = results[split]
         for cls in ("safe", "unsafe", "all"):
-            text += (f"| {split} | {cls} | {_fmt(r[cls]['precision'])} | {_fmt(r[cls]['recall'])} | "
-                     f"{STUDY[cls]['precision']} | {STUDY[cls]['recall']} |\n")  # fmt: skip
-    text += "\n| split | unsafe called safe | unseen called safe | unseen answered not_observed | missed bays | extra units | towers found | run bays found |\n"
+            text += (
+                f"| {split} | {cls} | {_fmt(r[cls]['precision'])} | {_fmt(r[cls]['recall'])} | "
+                f"{STUDY[cls]['precision']} | {STUDY[cls]['recall']} |\n"
+            )
+    text += (
+        "\n| split | unsafe called safe | unseen called safe | unseen answered not_observed "
+        "| missed bays | extra units | towers found | run bays found |\n"
+    )
     text += "| --- | --- | --- | --- | --- | --- | --- | --- |\n"
     for split in ("tuned", "held_out"):
         if split in results:
             r = results[split]
-            text += (f"| {split} | {r['unsafe_as_safe']} | {r['unseen_as_safe']} | "
-                     f"{r['unseen_answered_not_observed']} of {r['unseen']} | {r['missed_bays']} | "
-                     f"{r['extra_units']} | {r['found_towers'][0]} of {r['found_towers'][1]} | "
-                     f"{r['found_in_runs'][0]} of {r['found_in_runs'][1]} |\n")  # fmt: skip
-    text += "\n## Sites\n\n| site | split | points | bev s | wrong | extra units |\n| --- | --- | --- | --- | --- | --- |\n"
+            text += (
+                f"| {split} | {r['unsafe_as_safe']} | {r['unseen_as_safe']} | "
+                f"{r['unseen_answered_not_observed']} of {r['unseen']} | {r['missed_bays']} | "
+                f"{r['extra_units']} | {r['found_towers'][0]} of {r['found_towers'][1]} | "
+                f"{r['found_in_runs'][0]} of {r['found_in_runs'][1]} |\n"
+            )
+    text += "\n## Sites\n\n| site | split | points | bev s | wrong | extra units |\n"
+    text += "| --- | --- | --- | --- | --- | --- |\n"
     for s in results["sites"]:
         wrong = ", ".join(
             f"{r['bay']} {r['want']} as {r['got']}" for r in s["bays"] if r["want"] != r["got"]
         )
-        text += (f"| {s['site']['name']} | {s['site']['split']} | {s['n_points']:,} | {s['bev_s']:.2f} | "
-                 f"{wrong or 'none'} | {', '.join(s['extra_units']) or 'none'} |\n")  # fmt: skip
+        text += (
+            f"| {s['site']['name']} | {s['site']['split']} | {s['n_points']:,} | "
+            f"{s['bev_s']:.2f} | "
+            f"{wrong or 'none'} | {', '.join(s['extra_units']) or 'none'} |\n"
+        )
     if "live" in results:
         lv, bg = results["live"], results["big"]
-        text += (f"\n## Speed\n\n- live: {lv['n_points']:,}-point map growing by {lv['step']:,} points "
-                 f"an update: {lv['last_mean_s']:.3f} s an update (worst {lv['last_max_s']:.3f} s) over "
-                 f"the last 10 updates, raster {lv['raster'][0]} x {lv['raster'][1]} (target 0.2 s)\n"
-                 f"- big: {bg['n_points']:,} points: render {bg['render_s']:.2f} s, units "
-                 f"{bg['units_s']:.2f} s, write {bg['write_s']:.2f} s, total {bg['total_s']:.2f} s "
-                 "(target 10 s)\n")  # fmt: skip
+        text += (
+            f"\n## Speed\n\n- live: {lv['n_points']:,}-point map growing by {lv['step']:,} points "
+            f"an update: {lv['last_mean_s']:.3f} s an update (worst {lv['last_max_s']:.3f} s) over "
+            f"the last 10 updates, raster {lv['raster'][0]} x {lv['raster'][1]} (target 0.2 s)\n"
+            f"- big: {bg['n_points']:,} points: render {bg['render_s']:.2f} s, units "
+            f"{bg['units_s']:.2f} s, write {bg['write_s']:.2f} s, total {bg['total_s']:.2f} s "
+            "(target 10 s)\n"
+        )
     return text
 
 

@@ -22,7 +22,8 @@ def test_a_point_lies_in_the_pixel_its_coordinates_floor_to():
     col, row = np.floor(g.to_pixel(xy)).T
     centre = g.to_metres(np.column_stack([col + 0.5, row + 0.5]))
     assert np.abs(centre - xy).max() <= 0.05 + 1e-9  # half a pixel each way
-    assert (row >= 0).all() and (row < 100).all()
+    assert (row >= 0).all()
+    assert (row < 100).all()
     # rows count down from the top: a larger y is a smaller row
     assert g.to_pixel([[1.0, 9.0]])[0, 1] < g.to_pixel([[1.0, 2.0]])[0, 1]
 

@@ -29,7 +29,8 @@ def test_waypoints_are_kept_every_n_seconds():
     wps = record_waypoints(t, xyz, every=4.0)
     step = np.hypot(*np.diff(wps[:, :2], axis=0).T)
     # 4 s at 0.5 m/s is 2 m along the path (less across a corner), the last one shorter
-    assert np.all(step[:-1] <= 2.0 + 0.1) and np.median(step[:-1]) == pytest.approx(2.0, abs=0.1)
+    assert np.all(step[:-1] <= 2.0 + 0.1)
+    assert np.median(step[:-1]) == pytest.approx(2.0, abs=0.1)
     assert len(wps) == int(np.floor(t[-1] / 4.0)) + 1 + (t[-1] % 4.0 > 0)
 
 
@@ -40,7 +41,8 @@ def test_a_replay_passes_every_goal_in_order():
     _, again = _loop(np.random.default_rng(43), noise=0.1)  # the patrol walks it less exactly
     goals = [i for i, _ in replay_route(wps, again, radius=0.6)]
     assert goals[-1] == len(wps)  # done
-    assert np.all(np.diff(goals) >= 0) and set(range(1, len(wps) + 1)) <= set(goals)
+    assert np.all(np.diff(goals) >= 0)
+    assert set(range(1, len(wps) + 1)) <= set(goals)
 
 
 def test_a_robot_that_stops_short_keeps_its_goal():
@@ -66,7 +68,8 @@ def test_trajectories_read_from_tum_and_csv(tmp_path):
     )
     for path in (tum, csv):
         tt, pp = read_trajectory(path)
-        assert np.allclose(tt, t) and np.allclose(pp, xyz)
+        assert np.allclose(tt, t)
+        assert np.allclose(pp, xyz)
 
 
 def test_bad_trajectories_and_routes_are_refused(tmp_path):

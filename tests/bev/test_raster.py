@@ -33,10 +33,10 @@ def _boxes(rng, n=6):
 
 def test_box_positions_are_recovered_through_the_transform_within_a_pixel():
     rng = np.random.default_rng(21)
-    centres, sizes, xyz = _boxes(rng)
+    centres, _, xyz = _boxes(rng)
     img = render_bev(xyz)
     mask = (img.count > 0).astype(np.uint8)
-    n, labels, _, cent = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    n, _, _, cent = cv2.connectedComponentsWithStats(mask, connectivity=8)
     assert n - 1 == len(centres)
     found = img.grid.to_metres(cent[1:] + 0.5)  # centroids of pixel indices -> pixel centres
     for c in centres:
@@ -57,7 +57,8 @@ def test_heights_and_occupancy_of_each_box():
         assert img.filled(z0 + 0.2, z0 + h - 0.2)[row, col] >= (h - 0.4) / 0.15 - 1
         assert not img.occupied(z0 + h + 0.2, z0 + h + 2.0)[row, col]
     empty = img.count == 0
-    assert np.isnan(img.max_z[empty]).all() and (img.occupancy[empty] == 0).all()
+    assert np.isnan(img.max_z[empty]).all()
+    assert (img.occupancy[empty] == 0).all()
 
 
 def test_floors_give_each_bands_highest_point():
@@ -94,7 +95,7 @@ def test_images_carry_the_transform_and_are_read_only():
     t = RigidTransform.from_yaw_deg(40.0, translation=(5.0, 5.0, 0.0))
     img = render_bev([[0, 0, 0], [1, 1, 1]], to_input=t)
     assert img.grid.to_input is t
-    with pytest.raises(ValueError):
+    with pytest.raises(ValueError, match="read-only"):
         img.count[0, 0] = 3
 
 
@@ -105,7 +106,8 @@ def test_a_map_in_site_grid_coordinates_is_refused_with_the_fix():
 
 def test_z_range_cuts_the_heights():
     img = render_bev([[0, 0, 0.5], [0, 0, 3.0], [2, 2, 1.0]], z_range=(0.0, 2.3))
-    assert img.n_points == 2 and np.nanmax(img.max_z) <= 2.3
+    assert img.n_points == 2
+    assert np.nanmax(img.max_z) <= 2.3
 
 
 def test_png_is_written_and_reads_back(tmp_path):
@@ -116,5 +118,6 @@ def test_png_is_written_and_reads_back(tmp_path):
     path = write_png(tmp_path / "bev.png", rgb)
     back = cv2.imread(str(path))
     assert back.shape == (*img.grid.shape, 3)
-    assert (back[img.count == 0] == 0).all() and (back[img.count > 0].max(axis=1) > 0).all()
+    assert (back[img.count == 0] == 0).all()
+    assert (back[img.count > 0].max(axis=1) > 0).all()
     assert not list(tmp_path.glob(".*"))  # no temporary file left

@@ -77,7 +77,8 @@ def test_latest_snapshot_skips_files_still_being_written(tmp_path):
     first = tmp_path / "map_0001.pcd"
     first.write_bytes(b"x")
     assert latest_snapshot(tmp_path) == first
-    assert is_bag(tmp_path / "run.mcap") and not is_bag(first)
+    assert is_bag(tmp_path / "run.mcap")
+    assert not is_bag(first)
 
 
 def _write_bag(path: Path, clouds, *, topic="/map", msgtype="sensor_msgs/msg/PointCloud2"):

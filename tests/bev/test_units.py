@@ -50,7 +50,8 @@ def test_units_found_on_the_image_are_the_truth_bays_and_judged_right(two_bays_m
     matched = _match(units, s.truth.bays)
     assert set(matched) == {b.id for b in s.truth.bays}
     want = _truth_status(s)
-    assert UnitStatus.UNSAFE in want.values() and UnitStatus.SAFE in want.values()
+    assert UnitStatus.UNSAFE in want.values()
+    assert UnitStatus.SAFE in want.values()
     assert {k: u.status for k, u in matched.items()} == want
 
 

@@ -88,14 +88,16 @@ def test_bev_with_inspection_carries_its_verdicts_in_the_input_frame(run_cli, sy
 def test_bev_bad_input_is_one_line_and_writes_nothing(run_cli, error_line, capsys, tmp_path):
     out = tmp_path / "out"
     code, _ = run_cli(["bev", str(tmp_path / "missing.ply"), "--out", str(out)])
-    assert code == 2 and "missing.ply" in error_line(capsys)
+    assert code == 2
+    assert "missing.ply" in error_line(capsys)
     assert not out.exists()
     afile = tmp_path / "afile"
     afile.write_text("x")
     bad = tmp_path / "bad.ply"
     bad.write_bytes(b"ply\nformat ascii 1.0\nelement vertex 10\nproperty float x\nend_header\n1\n")
     code, _ = run_cli(["bev", str(bad), "--out", str(out)])
-    assert code == 2 and "bad.ply" in error_line(capsys)
+    assert code == 2
+    assert "bad.ply" in error_line(capsys)
     assert not out.exists()
 
 
@@ -125,7 +127,8 @@ def test_watch_follows_a_snapshot_folder(run_cli, capsys, sampled_scan, tmp_path
     feeder.join()
     assert code == 0
     lines = [json.loads(ln) for ln in text.splitlines()]
-    assert lines and all({"t", "n_points", "units"} <= set(d) for d in lines)
+    assert lines
+    assert all({"t", "n_points", "units"} <= set(d) for d in lines)
     assert lines[-1]["n_points"] == len(xyz)
     assert [d["n_points"] for d in lines] == sorted(d["n_points"] for d in lines)
     assert all(d["n_new"] < len(xyz) for d in lines[1:])  # only the new points each time
@@ -141,7 +144,8 @@ def test_watch_an_empty_folder_says_so_then_exits_2(run_cli, capsys, tmp_path):
     assert code == 2
     err = [ln for ln in capsys.readouterr().err.splitlines() if ln.strip()]
     assert any("waiting" in ln for ln in err)
-    assert err[-1].startswith("scaffscan: error: ") and "no readable map snapshot" in err[-1]
+    assert err[-1].startswith("scaffscan: error: ")
+    assert "no readable map snapshot" in err[-1]
 
 
 def _bag(path: Path, clouds, *, msgtype="sensor_msgs/msg/PointCloud2"):
@@ -188,7 +192,8 @@ def test_watch_a_bag_once_a_second_of_bag_time(run_cli, sampled_scan, tmp_path):
 def test_watch_a_bag_without_pointcloud2_exits_2(run_cli, error_line, capsys, tmp_path):
     _bag(tmp_path / "chat", [], msgtype="std_msgs/msg/String")
     code, _ = run_cli(["watch", str(tmp_path / "chat"), "--out", str(tmp_path / "o")])
-    assert code == 2 and "no sensor_msgs/PointCloud2" in error_line(capsys)
+    assert code == 2
+    assert "no sensor_msgs/PointCloud2" in error_line(capsys)
 
 
 def test_patrol_record_then_replay(run_cli, capsys, tmp_path):
@@ -206,5 +211,6 @@ def test_patrol_record_then_replay(run_cli, capsys, tmp_path):
     code, text = run_cli(["patrol", "replay", str(route), str(traj)])
     assert code == 0
     goals = [json.loads(ln)["goal_index"] for ln in text.splitlines()]
-    assert goals == sorted(goals) and goals[-1] == 11
+    assert goals == sorted(goals)
+    assert goals[-1] == 11
     assert "11 of 11 waypoints reached" in capsys.readouterr().err

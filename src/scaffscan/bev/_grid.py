@@ -38,7 +38,7 @@ class BevGrid:
     >>> g = BevGrid(x0=-1.0, y1=2.0, resolution=0.5, shape=(4, 6))
     >>> g.to_pixel([[0.1, 0.9]]).tolist()
     [[2.2, 2.2]]
-    >>> g.to_metres([[2.0, 2.0]]).tolist()
+    >>> g.to_metres([[2.5, 2.5]]).tolist()  # the centre of pixel (row 2, col 2)
     [[0.25, 0.75]]
     """
 
