@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+from itertools import pairwise
 from pathlib import Path
 
 import numpy as np
@@ -214,3 +215,18 @@ def test_patrol_record_then_replay(run_cli, capsys, tmp_path):
     assert goals == sorted(goals)
     assert goals[-1] == 11
     assert "11 of 11 waypoints reached" in capsys.readouterr().err
+
+
+def test_watch_a_bag_of_whole_maps_folds_in_only_the_new_points(run_cli, sampled_scan, tmp_path):
+    _, xyz, _ = sampled_scan
+    xyz = xyz[np.random.default_rng(53).permutation(len(xyz))]
+    maps = [(float(i), xyz[: len(xyz) * i // 4]) for i in range(1, 5)]  # the map so far, 1 Hz
+    _bag(tmp_path / "maps", maps)
+    argv = ["watch", str(tmp_path / "maps"), "--out", str(tmp_path / "o"), "--bag-messages", "maps"]
+    code, text = run_cli(argv)
+    assert code == 0
+    lines = [json.loads(ln) for ln in text.splitlines()]
+    assert [d["n_points"] for d in lines] == [len(m) for _, m in maps]
+    assert [d["n_new"] for d in lines] == [len(maps[0][1])] + [
+        len(b) - len(a) for (_, a), (_, b) in pairwise(maps)
+    ]
