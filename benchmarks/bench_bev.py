@@ -51,14 +51,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _provenance import command_line, json_default, report_header, src_state
 from scaffscan.bev import (
-    BevAccumulator,
     BevParams,
     detect_units,
     judge_units,
     render_bev,
 )
 from scaffscan.geometry import RigidTransform
-from scaffscan.pipeline import BevResult, write_bev
+from scaffscan.pipeline import BevResult, LiveMap, write_bev
 from scaffscan.synth import (
     build_site,
     default_stations,
@@ -530,17 +529,24 @@ def _big_map(n: int, seed: int) -> np.ndarray:
 
 
 def speed_live(n_total: int, step: int, params: BevParams) -> dict[str, Any]:
+    """The live path as ``scaffscan watch`` runs it (:class:`scaffscan.pipeline.LiveMap`):
+    each update folds ``step`` new points in, finds and judges the units, writes units.json
+    and hands bev.png to the background writer; ``png_s`` is the writer's time a PNG, which
+    overlaps the wait for the next update."""
     xyz = _big_map(n_total, 77)
-    acc = BevAccumulator(params=params)
-    times = []
+    times, png = [], []
     with tempfile.TemporaryDirectory() as out:
+        live = LiveMap(out, params=params)
         for k in range(0, n_total, step):
             t0 = time.perf_counter()
-            acc.add(xyz[k : k + step])
-            img = acc.image()
-            units = judge_units(img, detect_units(img, params=params), params=params)
-            write_bev(BevResult(img, units, params), out)
+            live.take_points(xyz[k : k + step])
+            res = live.update()
             times.append(time.perf_counter() - t0)
+            t1 = time.perf_counter()
+            live.wait()
+            png.append(time.perf_counter() - t1)
+            time.sleep(0.05)
+        live.close()
     last = np.asarray(times[-10:])
     return {
         "n_points": n_total,
@@ -549,8 +555,9 @@ def speed_live(n_total: int, step: int, params: BevParams) -> dict[str, Any]:
         "last_mean_s": float(last.mean()),
         "last_max_s": float(last.max()),
         "first_s": times[0],
-        "n_units": len(units),
-        "raster": list(img.grid.shape),
+        "png_wait_s": float(np.mean(png[-10:])),
+        "n_units": len(res.units),
+        "raster": list(res.image.grid.shape),
     }
 
 
@@ -707,7 +714,9 @@ def _markdown(results: dict[str, Any], command: str) -> str:
         text += (
             f"\n## Speed\n\n- live: {lv['n_points']:,}-point map growing by {lv['step']:,} points "
             f"an update: {lv['last_mean_s']:.3f} s an update (worst {lv['last_max_s']:.3f} s) over "
-            f"the last 10 updates, raster {lv['raster'][0]} x {lv['raster'][1]} (target 0.2 s)\n"
+            f"the last 10 updates, raster {lv['raster'][0]} x {lv['raster'][1]} (target 0.2 s); "
+            f"bev.png is encoded on a background thread meanwhile (waited on for "
+            f"{lv['png_wait_s']:.3f} s after each update here)\n"
             f"- big: {bg['n_points']:,} points: render {bg['render_s']:.2f} s, units "
             f"{bg['units_s']:.2f} s, write {bg['write_s']:.2f} s, total {bg['total_s']:.2f} s "
             "(target 10 s)\n"

@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
+from functools import cached_property
 from typing import Any
 
 import numpy as np
@@ -71,6 +72,15 @@ class BevImage:
     occupancy: _U64
     n_points: int = 0
 
+    @cached_property
+    def ground(self) -> float:
+        """The ground height, metres: the median lowest point of the occupied pixels (of up to
+        200 000 of them, evenly spaced); ``z0`` where none is."""
+        low = self.min_z[self.count > 0]
+        if not len(low):
+            return self.z0
+        return float(np.median(low[:: max(len(low) // 200_000, 1)]))
+
     def slices(self, z_lo: float, z_hi: float) -> tuple[int, int]:
         """The slice range ``[lo, hi)`` whose slices meet the height band ``z_lo..z_hi``."""
         lo = int(np.floor((z_lo - self.z0) / self.slice_height))
@@ -115,19 +125,24 @@ class BevImage:
         """An 8-bit RGB image (rows, cols, 3): red the point density (log-scaled to
         ``max_count``, default the 99th percentile), green the highest point and blue the lowest,
         both scaled over ``z_range`` (default ``z0`` to the highest point); black where empty."""
-        has = self.count > 0
+        idx = np.flatnonzero(self.count.reshape(-1))
         rgb = np.zeros((*self.grid.shape, 3), dtype=np.uint8)
-        if not has.any():
+        if not len(idx):
             return rgb
-        top = float(np.nanmax(self.max_z)) if z_range is None else z_range[1]
+        flat = rgb.reshape(-1, 3)
+        counts = self.count.reshape(-1)[idx].astype(np.float32)
+        top = float(np.max(self.max_z.reshape(-1)[idx])) if z_range is None else z_range[1]
         lo = self.z0 if z_range is None else z_range[0]
         span = max(top - lo, 1e-6)
-        cmax = float(np.percentile(self.count[has], 99)) if max_count is None else max_count
-        dens = np.log1p(self.count.astype(np.float64)) / np.log1p(max(cmax, 1.0))
-        rgb[..., 0] = np.where(has, 40 + 215 * np.clip(dens, 0, 1), 0).astype(np.uint8)
+        if max_count is None:
+            cmax = float(np.percentile(counts[:: max(len(counts) // 200_000, 1)], 99))
+        else:
+            cmax = max_count
+        dens = np.log1p(counts) / np.float32(np.log1p(max(cmax, 1.0)))
+        flat[idx, 0] = (40 + 215 * np.clip(dens, 0, 1)).astype(np.uint8)
         for ch, arr in ((1, self.max_z), (2, self.min_z)):
-            v = np.clip((np.nan_to_num(arr, nan=lo) - lo) / span, 0, 1)
-            rgb[..., ch] = np.where(has, 40 + 215 * v, 0).astype(np.uint8)
+            v = np.clip((arr.reshape(-1)[idx] - lo) / span, 0, 1)
+            flat[idx, ch] = (40 + 215 * v).astype(np.uint8)
         return rgb
 
 

@@ -202,8 +202,15 @@ def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatA
     words = above.reshape(-1)[cand]
     span = _highest_bit(words) - _lowest_bit(words) + 1
     keep = cand[filled.reshape(-1)[cand] >= p.upright_fill * span]
-    mask = np.zeros(image.grid.shape, dtype=np.uint8)
-    mask.reshape(-1)[keep] = 1
+    # work on the candidates' bounding box (the rest of the raster holds none)
+    rows_k, cols_k = np.divmod(keep, image.grid.shape[1])
+    if len(keep) == 0:
+        return np.zeros((0, 2))
+    r0, c0 = max(int(rows_k.min()) - 3, 0), max(int(cols_k.min()) - 3, 0)
+    r1 = min(int(rows_k.max()) + 4, image.grid.shape[0])
+    c1 = min(int(cols_k.max()) + 4, image.grid.shape[1])
+    mask = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    mask[rows_k - r0, cols_k - c0] = 1
     biggest = p.upright_max_size / image.grid.resolution + 1
     # a wall or a stack sampled sparsely breaks into small blobs: blobs that join into a large
     # one when grown by a pixel are not uprights
@@ -216,25 +223,21 @@ def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatA
     wide[0] = True
     mask[wide[np.asarray(glab, dtype=np.intp)]] = 0
     n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
-    weight = image.count.astype(np.float64)
-    rows, cols = np.indices(image.grid.shape)
+    weight = image.count[r0:r1, c0:c1].astype(np.float64)
     out = []
-    lab = labels.reshape(-1)
     for i in range(1, n):
-        if max(stats[i, cv2.CC_STAT_WIDTH], stats[i, cv2.CC_STAT_HEIGHT]) > biggest:
+        x, y, w, h = (int(stats[i, k]) for k in range(4))
+        if max(w, h) > biggest:
             continue
-        idx = np.flatnonzero(lab == i) if n < 64 else None
-        if idx is None:
-            x, y, w, h = (int(stats[i, k]) for k in range(4))
-            sub = labels[y : y + h, x : x + w] == i
-            ww = weight[y : y + h, x : x + w][sub]
-            cc = cols[y : y + h, x : x + w][sub]
-            rr = rows[y : y + h, x : x + w][sub]
-        else:
-            ww = weight.reshape(-1)[idx]
-            cc, rr = cols.reshape(-1)[idx], rows.reshape(-1)[idx]
-        ww = np.maximum(ww, 1.0)
-        out.append([np.average(cc + 0.5, weights=ww), np.average(rr + 0.5, weights=ww)])
+        sub = labels[y : y + h, x : x + w] == i
+        rr, cc = np.nonzero(sub)
+        ww = np.maximum(weight[y : y + h, x : x + w][sub], 1.0)
+        out.append(
+            [
+                c0 + x + np.average(cc + 0.5, weights=ww),
+                r0 + y + np.average(rr + 0.5, weights=ww),
+            ]
+        )
     if not out:
         return np.zeros((0, 2))
     return image.grid.to_metres(np.asarray(out))
@@ -460,10 +463,51 @@ def _segments_seen(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks) -> f
     return float((per >= 2).sum()) / m.n_segments
 
 
+_PAIRS = np.array([_slice_mask(k, k + 2) for k in range(N_SLICES - 1)], dtype=np.uint64)
+"""The occupancy bits of each window of two slices, ``k`` and ``k + 1``."""
+
+
+def _group_matrix(group: npt.NDArray[np.intp], n_groups: int) -> npt.NDArray[np.float32]:
+    """The (n_groups, n) 0/1 matrix of which group each of n pixels is in."""
+    g = np.zeros((n_groups, len(group)), np.float32)
+    g[group, np.arange(len(group))] = 1.0
+    return g
+
+
+def _pair_profiles(
+    occ: npt.NDArray[np.uint64], m: _Masks, fill: float
+) -> tuple[FloatArray, FloatArray]:
+    """For every two-slice window (63,): the share of the unit's interior cells covered (as
+    :func:`_cells_covered`) and of its outline segments seen (as :func:`_segments_seen`)."""
+    covered, seen = np.zeros(N_SLICES - 1), np.zeros(N_SLICES - 1)
+    if len(m.interior):
+        hit = ((occ.reshape(-1)[m.interior][:, None] & _PAIRS[None, :]) != 0).astype(np.float32)
+        counts = _group_matrix(m.interior_cell, m.n_cells) @ hit
+        covered = (counts >= fill * m.cell_pixels).sum(axis=0) / m.n_cells
+    if len(m.outline):
+        hit = ((occ.reshape(-1)[m.outline][:, None] & _PAIRS[None, :]) != 0).astype(np.float32)
+        counts = _group_matrix(m.outline_segment, m.n_segments) @ hit
+        seen = (counts >= 2).sum(axis=0) / m.n_segments
+    return covered, seen
+
+
+@dataclass(frozen=True)
+class _View:
+    """A unit's pixels and its two-slice profiles, computed once a judgement."""
+
+    masks: _Masks
+    covered: FloatArray
+    seen: FloatArray
+
+
+def _view(image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, p: BevParams) -> _View:
+    m = _unit_masks(image, unit, p)
+    return _View(m, *_pair_profiles(occ, m, p.cell_fill))
+
+
 def _ground(image: BevImage) -> float:
-    """The ground height, metres: the median lowest point of the occupied pixels."""
-    has = image.count > 0
-    return float(np.median(image.min_z[has])) if has.any() else image.z0
+    """The ground height, metres (see :attr:`BevImage.ground`)."""
+    return image.ground
 
 
 def site_levels(
@@ -474,20 +518,18 @@ def site_levels(
     slices and its frame is seen all round (``frame_seen``) there: a level is looked for
     leniently, each unit's deck on it is then judged strictly."""
     p = params or BevParams()
-    if not units:
-        return ()
     occ = _closed(image, p.close_gaps)
-    best = np.zeros(N_SLICES)
-    for u in units:
-        m = _unit_masks(image, u, p)
-        if len(m.interior) == 0:
-            continue
-        for k in range(N_SLICES - 1):
-            word = _slice_mask(k, k + 2)
-            # a level holds a deck over much of some bay, and that bay's frame all round
-            if _segments_seen(occ, word, m) >= p.frame_seen:
-                best[k] = max(best[k], _cells_covered(occ, word, m, p.cell_fill))
-    zk = image.z0 + (np.arange(N_SLICES) + 1.0) * image.slice_height
+    return _site_levels(image, [_view(image, occ, u, p) for u in units], p)
+
+
+def _site_levels(image: BevImage, views: Sequence[_View], p: BevParams) -> tuple[float, ...]:
+    if not views:
+        return ()
+    best = np.zeros(N_SLICES - 1)
+    for v in views:
+        # a level holds a deck over much of some bay, and that bay's frame all round
+        best = np.maximum(best, np.where(v.seen >= p.frame_seen, v.covered, 0.0))
+    zk = image.z0 + (np.arange(N_SLICES - 1) + 1.0) * image.slice_height
     on = (best >= p.level_present) & (zk > _ground(image) + 1.0)
     levels: list[float] = []
     for k in np.flatnonzero(on).tolist():
@@ -530,22 +572,19 @@ def _unit_top(image: BevImage, unit: Unit) -> float:
     return float(np.median(tops)) if tops else -np.inf
 
 
-def _ledger_level(
-    image: BevImage, occ: npt.NDArray[np.uint64], m: _Masks, lo: float, hi: float, p: BevParams
-) -> float | None:
+def _ledger_level(image: BevImage, view: _View, lo: float, hi: float, p: BevParams) -> float | None:
     """The lowest height in ``lo..hi`` where the unit's frame is seen all round (its ledgers
     and transoms: a lift), or ``None``."""
     k_lo, k_hi = image.slices(lo, hi)
     for k in range(max(k_lo, 0), min(k_hi, N_SLICES - 1)):
-        if _segments_seen(occ, _slice_mask(k, k + 2), m) >= p.frame_seen:
+        if view.seen[k] >= p.frame_seen:
             return float(image.z0 + (k + 1) * image.slice_height)
     return None
 
 
 def _all_levels(
     image: BevImage,
-    occ: npt.NDArray[np.uint64],
-    m: _Masks,
+    view: _View,
     unit: Unit,
     levels: Sequence[float],
     p: BevParams,
@@ -570,19 +609,24 @@ def _all_levels(
             gap = (start, top - 0.3, zs[-1])
         if gap is None:
             break
-        z = _ledger_level(image, occ, m, gap[0], gap[1], p)
+        z = _ledger_level(image, view, gap[0], gap[1], p)
         out.append((z, True) if z is not None else (min(gap[2] + 2.0, gap[1]), False))
         out.sort()
     return out
 
 
 def _judge(
-    image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, levels: Sequence[float], p: BevParams
+    image: BevImage,
+    occ: npt.NDArray[np.uint64],
+    unit: Unit,
+    view: _View,
+    levels: Sequence[float],
+    p: BevParams,
 ) -> Unit:
-    m = _unit_masks(image, unit, p)
+    m = view.masks
     states = []
     below = _ground(image)
-    for z, shown in _all_levels(image, occ, m, unit, levels, p):
+    for z, shown in _all_levels(image, view, unit, levels, p):
         window = _band(image, z - p.deck_below, z + p.deck_above)
         deck = _cells_covered(occ, window, m, p.cell_fill)
         frame = _segments_seen(occ, window, m)
@@ -667,13 +711,14 @@ def judge_units(
     """
     p = params or BevParams()
     occ = _closed(image, p.close_gaps)
+    views = [_view(image, occ, u, p) for u in units]
     if levels is not None:
         given = [float(z) for z in np.atleast_1d(np.asarray(levels, dtype=np.float64))]
-        return tuple(_judge(image, occ, u, given, p) for u in units)
+        return tuple(_judge(image, occ, u, v, given, p) for u, v in zip(units, views, strict=True))
     site: Sequence[float] | None = None
     out = []
-    for u in units:
+    for u, v in zip(units, views, strict=True):
         if not u.levels and site is None:
-            site = site_levels(image, units, params=p)
-        out.append(_judge(image, occ, u, u.levels or site or (), p))
+            site = _site_levels(image, views, p)
+        out.append(_judge(image, occ, u, v, u.levels or site or (), p))
     return tuple(out)

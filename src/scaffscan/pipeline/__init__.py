@@ -8,6 +8,7 @@ bird's-eye monitor (``_bev``) and the built-in example (``_demo``).
 from scaffscan.pipeline._bev import (
     BEV_SCHEMA,
     BevResult,
+    LiveMap,
     WatchUpdate,
     bev,
     bev_file,
@@ -42,6 +43,7 @@ __all__ = [
     "CloudSummary",
     "DemoResult",
     "DesignInput",
+    "LiveMap",
     "PlannedDesign",
     "Progress",
     "Scanner",

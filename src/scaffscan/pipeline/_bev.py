@@ -7,6 +7,7 @@ import json
 import os
 import time
 from collections.abc import Callable
+from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import Any
@@ -39,7 +40,16 @@ from scaffscan.pipeline._inspect import MIN_POINTS, inspect
 from scaffscan.rules import DEFAULT_PACK
 from scaffscan.typing import FloatArray, RngLike
 
-__all__ = ["BEV_SCHEMA", "BevResult", "WatchUpdate", "bev", "bev_file", "watch", "write_bev"]
+__all__ = [
+    "BEV_SCHEMA",
+    "BevResult",
+    "LiveMap",
+    "WatchUpdate",
+    "bev",
+    "bev_file",
+    "watch",
+    "write_bev",
+]
 
 BEV_SCHEMA = "scaffscan.bev/1"
 """The ``schema`` of units.json."""
@@ -274,24 +284,41 @@ class WatchUpdate:
         }
 
 
-class _Live:
-    """The state of a live map: the accumulator and what the last snapshot held."""
+class LiveMap:
+    """A growing map and its units: the accumulator, what the last snapshot held, and the
+    writer of ``bev.png`` and ``units.json``.
 
-    def __init__(self, params: BevParams) -> None:
-        self.params = params
-        self.acc = BevAccumulator(params=params)
+    ``units.json`` is written at each :meth:`update`; ``bev.png`` is encoded and written on a
+    background thread (PNG encoding is the slowest step and releases the interpreter), one at a
+    time, so it may trail ``units.json`` by one update; :meth:`close` waits for the last one.
+
+    Parameters
+    ----------
+    out_dir : path
+        Where ``bev.png`` and ``units.json`` are written.
+    params : BevParams, optional
+    """
+
+    def __init__(self, out_dir: str | os.PathLike[str], *, params: BevParams | None = None) -> None:
+        self.params = params or BevParams()
+        self.out = Path(out_dir)
+        if self.out.exists() and not self.out.is_dir():
+            raise InvalidInputError(f"{self.out}: exists and is not a folder; pass --out a folder")
+        self.acc = BevAccumulator(params=self.params)
         self.n = 0
-        self.probe: FloatArray | None = None
-        self.probe_rows: np.ndarray = np.zeros(0, np.int64)
+        self._probe: FloatArray | None = None
+        self._probe_rows = np.zeros(0, np.int64)
+        self._pool = ThreadPoolExecutor(max_workers=1)
+        self._png: Future[Path] | None = None
 
     def take_snapshot(self, xyz: FloatArray) -> int:
         """Fold a whole-map snapshot in: only the rows beyond the last snapshot's where the
         snapshot starts with the last one's rows (checked on a sample), else the whole map
         again. Returns the points folded in."""
         same = (
-            self.probe is not None
+            self._probe is not None
             and len(xyz) >= self.n
-            and np.array_equal(xyz[self.probe_rows], self.probe)
+            and np.array_equal(xyz[self._probe_rows], self._probe)
         )
         if not same:
             self.acc = BevAccumulator(params=self.params)
@@ -299,31 +326,45 @@ class _Live:
         new = xyz[self.n :]
         self.acc.add(new)
         self.n = len(xyz)
-        self.probe_rows = np.unique(np.linspace(0, len(xyz) - 1, 64).astype(np.int64))
-        self.probe = xyz[self.probe_rows].copy() if len(xyz) else None
+        self._probe_rows = np.unique(np.linspace(0, len(xyz) - 1, 64).astype(np.int64))
+        self._probe = xyz[self._probe_rows].copy() if len(xyz) else None
         return len(new)
 
     def take_points(self, xyz: FloatArray) -> int:
+        """Fold new points (n, 3) in; returns n."""
         self.acc.add(xyz)
         self.n += len(xyz)
         return len(xyz)
 
-    def result(self) -> BevResult:
+    def update(self) -> BevResult:
+        """Judge the units of the map so far, write ``units.json`` and hand ``bev.png`` to the
+        writer (after the previous one is written)."""
         image = self.acc.image()
         units = judge_units(image, detect_units(image, params=self.params), params=self.params)
-        return BevResult(image, units, self.params)
+        res = BevResult(image, units, self.params)
+        rgb = draw_bev(image, units)
+        self.out.mkdir(parents=True, exist_ok=True)
+        self.wait()
+        self._png = self._pool.submit(write_png, self.out / "bev.png", rgb)
+        doc = json.dumps(res.to_dict(), indent=2, allow_nan=False)
+        write_atomic(self.out / "units.json", (doc + "\n").encode())
+        return res
+
+    def wait(self) -> None:
+        """Wait until the ``bev.png`` in hand is written."""
+        if self._png is not None:
+            self._png.result()
+
+    def close(self) -> None:
+        """Wait for the last ``bev.png`` and stop the writer."""
+        self.wait()
+        self._pool.shutdown(wait=True)
 
 
 def _emit(
-    live: _Live,
-    t: float,
-    n_new: int,
-    t0: float,
-    out: Path,
-    on_update: Callable[[WatchUpdate], None],
+    live: LiveMap, t: float, n_new: int, t0: float, on_update: Callable[[WatchUpdate], None]
 ) -> None:
-    res = live.result()
-    write_bev(res, out)
+    res = live.update()
     on_update(WatchUpdate(t, live.n, n_new, res, time.perf_counter() - t0))
 
 
@@ -402,22 +443,25 @@ def _watch_bag(
     bag_messages: str,
     p: BevParams,
 ) -> int:
-    live = _Live(p)
+    live = LiveMap(out, params=p)
     n_updates, last_emit, pending, t = 0, -np.inf, 0, 0.0
     t_start = time.perf_counter()
-    for msg in read_bag_clouds(src, topic=topic):
-        t = msg.t
-        if bag_messages == "maps":
-            pending += live.take_snapshot(msg.xyz)
-        else:
-            pending += live.take_points(msg.xyz)
-        if t - last_emit >= min_interval:
-            _emit(live, t, pending, t_start, out, on_update)
-            n_updates, last_emit, pending = n_updates + 1, t, 0
-            t_start = time.perf_counter()
-    if pending:
-        _emit(live, t, pending, t_start, out, on_update)
-        n_updates += 1
+    try:
+        for msg in read_bag_clouds(src, topic=topic):
+            t = msg.t
+            if bag_messages == "maps":
+                pending += live.take_snapshot(msg.xyz)
+            else:
+                pending += live.take_points(msg.xyz)
+            if t - last_emit >= min_interval:
+                _emit(live, t, pending, t_start, on_update)
+                n_updates, last_emit, pending = n_updates + 1, t, 0
+                t_start = time.perf_counter()
+        if pending:
+            _emit(live, t, pending, t_start, on_update)
+            n_updates += 1
+    finally:
+        live.close()
     return n_updates
 
 
@@ -432,42 +476,49 @@ def _watch_folder(
     p: BevParams,
     stop: Callable[[], bool],
 ) -> int:
-    live = _Live(p)
+    live = LiveMap(out, params=p)
     seen: tuple[str, float, int] | None = None
     bad: set[tuple[str, float, int]] = set()
     n_updates, last_emit = 0, -np.inf
     start = last_new = time.monotonic()
     told_empty = False
-    while not stop():
-        now = time.monotonic()
-        if timeout is not None and now - last_new > timeout:
-            if n_updates == 0:
-                raise InvalidInputError(
-                    f"{src}: no readable map snapshot (PCD, PLY, LAS) arrived in {timeout:g} s; "
-                    "check that the mapper writes its snapshots into this folder"
-                )
-            break
-        snap = latest_snapshot(src)
-        if snap is None:
-            if not told_empty:
-                on_note(f"{src}: no map snapshot yet (PCD, PLY, LAS); waiting")
-                told_empty = True
-            time.sleep(poll)
-            continue
-        st = snap.stat()
-        key = (snap.name, st.st_mtime, st.st_size)
-        if key == seen or key in bad or now - last_emit < min_interval:
-            time.sleep(poll)
-            continue
-        try:
-            cloud = read_cloud(snap)
-        except InvalidInputError as exc:
-            bad.add(key)
-            on_note(f"{exc}; skipped, waiting for the next snapshot")
-            continue
-        t0 = time.perf_counter()
-        n_new = live.take_snapshot(cloud.xyz)
-        seen, last_new, last_emit = key, time.monotonic(), time.monotonic()
-        _emit(live, time.monotonic() - start, n_new, t0, out, on_update)
-        n_updates += 1
+    try:
+        while not stop():
+            now = time.monotonic()
+            if timeout is not None and now - last_new > timeout:
+                if n_updates == 0:
+                    raise InvalidInputError(
+                        f"{src}: no readable map snapshot (PCD, PLY, LAS) arrived in "
+                        f"{timeout:g} s; check that the mapper writes its snapshots into this "
+                        "folder"
+                    )
+                break
+            snap = latest_snapshot(src)
+            if snap is None:
+                if not told_empty:
+                    on_note(f"{src}: no map snapshot yet (PCD, PLY, LAS); waiting")
+                    told_empty = True
+                time.sleep(poll)
+                continue
+            try:
+                st = snap.stat()
+            except FileNotFoundError:  # renamed or removed by the mapper meanwhile
+                continue
+            key = (snap.name, st.st_mtime, st.st_size)
+            if key == seen or key in bad or now - last_emit < min_interval:
+                time.sleep(poll)
+                continue
+            try:
+                cloud = read_cloud(snap)
+            except (InvalidInputError, OSError) as exc:
+                bad.add(key)
+                on_note(f"{exc}; skipped, waiting for the next snapshot")
+                continue
+            t0 = time.perf_counter()
+            n_new = live.take_snapshot(cloud.xyz)
+            seen, last_new, last_emit = key, time.monotonic(), time.monotonic()
+            _emit(live, time.monotonic() - start, n_new, t0, on_update)
+            n_updates += 1
+    finally:
+        live.close()
     return n_updates
