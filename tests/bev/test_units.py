@@ -147,17 +147,3 @@ def test_params_are_checked():
 
     with pytest.raises(InvalidInputError, match="resolution"):
         BevParams(resolution=-1.0)
-
-
-def test_a_map_that_stops_inside_a_bay_reports_it_not_observed(sampler):
-    s = sampler(n_bays=3, n_lifts=2, stair=False, rng=14)
-    bays = sorted(s.truth.bays, key=lambda b: b.centre[0])
-    cut_at = bays[-1].centre[0]  # the far uprights of the last bay are not in the map
-    img = render_bev(s.xyz[s.xyz[:, 0] < cut_at])
-    units = judge_units(img, detect_units(img))
-    matched = _match(units, bays)
-    assert set(matched) == {b.id for b in bays}  # the cut bay too, within 0.3 m
-    assert matched[bays[-1].id].status is UnitStatus.NOT_OBSERVED
-    assert matched[bays[-1].id].n_corners_seen == 2
-    assert all(matched[b.id].status is UnitStatus.SAFE for b in bays[:-1])
-    assert len(units) == len(bays)  # nothing inferred past the start of the run

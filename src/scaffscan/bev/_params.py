@@ -48,9 +48,6 @@ class BevParams:
     """Uprights closer than this, metres, are one line of the grid; a bay is at least this."""
     bay_max: float = 3.2
     """A bay side longer than this, metres, is a gap between two runs, not a bay."""
-    partial_evidence: float = 0.3
-    """A bay whose uprights the map does not show (past the end of the grid, in a gap of it) is
-    reported, ``not_observed``, where scaffold points cover this fraction of its interior."""
 
     # ---------------------------------------------------------------- verdicts
     inset: float = 0.12

@@ -346,57 +346,7 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
                 continue
             corners = np.asarray(quad) @ rot
             units.append(Unit(f"U{len(units) + 1}", corners, n_corners_seen=n_seen))
-    units.extend(_partial_units(image, rows, cols, rot, seen, len(units), p))
     return tuple(units)
-
-
-def _partial_units(
-    image: BevImage,
-    rows: Sequence[float],
-    cols: Sequence[float],
-    rot: FloatArray,
-    seen: Any,
-    n_before: int,
-    p: BevParams,
-) -> list[Unit]:
-    """Bays whose uprights the map does not show, where the scaffold goes on: past either end
-    of the grid (a map that stops inside a bay) and in a gap of the grid wider than a bay (a
-    sheeted bay's uprights hidden), sized as the grid's typical bay. Each is kept where
-    scaffold points (``partial_evidence`` of its interior, half a metre or more above the
-    ground) show the scaffold is there; with two corners seen at most, each is
-    ``not_observed``."""
-    steps = [b - a for a, b in pairwise(cols) if p.bay_min <= b - a <= p.bay_max]
-    if not steps or not cols:
-        return []
-    typical = float(np.median(steps))
-    spans: list[tuple[float, float]] = [
-        (cols[0] - typical, cols[0]),
-        (cols[-1], cols[-1] + typical),
-    ]
-    for a, b in pairwise(cols):
-        if b - a > p.bay_max:
-            n = max(round((b - a) / typical), 1)
-            edges = np.linspace(a, b, n + 1)
-            spans.extend(pairwise(edges.tolist()))
-    reach = image.z0 + N_SLICES * image.slice_height
-    above = image.occupied(_ground(image) + 0.5, reach)
-    out: list[Unit] = []
-    for j in range(len(rows) - 1):
-        if not p.bay_min <= rows[j + 1] - rows[j] <= p.bay_max:
-            continue
-        for u0, u1 in spans:
-            quad = [(u0, rows[j]), (u1, rows[j]), (u1, rows[j + 1]), (u0, rows[j + 1])]
-            unit = Unit(
-                f"U{n_before + len(out) + 1}",
-                np.asarray(quad) @ rot,
-                n_corners_seen=sum(seen(u, v) for u, v in quad),
-                extra={"inferred": True},
-            )
-            m = _unit_masks(image, unit, p)
-            share = float(above.reshape(-1)[m.interior].sum()) / max(m.n_cells * m.cell_pixels, 1)
-            if unit.n_corners_seen <= 2 and share >= p.partial_evidence:
-                out.append(unit)
-    return out
 
 
 # ------------------------------------------------------------------------------ verdicts
