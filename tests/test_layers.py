@@ -32,6 +32,7 @@ RANK = {
     "compliance": 7,
     "report": 8,
     "export": 8.5,
+    "bev": 8,
     "pipeline": 9,
     "cli": 10,
     "__main__": 11,

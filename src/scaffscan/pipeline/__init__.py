@@ -1,10 +1,20 @@
 """The one orchestrator: plain calls, top to bottom.
 
 Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
-simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``) and the
-built-in example (``_demo``).
+simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``), the
+bird's-eye monitor (``_bev``) and the built-in example (``_demo``).
 """
 
+from scaffscan.pipeline._bev import (
+    BEV_SCHEMA,
+    BevResult,
+    LiveMap,
+    WatchUpdate,
+    bev,
+    bev_file,
+    watch,
+    write_bev,
+)
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
 from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
@@ -36,17 +46,23 @@ from scaffscan.pipeline._simulate import (
 
 __all__ = [
     "ALL_FORMATS",
+    "BEV_SCHEMA",
     "FILE_NAMES",
     "MIN_POINTS",
     "NEEDS_CLOUD",
     "UNITS",
+    "BevResult",
     "CloudSummary",
     "DemoResult",
     "DesignInput",
+    "LiveMap",
     "PlannedDesign",
     "Progress",
     "Scanner",
     "SyntheticScan",
+    "WatchUpdate",
+    "bev",
+    "bev_file",
     "check_out_dir",
     "demo",
     "describe_cloud",
@@ -61,6 +77,8 @@ __all__ = [
     "stations_path_for",
     "synth",
     "truth_path_for",
+    "watch",
+    "write_bev",
     "write_output",
     "write_outputs",
     "write_synthetic",

@@ -1,0 +1,724 @@
+"""Scaffold units on a bird's-eye raster: where they are, and whether each is safe.
+
+A unit is one bay in plan with all its lifts (the study's unit). Units come from the as-built
+bays where the geometric inspection ran (:func:`units_from_bays`), or from the raster itself
+(:func:`detect_units`: uprights are the pixel columns filled from the ground up, and a bay is
+four of them on the scaffold's grid). :func:`judge_units` then reads each unit's lifts off
+the occupancy word:
+
+- a lift is served by a deck where the deck window covers ``deck_present`` of the bay, or by a
+  stair where the band below the lift (clear of both decks) covers ``stair_present``;
+- it lacks both where the deck window covers under ``deck_absent`` of the bay *and* the bay's
+  frame (ledgers, transoms) shows at that level over ``frame_seen`` of its outline: the map saw
+  the place, and nothing to stand on is there;
+- anything else is not observed: a deck seen in part, a frame the map does not show.
+
+A unit is ``unsafe`` if a lift lacks both, else ``not_observed`` if any lift is not observed (or
+no upright of a corner is seen), else ``safe``. So a unit is never ``safe`` without points
+showing a deck or a stair at every lift it serves.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, field, replace
+from enum import StrEnum
+from itertools import pairwise
+from typing import Any
+
+import cv2
+import numpy as np
+import numpy.typing as npt
+
+from scaffscan.bev._params import BevParams
+from scaffscan.bev._raster import N_SLICES, BevImage, _slice_mask
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import Bay
+from scaffscan.typing import ArrayLike, FloatArray
+
+__all__ = [
+    "LiftState",
+    "Unit",
+    "UnitStatus",
+    "detect_units",
+    "find_uprights",
+    "judge_units",
+    "site_levels",
+    "units_from_bays",
+]
+
+
+class UnitStatus(StrEnum):
+    """A unit's verdict: ``not_observed`` is never ``safe``."""
+
+    SAFE = "safe"
+    UNSAFE = "unsafe"
+    NOT_OBSERVED = "not_observed"
+
+
+@dataclass(frozen=True)
+class LiftState:
+    """What the raster shows at one lift of a unit.
+
+    ``state`` is ``"deck"``, ``"stair"``, ``"missing"`` or ``"not_observed"``; ``deck`` and
+    ``stair`` the fractions of the bay (0..1) holding points in the deck window and in the
+    stair band; ``frame`` the fraction of its outline holding points at the deck window.
+    """
+
+    z: float
+    state: str
+    deck: float
+    stair: float
+    frame: float
+
+
+@dataclass(frozen=True, eq=False)
+class Unit:
+    """One scaffold unit (a bay in plan, all its lifts) on the raster.
+
+    Parameters
+    ----------
+    id : str
+    corners : array_like of shape (4, 2)
+        The bay's corners in plan, in order around it, metres, raster frame.
+    bay : str or None
+        The as-built bay it is (units from :func:`units_from_bays`).
+    levels : tuple of float
+        Deck heights it serves, raster frame, metres (empty: the site's, see
+        :func:`judge_units`).
+    """
+
+    id: str
+    corners: FloatArray
+    bay: str | None = None
+    levels: tuple[float, ...] = ()
+    source: str = "image"
+    n_corners_seen: int = 4
+    status: UnitStatus | None = None
+    score: float = 0.0
+    reason: str = ""
+    lifts: tuple[LiftState, ...] = ()
+    inspection_status: str | None = None
+    inspection_findings: tuple[str, ...] = ()
+    extra: dict[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        c = np.asarray(self.corners, dtype=np.float64).copy()
+        if c.shape != (4, 2) or not np.isfinite(c).all():
+            raise InvalidInputError(f"unit {self.id} corners must be finite, shape (4, 2)")
+        c.flags.writeable = False
+        object.__setattr__(self, "corners", c)
+        object.__setattr__(self, "levels", tuple(float(v) for v in self.levels))
+
+    @property
+    def centre(self) -> FloatArray:
+        """The centre in plan (2,), metres, raster frame."""
+        return np.asarray(self.corners.mean(axis=0))
+
+    def to_dict(self, to_input: RigidTransform | None = None, z: float = 0.0) -> dict[str, Any]:
+        """The unit as ``units.json`` writes it: ``x``, ``y`` its centre in the input frame
+        (through ``to_input``), metres."""
+        t = to_input or RigidTransform.identity()
+        cx, cy, _ = t.apply([[*self.centre, z]])[0]
+        corners = t.apply(np.column_stack([self.corners, np.full(4, z)]))[:, :2]
+        return {
+            "id": self.id,
+            "x": round(float(cx), 3),
+            "y": round(float(cy), 3),
+            "status": None if self.status is None else self.status.value,
+            "bay": self.bay,
+            "score": round(float(self.score), 3),
+            "reason": self.reason,
+            "inspection_status": self.inspection_status,
+            "inspection_findings": list(self.inspection_findings),
+            "source": self.source,
+            "corners": np.round(corners, 3).tolist(),
+            "lifts": [
+                {
+                    "z": round(lf.z, 3),
+                    "state": lf.state,
+                    "deck": round(lf.deck, 3),
+                    "stair": round(lf.stair, 3),
+                    "frame": round(lf.frame, 3),
+                }
+                for lf in self.lifts
+            ],
+        }
+
+
+# ------------------------------------------------------------------------------ from bays
+def units_from_bays(
+    bays: Sequence[Bay], *, to_raster: RigidTransform | None = None
+) -> tuple[Unit, ...]:
+    """One unit per bay, its corners and deck levels moved into the raster frame.
+
+    Parameters
+    ----------
+    bays : sequence of Bay
+        As-built (or truth) bays.
+    to_raster : RigidTransform, optional
+        The bays' frame -> the raster's (identity by default).
+    """
+    t = to_raster or RigidTransform.identity()
+    out = []
+    for b in bays:
+        corners = t.apply(b.corners)
+        levels = tuple(
+            float(t.apply([[*b.centre[:2], lf.z]])[0, 2]) for lf in b.lifts if np.isfinite(lf.z)
+        )
+        out.append(Unit(b.id, corners[:, :2], bay=b.id, levels=levels, source="bays"))
+    return tuple(out)
+
+
+# ------------------------------------------------------------------------------ from the image
+def _highest_bit(words: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
+    top = np.full(words.shape, -1, dtype=np.int64)
+    for k in range(N_SLICES):
+        top[((words >> np.uint64(k)) & np.uint64(1)) == 1] = k
+    return top
+
+
+def _lowest_bit(words: npt.NDArray[np.uint64]) -> npt.NDArray[np.int64]:
+    low = (words & (~words + np.uint64(1))).astype(np.float64)  # exact powers of two
+    out = np.full(words.shape, -1, dtype=np.int64)
+    has = words != 0
+    out[has] = np.log2(low[has]).astype(np.int64)
+    return out
+
+
+def find_uprights(image: BevImage, *, params: BevParams | None = None) -> FloatArray:
+    """Upright positions in plan (k, 2), metres, raster frame: small blobs of pixels whose
+    points fill ``upright_min_height`` and ``upright_fill`` of their height span."""
+    p = params or BevParams()
+    need = int(np.ceil(p.upright_min_height / image.slice_height))
+    # only what stands above the ground counts: a person on clutter is not an upright
+    reach = image.z0 + N_SLICES * image.slice_height
+    above = image.occupancy & _band(image, _ground(image) + 0.3, reach)
+    filled = np.bitwise_count(above).astype(np.int64)
+    cand = np.flatnonzero(filled >= need)
+    if len(cand) == 0:
+        return np.zeros((0, 2))
+    words = above.reshape(-1)[cand]
+    span = _highest_bit(words) - _lowest_bit(words) + 1
+    keep = cand[filled.reshape(-1)[cand] >= p.upright_fill * span]
+    # work on the candidates' bounding box (the rest of the raster holds none)
+    rows_k, cols_k = np.divmod(keep, image.grid.shape[1])
+    if len(keep) == 0:
+        return np.zeros((0, 2))
+    r0, c0 = max(int(rows_k.min()) - 3, 0), max(int(cols_k.min()) - 3, 0)
+    r1 = min(int(rows_k.max()) + 4, image.grid.shape[0])
+    c1 = min(int(cols_k.max()) + 4, image.grid.shape[1])
+    mask = np.zeros((r1 - r0, c1 - c0), dtype=np.uint8)
+    mask[rows_k - r0, cols_k - c0] = 1
+    biggest = p.upright_max_size / image.grid.resolution + 1
+    # a wall or a stack sampled sparsely breaks into small blobs: blobs that join into a large
+    # one when grown by a pixel are not uprights
+    grow = 1
+    grown = cv2.dilate(mask, np.ones((2 * grow + 1, 2 * grow + 1), np.uint8))
+    _, glab, gstats, _ = cv2.connectedComponentsWithStats(grown, connectivity=8)
+    wide = (
+        np.maximum(gstats[:, cv2.CC_STAT_WIDTH], gstats[:, cv2.CC_STAT_HEIGHT]) > biggest + 2 * grow
+    )
+    wide[0] = True
+    mask[wide[np.asarray(glab, dtype=np.intp)]] = 0
+    n, labels, stats, _ = cv2.connectedComponentsWithStats(mask, connectivity=8)
+    weight = image.count[r0:r1, c0:c1].astype(np.float64)
+    out = []
+    for i in range(1, n):
+        x, y, w, h = (int(stats[i, k]) for k in range(4))
+        if max(w, h) > biggest:
+            continue
+        sub = labels[y : y + h, x : x + w] == i
+        rr, cc = np.nonzero(sub)
+        ww = np.maximum(weight[y : y + h, x : x + w][sub], 1.0)
+        out.append(
+            [
+                c0 + x + np.average(cc + 0.5, weights=ww),
+                r0 + y + np.average(rr + 0.5, weights=ww),
+            ]
+        )
+    if not out:
+        return np.zeros((0, 2))
+    return image.grid.to_metres(np.asarray(out))
+
+
+def _clusters(values: FloatArray, gap: float) -> list[npt.NDArray[np.intp]]:
+    order = np.argsort(values)
+    v = values[order]
+    cuts = np.flatnonzero(np.diff(v) > gap) + 1
+    return [np.asarray(order[g], dtype=np.intp) for g in np.split(np.arange(len(v)), cuts)]
+
+
+def _grid_axis(points: FloatArray, reach: float) -> float:
+    """The scaffold grid's direction in plan, radians (mod 90 degrees): the commonest
+    direction between near uprights, folded four times round the circle (a bay's sides and
+    its diagonals' 45 degrees apart do not mix), refined by the mean within 5 degrees of it."""
+    d = points[None, :, :] - points[:, None, :]
+    dist = np.hypot(d[..., 0], d[..., 1])
+    near = (dist > 0.2) & (dist < reach)
+    if not near.any():
+        return 0.0
+    phi = np.mod(np.arctan2(d[..., 1][near], d[..., 0][near]), np.pi / 2)  # 0 .. 90 degrees
+    hist, edges = np.histogram(phi, bins=90, range=(0.0, np.pi / 2))
+    # circular (period 90 degrees) smoothing over three bins
+    smooth = hist + np.roll(hist, 1) + np.roll(hist, -1)
+    peak = (edges[int(np.argmax(smooth))] + np.pi / 360) * 4
+    gap = np.angle(np.exp(1j * (4 * phi - peak)))
+    close = np.abs(gap) < np.radians(20)
+    return float((peak + gap[close].mean()) / 4)
+
+
+def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[Unit, ...]:
+    """Units found on the raster alone (a partial map, a live map, no inspection).
+
+    The uprights (:func:`find_uprights`) are put on the scaffold's grid: its direction from
+    the directions between near uprights, its lines from clustering the uprights across and
+    along it; a unit is a cell of the grid between lines ``bay_min`` to ``bay_max`` apart with
+    at least three of its four corner uprights seen (one corner unseen leaves it
+    ``not_observed``). One straight or rectangular grid a site: an L-shaped run at another
+    angle is not split out.
+    """
+    p = params or BevParams()
+    ups = find_uprights(image, params=p)
+    if len(ups) < 3:
+        return ()
+    theta = _grid_axis(ups, p.bay_max)
+    c, s = np.cos(theta), np.sin(theta)
+    rot = np.array([[c, s], [-s, c]])
+    uv = ups @ rot.T
+    tol = p.bay_min / 2
+    # rows: lines along the scaffold holding two uprights at least (a lone pole is not a row)
+    # with a neighbour row a bay's width away; columns only from the uprights on those rows
+    # (wall fragments or poles off the grid must not split a bay)
+    lines = [g for g in _clusters(uv[:, 1], tol) if len(g) >= 2]
+    line_of = np.full(len(uv), -1)
+    for i, g in enumerate(lines):
+        line_of[g] = i
+
+    def support(g: npt.NDArray[np.intp]) -> int:
+        """Uprights of a line with a partner across a bay's width on another line (the
+        other upright of their frame): clutter and wall fragments have none."""
+        du = np.abs(uv[g, 0][:, None] - uv[:, 0][None, :])
+        dv = np.abs(uv[g, 1][:, None] - uv[:, 1][None, :])
+        other = (line_of[None, :] >= 0) & (line_of[None, :] != line_of[g][:, None])
+        ok = other & (du < tol) & (dv >= p.bay_min) & (dv <= p.bay_max)
+        return int(ok.any(axis=1).sum())
+
+    kept: list[npt.NDArray[np.intp]] = []
+    for g in sorted((g for g in lines if support(g) >= 2), key=lambda g: uv[g, 1].mean()):
+        # two lines closer than a bay: the better supported one is the scaffold's
+        if kept and uv[g, 1].mean() - uv[kept[-1], 1].mean() < p.bay_min:
+            if support(g) > support(kept[-1]):
+                kept[-1] = g
+            continue
+        kept.append(g)
+    at = [float(uv[g, 1].mean()) for g in kept]
+    paired = [
+        i
+        for i in range(len(at))
+        if (i > 0 and at[i] - at[i - 1] <= p.bay_max)
+        or (i + 1 < len(at) and at[i + 1] - at[i] <= p.bay_max)
+    ]
+    rows = [at[i] for i in paired]
+    if len(rows) < 2:
+        return ()
+    on_rows = np.concatenate([kept[i] for i in paired])
+    # a column crosses two rows at least: a lone blob on a row (clutter beside the run) must
+    # not split a bay
+    cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol) if len(g) >= 2]
+    near = p.bay_min / 2
+
+    def seen(u: float, v: float) -> bool:
+        return bool((np.hypot(uv[:, 0] - u, uv[:, 1] - v) < near).any())
+
+    units: list[Unit] = []
+    for j in range(len(rows) - 1):
+        if not p.bay_min <= rows[j + 1] - rows[j] <= p.bay_max:
+            continue
+        for i in range(len(cols) - 1):
+            if not p.bay_min <= cols[i + 1] - cols[i] <= p.bay_max:
+                continue
+            quad = [(cols[i], rows[j]), (cols[i + 1], rows[j]), (cols[i + 1], rows[j + 1])]
+            quad.append((cols[i], rows[j + 1]))
+            n_seen = sum(seen(u, v) for u, v in quad)
+            if n_seen < 3:
+                continue
+            corners = np.asarray(quad) @ rot
+            units.append(Unit(f"U{len(units) + 1}", corners, n_corners_seen=n_seen))
+    return tuple(units)
+
+
+# ------------------------------------------------------------------------------ verdicts
+@dataclass(frozen=True)
+class _Masks:
+    """A unit's pixels: the interior (inset) split into cells of about ``cell`` metres, and
+    the outline band split into segments of about ``cell`` along each side. Pixels off the
+    raster are left out; the counts are those of the whole unit."""
+
+    interior: npt.NDArray[np.intp]
+    interior_cell: npt.NDArray[np.intp]
+    n_cells: int
+    cell_pixels: float
+    outline: npt.NDArray[np.intp]
+    outline_segment: npt.NDArray[np.intp]
+    n_segments: int
+
+
+def _unit_masks(image: BevImage, unit: Unit, p: BevParams) -> _Masks:
+    """The flat pixel indices of a unit's interior and outline, and their cells."""
+    g = image.grid
+    o, a, b = unit.corners[0], unit.corners[1] - unit.corners[0], unit.corners[3] - unit.corners[0]
+    la, lb = float(np.hypot(*a)), float(np.hypot(*b))
+    ia, ib = max(la - 2 * p.inset, g.resolution), max(lb - 2 * p.inset, g.resolution)
+    nu, nv = max(round(ia / p.cell), 1), max(round(ib / p.cell), 1)
+    sides = np.array([lb, la, lb, la])  # the sides u = 0, v = 0, u = la, v = lb
+    n_seg = np.maximum(np.round(sides / p.cell).astype(np.intp), 1)
+    offsets = np.concatenate([[0], np.cumsum(n_seg)[:-1]])
+    cell_px = ia / nu * ib / nv / g.resolution**2
+    none = np.zeros(0, np.intp)
+    empty = _Masks(none, none, nu * nv, cell_px, none, none, int(n_seg.sum()))
+    px = g.to_pixel(unit.corners)
+    pad = (p.edge + p.inset) / g.resolution + 2
+    c_lo = int(max(np.floor(px[:, 0].min() - pad), 0))
+    c_hi = int(min(np.ceil(px[:, 0].max() + pad), g.shape[1]))
+    r_lo = int(max(np.floor(px[:, 1].min() - pad), 0))
+    r_hi = int(min(np.ceil(px[:, 1].max() + pad), g.shape[0]))
+    if c_hi <= c_lo or r_hi <= r_lo or la < 1e-6 or lb < 1e-6:
+        return empty
+    rr, cc = np.mgrid[r_lo:r_hi, c_lo:c_hi]
+    xy = g.to_metres(np.column_stack([cc.ravel() + 0.5, rr.ravel() + 0.5]))
+    u = (xy - o) @ (a / la)
+    v = (xy - o) @ (b / lb)
+    flat = (rr.ravel() * g.shape[1] + cc.ravel()).astype(np.intp)
+    inside = (u > p.inset) & (u < la - p.inset) & (v > p.inset) & (v < lb - p.inset)
+    iu = np.clip(((u[inside] - p.inset) / ia * nu).astype(np.intp), 0, nu - 1)
+    iv = np.clip(((v[inside] - p.inset) / ib * nv).astype(np.intp), 0, nv - 1)
+    within = (u > -p.edge) & (u < la + p.edge) & (v > -p.edge) & (v < lb + p.edge)
+    rim = within & ~((u > p.edge) & (u < la - p.edge) & (v > p.edge) & (v < lb - p.edge))
+    ur, vr = u[rim], v[rim]
+    side = np.argmin(
+        np.column_stack([np.abs(ur), np.abs(vr), np.abs(ur - la), np.abs(vr - lb)]), axis=1
+    )
+    along = np.clip(np.where(side % 2 == 0, vr, ur), 0.0, None)
+    seg = np.minimum((along / sides[side] * n_seg[side]).astype(np.intp), n_seg[side] - 1)
+    return _Masks(
+        flat[inside],
+        (iu * nv + iv).astype(np.intp),
+        nu * nv,
+        cell_px,
+        flat[rim],
+        (seg + offsets[side]).astype(np.intp),
+        int(n_seg.sum()),
+    )
+
+
+def _closed(image: BevImage, reach: int) -> npt.NDArray[np.uint64]:
+    """The occupancy word of each pixel or'ed with its neighbours' within ``reach`` pixels: a
+    sparse scan's lines leave gaps between them on a deck that are not holes in it."""
+    occ = image.occupancy
+    if reach <= 0 or occ.size == 0:
+        return occ
+    rows, cols = occ.shape
+    pad = np.zeros((rows + 2 * reach, cols + 2 * reach), np.uint64)
+    out = np.zeros_like(occ)
+    pad[reach : reach + rows, reach : reach + cols] = occ
+    for dr in range(2 * reach + 1):
+        for dc in range(2 * reach + 1):
+            out |= pad[dr : dr + rows, dc : dc + cols]
+    return out
+
+
+def _band(image: BevImage, z_lo: float, z_hi: float) -> np.uint64:
+    """The occupancy bits of the slices meeting ``z_lo..z_hi``."""
+    return _slice_mask(*image.slices(z_lo, z_hi))
+
+
+def _cells_covered(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks, fill: float) -> float:
+    """Share of the unit's interior cells with ``fill`` of their pixels holding a point in
+    the slices of ``word``."""
+    if not len(m.interior):
+        return 0.0
+    hit = (occ.reshape(-1)[m.interior] & word) != 0
+    per = np.bincount(m.interior_cell[hit], minlength=m.n_cells)
+    return float((per >= fill * m.cell_pixels).sum()) / m.n_cells
+
+
+def _pixels_hit(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks) -> float:
+    """Share of the unit's interior pixels (off-raster ones count as empty) holding a point in
+    the slices of ``word``."""
+    if not len(m.interior):
+        return 0.0
+    n = max(m.n_cells * m.cell_pixels, 1.0)
+    return min(float(((occ.reshape(-1)[m.interior] & word) != 0).sum()) / n, 1.0)
+
+
+def _segments_seen(occ: npt.NDArray[np.uint64], word: np.uint64, m: _Masks) -> float:
+    """Share of the unit's outline segments where two pixels at least hold a point in the
+    slices of ``word``."""
+    if not len(m.outline):
+        return 0.0
+    hit = (occ.reshape(-1)[m.outline] & word) != 0
+    per = np.bincount(m.outline_segment[hit], minlength=m.n_segments)
+    return float((per >= 2).sum()) / m.n_segments
+
+
+_PAIRS = np.array([_slice_mask(k, k + 2) for k in range(N_SLICES - 1)], dtype=np.uint64)
+"""The occupancy bits of each window of two slices, ``k`` and ``k + 1``."""
+
+
+def _group_matrix(group: npt.NDArray[np.intp], n_groups: int) -> npt.NDArray[np.float32]:
+    """The (n_groups, n) 0/1 matrix of which group each of n pixels is in."""
+    g = np.zeros((n_groups, len(group)), np.float32)
+    g[group, np.arange(len(group))] = 1.0
+    return g
+
+
+def _pair_profiles(
+    occ: npt.NDArray[np.uint64], m: _Masks, fill: float
+) -> tuple[FloatArray, FloatArray]:
+    """For every two-slice window (63,): the share of the unit's interior cells covered (as
+    :func:`_cells_covered`) and of its outline segments seen (as :func:`_segments_seen`)."""
+    covered, seen = np.zeros(N_SLICES - 1), np.zeros(N_SLICES - 1)
+    if len(m.interior):
+        hit = ((occ.reshape(-1)[m.interior][:, None] & _PAIRS[None, :]) != 0).astype(np.float32)
+        counts = _group_matrix(m.interior_cell, m.n_cells) @ hit
+        covered = (counts >= fill * m.cell_pixels).sum(axis=0) / m.n_cells
+    if len(m.outline):
+        hit = ((occ.reshape(-1)[m.outline][:, None] & _PAIRS[None, :]) != 0).astype(np.float32)
+        counts = _group_matrix(m.outline_segment, m.n_segments) @ hit
+        seen = (counts >= 2).sum(axis=0) / m.n_segments
+    return covered, seen
+
+
+@dataclass(frozen=True)
+class _View:
+    """A unit's pixels and its two-slice profiles, computed once a judgement."""
+
+    masks: _Masks
+    covered: FloatArray
+    seen: FloatArray
+
+
+def _view(image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, p: BevParams) -> _View:
+    m = _unit_masks(image, unit, p)
+    return _View(m, *_pair_profiles(occ, m, p.cell_fill))
+
+
+def _ground(image: BevImage) -> float:
+    """The ground height, metres (see :attr:`BevImage.ground`)."""
+    return image.ground
+
+
+def site_levels(
+    image: BevImage, units: Sequence[Unit], *, params: BevParams | None = None
+) -> tuple[float, ...]:
+    """The deck levels of the site, raster frame, metres: the heights (a metre or more above
+    the ground) where some unit's interior cells are covered by ``level_present`` within two
+    slices and its frame is seen all round (``frame_seen``) there: a level is looked for
+    leniently, each unit's deck on it is then judged strictly."""
+    p = params or BevParams()
+    occ = _closed(image, p.close_gaps)
+    return _site_levels(image, [_view(image, occ, u, p) for u in units], p)
+
+
+def _site_levels(image: BevImage, views: Sequence[_View], p: BevParams) -> tuple[float, ...]:
+    if not views:
+        return ()
+    best = np.zeros(N_SLICES - 1)
+    for v in views:
+        # a level holds a deck over much of some bay, and that bay's frame all round
+        best = np.maximum(best, np.where(v.seen >= p.frame_seen, v.covered, 0.0))
+    zk = image.z0 + (np.arange(N_SLICES - 1) + 1.0) * image.slice_height
+    on = (best >= p.level_present) & (zk > _ground(image) + 1.0)
+    levels: list[float] = []
+    for k in np.flatnonzero(on).tolist():
+        z = float(zk[k])  # the boundary between the pair's slices: the deck
+        if levels and z - levels[-1] < p.same_level:
+            levels[-1] = (levels[-1] + z) / 2
+        else:
+            levels.append(z)
+    return tuple(levels)
+
+
+def _stair(
+    image: BevImage, occ: npt.NDArray[np.uint64], m: _Masks, below: float, z: float, p: BevParams
+) -> tuple[float, float]:
+    """The share of the bay's cells holding points in the band between two levels (clear of
+    both decks), and the share of the band's slices that hold points over 3 % of the bay: a
+    flight climbs through them all, a person or a stack on the deck below fills few pixels."""
+    lo = below + p.deck_above + image.slice_height
+    hi = z - p.deck_below - image.slice_height
+    k_lo, k_hi = image.slices(lo, hi)
+    k_lo, k_hi = max(k_lo, 0), min(k_hi, N_SLICES)
+    if hi <= lo or k_hi <= k_lo:
+        return 0.0, 0.0
+    union = _cells_covered(occ, _slice_mask(k_lo, k_hi), m, p.cell_fill)
+    per = [_pixels_hit(occ, _slice_mask(k, k + 1), m) for k in range(k_lo, k_hi)]
+    return union, sum(f >= 0.03 for f in per) / len(per)
+
+
+def _unit_top(image: BevImage, unit: Unit) -> float:
+    """The height the unit's corner uprights reach, metres (the median of the corners seen;
+    ``-inf`` where none is)."""
+    g = image.grid
+    tops = []
+    for col, row in np.floor(g.to_pixel(unit.corners)).astype(int):
+        r0, r1 = max(row - 2, 0), min(row + 3, g.shape[0])
+        c0, c1 = max(col - 2, 0), min(col + 3, g.shape[1])
+        patch = image.max_z[r0:r1, c0:c1]
+        if patch.size and np.isfinite(patch).any():
+            tops.append(float(np.nanmax(patch)))
+    return float(np.median(tops)) if tops else -np.inf
+
+
+def _ledger_level(image: BevImage, view: _View, lo: float, hi: float, p: BevParams) -> float | None:
+    """The lowest height in ``lo..hi`` where the unit's frame is seen all round (its ledgers
+    and transoms: a lift), or ``None``."""
+    k_lo, k_hi = image.slices(lo, hi)
+    for k in range(max(k_lo, 0), min(k_hi, N_SLICES - 1)):
+        if view.seen[k] >= p.frame_seen:
+            return float(image.z0 + (k + 1) * image.slice_height)
+    return None
+
+
+def _all_levels(
+    image: BevImage,
+    view: _View,
+    unit: Unit,
+    levels: Sequence[float],
+    p: BevParams,
+) -> list[tuple[float, bool]]:
+    """The unit's levels, each with whether the map shows where it is: the levels given, plus
+    a lift wherever the uprights leave a gap no scaffold leaves between its working levels
+    (over ``max_lift_gap`` from the ground or between two levels, over ``guard_reach`` above
+    the top one): at the frame's level where its ledgers show, else an unseen level there."""
+    ground = _ground(image)
+    top = _unit_top(image, unit)
+    out = [(float(z), True) for z in sorted(levels)]
+    for _ in range(8):  # each pass fills one gap; scaffolds have few lifts
+        zs = [ground, *(z for z, _ in out)]
+        gap = None
+        for lo, hi in pairwise(zs):
+            if hi - lo > p.max_lift_gap:
+                start = lo + 1.0 if lo == ground else lo + p.guard_reach - 0.3
+                gap = (start, hi - 1.0, lo)
+                break
+        if gap is None and np.isfinite(top) and top - zs[-1] > p.guard_reach:
+            start = zs[-1] + p.guard_reach - 0.3 if len(zs) > 1 else ground + 1.0
+            gap = (start, top - 0.3, zs[-1])
+        if gap is None:
+            break
+        z = _ledger_level(image, view, gap[0], gap[1], p)
+        out.append((z, True) if z is not None else (min(gap[2] + 2.0, gap[1]), False))
+        out.sort()
+    return out
+
+
+def _judge(
+    image: BevImage,
+    occ: npt.NDArray[np.uint64],
+    unit: Unit,
+    view: _View,
+    levels: Sequence[float],
+    p: BevParams,
+) -> Unit:
+    m = view.masks
+    states = []
+    below = _ground(image)
+    for z, shown in _all_levels(image, view, unit, levels, p):
+        window = _band(image, z - p.deck_below, z + p.deck_above)
+        deck = _cells_covered(occ, window, m, p.cell_fill)
+        frame = _segments_seen(occ, window, m)
+        stair, spread = _stair(image, occ, m, below, z, p)
+        if deck >= p.deck_present:
+            state = "deck"
+        elif stair >= p.stair_present and spread >= p.stair_spread:
+            state = "stair"
+        elif shown and frame >= p.frame_seen and deck <= p.deck_absent:
+            state = "missing"
+        else:
+            state = "not_observed"
+        states.append(LiftState(z, state, deck, stair, frame))
+        below = z
+    return _verdict(replace(unit, lifts=tuple(states)), p)
+
+
+def _verdict(unit: Unit, p: BevParams) -> Unit:
+    lifts = unit.lifts
+    missing = [lf for lf in lifts if lf.state == "missing"]
+    unseen = [lf for lf in lifts if lf.state == "not_observed"]
+    if missing and unit.n_corners_seen == 4:
+        lf = missing[0]
+        return replace(
+            unit,
+            status=UnitStatus.UNSAFE,
+            score=0.5 + 0.5 * lf.frame * (1.0 - lf.deck / max(p.deck_absent, 1e-9)),
+            reason=f"no deck nor stair at {lf.z:.2f} m: {lf.deck:.0%} of the bay's cells hold "
+            f"points at deck level while {lf.frame:.0%} of its frame is seen there",
+        )
+    if not lifts:
+        return replace(
+            unit, status=UnitStatus.NOT_OBSERVED, score=0.0, reason="no working level known"
+        )
+    if unit.n_corners_seen < 4:
+        return replace(
+            unit,
+            status=UnitStatus.NOT_OBSERVED,
+            score=0.0,
+            reason=f"only {unit.n_corners_seen} of the bay's 4 uprights are seen",
+        )
+    if unseen:
+        lf = unseen[0]
+        return replace(
+            unit,
+            status=UnitStatus.NOT_OBSERVED,
+            score=1.0 - len(unseen) / len(lifts),
+            reason=f"the map does not show the level at {lf.z:.2f} m: deck on {lf.deck:.0%} of "
+            f"the bay's cells, {lf.frame:.0%} of its frame seen",
+        )
+    ev = [lf.deck if lf.state == "deck" else lf.stair for lf in lifts]
+    kinds = "/".join(lf.state for lf in lifts)
+    return replace(
+        unit,
+        status=UnitStatus.SAFE,
+        score=float(min(ev)),
+        reason=f"{len(lifts)} level(s) served ({kinds}), the least covered {min(ev):.0%}",
+    )
+
+
+def judge_units(
+    image: BevImage,
+    units: Sequence[Unit],
+    *,
+    levels: ArrayLike | None = None,
+    params: BevParams | None = None,
+) -> tuple[Unit, ...]:
+    """Each unit with its status, score (0..1: how clearly the map shows the verdict), reason
+    and per-lift states (see the module docstring).
+
+    Parameters
+    ----------
+    image : BevImage
+    units : sequence of Unit
+        From :func:`units_from_bays` or :func:`detect_units`.
+    levels : array_like of float, optional
+        The deck levels every unit serves, raster frame, metres. Default: each unit's own
+        (a bay's lifts), else the site's (:func:`site_levels`). A level the map does not show
+        in a unit leaves it ``not_observed``: an unseen top lift is not a lift that is not
+        there.
+    params : BevParams, optional
+    """
+    p = params or BevParams()
+    occ = _closed(image, p.close_gaps)
+    views = [_view(image, occ, u, p) for u in units]
+    if levels is not None:
+        given = [float(z) for z in np.atleast_1d(np.asarray(levels, dtype=np.float64))]
+        return tuple(_judge(image, occ, u, v, given, p) for u, v in zip(units, views, strict=True))
+    site: Sequence[float] | None = None
+    out = []
+    for u, v in zip(units, views, strict=True):
+        if not u.levels and site is None:
+            site = _site_levels(image, views, p)
+        out.append(_judge(image, occ, u, v, u.levels or site or (), p))
+    return tuple(out)
