@@ -14,7 +14,7 @@ from scaffscan.detect._role_grid import facade_frame
 from scaffscan.detect._role_params import RoleParams
 from scaffscan.detect._roles import assign_roles
 from scaffscan.detect._stair_params import StairParams
-from scaffscan.detect._stairs import detect_stairs, fill_stairs
+from scaffscan.detect._stairs import detect_stairs, fill_stairs, stair_doubts
 from scaffscan.detect._surface_params import SurfaceParams
 from scaffscan.detect._surfaces import mask_surfaces
 from scaffscan.detect._toe_board_params import ToeBoardParams
@@ -54,4 +54,5 @@ __all__ = [
     "observe_bays",
     "point_features",
     "spatial_order",
+    "stair_doubts",
 ]

@@ -10,7 +10,7 @@ from scipy.spatial import ConvexHull, QhullError
 
 from scaffscan.typing import BoolArray, FloatArray
 
-__all__ = ["_DeckAxes", "_grid_coverage", "_main_run", "_min_rect"]
+__all__ = ["_DeckAxes", "_grid_cells", "_grid_coverage", "_main_run", "_min_rect"]
 
 
 def _main_run(
@@ -59,6 +59,19 @@ def _grid_coverage(
     neighbours holds a point: a sparse but complete scan (scan lines crossing a deck's underside
     a few decimetres apart) covers it, a strip (a tube's top) or a patch (a stair tread) does not.
     """
+    return float(_grid_cells(a, b, extent, cell=cell, grow=grow).mean())
+
+
+def _grid_cells(
+    a: FloatArray,
+    b: FloatArray,
+    extent: tuple[float, float, float, float],
+    *,
+    cell: float,
+    grow: bool = True,
+) -> BoolArray:
+    """The covered cells (na, nb) of :func:`_grid_coverage`'s grid, cell ``i, j`` from
+    ``(a0 + i * cell, b0 + j * cell)``."""
     a0, a1, b0, b1 = extent
     na = max(1, int(np.ceil((a1 - a0) / cell)))
     nb = max(1, int(np.ceil((b1 - b0) / cell)))
@@ -71,7 +84,8 @@ def _grid_coverage(
     for di in (-1, 0, 1) if grow else ():
         for dj in (-1, 0, 1):
             grown[1:-1, 1:-1] |= occ[1 + di : na + 1 + di, 1 + dj : nb + 1 + dj]
-    return float(grown[1:-1, 1:-1].mean())
+    out: BoolArray = grown[1:-1, 1:-1]
+    return out
 
 
 def _min_rect(uv: FloatArray) -> FloatArray:

@@ -161,6 +161,17 @@ class PlatformParams:
     """Without a bay to bound it a deck must cover this share of its own rectangle (the tops
     of a bay's guardrails make an L that covers half of it)."""
 
+    # ---------------------------------------------------------------- station blind spots
+    blind_half_angle_deg: float = 30.0
+    """The cone below a scanner's head in which it sees nothing, half-angle from the vertical,
+    degrees (a 300° vertical field of view, as the FARO Focus and the Leica RTC360 have)."""
+    blind_margin: float = 0.1
+    """A station's blind disc on its deck reaches this much past the cone, metres (the tripod's
+    legs, the beam's width, the spacing of the first returns at the rim)."""
+    station_head: tuple[float, float] = (0.8, 2.5)
+    """A station stands on a lift's deck where its head lies this far above the lift's level,
+    metres (a tripod's head is 1.2 to 1.8 m up)."""
+
     # ---------------------------------------------------------------- confidence
     full_coverage: float = 0.6
     """A platform covering this share of its bay's deck or more has full coverage confidence."""

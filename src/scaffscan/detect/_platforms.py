@@ -25,13 +25,14 @@ import numpy as np
 from scaffscan._validate import check_positive, check_range
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._bay_frame import _Frame
+from scaffscan.detect._blind_spots import blind_discs, check_stations, in_blind
 from scaffscan.detect._deck_fit import _Deck, _fit_deck
-from scaffscan.detect._deck_outline import _grid_coverage
+from scaffscan.detect._deck_outline import _grid_cells, _grid_coverage
 from scaffscan.detect._inputs import _check_bays, _check_cloud, _check_normals
 from scaffscan.detect._param_check import check_params_type
 from scaffscan.detect._platform_params import PlatformParams
-from scaffscan.model import Bay, Component, ComponentKind
-from scaffscan.typing import BoolArray, FloatArray, RngLike
+from scaffscan.model import Bay, Board, Component, ComponentKind
+from scaffscan.typing import ArrayLike, BoolArray, FloatArray, RngLike
 
 __all__ = ["deck_coverage", "detect_platforms", "fill_lifts"]
 
@@ -100,11 +101,23 @@ def _options(
 
 @dataclass(frozen=True)
 class _Cell:
+    """One bay and lift: the deck fitted there (or ``None``), the share of the bay's deck its
+    points cover, the share hidden in a station's blind spot (no point there), and what shows
+    the deck: ``"points"``, or ``"station"`` where a scanner stood on it and its points alone
+    would not make a deck."""
+
     bay: Bay
     lift: int
     level: float
     deck: _Deck | None
     coverage: float
+    unseen: float = 0.0
+    evidence: str = "points"
+
+    @property
+    def seen_coverage(self) -> float:
+        """The share of the deck outside the blind spots that the points cover."""
+        return self.coverage / (1.0 - self.unseen) if self.unseen < 1.0 else 0.0
 
 
 @dataclass(frozen=True)
@@ -148,8 +161,10 @@ def _bay_cells(
     opt: _Options,
     max_tilt_deg: float,
     rng: np.random.Generator,
+    heads: FloatArray | None = None,
 ) -> list[_Cell]:
-    """One cell per bay and lift, with the deck fitted in it (or ``None``) and its coverage."""
+    """One cell per bay and lift, with the deck fitted in it (or ``None``) and its coverage;
+    with the station ``heads`` (k, 3), across the blind spots of those standing on it."""
     prm = opt.prm
     frames = [_Frame.of(b) for b in bays]
     windows, inside, cand = _bay_windows(xyz, bays, frames, max_tilt_deg, prm)
@@ -177,18 +192,167 @@ def _bay_cells(
                 rng=rng,
                 prm=prm,
             )
-        if deck is not None:
+        iu, iv = prm.inset
+        extent = (iu, fr.length - iu, iv, fr.width - iv)
+        discs = blind_discs(
+            heads,
+            w.level,
+            half_angle_deg=prm.blind_half_angle_deg,
+            margin=prm.blind_margin,
+            head_range=prm.station_head,
+        )
+        if deck is not None and len(discs) == 0:
             a, b = fr.local(deck.points)
-            iu, iv = prm.inset
-            extent = (iu, fr.length - iu, iv, fr.width - iv)
             cover = _grid_coverage(a, b, extent, cell=prm.cover_bin)
-        cells.append(_Cell(bay, w.lift, w.level, deck, cover))
+        if len(discs):
+            cells.append(
+                _blind_cell(
+                    _Cell(bay, w.lift, w.level, deck, 0.0), sub[m], fr, extent, discs, heads, opt
+                )
+            )
+        else:
+            cells.append(_Cell(bay, w.lift, w.level, deck, cover))
     return cells
 
 
-def _accept(deck: _Deck | None, cover: float, opt: _Options) -> bool:
+def _blind_cell(
+    cell: _Cell,
+    pts: FloatArray,
+    fr: _Frame,
+    extent: tuple[float, float, float, float],
+    discs: FloatArray,
+    heads: FloatArray | None,
+    opt: _Options,
+) -> _Cell:
+    """A cell whose deck lies partly in a station's blind spot (``discs``: x, y, r).
+
+    The coverage grid's cells in a disc with no point are unseen, not empty; the deck's
+    rectangle runs on across a blind strip to the bay's edge (every cell between seen on the
+    deck or unseen, one unseen at least: a hole seen through stops it); where a station stands
+    over the bay and its points alone make no deck, the deck is the bay's at the lift's level
+    (evidence ``"station"``).
+    """
+    prm = opt.prm
+    deck = cell.deck
+    src = deck.points if deck is not None else pts[np.abs(pts[:, 2] - cell.level) < opt.thr]
+    a, b = fr.local(src)
+    grid = _grid_cells(a, b, extent, cell=prm.cover_bin)
+    na, nb = grid.shape
+    ca = extent[0] + (np.arange(na) + 0.5) * prm.cover_bin
+    cb = extent[2] + (np.arange(nb) + 0.5) * prm.cover_bin
+    ga, gb = np.meshgrid(ca, cb, indexing="ij")
+    xy = fr.origin[:2] + ga.reshape(-1, 1) * fr.u[:2] + gb.reshape(-1, 1) * fr.v[:2]
+    hidden = in_blind(xy, discs).reshape(na, nb) & ~grid
+    cover, unseen = float(grid.mean()), float(hidden.mean())
+    if deck is not None:
+        deck = _across_blind(deck, fr, grid, hidden, ca, cb, extent)
+        out = replace(cell, deck=deck, coverage=cover, unseen=unseen)
+        if _accept(deck, out.seen_coverage, opt):
+            return out
+    if heads is None or not _stands_on(heads, fr, cell.level, prm):
+        return replace(cell, deck=deck, coverage=cover, unseen=unseen)
+    board = Board(_rect(fr, extent, cell.level), opt.nominal_thickness)
+    base = deck if deck is not None else _Deck(board, len(src), 0.0, "none", 0.0, None, src)
+    deck = replace(base, board=replace(base.board, corners=board.corners)) if deck else base
+    return replace(cell, deck=deck, coverage=cover, unseen=unseen, evidence="station")
+
+
+def _stands_on(heads: FloatArray, fr: _Frame, level: float, prm: PlatformParams) -> bool:
+    """Whether a station's head stands over the bay (in plan) at a tripod's height above
+    ``level``: a scanner stood on a deck there."""
+    h = heads[:, 2] - level
+    lo, hi = prm.station_head
+    up = (h >= lo) & (h <= hi)
+    return bool((fr.inside(heads, (0.0, 0.0)) & up).any())
+
+
+def _rect(fr: _Frame, extent: tuple[float, float, float, float], z: float) -> FloatArray:
+    """The corners (4, 3) of the rectangle ``extent`` (a0, a1, b0, b1) of the bay's frame at
+    height ``z``."""
+    a0, a1, b0, b1 = extent
+    pts = [fr.origin + a * fr.u + b * fr.v for a, b in ((a0, b0), (a1, b0), (a1, b1), (a0, b1))]
+    out = np.array(pts)
+    out[:, 2] = z
+    return out
+
+
+def _across_blind(
+    deck: _Deck,
+    fr: _Frame,
+    grid: BoolArray,
+    hidden: BoolArray,
+    ca: FloatArray,
+    cb: FloatArray,
+    extent: tuple[float, float, float, float],
+) -> _Deck:
+    """The deck's rectangle (and its planks' ends) run on to the bay's edges across the blind
+    strips beside it: a side moves where every grid cell between it and the edge is covered or
+    unseen and one is unseen."""
+    ka, kb = fr.local(deck.board.corners)
+    lo_a, hi_a, lo_b, hi_b = float(ka.min()), float(ka.max()), float(kb.min()), float(kb.max())
+    ok = grid | hidden
+
+    def runs_on(strip: BoolArray) -> bool:
+        return bool(strip.any() and ok[strip].all() and hidden[strip].any())
+
+    full_a = np.ones_like(grid, dtype=bool)
+    row_a = np.broadcast_to(ca[:, None], grid.shape)
+    row_b = np.broadcast_to(cb[None, :], grid.shape)
+    new = [lo_a, hi_a, lo_b, hi_b]
+    if runs_on(full_a & (row_a < lo_a)):
+        new[0] = extent[0]
+    if runs_on(full_a & (row_a > hi_a)):
+        new[1] = extent[1]
+    if runs_on(full_a & (row_b < lo_b)):
+        new[2] = extent[2]
+    if runs_on(full_a & (row_b > hi_b)):
+        new[3] = extent[3]
+    if new == [lo_a, hi_a, lo_b, hi_b]:
+        return deck
+    shift = (new[0] - lo_a, new[1] - hi_a, new[2] - lo_b, new[3] - hi_b)
+    planks = tuple(
+        _stretch(p, fr, shift, ends=(lo_a, hi_a), across=False) for p in deck.board.planks
+    )
+    board = replace(_stretch(deck.board, fr, shift), planks=planks)
+    return replace(deck, board=board)
+
+
+def _stretch(
+    board: Board,
+    fr: _Frame,
+    shift: tuple[float, float, float, float],
+    *,
+    ends: tuple[float, float] | None = None,
+    across: bool = True,
+) -> Board:
+    """``board`` with its sides moved by ``shift`` (low and high along the bay, low and high
+    across it, metres of the bay's frame) in its own plane; with ``ends``, only a side that
+    lay at those ends (within 1 cm) moves along the bay, and ``across=False`` keeps the width."""
+    c = np.asarray(board.corners, dtype=np.float64)
+    ka, kb = fr.local(c)
+    eu = c[1] - c[0]
+    ev = c[3] - c[0]
+    if abs(float(eu[:2] @ fr.u[:2])) < abs(float(ev[:2] @ fr.u[:2])):
+        eu, ev = ev, eu
+    eu = eu / float(eu[:2] @ fr.u[:2])
+    ev = ev / float(ev[:2] @ fr.v[:2])
+    mid_a, mid_b = float(ka.mean()), float(kb.mean())
+    out = c.copy()
+    for k in range(4):
+        lo = ka[k] < mid_a
+        da = shift[0] if lo else shift[1]
+        if ends is not None and abs(ka[k] - (ends[0] if lo else ends[1])) > 0.01:
+            da = 0.0
+        db = (shift[2] if kb[k] < mid_b else shift[3]) if across else 0.0
+        out[k] = c[k] + da * eu + db * ev
+    return replace(board, corners=out)
+
+
+def _accept(deck: _Deck | None, cover: float, opt: _Options, evidence: str = "points") -> bool:
     if deck is None:
         return False
+    if evidence == "station":  # a scanner stood on it: the deck is there, whatever its points
+        return True
     return (
         deck.board.length >= opt.min_length
         and deck.board.width >= opt.min_width
@@ -231,6 +395,7 @@ def _component(
     lift: int | None,
     wall_y: float | None,
     prm: PlatformParams,
+    seen: tuple[float, str] = (0.0, "points"),
 ) -> Component:
     wall_gap = None
     if wall_y is not None:
@@ -248,6 +413,9 @@ def _component(
         "wall_gap": None if wall_gap is None else round(wall_gap, 4),
         "rms": round(deck.rms, 5),
     }
+    if seen[0] > 0 or seen[1] != "points":
+        attrs["unseen"] = round(seen[0], 4)  # the share of the bay's deck in a blind spot
+        attrs["evidence"] = seen[1]
     seen = min(1.0, cover / prm.full_coverage) * min(1.0, deck.n_points / prm.full_points)
     confidence = float(np.clip(seen, prm.min_confidence, 1.0))
     return Component(
@@ -277,6 +445,7 @@ def detect_platforms(
     min_coverage: float = 0.5,
     min_points: int = 30,
     min_height: float = 1.0,
+    stations: ArrayLike | None = None,
     rng: RngLike = 0,
     params: PlatformParams | None = None,
 ) -> list[Component]:
@@ -314,6 +483,16 @@ def detect_platforms(
         Fewest points on a platform.
     min_height : float
         See ``ground_z``.
+    stations : array_like of shape (k, 3), optional
+        Where the terrestrial scanner stood, in the cloud's frame, metres. With bays, a
+        station whose head stands a tripod's height over a lift (``params.station_head``) is
+        blind in a cone below it (``params.blind_half_angle_deg``): the disc of its deck it
+        could not see is unseen, not empty. A deck's coverage is then judged on the part
+        outside the disc, its rectangle runs on across the disc to the bay's edges (never
+        across a hole seen through) and ``attrs["unseen"]`` records the share of the bay's
+        deck hidden; where a station stands over a bay whose points alone make no deck, the
+        deck is reported at the lift's level with ``attrs["evidence"] = "station"`` (the
+        scanner stood on it). Ignored without bays.
     rng : seed or Generator
         For the MSAC samples.
     params : PlatformParams, optional
@@ -329,7 +508,8 @@ def detect_platforms(
         ``attrs``: ``tilt_deg``, ``length``, ``width``, ``thickness``, ``thickness_assumed``,
         ``faces`` ("top", "bottom", "both"), ``coverage`` (the bay's deck fraction seen),
         ``max_gap`` (widest gap between planks, metres; ``None`` where unresolved),
-        ``n_planks``, ``wall_gap`` (inner edge to the wall, metres), ``rms``.
+        ``n_planks``, ``wall_gap`` (inner edge to the wall, metres), ``rms``; with a blind
+        spot on it, ``unseen`` and ``evidence`` ("points" or "station").
 
     See Also
     --------
@@ -359,24 +539,26 @@ def detect_platforms(
     )
     gen = np.random.default_rng(rng)
     wy = None if wall_y is None else float(wall_y)
+    heads = check_stations(stations)
     if bays is not None:
-        found = _bay_platforms(xyz, nrm, _check_bays(bays), opt, max_tilt_deg, gen)
+        found = _bay_platforms(xyz, nrm, _check_bays(bays), opt, max_tilt_deg, gen, heads)
     else:
         z_min = float(ground_z) + float(min_height)
         found = [
-            ((0, c[2], c[0], c[1]), deck, cover, None, None)
+            ((0, c[2], c[0], c[1]), deck, cover, None, None, (0.0, "points"))
             for deck, cover in _free_decks(xyz, nrm, opt, z_min, gen)
             for c in [deck.board.centre]
         ]
     found.sort(key=lambda f: f[0])
     return [
-        _component(f"P{i + 1}", deck, cover, bay, lift, wy, prm)
-        for i, (_, deck, cover, bay, lift) in enumerate(found)
+        _component(f"P{i + 1}", deck, cover, bay, lift, wy, prm, seen)
+        for i, (_, deck, cover, bay, lift, seen) in enumerate(found)
     ]
 
 
-_Found = tuple[tuple[float, ...], _Deck, float, str | None, int | None]
-"""A platform found: its sort key, deck, coverage, bay and lift."""
+_Found = tuple[tuple[float, ...], _Deck, float, str | None, int | None, tuple[float, str]]
+"""A platform found: its sort key, deck, coverage, bay, lift, and its unseen share and
+evidence."""
 
 
 def _bay_platforms(
@@ -386,18 +568,28 @@ def _bay_platforms(
     opt: _Options,
     max_tilt_deg: float,
     rng: np.random.Generator,
+    heads: FloatArray | None = None,
 ) -> list[_Found]:
     """The decks accepted in the bays' cells, one per deck surface, keyed by lift then plan."""
     cells = [
         cell
-        for cell in _bay_cells(xyz, normals, bays, opt, max_tilt_deg, rng)
-        if cell.deck is not None and _accept(cell.deck, cell.coverage, opt)
+        for cell in _bay_cells(xyz, normals, bays, opt, max_tilt_deg, rng, heads)
+        if cell.deck is not None and _accept(cell.deck, cell.seen_coverage, opt, cell.evidence)
     ]
     found: list[_Found] = []
     for cell in _one_deck_per_surface(cells, opt.prm.same_deck):
         assert cell.deck is not None
         c = cell.deck.board.centre
-        found.append(((cell.lift, c[0], c[1]), cell.deck, cell.coverage, cell.bay.id, cell.lift))
+        found.append(
+            (
+                (cell.lift, c[0], c[1]),
+                cell.deck,
+                cell.coverage,
+                cell.bay.id,
+                cell.lift,
+                (cell.unseen, cell.evidence),
+            )
+        )
     return found
 
 

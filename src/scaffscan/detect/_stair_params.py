@@ -101,6 +101,14 @@ class StairParams:
     edge_drop: float = 0.5
     """...and its outer face is where the count falls below this share of its peak."""
 
+    # ---------------------------------------------------------------- evidence
+    min_flight_points: int = 60
+    """A flight is reported only with at least this many points on it: a handful of points
+    that fall on a comb (a person's shoulders, a toe-board's edge, clutter) make no stair."""
+    min_treads_share: float = 0.5
+    """...and with at least this share of its treads made out (and ``min_treads``): a flight
+    seen only in part is a place in doubt (``stair_doubts``), not a stair."""
+
     # ---------------------------------------------------------------- confidence
     min_confidence: float = 0.05
     """The lowest confidence a flight is reported with."""

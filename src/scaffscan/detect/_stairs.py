@@ -33,7 +33,7 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Board, Component, ComponentKind, Stair
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["detect_stairs", "fill_stairs"]
+__all__ = ["detect_stairs", "fill_stairs", "stair_doubts"]
 
 
 def detect_stairs(
@@ -91,16 +91,7 @@ def detect_stairs(
     if int(min_treads) < 2:
         raise InvalidInputError(f"min_treads must be >= 2; got {min_treads}")
     prm = check_params_type(params, StairParams)
-    decks: dict[str, list[float]] = {}
-    for p in platforms:
-        if p.kind is ComponentKind.PLATFORM and p.bay is not None and isinstance(p.shape, Board):
-            c = p.shape.corners
-            decks.setdefault(p.bay, []).extend([float(c[:, 2].min()), float(c[:, 2].max())])
-    found: list[tuple[Stair, str, int, dict[str, Any], int]] = []
-    for bay in bays_t:
-        if not bay.lifts:
-            continue
-        found.extend(_bay_flights(xyz, bay, decks.get(bay.id, []), ground_z, min_treads, prm))
+    found, _ = _flights(xyz, bays_t, platforms, ground_z, int(min_treads), prm)
     return [
         Component(
             f"S{i + 1}",
@@ -116,6 +107,78 @@ def detect_stairs(
         )
         for i, (s, bay, lift, attrs, n) in enumerate(found)
     ]
+
+
+def stair_doubts(
+    cloud: PointCloud,
+    *,
+    bays: Sequence[Bay],
+    platforms: Sequence[Component] = (),
+    ground_z: float = 0.0,
+    min_treads: int = 3,
+    params: StairParams | None = None,
+) -> list[dict[str, Any]]:
+    """The places where points fall on a stair's comb but too few to report a flight.
+
+    A flight with fewer than ``params.min_flight_points`` points or fewer than
+    ``params.min_treads_share`` of its treads made out is no component (nothing is invented
+    from a handful of points); its place is a doubt to note as ``not_observed``. Arguments
+    as :func:`detect_stairs`.
+
+    Returns
+    -------
+    list of dict
+        ``{"bay", "lift", "n_points", "n_treads_seen", "n_steps"}`` per place, by bay then
+        lift.
+    """
+    xyz = _check_cloud(cloud)
+    bays_t = _check_bays(bays)
+    for p in platforms:
+        if not isinstance(p, Component):
+            raise InvalidInputError(f"platforms must be Components; got {type(p).__name__}")
+    prm = check_params_type(params, StairParams)
+    _, weak = _flights(xyz, bays_t, platforms, ground_z, max(2, int(min_treads)), prm)
+    return [
+        {
+            "bay": bay,
+            "lift": lift,
+            "n_points": n,
+            "n_treads_seen": int(attrs["n_treads_seen"]),
+            "n_steps": int(s.n_steps),
+        }
+        for s, bay, lift, attrs, n in weak
+    ]
+
+
+_Flight = tuple[Stair, str, int, dict[str, Any], int]
+"""A flight found: its shape, bay, lift, attrs and points."""
+
+
+def _flights(
+    xyz: FloatArray,
+    bays: tuple[Bay, ...],
+    platforms: Sequence[Component],
+    ground_z: float,
+    min_treads: int,
+    prm: StairParams,
+) -> tuple[list[_Flight], list[_Flight]]:
+    """The flights of every bay: those with the evidence to report, and those without."""
+    decks: dict[str, list[float]] = {}
+    for p in platforms:
+        if p.kind is ComponentKind.PLATFORM and p.bay is not None and isinstance(p.shape, Board):
+            c = p.shape.corners
+            decks.setdefault(p.bay, []).extend([float(c[:, 2].min()), float(c[:, 2].max())])
+    strong: list[_Flight] = []
+    weak: list[_Flight] = []
+    for bay in bays:
+        if not bay.lifts:
+            continue
+        for f in _bay_flights(xyz, bay, decks.get(bay.id, []), ground_z, min_treads, prm):
+            stair, attrs, n = f[0], f[3], f[4]
+            need = max(min_treads, int(np.ceil(prm.min_treads_share * stair.n_steps)))
+            enough = n >= prm.min_flight_points and attrs["n_treads_seen"] >= need
+            (strong if enough else weak).append(f)
+    return strong, weak
 
 
 def _bay_flights(

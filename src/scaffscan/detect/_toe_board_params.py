@@ -124,5 +124,18 @@ class ToeBoardParams:
     min_confidence: float = 0.05
     """The lowest confidence a board is reported with."""
 
+    # ---------------------------------------------------------------- station blind spots
+    blind_half_angle_deg: float = 30.0
+    """The cone below a scanner's head in which it sees nothing, half-angle from the vertical,
+    degrees (as :attr:`PlatformParams.blind_half_angle_deg`)."""
+    blind_margin: float = 0.1
+    """A station's blind disc reaches this much past the cone, metres."""
+    station_head: tuple[float, float] = (0.8, 2.5)
+    """A station stands on a deck where its head lies this far above the deck's top, metres."""
+    min_seen_share: float = 0.4
+    """Where part of an edge lies in a blind spot, the board's points still cover at least
+    this share of the whole edge (and ``min_coverage`` of the part seen): a board is not made
+    of its hidden part."""
+
     def __post_init__(self) -> None:
         check_param_fields(self)

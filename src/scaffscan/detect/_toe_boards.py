@@ -24,12 +24,13 @@ import numpy as np
 
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
+from scaffscan.detect._blind_spots import blind_discs, check_stations, in_blind
 from scaffscan.detect._inputs import _check_cloud
 from scaffscan.detect._param_check import check_params_type
 from scaffscan.detect._toe_board_params import ToeBoardParams
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_DIAMETER, Bay, Board, Component, ComponentKind
-from scaffscan.typing import BoolArray, FloatArray
+from scaffscan.typing import ArrayLike, BoolArray, FloatArray
 
 __all__ = ["detect_toe_boards"]
 
@@ -49,6 +50,7 @@ def detect_toe_boards(
     min_coverage: float = 0.6,
     min_points: int = 20,
     nominal_thickness: float = NOMINAL_TOE_BOARD_THICKNESS,
+    stations: ArrayLike | None = None,
     params: ToeBoardParams | None = None,
 ) -> list[Component]:
     """Toe-boards along the edges of the platforms found, one per platform side that has one.
@@ -77,6 +79,12 @@ def detect_toe_boards(
         Fewest points on a board.
     nominal_thickness : float
         Thickness where only one face is seen, metres.
+    stations : array_like of shape (k, 3), optional
+        Where the terrestrial scanner stood, same frame, metres. A station standing on a deck
+        (its head ``params.station_head`` above it) sees nothing in a cone below it: the
+        columns of a board's edge in that blind disc with no point are unseen, not empty, so
+        the coverage is judged on the others and the board runs on across a blind stretch to
+        the deck's corner (``attrs["unseen"]``: the share of the edge hidden).
     params : ToeBoardParams, optional
         The inner thresholds (faces, the height band, the top, the ends, confidence);
         ``ToeBoardParams()`` where ``None``.
@@ -99,12 +107,21 @@ def detect_toe_boards(
     if not decks and not bare:
         return []
     real = {d.id for d in decks}
+    heads = check_stations(stations)
     found: list[_Found] = []
     for deck, side, pts, ends in _side_points(xyz, decks + bare, wall_y, reach, max_height, prm):
+        discs = blind_discs(
+            heads,
+            float(side.a[2]),
+            half_angle_deg=prm.blind_half_angle_deg,
+            margin=prm.blind_margin,
+            head_range=prm.station_head,
+        )
         board = _board(
             pts,
             side,
             ends=ends,
+            discs=discs,
             bare=deck.id not in real,
             min_height=min_height,
             min_coverage=min_coverage,
@@ -361,6 +378,7 @@ def _board(
     side: _Side,
     *,
     ends: FloatArray,
+    discs: FloatArray | None = None,
     bare: bool = False,
     min_height: float,
     min_coverage: float,
@@ -389,7 +407,12 @@ def _board(
     in_band, mid = band
     t, w, h = t[in_band], w[in_band], h[in_band]
     cov = _coverage(t, side.length, prm.cover_bin)
-    if len(t) < min_points or cov < min_coverage:
+    hidden = _hidden_columns(t, side, discs, prm.cover_bin)
+    unseen = float(hidden.mean()) if len(hidden) else 0.0
+    seen_cov = cov / (1.0 - unseen) if unseen < 1.0 else 0.0
+    if len(t) < min_points or seen_cov < min_coverage:
+        return None
+    if unseen > 0 and cov < prm.min_seen_share:
         return None
     hm = h[mid] if mid.sum() >= n_mid else h
     top = _top(hm, prm)
@@ -406,6 +429,8 @@ def _board(
     if inner_alone:  # the inner face seen alone
         outer += nominal_thickness
     t0, t1 = _extent(t, ends, side, outer, prm)
+    if hidden.any():
+        t0, t1 = _across_blind(t, t0, t1, hidden, side.length, prm.cover_bin)
     if t1 - t0 < prm.min_length:
         return None
 
@@ -421,6 +446,8 @@ def _board(
         "coverage": round(cov, 4),
         "_long": side.long,
     }
+    if unseen > 0:
+        attrs["unseen"] = round(unseen, 4)  # the share of the edge in a blind spot
     return Board(corners, thickness), attrs, len(t)
 
 
@@ -479,6 +506,42 @@ def _extent(
             t0 = max(t0, centre + r)
         else:
             t1 = min(t1, centre - r)
+    return t0, t1
+
+
+def _hidden_columns(
+    t: FloatArray, side: _Side, discs: FloatArray | None, bin_size: float
+) -> BoolArray:
+    """Which columns along the edge (as in :func:`_coverage`) hold no point of ``t`` and lie
+    in a station's blind disc (x, y, r) (k, 3)."""
+    n = max(1, int(np.ceil(side.length / bin_size)))
+    if discs is None or len(discs) == 0:
+        return np.zeros(n, dtype=bool)
+    centre = (np.arange(n) + 0.5) * bin_size
+    xy = side.a[:2] + centre[:, None] * side.along[:2]
+    k = np.floor(t / bin_size).astype(np.int64)
+    seen = np.zeros(n, dtype=bool)
+    seen[k[(k >= 0) & (k < n)]] = True
+    out: BoolArray = in_blind(xy, discs) & ~seen
+    return out
+
+
+def _across_blind(
+    t: FloatArray, t0: float, t1: float, hidden: BoolArray, length: float, bin_size: float
+) -> tuple[float, float]:
+    """The board's ends run on to the deck's corners across a blind stretch: where every
+    column between an end and the corner is seen or hidden, and one hidden."""
+    n = len(hidden)
+    k = np.floor(t / bin_size).astype(np.int64)
+    seen = np.zeros(n, dtype=bool)
+    seen[k[(k >= 0) & (k < n)]] = True
+    ok = seen | hidden
+    c0 = int(np.floor(max(t0, 0.0) / bin_size))
+    c1 = int(np.ceil(min(t1, length) / bin_size))
+    if c0 > 0 and ok[:c0].all() and hidden[:c0].any():
+        t0 = min(t0, 0.0)
+    if c1 < n and ok[c1:].all() and hidden[c1:].any():
+        t1 = max(t1, length)
     return t0, t1
 
 

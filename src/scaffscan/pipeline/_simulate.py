@@ -32,6 +32,7 @@ from scaffscan.model import (
 from scaffscan.pipeline._common import Progress, Scanner
 from scaffscan.synth import (
     DEFECTS,
+    SCAN_PLANS,
     build_site,
     default_stations,
     generate_scaffold,
@@ -59,6 +60,7 @@ def simulate(
     *,
     n_bays: int = 5,
     n_lifts: int = 2,
+    bay_length: float | Sequence[float] | None = None,
     defects: Sequence[str] = (),
     scanner: Scanner = "tls",
     stair: bool = True,
@@ -69,6 +71,7 @@ def simulate(
     tilt_deg: float = 0.0,
     offset: ArrayLike = (0.0, 0.0, 0.0),
     sheeted_bays: Sequence[str] = (),
+    scan_plan: str | None = None,
     rng: RngLike = None,
     progress: Progress | None = None,
 ) -> SyntheticScan:
@@ -78,6 +81,9 @@ def simulate(
     ----------
     n_bays, n_lifts : int
         Working bays along the façade and lifts (working levels).
+    bay_length : float or sequence of float, optional
+        Bay lengths, metres, one value or one per working bay (see
+        :func:`scaffscan.synth.generate_scaffold`); default its 2.07 m.
     defects : sequence of str
         Names from ``scaffscan.synth.DEFECTS``, injected in turn at random places.
     scanner : {"tls", "slam"}
@@ -92,6 +98,12 @@ def simulate(
         Bay ids (``"B2"``) wrapped in opaque sheeting, so that no scanner position sees inside
         them (see :func:`scaffscan.synth.build_site`); the truth's ``metadata["sheeted_bays"]``
         lists them. An id the scaffold does not have raises ``InvalidInputError``.
+    scan_plan : str, optional
+        Where the terrestrial stations stand: a plan of ``scaffscan.synth.SCAN_PLANS``
+        (``"front"``, ``"front+ends"``, ``"front+lifts"``, ``"front+ends+lifts"``: stations
+        standing on every working lift, each blind in a cone below it; see
+        :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
+        top lift, as before plans existed (the same scene for the same seed).
     rng : seed or Generator
     """
     gen = np.random.default_rng(rng)
@@ -102,7 +114,13 @@ def simulate(
         )
     if scanner not in ("tls", "slam"):
         raise InvalidInputError(f"scanner must be 'tls' or 'slam'; got {scanner!r}")
-    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen)
+    if scan_plan is not None and (scanner != "tls" or scan_plan not in SCAN_PLANS):
+        raise InvalidInputError(
+            f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
+            f"{scan_plan!r} with {scanner!r}"
+        )
+    sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
+    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
     planned = replace(
         model.transformed(RigidTransform(translation=-design_origin(model))),
         source=ModelSource.DESIGN,
@@ -119,7 +137,10 @@ def simulate(
     if scanner == "tls":
         if resolution_deg is not None:
             opts["angular_resolution_deg"] = resolution_deg
-        heads = default_stations(site)
+        if scan_plan is None:
+            heads = default_stations(site)
+        else:  # a stream of its own: the plan leaves every other draw of the scene unchanged
+            heads = default_stations(site, plan=scan_plan, rng=gen.spawn(1)[0])
         cloud = scan_tls(site, stations=heads, **opts)
     else:
         if resolution_deg is not None:
@@ -130,6 +151,7 @@ def simulate(
     meta = dict(truth.metadata)
     meta.update(
         scanner=scanner,
+        **({} if scan_plan is None else {"scan_plan": scan_plan}),
         placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
     )
     if heads is not None:  # row i: where the points with ``station`` i were scanned from

@@ -14,10 +14,11 @@ from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
 from scaffscan.synth._site import SceneMesh, Site
 from scaffscan.synth._slam import default_path, scan_slam
-from scaffscan.synth._tls import default_stations, scan_tls
+from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
 
 __all__ = [
     "DEFECTS",
+    "SCAN_PLANS",
     "STANDARD_BAY_SIZES",
     "RayCaster",
     "SceneMesh",

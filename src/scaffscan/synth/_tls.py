@@ -28,18 +28,33 @@ from scaffscan.synth._scanner import (
 from scaffscan.synth._site import Site
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
-__all__ = ["default_stations", "scan_tls"]
+__all__ = ["SCAN_PLANS", "default_stations", "scan_tls"]
 
 HEAD_HEIGHT = 1.5
 """Height of the scanner's centre above the ground or the deck it stands on, metres."""
 
 MIN_ELEVATION_DEG = -60.0
-"""Below this the tripod shadows the beam, as on common phase-shift scanners."""
+"""Below this the tripod shadows the beam, as on common phase-shift scanners: a blind cone of
+30° half-angle under the head (a 300° vertical field of view, as the FARO Focus and the Leica
+RTC360 have). A station 1.5 m above a deck leaves a round hole about 1.73 m across in it."""
+
+SCAN_PLANS: tuple[str, ...] = ("front", "front+ends", "front+lifts", "front+ends+lifts")
+"""The scanning plans :func:`default_stations` knows: stations in front of the scaffold, at its
+two ends, and on every working lift."""
+
+LIFT_STATION_SPACING = 6.0
+"""A plan with ``lifts`` puts one station on each working lift for about this many metres of
+façade, metres."""
+
+END_STATION_DISTANCE = 4.0
+"""End stations stand this far beyond the end frames, metres."""
 
 _WINDOW_MARGIN_DEG = 2.0
 
 
-def default_stations(site: Site, *, lift_station: bool = True) -> FloatArray:
+def default_stations(
+    site: Site, *, lift_station: bool = True, plan: str | None = None, rng: RngLike = None
+) -> FloatArray:
     """Scanner positions a surveyor would choose for this site, shape (k, 3), metres.
 
     Two to four stations stand in front of the scaffold, 6 to 8 m beyond its outer face (the
@@ -51,12 +66,25 @@ def default_stations(site: Site, *, lift_station: bool = True) -> FloatArray:
     decks are seen too; never in a sheeted bay (``site.metadata["sheeted_bays"]``): the top
     lift of the bays left open is used. Sites without such a platform get no lift station.
 
+    A ``plan`` (one of :data:`SCAN_PLANS`) replaces that choice: ``"front"`` the front stations
+    alone; ``ends`` adds one station beyond each end frame (4 m out, 1 m in front of the outer
+    face, head 1.5 m above the ground); ``lifts`` adds stations standing on every working lift
+    (each level of level decks outside sheeted bays), one for about every 6 m of façade, each at
+    a place along its stretch drawn from ``rng`` (so a blind spot may fall mid-bay, straddle a
+    transom or cover most of a short bay), on the deck found there, head 1.5 m above it, moved
+    along the deck where a person or an object stands within 0.5 m of the head.
+
     Parameters
     ----------
     site : Site
         A site in the local frame: façade along +x, wall at small y, scaffold at larger y.
     lift_station : bool
-        Add the station on a working lift.
+        Add the station on a working lift (ignored with a ``plan``).
+    plan : str, optional
+        A scanning plan from :data:`SCAN_PLANS`; ``None``: the front stations and, with
+        ``lift_station``, the one on the top lift, as before plans existed.
+    rng : int, numpy.random.Generator or None
+        Draws the places of the lift stations of a plan with ``lifts`` (nothing else is drawn).
 
     Returns
     -------
@@ -70,7 +98,93 @@ def default_stations(site: Site, *, lift_station: bool = True) -> FloatArray:
     (2, 3)
     """
     site = check_site(site)
-    return _default_stations(site, RayCaster(site), lift_station=bool(lift_station))
+    parts = check_plan(plan)
+    caster = RayCaster(site)
+    if parts is None:
+        return _default_stations(site, caster, lift_station=bool(lift_station))
+    return _plan_stations(site, caster, parts, np.random.default_rng(rng))
+
+
+def check_plan(plan: object) -> frozenset[str] | None:
+    """The parts (``front``, ``ends``, ``lifts``) of a scanning plan; ``None`` for none."""
+    if plan is None:
+        return None
+    if not isinstance(plan, str) or plan not in SCAN_PLANS:
+        raise InvalidInputError(f"plan must be one of {', '.join(SCAN_PLANS)}; got {plan!r}")
+    return frozenset(plan.split("+"))
+
+
+def _plan_stations(
+    site: Site, caster: RayCaster, parts: frozenset[str], rng: np.random.Generator
+) -> FloatArray:
+    """The stations of a scanning plan: front, then the ends, then the lifts."""
+    out = [_default_stations(site, caster, lift_station=False)]
+    box = region_of_interest(site, caster, margin=0.0)
+    (x0, _, z0), (x1, y1, _) = box
+    if "ends" in parts:
+        xs = np.array([x0 - END_STATION_DISTANCE, x1 + END_STATION_DISTANCE])
+        ys = np.full(2, y1 + 1.0)
+        z = ground_z(caster, np.column_stack([xs, ys]), default=z0 + 0.1) + HEAD_HEIGHT
+        out.append(np.array([clear_spot(caster, h) for h in np.column_stack([xs, ys, z])]))
+    if "lifts" in parts:
+        lifts = _lifts_stations(site, caster, rng, x0=x0, x1=x1)
+        if len(lifts):
+            out.append(lifts)
+    return np.concatenate(out)
+
+
+def _lifts_stations(
+    site: Site, caster: RayCaster, rng: np.random.Generator, *, x0: float, x1: float
+) -> FloatArray:
+    """Stations on every working lift (k, 3): for each level of level decks, one per stretch
+    of about :data:`LIFT_STATION_SPACING` metres, at an x drawn in the stretch, on the deck
+    there (the nearest one where none is), head 1.5 m above it."""
+    sheeted = _sheeted(site)
+    decks = [
+        c.shape.corners
+        for c in site.model.of_kind(ComponentKind.PLATFORM)
+        if c.bay not in sheeted
+        and not _inside_any(c.shape.centre, sheeted.values())
+        and float(np.ptp(c.shape.corners[:, 2])) < 0.02
+    ]
+    if not decks:
+        return np.zeros((0, 3))
+    tops = np.array([float(k[:, 2].mean()) for k in decks])
+    order = np.argsort(tops)
+    levels: list[list[int]] = []
+    for i in order:
+        if levels and tops[i] - tops[levels[-1][0]] < 0.3:
+            levels[-1].append(int(i))
+        else:
+            levels.append([int(i)])
+    n = max(1, round((x1 - x0) / LIFT_STATION_SPACING))
+    edges = np.linspace(x0, x1, n + 1)
+    heads = []
+    for level in levels:
+        for a, b in zip(edges[:-1], edges[1:], strict=True):
+            x = float(rng.uniform(a, b))
+            heads.append(_on_a_deck(caster, [decks[i] for i in level], x))
+    return np.array(heads)
+
+
+def _on_a_deck(caster: RayCaster, decks: list[FloatArray], x: float) -> FloatArray:
+    """A head 1.5 m above the deck under plan position ``x`` (the deck nearest in x where
+    none is under it), at the deck's middle across, moved along the deck in 0.25 m steps
+    (up to 1 m) where something stands within 0.5 m of the head."""
+    lo = np.array([k[:, 0].min() for k in decks])
+    hi = np.array([k[:, 0].max() for k in decks])
+    gap = np.maximum(lo - x, 0.0) + np.maximum(x - hi, 0.0)
+    k = decks[int(np.argmin(gap))]
+    x = float(np.clip(x, k[:, 0].min() + 0.1, k[:, 0].max() - 0.1))
+    head = np.array([x, float(k[:, 1].mean()), float(k[:, 2].mean()) + HEAD_HEIGHT])
+    ring = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    dirs = np.column_stack([np.cos(ring), np.sin(ring), np.zeros_like(ring)])
+    for dx in (0.0, *[s * j * 0.25 for j in range(1, 5) for s in (1, -1)]):
+        trial = head + [dx, 0.0, 0.0]
+        t, _ = caster.cast(trial, dirs, max_range=0.5)
+        if not np.isfinite(t).any():
+            return trial
+    return head
 
 
 def _default_stations(site: Site, caster: RayCaster, *, lift_station: bool) -> FloatArray:
@@ -130,7 +244,9 @@ def scan_tls(
     max_range: float = 60.0,
     min_range: float = 0.6,
     lift_station: bool = True,
+    plan: str | None = None,
     mixed_pixel_fraction: float = 0.0,
+    min_elevation_deg: float = MIN_ELEVATION_DEG,
     rng: RngLike = None,
     progress: Progress | None = None,
 ) -> PointCloud:
@@ -160,11 +276,18 @@ def scan_tls(
         Range limits, metres; ``0 <= min_range < max_range``.
     lift_station : bool
         With default stations, add one on the top working lift; ignored with ``stations``.
+    plan : str, optional
+        With default stations, a scanning plan of :func:`default_stations` (its lift stations
+        drawn from a stream of their own, spawned from ``rng``); ignored with ``stations``.
     mixed_pixel_fraction : float
         Probability, in [0, 1], that a return on a range discontinuity (its neighbour in azimuth
         is 0.1 m farther, or missing) is a mixed pixel: its range is drawn uniformly between the
         two surfaces (up to 1 m beyond, next to a miss). Mixed pixels keep the label and
         component of the surface the ray hit, so they are the outliers a labelled scan has.
+    min_elevation_deg : float
+        The lowest ray, degrees below the horizon as a negative number in [-90, 0): the
+        scanner is blind in the cone below (-60: a cone of 30° half-angle, a 300° vertical
+        field of view).
     rng : int, numpy.random.Generator or None
         Seed or generator for the noise.
     progress : callable, optional
@@ -203,15 +326,21 @@ def scan_tls(
             f"mixed_pixel_fraction must be in [0, 1]; got {mixed_pixel_fraction!r}"
         )
     report = check_progress(progress)
+    lowest = float(min_elevation_deg)
+    if not -90.0 <= lowest < 0.0:
+        raise InvalidInputError(f"min_elevation_deg must be in [-90, 0); got {min_elevation_deg!r}")
+    parts = check_plan(plan)
     caster = RayCaster(site)
-    if stations is None:
-        heads = _default_stations(site, caster, lift_station=bool(lift_station))
-    else:
-        heads = as_points(stations, min_count=1, name="stations")
     gen = np.random.default_rng(rng)
     mix_gen = gen.spawn(1)[0]  # its own stream: mixing leaves every other draw unchanged
+    if stations is not None:
+        heads = as_points(stations, min_count=1, name="stations")
+    elif parts is None:
+        heads = _default_stations(site, caster, lift_station=bool(lift_station))
+    else:  # its own stream too: a plan leaves the noise of every other scan unchanged
+        heads = _plan_stations(site, caster, parts, gen.spawn(1)[0])
     box = region_of_interest(site, caster)
-    grids = [_angle_grid(head, box, res) for head in heads]
+    grids = [_angle_grid(head, box, res, lowest) for head in heads]
     parts = _scan_stations(
         caster,
         heads,
@@ -276,8 +405,11 @@ def _grid_directions(e: FloatArray, cos_az: FloatArray, sin_az: FloatArray) -> F
     return grid.reshape(-1, 3)
 
 
-def _angle_grid(head: FloatArray, box: FloatArray, res_deg: float) -> tuple[FloatArray, FloatArray]:
-    """Azimuths and elevations (radians) of the rays that cover ``box`` from ``head``.
+def _angle_grid(
+    head: FloatArray, box: FloatArray, res_deg: float, lowest_deg: float = MIN_ELEVATION_DEG
+) -> tuple[FloatArray, FloatArray]:
+    """Azimuths and elevations (radians) of the rays that cover ``box`` from ``head``, none
+    below ``lowest_deg``.
 
     Angles are whole multiples of the resolution, as on a real scanner's encoder, so that
     windows of different stations share one grid.
@@ -299,7 +431,7 @@ def _angle_grid(head: FloatArray, box: FloatArray, res_deg: float) -> tuple[Floa
     up, down = z1 - head[2], z0 - head[2]
     el_hi = math.atan2(up, near if up > 0 else far)
     el_lo = math.atan2(down, near if down < 0 else far)
-    el_lo = max(el_lo - m, math.radians(MIN_ELEVATION_DEG))
+    el_lo = max(el_lo - m, math.radians(lowest_deg))
     el_hi = min(el_hi + m, math.pi / 2)
     step = math.radians(res_deg)
     az = np.arange(math.ceil(az_lo / step), math.floor(az_hi / step) + 1, dtype=np.float64) * step
