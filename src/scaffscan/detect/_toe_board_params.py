@@ -132,7 +132,7 @@ class ToeBoardParams:
     """A station's blind disc reaches this much past the cone, metres."""
     station_head: tuple[float, float] = (0.8, 2.5)
     """A station stands on a deck where its head lies this far above the deck's top, metres."""
-    min_seen_share: float = 0.4
+    min_seen_share: float = 0.5
     """Where part of an edge lies in a blind spot, the board's points still cover at least
     this share of the whole edge (and ``min_coverage`` of the part seen): a board is not made
     of its hidden part."""

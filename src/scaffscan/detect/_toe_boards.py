@@ -121,7 +121,7 @@ def detect_toe_boards(
             pts,
             side,
             ends=ends,
-            discs=discs,
+            discs=discs if deck.id in real else None,  # a bare lift: no one stood there
             bare=deck.id not in real,
             min_height=min_height,
             min_coverage=min_coverage,

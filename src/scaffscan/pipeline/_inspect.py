@@ -29,6 +29,7 @@ from scaffscan.detect import (
     level_cloud,
     mask_surfaces,
     observe_bays,
+    stair_doubts,
 )
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -211,8 +212,9 @@ def inspect(
     tick(0.3)
     scaffold = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
-    found = _detect(scaffold, lev, wall_y, rng, tick)
-    notes = _extraction_notes(label, found)
+    local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
+    found = _detect(scaffold, lev, wall_y, rng, tick, local_heads)
+    notes = _extraction_notes(label, found) + _doubt_notes(label, found)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
@@ -296,30 +298,52 @@ class _Found:
     """The bays, their lifts filled, their stairs and their coverage observed."""
     parts: tuple[Component, ...]
     """Base plates, platforms, toe-boards and stairs, in that order."""
+    doubts: tuple[dict[str, Any], ...] = ()
+    """Places with points like a stair's but too few to report one (``stair_doubts``)."""
 
 
 def _detect(
-    scaffold: PointCloud, lev: Levelled, wall_y: float | None, rng: RngLike, tick: Progress
+    scaffold: PointCloud,
+    lev: Levelled,
+    wall_y: float | None,
+    rng: RngLike,
+    tick: Progress,
+    heads: FloatArray | None = None,
 ) -> _Found:
-    """Tubes and their roles, bays, platforms, toe-boards, base plates and stairs."""
+    """Tubes and their roles, bays, platforms, toe-boards, base plates and stairs; ``heads``
+    (k, 3), the stations in the levelled frame, tell the decks' blind spots."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
     bays, members = detect_bays(members, ground_z=lev.ground_z)
 
-    platforms = detect_platforms(scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, rng=rng)
+    platforms = detect_platforms(
+        scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, stations=heads, rng=rng
+    )
     bays = fill_lifts(bays, platforms)
-    toe_boards = detect_toe_boards(scaffold, platforms, bays=bays, wall_y=wall_y)
+    toe_boards = detect_toe_boards(scaffold, platforms, bays=bays, wall_y=wall_y, stations=heads)
     tick(0.85)
     uprights = [c for c in members if c.kind == "upright"]
     base_plates = detect_base_plates(lev.cloud, uprights, ground_z=lev.ground_z)
     stairs = detect_stairs(
         scaffold, bays=bays, platforms=platforms, uprights=uprights, ground_z=lev.ground_z
     )
+    doubts = stair_doubts(scaffold, bays=bays, platforms=platforms, ground_z=lev.ground_z)
     bays = fill_stairs(bays, stairs)
     bays = observe_bays(lev.cloud, bays)
     tick(1.0)
-    return _Found(tubes, members, bays, (*base_plates, *platforms, *toe_boards, *stairs))
+    parts = (*base_plates, *platforms, *toe_boards, *stairs)
+    return _Found(tubes, members, bays, parts, tuple(doubts))
+
+
+def _doubt_notes(label: str, found: _Found) -> list[str]:
+    """A note per place where points like a stair's were too few to report one."""
+    return [
+        f"{label}: bay {d['bay']} lift {d['lift']}: {d['n_points']} points fall like a stair's "
+        f"({d['n_treads_seen']} of {d['n_steps']} treads made out), too few to report a stair; "
+        "whether a stair is there is not observed"
+        for d in found.doubts
+    ]
 
 
 def _extraction_notes(label: str, found: _Found) -> list[str]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Iterable
 
@@ -161,7 +162,7 @@ def _lifts_stations(
     edges = np.linspace(x0, x1, n + 1)
     heads = []
     for level in levels:
-        for a, b in zip(edges[:-1], edges[1:], strict=True):
+        for a, b in itertools.pairwise(edges):
             x = float(rng.uniform(a, b))
             heads.append(_on_a_deck(caster, [decks[i] for i in level], x))
     return np.array(heads)
