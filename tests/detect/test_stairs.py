@@ -147,3 +147,39 @@ def test_stair_params_are_used(slam_scene: tuple[ScaffoldModel, PointCloud]) -> 
     assert sorted(s.shape.n_steps for s in tall) != steps  # type: ignore[union-attr]
     with pytest.raises(ValueError, match="min_tread_points"):
         StairParams(min_tread_points=-3)
+
+
+# ----------------------------------------------------------------- nothing invented
+@pytest.mark.slow
+def test_a_handful_of_points_makes_no_stair_but_a_doubt() -> None:
+    from scaffscan.detect import stair_doubts
+
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=True, rng=3)
+    cloud = scan_tls(build_site(model, rng=3), angular_resolution_deg=0.2, rng=3)
+    truth = model.of_kind(ComponentKind.STAIR)[0]
+    assert [(s.bay, s.lift) for s in detect_stairs(cloud, bays=model.bays)] == [
+        (truth.bay, truth.lift)
+    ]
+    # the stair's points thinned to 15 (seeded): no component from so little
+    on = np.flatnonzero(cloud["component"] == model.components.index(truth))
+    gone = np.random.default_rng(0).permutation(on)[15:]
+    thin = cloud.select(np.setdiff1d(np.arange(len(cloud)), gone))
+    assert detect_stairs(thin, bays=model.bays) == []
+    # a flight found but below the evidence asked for is a doubt, not a stair
+    strict = StairParams(min_flight_points=10**6)
+    assert detect_stairs(cloud, bays=model.bays, params=strict) == []
+    doubts = stair_doubts(cloud, bays=model.bays, params=strict)
+    assert [(d["bay"], d["lift"]) for d in doubts] == [(truth.bay, truth.lift)]
+    assert doubts[0]["n_steps"] == truth.shape.n_steps  # type: ignore[union-attr]
+    assert stair_doubts(cloud, bays=model.bays) == []
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("seed", [21, 22])
+def test_no_stair_where_the_scaffold_has_none(seed: int) -> None:
+    model = generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=seed)
+    model = inject_defect(model, "missing_toe_board", rng=seed)
+    site = build_site(model, rng=seed, clutter=True, people=True)  # stacks, a pallet, people
+    cloud = scan_tls(site, angular_resolution_deg=0.2, rng=seed)
+    platforms = detect_platforms(cloud, bays=model.bays, wall_y=site.wall_y)
+    assert detect_stairs(cloud, bays=model.bays, platforms=platforms) == []
