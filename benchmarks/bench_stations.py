@@ -86,13 +86,20 @@ class StationSite:
 
 
 TUNED: tuple[StationSite, ...] = (
-    StationSite(name="t-straddle", bay_length=(2.07, 2.07, 2.07), n_lifts=2, plan="front+lifts", seed=11),
-    StationSite(name="t-short-bay", bay_length=(3.07, 1.57, 2.07), n_lifts=2, plan="front+lifts", seed=6),
-    StationSite(name="t-ends-3lift", bay_length=(1.57, 2.07, 2.57), n_lifts=3, plan="front+ends+lifts", seed=12),
-    StationSite(name="t-two-short", bay_length=(2.57, 1.57, 1.57, 2.07), n_lifts=2, plan="front+lifts", seed=13),
-    StationSite(name="t-nostair", bay_length=(3.07, 2.07), n_lifts=2, plan="front+ends+lifts", seed=14, stair=False),
-    StationSite(name="t-no-toe", bay_length=(2.07, 1.57, 2.07), n_lifts=3, plan="front+lifts", seed=15, defects=("missing_toe_board",)),
-    StationSite(name="t-no-deck", bay_length=(1.57, 2.57, 2.07, 2.07, 1.57), n_lifts=2, plan="front+lifts", seed=16, defects=("missing_platform",)),
+    StationSite(name="t-straddle", bay_length=(2.07, 2.07, 2.07), n_lifts=2,
+                plan="front+lifts", seed=11),
+    StationSite(name="t-short-bay", bay_length=(3.07, 1.57, 2.07), n_lifts=2,
+                plan="front+lifts", seed=6),
+    StationSite(name="t-ends-3lift", bay_length=(1.57, 2.07, 2.57), n_lifts=3,
+                plan="front+ends+lifts", seed=12),
+    StationSite(name="t-two-short", bay_length=(2.57, 1.57, 1.57, 2.07), n_lifts=2,
+                plan="front+lifts", seed=13),
+    StationSite(name="t-nostair", bay_length=(3.07, 2.07), n_lifts=2,
+                plan="front+ends+lifts", seed=14, stair=False),
+    StationSite(name="t-no-toe", bay_length=(2.07, 1.57, 2.07), n_lifts=3,
+                plan="front+lifts", seed=15, defects=("missing_toe_board",)),
+    StationSite(name="t-no-deck", bay_length=(1.57, 2.57, 2.07, 2.07, 1.57), n_lifts=2,
+                plan="front+lifts", seed=16, defects=("missing_platform",)),
 )  # fmt: skip
 """The sites the blind-spot handling was developed on."""
 

@@ -117,9 +117,11 @@ def test_decks_and_toe_boards_of_a_scan_with_a_station_on_a_short_bay() -> None:
     head = np.array([c[:, 0].mean(), c[:, 1].mean(), c[:, 2].mean() + 1.5])
     stations = np.vstack([default_stations(site, plan="front"), head])
     cloud = scan_tls(site, stations=stations, angular_resolution_deg=0.2, rng=5)
-    blind = (cloud["station"] == len(stations) - 1) & (
-        np.hypot(cloud.xyz[:, 0] - head[0], cloud.xyz[:, 1] - head[1]) < 0.8
-    ) & (np.abs(cloud.xyz[:, 2] - c[0, 2]) < 0.05)
+    blind = (
+        (cloud["station"] == len(stations) - 1)
+        & (np.hypot(cloud.xyz[:, 0] - head[0], cloud.xyz[:, 1] - head[1]) < 0.8)
+        & (np.abs(cloud.xyz[:, 2] - c[0, 2]) < 0.05)
+    )
     assert not blind.any()  # the simulator's blind cone
     found = detect_platforms(cloud, bays=model.bays, wall_y=site.wall_y, stations=stations)
     truth = {p.bay: p for p in model.of_kind(ComponentKind.PLATFORM)}

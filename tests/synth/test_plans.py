@@ -32,7 +32,8 @@ def test_end_stations_stand_beyond_the_end_frames(site) -> None:  # type: ignore
     ends = both[len(front) :]
     xs = [float(c.shape.start[0]) for c in site.model.of_kind(ComponentKind.UPRIGHT)]
     x0, x1 = min(xs), max(xs)
-    assert ends[0, 0] < x0 - 3.0 and ends[1, 0] > x1 + 3.0
+    assert ends[0, 0] < x0 - 3.0
+    assert ends[1, 0] > x1 + 3.0
     np.testing.assert_allclose(ends[:, 2], 1.5, atol=0.01)
 
 

@@ -18,6 +18,7 @@ import scaffscan.pipeline as pipeline
 from scaffscan._version import __version__
 from scaffscan.errors import InvalidInputError, ScaffscanError
 from scaffscan.model import Report
+from scaffscan.synth import SCAN_PLANS
 
 __all__ = ["main"]
 
@@ -119,6 +120,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
             yaw_deg=args.yaw,
             tilt_deg=args.tilt,
             offset=offset,
+            scan_plan=args.scan_plan,
             rng=args.seed,
             progress=tick,
         )
@@ -407,6 +409,13 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         "extra_stair_step, missing_stair_step",
     )
     p.add_argument("--scanner", choices=("tls", "slam"), default="tls", help="default: tls")
+    p.add_argument(
+        "--scan-plan",
+        choices=SCAN_PLANS,
+        default=None,
+        help="where the terrestrial stations stand: in front, at the ends, on every working "
+        "lift (blind in a 30° cone below; default: in front and one on the top lift)",
+    )
     p.add_argument("--noise", type=float, help="range noise sigma, metres")
     p.add_argument("--resolution", type=float, help="angular step, degrees")
     p.add_argument("--yaw", type=float, default=0.0, help="yaw of the delivered cloud, degrees")
@@ -471,8 +480,10 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     p.add_argument(
         "--stations",
         metavar="FILE",
-        help="with --design: where the terrestrial scanner stood, a text file of x y z per line "
-        "(scan frame and units); a place no station could see is not_observed, never missing",
+        help="where the terrestrial scanner stood, a text file of x y z per line (scan frame "
+        "and units): a deck or toe-board in a station's blind spot is found whole, the spot "
+        "recorded as unseen; with --design, a place no station could see is not_observed, "
+        "never missing",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.set_defaults(func=_cmd_inspect)

@@ -395,7 +395,7 @@ def _component(
     lift: int | None,
     wall_y: float | None,
     prm: PlatformParams,
-    seen: tuple[float, str] = (0.0, "points"),
+    blind: tuple[float, str] = (0.0, "points"),
 ) -> Component:
     wall_gap = None
     if wall_y is not None:
@@ -413,9 +413,9 @@ def _component(
         "wall_gap": None if wall_gap is None else round(wall_gap, 4),
         "rms": round(deck.rms, 5),
     }
-    if seen[0] > 0 or seen[1] != "points":
-        attrs["unseen"] = round(seen[0], 4)  # the share of the bay's deck in a blind spot
-        attrs["evidence"] = seen[1]
+    if blind[0] > 0 or blind[1] != "points":
+        attrs["unseen"] = round(blind[0], 4)  # the share of the bay's deck in a blind spot
+        attrs["evidence"] = blind[1]
     seen = min(1.0, cover / prm.full_coverage) * min(1.0, deck.n_points / prm.full_points)
     confidence = float(np.clip(seen, prm.min_confidence, 1.0))
     return Component(

@@ -179,8 +179,11 @@ def inspect(
     stations : array_like of shape (k, 3), optional
         Where the terrestrial scanner stood, in the cloud's frame and ``units``, row i the
         station of the points whose ``station`` field is i (see
-        :func:`scaffscan.io.read_stations`). With a design, a tube's place no station's beam
-        reached is ``not_observed``, not ``missing`` (see docs/compliance.md).
+        :func:`scaffscan.io.read_stations`). A station standing on a lift is blind in a cone
+        below it: the deck and toe-boards across that disc are found whole, the disc recorded
+        as unseen (``attrs["unseen"]``; see :func:`scaffscan.detect.detect_platforms`). With a
+        design, a tube's place no station's beam reached is ``not_observed``, not ``missing``
+        (see docs/compliance.md).
 
     Returns
     -------
@@ -423,10 +426,6 @@ def inspect_file(
     planned = None if design is None else read_designs(design, units=design_units)
     tol = design_tolerances(tolerances, planned)
     heads = None if stations is None else read_stations(stations)
-    if heads is not None and planned is None:
-        raise InvalidInputError(
-            f"{stations}: scanner stations decide what a design check could see; pass --design too"
-        )
     cloud = read_cloud(path)
     if len(cloud) == 0:
         raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")

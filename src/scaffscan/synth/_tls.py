@@ -11,7 +11,7 @@ import numpy as np
 from scaffscan._validate import as_points
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import ComponentKind
+from scaffscan.model import Board, ComponentKind
 from scaffscan.synth._scanner import (
     CHUNK_RAYS,
     Progress,
@@ -142,9 +142,10 @@ def _lifts_stations(
     there (the nearest one where none is), head 1.5 m above it."""
     sheeted = _sheeted(site)
     decks = [
-        c.shape.corners
+        np.asarray(c.shape.corners, dtype=np.float64)
         for c in site.model.of_kind(ComponentKind.PLATFORM)
-        if c.bay not in sheeted
+        if isinstance(c.shape, Board)
+        and c.bay not in sheeted
         and not _inside_any(c.shape.centre, sheeted.values())
         and float(np.ptp(c.shape.corners[:, 2])) < 0.02
     ]
@@ -184,7 +185,7 @@ def _on_a_deck(caster: RayCaster, decks: list[FloatArray], x: float) -> FloatArr
         trial = head + [dx, 0.0, 0.0]
         t, _ = caster.cast(trial, dirs, max_range=0.5)
         if not np.isfinite(t).any():
-            return trial
+            return np.asarray(trial, dtype=np.float64)
     return head
 
 
@@ -330,16 +331,16 @@ def scan_tls(
     lowest = float(min_elevation_deg)
     if not -90.0 <= lowest < 0.0:
         raise InvalidInputError(f"min_elevation_deg must be in [-90, 0); got {min_elevation_deg!r}")
-    parts = check_plan(plan)
+    plan_parts = check_plan(plan)
     caster = RayCaster(site)
     gen = np.random.default_rng(rng)
     mix_gen = gen.spawn(1)[0]  # its own stream: mixing leaves every other draw unchanged
     if stations is not None:
         heads = as_points(stations, min_count=1, name="stations")
-    elif parts is None:
+    elif plan_parts is None:
         heads = _default_stations(site, caster, lift_station=bool(lift_station))
     else:  # its own stream too: a plan leaves the noise of every other scan unchanged
-        heads = _plan_stations(site, caster, parts, gen.spawn(1)[0])
+        heads = _plan_stations(site, caster, plan_parts, gen.spawn(1)[0])
     box = region_of_interest(site, caster)
     grids = [_angle_grid(head, box, res, lowest) for head in heads]
     parts = _scan_stations(
