@@ -16,7 +16,9 @@ Reported, pooled over the sites of each set:
   held-out set);
 * ``invented``: platforms, toe-boards and stairs reported more than 0.3 m from every truth
   component of their kind (target 0 over every site);
-* with ``--baseline``, the same scans inspected without their stations.
+* with ``--baseline``, the same scans inspected without their stations: ``inferred`` (the
+  cloud keeps its ``station`` field, so the stations that stood on a lift are inferred from
+  their own points) and ``none`` (no ``station`` field either: nothing tells the blind spots).
 
 TUNED sites are those the blind-spot handling was developed on; HELD-OUT sites are drawn from
 their own seeds (layout, bay lengths, lifts, plan and defects drawn by the seed) and were never
@@ -172,9 +174,13 @@ def run_site(site: StationSite, *, resolution_deg: float, baseline: bool) -> dic
     heads = scan.truth.metadata["stations"]
     rec: dict[str, Any] = {"site": asdict(site), "points": len(cloud), "simulate_s": sim_s,
                            "n_stations": len(heads)}  # fmt: skip
-    for key, stations in (("with", heads), ("without", None)) if baseline else (("with", heads),):
+    bare = cloud.without_fields("station")
+    runs = [("with", cloud, heads)]
+    if baseline:
+        runs += [("inferred", cloud, None), ("none", bare, None)]
+    for key, given, stations in runs:
         t0 = time.perf_counter()
-        report = inspect(cloud, stations=stations)
+        report = inspect(given, stations=stations)
         secs = time.perf_counter() - t0
         ev = evaluate(report.model, scan.truth, truth_points=counts, min_points=20).to_dict()
         rec[key] = {
@@ -222,24 +228,27 @@ def site_line(rec: dict[str, Any]) -> str:
         f"plat {f1('platform')} toe {f1('toe_board')} invented {len(w['invented'])} "
         f"inspect {w['inspect_s']:.1f}s"
     )
-    if "without" in rec:
-        b = rec["without"]["scores"]
-        tp, fp, fn = b["platform"]["tp"], b["platform"]["fp"], b["platform"]["fn"]
-        tp2, fp2, fn2 = b["toe_board"]["tp"], b["toe_board"]["fp"], b["toe_board"]["fn"]
-        line += (
-            f" | no stations: plat {_f(2 * tp / (2 * tp + fp + fn) if tp + fp + fn else None)}"
-            f" toe {_f(2 * tp2 / (2 * tp2 + fp2 + fn2) if tp2 + fp2 + fn2 else None)}"
-        )
+    for key in ("inferred", "none"):
+        if key in rec:
+            b = rec[key]["scores"]
+            tp, fp, fn = b["platform"]["tp"], b["platform"]["fp"], b["platform"]["fn"]
+            tp2, fp2, fn2 = b["toe_board"]["tp"], b["toe_board"]["fp"], b["toe_board"]["fn"]
+            line += (
+                f" | {key}: plat {_f(2 * tp / (2 * tp + fp + fn) if tp + fp + fn else None)}"
+                f" toe {_f(2 * tp2 / (2 * tp2 + fp2 + fn2) if tp2 + fp2 + fn2 else None)}"
+                f" inv {len(rec[key]['invented'])}"
+            )
     return line
 
 
 def markdown(result: dict[str, Any]) -> str:
-    rows = ["| set | stations given | sites | platform F1 | toe-board F1 | stair F1 | invented |",
+    rows = ["| set | stations | sites | platform F1 | toe-board F1 | stair F1 | invented |",
             "| --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
+    said = {"with": "given", "inferred": "inferred from the cloud", "none": "unknown"}
     for name, sets in result["pooled"].items():
         for key, p in sets.items():
             rows.append(
-                f"| {name} | {'yes' if key == 'with' else 'no'} | {result['n_sites'][name]} | "
+                f"| {name} | {said[key]} | {result['n_sites'][name]} | "
                 f"{_f(p['platform']['f1'])} | {_f(p['toe_board']['f1'])} | "
                 f"{_f(p['stair']['f1'])} | {p['invented']} |"
             )
@@ -268,7 +277,7 @@ def main(argv: list[str] | None = None) -> int:
             rec = run_site(site, resolution_deg=res, baseline=args.baseline)
             records[name].append(rec)
             print(f"[{name}] {site_line(rec)}", flush=True)
-    keys = ("with", "without") if args.baseline else ("with",)
+    keys = ("with", "inferred", "none") if args.baseline else ("with",)
     pooled = {name: {k: pool(recs, k) for k in keys} for name, recs in records.items()}
     h = pooled["held_out"]["with"]
     total_invented = sum(p["with"]["invented"] for p in pooled.values())

@@ -6,7 +6,13 @@ import numpy as np
 import pytest
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import PlatformParams, detect_platforms, detect_toe_boards, fill_lifts
+from scaffscan.detect import (
+    PlatformParams,
+    detect_platforms,
+    detect_toe_boards,
+    fill_lifts,
+    infer_stations,
+)
 from scaffscan.detect._blind_spots import blind_discs, in_blind
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, ComponentKind, Lift
@@ -140,3 +146,11 @@ def test_decks_and_toe_boards_of_a_scan_with_a_station_on_a_short_bay() -> None:
         lo, hi = _extent(b)
         t0, t1 = _extent(tb[bay])
         assert hi - lo == pytest.approx(t1 - t0, abs=0.1)
+    # where the stations are not given, the one on the deck is inferred from its own points
+    inferred = infer_stations(cloud, model.bays)
+    assert inferred.shape == (1, 3)
+    assert np.hypot(*(inferred[0, :2] - head[:2])) < 0.03
+    assert inferred[0, 2] == pytest.approx(head[2], abs=0.06)
+    front = scan_tls(site, stations=stations[:-1], angular_resolution_deg=0.2, rng=5)
+    assert len(infer_stations(front, model.bays)) == 0  # no one stood on a deck
+    assert len(infer_stations(cloud.without_fields("station"), model.bays)) == 0

@@ -3,6 +3,7 @@
 from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._base_plates import detect_base_plates
 from scaffscan.detect._bays import BayParams, detect_bays
+from scaffscan.detect._blind_spots import infer_stations
 from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
@@ -49,6 +50,7 @@ __all__ = [
     "facade_frame",
     "fill_lifts",
     "fill_stairs",
+    "infer_stations",
     "level_cloud",
     "mask_surfaces",
     "observe_bays",

@@ -26,6 +26,7 @@ from scaffscan.detect import (
     detect_tubes,
     fill_lifts,
     fill_stairs,
+    infer_stations,
     level_cloud,
     mask_surfaces,
     observe_bays,
@@ -314,11 +315,15 @@ def _detect(
     heads: FloatArray | None = None,
 ) -> _Found:
     """Tubes and their roles, bays, platforms, toe-boards, base plates and stairs; ``heads``
-    (k, 3), the stations in the levelled frame, tell the decks' blind spots."""
+    (k, 3), the stations in the levelled frame, tell the decks' blind spots (without them, those
+    of the stations that stood on a lift are inferred from a ``station`` field)."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
     bays, members = detect_bays(members, ground_z=lev.ground_z)
+    if heads is None:
+        inferred = infer_stations(scaffold, bays)
+        heads = inferred if len(inferred) else None
 
     platforms = detect_platforms(
         scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, stations=heads, rng=rng
