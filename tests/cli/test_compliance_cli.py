@@ -195,7 +195,7 @@ def test_stations_decide_what_the_scan_could_see(tmp_path, run_cli):
     [
         ("1 2\n", True, "line 1 is not three numbers"),
         (None, True, "no such file"),
-        ("1 2 3\n", False, "--design"),
+        ("# no station\n", False, "holds no station"),  # stations need no design
     ],
 )
 def test_bad_stations_fail_before_the_scan_is_read(
