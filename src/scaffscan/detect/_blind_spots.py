@@ -7,8 +7,11 @@ and on the toe-board beside it, without a point from that station. Where no othe
 the disc, the deck and the toe-board have a round hole that is no gap: what lies there is not
 observed, and the scanner standing there is itself evidence of a deck.
 
-The stations come from ``--stations`` (or E57 scan poses), in the detectors' levelled frame; a
-station stands on a lift where its head lies ``head_range`` above the lift's level.
+The stations come from ``--stations``, in the detectors' levelled frame, or, where a cloud
+says which station saw each point (a ``station`` field) but not where it stood, are inferred
+from the station's own points (:func:`infer_stations`: a round void in a deck under a dense,
+range-graded ring, nothing in the cone below). A station stands on a lift where its head lies
+``head_range`` above the lift's level.
 """
 
 from __future__ import annotations
