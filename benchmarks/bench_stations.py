@@ -26,7 +26,8 @@ looked at while tuning. Writes ``benchmarks/results/bench_stations.json`` and ``
 line per site and one summary line; exit code 0 when every target is met on the held-out set,
 1 otherwise.
 
-    python benchmarks/bench_stations.py [--quick] [--baseline] [--resolution DEG]
+    python benchmarks/bench_stations.py [--quick] [--baseline] [--set {both,tuned,held_out}]
+                                        [--resolution DEG]
 
 ``--quick``: two tuned and three held-out sites at 0.2°, in this process (a few minutes on a
 loaded 2-core machine); the full run: 7 tuned and 10 held-out sites at 0.15°.
@@ -266,23 +267,28 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="2 tuned + 3 held-out sites at 0.2°")
     ap.add_argument("--baseline", action="store_true", help="also inspect without the stations")
     ap.add_argument("--resolution", type=float, default=None, help="TLS step, degrees")
+    ap.add_argument(
+        "--set", choices=("both", "tuned", "held_out"), default="both", help="which sites"
+    )
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
     args = ap.parse_args(argv)
     res = args.resolution or (0.2 if args.quick else 0.15)
     tuned = TUNED[:2] if args.quick else TUNED
     held = HELD_OUT[:3] if args.quick else HELD_OUT
-    records: dict[str, list[dict[str, Any]]] = {"tuned": [], "held_out": []}
-    for name, sites in (("tuned", tuned), ("held_out", held)):
+    chosen = [(n, x) for n, x in (("tuned", tuned), ("held_out", held)) if args.set in (n, "both")]
+    records: dict[str, list[dict[str, Any]]] = {n: [] for n, _ in chosen}
+    for name, sites in chosen:
         for site in sites:
             rec = run_site(site, resolution_deg=res, baseline=args.baseline)
             records[name].append(rec)
             print(f"[{name}] {site_line(rec)}", flush=True)
     keys = ("with", "inferred", "none") if args.baseline else ("with",)
     pooled = {name: {k: pool(recs, k) for k in keys} for name, recs in records.items()}
-    h = pooled["held_out"]["with"]
+    h = pooled.get("held_out", pooled.get("tuned", {}))["with"]
     total_invented = sum(p["with"]["invented"] for p in pooled.values())
     met = (
-        (h["platform"]["f1"] or 0.0) >= TARGETS["platform"]
+        "held_out" in pooled
+        and (h["platform"]["f1"] or 0.0) >= TARGETS["platform"]
         and (h["toe_board"]["f1"] or 0.0) >= TARGETS["toe_board"]
         and total_invented == 0
     )
@@ -299,7 +305,8 @@ def main(argv: list[str] | None = None) -> int:
     }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
-    stem = "bench_stations_quick" if args.quick else "bench_stations"
+    stem = "bench_stations" + ("_quick" if args.quick else "")
+    stem += "" if args.set == "both" else f"_{args.set}"
     (out / f"{stem}.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
     header = report_header(
         "Stations standing on the decks",
@@ -312,12 +319,14 @@ def main(argv: list[str] | None = None) -> int:
         command=command_line("bench_stations.py", sys.argv[1:] if argv is None else argv),
     )
     (out / f"{stem}.md").write_text(header + markdown(result))
-    t = pooled["tuned"]["with"]
+    line = ", ".join(
+        f"{name} platform F1 {_f(p['with']['platform']['f1'])} toe-board F1 "
+        f"{_f(p['with']['toe_board']['f1'])}"
+        for name, p in pooled.items()
+    )
     print(
-        f"bench_stations: held-out platform F1 {_f(h['platform']['f1'])} toe-board F1 "
-        f"{_f(h['toe_board']['f1'])} (tuned {_f(t['platform']['f1'])} / "
-        f"{_f(t['toe_board']['f1'])}), invented {total_invented}; targets "
-        f"{'met' if met else 'NOT met'}"
+        f"bench_stations: {line}; invented {total_invented}; targets "
+        f"{'met' if met else 'NOT met (or no held-out set run)'}"
     )
     return 0 if met else 1
 
