@@ -26,11 +26,12 @@ looked at while tuning. Writes ``benchmarks/results/bench_stations.json`` and ``
 line per site and one summary line; exit code 0 when every target is met on the held-out set,
 1 otherwise.
 
-    python benchmarks/bench_stations.py [--quick] [--baseline] [--set {both,tuned,held_out}]
+    python benchmarks/bench_stations.py [--quick] [--baseline] [--set {all,tuned,seen,held_out}]
                                         [--resolution DEG]
 
-``--quick``: two tuned and three held-out sites at 0.2°, in this process (a few minutes on a
-loaded 2-core machine); the full run: 7 tuned and 10 held-out sites at 0.15°.
+``--quick``: three held-out and two tuned sites at 0.2°, in this process (a few minutes on a
+loaded 2-core machine); the full run: 10 held-out, 7 tuned and 10 seen sites (see ``SEEN``) at
+0.15°.
 """
 
 from __future__ import annotations
@@ -131,8 +132,15 @@ def held_out_site(seed: int) -> StationSite:
     )
 
 
-HELD_OUT: tuple[StationSite, ...] = tuple(held_out_site(s) for s in range(9101, 9111))
-"""Ten held-out sites, seeds 9101 to 9110."""
+SEEN: tuple[StationSite, ...] = tuple(held_out_site(s) for s in range(9101, 9111))
+"""Ten sites drawn as the held-out ones, seeds 9101 to 9110, that were held out for the first
+run: its one failure (a deck reported with no point in a stair bay beside a station, h-9105)
+made the station's evidence of a deck need points on the lift's level and the head well inside
+the bay (``PlatformParams.station_min_points``, ``station_inset``). Seen since, so no longer
+held out; reported on their own."""
+
+HELD_OUT: tuple[StationSite, ...] = tuple(held_out_site(s) for s in range(9111, 9121))
+"""Ten held-out sites, seeds 9111 to 9120, never looked at while tuning."""
 
 
 def _distance_to_board(p: np.ndarray, corners: np.ndarray) -> float:
@@ -268,14 +276,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--baseline", action="store_true", help="also inspect without the stations")
     ap.add_argument("--resolution", type=float, default=None, help="TLS step, degrees")
     ap.add_argument(
-        "--set", choices=("both", "tuned", "held_out"), default="both", help="which sites"
+        "--set", choices=("all", "tuned", "seen", "held_out"), default="all", help="which sites"
     )
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
     args = ap.parse_args(argv)
     res = args.resolution or (0.2 if args.quick else 0.15)
-    tuned = TUNED[:2] if args.quick else TUNED
-    held = HELD_OUT[:3] if args.quick else HELD_OUT
-    chosen = [(n, x) for n, x in (("tuned", tuned), ("held_out", held)) if args.set in (n, "both")]
+    sets = {"held_out": HELD_OUT, "tuned": TUNED, "seen": SEEN}
+    if args.quick:
+        sets = {"held_out": HELD_OUT[:3], "tuned": TUNED[:2]}
+    chosen = [(n, x) for n, x in sets.items() if args.set in (n, "all")]
     records: dict[str, list[dict[str, Any]]] = {n: [] for n, _ in chosen}
     for name, sites in chosen:
         for site in sites:
@@ -306,7 +315,7 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_stations" + ("_quick" if args.quick else "")
-    stem += "" if args.set == "both" else f"_{args.set}"
+    stem += "" if args.set == "all" else f"_{args.set}"
     (out / f"{stem}.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
     header = report_header(
         "Stations standing on the decks",

@@ -77,14 +77,21 @@ def test_a_deck_runs_on_across_the_blind_spot_at_its_end(x_head: float) -> None:
 
 def test_a_short_bay_under_a_station_keeps_its_deck() -> None:
     head = np.array([0.78, 0.36, 3.5])
-    bay, cloud = _deck_cloud(1.57, head, seed=2)
+    bay, blind = _deck_cloud(1.57, head, seed=2)
+    assert len(blind) == 0  # the blind disc covers the whole deck
+    # nothing at all on the lift's level: no deck from nothing, even under a station
+    assert detect_platforms(blind, bays=[bay], stations=[head]) == []
+    # the underside seen from below at one end only (5 cm apart, as from the ground)
+    a, b = np.meshgrid(np.arange(0.03, 0.3, 0.05), np.arange(0.03, 0.71, 0.05))
+    under = np.column_stack([a.ravel(), b.ravel(), np.full(a.size, 1.95)])
+    cloud = PointCloud(under + np.random.default_rng(2).normal(0.0, 0.002, under.shape))
     assert detect_platforms(cloud, bays=[bay], normals=_normals(cloud)) == []
     found = detect_platforms(cloud, bays=[bay], normals=_normals(cloud), stations=[head])
     assert len(found) == 1
     lo, hi = _extent(found[0])
     assert hi - lo == pytest.approx(1.53, abs=0.04)
     assert found[0].attrs["unseen"] > 0.5
-    assert found[0].shape.centre[2] == pytest.approx(2.0, abs=0.01)
+    assert found[0].shape.centre[2] == pytest.approx(2.0, abs=0.01)  # the top, above the underside
 
 
 def test_a_hole_seen_through_is_not_bridged() -> None:

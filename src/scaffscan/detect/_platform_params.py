@@ -171,6 +171,13 @@ class PlatformParams:
     station_head: tuple[float, float] = (0.8, 2.5)
     """A station stands on a lift's deck where its head lies this far above the lift's level,
     metres (a tripod's head is 1.2 to 1.8 m up)."""
+    station_inset: float = 0.25
+    """A station is evidence of the deck of the bay it stands in only where its head lies this
+    far inside the bay's upright lines along the bay, metres (a tripod astride a transom stands
+    on two decks, or on one beside a stair bay)..."""
+    station_min_points: int = 10
+    """...and where at least this many points lie on the lift's level in the bay (never a deck
+    from nothing)."""
 
     # ---------------------------------------------------------------- confidence
     full_coverage: float = 0.6

@@ -229,8 +229,9 @@ def _blind_cell(
     The coverage grid's cells in a disc with no point are unseen, not empty; the deck's
     rectangle runs on across a blind strip to the bay's edge (every cell between seen on the
     deck or unseen, one unseen at least: a hole seen through stops it); where a station stands
-    over the bay and its points alone make no deck, the deck is the bay's at the lift's level
-    (evidence ``"station"``).
+    over the bay (``station_inset`` inside it) and its points alone make no deck, the deck is
+    the bay's at the lift's level (evidence ``"station"``), given ``station_min_points`` points
+    on the lift's level there.
     """
     prm = opt.prm
     deck = cell.deck
@@ -249,7 +250,11 @@ def _blind_cell(
         out = replace(cell, deck=deck, coverage=cover, unseen=unseen)
         if _accept(deck, out.seen_coverage, opt):
             return out
-    if heads is None or not _stands_on(heads, fr, cell.level, prm):
+    if (
+        heads is None
+        or len(pts) < prm.station_min_points
+        or not _stands_on(heads, fr, cell.level, prm)
+    ):
         return replace(cell, deck=deck, coverage=cover, unseen=unseen)
     board = Board(_rect(fr, extent, cell.level), opt.nominal_thickness)
     base = deck if deck is not None else _Deck(board, len(src), 0.0, "none", 0.0, None, src)
@@ -258,12 +263,13 @@ def _blind_cell(
 
 
 def _stands_on(heads: FloatArray, fr: _Frame, level: float, prm: PlatformParams) -> bool:
-    """Whether a station's head stands over the bay (in plan) at a tripod's height above
-    ``level``: a scanner stood on a deck there."""
+    """Whether a station's head stands over the bay (in plan, ``station_inset`` inside its
+    upright lines along it) at a tripod's height above ``level``: a scanner stood on a deck
+    there."""
     h = heads[:, 2] - level
     lo, hi = prm.station_head
     up = (h >= lo) & (h <= hi)
-    return bool((fr.inside(heads, (0.0, 0.0)) & up).any())
+    return bool((fr.inside(heads, (prm.station_inset, 0.0)) & up).any())
 
 
 def _rect(fr: _Frame, extent: tuple[float, float, float, float], z: float) -> FloatArray:
