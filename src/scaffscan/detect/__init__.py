@@ -3,6 +3,7 @@
 from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._base_plates import detect_base_plates
 from scaffscan.detect._bays import BayParams, detect_bays
+from scaffscan.detect._blind_spots import infer_stations
 from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
@@ -14,7 +15,7 @@ from scaffscan.detect._role_grid import facade_frame
 from scaffscan.detect._role_params import RoleParams
 from scaffscan.detect._roles import assign_roles
 from scaffscan.detect._stair_params import StairParams
-from scaffscan.detect._stairs import detect_stairs, fill_stairs
+from scaffscan.detect._stairs import detect_stairs, fill_stairs, stair_doubts
 from scaffscan.detect._surface_params import SurfaceParams
 from scaffscan.detect._surfaces import mask_surfaces
 from scaffscan.detect._toe_board_params import ToeBoardParams
@@ -49,9 +50,11 @@ __all__ = [
     "facade_frame",
     "fill_lifts",
     "fill_stairs",
+    "infer_stations",
     "level_cloud",
     "mask_surfaces",
     "observe_bays",
     "point_features",
     "spatial_order",
+    "stair_doubts",
 ]
