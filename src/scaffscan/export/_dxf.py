@@ -3,8 +3,8 @@
 Tubes are ``LINE`` entities along their axis (start to end, metres, input frame, float64);
 boards are ``3DFACE`` entities of their top face corners; stairs are ``MESH`` entities of their
 treads and stringers. Every entity carries XDATA under the application ``SCAFFSCAN``: the
-component id, its status and the tube's diameter or the board's thickness. Places of findings that name no component are ``POINT`` entities on
-``SCAFF_FINDING``. Units: metres (``$INSUNITS`` 6).
+component id, its status and the tube's diameter or the board's thickness. Places of findings
+that name no component are ``POINT`` entities on ``SCAFF_FINDING``. Units: metres (``$INSUNITS`` 6).
 """
 
 from __future__ import annotations
