@@ -2,6 +2,7 @@
 
 from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._base_plates import detect_base_plates
+from scaffscan.detect._bay_grid import GridCompletion, complete_bays
 from scaffscan.detect._bays import BayParams, detect_bays
 from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
@@ -16,7 +17,8 @@ from scaffscan.detect._roles import assign_roles
 from scaffscan.detect._stair_params import StairParams
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surface_params import SurfaceParams
-from scaffscan.detect._surfaces import mask_surfaces
+from scaffscan.detect._sheeting import sheeting_components
+from scaffscan.detect._surfaces import Surface, find_surfaces, mask_surfaces
 from scaffscan.detect._toe_board_params import ToeBoardParams
 from scaffscan.detect._toe_boards import detect_toe_boards
 from scaffscan.detect._tube_params import TubeParams
@@ -29,16 +31,19 @@ __all__ = [
     "BayParams",
     "CoverageParams",
     "Features",
+    "GridCompletion",
     "LevelParams",
     "Levelled",
     "PlatformParams",
     "RoleParams",
     "StairParams",
+    "Surface",
     "SurfaceParams",
     "ToeBoardParams",
     "TubeFit",
     "TubeParams",
     "assign_roles",
+    "complete_bays",
     "deck_coverage",
     "detect_base_plates",
     "detect_bays",
@@ -48,10 +53,12 @@ __all__ = [
     "detect_tubes",
     "facade_frame",
     "fill_lifts",
+    "find_surfaces",
     "fill_stairs",
     "level_cloud",
     "mask_surfaces",
     "observe_bays",
     "point_features",
+    "sheeting_components",
     "spatial_order",
 ]

@@ -70,6 +70,23 @@ class BayParams:
     side_share: float = 0.05
     """Opposite sides of a bay may differ by this share of a side where that is more than
     ``side_tolerance`` (a long bay is allowed a larger error), fraction in (0, 1]."""
+    regular_share: float = 0.03
+    """:func:`complete_bays`: bay lengths this share apart are one regular length, and a bay
+    is ``k`` regular bays where its length is within this share (per bay) of ``k`` of them,
+    fraction in (0, 1]."""
+    hidden_margin: float = 0.1
+    """:func:`complete_bays`: a sheet hides this much past its outline's edges along the
+    façade (an upright on its edge line is half behind it), and a member must cross a placed
+    column by more than this to be cut there, metres."""
+    gap_hidden: float = 0.5
+    """:func:`complete_bays`: a gap between two bays holds bays where hidden spans cover at
+    least this fraction of it, in (0, 1]."""
+    piece_reach: float = 0.04
+    """:func:`complete_bays`: points within this of a cut piece's axis show it, metres (the
+    tube's radius plus noise)."""
+    node_margin: float = 0.1
+    """:func:`complete_bays`: points this near either end of a cut piece do not count (the
+    node's fittings and the next bay's members), metres."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -79,7 +96,7 @@ class BayParams:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InvalidInputError(f"bay parameter {f.name} must be a number; got {value!r}")
             v = check_positive(value, name=f.name)
-            if f.name == "side_share":
+            if f.name in ("side_share", "regular_share", "gap_hidden"):
                 v = check_range(v, name=f.name, low=0.0, high=1.0)
             object.__setattr__(self, f.name, v)
 

@@ -29,7 +29,33 @@ from scaffscan.detect._param_check import check_params_type
 from scaffscan.detect._surface_params import SurfaceParams
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["mask_surfaces"]
+__all__ = ["Surface", "find_surfaces", "mask_surfaces"]
+
+
+@dataclass(frozen=True)
+class Surface:
+    """One large vertical surface found in a cloud.
+
+    ``points`` are the indices (m,) of its points in the cloud; ``outline`` its rectangle
+    (4, 3) in its plane, bottom edge first then the top edge (corners in order round), from the
+    points' extent along the plane's horizontal direction and in height; ``normal`` its unit
+    horizontal normal (3,); ``rms`` the points' spread off the plane, metres.
+    """
+
+    points: IntArray
+    outline: FloatArray
+    normal: FloatArray
+    rms: float
+
+    @property
+    def width(self) -> float:
+        """Horizontal extent, metres."""
+        return float(np.linalg.norm(self.outline[1] - self.outline[0]))
+
+    @property
+    def height(self) -> float:
+        """Vertical extent, metres."""
+        return float(self.outline[2, 2] - self.outline[1, 2])
 
 
 def _moments(
@@ -125,26 +151,71 @@ def mask_surfaces(
     >>> bool(m[:20000].mean() > 0.95), int(m[20000:].sum())
     (True, 0)
     """
+    out = np.zeros(len(cloud), dtype=bool)
+    for surface in find_surfaces(
+        cloud, cell=cell, min_area=min_area, min_width=min_width, params=params
+    ):
+        out[surface.points] = True
+    return out
+
+
+def find_surfaces(
+    cloud: PointCloud,
+    *,
+    cell: float = 0.2,
+    min_area: float = 1.0,
+    min_width: float = 0.6,
+    params: SurfaceParams | None = None,
+) -> list[Surface]:
+    """The large vertical surfaces of :func:`mask_surfaces`, one :class:`Surface` each, with
+    the same parameters; their points are what ``mask_surfaces`` masks.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> sheet = np.column_stack([rng.uniform(0, 2, 20000), np.full(20000, 1.2),
+    ...                          rng.uniform(0, 2, 20000)])
+    >>> [s] = find_surfaces(PointCloud(sheet))
+    >>> round(s.width, 1), round(s.height, 1)
+    (2.0, 2.0)
+    """
     check_positive(cell, name="cell")
     check_positive(min_area, name="min_area")
     check_positive(min_width, name="min_width")
     prm = check_params_type(params, SurfaceParams)
     xyz = cloud.xyz
-    out = np.zeros(len(xyz), dtype=bool)
+    found: list[Surface] = []
     if len(xyz) < prm.min_cell_points:
-        return out
+        return found
     cs = _Cells.of(xyz, cell)
     idx, normal = _planar_cells(cs, prm)
     if len(idx) < min_area / cell**2:
-        return out
+        return found
     label, n_comp = _join_coplanar(cs, idx, normal, cell, prm)
     sizes = np.bincount(label, minlength=n_comp)
     for g in np.nonzero(sizes * cell**2 >= min_area)[0]:
         members = idx[label == g]
-        hit = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
-        if hit is not None:
-            out[hit] = True
-    return out
+        got = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
+        if got is not None:
+            hit, n, rms = got
+            found.append(Surface(hit, _outline(xyz[hit], n), n, rms))
+    return found
+
+
+def _outline(pts: FloatArray, normal: FloatArray) -> FloatArray:
+    """The rectangle (4, 3) in the plane of ``pts`` (normal ``normal``, horizontal) spanning
+    their extent: bottom-start, bottom-end, top-end, top-start."""
+    n = np.array([normal[0], normal[1], 0.0])
+    n /= max(float(np.linalg.norm(n)), 1e-12)
+    u = np.array([-n[1], n[0], 0.0])
+    if u[0] < -1e-9 or (abs(u[0]) <= 1e-9 and u[1] < 0):
+        u = -u
+    s = pts @ u
+    off = float(np.median(pts @ n))
+    s0, s1 = float(s.min()), float(s.max())
+    z0, z1 = float(pts[:, 2].min()), float(pts[:, 2].max())
+    a, b = s0 * u + off * n, s1 * u + off * n
+    return np.array([[a[0], a[1], z0], [b[0], b[1], z0], [b[0], b[1], z1], [a[0], a[1], z1]])
 
 
 def _planar_cells(cs: _Cells, prm: SurfaceParams) -> tuple[IntArray, FloatArray]:
@@ -204,10 +275,10 @@ def _surface_points(
     cell: float,
     min_width: float,
     prm: SurfaceParams,
-) -> IntArray | None:
+) -> tuple[IntArray, FloatArray, float] | None:
     """The points on the surface of the cells ``members``, in its cells or the cells next to
-    them (the corners where surfaces meet); ``None`` where it is no vertical, wide, solid
-    surface."""
+    them (the corners where surfaces meet), its unit normal (3,) and its rms off the plane;
+    ``None`` where it is no vertical, wide, solid surface."""
     # the surface's plane from its cells' points (count-weighted moments)
     wgt = cs.count[members]
     centre = (cs.mean[members] * wgt[:, None]).sum(axis=0) / wgt.sum()
@@ -240,4 +311,4 @@ def _surface_points(
     cand = np.isin(cs.keys[cs.inverse], near_keys)
     dist = np.abs((xyz[cand] - centre) @ n)
     hit: IntArray = np.nonzero(cand)[0][dist <= tol]
-    return hit
+    return hit, np.asarray(n, dtype=np.float64), rms

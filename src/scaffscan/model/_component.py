@@ -46,6 +46,9 @@ class ComponentKind(StrEnum):
     TOE_BOARD = "toe_board"
     STAIR = "stair"
     BASE_PLATE = "base_plate"
+    SHEETING = "sheeting"
+    """Sheeting, debris netting or hoarding hung on a face: a vertical ``Board`` (its outline,
+    thickness 0) that hides what stands behind it; no scaffold member."""
 
 
 TUBE_KINDS = frozenset(
@@ -84,6 +87,7 @@ _SEMANTIC = {
     ComponentKind.PLATFORM: SemanticClass.PLATFORM,
     ComponentKind.TOE_BOARD: SemanticClass.PLATFORM,
     ComponentKind.STAIR: SemanticClass.STAIR,
+    ComponentKind.SHEETING: SemanticClass.BACKGROUND,
 }
 
 
@@ -280,6 +284,7 @@ Shape = Tube | Board | Stair
 
 _SHAPE_OF = {**dict.fromkeys(TUBE_KINDS, Tube), **dict.fromkeys(BOARD_KINDS, Board)}
 _SHAPE_OF[ComponentKind.STAIR] = Stair
+_SHAPE_OF[ComponentKind.SHEETING] = Board
 
 
 @dataclass(frozen=True, eq=False)
@@ -292,8 +297,8 @@ class Component:
         Unique within its model, e.g. ``"U3"``, ``"L12"``, ``"P1-2"``.
     kind : ComponentKind
     shape : Tube, Board or Stair
-        Must match the kind: tubes for upright to raker, boards for platform, toe-board and base
-        plate, a stair for a stair.
+        Must match the kind: tubes for upright to raker, boards for platform, toe-board, base
+        plate and sheeting (its outline), a stair for a stair.
     n_points : int
         Points that support it (0 for a design or a truth component).
     confidence : float

@@ -17,7 +17,9 @@ from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
     Levelled,
     TubeFit,
+    Surface,
     assign_roles,
+    complete_bays,
     detect_base_plates,
     detect_bays,
     detect_platforms,
@@ -26,9 +28,10 @@ from scaffscan.detect import (
     detect_tubes,
     fill_lifts,
     fill_stairs,
+    find_surfaces,
     level_cloud,
-    mask_surfaces,
     observe_bays,
+    sheeting_components,
 )
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -209,15 +212,19 @@ def inspect(
 
     lev = level_cloud(cloud, rng=rng)
     tick(0.3)
-    scaffold = _scaffold_points(lev)
+    scaffold, surfaces, on_sheets = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
-    found = _detect(scaffold, lev, wall_y, rng, tick)
+    found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets)
     notes = _extraction_notes(label, found)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
         source=ModelSource.AS_BUILT,
-        metadata={"n_tubes_fitted": len(found.tubes), "units": units},
+        metadata={
+            "n_tubes_fitted": len(found.tubes),
+            "units": units,
+            **({"placed_bays": list(found.placed)} if found.placed else {}),
+        },
     )
     model = local.transformed(lev.to_input)
     extra: dict[str, Any] = {
@@ -277,11 +284,20 @@ def _too_few_points(
     return Report(empty, input=info, extra=extra)
 
 
-def _scaffold_points(lev: Levelled) -> PointCloud:
-    """The levelled cloud's scaffold points, less sheeting and hoarding (no scaffold there)."""
+def _scaffold_points(lev: Levelled) -> tuple[PointCloud, list[Surface], np.ndarray]:
+    """The levelled cloud's scaffold points, less sheeting and hoarding (no scaffold there);
+    those surfaces (their ``points`` index the scaffold part of ``lev.cloud``); and which
+    points of ``lev.cloud`` lie on them (n,)."""
     keep = lev.masks["scaffold"].copy()
-    keep[keep] = ~mask_surfaces(lev.cloud.select(keep))
-    return lev.cloud.select(keep)
+    part = lev.cloud.select(keep)
+    surfaces = find_surfaces(part)
+    on = np.zeros(len(part), dtype=bool)
+    for sf in surfaces:
+        on[sf.points] = True
+    on_sheets = np.zeros(len(keep), dtype=bool)
+    on_sheets[np.flatnonzero(keep)[on]] = True
+    keep[keep] = ~on
+    return lev.cloud.select(keep), surfaces, on_sheets
 
 
 @dataclass(frozen=True)
@@ -295,17 +311,31 @@ class _Found:
     bays: tuple[Bay, ...]
     """The bays, their lifts filled, their stairs and their coverage observed."""
     parts: tuple[Component, ...]
-    """Base plates, platforms, toe-boards and stairs, in that order."""
+    """Base plates, platforms, toe-boards, stairs and sheeting, in that order."""
+    grid_notes: tuple[str, ...] = ()
+    """What the report says about bays placed where sheeting hid their uprights."""
+    placed: tuple[str, ...] = ()
+    """The ids of those bays."""
 
 
 def _detect(
-    scaffold: PointCloud, lev: Levelled, wall_y: float | None, rng: RngLike, tick: Progress
+    scaffold: PointCloud,
+    lev: Levelled,
+    wall_y: float | None,
+    rng: RngLike,
+    tick: Progress,
+    surfaces: list[Surface] | None = None,
+    on_sheets: np.ndarray | None = None,
 ) -> _Found:
-    """Tubes and their roles, bays, platforms, toe-boards, base plates and stairs."""
+    """Tubes and their roles, bays (the whole grid, where sheeting hides uprights), platforms,
+    toe-boards, base plates, stairs and sheeting."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
+    sheets = sheeting_components(surfaces or [], members)
     bays, members = detect_bays(members, ground_z=lev.ground_z)
+    grid = complete_bays(bays, members, sheets=sheets, cloud=scaffold.xyz)
+    bays, members = grid.bays, grid.components
 
     platforms = detect_platforms(scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, rng=rng)
     bays = fill_lifts(bays, platforms)
@@ -317,24 +347,45 @@ def _detect(
         scaffold, bays=bays, platforms=platforms, uprights=uprights, ground_z=lev.ground_z
     )
     bays = fill_stairs(bays, stairs)
-    bays = observe_bays(lev.cloud, bays)
+    # a sheet's own points show nothing of the frame behind it
+    seen = lev.cloud if on_sheets is None or not on_sheets.any() else lev.cloud.select(~on_sheets)
+    bays = observe_bays(seen, bays)
     tick(1.0)
-    return _Found(tubes, members, bays, (*base_plates, *platforms, *toe_boards, *stairs))
+    return _Found(
+        tubes,
+        members,
+        bays,
+        (*base_plates, *platforms, *toe_boards, *stairs, *sheets),
+        grid.notes,
+        grid.placed,
+    )
 
 
 def _extraction_notes(label: str, found: _Found) -> list[str]:
-    """What the report must say when no scaffold, or no bay, came out of the scan."""
+    """What the report must say when no scaffold, or no bay, came out of the scan, and where
+    sheeting hid part of it."""
+    sheets = [c for c in found.parts if c.kind == "sheeting"]
+    hide = ""
+    if sheets:
+        area = sum(float(c.attrs.get("width", 0.0)) * float(c.attrs.get("height", 0.0)) for c in sheets)
+        hide = (
+            f"; sheeting ({', '.join(c.id for c in sheets)}, {area:.1f} m2) hides what stands "
+            "behind it: nothing there is judged; inspect it in person"
+        )
     if not any(c.kind == "upright" for c in found.members):
         return [
             f"{label}: no upright found, so no scaffold was extracted; if the cloud is in feet "
-            "or inches, pass --units ft or --units in"
+            f"or inches, pass --units ft or --units in{hide}"
         ]
     if not found.bays:
         return [
             f"{label}: {len(found.members)} tubes found but no bay (four uprights joined by "
-            "ledgers and transoms), so nothing can be checked bay by bay"
+            f"ledgers and transoms), so nothing can be checked bay by bay{hide}"
         ]
-    return []
+    notes = [f"{label}: {n}" for n in found.grid_notes]
+    if sheets:
+        notes.append(f"{label}: {len(sheets)} sheet(s) found{hide}")
+    return notes
 
 
 def _check_safety(

@@ -195,10 +195,17 @@ class Scene:
         return float(lf.z)
 
     def observed(self, bay: Bay, lift: int) -> bool:
-        """Whether the scan saw the frame of this bay at this lift (see ``min_coverage``)."""
+        """Whether the scan saw the frame of this bay at this lift (see ``min_coverage``).
+
+        A bay placed where sheeting hid its uprights (``model.metadata["placed_bays"]``, see
+        :func:`scaffscan.detect.complete_bays`) is observed only where points show most of
+        its frame (``CheckParams.placed_seen``: see-through netting), never from glimpses
+        past the sheet's edge."""
         lf = next(x for x in bay.lifts if x.lift == lift)
         if "frame" not in lf.coverage:
             return True
+        if bay.id in self.model.metadata.get("placed_bays", ()):
+            return lf.coverage["frame"] >= max(self.min_coverage, self.params.placed_seen)
         return lf.coverage["frame"] >= self.min_coverage
 
     def coverage(self, bay: Bay, lift: int, zone: str = "frame") -> float | None:

@@ -35,6 +35,9 @@ class CheckParams:
     horizontal_tilt_deg: float = 80.0
     """A guardrail, ledger or transom tilted at least this far from the vertical is level: a
     candidate rail of a bay side, degrees."""
+    placed_seen: float = 0.8
+    """A bay placed where sheeting hid its uprights is judged at a lift only where the scan saw
+    at least this fraction of its frame there (netting lets it be seen), fraction."""
     storey_margin: float = 0.1
     """A height belongs to a lift's storey (from the deck below to its own) within this of its
     ends, m (where a brace is counted)."""

@@ -56,6 +56,8 @@ class Assessment:
     def status_dict(self) -> dict[str, Any]:
         """The report's ``status`` section."""
         counts = {s.value: sum(1 for b in self.bays if b.status is s) for s in Status}
+        counts["judged"] = counts[Status.SAFE.value] + counts[Status.UNSAFE.value]
+        counts["not_judged"] = counts[Status.NOT_OBSERVED.value]
         return {
             "summary": counts,
             "bays": [

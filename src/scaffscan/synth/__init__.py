@@ -12,7 +12,7 @@ from scaffscan.synth._scaffold import (
 )
 from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
-from scaffscan.synth._site import SceneMesh, Site
+from scaffscan.synth._site import SceneMesh, Sheeting, Site, draw_sheeting
 from scaffscan.synth._slam import default_path, scan_slam
 from scaffscan.synth._tls import default_stations, scan_tls
 
@@ -21,12 +21,14 @@ __all__ = [
     "STANDARD_BAY_SIZES",
     "RayCaster",
     "SceneMesh",
+    "Sheeting",
     "Sheet",
     "Site",
     "ViewMap",
     "build_site",
     "default_path",
     "default_stations",
+    "draw_sheeting",
     "generate_scaffold",
     "inject_defect",
     "mesh_scaffold",

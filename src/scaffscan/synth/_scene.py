@@ -17,7 +17,7 @@ import numpy as np
 from scaffscan.geometry import SceneMesh
 from scaffscan.model import Board, ComponentKind, ScaffoldModel, SemanticClass, mesh_scaffold
 from scaffscan.model._mesh import MeshParts, labelled_mesh
-from scaffscan.synth._site import Site, sheeted_bay_ids, sheeting_mesh
+from scaffscan.synth._site import Sheeting, Site, face_sheeting_mesh, sheeted_bay_ids, sheeting_mesh
 from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["build_site", "mesh_scaffold"]
@@ -37,6 +37,7 @@ def build_site(
     rng: RngLike = None,
     tube_sections: int = 16,
     sheeted_bays: Sequence[str] = (),
+    sheeting: Sequence[Sheeting] = (),
 ) -> Site:
     """The scaffold on its site, ready for the scanner simulator.
 
@@ -68,6 +69,12 @@ def build_site(
         0.05 m outside an end column) from the wall plane to the outer sheet, and a roof sheet,
         from the ground to 0.2 m above the highest guardrail; the wall closes the fourth side.
         Sheeting faces are background (class 0, component -1).
+    sheeting : sequence of Sheeting
+        Sheets hung on a face (see :class:`scaffscan.synth.Sheeting` and
+        :func:`scaffscan.synth.draw_sheeting`): edges anywhere, opaque or see-through netting.
+        Each is recorded in ``metadata["background"]`` and, with its outline, in
+        ``model.metadata["sheeting"]``; none draws no random number, so a site without them is
+        the same as before.
 
     Returns
     -------
@@ -106,9 +113,11 @@ def build_site(
         objects += _clutter(bg, gen, lo, hi)
     if people:
         objects += _people(bg, gen, model, lo, hi)
-    sheeting, records = sheeting_mesh(model, sheeted, wall_y=0.0 if wall else None)
+    faces, face_records = face_sheeting_mesh(model, tuple(sheeting))
+    sheeting_bays, records = sheeting_mesh(model, sheeted, wall_y=0.0 if wall else None)
     objects += records
-    mesh = SceneMesh.concat([scaffold, bg.mesh(), sheeting])
+    objects += face_records
+    mesh = SceneMesh.concat([scaffold, bg.mesh(), sheeting_bays, faces])
     meta: dict[str, object] = {
         "generator": "scaffscan.synth.build_site",
         "tube_sections": int(tube_sections),
@@ -120,6 +129,8 @@ def build_site(
     }
     if sheeted:
         model = replace(model, metadata={**model.metadata, "sheeted_bays": list(sheeted)})
+    if face_records:
+        model = replace(model, metadata={**model.metadata, "sheeting": face_records})
     return Site(model=model, mesh=mesh, wall_y=0.0 if wall else None, metadata=meta)
 
 

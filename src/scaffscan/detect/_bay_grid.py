@@ -1,0 +1,535 @@
+"""The whole bay grid: bays whose uprights the scan did not show, placed from what it did show.
+
+:func:`detect_bays` needs the uprights: where sheeting hides a column (or two), it finds one
+long bay over the hidden column, or no bay at all across the gap, and the ledgers seen on
+either side of the sheet read as one long member. :func:`complete_bays` puts back the bays the
+scaffold must have there, from everything seen:
+
+1. **The run.** The bays found, in façade order (``s`` along the ledgers, ``t`` across, outwards),
+   and the *regular bay length* of the system: the length most of the fully seen bays share
+   (``BayParams.regular_share`` apart count as one length; ties go to the shorter).
+2. **Hidden places.** The spans along the façade that a ``sheeting`` component on the outer or
+   inner face covers, widened by ``BayParams.hidden_margin``.
+3. **A long bay over a hidden column.** A bay about ``k >= 2`` regular lengths long (within
+   ``BayParams.regular_share`` of ``k`` of them, at least ``side_tolerance``) whose ``k - 1``
+   inner column places all lie in hidden spans is ``k`` bays.
+4. **A gap in the run.** Between two bays found, a gap longer than ``min_side`` that hidden
+   spans cover for at least ``BayParams.gap_hidden`` of its length, or that ledger or guardrail
+   pieces reach into, holds ``round(gap / regular)`` bays (at least one), evenly spaced.
+5. **A hidden end.** Where a hidden span runs on past the first or the last bay by at least
+   half a regular length, ``round(overhang / regular)`` bays of the regular length stand there
+   (the scaffold's real end is hidden: the last bay found is no end).
+
+Without sheeting the bays found are the grid, unchanged.
+6. **Members.** A ledger or guardrail that crosses a column placed here (by more than
+   ``BayParams.hidden_margin``) is cut there, as a system member ends at each node; a piece is
+   kept only where points show it (``min_points`` of the cloud within ``BayParams.piece_reach``
+   of its axis, ``node_margin`` from its ends left out), so no member is reported, and no
+   length claimed, across a place nobody saw. Pieces are ``<id>.<k>``, ``attrs["cut"]`` True.
+
+A placed bay's corners without an upright are ``""`` in ``Bay.uprights`` (the rules then judge
+it ``not_observed``); it has the lifts of the bays beside it (their shared levels). Bays are
+numbered anew along the façade and every member's ``bay`` follows.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass, replace
+from typing import cast
+
+import numpy as np
+
+from scaffscan.detect._bays import BayParams, _members_and_lifts
+from scaffscan.detect._param_check import check_params_type
+from scaffscan.model import Bay, Board, Component, ComponentKind, Lift, Tube
+from scaffscan.typing import FloatArray
+
+__all__ = ["GridCompletion", "complete_bays"]
+
+_CUT = (ComponentKind.LEDGER, ComponentKind.GUARDRAIL)
+"""Members cut at a placed column (transoms run across and are not)."""
+
+
+@dataclass(frozen=True)
+class GridCompletion:
+    """What :func:`complete_bays` returns.
+
+    ``bays`` the whole grid in façade order; ``components`` the input with members cut at the
+    placed columns and every ``bay`` renumbered; ``placed`` the ids (in ``bays``) of the bays
+    placed without their uprights; ``regular`` the regular bay length used (metres, ``None``
+    where no bay was fully seen); ``notes`` what the report must say about them.
+    """
+
+    bays: tuple[Bay, ...]
+    components: list[Component]
+    placed: tuple[str, ...]
+    regular: float | None
+    notes: tuple[str, ...]
+
+
+@dataclass
+class _Slot:
+    """One bay of the run in the façade frame: its span ``s0..s1`` along, its plan corners
+    (4, 2) inner-start, inner-end, outer-end, outer-start, the upright id at each and the bay
+    found it comes from (``None`` for a bay placed in a gap or at an end)."""
+
+    s0: float
+    s1: float
+    corners: FloatArray
+    uprights: list[str]
+    source: Bay | None
+    placed: bool
+
+
+def complete_bays(
+    bays: Sequence[Bay],
+    components: Sequence[Component],
+    *,
+    sheets: Sequence[Component] = (),
+    cloud: FloatArray | None = None,
+    side_tolerance: float = 0.06,
+    min_side: float = 0.3,
+    edge_tolerance: float = 0.15,
+    min_points: int = 10,
+    params: BayParams | None = None,
+) -> GridCompletion:
+    """Complete the bay grid of :func:`detect_bays` where sheeting hid uprights.
+
+    Parameters
+    ----------
+    bays : sequence of Bay
+        From :func:`detect_bays`, in façade order.
+    components : sequence of Component
+        Its components (the members with their bays).
+    sheets : sequence of Component
+        The ``sheeting`` components (see :func:`scaffscan.detect.find_surfaces`).
+    cloud : ndarray of shape (n, 3), optional
+        The scaffold points the members were found in; a cut piece is kept only where they
+        show it. Without it, a piece is kept where it lies outside every hidden span.
+    side_tolerance, min_side, edge_tolerance : float
+        As :func:`detect_bays`'s, metres.
+    min_points : int
+        Points a cut piece needs along its axis.
+    params : BayParams, optional
+
+    Returns
+    -------
+    GridCompletion
+
+    Examples
+    --------
+    >>> from scaffscan.detect import detect_bays
+    >>> ups = [Component(f"U{i}", "upright", Tube([x, y, 0.15], [x, y, 4.0]))
+    ...        for i, (x, y) in enumerate([(x, y) for x in (0, 2.07, 6.21, 8.28)
+    ...                                    for y in (0.3, 1.03)])]
+    >>> found, comps = detect_bays(ups)
+    >>> [round(b.length, 2) for b in found]
+    [2.07, 2.07]
+    >>> tarp = Component("SH1", "sheeting", Board([[2.0, 1.2, 0], [6.3, 1.2, 0], [6.3, 1.2, 4],
+    ...                                           [2.0, 1.2, 4]], thickness=0.0))
+    >>> done = complete_bays(found, comps, sheets=[tarp])
+    >>> [round(b.length, 2) for b in done.bays], done.placed
+    ([2.07, 2.07, 2.07, 2.07], ('B2', 'B3'))
+    """
+    p = check_params_type(params, BayParams)
+    comps = list(components)
+    if not bays:
+        return GridCompletion((), comps, (), None, ())
+    a, b, origin = _facade(bays)
+    slots = [_slot(bay, a, b, origin) for bay in bays]
+    slots.sort(key=lambda sl: sl.s0)
+    regular = _regular_length(slots, p.regular_share)
+    hidden = _hidden_spans(sheets, a, origin, p.hidden_margin)
+    if regular is None or not hidden:  # nothing hidden: the bays found are the grid
+        return GridCompletion(tuple(bays), comps, (), regular, ())
+    tol = max(side_tolerance, p.regular_share * regular)
+    run: list[_Slot] = []
+    for k, sl in enumerate(slots):
+        if k:
+            run += _gap(run[-1], sl, regular, hidden, comps, a, origin, min_side, p)
+        run += _split(sl, regular, hidden, tol)
+    run = _ends(run, regular, hidden, p)
+    if not any(sl.placed for sl in run):
+        return GridCompletion(tuple(bays), comps, (), regular, ())
+    new_cols = _placed_columns(run)
+    comps = _cut_members(comps, new_cols, a, origin, hidden, cloud, min_points, p)
+    new_bays, plan_corners = _numbered(run, bays)
+    done, comps = _members_and_lifts(comps, new_bays, plan_corners, edge_tolerance)
+    done = _neighbour_lifts(done, [sl.placed for sl in run])
+    placed = tuple(bay.id for bay, sl in zip(done, run, strict=True) if sl.placed)
+    notes = _notes(done, run, placed, sheets, regular)
+    return GridCompletion(done, comps, placed, regular, notes)
+
+
+# ------------------------------------------------------------------------------ the run
+def _facade(bays: Sequence[Bay]) -> tuple[FloatArray, FloatArray, FloatArray]:
+    """Unit plan vectors along (towards the bays' corner 1) and across (towards corner 3) the
+    façade, and an origin (2,): the first bay's inner-start corner."""
+    along = np.sum([bay.corners[1, :2] - bay.corners[0, :2] for bay in bays], axis=0)
+    across = np.sum([bay.corners[3, :2] - bay.corners[0, :2] for bay in bays], axis=0)
+    a = along / max(float(np.linalg.norm(along)), 1e-12)
+    b = across - (across @ a) * a
+    b = b / max(float(np.linalg.norm(b)), 1e-12)
+    return a, b, np.asarray(bays[0].corners[0, :2], dtype=np.float64)
+
+
+def _slot(bay: Bay, a: FloatArray, b: FloatArray, origin: FloatArray) -> _Slot:
+    q = np.asarray(bay.corners[:, :2], dtype=np.float64)
+    s = (q - origin) @ a
+    ups = list(bay.uprights) if len(bay.uprights) == 4 else ["", "", "", ""]
+    return _Slot(
+        float((s[0] + s[3]) / 2), float((s[1] + s[2]) / 2), q, ups, bay, placed=False
+    )
+
+
+def _regular_length(slots: Sequence[_Slot], share: float) -> float | None:
+    """The length most fully seen bays share (the shorter of a tie), metres."""
+    lengths = sorted(sl.s1 - sl.s0 for sl in slots if "" not in sl.uprights)
+    if not lengths:
+        return None
+    best: tuple[int, float] | None = None
+    for x in lengths:
+        group = [y for y in lengths if abs(y - x) <= share * x]
+        if best is None or len(group) > best[0]:
+            best = (len(group), float(np.median(group)))
+    return None if best is None else best[1]
+
+
+def _hidden_spans(
+    sheets: Sequence[Component], a: FloatArray, origin: FloatArray, margin: float
+) -> list[tuple[float, float]]:
+    """The spans (s0, s1) along the façade that sheeting on the outer or inner face hides."""
+    out = []
+    for c in sheets:
+        if c.kind is not ComponentKind.SHEETING or c.attrs.get("face") == "end":
+            continue
+        k = cast(Board, c.shape).corners[:2, :2]
+        s = sorted(float(v) for v in (k - origin) @ a)
+        out.append((s[0] - margin, s[1] + margin))
+    return out
+
+
+def _covered(s0: float, s1: float, hidden: Sequence[tuple[float, float]]) -> float:
+    """The fraction of s0..s1 that the hidden spans cover."""
+    if s1 <= s0:
+        return 0.0
+    grid = np.linspace(s0, s1, 41)
+    hit = np.zeros(len(grid), dtype=bool)
+    for h0, h1 in hidden:
+        hit |= (grid >= h0) & (grid <= h1)
+    return float(hit.mean())
+
+
+def _between(q: FloatArray, f: float) -> tuple[FloatArray, FloatArray]:
+    """The plan points (2,) at fraction ``f`` along a bay's inner (0->1) and outer (3->2)
+    edges."""
+    return q[0] + f * (q[1] - q[0]), q[3] + f * (q[2] - q[3])
+
+
+def _split(sl: _Slot, regular: float, hidden: Sequence[tuple[float, float]], tol: float) -> list[_Slot]:
+    """The bay as ``k`` bays where it is ``k`` regular lengths long over hidden columns."""
+    length = sl.s1 - sl.s0
+    k = int(round(length / regular))
+    if k < 2 or abs(length - k * regular) > tol * k:
+        return [sl]
+    inner_cols = [sl.s0 + j * length / k for j in range(1, k)]
+    if not all(_covered(s - 0.05, s + 0.05, hidden) >= 1.0 for s in inner_cols):
+        return [sl]
+    out = []
+    q = sl.corners
+    for j in range(k):
+        i0, o0 = _between(q, j / k)
+        i1, o1 = _between(q, (j + 1) / k)
+        ups = [
+            sl.uprights[0] if j == 0 else "",
+            sl.uprights[1] if j == k - 1 else "",
+            sl.uprights[2] if j == k - 1 else "",
+            sl.uprights[3] if j == 0 else "",
+        ]
+        out.append(
+            _Slot(
+                sl.s0 + j * length / k,
+                sl.s0 + (j + 1) * length / k,
+                np.stack([i0, i1, o1, o0]),
+                ups,
+                None,
+                placed=True,
+            )
+        )
+    return out
+
+
+def _gap(
+    prev: _Slot,
+    nxt: _Slot,
+    regular: float,
+    hidden: Sequence[tuple[float, float]],
+    comps: Sequence[Component],
+    a: FloatArray,
+    origin: FloatArray,
+    min_side: float,
+    p: BayParams,
+) -> list[_Slot]:
+    """The bays placed in the gap between two bays found, where something shows one."""
+    g0, g1 = prev.s1, nxt.s0
+    if g1 - g0 <= min_side:
+        return []
+    shown = _covered(g0, g1, hidden) >= p.gap_hidden or _pieces_inside(comps, g0, g1, a, origin)
+    if not shown:
+        return []
+    k = max(1, int(round((g1 - g0) / regular)))
+    # the gap's corners: the previous bay's end edge and the next one's start edge
+    start = np.stack([prev.corners[1], prev.corners[2]])  # inner, outer
+    end = np.stack([nxt.corners[0], nxt.corners[3]])
+    out = []
+    for j in range(k):
+        f0, f1 = j / k, (j + 1) / k
+        c0, c1 = start + f0 * (end - start), start + f1 * (end - start)
+        ups = [
+            prev.uprights[1] if j == 0 else "",
+            nxt.uprights[0] if j == k - 1 else "",
+            nxt.uprights[3] if j == k - 1 else "",
+            prev.uprights[2] if j == 0 else "",
+        ]
+        out.append(
+            _Slot(
+                g0 + f0 * (g1 - g0),
+                g0 + f1 * (g1 - g0),
+                np.stack([c0[0], c1[0], c1[1], c0[1]]),
+                ups,
+                None,
+                placed=True,
+            )
+        )
+    return out
+
+
+def _pieces_inside(
+    comps: Sequence[Component], g0: float, g1: float, a: FloatArray, origin: FloatArray
+) -> bool:
+    """Whether a ledger or guardrail piece reaches into the span g0..g1 (by 10 cm or more)."""
+    for c in comps:
+        if c.kind not in _CUT or not isinstance(c.shape, Tube):
+            continue
+        s = (c.shape.axis[:, :2] - origin) @ a
+        if min(s.max(), g1) - max(s.min(), g0) >= 0.1:
+            return True
+    return False
+
+
+def _ends(
+    run: list[_Slot],
+    regular: float,
+    hidden: Sequence[tuple[float, float]],
+    p: BayParams,
+) -> list[_Slot]:
+    """The run with the bays placed past its first and last bay where a hidden span runs on
+    past them."""
+    lo = min(h[0] + p.hidden_margin for h in hidden)
+    hi = max(h[1] - p.hidden_margin for h in hidden)
+    first, last = run[0], run[-1]
+    before = first.s0 - lo
+    after = hi - last.s1
+    out = list(run)
+    if before >= 0.5 * regular:
+        k = int(round(before / regular))
+        q = first.corners
+        step_in = (q[1] - q[0]) / max(first.s1 - first.s0, 1e-9) * regular
+        step_out = (q[2] - q[3]) / max(first.s1 - first.s0, 1e-9) * regular
+        for j in range(1, k + 1):
+            i1, o1 = q[0] - (j - 1) * step_in, q[3] - (j - 1) * step_out
+            i0, o0 = i1 - step_in, o1 - step_out
+            ups = [
+                "",
+                first.uprights[0] if j == 1 else "",
+                first.uprights[3] if j == 1 else "",
+                "",
+            ]
+            out.insert(
+                0,
+                _Slot(
+                    first.s0 - j * regular,
+                    first.s0 - (j - 1) * regular,
+                    np.stack([i0, i1, o1, o0]),
+                    ups,
+                    None,
+                    True,
+                ),
+            )
+    if after >= 0.5 * regular:
+        k = int(round(after / regular))
+        q = last.corners
+        step_in = (q[1] - q[0]) / max(last.s1 - last.s0, 1e-9) * regular
+        step_out = (q[2] - q[3]) / max(last.s1 - last.s0, 1e-9) * regular
+        for j in range(1, k + 1):
+            i0, o0 = q[1] + (j - 1) * step_in, q[2] + (j - 1) * step_out
+            i1, o1 = i0 + step_in, o0 + step_out
+            ups = [
+                last.uprights[1] if j == 1 else "",
+                "",
+                "",
+                last.uprights[2] if j == 1 else "",
+            ]
+            out.append(
+                _Slot(
+                    last.s1 + (j - 1) * regular,
+                    last.s1 + j * regular,
+                    np.stack([i0, i1, o1, o0]),
+                    ups,
+                    None,
+                    True,
+                )
+            )
+    return out
+
+
+def _placed_columns(run: Sequence[_Slot]) -> list[float]:
+    """The column places (s along the façade) where a placed bay has a corner with no
+    upright."""
+    cols: set[float] = set()
+    for sl in run:
+        if not sl.placed:
+            continue
+        if sl.uprights[0] == "" or sl.uprights[3] == "":
+            cols.add(round(sl.s0, 4))
+        if sl.uprights[1] == "" or sl.uprights[2] == "":
+            cols.add(round(sl.s1, 4))
+    return sorted(cols)
+
+
+# ------------------------------------------------------------------------------ members
+def _cut_members(
+    comps: list[Component],
+    cols: Sequence[float],
+    a: FloatArray,
+    origin: FloatArray,
+    hidden: Sequence[tuple[float, float]],
+    cloud: FloatArray | None,
+    min_points: int,
+    p: BayParams,
+) -> list[Component]:
+    """Ledgers and guardrails cut at the placed columns they cross; pieces kept where points
+    show them (see the module notes)."""
+    if not cols:
+        return comps
+    out: list[Component] = []
+    for c in comps:
+        if c.kind not in _CUT or not isinstance(c.shape, Tube):
+            out.append(c)
+            continue
+        t = c.shape
+        s_start, s_end = (float(v) for v in (t.axis[:, :2] - origin) @ a)
+        lo, hi = min(s_start, s_end), max(s_start, s_end)
+        inside = [x for x in cols if lo + p.hidden_margin < x < hi - p.hidden_margin]
+        if not inside:
+            out.append(c)
+            continue
+        cuts = [lo, *inside, hi]
+        k = 0
+        for c0, c1 in zip(cuts[:-1], cuts[1:], strict=True):
+            f0, f1 = ((c0 - s_start) / (s_end - s_start), (c1 - s_start) / (s_end - s_start))
+            f0, f1 = sorted((f0, f1))
+            a3 = t.start + f0 * (t.end - t.start)
+            b3 = t.start + f1 * (t.end - t.start)
+            n = _points_along(cloud, a3, b3, p) if cloud is not None else None
+            if n is None:
+                if _covered(c0 + p.node_margin, c1 - p.node_margin, hidden) > 0.5:
+                    continue
+                n = int(round(c.n_points * (f1 - f0)))
+            elif n < min_points:
+                continue
+            k += 1
+            out.append(
+                replace(
+                    c,
+                    id=f"{c.id}.{k}",
+                    shape=Tube(a3, b3, diameter=t.diameter, straightness=t.straightness),
+                    n_points=n,
+                    attrs={**c.attrs, "cut": True},
+                )
+            )
+    return out
+
+
+def _points_along(cloud: FloatArray, a3: FloatArray, b3: FloatArray, p: BayParams) -> int:
+    """Points of ``cloud`` within ``piece_reach`` of the segment a3-b3, ``node_margin`` from
+    either end left out."""
+    d = b3 - a3
+    length = float(np.linalg.norm(d))
+    if length <= 2 * p.node_margin:
+        return 0
+    lo = np.minimum(a3, b3) - p.piece_reach
+    hi = np.maximum(a3, b3) + p.piece_reach
+    box = np.all((cloud >= lo) & (cloud <= hi), axis=1)
+    pts = cloud[box]
+    if len(pts) == 0:
+        return 0
+    u = d / length
+    along = (pts - a3) @ u
+    off = np.linalg.norm(pts - a3 - along[:, None] * u, axis=1)
+    keep = (off <= p.piece_reach) & (along >= p.node_margin) & (along <= length - p.node_margin)
+    return int(keep.sum())
+
+
+# ------------------------------------------------------------------------------ bays
+def _numbered(run: Sequence[_Slot], found: Sequence[Bay]) -> tuple[list[Bay], list[FloatArray]]:
+    """The run's bays ``B1``, ``B2``, ... (corners on the ground of the bays found), with no
+    lifts yet, and their plan corners."""
+    z = float(np.mean([bay.corners[:, 2].mean() for bay in found]))
+    bays, plans = [], []
+    for n, sl in enumerate(run, start=1):
+        if sl.source is not None:
+            corners = np.asarray(sl.source.corners, dtype=np.float64)
+            stair = sl.source.stair
+        else:
+            corners = np.column_stack([sl.corners, np.full(4, z)])
+            stair = None
+        bays.append(Bay(f"B{n}", corners, uprights=tuple(sl.uprights), stair=stair))
+        plans.append(np.asarray(corners[:, :2], dtype=np.float64))
+    return bays, plans
+
+
+def _neighbour_lifts(bays: Sequence[Bay], placed: Sequence[bool]) -> tuple[Bay, ...]:
+    """Placed bays without lifts get the lifts of the nearest bays found beside them (their
+    levels, no platform)."""
+    out = list(bays)
+    seen = [j for j, bay in enumerate(bays) if not placed[j] and bay.lifts]
+    for j, bay in enumerate(bays):
+        if not placed[j] or not seen:
+            continue
+        near = sorted(seen, key=lambda i: abs(i - j))[:2]
+        levels: dict[int, list[float]] = {}
+        for i in near:
+            for lf in bays[i].lifts:
+                levels.setdefault(lf.lift, []).append(lf.z)
+        have = {lf.lift for lf in bay.lifts}
+        extra = [Lift(k, float(np.median(zs))) for k, zs in levels.items() if k not in have]
+        if extra:
+            lifts = sorted([*bay.lifts, *extra], key=lambda lf: lf.lift)
+            out[j] = replace(bay, lifts=tuple(lifts))
+    return tuple(out)
+
+
+def _notes(
+    bays: Sequence[Bay],
+    run: Sequence[_Slot],
+    placed: Sequence[str],
+    sheets: Sequence[Component],
+    regular: float,
+) -> tuple[str, ...]:
+    """One note for the placed bays: which, where from and why not judged."""
+    if not placed:
+        return ()
+    n_hidden = sum(
+        1 for bay in bays if bay.id in placed for u in bay.uprights if u == ""
+    )
+    behind = ", ".join(c.id for c in sheets if c.kind is ComponentKind.SHEETING)
+    why = f" behind sheeting {behind}" if behind else ""
+    del run
+    return (
+        f"bays {', '.join(placed)}: {n_hidden} upright place(s) not seen{why}; the bays were "
+        f"placed from the bays and members seen beside them (regular bay length {regular:.2f} m) "
+        "and are not observed: their size and members were not checked there; inspect them "
+        "in person or rescan from where the sheeting does not hide them",
+    )
