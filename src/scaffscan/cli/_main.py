@@ -265,6 +265,12 @@ def _print_findings(con: Console, report: Report) -> None:
             else ""
         )
     )
+    hidden = report.extra["status"].get("judged", {}).get("hidden_by", [])
+    if hidden:
+        con.print(
+            f"  [cyan]sheeting {', '.join(hidden)} hides part of the scaffold[/cyan]: nothing "
+            "behind it was judged; inspect it in person"
+        )
 
 
 def _cmd_rules(args: argparse.Namespace) -> int:

@@ -124,8 +124,8 @@ def complete_bays(
     ...        for i, (x, y) in enumerate([(x, y) for x in (0, 2.07, 6.21, 8.28)
     ...                                    for y in (0.3, 1.03)])]
     >>> found, comps = detect_bays(ups)
-    >>> [round(b.length, 2) for b in found]
-    [2.07, 2.07]
+    >>> [round(b.length, 2) for b in found]  # the column at x = 4.14 is hidden
+    [2.07, 4.14, 2.07]
     >>> tarp = Component("SH1", "sheeting", Board([[2.0, 1.2, 0], [6.3, 1.2, 0], [6.3, 1.2, 4],
     ...                                           [2.0, 1.2, 4]], thickness=0.0))
     >>> done = complete_bays(found, comps, sheets=[tarp])

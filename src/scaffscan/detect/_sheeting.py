@@ -6,7 +6,8 @@ an upright (in plan) are the scaffold's sheeting: a tarpaulin, debris netting or
 fixed to it. Each becomes a ``sheeting`` component whose shape is its outline (a vertical
 :class:`~scaffscan.model.Board` of thickness 0, the extent of its points), with ``attrs``
 ``face`` (``"outer"``, ``"inner"`` or ``"end"``: which face of the scaffold it hangs on, from
-the façade frame of the uprights), ``width`` and ``height``. Nothing behind a sheet is claimed
+the façade frame of the uprights; ``""`` where fewer than three uprights were seen, when every
+tall surface counts, as it may hide the whole scaffold), ``width`` and ``height``. Nothing behind a sheet is claimed
 from it: members there are reported only where points show them (netting lets some through).
 """
 
@@ -60,8 +61,13 @@ def sheeting_components(
     """
     prm = check_params_type(params, SurfaceParams)
     ups = [c for c in members if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
-    if not ups or not surfaces:
+    if not surfaces:
         return []
+    if len(ups) < 3:  # no scaffold seen to relate them to: every tall surface may hide one
+        feet = np.concatenate([sf.outline[:2, :2] for sf in surfaces])
+        return _components(
+            [(sf, "") for sf in surfaces if sf.height >= prm.sheet_min_height], _along(feet)
+        )
     feet = np.array([cast(Tube, c.shape).centre[:2] for c in ups])
     along = _along(feet)
     across = np.array([-along[1], along[0]])
@@ -72,15 +78,20 @@ def sheeting_components(
     ):
         across = -across
     t_feet = feet @ across
-    kept: list[tuple[float, Surface, str]] = []
+    kept: list[tuple[Surface, str]] = []
     for sf in surfaces:
         if sf.height < prm.sheet_min_height:
             continue
         a, b = sf.outline[0, :2], sf.outline[1, :2]
         if _segment_distance(feet, a, b).min() > prm.sheet_reach:
             continue
-        kept.append((float(((a + b) / 2) @ along), sf, _face(sf, along, across, t_feet)))
-    kept.sort(key=lambda k: k[0])
+        kept.append((sf, _face(sf, along, across, t_feet)))
+    return _components(kept, along)
+
+
+def _components(kept: list[tuple[Surface, str]], along: FloatArray) -> list[Component]:
+    """The sheets as components ``SH1``, ... in order along the façade."""
+    kept = sorted(kept, key=lambda k: float(k[0].outline[:2, :2].mean(axis=0) @ along))
     return [
         Component(
             f"SH{n}",
@@ -90,7 +101,7 @@ def sheeting_components(
             confidence=1.0,
             attrs={"face": face, "width": round(sf.width, 3), "height": round(sf.height, 3)},
         )
-        for n, (_, sf, face) in enumerate(kept, start=1)
+        for n, (sf, face) in enumerate(kept, start=1)
     ]
 
 

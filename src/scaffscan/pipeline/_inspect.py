@@ -234,6 +234,9 @@ def inspect(
     findings: tuple[Finding, ...] = ()
     if pack is not None:
         findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes)
+        sheets = [c.id for c in found.parts if c.kind == "sheeting"]
+        if sheets:  # what nothing was judged behind: never an empty "safe"
+            status["judged"]["hidden_by"] = sheets
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(

@@ -56,10 +56,15 @@ class Assessment:
     def status_dict(self) -> dict[str, Any]:
         """The report's ``status`` section."""
         counts = {s.value: sum(1 for b in self.bays if b.status is s) for s in Status}
-        counts["judged"] = counts[Status.SAFE.value] + counts[Status.UNSAFE.value]
-        counts["not_judged"] = counts[Status.NOT_OBSERVED.value]
+        unjudged = [b.bay for b in self.bays if b.status is Status.NOT_OBSERVED]
         return {
             "summary": counts,
+            "judged": {
+                "bays": len(self.bays),
+                "judged": len(self.bays) - len(unjudged),
+                "not_judged": len(unjudged),
+                "not_judged_bays": unjudged,
+            },
             "bays": [
                 {
                     "bay": b.bay,
