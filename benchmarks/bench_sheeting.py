@@ -82,6 +82,11 @@ TUNED: tuple[Case, ...] = (
     Case("t-4x2-ends", 4, 2, 12, "front+ends"),
     Case("t-5x1-front", 5, 1, 13, "front"),
     Case("t-4x3-ends", 4, 3, 14, "front+ends"),
+    Case("t-5x2-front", 5, 2, 16, "front"),
+    Case("t-4x2-ends-b", 4, 2, 17, "front+ends"),
+    Case("t-3x2-ends", 3, 2, 18, "front+ends"),
+    Case("t-6x2-front", 6, 2, 19, "front"),
+    Case("t-4x1-front", 4, 1, 20, "front"),
 )
 HELD_OUT: tuple[Case, ...] = (
     Case("h-4x2-front", 4, 2, 101, "front", quick=True),
@@ -276,11 +281,18 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="the quick subset only")
+    ap.add_argument("--tuned", action="store_true", help="the tuned set only (for tuning)")
+    ap.add_argument("--cases", help="comma-separated case names (default: all)")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
     args = ap.parse_args(argv)
     sets = {"tuned": TUNED, "held_out": HELD_OUT, "bad_input": (BAD,)}
     if args.quick:
         sets = {k: tuple(c for c in v if c.quick) for k, v in sets.items()}
+    if args.tuned:
+        sets = {"tuned": sets["tuned"]}
+    if args.cases:
+        names = {n.strip() for n in args.cases.split(",")}
+        sets = {k: tuple(c for c in v if c.name in names) for k, v in sets.items()}
     records: dict[str, list[dict[str, Any]]] = {}
     for name, cases in sets.items():
         records[name] = []
@@ -295,7 +307,7 @@ def main(argv: list[str] | None = None) -> int:
                 flush=True,
             )
     groups = {k: pool(v) for k, v in records.items() if k != "bad_input"}
-    bad = records["bad_input"]
+    bad = records.get("bad_input", [])
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     doc = {

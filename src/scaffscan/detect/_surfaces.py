@@ -197,9 +197,62 @@ def find_surfaces(
         members = idx[label == g]
         got = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
         if got is not None:
-            hit, n, rms = got
-            found.append(Surface(hit, _outline(xyz[hit], n), n, rms))
-    return found
+            hit, n, rms, tol = got
+            found.append(_grown(xyz, hit, n, rms, tol, cell))
+    return _distinct(found)
+
+
+def _grown(
+    xyz: FloatArray, hit: IntArray, n: FloatArray, rms: float, tol: float, cell: float
+) -> Surface:
+    """The surface of points ``hit`` grown over its plane: every point within ``tol`` of the
+    plane in a cell (``cell`` square, in the plane) connected to the surface's own cells
+    through cells holding such points. A toe-board or rail standing just inside a sheet
+    spoils the planar cells along its row, which would cut the sheet into bands."""
+    centre = xyz[hit].mean(axis=0)
+    near = np.flatnonzero(np.abs((xyz - centre) @ n) <= tol)
+    u = np.array([-n[1], n[0], 0.0])
+    u /= max(float(np.linalg.norm(u)), 1e-12)
+    p = xyz[near]
+    ij = np.floor(np.column_stack([p @ u, p[:, 2]]) / cell).astype(np.int64)
+    ij -= ij.min(axis=0)
+    w = int(ij[:, 1].max()) + 3
+    keys = (ij[:, 0] + 1) * w + ij[:, 1] + 1
+    cells, inverse, count = np.unique(keys, return_inverse=True, return_counts=True)
+    occupied = count >= _GROW_MIN_POINTS
+    seed = np.zeros(len(cells), dtype=bool)
+    seed[inverse[np.isin(near, hit)]] = True
+    rows, cols = [], []
+    for dk in (1, w - 1, w, w + 1):
+        j = np.searchsorted(cells, cells + dk)
+        j = np.minimum(j, len(cells) - 1)
+        ok = (cells[j] == cells + dk) & occupied & occupied[j]
+        rows.append(np.flatnonzero(ok))
+        cols.append(j[ok])
+    r, c = np.concatenate(rows), np.concatenate(cols)
+    graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(cells), len(cells)))
+    _, label = connected_components(graph, directed=False)
+    keep_labels = np.unique(label[seed & occupied])
+    keep_cell = np.isin(label, keep_labels) & (occupied | seed)
+    points: IntArray = np.union1d(near[keep_cell[inverse]], hit)
+    return Surface(points, _outline(xyz[points], n), n, rms)
+
+
+_GROW_MIN_POINTS = 3
+"""A plane cell joins a growing surface where it holds at least this many points on it."""
+
+
+def _distinct(found: list[Surface]) -> list[Surface]:
+    """The surfaces, largest first, less any whose points are mostly another's (the bands of
+    one sheet each grew into all of it)."""
+    out: list[Surface] = []
+    taken: IntArray = np.zeros(0, dtype=np.int64)
+    for sf in sorted(found, key=lambda x: -len(x.points)):
+        if len(taken) and np.isin(sf.points, taken).mean() > 0.5:
+            continue
+        out.append(sf)
+        taken = np.union1d(taken, sf.points)
+    return out
 
 
 def _outline(pts: FloatArray, normal: FloatArray) -> FloatArray:
@@ -275,10 +328,11 @@ def _surface_points(
     cell: float,
     min_width: float,
     prm: SurfaceParams,
-) -> tuple[IntArray, FloatArray, float] | None:
+) -> tuple[IntArray, FloatArray, float, float] | None:
     """The points on the surface of the cells ``members``, in its cells or the cells next to
-    them (the corners where surfaces meet), its unit normal (3,) and its rms off the plane;
-    ``None`` where it is no vertical, wide, solid surface."""
+    them (the corners where surfaces meet), its unit normal (3,), its rms off the plane and the
+    distance from it within which a point is on it; ``None`` where it is no vertical, wide,
+    solid surface."""
     # the surface's plane from its cells' points (count-weighted moments)
     wgt = cs.count[members]
     centre = (cs.mean[members] * wgt[:, None]).sum(axis=0) / wgt.sum()
@@ -311,4 +365,4 @@ def _surface_points(
     cand = np.isin(cs.keys[cs.inverse], near_keys)
     dist = np.abs((xyz[cand] - centre) @ n)
     hit: IntArray = np.nonzero(cand)[0][dist <= tol]
-    return hit, np.asarray(n, dtype=np.float64), rms
+    return hit, np.asarray(n, dtype=np.float64), rms, tol

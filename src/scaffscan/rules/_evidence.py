@@ -9,12 +9,54 @@ stand where the component would be but none was resolved from them). The thresho
 
 from __future__ import annotations
 
-from scaffscan.model import Bay, Finding
+from typing import cast
+
+import numpy as np
+
+from scaffscan.model import Bay, Board, ComponentKind, Finding
 from scaffscan.rules._base import Rule, Scene, Side, finding
 from scaffscan.rules._limit import Limit
 from scaffscan.rules._sides import side_name
 
-__all__ = ["part_unseen", "stands_there", "unresolved_finding", "unseen_finding"]
+__all__ = ["part_unseen", "sheeted", "stands_there", "unresolved_finding", "unseen_finding"]
+
+
+def sheeted(scene: Scene, a: np.ndarray, b: np.ndarray, z0: float, z1: float) -> float:
+    """The fraction of the plan edge a->b (2,) that a ``sheeting`` component hides between
+    heights z0 and z1: the sheet runs along it (parallel within ``CheckParams.edge_parallel_deg``,
+    within ``CheckParams.sheet_offset`` of it in plan) and spans most of z0..z1."""
+    d = b - a
+    length = float(np.linalg.norm(d))
+    if length < 1e-6:
+        return 0.0
+    u = d / length
+    n = np.array([-u[1], u[0]])
+    prm = scene.params
+    covered: list[tuple[float, float]] = []
+    for c in scene.of_kind(ComponentKind.SHEETING):
+        k = cast(Board, c.shape).corners
+        lo, hi = float(k[:, 2].min()), float(k[:, 2].max())
+        if min(hi, z1) - max(lo, z0) < 0.5 * (z1 - z0):
+            continue
+        p, q = k[0, :2], k[1, :2]
+        e = q - p
+        le = float(np.linalg.norm(e))
+        if le < 1e-6 or abs(float(e @ u)) / le < np.cos(np.radians(prm.edge_parallel_deg)):
+            continue
+        if abs(float(((p + q) / 2 - a) @ n)) > prm.sheet_offset:
+            continue
+        t = sorted((float((p - a) @ u), float((q - a) @ u)))
+        if t[1] > 0 and t[0] < length:
+            covered.append((max(t[0], 0.0), min(t[1], length)))
+    if not covered:
+        return 0.0
+    total, end = 0.0, 0.0
+    for t0, t1 in sorted(covered):
+        t0 = max(t0, end)
+        if t1 > t0:
+            total += t1 - t0
+            end = t1
+    return total / length
 
 
 def stands_there(scene: Scene, bay: Bay, lift: int, side: Side, zone: str) -> float | None:
@@ -58,16 +100,34 @@ def unresolved_finding(
     )
 
 
-def part_unseen(scene: Scene, bay: Bay, lift: int, side: Side, shown: float) -> bool:
+def part_unseen(
+    scene: Scene,
+    bay: Bay,
+    lift: int,
+    side: Side,
+    shown: float,
+    *,
+    edge: tuple[np.ndarray, np.ndarray] | None = None,
+) -> bool:
     """Whether the part of a bay side that a component does not cover may not have been seen.
 
     ``shown`` is the fraction of the side the component covers. The side's frame coverage
     (``frame_outer`` or ``frame_ends``; ``frame`` where those are not measured) less ``shown``
     is, at worst, what was seen of the rest; at least ``CheckParams.rest_seen`` of the rest
-    must have been seen for the component to be called missing there.
+    must have been seen for the component to be called missing there. With the side's plan
+    ``edge`` (a, b), the part that sheeting hides at the lift's side protection (from the deck
+    to ``CheckParams.rail_band``'s top above it; see :func:`sheeted`) counts as not seen,
+    whatever points stand there: a glimpse past a sheet's edge does not show what it hides.
     """
     if not scene.observed(bay, lift):
         return True
+    if edge is not None:
+        deck = scene.deck_z(bay, lift)
+        hidden = sheeted(scene, edge[0], edge[1], deck, deck + scene.params.rail_band[1])
+        if hidden > 0.0 and 1.0 - hidden - min(shown, 1.0) < scene.params.rest_seen * (
+            1.0 - min(shown, 1.0)
+        ):
+            return True
     zone = "frame_outer" if side == "outer" else "frame_ends"
     seen = scene.coverage(bay, lift, zone)
     if seen is None:

@@ -35,6 +35,9 @@ class CheckParams:
     horizontal_tilt_deg: float = 80.0
     """A guardrail, ledger or transom tilted at least this far from the vertical is level: a
     candidate rail of a bay side, degrees."""
+    sheet_offset: float = 0.35
+    """A ``sheeting`` component hides a bay side when it runs along it within this plan
+    distance (sheets hang a little outside the uprights), m."""
     placed_seen: float = 0.8
     """A bay placed where sheeting hid its uprights is judged at a lift only where the scan saw
     at least this fraction of its frame there (netting lets it be seen), fraction."""

@@ -67,7 +67,7 @@ class GuardrailPresent(Rule):
                         for is_top, r in ((True, top), (False, mid))
                         if r is None
                     )
-                    if part_unseen(scene, bay, lf.lift, side, shown):
+                    if part_unseen(scene, bay, lf.lift, side, shown, edge=(a, b)):
                         unseen.append(side)
                         continue
                     absent = [
@@ -243,7 +243,7 @@ class ToeBoardPresent(Rule):
                             scene, bay, lf.lift, a, b, min_cover=scene.params.partial_cover
                         )
                     )
-                    if part_unseen(scene, bay, lf.lift, side, shown):
+                    if part_unseen(scene, bay, lf.lift, side, shown, edge=(a, b)):
                         unseen.append(side)
                         continue
                     cov = stands_there(scene, bay, lf.lift, side, "toe_board")
