@@ -71,6 +71,7 @@ class Case:
     n_lifts: int
     seed: int
     plan: str  # "front" or "front+ends"
+    bay_length: float = 2.07
     issue: bool = False
     all_sheeted: bool = False
     quick: bool = False
@@ -87,6 +88,10 @@ TUNED: tuple[Case, ...] = (
     Case("t-3x2-ends", 3, 2, 18, "front+ends"),
     Case("t-6x2-front", 6, 2, 19, "front"),
     Case("t-4x1-front", 4, 1, 20, "front"),
+    Case("t-5x2-front-257", 5, 2, 21, "front", bay_length=2.57),
+    Case("t-4x2-front-157", 4, 2, 22, "front", bay_length=1.57),
+    Case("t-5x2-front-b", 5, 2, 23, "front"),
+    Case("t-4x2-ends-c", 4, 2, 24, "front+ends"),
 )
 HELD_OUT: tuple[Case, ...] = (
     Case("h-4x2-front", 4, 2, 101, "front", quick=True),
@@ -94,6 +99,8 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-5x2-front", 5, 2, 103, "front"),
     Case("h-6x1-ends", 6, 1, 104, "front+ends"),
     Case("h-4x2-ends", 4, 2, 105, "front+ends"),
+    Case("h-4x2-front-257", 4, 2, 106, "front", bay_length=2.57),
+    Case("h-5x1-ends-157", 5, 1, 107, "front+ends", bay_length=1.57),
 )
 BAD = Case("bad-all-sheeting", 3, 2, 201, "front", all_sheeted=True, quick=True)
 
@@ -149,7 +156,9 @@ def _match_bay(tb: Any, bays: Any) -> Any:
 
 def run_case(case: Case) -> dict[str, Any]:
     t0 = time.perf_counter()
-    model = generate_scaffold(n_bays=case.n_bays, n_lifts=case.n_lifts, rng=case.seed)
+    model = generate_scaffold(
+        n_bays=case.n_bays, n_lifts=case.n_lifts, bay_length=case.bay_length, rng=case.seed
+    )
     sheets = _sheets(case, model)
     site = build_site(model, rng=case.seed, sheeting=sheets)
     heads = _stations(case, site)

@@ -47,7 +47,7 @@ def test_the_rules_run_in_the_order_of_their_ideas():
 
 def test_every_field_is_documented_frozen_and_has_a_default():
     fields = dataclasses.fields(CheckParams)
-    assert len(fields) == 22
+    assert len(fields) == 24  # placed_seen and sheet_offset (sheeting) included
     params = CheckParams()
     for f in fields:
         assert f.default is not dataclasses.MISSING, f.name
