@@ -12,13 +12,18 @@ scaffold must have there, from everything seen:
    inner face covers, widened by ``BayParams.hidden_margin``.
 3. **A long bay over a hidden column.** A bay about ``k >= 2`` regular lengths long (within
    ``BayParams.regular_share`` of ``k`` of them, at least ``side_tolerance``) whose ``k - 1``
-   inner column places all lie in hidden spans is ``k`` bays.
+   inner column places all lie in hidden spans is ``k`` bays. Else a bay whose length is none
+   of ``BayParams.system_lengths`` but two of them, with the column between them in a hidden
+   span, is those two (the split on a sheet's edge first, then the one nearest the regular
+   length: sheets are often hung from upright to upright).
 4. **A gap in the run.** Between two bays found, a gap longer than ``min_side`` that hidden
    spans cover for at least ``BayParams.gap_hidden`` of its length, or that ledger or guardrail
-   pieces reach into, holds ``round(gap / regular)`` bays (at least one), evenly spaced.
+   pieces reach into, holds ``k`` bays evenly spaced: ``k = round(gap / x)`` for the system
+   length ``x`` (or the regular one, preferred by 2 cm) whose multiple fits the gap best.
 5. **A hidden end.** Where a hidden span runs on past the first or the last bay by at least
-   half a regular length, ``round(overhang / regular)`` bays of the regular length stand there
-   (the scaffold's real end is hidden: the last bay found is no end).
+   half a regular length, the scaffold's real end is hidden (the last bay found is no end):
+   bays stand up to the farthest upright seen there (as in a gap), then on to the span's end
+   in regular lengths (``round(rest / regular)`` of them).
 
 Without sheeting the bays found are the grid, unchanged.
 6. **Members.** A ledger or guardrail that crosses a column placed here (by more than
@@ -143,13 +148,26 @@ def complete_bays(
     hidden = _hidden_spans(sheets, a, origin, p.hidden_margin)
     if regular is None or not hidden:  # nothing hidden: the bays found are the grid
         return GridCompletion(tuple(bays), comps, (), regular, ())
-    tol = max(side_tolerance, p.regular_share * regular)
+    grid = _Grid(
+        regular=regular,
+        tol=max(side_tolerance, p.regular_share * regular),
+        lengths=p.system_lengths,
+        hidden=tuple(hidden),
+        edges=tuple(e for h in hidden for e in (h[0] + p.hidden_margin, h[1] - p.hidden_margin)),
+        min_side=min_side,
+        margin=p.hidden_margin,
+    )
     run: list[_Slot] = []
     for k, sl in enumerate(slots):
         if k:
-            run += _gap(run[-1], sl, regular, hidden, comps, a, origin, min_side, p)
-        run += _split(sl, regular, hidden, tol)
-    run = _ends(run, regular, hidden, p)
+            run += _gap(run[-1], sl, grid, comps, a, origin, p)
+        run += _split(sl, grid)
+    feet = [
+        float((c.shape.centre[:2] - origin) @ a)
+        for c in comps
+        if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)
+    ]
+    run = _ends(run, grid, feet, p)
     if not any(sl.placed for sl in run):
         return GridCompletion(tuple(bays), comps, (), regular, ())
     new_cols = _placed_columns(run)
@@ -178,9 +196,7 @@ def _slot(bay: Bay, a: FloatArray, b: FloatArray, origin: FloatArray) -> _Slot:
     q = np.asarray(bay.corners[:, :2], dtype=np.float64)
     s = (q - origin) @ a
     ups = list(bay.uprights) if len(bay.uprights) == 4 else ["", "", "", ""]
-    return _Slot(
-        float((s[0] + s[3]) / 2), float((s[1] + s[2]) / 2), q, ups, bay, placed=False
-    )
+    return _Slot(float((s[0] + s[3]) / 2), float((s[1] + s[2]) / 2), q, ups, bay, placed=False)
 
 
 def _regular_length(slots: Sequence[_Slot], share: float) -> float | None:
@@ -227,58 +243,109 @@ def _between(q: FloatArray, f: float) -> tuple[FloatArray, FloatArray]:
     return q[0] + f * (q[1] - q[0]), q[3] + f * (q[2] - q[3])
 
 
-def _split(sl: _Slot, regular: float, hidden: Sequence[tuple[float, float]], tol: float) -> list[_Slot]:
-    """The bay as ``k`` bays where it is ``k`` regular lengths long over hidden columns."""
+def _cut_slot(sl: _Slot, cuts: Sequence[float]) -> list[_Slot]:
+    """The bay cut at the places ``cuts`` (s along the façade, inside it) into placed bays;
+    the corners at the cuts have no upright."""
     length = sl.s1 - sl.s0
-    k = int(round(length / regular))
-    if k < 2 or abs(length - k * regular) > tol * k:
-        return [sl]
-    inner_cols = [sl.s0 + j * length / k for j in range(1, k)]
-    if not all(_covered(s - 0.05, s + 0.05, hidden) >= 1.0 for s in inner_cols):
-        return [sl]
-    out = []
+    bounds = [sl.s0, *cuts, sl.s1]
     q = sl.corners
-    for j in range(k):
-        i0, o0 = _between(q, j / k)
-        i1, o1 = _between(q, (j + 1) / k)
+    out = []
+    for j in range(len(bounds) - 1):
+        f0, f1 = (bounds[j] - sl.s0) / length, (bounds[j + 1] - sl.s0) / length
+        i0, o0 = _between(q, f0)
+        i1, o1 = _between(q, f1)
+        first, last = j == 0, j == len(bounds) - 2
         ups = [
-            sl.uprights[0] if j == 0 else "",
-            sl.uprights[1] if j == k - 1 else "",
-            sl.uprights[2] if j == k - 1 else "",
-            sl.uprights[3] if j == 0 else "",
+            sl.uprights[0] if first else "",
+            sl.uprights[1] if last else "",
+            sl.uprights[2] if last else "",
+            sl.uprights[3] if first else "",
         ]
-        out.append(
-            _Slot(
-                sl.s0 + j * length / k,
-                sl.s0 + (j + 1) * length / k,
-                np.stack([i0, i1, o1, o0]),
-                ups,
-                None,
-                placed=True,
-            )
-        )
+        out.append(_Slot(bounds[j], bounds[j + 1], np.stack([i0, i1, o1, o0]), ups, None, True))
     return out
+
+
+def _split(sl: _Slot, g: _Grid) -> list[_Slot]:
+    """The bay as several where it spans hidden columns: ``k`` regular lengths over ``k - 1``
+    hidden columns, else (a length no system ledger has) two system lengths with the column
+    between them hidden, the one on a sheet's edge first."""
+    length = sl.s1 - sl.s0
+    k = int(round(length / g.regular))
+    if k >= 2 and abs(length - k * g.regular) <= g.tol * k:
+        cols = [sl.s0 + j * length / k for j in range(1, k)]
+        if all(g.hidden_at(c) for c in cols):
+            return _cut_slot(sl, cols)
+    if g.is_system(length):
+        return [sl]
+    best: tuple[tuple[int, float], float] | None = None
+    for x in g.lengths:
+        for c in (sl.s0 + x, sl.s1 - x):
+            rest = min(c - sl.s0, sl.s1 - c)
+            if rest < g.min_side or not g.hidden_at(c):
+                continue
+            if not g.is_system(c - sl.s0) or not g.is_system(sl.s1 - c):
+                continue
+            score = (0 if g.near_edge(c) else 1, abs(x - g.regular))
+            if best is None or score < best[0]:
+                best = (score, c)
+    if best is None:
+        return [sl]
+    return _cut_slot(sl, [best[1]])
+
+
+@dataclass(frozen=True)
+class _Grid:
+    """What the splits and gaps are judged by: the ``regular`` bay length and its ``tol``, the
+    system ``lengths``, the ``hidden`` spans and the sheets' ``edges`` along the façade."""
+
+    regular: float
+    tol: float
+    lengths: tuple[float, ...]
+    hidden: tuple[tuple[float, float], ...]
+    edges: tuple[float, ...]
+    min_side: float
+    margin: float
+
+    def hidden_at(self, s: float) -> bool:
+        return _covered(s - 0.05, s + 0.05, self.hidden) >= 1.0
+
+    def is_system(self, length: float) -> bool:
+        return min(abs(length - x) for x in self.lengths) <= self.tol
+
+    def near_edge(self, s: float) -> bool:
+        return any(abs(s - e) <= 1.5 * self.margin for e in self.edges)
+
+    def fit(self, gap: float) -> tuple[int, float]:
+        """The count and the length of the bays that fill ``gap`` best: ``round(gap / x)`` of
+        the system length (or the regular one) whose multiple misses it least, the regular
+        length where it misses by no more than 2 cm more."""
+        best: tuple[float, int, float] | None = None
+        for x in (self.regular, *self.lengths):
+            k = max(1, int(round(gap / x)))
+            miss = abs(gap - k * x) - (0.02 if x == self.regular else 0.0)
+            if best is None or miss < best[0]:
+                best = (miss, k, x)
+        assert best is not None
+        return best[1], best[2]
 
 
 def _gap(
     prev: _Slot,
     nxt: _Slot,
-    regular: float,
-    hidden: Sequence[tuple[float, float]],
+    g: _Grid,
     comps: Sequence[Component],
     a: FloatArray,
     origin: FloatArray,
-    min_side: float,
     p: BayParams,
 ) -> list[_Slot]:
     """The bays placed in the gap between two bays found, where something shows one."""
     g0, g1 = prev.s1, nxt.s0
-    if g1 - g0 <= min_side:
+    if g1 - g0 <= g.min_side:
         return []
-    shown = _covered(g0, g1, hidden) >= p.gap_hidden or _pieces_inside(comps, g0, g1, a, origin)
+    shown = _covered(g0, g1, g.hidden) >= p.gap_hidden or _pieces_inside(comps, g0, g1, a, origin)
     if not shown:
         return []
-    k = max(1, int(round((g1 - g0) / regular)))
+    k, _ = g.fit(g1 - g0)
     # the gap's corners: the previous bay's end edge and the next one's start edge
     start = np.stack([prev.corners[1], prev.corners[2]])  # inner, outer
     end = np.stack([nxt.corners[0], nxt.corners[3]])
@@ -318,69 +385,70 @@ def _pieces_inside(
     return False
 
 
-def _ends(
-    run: list[_Slot],
-    regular: float,
-    hidden: Sequence[tuple[float, float]],
-    p: BayParams,
-) -> list[_Slot]:
+def _ends(run: list[_Slot], g: _Grid, feet: Sequence[float], p: BayParams) -> list[_Slot]:
     """The run with the bays placed past its first and last bay where a hidden span runs on
-    past them."""
-    lo = min(h[0] + p.hidden_margin for h in hidden)
-    hi = max(h[1] - p.hidden_margin for h in hidden)
+    past them: up to the farthest upright seen there (bays of the system length that fits that
+    span best), then on to the hidden span's end in regular lengths."""
+    lo = min(h[0] + p.hidden_margin for h in g.hidden)
+    hi = max(h[1] - p.hidden_margin for h in g.hidden)
     first, last = run[0], run[-1]
-    before = first.s0 - lo
-    after = hi - last.s1
-    out = list(run)
-    if before >= 0.5 * regular:
-        k = int(round(before / regular))
-        q = first.corners
-        step_in = (q[1] - q[0]) / max(first.s1 - first.s0, 1e-9) * regular
-        step_out = (q[2] - q[3]) / max(first.s1 - first.s0, 1e-9) * regular
-        for j in range(1, k + 1):
-            i1, o1 = q[0] - (j - 1) * step_in, q[3] - (j - 1) * step_out
-            i0, o0 = i1 - step_in, o1 - step_out
-            ups = [
-                "",
-                first.uprights[0] if j == 1 else "",
-                first.uprights[3] if j == 1 else "",
-                "",
-            ]
-            out.insert(
-                0,
-                _Slot(
-                    first.s0 - j * regular,
-                    first.s0 - (j - 1) * regular,
-                    np.stack([i0, i1, o1, o0]),
-                    ups,
-                    None,
-                    True,
-                ),
+    half = 0.5 * g.regular
+    before = _end_lengths(first.s0 - min([*feet, first.s0]), first.s0 - lo, g, half)
+    after = _end_lengths(max([*feet, last.s1]) - last.s1, hi - last.s1, g, half)
+    return [*_extend(first, before, backwards=True)[::-1], *run, *_extend(last, after)]
+
+
+def _end_lengths(to_upright: float, to_hidden: float, g: _Grid, half: float) -> list[float]:
+    """The lengths of the bays placed past an end: the span to the farthest upright seen
+    beyond it filled with bays of the length that fits best, then regular bays on to the end
+    of the hidden span (where it runs on by at least ``half``)."""
+    out: list[float] = []
+    if to_hidden < half:
+        return out
+    if to_upright >= half:
+        k, _ = g.fit(to_upright)
+        out += [to_upright / k] * k
+    rest = to_hidden - sum(out)
+    if rest >= half:
+        out += [g.regular] * int(round(rest / g.regular))
+    return out
+
+
+def _extend(sl: _Slot, lengths: Sequence[float], *, backwards: bool = False) -> list[_Slot]:
+    """Bays of ``lengths`` placed one after another past ``sl`` (before it where
+    ``backwards``), nearest first, their corners on its edges' lines; none has an upright but
+    the corners it shares with ``sl``."""
+    q = sl.corners
+    span = max(sl.s1 - sl.s0, 1e-9)
+    d_in, d_out = (q[1] - q[0]) / span, (q[2] - q[3]) / span
+    sign = -1.0 if backwards else 1.0
+    inner, outer = (q[0], q[3]) if backwards else (q[1], q[2])
+    s_at = sl.s0 if backwards else sl.s1
+    out = []
+    for n, length in enumerate(lengths):
+        i1, o1 = inner + sign * length * d_in, outer + sign * length * d_out
+        s1 = s_at + sign * length
+        near = (
+            ["", ""]
+            if n
+            else (
+                [sl.uprights[0], sl.uprights[3]] if backwards else [sl.uprights[1], sl.uprights[2]]
             )
-    if after >= 0.5 * regular:
-        k = int(round(after / regular))
-        q = last.corners
-        step_in = (q[1] - q[0]) / max(last.s1 - last.s0, 1e-9) * regular
-        step_out = (q[2] - q[3]) / max(last.s1 - last.s0, 1e-9) * regular
-        for j in range(1, k + 1):
-            i0, o0 = q[1] + (j - 1) * step_in, q[2] + (j - 1) * step_out
-            i1, o1 = i0 + step_in, o0 + step_out
-            ups = [
-                last.uprights[1] if j == 1 else "",
-                "",
-                "",
-                last.uprights[2] if j == 1 else "",
-            ]
-            out.append(
-                _Slot(
-                    last.s1 + (j - 1) * regular,
-                    last.s1 + j * regular,
-                    np.stack([i0, i1, o1, o0]),
-                    ups,
-                    None,
-                    True,
-                )
+        )
+        if backwards:
+            corners, ups, span_s = (
+                np.stack([i1, inner, outer, o1]),
+                ["", near[0], near[1], ""],
+                (s1, s_at),
             )
+        else:
+            corners, ups, span_s = (
+                np.stack([inner, i1, o1, outer]),
+                [near[0], "", "", near[1]],
+                (s_at, s1),
+            )
+        out.append(_Slot(span_s[0], span_s[1], corners, ups, None, True))
+        inner, outer, s_at = i1, o1, s1
     return out
 
 
@@ -521,9 +589,7 @@ def _notes(
     """One note for the placed bays: which, where from and why not judged."""
     if not placed:
         return ()
-    n_hidden = sum(
-        1 for bay in bays if bay.id in placed for u in bay.uprights if u == ""
-    )
+    n_hidden = sum(1 for bay in bays if bay.id in placed for u in bay.uprights if u == "")
     behind = ", ".join(c.id for c in sheets if c.kind is ComponentKind.SHEETING)
     why = f" behind sheeting {behind}" if behind else ""
     del run

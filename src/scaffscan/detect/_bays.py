@@ -87,10 +87,26 @@ class BayParams:
     node_margin: float = 0.1
     """:func:`complete_bays`: points this near either end of a cut piece do not count (the
     node's fittings and the next bay's members), metres."""
+    system_lengths: tuple[float, ...] = (0.73, 1.09, 1.4, 1.57, 2.07, 2.57, 3.07)
+    """:func:`complete_bays`: the bay lengths system ledgers come in (node to node), metres: a
+    long bay over a hidden column is two of them, a gap holds bays of the one that fits it."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "system_lengths":
+                try:
+                    sizes = tuple(check_positive(float(v), name=f.name) for v in value)
+                except (TypeError, ValueError):
+                    raise InvalidInputError(
+                        f"bay parameter system_lengths must be lengths in metres; got {value!r}"
+                    ) from None
+                if not sizes or any(isinstance(v, bool) for v in value):
+                    raise InvalidInputError(
+                        f"bay parameter system_lengths must be lengths in metres; got {value!r}"
+                    )
+                object.__setattr__(self, f.name, tuple(sorted(sizes)))
+                continue
             if isinstance(value, np.number):
                 value = value.item()
             if isinstance(value, bool) or not isinstance(value, int | float):
