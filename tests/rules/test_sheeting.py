@@ -55,9 +55,10 @@ def test_a_missing_side_part_behind_sheeting_is_not_observed(defect: str, seed: 
     ]
 
 
-def _covered(model: ScaffoldModel, value: float) -> ScaffoldModel:
-    """The model with every zone of every lift seen to ``value``."""
-    cov = dict.fromkeys(ZONES, value)
+def _covered(model: ScaffoldModel, value: float, deck: float = 0.05) -> ScaffoldModel:
+    """The model with every zone of every lift seen to ``value``, the deck to ``deck`` (an
+    empty deck level shows few points)."""
+    cov = {**dict.fromkeys(ZONES, value), "deck": deck}
     bays = tuple(
         replace(b, lifts=tuple(Lift(lf.lift, lf.z, lf.platform, cov) for lf in b.lifts))
         for b in model.bays
@@ -66,20 +67,25 @@ def _covered(model: ScaffoldModel, value: float) -> ScaffoldModel:
 
 
 def test_a_placed_bay_is_judged_only_where_most_of_its_frame_was_seen() -> None:
-    model = generate_scaffold(n_bays=3, n_lifts=1, rng=1)
-    glimpse = _covered(model, 0.6)  # enough for a bay found, not for one placed behind a sheet
-    base = {b.bay: b.status.value for b in check_rules(glimpse, EN).bays}
-    assert base["B2"] == "safe"
+    model = inject_defect(generate_scaffold(n_bays=3, n_lifts=1, rng=1), "missing_platform",
+                          bay="B2", lift=1)  # fmt: skip
+    hidden = tuple(replace(b, uprights=("", *b.uprights[1:])) if b.id == "B2" else b
+                   for b in model.bays)  # fmt: skip
+    glimpse = _covered(replace(model, bays=hidden), 0.6)  # a glimpse past a sheet's edge
+    assert "missing_platform" in {f.defect for f in check_rules(glimpse, EN).findings}
     placed = replace(glimpse, metadata={**glimpse.metadata, "placed_bays": ["B2"]})
-    status = {b.bay: b.status.value for b in check_rules(placed, EN).bays}
-    assert status == {**base, "B2": "not_observed"}
-    seen = _covered(placed, 0.95)  # netting: most of it seen through
-    assert {b.bay: b.status.value for b in check_rules(seen, EN).bays}["B2"] == "safe"
+    got = check_rules(placed, EN)
+    assert "missing_platform" not in {f.defect for f in got.findings}
+    assert {b.bay: b.status.value for b in got.bays}["B2"] == "not_observed"
+    seen = _covered(placed, 0.95)  # netting: most of it seen through, the gap judged
+    assert "missing_platform" in {f.defect for f in check_rules(seen, EN).findings}
 
 
 def test_the_status_counts_bays_judged_and_not() -> None:
-    model = _covered(generate_scaffold(n_bays=3, n_lifts=1, rng=1), 0.6)
-    placed = replace(model, metadata={"placed_bays": ["B2"]})
+    model = _covered(generate_scaffold(n_bays=3, n_lifts=1, rng=1), 0.6, deck=0.6)
+    hidden = tuple(replace(b, uprights=("", *b.uprights[1:])) if b.id == "B2" else b
+                   for b in model.bays)  # fmt: skip
+    placed = replace(model, bays=hidden, metadata={"placed_bays": ["B2"]})
     d = check_rules(placed, EN).status_dict()
     unjudged = [b["bay"] for b in d["bays"] if b["status"] == "not_observed"]
     assert "B2" in unjudged

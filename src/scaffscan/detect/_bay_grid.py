@@ -32,8 +32,10 @@ Without sheeting the bays found are the grid, unchanged.
    of its axis, ``node_margin`` from its ends left out), so no member is reported, and no
    length claimed, across a place nobody saw. Pieces are ``<id>.<k>``, ``attrs["cut"]`` True.
 
-A placed bay's corners without an upright are ``""`` in ``Bay.uprights`` (the rules then judge
-it ``not_observed``); it has the lifts of the bays beside it (their shared levels). Bays are
+A placed bay's corner takes the upright found there, or one seen only in part (half behind a
+sheet's edge: points up most of its height, too few for the tube detector; a new ``upright``
+component with ``attrs["partial"]``). A corner without either is ``""`` in ``Bay.uprights``
+(the rules then judge the bay ``not_observed``); it has the lifts of the bays beside it (their shared levels). Bays are
 numbered anew along the façade and every member's ``bay`` follows.
 """
 
@@ -172,6 +174,8 @@ def complete_bays(
         return GridCompletion(tuple(bays), comps, (), regular, ())
     new_cols = _placed_columns(run)
     comps = _cut_members(comps, new_cols, a, origin, hidden, cloud, min_points, p)
+    z0 = float(np.mean([bay.corners[:, 2].mean() for bay in bays]))
+    comps = _corner_uprights(run, comps, cloud, z0, p)
     new_bays, plan_corners = _numbered(run, bays)
     done, comps = _members_and_lifts(comps, new_bays, plan_corners, edge_tolerance)
     done = _neighbour_lifts(done, [sl.placed for sl in run])
@@ -538,6 +542,83 @@ def _points_along(cloud: FloatArray, a3: FloatArray, b3: FloatArray, p: BayParam
     off = np.linalg.norm(pts - a3 - along[:, None] * u, axis=1)
     keep = (off <= p.piece_reach) & (along >= p.node_margin) & (along <= length - p.node_margin)
     return int(keep.sum())
+
+
+# ------------------------------------------------------------------------------ uprights
+def _corner_uprights(
+    run: Sequence[_Slot],
+    comps: list[Component],
+    cloud: FloatArray | None,
+    ground_z: float,
+    p: BayParams,
+) -> list[Component]:
+    """Fill the placed bays' corners that have no upright: with an upright found there (its
+    foot within ``BayParams.corner_reach``), else with one seen only in part (half behind a
+    sheet's edge, too few points for the tube detector): points within ``corner_reach`` of the
+    corner in plan over at least ``BayParams.upright_bins`` of the 0.25 m height bins from the
+    ground to the tallest upright's top. Such an upright is a new ``upright`` component,
+    ``attrs["partial"]`` True, from its points' lowest to their highest; ``run`` is updated in
+    place."""
+    ups = [c for c in comps if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
+    feet = np.array([cast(Tube, c.shape).centre[:2] for c in ups]).reshape(-1, 2)
+    top = max((float(cast(Tube, c.shape).axis[:, 2].max()) for c in ups), default=ground_z + 2)
+    n_next = 1 + max((int(c.id[1:]) for c in ups if c.id[1:].isdigit()), default=0)
+    made: dict[tuple[int, int], str] = {}
+    out = list(comps)
+    for sl in run:
+        for k in range(4):
+            if sl.uprights[k]:
+                continue
+            corner = sl.corners[k]
+            if len(feet):
+                d = np.linalg.norm(feet - corner, axis=1)
+                j = int(np.argmin(d))
+                if d[j] <= p.corner_reach:
+                    sl.uprights[k] = ups[j].id
+                    continue
+            key = (int(round(corner[0] / p.corner_reach)), int(round(corner[1] / p.corner_reach)))
+            if key in made:
+                sl.uprights[k] = made[key]
+                continue
+            if cloud is None:
+                continue
+            found = _partial_upright(cloud, corner, ground_z, top, p)
+            if found is None:
+                continue
+            lo, hi, n = found
+            cid = f"U{n_next}"
+            n_next += 1
+            out.append(
+                Component(
+                    cid,
+                    ComponentKind.UPRIGHT,
+                    Tube([corner[0], corner[1], lo], [corner[0], corner[1], hi]),
+                    n_points=n,
+                    confidence=0.5,
+                    attrs={"side": "inner" if k in (0, 1) else "outer", "partial": True},
+                )
+            )
+            made[key] = cid
+            sl.uprights[k] = cid
+    return out
+
+
+def _partial_upright(
+    cloud: FloatArray, corner: FloatArray, ground_z: float, top: float, p: BayParams
+) -> tuple[float, float, int] | None:
+    """(lowest z, highest z, count) of the points that show an upright at ``corner``, or None."""
+    box = (np.abs(cloud[:, 0] - corner[0]) <= p.corner_reach) & (
+        np.abs(cloud[:, 1] - corner[1]) <= p.corner_reach
+    )
+    pts = cloud[box]
+    pts = pts[np.linalg.norm(pts[:, :2] - corner, axis=1) <= p.corner_reach]
+    if len(pts) == 0 or top <= ground_z:
+        return None
+    edges = np.arange(ground_z, top + 0.25, 0.25)
+    held = np.histogram(pts[:, 2], bins=edges)[0] >= 2
+    if held.mean() < p.upright_bins:
+        return None
+    return float(pts[:, 2].min()), float(pts[:, 2].max()), len(pts)
 
 
 # ------------------------------------------------------------------------------ bays

@@ -87,6 +87,12 @@ class BayParams:
     node_margin: float = 0.1
     """:func:`complete_bays`: points this near either end of a cut piece do not count (the
     node's fittings and the next bay's members), metres."""
+    corner_reach: float = 0.08
+    """:func:`complete_bays`: an upright stands at a placed bay's corner where its foot, or
+    the points of one seen in part, lie within this plan distance of it, metres."""
+    upright_bins: float = 0.6
+    """:func:`complete_bays`: an upright seen in part holds points in at least this fraction
+    of the 0.25 m height bins from the ground to the uprights' top, in (0, 1]."""
     system_lengths: tuple[float, ...] = (0.73, 1.09, 1.4, 1.57, 2.07, 2.57, 3.07)
     """:func:`complete_bays`: the bay lengths system ledgers come in (node to node), metres: a
     long bay over a hidden column is two of them, a gap holds bays of the one that fits it."""
@@ -112,7 +118,7 @@ class BayParams:
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InvalidInputError(f"bay parameter {f.name} must be a number; got {value!r}")
             v = check_positive(value, name=f.name)
-            if f.name in ("side_share", "regular_share", "gap_hidden"):
+            if f.name in ("side_share", "regular_share", "gap_hidden", "upright_bins"):
                 v = check_range(v, name=f.name, low=0.0, high=1.0)
             object.__setattr__(self, f.name, v)
 

@@ -2,7 +2,8 @@
 
 :func:`scaffscan.detect.find_surfaces` finds every large vertical surface; those that stand at
 least ``SurfaceParams.sheet_min_height`` tall and pass within ``SurfaceParams.sheet_reach`` of
-an upright (in plan) are the scaffold's sheeting: a tarpaulin, debris netting or a hoarding
+a member (in plan: an upright, or a ledger, transom or rail where the uprights at its edges are
+hidden) are the scaffold's sheeting: a tarpaulin, debris netting or a hoarding
 fixed to it. Each becomes a ``sheeting`` component whose shape is its outline (a vertical
 :class:`~scaffscan.model.Board` of thickness 0, the extent of its points), with ``attrs``
 ``face`` (``"outer"``, ``"inner"`` or ``"end"``: which face of the scaffold it hangs on, from
@@ -78,12 +79,13 @@ def sheeting_components(
     ):
         across = -across
     t_feet = feet @ across
+    near = _member_samples(members)
     kept: list[tuple[Surface, str]] = []
     for sf in surfaces:
         if sf.height < prm.sheet_min_height:
             continue
         a, b = sf.outline[0, :2], sf.outline[1, :2]
-        if _segment_distance(feet, a, b).min() > prm.sheet_reach:
+        if _segment_distance(near, a, b).min() > prm.sheet_reach:
             continue
         kept.append((sf, _face(sf, along, across, t_feet)))
     return _components(kept, along)
@@ -103,6 +105,20 @@ def _components(kept: list[tuple[Surface, str]], along: FloatArray) -> list[Comp
         )
         for n, (sf, face) in enumerate(kept, start=1)
     ]
+
+
+def _member_samples(members: Sequence[Component]) -> FloatArray:
+    """Plan points (m, 2) every 0.25 m along the axes of the members with a tube role (the
+    uprights at a sheet's edges may be hidden, the ledgers behind it are not all)."""
+    pts = []
+    for c in members:
+        if not isinstance(c.shape, Tube):
+            continue
+        t = c.shape
+        k = max(2, int(np.linalg.norm(t.end[:2] - t.start[:2]) / 0.25) + 1)
+        f = np.linspace(0.0, 1.0, k)[:, None]
+        pts.append(t.start[:2] + f * (t.end[:2] - t.start[:2]))
+    return np.concatenate(pts)
 
 
 def _along(feet: FloatArray) -> FloatArray:

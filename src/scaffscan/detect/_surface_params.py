@@ -45,8 +45,8 @@ class SurfaceParams:
     """...or within this, metres, where more."""
     sheet_reach: float = 0.6
     """A surface is the scaffold's sheeting (reported as a ``sheeting`` component) where it
-    passes within this plan distance of an upright, metres; others (a cabin, a hoarding
-    across the site) are only masked."""
+    passes within this plan distance of a member with a tube role, metres; others (a cabin, a
+    hoarding across the site) are only masked."""
     sheet_min_height: float = 1.0
     """...and stands at least this tall, metres (a stack of boards' side is no sheeting)."""
 

@@ -204,7 +204,7 @@ class Scene:
         lf = next(x for x in bay.lifts if x.lift == lift)
         if "frame" not in lf.coverage:
             return True
-        if bay.id in self.model.metadata.get("placed_bays", ()):
+        if "" in bay.uprights and bay.id in self.model.metadata.get("placed_bays", ()):
             return lf.coverage["frame"] >= max(self.min_coverage, self.params.placed_seen)
         return lf.coverage["frame"] >= self.min_coverage
 
