@@ -18,7 +18,26 @@ from scaffscan.rules._base import Rule, Scene, Side, finding
 from scaffscan.rules._limit import Limit
 from scaffscan.rules._sides import side_name
 
-__all__ = ["part_unseen", "sheeted", "stands_there", "unresolved_finding", "unseen_finding"]
+__all__ = [
+    "behind_sheeting",
+    "part_unseen",
+    "sheeted",
+    "stands_there",
+    "unresolved_finding",
+    "unseen_finding",
+]
+
+
+def behind_sheeting(scene: Scene, bay: Bay, lift: int) -> bool:
+    """Whether sheeting hides most of a bay's outer side (``CheckParams.rest_seen`` of it or
+    more) at a lift's deck (0.3 m either side of it): from the ground in front, nothing on
+    that deck shows, so nothing there is called missing."""
+    sides = scene.sides[bay.id]
+    deck = scene.deck_z(bay, lift)
+    return any(
+        kind == "outer" and sheeted(scene, a, b, deck - 0.3, deck + 0.3) >= scene.params.rest_seen
+        for (a, b), kind in zip(sides.edges, sides.kinds, strict=True)
+    )
 
 
 def sheeted(scene: Scene, a: np.ndarray, b: np.ndarray, z0: float, z1: float) -> float:

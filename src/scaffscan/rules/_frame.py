@@ -14,6 +14,7 @@ import numpy as np
 
 from scaffscan.model import Bay, Component, ComponentKind, Finding, Tube
 from scaffscan.rules._base import Rule, Scene, finding, register
+from scaffscan.rules._evidence import behind_sheeting
 from scaffscan.rules._limit import Limit
 from scaffscan.typing import FloatArray
 
@@ -111,11 +112,13 @@ class Bracing(Rule):
 
     def _gap(self, scene: Scene, limit: Limit, run: list[Bay], lift: int, every: int) -> Finding:
         """The finding for a run of bays without a brace in a lift (not observed where the scan
-        did not cover one of them)."""
+        did not cover one of them, or sheeting hides its outer face, where braces stand)."""
         mid = run[len(run) // 2]
         z = float(np.mean([next(lf.z for lf in b.lifts if lf.lift == lift) for b in run]))
         names = run[0].id if len(run) == 1 else f"{run[0].id}–{run[-1].id}"
-        unseen = [b.id for b in run if not scene.observed(b, lift)]
+        unseen = [
+            b.id for b in run if not scene.observed(b, lift) or behind_sheeting(scene, b, lift)
+        ]
         loc = [*np.mean([b.centre[:2] for b in run], axis=0), z - _BRACE_MARK]
         if unseen:
             return finding(

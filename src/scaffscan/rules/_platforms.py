@@ -16,7 +16,7 @@ import numpy as np
 
 from scaffscan.model import Board, Component, ComponentKind, Finding, Severity
 from scaffscan.rules._base import Rule, Scene, about, finding, register
-from scaffscan.rules._evidence import unseen_finding
+from scaffscan.rules._evidence import behind_sheeting, unseen_finding
 from scaffscan.rules._limit import Limit
 
 __all__ = ["DeckGap", "PlatformPresent", "PlatformTilt", "PlatformWidth", "WallGap"]
@@ -58,6 +58,20 @@ class PlatformPresent(Rule):
                     continue
                 if not scene.observed(bay, lf.lift):
                     yield unseen_finding(self, limit, scene, bay, lf.lift, "the platform")
+                    continue
+                if behind_sheeting(scene, bay, lf.lift):
+                    yield finding(
+                        self,
+                        limit,
+                        defect="not_observed",
+                        location=[*bay.centre[:2], lf.z],
+                        bay=bay.id,
+                        lift=lf.lift,
+                        message=(
+                            f"bay {bay.id} lift {lf.lift}: the platform not checked: sheeting "
+                            "hides the bay's outer side at the deck; inspect it in person"
+                        ),
+                    )
                     continue
                 deck = scene.coverage(bay, lf.lift, "deck")
                 if deck is not None and deck >= scene.params.deck_evidence:
