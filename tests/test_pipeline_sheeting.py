@@ -30,7 +30,9 @@ def test_a_tarp_over_two_middle_bays_leaves_every_bay_in_the_report(tmp_path: Pa
     x1 = float(model.bay("B3").corners[:, 0].max())
     report, site = _scan(4, [Sheeting(x=(x0, x1))], 3, 0.12)
     truth = site.model  # type: ignore[attr-defined]
-    got = sorted((float(b.corners[:, 0].min()), float(b.corners[:, 0].max())) for b in report.model.bays)
+    got = sorted(
+        (float(b.corners[:, 0].min()), float(b.corners[:, 0].max())) for b in report.model.bays
+    )
     want = sorted((float(b.corners[:, 0].min()), float(b.corners[:, 0].max())) for b in truth.bays)
     assert len(got) == len(want)
     assert np.abs(np.array(got) - np.array(want)).max() < 0.1
@@ -48,7 +50,8 @@ def test_a_tarp_over_two_middle_bays_leaves_every_bay_in_the_report(tmp_path: Pa
     )
     [sheet] = report.model.of_kind(ComponentKind.SHEETING)
     k = sheet.shape.corners  # type: ignore[union-attr]
-    assert abs(float(k[:, 0].min()) - x0) < 0.1 and abs(float(k[:, 0].max()) - x1) < 0.1
+    assert abs(float(k[:, 0].min()) - x0) < 0.1
+    assert abs(float(k[:, 0].max()) - x1) < 0.1
     assert any("not observed" in n and "SH1" in n for n in report.extra["notes"])
     write_report(report, tmp_path / "report.json")  # valid against the schema
     back = read_report(tmp_path / "report.json")

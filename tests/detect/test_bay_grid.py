@@ -43,7 +43,8 @@ def hidden_scan(
         q = np.cross(d, p)
         r = t.diameter / 2 + gen.normal(0, 0.002, m)
         pts = (
-            t.start + f[:, None] * (t.end - t.start)
+            t.start
+            + f[:, None] * (t.end - t.start)
             + (np.cos(ang) * r)[:, None] * p
             + (np.sin(ang) * r)[:, None] * q
         )
@@ -126,7 +127,8 @@ def test_a_tarp_on_upright_lines_leaves_every_bay_located(
         if bay.id in hidden:
             assert "" in bay.uprights
             assert [lf.lift for lf in bay.lifts] == [1, 2]
-    assert done.notes and "SH1" in done.notes[0]
+    assert done.notes
+    assert "SH1" in done.notes[0]
 
 
 def test_no_member_spans_a_hidden_column() -> None:

@@ -32,7 +32,9 @@ def tube_points(a: list[float], b: list[float], n: int, gen: np.random.Generator
 
 def uprights(xs: list[float]) -> list[Component]:
     out = []
-    for i, (x, y, side) in enumerate((x, y, s) for x in xs for y, s in ((0.3, "inner"), (1.03, "outer"))):
+    for i, (x, y, side) in enumerate(
+        (x, y, s) for x in xs for y, s in ((0.3, "inner"), (1.03, "outer"))
+    ):
         out.append(
             Component(f"U{i + 1}", "upright", Tube([x, y, 0.15], [x, y, 4.0]), attrs={"side": side})
         )
@@ -53,8 +55,10 @@ def test_a_sheet_behind_rails_is_found_whole(seed: int) -> None:
     xyz = np.vstack(parts)
     [sheet] = find_surfaces(PointCloud(xyz))
     k = sheet.outline
-    assert abs(float(k[:, 0].min()) - x0) < 0.05 and abs(float(k[:, 0].max()) - x1) < 0.05
-    assert abs(float(k[:, 2].min())) < 0.05 and abs(float(k[:, 2].max()) - top) < 0.05
+    assert abs(float(k[:, 0].min()) - x0) < 0.05
+    assert abs(float(k[:, 0].max()) - x1) < 0.05
+    assert abs(float(k[:, 2].min())) < 0.05
+    assert abs(float(k[:, 2].max()) - top) < 0.05
     assert np.allclose(np.abs(sheet.normal), [0, 1, 0], atol=0.02)
     on = np.zeros(len(xyz), dtype=bool)
     on[sheet.points] = True

@@ -36,7 +36,8 @@ def test_a_missing_side_part_behind_sheeting_is_not_observed(defect: str, seed: 
     rec = _defect_at(model)
     plain = check_rules(model, EN)
     hits = [f for f in plain.findings if f.defect == defect]
-    assert hits and all(f.bay == rec["bay"] for f in hits)
+    assert hits
+    assert all(f.bay == rec["bay"] for f in hits)
     # a sheet on that bay's outer face: the part is hidden, so not observed, not missing
     sheeted = replace(model, components=(*model.components, _sheet(model, rec["bay"])))
     got = check_rules(sheeted, EN)

@@ -29,7 +29,7 @@ def _through(model: ScaffoldModel, sheet: Sheeting, rng: int) -> float:
     head = np.array([(sheet.x[0] + sheet.x[1]) / 2, y + 7.0, 1.5])
     d = np.column_stack([x, np.full(n, y), z]) - head
     d /= np.linalg.norm(d, axis=1, keepdims=True)
-    dist, face = caster.cast(head, d, max_range=60.0)
+    _dist, face = caster.cast(head, d, max_range=60.0)
     return float(np.mean(face < 0))
 
 
@@ -53,7 +53,8 @@ def test_face_sheets_are_background_and_recorded(model: ScaffoldModel) -> None:
     outer = np.array(recs[0]["outline"])
     y_out = max(float(b.corners[:, 1].max()) for b in model.bays) + SHEET_OUTSIDE
     assert np.allclose(outer[:, 1], y_out)
-    assert outer[:, 0].min() == pytest.approx(2.07) and outer[:, 0].max() == pytest.approx(6.21)
+    assert outer[:, 0].min() == pytest.approx(2.07)
+    assert outer[:, 0].max() == pytest.approx(6.21)
     assert "sheeting" not in plain.model.metadata  # no sheets: the site as it always was
 
 
@@ -72,7 +73,9 @@ def test_draw_sheeting_is_reproducible_and_puts_edges_on_upright_lines(
                 else:
                     off_line += 1
             netting += sh.open_fraction > 0
-    assert on_line > 10 and off_line > 10 and netting > 5
+    assert on_line > 10
+    assert off_line > 10
+    assert netting > 5
     assert all(sh.open_fraction == 0 for sh in draw_sheeting(model, rng=1, netting=0.0))
 
 

@@ -14,10 +14,10 @@ from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_li
 from scaffscan.detect._role_grid import facade_frame
 from scaffscan.detect._role_params import RoleParams
 from scaffscan.detect._roles import assign_roles
+from scaffscan.detect._sheeting import sheeting_components
 from scaffscan.detect._stair_params import StairParams
 from scaffscan.detect._stairs import detect_stairs, fill_stairs
 from scaffscan.detect._surface_params import SurfaceParams
-from scaffscan.detect._sheeting import sheeting_components
 from scaffscan.detect._surfaces import Surface, find_surfaces, mask_surfaces
 from scaffscan.detect._toe_board_params import ToeBoardParams
 from scaffscan.detect._toe_boards import detect_toe_boards
@@ -53,8 +53,8 @@ __all__ = [
     "detect_tubes",
     "facade_frame",
     "fill_lifts",
-    "find_surfaces",
     "fill_stairs",
+    "find_surfaces",
     "level_cloud",
     "mask_surfaces",
     "observe_bays",

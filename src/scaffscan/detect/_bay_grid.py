@@ -35,12 +35,13 @@ Without sheeting the bays found are the grid, unchanged.
 A placed bay's corner takes the upright found there, or one seen only in part (half behind a
 sheet's edge: points up most of its height, too few for the tube detector; a new ``upright``
 component with ``attrs["partial"]``). A corner without either is ``""`` in ``Bay.uprights``
-(the rules then judge the bay ``not_observed``); it has the lifts of the bays beside it (their shared levels). Bays are
-numbered anew along the façade and every member's ``bay`` follows.
+(the rules then judge the bay ``not_observed``); it has the lifts of the bays beside it (their
+shared levels). Bays are numbered anew along the façade and every member's ``bay`` follows.
 """
 
 from __future__ import annotations
 
+import itertools
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
 from typing import cast
@@ -274,7 +275,7 @@ def _split(sl: _Slot, g: _Grid) -> list[_Slot]:
     hidden columns, else (a length no system ledger has) two system lengths with the column
     between them hidden, the one on a sheet's edge first."""
     length = sl.s1 - sl.s0
-    k = int(round(length / g.regular))
+    k = round(length / g.regular)
     if k >= 2 and abs(length - k * g.regular) <= g.tol * k:
         cols = [sl.s0 + j * length / k for j in range(1, k)]
         if all(g.hidden_at(c) for c in cols):
@@ -325,7 +326,7 @@ class _Grid:
         length where it misses by no more than 2 cm more."""
         best: tuple[float, int, float] | None = None
         for x in (self.regular, *self.lengths):
-            k = max(1, int(round(gap / x)))
+            k = max(1, round(gap / x))
             miss = abs(gap - k * x) - (0.02 if x == self.regular else 0.0)
             if best is None or miss < best[0]:
                 best = (miss, k, x)
@@ -414,7 +415,7 @@ def _end_lengths(to_upright: float, to_hidden: float, g: _Grid, half: float) -> 
         out += [to_upright / k] * k
     rest = to_hidden - sum(out)
     if rest >= half:
-        out += [g.regular] * int(round(rest / g.regular))
+        out += [g.regular] * round(rest / g.regular)
     return out
 
 
@@ -499,7 +500,7 @@ def _cut_members(
             continue
         cuts = [lo, *inside, hi]
         k = 0
-        for c0, c1 in zip(cuts[:-1], cuts[1:], strict=True):
+        for c0, c1 in itertools.pairwise(cuts):
             f0, f1 = ((c0 - s_start) / (s_end - s_start), (c1 - s_start) / (s_end - s_start))
             f0, f1 = sorted((f0, f1))
             a3 = t.start + f0 * (t.end - t.start)
@@ -508,7 +509,7 @@ def _cut_members(
             if n is None:
                 if _covered(c0 + p.node_margin, c1 - p.node_margin, hidden) > 0.5:
                     continue
-                n = int(round(c.n_points * (f1 - f0)))
+                n = round(c.n_points * (f1 - f0))
             elif n < min_points:
                 continue
             k += 1
@@ -576,7 +577,7 @@ def _corner_uprights(
                 if d[j] <= p.corner_reach:
                     sl.uprights[k] = ups[j].id
                     continue
-            key = (int(round(corner[0] / p.corner_reach)), int(round(corner[1] / p.corner_reach)))
+            key = (round(corner[0] / p.corner_reach), round(corner[1] / p.corner_reach))
             if key in made:
                 sl.uprights[k] = made[key]
                 continue
@@ -592,7 +593,9 @@ def _corner_uprights(
                 Component(
                     cid,
                     ComponentKind.UPRIGHT,
-                    Tube([corner[0], corner[1], lo], [corner[0], corner[1], hi]),
+                    Tube(
+                        np.array([corner[0], corner[1], lo]), np.array([corner[0], corner[1], hi])
+                    ),
                     n_points=n,
                     confidence=0.5,
                     attrs={"side": "inner" if k in (0, 1) else "outer", "partial": True},

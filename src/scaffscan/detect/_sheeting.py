@@ -8,8 +8,9 @@ fixed to it. Each becomes a ``sheeting`` component whose shape is its outline (a
 :class:`~scaffscan.model.Board` of thickness 0, the extent of its points), with ``attrs``
 ``face`` (``"outer"``, ``"inner"`` or ``"end"``: which face of the scaffold it hangs on, from
 the façade frame of the uprights; ``""`` where fewer than three uprights were seen, when every
-tall surface counts, as it may hide the whole scaffold), ``width`` and ``height``. Nothing behind a sheet is claimed
-from it: members there are reported only where points show them (netting lets some through).
+tall surface counts, as it may hide the whole scaffold), ``width`` and ``height``. Nothing
+behind a sheet is claimed from it: members there are reported only where points show them
+(netting lets some through).
 """
 
 from __future__ import annotations
@@ -74,8 +75,10 @@ def sheeting_components(
     across = np.array([-along[1], along[0]])
     outer = [feet[i] for i, c in enumerate(ups) if c.attrs.get("side") == "outer"]
     inner = [feet[i] for i, c in enumerate(ups) if c.attrs.get("side") == "inner"]
-    if outer and inner and float(np.mean(outer, axis=0) @ across) < float(
-        np.mean(inner, axis=0) @ across
+    if (
+        outer
+        and inner
+        and float(np.mean(outer, axis=0) @ across) < float(np.mean(inner, axis=0) @ across)
     ):
         across = -across
     t_feet = feet @ across

@@ -16,8 +16,8 @@ from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
     Levelled,
-    TubeFit,
     Surface,
+    TubeFit,
     assign_roles,
     complete_bays,
     detect_base_plates,
@@ -370,7 +370,9 @@ def _extraction_notes(label: str, found: _Found) -> list[str]:
     sheets = [c for c in found.parts if c.kind == "sheeting"]
     hide = ""
     if sheets:
-        area = sum(float(c.attrs.get("width", 0.0)) * float(c.attrs.get("height", 0.0)) for c in sheets)
+        area = sum(
+            float(c.attrs.get("width", 0.0)) * float(c.attrs.get("height", 0.0)) for c in sheets
+        )
         hide = (
             f"; sheeting ({', '.join(c.id for c in sheets)}, {area:.1f} m2) hides what stands "
             "behind it: nothing there is judged; inspect it in person"

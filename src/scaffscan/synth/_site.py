@@ -229,7 +229,7 @@ def face_sheeting_mesh(
             raise InvalidInputError(f"sheeting[{i}] must be a Sheeting; got {type(sh).__name__}")
     corners = np.concatenate([b.corners for b in model.bays]) if model.bays else np.zeros((1, 2))
     x_lo, x_hi = float(corners[:, 0].min()), float(corners[:, 0].max())
-    y_lo, y_hi = float(corners[:, 1].min()), float(corners[:, 1].max())
+    y_hi = float(corners[:, 1].max())
     top = _sheeting_top(model)
     quads: list[FloatArray] = []
     records: list[dict[str, Any]] = []
@@ -243,9 +243,7 @@ def face_sheeting_mesh(
             x = x_lo - SHEET_END if sh.face == "start" else x_hi + SHEET_END
             b0, b1 = max(a0, 0.0), min(a1, y_hi + SHEET_OUTSIDE)
             p0, p1 = np.array([x, b0]), np.array([x, b1])
-        outline = np.array(
-            [[*p0, z0], [*p1, z0], [*p1, z1], [*p0, z1]], dtype=np.float64
-        )
+        outline = np.array([[*p0, z0], [*p1, z0], [*p1, z1], [*p0, z1]], dtype=np.float64)
         quads += _panel_quads(outline, float(sh.open_fraction))
         records.append(
             {
@@ -255,7 +253,6 @@ def face_sheeting_mesh(
                 "outline": outline.tolist(),
             }
         )
-    del y_lo
     return _quads_mesh(quads), records
 
 
