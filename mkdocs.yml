@@ -22,6 +22,7 @@ nav:
       - Simulator and benchmarks: research.md
       - "Results: as-built model": benchmarks/bench_inspect.md
       - "Results: safety rules": benchmarks/bench_rules.md
+      - "Results: sheeting": benchmarks/bench_sheeting.md
       - "Results: design drawings": benchmarks/bench_design.md
       - "Results: degraded drawing sweep": benchmarks/bench_design_sweep.md
       - "Results: design compliance": benchmarks/bench_compliance.md

@@ -18,6 +18,7 @@ RESULTS = ROOT / "benchmarks" / "results"
 BENCHMARKS = (
     "bench_inspect",
     "bench_rules",
+    "bench_sheeting",
     "bench_design",
     "bench_design_sweep",
     "bench_compliance",

@@ -184,6 +184,9 @@ def unseen_finding(
                 "in person"
             ),
         )
+    need = scene.min_coverage
+    if "" in bay.uprights and bay.id in scene.model.metadata.get("placed_bays", ()):
+        need = max(need, scene.params.placed_seen)  # placed behind sheeting: see Scene.observed
     return finding(
         rule,
         limit,
@@ -192,10 +195,10 @@ def unseen_finding(
         bay=bay.id,
         lift=lift,
         measured=cov,
-        limit=scene.min_coverage,
+        limit=need,
         unit="fraction",
         message=(
             f"bay {bay.id} lift {lift}: {what} not checked: the scan saw {cov:.0%} of the frame "
-            f"there (at least {scene.min_coverage:.0%} needed); rescan or inspect it in person"
+            f"there (at least {need:.0%} needed); rescan or inspect it in person"
         ),
     )
