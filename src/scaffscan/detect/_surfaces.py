@@ -193,13 +193,44 @@ def find_surfaces(
         return found
     label, n_comp = _join_coplanar(cs, idx, normal, cell, prm)
     sizes = np.bincount(label, minlength=n_comp)
+    planes: list[tuple[IntArray, FloatArray, float, float]] = []
     for g in np.nonzero(sizes * cell**2 >= min_area)[0]:
         members = idx[label == g]
         got = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
         if got is not None:
-            hit, n, rms, tol = got
-            found.append(_grown(xyz, hit, n, rms, tol, cell))
-    return _distinct(found)
+            planes.append(got)
+    for hit, n, rms, tol in _coplanar_groups(xyz, planes):
+        found.append(_grown(xyz, hit, n, rms, tol, cell))
+    return _distinct(found, len(xyz))
+
+
+def _coplanar_groups(
+    xyz: FloatArray, planes: list[tuple[IntArray, FloatArray, float, float]]
+) -> list[tuple[IntArray, FloatArray, float, float]]:
+    """The surfaces found, those in one plane (the bands of one sheet) joined: normals within
+    about 8 degrees, each one's centre within twice the other's band of its plane."""
+    groups: list[list[tuple[IntArray, FloatArray, float, float]]] = []
+    centres: list[FloatArray] = []
+    for pl in sorted(planes, key=lambda x: -len(x[0])):
+        c = xyz[pl[0]].mean(axis=0)
+        for grp, c0 in zip(groups, centres, strict=True):
+            n0, tol0 = grp[0][1], grp[0][3]
+            if abs(float(pl[1] @ n0)) > 0.99 and abs(float((c - c0) @ n0)) <= 2 * tol0:
+                grp.append(pl)
+                break
+        else:
+            groups.append([pl])
+            centres.append(c)
+    out = []
+    for grp in groups:
+        if len(grp) == 1:
+            out.append(grp[0])
+            continue
+        on = np.zeros(len(xyz), dtype=bool)
+        for g in grp:
+            on[g[0]] = True
+        out.append((np.flatnonzero(on), grp[0][1], grp[0][2], grp[0][3]))
+    return out
 
 
 def _grown(
@@ -220,8 +251,10 @@ def _grown(
     keys = (ij[:, 0] + 1) * w + ij[:, 1] + 1
     cells, inverse, count = np.unique(keys, return_inverse=True, return_counts=True)
     occupied = count >= _GROW_MIN_POINTS
+    on = np.zeros(len(xyz), dtype=bool)
+    on[hit] = True
     seed = np.zeros(len(cells), dtype=bool)
-    seed[inverse[np.isin(near, hit)]] = True
+    seed[inverse[on[near]]] = True
     rows, cols = [], []
     for dk in (1, w - 1, w, w + 1):
         j = np.searchsorted(cells, cells + dk)
@@ -234,7 +267,8 @@ def _grown(
     _, label = connected_components(graph, directed=False)
     keep_labels = np.unique(label[seed & occupied])
     keep_cell = np.isin(label, keep_labels) & (occupied | seed)
-    points: IntArray = np.union1d(near[keep_cell[inverse]], hit)
+    on[near[keep_cell[inverse]]] = True
+    points: IntArray = np.flatnonzero(on)
     return Surface(points, _outline(xyz[points], n), n, rms)
 
 
@@ -242,16 +276,16 @@ _GROW_MIN_POINTS = 3
 """A plane cell joins a growing surface where it holds at least this many points on it."""
 
 
-def _distinct(found: list[Surface]) -> list[Surface]:
-    """The surfaces, largest first, less any whose points are mostly another's (the bands of
-    one sheet each grew into all of it)."""
+def _distinct(found: list[Surface], n: int) -> list[Surface]:
+    """The surfaces, largest first, less any whose points (indices below ``n``) are mostly
+    another's (the bands of one sheet each grew into all of it)."""
     out: list[Surface] = []
-    taken: IntArray = np.zeros(0, dtype=np.int64)
+    taken = np.zeros(n, dtype=bool)
     for sf in sorted(found, key=lambda x: -len(x.points)):
-        if len(taken) and np.isin(sf.points, taken).mean() > 0.5:
+        if len(sf.points) and taken[sf.points].mean() > 0.5:
             continue
         out.append(sf)
-        taken = np.union1d(taken, sf.points)
+        taken[sf.points] = True
     return out
 
 
