@@ -70,16 +70,55 @@ class BayParams:
     side_share: float = 0.05
     """Opposite sides of a bay may differ by this share of a side where that is more than
     ``side_tolerance`` (a long bay is allowed a larger error), fraction in (0, 1]."""
+    regular_share: float = 0.03
+    """:func:`complete_bays`: bay lengths this share apart are one regular length, and a bay
+    is ``k`` regular bays where its length is within this share (per bay) of ``k`` of them,
+    fraction in (0, 1]."""
+    hidden_margin: float = 0.1
+    """:func:`complete_bays`: a sheet hides this much past its outline's edges along the
+    façade (an upright on its edge line is half behind it), and a member must cross a placed
+    column by more than this to be cut there, metres."""
+    gap_hidden: float = 0.5
+    """:func:`complete_bays`: a gap between two bays holds bays where hidden spans cover at
+    least this fraction of it, in (0, 1]."""
+    piece_reach: float = 0.04
+    """:func:`complete_bays`: points within this of a cut piece's axis show it, metres (the
+    tube's radius plus noise)."""
+    node_margin: float = 0.1
+    """:func:`complete_bays`: points this near either end of a cut piece do not count (the
+    node's fittings and the next bay's members), metres."""
+    corner_reach: float = 0.08
+    """:func:`complete_bays`: an upright stands at a placed bay's corner where its foot, or
+    the points of one seen in part, lie within this plan distance of it, metres."""
+    upright_bins: float = 0.6
+    """:func:`complete_bays`: an upright seen in part holds points in at least this fraction
+    of the 0.25 m height bins from the ground to the uprights' top, in (0, 1]."""
+    system_lengths: tuple[float, ...] = (0.73, 1.09, 1.4, 1.57, 2.07, 2.57, 3.07)
+    """:func:`complete_bays`: the bay lengths system ledgers come in (node to node), metres: a
+    long bay over a hidden column is two of them, a gap holds bays of the one that fits it."""
 
     def __post_init__(self) -> None:
         for f in fields(self):
             value = getattr(self, f.name)
+            if f.name == "system_lengths":
+                try:
+                    sizes = tuple(check_positive(float(v), name=f.name) for v in value)
+                except (TypeError, ValueError):
+                    raise InvalidInputError(
+                        f"bay parameter system_lengths must be lengths in metres; got {value!r}"
+                    ) from None
+                if not sizes or any(isinstance(v, bool) for v in value):
+                    raise InvalidInputError(
+                        f"bay parameter system_lengths must be lengths in metres; got {value!r}"
+                    )
+                object.__setattr__(self, f.name, tuple(sorted(sizes)))
+                continue
             if isinstance(value, np.number):
                 value = value.item()
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise InvalidInputError(f"bay parameter {f.name} must be a number; got {value!r}")
             v = check_positive(value, name=f.name)
-            if f.name == "side_share":
+            if f.name in ("side_share", "regular_share", "gap_hidden", "upright_bins"):
                 v = check_range(v, name=f.name, low=0.0, high=1.0)
             object.__setattr__(self, f.name, v)
 

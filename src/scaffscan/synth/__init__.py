@@ -12,7 +12,7 @@ from scaffscan.synth._scaffold import (
 )
 from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
-from scaffscan.synth._site import SceneMesh, Site
+from scaffscan.synth._site import SceneMesh, Sheeting, Site, draw_sheeting
 from scaffscan.synth._slam import default_path, scan_slam
 from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
 
@@ -23,11 +23,13 @@ __all__ = [
     "RayCaster",
     "SceneMesh",
     "Sheet",
+    "Sheeting",
     "Site",
     "ViewMap",
     "build_site",
     "default_path",
     "default_stations",
+    "draw_sheeting",
     "generate_scaffold",
     "inject_defect",
     "mesh_scaffold",
