@@ -2,7 +2,7 @@
 
 from scaffscan.synth._cad import write_design_dxf, write_design_ifc
 from scaffscan.synth._defects import DEFECTS, inject_defect
-from scaffscan.synth._drawing import Sheet, ViewMap, render_sheet, write_sheet
+from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet, write_sheet
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
@@ -18,11 +18,13 @@ from scaffscan.synth._tls import default_stations, scan_tls
 
 __all__ = [
     "DEFECTS",
+    "FONTS",
     "STANDARD_BAY_SIZES",
     "RayCaster",
     "SceneMesh",
     "Sheet",
     "Site",
+    "Style",
     "ViewMap",
     "build_site",
     "default_path",

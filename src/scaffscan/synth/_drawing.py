@@ -13,10 +13,10 @@ import itertools
 import os
 import tempfile
 from collections.abc import Mapping
-from dataclasses import dataclass, field
+from dataclasses import asdict, dataclass, field, fields
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any
+from typing import Any, Literal
 
 import cv2
 import numpy as np
@@ -51,7 +51,7 @@ from scaffscan.synth._scaffold import (
 )
 from scaffscan.typing import FloatArray, RngLike
 
-__all__ = ["VIEWS", "Sheet", "ViewMap", "render_sheet", "write_sheet"]
+__all__ = ["FONTS", "VIEWS", "Sheet", "Style", "ViewMap", "render_sheet", "write_sheet"]
 
 VIEWS = ("front", "side", "plan")
 """The views of a sheet."""
@@ -71,6 +71,165 @@ _ONE = 1 << _SHIFT
 # (horizontal axis, vertical axis) of each view, as design-frame axis indices
 AXES = {"front": (0, 2), "plan": (0, 1), "side": (1, 2)}
 CAPTIONS = {"front": "FRONT VIEW", "side": "SIDE VIEW", "plan": "PLAN VIEW"}
+
+
+FONTS = (
+    cv2.FONT_HERSHEY_SIMPLEX,
+    cv2.FONT_HERSHEY_DUPLEX,
+    cv2.FONT_HERSHEY_COMPLEX,
+    cv2.FONT_HERSHEY_TRIPLEX,
+    cv2.FONT_HERSHEY_PLAIN,
+    cv2.FONT_HERSHEY_SIMPLEX | cv2.FONT_ITALIC,
+    cv2.FONT_HERSHEY_COMPLEX_SMALL,
+)
+"""The fonts a :class:`Style` may draw its text in (OpenCV's Hershey fonts), the first the
+default; each scaled to the default's cap height."""
+_CHOICES: dict[str, tuple[Any, ...]] = {
+    "caption": ("below", "above", "beside", "absent"),
+    "projection": ("third", "first"),
+    "title": ("plain", "office"),
+    "tube": ("outline", "filled", "centre"),
+    "board": ("fill", "hatch", "outline"),
+    "dim_end": ("arrow", "tick", "dot"),
+    "dim_text": ("above", "below", "inside"),
+    "vertical_text": ("up", "down"),
+}
+
+
+@dataclass(frozen=True)
+class Style:
+    """How a sheet is drawn: independent choices, each a field; the defaults are the
+    project's own sheets (:func:`render_sheet` without a style draws exactly these).
+
+    Attributes
+    ----------
+    caption : {"below", "above", "beside", "absent"}
+        Each view's caption (``FRONT VIEW``): centred under the view, at its top left above it,
+        right of it at its top, or none.
+    separate : bool
+        One image per view instead of one sheet.
+    projection : {"third", "first"}
+        A sheet's layout: third angle (plan above the front view, side view right of it) or
+        first angle (plan below, side view left).
+    title : {"plain", "office"}
+        The title block: the project's (``SCALE 4 mm/px``) or an office's (``SCALE 1:50``, a
+        drawing number, a revision; no pixel scale).
+    border, grid, notes, north_arrow : bool
+        A frame round the sheet; grid lines with bubbles (``1 2 3`` over the front view's
+        columns, ``A B`` at the plan's lines); a block of general notes; a north arrow beside
+        the plan.
+    tube : {"outline", "filled", "centre"}
+        Tubes as the outlines of their real width, as filled bars, or as single centre lines
+        (a tube seen end on: a circle, a disc, a circle).
+    board : {"fill", "hatch", "outline"}
+        Boards filled (monochrome: hatched), hatched in their colour, or outlined only.
+    dim_end : {"arrow", "tick", "dot"}
+        The ends of the dimension lines.
+    dim_text : {"above", "below", "inside"}
+        A dimension's number above its line (left of a vertical one), below it (right) or in a
+        break of the line.
+    vertical_text : {"up", "down"}
+        Vertical numbers read upwards (rotated counter-clockwise) or downwards.
+    font : int
+        One of :data:`FONTS`.
+    colour : bool
+        The palette (tubes blue, platforms yellow, ...) or black only.
+    line_px : int
+        Line weight of the tubes, pixels (1 to 3).
+    mm_per_px : float
+        Scale, millimetres per pixel (0.5 to 50).
+    skew_deg, blur_px, jpeg_quality, noise
+        Degradations as from a scanned print (see :func:`render_sheet`).
+    drawing_number : str
+        The office title block's drawing number.
+    """
+
+    caption: Literal["below", "above", "beside", "absent"] = "below"
+    separate: bool = False
+    projection: Literal["third", "first"] = "third"
+    title: Literal["plain", "office"] = "plain"
+    border: bool = False
+    grid: bool = False
+    notes: bool = False
+    north_arrow: bool = False
+    tube: Literal["outline", "filled", "centre"] = "outline"
+    board: Literal["fill", "hatch", "outline"] = "fill"
+    dim_end: Literal["arrow", "tick", "dot"] = "arrow"
+    dim_text: Literal["above", "below", "inside"] = "above"
+    vertical_text: Literal["up", "down"] = "up"
+    font: int = cv2.FONT_HERSHEY_SIMPLEX
+    colour: bool = True
+    line_px: int = 1
+    mm_per_px: float = 4.0
+    skew_deg: float = 0.0
+    blur_px: float = 0.0
+    jpeg_quality: int | None = None
+    noise: float = 0.0
+    drawing_number: str = "SC-0417"
+
+    def __post_init__(self) -> None:
+        for name, allowed in _CHOICES.items():
+            if getattr(self, name) not in allowed:
+                raise InvalidInputError(
+                    f"style {name} must be one of {', '.join(map(str, allowed))}; "
+                    f"got {getattr(self, name)!r}"
+                )
+        if self.font not in FONTS:
+            raise InvalidInputError(f"style font must be one of {FONTS}; got {self.font!r}")
+        check_range(self.mm_per_px, name="mm_per_px", low=0.5, high=50.0)
+        lp = self.line_px
+        if isinstance(lp, bool) or int(lp) != lp or not 1 <= lp <= 3:
+            raise InvalidInputError(f"line_px must be an integer from 1 to 3; got {lp!r}")
+        if self.jpeg_quality is not None:
+            check_range(self.jpeg_quality, name="jpeg_quality", low=10, high=100)
+        check_range(self.blur_px, name="blur_px", low=0.0, high=10.0)
+        check_range(self.skew_deg, name="skew_deg", low=-10.0, high=10.0)
+        check_range(self.noise, name="noise", low=0.0, high=0.2)
+
+    @classmethod
+    def random(cls, rng: RngLike = None, *, degrade: bool = True) -> Style:
+        """A style with every choice drawn at random (each independently, uniformly among its
+        options; 2 to 10 mm per pixel; with ``degrade``, half the styles as a scanned print:
+        skew up to 1°, blur up to 1 px, JPEG 60-95, speckle up to 0.1 %)."""
+        gen = np.random.default_rng(rng)
+
+        def pick(options: tuple[Any, ...]) -> Any:
+            return options[int(gen.integers(len(options)))]
+
+        kw: dict[str, Any] = {name: pick(opts) for name, opts in _CHOICES.items()}
+        kw.update(
+            separate=bool(gen.random() < 0.5),
+            border=bool(gen.random() < 0.5),
+            grid=bool(gen.random() < 0.5),
+            notes=bool(gen.random() < 0.5),
+            north_arrow=bool(gen.random() < 0.5),
+            font=pick(FONTS),
+            colour=bool(gen.random() < 0.7),
+            line_px=int(gen.integers(1, 3)),
+            mm_per_px=float(np.round(gen.uniform(2.0, 10.0), 1)),
+            drawing_number=f"SC-{int(gen.integers(100, 10000)):04d}",
+        )
+        if degrade and gen.random() < 0.5:
+            kw.update(
+                skew_deg=float(np.round(gen.uniform(-1.0, 1.0), 2)),
+                blur_px=float(np.round(gen.uniform(0.0, 1.0), 2)),
+                jpeg_quality=int(gen.integers(60, 96)),
+                noise=float(np.round(gen.uniform(0.0, 0.001), 5)),
+            )
+        return cls(**kw)
+
+    def to_dict(self) -> dict[str, Any]:
+        """The style's fields (JSON-ready)."""
+        return asdict(self)
+
+    def changed(self) -> dict[str, Any]:
+        """The fields that differ from the default style."""
+        base = Style()
+        return {
+            f.name: getattr(self, f.name)
+            for f in fields(self)
+            if getattr(self, f.name) != getattr(base, f.name)
+        }
 
 
 @dataclass(frozen=True)
@@ -228,11 +387,18 @@ def _fx(p: FloatArray) -> npt.NDArray[np.int32]:
 
 
 class _Canvas:
-    def __init__(self, h: int, w: int, colour: bool, line_px: int, s: float) -> None:
+    def __init__(self, h: int, w: int, colour: bool, line_px: int, s: float,
+                 style: Style | None = None) -> None:  # fmt: skip
         self.img = np.full((h, w, 3), 255, np.uint8)
         self.s = s
         self.colour = colour
         self.line_px = line_px
+        self.style = Style() if style is None else style
+        self.font = self.style.font
+        # the font scaled to the default font's cap height
+        ref = cv2.getTextSize("0", FONT, 1.0, 2)[0][1]
+        own = cv2.getTextSize("0", self.font, 1.0, 2)[0][1]
+        self.font_factor = 1.0 if self.font == FONT else ref / max(own, 1)
 
     def c(self, bgr: tuple[int, int, int]) -> tuple[int, int, int]:
         return bgr if self.colour else BLACK
@@ -241,6 +407,10 @@ class _Canvas:
         if self.colour or not hatch:
             cv2.fillConvexPoly(self.img, _fx(poly_px), self.c(bgr), cv2.LINE_8, _SHIFT)
             return
+        self.hatched(poly_px, BLACK, hatch)
+
+    def hatched(self, poly_px: FloatArray, bgr: tuple[int, int, int], hatch: str) -> None:
+        """A polygon hatched (``"45"``, or ``"cross"``) in ``bgr`` and outlined."""
         h, w = self.img.shape[:2]
         u0, v0 = np.floor(poly_px.min(axis=0)).astype(int) - 1
         u1, v1 = np.ceil(poly_px.max(axis=0)).astype(int) + 2
@@ -255,8 +425,8 @@ class _Canvas:
         else:
             pat = (uu + vv) % HATCH_PITCH == 0
         sub = self.img[v0:v1, u0:u1]
-        sub[(m > 0) & pat] = 0
-        cv2.polylines(self.img, [_fx(poly_px)], True, BLACK, 1, cv2.LINE_8, _SHIFT)
+        sub[(m > 0) & pat] = bgr
+        cv2.polylines(self.img, [_fx(poly_px)], True, bgr, 1, cv2.LINE_8, _SHIFT)
 
     def outline(self, poly_px: FloatArray, bgr: tuple[int, int, int]) -> None:
         cv2.polylines(self.img, [_fx(poly_px)], True, bgr, self.line_px, cv2.LINE_8, _SHIFT)
@@ -266,12 +436,21 @@ class _Canvas:
         d = b - a
         n = float(np.linalg.norm(d))
         col = self.c(bgr)
+        kind = self.style.tube
         if n < 0.5 * r:
-            cv2.circle(self.img, tuple(_fx(a)[0]), round(r * _ONE), col, self.line_px,
+            thick = -1 if kind == "filled" else self.line_px
+            cv2.circle(self.img, tuple(_fx(a)[0]), round(r * _ONE), col, thick,
                        cv2.LINE_8, _SHIFT)  # fmt: skip
             return
         e = np.array([-d[1], d[0]]) / n * r
-        edges = [(a + e, b + e), (a - e, b - e), (a + e, a - e), (b + e, b - e)]
+        if kind == "filled":
+            cv2.fillConvexPoly(self.img, _fx(np.array([a + e, b + e, b - e, a - e])), col,
+                               cv2.LINE_8, _SHIFT)  # fmt: skip
+            return
+        if kind == "centre":
+            edges = [(a, b)]
+        else:
+            edges = [(a + e, b + e), (a - e, b - e), (a + e, a - e), (b + e, b - e)]
         for p, q in edges:
             if dashed and not self.colour and float(np.linalg.norm(q - p)) > 4 * r:
                 m = int(np.linalg.norm(q - p) // 12)
@@ -285,14 +464,21 @@ class _Canvas:
         cv2.line(self.img, tuple(_fx(p)[0]), tuple(_fx(q)[0]), col, w or self.line_px,
                  cv2.LINE_8, _SHIFT)  # fmt: skip
 
+    def text_size(self, txt: str, scale: float, thick: int = 2) -> tuple[int, int]:
+        """The (width, height) in pixels of a text's tile (as :meth:`text` draws it)."""
+        (tw, th), base = cv2.getTextSize(txt, self.font, scale * self.font_factor, thick)
+        return tw + 8, th + base + 8
+
     def text(self, txt: str, centre: tuple[float, float], scale: float, rotate: bool = False,
              thick: int = 2) -> None:  # fmt: skip
-        (tw, th), base = cv2.getTextSize(txt, FONT, scale, thick)
+        scale = scale * self.font_factor
+        (tw, th), base = cv2.getTextSize(txt, self.font, scale, thick)
         pad = 4
         tile = np.full((th + base + 2 * pad, tw + 2 * pad, 3), 255, np.uint8)
-        cv2.putText(tile, txt, (pad, pad + th), FONT, scale, BLACK, thick, cv2.LINE_AA)
+        cv2.putText(tile, txt, (pad, pad + th), self.font, scale, BLACK, thick, cv2.LINE_AA)
         if rotate:
-            tile = np.ascontiguousarray(np.rot90(tile))
+            turn = 1 if self.style.vertical_text == "up" else -1
+            tile = np.ascontiguousarray(np.rot90(tile, turn))
         hh, ww = tile.shape[:2]
         u0 = round(centre[0] - ww / 2)
         v0 = round(centre[1] - hh / 2)
@@ -302,28 +488,61 @@ class _Canvas:
         region = self.img[v0 : v0 + hh, u0 : u0 + ww]
         np.minimum(region, tile, out=region)
 
+    def text_left(self, txt: str, left: float, v: float, scale: float, thick: int = 2) -> None:
+        """A text whose tile starts at column ``left``, centred on row ``v``."""
+        ww, _ = self.text_size(txt, scale, thick)
+        self.text(txt, (left + ww / 2, v), scale, thick=thick)
+
     def arrow(self, tip: FloatArray, back: FloatArray) -> None:
         d = back - tip
         d = d / np.linalg.norm(d)
         e = np.array([-d[1], d[0]])
+        end = self.style.dim_end
+        if end == "tick":
+            t = 6 * (d + e) / np.sqrt(2)
+            self._line(tip - t, tip + t, BLACK, 2)
+            return
+        if end == "dot":
+            cv2.circle(self.img, tuple(_fx(tip)[0]), 4 * _ONE, BLACK, -1, cv2.LINE_8, _SHIFT)
+            return
         tri = np.array([tip, tip + 14 * d + 4 * e, tip + 14 * d - 4 * e])
         cv2.fillConvexPoly(self.img, _fx(tri), BLACK, cv2.LINE_8, _SHIFT)
 
+    def _dim_line(self, p: FloatArray, q: FloatArray, label: str, vertical: bool) -> None:
+        """The dimension line from ``p`` to ``q``, broken round its number where the number
+        is inside it."""
+        if self.style.dim_text != "inside":
+            self._line(p, q, BLACK, 1)
+            return
+        ww, hh = self.text_size(label, DIM_FONT_SCALE)
+        half = (hh if vertical else ww) / 2 + 2
+        mid = (p + q) / 2
+        d = (q - p) / max(float(np.linalg.norm(q - p)), 1e-9)
+        if float(np.linalg.norm(q - p)) <= 2 * half + 8:
+            self._line(p, q, BLACK, 1)
+            return
+        self._line(p, mid - half * d, BLACK, 1)
+        self._line(mid + half * d, q, BLACK, 1)
+
     def dim_h(self, u1: float, u2: float, v: float, v_from: float, value_mm: float) -> None:
+        label = f"{value_mm:.0f}"
         for u in (u1, u2):
             self._line(np.array([u, v_from]), np.array([u, v + 10]), BLACK, 1)
-        self._line(np.array([u1, v]), np.array([u2, v]), BLACK, 1)
+        self._dim_line(np.array([u1, v]), np.array([u2, v]), label, False)
         self.arrow(np.array([u1, v]), np.array([u2, v]))
         self.arrow(np.array([u2, v]), np.array([u1, v]))
-        self.text(f"{value_mm:.0f}", ((u1 + u2) / 2, v - 20), DIM_FONT_SCALE)
+        off = {"above": -20, "below": 24, "inside": 0}[self.style.dim_text]
+        self.text(label, ((u1 + u2) / 2, v + off), DIM_FONT_SCALE)
 
     def dim_v(self, v1: float, v2: float, u: float, u_from: float, value_mm: float) -> None:
+        label = f"{value_mm:.0f}"
         for v in (v1, v2):
             self._line(np.array([u_from, v]), np.array([u - 10, v]), BLACK, 1)
-        self._line(np.array([u, v1]), np.array([u, v2]), BLACK, 1)
+        self._dim_line(np.array([u, v1]), np.array([u, v2]), label, True)
         self.arrow(np.array([u, v1]), np.array([u, v2]))
         self.arrow(np.array([u, v2]), np.array([u, v1]))
-        self.text(f"{value_mm:.0f}", (u - 22, (v1 + v2) / 2), DIM_FONT_SCALE, rotate=True)
+        off = {"above": -22, "below": 24, "inside": 0}[self.style.dim_text]
+        self.text(label, (u + off, (v1 + v2) / 2), DIM_FONT_SCALE, rotate=True)
 
 
 def _groups(values: list[float], tol: float) -> list[float]:
@@ -349,8 +568,15 @@ def _draw_view(cv: _Canvas, prims: list[_Prim], to_px: Any, view: str) -> None:
                 if role is ComponentKind.BASE_PLATE and view == "plan" and not cv.colour:
                     cv.outline(poly, BLACK)
                     continue
-                cv.polygon(poly, bgr, hatch if p.face else "")
-                if role is ComponentKind.PLATFORM and view == "plan" and cv.colour:
+                board = cv.style.board
+                if board == "outline":
+                    cv2.polylines(cv.img, [_fx(poly)], True, cv.c(bgr), 1, cv2.LINE_8, _SHIFT)
+                elif board == "hatch" and p.face:
+                    cv.hatched(poly, cv.c(bgr), hatch or "45")
+                else:
+                    cv.polygon(poly, bgr, hatch if p.face else "")
+                inset_line = cv.colour and board == "fill"
+                if role is ComponentKind.PLATFORM and view == "plan" and inset_line:
                     lo, hi = poly.min(axis=0), poly.max(axis=0)
                     inset = np.array(
                         [[lo[0] + 0.5, lo[1] + 0.5], [hi[0] - 0.5, lo[1] + 0.5],
@@ -383,6 +609,7 @@ def render_sheet(
     skew_deg: float = 0.0,
     noise: float = 0.0,
     rng: RngLike = None,
+    style: Style | None = None,
 ) -> Sheet:
     """Draw a scaffold as a design sheet (docs/drawings.md).
 
@@ -410,6 +637,11 @@ def render_sheet(
         Fraction of pixels set to black or white at random (salt and pepper), 0 to 0.2.
     rng : seed or Generator
         For the noise.
+    style : Style, optional
+        Every choice of how the sheet is drawn (captions, layout, title block, tube and board
+        drawing, dimensions, font, degradations); given, it replaces the options above, which
+        must then be left at their defaults. Without it the sheet is the project's own style
+        (``Style()`` with the options above).
 
     Returns
     -------
@@ -426,37 +658,49 @@ def render_sheet(
         raise InvalidInputError(f"model must be a ScaffoldModel; got {type(model).__name__}")
     if not model.components:
         raise InvalidInputError("model has no components to draw")
-    mm_per_px = check_range(mm_per_px, name="mm_per_px", low=0.5, high=50.0)
-    if isinstance(line_px, bool) or int(line_px) != line_px or not 1 <= line_px <= 3:
-        raise InvalidInputError(f"line_px must be an integer from 1 to 3; got {line_px!r}")
-    if jpeg_quality is not None:
-        jpeg_quality = int(check_range(jpeg_quality, name="jpeg_quality", low=10, high=100))
-    blur_px = check_range(blur_px, name="blur_px", low=0.0, high=10.0)
-    skew_deg = check_range(skew_deg, name="skew_deg", low=-10.0, high=10.0)
-    noise = check_range(noise, name="noise", low=0.0, high=0.2)
+    given: dict[str, Any] = {
+        "mm_per_px": mm_per_px, "colour": colour, "line_px": line_px, "separate": separate,
+        "jpeg_quality": jpeg_quality, "blur_px": blur_px, "skew_deg": skew_deg, "noise": noise,
+    }  # fmt: skip
+    if style is None:
+        style = Style(**given)  # validates the options
+    elif not isinstance(style, Style):
+        raise InvalidInputError(f"style must be a Style; got {type(style).__name__}")
+    else:
+        base = Style()
+        odd = [k for k, v in given.items() if v != getattr(base, k)]
+        if odd:
+            raise InvalidInputError(
+                f"give the options {', '.join(odd)} in the style, not beside it"
+            )
     gen = np.random.default_rng(rng)
+    mm_per_px = float(style.mm_per_px)
     s = mm_per_px / 1000.0
     origin = _min_corner(model)
     design = model.transformed(RigidTransform(translation=-origin))
     prims = _primitives(design, s)
     bounds = {v: _bounds(prims[v]) for v in VIEWS}
     dims = _dimensions(design)
-    options = {
-        "mm_per_px": mm_per_px, "colour": colour, "line_px": int(line_px),
-        "separate": separate, "jpeg_quality": jpeg_quality, "blur_px": blur_px,
-        "skew_deg": skew_deg, "noise": noise,
+    jq = None if style.jpeg_quality is None else int(style.jpeg_quality)
+    options: dict[str, Any] = {
+        "mm_per_px": mm_per_px, "colour": style.colour, "line_px": int(style.line_px),
+        "separate": style.separate, "jpeg_quality": jq, "blur_px": float(style.blur_px),
+        "skew_deg": float(style.skew_deg), "noise": float(style.noise),
     }  # fmt: skip
-    if separate:
+    if style != Style(**given):
+        options["style"] = style.changed()
+    degrade = (jq, float(style.blur_px), float(style.skew_deg), float(style.noise), gen)
+    if style.separate:
         images: dict[str, UInt8Array] = {}
         views: dict[str, ViewMap] = {}
         for v in VIEWS:
-            img, vm = _layout(prims, bounds, dims, s, colour, int(line_px), only=v)
-            images[v] = _degrade(img, jpeg_quality, blur_px, skew_deg, noise, gen)
+            img, vm = _layout(prims, bounds, dims, s, style, only=v)
+            images[v] = _degrade(img, *degrade)
             views[v] = vm[v]
-        return Sheet(None, images, views, mm_per_px, origin, design, colour, options)
-    img, vms = _layout(prims, bounds, dims, s, colour, int(line_px), only=None)
-    img = _degrade(img, jpeg_quality, blur_px, skew_deg, noise, gen)
-    return Sheet(img, {}, vms, mm_per_px, origin, design, colour, options)
+        return Sheet(None, images, views, mm_per_px, origin, design, style.colour, options)
+    img, vms = _layout(prims, bounds, dims, s, style, only=None)
+    img = _degrade(img, *degrade)
+    return Sheet(img, {}, vms, mm_per_px, origin, design, style.colour, options)
 
 
 @dataclass
@@ -484,8 +728,7 @@ def _layout(
     bounds: dict[str, tuple[float, float, float, float]],
     dims: _Dims,
     s: float,
-    colour: bool,
-    line_px: int,
+    style: Style,
     only: str | None,
 ) -> tuple[UInt8Array, dict[str, ViewMap]]:
     m = 80  # margin
@@ -501,15 +744,48 @@ def _layout(
     left = 260  # lift dimensions left of the front view
     gap_plan = 140  # caption of the plan view between it and the front view
     gap_side = 140
+    right = 260  # right of the side view
     title_h, title_w = 170, 660
-    if only is None:
+    # room for what a style adds: captions above (a row) or beside (a column), grid bubbles
+    # above the views and left of the plan, a taller title block, a border
+    top = 0
+    if style.caption == "above":
+        top += 70
+    if style.grid:
+        top += 100
+    gap_plan += top
+    if style.caption == "beside":
+        gap_side += 300
+        right += 300
+    if style.grid:
+        left += 100
+    if style.north_arrow:
+        gap_side = max(gap_side, 240)
+    if style.title == "office":
+        title_h, title_w = 230, 700
+    if style.border or style.title == "office":
+        m += 40
+    if only is None and style.projection == "third":
         u_front = m + left - min(fx0, px0) / s
-        v_plan = m + py1 / s
-        v_front = m + h_plan + gap_plan + max(fz1, sz1) / s
+        v_plan = m + top + py1 / s
+        v_front = m + top + h_plan + gap_plan + max(fz1, sz1) / s
         u_side = m + left + w_front + gap_side - sy0 / s
-        width = int(m + left + w_front + gap_side + w_side + max(m, 260))
+        width = int(m + left + w_front + gap_side + w_side + max(m, right))
         width = max(width, int(m + left + w_front + title_w + m))
-        height = int(m + h_plan + gap_plan + h_front + below + title_h + m)
+        height = int(m + top + h_plan + gap_plan + h_front + below + title_h + m)
+        origins = {
+            "front": (u_front, v_front),
+            "plan": (u_front, v_plan),
+            "side": (u_side, v_front),
+        }
+    elif only is None:  # first angle: plan below the front view, side view left of it
+        u_side = m - sy0 / s
+        u_front = m + w_side + gap_side + left - min(fx0, px0) / s
+        v_front = m + top + max(fz1, sz1) / s
+        v_plan = v_front - min(fz0, sz0) / s + below + top + py1 / s
+        width = int(m + w_side + gap_side + left + w_front + max(m, right))
+        width = max(width, int(m + w_side + gap_side + left + title_w + m))
+        height = int(v_plan - py0 / s + 160 + title_h + m)
         origins = {
             "front": (u_front, v_front),
             "plan": (u_front, v_plan),
@@ -517,14 +793,17 @@ def _layout(
         }
     else:
         a0, b0, a1, b1 = bounds[only]
-        extra_left = left if only == "front" else 0
+        extra_left = left if only == "front" else (100 if style.grid and only == "plan" else 0)
+        extra_right = right - 260 if style.caption == "beside" else 0
+        if style.north_arrow and only == "plan":
+            extra_right += 160
         u_o = m + extra_left - a0 / s
-        v_o = m + b1 / s
-        width = int(m + extra_left + (a1 - a0) / s + m)
+        v_o = m + top + b1 / s
+        width = int(m + extra_left + (a1 - a0) / s + m + extra_right)
         width = max(width, 500)
-        height = int(m + (b1 - b0) / s + (below if only != "plan" else 160) + m)
+        height = int(m + top + (b1 - b0) / s + (below if only != "plan" else 160) + m)
         origins = {only: (u_o, v_o)}
-    cv = _Canvas(height, width, colour, line_px, s)
+    cv = _Canvas(height, width, style.colour, int(style.line_px), s, style)
     maps: dict[str, ViewMap] = {}
     for view, (u0, v0) in origins.items():
 
@@ -545,8 +824,13 @@ def _layout(
             float(u0), float(v0), s * 1000.0, box,
         )  # fmt: skip
         _annotate(cv, view, box, to_px, dims, only is None)
+        _decorate(cv, view, box, to_px, dims)
     if only is None:
         _title(cv, width - m - title_w, height - m - title_h, title_w, title_h, s)
+        if style.notes:
+            _notes(cv, width - m - title_w, m)
+    if style.border or (style.title == "office" and only is None):
+        cv2.rectangle(cv.img, (40, 40), (width - 41, height - 41), BLACK, 3)
     return cv.img, maps
 
 
@@ -558,9 +842,16 @@ def _annotate(
     dims: _Dims,
     sheet: bool,
 ) -> None:
-    u_lo, _v_lo, u_hi, v_hi = box
-    cap_v = v_hi + (250 if view != "plan" else 70)
-    cv.text(CAPTIONS[view], ((u_lo + u_hi) / 2, cap_v), CAPTION_FONT_SCALE)
+    u_lo, v_lo, u_hi, v_hi = box
+    caption = cv.style.caption
+    if caption == "below":
+        cap_v = v_hi + (250 if view != "plan" else 70)
+        cv.text(CAPTIONS[view], ((u_lo + u_hi) / 2, cap_v), CAPTION_FONT_SCALE)
+    elif caption == "above":
+        lift = 100 if cv.style.grid else 0
+        cv.text_left(CAPTIONS[view], u_lo - 4, v_lo - 45 - lift, CAPTION_FONT_SCALE)
+    elif caption == "beside":
+        cv.text_left(CAPTIONS[view], u_hi + 40, v_lo + 20, CAPTION_FONT_SCALE)
     if view == "front":
         cols = [float(to_px(np.array([[x, 0.0]]))[0, 0]) for x in dims.columns]
         for a, b in itertools.pairwise(cols):
@@ -577,9 +868,83 @@ def _annotate(
             cv.dim_h(a, b, v_hi + 90, v_hi + 40, (b - a) * cv.s * 1000)
 
 
+def _bubble(cv: _Canvas, centre: tuple[float, float], label: str) -> None:
+    """A grid bubble: a circle with the grid line's label."""
+    c = (round(centre[0]), round(centre[1]))
+    cv2.circle(cv.img, c, 17, BLACK, 2, cv2.LINE_AA)
+    (tw, th), _ = cv2.getTextSize(label, cv.font, 0.7 * cv.font_factor, 2)
+    cv2.putText(cv.img, label, (c[0] - tw // 2, c[1] + th // 2), cv.font,
+                0.7 * cv.font_factor, BLACK, 2, cv2.LINE_AA)  # fmt: skip
+
+
+def _decorate(cv: _Canvas, view: str, box: tuple[int, int, int, int], to_px: Any,
+              dims: _Dims) -> None:  # fmt: skip
+    """What an office adds round a view: grid lines with bubbles (columns ``1 2 3`` over the
+    front view, lines ``A B`` left of the plan and over the side view), a north arrow beside
+    the plan."""
+    u_lo, v_lo, u_hi, _ = box
+    if cv.style.grid:
+        if view in ("front", "side"):
+            values = dims.columns if view == "front" else dims.lines
+            labels = (
+                [str(k + 1) for k in range(len(values))]
+                if view == "front"
+                else [chr(ord("A") + k) for k in range(len(values))]
+            )
+            for x, lab in zip(values, labels, strict=True):
+                u = float(to_px(np.array([[x, 0.0]]))[0, 0])
+                _dashed(cv, np.array([u, v_lo - 12.0]), np.array([u, v_lo - 60.0]))
+                _bubble(cv, (u, v_lo - 78), lab)
+        else:
+            for k, y in enumerate(dims.lines):
+                v = float(to_px(np.array([[0.0, y]]))[0, 1])
+                _dashed(cv, np.array([u_lo - 12.0, v]), np.array([u_lo - 60.0, v]))
+                _bubble(cv, (u_lo - 78, v), chr(ord("A") + k))
+    if cv.style.north_arrow and view == "plan":
+        u, v = u_hi + 90, v_lo + 60
+        tri = np.array([[u, v - 40], [u - 14, v + 10], [u, v], [u + 14, v + 10]], float)
+        cv2.fillPoly(cv.img, [_fx(tri)], BLACK, cv2.LINE_8, _SHIFT)
+        cv.text("N", (u, v - 62), 0.8)
+
+
+def _dashed(cv: _Canvas, p: FloatArray, q: FloatArray) -> None:
+    """A thin dash-dot line (a grid line)."""
+    n = float(np.linalg.norm(q - p))
+    d = (q - p) / max(n, 1e-9)
+    t = 0.0
+    while t < n:
+        cv._line(p + t * d, p + min(t + 10, n) * d, BLACK, 1)
+        t += 16
+
+
+def _notes(cv: _Canvas, u: int, v: int) -> None:
+    """A block of general notes at the sheet's top right."""
+    lines = (
+        "GENERAL NOTES",
+        "1. ALL DIMENSIONS IN mm",
+        "2. TUBES 48.3 OD STEEL",
+        "3. DO NOT SCALE FROM DRAWING",
+        "4. TIES EVERY 4 m",
+    )
+    for k, txt in enumerate(lines):
+        cv.text_left(txt, u, v + 20 + 34 * k, 0.6)
+
+
 def _title(cv: _Canvas, u: int, v: int, w: int, h: int, s: float) -> None:
     cv2.rectangle(cv.img, (u, v), (u + w, v + h), BLACK, 2)
     mm = s * 1000
+    if cv.style.title == "office":
+        rows = (
+            "SCAFFOLD ELEVATIONS AND PLAN",
+            "SCALE 1:50",
+            f"DRG No. {cv.style.drawing_number} REV B",
+            "DIMENSIONS IN mm",
+        )
+        for k, txt in enumerate(rows):
+            cv.text(txt, (u + w / 2, v + 32 + k * 52), 0.9)
+        for k in range(1, len(rows)):
+            cv2.line(cv.img, (u, v + 6 + k * 52), (u + w, v + 6 + k * 52), BLACK, 1)
+        return
     scale = f"SCALE {mm:g} mm/px"
     for k, txt in enumerate(("SCAFFOLD DESIGN", scale, "DIMENSIONS IN mm")):
         cv.text(txt, (u + w / 2, v + 32 + k * 52), 1.0)
