@@ -323,6 +323,8 @@ def _cmd_design(args: argparse.Namespace) -> int:
         con.print(f"  stair {c.id}: {getattr(c.shape, 'n_steps', '?')} steps")
     for problem in res.problems:
         _err.print(f"scaffscan: note: not read: {problem}")
+    for warning in res.warnings:
+        _err.print(f"scaffscan: warning: {warning}")
     con.print(f"  wrote {path}; {time.perf_counter() - t0:.1f} s")
     return 0
 

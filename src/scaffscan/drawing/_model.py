@@ -81,10 +81,14 @@ def checked_file(path: str | os.PathLike[str]) -> tuple[str, Path]:
 @dataclass(frozen=True, eq=False)
 class DesignResult:
     """A design read from drawings: the model and, when read with ``recover``, what could not be
-    read (one sentence each, naming the file); empty when everything was read."""
+    read (one sentence each, naming the file); empty when everything was read. ``warnings``:
+    what was read past without changing the design (a dimension among others that agree which
+    disagrees or has no line, with its pixel position; views told by their layout or the files'
+    order rather than a caption), in strict mode too."""
 
     model: ScaffoldModel
     problems: tuple[str, ...] = ()
+    warnings: tuple[str, ...] = ()
 
 
 def cluster_centres(values: Sequence[float] | FloatArray, tol: float) -> list[float]:

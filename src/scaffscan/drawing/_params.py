@@ -142,8 +142,12 @@ class RasterParams:
     """A dimension's mm per pixel within this fraction of the median agrees with the others."""
     title_agreement: float = 0.01
     """The title block's stated scale within this fraction of the dimensions' is confirmed."""
-    caption_reach: tuple[int, int] = (50, 320)
-    """A caption lies within the first (px) of its view's sides and the second below it."""
+    caption_distance: int = 400
+    """A caption lies at most this far (px) from its view's box: under it, above it or
+    beside it."""
+    caption_under_bonus: int = 30
+    """Pixels taken off a caption's distance to the view it lies under (the usual place):
+    a caption halfway between two views is the one's above it."""
     # --- views ------------------------------------------------------------------------------
     view_pad: int = 6
     """Pixels of margin a view's crop keeps round its drawing."""
@@ -158,6 +162,11 @@ class RasterParams:
     view."""
     mono_view_min_px: int = 120
     """On a monochrome sheet, a connected black piece this wide and high (px) is drawing."""
+    frame_band: int = 8
+    """Pixels from its box's edges within which a border's or a title block's outline lies."""
+    frame_fraction: float = 0.9
+    """A monochrome piece with at least this fraction of its ink in its box's edge band
+    (:attr:`frame_band`) is a frame, no drawing."""
     mono_platform_length: float = 0.4
     """On a monochrome sheet, a solid fill this long (metres) and not stacked (treads) is a
     platform seen on edge."""

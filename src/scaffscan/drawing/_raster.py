@@ -118,8 +118,9 @@ def read_raster_design(
     scales: list[float] = []
     files: list[str] = []
     skews: list[float] = []
+    told: dict[str, str] = {}
     for k, item in enumerate(items):
-        name, scale, skew = _read_image(item, k, views, problems, params)
+        name, scale, skew = _read_image(item, k, len(items), views, told, problems, params)
         if scale is not None:
             scales.append(scale)
         files.append(name)
@@ -139,6 +140,13 @@ def read_raster_design(
     components = build_components(views, problems.items, params)
     if not recover and problems.items:
         raise InvalidInputError(f"{files[0]}: {problems.items[0]}")
+    if not components:
+        found = ", ".join(sorted(views)) or "none"
+        raise InvalidInputError(
+            f"{', '.join(files)}: no scaffold component could be read (views found: {found}); "
+            "a design needs the front, side and plan views with their tubes drawn, captioned "
+            "FRONT VIEW, SIDE VIEW, PLAN VIEW or given one image per view in that order"
+        )
     if components:
         shift = RigidTransform(translation=-design_origin(ScaffoldModel(tuple(components))))
         components = [c.transformed(shift) for c in components]
@@ -150,9 +158,10 @@ def read_raster_design(
             "mm_per_px": s * 1000,
             "skew_deg": skews,
             "views": sorted(views),
+            "views_told_by": dict(sorted(told.items())),
         },
     )
-    return DesignResult(model, tuple(problems.items))
+    return DesignResult(model, tuple(problems.items), tuple(problems.warnings))
 
 
 @dataclass
@@ -162,19 +171,31 @@ class _Problems:
 
     recover: bool
     items: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
 
     def __call__(self, message: str) -> None:
         if not self.recover:
             raise InvalidInputError(message)
         self.items.append(message)
 
+    def warn(self, message: str) -> None:
+        """What was read past without changing the design: kept in either mode."""
+        self.warnings.append(message)
+
 
 def _read_image(
-    item: Any, k: int, views: dict[str, ImageView], problem: _Problems, params: RasterParams
+    item: Any,
+    k: int,
+    n_images: int,
+    views: dict[str, ImageView],
+    told: dict[str, str],
+    problem: _Problems,
+    params: RasterParams,
 ) -> tuple[str, float | None, float]:
-    """Read the ``k``-th image: deskewed, segmented, its views found and named (added to
-    ``views``, the first of each name), its scale from its dimensions. Returns its name, its
-    scale (mm per pixel, ``None`` without a readable dimension) and its skew (degrees)."""
+    """Read the ``k``-th of ``n_images`` images: deskewed, segmented, its views found and
+    named (added to ``views``, the first of each name; how each was told in ``told``), its
+    scale from its dimensions. Returns its name, its scale (mm per pixel, ``None`` without a
+    readable dimension) and its skew (degrees)."""
     name, img = _load_image(item, k)
     img, skew = deskew(img, params)
     m = sheet_masks(img, params)
@@ -187,8 +208,11 @@ def _read_image(
     for u0, v0, u1, v1 in boxes:
         geo[v0:v1, u0:u1] = True
     texts = find_texts(img, m.black, geo, params)
-    scale = sheet_scale(name, img, texts, geo, problem, params)
-    names = name_views(name, boxes, texts, problem, params)
+    scale = sheet_scale(name, img, texts, geo, problem, params, warn=problem.warn)
+    names, how = name_views(name, boxes, texts, problem, params, index=k, n_images=n_images)
+    for vname, by in how.items():
+        if by != "caption" and vname not in views:
+            problem.warn(f"{name}: no caption; the {vname} view told by the {by}")
     for box, vname in zip(boxes, names, strict=True):
         if vname is None or vname in views:
             if vname is not None:
@@ -202,6 +226,7 @@ def _read_image(
             min(box[3] + pad, img.shape[0]),
         )
         views[vname] = ImageView(vname, b, crop_masks(m, b), 0.0, image=k)
+        told[vname] = how.get(vname, "caption")
     return name, scale, skew
 
 

@@ -85,18 +85,26 @@ def find_texts(
                 continue
             crop = img[v : v + h, u : u + w]
             if vertical:
-                crop = np.ascontiguousarray(np.rot90(crop, k=-1))
-            txt, score = _read_text(crop)
+                # read upwards (turned clockwise to level); else downwards
+                txt, score = _read_text(np.ascontiguousarray(np.rot90(crop, k=-1)))
+                if parse_number(txt) is None:
+                    down = _read_text(np.ascontiguousarray(np.rot90(crop, k=1)))
+                    if parse_number(down[0]) is not None:
+                        txt, score = down
+            else:
+                txt, score = _read_text(crop)
             if txt:
                 out.append(Text(txt, score, (u, v, u + w, v + h), vertical))
     return out
 
 
-_NUM = re.compile(r"^\d{2,6}$")
+_NUM = re.compile(r"^[1-9]\d{1,5}$")
 
 
 def parse_number(txt: str) -> int | None:
-    """The whole number of 2-6 digits a text reads as (an O read for a 0), else ``None``."""
+    """The whole number of 2-6 digits a text reads as (an O read for a 0), else ``None``; no
+    leading zero (a length in millimetres has none: ``0002`` is ``2000`` read upside
+    down)."""
     t = txt.replace(" ", "").replace("O", "0").replace("o", "0")
     return int(t) if _NUM.match(t) else None
 
@@ -123,44 +131,78 @@ def _centroid_1d(profile: FloatArray, centre: int, half: int = 3) -> float:
     return float(lo + (w * np.arange(hi - lo)).sum() / w.sum())
 
 
+def _coverage(dark: FloatArray, row: int, lo: int, hi: int) -> float:
+    """The fraction of a row's pixels ``lo:hi`` that are ink (darkness over 0.15)."""
+    seg = dark[row, max(lo, 0) : max(min(hi, dark.shape[1]), 0)]
+    return float((seg > 0.15).mean()) if seg.size else 0.0
+
+
+def _line_rows(box: tuple[int, int, int, int], dark: FloatArray) -> list[tuple[int, int, int]]:
+    """The rows a number's dimension line may run in, with the side its extension lines are
+    sought on (+1 below the line, -1 above): the first full line under the number, the last
+    above it, and a line broken round it (the number inside the line); each (distance from
+    the number, row, side)."""
+    h = dark.shape[0]
+    u0, v0, u1, v1 = box
+    out = []
+    under = [
+        v
+        for v in range(max(v1 - 2, 0), min(h, v1 + 35))
+        if _coverage(dark, v, u0 - 15, u1 + 15) >= 0.9
+    ]
+    if under:
+        out.append((under[0] - v1, under[0], 1))
+    over = [
+        v
+        for v in range(max(v0 - 35, 0), min(h, v0 + 3))
+        if _coverage(dark, v, u0 - 15, u1 + 15) >= 0.9
+    ]
+    if over:
+        out.append((v0 - over[-1], over[-1], -1))
+    inside = [
+        (min(_coverage(dark, v, u0 - 25, u0 - 3), _coverage(dark, v, u1 + 3, u1 + 25)), v)
+        for v in range(max(v0, 0), min(h, v1 + 1))
+    ]
+    best = max(inside, default=(0.0, 0))
+    if best[0] >= 0.9:
+        out.append((0, best[1], 1))
+    return sorted(out)
+
+
+def _along(
+    value: int, box: tuple[int, int, int, int], dark: FloatArray
+) -> tuple[float, float, int] | None:
+    """A horizontal number's dimension: its extension lines' columns and its line's row."""
+    w = dark.shape[1]
+    u0, _, u1, _ = box
+    for _, vl, side in _line_rows(box, dark):
+        for off in (8 * side, -8 * side):
+            r = min(max(vl + off, 0), dark.shape[0] - 1)
+            line = dark[r]
+            left = next((u for u in range(min(u0, w - 1), 0, -1) if line[u] > 0.2), None)
+            right = next((u for u in range(max(u1, 0), w) if line[u] > 0.2), None)
+            if left is not None and right is not None:
+                return _centroid_1d(line, left), _centroid_1d(line, right), vl
+    return None
+
+
 def read_dimension(t: Text, dark: FloatArray) -> Dimension | None:
-    """The dimension line under (or right of) a number and its extension lines."""
+    """The dimension line of a number, its extension lines: the line under, over or through
+    the number (right of, left of or through a vertical one), the extension lines the
+    nearest ink either side of the number beside the line, on its far side from the number
+    first."""
     value = parse_number(t.text)
     if value is None:
         return None
-    h, w = dark.shape
     u0, v0, u1, v1 = t.box
     if not t.vertical:
-        uc = int((u0 + u1) / 2)
-        a, b = max(u0 - 15, 0), min(u1 + 15, w)
-        rows = [(float((dark[v, a:b] > 0.15).mean()), -v) for v in range(v1 - 2, min(h, v1 + 35))]
-        best, vl = max(rows)
-        vl = -vl
-        if best < 0.9:
-            return None
-        r = min(h - 1, vl + 8)
-        line = dark[r]
-        left = next((u for u in range(uc, 0, -1) if line[u] > 0.2), None)
-        right = next((u for u in range(uc, w) if line[u] > 0.2), None)
-        if left is None or right is None:
-            return None
-        return Dimension(
-            float(value), _centroid_1d(line, left), _centroid_1d(line, right), vl, False, t
-        )
-    vc = int((v0 + v1) / 2)
-    a, b = max(v0 - 15, 0), min(v1 + 15, h)
-    cols = [(float((dark[a:b, u] > 0.15).mean()), -u) for u in range(u1 - 2, min(w, u1 + 35))]
-    best, ul = max(cols)
-    ul = -ul
-    if best < 0.9:
+        found = _along(value, (u0, v0, u1, v1), dark)
+    else:
+        found = _along(value, (v0, u0, v1, u1), dark.T)
+    if found is None:
         return None
-    c = max(0, ul - 8)
-    col = dark[:, c]
-    top = next((v for v in range(vc, 0, -1) if col[v] > 0.2), None)
-    bot = next((v for v in range(vc, h) if col[v] > 0.2), None)
-    if top is None or bot is None:
-        return None
-    return Dimension(float(value), _centroid_1d(col, top), _centroid_1d(col, bot), ul, True, t)
+    p0, p1, at = found
+    return Dimension(float(value), p0, p1, at, t.vertical, t)
 
 
 def sheet_scale(
@@ -170,6 +212,8 @@ def sheet_scale(
     views_px: BoolImage,
     problem: Callable[[str], None],
     params: RasterParams,
+    *,
+    warn: Callable[[str], None] | None = None,
 ) -> float | None:
     """A sheet's scale, millimetres per pixel: the annotated lengths over the pixel lengths of
     its dimensions (those within 2 % of their median ratio,
@@ -178,30 +222,47 @@ def sheet_scale(
     no dimension can be read.
 
     ``img`` is the sheet (H, W, 3), ``texts`` its text, ``views_px`` (H, W) the views' boxes
-    (no dimension is drawn inside one). A number with no dimension line, a dimension that
-    disagrees with the others and a title block that disagrees with them are each a
-    ``problem`` (a sentence naming the sheet ``name``).
+    (no dimension is drawn inside one). A number with no dimension line and a dimension that
+    disagrees with the others, where others agree, are each a ``warn`` (a sentence naming the
+    sheet ``name`` and the number's pixel position; ``problem`` where ``warn`` is not given);
+    a title block that disagrees with the dimensions is a ``problem``.
     """
+    warn = problem if warn is None else warn
     dark = (255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float64)) / 255.0
     dark = np.where(views_px, 0.0, dark)
     dims = []
+    lost: list[Text] = []
     for t in texts:
         if parse_number(t.text) is None:
             continue
         dim = read_dimension(t, dark)
         if dim is None or dim.p1 - dim.p0 < params.dimension_min_px:
-            problem(f"{name}: the dimension {t.text!r} at pixel {t.centre} has no line")
+            lost.append(t)
             continue
         dims.append(dim)
     if not dims:
         return None
+    for t in lost:
+        uc, vc = t.centre
+        warn(
+            f"{name}: the number {t.text!r} at pixel ({uc:.0f}, {vc:.0f}) has no dimension "
+            "line; not used for the scale"
+        )
     values = np.array([d.value for d in dims])
     lengths = np.array([d.p1 - d.p0 for d in dims])
     ratio = values / lengths
     good = np.abs(ratio - np.median(ratio)) < params.dimension_agreement * np.median(ratio)
+    if not good.any():
+        problem(f"{name}: no two dimensions agree on the scale; check the dimensions")
+        return None
     for d, g in zip(dims, good, strict=True):
         if not g:
-            problem(f"{name}: the dimension {d.text.text!r} disagrees with the others")
+            uc, vc = d.text.centre
+            warn(
+                f"{name}: the dimension {d.text.text!r} at pixel ({uc:.0f}, {vc:.0f}) reads "
+                f"{d.value / (d.p1 - d.p0):.3f} mm/px, the others "
+                f"{float(np.median(ratio[good])):.3f}; not used for the scale"
+            )
     scale_mm = float(values[good].sum() / lengths[good].sum())
     title = next((t for t in texts if "mm/px" in t.text.replace(" ", "")), None)
     if title is not None:

@@ -25,11 +25,13 @@ from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import FloatArray
 
 __all__ = [
+    "FILE_ORDER",
     "ImageView",
     "align_views",
     "fill_rects",
     "find_view_boxes",
     "finish_view",
+    "layout_names",
     "name_views",
     "read_view",
     "third_angle_names",
@@ -413,6 +415,16 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
         finish_view(sd, params)
 
 
+def _is_frame(piece: BoolImage, params: RasterParams) -> bool:
+    """Whether a connected piece of ink (its box's crop (h, w)) is a frame, a border or a
+    title block's outline: nearly all of it (:attr:`RasterParams.frame_fraction`) within
+    :attr:`RasterParams.frame_band` pixels of its box's edges."""
+    b = params.frame_band
+    inner = piece[b:-b, b:-b] if min(piece.shape) > 2 * b else piece[:0, :0]
+    total = int(np.count_nonzero(piece))
+    return total > 0 and int(np.count_nonzero(inner)) <= (1 - params.frame_fraction) * total
+
+
 def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int, int]]:
     """The boxes (u0, v0, u1, v1) of a sheet's views, largest first, three at most: its
     drawing (in colour, the scaffold's inks and fills; in monochrome, the large black pieces)
@@ -424,8 +436,10 @@ def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int,
         n, lab, stats = label_components(geo.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         for i in range(1, n):
-            w, h = stats[i, 2], stats[i, 3]
-            keep[i] = min(w, h) >= params.mono_view_min_px
+            u, v, w, h = (int(x) for x in stats[i, :4])
+            keep[i] = min(w, h) >= params.mono_view_min_px and not _is_frame(
+                lab[v : v + h, u : u + w] == i, params
+            )
         geo = keep[lab]
     join = params.view_join_px
     d = cv2.dilate(geo.astype(np.uint8), np.ones((join, join), np.uint8))
@@ -451,6 +465,37 @@ def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int,
     return boxes[:3]
 
 
+def _overlap(a: tuple[int, int], b: tuple[int, int]) -> float:
+    """The overlap of two pixel ranges over the shorter one's length (0 to 1)."""
+    lo, hi = max(a[0], b[0]), min(a[1], b[1])
+    return max(0.0, hi - lo) / max(1, min(a[1] - a[0], b[1] - b[0]))
+
+
+def layout_names(boxes: list[tuple[int, int, int, int]]) -> tuple[list[str], str]:
+    """The views of three boxes (u0, v0, u1, v1) from their layout, and which projection:
+    the front view shares its columns with the plan (x) and its rows with the side view (z);
+    the plan above it is third angle (side view right of it), below it first angle (side
+    view left)."""
+    best = (-1.0, 0, 1, 2)
+    for f in range(3):
+        j, k = (i for i in range(3) if i != f)
+        for plan, side in ((j, k), (k, j)):
+            fb, pb, sb = boxes[f], boxes[plan], boxes[side]
+            score = _overlap((fb[0], fb[2]), (pb[0], pb[2])) + _overlap(
+                (fb[1], fb[3]), (sb[1], sb[3])
+            )
+            score -= _overlap((fb[1], fb[3]), (pb[1], pb[3])) + _overlap(
+                (fb[0], fb[2]), (sb[0], sb[2])
+            )
+            if score > best[0]:
+                best = (score, f, plan, side)
+    _, f, plan, side = best
+    out = [""] * 3
+    out[f], out[plan], out[side] = "front", "plan", "side"
+    above = (boxes[plan][1] + boxes[plan][3]) < (boxes[f][1] + boxes[f][3])
+    return out, "third-angle" if above else "first-angle"
+
+
 def third_angle_names(boxes: list[tuple[int, int, int, int]]) -> list[str]:
     """Third-angle layout: plan above the front view, side right of it."""
     cy = [(b[1] + b[3]) / 2 for b in boxes]
@@ -464,40 +509,82 @@ def third_angle_names(boxes: list[tuple[int, int, int, int]]) -> list[str]:
     return out
 
 
+FILE_ORDER = ("front", "side", "plan")
+"""The views of images without captions, one view each, in the order they are given."""
+
+
 def name_views(
     name: str,
     boxes: list[tuple[int, int, int, int]],
     texts: list[Text],
     problem: Callable[[str], None],
     params: RasterParams,
-) -> list[str | None]:
-    """Which view each box (u0, v0, u1, v1) of the sheet ``name`` is: the caption under it,
-    else, on a sheet of three views, the third-angle layout (:func:`third_angle_names`); views
-    without a caption are a ``problem`` either way (``None`` where no layout names them)."""
-    names = [_caption_under(box, texts, params.caption_reach) for box in boxes]
-    if None in names:
-        unknown = [i for i, n in enumerate(names) if n is None]
-        if len(boxes) == 3:
-            lay = third_angle_names(boxes)
-            for i in unknown:
+    *,
+    index: int = 0,
+    n_images: int = 1,
+) -> tuple[list[str | None], dict[str, str]]:
+    """Which view each box (u0, v0, u1, v1) of the image ``name`` is, and how each was told:
+    its caption (``FRONT VIEW`` anywhere near it: under, above, beside; :func:`_captions`);
+    else, on a sheet of three views, their layout (third or first angle,
+    :func:`layout_names`); else, one view to an image among several, the order the images are
+    given in (:data:`FILE_ORDER`, the ``index``-th of ``n_images``). A view none of these
+    names is a ``problem`` (``None``)."""
+    names = _captions(boxes, texts, params)
+    how = {n: "caption" for n in names if n is not None}
+    unknown = [i for i, n in enumerate(names) if n is None]
+    if not unknown:
+        return names, how
+    if len(boxes) == 3:
+        lay, angle = layout_names(boxes)
+        taken = {n for n in names if n is not None}
+        for i in unknown:
+            if lay[i] not in taken:
                 names[i] = lay[i]
+                how[lay[i]] = f"{angle} layout"
+    elif len(boxes) == 1 and n_images > 1 and index < len(FILE_ORDER):
+        names[0] = FILE_ORDER[index]
+        how[FILE_ORDER[index]] = "file order (front, side, plan)"
+    left = [i for i, n in enumerate(names) if n is None]
+    if left:
         problem(
-            f"{name}: {len(unknown)} view(s) without a readable caption"
-            + (" (identified from the layout)" if len(boxes) == 3 else "")
+            f"{name}: {len(left)} view(s) without a readable caption and no layout to tell "
+            "them apart; caption them FRONT VIEW, SIDE VIEW, PLAN VIEW, or give one image per "
+            "view in the order front, side, plan"
         )
-    return names
+    return names, how
 
 
-def _caption_under(
-    box: tuple[int, int, int, int], texts: list[Text], reach: tuple[int, int]
-) -> str | None:
-    """The view the caption under a box names: a text within ``reach`` (50 px) of its sides and
-    (320 px) below it (the last such, where several are)."""
-    side, below = reach
-    cap = None
+def _box_distance(uv: tuple[float, float], box: tuple[int, int, int, int]) -> float:
+    """Pixels from a point (u, v) to a box (0 inside it)."""
+    du = max(box[0] - uv[0], 0.0, uv[0] - box[2])
+    dv = max(box[1] - uv[1], 0.0, uv[1] - box[3])
+    return float(np.hypot(du, dv))
+
+
+def _captions(
+    boxes: list[tuple[int, int, int, int]], texts: list[Text], params: RasterParams
+) -> list[str | None]:
+    """The view each box's caption names: captions (texts naming a view) and boxes paired
+    nearest first (a caption's distance from its box's edge or centre to the view's box, at
+    most :attr:`RasterParams.caption_distance`; a caption under a box nearer by
+    :attr:`RasterParams.caption_under_bonus`), each caption and each box paired once."""
+    pairs = []
     for t in texts:
-        word = t.text.upper().replace(" ", "")
+        view = view_in_caption(t.text.upper().replace(" ", ""), _CAPTION_ORDER)
+        if view is None:
+            continue
+        corners = [(float(t.box[0]), float(t.box[1])), (float(t.box[2]), float(t.box[3]))]
         uc, vc = t.centre
-        if box[0] - side <= uc <= box[2] + side and box[3] <= vc <= box[3] + below:
-            cap = view_in_caption(word, _CAPTION_ORDER) or cap
-    return cap
+        for i, b in enumerate(boxes):
+            d = min(_box_distance(c, b) for c in [*corners, t.centre])
+            if b[0] <= uc <= b[2] and vc >= b[3]:
+                d -= params.caption_under_bonus
+            if d <= params.caption_distance:
+                pairs.append((d, i, id(t), view))
+    names: list[str | None] = [None] * len(boxes)
+    used: set[int] = set()
+    for _, i, tid, view in sorted(pairs, key=lambda p: (p[0], p[1])):
+        if names[i] is None and tid not in used and view not in names:
+            names[i] = view
+            used.add(tid)
+    return names

@@ -89,8 +89,14 @@ def design(
         target = target / "design.json"
     result = read_design(paths, units=units, recover=recover)
     first = paths if isinstance(paths, str | os.PathLike) else next(iter(paths))
+    if not len(result.model):
+        # never an empty design written as if it were one (every reader should have said so)
+        raise InvalidInputError(
+            f"{first}: no scaffold component could be read; nothing written. Check that the "
+            "drawing shows the scaffold's views (docs/drawings.md)"
+        )
     info = InputInfo(path=str(first), format=Path(first).suffix.lower().lstrip("."), n_points=0)
-    extra: dict[str, Any] = {"notes": list(result.problems)}
+    extra: dict[str, Any] = {"notes": [*result.problems, *result.warnings]}
     write_report(Report(result.model, input=info, extra=extra), target)
     return result, target
 
