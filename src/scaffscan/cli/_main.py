@@ -496,13 +496,19 @@ def _add_design(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     """The ``design`` subcommand and its arguments."""
     p = sub.add_parser(
         "design",
-        help="read a design (drawings, DXF, IFC) into design.json",
+        help="read a design (drawings, DXF, PDF, IFC) into design.json",
         description="Read the approved design: one drawing sheet (front, side and plan views) "
-        "or up to three view images, a DXF (2D views or a 3D model) or an IFC, into a 3D design "
+        "or up to three view images (in the order front, side, plan where they have no "
+        "captions), a DXF (2D views or a 3D model), a PDF (vector or scanned) or an IFC, into "
+        "a 3D design "
         "model written as design.json (schema scaffscan.report/1, source design; the design "
         "frame: metres, origin at the scaffold's minimum corner, x along the facade, z up).",
     )
-    p.add_argument("drawings", nargs="+", help="SHEET.png [SIDE.png PLAN.png], DESIGN.dxf or .ifc")
+    p.add_argument(
+        "drawings",
+        nargs="+",
+        help="SHEET.png, or FRONT.png SIDE.png PLAN.png, or DESIGN.dxf, .pdf or .ifc",
+    )
     p.add_argument("--out", required=True, help="design.json to write (or a folder)")
     p.add_argument(
         "--units",

@@ -57,7 +57,7 @@ from scaffscan.errors import InvalidInputError, MissingDependencyError
 from scaffscan.model import TUBE_DIAMETER, Board, Component, ComponentKind, Stair
 from scaffscan.typing import FloatArray
 
-__all__ = ["DXF_UNITS", "read_dxf_design"]
+__all__ = ["DXF_UNITS", "read_2d_entities", "read_dxf_design"]
 
 DXF_UNITS: Mapping[str, float] = MappingProxyType(
     {unit: {**LENGTH_UNITS, "dm": 0.1}[unit] for unit in ("mm", "cm", "dm", "m", "in", "ft")}
@@ -157,7 +157,7 @@ def read_dxf_design(
         comps = _read_3d(ents, problems, params)
         meta["dxf"] = "3d"
     else:
-        comps = _read_2d(ents, problems, meta, params)
+        comps = read_2d_entities(ents, problems, meta, params)
         meta["dxf"] = "2d"
     if not comps:
         raise InvalidInputError(
@@ -314,7 +314,7 @@ def _dimension_scale(
     return scale
 
 
-def _read_2d(
+def read_2d_entities(
     ents: Entities, problems: Problems, meta: dict[str, object], params: DxfParams
 ) -> list[Component]:
     """A sheet's components: its views found and read, tubes matched across them, boards and

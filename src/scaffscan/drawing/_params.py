@@ -160,6 +160,9 @@ class RasterParams:
     dimension_band: float = 0.6
     """A region with at least this fraction of its ink in a 5 px band is a dimension, no
     view."""
+    chain_band: float = 0.7
+    """A region with at least this fraction of its ink in three 5 px bands is a chain of
+    dimensions (an overall one under it), no view."""
     mono_view_min_px: int = 120
     """On a monochrome sheet, a connected black piece this wide and high (px) is drawing."""
     frame_band: int = 8

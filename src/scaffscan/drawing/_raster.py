@@ -210,9 +210,9 @@ def _read_image(
     texts = find_texts(img, m.black, geo, params)
     scale = sheet_scale(name, img, texts, geo, problem, params, warn=problem.warn)
     names, how = name_views(name, boxes, texts, problem, params, index=k, n_images=n_images)
-    for vname, by in how.items():
-        if by != "caption" and vname not in views:
-            problem.warn(f"{name}: no caption; the {vname} view told by the {by}")
+    for told_name, by in how.items():
+        if by != "caption" and told_name not in views:
+            problem.warn(f"{name}: no caption; the {told_name} view told by the {by}")
     for box, vname in zip(boxes, names, strict=True):
         if vname is None or vname in views:
             if vname is not None:

@@ -415,6 +415,20 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
         finish_view(sd, params)
 
 
+def _bands(profile: FloatArray, k: int, width: int = 5) -> float:
+    """The ink in the ``k`` fullest non-overlapping bands ``width`` pixels wide of a
+    profile (n,) (ink per row or column)."""
+    sums = np.convolve(np.asarray(profile, np.float64), np.ones(width), mode="valid")
+    total = 0.0
+    for _ in range(k):
+        if not len(sums) or sums.max() <= 0:
+            break
+        i = int(np.argmax(sums))
+        total += float(sums[i])
+        sums[max(i - width + 1, 0) : i + width] = 0.0
+    return total
+
+
 def _is_frame(piece: BoolImage, params: RasterParams) -> bool:
     """Whether a connected piece of ink (its box's crop (h, w)) is a frame, a border or a
     title block's outline: nearly all of it (:attr:`RasterParams.frame_fraction`) within
@@ -455,10 +469,12 @@ def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int,
             continue
         # a dimension (a long line between its extension lines: blurred, their ink joins
         # into one piece as wide as a view) has most of its ink in a band of a few pixels
-        band = max(
-            float(np.convolve(sub.sum(axis=ax), np.ones(5), mode="valid").max()) for ax in (0, 1)
-        )
+        band = max(_bands(sub.sum(axis=ax), 1) for ax in (0, 1))
         if band >= params.dimension_band * total:
+            continue
+        # a chain of dimensions over an overall one (their lines and extension lines one
+        # piece, as tall as a view): nearly all its ink in a few bands
+        if max(_bands(sub.sum(axis=ax), 3) for ax in (0, 1)) >= params.chain_band * total:
             continue
         boxes.append((u, v, u + w, v + h))
     boxes.sort(key=lambda b: -(b[2] - b[0]) * (b[3] - b[1]))

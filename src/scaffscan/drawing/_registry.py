@@ -1,5 +1,5 @@
 """The design readers by suffix (as :mod:`scaffscan.io` reads clouds): up to three drawing
-images, a DXF or an IFC, one entry point, :func:`read_design_file`."""
+images, a DXF, a PDF or an IFC, one entry point, :func:`read_design_file`."""
 
 from __future__ import annotations
 
@@ -12,6 +12,7 @@ from typing import Protocol
 from scaffscan.drawing._dxf import read_dxf_design
 from scaffscan.drawing._ifc import read_ifc_design
 from scaffscan.drawing._model import DesignResult
+from scaffscan.drawing._pdf import read_pdf_design
 from scaffscan.drawing._raster import read_raster_design
 from scaffscan.errors import InvalidInputError
 
@@ -36,8 +37,13 @@ def _read_ifc(path: str | os.PathLike[str], *, units: str | None, recover: bool)
     return read_ifc_design(path, recover=recover)
 
 
+def _read_pdf(path: str | os.PathLike[str], *, units: str | None, recover: bool) -> DesignResult:
+    """A PDF states its scale (``SCALE 1:50``) and its dimensions: ``units`` is not used."""
+    return read_pdf_design(path, recover=recover)
+
+
 DESIGN_READERS: Mapping[str, DesignReader] = MappingProxyType(
-    {".dxf": read_dxf_design, ".ifc": _read_ifc}
+    {".dxf": read_dxf_design, ".ifc": _read_ifc, ".pdf": _read_pdf}
 )
 """The reader of each single-file design format, by its suffix (lower case)."""
 
@@ -88,7 +94,7 @@ def read_design_file(
         return read_raster_design([str(p) for p in items], recover=recover)
     if len(items) > 1:
         raise InvalidInputError(
-            "give one DXF, IFC or design.json, or up to three drawing images; got "
+            "give one DXF, PDF, IFC or design.json, or up to three drawing images; got "
             + ", ".join(str(p) for p in items)
         )
     path = items[0]
@@ -97,6 +103,6 @@ def read_design_file(
     if reader is None:
         raise InvalidInputError(
             f"{path}: unknown design format {suffix or '(no suffix)'}; expected an image (.png, "
-            ".jpg, .tif), .dxf, .ifc or design.json"
+            ".jpg, .tif), .dxf, .pdf, .ifc or design.json"
         )
     return reader(path, units=units, recover=recover)

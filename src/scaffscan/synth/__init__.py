@@ -3,6 +3,7 @@
 from scaffscan.synth._cad import write_design_dxf, write_design_ifc
 from scaffscan.synth._defects import DEFECTS, inject_defect
 from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet, write_sheet
+from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
@@ -41,5 +42,7 @@ __all__ = [
     "stair_treads",
     "write_design_dxf",
     "write_design_ifc",
+    "write_design_pdf",
+    "write_scanned_pdf",
     "write_sheet",
 ]
