@@ -250,16 +250,38 @@ def test_not_a_drawing(tmp_path):
 
 
 @pytest.mark.slow
-def test_unreadable_caption_strict_and_recover(read):
+def test_unreadable_caption_is_told_by_the_layout(read):
+    """A view whose caption is lost is told by the sheet's third-angle layout, in strict mode
+    too (issue 17), and the result says so."""
     truth, _, _, sheet = read["stair_2x2"]
     img = sheet.image.copy()
     box = sheet.views["side"].box
     img[box[3] + 200 : box[3] + 300, box[0] - 60 : box[2] + 60] = 255  # the caption wiped
-    with pytest.raises(InvalidInputError, match="caption"):
+    res = read_raster_design(img)
+    assert res.problems == ()
+    assert [w for w in res.warnings if "caption" in w] == [
+        "image 1: no caption; the side view told by the third-angle layout"
+    ]
+    assert res.model.metadata["views_told_by"] == {
+        "front": "caption",
+        "plan": "caption",
+        "side": "third-angle layout",
+    }
+    assert res.model.counts() == truth.counts()
+
+
+@pytest.mark.slow
+def test_one_view_image_without_caption_alone_is_an_error(read):
+    """One image of one view, no caption, nothing to tell it by: strict, an error naming the
+    fix; there is no layout and no order of files."""
+    _, _, _, sheet = read["stair_2x2"]
+    img = sheet.image.copy()
+    f = sheet.views["front"].box
+    img[: f[1] - 5] = 255  # the plan and its caption gone
+    img[:, f[2] + 60 :] = 255  # the side view, the title block gone
+    img[f[3] + 200 :] = 255  # the front view's caption gone
+    with pytest.raises(InvalidInputError, match="caption them FRONT VIEW"):
         read_raster_design(img)
-    res = read_raster_design(img, recover=True)
-    assert any("caption" in p for p in res.problems)
-    assert res.model.counts() == truth.counts()  # the layout still tells the views apart
 
 
 @pytest.mark.slow

@@ -125,3 +125,105 @@ def test_write_sheet_png_jpeg_and_separate(tmp_path, model, sheet):
 def test_bad_options(model, kw):
     with pytest.raises(InvalidInputError):
         render_sheet(model, **kw)
+
+
+# --- styles (issue 17) ------------------------------------------------------------------------
+
+
+def test_the_default_style_is_the_projects_own_sheet(model, sheet):
+    from scaffscan.synth import Style
+
+    same = render_sheet(model, style=Style())
+    assert np.array_equal(same.image, sheet.image)
+    assert same.views["front"] == sheet.views["front"]
+    assert "style" not in same.options
+
+
+def test_random_styles_are_reproducible_valid_and_varied():
+    from scaffscan.synth import Style
+
+    assert Style.random(7) == Style.random(7)
+    styles = [Style.random(k) for k in range(40)]
+    # every option of every choice is drawn somewhere in 40 styles
+    for name in ("caption", "tube", "board", "dim_end", "dim_text", "projection", "title"):
+        assert len({getattr(s, name) for s in styles}) >= 2, name
+    assert all(2.0 <= s.mm_per_px <= 10.0 for s in styles)
+    assert {s.separate for s in styles} == {True, False}
+
+
+def _ink_rows(img, u0, u1, v0, v1):
+    """Rows (absolute) holding dark pixels in a window of an image."""
+    win = img[max(v0, 0) : v1, max(u0, 0) : u1].min(axis=2) < 100
+    return np.flatnonzero(win.any(axis=1)) + max(v0, 0)
+
+
+@pytest.mark.parametrize("caption", ["below", "above", "beside", "absent"])
+def test_captions_lie_where_the_style_says(model, caption):
+    from scaffscan.synth import Style
+
+    sh = render_sheet(model, style=Style(caption=caption, separate=True))
+    img, box = sh.images["front"], sh.views["front"].box
+    u0, v0, u1, v1 = box
+    above = _ink_rows(img, u0, u0 + 300, v0 - 80, v0 - 10)
+    below = _ink_rows(img, u0, u1, v1 + 230, v1 + 270)
+    beside = _ink_rows(img, u1 + 30, img.shape[1], v0, v0 + 40)
+    assert (len(above) > 0) == (caption == "above")
+    assert (len(below) > 0) == (caption == "below")
+    assert (len(beside) > 0) == (caption == "beside")
+
+
+def test_first_angle_puts_the_plan_below_and_the_side_left(model):
+    from scaffscan.synth import Style
+
+    sh = render_sheet(model, style=Style(projection="first"))
+    f, p, s = sh.views["front"], sh.views["plan"], sh.views["side"]
+    assert p.box[1] > f.box[3]
+    assert s.box[2] < f.box[0]
+    assert p.u0 == f.u0
+    assert s.v0 == f.v0
+
+
+@pytest.mark.parametrize("tube", ["outline", "filled", "centre"])
+def test_tubes_drawn_as_the_style_says(model, tube):
+    from scaffscan.synth import Style
+
+    sh = render_sheet(model, style=Style(tube=tube))
+    up = next(c for c in sh.model.of_kind("upright"))
+    u, v = sh.views["front"].to_pixel([[up.shape.centre[0], 1.0]])[0]
+    row = _blue(sh.image)[round(v), int(u) - 12 : int(u) + 13]
+    cols = np.flatnonzero(row) - 12 + int(u)
+    half = TUBE_DIAMETER / 2 / 0.004
+    on_axis = bool(np.any(np.abs(cols - u) <= 1))
+    on_edge = bool(np.any(np.abs(cols - (u - half)) <= 1))
+    assert on_axis == (tube != "outline")
+    assert on_edge == (tube != "centre")
+
+
+def test_office_sheet_states_the_scale_as_a_ratio(model):
+    from scaffscan.synth import Style
+
+    sh = render_sheet(model, style=Style(title="office", border=True, notes=True, grid=True,
+                                         north_arrow=True))  # fmt: skip
+    plain = render_sheet(model)
+    assert sh.image.shape[0] > plain.image.shape[0]
+    # the border: a dark frame 40 px inside the edges
+    assert (sh.image[40:-40, 40].min(axis=1) < 100).mean() > 0.95
+    assert sh.options["style"]["title"] == "office"
+
+
+@pytest.mark.parametrize(
+    "kw",
+    [{"caption": "left"}, {"tube": "dashed"}, {"font": 99}, {"mm_per_px": 100.0}, {"line_px": 4}],
+)
+def test_bad_styles(kw):
+    from scaffscan.synth import Style
+
+    with pytest.raises(InvalidInputError):
+        Style(**kw)
+
+
+def test_a_style_and_loose_options_together_are_refused(model):
+    from scaffscan.synth import Style
+
+    with pytest.raises(InvalidInputError, match="in the style"):
+        render_sheet(model, style=Style(), colour=False)

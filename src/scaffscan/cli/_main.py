@@ -322,9 +322,9 @@ def _cmd_design(args: argparse.Namespace) -> int:
     for c in m.of_kind("stair"):
         con.print(f"  stair {c.id}: {getattr(c.shape, 'n_steps', '?')} steps")
     for problem in res.problems:
-        _err.print(f"scaffscan: note: not read: {problem}")
+        _err.print(f"scaffscan: note: not read: {problem}", soft_wrap=True)
     for warning in res.warnings:
-        _err.print(f"scaffscan: warning: {warning}")
+        _err.print(f"scaffscan: warning: {warning}", soft_wrap=True)
     con.print(f"  wrote {path}; {time.perf_counter() - t0:.1f} s")
     return 0
 
