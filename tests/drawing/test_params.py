@@ -75,7 +75,7 @@ def test_raster_defaults_are_the_readers_and_no_ring_means_no_upright(small, tmp
 
 
 def test_the_registry_dispatches_by_suffix(small, tmp_path):
-    assert set(DESIGN_READERS) == {".dxf", ".ifc"}
+    assert set(DESIGN_READERS) == {".dxf", ".ifc", ".pdf"}
     assert ".png" in RASTER_SUFFIXES
     assert ".jpg" in RASTER_SUFFIXES
     dxf = tmp_path / "d.dxf"

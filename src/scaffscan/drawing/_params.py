@@ -181,6 +181,12 @@ class RasterParams:
     bridge_reach: float = 0.5
     """On a blurred monochrome sheet, a horizontal tube's end reaches an upright line this
     close (metres)."""
+    filled_weight: float = 0.6
+    """Tubes are drawn as filled bars where their ink's line weight is at least this fraction
+    of a tube's drawn width."""
+    paired_ink: float = 0.3
+    """Tubes are drawn as single centre lines where less than this fraction of their ink has
+    ink a tube's width across it (outlines: nearly all)."""
     # --- lines ------------------------------------------------------------------------------
     skew_max_deg: float = 3.0
     """Lines within this of the image axes (degrees) give the deskew angle."""

@@ -193,13 +193,59 @@ def _classify_mono_fills(v: ImageView, params: RasterParams) -> None:
     m.tube = (m.tube & ~drop) | (keep & m.black)
 
 
+def tube_drawing(mask: BoolImage, width_px: float, params: RasterParams) -> str:
+    """How a view's tubes are drawn (their ink ``mask`` (H, W), a tube ``width_px`` wide):
+    ``"outline"`` (two edge lines a tube width apart), ``"filled"`` (bars a tube width thick:
+    the ink's line weight at least :attr:`RasterParams.filled_weight` of the width) or
+    ``"centre"`` (single lines: under :attr:`RasterParams.paired_ink` of the ink has ink a
+    tube width across it, along a row or a column)."""
+    if not mask.any():
+        return "outline"
+    if line_weight(mask) >= params.filled_weight * width_px:
+        return "filled"
+    w = max(1, round(width_px))
+    m8 = mask.astype(np.uint8)
+    paired = total = 0
+    # the rows' lines with a partner a tube width up or down, the columns' left or right
+    for axis, kernel in ((0, (1, 9)), (1, (9, 1))):
+        lines = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones(kernel, np.uint8)) > 0
+        near = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        partner = np.roll(near, w, axis=axis) | np.roll(near, -w, axis=axis)
+        paired += int((partner & lines).sum())
+        total += int(lines.sum())
+    if not total:
+        return "outline"
+    return "centre" if paired / total < params.paired_ink else "outline"
+
+
+def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
+    """A view's tube lines (``m.tube``, ``m.core``, in place) drawn as outlines: the edges of
+    filled bars (their ink ``m.ink`` too); single centre lines widened to a tube's width
+    first (their ink kept: a tube seen end on is drawn as a circle of its radius, which
+    :func:`~scaffscan.drawing._raster_tubes.ring_ratio` finds as it finds an outline's)."""
+    tube = m.tube.astype(np.uint8)
+    if kind == "centre":
+        d = max(3, round(width_px) | 1)
+        tube = cv2.dilate(tube, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d)))
+    edge = (tube > 0) & ~(cv2.erode(tube, np.ones((3, 3), np.uint8)) > 0)
+    m.tube = edge
+    m.core = edge
+    if kind == "filled":
+        m.ink = np.where(edge, np.float32(1.0), np.float32(0.0)).astype(np.float32)
+
+
 def read_view(v: ImageView, params: RasterParams) -> None:
     """Read a view (its scale ``v.s`` set): its line weight, its tubes' pixel centrelines, its
     board, base plate and tread fills, its stringers, and its reference pixel (the minimum
-    centreline end or board corner: the view's origin)."""
+    centreline end or board corner: the view's origin). Tubes drawn as filled bars or as
+    centre lines (:func:`tube_drawing`) are read as their outlines."""
     m = v.masks
     if not m.colour:
         _classify_mono_fills(v, params)
+    else:
+        kind = tube_drawing(m.tube, TUBE_DIAMETER / v.s, params)
+        if kind != "outline":
+            _as_outlines(m, kind, TUBE_DIAMETER / v.s)
     # the line weight: of the lines' cores where known (a blurred line's mask is wider)
     v.weight = line_weight(m.tube if m.core is None or not m.core.any() else m.core)
     wpx = TUBE_DIAMETER / v.s
