@@ -226,7 +226,8 @@ def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
     tube = m.tube.astype(np.uint8)
     if kind == "centre":
         d = max(3, round(width_px) | 1)
-        tube = cv2.dilate(tube, cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d)))
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
+        tube = np.asarray(cv2.dilate(tube, disc), dtype=np.uint8)
     edge = (tube > 0) & ~(cv2.erode(tube, np.ones((3, 3), np.uint8)) > 0)
     m.tube = edge
     m.core = edge
