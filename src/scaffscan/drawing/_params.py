@@ -111,6 +111,12 @@ class RasterParams:
     """Grey levels of red and of green over blue above which a pixel is platform fill."""
     toe_excess: int = 70
     """Grey levels of green over blue and red above which a pixel is toe-board fill."""
+    hatch_fraction: float = 0.5
+    """A colour board fill's piece covering less than this fraction of its box is a hatch in
+    the board's colour (made solid, :attr:`hatch_close`)."""
+    hatch_close: int = 9
+    """Pixels over which a hatch's lines are closed into one fill (the hatch's pitch and
+    more)."""
     stair_excess: tuple[int, int] = (90, 90)
     """Grey levels of red over green and over blue above which a pixel is stair ink."""
     bluer_below: int = 160
@@ -175,6 +181,9 @@ class RasterParams:
     platform seen on edge."""
     align_tol: float = 0.03
     """Views are aligned on their shared centrelines within this (metres)."""
+    align_reach: float = 0.25
+    """The plan's x is first shifted by up to this (metres) onto the front view's uprights
+    (where its own origin lies off: no base plate fill in plan)."""
     fill_cover: float = 0.8
     """A gap between collinear segments is bridged where a fill lies along this fraction of
     it."""

@@ -118,6 +118,8 @@ def _colour_masks(
     red_over_blue, green_over_blue = p.platform_excess
     platform = (cv2.subtract(r, b) > red_over_blue) & (cv2.subtract(g, b) > green_over_blue)
     toe = cv2.subtract(g, cv2.max(b, r)) > p.toe_excess
+    platform = _unhatched(platform, p)
+    toe = _unhatched(toe, p)
     tube = (blue > thr) & (b > p.tube_blue)
     pure = tube.copy()
     red_over_green, red_over_blue = p.stair_excess
@@ -126,7 +128,7 @@ def _colour_masks(
     if not _is_sharp(img, np.asarray(mn, np.uint8), p):
         line = _add_faded_lines(img, bgr, mn, tube, stair, p)
     saturation, brightest, darkest = p.base_grey
-    grey = (sat < saturation) & (mx < brightest) & (mn > darkest)
+    grey = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
     # a base plate is a fill, not the thin greyish seam blur leaves along a line
     grey = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
     base = grey & ~tube
@@ -139,6 +141,28 @@ def _colour_masks(
     core = tube & (line | pure)
     ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
     return Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
+
+
+def _unhatched(mask: BoolImage, p: RasterParams) -> BoolImage:
+    """A board mask (H, W) with its hatched pieces made solid: a piece covering less than
+    :attr:`RasterParams.hatch_fraction` of its box (a hatch in the board's colour, not a fill)
+    closed over the hatch's pitch (:attr:`RasterParams.hatch_close` px) and filled inside its
+    outer contour; solid fills as they are."""
+    n, lab, stats = label_components(mask.astype(np.uint8), connectivity=8)
+    hollow = [
+        i
+        for i in range(1, n)
+        if stats[i, 4] >= 40 and stats[i, 4] < p.hatch_fraction * stats[i, 2] * stats[i, 3]
+    ]
+    if not hollow:
+        return mask
+    k = p.hatch_close
+    sel = np.isin(lab, hollow).astype(np.uint8)
+    sel = cv2.morphologyEx(sel, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
+    contours, _ = cv2.findContours(sel, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
+    out = mask.astype(np.uint8)
+    cv2.drawContours(out, contours, -1, 1, thickness=-1)
+    return np.asarray(out > 0)
 
 
 def _add_faded_lines(

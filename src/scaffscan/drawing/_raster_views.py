@@ -418,14 +418,30 @@ def _offsets(view: ImageView, orient: str) -> list[float]:
     return [float(s.p[ax]) for s in view.tubes if s.orient == orient]
 
 
-def _median_shift(ref: list[float], other: list[float], tol: float) -> float:
-    """Median of (other - nearest ref) over the values of ``other`` within ``tol`` of one."""
+def _median_shift(ref: list[float], other: list[float], tol: float, reach: float = 0.0) -> float:
+    """Median of (other - nearest ref) over the values of ``other`` within ``tol`` of one,
+    after the coarse shift (within ``reach``) that brings the most of them within ``tol``
+    (none where ``reach`` is 0; the smaller of equals)."""
     if not ref or not other:
         return 0.0
     r = np.asarray(ref)
-    d = [o - float(r[np.argmin(np.abs(r - o))]) for o in other]
+    o_arr = np.asarray(other)
+    coarse = 0.0
+    if reach > 0:
+        cands = (o_arr[:, None] - r[None, :]).ravel()
+        cands = np.concatenate([[0.0], cands[np.abs(cands) <= reach]])
+
+        def hits(c: float) -> int:
+            return int((np.abs(o_arr[:, None] - c - r[None, :]).min(axis=1) <= tol).sum())
+
+        best = max(hits(float(c)) for c in cands)
+        # the shift the most values agree with; of those, the nearest to none
+        coarse = min((float(c) for c in cands if hits(float(c)) == best), key=abs)
+        if hits(0.0) == best:
+            coarse = 0.0
+    d = [o - coarse - float(r[np.argmin(np.abs(r - o + coarse))]) for o in other]
     near = [x for x in d if abs(x) <= tol]
-    return float(np.median(near)) if near else 0.0
+    return coarse + (float(np.median(near)) if near else 0.0)
 
 
 def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
@@ -436,7 +452,9 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
         return
     tol = params.align_tol
     if pl is not None:
-        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol)
+        # the plan's origin may lie off the front view's (a base plate drawn as an outline
+        # or a hatch gives no fill corner there): the x shift most uprights agree with
+        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol, params.align_reach)
         pl.u_ref += d / pl.s
         finish_view(pl, params)
     if sd is not None:
@@ -457,7 +475,7 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
             pl.v_ref -= d / pl.s
             finish_view(pl, params)
         elif pl is not None:
-            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol)
+            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol, params.align_reach)
             sd.u_ref += d / sd.s
         finish_view(sd, params)
 
