@@ -117,12 +117,14 @@ def _truth(spec: dict[str, Any]) -> ScaffoldModel:
     return model.transformed(RigidTransform(translation=-design_origin(model)))
 
 
-def _read(paths: list[Path]) -> tuple[Any, float]:
+def _read(paths: list[Path]) -> tuple[Any, float, float]:
+    """The design read (recover) from the files; its wall and CPU seconds (the CPU time is
+    the figure to trust on a shared, loaded machine)."""
     from scaffscan.pipeline import read_design
 
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     res = read_design([str(p) for p in paths], recover=True)
-    return res, time.perf_counter() - t0
+    return res, time.perf_counter() - t0, time.process_time() - c0
 
 
 def _row(kind: str, name: str, spec: dict[str, Any], style: Style | None,
@@ -133,7 +135,7 @@ def _row(kind: str, name: str, spec: dict[str, Any], style: Style | None,
     with tempfile.TemporaryDirectory() as tmp:
         try:
             paths = write(truth, Path(tmp))
-            res, seconds = _read(paths)
+            res, seconds, cpu = _read(paths)
         except Exception as exc:  # a benchmark records the failure and goes on
             row.update(ok=False, counts_right=False, views_identified=False,
                        error=f"{type(exc).__name__}: {exc}"[:300],
@@ -142,7 +144,8 @@ def _row(kind: str, name: str, spec: dict[str, Any], style: Style | None,
     views = res.model.metadata.get("views", ["front", "plan", "side"])
     mm_px = 4.0 if style is None else float(style.mm_per_px)
     sc = score(res.model, truth)
-    row.update(ok=True, read_seconds=round(seconds, 2), problems=list(res.problems)[:5],
+    row.update(ok=True, read_seconds=round(seconds, 2), read_cpu_seconds=round(cpu, 2),
+               problems=list(res.problems)[:5],
                warnings=list(res.warnings)[:5], mm_per_px=mm_px,
                views_identified=sorted(views) == ["front", "plan", "side"],
                told_by=res.model.metadata.get("views_told_by"), **sc)  # fmt: skip
@@ -196,6 +199,8 @@ def _summary(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "board_length_mm": mean(ok, "board_length_mm"),
             "read_seconds_max": max((r["read_seconds"] for r in ok), default=None),
             "read_seconds_mean": mean(ok, "read_seconds"),
+            "read_cpu_seconds_max": max((r["read_cpu_seconds"] for r in ok), default=None),
+            "read_cpu_seconds_mean": mean(ok, "read_cpu_seconds"),
         }
 
     return {
@@ -213,6 +218,7 @@ def _markdown(rows: list[dict[str, Any]], summary: dict[str, Any]) -> str:
         "sheets", "counts_exact", "counts_exact_fraction", "views_identified", "failed",
         "tube_length_mm", "tube_position_mm", "tube_length_mm_at_4", "tube_position_mm_at_4",
         "board_position_mm", "board_length_mm", "read_seconds_mean", "read_seconds_max",
+        "read_cpu_seconds_mean", "read_cpu_seconds_max",
     )  # fmt: skip
     lines = ["| set | " + " | ".join(keys) + " |", "|" + " --- |" * (len(keys) + 1)]
     for name, s in summary.items():
@@ -263,7 +269,8 @@ def main(argv: list[str] | None = None) -> int:
         rows.append(row)
         state = ("ok   " if row.get("counts_right") else "WRONG") if row.get("ok") else "FAIL "
         print(f"{row['part']:<11} {row['name'][:38]:<38} {state} "
-              f"{row.get('read_seconds', '-')} s", flush=True)  # fmt: skip
+              f"{row.get('read_seconds', '-')} s (cpu {row.get('read_cpu_seconds', '-')} s)",
+              flush=True)  # fmt: skip
 
     if "single" in parts:
         names = QUICK_SINGLE if args.quick else tuple(SINGLE_CHOICES)
