@@ -1,5 +1,7 @@
 """Raster design sheets read back into the design they were drawn from (issue 5)."""
 
+import zlib
+
 import cv2
 import numpy as np
 import pytest
@@ -294,3 +296,55 @@ def test_monochrome_sheet_reads_as_its_colour_twin(read):
     assert m.unmatched_detected == ()
     assert m.unmatched_truth == ()
     assert max(abs(p.deviations["centre"]) for p in m.pairs if p.family == "board") <= 0.005
+
+
+# --- other offices' styles (issue 17) ---------------------------------------------------------
+
+STYLES = {
+    "caption_above": {"caption": "above"},
+    "caption_beside": {"caption": "beside"},
+    "caption_absent": {"caption": "absent"},
+    "first_angle": {"projection": "first"},
+    "first_angle_absent": {"projection": "first", "caption": "absent"},
+    "numbers_below": {"dim_text": "below", "dim_end": "tick"},
+    "numbers_inside_down": {"dim_text": "inside", "vertical_text": "down", "dim_end": "dot"},
+    "office": {
+        "title": "office",
+        "border": True,
+        "grid": True,
+        "notes": True,
+        "north_arrow": True,
+        "font": 3,
+    },
+    "office_mono": {"title": "office", "border": True, "colour": False},
+    "boards_hatched": {"board": "hatch"},
+    "views_above": {"separate": True, "caption": "above"},
+    "views_bare": {"separate": True, "caption": "absent"},
+}
+"""Style choices the reader reads exactly (docs/drawings.md lists those it does not)."""
+TOLD_BY = {
+    "caption_absent": "third-angle layout",
+    "first_angle_absent": "first-angle layout",
+    "views_bare": "file order (front, side, plan)",
+}
+
+
+@pytest.mark.slow  # each sheet read back takes seconds
+@pytest.mark.parametrize("name", list(STYLES))
+def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
+    from scaffscan.synth import Style
+
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    spec = {"n_bays": int(rng.integers(2, 4)), "n_lifts": 2, "stair": True, "rng": 1}
+    truth = _truth(generate_scaffold(**spec))
+    sheet = render_sheet(truth, style=Style(**STYLES[name]), rng=1)
+    paths = write_sheet(sheet, tmp_path / "sheet.png")
+    res = read_raster_design([str(p) for p in paths])
+    assert res.problems == ()
+    assert res.model.counts() == truth.counts()
+    _, tubes, boards = _errors(truth, res.model)
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.003
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.006
+    assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
+    told = res.model.metadata["views_told_by"]
+    assert set(told.values()) == {TOLD_BY.get(name, "caption")}
