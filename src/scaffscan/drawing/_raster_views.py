@@ -451,10 +451,15 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
     if fr is None:
         return
     tol = params.align_tol
+    # a colour plan without base plate fills (drawn as outlines or hatched) has its origin
+    # off the front view's: the coarse shift most centrelines agree with first
+    reach = (
+        params.align_reach
+        if pl is not None and pl.masks.colour and not pl.fills.get("base")
+        else 0.0
+    )
     if pl is not None:
-        # the plan's origin may lie off the front view's (a base plate drawn as an outline
-        # or a hatch gives no fill corner there): the x shift most uprights agree with
-        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol, params.align_reach)
+        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol, reach)
         pl.u_ref += d / pl.s
         finish_view(pl, params)
     if sd is not None:
@@ -475,7 +480,7 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
             pl.v_ref -= d / pl.s
             finish_view(pl, params)
         elif pl is not None:
-            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol, params.align_reach)
+            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol, reach)
             sd.u_ref += d / sd.s
         finish_view(sd, params)
 
