@@ -348,3 +348,51 @@ def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
     told = res.model.metadata["views_told_by"]
     assert set(told.values()) == {TOLD_BY.get(name, "caption")}
+
+
+@pytest.mark.parametrize("tube", ["outline", "filled", "centre"])
+def test_how_tubes_are_drawn_is_told_from_their_ink(tube):
+    from scaffscan.drawing._params import RasterParams
+    from scaffscan.drawing._raster_views import tube_drawing
+    from scaffscan.model import TUBE_DIAMETER
+    from scaffscan.synth import Style
+
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=6)
+    sheet = render_sheet(model, style=Style(tube=tube))
+    masks = sheet_masks(sheet.image)
+    assert tube_drawing(masks.tube, TUBE_DIAMETER / 0.004, RasterParams()) == tube
+
+
+def test_views_told_by_layout_in_either_projection():
+    from scaffscan.drawing._raster_views import layout_names
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        w_f, h_f, w_s, h_p = (int(x) for x in rng.integers(200, 900, 4))
+        g = int(rng.integers(60, 300))
+        front = (1000, 1000, 1000 + w_f, 1000 + h_f)
+        third = [front, (1000, 1000 - g - h_p, 1000 + w_f, 1000 - g),
+                 (1000 + w_f + g, 1000, 1000 + w_f + g + w_s, 1000 + h_f)]  # fmt: skip
+        first = [front, (1000, 1000 + h_f + g, 1000 + w_f, 1000 + h_f + g + h_p),
+                 (1000 - g - w_s, 1000, 1000 - g, 1000 + h_f)]  # fmt: skip
+        for boxes, angle in ((third, "third-angle"), (first, "first-angle")):
+            order = rng.permutation(3)
+            names, told = layout_names([boxes[i] for i in order])
+            assert [names[list(order).index(i)] for i in range(3)] == ["front", "plan", "side"]
+            assert told == angle
+
+
+def test_a_caption_goes_to_the_view_nearest_it():
+    from scaffscan.drawing._params import RasterParams
+    from scaffscan.drawing._raster_text import Text
+    from scaffscan.drawing._raster_views import _captions
+
+    plan = (100, 100, 900, 400)
+    front = (100, 540, 900, 1400)
+    # the plan's caption under it, halfway to the front view: the plan's (under wins a tie)
+    under = Text("PLAN VIEW", 0.9, (400, 455, 600, 485), False)
+    # the front view's caption above it at its top left
+    above = Text("FRONT VIEW", 0.9, (100, 500, 300, 530), False)
+    assert _captions([plan, front], [under, above], RasterParams()) == ["plan", "front"]
+    far = Text("SIDE VIEW", 0.9, (3000, 3000, 3200, 3030), False)
+    assert _captions([plan, front], [far], RasterParams()) == [None, None]
