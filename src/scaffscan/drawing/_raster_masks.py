@@ -157,8 +157,8 @@ def _unhatched(mask: BoolImage, p: RasterParams) -> BoolImage:
     if not hollow:
         return mask
     k = p.hatch_close
-    sel = np.isin(lab, hollow).astype(np.uint8)
-    sel = cv2.morphologyEx(sel, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
+    picked = np.isin(lab, hollow).astype(np.uint8)
+    sel = np.asarray(cv2.morphologyEx(picked, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8)))
     contours, _ = cv2.findContours(sel, cv2.RETR_EXTERNAL, cv2.CHAIN_APPROX_SIMPLE)
     out = mask.astype(np.uint8)
     cv2.drawContours(out, contours, -1, 1, thickness=-1)
