@@ -317,11 +317,11 @@ STYLES = {
         "font": 3,
     },
     "office_mono": {"title": "office", "border": True, "colour": False},
-    "boards_hatched": {"board": "hatch"},
     "views_above": {"separate": True, "caption": "above"},
     "views_bare": {"separate": True, "caption": "absent"},
 }
-"""Style choices the reader reads exactly (docs/drawings.md lists those it does not)."""
+"""Style choices the reader reads exactly (docs/drawings.md lists those it does not: tubes as
+filled bars or centre lines, boards hatched or outlined, monochrome one view per image)."""
 TOLD_BY = {
     "caption_absent": "third-angle layout",
     "first_angle_absent": "first-angle layout",
