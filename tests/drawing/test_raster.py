@@ -343,8 +343,11 @@ def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
     assert res.problems == ()
     assert res.model.counts() == truth.counts()
     _, tubes, boards = _errors(truth, res.model)
-    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= 0.003
-    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= 0.006
+    # one view per image: no sheet frame shared by the views (each aligned on the others'
+    # centrelines alone), a few millimetres less exact
+    length_tol, position_tol = (0.004, 0.008) if STYLES[name].get("separate") else (0.003, 0.006)
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= length_tol
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= position_tol
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
     told = res.model.metadata["views_told_by"]
     assert set(told.values()) == {TOLD_BY.get(name, "caption")}
