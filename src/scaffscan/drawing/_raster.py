@@ -3,11 +3,15 @@
 The method of the design-compliance study, without its hand step and its board bias:
 
 1. Deskew: the dominant angle of the long lines (probabilistic Hough), rotated back.
-2. Views: the connected drawing regions (colour, or in monochrome the large black components);
-   which is which from their captions (read by OCR), else from the third-angle layout.
-3. Dimensions: each number (OCR) matched to the dimension line under (or right of) it and to its
-   two extension lines; the scale is the annotated length over the pixel length (over all
-   dimensions; the title block's scale a check).
+2. Views: the connected drawing regions (colour, or in monochrome the large black components,
+   frames left out); which is which from their captions (read by OCR; under, above or beside
+   a view), else from the third- or first-angle layout, else (one view per image) the order
+   the images are given in, front, side, plan (said in the warnings).
+3. Dimensions: each number (OCR; vertical ones read either way up) matched to the dimension
+   line under, over or through it (right of, left of or through a vertical one) and to its two
+   extension lines; the scale is the annotated length over the pixel length (over the
+   dimensions that agree; one that disagrees or has no line a warning; the title block's
+   scale a check).
 4. Per view: segmentation by colour (tube, platform, toe-board, stair, base plate), Canny +
    probabilistic Hough, each line refined by least squares on its pixels (along the view's axes
    where within a degree of them), the two edges of a tube paired into one centreline
