@@ -1,5 +1,7 @@
 """Raster design sheets read back into the design they were drawn from (issue 5)."""
 
+import zlib
+
 import cv2
 import numpy as np
 import pytest
@@ -250,16 +252,38 @@ def test_not_a_drawing(tmp_path):
 
 
 @pytest.mark.slow
-def test_unreadable_caption_strict_and_recover(read):
+def test_unreadable_caption_is_told_by_the_layout(read):
+    """A view whose caption is lost is told by the sheet's third-angle layout, in strict mode
+    too (issue 17), and the result says so."""
     truth, _, _, sheet = read["stair_2x2"]
     img = sheet.image.copy()
     box = sheet.views["side"].box
     img[box[3] + 200 : box[3] + 300, box[0] - 60 : box[2] + 60] = 255  # the caption wiped
-    with pytest.raises(InvalidInputError, match="caption"):
+    res = read_raster_design(img)
+    assert res.problems == ()
+    assert [w for w in res.warnings if "caption" in w] == [
+        "image 1: no caption; the side view told by the third-angle layout"
+    ]
+    assert res.model.metadata["views_told_by"] == {
+        "front": "caption",
+        "plan": "caption",
+        "side": "third-angle layout",
+    }
+    assert res.model.counts() == truth.counts()
+
+
+@pytest.mark.slow
+def test_one_view_image_without_caption_alone_is_an_error(read):
+    """One image of one view, no caption, nothing to tell it by: strict, an error naming the
+    fix; there is no layout and no order of files."""
+    _, _, _, sheet = read["stair_2x2"]
+    img = sheet.image.copy()
+    f = sheet.views["front"].box
+    img[: f[1] - 5] = 255  # the plan and its caption gone
+    img[:, f[2] + 60 :] = 255  # the side view, the title block gone
+    img[f[3] + 200 :] = 255  # the front view's caption gone
+    with pytest.raises(InvalidInputError, match="caption them FRONT VIEW"):
         read_raster_design(img)
-    res = read_raster_design(img, recover=True)
-    assert any("caption" in p for p in res.problems)
-    assert res.model.counts() == truth.counts()  # the layout still tells the views apart
 
 
 @pytest.mark.slow
@@ -272,3 +296,106 @@ def test_monochrome_sheet_reads_as_its_colour_twin(read):
     assert m.unmatched_detected == ()
     assert m.unmatched_truth == ()
     assert max(abs(p.deviations["centre"]) for p in m.pairs if p.family == "board") <= 0.005
+
+
+# --- other offices' styles (issue 17) ---------------------------------------------------------
+
+STYLES = {
+    "caption_above": {"caption": "above"},
+    "caption_beside": {"caption": "beside"},
+    "caption_absent": {"caption": "absent"},
+    "first_angle": {"projection": "first"},
+    "first_angle_absent": {"projection": "first", "caption": "absent"},
+    "numbers_below": {"dim_text": "below", "dim_end": "tick"},
+    "numbers_inside_down": {"dim_text": "inside", "vertical_text": "down", "dim_end": "dot"},
+    "office": {
+        "title": "office",
+        "border": True,
+        "grid": True,
+        "notes": True,
+        "north_arrow": True,
+        "font": 3,
+    },
+    "office_mono": {"title": "office", "border": True, "colour": False},
+    "views_above": {"separate": True, "caption": "above"},
+    "views_bare": {"separate": True, "caption": "absent"},
+}
+"""Style choices the reader reads exactly (docs/drawings.md lists those it does not: tubes as
+filled bars or centre lines, boards hatched or outlined, monochrome one view per image)."""
+TOLD_BY = {
+    "caption_absent": "third-angle layout",
+    "first_angle_absent": "first-angle layout",
+    "views_bare": "file order (front, side, plan)",
+}
+
+
+@pytest.mark.slow  # each sheet read back takes seconds
+@pytest.mark.parametrize("name", list(STYLES))
+def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
+    from scaffscan.synth import Style
+
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    spec = {"n_bays": int(rng.integers(2, 4)), "n_lifts": 2, "stair": True, "rng": 1}
+    truth = _truth(generate_scaffold(**spec))
+    sheet = render_sheet(truth, style=Style(**STYLES[name]), rng=1)
+    paths = write_sheet(sheet, tmp_path / "sheet.png")
+    res = read_raster_design([str(p) for p in paths])
+    assert res.problems == ()
+    assert res.model.counts() == truth.counts()
+    _, tubes, boards = _errors(truth, res.model)
+    # one view per image: no sheet frame shared by the views (each aligned on the others'
+    # centrelines alone), a few millimetres less exact
+    length_tol, position_tol = (0.004, 0.008) if STYLES[name].get("separate") else (0.003, 0.006)
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= length_tol
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= position_tol
+    assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
+    told = res.model.metadata["views_told_by"]
+    assert set(told.values()) == {TOLD_BY.get(name, "caption")}
+
+
+@pytest.mark.parametrize("tube", ["outline", "filled", "centre"])
+def test_how_tubes_are_drawn_is_told_from_their_ink(tube):
+    from scaffscan.drawing._params import RasterParams
+    from scaffscan.drawing._raster_views import tube_drawing
+    from scaffscan.model import TUBE_DIAMETER
+    from scaffscan.synth import Style
+
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=6)
+    sheet = render_sheet(model, style=Style(tube=tube))
+    masks = sheet_masks(sheet.image)
+    assert tube_drawing(masks.tube, TUBE_DIAMETER / 0.004, RasterParams()) == tube
+
+
+def test_views_told_by_layout_in_either_projection():
+    from scaffscan.drawing._raster_views import layout_names
+
+    rng = np.random.default_rng(3)
+    for _ in range(20):
+        w_f, h_f, w_s, h_p = (int(x) for x in rng.integers(200, 900, 4))
+        g = int(rng.integers(60, 300))
+        front = (1000, 1000, 1000 + w_f, 1000 + h_f)
+        third = [front, (1000, 1000 - g - h_p, 1000 + w_f, 1000 - g),
+                 (1000 + w_f + g, 1000, 1000 + w_f + g + w_s, 1000 + h_f)]  # fmt: skip
+        first = [front, (1000, 1000 + h_f + g, 1000 + w_f, 1000 + h_f + g + h_p),
+                 (1000 - g - w_s, 1000, 1000 - g, 1000 + h_f)]  # fmt: skip
+        for boxes, angle in ((third, "third-angle"), (first, "first-angle")):
+            order = rng.permutation(3)
+            names, told = layout_names([boxes[i] for i in order])
+            assert [names[list(order).index(i)] for i in range(3)] == ["front", "plan", "side"]
+            assert told == angle
+
+
+def test_a_caption_goes_to_the_view_nearest_it():
+    from scaffscan.drawing._params import RasterParams
+    from scaffscan.drawing._raster_text import Text
+    from scaffscan.drawing._raster_views import _captions
+
+    plan = (100, 100, 900, 400)
+    front = (100, 540, 900, 1400)
+    # the plan's caption under it, halfway to the front view: the plan's (under wins a tie)
+    under = Text("PLAN VIEW", 0.9, (400, 455, 600, 485), False)
+    # the front view's caption above it at its top left
+    above = Text("FRONT VIEW", 0.9, (100, 500, 300, 530), False)
+    assert _captions([plan, front], [under, above], RasterParams()) == ["plan", "front"]
+    far = Text("SIDE VIEW", 0.9, (3000, 3000, 3200, 3030), False)
+    assert _captions([plan, front], [far], RasterParams()) == [None, None]

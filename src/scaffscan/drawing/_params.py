@@ -111,6 +111,12 @@ class RasterParams:
     """Grey levels of red and of green over blue above which a pixel is platform fill."""
     toe_excess: int = 70
     """Grey levels of green over blue and red above which a pixel is toe-board fill."""
+    hatch_fraction: float = 0.5
+    """A colour board fill's piece covering less than this fraction of its box is a hatch in
+    the board's colour (made solid, :attr:`hatch_close`)."""
+    hatch_close: int = 9
+    """Pixels over which a hatch's lines are closed into one fill (the hatch's pitch and
+    more)."""
     stair_excess: tuple[int, int] = (90, 90)
     """Grey levels of red over green and over blue above which a pixel is stair ink."""
     bluer_below: int = 160
@@ -142,8 +148,12 @@ class RasterParams:
     """A dimension's mm per pixel within this fraction of the median agrees with the others."""
     title_agreement: float = 0.01
     """The title block's stated scale within this fraction of the dimensions' is confirmed."""
-    caption_reach: tuple[int, int] = (50, 320)
-    """A caption lies within the first (px) of its view's sides and the second below it."""
+    caption_distance: int = 400
+    """A caption lies at most this far (px) from its view's box: under it, above it or
+    beside it."""
+    caption_under_bonus: int = 30
+    """Pixels taken off a caption's distance to the view it lies under (the usual place):
+    a caption halfway between two views is the one's above it."""
     # --- views ------------------------------------------------------------------------------
     view_pad: int = 6
     """Pixels of margin a view's crop keeps round its drawing."""
@@ -156,19 +166,36 @@ class RasterParams:
     dimension_band: float = 0.6
     """A region with at least this fraction of its ink in a 5 px band is a dimension, no
     view."""
+    chain_band: float = 0.7
+    """A region with at least this fraction of its ink in three 5 px bands is a chain of
+    dimensions (an overall one under it), no view."""
     mono_view_min_px: int = 120
     """On a monochrome sheet, a connected black piece this wide and high (px) is drawing."""
+    frame_band: int = 8
+    """Pixels from its box's edges within which a border's or a title block's outline lies."""
+    frame_fraction: float = 0.9
+    """A monochrome piece with at least this fraction of its ink in its box's edge band
+    (:attr:`frame_band`) is a frame, no drawing."""
     mono_platform_length: float = 0.4
     """On a monochrome sheet, a solid fill this long (metres) and not stacked (treads) is a
     platform seen on edge."""
     align_tol: float = 0.03
     """Views are aligned on their shared centrelines within this (metres)."""
+    align_reach: float = 0.25
+    """The plan's x is first shifted by up to this (metres) onto the front view's uprights
+    (where its own origin lies off: no base plate fill in plan)."""
     fill_cover: float = 0.8
     """A gap between collinear segments is bridged where a fill lies along this fraction of
     it."""
     bridge_reach: float = 0.5
     """On a blurred monochrome sheet, a horizontal tube's end reaches an upright line this
     close (metres)."""
+    filled_weight: float = 0.6
+    """Tubes are drawn as filled bars where their ink's line weight is at least this fraction
+    of a tube's drawn width."""
+    paired_ink: float = 0.3
+    """Tubes are drawn as single centre lines where less than this fraction of their ink has
+    ink a tube's width across it (outlines: nearly all)."""
     # --- lines ------------------------------------------------------------------------------
     skew_max_deg: float = 3.0
     """Lines within this of the image axes (degrees) give the deskew angle."""

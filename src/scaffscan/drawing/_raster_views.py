@@ -25,11 +25,13 @@ from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import FloatArray
 
 __all__ = [
+    "FILE_ORDER",
     "ImageView",
     "align_views",
     "fill_rects",
     "find_view_boxes",
     "finish_view",
+    "layout_names",
     "name_views",
     "read_view",
     "third_angle_names",
@@ -191,13 +193,60 @@ def _classify_mono_fills(v: ImageView, params: RasterParams) -> None:
     m.tube = (m.tube & ~drop) | (keep & m.black)
 
 
+def tube_drawing(mask: BoolImage, width_px: float, params: RasterParams) -> str:
+    """How a view's tubes are drawn (their ink ``mask`` (H, W), a tube ``width_px`` wide):
+    ``"outline"`` (two edge lines a tube width apart), ``"filled"`` (bars a tube width thick:
+    the ink's line weight at least :attr:`RasterParams.filled_weight` of the width) or
+    ``"centre"`` (single lines: under :attr:`RasterParams.paired_ink` of the ink has ink a
+    tube width across it, along a row or a column)."""
+    if not mask.any():
+        return "outline"
+    if line_weight(mask) >= params.filled_weight * width_px:
+        return "filled"
+    w = max(1, round(width_px))
+    m8 = mask.astype(np.uint8)
+    paired = total = 0
+    # the rows' lines with a partner a tube width up or down, the columns' left or right
+    for axis, kernel in ((0, (1, 9)), (1, (9, 1))):
+        lines = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones(kernel, np.uint8)) > 0
+        near = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8)) > 0
+        partner = np.roll(near, w, axis=axis) | np.roll(near, -w, axis=axis)
+        paired += int((partner & lines).sum())
+        total += int(lines.sum())
+    if not total:
+        return "outline"
+    return "centre" if paired / total < params.paired_ink else "outline"
+
+
+def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
+    """A view's tube lines (``m.tube``, ``m.core``, in place) drawn as outlines: the edges of
+    filled bars (their ink ``m.ink`` too); single centre lines widened to a tube's width
+    first (their ink kept: a tube seen end on is drawn as a circle of its radius, which
+    :func:`~scaffscan.drawing._raster_tubes.ring_ratio` finds as it finds an outline's)."""
+    tube = m.tube.astype(np.uint8)
+    if kind == "centre":
+        d = max(3, round(width_px) | 1)
+        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
+        tube = np.asarray(cv2.dilate(tube, disc), dtype=np.uint8)
+    edge = (tube > 0) & ~(cv2.erode(tube, np.ones((3, 3), np.uint8)) > 0)
+    m.tube = edge
+    m.core = edge
+    if kind == "filled":
+        m.ink = np.where(edge, np.float32(1.0), np.float32(0.0)).astype(np.float32)
+
+
 def read_view(v: ImageView, params: RasterParams) -> None:
     """Read a view (its scale ``v.s`` set): its line weight, its tubes' pixel centrelines, its
     board, base plate and tread fills, its stringers, and its reference pixel (the minimum
-    centreline end or board corner: the view's origin)."""
+    centreline end or board corner: the view's origin). Tubes drawn as filled bars or as
+    centre lines (:func:`tube_drawing`) are read as their outlines."""
     m = v.masks
     if not m.colour:
         _classify_mono_fills(v, params)
+    else:
+        kind = tube_drawing(m.tube, TUBE_DIAMETER / v.s, params)
+        if kind != "outline":
+            _as_outlines(m, kind, TUBE_DIAMETER / v.s)
     # the line weight: of the lines' cores where known (a blurred line's mask is wider)
     v.weight = line_weight(m.tube if m.core is None or not m.core.any() else m.core)
     wpx = TUBE_DIAMETER / v.s
@@ -369,14 +418,30 @@ def _offsets(view: ImageView, orient: str) -> list[float]:
     return [float(s.p[ax]) for s in view.tubes if s.orient == orient]
 
 
-def _median_shift(ref: list[float], other: list[float], tol: float) -> float:
-    """Median of (other - nearest ref) over the values of ``other`` within ``tol`` of one."""
+def _median_shift(ref: list[float], other: list[float], tol: float, reach: float = 0.0) -> float:
+    """Median of (other - nearest ref) over the values of ``other`` within ``tol`` of one,
+    after the coarse shift (within ``reach``) that brings the most of them within ``tol``
+    (none where ``reach`` is 0; the smaller of equals)."""
     if not ref or not other:
         return 0.0
     r = np.asarray(ref)
-    d = [o - float(r[np.argmin(np.abs(r - o))]) for o in other]
+    o_arr = np.asarray(other)
+    coarse = 0.0
+    if reach > 0:
+        cands = (o_arr[:, None] - r[None, :]).ravel()
+        cands = np.concatenate([[0.0], cands[np.abs(cands) <= reach]])
+
+        def hits(c: float) -> int:
+            return int((np.abs(o_arr[:, None] - c - r[None, :]).min(axis=1) <= tol).sum())
+
+        best = max(hits(float(c)) for c in cands)
+        # the shift the most values agree with; of those, the nearest to none
+        coarse = min((float(c) for c in cands if hits(float(c)) == best), key=abs)
+        if hits(0.0) == best:
+            coarse = 0.0
+    d = [o - coarse - float(r[np.argmin(np.abs(r - o + coarse))]) for o in other]
     near = [x for x in d if abs(x) <= tol]
-    return float(np.median(near)) if near else 0.0
+    return coarse + (float(np.median(near)) if near else 0.0)
 
 
 def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
@@ -386,8 +451,15 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
     if fr is None:
         return
     tol = params.align_tol
+    # a colour plan without base plate fills (drawn as outlines or hatched) has its origin
+    # off the front view's: the coarse shift most centrelines agree with first
+    reach = (
+        params.align_reach
+        if pl is not None and pl.masks.colour and not pl.fills.get("base")
+        else 0.0
+    )
     if pl is not None:
-        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol)
+        d = _median_shift(_offsets(fr, "v"), _offsets(pl, "v"), tol, reach)
         pl.u_ref += d / pl.s
         finish_view(pl, params)
     if sd is not None:
@@ -408,9 +480,33 @@ def align_views(views: dict[str, ImageView], params: RasterParams) -> None:
             pl.v_ref -= d / pl.s
             finish_view(pl, params)
         elif pl is not None:
-            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol)
+            d = _median_shift(_offsets(pl, "h"), _offsets(sd, "v"), tol, reach)
             sd.u_ref += d / sd.s
         finish_view(sd, params)
+
+
+def _bands(profile: FloatArray, k: int, width: int = 5) -> float:
+    """The ink in the ``k`` fullest non-overlapping bands ``width`` pixels wide of a
+    profile (n,) (ink per row or column)."""
+    sums = np.convolve(np.asarray(profile, np.float64), np.ones(width), mode="valid")
+    total = 0.0
+    for _ in range(k):
+        if not len(sums) or sums.max() <= 0:
+            break
+        i = int(np.argmax(sums))
+        total += float(sums[i])
+        sums[max(i - width + 1, 0) : i + width] = 0.0
+    return total
+
+
+def _is_frame(piece: BoolImage, params: RasterParams) -> bool:
+    """Whether a connected piece of ink (its box's crop (h, w)) is a frame, a border or a
+    title block's outline: nearly all of it (:attr:`RasterParams.frame_fraction`) within
+    :attr:`RasterParams.frame_band` pixels of its box's edges."""
+    b = params.frame_band
+    inner = piece[b:-b, b:-b] if min(piece.shape) > 2 * b else piece[:0, :0]
+    total = int(np.count_nonzero(piece))
+    return total > 0 and int(np.count_nonzero(inner)) <= (1 - params.frame_fraction) * total
 
 
 def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int, int]]:
@@ -424,8 +520,10 @@ def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int,
         n, lab, stats = label_components(geo.astype(np.uint8), connectivity=8)
         keep = np.zeros(n, bool)
         for i in range(1, n):
-            w, h = stats[i, 2], stats[i, 3]
-            keep[i] = min(w, h) >= params.mono_view_min_px
+            u, v, w, h = (int(x) for x in stats[i, :4])
+            keep[i] = min(w, h) >= params.mono_view_min_px and not _is_frame(
+                lab[v : v + h, u : u + w] == i, params
+            )
         geo = keep[lab]
     join = params.view_join_px
     d = cv2.dilate(geo.astype(np.uint8), np.ones((join, join), np.uint8))
@@ -441,14 +539,47 @@ def find_view_boxes(m: Masks, params: RasterParams) -> list[tuple[int, int, int,
             continue
         # a dimension (a long line between its extension lines: blurred, their ink joins
         # into one piece as wide as a view) has most of its ink in a band of a few pixels
-        band = max(
-            float(np.convolve(sub.sum(axis=ax), np.ones(5), mode="valid").max()) for ax in (0, 1)
-        )
+        band = max(_bands(sub.sum(axis=ax), 1) for ax in (0, 1))
         if band >= params.dimension_band * total:
+            continue
+        # a chain of dimensions over an overall one (their lines and extension lines one
+        # piece, as tall as a view): nearly all its ink in a few bands
+        if max(_bands(sub.sum(axis=ax), 3) for ax in (0, 1)) >= params.chain_band * total:
             continue
         boxes.append((u, v, u + w, v + h))
     boxes.sort(key=lambda b: -(b[2] - b[0]) * (b[3] - b[1]))
     return boxes[:3]
+
+
+def _overlap(a: tuple[int, int], b: tuple[int, int]) -> float:
+    """The overlap of two pixel ranges over the shorter one's length (0 to 1)."""
+    lo, hi = max(a[0], b[0]), min(a[1], b[1])
+    return max(0.0, hi - lo) / max(1, min(a[1] - a[0], b[1] - b[0]))
+
+
+def layout_names(boxes: list[tuple[int, int, int, int]]) -> tuple[list[str], str]:
+    """The views of three boxes (u0, v0, u1, v1) from their layout, and which projection:
+    the front view shares its columns with the plan (x) and its rows with the side view (z);
+    the plan above it is third angle (side view right of it), below it first angle (side
+    view left)."""
+    best = (-1.0, 0, 1, 2)
+    for f in range(3):
+        j, k = (i for i in range(3) if i != f)
+        for plan, side in ((j, k), (k, j)):
+            fb, pb, sb = boxes[f], boxes[plan], boxes[side]
+            score = _overlap((fb[0], fb[2]), (pb[0], pb[2])) + _overlap(
+                (fb[1], fb[3]), (sb[1], sb[3])
+            )
+            score -= _overlap((fb[1], fb[3]), (pb[1], pb[3])) + _overlap(
+                (fb[0], fb[2]), (sb[0], sb[2])
+            )
+            if score > best[0]:
+                best = (score, f, plan, side)
+    _, f, plan, side = best
+    out = [""] * 3
+    out[f], out[plan], out[side] = "front", "plan", "side"
+    above = (boxes[plan][1] + boxes[plan][3]) < (boxes[f][1] + boxes[f][3])
+    return out, "third-angle" if above else "first-angle"
 
 
 def third_angle_names(boxes: list[tuple[int, int, int, int]]) -> list[str]:
@@ -464,40 +595,82 @@ def third_angle_names(boxes: list[tuple[int, int, int, int]]) -> list[str]:
     return out
 
 
+FILE_ORDER = ("front", "side", "plan")
+"""The views of images without captions, one view each, in the order they are given."""
+
+
 def name_views(
     name: str,
     boxes: list[tuple[int, int, int, int]],
     texts: list[Text],
     problem: Callable[[str], None],
     params: RasterParams,
-) -> list[str | None]:
-    """Which view each box (u0, v0, u1, v1) of the sheet ``name`` is: the caption under it,
-    else, on a sheet of three views, the third-angle layout (:func:`third_angle_names`); views
-    without a caption are a ``problem`` either way (``None`` where no layout names them)."""
-    names = [_caption_under(box, texts, params.caption_reach) for box in boxes]
-    if None in names:
-        unknown = [i for i, n in enumerate(names) if n is None]
-        if len(boxes) == 3:
-            lay = third_angle_names(boxes)
-            for i in unknown:
+    *,
+    index: int = 0,
+    n_images: int = 1,
+) -> tuple[list[str | None], dict[str, str]]:
+    """Which view each box (u0, v0, u1, v1) of the image ``name`` is, and how each was told:
+    its caption (``FRONT VIEW`` anywhere near it: under, above, beside; :func:`_captions`);
+    else, on a sheet of three views, their layout (third or first angle,
+    :func:`layout_names`); else, one view to an image among several, the order the images are
+    given in (:data:`FILE_ORDER`, the ``index``-th of ``n_images``). A view none of these
+    names is a ``problem`` (``None``)."""
+    names = _captions(boxes, texts, params)
+    how = {n: "caption" for n in names if n is not None}
+    unknown = [i for i, n in enumerate(names) if n is None]
+    if not unknown:
+        return names, how
+    if len(boxes) == 3:
+        lay, angle = layout_names(boxes)
+        taken = {n for n in names if n is not None}
+        for i in unknown:
+            if lay[i] not in taken:
                 names[i] = lay[i]
+                how[lay[i]] = f"{angle} layout"
+    elif len(boxes) == 1 and n_images > 1 and index < len(FILE_ORDER):
+        names[0] = FILE_ORDER[index]
+        how[FILE_ORDER[index]] = "file order (front, side, plan)"
+    left = [i for i, n in enumerate(names) if n is None]
+    if left:
         problem(
-            f"{name}: {len(unknown)} view(s) without a readable caption"
-            + (" (identified from the layout)" if len(boxes) == 3 else "")
+            f"{name}: {len(left)} view(s) without a readable caption and no layout to tell "
+            "them apart; caption them FRONT VIEW, SIDE VIEW, PLAN VIEW, or give one image per "
+            "view in the order front, side, plan"
         )
-    return names
+    return names, how
 
 
-def _caption_under(
-    box: tuple[int, int, int, int], texts: list[Text], reach: tuple[int, int]
-) -> str | None:
-    """The view the caption under a box names: a text within ``reach`` (50 px) of its sides and
-    (320 px) below it (the last such, where several are)."""
-    side, below = reach
-    cap = None
+def _box_distance(uv: tuple[float, float], box: tuple[int, int, int, int]) -> float:
+    """Pixels from a point (u, v) to a box (0 inside it)."""
+    du = max(box[0] - uv[0], 0.0, uv[0] - box[2])
+    dv = max(box[1] - uv[1], 0.0, uv[1] - box[3])
+    return float(np.hypot(du, dv))
+
+
+def _captions(
+    boxes: list[tuple[int, int, int, int]], texts: list[Text], params: RasterParams
+) -> list[str | None]:
+    """The view each box's caption names: captions (texts naming a view) and boxes paired
+    nearest first (a caption's distance from its box's edge or centre to the view's box, at
+    most :attr:`RasterParams.caption_distance`; a caption under a box nearer by
+    :attr:`RasterParams.caption_under_bonus`), each caption and each box paired once."""
+    pairs = []
     for t in texts:
-        word = t.text.upper().replace(" ", "")
+        view = view_in_caption(t.text.upper().replace(" ", ""), _CAPTION_ORDER)
+        if view is None:
+            continue
+        corners = [(float(t.box[0]), float(t.box[1])), (float(t.box[2]), float(t.box[3]))]
         uc, vc = t.centre
-        if box[0] - side <= uc <= box[2] + side and box[3] <= vc <= box[3] + below:
-            cap = view_in_caption(word, _CAPTION_ORDER) or cap
-    return cap
+        for i, b in enumerate(boxes):
+            d = min(_box_distance(c, b) for c in [*corners, t.centre])
+            if b[0] <= uc <= b[2] and vc >= b[3]:
+                d -= params.caption_under_bonus
+            if d <= params.caption_distance:
+                pairs.append((d, i, id(t), view))
+    names: list[str | None] = [None] * len(boxes)
+    used: set[int] = set()
+    for _, i, tid, view in sorted(pairs, key=lambda p: (p[0], p[1])):
+        if names[i] is None and tid not in used and view not in names:
+            names[i] = view
+            used.add(tid)
+    return names

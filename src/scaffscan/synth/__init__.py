@@ -2,7 +2,8 @@
 
 from scaffscan.synth._cad import write_design_dxf, write_design_ifc
 from scaffscan.synth._defects import DEFECTS, inject_defect
-from scaffscan.synth._drawing import Sheet, ViewMap, render_sheet, write_sheet
+from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet, write_sheet
+from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
@@ -18,6 +19,7 @@ from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
 
 __all__ = [
     "DEFECTS",
+    "FONTS",
     "SCAN_PLANS",
     "STANDARD_BAY_SIZES",
     "RayCaster",
@@ -25,6 +27,7 @@ __all__ = [
     "Sheet",
     "Sheeting",
     "Site",
+    "Style",
     "ViewMap",
     "build_site",
     "default_path",
@@ -42,5 +45,7 @@ __all__ = [
     "stair_treads",
     "write_design_dxf",
     "write_design_ifc",
+    "write_design_pdf",
+    "write_scanned_pdf",
     "write_sheet",
 ]
