@@ -3,6 +3,7 @@
 from scaffscan.synth._cad import write_design_dxf, write_design_ifc
 from scaffscan.synth._defects import DEFECTS, inject_defect
 from scaffscan.synth._drawing import Sheet, ViewMap, render_sheet, write_sheet
+from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
@@ -28,13 +29,16 @@ __all__ = [
     "default_path",
     "default_stations",
     "generate_scaffold",
+    "ground_height",
     "inject_defect",
+    "lean_scaffold",
     "mesh_scaffold",
     "place",
     "placement",
     "render_sheet",
     "scan_slam",
     "scan_tls",
+    "set_on_ground",
     "stair_stringers",
     "stair_treads",
     "write_design_dxf",

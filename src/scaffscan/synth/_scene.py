@@ -8,7 +8,7 @@ and component -1.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import replace
 from typing import Any, cast
 
@@ -17,6 +17,7 @@ import numpy as np
 from scaffscan.geometry import SceneMesh
 from scaffscan.model import Board, ComponentKind, ScaffoldModel, SemanticClass, mesh_scaffold
 from scaffscan.model._mesh import MeshParts, labelled_mesh
+from scaffscan.synth._ground import ground_height
 from scaffscan.synth._site import Site, sheeted_bay_ids, sheeting_mesh
 from scaffscan.typing import FloatArray, RngLike
 
@@ -49,7 +50,10 @@ def build_site(
         The building behind: a 0.45 m thick box at y <= 0, 2.5 m taller than the scaffold and
         4 m wider on each side, with window recesses 0.15 m deep, one row per 3 m storey.
     ground : bool
-        A flat ground square 80 m across at z = 0, centred on the scaffold.
+        A flat ground square 80 m across at z = 0, centred on the scaffold; sloped or stepped
+        where ``model.metadata["ground"]`` says so (see :func:`set_on_ground`), and then the
+        wall reaches below its lowest point and the clutter and the person in front stand on
+        it.
     clutter : bool
         Material stacks on the ground in front of and beside the scaffold (a stack of tubes, a
         stack of boards, a pallet), at least 1 m clear of every scaffold component.
@@ -97,15 +101,22 @@ def build_site(
         lo, hi = np.zeros(3), np.array([1.0, 1.0, 1.0])
     bg = MeshParts(int(tube_sections))
     objects: list[dict[str, Any]] = []
-    if ground:
+    shape = model.metadata.get("ground") if ground else None
+    foot = 0.0
+    if shape is not None:
+        bg.extra.append(_shaped_ground(lo, hi, shape))
+        objects.append({"name": "ground", "shape": dict(shape), "half_size": _GROUND_HALF})
+        foot = _lowest_ground(lo, hi, shape)
+    elif ground:
         bg.extra.append(_ground(lo, hi))
         objects.append({"name": "ground", "z": 0.0, "half_size": _GROUND_HALF})
+    hz = _height_at(shape)
     if wall:
-        objects.append(_wall(bg, lo, hi))
+        objects.append(_wall(bg, lo, hi, z0=min(-0.3, foot - 0.3)))
     if clutter:
-        objects += _clutter(bg, gen, lo, hi)
+        objects += _clutter(bg, gen, lo, hi, hz)
     if people:
-        objects += _people(bg, gen, model, lo, hi)
+        objects += _people(bg, gen, model, lo, hi, hz)
     sheeting, records = sheeting_mesh(model, sheeted, wall_y=0.0 if wall else None)
     objects += records
     mesh = SceneMesh.concat([scaffold, bg.mesh(), sheeting])
@@ -138,10 +149,66 @@ def _ground(lo: FloatArray, hi: FloatArray, cells: int = 8) -> SceneMesh:
     return labelled_mesh(verts, faces, np.zeros(n), np.full(n, -1), 1)
 
 
-def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray) -> dict[str, Any]:
+def _height_at(shape: Mapping[str, Any] | None) -> Callable[[float, float], float]:
+    """The ground's height at a plan point (0 everywhere on the flat ground)."""
+    if shape is None:
+        return lambda x, y: 0.0
+    return lambda x, y: float(ground_height(dict(shape), [[x, y]])[0])
+
+
+def _lowest_ground(lo: FloatArray, hi: FloatArray, shape: Mapping[str, Any]) -> float:
+    """The lowest ground height over the wall's plan extent, metres."""
+    xs = [lo[0] - 4.0, hi[0] + 4.0]
+    pts = [[x, y] for x in xs for y in (-_WALL_THICKNESS, 0.0)]
+    return float(ground_height(dict(shape), pts).min())
+
+
+def _shaped_ground(
+    lo: FloatArray, hi: FloatArray, shape: Mapping[str, Any], cells: int = 8
+) -> SceneMesh:
+    """The ground square of ``_ground`` on the sloped planes of ``shape``, with a vertical
+    riser at its step (if any)."""
+    g = dict(shape)
+    cx, cy = (lo[0] + hi[0]) / 2, (lo[1] + hi[1]) / 2
+    x0, x1 = cx - _GROUND_HALF, cx + _GROUND_HALF
+    y0, y1 = cy - _GROUND_HALF, cy + _GROUND_HALF
+    step = g.get("step_x")
+    spans = [(x0, x1)] if step is None else [(x0, float(step)), (float(step), x1)]
+    verts: list[FloatArray] = []
+    faces: list[Any] = []
+    base = 0
+    for k, (a, b) in enumerate(spans):
+        xs = np.linspace(a, b, cells + 1)
+        ys = np.linspace(y0, y1, cells + 1)
+        gx, gy = np.meshgrid(xs, ys, indexing="ij")
+        xy = np.column_stack([gx.ravel(), gy.ravel()])
+        # each span on its own plane (the step's edge belongs to the span beyond it)
+        probe = xy.copy()
+        probe[:, 0] = np.clip(probe[:, 0], a + 1e-6, b - 1e-6) if k == 0 else probe[:, 0]
+        z = ground_height(g, probe)
+        verts.append(np.column_stack([xy, z]))
+        i, j = np.meshgrid(np.arange(cells), np.arange(cells), indexing="ij")
+        p00 = (i * (cells + 1) + j).ravel() + base
+        p10, p01 = p00 + cells + 1, p00 + 1
+        p11 = p10 + 1
+        faces += [np.stack([p00, p10, p11], 1), np.stack([p00, p11, p01], 1)]
+        base += len(xy)
+    if step is not None:
+        s = float(step)
+        lo_z = ground_height(g, [[s - 1e-6, y0], [s - 1e-6, y1]])
+        hi_z = ground_height(g, [[s, y0], [s, y1]])
+        riser = np.array([[s, y0, lo_z[0]], [s, y1, lo_z[1]], [s, y1, hi_z[1]], [s, y0, hi_z[0]]])
+        verts.append(riser)
+        faces.append(np.array([[base, base + 1, base + 2], [base, base + 2, base + 3]]))
+    v = np.concatenate(verts)
+    f = np.concatenate(faces)
+    n = len(f)
+    return labelled_mesh(v, f, np.zeros(n), np.full(n, -1), 1)
+
+
+def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray, *, z0: float = -0.3) -> dict[str, Any]:
     x0, x1 = lo[0] - 4.0, hi[0] + 4.0
     top = hi[2] + 2.5
-    z0 = -0.3
     bg.slab([x0, -_WALL_THICKNESS, z0], [x1, -_WINDOW_DEPTH, top])
     storey, sill, head, win, pitch = 3.0, 0.9, 2.3, 1.2, 2.6
     centres = np.arange(x0 + pitch / 2, x1 - pitch / 2 + 1e-9, pitch)
@@ -168,34 +235,42 @@ def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray) -> dict[str, Any]:
 
 
 def _clutter(
-    bg: MeshParts, rng: np.random.Generator, lo: FloatArray, hi: FloatArray
+    bg: MeshParts,
+    rng: np.random.Generator,
+    lo: FloatArray,
+    hi: FloatArray,
+    hz: Callable[[float, float], float] | None = None,
 ) -> list[dict[str, Any]]:
+    hz = hz or (lambda x, y: 0.0)
     front = hi[1] + 1.5
     out: list[dict[str, Any]] = []
     # a stack of tubes lying along x: rows of 6, layers of 4, 5, 6... 3 layers
     length = float(rng.uniform(3.0, 4.0))
     x = float(rng.uniform(lo[0], max(lo[0], hi[0] - length)))
     y = front + float(rng.uniform(0.5, 2.0))
+    z0 = hz(x + length / 2, y)
     r = 0.0483 / 2
     for layer in range(3):
         for k in range(6 - layer):
             cy = y + (k + layer / 2) * 2 * r
-            cz = r + layer * r * np.sqrt(3)
+            cz = z0 + r + layer * r * np.sqrt(3)
             bg.tube([x, cy, cz], [x + length, cy, cz], r, SemanticClass.BACKGROUND, -1)
-    out.append({"name": "tube_stack", "origin": [x, y, 0.0], "length": length})
+    out.append({"name": "tube_stack", "origin": [x, y, z0], "length": length})
     # a stack of boards beside the scaffold's end
     x = hi[0] + 1.5 + float(rng.uniform(0.0, 1.5))
     y = float(rng.uniform(lo[1], hi[1] + 2.0))
     size = [0.6, 3.0, float(rng.uniform(0.3, 0.7))]
-    bg.slab([x, y, 0.0], [x + size[0], y + size[1], size[2]])
-    out.append({"name": "board_stack", "origin": [x, y, 0.0], "size": size})
+    z0 = hz(x + size[0] / 2, y + size[1] / 2)
+    bg.slab([x, y, z0], [x + size[0], y + size[1], z0 + size[2]])
+    out.append({"name": "board_stack", "origin": [x, y, z0], "size": size})
     # a pallet with boxed fittings in front
     x = float(rng.uniform(lo[0], hi[0]))
     y = front + float(rng.uniform(2.5, 4.0))
-    bg.slab([x, y, 0.0], [x + 1.2, y + 0.8, 0.15])
+    z0 = hz(x + 0.6, y + 0.4)
+    bg.slab([x, y, z0], [x + 1.2, y + 0.8, z0 + 0.15])
     h = float(rng.uniform(0.4, 0.9))
-    bg.slab([x + 0.1, y + 0.05, 0.15], [x + 1.1, y + 0.75, 0.15 + h])
-    out.append({"name": "pallet", "origin": [x, y, 0.0], "size": [1.2, 0.8, 0.15 + h]})
+    bg.slab([x + 0.1, y + 0.05, z0 + 0.15], [x + 1.1, y + 0.75, z0 + 0.15 + h])
+    out.append({"name": "pallet", "origin": [x, y, z0], "size": [1.2, 0.8, 0.15 + h]})
     return out
 
 
@@ -211,10 +286,17 @@ def _person(bg: MeshParts, foot: FloatArray) -> None:
 
 
 def _people(
-    bg: MeshParts, rng: np.random.Generator, model: ScaffoldModel, lo: FloatArray, hi: FloatArray
+    bg: MeshParts,
+    rng: np.random.Generator,
+    model: ScaffoldModel,
+    lo: FloatArray,
+    hi: FloatArray,
+    hz: Callable[[float, float], float] | None = None,
 ) -> list[dict[str, Any]]:
     out: list[dict[str, Any]] = []
     ground = np.array([float(rng.uniform(lo[0], hi[0])), hi[1] + float(rng.uniform(1.0, 1.6)), 0.0])
+    if hz is not None:
+        ground[2] = hz(float(ground[0]), float(ground[1]))
     _person(bg, ground)
     out.append({"name": "person", "foot": ground.tolist()})
     decks = [
