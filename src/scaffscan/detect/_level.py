@@ -10,6 +10,8 @@ mask what is not scaffold (:mod:`scaffscan.detect._level_masks`). Every threshol
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import numpy as np
 
 from scaffscan._validate import check_positive
@@ -20,6 +22,13 @@ from scaffscan.detect._level_geometry import _rotate, _rotation_to_z, _voxel_fir
 from scaffscan.detect._level_ground import _ground_area, _ground_level, _trimmed_plane
 from scaffscan.detect._level_masks import _masks
 from scaffscan.detect._level_params import LevelParams
+from scaffscan.detect._level_reference import (
+    LEVEL_MODES,
+    LevelRecord,
+    Plane,
+    choose_vertical,
+    measure_verticals,
+)
 from scaffscan.detect._level_vertical import _find_vertical
 from scaffscan.detect._param_check import check_params_type
 from scaffscan.detect._types import Levelled
@@ -35,6 +44,7 @@ def level_cloud(
     *,
     voxel: float = 0.01,
     rng: RngLike = None,
+    reference: str = "auto",
     params: LevelParams | None = None,
 ) -> Levelled:
     """Move a scan into a levelled local frame and mask what is not scaffold.
@@ -47,7 +57,14 @@ def level_cloud(
     voxel : float
         Edge of the voxel grid the cloud is thinned to (one point, the first, per voxel), metres.
     rng : seed or Generator
-        Seeds the sample the point spacing is estimated from.
+        Seeds the sample the point spacing is estimated from (and, spawned from it, the ground
+        plane's RANSAC).
+    reference : {"auto", "input", "structure"}
+        Which vertical to level on: the input's own (z, or the input axis nearest the data's
+        vertical: terrestrial scanners and SLAM maps carry gravity), the structure's (the
+        uprights' common direction and the decks' normal), or ``auto``: the input's unless the
+        structure and the ground agree with each other and disagree with the input by more
+        than ``params.agree_deg`` (see :mod:`scaffscan.detect._level_reference`).
     params : LevelParams, optional
         The thresholds of the frame estimate and of the masks; ``LevelParams()`` where
         ``None`` (the numbers in the Notes are its defaults).
@@ -71,7 +88,9 @@ def level_cloud(
         but for the feet of structure standing on it), ``wall`` (the building face and
         everything behind it), ``noise`` (isolated specks), ``clutter`` (ground-standing objects
         lower than 2.5 m and away from the scaffold's footprint: material stacks, people) and
-        ``scaffold`` (the rest: what detectors look at).
+        ``scaffold`` (the rest: what detectors look at). ``level`` records the vertical
+        chosen, the angles measured against the input's and why; ``ground_plane`` the ground
+        in the local frame (sloped where the ground slopes under a plumb scaffold).
 
     Notes
     -----
@@ -112,17 +131,35 @@ def level_cloud(
     if len(cloud) < 10:
         raise InvalidInputError(f"levelling needs at least 10 points; got {len(cloud)}")
     prm = check_params_type(params, LevelParams)
+    if reference not in LEVEL_MODES:
+        raise InvalidInputError(
+            f"reference must be one of {', '.join(LEVEL_MODES)}; got {reference!r}"
+        )
     if "input_index" in cloud:
         cloud = cloud.without_fields("input_index")
     gen = np.random.default_rng(rng)
     keep, origin, pts = _thin(cloud.xyz, v, prm)
     sample, coarse, cv = _frame_sample(pts, v, prm)
     feats = point_features(coarse, k=prm.neighbours)
-    rot, g0, no_ground = _up_rotation(coarse, feats, sample, cv, prm)
+    rot, g0, no_ground, record, plane, mids = _up_rotation(
+        coarse, feats, sample, cv, gen.spawn(1)[0], reference, prm
+    )
+    rot1 = rot
     rot, s_loc, wall_y, wall_sigma = _facade_rotation(coarse, feats, sample, rot, g0, prm)
-    shift, g_rms = _ground_shift(s_loc, g0, no_ground, wall_y, prm)
+    turn = rot @ rot1.T  # the yaw (and the wall's refinement) after the vertical
+    if plane is not None:
+        plane = Plane(turn @ plane.normal, plane.offset, plane.rms, plane.count)
+    centre = (turn @ mids.mean(axis=0))[:2] if len(mids) else np.zeros(2)
+    shift, g_rms, plane = _ground_shift(s_loc, g0, no_ground, wall_y, plane, centre, prm)
     p_loc = _rotate(pts, rot, shift)
     s_loc = s_loc + shift
+    if plane is not None:
+        n = plane.normal
+        record = replace(
+            record,
+            ground_slope_along_deg=float(np.degrees(np.arctan2(-n[0], n[2]))),
+            ground_slope_across_deg=float(np.degrees(np.arctan2(-n[1], n[2]))),
+        )
     to_local = RigidTransform(rotation=rot, translation=shift - rot @ origin)
     to_input = to_local.inverse()
 
@@ -135,10 +172,18 @@ def level_cloud(
         ground_rms=g_rms,
         wall_rms=wall_sigma if wall_y is not None else None,
         no_ground=no_ground,
+        plane=None if plane is None else (plane.normal, plane.offset),
         gen=gen,
         prm=prm,
     )
-    return Levelled(cloud=out, to_input=to_input, ground_z=0.0, masks=masks)
+    return Levelled(
+        cloud=out,
+        to_input=to_input,
+        ground_z=0.0,
+        masks=masks,
+        level=record,
+        ground_plane=None if plane is None else (*plane.normal.tolist(), plane.offset),
+    )
 
 
 # ---------------------------------------------------------------------------- steps
@@ -170,10 +215,17 @@ def _frame_sample(
 
 
 def _up_rotation(
-    coarse: FloatArray, feats: Features, sample: FloatArray, cv: float, prm: LevelParams
-) -> tuple[FloatArray, float, bool]:
-    """The rotation (3, 3) that takes the vertical to +z, the ground level after it (or the
-    uprights' base) and whether no ground is seen; the ground plane refines the vertical."""
+    coarse: FloatArray,
+    feats: Features,
+    sample: FloatArray,
+    cv: float,
+    gen: np.random.Generator,
+    reference: str,
+    prm: LevelParams,
+) -> tuple[FloatArray, float, bool, LevelRecord, Plane | None, FloatArray]:
+    """The rotation (3, 3) that takes the chosen vertical to +z, the ground level in the first
+    vertical's frame (or the uprights' base), whether no ground is seen, the record of the
+    choice, the ground plane and the upright runs' mean points (k, 3) in the rotated frame."""
     up, base, plan = _find_vertical(coarse, feats, cv, prm)
     rot = _rotation_to_z(up)
     c_rot, c_norm = _rotate(coarse, rot), _rotate(feats.normal, rot)
@@ -186,13 +238,29 @@ def _up_rotation(
     if no_ground:
         assert base is not None
         g0 = base
-    else:  # refine the vertical by the ground plane
-        s_rot = _rotate(sample, rot)
-        near = np.abs(s_rot[:, 2] - g0) < prm.ground_band
-        normal, _, _, n_ground = _trimmed_plane(s_rot[near], prm)
-        if n_ground >= prm.min_ground_points and normal[2] > np.cos(np.radians(prm.near_deg)):
-            rot = _rotation_to_z(normal) @ rot
-    return rot, g0, no_ground
+    # gravity first: the input's axis nearest the data's vertical, against the structure and
+    # the ground measured in the first vertical's frame
+    k = int(np.argmax(np.abs(up)))
+    axis = np.zeros(3)
+    axis[k] = np.sign(up[k]) or 1.0
+    f_rot = replace(feats, normal=c_norm, direction=_rotate(feats.direction, rot))
+    measured = measure_verticals(
+        c_rot,
+        f_rot,
+        _rotate(sample, rot),
+        voxel=cv,
+        base=base,
+        no_ground=no_ground,
+        gen=gen,
+        prm=prm,
+    )
+    vertical, record = choose_vertical(measured, rot @ axis, reference, prm)
+    turn = _rotation_to_z(vertical)
+    plane = measured.ground
+    if plane is not None:
+        plane = Plane(turn @ plane.normal, plane.offset, plane.rms, plane.count)
+    mids = _rotate(measured.mids, turn) if len(measured.mids) else np.zeros((0, 3))
+    return turn @ rot, g0, no_ground, record, plane, mids
 
 
 def _facade_rotation(
@@ -220,16 +288,37 @@ def _facade_rotation(
 
 
 def _ground_shift(
-    s_loc: FloatArray, g0: float, no_ground: bool, wall_y: float | None, prm: LevelParams
-) -> tuple[FloatArray, float]:
-    """The shift (3,) that puts the ground at z = 0 and the wall at y = 0, and the ground
-    plane's rms (ground level on the final rotation; no ground: the uprights' base)."""
-    if no_ground:
+    s_loc: FloatArray,
+    g0: float,
+    no_ground: bool,
+    wall_y: float | None,
+    plane: Plane | None,
+    centre: FloatArray,
+    prm: LevelParams,
+) -> tuple[FloatArray, float, Plane | None]:
+    """The shift (3,) that puts the ground at z = 0 (at ``centre``, the uprights' plan centre,
+    where the ground slopes) and the wall at y = 0, the ground plane's rms and the plane after
+    the shift (no ground: the uprights' base, no plane)."""
+    if no_ground or plane is None:
         g_off, g_rms, n_ground = g0, 0.0, 0
+        if not no_ground:  # no plane measured: the horizontal band at g0, as ever
+            near = np.abs(s_loc[:, 2] - g0) < prm.ground_band
+            _, g_off, g_rms, n_ground = _trimmed_plane(s_loc[near], prm)
+        shift = np.array([0.0, 0.0, -g_off if n_ground >= 3 else -g0])
+        out = None
     else:
-        near = np.abs(s_loc[:, 2] - g0) < prm.ground_band
-        _, g_off, g_rms, n_ground = _trimmed_plane(s_loc[near], prm)
-    shift = np.array([0.0, 0.0, -g_off if n_ground >= 3 else -g0])
+        near = np.abs(s_loc @ plane.normal - plane.offset) < prm.ground_band
+        normal, off, g_rms, n_ground = _trimmed_plane(
+            s_loc[near], prm, start=(plane.normal, plane.offset)
+        )
+        if n_ground < 3:
+            normal, off = plane.normal, plane.offset
+        fitted = Plane(normal, off, g_rms, n_ground)
+        z0 = float(fitted.height(centre[None, :])[0])
+        shift = np.array([0.0, 0.0, -z0])
+        out = Plane(normal, off - normal[2] * z0, g_rms, n_ground)
     if wall_y is not None:
         shift[1] = -wall_y
-    return shift, g_rms
+        if out is not None:
+            out = Plane(out.normal, out.offset - out.normal[1] * wall_y, out.rms, out.count)
+    return shift, g_rms, out

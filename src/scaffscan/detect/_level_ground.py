@@ -36,8 +36,13 @@ def _ground_level(p: FloatArray, normal: FloatArray, prm: LevelParams) -> float:
     return float((edges[i] + edges[i + 1]) / 2)
 
 
-def _trimmed_plane(p: FloatArray, prm: LevelParams) -> tuple[FloatArray, float, float, int]:
+def _trimmed_plane(
+    p: FloatArray, prm: LevelParams, *, start: tuple[FloatArray, float] | None = None
+) -> tuple[FloatArray, float, float, int]:
     """A plane ``n·p = d`` through the bulk of ``p``: normal (up), offset, rms, inliers.
+
+    ``start`` (normal, offset) is the plane the first round measures from (default the
+    horizontal plane at the median height).
 
     Fitted to at most 300k of the points (every k-th), on contiguous columns: indexing and
     reducing (n, 3) arrays row-wise is several times slower. The first round keeps the points
@@ -47,8 +52,11 @@ def _trimmed_plane(p: FloatArray, prm: LevelParams) -> tuple[FloatArray, float, 
     if len(p) < 3:
         return np.array([0.0, 0.0, 1.0]), 0.0, 0.0, len(p)
     cols = np.ascontiguousarray(p[:: max(1, len(p) // 300_000)].T)
-    n = np.array([0.0, 0.0, 1.0])
-    d = float(np.median(cols[2]))
+    if start is None:
+        n = np.array([0.0, 0.0, 1.0])
+        d = float(np.median(cols[2]))
+    else:
+        n, d = np.asarray(start[0], dtype=np.float64), float(start[1])
     rms = 0.05
     count = 0
     for tol in (prm.trim_first, None, None):

@@ -21,20 +21,25 @@ def _masks(
     ground_rms: float,
     wall_rms: float | None,
     no_ground: bool = False,
+    plane: tuple[FloatArray, float] | None = None,
     gen: np.random.Generator,
     prm: LevelParams,
 ) -> dict[str, BoolArray]:
     """The masks of :func:`level_cloud` over the local points ``p`` (n, 3).
 
-    With ``no_ground`` the ground mask is empty and heights are ``z`` itself.
+    With ``no_ground`` the ground mask is empty and heights are ``z`` itself; else heights
+    are measured from the ground ``plane`` (normal, offset; default z = 0), plus the ground's
+    residual height on a coarse grid.
     """
     n = len(p)
     tol = float(np.clip(prm.ground_sigmas * ground_rms, prm.ground_tol_min, prm.ground_tol_max))
     if no_ground:
         z = p[:, 2].copy()
     else:
-        h, h_lo, h_cell = _ground_height(sample, tol, prm)
-        z = p[:, 2] - h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
+        z = p[:, 2] - _plane_z(p, plane)
+        rel = np.c_[sample[:, :2], sample[:, 2] - _plane_z(sample, plane)]
+        h, h_lo, h_cell = _ground_height(rel, tol, prm)
+        z -= h.ravel()[_grid_index(p, h_lo, h_cell, h.shape)]
     if wall_rms is not None:
         wall_tol = float(
             np.clip(
@@ -62,6 +67,15 @@ def _masks(
         "clutter": clutter,
         "scaffold": scaffold,
     }
+
+
+def _plane_z(p: FloatArray, plane: tuple[FloatArray, float] | None) -> FloatArray | float:
+    """Height (n,) of the ground ``plane`` (normal, offset) under the points ``p`` (n, 3)."""
+    if plane is None:
+        return 0.0
+    nv, d = plane
+    out: FloatArray = (d - p[:, 0] * nv[0] - p[:, 1] * nv[1]) / nv[2]
+    return out
 
 
 def _standing_feet(

@@ -129,6 +129,50 @@ class LevelParams:
     min_ground_cell_points: int = 10
     """Fewest points of a cell's lowest layer for it to have its own height (else 0)."""
 
+    # ---------------------------------------------------------------- gravity: which vertical
+    agree_deg: float = 1.0
+    """Two verticals (the input's z, the uprights' common direction, the decks' normal, the
+    ground's normal) agree where they are within this of each other, degrees. ``auto`` levels
+    on the structure only where the structure and the ground agree with each other and
+    disagree with the input by more than this."""
+    ground_refine_deg: float = 0.3
+    """Where the structure is chosen and the ground's normal is within this of it, the ground
+    (the finer estimate: a plane over metres of points) gives the vertical, degrees."""
+    max_lean_deg: float = 5.0
+    """Without ground to tell a tilted cloud from a leaning scaffold, the structure overrules
+    the input's z only where it disagrees by more than this (no scaffold stands leaning so
+    far), degrees."""
+    plumb_search_deg: float = 20.0
+    """The uprights, the decks and the ground are looked for within this of the first
+    vertical, degrees."""
+    ground_fit_cell: float = 0.5
+    """Plan cell of the ground plane fit: each cell gives the mean of its lowest layer of
+    upward-facing points, metres..."""
+    ground_fit_layer: float = 0.1
+    """...the points within this of the cell's lowest one, metres..."""
+    ground_fit_band: float = 0.05
+    """...and the plane (RANSAC over the cells, then a trimmed fit) holds the cells within
+    this of it, metres; on stepped ground the largest terrace wins."""
+    ground_fit_tries: int = 200
+    """RANSAC draws of three cells for the ground plane."""
+    min_ground_cells: int = 20
+    """Fewest cells on the ground plane for the ground to be measured."""
+    structure_voxel: float = 0.04
+    """The uprights and decks are measured on the sample off the ground thinned to this voxel
+    (metres; at least a quarter of the frame sample's)..."""
+    max_structure: int = 80_000
+    """...grown by ``coarse_growth`` until it holds at most this many points."""
+    min_upright_runs: int = 3
+    """Fewest upright runs (``long_run`` long) for the uprights' common direction."""
+    feet_band: float = 0.3
+    """Linear points within this of the ground plane (scan lines, feet) are not uprights,
+    metres."""
+    deck_min_height: float = 1.0
+    """Decks are the upward-facing planes more than this above the ground (or the uprights'
+    base) and within the uprights' plan (widened by ``plan_margin``), metres..."""
+    min_deck_points: int = 100
+    """...at least this many points of them."""
+
     # ---------------------------------------------------------------- the wall and the façade
     min_wall_points: int = 50
     """Fewest vertical plane points for a wall to be looked for."""

@@ -8,6 +8,7 @@ import numpy as np
 import numpy.typing as npt
 
 from scaffscan.cloud import PointCloud
+from scaffscan.detect._level_reference import LevelRecord
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import Tube
 
@@ -29,6 +30,11 @@ class Levelled:
     to_input: RigidTransform
     ground_z: float
     masks: dict[str, npt.NDArray[np.bool_]]
+    level: LevelRecord | None = None
+    """Which vertical the cloud was levelled on, the angles measured and why."""
+    ground_plane: tuple[float, float, float, float] | None = None
+    """The ground ``(nx, ny, nz, d)``: ``n . p = d`` in the local frame (``None``: none seen);
+    sloped where the ground slopes under a plumb scaffold."""
 
 
 @dataclass(frozen=True, eq=False)
