@@ -283,7 +283,7 @@ def test_unseen_toe_board_and_guardrail_are_not_observed():
 
 
 def test_every_defect_a_rule_emits_is_in_the_vocabulary():
-    assert len(RULES) == 18  # the registry is filled (importing scaffscan.rules registers them)
+    assert len(RULES) == 20  # the registry is filled (importing scaffscan.rules registers them)
     for rule_id, cls in RULES.items():
         assert cls.id == rule_id
         assert cls.defects

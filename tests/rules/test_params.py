@@ -39,6 +39,8 @@ def test_the_rules_run_in_the_order_of_their_ideas():
         "toe_board_present",
         "toe_board_height",
         "upright_plumb",
+        "scaffold_lean",
+        "base_jack",
         "bracing",
         "stair_rise",
         "access",
@@ -47,7 +49,7 @@ def test_the_rules_run_in_the_order_of_their_ideas():
 
 def test_every_field_is_documented_frozen_and_has_a_default():
     fields = dataclasses.fields(CheckParams)
-    assert len(fields) == 22
+    assert len(fields) == 26
     params = CheckParams()
     for f in fields:
         assert f.default is not dataclasses.MISSING, f.name

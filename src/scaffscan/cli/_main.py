@@ -146,6 +146,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             design_units=args.design_units,
             tolerances=_tolerance_args(args.tolerance),
             stations=args.stations,
+            level=args.level,
             rng=args.seed,
             progress=tick,
         )
@@ -473,6 +474,15 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         metavar="FILE",
         help="with --design: where the terrestrial scanner stood, a text file of x y z per line "
         "(scan frame and units); a place no station could see is not_observed, never missing",
+    )
+    p.add_argument(
+        "--level",
+        choices=("auto", "input", "structure"),
+        default="auto",
+        help="which vertical to level on: the scan's own z (input: scanners and SLAM carry "
+        "gravity), the scaffold's uprights and decks (structure), or auto: the input's unless "
+        "the structure and the ground agree with each other and not with it (default: auto; "
+        "the report's frame.level says which was used and why)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.set_defaults(func=_cmd_inspect)

@@ -7,7 +7,9 @@ from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
+from scaffscan.detect._level_jacks import BaseJack, base_jacks
 from scaffscan.detect._level_params import LevelParams
+from scaffscan.detect._level_reference import LEVEL_MODES, LevelRecord
 from scaffscan.detect._platform_params import PlatformParams
 from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_lifts
 from scaffscan.detect._role_grid import facade_frame
@@ -24,12 +26,15 @@ from scaffscan.detect._tubes import detect_tubes
 from scaffscan.detect._types import Levelled, TubeFit
 
 __all__ = [
+    "LEVEL_MODES",
     "ZONES",
+    "BaseJack",
     "BasePlateParams",
     "BayParams",
     "CoverageParams",
     "Features",
     "LevelParams",
+    "LevelRecord",
     "Levelled",
     "PlatformParams",
     "RoleParams",
@@ -39,6 +44,7 @@ __all__ = [
     "TubeFit",
     "TubeParams",
     "assign_roles",
+    "base_jacks",
     "deck_coverage",
     "detect_base_plates",
     "detect_bays",

@@ -18,6 +18,7 @@ from scaffscan.detect import (
     Levelled,
     TubeFit,
     assign_roles,
+    base_jacks,
     detect_base_plates,
     detect_bays,
     detect_platforms,
@@ -148,6 +149,7 @@ def inspect(
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     stations: ArrayLike | None = None,
+    level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> Report:
@@ -180,6 +182,12 @@ def inspect(
         station of the points whose ``station`` field is i (see
         :func:`scaffscan.io.read_stations`). With a design, a tube's place no station's beam
         reached is ``not_observed``, not ``missing`` (see docs/compliance.md).
+    level : {"auto", "input", "structure"}
+        Which vertical the scan is levelled on (see :func:`scaffscan.detect.level_cloud`):
+        the input's own z (scanners and SLAM maps carry gravity), the structure's, or ``auto``
+        (the input's unless the structure and the ground agree with each other and disagree
+        with it). The report's ``frame.level`` records the choice, the angles and why, the
+        ground's slope and each upright's base jack.
 
     Returns
     -------
@@ -207,12 +215,13 @@ def inspect(
     if len(cloud) < MIN_POINTS:
         return _too_few_points(cloud, label, input, pack, planned)
 
-    lev = level_cloud(cloud, rng=rng)
+    lev = level_cloud(cloud, rng=rng, reference=level)
     tick(0.3)
     scaffold = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
     found = _detect(scaffold, lev, wall_y, rng, tick)
     notes = _extraction_notes(label, found)
+    found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
@@ -224,6 +233,14 @@ def inspect(
         "notes": notes,
         "frame": {"local_to_input": lev.to_input.matrix.tolist()},
     }
+    if lev.level is not None:
+        extra["frame"]["level"] = {**lev.level.to_dict(), "base_jacks": jacks}
+        if lev.level.reference != "input":
+            notes.append(
+                f"{label}: the cloud was not levelled (its z is {lev.level.correction_deg:.1f}° "
+                f"off the scaffold's and the ground's vertical); levelled on the "
+                f"{lev.level.reference}: {lev.level.why}"
+            )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
         findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes)
@@ -322,6 +339,20 @@ def _detect(
     return _Found(tubes, members, bays, (*base_plates, *platforms, *toe_boards, *stairs))
 
 
+def _with_jacks(found: _Found, lev: Levelled) -> tuple[_Found, list[dict[str, Any]]]:
+    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot)
+    and the report's ``frame.level.base_jacks`` records."""
+    ups = [c for c in found.members if c.kind == "upright"]
+    jacks = {j.upright: j for j in base_jacks(lev, ups)}
+    members = [
+        replace(c, attrs={**c.attrs, "jack_extension": round(jacks[c.id].extension, 4)})
+        if c.id in jacks
+        else c
+        for c in found.members
+    ]
+    return replace(found, members=members), [j.to_dict() for j in jacks.values()]
+
+
 def _extraction_notes(label: str, found: _Found) -> list[str]:
     """What the report must say when no scaffold, or no bay, came out of the scan."""
     if not any(c.kind == "upright" for c in found.members):
@@ -381,6 +412,7 @@ def inspect_file(
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     stations: str | os.PathLike[str] | None = None,
+    level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> tuple[Report, Path]:
@@ -415,6 +447,7 @@ def inspect_file(
         design=planned,
         tolerances=tol,
         stations=heads,
+        level=level,
         rng=rng,
         progress=progress,
     )

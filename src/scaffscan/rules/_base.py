@@ -52,6 +52,8 @@ DEFECTS: Mapping[str, str] = {
     "missing_toe_board": "an open side of a working platform has no toe-board",
     "toe_board_height": "a toe-board is lower than the minimum height",
     "upright_out_of_plumb": "an upright leans more than the limit",
+    "long_base_jack": "a base jack is extended more than the limit (ground sloping under it)",
+    "scaffold_lean": "the scaffold leans as a whole (its uprights together) more than the limit",
     "missing_brace": "a run of bays has no brace in a lift",
     "uneven_stair": "a stair flight's risers are not uniform (a tread is missing)",
     "no_access": "no stair reaches a working level",

@@ -16,7 +16,7 @@ access. A new rule goes in the module of its idea; a new module adds its line he
 from scaffscan.rules import _platforms  # noqa: F401  (platform_present ... wall_gap)
 from scaffscan.rules import _bays  # noqa: F401  (bay_length, bay_width, lift_height)
 from scaffscan.rules import _protection  # noqa: F401  (guardrail_present ... toe_board_height)
-from scaffscan.rules import _frame  # noqa: F401  (upright_plumb, bracing)
+from scaffscan.rules import _frame  # noqa: F401  (upright_plumb, scaffold_lean, base_jack, bracing)
 from scaffscan.rules import _access  # noqa: F401  (stair_rise, access)
 # isort: on
 

@@ -89,6 +89,17 @@ class CheckParams:
     min_plumb_length: float = 1.0
     """Uprights shorter than this are not checked for plumb: their angle is not measured well,
     m."""
+    lean_min_uprights: int = 4
+    """The scaffold's common lean is measured only from at least this many checked uprights
+    (``min_plumb_length`` long)..."""
+    lean_agree_deg: float = 0.75
+    """...those within this of their median lean (degrees) lean together..."""
+    lean_share: float = 0.6
+    """...and they must be at least this share of the checked uprights; the common lean is
+    their mean, its tolerance the angle tolerance over the square root of their number (at
+    least ``lean_tolerance_min_deg``)."""
+    lean_tolerance_min_deg: float = 0.1
+    """See ``lean_share``, degrees."""
     corner_reach: float = 0.3
     """An upright that no bay lists stands in the bays with a corner within this of its foot in
     plan, m."""
