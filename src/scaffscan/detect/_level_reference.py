@@ -147,9 +147,9 @@ def measure_verticals(
     prm: LevelParams,
 ) -> Measured:
     """The uprights' common direction, the decks' normal and the ground plane of the frame
-    sample ``p`` (n, 3; ``f`` its features, ``sample`` the finer sample (m, 3) the upright lines
-    and the deck planes are refitted on), all in a frame whose z is near the vertical;
-    ``voxel`` is the frame sample's voxel, metres.
+    sample ``p`` (n, 3; ``f`` its features) and the finer ``sample`` (m, 3) the uprights and
+    decks are measured on (thinned to ``prm.structure_voxel``), all in a frame whose z is near
+    the vertical; ``voxel`` is the frame sample's voxel, metres.
 
     ``base`` is the uprights' lowest common base (z), where known; with ``no_ground`` no
     ground plane is fitted.
@@ -169,7 +169,7 @@ def measure_verticals(
         return Measured(None, 0, None, 0, ground, np.zeros((0, 3)))
     ff = point_features(fine, k=prm.neighbours)
     up, n_runs, mids = _upright_axis(fine, ff, ground, v, prm)
-    decks, n_deck = _deck_normal(fine, ff, sample, ground, base, mids, prm)
+    decks, n_deck = _deck_normal(fine, ff, ground, base, mids, prm)
     return Measured(up, n_runs, decks, n_deck, ground, mids)
 
 
@@ -322,15 +322,14 @@ def _line(q: FloatArray, a: FloatArray) -> tuple[FloatArray, FloatArray]:
 def _deck_normal(
     p: FloatArray,
     f: Features,
-    sample: FloatArray,
     ground: Plane | None,
     base: float | None,
     mids: FloatArray,
     prm: LevelParams,
 ) -> tuple[FloatArray | None, int]:
     """The decks' common normal: the upward-facing plane points well above the ground within
-    the uprights' plan, a plane fitted to each level of them and refitted to the finer
-    ``sample`` near it, the fits weighted by points."""
+    the uprights' plan, a trimmed plane fitted to each level of them, the fits weighted by
+    their points."""
     if len(mids) < prm.min_upright_runs:
         return None, 0
     cos = np.cos(np.radians(prm.plumb_search_deg))
@@ -353,25 +352,23 @@ def _deck_normal(
     t = q @ n0
     acc = np.zeros(3)
     total = 0
-    fine = sample[((sample[:, :2] >= lo) & (sample[:, :2] <= hi)).all(axis=1)]
     for level in _layers(t, prm):
-        on = np.abs(t - level) < prm.layer_band
-        if on.sum() < prm.min_points:
+        on = q[np.abs(t - level) < prm.layer_band]
+        if len(on) < prm.min_points:
             continue
-        n, d = _plane_fit(q[on])
-        band = prm.ground_fit_band
-        for _ in range(3):  # trimmed: the transoms' tops and the toe-boards' feet leave
-            r = fine @ n - d
-            near = np.abs(r) < band
-            if near.sum() < prm.min_points:
+        n, d = _plane_fit(on)
+        for _ in range(2):  # trimmed: what stands on the deck or hangs under it leaves
+            r = on @ n - d
+            rms = float(np.sqrt(np.mean(r**2)))
+            keep = np.abs(r) < max(prm.trim_sigmas * rms, prm.trim_min)
+            if keep.sum() < prm.min_points:
                 break
-            n, d = _plane_fit(fine[near])
-            rms = float(np.sqrt(np.mean((fine[near] @ n - d) ** 2)))
-            band = max(prm.trim_sigmas * rms, prm.trim_min)
+            on = on[keep]
+            n, d = _plane_fit(on)
         if angle_deg(n, n0) > prm.near_deg:
             continue
-        acc += on.sum() * n
-        total += int(on.sum())
+        acc += len(on) * n
+        total += len(on)
     if total < prm.min_deck_points:
         return None, total
     return _up(acc), total
@@ -397,17 +394,11 @@ def choose_vertical(
     }
     g = m.ground.normal if m.ground is not None else None
     ang["ground"] = None if g is None else angle_deg(g, axis)
-    struct = _structure(m, prm)
+    struct = _structure(m)
     tol = prm.agree_deg
     situation, why = "level", ""
     use_structure = False
-    if struct is None and m.uprights is not None and m.decks is not None:
-        situation = "inconsistent_structure"
-        why = (
-            f"the uprights and the decks disagree ({angle_deg(m.uprights, m.decks):.2f}° "
-            "apart): the frame is racked or a deck is tilted"
-        )
-    elif struct is None:
+    if struct is None:
         situation = "no_structure"
         why = "neither the uprights nor the decks could be measured"
     else:
@@ -455,6 +446,10 @@ def choose_vertical(
         if g is not None and angle_deg(g, struct) <= prm.ground_refine_deg:
             vertical, reference = _up(g), "ground"
     why = f"{mode}: {why}; levelled on the {reference}'s vertical"
+    if m.uprights is not None and m.decks is not None:
+        ud = angle_deg(m.uprights, m.decks)
+        if ud > prm.agree_deg:
+            why += f" (the decks' normal is {ud:.2f}° off the uprights': not used)"
     rec = LevelRecord(
         mode=mode,
         reference=reference,
@@ -469,12 +464,11 @@ def choose_vertical(
     return vertical, rec
 
 
-def _structure(m: Measured, prm: LevelParams) -> FloatArray | None:
+def _structure(m: Measured) -> FloatArray | None:
     """The structure's vertical: the uprights' common direction (a line per upright, metres
-    long: the finest estimate), checked against the decks' normal where both are measured;
-    the decks' alone without uprights (``None``: neither, or they disagree)."""
-    if m.uprights is not None and m.decks is not None:
-        if angle_deg(m.uprights, m.decks) > prm.agree_deg:
-            return None
-        return m.uprights
+    long: the finest estimate), else the decks' normal (``None``: neither measured).
+
+    The decks do not overrule the uprights: seen from below, narrow decks give a biased
+    normal, and a tilted platform is a finding of its own, not a frame.
+    """
     return m.uprights if m.uprights is not None else m.decks
