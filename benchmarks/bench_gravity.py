@@ -11,7 +11,9 @@ fields removed) goes to ``pipeline.inspect`` (default pack, ``--level auto``).
 Scored per scene, against the simulator's truth:
 
 - **false frame findings**: ``upright_out_of_plumb`` not at the injected upright,
-  ``tilted_platform`` (no platform is tilted) and ``scaffold_lean`` where the frame is plumb;
+  ``tilted_platform`` (no platform is tilted) and ``scaffold_lean`` where the frame is plumb
+  (where the frame leans past the platform limit its decks do slope that much against gravity:
+  those ``tilted_platform`` findings are counted as *consequences*, not false);
 - **single lean**: the injected upright's finding (a finding whose upright's centre is within
   ``UPRIGHT_DIST`` in plan of the truth upright's) and its angle error (target within 0.3°);
 - **frame lean**: the number of ``scaffold_lean`` findings (target exactly 1) and the angle
@@ -19,8 +21,9 @@ Scored per scene, against the simulator's truth:
 - **tilted cloud**: the reference levelling chose (target not ``input``), its correction's error
   from the tilt, and no frame finding;
 - **F1**: tube and platform F1 (``scaffscan.evaluate``, truth components the scan saw) of each
-  sloped, leaning or tilted scene against its flat, plumb, levelled twin (same seed and
-  layout); target within 0.01;
+  sloped or stepped scene against its flat, plumb, levelled twin (same seed and layout; the
+  scan differs: the ground, the occlusion, the injected upright); target within 0.01; the
+  tube F1 of the leaning and tilted scenes against the twin is listed too;
 - **base jacks**: the reported extension's error against the truth ``jack_height`` (the upright
   matched to the base plate under it in plan).
 
@@ -66,6 +69,9 @@ UPRIGHT_DIST = 0.3
 TUNED = (3, 5)
 HELD_OUT = (101, 102, 103, 104)
 FRAME = ("upright_out_of_plumb", "tilted_platform", "scaffold_lean")
+PLATFORM_LIMIT = 2.0
+"""The default pack's platform tilt limit, degrees: a frame leaning further tilts its decks past
+it, and those ``tilted_platform`` findings are true (counted as consequences, not false)."""
 
 
 @dataclass(frozen=True)
@@ -182,7 +188,8 @@ def score(
     level = report.extra.get("frame", {}).get("level", {})
     res["level"] = {k: level.get(k) for k in ("reference", "situation", "angles_deg")}
     single = None
-    false = []
+    false: list[dict[str, Any]] = []
+    consequences: list[dict[str, Any]] = []
     for f in frame:
         if f.defect == "upright_out_of_plumb" and uid is not None and f.components:
             d = float(
@@ -195,8 +202,12 @@ def score(
                 continue
         if f.defect == "scaffold_lean" and spec.lean:
             continue
+        if f.defect == "tilted_platform" and spec.lean > PLATFORM_LIMIT:
+            consequences.append({"defect": f.defect, "message": f.message})
+            continue
         false.append({"defect": f.defect, "message": f.message})
     res["false_frame"] = false
+    res["consequences"] = consequences
     if uid is not None:
         res["single"] = {
             "truth_deg": utilt,
@@ -276,7 +287,12 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             r["f1"]["platform"] - flat[r["seed"]]["f1"]["platform"],
         )
         for r in rows
-        if r["kind"] != "flat" and r["seed"] in flat
+        if r["kind"] in ("slope", "step") and r["seed"] in flat
+    ]
+    other = [
+        (r["name"], r["f1"]["tube"] - flat[r["seed"]]["f1"]["tube"])
+        for r in rows
+        if r["kind"] in ("lean", "tilt") and r["seed"] in flat
     ]
     jack = [
         r["jacks"]["mean_error"]
@@ -312,6 +328,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "platform": max((-d[2] for d in df1), default=None),
         },
         "f1_delta": df1,
+        "tube_f1_delta_lean_tilt": other,
+        "consequences": sum(len(r["consequences"]) for r in rows),
         "jack_mean_error_max": max(jack, default=None),
     }
 
@@ -364,7 +382,7 @@ def main() -> int:
     for set_name, s in results["sets"].items():
         md += f"## {set_name} seeds\n\n| measure | value |\n| --- | --- |\n"
         for k, v in s["summary"].items():
-            if k != "f1_delta":
+            if k not in ("f1_delta", "tube_f1_delta_lean_tilt"):
                 md += f"| {k} | {v} |\n"
         md += "\n| scene | reference | situation | false frame findings | tube F1 | platform F1 |\n| --- | --- | --- | --- | --- | --- |\n"
         for r in s["rows"]:

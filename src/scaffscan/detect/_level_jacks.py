@@ -20,15 +20,19 @@ __all__ = ["BaseJack", "base_jacks"]
 PLATE_THICKNESS = 0.006
 """A base plate's thickness, metres: the jack reaches from the plate's top to the foot."""
 
+_SLICE = 0.05
+"""Height of the slices the foot is looked for in, metres."""
+
 
 @dataclass(frozen=True)
 class BaseJack:
     """An upright's foot over the ground (local levelled frame, metres).
 
-    ``foot_z`` is the low end of the upright's tube, ``ground_z`` the ground under it (the
-    median of the ground points within ``radius`` in plan, else the ground plane),
-    ``extension`` the jack between the plate's top and the foot, ``source`` "points" or
-    "plane".
+    ``foot_z`` is the upright tube's foot: the lowest of the slices up its axis where the
+    points stand at the tube's radius, above the thinner jack stem (the tube's fitted low end
+    where no stem is seen); ``ground_z`` the ground under it (the median of the ground points
+    within ``radius`` in plan, else the ground plane); ``extension`` the jack between the
+    plate's top and the foot; ``source`` "points" or "plane".
     """
 
     upright: str
@@ -89,14 +93,64 @@ def base_jacks(
         height = float(low[2]) - gz
         if height > reach or height < -radius:
             continue
+        foot = _foot(lev.cloud.xyz, tube, gz, reach)
+        if foot is not None:
+            height = foot - gz
         out.append(
             BaseJack(
                 upright=c.id,
                 foot=(float(low[0]), float(low[1])),
-                foot_z=float(low[2]),
+                foot_z=gz + height,
                 ground_z=gz,
                 extension=max(0.0, height - PLATE_THICKNESS),
                 source=source,
             )
         )
     return tuple(out)
+
+
+def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float | None:
+    """The z of the upright's foot: up its axis from the ground to ``reach`` above it, the
+    slices (``_SLICE``) split by their points' median distance from the axis into the thinner
+    stem and the tube (two clusters at least 2.5 mm apart); walking down from the top, the foot
+    is the lowest tube slice before two stem slices in a row. None where no stem is told apart
+    (a short jack, too few points)."""
+    d = tube.direction if tube.direction[2] > 0 else -tube.direction
+    low = tube.start if tube.start[2] < tube.end[2] else tube.end
+    top = ground_z + reach
+    box = (np.abs(xyz[:, 0] - low[0]) < 0.2) & (np.abs(xyz[:, 1] - low[1]) < 0.2)
+    q = xyz[box & (xyz[:, 2] > ground_z + 0.02) & (xyz[:, 2] < top)]
+    if len(q) < 20:
+        return None
+    off = q - low
+    r = np.linalg.norm(off - np.outer(off @ d, d), axis=1)
+    near = r < tube.diameter / 2 + 0.01
+    q, r = q[near], r[near]
+    edges = np.arange(ground_z + 0.02, top, _SLICE)
+    idx = np.digitize(q[:, 2], edges) - 1
+    med = np.full(len(edges), np.nan)
+    for i in np.unique(idx):
+        sel = idx == i
+        if sel.sum() >= 2:
+            med[i] = float(np.median(r[sel]))
+    seen = np.flatnonzero(~np.isnan(med))
+    if len(seen) < 4:
+        return None
+    v = med[seen]
+    lo_c, hi_c = float(v.min()), float(v.max())
+    for _ in range(10):  # two means in one dimension
+        thin = np.abs(v - lo_c) < np.abs(v - hi_c)
+        if thin.all() or not thin.any():
+            return None
+        lo_c, hi_c = float(v[thin].mean()), float(v[~thin].mean())
+    if hi_c - lo_c < 0.0025:
+        return None
+    foot, stems = None, 0
+    for i in seen[::-1]:
+        if abs(med[i] - lo_c) < abs(med[i] - hi_c):
+            stems += 1
+            if stems >= 2 and foot is not None:
+                break
+        else:
+            stems, foot = 0, float(edges[i])
+    return foot
