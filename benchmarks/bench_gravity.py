@@ -15,7 +15,10 @@ Scored per scene, against the simulator's truth:
   (where the frame leans past the platform limit its decks do slope that much against gravity:
   those ``tilted_platform`` findings are counted as *consequences*, not false);
 - **single lean**: the injected upright's finding (a finding whose upright's centre is within
-  ``UPRIGHT_DIST`` in plan of the truth upright's) and its angle error (target within 0.3°);
+  ``UPRIGHT_DIST`` in plan of the truth upright's), due where the lean passes the plumb limit
+  and the angle tolerance (a 1.0° lean is at the default pack's 1° limit: measured, not
+  reported), and the angle error of the finding, else of the detected upright there (target
+  within 0.3°);
 - **frame lean**: the number of ``scaffold_lean`` findings (target exactly 1) and the angle
   error;
 - **tilted cloud**: the reference levelling chose (target not ``input``), its correction's error
@@ -69,6 +72,9 @@ UPRIGHT_DIST = 0.3
 TUNED = (3, 5)
 HELD_OUT = (101, 102, 103, 104)
 FRAME = ("upright_out_of_plumb", "tilted_platform", "scaffold_lean")
+PLUMB_LIMIT = 1.0
+"""The default pack's plumb limit, degrees: a lean within it and the angle tolerance is measured
+(its angle scored) but no finding is due."""
 PLATFORM_LIMIT = 2.0
 """The default pack's platform tilt limit, degrees: a frame leaning further tilts its decks past
 it, and those ``tilted_platform`` findings are true (counted as consequences, not false)."""
@@ -209,13 +215,28 @@ def score(
     res["false_frame"] = false
     res["consequences"] = consequences
     if uid is not None:
+        # the detected upright at the injected one's place, its tilt against the vertical
+        # levelling chose; a finding is due only past the pack's limit and the tolerance
+        t_plan = _plan(truth, uid, up)[:2]
+        near = [
+            c
+            for c in report.model.of_kind(ComponentKind.UPRIGHT)
+            if np.linalg.norm(_plan(report.model, c.id, up)[:2] - t_plan) < UPRIGHT_DIST
+        ]
+        longest = max(near, key=lambda c: cast(Tube, c.shape).length, default=None)
+        tol = float(report.extra.get("rules", {}).get("tolerance", {}).get("angle_deg", 0.3))
+        tilt = None
+        if longest is not None:
+            d = cast(Tube, longest.shape).direction
+            tilt = float(np.degrees(np.arccos(min(1.0, abs(float(d @ up))))))
         res["single"] = {
             "truth_deg": utilt,
+            "finding_due": utilt > PLUMB_LIMIT + tol,
             "found": single is not None,
-            "measured_deg": None if single is None else single.measured,
+            "measured_deg": tilt if single is None else single.measured,
             "error_deg": None
-            if single is None
-            else abs(float(cast(float, single.measured)) - utilt),
+            if tilt is None and single is None
+            else abs(float(cast(float, single.measured if single is not None else tilt)) - utilt),
         }
     if spec.lean:
         leans = [f for f in frame if f.defect == "scaffold_lean"]
@@ -305,7 +326,11 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             len(r["false_frame"]) for r in rows if r["kind"] in ("flat", "slope", "step", "tilt")
         ),
         "false_frame_on_lean": sum(len(r["false_frame"]) for r in rows if r["kind"] == "lean"),
-        "single_found": f"{sum(s['found'] for s in singles)}/{len(singles)}",
+        "single_found_where_due": (
+            f"{sum(s['found'] for s in singles if s['finding_due'])}/"
+            f"{sum(s['finding_due'] for s in singles)}"
+        ),
+        "single_measured": f"{sum(s['error_deg'] is not None for s in singles)}/{len(singles)}",
         "single_max_error_deg": max(
             (s["error_deg"] for s in singles if s["error_deg"] is not None), default=None
         ),
@@ -394,7 +419,8 @@ def main() -> int:
         m = s["summary"]
         parts.append(
             f"{set_name}: {m['n_scenes']} scenes, false frame findings {m['false_frame_on_plumb']}"
-            f"+{m['false_frame_on_lean']}, single lean {m['single_found']} (max err "
+            f"+{m['false_frame_on_lean']}, single lean found {m['single_found_where_due']} "
+            f"measured {m['single_measured']} (max err "
             f"{m['single_max_error_deg']}), frame lean once {m['frame_lean_found_once']}, tilt "
             f"levelled {m['tilt_levelled']}, F1 drop tube {m['f1_drop_max']['tube']} platform "
             f"{m['f1_drop_max']['platform']}"

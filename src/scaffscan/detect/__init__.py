@@ -7,7 +7,7 @@ from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
-from scaffscan.detect._level_jacks import BaseJack, base_jacks
+from scaffscan.detect._level_jacks import BaseJack, base_jacks, trim_to_foot
 from scaffscan.detect._level_params import LevelParams
 from scaffscan.detect._level_reference import LEVEL_MODES, LevelRecord
 from scaffscan.detect._platform_params import PlatformParams
@@ -60,4 +60,5 @@ __all__ = [
     "observe_bays",
     "point_features",
     "spatial_order",
+    "trim_to_foot",
 ]

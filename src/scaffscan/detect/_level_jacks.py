@@ -7,7 +7,7 @@ one is a finding of its own where the rule pack sets a limit).
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any, cast
 
 import numpy as np
@@ -15,7 +15,7 @@ import numpy as np
 from scaffscan.detect._types import Levelled
 from scaffscan.model import Component, Tube
 
-__all__ = ["BaseJack", "base_jacks"]
+__all__ = ["BaseJack", "base_jacks", "trim_to_foot"]
 
 PLATE_THICKNESS = 0.006
 """A base plate's thickness, metres: the jack reaches from the plate's top to the foot."""
@@ -57,7 +57,8 @@ def base_jacks(
     uprights: list[Component] | tuple[Component, ...],
     *,
     radius: float = 0.5,
-    reach: float = 1.5,
+    reach: float = 2.5,
+    unseen_stem: float = 0.6,
     min_points: int = 10,
 ) -> tuple[BaseJack, ...]:
     """The base jack of every upright whose foot is within ``reach`` metres of the ground.
@@ -72,7 +73,11 @@ def base_jacks(
     radius : float
         Ground points within this plan distance of a foot give its ground level, metres...
     reach : float
-        ...and a foot more than this above it has no jack, metres.
+        ...and a foot more than this above it has no jack, metres (the stem is looked for
+        this far up)...
+    unseen_stem : float
+        ...nor one more than this above it where no stem is told apart from the tube, metres
+        (a stacked upright's low end).
     min_points : int
         Fewest ground points for their median; with fewer the ground plane is used (none: the
         foot is left out: no ground seen, no extension claimed).
@@ -96,6 +101,8 @@ def base_jacks(
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
         if foot is not None:
             height = foot - gz
+        elif height > unseen_stem:
+            continue
         out.append(
             BaseJack(
                 upright=c.id,
@@ -109,12 +116,30 @@ def base_jacks(
     return tuple(out)
 
 
+def trim_to_foot(c: Component, jack: BaseJack, *, margin: float = 0.05) -> Component:
+    """The upright ``c`` without the jack stem its tube fit ran down into: its low end moved up
+    its axis to the foot where the foot lies more than ``margin`` above it (the stem is seen
+    there, so the tube's end is too); else ``c`` unchanged."""
+    tube = cast(Tube, c.shape)
+    lo, hi = (tube.start, tube.end) if tube.start[2] < tube.end[2] else (tube.end, tube.start)
+    if jack.foot_z <= float(lo[2]) + margin or jack.foot_z >= float(hi[2]) - margin:
+        return c
+    t = (jack.foot_z - float(lo[2])) / float(hi[2] - lo[2])
+    foot = lo + t * (hi - lo)
+    shape = (
+        Tube(foot, hi, diameter=tube.diameter)
+        if lo is tube.start
+        else Tube(hi, foot, diameter=tube.diameter)
+    )
+    return replace(c, shape=shape)
+
+
 def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float | None:
     """The z of the upright's foot: up its axis from the ground to ``reach`` above it, the
     slices (``_SLICE``) split by their points' median distance from the axis into the thinner
     stem and the tube (two clusters at least 2.5 mm apart); walking down from the top, the foot
-    is the lowest tube slice before two stem slices in a row. None where no stem is told apart
-    (a short jack, too few points)."""
+    is the lowest tube slice before three stem slices in a row, with most slices below it
+    thin and most above it not. None where no stem is told apart (a short jack, too few points)."""
     d = tube.direction if tube.direction[2] > 0 else -tube.direction
     low = tube.start if tube.start[2] < tube.end[2] else tube.end
     top = ground_z + reach
@@ -145,12 +170,20 @@ def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float |
         lo_c, hi_c = float(v[thin].mean()), float(v[~thin].mean())
     if hi_c - lo_c < 0.0025:
         return None
-    foot, stems = None, 0
+    thin_at = {int(i): bool(abs(med[i] - lo_c) < abs(med[i] - hi_c)) for i in seen}
+    foot, first, stems = None, None, 0
     for i in seen[::-1]:
-        if abs(med[i] - lo_c) < abs(med[i] - hi_c):
+        if thin_at[int(i)]:
             stems += 1
-            if stems >= 2 and foot is not None:
+            if stems >= 3 and foot is not None:
                 break
         else:
-            stems, foot = 0, float(edges[i])
+            stems, foot, first = 0, float(edges[i]), int(i)
+    if foot is None or first is None:
+        return None
+    # the stem below the foot: most slices there are thin
+    below = [thin_at[int(i)] for i in seen if i < first]
+    above = [not thin_at[int(i)] for i in seen if i >= first]
+    if len(below) < 2 or np.mean(below) < 0.6 or len(above) < 2 or np.mean(above) < 0.6:
+        return None  # no clear stem under a clear tube: an axis a few mm off reads all thin
     return foot

@@ -30,6 +30,7 @@ from scaffscan.detect import (
     level_cloud,
     mask_surfaces,
     observe_bays,
+    trim_to_foot,
 )
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -340,12 +341,16 @@ def _detect(
 
 
 def _with_jacks(found: _Found, lev: Levelled) -> tuple[_Found, list[dict[str, Any]]]:
-    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot)
-    and the report's ``frame.level.base_jacks`` records."""
+    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot;
+    a tube fitted down its jack's stem cut back to the foot) and the report's
+    ``frame.level.base_jacks`` records."""
     ups = [c for c in found.members if c.kind == "upright"]
     jacks = {j.upright: j for j in base_jacks(lev, ups)}
     members = [
-        replace(c, attrs={**c.attrs, "jack_extension": round(jacks[c.id].extension, 4)})
+        replace(
+            trim_to_foot(c, jacks[c.id]),
+            attrs={**c.attrs, "jack_extension": round(jacks[c.id].extension, 4)},
+        )
         if c.id in jacks
         else c
         for c in found.members
