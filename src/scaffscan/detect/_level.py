@@ -182,8 +182,14 @@ def level_cloud(
         ground_z=0.0,
         masks=masks,
         level=record,
-        ground_plane=None if plane is None else (*plane.normal.tolist(), plane.offset),
+        ground_plane=None if plane is None else _plane_tuple(plane),
     )
+
+
+def _plane_tuple(plane: Plane) -> tuple[float, float, float, float]:
+    """``(nx, ny, nz, d)`` of a plane, Python floats."""
+    nx, ny, nz = (float(v) for v in plane.normal)
+    return nx, ny, nz, float(plane.offset)
 
 
 # ---------------------------------------------------------------------------- steps
