@@ -110,3 +110,23 @@ def test_inspect_bad_paths(tmp_path, capsys, error_line):
     write_cloud(PointCloud(np.random.default_rng(0).uniform(0, 5, (2000, 3))), good)
     assert main(["inspect", str(good), "--out", str(f)]) == 2
     assert "not a folder" in error_line(capsys)
+
+
+def test_inspect_bad_level_is_one_line(tmp_path, capsys, error_line):
+    good = tmp_path / "g.xyz"
+    write_cloud(PointCloud(np.random.default_rng(0).uniform(0, 5, (2000, 3))), good)
+    out = tmp_path / "o"
+    assert main(["inspect", str(good), "--out", str(out), "--level", "sideways"]) == 2
+    assert "sideways" in error_line(capsys)
+    assert not out.exists()
+
+
+@pytest.mark.slow
+def test_inspect_records_the_level(inspected):
+    level = json.loads(inspected.read_text())["frame"]["level"]
+    assert level["mode"] == "auto"
+    assert level["reference"] in ("input", "structure", "ground")
+    assert level["why"]
+    # the site was delivered tilted 1.0 degree: the uprights and the ground show it
+    assert level["angles_deg"]["uprights"] == pytest.approx(1.0, abs=0.2)
+    assert level["angles_deg"]["ground"] == pytest.approx(1.0, abs=0.1)

@@ -477,8 +477,8 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     p.add_argument(
         "--level",
-        choices=("auto", "input", "structure"),
         default="auto",
+        metavar="{auto,input,structure}",
         help="which vertical to level on: the scan's own z (input: scanners and SLAM carry "
         "gravity), the scaffold's uprights and decks (structure), or auto: the input's unless "
         "the structure and the ground agree with each other and not with it (default: auto; "

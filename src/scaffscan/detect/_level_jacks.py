@@ -14,6 +14,7 @@ import numpy as np
 
 from scaffscan.detect._types import Levelled
 from scaffscan.model import Component, Tube
+from scaffscan.typing import FloatArray
 
 __all__ = ["BaseJack", "base_jacks", "trim_to_foot"]
 
@@ -60,6 +61,8 @@ def base_jacks(
     reach: float = 2.5,
     unseen_stem: float = 0.6,
     min_points: int = 10,
+    level_band: float = 0.1,
+    same_level: float = 0.5,
 ) -> tuple[BaseJack, ...]:
     """The base jack of every upright whose foot is within ``reach`` metres of the ground.
 
@@ -81,9 +84,14 @@ def base_jacks(
     min_points : int
         Fewest ground points for their median; with fewer the ground plane is used (none: the
         foot is left out: no ground seen, no extension claimed).
+    level_band, same_level : float
+        A level frame's feet stand at one height whatever the ground does: the height most
+        feet share (within ``level_band`` of one another, metres) is every foot's within
+        ``same_level`` of it (metres; one foot's profile read wrong does not make its jack
+        long), a foot further off (a stepped base) keeps its own.
     """
     ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
-    out: list[BaseJack] = []
+    seen: list[tuple[Component, FloatArray, float, str, float]] = []
     for c in uprights:
         tube = cast(Tube, c.shape)
         low = tube.start if tube.start[2] < tube.end[2] else tube.end
@@ -99,21 +107,35 @@ def base_jacks(
         if height > reach or height < -radius:
             continue
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
-        if foot is not None:
-            height = foot - gz
-        elif height > unseen_stem:
+        if foot is None and height > unseen_stem:
             continue
+        seen.append((c, low, gz, source, float(low[2]) if foot is None else foot))
+    level = _common_foot([f for *_, f in seen], level_band)
+    out: list[BaseJack] = []
+    for c, low, gz, source, own in seen:
+        foot = level if level is not None and abs(own - level) < same_level else own
         out.append(
             BaseJack(
                 upright=c.id,
                 foot=(float(low[0]), float(low[1])),
-                foot_z=gz + height,
+                foot_z=foot,
                 ground_z=gz,
-                extension=max(0.0, height - PLATE_THICKNESS),
+                extension=max(0.0, foot - gz - PLATE_THICKNESS),
                 source=source,
             )
         )
     return tuple(out)
+
+
+def _common_foot(feet: list[float], band: float) -> float | None:
+    """The level most feet share (the median of the largest group within ``band`` of one
+    another); None with fewer than three feet."""
+    if len(feet) < 3:
+        return None
+    f = np.sort(np.asarray(feet))
+    counts = [int(((f >= x - band) & (f <= x + band)).sum()) for x in f]
+    x = f[int(np.argmax(counts))]
+    return float(np.median(f[(f >= x - band) & (f <= x + band)]))
 
 
 def trim_to_foot(c: Component, jack: BaseJack, *, margin: float = 0.05) -> Component:
@@ -138,8 +160,9 @@ def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float |
     """The z of the upright's foot: up its axis from the ground to ``reach`` above it, the
     slices (``_SLICE``) split by their points' median distance from the axis into the thinner
     stem and the tube (two clusters at least 2.5 mm apart); walking down from the top, the foot
-    is the lowest tube slice before three stem slices in a row, with most slices below it
-    thin and most above it not. None where no stem is told apart (a short jack, too few points)."""
+    is the middle of the lowest tube slice before three stem slices in a row, with most slices
+    below it thin and most above it not. None where no stem is told apart (a short jack, too
+    few points)."""
     d = tube.direction if tube.direction[2] > 0 else -tube.direction
     low = tube.start if tube.start[2] < tube.end[2] else tube.end
     top = ground_z + reach
@@ -178,7 +201,7 @@ def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float |
             if stems >= 3 and foot is not None:
                 break
         else:
-            stems, foot, first = 0, float(edges[i]), int(i)
+            stems, foot, first = 0, float(edges[i]) + _SLICE / 2, int(i)
     if foot is None or first is None:
         return None
     # the stem below the foot: most slices there are thin

@@ -15,6 +15,7 @@ from scaffscan._validate import as_points
 from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
+    LEVEL_MODES,
     Levelled,
     TubeFit,
     assign_roles,
@@ -206,6 +207,7 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
+    _check_level(level)
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = _planned_design(design, design_units)
     tol = design_tolerances(tolerances, planned)
@@ -254,6 +256,15 @@ def inspect(
 
 
 # ------------------------------------------------------------------------------ inspect's steps
+def _check_level(level: str) -> None:
+    """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
+    if level not in LEVEL_MODES:
+        raise InvalidInputError(
+            f"--level must be one of {', '.join(LEVEL_MODES)}; got {level!r} (auto: the input's "
+            "vertical unless the scaffold and the ground agree it is tilted)"
+        )
+
+
 def _planned_design(
     design: DesignInput | PlannedDesign | None, design_units: str | None
 ) -> PlannedDesign | None:
@@ -429,6 +440,7 @@ def inspect_file(
     bad one fails at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
+    _check_level(level)
     out = Path(out_dir)
     if out.exists() and not out.is_dir():
         raise InvalidInputError(f"{out}: exists and is not a folder; pass --out a folder")
