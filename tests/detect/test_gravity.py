@@ -191,27 +191,31 @@ def test_a_bad_reference_is_refused() -> None:
 
 
 @pytest.mark.slow
-def test_inspect_on_sloped_ground_reports_no_frame_finding_and_each_jack(sloped) -> None:
+def test_inspect_on_sloped_ground_reports_no_frame_finding_and_each_jack() -> None:
     from scaffscan import pipeline
 
-    report = pipeline.inspect(sloped.without_fields("label", "component"))
+    truth = set_on_ground(
+        generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=2), slope_along_deg=5.0
+    )
+    cloud = scan_tls(build_site(truth, rng=2), angular_resolution_deg=0.2, rng=2)
+    report = pipeline.inspect(cloud.without_fields("label", "component"))
     frame = [f for f in report.findings if f.defect in ("upright_out_of_plumb", "tilted_platform")]
     assert frame == []
     assert not [f for f in report.findings if f.defect == "scaffold_lean"]
     level = report.extra["frame"]["level"]
     assert level["situation"] == "sloped_ground"
     assert level["ground_slope_deg"]["along"] == pytest.approx(5.0, abs=0.05)
-    # each reported jack against the truth's under the nearest base plate (measured 0.03 and
-    # 0.04 off: the foot is found on 5 cm slices, or is the tube's low end)
-    truth = set_on_ground(
-        generate_scaffold(n_bays=2, n_lifts=2, stair=False, rng=1), slope_along_deg=5.0
-    )
+    # each reported jack against the truth's under the nearest base plate (the foot is found
+    # on 5 cm slices: measured within 0.03)
     plates = [(c.shape.centre[:2], c.attrs["jack_height"]) for c in truth.of_kind("base_plate")]
     jacks = level["base_jacks"]
-    assert len(jacks) >= 2  # a coarse 0.3 degree scan: the feet whose uprights reach down
+    assert len(jacks) >= 4
     for j in jacks:
         tube = report.model[j["upright"]].shape
         low = tube.start if tube.start[2] < tube.end[2] else tube.end
         d = [float(np.linalg.norm(p - low[:2])) for p, _ in plates]
         assert min(d) < 0.1
         assert j["extension"] == pytest.approx(plates[int(np.argmin(d))][1], abs=0.05)
+    # the longest jacks, past the pack's 0.4 m, are findings at their uprights
+    long = {f.components[0] for f in report.findings if f.defect == "long_base_jack"}
+    assert long == {j["upright"] for j in jacks if j["extension"] > 0.41}

@@ -29,11 +29,14 @@ _SLICE = 0.05
 class BaseJack:
     """An upright's foot over the ground (local levelled frame, metres).
 
-    ``foot_z`` is the upright tube's foot: the lowest of the slices up its axis where the
-    points stand at the tube's radius, above the thinner jack stem (the tube's fitted low end
-    where no stem is seen); ``ground_z`` the ground under it (the median of the ground points
-    within ``radius`` in plan, else the ground plane); ``extension`` the jack between the
-    plate's top and the foot; ``source`` "points" or "plane".
+    ``foot_z`` is the upright tube's foot (``foot_from``): ``"stem"``, where the points up its
+    axis turn from the thinner jack stem's radius to the tube's; ``"level"``, the height the
+    feet found so share (a level frame's feet stand at one height whatever the ground does);
+    ``"tube_end"``, the tube's fitted low end where neither is known (not a measured foot: the
+    fit may stop short of it or run down the stem, so no finding rests on it). ``ground_z`` is
+    the ground under it (the median of the ground points within ``radius`` in plan, else the
+    ground plane: ``source`` "points" or "plane"); ``extension`` the jack between the plate's
+    top and the foot.
     """
 
     upright: str
@@ -42,6 +45,12 @@ class BaseJack:
     ground_z: float
     extension: float
     source: str
+    foot_from: str = "stem"
+
+    @property
+    def measured(self) -> bool:
+        """Whether the foot was seen (``foot_from`` is not ``"tube_end"``)."""
+        return self.foot_from != "tube_end"
 
     def to_dict(self) -> dict[str, Any]:
         return {
@@ -50,6 +59,7 @@ class BaseJack:
             "ground_z": round(self.ground_z, 4),
             "extension": round(self.extension, 4),
             "ground_from": self.source,
+            "foot_from": self.foot_from,
         }
 
 
@@ -86,12 +96,13 @@ def base_jacks(
         foot is left out: no ground seen, no extension claimed).
     level_band, same_level : float
         A level frame's feet stand at one height whatever the ground does: the height most
-        feet share (within ``level_band`` of one another, metres) is every foot's within
-        ``same_level`` of it (metres; one foot's profile read wrong does not make its jack
-        long), a foot further off (a stepped base) keeps its own.
+        feet found on their stems share (at least two within ``level_band`` of one another,
+        metres) is every foot's within ``same_level`` of it and every foot's not found (metres;
+        one foot's profile read wrong does not make its jack long); a foot further off (a
+        stepped base) keeps its own.
     """
     ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
-    seen: list[tuple[Component, FloatArray, float, str, float]] = []
+    seen: list[tuple[Component, FloatArray, float, str, float | None]] = []
     for c in uprights:
         tube = cast(Tube, c.shape)
         low = tube.start if tube.start[2] < tube.end[2] else tube.end
@@ -109,11 +120,16 @@ def base_jacks(
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
         if foot is None and height > unseen_stem:
             continue
-        seen.append((c, low, gz, source, float(low[2]) if foot is None else foot))
-    level = _common_foot([f for *_, f in seen], level_band)
+        seen.append((c, low, gz, source, foot))
+    level = _common_foot([f for *_, f in seen if f is not None], level_band)
     out: list[BaseJack] = []
     for c, low, gz, source, own in seen:
-        foot = level if level is not None and abs(own - level) < same_level else own
+        if level is not None and (own is None or abs(own - level) < same_level):
+            foot, how = level, "level"
+        elif own is not None:
+            foot, how = own, "stem"
+        else:
+            foot, how = float(low[2]), "tube_end"
         out.append(
             BaseJack(
                 upright=c.id,
@@ -122,6 +138,7 @@ def base_jacks(
                 ground_z=gz,
                 extension=max(0.0, foot - gz - PLATE_THICKNESS),
                 source=source,
+                foot_from=how,
             )
         )
     return tuple(out)
@@ -129,11 +146,13 @@ def base_jacks(
 
 def _common_foot(feet: list[float], band: float) -> float | None:
     """The level most feet share (the median of the largest group within ``band`` of one
-    another); None with fewer than three feet."""
-    if len(feet) < 3:
+    another, at least two); None without such a group."""
+    if len(feet) < 2:
         return None
     f = np.sort(np.asarray(feet))
     counts = [int(((f >= x - band) & (f <= x + band)).sum()) for x in f]
+    if max(counts) < 2:
+        return None
     x = f[int(np.argmax(counts))]
     return float(np.median(f[(f >= x - band) & (f <= x + band)]))
 

@@ -352,11 +352,11 @@ def _detect(
 
 
 def _with_jacks(found: _Found, lev: Levelled) -> tuple[_Found, list[dict[str, Any]]]:
-    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot;
-    a tube fitted down its jack's stem cut back to the foot) and the report's
-    ``frame.level.base_jacks`` records."""
+    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot
+    seen; a tube fitted down its jack's stem cut back to the foot) and the report's
+    ``frame.level.base_jacks`` records (the feet seen: a tube's low end is no foot)."""
     ups = [c for c in found.members if c.kind == "upright"]
-    jacks = {j.upright: j for j in base_jacks(lev, ups)}
+    jacks = {j.upright: j for j in base_jacks(lev, ups) if j.measured}
     members = [
         replace(
             trim_to_foot(c, jacks[c.id]),
