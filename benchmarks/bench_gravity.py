@@ -384,7 +384,8 @@ def main() -> int:
                         else ""
                     )
                     + (
-                        f"lean x{r['frame_lean']['n_findings']} {r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
+                        f"lean x{r['frame_lean']['n_findings']} "
+                        f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
                         if "frame_lean" in r
                         else ""
                     )
@@ -409,9 +410,15 @@ def main() -> int:
         for k, v in s["summary"].items():
             if k not in ("f1_delta", "tube_f1_delta_lean_tilt"):
                 md += f"| {k} | {v} |\n"
-        md += "\n| scene | reference | situation | false frame findings | tube F1 | platform F1 |\n| --- | --- | --- | --- | --- | --- |\n"
+        md += (
+            "\n| scene | reference | situation | false frame findings | tube F1 | platform F1 |\n"
+            "| --- | --- | --- | --- | --- | --- |\n"
+        )
         for r in s["rows"]:
-            md += f"| {r['name']} | {r['level']['reference']} | {r['level']['situation']} | {len(r['false_frame'])} | {r['f1']['tube']:.3f} | {r['f1']['platform']:.3f} |\n"
+            md += (
+                f"| {r['name']} | {r['level']['reference']} | {r['level']['situation']} | "
+                f"{len(r['false_frame'])} | {r['f1']['tube']:.3f} | {r['f1']['platform']:.3f} |\n"
+            )
         md += "\n"
     (out / f"{stem}.md").write_text(md)
     parts = []

@@ -97,7 +97,8 @@ def test_lean_turns_the_frame_as_a_whole(model) -> None:
     assert (d[:, 1] > 0).all()
     assert np.abs(d[:, 0]).max() < 1e-9
     rec = m.metadata["defects"][-1]
-    assert rec["defect"] == "scaffold_lean" and rec["value"] == 2.5
+    assert rec["defect"] == "scaffold_lean"
+    assert rec["value"] == 2.5
     assert len(rec["components"]) == len(tilts)
 
 
