@@ -212,6 +212,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             design_units=args.design_units,
             tolerances=_tolerance_args(args.tolerance),
             stations=args.stations,
+            level=args.level,
             rng=args.seed,
             progress=tick,
             formats=formats,
@@ -702,6 +703,15 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     )
     p.add_argument("--quiet", action="store_true", help="no progress on the terminal")
     p.add_argument("--json", action="store_true", help="print the summary as one JSON object")
+    p.add_argument(
+        "--level",
+        default="auto",
+        metavar="{auto,input,structure}",
+        help="which vertical to level on: the scan's own z (input: scanners and SLAM carry "
+        "gravity), the scaffold's uprights and decks (structure), or auto: the input's unless "
+        "the structure and the ground agree with each other and not with it (default: auto; "
+        "the report's frame.level says which was used and why)",
+    )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
     p.set_defaults(func=_cmd_inspect)
 

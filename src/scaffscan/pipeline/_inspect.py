@@ -15,10 +15,12 @@ from scaffscan._validate import as_points
 from scaffscan.cloud import PointCloud, nearest_spacing
 from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
+    LEVEL_MODES,
     Levelled,
     Surface,
     TubeFit,
     assign_roles,
+    base_jacks,
     complete_bays,
     detect_base_plates,
     detect_bays,
@@ -34,6 +36,7 @@ from scaffscan.detect import (
     observe_bays,
     sheeting_components,
     stair_doubts,
+    trim_to_foot,
 )
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -154,6 +157,7 @@ def inspect(
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     stations: ArrayLike | None = None,
+    level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
 ) -> Report:
@@ -189,6 +193,12 @@ def inspect(
         as unseen (``attrs["unseen"]``; see :func:`scaffscan.detect.detect_platforms`). With a
         design, a tube's place no station's beam reached is ``not_observed``, not ``missing``
         (see docs/compliance.md).
+    level : {"auto", "input", "structure"}
+        Which vertical the scan is levelled on (see :func:`scaffscan.detect.level_cloud`):
+        the input's own z (scanners and SLAM maps carry gravity), the structure's, or ``auto``
+        (the input's unless the structure and the ground agree with each other and disagree
+        with it). The report's ``frame.level`` records the choice, the angles and why, the
+        ground's slope and each upright's base jack.
 
     Returns
     -------
@@ -206,6 +216,7 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
+    _check_level(level)
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = _planned_design(design, design_units)
     tol = design_tolerances(tolerances, planned)
@@ -216,13 +227,14 @@ def inspect(
     if len(cloud) < MIN_POINTS:
         return _too_few_points(cloud, label, input, pack, planned)
 
-    lev = level_cloud(cloud, rng=rng)
+    lev = level_cloud(cloud, rng=rng, reference=level)
     tick(0.3)
     scaffold, surfaces, on_sheets = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
     notes = _extraction_notes(label, found) + _doubt_notes(label, found)
+    found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
@@ -238,6 +250,14 @@ def inspect(
         "notes": notes,
         "frame": {"local_to_input": lev.to_input.matrix.tolist()},
     }
+    if lev.level is not None:
+        extra["frame"]["level"] = {**lev.level.to_dict(), "base_jacks": jacks}
+        if lev.level.reference != "input":
+            notes.append(
+                f"{label}: the cloud was not levelled (its z is {lev.level.correction_deg:.1f}° "
+                f"off the scaffold's and the ground's vertical); levelled on the "
+                f"{lev.level.reference}: {lev.level.why}"
+            )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
         findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes)
@@ -253,6 +273,15 @@ def inspect(
 
 
 # ------------------------------------------------------------------------------ inspect's steps
+def _check_level(level: str) -> None:
+    """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
+    if level not in LEVEL_MODES:
+        raise InvalidInputError(
+            f"--level must be one of {', '.join(LEVEL_MODES)}; got {level!r} (auto: the input's "
+            "vertical unless the scaffold and the ground agree it is tilted)"
+        )
+
+
 def _planned_design(
     design: DesignInput | PlannedDesign | None, design_units: str | None
 ) -> PlannedDesign | None:
@@ -393,6 +422,24 @@ def _doubt_notes(label: str, found: _Found) -> list[str]:
     ]
 
 
+def _with_jacks(found: _Found, lev: Levelled) -> tuple[_Found, list[dict[str, Any]]]:
+    """The uprights with ``attrs["jack_extension"]`` (metres, from the ground under each foot
+    seen; a tube fitted down its jack's stem cut back to the foot) and the report's
+    ``frame.level.base_jacks`` records (the feet seen: a tube's low end is no foot)."""
+    ups = [c for c in found.members if c.kind == "upright"]
+    jacks = {j.upright: j for j in base_jacks(lev, ups) if j.measured}
+    members = [
+        replace(
+            trim_to_foot(c, jacks[c.id]),
+            attrs={**c.attrs, "jack_extension": round(jacks[c.id].extension, 4)},
+        )
+        if c.id in jacks
+        else c
+        for c in found.members
+    ]
+    return replace(found, members=members), [j.to_dict() for j in jacks.values()]
+
+
 def _extraction_notes(label: str, found: _Found) -> list[str]:
     """What the report must say when no scaffold, or no bay, came out of the scan, and where
     sheeting hid part of it."""
@@ -466,6 +513,7 @@ def inspect_file(
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     stations: str | os.PathLike[str] | None = None,
+    level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
     formats: Sequence[str] = (),
@@ -481,6 +529,7 @@ def inspect_file(
     bad one fails at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
+    _check_level(level)
     out = check_out_dir(out_dir)
     formats = parse_formats(formats) if formats else ()
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
@@ -499,6 +548,7 @@ def inspect_file(
         design=planned,
         tolerances=tol,
         stations=heads,
+        level=level,
         rng=rng,
         progress=progress,
     )

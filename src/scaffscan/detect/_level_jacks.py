@@ -1,0 +1,231 @@
+"""The ground under each upright's foot, and how far its base jack reaches down to it.
+
+On sloped or stepped ground a plumb, level scaffold stands on base jacks of different
+extensions; the frame makes no finding, but each jack's extension is worth reporting (a long
+one is a finding of its own where the rule pack sets a limit).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, replace
+from typing import Any, cast
+
+import numpy as np
+
+from scaffscan.detect._types import Levelled
+from scaffscan.model import Component, Tube
+from scaffscan.typing import FloatArray
+
+__all__ = ["BaseJack", "base_jacks", "trim_to_foot"]
+
+PLATE_THICKNESS = 0.006
+"""A base plate's thickness, metres: the jack reaches from the plate's top to the foot."""
+
+_SLICE = 0.05
+"""Height of the slices the foot is looked for in, metres."""
+
+
+@dataclass(frozen=True)
+class BaseJack:
+    """An upright's foot over the ground (local levelled frame, metres).
+
+    ``foot_z`` is the upright tube's foot (``foot_from``): ``"stem"``, where the points up its
+    axis turn from the thinner jack stem's radius to the tube's; ``"level"``, the height the
+    feet found so share (a level frame's feet stand at one height whatever the ground does);
+    ``"tube_end"``, the tube's fitted low end where neither is known (not a measured foot: the
+    fit may stop short of it or run down the stem, so no finding rests on it). ``ground_z`` is
+    the ground under it (the median of the ground points within ``radius`` in plan, else the
+    ground plane: ``source`` "points" or "plane"); ``extension`` the jack between the plate's
+    top and the foot.
+    """
+
+    upright: str
+    foot: tuple[float, float]
+    foot_z: float
+    ground_z: float
+    extension: float
+    source: str
+    foot_from: str = "stem"
+
+    @property
+    def measured(self) -> bool:
+        """Whether the foot was seen (``foot_from`` is not ``"tube_end"``)."""
+        return self.foot_from != "tube_end"
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "upright": self.upright,
+            "foot_z": round(self.foot_z, 4),
+            "ground_z": round(self.ground_z, 4),
+            "extension": round(self.extension, 4),
+            "ground_from": self.source,
+            "foot_from": self.foot_from,
+        }
+
+
+def base_jacks(
+    lev: Levelled,
+    uprights: list[Component] | tuple[Component, ...],
+    *,
+    radius: float = 0.5,
+    reach: float = 2.5,
+    unseen_stem: float = 0.6,
+    min_points: int = 10,
+    level_band: float = 0.1,
+    same_level: float = 0.5,
+) -> tuple[BaseJack, ...]:
+    """The base jack of every upright whose foot is within ``reach`` metres of the ground.
+
+    Parameters
+    ----------
+    lev : Levelled
+        The levelled scan (its ``ground`` mask and ``ground_plane``).
+    uprights : sequence of Component
+        Uprights (tubes) in the local frame; stacked ones (their foot high above the ground)
+        have no jack and are left out.
+    radius : float
+        Ground points within this plan distance of a foot give its ground level, metres...
+    reach : float
+        ...and a foot more than this above it has no jack, metres (the stem is looked for
+        this far up)...
+    unseen_stem : float
+        ...nor one more than this above it where no stem is told apart from the tube, metres
+        (a stacked upright's low end).
+    min_points : int
+        Fewest ground points for their median; with fewer the ground plane is used (none: the
+        foot is left out: no ground seen, no extension claimed).
+    level_band, same_level : float
+        A level frame's feet stand at one height whatever the ground does: the height most
+        feet found on their stems share (at least two within ``level_band`` of one another,
+        metres) is every foot's within ``same_level`` of it and every foot's not found (metres;
+        one foot's profile read wrong does not make its jack long); a foot further off (a
+        stepped base) keeps its own.
+    """
+    ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
+    seen: list[tuple[Component, FloatArray, float, str, float | None]] = []
+    for c in uprights:
+        tube = cast(Tube, c.shape)
+        low = tube.start if tube.start[2] < tube.end[2] else tube.end
+        near = ground[np.linalg.norm(ground[:, :2] - low[:2], axis=1) < radius]
+        if len(near) >= min_points:
+            gz, source = float(np.median(near[:, 2])), "points"
+        elif lev.ground_plane is not None:
+            nx, ny, nz, d = lev.ground_plane
+            gz, source = (d - nx * float(low[0]) - ny * float(low[1])) / nz, "plane"
+        else:
+            continue
+        height = float(low[2]) - gz
+        if height > reach or height < -radius:
+            continue
+        foot = _foot(lev.cloud.xyz, tube, gz, reach)
+        if foot is None and height > unseen_stem:
+            continue
+        seen.append((c, low, gz, source, foot))
+    level = _common_foot([f for *_, f in seen if f is not None], level_band)
+    out: list[BaseJack] = []
+    for c, low, gz, source, own in seen:
+        if level is not None and (own is None or abs(own - level) < same_level):
+            foot, how = level, "level"
+        elif own is not None:
+            foot, how = own, "stem"
+        else:
+            foot, how = float(low[2]), "tube_end"
+        out.append(
+            BaseJack(
+                upright=c.id,
+                foot=(float(low[0]), float(low[1])),
+                foot_z=foot,
+                ground_z=gz,
+                extension=max(0.0, foot - gz - PLATE_THICKNESS),
+                source=source,
+                foot_from=how,
+            )
+        )
+    return tuple(out)
+
+
+def _common_foot(feet: list[float], band: float) -> float | None:
+    """The level most feet share (the median of the largest group within ``band`` of one
+    another, at least two); None without such a group."""
+    if len(feet) < 2:
+        return None
+    f = np.sort(np.asarray(feet))
+    counts = [int(((f >= x - band) & (f <= x + band)).sum()) for x in f]
+    if max(counts) < 2:
+        return None
+    x = f[int(np.argmax(counts))]
+    return float(np.median(f[(f >= x - band) & (f <= x + band)]))
+
+
+def trim_to_foot(c: Component, jack: BaseJack, *, margin: float = 0.05) -> Component:
+    """The upright ``c`` without the jack stem its tube fit ran down into: its low end moved up
+    its axis to the foot where the foot lies more than ``margin`` above it (the stem is seen
+    there, so the tube's end is too); else ``c`` unchanged."""
+    tube = cast(Tube, c.shape)
+    lo, hi = (tube.start, tube.end) if tube.start[2] < tube.end[2] else (tube.end, tube.start)
+    if jack.foot_z <= float(lo[2]) + margin or jack.foot_z >= float(hi[2]) - margin:
+        return c
+    t = (jack.foot_z - float(lo[2])) / float(hi[2] - lo[2])
+    foot = lo + t * (hi - lo)
+    shape = (
+        Tube(foot, hi, diameter=tube.diameter)
+        if lo is tube.start
+        else Tube(hi, foot, diameter=tube.diameter)
+    )
+    return replace(c, shape=shape)
+
+
+def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float | None:
+    """The z of the upright's foot: up its axis from the ground to ``reach`` above it, the
+    slices (``_SLICE``) split by their points' median distance from the axis into the thinner
+    stem and the tube (two clusters at least 2.5 mm apart); walking down from the top, the foot
+    is the middle of the lowest tube slice before three stem slices in a row, with most slices
+    below it thin and most above it not. None where no stem is told apart (a short jack, too
+    few points)."""
+    d = tube.direction if tube.direction[2] > 0 else -tube.direction
+    low = tube.start if tube.start[2] < tube.end[2] else tube.end
+    top = ground_z + reach
+    box = (np.abs(xyz[:, 0] - low[0]) < 0.2) & (np.abs(xyz[:, 1] - low[1]) < 0.2)
+    q = xyz[box & (xyz[:, 2] > ground_z + 0.02) & (xyz[:, 2] < top)]
+    if len(q) < 20:
+        return None
+    off = q - low
+    r = np.linalg.norm(off - np.outer(off @ d, d), axis=1)
+    near = r < tube.diameter / 2 + 0.01
+    q, r = q[near], r[near]
+    edges = np.arange(ground_z + 0.02, top, _SLICE)
+    idx = np.digitize(q[:, 2], edges) - 1
+    med = np.full(len(edges), np.nan)
+    for i in np.unique(idx):
+        sel = idx == i
+        if sel.sum() >= 2:
+            med[i] = float(np.median(r[sel]))
+    seen = np.flatnonzero(~np.isnan(med))
+    if len(seen) < 4:
+        return None
+    v = med[seen]
+    lo_c, hi_c = float(v.min()), float(v.max())
+    for _ in range(10):  # two means in one dimension
+        thin = np.abs(v - lo_c) < np.abs(v - hi_c)
+        if thin.all() or not thin.any():
+            return None
+        lo_c, hi_c = float(v[thin].mean()), float(v[~thin].mean())
+    if hi_c - lo_c < 0.0025:
+        return None
+    thin_at = {int(i): bool(abs(med[i] - lo_c) < abs(med[i] - hi_c)) for i in seen}
+    foot, first, stems = None, None, 0
+    for i in seen[::-1]:
+        if thin_at[int(i)]:
+            stems += 1
+            if stems >= 3 and foot is not None:
+                break
+        else:
+            stems, foot, first = 0, float(edges[i]) + _SLICE / 2, int(i)
+    if foot is None or first is None:
+        return None
+    # the stem below the foot: most slices there are thin
+    below = [thin_at[int(i)] for i in seen if i < first]
+    above = [not thin_at[int(i)] for i in seen if i >= first]
+    if len(below) < 2 or np.mean(below) < 0.6 or len(above) < 2 or np.mean(above) < 0.6:
+        return None  # no clear stem under a clear tube: an axis a few mm off reads all thin
+    return foot
