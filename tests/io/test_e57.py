@@ -32,6 +32,6 @@ def test_bad_checksum_prints_nothing(capfd: pytest.CaptureFixture[str]) -> None:
 def test_garbage_prints_nothing(tmp_path: Path, capfd: pytest.CaptureFixture[str]) -> None:
     p = tmp_path / "g.e57"
     p.write_bytes(b"\x00" * 2048)
-    with pytest.raises(InvalidInputError, match=r"g\.e57: cannot read the E57 file"):
+    with pytest.raises(InvalidInputError, match=r"g\.e57: not an E57 file"):
         read_cloud(p)
     assert capfd.readouterr().err == ""

@@ -114,7 +114,7 @@ def test_truncated_laz(tmp_path: Path) -> None:
 def test_garbage(tmp_path: Path) -> None:
     p = tmp_path / "g.las"
     p.write_bytes(b"this is not a las file at all" * 20)
-    with pytest.raises(InvalidInputError, match=r"g\.las: cannot read the LAS file"):
+    with pytest.raises(InvalidInputError, match=r"g\.las: not a LAS file \(it does not start"):
         read_cloud(p)
 
 

@@ -185,7 +185,7 @@ def test_library_errors_are_wrapped(tmp_path: Path, monkeypatch: pytest.MonkeyPa
         raise KeyError("internal")
 
     formats = dict(_registry._FORMATS)
-    formats["las"] = (boom, formats["las"][1])
+    formats["las"] = ((("boom", boom),), formats["las"][1])
     monkeypatch.setattr(_registry, "_FORMATS", formats)
     p = tmp_path / "a.las"
     p.write_bytes(b"x")

@@ -1,4 +1,5 @@
-"""Helpers shared by the format modules: path checks, messages, names, atomic writes."""
+"""Helpers shared by the format modules: path checks, messages, names, atomic writes, and the
+containment of a library's failures (its errors and its native panics)."""
 
 from __future__ import annotations
 
@@ -14,10 +15,13 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from scaffscan.cloud import PointCloud
-from scaffscan.errors import InvalidInputError
+from scaffscan.cloud import FIELDS, PointCloud
+from scaffscan.errors import InvalidInputError, ScaffscanError
 
 __all__ = [
+    "PASS_THROUGH",
+    "LibraryFailure",
+    "PlanarCloudError",
     "atomic_path",
     "build_cloud",
     "check_fits",
@@ -26,6 +30,8 @@ __all__ = [
     "flat_columns",
     "group_columns",
     "label_of",
+    "library_errors",
+    "one_line",
     "map_columns",
     "quiet_stderr",
     "to_uint8",
@@ -34,6 +40,72 @@ __all__ = [
 
 _BAD_CHARS = re.compile(r"[^a-z0-9_]")
 _RESERVED = {"x", "y", "z"}
+
+
+PASS_THROUGH: tuple[type[BaseException], ...] = (KeyboardInterrupt, SystemExit, GeneratorExit)
+"""What a reader never turns into an :class:`InvalidInputError`: the user's Ctrl-C and exits."""
+
+
+class LibraryFailure(InvalidInputError):
+    """A reading library failed on the file: its own error, or a native panic (pyo3's
+    ``PanicException`` is a ``BaseException``, so ``except Exception`` misses it).
+
+    The format registry catches it to try the format's next reader (``fallback``), and raises
+    the first one's message when none reads the file.
+    """
+
+    def __init__(self, message: str, *, fallback: bool = True) -> None:
+        super().__init__(message)
+        self.fallback = fallback
+
+
+class PlanarCloudError(InvalidInputError):
+    """A file with x and y coordinates but no z: refused by :func:`read_cloud` (every 3-D stage
+    needs z), described by ``scaffscan info`` in 2-D.
+
+    Attributes
+    ----------
+    xy : ndarray of shape (n, 2)
+        The coordinates, float64.
+    fields : dict of str to ndarray
+        The other columns, under scaffscan's names.
+    """
+
+    def __init__(
+        self, message: str, xy: npt.NDArray[np.float64], fields: Mapping[str, npt.NDArray[Any]]
+    ) -> None:
+        super().__init__(message)
+        self.xy = xy
+        self.fields = dict(fields)
+
+
+def one_line(exc: BaseException) -> str:
+    """The first line of an exception's text, or its type's name when it has none."""
+    text = str(exc).strip()
+    return text.splitlines()[0].strip() if text else type(exc).__name__
+
+
+@contextlib.contextmanager
+def library_errors(label: str, what: str, *, fallback: bool = True) -> Iterator[None]:
+    """Turn whatever a library raises in the block into a :class:`LibraryFailure` naming
+    ``label`` and ``what`` it was reading (scaffscan's own errors and :data:`PASS_THROUGH`
+    pass; a ``MemoryError`` becomes a plain :class:`InvalidInputError`)."""
+    try:
+        yield
+    except ScaffscanError:
+        raise
+    except PASS_THROUGH:
+        raise
+    except MemoryError as exc:
+        raise InvalidInputError(
+            f"{label}: not enough memory to read the file; crop or downsample it first"
+        ) from exc
+    except BaseException as exc:  # noqa: BLE001 - native panics are BaseExceptions
+        raise LibraryFailure(
+            f"{label}: cannot read the {what} ({one_line(exc)}); the file is damaged or not "
+            "really in that format, export it again",
+            fallback=fallback,
+        ) from exc
 
 
 def label_of(path: str | os.PathLike[str]) -> str:
@@ -249,7 +321,8 @@ def map_columns(
     """
     low = [s.strip().lower() for s in names]
     index = {s: i for i, s in reversed(list(enumerate(low)))}
-    if not {"x", "y", "z"} <= set(index):
+    axes = "xyz" if "z" in index or not {"x", "y"} <= set(index) else "xy"
+    if not set(axes) <= set(index):
         have = ", ".join(names) or "none"
         missing = ", ".join(a for a in "xyz" if a not in index)
         raise InvalidInputError(
@@ -257,10 +330,10 @@ def map_columns(
             "coordinates, export them with the cloud"
         )
     n = len(columns[index["x"]])
-    xyz = np.empty((n, 3), dtype=np.float64)
-    for j, a in enumerate("xyz"):
+    xyz = np.empty((n, len(axes)), dtype=np.float64)
+    for j, a in enumerate(axes):
         xyz[:, j] = columns[index[a]]
-    used = {index["x"], index["y"], index["z"]}
+    used = {index[a] for a in axes}
     fields: dict[str, npt.NDArray[Any]] = {}
     for sets, name in ((_NORMAL_SETS, "normal"), (_RGB_SETS, "rgb")):
         for trio in sets:
@@ -281,8 +354,29 @@ def map_columns(
     rest_names = unique_names(rest_names, set(fields))
     for base, idx in group_columns(rest_names):
         cols = [columns[rest[i]] for i in idx]
-        fields[base] = cols[0] if len(cols) == 1 else np.stack(cols, axis=1)
+        values = cols[0] if len(cols) == 1 else np.stack(cols, axis=1)
+        fields[_fitting_name(base, values, fields)] = values
+    if axes == "xy":
+        have = ", ".join(names)
+        raise PlanarCloudError(
+            f"{label}: no z {what} (it has: {have}); scaffscan's 3-D stages need x, y and z "
+            "coordinates, export them with the cloud ('scaffscan info' describes it in 2-D)",
+            xyz,
+            fields,
+        )
     return xyz, fields
+
+
+def _fitting_name(
+    base: str, values: npt.NDArray[Any], taken: Mapping[str, npt.NDArray[Any]]
+) -> str:
+    """``base``, or ``base_array`` / ``base_value`` when ``base`` is a standard field of another
+    width (a PCD ``intensity`` with ``COUNT 4`` is a per-point field of shape (n, 4), kept)."""
+    spec = FIELDS.get(base)
+    width = 1 if values.ndim == 1 else values.shape[1]
+    if spec is None or spec.width == width:
+        return base
+    return unique_names([f"{base}_array" if width > 1 else f"{base}_value"], set(taken))[0]
 
 
 def flat_columns(

@@ -1,4 +1,12 @@
-"""E57 through pye57: every scan, moved by its pose, concatenated.
+"""E57 through pye57 (libE57Format), or the ``e57`` wheel (Rust) when pye57 fails: every scan,
+moved by its pose, concatenated.
+
+Before either library opens the file its 48-byte header is checked: the signature, the page
+size, the physical length equal to the file's size and the XML section inside the file. pye57
+reads first; when it fails (16-bit integer colours, written by las2e57, are not representable in
+its 8-bit buffers) the format registry tries the ``e57`` wheel, which reads every scan with its
+pose applied, colours as 0..1 (scaled here to 0..255) and intensity normalised to 0..1 by the
+file's limits. It panics on some damaged files; the panic is contained like any error.
 
 Fields: ``intensity`` and ``rgb`` where every scan has them, ``station`` = scan index. Points whose
 ``cartesianInvalidState`` is set are dropped. libE57 prints debug text on stderr when it fails;
@@ -11,6 +19,8 @@ apply it): sub-millimetre precision is kept at site-grid coordinates.
 
 from __future__ import annotations
 
+import re
+import struct
 from pathlib import Path
 from typing import Any
 
@@ -19,24 +29,64 @@ import numpy.typing as npt
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.io._common import build_cloud, quiet_stderr
+from scaffscan.io._common import (
+    PASS_THROUGH,
+    LibraryFailure,
+    build_cloud,
+    one_line,
+    quiet_stderr,
+)
 
-__all__ = ["read_e57", "write_e57"]
+__all__ = ["check_e57_header", "read_e57", "read_e57_rust", "write_e57"]
 
 _COLOURS = ("colorRed", "colorGreen", "colorBlue")
+_SIGNATURE = b"ASTM-E57"
+_PAGE = 1024
+_RECORD_COUNT = re.compile(r'<points\b[^>]*\brecordCount="(\d+)"')
 
 
-def _fail(label: str, exc: BaseException) -> InvalidInputError:
-    text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-    return InvalidInputError(
-        f"{label}: cannot read the E57 file: {text}; the file is damaged, export it again"
+def _fail(label: str, exc: BaseException) -> LibraryFailure:
+    return LibraryFailure(
+        f"{label}: cannot read the E57 file: {one_line(exc)}; the file is damaged, export it again"
     )
 
 
+def check_e57_header(path: Path, label: str, size: int) -> None:
+    """Refuse a file whose E57 header disagrees with its size, before a library opens it.
+
+    Raises
+    ------
+    InvalidInputError
+        No ``ASTM-E57`` signature, a page size other than 1024, a physical length other than
+        the file's size, or an XML section outside the file.
+    """
+    with open(path, "rb") as f:
+        head = f.read(48)
+    if len(head) < 48 or head[:8] != _SIGNATURE:
+        raise InvalidInputError(
+            f"{label}: not an E57 file (it does not start with 'ASTM-E57'); check the file or "
+            "its suffix"
+        )
+    length, xml_offset, xml_length, page = struct.unpack_from("<QQQQ", head, 16)
+    if page != _PAGE or length != size or length % _PAGE:
+        raise InvalidInputError(
+            f"{label}: the E57 header gives a length of {length} bytes in pages of {page}, but "
+            f"the file is {size} bytes in pages of {_PAGE}; it is truncated or damaged, export "
+            "it again"
+        )
+    # the XML's logical bytes take 1020 of every 1024 physical ones (4 bytes of checksum)
+    if xml_offset < 48 or xml_offset + xml_length * _PAGE // (_PAGE - 4) > size + _PAGE:
+        raise InvalidInputError(
+            f"{label}: the E57 header puts {xml_length} bytes of XML at byte {xml_offset}, "
+            f"beyond the file's {size} bytes; the file is damaged, export it again"
+        )
+
+
 def read_e57(path: Path, label: str, size: int) -> PointCloud:
-    """Read all scans of an E57 file (see the module docstring)."""
+    """Read all scans of an E57 file through pye57 (see the module docstring)."""
     import pye57
 
+    check_e57_header(path, label, size)
     parts: list[dict[str, npt.NDArray[Any]]] = []
     try:
         with quiet_stderr():
@@ -57,7 +107,9 @@ def read_e57(path: Path, label: str, size: int) -> PointCloud:
                 e57.close()
     except InvalidInputError:
         raise
-    except Exception as exc:
+    except PASS_THROUGH:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - a native error is contained
         raise _fail(label, exc) from exc
     if not parts:
         return PointCloud(np.empty((0, 3)))
@@ -71,6 +123,37 @@ def read_e57(path: Path, label: str, size: int) -> PointCloud:
         fields["rgb"] = np.concatenate(
             [np.stack([p[c] for c in _COLOURS], axis=1) for p in parts]
         ).astype(np.uint8)
+    return build_cloud(label, xyz, fields)
+
+
+def read_e57_rust(path: Path, label: str, size: int) -> PointCloud:
+    """Read all scans of an E57 file through the ``e57`` wheel (see the module docstring).
+
+    ``station`` is the scan index when the scans' record counts add up to the points read.
+    """
+    import e57
+
+    check_e57_header(path, label, size)
+    try:
+        with quiet_stderr():  # a Rust panic prints its backtrace on fd 2
+            data = e57.read_points(str(path))
+            xml = e57.raw_xml(str(path))
+            xyz = np.asarray(data.points, dtype=np.float64).reshape(-1, 3)
+            color = np.asarray(data.color, dtype=np.float64)
+            intensity = np.asarray(data.intensity, dtype=np.float64)
+    except PASS_THROUGH:
+        raise
+    except BaseException as exc:  # noqa: BLE001 - pyo3 panics are BaseExceptions
+        raise _fail(label, exc) from exc
+    n = len(xyz)
+    fields: dict[str, npt.NDArray[Any]] = {}
+    counts = [int(c) for c in _RECORD_COUNT.findall(xml)]
+    if counts and sum(counts) == n:
+        fields["station"] = np.repeat(np.arange(len(counts), dtype=np.int16), counts)
+    if n and intensity.size == n:
+        fields["intensity"] = intensity.reshape(n).astype(np.float32)
+    if n and color.shape == (n, 3):
+        fields["rgb"] = np.clip(np.rint(color * 255.0), 0, 255).astype(np.uint8)
     return build_cloud(label, xyz, fields)
 
 

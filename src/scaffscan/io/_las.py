@@ -1,4 +1,13 @@
-"""LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs.
+"""LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs, or the
+LASzip library (the ``laszip`` wheel) when lazrs fails on the compressed data (the format
+registry makes that choice: old LASzip point-wise files, with no chunk table, make lazrs panic).
+
+Before laspy sees the file, its header is checked against the file's size: the header size and
+the offset to the points must lie in the file, and the VLR and EVLR chains are walked inside the
+bytes that hold them, so a count no file could hold (a billion VLRs in a 1 kB file) is never
+looped over. A VLR count larger than the chain that fits is read as the chain that fits (the
+points are intact; PDAL does the same); counts of points are checked before anything is
+allocated.
 
 Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
 returned. Coordinates are laspy's scaled values, float64, exact to the file's scale.
@@ -17,10 +26,12 @@ minimum, standard dimensions where the values fit and extra bytes for everything
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import struct
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, BinaryIO, Literal
 
 import laspy
 import numpy as np
@@ -28,9 +39,28 @@ import numpy.typing as npt
 
 from scaffscan.cloud import FIELDS, PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.io._common import build_cloud, check_fits, clean_name, unique_names
+from scaffscan.io._common import (
+    LibraryFailure,
+    build_cloud,
+    check_fits,
+    clean_name,
+    library_errors,
+    unique_names,
+)
 
-__all__ = ["read_las", "write_las"]
+if TYPE_CHECKING:
+    from _typeshed import WriteableBuffer
+
+__all__ = ["check_las_header", "read_las", "write_las"]
+
+Backend = Literal["lazrs", "laszip"]
+_BACKENDS: dict[str, laspy.LazBackend] = {
+    "lazrs": laspy.LazBackend.Lazrs,
+    "laszip": laspy.LazBackend.Laszip,
+}
+_HEADER_MIN = 227  # a LAS 1.0-1.2 header; 1.3 adds 8 bytes, 1.4 another 140
+_VLR_HEAD = 54
+_EVLR_HEAD = 60
 
 _CHUNK = 500_000  # points per chunk: ~16 MB of raw records, fast and small
 _VLR_USER = "scaffscan"
@@ -48,9 +78,154 @@ _LAS_DIMS = set(laspy.PointFormat(7).dimension_names) | set(laspy.PointFormat(10
 _MIN_LAZ_POINT_BYTES = 1 / 64
 
 
-def read_las(path: Path, label: str, size: int) -> PointCloud:
-    """Read a LAS or LAZ file (see the module docstring for the field map)."""
-    with laspy.open(path) as reader:
+def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
+    """Check a LAS header's offsets and counts against the file's size, before laspy reads it.
+
+    Reads only the header, the VLR headers and the EVLR headers; never loops more often than
+    the bytes that would hold the records allow.
+
+    Parameters
+    ----------
+    f : binary file
+        The open file; left at position 0.
+    size : int
+        The file's size in bytes.
+    label : str
+        The file name for messages.
+
+    Returns
+    -------
+    dict of int to bytes
+        Byte patches ``{offset: new bytes}`` that set a VLR / EVLR count to the number of
+        records that really fit (empty when the header is consistent).
+
+    Raises
+    ------
+    InvalidInputError
+        Not a LAS file, or a header size or point offset outside the file.
+    """
+    f.seek(0)
+    head = f.read(375)
+    if head[:4] != b"LASF":
+        raise InvalidInputError(
+            f"{label}: not a LAS file (it does not start with 'LASF'); check the file or its suffix"
+        )
+    if len(head) < _HEADER_MIN:
+        raise InvalidInputError(
+            f"{label}: {size} bytes is shorter than a LAS header ({_HEADER_MIN} bytes); "
+            "the file is truncated, export it again"
+        )
+    minor = head[25]
+    header_size, offset, n_vlrs = struct.unpack_from("<HII", head, 94)
+    if header_size < _HEADER_MIN or header_size > size:
+        raise InvalidInputError(
+            f"{label}: the LAS header says it is {header_size} bytes long (at least "
+            f"{_HEADER_MIN}, at most the file's {size}); the header is corrupt, export it again"
+        )
+    if offset < header_size or offset > size:
+        raise InvalidInputError(
+            f"{label}: the LAS header puts the points at byte {offset} but the header is "
+            f"{header_size} bytes and the file {size}; the file is truncated or corrupt"
+        )
+    patches: dict[int, bytes] = {}
+    fit = _records_that_fit(f, header_size, offset, n_vlrs, head=_VLR_HEAD, at=20, fmt="<H")
+    if fit < n_vlrs:
+        patches[100] = struct.pack("<I", fit)
+    if minor >= 4 and header_size >= 247:
+        start, n_evlrs = struct.unpack_from("<QI", head, 235)
+        fit = _records_that_fit(f, start, size, n_evlrs, head=_EVLR_HEAD, at=20, fmt="<Q")
+        if start < offset:  # EVLRs come after the points
+            fit = 0
+        if fit < n_evlrs:
+            patches[243] = struct.pack("<I", fit)
+    f.seek(0)
+    return patches
+
+
+def _records_that_fit(
+    f: BinaryIO, start: int, end: int, declared: int, *, head: int, at: int, fmt: str
+) -> int:
+    """How many of ``declared`` (E)VLRs (``head`` bytes of header, the length of their data at
+    byte ``at`` as ``fmt``) lie whole in bytes ``start:end`` of ``f``; at most
+    ``(end - start) / head`` steps."""
+    pos, k = start, 0
+    width = struct.calcsize(fmt)
+    while k < declared and pos + head <= end:
+        f.seek(pos + at)
+        raw = f.read(width)
+        if len(raw) < width:
+            break
+        pos += head + struct.unpack(fmt, raw)[0]
+        if pos > end:
+            break
+        k += 1
+    return k
+
+
+def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -> PointCloud:
+    """Read a LAS or LAZ file (see the module docstring for the field map).
+
+    ``backend`` decompresses LAZ points; a failure of that library (its error or a panic)
+    raises :class:`~scaffscan.io._common.LibraryFailure` so the registry can try the other.
+    """
+    with open(path, "rb") as raw:
+        patches = check_las_header(raw, size, label)
+        compressed = _peek(raw, 104, 1)[0] & 0x80 != 0
+        stream: BinaryIO = raw
+        if patches:
+            stream = io.BufferedReader(_Patched(raw, patches))
+        what = f"LAZ points ({backend})" if compressed else "LAS file"
+        # a library's error on compressed points may be that library's limit: the registry
+        # tries the other backend; on an uncompressed file no other reader would do better
+        with library_errors(label, what, fallback=compressed):
+            return _read_points(stream, label, size, backend)
+
+
+def _peek(f: BinaryIO, offset: int, n: int) -> bytes:
+    f.seek(offset)
+    out = f.read(n)
+    f.seek(0)
+    return out
+
+
+def _apply(buf: bytearray, pos: int, patches: dict[int, bytes]) -> bytearray:
+    for at, new in patches.items():
+        lo, hi = max(at, pos), min(at + len(new), pos + len(buf))
+        if lo < hi:
+            buf[lo - pos : hi - pos] = new[lo - at : hi - at]
+    return buf
+
+
+class _Patched(io.RawIOBase):
+    """A read-only view of an open file with a few bytes replaced (the corrected counts)."""
+
+    def __init__(self, f: BinaryIO, patches: dict[int, bytes]) -> None:
+        self._f = f
+        self._patches = patches
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._f.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def readinto(self, b: WriteableBuffer) -> int:
+        view = memoryview(b).cast("B")
+        pos = self._f.tell()
+        data = self._f.read(len(view))
+        n = len(data)
+        view[:n] = _apply(bytearray(data), pos, self._patches)
+        return n
+
+
+def _read_points(stream: BinaryIO, label: str, size: int, backend: Backend) -> PointCloud:
+    with laspy.open(stream, closefd=False, laz_backend=_BACKENDS[backend]) as reader:
         header = reader.header
         n = int(header.point_count)
         scales = np.asarray(header.scales, dtype=np.float64)

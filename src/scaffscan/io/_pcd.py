@@ -23,6 +23,8 @@ __all__ = ["read_pcd", "write_pcd"]
 
 _KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS")
 _MAX_HEADER = 1 << 20
+_LZF_MAX_RATIO = 90
+"""LZF's largest expansion: a back-reference of at most 264 bytes takes 3 (88 times)."""
 
 
 def _parse_header(f: BinaryIO, label: str) -> tuple[dict[str, list[str]], str, int]:
@@ -186,6 +188,11 @@ def _read_compressed(
         raise InvalidInputError(
             f"{label}: the header declares {n} points ({n * dt.itemsize} bytes) but the "
             f"compressed block unpacks to {usize} bytes; the file is damaged"
+        )
+    if usize > _LZF_MAX_RATIO * csize + 64:  # before lzf allocates usize bytes
+        raise InvalidInputError(
+            f"{label}: the compressed PCD block says {csize} bytes unpack to {usize}, more than "
+            f"LZF can expand ({_LZF_MAX_RATIO} times); the header is damaged"
         )
     if csize > available - 8:
         raise InvalidInputError(

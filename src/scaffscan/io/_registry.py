@@ -1,4 +1,21 @@
-"""The format registry: suffix -> format name -> reader and writer; the public entry points."""
+"""The format registry: suffix -> format name -> readers and writer; the public entry points.
+
+A format has one writer and one or more readers, tried in order. The next reader is tried only
+when a library failed on the file (:class:`~scaffscan.io._common.LibraryFailure`: its own
+error or a native panic), never when scaffscan's own checks refused it: a header that
+disagrees with the file's size is damage no other library would read right. This is the one
+place fallbacks are chosen:
+
+* LAS / LAZ: laspy with lazrs, then laspy with LASzip (old point-wise LAZ with no chunk table
+  makes lazrs panic);
+* E57: pye57, then the ``e57`` wheel (16-bit integer colours, which pye57 cannot represent).
+
+The reader contract (``docs/formats.md``): for any bytes, :func:`read_cloud` returns a
+:class:`~scaffscan.cloud.PointCloud` or raises an :class:`~scaffscan.errors.InvalidInputError`
+whose one-line message names the file and the problem; every count in a header is checked
+against the file's size before anything is allocated or looped over; a ``BaseException`` from
+a binding becomes that error (``KeyboardInterrupt`` and ``SystemExit`` pass).
+"""
 
 from __future__ import annotations
 
@@ -9,8 +26,15 @@ from pathlib import Path
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, ScaffscanError, UnsupportedFormatError
-from scaffscan.io._common import atomic_path, check_readable, label_of
-from scaffscan.io._e57 import read_e57, write_e57
+from scaffscan.io._common import (
+    PASS_THROUGH,
+    LibraryFailure,
+    atomic_path,
+    check_readable,
+    label_of,
+    one_line,
+)
+from scaffscan.io._e57 import read_e57, read_e57_rust, write_e57
 from scaffscan.io._las import read_las, write_las
 from scaffscan.io._pcd import read_pcd, write_pcd
 from scaffscan.io._ply import read_ply, write_ply
@@ -20,17 +44,22 @@ __all__ = ["SUPPORTED_FORMATS", "cloud_format", "read_cloud", "write_cloud"]
 
 Reader = Callable[[Path, str, int], PointCloud]
 Writer = Callable[[PointCloud, Path, str], None]
+_LAS_READERS: tuple[tuple[str, Reader], ...] = (
+    ("laspy+lazrs", partial(read_las, backend="lazrs")),
+    ("laspy+laszip", partial(read_las, backend="laszip")),
+)
 
-_FORMATS: dict[str, tuple[Reader, Writer]] = {
-    "las": (read_las, partial(write_las, compress=False)),
-    "laz": (read_las, partial(write_las, compress=True)),
-    "ply": (read_ply, write_ply),
-    "pcd": (read_pcd, write_pcd),
-    "e57": (read_e57, write_e57),
-    "xyz": (partial(read_text, fmt="xyz"), partial(write_text, fmt="xyz")),
-    "pts": (partial(read_text, fmt="pts"), partial(write_text, fmt="pts")),
-    "csv": (partial(read_text, fmt="csv"), partial(write_text, fmt="csv")),
-    "txt": (partial(read_text, fmt="txt"), partial(write_text, fmt="txt")),
+# format -> ((reader name, reader), ... in the order tried), writer
+_FORMATS: dict[str, tuple[tuple[tuple[str, Reader], ...], Writer]] = {
+    "las": (_LAS_READERS, partial(write_las, compress=False)),
+    "laz": (_LAS_READERS, partial(write_las, compress=True)),
+    "ply": ((("ply", read_ply),), write_ply),
+    "pcd": ((("pcd", read_pcd),), write_pcd),
+    "e57": ((("pye57", read_e57), ("e57", read_e57_rust)), write_e57),
+    "xyz": ((("text", partial(read_text, fmt="xyz")),), partial(write_text, fmt="xyz")),
+    "pts": ((("text", partial(read_text, fmt="pts")),), partial(write_text, fmt="pts")),
+    "csv": ((("text", partial(read_text, fmt="csv")),), partial(write_text, fmt="csv")),
+    "txt": ((("text", partial(read_text, fmt="txt")),), partial(write_text, fmt="txt")),
 }
 _SUFFIXES: dict[str, str] = {f".{name}": name for name in _FORMATS}
 
@@ -123,20 +152,45 @@ def read_cloud(path: str | os.PathLike[str], *, format: str | None = None) -> Po
     p = Path(path)
     size = check_readable(p, label)
     fmt = _resolve(path, format)
-    reader = _FORMATS[fmt][0]
+    first: LibraryFailure | None = None
+    tried: list[str] = []
+    for name, reader in _FORMATS[fmt][0]:
+        try:
+            return _contained(reader, p, label, size, fmt)
+        except LibraryFailure as exc:
+            first = first or exc
+            tried.append(f"{name}: {one_line(exc).removeprefix(label + ': ')}")
+            if not exc.fallback:
+                break
+    if first is None:  # pragma: no cover - every format has a reader
+        raise UnsupportedFormatError(f"{label}: no reader for {fmt}")
+    if len(tried) > 1:
+        others = "; ".join(tried[1:])
+        raise InvalidInputError(f"{first} (also tried {others})") from first
+    raise first
+
+
+def _contained(reader: Reader, path: Path, label: str, size: int, fmt: str) -> PointCloud:
+    """Run one reader under the contract: scaffscan's errors pass, anything else a library
+    raises (a native panic too) becomes a :class:`LibraryFailure` naming the file."""
     try:
-        return reader(p, label, size)
+        return reader(path, label, size)
     except ScaffscanError:
+        raise
+    except PASS_THROUGH:
         raise
     except MemoryError as exc:
         raise InvalidInputError(
             f"{label}: not enough memory to read the file; crop or downsample it first"
         ) from exc
-    except Exception as exc:  # a library's own error: never let it reach the user raw
-        text = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+    except RecursionError as exc:
         raise InvalidInputError(
-            f"{label}: cannot read the {fmt.upper()} file ({text}); the file is damaged or "
-            "not really in that format, export it again"
+            f"{label}: the {fmt.upper()} file nests too deep to read; it is damaged"
+        ) from exc
+    except BaseException as exc:  # noqa: BLE001 - a library's error never reaches the user raw
+        raise LibraryFailure(
+            f"{label}: cannot read the {fmt.upper()} file ({one_line(exc)}); the file is "
+            "damaged or not really in that format, export it again"
         ) from exc
 
 
