@@ -97,6 +97,8 @@ def _cmd_info(args: argparse.Namespace) -> int:
         con.print(f"  spacing  {s.spacing * 1000:.1f} mm median to the nearest neighbour")
     if s.points_per_m3 is not None:
         con.print(f"  density  {s.points_per_m3:,.0f} points per m³ of the bounding box")
+    if s.note is not None:
+        con.print(f"  note     {s.note}")
     return 0
 
 

@@ -2,14 +2,17 @@
 TOML data files (rule packs) and scanner station positions.
 
 One private module per format, registered by suffix in ``_registry``. Every reader checks the
-file's header against its size before allocating, rejects NaN / Inf coordinates and turns a
-library's error into an :class:`~scaffscan.errors.InvalidInputError` whose message starts with
-the file name. Every writer writes to a temporary file and moves it into place.
+file's header against its size before allocating or looping, rejects NaN / Inf coordinates and
+turns a library's error, a native panic included, into an
+:class:`~scaffscan.errors.InvalidInputError` whose message starts with the file name (the reader
+contract, ``docs/formats.md``); when a library fails the registry tries the format's next one.
+Every writer writes to a temporary file and moves it into place.
 
 >>> cloud_format("scan.PLY"), "e57" in SUPPORTED_FORMATS
 ('ply', True)
 """
 
+from scaffscan.io._common import PlanarCloudError
 from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
 from scaffscan.io._report import read_report, write_report
 from scaffscan.io._stations import read_stations, write_stations
@@ -17,6 +20,7 @@ from scaffscan.io._toml import read_toml
 
 __all__ = [
     "SUPPORTED_FORMATS",
+    "PlanarCloudError",
     "cloud_format",
     "read_cloud",
     "read_report",

@@ -31,8 +31,8 @@ __all__ = [
     "group_columns",
     "label_of",
     "library_errors",
-    "one_line",
     "map_columns",
+    "one_line",
     "quiet_stderr",
     "to_uint8",
     "unique_names",
@@ -100,7 +100,7 @@ def library_errors(label: str, what: str, *, fallback: bool = True) -> Iterator[
         raise InvalidInputError(
             f"{label}: not enough memory to read the file; crop or downsample it first"
         ) from exc
-    except BaseException as exc:  # noqa: BLE001 - native panics are BaseExceptions
+    except BaseException as exc:  # native panics are BaseExceptions
         raise LibraryFailure(
             f"{label}: cannot read the {what} ({one_line(exc)}); the file is damaged or not "
             "really in that format, export it again",

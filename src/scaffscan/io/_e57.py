@@ -109,7 +109,7 @@ def read_e57(path: Path, label: str, size: int) -> PointCloud:
         raise
     except PASS_THROUGH:
         raise
-    except BaseException as exc:  # noqa: BLE001 - a native error is contained
+    except BaseException as exc:  # a native error is contained
         raise _fail(label, exc) from exc
     if not parts:
         return PointCloud(np.empty((0, 3)))
@@ -143,7 +143,7 @@ def read_e57_rust(path: Path, label: str, size: int) -> PointCloud:
             intensity = np.asarray(data.intensity, dtype=np.float64)
     except PASS_THROUGH:
         raise
-    except BaseException as exc:  # noqa: BLE001 - pyo3 panics are BaseExceptions
+    except BaseException as exc:  # pyo3 panics are BaseExceptions
         raise _fail(label, exc) from exc
     n = len(xyz)
     fields: dict[str, npt.NDArray[Any]] = {}

@@ -1,5 +1,6 @@
 """LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs, or the
-LASzip library (the ``laszip`` wheel) when lazrs fails on the compressed data (the format
+LASzip library (the ``laszip`` wheel, in a child process: it can segfault on damaged files) when
+lazrs fails on the compressed data (the format
 registry makes that choice: old LASzip point-wise files, with no chunk table, make lazrs panic).
 
 Before laspy sees the file, its header is checked against the file's size: the header size and
@@ -40,13 +41,13 @@ import numpy.typing as npt
 from scaffscan.cloud import FIELDS, PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.io._common import (
-    LibraryFailure,
     build_cloud,
     check_fits,
     clean_name,
     library_errors,
     unique_names,
 )
+from scaffscan.io._isolated import laszip_decompressed
 
 if TYPE_CHECKING:
     from _typeshed import WriteableBuffer
@@ -54,10 +55,6 @@ if TYPE_CHECKING:
 __all__ = ["check_las_header", "read_las", "write_las"]
 
 Backend = Literal["lazrs", "laszip"]
-_BACKENDS: dict[str, laspy.LazBackend] = {
-    "lazrs": laspy.LazBackend.Lazrs,
-    "laszip": laspy.LazBackend.Laszip,
-}
 _HEADER_MIN = 227  # a LAS 1.0-1.2 header; 1.3 adds 8 bytes, 1.4 another 140
 _VLR_HEAD = 54
 _EVLR_HEAD = 60
@@ -165,20 +162,29 @@ def _records_that_fit(
 def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -> PointCloud:
     """Read a LAS or LAZ file (see the module docstring for the field map).
 
-    ``backend`` decompresses LAZ points; a failure of that library (its error or a panic)
-    raises :class:`~scaffscan.io._common.LibraryFailure` so the registry can try the other.
+    ``backend`` decompresses LAZ points: ``"lazrs"`` in this process, ``"laszip"`` in a child
+    process (LASzip can segfault on damaged files). A failure of that library (its error, a
+    panic, a crash) raises :class:`~scaffscan.io._common.LibraryFailure`, so the registry can
+    try the other.
     """
     with open(path, "rb") as raw:
         patches = check_las_header(raw, size, label)
         compressed = _peek(raw, 104, 1)[0] & 0x80 != 0
-        stream: BinaryIO = raw
-        if patches:
-            stream = io.BufferedReader(_Patched(raw, patches))
-        what = f"LAZ points ({backend})" if compressed else "LAS file"
-        # a library's error on compressed points may be that library's limit: the registry
-        # tries the other backend; on an uncompressed file no other reader would do better
-        with library_errors(label, what, fallback=compressed):
-            return _read_points(stream, label, size, backend)
+        if not (compressed and backend == "laszip"):
+            stream: BinaryIO = raw
+            if patches:
+                stream = io.BufferedReader(_Patched(raw, patches))
+            what = f"LAZ points ({backend})" if compressed else "LAS file"
+            # a library's error on compressed points may be that library's limit: the registry
+            # tries the other backend; on an uncompressed file no other reader would do better
+            with library_errors(label, what, fallback=compressed):
+                return _read_points(stream, label, size)
+    with (
+        laszip_decompressed(path, label, size, patches) as plain,
+        open(plain, "rb") as copy,
+        library_errors(label, "LAZ points (laszip)"),
+    ):
+        return _read_points(copy, label, plain.stat().st_size)
 
 
 def _peek(f: BinaryIO, offset: int, n: int) -> bytes:
@@ -224,8 +230,8 @@ class _Patched(io.RawIOBase):
         return n
 
 
-def _read_points(stream: BinaryIO, label: str, size: int, backend: Backend) -> PointCloud:
-    with laspy.open(stream, closefd=False, laz_backend=_BACKENDS[backend]) as reader:
+def _read_points(stream: BinaryIO, label: str, size: int) -> PointCloud:
+    with laspy.open(stream, closefd=False, laz_backend=laspy.LazBackend.Lazrs) as reader:
         header = reader.header
         n = int(header.point_count)
         scales = np.asarray(header.scales, dtype=np.float64)

@@ -187,7 +187,7 @@ def _contained(reader: Reader, path: Path, label: str, size: int, fmt: str) -> P
         raise InvalidInputError(
             f"{label}: the {fmt.upper()} file nests too deep to read; it is damaged"
         ) from exc
-    except BaseException as exc:  # noqa: BLE001 - a library's error never reaches the user raw
+    except BaseException as exc:  # a library's error never reaches the user raw
         raise LibraryFailure(
             f"{label}: cannot read the {fmt.upper()} file ({one_line(exc)}); the file is "
             "damaged or not really in that format, export it again"

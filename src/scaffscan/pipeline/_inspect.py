@@ -33,6 +33,7 @@ from scaffscan.detect import (
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.io import (
+    PlanarCloudError,
     cloud_format,
     read_cloud,
     read_report,
@@ -70,9 +71,11 @@ class CloudSummary:
     fields: dict[str, dict[str, Any]]
     spacing: float | None
     points_per_m3: float | None
+    note: str | None = None
+    """Why the file cannot be inspected although it reads (a 2-D file: no z)."""
 
     def to_dict(self) -> dict[str, Any]:
-        return {
+        out = {
             "path": self.path,
             "format": self.format,
             "n_points": self.n_points,
@@ -80,12 +83,22 @@ class CloudSummary:
             "fields": self.fields,
             "density": {"median_spacing": self.spacing, "points_per_m3": self.points_per_m3},
         }
+        if self.note is not None:
+            out["note"] = self.note
+        return out
 
 
 def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
-    """Read a cloud and summarise it: count, bounds, fields, density."""
-    cloud = read_cloud(path)
+    """Read a cloud and summarise it: count, bounds, fields, density.
+
+    A file with x and y but no z is described in 2-D (bounds of x and y, no density), with a
+    ``note`` that the 3-D commands refuse it.
+    """
     fmt = cloud_format(path)
+    try:
+        cloud = read_cloud(path)
+    except PlanarCloudError as exc:
+        return _describe_planar(str(path), fmt, exc)
     n = len(cloud)
     fields = {
         name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
@@ -107,6 +120,30 @@ def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
         fields=fields,
         spacing=spacing,
         points_per_m3=n / volume,
+    )
+
+
+def _describe_planar(path: str, fmt: str, planar: PlanarCloudError) -> CloudSummary:
+    xy = planar.xy
+    finite = np.isfinite(xy).all(axis=1)
+    if not finite.any():
+        raise InvalidInputError(
+            f"{path}: a 2-D {fmt.upper()} file (no z) without a point of finite x and y; "
+            "export the cloud again"
+        )
+    ok = xy[finite]
+    return CloudSummary(
+        path=path,
+        format=fmt,
+        n_points=len(xy),
+        bounds=[ok.min(axis=0).tolist(), ok.max(axis=0).tolist()],
+        fields={
+            name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
+            for name, arr in planar.fields.items()
+        },
+        spacing=None,
+        points_per_m3=None,
+        note="2-D: x and y but no z; commands that need 3-D coordinates refuse this file",
     )
 
 
