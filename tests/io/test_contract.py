@@ -85,20 +85,60 @@ def test_pointwise_laz_falls_back_to_laszip(tmp_path: Path) -> None:
 def test_laz_both_backends_fail_is_one_line(
     tmp_path: Path, capfd: pytest.CaptureFixture[str]
 ) -> None:
-    """Variable-size chunks and the chunk table's offset left at -1 (as a writer to a pipe
-    leaves it), the table missing too: lazrs panics, LASzip refuses; one line names both."""
-    p = tmp_path / "var.laz"
-    _las_data(500, seed=2).write(p)
-    raw = bytearray(p.read_bytes())
-    struct.pack_into("<I", raw, _laszip_record(raw) + 12, 0xFFFFFFFF)  # variable chunks
-    struct.pack_into("<q", raw, struct.unpack_from("<I", raw, 96)[0], -1)
-    p.write_bytes(bytes(raw))
+    """A point-wise LAZ cut 40 bytes into its points: lazrs panics, LASzip runs out of data;
+    one line names both, and lazrs's panic text is not shown."""
+    p = pointwise_laz(tmp_path / "cut.laz", _las_data(2000, seed=2))
+    raw = p.read_bytes()
+    p.write_bytes(raw[: struct.unpack_from("<I", raw, 96)[0] + 40])
     with pytest.raises(InvalidInputError) as info:
         read_cloud(p)
     text = _one_line_about(info.value, p)
-    assert "lazrs" in text
-    assert "also tried laspy+laszip" in text
-    assert capfd.readouterr().err == ""  # the Rust backtrace is not shown
+    assert "(lazrs) (Variable-size chunks, but no chunk table)" in text
+    assert "also tried laspy+laszip: cannot read the LAZ points (laszip: reading point" in text
+    assert capfd.readouterr().err == ""
+
+
+def _chunked_laz(tmp_path: Path) -> tuple[Path, bytearray]:
+    """A layered LAZ (LAS 1.4, point format 6) of one chunk, as scaffscan writes it."""
+    p = tmp_path / "layered.laz"
+    write_cloud(site_cloud(40), p)
+    return p, bytearray(p.read_bytes())
+
+
+def _table_offset(raw: bytearray) -> tuple[int, int]:
+    offset = struct.unpack_from("<I", raw, 96)[0]
+    return offset, struct.unpack_from("<q", raw, offset)[0]
+
+
+# Found by benchmarks/bench_fuzz.py: lazrs aborted the process (Rust's out-of-memory abort,
+# 3 to 66 GB asked for) on these; each is now refused before lazrs reads a chunk.
+def test_fuzz_chunk_count_garbage(tmp_path: Path) -> None:
+    p, raw = _chunked_laz(tmp_path)
+    _, table = _table_offset(raw)
+    struct.pack_into("<I", raw, table + 4, 3_660_885_526)
+    p.write_bytes(bytes(raw))
+    with pytest.raises(InvalidInputError, match=r"declares 3660885526 chunks but only \d+ bytes"):
+        read_cloud(p)
+
+
+def test_fuzz_table_offset_outside(tmp_path: Path) -> None:
+    p, raw = _chunked_laz(tmp_path)
+    offset, _ = _table_offset(raw)
+    struct.pack_into("<q", raw, offset, 2**63 - 1)
+    p.write_bytes(bytes(raw))
+    with pytest.raises(InvalidInputError, match=r"chunk table is said to start at byte 9223"):
+        read_cloud(p)
+
+
+def test_fuzz_layer_sizes_garbage(tmp_path: Path) -> None:
+    p, raw = _chunked_laz(tmp_path)
+    offset, _ = _table_offset(raw)
+    point_size = struct.unpack_from("<H", raw, 105)[0]
+    first_layer = offset + 8 + point_size + 4  # after the raw first point and the point count
+    struct.pack_into("<I", raw, first_layer, 3_099_780_031)
+    p.write_bytes(bytes(raw))
+    with pytest.raises(InvalidInputError, match=r"LAZ chunk 0 declares layers of \d+ bytes"):
+        read_cloud(p)
 
 
 class _Panic(BaseException):

@@ -41,10 +41,12 @@ import numpy.typing as npt
 from scaffscan.cloud import FIELDS, PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.io._common import (
+    LibraryFailure,
     build_cloud,
     check_fits,
     clean_name,
     library_errors,
+    quiet_stderr,
     unique_names,
 )
 from scaffscan.io._isolated import laszip_decompressed
@@ -128,6 +130,8 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
     fit = _records_that_fit(f, header_size, offset, n_vlrs, head=_VLR_HEAD, at=20, fmt="<H")
     if fit < n_vlrs:
         patches[100] = struct.pack("<I", fit)
+    if head[104] & 0x80:  # compressed points: the LAZ chunk table sizes lazrs' allocations
+        _check_chunk_table(f, label, header_size, offset, min(n_vlrs, fit), size)
     if minor >= 4 and header_size >= 247:
         start, n_evlrs = struct.unpack_from("<QI", head, 235)
         fit = _records_that_fit(f, start, size, n_evlrs, head=_EVLR_HEAD, at=20, fmt="<Q")
@@ -137,6 +141,102 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
             patches[243] = struct.pack("<I", fit)
     f.seek(0)
     return patches
+
+
+def _check_chunk_table(
+    f: BinaryIO, label: str, header_size: int, offset: int, n_vlrs: int, size: int
+) -> None:
+    """Refuse a LAZ file whose chunk table or chunk headers ask for more bytes than it holds.
+
+    lazrs sizes its allocations from the chunk count, from each chunk's byte count and, for the
+    layered compression of LAS 1.4 (point formats 6-10), from the byte count of each layer in a
+    chunk's header; it aborts the process (Rust's out-of-memory abort, not an exception) when
+    they are garbage. So: the count is at most the compressed bytes (a chunk takes at least
+    one), the chunks add up to at most those bytes, and each chunk's layers to at most the chunk.
+    """
+    record = _laszip_record(f, header_size, n_vlrs)
+    if record is None or len(record) < 34 or struct.unpack_from("<H", record, 0)[0] not in (2, 3):
+        return  # no LASzip VLR (laspy will say so) or point-wise: no chunk table
+    f.seek(offset)
+    raw = f.read(8)
+    if len(raw) < 8:
+        return  # laspy reports the truncation
+    table = struct.unpack("<q", raw)[0]
+    if table == -1:  # written to a stream: the table's offset is in the last 8 bytes
+        f.seek(max(size - 8, 0))
+        table = struct.unpack("<q", f.read(8).rjust(8, b"\0"))[0]
+    if not offset + 8 <= table <= size - 8:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table is said to start at byte {table}, outside the "
+            f"compressed points (bytes {offset + 8}..{size - 8}); the file is damaged, export it "
+            "again"
+        )
+    f.seek(table)
+    _version, n_chunks = struct.unpack("<II", f.read(8))
+    room = table - offset - 8
+    if n_chunks > room:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table declares {n_chunks} chunks but only {room} bytes of "
+            "compressed points precede it; the file is damaged, export it again"
+        )
+    # the entries are arithmetic-coded: lazrs decodes them (n_chunks bounds what it allocates)
+    import lazrs
+
+    f.seek(offset)
+    with library_errors(label, "LAZ chunk table", fallback=False):
+        entries = [(int(c), int(b)) for c, b in lazrs.read_chunk_table(f, lazrs.LazVlr(record))]
+    total = sum(b for _, b in entries)
+    if total > room:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table's chunks add up to {total} bytes but only {room} "
+            "bytes of compressed points are in the file; it is damaged, export it again"
+        )
+    if struct.unpack_from("<H", record, 0)[0] == 3:
+        _check_layers(f, label, record, offset + 8, entries)
+
+
+# layers in a layered (LAS 1.4) chunk's header, by LASzip item type; BYTE14 has one per byte
+_LAYERS = {10: 9, 11: 1, 12: 2, 13: 1}
+_BYTE14 = 14
+
+
+def _laszip_record(f: BinaryIO, header_size: int, n_vlrs: int) -> bytes | None:
+    pos = header_size
+    for _ in range(n_vlrs):
+        f.seek(pos)
+        vlr = f.read(_VLR_HEAD)
+        length = struct.unpack_from("<H", vlr, 20)[0]
+        if vlr[2:16] == b"laszip encoded" and struct.unpack_from("<H", vlr, 18)[0] == 22204:
+            return f.read(length)
+        pos += _VLR_HEAD + length
+    return None
+
+
+def _check_layers(
+    f: BinaryIO, label: str, record: bytes, start: int, entries: list[tuple[int, int]]
+) -> None:
+    """Each layered chunk: the first point raw, a u32 count, a u32 size per layer, the layers."""
+    n_items = struct.unpack_from("<H", record, 32)[0]
+    items = [struct.unpack_from("<HHH", record, 34 + 6 * k) for k in range(n_items)]
+    if len(record) < 34 + 6 * n_items or any(
+        t not in _LAYERS and t != _BYTE14 for t, _, _ in items
+    ):
+        return  # not a layered item set lazrs knows: it refuses the VLR itself
+    n_layers = sum(size if t == _BYTE14 else _LAYERS[t] for t, size, _ in items)
+    first = sum(size for _, size, _ in items)
+    pos = start
+    for k, (_, nbytes) in enumerate(entries):
+        f.seek(pos + first + 4)
+        raw = f.read(4 * n_layers)
+        if len(raw) < 4 * n_layers:
+            return  # the decompressor reports the truncation
+        need = first + 4 + 4 * n_layers + sum(struct.unpack(f"<{n_layers}I", raw))
+        if need > nbytes:
+            raise InvalidInputError(
+                f"{label}: LAZ chunk {k} declares layers of {need} bytes in all but holds "
+                f"{nbytes}; the file is damaged, export it again"
+            )
+        pos += nbytes
 
 
 def _records_that_fit(
@@ -177,14 +277,28 @@ def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -
             what = f"LAZ points ({backend})" if compressed else "LAS file"
             # a library's error on compressed points may be that library's limit: the registry
             # tries the other backend; on an uncompressed file no other reader would do better
-            with library_errors(label, what, fallback=compressed):
-                return _read_points(stream, label, size)
+            try:  # lazrs prints a panic's message and backtrace on fd 2: the error says it once
+                with quiet_stderr(), library_errors(label, what, fallback=compressed):
+                    return _read_points(stream, label, size)
+            except LibraryFailure as exc:
+                exc.fallback = compressed and _laszip_may_help(exc.__cause__)
+                raise
     with (
         laszip_decompressed(path, label, size, patches) as plain,
         open(plain, "rb") as copy,
         library_errors(label, "LAZ points (laszip)"),
     ):
         return _read_points(copy, label, plain.stat().st_size)
+
+
+def _laszip_may_help(cause: BaseException | None) -> bool:
+    """Whether LASzip may read what lazrs failed on: after a panic (lazrs's own limits, such
+    as point-wise LAZ) or an error of the format, not after the data ran out (I/O errors: the
+    points are cut short, and LASzip would run out of them too)."""
+    if cause is None or not isinstance(cause, Exception):
+        return True
+    text = str(cause)
+    return not ("IoError" in text or "failed to fill whole buffer" in text)
 
 
 def _peek(f: BinaryIO, offset: int, n: int) -> bytes:

@@ -1,0 +1,572 @@
+"""Benchmark: fuzz every point-cloud reader with mutated real files; count crashes and hangs.
+
+Seeds are the shared corpus of real files from other tools (``../shared/data/io-corpus`` or
+``SCAFFSCAN_IO_CORPUS``) and files scaffscan writes itself. Each input is one seeded mutation of
+one seed file: bit flips, bytes set to 0x00 / 0xFF / random, a truncation at a section boundary
+(the end of a header, a VLR, a page, a row) or anywhere, a header field set to 0, its maximum, a
+random value or one off (binary fields by offset; numbers in PLY / PCD headers and the E57 XML as
+text; E57 page checksums recomputed so the change gets past them), and blocks cut, doubled or
+inserted. Every input is read by :func:`scaffscan.io.read_cloud` in a worker process, under a
+per-input timeout and an address-space limit, and classed:
+
+``ok``
+    a PointCloud: xyz float64 of shape (n, 3), finite, fields of length n.
+``refused``
+    an ``InvalidInputError`` / ``UnsupportedFormatError`` of one line starting with the path.
+``contract``
+    anything else escaped, or the message is not one line naming the file (a bug).
+``crash`` / ``hang`` / ``memory``
+    the worker died (a signal), ran past the timeout, or needed more memory than the limit
+    (no input here is over 400 kB: no honest read needs gigabytes).
+
+``noisy`` counts inputs on which a library printed to stdout / stderr (the user would see it).
+Inputs that crash, hang, break the contract or run out of memory are saved under
+``benchmarks/results/fuzz_findings/``; each becomes a regression test.
+
+Writes ``benchmarks/results/bench_fuzz.json`` and ``bench_fuzz.md`` and prints one summary line.
+Run it as ``python benchmarks/bench_fuzz.py [--per-format N] [--seed S] [--quick]``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import hashlib
+import json
+import multiprocessing as mp
+import os
+import re
+import resource
+import struct
+import sys
+import tempfile
+import time
+from collections import Counter
+from collections.abc import Callable, Iterator
+from dataclasses import dataclass, field
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+FINDINGS = RESULTS / "fuzz_findings"
+CORPUS = Path(
+    os.environ.get("SCAFFSCAN_IO_CORPUS") or HERE.parent / ".." / "shared" / "data" / "io-corpus"
+)
+GROUPS: dict[str, tuple[str, ...]] = {
+    "las": (".las", ".laz"),
+    "ply": (".ply",),
+    "pcd": (".pcd",),
+    "e57": (".e57",),
+    "text": (".xyz", ".pts", ".csv", ".txt"),
+}
+TIMEOUT_S = 10.0
+"""Per-input limit: every seed reads in well under 0.5 s; 10 s is a hang, not a slow read."""
+MEMORY_BYTES = 2 << 30
+"""Address space a worker may add to what it holds after its imports."""
+MAX_SEED_BYTES = 400_000
+
+
+# ------------------------------------------------------------------------------------ seeds
+def seed_files(corpus: Path | None, workdir: Path) -> dict[str, list[Path]]:
+    """The seed files of each format group: the corpus's, then the ones scaffscan writes."""
+    from scaffscan.cloud import PointCloud
+    from scaffscan.io import _pcd, write_cloud
+
+    out: dict[str, list[Path]] = {g: [] for g in GROUPS}
+    if corpus is not None and corpus.is_dir():
+        for p in sorted(corpus.iterdir()):
+            for g, suffixes in GROUPS.items():
+                if p.suffix.lower() in suffixes and p.stat().st_size <= MAX_SEED_BYTES:
+                    out[g].append(p)
+    rng = np.random.default_rng(20261222)
+    n = 40
+    cloud = PointCloud(
+        np.c_[835000 + rng.uniform(0, 9, n), 817000 + rng.uniform(0, 3, n), rng.uniform(0, 9, n)],
+        {
+            "intensity": rng.integers(0, 4096, n),
+            "rgb": rng.integers(0, 256, (n, 3)),
+            "station": np.sort(rng.integers(0, 2, n)),
+            "hits": rng.integers(0, 9, (n, 2)).astype(np.int32),
+        },
+    )
+    workdir.mkdir(parents=True, exist_ok=True)
+    for fmt, g in (("las", "las"), ("laz", "las"), ("ply", "ply"), ("pcd", "pcd"),
+                   ("e57", "e57"), ("xyz", "text"), ("pts", "text"), ("csv", "text")):  # fmt: skip
+        p = workdir / f"scaffscan.{fmt}"
+        write_cloud(cloud, p)
+        out[g].append(p)
+    p = workdir / "scaffscan_lzf.pcd"
+    _pcd.write_pcd(cloud, p, str(p), data="binary_compressed")
+    out["pcd"].append(p)
+    return out
+
+
+# --------------------------------------------------------------------------------- mutation
+def _u(fmt: str) -> int:
+    return (1 << (8 * struct.calcsize(fmt))) - 1
+
+
+def las_fields(data: bytes) -> list[tuple[int, str]]:
+    """(offset, struct format) of the LAS header fields and of each VLR's length."""
+    fields = [(94, "<H"), (96, "<I"), (100, "<I"), (104, "<B"), (105, "<H"), (107, "<I"),
+              (131, "<d"), (139, "<d"), (147, "<d"), (179, "<d"), (187, "<d"),
+              (235, "<Q"), (243, "<I"), (247, "<Q")]  # fmt: skip
+    if len(data) >= 104:
+        size, offset = struct.unpack_from("<HI", data, 94)
+        pos = size
+        for _ in range(32):
+            if pos + 54 > min(offset, len(data)):
+                break
+            fields.append((pos + 20, "<H"))
+            if data[pos + 2 : pos + 16].startswith(b"laszip encoded"):
+                fields += [(pos + 54, "<H"), (pos + 54 + 12, "<I"), (pos + 54 + 32, "<H")]
+            pos += 54 + struct.unpack_from("<H", data, pos + 20)[0]
+        if offset + 8 <= len(data):
+            fields.append((offset, "<q"))  # a LAZ chunk table's offset
+    return [(o, f) for o, f in fields if o + struct.calcsize(f) <= len(data)]
+
+
+def boundaries(data: bytes, group: str) -> list[int]:
+    """Byte offsets where a section ends: headers, VLRs, pages, rows."""
+    out = {0, len(data)}
+    if group == "las" and len(data) >= 104:
+        size, offset = struct.unpack_from("<HI", data, 94)
+        out |= {4, 94, 100, 107, 227, size, offset, offset + 8}
+        out |= {o for o, _ in las_fields(data)}
+    elif group == "e57":
+        out |= set(range(48, len(data), 1024)) | set(range(1024, len(data), 1024))
+    else:
+        lines = [m.end() for m in re.finditer(rb"\n", data[:65536])]
+        out |= set(lines[:200])
+        for key in (
+            b"end_header\n",
+            b"DATA ascii\n",
+            b"DATA binary\n",
+            b"DATA binary_compressed\n",
+        ):
+            k = data.find(key)
+            if k >= 0:
+                out.add(k + len(key))
+    return sorted(o for o in out if 0 <= o <= len(data))
+
+
+_CRC_TABLE: list[int] = []
+
+
+def crc32c(data: bytes) -> int:
+    """CRC-32C (Castagnoli), the checksum of every E57 page (big-endian in its last 4 bytes)."""
+    if not _CRC_TABLE:
+        for i in range(256):
+            c = i
+            for _ in range(8):
+                c = (c >> 1) ^ 0x82F63B78 if c & 1 else c >> 1
+            _CRC_TABLE.append(c)
+    c = 0xFFFFFFFF
+    for b in data:
+        c = _CRC_TABLE[(c ^ b) & 0xFF] ^ (c >> 8)
+    return c ^ 0xFFFFFFFF
+
+
+def fix_e57_pages(buf: bytearray, touched: range) -> None:
+    """Recompute the checksum of each 1 kB page that ``touched`` overlaps."""
+    for page in range(touched.start // 1024, min(touched.stop // 1024 + 1, len(buf) // 1024)):
+        lo = page * 1024
+        struct.pack_into(">I", buf, lo + 1020, crc32c(bytes(buf[lo : lo + 1020])))
+
+
+_NUMBER = re.compile(rb"(?<![\w.])-?\d+(?:\.\d+)?(?![\w.])")
+
+
+def _text_number(rng: np.random.Generator) -> bytes:
+    choices = [b"0", b"-1", b"1", b"2147483647", b"2147483648", b"4294967295", b"4294967296",
+               b"9223372036854775807", b"18446744073709551616", b"1000000000000", b"-99999",
+               b"1e308", b"nan", str(int(rng.integers(0, 1 << 31))).encode()]  # fmt: skip
+    return choices[int(rng.integers(len(choices)))]
+
+
+def _header_region(data: bytes, group: str) -> tuple[int, int]:
+    if group == "e57" and len(data) >= 48:
+        off, length = struct.unpack_from("<QQ", data, 24)
+        off = min(off, len(data))
+        return off, min(len(data), off + length + length // 255 + 8)
+    for key in (b"end_header", b"\nDATA "):
+        k = data.find(key)
+        if 0 <= k < 1 << 20:
+            return 0, k + len(key)
+    return 0, min(len(data), 4096)
+
+
+def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, str]:
+    """One mutation of ``data``: the new bytes and a short description of what changed."""
+    buf = bytearray(data)
+    size = len(buf)
+    kind = str(rng.choice(["flip", "bytes", "truncate", "field", "splice"],
+                          p=[0.25, 0.15, 0.2, 0.3, 0.1]))  # fmt: skip
+    head = min(size, 512)
+    if kind == "flip":
+        k = int(rng.integers(1, 9))
+        spots = []
+        for _ in range(k):
+            pos = (
+                int(rng.integers(head))
+                if rng.random() < 0.6 or size == head
+                else int(rng.integers(size))
+            )
+            buf[pos] ^= 1 << int(rng.integers(8))
+            spots.append(pos)
+        desc = f"flip {k} bits at {sorted(spots)}"
+        touched = range(min(spots), max(spots) + 1)
+    elif kind == "bytes":
+        n = int(rng.integers(1, 17))
+        pos = int(rng.integers(max(size - n, 1)))
+        fill = int(rng.choice([0, 255, -1]))
+        new = rng.integers(0, 256, n).astype(np.uint8).tobytes() if fill < 0 else bytes([fill]) * n
+        buf[pos : pos + n] = new
+        desc = f"set {n} bytes at {pos} to {'random' if fill < 0 else hex(fill)}"
+        touched = range(pos, pos + n)
+    elif kind == "truncate":
+        cuts = boundaries(data, group)
+        cut = int(rng.choice(cuts)) + int(rng.choice([0, 0, -1, 1]))
+        if rng.random() < 0.25:
+            cut = int(rng.integers(size + 1))
+        cut = min(max(cut, 1), size)
+        return bytes(buf[:cut]), f"truncate at {cut} of {size}"
+    elif kind == "field":
+        binary = las_fields(data) if group == "las" else []
+        if group == "e57" and size >= 48:
+            binary = [(16, "<Q"), (24, "<Q"), (32, "<Q"), (40, "<Q")]
+        lo, hi = _header_region(data, group)
+        numbers = list(_NUMBER.finditer(bytes(buf[lo:hi])))
+        if binary and (not numbers or rng.random() < 0.5):
+            off, fmt = binary[int(rng.integers(len(binary)))]
+            old = struct.unpack_from(fmt, buf, off)[0]
+            if fmt.endswith("d"):
+                floats = [0.0, -1.0, 1e-300, 1e300, np.nan, np.inf, old * 1e6]
+                value: Any = floats[int(rng.integers(len(floats)))]
+            else:
+                top = _u(fmt) if fmt[-1].isupper() or fmt[-1] == "B" else _u(fmt) >> 1
+                options = [0, top, int(rng.integers(0, top, dtype=np.uint64)),
+                           min(old + 1, top), max(old - 1, 0)]  # fmt: skip
+                value = options[int(rng.integers(len(options)))]
+            struct.pack_into(fmt, buf, off, value)
+            desc = f"header field at {off} ({fmt}) {old} -> {value}"
+            touched = range(off, off + struct.calcsize(fmt))
+        elif numbers:
+            m = numbers[int(rng.integers(len(numbers)))]
+            new = _text_number(rng)
+            if group == "e57":  # keep the XML's length: pad or cut the number in place
+                new = new[: m.end() - m.start()].rjust(m.end() - m.start(), b"0")
+            buf[lo + m.start() : lo + m.end()] = new
+            desc = f"header number at {lo + m.start()} {m.group().decode()} -> {new.decode()}"
+            touched = range(lo + m.start(), lo + m.start() + len(new))
+        else:
+            return mutate(data, group, rng)
+    else:
+        n = int(rng.integers(1, 65))
+        pos = int(rng.integers(size))
+        op = str(rng.choice(["cut", "double", "insert"]))
+        if op == "cut":
+            del buf[pos : pos + n]
+        elif op == "double":
+            buf[pos:pos] = buf[pos : pos + n]
+        else:
+            buf[pos:pos] = rng.integers(0, 256, n).astype(np.uint8).tobytes()
+        desc = f"{op} {n} bytes at {pos}"
+        touched = range(pos, len(buf))
+    if group == "e57" and len(buf) == size and rng.random() < 0.7:
+        fix_e57_pages(buf, touched)
+        desc += " (page checksums fixed)"
+    return bytes(buf), desc
+
+
+# ----------------------------------------------------------------------------------- worker
+def classify(path: Path, run: Callable[[Path], Any]) -> tuple[str, str]:
+    """Read ``path`` and class the outcome (see the module docstring)."""
+    from scaffscan.cloud import PointCloud
+    from scaffscan.errors import InvalidInputError, UnsupportedFormatError
+
+    label = os.fspath(path)
+    try:
+        cloud = run(path)
+    except (InvalidInputError, UnsupportedFormatError) as exc:
+        text = str(exc)
+        if "not enough memory" in text:
+            return "memory", text
+        if "\n" in text or not text.startswith(label + ": "):
+            return "contract", f"message not one line naming the file: {text[:300]!r}"
+        return "refused", text.removeprefix(label + ": ")[:160]
+    except BaseException as exc:  # what the contract forbids: reported, not raised
+        if isinstance(exc, KeyboardInterrupt):
+            raise
+        return "contract", f"{type(exc).__module__}.{type(exc).__name__}: {str(exc)[:300]}"
+    if not isinstance(cloud, PointCloud):
+        return "contract", f"returned {type(cloud)!r}"
+    xyz = cloud.xyz
+    if xyz.dtype != np.float64 or xyz.ndim != 2 or xyz.shape[1] != 3:
+        return "contract", f"xyz {xyz.dtype} {xyz.shape}"
+    if not np.isfinite(xyz).all():
+        return "contract", "non-finite coordinates returned"
+    if any(len(v) != len(xyz) for v in cloud.fields.values()):
+        return "contract", "a field's length differs from the point count"
+    return "ok", f"{len(xyz)} points"
+
+
+def _worker(conn: Connection, noise_path: str) -> None:
+    from scaffscan.io import read_cloud
+
+    _soft, hard = resource.getrlimit(resource.RLIMIT_AS)
+    limit = _vm_size() + MEMORY_BYTES
+    if hard == resource.RLIM_INFINITY or limit < hard:
+        resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
+    noise = os.open(noise_path, os.O_RDWR | os.O_CREAT | os.O_TRUNC)
+    sys.stdout.flush()
+    sys.stderr.flush()
+    os.dup2(noise, 1)
+    os.dup2(noise, 2)
+    while True:
+        try:
+            msg = conn.recv()
+        except EOFError:
+            return
+        if msg is None:
+            return
+        os.ftruncate(noise, 0)
+        os.lseek(noise, 0, os.SEEK_SET)
+        t0 = time.perf_counter()
+        outcome, detail = classify(Path(msg), read_cloud)
+        seconds = time.perf_counter() - t0
+        sys.stdout.flush()
+        sys.stderr.flush()
+        noisy = os.fstat(noise).st_size > 0
+        conn.send((outcome, detail, seconds, noisy))
+
+
+def _vm_size() -> int:
+    with open("/proc/self/status") as f:
+        for line in f:
+            if line.startswith("VmSize:"):
+                return int(line.split()[1]) * 1024
+    return 0
+
+
+class Runner:
+    """A worker process that reads one input at a time, restarted after a crash or a hang."""
+
+    def __init__(self, workdir: Path, timeout_s: float = TIMEOUT_S) -> None:
+        self.workdir = workdir
+        self.timeout_s = timeout_s
+        self._ctx = mp.get_context("fork")
+        self._proc: Any = None
+        self._conn: Connection | None = None
+
+    def _start(self) -> None:
+        parent, child = self._ctx.Pipe()
+        noise = os.fspath(self.workdir / "noise.txt")
+        self._proc = self._ctx.Process(target=_worker, args=(child, noise), daemon=True)
+        self._proc.start()
+        child.close()
+        self._conn = parent
+
+    def read(self, path: Path) -> tuple[str, str, float, bool]:
+        """(outcome, detail, seconds, noisy) for one input file."""
+        if self._proc is None or not self._proc.is_alive():
+            self._start()
+        assert self._conn is not None
+        t0 = time.perf_counter()
+        self._conn.send(os.fspath(path))
+        if not self._conn.poll(self.timeout_s):
+            self._kill()
+            return "hang", f"no answer in {self.timeout_s:g} s", time.perf_counter() - t0, False
+        try:
+            return self._conn.recv()  # type: ignore[no-any-return]
+        except (EOFError, ConnectionResetError):
+            self._proc.join(5)
+            code = self._proc.exitcode
+            self._proc = None
+            return "crash", f"worker exit code {code}", time.perf_counter() - t0, False
+
+    def _kill(self) -> None:
+        if self._proc is not None:
+            self._proc.kill()
+            self._proc.join(5)
+        self._proc = None
+
+    def close(self) -> None:
+        if self._proc is not None and self._proc.is_alive() and self._conn is not None:
+            with contextlib.suppress(OSError):
+                self._conn.send(None)
+            self._proc.join(5)
+        self._kill()
+
+
+@contextlib.contextmanager
+def runner(workdir: Path, timeout_s: float = TIMEOUT_S) -> Iterator[Runner]:
+    r = Runner(workdir, timeout_s)
+    try:
+        yield r
+    finally:
+        r.close()
+
+
+# --------------------------------------------------------------------------------- campaign
+BAD = ("contract", "crash", "hang", "memory")
+
+
+@dataclass
+class GroupResult:
+    group: str
+    seeds: list[str]
+    n: int = 0
+    outcomes: Counter[str] = field(default_factory=Counter)
+    by_mutation: dict[str, Counter[str]] = field(default_factory=dict)
+    noisy: int = 0
+    seconds: list[float] = field(default_factory=list)
+    findings: list[dict[str, Any]] = field(default_factory=list)
+
+    def summary(self) -> dict[str, Any]:
+        s = np.asarray(self.seconds) if self.seconds else np.zeros(1)
+        return {
+            "inputs": self.n,
+            "seeds": self.seeds,
+            "outcomes": dict(self.outcomes),
+            "by_mutation": {k: dict(v) for k, v in sorted(self.by_mutation.items())},
+            "noisy": self.noisy,
+            "seconds": {
+                "median": float(np.median(s)),
+                "p99": float(np.quantile(s, 0.99)),
+                "max": float(s.max()),
+            },
+            "findings": self.findings,
+        }
+
+
+def fuzz_group(
+    group: str,
+    seeds: list[Path],
+    n: int,
+    *,
+    rng: np.random.Generator,
+    run: Runner,
+    workdir: Path,
+    save: Path | None = None,
+) -> GroupResult:
+    """Read ``n`` mutations of ``seeds`` (round robin) and count the outcomes."""
+    res = GroupResult(group, [p.name for p in seeds])
+    blobs = [p.read_bytes() for p in seeds]
+    for i in range(n):
+        k = i % len(seeds)
+        data, desc = mutate(blobs[k], group, rng)
+        target = workdir / f"input{seeds[k].suffix}"
+        target.write_bytes(data)
+        outcome, detail, seconds, noisy = run.read(target)
+        res.n += 1
+        res.outcomes[outcome] += 1
+        res.by_mutation.setdefault(desc.split()[0], Counter())[outcome] += 1
+        res.noisy += noisy
+        res.seconds.append(seconds)
+        if outcome in BAD:
+            digest = hashlib.sha256(data).hexdigest()[:12]
+            entry = {"seed": seeds[k].name, "mutation": desc, "outcome": outcome,
+                     "detail": detail, "sha256": digest}  # fmt: skip
+            if save is not None:
+                save.mkdir(parents=True, exist_ok=True)
+                name = f"{group}-{outcome}-{digest}{seeds[k].suffix}"
+                (save / name).write_bytes(data)
+                entry["file"] = name
+            res.findings.append(entry)
+    return res
+
+
+def campaign(
+    per_format: int, *, seed: int, corpus: Path | None, save: Path | None, groups: list[str]
+) -> dict[str, GroupResult]:
+    """Fuzz each format group with ``per_format`` inputs; one rng stream per group."""
+    out = {}
+    with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-") as tmp:
+        work = Path(tmp)
+        seeds = seed_files(corpus, work / "seeds")
+        with runner(work) as run:
+            for j, g in enumerate(groups):
+                rng = np.random.default_rng([seed, j])
+                out[g] = fuzz_group(
+                    g, seeds[g], per_format, rng=rng, run=run, workdir=work, save=save
+                )
+    return out
+
+
+def _markdown(results: dict[str, GroupResult], meta: dict[str, Any], command: str) -> str:
+    from _provenance import report_header
+
+    about = (
+        "Mutated real files (the shared corpus) and scaffscan's own files, read by "
+        "`read_cloud` in a worker process under a per-input timeout of "
+        f"{meta['timeout_s']:g} s and a memory limit. `bad` = contract + crash + hang + memory; "
+        "the target is 0. See the module docstring of benchmarks/bench_fuzz.py for the classes."
+    )
+    lines = [report_header("Reader fuzzing", about, command=command)]
+    lines.append("| format | inputs | ok | refused | contract | crash | hang | memory | noisy "
+                 "| median s | max s |")  # fmt: skip
+    lines.append("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
+    for g, r in results.items():
+        s = r.summary()
+        o = s["outcomes"]
+        cells = [o.get(k, 0) for k in ("ok", "refused", "contract", "crash", "hang", "memory")]
+        lines.append(
+            f"| {g} | {r.n} | "
+            + " | ".join(str(c) for c in cells)
+            + f" | {r.noisy} | {s['seconds']['median']:.4f} | {s['seconds']['max']:.2f} |"
+        )
+    lines.append("")
+    lines.append("Seeds per format: " + "; ".join(
+        f"{g}: {len(r.seeds)}" for g, r in results.items()) + ".")  # fmt: skip
+    found = [f for r in results.values() for f in r.findings]
+    lines.append("")
+    if found:
+        lines.append("## Findings\n")
+        for f in found[:50]:
+            lines.append(f"- {f['outcome']}: {f['seed']}, {f['mutation']}: {f['detail']}")
+    else:
+        lines.append("No crash, hang, memory blow-up or contract break was found.")
+    return "\n".join(lines) + "\n"
+
+
+def main(argv: list[str] | None = None) -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--per-format", type=int, default=100_000)
+    ap.add_argument("--seed", type=int, default=18)
+    ap.add_argument("--quick", action="store_true", help="200 inputs per format")
+    ap.add_argument("--formats", default=",".join(GROUPS), help="comma-separated groups")
+    args = ap.parse_args(argv)
+    sys.path.insert(0, str(HERE))
+    from _provenance import command_line, json_default, src_state
+
+    n = 200 if args.quick else args.per_format
+    groups = [g for g in args.formats.split(",") if g]
+    t0 = time.perf_counter()
+    results = campaign(n, seed=args.seed, corpus=CORPUS if CORPUS.is_dir() else None,
+                       save=FINDINGS, groups=groups)  # fmt: skip
+    wall = time.perf_counter() - t0
+    meta = {"per_format": n, "seed": args.seed, "timeout_s": TIMEOUT_S,
+            "memory_limit_bytes": MEMORY_BYTES, "wall_s": wall,
+            "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None}  # fmt: skip
+    command = command_line("bench_fuzz.py", sys.argv[1:] if argv is None else argv)
+    doc = {"meta": meta, "source": src_state(), "command": command,
+           "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / "bench_fuzz.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
+    (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command))
+    bad = {g: sum(r.outcomes[k] for k in BAD) for g, r in results.items()}
+    total = sum(r.n for r in results.values())
+    print(
+        f"bench_fuzz: {total} inputs ({n} per format, seed {args.seed}) in {wall:.0f} s; "
+        + ", ".join(f"{g} {results[g].n} read, {bad[g]} bad" for g in results)
+        + "; target 0 bad of 100000 per format"
+    )
+
+
+if __name__ == "__main__":
+    main()
