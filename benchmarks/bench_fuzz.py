@@ -315,8 +315,12 @@ def classify(path: Path, run: Callable[[Path], Any]) -> tuple[str, str]:
     return "ok", f"{len(xyz)} points"
 
 
-def _worker(conn: Connection, noise_path: str) -> None:
-    from scaffscan.io import read_cloud
+def _worker(conn: Connection, noise_path: str, reader: Callable[[Path], Any] | None) -> None:
+    import faulthandler
+
+    faulthandler.disable()  # a crash is the parent's to report, not a dump on the terminal
+    if reader is None:
+        from scaffscan.io import read_cloud as reader
 
     _soft, hard = resource.getrlimit(resource.RLIMIT_AS)
     limit = _vm_size() + MEMORY_BYTES
@@ -337,11 +341,15 @@ def _worker(conn: Connection, noise_path: str) -> None:
         os.ftruncate(noise, 0)
         os.lseek(noise, 0, os.SEEK_SET)
         t0 = time.perf_counter()
-        outcome, detail = classify(Path(msg), read_cloud)
+        outcome, detail = classify(Path(msg), reader)
         seconds = time.perf_counter() - t0
         sys.stdout.flush()
         sys.stderr.flush()
         noisy = os.fstat(noise).st_size > 0
+        if noisy:
+            os.lseek(noise, 0, os.SEEK_SET)
+            said = os.read(noise, 300).decode("utf-8", "replace").strip().splitlines()
+            detail += f" [printed: {said[0] if said else ''}]"
         conn.send((outcome, detail, seconds, noisy))
 
 
@@ -356,9 +364,15 @@ def _vm_size() -> int:
 class Runner:
     """A worker process that reads one input at a time, restarted after a crash or a hang."""
 
-    def __init__(self, workdir: Path, timeout_s: float = TIMEOUT_S) -> None:
+    def __init__(
+        self,
+        workdir: Path,
+        timeout_s: float = TIMEOUT_S,
+        reader: Callable[[Path], Any] | None = None,
+    ) -> None:
         self.workdir = workdir
         self.timeout_s = timeout_s
+        self.reader = reader  # read_cloud unless given (the worker is forked: any callable)
         self._ctx = mp.get_context("fork")
         self._proc: Any = None
         self._conn: Connection | None = None
@@ -366,7 +380,9 @@ class Runner:
     def _start(self) -> None:
         parent, child = self._ctx.Pipe()
         noise = os.fspath(self.workdir / "noise.txt")
-        self._proc = self._ctx.Process(target=_worker, args=(child, noise), daemon=True)
+        self._proc = self._ctx.Process(
+            target=_worker, args=(child, noise, self.reader), daemon=True
+        )
         self._proc.start()
         child.close()
         self._conn = parent
@@ -404,8 +420,11 @@ class Runner:
 
 
 @contextlib.contextmanager
-def runner(workdir: Path, timeout_s: float = TIMEOUT_S) -> Iterator[Runner]:
-    r = Runner(workdir, timeout_s)
+def runner(
+    workdir: Path, timeout_s: float = TIMEOUT_S, reader: Callable[[Path], Any] | None = None
+) -> Iterator[Runner]:
+    """A :class:`Runner`, closed at the end."""
+    r = Runner(workdir, timeout_s, reader)
     try:
         yield r
     finally:
@@ -426,6 +445,7 @@ class GroupResult:
     noisy: int = 0
     seconds: list[float] = field(default_factory=list)
     findings: list[dict[str, Any]] = field(default_factory=list)
+    noisy_examples: list[dict[str, Any]] = field(default_factory=list)
 
     def summary(self) -> dict[str, Any]:
         s = np.asarray(self.seconds) if self.seconds else np.zeros(1)
@@ -441,6 +461,7 @@ class GroupResult:
                 "max": float(s.max()),
             },
             "findings": self.findings,
+            "noisy_examples": self.noisy_examples,
         }
 
 
@@ -468,6 +489,8 @@ def fuzz_group(
         res.by_mutation.setdefault(desc.split()[0], Counter())[outcome] += 1
         res.noisy += noisy
         res.seconds.append(seconds)
+        if noisy and len(res.noisy_examples) < 20:
+            res.noisy_examples.append({"seed": seeds[k].name, "mutation": desc, "detail": detail})
         if outcome in BAD:
             digest = hashlib.sha256(data).hexdigest()[:12]
             entry = {"seed": seeds[k].name, "mutation": desc, "outcome": outcome,

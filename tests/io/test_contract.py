@@ -452,3 +452,34 @@ def test_planar_ply_described_in_2d(tmp_path: Path) -> None:
     }
     assert s.note is not None
     assert "no z" in s.note
+
+
+# Found by benchmarks/bench_fuzz.py in the text and PCD readers.
+def test_fuzz_pts_count_line_beyond_the_file(tmp_path: Path) -> None:
+    """numpy preallocates the rows a PTS count line asks for: 2^31 rows ran out of memory."""
+    p = tmp_path / "c.pts"
+    p.write_text("2147483648\n1 2 3\n4 5 6\n")
+    with pytest.raises(InvalidInputError, match=r"says 2147483648 points but the 12 bytes"):
+        read_cloud(p)
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [
+        ("big.xyz", "x y z intensity\n1 2 3 1e308\n4 5 6 7\n"),  # overflows float32
+        ("nan.xyz", "x y z r g b\n1 2 3 nan 0 0\n4 5 6 1 2 3\n"),  # a NaN colour
+    ],
+)
+def test_fuzz_damaged_values_print_nothing(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str], name: str, text: str
+) -> None:
+    """Casting a damaged value warned on the terminal (and failed under -W error)."""
+    p = tmp_path / name
+    p.write_text(text)
+    cloud = read_cloud(p)
+    np.testing.assert_array_equal(cloud.xyz, [[1, 2, 3], [4, 5, 6]])
+    if "rgb" in cloud:
+        assert cloud["rgb"].tolist() == [[0, 0, 0], [1, 2, 3]]
+    else:
+        assert np.isinf(cloud["intensity"][0])
+    assert capfd.readouterr().err == ""

@@ -296,11 +296,11 @@ _INTENSITY = ("intensity", "scalar_intensity")
 
 def to_uint8(channel: npt.NDArray[Any]) -> npt.NDArray[np.uint8]:
     """A colour channel as 0..255: bytes as they are (signed ``char`` reinterpreted), 16-bit
-    values (any above 255) scaled by 1/257, other numbers rounded and clipped."""
+    values (any above 255) scaled by 1/257, other numbers rounded and clipped (NaN -> 0)."""
     if channel.dtype.itemsize == 1 and channel.dtype.kind in "iub":
         return channel.view(np.uint8) if channel.dtype.kind == "i" else channel.astype(np.uint8)
-    v = channel.astype(np.float64)
-    if v.size and np.nanmax(v) > 255:
+    v = np.nan_to_num(channel.astype(np.float64), nan=0.0, posinf=255.0, neginf=0.0)
+    if v.size and v.max() > 255:
         v = v / 257.0
     return np.clip(np.rint(v), 0, 255).astype(np.uint8)
 

@@ -24,6 +24,8 @@ from collections.abc import Callable
 from functools import partial
 from pathlib import Path
 
+import numpy as np
+
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, ScaffscanError, UnsupportedFormatError
 from scaffscan.io._common import (
@@ -174,7 +176,10 @@ def _contained(reader: Reader, path: Path, label: str, size: int, fmt: str) -> P
     """Run one reader under the contract: scaffscan's errors pass, anything else a library
     raises (a native panic too) becomes a :class:`LibraryFailure` naming the file."""
     try:
-        return reader(path, label, size)
+        # a damaged file's values overflow the field's dtype (an intensity of 1e308 in float32):
+        # they become inf as in any cast, without a warning on the user's terminal
+        with np.errstate(over="ignore", invalid="ignore"):
+            return reader(path, label, size)
     except ScaffscanError:
         raise
     except PASS_THROUGH:

@@ -35,6 +35,8 @@ from scaffscan.io._common import build_cloud, flat_columns, map_columns
 __all__ = ["read_text", "write_text"]
 
 _PTS_SHIFT = 2048.0
+_MIN_ROW_BYTES = 6
+"""The shortest row of three numbers: ``0 0 0`` and its newline."""
 _NUMBER = re.compile(rb"^[+-]?(\d+\.?\d*([eE][+-]?\d+)?|\.\d+([eE][+-]?\d+)?|nan|inf)$", re.I)
 
 
@@ -89,6 +91,14 @@ def read_text(path: Path, label: str, size: int, *, fmt: str) -> PointCloud:
         if fmt == "pts" and re.fullmatch(rb"\s*\d+\s*", line):
             count = int(line)
             line, line_no, pos = _next_line(f, line_no)
+            # numpy allocates max_rows rows up front: a row takes at least "0 0 0" and a newline
+            most = (size - pos + 1) // _MIN_ROW_BYTES
+            if count > most:
+                raise InvalidInputError(
+                    f"{label}: the count line says {count} points but the {size - pos} bytes "
+                    f"after it hold at most {most} rows; the file is truncated or the count is "
+                    "wrong, export it again"
+                )
         names: list[str] | None = None
         if line and not all(_is_number(t) for t in _split(line, _delimiter(line))):
             head = line.strip().lstrip(b"/#").strip()
