@@ -24,7 +24,9 @@ Inputs that crash, hang, break the contract or run out of memory are saved under
 ``benchmarks/results/fuzz_findings/``; each becomes a regression test.
 
 Writes ``benchmarks/results/bench_fuzz.json`` and ``bench_fuzz.md`` and prints one summary line.
-Run it as ``python benchmarks/bench_fuzz.py [--per-format N] [--seed S] [--quick]``.
+Run it as ``python benchmarks/bench_fuzz.py [--per-format N] [--counts las=N,...] [--seed S]
+[--quick]``; the results are rewritten after each format, so a long run that is stopped keeps
+the formats it finished.
 """
 
 from __future__ import annotations
@@ -505,19 +507,29 @@ def fuzz_group(
 
 
 def campaign(
-    per_format: int, *, seed: int, corpus: Path | None, save: Path | None, groups: list[str]
+    per_format: int | dict[str, int],
+    *,
+    seed: int,
+    corpus: Path | None,
+    save: Path | None,
+    groups: list[str],
+    done: Callable[[dict[str, GroupResult]], None] | None = None,
 ) -> dict[str, GroupResult]:
-    """Fuzz each format group with ``per_format`` inputs; one rng stream per group."""
+    """Fuzz each format group with ``per_format`` inputs (one count, or one per group); one
+    rng stream per group; ``done`` is called with the results so far after each group."""
     out = {}
+    counts = per_format if isinstance(per_format, dict) else dict.fromkeys(groups, per_format)
     with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-") as tmp:
         work = Path(tmp)
         seeds = seed_files(corpus, work / "seeds")
         with runner(work) as run:
-            for j, g in enumerate(groups):
-                rng = np.random.default_rng([seed, j])
+            for g in groups:
+                rng = np.random.default_rng([seed, list(GROUPS).index(g)])
                 out[g] = fuzz_group(
-                    g, seeds[g], per_format, rng=rng, run=run, workdir=work, save=save
+                    g, seeds[g], counts[g], rng=rng, run=run, workdir=work, save=save
                 )
+                if done is not None:
+                    done(out)
     return out
 
 
@@ -531,6 +543,8 @@ def _markdown(results: dict[str, GroupResult], meta: dict[str, Any], command: st
         "the target is 0. See the module docstring of benchmarks/bench_fuzz.py for the classes."
     )
     lines = [report_header("Reader fuzzing", about, command=command)]
+    if not meta.get("complete", True):
+        lines.append("**Partial: the run was stopped or is still going; formats done so far.**\n")
     lines.append("| format | inputs | ok | refused | contract | crash | hang | memory | noisy "
                  "| median s | max s |")  # fmt: skip
     lines.append("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
@@ -560,6 +574,7 @@ def _markdown(results: dict[str, GroupResult], meta: dict[str, Any], command: st
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-format", type=int, default=100_000)
+    ap.add_argument("--counts", default="", help="per-group counts, e.g. las=5000,ply=100000")
     ap.add_argument("--seed", type=int, default=18)
     ap.add_argument("--quick", action="store_true", help="200 inputs per format")
     ap.add_argument("--formats", default=",".join(GROUPS), help="comma-separated groups")
@@ -567,25 +582,34 @@ def main(argv: list[str] | None = None) -> None:
     sys.path.insert(0, str(HERE))
     from _provenance import command_line, json_default, src_state
 
-    n = 200 if args.quick else args.per_format
     groups = [g for g in args.formats.split(",") if g]
-    t0 = time.perf_counter()
-    results = campaign(n, seed=args.seed, corpus=CORPUS if CORPUS.is_dir() else None,
-                       save=FINDINGS, groups=groups)  # fmt: skip
-    wall = time.perf_counter() - t0
-    meta = {"per_format": n, "seed": args.seed, "timeout_s": TIMEOUT_S,
-            "memory_limit_bytes": MEMORY_BYTES, "wall_s": wall,
-            "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None}  # fmt: skip
+    counts = dict.fromkeys(groups, 200 if args.quick else args.per_format)
+    for item in filter(None, args.counts.split(",")):
+        g, _, k = item.partition("=")
+        counts[g] = int(k)
     command = command_line("bench_fuzz.py", sys.argv[1:] if argv is None else argv)
-    doc = {"meta": meta, "source": src_state(), "command": command,
-           "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
-    RESULTS.mkdir(parents=True, exist_ok=True)
-    (RESULTS / "bench_fuzz.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
-    (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command))
+    t0 = time.perf_counter()
+
+    def write(results: dict[str, GroupResult]) -> None:
+        meta = {"counts": counts, "seed": args.seed, "timeout_s": TIMEOUT_S,
+                "memory_limit_bytes": MEMORY_BYTES, "wall_s": time.perf_counter() - t0,
+                "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None,
+                "complete": len(results) == len(groups)}  # fmt: skip
+        doc = {"meta": meta, "source": src_state(), "command": command,
+               "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
+        RESULTS.mkdir(parents=True, exist_ok=True)
+        text = json.dumps(doc, indent=2, default=json_default) + "\n"
+        (RESULTS / "bench_fuzz.json").write_text(text)
+        (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command))
+
+    corpus = CORPUS if CORPUS.is_dir() else None
+    results = campaign(counts, seed=args.seed, corpus=corpus, save=FINDINGS, groups=groups,
+                       done=write)  # fmt: skip
+    wall = time.perf_counter() - t0
     bad = {g: sum(r.outcomes[k] for k in BAD) for g, r in results.items()}
     total = sum(r.n for r in results.values())
     print(
-        f"bench_fuzz: {total} inputs ({n} per format, seed {args.seed}) in {wall:.0f} s; "
+        f"bench_fuzz: {total} inputs (seed {args.seed}) in {wall:.0f} s; "
         + ", ".join(f"{g} {results[g].n} read, {bad[g]} bad" for g in results)
         + "; target 0 bad of 100000 per format"
     )
