@@ -533,8 +533,12 @@ def campaign(
     return out
 
 
-def _markdown(results: dict[str, GroupResult], meta: dict[str, Any], command: str) -> str:
-    from _provenance import report_header
+def _markdown(
+    results: dict[str, GroupResult], meta: dict[str, Any], command: str, state: dict[str, Any]
+) -> str:
+    import datetime
+
+    from _provenance import machine
 
     about = (
         "Mutated real files (the shared corpus) and scaffscan's own files, read by "
@@ -542,7 +546,14 @@ def _markdown(results: dict[str, GroupResult], meta: dict[str, Any], command: st
         f"{meta['timeout_s']:g} s and a memory limit. `bad` = contract + crash + hang + memory; "
         "the target is 0. See the module docstring of benchmarks/bench_fuzz.py for the classes."
     )
-    lines = [report_header("Reader fuzzing", about, command=command)]
+    commit = (state["commit"] or "unknown")[:12]
+    if state["uncommitted"]:
+        commit += f" with uncommitted changes to {', '.join(state['uncommitted'])}"
+    lines = [  # _provenance.report_header, with the source state taken when the run began
+        f"# Reader fuzzing\n\n{about}\n\n- command: `{command}`\n- machine: {machine()}\n"
+        f"- date: {datetime.date.today().isoformat()}\n"
+        f"- commit: {commit} (source digest {state['digest']})\n"
+    ]
     if not meta.get("complete", True):
         lines.append("**Partial: the run was stopped or is still going; formats done so far.**\n")
     lines.append("| format | inputs | ok | refused | contract | crash | hang | memory | noisy "
@@ -588,6 +599,7 @@ def main(argv: list[str] | None = None) -> None:
         g, _, k = item.partition("=")
         counts[g] = int(k)
     command = command_line("bench_fuzz.py", sys.argv[1:] if argv is None else argv)
+    state = src_state()  # the code the workers run: taken before the first fork
     t0 = time.perf_counter()
 
     def write(results: dict[str, GroupResult]) -> None:
@@ -595,12 +607,12 @@ def main(argv: list[str] | None = None) -> None:
                 "memory_limit_bytes": MEMORY_BYTES, "wall_s": time.perf_counter() - t0,
                 "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None,
                 "complete": len(results) == len(groups)}  # fmt: skip
-        doc = {"meta": meta, "source": src_state(), "command": command,
+        doc = {"meta": meta, "source": state, "command": command,
                "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
         RESULTS.mkdir(parents=True, exist_ok=True)
         text = json.dumps(doc, indent=2, default=json_default) + "\n"
         (RESULTS / "bench_fuzz.json").write_text(text)
-        (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command))
+        (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command, state))
 
     corpus = CORPUS if CORPUS.is_dir() else None
     results = campaign(counts, seed=args.seed, corpus=corpus, save=FINDINGS, groups=groups,

@@ -243,8 +243,11 @@ def write_cloud(
         raise
     except OSError as exc:
         raise InvalidInputError(
-            f"{label}: cannot write the file ({exc.strerror or exc}); check the folder's "
+            f"{label}: cannot write the file ({exc.strerror or one_line(exc)}); check the folder's "
             "permissions and free space"
         ) from exc
     except Exception as exc:
-        raise InvalidInputError(f"{label}: writing the {fmt.upper()} file failed: {exc}") from exc
+        raise InvalidInputError(
+            f"{label}: writing the {fmt.upper()} file failed ({one_line(exc)}); check the "
+            "folder's free space and permissions"
+        ) from exc
