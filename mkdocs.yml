@@ -9,6 +9,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - Commands: commands.md
+  - Point-cloud files: formats.md
   - The report: report.md
   - Safety rules:
       - How rules are applied: rules.md
@@ -25,6 +26,7 @@ nav:
       - "Results: design drawings": benchmarks/bench_design.md
       - "Results: degraded drawing sweep": benchmarks/bench_design_sweep.md
       - "Results: design compliance": benchmarks/bench_compliance.md
+      - "Results: reader fuzzing": benchmarks/bench_fuzz.md
   - API reference: api.md
 validation:
   omitted_files: warn

@@ -483,3 +483,30 @@ def test_fuzz_damaged_values_print_nothing(
     else:
         assert np.isinf(cloud["intensity"][0])
     assert capfd.readouterr().err == ""
+
+
+def test_e57_pose_applied_by_both_readers(tmp_path: Path) -> None:
+    """A scan rotated 45° about z and moved to site-grid coordinates: pye57 and the e57 wheel
+    both give the world coordinates (the corpus has no E57 with a pose)."""
+    import pye57
+
+    rng = np.random.default_rng(12)
+    local = rng.uniform(-3, 3, (80, 3))
+    half = np.pi / 8
+    p = tmp_path / "pose.e57"
+    e = pye57.E57(str(p), mode="w")
+    e.write_scan_raw(
+        {"cartesianX": local[:, 0], "cartesianY": local[:, 1], "cartesianZ": local[:, 2]},
+        name="s",
+        rotation=np.array([np.cos(half), 0, 0, np.sin(half)]),
+        translation=np.array([835000.0, 817000.0, 12.0]),
+    )
+    e.close()
+    c = s = np.sqrt(0.5)
+    world = local.astype(np.float32).astype(np.float64) @ np.array(
+        [[c, -s, 0], [s, c, 0], [0, 0, 1]]
+    ).T + [835000.0, 817000.0, 12.0]
+    size = p.stat().st_size
+    for reader in (_e57.read_e57, _e57.read_e57_rust):
+        cloud = reader(p, str(p), size)
+        np.testing.assert_allclose(cloud.xyz, world, rtol=0, atol=1e-6, err_msg=reader.__name__)
