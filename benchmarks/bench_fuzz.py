@@ -476,6 +476,7 @@ def fuzz_group(
     run: Runner,
     workdir: Path,
     save: Path | None = None,
+    progress: bool = False,
 ) -> GroupResult:
     """Read ``n`` mutations of ``seeds`` (round robin) and count the outcomes."""
     res = GroupResult(group, [p.name for p in seeds])
@@ -491,6 +492,8 @@ def fuzz_group(
         res.by_mutation.setdefault(desc.split()[0], Counter())[outcome] += 1
         res.noisy += noisy
         res.seconds.append(seconds)
+        if progress and (i + 1) % 1000 == 0:
+            print(f"  {group}: {i + 1} of {n}, {dict(res.outcomes)}", file=sys.stderr, flush=True)
         if noisy and len(res.noisy_examples) < 20:
             res.noisy_examples.append({"seed": seeds[k].name, "mutation": desc, "detail": detail})
         if outcome in BAD:
@@ -526,7 +529,14 @@ def campaign(
             for g in groups:
                 rng = np.random.default_rng([seed, list(GROUPS).index(g)])
                 out[g] = fuzz_group(
-                    g, seeds[g], counts[g], rng=rng, run=run, workdir=work, save=save
+                    g,
+                    seeds[g],
+                    counts[g],
+                    rng=rng,
+                    run=run,
+                    workdir=work,
+                    save=save,
+                    progress=done is not None,
                 )
                 if done is not None:
                     done(out)
