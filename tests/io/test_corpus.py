@@ -87,10 +87,13 @@ def test_count_and_bounds(row: dict[str, str] | None) -> None:
         assert str(info.value).startswith(f"{path}: ")
         assert "\n" not in str(info.value)
         return
+    planar: PlanarCloudError | None = None
     try:
         cloud = read_cloud(path)
     except PlanarCloudError as exc:  # x and y only: described, refused by the 3-D readers
-        assert len(exc.xy) == int(row["point_count"])
+        planar = exc
+    if planar is not None:
+        assert len(planar.xy) == int(row["point_count"])
         return
     assert len(cloud) == int(row["point_count"])
     if len(cloud) == 0:
