@@ -510,3 +510,15 @@ def test_e57_pose_applied_by_both_readers(tmp_path: Path) -> None:
     for reader in (_e57.read_e57, _e57.read_e57_rust):
         cloud = reader(p, str(p), size)
         np.testing.assert_allclose(cloud.xyz, world, rtol=0, atol=1e-6, err_msg=reader.__name__)
+
+
+def test_fuzz_pcd_count_of_millions_with_no_points(tmp_path: Path) -> None:
+    """``COUNT 1 1 331515975 1`` with ``POINTS 0`` hung the reader: the field was split into
+    331 million named columns before a point was read."""
+    p = tmp_path / "c.pcd"
+    p.write_text(
+        "VERSION .7\nFIELDS x y z rgb\nSIZE 4 4 4 4\nTYPE F F F F\nCOUNT 1 1 331515975 1\n"
+        "WIDTH 0\nHEIGHT 0\nVIEWPOINT 0 0 0 1 0 0 0\nPOINTS 0\nDATA ascii\n"
+    )
+    with pytest.raises(InvalidInputError, match=r"field COUNT of 331515975; a field holds 1 to"):
+        read_cloud(p)

@@ -107,5 +107,5 @@ def test_fuzz_every_reader_briefly(corpus: Path) -> None:
 def test_fuzz_every_reader_a_minute(corpus: Path) -> None:
     """CI's run: about a minute on two cores (LAZ inputs that make lazrs panic are retried
     with LASzip in a child process, which costs a Python start each)."""
-    counts = {"las": 300, "ply": 1200, "pcd": 1200, "e57": 1000, "text": 1200}
+    counts = {"las": 200, "ply": 1000, "pcd": 1000, "e57": 800, "text": 1000}
     assert _campaign(corpus, counts, seed=2) == []

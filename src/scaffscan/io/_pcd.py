@@ -23,6 +23,9 @@ __all__ = ["read_pcd", "write_pcd"]
 
 _KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS")
 _MAX_HEADER = 1 << 20
+_MAX_COUNT = 65536
+"""The most values one PCD field may hold per point (PCL's largest descriptor, SHOT colour, has
+1344): a larger COUNT is damage, and would be split into that many columns."""
 _LZF_MAX_RATIO = 90
 """LZF's largest expansion: a back-reference of at most 264 bytes takes 3 (88 times)."""
 
@@ -75,6 +78,12 @@ def _layout(header: dict[str, list[str]], label: str) -> tuple[list[str], np.dty
             f"{label}: the PCD header lists {len(names)} FIELDS but {len(sizes)} SIZE, "
             f"{len(types)} TYPE and {len(counts)} COUNT entries; the header is damaged"
         )
+    big = [c for c in counts if not 1 <= c <= _MAX_COUNT]
+    if big:
+        raise InvalidInputError(
+            f"{label}: the PCD header gives a field COUNT of {big[0]}; a field holds 1 to "
+            f"{_MAX_COUNT} values per point, the header is damaged"
+        )
     kinds = {"F": "f", "I": "i", "U": "u"}
     try:
         dt = np.dtype(
@@ -102,11 +111,12 @@ def read_pcd(path: Path, label: str, size: int) -> PointCloud:
         names, dt, n, height = _layout(header, label)
         available = size - start
         if data == "ascii":
-            check_fits(
+            values = sum(int(np.prod(dt[j].shape or (1,))) for j in range(len(dt.names or ())))
+            check_fits(  # a value takes at least a digit and a separator
                 label,
                 what="the PCD header",
                 declared=n,
-                row_bytes=2 * len(dt.names or ()) - 1,
+                row_bytes=2 * values - 1,
                 available=available + 1,
             )
             table = _read_ascii(f, label, dt, n)
