@@ -317,7 +317,15 @@ def map_columns(
     Names are matched case-insensitively: ``x y z``; ``nx ny nz`` or ``normal_x ...`` ->
     ``normal``; ``red green blue`` or ``r g b`` -> ``rgb``; ``intensity`` or
     ``scalar_intensity`` -> ``intensity``; other names are cleaned (a CloudCompare ``scalar_``
-    prefix dropped) and columns ``foo_0, foo_1, ...`` become one 2-D field ``foo``.
+    prefix dropped) and columns ``foo_0, foo_1, ...`` become one 2-D field ``foo`` (``foo_array``
+    when ``foo`` is a standard field of another width).
+
+    Raises
+    ------
+    PlanarCloudError
+        x and y but no z column (the columns come with it, for a 2-D description).
+    InvalidInputError
+        No x or no y column.
     """
     low = [s.strip().lower() for s in names]
     index = {s: i for i, s in reversed(list(enumerate(low)))}

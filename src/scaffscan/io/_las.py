@@ -1,14 +1,16 @@
 """LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs, or the
 LASzip library (the ``laszip`` wheel, in a child process: it can segfault on damaged files) when
-lazrs fails on the compressed data (the format
-registry makes that choice: old LASzip point-wise files, with no chunk table, make lazrs panic).
+lazrs fails on the compressed data. The format registry makes that choice: old LASzip point-wise
+files, with no chunk table, make lazrs panic.
 
 Before laspy sees the file, its header is checked against the file's size: the header size and
 the offset to the points must lie in the file, and the VLR and EVLR chains are walked inside the
 bytes that hold them, so a count no file could hold (a billion VLRs in a 1 kB file) is never
 looped over. A VLR count larger than the chain that fits is read as the chain that fits (the
-points are intact; PDAL does the same); counts of points are checked before anything is
-allocated.
+points are intact); counts of points are checked before anything is
+allocated. For LAZ the chunk table and each layered chunk's layer sizes are checked against the
+compressed bytes before lazrs reads a point: lazrs allocates from them, and aborts the process
+when they are garbage.
 
 Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
 returned. Coordinates are laspy's scaled values, float64, exact to the file's scale.

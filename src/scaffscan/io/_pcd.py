@@ -2,8 +2,10 @@
 
 Fields: ``x y z``; ``rgb`` / ``rgba`` packed in a float or uint32 -> ``rgb`` (n, 3) uint8;
 ``intensity``; ``normal_x normal_y normal_z`` -> ``normal``; PCL padding fields ``_`` dropped;
-others by cleaned name (``COUNT`` > 1 gives a 2-D field). Organized clouds (HEIGHT > 1) mark
-holes with NaN: those points are dropped. Writing gives ``DATA binary`` with double x y z.
+others by cleaned name. A field with ``COUNT`` k > 1 is a per-point field of shape (n, k); when
+its name is a standard field of another shape it gets ``_array`` (``intensity`` with ``COUNT 4``
+-> ``intensity_array``); a COUNT above 65536 is refused as damage. Organized clouds (HEIGHT > 1)
+mark holes with NaN: those points are dropped. Writing gives ``DATA binary`` with double x y z.
 """
 
 from __future__ import annotations
