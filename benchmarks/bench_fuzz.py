@@ -43,6 +43,7 @@ import struct
 import sys
 import tempfile
 import time
+import warnings
 from collections import Counter
 from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
@@ -385,7 +386,11 @@ class Runner:
         self._proc = self._ctx.Process(
             target=_worker, args=(child, noise, self.reader), daemon=True
         )
-        self._proc.start()
+        with warnings.catch_warnings():
+            # Python >= 3.12 warns that fork() in a threaded process may deadlock; the worker
+            # only reads files, and a deadlock would show as a hang, which the parent detects
+            warnings.simplefilter("ignore", DeprecationWarning)
+            self._proc.start()
         child.close()
         self._conn = parent
 
