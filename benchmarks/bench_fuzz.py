@@ -174,11 +174,12 @@ def crc32c(data: bytes) -> int:
     return c ^ 0xFFFFFFFF
 
 
-def fix_e57_pages(buf: bytearray, touched: range) -> None:
-    """Recompute the checksum of each 1 kB page that ``touched`` overlaps."""
-    for page in range(touched.start // 1024, min(touched.stop // 1024 + 1, len(buf) // 1024)):
+def fix_e57_pages(buf: bytearray, touched: list[int]) -> None:
+    """Recompute the checksum of each 1 kB page holding a byte in ``touched``."""
+    for page in sorted({pos // 1024 for pos in touched}):
         lo = page * 1024
-        struct.pack_into(">I", buf, lo + 1020, crc32c(bytes(buf[lo : lo + 1020])))
+        if lo + 1024 <= len(buf):
+            struct.pack_into(">I", buf, lo + 1020, crc32c(bytes(buf[lo : lo + 1020])))
 
 
 _NUMBER = re.compile(rb"(?<![\w.])-?\d+(?:\.\d+)?(?![\w.])")
@@ -222,7 +223,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
             buf[pos] ^= 1 << int(rng.integers(8))
             spots.append(pos)
         desc = f"flip {k} bits at {sorted(spots)}"
-        touched = range(min(spots), max(spots) + 1)
+        touched = spots
     elif kind == "bytes":
         n = int(rng.integers(1, 17))
         pos = int(rng.integers(max(size - n, 1)))
@@ -230,7 +231,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
         new = rng.integers(0, 256, n).astype(np.uint8).tobytes() if fill < 0 else bytes([fill]) * n
         buf[pos : pos + n] = new
         desc = f"set {n} bytes at {pos} to {'random' if fill < 0 else hex(fill)}"
-        touched = range(pos, pos + n)
+        touched = [pos, pos + n - 1]
     elif kind == "truncate":
         cuts = boundaries(data, group)
         cut = int(rng.choice(cuts)) + int(rng.choice([0, 0, -1, 1]))
@@ -257,7 +258,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
                 value = options[int(rng.integers(len(options)))]
             struct.pack_into(fmt, buf, off, value)
             desc = f"header field at {off} ({fmt}) {old} -> {value}"
-            touched = range(off, off + struct.calcsize(fmt))
+            touched = [off, off + struct.calcsize(fmt) - 1]
         elif numbers:
             m = numbers[int(rng.integers(len(numbers)))]
             new = _text_number(rng)
@@ -265,7 +266,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
                 new = new[: m.end() - m.start()].rjust(m.end() - m.start(), b"0")
             buf[lo + m.start() : lo + m.end()] = new
             desc = f"header number at {lo + m.start()} {m.group().decode()} -> {new.decode()}"
-            touched = range(lo + m.start(), lo + m.start() + len(new))
+            touched = [lo + m.start(), lo + m.start() + len(new) - 1]
         else:
             return mutate(data, group, rng)
     else:
@@ -279,7 +280,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
         else:
             buf[pos:pos] = rng.integers(0, 256, n).astype(np.uint8).tobytes()
         desc = f"{op} {n} bytes at {pos}"
-        touched = range(pos, len(buf))
+        touched = [pos]  # the size changed: the E57 length check refuses it, no checksum fixed
     if group == "e57" and len(buf) == size and rng.random() < 0.7:
         fix_e57_pages(buf, touched)
         desc += " (page checksums fixed)"

@@ -522,3 +522,28 @@ def test_fuzz_pcd_count_of_millions_with_no_points(tmp_path: Path) -> None:
     )
     with pytest.raises(InvalidInputError, match=r"field COUNT of 331515975; a field holds 1 to"):
         read_cloud(p)
+
+
+@pytest.mark.parametrize(
+    ("name", "text", "n"),
+    [
+        ("blank.pcd", "VERSION 0.7\nFIELDS x y z\nSIZE 4 4 4\nTYPE F F F\nCOUNT 1 1 1\n"
+         "WIDTH 3\nHEIGHT 1\nPOINTS 3\nDATA ascii\n1 2 3\n\n4 5 6\n7 8 9\n", 3),
+        ("blank.pts", "2\n1 2 3\n\n4 5 6\n", 2),
+        ("row.ply", "ply\nformat ascii 1.0\nelement vertex 2\nproperty float x\nproperty float y\n"
+         "property float z\nproperty list uchar int vertex_index\nend_header\n1 2 3 0\n4 5 6\n", 0),
+    ],
+)  # fmt: skip
+def test_fuzz_library_warnings_stay_off_the_terminal(
+    tmp_path: Path, capfd: pytest.CaptureFixture[str], name: str, text: str, n: int
+) -> None:
+    """numpy's loadtxt warns on a blank line inside max_rows, plyfile on a short row: found
+    printed by the fuzzer (and raised under -W error)."""
+    p = tmp_path / name
+    p.write_text(text)
+    if n:
+        assert len(read_cloud(p)) == n
+    else:
+        with pytest.raises(InvalidInputError, match=r"row\.ply: "):
+            read_cloud(p)
+    assert capfd.readouterr().err == ""

@@ -62,7 +62,7 @@ def test_e57_checksums_fixed_after_a_change(tmp_path: Path) -> None:
     write_cloud(site_cloud(30), p)
     buf = bytearray(p.read_bytes())
     buf[1100] ^= 0xFF
-    fuzz.fix_e57_pages(buf, range(1100, 1101))
+    fuzz.fix_e57_pages(buf, [1100])
     page = bytes(buf[1024:2048])
     assert int.from_bytes(page[1020:], "big") == fuzz.crc32c(page[:1020])
 

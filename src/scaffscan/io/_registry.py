@@ -20,6 +20,7 @@ a binding becomes that error (``KeyboardInterrupt`` and ``SystemExit`` pass).
 from __future__ import annotations
 
 import os
+import warnings
 from collections.abc import Callable
 from functools import partial
 from pathlib import Path
@@ -177,8 +178,10 @@ def _contained(reader: Reader, path: Path, label: str, size: int, fmt: str) -> P
     raises (a native panic too) becomes a :class:`LibraryFailure` naming the file."""
     try:
         # a damaged file's values overflow the field's dtype (an intensity of 1e308 in float32):
-        # they become inf as in any cast, without a warning on the user's terminal
-        with np.errstate(over="ignore", invalid="ignore"):
+        # they become inf as in any cast; a library's warnings (numpy's loadtxt on blank lines,
+        # plyfile on an empty row) are not the user's business: nothing reaches the terminal
+        with np.errstate(over="ignore", invalid="ignore"), warnings.catch_warnings():
+            warnings.simplefilter("ignore")
             return reader(path, label, size)
     except ScaffscanError:
         raise
