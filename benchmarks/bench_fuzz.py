@@ -319,8 +319,15 @@ def classify(path: Path, run: Callable[[Path], Any]) -> tuple[str, str]:
     return "ok", f"{len(xyz)} points"
 
 
-def _worker(conn: Connection, noise_path: str, reader: Callable[[Path], Any] | None) -> None:
+def _worker(
+    conn: Connection,
+    noise_path: str,
+    reader: Callable[[Path], Any] | None,
+    parent_end: Connection,
+) -> None:
     import faulthandler
+
+    parent_end.close()  # the fork's copy: without it, the parent's death would never reach recv
 
     faulthandler.disable()  # a crash is the parent's to report, not a dump on the terminal
     if reader is None:
@@ -385,7 +392,7 @@ class Runner:
         parent, child = self._ctx.Pipe()
         noise = os.fspath(self.workdir / "noise.txt")
         self._proc = self._ctx.Process(
-            target=_worker, args=(child, noise, self.reader), daemon=True
+            target=_worker, args=(child, noise, self.reader, parent), daemon=True
         )
         with warnings.catch_warnings():
             # Python >= 3.12 warns that fork() in a threaded process may deadlock; the worker
