@@ -9,6 +9,7 @@ nav:
   - Home: index.md
   - Tutorial: tutorial.md
   - Commands: commands.md
+  - Point-cloud files: formats.md
   - The report: report.md
   - "What people open: HTML, IFC, glTF, DXF, BCF": outputs.md
   - Safety rules:
@@ -29,6 +30,7 @@ nav:
       - "Results: degraded drawing sweep": benchmarks/bench_design_sweep.md
       - "Results: design compliance": benchmarks/bench_compliance.md
       - "Results: bird's-eye monitor": benchmarks/bench_bev.md
+      - "Results: reader fuzzing": benchmarks/bench_fuzz.md
   - API reference: api.md
 validation:
   omitted_files: warn

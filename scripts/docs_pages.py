@@ -23,6 +23,7 @@ BENCHMARKS = (
     "bench_design_sweep",
     "bench_compliance",
     "bench_bev",
+    "bench_fuzz",
 )
 """The benchmarks whose result tables are published (each writes ``results/NAME.md``)."""
 HELP_COLUMNS = "100"

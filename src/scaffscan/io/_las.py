@@ -1,4 +1,16 @@
-"""LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs.
+"""LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs, or the
+LASzip library (the ``laszip`` wheel, in a child process: it can segfault on damaged files) when
+lazrs fails on the compressed data. The format registry makes that choice: old LASzip point-wise
+files, with no chunk table, make lazrs panic.
+
+Before laspy sees the file, its header is checked against the file's size: the header size and
+the offset to the points must lie in the file, and the VLR and EVLR chains are walked inside the
+bytes that hold them, so a count no file could hold (a billion VLRs in a 1 kB file) is never
+looped over. A VLR count larger than the chain that fits is read as the chain that fits (the
+points are intact); counts of points are checked before anything is
+allocated. For LAZ the chunk table and each layered chunk's layer sizes are checked against the
+compressed bytes before lazrs reads a point: lazrs allocates from them, and aborts the process
+when they are garbage.
 
 Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
 returned. Coordinates are laspy's scaled values, float64, exact to the file's scale.
@@ -17,10 +29,12 @@ minimum, standard dimensions where the values fit and extra bytes for everything
 
 from __future__ import annotations
 
+import io
 import json
 import math
+import struct
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, BinaryIO, Literal
 
 import laspy
 import numpy as np
@@ -28,9 +42,26 @@ import numpy.typing as npt
 
 from scaffscan.cloud import FIELDS, PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.io._common import build_cloud, check_fits, clean_name, unique_names
+from scaffscan.io._common import (
+    LibraryFailure,
+    build_cloud,
+    check_fits,
+    clean_name,
+    library_errors,
+    quiet_stderr,
+    unique_names,
+)
+from scaffscan.io._isolated import laszip_decompressed
 
-__all__ = ["read_las", "write_las"]
+if TYPE_CHECKING:
+    from _typeshed import WriteableBuffer
+
+__all__ = ["check_las_header", "read_las", "write_las"]
+
+Backend = Literal["lazrs", "laszip"]
+_HEADER_MIN = 227  # a LAS 1.0-1.2 header; 1.3 adds 8 bytes, 1.4 another 140
+_VLR_HEAD = 54
+_EVLR_HEAD = 60
 
 _CHUNK = 500_000  # points per chunk: ~16 MB of raw records, fast and small
 _VLR_USER = "scaffscan"
@@ -48,9 +79,275 @@ _LAS_DIMS = set(laspy.PointFormat(7).dimension_names) | set(laspy.PointFormat(10
 _MIN_LAZ_POINT_BYTES = 1 / 64
 
 
-def read_las(path: Path, label: str, size: int) -> PointCloud:
-    """Read a LAS or LAZ file (see the module docstring for the field map)."""
-    with laspy.open(path) as reader:
+def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
+    """Check a LAS header's offsets and counts against the file's size, before laspy reads it.
+
+    Reads only the header, the VLR headers and the EVLR headers; never loops more often than
+    the bytes that would hold the records allow.
+
+    Parameters
+    ----------
+    f : binary file
+        The open file; left at position 0.
+    size : int
+        The file's size in bytes.
+    label : str
+        The file name for messages.
+
+    Returns
+    -------
+    dict of int to bytes
+        Byte patches ``{offset: new bytes}`` that set a VLR / EVLR count to the number of
+        records that really fit (empty when the header is consistent).
+
+    Raises
+    ------
+    InvalidInputError
+        Not a LAS file, or a header size or point offset outside the file.
+    """
+    f.seek(0)
+    head = f.read(375)
+    if head[:4] != b"LASF":
+        raise InvalidInputError(
+            f"{label}: not a LAS file (it does not start with 'LASF'); check the file or its suffix"
+        )
+    if len(head) < _HEADER_MIN:
+        raise InvalidInputError(
+            f"{label}: {size} bytes is shorter than a LAS header ({_HEADER_MIN} bytes); "
+            "the file is truncated, export it again"
+        )
+    minor = head[25]
+    header_size, offset, n_vlrs = struct.unpack_from("<HII", head, 94)
+    if header_size < _HEADER_MIN or header_size > size:
+        raise InvalidInputError(
+            f"{label}: the LAS header says it is {header_size} bytes long (at least "
+            f"{_HEADER_MIN}, at most the file's {size}); the header is corrupt, export it again"
+        )
+    if offset < header_size or offset > size:
+        raise InvalidInputError(
+            f"{label}: the LAS header puts the points at byte {offset} but the header is "
+            f"{header_size} bytes and the file {size}; the file is truncated or corrupt"
+        )
+    patches: dict[int, bytes] = {}
+    fit = _records_that_fit(f, header_size, offset, n_vlrs, head=_VLR_HEAD, at=20, fmt="<H")
+    if fit < n_vlrs:
+        patches[100] = struct.pack("<I", fit)
+    if head[104] & 0x80:  # compressed points: the LAZ chunk table sizes lazrs' allocations
+        _check_chunk_table(f, label, header_size, offset, min(n_vlrs, fit), size)
+    if minor >= 4 and header_size >= 247:
+        start, n_evlrs = struct.unpack_from("<QI", head, 235)
+        fit = _records_that_fit(f, start, size, n_evlrs, head=_EVLR_HEAD, at=20, fmt="<Q")
+        if start < offset:  # EVLRs come after the points
+            fit = 0
+        if fit < n_evlrs:
+            patches[243] = struct.pack("<I", fit)
+    f.seek(0)
+    return patches
+
+
+def _check_chunk_table(
+    f: BinaryIO, label: str, header_size: int, offset: int, n_vlrs: int, size: int
+) -> None:
+    """Refuse a LAZ file whose chunk table or chunk headers ask for more bytes than it holds.
+
+    lazrs sizes its allocations from the chunk count, from each chunk's byte count and, for the
+    layered compression of LAS 1.4 (point formats 6-10), from the byte count of each layer in a
+    chunk's header; it aborts the process (Rust's out-of-memory abort, not an exception) when
+    they are garbage. So: the count is at most the compressed bytes (a chunk takes at least
+    one), the chunks add up to at most those bytes, and each chunk's layers to at most the chunk.
+    """
+    record = _laszip_record(f, header_size, n_vlrs)
+    if record is None or len(record) < 34 or struct.unpack_from("<H", record, 0)[0] not in (2, 3):
+        return  # no LASzip VLR (laspy will say so) or point-wise: no chunk table
+    f.seek(offset)
+    raw = f.read(8)
+    if len(raw) < 8:
+        return  # laspy reports the truncation
+    table = struct.unpack("<q", raw)[0]
+    if table == -1:  # written to a stream: the table's offset is in the last 8 bytes
+        f.seek(max(size - 8, 0))
+        table = struct.unpack("<q", f.read(8).rjust(8, b"\0"))[0]
+    if not offset + 8 <= table <= size - 8:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table is said to start at byte {table}, outside the "
+            f"compressed points (bytes {offset + 8}..{size - 8}); the file is damaged, export it "
+            "again"
+        )
+    f.seek(table)
+    _version, n_chunks = struct.unpack("<II", f.read(8))
+    room = table - offset - 8
+    if n_chunks > room:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table declares {n_chunks} chunks but only {room} bytes of "
+            "compressed points precede it; the file is damaged, export it again"
+        )
+    # the entries are arithmetic-coded: lazrs decodes them (n_chunks bounds what it allocates)
+    import lazrs
+
+    f.seek(offset)
+    with library_errors(label, "LAZ chunk table", fallback=False):
+        entries = [(int(c), int(b)) for c, b in lazrs.read_chunk_table(f, lazrs.LazVlr(record))]
+    total = sum(b for _, b in entries)
+    if total > room:
+        raise InvalidInputError(
+            f"{label}: the LAZ chunk table's chunks add up to {total} bytes but only {room} "
+            "bytes of compressed points are in the file; it is damaged, export it again"
+        )
+    if struct.unpack_from("<H", record, 0)[0] == 3:
+        _check_layers(f, label, record, offset + 8, entries)
+
+
+# layers in a layered (LAS 1.4) chunk's header, by LASzip item type; BYTE14 has one per byte
+_LAYERS = {10: 9, 11: 1, 12: 2, 13: 1}
+_BYTE14 = 14
+
+
+def _laszip_record(f: BinaryIO, header_size: int, n_vlrs: int) -> bytes | None:
+    pos = header_size
+    for _ in range(n_vlrs):
+        f.seek(pos)
+        vlr = f.read(_VLR_HEAD)
+        length = struct.unpack_from("<H", vlr, 20)[0]
+        if vlr[2:16] == b"laszip encoded" and struct.unpack_from("<H", vlr, 18)[0] == 22204:
+            return f.read(length)
+        pos += _VLR_HEAD + length
+    return None
+
+
+def _check_layers(
+    f: BinaryIO, label: str, record: bytes, start: int, entries: list[tuple[int, int]]
+) -> None:
+    """Each layered chunk: the first point raw, a u32 count, a u32 size per layer, the layers."""
+    n_items = struct.unpack_from("<H", record, 32)[0]
+    items = [struct.unpack_from("<HHH", record, 34 + 6 * k) for k in range(n_items)]
+    if len(record) < 34 + 6 * n_items or any(
+        t not in _LAYERS and t != _BYTE14 for t, _, _ in items
+    ):
+        return  # not a layered item set lazrs knows: it refuses the VLR itself
+    n_layers = sum(size if t == _BYTE14 else _LAYERS[t] for t, size, _ in items)
+    first = sum(size for _, size, _ in items)
+    pos = start
+    for k, (_, nbytes) in enumerate(entries):
+        f.seek(pos + first + 4)
+        raw = f.read(4 * n_layers)
+        if len(raw) < 4 * n_layers:
+            return  # the decompressor reports the truncation
+        need = first + 4 + 4 * n_layers + sum(struct.unpack(f"<{n_layers}I", raw))
+        if need > nbytes:
+            raise InvalidInputError(
+                f"{label}: LAZ chunk {k} declares layers of {need} bytes in all but holds "
+                f"{nbytes}; the file is damaged, export it again"
+            )
+        pos += nbytes
+
+
+def _records_that_fit(
+    f: BinaryIO, start: int, end: int, declared: int, *, head: int, at: int, fmt: str
+) -> int:
+    """How many of ``declared`` (E)VLRs (``head`` bytes of header, the length of their data at
+    byte ``at`` as ``fmt``) lie whole in bytes ``start:end`` of ``f``; at most
+    ``(end - start) / head`` steps."""
+    pos, k = start, 0
+    width = struct.calcsize(fmt)
+    while k < declared and pos + head <= end:
+        f.seek(pos + at)
+        raw = f.read(width)
+        if len(raw) < width:
+            break
+        pos += head + struct.unpack(fmt, raw)[0]
+        if pos > end:
+            break
+        k += 1
+    return k
+
+
+def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -> PointCloud:
+    """Read a LAS or LAZ file (see the module docstring for the field map).
+
+    ``backend`` decompresses LAZ points: ``"lazrs"`` in this process, ``"laszip"`` in a child
+    process (LASzip can segfault on damaged files). A failure of that library (its error, a
+    panic, a crash) raises :class:`~scaffscan.io._common.LibraryFailure`, so the registry can
+    try the other.
+    """
+    with open(path, "rb") as raw:
+        patches = check_las_header(raw, size, label)
+        compressed = _peek(raw, 104, 1)[0] & 0x80 != 0
+        if not (compressed and backend == "laszip"):
+            stream: BinaryIO = raw
+            if patches:
+                stream = io.BufferedReader(_Patched(raw, patches))
+            what = f"LAZ points ({backend})" if compressed else "LAS file"
+            # a library's error on compressed points may be that library's limit: the registry
+            # tries the other backend; on an uncompressed file no other reader would do better
+            try:  # lazrs prints a panic's message and backtrace on fd 2: the error says it once
+                with quiet_stderr(), library_errors(label, what, fallback=compressed):
+                    return _read_points(stream, label, size)
+            except LibraryFailure as exc:
+                exc.fallback = compressed and _laszip_may_help(exc.__cause__)
+                raise
+    with (
+        laszip_decompressed(path, label, size, patches) as plain,
+        open(plain, "rb") as copy,
+        library_errors(label, "LAZ points (laszip)"),
+    ):
+        return _read_points(copy, label, plain.stat().st_size)
+
+
+def _laszip_may_help(cause: BaseException | None) -> bool:
+    """Whether LASzip may read what lazrs failed on: after a panic (lazrs's own limits, such
+    as point-wise LAZ) or an error of the format, not after the data ran out (I/O errors: the
+    points are cut short, and LASzip would run out of them too)."""
+    if cause is None or not isinstance(cause, Exception):
+        return True
+    text = str(cause)
+    return not ("IoError" in text or "failed to fill whole buffer" in text)
+
+
+def _peek(f: BinaryIO, offset: int, n: int) -> bytes:
+    f.seek(offset)
+    out = f.read(n)
+    f.seek(0)
+    return out
+
+
+def _apply(buf: bytearray, pos: int, patches: dict[int, bytes]) -> bytearray:
+    for at, new in patches.items():
+        lo, hi = max(at, pos), min(at + len(new), pos + len(buf))
+        if lo < hi:
+            buf[lo - pos : hi - pos] = new[lo - at : hi - at]
+    return buf
+
+
+class _Patched(io.RawIOBase):
+    """A read-only view of an open file with a few bytes replaced (the corrected counts)."""
+
+    def __init__(self, f: BinaryIO, patches: dict[int, bytes]) -> None:
+        self._f = f
+        self._patches = patches
+
+    def readable(self) -> bool:
+        return True
+
+    def seekable(self) -> bool:
+        return True
+
+    def seek(self, offset: int, whence: int = 0) -> int:
+        return self._f.seek(offset, whence)
+
+    def tell(self) -> int:
+        return self._f.tell()
+
+    def readinto(self, b: WriteableBuffer) -> int:
+        view = memoryview(b).cast("B")
+        pos = self._f.tell()
+        data = self._f.read(len(view))
+        n = len(data)
+        view[:n] = _apply(bytearray(data), pos, self._patches)
+        return n
+
+
+def _read_points(stream: BinaryIO, label: str, size: int) -> PointCloud:
+    with laspy.open(stream, closefd=False, laz_backend=laspy.LazBackend.Lazrs) as reader:
         header = reader.header
         n = int(header.point_count)
         scales = np.asarray(header.scales, dtype=np.float64)

@@ -2,8 +2,10 @@
 
 Fields: ``x y z``; ``rgb`` / ``rgba`` packed in a float or uint32 -> ``rgb`` (n, 3) uint8;
 ``intensity``; ``normal_x normal_y normal_z`` -> ``normal``; PCL padding fields ``_`` dropped;
-others by cleaned name (``COUNT`` > 1 gives a 2-D field). Organized clouds (HEIGHT > 1) mark
-holes with NaN: those points are dropped. Writing gives ``DATA binary`` with double x y z.
+others by cleaned name. A field with ``COUNT`` k > 1 is a per-point field of shape (n, k); when
+its name is a standard field of another shape it gets ``_array`` (``intensity`` with ``COUNT 4``
+-> ``intensity_array``); a COUNT above 65536 is refused as damage. Organized clouds (HEIGHT > 1)
+mark holes with NaN: those points are dropped. Writing gives ``DATA binary`` with double x y z.
 """
 
 from __future__ import annotations
@@ -23,6 +25,11 @@ __all__ = ["read_pcd", "write_pcd"]
 
 _KEYS = ("VERSION", "FIELDS", "SIZE", "TYPE", "COUNT", "WIDTH", "HEIGHT", "VIEWPOINT", "POINTS")
 _MAX_HEADER = 1 << 20
+_MAX_COUNT = 65536
+"""The most values one PCD field may hold per point (PCL's largest descriptor, SHOT colour, has
+1344): a larger COUNT is damage, and would be split into that many columns."""
+_LZF_MAX_RATIO = 90
+"""LZF's largest expansion: a back-reference of at most 264 bytes takes 3 (88 times)."""
 
 
 def _parse_header(f: BinaryIO, label: str) -> tuple[dict[str, list[str]], str, int]:
@@ -73,6 +80,12 @@ def _layout(header: dict[str, list[str]], label: str) -> tuple[list[str], np.dty
             f"{label}: the PCD header lists {len(names)} FIELDS but {len(sizes)} SIZE, "
             f"{len(types)} TYPE and {len(counts)} COUNT entries; the header is damaged"
         )
+    big = [c for c in counts if not 1 <= c <= _MAX_COUNT]
+    if big:
+        raise InvalidInputError(
+            f"{label}: the PCD header gives a field COUNT of {big[0]}; a field holds 1 to "
+            f"{_MAX_COUNT} values per point, the header is damaged"
+        )
     kinds = {"F": "f", "I": "i", "U": "u"}
     try:
         dt = np.dtype(
@@ -100,11 +113,12 @@ def read_pcd(path: Path, label: str, size: int) -> PointCloud:
         names, dt, n, height = _layout(header, label)
         available = size - start
         if data == "ascii":
-            check_fits(
+            values = sum(int(np.prod(dt[j].shape or (1,))) for j in range(len(dt.names or ())))
+            check_fits(  # a value takes at least a digit and a separator
                 label,
                 what="the PCD header",
                 declared=n,
-                row_bytes=2 * len(dt.names or ()) - 1,
+                row_bytes=2 * values - 1,
                 available=available + 1,
             )
             table = _read_ascii(f, label, dt, n)
@@ -186,6 +200,11 @@ def _read_compressed(
         raise InvalidInputError(
             f"{label}: the header declares {n} points ({n * dt.itemsize} bytes) but the "
             f"compressed block unpacks to {usize} bytes; the file is damaged"
+        )
+    if usize > _LZF_MAX_RATIO * csize + 64:  # before lzf allocates usize bytes
+        raise InvalidInputError(
+            f"{label}: the compressed PCD block says {csize} bytes unpack to {usize}, more than "
+            f"LZF can expand ({_LZF_MAX_RATIO} times); the header is damaged"
         )
     if csize > available - 8:
         raise InvalidInputError(
