@@ -38,6 +38,7 @@ from scaffscan.detect import (
     stair_doubts,
     trim_to_foot,
 )
+from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.io import (
@@ -234,6 +235,8 @@ def inspect(
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
     notes = _extraction_notes(label, found) + _doubt_notes(label, found)
+    unplaced = unplaced_uprights(lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"])
+    notes += _unplaced_notes(label, unplaced, lev)
     found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
@@ -264,6 +267,8 @@ def inspect(
         sheets = [c.id for c in found.parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
             status["judged"]["hidden_by"] = sheets
+        if len(unplaced):  # a part of the scaffold not modelled: never "safe" for the whole
+            status["judged"]["unmodelled_uprights"] = len(unplaced)
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(
@@ -467,6 +472,26 @@ def _extraction_notes(label: str, found: _Found) -> list[str]:
     if sheets:
         notes.append(f"{label}: {len(sheets)} sheet(s) found{hide}")
     return notes
+
+
+def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> list[str]:
+    """The note saying where uprights stand that no bay holds (none where there are none)."""
+    if not len(unplaced):
+        return []
+    xy = lev.to_input.apply(np.c_[unplaced.xy, np.zeros(len(unplaced))])[:, :2]
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    turn = ""
+    if unplaced.direction_deg is not None:
+        turn = (
+            f"; their links to their nearest neighbours run at {unplaced.direction_deg:.0f}° "
+            "to the modelled run (0° along it)"
+        )
+    return [
+        f"{label}: {len(unplaced)} upright(s) seen outside every bay, in plan x "
+        f"{lo[0]:.2f}..{hi[0]:.2f} m, y {lo[1]:.2f}..{hi[1]:.2f} m (the input frame): a part of "
+        f"the scaffold (another run round a corner, or a tower) was not modelled, so it is not "
+        f"observed and nothing there is judged{turn}; inspect it in person"
+    ]
 
 
 def _check_safety(

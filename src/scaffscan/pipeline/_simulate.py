@@ -37,6 +37,8 @@ from scaffscan.synth import (
     default_stations,
     generate_scaffold,
     inject_defect,
+    l_plan_scaffold,
+    l_plan_stations,
     place,
     placement,
     scan_slam,
@@ -72,6 +74,8 @@ def simulate(
     offset: ArrayLike = (0.0, 0.0, 0.0),
     sheeted_bays: Sequence[str] = (),
     scan_plan: str | None = None,
+    plan: str = "straight",
+    side_bays: int = 2,
     rng: RngLike = None,
     progress: Progress | None = None,
 ) -> SyntheticScan:
@@ -104,6 +108,14 @@ def simulate(
         standing on every working lift, each blind in a cone below it; see
         :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
         top lift, as before plans existed (the same scene for the same seed).
+    plan : {"straight", "L"}
+        The scaffold's plan: one straight run along the façade, or an L round the building's
+        external corner (:func:`scaffscan.synth.l_plan_scaffold`: ``n_bays`` along the front,
+        ``side_bays`` along the side face, no stair bay), scanned from stations that follow
+        the building round (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then
+        be ``None``).
+    side_bays : int
+        Bays of an L plan's side run.
     rng : seed or Generator
     """
     gen = np.random.default_rng(rng)
@@ -119,8 +131,17 @@ def simulate(
             f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
             f"{scan_plan!r} with {scanner!r}"
         )
+    if plan not in ("straight", "L"):
+        raise InvalidInputError(f"plan must be 'straight' or 'L'; got {plan!r}")
+    if plan == "L" and (scanner != "tls" or scan_plan is not None):
+        raise InvalidInputError("an L plan is scanned with the tls scanner and no scan_plan")
     sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
-    model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
+    if plan == "L":
+        if bay_length is not None and not isinstance(bay_length, int | float):
+            raise InvalidInputError("an L plan takes one bay_length for every bay")
+        model = l_plan_scaffold(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
+    else:
+        model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
     planned = replace(
         model.transformed(RigidTransform(translation=-design_origin(model))),
         source=ModelSource.DESIGN,
@@ -137,7 +158,9 @@ def simulate(
     if scanner == "tls":
         if resolution_deg is not None:
             opts["angular_resolution_deg"] = resolution_deg
-        if scan_plan is None:
+        if plan == "L":
+            heads = l_plan_stations(site)
+        elif scan_plan is None:
             heads = default_stations(site)
         else:  # a stream of its own: the plan leaves every other draw of the scene unchanged
             heads = default_stations(site, plan=scan_plan, rng=gen.spawn(1)[0])
@@ -152,6 +175,7 @@ def simulate(
     meta.update(
         scanner=scanner,
         **({} if scan_plan is None else {"scan_plan": scan_plan}),
+        **({} if plan == "straight" else {"plan_kind": plan}),
         placement={"matrix": transform.matrix.tolist(), "yaw_deg": yaw_deg, "tilt_deg": tilt_deg},
     )
     if heads is not None:  # row i: where the points with ``station`` i were scanned from

@@ -76,11 +76,17 @@ def verdict(report: Report) -> Verdict:
     n_not = len(bays) - count["safe"] - count["unsafe"]
     if count["unsafe"]:
         word = "unsafe"
-    elif n_not or not bays:
+    elif n_not or not bays or _unmodelled(status):
         word = "incomplete"
     else:
         word = "safe"
     return Verdict(word, max(n_bays, len(bays)), count["safe"], count["unsafe"], n_not)
+
+
+def _unmodelled(status: Mapping[str, Any]) -> bool:
+    """Whether uprights were seen that no bay holds (a part of the scaffold not modelled)."""
+    judged = status.get("judged")
+    return isinstance(judged, Mapping) and bool(judged.get("unmodelled_uprights"))
 
 
 def _compliance_items(report: Report) -> list[Mapping[str, Any]]:

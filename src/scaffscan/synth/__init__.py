@@ -6,6 +6,7 @@ from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet,
 from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
+from scaffscan.synth._plan import l_plan_scaffold, l_plan_stations
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
     generate_scaffold,
@@ -37,6 +38,8 @@ __all__ = [
     "generate_scaffold",
     "ground_height",
     "inject_defect",
+    "l_plan_scaffold",
+    "l_plan_stations",
     "lean_scaffold",
     "mesh_scaffold",
     "place",

@@ -118,7 +118,10 @@ def build_site(
         bg.extra.append(_ground(lo, hi))
         objects.append({"name": "ground", "z": 0.0, "half_size": _GROUND_HALF})
     hz = _height_at(shape)
-    if wall:
+    plan = model.metadata.get("plan")
+    if wall and isinstance(plan, Mapping) and plan.get("kind") == "L":
+        objects.append(_corner_building(bg, lo, hi, float(plan["corner_x"])))
+    elif wall:
         objects.append(_wall(bg, lo, hi, z0=min(-0.3, foot - 0.3)))
     if clutter:
         objects += _clutter(bg, gen, lo, hi, hz)
@@ -243,6 +246,17 @@ def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray, *, z0: float = -0.3) ->
         "bounds": [[x0, -_WALL_THICKNESS, z0], [x1, 0.0, top]],
         "windows": n_windows,
     }
+
+
+def _corner_building(
+    bg: MeshParts, lo: FloatArray, hi: FloatArray, corner_x: float
+) -> dict[str, Any]:
+    """An L plan's building: one solid block at x <= ``corner_x``, y <= 0, its front face the
+    plane y = 0 and its side face the plane x = ``corner_x``, 2.5 m taller than the scaffold."""
+    lo3 = [lo[0] - 4.0, min(lo[1], 0.0) - 4.0, -0.3]
+    hi3 = [corner_x, 0.0, hi[2] + 2.5]
+    bg.slab(lo3, hi3)
+    return {"name": "building", "bounds": [lo3, hi3], "corner_x": corner_x}
 
 
 def _clutter(

@@ -1,0 +1,173 @@
+"""Uprights the scan shows outside every bay: the part of a scaffold that was not modelled.
+
+The detectors model one straight run. Where the scaffold turns a corner (or a tower stands
+beside it), the other run's uprights are cut away as wall, clutter or left without a bay.
+This step looks at every point above the ground for free-standing vertical columns (points
+filling a tube-thin plan cell over a tall height, with no such cell in a ring around it, which
+tells them from a wall or a person) that stand clear of every bay's corners, so that the
+report can say where a part of the scaffold was not modelled. It changes no bay.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import numpy as np
+
+from scaffscan.detect._param_check import check_param_fields
+from scaffscan.model import Bay
+from scaffscan.typing import BoolArray, FloatArray
+
+__all__ = ["UnplacedParams", "UnplacedUprights", "unplaced_uprights"]
+
+
+@dataclass(frozen=True, kw_only=True)
+class UnplacedParams:
+    """The thresholds of :func:`unplaced_uprights`, metres unless named otherwise.
+
+    Examples
+    --------
+    >>> UnplacedParams().cell
+    0.1
+    """
+
+    cell: float = 0.1
+    """Plan cell size of the column search."""
+    z_bin: float = 0.1
+    """Height bins a column's points fill."""
+    min_height: float = 1.5
+    """A column fills bins over at least this height..."""
+    min_fill: float = 0.5
+    """...at least this fraction of the bins over its span."""
+    ring: tuple[int, int] = (2, 2)
+    """A column has no other column cell this many cells away (Chebyshev, inclusive): a wall or
+    a person is many columns side by side; an upright stands alone."""
+    clear_of_bays: float = 0.35
+    """A column within this of a bay's corner in plan belongs to that bay."""
+    merge: float = 0.2
+    """Column cells within this of each other are one upright."""
+
+    def __post_init__(self) -> None:
+        check_param_fields(self)
+
+
+@dataclass(frozen=True)
+class UnplacedUprights:
+    """Uprights seen outside every bay.
+
+    ``xy`` (k, 2): their plan positions in the levelled frame, metres; ``height`` (k,): the
+    height each column's points span, metres; ``direction_deg``: the dominant direction of the
+    links from each to its nearest neighbour, degrees from the levelled frame's x axis in
+    [0, 180) (``None`` for fewer than two).
+    """
+
+    xy: FloatArray
+    height: FloatArray
+    direction_deg: float | None
+
+    def __len__(self) -> int:
+        return len(self.xy)
+
+
+def unplaced_uprights(
+    xyz: FloatArray,
+    bays: Sequence[Bay],
+    *,
+    above_ground: BoolArray | None = None,
+    params: UnplacedParams | None = None,
+) -> UnplacedUprights:
+    """Free-standing vertical columns of points that no bay holds.
+
+    Parameters
+    ----------
+    xyz : ndarray of shape (n, 3)
+        The levelled cloud, metres (z up).
+    bays : sequence of Bay
+        The bays found, in the same frame.
+    above_ground : ndarray of bool, shape (n,), optional
+        The points to search (default all): those off the ground.
+    params : UnplacedParams, optional
+
+    Returns
+    -------
+    UnplacedUprights
+    """
+    prm = params or UnplacedParams()
+    p = np.asarray(xyz, dtype=float)
+    if above_ground is not None:
+        p = p[np.asarray(above_ground, dtype=bool)]
+    empty = UnplacedUprights(np.zeros((0, 2)), np.zeros(0), None)
+    if len(p) == 0:
+        return empty
+    ij = np.floor(p[:, :2] / prm.cell).astype(np.int64)
+    kz = np.floor(p[:, 2] / prm.z_bin).astype(np.int64)
+    lo = ij.min(axis=0)
+    ij -= lo
+    w = int(ij[:, 1].max()) + 1
+    key = ij[:, 0] * w + ij[:, 1]
+    # distinct (cell, z bin) pairs, then per cell the bins filled and the span
+    pair = np.unique(np.c_[key, kz], axis=0)
+    cells, start, count = np.unique(pair[:, 0], return_index=True, return_counts=True)
+    zmin = pair[start, 1]
+    zmax = pair[start + count - 1, 1]
+    span = (zmax - zmin + 1) * prm.z_bin
+    tall = (count * prm.z_bin >= prm.min_height) & (count / (zmax - zmin + 1) >= prm.min_fill)
+    col = cells[tall]
+    if len(col) == 0:
+        return empty
+    ci = np.c_[col // w, col % w]
+    tall_set = set(map(int, col))
+    r0, r1 = prm.ring
+    keep = []
+    for a, b in ci:
+        alone = True
+        for da in range(-r1, r1 + 1):
+            for db in range(-r1, r1 + 1):
+                if max(abs(da), abs(db)) < r0:
+                    continue
+                if int((a + da) * w + (b + db)) in tall_set:
+                    alone = False
+                    break
+            if not alone:
+                break
+        keep.append(alone)
+    keep_arr = np.asarray(keep, dtype=bool)
+    xy = (ci[keep_arr] + lo + 0.5) * prm.cell
+    heights = span[tall][keep_arr]
+    if len(bays):
+        corners = np.concatenate([np.asarray(b.corners)[:, :2] for b in bays])
+        d = np.linalg.norm(xy[:, None, :] - corners[None, :, :], axis=2).min(axis=1)
+        xy, heights = xy[d > prm.clear_of_bays], heights[d > prm.clear_of_bays]
+    xy, heights = _merged(xy, heights, prm.merge)
+    return UnplacedUprights(xy, heights, _direction_deg(xy))
+
+
+def _merged(xy: FloatArray, h: FloatArray, merge: float) -> tuple[FloatArray, FloatArray]:
+    """Cells within ``merge`` of each other as one upright (their mean, the tallest span)."""
+    n = len(xy)
+    label = np.arange(n)
+    for i in range(n):
+        for j in range(i + 1, n):
+            if np.linalg.norm(xy[i] - xy[j]) <= merge:
+                label[label == label[j]] = label[i]
+    groups = np.unique(label)
+    return (
+        np.array([xy[label == g].mean(axis=0) for g in groups]).reshape(-1, 2),
+        np.array([h[label == g].max() for g in groups]),
+    )
+
+
+def _direction_deg(xy: FloatArray) -> float | None:
+    """The most common direction (5° bins, mod 180) of each upright's link to its nearest."""
+    if len(xy) < 2:
+        return None
+    d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
+    np.fill_diagonal(d, np.inf)
+    near = d.argmin(axis=1)
+    v = xy[near] - xy
+    ang = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 180.0
+    hist, edges = np.histogram(ang, bins=36, range=(0.0, 180.0))
+    k = int(hist.argmax())
+    inside = (ang >= edges[k]) & (ang < edges[k + 1])
+    return float(np.median(ang[inside]))

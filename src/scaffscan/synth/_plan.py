@@ -1,0 +1,203 @@
+"""Scaffolds of more than one run: an L round a building's external corner, and its stations.
+
+The front run is :func:`generate_scaffold`'s (façade along +x, wall at y = 0, inner uprights at
+``y = wall_gap``). The building's corner stands at ``x = corner_x``, its side face is the plane
+``x = corner_x`` for ``y <= 0``. The side run is a second :func:`generate_scaffold` turned by
+-90° about z: its façade runs along -y, its inner uprights at ``x = corner_x + wall_gap``, its
+first column on the front run's inner line ``y = wall_gap``, so that its first outer upright is
+the front run's last inner upright (the shared corner standard). Metres throughout.
+
+What the side run's first column would double up is left out: its outer upright and base plate
+(the shared standard), its transoms (the front run's inner ledger carries them), its end
+guardrails and toe-boards (that end opens onto the front run's deck) and its raker.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import replace
+from typing import Any
+
+import numpy as np
+
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import Bay, Board, ComponentKind, ScaffoldModel
+from scaffscan.synth._scaffold import generate_scaffold
+from scaffscan.synth._scanner import RayCaster, clear_spot
+from scaffscan.synth._site import Site
+from scaffscan.typing import FloatArray
+
+__all__ = ["l_plan_scaffold", "l_plan_stations"]
+
+_STATION_DISTANCE = 7.0
+"""Front and side stations stand this far beyond the run's outer face, metres."""
+_STATION_SPACING = 6.0
+_HEAD = 1.5
+
+
+def l_plan_scaffold(
+    *,
+    front_bays: int = 3,
+    side_bays: int = 2,
+    n_lifts: int = 1,
+    bay_length: float = 2.07,
+    bay_width: float = 0.73,
+    wall_gap: float = 0.3,
+) -> ScaffoldModel:
+    """An L-shaped scaffold round an external corner, as a truth model.
+
+    Parameters
+    ----------
+    front_bays, side_bays : int
+        Working bays of the front run (along +x) and of the side run (along -y), each 1 to 50.
+    n_lifts : int
+        Working lifts of both runs.
+    bay_length, bay_width, wall_gap : float
+        As :func:`generate_scaffold`'s, the same for both runs, metres.
+
+    Returns
+    -------
+    ScaffoldModel
+        Source ``truth``; bays ``B1`` .. ``B{front_bays}`` the front run's, then the side run's;
+        every component and ``metadata["runs"]`` say which run (``attrs["run"]`` 1 or 2);
+        ``metadata["plan"]`` ``{"kind": "L", "corner_x": ..., "front_bays": ...,
+        "side_bays": ...}`` is what :func:`~scaffscan.synth.build_site` builds the building from.
+
+    Examples
+    --------
+    >>> m = l_plan_scaffold(front_bays=2, side_bays=2)
+    >>> m.counts()["upright"], len(m.bays)
+    (11, 4)
+    """
+    if int(side_bays) != side_bays or side_bays < 1:
+        raise InvalidInputError(f"side_bays must be an integer >= 1; got {side_bays!r}")
+    opts: dict[str, Any] = dict(
+        n_lifts=n_lifts, bay_length=bay_length, bay_width=bay_width, wall_gap=wall_gap, stair=False
+    )
+    front = generate_scaffold(n_bays=front_bays, **opts)
+    side = generate_scaffold(n_bays=int(side_bays), rakers=[int(side_bays) + 1], **opts)
+    x_end = float(front_bays) * float(bay_length)
+    corner_x = x_end - float(wall_gap) - float(bay_width)
+    turn = RigidTransform(
+        rotation=np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+        translation=np.array([corner_x, float(wall_gap), 0.0]),
+    )
+    side = side.transformed(turn)
+    shared = _upright_at(front, column=front_bays + 1, side_="inner")
+    dropped = _doubled(side)
+    counts = _counts(front)
+    ids: dict[str, str] = {_upright_at(side, column=1, side_="outer"): shared}
+    for c in side.components:
+        if c.id in dropped or c.id in ids:
+            continue
+        prefix = c.id.rstrip("0123456789")
+        counts[prefix] = counts.get(prefix, 0) + 1
+        ids[c.id] = f"{prefix}{counts[prefix]}"
+    n_front = len(front.bays)
+    bay_ids = {b.id: f"B{n_front + k + 1}" for k, b in enumerate(side.bays)}
+    comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
+    for c in side.components:
+        if c.id in dropped or ids[c.id] == shared:
+            continue
+        attrs = {k: ids.get(v, v) if isinstance(v, str) else v for k, v in c.attrs.items()}
+        comps.append(
+            replace(
+                c,
+                id=ids[c.id],
+                bay=None if c.bay is None else bay_ids[c.bay],
+                attrs={**attrs, "run": 2},
+            )
+        )
+    bays = list(front.bays) + [_renamed_bay(b, bay_ids, ids) for b in side.bays]
+    meta = {
+        "generator": "scaffscan.synth.l_plan_scaffold",
+        "spec": {"front": front.metadata["spec"], "side": side.metadata["spec"]},
+        "plan": {
+            "kind": "L",
+            "corner_x": corner_x,
+            "front_bays": int(front_bays),
+            "side_bays": int(side_bays),
+        },
+        "runs": {"1": [b.id for b in front.bays], "2": list(bay_ids.values())},
+    }
+    return ScaffoldModel(tuple(comps), tuple(bays), source=front.source, metadata=meta)
+
+
+def l_plan_stations(site: Site) -> FloatArray:
+    """Scanner positions following an L plan round, shape (k, 3), metres.
+
+    Stations 7 m beyond the front run's outer face (3 m past each end, one for about every
+    6 m), 7 m beyond the side run's outer face likewise, and one on the top lift of each run,
+    on its middle bay's deck, head 1.5 m above the ground or the deck; each moved clear of
+    clutter and people.
+    """
+    plan = site.model.metadata.get("plan")
+    if not isinstance(plan, dict) or plan.get("kind") != "L":
+        raise InvalidInputError("l_plan_stations needs a site built from l_plan_scaffold")
+    caster = RayCaster(site)
+    front = site.model.metadata["spec"]["front"]
+    wg, bw = float(front["wall_gap"]), float(front["bay_width"])
+    x_end = float(plan["corner_x"]) + wg + bw
+    y_end = wg - int(plan["side_bays"]) * float(front["bay_length"][0])
+    heads: list[list[float]] = []
+    for a, b, front_side in ((-3.0, x_end + 3.0, True), (wg + 3.0, y_end - 3.0, False)):
+        k = max(2, math.ceil(abs(b - a) / _STATION_SPACING) + 1)
+        for t in np.linspace(a, b, k):
+            if front_side:
+                heads.append([float(t), wg + bw + _STATION_DISTANCE, _HEAD])
+            else:
+                heads.append([x_end + _STATION_DISTANCE, float(t), _HEAD])
+    decks = [c for c in site.model.of_kind(ComponentKind.PLATFORM) if c.lift is not None]
+    top = max((c.lift for c in decks if c.lift is not None), default=None)
+    for run in (1, 2):
+        mine = [c for c in decks if c.lift == top and c.attrs.get("run") == run]
+        if mine:
+            board = mine[len(mine) // 2].shape
+            assert isinstance(board, Board)
+            centre = np.asarray(board.corners, dtype=float).mean(axis=0)
+            heads.append([float(centre[0]), float(centre[1]), float(centre[2]) + _HEAD])
+    return np.array([clear_spot(caster, np.asarray(h, dtype=float)) for h in heads])
+
+
+def _upright_at(model: ScaffoldModel, *, column: int, side_: str) -> str:
+    for c in model.of_kind(ComponentKind.UPRIGHT):
+        if c.attrs.get("column") == column and c.attrs.get("side") == side_:
+            return c.id
+    raise AssertionError(f"no {side_} upright in column {column}")  # pragma: no cover
+
+
+def _doubled(side: ScaffoldModel) -> set[str]:
+    """Ids of the side run's first-column parts that the front run already has."""
+    shared = _upright_at(side, column=1, side_="outer")
+    out: set[str] = set()
+    for c in side.components:
+        first = c.attrs.get("column") == 1
+        if c.kind is ComponentKind.BASE_PLATE and c.attrs.get("upright") == shared:
+            out.add(c.id)
+        elif first and c.kind in (ComponentKind.TRANSOM, ComponentKind.RAKER):
+            out.add(c.id)
+        elif first and c.attrs.get("side") == "end":
+            out.add(c.id)
+    return out
+
+
+def _counts(model: ScaffoldModel) -> dict[str, int]:
+    counts: dict[str, int] = {}
+    for c in model.components:
+        prefix = c.id.rstrip("0123456789")
+        counts[prefix] = max(counts.get(prefix, 0), int(c.id[len(prefix) :]))
+    return counts
+
+
+def _renamed_bay(bay: Bay, bay_ids: dict[str, str], ids: dict[str, str]) -> Bay:
+    lifts = tuple(
+        replace(lf, platform=None if lf.platform is None else ids.get(lf.platform, lf.platform))
+        for lf in bay.lifts
+    )
+    return replace(
+        bay,
+        id=bay_ids[bay.id],
+        uprights=tuple(ids.get(u, u) for u in bay.uprights),
+        lifts=lifts,
+    )
