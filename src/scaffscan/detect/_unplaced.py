@@ -47,6 +47,8 @@ class UnplacedParams:
     """A column within this of a bay's corner in plan belongs to that bay."""
     merge: float = 0.2
     """Column cells within this of each other are one upright."""
+    wall_band: float = 0.2
+    """A column within this of the wall plane (its window jambs, its ends) is the wall's."""
 
     def __post_init__(self) -> None:
         check_param_fields(self)
@@ -75,6 +77,7 @@ def unplaced_uprights(
     bays: Sequence[Bay],
     *,
     above_ground: BoolArray | None = None,
+    wall_y: float | None = None,
     params: UnplacedParams | None = None,
 ) -> UnplacedUprights:
     """Free-standing vertical columns of points that no bay holds.
@@ -87,6 +90,8 @@ def unplaced_uprights(
         The bays found, in the same frame.
     above_ground : ndarray of bool, shape (n,), optional
         The points to search (default all): those off the ground.
+    wall_y : float, optional
+        The wall plane ``y = wall_y`` of the levelled frame, where there is one.
     params : UnplacedParams, optional
 
     Returns
@@ -102,9 +107,10 @@ def unplaced_uprights(
         return empty
     ij = np.floor(p[:, :2] / prm.cell).astype(np.int64)
     kz = np.floor(p[:, 2] / prm.z_bin).astype(np.int64)
-    lo = ij.min(axis=0)
+    r0, r1 = prm.ring
+    lo = ij.min(axis=0) - r1 - 1  # a margin, so that no ring cell's key wraps round
     ij -= lo
-    w = int(ij[:, 1].max()) + 1
+    w = int(ij[:, 1].max()) + r1 + 2
     key = ij[:, 0] * w + ij[:, 1]
     # distinct (cell, z bin) pairs, then per cell the bins filled and the span
     pair = np.unique(np.c_[key, kz], axis=0)
@@ -118,7 +124,6 @@ def unplaced_uprights(
         return empty
     ci = np.c_[col // w, col % w]
     tall_set = set(map(int, col))
-    r0, r1 = prm.ring
     keep = []
     for a, b in ci:
         alone = True
@@ -135,6 +140,9 @@ def unplaced_uprights(
     keep_arr = np.asarray(keep, dtype=bool)
     xy = (ci[keep_arr] + lo + 0.5) * prm.cell
     heights = span[tall][keep_arr]
+    if wall_y is not None:
+        off = np.abs(xy[:, 1] - wall_y) > prm.wall_band
+        xy, heights = xy[off], heights[off]
     if len(bays):
         corners = np.concatenate([np.asarray(b.corners)[:, :2] for b in bays])
         d = np.linalg.norm(xy[:, None, :] - corners[None, :, :], axis=2).min(axis=1)

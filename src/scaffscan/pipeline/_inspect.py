@@ -235,7 +235,9 @@ def inspect(
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
     notes = _extraction_notes(label, found) + _doubt_notes(label, found)
-    unplaced = unplaced_uprights(lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"])
+    unplaced = unplaced_uprights(
+        lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
+    )
     notes += _unplaced_notes(label, unplaced, lev)
     found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
