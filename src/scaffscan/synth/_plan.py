@@ -172,12 +172,10 @@ def _doubled(side: ScaffoldModel) -> set[str]:
     shared = _upright_at(side, column=1, side_="outer")
     out: set[str] = set()
     for c in side.components:
-        first = c.attrs.get("column") == 1
-        if c.kind is ComponentKind.BASE_PLATE and c.attrs.get("upright") == shared:
-            out.add(c.id)
-        elif first and c.kind in (ComponentKind.TRANSOM, ComponentKind.RAKER):
-            out.add(c.id)
-        elif first and c.attrs.get("side") == "end":
+        plate = c.kind is ComponentKind.BASE_PLATE and c.attrs.get("upright") == shared
+        end = c.attrs.get("side") == "end"
+        cross = end or c.kind in (ComponentKind.TRANSOM, ComponentKind.RAKER)
+        if plate or (cross and c.attrs.get("column") == 1):
             out.add(c.id)
     return out
 
