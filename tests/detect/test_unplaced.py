@@ -32,6 +32,15 @@ def test_free_columns_found_the_wall_and_bayed_ones_not():
     assert len(unplaced_uprights(far, [bay], wall_y=0.0)) == 2
 
 
+def test_a_column_inside_a_bay_is_the_bays():
+    rng = np.random.default_rng(5)
+    bay = Bay("B1", [[2.0, 1.5, 0], [4.07, 1.5, 0], [4.07, 2.23, 0], [2.0, 2.23, 0]])
+    pts = np.concatenate([_column(rng, 3.0, 1.9), _column(rng, 7.0, 1.9), _wall(rng)])
+    free = unplaced_uprights(pts, [bay], wall_y=0.0)
+    assert len(free) == 1
+    assert np.allclose(free.xy[0], [7.0, 1.9], atol=0.08)
+
+
 def test_short_or_sparse_columns_are_no_uprights():
     rng = np.random.default_rng(3)
     pts = np.concatenate([_column(rng, 1.0, 1.0, height=1.0), _wall(rng)])

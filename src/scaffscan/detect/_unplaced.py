@@ -36,8 +36,9 @@ class UnplacedParams:
     """Plan cell size of the column search."""
     z_bin: float = 0.1
     """Height bins a column's points fill."""
-    min_height: float = 1.5
-    """A column fills bins over at least this height..."""
+    min_height: float = 2.0
+    """A column fills bins over at least this height (a person is shorter; an upright of one
+    lift with its guardrails is taller)..."""
     min_fill: float = 0.5
     """...at least this fraction of the bins over its span."""
     ring: tuple[int, int] = (2, 2)
@@ -146,9 +147,23 @@ def unplaced_uprights(
     if len(bays):
         corners = np.concatenate([np.asarray(b.corners)[:, :2] for b in bays])
         d = np.linalg.norm(xy[:, None, :] - corners[None, :, :], axis=2).min(axis=1)
-        xy, heights = xy[d > prm.clear_of_bays], heights[d > prm.clear_of_bays]
+        out = (d > prm.clear_of_bays) & ~_inside_any(xy, bays)
+        xy, heights = xy[out], heights[out]
     xy, heights = _merged(xy, heights, prm.merge)
     return UnplacedUprights(xy, heights, _direction_deg(xy))
+
+
+def _inside_any(xy: FloatArray, bays: Sequence[Bay]) -> BoolArray:
+    """Whether each plan point (k, 2) lies inside some bay's plan quadrilateral (a person on
+    a deck, a stair's column: parts of a modelled bay)."""
+    inside = np.zeros(len(xy), dtype=bool)
+    for b in bays:
+        c = np.asarray(b.corners, dtype=float)[:, :2]
+        e = np.roll(c, -1, axis=0) - c
+        r = xy[:, None, :] - c[None]
+        cross = e[None, :, 0] * r[..., 1] - e[None, :, 1] * r[..., 0]
+        inside |= (cross > 0).all(axis=1) | (cross < 0).all(axis=1)
+    return inside
 
 
 def _merged(xy: FloatArray, h: FloatArray, merge: float) -> tuple[FloatArray, FloatArray]:

@@ -491,7 +491,8 @@ def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> li
     return [
         f"{label}: {len(unplaced)} upright(s) seen outside every bay, in plan x "
         f"{lo[0]:.2f}..{hi[0]:.2f} m, y {lo[1]:.2f}..{hi[1]:.2f} m (the input frame): a part of "
-        f"the scaffold (another run round a corner, or a tower) was not modelled, so it is not "
+        f"the scaffold (a bay the grid missed, another run round a corner, or a tower) was not "
+        f"modelled, so it is not "
         f"observed and nothing there is judged{turn}; inspect it in person"
     ]
 
