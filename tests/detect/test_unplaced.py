@@ -1,6 +1,7 @@
 """Uprights outside every bay: free-standing columns found, walls and bay corners left out."""
 
 import numpy as np
+import pytest
 
 from scaffscan.detect._unplaced import unplaced_uprights
 from scaffscan.model import Bay
@@ -45,3 +46,16 @@ def test_short_or_sparse_columns_are_no_uprights():
     rng = np.random.default_rng(3)
     pts = np.concatenate([_column(rng, 1.0, 1.0, height=1.0), _wall(rng)])
     assert len(unplaced_uprights(pts, [], wall_y=0.0)) == 0
+
+
+@pytest.mark.parametrize("turn_deg", [90.0, 45.0, 30.0])
+def test_the_run_direction_of_a_second_run(turn_deg):
+    rng = np.random.default_rng(int(turn_deg))
+    t = np.radians(turn_deg)
+    along, across = np.array([np.cos(t), np.sin(t)]), np.array([-np.sin(t), np.cos(t)])
+    base = np.array([12.0, 3.0])
+    feet = [base + k * 2.07 * along + s * 0.73 * across for k in range(3) for s in (0, 1)]
+    pts = np.concatenate([*(_column(rng, x, y) for x, y in feet), _wall(rng)])
+    free = unplaced_uprights(pts, [], wall_y=0.0)
+    assert len(free) == 6
+    assert free.direction_deg == pytest.approx(turn_deg, abs=3.0)

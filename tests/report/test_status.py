@@ -33,6 +33,16 @@ def test_the_verdict_is_safe_only_when_every_bay_was_judged_safe(scene, statuses
     assert v.n_not_observed == statuses.count("not_observed")
 
 
+@pytest.mark.parametrize(
+    ("statuses", "word"), [(["safe", "safe"], "incomplete"), (["unsafe"], "unsafe")]
+)
+def test_uprights_outside_every_bay_are_never_safe(scene, statuses, word):
+    r = _with_status(scene.report, statuses)
+    status = {**r.extra["status"], "judged": {"unmodelled_uprights": 4}}
+    r = replace(r, extra={**r.extra, "status": status})
+    assert verdict(r).verdict == word
+
+
 def test_without_rules_nothing_is_judged():
     assert verdict(Report(ScaffoldModel())).verdict == "not_checked"
 

@@ -379,6 +379,12 @@ def _print_findings(con: Console, report: Report) -> None:
             f"  [cyan]sheeting {', '.join(hidden)} hides part of the scaffold[/cyan]: nothing "
             "behind it was judged; inspect it in person"
         )
+    unmodelled = report.extra["status"].get("judged", {}).get("unmodelled_uprights", 0)
+    if unmodelled:
+        con.print(
+            f"  [yellow]{unmodelled} upright(s) outside every bay[/yellow]: a part of the "
+            "scaffold was not modelled and nothing there was judged (see the notes)"
+        )
 
 
 def _cmd_rules(args: argparse.Namespace) -> int:

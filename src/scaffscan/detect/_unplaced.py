@@ -60,9 +60,10 @@ class UnplacedUprights:
     """Uprights seen outside every bay.
 
     ``xy`` (k, 2): their plan positions in the levelled frame, metres; ``height`` (k,): the
-    height each column's points span, metres; ``direction_deg``: the dominant direction of the
-    links from each to its nearest neighbour, degrees from the levelled frame's x axis in
-    [0, 180) (``None`` for fewer than two).
+    height each column's points span, metres; ``direction_deg``: the direction they run along,
+    from the dominant directions of the links between them (see :func:`unplaced_uprights`),
+    degrees from the levelled frame's x axis (the modelled run's) in [0, 180); ``None`` for
+    fewer than three uprights.
     """
 
     xy: FloatArray
@@ -98,6 +99,12 @@ def unplaced_uprights(
     Returns
     -------
     UnplacedUprights
+
+    Notes
+    -----
+    The direction: the uprights' major plan axis (their spread's first principal direction)
+    says roughly where the run goes; the links between uprights 0.4 to 3.5 m apart (a bay's
+    length) within 10° of it, averaged, say it exactly (a bay's diagonal is 19° or more off).
     """
     prm = params or UnplacedParams()
     p = np.asarray(xyz, dtype=float)
@@ -181,16 +188,21 @@ def _merged(xy: FloatArray, h: FloatArray, merge: float) -> tuple[FloatArray, Fl
     )
 
 
-def _direction_deg(xy: FloatArray) -> float | None:
-    """The most common direction (5° bins, mod 180) of each upright's link to its nearest."""
-    if len(xy) < 2:
+def _direction_deg(xy: FloatArray, *, max_link: float = 3.5, min_link: float = 0.4) -> float | None:
+    """The direction the uprights run along, degrees in [0, 180): the links between uprights
+    ``min_link`` to ``max_link`` apart (a run's width and its bays' length) within 10° of the
+    uprights' major plan axis, averaged. ``None`` for fewer than three uprights or no link."""
+    if len(xy) < 3:
         return None
-    d = np.linalg.norm(xy[:, None] - xy[None], axis=2)
-    np.fill_diagonal(d, np.inf)
-    near = d.argmin(axis=1)
-    v = xy[near] - xy
-    ang = np.degrees(np.arctan2(v[:, 1], v[:, 0])) % 180.0
-    hist, edges = np.histogram(ang, bins=36, range=(0.0, 180.0))
-    k = int(hist.argmax())
-    inside = (ang >= edges[k]) & (ang < edges[k + 1])
-    return float(np.median(ang[inside]))
+    c = xy - xy.mean(axis=0)
+    _w, vec = np.linalg.eigh(c.T @ c)
+    axis = float(np.degrees(np.arctan2(vec[1, -1], vec[0, -1])))
+    i, j = np.triu_indices(len(xy), 1)
+    v = xy[j] - xy[i]
+    dist = np.linalg.norm(v, axis=1)
+    ang = np.degrees(np.arctan2(v[:, 1], v[:, 0]))
+    off = (ang - axis + 90.0) % 180.0 - 90.0  # signed, mod 180
+    ok = (dist >= min_link) & (dist <= max_link) & (np.abs(off) <= 10.0)
+    if not ok.any():
+        return None
+    return float((axis + np.mean(off[ok])) % 180.0)

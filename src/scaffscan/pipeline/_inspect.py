@@ -485,8 +485,8 @@ def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> li
     turn = ""
     if unplaced.direction_deg is not None:
         turn = (
-            f"; their links to their nearest neighbours run at {unplaced.direction_deg:.0f}° "
-            "to the modelled run (0° along it)"
+            f"; they run at {unplaced.direction_deg:.0f}° to the modelled run (0° along it, "
+            "from the directions of the links between them)"
         )
     return [
         f"{label}: {len(unplaced)} upright(s) seen outside every bay, in plan x "

@@ -1,0 +1,56 @@
+"""The L plan: two runs at 90° sharing the corner standard, a corner building, stations round."""
+
+import numpy as np
+import pytest
+
+from scaffscan.errors import InvalidInputError
+from scaffscan.model import TUBE_KINDS, ComponentKind
+from scaffscan.synth import build_site, l_plan_scaffold, l_plan_stations
+
+
+@pytest.mark.parametrize(("front", "side"), [(2, 2), (3, 2), (1, 3)])
+def test_runs_share_one_corner_standard(front, side):
+    m = l_plan_scaffold(front_bays=front, side_bays=side, bay_length=2.07)
+    ups = m.of_kind(ComponentKind.UPRIGHT)
+    assert len(ups) == 2 * (front + 1) + 2 * side + 1
+    assert len(m.bays) == front + side
+    feet = np.array([c.shape.start[:2] for c in ups])
+    gaps = np.linalg.norm(feet[:, None] - feet[None], axis=2) + np.eye(len(feet)) * 9
+    assert gaps.min() > 0.5  # no upright doubled
+    corner = np.array([front * 2.07, 0.3])
+    shared = [c for c in ups if np.allclose(c.shape.start[:2], corner, atol=1e-9)]
+    assert len(shared) == 1
+    assert shared[0].attrs["run"] == 1
+    side_bays = [b for b in m.bays if b.id in m.metadata["runs"]["2"]]
+    assert sum(shared[0].id in b.uprights for b in side_bays) == 1
+    # the side run runs along -y, its outer line on the corner's x
+    side_feet = np.array([c.shape.start[:2] for c in ups if c.attrs["run"] == 2])
+    assert np.isclose(side_feet[:, 0].max(), corner[0])
+    assert side_feet[:, 1].min() == pytest.approx(0.3 - side * 2.07)
+    # no tube lies on another (the side run's first transoms and end rails are left out)
+    tubes = [c for c in m.components if c.kind in TUBE_KINDS]
+    mids = np.array([(c.shape.start + c.shape.end) / 2 for c in tubes])
+    d = np.linalg.norm(mids[:, None] - mids[None], axis=2) + np.eye(len(mids)) * 9
+    assert d.min() > 0.05
+    assert len({c.id for c in m.components}) == len(m.components)
+
+
+def test_building_and_stations_follow_the_corner():
+    m = l_plan_scaffold(front_bays=2, side_bays=2)
+    site = build_site(m, clutter=False, people=False, rng=0)
+    building = [o for o in site.metadata["background"] if o["name"] == "building"]
+    assert len(building) == 1
+    assert building[0]["bounds"][1][0] == pytest.approx(m.metadata["plan"]["corner_x"])
+    heads = l_plan_stations(site)
+    x_end = 2 * 2.07
+    front = heads[heads[:, 1] > 5.0]
+    side = heads[heads[:, 0] > x_end + 5.0]
+    assert len(front) >= 2
+    assert len(side) >= 2
+    on_lifts = heads[heads[:, 2] > 2.5]
+    assert len(on_lifts) == 2  # one on each run's top lift
+
+
+def test_bad_side_bays_raises():
+    with pytest.raises(InvalidInputError, match="side_bays"):
+        l_plan_scaffold(side_bays=0)
