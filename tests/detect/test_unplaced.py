@@ -42,6 +42,13 @@ def test_a_column_inside_a_bay_is_the_bays():
     assert np.allclose(free.xy[0], [7.0, 1.9], atol=0.08)
 
 
+def test_an_upright_mid_edge_of_a_bay_is_at_no_corner():
+    rng = np.random.default_rng(9)
+    merged = Bay("B1", [[0.0, 1.5, 0], [4.14, 1.5, 0], [4.14, 2.23, 0], [0.0, 2.23, 0]])
+    pts = np.concatenate([_column(rng, 2.07, 1.5), _column(rng, 2.07, 2.23), _wall(rng)])
+    assert len(unplaced_uprights(pts, [merged], wall_y=0.0)) == 2
+
+
 def test_short_or_sparse_columns_are_no_uprights():
     rng = np.random.default_rng(3)
     pts = np.concatenate([_column(rng, 1.0, 1.0, height=1.0), _wall(rng)])

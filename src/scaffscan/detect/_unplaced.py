@@ -48,6 +48,10 @@ class UnplacedParams:
     """A column within this of a bay's corner in plan belongs to that bay."""
     merge: float = 0.2
     """Column cells within this of each other are one upright."""
+    edge_margin: float = 0.15
+    """A column inside a bay farther than this from each of its edges is the bay's (a person
+    on its deck); one nearer an edge but at no corner is an upright no bay holds (the bay is
+    really two)."""
     wall_band: float = 0.2
     """A column within this of the wall plane (its window jambs, its ends) is the wall's."""
 
@@ -154,22 +158,23 @@ def unplaced_uprights(
     if len(bays):
         corners = np.concatenate([np.asarray(b.corners)[:, :2] for b in bays])
         d = np.linalg.norm(xy[:, None, :] - corners[None, :, :], axis=2).min(axis=1)
-        out = (d > prm.clear_of_bays) & ~_inside_any(xy, bays)
+        out = (d > prm.clear_of_bays) & ~_inside_any(xy, bays, prm.edge_margin)
         xy, heights = xy[out], heights[out]
     xy, heights = _merged(xy, heights, prm.merge)
     return UnplacedUprights(xy, heights, _direction_deg(xy))
 
 
-def _inside_any(xy: FloatArray, bays: Sequence[Bay]) -> BoolArray:
-    """Whether each plan point (k, 2) lies inside some bay's plan quadrilateral (a person on
-    a deck, a stair's column: parts of a modelled bay)."""
+def _inside_any(xy: FloatArray, bays: Sequence[Bay], margin: float) -> BoolArray:
+    """Whether each plan point (k, 2) lies inside some bay's plan quadrilateral, farther than
+    ``margin`` from each of its edges (a person on a deck: part of a modelled bay)."""
     inside = np.zeros(len(xy), dtype=bool)
     for b in bays:
         c = np.asarray(b.corners, dtype=float)[:, :2]
         e = np.roll(c, -1, axis=0) - c
         r = xy[:, None, :] - c[None]
-        cross = e[None, :, 0] * r[..., 1] - e[None, :, 1] * r[..., 0]
-        inside |= (cross > 0).all(axis=1) | (cross < 0).all(axis=1)
+        # signed distances to the edge lines (the same sign for every edge inside)
+        cross = (e[None, :, 0] * r[..., 1] - e[None, :, 1] * r[..., 0]) / np.linalg.norm(e, axis=1)
+        inside |= (cross > margin).all(axis=1) | (cross < -margin).all(axis=1)
     return inside
 
 
