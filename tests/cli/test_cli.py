@@ -114,6 +114,24 @@ def test_synth_unknown_suffix_writes_nothing(tmp_path, capsys):
     assert list(tmp_path.iterdir()) == []
 
 
+def test_synth_l_plan_writes_both_runs(tmp_path, capsys):
+    out = tmp_path / "l.ply"
+    argv = ["synth", "--plan", "L", "--bays", "1", "--side-bays", "1", "--lifts", "1"]
+    code = main([*argv, "--resolution", "0.6", "--no-clutter", "--out", str(out)])
+    assert code == 0
+    truth = read_report(tmp_path / "l.truth.json").model
+    assert len(truth.bays) == 2
+    assert {c.attrs.get("run") for c in truth.components} == {1, 2}
+
+
+def test_synth_l_plan_with_slam_writes_nothing(tmp_path, capsys):
+    out = tmp_path / "l.las"
+    code = main(["synth", "--plan", "L", "--scanner", "slam", "--out", str(out)])
+    assert code == 2
+    assert "tls" in _one_error_line(capsys)
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_console_script_runs_without_traceback(tmp_path):
     bad = tmp_path / "empty.ply"
     bad.write_bytes(b"")

@@ -152,6 +152,8 @@ def _cmd_synth(args: argparse.Namespace) -> int:
             tilt_deg=args.tilt,
             offset=offset,
             scan_plan=args.scan_plan,
+            plan=args.plan,
+            side_bays=args.side_bays,
             rng=args.seed,
             progress=tick,
         )
@@ -630,6 +632,17 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
         default=None,
         help="where the terrestrial stations stand: in front, at the ends, on every working "
         "lift (blind in a 30° cone below; default: in front and one on the top lift)",
+    )
+    p.add_argument(
+        "--plan",
+        choices=("straight", "L"),
+        default="straight",
+        help="the scaffold's plan: one straight run, or an L round the building's external "
+        "corner (--bays along the front, --side-bays along the side, no stair bay; stations "
+        "follow the building round; default: straight)",
+    )
+    p.add_argument(
+        "--side-bays", type=int, default=2, help="bays of an L plan's side run (default: 2)"
     )
     p.add_argument("--noise", type=float, help="range noise sigma, metres")
     p.add_argument("--resolution", type=float, help="angular step, degrees")
