@@ -30,6 +30,7 @@ RANK = {
     "register": 6,
     "rules": 7,
     "compliance": 7,
+    "changes": 7,
     "report": 8,
     "export": 8.5,
     "bev": 8,
@@ -40,7 +41,7 @@ RANK = {
 # modules of the same rank that must not import each other (a new layer joins its group here)
 SIBLINGS = [
     {"io", "synth", "drawing"},
-    {"rules", "compliance", "evaluate"},
+    {"rules", "compliance", "evaluate", "changes"},
 ]
 
 

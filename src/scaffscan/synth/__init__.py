@@ -1,5 +1,6 @@
 """Simulated scaffolds, sites and scans with known truth: how scaffscan tests itself."""
 
+from scaffscan.synth._alter import AlteredScaffold, alter_scaffold, jitter_model
 from scaffscan.synth._cad import write_design_dxf, write_design_ifc
 from scaffscan.synth._defects import DEFECTS, inject_defect
 from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet, write_sheet
@@ -23,6 +24,7 @@ __all__ = [
     "FONTS",
     "SCAN_PLANS",
     "STANDARD_BAY_SIZES",
+    "AlteredScaffold",
     "RayCaster",
     "SceneMesh",
     "Sheet",
@@ -30,6 +32,7 @@ __all__ = [
     "Site",
     "Style",
     "ViewMap",
+    "alter_scaffold",
     "build_site",
     "default_path",
     "default_stations",
@@ -37,6 +40,7 @@ __all__ = [
     "generate_scaffold",
     "ground_height",
     "inject_defect",
+    "jitter_model",
     "lean_scaffold",
     "mesh_scaffold",
     "place",

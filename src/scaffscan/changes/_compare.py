@@ -1,0 +1,365 @@
+"""Compare two inspections of one scaffold: align the old as-built model onto the new one, pair
+their components, and judge what is absent with the new report's evidence.
+
+Steps
+-----
+1. **Align.** The old model plays the design's part in :func:`scaffscan.register.align_design`
+   (the upright pair search, then ICP on the members; no mirror image: it is the same scaffold).
+   Everything is then located in the new scan's frame.
+2. **Pair, in place.** Within each family (tubes of any kind, boards of one kind, stairs),
+   an optimal one-to-one assignment pairs components whose centres lie within
+   ``ChangeParams.move_tolerance`` and whose axes agree within ``angle_deg``; a pair of
+   another kind (role), length or diameter is ``changed``.
+3. **Pair, moved.** The components left over are paired again, same kind, about the same length,
+   centres within ``max_move``: each pair is ``moved``.
+4. **Judge the rest.** A new component left over is ``added`` (the new scan's points show it).
+   An old one left over is ``removed`` only with evidence that the new scan saw its place, as
+   the rules and compliance decide *missing* against *not observed*: not where the new report
+   says the bay (or its lift) was not observed; where the new report measured the place's
+   lift-zone coverage (``Lift.coverage``), by that coverage against ``min_coverage``; where it
+   did not, by its surroundings (the share of old components within ``surround_radius`` found
+   again). Otherwise it is ``not_observed``. The scan cloud is not needed: both reports carry
+   what is read.
+5. **Findings.** Findings of the same rule and defect within ``finding_distance`` (in the new
+   frame) are one finding still ``open``; the others are ``new`` or ``gone``.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy.optimize import linear_sum_assignment
+
+from scaffscan.changes._params import ChangeParams
+from scaffscan.changes._types import Change, Changes, FindingChange
+from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import TUBE_KINDS, Board, Component, Finding, Report, ScaffoldModel, Tube
+from scaffscan.register import AlignmentFailure, align_design
+from scaffscan.typing import FloatArray
+
+__all__ = ["compare_reports"]
+
+_ZONE = {
+    "guardrail": "guardrail",
+    "toe_board": "toe_board",
+    "platform": "deck",
+    "ledger": "frame",
+    "transom": "frame",
+}
+"""The ``Lift.coverage`` zone that shows each kind's place (other kinds: judged by their
+surroundings)."""
+
+_BIG = 1e9
+"""The cost of a pair outside the tolerances (never made)."""
+
+_LIFT_MARGIN = 0.1
+"""A place this far below a deck still belongs to that deck's lift, metres."""
+
+_IN_BAY = 0.05
+"""A place this far outside a bay's plan rectangle is still in it, metres (a rail on its edge)."""
+
+
+def _family(c: Component) -> str:
+    return "tube" if c.kind in TUBE_KINDS else str(c.kind)
+
+
+def _axis(c: Component) -> FloatArray | None:
+    s = c.shape
+    if isinstance(s, Tube):
+        return s.direction
+    if isinstance(s, Board) and s.length > 1.5 * s.width:
+        k = np.asarray(s.corners)
+        sides = [k[1] - k[0], k[3] - k[0]]
+        d = max(sides, key=lambda v: float(np.linalg.norm(v)))
+        return np.asarray(d / np.linalg.norm(d))
+    return None
+
+
+def _angle_deg(a: Component, b: Component) -> float:
+    u, v = _axis(a), _axis(b)
+    if u is None or v is None:
+        return 0.0
+    return float(np.degrees(np.arccos(np.clip(abs(float(u @ v)), 0.0, 1.0))))
+
+
+def _length(c: Component) -> float | None:
+    s = c.shape
+    return float(s.length) if isinstance(s, Tube | Board) else None
+
+
+def _size_change(old: Component, new: Component, p: ChangeParams) -> dict[str, float | str]:
+    """What changed in place: kind, length (and a board's width), a tube's diameter."""
+    out: dict[str, float | str] = {}
+    if old.kind != new.kind:
+        out["old_kind"] = str(old.kind)
+    lo, ln = _length(old), _length(new)
+    if lo is not None and ln is not None and abs(ln - lo) >= p.length_tolerance:
+        out["length"] = ln - lo
+    so, sn = old.shape, new.shape
+    if (
+        isinstance(so, Board)
+        and isinstance(sn, Board)
+        and abs(sn.width - so.width) >= p.length_tolerance
+    ):
+        out["width"] = sn.width - so.width
+    if isinstance(so, Tube) and isinstance(sn, Tube):
+        if abs(sn.diameter - so.diameter) >= p.diameter_tolerance:
+            out["diameter"] = sn.diameter - so.diameter
+    return out
+
+
+def _assign(
+    old: Sequence[Component],
+    new: Sequence[Component],
+    cost: Callable[[Component, Component], float],
+) -> list[tuple[int, int]]:
+    """The optimal one-to-one pairs (old index, new index) of finite cost, most pairs first."""
+    if not old or not new:
+        return []
+    c = np.array([[cost(a, b) for b in new] for a in old], dtype=np.float64)
+    c = np.where(np.isfinite(c), c, _BIG)
+    rows, cols = linear_sum_assignment(c)
+    return [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if c[i, j] < _BIG]
+
+
+def _in_place(p: ChangeParams) -> Callable[[Component, Component], float]:
+    def cost(a: Component, b: Component) -> float:
+        d = float(np.linalg.norm(a.centre - b.centre))
+        if d >= p.move_tolerance or _angle_deg(a, b) > p.angle_deg:
+            return np.inf
+        return d
+
+    return cost
+
+
+def _moved(p: ChangeParams) -> Callable[[Component, Component], float]:
+    def cost(a: Component, b: Component) -> float:
+        if a.kind != b.kind or _angle_deg(a, b) > p.angle_deg:
+            return np.inf
+        la, lb = _length(a), _length(b)
+        if la is not None and lb is not None and abs(la - lb) >= p.length_tolerance:
+            return np.inf
+        d = float(np.linalg.norm(a.centre - b.centre))
+        return d if d < p.max_move else np.inf
+
+    return cost
+
+
+def _place(model: ScaffoldModel, xyz: FloatArray) -> tuple[str | None, int | None]:
+    """The bay of ``model`` whose plan rectangle holds ``xyz`` (3,), and its lift there."""
+    for b in model.bays:
+        k = b.corners[:, :2]
+        o, u, v = k[0], k[1] - k[0], k[3] - k[0]
+        s = float((xyz[:2] - o) @ u) / float(u @ u)
+        t = float((xyz[:2] - o) @ v) / float(v @ v)
+        mu, mv = _IN_BAY / np.sqrt(float(u @ u)), _IN_BAY / np.sqrt(float(v @ v))
+        if -mu <= s <= 1 + mu and -mv <= t <= 1 + mv:
+            below = [lf for lf in b.lifts if lf.z <= xyz[2] + _LIFT_MARGIN]
+            return b.id, (max(below, key=lambda lf: lf.z).lift if below else None)
+    return None, None
+
+
+def _not_observed_finding(findings: Sequence[Finding], bay: str, lift: int | None) -> bool:
+    for f in findings:
+        if f.defect != "not_observed":
+            continue
+        if (f.bay == bay or bay in f.bays) and (f.lift is None or lift is None or f.lift == lift):
+            return True
+    return False
+
+
+def _evidence(
+    c: Component,
+    new: Report,
+    old_centres: FloatArray,
+    old_found: np.ndarray,
+    k: int,
+    p: ChangeParams,
+) -> tuple[str, dict[str, float | str]]:
+    """``removed`` or ``not_observed`` for the old component ``c`` (k-th, in the new frame)."""
+    bay, lift = _place(new.model, c.centre)
+    if bay is not None and _not_observed_finding(new.findings, bay, lift):
+        return "not_observed", {"evidence": "bay_not_observed"}
+    if bay is not None and lift is not None:
+        lf = next(lf for lf in new.model.bay(bay).lifts if lf.lift == lift)
+        zone = _ZONE.get(str(c.kind))
+        if zone is not None and zone in lf.coverage:
+            cov = float(lf.coverage[zone])
+            verdict = "removed" if cov >= p.min_coverage else "not_observed"
+            return verdict, {"evidence": f"coverage_{zone}", "coverage": cov}
+    dist = np.linalg.norm(old_centres - c.centre, axis=1)
+    near = (dist <= p.surround_radius) & (np.arange(len(old_centres)) != k)
+    n = int(near.sum())
+    share = float(old_found[near].mean()) if n else 0.0
+    seen = n >= p.min_neighbours and share >= p.min_surround
+    return ("removed" if seen else "not_observed"), {"evidence": "surroundings", "found": share}
+
+
+def _ground(model: ScaffoldModel) -> float:
+    zs = [
+        float(min(c.shape.start[2], c.shape.end[2]))
+        if isinstance(c.shape, Tube)
+        else float(c.shape.corners[:, 2].min())
+        for c in model.components
+    ]
+    return min(zs) if zs else 0.0
+
+
+def _finding_changes(
+    old: Sequence[Finding],
+    new: Sequence[Finding],
+    T: RigidTransform,
+    new_model: ScaffoldModel,
+    p: ChangeParams,
+) -> list[FindingChange]:
+    old_loc = [T.apply(np.asarray(f.location, dtype=np.float64)[None])[0] for f in old]
+    new_loc = [np.asarray(f.location, dtype=np.float64) for f in new]
+    c = np.full((len(old), len(new)), _BIG)
+    for i, a in enumerate(old):
+        for j, b in enumerate(new):
+            d = float(np.linalg.norm(old_loc[i] - new_loc[j]))
+            if a.rule == b.rule and a.defect == b.defect and d <= p.finding_distance:
+                c[i, j] = d
+    pairs: dict[int, int] = {}
+    if len(old) and len(new):
+        rows, cols = linear_sum_assignment(c)
+        pairs = {int(i): int(j) for i, j in zip(rows, cols, strict=True) if c[i, j] < _BIG}
+    back = {j: i for i, j in pairs.items()}
+    out: list[FindingChange] = []
+
+    def one(change: str, f: Finding, loc: FloatArray, i: int | None, j: int | None) -> None:
+        bay, lift = _place(new_model, loc)
+        out.append(
+            FindingChange(
+                change=change,
+                rule=f.rule,
+                defect=f.defect,
+                severity=str(f.severity),
+                location=loc,
+                bay=bay if bay is not None else f.bay,
+                lift=lift if bay is not None else f.lift,
+                old_index=i,
+                new_index=j,
+                message=f.message,
+                measured=f.measured,
+                limit=f.limit,
+            )
+        )
+
+    for j, f in enumerate(new):
+        one("open" if j in back else "new", f, new_loc[j], back.get(j), j)
+    for i, f in enumerate(old):
+        if i not in pairs:
+            one("gone", f, old_loc[i], i, None)
+    return out
+
+
+def compare_reports(
+    old: Report,
+    new: Report,
+    *,
+    params: ChangeParams | None = None,
+) -> Changes | AlignmentFailure:
+    """What changed on a scaffold between two inspections (see the module doc for the steps).
+
+    Parameters
+    ----------
+    old, new : Report
+        The earlier and the later inspection (each in its own scan's frame, levelled, metres).
+    params : ChangeParams, optional
+        The tolerances; default ``ChangeParams()``.
+
+    Returns
+    -------
+    Changes or AlignmentFailure
+        Every change located in the new scan's frame; a falsy ``AlignmentFailure`` where the
+        two models cannot be aligned (too few uprights, no overlap).
+
+    Examples
+    --------
+    >>> from scaffscan.synth import generate_scaffold
+    >>> m = generate_scaffold(n_bays=3, n_lifts=2, stair=False)
+    >>> T = RigidTransform.from_yaw_deg(20, translation=[3.0, 1.0, 0.0])
+    >>> ch = compare_reports(Report(m), Report(m.transformed(T)))
+    >>> ch.counts()["removed"], ch.n_unchanged == len(m)
+    (0, True)
+    """
+    if params is None:
+        params = ChangeParams()
+    elif not isinstance(params, ChangeParams):
+        raise InvalidInputError(f"params must be a ChangeParams; got {type(params).__name__}")
+    p = params
+    aligned = align_design(
+        old.model,
+        new.model,
+        ground_z=_ground(new.model),
+        inlier_distance=p.inlier_distance,
+        min_fraction=p.min_fraction,
+        allow_mirror=False,
+    )
+    if not aligned:
+        return aligned
+    T = aligned.transform
+    old_m = old.model.transformed(T)
+    oc, nc = old_m.components, new.model.components
+    old_pair: dict[int, tuple[int, bool]] = {}  # old index -> (new index, moved)
+    families = sorted({_family(c) for c in (*oc, *nc)})
+    for moved, cost in ((False, _in_place(p)), (True, _moved(p))):
+        taken = {j for j, _ in old_pair.values()}
+        for fam in families:
+            oi = [i for i, c in enumerate(oc) if _family(c) == fam and i not in old_pair]
+            ni = [j for j, c in enumerate(nc) if _family(c) == fam and j not in taken]
+            for a, b in _assign([oc[i] for i in oi], [nc[j] for j in ni], cost):
+                old_pair[oi[a]] = (ni[b], moved)
+    found = np.array([i in old_pair for i in range(len(oc))], dtype=bool)
+    centres = np.array([c.centre for c in oc]).reshape(-1, 3)
+    changes: list[Change] = []
+    n_unchanged = 0
+
+    def add(change: str, c: Component, o: Component | None, n: Component | None, dev: dict) -> None:
+        bay, lift = _place(new.model, c.centre)
+        changes.append(
+            Change(
+                change=change,
+                kind=str(c.kind),
+                old_id=None if o is None else o.id,
+                new_id=None if n is None else n.id,
+                location=np.asarray(c.centre),
+                bay=bay,
+                lift=lift,
+                deviation=dev,
+            )
+        )
+
+    for i, (j, moved) in sorted(old_pair.items()):
+        a, b = oc[i], nc[j]
+        size = _size_change(a, b, p)
+        if moved:
+            dev = {
+                "distance": float(np.linalg.norm(b.centre - a.centre)),
+                "angle_deg": _angle_deg(a, b),
+            }
+            add("moved", b, a, b, {**dev, **size})
+        elif size:
+            add("changed", b, a, b, size)
+        else:
+            n_unchanged += 1
+    taken = {j for j, _ in old_pair.values()}
+    for j, b in enumerate(nc):
+        if j not in taken:
+            add("added", b, None, b, {})
+    for i, a in enumerate(oc):
+        if not found[i]:
+            verdict, dev = _evidence(a, new, centres, found, i, p)
+            add(verdict, a, a, None, dev)
+    findings = _finding_changes(old.findings, new.findings, T, new.model, p)
+    return Changes(
+        changes=tuple(changes),
+        findings=tuple(findings),
+        alignment=aligned.to_dict(),
+        n_unchanged=n_unchanged,
+        params=p,
+        warnings=tuple(aligned.warnings),
+    )
