@@ -26,7 +26,8 @@ Steps
 
 from __future__ import annotations
 
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 
 import numpy as np
 from scipy.optimize import linear_sum_assignment
@@ -104,9 +105,12 @@ def _size_change(old: Component, new: Component, p: ChangeParams) -> dict[str, f
         and abs(sn.width - so.width) >= p.length_tolerance
     ):
         out["width"] = sn.width - so.width
-    if isinstance(so, Tube) and isinstance(sn, Tube):
-        if abs(sn.diameter - so.diameter) >= p.diameter_tolerance:
-            out["diameter"] = sn.diameter - so.diameter
+    if (
+        isinstance(so, Tube)
+        and isinstance(sn, Tube)
+        and abs(sn.diameter - so.diameter) >= p.diameter_tolerance
+    ):
+        out["diameter"] = sn.diameter - so.diameter
     return out
 
 
@@ -299,7 +303,7 @@ def compare_reports(
         min_fraction=p.min_fraction,
         allow_mirror=False,
     )
-    if not aligned:
+    if isinstance(aligned, AlignmentFailure):
         return aligned
     T = aligned.transform
     old_m = old.model.transformed(T)
@@ -311,14 +315,16 @@ def compare_reports(
         for fam in families:
             oi = [i for i, c in enumerate(oc) if _family(c) == fam and i not in old_pair]
             ni = [j for j, c in enumerate(nc) if _family(c) == fam and j not in taken]
-            for a, b in _assign([oc[i] for i in oi], [nc[j] for j in ni], cost):
-                old_pair[oi[a]] = (ni[b], moved)
+            for ka, kb in _assign([oc[i] for i in oi], [nc[j] for j in ni], cost):
+                old_pair[oi[ka]] = (ni[kb], moved)
     found = np.array([i in old_pair for i in range(len(oc))], dtype=bool)
     centres = np.array([c.centre for c in oc]).reshape(-1, 3)
     changes: list[Change] = []
     n_unchanged = 0
 
-    def add(change: str, c: Component, o: Component | None, n: Component | None, dev: dict) -> None:
+    def add(
+        change: str, c: Component, o: Component | None, n: Component | None, dev: Mapping[str, Any]
+    ) -> None:
         bay, lift = _place(new.model, c.centre)
         changes.append(
             Change(
@@ -337,7 +343,7 @@ def compare_reports(
         a, b = oc[i], nc[j]
         size = _size_change(a, b, p)
         if moved:
-            dev = {
+            dev: dict[str, float | str] = {
                 "distance": float(np.linalg.norm(b.centre - a.centre)),
                 "angle_deg": _angle_deg(a, b),
             }
@@ -352,8 +358,8 @@ def compare_reports(
             add("added", b, None, b, {})
     for i, a in enumerate(oc):
         if not found[i]:
-            verdict, dev = _evidence(a, new, centres, found, i, p)
-            add(verdict, a, a, None, dev)
+            verdict, why = _evidence(a, new, centres, found, i, p)
+            add(verdict, a, a, None, why)
     findings = _finding_changes(old.findings, new.findings, T, new.model, p)
     return Changes(
         changes=tuple(changes),

@@ -456,6 +456,42 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_diff(args: argparse.Namespace) -> int:
+    ch = pipeline.diff(args.old, args.new, out=args.out)
+    if args.json:
+        print(json.dumps(ch.to_dict()))
+        return 0
+    con = _out()
+    counts = ", ".join(f"{n} {name}" for name, n in ch.counts().items())
+    con.print(f"[bold]changes[/bold] from {args.old} to {args.new}: {counts}; "
+              f"{ch.n_unchanged} unchanged")  # fmt: skip
+    for warning in ch.warnings:
+        _err.print(f"scaffscan: warning: {warning}", soft_wrap=True)
+    table = Table(title="components (new scan's frame)")
+    for col in ("bay", "lift", "change", "kind", "old id", "new id", "location (m)", "deviation"):
+        table.add_column(col)
+    order = sorted(ch.changes, key=lambda c: (c.bay or "~", c.lift or 0, c.change))
+    for c in order:
+        dev = ", ".join(
+            f"{k} {v:+.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in c.deviation.items()
+        )
+        loc = "(" + ", ".join(f"{v:.2f}" for v in c.location) + ")"
+        table.add_row(c.bay or "-", "-" if c.lift is None else str(c.lift), c.change, c.kind,
+                      c.old_id or "-", c.new_id or "-", loc, dev)  # fmt: skip
+    con.print(table)
+    if ch.findings:
+        ft = Table(title="findings")
+        for col in ("bay", "lift", "change", "rule", "severity", "message"):
+            ft.add_column(col)
+        for f in sorted(ch.findings, key=lambda f: (f.bay or "~", f.lift or 0, f.change)):
+            ft.add_row(f.bay or "-", "-" if f.lift is None else str(f.lift), f.change, f.rule,
+                       f.severity, f.message)  # fmt: skip
+        con.print(ft)
+    if args.out:
+        con.print(f"  wrote {args.out}")
+    return 0
+
+
 def _cmd_bev(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     with _progress("judging the scaffold units from the bird's-eye view") as tick:
@@ -565,6 +601,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_rules(sub)
     _add_design(sub)
     _add_evaluate(sub)
+    _add_diff(sub)
     _add_bev(sub)
     _add_watch(sub)
     _add_patrol(sub)
@@ -800,6 +837,24 @@ def _add_evaluate(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     p.add_argument("--cloud", help="the scan, to leave out truth components it did not see")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_evaluate)
+
+
+def _add_diff(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``diff`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "diff",
+        help="what changed between two inspections (two report.json files)",
+        description="Align the old inspection's as-built model onto the new one (the upright "
+        "search of design alignment) and list every component added, removed, moved or changed, "
+        "and every finding new, gone or still open, per bay, located in the new scan's frame. A "
+        "component absent from the new model whose place the new scan did not show is "
+        "not_observed, not removed.",
+    )
+    p.add_argument("old", metavar="OLD_REPORT", help="the earlier report.json")
+    p.add_argument("new", metavar="NEW_REPORT", help="the later report.json")
+    p.add_argument("--out", help="changes.json to write")
+    p.add_argument("--json", action="store_true", help="print the changes as JSON")
+    p.set_defaults(func=_cmd_diff)
 
 
 def _add_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

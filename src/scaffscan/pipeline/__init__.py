@@ -2,7 +2,8 @@
 
 Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
 simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``), the
-bird's-eye monitor (``_bev``) and the built-in example (``_demo``).
+bird's-eye monitor (``_bev``), change since the last inspection (``_changes``) and the
+built-in example (``_demo``).
 """
 
 from scaffscan.pipeline._bev import (
@@ -15,6 +16,7 @@ from scaffscan.pipeline._bev import (
     watch,
     write_bev,
 )
+from scaffscan.pipeline._changes import diff, write_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
 from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
@@ -67,6 +69,7 @@ __all__ = [
     "demo",
     "describe_cloud",
     "design",
+    "diff",
     "evaluate_report",
     "inspect",
     "inspect_file",
@@ -79,6 +82,7 @@ __all__ = [
     "truth_path_for",
     "watch",
     "write_bev",
+    "write_changes",
     "write_output",
     "write_outputs",
     "write_synthetic",

@@ -3,6 +3,7 @@ whole seen in another scan's frame, with detection's scatter; the truth of every
 
 from __future__ import annotations
 
+import itertools
 from dataclasses import dataclass, replace
 
 import numpy as np
@@ -86,7 +87,7 @@ def _new_braces(model: ScaffoldModel, n: int, g: np.random.Generator) -> list[Co
         if b.stair is not None:
             continue
         levels = [float(b.corners[:, 2].min()), *(lf.z for lf in b.lifts)]
-        for z0, z1 in zip(levels[:-1], levels[1:], strict=True):
+        for z0, z1 in itertools.pairwise(levels):
             for a, c in ((0, 1), (3, 2)):
                 s = np.array([*b.corners[a, :2], z0])
                 e = np.array([*b.corners[c, :2], z1])
@@ -96,7 +97,10 @@ def _new_braces(model: ScaffoldModel, n: int, g: np.random.Generator) -> list[Co
     if n > len(cands):
         raise InvalidInputError(f"cannot add {n} braces; {len(cands)} free bay faces")
     idx = g.choice(len(cands), size=n, replace=False)
-    return [Component(f"BRN{k + 1}", "brace", Tube(*cands[int(i)])) for k, i in enumerate(idx)]
+    return [
+        Component(f"BRN{k + 1}", ComponentKind.BRACE, Tube(*cands[int(i)]))
+        for k, i in enumerate(idx)
+    ]
 
 
 def _moved(
