@@ -7,11 +7,16 @@ Steps
    (the upright pair search, then ICP on the members; no mirror image: it is the same scaffold).
    Everything is then located in the new scan's frame.
 2. **Pair, in place.** Within each family (tubes of any kind, boards of one kind, stairs),
-   an optimal one-to-one assignment pairs components whose centres lie within
-   ``ChangeParams.move_tolerance`` and whose axes agree within ``angle_deg``; a pair of
-   another kind (role), length or diameter is ``changed``.
-3. **Pair, moved.** The components left over are paired again, same kind, about the same length,
-   centres within ``max_move``: each pair is ``moved``.
+   an optimal one-to-one assignment pairs components that lie within
+   ``ChangeParams.move_tolerance`` of each other and whose axes agree within ``angle_deg``. A
+   tube's shift is its axis' distance across the axis where the two cover the same stretch
+   (at least ``min_overlap`` of the shorter): a scan's tube ends where its points end, so a
+   slide along its own axis is not told. A board's shift is its centre's where the two are of
+   one size, its height's where one was seen in part. A pair of another kind (role) or
+   diameter is ``changed``; of another length or width too, but only between models that know
+   their ends (truth, design), never between two as-built models.
+3. **Pair, moved.** The components left over are paired again, same kind, shifted by less than
+   ``max_move``: each pair is ``moved``.
 4. **Judge the rest.** A new component left over is ``added`` (the new scan's points show it).
    An old one left over is ``removed`` only with evidence that the new scan saw its place, as
    the rules and compliance decide *missing* against *not observed*: not where the new report
@@ -36,7 +41,16 @@ from scaffscan.changes._params import ChangeParams
 from scaffscan.changes._types import Change, Changes, FindingChange
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
-from scaffscan.model import TUBE_KINDS, Board, Component, Finding, Report, ScaffoldModel, Tube
+from scaffscan.model import (
+    TUBE_KINDS,
+    Board,
+    Component,
+    Finding,
+    ModelSource,
+    Report,
+    ScaffoldModel,
+    Tube,
+)
 from scaffscan.register import AlignmentFailure, align_design
 from scaffscan.typing import FloatArray
 
@@ -90,17 +104,21 @@ def _length(c: Component) -> float | None:
     return float(s.length) if isinstance(s, Tube | Board) else None
 
 
-def _size_change(old: Component, new: Component, p: ChangeParams) -> dict[str, float | str]:
-    """What changed in place: kind, length (and a board's width), a tube's diameter."""
+def _size_change(
+    old: Component, new: Component, p: ChangeParams, *, lengths: bool
+) -> dict[str, float | str]:
+    """What changed in place: kind, a tube's diameter and, where ``lengths`` (both models know
+    their components' ends), length (and a board's width)."""
     out: dict[str, float | str] = {}
     if old.kind != new.kind:
         out["old_kind"] = str(old.kind)
-    lo, ln = _length(old), _length(new)
-    if lo is not None and ln is not None and abs(ln - lo) >= p.length_tolerance:
-        out["length"] = ln - lo
     so, sn = old.shape, new.shape
+    lo, ln = _length(old), _length(new)
+    if lengths and lo is not None and ln is not None and abs(ln - lo) >= p.length_tolerance:
+        out["length"] = ln - lo
     if (
-        isinstance(so, Board)
+        lengths
+        and isinstance(so, Board)
         and isinstance(sn, Board)
         and abs(sn.width - so.width) >= p.length_tolerance
     ):
@@ -112,6 +130,64 @@ def _size_change(old: Component, new: Component, p: ChangeParams) -> dict[str, f
     ):
         out["diameter"] = sn.diameter - so.diameter
     return out
+
+
+def _tube_shift(a: Tube, b: Tube, p: ChangeParams) -> float:
+    """How far ``b``'s axis lies from ``a``'s, perpendicular to ``a``, at the middle of the
+    stretch both cover (metres); ``inf`` where they cover less than ``min_overlap`` of the
+    shorter. A scan's tube ends where its points end, so a shift along the axis is not told."""
+    u = a.direction
+    la = float(a.length)
+    tb = sorted((float((b.start - a.start) @ u), float((b.end - a.start) @ u)))
+    overlap = min(la, tb[1]) - max(0.0, tb[0])
+    if overlap < p.min_overlap * min(la, float(b.length)):
+        return float("inf")
+    q = a.start + u * (max(0.0, tb[0]) + overlap / 2)
+    v = b.direction
+    w = q - b.start
+    return float(np.linalg.norm(w - (w @ v) * v))
+
+
+def _inside(x: FloatArray, b: Board) -> bool:
+    """Whether ``x`` (3,) projects onto the board's rectangle (along its normal)."""
+    k = b.corners
+    o, u, v = k[0], k[1] - k[0], k[3] - k[0]
+    s = float((x - o) @ u) / max(float(u @ u), 1e-12)
+    t = float((x - o) @ v) / max(float(v @ v), 1e-12)
+    return 0.0 <= s <= 1.0 and 0.0 <= t <= 1.0
+
+
+def _normal(b: Board) -> FloatArray:
+    k = b.corners
+    n = np.cross(k[1] - k[0], k[3] - k[0])
+    return np.asarray(n / max(float(np.linalg.norm(n)), 1e-12))
+
+
+def _board_shift(a: Board, b: Board, p: ChangeParams) -> float:
+    """The centres' distance where the two boards are about one size; else (one seen in part)
+    their distance across their plane (a deck's height, a toe-board's offset) where either's
+    centre lies on the other, else ``inf``."""
+    same_size = (
+        abs(a.length - b.length) < p.length_tolerance
+        and abs(a.width - b.width) < p.length_tolerance
+    )
+    if same_size:
+        return float(np.linalg.norm(a.centre - b.centre))
+    if _inside(a.centre, b) or _inside(b.centre, a):
+        return abs(float((a.centre - b.centre) @ _normal(b)))
+    return float("inf")
+
+
+def _shift(a: Component, b: Component, p: ChangeParams) -> float:
+    """How far ``b`` lies from ``a`` (metres; ``inf``: not one component)."""
+    if _angle_deg(a, b) > p.angle_deg:
+        return float("inf")
+    sa, sb = a.shape, b.shape
+    if isinstance(sa, Tube) and isinstance(sb, Tube):
+        return _tube_shift(sa, sb, p)
+    if isinstance(sa, Board) and isinstance(sb, Board):
+        return _board_shift(sa, sb, p)
+    return float(np.linalg.norm(a.centre - b.centre))
 
 
 def _assign(
@@ -130,23 +206,18 @@ def _assign(
 
 def _in_place(p: ChangeParams) -> Callable[[Component, Component], float]:
     def cost(a: Component, b: Component) -> float:
-        d = float(np.linalg.norm(a.centre - b.centre))
-        if d >= p.move_tolerance or _angle_deg(a, b) > p.angle_deg:
-            return np.inf
-        return d
+        d = _shift(a, b, p)
+        return d if d < p.move_tolerance else float("inf")
 
     return cost
 
 
 def _moved(p: ChangeParams) -> Callable[[Component, Component], float]:
     def cost(a: Component, b: Component) -> float:
-        if a.kind != b.kind or _angle_deg(a, b) > p.angle_deg:
-            return np.inf
-        la, lb = _length(a), _length(b)
-        if la is not None and lb is not None and abs(la - lb) >= p.length_tolerance:
-            return np.inf
-        d = float(np.linalg.norm(a.centre - b.centre))
-        return d if d < p.max_move else np.inf
+        if a.kind != b.kind:
+            return float("inf")
+        d = _shift(a, b, p)
+        return d if d < p.max_move else float("inf")
 
     return cost
 
@@ -317,6 +388,7 @@ def compare_reports(
             ni = [j for j, c in enumerate(nc) if _family(c) == fam and j not in taken]
             for ka, kb in _assign([oc[i] for i in oi], [nc[j] for j in ni], cost):
                 old_pair[oi[ka]] = (ni[kb], moved)
+    lengths = ModelSource.AS_BUILT not in (old.model.source, new.model.source)
     found = np.array([i in old_pair for i in range(len(oc))], dtype=bool)
     centres = np.array([c.centre for c in oc]).reshape(-1, 3)
     changes: list[Change] = []
@@ -341,10 +413,10 @@ def compare_reports(
 
     for i, (j, moved) in sorted(old_pair.items()):
         a, b = oc[i], nc[j]
-        size = _size_change(a, b, p)
+        size = _size_change(a, b, p, lengths=lengths)
         if moved:
             dev: dict[str, float | str] = {
-                "distance": float(np.linalg.norm(b.centre - a.centre)),
+                "distance": _shift(a, b, p),
                 "angle_deg": _angle_deg(a, b),
             }
             add("moved", b, a, b, {**dev, **size})

@@ -24,16 +24,21 @@ class ChangeParams:
         this much or more is ``moved``, metres (default 0.05).
     max_move : float
         The farthest a component may move and still be the same one; farther, it is ``removed``
-        at its old place and ``added`` at its new one, metres (default 1.0: less than half a
-        bay or a lift).
+        at its old place and ``added`` at its new one, metres (default 0.4: less than a
+        bay's width and the rails' spacing, so that a neighbour is never taken for it).
+    min_overlap : float
+        Two tubes are one only where they cover the same stretch of axis for at least this
+        fraction of the shorter (default 0.5).
     angle_deg : float
         Largest angle between the two axes (tubes) or long sides (boards) of one component,
         degrees (default 10).
     length_tolerance : float
         A tube's length, a board's length or width, changed by this much or more is
-        ``changed``, metres (default 0.05).
+        ``changed``, metres (default 0.05); compared only between models that know their
+        components' ends (truth, design), never between two as-built models.
     diameter_tolerance : float
-        A tube's diameter changed by this much or more is ``changed``, metres (default 0.005).
+        A tube's diameter changed by this much or more is ``changed``, metres (default 0.008:
+        scaffold tube sizes step by about 12 mm; a scan's fitted diameter scatters by a few).
     finding_distance : float
         Two findings of the same rule and defect this near (their locations in the new frame)
         are one finding still ``open``, metres (default 0.5).
@@ -62,10 +67,11 @@ class ChangeParams:
     """
 
     move_tolerance: float = 0.05
-    max_move: float = 1.0
+    max_move: float = 0.4
+    min_overlap: float = 0.5
     angle_deg: float = 10.0
     length_tolerance: float = 0.05
-    diameter_tolerance: float = 0.005
+    diameter_tolerance: float = 0.008
     finding_distance: float = 0.5
     min_coverage: float = 0.5
     surround_radius: float = 1.5
@@ -88,7 +94,7 @@ class ChangeParams:
         object.__setattr__(
             self, "angle_deg", check_range(self.angle_deg, name="angle_deg", low=0.0, high=90.0)
         )
-        for name in ("min_coverage", "min_surround", "min_fraction"):
+        for name in ("min_coverage", "min_surround", "min_fraction", "min_overlap"):
             value = check_range(getattr(self, name), name=name, low=0.0, high=1.0)
             object.__setattr__(self, name, value)
         if self.max_move <= self.move_tolerance:

@@ -456,6 +456,13 @@ def _cmd_evaluate(args: argparse.Namespace) -> int:
     return 0
 
 
+def _deviation_text(key: str, value: Any) -> str:
+    """``length +0.120`` (signed: new minus old), ``distance 0.210``, ``evidence surroundings``."""
+    if not isinstance(value, float):
+        return f"{key} {value}"
+    return f"{key} {value:+.3f}" if key in ("length", "width", "diameter") else f"{key} {value:.3f}"
+
+
 def _cmd_diff(args: argparse.Namespace) -> int:
     ch = pipeline.diff(args.old, args.new, out=args.out)
     if args.json:
@@ -472,9 +479,7 @@ def _cmd_diff(args: argparse.Namespace) -> int:
         table.add_column(col)
     order = sorted(ch.changes, key=lambda c: (c.bay or "~", c.lift or 0, c.change))
     for c in order:
-        dev = ", ".join(
-            f"{k} {v:+.3f}" if isinstance(v, float) else f"{k} {v}" for k, v in c.deviation.items()
-        )
+        dev = ", ".join(_deviation_text(k, v) for k, v in c.deviation.items())
         loc = "(" + ", ".join(f"{v:.2f}" for v in c.location) + ")"
         table.add_row(c.bay or "-", "-" if c.lift is None else str(c.lift), c.change, c.kind,
                       c.old_id or "-", c.new_id or "-", loc, dev)  # fmt: skip
