@@ -1,0 +1,157 @@
+"""Change detection between two inspections: recall per change type and false changes.
+
+Each pair is one simulated scaffold (3 to 8 bays, 1 to 4 lifts, bay lengths, stair or not and
+braces varied) and its later inspection (:func:`scaffscan.synth.alter_scaffold`: 0 to 4
+components each removed, added, moved by 6 to 30 cm and changed in diameter, the whole turned
+and shifted into another scan's frame), both scattered by a few mm as two detections of one
+component differ (:func:`scaffscan.synth.jitter_model`, sigma 2 to 5 mm). Half the pairs
+change nothing. Scored: for each change type, the true changes found (``recall``); every
+change reported that is not a true one (``false``), on changed and on unchanged pairs.
+
+The *tuned* seeds (1...) are those the tolerances were chosen on; the *held-out* seeds (1001...)
+were never looked at while tuning. Model level (no point clouds): what is measured is the
+alignment, the pairing and the evidence, not the detector (see docs/changes.md).
+
+Run: ``python benchmarks/bench_changes.py [--quick]``; ``--quick`` runs 6 pairs per set.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+from collections import defaultdict
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from _provenance import command_line, json_default, report_header, src_state
+from scaffscan.changes import COMPONENT_CHANGES, Changes, compare_reports
+from scaffscan.geometry import RigidTransform
+from scaffscan.model import Report
+from scaffscan.synth import alter_scaffold, generate_scaffold, jitter_model
+
+TUNED = tuple(range(1, 41))
+HELD_OUT = tuple(range(1001, 1041))
+TYPES = ("removed", "added", "moved", "changed")
+
+
+def run(seed: int) -> dict[str, Any]:
+    g = np.random.default_rng(seed)
+    n_bays, n_lifts = int(g.integers(3, 9)), int(g.integers(1, 5))
+    lengths = [float(g.choice([1.57, 2.07, 2.57, 3.07])) for _ in range(n_bays)]
+    m = generate_scaffold(
+        n_bays=n_bays, n_lifts=n_lifts, bay_length=lengths, stair=bool(g.random() < 0.7),
+        braces=sorted({int(b) for b in g.integers(1, n_bays + 1, size=max(1, n_bays // 3))}),
+        rng=g,
+    )  # fmt: skip
+    sigma = float(g.uniform(0.002, 0.005))
+    unchanged = bool(seed % 2 == 0)
+    if unchanged:
+        T = RigidTransform.from_yaw_deg(
+            float(g.uniform(-180, 180)), translation=[*g.uniform(-5, 5, 2), 0.0]
+        )
+        new_model, truth = m.transformed(T), {t: set() for t in TYPES}
+    else:
+        counts = {t: int(g.integers(0, 5)) for t in TYPES}
+        counts["removed"] = max(counts["removed"], 1)
+        alt = alter_scaffold(
+            m, n_removed=counts["removed"], n_added=counts["added"], n_moved=counts["moved"],
+            n_changed=counts["changed"], rng=g,
+        )  # fmt: skip
+        new_model = alt.model
+        truth = {
+            "removed": set(alt.removed),
+            "added": set(alt.added),
+            "moved": {k for k, _ in alt.moved},
+            "changed": set(alt.changed),
+        }
+    old = jitter_model(m, sigma=sigma, rng=g)
+    new = jitter_model(new_model, sigma=sigma, rng=g)
+    t0 = time.perf_counter()
+    ch = compare_reports(Report(old), Report(new))
+    secs = time.perf_counter() - t0
+    row: dict[str, Any] = {
+        "seed": seed, "n_bays": n_bays, "n_lifts": n_lifts, "n_components": len(m),
+        "sigma": round(sigma, 4), "unchanged": unchanged, "seconds": round(secs, 3),
+    }  # fmt: skip
+    if not isinstance(ch, Changes):
+        row["aligned"] = False
+        row["truth"] = {t: len(v) for t, v in truth.items()}
+        return row
+    got: dict[str, set[str]] = defaultdict(set)
+    for c in ch.changes:
+        got[c.change].add(str(c.old_id or c.new_id))
+    row["aligned"] = True
+    row["truth"] = {t: len(truth[t]) for t in TYPES}
+    row["found"] = {t: len(truth[t] & got[t]) for t in TYPES}
+    row["false"] = sum(len(got[t] - truth.get(t, set())) for t in COMPONENT_CHANGES)
+    row["false_changes"] = {t: sorted(got[t] - truth.get(t, set())) for t in COMPONENT_CHANGES}
+    return row
+
+
+def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    aligned = [r for r in rows if r["aligned"]]
+    out: dict[str, Any] = {"n_pairs": len(rows), "n_aligned": len(aligned)}
+    for t in TYPES:
+        n = sum(r["truth"][t] for r in rows)
+        k = sum(r["found"][t] for r in aligned)
+        out[f"recall_{t}"] = f"{k}/{n}" + (f" ({k / n:.3f})" if n else "")
+    out["false_changed_pairs"] = sum(r["false"] for r in aligned if not r["unchanged"])
+    out["false_unchanged_pairs"] = sum(r["false"] for r in aligned if r["unchanged"])
+    out["median_seconds"] = round(float(np.median([r["seconds"] for r in rows])), 3)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="6 pairs per seed set")
+    args = ap.parse_args()
+    sets = {"tuned": TUNED, "held_out": HELD_OUT}
+    if args.quick:
+        sets = {k: v[:6] for k, v in sets.items()}
+    results: dict[str, Any] = {"src": src_state(), "sets": {}}
+    t0 = time.perf_counter()
+    for name, seeds in sets.items():
+        rows = [run(s) for s in seeds]
+        results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
+    results["wall_s"] = round(time.perf_counter() - t0, 1)
+    stem = "bench_changes_quick" if args.quick else "bench_changes"
+    out = Path(__file__).parent / "results"
+    out.mkdir(exist_ok=True)
+    (out / f"{stem}.json").write_text(json.dumps(results, indent=1, default=json_default))
+    md = report_header(
+        "Change detection benchmark",
+        "Two inspections of one simulated scaffold, model level (see the module docstring of "
+        "benchmarks/bench_changes.py): recall per change type and false changes.",
+        command=command_line("bench_changes.py", sys.argv[1:]),
+    )
+    for name, s in results["sets"].items():
+        md += f"## {name} seeds\n\n| measure | value |\n| --- | --- |\n"
+        md += "".join(f"| {k} | {v} |\n" for k, v in s["summary"].items())
+        md += "\n| seed | bays x lifts | components | unchanged | truth | found | false |\n"
+        md += "| --- | --- | --- | --- | --- | --- | --- |\n"
+        for r in s["rows"]:
+            md += (
+                f"| {r['seed']} | {r['n_bays']} x {r['n_lifts']} | {r['n_components']} | "
+                f"{r['unchanged']} | {r['truth']} | {r.get('found', 'not aligned')} | "
+                f"{r.get('false', '-')} |\n"
+            )
+        md += "\n"
+    (out / f"{stem}.md").write_text(md)
+    parts = []
+    for name, s in results["sets"].items():
+        m = s["summary"]
+        recall = ", ".join(f"{t} {m[f'recall_{t}']}" for t in TYPES)
+        parts.append(
+            f"{name}: {m['n_aligned']}/{m['n_pairs']} aligned, recall {recall}, false "
+            f"{m['false_changed_pairs']} (changed pairs) + {m['false_unchanged_pairs']} (unchanged)"
+        )
+    print("bench_changes: " + "; ".join(parts))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
