@@ -19,6 +19,7 @@ nav:
       - "Pack kr": packs/kr.md
   - Design drawings: drawings.md
   - Design compliance: compliance.md
+  - Change since the last inspection: changes.md
   - "Bird's-eye monitor": bev.md
   - For researchers:
       - Simulator and benchmarks: research.md
