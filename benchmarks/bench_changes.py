@@ -12,7 +12,14 @@ The *tuned* seeds (1...) are those the tolerances were chosen on; the *held-out*
 were never looked at while tuning. Model level (no point clouds): what is measured is the
 alignment, the pairing and the evidence, not the detector (see docs/changes.md).
 
-Run: ``python benchmarks/bench_changes.py [--quick]``; ``--quick`` runs 6 pairs per set.
+With ``--scans``, also two simulated scans of one scaffold, each inspected (the detector's
+own scatter between scans included): the later one turned 40 degrees and either unchanged but
+scanned with another noise level, or with a defect injected (rails, a toe-board or a deck taken
+off). Scored there: the truly removed components found ``removed`` (or ``not_observed``) within
+15 cm, and every other change reported (``false``). Tuned seed 8; held-out 21 and 22.
+
+Run: ``python benchmarks/bench_changes.py [--quick] [--scans]``; ``--quick`` runs 6 pairs per
+set (and one scan pair per set).
 """
 
 from __future__ import annotations
@@ -36,6 +43,10 @@ from scaffscan.synth import alter_scaffold, generate_scaffold, jitter_model
 TUNED = tuple(range(1, 41))
 HELD_OUT = tuple(range(1001, 1041))
 TYPES = ("removed", "added", "moved", "changed")
+SCAN_TUNED = (8,)
+SCAN_HELD_OUT = (21, 22)
+SCAN_CASES = ((), ("missing_guardrail",), ("missing_toe_board",), ("missing_platform",))
+"""The later scan's defects: none (an unchanged scaffold), then one removal each."""
 
 
 def run(seed: int) -> dict[str, Any]:
@@ -92,6 +103,59 @@ def run(seed: int) -> dict[str, Any]:
     return row
 
 
+def run_scans(seed: int, defects: tuple[str, ...]) -> dict[str, Any]:
+    """Two inspected scans of one scaffold (2 bays x 1 lift, 0.15 degree steps)."""
+    from scaffscan import pipeline
+
+    kw: dict[str, Any] = {"n_bays": 2, "n_lifts": 1, "resolution_deg": 0.15, "rng": seed}
+    a = pipeline.simulate(**kw)
+    b = pipeline.simulate(**kw, yaw_deg=40.0, defects=defects, noise=None if defects else 0.003)
+    t0 = time.perf_counter()
+    ra, rb = pipeline.inspect(a.cloud), pipeline.inspect(b.cloud)
+    t_inspect = time.perf_counter() - t0
+    ch = compare_reports(ra, rb)
+    row: dict[str, Any] = {"seed": seed, "defects": list(defects), "inspect_s": round(t_inspect, 1)}
+    gone = {c.id for c in a.truth.components} - {c.id for c in b.truth.components}
+    row["truth_removed"] = len(gone)
+    if not isinstance(ch, Changes):
+        row["aligned"] = False
+        return row
+    T = np.asarray(ch.alignment["transform"])
+    where = [(T @ [*a.truth[cid].centre, 1.0])[:3] for cid in sorted(gone)]
+    used: set[int] = set()
+    found = hidden = 0
+    for at in where:
+        near = [
+            k for k, c in enumerate(ch.changes)
+            if c.change in ("removed", "not_observed") and k not in used
+            and float(np.linalg.norm(c.location - at)) < 0.15
+        ]  # fmt: skip
+        if near:
+            used.add(near[0])
+            found += ch.changes[near[0]].change == "removed"
+            hidden += ch.changes[near[0]].change == "not_observed"
+    false = [c for k, c in enumerate(ch.changes) if k not in used]
+    row.update(aligned=True, found=found, found_not_observed=hidden, n_changes=len(ch.changes))
+    row["false"] = len(false)
+    row["false_by_change"] = {t: sum(c.change == t for c in false) for t in COMPONENT_CHANGES}
+    row["false_list"] = [f"{c.change} {c.kind} {c.old_id or c.new_id}" for c in false]
+    return row
+
+
+def summarise_scans(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    ok = [r for r in rows if r["aligned"]]
+    n = sum(r["truth_removed"] for r in rows)
+    k = sum(r["found"] for r in ok)
+    return {
+        "n_pairs": len(rows),
+        "n_aligned": len(ok),
+        "recall_removed": f"{k}/{n}",
+        "found_not_observed": sum(r["found_not_observed"] for r in ok),
+        "false_changed_pairs": sum(r["false"] for r in ok if r["defects"]),
+        "false_unchanged_pairs": sum(r["false"] for r in ok if not r["defects"]),
+    }
+
+
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     aligned = [r for r in rows if r["aligned"]]
     out: dict[str, Any] = {"n_pairs": len(rows), "n_aligned": len(aligned)}
@@ -108,6 +172,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="6 pairs per seed set")
+    ap.add_argument("--scans", action="store_true", help="also inspected simulated scan pairs")
     args = ap.parse_args()
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
@@ -117,6 +182,13 @@ def main() -> int:
     for name, seeds in sets.items():
         rows = [run(s) for s in seeds]
         results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
+    if args.scans:
+        scan_sets = {"scans_tuned": SCAN_TUNED, "scans_held_out": SCAN_HELD_OUT}
+        cases = SCAN_CASES[:2] if args.quick else SCAN_CASES
+        for name, seeds in scan_sets.items():
+            use = seeds[:1] if args.quick else seeds
+            rows = [run_scans(s, d) for s in use for d in cases]
+            results["sets"][name] = {"rows": rows, "summary": summarise_scans(rows)}
     results["wall_s"] = round(time.perf_counter() - t0, 1)
     stem = "bench_changes_quick" if args.quick else "bench_changes"
     out = Path(__file__).parent / "results"
@@ -131,6 +203,17 @@ def main() -> int:
     for name, s in results["sets"].items():
         md += f"## {name} seeds\n\n| measure | value |\n| --- | --- |\n"
         md += "".join(f"| {k} | {v} |\n" for k, v in s["summary"].items())
+        if name.startswith("scans"):
+            md += "\n| seed | later defects | truly removed | found removed | found not_observed "
+            md += "| false changes |\n| --- | --- | --- | --- | --- | --- |\n"
+            for r in s["rows"]:
+                md += (
+                    f"| {r['seed']} | {', '.join(r['defects']) or 'none'} | {r['truth_removed']} "
+                    f"| {r.get('found', '-')} | {r.get('found_not_observed', '-')} | "
+                    f"{'; '.join(r.get('false_list', [])) or 0} |\n"
+                )
+            md += "\n"
+            continue
         md += "\n| seed | bays x lifts | components | unchanged | truth | found | false |\n"
         md += "| --- | --- | --- | --- | --- | --- | --- |\n"
         for r in s["rows"]:
@@ -144,6 +227,13 @@ def main() -> int:
     parts = []
     for name, s in results["sets"].items():
         m = s["summary"]
+        if name.startswith("scans"):
+            parts.append(
+                f"{name}: {m['n_aligned']}/{m['n_pairs']} aligned, removed {m['recall_removed']} "
+                f"(+{m['found_not_observed']} not_observed), false {m['false_changed_pairs']} "
+                f"(changed pairs) + {m['false_unchanged_pairs']} (unchanged)"
+            )
+            continue
         recall = ", ".join(f"{t} {m[f'recall_{t}']}" for t in TYPES)
         parts.append(
             f"{name}: {m['n_aligned']}/{m['n_pairs']} aligned, recall {recall}, false "

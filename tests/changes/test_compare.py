@@ -189,3 +189,30 @@ def test_to_dict_has_the_documented_keys() -> None:
     assert all(set(d) == keys for d in doc["changes"])
     assert doc["counts"]["removed"] == 1
     assert doc["counts"]["added"] == 1
+
+
+def test_added_says_whether_the_old_scan_saw_its_place() -> None:
+    m = generate_scaffold(n_bays=4, n_lifts=2, rng=14)
+    alt = alter_scaffold(m, n_removed=0, n_added=2, n_moved=0, n_changed=0, yaw_deg=30.0, rng=14)
+    ch = compare_reports(Report(m), Report(alt.model))
+    assert isinstance(ch, Changes)
+    assert {c.new_id: c.deviation["before"] for c in ch.changes} == dict.fromkeys(
+        alt.added, "absent"
+    )
+    # the old report did not observe the bays: the new braces may have been there already
+    blind = tuple(
+        Finding(
+            rule="coverage.bay",
+            defect="not_observed",
+            severity=Severity.MAJOR,
+            location=b.centre,
+            message="bay not observed",
+            bay=b.id,
+        )
+        for b in m.bays
+    )
+    ch = compare_reports(Report(m, findings=blind), Report(alt.model))
+    assert isinstance(ch, Changes)
+    assert {c.new_id: c.deviation["before"] for c in ch.changes} == dict.fromkeys(
+        alt.added, "unseen"
+    )

@@ -49,6 +49,7 @@ from scaffscan.model import (
     ModelSource,
     Report,
     ScaffoldModel,
+    Stair,
     Tube,
 )
 from scaffscan.register import AlignmentFailure, align_design
@@ -148,8 +149,8 @@ def _tube_shift(a: Tube, b: Tube, p: ChangeParams) -> float:
     return float(np.linalg.norm(w - (w @ v) * v))
 
 
-def _inside(x: FloatArray, b: Board) -> bool:
-    """Whether ``x`` (3,) projects onto the board's rectangle (along its normal)."""
+def _inside(x: FloatArray, b: Board | Stair) -> bool:
+    """Whether ``x`` (3,) projects onto the board's (or flight's) rectangle, along its normal."""
     k = b.corners
     o, u, v = k[0], k[1] - k[0], k[3] - k[0]
     s = float((x - o) @ u) / max(float(u @ u), 1e-12)
@@ -187,7 +188,20 @@ def _shift(a: Component, b: Component, p: ChangeParams) -> float:
         return _tube_shift(sa, sb, p)
     if isinstance(sa, Board) and isinstance(sb, Board):
         return _board_shift(sa, sb, p)
+    if isinstance(sa, Stair) and isinstance(sb, Stair):
+        return _stair_shift(sa, sb)
     return float(np.linalg.norm(a.centre - b.centre))
+
+
+def _stair_shift(a: Stair, b: Stair) -> float:
+    """A flight's plan offset across its walking direction where either's centre lies on the
+    other's footprint (a flight seen in part ends where its points end), else the centres'
+    distance."""
+    d = a.centre - b.centre
+    if _inside(a.centre, b) or _inside(b.centre, a):
+        w = a.direction[:2] / max(float(np.linalg.norm(a.direction[:2])), 1e-12)
+        return abs(float(d[0] * w[1] - d[1] * w[0]))
+    return float(np.linalg.norm(d))
 
 
 def _assign(
@@ -252,9 +266,14 @@ def _evidence(
     old_found: np.ndarray,
     k: int,
     p: ChangeParams,
+    *,
+    frame: RigidTransform | None = None,
 ) -> tuple[str, dict[str, float | str]]:
-    """``removed`` or ``not_observed`` for the old component ``c`` (k-th, in the new frame)."""
-    bay, lift = _place(new.model, c.centre)
+    """``removed`` or ``not_observed`` for the old component ``c`` (k-th, in the new frame):
+    whether ``new`` saw its place. ``frame`` takes ``c`` into ``new``'s frame where it is not
+    (to ask the same of the old report about a new component)."""
+    x = c.centre if frame is None else frame.apply(c.centre[None])[0]
+    bay, lift = _place(new.model, x)
     if bay is not None and _not_observed_finding(new.findings, bay, lift):
         return "not_observed", {"evidence": "bay_not_observed"}
     if bay is not None and lift is not None:
@@ -425,9 +444,14 @@ def compare_reports(
         else:
             n_unchanged += 1
     taken = {j for j, _ in old_pair.values()}
+    new_found = np.array([j in taken for j in range(len(nc))], dtype=bool)
+    new_centres = np.array([c.centre for c in nc]).reshape(-1, 3)
+    back = T.inverse()
     for j, b in enumerate(nc):
         if j not in taken:
-            add("added", b, None, b, {})
+            # was its place seen before? (the same evidence, read in the old report)
+            seen, why = _evidence(b, old, new_centres, new_found, j, p, frame=back)
+            add("added", b, None, b, {**why, "before": "absent" if seen == "removed" else "unseen"})
     for i, a in enumerate(oc):
         if not found[i]:
             verdict, why = _evidence(a, new, centres, found, i, p)

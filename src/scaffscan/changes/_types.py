@@ -52,7 +52,10 @@ class Change:
     deviation : mapping of str to float or str
         ``moved``: ``distance`` (metres) and ``angle_deg``; ``changed``: what changed
         (``length``, ``diameter``: new minus old, metres; ``old_kind``); ``removed`` and
-        ``not_observed``: the ``evidence`` and its value; empty for ``added``.
+        ``not_observed``: the ``evidence`` (whether the new scan saw the place) and its value;
+        ``added``: the same evidence read in the old report, and ``before``: ``"absent"``
+        (the old scan saw the place empty) or ``"unseen"`` (it did not show the place: the
+        component may have been there already).
     """
 
     change: str
