@@ -99,15 +99,45 @@ def test_removed_in_a_bay_not_observed_is_not_observed() -> None:
 @pytest.mark.parametrize(("coverage", "verdict"), [(0.1, "not_observed"), (0.9, "removed")])
 def test_lift_coverage_decides(coverage: float, verdict: str) -> None:
     m = generate_scaffold(n_bays=4, n_lifts=2, rng=8)
-    new, gone = _removed_in(m, "toe_board")
+    # a transom at the first deck, inside the second bay (a bay, a lift to read coverage in)
+    gone = next(
+        c for c in m.components if c.kind == "transom" and c.centre[0] > 2.5 and c.centre[2] > 1.5
+    )
+    new = replace(m, components=tuple(c for c in m.components if c.id != gone.id))
     bays = tuple(
-        replace(b, lifts=tuple(replace(lf, coverage={"toe_board": coverage}) for lf in b.lifts))
+        replace(b, lifts=tuple(replace(lf, coverage={"frame": coverage}) for lf in b.lifts))
         for b in new.bays
     )
     ch = compare_reports(Report(m), Report(replace(new, bays=bays)))
     assert isinstance(ch, Changes)
     assert [(c.change, c.old_id) for c in ch.changes] == [(verdict, gone.id)]
-    assert ch.changes[0].deviation["coverage"] == pytest.approx(coverage)
+    # a seen frame leaves the verdict to the surroundings
+    want = "coverage_frame" if verdict == "not_observed" else "surroundings"
+    assert ch.changes[0].deviation["evidence"] == want
+
+
+def test_the_new_reports_missing_finding_decides() -> None:
+    """Where the new report's rules call the rail missing, it is removed, whatever its
+    surroundings (here: a whole bay's worth absent, so they alone would say not observed)."""
+    m = generate_scaffold(n_bays=4, n_lifts=2, rng=15)
+    x_max = max(float(c.centre[0]) for c in m.components)
+    keep = tuple(c for c in m.components if c.kind == "upright" or c.centre[0] < x_max - 2.5)
+    new = replace(m, components=keep)
+    rail = next(c for c in m.components if c.kind == "guardrail" and c.centre[0] >= x_max - 2.5)
+    bay, lift = rail.bay, rail.lift
+    missing = Finding(
+        rule="guardrail_present", defect="missing_guardrail", severity=Severity.CRITICAL,
+        location=rail.centre, message="no rail", bay=bay, lift=lift,
+    )  # fmt: skip
+    ch = compare_reports(Report(m), Report(new, findings=(missing,)))
+    assert isinstance(ch, Changes)
+    verdicts = {c.old_id: c.change for c in ch.changes}
+    assert verdicts[rail.id] == "removed"
+    rails_there = [
+        c.id for c in m.components if c.kind == "guardrail" and (c.bay, c.lift) == (bay, lift)
+    ]
+    assert all(verdicts[r] == "removed" for r in rails_there)
+    assert "not_observed" in verdicts.values()
 
 
 def test_unseen_surroundings_are_not_observed() -> None:

@@ -17,14 +17,17 @@ Steps
    their ends (truth, design), never between two as-built models.
 3. **Pair, moved.** The components left over are paired again, same kind, shifted by less than
    ``max_move``: each pair is ``moved``.
-4. **Judge the rest.** A new component left over is ``added`` (the new scan's points show it).
-   An old one left over is ``removed`` only with evidence that the new scan saw its place, as
-   the rules and compliance decide *missing* against *not observed*: not where the new report
-   says the bay (or its lift) was not observed; where the new report measured the place's
-   lift-zone coverage (``Lift.coverage``), by that coverage against ``min_coverage``; where it
-   did not, by its surroundings (the share of old components within ``surround_radius`` found
-   again). Otherwise it is ``not_observed``. The scan cloud is not needed: both reports carry
-   what is read.
+4. **Judge the rest.** A new component left over is ``added`` (the new scan's points show it;
+   the same evidence read in the old report says whether its place was seen empty before).
+   An old one left over is ``removed`` only with evidence that the new scan saw its place, in
+   this order: ``not_observed`` where the new report says the bay (or its lift) was not
+   observed; ``removed`` where the new report's rules call a component of its kind missing
+   there (``missing_guardrail``, ``missing_toe_board``, ``missing_platform``,
+   ``missing_brace``: the rules weigh each side's coverage); ``not_observed`` where the frame
+   around the lift (``Lift.coverage["frame"]``) was seen less than ``min_coverage``; else by
+   its surroundings: ``removed`` where at least ``min_surround`` of the old components within
+   ``surround_radius`` (and ``min_neighbours`` of them) were found again, ``not_observed``
+   otherwise. The scan clouds are not needed: both reports carry what is read.
 5. **Findings.** Findings of the same rule and defect within ``finding_distance`` (in the new
    frame) are one finding still ``open``; the others are ``new`` or ``gone``.
 """
@@ -57,15 +60,15 @@ from scaffscan.typing import FloatArray
 
 __all__ = ["compare_reports"]
 
-_ZONE = {
-    "guardrail": "guardrail",
-    "toe_board": "toe_board",
-    "platform": "deck",
-    "ledger": "frame",
-    "transom": "frame",
+_MISSING = {
+    "guardrail": "missing_guardrail",
+    "toe_board": "missing_toe_board",
+    "platform": "missing_platform",
+    "brace": "missing_brace",
 }
-"""The ``Lift.coverage`` zone that shows each kind's place (other kinds: judged by their
-surroundings)."""
+"""The defect a rule pack raises where a component of each kind is missing: the new report's
+own verdict, made with the side-by-side evidence of the scan (see :mod:`scaffscan.rules`)."""
+
 
 _BIG = 1e9
 """The cost of a pair outside the tolerances (never made)."""
@@ -276,13 +279,15 @@ def _evidence(
     bay, lift = _place(new.model, x)
     if bay is not None and _not_observed_finding(new.findings, bay, lift):
         return "not_observed", {"evidence": "bay_not_observed"}
+    missing = _MISSING.get(str(c.kind))
+    if bay is not None and missing is not None:
+        for f in new.findings:
+            if f.defect == missing and (f.bay == bay or bay in f.bays) and f.lift in (None, lift):
+                return "removed", {"evidence": f"finding_{f.rule}"}
     if bay is not None and lift is not None:
         lf = next(lf for lf in new.model.bay(bay).lifts if lf.lift == lift)
-        zone = _ZONE.get(str(c.kind))
-        if zone is not None and zone in lf.coverage:
-            cov = float(lf.coverage[zone])
-            verdict = "removed" if cov >= p.min_coverage else "not_observed"
-            return verdict, {"evidence": f"coverage_{zone}", "coverage": cov}
+        if "frame" in lf.coverage and float(lf.coverage["frame"]) < p.min_coverage:
+            return "not_observed", {"evidence": "coverage_frame", "coverage": lf.coverage["frame"]}
     dist = np.linalg.norm(old_centres - c.centre, axis=1)
     near = (dist <= p.surround_radius) & (np.arange(len(old_centres)) != k)
     n = int(near.sum())

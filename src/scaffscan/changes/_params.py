@@ -43,8 +43,9 @@ class ChangeParams:
         Two findings of the same rule and defect this near (their locations in the new frame)
         are one finding still ``open``, metres (default 0.5).
     min_coverage : float
-        A lift zone (``Lift.coverage``) with less than this fraction of its cells seen did not
-        show the place: an old component absent there is ``not_observed`` (default 0.5).
+        A lift whose frame zone (``Lift.coverage["frame"]``: the bay edges at deck level) was
+        seen less than this fraction did not show its places: an old component absent there is
+        ``not_observed`` (default 0.5).
     surround_radius : float
         Where the new report has no coverage for a place, the old components within this of it
         are its surroundings, metres (default 1.5).
