@@ -15,8 +15,9 @@ alignment, the pairing and the evidence, not the detector (see docs/changes.md).
 With ``--scans``, also two simulated scans of one scaffold, each inspected (the detector's
 own scatter between scans included): the later one turned 40 degrees and either unchanged but
 scanned with another noise level, or with a defect injected (rails, a toe-board or a deck taken
-off). Scored there: the truly removed components found ``removed`` (or ``not_observed``) within
-15 cm, and every other change reported (``false``). Tuned seed 8; held-out 21 and 22.
+off). Scored there: the truly removed components found ``removed`` (or ``not_observed``), of
+their kind and within 0.5 m (a deck or toe-board seen in part has its centre off the truth's),
+and every other change reported (``false``). Tuned seed 8; held-out 21 and 22.
 
 Run: ``python benchmarks/bench_changes.py [--quick] [--scans]``; ``--quick`` runs 6 pairs per
 set (and one scan pair per set).
@@ -121,14 +122,14 @@ def run_scans(seed: int, defects: tuple[str, ...]) -> dict[str, Any]:
         row["aligned"] = False
         return row
     T = np.asarray(ch.alignment["transform"])
-    where = [(T @ [*a.truth[cid].centre, 1.0])[:3] for cid in sorted(gone)]
+    where = [((T @ [*a.truth[c].centre, 1.0])[:3], str(a.truth[c].kind)) for c in sorted(gone)]
     used: set[int] = set()
     found = hidden = 0
-    for at in where:
+    for at, kind in where:
         near = [
             k for k, c in enumerate(ch.changes)
             if c.change in ("removed", "not_observed") and k not in used
-            and float(np.linalg.norm(c.location - at)) < 0.15
+            and c.kind == kind and float(np.linalg.norm(c.location - at)) < 0.5
         ]  # fmt: skip
         if near:
             used.add(near[0])
