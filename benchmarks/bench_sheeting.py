@@ -16,7 +16,15 @@ pack and scored against the truth:
 - ``false_critical``: critical findings (the scenes have no defect, so every one is false);
 - ``too_long``: report ledgers, guardrails and transoms longer than the truth's longest member
   (plus 5 cm);
-- tube F1 over the observable truth (:func:`scaffscan.evaluate.evaluate`).
+- tube F1 over the observable truth (:func:`scaffscan.evaluate.evaluate`);
+- sheets: the truth's sheets the scan shows (at least ``SHEET_SEEN`` m2 of 10 cm cells in the
+  sheet's outline holding a point within 3 cm of its plane: the smallest surface the detector
+  is asked for; an end sheet behind the front one may show less) against the report's
+  ``sheeting`` components. Sheets that touch edge to edge in one plane (a gap of at most
+  ``SHEET_TOUCH``) are one region for this, as no scan can tell them apart. A region is found
+  where one report sheet, in its plane (normals within 18 degrees, 0.3 m off it at most),
+  covers at least half of its seen cells and lies at least half inside it (one report sheet
+  finds one region); a report sheet lying at least half inside no region is false.
 
 The first case is the issue's: a tarp over the two middle bays of a four-bay scaffold, edges on
 the upright lines, scanned from the front only. ``TUNED`` cases are those the thresholds were set
@@ -32,6 +40,7 @@ held-out case, and the bad input). Writes ``results/bench_sheeting.json`` and ``
 from __future__ import annotations
 
 import argparse
+import itertools
 import json
 import sys
 import time
@@ -45,7 +54,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _provenance import command_line, json_default, report_header, src_state
 from scaffscan.evaluate import evaluate, points_per_component
-from scaffscan.model import ComponentKind, ScaffoldModel, Tube
+from scaffscan.model import Board, ComponentKind, ScaffoldModel, Tube
 from scaffscan.pipeline import inspect
 from scaffscan.rules import CheckParams
 from scaffscan.synth import (
@@ -59,6 +68,11 @@ from scaffscan.synth import (
 
 RESULTS = Path(__file__).resolve().parent / "results"
 RESOLUTION_DEG = 0.1
+SHEET_SEEN = 1.0
+"""Square metres of a truth sheet the scan must show for it to be scored."""
+SHEET_TOUCH = 0.1
+"""Truth sheets in one plane this close (metres) edge to edge are one region."""
+_SHEET_CELL = 0.1
 
 
 @dataclass(frozen=True)
@@ -154,6 +168,110 @@ def _match_bay(tb: Any, bays: Any) -> Any:
     return None
 
 
+def _plane(outline: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """A vertical rectangle's origin (3,), unit horizontal direction u and unit normal n."""
+    p0 = np.asarray(outline[0], dtype=np.float64)
+    d = np.asarray(outline[1], dtype=np.float64) - p0
+    d[2] = 0.0
+    u = d / max(float(np.linalg.norm(d)), 1e-12)
+    return p0, u, np.array([-u[1], u[0], 0.0])
+
+
+def _rect(outline: np.ndarray, p0: np.ndarray, u: np.ndarray) -> tuple[float, float, float, float]:
+    """(s0, s1, z0, z1) of a vertical rectangle along u from p0."""
+    s = (np.asarray(outline, dtype=np.float64) - p0) @ u
+    z = np.asarray(outline, dtype=np.float64)[:, 2]
+    return float(s.min()), float(s.max()), float(z.min()), float(z.max())
+
+
+def _cells(r: tuple[float, float, float, float]) -> set[tuple[int, int]]:
+    c = _SHEET_CELL
+    i0, i1 = int(np.floor(r[0] / c)), int(np.ceil(r[1] / c))
+    j0, j1 = int(np.floor(r[2] / c)), int(np.ceil(r[3] / c))
+    return {(i, j) for i in range(i0, i1) for j in range(j0, j1)}
+
+
+def score_sheets(
+    records: list[dict[str, Any]], found: list[np.ndarray], xyz: np.ndarray
+) -> dict[str, Any]:
+    """The truth sheets' regions the scan shows, and which report sheets find them (see the
+    module notes). ``records`` the truth's ``metadata["sheeting"]``, ``found`` the report
+    sheets' corners (4, 3), ``xyz`` the scan, all in one frame."""
+    outlines = [np.asarray(r["outline"], dtype=np.float64) for r in records]
+    # regions: sheets in one plane touching edge to edge
+    parent = list(range(len(outlines)))
+
+    def root(i: int) -> int:
+        while parent[i] != i:
+            i = parent[i]
+        return i
+
+    for i, j in itertools.combinations(range(len(outlines)), 2):
+        p0, u, n = _plane(outlines[i])
+        _, u2, _ = _plane(outlines[j])
+        if abs(float(u @ u2)) < 0.99 or abs(float((outlines[j][0] - p0) @ n)) > 0.05:
+            continue
+        a, b = _rect(outlines[i], p0, u), _rect(outlines[j], p0, u)
+        gap = max(a[0] - b[1], b[0] - a[1])
+        if gap <= SHEET_TOUCH and min(a[3], b[3]) > max(a[2], b[2]):
+            parent[root(j)] = root(i)
+    groups: dict[int, list[int]] = {}
+    for i in range(len(outlines)):
+        groups.setdefault(root(i), []).append(i)
+    regions = []
+    unseen = 0
+    for members in groups.values():
+        p0, u, n = _plane(outlines[members[0]])
+        cells: set[tuple[int, int]] = set()
+        seen: set[tuple[int, int]] = set()
+        for i in members:
+            r = _rect(outlines[i], p0, u)
+            cells |= _cells(r)
+            q = xyz - p0
+            on = (
+                (np.abs(q @ n) <= 0.03)
+                & (q @ u >= r[0])
+                & (q @ u <= r[1])
+                & (xyz[:, 2] >= r[2])
+                & (xyz[:, 2] <= r[3])
+            )
+            ij = np.floor(np.column_stack([q[on] @ u, xyz[on, 2]]) / _SHEET_CELL).astype(int)
+            seen |= {(int(a), int(b)) for a, b in ij}
+        seen &= cells
+        if len(seen) * _SHEET_CELL**2 < SHEET_SEEN:
+            unseen += 1
+            continue
+        regions.append((p0, u, n, cells, seen))
+    pairs = []
+    inside_any = [False] * len(found)
+    for j, corners in enumerate(found):
+        _, uf, _ = _plane(corners)
+        for k, (p0, u, n, cells, seen) in enumerate(regions):
+            centre = np.asarray(corners, dtype=np.float64).mean(axis=0)
+            if abs(float(uf @ u)) < 0.95 or abs(float((centre - p0) @ n)) > 0.3:
+                continue
+            fc = _cells(_rect(corners, p0, u))
+            inside = len(fc & cells) / max(len(fc), 1)
+            cover = len(fc & seen) / max(len(seen), 1)
+            if inside >= 0.5:
+                inside_any[j] = True
+                if cover >= 0.5:
+                    pairs.append((cover, j, k))
+    used_f: set[int] = set()
+    used_r: set[int] = set()
+    for _, j, k in sorted(pairs, reverse=True):
+        if j not in used_f and k not in used_r:
+            used_f.add(j)
+            used_r.add(k)
+    return {
+        "sheets_truth": len(regions),
+        "sheets_unseen": unseen,
+        "sheets_found": len(found),
+        "sheets_matched": len(used_r),
+        "sheets_false": sum(1 for v in inside_any if not v),
+    }
+
+
 def run_case(case: Case) -> dict[str, Any]:
     t0 = time.perf_counter()
     model = generate_scaffold(
@@ -192,7 +310,13 @@ def run_case(case: Case) -> dict[str, Any]:
     ]
     ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
     tube = ev.scores["tube"]
-    sheets_found = len(report.model.of_kind(ComponentKind.SHEETING))
+    found_sheets = [
+        np.asarray(c.shape.corners, dtype=np.float64)
+        for c in report.model.of_kind(ComponentKind.SHEETING)
+        if isinstance(c.shape, Board)
+    ]
+    sheet_score = score_sheets(truth.metadata.get("sheeting", []), found_sheets, cloud.xyz)
+    sheets_found = len(found_sheets)
     rec: dict[str, Any] = {
         "case": case.name,
         "plan": case.plan,
@@ -209,8 +333,8 @@ def run_case(case: Case) -> dict[str, Any]:
         "tube_fp": tube.fp,
         "tube_fn": tube.fn,
         "tube_f1": tube.f1,
-        "sheets_truth": len(sheets),
-        "sheets_found": sheets_found,
+        "sheets_drawn": len(sheets),
+        **sheet_score,
         "summary": report.extra["status"]["summary"],
         "judged": report.extra["status"].get("judged"),
         "notes": report.extra.get("notes", []),
@@ -241,6 +365,13 @@ def pool(records: list[dict[str, Any]]) -> dict[str, Any]:
         "false_critical": sum(r["false_critical"] for r in records),
         "too_long": sum(len(r["too_long"]) for r in records),
         "tube_f1": 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else None,
+        "sheets": sum(r["sheets_truth"] for r in records),
+        "sheet_recall": (
+            sum(r["sheets_matched"] for r in records) / sum(r["sheets_truth"] for r in records)
+            if sum(r["sheets_truth"] for r in records)
+            else None
+        ),
+        "sheets_false": sum(r["sheets_false"] for r in records),
     }
 
 
@@ -262,19 +393,21 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
             command=command_line("bench_sheeting.py", sys.argv[1:]),
         ),
         "",
-        "| set | cases | bays in report | sheeted bays ok | false critical | too long | tube F1 |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| set | cases | bays in report | sheeted bays ok | false critical | too long | tube F1 | "
+        "sheet recall | false sheets |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, g in groups.items():
         lines.append(
             f"| {name} | {g['cases']} | {_f(g['bays_in_report'])} | {_f(g['sheeted_ok'])} "
             f"({g['sheeted_bays']}) | {g['false_critical']} | {g['too_long']} | "
-            f"{_f(g['tube_f1'])} |"
+            f"{_f(g['tube_f1'])} | {_f(g['sheet_recall'])} ({g['sheets']}) | "
+            f"{g['sheets_false']} |"
         )
     lines += [
         "",
         "| case | plan | bays truth/report/found | sheeted ok | critical | too long | "
-        "tube F1 | sheets truth/found | inspect s |",
+        "tube F1 | sheets seen/found/false (unseen) | inspect s |",
         "| --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in records:
@@ -282,7 +415,8 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
             f"| {r['case']} | {r['plan']} | {r['n_bays_truth']}/{r['n_bays_report']}/"
             f"{r['bays_in_report']} | {r['sheeted_ok']}/{r['sheeted']} | "
             f"{', '.join(r['critical']) or 0} | {r['too_long'] or 0} | {_f(r['tube_f1'])} | "
-            f"{r['sheets_truth']}/{r['sheets_found']} | {r['inspect_s']} |"
+            f"{r['sheets_truth']}/{r['sheets_matched']}/{r['sheets_false']} "
+            f"({r['sheets_unseen']}) | {r['inspect_s']} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -312,7 +446,8 @@ def main(argv: list[str] | None = None) -> int:
                 f"{name:9} {case.name:24} bays {rec['bays_in_report']}/{rec['n_bays_truth']} "
                 f"sheeted ok {rec['sheeted_ok']}/{rec['sheeted']} critical "
                 f"{rec['false_critical']} too long {len(rec['too_long'])} "
-                f"tube F1 {_f(rec['tube_f1'])} ({rec['inspect_s']} s)",
+                f"tube F1 {_f(rec['tube_f1'])} sheets {rec['sheets_matched']}/"
+                f"{rec['sheets_truth']} false {rec['sheets_false']} ({rec['inspect_s']} s)",
                 flush=True,
             )
     groups = {k: pool(v) for k, v in records.items() if k != "bad_input"}
@@ -334,9 +469,11 @@ def main(argv: list[str] | None = None) -> int:
     print(
         f"bench_sheeting: tuned bays {_f(t.get('bays_in_report'))} sheeted-ok "
         f"{_f(t.get('sheeted_ok'))} critical {t.get('false_critical')} too-long "
-        f"{t.get('too_long')} F1 {_f(t.get('tube_f1'))} | held-out bays "
+        f"{t.get('too_long')} F1 {_f(t.get('tube_f1'))} sheets {_f(t.get('sheet_recall'))} | "
+        f"held-out bays "
         f"{_f(h.get('bays_in_report'))} sheeted-ok {_f(h.get('sheeted_ok'))} critical "
-        f"{h.get('false_critical')} too-long {h.get('too_long')} F1 {_f(h.get('tube_f1'))} | "
+        f"{h.get('false_critical')} too-long {h.get('too_long')} F1 {_f(h.get('tube_f1'))} "
+        f"sheets {_f(h.get('sheet_recall'))} | "
         f"bad input ok {doc['bad_input_ok']}"
     )
     return 0

@@ -68,9 +68,17 @@ def test_a_scan_that_is_all_sheeting_is_never_an_empty_safe(tmp_path: Path) -> N
         Sheeting(x=(0.0, max(ys) + 0.3), face="start"),
         Sheeting(x=(0.0, max(ys) + 0.3), face="end"),
     ]
-    report, _ = _scan(3, sheets, 7, 0.15)
+    report, site = _scan(3, sheets, 7, 0.15)
     status = report.extra["status"]
     assert status["summary"]["safe"] == 0
+    # every bay is placed behind the sheets, at its place, and none is judged
+    truth = site.model  # type: ignore[attr-defined]
+    assert len(report.model.bays) == len(truth.bays)
+    for tb in truth.bays:
+        d = [np.abs(b.centre[:2] - tb.centre[:2]) for b in report.model.bays]
+        assert any(x <= 0.25 * tb.length and y <= 0.2 for x, y in d)
+    assert status["summary"]["not_observed"] == len(truth.bays)
+    assert any("placed behind" in n for n in report.extra["notes"])
     assert status["judged"]["hidden_by"]
     assert report.model.of_kind(ComponentKind.SHEETING)
     assert any("sheeting" in n for n in report.extra["notes"])

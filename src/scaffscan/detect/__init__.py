@@ -17,6 +17,7 @@ from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_li
 from scaffscan.detect._role_grid import facade_frame
 from scaffscan.detect._role_params import RoleParams
 from scaffscan.detect._roles import assign_roles
+from scaffscan.detect._sheet_bays import SheetBayParams, SheetBays, bays_behind_sheets
 from scaffscan.detect._sheeting import sheeting_components
 from scaffscan.detect._stair_params import StairParams
 from scaffscan.detect._stairs import detect_stairs, fill_stairs, stair_doubts
@@ -42,6 +43,8 @@ __all__ = [
     "Levelled",
     "PlatformParams",
     "RoleParams",
+    "SheetBayParams",
+    "SheetBays",
     "StairParams",
     "Surface",
     "SurfaceParams",
@@ -50,6 +53,7 @@ __all__ = [
     "TubeParams",
     "assign_roles",
     "base_jacks",
+    "bays_behind_sheets",
     "complete_bays",
     "deck_coverage",
     "detect_base_plates",

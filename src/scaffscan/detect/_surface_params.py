@@ -39,6 +39,13 @@ class SurfaceParams:
     fill: float = 0.5
     """A surface's cells cover at least this fraction of the rectangle its extent spans: a
     sheet is solid, two stair stringers crossing in one plane are not."""
+    band_cells: int = 4
+    """Fewest coplanar planar cells worth a plane..."""
+    band_width: float = 0.3
+    """...and the smallest extent of their points both ways in the plane, metres (a toe-board
+    is 0.15 m tall). A group smaller than the smallest surface still counts (debris netting:
+    the bands between the rails and ledgers seen through it); the connected piece of the plane
+    it grows into must be a surface."""
     tol_sigmas: float = 2.5
     """Points within this many rms of a surface's plane are on it..."""
     min_tol: float = 0.01

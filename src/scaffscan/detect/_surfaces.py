@@ -8,11 +8,14 @@ tube and board detectors never see them (the building wall is already gone: ``le
 
 Method: cells of ``cell`` metres; a cell is planar where its points' covariance has one small
 and two large spreads and its normal is horizontal; neighbouring planar cells that are coplanar
-join into surfaces; a surface counts when it covers ``min_area`` and is at least ``min_width``
-wide in both directions of its plane and solid (a stair stringer or a toe-board is one long
-narrow strip, and two crossing stringers are no surface either);
-every point within a few noise widths of such a surface, in its cells or the cells next to them
-(the corners where two surfaces meet), is masked.
+join into planes (at least ``SurfaceParams.band_cells`` cells spanning ``band_width`` both
+ways: the bands of debris netting between the rails seen through it are planes too), planes in
+one plane join, and each grows over its plane into connected pieces (two sheets in one plane
+with a gap between them are two); a piece is a surface when its cells cover ``min_area``, it
+is at least ``min_width`` wide and tall, and solid (a stair stringer or a toe-board is one long
+narrow strip, and two crossing stringers are no surface either); every point within a few
+noise widths of such a surface, in its cells or the cells next to them (the corners where two
+surfaces meet), is masked.
 """
 
 from __future__ import annotations
@@ -115,7 +118,7 @@ def mask_surfaces(
     *,
     cell: float = 0.2,
     min_area: float = 1.0,
-    min_width: float = 0.6,
+    min_width: float = 0.4,
     params: SurfaceParams | None = None,
 ) -> BoolArray:
     """Points on large vertical surfaces (sheeting, hoarding, cabin walls): see the module notes.
@@ -129,8 +132,9 @@ def mask_surfaces(
     min_area : float
         Smallest surface, square metres.
     min_width : float
-        Smallest extent of a surface across its longest direction in its plane, metres
-        (measured as sqrt(12) standard deviations of its cells).
+        Smallest extent of a surface in its plane, both ways, metres (from the 2nd to the
+        98th percentile of its points; a narrow sheet, the part of an end sheet seen past the
+        front one).
     params : SurfaceParams, optional
         The inner thresholds (planar cells, coplanar neighbours, solidity, the band masked);
         ``SurfaceParams()`` where ``None``.
@@ -164,7 +168,7 @@ def find_surfaces(
     *,
     cell: float = 0.2,
     min_area: float = 1.0,
-    min_width: float = 0.6,
+    min_width: float = 0.4,
     params: SurfaceParams | None = None,
 ) -> list[Surface]:
     """The large vertical surfaces of :func:`mask_surfaces`, one :class:`Surface` each, with
@@ -189,18 +193,18 @@ def find_surfaces(
         return found
     cs = _Cells.of(xyz, cell)
     idx, normal = _planar_cells(cs, prm)
-    if len(idx) < min_area / cell**2:
+    if len(idx) < prm.band_cells:
         return found
     label, n_comp = _join_coplanar(cs, idx, normal, cell, prm)
     sizes = np.bincount(label, minlength=n_comp)
     planes: list[tuple[IntArray, FloatArray, float, float]] = []
-    for g in np.nonzero(sizes * cell**2 >= min_area)[0]:
+    for g in np.nonzero(sizes >= prm.band_cells)[0]:
         members = idx[label == g]
-        got = _surface_points(cs, members, xyz, cell=cell, min_width=min_width, prm=prm)
+        got = _surface_points(cs, members, xyz, cell=cell, min_width=prm.band_width, prm=prm)
         if got is not None:
             planes.append(got)
     for hit, n, rms, tol in _coplanar_groups(xyz, planes):
-        found.append(_grown(xyz, hit, n, rms, tol, cell))
+        found += _pieces(xyz, hit, n, rms, tol, cell, min_area, min_width, prm)
     return _distinct(found, len(xyz))
 
 
@@ -233,13 +237,26 @@ def _coplanar_groups(
     return out
 
 
-def _grown(
-    xyz: FloatArray, hit: IntArray, n: FloatArray, rms: float, tol: float, cell: float
-) -> Surface:
-    """The surface of points ``hit`` grown over its plane: every point within ``tol`` of the
-    plane in a cell (``cell`` square, in the plane) connected to the surface's own cells
-    through cells holding such points. A toe-board or rail standing just inside a sheet
-    spoils the planar cells along its row, which would cut the sheet into bands."""
+def _pieces(
+    xyz: FloatArray,
+    hit: IntArray,
+    n: FloatArray,
+    rms: float,
+    tol: float,
+    cell: float,
+    min_area: float,
+    min_width: float,
+    prm: SurfaceParams,
+) -> list[Surface]:
+    """The surface of points ``hit`` grown over its plane, one :class:`Surface` per connected
+    piece: every point within ``tol`` of the plane in a cell (``cell`` square, in the plane)
+    connected to the surface's own cells through cells holding such points. A toe-board or
+    rail standing just inside a sheet (or seen through netting) spoils the planar cells along
+    its row, which would cut the sheet into bands; two sheets in one plane with a gap between
+    them are two pieces. A piece counts where its cells cover ``min_area``, it spans
+    ``min_width`` both ways and is solid (``SurfaceParams.fill``); the
+    points of the pieces that do not go with the nearest piece that does (masked, outside
+    its outline)."""
     centre = xyz[hit].mean(axis=0)
     near = np.flatnonzero(np.abs((xyz - centre) @ n) <= tol)
     u = np.array([-n[1], n[0], 0.0])
@@ -265,11 +282,57 @@ def _grown(
     r, c = np.concatenate(rows), np.concatenate(cols)
     graph = coo_matrix((np.ones(len(r)), (r, c)), shape=(len(cells), len(cells)))
     _, label = connected_components(graph, directed=False)
-    keep_labels = np.unique(label[seed & occupied])
-    keep_cell = np.isin(label, keep_labels) & (occupied | seed)
-    on[near[keep_cell[inverse]]] = True
-    points: IntArray = np.flatnonzero(on)
-    return Surface(points, _outline(xyz[points], n), n, rms)
+    keep_cell = occupied | seed
+    kept: list[IntArray] = []
+    is_near = np.zeros(len(xyz), dtype=bool)
+    is_near[near] = True
+    rest: list[IntArray] = [hit[~is_near[hit]]]
+    for lab in np.unique(label[seed & occupied]):
+        mine = keep_cell & (label == lab)
+        pts = near[mine[inverse]]
+        if _solid_piece(xyz[pts], u, int(mine.sum()), cell, min_area, min_width, prm.fill):
+            kept.append(pts)
+        else:
+            rest.append(pts)
+    if not kept:
+        return []
+    lo = np.array([float((xyz[k] @ u).min()) for k in kept])
+    hi = np.array([float((xyz[k] @ u).max()) for k in kept])
+    parts = list(kept)
+    for pts in rest:  # a scrap of the plane goes with the piece nearest along it
+        if len(pts) == 0:
+            continue
+        s = float(np.median(xyz[pts] @ u))
+        j = int(np.argmin(np.maximum(np.maximum(lo - s, s - hi), 0.0)))
+        parts[j] = np.concatenate([parts[j], pts])
+    out = []
+    for k, pp in zip(kept, parts, strict=True):
+        mask = np.zeros(len(xyz), dtype=bool)
+        mask[pp] = True
+        out.append(Surface(np.flatnonzero(mask), _outline(xyz[k], n), n, rms))
+    return out
+
+
+def _solid_piece(
+    pts: FloatArray,
+    u: FloatArray,
+    n_cells: int,
+    cell: float,
+    min_area: float,
+    min_width: float,
+    fill: float,
+) -> bool:
+    """Whether a piece of a plane (its points ``pts``, horizontal direction ``u``, ``n_cells``
+    occupied cells) is a surface: ``min_area`` of cells, ``min_width`` wide and tall (the
+    2nd to 98th percentiles of its points) and solid."""
+    if n_cells * cell**2 < min_area:
+        return False
+    s = pts @ u
+    width = float(np.percentile(s, 98) - np.percentile(s, 2))
+    height = float(np.percentile(pts[:, 2], 98) - np.percentile(pts[:, 2], 2))
+    if min(width, height) < min_width:
+        return False
+    return n_cells * cell**2 >= fill * (width + cell) * (height + cell)
 
 
 _GROW_MIN_POINTS = 3

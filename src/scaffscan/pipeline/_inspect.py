@@ -21,6 +21,7 @@ from scaffscan.detect import (
     TubeFit,
     assign_roles,
     base_jacks,
+    bays_behind_sheets,
     complete_bays,
     detect_base_plates,
     detect_bays,
@@ -424,6 +425,15 @@ def _detect(
     bays, members = detect_bays(members, ground_z=lev.ground_z)
     grid = complete_bays(bays, members, sheets=sheets, cloud=scaffold.xyz)
     bays, members = grid.bays, grid.components
+    grid_notes, placed = grid.notes, grid.placed
+    if not bays and sheets:  # all sheeting: the bays stand behind it, none judged
+        behind = bays_behind_sheets(
+            sheets,
+            ground_z=lev.ground_z,
+            wall_y=wall_y,
+            ground_xy=lev.cloud.xyz[lev.masks["ground"], :2],
+        )
+        bays, grid_notes, placed = behind.bays, behind.notes, behind.placed
     if heads is None:
         inferred = infer_stations(scaffold, bays)
         heads = inferred if len(inferred) else None
@@ -450,8 +460,8 @@ def _detect(
         members,
         bays,
         (*base_plates, *platforms, *toe_boards, *stairs, *sheets),
-        grid.notes,
-        grid.placed,
+        grid_notes,
+        placed,
         tuple(doubts),
     )
 
@@ -497,7 +507,7 @@ def _extraction_notes(label: str, found: _Found) -> list[str]:
             f"; sheeting ({', '.join(c.id for c in sheets)}, {area:.1f} m2) hides what stands "
             "behind it: nothing there is judged; inspect it in person"
         )
-    if not any(c.kind == "upright" for c in found.members):
+    if not any(c.kind == "upright" for c in found.members) and not found.placed:
         return [
             f"{label}: no upright found, so no scaffold was extracted; if the cloud is in feet "
             f"or inches, pass --units ft or --units in{hide}"
