@@ -254,9 +254,9 @@ def _pieces(
     rail standing just inside a sheet (or seen through netting) spoils the planar cells along
     its row, which would cut the sheet into bands; two sheets in one plane with a gap between
     them are two pieces. A piece counts where its cells cover ``min_area``, it spans
-    ``min_width`` both ways and is solid (``SurfaceParams.fill``); the
-    points of the pieces that do not go with the nearest piece that does (masked, outside
-    its outline)."""
+    ``min_width`` both ways and is solid (``SurfaceParams.fill``); the points of a piece
+    that is not, two cells or less beside one that is, go with it (masked, outside its
+    outline)."""
     centre = xyz[hit].mean(axis=0)
     near = np.flatnonzero(np.abs((xyz - centre) @ n) <= tol)
     u = np.array([-n[1], n[0], 0.0])
@@ -299,12 +299,14 @@ def _pieces(
     lo = np.array([float((xyz[k] @ u).min()) for k in kept])
     hi = np.array([float((xyz[k] @ u).max()) for k in kept])
     parts = list(kept)
-    for pts in rest:  # a scrap of the plane goes with the piece nearest along it
+    for pts in rest:  # a scrap of the plane beside a piece goes with it
         if len(pts) == 0:
             continue
         s = float(np.median(xyz[pts] @ u))
-        j = int(np.argmin(np.maximum(np.maximum(lo - s, s - hi), 0.0)))
-        parts[j] = np.concatenate([parts[j], pts])
+        gap = np.maximum(np.maximum(lo - s, s - hi), 0.0)
+        j = int(np.argmin(gap))
+        if gap[j] <= 2 * cell:
+            parts[j] = np.concatenate([parts[j], pts])
     out = []
     for k, pp in zip(kept, parts, strict=True):
         mask = np.zeros(len(xyz), dtype=bool)
@@ -324,7 +326,9 @@ def _solid_piece(
 ) -> bool:
     """Whether a piece of a plane (its points ``pts``, horizontal direction ``u``, ``n_cells``
     occupied cells) is a surface: ``min_area`` of cells, ``min_width`` wide and tall (the
-    2nd to 98th percentiles of its points) and solid."""
+    2nd to 98th percentiles of its points) and solid: its points fill ``fill`` of its
+    rectangle in half cells (a sheet or netting fills it all; the face of a frame, its rails,
+    toe-boards and uprights crossing one plane, fills a third)."""
     if n_cells * cell**2 < min_area:
         return False
     s = pts @ u
@@ -332,7 +336,12 @@ def _solid_piece(
     height = float(np.percentile(pts[:, 2], 98) - np.percentile(pts[:, 2], 2))
     if min(width, height) < min_width:
         return False
-    return n_cells * cell**2 >= fill * (width + cell) * (height + cell)
+    half = cell / 2
+    i = np.floor((s - s.min()) / half).astype(np.int64)
+    j = np.floor((pts[:, 2] - pts[:, 2].min()) / half).astype(np.int64)
+    grid = np.zeros((int(i.max()) + 1, int(j.max()) + 1), dtype=bool)
+    grid[i, j] = True
+    return int(grid.sum()) * half**2 >= fill * (width + half) * (height + half)
 
 
 _GROW_MIN_POINTS = 3
