@@ -31,7 +31,8 @@ the upright lines, scanned from the front only. ``TUNED`` cases are those the th
 on; ``HELD_OUT`` cases (other seeds and layouts) were never looked at while tuning; both are
 reported apart. The bad-input case is a scan that is all sheeting (the scaffold behind an opaque
 sheet on every face and the front, seen by no ray): the report must hold no ``safe`` bay, say
-why in its notes and name the sheeting.
+why in its notes and name the sheeting; its columns say how many of the truth's bays the bays
+placed behind the sheets stand at (all ``not_observed``).
 
 Run: ``python benchmarks/bench_sheeting.py`` (``--quick``: the issue's case, one tuned and one
 held-out case, and the bad input). Writes ``results/bench_sheeting.json`` and ``.md``.
