@@ -441,3 +441,42 @@ def test_a_long_bay_whose_ledgers_were_seen_in_part_is_not_observed_not_oversize
 
     assert outer_seen(0.95) == [("oversized_bay", bay)]
     assert outer_seen(0.5) == [("not_observed", bay)]  # an upright between may be hidden
+
+
+@pytest.mark.parametrize("seed", [5, 11])
+def test_a_stair_seen_too_little_to_report_makes_its_bay_not_observed_not_missing(seed):
+    truth = generate_scaffold(n_bays=3, n_lifts=2, jitter=JITTER, rng=seed)
+    stairs = [c for c in truth.components if c.kind == ComponentKind.STAIR]
+    assert stairs
+    gone = {c.id for c in stairs}
+    bay = stairs[0].bay
+    # the detector found no flight (too few treads seen): no stair, the bay without one
+    unseen = replace(
+        truth,
+        components=tuple(c for c in truth.components if c.id not in gone),
+        bays=tuple(replace(b, stair=None) for b in truth.bays),
+    )
+    blind = check_rules(unseen, PACKS["en"])
+    assert {f.defect for f in blind.findings if f.bay == bay} >= {"missing_platform"}
+    assert "no_access" in {f.defect for f in blind.findings}
+    # with the place in doubt noted, nothing a stair bay does not need is called missing
+    doubts = [
+        {"bay": c.bay, "lift": c.lift, "n_points": 300, "n_treads_seen": 3, "n_steps": 9}
+        for c in stairs
+    ]
+    doubted = replace(unseen, metadata={**unseen.metadata, "stair_doubts": doubts})
+    a = check_rules(doubted, PACKS["en"])
+    in_bay = [f for f in a.findings if f.bay == bay]
+    assert in_bay
+    assert {f.defect for f in in_bay} == {"not_observed"}
+    assert all("treads made out" in f.message for f in in_bay)
+    access = [f for f in a.findings if f.rule == "access"]
+    assert access
+    assert {f.defect for f in access} == {"not_observed"}
+    assert {s.bay: s.status.value for s in a.bays}[bay] == "not_observed"
+    # the other bays keep their checks: a toe-board taken away elsewhere is still missing
+    other = next(b.id for b in truth.bays if b.id != bay)
+    hurt = inject_defect(doubted, "missing_toe_board", rng=1, bay=other, side="outer")
+    assert ("missing_toe_board", other) in {
+        (f.defect, f.bay) for f in check_rules(hurt, PACKS["en"]).findings
+    }

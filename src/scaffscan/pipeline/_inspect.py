@@ -286,6 +286,15 @@ def inspect(
             "n_tubes_fitted": len(found.tubes),
             "units": units,
             **({"placed_bays": list(found.placed)} if found.placed else {}),
+            **(
+                {
+                    "stair_doubts": [
+                        {k: int(v) if k != "bay" else v for k, v in d.items()} for d in found.doubts
+                    ]
+                }
+                if found.doubts
+                else {}
+            ),
         },
     )
     model = local.transformed(lev.to_input)

@@ -15,6 +15,7 @@ import numpy as np
 
 from scaffscan.model import ComponentKind, Finding, Stair
 from scaffscan.rules._base import Rule, Scene, about, finding, register
+from scaffscan.rules._evidence import stair_doubt
 from scaffscan.rules._limit import Limit
 
 __all__ = ["Access", "StairRise"]
@@ -104,6 +105,21 @@ class Access(Rule):
             z = float(np.mean([next(lf.z for lf in b.lifts if lf.lift == lift) for b in at]))
             loc = [*np.mean([b.centre[:2] for b in at], axis=0), z]
             unseen = [b.id for b in at if not scene.observed(b, lift)]
+            doubt = stair_doubt(scene, lift=lift)
+            if doubt is not None:
+                yield finding(
+                    self,
+                    limit,
+                    defect="not_observed",
+                    location=loc,
+                    lift=lift,
+                    message=(
+                        f"lift {lift}: no stair found to it, but points in bay {doubt['bay']} "
+                        f"fall like one ({doubt['n_treads_seen']} of {doubt['n_steps']} treads "
+                        "made out); access not checked"
+                    ),
+                )
+                continue
             if unseen:
                 yield finding(
                     self,

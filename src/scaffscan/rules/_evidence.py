@@ -9,7 +9,7 @@ stand where the component would be but none was resolved from them). The thresho
 
 from __future__ import annotations
 
-from typing import cast
+from typing import Any, cast
 
 import numpy as np
 
@@ -22,6 +22,7 @@ __all__ = [
     "behind_sheeting",
     "part_unseen",
     "sheeted",
+    "stair_doubt",
     "stands_there",
     "unresolved_finding",
     "unseen_finding",
@@ -38,6 +39,20 @@ def behind_sheeting(scene: Scene, bay: Bay, lift: int) -> bool:
         kind == "outer" and sheeted(scene, a, b, deck - 0.3, deck + 0.3) >= scene.params.rest_seen
         for (a, b), kind in zip(sides.edges, sides.kinds, strict=True)
     )
+
+
+def stair_doubt(
+    scene: Scene, bay_id: str | None = None, lift: int | None = None
+) -> dict[str, Any] | None:
+    """A place where points fall like a stair's but too few to report one
+    (``model.metadata["stair_doubts"]``, each ``{"bay", "lift", "n_treads_seen", "n_steps"}``),
+    in bay ``bay_id`` (any bay when None) reaching ``lift`` (any lift when None); None if there
+    is none. A stair may stand there: what a stair bay does not need (a toe-board, a deck) and
+    whether a stair reaches that lift are not observed, not missing."""
+    for d in scene.model.metadata.get("stair_doubts", ()):
+        if (bay_id is None or d.get("bay") == bay_id) and (lift is None or d.get("lift") == lift):
+            return cast(dict[str, Any], d)
+    return None
 
 
 def sheeted(scene: Scene, a: np.ndarray, b: np.ndarray, z0: float, z1: float) -> float:

@@ -13,7 +13,13 @@ from typing import cast
 
 from scaffscan.model import Board, ComponentKind, Finding, Severity
 from scaffscan.rules._base import Rule, Scene, Side, about, finding, register
-from scaffscan.rules._evidence import part_unseen, stands_there, unresolved_finding, unseen_finding
+from scaffscan.rules._evidence import (
+    part_unseen,
+    stair_doubt,
+    stands_there,
+    unresolved_finding,
+    unseen_finding,
+)
 from scaffscan.rules._limit import Limit
 from scaffscan.rules._sides import (
     rails_along,
@@ -250,6 +256,21 @@ class ToeBoardPresent(Rule):
                     if cov is not None:
                         yield unresolved_finding(
                             self, limit, scene, bay, lf.lift, "toe_board", side, cov
+                        )
+                        continue
+                    doubt = stair_doubt(scene, bay.id)
+                    if doubt is not None:  # a stair bay, perhaps: it needs no toe-board
+                        yield finding(
+                            self,
+                            limit,
+                            defect="not_observed",
+                            location=side_point(bay, a, b, scene.deck_z(bay, lf.lift)),
+                            bay=bay.id,
+                            lift=lf.lift,
+                            message=f"bay {bay.id} lift {lf.lift}: no toe-board on the "
+                            f"{side_name(side)}, but points in the bay fall like a stair's "
+                            f"({doubt['n_treads_seen']} of {doubt['n_steps']} treads made out), "
+                            "which needs none; not checked: rescan or inspect it in person",
                         )
                         continue
                     yield finding(
