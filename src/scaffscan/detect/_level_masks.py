@@ -4,6 +4,8 @@ objects, low and away from the scaffold's footprint), from connected clusters of
 
 from __future__ import annotations
 
+import itertools
+
 import numpy as np
 
 from scaffscan.detect._level_geometry import _dilate, _grid_index
@@ -46,7 +48,7 @@ def _masks(
                 prm.wall_sigmas * wall_rms + prm.wall_tol_pad, prm.wall_tol_min, prm.wall_tol_max
             )
         )
-        wall = p[:, 1] < wall_tol
+        wall = _behind_face(p, z, wall_tol, tol)
     else:
         wall = np.zeros(n, dtype=bool)
     ground = (z < tol) & ~wall & (not no_ground)
@@ -67,6 +69,61 @@ def _masks(
         "clutter": clutter,
         "scaffold": scaffold,
     }
+
+
+_FACE_BIN = 0.25
+"""Plan bins along the wall (x) in which its face is looked for, metres."""
+_FACE_Z_BIN = 0.1
+"""Height bins a face bin's points fill, metres."""
+_FACE_FILL_SHARE = 0.5
+"""A bin shows the face where its points fill this share of the height bins that the fullest
+bin fills (a wall is filled over its height, windows and all; the tubes of a run round the
+corner cross the face's plane at a few heights only)."""
+_FACE_FILL = 1.0
+"""Gaps in the face shorter than this along x (a doorway, a shadow) are the wall's, metres."""
+_FACE_REACH = 0.1
+"""The wall ends this far past its last face bin (its corner: the building's side face stands
+there), metres."""
+
+
+def _behind_face(p: FloatArray, z: FloatArray, wall_tol: float, tol: float) -> BoolArray:
+    """The wall mask: points on or behind the wall's face (y < ``wall_tol``) where, along x, the
+    face is seen; past the building's end (another run round its corner) nothing is the wall.
+
+    The face's extent along x is the set of ``_FACE_BIN`` bins whose points within ``wall_tol``
+    of y = 0, above the ground band, fill ``_FACE_FILL_SHARE`` of the height bins the fullest
+    bin fills; gaps up to ``_FACE_FILL`` filled, reaching ``_FACE_REACH`` past its ends.
+    """
+    behind = p[:, 1] < wall_tol
+    face = behind & (p[:, 1] > -wall_tol) & (z > tol)
+    if not face.any():
+        return behind
+    x0 = float(p[:, 0].min())
+    nb = int((float(p[:, 0].max()) - x0) / _FACE_BIN) + 1
+    idx = np.minimum(((p[:, 0] - x0) / _FACE_BIN).astype(np.int64), nb - 1)
+    zi = np.floor((z[face] - tol) / _FACE_Z_BIN).astype(np.int64)
+    pairs = np.unique(idx[face] * (int(zi.max()) + 1) + zi)
+    filled = np.bincount(pairs // (int(zi.max()) + 1), minlength=nb)
+    seen = filled >= _FACE_FILL_SHARE * filled.max()
+    if seen.all() or not seen.any():
+        return behind
+    on = np.flatnonzero(seen)
+    fill = seen.copy()
+    for a, b in itertools.pairwise(on):
+        if (b - a - 1) * _FACE_BIN <= _FACE_FILL:
+            fill[a:b] = True
+    # the extent's ends, in metres, reach a little past the outermost face point of a bin
+    starts = np.flatnonzero(fill & ~np.r_[False, fill[:-1]])
+    ends = np.flatnonzero(fill & ~np.r_[fill[1:], False])
+    keep = np.zeros(len(p), dtype=bool)
+    fx = p[face, 0]
+    fi = idx[face]
+    for a, b in zip(starts, ends, strict=True):
+        sel = (fi >= a) & (fi <= b)
+        lo, hi = float(fx[sel].min()) - _FACE_REACH, float(fx[sel].max()) + _FACE_REACH
+        keep |= (p[:, 0] >= lo) & (p[:, 0] <= hi)
+    out: BoolArray = behind & keep
+    return out
 
 
 def _plane_z(p: FloatArray, plane: tuple[FloatArray, float] | None) -> FloatArray | float:

@@ -38,6 +38,7 @@ from scaffscan.detect import (
     stair_doubts,
     trim_to_foot,
 )
+from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -50,8 +51,10 @@ from scaffscan.io import (
     write_report,
 )
 from scaffscan.model import (
+    TUBE_KINDS,
     Bay,
     Component,
+    ComponentKind,
     Finding,
     InputInfo,
     ModelSource,
@@ -401,6 +404,10 @@ class _Found:
     """The ids of those bays."""
     doubts: tuple[dict[str, Any], ...] = ()
     """Places with points like a stair's but too few to report one (``stair_doubts``)."""
+    runs: tuple[Run, ...] = ()
+    """The runs, where the scaffold has more than one (each detected in its own frame)."""
+    by_run: dict[str, list[str]] | None = None
+    """The bay ids of each run (``{"1": ["B1", ...], ...}``), where there are several."""
 
 
 def _detect(
@@ -419,6 +426,72 @@ def _detect(
     lift are inferred from a ``station`` field)."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
+    wall = lev.cloud.xyz[lev.masks["wall"]][::_WALL_SAMPLE]
+    runs = find_runs(tubes, wall=wall, wall_y=wall_y)
+    if len(runs) <= 1:
+        return _detect_run(scaffold, lev, tubes, wall_y, rng, tick, surfaces, on_sheets, heads)
+    found: list[_Found] = []
+    for run in runs:
+        sc, lv, tb, hd = _in_run(run, scaffold, lev, tubes, heads)
+        sf = surfaces if run.is_main else None
+        f = _detect_run(sc, lv, tb, run.wall, rng, tick, sf, on_sheets, hd)
+        found.append(f)
+    comps, bays, by_run = merge_runs(
+        [(r, [*f.members, *f.parts], f.bays) for r, f in zip(runs, found, strict=True)]
+    )
+    members = [c for c in comps if c.kind in TUBE_KINDS]
+    parts = sorted(
+        (c for c in comps if c.kind not in TUBE_KINDS), key=lambda c: _PART_ORDER.get(c.kind, 9)
+    )
+    return _Found(
+        tubes,
+        members,
+        tuple(bays),
+        tuple(parts),
+        tuple(n for f in found for n in f.grid_notes),
+        tuple(p for f in found for p in f.placed),
+        tuple(d for f in found for d in f.doubts),
+        runs=tuple(runs),
+        by_run=by_run,
+    )
+
+
+_WALL_SAMPLE = 10
+"""Every so many wall-mask points are looked at for each run's wall."""
+_PART_ORDER = {
+    ComponentKind.BASE_PLATE: 0,
+    ComponentKind.PLATFORM: 1,
+    ComponentKind.TOE_BOARD: 2,
+    ComponentKind.STAIR: 3,
+}
+"""The order of the parts in a model of several runs: base plates, platforms, toe-boards, stairs,
+then sheeting, as one run's."""
+
+
+def _in_run(
+    run: Run, scaffold: PointCloud, lev: Levelled, tubes: list[TubeFit], heads: FloatArray | None
+) -> tuple[PointCloud, Levelled, list[TubeFit], FloatArray | None]:
+    """The scaffold cloud, the levelled scan, the run's tubes and the stations in its frame."""
+    t = run.to_run
+    sc = scaffold.with_xyz(t.apply(scaffold.xyz))
+    lv = replace(lev, cloud=lev.cloud.with_xyz(t.apply(lev.cloud.xyz)))
+    tb = [replace(tubes[i], tube=tubes[i].tube.transformed(t)) for i in run.tubes]
+    return sc, lv, tb, None if heads is None else t.apply(heads)
+
+
+def _detect_run(
+    scaffold: PointCloud,
+    lev: Levelled,
+    tubes: list[TubeFit],
+    wall_y: float | None,
+    rng: RngLike,
+    tick: Progress,
+    surfaces: list[Surface] | None = None,
+    on_sheets: np.ndarray | None = None,
+    heads: FloatArray | None = None,
+) -> _Found:
+    """Roles, bays, platforms, toe-boards, base plates, stairs and sheeting of one straight run
+    from its tubes, in its frame (x along it, +y away from the wall at ``wall_y``)."""
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
     sheets = sheeting_components(surfaces or [], members)
     bays, members = detect_bays(members, ground_z=lev.ground_z)
