@@ -1,11 +1,13 @@
-"""An L-shaped scaffold round a corner: the part not modelled is reported, never called safe."""
+"""An L-shaped scaffold round a corner: both runs modelled, each in its own frame, the corner
+counted once and not reported open."""
 
+import numpy as np
 import pytest
 
 from scaffscan.errors import InvalidInputError
+from scaffscan.evaluate import evaluate, points_per_component
 from scaffscan.io import read_report, write_report
 from scaffscan.pipeline import inspect, simulate
-from scaffscan.report import verdict
 
 
 def _report(plan, seed):
@@ -15,18 +17,47 @@ def _report(plan, seed):
     return s, inspect(s.cloud, stations=s.truth.metadata["stations"])
 
 
+CORNER_REACH = 1.0
+"""Open-side findings this close to the corner standard in plan are at the corner, metres."""
+
+
 @pytest.mark.slow
-def test_l_plan_unmodelled_run_is_reported(tmp_path):
+def test_l_plan_is_modelled_run_by_run(tmp_path):
     scan, report = _report("L", 1)
-    assert len(scan.truth.bays) == 4
-    notes = [n for n in report.extra["notes"] if "outside every bay" in n]
-    assert len(notes) == 1
-    assert "not modelled" in notes[0]
-    assert report.extra["status"]["judged"]["unmodelled_uprights"] >= 2
-    assert verdict(report).verdict != "safe"
-    write_report(report, tmp_path / "report.json")  # the schema takes the new record
+    truth = scan.truth
+    assert len(truth.bays) == 4
+    # every bay of both runs, each within 5 cm of its true place
+    centres = np.array([b.centre[:2] for b in report.model.bays])
+    for b in truth.bays:
+        assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
+    runs = report.model.metadata["runs"]
+    assert sorted(len(v) for v in runs.values()) == [2, 2]
+    assert {c.attrs.get("run") for c in report.model.components} == {1, 2}
+    ev = evaluate(report.model, truth, truth_points=points_per_component(scan.cloud, truth))
+    assert ev.scores["tube"].f1 >= 0.95
+    assert ev.role_accuracy >= 0.95
+    assert ev.scores["platform"].f1 >= 0.95
+    # the corner standard once, no open end reported where the runs meet
+    ups = [
+        {u for b in truth.bays if b.id in ids for u in b.uprights}
+        for ids in truth.metadata["runs"].values()
+    ]
+    corner = truth[next(iter(set.intersection(*ups)))].centre[:2]
+    near = [
+        c for c in report.model.of_kind("upright") if np.linalg.norm(c.centre[:2] - corner) < 0.1
+    ]
+    assert len(near) == 1
+    at_corner = [
+        f
+        for f in report.findings
+        if f.defect in ("missing_guardrail", "missing_toe_board")
+        and np.linalg.norm(f.location[:2] - corner) < CORNER_REACH
+    ]
+    assert at_corner == []
+    assert not [n for n in report.extra["notes"] if "outside every bay" in n]
+    write_report(report, tmp_path / "report.json")  # the schema takes the runs
     back = read_report(tmp_path / "report.json")
-    assert back.extra["status"]["judged"]["unmodelled_uprights"] >= 2
+    assert back.model.metadata["runs"] == runs
 
 
 @pytest.mark.slow

@@ -103,6 +103,10 @@ class Scene:
         A measured value within this of its limit is not reported (the measurement cannot tell).
     params : CheckParams
         The checks' own geometry tolerances and evidence thresholds (the defaults unless given).
+    neighbours : tuple of Bay
+        Bays of other runs of the scaffold (in the same frame), not judged here: an end of this
+        run's bay lying along one of their sides (both its ends within ``shared_corner`` of
+        that side) opens onto that run's deck at a corner and is not open.
 
     Derived once: ``sides`` (each bay's edges: outer, inner, end, and which are open), ``order``
     (bay ids along the façade) and ``horizontals`` (the level guardrails, ledgers and transoms,
@@ -118,6 +122,7 @@ class Scene:
     length_tolerance: float
     angle_tolerance_deg: float
     params: CheckParams = field(default_factory=CheckParams)
+    neighbours: tuple[Bay, ...] = ()
     sides: Mapping[str, BaySides] = field(init=False)
     order: tuple[str, ...] = field(init=False)
     horizontals: tuple[tuple[Component, ...], FloatArray, FloatArray] = field(init=False)
@@ -170,7 +175,7 @@ class Scene:
                 np.linalg.norm(oc - a, axis=1).min() < near
                 and np.linalg.norm(oc - b, axis=1).min() < near
                 for oc in others
-            )
+            ) or any(_along_side(n.corners[:, :2], a, b, near) for n in self.neighbours)
             is_open.append(kind != "inner" and not shared)
         return BaySides(edges, tuple(kinds), tuple(is_open))
 
@@ -243,6 +248,26 @@ class Scene:
 
     def of_kind(self, *kinds: ComponentKind | str) -> tuple[Component, ...]:
         return self.model.of_kind(*kinds)
+
+
+def _along_side(corners: FloatArray, a: FloatArray, b: FloatArray, near: float) -> bool:
+    """Whether the segment ``a``-``b`` lies along a side of the quadrilateral ``corners``
+    (4, 2): both its ends within ``near`` of one side's segment."""
+    for k in range(4):
+        p, q = corners[k], corners[(k + 1) % 4]
+        d = q - p
+        dd = float(d @ d)
+        if dd < 1e-12:
+            continue
+        ok = True
+        for x in (a, b):
+            t = float(np.clip((x - p) @ d / dd, 0.0, 1.0))
+            if float(np.linalg.norm(x - (p + t * d))) >= near:
+                ok = False
+                break
+        if ok:
+            return True
+    return False
 
 
 class Rule:

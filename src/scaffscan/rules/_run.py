@@ -149,6 +149,7 @@ def check_rules(
     length_tolerance: float = 0.01,
     angle_tolerance_deg: float = 0.3,
     params: CheckParams | None = None,
+    neighbours: Sequence[Bay] = (),
 ) -> Assessment:
     """Run every rule of ``pack`` over ``model``; collect every finding; judge every bay.
 
@@ -172,6 +173,9 @@ def check_rules(
     params : CheckParams, optional
         The checks' own geometry tolerances and evidence thresholds (how a check finds the
         rails of a bay side, how much of it must have been seen); the defaults where omitted.
+    neighbours : sequence of Bay, optional
+        Bays of the scaffold's other runs, in the model's frame, that are not judged here: a
+        bay end along one of their sides (a corner) is not an open end.
 
     Returns
     -------
@@ -211,6 +215,7 @@ def check_rules(
         length_tolerance=float(length_tolerance),
         angle_tolerance_deg=float(angle_tolerance_deg),
         params=params if params is not None else CheckParams(),
+        neighbours=tuple(neighbours),
     )
     findings: list[Finding] = []
     for rule_id, cls in RULES.items():
