@@ -1,10 +1,12 @@
-"""Plans benchmark: L-shaped scaffolds round an external corner, and whether the report says
-what it did not model.
+"""Plans benchmark: scaffolds of several runs (an L round a building's external corner, a U
+round both), each run modelled in its own frame, and whether the report says what it did not
+model.
 
 Each L case is :func:`scaffscan.pipeline.simulate` with ``plan="L"`` (a front run of N bays, a
 side run of M bays at 90° sharing the corner standard, stations following the building round
-and one on the top lift of each run), inspected blind with the ``en`` pack and scored against
-the truth:
+and one on the top lift of each run); each U case ``plan="U"`` (a side run of M bays at each
+end of the front). Each is inspected blind with the ``en`` pack and scored against the truth
+(figures pooled per plan):
 
 - ``tube_f1`` and ``tubes_found`` (true tubes matched / observable true tubes), pooled, and the
   side run's (``run`` 2) true tubes missed;
@@ -13,8 +15,8 @@ the truth:
 - ``bays_found``: true bays with a report bay within ``BAY_MATCH`` of its centre in plan (every
   bay of every run), and the report's runs;
 - ``corner_false``: findings of an open side (``missing_guardrail``, ``missing_toe_board``)
-  within ``CORNER_REACH`` of the corner standard in plan (the scene has no defect: each is
-  false, an open end reported at a corner);
+  within ``CORNER_REACH`` of a corner standard (an upright of two runs) in plan (the scene has
+  no defect: each is false, an open end reported at a corner);
 - ``unmodelled_reported``: the report holds the "outside every bay" note and its verdict is not
   ``safe`` whenever it has fewer bays than the truth (the part not modelled is said, never
   called safe); ``silent`` counts the cases where bays are missing and nothing is said.
@@ -23,8 +25,11 @@ Straight runs (``plan="straight"``, the same scanner resolution) are the control
 ``false_note`` counts reports that claim an unmodelled part where every true bay is in the
 report (a note where the grid missed a bay is a true one).
 
-``TUNED`` cases are those the unplaced-upright thresholds were looked at on; ``HELD_OUT`` cases
-(other seeds and sizes) were never looked at; both are reported apart.
+``inspect_s_per_mpts``: inspection seconds per million points, per plan (the same machine and
+run for every plan; on a loaded machine a ratio, not a speed).
+
+``TUNED`` cases are those the unplaced-upright and run-splitting thresholds were looked at on;
+``HELD_OUT`` cases (other seeds and sizes) were never looked at; both are reported apart.
 
 Run: ``python benchmarks/bench_plans.py`` (``--quick``: one tuned, one held-out L and one
 straight control). Writes ``results/bench_plans.json`` and ``.md``.
@@ -63,7 +68,7 @@ OPEN_SIDE = ("missing_guardrail", "missing_toe_board")
 @dataclass(frozen=True)
 class Case:
     name: str
-    plan: str  # "L" or "straight"
+    plan: str  # "L", "U" or "straight"
     front: int
     side: int
     n_lifts: int
@@ -79,6 +84,7 @@ TUNED: tuple[Case, ...] = (
     Case("t-L-3+3x1", "L", 3, 3, 1, 3),
     Case("t-L-2+4x2", "L", 2, 4, 2, 4),
     Case("t-L-4+3x1-157", "L", 4, 3, 1, 6, bay_length=1.57),
+    Case("t-U-4+2x1", "U", 4, 2, 1, 1),
     Case("t-straight-3x1", "straight", 3, 0, 1, 2),
     Case("t-straight-2x1", "straight", 2, 0, 1, 5),
 )
@@ -87,6 +93,7 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-L-4+2x2", "L", 4, 2, 2, 102),
     Case("h-L-2+3x1-257", "L", 2, 3, 1, 103, bay_length=2.57),
     Case("h-L-3+2x2-157", "L", 3, 2, 2, 104, bay_length=1.57),
+    Case("h-U-5+2x1", "U", 5, 2, 1, 107),
     Case("h-straight-4x2", "straight", 4, 0, 2, 105, quick=True),
     Case("h-straight-3x1-257", "straight", 3, 0, 1, 106, bay_length=2.57),
 )
@@ -130,7 +137,7 @@ def run_case(case: Case) -> dict[str, Any]:
     runs = truth.metadata.get("runs")
     if runs:
         ups = [{u for b in truth.bays if b.id in ids for u in b.uprights} for ids in runs.values()]
-        shared = set.intersection(*ups) if len(ups) > 1 else set()
+        shared = {u for k, a in enumerate(ups) for b in ups[k + 1 :] for u in a & b}
         at = [truth[u].centre[:2] for u in shared if u in truth]
         corner_false = sum(
             1
@@ -175,39 +182,46 @@ def run_case(case: Case) -> dict[str, Any]:
     }
 
 
-def pool(records: list[dict[str, Any]]) -> dict[str, Any]:
-    ls = [r for r in records if r["plan"] == "L"]
-    st = [r for r in records if r["plan"] == "straight"]
+PLANS = ("L", "U", "straight")
 
-    def f1(rs: list[dict[str, Any]], key: str = "tube") -> float | None:
+
+def _plan_stats(rs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The pooled figures of one plan's cases."""
+
+    def f1(key: str) -> float | None:
         tp, fp, fn = (sum(r[f"{key}_{k}"] for r in rs) for k in ("tp", "fp", "fn"))
         return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else None
 
-    def role(rs: list[dict[str, Any]]) -> float | None:
-        n = sum(r["role_pairs"] for r in rs)
-        return sum(r["role_correct"] for r in rs) / n if n else None
+    def total(key: str) -> int:
+        return sum(int(r[key]) for r in rs)
 
-    truth = sum(r["tube_truth"] for r in ls)
+    pairs = total("role_pairs")
+    points = total("n_points")
     return {
-        "l_cases": len(ls),
-        "l_tube_f1": f1(ls),
-        "l_tubes_found": sum(r["tube_tp"] for r in ls) / truth if truth else None,
-        "l_side_missed": f"{sum(r['side_missed'] for r in ls)}/{sum(r['side_tubes'] for r in ls)}",
-        "l_bays": f"{sum(r['n_bays_report'] for r in ls)}/{sum(r['n_bays_truth'] for r in ls)}",
-        "l_bays_found": f"{sum(r['bays_found'] for r in ls)}/{sum(r['n_bays_truth'] for r in ls)}",
-        "l_role_accuracy": role(ls),
-        "l_platform_f1": f1(ls, "platform"),
-        "l_toe_f1": f1(ls, "toe"),
-        "l_corner_false": sum(r["corner_false"] for r in ls),
-        "l_unmodelled_reported": f"{sum(r['unmodelled_reported'] for r in ls)}/{len(ls)}",
-        "silent": sum(r["silent"] for r in records),
-        "straight_cases": len(st),
-        "straight_tube_f1": f1(st),
-        "straight_role_accuracy": role(st),
-        "straight_platform_f1": f1(st, "platform"),
-        "straight_toe_f1": f1(st, "toe"),
-        "straight_false_note": sum(r["false_note"] for r in st),
+        "cases": len(rs),
+        "tube_f1": f1("tube"),
+        "tubes_found": total("tube_tp") / total("tube_truth") if total("tube_truth") else None,
+        "role_accuracy": total("role_correct") / pairs if pairs else None,
+        "platform_f1": f1("platform"),
+        "toe_f1": f1("toe"),
+        "bays_found": f"{total('bays_found')}/{total('n_bays_truth')}",
+        "bays": f"{total('n_bays_report')}/{total('n_bays_truth')}",
+        "corner_false": total("corner_false"),
+        "side_missed": f"{total('side_missed')}/{total('side_tubes')}",
+        "unmodelled_reported": f"{total('unmodelled_reported')}/{len(rs)}",
+        "false_note": total("false_note"),
+        "inspect_s_per_mpts": (sum(r["inspect_s"] for r in rs) / points * 1e6 if points else None),
     }
+
+
+def pool(records: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        plan: _plan_stats([r for r in records if r["plan"] == plan])
+        for plan in PLANS
+        if any(r["plan"] == plan for r in records)
+    }
+    out["silent"] = sum(r["silent"] for r in records)
+    return out
 
 
 def _f(v: Any) -> str:
@@ -228,30 +242,25 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
             command=command_line("bench_plans.py", sys.argv[1:]),
         ),
         "",
-        "| set | L cases | L tube F1 | L role accuracy | L platform F1 | L toe-board F1 "
-        "| L true bays in report | L bays report/truth | corner open-side findings "
-        "| side-run tubes missed | unmodelled reported | silent |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| set | plan | cases | tube F1 | role accuracy | platform F1 | toe-board F1 "
+        "| true bays in report | bays report/truth | corner open-side findings "
+        "| side-run tubes missed | unmodelled reported | false note | inspect s per M points |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, g in groups.items():
-        lines.append(
-            f"| {name} | {g['l_cases']} | {_f(g['l_tube_f1'])} | {_f(g['l_role_accuracy'])} | "
-            f"{_f(g['l_platform_f1'])} | {_f(g['l_toe_f1'])} | {g['l_bays_found']} | "
-            f"{g['l_bays']} | {g['l_corner_false']} | {g['l_side_missed']} | "
-            f"{g['l_unmodelled_reported']} | {g['silent']} |"
-        )
-    lines += [
-        "",
-        "| set | straight cases | straight tube F1 | role accuracy | platform F1 | toe-board F1 "
-        "| false note |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
-    ]
-    for name, g in groups.items():
-        lines.append(
-            f"| {name} | {g['straight_cases']} | {_f(g['straight_tube_f1'])} | "
-            f"{_f(g['straight_role_accuracy'])} | {_f(g['straight_platform_f1'])} | "
-            f"{_f(g['straight_toe_f1'])} | {g['straight_false_note']} |"
-        )
+        for plan in PLANS:
+            if plan not in g:
+                continue
+            q = g[plan]
+            lines.append(
+                f"| {name} | {plan} | {q['cases']} | {_f(q['tube_f1'])} | "
+                f"{_f(q['role_accuracy'])} | {_f(q['platform_f1'])} | {_f(q['toe_f1'])} | "
+                f"{q['bays_found']} | {q['bays']} | {q['corner_false']} | {q['side_missed']} | "
+                f"{q['unmodelled_reported']} | {q['false_note']} | "
+                f"{_f(q['inspect_s_per_mpts'])} |"
+            )
+    silent = ", ".join(f"{k} {g['silent']}" for k, g in groups.items())
+    lines += ["", f"Cases whose missing bays the report did not mention: {silent}."]
     lines += [
         "",
         "| case | runs | bays report/truth | true bays in report | tube F1 | side missed "
@@ -309,18 +318,16 @@ def main(argv: list[str] | None = None) -> int:
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=json_default))
     flat = [r for v in records.values() for r in v]
     (out / f"{stem}.md").write_text(markdown(groups, flat))
-    t, h = groups.get("tuned", {}), groups.get("held_out", {})
-    print(
-        f"bench_plans: tuned L F1 {_f(t.get('l_tube_f1'))} role {_f(t.get('l_role_accuracy'))} "
-        f"platform {_f(t.get('l_platform_f1'))} toe {_f(t.get('l_toe_f1'))} corner "
-        f"{t.get('l_corner_false')} bays {t.get('l_bays')} unmodelled "
-        f"reported {t.get('l_unmodelled_reported')} silent {t.get('silent')} false note "
-        f"{t.get('straight_false_note')} | held-out L F1 {_f(h.get('l_tube_f1'))} role "
-        f"{_f(h.get('l_role_accuracy'))} platform {_f(h.get('l_platform_f1'))} toe "
-        f"{_f(h.get('l_toe_f1'))} corner {h.get('l_corner_false')} bays "
-        f"{h.get('l_bays')} unmodelled reported {h.get('l_unmodelled_reported')} silent "
-        f"{h.get('silent')} false note {h.get('straight_false_note')}"
-    )
+    for name, g in groups.items():
+        for plan in PLANS:
+            if plan in g:
+                q = g[plan]
+                print(
+                    f"bench_plans: {name} {plan}: tube F1 {_f(q['tube_f1'])} role "
+                    f"{_f(q['role_accuracy'])} platform {_f(q['platform_f1'])} toe "
+                    f"{_f(q['toe_f1'])} bays {q['bays_found']} corner {q['corner_false']} "
+                    f"false note {q['false_note']} s/Mpts {_f(q['inspect_s_per_mpts'])}"
+                )
     return 0
 
 

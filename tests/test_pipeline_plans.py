@@ -70,7 +70,7 @@ def test_straight_run_has_no_such_note():
 @pytest.mark.parametrize(
     ("opts", "match"),
     [
-        ({"plan": "U"}, "plan must be"),
+        ({"plan": "ring"}, "plan must be"),
         ({"plan": "L", "scanner": "slam"}, "tls"),
         ({"plan": "L", "scan_plan": "front"}, "scan_plan"),
         ({"plan": "L", "bay_length": [2.07, 2.57]}, "one bay_length"),

@@ -43,6 +43,7 @@ from scaffscan.synth import (
     placement,
     scan_slam,
     scan_tls,
+    u_plan_scaffold,
 )
 from scaffscan.typing import ArrayLike, RngLike
 
@@ -108,14 +109,15 @@ def simulate(
         standing on every working lift, each blind in a cone below it; see
         :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
         top lift, as before plans existed (the same scene for the same seed).
-    plan : {"straight", "L"}
-        The scaffold's plan: one straight run along the façade, or an L round the building's
+    plan : {"straight", "L", "U"}
+        The scaffold's plan: one straight run along the façade, an L round the building's
         external corner (:func:`scaffscan.synth.l_plan_scaffold`: ``n_bays`` along the front,
-        ``side_bays`` along the side face, no stair bay), scanned from stations that follow
-        the building round (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then
-        be ``None``).
+        ``side_bays`` along the side face, no stair bay) or a U round both its corners
+        (:func:`scaffscan.synth.u_plan_scaffold`: ``side_bays`` along each side face),
+        scanned from stations that follow the building round
+        (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``).
     side_bays : int
-        Bays of an L plan's side run.
+        Bays of an L or U plan's side runs.
     rng : seed or Generator
     """
     gen = np.random.default_rng(rng)
@@ -131,15 +133,16 @@ def simulate(
             f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
             f"{scan_plan!r} with {scanner!r}"
         )
-    if plan not in ("straight", "L"):
-        raise InvalidInputError(f"plan must be 'straight' or 'L'; got {plan!r}")
-    if plan == "L" and (scanner != "tls" or scan_plan is not None):
-        raise InvalidInputError("an L plan is scanned with the tls scanner and no scan_plan")
+    if plan not in ("straight", "L", "U"):
+        raise InvalidInputError(f"plan must be 'straight', 'L' or 'U'; got {plan!r}")
+    if plan != "straight" and (scanner != "tls" or scan_plan is not None):
+        raise InvalidInputError(f"an {plan} plan is scanned with the tls scanner and no scan_plan")
     sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
-    if plan == "L":
+    if plan in ("L", "U"):
         if bay_length is not None and not isinstance(bay_length, int | float):
-            raise InvalidInputError("an L plan takes one bay_length for every bay")
-        model = l_plan_scaffold(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
+            raise InvalidInputError(f"an {plan} plan takes one bay_length for every bay")
+        build = l_plan_scaffold if plan == "L" else u_plan_scaffold
+        model = build(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
     else:
         model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
     planned = replace(
@@ -158,7 +161,7 @@ def simulate(
     if scanner == "tls":
         if resolution_deg is not None:
             opts["angular_resolution_deg"] = resolution_deg
-        if plan == "L":
+        if plan in ("L", "U"):
             heads = l_plan_stations(site)
         elif scan_plan is None:
             heads = default_stations(site)

@@ -7,7 +7,7 @@ from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet,
 from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
-from scaffscan.synth._plan import l_plan_scaffold, l_plan_stations
+from scaffscan.synth._plan import l_plan_scaffold, l_plan_stations, u_plan_scaffold
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
     generate_scaffold,
@@ -54,6 +54,7 @@ __all__ = [
     "set_on_ground",
     "stair_stringers",
     "stair_treads",
+    "u_plan_scaffold",
     "write_design_dxf",
     "write_design_ifc",
     "write_design_pdf",

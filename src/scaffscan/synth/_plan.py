@@ -1,4 +1,5 @@
-"""Scaffolds of more than one run: an L round a building's external corner, and its stations.
+"""Scaffolds of more than one run: an L round a building's external corner, a U round both
+its corners, and their stations.
 
 The front run is :func:`generate_scaffold`'s (façade along +x, wall at y = 0, inner uprights at
 ``y = wall_gap``). The building's corner stands at ``x = corner_x``, its side face is the plane
@@ -10,6 +11,11 @@ the front run's last inner upright (the shared corner standard). Metres througho
 What the side run's first column would double up is left out: its outer upright and base plate
 (the shared standard), its transoms (the front run's inner ledger carries them), its end
 guardrails and toe-boards (that end opens onto the front run's deck) and its raker.
+
+A U adds a left run the mirror of the side run round the building's other corner at
+``x = left_x = wall_gap + bay_width``: a :func:`generate_scaffold` turned by +90° about z (its
+façade runs along +y towards the front run), its inner uprights at ``x = bay_width``, its last
+column on the front run's inner line, its last outer upright the front run's first inner one.
 """
 
 from __future__ import annotations
@@ -28,7 +34,7 @@ from scaffscan.synth._scanner import RayCaster, clear_spot
 from scaffscan.synth._site import Site
 from scaffscan.typing import FloatArray
 
-__all__ = ["l_plan_scaffold", "l_plan_stations"]
+__all__ = ["l_plan_scaffold", "l_plan_stations", "u_plan_scaffold"]
 
 _STATION_DISTANCE = 7.0
 """Front and side stations stand this far beyond the run's outer face, metres."""
@@ -70,87 +76,148 @@ def l_plan_scaffold(
     >>> m.counts()["upright"], len(m.bays)
     (11, 4)
     """
+    return _plan_scaffold(front_bays, side_bays, 0, n_lifts, bay_length, bay_width, wall_gap)
+
+
+def u_plan_scaffold(
+    *,
+    front_bays: int = 3,
+    side_bays: int = 2,
+    n_lifts: int = 1,
+    bay_length: float = 2.07,
+    bay_width: float = 0.73,
+    wall_gap: float = 0.3,
+) -> ScaffoldModel:
+    """A U-shaped scaffold round both external corners of a building's front, as a truth model.
+
+    As :func:`l_plan_scaffold`, with a third run of ``side_bays`` bays along the building's
+    left face (``attrs["run"]`` 3, bays after the side run's), sharing the front run's first
+    inner upright; ``metadata["plan"]`` has ``"kind": "U"`` and ``"left_x"``.
+
+    Examples
+    --------
+    >>> m = u_plan_scaffold(front_bays=2, side_bays=2)
+    >>> m.counts()["upright"], len(m.bays), sorted(m.metadata["runs"])
+    (16, 6, ['1', '2', '3'])
+    """
+    return _plan_scaffold(
+        front_bays, side_bays, side_bays, n_lifts, bay_length, bay_width, wall_gap
+    )
+
+
+def _plan_scaffold(
+    front_bays: int,
+    side_bays: int,
+    left_bays: int,
+    n_lifts: int,
+    bay_length: float,
+    bay_width: float,
+    wall_gap: float,
+) -> ScaffoldModel:
     if int(side_bays) != side_bays or side_bays < 1:
         raise InvalidInputError(f"side_bays must be an integer >= 1; got {side_bays!r}")
     opts: dict[str, Any] = dict(
         n_lifts=n_lifts, bay_length=bay_length, bay_width=bay_width, wall_gap=wall_gap, stair=False
     )
     front = generate_scaffold(n_bays=front_bays, **opts)
-    side = generate_scaffold(n_bays=int(side_bays), rakers=[int(side_bays) + 1], **opts)
     x_end = float(front_bays) * float(bay_length)
     corner_x = x_end - float(wall_gap) - float(bay_width)
+    left_x = float(wall_gap) + float(bay_width)
+    right = generate_scaffold(n_bays=int(side_bays), rakers=[int(side_bays) + 1], **opts)
     turn = RigidTransform(
         rotation=np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
         translation=np.array([corner_x, float(wall_gap), 0.0]),
     )
-    side = side.transformed(turn)
-    shared = _upright_at(front, column=front_bays + 1, side_="inner")
-    dropped = _doubled(side)
-    counts = _counts(front)
-    ids: dict[str, str] = {_upright_at(side, column=1, side_="outer"): shared}
-    for c in side.components:
-        if c.id in dropped or c.id in ids:
-            continue
-        prefix = c.id.rstrip("0123456789")
-        counts[prefix] = counts.get(prefix, 0) + 1
-        ids[c.id] = f"{prefix}{counts[prefix]}"
-    n_front = len(front.bays)
-    bay_ids = {b.id: f"B{n_front + k + 1}" for k, b in enumerate(side.bays)}
-    comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
-    for c in side.components:
-        if c.id in dropped or ids[c.id] == shared:
-            continue
-        attrs = {k: ids.get(v, v) if isinstance(v, str) else v for k, v in c.attrs.items()}
-        comps.append(
-            replace(
-                c,
-                id=ids[c.id],
-                bay=None if c.bay is None else bay_ids[c.bay],
-                attrs={**attrs, "run": 2},
-            )
+    sides = [(right.transformed(turn), 1, _upright_at(front, column=front_bays + 1, side_="inner"))]
+    if left_bays:
+        left = generate_scaffold(n_bays=int(left_bays), rakers=[1], **opts)
+        turn_left = RigidTransform(
+            rotation=np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+            translation=np.array([left_x, float(wall_gap) - left_bays * float(bay_length), 0.0]),
         )
-    bays = list(front.bays) + [_renamed_bay(b, bay_ids, ids) for b in side.bays]
+        first = _upright_at(front, column=1, side_="inner")
+        sides.append((left.transformed(turn_left), int(left_bays) + 1, first))
+    counts = _counts(front)
+    comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
+    bays = list(front.bays)
+    runs = {"1": [b.id for b in front.bays]}
+    for k, (side, col, shared) in enumerate(sides):
+        dropped = _doubled(side, col)
+        ids: dict[str, str] = {_upright_at(side, column=col, side_="outer"): shared}
+        for c in side.components:
+            if c.id in dropped or c.id in ids:
+                continue
+            prefix = c.id.rstrip("0123456789")
+            counts[prefix] = counts.get(prefix, 0) + 1
+            ids[c.id] = f"{prefix}{counts[prefix]}"
+        bay_ids = {b.id: f"B{len(bays) + m + 1}" for m, b in enumerate(side.bays)}
+        for c in side.components:
+            if c.id in dropped or ids[c.id] == shared:
+                continue
+            attrs = {a: ids.get(v, v) if isinstance(v, str) else v for a, v in c.attrs.items()}
+            comps.append(
+                replace(
+                    c,
+                    id=ids[c.id],
+                    bay=None if c.bay is None else bay_ids[c.bay],
+                    attrs={**attrs, "run": k + 2},
+                )
+            )
+        bays += [_renamed_bay(b, bay_ids, ids) for b in side.bays]
+        runs[str(k + 2)] = list(bay_ids.values())
+    plan: dict[str, Any] = {
+        "kind": "U" if left_bays else "L",
+        "corner_x": corner_x,
+        "front_bays": int(front_bays),
+        "side_bays": int(side_bays),
+    }
+    if left_bays:
+        plan.update(left_x=left_x, left_bays=int(left_bays))
+    spec = {"front": front.metadata["spec"], "side": right.metadata["spec"]}
     meta = {
-        "generator": "scaffscan.synth.l_plan_scaffold",
-        "spec": {"front": front.metadata["spec"], "side": side.metadata["spec"]},
-        "plan": {
-            "kind": "L",
-            "corner_x": corner_x,
-            "front_bays": int(front_bays),
-            "side_bays": int(side_bays),
-        },
-        "runs": {"1": [b.id for b in front.bays], "2": list(bay_ids.values())},
+        "generator": f"scaffscan.synth.{'u' if left_bays else 'l'}_plan_scaffold",
+        "spec": spec,
+        "plan": plan,
+        "runs": runs,
     }
     return ScaffoldModel(tuple(comps), tuple(bays), source=front.source, metadata=meta)
 
 
 def l_plan_stations(site: Site) -> FloatArray:
-    """Scanner positions following an L plan round, shape (k, 3), metres.
+    """Scanner positions following an L or U plan round, shape (k, 3), metres.
 
     Stations 7 m beyond the front run's outer face (3 m past each end, one for about every
-    6 m), 7 m beyond the side run's outer face likewise, and one on the top lift of each run,
+    6 m), 7 m beyond each side run's outer face likewise, and one on the top lift of each run,
     on its middle bay's deck, head 1.5 m above the ground or the deck; each moved clear of
     clutter and people.
     """
     plan = site.model.metadata.get("plan")
-    if not isinstance(plan, dict) or plan.get("kind") != "L":
-        raise InvalidInputError("l_plan_stations needs a site built from l_plan_scaffold")
+    if not isinstance(plan, dict) or plan.get("kind") not in ("L", "U"):
+        raise InvalidInputError(
+            "l_plan_stations needs a site built from l_plan_scaffold or u_plan_scaffold"
+        )
     caster = RayCaster(site)
     front = site.model.metadata["spec"]["front"]
     wg, bw = float(front["wall_gap"]), float(front["bay_width"])
     x_end = float(plan["corner_x"]) + wg + bw
     y_end = wg - int(plan["side_bays"]) * float(front["bay_length"][0])
     heads: list[list[float]] = []
-    for a, b, front_side in ((-3.0, x_end + 3.0, True), (wg + 3.0, y_end - 3.0, False)):
+    lines = [(-3.0, x_end + 3.0, "front"), (wg + 3.0, y_end - 3.0, "side")]
+    if plan["kind"] == "U":
+        y_left = wg - int(plan["left_bays"]) * float(front["bay_length"][0])
+        lines.append((wg + 3.0, y_left - 3.0, "left"))
+    for a, b, face in lines:
         k = max(2, math.ceil(abs(b - a) / _STATION_SPACING) + 1)
         for t in np.linspace(a, b, k):
-            if front_side:
+            if face == "front":
                 heads.append([float(t), wg + bw + _STATION_DISTANCE, _HEAD])
-            else:
+            elif face == "side":
                 heads.append([x_end + _STATION_DISTANCE, float(t), _HEAD])
+            else:
+                heads.append([-_STATION_DISTANCE, float(t), _HEAD])
     decks = [c for c in site.model.of_kind(ComponentKind.PLATFORM) if c.lift is not None]
     top = max((c.lift for c in decks if c.lift is not None), default=None)
-    for run in (1, 2):
+    for run in range(1, len(site.model.metadata.get("runs", {"1": 0, "2": 0})) + 1):
         mine = [c for c in decks if c.lift == top and c.attrs.get("run") == run]
         if mine:
             board = mine[len(mine) // 2].shape
@@ -167,15 +234,15 @@ def _upright_at(model: ScaffoldModel, *, column: int, side_: str) -> str:
     raise AssertionError(f"no {side_} upright in column {column}")  # pragma: no cover
 
 
-def _doubled(side: ScaffoldModel) -> set[str]:
-    """Ids of the side run's first-column parts that the front run already has."""
-    shared = _upright_at(side, column=1, side_="outer")
+def _doubled(side: ScaffoldModel, column: int = 1) -> set[str]:
+    """Ids of the side run's parts at its corner ``column`` that the front run already has."""
+    shared = _upright_at(side, column=column, side_="outer")
     out: set[str] = set()
     for c in side.components:
         plate = c.kind is ComponentKind.BASE_PLATE and c.attrs.get("upright") == shared
         end = c.attrs.get("side") == "end"
         cross = end or c.kind in (ComponentKind.TRANSOM, ComponentKind.RAKER)
-        if plate or (cross and c.attrs.get("column") == 1):
+        if plate or (cross and c.attrs.get("column") == column):
             out.add(c.id)
     return out
 

@@ -119,8 +119,13 @@ def build_site(
         objects.append({"name": "ground", "z": 0.0, "half_size": _GROUND_HALF})
     hz = _height_at(shape)
     plan = model.metadata.get("plan")
-    if wall and isinstance(plan, Mapping) and plan.get("kind") == "L":
-        objects.append(_corner_building(bg, lo, hi, float(plan["corner_x"])))
+    if wall and isinstance(plan, Mapping) and plan.get("kind") in ("L", "U"):
+        left = plan.get("left_x")
+        objects.append(
+            _corner_building(
+                bg, lo, hi, float(plan["corner_x"]), None if left is None else float(left)
+            )
+        )
     elif wall:
         objects.append(_wall(bg, lo, hi, z0=min(-0.3, foot - 0.3)))
     if clutter:
@@ -249,11 +254,12 @@ def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray, *, z0: float = -0.3) ->
 
 
 def _corner_building(
-    bg: MeshParts, lo: FloatArray, hi: FloatArray, corner_x: float
+    bg: MeshParts, lo: FloatArray, hi: FloatArray, corner_x: float, left_x: float | None = None
 ) -> dict[str, Any]:
     """An L plan's building: one solid block at x <= ``corner_x``, y <= 0, its front face the
-    plane y = 0 and its side face the plane x = ``corner_x``, 2.5 m taller than the scaffold."""
-    lo3 = [lo[0] - 4.0, min(lo[1], 0.0) - 4.0, -0.3]
+    plane y = 0 and its side face the plane x = ``corner_x``, 2.5 m taller than the scaffold; a
+    U plan's also ends at x = ``left_x`` (its left face)."""
+    lo3 = [lo[0] - 4.0 if left_x is None else left_x, min(lo[1], 0.0) - 4.0, -0.3]
     hi3 = [corner_x, 0.0, hi[2] + 2.5]
     bg.slab(lo3, hi3)
     return {"name": "building", "bounds": [lo3, hi3], "corner_x": corner_x}
