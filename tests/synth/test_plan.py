@@ -5,7 +5,7 @@ import pytest
 
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_KINDS, ComponentKind
-from scaffscan.synth import build_site, l_plan_scaffold, l_plan_stations
+from scaffscan.synth import build_site, l_plan_scaffold, l_plan_stations, u_plan_scaffold
 
 
 @pytest.mark.parametrize(("front", "side"), [(2, 2), (3, 2), (1, 3)])
@@ -54,3 +54,36 @@ def test_building_and_stations_follow_the_corner():
 def test_bad_side_bays_raises():
     with pytest.raises(InvalidInputError, match="side_bays"):
         l_plan_scaffold(side_bays=0)
+
+
+@pytest.mark.parametrize(("front", "side"), [(3, 2), (4, 1)])
+def test_u_plan_has_a_run_round_each_corner(front, side):
+    m = u_plan_scaffold(front_bays=front, side_bays=side)
+    ups = m.of_kind(ComponentKind.UPRIGHT)
+    assert len(ups) == 2 * (front + 1) + 2 * (2 * side + 1)
+    assert len(m.bays) == front + 2 * side
+    assert sorted(m.metadata["runs"]) == ["1", "2", "3"]
+    feet = np.array([c.shape.start[:2] for c in ups])
+    gaps = np.linalg.norm(feet[:, None] - feet[None], axis=2) + np.eye(len(feet)) * 9
+    assert gaps.min() > 0.5  # no upright doubled
+    # the left run's outer line on x = 0, its last column on the front's inner line, its
+    # corner standard the front run's first inner upright
+    left = [c for c in ups if c.attrs["run"] == 3]
+    lf = np.array([c.shape.start[:2] for c in left])
+    assert lf[:, 0].min() == pytest.approx(0.0, abs=1e-9)
+    assert lf[:, 0].max() == pytest.approx(0.73)
+    assert lf[:, 1].min() == pytest.approx(0.3 - side * 2.07)
+    left_bays = [b for b in m.bays if b.id in m.metadata["runs"]["3"]]
+    first = next(c for c in ups if np.allclose(c.shape.start[:2], [0.0, 0.3], atol=1e-9))
+    assert first.attrs["run"] == 1
+    assert sum(first.id in b.uprights for b in left_bays) == 1
+    tubes = [c for c in m.components if c.kind in TUBE_KINDS]
+    mids = np.array([(c.shape.start + c.shape.end) / 2 for c in tubes])
+    d = np.linalg.norm(mids[:, None] - mids[None], axis=2) + np.eye(len(mids)) * 9
+    assert d.min() > 0.05
+    site = build_site(m, clutter=False, people=False, rng=0)
+    building = next(o for o in site.metadata["background"] if o["name"] == "building")
+    assert building["bounds"][0][0] == pytest.approx(m.metadata["plan"]["left_x"])
+    heads = l_plan_stations(site)
+    assert len(heads[heads[:, 0] < -5.0]) >= 2  # stations beyond the left run too
+    assert len(heads[heads[:, 2] > 2.5]) == 3  # one on each run's top lift

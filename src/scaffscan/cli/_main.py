@@ -679,14 +679,18 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument(
         "--plan",
-        choices=("straight", "L"),
+        choices=("straight", "L", "U"),
         default="straight",
-        help="the scaffold's plan: one straight run, or an L round the building's external "
-        "corner (--bays along the front, --side-bays along the side, no stair bay; stations "
-        "follow the building round; default: straight)",
+        help="the scaffold's plan: one straight run, an L round the building's external "
+        "corner (--bays along the front, --side-bays along the side, no stair bay) or a U "
+        "round both its corners (--side-bays along each side); stations follow the building "
+        "round; default: straight",
     )
     p.add_argument(
-        "--side-bays", type=int, default=2, help="bays of an L plan's side run (default: 2)"
+        "--side-bays",
+        type=int,
+        default=2,
+        help="bays of an L or U plan's side runs (default: 2)",
     )
     p.add_argument("--noise", type=float, help="range noise sigma, metres")
     p.add_argument("--resolution", type=float, help="angular step, degrees")
