@@ -433,9 +433,12 @@ def _detect(
         return _detect_run(scaffold, lev, tubes, wall_y, rng, tick, surfaces, on_sheets, heads)
     found: list[_Found] = []
     for run in runs:
-        sc, lv, tb, hd = _in_run(run, scaffold, lev, tubes, heads)
-        sf = surfaces if run.is_main else None
-        f = _detect_run(sc, lv, tb, run.wall, rng, tick, sf, on_sheets, hd)
+        sc, lv, tb, hd, sh = _in_run(run, scaffold, lev, tubes, heads, on_sheets)
+        sf = [
+            replace(x, outline=run.to_run.apply(x.outline), normal=run.to_run.rotation @ x.normal)
+            for x in surfaces or []
+        ]
+        f = _detect_run(sc, lv, tb, run.wall, rng, tick, sf, sh, hd)
         found.append(f)
     comps, bays, by_run = merge_runs(
         [(r, [*f.members, *f.parts], f.bays) for r, f in zip(runs, found, strict=True)]
@@ -469,15 +472,55 @@ _PART_ORDER = {
 then sheeting, as one run's."""
 
 
+_RUN_REACH = (1.0, 0.6, 2.0)
+"""A run is detected from the points within this of its upright lines' rectangle: along it,
+behind its inner line, beyond its outer line (its guardrails, toe-boards, rakers' feet), m."""
+
+
+def _near_run(run: Run, xyz: FloatArray) -> np.ndarray:
+    """Which points (n,) of ``xyz`` (in the run's frame) lie near the run (``_RUN_REACH``)."""
+    along, inner, outer = _RUN_REACH
+    x, y = xyz[:, 0], xyz[:, 1]
+    out: np.ndarray = (
+        (x >= run.span[0] - along)
+        & (x <= run.span[1] + along)
+        & (y >= run.lines[0] - inner)
+        & (y <= run.lines[1] + outer)
+    )
+    return out
+
+
 def _in_run(
-    run: Run, scaffold: PointCloud, lev: Levelled, tubes: list[TubeFit], heads: FloatArray | None
-) -> tuple[PointCloud, Levelled, list[TubeFit], FloatArray | None]:
-    """The scaffold cloud, the levelled scan, the run's tubes and the stations in its frame."""
+    run: Run,
+    scaffold: PointCloud,
+    lev: Levelled,
+    tubes: list[TubeFit],
+    heads: FloatArray | None,
+    on_sheets: np.ndarray | None,
+) -> tuple[PointCloud, Levelled, list[TubeFit], FloatArray | None, np.ndarray | None]:
+    """The run's part of the scaffold cloud and of the levelled scan, its tubes (their points
+    re-indexed, those outside left out), the stations and the sheets' points, in its frame."""
     t = run.to_run
-    sc = scaffold.with_xyz(t.apply(scaffold.xyz))
-    lv = replace(lev, cloud=lev.cloud.with_xyz(t.apply(lev.cloud.xyz)))
-    tb = [replace(tubes[i], tube=tubes[i].tube.transformed(t)) for i in run.tubes]
-    return sc, lv, tb, None if heads is None else t.apply(heads)
+    sxyz = t.apply(scaffold.xyz)
+    keep = _near_run(run, sxyz)
+    index = np.full(len(sxyz), -1, dtype=np.int64)
+    index[keep] = np.arange(int(keep.sum()))
+    sc = scaffold.select(keep).with_xyz(sxyz[keep])
+    lxyz = t.apply(lev.cloud.xyz)
+    lkeep = _near_run(run, lxyz)
+    lv = replace(
+        lev,
+        cloud=lev.cloud.select(lkeep).with_xyz(lxyz[lkeep]),
+        masks={k: m[lkeep] for k, m in lev.masks.items()},
+    )
+    tb = []
+    for i in run.tubes:
+        moved = index[tubes[i].point_index]
+        tb.append(
+            replace(tubes[i], tube=tubes[i].tube.transformed(t), point_index=moved[moved >= 0])
+        )
+    sheets = None if on_sheets is None else on_sheets[lkeep]
+    return sc, lv, tb, None if heads is None else t.apply(heads), sheets
 
 
 def _detect_run(
