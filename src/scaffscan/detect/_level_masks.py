@@ -79,6 +79,9 @@ _FACE_FILL_SHARE = 0.5
 """A bin shows the face where its points fill this share of the height bins that the fullest
 bin fills (a wall is filled over its height, windows and all; the tubes of a run round the
 corner cross the face's plane at a few heights only)."""
+_FACE_EDGE_SHARE = 0.2
+"""A bin next to the face's extent that fills this share is the face's end (a wall seen only
+high up at its end); the tubes of a run round the corner fill less."""
 _FACE_FILL = 1.0
 """Gaps in the face shorter than this along x (a doorway, a shadow) are the wall's, metres."""
 _FACE_REACH = 0.1
@@ -92,7 +95,8 @@ def _behind_face(p: FloatArray, z: FloatArray, wall_tol: float, tol: float) -> B
 
     The face's extent along x is the set of ``_FACE_BIN`` bins whose points within ``wall_tol``
     of y = 0, above the ground band, fill ``_FACE_FILL_SHARE`` of the height bins the fullest
-    bin fills; gaps up to ``_FACE_FILL`` filled, reaching ``_FACE_REACH`` past its ends.
+    bin fills; gaps up to ``_FACE_FILL`` filled, a bin next to it filling ``_FACE_EDGE_SHARE``
+    added, reaching ``_FACE_REACH`` past its ends.
     """
     behind = p[:, 1] < wall_tol
     face = behind & (p[:, 1] > -wall_tol) & (z > tol)
@@ -112,6 +116,12 @@ def _behind_face(p: FloatArray, z: FloatArray, wall_tol: float, tol: float) -> B
     for a, b in itertools.pairwise(on):
         if (b - a - 1) * _FACE_BIN <= _FACE_FILL:
             fill[a:b] = True
+    # a partly seen bin at either end of the extent is the wall's end
+    edge = filled >= _FACE_EDGE_SHARE * filled.max()
+    grown = fill.copy()
+    grown[1:] |= fill[:-1] & edge[1:]
+    grown[:-1] |= fill[1:] & edge[:-1]
+    fill = grown
     # the extent's ends, in metres, reach a little past the outermost face point of a bin
     starts = np.flatnonzero(fill & ~np.r_[False, fill[:-1]])
     ends = np.flatnonzero(fill & ~np.r_[fill[1:], False])
