@@ -233,11 +233,14 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
         report_header(
             "Plans",
             (
-                "L-shaped scaffolds round an external corner (stations following the building "
-                "round, one on the top lift of each run) and straight controls, inspected blind "
-                f"with the `en` pack, {RESOLUTION_DEG} degrees. What is measured: whether the "
-                "part not modelled is reported (note + verdict not safe), never silently "
-                "dropped; tube F1 and bays show how much is still not modelled."
+                "Scaffolds of several runs: L plans round a building's external corner and U "
+                "plans round both (stations following the building round, one on the top lift "
+                "of each run), and straight controls, inspected blind with the `en` pack, "
+                f"{RESOLUTION_DEG} degrees; each run detected in its own frame. Pooled per plan: "
+                "tube F1, role accuracy, platform and toe-board F1, the true bays in the "
+                "report, open-side findings at a corner (each false: no defect is injected), "
+                "whether a part not modelled is reported (note + verdict not safe), and "
+                "inspection seconds per million points."
             ),
             command=command_line("bench_plans.py", sys.argv[1:]),
         ),
