@@ -1,14 +1,22 @@
-"""Plans benchmark: L-shaped scaffolds round an external corner, and whether the report says
-what it did not model.
+"""Plans benchmark: scaffolds of several runs (an L round a building's external corner, a U
+round both), each run modelled in its own frame, and whether the report says what it did not
+model.
 
 Each L case is :func:`scaffscan.pipeline.simulate` with ``plan="L"`` (a front run of N bays, a
 side run of M bays at 90° sharing the corner standard, stations following the building round
-and one on the top lift of each run), inspected blind with the ``en`` pack and scored against
-the truth:
+and one on the top lift of each run); each U case ``plan="U"`` (a side run of M bays at each
+end of the front). Each is inspected blind with the ``en`` pack and scored against the truth
+(figures pooled per plan):
 
 - ``tube_f1`` and ``tubes_found`` (true tubes matched / observable true tubes), pooled, and the
   side run's (``run`` 2) true tubes missed;
 - ``bays``: report bays / true bays;
+- role accuracy (matched tube pairs whose roles agree), platform and toe-board F1, pooled;
+- ``bays_found``: true bays with a report bay within ``BAY_MATCH`` of its centre in plan (every
+  bay of every run), and the report's runs;
+- ``corner_false``: findings of an open side (``missing_guardrail``, ``missing_toe_board``)
+  within ``CORNER_REACH`` of a corner standard (an upright of two runs) in plan (the scene has
+  no defect: each is false, an open end reported at a corner);
 - ``unmodelled_reported``: the report holds the "outside every bay" note and its verdict is not
   ``safe`` whenever it has fewer bays than the truth (the part not modelled is said, never
   called safe); ``silent`` counts the cases where bays are missing and nothing is said.
@@ -17,8 +25,11 @@ Straight runs (``plan="straight"``, the same scanner resolution) are the control
 ``false_note`` counts reports that claim an unmodelled part where every true bay is in the
 report (a note where the grid missed a bay is a true one).
 
-``TUNED`` cases are those the unplaced-upright thresholds were looked at on; ``HELD_OUT`` cases
-(other seeds and sizes) were never looked at; both are reported apart.
+``inspect_s_per_mpts``: inspection seconds per million points, per plan (the same machine and
+run for every plan; on a loaded machine a ratio, not a speed).
+
+``TUNED`` cases are those the unplaced-upright and run-splitting thresholds were looked at on;
+``HELD_OUT`` cases (other seeds and sizes) were never looked at; both are reported apart.
 
 Run: ``python benchmarks/bench_plans.py`` (``--quick``: one tuned, one held-out L and one
 straight control). Writes ``results/bench_plans.json`` and ``.md``.
@@ -34,6 +45,8 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _provenance import command_line, json_default, report_header, src_state
@@ -45,12 +58,17 @@ from scaffscan.report import verdict
 RESULTS = Path(__file__).resolve().parent / "results"
 RESOLUTION_DEG = 0.25
 NOTE = "outside every bay"
+BAY_MATCH = 0.3
+"""A true bay is in the report where a report bay's centre lies this close in plan, metres."""
+CORNER_REACH = 1.0
+"""An open-side finding this close to the corner standard in plan is at the corner, metres."""
+OPEN_SIDE = ("missing_guardrail", "missing_toe_board")
 
 
 @dataclass(frozen=True)
 class Case:
     name: str
-    plan: str  # "L" or "straight"
+    plan: str  # "L", "U" or "straight"
     front: int
     side: int
     n_lifts: int
@@ -63,6 +81,10 @@ TUNED: tuple[Case, ...] = (
     Case("t-L-2+2x1", "L", 2, 2, 1, 1, quick=True),
     Case("t-L-3+2x2-issue", "L", 3, 2, 2, 2),
     Case("t-L-3+2x1", "L", 3, 2, 1, 2),
+    Case("t-L-3+3x1", "L", 3, 3, 1, 3),
+    Case("t-L-2+4x2", "L", 2, 4, 2, 4),
+    Case("t-L-4+3x1-157", "L", 4, 3, 1, 6, bay_length=1.57),
+    Case("t-U-4+2x1", "U", 4, 2, 1, 1),
     Case("t-straight-3x1", "straight", 3, 0, 1, 2),
     Case("t-straight-2x1", "straight", 2, 0, 1, 5),
 )
@@ -71,6 +93,7 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-L-4+2x2", "L", 4, 2, 2, 102),
     Case("h-L-2+3x1-257", "L", 2, 3, 1, 103, bay_length=2.57),
     Case("h-L-3+2x2-157", "L", 3, 2, 2, 104, bay_length=1.57),
+    Case("h-U-5+2x1", "U", 5, 2, 1, 107),
     Case("h-straight-4x2", "straight", 4, 0, 2, 105, quick=True),
     Case("h-straight-3x1-257", "straight", 3, 0, 1, 106, bay_length=2.57),
 )
@@ -103,6 +126,25 @@ def run_case(case: Case) -> dict[str, Any]:
     ]
     side_missed = sum(1 for i in side_tubes if i in unmatched)
     notes = [n for n in report.extra.get("notes", []) if NOTE in n]
+    plat, toe = ev.scores["platform"], ev.scores["toe_board"]
+    centres = np.array([b.centre[:2] for b in report.model.bays]).reshape(-1, 2)
+    bays_found = sum(
+        1
+        for b in truth.bays
+        if len(centres) and np.linalg.norm(centres - b.centre[:2], axis=1).min() < BAY_MATCH
+    )
+    corner_false = 0
+    runs = truth.metadata.get("runs")
+    if runs:
+        ups = [{u for b in truth.bays if b.id in ids for u in b.uprights} for ids in runs.values()]
+        shared = {u for k, a in enumerate(ups) for b in ups[k + 1 :] for u in a & b}
+        at = [truth[u].centre[:2] for u in shared if u in truth]
+        corner_false = sum(
+            1
+            for f in report.findings
+            if f.defect in OPEN_SIDE
+            and any(np.linalg.norm(f.location[:2] - q) < CORNER_REACH for q in at)
+        )
     word = verdict(report).verdict
     short = len(report.model.bays) < len(truth.bays)
     return {
@@ -115,6 +157,18 @@ def run_case(case: Case) -> dict[str, Any]:
         "tube_fn": tube.fn,
         "tube_truth": tube.truth,
         "tube_f1": tube.f1,
+        "role_pairs": ev.role_pairs,
+        "role_correct": ev.role_correct,
+        "platform_tp": plat.tp,
+        "platform_fp": plat.fp,
+        "platform_fn": plat.fn,
+        "toe_tp": toe.tp,
+        "toe_fp": toe.fp,
+        "toe_fn": toe.fn,
+        "bays_found": bays_found,
+        "report_runs": len(report.model.metadata.get("runs", {})) or 1,
+        "corner_false": corner_false,
+        "findings": sorted(f.defect for f in report.findings),
         "side_tubes": len(side_tubes),
         "side_missed": side_missed,
         "note": notes[0] if notes else None,
@@ -128,27 +182,46 @@ def run_case(case: Case) -> dict[str, Any]:
     }
 
 
-def pool(records: list[dict[str, Any]]) -> dict[str, Any]:
-    ls = [r for r in records if r["plan"] == "L"]
-    st = [r for r in records if r["plan"] == "straight"]
+PLANS = ("L", "U", "straight")
 
-    def f1(rs: list[dict[str, Any]]) -> float | None:
-        tp, fp, fn = (sum(r[k] for r in rs) for k in ("tube_tp", "tube_fp", "tube_fn"))
+
+def _plan_stats(rs: list[dict[str, Any]]) -> dict[str, Any]:
+    """The pooled figures of one plan's cases."""
+
+    def f1(key: str) -> float | None:
+        tp, fp, fn = (sum(r[f"{key}_{k}"] for r in rs) for k in ("tp", "fp", "fn"))
         return 2 * tp / (2 * tp + fp + fn) if tp + fp + fn else None
 
-    truth = sum(r["tube_truth"] for r in ls)
+    def total(key: str) -> int:
+        return sum(int(r[key]) for r in rs)
+
+    pairs = total("role_pairs")
+    points = total("n_points")
     return {
-        "l_cases": len(ls),
-        "l_tube_f1": f1(ls),
-        "l_tubes_found": sum(r["tube_tp"] for r in ls) / truth if truth else None,
-        "l_side_missed": f"{sum(r['side_missed'] for r in ls)}/{sum(r['side_tubes'] for r in ls)}",
-        "l_bays": f"{sum(r['n_bays_report'] for r in ls)}/{sum(r['n_bays_truth'] for r in ls)}",
-        "l_unmodelled_reported": f"{sum(r['unmodelled_reported'] for r in ls)}/{len(ls)}",
-        "silent": sum(r["silent"] for r in records),
-        "straight_cases": len(st),
-        "straight_tube_f1": f1(st),
-        "straight_false_note": sum(r["false_note"] for r in st),
+        "cases": len(rs),
+        "tube_f1": f1("tube"),
+        "tubes_found": total("tube_tp") / total("tube_truth") if total("tube_truth") else None,
+        "role_accuracy": total("role_correct") / pairs if pairs else None,
+        "platform_f1": f1("platform"),
+        "toe_f1": f1("toe"),
+        "bays_found": f"{total('bays_found')}/{total('n_bays_truth')}",
+        "bays": f"{total('n_bays_report')}/{total('n_bays_truth')}",
+        "corner_false": total("corner_false"),
+        "side_missed": f"{total('side_missed')}/{total('side_tubes')}",
+        "unmodelled_reported": f"{total('unmodelled_reported')}/{len(rs)}",
+        "false_note": total("false_note"),
+        "inspect_s_per_mpts": (sum(r["inspect_s"] for r in rs) / points * 1e6 if points else None),
     }
+
+
+def pool(records: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {
+        plan: _plan_stats([r for r in records if r["plan"] == plan])
+        for plan in PLANS
+        if any(r["plan"] == plan for r in records)
+    }
+    out["silent"] = sum(r["silent"] for r in records)
+    return out
 
 
 def _f(v: Any) -> str:
@@ -160,35 +233,51 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
         report_header(
             "Plans",
             (
-                "L-shaped scaffolds round an external corner (stations following the building "
-                "round, one on the top lift of each run) and straight controls, inspected blind "
-                f"with the `en` pack, {RESOLUTION_DEG} degrees. What is measured: whether the "
-                "part not modelled is reported (note + verdict not safe), never silently "
-                "dropped; tube F1 and bays show how much is still not modelled."
+                "Scaffolds of several runs: L plans round a building's external corner and U "
+                "plans round both (stations following the building round, one on the top lift "
+                "of each run), and straight controls, inspected blind with the `en` pack, "
+                f"{RESOLUTION_DEG} degrees; each run detected in its own frame. Pooled per plan: "
+                "tube F1, role accuracy, platform and toe-board F1, the true bays in the "
+                "report, open-side findings at a corner (each false: no defect is injected), "
+                "whether a part not modelled is reported (note + verdict not safe), and "
+                "inspection seconds per million points."
             ),
             command=command_line("bench_plans.py", sys.argv[1:]),
         ),
         "",
-        "| set | L cases | L tube F1 | L tubes found | side-run tubes missed | L bays report/truth "
-        "| unmodelled reported | silent | straight F1 | straight false note |",
-        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
+        "| set | plan | cases | tube F1 | role accuracy | platform F1 | toe-board F1 "
+        "| true bays in report | bays report/truth | corner open-side findings "
+        "| side-run tubes missed | unmodelled reported | false note | inspect s per M points |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for name, g in groups.items():
-        lines.append(
-            f"| {name} | {g['l_cases']} | {_f(g['l_tube_f1'])} | {_f(g['l_tubes_found'])} | "
-            f"{g['l_side_missed']} | {g['l_bays']} | {g['l_unmodelled_reported']} | "
-            f"{g['silent']} | {_f(g['straight_tube_f1'])} | {g['straight_false_note']} |"
-        )
+        for plan in PLANS:
+            if plan not in g:
+                continue
+            q = g[plan]
+            lines.append(
+                f"| {name} | {plan} | {q['cases']} | {_f(q['tube_f1'])} | "
+                f"{_f(q['role_accuracy'])} | {_f(q['platform_f1'])} | {_f(q['toe_f1'])} | "
+                f"{q['bays_found']} | {q['bays']} | {q['corner_false']} | {q['side_missed']} | "
+                f"{q['unmodelled_reported']} | {q['false_note']} | "
+                f"{_f(q['inspect_s_per_mpts'])} |"
+            )
+    silent = ", ".join(f"{k} {g['silent']}" for k, g in groups.items())
+    lines += ["", f"Cases whose missing bays the report did not mention: {silent}."]
     lines += [
         "",
-        "| case | bays report/truth | tube F1 | side missed | verdict | note | inspect s |",
-        "| --- | --- | --- | --- | --- | --- | --- |",
+        "| case | runs | bays report/truth | true bays in report | tube F1 | side missed "
+        "| corner open-side | findings | verdict | note | points | inspect s |",
+        "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |",
     ]
     for r in records:
         note = "-" if r["note"] is None else r["note"].split(": ", 1)[-1][:90] + "…"
+        found = ", ".join(f"{d} {r['findings'].count(d)}" for d in sorted(set(r["findings"])))
         lines.append(
-            f"| {r['case']} | {r['n_bays_report']}/{r['n_bays_truth']} | {_f(r['tube_f1'])} | "
-            f"{r['side_missed']}/{r['side_tubes']} | {r['verdict']} | {note} | {r['inspect_s']} |"
+            f"| {r['case']} | {r['report_runs']} | {r['n_bays_report']}/{r['n_bays_truth']} | "
+            f"{r['bays_found']}/{r['n_bays_truth']} | {_f(r['tube_f1'])} | "
+            f"{r['side_missed']}/{r['side_tubes']} | {r['corner_false']} | {found or '-'} | "
+            f"{r['verdict']} | {note} | {r['n_points']} | {r['inspect_s']} |"
         )
     return "\n".join(lines) + "\n"
 
@@ -232,14 +321,16 @@ def main(argv: list[str] | None = None) -> int:
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=json_default))
     flat = [r for v in records.values() for r in v]
     (out / f"{stem}.md").write_text(markdown(groups, flat))
-    t, h = groups.get("tuned", {}), groups.get("held_out", {})
-    print(
-        f"bench_plans: tuned L F1 {_f(t.get('l_tube_f1'))} bays {t.get('l_bays')} unmodelled "
-        f"reported {t.get('l_unmodelled_reported')} silent {t.get('silent')} false note "
-        f"{t.get('straight_false_note')} | held-out L F1 {_f(h.get('l_tube_f1'))} bays "
-        f"{h.get('l_bays')} unmodelled reported {h.get('l_unmodelled_reported')} silent "
-        f"{h.get('silent')} false note {h.get('straight_false_note')}"
-    )
+    for name, g in groups.items():
+        for plan in PLANS:
+            if plan in g:
+                q = g[plan]
+                print(
+                    f"bench_plans: {name} {plan}: tube F1 {_f(q['tube_f1'])} role "
+                    f"{_f(q['role_accuracy'])} platform {_f(q['platform_f1'])} toe "
+                    f"{_f(q['toe_f1'])} bays {q['bays_found']} corner {q['corner_false']} "
+                    f"false note {q['false_note']} s/Mpts {_f(q['inspect_s_per_mpts'])}"
+                )
     return 0
 
 

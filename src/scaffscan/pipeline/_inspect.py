@@ -39,6 +39,7 @@ from scaffscan.detect import (
     stair_doubts,
     trim_to_foot,
 )
+from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
 from scaffscan.evaluate import Evaluation, evaluate, points_per_component
@@ -51,8 +52,10 @@ from scaffscan.io import (
     write_report,
 )
 from scaffscan.model import (
+    TUBE_KINDS,
     Bay,
     Component,
+    ComponentKind,
     Finding,
     InputInfo,
     ModelSource,
@@ -285,6 +288,7 @@ def inspect(
         metadata={
             "n_tubes_fitted": len(found.tubes),
             "units": units,
+            **({"runs": found.by_run} if found.by_run else {}),
             **({"placed_bays": list(found.placed)} if found.placed else {}),
             **(
                 {
@@ -312,7 +316,7 @@ def inspect(
             )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
-        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes)
+        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes, found.runs)
         sheets = [c.id for c in found.parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
             status["judged"]["hidden_by"] = sheets
@@ -411,6 +415,10 @@ class _Found:
     """The ids of those bays."""
     doubts: tuple[dict[str, Any], ...] = ()
     """Places with points like a stair's but too few to report one (``stair_doubts``)."""
+    runs: tuple[Run, ...] = ()
+    """The runs, where the scaffold has more than one (each detected in its own frame)."""
+    by_run: dict[str, list[str]] | None = None
+    """The bay ids of each run (``{"1": ["B1", ...], ...}``), where there are several."""
 
 
 def _detect(
@@ -429,6 +437,115 @@ def _detect(
     lift are inferred from a ``station`` field)."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
+    wall = lev.cloud.xyz[lev.masks["wall"]][::_WALL_SAMPLE]
+    runs = find_runs(tubes, wall=wall, wall_y=wall_y)
+    if len(runs) <= 1:
+        return _detect_run(scaffold, lev, tubes, wall_y, rng, tick, surfaces, on_sheets, heads)
+    found: list[_Found] = []
+    for run in runs:
+        sc, lv, tb, hd, sh = _in_run(run, scaffold, lev, tubes, heads, on_sheets)
+        sf = [
+            replace(x, outline=run.to_run.apply(x.outline), normal=run.to_run.rotation @ x.normal)
+            for x in surfaces or []
+        ]
+        f = _detect_run(sc, lv, tb, run.wall, rng, tick, sf, sh, hd)
+        found.append(f)
+    comps, bays, by_run = merge_runs(
+        [(r, [*f.members, *f.parts], f.bays) for r, f in zip(runs, found, strict=True)]
+    )
+    members = [c for c in comps if c.kind in TUBE_KINDS]
+    parts = sorted(
+        (c for c in comps if c.kind not in TUBE_KINDS), key=lambda c: _PART_ORDER.get(c.kind, 9)
+    )
+    return _Found(
+        tubes,
+        members,
+        tuple(bays),
+        tuple(parts),
+        tuple(n for f in found for n in f.grid_notes),
+        tuple(p for f in found for p in f.placed),
+        tuple(d for f in found for d in f.doubts),
+        runs=tuple(runs),
+        by_run=by_run,
+    )
+
+
+_WALL_SAMPLE = 10
+"""Every so many wall-mask points are looked at for each run's wall."""
+_PART_ORDER = {
+    ComponentKind.BASE_PLATE: 0,
+    ComponentKind.PLATFORM: 1,
+    ComponentKind.TOE_BOARD: 2,
+    ComponentKind.STAIR: 3,
+}
+"""The order of the parts in a model of several runs: base plates, platforms, toe-boards, stairs,
+then sheeting, as one run's."""
+
+
+_RUN_REACH = (1.0, 0.6, 2.0)
+"""A run is detected from the points within this of its upright lines' rectangle: along it,
+behind its inner line, beyond its outer line (its guardrails, toe-boards, rakers' feet), m."""
+
+
+def _near_run(run: Run, xyz: FloatArray) -> np.ndarray:
+    """Which points (n,) of ``xyz`` (in the run's frame) lie near the run (``_RUN_REACH``)."""
+    along, inner, outer = _RUN_REACH
+    x, y = xyz[:, 0], xyz[:, 1]
+    out: np.ndarray = (
+        (x >= run.span[0] - along)
+        & (x <= run.span[1] + along)
+        & (y >= run.lines[0] - inner)
+        & (y <= run.lines[1] + outer)
+    )
+    return out
+
+
+def _in_run(
+    run: Run,
+    scaffold: PointCloud,
+    lev: Levelled,
+    tubes: list[TubeFit],
+    heads: FloatArray | None,
+    on_sheets: np.ndarray | None,
+) -> tuple[PointCloud, Levelled, list[TubeFit], FloatArray | None, np.ndarray | None]:
+    """The run's part of the scaffold cloud and of the levelled scan, its tubes (their points
+    re-indexed, those outside left out), the stations and the sheets' points, in its frame."""
+    t = run.to_run
+    sxyz = t.apply(scaffold.xyz)
+    keep = _near_run(run, sxyz)
+    index = np.full(len(sxyz), -1, dtype=np.int64)
+    index[keep] = np.arange(int(keep.sum()))
+    sc = scaffold.select(keep).with_xyz(sxyz[keep])
+    lxyz = t.apply(lev.cloud.xyz)
+    lkeep = _near_run(run, lxyz)
+    lv = replace(
+        lev,
+        cloud=lev.cloud.select(lkeep).with_xyz(lxyz[lkeep]),
+        masks={k: m[lkeep] for k, m in lev.masks.items()},
+    )
+    tb = []
+    for i in run.tubes:
+        moved = index[tubes[i].point_index]
+        tb.append(
+            replace(tubes[i], tube=tubes[i].tube.transformed(t), point_index=moved[moved >= 0])
+        )
+    sheets = None if on_sheets is None else on_sheets[lkeep]
+    return sc, lv, tb, None if heads is None else t.apply(heads), sheets
+
+
+def _detect_run(
+    scaffold: PointCloud,
+    lev: Levelled,
+    tubes: list[TubeFit],
+    wall_y: float | None,
+    rng: RngLike,
+    tick: Progress,
+    surfaces: list[Surface] | None = None,
+    on_sheets: np.ndarray | None = None,
+    heads: FloatArray | None = None,
+) -> _Found:
+    """Roles, bays, platforms, toe-boards, base plates, stairs and sheeting of one straight run
+    from its tubes, in its frame (x along it, +y away from the wall at ``wall_y``)."""
     members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
     sheets = sheeting_components(surfaces or [], members)
     bays, members = detect_bays(members, ground_z=lev.ground_z)
@@ -559,32 +676,113 @@ def _check_safety(
     lev: Levelled,
     wall_y: float | None,
     tubes: list[TubeFit],
+    runs: Sequence[Run] = (),
 ) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
     """The rules over the as-built model: its findings in the input frame, the pack and the
-    tolerances used (the report's ``rules``) and each bay's status (its ``status``)."""
+    tolerances used (the report's ``rules``) and each bay's status (its ``status``). A model
+    of several ``runs`` is checked run by run, each in its own frame (its outer side, its
+    wall, its real ends: the bays of the other runs close an end at a corner)."""
     # a value within the measurement's reach of its limit is not reported: twice the
     # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
     noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
     length_tol = max(0.01, 2.0 * noise)
     angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
-    checked = check_rules(
-        local,
-        pack,
-        wall=wall_y,
-        ground_z=lev.ground_z,
-        length_tolerance=length_tol,
-        angle_tolerance_deg=angle_tol,
-    )
-    findings = tuple(
-        replace(f, location=lev.to_input.apply(f.location[None, :])[0]) for f in checked.findings
-    )
+    if len(runs) > 1:
+        findings, status = _check_runs(local, pack, lev, runs, length_tol, angle_tol)
+    else:
+        checked = check_rules(
+            local,
+            pack,
+            wall=wall_y,
+            ground_z=lev.ground_z,
+            length_tolerance=length_tol,
+            angle_tolerance_deg=angle_tol,
+        )
+        findings = tuple(
+            replace(f, location=lev.to_input.apply(f.location[None, :])[0])
+            for f in checked.findings
+        )
+        status = checked.status_dict()
     used = pack.to_dict()
     used["tolerance"] = {
         "noise": round(noise, 5),
         "length": round(length_tol, 5),
         "angle_deg": round(angle_tol, 4),
     }
-    return findings, used, checked.status_dict()
+    return findings, used, status
+
+
+def _check_runs(
+    local: ScaffoldModel,
+    pack: RulePack,
+    lev: Levelled,
+    runs: Sequence[Run],
+    length_tol: float,
+    angle_tol: float,
+) -> tuple[tuple[Finding, ...], dict[str, Any]]:
+    """The rules run by run: each run's bays and components (and the corner standards its bays
+    share with another run) in its own frame, the other runs' bays closing its ends at a
+    corner; the findings in the input frame and the merged status."""
+    by_run: dict[str, list[str]] = local.metadata.get("runs", {})
+    findings: list[Finding] = []
+    summary: dict[str, int] = {}
+    judged = {"bays": 0, "judged": 0, "not_judged": 0, "not_judged_bays": []}
+    bays_status: list[dict[str, Any]] = []
+    for run in runs:
+        ids = set(by_run.get(str(run.id), []))
+        mine = [b for b in local.bays if b.id in ids]
+        ups = {u for b in mine for u in b.uprights}
+        comps = [c for c in local.components if c.attrs.get("run") == run.id or c.id in ups]
+        sub = replace(local, components=tuple(comps), bays=tuple(mine)).transformed(run.to_run)
+        others = [b.transformed(run.to_run) for b in local.bays if b.id not in ids]
+        checked = check_rules(
+            sub,
+            pack,
+            wall=run.wall,
+            ground_z=lev.ground_z,
+            length_tolerance=length_tol,
+            angle_tolerance_deg=angle_tol,
+            neighbours=others,
+        )
+        back = lev.to_input @ run.to_run.inverse()
+        findings += [
+            replace(f, location=back.apply(f.location[None, :])[0]) for f in checked.findings
+        ]
+        st = checked.status_dict()
+        for k, v in st["summary"].items():
+            summary[k] = summary.get(k, 0) + int(v)
+        for k in ("bays", "judged", "not_judged"):
+            judged[k] += st["judged"][k]
+        judged["not_judged_bays"] += st["judged"]["not_judged_bays"]
+        bays_status += st["bays"]
+    return _whole_once(findings, len(runs)), {
+        "summary": summary,
+        "judged": judged,
+        "bays": bays_status,
+    }
+
+
+def _whole_once(findings: list[Finding], n_runs: int) -> tuple[Finding, ...]:
+    """The findings of several runs with a finding on the whole scaffold (no bay) kept once;
+    ``no_access`` to a lift only where no run has a stair to it (the runs are joined at their
+    corners: one stair serves them all)."""
+    seen: dict[tuple[str, str, int | None], int] = {}
+    for f in findings:
+        if f.bay is None and not f.bays:
+            key = (f.rule, f.defect, f.lift)
+            seen[key] = seen.get(key, 0) + 1
+    out: list[Finding] = []
+    kept: set[tuple[str, str, int | None]] = set()
+    for f in findings:
+        if f.bay is not None or f.bays:
+            out.append(f)
+            continue
+        key = (f.rule, f.defect, f.lift)
+        if key in kept or (f.defect == "no_access" and seen[key] < n_runs):
+            continue
+        kept.add(key)
+        out.append(f)
+    return tuple(out)
 
 
 def inspect_file(
