@@ -453,6 +453,11 @@ def _detect(
     comps, bays, by_run = merge_runs(
         [(r, [*f.members, *f.parts], f.bays) for r, f in zip(runs, found, strict=True)]
     )
+    # each run's bay ids, as merge_runs renumbered them (run by run, in order)
+    renamed = [
+        dict(zip((b.id for b in f.bays), by_run[str(r.id)], strict=True))
+        for r, f in zip(runs, found, strict=True)
+    ]
     members = [c for c in comps if c.kind in TUBE_KINDS]
     parts = sorted(
         (c for c in comps if c.kind not in TUBE_KINDS), key=lambda c: _PART_ORDER.get(c.kind, 9)
@@ -463,8 +468,12 @@ def _detect(
         tuple(bays),
         tuple(parts),
         tuple(n for f in found for n in f.grid_notes),
-        tuple(p for f in found for p in f.placed),
-        tuple(d for f in found for d in f.doubts),
+        tuple(renamed[i].get(p, p) for i, f in enumerate(found) for p in f.placed),
+        tuple(
+            {**d, "bay": renamed[i].get(d["bay"], d["bay"])}
+            for i, f in enumerate(found)
+            for d in f.doubts
+        ),
         runs=tuple(runs),
         by_run=by_run,
     )
