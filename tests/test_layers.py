@@ -26,6 +26,7 @@ RANK = {
     "synth": 4,
     "drawing": 4,
     "detect": 5,
+    "segment": 5,
     "evaluate": 7,
     "register": 6,
     "rules": 7,
@@ -41,6 +42,7 @@ RANK = {
 # modules of the same rank that must not import each other (a new layer joins its group here)
 SIBLINGS = [
     {"io", "synth", "drawing"},
+    {"detect", "segment"},
     {"rules", "compliance", "evaluate", "changes"},
 ]
 

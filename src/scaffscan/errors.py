@@ -13,6 +13,7 @@ __all__ = [
     "InvalidInputError",
     "MissingDependencyError",
     "MissingFieldError",
+    "NotFittedError",
     "ScaffscanError",
     "UnsupportedFormatError",
 ]
@@ -39,6 +40,10 @@ class MissingFieldError(ScaffscanError, KeyError):
 
 class MissingDependencyError(ScaffscanError, ImportError):
     """An optional library needed for this operation is not installed."""
+
+
+class NotFittedError(ScaffscanError, ValueError, AttributeError):
+    """A learned estimator (a segmenter) used before ``fit`` or before its weights were loaded."""
 
 
 class DesignMismatchError(InvalidInputError):

@@ -598,6 +598,32 @@ def _cmd_patrol(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_segment(args: argparse.Namespace) -> int:
+    res = pipeline.segment_file(args.scan, args.out, model=args.model, weights=args.weights)
+    if args.json:
+        print(json.dumps({"path": str(res.path), "n_points": res.n_points, "counts": res.counts,
+                          "seconds": round(res.seconds, 3)}))  # fmt: skip
+        return 0
+    con = _out()
+    counts = ", ".join(f"{n:,} {name}" for name, n in res.counts.items())
+    con.print(f"[bold]{args.scan}[/bold]: {res.n_points:,} points segmented in "
+              f"{res.seconds:.1f} s ({args.model}): {counts}")  # fmt: skip
+    con.print(f"  wrote {res.path}")
+    return 0
+
+
+def _cmd_train_segmenter(args: argparse.Namespace) -> int:
+    with _progress("simulating labelled scans and training the segmenter") as tick:
+        seg, path = pipeline.write_trained(
+            args.out, seed=args.seed, n_scenes=args.scenes, progress=tick
+        )
+    _out().print(
+        f"trained the classical segmenter on {args.scenes} simulated scans (seeds {args.seed}.."
+        f"{args.seed + args.scenes - 1}, {seg.n_train_voxels_:,} voxels); wrote {path}"
+    )
+    return 0
+
+
 # ---------------------------------------------------------------------------------- parser
 def _parser() -> argparse.ArgumentParser:
     """The ``scaffscan`` parser: one function below adds each subcommand, in the help's order."""
@@ -620,6 +646,8 @@ def _parser() -> argparse.ArgumentParser:
     _add_bev(sub)
     _add_watch(sub)
     _add_patrol(sub)
+    _add_segment(sub)
+    _add_train_segmenter(sub)
     return p
 
 
@@ -957,6 +985,50 @@ def _add_patrol(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> Non
     q.add_argument("trajectory", help="the robot's poses (TUM or CSV)")
     q.add_argument("--radius", type=float, default=0.6, help="arrival radius, metres (0.6)")
     q.set_defaults(func=_cmd_patrol)
+
+
+def _add_segment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``segment`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "segment",
+        help="label every point: background, vertical, horizontal, platform, stair, raker, bracing",
+        description="Segment a scan with the shipped classical segmenter and write every input "
+        "point, in order, with its class in an extra dimension 'semantic' (uint8: 0 background, "
+        "1 vertical, 2 horizontal, 3 platform incl. toe-boards, 4 stair, 5 raker, 6 bracing) "
+        "and in the LAS classification field (1 background, 65..70 the classes 1..6).",
+    )
+    p.add_argument("scan", help="the point-cloud file (metres, z up)")
+    p.add_argument("--out", required=True, help="labelled cloud to write (.las, .laz or .ply)")
+    p.add_argument(
+        "--model",
+        choices=pipeline.SEGMENT_MODELS,
+        default="classical",
+        help="the segmenter (default: %(default)s)",
+    )
+    p.add_argument("--weights", help="a segmenter file from train-segmenter (default: shipped)")
+    p.add_argument("--json", action="store_true", help="print one JSON object")
+    p.set_defaults(func=_cmd_segment)
+
+
+def _add_train_segmenter(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``train-segmenter`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "train-segmenter",
+        help="train the classical segmenter on simulated scans (reproduces the shipped one)",
+        description="Simulate labelled scans (TLS and SLAM, defects, sheeting, clutter, "
+        "people) from seeds SEED.., train the classical segmenter on them and write it. "
+        "--seed 0 with the default --scenes gives the shipped segmenter, byte for byte with "
+        "the same scikit-learn.",
+    )
+    p.add_argument("--seed", type=int, default=0, help="first scene seed (default: 0)")
+    p.add_argument(
+        "--scenes",
+        type=int,
+        default=pipeline.TRAIN_SCENES,
+        help="simulated scans to train on (default: %(default)s)",
+    )
+    p.add_argument("--out", required=True, help="segmenter file to write")
+    p.set_defaults(func=_cmd_train_segmenter)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
