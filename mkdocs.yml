@@ -22,6 +22,7 @@ nav:
   - Design compliance: compliance.md
   - Change since the last inspection: changes.md
   - "Bird's-eye monitor": bev.md
+  - "Semantic segmentation": segment.md
   - For researchers:
       - Simulator and benchmarks: research.md
       - "Results: as-built model": benchmarks/bench_inspect.md
@@ -32,6 +33,7 @@ nav:
       - "Results: design compliance": benchmarks/bench_compliance.md
       - "Results: bird's-eye monitor": benchmarks/bench_bev.md
       - "Results: reader fuzzing": benchmarks/bench_fuzz.md
+      - "Results: semantic segmentation": benchmarks/bench_segment.md
   - API reference: api.md
 validation:
   omitted_files: warn

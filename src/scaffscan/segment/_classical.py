@@ -172,7 +172,6 @@ class ClassicalSegmenter:
         m = len(vox.counts)
         votes = np.bincount(vox.inverse * N_CLASSES + y, minlength=m * N_CLASSES)
         yv = votes.reshape(m, N_CLASSES).argmax(axis=1)
-        x = voxel_features(vox, self.params)
         budget = self.params.max_train_voxels
         weight = vox.counts.astype(np.float64)  # voxels stand for their points
         bg = np.flatnonzero(yv == 0)
@@ -185,7 +184,8 @@ class ClassicalSegmenter:
         w_bg = weight[pick_bg] * (len(bg) / max(n_bg, 1))
         pick = np.concatenate([pick_fg, pick_bg])
         w = np.concatenate([w_fg, w_bg])
-        return x[pick], yv[pick], w / w.mean()
+        x = voxel_features(vox, self.params, rows=pick)
+        return x, yv[pick], w / w.mean()
 
     # ------------------------------------------------------------------------------ predicting
     def predict(self, cloud: PointCloud) -> npt.NDArray[np.uint8]:

@@ -9,7 +9,7 @@ costs a sort and 27 look-ups whatever the density: at radius ``r`` the cells hav
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 import numpy.typing as npt
@@ -144,8 +144,13 @@ class _Scale:
     vecs: FloatArray
 
 
-def _scale(p: FloatArray, radius: float) -> _Scale:
+def _scale(p: FloatArray, radius: float, rows: IntArray | None = None) -> _Scale:
+    """Eigen-decomposition of the blocks at ``radius``; with ``rows``, only of the cells those
+    points lie in (``inv`` then indexes them for ``p[rows]``)."""
     block, inv = _block_sums(p, 2.0 * radius / 3.0)
+    if rows is not None:
+        cells, local = np.unique(inv[rows], return_inverse=True)
+        block, inv = block[cells], local.ravel().astype(np.int64)
     n = block[:, 0]
     mean = block[:, 1:4] / n[:, None]
     s = block[:, 4:10] / n[:, None]
@@ -290,14 +295,16 @@ def feature_names(params: SegmentParams) -> tuple[str, ...]:
     return (*per_scale, *_GLOBAL_FEATURES)
 
 
-def voxel_features(vox: Voxels, params: SegmentParams) -> npt.NDArray[np.float32]:
-    """The feature matrix of the voxels: shape (m, len(feature_names(params))), float32."""
+def voxel_features(
+    vox: Voxels, params: SegmentParams, rows: IntArray | None = None
+) -> npt.NDArray[np.float32]:
+    """The feature matrix of the voxels (of ``rows`` of them only, where given, as training
+    does): shape (m, len(feature_names(params))), float32."""
     p = vox.centres
-    scales = [_scale(p, r) for r in params.radii]
-    mid = scales[min(_LINE_RADIUS, len(scales) - 1)]
+    k_mid = min(_LINE_RADIUS, len(params.radii) - 1)
+    mid = _scale(p, params.radii[k_mid])
     facade = _facade_direction(mid)
     vertical = ((np.abs(mid.vecs[:, 2, 2]) > _VERTICAL) & (_linearity(mid) > _LINEAR))[mid.inv]
-    cols = [_scale_features(p, sc, facade) for sc in scales]
     glob = np.column_stack(
         [
             height_above_ground(p, params.ground_cell),
@@ -305,4 +312,11 @@ def voxel_features(vox: Voxels, params: SegmentParams) -> npt.NDArray[np.float32
             line_distance(p, vertical, params),
         ]
     ).astype(np.float32)
-    return np.concatenate([*cols, glob], axis=1)
+    if rows is None:
+        scales = [mid if k == k_mid else _scale(p, r) for k, r in enumerate(params.radii)]
+        cols = [_scale_features(p, sc, facade) for sc in scales]
+        return np.concatenate([*cols, glob], axis=1)
+    mid = replace(mid, inv=mid.inv[rows])
+    scales = [mid if k == k_mid else _scale(p, r, rows) for k, r in enumerate(params.radii)]
+    cols = [_scale_features(p[rows], sc, facade) for sc in scales]
+    return np.concatenate([*cols, glob[rows]], axis=1)
