@@ -15,7 +15,8 @@ Scores pool every point of a set's scans (the ``semantic`` truth of the simulato
 1 vertical, 2 horizontal, 3 platform incl. toe-boards, 4 stair, 5 raker, 6 bracing). ``--big``
 also segments the 6 x 3 bay, 10M-point TLS site of ``sites.py`` (``tls-big-6x3``) and times it.
 
-Run: ``python benchmarks/bench_segment.py [--quick] [--n N] [--big]``. Writes
+Run: ``python benchmarks/bench_segment.py [--quick] [--n N] [--big] [--jobs J]``; with
+``--jobs`` above 1 the scans run J at a time (their seconds are then not a speed figure). Writes
 ``benchmarks/results/bench_segment[_quick].json`` and ``.md`` and prints one summary line.
 """
 
@@ -23,6 +24,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import multiprocessing
 import os
 import sys
 import time
@@ -68,27 +70,41 @@ def scene(seed: int, kind: str) -> dict[str, Any]:
     return opts
 
 
-def run_set(name: str, n: int, seg: Any) -> dict[str, Any]:
-    first, kind = SETS[name]
-    truth, pred, scans = [], [], []
-    for seed in range(first, first + n):
-        opts = scene(seed, kind)
-        scan = simulate(**opts)
-        t0 = time.perf_counter()
-        p = seg.predict(scan.cloud)
-        dt = time.perf_counter() - t0
-        y = np.asarray(scan.cloud["label"])
-        s = segment_scores(y, p)
-        scans.append({"seed": seed, "n_points": len(y), "seconds": round(dt, 2),
-                      "mean_f1": round(s.mean_f1, 4), "f1": s.to_dict()["f1"],
-                      "options": {k: v for k, v in opts.items() if k != "rng"}})  # fmt: skip
-        truth.append(y)
-        pred.append(p)
-        print(f"  {name} seed {seed}: {len(y):,} points, mean F1 {s.mean_f1:.3f}, {dt:.1f} s",
-              file=sys.stderr, flush=True)  # fmt: skip
-    pooled = segment_scores(np.concatenate(truth), np.concatenate(pred))
-    return {"kind": kind, "seeds": [first, first + n - 1], "scores": pooled.to_dict(),
-            "scans": scans}  # fmt: skip
+def run_scan(job: tuple[str, int]) -> tuple[dict[str, Any], Any, Any]:
+    """Simulate and segment one scan of set ``job[0]``, seed ``job[1]``."""
+    name, seed = job
+    opts = scene(seed, SETS[name][1])
+    scan = simulate(**opts)
+    seg = load_segmenter()
+    t0 = time.perf_counter()
+    p = seg.predict(scan.cloud)
+    dt = time.perf_counter() - t0
+    y = np.asarray(scan.cloud["label"])
+    s = segment_scores(y, p)
+    print(f"  {name} seed {seed}: {len(y):,} points, mean F1 {s.mean_f1:.3f}, {dt:.1f} s",
+          file=sys.stderr, flush=True)  # fmt: skip
+    row = {"seed": seed, "n_points": len(y), "seconds": round(dt, 2),
+           "mean_f1": round(s.mean_f1, 4), "f1": s.to_dict()["f1"],
+           "options": {k: v for k, v in opts.items() if k != "rng"}}  # fmt: skip
+    return row, y, p
+
+
+def run_sets(names: list[str], n: int, jobs: int) -> dict[str, Any]:
+    todo = [(name, seed) for name in names for seed in range(SETS[name][0], SETS[name][0] + n)]
+    if jobs > 1:
+        with multiprocessing.Pool(jobs) as pool:
+            done = pool.map(run_scan, todo, chunksize=1)
+    else:
+        done = [run_scan(job) for job in todo]
+    out: dict[str, Any] = {}
+    for name in names:
+        rows = [d for job, d in zip(todo, done, strict=True) if job[0] == name]
+        pooled = segment_scores(np.concatenate([r[1] for r in rows]),
+                                np.concatenate([r[2] for r in rows]))  # fmt: skip
+        first = SETS[name][0]
+        out[name] = {"kind": SETS[name][1], "seeds": [first, first + n - 1],
+                     "scores": pooled.to_dict(), "scans": [r[0] for r in rows]}  # fmt: skip
+    return out
 
 
 def run_big(seg: Any) -> dict[str, Any]:
@@ -124,12 +140,13 @@ def main(argv: list[str]) -> int:
     ap.add_argument("--n", type=int, default=None, help="scans per set (default 4)")
     ap.add_argument("--sets", default=",".join(SETS), help="comma-separated set names")
     ap.add_argument("--big", action="store_true", help="also time the 10M-point site")
+    ap.add_argument("--jobs", type=int, default=1, help="scans simulated and segmented at once")
     args = ap.parse_args(argv)
     n = args.n or (2 if args.quick else 4)
     seg = load_segmenter()
     load0 = os.getloadavg()
     t0 = time.perf_counter()
-    sets = {name: run_set(name, n, seg) for name in args.sets.split(",")}
+    sets = run_sets(args.sets.split(","), n, args.jobs) if args.sets else {}
     big = run_big(seg) if args.big else None
     result = {
         "command": command_line("bench_segment.py", argv),
@@ -160,8 +177,9 @@ def main(argv: list[str]) -> int:
                for s in r["scans"]]  # fmt: skip
         md.append("")
     if big:
+        f1 = big["scores"]["mean_f1"]
         md.append(f"## {big['site']}: {big['n_points']:,} points in {big['seconds']} s "
-                  f"(load {big['load_before']:.1f}), mean F1 {big['scores']['mean_f1']:.3f}\n")  # fmt: skip
+                  f"(load {big['load_before']:.1f}), mean F1 {f1:.3f}\n")  # fmt: skip
     (RESULTS / f"{stem}.md").write_text("\n".join(md) + "\n")
     summary = ", ".join(f"{k} mean F1 {r['scores']['mean_f1']:.3f}" for k, r in sets.items())
     if big:

@@ -52,8 +52,8 @@ __all__ = [
 SEGMENT_MODELS = ("classical",)
 """Segmenters ``segment`` can run (shipped trained)."""
 
-TRAIN_SCENES = 40
-"""Simulated scans the shipped segmenter was trained on (seeds ``seed`` .. ``seed + 39``)."""
+TRAIN_SCENES = 24
+"""Simulated scans the shipped segmenter was trained on (seeds ``seed`` .. ``seed + 23``)."""
 
 _LABELLED_SUFFIXES = (".las", ".laz", ".ply")
 

@@ -11,7 +11,12 @@ import numpy.typing as npt
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, MissingFieldError, NotFittedError
 from scaffscan.model import SemanticClass
-from scaffscan.segment._features import feature_names, voxel_features, voxelize
+from scaffscan.segment._features import (
+    feature_names,
+    features_near_lines,
+    voxel_features,
+    voxelize,
+)
 from scaffscan.segment._params import SegmentParams
 from scaffscan.typing import RngLike
 
@@ -77,6 +82,15 @@ def _as_labels(cloud: PointCloud, labels: Any, i: int) -> npt.NDArray[np.int64]:
     return y.astype(np.int64)
 
 
+def _seed_of(rng: RngLike) -> int:
+    """An integer seed from a seed or a Generator (``None``: fresh entropy)."""
+    if isinstance(rng, np.random.Generator):
+        return int(rng.integers(0, 2**63 - 1))
+    if rng is None:
+        return int(np.random.SeedSequence().generate_state(1)[0])
+    return int(rng)
+
+
 class ClassicalSegmenter:
     """Per-point classes from voxel features and a gradient-boosted classifier.
 
@@ -85,7 +99,9 @@ class ClassicalSegmenter:
     line and normal along and across the façade, at ``params.radii``), its height above the
     ground, its density, and its plan distance to the nearest vertical line
     (:mod:`scaffscan.segment._features`). scikit-learn's ``HistGradientBoostingClassifier``
-    labels the voxels and every input point takes its voxel's class.
+    labels the voxels and every input point takes its voxel's class; voxels farther than
+    ``params.max_line_distance`` in plan from every vertical line are background without
+    being classified (no scaffold member stands that far from its uprights).
 
     Parameters
     ----------
@@ -131,8 +147,6 @@ class ClassicalSegmenter:
             The class of every point of each cloud; default each cloud's ``label`` field (a
             simulated scan's truth).
         """
-        from sklearn.ensemble import HistGradientBoostingClassifier
-
         items = _as_clouds(clouds)
         if labels is not None and isinstance(items, list) and isinstance(clouds, PointCloud):
             labels = [labels]
@@ -140,14 +154,27 @@ class ClassicalSegmenter:
             raise InvalidInputError(
                 f"got {len(labels)} label arrays for {len(items)} clouds; give one per cloud"
             )
-        gen = np.random.default_rng(self.rng)
+        seeds = np.random.SeedSequence(_seed_of(self.rng)).spawn(len(items) + 1)
         xs, ys, ws = [], [], []
         for i, cloud in enumerate(items):
             y = _as_labels(cloud, None if labels is None else labels[i], i)
-            x, yv, w = self._training_voxels(cloud, y, gen)
+            x, yv, w = self.training_voxels(cloud, y, seeds[i])
             xs.append(x)
             ys.append(yv)
             ws.append(w)
+        return self.fit_voxels(xs, ys, ws, seed=seeds[-1])
+
+    def fit_voxels(
+        self,
+        xs: Sequence[npt.NDArray[np.float32]],
+        ys: Sequence[npt.NDArray[np.int64]],
+        ws: Sequence[npt.NDArray[np.float64]],
+        *,
+        seed: np.random.SeedSequence,
+    ) -> Self:
+        """Fit the classifier on the :meth:`training_voxels` of each scan; returns ``self``."""
+        from sklearn.ensemble import HistGradientBoostingClassifier
+
         x_all, y_all, w_all = np.concatenate(xs), np.concatenate(ys), np.concatenate(ws)
         p = self.params
         clf = HistGradientBoostingClassifier(
@@ -156,7 +183,7 @@ class ClassicalSegmenter:
             max_leaf_nodes=p.max_leaf_nodes,
             l2_regularization=p.l2_regularization,
             early_stopping=False,
-            random_state=int(gen.integers(0, 2**31 - 1)),
+            random_state=int(seed.generate_state(1)[0] % (2**31 - 1)),
         )
         clf.fit(x_all, y_all, sample_weight=w_all)
         self.classifier_ = clf
@@ -164,10 +191,12 @@ class ClassicalSegmenter:
         self.n_train_voxels_ = len(y_all)
         return self
 
-    def _training_voxels(
-        self, cloud: PointCloud, y: npt.NDArray[np.int64], gen: np.random.Generator
+    def training_voxels(
+        self, cloud: PointCloud, y: npt.NDArray[np.int64], seed: np.random.SeedSequence
     ) -> tuple[npt.NDArray[np.float32], npt.NDArray[np.int64], npt.NDArray[np.float64]]:
-        """Features, majority class and weight of the voxels drawn from one scan."""
+        """Features, majority class and weight of the voxels drawn from one scan (``seed``
+        draws them): what :meth:`fit` learns from, scan by scan."""
+        gen = np.random.default_rng(seed)
         vox = voxelize(cloud.xyz, self.params.voxel)
         m = len(vox.counts)
         votes = np.bincount(vox.inverse * N_CLASSES + y, minlength=m * N_CLASSES)
@@ -203,9 +232,11 @@ class ClassicalSegmenter:
         if len(cloud) == 0:
             return np.zeros(0, dtype=np.uint8)
         vox = voxelize(cloud.xyz, self.params.voxel)
-        x = voxel_features(vox, self.params)
-        classes = clf.classes_.astype(np.uint8)
-        per_voxel = classes[np.argmax(clf.predict_proba(x), axis=1)]
+        x, rows = features_near_lines(vox, self.params)
+        per_voxel = np.zeros(len(vox.counts), dtype=np.uint8)  # far from every line: background
+        if len(rows):
+            classes = clf.classes_.astype(np.uint8)
+            per_voxel[rows] = classes[np.argmax(clf.predict_proba(x), axis=1)]
         out: npt.NDArray[np.uint8] = per_voxel[vox.inverse]
         return out
 

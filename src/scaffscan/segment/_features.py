@@ -19,7 +19,14 @@ from scipy.spatial import cKDTree
 from scaffscan.segment._params import SegmentParams
 from scaffscan.typing import FloatArray, IntArray
 
-__all__ = ["Voxels", "covariance_features", "feature_names", "voxel_features", "voxelize"]
+__all__ = [
+    "Voxels",
+    "covariance_features",
+    "feature_names",
+    "features_near_lines",
+    "voxel_features",
+    "voxelize",
+]
 
 _SCALE_FEATURES = (
     "log_count",
@@ -300,23 +307,36 @@ def voxel_features(
 ) -> npt.NDArray[np.float32]:
     """The feature matrix of the voxels (of ``rows`` of them only, where given, as training
     does): shape (m, len(feature_names(params))), float32."""
+    return features_near_lines(vox, params, rows=rows, near_only=False)[0]
+
+
+def features_near_lines(
+    vox: Voxels, params: SegmentParams, *, rows: IntArray | None = None, near_only: bool = True
+) -> tuple[npt.NDArray[np.float32], IntArray]:
+    """Features of ``rows`` (default all voxels) and those rows; with ``near_only``, only of the
+    voxels closer than ``params.max_line_distance`` to a vertical line in plan (no scaffold
+    member lies farther from its uprights)."""
     p = vox.centres
     k_mid = min(_LINE_RADIUS, len(params.radii) - 1)
     mid = _scale(p, params.radii[k_mid])
     facade = _facade_direction(mid)
     vertical = ((np.abs(mid.vecs[:, 2, 2]) > _VERTICAL) & (_linearity(mid) > _LINEAR))[mid.inv]
+    dist = line_distance(p, vertical, params)
+    take = np.arange(len(p)) if rows is None else np.asarray(rows, dtype=np.int64)
+    if near_only:
+        take = take[dist[take] < params.max_line_distance]
     glob = np.column_stack(
         [
-            height_above_ground(p, params.ground_cell),
-            np.log(vox.counts.astype(np.float64)),
-            line_distance(p, vertical, params),
+            height_above_ground(p, params.ground_cell)[take],
+            np.log(vox.counts[take].astype(np.float64)),
+            dist[take],
         ]
     ).astype(np.float32)
-    if rows is None:
+    if rows is None and not near_only:
         scales = [mid if k == k_mid else _scale(p, r) for k, r in enumerate(params.radii)]
         cols = [_scale_features(p, sc, facade) for sc in scales]
-        return np.concatenate([*cols, glob], axis=1)
-    mid = replace(mid, inv=mid.inv[rows])
-    scales = [mid if k == k_mid else _scale(p, r, rows) for k, r in enumerate(params.radii)]
-    cols = [_scale_features(p[rows], sc, facade) for sc in scales]
-    return np.concatenate([*cols, glob[rows]], axis=1)
+        return np.concatenate([*cols, glob], axis=1), take
+    mid = replace(mid, inv=mid.inv[take])
+    scales = [mid if k == k_mid else _scale(p, r, take) for k, r in enumerate(params.radii)]
+    cols = [_scale_features(p[take], sc, facade) for sc in scales]
+    return np.concatenate([*cols, glob], axis=1), take

@@ -46,11 +46,11 @@ class SegmentParams:
     upright_cell: float = 0.1
     upright_min_height: float = 0.6
     max_line_distance: float = 5.0
-    max_iter: int = 250
+    max_iter: int = 100
     learning_rate: float = 0.15
     max_leaf_nodes: int = 63
     l2_regularization: float = 1.0
-    max_train_voxels: int = 60_000
+    max_train_voxels: int = 30_000
 
     def __post_init__(self) -> None:
         floats = {
