@@ -17,7 +17,8 @@ also segments the 6 x 3 bay, 10M-point TLS site of ``sites.py`` (``tls-big-6x3``
 
 Run: ``python benchmarks/bench_segment.py [--quick] [--n N] [--big] [--jobs J]``; with
 ``--jobs`` above 1 the scans run J at a time (their seconds are then not a speed figure). Writes
-``benchmarks/results/bench_segment[_quick].json`` and ``.md`` and prints one summary line.
+``benchmarks/results/bench_segment[_quick].json`` and ``.md`` (``bench_segment_big`` with
+``--sets "" --big``, the timing alone) and prints one summary line.
 """
 
 from __future__ import annotations
@@ -161,6 +162,8 @@ def main(argv: list[str]) -> int:
         "seconds": round(time.perf_counter() - t0, 1),
     }
     stem = "bench_segment_quick" if args.quick else "bench_segment"
+    if not args.sets:  # the 10M-point timing alone
+        stem = "bench_segment_big"
     RESULTS.mkdir(exist_ok=True)
     (RESULTS / f"{stem}.json").write_text(json.dumps(result, indent=1, default=json_default))
     md = [report_header("Semantic segmentation: the classical segmenter",
