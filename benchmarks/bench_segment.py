@@ -8,8 +8,8 @@ scanner forced):
   classifier's settings were chosen (the training scans are seeds 0 .. TRAIN_SCENES - 1);
 - ``held-out-tls``, ``held-out-slam``: seeds 200000...; never looked at before this run;
 - ``other-style``: held-out seeds 300000... scanned in a way no training scan was: terrestrial
-  stations in front, at the ends and on every lift (``front+ends+lifts``), a 0.06 to 0.08 degree
-  step, 6 to 10 mm range noise, always clutter and people, and two sheeted bays.
+  stations in front, at the ends and on every lift (``front+ends+lifts``), a coarser 0.25 to 0.3
+  degree step, 6 to 10 mm range noise, always clutter and people, and two sheeted bays.
 
 Scores pool every point of a set's scans (the ``semantic`` truth of the simulator: 0 background,
 1 vertical, 2 horizontal, 3 platform incl. toe-boards, 4 stair, 5 raker, 6 bracing). ``--big``
@@ -65,7 +65,7 @@ def scene(seed: int, kind: str) -> dict[str, Any]:
     else:
         n = int(opts["n_bays"])
         opts.update(scanner="tls", scan_plan="front+ends+lifts", clutter=True,
-                    resolution_deg=float(g.uniform(0.06, 0.08)),
+                    resolution_deg=float(g.uniform(0.25, 0.3)),
                     noise=float(g.uniform(0.006, 0.010)),
                     sheeted_bays=tuple(f"B{b}" for b in sorted({1, n})))  # fmt: skip
     return opts
