@@ -8,8 +8,8 @@ from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, MissingFieldError, NotFittedError
 from scaffscan.segment import (
     ClassicalSegmenter,
-    SegmentParams,
     Segmenter,
+    SegmentParams,
     load_segmenter,
     save_segmenter,
     segment_scores,
@@ -71,7 +71,7 @@ def test_fit_refuses_bad_labels():
         ClassicalSegmenter(TINY).fit(PointCloud(scene.xyz))
     with pytest.raises(InvalidInputError, match="one per point"):
         ClassicalSegmenter(TINY).fit([scene], [np.zeros(3)])
-    with pytest.raises(InvalidInputError, match="classes 0..6"):
+    with pytest.raises(InvalidInputError, match=r"classes 0\.\.6"):
         ClassicalSegmenter(TINY).fit([scene], [np.full(len(scene), 9)])
 
 
