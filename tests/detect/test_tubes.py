@@ -545,15 +545,12 @@ def _slam_scan(model: ScaffoldModel, seed: int) -> tuple[ScaffoldModel, PointClo
 
 
 @pytest.mark.slow
-@pytest.mark.xfail(
-    strict=True,
-    reason="known gap: with the scan's own vertical kept (gravity first) instead of the 0.04 deg "
-    "the uprights' fit used to tilt it, the noisy flush search finds T10 and T11 but no longer T9",
-)
 def test_slam_transoms_flush_under_a_deck_are_found() -> None:
     # 3 bays x 2 lifts, SLAM from the ground: the top lift's transoms lie in the gap between the
     # planks' ends, seen from below inside the deck's smear (86 to 108 points); measured: none
-    # of T9-T12 was found before the noisy flush search, T9, T10 and T11 are with it
+    # of T9-T12 was found before the noisy flush search, T9, T10 and T11 are with it (T9, the
+    # end transom, once the 0.6 m fit of its bottom and the planks' underside beside it, 5.6
+    # degrees askew, holds its corridor only in doubt)
     model, sc, to_local = _slam_scan(
         generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=11), 11
     )
@@ -663,9 +660,10 @@ def test_an_unclear_flush_band_takes_the_face_of_its_lift() -> None:
         z_axis - r + rng.normal(0.0, 0.008, n),
     ])  # fmt: skip
     x = side + np.repeat([2.0, 0.0], n)
-    members = _flush_noisy(
+    members, replaced = _flush_noisy(
         np.column_stack([x, y, z]), [*ups, *ledgers], r, sensor_z=None, params=TubeParams()
     )
+    assert replaced == []
     assert len(members) == 2
     for f in members:
         assert f.point[2] == pytest.approx(z_axis, abs=0.01)
@@ -725,3 +723,96 @@ def test_every_tube_param_is_documented() -> None:
     fields = set(TubeParams.__dataclass_fields__)
     assert len(fields) > 100
     assert fields - documented == set()
+
+
+def _vertical_piece(pts: np.ndarray, idx: np.ndarray, tilt: np.ndarray):
+    """A noisy-path fit (``_Fit``) of the points ``pts[idx]`` along the vertical tilted by the
+    plan offset ``tilt`` (2,) per metre of height, through their middle."""
+    from scaffscan.detect._tube_base import _Fit
+
+    d = np.array([tilt[0], tilt[1], 1.0])
+    d /= np.linalg.norm(d)
+    c = pts[idx].mean(axis=0)
+    t = (pts[idx] - c) @ d
+    return _Fit(c, d, 0.02415, float(t.min()), float(t.max()), 0.01, 0.0, idx, t, 10, 10)
+
+
+@pytest.mark.parametrize(("gap", "one"), [((1.82, 2.22), True), ((1.82, 2.62), False)])
+def test_noisy_pieces_of_an_upright_either_side_of_a_deck_are_one(gap, one: bool) -> None:
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_noisy import _join_collinear, _rejoined_uprights
+
+    # generate, perturb, recover: an upright (radius 24.15 mm, axis at x = y = 1 from 0 to 5 m)
+    # seen from one side under 8 mm of radial noise, no points across a deck's thickness
+    # (1.82-2.22 m: slam-basic's outer upright) or across 0.8 m unseen; its two joined pieces'
+    # directions 1.2 degrees off the vertical, opposite ways (as measured there), so the upper
+    # piece's head lies 11 cm off the lower one's axis and the join keeps them apart. Fitted
+    # again as one, the deck's gap closes; the unseen 0.8 m (over the 0.5 m join gap) stays open
+    rng = np.random.default_rng(7)
+    r, n = 0.02415, 6000
+    z = rng.uniform(0.0, 5.0, n)
+    z = z[(z < gap[0]) | (z > gap[1])]
+    phi = rng.uniform(-np.pi / 2, np.pi / 2, len(z))
+    rho = r + rng.normal(0.0, 0.008, len(z))
+    pts = np.column_stack([1.0 + rho * np.cos(phi), 1.0 + rho * np.sin(phi), z])
+    tilt = np.tan(np.radians(1.2))
+    pieces = [
+        _vertical_piece(pts, np.flatnonzero(z < gap[0]), np.array([0.0, tilt])),
+        _vertical_piece(pts, np.flatnonzero(z > gap[1]), np.array([0.0, -tilt])),
+    ]
+    p = TubeParams()
+    assert len(_join_collinear(pts, pieces, max_offset=0.02, params=p)) == 2
+    out = _rejoined_uprights(pts, pieces, r, 0.008, up=np.array([0.0, 0.0, 1.0]), params=p)
+    if not one:
+        assert len(out) == 2
+        assert all(f is g for f, g in zip(out, pieces, strict=True))
+        return
+    assert len(out) == 1
+    f = out[0]
+    ends = f.point + np.array([f.t0, f.t1])[:, None] * f.direction
+    assert sorted(ends[:, 2]) == [pytest.approx(0.0, abs=0.05), pytest.approx(5.0, abs=0.05)]
+    assert np.abs(ends[:, :2] - 1.0).max() < 0.01
+
+
+@pytest.mark.parametrize(
+    ("case", "n_members"), [("askew", 1), ("aligned", 0), ("askew, no transom", 0)]
+)
+def test_an_askew_fit_holds_a_flush_corridor_only_in_doubt(case: str, n_members: int) -> None:
+    from scaffscan.detect import TubeParams
+    from scaffscan.detect._tube_base import _Fit
+    from scaffscan.detect._tube_noisy import _flush_noisy
+
+    # generate, perturb, recover: an end transom's bottom (radius 24 mm, axis 3.975 m, 1 mm
+    # noise) between uprights 0.73 m apart, and the planks' underside beside it (x 3 to 8 cm,
+    # flat at 3.951 m, 8 mm noise) fitted as one 0.6 m level tube, 5.6 degrees askew and 3 cm
+    # off the transom's axis at the middle (as on a SLAM scan's end transom): the corridor is
+    # searched with that fit's points free, and the transom found replaces it. A fit along the
+    # corridor holds it (no search); without the transom the column is empty: nothing found,
+    # the askew fit kept
+    rng = np.random.default_rng(4)
+    r, z_axis = 0.024, 3.975
+    corners = [(0.0, 0.0), (0.0, 0.73), (2.0, 0.0), (2.0, 0.73)]
+    ups = [_line_fit([x, y, 0.0], [x, y, 6.0]) for x, y in corners]
+    ledgers = [_line_fit([0.0, y, 3.97], [2.0, y, 3.97]) for y in (0.0, 0.73)]
+    n = 150
+    side = rng.uniform(-0.85 * r, 0.85 * r, n)
+    z = z_axis - np.sqrt(r**2 - side**2) + rng.normal(0.0, 0.001, n)
+    bottom = np.column_stack([side, rng.uniform(0.1, 0.63, n), z])
+    planks = np.column_stack([rng.uniform(0.03, 0.08, n), rng.uniform(0.1, 0.63, n),
+                              3.951 + rng.normal(0.0, 0.008, n)])  # fmt: skip
+    pts = np.concatenate([planks, bottom] if case != "askew, no transom" else [planks])
+    ang = np.radians(0.0 if case == "aligned" else 5.6)
+    d = np.array([np.sin(ang), np.cos(ang), 0.0])
+    c = np.array([0.03, 0.365, 3.951])
+    idx = np.arange(len(pts))
+    held = _Fit(c, d, r, -0.3, 0.3, 0.01, 0.0, idx, (pts - c) @ d, 10, 10)
+    members, replaced = _flush_noisy(
+        pts, [*ups, *ledgers, held], r, sensor_z=None, params=TubeParams()
+    )
+    assert len(members) == n_members
+    assert len(replaced) == n_members
+    for f in members:
+        assert replaced[0] is held
+        assert f.point[2] == pytest.approx(z_axis, abs=0.01)
+        assert abs(f.point[0]) < 0.01
+        assert abs(f.direction[1]) == pytest.approx(1.0)

@@ -26,7 +26,7 @@ from scaffscan.detect._tube_params import TubeParams
 from scaffscan.model import TUBE_DIAMETER
 from scaffscan.typing import BoolArray, FloatArray, IntArray
 
-__all__ = ["_detect_noisy", "_face", "_flush_noisy", "_sensor_z"]
+__all__ = ["_detect_noisy", "_face", "_flush_noisy", "_rejoined_uprights", "_sensor_z"]
 
 
 def _detect_noisy(
@@ -71,11 +71,13 @@ def _detect_noisy(
     join_offset = max(p.join_offset, p.join_offset_noise * noise)
     for _ in range(p.join_rounds):  # again: pieces whose joint now passes near the longer axis
         fits = _join_collinear(pts, fits, max_offset=join_offset, params=p)
+    fits = _rejoined_uprights(pts, fits, r, noise, up=up, params=p)
     if up is not None:
         fits = [_levelled(pts, f, up, params=p) for f in fits]
         place = _sensor_place(fits, params=p)
         fits = _behind_strips(fits, r, place, params=p)
-        fits += _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place, params=p), params=p)
+        flush, askew = _flush_noisy(pts, fits, r, sensor_z=_sensor_z(place, params=p), params=p)
+        fits = [f for f in fits if not any(f is g for g in askew)] + flush
     return fits
 
 
@@ -172,8 +174,9 @@ def _sensor_z(
 
 def _flush_noisy(
     pts: FloatArray, fits: list[_Fit], r: float, *, sensor_z: float | None, params: TubeParams
-) -> list[_Fit]:
-    """Level members flush in a deck between two uprights on a noisy (SLAM) scan.
+) -> tuple[list[_Fit], list[_Fit]]:
+    """Level members flush in a deck between two uprights on a noisy (SLAM) scan, and the
+    ``fits`` they replace.
 
     A transom under a deck lies in the gap between the ends of the planks of the two bays it
     carries (its top at their top), so its points are inside the deck's smear: no linear
@@ -181,8 +184,11 @@ def _flush_noisy(
     between two uprights (pairs as in :func:`_sparse_members`), in the plane through their
     axes, at a node height both share or a lift's (:func:`_node_heights`,
     :func:`_lift_heights`), where no level fit runs along the corridor already (within
-    10 cm). The free points (no fit holds them) of the column within half a radius of that
-    plane, 8 cm off each node, are the evidence: where the member was removed the column over
+    10 cm and ``held_deg``; a fit that turns from the corridor by more than ``flush_askew_deg``
+    holds it only in doubt: its points count as free there and a member found replaces it: a
+    fit of a transom's bottom pulled askew by the planks' underside beside it). The free
+    points (no fit holds them) of the column within half a radius of that plane, 8 cm off
+    each node, are the evidence: where the member was removed the column over
     the gap is empty (measured: at most 7 points, a tenth or two of the span, on three SLAM
     sites' lifts scanned without their transoms), with it the tube's bottom (seen from
     below) or crown fills it. The densest 2 cm of the column within 7 cm of the node height
@@ -212,20 +218,28 @@ def _flush_noisy(
     level = [f for f in fits if abs(f.direction[2]) < p.flush_level]
     out: list[_Fit] = []
     unclear: list[tuple[float, float, _Fit]] = []  # (node, band) heights and the bottom's fit
+    out_holders: list[list[_Fit]] = []  # the askew fits each member replaces
+    unclear_holders: list[list[_Fit]] = []
     for i, j, a, u, span, z0, z1 in _upright_pairs(ups, fits, params=p):
-        cand, q, t, side = _corridor(pts, free, fx, a, u, span, params=p)
-        wide = (t > p.sparse_end) & (t < span - p.sparse_end) & (np.abs(side) < p.flush_sag * r)
-        w_side, w_z = side[wide], q[wide, 2]
-        col = wide & (np.abs(side) < p.flush_column * r)
-        cand, t, side, z = cand[col], t[col], side[col], q[col, 2]
+        col_pair = _column(pts, free, fx, a, u, span, r, params=p)
         done: list[float] = []
         for zc in _shared(nodes[i], nodes[j], params=p) + [z_ for z_ in lifts if z0 < z_ < z1]:
             if any(abs(zc - o) < p.height_sep for o in done):
                 continue
             done.append(zc)  # each height once
             mid = np.array([*(a + 0.5 * span * u), zc])
-            if any(_held(f, mid, u, span, params=p) for f in level):
+            holders = [f for f in level if _held(f, mid, u, span, params=p)]
+            if any(not _askew(f, u, params=p) for f in holders):
                 continue
+            if holders:  # askew fits only: searched with their points free
+                mine = np.zeros(len(pts), dtype=bool)
+                for f in fits:
+                    if not any(f is h for h in holders):
+                        mine[f.index] = True
+                col = _column(pts, *_free_by_x(pts, mine), a, u, span, r, params=p)
+            else:
+                col = col_pair
+            cand, t, side, z, w_side, w_z = col
             found = _flush_band(z, t, side, zc, span, params=p)
             if found is None:
                 continue
@@ -240,10 +254,48 @@ def _flush_noisy(
             hit = _level_member(point, u, r, span, z[band] - zb, cand[band], t[band], cover)
             if face == 0:
                 unclear.append((zc, zb, hit))
+                unclear_holders.append(holders)
             elif abs(zb + face * r - zc) <= p.flush_node:
                 out.append(hit)
-    out += _lift_faces(out, unclear, r, params=p)
-    return _dedupe(out, params=p)
+                out_holders.append(holders)
+    for k, f in _lift_faces(out, unclear, r, params=p):
+        out.append(f)
+        out_holders.append(unclear_holders[k])
+    members = _dedupe(out, params=p)
+    replaced = [h for f, hs in zip(out, out_holders, strict=True) for h in hs
+                if any(f is m for m in members)]  # fmt: skip
+    return members, replaced
+
+
+def _column(
+    pts: FloatArray,
+    free: IntArray,
+    fx: FloatArray,
+    a: FloatArray,
+    u: FloatArray,
+    span: float,
+    r: float,
+    *,
+    params: TubeParams,
+) -> tuple[IntArray, FloatArray, FloatArray, FloatArray, FloatArray, FloatArray]:
+    """The free points of a flush member's column between two uprights (see
+    :func:`_flush_noisy`; ``free``, ``fx`` from :func:`_free_by_x`, the corridor from ``a``
+    (2,) along ``u`` (2,) over ``span`` metres, radius ``r``): the column's indices, their
+    positions along and across the corridor and heights, and the across offsets and heights of
+    the wider band whose curvature tells the face (:func:`_face`)."""
+    p = params
+    cand, q, t, side = _corridor(pts, free, fx, a, u, span, params=p)
+    wide = (t > p.sparse_end) & (t < span - p.sparse_end) & (np.abs(side) < p.flush_sag * r)
+    col = wide & (np.abs(side) < p.flush_column * r)
+    return cand[col], t[col], side[col], q[col, 2], side[wide], q[wide, 2]
+
+
+def _askew(f: _Fit, u: FloatArray, *, params: TubeParams) -> bool:
+    """Whether the level fit ``f`` turns from the plan direction ``u`` (2,) by more than
+    ``params.flush_askew_deg``."""
+    d2 = f.direction[:2]
+    cos = abs(float(d2 @ u)) / max(float(np.linalg.norm(d2)), 1e-12)
+    return bool(cos < np.cos(np.radians(params.flush_askew_deg)))
 
 
 def _flush_band(
@@ -278,13 +330,14 @@ def _flush_band(
 
 def _lift_faces(
     clear: list[_Fit], unclear: list[tuple[float, float, _Fit]], r: float, *, params: TubeParams
-) -> list[_Fit]:
+) -> list[tuple[int, _Fit]]:
     """The flush members whose band's face was unclear (``(node height, band height, fit)``),
     each with the face that sets its axis within ``params.flush_lift`` of a ``clear`` member's
-    (a lift's members are level), where the other face does not; the others are dropped."""
+    (a lift's members are level), where the other face does not, as ``(index into unclear,
+    member)``; the others are dropped."""
     heights = [float(f.point[2]) for f in clear]
-    out: list[_Fit] = []
-    for zc, zb, hit in unclear:
+    out: list[tuple[int, _Fit]] = []
+    for k, (zc, zb, hit) in enumerate(unclear):
         faces = [
             fc for fc in (1, -1)
             if abs(zb + fc * r - zc) <= params.flush_node
@@ -292,7 +345,7 @@ def _lift_faces(
         ]  # fmt: skip
         if len(faces) == 1:
             out.append(
-                dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r]))
+                (k, dataclasses.replace(hit, point=np.array([*hit.point[:2], zb + faces[0] * r])))
             )
     return out
 
@@ -421,6 +474,121 @@ def _join_collinear(
         ends = np.concatenate([a[part], b[part]])
         out.append(_joined_pieces(pts, [fits[k] for k in part], ends, params=params))
     return out
+
+
+def _rejoined_uprights(
+    pts: FloatArray,
+    fits: list[_Fit],
+    r: float,
+    noise: float,
+    *,
+    up: FloatArray | None,
+    params: TubeParams,
+) -> list[_Fit]:
+    """Vertical pieces of one upright that the join missed, fitted again as one.
+
+    A joined piece's direction is the mean of its parts' and is poor on a noisy scan (measured
+    on slam-basic: 1.0 and 1.3 degrees off, opposite ways, over the two 1.8 m pieces of an
+    outer upright either side of a deck), so the next piece's ends fall centimetres off its axis
+    and :func:`_join_collinear` keeps them apart. Vertical fits (within
+    ``params.vertical_deg``) following each other up one column (within
+    ``params.rejoin_deg`` of each other, the axes within ``params.rejoin_offset`` of each other
+    at the gap, apart by at most ``params.join_gap``: a deck's thickness, not an unseen stretch)
+    are fitted as one fixed-radius tube over their points; the fit replaces them where it runs
+    from the lowest piece's foot to the highest one's head (within ``params.rejoin_end``) and
+    holds ``params.rejoin_hold`` of each piece's points as inliers. Pieces farther apart stay
+    apart: no length is claimed whose ends were not seen.
+    """
+    p = params
+    cos_v = np.cos(np.radians(p.vertical_deg))
+    vert = [k for k, f in enumerate(fits) if abs(f.direction[2]) > cos_v]
+    if len(vert) < 2:
+        return fits
+    lo = {k: _end(fits[k], low=True) for k in vert}
+    vert.sort(key=lambda k: float(lo[k][2]))
+    done: set[int] = set()
+    new: list[_Fit] = []
+    for k in vert:
+        if k in done:
+            continue
+        chain, g = [k], fits[k]
+        for j in vert:
+            if j in done or j in chain or lo[j][2] < lo[chain[0]][2]:
+                continue
+            if not _follows(g, fits[j], params=p):
+                continue
+            h = _refit_pieces(pts, [fits[c] for c in chain] + [fits[j]], r, noise, up, params=p)
+            if h is not None:
+                chain.append(j)
+                g = h
+        if len(chain) > 1:
+            done.update(chain)
+            new.append(g)
+    if not new:
+        return fits
+    return [f for k, f in enumerate(fits) if k not in done] + new
+
+
+def _end(f: _Fit, *, low: bool) -> FloatArray:
+    """The lower (``low``) or the upper end (3,) of a vertical fit."""
+    a, b = f.point + f.t0 * f.direction, f.point + f.t1 * f.direction
+    return a if (a[2] < b[2]) == low else b
+
+
+def _follows(f: _Fit, g: _Fit, *, params: TubeParams) -> bool:
+    """Whether the vertical fit ``g`` continues ``f`` up its column: within
+    ``params.rejoin_deg``, the two axes within ``params.rejoin_offset`` of each other at the
+    middle of the gap, ``g``'s foot at most ``params.join_gap`` above ``f``'s head and not
+    below ``f``'s foot."""
+    if abs(float(f.direction @ g.direction)) < np.cos(np.radians(params.rejoin_deg)):
+        return False
+    f_lo, f_hi, g_lo = _end(f, low=True), _end(f, low=False), _end(g, low=True)
+    if not (f_lo[2] < g_lo[2] <= f_hi[2] + params.join_gap):
+        return False
+    z = 0.5 * (min(f_hi[2], g_lo[2]) + max(f_hi[2], g_lo[2]))
+    return bool(np.linalg.norm(_xy_on(f, z) - _xy_on(g, z)) <= params.rejoin_offset)
+
+
+def _xy_on(f: _Fit, z: float) -> FloatArray:
+    """Where the axis of the vertical fit ``f`` crosses height ``z``, in plan (2,)."""
+    t = (z - f.point[2]) / f.direction[2]
+    return np.asarray(f.point[:2] + t * f.direction[:2])
+
+
+def _refit_pieces(
+    pts: FloatArray,
+    ps: list[_Fit],
+    r: float,
+    noise: float,
+    up: FloatArray | None,
+    *,
+    params: TubeParams,
+) -> _Fit | None:
+    """The fixed-radius fit of the pieces ``ps`` of one upright as one tube (see
+    :func:`_rejoined_uprights`), or None where it does not reach both ends or leaves out
+    more than ``1 - params.rejoin_hold`` of a piece's points."""
+    p = params
+    idx = np.unique(np.concatenate([f.index for f in ps]))
+    q = pts[idx]
+    c = q.mean(axis=0)
+    _, _, vt = np.linalg.svd(q - c, full_matrices=False)
+    d = vt[0] * np.sign(vt[0][2])
+    t = (q - c) @ d
+    line = _Line(c, d, float(t.min()), float(t.max()), idx)
+    out = _fit_fixed(pts, [line], r, noise, up=up, params=p)
+    if not out:
+        return None
+    h = max(out, key=lambda f: len(f.index))
+    cos_v = np.cos(np.radians(p.vertical_deg))
+    if abs(h.direction[2]) <= cos_v:
+        return None
+    foot = min(float(_end(f, low=True)[2]) for f in ps)
+    head = max(float(_end(f, low=False)[2]) for f in ps)
+    if _end(h, low=True)[2] > foot + p.rejoin_end or _end(h, low=False)[2] < head - p.rejoin_end:
+        return None
+    if min(float(np.isin(f.index, h.index).mean()) for f in ps) < p.rejoin_hold:
+        return None
+    return h
 
 
 def _joined_pieces(

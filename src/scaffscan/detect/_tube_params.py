@@ -416,6 +416,18 @@ class TubeParams:
     join_spread: float = 0.5
     """Where the joined pieces' middles spread along the axis by more than this (metres), the
     line through them sets the direction."""
+    rejoin_deg: float = 5.0
+    """Vertical noisy fits following each other up a column within this (degrees) of each
+    other may be one upright fitted again as one (a joined piece's direction can be a degree or
+    more off)..."""
+    rejoin_offset: float = 0.05
+    """...where their axes lie within this (metres) of each other at the gap between them (and
+    the gap is at most ``join_gap``)..."""
+    rejoin_end: float = 0.1
+    """...and the fit of their points as one tube reaches within this (metres) of the lowest
+    piece's foot and of the highest piece's head..."""
+    rejoin_hold: float = 0.8
+    """...and holds at least this share of each piece's points as inliers."""
     levelled_short: float = 1.0
     """A noisy fit shorter than this (metres)..."""
     levelled_deg: float = 12.0
@@ -475,6 +487,12 @@ class TubeParams:
     axis)..."""
     held_deg: float = 10.0
     """...within this (degrees) of the corridor's direction."""
+    flush_askew_deg: float = 4.0
+    """A level fit holding a corridor that turns from its direction by more than this (degrees)
+    holds it only in doubt: the corridor is searched with that fit's points as free ones, and
+    a member found there replaces it (measured on a SLAM scan's end transom under a deck: a
+    0.6 m fit of its bottom and the planks' underside beside it, 5.6 degrees askew and 5 cm
+    off its axis at the middle)."""
     flush_sensor: float = 0.3
     """A band this close (metres) in height to the sensor's path is not taken: whether it is
     the member's bottom (seen from below) or its crown (from above) is unknown."""

@@ -61,6 +61,11 @@ steps live in ``_tube_fragments`` (1-2), ``_tube_fits`` (3-4), ``_tube_nodes`` (
    Collinear fits (within 3°, or 10° for pieces under 0.6 m) whose ends (a short piece's
    middle) lie within ``max(2 cm, 2 x noise)`` of the longer one's axis and that overlap or
    are apart by up to 0.5 m are joined (twice over): one beam pass sees a tube in pieces.
+   Vertical pieces that follow each other up a column (within 5°, axes within 5 cm at the
+   gap, apart by up to 0.5 m: a deck's thickness) but whose joined directions put them too
+   far off each other's axis are fitted again as one tube over their points, kept where that
+   fit reaches the lowest foot and the highest head (within 10 cm) and holds 80 % of each
+   piece's points: an upright comes out whole across a deck, not across an unseen stretch.
    A fit under 1 m within 12° of level is then made level about its middle (a transom seen
    by a few beam passes holds too few points to set its slope). Last, level strips along
    the façade (x) are moved back by the radius along their ray, away from the sensor: its
@@ -72,7 +77,9 @@ steps live in ``_tube_fragments`` (1-2), ``_tube_fits`` (3-4), ``_tube_nodes`` (
    for between every two uprights at their shared node heights: the column over the gap
    is empty where the member was removed and filled by its bottom or crown where it is
    there, told apart by the band's curvature or, where that is unclear, by the sensor's
-   height (:func:`_flush_noisy`). ``diameter`` is then the nominal one.
+   height (:func:`_flush_noisy`); a level fit more than 4° askew to the corridor holds it
+   only in doubt (its points count as free there, and a member found replaces it).
+   ``diameter`` is then the nominal one.
 8. Scans that are not noisy, after step 6: linear fragments (of the first and the second
    look) that no fit holds, at least 0.5 m long, are fitted as in 7; strips among them
    (a tube seen as one or two lines of points, no arc for a circle: an inner ledger seen by
