@@ -507,6 +507,37 @@ def _cmd_diff(args: argparse.Namespace) -> int:
     return 0
 
 
+def _cmd_register(args: argparse.Namespace) -> int:
+    with _progress("registering", quiet=args.quiet) as tick:
+        reg = pipeline.register(args.scans, out=args.out, poses=args.poses, progress=tick)
+    if args.json:
+        print(json.dumps(reg.to_dict(), allow_nan=False))
+        return 0
+    con = _out()
+    table = Table(title=f"station poses (frame of station {reg.reference})")
+    for col in ("station", "file", "x (m)", "y (m)", "z (m)", "yaw (deg)"):
+        table.add_column(col)
+    names = [Path(n).name for n in args.scans]
+    if len(names) != len(reg.poses):  # a file held several scans
+        names = [f"scan {i}" for i in range(len(reg.poses))]
+    doc = reg.to_dict(names)
+    for st in doc["stations"]:
+        x, y, z = st["position"]
+        table.add_row(str(st["station"]), st["file"], f"{x:.3f}", f"{y:.3f}", f"{z:.3f}",
+                      f"{st['yaw_deg']:.3f}")  # fmt: skip
+    con.print(table)
+    pt = Table(title="pairs")
+    for col in ("pair", "overlap", "residual (mm)", "conflict", "used"):
+        pt.add_column(col)
+    for pr in reg.pairs:
+        rms = "-" if not pr.rmse < float("inf") else f"{1000 * pr.rmse:.1f}"
+        pt.add_row(f"{pr.a}-{pr.b}", f"{100 * pr.overlap:.0f} %", rms,
+                   f"{100 * pr.conflict:.1f} %", "yes" if pr.used else "no")  # fmt: skip
+    con.print(pt)
+    con.print(f"  wrote {args.out}" + (f" and {args.poses}" if args.poses else ""))
+    return 0
+
+
 def _cmd_bev(args: argparse.Namespace) -> int:
     t0 = time.perf_counter()
     with _progress("judging the scaffold units from the bird's-eye view") as tick:
@@ -617,6 +648,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_design(sub)
     _add_evaluate(sub)
     _add_diff(sub)
+    _add_register(sub)
     _add_bev(sub)
     _add_watch(sub)
     _add_patrol(sub)
@@ -881,6 +913,28 @@ def _add_diff(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
     p.add_argument("--out", help="changes.json to write")
     p.add_argument("--json", action="store_true", help="print the changes as JSON")
     p.set_defaults(func=_cmd_diff)
+
+
+def _add_register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``register`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "register",
+        help="register station scans (one per scanner position) into one cloud",
+        description="Register terrestrial station scans, each in its scanner's own frame (the "
+        "scanner levelled, its heading and position unknown), with no initial guess: each "
+        "pair's coarse pose from the scaffold's vertical structure in plan, checked against "
+        "what each scanner saw through, refined by point-to-plane ICP, then every station "
+        "refined together over all overlapping pairs. Writes the merged cloud (every point "
+        "once, station by station in the order given, with `station` per point, 0 for the "
+        "first file) in the first station's frame. A station that overlaps no other is refused "
+        "(exit 2, the reason) and nothing is written.",
+    )
+    p.add_argument("scans", metavar="SCAN", nargs="+", help="station scans, two or more")
+    p.add_argument("--out", required=True, help="the merged cloud to write (LAS/LAZ, PLY, ...)")
+    p.add_argument("--poses", help="poses.json to write: each station's pose and each pair's fit")
+    p.add_argument("--json", action="store_true", help="print the poses as JSON")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=_cmd_register)
 
 
 def _add_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

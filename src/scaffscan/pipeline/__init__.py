@@ -2,7 +2,8 @@
 
 Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
 simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``), the
-bird's-eye monitor (``_bev``), change since the last inspection (``_changes``) and the
+bird's-eye monitor (``_bev``), change since the last inspection (``_changes``), station scans
+registered into one cloud (``_register``) and the
 built-in example (``_demo``).
 """
 
@@ -37,6 +38,7 @@ from scaffscan.pipeline._outputs import (
     write_output,
     write_outputs,
 )
+from scaffscan.pipeline._register import register, station_scans
 from scaffscan.pipeline._simulate import (
     SyntheticScan,
     simulate,
@@ -76,7 +78,9 @@ __all__ = [
     "parse_formats",
     "read_design",
     "read_designs",
+    "register",
     "simulate",
+    "station_scans",
     "stations_path_for",
     "synth",
     "truth_path_for",

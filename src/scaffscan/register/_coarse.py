@@ -22,12 +22,13 @@ __all__ = ["PlanImages", "candidates", "plan_images"]
 @dataclass(frozen=True, eq=False)
 class PlanImages:
     """A station's plan images, one per quarter turn ``k`` (the scan turned by ``-heading +
-    90 k`` degrees): the images' FFT on the session's grid, their lowest cell and the turned
-    points' cell keys (x, y, and their z in metres) for the height histograms."""
+    90 k`` degrees): the images' FFT on the session's grid, their lowest cell, which pixels
+    hold a point, and each point's pixel and height (metres) for the height histograms."""
 
     spectra: tuple[np.ndarray, ...]
     lowest: tuple[IntArray, ...]
-    columns: tuple[IntArray, ...]
+    occupied: tuple[np.ndarray, ...]
+    pixels: tuple[IntArray, ...]
     z: FloatArray
     turns: tuple[RigidTransform, ...]
 
@@ -57,7 +58,7 @@ def grid_size(stations: list[Station], params: StationParams) -> int:
 def plan_images(station: Station, size: int, params: StationParams) -> PlanImages:
     """The station's four plan images on a ``size`` x ``size`` grid, as spectra."""
     p0 = near_points(station, params)
-    spectra, lowest, columns, turns = [], [], [], []
+    spectra, lowest, occupied, pixels, turns = [], [], [], [], []
     for k in range(4):
         T = _turn(station, k)
         p = p0 @ T.rotation.T
@@ -73,9 +74,14 @@ def plan_images(station: Station, size: int, params: StationParams) -> PlanImage
         img[ucol // span[1], ucol % span[1]] = weight
         spectra.append(fft.rfft2(img))
         lowest.append(lo[:2])
-        columns.append(np.column_stack([keys[:, 0] + lo[0], keys[:, 1] + lo[1]]))
+        occ = np.zeros((size, size), dtype=bool)
+        occ[ucol // span[1], ucol % span[1]] = True
+        occupied.append(occ)
+        pixels.append(np.ascontiguousarray(keys[:, :2]))
         turns.append(T)
-    return PlanImages(tuple(spectra), tuple(lowest), tuple(columns), p0[:, 2].copy(), tuple(turns))
+    return PlanImages(
+        tuple(spectra), tuple(lowest), tuple(occupied), tuple(pixels), p0[:, 2].copy(), tuple(turns)
+    )
 
 
 def _peaks(corr: np.ndarray, n: int, sep: int) -> list[tuple[int, int, float]]:
@@ -98,25 +104,38 @@ def _peaks(corr: np.ndarray, n: int, sep: int) -> list[tuple[int, int, float]]:
 
 def _dz(a: PlanImages, b: PlanImages, k: int, shift: IntArray, params: StationParams) -> float:
     """The vertical offset b -> a of quarter turn ``k`` and plan shift ``shift`` (cells): the
-    peak of the correlation of the two height histograms over the plan cells both see."""
-    ca = a.columns[0]
-    cb = b.columns[k] + shift
-    lo = np.minimum(ca.min(axis=0), cb.min(axis=0))
-    w = int(max(ca[:, 1].max(), cb[:, 1].max()) - lo[1] + 1)
-    fa = (ca[:, 0] - lo[0]) * w + (ca[:, 1] - lo[1])
-    fb = (cb[:, 0] - lo[0]) * w + (cb[:, 1] - lo[1])
-    common = np.intersect1d(fa, fb)
-    za, zb = a.z[np.isin(fa, common)], b.z[np.isin(fb, common)]
-    if len(za) == 0 or len(zb) == 0:
+    peak of the correlation in height, summed over the plan cells both see, of the cells'
+    height occupancy (``z_bin``)."""
+    size = a.occupied[0].shape[0]
+    off = shift + b.lowest[k] - a.lowest[0]  # b's pixel + off = a's pixel
+    pb = b.pixels[k] + off
+    inb = ((pb >= 0) & (pb < size)).all(axis=1)
+    inb[inb] = a.occupied[0][pb[inb, 0], pb[inb, 1]]
+    pa = a.pixels[0]
+    qa = pa - off
+    ina = ((qa >= 0) & (qa < size)).all(axis=1)
+    ina[ina] = b.occupied[k][qa[ina, 0], qa[ina, 1]]
+    if not ina.any() or not inb.any():
         return 0.0
+    ca = pa[ina, 0] * size + pa[ina, 1]
+    cb = pb[inb, 0] * size + pb[inb, 1]
+    za, zb = a.z[ina], b.z[inb]
     z0 = min(za.min(), zb.min())
-    n = int((max(za.max(), zb.max()) - z0) / params.z_bin) + 1
-    ha = np.bincount(((za - z0) / params.z_bin).astype(np.int64), minlength=n).astype(float)
-    hb = np.bincount(((zb - z0) / params.z_bin).astype(np.int64), minlength=n).astype(float)
-    corr = np.correlate(np.sqrt(ha), np.sqrt(hb), mode="full")
-    lags = (np.arange(len(corr)) - (n - 1)) * params.z_bin
-    corr[np.abs(lags) > params.max_dz] = -1.0
-    return float(lags[int(np.argmax(corr))])
+    n_z = int((max(za.max(), zb.max()) - z0) / params.z_bin) + 1
+    cols, inverse = np.unique(np.concatenate([ca, cb]), return_inverse=True)
+    ra, rb = inverse[: len(ca)], inverse[len(ca) :]
+    A = np.zeros((len(cols), n_z), dtype=np.float32)
+    B = np.zeros((len(cols), n_z), dtype=np.float32)
+    A[ra, ((za - z0) / params.z_bin).astype(np.int64)] = 1.0
+    B[rb, ((zb - z0) / params.z_bin).astype(np.int64)] = 1.0
+    m = fft.next_fast_len(2 * n_z, real=True)
+    corr = fft.irfft(fft.rfft(A, n=m, axis=1) * np.conj(fft.rfft(B, n=m, axis=1)), n=m, axis=1)
+    total = corr.sum(axis=0)
+    lags = np.arange(m)
+    lags[lags > m // 2] -= m
+    dz = lags * params.z_bin
+    total[np.abs(dz) > params.max_dz] = -1.0
+    return float(dz[int(np.argmax(total))])
 
 
 def candidates(
@@ -133,9 +152,8 @@ def candidates(
             s[s > size // 2] -= size
             shift = s + a.lowest[0] - b.lowest[k]
             dz = _dz(a, b, k, shift, params)
-            move = RigidTransform(
-                translation=[shift[0] * params.coarse_cell, shift[1] * params.coarse_cell, dz]
-            )
+            xy = shift * params.coarse_cell
+            move = RigidTransform(translation=np.array([xy[0], xy[1], dz]))
             found.append((v, a.turns[0].inverse() @ move @ b.turns[k]))
     found.sort(key=lambda c: -c[0])
     if not found:

@@ -19,12 +19,12 @@ class StationParams:
     Examples
     --------
     >>> StationParams().fine_voxel
-    0.03
+    0.05
     >>> StationParams(min_overlap=0.2).min_overlap
     0.2
     """
 
-    fine_voxel: float = 0.03
+    fine_voxel: float = 0.05
     """Each scan is thinned to one point per voxel of this edge (the first point in it, so the
     points stay on the surfaces) for every later step."""
     normal_neighbours: int = 12
@@ -63,7 +63,13 @@ class StationParams:
     """... a point of another scan nearer than that return by more than this, metres ..."""
     free_space_slope: float = 0.01
     """... plus this fraction of its range, lies where the scanner saw through: a conflict."""
-    max_conflict: float = 0.05
+    free_space_incidence: float = 0.3
+    """Only points whose surface faces the other scanner at least this much (the cosine of the
+    angle between the ray and the normal) are tested: at grazing incidence a cell of the grid
+    spans metres of range."""
+    free_space_range: float = 30.0
+    """Only points within this range of the other scanner are tested, metres."""
+    max_conflict: float = 0.12
     """Two scans overlap only where at most this fraction of their off-plane points, each in
     the other's view, lies where the other saw through. Among a pair's candidates the one
     with the fewest such points is kept: a scaffold repeats bay after bay and lift after lift,
@@ -72,21 +78,25 @@ class StationParams:
     """Bin of the height histograms correlated for the vertical offset of a candidate."""
     max_dz: float = 30.0
     """Largest vertical offset between two scanners tried."""
-    verify_points: int = 3000
+    verify_points: int = 1500
     """Points of the moving scan matched when a candidate is verified by ICP."""
-    verify_gates: tuple[float, ...] = (0.5, 0.3, 0.15, 0.08, 0.05, 0.05)
+    verify_gates: tuple[float, ...] = (0.5, 0.25, 0.1, 0.05)
     """Matching distance of each verification ICP iteration; the last one also scores it."""
-    fine_points: int = 20000
+    fine_points: int = 10000
     """Points of each scan matched in every pair of the fine ICP and the pose graph."""
     fine_gates: tuple[float, ...] = (0.05, 0.04, 0.03, 0.025, 0.02, 0.02, 0.02, 0.02)
     """Matching distance of each fine pairwise ICP iteration."""
-    graph_gates: tuple[float, ...] = (0.03, 0.025, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02, 0.02)
+    graph_gates: tuple[float, ...] = (0.03, 0.02, 0.02, 0.02, 0.02, 0.02)
     """Matching distance of each iteration of the joint refinement over the pose graph."""
+    match_reach: float = 0.08
+    """A point is matched to its nearest neighbour in the other scan within this distance
+    (or the gate, where more), and kept where it lies within the gate of that neighbour's
+    tangent plane: sparse far returns still match. About 1.5 ``fine_voxel``."""
     min_normal_dot: float = 0.8
     """Matched points must have normals this parallel (cosine) in the fine steps."""
     overlap_distance: float = 0.02
-    """A point overlaps the other scan where a point of it lies within this, after the fine
-    fit, normals agreeing."""
+    """A point overlaps the other scan where it lies within this of the other's surface (see
+    ``match_reach``) after the fine fit, normals agreeing."""
     min_overlap: float = 0.1
     """Two scans overlap (an edge of the pose graph) where at least this fraction of one's
     points overlaps the other."""
@@ -107,5 +117,6 @@ class StationParams:
                 raise InvalidInputError(f"{f.name} must hold at least one value; got ()")
             for v in values:
                 check_positive(v, name=f.name, allow_zero=f.name == "sample_seed")
-        if not all(0 < v < 1 for v in (self.min_normal_dot, self.min_overlap, self.max_conflict)):
-            raise InvalidInputError("min_normal_dot, min_overlap and max_conflict must be in (0, 1)")
+        for name in ("min_normal_dot", "min_overlap", "max_conflict"):
+            if not 0 < getattr(self, name) < 1:
+                raise InvalidInputError(f"{name} must be in (0, 1); got {getattr(self, name)!r}")

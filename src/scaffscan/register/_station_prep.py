@@ -102,15 +102,23 @@ def _range_cell(p: FloatArray, params: StationParams) -> tuple[IntArray, FloatAr
     return ia * n_el + ie, r
 
 
-def see_through(p: FloatArray, station: Station, params: StationParams) -> tuple[int, int]:
-    """Of the points ``p`` (m, 3, in ``station``'s frame), how many lie where the scanner saw
-    through (its nearest return in their direction lies farther by more than
-    ``free_space_margin`` plus ``free_space_slope`` of the range), and how many lie in a
-    direction it has a return in."""
+def see_through(
+    p: FloatArray, pn: FloatArray, station: Station, params: StationParams
+) -> tuple[int, int]:
+    """Of the points ``p`` (m, 3, in ``station``'s frame, normals ``pn``), how many lie where
+    the scanner saw through, and how many lie in a direction it has a return in, within
+    ``free_space_range`` and seen at least ``free_space_incidence`` (cosine) from their
+    surface's plane. Saw through: its nearest return in their direction lies farther by more
+    than ``free_space_margin`` plus ``free_space_slope`` of the range plus the range a cell of
+    the grid spans along the surface at that incidence."""
     cell, r = _range_cell(p, params)
     seen = station.ranges[cell]
-    known = np.isfinite(seen)
-    through = r < seen - params.free_space_margin - params.free_space_slope * r
+    facing = np.abs(np.einsum("ni,ni->n", pn, p)) / np.maximum(r, 1e-12)
+    known = np.isfinite(seen) & (facing >= params.free_space_incidence)
+    known &= r < params.free_space_range
+    span = r * np.radians(params.range_cell_deg) / np.maximum(facing, 1e-3)
+    margin = params.free_space_margin + params.free_space_slope * r + span
+    through = r < seen - margin
     return int(np.count_nonzero(through & known)), int(np.count_nonzero(known))
 
 
@@ -123,7 +131,7 @@ def _off_planes(pts: FloatArray, params: StationParams) -> np.ndarray:
     keys = np.floor((pts - pts.min(axis=0)) / cell).astype(np.int64)
     span = keys.max(axis=0) + 1
     flat = (keys[:, 0] * span[1] + keys[:, 1]) * span[2] + keys[:, 2]
-    uniq, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
+    _, first, inverse = np.unique(flat, return_index=True, return_inverse=True)
     coarse = np.ascontiguousarray(pts[first])
     k = min(params.plane_neighbours, len(coarse))
     _, nb = KDTree(coarse).query(coarse, k=k)
@@ -165,18 +173,21 @@ def small_motion(xi: FloatArray) -> RigidTransform:
 
 
 def match(
-    p: FloatArray, pn: FloatArray | None, dst: Station, gate: float, min_dot: float
+    p: FloatArray, pn: FloatArray | None, dst: Station, gate: float, params: StationParams
 ) -> tuple[IntArray, IntArray]:
-    """Points of ``p`` (m, 3, in ``dst``'s frame; normals ``pn`` there, or None) with a
-    ``dst`` point having a normal within ``gate`` (normals agreeing to ``min_dot``): their rows
-    in ``p`` and in ``dst``."""
-    dist, idx = dst.tree.query(p, k=1, distance_upper_bound=gate)
-    ok = np.flatnonzero(dist < gate)
+    """Points of ``p`` (m, 3, in ``dst``'s frame; normals ``pn`` there, or None) whose nearest
+    ``dst`` point, within ``gate`` or ``match_reach`` whichever is more, has a normal, lies
+    within ``gate`` of their tangent plane and (with ``pn``) agrees in normal to
+    ``min_normal_dot``: their rows in ``p`` and in ``dst``."""
+    reach = max(gate, params.match_reach)
+    dist, idx = dst.tree.query(p, k=1, distance_upper_bound=reach)
+    ok = np.flatnonzero(dist < reach)
     j = np.asarray(idx[ok], dtype=np.int64)
     nn = dst.normal[j]
     keep = np.abs(nn).sum(axis=1) > 0
+    keep &= np.abs(np.einsum("ni,ni->n", nn, p[ok] - dst.xyz[j])) < gate
     if pn is not None:
-        keep &= np.einsum("ni,ni->n", nn, pn[ok]) > min_dot
+        keep &= np.einsum("ni,ni->n", nn, pn[ok]) > params.min_normal_dot
     return ok[keep], j[keep]
 
 
@@ -201,7 +212,7 @@ def icp_pair(
     for gate in gates:
         p = p0 @ T.rotation.T + T.translation
         pn = n0 @ T.rotation.T if use_normals else None
-        a, b = match(p, pn, dst, gate, params.min_normal_dot)
+        a, b = match(p, pn, dst, gate, params)
         if len(a) < params.min_matches:
             return T, len(a) / max(len(rows), 1), float("inf")
         q, n = dst.xyz[b], dst.normal[b]

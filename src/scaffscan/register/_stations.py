@@ -7,6 +7,7 @@ from __future__ import annotations
 
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -130,18 +131,20 @@ class Registration:
             parts.append(moved.with_fields(station=np.full(len(cloud), i, dtype=np.int16)))
         return PointCloud.concat(parts)
 
-    def to_dict(self) -> dict[str, object]:
+    def to_dict(self, names: Sequence[str] | None = None) -> dict[str, Any]:
         """The poses (4 x 4 row-major matrices and the scanner positions), the pairs and the
-        unplaced stations, for ``poses.json``."""
-        stations = []
+        unplaced stations, for ``poses.json``; ``names`` (one a station) adds ``file``."""
+        stations: list[dict[str, Any]] = []
         for i, pose in enumerate(self.poses):
+            named = {} if names is None else {"file": names[i]}
             if pose is None:
-                stations.append({"station": i, "placed": False})
+                stations.append({"station": i, **named, "placed": False})
                 continue
             yaw = float(np.degrees(np.arctan2(pose.rotation[1, 0], pose.rotation[0, 0])))
             stations.append(
                 {
                     "station": i,
+                    **named,
                     "placed": True,
                     "matrix": [[float(v) for v in row] for row in pose.matrix],
                     "position": [float(v) for v in pose.translation],
@@ -283,24 +286,27 @@ def _fit_pair(
 def _conflict(sa: Station, sb: Station, T: RigidTransform, prm: StationParams) -> float:
     """The fraction of both stations' off-plane points (``verify_points`` of each), in the
     other's view under ``T`` (b -> a), that lie where the other scanner saw through (1 where
-    none is in view)."""
+    fewer than ``min_matches`` are in view)."""
     through, known = 0, 0
     for src, dst, M in ((sb, sa, T), (sa, sb, T.inverse())):
-        p = src.xyz[src.distinct[: prm.verify_points]]
-        t, k = see_through(p @ M.rotation.T + M.translation, dst, prm)
+        rows = src.distinct[: prm.verify_points]
+        p = src.xyz[rows] @ M.rotation.T + M.translation
+        t, k = see_through(p, src.normal[rows] @ M.rotation.T, dst, prm)
         through += t
         known += k
-    return through / known if known else 1.0
+    return through / known if known >= prm.min_matches else 1.0
 
 
-def _overlap(sa: Station, sb: Station, T: RigidTransform, prm: StationParams) -> tuple[float, float]:
+def _overlap(
+    sa: Station, sb: Station, T: RigidTransform, prm: StationParams
+) -> tuple[float, float]:
     """The overlap of stations ``a`` and ``b`` under ``T`` (b -> a) and its RMS residual."""
     best, sq, cnt = 0.0, 0.0, 0
     for src, dst, M in ((sb, sa, T), (sa, sb, T.inverse())):
         rows = src.sample[: prm.fine_points]
         p = src.xyz[rows] @ M.rotation.T + M.translation
         pn = src.normal[rows] @ M.rotation.T
-        i, j = match(p, pn, dst, prm.overlap_distance, prm.min_normal_dot)
+        i, j = match(p, pn, dst, prm.overlap_distance, prm)
         best = max(best, len(i) / max(len(rows), 1))
         e = np.einsum("ni,ni->n", dst.normal[j], p[i] - dst.xyz[j])
         sq += float((e**2).sum())
@@ -386,8 +392,8 @@ def _joint_refine(
     if len(placed) < 2 or not edges:
         return list(poses)
     slot = {s: k for k, s in enumerate(x for x in placed if x != reference)}
-    P = {i: poses[i] for i in placed}
-    centre = np.mean([P[i].translation for i in placed], axis=0)  # type: ignore[union-attr]
+    P: dict[int, RigidTransform] = {i: p for i, p in enumerate(poses) if p is not None}
+    centre = np.mean([P[i].translation for i in placed], axis=0)
     m = 6 * len(slot)
     for gate in prm.graph_gates:
         H = np.zeros((m, m))
@@ -395,13 +401,12 @@ def _joint_refine(
         for a, b in edges:
             for src, dst in ((a, b), (b, a)):
                 Ps, Pd = P[src], P[dst]
-                assert Ps is not None and Pd is not None
                 st, dt = stations[src], stations[dst]
                 rows = st.sample[: prm.fine_points]
                 M = Pd.inverse() @ Ps
                 p = st.xyz[rows] @ M.rotation.T + M.translation
                 pn = st.normal[rows] @ M.rotation.T
-                i, j = match(p, pn, dt, gate, prm.min_normal_dot)
+                i, j = match(p, pn, dt, gate, prm)
                 if len(i) < prm.min_matches:
                     continue
                 pw = Pd.apply(p[i]) - centre
@@ -422,12 +427,12 @@ def _joint_refine(
         H += np.eye(m) * 1e-9 * max(float(np.trace(H)), 1.0)
         xi = -np.linalg.solve(H, g)
         for s, k in slot.items():
-            step = small_motion(xi[6 * k : 6 * k + 6])
+            step = small_motion(np.asarray(xi[6 * k : 6 * k + 6], dtype=np.float64))
             about = RigidTransform(
                 rotation=step.rotation,
                 translation=step.translation + centre - step.rotation @ centre,
             )
-            P[s] = about @ P[s]  # type: ignore[operator]
+            P[s] = about @ P[s]
         if float(np.abs(xi).max()) < prm.converged:
             break
     return [P.get(i) for i in range(len(poses))]

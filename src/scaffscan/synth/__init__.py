@@ -16,6 +16,7 @@ from scaffscan.synth._scaffold import (
 )
 from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
+from scaffscan.synth._session import StationSession, scan_session, session_stations
 from scaffscan.synth._site import SceneMesh, Sheeting, Site, draw_sheeting
 from scaffscan.synth._slam import default_path, scan_slam
 from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
@@ -31,6 +32,7 @@ __all__ = [
     "Sheet",
     "Sheeting",
     "Site",
+    "StationSession",
     "Style",
     "ViewMap",
     "alter_scaffold",
@@ -49,8 +51,10 @@ __all__ = [
     "place",
     "placement",
     "render_sheet",
+    "scan_session",
     "scan_slam",
     "scan_tls",
+    "session_stations",
     "set_on_ground",
     "stair_stringers",
     "stair_treads",

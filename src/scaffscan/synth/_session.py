@@ -92,7 +92,7 @@ def scan_session(
     stations: ArrayLike | None = None,
     n_stations: int = 4,
     max_tilt_deg: float = MAX_TILT_DEG,
-    angular_resolution_deg: float = 0.1,
+    angular_resolution_deg: float | ArrayLike = 0.1,
     range_noise: float = 0.002,
     rng: RngLike = None,
 ) -> StationSession:
@@ -112,7 +112,9 @@ def scan_session(
         Stations drawn where ``stations`` is not given.
     max_tilt_deg : float
         Largest residual tilt of a scanner, degrees (>= 0).
-    angular_resolution_deg, range_noise : float
+    angular_resolution_deg : float or array_like of shape (k,)
+        As in :func:`scan_tls`; one a station where a sequence.
+    range_noise : float
         As in :func:`scan_tls`.
     rng : int, numpy.random.Generator or None
         Draws the stations, the headings, the tilts and the range noise.
@@ -137,9 +139,10 @@ def scan_session(
         if stations is None
         else np.asarray(stations, dtype=np.float64).reshape(-1, 3)
     )
+    steps = np.broadcast_to(np.asarray(angular_resolution_deg, dtype=np.float64), len(heads))
     scans: list[PointCloud] = []
     poses: list[RigidTransform] = []
-    for head in heads:
+    for head, step in zip(heads, steps, strict=True):
         yaw = float(gen.uniform(0.0, 360.0))
         axis_angle = float(gen.uniform(0.0, 2 * np.pi))
         tilt_deg = float(gen.uniform(0.0, tilt))
@@ -148,7 +151,7 @@ def scan_session(
         cloud = scan_tls(
             site,
             stations=head[None, :],
-            angular_resolution_deg=angular_resolution_deg,
+            angular_resolution_deg=float(step),
             range_noise=range_noise,
             rng=gen.spawn(1)[0],
         )

@@ -1,0 +1,123 @@
+"""Station scans registered into one cloud: files in, the merged cloud and the poses out."""
+
+from __future__ import annotations
+
+import json
+import os
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+
+import numpy as np
+
+from scaffscan.cloud import PointCloud
+from scaffscan.errors import InvalidInputError
+from scaffscan.io import cloud_format, read_cloud, write_cloud
+from scaffscan.pipeline._common import Progress
+from scaffscan.register import Registration, StationParams, register_stations
+
+__all__ = ["register", "station_scans"]
+
+
+def station_scans(paths: Sequence[str | os.PathLike[str]]) -> tuple[list[PointCloud], list[str]]:
+    """The station scans of ``paths``, in order, and a name for each: one scan a file, or one
+    a ``station`` value in order of value where a file holds several (an E57 of several
+    scans)."""
+    scans: list[PointCloud] = []
+    names: list[str] = []
+    for path in paths:
+        cloud = read_cloud(path)
+        label = Path(path).name
+        if "station" in cloud and len(cloud):
+            values = np.unique(cloud["station"])
+            if len(values) > 1:
+                for v in values:
+                    scans.append(cloud.select(np.flatnonzero(cloud["station"] == v)))
+                    names.append(f"{label} (scan {int(v)})")
+                continue
+        scans.append(cloud)
+        names.append(label)
+    return scans, names
+
+
+def _check_target(path: str | os.PathLike[str], what: str) -> Path:
+    out = Path(path)
+    if out.is_dir():
+        raise InvalidInputError(f"{out}: is a folder; pass {what} a file name")
+    if not out.parent.is_dir():
+        raise InvalidInputError(f"{out}: its folder {out.parent} does not exist; create it first")
+    return out
+
+
+def register(
+    paths: Sequence[str | os.PathLike[str]],
+    *,
+    out: str | os.PathLike[str] | None = None,
+    poses: str | os.PathLike[str] | None = None,
+    params: StationParams | None = None,
+    progress: Progress | None = None,
+) -> Registration:
+    """Register the station scans in ``paths`` (see
+    :func:`scaffscan.register.register_stations`) and write the merged cloud and the poses.
+
+    Parameters
+    ----------
+    paths : sequence of str or path-like
+        Two or more scan files, each in its scanner's frame (a file holding several scans, by
+        its ``station`` field, gives one station each).
+    out : str or path-like, optional
+        The merged cloud (any writable format): every point once, station by station in the
+        order given, each station's points in their input order, in the first station's
+        frame, with ``station`` per point (0 for the first) and, for LAS, ``point_source_id``
+        the same.
+    poses : str or path-like, optional
+        ``poses.json``: :meth:`Registration.to_dict` with the input names.
+    params : StationParams, optional
+    progress : callable, optional
+
+    Returns
+    -------
+    Registration
+
+    Raises
+    ------
+    InvalidInputError
+        A file missing or unreadable, fewer than two scans, or a station that cannot be
+        placed (the message names it and says why); nothing is written then.
+    """
+    targets = []
+    if out is not None:
+        targets.append(_check_target(out, "--out"))
+        cloud_format(out)  # an unknown suffix fails before the work
+    if poses is not None:
+        targets.append(_check_target(poses, "--poses"))
+    scans, names = station_scans(paths)
+    if len(scans) < 2:
+        raise InvalidInputError(
+            f"{names[0] if names else 'no scan'}: registration needs two or more station "
+            "scans; give every station's file"
+        )
+    reg = register_stations(scans, params=params, progress=progress)
+    if not reg:
+        u = reg.unplaced[0]
+        raise InvalidInputError(f"{names[u.station]}: {u.reason}")
+    tmp: Path | None = None
+    if poses is not None:
+        doc = reg.to_dict(names)
+        fd, name = tempfile.mkstemp(dir=Path(poses).parent, prefix=".poses.", suffix=".tmp")
+        tmp = Path(name)
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            fh.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    try:
+        if out is not None:
+            merged = reg.merge(scans)
+            if "point_source_id" in merged or cloud_format(out) in ("las", "laz"):
+                merged = merged.with_fields(point_source_id=merged["station"].astype(np.uint16))
+            write_cloud(merged, out)
+        if tmp is not None and poses is not None:
+            os.replace(tmp, poses)
+            tmp = None
+    finally:
+        if tmp is not None:
+            tmp.unlink(missing_ok=True)
+    return reg
