@@ -31,6 +31,10 @@ __all__ = ["PairFit", "Registration", "UnplacedStation", "register_stations"]
 MIN_STATION_POINTS = 1000
 """A station scan with fewer points than this cannot be registered (nothing to match)."""
 
+MAX_NEAREST = 10.0
+"""A scan in its scanner's frame has points within this of the origin (the ground or the deck
+under the tripod), metres; a scan with none is in another frame."""
+
 
 @dataclass(frozen=True)
 class PairFit:
@@ -180,7 +184,9 @@ def register_stations(
     Parameters
     ----------
     scans : sequence of PointCloud or ndarray of shape (n, 3)
-        Two or more scans, each with its scanner at the origin, metres.
+        Two or more scans, each in its scanner's frame (the scanner at the origin, as
+        scanners write their scans; the lines of sight and the normals' sides come from it),
+        metres.
     params : StationParams, optional
     progress : callable, optional
         Called with the fraction of the work done, in (0, 1].
@@ -193,8 +199,9 @@ def register_stations(
     Raises
     ------
     InvalidInputError
-        Fewer than two scans, a scan of the wrong shape or with NaN, or fewer than
-        :data:`MIN_STATION_POINTS` points in a scan.
+        Fewer than two scans, a scan of the wrong shape or with NaN, fewer than
+        :data:`MIN_STATION_POINTS` points in a scan, or a scan with no point within
+        :data:`MAX_NEAREST` of its origin (not in its scanner's frame).
     """
     prm = StationParams() if params is None else params
     if not isinstance(prm, StationParams):
@@ -248,6 +255,12 @@ def _scan_points(scan: PointCloud | FloatArray, i: int) -> FloatArray:
         raise InvalidInputError(
             f"station {i}: holds {len(xyz)} points; a station scan needs at least "
             f"{MIN_STATION_POINTS} to be registered"
+        )
+    nearest = float(np.sqrt((xyz**2).sum(axis=1).min()))
+    if nearest > MAX_NEAREST:
+        raise InvalidInputError(
+            f"station {i}: its nearest point lies {nearest:.0f} m from the origin; give each "
+            "scan in its scanner's frame (the scanner at the origin, as it writes them)"
         )
     return np.ascontiguousarray(xyz, dtype=np.float64)
 
