@@ -21,6 +21,7 @@ nav:
   - Design drawings: drawings.md
   - Design compliance: compliance.md
   - Change since the last inspection: changes.md
+  - Registering station scans: registration.md
   - "Bird's-eye monitor": bev.md
   - For researchers:
       - Simulator and benchmarks: research.md
@@ -32,6 +33,7 @@ nav:
       - "Results: design compliance": benchmarks/bench_compliance.md
       - "Results: bird's-eye monitor": benchmarks/bench_bev.md
       - "Results: reader fuzzing": benchmarks/bench_fuzz.md
+      - "Results: registration": benchmarks/bench_register.md
   - API reference: api.md
 validation:
   omitted_files: warn

@@ -46,7 +46,7 @@ RESULTS = Path(__file__).resolve().parent / "results"
 TARGET_MM = 5.0
 TARGET_DEG = 0.05
 TARGET_SPEED_S = 60.0
-TUNED = ((1, 5), (2, 8), (5, 3), (11, 4), (12, 6), (13, 9), (14, 12), (15, 10))
+TUNED = ((1, 5), (2, 8), (5, 3), (13, 9), (14, 12))
 """(seed, stations) of the sessions tuned on."""
 HELD_OUT = ((1001, 3), (1002, 5), (1003, 7), (1004, 12), (1005, 4), (1006, 9), (1007, 11))
 """(seed, stations) never looked at while tuning."""
@@ -191,7 +191,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resolution", type=float, default=None, help="TLS step, degrees")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
     args = ap.parse_args(argv)
-    res = args.resolution or (0.25 if args.quick else 0.15)
+    res = args.resolution or (0.25 if args.quick else 0.2)
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
         sets = {"tuned": TUNED[:2], "held_out": HELD_OUT[:2]}

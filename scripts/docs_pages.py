@@ -24,6 +24,7 @@ BENCHMARKS = (
     "bench_compliance",
     "bench_bev",
     "bench_fuzz",
+    "bench_register",
 )
 """The benchmarks whose result tables are published (each writes ``results/NAME.md``)."""
 HELP_COLUMNS = "100"
