@@ -155,8 +155,9 @@ def station_files(tmp_path_factory, session):
 @pytest.mark.slow
 def test_cli_register_round_trip(station_files, session, capsys):
     folder, paths = station_files
-    out, poses = folder / "merged.laz", folder / "poses.json"
-    code = main(["register", *paths, "--out", str(out), "--poses", str(poses), "--quiet"])
+    out, poses, e57 = folder / "merged.laz", folder / "poses.json", folder / "session.e57"
+    argv = ["--out", str(out), "--poses", str(poses), "--e57", str(e57), "--quiet"]
+    code = main(["register", *paths, *argv])
     assert code == 0, capsys.readouterr().err
     merged = read_cloud(out)
     sizes = [len(s) for s in session.scans[:3]]
@@ -174,6 +175,10 @@ def test_cli_register_round_trip(station_files, session, capsys):
     # the first station's points are where they were (its frame is the merged one), to the
     # LAZ scale of 0.1 mm
     np.testing.assert_allclose(merged.xyz[: sizes[0]], session.scans[0].xyz, atol=1e-4)
+    # the E57 holds each scan in its frame with its pose: read back, it is the merged cloud
+    back = read_cloud(e57)
+    assert np.array_equal(back["station"], expected)
+    np.testing.assert_allclose(back.xyz, merged.xyz, atol=2e-4)
 
 
 def test_cli_register_bad_input_writes_nothing(tmp_path, station_files, capsys):

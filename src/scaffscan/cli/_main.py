@@ -509,7 +509,9 @@ def _cmd_diff(args: argparse.Namespace) -> int:
 
 def _cmd_register(args: argparse.Namespace) -> int:
     with _progress("registering", quiet=args.quiet) as tick:
-        reg = pipeline.register(args.scans, out=args.out, poses=args.poses, progress=tick)
+        reg = pipeline.register(
+            args.scans, out=args.out, poses=args.poses, e57=args.e57, progress=tick
+        )
     if args.json:
         print(json.dumps(reg.to_dict(), allow_nan=False))
         return 0
@@ -534,7 +536,8 @@ def _cmd_register(args: argparse.Namespace) -> int:
         pt.add_row(f"{pr.a}-{pr.b}", f"{100 * pr.overlap:.0f} %", rms,
                    f"{100 * pr.conflict:.1f} %", "yes" if pr.used else "no")  # fmt: skip
     con.print(pt)
-    con.print(f"  wrote {args.out}" + (f" and {args.poses}" if args.poses else ""))
+    wrote = [args.out, *(f for f in (args.poses, args.e57) if f)]
+    con.print(f"  wrote {', '.join(wrote)}")
     return 0
 
 
@@ -932,6 +935,9 @@ def _add_register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     p.add_argument("scans", metavar="SCAN", nargs="+", help="station scans, two or more")
     p.add_argument("--out", required=True, help="the merged cloud to write (LAS/LAZ, PLY, ...)")
     p.add_argument("--poses", help="poses.json to write: each station's pose and each pair's fit")
+    p.add_argument(
+        "--e57", help="the session as one E57 file: each scan in its frame, with its pose"
+    )
     p.add_argument("--json", action="store_true", help="print the poses as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=_cmd_register)

@@ -19,8 +19,10 @@ apply it): sub-millimetre precision is kept at site-grid coordinates.
 
 from __future__ import annotations
 
+import os
 import re
 import struct
+from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
@@ -29,6 +31,7 @@ import numpy.typing as npt
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
 from scaffscan.io._common import (
     PASS_THROUGH,
     LibraryFailure,
@@ -37,7 +40,7 @@ from scaffscan.io._common import (
     quiet_stderr,
 )
 
-__all__ = ["check_e57_header", "read_e57", "read_e57_rust", "write_e57"]
+__all__ = ["check_e57_header", "read_e57", "read_e57_rust", "write_e57", "write_e57_stations"]
 
 _COLOURS = ("colorRed", "colorGreen", "colorBlue")
 _SIGNATURE = b"ASTM-E57"
@@ -194,3 +197,61 @@ def write_e57(cloud: PointCloud, path: Path, label: str) -> None:
                 )
         finally:
             e57.close()
+
+
+def write_e57_stations(
+    scans: Sequence[PointCloud], poses: Sequence[RigidTransform], path: str | os.PathLike[str]
+) -> Path:
+    """Write station scans as one E57 file, one scan each in its own frame with its pose, so
+    that readers (scaffscan's included) apply the poses and get the registered cloud.
+
+    Each scan keeps xyz (in its scanner's frame: pye57 stores single precision, about 4 µm at
+    60 m), intensity and rgb where it has them; its pose (rotation as a unit quaternion, and
+    translation) takes it to the session's frame. Written atomically.
+
+    Raises
+    ------
+    InvalidInputError
+        Scans and poses of different counts, an empty scan, or a write that fails.
+    """
+    import pye57
+    from scipy.spatial.transform import Rotation
+
+    from scaffscan.io._common import atomic_path, label_of
+
+    out = Path(path)
+    label = label_of(out)
+    if len(scans) != len(poses) or not scans:
+        raise InvalidInputError(
+            f"{label}: needs one pose a scan; got {len(scans)} scans and {len(poses)} poses"
+        )
+    if not out.parent.is_dir():
+        raise InvalidInputError(f"{label}: the folder {str(out.parent)!r} does not exist")
+    with atomic_path(out) as tmp:
+        tmp.unlink(missing_ok=True)  # libE57 will not write over the temporary file
+        with quiet_stderr():
+            e57 = pye57.E57(str(tmp), mode="w")
+            try:
+                for k, (scan, pose) in enumerate(zip(scans, poses, strict=True)):
+                    if not len(scan):
+                        raise InvalidInputError(f"{label}: station {k} holds no point")
+                    data: dict[str, npt.NDArray[Any]] = {
+                        "cartesianX": np.ascontiguousarray(scan.xyz[:, 0]),
+                        "cartesianY": np.ascontiguousarray(scan.xyz[:, 1]),
+                        "cartesianZ": np.ascontiguousarray(scan.xyz[:, 2]),
+                    }
+                    if "intensity" in scan:
+                        data["intensity"] = np.ascontiguousarray(scan["intensity"])
+                    if "rgb" in scan:
+                        for j, c in enumerate(_COLOURS):
+                            data[c] = np.ascontiguousarray(scan["rgb"][:, j])
+                    x, y, z, w = Rotation.from_matrix(pose.rotation).as_quat()
+                    e57.write_scan_raw(
+                        data,
+                        name=f"station {k}",
+                        rotation=np.array([w, x, y, z]),
+                        translation=np.asarray(pose.translation, dtype=np.float64),
+                    )
+            finally:
+                e57.close()
+    return out

@@ -12,7 +12,7 @@ import numpy as np
 
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
-from scaffscan.io import cloud_format, read_cloud, write_cloud
+from scaffscan.io import cloud_format, read_cloud, write_cloud, write_e57_stations
 from scaffscan.pipeline._common import Progress
 from scaffscan.register import Registration, StationParams, register_stations
 
@@ -54,6 +54,7 @@ def register(
     *,
     out: str | os.PathLike[str] | None = None,
     poses: str | os.PathLike[str] | None = None,
+    e57: str | os.PathLike[str] | None = None,
     params: StationParams | None = None,
     progress: Progress | None = None,
 ) -> Registration:
@@ -72,6 +73,9 @@ def register(
         the same.
     poses : str or path-like, optional
         ``poses.json``: :meth:`Registration.to_dict` with the input names.
+    e57 : str or path-like, optional
+        The session as one E57 file: each station's scan in its scanner's frame with its pose
+        (:func:`scaffscan.io.write_e57_stations`).
     params : StationParams, optional
     progress : callable, optional
 
@@ -83,7 +87,8 @@ def register(
     ------
     InvalidInputError
         A file missing or unreadable, fewer than two scans, or a station that cannot be
-        placed (the message names it and says why); nothing is written then.
+        placed (the message names it and says why); nothing is written then (nor where a
+        write fails: the files this call wrote are removed).
     """
     targets = []
     if out is not None:
@@ -91,6 +96,8 @@ def register(
         cloud_format(out)  # an unknown suffix fails before the work
     if poses is not None:
         targets.append(_check_target(poses, "--poses"))
+    if e57 is not None:
+        targets.append(_check_target(e57, "--e57"))
     scans, names = station_scans(paths)
     if len(scans) < 2:
         raise InvalidInputError(
@@ -108,15 +115,24 @@ def register(
         tmp = Path(name)
         with os.fdopen(fd, "w", encoding="utf-8") as fh:
             fh.write(json.dumps(doc, indent=2, allow_nan=False) + "\n")
+    written: list[Path] = []
     try:
+        if e57 is not None:
+            placed = [p for p in reg.poses if p is not None]
+            written.append(write_e57_stations(scans, placed, e57))
         if out is not None:
             merged = reg.merge(scans)
             if "point_source_id" in merged or cloud_format(out) in ("las", "laz"):
                 merged = merged.with_fields(point_source_id=merged["station"].astype(np.uint16))
             write_cloud(merged, out)
+            written.append(Path(out))
         if tmp is not None and poses is not None:
             os.replace(tmp, poses)
             tmp = None
+    except BaseException:
+        for w in written:
+            w.unlink(missing_ok=True)
+        raise
     finally:
         if tmp is not None:
             tmp.unlink(missing_ok=True)
