@@ -102,6 +102,14 @@ class StationParams:
     points overlaps the other."""
     max_rmse: float = 0.01
     """... and the point-to-plane RMS residual of their overlap is at most this."""
+    max_disagreement: float = 0.1
+    """An edge whose transform puts a scanner more than this from where the spanning tree of
+    the best overlaps puts it (metres) ..."""
+    max_disagreement_deg: float = 0.5
+    """... or turns it more than this (degrees) is a wrong fit, left out of the refinement."""
+    graph_rounds: int = 3
+    """Edges that conflict (``max_conflict``) at the jointly refined poses are dropped and the
+    graph solved again, at most this many times."""
     min_matches: int = 50
     """ICP gives up with fewer matched points than this."""
     converged: float = 1e-7

@@ -229,10 +229,24 @@ def register_stations(
         for k, v in fits.items()
         if v[1] >= prm.min_overlap and v[2] <= prm.max_rmse and v[3] <= prm.max_conflict
     }
-    reference, poses, unplaced = _spanning_tree(n, edges, fits, prm)
-    placed = [i for i in range(n) if poses[i] is not None]
-    used = [(a, b) for (a, b) in edges if a in placed and b in placed]
-    final = _joint_refine(stations, poses, used, reference, prm)
+    for _ in range(prm.graph_rounds):
+        reference, poses, unplaced = _spanning_tree(n, edges, fits, prm)
+        placed = [i for i in range(n) if poses[i] is not None]
+        used = [(a, b) for (a, b) in edges if a in placed and b in placed]
+        used = [e for e in used if _agrees(poses, e, edges[e][0], prm)]
+        final = _joint_refine(stations, poses, used, reference, prm)
+        # an edge that conflicts at the joint poses was a wrong fit: drop it and start again
+        wrong = []
+        for a, b in used:
+            pa, pb = final[a], final[b]
+            if pa is not None and pb is not None:
+                rel = pa.inverse() @ pb
+                if _conflict(stations[a], stations[b], rel, prm) > prm.max_conflict:
+                    wrong.append((a, b))
+        if not wrong:
+            break
+        for e in wrong:
+            edges.pop(e)
     tell(0.95)
     pairs = []
     for (a, b), (_, ov, rms, con) in sorted(fits.items()):
@@ -325,6 +339,25 @@ def _overlap(
         sq += float((e**2).sum())
         cnt += len(i)
     return best, (float(np.sqrt(sq / cnt)) if cnt else float("inf"))
+
+
+def _agrees(
+    poses: list[RigidTransform | None],
+    edge: tuple[int, int],
+    T: RigidTransform,
+    prm: StationParams,
+) -> bool:
+    """Whether the edge's transform ``T`` (b -> a) agrees with the first poses: station b's
+    scanner within ``max_disagreement`` metres, and its rotation within
+    ``max_disagreement_deg``."""
+    pa, pb = poses[edge[0]], poses[edge[1]]
+    if pa is None or pb is None:
+        return False
+    diff = (pa @ T).inverse() @ pb
+    return (
+        float(np.linalg.norm(diff.translation)) <= prm.max_disagreement
+        and diff.angle_deg <= prm.max_disagreement_deg
+    )
 
 
 def _spanning_tree(
