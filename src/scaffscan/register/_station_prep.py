@@ -30,7 +30,7 @@ class Station:
     ``xyz`` (m, 3) the thinned points spatially sorted, ``normal`` (m, 3) unit normals facing
     the scanner (zero where none), ``heading_deg`` the scan's rotation of the scaffold's axes
     (modulo 90°), ``sample`` indices of the points within ``coarse_radius`` in plan that have
-    a normal, shuffled by the seed, off-plane and on-plane ones alternating; ``distinct``
+    a normal, shuffled by the seed; ``distinct``
     indices of the points off large planes (tubes, edges, clutter: what fixes a pose where
     walls and the ground let it slide), shuffled; ``ranges`` the nearest return in each cell of
     a grid of azimuth and elevation (``range_cell_deg``; inf where none), flattened: what the
@@ -81,14 +81,10 @@ def prepare_station(xyz: FloatArray, params: StationParams, seed: int) -> Statio
     gen = np.random.default_rng(seed)
     off = _off_planes(pts, params)
     near = np.hypot(pts[:, 0], pts[:, 1]) < params.coarse_radius
-    # the matched sample: points with a normal within the coarse radius, off-plane and on-plane
-    # points alternating (far ground and walls would otherwise fill it and let a fit slide)
-    halves = [np.flatnonzero(ok & near & m) for m in (off, ~off)]
-    halves = [h[gen.permutation(len(h))] for h in halves]
-    k = min(len(halves[0]), len(halves[1]))
-    sample = np.concatenate(
-        [np.column_stack([halves[0][:k], halves[1][:k]]).reshape(-1), halves[0][k:], halves[1][k:]]
-    )
+    # the matched sample: points with a normal within the coarse radius (far ground would
+    # otherwise fill it and let a fit slide)
+    sample = np.flatnonzero(ok & near)
+    sample = sample[gen.permutation(len(sample))]
     distinct = np.flatnonzero(off)
     distinct = distinct[gen.permutation(len(distinct))]
     ranges = np.full(_range_cells(params), np.inf, dtype=np.float32)
