@@ -1,7 +1,7 @@
 """Benchmark: station scans registered with no initial pose, against the simulator's truth.
 
-Each session is a simulated scaffold (3 to 7 bays, 2 to 4 lifts, clutter and people) scanned
-from 3 to 12 stations (:func:`scaffscan.synth.scan_session`: the stations of the plan
+Each survey is a simulated scaffold (3 to 7 bays, 2 to 4 lifts, clutter and people) scanned
+from 3 to 12 stations (:func:`scaffscan.synth.scan_survey`: the stations of the plan
 ``front+ends+lifts`` and more in front, each scan in its scanner's frame with a random heading,
 a residual tilt up to 0.01° and its origin at the scanner). The scans alone go to
 :func:`scaffscan.register.register_stations`; each station's pose is compared with the truth in
@@ -13,15 +13,15 @@ registered in one call (the points in memory; reading the files is not timed). T
 The machine's load (``os.getloadavg``) is recorded beside every time: on a shared machine the
 times are not the figures of a quiet one.
 
-TUNED sessions are those the registration was developed on; HELD-OUT sessions are drawn from
+TUNED surveys are those the registration was developed on; HELD-OUT surveys are drawn from
 their own seeds and were not looked at while tuning. Writes
-``benchmarks/results/bench_register.json`` and ``.md``, a line per session and one summary
+``benchmarks/results/bench_register.json`` and ``.md``, a line per survey and one summary
 line; exit code 0 when every held-out station is within the target.
 
     python benchmarks/bench_register.py [--quick] [--set {all,tuned,held_out}] [--no-speed]
                                         [--resolution DEG]
 
-``--quick``: two tuned and two held-out sessions at 0.25°, no speed case.
+``--quick``: two tuned and two held-out surveys at 0.25°, no speed case.
 """
 
 from __future__ import annotations
@@ -40,14 +40,14 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 
 from _provenance import command_line, json_default, report_header, src_state
 from scaffscan.register import register_stations
-from scaffscan.synth import build_site, generate_scaffold, scan_session, session_stations
+from scaffscan.synth import build_site, generate_scaffold, scan_survey, survey_stations
 
 RESULTS = Path(__file__).resolve().parent / "results"
 TARGET_MM = 5.0
 TARGET_DEG = 0.05
 TARGET_SPEED_S = 60.0
 TUNED = ((1, 5), (2, 8), (5, 3), (13, 9), (14, 12))
-"""(seed, stations) of the sessions tuned on."""
+"""(seed, stations) of the surveys tuned on."""
 HELD_OUT = ((1001, 3), (1002, 5), (1003, 7), (1004, 12), (1005, 4), (1006, 9), (1007, 11))
 """(seed, stations) never looked at while tuning."""
 SPEED = (2024, 10, 2_000_000)
@@ -62,16 +62,16 @@ def _site(seed: int) -> tuple[Any, np.random.Generator]:
     return build_site(model, rng=rng), rng
 
 
-def run_session(seed: int, n_stations: int, resolution_deg: float) -> dict[str, Any]:
-    """Simulate, register and score one session."""
+def run_survey(seed: int, n_stations: int, resolution_deg: float) -> dict[str, Any]:
+    """Simulate, register and score one survey."""
     site, rng = _site(seed)
-    session = scan_session(
+    survey = scan_survey(
         site, n_stations=n_stations, angular_resolution_deg=resolution_deg, rng=rng
     )
     t0 = time.perf_counter()
-    reg = register_stations(list(session.scans))
+    reg = register_stations(list(survey.scans))
     seconds = time.perf_counter() - t0
-    truth = session.relative_poses(reg.reference)
+    truth = survey.relative_poses(reg.reference)
     stations = []
     for i, (pose, true) in enumerate(zip(reg.poses, truth, strict=True)):
         if pose is None:
@@ -82,7 +82,7 @@ def run_session(seed: int, n_stations: int, resolution_deg: float) -> dict[str, 
             {
                 "station": i,
                 "placed": True,
-                "points": len(session.scans[i]),
+                "points": len(survey.scans[i]),
                 "error_mm": 1000 * float(np.linalg.norm(pose.translation - true.translation)),
                 "error_deg": err.angle_deg,
             }
@@ -96,7 +96,7 @@ def run_session(seed: int, n_stations: int, resolution_deg: float) -> dict[str, 
         "seed": seed,
         "n_stations": n_stations,
         "n_bays": len({b.id for b in site.model.bays}),
-        "points": int(sum(len(s) for s in session.scans)),
+        "points": int(sum(len(s) for s in survey.scans)),
         "seconds": seconds,
         "load": os.getloadavg()[0],
         "n_placed": len(placed),
@@ -114,15 +114,15 @@ def run_speed() -> dict[str, Any]:
     """The speed case: 10 stations of about 2M points each."""
     seed, n, target = SPEED
     site, rng = _site(seed)
-    heads = session_stations(site, n, rng=rng)
-    probe = scan_session(site, stations=heads, angular_resolution_deg=0.5, rng=0)
+    heads = survey_stations(site, n, rng=rng)
+    probe = scan_survey(site, stations=heads, angular_resolution_deg=0.5, rng=0)
     steps = [0.5 * np.sqrt(len(s) / target) for s in probe.scans]
-    session = scan_session(site, stations=heads, angular_resolution_deg=steps, rng=rng)
+    survey = scan_survey(site, stations=heads, angular_resolution_deg=steps, rng=rng)
     load0 = os.getloadavg()[0]
     t0 = time.perf_counter()
-    reg = register_stations(list(session.scans))
+    reg = register_stations(list(survey.scans))
     seconds = time.perf_counter() - t0
-    truth = session.relative_poses(reg.reference)
+    truth = survey.relative_poses(reg.reference)
     errs = [
         (1000 * float(np.linalg.norm(p.translation - t.translation)), (p.inverse() @ t).angle_deg)
         for p, t in zip(reg.poses, truth, strict=True)
@@ -131,7 +131,7 @@ def run_speed() -> dict[str, Any]:
     return {
         "seed": seed,
         "n_stations": n,
-        "points": [len(s) for s in session.scans],
+        "points": [len(s) for s in survey.scans],
         "seconds": seconds,
         "load_before": load0,
         "load_after": os.getloadavg()[0],
@@ -155,7 +155,7 @@ def markdown(result: dict[str, Any]) -> str:
     out = ["| set | seed | stations | points | placed | within 5 mm, 0.05° | worst mm | "
            "worst deg | least best-pair overlap | pairs used | s | load |",
            "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |"]  # fmt: skip
-    for name, recs in result["sessions"].items():
+    for name, recs in result["surveys"].items():
         for r in recs:
             out.append(
                 f"| {name} | {r['seed']} | {r['n_stations']} | {r['points'] / 1e6:.1f}M | "
@@ -196,15 +196,15 @@ def main(argv: list[str] | None = None) -> int:
     if args.quick:
         sets = {"tuned": TUNED[:2], "held_out": HELD_OUT[:2]}
     chosen = {n: v for n, v in sets.items() if args.set in (n, "all")}
-    sessions: dict[str, list[dict[str, Any]]] = {}
+    surveys: dict[str, list[dict[str, Any]]] = {}
     for name, specs in chosen.items():
-        sessions[name] = []
+        surveys[name] = []
         for seed, n in specs:
-            rec = run_session(seed, n, res)
-            sessions[name].append(rec)
+            rec = run_survey(seed, n, res)
+            surveys[name].append(rec)
             print(_line(name, rec), flush=True)
     summary = {}
-    for name, recs in sessions.items():
+    for name, recs in surveys.items():
         placed = [s for r in recs for s in r["stations"] if s["placed"]]
         summary[name] = {
             "stations": sum(r["n_stations"] for r in recs),
@@ -226,7 +226,7 @@ def main(argv: list[str] | None = None) -> int:
         "met": met,
         "summary": summary,
         "speed": speed,
-        "sessions": sessions,
+        "surveys": surveys,
         "source": src_state(),
     }
     out = Path(args.out)
@@ -237,7 +237,7 @@ def main(argv: list[str] | None = None) -> int:
     header = report_header(
         "Registration of station scans",
         (
-            "Simulated TLS sessions of 3 to 12 stations, each scan in its scanner's frame "
+            "Simulated TLS surveys of 3 to 12 stations, each scan in its scanner's frame "
             "(random heading, residual tilt up to 0.01°, origin at the scanner), registered "
             "with no initial pose; each station's error against the truth in the reference "
             f"station's frame. TLS step {res}°, range noise 2 mm."

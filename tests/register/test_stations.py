@@ -1,4 +1,4 @@
-"""register_stations: simulate a session of station scans in their own frames, move each by a
+"""register_stations: simulate a survey of station scans in their own frames, move each by a
 random pose, recover the true poses; a scan of elsewhere is reported, not placed."""
 
 from __future__ import annotations
@@ -19,26 +19,26 @@ from scaffscan.register import (
     UnplacedStation,
     register_stations,
 )
-from scaffscan.synth import StationSession, build_site, generate_scaffold, scan_session
+from scaffscan.synth import StationSurvey, build_site, generate_scaffold, scan_survey
 
 TOL_MM = 5.0
 TOL_DEG = 0.05
 
 
-def _session(seed: int, n: int, step: float) -> StationSession:
+def _survey(seed: int, n: int, step: float) -> StationSurvey:
     rng = np.random.default_rng(seed)
     site = build_site(generate_scaffold(n_bays=3, n_lifts=2, rng=rng), rng=rng)
-    return scan_session(site, n_stations=n, angular_resolution_deg=step, rng=rng)
+    return scan_survey(site, n_stations=n, angular_resolution_deg=step, rng=rng)
 
 
-def _moved(session: StationSession, seed: int) -> tuple[list[PointCloud], list[RigidTransform]]:
+def _moved(survey: StationSurvey, seed: int) -> tuple[list[PointCloud], list[RigidTransform]]:
     """Each scan turned by a further random heading about its scanner (the scanner stays at
-    the origin, as it writes its scans), on top of the session's random headings; the site's
+    the origin, as it writes its scans), on top of the survey's random headings; the site's
     frame moved by an offset of up to 1 km. Returns the scans and each one's pose."""
     rng = np.random.default_rng(seed)
     site = RigidTransform.from_yaw_deg(float(rng.uniform(0, 360)), translation=[850e3, 820e3, 40])
     scans, poses = [], []
-    for scan, pose in zip(session.scans, session.poses, strict=True):
+    for scan, pose in zip(survey.scans, survey.poses, strict=True):
         M = RigidTransform.from_yaw_deg(float(rng.uniform(0, 360)))
         scans.append(scan.transformed(M))
         poses.append(site @ pose @ M.inverse())
@@ -59,13 +59,13 @@ def _errors(reg: Registration, poses: list[RigidTransform]) -> list[tuple[float,
 
 
 @pytest.fixture(scope="module")
-def session() -> StationSession:
-    return _session(7, 4, 0.25)
+def survey() -> StationSurvey:
+    return _survey(7, 4, 0.25)
 
 
 @pytest.mark.slow
-def test_session_recovered_from_random_poses(session):
-    scans, poses = _moved(session, seed=3)
+def test_survey_recovered_from_random_poses(survey):
+    scans, poses = _moved(survey, seed=3)
     reg = register_stations(scans)
     assert reg, reg.unplaced
     errors = _errors(reg, poses)
@@ -107,8 +107,8 @@ def _elsewhere(n: int, seed: int) -> PointCloud:
 
 
 @pytest.mark.slow
-def test_station_overlapping_nothing_is_reported(session):
-    scans = [*session.scans[:3], _elsewhere(60_000, seed=5)]
+def test_station_overlapping_nothing_is_reported(survey):
+    scans = [*survey.scans[:3], _elsewhere(60_000, seed=5)]
     reg = register_stations(scans)
     assert not reg
     assert [u.station for u in reg.unplaced] == [3]
@@ -142,10 +142,10 @@ def test_bad_input_raises():
 
 
 @pytest.fixture(scope="module")
-def station_files(tmp_path_factory, session):
+def station_files(tmp_path_factory, survey):
     folder = tmp_path_factory.mktemp("stations")
     paths = []
-    for i, scan in enumerate(session.scans[:3]):
+    for i, scan in enumerate(survey.scans[:3]):
         p = folder / f"station{i}.laz"
         write_cloud(scan, p)
         paths.append(str(p))
@@ -153,28 +153,28 @@ def station_files(tmp_path_factory, session):
 
 
 @pytest.mark.slow
-def test_cli_register_round_trip(station_files, session, capsys):
+def test_cli_register_round_trip(station_files, survey, capsys):
     folder, paths = station_files
-    out, poses, e57 = folder / "merged.laz", folder / "poses.json", folder / "session.e57"
+    out, poses, e57 = folder / "merged.laz", folder / "poses.json", folder / "survey.e57"
     argv = ["--out", str(out), "--poses", str(poses), "--e57", str(e57), "--quiet"]
     code = main(["register", *paths, *argv])
     assert code == 0, capsys.readouterr().err
     merged = read_cloud(out)
-    sizes = [len(s) for s in session.scans[:3]]
+    sizes = [len(s) for s in survey.scans[:3]]
     assert len(merged) == sum(sizes)
     expected = np.repeat(np.arange(3), sizes)
     assert np.array_equal(merged["station"], expected)
     assert np.array_equal(merged["point_source_id"], expected)
     doc = json.loads(poses.read_text())
     assert [s["file"] for s in doc["stations"]] == ["station0.laz", "station1.laz", "station2.laz"]
-    truth = session.relative_poses(0)
+    truth = survey.relative_poses(0)
     for st, true in zip(doc["stations"], truth, strict=False):
         est = RigidTransform.from_matrix(st["matrix"])
         assert np.linalg.norm(est.translation - true.translation) < TOL_MM / 1000
         assert (est.inverse() @ true).angle_deg < TOL_DEG
     # the first station's points are where they were (its frame is the merged one), to the
     # LAZ scale of 0.1 mm
-    np.testing.assert_allclose(merged.xyz[: sizes[0]], session.scans[0].xyz, atol=1e-4)
+    np.testing.assert_allclose(merged.xyz[: sizes[0]], survey.scans[0].xyz, atol=1e-4)
     # the E57 holds each scan in its frame with its pose: read back, it is the merged cloud
     back = read_cloud(e57)
     assert np.array_equal(back["station"], expected)

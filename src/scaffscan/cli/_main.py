@@ -936,7 +936,7 @@ def _add_register(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> N
     p.add_argument("--out", required=True, help="the merged cloud to write (LAS/LAZ, PLY, ...)")
     p.add_argument("--poses", help="poses.json to write: each station's pose and each pair's fit")
     p.add_argument(
-        "--e57", help="the session as one E57 file: each scan in its frame, with its pose"
+        "--e57", help="the survey as one E57 file: each scan in its frame, with its pose"
     )
     p.add_argument("--json", action="store_true", help="print the poses as JSON")
     p.add_argument("--quiet", action="store_true", help="no progress bar")

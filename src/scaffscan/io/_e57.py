@@ -207,7 +207,7 @@ def write_e57_stations(
 
     Each scan keeps xyz (in its scanner's frame: pye57 stores single precision, about 4 µm at
     60 m), intensity and rgb where it has them; its pose (rotation as a unit quaternion, and
-    translation) takes it to the session's frame. Written atomically.
+    translation) takes it to the survey's frame. Written atomically.
 
     Raises
     ------

@@ -74,7 +74,7 @@ def register(
     poses : str or path-like, optional
         ``poses.json``: :meth:`Registration.to_dict` with the input names.
     e57 : str or path-like, optional
-        The session as one E57 file: each station's scan in its scanner's frame with its pose
+        The survey as one E57 file: each station's scan in its scanner's frame with its pose
         (:func:`scaffscan.io.write_e57_stations`).
     params : StationParams, optional
     progress : callable, optional

@@ -1,5 +1,5 @@
 """Registration: a design aligned to a scan (uprights from slices, a pair search, ICP on the
-members), and station scans registered into one session (no initial pose needed)."""
+members), and station scans registered into one survey (no initial pose needed)."""
 
 from scaffscan.register._align import Alignment, AlignmentFailure, align_design, mirror_model
 from scaffscan.register._params import AlignParams, UprightParams

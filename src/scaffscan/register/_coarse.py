@@ -22,7 +22,7 @@ __all__ = ["PlanImages", "candidates", "plan_images"]
 @dataclass(frozen=True, eq=False)
 class PlanImages:
     """A station's plan images, one per quarter turn ``k`` (the scan turned by ``-heading +
-    90 k`` degrees): the images' FFT on the session's grid, their lowest cell, which pixels
+    90 k`` degrees): the images' FFT on the survey's grid, their lowest cell, which pixels
     hold a point, and each point's pixel and height (metres) for the height histograms."""
 
     spectra: tuple[np.ndarray, ...]
@@ -44,7 +44,7 @@ def near_points(station: Station, params: StationParams) -> FloatArray:
 
 
 def grid_size(stations: list[Station], params: StationParams) -> int:
-    """The side, in cells, of the session's plan grid: twice the widest scan, so that the
+    """The side, in cells, of the survey's plan grid: twice the widest scan, so that the
     correlation of any two does not wrap."""
     span = 0
     for st in stations:

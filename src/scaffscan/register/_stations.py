@@ -1,4 +1,4 @@
-"""Registration of a session of station scans, each in its scanner's frame: the coarse search
+"""Registration of a survey of station scans, each in its scanner's frame: the coarse search
 of every pair, verified and refined by point-to-plane ICP, then the poses of all stations
 refined together over every overlapping pair (the pose graph), so that errors do not add up
 along a chain."""
@@ -43,7 +43,7 @@ class PairFit:
     Attributes
     ----------
     a, b : int
-        The two stations (their order in the session), ``a < b``.
+        The two stations (their order in the survey), ``a < b``.
     overlap : float
         The larger of the fractions of one scan's sampled points lying on the other (within
         ``overlap_distance``, normals agreeing), in [0, 1].
@@ -87,14 +87,14 @@ class UnplacedStation:
 
 @dataclass(frozen=True, eq=False)
 class Registration:
-    """The poses of a session's stations; truthy when every station is placed.
+    """The poses of a survey's stations; truthy when every station is placed.
 
     Attributes
     ----------
     poses : tuple of RigidTransform or None
         Station ``i``'s frame to the reference station's frame; None where unplaced.
     reference : int
-        The station whose frame is the session's (the first placed station).
+        The station whose frame is the survey's (the first placed station).
     pairs : tuple of PairFit
         Every pair of stations tried, with its overlap and residual at the final poses.
     unplaced : tuple of UnplacedStation
@@ -112,14 +112,14 @@ class Registration:
         return not self.unplaced
 
     def merge(self, scans: Sequence[PointCloud]) -> PointCloud:
-        """Every point of the placed ``scans`` once, station by station in session order, each
-        station's points in their input order, moved into the session's frame, with the field
+        """Every point of the placed ``scans`` once, station by station in survey order, each
+        station's points in their input order, moved into the survey's frame, with the field
         ``station`` (the index in ``scans``).
 
         Raises
         ------
         InvalidInputError
-            ``scans`` is not the session registered (another count), or a station is
+            ``scans`` is not the survey registered (another count), or a station is
             unplaced.
         """
         if len(scans) != len(self.poses):

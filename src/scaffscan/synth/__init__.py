@@ -16,9 +16,9 @@ from scaffscan.synth._scaffold import (
 )
 from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
-from scaffscan.synth._session import StationSession, scan_session, session_stations
 from scaffscan.synth._site import SceneMesh, Sheeting, Site, draw_sheeting
 from scaffscan.synth._slam import default_path, scan_slam
+from scaffscan.synth._survey import StationSurvey, scan_survey, survey_stations
 from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
 
 __all__ = [
@@ -32,7 +32,7 @@ __all__ = [
     "Sheet",
     "Sheeting",
     "Site",
-    "StationSession",
+    "StationSurvey",
     "Style",
     "ViewMap",
     "alter_scaffold",
@@ -51,13 +51,13 @@ __all__ = [
     "place",
     "placement",
     "render_sheet",
-    "scan_session",
     "scan_slam",
+    "scan_survey",
     "scan_tls",
-    "session_stations",
     "set_on_ground",
     "stair_stringers",
     "stair_treads",
+    "survey_stations",
     "write_design_dxf",
     "write_design_ifc",
     "write_design_pdf",

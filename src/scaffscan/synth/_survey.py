@@ -1,4 +1,4 @@
-"""A terrestrial scanning session: one scan per station, each in its scanner's own frame, with
+"""A terrestrial scanning survey: one scan per station, each in its scanner's own frame, with
 the true poses kept."""
 
 from __future__ import annotations
@@ -15,7 +15,7 @@ from scaffscan.synth._site import Site
 from scaffscan.synth._tls import HEAD_HEIGHT, default_stations, scan_tls
 from scaffscan.typing import ArrayLike, RngLike
 
-__all__ = ["StationSession", "scan_session", "session_stations"]
+__all__ = ["StationSurvey", "scan_survey", "survey_stations"]
 
 FRONT_DISTANCE = (4.0, 10.0)
 """Front stations stand this far (least, greatest) beyond the scaffold's outer face, metres."""
@@ -26,7 +26,7 @@ levels to about 0.01°)."""
 
 
 @dataclass(frozen=True, eq=False)
-class StationSession:
+class StationSurvey:
     """Station scans of one site, each in its scanner's frame, and where each scanner stood.
 
     Attributes
@@ -53,7 +53,7 @@ class StationSession:
         return tuple(inv @ p for p in self.poses)
 
 
-def session_stations(site: Site, n_stations: int, *, rng: RngLike = None) -> np.ndarray:
+def survey_stations(site: Site, n_stations: int, *, rng: RngLike = None) -> np.ndarray:
     """``n_stations`` scanner positions (n, 3) a surveyor might use on this site, metres.
 
     The stations of the plan ``"front+ends+lifts"`` of :func:`default_stations` (in a random
@@ -64,7 +64,7 @@ def session_stations(site: Site, n_stations: int, *, rng: RngLike = None) -> np.
     Examples
     --------
     >>> from scaffscan.synth._testscene import small_site
-    >>> session_stations(small_site(), 3, rng=0).shape
+    >>> survey_stations(small_site(), 3, rng=0).shape
     (3, 3)
     """
     n = int(n_stations)
@@ -86,7 +86,7 @@ def session_stations(site: Site, n_stations: int, *, rng: RngLike = None) -> np.
     return np.concatenate([plan, np.reshape(extra, (-1, 3))])
 
 
-def scan_session(
+def scan_survey(
     site: Site,
     *,
     stations: ArrayLike | None = None,
@@ -95,7 +95,7 @@ def scan_session(
     angular_resolution_deg: float | ArrayLike = 0.1,
     range_noise: float = 0.002,
     rng: RngLike = None,
-) -> StationSession:
+) -> StationSurvey:
     """Scan ``site`` from each station on its own, and give each scan in its scanner's frame.
 
     Each scanner's frame has its origin at the scanner's centre, a heading drawn uniformly over
@@ -107,7 +107,7 @@ def scan_session(
     site : Site
         The scene, in its local frame.
     stations : array_like of shape (k, 3), optional
-        Scanner centres in the site's frame; default ``session_stations(site, n_stations)``.
+        Scanner centres in the site's frame; default ``survey_stations(site, n_stations)``.
     n_stations : int
         Stations drawn where ``stations`` is not given.
     max_tilt_deg : float
@@ -121,12 +121,12 @@ def scan_session(
 
     Returns
     -------
-    StationSession
+    StationSurvey
 
     Examples
     --------
     >>> from scaffscan.synth._testscene import small_site
-    >>> s = scan_session(small_site(), n_stations=2, angular_resolution_deg=1.0, rng=0)
+    >>> s = scan_survey(small_site(), n_stations=2, angular_resolution_deg=1.0, rng=0)
     >>> len(s.scans), bool(np.allclose(s.poses[0].translation, s.stations[0]))
     (2, True)
     """
@@ -135,7 +135,7 @@ def scan_session(
         raise InvalidInputError(f"max_tilt_deg must be in [0, 5); got {max_tilt_deg!r}")
     gen = np.random.default_rng(rng)
     heads = (
-        session_stations(site, n_stations, rng=gen.spawn(1)[0])
+        survey_stations(site, n_stations, rng=gen.spawn(1)[0])
         if stations is None
         else np.asarray(stations, dtype=np.float64).reshape(-1, 3)
     )
@@ -157,4 +157,4 @@ def scan_session(
         )
         scans.append(cloud.without_fields("station").transformed(pose.inverse()))
         poses.append(pose)
-    return StationSession(scans=tuple(scans), poses=tuple(poses), stations=heads.copy())
+    return StationSurvey(scans=tuple(scans), poses=tuple(poses), stations=heads.copy())

@@ -1,16 +1,16 @@
-"""scan_session: each station's scan in its scanner's frame, the true poses kept."""
+"""scan_survey: each station's scan in its scanner's frame, the true poses kept."""
 
 import numpy as np
 import pytest
 
 from scaffscan.errors import InvalidInputError
-from scaffscan.synth import scan_session, scan_tls, session_stations
+from scaffscan.synth import scan_survey, scan_tls, survey_stations
 from scaffscan.synth._testscene import small_site
 
 
 def test_scans_are_in_their_scanners_frames():
     site = small_site()
-    s = scan_session(site, n_stations=3, angular_resolution_deg=1.0, max_tilt_deg=0.01, rng=4)
+    s = scan_survey(site, n_stations=3, angular_resolution_deg=1.0, max_tilt_deg=0.01, rng=4)
     assert len(s.scans) == len(s.poses) == 3
     for scan, pose, head in zip(s.scans, s.poses, s.stations, strict=True):
         assert "station" not in scan
@@ -29,12 +29,12 @@ def test_scans_are_in_their_scanners_frames():
     np.testing.assert_allclose(rel[1].matrix, np.eye(4), atol=1e-12)
 
 
-def test_session_stations_and_bad_input():
+def test_survey_stations_and_bad_input():
     site = small_site()
-    heads = session_stations(site, 5, rng=1)
+    heads = survey_stations(site, 5, rng=1)
     assert heads.shape == (5, 3)
     assert len(np.unique(heads.round(3), axis=0)) == 5
     with pytest.raises(InvalidInputError, match="n_stations"):
-        session_stations(site, 0)
+        survey_stations(site, 0)
     with pytest.raises(InvalidInputError, match="max_tilt_deg"):
-        scan_session(site, n_stations=2, max_tilt_deg=-1.0)
+        scan_survey(site, n_stations=2, max_tilt_deg=-1.0)
