@@ -60,7 +60,7 @@ def _errors(reg: Registration, poses: list[RigidTransform]) -> list[tuple[float,
 
 @pytest.fixture(scope="module")
 def survey() -> StationSurvey:
-    return _survey(7, 4, 0.25)
+    return _survey(7, 4, 0.2)
 
 
 @pytest.mark.slow
