@@ -186,7 +186,7 @@ def markdown(result: dict[str, Any]) -> str:
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=(__doc__ or "").splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="2 tuned + 2 held-out at 0.25°")
-    ap.add_argument("--set", choices=("all", "tuned", "held_out"), default="all")
+    ap.add_argument("--set", choices=("all", "tuned", "held_out", "speed"), default="all")
     ap.add_argument("--no-speed", action="store_true", help="leave out the speed case")
     ap.add_argument("--resolution", type=float, default=None, help="TLS step, degrees")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
@@ -195,7 +195,7 @@ def main(argv: list[str] | None = None) -> int:
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
         sets = {"tuned": TUNED[:2], "held_out": HELD_OUT[:2]}
-    chosen = {n: v for n, v in sets.items() if args.set in (n, "all")}
+    chosen = {n: v for n, v in sets.items() if args.set in (n, "all")}  # "speed": none
     surveys: dict[str, list[dict[str, Any]]] = {}
     for name, specs in chosen.items():
         surveys[name] = []
