@@ -21,6 +21,7 @@ nav:
   - Design drawings: drawings.md
   - Design compliance: compliance.md
   - Change since the last inspection: changes.md
+  - Registering station scans: registration.md
   - "Bird's-eye monitor": bev.md
   - "Semantic segmentation": segment.md
   - For researchers:
@@ -34,6 +35,7 @@ nav:
       - "Results: bird's-eye monitor": benchmarks/bench_bev.md
       - "Results: reader fuzzing": benchmarks/bench_fuzz.md
       - "Results: semantic segmentation": benchmarks/bench_segment.md
+      - "Results: registration": benchmarks/bench_register.md
   - API reference: api.md
 validation:
   omitted_files: warn

@@ -25,6 +25,7 @@ BENCHMARKS = (
     "bench_bev",
     "bench_fuzz",
     "bench_segment",
+    "bench_register",
 )
 """The benchmarks whose result tables are published (each writes ``results/NAME.md``)."""
 HELP_COLUMNS = "100"

@@ -18,6 +18,7 @@ from scaffscan.synth._scanner import RayCaster
 from scaffscan.synth._scene import build_site, mesh_scaffold
 from scaffscan.synth._site import SceneMesh, Sheeting, Site, draw_sheeting
 from scaffscan.synth._slam import default_path, scan_slam
+from scaffscan.synth._survey import StationSurvey, scan_survey, survey_stations
 from scaffscan.synth._tls import SCAN_PLANS, default_stations, scan_tls
 
 __all__ = [
@@ -31,6 +32,7 @@ __all__ = [
     "Sheet",
     "Sheeting",
     "Site",
+    "StationSurvey",
     "Style",
     "ViewMap",
     "alter_scaffold",
@@ -50,10 +52,12 @@ __all__ = [
     "placement",
     "render_sheet",
     "scan_slam",
+    "scan_survey",
     "scan_tls",
     "set_on_ground",
     "stair_stringers",
     "stair_treads",
+    "survey_stations",
     "u_plan_scaffold",
     "write_design_dxf",
     "write_design_ifc",
