@@ -46,7 +46,7 @@ import time
 import warnings
 from collections import Counter
 from collections.abc import Callable, Iterator
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, replace
 from multiprocessing.connection import Connection
 from pathlib import Path
 from typing import Any
@@ -60,7 +60,8 @@ CORPUS = Path(
     os.environ.get("SCAFFSCAN_IO_CORPUS") or HERE.parent / ".." / "shared" / "data" / "io-corpus"
 )
 GROUPS: dict[str, tuple[str, ...]] = {
-    "las": (".las", ".laz"),
+    "las": (".las",),
+    "laz": (".laz",),
     "ply": (".ply",),
     "pcd": (".pcd",),
     "e57": (".e57",),
@@ -74,20 +75,17 @@ MAX_SEED_BYTES = 400_000
 
 
 # ------------------------------------------------------------------------------------ seeds
-def seed_files(corpus: Path | None, workdir: Path) -> dict[str, list[Path]]:
-    """The seed files of each format group: the corpus's, then the ones scaffscan writes."""
-    from scaffscan.cloud import PointCloud
-    from scaffscan.io import _pcd, write_cloud
+SMALL_SEED_BYTES = 64_000
+"""Corpus LAS / LAZ files above this are cut to their first points (laspy rewrites them with
+their VLRs, point format and extra bytes); larger E57 seeds are kept whole but fuzzed a quarter
+as often as the others (each read of them costs as much as ten small ones)."""
+SEED_POINTS = 40
 
-    out: dict[str, list[Path]] = {g: [] for g in GROUPS}
-    if corpus is not None and corpus.is_dir():
-        for p in sorted(corpus.iterdir()):
-            for g, suffixes in GROUPS.items():
-                if p.suffix.lower() in suffixes and p.stat().st_size <= MAX_SEED_BYTES:
-                    out[g].append(p)
-    rng = np.random.default_rng(20261222)
-    n = 40
-    cloud = PointCloud(
+
+def _seed_cloud(rng: np.random.Generator, n: int = SEED_POINTS) -> Any:
+    from scaffscan.cloud import PointCloud
+
+    return PointCloud(
         np.c_[835000 + rng.uniform(0, 9, n), 817000 + rng.uniform(0, 3, n), rng.uniform(0, 9, n)],
         {
             "intensity": rng.integers(0, 4096, n),
@@ -96,16 +94,156 @@ def seed_files(corpus: Path | None, workdir: Path) -> dict[str, list[Path]]:
             "hits": rng.integers(0, 9, (n, 2)).astype(np.int32),
         },
     )
+
+
+def _las_point_formats(workdir: Path, rng: np.random.Generator) -> list[Path]:
+    """A LAS and a LAZ of SEED_POINTS points in every point format 0-10 (LAS 1.2 for 0-3, 1.3
+    for 4-5, 1.4 for 6-10), every standard dimension set; extra bytes (a scalar and a
+    3-element array) in formats 1, 3, 6 and 8; an EVLR in the LAS 1.4 files of formats 7-10."""
+    import laspy
+    from laspy.vlrs.vlrlist import VLRList
+
+    out = []
+    n = SEED_POINTS
+    for pf in range(11):
+        version = "1.2" if pf <= 3 else "1.3" if pf <= 5 else "1.4"
+        header = laspy.LasHeader(point_format=pf, version=version)
+        header.scales = [0.001, 0.001, 0.001]
+        header.offsets = [835000.0, 817000.0, 0.0]
+        if pf in (1, 3, 6, 8):
+            header.add_extra_dim(laspy.ExtraBytesParams(name="range", type="f4"))
+            header.add_extra_dim(laspy.ExtraBytesParams(name="echo", type="3u2"))
+        las = laspy.LasData(header)
+        las.x = 835000 + rng.uniform(0, 9, n)
+        las.y = 817000 + rng.uniform(0, 3, n)
+        las.z = rng.uniform(0, 9, n)
+        for dim in las.point_format.dimensions:
+            if dim.name in ("X", "Y", "Z") or dim.name in las.point_format.extra_dimension_names:
+                continue
+            kind = np.dtype(dim.dtype) if dim.dtype is not None else None
+            if dim.name == "gps_time":
+                las[dim.name] = np.sort(rng.uniform(0, 1e6, n))
+            elif dim.name in ("return_number", "number_of_returns"):
+                las[dim.name] = rng.integers(1, 4 if pf < 6 else 8, n)
+            elif kind is not None and kind.kind in "ui":
+                hi = min(int(np.iinfo(kind).max), (1 << dim.num_bits) - 1 if dim.num_bits else 255)
+                las[dim.name] = rng.integers(0, min(hi, 250) + 1, n).astype(kind)
+            elif kind is not None and kind.kind == "f":
+                las[dim.name] = rng.uniform(0, 100, n).astype(kind)
+        if "range" in las.point_format.extra_dimension_names:
+            las["range"] = rng.uniform(0, 80, n).astype(np.float32)
+            las["echo"] = rng.integers(0, 9, (n, 3)).astype(np.uint16)
+        for compress in (False, True):
+            las.evlrs = VLRList()
+            if pf >= 7 and not compress:
+                evlr = laspy.VLR(user_id="fuzz", record_id=7, description="an evlr",
+                                 record_data=b"e" * 90)  # fmt: skip
+                las.evlrs.append(evlr)
+            p = workdir / f"pf{pf}.{'laz' if compress else 'las'}"
+            las.write(p, do_compress=compress)
+            out.append(p)
+    return out
+
+
+def _trimmed_las(src: Path, workdir: Path) -> Path | None:
+    """The corpus file ``src`` cut to its first SEED_POINTS points, rewritten by laspy with
+    the same version, point format, VLRs and compression."""
+    import laspy
+
+    try:
+        las = laspy.read(src)
+        las.points = las.points[:SEED_POINTS]
+        out = workdir / f"trimmed__{src.name}"
+        las.write(out, do_compress=src.suffix.lower() == ".laz")
+    except Exception:  # a corpus file laspy cannot rewrite: left out
+        return None
+    return out
+
+
+def _e57_variants(workdir: Path, rng: np.random.Generator) -> list[Path]:
+    """E57 files of SEED_POINTS points each: xyz only; with intensity; with colour; with both
+    and a rotated, translated pose; two scans with different poses and an invalid point."""
+    import pye57
+
+    n = SEED_POINTS
+
+    def scan(fields: tuple[str, ...]) -> dict[str, Any]:
+        d: dict[str, Any] = {c: rng.uniform(-5, 5, n) for c in ("cartesianX", "cartesianY",
+                                                                 "cartesianZ")}  # fmt: skip
+        if "intensity" in fields:
+            d["intensity"] = rng.uniform(0, 1, n).astype(np.float32)
+        if "rgb" in fields:
+            for c in ("colorRed", "colorGreen", "colorBlue"):
+                d[c] = rng.integers(0, 256, n).astype(np.uint8)
+        if "invalid" in fields:
+            d["cartesianInvalidState"] = (np.arange(n) == 3).astype(np.int8)
+        return d
+
+    turn = np.array([np.cos(0.3), 0.0, 0.0, np.sin(0.3)])  # 34 degrees about z
+    ident = np.array([1.0, 0.0, 0.0, 0.0])
+    specs = {
+        "xyz": [((), ident, np.zeros(3))],
+        "intensity": [(("intensity",), ident, np.zeros(3))],
+        "colour": [(("rgb",), ident, np.array([835000.0, 817000.0, 3.0]))],
+        "posed": [(("intensity", "rgb"), turn, np.array([835000.0, 817000.0, 3.0]))],
+        "two_scans": [(("intensity",), ident, np.array([10.0, 0.0, 0.0])),
+                      (("intensity", "invalid"), turn, np.array([-4.0, 2.0, 1.0]))],
+    }  # fmt: skip
+    out = []
+    for name, scans in specs.items():
+        p = workdir / f"{name}.e57"
+        e57 = pye57.E57(str(p), mode="w")
+        try:
+            for k, (fields, rotation, translation) in enumerate(scans):
+                e57.write_scan_raw(scan(fields), name=f"scan {k}", rotation=rotation,
+                                   translation=translation)  # fmt: skip
+        finally:
+            e57.close()
+        out.append(p)
+    return out
+
+
+def seed_files(corpus: Path | None, workdir: Path) -> dict[str, list[Path]]:
+    """The seed files of each format group: the corpus's (large LAS / LAZ cut to their first
+    points), then the ones made here: every LAS point format, compressed and not, E57 with and
+    without poses, colour and intensity, and what ``write_cloud`` writes in each format."""
+    from scaffscan.io import _pcd, write_cloud
+
+    out: dict[str, list[Path]] = {g: [] for g in GROUPS}
     workdir.mkdir(parents=True, exist_ok=True)
-    for fmt, g in (("las", "las"), ("laz", "las"), ("ply", "ply"), ("pcd", "pcd"),
-                   ("e57", "e57"), ("xyz", "text"), ("pts", "text"), ("csv", "text")):  # fmt: skip
+    group_of = {s: g for g, suffixes in GROUPS.items() for s in suffixes}
+    if corpus is not None and corpus.is_dir():
+        for p in sorted(corpus.iterdir()):
+            g = group_of.get(p.suffix.lower())
+            if g is None or p.stat().st_size > MAX_SEED_BYTES:
+                continue
+            if g in ("las", "laz") and p.stat().st_size > SMALL_SEED_BYTES:
+                trimmed = _trimmed_las(p, workdir)
+                if trimmed is not None:
+                    out[g].append(trimmed)
+                continue
+            out[g].append(p)
+    rng = np.random.default_rng(20261222)
+    for p in _las_point_formats(workdir, rng):
+        out[group_of[p.suffix]].append(p)
+    out["e57"] += _e57_variants(workdir, rng)
+    cloud = _seed_cloud(rng)
+    for fmt in ("las", "laz", "ply", "pcd", "e57", "xyz", "pts", "csv"):
         p = workdir / f"scaffscan.{fmt}"
         write_cloud(cloud, p)
-        out[g].append(p)
+        out[group_of[p.suffix]].append(p)
     p = workdir / "scaffscan_lzf.pcd"
     _pcd.write_pcd(cloud, p, str(p), data="binary_compressed")
     out["pcd"].append(p)
     return out
+
+
+def schedule(seeds: list[Path]) -> list[int]:
+    """Seed indices in the order fuzzed, round robin: a seed over SMALL_SEED_BYTES once per
+    round, the others four times."""
+    rounds = [[k for k, p in enumerate(seeds) if r == 0 or p.stat().st_size <= SMALL_SEED_BYTES]
+              for r in range(4)]  # fmt: skip
+    return [k for r in rounds for k in r]
 
 
 # --------------------------------------------------------------------------------- mutation
@@ -136,7 +274,7 @@ def las_fields(data: bytes) -> list[tuple[int, str]]:
 def boundaries(data: bytes, group: str) -> list[int]:
     """Byte offsets where a section ends: headers, VLRs, pages, rows."""
     out = {0, len(data)}
-    if group == "las" and len(data) >= 104:
+    if group in ("las", "laz") and len(data) >= 104:
         size, offset = struct.unpack_from("<HI", data, 94)
         out |= {4, 94, 100, 107, 227, size, offset, offset + 8}
         out |= {o for o, _ in las_fields(data)}
@@ -240,7 +378,7 @@ def mutate(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, st
         cut = min(max(cut, 1), size)
         return bytes(buf[:cut]), f"truncate at {cut} of {size}"
     elif kind == "field":
-        binary = las_fields(data) if group == "las" else []
+        binary = las_fields(data) if group in ("las", "laz") else []
         if group == "e57" and size >= 48:
             binary = [(16, "<Q"), (24, "<Q"), (32, "<Q"), (40, "<Q")]
         lo, hi = _header_region(data, group)
@@ -319,12 +457,67 @@ def classify(path: Path, run: Callable[[Path], Any]) -> tuple[str, str]:
     return "ok", f"{len(xyz)} points"
 
 
+def input_rng(seed: int, group: str, i: int) -> np.random.Generator:
+    """The rng of input ``i`` of ``group``: each input's mutation can be made again alone."""
+    return np.random.default_rng([seed, list(GROUPS).index(group), i])
+
+
+Mutator = Callable[[bytes, str, np.random.Generator], tuple[bytes, str]]
+
+
+@dataclass(frozen=True)
+class Job:
+    """Inputs ``start`` to ``stop`` of a group: input ``i`` is one mutation of seed
+    ``order[i % len(order)]`` made with :func:`input_rng`."""
+
+    group: str
+    seeds: tuple[str, ...]
+    order: tuple[int, ...]
+    seed: int
+    start: int
+    stop: int
+    mutator: Mutator | None = None  # :func:`mutate` unless given
+
+
+Result = tuple[int, str, str, float, bool, str]
+"""(input index, outcome, detail, seconds, noisy, mutation)."""
+
+
+def make_input(job: Job, blobs: list[bytes], i: int) -> tuple[bytes, str, int]:
+    """The bytes, the mutation's description and the seed index of input ``i`` of ``job``."""
+    k = job.order[i % len(job.order)]
+    data, desc = (job.mutator or mutate)(blobs[k], job.group, input_rng(job.seed, job.group, i))
+    return data, desc, k
+
+
+def _read_one(
+    path: Path, reader: Callable[[Path], Any], noise: int, slot: Any
+) -> tuple[str, str, float, bool]:
+    os.ftruncate(noise, 0)
+    os.lseek(noise, 0, os.SEEK_SET)
+    t0 = time.perf_counter()
+    outcome, detail = classify(path, reader)
+    seconds = time.perf_counter() - t0
+    sys.stdout.flush()
+    sys.stderr.flush()
+    slot[1] = 0.0  # idle: the watchdog stops counting
+    noisy = os.fstat(noise).st_size > 0
+    if noisy:
+        os.lseek(noise, 0, os.SEEK_SET)
+        said = os.read(noise, 300).decode("utf-8", "replace").strip().splitlines()
+        detail += f" [printed: {said[0] if said else ''}]"
+    return outcome, detail, seconds, noisy
+
+
 def _worker(
     conn: Connection,
     noise_path: str,
     reader: Callable[[Path], Any] | None,
     parent_end: Connection,
+    slot: Any,
 ) -> None:
+    """Read inputs until told to stop. ``slot`` is shared with the parent: the index of the
+    input in hand and the monotonic time it was started (0 while idle), for the watchdog."""
     import faulthandler
 
     parent_end.close()  # the fork's copy: without it, the parent's death would never reach recv
@@ -338,6 +531,7 @@ def _worker(
     if hard == resource.RLIM_INFINITY or limit < hard:
         resource.setrlimit(resource.RLIMIT_AS, (limit, hard))
     noise = os.open(noise_path, os.O_RDWR | os.O_CREAT | os.O_TRUNC)
+    workdir = Path(noise_path).parent
     sys.stdout.flush()
     sys.stderr.flush()
     os.dup2(noise, 1)
@@ -349,19 +543,20 @@ def _worker(
             return
         if msg is None:
             return
-        os.ftruncate(noise, 0)
-        os.lseek(noise, 0, os.SEEK_SET)
-        t0 = time.perf_counter()
-        outcome, detail = classify(Path(msg), reader)
-        seconds = time.perf_counter() - t0
-        sys.stdout.flush()
-        sys.stderr.flush()
-        noisy = os.fstat(noise).st_size > 0
-        if noisy:
-            os.lseek(noise, 0, os.SEEK_SET)
-            said = os.read(noise, 300).decode("utf-8", "replace").strip().splitlines()
-            detail += f" [printed: {said[0] if said else ''}]"
-        conn.send((outcome, detail, seconds, noisy))
+        kind, what = msg
+        if kind == "read":
+            slot[0], slot[1] = -1.0, time.monotonic()
+            conn.send(_read_one(Path(what), reader, noise, slot))
+            continue
+        job: Job = what
+        blobs = [Path(p).read_bytes() for p in job.seeds]
+        for i in range(job.start, job.stop):
+            slot[0], slot[1] = float(i), time.monotonic()
+            data, desc, k = make_input(job, blobs, i)
+            target = workdir / f"input{Path(job.seeds[k]).suffix}"
+            target.write_bytes(data)
+            conn.send((i, *_read_one(target, reader, noise, slot), desc))
+        conn.send(None)
 
 
 def _vm_size() -> int:
@@ -373,26 +568,39 @@ def _vm_size() -> int:
 
 
 class Runner:
-    """A worker process that reads one input at a time, restarted after a crash or a hang."""
+    """A worker process that reads inputs, restarted after a crash or a hang.
+
+    The worker makes each mutation itself and reads it in-process; it reports every input as it
+    finishes, without waiting for the parent, so an input costs no round trip between the two
+    processes (on a loaded machine each one waits for the scheduler). The parent is the
+    watchdog: it wakes at least every ``tick_s``, and kills the worker when the input in hand
+    has run past ``timeout_s`` (a hang) or finds it dead (a crash); the next input goes to a
+    fresh worker.
+    """
 
     def __init__(
         self,
         workdir: Path,
         timeout_s: float = TIMEOUT_S,
         reader: Callable[[Path], Any] | None = None,
+        tick_s: float = 0.25,
     ) -> None:
         self.workdir = workdir
         self.timeout_s = timeout_s
         self.reader = reader  # read_cloud unless given (the worker is forked: any callable)
+        self.tick_s = tick_s
         self._ctx = mp.get_context("fork")
         self._proc: Any = None
         self._conn: Connection | None = None
+        self._slot: Any = self._ctx.RawArray("d", 2)
+        self.starts = 0
 
     def _start(self) -> None:
         parent, child = self._ctx.Pipe()
         noise = os.fspath(self.workdir / "noise.txt")
+        self._slot[0], self._slot[1] = -1.0, 0.0
         self._proc = self._ctx.Process(
-            target=_worker, args=(child, noise, self.reader, parent), daemon=True
+            target=_worker, args=(child, noise, self.reader, parent, self._slot), daemon=True
         )
         with warnings.catch_warnings():
             # Python >= 3.12 warns that fork() in a threaded process may deadlock; the worker
@@ -401,24 +609,99 @@ class Runner:
             self._proc.start()
         child.close()
         self._conn = parent
+        self.starts += 1
 
-    def read(self, path: Path) -> tuple[str, str, float, bool]:
-        """(outcome, detail, seconds, noisy) for one input file."""
+    def _ensure(self) -> Connection:
         if self._proc is None or not self._proc.is_alive():
             self._start()
         assert self._conn is not None
-        t0 = time.perf_counter()
-        self._conn.send(os.fspath(path))
-        if not self._conn.poll(self.timeout_s):
-            self._kill()
-            return "hang", f"no answer in {self.timeout_s:g} s", time.perf_counter() - t0, False
-        try:
-            return self._conn.recv()  # type: ignore[no-any-return]
-        except (EOFError, ConnectionResetError):
+        return self._conn
+
+    def _overdue(self) -> bool:
+        """Whether the input in hand has run past the timeout (read twice: not mid-update)."""
+        started = self._slot[1]
+        if not started or time.monotonic() - started <= self.timeout_s:
+            return False
+        return bool(self._slot[1] == started)
+
+    def _dead(self) -> tuple[int, str, float]:
+        """Index of the input in hand, how the worker ended and the seconds that input ran;
+        the worker is gone after."""
+        index = int(self._slot[0])
+        started = self._slot[1]
+        ran = time.monotonic() - started if started else 0.0
+        overdue = self._overdue()
+        if self._proc is not None and self._proc.is_alive():
+            self._proc.kill()
+        if self._proc is not None:
             self._proc.join(5)
-            code = self._proc.exitcode
-            self._proc = None
-            return "crash", f"worker exit code {code}", time.perf_counter() - t0, False
+        code = self._proc.exitcode if self._proc is not None else None
+        self._proc = None
+        if overdue:
+            return index, f"no answer in {self.timeout_s:g} s", ran
+        return index, f"worker exit code {code}", ran
+
+    def read(self, path: Path) -> tuple[str, str, float, bool]:
+        """(outcome, detail, seconds, noisy) for one input file."""
+        conn = self._ensure()
+        t0 = time.perf_counter()
+        conn.send(("read", os.fspath(path)))
+        while not conn.poll(self.tick_s):
+            if self._overdue():
+                _, detail, _ = self._dead()
+                return "hang", detail, time.perf_counter() - t0, False
+        try:
+            return conn.recv()  # type: ignore[no-any-return]
+        except (EOFError, ConnectionResetError):
+            _, detail, _ = self._dead()
+            return "crash", detail, time.perf_counter() - t0, False
+
+    def run(self, job: Job) -> Iterator[Result]:
+        """The results of inputs ``job.start`` to ``job.stop``, in order; an input that
+        crashes or hangs the worker is reported as such and the rest go to a fresh worker."""
+        blobs: list[bytes] | None = None
+        i = job.start
+        while i < job.stop:
+            conn = self._ensure()
+            conn.send(("fuzz", replace(job, start=i)))
+            while True:
+                lost: tuple[int, str, float] | None = None
+                if conn.poll(self.tick_s):
+                    time.sleep(0.01)  # let results gather: one wake-up for several inputs
+                    try:
+                        while conn.poll(0):
+                            msg = conn.recv()
+                            if msg is None:
+                                break
+                            yield msg
+                            i = msg[0] + 1
+                    except (EOFError, ConnectionResetError, OSError):
+                        lost = self._dead()
+                    else:
+                        if msg is None:
+                            i = job.stop
+                            break
+                        continue
+                elif self._overdue():
+                    try:  # what finished before the input in hand is in the pipe
+                        while conn.poll(0):
+                            msg = conn.recv()
+                            if msg is not None:
+                                yield msg
+                    except (EOFError, ConnectionResetError, OSError):
+                        pass
+                    lost = self._dead()
+                else:
+                    continue
+                index, detail, ran = lost
+                index = max(index, i)
+                if blobs is None:
+                    blobs = [Path(p).read_bytes() for p in job.seeds]
+                _, desc, _ = make_input(job, blobs, index)
+                outcome = "hang" if detail.startswith("no answer") else "crash"
+                yield index, outcome, detail, ran, False, desc
+                i = index + 1
+                break
 
     def _kill(self) -> None:
         if self._proc is not None:
@@ -485,33 +768,36 @@ def fuzz_group(
     seeds: list[Path],
     n: int,
     *,
-    rng: np.random.Generator,
+    seed: int,
     run: Runner,
-    workdir: Path,
     save: Path | None = None,
-    progress: bool = False,
+    progress: Callable[[GroupResult], None] | None = None,
+    every: int = 5000,
+    mutator: Mutator | None = None,
 ) -> GroupResult:
-    """Read ``n`` mutations of ``seeds`` (round robin) and count the outcomes."""
+    """Read ``n`` mutations of ``seeds`` (in the order of :func:`schedule`) and count the
+    outcomes; ``progress`` is called with the counts so far every ``every`` inputs."""
     res = GroupResult(group, [p.name for p in seeds])
-    blobs = [p.read_bytes() for p in seeds]
-    for i in range(n):
-        k = i % len(seeds)
-        data, desc = mutate(blobs[k], group, rng)
-        target = workdir / f"input{seeds[k].suffix}"
-        target.write_bytes(data)
-        outcome, detail, seconds, noisy = run.read(target)
+    order = tuple(schedule(seeds))
+    job = Job(group, tuple(os.fspath(p) for p in seeds), order, seed, 0, n, mutator)
+    blobs: list[bytes] | None = None
+    for i, outcome, detail, seconds, noisy, desc in run.run(job):
+        k = order[i % len(order)]
         res.n += 1
         res.outcomes[outcome] += 1
         res.by_mutation.setdefault(desc.split()[0], Counter())[outcome] += 1
         res.noisy += noisy
         res.seconds.append(seconds)
-        if progress and (i + 1) % 1000 == 0:
-            print(f"  {group}: {i + 1} of {n}, {dict(res.outcomes)}", file=sys.stderr, flush=True)
+        if progress is not None and res.n % every == 0:
+            progress(res)
         if noisy and len(res.noisy_examples) < 20:
             res.noisy_examples.append({"seed": seeds[k].name, "mutation": desc, "detail": detail})
         if outcome in BAD:
+            if blobs is None:
+                blobs = [p.read_bytes() for p in seeds]
+            data, _, _ = make_input(job, blobs, i)
             digest = hashlib.sha256(data).hexdigest()[:12]
-            entry = {"seed": seeds[k].name, "mutation": desc, "outcome": outcome,
+            entry = {"seed": seeds[k].name, "mutation": desc, "outcome": outcome, "input": i,
                      "detail": detail, "sha256": digest}  # fmt: skip
             if save is not None:
                 save.mkdir(parents=True, exist_ok=True)
@@ -532,25 +818,24 @@ def campaign(
     done: Callable[[dict[str, GroupResult]], None] | None = None,
 ) -> dict[str, GroupResult]:
     """Fuzz each format group with ``per_format`` inputs (one count, or one per group); one
-    rng stream per group; ``done`` is called with the results so far after each group."""
-    out = {}
+    rng per input (:func:`input_rng`); ``done`` is called with the results so far after each
+    group and every 5000 inputs (the group in progress included)."""
+    out: dict[str, GroupResult] = {}
     counts = per_format if isinstance(per_format, dict) else dict.fromkeys(groups, per_format)
     with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-") as tmp:
         work = Path(tmp)
         seeds = seed_files(corpus, work / "seeds")
         with runner(work) as run:
             for g in groups:
-                rng = np.random.default_rng([seed, list(GROUPS).index(g)])
-                out[g] = fuzz_group(
-                    g,
-                    seeds[g],
-                    counts[g],
-                    rng=rng,
-                    run=run,
-                    workdir=work,
-                    save=save,
-                    progress=done is not None,
-                )
+
+                def progress(res: GroupResult, g: str = g) -> None:
+                    print(f"  {g}: {res.n} of {counts[g]}, {dict(res.outcomes)}",
+                          file=sys.stderr, flush=True)  # fmt: skip
+                    if done is not None:
+                        done({**out, g: res})
+
+                out[g] = fuzz_group(g, seeds[g], counts[g], seed=seed, run=run, save=save,
+                                    progress=progress if done is not None else None)  # fmt: skip
                 if done is not None:
                     done(out)
     return out
@@ -576,6 +861,8 @@ def _markdown(
         f"# Reader fuzzing\n\n{about}\n\n- command: `{command}`\n- machine: {machine()}\n"
         f"- date: {datetime.date.today().isoformat()}\n"
         f"- commit: {commit} (source digest {state['digest']})\n"
+        f"- load average (1 min) at the start {meta['load_start']:.2f}, at this write "
+        f"{meta['load_now']:.2f}; wall {meta['wall_s']:.0f} s\n"
     ]
     if not meta.get("complete", True):
         lines.append("**Partial: the run was stopped or is still going; formats done so far.**\n")
@@ -586,8 +873,9 @@ def _markdown(
         s = r.summary()
         o = s["outcomes"]
         cells = [o.get(k, 0) for k in ("ok", "refused", "contract", "crash", "hang", "memory")]
+        want = meta["counts"].get(g, r.n)
         lines.append(
-            f"| {g} | {r.n} | "
+            f"| {g} | {r.n}{'' if r.n == want else f' of {want}'} | "
             + " | ".join(str(c) for c in cells)
             + f" | {r.noisy} | {s['seconds']['median']:.4f} | {s['seconds']['max']:.2f} |"
         )
@@ -624,12 +912,15 @@ def main(argv: list[str] | None = None) -> None:
     command = command_line("bench_fuzz.py", sys.argv[1:] if argv is None else argv)
     state = src_state()  # the code the workers run: taken before the first fork
     t0 = time.perf_counter()
+    load_start = os.getloadavg()[0]
 
     def write(results: dict[str, GroupResult]) -> None:
         meta = {"counts": counts, "seed": args.seed, "timeout_s": TIMEOUT_S,
+                "load_start": load_start, "load_now": os.getloadavg()[0],
                 "memory_limit_bytes": MEMORY_BYTES, "wall_s": time.perf_counter() - t0,
                 "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None,
-                "complete": len(results) == len(groups)}  # fmt: skip
+                "complete": all(g in results and results[g].n == counts[g] for g in groups),
+                "done": {g: r.n for g, r in results.items()}}  # fmt: skip
         doc = {"meta": meta, "source": state, "command": command,
                "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
         RESULTS.mkdir(parents=True, exist_ok=True)

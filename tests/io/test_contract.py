@@ -141,6 +141,65 @@ def test_fuzz_layer_sizes_garbage(tmp_path: Path) -> None:
         read_cloud(p)
 
 
+def test_fuzz_layer_sizes_garbage_with_an_empty_table(tmp_path: Path) -> None:
+    """A garbage layer size in a chunk the table does not list (its count damaged to 0): lazrs
+    allocated and read the layer for seconds before failing; refused before it reads."""
+    p, raw = _chunked_laz(tmp_path)
+    offset, table = _table_offset(raw)
+    struct.pack_into("<I", raw, table + 4, 0)
+    point_size = struct.unpack_from("<H", raw, 105)[0]
+    struct.pack_into("<I", raw, offset + 8 + point_size + 4 + 4 * 7, 960_051_501)
+    p.write_bytes(bytes(raw))
+    with pytest.raises(InvalidInputError, match=r"chunk 0 declares layers of \d+ bytes") as info:
+        read_cloud(p)
+    _one_line_about(info.value, p)
+
+
+def _no_laszip_child(monkeypatch: pytest.MonkeyPatch) -> None:
+    def forbidden(*args: object) -> None:
+        raise AssertionError("LASzip tried on a file it cannot read either")
+
+    monkeypatch.setattr(_las, "laszip_decompressed", forbidden)
+
+
+@pytest.mark.parametrize(
+    ("at", "fmt", "value", "match"),
+    [
+        (0, "<H", 31347, "names compressor 31347"),
+        (0, "<H", 0, "names compressor 0"),
+        (32, "<H", 0, "lists 0 items"),
+        (34, "<H", 65535, "item 0 of type 65535"),
+        (38, "<H", 1026, "version 1026"),
+    ],
+)
+def test_fuzz_laszip_vlr_damage_refused_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, at: int, fmt: str, value: int, match: str
+) -> None:
+    """A LASzip VLR naming a compressor, item or version neither library knows: refused by the
+    header check, without a LASzip child (a Python start each) that fails the same way."""
+    p, raw = _chunked_laz(tmp_path)
+    struct.pack_into(fmt, raw, _laszip_record(bytes(raw)) + at, value)
+    p.write_bytes(bytes(raw))
+    _no_laszip_child(monkeypatch)
+    with pytest.raises(InvalidInputError, match=match) as info:
+        read_cloud(p)
+    _one_line_about(info.value, p)
+
+
+def test_laspy_header_error_not_retried_with_laszip(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """No VLRs left (the count set to 0): laspy finds no LASzip VLR; the LASzip path would parse
+    the same header with the same laspy code, so it is not tried."""
+    p, raw = _chunked_laz(tmp_path)
+    struct.pack_into("<I", raw, 100, 0)
+    p.write_bytes(bytes(raw))
+    _no_laszip_child(monkeypatch)
+    with pytest.raises(InvalidInputError, match="LasZipVlr") as info:
+        read_cloud(p)
+    assert "also tried" not in _one_line_about(info.value, p)
+
+
 class _Panic(BaseException):
     """Stands for pyo3's PanicException (a BaseException, not an Exception)."""
 

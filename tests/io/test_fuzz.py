@@ -88,6 +88,49 @@ def test_runner_tells_crash_hang_and_contract(tmp_path: Path) -> None:
     assert outcomes == ["crash", "refused", "hang", "contract", "refused"]
 
 
+def _keep(data: bytes, group: str, rng: np.random.Generator) -> tuple[bytes, str]:
+    return data, "keep"
+
+
+def test_batch_runner_tells_crash_hang_and_contract(tmp_path: Path) -> None:
+    """The worker reads a batch without a round trip per input; the parent, as watchdog,
+    still classes each input and goes on after a crash or a hang with a fresh worker."""
+    seeds = []
+    for k, kind in enumerate((b"refuse", b"crash", b"refuse", b"hang", b"raw")):
+        p = tmp_path / f"seed{k}.bin"
+        p.write_bytes(kind)
+        seeds.append(p)
+    with fuzz.runner(tmp_path, timeout_s=1.0, reader=_toy_reader) as run:
+        res = fuzz.fuzz_group("text", seeds, 6, seed=3, run=run, mutator=_keep)
+        starts = run.starts
+    assert res.n == 6
+    assert dict(res.outcomes) == {"refused": 3, "crash": 1, "hang": 1, "contract": 1}
+    assert [(f["input"], f["outcome"]) for f in res.findings] == [
+        (1, "crash"),
+        (3, "hang"),
+        (4, "contract"),
+    ]
+    assert starts == 3  # the first worker, and one after each of the crash and the hang
+
+
+def test_input_is_made_again_from_its_index() -> None:
+    data = bytes(range(256)) * 8
+    job = fuzz.Job("las", ("a.las",), (0,), 18, 0, 100)
+    again = [fuzz.make_input(job, [data], i) for i in (41, 7, 41)]
+    assert again[0] == again[2]
+    assert again[0][0] != again[1][0] or again[0][1] != again[1][1]
+
+
+def test_seeds_cover_every_point_format(tmp_path: Path) -> None:
+    seeds = fuzz.seed_files(None, tmp_path)
+    names = {p.name for g in ("las", "laz") for p in seeds[g]}
+    for pf in range(11):
+        assert {f"pf{pf}.las", f"pf{pf}.laz"} <= names
+    e57 = {p.stem for p in seeds["e57"]}
+    assert {"xyz", "intensity", "colour", "posed", "two_scans"} <= e57
+    assert max(p.stat().st_size for g in seeds.values() for p in g) < 16_000
+
+
 def _campaign(corpus: Path, counts: dict[str, int], seed: int) -> list[str]:
     bad = []
     for group, n in counts.items():
@@ -99,13 +142,13 @@ def _campaign(corpus: Path, counts: dict[str, int], seed: int) -> list[str]:
 
 
 def test_fuzz_every_reader_briefly(corpus: Path) -> None:
-    counts = {"las": 8, "ply": 20, "pcd": 20, "e57": 20, "text": 20}
+    counts = {"las": 8, "laz": 8, "ply": 20, "pcd": 20, "e57": 20, "text": 20}
     assert _campaign(corpus, counts, seed=1) == []
 
 
 @pytest.mark.slow
 def test_fuzz_every_reader_a_minute(corpus: Path) -> None:
-    """CI's run: about a minute on two cores (LAZ inputs that make lazrs panic are retried
-    with LASzip in a child process, which costs a Python start each)."""
-    counts = {"las": 200, "ply": 1000, "pcd": 1000, "e57": 800, "text": 1000}
+    """CI's run: well under a minute on two cores (the few LAZ inputs that make lazrs panic
+    are retried with LASzip in a child process, which costs a Python start each)."""
+    counts = {"las": 500, "laz": 500, "ply": 1000, "pcd": 1000, "e57": 1000, "text": 1000}
     assert _campaign(corpus, counts, seed=2) == []

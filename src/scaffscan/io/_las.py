@@ -157,8 +157,11 @@ def _check_chunk_table(
     one), the chunks add up to at most those bytes, and each chunk's layers to at most the chunk.
     """
     record = _laszip_record(f, header_size, n_vlrs)
-    if record is None or len(record) < 34 or struct.unpack_from("<H", record, 0)[0] not in (2, 3):
-        return  # no LASzip VLR (laspy will say so) or point-wise: no chunk table
+    if record is None:
+        return  # no LASzip VLR: laspy says so
+    _check_laszip_vlr(label, record)
+    if struct.unpack_from("<H", record, 0)[0] not in (2, 3):
+        return  # point-wise: no chunk table
     f.seek(offset)
     raw = f.read(8)
     if len(raw) < 8:
@@ -194,7 +197,42 @@ def _check_chunk_table(
             "bytes of compressed points are in the file; it is damaged, export it again"
         )
     if struct.unpack_from("<H", record, 0)[0] == 3:
-        _check_layers(f, label, record, offset + 8, entries)
+        _check_layers(f, label, record, offset + 8, table, entries)
+
+
+# LASzip compressors: 1 point-wise, 2 point-wise chunked, 3 layered chunked (0 is "none")
+_COMPRESSORS = (1, 2, 3)
+# LASzip item types: 0 BYTE, 6 POINT10, 7 GPSTIME11, 8 RGB12, 9 WAVEPACKET13, 10 POINT14,
+# 11 RGB14, 12 RGBNIR14, 13 WAVEPACKET14, 14 BYTE14 (1-5 were never written)
+_ITEM_TYPES = frozenset({0, *range(6, 15)})
+_MAX_ITEM_VERSION = 4
+
+
+def _check_laszip_vlr(label: str, record: bytes) -> None:
+    """Refuse a LASzip VLR that names a compressor, an item type or an item version that
+    neither lazrs nor LASzip knows, or no items: either library refuses it, and trying both
+    costs a second Python start for the LASzip child."""
+    problem = ""
+    if len(record) < 34:
+        problem = f"is {len(record)} bytes long, shorter than its 34-byte head"
+    else:
+        compressor = struct.unpack_from("<H", record, 0)[0]
+        n_items = struct.unpack_from("<H", record, 32)[0]
+        if compressor not in _COMPRESSORS:
+            problem = f"names compressor {compressor} (LASzip knows 1, 2 and 3)"
+        elif n_items == 0 or len(record) < 34 + 6 * n_items:
+            problem = f"lists {n_items} items in {len(record)} bytes"
+        else:
+            for k in range(n_items):
+                kind, _size, version = struct.unpack_from("<HHH", record, 34 + 6 * k)
+                if kind not in _ITEM_TYPES or version > _MAX_ITEM_VERSION:
+                    problem = f"names item {k} of type {kind}, version {version}, unknown to LASzip"
+                    break
+    if problem:
+        raise InvalidInputError(
+            f"{label}: the LASzip VLR {problem}; the compression header is damaged, export the "
+            "file again"
+        )
 
 
 # layers in a layered (LAS 1.4) chunk's header, by LASzip item type; BYTE14 has one per byte
@@ -215,9 +253,19 @@ def _laszip_record(f: BinaryIO, header_size: int, n_vlrs: int) -> bytes | None:
 
 
 def _check_layers(
-    f: BinaryIO, label: str, record: bytes, start: int, entries: list[tuple[int, int]]
+    f: BinaryIO,
+    label: str,
+    record: bytes,
+    start: int,
+    table: int,
+    entries: list[tuple[int, int]],
 ) -> None:
-    """Each layered chunk: the first point raw, a u32 count, a u32 size per layer, the layers."""
+    """Each layered chunk: the first point raw, a u32 count, a u32 size per layer, the layers.
+
+    The layers of a chunk must fit in its byte count and before the chunk table; with no
+    entries in the table (a damaged count of 0), the first chunk must fit before the table:
+    lazrs allocates each layer's size and reads it, which takes seconds for a garbage size.
+    """
     n_items = struct.unpack_from("<H", record, 32)[0]
     items = [struct.unpack_from("<HHH", record, 34 + 6 * k) for k in range(n_items)]
     if len(record) < 34 + 6 * n_items or any(
@@ -227,16 +275,17 @@ def _check_layers(
     n_layers = sum(size if t == _BYTE14 else _LAYERS[t] for t, size, _ in items)
     first = sum(size for _, size, _ in items)
     pos = start
-    for k, (_, nbytes) in enumerate(entries):
+    for k, (_, nbytes) in enumerate(entries or [(0, table - start)]):
         f.seek(pos + first + 4)
         raw = f.read(4 * n_layers)
         if len(raw) < 4 * n_layers:
             return  # the decompressor reports the truncation
         need = first + 4 + 4 * n_layers + sum(struct.unpack(f"<{n_layers}I", raw))
-        if need > nbytes:
+        holds = min(nbytes, table - pos)
+        if need > holds:
             raise InvalidInputError(
                 f"{label}: LAZ chunk {k} declares layers of {need} bytes in all but holds "
-                f"{nbytes}; the file is damaged, export it again"
+                f"{holds}; the file is damaged, export it again"
             )
         pos += nbytes
 
@@ -295,10 +344,17 @@ def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -
 
 def _laszip_may_help(cause: BaseException | None) -> bool:
     """Whether LASzip may read what lazrs failed on: after a panic (lazrs's own limits, such
-    as point-wise LAZ) or an error of the format, not after the data ran out (I/O errors: the
-    points are cut short, and LASzip would run out of them too)."""
+    as point-wise LAZ) or an error lazrs raised on the compressed data; not after the data ran
+    out (I/O errors: the points are cut short, and LASzip would run out of them too), nor after
+    an error of laspy's own parsing of the header and VLRs (a missing LASzip VLR, an
+    undecodable VLR, a record size that does not match): the LASzip path parses them with the
+    same laspy code and fails the same way, after a second Python start."""
     if cause is None or not isinstance(cause, Exception):
         return True
+    import lazrs
+
+    if not isinstance(cause, lazrs.LazrsError):
+        return False
     text = str(cause)
     return not ("IoError" in text or "failed to fill whole buffer" in text)
 
