@@ -842,8 +842,12 @@ def campaign(
 
 
 def _markdown(
-    results: dict[str, GroupResult], meta: dict[str, Any], command: str, state: dict[str, Any]
+    groups: dict[str, dict[str, Any]],
+    meta: dict[str, Any],
+    commands: list[str],
+    state: dict[str, Any],
 ) -> str:
+    """The report of ``groups`` (each a :meth:`GroupResult.summary`)."""
     import datetime
 
     from _provenance import machine
@@ -857,32 +861,33 @@ def _markdown(
     commit = (state["commit"] or "unknown")[:12]
     if state["uncommitted"]:
         commit += f" with uncommitted changes to {', '.join(state['uncommitted'])}"
+    run = "; ".join(f"`{c}`" for c in commands)
     lines = [  # _provenance.report_header, with the source state taken when the run began
-        f"# Reader fuzzing\n\n{about}\n\n- command: `{command}`\n- machine: {machine()}\n"
+        f"# Reader fuzzing\n\n{about}\n\n- command: {run}\n- machine: {machine()}\n"
         f"- date: {datetime.date.today().isoformat()}\n"
         f"- commit: {commit} (source digest {state['digest']})\n"
-        f"- load average (1 min) at the start {meta['load_start']:.2f}, at this write "
+        f"- load average (1 min) at the start {meta['load_start']:.2f}, at the last write "
         f"{meta['load_now']:.2f}; wall {meta['wall_s']:.0f} s\n"
     ]
     if not meta.get("complete", True):
-        lines.append("**Partial: the run was stopped or is still going; formats done so far.**\n")
+        lines.append("**Partial: the run was stopped or is still going; inputs read so far.**\n")
     lines.append("| format | inputs | ok | refused | contract | crash | hang | memory | noisy "
                  "| median s | max s |")  # fmt: skip
     lines.append("| --- | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |")
-    for g, r in results.items():
-        s = r.summary()
+    for g, s in groups.items():
         o = s["outcomes"]
+        n = s["inputs"]
         cells = [o.get(k, 0) for k in ("ok", "refused", "contract", "crash", "hang", "memory")]
-        want = meta["counts"].get(g, r.n)
+        want = meta["counts"].get(g, n)
         lines.append(
-            f"| {g} | {r.n}{'' if r.n == want else f' of {want}'} | "
+            f"| {g} | {n}{'' if n == want else f' of {want}'} | "
             + " | ".join(str(c) for c in cells)
-            + f" | {r.noisy} | {s['seconds']['median']:.4f} | {s['seconds']['max']:.2f} |"
+            + f" | {s['noisy']} | {s['seconds']['median']:.4f} | {s['seconds']['max']:.2f} |"
         )
     lines.append("")
     lines.append("Seeds per format: " + "; ".join(
-        f"{g}: {len(r.seeds)}" for g, r in results.items()) + ".")  # fmt: skip
-    found = [f for r in results.values() for f in r.findings]
+        f"{g}: {len(s['seeds'])}" for g, s in groups.items()) + ".")  # fmt: skip
+    found = [f for s in groups.values() for f in s["findings"]]
     lines.append("")
     if found:
         lines.append("## Findings\n")
@@ -893,6 +898,34 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
+def merge(stems: list[str]) -> dict[str, Any]:
+    """Join the results of runs written with ``--out`` (run side by side, one set of formats
+    each) into ``bench_fuzz.json`` and ``bench_fuzz.md``."""
+    sys.path.insert(0, str(HERE))
+    from _provenance import json_default
+
+    docs = [json.loads((RESULTS / f"{s}.json").read_text()) for s in stems]
+    digests = {d["source"]["digest"] for d in docs}
+    if len(digests) != 1:
+        raise SystemExit(f"bench_fuzz: the runs read different sources ({sorted(digests)})")
+    metas = [d["meta"] for d in docs]
+    meta = {**metas[0], "counts": {}, "done": {}, "parts": stems,
+            "load_start": max(m["load_start"] for m in metas),
+            "load_now": max(m["load_now"] for m in metas),
+            "wall_s": max(m["wall_s"] for m in metas),
+            "complete": all(m["complete"] for m in metas)}  # fmt: skip
+    groups: dict[str, Any] = {}
+    for d in docs:
+        meta["counts"].update(d["meta"]["counts"])
+        meta["done"].update(d["meta"]["done"])
+        groups.update(d["groups"])
+    commands = [d["command"] for d in docs]
+    doc = {"meta": meta, "source": docs[0]["source"], "command": commands, "groups": groups}
+    (RESULTS / "bench_fuzz.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
+    (RESULTS / "bench_fuzz.md").write_text(_markdown(groups, meta, commands, docs[0]["source"]))
+    return doc
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-format", type=int, default=100_000)
@@ -900,7 +933,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--seed", type=int, default=18)
     ap.add_argument("--quick", action="store_true", help="200 inputs per format")
     ap.add_argument("--formats", default=",".join(GROUPS), help="comma-separated groups")
+    ap.add_argument("--out", default="bench_fuzz", help="results file stem (a run of a part)")
+    ap.add_argument("--merge", default="", help="comma-separated --out stems to join")
     args = ap.parse_args(argv)
+    if args.merge:
+        doc = merge([s for s in args.merge.split(",") if s])
+        bad = {g: sum(s["outcomes"].get(k, 0) for k in BAD) for g, s in doc["groups"].items()}
+        print("bench_fuzz: " + ", ".join(f"{g} {s['inputs']} read, {bad[g]} bad"
+                                         for g, s in doc["groups"].items()))  # fmt: skip
+        return
     sys.path.insert(0, str(HERE))
     from _provenance import command_line, json_default, src_state
 
@@ -921,12 +962,12 @@ def main(argv: list[str] | None = None) -> None:
                 "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None,
                 "complete": all(g in results and results[g].n == counts[g] for g in groups),
                 "done": {g: r.n for g, r in results.items()}}  # fmt: skip
-        doc = {"meta": meta, "source": state, "command": command,
-               "groups": {g: r.summary() for g, r in results.items()}}  # fmt: skip
+        summaries = {g: r.summary() for g, r in results.items()}
+        doc = {"meta": meta, "source": state, "command": command, "groups": summaries}
         RESULTS.mkdir(parents=True, exist_ok=True)
         text = json.dumps(doc, indent=2, default=json_default) + "\n"
-        (RESULTS / "bench_fuzz.json").write_text(text)
-        (RESULTS / "bench_fuzz.md").write_text(_markdown(results, meta, command, state))
+        (RESULTS / f"{args.out}.json").write_text(text)
+        (RESULTS / f"{args.out}.md").write_text(_markdown(summaries, meta, [command], state))
 
     corpus = CORPUS if CORPUS.is_dir() else None
     results = campaign(counts, seed=args.seed, corpus=corpus, save=FINDINGS, groups=groups,
