@@ -1,13 +1,22 @@
 """Benchmark: fuzz every point-cloud reader with mutated real files; count crashes and hangs.
 
 Seeds are the shared corpus of real files from other tools (``../shared/data/io-corpus`` or
-``SCAFFSCAN_IO_CORPUS``) and files scaffscan writes itself. Each input is one seeded mutation of
-one seed file: bit flips, bytes set to 0x00 / 0xFF / random, a truncation at a section boundary
-(the end of a header, a VLR, a page, a row) or anywhere, a header field set to 0, its maximum, a
-random value or one off (binary fields by offset; numbers in PLY / PCD headers and the E57 XML as
-text; E57 page checksums recomputed so the change gets past them), and blocks cut, doubled or
-inserted. Every input is read by :func:`scaffscan.io.read_cloud` in a worker process, under a
-per-input timeout and an address-space limit, and classed:
+``SCAFFSCAN_IO_CORPUS``; its LAS / LAZ over 64 kB cut to their first 40 points) and small files
+made here: a LAS and a LAZ of 40 points in every point format 0-10 (extra bytes in some, an EVLR
+in some), E57 with and without poses, colour and intensity (one with two scans), and what
+``write_cloud`` writes in each format. LAS and LAZ are fuzzed as separate formats. Each input is
+one seeded mutation of one seed file: bit flips, bytes set to 0x00 / 0xFF / random, a truncation
+at a section boundary (the end of a header, a VLR, a page, a row) or anywhere, a header field
+set to 0, its maximum, a random value or one off (binary fields by offset: the LAS header, each
+VLR's length, the LASzip VLR, the LAZ chunk-table offset; numbers in PLY / PCD headers and the
+E57 XML as text; E57 page checksums recomputed so the change gets past them), and blocks cut,
+doubled or inserted. Input ``i`` of a format has its own rng (:func:`input_rng`), so any input
+can be made again from its index.
+
+A worker process makes the inputs and reads each with :func:`scaffscan.io.read_cloud`
+in-process, under an address-space limit, reporting each as it finishes; the parent is the
+watchdog (a read past the per-input timeout is a hang) and starts a fresh worker after a crash
+or a hang. Each input is classed:
 
 ``ok``
     a PointCloud: xyz float64 of shape (n, 3), finite, fields of length n.
@@ -25,8 +34,9 @@ Inputs that crash, hang, break the contract or run out of memory are saved under
 
 Writes ``benchmarks/results/bench_fuzz.json`` and ``bench_fuzz.md`` and prints one summary line.
 Run it as ``python benchmarks/bench_fuzz.py [--per-format N] [--counts las=N,...] [--seed S]
-[--quick]``; the results are rewritten after each format, so a long run that is stopped keeps
-the formats it finished.
+[--quick] [--formats las,laz,...]``; the results are rewritten every 5000 inputs, so a long run
+that is stopped keeps what it read. Formats can run side by side, each with ``--out STEM``, and
+be joined with ``--merge STEM,STEM``.
 """
 
 from __future__ import annotations
