@@ -910,7 +910,8 @@ def _markdown(
 
 def merge(stems: list[str]) -> dict[str, Any]:
     """Join the results of runs written with ``--out`` (run side by side, one set of formats
-    each) into ``bench_fuzz.json`` and ``bench_fuzz.md``."""
+    each) into ``bench_fuzz.json`` and ``bench_fuzz.md``; where two runs hold a format, the
+    later stem's counts are kept."""
     sys.path.insert(0, str(HERE))
     from _provenance import json_default
 
@@ -918,20 +919,22 @@ def merge(stems: list[str]) -> dict[str, Any]:
     digests = {d["source"]["digest"] for d in docs}
     if len(digests) != 1:
         raise SystemExit(f"bench_fuzz: the runs read different sources ({sorted(digests)})")
+    groups: dict[str, Any] = {}
+    counts: dict[str, int] = {}
+    for d in docs:
+        groups.update(d["groups"])
+        counts.update({g: n for g, n in d["meta"]["counts"].items() if g in d["groups"]})
     metas = [d["meta"] for d in docs]
-    meta = {**metas[0], "counts": {}, "done": {}, "parts": stems,
+    done = {g: s["inputs"] for g, s in groups.items()}
+    meta = {**metas[0], "counts": counts, "done": done, "parts": stems,
             "load_start": max(m["load_start"] for m in metas),
             "load_now": max(m["load_now"] for m in metas),
             "wall_s": max(m["wall_s"] for m in metas),
-            "complete": all(m["complete"] for m in metas)}  # fmt: skip
-    groups: dict[str, Any] = {}
-    for d in docs:
-        meta["counts"].update(d["meta"]["counts"])
-        meta["done"].update(d["meta"]["done"])
-        groups.update(d["groups"])
+            "complete": all(done[g] == counts[g] for g in groups)}  # fmt: skip
     commands = [d["command"] for d in docs]
     doc = {"meta": meta, "source": docs[0]["source"], "command": commands, "groups": groups}
-    (RESULTS / "bench_fuzz.json").write_text(json.dumps(doc, indent=2, default=json_default) + "\n")
+    text = json.dumps(doc, indent=2, default=json_default) + "\n"
+    (RESULTS / "bench_fuzz.json").write_text(text)
     (RESULTS / "bench_fuzz.md").write_text(_markdown(groups, meta, commands, docs[0]["source"]))
     return doc
 
