@@ -133,8 +133,9 @@ def test_seeds_cover_every_point_format(tmp_path: Path) -> None:
 
 def _campaign(corpus: Path, counts: dict[str, int], seed: int) -> list[str]:
     bad = []
+    results = fuzz.campaign(counts, seed=seed, corpus=corpus, save=None, groups=list(counts))
     for group, n in counts.items():
-        res = fuzz.campaign(n, seed=seed, corpus=corpus, save=None, groups=[group])[group]
+        res = results[group]
         assert res.n == n
         bad += [f"{group}: {f['seed']}, {f['mutation']}: {f['outcome']} {f['detail']}"
                 for f in res.findings]  # fmt: skip
