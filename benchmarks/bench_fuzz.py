@@ -784,12 +784,14 @@ def fuzz_group(
     progress: Callable[[GroupResult], None] | None = None,
     every: int = 5000,
     mutator: Mutator | None = None,
+    start: int = 0,
 ) -> GroupResult:
-    """Read ``n`` mutations of ``seeds`` (in the order of :func:`schedule`) and count the
-    outcomes; ``progress`` is called with the counts so far every ``every`` inputs."""
+    """Read ``n`` mutations of ``seeds`` (inputs ``start`` to ``start + n``, in the order of
+    :func:`schedule`) and count the outcomes; ``progress`` is called with the counts so far
+    every ``every`` inputs."""
     res = GroupResult(group, [p.name for p in seeds])
     order = tuple(schedule(seeds))
-    job = Job(group, tuple(os.fspath(p) for p in seeds), order, seed, 0, n, mutator)
+    job = Job(group, tuple(os.fspath(p) for p in seeds), order, seed, start, start + n, mutator)
     blobs: list[bytes] | None = None
     for i, outcome, detail, seconds, noisy, desc in run.run(job):
         k = order[i % len(order)]
@@ -818,6 +820,16 @@ def fuzz_group(
     return res
 
 
+def memory_folder() -> str | None:
+    """``/dev/shm`` where it is a writable folder (a file system in memory), else the default.
+
+    Each input is written, then opened by the reader: on a disk file system mounted with
+    ``discard`` the rewrite of the input costs ~9 ms on a loaded machine, ten times the read.
+    """
+    shm = "/dev/shm"
+    return shm if os.path.isdir(shm) and os.access(shm, os.W_OK | os.X_OK) else None
+
+
 def campaign(
     per_format: int | dict[str, int],
     *,
@@ -826,13 +838,14 @@ def campaign(
     save: Path | None,
     groups: list[str],
     done: Callable[[dict[str, GroupResult]], None] | None = None,
+    start: int = 0,
 ) -> dict[str, GroupResult]:
     """Fuzz each format group with ``per_format`` inputs (one count, or one per group); one
     rng per input (:func:`input_rng`); ``done`` is called with the results so far after each
     group and every 5000 inputs (the group in progress included)."""
     out: dict[str, GroupResult] = {}
     counts = per_format if isinstance(per_format, dict) else dict.fromkeys(groups, per_format)
-    with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-") as tmp:
+    with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-", dir=memory_folder()) as tmp:
         work = Path(tmp)
         seeds = seed_files(corpus, work / "seeds")
         with runner(work) as run:
@@ -845,7 +858,8 @@ def campaign(
                         done({**out, g: res})
 
                 out[g] = fuzz_group(g, seeds[g], counts[g], seed=seed, run=run, save=save,
-                                    progress=progress if done is not None else None)  # fmt: skip
+                                    progress=progress if done is not None else None,
+                                    start=start)  # fmt: skip
                 if done is not None:
                     done(out)
     return out
@@ -908,10 +922,33 @@ def _markdown(
     return "\n".join(lines) + "\n"
 
 
+def _join(parts: list[dict[str, Any]]) -> dict[str, Any]:
+    """One format's summary from runs over disjoint input ranges (``--start``): counts add up;
+    the median and p99 are the largest of the parts' (an upper bound), the max the max."""
+    if len(parts) == 1:
+        return parts[0]
+    out = {**parts[0], "inputs": sum(p["inputs"] for p in parts), "noisy": 0,
+           "findings": [], "noisy_examples": []}  # fmt: skip
+    outcomes: Counter[str] = Counter()
+    by_mutation: dict[str, Counter[str]] = {}
+    for p in parts:
+        outcomes.update(p["outcomes"])
+        for k, v in p["by_mutation"].items():
+            by_mutation.setdefault(k, Counter()).update(v)
+        out["noisy"] += p["noisy"]
+        out["findings"] += p["findings"]
+        out["noisy_examples"] += p["noisy_examples"]
+    out["outcomes"] = dict(outcomes)
+    out["by_mutation"] = {k: dict(v) for k, v in sorted(by_mutation.items())}
+    out["seconds"] = {q: max(p["seconds"][q] for p in parts) for q in ("median", "p99", "max")}
+    out["noisy_examples"] = out["noisy_examples"][:20]
+    return out
+
+
 def merge(stems: list[str]) -> dict[str, Any]:
-    """Join the results of runs written with ``--out`` (run side by side, one set of formats
-    each) into ``bench_fuzz.json`` and ``bench_fuzz.md``; where two runs hold a format, the
-    later stem's counts are kept."""
+    """Join the results of runs written with ``--out`` (run side by side) into
+    ``bench_fuzz.json`` and ``bench_fuzz.md``: a format run in parts over disjoint input
+    ranges (``--start``) is summed; two runs of the same range of a format keep the later."""
     sys.path.insert(0, str(HERE))
     from _provenance import json_default
 
@@ -919,18 +956,30 @@ def merge(stems: list[str]) -> dict[str, Any]:
     digests = {d["source"]["digest"] for d in docs}
     if len(digests) != 1:
         raise SystemExit(f"bench_fuzz: the runs read different sources ({sorted(digests)})")
-    groups: dict[str, Any] = {}
-    counts: dict[str, int] = {}
+    parts: dict[str, dict[int, dict[str, Any]]] = {}
+    ranges: dict[str, list[tuple[int, int]]] = {}
     for d in docs:
-        groups.update(d["groups"])
-        counts.update({g: n for g, n in d["meta"]["counts"].items() if g in d["groups"]})
+        first = int(d["meta"].get("start", 0))
+        for g, summary in d["groups"].items():
+            parts.setdefault(g, {})[first] = summary
+    for g, by_start in parts.items():
+        ranges[g] = sorted((a, a + s["inputs"]) for a, s in by_start.items())
+        for (_, hi), (lo, _) in zip(ranges[g], ranges[g][1:], strict=False):
+            if lo < hi:
+                raise SystemExit(f"bench_fuzz: runs of {g} overlap ({ranges[g]})")
+    groups = {g: _join([by_start[a] for a in sorted(by_start)]) for g, by_start in parts.items()}
+    counts = dict.fromkeys(groups, 100_000)
+    for d in docs:  # the target of a format is the count asked of the run that starts at 0
+        if int(d["meta"].get("start", 0)) == 0:
+            counts.update({g: n for g, n in d["meta"]["counts"].items() if g in d["groups"]})
     metas = [d["meta"] for d in docs]
     done = {g: s["inputs"] for g, s in groups.items()}
-    meta = {**metas[0], "counts": counts, "done": done, "parts": stems,
+    counts = {g: max(counts[g], done[g]) for g in groups}
+    meta = {**metas[0], "counts": counts, "done": done, "parts": stems, "ranges": ranges,
             "load_start": max(m["load_start"] for m in metas),
             "load_now": max(m["load_now"] for m in metas),
             "wall_s": max(m["wall_s"] for m in metas),
-            "complete": all(done[g] == counts[g] for g in groups)}  # fmt: skip
+            "complete": all(done[g] >= counts[g] for g in groups)}  # fmt: skip
     commands = [d["command"] for d in docs]
     doc = {"meta": meta, "source": docs[0]["source"], "command": commands, "groups": groups}
     text = json.dumps(doc, indent=2, default=json_default) + "\n"
@@ -947,6 +996,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--quick", action="store_true", help="200 inputs per format")
     ap.add_argument("--formats", default=",".join(GROUPS), help="comma-separated groups")
     ap.add_argument("--out", default="bench_fuzz", help="results file stem (a run of a part)")
+    ap.add_argument("--start", type=int, default=0, help="index of the first input (a part)")
     ap.add_argument("--merge", default="", help="comma-separated --out stems to join")
     args = ap.parse_args(argv)
     if args.merge:
@@ -969,7 +1019,7 @@ def main(argv: list[str] | None = None) -> None:
     load_start = os.getloadavg()[0]
 
     def write(results: dict[str, GroupResult]) -> None:
-        meta = {"counts": counts, "seed": args.seed, "timeout_s": TIMEOUT_S,
+        meta = {"counts": counts, "seed": args.seed, "timeout_s": TIMEOUT_S, "start": args.start,
                 "load_start": load_start, "load_now": os.getloadavg()[0],
                 "memory_limit_bytes": MEMORY_BYTES, "wall_s": time.perf_counter() - t0,
                 "corpus": os.fspath(CORPUS) if CORPUS.is_dir() else None,
@@ -984,7 +1034,7 @@ def main(argv: list[str] | None = None) -> None:
 
     corpus = CORPUS if CORPUS.is_dir() else None
     results = campaign(counts, seed=args.seed, corpus=corpus, save=FINDINGS, groups=groups,
-                       done=write)  # fmt: skip
+                       done=write, start=args.start)  # fmt: skip
     wall = time.perf_counter() - t0
     bad = {g: sum(r.outcomes[k] for k in BAD) for g, r in results.items()}
     total = sum(r.n for r in results.values())
