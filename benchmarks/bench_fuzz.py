@@ -911,6 +911,18 @@ def _markdown(
     lines.append("")
     lines.append("Seeds per format: " + "; ".join(
         f"{g}: {len(s['seeds'])}" for g, s in groups.items()) + ".")  # fmt: skip
+    for g, s in groups.items():
+        for label, r in s.get("recheck", {}).items():
+            rows = r["inputs"]
+            sec = [x["seconds"] for x in rows]
+            kinds = Counter(x["outcome"] for x in rows)
+            lines.append(
+                f"\n{g}: the {len(rows)} inputs past {meta['timeout_s']:g} s re-read one at a "
+                f"time with a {meta.get('recheck_s', RECHECK_S):g} s bound ({label}, source "
+                f"digest {r['source']['digest']}, load {r['load']:.1f}): "
+                + ", ".join(f"{k} {v}" for k, v in sorted(kinds.items()))
+                + f"; {min(sec):.2f} to {max(sec):.2f} s."
+            )
     found = [f for s in groups.values() for f in s["findings"]]
     lines.append("")
     if found:
@@ -988,6 +1000,49 @@ def merge(stems: list[str]) -> dict[str, Any]:
     return doc
 
 
+RECHECK_S = 120.0
+"""The bound of a re-read of an input that ran past :data:`TIMEOUT_S` in the campaign."""
+
+
+def recheck(label: str) -> dict[str, Any]:
+    """Re-read, one at a time with a :data:`RECHECK_S` bound, every input of
+    ``bench_fuzz.json`` that ran past the timeout, with the code importable now; record the
+    outcomes under ``label`` and rewrite the report. A hang of a loaded machine (a LASzip child
+    Python that took over 10 s to start) finishes; a true hang does not."""
+    sys.path.insert(0, str(HERE))
+    from _provenance import json_default, src_state
+
+    doc = json.loads((RESULTS / "bench_fuzz.json").read_text())
+    state = src_state()
+    with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-", dir=memory_folder()) as tmp:
+        work = Path(tmp)
+        with runner(work, timeout_s=RECHECK_S) as run:
+            for s in doc["groups"].values():
+                rows = []
+                for f in s["findings"]:
+                    if f["outcome"] != "hang" or "file" not in f:
+                        continue
+                    target = work / f"input{Path(f['file']).suffix}"
+                    target.write_bytes((FINDINGS / f["file"]).read_bytes())
+                    outcome, detail, seconds, _ = run.read(target)
+                    rows.append({"file": f["file"], "outcome": outcome, "seconds": seconds,
+                                 "detail": detail[:200]})  # fmt: skip
+                if rows:
+                    s.setdefault("recheck", {})[label] = {
+                        "source": state,
+                        "load": os.getloadavg()[0],
+                        "inputs": rows,
+                    }
+    doc["meta"]["recheck_s"] = RECHECK_S
+    text = json.dumps(doc, indent=2, default=json_default) + "\n"
+    (RESULTS / "bench_fuzz.json").write_text(text)
+    commands = doc["command"] if isinstance(doc["command"], list) else [doc["command"]]
+    (RESULTS / "bench_fuzz.md").write_text(
+        _markdown(doc["groups"], doc["meta"], commands, doc["source"])
+    )
+    return doc
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--per-format", type=int, default=100_000)
@@ -998,7 +1053,15 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("--out", default="bench_fuzz", help="results file stem (a run of a part)")
     ap.add_argument("--start", type=int, default=0, help="index of the first input (a part)")
     ap.add_argument("--merge", default="", help="comma-separated --out stems to join")
+    ap.add_argument("--recheck", default="", help="re-read the hangs of bench_fuzz.json: label")
     args = ap.parse_args(argv)
+    if args.recheck:
+        doc = recheck(args.recheck)
+        for g, s in doc["groups"].items():
+            for label, r in s.get("recheck", {}).items():
+                print(f"bench_fuzz recheck {g} ({label}): "
+                      + str(Counter(x["outcome"] for x in r["inputs"])))  # fmt: skip
+        return
     if args.merge:
         doc = merge([s for s in args.merge.split(",") if s])
         bad = {g: sum(s["outcomes"].get(k, 0) for k in BAD) for g, s in doc["groups"].items()}

@@ -170,6 +170,7 @@ def _no_laszip_child(monkeypatch: pytest.MonkeyPatch) -> None:
         (32, "<H", 0, "lists 0 items"),
         (34, "<H", 65535, "item 0 of type 65535"),
         (38, "<H", 1026, "version 1026"),
+        (36, "<H", 31, r"item 0 \(type 10\) 31 bytes; that item is 30"),
     ],
 )
 def test_fuzz_laszip_vlr_damage_refused_once(
@@ -179,6 +180,36 @@ def test_fuzz_laszip_vlr_damage_refused_once(
     header check, without a LASzip child (a Python start each) that fails the same way."""
     p, raw = _chunked_laz(tmp_path)
     struct.pack_into(fmt, raw, _laszip_record(bytes(raw)) + at, value)
+    p.write_bytes(bytes(raw))
+    _no_laszip_child(monkeypatch)
+    with pytest.raises(InvalidInputError, match=match) as info:
+        read_cloud(p)
+    _one_line_about(info.value, p)
+
+
+@pytest.mark.parametrize(
+    ("item", "value", "match"),
+    [("size", 7, r"item 2 \(type 8\) 7 bytes; that item is 6"),
+     ("version", 3, "item 0 of type 6, version 3"),
+     ("version", 0, "item 0 of type 6, version 0")],
+)  # fmt: skip
+def test_fuzz_laszip_item_damage_refused_once(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, item: str, value: int, match: str
+) -> None:
+    """Found by benchmarks/bench_fuzz.py: an RGB12 item of 7 bytes, a POINT10 item of version
+    3 (LAS 1.2, point format 3: POINT10, GPSTIME11, RGB12). lazrs failed, then LASzip in its
+    child refused the same VLR, a Python start later (over 10 s on a loaded machine)."""
+    las = _las_data(40, seed=4)
+    header = laspy.LasHeader(point_format=3, version="1.2")
+    header.scales, header.offsets = las.header.scales, las.header.offsets
+    rgb = laspy.LasData(header)
+    rgb.x, rgb.y, rgb.z = las.x, las.y, las.z
+    p = tmp_path / "item.laz"
+    rgb.write(p)
+    raw = bytearray(p.read_bytes())
+    rec = _laszip_record(bytes(raw))
+    k = 2 if item == "size" else 0
+    struct.pack_into("<H", raw, rec + 34 + 6 * k + (2 if item == "size" else 4), value)
     p.write_bytes(bytes(raw))
     _no_laszip_child(monkeypatch)
     with pytest.raises(InvalidInputError, match=match) as info:

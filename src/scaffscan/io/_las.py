@@ -206,6 +206,10 @@ _COMPRESSORS = (1, 2, 3)
 # 11 RGB14, 12 RGBNIR14, 13 WAVEPACKET14, 14 BYTE14 (1-5 were never written)
 _ITEM_TYPES = frozenset({0, *range(6, 15)})
 _MAX_ITEM_VERSION = 4
+# the versions LASzip reads of each LAS 1.0-1.3 item type (1 and 2; a wave packet 1)
+_ITEM_VERSIONS = {0: (1, 2), 6: (1, 2), 7: (1, 2), 8: (1, 2), 9: (1, 1)}
+# bytes of each fixed-size item (BYTE and BYTE14 are the extra bytes: any size)
+_ITEM_SIZES = {6: 20, 7: 8, 8: 6, 9: 29, 10: 30, 11: 6, 12: 8, 13: 29}
 
 
 def _check_laszip_vlr(label: str, record: bytes) -> None:
@@ -224,9 +228,16 @@ def _check_laszip_vlr(label: str, record: bytes) -> None:
             problem = f"lists {n_items} items in {len(record)} bytes"
         else:
             for k in range(n_items):
-                kind, _size, version = struct.unpack_from("<HHH", record, 34 + 6 * k)
-                if kind not in _ITEM_TYPES or version > _MAX_ITEM_VERSION:
+                kind, size, version = struct.unpack_from("<HHH", record, 34 + 6 * k)
+                low, high = _ITEM_VERSIONS.get(kind, (0, _MAX_ITEM_VERSION))
+                if kind not in _ITEM_TYPES or not low <= version <= high:
                     problem = f"names item {k} of type {kind}, version {version}, unknown to LASzip"
+                    break
+                if size != _ITEM_SIZES.get(kind, size) or size == 0:
+                    problem = (
+                        f"gives item {k} (type {kind}) {size} bytes; that item is "
+                        f"{_ITEM_SIZES.get(kind, 'at least 1')}"
+                    )
                     break
     if problem:
         raise InvalidInputError(
