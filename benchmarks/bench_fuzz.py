@@ -893,6 +893,10 @@ def _markdown(
         f"- load average (1 min) at the start {meta['load_start']:.2f}, at the last write "
         f"{meta['load_now']:.2f}; wall {meta['wall_s']:.0f} s\n"
     ]
+    by_source = meta.get("sources", {})
+    if len({d for v in by_source.values() for d in v}) > 1:
+        lines.append("Formats run in parts on different sources (digests): " + "; ".join(
+            f"{g} {', '.join(v)}" for g, v in by_source.items()) + ".\n")  # fmt: skip
     if not meta.get("complete", True):
         lines.append("**Partial: the run was stopped or is still going; inputs read so far.**\n")
     lines.append("| format | inputs | ok | refused | contract | crash | hang | memory | noisy "
@@ -965,15 +969,14 @@ def merge(stems: list[str]) -> dict[str, Any]:
     from _provenance import json_default
 
     docs = [json.loads((RESULTS / f"{s}.json").read_text()) for s in stems]
-    digests = {d["source"]["digest"] for d in docs}
-    if len(digests) != 1:
-        raise SystemExit(f"bench_fuzz: the runs read different sources ({sorted(digests)})")
     parts: dict[str, dict[int, dict[str, Any]]] = {}
     ranges: dict[str, list[tuple[int, int]]] = {}
+    sources: dict[str, dict[int, str]] = {}
     for d in docs:
         first = int(d["meta"].get("start", 0))
         for g, summary in d["groups"].items():
             parts.setdefault(g, {})[first] = summary
+            sources.setdefault(g, {})[first] = d["source"]["digest"]
     for g, by_start in parts.items():
         ranges[g] = sorted((a, a + s["inputs"]) for a, s in by_start.items())
         for (_, hi), (lo, _) in zip(ranges[g], ranges[g][1:], strict=False):
@@ -987,7 +990,9 @@ def merge(stems: list[str]) -> dict[str, Any]:
     metas = [d["meta"] for d in docs]
     done = {g: s["inputs"] for g, s in groups.items()}
     counts = {g: max(counts[g], done[g]) for g in groups}
+    digests = {g: sorted(set(v.values())) for g, v in sources.items()}
     meta = {**metas[0], "counts": counts, "done": done, "parts": stems, "ranges": ranges,
+            "sources": digests,
             "load_start": max(m["load_start"] for m in metas),
             "load_now": max(m["load_now"] for m in metas),
             "wall_s": max(m["wall_s"] for m in metas),
@@ -1010,10 +1015,12 @@ def recheck(label: str) -> dict[str, Any]:
     outcomes under ``label`` and rewrite the report. A hang of a loaded machine (a LASzip child
     Python that took over 10 s to start) finishes; a true hang does not."""
     sys.path.insert(0, str(HERE))
-    from _provenance import json_default, src_state
+    import scaffscan
+    from _provenance import digest, json_default
 
     doc = json.loads((RESULTS / "bench_fuzz.json").read_text())
-    state = src_state()
+    root = Path(scaffscan.__file__).resolve().parent  # the code that reads: PYTHONPATH's
+    state = {"digest": digest(root), "path": os.fspath(root)}
     with tempfile.TemporaryDirectory(prefix="scaffscan-fuzz-", dir=memory_folder()) as tmp:
         work = Path(tmp)
         with runner(work, timeout_s=RECHECK_S) as run:
