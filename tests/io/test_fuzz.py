@@ -153,3 +153,29 @@ def test_fuzz_every_reader_a_minute(corpus: Path) -> None:
     are retried with LASzip in a child process, which costs a Python start each)."""
     counts = {"las": 500, "laz": 500, "ply": 1000, "pcd": 1000, "e57": 1000, "text": 1000}
     assert _campaign(corpus, counts, seed=2) == []
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="lazrs 0.8.2 segfaults decompressing this damaged layered chunk (in-process); "
+    "a clean refusal needs lazrs's decompression in a child process",
+)
+def test_fuzz_layered_chunk_garbage_does_not_crash(tmp_path: Path) -> None:
+    """Found by benchmarks/bench_fuzz.py (input 24625 of laz): the seed of point format 7
+    (LAS 1.4, POINT14 + RGB14 layered) with 16 bytes of a layer set to 0xFF. The read runs in
+    a child process, so the segfault fails this test instead of killing pytest."""
+    import subprocess
+
+    seeds = fuzz.seed_files(None, tmp_path / "seeds")
+    (seed,) = [p for p in seeds["laz"] if p.name == "pf7.laz"]
+    raw = bytearray(seed.read_bytes())
+    raw[1099:1115] = b"\xff" * 16
+    p = tmp_path / "crash.laz"
+    p.write_bytes(bytes(raw))
+    code = (
+        "import sys\nfrom scaffscan.errors import InvalidInputError\n"
+        "from scaffscan.io import read_cloud\n"
+        "try:\n    read_cloud(sys.argv[1])\nexcept InvalidInputError:\n    pass\n"
+    )
+    proc = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, timeout=120)
+    assert proc.returncode == 0, f"the read ended with exit code {proc.returncode}"
