@@ -206,8 +206,8 @@ _COMPRESSORS = (1, 2, 3)
 # 11 RGB14, 12 RGBNIR14, 13 WAVEPACKET14, 14 BYTE14 (1-5 were never written)
 _ITEM_TYPES = frozenset({0, *range(6, 15)})
 _MAX_ITEM_VERSION = 4
-# the versions LASzip reads of each LAS 1.0-1.3 item type (1 and 2; a wave packet 1)
-_ITEM_VERSIONS = {0: (1, 2), 6: (1, 2), 7: (1, 2), 8: (1, 2), 9: (1, 1)}
+# the versions of each LAS 1.0-1.3 item type lazrs and LASzip read (1 and 2; lazrs writes 2)
+_ITEM_VERSIONS = {0: (1, 2), 6: (1, 2), 7: (1, 2), 8: (1, 2), 9: (1, 2)}
 # bytes of each fixed-size item (BYTE and BYTE14 are the extra bytes: any size)
 _ITEM_SIZES = {6: 20, 7: 8, 8: 6, 9: 29, 10: 30, 11: 6, 12: 8, 13: 29}
 
