@@ -95,7 +95,11 @@ class LevelParams:
     this share."""
     sign_margin: float = 0.15
     """The vertical is signed by the points further than this (metres) above and below its
-    dominant plane: fewer above means upside down."""
+    dominant plane (with the levels ``sign_reach`` takes with it): fewer above means upside
+    down."""
+    sign_reach: float = 1.0
+    """Large plane levels within this of the dominant one (metres) are taken with it when the
+    vertical is signed: the steps of stepped ground (see ``sign_margin``)."""
     base_near: float = 0.1
     """The uprights' common base is the lowest low end of a run that another is within this
     of, metres."""

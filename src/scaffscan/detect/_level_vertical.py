@@ -168,14 +168,25 @@ def _sign_up(
     p: FloatArray, f: Features, a: FloatArray, prm: LevelParams
 ) -> tuple[FloatArray, BoolArray]:
     """``a`` signed so the dominant plane perpendicular to it is at the bottom (unit), and the
-    plane points (n,) facing along it."""
+    plane points (n,) facing along it.
+
+    The dominant plane is the largest height bin of the planes across ``a`` together with the
+    large bins (``prm.layer_share`` of it) within ``prm.sign_reach`` of it: the levels of
+    stepped ground. Fewer points beyond its top (by ``prm.sign_margin``) than beyond its bottom
+    means ``a`` points down.
+    """
     planar = f.planarity > prm.min_planarity
     t = p @ a
     sel = planar & (np.abs(f.normal @ a) > np.cos(np.radians(prm.near_deg)))
     tp = t[sel] if sel.sum() >= prm.min_points else t
     hist, edges = np.histogram(tp, bins=max(int(np.ptp(tp) / prm.level_bin), 1))
-    peak = (edges[np.argmax(hist)] + edges[np.argmax(hist) + 1]) / 2
-    if (t > peak + prm.sign_margin).sum() < (t < peak - prm.sign_margin).sum():
+    mids = (edges[:-1] + edges[1:]) / 2
+    peak = mids[np.argmax(hist)]
+    # the dominant plane with the large levels near it: stepped ground is one ground, its
+    # lower step neither above nor below it
+    near = (hist >= prm.layer_share * hist.max()) & (np.abs(mids - peak) <= prm.sign_reach)
+    lo, hi = float(mids[near].min()), float(mids[near].max())
+    if (t > hi + prm.sign_margin).sum() < (t < lo - prm.sign_margin).sum():
         a = -a
     return np.asarray(a / np.linalg.norm(a)), sel
 
