@@ -26,7 +26,9 @@ Scored per scene, against the simulator's truth:
 - **F1**: tube and platform F1 (``scaffscan.evaluate``, truth components the scan saw) of each
   sloped or stepped scene against its flat, plumb, levelled twin (same seed and layout; the
   scan differs: the ground, the occlusion, the injected upright); target within 0.01; the
-  tube F1 of the leaning and tilted scenes against the twin is listed too;
+  tube F1 of the leaning and tilted scenes against the twin is listed too. A sloped scene with
+  a leaning upright is also scored against a flat twin with the same upright
+  (``flat_s<seed>_upright<deg>``, ``f1_drop_max_vs_twin``): what the ground alone costs;
 - **base jacks**: the reported extension's error against the truth ``jack_height`` (the upright
   matched to the base plate under it in plan).
 
@@ -132,7 +134,9 @@ def scenes(seed: int, quick: bool) -> list[Spec]:
             Spec("step", seed, along=round(float(r.uniform(0, 3)), 1), step=0.3),
             Spec("lean", seed, lean=1.0, lean_az=0.0),
         ]
-    return out
+    # the flat twins of the sloped scenes with a leaning upright: the same upright, level ground
+    twins = sorted({s.upright for s in out if s.kind == "slope" and s.upright})
+    return out + [Spec("flat", seed, upright=u) for u in twins]
 
 
 def build(spec: Spec) -> tuple[ScaffoldModel, Any, str | None, float, np.ndarray]:
@@ -190,7 +194,12 @@ def score(
     up: np.ndarray,
 ) -> dict[str, Any]:
     frame = [f for f in report.findings if f.defect in FRAME]
-    res: dict[str, Any] = {"name": spec.name, "kind": spec.kind, "seed": spec.seed}
+    res: dict[str, Any] = {
+        "name": spec.name,
+        "kind": spec.kind,
+        "seed": spec.seed,
+        "upright": spec.upright,
+    }
     level = report.extra.get("frame", {}).get("level", {})
     res["level"] = {k: level.get(k) for k in ("reference", "situation", "angles_deg")}
     single = None
@@ -296,7 +305,8 @@ def run(spec: Spec) -> dict[str, Any]:
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The targets over one seed set."""
-    flat = {r["seed"]: r for r in rows if r["kind"] == "flat"}
+    flat = {r["seed"]: r for r in rows if r["kind"] == "flat" and not r.get("upright")}
+    twin = {(r["seed"], r.get("upright", 0.0)): r for r in rows if r["kind"] == "flat"}
     singles = [r["single"] for r in rows if "single" in r]
     leans = [r["frame_lean"] for r in rows if "frame_lean" in r]
     tilts = [r for r in rows if "tilt" in r]
@@ -309,6 +319,17 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         )
         for r in rows
         if r["kind"] in ("slope", "step") and r["seed"] in flat
+    ]
+    # against the flat twin with the same leaning upright (the plain flat scene where none):
+    # what the ground alone costs
+    df1_twin = [
+        (
+            r["name"],
+            r["f1"]["tube"] - twin[(r["seed"], r.get("upright", 0.0))]["f1"]["tube"],
+            r["f1"]["platform"] - twin[(r["seed"], r.get("upright", 0.0))]["f1"]["platform"],
+        )
+        for r in rows
+        if r["kind"] in ("slope", "step") and (r["seed"], r.get("upright", 0.0)) in twin
     ]
     other = [
         (r["name"], r["f1"]["tube"] - flat[r["seed"]]["f1"]["tube"])
@@ -353,6 +374,11 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "platform": max((-d[2] for d in df1), default=None),
         },
         "f1_delta": df1,
+        "f1_drop_max_vs_twin": {
+            "tube": max((-d[1] for d in df1_twin), default=None),
+            "platform": max((-d[2] for d in df1_twin), default=None),
+        },
+        "f1_delta_vs_twin": df1_twin,
         "tube_f1_delta_lean_tilt": other,
         "consequences": sum(len(r["consequences"]) for r in rows),
         "jack_mean_error_max": max(jack, default=None),
@@ -408,7 +434,7 @@ def main() -> int:
     for set_name, s in results["sets"].items():
         md += f"## {set_name} seeds\n\n| measure | value |\n| --- | --- |\n"
         for k, v in s["summary"].items():
-            if k not in ("f1_delta", "tube_f1_delta_lean_tilt"):
+            if k not in ("f1_delta", "f1_delta_vs_twin", "tube_f1_delta_lean_tilt"):
                 md += f"| {k} | {v} |\n"
         md += (
             "\n| scene | reference | situation | false frame findings | tube F1 | platform F1 |\n"
@@ -430,7 +456,8 @@ def main() -> int:
             f"measured {m['single_measured']} (max err "
             f"{m['single_max_error_deg']}), frame lean once {m['frame_lean_found_once']}, tilt "
             f"levelled {m['tilt_levelled']}, F1 drop tube {m['f1_drop_max']['tube']} platform "
-            f"{m['f1_drop_max']['platform']}"
+            f"{m['f1_drop_max']['platform']} (vs the twin with the same upright: tube "
+            f"{m['f1_drop_max_vs_twin']['tube']} platform {m['f1_drop_max_vs_twin']['platform']})"
         )
     print("bench_gravity: " + "; ".join(parts))
     return 0

@@ -219,3 +219,30 @@ def test_inspect_on_sloped_ground_reports_no_frame_finding_and_each_jack() -> No
     # the longest jacks, past the pack's 0.4 m, are findings at their uprights
     long = {f.components[0] for f in report.findings if f.defect == "long_base_jack"}
     assert long == {j["upright"] for j in jacks if j["extension"] > 0.41}
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    """A plumb scaffold on ground rising 3 degrees along the façade with a 0.3 m step up
+    between its uprights: the lower terrace holds more ground points than the upper one."""
+    model = generate_scaffold(n_bays=4, n_lifts=2, stair=False, rng=3)
+    xs = [float(c.shape.centre[0]) for c in model.of_kind("base_plate")]
+    truth = set_on_ground(
+        model, slope_along_deg=3.0, step_x=float(np.median(xs)) + 0.3, step_height=0.3
+    )
+    cloud = scan_tls(build_site(truth, rng=3), angular_resolution_deg=0.2, rng=3)
+    return truth, cloud
+
+
+@pytest.mark.slow
+def test_stepped_ground_is_one_ground_under_the_scaffold(stepped) -> None:
+    _, cloud = stepped
+    lev = level_cloud(cloud.without_fields("label", "component"), rng=0)
+    assert lev.level is not None
+    # the right way up: both terraces below the scaffold, the input's z kept
+    assert angle_deg(lev.to_input.rotation @ Z, Z) < 1e-5
+    assert lev.level.situation == "sloped_ground"
+    assert lev.level.ground_slope_along_deg == pytest.approx(3.0, abs=0.3)
+    on = np.asarray(cloud["label"][lev.cloud["input_index"]] > 0)
+    assert lev.masks["scaffold"][on].mean() >= 0.99
+    assert (~lev.masks["scaffold"][~on]).mean() >= 0.99

@@ -9,7 +9,13 @@ from scaffscan.detect._coverage import ZONES, observe_bays
 from scaffscan.detect._coverage_params import CoverageParams
 from scaffscan.detect._features import Features, point_features, spatial_order
 from scaffscan.detect._level import level_cloud
-from scaffscan.detect._level_jacks import BaseJack, base_jacks, trim_to_foot
+from scaffscan.detect._level_jacks import (
+    BaseJack,
+    base_jacks,
+    frame_ground,
+    ground_under,
+    trim_to_foot,
+)
 from scaffscan.detect._level_params import LevelParams
 from scaffscan.detect._level_reference import LEVEL_MODES, LevelRecord
 from scaffscan.detect._platform_params import PlatformParams
@@ -62,6 +68,8 @@ __all__ = [
     "fill_lifts",
     "fill_stairs",
     "find_surfaces",
+    "frame_ground",
+    "ground_under",
     "infer_stations",
     "level_cloud",
     "mask_surfaces",

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 
 import numpy as np
 
@@ -10,6 +10,7 @@ from scaffscan.cloud import PointCloud
 from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._param_check import check_params_type
 from scaffscan.model import Board, Component, ComponentKind, Tube
+from scaffscan.typing import FloatArray
 
 __all__ = ["detect_base_plates"]
 
@@ -24,6 +25,7 @@ def detect_base_plates(
     uprights: Sequence[Component],
     *,
     ground_z: float = 0.0,
+    ground_at: Callable[[FloatArray], FloatArray] | None = None,
     max_foot_height: float = 0.5,
     min_points: int = 8,
     params: BasePlateParams | None = None,
@@ -38,7 +40,11 @@ def detect_base_plates(
         Uprights; those whose lower end is more than ``max_foot_height`` above the ground stand
         on something else and are skipped.
     ground_z : float
-        Ground level, metres.
+        Ground level, metres (where ``ground_at`` is not given).
+    ground_at : callable, optional
+        The ground's height (n,) under plan points (n, 2), metres: on sloped or stepped ground
+        each upright's plate is looked for, and its foot's height measured, on the ground under
+        it (see :func:`scaffscan.detect.ground_under`); ``ground_z`` everywhere where ``None``.
     min_points : int
         Points needed above the local ground within the plate's footprint: the stem between the
         plate and the upright's foot, or the plate's top face standing out of the ground.
@@ -55,7 +61,6 @@ def detect_base_plates(
     prm = check_params_type(params, BasePlateParams)
     r_in, r_out = prm.ring
     xyz = cloud.xyz
-    xyz = xyz[np.abs(xyz[:, 2] - ground_z) < prm.ground_band + max_foot_height]
     out: list[Component] = []
     if len(xyz) == 0:
         return out
@@ -64,10 +69,11 @@ def detect_base_plates(
             continue
         s, e = up.shape.start, up.shape.end
         foot = s if s[2] <= e[2] else e
-        if foot[2] - ground_z > max_foot_height:
+        g = ground_z if ground_at is None else float(ground_at(foot[None, :2])[0])
+        if foot[2] - g > max_foot_height:
             continue
         d = np.abs(xyz[:, :2] - foot[:2])
-        near = (d <= r_out).all(axis=1) & (np.abs(xyz[:, 2] - ground_z) < prm.ground_band)
+        near = (d <= r_out).all(axis=1) & (np.abs(xyz[:, 2] - g) < prm.ground_band)
         pts = xyz[near]
         r = np.linalg.norm(pts[:, :2] - foot[:2], axis=1)
         ring = pts[(r > r_in) & (r <= r_out)]

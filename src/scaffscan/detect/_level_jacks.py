@@ -16,7 +16,7 @@ from scaffscan.detect._types import Levelled
 from scaffscan.model import Component, Tube
 from scaffscan.typing import FloatArray
 
-__all__ = ["BaseJack", "base_jacks", "trim_to_foot"]
+__all__ = ["BaseJack", "base_jacks", "frame_ground", "ground_under", "trim_to_foot"]
 
 PLATE_THICKNESS = 0.006
 """A base plate's thickness, metres: the jack reaches from the plate's top to the foot."""
@@ -63,6 +63,80 @@ class BaseJack:
         }
 
 
+def ground_under(
+    lev: Levelled, xy: FloatArray, *, radius: float = 0.5, min_points: int = 10
+) -> tuple[FloatArray, list[str]]:
+    """The ground's height under plan points ``xy`` (n, 2) of the levelled frame, metres (n,),
+    and where each came from.
+
+    The median height of the ground points (``lev.masks["ground"]``) within ``radius`` in
+    plan (``"points"``: it follows a step or a hollow), else the ground plane (``"plane"``),
+    else ``lev.ground_z`` (``"level"``: no ground seen).
+
+    Examples
+    --------
+    >>> from scaffscan.synth._testscene import small_site
+    >>> from scaffscan.synth import scan_tls
+    >>> from scaffscan.detect import level_cloud
+    >>> lev = level_cloud(scan_tls(small_site(), angular_resolution_deg=0.5, rng=0))
+    >>> z, src = ground_under(lev, np.array([[0.0, 1.0]]))
+    >>> abs(float(z[0])) < 0.02, src
+    (True, ['points'])
+    """
+    q = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
+    out = np.full(len(q), float(lev.ground_z))
+    how = ["level"] * len(q)
+    for i, p in enumerate(q):
+        box = (np.abs(ground[:, 0] - p[0]) < radius) & (np.abs(ground[:, 1] - p[1]) < radius)
+        cand = ground[box]
+        near = cand[np.linalg.norm(cand[:, :2] - p, axis=1) < radius]
+        if len(near) >= min_points:
+            out[i], how[i] = float(np.median(near[:, 2])), "points"
+        elif lev.ground_plane is not None:
+            nx, ny, nz, d = lev.ground_plane
+            out[i], how[i] = (d - nx * float(p[0]) - ny * float(p[1])) / nz, "plane"
+    return out, how
+
+
+def frame_ground(
+    lev: Levelled,
+    tubes: list[Tube] | tuple[Tube, ...],
+    *,
+    max_tilt_deg: float = 10.0,
+    min_length: float = 1.0,
+    reach: float = 2.5,
+    margin: float = 0.05,
+) -> float:
+    """The ground level the frame is measured from: the highest ground a standing upright's
+    foot is over, metres (``lev.ground_z`` on level ground, or where no tube stands on it).
+
+    On sloped or stepped ground a level frame's feet stand at one height over ground that
+    falls away: its jacks are shortest where the ground is highest, and there the frame stands
+    as on level ground (a foot within a jack's reach of it, the lowest lift above it). The
+    candidates are the tubes within ``max_tilt_deg`` of vertical and at least ``min_length``
+    long whose low end is within ``reach`` above the ground under it
+    (:func:`ground_under`); ground sloping away under them does not lower the level. Ground
+    within ``margin`` of ``lev.ground_z`` is level ground: ``lev.ground_z`` is kept.
+    """
+    lows = []
+    for t in tubes:
+        d = t.direction
+        if t.length < min_length or abs(float(d[2])) < np.cos(np.radians(max_tilt_deg)):
+            continue
+        lows.append(t.start if t.start[2] < t.end[2] else t.end)
+    if not lows or "ground" not in lev.masks or not lev.masks["ground"].any():
+        return float(lev.ground_z)
+    low = np.array(lows)
+    gz, how = ground_under(lev, low[:, :2])
+    height = low[:, 2] - gz
+    ok = np.array([h != "level" for h in how]) & (height > -0.1) & (height < reach)
+    if not ok.any():
+        return float(lev.ground_z)
+    top = float(gz[ok].max())
+    return top if top > float(lev.ground_z) + margin else float(lev.ground_z)
+
+
 def base_jacks(
     lev: Levelled,
     uprights: list[Component] | tuple[Component, ...],
@@ -101,18 +175,13 @@ def base_jacks(
         one foot's profile read wrong does not make its jack long); a foot further off (a
         stepped base) keeps its own.
     """
-    ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
     seen: list[tuple[Component, FloatArray, float, str, float | None]] = []
     for c in uprights:
         tube = cast(Tube, c.shape)
         low = tube.start if tube.start[2] < tube.end[2] else tube.end
-        near = ground[np.linalg.norm(ground[:, :2] - low[:2], axis=1) < radius]
-        if len(near) >= min_points:
-            gz, source = float(np.median(near[:, 2])), "points"
-        elif lev.ground_plane is not None:
-            nx, ny, nz, d = lev.ground_plane
-            gz, source = (d - nx * float(low[0]) - ny * float(low[1])) / nz, "plane"
-        else:
+        zs, froms = ground_under(lev, low[None, :2], radius=radius, min_points=min_points)
+        gz, source = float(zs[0]), froms[0]
+        if source == "level":
             continue
         height = float(low[2]) - gz
         if height > reach or height < -radius:

@@ -31,6 +31,8 @@ from scaffscan.detect import (
     fill_lifts,
     fill_stairs,
     find_surfaces,
+    frame_ground,
+    ground_under,
     infer_stations,
     level_cloud,
     observe_bays,
@@ -160,6 +162,10 @@ def _describe_planar(path: str, fmt: str, planar: PlanarCloudError) -> CloudSumm
 # ------------------------------------------------------------------------------ inspection
 MIN_POINTS = 1000
 """Fewer points than this cannot show a scaffold; the report is empty and says why."""
+MAX_JACK = 1.0
+"""A base plate is looked for under an upright whose foot stands up to this high over the
+ground under it (a base jack's reach on a slope or a step), metres; a foot higher up stands on
+something else."""
 
 
 def _to_metres(cloud: PointCloud, units: str) -> PointCloud:
@@ -419,9 +425,11 @@ def _detect(
     lift are inferred from a ``station`` field)."""
     tubes = detect_tubes(scaffold, rng=rng)
     tick(0.6)
-    members = assign_roles(tubes, ground_z=lev.ground_z, cloud=scaffold)
+    # the frame's ground: where its jacks are shortest (the ground under it may slope or step)
+    base = frame_ground(lev, [t.tube for t in tubes])
+    members = assign_roles(tubes, ground_z=base, cloud=scaffold)
     sheets = sheeting_components(surfaces or [], members)
-    bays, members = detect_bays(members, ground_z=lev.ground_z)
+    bays, members = detect_bays(members, ground_z=base)
     grid = complete_bays(bays, members, sheets=sheets, cloud=scaffold.xyz)
     bays, members = grid.bays, grid.components
     if heads is None:
@@ -429,17 +437,24 @@ def _detect(
         heads = inferred if len(inferred) else None
 
     platforms = detect_platforms(
-        scaffold, bays=bays, wall_y=wall_y, ground_z=lev.ground_z, stations=heads, rng=rng
+        scaffold, bays=bays, wall_y=wall_y, ground_z=base, stations=heads, rng=rng
     )
     bays = fill_lifts(bays, platforms)
     toe_boards = detect_toe_boards(scaffold, platforms, bays=bays, wall_y=wall_y, stations=heads)
     tick(0.85)
     uprights = [c for c in members if c.kind == "upright"]
-    base_plates = detect_base_plates(lev.cloud, uprights, ground_z=lev.ground_z)
-    stairs = detect_stairs(
-        scaffold, bays=bays, platforms=platforms, uprights=uprights, ground_z=lev.ground_z
+    # each plate on the ground under its upright: sloped or stepped ground, jacks of any length
+    base_plates = detect_base_plates(
+        lev.cloud,
+        uprights,
+        ground_z=lev.ground_z,
+        ground_at=lambda xy: ground_under(lev, xy)[0],
+        max_foot_height=MAX_JACK,
     )
-    doubts = stair_doubts(scaffold, bays=bays, platforms=platforms, ground_z=lev.ground_z)
+    stairs = detect_stairs(
+        scaffold, bays=bays, platforms=platforms, uprights=uprights, ground_z=base
+    )
+    doubts = stair_doubts(scaffold, bays=bays, platforms=platforms, ground_z=base)
     bays = fill_stairs(bays, stairs)
     # a sheet's own points show nothing of the frame behind it
     seen = lev.cloud if on_sheets is None or not on_sheets.any() else lev.cloud.select(~on_sheets)
