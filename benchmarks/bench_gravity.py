@@ -35,8 +35,8 @@ Scored per scene, against the simulator's truth:
 Seeds: the *tuned* set is what levelling was developed on (seed 3 of the reproduction and
 seed 5); the *held-out* set (101...) was never looked at while tuning. Each is reported apart.
 
-Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only]``; ``--quick`` runs one
-scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``). Writes
+Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only] [--jobs N]``; ``--quick``
+runs one scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``). Writes
 ``benchmarks/results/bench_gravity.json`` and ``.md`` and prints one summary line last.
 """
 
@@ -46,6 +46,7 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -300,6 +301,10 @@ def run(spec: Spec) -> dict[str, Any]:
     res = score(spec, truth, cloud, report, uid, utilt, up)
     res["inspect_s"] = time.perf_counter() - t1
     res["scene_s"] = t1 - t0
+    print(
+        f"{spec.name}: F1 tube {res['f1']['tube']:.3f} platform {res['f1']['platform']:.3f}",
+        flush=True,
+    )
     return res
 
 
@@ -389,36 +394,47 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
     ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="scenes run in this many processes (default 1)"
+    )
     args = ap.parse_args()
     sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
     if not args.held_out_only:
         sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
     results: dict[str, Any] = {"src": src_state(), "sets": {}}
     t0 = time.perf_counter()
-    for set_name, seeds in sets.items():
+    flat_specs = [
+        (name, sp) for name, seeds in sets.items() for sd in seeds for sp in scenes(sd, args.quick)
+    ]
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            done = list(pool.map(run, [sp for _, sp in flat_specs]))
+    else:
+        done = [run(sp) for _, sp in flat_specs]
+    for set_name in sets:
         rows = []
-        for seed in seeds:
-            for spec in scenes(seed, args.quick):
-                r = run(spec)
-                rows.append(r)
-                print(
-                    f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
-                    f"false {len(r['false_frame'])}, "
-                    + (
-                        f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
-                        if "single" in r
-                        else ""
-                    )
-                    + (
-                        f"lean x{r['frame_lean']['n_findings']} "
-                        f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
-                        if "frame_lean" in r
-                        else ""
-                    )
-                    + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
-                    f"{r['inspect_s']:.1f} s",
-                    flush=True,
+        for (name, _), r in zip(flat_specs, done, strict=True):
+            if name != set_name:
+                continue
+            rows.append(r)
+            print(
+                f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
+                f"false {len(r['false_frame'])}, "
+                + (
+                    f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
+                    if "single" in r
+                    else ""
                 )
+                + (
+                    f"lean x{r['frame_lean']['n_findings']} "
+                    f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
+                    if "frame_lean" in r
+                    else ""
+                )
+                + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
+                f"{r['inspect_s']:.1f} s",
+                flush=True,
+            )
         results["sets"][set_name] = {"rows": rows, "summary": summarise(rows)}
     results["wall_s"] = time.perf_counter() - t0
     stem = "bench_gravity_quick" if args.quick else "bench_gravity"
