@@ -3,7 +3,7 @@ import pytest
 
 from scaffscan.detect import BasePlateParams, detect_base_plates
 from scaffscan.model import ComponentKind
-from scaffscan.synth import build_site, generate_scaffold, scan_tls
+from scaffscan.synth import build_site, generate_scaffold, ground_height, scan_tls, set_on_ground
 
 
 @pytest.fixture(scope="module")
@@ -52,3 +52,40 @@ def test_base_plate_params_are_used(scene):
     assert detect_base_plates(cloud, uprights, params=blind) == []
     with pytest.raises(ValueError, match="ring"):
         BasePlateParams(ring=(-0.15, 0.3))
+
+
+@pytest.fixture(scope="module")
+def stepped():
+    """The plates of a scaffold on ground rising 4 degrees along the façade with a 0.3 m step
+    up between its uprights: each lies on the ground under its upright, jacks of different
+    lengths taking up the drop."""
+    model = generate_scaffold(n_bays=2, n_lifts=1, stair=False, rng=2)
+    xs = [float(c.centre[0]) for c in model.of_kind(ComponentKind.BASE_PLATE)]
+    model = set_on_ground(
+        model, slope_along_deg=4.0, step_x=float(np.median(xs)) + 0.3, step_height=0.3
+    )
+    site = build_site(model, clutter=False, people=False, rng=2)
+    cloud = scan_tls(site, angular_resolution_deg=0.1, lift_station=False, rng=2)
+    return site.model, cloud
+
+
+def test_plates_on_stepped_ground_lie_on_the_ground_under_each_upright(stepped):
+    model, cloud = stepped
+    uprights = model.of_kind(ComponentKind.UPRIGHT)
+    truth = model.of_kind(ComponentKind.BASE_PLATE)
+    ground = model.metadata["ground"]
+    drops = [t.attrs["jack_height"] for t in truth]
+    assert max(drops) - min(drops) > 0.4  # the jacks differ: the ground is not at one height
+
+    def under(xy):
+        return ground_height(ground, xy)
+
+    found = detect_base_plates(cloud, uprights, ground_at=under, max_foot_height=1.0)
+    truth_ups = {t.attrs["upright"] for t in truth}
+    assert len(found) >= len(truth_ups) - 1  # a far-side plate may hide behind its upright
+    for c in found:
+        t = next(t for t in truth if t.attrs["upright"] == c.attrs["upright"])
+        assert np.linalg.norm(c.centre - t.centre) < 0.02  # z too: on its own terrace
+    # one ground height for all: the plates on the lower ground are not looked for there
+    flat = detect_base_plates(cloud, uprights, ground_z=float(max(under(np.zeros((1, 2))))))
+    assert len(flat) < len(found)

@@ -246,3 +246,40 @@ def test_stepped_ground_is_one_ground_under_the_scaffold(stepped) -> None:
     on = np.asarray(cloud["label"][lev.cloud["input_index"]] > 0)
     assert lev.masks["scaffold"][on].mean() >= 0.99
     assert (~lev.masks["scaffold"][~on]).mean() >= 0.99
+
+
+@pytest.mark.slow
+def test_inspect_on_stepped_ground_recovers_the_frame_and_each_jack(stepped) -> None:
+    from scaffscan import pipeline
+    from scaffscan.evaluate import evaluate, points_per_component
+
+    truth, cloud = stepped
+    report = pipeline.inspect(cloud.without_fields("label", "component"))
+    frame = ("upright_out_of_plumb", "tilted_platform", "scaffold_lean")
+    assert not [f for f in report.findings if f.defect in frame]
+    assert report.extra["frame"]["level"]["situation"] == "sloped_ground"
+    # the frame recovered as on level ground: every bay, its tubes and decks
+    ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
+    assert len(report.model.bays) == len(truth.bays)
+    assert ev.scores["upright"].f1 == 1.0
+    assert ev.scores["tube"].f1 >= 0.95
+    assert ev.scores["platform"].f1 >= 0.95
+    # each jack, on either terrace, against the truth's under its plate (within 5 cm)
+    plates = [(c.shape.centre[:2], c.attrs["jack_height"]) for c in truth.of_kind("base_plate")]
+    jacks = report.extra["frame"]["level"]["base_jacks"]
+    # (an upright seen too sparsely below its top lift for its stem to show has none claimed)
+    assert len(jacks) > len(plates) // 2
+    for j in jacks:
+        tube = report.model[j["upright"]].shape
+        low = tube.start if tube.start[2] < tube.end[2] else tube.end
+        d = [float(np.linalg.norm(p - low[:2])) for p, _ in plates]
+        assert min(d) < 0.1
+        assert j["extension"] == pytest.approx(plates[int(np.argmin(d))][1], abs=0.05)
+    # the plates found lie on the ground under their uprights, on either terrace
+    # (under the uprights whose tube reaches down to the foot: 4 of the 10 here, none on one
+    # ground height)
+    bp = report.model.of_kind("base_plate")
+    assert len(bp) >= 4
+    for c in bp:
+        t = min(truth.of_kind("base_plate"), key=lambda t: np.linalg.norm(t.centre - c.centre))
+        assert np.linalg.norm(t.centre - c.centre) < 0.03

@@ -160,11 +160,13 @@ def base_jacks(
     radius : float
         Ground points within this plan distance of a foot give its ground level, metres...
     reach : float
-        ...and a foot more than this above it has no jack, metres (the stem is looked for
-        this far up)...
+        ...and the stem is looked for this far up the upright's axis from it, metres: an
+        upright whose tube ends higher has a jack only where its stem and tube are seen
+        there...
     unseen_stem : float
         ...nor one more than this above it where no stem is told apart from the tube, metres
-        (a stacked upright's low end).
+        (a stacked upright's low end), unless its tube ends within ``same_level`` of the
+        level the other feet share (a long jack under a level frame on sloped ground).
     min_points : int
         Fewest ground points for their median; with fewer the ground plane is used (none: the
         foot is left out: no ground seen, no extension claimed).
@@ -184,15 +186,23 @@ def base_jacks(
         if source == "level":
             continue
         height = float(low[2]) - gz
-        if height > reach or height < -radius:
+        if height < -radius:
             continue
+        # a tube fitted to the upper part only (its lower part seen too sparsely for a fit)
+        # still shows the stem and the tube up its axis
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
-        if foot is None and height > unseen_stem:
+        if height > reach and foot is None:
             continue
         seen.append((c, low, gz, source, foot))
     level = _common_foot([f for *_, f in seen if f is not None], level_band)
     out: list[BaseJack] = []
     for c, low, gz, source, own in seen:
+        # no stem told apart and the tube ends high: a foot only where the tube ends at the
+        # level the other feet share (a long jack under a level frame), else a stacked
+        # upright's low end
+        high = own is None and float(low[2]) - gz > unseen_stem
+        if high and (level is None or abs(float(low[2]) - level) >= same_level):
+            continue
         if level is not None and (own is None or abs(own - level) < same_level):
             foot, how = level, "level"
         elif own is not None:
