@@ -46,7 +46,7 @@ import argparse
 import json
 import sys
 import time
-from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -390,54 +390,22 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     }
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
-    ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
-    ap.add_argument(
-        "--jobs", type=int, default=1, help="scenes run in this many processes (default 1)"
-    )
-    args = ap.parse_args()
-    sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
-    if not args.held_out_only:
-        sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
-    results: dict[str, Any] = {"src": src_state(), "sets": {}}
-    t0 = time.perf_counter()
-    flat_specs = [
-        (name, sp) for name, seeds in sets.items() for sd in seeds for sp in scenes(sd, args.quick)
-    ]
-    if args.jobs > 1:
-        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
-            done = list(pool.map(run, [sp for _, sp in flat_specs]))
-    else:
-        done = [run(sp) for _, sp in flat_specs]
+def _write(
+    results: dict[str, Any],
+    sets: dict[str, Any],
+    flat_specs: list[tuple[str, Spec]],
+    done: dict[int, dict[str, Any]],
+    wall: float,
+    stem: str,
+) -> None:
+    """The JSON and markdown of the scenes done so far (``partial`` until all are)."""
+    results["sets"] = {}
     for set_name in sets:
-        rows = []
-        for (name, _), r in zip(flat_specs, done, strict=True):
-            if name != set_name:
-                continue
-            rows.append(r)
-            print(
-                f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
-                f"false {len(r['false_frame'])}, "
-                + (
-                    f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
-                    if "single" in r
-                    else ""
-                )
-                + (
-                    f"lean x{r['frame_lean']['n_findings']} "
-                    f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
-                    if "frame_lean" in r
-                    else ""
-                )
-                + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
-                f"{r['inspect_s']:.1f} s",
-                flush=True,
-            )
-        results["sets"][set_name] = {"rows": rows, "summary": summarise(rows)}
-    results["wall_s"] = time.perf_counter() - t0
-    stem = "bench_gravity_quick" if args.quick else "bench_gravity"
+        rows = [done[i] for i, (name, _) in enumerate(flat_specs) if name == set_name and i in done]
+        if rows:
+            results["sets"][set_name] = {"rows": rows, "summary": summarise(rows)}
+    results["wall_s"] = wall
+    results["partial"] = None if len(done) == len(flat_specs) else f"{len(done)}/{len(flat_specs)}"
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / f"{stem}.json").write_text(json.dumps(results, indent=1, default=json_default))
@@ -447,6 +415,11 @@ def main() -> int:
         "module docstring of benchmarks/bench_gravity.py for what is scored).",
         command=command_line("bench_gravity.py", sys.argv[1:]),
     )
+    if results["partial"]:
+        md += (
+            f"**Partial: {results['partial']} scenes** (the run was stopped; the ground's scenes "
+            "ran first, the leaning and tilted ones after).\n\n"
+        )
     for set_name, s in results["sets"].items():
         md += f"## {set_name} seeds\n\n| measure | value |\n| --- | --- |\n"
         for k, v in s["summary"].items():
@@ -463,6 +436,59 @@ def main() -> int:
             )
         md += "\n"
     (out / f"{stem}.md").write_text(md)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
+    ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="scenes run in this many processes (default 1)"
+    )
+    args = ap.parse_args()
+    sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
+    if not args.held_out_only:
+        sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
+    results: dict[str, Any] = {"src": src_state(), "sets": {}}
+    t0 = time.perf_counter()
+    flat_specs = [
+        (name, sp) for name, seeds in sets.items() for sd in seeds for sp in scenes(sd, args.quick)
+    ]
+    stem = "bench_gravity_quick" if args.quick else "bench_gravity"
+    done: dict[int, dict[str, Any]] = {}
+    # the ground's scenes (flat, sloped, stepped) first; the results are written after every
+    # scene, marked partial until all are in
+    order = sorted(range(len(flat_specs)), key=lambda i: flat_specs[i][1].kind in ("lean", "tilt"))
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {pool.submit(run, flat_specs[i][1]): i for i in order}
+            for fut in as_completed(futures):
+                done[futures[fut]] = fut.result()
+                _write(results, sets, flat_specs, done, time.perf_counter() - t0, stem)
+    else:
+        for i in order:
+            done[i] = run(flat_specs[i][1])
+            _write(results, sets, flat_specs, done, time.perf_counter() - t0, stem)
+    for i in range(len(flat_specs)):
+        set_name, r = flat_specs[i][0], done[i]
+        print(
+            f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
+            f"false {len(r['false_frame'])}, "
+            + (
+                f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
+                if "single" in r
+                else ""
+            )
+            + (
+                f"lean x{r['frame_lean']['n_findings']} "
+                f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
+                if "frame_lean" in r
+                else ""
+            )
+            + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
+            f"{r['inspect_s']:.1f} s",
+            flush=True,
+        )
     parts = []
     for set_name, s in results["sets"].items():
         m = s["summary"]
