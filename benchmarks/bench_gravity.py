@@ -26,15 +26,17 @@ Scored per scene, against the simulator's truth:
 - **F1**: tube and platform F1 (``scaffscan.evaluate``, truth components the scan saw) of each
   sloped or stepped scene against its flat, plumb, levelled twin (same seed and layout; the
   scan differs: the ground, the occlusion, the injected upright); target within 0.01; the
-  tube F1 of the leaning and tilted scenes against the twin is listed too;
+  tube F1 of the leaning and tilted scenes against the twin is listed too. A sloped scene with
+  a leaning upright is also scored against a flat twin with the same upright
+  (``flat_s<seed>_upright<deg>``, ``f1_drop_max_vs_twin``): what the ground alone costs;
 - **base jacks**: the reported extension's error against the truth ``jack_height`` (the upright
   matched to the base plate under it in plan).
 
 Seeds: the *tuned* set is what levelling was developed on (seed 3 of the reproduction and
 seed 5); the *held-out* set (101...) was never looked at while tuning. Each is reported apart.
 
-Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only]``; ``--quick`` runs one
-scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``). Writes
+Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only] [--jobs N]``; ``--quick``
+runs one scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``). Writes
 ``benchmarks/results/bench_gravity.json`` and ``.md`` and prints one summary line last.
 """
 
@@ -44,6 +46,7 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, cast
@@ -132,7 +135,9 @@ def scenes(seed: int, quick: bool) -> list[Spec]:
             Spec("step", seed, along=round(float(r.uniform(0, 3)), 1), step=0.3),
             Spec("lean", seed, lean=1.0, lean_az=0.0),
         ]
-    return out
+    # the flat twins of the sloped scenes with a leaning upright: the same upright, level ground
+    twins = sorted({s.upright for s in out if s.kind == "slope" and s.upright})
+    return out + [Spec("flat", seed, upright=u) for u in twins]
 
 
 def build(spec: Spec) -> tuple[ScaffoldModel, Any, str | None, float, np.ndarray]:
@@ -190,7 +195,12 @@ def score(
     up: np.ndarray,
 ) -> dict[str, Any]:
     frame = [f for f in report.findings if f.defect in FRAME]
-    res: dict[str, Any] = {"name": spec.name, "kind": spec.kind, "seed": spec.seed}
+    res: dict[str, Any] = {
+        "name": spec.name,
+        "kind": spec.kind,
+        "seed": spec.seed,
+        "upright": spec.upright,
+    }
     level = report.extra.get("frame", {}).get("level", {})
     res["level"] = {k: level.get(k) for k in ("reference", "situation", "angles_deg")}
     single = None
@@ -291,12 +301,17 @@ def run(spec: Spec) -> dict[str, Any]:
     res = score(spec, truth, cloud, report, uid, utilt, up)
     res["inspect_s"] = time.perf_counter() - t1
     res["scene_s"] = t1 - t0
+    print(
+        f"{spec.name}: F1 tube {res['f1']['tube']:.3f} platform {res['f1']['platform']:.3f}",
+        flush=True,
+    )
     return res
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     """The targets over one seed set."""
-    flat = {r["seed"]: r for r in rows if r["kind"] == "flat"}
+    flat = {r["seed"]: r for r in rows if r["kind"] == "flat" and not r.get("upright")}
+    twin = {(r["seed"], r.get("upright", 0.0)): r for r in rows if r["kind"] == "flat"}
     singles = [r["single"] for r in rows if "single" in r]
     leans = [r["frame_lean"] for r in rows if "frame_lean" in r]
     tilts = [r for r in rows if "tilt" in r]
@@ -309,6 +324,17 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
         )
         for r in rows
         if r["kind"] in ("slope", "step") and r["seed"] in flat
+    ]
+    # against the flat twin with the same leaning upright (the plain flat scene where none):
+    # what the ground alone costs
+    df1_twin = [
+        (
+            r["name"],
+            r["f1"]["tube"] - twin[(r["seed"], r.get("upright", 0.0))]["f1"]["tube"],
+            r["f1"]["platform"] - twin[(r["seed"], r.get("upright", 0.0))]["f1"]["platform"],
+        )
+        for r in rows
+        if r["kind"] in ("slope", "step") and (r["seed"], r.get("upright", 0.0)) in twin
     ]
     other = [
         (r["name"], r["f1"]["tube"] - flat[r["seed"]]["f1"]["tube"])
@@ -353,49 +379,33 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
             "platform": max((-d[2] for d in df1), default=None),
         },
         "f1_delta": df1,
+        "f1_drop_max_vs_twin": {
+            "tube": max((-d[1] for d in df1_twin), default=None),
+            "platform": max((-d[2] for d in df1_twin), default=None),
+        },
+        "f1_delta_vs_twin": df1_twin,
         "tube_f1_delta_lean_tilt": other,
         "consequences": sum(len(r["consequences"]) for r in rows),
         "jack_mean_error_max": max(jack, default=None),
     }
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
-    ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
-    args = ap.parse_args()
-    sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
-    if not args.held_out_only:
-        sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
-    results: dict[str, Any] = {"src": src_state(), "sets": {}}
-    t0 = time.perf_counter()
-    for set_name, seeds in sets.items():
-        rows = []
-        for seed in seeds:
-            for spec in scenes(seed, args.quick):
-                r = run(spec)
-                rows.append(r)
-                print(
-                    f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
-                    f"false {len(r['false_frame'])}, "
-                    + (
-                        f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
-                        if "single" in r
-                        else ""
-                    )
-                    + (
-                        f"lean x{r['frame_lean']['n_findings']} "
-                        f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
-                        if "frame_lean" in r
-                        else ""
-                    )
-                    + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
-                    f"{r['inspect_s']:.1f} s",
-                    flush=True,
-                )
-        results["sets"][set_name] = {"rows": rows, "summary": summarise(rows)}
-    results["wall_s"] = time.perf_counter() - t0
-    stem = "bench_gravity_quick" if args.quick else "bench_gravity"
+def _write(
+    results: dict[str, Any],
+    sets: dict[str, Any],
+    flat_specs: list[tuple[str, Spec]],
+    done: dict[int, dict[str, Any]],
+    wall: float,
+    stem: str,
+) -> None:
+    """The JSON and markdown of the scenes done so far (``partial`` until all are)."""
+    results["sets"] = {}
+    for set_name in sets:
+        rows = [done[i] for i, (name, _) in enumerate(flat_specs) if name == set_name and i in done]
+        if rows:
+            results["sets"][set_name] = {"rows": rows, "summary": summarise(rows)}
+    results["wall_s"] = wall
+    results["partial"] = None if len(done) == len(flat_specs) else f"{len(done)}/{len(flat_specs)}"
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / f"{stem}.json").write_text(json.dumps(results, indent=1, default=json_default))
@@ -405,10 +415,15 @@ def main() -> int:
         "module docstring of benchmarks/bench_gravity.py for what is scored).",
         command=command_line("bench_gravity.py", sys.argv[1:]),
     )
+    if results["partial"]:
+        md += (
+            f"**Partial: {results['partial']} scenes** (the run was stopped; the ground's scenes "
+            "ran first, the leaning and tilted ones after).\n\n"
+        )
     for set_name, s in results["sets"].items():
         md += f"## {set_name} seeds\n\n| measure | value |\n| --- | --- |\n"
         for k, v in s["summary"].items():
-            if k not in ("f1_delta", "tube_f1_delta_lean_tilt"):
+            if k not in ("f1_delta", "f1_delta_vs_twin", "tube_f1_delta_lean_tilt"):
                 md += f"| {k} | {v} |\n"
         md += (
             "\n| scene | reference | situation | false frame findings | tube F1 | platform F1 |\n"
@@ -421,6 +436,59 @@ def main() -> int:
             )
         md += "\n"
     (out / f"{stem}.md").write_text(md)
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
+    ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
+    ap.add_argument(
+        "--jobs", type=int, default=1, help="scenes run in this many processes (default 1)"
+    )
+    args = ap.parse_args()
+    sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
+    if not args.held_out_only:
+        sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
+    results: dict[str, Any] = {"src": src_state(), "sets": {}}
+    t0 = time.perf_counter()
+    flat_specs = [
+        (name, sp) for name, seeds in sets.items() for sd in seeds for sp in scenes(sd, args.quick)
+    ]
+    stem = "bench_gravity_quick" if args.quick else "bench_gravity"
+    done: dict[int, dict[str, Any]] = {}
+    # the ground's scenes (flat, sloped, stepped) first; the results are written after every
+    # scene, marked partial until all are in
+    order = sorted(range(len(flat_specs)), key=lambda i: flat_specs[i][1].kind in ("lean", "tilt"))
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as pool:
+            futures = {pool.submit(run, flat_specs[i][1]): i for i in order}
+            for fut in as_completed(futures):
+                done[futures[fut]] = fut.result()
+                _write(results, sets, flat_specs, done, time.perf_counter() - t0, stem)
+    else:
+        for i in order:
+            done[i] = run(flat_specs[i][1])
+            _write(results, sets, flat_specs, done, time.perf_counter() - t0, stem)
+    for i in range(len(flat_specs)):
+        set_name, r = flat_specs[i][0], done[i]
+        print(
+            f"{set_name} {r['name']}: {r['level']['reference']}/{r['level']['situation']}, "
+            f"false {len(r['false_frame'])}, "
+            + (
+                f"single {r['single']['measured_deg']} vs {r['single']['truth_deg']}, "
+                if "single" in r
+                else ""
+            )
+            + (
+                f"lean x{r['frame_lean']['n_findings']} "
+                f"{r['frame_lean']['measured_deg']} vs {r['frame_lean']['truth_deg']}, "
+                if "frame_lean" in r
+                else ""
+            )
+            + f"F1 tube {r['f1']['tube']:.3f} platform {r['f1']['platform']:.3f}, "
+            f"{r['inspect_s']:.1f} s",
+            flush=True,
+        )
     parts = []
     for set_name, s in results["sets"].items():
         m = s["summary"]
@@ -430,7 +498,8 @@ def main() -> int:
             f"measured {m['single_measured']} (max err "
             f"{m['single_max_error_deg']}), frame lean once {m['frame_lean_found_once']}, tilt "
             f"levelled {m['tilt_levelled']}, F1 drop tube {m['f1_drop_max']['tube']} platform "
-            f"{m['f1_drop_max']['platform']}"
+            f"{m['f1_drop_max']['platform']} (vs the twin with the same upright: tube "
+            f"{m['f1_drop_max_vs_twin']['tube']} platform {m['f1_drop_max_vs_twin']['platform']})"
         )
     print("bench_gravity: " + "; ".join(parts))
     return 0

@@ -16,7 +16,7 @@ from scaffscan.detect._types import Levelled
 from scaffscan.model import Component, Tube
 from scaffscan.typing import FloatArray
 
-__all__ = ["BaseJack", "base_jacks", "trim_to_foot"]
+__all__ = ["BaseJack", "base_jacks", "frame_ground", "ground_under", "trim_to_foot"]
 
 PLATE_THICKNESS = 0.006
 """A base plate's thickness, metres: the jack reaches from the plate's top to the foot."""
@@ -63,6 +63,80 @@ class BaseJack:
         }
 
 
+def ground_under(
+    lev: Levelled, xy: FloatArray, *, radius: float = 0.5, min_points: int = 10
+) -> tuple[FloatArray, list[str]]:
+    """The ground's height under plan points ``xy`` (n, 2) of the levelled frame, metres (n,),
+    and where each came from.
+
+    The median height of the ground points (``lev.masks["ground"]``) within ``radius`` in
+    plan (``"points"``: it follows a step or a hollow), else the ground plane (``"plane"``),
+    else ``lev.ground_z`` (``"level"``: no ground seen).
+
+    Examples
+    --------
+    >>> from scaffscan.synth._testscene import small_site
+    >>> from scaffscan.synth import scan_tls
+    >>> from scaffscan.detect import level_cloud
+    >>> lev = level_cloud(scan_tls(small_site(), angular_resolution_deg=0.5, rng=0))
+    >>> z, src = ground_under(lev, np.array([[0.0, 1.0]]))
+    >>> abs(float(z[0])) < 0.02, src
+    (True, ['points'])
+    """
+    q = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
+    out = np.full(len(q), float(lev.ground_z))
+    how = ["level"] * len(q)
+    for i, p in enumerate(q):
+        box = (np.abs(ground[:, 0] - p[0]) < radius) & (np.abs(ground[:, 1] - p[1]) < radius)
+        cand = ground[box]
+        near = cand[np.linalg.norm(cand[:, :2] - p, axis=1) < radius]
+        if len(near) >= min_points:
+            out[i], how[i] = float(np.median(near[:, 2])), "points"
+        elif lev.ground_plane is not None:
+            nx, ny, nz, d = lev.ground_plane
+            out[i], how[i] = (d - nx * float(p[0]) - ny * float(p[1])) / nz, "plane"
+    return out, how
+
+
+def frame_ground(
+    lev: Levelled,
+    tubes: list[Tube] | tuple[Tube, ...],
+    *,
+    max_tilt_deg: float = 10.0,
+    min_length: float = 1.0,
+    reach: float = 2.5,
+    margin: float = 0.05,
+) -> float:
+    """The ground level the frame is measured from: the highest ground a standing upright's
+    foot is over, metres (``lev.ground_z`` on level ground, or where no tube stands on it).
+
+    On sloped or stepped ground a level frame's feet stand at one height over ground that
+    falls away: its jacks are shortest where the ground is highest, and there the frame stands
+    as on level ground (a foot within a jack's reach of it, the lowest lift above it). The
+    candidates are the tubes within ``max_tilt_deg`` of vertical and at least ``min_length``
+    long whose low end is within ``reach`` above the ground under it
+    (:func:`ground_under`); ground sloping away under them does not lower the level. Ground
+    within ``margin`` of ``lev.ground_z`` is level ground: ``lev.ground_z`` is kept.
+    """
+    lows = []
+    for t in tubes:
+        d = t.direction
+        if t.length < min_length or abs(float(d[2])) < np.cos(np.radians(max_tilt_deg)):
+            continue
+        lows.append(t.start if t.start[2] < t.end[2] else t.end)
+    if not lows or "ground" not in lev.masks or not lev.masks["ground"].any():
+        return float(lev.ground_z)
+    low = np.array(lows)
+    gz, how = ground_under(lev, low[:, :2])
+    height = low[:, 2] - gz
+    ok = np.array([h != "level" for h in how]) & (height > -0.1) & (height < reach)
+    if not ok.any():
+        return float(lev.ground_z)
+    top = float(gz[ok].max())
+    return top if top > float(lev.ground_z) + margin else float(lev.ground_z)
+
+
 def base_jacks(
     lev: Levelled,
     uprights: list[Component] | tuple[Component, ...],
@@ -86,11 +160,13 @@ def base_jacks(
     radius : float
         Ground points within this plan distance of a foot give its ground level, metres...
     reach : float
-        ...and a foot more than this above it has no jack, metres (the stem is looked for
-        this far up)...
+        ...and the stem is looked for this far up the upright's axis from it, metres: an
+        upright whose tube ends higher has a jack only where its stem and tube are seen
+        there...
     unseen_stem : float
         ...nor one more than this above it where no stem is told apart from the tube, metres
-        (a stacked upright's low end).
+        (a stacked upright's low end), unless its tube ends within ``same_level`` of the
+        level the other feet share (a long jack under a level frame on sloped ground).
     min_points : int
         Fewest ground points for their median; with fewer the ground plane is used (none: the
         foot is left out: no ground seen, no extension claimed).
@@ -101,29 +177,32 @@ def base_jacks(
         one foot's profile read wrong does not make its jack long); a foot further off (a
         stepped base) keeps its own.
     """
-    ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
     seen: list[tuple[Component, FloatArray, float, str, float | None]] = []
     for c in uprights:
         tube = cast(Tube, c.shape)
         low = tube.start if tube.start[2] < tube.end[2] else tube.end
-        near = ground[np.linalg.norm(ground[:, :2] - low[:2], axis=1) < radius]
-        if len(near) >= min_points:
-            gz, source = float(np.median(near[:, 2])), "points"
-        elif lev.ground_plane is not None:
-            nx, ny, nz, d = lev.ground_plane
-            gz, source = (d - nx * float(low[0]) - ny * float(low[1])) / nz, "plane"
-        else:
+        zs, froms = ground_under(lev, low[None, :2], radius=radius, min_points=min_points)
+        gz, source = float(zs[0]), froms[0]
+        if source == "level":
             continue
         height = float(low[2]) - gz
-        if height > reach or height < -radius:
+        if height < -radius:
             continue
+        # a tube fitted to the upper part only (its lower part seen too sparsely for a fit)
+        # still shows the stem and the tube up its axis
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
-        if foot is None and height > unseen_stem:
+        if height > reach and foot is None:
             continue
         seen.append((c, low, gz, source, foot))
     level = _common_foot([f for *_, f in seen if f is not None], level_band)
     out: list[BaseJack] = []
     for c, low, gz, source, own in seen:
+        # no stem told apart and the tube ends high: a foot only where the tube ends at the
+        # level the other feet share (a long jack under a level frame), else a stacked
+        # upright's low end
+        high = own is None and float(low[2]) - gz > unseen_stem
+        if high and (level is None or abs(float(low[2]) - level) >= same_level):
+            continue
         if level is not None and (own is None or abs(own - level) < same_level):
             foot, how = level, "level"
         elif own is not None:
