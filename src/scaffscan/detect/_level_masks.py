@@ -83,7 +83,8 @@ _FACE_EDGE_SHARE = 0.2
 """A bin next to the face's extent that fills this share is the face's end (a wall seen only
 high up at its end); the tubes of a run round the corner fill less."""
 _FACE_FILL = 1.0
-"""Gaps in the face shorter than this along x (a doorway, a shadow) are the wall's, metres."""
+"""Gaps in the face shorter than this along x (a doorway, a shadow) are the wall's, metres; a
+longer gap is too where every bin of it fills ``_FACE_EDGE_SHARE`` (the wall seen above a sheet)."""
 _FACE_REACH = 0.1
 """The wall ends this far past its last face bin (its corner: the building's side face stands
 there), metres."""
@@ -95,8 +96,8 @@ def _behind_face(p: FloatArray, z: FloatArray, wall_tol: float, tol: float) -> B
 
     The face's extent along x is the set of ``_FACE_BIN`` bins whose points within ``wall_tol``
     of y = 0, above the ground band, fill ``_FACE_FILL_SHARE`` of the height bins the fullest
-    bin fills; gaps up to ``_FACE_FILL`` filled, a bin next to it filling ``_FACE_EDGE_SHARE``
-    added, reaching ``_FACE_REACH`` past its ends.
+    bin fills; gaps up to ``_FACE_FILL``, or filling ``_FACE_EDGE_SHARE`` all along, filled, a
+    bin next to it filling ``_FACE_EDGE_SHARE`` added, reaching ``_FACE_REACH`` past its ends.
     """
     behind = p[:, 1] < wall_tol
     face = behind & (p[:, 1] > -wall_tol) & (z > tol)
@@ -113,11 +114,13 @@ def _behind_face(p: FloatArray, z: FloatArray, wall_tol: float, tol: float) -> B
         return behind
     on = np.flatnonzero(seen)
     fill = seen.copy()
+    edge = filled >= _FACE_EDGE_SHARE * filled.max()
     for a, b in itertools.pairwise(on):
-        if (b - a - 1) * _FACE_BIN <= _FACE_FILL:
+        # a short gap, or one where the face shows in part all along (sheeting in front of
+        # the wall hides its lower part): between two stretches of face, the wall goes on
+        if (b - a - 1) * _FACE_BIN <= _FACE_FILL or edge[a + 1 : b].all():
             fill[a:b] = True
     # a partly seen bin at either end of the extent is the wall's end
-    edge = filled >= _FACE_EDGE_SHARE * filled.max()
     grown = fill.copy()
     grown[1:] |= fill[:-1] & edge[1:]
     grown[:-1] |= fill[1:] & edge[:-1]
