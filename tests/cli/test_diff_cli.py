@@ -43,6 +43,22 @@ def test_diff_prints_and_writes(run_cli: Run, pair: tuple[Path, Path, Any], tmp_
     assert set(doc) >= {"changes", "findings"}
 
 
+def test_diff_counts_stay_on_one_line_whatever_the_paths(
+    run_cli: Run, pair: tuple[Path, Path, Any], tmp_path: Path
+) -> None:
+    old, new, _ = pair
+    deep = tmp_path / ("a-long-folder-name-" * 4) / ("another-one-" * 5)
+    deep.mkdir(parents=True)
+    far_old, far_new = deep / old.name, deep / new.name
+    far_old.write_bytes(old.read_bytes())
+    far_new.write_bytes(new.read_bytes())
+    code, text = run_cli(["diff", str(far_old), str(far_new)])
+    assert code == 0
+    head = text.splitlines()[0]
+    assert str(far_new) in head
+    assert "1 added, 2 removed, 2 moved, 1 changed" in head
+
+
 def test_diff_json(run_cli: Run, pair: tuple[Path, Path, Any]) -> None:
     old, new, alt = pair
     code, text = run_cli(["diff", str(old), str(new), "--json"])

@@ -480,8 +480,9 @@ def _cmd_diff(args: argparse.Namespace) -> int:
         return 0
     con = _out()
     counts = ", ".join(f"{n} {name}" for name, n in ch.counts().items())
+    # one line, never broken at the terminal's width (long paths would split the counts)
     con.print(f"[bold]changes[/bold] from {args.old} to {args.new}: {counts}; "
-              f"{ch.n_unchanged} unchanged")  # fmt: skip
+              f"{ch.n_unchanged} unchanged", soft_wrap=True)  # fmt: skip
     for warning in ch.warnings:
         _err.print(f"scaffscan: warning: {warning}", soft_wrap=True)
     table = Table(title="components (new scan's frame)")
