@@ -191,6 +191,8 @@ def base_jacks(
         # a tube fitted to the upper part only (its lower part seen too sparsely for a fit)
         # still shows the stem and the tube up its axis
         foot = _foot(lev.cloud.xyz, tube, gz, reach)
+        if foot is not None and foot - gz > _LONGEST_STEM:
+            foot = None  # no jack screw is that long: the profile read noise, not a stem
         if height > reach and foot is None:
             continue
         seen.append((c, low, gz, source, foot))
@@ -221,6 +223,12 @@ def base_jacks(
             )
         )
     return tuple(out)
+
+
+_LONGEST_STEM = 1.0
+"""A foot read from the stem's profile higher than this above the ground is no foot: base
+jack screws are at most about a metre long, and on a noisy (SLAM) scan the stem and the tube
+cannot be told apart, metres."""
 
 
 def _common_foot(feet: list[float], band: float) -> float | None:
