@@ -283,3 +283,21 @@ def test_inspect_on_stepped_ground_recovers_the_frame_and_each_jack(stepped) -> 
     for c in bp:
         t = min(truth.of_kind("base_plate"), key=lambda t: np.linalg.norm(t.centre - c.centre))
         assert np.linalg.norm(t.centre - c.centre) < 0.03
+
+
+@pytest.mark.slow
+def test_a_noisy_slam_scan_of_a_level_scaffold_has_no_long_jack() -> None:
+    # at a handheld scanner's noise the jack's stem and the tube cannot be told apart: no foot
+    # is read high up the upright (which would cut every upright at its first lift)
+    from scaffscan import pipeline
+    from scaffscan.synth import scan_slam
+
+    truth = generate_scaffold(n_bays=3, n_lifts=2, rng=4)
+    cloud = scan_slam(build_site(truth, rng=4), rng=4)
+    report = pipeline.inspect(cloud.without_fields("label", "component"), rng=0)
+    assert not [f for f in report.findings if f.defect == "long_base_jack"]
+    for j in report.extra["frame"]["level"]["base_jacks"]:
+        assert j["extension"] < 0.4
+    low = [min(c.shape.start[2], c.shape.end[2]) for c in report.model.of_kind("upright")]
+    ground = report.extra["frame"]["level"].get("ground_z", min(low))
+    assert sum(z - ground < 0.5 for z in low) >= len(low) // 2  # feet near the ground
