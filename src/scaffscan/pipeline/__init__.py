@@ -20,12 +20,11 @@ from scaffscan.pipeline._bev import (
 from scaffscan.pipeline._changes import diff, write_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
 from scaffscan.pipeline._demo import DemoResult, demo
+from scaffscan.pipeline._describe import CloudSummary, describe_cloud
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
+from scaffscan.pipeline._evaluate import evaluate_report
 from scaffscan.pipeline._inspect import (
     MIN_POINTS,
-    CloudSummary,
-    describe_cloud,
-    evaluate_report,
     inspect,
     inspect_file,
 )

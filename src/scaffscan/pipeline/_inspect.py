@@ -1,5 +1,5 @@
-"""Inspection: describe a cloud, extract its as-built model, check it against the rules and the
-design; score a report against a truth."""
+"""Inspection: extract a cloud's as-built model, check it against the rules and the
+design."""
 
 from __future__ import annotations
 
@@ -12,7 +12,7 @@ from typing import Any
 import numpy as np
 
 from scaffscan._validate import as_points
-from scaffscan.cloud import PointCloud, nearest_spacing
+from scaffscan.cloud import PointCloud
 from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
     LEVEL_MODES,
@@ -44,12 +44,9 @@ from scaffscan.detect import (
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
-from scaffscan.evaluate import Evaluation, evaluate, points_per_component
 from scaffscan.io import (
-    PlanarCloudError,
     cloud_format,
     read_cloud,
-    read_report,
     read_stations,
     write_report,
 )
@@ -74,94 +71,6 @@ from scaffscan.pipeline._design import (
 from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
-
-
-@dataclass(frozen=True)
-class CloudSummary:
-    """What ``scaffscan info`` shows about a cloud."""
-
-    path: str
-    format: str
-    n_points: int
-    bounds: list[list[float]]
-    fields: dict[str, dict[str, Any]]
-    spacing: float | None
-    points_per_m3: float | None
-    note: str | None = None
-    """Why the file cannot be inspected although it reads (a 2-D file: no z)."""
-
-    def to_dict(self) -> dict[str, Any]:
-        out = {
-            "path": self.path,
-            "format": self.format,
-            "n_points": self.n_points,
-            "bounds": self.bounds,
-            "fields": self.fields,
-            "density": {"median_spacing": self.spacing, "points_per_m3": self.points_per_m3},
-        }
-        if self.note is not None:
-            out["note"] = self.note
-        return out
-
-
-def describe_cloud(path: str | os.PathLike[str]) -> CloudSummary:
-    """Read a cloud and summarise it: count, bounds, fields, density.
-
-    A file with x and y but no z is described in 2-D (bounds of x and y, no density), with a
-    ``note`` that the 3-D commands refuse it.
-    """
-    fmt = cloud_format(path)
-    try:
-        cloud = read_cloud(path)
-    except PlanarCloudError as exc:
-        return _describe_planar(str(path), fmt, exc)
-    n = len(cloud)
-    fields = {
-        name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
-        for name, arr in cloud.fields.items()
-    }
-    if n == 0:
-        raise InvalidInputError(
-            f"{path}: the file is a valid {fmt.upper()} file but holds no points; "
-            "check the export settings of the software that wrote it"
-        )
-    b = cloud.bounds
-    volume = float(np.prod(np.maximum(b[1] - b[0], 1e-3)))
-    spacing = nearest_spacing(cloud) if n > 1 else None  # NaN-free: n >= 2
-    return CloudSummary(
-        path=str(path),
-        format=fmt,
-        n_points=n,
-        bounds=b.tolist(),
-        fields=fields,
-        spacing=spacing,
-        points_per_m3=n / volume,
-    )
-
-
-def _describe_planar(path: str, fmt: str, planar: PlanarCloudError) -> CloudSummary:
-    xy = planar.xy
-    finite = np.isfinite(xy).all(axis=1)
-    if not finite.any():
-        raise InvalidInputError(
-            f"{path}: a 2-D {fmt.upper()} file (no z) without a point of finite x and y; "
-            "export the cloud again"
-        )
-    ok = xy[finite]
-    return CloudSummary(
-        path=path,
-        format=fmt,
-        n_points=len(xy),
-        bounds=[ok.min(axis=0).tolist(), ok.max(axis=0).tolist()],
-        fields={
-            name: {"dtype": arr.dtype.name, "shape": list(arr.shape[1:])}
-            for name, arr in planar.fields.items()
-        },
-        spacing=None,
-        points_per_m3=None,
-        note="2-D: x and y but no z; commands that need 3-D coordinates refuse this file",
-    )
-
 
 # ------------------------------------------------------------------------------ inspection
 MIN_POINTS = 1000
@@ -865,32 +774,3 @@ def inspect_file(
         metres = _to_metres(cloud, units)
         write_outputs(report, out, formats, cloud=metres, rng=rng, on_written=on_written)
     return report, target
-
-
-def evaluate_report(
-    report_path: str | os.PathLike[str],
-    truth_path: str | os.PathLike[str],
-    *,
-    cloud_path: str | os.PathLike[str] | None = None,
-) -> Evaluation:
-    """Compare an as-built report with a truth (or design) report; returns an ``Evaluation``.
-
-    Truth components with too few points in the scan are left out of recall when the scan is
-    at hand (``cloud_path``, or the truth's own ``input.path`` if that file exists).
-    """
-    detected = read_report(report_path)
-    truth = read_report(truth_path)
-    if cloud_path is None and truth.input is not None:
-        guess = Path(truth.input.path)
-        if not guess.is_absolute():
-            guess = Path(truth_path).parent / guess.name
-        cloud_path = guess if guess.is_file() else None
-    seen = None
-    if cloud_path is not None:
-        cloud = read_cloud(cloud_path)
-        if "component" in cloud:
-            seen = points_per_component(cloud, truth.model)
-    return evaluate(detected.model, truth.model, truth_points=seen)
-
-
-# ------------------------------------------------------------------------------ designs
