@@ -53,7 +53,7 @@ def _help(parser: argparse.ArgumentParser) -> str:
 
 def command_page() -> str:
     """Every command's ``--help``, exactly as the CLI prints it."""
-    from scaffscan.cli._main import _parser
+    from scaffscan.cli._parser import _parser
 
     parser = _parser()
     out = [

@@ -93,7 +93,7 @@ def test_generated_pages_speak_of_the_software():
 def test_the_command_page_is_the_clis_own_help():
     module = _docs_pages()
     page = module.command_page()
-    from scaffscan.cli._main import _parser
+    from scaffscan.cli._parser import _parser
 
     subs = module._subcommands(_parser())
     assert {"inspect", "design", "synth", "rules", "evaluate", "info", "demo"} <= set(subs)

@@ -191,7 +191,7 @@ def test_the_module_graph_sees_relative_and_function_level_imports():
     graph = _graph()
     assert "scaffscan.rules._checks" in graph["scaffscan.rules"]
     assert "scaffscan.rules._platforms" in graph["scaffscan.rules._checks"]
-    assert "scaffscan.pipeline" in graph["scaffscan.cli._main"]
+    assert "scaffscan.pipeline" in graph["scaffscan.cli._commands"]
 
 
 def test_no_import_cycle_between_modules():

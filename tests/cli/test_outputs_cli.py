@@ -163,16 +163,16 @@ def test_no_progress_when_not_a_terminal(small_report, tmp_path, capsys, run_cli
 
 def test_on_a_terminal_the_stages_are_said_with_their_times(monkeypatch, capsys):
     """The progress helper on a (pretend) terminal: a line per stage as it ends, in order."""
-    from scaffscan.cli import _main
+    from scaffscan.cli import _commands
 
-    monkeypatch.setattr(type(_main._err), "is_terminal", property(lambda self: True))
-    with _main._progress("work", stages=((0.5, "first half"), (1.0, "second half"))) as tick:
+    monkeypatch.setattr(type(_commands._err), "is_terminal", property(lambda self: True))
+    with _commands._progress("work", stages=((0.5, "first half"), (1.0, "second half"))) as tick:
         tick(0.2)
         tick(0.5)
         tick(1.0)
     err = capsys.readouterr().err
     assert err.index("first half (") < err.index("second half (")
-    with _main._progress("work", quiet=True, stages=((1.0, "never said"),)) as tick:
+    with _commands._progress("work", quiet=True, stages=((1.0, "never said"),)) as tick:
         tick(1.0)
     assert "never said" not in capsys.readouterr().err
 
