@@ -13,10 +13,10 @@ import itertools
 import os
 import tempfile
 from collections.abc import Mapping
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass, field
 from pathlib import Path
 from types import MappingProxyType
-from typing import Any, Literal
+from typing import Any
 
 import cv2
 import numpy as np
@@ -31,7 +31,6 @@ from scaffscan._sheet_colours import (
     TUBE_BGR,
     WHITE,
 )
-from scaffscan._validate import check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
@@ -49,187 +48,23 @@ from scaffscan.synth._scaffold import (
     stair_stringers,
     stair_treads,
 )
+from scaffscan.synth._sheet_canvas import (
+    _SHIFT,
+    AXES,
+    CAPTION_FONT_SCALE,
+    CAPTIONS,
+    MIN_BOARD_PX,
+    UInt8Array,
+    _Canvas,
+    _fx,
+)
+from scaffscan.synth._sheet_style import FONTS, Style
 from scaffscan.typing import FloatArray, RngLike
 
 __all__ = ["FONTS", "VIEWS", "Sheet", "Style", "ViewMap", "render_sheet", "write_sheet"]
 
 VIEWS = ("front", "side", "plan")
 """The views of a sheet."""
-
-UInt8Array = npt.NDArray[np.uint8]
-
-HATCH_PITCH = 8
-"""Monochrome hatch pitch, pixels along a row."""
-CROSS_HATCH_PITCH = 4
-MIN_BOARD_PX = 4.0
-"""Boards thinner than this on the sheet are drawn this thick (their top face kept), pixels."""
-FONT = cv2.FONT_HERSHEY_SIMPLEX
-DIM_FONT_SCALE = 0.9  # cap height about 20 px
-CAPTION_FONT_SCALE = 1.2
-_SHIFT = 4
-_ONE = 1 << _SHIFT
-# (horizontal axis, vertical axis) of each view, as design-frame axis indices
-AXES = {"front": (0, 2), "plan": (0, 1), "side": (1, 2)}
-CAPTIONS = {"front": "FRONT VIEW", "side": "SIDE VIEW", "plan": "PLAN VIEW"}
-
-
-FONTS = (
-    cv2.FONT_HERSHEY_SIMPLEX,
-    cv2.FONT_HERSHEY_DUPLEX,
-    cv2.FONT_HERSHEY_COMPLEX,
-    cv2.FONT_HERSHEY_TRIPLEX,
-    cv2.FONT_HERSHEY_PLAIN,
-    cv2.FONT_HERSHEY_SIMPLEX | cv2.FONT_ITALIC,
-    cv2.FONT_HERSHEY_COMPLEX_SMALL,
-)
-"""The fonts a :class:`Style` may draw its text in (OpenCV's Hershey fonts), the first the
-default; each scaled to the default's cap height."""
-_CHOICES: dict[str, tuple[Any, ...]] = {
-    "caption": ("below", "above", "beside", "absent"),
-    "projection": ("third", "first"),
-    "title": ("plain", "office"),
-    "tube": ("outline", "filled", "centre"),
-    "board": ("fill", "hatch", "outline"),
-    "dim_end": ("arrow", "tick", "dot"),
-    "dim_text": ("above", "below", "inside"),
-    "vertical_text": ("up", "down"),
-}
-
-
-@dataclass(frozen=True)
-class Style:
-    """How a sheet is drawn: independent choices, each a field; the defaults are the
-    project's own sheets (:func:`render_sheet` without a style draws exactly these).
-
-    Attributes
-    ----------
-    caption : {"below", "above", "beside", "absent"}
-        Each view's caption (``FRONT VIEW``): centred under the view, at its top left above it,
-        right of it at its top, or none.
-    separate : bool
-        One image per view instead of one sheet.
-    projection : {"third", "first"}
-        A sheet's layout: third angle (plan above the front view, side view right of it) or
-        first angle (plan below, side view left).
-    title : {"plain", "office"}
-        The title block: the project's (``SCALE 4 mm/px``) or an office's (``SCALE 1:50``, a
-        drawing number, a revision; no pixel scale).
-    border, grid, notes, north_arrow : bool
-        A frame round the sheet; grid lines with bubbles (``1 2 3`` over the front view's
-        columns, ``A B`` at the plan's lines); a block of general notes; a north arrow beside
-        the plan.
-    tube : {"outline", "filled", "centre"}
-        Tubes as the outlines of their real width, as filled bars, or as single centre lines
-        (a tube seen end on: a circle, a disc, a circle).
-    board : {"fill", "hatch", "outline"}
-        Boards filled (monochrome: hatched), hatched in their colour, or outlined only.
-    dim_end : {"arrow", "tick", "dot"}
-        The ends of the dimension lines.
-    dim_text : {"above", "below", "inside"}
-        A dimension's number above its line (left of a vertical one), below it (right) or in a
-        break of the line.
-    vertical_text : {"up", "down"}
-        Vertical numbers read upwards (rotated counter-clockwise) or downwards.
-    font : int
-        One of :data:`FONTS`.
-    colour : bool
-        The palette (tubes blue, platforms yellow, ...) or black only.
-    line_px : int
-        Line weight of the tubes, pixels (1 to 3).
-    mm_per_px : float
-        Scale, millimetres per pixel (0.5 to 50).
-    skew_deg, blur_px, jpeg_quality, noise
-        Degradations as from a scanned print (see :func:`render_sheet`).
-    drawing_number : str
-        The office title block's drawing number.
-    """
-
-    caption: Literal["below", "above", "beside", "absent"] = "below"
-    separate: bool = False
-    projection: Literal["third", "first"] = "third"
-    title: Literal["plain", "office"] = "plain"
-    border: bool = False
-    grid: bool = False
-    notes: bool = False
-    north_arrow: bool = False
-    tube: Literal["outline", "filled", "centre"] = "outline"
-    board: Literal["fill", "hatch", "outline"] = "fill"
-    dim_end: Literal["arrow", "tick", "dot"] = "arrow"
-    dim_text: Literal["above", "below", "inside"] = "above"
-    vertical_text: Literal["up", "down"] = "up"
-    font: int = cv2.FONT_HERSHEY_SIMPLEX
-    colour: bool = True
-    line_px: int = 1
-    mm_per_px: float = 4.0
-    skew_deg: float = 0.0
-    blur_px: float = 0.0
-    jpeg_quality: int | None = None
-    noise: float = 0.0
-    drawing_number: str = "SC-0417"
-
-    def __post_init__(self) -> None:
-        for name, allowed in _CHOICES.items():
-            if getattr(self, name) not in allowed:
-                raise InvalidInputError(
-                    f"style {name} must be one of {', '.join(map(str, allowed))}; "
-                    f"got {getattr(self, name)!r}"
-                )
-        if self.font not in FONTS:
-            raise InvalidInputError(f"style font must be one of {FONTS}; got {self.font!r}")
-        check_range(self.mm_per_px, name="mm_per_px", low=0.5, high=50.0)
-        lp = self.line_px
-        if isinstance(lp, bool) or int(lp) != lp or not 1 <= lp <= 3:
-            raise InvalidInputError(f"line_px must be an integer from 1 to 3; got {lp!r}")
-        if self.jpeg_quality is not None:
-            check_range(self.jpeg_quality, name="jpeg_quality", low=10, high=100)
-        check_range(self.blur_px, name="blur_px", low=0.0, high=10.0)
-        check_range(self.skew_deg, name="skew_deg", low=-10.0, high=10.0)
-        check_range(self.noise, name="noise", low=0.0, high=0.2)
-
-    @classmethod
-    def random(cls, rng: RngLike = None, *, degrade: bool = True) -> Style:
-        """A style with every choice drawn at random (each independently, uniformly among its
-        options; 2 to 10 mm per pixel; with ``degrade``, half the styles as a scanned print:
-        skew up to 1°, blur up to 1 px, JPEG 60-95, speckle up to 0.1 %)."""
-        gen = np.random.default_rng(rng)
-
-        def pick(options: tuple[Any, ...]) -> Any:
-            return options[int(gen.integers(len(options)))]
-
-        kw: dict[str, Any] = {name: pick(opts) for name, opts in _CHOICES.items()}
-        kw.update(
-            separate=bool(gen.random() < 0.5),
-            border=bool(gen.random() < 0.5),
-            grid=bool(gen.random() < 0.5),
-            notes=bool(gen.random() < 0.5),
-            north_arrow=bool(gen.random() < 0.5),
-            font=pick(FONTS),
-            colour=bool(gen.random() < 0.7),
-            line_px=int(gen.integers(1, 3)),
-            mm_per_px=float(np.round(gen.uniform(2.0, 10.0), 1)),
-            drawing_number=f"SC-{int(gen.integers(100, 10000)):04d}",
-        )
-        if degrade and gen.random() < 0.5:
-            kw.update(
-                skew_deg=float(np.round(gen.uniform(-1.0, 1.0), 2)),
-                blur_px=float(np.round(gen.uniform(0.0, 1.0), 2)),
-                jpeg_quality=int(gen.integers(60, 96)),
-                noise=float(np.round(gen.uniform(0.0, 0.001), 5)),
-            )
-        return cls(**kw)
-
-    def to_dict(self) -> dict[str, Any]:
-        """The style's fields (JSON-ready)."""
-        return asdict(self)
-
-    def changed(self) -> dict[str, Any]:
-        """The fields that differ from the default style."""
-        base = Style()
-        return {
-            f.name: getattr(self, f.name)
-            for f in fields(self)
-            if getattr(self, f.name) != getattr(base, f.name)
-        }
 
 
 @dataclass(frozen=True)
@@ -379,170 +214,6 @@ def _bounds(prims: list[_Prim]) -> tuple[float, float, float, float]:
 
 
 # --- drawing ------------------------------------------------------------------------------------
-
-
-def _fx(p: FloatArray) -> npt.NDArray[np.int32]:
-    """Pixel coordinates (n, 2) to OpenCV fixed point."""
-    return np.asarray(np.round(np.asarray(p) * _ONE), dtype=np.int32).reshape(-1, 2)
-
-
-class _Canvas:
-    def __init__(self, h: int, w: int, colour: bool, line_px: int, s: float,
-                 style: Style | None = None) -> None:  # fmt: skip
-        self.img = np.full((h, w, 3), 255, np.uint8)
-        self.s = s
-        self.colour = colour
-        self.line_px = line_px
-        self.style = Style() if style is None else style
-        self.font = self.style.font
-        # the font scaled to the default font's cap height
-        ref = cv2.getTextSize("0", FONT, 1.0, 2)[0][1]
-        own = cv2.getTextSize("0", self.font, 1.0, 2)[0][1]
-        self.font_factor = 1.0 if self.font == FONT else ref / max(own, 1)
-
-    def c(self, bgr: tuple[int, int, int]) -> tuple[int, int, int]:
-        return bgr if self.colour else BLACK
-
-    def polygon(self, poly_px: FloatArray, bgr: tuple[int, int, int], hatch: str = "") -> None:
-        if self.colour or not hatch:
-            cv2.fillConvexPoly(self.img, _fx(poly_px), self.c(bgr), cv2.LINE_8, _SHIFT)
-            return
-        self.hatched(poly_px, BLACK, hatch)
-
-    def hatched(self, poly_px: FloatArray, bgr: tuple[int, int, int], hatch: str) -> None:
-        """A polygon hatched (``"45"``, or ``"cross"``) in ``bgr`` and outlined."""
-        h, w = self.img.shape[:2]
-        u0, v0 = np.floor(poly_px.min(axis=0)).astype(int) - 1
-        u1, v1 = np.ceil(poly_px.max(axis=0)).astype(int) + 2
-        u0, v0, u1, v1 = max(u0, 0), max(v0, 0), min(u1, w), min(v1, h)
-        if u1 <= u0 or v1 <= v0:
-            return
-        m = np.zeros((v1 - v0, u1 - u0), np.uint8)
-        cv2.fillConvexPoly(m, _fx(poly_px - [u0, v0]), 1, cv2.LINE_8, _SHIFT)
-        vv, uu = np.mgrid[v0:v1, u0:u1]
-        if hatch == "cross":
-            pat = ((uu + vv) % CROSS_HATCH_PITCH == 0) | ((uu - vv) % CROSS_HATCH_PITCH == 0)
-        else:
-            pat = (uu + vv) % HATCH_PITCH == 0
-        sub = self.img[v0:v1, u0:u1]
-        sub[(m > 0) & pat] = bgr
-        cv2.polylines(self.img, [_fx(poly_px)], True, bgr, 1, cv2.LINE_8, _SHIFT)
-
-    def outline(self, poly_px: FloatArray, bgr: tuple[int, int, int]) -> None:
-        cv2.polylines(self.img, [_fx(poly_px)], True, bgr, self.line_px, cv2.LINE_8, _SHIFT)
-
-    def tube(self, a: FloatArray, b: FloatArray, r: float, bgr: tuple[int, int, int],
-             dashed: bool = False) -> None:  # fmt: skip
-        d = b - a
-        n = float(np.linalg.norm(d))
-        col = self.c(bgr)
-        kind = self.style.tube
-        if n < 0.5 * r:
-            thick = -1 if kind == "filled" else self.line_px
-            cv2.circle(self.img, tuple(_fx(a)[0]), round(r * _ONE), col, thick,
-                       cv2.LINE_8, _SHIFT)  # fmt: skip
-            return
-        e = np.array([-d[1], d[0]]) / n * r
-        if kind == "filled":
-            cv2.fillConvexPoly(self.img, _fx(np.array([a + e, b + e, b - e, a - e])), col,
-                               cv2.LINE_8, _SHIFT)  # fmt: skip
-            return
-        if kind == "centre":
-            edges = [(a, b)]
-        else:
-            edges = [(a + e, b + e), (a - e, b - e), (a + e, a - e), (b + e, b - e)]
-        for p, q in edges:
-            if dashed and not self.colour and float(np.linalg.norm(q - p)) > 4 * r:
-                m = int(np.linalg.norm(q - p) // 12)
-                ts = np.linspace(0, 1, 2 * m + 2)
-                for k in range(0, len(ts) - 1, 2):
-                    self._line(p + ts[k] * (q - p), p + ts[k + 1] * (q - p), col)
-            else:
-                self._line(p, q, col)
-
-    def _line(self, p: FloatArray, q: FloatArray, col: tuple[int, int, int], w: int = 0) -> None:
-        cv2.line(self.img, tuple(_fx(p)[0]), tuple(_fx(q)[0]), col, w or self.line_px,
-                 cv2.LINE_8, _SHIFT)  # fmt: skip
-
-    def text_size(self, txt: str, scale: float, thick: int = 2) -> tuple[int, int]:
-        """The (width, height) in pixels of a text's tile (as :meth:`text` draws it)."""
-        (tw, th), base = cv2.getTextSize(txt, self.font, scale * self.font_factor, thick)
-        return tw + 8, th + base + 8
-
-    def text(self, txt: str, centre: tuple[float, float], scale: float, rotate: bool = False,
-             thick: int = 2) -> None:  # fmt: skip
-        scale = scale * self.font_factor
-        (tw, th), base = cv2.getTextSize(txt, self.font, scale, thick)
-        pad = 4
-        tile = np.full((th + base + 2 * pad, tw + 2 * pad, 3), 255, np.uint8)
-        cv2.putText(tile, txt, (pad, pad + th), self.font, scale, BLACK, thick, cv2.LINE_AA)
-        if rotate:
-            turn = 1 if self.style.vertical_text == "up" else -1
-            tile = np.ascontiguousarray(np.rot90(tile, turn))
-        hh, ww = tile.shape[:2]
-        u0 = round(centre[0] - ww / 2)
-        v0 = round(centre[1] - hh / 2)
-        h, w = self.img.shape[:2]
-        if u0 < 0 or v0 < 0 or u0 + ww > w or v0 + hh > h:
-            return
-        region = self.img[v0 : v0 + hh, u0 : u0 + ww]
-        np.minimum(region, tile, out=region)
-
-    def text_left(self, txt: str, left: float, v: float, scale: float, thick: int = 2) -> None:
-        """A text whose tile starts at column ``left``, centred on row ``v``."""
-        ww, _ = self.text_size(txt, scale, thick)
-        self.text(txt, (left + ww / 2, v), scale, thick=thick)
-
-    def arrow(self, tip: FloatArray, back: FloatArray) -> None:
-        d = back - tip
-        d = d / np.linalg.norm(d)
-        e = np.array([-d[1], d[0]])
-        end = self.style.dim_end
-        if end == "tick":
-            t = 6 * (d + e) / np.sqrt(2)
-            self._line(tip - t, tip + t, BLACK, 2)
-            return
-        if end == "dot":
-            cv2.circle(self.img, tuple(_fx(tip)[0]), 4 * _ONE, BLACK, -1, cv2.LINE_8, _SHIFT)
-            return
-        tri = np.array([tip, tip + 14 * d + 4 * e, tip + 14 * d - 4 * e])
-        cv2.fillConvexPoly(self.img, _fx(tri), BLACK, cv2.LINE_8, _SHIFT)
-
-    def _dim_line(self, p: FloatArray, q: FloatArray, label: str, vertical: bool) -> None:
-        """The dimension line from ``p`` to ``q``, broken round its number where the number
-        is inside it."""
-        if self.style.dim_text != "inside":
-            self._line(p, q, BLACK, 1)
-            return
-        ww, hh = self.text_size(label, DIM_FONT_SCALE)
-        half = (hh if vertical else ww) / 2 + 2
-        mid = (p + q) / 2
-        d = (q - p) / max(float(np.linalg.norm(q - p)), 1e-9)
-        if float(np.linalg.norm(q - p)) <= 2 * half + 8:
-            self._line(p, q, BLACK, 1)
-            return
-        self._line(p, mid - half * d, BLACK, 1)
-        self._line(mid + half * d, q, BLACK, 1)
-
-    def dim_h(self, u1: float, u2: float, v: float, v_from: float, value_mm: float) -> None:
-        label = f"{value_mm:.0f}"
-        for u in (u1, u2):
-            self._line(np.array([u, v_from]), np.array([u, v + 10]), BLACK, 1)
-        self._dim_line(np.array([u1, v]), np.array([u2, v]), label, False)
-        self.arrow(np.array([u1, v]), np.array([u2, v]))
-        self.arrow(np.array([u2, v]), np.array([u1, v]))
-        off = {"above": -20, "below": 24, "inside": 0}[self.style.dim_text]
-        self.text(label, ((u1 + u2) / 2, v + off), DIM_FONT_SCALE)
-
-    def dim_v(self, v1: float, v2: float, u: float, u_from: float, value_mm: float) -> None:
-        label = f"{value_mm:.0f}"
-        for v in (v1, v2):
-            self._line(np.array([u_from, v]), np.array([u - 10, v]), BLACK, 1)
-        self._dim_line(np.array([u, v1]), np.array([u, v2]), label, True)
-        self.arrow(np.array([u, v1]), np.array([u, v2]))
-        self.arrow(np.array([u, v2]), np.array([u, v1]))
-        off = {"above": -22, "below": 24, "inside": 0}[self.style.dim_text]
-        self.text(label, (u + off, (v1 + v2) / 2), DIM_FONT_SCALE, rotate=True)
 
 
 def _groups(values: list[float], tol: float) -> list[float]:
