@@ -155,27 +155,48 @@ def test_fuzz_every_reader_a_minute(corpus: Path) -> None:
     assert _campaign(corpus, counts, seed=2) == []
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="lazrs 0.8.2 segfaults decompressing this damaged layered chunk (in-process); "
-    "a clean refusal needs lazrs's decompression in a child process",
-)
-def test_fuzz_layered_chunk_garbage_does_not_crash(tmp_path: Path) -> None:
+def _pf7_layer_garbage(tmp_path: Path) -> Path:
     """Found by benchmarks/bench_fuzz.py (input 24625 of laz): the seed of point format 7
-    (LAS 1.4, POINT14 + RGB14 layered) with 16 bytes of a layer set to 0xFF. The read runs in
-    a child process, so the segfault fails this test instead of killing pytest."""
-    import subprocess
-
+    (LAS 1.4, POINT14 + RGB14 layered) with 16 bytes of a layer set to 0xFF; lazrs 0.8.2
+    segfaults decoding it."""
     seeds = fuzz.seed_files(None, tmp_path / "seeds")
     (seed,) = [p for p in seeds["laz"] if p.name == "pf7.laz"]
     raw = bytearray(seed.read_bytes())
     raw[1099:1115] = b"\xff" * 16
     p = tmp_path / "crash.laz"
     p.write_bytes(bytes(raw))
-    code = (
-        "import sys\nfrom scaffscan.errors import InvalidInputError\n"
-        "from scaffscan.io import read_cloud\n"
-        "try:\n    read_cloud(sys.argv[1])\nexcept InvalidInputError:\n    pass\n"
+    return p
+
+
+def _read_in_a_child(code: str, path: Path) -> str:
+    """Run ``code`` on ``path`` in a fresh interpreter (a segfault fails the test, not pytest);
+    return what it printed."""
+    import subprocess
+
+    proc = subprocess.run(
+        [sys.executable, "-c", code, str(path)], capture_output=True, text=True, timeout=120
     )
-    proc = subprocess.run([sys.executable, "-c", code, str(p)], capture_output=True, timeout=120)
     assert proc.returncode == 0, f"the read ended with exit code {proc.returncode}"
+    assert proc.stderr == ""
+    return proc.stdout.strip()
+
+
+def test_fuzz_layered_chunk_garbage_does_not_crash(tmp_path: Path) -> None:
+    """lazrs's segfault kills its forked child, not the reader: the lazrs backend fails with
+    one line and the registry falls back to LASzip (in its own child), which reads the 40
+    points (the damaged layer gives some fields garbage values, as LASzip decodes them)."""
+    p = _pf7_layer_garbage(tmp_path)
+    lazrs_only = (
+        "import sys\nfrom pathlib import Path\nfrom scaffscan.io import _las\n"
+        "from scaffscan.io._common import LibraryFailure\np = Path(sys.argv[1])\n"
+        "try:\n    _las.read_las(p, sys.argv[1], p.stat().st_size)\n"
+        "except LibraryFailure as exc:\n    print(exc.fallback, exc)\n"
+    )
+    said = _read_in_a_child(lazrs_only, p)
+    crashed = "lazrs crashed decoding the points (SIGSEGV); the file is damaged, export it again"
+    assert said == f"True {p}: {crashed}"
+    registry = (
+        "import sys\nimport numpy as np\nfrom scaffscan.io import read_cloud\n"
+        "c = read_cloud(sys.argv[1])\nprint(len(c), bool(np.isfinite(c.xyz).all()))\n"
+    )
+    assert _read_in_a_child(registry, p) == "40 True"

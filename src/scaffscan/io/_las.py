@@ -1,7 +1,10 @@
 """LAS and LAZ (versions 1.0-1.4, point formats 0-10) through laspy; LAZ through lazrs, or the
-LASzip library (the ``laszip`` wheel, in a child process: it can segfault on damaged files) when
-lazrs fails on the compressed data. The format registry makes that choice: old LASzip point-wise
-files, with no chunk table, make lazrs panic.
+LASzip library (the ``laszip`` wheel, in a child process) when lazrs fails on the compressed
+data. The format registry makes that choice: old LASzip point-wise files, with no chunk table,
+make lazrs panic. Both libraries can segfault on damaged data, so neither decodes in the reading
+process: lazrs runs in a forked child that writes the points, chunk by chunk, into shared memory
+(``_isolated.forked_chunks``); its crash is a refusal of the file (after LASzip is tried), never
+the end of the reading process.
 
 Before laspy sees the file, its header is checked against the file's size: the header size and
 the offset to the points must lie in the file, and the VLR and EVLR chains are walked inside the
@@ -9,7 +12,7 @@ bytes that hold them, so a count no file could hold (a billion VLRs in a 1 kB fi
 looped over. A VLR count larger than the chain that fits is read as the chain that fits (the
 points are intact); counts of points are checked before anything is
 allocated. For LAZ the chunk table and each layered chunk's layer sizes are checked against the
-compressed bytes before lazrs reads a point: lazrs allocates from them, and aborts the process
+compressed bytes before lazrs reads a point (in its child): lazrs allocates from them, and aborts
 when they are garbage.
 
 Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
@@ -29,10 +32,13 @@ minimum, standard dimensions where the values fit and extra bytes for everything
 
 from __future__ import annotations
 
+import contextlib
 import io
 import json
 import math
 import struct
+from collections.abc import Iterator
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, BinaryIO, Literal
 
@@ -51,7 +57,7 @@ from scaffscan.io._common import (
     quiet_stderr,
     unique_names,
 )
-from scaffscan.io._isolated import laszip_decompressed
+from scaffscan.io._isolated import CAN_FORK, forked_chunks, laszip_decompressed
 
 if TYPE_CHECKING:
     from _typeshed import WriteableBuffer
@@ -83,7 +89,9 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
     """Check a LAS header's offsets and counts against the file's size, before laspy reads it.
 
     Reads only the header, the VLR headers and the EVLR headers; never loops more often than
-    the bytes that would hold the records allow.
+    the bytes that would hold the records allow. For LAZ, the LASzip VLR and the chunk table's
+    place and count are checked too (the table's entries and the layer sizes are checked by
+    the lazrs child, just before it decodes the points).
 
     Parameters
     ----------
@@ -105,6 +113,23 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
     InvalidInputError
         Not a LAS file, or a header size or point offset outside the file.
     """
+    return _check_header(f, size, label).patches
+
+
+@dataclass(frozen=True)
+class _Layout:
+    """Where a checked file's parts are: what :func:`check_las_header` found."""
+
+    patches: dict[int, bytes]
+    offset: int
+    """Byte offset of the points."""
+    record: bytes | None = None
+    """The LASzip VLR's data (compressed points only; None when there is none)."""
+    table: int | None = None
+    """Byte offset of the LAZ chunk table (chunked compressors only)."""
+
+
+def _check_header(f: BinaryIO, size: int, label: str) -> _Layout:
     f.seek(0)
     head = f.read(375)
     if head[:4] != b"LASF":
@@ -132,8 +157,9 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
     fit = _records_that_fit(f, header_size, offset, n_vlrs, head=_VLR_HEAD, at=20, fmt="<H")
     if fit < n_vlrs:
         patches[100] = struct.pack("<I", fit)
+    record = table = None
     if head[104] & 0x80:  # compressed points: the LAZ chunk table sizes lazrs' allocations
-        _check_chunk_table(f, label, header_size, offset, min(n_vlrs, fit), size)
+        record, table = _check_chunk_table(f, label, header_size, offset, min(n_vlrs, fit), size)
     if minor >= 4 and header_size >= 247:
         start, n_evlrs = struct.unpack_from("<QI", head, 235)
         fit = _records_that_fit(f, start, size, n_evlrs, head=_EVLR_HEAD, at=20, fmt="<Q")
@@ -142,30 +168,35 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
         if fit < n_evlrs:
             patches[243] = struct.pack("<I", fit)
     f.seek(0)
-    return patches
+    return _Layout(patches, offset, record, table)
 
 
 def _check_chunk_table(
     f: BinaryIO, label: str, header_size: int, offset: int, n_vlrs: int, size: int
-) -> None:
-    """Refuse a LAZ file whose chunk table or chunk headers ask for more bytes than it holds.
+) -> tuple[bytes | None, int | None]:
+    """Refuse a LAZ file whose LASzip VLR no library knows, or whose chunk table lies outside
+    the compressed points or counts more chunks than they hold; return the LASzip VLR's data
+    and the table's offset (None for a point-wise compressor, or when a part is missing:
+    laspy and the decompressor report that).
 
     lazrs sizes its allocations from the chunk count, from each chunk's byte count and, for the
     layered compression of LAS 1.4 (point formats 6-10), from the byte count of each layer in a
     chunk's header; it aborts the process (Rust's out-of-memory abort, not an exception) when
     they are garbage. So: the count is at most the compressed bytes (a chunk takes at least
-    one), the chunks add up to at most those bytes, and each chunk's layers to at most the chunk.
+    one), and, in the lazrs child (:func:`_check_chunk_entries`: the entries are arithmetic
+    coded), the chunks add up to at most those bytes and each chunk's layers to at most the
+    chunk.
     """
     record = _laszip_record(f, header_size, n_vlrs)
     if record is None:
-        return  # no LASzip VLR: laspy says so
+        return None, None  # no LASzip VLR: laspy says so
     _check_laszip_vlr(label, record)
     if struct.unpack_from("<H", record, 0)[0] not in (2, 3):
-        return  # point-wise: no chunk table
+        return record, None  # point-wise: no chunk table
     f.seek(offset)
     raw = f.read(8)
     if len(raw) < 8:
-        return  # laspy reports the truncation
+        return record, None  # the decompressor reports the truncation
     table = struct.unpack("<q", raw)[0]
     if table == -1:  # written to a stream: the table's offset is in the last 8 bytes
         f.seek(max(size - 8, 0))
@@ -184,9 +215,16 @@ def _check_chunk_table(
             f"{label}: the LAZ chunk table declares {n_chunks} chunks but only {room} bytes of "
             "compressed points precede it; the file is damaged, export it again"
         )
-    # the entries are arithmetic-coded: lazrs decodes them (n_chunks bounds what it allocates)
+    return record, table
+
+
+def _check_chunk_entries(f: BinaryIO, label: str, offset: int, record: bytes, table: int) -> None:
+    """Refuse a chunk table whose entries add up to more than the compressed bytes, or a
+    layered chunk whose layers do not fit in it. lazrs decodes the entries: run it where a
+    crash is contained (the lazrs child)."""
     import lazrs
 
+    room = table - offset - 8
     f.seek(offset)
     with library_errors(label, "LAZ chunk table", fallback=False):
         entries = [(int(c), int(b)) for c, b in lazrs.read_chunk_table(f, lazrs.LazVlr(record))]
@@ -324,33 +362,91 @@ def _records_that_fit(
 def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -> PointCloud:
     """Read a LAS or LAZ file (see the module docstring for the field map).
 
-    ``backend`` decompresses LAZ points: ``"lazrs"`` in this process, ``"laszip"`` in a child
-    process (LASzip can segfault on damaged files). A failure of that library (its error, a
+    ``backend`` decompresses LAZ points: ``"lazrs"`` in a forked child writing into shared
+    memory (:func:`~scaffscan.io._isolated.forked_chunks`), ``"laszip"`` in a child process
+    (both libraries can crash on damaged files). A failure of that library (its error, a
     panic, a crash) raises :class:`~scaffscan.io._common.LibraryFailure`, so the registry can
     try the other.
     """
     with open(path, "rb") as raw:
-        patches = check_las_header(raw, size, label)
+        layout = _check_header(raw, size, label)
         compressed = _peek(raw, 104, 1)[0] & 0x80 != 0
         if not (compressed and backend == "laszip"):
             stream: BinaryIO = raw
-            if patches:
-                stream = io.BufferedReader(_Patched(raw, patches))
+            if layout.patches:
+                stream = io.BufferedReader(_Patched(raw, layout.patches))
             what = f"LAZ points ({backend})" if compressed else "LAS file"
+            # with no LASzip VLR laspy refuses the file before lazrs runs: no child is needed
+            child = (path, layout) if compressed and layout.record is not None else None
             # a library's error on compressed points may be that library's limit: the registry
             # tries the other backend; on an uncompressed file no other reader would do better
             try:  # lazrs prints a panic's message and backtrace on fd 2: the error says it once
                 with quiet_stderr(), library_errors(label, what, fallback=compressed):
-                    return _read_points(stream, label, size)
+                    return _read_points(stream, label, size, lazrs_child=child)
             except LibraryFailure as exc:
-                exc.fallback = compressed and _laszip_may_help(exc.__cause__)
+                if exc.__cause__ is not None:  # raised here, not sent by the lazrs child
+                    exc.fallback = compressed and _laszip_may_help(exc.__cause__)
                 raise
     with (
-        laszip_decompressed(path, label, size, patches) as plain,
+        laszip_decompressed(path, label, size, layout.patches) as plain,
         open(plain, "rb") as copy,
         library_errors(label, "LAZ points (laszip)"),
     ):
         return _read_points(copy, label, plain.stat().st_size)
+
+
+@contextlib.contextmanager
+def _lazrs_chunks(
+    path: Path, layout: _Layout, label: str, header: Any, n: int
+) -> Iterator[Iterator[Any]]:
+    """The points of a LAZ file as laspy point records of at most ``_CHUNK`` points, decoded by
+    lazrs in a forked child (:func:`~scaffscan.io._isolated.forked_chunks`), which first checks
+    the chunk table's entries and the layer sizes (lazrs decodes them too)."""
+    import lazrs
+
+    record, pf = layout.record, header.point_format
+    if record is None:  # pragma: no cover - the caller checks
+        raise InvalidInputError(f"{label}: the LAZ file has no LASzip VLR")
+    n_items = struct.unpack_from("<H", record, 32)[0]
+    item_bytes = sum(struct.unpack_from("<H", record, 36 + 6 * k)[0] for k in range(n_items))
+    if item_bytes != pf.size:
+        raise InvalidInputError(
+            f"{label}: the LASzip VLR's items make points of {item_bytes} bytes but the header "
+            f"says {pf.size}; the file is damaged, export it again"
+        )
+    per_chunk = min(n, _CHUNK)
+
+    def produce(next_slot: Any, filled: Any) -> None:  # runs in the child
+        with open(path, "rb") as f:
+            if layout.table is not None:
+                _check_chunk_entries(f, label, layout.offset, record, layout.table)
+            f.seek(layout.offset)
+            try:
+                with library_errors(label, "LAZ points (lazrs)"):
+                    selection = lazrs.DecompressionSelection(lazrs.SELECTIVE_DECOMPRESS_ALL)
+                    decoder = lazrs.LasZipDecompressor(f, record, selection)
+                    left = n
+                    while left > 0:
+                        m = min(left, _CHUNK)
+                        slot = next_slot()
+                        decoder.decompress_many(slot[: m * item_bytes])
+                        filled(m * item_bytes)
+                        left -= m
+            except LibraryFailure as exc:
+                exc.fallback = _laszip_may_help(exc.__cause__)
+                raise
+
+    n_chunks = -(-n // _CHUNK) if n else 0
+    scales, offsets = header.scales, header.offsets
+    with forked_chunks(
+        produce, slot_bytes=per_chunk * item_bytes, n_chunks=n_chunks, label=label, library="lazrs"
+    ) as views:
+        yield (
+            laspy.ScaleAwarePointRecord(
+                laspy.PackedPointRecord.from_buffer(v, pf).array, pf, scales, offsets
+            )
+            for v in views
+        )
 
 
 def _laszip_may_help(cause: BaseException | None) -> bool:
@@ -413,8 +509,15 @@ class _Patched(io.RawIOBase):
         return n
 
 
-def _read_points(stream: BinaryIO, label: str, size: int) -> PointCloud:
-    with laspy.open(stream, closefd=False, laz_backend=laspy.LazBackend.Lazrs) as reader:
+def _read_points(
+    stream: BinaryIO, label: str, size: int, *, lazrs_child: tuple[Path, _Layout] | None = None
+) -> PointCloud:
+    """The points of an open LAS / LAZ; a LAZ's decoded by lazrs in a forked child when
+    ``lazrs_child`` (the path and its checked layout) is given and the platform can fork."""
+    with (
+        laspy.open(stream, closefd=False, laz_backend=laspy.LazBackend.Lazrs) as reader,
+        contextlib.ExitStack() as stack,
+    ):
         header = reader.header
         n = int(header.point_count)
         scales = np.asarray(header.scales, dtype=np.float64)
@@ -450,8 +553,17 @@ def _read_points(stream: BinaryIO, label: str, size: int) -> PointCloud:
         xyz = np.empty((n, 3), dtype=np.float64)
         out: dict[str, npt.NDArray[Any]] = {}
         rgb16 = np.empty((n, 3), dtype=np.uint16) if has_rgb else None
+        chunks: Iterator[Any] = reader.chunk_iterator(_CHUNK)
+        if lazrs_child is not None and header.are_points_compressed:
+            path, layout = lazrs_child
+            if CAN_FORK:
+                chunks = stack.enter_context(_lazrs_chunks(path, layout, label, header, n))
+            elif layout.record is not None and layout.table is not None:
+                # no fork (Windows): checked and decoded in this process
+                _check_chunk_entries(stream, label, layout.offset, layout.record, layout.table)
+                stream.seek(layout.offset)  # where laspy left it, for lazrs to start from
         pos = 0
-        for chunk in reader.chunk_iterator(_CHUNK):
+        for chunk in chunks:
             m = len(chunk)
             if pos + m > n:
                 break
