@@ -20,6 +20,7 @@ Two ways, one for each library:
 from __future__ import annotations
 
 import contextlib
+import faulthandler
 import json
 import mmap
 import os
@@ -188,6 +189,7 @@ def _child(
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, 1)  # a panic's message and backtrace: the error says it once
         os.dup2(null, 2)
+        faulthandler.disable()  # its dump of a crash goes to a copy of fd 2 (pytest's, -X ...)
         view = memoryview(shared)
         current = [0]
 
