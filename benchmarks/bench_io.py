@@ -1,15 +1,22 @@
-"""Benchmark: read a 10 M point LAS and binary PLY; peak memory of the chunked LAS read.
+"""Benchmark: read a 10 M point LAS, LAZ and binary PLY; peak memory of the chunked LAS / LAZ
+read.
 
-Writes ``benchmarks/results/bench_io.json`` and prints one summary line. Run it as
-``python benchmarks/bench_io.py [--points N]``. The LAS memory figure is measured in a fresh
-child process (a process's peak only grows), as the peak RSS increase over the process before the
-read (``VmHWM`` - ``VmRSS`` from /proc), compared with the size of the returned xyz array.
+Writes ``benchmarks/results/bench_io.json`` and ``bench_io.md`` (or ``--out STEM``) and prints
+one summary line. Run it as ``python benchmarks/bench_io.py [--points N] [--formats las,laz,ply]
+[--repeats R] [--out STEM]``. Each time is the best of ``R`` reads with :func:`read_cloud`, the
+load average beside it. The memory figures are measured in a fresh child process (a process's
+peak only grows), as the peak RSS increase over the process before the read (``VmHWM`` -
+``VmRSS`` from /proc), compared with the size of the returned xyz array; a LAZ's points are
+decoded by lazrs in a forked child of the reader, whose pages are not in that figure (it holds
+two chunks of raw records, shared with the reader).
 """
 
 from __future__ import annotations
 
 import argparse
+import datetime
 import json
+import os
 import resource
 import subprocess
 import sys
@@ -23,7 +30,9 @@ from scaffscan.cloud import PointCloud
 from scaffscan.io import read_cloud, write_cloud
 
 TARGET_S = {"las": 3.0, "ply": 2.0}
-RESULTS = Path(__file__).resolve().parent / "results" / "bench_io.json"
+HERE = Path(__file__).resolve().parent
+RESULTS = HERE / "results"
+FORMATS = ("las", "laz", "ply")
 
 
 def scaffold_like(n: int, *, rng: int = 0) -> PointCloud:
@@ -81,48 +90,95 @@ def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__)
     ap.add_argument("--points", type=int, default=10_000_000)
     ap.add_argument("--repeats", type=int, default=3)
+    ap.add_argument("--formats", default=",".join(FORMATS), help="comma-separated: las,laz,ply")
+    ap.add_argument("--out", default="bench_io", help="results file stem")
     ap.add_argument("--child-memory", help=argparse.SUPPRESS)
     args = ap.parse_args()
     if args.child_memory:
         _child_memory(args.child_memory)
         return
+    sys.path.insert(0, str(HERE))
+    from _provenance import command_line, machine, report_header, src_state
+
+    formats = [f for f in args.formats.split(",") if f]
     n = args.points
+    mem: dict[str, dict[str, int]] = {}
+    times: dict[str, float] = {}
+    loads: dict[str, float] = {}
     with tempfile.TemporaryDirectory() as tmp:
         cloud = scaffold_like(n)
-        paths = {"las": Path(tmp) / "scan.las", "ply": Path(tmp) / "scan.ply"}
+        paths = {fmt: Path(tmp) / f"scan.{fmt}" for fmt in formats}
         sizes = {}
         for fmt, p in paths.items():
             write_cloud(cloud, p)
             sizes[fmt] = p.stat().st_size
         del cloud
-        child = subprocess.run(
-            [sys.executable, __file__, "--child-memory", str(paths["las"])],
-            capture_output=True,
-            text=True,
-            check=True,
-        )
-        mem = json.loads(child.stdout)
-        times = {fmt: _best_of(p, args.repeats) for fmt, p in paths.items()}
+        for fmt in ("las", "laz"):
+            if fmt in paths:
+                child = subprocess.run(
+                    [sys.executable, __file__, "--child-memory", str(paths[fmt])],
+                    capture_output=True,
+                    text=True,
+                    check=True,
+                )
+                mem[fmt] = json.loads(child.stdout)
+        for fmt, p in paths.items():
+            times[fmt] = _best_of(p, args.repeats)
+            loads[fmt] = os.getloadavg()[0]
     peak = _peak_rss_bytes()
+    command = command_line("bench_io.py", sys.argv[1:])
     result = {
+        "command": command,
+        "machine": machine(),
+        "date": datetime.date.today().isoformat(),
+        "source": src_state(),
         "points": n,
+        "repeats": args.repeats,
         "read_s": times,
-        "target_s": TARGET_S,
+        "load_1min": loads,
+        "target_s": {f: t for f, t in TARGET_S.items() if f in times},
         "file_bytes": sizes,
         "peak_rss_bytes": peak,
-        "las_read_rss_delta_bytes": mem["delta"],
-        "las_xyz_bytes": mem["xyz"],
-        "las_read_rss_over_xyz": mem["delta"] / mem["xyz"],
-        "cpu_count": __import__("os").cpu_count(),
+        "read_rss_delta_bytes": {f: m["delta"] for f, m in mem.items()},
+        "xyz_bytes": {f: m["xyz"] for f, m in mem.items()},
+        "read_rss_over_xyz": {f: m["delta"] / m["xyz"] for f, m in mem.items()},
+        "cpu_count": os.cpu_count(),
     }
-    RESULTS.parent.mkdir(parents=True, exist_ok=True)
-    RESULTS.write_text(json.dumps(result, indent=2) + "\n")
+    RESULTS.mkdir(parents=True, exist_ok=True)
+    (RESULTS / f"{args.out}.json").write_text(json.dumps(result, indent=2) + "\n")
     m = f"{n / 1e6:g}M"
+    rows = [
+        f"| {f} | {sizes[f] / 1e6:.0f} | {times[f]:.2f} | {loads[f]:.1f} | "
+        + (f"{TARGET_S[f]:g}" if f in TARGET_S else "—")
+        + " | "
+        + (
+            f"{mem[f]['delta'] / 1e9:.2f} ({mem[f]['delta'] / mem[f]['xyz']:.2f}x xyz)"
+            if f in mem
+            else "—"
+        )
+        + " |"
+        for f in times
+    ]
+    about = (
+        f"Best of {args.repeats} reads with `read_cloud` of {m} points on scaffold tubes at "
+        "site-grid offsets, as scaffscan writes them; the load average (1 min) after each "
+        "format's reads. The machine is shared: times under load are not targets met."
+    )
+    (RESULTS / f"{args.out}.md").write_text(
+        report_header("Reader speed", about, command=command)
+        + "| format | MB | read s | load | target s | read RSS growth, GB |\n"
+        + "| --- | ---: | ---: | ---: | ---: | ---: |\n"
+        + "\n".join(rows)
+        + "\n"
+    )
     print(
-        f"bench_io: las {m} read {times['las']:.2f} s (target <= {TARGET_S['las']:g} s), "
-        f"ply {m} read {times['ply']:.2f} s (target <= {TARGET_S['ply']:g} s), "
-        f"peak {peak / 1e9:.1f} GB; LAS read RSS +{mem['delta'] / 1e9:.2f} GB "
-        f"= {mem['delta'] / mem['xyz']:.2f}x its xyz ({mem['xyz'] / 1e9:.2f} GB)"
+        f"bench_io: {m} points, "
+        + ", ".join(f"{f} read {t:.2f} s (load {loads[f]:.1f})" for f, t in times.items())
+        + f"; peak {peak / 1e9:.1f} GB; "
+        + ", ".join(
+            f"{f} read RSS +{v['delta'] / 1e9:.2f} GB = {v['delta'] / v['xyz']:.2f}x its xyz"
+            for f, v in mem.items()
+        )
     )
 
 

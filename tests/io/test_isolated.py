@@ -1,13 +1,14 @@
-"""Decoding in a forked child: chunks come back in order through two slots of shared memory;
-a crash, an abort, a stall, a refusal or a library's error comes back as one exception, and
-the child never outlives the block."""
+"""Decoding in a forked helper: chunks come back in order through two slots of shared memory;
+a crash, an abort, a stall, a refusal or a library's error comes back as one exception; a
+helper that ended its request cleanly serves the next one, any other is killed and reaped."""
 
 from __future__ import annotations
 
 import os
 import signal
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
+from functools import partial
 from pathlib import Path
 
 import numpy as np
@@ -25,6 +26,15 @@ Slot = Callable[[], memoryview]
 Filled = Callable[[int], None]
 
 
+@pytest.fixture(autouse=True)
+def _fresh_helpers() -> Iterator[None]:
+    """Each test forks its own helper (after this module is imported: producers are pickled
+    by reference) and leaves none behind."""
+    _isolated.stop_helpers()
+    yield
+    _isolated.stop_helpers()
+
+
 def _no_child_left() -> bool:
     """Whether this process has no child, running or a zombie, left to reap."""
     try:
@@ -32,6 +42,10 @@ def _no_child_left() -> bool:
     except ChildProcessError:
         return True
     return False
+
+
+def _idle_pids() -> list[int]:
+    return [h.pid for h in _isolated._IDLE]
 
 
 def _chunks(produce: object, n_chunks: int, slot_bytes: int = 16) -> list[bytes]:
@@ -45,29 +59,29 @@ def _chunks(produce: object, n_chunks: int, slot_bytes: int = 16) -> list[bytes]
         return [bytes(v) for v in views]
 
 
-def test_chunks_come_back_in_order() -> None:
+def _write_all(next_slot: Slot, filled: Filled, *, data: list[bytes]) -> None:
+    for chunk in data:
+        slot = next_slot()
+        slot[: len(chunk)] = chunk
+        filled(len(chunk))
+
+
+def test_chunks_come_back_in_order_and_the_helper_serves_again() -> None:
     rng = np.random.default_rng(7)
-    data = [
-        rng.integers(0, 256, int(rng.integers(1, 17)), dtype=np.uint8).tobytes() for _ in range(9)
-    ]
+    data = [bytes(rng.integers(0, 256, int(rng.integers(1, 17)), dtype=np.uint8)) for _ in range(9)]
+    assert _chunks(partial(_write_all, data=data), len(data)) == data
+    (pid,) = _idle_pids()
+    assert _chunks(partial(_write_all, data=data[:1]), 1) == data[:1]
+    assert _idle_pids() == [pid]  # the same helper, not a new fork
 
-    def produce(next_slot: Slot, filled: Filled) -> None:
-        for chunk in data:
-            slot = next_slot()
-            slot[: len(chunk)] = chunk
-            filled(len(chunk))
 
-    assert _chunks(produce, len(data)) == data
-    assert _no_child_left()
+def _note(next_slot: Slot, filled: Filled, *, seen: list[int]) -> None:
+    seen.append(1)  # in the helper: the reader's list stays empty
 
 
 def test_a_check_without_chunks() -> None:
     seen: list[int] = []
-
-    def produce(next_slot: Slot, filled: Filled) -> None:
-        seen.append(1)  # in the child: the parent's list stays empty
-
-    assert _chunks(produce, 0) == []
+    assert _chunks(partial(_note, seen=seen), 0) == []
     assert seen == []
 
 
@@ -90,7 +104,9 @@ def test_a_signal_death_is_a_library_failure(produce: object, name: str) -> None
         f"scan.laz: toy crashed decoding the points ({name}); the file is damaged, export it again"
     )
     assert info.value.fallback  # the other library may read what this one crashed on
+    assert _idle_pids() == []
     assert _no_child_left()
+    assert _chunks(partial(_write_all, data=[b"ok"]), 1) == [b"ok"]  # a new helper
 
 
 def _refuse(next_slot: Slot, filled: Filled) -> None:
@@ -105,50 +121,116 @@ def _raise(next_slot: Slot, filled: Filled) -> None:
     raise KeyError("slot")
 
 
+def _fail_after(next_slot: Slot, filled: Filled, *, k: int) -> None:
+    for _ in range(k):
+        next_slot()[:1] = b"z"
+        filled(1)
+    raise LibraryFailure("scan.laz: cannot read the LAZ points (lazrs) (IoError)", fallback=False)
+
+
 def test_errors_come_back_as_they_were_raised() -> None:
     with pytest.raises(InvalidInputError, match="declares layers of 9 bytes") as refused:
         _chunks(_refuse, 2)
     assert not isinstance(refused.value, LibraryFailure)  # scaffscan's check: no fallback
+    (pid,) = _idle_pids()  # an error ends the request cleanly: the helper serves again
     with pytest.raises(LibraryFailure, match=r"\(IoError\)$") as failed:
         _chunks(_fail, 2)
     assert failed.value.fallback is False
     with pytest.raises(LibraryFailure, match=r"cannot decode the points \(toy: 'slot'\)"):
         _chunks(_raise, 2)
-    assert _no_child_left()
+    assert _idle_pids() == [pid]
+
+
+def test_slots_given_back_before_an_error_are_skipped() -> None:
+    """An error after slots were given back leaves them unread; the next request must not
+    take them for its own."""
+    with pytest.raises(LibraryFailure, match="IoError"):
+        _chunks(partial(_fail_after, k=4), 9)
+    data = [bytes([k]) * 3 for k in range(6)]
+    assert _chunks(partial(_write_all, data=data), 6) == data
+
+
+def _stall(next_slot: Slot, filled: Filled) -> None:
+    time.sleep(60)
 
 
 def test_a_stall_is_stopped(monkeypatch: pytest.MonkeyPatch) -> None:
-    def stall(next_slot: Slot, filled: Filled) -> None:
-        time.sleep(60)
-
     monkeypatch.setattr(_isolated, "STALL_S", 0.5)
     t0 = time.monotonic()
     with pytest.raises(LibraryFailure, match=r"toy took over 0.5 s on one chunk"):
-        _chunks(stall, 1)
-    assert time.monotonic() - t0 < 30  # not the child's 60 s
+        _chunks(_stall, 1)
+    assert time.monotonic() - t0 < 30  # not the helper's 60 s
+    assert _idle_pids() == []
     assert _no_child_left()
 
 
-def test_leaving_early_stops_the_child() -> None:
-    def forever(next_slot: Slot, filled: Filled) -> None:
-        while True:
-            next_slot()[:1] = b"y"
-            filled(1)
+def _forever(next_slot: Slot, filled: Filled) -> None:
+    while True:
+        next_slot()[:1] = b"y"
+        filled(1)
 
+
+def test_leaving_early_stops_the_helper() -> None:
     with _isolated.forked_chunks(
-        forever, slot_bytes=4, n_chunks=10**6, label="scan.laz", library="toy"
+        _forever, slot_bytes=4, n_chunks=10**6, label="scan.laz", library="toy"
     ) as views:
         assert bytes(next(iter(views))) == b"y"
+    assert _idle_pids() == []
     assert _no_child_left()
 
 
-def test_child_output_stays_off_the_terminal(capfd: pytest.CaptureFixture[str]) -> None:
-    def noisy(next_slot: Slot, filled: Filled) -> None:
-        os.write(1, b"debug\n")
-        os.write(2, b"thread panicked at src/las/point6.rs\n")
+def test_a_large_reader_keeps_no_helper(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A helper pins the pages the reader had when it forked: above the bound, none is kept."""
+    monkeypatch.setattr(_isolated, "KEEP_BELOW_BYTES", 1)
+    assert _chunks(partial(_write_all, data=[b"a"]), 1) == [b"a"]
+    assert _idle_pids() == []
+    assert _no_child_left()
 
-    assert _chunks(noisy, 0) == []
+
+def _noisy(next_slot: Slot, filled: Filled) -> None:
+    os.write(1, b"debug\n")
+    os.write(2, b"thread panicked at src/las/point6.rs\n")
+
+
+def test_helper_output_stays_off_the_terminal(capfd: pytest.CaptureFixture[str]) -> None:
+    assert _chunks(_noisy, 0) == []
     assert capfd.readouterr() == ("", "")
+
+
+def _holds_fd(next_slot: Slot, filled: Filled, *, fd: int) -> None:
+    try:
+        os.fstat(fd)
+    except OSError:
+        return
+    raise KeyError(f"fd {fd} is open")
+
+
+def test_the_reader_s_files_are_not_held_by_the_helper(tmp_path: Path) -> None:
+    """A pipe the reader holds (a watchdog's) must reach end of file when the reader dies:
+    the helper closes every descriptor but its own."""
+    r, w = os.pipe()
+    try:
+        assert _chunks(partial(_holds_fd, fd=w), 0) == []
+    finally:
+        os.close(r)
+        os.close(w)
+
+
+def test_a_forked_child_of_the_reader_forks_its_own_helper() -> None:
+    assert _chunks(partial(_write_all, data=[b"p"]), 1) == [b"p"]
+    (pid,) = _idle_pids()
+    r, w = os.pipe()
+    child = os.fork()
+    if child == 0:  # pragma: no cover - the forked child
+        ok = _idle_pids() == [] and _chunks(partial(_write_all, data=[b"c"]), 1) == [b"c"]
+        os.write(w, b"1" if ok and _idle_pids() != [pid] else b"0")
+        os._exit(0)
+    os.close(w)
+    said = os.read(r, 1)
+    os.close(r)
+    os.waitpid(child, 0)
+    assert said == b"1"
+    assert _idle_pids() == [pid]
 
 
 # ------------------------------------------------------------------------- LAZ through it

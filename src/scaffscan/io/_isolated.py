@@ -2,13 +2,17 @@
 
 Two ways, one for each library:
 
-* :func:`forked_chunks` runs a decoder (lazrs) in a forked child that writes the points into
-  shared memory made before the fork, chunk by chunk, in two slots: the child decodes one while
-  the parent converts the other. A signal death (lazrs 0.8.2 segfaults on some damaged layered
-  chunks), a Rust abort, or a chunk that takes longer than :data:`STALL_S` comes back as a
-  :class:`~scaffscan.io._common.LibraryFailure` naming the file; the decoder's own errors come
-  back with their message. The cost is a fork (a few milliseconds; page tables are copied, not
-  memory) and two chunk-sized slots of shared memory.
+* :func:`forked_chunks` runs a decoder (lazrs) in a forked helper process that writes the
+  points into shared memory made before the fork, chunk by chunk, in two slots: the helper
+  decodes one while the reader converts the other. A signal death (lazrs 0.8.2 segfaults on some
+  damaged layered chunks), a Rust abort, or a chunk that takes longer than :data:`STALL_S` comes
+  back as a :class:`~scaffscan.io._common.LibraryFailure` naming the file; the decoder's own
+  errors come back with their message. A helper that ended its request cleanly waits for the
+  next one (a fork and a fresh child's copy-on-write faults cost tens of milliseconds on a
+  loaded machine, more than decoding a small file); one that crashed, stalled or was left
+  mid-request is killed, and the next request forks a new one. A reading process holding more
+  than :data:`KEEP_BELOW_BYTES` when it forks keeps no helper (an idle helper would pin the
+  memory the reader frees later).
 * :func:`laszip_decompressed` runs the LASzip library (the ``laszip`` wheel) in a fresh
   interpreter that imports only laspy and writes the points as an uncompressed LAS in a
   temporary folder; the caller reads that file as any LAS. LASzip segfaults on some damaged
@@ -21,15 +25,18 @@ from __future__ import annotations
 
 import contextlib
 import faulthandler
+import gc
 import json
 import mmap
 import os
+import pickle
 import select
 import signal
 import struct
 import subprocess
 import sys
 import tempfile
+import threading
 import time
 from collections.abc import Callable, Iterator
 from pathlib import Path
@@ -38,36 +45,134 @@ from typing import NoReturn
 from scaffscan.errors import InvalidInputError
 from scaffscan.io._common import LibraryFailure, one_line
 
-__all__ = ["CAN_FORK", "STALL_S", "forked_chunks", "laszip_decompressed"]
+__all__ = [
+    "CAN_FORK",
+    "KEEP_BELOW_BYTES",
+    "SLOT_BYTES",
+    "STALL_S",
+    "forked_chunks",
+    "laszip_decompressed",
+    "stop_helpers",
+]
 
 CAN_FORK = hasattr(os, "fork")
 """Whether :func:`forked_chunks` can run (POSIX); elsewhere the caller decodes in-process."""
 STALL_S = 60.0
-"""Seconds the decoding child may take over one chunk (500 000 points take ~0.1 s) before it is
-stopped and the read refused."""
+"""Seconds the decoding helper may take over one chunk (500 000 points take ~0.1 s) before it
+is stopped and the read refused."""
+SLOT_BYTES = 16 << 20
+"""Bytes of each of a helper's two slots: a chunk of decoded points is at most this."""
+KEEP_BELOW_BYTES = 1 << 30
+"""A helper forked from a reader of more resident memory than this decodes one request only."""
 
 Produce = Callable[[Callable[[], memoryview], Callable[[int], None]], None]
-"""A decoder run in the child: ``produce(next_slot, filled)`` asks for a free slot of shared
-memory, decodes into it, says how many bytes it filled, and goes on until the data is done."""
+"""A decoder run in the helper: ``produce(next_slot, filled)`` asks for a free slot of shared
+memory, decodes into it, says how many bytes it filled, and goes on until the data is done. It
+is pickled to the helper (a module-level function, or a ``functools.partial`` of one)."""
 
-# child -> parent: kind, slot or error class, fallback, byte count (an error's text follows)
+# reader -> helper: a request (its pickled producer follows) or a slot given back
+_ASK = struct.Struct("<cQ")
+_REQUEST, _TOKEN = b"R", b"T"
+# helper -> reader: kind, slot or error class, fallback, byte count (an error's text follows)
 _MESSAGE = struct.Struct("<cBBQ")
 _DATA, _ERROR, _DONE = b"D", b"E", b"F"
 _REFUSED, _FAILED, _OTHER = 0, 1, 2
+
+
+class _Helper:
+    """A forked process that runs producers, one request after another."""
+
+    def __init__(self) -> None:
+        self.owner = os.getpid()
+        self.keep = _resident_bytes() < KEEP_BELOW_BYTES
+        self.shared = mmap.mmap(-1, 2 * SLOT_BYTES)
+        asks_r, self.asks_w = os.pipe()
+        self.msgs_r, msgs_w = os.pipe()
+        sys.stdout.flush()
+        sys.stderr.flush()
+        self.pid = os.fork()
+        if self.pid == 0:  # pragma: no cover - the helper; coverage does not follow a fork
+            os.close(self.asks_w)
+            os.close(self.msgs_r)
+            _serve(self.shared, asks_r, msgs_w)
+        os.close(asks_r)
+        os.close(msgs_w)
+        self.alive = True
+        _HELPERS.add(self)
+
+    def ask(self, kind: bytes, payload: bytes = b"", value: int = 0) -> None:
+        _write(self.asks_w, _ASK.pack(kind, len(payload) if kind == _REQUEST else value) + payload)
+
+    def stop(self) -> None:
+        """Kill and reap the helper (it may be dead already); close the pipes."""
+        if not self.alive:
+            return
+        self.alive = False
+        _HELPERS.discard(self)
+        for fd in (self.asks_w, self.msgs_r):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        with contextlib.suppress(ProcessLookupError):
+            os.kill(self.pid, signal.SIGKILL)
+        with contextlib.suppress(ChildProcessError):  # reaped already (SIGCHLD ignored)
+            os.waitpid(self.pid, 0)
+
+
+_HELPERS: set[_Helper] = set()
+_IDLE: list[_Helper] = []
+_LOCK = threading.Lock()
+
+
+def stop_helpers() -> None:
+    """Stop the idle helpers (each read forks a new one when none is idle)."""
+    with _LOCK:
+        idle = list(_IDLE)
+        _IDLE.clear()
+    for h in idle:
+        h.stop()
+
+
+def _forget_helpers() -> None:
+    """In a forked child (of the user's, or a new helper): the parent's helpers are not its
+    own; close its copies of their pipes so they see the parent's end when it comes."""
+    for h in list(_HELPERS):
+        for fd in (h.asks_w, h.msgs_r):
+            with contextlib.suppress(OSError):
+                os.close(fd)
+        h.alive = False
+    _HELPERS.clear()
+    _IDLE.clear()
+    global _LOCK
+    _LOCK = threading.Lock()
+
+
+if CAN_FORK:
+    os.register_at_fork(after_in_child=_forget_helpers)
+
+
+def _resident_bytes() -> int:
+    try:
+        with open("/proc/self/statm", "rb") as f:
+            return int(f.read().split()[1]) * mmap.PAGESIZE
+    except (OSError, ValueError, IndexError):  # not Linux: the peak, an upper bound
+        import resource
+
+        peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss
+        return int(peak) * (1 if sys.platform == "darwin" else 1024)
 
 
 @contextlib.contextmanager
 def forked_chunks(
     produce: Produce, *, slot_bytes: int, n_chunks: int, label: str, library: str
 ) -> Iterator[Iterator[memoryview]]:
-    """Run ``produce`` in a forked child; yield an iterator over the chunks it decodes.
+    """Run ``produce`` in a forked helper; yield an iterator over the chunks it decodes.
 
     Parameters
     ----------
     produce : callable
-        The decoder (see :data:`Produce`); it runs in the child only.
+        The decoder (see :data:`Produce`); it runs in the helper only.
     slot_bytes : int
-        Bytes of one chunk at most (each of the two slots).
+        Bytes of one chunk at most; at most :data:`SLOT_BYTES`.
     n_chunks : int
         Chunks the decoder fills (0 when it only checks the data).
     label : str
@@ -75,156 +180,206 @@ def forked_chunks(
     library : str
         The decoder's name for messages (``"lazrs"``).
 
-    Each chunk is a read-only view of the slot the child filled; it is valid until the next
-    one is asked for. The child is killed and reaped on leaving the block, however it is left.
+    Each chunk is a read-only view of the slot the helper filled; it is valid until the next
+    one is asked for. Leaving the block before the decoder is done kills the helper.
 
     Raises
     ------
     InvalidInputError
-        The decoder refused the data with one (scaffscan's checks run in the child).
+        The decoder refused the data with one (scaffscan's checks run in the helper).
     LibraryFailure
         The decoder failed on the data (its error; ``fallback`` as it said), crashed (a
         signal, ``fallback`` true), or stalled past :data:`STALL_S`.
     """
-    shared = mmap.mmap(-1, max(2 * slot_bytes, mmap.PAGESIZE))
-    tokens_r, tokens_w = os.pipe()
-    msgs_r, msgs_w = os.pipe()
-    sys.stdout.flush()
-    sys.stderr.flush()
-    pid = os.fork()
-    if pid == 0:  # pragma: no cover - the child; coverage does not follow a fork
-        os.close(tokens_w)
-        os.close(msgs_r)
-        _child(produce, shared, slot_bytes, tokens_r, msgs_w)
-    os.close(tokens_r)
-    os.close(msgs_w)
-    state = {"reaped": False}
+    if slot_bytes > SLOT_BYTES:
+        raise ValueError(f"slot_bytes {slot_bytes} is over SLOT_BYTES ({SLOT_BYTES})")
+    payload = pickle.dumps(produce)
+    with _LOCK:
+        helper = _IDLE.pop() if _IDLE else None
+    if helper is None or not helper.alive or helper.owner != os.getpid():
+        helper = _Helper()
+    run = _Run(helper, slot_bytes, n_chunks, label, library)
     try:
-        os.write(tokens_w, bytes(range(min(2, n_chunks))))
-        yield _chunks(pid, state, shared, slot_bytes, n_chunks, tokens_w, msgs_r, label, library)
-    finally:
-        os.close(tokens_w)
-        os.close(msgs_r)
-        if not state["reaped"]:
-            with contextlib.suppress(ProcessLookupError):
-                os.kill(pid, signal.SIGKILL)
-            with contextlib.suppress(ChildProcessError):  # reaped already (SIGCHLD ignored)
-                os.waitpid(pid, 0)
+        helper.ask(_REQUEST, payload)
+        yield run.chunks()
+    finally:  # the helper serves again if it ended the request (its error included) cleanly
+        if run.clean and helper.keep and helper.alive:
+            with _LOCK:
+                _IDLE.append(helper)
+        else:
+            helper.stop()
 
 
-def _chunks(
-    pid: int,
-    state: dict[str, bool],
-    shared: mmap.mmap,
-    slot_bytes: int,
-    n_chunks: int,
-    tokens_w: int,
-    msgs_r: int,
-    label: str,
-    library: str,
-) -> Iterator[memoryview]:
-    view = memoryview(shared).toreadonly()
-    for k in range(n_chunks + 1):
-        kind, a, b, count = _MESSAGE.unpack(
-            _receive(msgs_r, _MESSAGE.size, pid, state, label, library)
-        )
-        if kind == _ERROR:
-            text = _receive(msgs_r, count, pid, state, label, library).decode("utf-8", "replace")
-            if a == _REFUSED:
-                raise InvalidInputError(text)
-            if a == _FAILED:
-                raise LibraryFailure(text, fallback=bool(b))
-            raise LibraryFailure(
-                f"{label}: cannot decode the points ({library}: {text}); the file is damaged or "
-                "not really in that format, export it again"
-            )
-        if kind == _DONE and k == n_chunks:
-            return
-        if kind != _DATA or k == n_chunks or a > 1 or count > slot_bytes:
-            raise LibraryFailure(
-                f"{label}: the {library} child process sent a message out of order; the file "
-                "may be damaged, export it again"
-            )
-        yield view[a * slot_bytes : a * slot_bytes + count]
-        if k + 2 < n_chunks:  # the child needs this slot again
-            with contextlib.suppress(OSError):  # the child is gone: the next message says how
-                os.write(tokens_w, bytes([a]))
+class _Run:
+    """One request's side of the reader: the chunks, and whether the helper may serve again
+    (it ended the request with its last word and holds no slot given back after an error)."""
+
+    def __init__(
+        self, helper: _Helper, slot_bytes: int, n_chunks: int, label: str, library: str
+    ) -> None:
+        self.helper, self.slot_bytes, self.n_chunks = helper, slot_bytes, n_chunks
+        self.label, self.library = label, library
+        self.clean = False
+
+    def chunks(self) -> Iterator[memoryview]:
+        h, label, library = self.helper, self.label, self.library
+        view = memoryview(h.shared).toreadonly()
+        for k in range(self.n_chunks + 1):
+            kind, a, b, count = _MESSAGE.unpack(self._receive(_MESSAGE.size))
+            if kind == _ERROR:
+                text = self._receive(count).decode("utf-8", "replace")
+                self.clean = True  # a slot given back now waits unread: the helper skips it
+                if a == _REFUSED:
+                    raise InvalidInputError(text)
+                if a == _FAILED:
+                    raise LibraryFailure(text, fallback=bool(b))
+                raise LibraryFailure(
+                    f"{label}: cannot decode the points ({library}: {text}); the file is "
+                    "damaged or not really in that format, export it again"
+                )
+            if kind == _DONE and k == self.n_chunks:
+                self.clean = True
+                return
+            if kind != _DATA or k == self.n_chunks or a > 1 or count > self.slot_bytes:
+                raise LibraryFailure(
+                    f"{label}: the {library} helper process sent a message out of order; the "
+                    "file may be damaged, export it again"
+                )
+            yield view[a * SLOT_BYTES : a * SLOT_BYTES + count]
+            if k + 2 < self.n_chunks:  # the helper needs this slot again
+                with contextlib.suppress(OSError):  # it is gone: the next message says how
+                    h.ask(_TOKEN, value=a)
+
+    def _receive(self, n: int) -> bytes:
+        """``n`` bytes from the helper within :data:`STALL_S`; its death or stall as a
+        failure (the helper is stopped)."""
+        h, out = self.helper, b""
+        deadline = time.monotonic() + STALL_S
+        while len(out) < n:
+            left = deadline - time.monotonic()
+            if left <= 0 or not select.select([h.msgs_r], [], [], left)[0]:
+                h.stop()
+                raise LibraryFailure(
+                    f"{self.label}: {self.library} took over {STALL_S:g} s on one chunk of the "
+                    "points and was stopped; the file is damaged, export it again"
+                )
+            got = os.read(h.msgs_r, n - len(out))
+            if not got:  # the helper ended without a word: it died
+                raise LibraryFailure(f"{self.label}: {self.library} {_death(h)}; the file is "
+                                     "damaged, export it again")  # fmt: skip
+            out += got
+        return out
 
 
-def _receive(fd: int, n: int, pid: int, state: dict[str, bool], label: str, library: str) -> bytes:
-    """``n`` bytes from the child, within :data:`STALL_S`; its death or stall as a failure."""
-    out = b""
-    deadline = time.monotonic() + STALL_S
-    while len(out) < n:
-        left = deadline - time.monotonic()
-        if left <= 0 or not select.select([fd], [], [], left)[0]:
-            raise LibraryFailure(
-                f"{label}: {library} took over {STALL_S:g} s on one chunk of the points and "
-                "was stopped; the file is damaged, export it again"
-            )
-        got = os.read(fd, n - len(out))
-        if not got:  # the child ended without a word: it died
-            try:
-                _, status = os.waitpid(pid, 0)
-            except ChildProcessError:  # reaped already (SIGCHLD ignored): how is not known
-                status = 3 << 8
-            state["reaped"] = True
-            if os.WIFSIGNALED(status):
-                name = signal.Signals(os.WTERMSIG(status)).name
-                how = f"crashed decoding the points ({name})"
-            else:
-                how = f"stopped decoding the points (exit code {os.waitstatus_to_exitcode(status)})"
-            raise LibraryFailure(f"{label}: {library} {how}; the file is damaged, export it again")
-        out += got
-    return out
+def _death(h: _Helper) -> str:
+    """How the helper ended (it is reaped here)."""
+    h.alive = False
+    _HELPERS.discard(h)
+    for fd in (h.asks_w, h.msgs_r):
+        with contextlib.suppress(OSError):
+            os.close(fd)
+    try:
+        _, status = os.waitpid(h.pid, 0)
+    except ChildProcessError:  # reaped already (SIGCHLD ignored): how is not known
+        return "stopped decoding the points"
+    if os.WIFSIGNALED(status):
+        return f"crashed decoding the points ({signal.Signals(os.WTERMSIG(status)).name})"
+    return f"stopped decoding the points (exit code {os.waitstatus_to_exitcode(status)})"
 
 
-def _child(
-    produce: Produce, shared: mmap.mmap, slot_bytes: int, tokens_r: int, msgs_w: int
-) -> NoReturn:  # pragma: no cover - runs in the forked child
-    """Run the decoder; tell the parent each filled slot, the end or the error; never return
-    (``os._exit``: no atexit handler, no flush of the parent's buffers, no cleanup twice)."""
+def _serve(shared: mmap.mmap, asks_r: int, msgs_w: int) -> NoReturn:  # pragma: no cover
+    """The helper: run each request's producer; tell the reader each filled slot, the end or
+    the error; never return (``os._exit``: no atexit handler, no flush of the reader's
+    buffers, no cleanup twice). Slots given back after an error are skipped."""
     code = 0
     try:
         null = os.open(os.devnull, os.O_WRONLY)
         os.dup2(null, 1)  # a panic's message and backtrace: the error says it once
         os.dup2(null, 2)
         faulthandler.disable()  # its dump of a crash goes to a copy of fd 2 (pytest's, -X ...)
+        signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the reader's to handle
+        # the reader's files, pipes and sockets are not the helper's: holding them would keep
+        # a pipe's reader from its end of file (a process watching the reader for a crash)
+        keep = sorted({asks_r, msgs_w})
+        os.closerange(3, keep[0])
+        os.closerange(keep[0] + 1, keep[1])
+        os.closerange(keep[1] + 1, _max_fd())
+        gc.freeze()  # the reader's objects stay as they are: none is collected (and closed) here
         view = memoryview(shared)
         current = [0]
 
-        def next_slot() -> memoryview:
-            got = os.read(tokens_r, 1)
-            if not got:  # the parent stopped reading
+        def ask() -> tuple[bytes, int]:
+            raw = _read_exactly(asks_r, _ASK.size)
+            if raw is None:  # the reader is gone
                 os._exit(0)
-            current[0] = got[0]
-            return view[got[0] * slot_bytes : (got[0] + 1) * slot_bytes]
+            kind, value = _ASK.unpack(raw)
+            return kind, value
+
+        def next_slot() -> memoryview:
+            kind, value = ask()
+            if kind != _TOKEN or value > 1:
+                os._exit(4)
+            current[0] = value
+            return view[value * SLOT_BYTES : (value + 1) * SLOT_BYTES]
 
         def filled(n: int) -> None:
             _write(msgs_w, _MESSAGE.pack(_DATA, current[0], 0, n))
 
-        try:
-            produce(next_slot, filled)
-        except LibraryFailure as exc:
-            _error(msgs_w, _FAILED, exc.fallback, str(exc))
-        except InvalidInputError as exc:
-            _error(msgs_w, _REFUSED, False, str(exc))
-        except BaseException as exc:  # everything goes back to the parent
-            _error(msgs_w, _OTHER, True, one_line(exc))
-        else:
-            _write(msgs_w, _MESSAGE.pack(_DONE, 0, 0, 0))
-    except BaseException:  # the parent sees the exit code
+        while True:
+            kind, size = ask()
+            if kind == _TOKEN:  # given back after the request ended in an error
+                continue
+            raw = _read_exactly(asks_r, size)
+            if kind != _REQUEST or raw is None:
+                os._exit(4)
+            free = [0, 1]  # both slots are free at the start of a request
+
+            def first_slots(free: list[int] = free) -> memoryview:
+                if free:
+                    current[0] = free.pop(0)
+                    return view[current[0] * SLOT_BYTES : (current[0] + 1) * SLOT_BYTES]
+                return next_slot()
+
+            try:
+                produce = pickle.loads(raw)
+                produce(first_slots, filled)
+            except LibraryFailure as exc:
+                _error(msgs_w, _FAILED, exc.fallback, str(exc))
+            except InvalidInputError as exc:
+                _error(msgs_w, _REFUSED, False, str(exc))
+            except BaseException as exc:  # everything goes back to the reader
+                _error(msgs_w, _OTHER, True, one_line(exc))
+            else:
+                _write(msgs_w, _MESSAGE.pack(_DONE, 0, 0, 0))
+    except BaseException:  # the reader sees the exit code
         code = 3
     finally:
         os._exit(code)
 
 
-def _error(fd: int, kind: int, fallback: bool, text: str) -> None:  # pragma: no cover - child
+def _max_fd() -> int:  # pragma: no cover - helper
+    try:
+        return max(int(os.sysconf("SC_OPEN_MAX")), 256)
+    except (ValueError, OSError):
+        return 65536
+
+
+def _read_exactly(fd: int, n: int) -> bytes | None:  # pragma: no cover - helper
+    out = b""
+    while len(out) < n:
+        got = os.read(fd, n - len(out))
+        if not got:
+            return None
+        out += got
+    return out
+
+
+def _error(fd: int, kind: int, fallback: bool, text: str) -> None:  # pragma: no cover - helper
     data = text.encode("utf-8", "replace")
     _write(fd, _MESSAGE.pack(_ERROR, kind, int(fallback), len(data)) + data)
 
 
-def _write(fd: int, data: bytes) -> None:  # pragma: no cover - child
+def _write(fd: int, data: bytes) -> None:
     while data:
         data = data[os.write(fd, data) :]
 
