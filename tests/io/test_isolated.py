@@ -1,6 +1,6 @@
-"""Decoding in a forked helper: chunks come back in order through two slots of shared memory;
+"""Decoding in a forked decoder: chunks come back in order through two slots of shared memory;
 a crash, an abort, a stall, a refusal or a library's error comes back as one exception; a
-helper that ended its request cleanly serves the next one, any other is killed and reaped."""
+decoder that ended its request cleanly serves the next one, any other is killed and reaped."""
 
 from __future__ import annotations
 
@@ -27,12 +27,12 @@ Filled = Callable[[int], None]
 
 
 @pytest.fixture(autouse=True)
-def _fresh_helpers() -> Iterator[None]:
-    """Each test forks its own helper (after this module is imported: producers are pickled
+def _fresh_decoders() -> Iterator[None]:
+    """Each test forks its own decoder (after this module is imported: producers are pickled
     by reference) and leaves none behind."""
-    _isolated.stop_helpers()
+    _isolated.stop_decoders()
     yield
-    _isolated.stop_helpers()
+    _isolated.stop_decoders()
 
 
 def _no_child_left() -> bool:
@@ -66,17 +66,17 @@ def _write_all(next_slot: Slot, filled: Filled, *, data: list[bytes]) -> None:
         filled(len(chunk))
 
 
-def test_chunks_come_back_in_order_and_the_helper_serves_again() -> None:
+def test_chunks_come_back_in_order_and_the_decoder_serves_again() -> None:
     rng = np.random.default_rng(7)
     data = [bytes(rng.integers(0, 256, int(rng.integers(1, 17)), dtype=np.uint8)) for _ in range(9)]
     assert _chunks(partial(_write_all, data=data), len(data)) == data
     (pid,) = _idle_pids()
     assert _chunks(partial(_write_all, data=data[:1]), 1) == data[:1]
-    assert _idle_pids() == [pid]  # the same helper, not a new fork
+    assert _idle_pids() == [pid]  # the same decoder, not a new fork
 
 
 def _note(next_slot: Slot, filled: Filled, *, seen: list[int]) -> None:
-    seen.append(1)  # in the helper: the reader's list stays empty
+    seen.append(1)  # in the decoder: the reader's list stays empty
 
 
 def test_a_check_without_chunks() -> None:
@@ -106,7 +106,7 @@ def test_a_signal_death_is_a_library_failure(produce: object, name: str) -> None
     assert info.value.fallback  # the other library may read what this one crashed on
     assert _idle_pids() == []
     assert _no_child_left()
-    assert _chunks(partial(_write_all, data=[b"ok"]), 1) == [b"ok"]  # a new helper
+    assert _chunks(partial(_write_all, data=[b"ok"]), 1) == [b"ok"]  # a new decoder
 
 
 def _refuse(next_slot: Slot, filled: Filled) -> None:
@@ -132,7 +132,7 @@ def test_errors_come_back_as_they_were_raised() -> None:
     with pytest.raises(InvalidInputError, match="declares layers of 9 bytes") as refused:
         _chunks(_refuse, 2)
     assert not isinstance(refused.value, LibraryFailure)  # scaffscan's check: no fallback
-    (pid,) = _idle_pids()  # an error ends the request cleanly: the helper serves again
+    (pid,) = _idle_pids()  # an error ends the request cleanly: the decoder serves again
     with pytest.raises(LibraryFailure, match=r"\(IoError\)$") as failed:
         _chunks(_fail, 2)
     assert failed.value.fallback is False
@@ -159,7 +159,7 @@ def test_a_stall_is_stopped(monkeypatch: pytest.MonkeyPatch) -> None:
     t0 = time.monotonic()
     with pytest.raises(LibraryFailure, match=r"toy took over 0.5 s on one chunk"):
         _chunks(_stall, 1)
-    assert time.monotonic() - t0 < 30  # not the helper's 60 s
+    assert time.monotonic() - t0 < 30  # not the decoder's 60 s
     assert _idle_pids() == []
     assert _no_child_left()
 
@@ -170,7 +170,7 @@ def _forever(next_slot: Slot, filled: Filled) -> None:
         filled(1)
 
 
-def test_leaving_early_stops_the_helper() -> None:
+def test_leaving_early_stops_the_decoder() -> None:
     with _isolated.forked_chunks(
         _forever, slot_bytes=4, n_chunks=10**6, label="scan.laz", library="toy"
     ) as views:
@@ -179,8 +179,8 @@ def test_leaving_early_stops_the_helper() -> None:
     assert _no_child_left()
 
 
-def test_a_large_reader_keeps_no_helper(monkeypatch: pytest.MonkeyPatch) -> None:
-    """A helper pins the pages the reader had when it forked: above the bound, none is kept."""
+def test_a_large_reader_keeps_no_decoder(monkeypatch: pytest.MonkeyPatch) -> None:
+    """A decoder pins the pages the reader had when it forked: above the bound, none is kept."""
     monkeypatch.setattr(_isolated, "KEEP_BELOW_BYTES", 1)
     assert _chunks(partial(_write_all, data=[b"a"]), 1) == [b"a"]
     assert _idle_pids() == []
@@ -192,7 +192,7 @@ def _noisy(next_slot: Slot, filled: Filled) -> None:
     os.write(2, b"thread panicked at src/las/point6.rs\n")
 
 
-def test_helper_output_stays_off_the_terminal(capfd: pytest.CaptureFixture[str]) -> None:
+def test_decoder_output_stays_off_the_terminal(capfd: pytest.CaptureFixture[str]) -> None:
     assert _chunks(_noisy, 0) == []
     assert capfd.readouterr() == ("", "")
 
@@ -205,9 +205,9 @@ def _holds_fd(next_slot: Slot, filled: Filled, *, fd: int) -> None:
     raise KeyError(f"fd {fd} is open")
 
 
-def test_the_reader_s_files_are_not_held_by_the_helper(tmp_path: Path) -> None:
+def test_the_reader_s_files_are_not_held_by_the_decoder(tmp_path: Path) -> None:
     """A pipe the reader holds (a watchdog's) must reach end of file when the reader dies:
-    the helper closes every descriptor but its own."""
+    the decoder closes every descriptor but its own."""
     r, w = os.pipe()
     try:
         assert _chunks(partial(_holds_fd, fd=w), 0) == []
@@ -216,7 +216,7 @@ def test_the_reader_s_files_are_not_held_by_the_helper(tmp_path: Path) -> None:
         os.close(w)
 
 
-def test_a_forked_child_of_the_reader_forks_its_own_helper() -> None:
+def test_a_forked_child_of_the_reader_forks_its_own_decoder() -> None:
     assert _chunks(partial(_write_all, data=[b"p"]), 1) == [b"p"]
     (pid,) = _idle_pids()
     r, w = os.pipe()

@@ -2,16 +2,16 @@
 
 Two ways, one for each library:
 
-* :func:`forked_chunks` runs a decoder (lazrs) in a forked helper process that writes the
-  points into shared memory made before the fork, chunk by chunk, in two slots: the helper
+* :func:`forked_chunks` runs a decoder (lazrs) in a forked process that writes the
+  points into shared memory made before the fork, chunk by chunk, in two slots: the decoder
   decodes one while the reader converts the other. A signal death (lazrs 0.8.2 segfaults on some
   damaged layered chunks), a Rust abort, or a chunk that takes longer than :data:`STALL_S` comes
   back as a :class:`~scaffscan.io._common.LibraryFailure` naming the file; the decoder's own
-  errors come back with their message. A helper that ended its request cleanly waits for the
+  errors come back with their message. A decoder that ended its request cleanly waits for the
   next one (a fork and a fresh child's copy-on-write faults cost tens of milliseconds on a
   loaded machine, more than decoding a small file); one that crashed, stalled or was left
   mid-request is killed, and the next request forks a new one. A reading process holding more
-  than :data:`KEEP_BELOW_BYTES` when it forks keeps no helper (an idle helper would pin the
+  than :data:`KEEP_BELOW_BYTES` when it forks keeps no decoder (an idle decoder would pin the
   memory the reader frees later).
 * :func:`laszip_decompressed` runs the LASzip library (the ``laszip`` wheel) in a fresh
   interpreter that imports only laspy and writes the points as an uncompressed LAS in a
@@ -52,34 +52,35 @@ __all__ = [
     "STALL_S",
     "forked_chunks",
     "laszip_decompressed",
-    "stop_helpers",
+    "stop_decoders",
 ]
 
 CAN_FORK = hasattr(os, "fork")
 """Whether :func:`forked_chunks` can run (POSIX); elsewhere the caller decodes in-process."""
 STALL_S = 60.0
-"""Seconds the decoding helper may take over one chunk (500 000 points take ~0.1 s) before it
+"""Seconds the decoder process may take over one chunk (500 000 points take ~0.1 s) before it
 is stopped and the read refused."""
 SLOT_BYTES = 16 << 20
-"""Bytes of each of a helper's two slots: a chunk of decoded points is at most this."""
+"""Bytes of each of a decoder's two slots: a chunk of decoded points is at most this."""
 KEEP_BELOW_BYTES = 1 << 30
-"""A helper forked from a reader of more resident memory than this decodes one request only."""
+"""A decoder forked from a reader of more resident memory than this decodes one request only."""
 
 Produce = Callable[[Callable[[], memoryview], Callable[[int], None]], None]
-"""A decoder run in the helper: ``produce(next_slot, filled)`` asks for a free slot of shared
-memory, decodes into it, says how many bytes it filled, and goes on until the data is done. It
-is pickled to the helper (a module-level function, or a ``functools.partial`` of one)."""
+"""The decoding work, run in the decoder process: ``produce(next_slot, filled)`` asks for a
+free slot of shared memory, decodes into it, says how many bytes it filled, and goes on until
+the data is done. It is pickled to the decoder (a module-level function, or a
+``functools.partial`` of one)."""
 
-# reader -> helper: a request (its pickled producer follows) or a slot given back
+# reader -> decoder: a request (its pickled producer follows) or a slot given back
 _ASK = struct.Struct("<cQ")
 _REQUEST, _TOKEN = b"R", b"T"
-# helper -> reader: kind, slot or error class, fallback, byte count (an error's text follows)
+# decoder -> reader: kind, slot or error class, fallback, byte count (an error's text follows)
 _MESSAGE = struct.Struct("<cBBQ")
 _DATA, _ERROR, _DONE = b"D", b"E", b"F"
 _REFUSED, _FAILED, _OTHER = 0, 1, 2
 
 
-class _Helper:
+class _Decoder:
     """A forked process that runs producers, one request after another."""
 
     def __init__(self) -> None:
@@ -91,24 +92,24 @@ class _Helper:
         sys.stdout.flush()
         sys.stderr.flush()
         self.pid = os.fork()
-        if self.pid == 0:  # pragma: no cover - the helper; coverage does not follow a fork
+        if self.pid == 0:  # pragma: no cover - the decoder; coverage does not follow a fork
             os.close(self.asks_w)
             os.close(self.msgs_r)
             _serve(self.shared, asks_r, msgs_w)
         os.close(asks_r)
         os.close(msgs_w)
         self.alive = True
-        _HELPERS.add(self)
+        _DECODERS.add(self)
 
     def ask(self, kind: bytes, payload: bytes = b"", value: int = 0) -> None:
         _write(self.asks_w, _ASK.pack(kind, len(payload) if kind == _REQUEST else value) + payload)
 
     def stop(self) -> None:
-        """Kill and reap the helper (it may be dead already); close the pipes."""
+        """Kill and reap the decoder (it may be dead already); close the pipes."""
         if not self.alive:
             return
         self.alive = False
-        _HELPERS.discard(self)
+        _DECODERS.discard(self)
         for fd in (self.asks_w, self.msgs_r):
             with contextlib.suppress(OSError):
                 os.close(fd)
@@ -118,13 +119,13 @@ class _Helper:
             os.waitpid(self.pid, 0)
 
 
-_HELPERS: set[_Helper] = set()
-_IDLE: list[_Helper] = []
+_DECODERS: set[_Decoder] = set()
+_IDLE: list[_Decoder] = []
 _LOCK = threading.Lock()
 
 
-def stop_helpers() -> None:
-    """Stop the idle helpers (each read forks a new one when none is idle)."""
+def stop_decoders() -> None:
+    """Stop the idle decoders (each read forks a new one when none is idle)."""
     with _LOCK:
         idle = list(_IDLE)
         _IDLE.clear()
@@ -132,22 +133,22 @@ def stop_helpers() -> None:
         h.stop()
 
 
-def _forget_helpers() -> None:
-    """In a forked child (of the user's, or a new helper): the parent's helpers are not its
+def _forget_decoders() -> None:
+    """In a forked child (of the user's, or a new decoder): the parent's decoders are not its
     own; close its copies of their pipes so they see the parent's end when it comes."""
-    for h in list(_HELPERS):
+    for h in list(_DECODERS):
         for fd in (h.asks_w, h.msgs_r):
             with contextlib.suppress(OSError):
                 os.close(fd)
         h.alive = False
-    _HELPERS.clear()
+    _DECODERS.clear()
     _IDLE.clear()
     global _LOCK
     _LOCK = threading.Lock()
 
 
 if CAN_FORK:
-    os.register_at_fork(after_in_child=_forget_helpers)
+    os.register_at_fork(after_in_child=_forget_decoders)
 
 
 def _resident_bytes() -> int:
@@ -165,12 +166,12 @@ def _resident_bytes() -> int:
 def forked_chunks(
     produce: Produce, *, slot_bytes: int, n_chunks: int, label: str, library: str
 ) -> Iterator[Iterator[memoryview]]:
-    """Run ``produce`` in a forked helper; yield an iterator over the chunks it decodes.
+    """Run ``produce`` in a forked decoder; yield an iterator over the chunks it decodes.
 
     Parameters
     ----------
     produce : callable
-        The decoder (see :data:`Produce`); it runs in the helper only.
+        The decoding work (see :data:`Produce`); it runs in the decoder process only.
     slot_bytes : int
         Bytes of one chunk at most; at most :data:`SLOT_BYTES`.
     n_chunks : int
@@ -180,13 +181,13 @@ def forked_chunks(
     library : str
         The decoder's name for messages (``"lazrs"``).
 
-    Each chunk is a read-only view of the slot the helper filled; it is valid until the next
-    one is asked for. Leaving the block before the decoder is done kills the helper.
+    Each chunk is a read-only view of the slot the decoder filled; it is valid until the next
+    one is asked for. Leaving the block before the work is done kills the decoder process.
 
     Raises
     ------
     InvalidInputError
-        The decoder refused the data with one (scaffscan's checks run in the helper).
+        The decoder refused the data with one (scaffscan's checks run in the decoder).
     LibraryFailure
         The decoder failed on the data (its error; ``fallback`` as it said), crashed (a
         signal, ``fallback`` true), or stalled past :data:`STALL_S`.
@@ -195,40 +196,40 @@ def forked_chunks(
         raise ValueError(f"slot_bytes {slot_bytes} is over SLOT_BYTES ({SLOT_BYTES})")
     payload = pickle.dumps(produce)
     with _LOCK:
-        helper = _IDLE.pop() if _IDLE else None
-    if helper is None or not helper.alive or helper.owner != os.getpid():
-        helper = _Helper()
-    run = _Run(helper, slot_bytes, n_chunks, label, library)
+        decoder = _IDLE.pop() if _IDLE else None
+    if decoder is None or not decoder.alive or decoder.owner != os.getpid():
+        decoder = _Decoder()
+    run = _Run(decoder, slot_bytes, n_chunks, label, library)
     try:
-        helper.ask(_REQUEST, payload)
+        decoder.ask(_REQUEST, payload)
         yield run.chunks()
-    finally:  # the helper serves again if it ended the request (its error included) cleanly
-        if run.clean and helper.keep and helper.alive:
+    finally:  # the decoder serves again if it ended the request (its error included) cleanly
+        if run.clean and decoder.keep and decoder.alive:
             with _LOCK:
-                _IDLE.append(helper)
+                _IDLE.append(decoder)
         else:
-            helper.stop()
+            decoder.stop()
 
 
 class _Run:
-    """One request's side of the reader: the chunks, and whether the helper may serve again
+    """One request's side of the reader: the chunks, and whether the decoder may serve again
     (it ended the request with its last word and holds no slot given back after an error)."""
 
     def __init__(
-        self, helper: _Helper, slot_bytes: int, n_chunks: int, label: str, library: str
+        self, decoder: _Decoder, slot_bytes: int, n_chunks: int, label: str, library: str
     ) -> None:
-        self.helper, self.slot_bytes, self.n_chunks = helper, slot_bytes, n_chunks
+        self.decoder, self.slot_bytes, self.n_chunks = decoder, slot_bytes, n_chunks
         self.label, self.library = label, library
         self.clean = False
 
     def chunks(self) -> Iterator[memoryview]:
-        h, label, library = self.helper, self.label, self.library
+        h, label, library = self.decoder, self.label, self.library
         view = memoryview(h.shared).toreadonly()
         for k in range(self.n_chunks + 1):
             kind, a, b, count = _MESSAGE.unpack(self._receive(_MESSAGE.size))
             if kind == _ERROR:
                 text = self._receive(count).decode("utf-8", "replace")
-                self.clean = True  # a slot given back now waits unread: the helper skips it
+                self.clean = True  # a slot given back now waits unread: the decoder skips it
                 if a == _REFUSED:
                     raise InvalidInputError(text)
                 if a == _FAILED:
@@ -242,18 +243,18 @@ class _Run:
                 return
             if kind != _DATA or k == self.n_chunks or a > 1 or count > self.slot_bytes:
                 raise LibraryFailure(
-                    f"{label}: the {library} helper process sent a message out of order; the "
+                    f"{label}: the {library} decoder process sent a message out of order; the "
                     "file may be damaged, export it again"
                 )
             yield view[a * SLOT_BYTES : a * SLOT_BYTES + count]
-            if k + 2 < self.n_chunks:  # the helper needs this slot again
+            if k + 2 < self.n_chunks:  # the decoder needs this slot again
                 with contextlib.suppress(OSError):  # it is gone: the next message says how
                     h.ask(_TOKEN, value=a)
 
     def _receive(self, n: int) -> bytes:
-        """``n`` bytes from the helper within :data:`STALL_S`; its death or stall as a
-        failure (the helper is stopped)."""
-        h, out = self.helper, b""
+        """``n`` bytes from the decoder within :data:`STALL_S`; its death or stall as a
+        failure (the decoder is stopped)."""
+        h, out = self.decoder, b""
         deadline = time.monotonic() + STALL_S
         while len(out) < n:
             left = deadline - time.monotonic()
@@ -264,17 +265,17 @@ class _Run:
                     "points and was stopped; the file is damaged, export it again"
                 )
             got = os.read(h.msgs_r, n - len(out))
-            if not got:  # the helper ended without a word: it died
+            if not got:  # the decoder ended without a word: it died
                 raise LibraryFailure(f"{self.label}: {self.library} {_death(h)}; the file is "
                                      "damaged, export it again")  # fmt: skip
             out += got
         return out
 
 
-def _death(h: _Helper) -> str:
-    """How the helper ended (it is reaped here)."""
+def _death(h: _Decoder) -> str:
+    """How the decoder ended (it is reaped here)."""
     h.alive = False
-    _HELPERS.discard(h)
+    _DECODERS.discard(h)
     for fd in (h.asks_w, h.msgs_r):
         with contextlib.suppress(OSError):
             os.close(fd)
@@ -288,7 +289,7 @@ def _death(h: _Helper) -> str:
 
 
 def _serve(shared: mmap.mmap, asks_r: int, msgs_w: int) -> NoReturn:  # pragma: no cover
-    """The helper: run each request's producer; tell the reader each filled slot, the end or
+    """The decoder: run each request's producer; tell the reader each filled slot, the end or
     the error; never return (``os._exit``: no atexit handler, no flush of the reader's
     buffers, no cleanup twice). Slots given back after an error are skipped."""
     code = 0
@@ -298,7 +299,7 @@ def _serve(shared: mmap.mmap, asks_r: int, msgs_w: int) -> NoReturn:  # pragma: 
         os.dup2(null, 2)
         faulthandler.disable()  # its dump of a crash goes to a copy of fd 2 (pytest's, -X ...)
         signal.signal(signal.SIGINT, signal.SIG_IGN)  # Ctrl-C is the reader's to handle
-        # the reader's files, pipes and sockets are not the helper's: holding them would keep
+        # the reader's files, pipes and sockets are not the decoder's: holding them would keep
         # a pipe's reader from its end of file (a process watching the reader for a crash)
         keep = sorted({asks_r, msgs_w})
         os.closerange(3, keep[0])
@@ -357,14 +358,14 @@ def _serve(shared: mmap.mmap, asks_r: int, msgs_w: int) -> NoReturn:  # pragma: 
         os._exit(code)
 
 
-def _max_fd() -> int:  # pragma: no cover - helper
+def _max_fd() -> int:  # pragma: no cover - decoder
     try:
         return max(int(os.sysconf("SC_OPEN_MAX")), 256)
     except (ValueError, OSError):
         return 65536
 
 
-def _read_exactly(fd: int, n: int) -> bytes | None:  # pragma: no cover - helper
+def _read_exactly(fd: int, n: int) -> bytes | None:  # pragma: no cover - decoder
     out = b""
     while len(out) < n:
         got = os.read(fd, n - len(out))
@@ -374,7 +375,7 @@ def _read_exactly(fd: int, n: int) -> bytes | None:  # pragma: no cover - helper
     return out
 
 
-def _error(fd: int, kind: int, fallback: bool, text: str) -> None:  # pragma: no cover - helper
+def _error(fd: int, kind: int, fallback: bool, text: str) -> None:  # pragma: no cover - decoder
     data = text.encode("utf-8", "replace")
     _write(fd, _MESSAGE.pack(_ERROR, kind, int(fallback), len(data)) + data)
 

@@ -2,7 +2,7 @@
 LASzip library (the ``laszip`` wheel, in a child process) when lazrs fails on the compressed
 data. The format registry makes that choice: old LASzip point-wise files, with no chunk table,
 make lazrs panic. Both libraries can segfault on damaged data, so neither decodes in the reading
-process: lazrs runs in a forked helper process that writes the points, chunk by chunk, into
+process: lazrs runs in a forked decoder process that writes the points, chunk by chunk, into
 shared memory (``_isolated.forked_chunks``); its crash is a refusal of the file (after LASzip is
 tried), never the end of the reading process.
 
@@ -12,7 +12,7 @@ bytes that hold them, so a count no file could hold (a billion VLRs in a 1 kB fi
 looped over. A VLR count larger than the chain that fits is read as the chain that fits (the
 points are intact); counts of points are checked before anything is
 allocated. For LAZ the chunk table and each layered chunk's layer sizes are checked against the
-compressed bytes before lazrs reads a point (in its helper): lazrs allocates from them, and aborts
+compressed bytes before lazrs reads a point (in its decoder): lazrs allocates from them, and aborts
 when they are garbage.
 
 Reading is chunked into preallocated arrays, so peak memory is about the size of the arrays
@@ -92,7 +92,7 @@ def check_las_header(f: BinaryIO, size: int, label: str) -> dict[int, bytes]:
     Reads only the header, the VLR headers and the EVLR headers; never loops more often than
     the bytes that would hold the records allow. For LAZ, the LASzip VLR and the chunk table's
     place and count are checked too (the table's entries and the layer sizes are checked by
-    the lazrs helper, just before it decodes the points).
+    the lazrs decoder, just before it decodes the points).
 
     Parameters
     ----------
@@ -184,7 +184,7 @@ def _check_chunk_table(
     layered compression of LAS 1.4 (point formats 6-10), from the byte count of each layer in a
     chunk's header; it aborts the process (Rust's out-of-memory abort, not an exception) when
     they are garbage. So: the count is at most the compressed bytes (a chunk takes at least
-    one), and, in the lazrs helper (:func:`_check_chunk_entries`: the entries are arithmetic
+    one), and, in the lazrs decoder (:func:`_check_chunk_entries`: the entries are arithmetic
     coded), the chunks add up to at most those bytes and each chunk's layers to at most the
     chunk.
     """
@@ -222,7 +222,7 @@ def _check_chunk_table(
 def _check_chunk_entries(f: BinaryIO, label: str, offset: int, record: bytes, table: int) -> None:
     """Refuse a chunk table whose entries add up to more than the compressed bytes, or a
     layered chunk whose layers do not fit in it. lazrs decodes the entries: run it where a
-    crash is contained (the lazrs helper)."""
+    crash is contained (the lazrs decoder)."""
     import lazrs
 
     room = table - offset - 8
@@ -363,7 +363,7 @@ def _records_that_fit(
 def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -> PointCloud:
     """Read a LAS or LAZ file (see the module docstring for the field map).
 
-    ``backend`` decompresses LAZ points: ``"lazrs"`` in a forked helper writing into shared
+    ``backend`` decompresses LAZ points: ``"lazrs"`` in a forked decoder writing into shared
     memory (:func:`~scaffscan.io._isolated.forked_chunks`), ``"laszip"`` in a child process
     (both libraries can crash on damaged files). A failure of that library (its error, a
     panic, a crash) raises :class:`~scaffscan.io._common.LibraryFailure`, so the registry can
@@ -377,7 +377,7 @@ def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -
             if layout.patches:
                 stream = io.BufferedReader(_Patched(raw, layout.patches))
             what = f"LAZ points ({backend})" if compressed else "LAS file"
-            # with no LASzip VLR laspy refuses the file before lazrs runs: no helper is needed
+            # with no LASzip VLR laspy refuses the file before lazrs runs: no decoder is needed
             child = (path, layout) if compressed and layout.record is not None else None
             # a library's error on compressed points may be that library's limit: the registry
             # tries the other backend; on an uncompressed file no other reader would do better
@@ -385,7 +385,7 @@ def read_las(path: Path, label: str, size: int, *, backend: Backend = "lazrs") -
                 with quiet_stderr(), library_errors(label, what, fallback=compressed):
                     return _read_points(stream, label, size, lazrs_child=child)
             except LibraryFailure as exc:
-                if exc.__cause__ is not None:  # raised here, not sent by the lazrs helper
+                if exc.__cause__ is not None:  # raised here, not sent by the lazrs decoder
                     exc.fallback = compressed and _laszip_may_help(exc.__cause__)
                 raise
     with (
@@ -409,7 +409,7 @@ def _decode_laz(
     item_bytes: int,
     per_chunk: int,
 ) -> None:
-    """The lazrs helper's work (:data:`~scaffscan.io._isolated.Produce`): check the chunk
+    """The lazrs decoder's work (:data:`~scaffscan.io._isolated.Produce`): check the chunk
     table's entries and the layer sizes, then decode ``n`` points, ``per_chunk`` a slot."""
     import lazrs
 
@@ -438,7 +438,7 @@ def _lazrs_chunks(
     path: Path, layout: _Layout, label: str, header: Any, n: int
 ) -> Iterator[Iterator[Any]]:
     """The points of a LAZ file as laspy point records of at most ``_CHUNK`` points, decoded by
-    lazrs in a forked helper (:func:`~scaffscan.io._isolated.forked_chunks`), which first
+    lazrs in a forked decoder (:func:`~scaffscan.io._isolated.forked_chunks`), which first
     checks the chunk table's entries and the layer sizes (lazrs decodes them too)."""
     import lazrs  # noqa: F401 - imported here, before a fork: a child never imports
 
@@ -540,7 +540,7 @@ class _Patched(io.RawIOBase):
 def _read_points(
     stream: BinaryIO, label: str, size: int, *, lazrs_child: tuple[Path, _Layout] | None = None
 ) -> PointCloud:
-    """The points of an open LAS / LAZ; a LAZ's decoded by lazrs in a forked helper when
+    """The points of an open LAS / LAZ; a LAZ's decoded by lazrs in a forked decoder when
     ``lazrs_child`` (the path and its checked layout) is given and the platform can fork."""
     with (
         laspy.open(stream, closefd=False, laz_backend=laspy.LazBackend.Lazrs) as reader,
