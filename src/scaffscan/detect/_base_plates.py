@@ -9,6 +9,7 @@ import numpy as np
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._base_plate_params import BasePlateParams
 from scaffscan.detect._param_check import check_params_type
+from scaffscan.geometry import near_plan_boxes
 from scaffscan.model import Board, Component, ComponentKind, Tube
 from scaffscan.typing import FloatArray
 
@@ -64,12 +65,12 @@ def detect_base_plates(
     out: list[Component] = []
     if len(xyz) == 0:
         return out
-    for up in uprights:
-        if up.kind is not ComponentKind.UPRIGHT or not isinstance(up.shape, Tube):
-            continue
-        s, e = up.shape.start, up.shape.end
-        foot = s if s[2] <= e[2] else e
-        g = ground_z if ground_at is None else float(ground_at(foot[None, :2])[0])
+    ups = [u for u in uprights if u.kind is ComponentKind.UPRIGHT and isinstance(u.shape, Tube)]
+    feet = np.array([_low_end(u) for u in ups]).reshape(-1, 3)
+    gs = np.full(len(feet), float(ground_z)) if ground_at is None else ground_at(feet[:, :2])
+    xyz = xyz[near_plan_boxes(xyz[:, :2], feet[:, :2], r_out)]  # one pass, not one per upright
+    for up, foot, g_i in zip(ups, feet, gs, strict=True):
+        g = float(g_i)
         if foot[2] - g > max_foot_height:
             continue
         d = np.abs(xyz[:, :2] - foot[:2])
@@ -105,3 +106,10 @@ def detect_base_plates(
             )
         )
     return out
+
+
+def _low_end(upright: Component) -> FloatArray:
+    """The lower end (3,) of an upright's tube, metres."""
+    tube = upright.shape
+    assert isinstance(tube, Tube)
+    return tube.start if tube.start[2] <= tube.end[2] else tube.end

@@ -13,6 +13,7 @@ from typing import Any, cast
 import numpy as np
 
 from scaffscan.detect._types import Levelled
+from scaffscan.geometry import near_plan_boxes
 from scaffscan.model import Component, Tube
 from scaffscan.typing import FloatArray
 
@@ -23,6 +24,8 @@ PLATE_THICKNESS = 0.006
 
 _SLICE = 0.05
 """Height of the slices the foot is looked for in, metres."""
+_FOOT_BOX = 0.2
+"""Half the side of the plan box round an upright's low end its foot is looked for in, metres."""
 
 
 @dataclass(frozen=True)
@@ -85,6 +88,7 @@ def ground_under(
     """
     q = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     ground = lev.cloud.xyz[lev.masks["ground"]] if "ground" in lev.masks else np.zeros((0, 3))
+    ground = ground[near_plan_boxes(ground[:, :2], q, radius)]  # one pass, not one per point
     out = np.full(len(q), float(lev.ground_z))
     how = ["level"] * len(q)
     for i, p in enumerate(q):
@@ -178,11 +182,13 @@ def base_jacks(
         stepped base) keeps its own.
     """
     seen: list[tuple[Component, FloatArray, float, str, float | None]] = []
-    for c in uprights:
-        tube = cast(Tube, c.shape)
-        low = tube.start if tube.start[2] < tube.end[2] else tube.end
-        zs, froms = ground_under(lev, low[None, :2], radius=radius, min_points=min_points)
-        gz, source = float(zs[0]), froms[0]
+    tubes = [cast(Tube, c.shape) for c in uprights]
+    lows = np.array([t.start if t.start[2] < t.end[2] else t.end for t in tubes]).reshape(-1, 3)
+    zs, froms = ground_under(lev, lows[:, :2], radius=radius, min_points=min_points)
+    xyz = lev.cloud.xyz
+    feet = xyz[near_plan_boxes(xyz[:, :2], lows[:, :2], _FOOT_BOX)]  # the points _foot looks at
+    for c, tube, low, gz_i, source in zip(uprights, tubes, lows, zs, froms, strict=True):
+        gz = float(gz_i)
         if source == "level":
             continue
         height = float(low[2]) - gz
@@ -190,7 +196,7 @@ def base_jacks(
             continue
         # a tube fitted to the upper part only (its lower part seen too sparsely for a fit)
         # still shows the stem and the tube up its axis
-        foot = _foot(lev.cloud.xyz, tube, gz, reach)
+        foot = _foot(feet, tube, gz, reach)
         if foot is not None and foot - gz > _LONGEST_STEM:
             foot = None  # no jack screw is that long: the profile read noise, not a stem
         if height > reach and foot is None:
@@ -272,7 +278,7 @@ def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float |
     d = tube.direction if tube.direction[2] > 0 else -tube.direction
     low = tube.start if tube.start[2] < tube.end[2] else tube.end
     top = ground_z + reach
-    box = (np.abs(xyz[:, 0] - low[0]) < 0.2) & (np.abs(xyz[:, 1] - low[1]) < 0.2)
+    box = (np.abs(xyz[:, 0] - low[0]) < _FOOT_BOX) & (np.abs(xyz[:, 1] - low[1]) < _FOOT_BOX)
     q = xyz[box & (xyz[:, 2] > ground_z + 0.02) & (xyz[:, 2] < top)]
     if len(q) < 20:
         return None

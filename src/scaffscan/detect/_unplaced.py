@@ -125,10 +125,14 @@ def unplaced_uprights(
     w = int(ij[:, 1].max()) + r1 + 2
     key = ij[:, 0] * w + ij[:, 1]
     # distinct (cell, z bin) pairs, then per cell the bins filled and the span
-    pair = np.unique(np.c_[key, kz], axis=0)
-    cells, start, count = np.unique(pair[:, 0], return_index=True, return_counts=True)
-    zmin = pair[start, 1]
-    zmax = pair[start + count - 1, 1]
+    # (cell, bin) as one integer: a 1-d unique, in the same (cell, bin) order, is far faster
+    kz0 = int(kz.min())
+    nz = int(kz.max()) - kz0 + 1
+    pair = np.unique(key * nz + (kz - kz0))
+    pair_cell, pair_bin = pair // nz, pair % nz + kz0
+    cells, start, count = np.unique(pair_cell, return_index=True, return_counts=True)
+    zmin = pair_bin[start]
+    zmax = pair_bin[start + count - 1]
     span = (zmax - zmin + 1) * prm.z_bin
     tall = (count * prm.z_bin >= prm.min_height) & (count / (zmax - zmin + 1) >= prm.min_fill)
     col = cells[tall]

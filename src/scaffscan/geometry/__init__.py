@@ -11,6 +11,7 @@ from scaffscan.geometry._fit import (
     fit_plane,
 )
 from scaffscan.geometry._frame import perpendicular_frame
+from scaffscan.geometry._plan_boxes import near_plan_boxes
 from scaffscan.geometry._raycast import RayCaster, SceneMesh
 from scaffscan.geometry._transform import RigidTransform, rotation_matrix
 
@@ -25,6 +26,7 @@ __all__ = [
     "fit_circle",
     "fit_line",
     "fit_plane",
+    "near_plan_boxes",
     "perpendicular_frame",
     "rotation_matrix",
     "segment_distance",
