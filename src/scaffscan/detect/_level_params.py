@@ -100,6 +100,12 @@ class LevelParams:
     sign_reach: float = 1.0
     """Large plane levels within this of the dominant one (metres) are taken with it when the
     vertical is signed: the steps of stepped ground (see ``sign_margin``)."""
+    ground_side: float = 0.01
+    """A candidate's dominant plane is a ground where at most this share of the points off it
+    (further than ``sign_margin``) lie on its thinner side: everything stands on the ground,
+    while decks have uprights below them and, on an L or a U, the other runs stand past each
+    wall's plane. A ground wins over the long runs (the ledgers of a run round the corner run
+    as long as the uprights)."""
     base_near: float = 0.1
     """The uprights' common base is the lowest low end of a run that another is within this
     of, metres."""

@@ -144,8 +144,39 @@ def _candidates(
     return cands, areas, on_plane
 
 
-def _pick(cands: list[_Candidate], areas: list[int], runs: list[float], prm: LevelParams) -> int:
-    """The index of the vertical among the candidates (see :func:`level_cloud`'s Notes)."""
+def _pick(
+    cands: list[_Candidate],
+    areas: list[int],
+    runs: list[float],
+    sided: list[float],
+    prm: LevelParams,
+) -> int:
+    """The index of the vertical among the candidates (see :func:`level_cloud`'s Notes).
+
+    ``sided`` is each candidate's share of off-plane points on the thinner side of its
+    dominant plane (:func:`_side_share`).
+    """
+    pick = _pick_by_runs(cands, areas, runs, prm)
+    # a ground: an extended plane with (almost) nothing beyond one side of it. A wall has the
+    # building behind it, but on an L or a U the other runs stand past its plane, and decks
+    # have uprights above and below; the input's own axis wins where it is such a ground,
+    # and a ground wins over the runs' choice unless that is the input's own axis
+    grounds = [
+        j for j in range(len(cands)) if areas[j] >= prm.min_area and sided[j] <= prm.ground_side
+    ]
+    if not grounds:
+        return pick
+    own = [j for j in grounds if cands[j][2]]
+    if own:
+        return own[0]
+    return pick if cands[pick][2] else max(grounds, key=lambda j: cands[j][1])
+
+
+def _pick_by_runs(
+    cands: list[_Candidate], areas: list[int], runs: list[float], prm: LevelParams
+) -> int:
+    """The candidate with the most long runs (uprights) among the well-supported, the input's
+    own axis where about as good, overruled where the largest planes have few runs."""
     best_support = max(c[1] for c in cands)
     good = [j for j, c in enumerate(cands) if c[1] >= prm.min_support_share * best_support]
     pick = max(good, key=lambda j: (runs[j], cands[j][1]))
@@ -164,16 +195,15 @@ def _pick(cands: list[_Candidate], areas: list[int], runs: list[float], prm: Lev
     return pick
 
 
-def _sign_up(
+def _dominant_level(
     p: FloatArray, f: Features, a: FloatArray, prm: LevelParams
-) -> tuple[FloatArray, BoolArray]:
-    """``a`` signed so the dominant plane perpendicular to it is at the bottom (unit), and the
+) -> tuple[float, float, BoolArray]:
+    """The extent ``(lo, hi)`` along ``a`` of the dominant plane perpendicular to it, and the
     plane points (n,) facing along it.
 
     The dominant plane is the largest height bin of the planes across ``a`` together with the
     large bins (``prm.layer_share`` of it) within ``prm.sign_reach`` of it: the levels of
-    stepped ground. Fewer points beyond its top (by ``prm.sign_margin``) than beyond its bottom
-    means ``a`` points down.
+    stepped ground.
     """
     planar = f.planarity > prm.min_planarity
     t = p @ a
@@ -185,8 +215,37 @@ def _sign_up(
     # the dominant plane with the large levels near it: stepped ground is one ground, its
     # lower step neither above nor below it
     near = (hist >= prm.layer_share * hist.max()) & (np.abs(mids - peak) <= prm.sign_reach)
-    lo, hi = float(mids[near].min()), float(mids[near].max())
-    if (t > hi + prm.sign_margin).sum() < (t < lo - prm.sign_margin).sum():
+    return float(mids[near].min()), float(mids[near].max()), sel
+
+
+def _sides(p: FloatArray, a: FloatArray, lo: float, hi: float, prm: LevelParams) -> tuple[int, int]:
+    """Points further than ``prm.sign_margin`` beyond the level extent ``(lo, hi)`` along
+    ``a``: above it, below it."""
+    t = p @ a
+    return int((t > hi + prm.sign_margin).sum()), int((t < lo - prm.sign_margin).sum())
+
+
+def _side_share(p: FloatArray, f: Features, a: FloatArray, prm: LevelParams) -> float:
+    """The share of the points off the dominant plane across ``a`` that lie on its thinner
+    side: 0 for the ground (everything stands on it), well above 0 for decks (uprights above
+    and below) and for a wall that other runs stand past (an L, a U)."""
+    lo, hi, _ = _dominant_level(p, f, a, prm)
+    above, below = _sides(p, a, lo, hi, prm)
+    return min(above, below) / max(above + below, 1)
+
+
+def _sign_up(
+    p: FloatArray, f: Features, a: FloatArray, prm: LevelParams
+) -> tuple[FloatArray, BoolArray]:
+    """``a`` signed so the dominant plane perpendicular to it (:func:`_dominant_level`) is at
+    the bottom (unit), and the plane points (n,) facing along it.
+
+    Fewer points beyond its top (by ``prm.sign_margin``) than beyond its bottom means ``a``
+    points down.
+    """
+    lo, hi, sel = _dominant_level(p, f, a, prm)
+    above, below = _sides(p, a, lo, hi, prm)
+    if above < below:
         a = -a
     return np.asarray(a / np.linalg.norm(a)), sel
 
@@ -203,7 +262,8 @@ def _find_vertical(
     # runs of linear structure off the big planes (scan lines on the ground are linear too)
     lin = linear & ~on_plane
     runs = [_long_runs(p[lin], f.direction[lin], c[0], voxel, prm)[0] for c in cands]
-    a, sel = _sign_up(p, f, cands[_pick(cands, areas, runs, prm)][0], prm)
+    sided = [_side_share(p, f, c[0], prm) for c in cands]
+    a, sel = _sign_up(p, f, cands[_pick(cands, areas, runs, sided, prm)][0], prm)
     _, lo, hi, mid = _long_runs(p[lin], f.direction[lin], a, voxel, prm)
     base, top = _upright_base(lo, prm), _upright_base(-hi, prm)
     plan = 0.0
