@@ -53,3 +53,40 @@ def test_a_wall_seen_nowhere_in_a_long_gap_ends_there():
     mask = _behind_face(p, p[:, 2], WALL_TOL, GROUND_TOL)
     assert mask[: len(a) + len(b)].mean() > 0.99
     assert not mask[len(a) + len(b) :].any()
+
+
+def _face(rng, n, along, across, normal, z1=6.0):
+    """``n`` points of a vertical face: ``along(t)`` and ``across`` give x, y; its normal."""
+    t = rng.uniform(0.0, 1.0, n)
+    xy = along(t) + rng.normal(0.0, 0.005, (n, 2)) * np.abs(across)
+    pts = np.column_stack([xy, rng.uniform(0.2, z1, n)])
+    return pts, np.tile(normal, (n, 1))
+
+
+def test_a_run_behind_the_wall_along_the_far_face_stays_scaffold():
+    from scaffscan.detect import LevelParams
+    from scaffscan.detect._level_facade import _other_faces
+
+    rng = np.random.default_rng(4)
+    # a building 6 m deep seen from its side face (the wall, y = 0, x 0..6): its front face
+    # across it at x = 6, its far face parallel at y = -6, a run along the far face beyond
+    # it (y -7.3..-6.3) and a sheet in front of the wall (y = 1.3), neither a face
+    wall, nw = _face(rng, 3000, lambda t: np.c_[6 * t, 0 * t], np.r_[0, 1], [0.0, 1.0, 0.0])
+    front, nf = _face(rng, 3000, lambda t: np.c_[6 + 0 * t, -6 * t], np.r_[1, 0], [1.0, 0, 0])
+    far, nb = _face(rng, 3000, lambda t: np.c_[6 * t, -6 + 0 * t], np.r_[0, 1], [0.0, -1.0, 0])
+    sheet, ns = _face(rng, 1500, lambda t: np.c_[6 * t, 1.3 + 0 * t], np.r_[0, 1], [0, 1.0, 0])
+    k = 400
+    run = np.column_stack(
+        [rng.uniform(0.5, 5.5, k), rng.choice([-6.3, -7.3], k), rng.uniform(0.5, 4, k)]
+    )
+    p = np.vstack([wall, front, far, sheet, run])
+    normal = np.vstack([nw, nf, nb, ns, np.tile([0.0, 0.0, 1.0], (k, 1))])
+    faces = _other_faces(p, normal, LevelParams())
+    got = sorted((tuple(np.round(n2, 2)), round(d, 1)) for n2, d in faces)
+    assert got == [((0.0, -1.0), 6.0), ((1.0, 0.0), 6.0)]
+    mask = _behind_face(p, p[:, 2], WALL_TOL, GROUND_TOL)
+    for n2, d in faces:
+        mask &= p[:, :2] @ n2 < d + WALL_TOL
+    n_wall = len(wall) + len(front) + len(far)
+    assert mask[:n_wall].mean() > 0.99  # every face of the building
+    assert not mask[n_wall:].any()  # the sheet in front, the run behind the far face

@@ -17,7 +17,7 @@ import numpy as np
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._features import Features, point_features
-from scaffscan.detect._level_facade import _facade_yaw, _refine_wall
+from scaffscan.detect._level_facade import _facade_yaw, _other_faces, _refine_wall
 from scaffscan.detect._level_geometry import _rotate, _rotation_to_z, _voxel_first, _yaw_matrix
 from scaffscan.detect._level_ground import _ground_area, _ground_level, _trimmed_plane
 from scaffscan.detect._level_masks import _masks
@@ -163,6 +163,11 @@ def level_cloud(
     to_local = RigidTransform(rotation=rot, translation=shift - rot @ origin)
     to_input = to_local.inverse()
 
+    faces = (
+        []
+        if wall_y is None
+        else _other_faces(_rotate(coarse, rot, shift), _rotate(feats.normal, rot), prm)
+    )
     fields = {k: cloud[k][keep] for k in cloud.field_names}
     fields["input_index"] = keep.astype(np.int64)
     out = PointCloud(p_loc, fields, copy=False)
@@ -173,6 +178,7 @@ def level_cloud(
         wall_rms=wall_sigma if wall_y is not None else None,
         no_ground=no_ground,
         plane=None if plane is None else (plane.normal, plane.offset),
+        faces=faces,
         gen=gen,
         prm=prm,
     )

@@ -10,7 +10,11 @@ from scaffscan.detect._level_geometry import _yaw_matrix
 from scaffscan.detect._level_params import LevelParams
 from scaffscan.typing import BoolArray, FloatArray
 
-__all__ = ["_facade_yaw", "_refine_wall"]
+__all__ = ["Face", "_facade_yaw", "_other_faces", "_refine_wall"]
+
+Face = tuple[FloatArray, float]
+"""A building face other than the wall in plan: its outward normal ``n`` (2,) and offset
+``d``; the building is where ``n . xy < d``."""
 
 
 def _angle_peak(ang: FloatArray, prm: LevelParams) -> float:
@@ -27,8 +31,9 @@ def _wall_normal(
     """The plan angle (radians) of the wall's normal, pointing away from it; ``None``: no wall.
 
     The normal is the peak direction of the vertical planes' normals; the wall is the large
-    plane (many points at one offset) along it; the normal points to the side most points off
-    the wall lie on.
+    plane (many points at one offset) along it; the normal points to the side holding more
+    points within ``prm.face_probe`` of the face along its seen extent (the run standing in
+    front of it), else to the side most points off the wall lie on.
     """
     ang = np.mod(np.arctan2(normal[vert, 1], normal[vert, 0]), np.pi)
     peak = _angle_peak(ang, prm) % np.pi
@@ -46,8 +51,21 @@ def _wall_normal(
     if on.sum() < max(prm.min_wall_face, prm.min_wall_share * len(t)):
         return None
     tt = p[:, :2] @ n2 - w
-    off = tt[np.abs(tt) > prm.wall_band]  # the wall's own points say nothing of its side
-    if np.median(off if len(off) >= prm.min_points else tt) < 0:
+    # the side the run stands on: the more points within face_probe of the face, along its
+    # seen extent (behind it the building is opaque; a U's other faces and runs, off the
+    # extent, stand on the building's side of a side face's plane)
+    along = p[vert, :2][close][on] @ np.array([-n2[1], n2[0]])
+    lo, hi = np.percentile(along, [2.0, 98.0])
+    s_all = p[:, :2] @ np.array([-n2[1], n2[0]])
+    near = (s_all >= lo) & (s_all <= hi) & (np.abs(tt) > prm.wall_band)
+    near &= np.abs(tt) < prm.face_probe
+    front, back = int((near & (tt > 0)).sum()), int((near & (tt < 0)).sum())
+    if front + back >= prm.min_points and front != back:
+        flip = back > front
+    else:  # the wall's own points say nothing of its side
+        off = tt[np.abs(tt) > prm.wall_band]
+        flip = bool(np.median(off if len(off) >= prm.min_points else tt) < 0)
+    if flip:
         n2, w = -n2, -w
     return float(np.arctan2(n2[1], n2[0]))
 
@@ -126,3 +144,83 @@ def _refine_wall(
         y0 = float(np.median(yy))
         sigma = float(1.4826 * np.median(np.abs(yy - y0)))
     return dyaw, y0, sigma
+
+
+def _other_faces(p: FloatArray, normal: FloatArray, prm: LevelParams) -> list[Face]:
+    """The building's faces other than the wall, in the local frame (the wall at y = 0, the
+    building at y < 0): ``p`` (n, 3) the frame sample, ``normal`` (n, 3) its normals.
+
+    A building seen round its corners (an L, a U) has a face per side; each is a large vertical
+    plane (``prm.min_wall_face`` points at one offset along a peak direction of the vertical
+    planes' normals) whose points lie mostly behind the wall's plane, either across the wall
+    (``prm.face_cross_deg`` or more from its normal) with the wall's face on one side of it
+    (``prm.face_side_share``): a side face, the building on the wall's side; or parallel to the
+    wall and at least ``prm.face_behind`` behind it: the far face, the building between. A sheet
+    or a fence in front of the wall is neither.
+    """
+    vert = (np.abs(normal[:, 2]) < np.sin(np.radians(prm.near_deg))) & (
+        np.linalg.norm(normal[:, :2], axis=1) > 0
+    )
+    q, nq = p[vert, :2], normal[vert, :2]
+    if len(q) < prm.min_wall_points:
+        return []
+    cos_wall = np.cos(np.radians(prm.wall_angle_deg))
+    on_wall = (np.abs(q[:, 1]) < prm.wall_band) & (np.abs(nq[:, 1]) > cos_wall)
+    if on_wall.sum() < prm.min_points:
+        return []
+    wall_x = q[on_wall, 0]
+    ang = np.mod(np.arctan2(nq[:, 1], nq[:, 0]), np.pi)
+    hist, edges = np.histogram(ang, bins=prm.yaw_bins, range=(0, np.pi))
+    sm = hist + np.roll(hist, 1) + np.roll(hist, -1)
+    centres = edges[:-1] + 0.5 * (edges[1] - edges[0])
+    faces: list[Face] = []
+    for j in np.flatnonzero(sm >= prm.min_wall_face):
+        if sm[j] < sm[j - 1] or sm[j] < sm[(j + 1) % len(sm)]:
+            continue  # not a peak
+        d = np.angle(np.exp(2j * (ang - centres[j]))) / 2
+        close = np.abs(d) < np.radians(prm.wall_angle_deg)
+        nrm = centres[j] + float(np.median(d[close]))
+        n2 = np.array([np.cos(nrm), np.sin(nrm)])
+        t = q[close] @ n2
+        h, e = np.histogram(t, bins=max(int(np.ptp(t) / prm.wall_bin), 1))
+        for k in np.flatnonzero(h > 0):
+            w = 0.5 * (e[k] + e[k + 1])
+            on = np.abs(t - w) < prm.wall_band
+            # one face per plane: the fullest bin within the band of it
+            if on.sum() < prm.min_wall_face or h[k] < h[max(k - 2, 0) : k + 3].max():
+                continue
+            pts = q[close][on]
+            if np.median(pts[:, 1]) > -prm.wall_band:
+                continue  # the wall itself, or something in front of its plane
+            face = _face_side(n2, w, pts, wall_x, prm)
+            if face is not None and not any(_same_face(face, f, prm) for f in faces):
+                faces.append(face)
+    return faces
+
+
+def _same_face(a: Face, b: Face, prm: LevelParams) -> bool:
+    """Whether two faces are one: normals within ``prm.wall_angle_deg``, offsets within
+    ``prm.wall_band``."""
+    cos = float(a[0] @ b[0])
+    return cos > np.cos(np.radians(prm.wall_angle_deg)) and abs(a[1] - b[1]) < prm.wall_band
+
+
+def _face_side(
+    n2: FloatArray, w: float, pts: FloatArray, wall_x: FloatArray, prm: LevelParams
+) -> Face | None:
+    """The face ``n2 . xy = w`` (its points ``pts``) with its normal turned out of the
+    building, or ``None`` where its side cannot be told (see :func:`_other_faces`)."""
+    if abs(n2[1]) < np.cos(np.radians(prm.face_cross_deg)):
+        # across the wall: the building is on the side of the wall's face points
+        s = wall_x * n2[0] - w  # the wall's face points' side (its y is about 0)
+        inside = float(np.mean(s < 0))
+        if max(inside, 1 - inside) < prm.face_side_share:
+            return None
+        out = n2 if inside >= 0.5 else -n2
+    else:
+        # parallel to the wall: behind it by at least face_behind, the building between
+        y_f = float(np.median(pts[:, 1]))
+        if y_f > -prm.face_behind:
+            return None
+        out = -n2 if n2[1] > 0 else n2
+    return out, float(np.median(pts @ out))

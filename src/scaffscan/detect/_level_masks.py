@@ -5,6 +5,7 @@ objects, low and away from the scaffold's footprint), from connected clusters of
 from __future__ import annotations
 
 import itertools
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -24,10 +25,15 @@ def _masks(
     wall_rms: float | None,
     no_ground: bool = False,
     plane: tuple[FloatArray, float] | None = None,
+    faces: Sequence[tuple[FloatArray, float]] = (),
     gen: np.random.Generator,
     prm: LevelParams,
 ) -> dict[str, BoolArray]:
     """The masks of :func:`level_cloud` over the local points ``p`` (n, 3).
+
+    ``faces`` are the building's other faces (outward plan normal (2,), offset: the building
+    where ``n . xy < d``): the wall mask ends at each of them, so that a run standing along a
+    side or the far face of the building, behind the wall's plane, stays scaffold.
 
     With ``no_ground`` the ground mask is empty and heights are ``z`` itself; else heights
     are measured from the ground ``plane`` (normal, offset; default z = 0), plus the ground's
@@ -49,6 +55,8 @@ def _masks(
             )
         )
         wall = _behind_face(p, z, wall_tol, tol)
+        for n2, d in faces:
+            wall &= p[:, :2] @ n2 < d + wall_tol
     else:
         wall = np.zeros(n, dtype=bool)
     ground = (z < tol) & ~wall & (not no_ground)

@@ -188,6 +188,18 @@ class LevelParams:
     """Fewest vertical plane points for a wall to be looked for."""
     yaw_bins: int = 180
     """Bins of the histogram of plan directions over 180°."""
+    face_probe: float = 1.5
+    """The wall's normal points to the side holding more points within this of its face
+    (metres), along the face's seen extent: the run in front of it; the building behind is
+    opaque."""
+    face_cross_deg: float = 45.0
+    """A building face this far or more (degrees) from the wall's normal is a side face: the
+    building is on the side of it where the wall's face is..."""
+    face_side_share: float = 0.9
+    """...where this share of the wall's face points lie on one side of it."""
+    face_behind: float = 1.0
+    """A face parallel to the wall and this far behind it is the building's far face (a U seen
+    from a side face), metres."""
     wall_angle_deg: float = 5
     """Normals within this of the dominant vertical normal are the wall's, degrees."""
     wall_bin: float = 0.05
