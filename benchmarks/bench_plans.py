@@ -32,7 +32,8 @@ run for every plan; on a loaded machine a ratio, not a speed).
 ``HELD_OUT`` cases (other seeds and sizes) were never looked at; both are reported apart.
 
 Run: ``python benchmarks/bench_plans.py`` (``--quick``: one tuned, one held-out L and one
-straight control). Writes ``results/bench_plans.json`` and ``.md``.
+straight control; ``--jobs N``: cases in N processes). Writes ``results/bench_plans.json``
+and ``.md``.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ import argparse
 import json
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -287,25 +289,40 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the quick subset only")
     ap.add_argument("--tuned", action="store_true", help="the tuned set only (for tuning)")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
+    ap.add_argument("--jobs", type=int, default=1, help="cases run in this many processes")
     args = ap.parse_args(argv)
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
         sets = {k: tuple(c for c in v if c.quick) for k, v in sets.items()}
     if args.tuned:
         sets = {"tuned": sets["tuned"]}
-    records: dict[str, list[dict[str, Any]]] = {}
-    for name, cases in sets.items():
-        records[name] = []
-        for case in cases:
-            rec = run_case(case)
-            records[name].append(rec)
-            print(
-                f"{name:9} {case.name:20} bays {rec['n_bays_report']}/{rec['n_bays_truth']} "
-                f"tube F1 {_f(rec['tube_f1'])} side missed {rec['side_missed']}/"
-                f"{rec['side_tubes']} verdict {rec['verdict']} note {rec['note'] is not None} "
-                f"({rec['inspect_s']} s)",
-                flush=True,
-            )
+    flat_cases = [(name, case) for name, cases in sets.items() for case in cases]
+    done: dict[int, dict[str, Any]] = {}
+
+    def show(i: int) -> None:
+        name, case = flat_cases[i]
+        rec = done[i]
+        print(
+            f"{name:9} {case.name:20} bays {rec['n_bays_report']}/{rec['n_bays_truth']} "
+            f"tube F1 {_f(rec['tube_f1'])} side missed {rec['side_missed']}/"
+            f"{rec['side_tubes']} verdict {rec['verdict']} note {rec['note'] is not None} "
+            f"({rec['inspect_s']} s)",
+            flush=True,
+        )
+
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as workers:
+            futures = {workers.submit(run_case, c): i for i, (_, c) in enumerate(flat_cases)}
+            for fut in as_completed(futures):
+                done[futures[fut]] = fut.result()
+                show(futures[fut])
+    else:
+        for i, (_, case) in enumerate(flat_cases):
+            done[i] = run_case(case)
+            show(i)
+    records: dict[str, list[dict[str, Any]]] = {name: [] for name in sets}
+    for i, (name, _) in enumerate(flat_cases):
+        records[name].append(done[i])
     groups = {k: pool(v) for k, v in records.items()}
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
