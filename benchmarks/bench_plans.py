@@ -40,6 +40,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from concurrent.futures import ProcessPoolExecutor, as_completed
@@ -230,7 +231,12 @@ def _f(v: Any) -> str:
     return "-" if v is None else f"{v:.3f}" if isinstance(v, float) else str(v)
 
 
-def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -> str:
+def markdown(
+    groups: dict[str, dict[str, Any]],
+    records: list[dict[str, Any]],
+    *,
+    load: tuple[float, float] | None = None,
+) -> str:
     lines = [
         report_header(
             "Plans",
@@ -245,6 +251,14 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
                 "inspection seconds per million points."
             ),
             command=command_line("bench_plans.py", sys.argv[1:]),
+        ),
+        *(
+            []
+            if load is None
+            else [
+                f"Machine load (1-minute average) {load[0]} at the start, {load[1]} at the end: "
+                "the seconds are a ratio between plans, not a speed."
+            ]
         ),
         "",
         "| set | plan | cases | tube F1 | role accuracy | platform F1 | toe-board F1 "
@@ -296,6 +310,7 @@ def main(argv: list[str] | None = None) -> int:
         sets = {k: tuple(c for c in v if c.quick) for k, v in sets.items()}
     if args.tuned:
         sets = {"tuned": sets["tuned"]}
+    load_start = os.getloadavg()[0]
     flat_cases = [(name, case) for name, cases in sets.items() for case in cases]
     done: dict[int, dict[str, Any]] = {}
 
@@ -324,6 +339,7 @@ def main(argv: list[str] | None = None) -> int:
     for i, (name, _) in enumerate(flat_cases):
         records[name].append(done[i])
     groups = {k: pool(v) for k, v in records.items()}
+    load = (round(load_start, 1), round(os.getloadavg()[0], 1))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_plans_quick" if args.quick else "bench_plans"
@@ -331,13 +347,14 @@ def main(argv: list[str] | None = None) -> int:
         "benchmark": "bench_plans",
         "quick": bool(args.quick),
         "resolution_deg": RESOLUTION_DEG,
+        "load_1min": {"start": load[0], "end": load[1]},
         "src": src_state(),
         "pooled": groups,
         "cases": records,
     }
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=json_default))
     flat = [r for v in records.values() for r in v]
-    (out / f"{stem}.md").write_text(markdown(groups, flat))
+    (out / f"{stem}.md").write_text(markdown(groups, flat, load=load))
     for name, g in groups.items():
         for plan in PLANS:
             if plan in g:
