@@ -86,8 +86,9 @@ def level_cloud(
         the ``ground`` mask is empty. ``masks`` holds boolean
         (n,) arrays over ``cloud``: ``ground`` (within a few noise widths of the ground surface,
         but for the feet of structure standing on it), ``wall`` (the building face and
-        everything behind it), ``noise`` (isolated specks), ``clutter`` (ground-standing objects
-        lower than 2.5 m and away from the scaffold's footprint: material stacks, people) and
+        everything behind it, up to its other faces seen), ``noise`` (isolated specks),
+        ``clutter`` (ground-standing objects lower than 2.5 m and away from the scaffold's
+        footprint: material stacks, people) and
         ``scaffold`` (the rest: what detectors look at). ``level`` records the vertical
         chosen, the angles measured against the input's and why; ``ground_plane`` the ground
         in the local frame (sloped where the ground slopes under a plumb scaffold).
@@ -102,14 +103,22 @@ def level_cloud(
     wall's normal, when no ground is seen) has under half the run length of another, the
     vertical is, among the candidates with at least half the most run length (the uprights; the
     ledgers along the façade run as long) and an extended plane across them, the one whose
-    planes (the decks) have the largest area. It is signed so the large plane at its low end (the
-    ground) is below most points; where that plane is not at the uprights' base (no ground),
-    so that the uprights rise further below the lowest deck (a lift) than above the highest (the
-    guardrails). It is then refined by a trimmed plane fit of the ground where there is one.
+    planes (the decks) have the largest area. A ground outranks the runs: a candidate whose
+    dominant plane has (almost) nothing beyond one side of it (everything stands on the ground;
+    decks have uprights below them, and on an L or a U the other runs stand past each wall's
+    plane, their ledgers running as long as the uprights) is the vertical where it is the
+    input's own axis, or where the runs' choice is not. It is signed so the large plane at its
+    low end (the ground) is below most points; where that plane is not at the uprights' base
+    (no ground), so that the uprights rise further below the lowest deck (a lift) than above
+    the highest (the guardrails). It is then refined by a trimmed plane fit of the ground
+    where there is one.
     The façade direction is the normal of the dominant vertical plane (the wall), refined by a
     line fit of the wall face, else the dominant horizontal direction of linear structure
-    (ledgers); y points away from the wall, to the side most points off the wall lie on
-    (without a wall, the sign nearest the input's own axes is kept).
+    (ledgers); y points away from the wall, to the side holding more points within 1.5 m of
+    its face along its seen extent (the run in front of it; the building behind is opaque),
+    else to the side most points off the wall lie on (without a wall, the sign nearest the
+    input's own axes is kept). The building's other faces seen (across the wall at its ends,
+    or parallel to it behind) bound the wall mask, so a run standing along them is kept.
 
     Every mask threshold follows the scan: the ground and wall bands are a few times the noise
     of the fitted planes (at least 2 cm and 6 cm), and the noise and clutter rules group the rest
