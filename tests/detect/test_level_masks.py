@@ -81,7 +81,7 @@ def test_a_run_behind_the_wall_along_the_far_face_stays_scaffold():
     )
     p = np.vstack([wall, front, far, sheet, run])
     normal = np.vstack([nw, nf, nb, ns, np.tile([0.0, 0.0, 1.0], (k, 1))])
-    faces = _other_faces(p, normal, LevelParams())
+    faces = _other_faces(p, normal, LevelParams(), 0.05)
     got = sorted((tuple(np.round(n2, 2)), round(d, 1)) for n2, d in faces)
     assert got == [((0.0, -1.0), 6.0), ((1.0, 0.0), 6.0)]
     mask = _behind_face(p, p[:, 2], WALL_TOL, GROUND_TOL)

@@ -154,7 +154,7 @@ def level_cloud(
         coarse, feats, sample, cv, gen.spawn(1)[0], reference, prm
     )
     rot1 = rot
-    rot, s_loc, wall_y, wall_sigma = _facade_rotation(coarse, feats, sample, rot, g0, prm)
+    rot, s_loc, wall_y, wall_sigma = _facade_rotation(coarse, feats, sample, rot, g0, cv, prm)
     turn = rot @ rot1.T  # the yaw (and the wall's refinement) after the vertical
     if plane is not None:
         plane = Plane(turn @ plane.normal, plane.offset, plane.rms, plane.count)
@@ -175,7 +175,7 @@ def level_cloud(
     faces = (
         []
         if wall_y is None
-        else _other_faces(_rotate(coarse, rot, shift), _rotate(feats.normal, rot), prm)
+        else _other_faces(_rotate(coarse, rot, shift), _rotate(feats.normal, rot), prm, cv)
     )
     fields = {k: cloud[k][keep] for k in cloud.field_names}
     fields["input_index"] = keep.astype(np.int64)
@@ -290,6 +290,7 @@ def _facade_rotation(
     sample: FloatArray,
     rot: FloatArray,
     g0: float,
+    voxel: float,
     prm: LevelParams,
 ) -> tuple[FloatArray, FloatArray, float | None, float]:
     """``rot`` turned about z so the façade runs along +x: the rotation, the sample in it, the
@@ -297,7 +298,7 @@ def _facade_rotation(
     c_rot = _rotate(coarse, rot)
     c_norm = _rotate(feats.normal, rot)
     c_dir = _rotate(feats.direction, rot)
-    yaw, wall_y = _facade_yaw(c_rot, c_norm, c_dir, feats, prm)
+    yaw, wall_y = _facade_yaw(c_rot, c_norm, c_dir, feats, prm, voxel)
     rot = _yaw_matrix(yaw) @ rot
     s_loc = _rotate(sample, rot)
     wall_sigma = 0.0

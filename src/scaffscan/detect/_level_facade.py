@@ -26,7 +26,7 @@ def _angle_peak(ang: FloatArray, prm: LevelParams) -> float:
 
 
 def _wall_normal(
-    p: FloatArray, normal: FloatArray, vert: BoolArray, prm: LevelParams
+    p: FloatArray, normal: FloatArray, vert: BoolArray, prm: LevelParams, voxel: float
 ) -> float | None:
     """The plan angle (radians) of the wall's normal, pointing away from it; ``None``: no wall.
 
@@ -48,7 +48,7 @@ def _wall_normal(
     j = int(np.argmax(hist2))
     w = (e2[j] + e2[j + 1]) / 2
     on = np.abs(tc - w) < prm.wall_band
-    if on.sum() < max(prm.min_wall_face, prm.min_wall_share * len(t)):
+    if on.sum() < max(prm.min_face(voxel), prm.min_wall_share * len(t)):
         return None
     tt = p[:, :2] @ n2 - w
     # the side the run stands on: the more points within face_probe of the face, along its
@@ -86,14 +86,20 @@ def _ledger_normal(f: Features, direction: FloatArray, prm: LevelParams) -> floa
 
 
 def _facade_yaw(
-    p: FloatArray, normal: FloatArray, direction: FloatArray, f: Features, prm: LevelParams
+    p: FloatArray,
+    normal: FloatArray,
+    direction: FloatArray,
+    f: Features,
+    prm: LevelParams,
+    voxel: float,
 ) -> tuple[float, float | None]:
-    """Yaw (radians) that turns the façade onto +x, and the wall's y after it (None: no wall)."""
+    """Yaw (radians) that turns the façade onto +x, and the wall's y after it (None: no wall);
+    ``p`` is the frame sample on ``voxel`` cubes."""
     upright = np.abs(normal[:, 2]) < np.sin(np.radians(prm.near_deg))
     vert = (f.planarity > prm.min_planarity) & upright
     theta: float | None = None
     if vert.sum() >= prm.min_wall_points:
-        theta = _wall_normal(p, normal, vert, prm)
+        theta = _wall_normal(p, normal, vert, prm, voxel)
     wall_seen = theta is not None
     if theta is None:
         theta = _ledger_normal(f, direction, prm)
@@ -146,9 +152,10 @@ def _refine_wall(
     return dyaw, y0, sigma
 
 
-def _other_faces(p: FloatArray, normal: FloatArray, prm: LevelParams) -> list[Face]:
+def _other_faces(p: FloatArray, normal: FloatArray, prm: LevelParams, voxel: float) -> list[Face]:
     """The building's faces other than the wall, in the local frame (the wall at y = 0, the
-    building at y < 0): ``p`` (n, 3) the frame sample, ``normal`` (n, 3) its normals.
+    building at y < 0): ``p`` (n, 3) the frame sample on ``voxel`` cubes, ``normal`` (n, 3)
+    its normals.
 
     A building seen round its corners (an L, a U) has a face per side; each is a large vertical
     plane (``prm.min_wall_face`` points at one offset along a peak direction of the vertical
@@ -174,7 +181,8 @@ def _other_faces(p: FloatArray, normal: FloatArray, prm: LevelParams) -> list[Fa
     sm = hist + np.roll(hist, 1) + np.roll(hist, -1)
     centres = edges[:-1] + 0.5 * (edges[1] - edges[0])
     faces: list[Face] = []
-    for j in np.flatnonzero(sm >= prm.min_wall_face):
+    least = prm.min_face(voxel)
+    for j in np.flatnonzero(sm >= least):
         if sm[j] < sm[j - 1] or sm[j] < sm[(j + 1) % len(sm)]:
             continue  # not a peak
         d = np.angle(np.exp(2j * (ang - centres[j]))) / 2
@@ -187,7 +195,7 @@ def _other_faces(p: FloatArray, normal: FloatArray, prm: LevelParams) -> list[Fa
             w = 0.5 * (e[k] + e[k + 1])
             on = np.abs(t - w) < prm.wall_band
             # one face per plane: the fullest bin within the band of it
-            if on.sum() < prm.min_wall_face or h[k] < h[max(k - 2, 0) : k + 3].max():
+            if on.sum() < least or h[k] < h[max(k - 2, 0) : k + 3].max():
                 continue
             pts = q[close][on]
             if np.median(pts[:, 1]) > -prm.wall_band:

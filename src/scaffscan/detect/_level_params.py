@@ -207,7 +207,11 @@ class LevelParams:
     wall_band: float = 0.1
     """Points within this of the wall's offset are on it, metres."""
     min_wall_face: int = 200
-    """Fewest points on the wall for a wall to be seen..."""
+    """Fewest points on the wall for a wall to be seen (on a frame sample's voxel up to
+    ``wall_face_voxel``; on coarser voxels, as many as the same face area holds)..."""
+    wall_face_voxel: float = 0.17
+    """See ``min_wall_face``: the frame sample's voxel it is counted on, metres (the sample
+    of a large site, a building scaffolded all round, is coarser)."""
     min_wall_share: float = 0.05
     """...and at least this share of the vertical plane points."""
     wall_offset_bin: float = 0.02
@@ -271,6 +275,10 @@ class LevelParams:
 
     def __post_init__(self) -> None:
         check_param_fields(self)
+
+    def min_face(self, voxel: float) -> float:
+        """Fewest points at one offset for a wall (or a building face) on ``voxel`` cubes."""
+        return self.min_wall_face * min(1.0, (self.wall_face_voxel / voxel) ** 2)
 
     @property
     def min_runs(self) -> float:

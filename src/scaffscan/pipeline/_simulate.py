@@ -39,6 +39,7 @@ from scaffscan.synth import (
     inject_defect,
     l_plan_scaffold,
     l_plan_stations,
+    o_plan_scaffold,
     place,
     placement,
     scan_slam,
@@ -109,11 +110,13 @@ def simulate(
         standing on every working lift, each blind in a cone below it; see
         :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
         top lift, as before plans existed (the same scene for the same seed).
-    plan : {"straight", "L", "U"}
+    plan : {"straight", "L", "U", "O"}
         The scaffold's plan: one straight run along the façade, an L round the building's
         external corner (:func:`scaffscan.synth.l_plan_scaffold`: ``n_bays`` along the front,
         ``side_bays`` along the side face, no stair bay) or a U round both its corners
-        (:func:`scaffscan.synth.u_plan_scaffold`: ``side_bays`` along each side face),
+        (:func:`scaffscan.synth.u_plan_scaffold`: ``side_bays`` along each side face) or a
+        closed plan round all four faces (:func:`scaffscan.synth.o_plan_scaffold`: a back run
+        of ``n_bays`` too),
         scanned from stations that follow the building round
         (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``).
     side_bays : int
@@ -133,15 +136,15 @@ def simulate(
             f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
             f"{scan_plan!r} with {scanner!r}"
         )
-    if plan not in ("straight", "L", "U"):
-        raise InvalidInputError(f"plan must be 'straight', 'L' or 'U'; got {plan!r}")
+    if plan not in ("straight", "L", "U", "O"):
+        raise InvalidInputError(f"plan must be 'straight', 'L', 'U' or 'O'; got {plan!r}")
     if plan != "straight" and (scanner != "tls" or scan_plan is not None):
         raise InvalidInputError(f"an {plan} plan is scanned with the tls scanner and no scan_plan")
     sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
-    if plan in ("L", "U"):
+    if plan in ("L", "U", "O"):
         if bay_length is not None and not isinstance(bay_length, int | float):
             raise InvalidInputError(f"an {plan} plan takes one bay_length for every bay")
-        build = l_plan_scaffold if plan == "L" else u_plan_scaffold
+        build = {"L": l_plan_scaffold, "U": u_plan_scaffold, "O": o_plan_scaffold}[plan]
         model = build(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
     else:
         model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
@@ -161,7 +164,7 @@ def simulate(
     if scanner == "tls":
         if resolution_deg is not None:
             opts["angular_resolution_deg"] = resolution_deg
-        if plan in ("L", "U"):
+        if plan in ("L", "U", "O"):
             heads = l_plan_stations(site)
         elif scan_plan is None:
             heads = default_stations(site)

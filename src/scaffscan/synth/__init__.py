@@ -7,7 +7,12 @@ from scaffscan.synth._drawing import FONTS, Sheet, Style, ViewMap, render_sheet,
 from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
-from scaffscan.synth._plan import l_plan_scaffold, l_plan_stations, u_plan_scaffold
+from scaffscan.synth._plan import (
+    l_plan_scaffold,
+    l_plan_stations,
+    o_plan_scaffold,
+    u_plan_scaffold,
+)
 from scaffscan.synth._scaffold import (
     STANDARD_BAY_SIZES,
     generate_scaffold,
@@ -48,6 +53,7 @@ __all__ = [
     "l_plan_stations",
     "lean_scaffold",
     "mesh_scaffold",
+    "o_plan_scaffold",
     "place",
     "placement",
     "render_sheet",

@@ -1,5 +1,5 @@
 """Scaffolds of more than one run: an L round a building's external corner, a U round both
-its corners, and their stations.
+its corners, a closed plan round all four, and their stations.
 
 The front run is :func:`generate_scaffold`'s (façade along +x, wall at y = 0, inner uprights at
 ``y = wall_gap``). The building's corner stands at ``x = corner_x``, its side face is the plane
@@ -16,6 +16,11 @@ A U adds a left run the mirror of the side run round the building's other corner
 ``x = left_x = wall_gap + bay_width``: a :func:`generate_scaffold` turned by +90° about z (its
 façade runs along +y towards the front run), its inner uprights at ``x = bay_width``, its last
 column on the front run's inner line, its last outer upright the front run's first inner one.
+
+A closed plan adds a back run, the front run turned by 180° about z, along the building's back
+face ``y = back_y``, whose inner line the side runs end on: each side run's last outer upright
+is a corner standard of the back run, and what the side run's last column would double up is
+left out as at its first.
 """
 
 from __future__ import annotations
@@ -34,7 +39,7 @@ from scaffscan.synth._scanner import RayCaster, clear_spot
 from scaffscan.synth._site import Site
 from scaffscan.typing import FloatArray
 
-__all__ = ["l_plan_scaffold", "l_plan_stations", "u_plan_scaffold"]
+__all__ = ["l_plan_scaffold", "l_plan_stations", "o_plan_scaffold", "u_plan_scaffold"]
 
 _STATION_DISTANCE = 7.0
 """Front and side stations stand this far beyond the run's outer face, metres."""
@@ -105,6 +110,32 @@ def u_plan_scaffold(
     )
 
 
+def o_plan_scaffold(
+    *,
+    front_bays: int = 3,
+    side_bays: int = 2,
+    n_lifts: int = 1,
+    bay_length: float = 2.07,
+    bay_width: float = 0.73,
+    wall_gap: float = 0.3,
+) -> ScaffoldModel:
+    """A closed scaffold round all four faces of a building, as a truth model.
+
+    As :func:`u_plan_scaffold`, with a fourth run of ``front_bays`` bays along the building's
+    back face (``attrs["run"]`` 4, bays after the left run's), sharing the side runs' last outer
+    uprights; ``metadata["plan"]`` has ``"kind": "O"`` and ``"back_y"``.
+
+    Examples
+    --------
+    >>> m = o_plan_scaffold(front_bays=2, side_bays=2)
+    >>> m.counts()["upright"], len(m.bays), sorted(m.metadata["runs"])
+    (20, 8, ['1', '2', '3', '4'])
+    """
+    return _plan_scaffold(
+        front_bays, side_bays, side_bays, n_lifts, bay_length, bay_width, wall_gap, back=True
+    )
+
+
 def _plan_scaffold(
     front_bays: int,
     side_bays: int,
@@ -113,6 +144,8 @@ def _plan_scaffold(
     bay_length: float,
     bay_width: float,
     wall_gap: float,
+    *,
+    back: bool = False,
 ) -> ScaffoldModel:
     if int(side_bays) != side_bays or side_bays < 1:
         raise InvalidInputError(f"side_bays must be an integer >= 1; got {side_bays!r}")
@@ -123,59 +156,79 @@ def _plan_scaffold(
     x_end = float(front_bays) * float(bay_length)
     corner_x = x_end - float(wall_gap) - float(bay_width)
     left_x = float(wall_gap) + float(bay_width)
-    right = generate_scaffold(n_bays=int(side_bays), rakers=[int(side_bays) + 1], **opts)
-    turn = RigidTransform(
-        rotation=np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
-        translation=np.array([corner_x, float(wall_gap), 0.0]),
-    )
-    sides = [(right.transformed(turn), 1, _upright_at(front, column=front_bays + 1, side_="inner"))]
-    if left_bays:
-        left = generate_scaffold(n_bays=int(left_bays), rakers=[1], **opts)
-        turn_left = RigidTransform(
-            rotation=np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
-            translation=np.array([left_x, float(wall_gap) - left_bays * float(bay_length), 0.0]),
-        )
-        first = _upright_at(front, column=1, side_="inner")
-        sides.append((left.transformed(turn_left), int(left_bays) + 1, first))
+    # the back face: the side runs end on the back run's inner line
+    back_y = 2.0 * float(wall_gap) - int(side_bays) * float(bay_length)
     counts = _counts(front)
     comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
     bays = list(front.bays)
     runs = {"1": [b.id for b in front.bays]}
-    for k, (side, col, shared) in enumerate(sides):
-        dropped = _doubled(side, col)
-        ids: dict[str, str] = {_upright_at(side, column=col, side_="outer"): shared}
-        for c in side.components:
-            if c.id in dropped or c.id in ids:
-                continue
-            prefix = c.id.rstrip("0123456789")
-            counts[prefix] = counts.get(prefix, 0) + 1
-            ids[c.id] = f"{prefix}{counts[prefix]}"
-        bay_ids = {b.id: f"B{len(bays) + m + 1}" for m, b in enumerate(side.bays)}
-        for c in side.components:
-            if c.id in dropped or ids[c.id] == shared:
-                continue
-            attrs = {a: ids.get(v, v) if isinstance(v, str) else v for a, v in c.attrs.items()}
-            comps.append(
-                replace(
-                    c,
-                    id=ids[c.id],
-                    bay=None if c.bay is None else bay_ids[c.bay],
-                    attrs={**attrs, "run": k + 2},
-                )
+    corner = {"right": _upright_at(front, column=front_bays + 1, side_="inner")}
+    corner["left"] = _upright_at(front, column=1, side_="inner")
+    n_side = int(side_bays) + (int(left_bays) if left_bays else 0)
+    back_run: tuple[list[Any], list[Bay], list[str], dict[str, str]] | None = None
+    if back:
+        rear = generate_scaffold(n_bays=front_bays, **opts)
+        turn_back = RigidTransform(
+            rotation=np.array([[-1.0, 0.0, 0.0], [0.0, -1.0, 0.0], [0.0, 0.0, 1.0]]),
+            translation=np.array([x_end, back_y, 0.0]),
+        )
+        rear = rear.transformed(turn_back)
+        back_run = _renumbered(rear, 4, {}, set(), counts, len(bays) + n_side)
+        ids_back = back_run[3]
+        corner["back_right"] = ids_back[_upright_at(rear, column=1, side_="inner")]
+        corner["back_left"] = ids_back[_upright_at(rear, column=front_bays + 1, side_="inner")]
+    # a closed plan's side runs have no open end (no raker)
+    right = generate_scaffold(
+        n_bays=int(side_bays), rakers=[] if back else [int(side_bays) + 1], **opts
+    ).transformed(
+        RigidTransform(
+            rotation=np.array([[0.0, 1.0, 0.0], [-1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+            translation=np.array([corner_x, float(wall_gap), 0.0]),
+        )
+    )
+    sides = [(right, {1: corner["right"]})]
+    if back:
+        sides[0][1][int(side_bays) + 1] = corner["back_right"]
+    if left_bays:
+        left = generate_scaffold(
+            n_bays=int(left_bays), rakers=[] if back else [1], **opts
+        ).transformed(
+            RigidTransform(
+                rotation=np.array([[0.0, -1.0, 0.0], [1.0, 0.0, 0.0], [0.0, 0.0, 1.0]]),
+                translation=np.array(
+                    [left_x, float(wall_gap) - left_bays * float(bay_length), 0.0]
+                ),
             )
-        bays += [_renamed_bay(b, bay_ids, ids) for b in side.bays]
-        runs[str(k + 2)] = list(bay_ids.values())
+        )
+        shared_left = {int(left_bays) + 1: corner["left"]}
+        if back:
+            shared_left[1] = corner["back_left"]
+        sides.append((left, shared_left))
+    for k, (side, at) in enumerate(sides):
+        shared = {_upright_at(side, column=col, side_="outer"): up for col, up in at.items()}
+        dropped = set().union(*(_doubled(side, col) for col in at))
+        new, new_bays, bay_ids, _ = _renumbered(side, k + 2, shared, dropped, counts, len(bays))
+        comps += new
+        bays += new_bays
+        runs[str(k + 2)] = bay_ids
+    if back_run is not None:
+        comps += back_run[0]
+        bays += back_run[1]
+        runs["4"] = back_run[2]
+    kind = "O" if back else "U" if left_bays else "L"
     plan: dict[str, Any] = {
-        "kind": "U" if left_bays else "L",
+        "kind": kind,
         "corner_x": corner_x,
         "front_bays": int(front_bays),
         "side_bays": int(side_bays),
     }
     if left_bays:
         plan.update(left_x=left_x, left_bays=int(left_bays))
+    if back:
+        plan.update(back_y=back_y)
     spec = {"front": front.metadata["spec"], "side": right.metadata["spec"]}
     meta = {
-        "generator": f"scaffscan.synth.{'u' if left_bays else 'l'}_plan_scaffold",
+        "generator": f"scaffscan.synth.{kind.lower()}_plan_scaffold",
         "spec": spec,
         "plan": plan,
         "runs": runs,
@@ -183,18 +236,56 @@ def _plan_scaffold(
     return ScaffoldModel(tuple(comps), tuple(bays), source=front.source, metadata=meta)
 
 
+def _renumbered(
+    side: ScaffoldModel,
+    run: int,
+    shared: dict[str, str],
+    dropped: set[str],
+    counts: dict[str, int],
+    n_bays_before: int,
+) -> tuple[list[Any], list[Bay], list[str], dict[str, str]]:
+    """A run's components (``run`` in their attrs) and bays with ids numbered on from
+    ``counts`` (updated) and bays from ``n_bays_before``: its ``shared`` uprights take the
+    ids they map to and its ``dropped`` parts are left out. Returns the components, the bays,
+    the bay ids and the id map."""
+    ids: dict[str, str] = dict(shared)
+    for c in side.components:
+        if c.id in dropped or c.id in ids:
+            continue
+        prefix = c.id.rstrip("0123456789")
+        counts[prefix] = counts.get(prefix, 0) + 1
+        ids[c.id] = f"{prefix}{counts[prefix]}"
+    bay_ids = {b.id: f"B{n_bays_before + m + 1}" for m, b in enumerate(side.bays)}
+    comps = []
+    for c in side.components:
+        if c.id in dropped or c.id in shared:
+            continue
+        attrs = {a: ids.get(v, v) if isinstance(v, str) else v for a, v in c.attrs.items()}
+        comps.append(
+            replace(
+                c,
+                id=ids[c.id],
+                bay=None if c.bay is None else bay_ids[c.bay],
+                attrs={**attrs, "run": run},
+            )
+        )
+    bays = [_renamed_bay(b, bay_ids, ids) for b in side.bays]
+    return comps, bays, list(bay_ids.values()), ids
+
+
 def l_plan_stations(site: Site) -> FloatArray:
-    """Scanner positions following an L or U plan round, shape (k, 3), metres.
+    """Scanner positions following an L, U or closed plan round, shape (k, 3), metres.
 
     Stations 7 m beyond the front run's outer face (3 m past each end, one for about every
-    6 m), 7 m beyond each side run's outer face likewise, and one on the top lift of each run,
-    on its middle bay's deck, head 1.5 m above the ground or the deck; each moved clear of
-    clutter and people.
+    6 m), 7 m beyond each side run's (and the back run's) outer face likewise, and one on the
+    top lift of each run, on its middle bay's deck, head 1.5 m above the ground or the deck;
+    each moved clear of clutter and people.
     """
     plan = site.model.metadata.get("plan")
-    if not isinstance(plan, dict) or plan.get("kind") not in ("L", "U"):
+    if not isinstance(plan, dict) or plan.get("kind") not in ("L", "U", "O"):
         raise InvalidInputError(
-            "l_plan_stations needs a site built from l_plan_scaffold or u_plan_scaffold"
+            "l_plan_stations needs a site built from l_plan_scaffold, u_plan_scaffold or "
+            "o_plan_scaffold"
         )
     caster = RayCaster(site)
     front = site.model.metadata["spec"]["front"]
@@ -203,9 +294,12 @@ def l_plan_stations(site: Site) -> FloatArray:
     y_end = wg - int(plan["side_bays"]) * float(front["bay_length"][0])
     heads: list[list[float]] = []
     lines = [(-3.0, x_end + 3.0, "front"), (wg + 3.0, y_end - 3.0, "side")]
-    if plan["kind"] == "U":
+    if plan["kind"] in ("U", "O"):
         y_left = wg - int(plan["left_bays"]) * float(front["bay_length"][0])
         lines.append((wg + 3.0, y_left - 3.0, "left"))
+    if plan["kind"] == "O":
+        lines.append((x_end + 3.0, -3.0, "back"))
+    y_back = float(plan.get("back_y", 0.0)) - wg - bw - _STATION_DISTANCE
     for a, b, face in lines:
         k = max(2, math.ceil(abs(b - a) / _STATION_SPACING) + 1)
         for t in np.linspace(a, b, k):
@@ -213,6 +307,8 @@ def l_plan_stations(site: Site) -> FloatArray:
                 heads.append([float(t), wg + bw + _STATION_DISTANCE, _HEAD])
             elif face == "side":
                 heads.append([x_end + _STATION_DISTANCE, float(t), _HEAD])
+            elif face == "back":
+                heads.append([float(t), y_back, _HEAD])
             else:
                 heads.append([-_STATION_DISTANCE, float(t), _HEAD])
     decks = [c for c in site.model.of_kind(ComponentKind.PLATFORM) if c.lift is not None]

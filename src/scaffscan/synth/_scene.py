@@ -119,11 +119,16 @@ def build_site(
         objects.append({"name": "ground", "z": 0.0, "half_size": _GROUND_HALF})
     hz = _height_at(shape)
     plan = model.metadata.get("plan")
-    if wall and isinstance(plan, Mapping) and plan.get("kind") in ("L", "U"):
-        left = plan.get("left_x")
+    if wall and isinstance(plan, Mapping) and plan.get("kind") in ("L", "U", "O"):
+        left, back = plan.get("left_x"), plan.get("back_y")
         objects.append(
             _corner_building(
-                bg, lo, hi, float(plan["corner_x"]), None if left is None else float(left)
+                bg,
+                lo,
+                hi,
+                float(plan["corner_x"]),
+                None if left is None else float(left),
+                None if back is None else float(back),
             )
         )
     elif wall:
@@ -254,12 +259,22 @@ def _wall(bg: MeshParts, lo: FloatArray, hi: FloatArray, *, z0: float = -0.3) ->
 
 
 def _corner_building(
-    bg: MeshParts, lo: FloatArray, hi: FloatArray, corner_x: float, left_x: float | None = None
+    bg: MeshParts,
+    lo: FloatArray,
+    hi: FloatArray,
+    corner_x: float,
+    left_x: float | None = None,
+    back_y: float | None = None,
 ) -> dict[str, Any]:
     """An L plan's building: one solid block at x <= ``corner_x``, y <= 0, its front face the
     plane y = 0 and its side face the plane x = ``corner_x``, 2.5 m taller than the scaffold; a
-    U plan's also ends at x = ``left_x`` (its left face)."""
-    lo3 = [lo[0] - 4.0 if left_x is None else left_x, min(lo[1], 0.0) - 4.0, -0.3]
+    U plan's also ends at x = ``left_x`` (its left face), a closed plan's at y = ``back_y``
+    (its back face)."""
+    lo3 = [
+        lo[0] - 4.0 if left_x is None else left_x,
+        min(lo[1], 0.0) - 4.0 if back_y is None else back_y,
+        -0.3,
+    ]
     hi3 = [corner_x, 0.0, hi[2] + 2.5]
     bg.slab(lo3, hi3)
     return {"name": "building", "bounds": [lo3, hi3], "corner_x": corner_x}
