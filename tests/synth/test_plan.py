@@ -5,7 +5,13 @@ import pytest
 
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_KINDS, ComponentKind
-from scaffscan.synth import build_site, l_plan_scaffold, l_plan_stations, u_plan_scaffold
+from scaffscan.synth import (
+    build_site,
+    l_plan_scaffold,
+    l_plan_stations,
+    o_plan_scaffold,
+    u_plan_scaffold,
+)
 
 
 @pytest.mark.parametrize(("front", "side"), [(2, 2), (3, 2), (1, 3)])
@@ -87,3 +93,40 @@ def test_u_plan_has_a_run_round_each_corner(front, side):
     heads = l_plan_stations(site)
     assert len(heads[heads[:, 0] < -5.0]) >= 2  # stations beyond the left run too
     assert len(heads[heads[:, 2] > 2.5]) == 3  # one on each run's top lift
+
+
+@pytest.mark.parametrize(("front", "side"), [(3, 2), (2, 3)])
+def test_a_closed_plan_has_a_run_on_every_face(front, side):
+    m = o_plan_scaffold(front_bays=front, side_bays=side)
+    ups = m.of_kind(ComponentKind.UPRIGHT)
+    # front and back runs whole; each side run's two corner standards are the others'
+    assert len(ups) == 4 * (front + 1) + 2 * (2 * side)
+    assert len(m.bays) == 2 * front + 2 * side
+    assert sorted(m.metadata["runs"]) == ["1", "2", "3", "4"]
+    feet = np.array([c.shape.start[:2] for c in ups])
+    gaps = np.linalg.norm(feet[:, None] - feet[None], axis=2) + np.eye(len(feet)) * 9
+    assert gaps.min() > 0.5  # no upright doubled
+    # the back run: the front run turned by 180 degrees, its inner line where the side runs end
+    back_y = m.metadata["plan"]["back_y"]
+    bf = np.array([c.shape.start[:2] for c in ups if c.attrs["run"] == 4])
+    assert bf[:, 1].max() == pytest.approx(back_y - 0.3)
+    assert bf[:, 1].min() == pytest.approx(back_y - 0.3 - 0.73)
+    for run in ("2", "3"):  # each side run has two corner standards, one of each end run
+        bays = [b for b in m.bays if b.id in m.metadata["runs"][run]]
+        mine = {u for b in bays for u in b.uprights}
+        others = {c.id: c.attrs["run"] for c in ups if c.attrs["run"] in (1, 4)}
+        assert sorted(others[u] for u in mine if u in others) == [1, 4]
+    tubes = [c for c in m.components if c.kind in TUBE_KINDS]
+    mids = np.array([(c.shape.start + c.shape.end) / 2 for c in tubes])
+    d = np.linalg.norm(mids[:, None] - mids[None], axis=2) + np.eye(len(mids)) * 9
+    assert d.min() > 0.05  # no tube on another at the four corners
+    assert len({c.id for c in m.components}) == len(m.components)
+    assert not m.of_kind(ComponentKind.RAKER) or all(
+        c.attrs["run"] in (1, 4) for c in m.of_kind(ComponentKind.RAKER)
+    )  # the side runs have no open end
+    site = build_site(m, clutter=False, people=False, rng=0)
+    building = next(o for o in site.metadata["background"] if o["name"] == "building")
+    assert building["bounds"][0][1] == pytest.approx(back_y)
+    heads = l_plan_stations(site)
+    assert len(heads[heads[:, 1] < back_y - 5.0]) >= 2  # stations beyond the back run
+    assert len(heads[heads[:, 2] > 2.5]) == 4  # one on each run's top lift
