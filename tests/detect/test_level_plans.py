@@ -18,6 +18,7 @@ CASES = [
     ("L", 3, 2, 11, True),
     ("U", 3, 2, 12, True),
     ("straight", 3, 0, 13, True),
+    ("O", 3, 2, 14, True),  # a building scaffolded all round, sampled on coarse voxels
 ]
 
 

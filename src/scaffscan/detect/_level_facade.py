@@ -27,8 +27,9 @@ def _angle_peak(ang: FloatArray, prm: LevelParams) -> float:
 
 def _wall_normal(
     p: FloatArray, normal: FloatArray, vert: BoolArray, prm: LevelParams, voxel: float
-) -> float | None:
-    """The plan angle (radians) of the wall's normal, pointing away from it; ``None``: no wall.
+) -> tuple[float, float] | None:
+    """The plan angle (radians) of the wall's normal, pointing away from it, and the face's
+    offset along it (metres); ``None``: no wall.
 
     The normal is the peak direction of the vertical planes' normals; the wall is the large
     plane (many points at one offset) along it; the normal points to the side holding more
@@ -67,7 +68,7 @@ def _wall_normal(
         flip = bool(np.median(off if len(off) >= prm.min_points else tt) < 0)
     if flip:
         n2, w = -n2, -w
-    return float(np.arctan2(n2[1], n2[0]))
+    return float(np.arctan2(n2[1], n2[0])), float(w)
 
 
 def _ledger_normal(f: Features, direction: FloatArray, prm: LevelParams) -> float:
@@ -97,24 +98,31 @@ def _facade_yaw(
     ``p`` is the frame sample on ``voxel`` cubes."""
     upright = np.abs(normal[:, 2]) < np.sin(np.radians(prm.near_deg))
     vert = (f.planarity > prm.min_planarity) & upright
-    theta: float | None = None
-    if vert.sum() >= prm.min_wall_points:
-        theta = _wall_normal(p, normal, vert, prm, voxel)
-    wall_seen = theta is not None
-    if theta is None:
-        theta = _ledger_normal(f, direction, prm)
+    found = _wall_normal(p, normal, vert, prm, voxel) if vert.sum() >= prm.min_wall_points else None
+    theta = _ledger_normal(f, direction, prm) if found is None else found[0]
     # rotate so that the wall normal theta lands on +y
     yaw = np.pi / 2 - theta
     wall_y: float | None = None
-    if wall_seen:
+    if found is not None:
         r = _yaw_matrix(yaw)
-        wall_y = float(_wall_offset(p @ r.T, (normal @ r.T), vert, prm))
+        wall_y = float(_wall_offset(p @ r.T, (normal @ r.T), vert, prm, near=found[1]))
     return yaw, wall_y
 
 
-def _wall_offset(p: FloatArray, normal: FloatArray, vert: BoolArray, prm: LevelParams) -> float:
-    """y of the wall's face once the wall normal is +y: the largest y-facing plane."""
+def _wall_offset(
+    p: FloatArray,
+    normal: FloatArray,
+    vert: BoolArray,
+    prm: LevelParams,
+    *,
+    near: float | None = None,
+) -> float:
+    """y of the wall's face once the wall normal is +y: the largest y-facing plane (within
+    ``prm.wall_band`` of ``near``, the face whose side was told, where given: a building's
+    parallel faces, its front and back, are as large)."""
     sel = vert & (np.abs(normal[:, 1]) > np.cos(np.radians(prm.wall_angle_deg)))
+    if near is not None and (sel & (np.abs(p[:, 1] - near) < prm.wall_band)).any():
+        sel &= np.abs(p[:, 1] - near) < prm.wall_band
     y = p[sel, 1]
     hist, e = np.histogram(y, bins=max(int(np.ptp(y) / prm.wall_offset_bin), 1))
     j = int(np.argmax(hist))
