@@ -1,12 +1,12 @@
 """Plans benchmark: scaffolds of several runs (an L round a building's external corner, a U
-round both), each run modelled in its own frame, and whether the report says what it did not
-model.
+round both, a closed plan round all four), each run modelled in its own frame, and whether the
+report says what it did not model.
 
 Each L case is :func:`scaffscan.pipeline.simulate` with ``plan="L"`` (a front run of N bays, a
 side run of M bays at 90° sharing the corner standard, stations following the building round
 and one on the top lift of each run); each U case ``plan="U"`` (a side run of M bays at each
-end of the front). Each is inspected blind with the ``en`` pack and scored against the truth
-(figures pooled per plan):
+end of the front), each O case ``plan="O"`` (a back run of N bays closing the U). Each is
+inspected blind with the ``en`` pack and scored against the truth (figures pooled per plan):
 
 - ``tube_f1`` and ``tubes_found`` (true tubes matched / observable true tubes), pooled, and the
   side run's (``run`` 2) true tubes missed;
@@ -32,15 +32,18 @@ run for every plan; on a loaded machine a ratio, not a speed).
 ``HELD_OUT`` cases (other seeds and sizes) were never looked at; both are reported apart.
 
 Run: ``python benchmarks/bench_plans.py`` (``--quick``: one tuned, one held-out L and one
-straight control). Writes ``results/bench_plans.json`` and ``.md``.
+straight control; ``--jobs N``: cases in N processes). Writes ``results/bench_plans.json``
+and ``.md``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -68,7 +71,7 @@ OPEN_SIDE = ("missing_guardrail", "missing_toe_board")
 @dataclass(frozen=True)
 class Case:
     name: str
-    plan: str  # "L", "U" or "straight"
+    plan: str  # "L", "U", "O" or "straight"
     front: int
     side: int
     n_lifts: int
@@ -85,6 +88,8 @@ TUNED: tuple[Case, ...] = (
     Case("t-L-2+4x2", "L", 2, 4, 2, 4),
     Case("t-L-4+3x1-157", "L", 4, 3, 1, 6, bay_length=1.57),
     Case("t-U-4+2x1", "U", 4, 2, 1, 1),
+    Case("t-O-3+2x1", "O", 3, 2, 1, 21),
+    Case("t-O-4+2x1", "O", 4, 2, 1, 121),
     Case("t-straight-3x1", "straight", 3, 0, 1, 2),
     Case("t-straight-2x1", "straight", 2, 0, 1, 5),
 )
@@ -94,6 +99,7 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-L-2+3x1-257", "L", 2, 3, 1, 103, bay_length=2.57),
     Case("h-L-3+2x2-157", "L", 3, 2, 2, 104, bay_length=1.57),
     Case("h-U-5+2x1", "U", 5, 2, 1, 107),
+    Case("h-O-4+3x1", "O", 4, 3, 1, 123),
     Case("h-straight-4x2", "straight", 4, 0, 2, 105, quick=True),
     Case("h-straight-3x1-257", "straight", 3, 0, 1, 106, bay_length=2.57),
 )
@@ -182,7 +188,7 @@ def run_case(case: Case) -> dict[str, Any]:
     }
 
 
-PLANS = ("L", "U", "straight")
+PLANS = ("L", "U", "O", "straight")
 
 
 def _plan_stats(rs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -228,13 +234,19 @@ def _f(v: Any) -> str:
     return "-" if v is None else f"{v:.3f}" if isinstance(v, float) else str(v)
 
 
-def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -> str:
+def markdown(
+    groups: dict[str, dict[str, Any]],
+    records: list[dict[str, Any]],
+    *,
+    load: tuple[float, float] | None = None,
+) -> str:
     lines = [
         report_header(
             "Plans",
             (
-                "Scaffolds of several runs: L plans round a building's external corner and U "
-                "plans round both (stations following the building round, one on the top lift "
+                "Scaffolds of several runs: L plans round a building's external corner, U "
+                "plans round both and closed (O) plans round all four (stations following the "
+                "building round, one on the top lift "
                 "of each run), and straight controls, inspected blind with the `en` pack, "
                 f"{RESOLUTION_DEG} degrees; each run detected in its own frame. Pooled per plan: "
                 "tube F1, role accuracy, platform and toe-board F1, the true bays in the "
@@ -243,6 +255,14 @@ def markdown(groups: dict[str, dict[str, Any]], records: list[dict[str, Any]]) -
                 "inspection seconds per million points."
             ),
             command=command_line("bench_plans.py", sys.argv[1:]),
+        ),
+        *(
+            []
+            if load is None
+            else [
+                f"Machine load (1-minute average) {load[0]} at the start, {load[1]} at the end: "
+                "the seconds are a ratio between plans, not a speed."
+            ]
         ),
         "",
         "| set | plan | cases | tube F1 | role accuracy | platform F1 | toe-board F1 "
@@ -287,26 +307,43 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the quick subset only")
     ap.add_argument("--tuned", action="store_true", help="the tuned set only (for tuning)")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
+    ap.add_argument("--jobs", type=int, default=1, help="cases run in this many processes")
     args = ap.parse_args(argv)
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
         sets = {k: tuple(c for c in v if c.quick) for k, v in sets.items()}
     if args.tuned:
         sets = {"tuned": sets["tuned"]}
-    records: dict[str, list[dict[str, Any]]] = {}
-    for name, cases in sets.items():
-        records[name] = []
-        for case in cases:
-            rec = run_case(case)
-            records[name].append(rec)
-            print(
-                f"{name:9} {case.name:20} bays {rec['n_bays_report']}/{rec['n_bays_truth']} "
-                f"tube F1 {_f(rec['tube_f1'])} side missed {rec['side_missed']}/"
-                f"{rec['side_tubes']} verdict {rec['verdict']} note {rec['note'] is not None} "
-                f"({rec['inspect_s']} s)",
-                flush=True,
-            )
+    load_start = os.getloadavg()[0]
+    flat_cases = [(name, case) for name, cases in sets.items() for case in cases]
+    done: dict[int, dict[str, Any]] = {}
+
+    def show(i: int) -> None:
+        name, case = flat_cases[i]
+        rec = done[i]
+        print(
+            f"{name:9} {case.name:20} bays {rec['n_bays_report']}/{rec['n_bays_truth']} "
+            f"tube F1 {_f(rec['tube_f1'])} side missed {rec['side_missed']}/"
+            f"{rec['side_tubes']} verdict {rec['verdict']} note {rec['note'] is not None} "
+            f"({rec['inspect_s']} s)",
+            flush=True,
+        )
+
+    if args.jobs > 1:
+        with ProcessPoolExecutor(max_workers=args.jobs) as workers:
+            futures = {workers.submit(run_case, c): i for i, (_, c) in enumerate(flat_cases)}
+            for fut in as_completed(futures):
+                done[futures[fut]] = fut.result()
+                show(futures[fut])
+    else:
+        for i, (_, case) in enumerate(flat_cases):
+            done[i] = run_case(case)
+            show(i)
+    records: dict[str, list[dict[str, Any]]] = {name: [] for name in sets}
+    for i, (name, _) in enumerate(flat_cases):
+        records[name].append(done[i])
     groups = {k: pool(v) for k, v in records.items()}
+    load = (round(load_start, 1), round(os.getloadavg()[0], 1))
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_plans_quick" if args.quick else "bench_plans"
@@ -314,13 +351,14 @@ def main(argv: list[str] | None = None) -> int:
         "benchmark": "bench_plans",
         "quick": bool(args.quick),
         "resolution_deg": RESOLUTION_DEG,
+        "load_1min": {"start": load[0], "end": load[1]},
         "src": src_state(),
         "pooled": groups,
         "cases": records,
     }
     (out / f"{stem}.json").write_text(json.dumps(doc, indent=1, default=json_default))
     flat = [r for v in records.values() for r in v]
-    (out / f"{stem}.md").write_text(markdown(groups, flat))
+    (out / f"{stem}.md").write_text(markdown(groups, flat, load=load))
     for name, g in groups.items():
         for plan in PLANS:
             if plan in g:

@@ -17,7 +17,7 @@ import numpy as np
 from scaffscan._validate import check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._features import Features, point_features
-from scaffscan.detect._level_facade import _facade_yaw, _refine_wall
+from scaffscan.detect._level_facade import _facade_yaw, _other_faces, _refine_wall
 from scaffscan.detect._level_geometry import _rotate, _rotation_to_z, _voxel_first, _yaw_matrix
 from scaffscan.detect._level_ground import _ground_area, _ground_level, _trimmed_plane
 from scaffscan.detect._level_masks import _masks
@@ -86,8 +86,9 @@ def level_cloud(
         the ``ground`` mask is empty. ``masks`` holds boolean
         (n,) arrays over ``cloud``: ``ground`` (within a few noise widths of the ground surface,
         but for the feet of structure standing on it), ``wall`` (the building face and
-        everything behind it), ``noise`` (isolated specks), ``clutter`` (ground-standing objects
-        lower than 2.5 m and away from the scaffold's footprint: material stacks, people) and
+        everything behind it, up to its other faces seen), ``noise`` (isolated specks),
+        ``clutter`` (ground-standing objects lower than 2.5 m and away from the scaffold's
+        footprint: material stacks, people) and
         ``scaffold`` (the rest: what detectors look at). ``level`` records the vertical
         chosen, the angles measured against the input's and why; ``ground_plane`` the ground
         in the local frame (sloped where the ground slopes under a plumb scaffold).
@@ -102,14 +103,22 @@ def level_cloud(
     wall's normal, when no ground is seen) has under half the run length of another, the
     vertical is, among the candidates with at least half the most run length (the uprights; the
     ledgers along the façade run as long) and an extended plane across them, the one whose
-    planes (the decks) have the largest area. It is signed so the large plane at its low end (the
-    ground) is below most points; where that plane is not at the uprights' base (no ground),
-    so that the uprights rise further below the lowest deck (a lift) than above the highest (the
-    guardrails). It is then refined by a trimmed plane fit of the ground where there is one.
+    planes (the decks) have the largest area. A ground outranks the runs: a candidate whose
+    dominant plane has (almost) nothing beyond one side of it (everything stands on the ground;
+    decks have uprights below them, and on an L or a U the other runs stand past each wall's
+    plane, their ledgers running as long as the uprights) is the vertical where it is the
+    input's own axis, or where the runs' choice is not. It is signed so the large plane at its
+    low end (the ground) is below most points; where that plane is not at the uprights' base
+    (no ground), so that the uprights rise further below the lowest deck (a lift) than above
+    the highest (the guardrails). It is then refined by a trimmed plane fit of the ground
+    where there is one.
     The façade direction is the normal of the dominant vertical plane (the wall), refined by a
     line fit of the wall face, else the dominant horizontal direction of linear structure
-    (ledgers); y points away from the wall, to the side most points off the wall lie on
-    (without a wall, the sign nearest the input's own axes is kept).
+    (ledgers); y points away from the wall, to the side holding more points within 1.5 m of
+    its face along its seen extent (the run in front of it; the building behind is opaque),
+    else to the side most points off the wall lie on (without a wall, the sign nearest the
+    input's own axes is kept). The building's other faces seen (across the wall at its ends,
+    or parallel to it behind) bound the wall mask, so a run standing along them is kept.
 
     Every mask threshold follows the scan: the ground and wall bands are a few times the noise
     of the fitted planes (at least 2 cm and 6 cm), and the noise and clutter rules group the rest
@@ -145,7 +154,7 @@ def level_cloud(
         coarse, feats, sample, cv, gen.spawn(1)[0], reference, prm
     )
     rot1 = rot
-    rot, s_loc, wall_y, wall_sigma = _facade_rotation(coarse, feats, sample, rot, g0, prm)
+    rot, s_loc, wall_y, wall_sigma = _facade_rotation(coarse, feats, sample, rot, g0, cv, prm)
     turn = rot @ rot1.T  # the yaw (and the wall's refinement) after the vertical
     if plane is not None:
         plane = Plane(turn @ plane.normal, plane.offset, plane.rms, plane.count)
@@ -163,6 +172,11 @@ def level_cloud(
     to_local = RigidTransform(rotation=rot, translation=shift - rot @ origin)
     to_input = to_local.inverse()
 
+    faces = (
+        []
+        if wall_y is None
+        else _other_faces(_rotate(coarse, rot, shift), _rotate(feats.normal, rot), prm, cv)
+    )
     fields = {k: cloud[k][keep] for k in cloud.field_names}
     fields["input_index"] = keep.astype(np.int64)
     out = PointCloud(p_loc, fields, copy=False)
@@ -173,6 +187,7 @@ def level_cloud(
         wall_rms=wall_sigma if wall_y is not None else None,
         no_ground=no_ground,
         plane=None if plane is None else (plane.normal, plane.offset),
+        faces=faces,
         gen=gen,
         prm=prm,
     )
@@ -275,6 +290,7 @@ def _facade_rotation(
     sample: FloatArray,
     rot: FloatArray,
     g0: float,
+    voxel: float,
     prm: LevelParams,
 ) -> tuple[FloatArray, FloatArray, float | None, float]:
     """``rot`` turned about z so the façade runs along +x: the rotation, the sample in it, the
@@ -282,7 +298,7 @@ def _facade_rotation(
     c_rot = _rotate(coarse, rot)
     c_norm = _rotate(feats.normal, rot)
     c_dir = _rotate(feats.direction, rot)
-    yaw, wall_y = _facade_yaw(c_rot, c_norm, c_dir, feats, prm)
+    yaw, wall_y = _facade_yaw(c_rot, c_norm, c_dir, feats, prm, voxel)
     rot = _yaw_matrix(yaw) @ rot
     s_loc = _rotate(sample, rot)
     wall_sigma = 0.0

@@ -100,6 +100,12 @@ class LevelParams:
     sign_reach: float = 1.0
     """Large plane levels within this of the dominant one (metres) are taken with it when the
     vertical is signed: the steps of stepped ground (see ``sign_margin``)."""
+    ground_side: float = 0.01
+    """A candidate's dominant plane is a ground where at most this share of the points off it
+    (further than ``sign_margin``) lie on its thinner side: everything stands on the ground,
+    while decks have uprights below them and, on an L or a U, the other runs stand past each
+    wall's plane. A ground wins over the long runs (the ledgers of a run round the corner run
+    as long as the uprights)."""
     base_near: float = 0.1
     """The uprights' common base is the lowest low end of a run that another is within this
     of, metres."""
@@ -182,6 +188,18 @@ class LevelParams:
     """Fewest vertical plane points for a wall to be looked for."""
     yaw_bins: int = 180
     """Bins of the histogram of plan directions over 180°."""
+    face_probe: float = 1.5
+    """The wall's normal points to the side holding more points within this of its face
+    (metres), along the face's seen extent: the run in front of it; the building behind is
+    opaque."""
+    face_cross_deg: float = 45.0
+    """A building face this far or more (degrees) from the wall's normal is a side face: the
+    building is on the side of it where the wall's face is..."""
+    face_side_share: float = 0.9
+    """...where this share of the wall's face points lie on one side of it."""
+    face_behind: float = 1.0
+    """A face parallel to the wall and this far behind it is the building's far face (a U seen
+    from a side face), metres."""
     wall_angle_deg: float = 5
     """Normals within this of the dominant vertical normal are the wall's, degrees."""
     wall_bin: float = 0.05
@@ -189,7 +207,11 @@ class LevelParams:
     wall_band: float = 0.1
     """Points within this of the wall's offset are on it, metres."""
     min_wall_face: int = 200
-    """Fewest points on the wall for a wall to be seen..."""
+    """Fewest points on the wall for a wall to be seen (on a frame sample's voxel up to
+    ``wall_face_voxel``; on coarser voxels, as many as the same face area holds)..."""
+    wall_face_voxel: float = 0.17
+    """See ``min_wall_face``: the frame sample's voxel it is counted on, metres (the sample
+    of a large site, a building scaffolded all round, is coarser)."""
     min_wall_share: float = 0.05
     """...and at least this share of the vertical plane points."""
     wall_offset_bin: float = 0.02
@@ -253,6 +275,10 @@ class LevelParams:
 
     def __post_init__(self) -> None:
         check_param_fields(self)
+
+    def min_face(self, voxel: float) -> float:
+        """Fewest points at one offset for a wall (or a building face) on ``voxel`` cubes."""
+        return self.min_wall_face * min(1.0, (self.wall_face_voxel / voxel) ** 2)
 
     @property
     def min_runs(self) -> float:
