@@ -124,6 +124,16 @@ def test_synth_l_plan_writes_both_runs(tmp_path, capsys):
     assert {c.attrs.get("run") for c in truth.components} == {1, 2}
 
 
+def test_synth_closed_plan_writes_four_runs(tmp_path, capsys):
+    out = tmp_path / "o.ply"
+    argv = ["synth", "--plan", "O", "--bays", "1", "--side-bays", "1", "--lifts", "1"]
+    code = main([*argv, "--resolution", "0.6", "--no-clutter", "--out", str(out)])
+    assert code == 0
+    truth = read_report(tmp_path / "o.truth.json").model
+    assert len(truth.bays) == 4
+    assert {c.attrs.get("run") for c in truth.components} == {1, 2, 3, 4}
+
+
 def test_synth_l_plan_with_slam_writes_nothing(tmp_path, capsys):
     out = tmp_path / "l.las"
     code = main(["synth", "--plan", "L", "--scanner", "slam", "--out", str(out)])

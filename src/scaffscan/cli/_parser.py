@@ -109,18 +109,19 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument(
         "--plan",
-        choices=("straight", "L", "U"),
+        choices=("straight", "L", "U", "O"),
         default="straight",
         help="the scaffold's plan: one straight run, an L round the building's external "
-        "corner (--bays along the front, --side-bays along the side, no stair bay) or a U "
-        "round both its corners (--side-bays along each side); stations follow the building "
-        "round; default: straight",
+        "corner (--bays along the front, --side-bays along the side, no stair bay), a U "
+        "round both its corners (--side-bays along each side) or O, closed round all four "
+        "faces (a back run of --bays too); stations follow the building round; default: "
+        "straight",
     )
     p.add_argument(
         "--side-bays",
         type=int,
         default=2,
-        help="bays of an L or U plan's side runs (default: 2)",
+        help="bays of an L, U or O plan's side runs (default: 2)",
     )
     p.add_argument("--noise", type=float, help="range noise sigma, metres")
     p.add_argument("--resolution", type=float, help="angular step, degrees")

@@ -120,7 +120,7 @@ def simulate(
         scanned from stations that follow the building round
         (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``).
     side_bays : int
-        Bays of an L or U plan's side runs.
+        Bays of an L, U or O plan's side runs.
     rng : seed or Generator
     """
     gen = np.random.default_rng(rng)
