@@ -41,6 +41,7 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from scaffscan.changes._params import ChangeParams
+from scaffscan.changes._points import ModelPieces, PointEvidence, ScanPoints, point_evidence
 from scaffscan.changes._types import Change, Changes, FindingChange
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
@@ -355,11 +356,36 @@ def _finding_changes(
     return out
 
 
+def _up(report: Report) -> FloatArray:
+    """The vertical in the report's frame: the levelled frame's z carried into it."""
+    frame = report.extra.get("frame", {}) if isinstance(report.extra, Mapping) else {}
+    m = frame.get("local_to_input") if isinstance(frame, Mapping) else None
+    if m is None:
+        return np.array([0.0, 0.0, 1.0])
+    r = np.asarray(m, dtype=np.float64)[:3, :3]
+    up = r @ np.array([0.0, 0.0, 1.0])
+    return np.asarray(up / np.linalg.norm(up))
+
+
+def _read_points(
+    c: Component,
+    scan: ScanPoints,
+    pieces: ModelPieces,
+    p: ChangeParams,
+    up: FloatArray,
+    *,
+    skip: str | None = None,
+) -> PointEvidence:
+    return point_evidence(scan, c, pieces, p, up=up, skip=skip)
+
+
 def compare_reports(
     old: Report,
     new: Report,
     *,
     params: ChangeParams | None = None,
+    old_scan: ScanPoints | None = None,
+    new_scan: ScanPoints | None = None,
 ) -> Changes | AlignmentFailure:
     """What changed on a scaffold between two inspections (see the module doc for the steps).
 
@@ -369,6 +395,15 @@ def compare_reports(
         The earlier and the later inspection (each in its own scan's frame, levelled, metres).
     params : ChangeParams, optional
         The tolerances; default ``ChangeParams()``.
+    old_scan, new_scan : ScanPoints, optional
+        Each report's scan, in its report's frame (see
+        :mod:`scaffscan.changes._points`): a component one model lacks is looked for in the
+        other scan's points first. Shown there, it is no change (its detector missed it);
+        ``removed`` (``added``) only where the new (old) scan saw its place empty, and
+        ``added`` only where the new scan's points show it; ``not_observed`` where the points
+        neither show nor rule it out. Where a scan is not given, or its stations are not known
+        and its points do not rule the place out, the reports' own evidence decides (each
+        such entry says ``"basis": "model"``).
 
     Returns
     -------
@@ -452,21 +487,84 @@ def compare_reports(
     new_found = np.array([j in taken for j in range(len(nc))], dtype=bool)
     new_centres = np.array([c.centre for c in nc]).reshape(-1, 3)
     back = T.inverse()
+    up_old, up_new = _up(old), _up(new)
+    old_pieces = ModelPieces(old.model.components, p.piece / 2) if old_scan is not None else None
+    new_pieces = ModelPieces(new.model.components, p.piece / 2) if new_scan is not None else None
+    n_confirmed = n_unsupported = 0
     for j, b in enumerate(nc):
-        if j not in taken:
-            # was its place seen before? (the same evidence, read in the old report)
-            seen, why = _evidence(b, old, new_centres, new_found, j, p, frame=back)
-            add("added", b, None, b, {**why, "before": "absent" if seen == "removed" else "unseen"})
+        if j in taken:
+            continue
+        here: dict[str, Any] = {}
+        if new_scan is not None and new_pieces is not None:
+            own = _read_points(b, new_scan, new_pieces, p, up_new, skip=b.id)
+            here = {f"new_{k}": v for k, v in own.to_dict().items()}
+            if own.verdict == "absent":  # the new scan saw its place empty: no component
+                n_unsupported += 1
+                continue
+            if own.verdict != "present" and own.shown <= p.max_shown:  # never "added" unshown
+                add("not_observed", b, None, b, {"basis": new_scan.basis, **here})
+                continue
+        if old_scan is not None and old_pieces is not None:
+            e = _read_points(b.transformed(back), old_scan, old_pieces, p, up_old)
+            if e.verdict == "present":  # there before too: the old detector missed it
+                n_confirmed += 1
+                continue
+            if e.verdict == "absent":
+                why = {"basis": old_scan.basis, **e.to_dict(), **here}
+                add("added", b, None, b, {**why, "before": "absent"})
+                continue
+            if e.why != "no_stations":
+                add("not_observed", b, None, b, {"basis": old_scan.basis, **e.to_dict(), **here})
+                continue
+        # was its place seen before? (the same evidence, read in the old report)
+        seen, why = _evidence(b, old, new_centres, new_found, j, p, frame=back)
+        dev = {"basis": "model", **why, **here}
+        if old_scan is not None or new_scan is not None:
+            verdict = "added" if seen == "removed" else "not_observed"
+            add(verdict, b, None, b, {**dev, "before": "absent" if seen == "removed" else "unseen"})
+        else:
+            add("added", b, None, b, {**dev, "before": "absent" if seen == "removed" else "unseen"})
     for i, a in enumerate(oc):
-        if not found[i]:
+        if found[i]:
+            continue
+        if new_scan is not None and new_pieces is not None:
+            e = _read_points(a, new_scan, new_pieces, p, up_new)
+            if e.verdict == "present":  # still there: the new detector missed it
+                n_confirmed += 1
+                continue
+            if e.verdict == "absent":
+                add("removed", a, a, None, {"basis": new_scan.basis, **e.to_dict()})
+                continue
+            if e.why != "no_stations":
+                add("not_observed", a, a, None, {"basis": new_scan.basis, **e.to_dict()})
+                continue
             verdict, why = _evidence(a, new, centres, found, i, p)
-            add(verdict, a, a, None, why)
+            add(verdict, a, a, None, {"basis": "model", **why, **e.to_dict()})
+            continue
+        verdict, why = _evidence(a, new, centres, found, i, p)
+        add(verdict, a, a, None, {"basis": "model", **why})
     findings = _finding_changes(old.findings, new.findings, T, new.model, p)
+    basis = {
+        "old": "model" if old_scan is None else old_scan.basis,
+        "new": "model" if new_scan is None else new_scan.basis,
+    }
+    notes = [
+        f"the {side} scan's points were not at hand: what its model lacks is judged on the "
+        "reports alone"
+        for side, b in basis.items()
+        if b == "model"
+    ]
     return Changes(
         changes=tuple(changes),
         findings=tuple(findings),
         alignment=aligned.to_dict(),
-        n_unchanged=n_unchanged,
+        n_unchanged=n_unchanged + n_confirmed,
         params=p,
         warnings=tuple(aligned.warnings),
+        evidence={
+            **basis,
+            "n_confirmed": n_confirmed,
+            "n_unsupported": n_unsupported,
+            "notes": notes,
+        },
     )

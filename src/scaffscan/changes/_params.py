@@ -60,6 +60,53 @@ class ChangeParams:
     min_fraction : float
         The alignment must place at least this fraction of the old uprights on new ones
         (default 0.3).
+    piece : float
+        Where the scan clouds are at hand, a component one model lacks is read in that scan's
+        points piece by piece: a piece every this much along a tube, a grid of this step over
+        a board, metres (default 0.05; see :mod:`scaffscan.changes._points`).
+    shared : float
+        A piece within this of a component of the model that describes the scan (plus both
+        half-sizes) cannot tell the two apart and is no evidence, metres (default 0.03).
+    min_free : int
+        Fewest pieces clear of every other component for the points to be read (default 3);
+        fewer: the place is not shown.
+    min_shown : float
+        The component is there (not a change: its detector missed it) where at least this
+        fraction of its free pieces hold a point on its surface (default 0.3; a tube present
+        and in view holds points on nearly every piece, half its pieces where half is hidden).
+    max_shown : float
+        With stations, it is there too where more than this fraction hold one (default 0.1)
+        and ``through_ratio`` times the fraction a beam passed through: the scan reached that
+        much of its place and found its surface. Without stations, a place where more than
+        this fraction hold one is shown in part, never read as empty by the reports' evidence.
+    min_through : float
+        It is seen gone only where a station's beam passed through at least this fraction of
+        its pieces (default 0.3: a point of that station behind the piece, on a line passing it
+        within ``through_fraction`` of its radius) ...
+    through_ratio : float
+        ... and this many times the fraction its points show (default 3: a tube there would
+        stop the beams); else ``not_observed`` (see ``max_shown`` for the other way round).
+    through_fraction : float
+        A beam through a tube's place passes its axis within this fraction of its radius
+        (default 0.7: it would have hit the tube), a board's within this of its half
+        thickness plus the noise.
+    behind : float
+        The farthest behind a piece a point is looked for on the line from a station, metres
+        (default 5).
+    surface_sigmas : float
+        A point is on a surface within this many noise widths (the scan's noise measured on its
+        uprights; default 3) ...
+    min_surface : float
+        ... and never less than this, metres (default 0.006).
+    plate_band : float
+        A base plate's footprint and the ground around it: the points within this of its
+        height, metres (default 0.05).
+    plate_stem : float
+        The points within this of a base plate's centre in plan are its jack's or upright's,
+        not its top face, metres (default 0.04).
+    min_plate_points : int
+        Fewest points in a base plate's footprint and in the ground around it for its place to
+        be read (default 5).
 
     Examples
     --------
@@ -80,6 +127,20 @@ class ChangeParams:
     min_neighbours: int = 3
     inlier_distance: float = 0.1
     min_fraction: float = 0.3
+    piece: float = 0.05
+    shared: float = 0.03
+    min_free: int = 3
+    min_shown: float = 0.3
+    max_shown: float = 0.1
+    min_through: float = 0.3
+    through_ratio: float = 3.0
+    through_fraction: float = 0.7
+    behind: float = 5.0
+    surface_sigmas: float = 3.0
+    min_surface: float = 0.006
+    plate_band: float = 0.05
+    plate_stem: float = 0.04
+    min_plate_points: int = 5
 
     def __post_init__(self) -> None:
         for name in (
@@ -90,19 +151,46 @@ class ChangeParams:
             "finding_distance",
             "surround_radius",
             "inlier_distance",
+            "piece",
+            "shared",
+            "behind",
+            "surface_sigmas",
+            "min_surface",
+            "plate_band",
+            "plate_stem",
+            "through_ratio",
         ):
             object.__setattr__(self, name, check_positive(getattr(self, name), name=name))
         object.__setattr__(
             self, "angle_deg", check_range(self.angle_deg, name="angle_deg", low=0.0, high=90.0)
         )
-        for name in ("min_coverage", "min_surround", "min_fraction", "min_overlap"):
+        for name in (
+            "min_coverage",
+            "min_surround",
+            "min_fraction",
+            "min_overlap",
+            "min_shown",
+            "max_shown",
+            "min_through",
+            "through_fraction",
+        ):
             value = check_range(getattr(self, name), name=name, low=0.0, high=1.0)
             object.__setattr__(self, name, value)
         if self.max_move <= self.move_tolerance:
             raise InvalidInputError(
                 f"max_move must exceed move_tolerance; got {self.max_move} <= {self.move_tolerance}"
             )
-        object.__setattr__(self, "min_neighbours", int(self.min_neighbours))
+        if self.max_shown >= self.min_shown:
+            raise InvalidInputError(
+                f"max_shown must be below min_shown; got {self.max_shown} >= {self.min_shown}"
+            )
+        for name in ("min_neighbours", "min_free", "min_plate_points"):
+            object.__setattr__(self, name, int(getattr(self, name)))
+
+    def surface_tolerance(self, noise: float) -> float:
+        """How far from a surface a point still lies on it, for a scan of ``noise`` (metres):
+        ``max(min_surface, surface_sigmas * noise)``."""
+        return max(self.min_surface, self.surface_sigmas * float(noise))
 
     def to_dict(self) -> dict[str, float]:
         return {k: float(v) for k, v in asdict(self).items()}

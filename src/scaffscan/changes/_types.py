@@ -128,7 +128,11 @@ class Changes:
 
     ``changes`` lists only the components that changed (an unchanged one is counted in
     ``n_unchanged``); ``alignment`` is the old-to-new alignment's report form
-    (:meth:`scaffscan.register.Alignment.to_dict`).
+    (:meth:`scaffscan.register.Alignment.to_dict`). ``evidence`` says what decided the
+    components one model lacks: ``old`` and ``new``, each ``"points+stations"`` (that scan's
+    points and where its scanner stood), ``"points"`` (its points, no stations) or ``"model"``
+    (its cloud not at hand: the reports alone); ``n_confirmed``, the components one model
+    lacked whose place the other scan's points show (counted in ``n_unchanged``); ``notes``.
     """
 
     changes: tuple[Change, ...]
@@ -137,6 +141,7 @@ class Changes:
     n_unchanged: int
     params: ChangeParams
     warnings: tuple[str, ...] = ()
+    evidence: Mapping[str, Any] = field(default_factory=dict)
 
     def counts(self) -> dict[str, int]:
         """The number of each component change, in :data:`COMPONENT_CHANGES` order."""
@@ -152,4 +157,5 @@ class Changes:
             "alignment": dict(self.alignment),
             "params": self.params.to_dict(),
             "warnings": list(self.warnings),
+            "evidence": dict(self.evidence),
         }
