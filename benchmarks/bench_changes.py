@@ -44,10 +44,11 @@ from scaffscan.synth import alter_scaffold, generate_scaffold, jitter_model
 TUNED = tuple(range(1, 41))
 HELD_OUT = tuple(range(1001, 1041))
 TYPES = ("removed", "added", "moved", "changed")
-SCAN_TUNED = (8,)
-SCAN_HELD_OUT = (21, 22)
-SCAN_CASES = ((), ("missing_guardrail",), ("missing_toe_board",), ("missing_platform",))
-"""The later scan's defects: none (an unchanged scaffold), then one removal each."""
+SCAN_TUNED = (1, 2, 3, 8, 21, 22)
+SCAN_HELD_OUT = (1001, 1002, 1003, 1004, 1005, 1006)
+SCAN_CASES = (("tls", False), ("tls", True), ("slam", False), ("slam", True))
+"""Each scan seed: a TLS pair unchanged and one changed; SLAM pairs for the first half of the
+seeds (a SLAM inspection takes longer)."""
 
 
 def run(seed: int) -> dict[str, Any]:
@@ -104,57 +105,161 @@ def run(seed: int) -> dict[str, Any]:
     return row
 
 
-def run_scans(seed: int, defects: tuple[str, ...]) -> dict[str, Any]:
-    """Two inspected scans of one scaffold (2 bays x 1 lift, 0.15 degree steps)."""
-    from scaffscan import pipeline
+def _scan_site(
+    model: Any, scanner: str, seed: int, yaw_deg: float, offset: tuple[float, float]
+) -> tuple[Any, Any, Any]:
+    """One visit: the site around ``model`` (its own clutter and people), scanned, placed by
+    ``yaw_deg`` and ``offset``; the cloud, the stations (or ``None``) and the placement."""
+    from scaffscan.synth import build_site, default_stations, placement, scan_slam, scan_tls
 
-    kw: dict[str, Any] = {"n_bays": 2, "n_lifts": 1, "resolution_deg": 0.15, "rng": seed}
-    a = pipeline.simulate(**kw)
-    b = pipeline.simulate(**kw, yaw_deg=40.0, defects=defects, noise=None if defects else 0.003)
+    g = np.random.default_rng(seed)
+    site = build_site(model, rng=g)
+    heads = None
+    if scanner == "tls":
+        heads = default_stations(site)
+        cloud = scan_tls(site, stations=heads, angular_resolution_deg=0.15, rng=g)
+    else:
+        cloud = scan_slam(site, rng=g)
+    T = placement(yaw_deg=yaw_deg, offset=(*offset, 0.0))
+    return cloud.transformed(T), (None if heads is None else T.apply(heads)), T
+
+
+def run_scans(seed: int, scanner: str, changed: bool) -> dict[str, Any]:
+    """Two inspected scans of one scaffold (2 bays, 1 or 2 lifts), each visit with its own
+    clutter, people and scan noise, the later one turned 40 degrees: unchanged, or with
+    components removed (2), added (1) and moved (2, by 6 to 30 cm) between them. Scored in
+    the later scan's frame: a true change found as itself, of its kind, within 0.5 m
+    (``found``), or as ``not_observed`` (``hidden``); every other entry is false
+    (``not_observed`` ones counted apart). Judged twice: with both scans' points (and the
+    TLS stations), and on the two reports alone (``model_only``)."""
+    from scaffscan import pipeline
+    from scaffscan.synth import alter_scaffold
+
+    g = np.random.default_rng(seed)
+    old_m = generate_scaffold(n_bays=2, n_lifts=int(g.integers(1, 3)), rng=g)
+    truth_pos: dict[str, list[tuple[Any, str]]] = {t: [] for t in ("removed", "added", "moved")}
+    new_m = old_m
+    if changed:
+        alt = alter_scaffold(
+            old_m, n_removed=2, n_added=1, n_moved=2, n_changed=0, yaw_deg=0.0, rng=g
+        )
+        new_m = alt.model.transformed(alt.transform.inverse())
+        moved = {k for k, _ in alt.moved}
+        for c in old_m.components:
+            if c.id in alt.removed:
+                truth_pos["removed"].append((c.centre, str(c.kind)))
+        for c in new_m.components:
+            if c.id in alt.added:
+                truth_pos["added"].append((c.centre, str(c.kind)))
+            if c.id in moved:
+                truth_pos["moved"].append((c.centre, str(c.kind)))
     t0 = time.perf_counter()
-    ra, rb = pipeline.inspect(a.cloud), pipeline.inspect(b.cloud)
+    old_cloud, old_heads, _ = _scan_site(old_m, scanner, seed * 10 + 1, 0.0, (0.0, 0.0))
+    new_cloud, new_heads, T_new = _scan_site(new_m, scanner, seed * 10 + 2, 40.0, (3.0, -2.0))
+    ra, rb = pipeline.inspect(old_cloud), pipeline.inspect(new_cloud)
     t_inspect = time.perf_counter() - t0
-    ch = compare_reports(ra, rb)
-    row: dict[str, Any] = {"seed": seed, "defects": list(defects), "inspect_s": round(t_inspect, 1)}
-    gone = {c.id for c in a.truth.components} - {c.id for c in b.truth.components}
-    row["truth_removed"] = len(gone)
-    if not isinstance(ch, Changes):
-        row["aligned"] = False
-        return row
-    T = np.asarray(ch.alignment["transform"])
-    where = [((T @ [*a.truth[c].centre, 1.0])[:3], str(a.truth[c].kind)) for c in sorted(gone)]
-    used: set[int] = set()
-    found = hidden = 0
-    for at, kind in where:
-        near = [
-            k for k, c in enumerate(ch.changes)
-            if c.change in ("removed", "not_observed") and k not in used
-            and c.kind == kind and float(np.linalg.norm(c.location - at)) < 0.5
-        ]  # fmt: skip
-        if near:
-            used.add(near[0])
-            found += ch.changes[near[0]].change == "removed"
-            hidden += ch.changes[near[0]].change == "not_observed"
-    false = [c for k, c in enumerate(ch.changes) if k not in used]
-    row.update(aligned=True, found=found, found_not_observed=hidden, n_changes=len(ch.changes))
-    row["false"] = len(false)
-    row["false_by_change"] = {t: sum(c.change == t for c in false) for t in COMPONENT_CHANGES}
-    row["false_list"] = [f"{c.change} {c.kind} {c.old_id or c.new_id}" for c in false]
+    return _judge_pair(
+        seed,
+        scanner,
+        changed,
+        ra,
+        rb,
+        (old_cloud, old_heads),
+        (new_cloud, new_heads),
+        T_new,
+        truth_pos,
+        t_inspect,
+        len(old_m.bays[0].lifts),
+    )
+
+
+def _judge_pair(
+    seed: int,
+    scanner: str,
+    changed: bool,
+    ra: Any,
+    rb: Any,
+    old: Any,
+    new: Any,
+    T_new: Any,
+    truth_pos: dict[str, list[tuple[Any, str]]],
+    t_inspect: float,
+    n_lifts: int,
+) -> dict[str, Any]:
+    from scaffscan.changes import ScanPoints
+
+    t0 = time.perf_counter()
+    sa = ScanPoints.from_cloud(old[0], ra.model, stations=old[1])
+    sb = ScanPoints.from_cloud(new[0], rb.model, stations=new[1])
+    with_points = compare_reports(ra, rb, old_scan=sa, new_scan=sb)
+    t_compare = time.perf_counter() - t0
+    model_only = compare_reports(ra, rb)
+    row: dict[str, Any] = {
+        "seed": seed, "scanner": scanner, "changed": changed,
+        "n_lifts": n_lifts, "inspect_s": round(t_inspect, 1),
+        "compare_s": round(t_compare, 1),
+        "truth": {t: len(v) for t, v in truth_pos.items()},
+    }  # fmt: skip
+    where = {
+        t: [(T_new.apply(np.asarray(x)[None])[0], k) for x, k in v] for t, v in truth_pos.items()
+    }
+    for name, ch in (("points", with_points), ("model_only", model_only)):
+        row[name] = _score_scan_pair(ch, where)
     return row
 
 
-def summarise_scans(rows: list[dict[str, Any]]) -> dict[str, Any]:
-    ok = [r for r in rows if r["aligned"]]
-    n = sum(r["truth_removed"] for r in rows)
-    k = sum(r["found"] for r in ok)
+def _score_scan_pair(ch: Any, where: dict[str, list[tuple[Any, str]]]) -> dict[str, Any]:
+    if not isinstance(ch, Changes):
+        return {"aligned": False}
+    used: set[int] = set()
+    found = {t: 0 for t in where}
+    hidden = 0
+    for t, places in where.items():
+        for at, kind in places:
+            near = [
+                k for k, c in enumerate(ch.changes)
+                if c.change in (t, "not_observed") and k not in used and c.kind == kind
+                and float(np.linalg.norm(c.location - at)) < 0.5
+            ]  # fmt: skip
+            if near:  # the change itself first, else a not_observed one
+                k = min(near, key=lambda k: ch.changes[k].change != t)
+                used.add(k)
+                found[t] += ch.changes[k].change == t
+                hidden += ch.changes[k].change == "not_observed"
+    rest = [c for k, c in enumerate(ch.changes) if k not in used]
+    false = [c for c in rest if c.change != "not_observed"]
+    unseen = [c for c in rest if c.change == "not_observed"]
     return {
-        "n_pairs": len(rows),
-        "n_aligned": len(ok),
-        "recall_removed": f"{k}/{n}",
-        "found_not_observed": sum(r["found_not_observed"] for r in ok),
-        "false_changed_pairs": sum(r["false"] for r in ok if r["defects"]),
-        "false_unchanged_pairs": sum(r["false"] for r in ok if not r["defects"]),
+        "aligned": True,
+        "found": found,
+        "found_not_observed": hidden,
+        "false": len(false),
+        "false_list": [f"{c.change} {c.kind} {c.old_id or c.new_id}" for c in false],
+        "not_observed": len(unseen),
+        "not_observed_list": [f"{c.kind} {c.old_id or c.new_id}" for c in unseen],
+        "n_confirmed": int(ch.evidence.get("n_confirmed", 0)),
+        "n_unsupported": int(ch.evidence.get("n_unsupported", 0)),
     }
+
+
+def summarise_scans(rows: list[dict[str, Any]]) -> dict[str, Any]:
+    out: dict[str, Any] = {"n_pairs": len(rows)}
+    for name in ("points", "model_only"):
+        ok = [r for r in rows if r[name]["aligned"]]
+        out[f"{name}_aligned"] = len(ok)
+        for t in ("removed", "added", "moved"):
+            n = sum(r["truth"][t] for r in rows)
+            k = sum(r[name]["found"][t] for r in ok)
+            out[f"{name}_recall_{t}"] = f"{k}/{n}" + (f" ({k / n:.3f})" if n else "")
+        out[f"{name}_found_not_observed"] = sum(r[name]["found_not_observed"] for r in ok)
+        for scanner in ("tls", "slam"):
+            for kind, flag in (("unchanged", False), ("changed", True)):
+                sel = [r for r in ok if r["scanner"] == scanner and r["changed"] is flag]
+                if sel:
+                    key = f"{name}_{scanner}_{kind}"
+                    out[f"{key}_false"] = sum(r[name]["false"] for r in sel)
+                    out[f"{key}_not_observed"] = sum(r[name]["not_observed"] for r in sel)
+    return out
 
 
 def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
@@ -185,10 +290,15 @@ def main() -> int:
         results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
     if args.scans:
         scan_sets = {"scans_tuned": SCAN_TUNED, "scans_held_out": SCAN_HELD_OUT}
-        cases = SCAN_CASES[:2] if args.quick else SCAN_CASES
         for name, seeds in scan_sets.items():
             use = seeds[:1] if args.quick else seeds
-            rows = [run_scans(s, d) for s in use for d in cases]
+            rows = []
+            for k, seed in enumerate(use):
+                for scanner, changed in SCAN_CASES:
+                    if scanner == "slam" and k >= max(1, len(use) // 2):
+                        continue
+                    rows.append(run_scans(seed, scanner, changed))
+                    print(f"  {name} {seed} {scanner} changed={changed}", flush=True)
             results["sets"][name] = {"rows": rows, "summary": summarise_scans(rows)}
     results["wall_s"] = round(time.perf_counter() - t0, 1)
     stem = "bench_changes_quick" if args.quick else "bench_changes"
@@ -205,13 +315,25 @@ def main() -> int:
         md += f"## {name} seeds\n\n| measure | value |\n| --- | --- |\n"
         md += "".join(f"| {k} | {v} |\n" for k, v in s["summary"].items())
         if name.startswith("scans"):
-            md += "\n| seed | later defects | truly removed | found removed | found not_observed "
-            md += "| false changes |\n| --- | --- | --- | --- | --- | --- |\n"
+            md += "\n| seed | scanner | lifts | truth | found (points) | false (points) "
+            md += "| not_observed (points) | found (model only) | false (model only) "
+            md += "| not_observed (model only) |\n"
+            md += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
             for r in s["rows"]:
+                cells = []
+                for key in ("points", "model_only"):
+                    e = r[key]
+                    if not e["aligned"]:
+                        cells += ["not aligned", "-", "-"]
+                        continue
+                    cells += [
+                        str(e["found"]),
+                        "; ".join(e["false_list"]) or "0",
+                        "; ".join(e["not_observed_list"]) or "0",
+                    ]
                 md += (
-                    f"| {r['seed']} | {', '.join(r['defects']) or 'none'} | {r['truth_removed']} "
-                    f"| {r.get('found', '-')} | {r.get('found_not_observed', '-')} | "
-                    f"{'; '.join(r.get('false_list', [])) or 0} |\n"
+                    f"| {r['seed']} | {r['scanner']} | {r['n_lifts']} | "
+                    f"{r['truth'] if r['changed'] else 'unchanged'} | " + " | ".join(cells) + " |\n"
                 )
             md += "\n"
             continue
@@ -229,11 +351,14 @@ def main() -> int:
     for name, s in results["sets"].items():
         m = s["summary"]
         if name.startswith("scans"):
-            parts.append(
-                f"{name}: {m['n_aligned']}/{m['n_pairs']} aligned, removed {m['recall_removed']} "
-                f"(+{m['found_not_observed']} not_observed), false {m['false_changed_pairs']} "
-                f"(changed pairs) + {m['false_unchanged_pairs']} (unchanged)"
-            )
+            for key in ("points", "model_only"):
+                recall = ", ".join(f"{t} {m[f'{key}_recall_{t}']}" for t in TYPES[:3])
+                false = ", ".join(
+                    f"{k.removeprefix(key + '_').removesuffix('_false')} {v}"
+                    for k, v in m.items()
+                    if k.startswith(key) and k.endswith("_false")
+                )
+                parts.append(f"{name} [{key}]: recall {recall}; false {false}")
             continue
         recall = ", ".join(f"{t} {m[f'recall_{t}']}" for t in TYPES)
         parts.append(

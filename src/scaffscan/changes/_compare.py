@@ -41,7 +41,13 @@ import numpy as np
 from scipy.optimize import linear_sum_assignment
 
 from scaffscan.changes._params import ChangeParams
-from scaffscan.changes._points import ModelPieces, PointEvidence, ScanPoints, point_evidence
+from scaffscan.changes._points import (
+    ModelPieces,
+    PointEvidence,
+    ScanPoints,
+    find_moved,
+    point_evidence,
+)
 from scaffscan.changes._types import Change, Changes, FindingChange
 from scaffscan.errors import InvalidInputError
 from scaffscan.geometry import RigidTransform
@@ -491,6 +497,7 @@ def compare_reports(
     old_pieces = ModelPieces(old.model.components, p.piece / 2) if old_scan is not None else None
     new_pieces = ModelPieces(new.model.components, p.piece / 2) if new_scan is not None else None
     n_confirmed = n_unsupported = 0
+    old_here: ModelPieces | None = None  # the old model in the new frame, built when needed
     for j, b in enumerate(nc):
         if j in taken:
             continue
@@ -531,6 +538,28 @@ def compare_reports(
             e = _read_points(a, new_scan, new_pieces, p, up_new)
             if e.verdict == "present":  # still there: the new detector missed it
                 n_confirmed += 1
+                continue
+            shifted = None
+            if e.shown <= p.max_shown:  # gone from its place: moved, its points show where?
+                old_here = old_here or ModelPieces(oc, p.piece / 2)
+                shifted = find_moved(new_scan, a, new_pieces, old_here, p)
+            if shifted is not None:
+                offset, there = shifted
+                moved_to = a.transformed(RigidTransform(translation=offset))
+                add(
+                    "moved",
+                    moved_to,
+                    a,
+                    None,
+                    {
+                        "distance": float(np.linalg.norm(offset)),
+                        "angle_deg": 0.0,
+                        "basis": new_scan.basis,
+                        "found_in": "points",
+                        **{f"there_{k}": v for k, v in there.to_dict().items()},
+                        **e.to_dict(),
+                    },
+                )
                 continue
             if e.verdict == "absent":
                 add("removed", a, a, None, {"basis": new_scan.basis, **e.to_dict()})

@@ -33,7 +33,7 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel, Stair, Tube
 from scaffscan.typing import BoolArray, FloatArray
 
-__all__ = ["ModelPieces", "PointEvidence", "ScanPoints", "point_evidence"]
+__all__ = ["ModelPieces", "PointEvidence", "ScanPoints", "find_moved", "point_evidence"]
 
 _Owner = Callable[[FloatArray], FloatArray]
 """How far each point (n, 3) lies from the nearest surface of the scan's own model."""
@@ -45,6 +45,11 @@ _PLATE_RING = (0.15, 0.3)
 outer radius in plan, metres (the detector's, :class:`scaffscan.detect.BasePlateParams`)."""
 _PLATE_THICKNESS = 0.006
 """A base plate's top face stands this far above the ground, metres."""
+_SHELL = 0.03
+"""The shell just outside a tube's mantle that must be clear of points for a tube found
+shifted (:func:`find_moved`), metres."""
+_MAX_SHELL = 0.2
+"""The largest fraction of a shifted tube's pieces with points in that shell."""
 _MAD_TO_SIGMA = 1.4826
 """The median absolute deviation of normal noise times this is its standard deviation."""
 _NOISE_WINDOW = 0.03
@@ -267,7 +272,7 @@ def _shown_tube(
     scan: ScanPoints, t: Tube, pts: FloatArray, tol: float, step: float, own: _Owner
 ) -> BoolArray:
     """Pieces whose slab across the axis holds a point on the mantle within ``tol``, nearer
-    it than any other component's surface."""
+    it by ``tol`` than any other component's surface."""
     r = t.diameter / 2
     u = t.direction
     hits = scan.tree.query_ball_point(pts, np.hypot(r + tol, step / 2))
@@ -281,7 +286,7 @@ def _shown_tube(
         gap = np.abs(np.linalg.norm(w - np.outer(along, u), axis=1) - r)
         on = gap <= tol
         if on.any():
-            out[i] = bool((gap[on] < own(q[on])).any())
+            out[i] = bool((gap[on] + tol < own(q[on])).any())
     return out
 
 
@@ -290,7 +295,8 @@ def _shown_board(
 ) -> BoolArray:
     """Pieces with a point on the board's faces within ``tol`` (the corners lie on one face,
     the other is its thickness away: a deck seen from below shows its underside), nearer them
-    than any other component's surface."""
+    by ``tol`` than any other component's surface (a transom's top under a deck is the
+    transom's)."""
     k = np.asarray(b.corners, dtype=np.float64)
     n = np.cross(k[1] - k[0], k[3] - k[0])
     n = n / max(float(np.linalg.norm(n)), 1e-12)
@@ -304,7 +310,7 @@ def _shown_board(
         gap = np.maximum(np.abs((q - pts[i]) @ n) - half, 0.0)
         on = gap <= tol
         if on.any():
-            out[i] = bool((gap[on] < own(q[on])).any())
+            out[i] = bool((gap[on] + tol < own(q[on])).any())
     return out
 
 
@@ -430,3 +436,115 @@ def point_evidence(
     if through >= p.min_through and through >= p.through_ratio * shown:
         return PointEvidence("absent", shown, through, n, "beams_through")
     return PointEvidence("unseen", shown, through, n, "occluded")
+
+
+def _shell(
+    scan: ScanPoints, t: Tube, pts: FloatArray, tol: float, step: float, own: _Owner
+) -> BoolArray:
+    """Pieces with points just outside the mantle (``2 tol`` to ``2 tol + _SHELL`` from it),
+    none of another component: a surface the tube only touches (the ground, a wall, a board)
+    shows points on its mantle too, and goes on beyond it, where air surrounds a tube."""
+    r = t.diameter / 2
+    u = t.direction
+    hits = scan.tree.query_ball_point(pts, np.hypot(r + 2 * tol + _SHELL, step / 2))
+    out = np.zeros(len(pts), dtype=bool)
+    for i, h in enumerate(hits):
+        if not h:
+            continue
+        q = scan.xyz[h]
+        w = q - pts[i]
+        along = w @ u
+        gap = np.linalg.norm(w - np.outer(along, u), axis=1) - r
+        ring = (gap > 2 * tol) & (gap <= 2 * tol + _SHELL) & (np.abs(along) <= step / 2)
+        if ring.any():
+            out[i] = bool((own(q[ring]) > tol).any())
+    return out
+
+
+def find_moved(
+    scan: ScanPoints,
+    c: Component,
+    others: ModelPieces,
+    before: ModelPieces,
+    p: ChangeParams,
+) -> tuple[FloatArray, PointEvidence] | None:
+    """Where the scan's points show the tube ``c`` shifted across its axis by
+    ``move_tolerance`` to ``max_move`` (a ledger re-set higher, a transom slid), its points
+    not the scan's own model's: the shift (3,) and the evidence at the shifted place; ``None``
+    where none is shown. A place where the earlier model (``before``, ``c`` left out) had a
+    tube is not one: those points are that tube's.
+
+    Every point near the axis votes for the axes it could lie on (a circle of the tube's
+    radius around it, across the axis); the best-voted places, counted by the pieces along
+    the axis that vote, are read as :func:`point_evidence` reads a place; of those its points
+    show, the one with the fewest points just outside its mantle (``_SHELL``: a tube has air
+    around it, the ground or a wall it would only touch goes on) wins.
+    """
+    s = c.shape
+    if not isinstance(s, Tube) or not len(scan.xyz):
+        return None
+    r, u, tol = s.diameter / 2, s.direction, p.surface_tolerance(scan.noise)
+    pts, _ = _pieces(c, p.piece)
+    near = scan.tree.query_ball_point(pts, p.max_move + r + tol)
+    idx = np.unique(np.concatenate([np.asarray(h, dtype=np.int64) for h in near]))
+    if len(idx) < p.min_free:
+        return None
+    q = scan.xyz[idx]
+    q = q[others.surface_distance(q) > tol]  # points of the scan's own components are theirs
+    w = q - s.start
+    along = w @ u
+    q, w, along = (
+        q[(along >= 0) & (along <= s.length)],
+        w[(along >= 0) & (along <= s.length)],
+        (along[(along >= 0) & (along <= s.length)]),
+    )
+    if len(q) < p.min_free:
+        return None
+    e1 = np.cross(u, [0.0, 0.0, 1.0] if abs(u[2]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    xy = np.stack([w @ e1, w @ e2], axis=1)
+    # across the axis a tube's points lie on an arc no wider than its diameter; a point with
+    # others just beyond that width is on something larger (a wall, the ground, a deck)
+    flat = cKDTree(xy)
+    r1 = 2 * r + 3 * tol
+    beyond = flat.query_ball_point(xy, r1 + _SHELL, return_length=True) - flat.query_ball_point(
+        xy, r1, return_length=True
+    )
+    xy, along = xy[beyond == 0], along[beyond == 0]
+    if len(xy) < p.min_free:
+        return None
+    ang = np.linspace(0, 2 * np.pi, 24, endpoint=False)
+    centres = xy[:, None, :] + r * np.stack([np.cos(ang), np.sin(ang)], axis=1)[None]
+    cell = max(tol, 0.005)
+    key = np.floor(centres / cell).astype(np.int64).reshape(-1, 2)
+    piece = np.repeat((along // p.piece).astype(np.int64), len(ang))
+    votes = np.unique(np.stack([key[:, 0], key[:, 1], piece], axis=1), axis=0)
+    bins, count = np.unique(votes[:, :2], axis=0, return_counts=True)
+    order = np.argsort(-count)
+    best: tuple[FloatArray, PointEvidence] | None = None
+    best_score = -np.inf
+    for b in bins[order[:8]]:
+        off2 = (b + 0.5) * cell
+        shift = off2[0] * e1 + off2[1] * e2
+        d = float(np.linalg.norm(shift))
+        if d < p.move_tolerance or d > p.max_move:
+            continue
+        moved = Component(
+            id=c.id, kind=c.kind, shape=Tube(start=s.start + shift, end=s.end + shift,
+                                             diameter=s.diameter)
+        )  # fmt: skip
+        if (before.surface_distance(_pieces(moved, p.piece)[0], skip=c.id) < r).mean() > 0.5:
+            continue  # the earlier model had a tube there
+        e = point_evidence(scan, moved, others, p)
+        if e.verdict != "present":
+            continue
+        ms = moved.shape
+        if not isinstance(ms, Tube):
+            continue
+        mp, _ = _pieces(moved, p.piece)
+        shell = float(_shell(scan, ms, mp, tol, p.piece, others.surface_distance).mean())
+        score = e.shown - shell
+        if shell <= _MAX_SHELL and (best is None or score > best_score):
+            best, best_score = (shift, e), score
+    return best
