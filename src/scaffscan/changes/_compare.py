@@ -43,10 +43,10 @@ from scipy.optimize import linear_sum_assignment
 from scaffscan.changes._params import ChangeParams
 from scaffscan.changes._points import (
     ModelPieces,
-    PointEvidence,
     ScanPoints,
     find_moved,
     point_evidence,
+    refit_tube,
 )
 from scaffscan.changes._types import Change, Changes, FindingChange
 from scaffscan.errors import InvalidInputError
@@ -55,6 +55,7 @@ from scaffscan.model import (
     TUBE_KINDS,
     Board,
     Component,
+    ComponentKind,
     Finding,
     ModelSource,
     Report,
@@ -174,16 +175,21 @@ def _normal(b: Board) -> FloatArray:
     return np.asarray(n / max(float(np.linalg.norm(n)), 1e-12))
 
 
-def _board_shift(a: Board, b: Board, p: ChangeParams) -> float:
-    """The centres' distance where the two boards are about one size; else (one seen in part)
-    their distance across their plane (a deck's height, a toe-board's offset) where either's
-    centre lies on the other, else ``inf``."""
+def _board_shift(a: Board, b: Board, p: ChangeParams, *, along: FloatArray | None = None) -> float:
+    """The centres' distance where the two boards are about one size (less its part along
+    ``along``, where given: a toe-board ends where its points end, its ends hidden by the
+    uprights, so a slide along its length is not told); else (one seen in part) their
+    distance across their plane (a deck's height, a toe-board's offset) where either's centre
+    lies on the other, else ``inf``."""
     same_size = (
         abs(a.length - b.length) < p.length_tolerance
         and abs(a.width - b.width) < p.length_tolerance
     )
     if same_size:
-        return float(np.linalg.norm(a.centre - b.centre))
+        d = a.centre - b.centre
+        if along is not None:
+            d = d - (d @ along) * along
+        return float(np.linalg.norm(d))
     if _inside(a.centre, b) or _inside(b.centre, a):
         return abs(float((a.centre - b.centre) @ _normal(b)))
     return float("inf")
@@ -197,7 +203,8 @@ def _shift(a: Component, b: Component, p: ChangeParams) -> float:
     if isinstance(sa, Tube) and isinstance(sb, Tube):
         return _tube_shift(sa, sb, p)
     if isinstance(sa, Board) and isinstance(sb, Board):
-        return _board_shift(sa, sb, p)
+        along = _axis(a) if a.kind == ComponentKind.TOE_BOARD else None
+        return _board_shift(sa, sb, p, along=along)
     if isinstance(sa, Stair) and isinstance(sb, Stair):
         return _stair_shift(sa, sb)
     return float(np.linalg.norm(a.centre - b.centre))
@@ -373,16 +380,136 @@ def _up(report: Report) -> FloatArray:
     return np.asarray(up / np.linalg.norm(up))
 
 
-def _read_points(
+def _change(
+    model: ScaffoldModel,
+    change: str,
     c: Component,
-    scan: ScanPoints,
-    pieces: ModelPieces,
-    p: ChangeParams,
-    up: FloatArray,
-    *,
-    skip: str | None = None,
-) -> PointEvidence:
-    return point_evidence(scan, c, pieces, p, up=up, skip=skip)
+    o: Component | None,
+    n: Component | None,
+    dev: Mapping[str, Any],
+) -> Change:
+    bay, lift = _place(model, c.centre)
+    return Change(
+        change=change,
+        kind=str(c.kind),
+        old_id=None if o is None else o.id,
+        new_id=None if n is None else n.id,
+        location=np.asarray(c.centre),
+        bay=bay,
+        lift=lift,
+        deviation=dev,
+    )
+
+
+class _Judge:
+    """The verdict on a component one model lacks, from the other scan's points where they
+    are at hand, else from the reports (see the module doc, step 4); it counts the components
+    whose place the other scan's points show (``n_confirmed``) and the new ones its own points
+    do not (``n_unsupported``)."""
+
+    def __init__(
+        self,
+        old: Report,
+        new: Report,
+        T: RigidTransform,
+        oc: Sequence[Component],
+        p: ChangeParams,
+        *,
+        old_scan: ScanPoints | None,
+        new_scan: ScanPoints | None,
+    ) -> None:
+        self.old, self.new, self.T, self.back, self.oc, self.p = old, new, T, T.inverse(), oc, p
+        self.old_scan, self.new_scan = old_scan, new_scan
+        self.up_old, self.up_new = _up(old), _up(new)
+        step = p.piece / 2
+        self.old_pieces = None if old_scan is None else ModelPieces(old.model.components, step)
+        self.new_pieces = None if new_scan is None else ModelPieces(new.model.components, step)
+        self._old_here: ModelPieces | None = None  # the old model in the new frame
+        self.old_centres = np.array([c.centre for c in oc]).reshape(-1, 3)
+        self.new_centres = np.array([c.centre for c in new.model.components]).reshape(-1, 3)
+        self.n_confirmed = self.n_unsupported = 0
+
+    def measured_shift(self, i: int, a: Component, b: Component) -> float | None:
+        """A moved tube's shift measured on the points: its axis refitted in each scan (the
+        old one's carried into the new frame), ``None`` where a scan or a fit is missing."""
+        if self.old_scan is None or self.new_scan is None:
+            return None
+        if self.old_pieces is None or self.new_pieces is None:
+            return None
+        sa, sb = self.old.model.components[i].shape, b.shape
+        if not isinstance(sa, Tube) or not isinstance(sb, Tube):
+            return None
+        fa = refit_tube(self.old_scan, sa, self.old_pieces, self.p, skip=a.id)
+        fb = refit_tube(self.new_scan, sb, self.new_pieces, self.p, skip=b.id)
+        if fa is None or fb is None:
+            return None
+        d = _tube_shift(fa.transformed(self.T), fb, self.p)
+        return d if np.isfinite(d) else None
+
+    def new_only(self, j: int, b: Component, new_found: np.ndarray) -> tuple[str, Any] | None:
+        """``added``, ``not_observed`` or ``None`` (no change) for the new ``b`` (j-th)."""
+        p, here = self.p, {}
+        if self.new_scan is not None and self.new_pieces is not None:
+            own = point_evidence(self.new_scan, b, self.new_pieces, p, up=self.up_new, skip=b.id)
+            here = {f"new_{k}": v for k, v in own.to_dict().items()}
+            if own.verdict == "absent":  # the new scan saw its place empty: no component
+                self.n_unsupported += 1
+                return None
+            if own.verdict != "present" and own.shown <= p.max_shown:  # never "added" unshown
+                return "not_observed", {"basis": self.new_scan.basis, **here}
+        if self.old_scan is not None and self.old_pieces is not None:
+            e = point_evidence(
+                self.old_scan, b.transformed(self.back), self.old_pieces, p, up=self.up_old
+            )
+            if e.verdict == "present":  # there before too: the old detector missed it
+                self.n_confirmed += 1
+                return None
+            why = {"basis": self.old_scan.basis, **e.to_dict(), **here}
+            if e.verdict == "absent":
+                return "added", {**why, "before": "absent"}
+            if e.why != "no_stations":
+                return "not_observed", why
+        # was its place seen before? (the same evidence, read in the old report)
+        seen, model = _evidence(b, self.old, self.new_centres, new_found, j, p, frame=self.back)
+        before = "absent" if seen == "removed" else "unseen"
+        dev = {"basis": "model", **model, **here, "before": before}
+        if self.old_scan is None and self.new_scan is None:
+            return "added", dev
+        return ("added" if seen == "removed" else "not_observed"), dev
+
+    def old_only(
+        self, i: int, a: Component, found: np.ndarray
+    ) -> tuple[str, Component, Any] | None:
+        """``removed``, ``moved`` (found shifted in the new points), ``not_observed`` or
+        ``None`` (no change) for the old ``a`` (i-th, in the new frame), and where it is."""
+        p, scan, pieces = self.p, self.new_scan, self.new_pieces
+        if scan is None or pieces is None:
+            verdict, why = _evidence(a, self.new, self.old_centres, found, i, p)
+            return verdict, a, {"basis": "model", **why}
+        e = point_evidence(scan, a, pieces, p, up=self.up_new)
+        if e.verdict == "present":  # still there: the new detector missed it
+            self.n_confirmed += 1
+            return None
+        if e.shown <= p.max_shown:  # gone from its place: moved? its points show where
+            self._old_here = self._old_here or ModelPieces(self.oc, p.piece / 2)
+            shifted = find_moved(scan, a, pieces, self._old_here, p)
+            if shifted is not None:
+                offset, there = shifted
+                dev = {
+                    "distance": float(np.linalg.norm(offset)),
+                    "angle_deg": 0.0,
+                    "basis": scan.basis,
+                    "found_in": "points",
+                    **{f"there_{k}": v for k, v in there.to_dict().items()},
+                    **e.to_dict(),
+                }
+                return "moved", a.transformed(RigidTransform(translation=offset)), dev
+        if e.verdict == "absent":
+            return "removed", a, {"basis": scan.basis, **e.to_dict()}
+        if e.why != "no_stations":
+            return "not_observed", a, {"basis": scan.basis, **e.to_dict()}
+        verdict, why = _evidence(a, self.new, self.old_centres, found, i, p)
+        return verdict, a, {"basis": "model", **why, **e.to_dict()}
 
 
 def compare_reports(
@@ -455,123 +582,42 @@ def compare_reports(
                 old_pair[oi[ka]] = (ni[kb], moved)
     lengths = ModelSource.AS_BUILT not in (old.model.source, new.model.source)
     found = np.array([i in old_pair for i in range(len(oc))], dtype=bool)
-    centres = np.array([c.centre for c in oc]).reshape(-1, 3)
+    taken = {j for j, _ in old_pair.values()}
+    judge = _Judge(old, new, T, oc, p, old_scan=old_scan, new_scan=new_scan)
     changes: list[Change] = []
     n_unchanged = 0
 
-    def add(
-        change: str, c: Component, o: Component | None, n: Component | None, dev: Mapping[str, Any]
-    ) -> None:
-        bay, lift = _place(new.model, c.centre)
-        changes.append(
-            Change(
-                change=change,
-                kind=str(c.kind),
-                old_id=None if o is None else o.id,
-                new_id=None if n is None else n.id,
-                location=np.asarray(c.centre),
-                bay=bay,
-                lift=lift,
-                deviation=dev,
-            )
-        )
+    def add(change: str, c: Component, o: Component | None, n: Component | None, dev: Any) -> None:
+        changes.append(_change(new.model, change, c, o, n, dev))
 
     for i, (j, moved) in sorted(old_pair.items()):
         a, b = oc[i], nc[j]
         size = _size_change(a, b, p, lengths=lengths)
+        dev: dict[str, Any] = {"distance": _shift(a, b, p), "angle_deg": _angle_deg(a, b)}
         if moved:
-            dev: dict[str, float | str] = {
-                "distance": _shift(a, b, p),
-                "angle_deg": _angle_deg(a, b),
-            }
+            measured = judge.measured_shift(i, a, b)
+            if measured is not None:
+                dev.update(measured_distance=measured, basis="points")
+                if measured < p.move_tolerance:  # the points place it where it was
+                    judge.n_confirmed += 1
+                    moved = False
+        if moved:
             add("moved", b, a, b, {**dev, **size})
         elif size:
             add("changed", b, a, b, size)
         else:
             n_unchanged += 1
-    taken = {j for j, _ in old_pair.values()}
     new_found = np.array([j in taken for j in range(len(nc))], dtype=bool)
-    new_centres = np.array([c.centre for c in nc]).reshape(-1, 3)
-    back = T.inverse()
-    up_old, up_new = _up(old), _up(new)
-    old_pieces = ModelPieces(old.model.components, p.piece / 2) if old_scan is not None else None
-    new_pieces = ModelPieces(new.model.components, p.piece / 2) if new_scan is not None else None
-    n_confirmed = n_unsupported = 0
-    old_here: ModelPieces | None = None  # the old model in the new frame, built when needed
     for j, b in enumerate(nc):
-        if j in taken:
-            continue
-        here: dict[str, Any] = {}
-        if new_scan is not None and new_pieces is not None:
-            own = _read_points(b, new_scan, new_pieces, p, up_new, skip=b.id)
-            here = {f"new_{k}": v for k, v in own.to_dict().items()}
-            if own.verdict == "absent":  # the new scan saw its place empty: no component
-                n_unsupported += 1
-                continue
-            if own.verdict != "present" and own.shown <= p.max_shown:  # never "added" unshown
-                add("not_observed", b, None, b, {"basis": new_scan.basis, **here})
-                continue
-        if old_scan is not None and old_pieces is not None:
-            e = _read_points(b.transformed(back), old_scan, old_pieces, p, up_old)
-            if e.verdict == "present":  # there before too: the old detector missed it
-                n_confirmed += 1
-                continue
-            if e.verdict == "absent":
-                why = {"basis": old_scan.basis, **e.to_dict(), **here}
-                add("added", b, None, b, {**why, "before": "absent"})
-                continue
-            if e.why != "no_stations":
-                add("not_observed", b, None, b, {"basis": old_scan.basis, **e.to_dict(), **here})
-                continue
-        # was its place seen before? (the same evidence, read in the old report)
-        seen, why = _evidence(b, old, new_centres, new_found, j, p, frame=back)
-        dev = {"basis": "model", **why, **here}
-        if old_scan is not None or new_scan is not None:
-            verdict = "added" if seen == "removed" else "not_observed"
-            add(verdict, b, None, b, {**dev, "before": "absent" if seen == "removed" else "unseen"})
-        else:
-            add("added", b, None, b, {**dev, "before": "absent" if seen == "removed" else "unseen"})
+        if j not in taken:
+            verdict = judge.new_only(j, b, new_found)
+            if verdict is not None:
+                add(verdict[0], b, None, b, verdict[1])
     for i, a in enumerate(oc):
-        if found[i]:
-            continue
-        if new_scan is not None and new_pieces is not None:
-            e = _read_points(a, new_scan, new_pieces, p, up_new)
-            if e.verdict == "present":  # still there: the new detector missed it
-                n_confirmed += 1
-                continue
-            shifted = None
-            if e.shown <= p.max_shown:  # gone from its place: moved, its points show where?
-                old_here = old_here or ModelPieces(oc, p.piece / 2)
-                shifted = find_moved(new_scan, a, new_pieces, old_here, p)
-            if shifted is not None:
-                offset, there = shifted
-                moved_to = a.transformed(RigidTransform(translation=offset))
-                add(
-                    "moved",
-                    moved_to,
-                    a,
-                    None,
-                    {
-                        "distance": float(np.linalg.norm(offset)),
-                        "angle_deg": 0.0,
-                        "basis": new_scan.basis,
-                        "found_in": "points",
-                        **{f"there_{k}": v for k, v in there.to_dict().items()},
-                        **e.to_dict(),
-                    },
-                )
-                continue
-            if e.verdict == "absent":
-                add("removed", a, a, None, {"basis": new_scan.basis, **e.to_dict()})
-                continue
-            if e.why != "no_stations":
-                add("not_observed", a, a, None, {"basis": new_scan.basis, **e.to_dict()})
-                continue
-            verdict, why = _evidence(a, new, centres, found, i, p)
-            add(verdict, a, a, None, {"basis": "model", **why, **e.to_dict()})
-            continue
-        verdict, why = _evidence(a, new, centres, found, i, p)
-        add(verdict, a, a, None, {"basis": "model", **why})
+        if not found[i]:
+            out = judge.old_only(i, a, found)
+            if out is not None:
+                add(out[0], out[1], a, None, out[2])
     findings = _finding_changes(old.findings, new.findings, T, new.model, p)
     basis = {
         "old": "model" if old_scan is None else old_scan.basis,
@@ -587,13 +633,13 @@ def compare_reports(
         changes=tuple(changes),
         findings=tuple(findings),
         alignment=aligned.to_dict(),
-        n_unchanged=n_unchanged + n_confirmed,
+        n_unchanged=n_unchanged + judge.n_confirmed,
         params=p,
         warnings=tuple(aligned.warnings),
         evidence={
             **basis,
-            "n_confirmed": n_confirmed,
-            "n_unsupported": n_unsupported,
+            "n_confirmed": judge.n_confirmed,
+            "n_unsupported": judge.n_unsupported,
             "notes": notes,
         },
     )

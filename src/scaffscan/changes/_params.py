@@ -103,7 +103,7 @@ class ChangeParams:
         height, metres (default 0.05).
     plate_stem : float
         The points within this of a base plate's centre in plan are its jack's or upright's,
-        not its top face, metres (default 0.04).
+        not its top face, metres (default 0.03: an upright's radius and a few mm).
     min_plate_points : int
         Fewest points in a base plate's footprint and in the ground around it for its place to
         be read (default 5).
@@ -139,7 +139,7 @@ class ChangeParams:
     surface_sigmas: float = 3.0
     min_surface: float = 0.006
     plate_band: float = 0.05
-    plate_stem: float = 0.04
+    plate_stem: float = 0.03
     min_plate_points: int = 5
 
     def __post_init__(self) -> None:

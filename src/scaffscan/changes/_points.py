@@ -33,7 +33,14 @@ from scaffscan.errors import InvalidInputError
 from scaffscan.model import Board, Component, ComponentKind, ScaffoldModel, Stair, Tube
 from scaffscan.typing import BoolArray, FloatArray
 
-__all__ = ["ModelPieces", "PointEvidence", "ScanPoints", "find_moved", "point_evidence"]
+__all__ = [
+    "ModelPieces",
+    "PointEvidence",
+    "ScanPoints",
+    "find_moved",
+    "point_evidence",
+    "refit_tube",
+]
 
 _Owner = Callable[[FloatArray], FloatArray]
 """How far each point (n, 3) lies from the nearest surface of the scan's own model."""
@@ -50,6 +57,11 @@ _SHELL = 0.03
 shifted (:func:`find_moved`), metres."""
 _MAX_SHELL = 0.2
 """The largest fraction of a shifted tube's pieces with points in that shell."""
+_REFIT = 0.02
+"""Points within this of a tube's mantle (or twice the surface tolerance, if more) refit its
+axis, metres."""
+_REFIT_POINTS = 20
+"""Fewest points for a refit."""
 _MAD_TO_SIGMA = 1.4826
 """The median absolute deviation of normal noise times this is its standard deviation."""
 _NOISE_WINDOW = 0.03
@@ -356,9 +368,11 @@ def _plate(scan: ScanPoints, c: Component, up: FloatArray, p: ChangeParams) -> P
     plan = np.linalg.norm(q - np.outer(height, up), axis=1)
     low = np.abs(height) <= p.plate_band
     ring = low & (plan >= _PLATE_RING[0])
-    k = np.asarray(b.corners, dtype=np.float64) - centre
-    half = 0.5 * max(float(np.linalg.norm(k[1] - k[0])), float(np.linalg.norm(k[3] - k[0])))
-    foot = low & (plan <= half) & (plan >= p.plate_stem)
+    k = np.asarray(b.corners, dtype=np.float64)
+    inside = np.ones(len(q), dtype=bool)
+    for side in (k[1] - k[0], k[3] - k[0]):
+        inside &= np.abs(q @ side) <= 0.5 * float(side @ side)  # within the square, this way
+    foot = low & inside & (plan >= p.plate_stem)
     n_ring, n_foot = int(ring.sum()), int(foot.sum())
     if n_ring < p.min_plate_points or n_foot < p.min_plate_points:
         return PointEvidence("unseen", 0.0, None, n_foot, "plate_too_few_points")
@@ -548,3 +562,48 @@ def find_moved(
         if shell <= _MAX_SHELL and (best is None or score > best_score):
             best, best_score = (shift, e), score
     return best
+
+
+def refit_tube(
+    scan: ScanPoints, t: Tube, others: ModelPieces, p: ChangeParams, *, skip: str | None = None
+) -> Tube | None:
+    """The tube's axis refitted on the scan's points, its radius and direction kept: the
+    points within ``_REFIT`` of its mantle along its length (none of another component), the
+    axis moved across itself to the least-squares circle centre (Gauss-Newton), ``None``
+    where fewer than ``_REFIT_POINTS`` points or half its pieces hold none."""
+    r, u = t.diameter / 2, t.direction
+    window = max(_REFIT, 2 * p.surface_tolerance(scan.noise))
+    pts, _ = _pieces(Component(id="_", kind=ComponentKind.LEDGER, shape=t), p.piece)
+    near = scan.tree.query_ball_point(pts, np.hypot(r + window, p.piece / 2))
+    idx = np.unique(np.concatenate([np.asarray(h, dtype=np.int64) for h in near]))
+    if len(idx) < _REFIT_POINTS:
+        return None
+    q = scan.xyz[idx]
+    w = q - t.start
+    along = w @ u
+    keep = (along >= 0) & (along <= t.length)
+    q, w, along = q[keep], w[keep], along[keep]
+    keep = others.surface_distance(q, skip=skip) > p.surface_tolerance(scan.noise)
+    w, along = w[keep], along[keep]
+    e1 = np.cross(u, [0.0, 0.0, 1.0] if abs(u[2]) < 0.9 else [1.0, 0.0, 0.0])
+    e1 /= np.linalg.norm(e1)
+    e2 = np.cross(u, e1)
+    xy = np.stack([w @ e1, w @ e2], axis=1)
+    c = np.zeros(2)
+    use = np.zeros(len(xy), dtype=bool)
+    for _ in range(10):
+        d = xy - c
+        rho = np.maximum(np.linalg.norm(d, axis=1), 1e-9)
+        use = np.abs(rho - r) <= window
+        if use.sum() < _REFIT_POINTS:
+            return None
+        jac = -d[use] / rho[use, None]
+        step, *_ = np.linalg.lstsq(jac, -(rho[use] - r), rcond=None)
+        c = c + step
+        if float(np.linalg.norm(step)) < 1e-4:
+            break
+    pieces = np.unique((along[use] // p.piece).astype(np.int64))
+    if len(pieces) < 0.5 * len(pts):
+        return None
+    shift = c[0] * e1 + c[1] * e2
+    return Tube(start=t.start + shift, end=t.end + shift, diameter=t.diameter)
