@@ -12,21 +12,26 @@ The *tuned* seeds (1...) are those the tolerances were chosen on; the *held-out*
 were never looked at while tuning. Model level (no point clouds): what is measured is the
 alignment, the pairing and the evidence, not the detector (see docs/changes.md).
 
-With ``--scans``, also two simulated scans of one scaffold, each inspected (the detector's
-own scatter between scans included): the later one turned 40 degrees and either unchanged but
-scanned with another noise level, or with a defect injected (rails, a toe-board or a deck taken
-off). Scored there: the truly removed components found ``removed`` (or ``not_observed``), of
-their kind and within 0.5 m (a deck or toe-board seen in part has its centre off the truth's),
-and every other change reported (``false``). Tuned seed 8; held-out 21 and 22.
+With ``--scans``, also pairs of inspected simulated scans of one scaffold (2 bays, 1 or 2
+lifts; TLS at 0.15 degree steps with its stations, or a SLAM walk with none), each visit with
+its own clutter, people and scan noise, the later one turned 40 degrees: unchanged, or with 2
+components removed, 1 added and 2 moved by 6 to 30 cm (:func:`scaffscan.synth.alter_scaffold`)
+before the later scan. Each pair is judged twice: with both scans' points (and the TLS
+stations; see :mod:`scaffscan.changes._points`) and on the two reports alone. Scored: a true
+change reported as itself, of its kind, within 0.5 m of it (``recall``), or as
+``not_observed``; every other entry is false, ``not_observed`` ones counted apart (the scan
+did not show the place: no claim either way). Tuned seeds 1, 2, 3, 8, 21, 22 (the pairs the
+evidence was developed on); held-out 1001 to 1006, run once.
 
 Run: ``python benchmarks/bench_changes.py [--quick] [--scans]``; ``--quick`` runs 6 pairs per
-set (and one scan pair per set).
+set (and the scan pairs of one seed per set).
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import os
 import sys
 import time
 from collections import defaultdict
@@ -47,8 +52,9 @@ TYPES = ("removed", "added", "moved", "changed")
 SCAN_TUNED = (1, 2, 3, 8, 21, 22)
 SCAN_HELD_OUT = (1001, 1002, 1003, 1004, 1005, 1006)
 SCAN_CASES = (("tls", False), ("tls", True), ("slam", False), ("slam", True))
-"""Each scan seed: a TLS pair unchanged and one changed; SLAM pairs for the first half of the
-seeds (a SLAM inspection takes longer)."""
+"""Each scan seed: a TLS pair unchanged and one changed; SLAM pairs likewise for the first
+``SLAM_SEEDS`` seeds of each set (a SLAM inspection takes longer)."""
+SLAM_SEEDS = 2
 
 
 def run(seed: int) -> dict[str, Any]:
@@ -295,12 +301,13 @@ def main() -> int:
             rows = []
             for k, seed in enumerate(use):
                 for scanner, changed in SCAN_CASES:
-                    if scanner == "slam" and k >= max(1, len(use) // 2):
+                    if scanner == "slam" and k >= SLAM_SEEDS:
                         continue
                     rows.append(run_scans(seed, scanner, changed))
                     print(f"  {name} {seed} {scanner} changed={changed}", flush=True)
             results["sets"][name] = {"rows": rows, "summary": summarise_scans(rows)}
     results["wall_s"] = round(time.perf_counter() - t0, 1)
+    results["load_average"] = [round(v, 2) for v in os.getloadavg()]
     stem = "bench_changes_quick" if args.quick else "bench_changes"
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)

@@ -217,6 +217,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             progress=tick,
             formats=formats,
             on_written=_written(quiet),
+            previous=args.previous,
         )
     outputs = {f: str(path.parent / pipeline.FILE_NAMES[f]) for f in formats}
     if args.json:
@@ -235,6 +236,10 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
         _print_findings(con, report)
     if "compliance" in report.extra:
         _print_compliance(con, report.extra["compliance"])
+    if "changes" in report.extra:
+        ch = report.extra["changes"]
+        counts = ", ".join(f"{n} {name}" for name, n in ch["counts"].items())
+        con.print(f"changes since {ch['previous']}: {counts}", soft_wrap=True)
     for note in report.extra.get("notes", []):
         _err.print(f"scaffscan: note: {note}")
     extra = "".join(f", {Path(p).name}" for p in outputs.values())
@@ -481,6 +486,8 @@ def _cmd_diff(args: argparse.Namespace) -> int:
               f"{ch.n_unchanged} unchanged", soft_wrap=True)  # fmt: skip
     for warning in ch.warnings:
         _err.print(f"scaffscan: warning: {warning}", soft_wrap=True)
+    for note in ch.evidence.get("notes", []):
+        _err.print(f"scaffscan: note: {note}", soft_wrap=True)
     table = Table(title="components (new scan's frame)")
     for col in ("bay", "lift", "change", "kind", "old id", "new id", "location (m)", "deviation"):
         table.add_column(col)

@@ -192,6 +192,12 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "never missing",
     )
     p.add_argument(
+        "--previous",
+        metavar="OLD_REPORT",
+        help="an earlier report.json of this scaffold: what changed since goes into report.json "
+        "as changes (see scaffscan diff)",
+    )
+    p.add_argument(
         "--formats",
         default="html",
         metavar="LIST",

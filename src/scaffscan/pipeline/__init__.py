@@ -17,7 +17,7 @@ from scaffscan.pipeline._bev import (
     watch,
     write_bev,
 )
-from scaffscan.pipeline._changes import diff, write_changes
+from scaffscan.pipeline._changes import diff, report_scan, with_changes, write_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
 from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._describe import CloudSummary, describe_cloud
@@ -93,6 +93,7 @@ __all__ = [
     "read_design",
     "read_designs",
     "register",
+    "report_scan",
     "segment",
     "segment_file",
     "simulate",
@@ -103,6 +104,7 @@ __all__ = [
     "training_scene",
     "truth_path_for",
     "watch",
+    "with_changes",
     "write_bev",
     "write_changes",
     "write_output",

@@ -11,13 +11,15 @@ from pathlib import Path
 
 from scaffscan._units import LENGTH_UNITS
 from scaffscan.changes import ChangeParams, Changes, ScanPoints, compare_reports
+from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError, ScaffscanError
 from scaffscan.io import read_cloud, read_report, read_stations
 from scaffscan.model import Report
 from scaffscan.pipeline._simulate import stations_path_for
 from scaffscan.register import AlignmentFailure
+from scaffscan.typing import FloatArray
 
-__all__ = ["diff", "report_scan", "write_changes"]
+__all__ = ["diff", "report_scan", "with_changes", "write_changes"]
 
 
 def report_scan(
@@ -138,3 +140,37 @@ def diff(
     if out is not None:
         write_changes(result, out)
     return result
+
+
+def with_changes(
+    report: Report,
+    previous: Report,
+    previous_path: str | os.PathLike[str],
+    cloud: PointCloud,
+    *,
+    units: str = "m",
+    stations: FloatArray | None = None,
+    params: ChangeParams | None = None,
+) -> Report:
+    """``report`` with ``extra["changes"]``: what changed since ``previous`` (read from
+    ``previous_path``), judged with both scans' points where the previous one can be read
+    (:func:`report_scan`), ``cloud`` (in ``units``, ``stations`` likewise) being the new one.
+    Two models that cannot be aligned give a note, not an error: the inspection stands."""
+    scale = float(LENGTH_UNITS[units])
+    new_scan = ScanPoints.from_cloud(cloud, report.model, scale=scale, stations=stations)
+    old_scan, why = report_scan(previous, previous_path)
+    result = compare_reports(previous, report, params=params, old_scan=old_scan, new_scan=new_scan)
+    label = Path(previous_path).name
+    extra = dict(report.extra)
+    if isinstance(result, AlignmentFailure):
+        extra["notes"] = [
+            *extra.get("notes", []),
+            f"{label}: cannot be aligned with this inspection ({result.message}); no changes "
+            "listed",
+        ]
+        return replace(report, extra=extra)
+    if why is not None:
+        notes = [why, *result.evidence.get("notes", [])]
+        result = replace(result, evidence={**result.evidence, "notes": notes})
+    extra["changes"] = {"previous": str(previous_path), **result.to_dict()}
+    return replace(report, extra=extra)

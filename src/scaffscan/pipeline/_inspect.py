@@ -44,12 +44,7 @@ from scaffscan.detect import (
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
-from scaffscan.io import (
-    cloud_format,
-    read_cloud,
-    read_stations,
-    write_report,
-)
+from scaffscan.io import cloud_format, read_cloud, read_report, read_stations, write_report
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -61,6 +56,7 @@ from scaffscan.model import (
     Report,
     ScaffoldModel,
 )
+from scaffscan.pipeline._changes import with_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress
 from scaffscan.pipeline._design import (
     PlannedDesign,
@@ -733,15 +729,17 @@ def inspect_file(
     progress: Progress | None = None,
     formats: Sequence[str] = (),
     on_written: Callable[[str, Path, float], None] | None = None,
+    previous: str | os.PathLike[str] | None = None,
 ) -> tuple[Report, Path]:
     """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
     the report and path. ``stations``: a text file of scanner positions (see
     :func:`scaffscan.io.read_stations`). ``formats``: more files to write beside it (``html``,
     ``ifc``, ``glb``, ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud
-    and the 3D view in metres.
+    and the 3D view in metres. ``previous``: an earlier ``report.json`` of this scaffold; what
+    changed since is added as ``changes`` (see :func:`scaffscan.pipeline.with_changes`).
 
-    The rule pack, the tolerances, the design and the stations are read before the scan, so a
-    bad one fails at once; nothing is written when anything fails.
+    The rule pack, the tolerances, the design, the stations and the previous report are read
+    before the scan, so a bad one fails at once; nothing is written when anything fails.
     """
     fmt = cloud_format(path)
     _check_level(level)
@@ -751,6 +749,7 @@ def inspect_file(
     planned = None if design is None else read_designs(design, units=design_units)
     tol = design_tolerances(tolerances, planned)
     heads = None if stations is None else read_stations(stations)
+    before = None if previous is None else read_report(previous)
     cloud = read_cloud(path)
     if len(cloud) == 0:
         raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
@@ -767,6 +766,8 @@ def inspect_file(
         rng=rng,
         progress=progress,
     )
+    if before is not None and previous is not None:
+        report = with_changes(report, before, previous, cloud, units=units, stations=heads)
     out.mkdir(parents=True, exist_ok=True)
     target = out / "report.json"
     write_report(report, target)
