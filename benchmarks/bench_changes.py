@@ -281,31 +281,8 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
     return out
 
 
-def main() -> int:
-    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    ap.add_argument("--quick", action="store_true", help="6 pairs per seed set")
-    ap.add_argument("--scans", action="store_true", help="also inspected simulated scan pairs")
-    args = ap.parse_args()
-    sets = {"tuned": TUNED, "held_out": HELD_OUT}
-    if args.quick:
-        sets = {k: v[:6] for k, v in sets.items()}
-    results: dict[str, Any] = {"src": src_state(), "sets": {}}
-    t0 = time.perf_counter()
-    for name, seeds in sets.items():
-        rows = [run(s) for s in seeds]
-        results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
-    if args.scans:
-        scan_sets = {"scans_tuned": SCAN_TUNED, "scans_held_out": SCAN_HELD_OUT}
-        for name, seeds in scan_sets.items():
-            use = seeds[:1] if args.quick else seeds
-            rows = []
-            for k, seed in enumerate(use):
-                for scanner, changed in SCAN_CASES:
-                    if scanner == "slam" and k >= SLAM_SEEDS:
-                        continue
-                    rows.append(run_scans(seed, scanner, changed))
-                    print(f"  {name} {seed} {scanner} changed={changed}", flush=True)
-            results["sets"][name] = {"rows": rows, "summary": summarise_scans(rows)}
+def _finish(results: dict[str, Any], args: argparse.Namespace, t0: float) -> None:
+    """Write the JSON and md results of the sets run so far and print the summary line."""
     results["wall_s"] = round(time.perf_counter() - t0, 1)
     results["load_average"] = [round(v, 2) for v in os.getloadavg()]
     stem = "bench_changes_quick" if args.quick else "bench_changes"
@@ -373,6 +350,36 @@ def main() -> int:
             f"{m['false_changed_pairs']} (changed pairs) + {m['false_unchanged_pairs']} (unchanged)"
         )
     print("bench_changes: " + "; ".join(parts))
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--quick", action="store_true", help="6 pairs per seed set")
+    ap.add_argument("--scans", action="store_true", help="also inspected simulated scan pairs")
+    args = ap.parse_args()
+    sets = {"tuned": TUNED, "held_out": HELD_OUT}
+    if args.quick:
+        sets = {k: v[:6] for k, v in sets.items()}
+    results: dict[str, Any] = {"src": src_state(), "sets": {}}
+    t0 = time.perf_counter()
+    for name, seeds in sets.items():
+        rows = [run(s) for s in seeds]
+        results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
+    _finish(results, args, t0)
+    if args.scans:
+        scan_sets = {"scans_held_out": SCAN_HELD_OUT, "scans_tuned": SCAN_TUNED}
+        for name, seeds in scan_sets.items():
+            use = seeds[:1] if args.quick else seeds
+            rows = []
+            for k, seed in enumerate(use):
+                for scanner, changed in SCAN_CASES:
+                    if scanner == "slam" and k >= SLAM_SEEDS:
+                        continue
+                    rows.append(run_scans(seed, scanner, changed))
+                    print(f"  {name} {seed} {scanner} changed={changed}", flush=True)
+            results["sets"][name] = {"rows": rows, "summary": summarise_scans(rows)}
+            _finish(results, args, t0)
+    _finish(results, args, t0)
     return 0
 
 
