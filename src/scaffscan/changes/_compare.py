@@ -177,8 +177,9 @@ def _normal(b: Board) -> FloatArray:
 
 def _board_shift(a: Board, b: Board, p: ChangeParams, *, along: FloatArray | None = None) -> float:
     """The centres' distance where the two boards are about one size (less its part along
-    ``along``, where given: a toe-board ends where its points end, its ends hidden by the
-    uprights, so a slide along its length is not told); else (one seen in part) their
+    ``along``, where given, for two that cover the same stretch of it, at least
+    ``min_overlap`` of the shorter: a toe-board ends where its points end, its ends hidden by
+    the uprights, so a slide along its length is not told); else (one seen in part) their
     distance across their plane (a deck's height, a toe-board's offset) where either's centre
     lies on the other, else ``inf``."""
     same_size = (
@@ -187,9 +188,13 @@ def _board_shift(a: Board, b: Board, p: ChangeParams, *, along: FloatArray | Non
     )
     if same_size:
         d = a.centre - b.centre
-        if along is not None:
-            d = d - (d @ along) * along
-        return float(np.linalg.norm(d))
+        if along is None:
+            return float(np.linalg.norm(d))
+        ta, tb = np.asarray(a.corners) @ along, np.asarray(b.corners) @ along
+        overlap = min(ta.max(), tb.max()) - max(ta.min(), tb.min())
+        if overlap < p.min_overlap * min(np.ptp(ta), np.ptp(tb)):
+            return float("inf")  # not the same stretch: a neighbour in line with it
+        return float(np.linalg.norm(d - (d @ along) * along))
     if _inside(a.centre, b) or _inside(b.centre, a):
         return abs(float((a.centre - b.centre) @ _normal(b)))
     return float("inf")
