@@ -150,13 +150,18 @@ def with_changes(
     *,
     units: str = "m",
     stations: FloatArray | None = None,
+    cloud_path: str | os.PathLike[str] | None = None,
     params: ChangeParams | None = None,
 ) -> Report:
     """``report`` with ``extra["changes"]``: what changed since ``previous`` (read from
     ``previous_path``), judged with both scans' points where the previous one can be read
-    (:func:`report_scan`), ``cloud`` (in ``units``, ``stations`` likewise) being the new one.
-    Two models that cannot be aligned give a note, not an error: the inspection stands."""
+    (:func:`report_scan`), ``cloud`` (in ``units``, ``stations`` likewise; where ``None``, the
+    stations file beside ``cloud_path``, if any) being the new one. Two models that cannot be
+    aligned give a note, not an error: the inspection stands."""
     scale = float(LENGTH_UNITS[units])
+    if stations is None and cloud_path is not None:
+        beside = stations_path_for(cloud_path)
+        stations = read_stations(beside) if beside.is_file() else None
     new_scan = ScanPoints.from_cloud(cloud, report.model, scale=scale, stations=stations)
     old_scan, why = report_scan(previous, previous_path)
     result = compare_reports(previous, report, params=params, old_scan=old_scan, new_scan=new_scan)

@@ -767,7 +767,9 @@ def inspect_file(
         progress=progress,
     )
     if before is not None and previous is not None:
-        report = with_changes(report, before, previous, cloud, units=units, stations=heads)
+        report = with_changes(
+            report, before, previous, cloud, units=units, stations=heads, cloud_path=path
+        )
     out.mkdir(parents=True, exist_ok=True)
     target = out / "report.json"
     write_report(report, target)
