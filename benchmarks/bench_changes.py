@@ -286,6 +286,8 @@ def _finish(results: dict[str, Any], args: argparse.Namespace, t0: float) -> Non
     results["wall_s"] = round(time.perf_counter() - t0, 1)
     results["load_average"] = [round(v, 2) for v in os.getloadavg()]
     stem = "bench_changes_quick" if args.quick else "bench_changes"
+    if args.only:
+        stem = f"bench_changes_{args.only}"
     out = Path(__file__).parent / "results"
     out.mkdir(exist_ok=True)
     (out / f"{stem}.json").write_text(json.dumps(results, indent=1, default=json_default))
@@ -356,18 +358,35 @@ def main() -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--quick", action="store_true", help="6 pairs per seed set")
     ap.add_argument("--scans", action="store_true", help="also inspected simulated scan pairs")
+    ap.add_argument(
+        "--only", choices=("scans_held_out", "scans_tuned"), help="run this scan set alone"
+    )
+    ap.add_argument("--merge", nargs="+", metavar="JSON", help="join the sets of these results")
     args = ap.parse_args()
     sets = {"tuned": TUNED, "held_out": HELD_OUT}
     if args.quick:
         sets = {k: v[:6] for k, v in sets.items()}
+    if args.only:
+        sets, args.scans = {}, True
     results: dict[str, Any] = {"src": src_state(), "sets": {}}
     t0 = time.perf_counter()
+    if args.merge:
+        for path in args.merge:
+            part = json.loads(Path(path).read_text())
+            results["sets"].update(part["sets"])
+            results.setdefault("parts", []).append(
+                {"file": Path(path).name, "src": part["src"], "wall_s": part["wall_s"],
+                 "load_average": part.get("load_average")}
+            )  # fmt: skip
+        args.scans = False
     for name, seeds in sets.items():
         rows = [run(s) for s in seeds]
         results["sets"][name] = {"rows": rows, "summary": summarise(rows)}
     _finish(results, args, t0)
     if args.scans:
         scan_sets = {"scans_held_out": SCAN_HELD_OUT, "scans_tuned": SCAN_TUNED}
+        if args.only:
+            scan_sets = {args.only: scan_sets[args.only]}
         for name, seeds in scan_sets.items():
             use = seeds[:1] if args.quick else seeds
             rows = []
