@@ -312,9 +312,11 @@ def _add_diff(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         help="what changed between two inspections (two report.json files)",
         description="Align the old inspection's as-built model onto the new one (the upright "
         "search of design alignment) and list every component added, removed, moved or changed, "
-        "and every finding new, gone or still open, per bay, located in the new scan's frame. A "
-        "component absent from the new model whose place the new scan did not show is "
-        "not_observed, not removed.",
+        "and every finding new, gone or still open, per bay, located in the new scan's frame. "
+        "Where the scans the reports name can be read (input.path, then beside the report; the "
+        "stations file beside each), a component one model lacks is looked for in the other "
+        "scan's points first: shown there, it is no change; removed or added only where that "
+        "scan saw its place empty; not_observed where it could not show it.",
     )
     p.add_argument("old", metavar="OLD_REPORT", help="the earlier report.json")
     p.add_argument("new", metavar="NEW_REPORT", help="the later report.json")
