@@ -284,6 +284,7 @@ def summarise(rows: list[dict[str, Any]]) -> dict[str, Any]:
 def _finish(results: dict[str, Any], args: argparse.Namespace, t0: float) -> None:
     """Write the JSON and md results of the sets run so far and print the summary line."""
     results["wall_s"] = round(time.perf_counter() - t0, 1)
+    results.setdefault("command", command_line("bench_changes.py", sys.argv[1:]))
     results["load_average"] = [round(v, 2) for v in os.getloadavg()]
     stem = "bench_changes_quick" if args.quick else "bench_changes"
     if args.only:
@@ -297,6 +298,14 @@ def _finish(results: dict[str, Any], args: argparse.Namespace, t0: float) -> Non
         "benchmarks/bench_changes.py): recall per change type and false changes.",
         command=command_line("bench_changes.py", sys.argv[1:]),
     )
+    for part in results.get("parts", []):
+        md += (
+            f"- part `{part['file']}`: {part['command']}, commit {part['src']['commit'][:12]} "
+            f"(digest {part['src']['digest']}), {part['wall_s']} s, load average at its end "
+            f"{part['load_average']}\n"
+        )
+    if results.get("parts"):
+        md += "\n"
     for name, s in results["sets"].items():
         md += f"## {name} seeds\n\n| measure | value |\n| --- | --- |\n"
         md += "".join(f"| {k} | {v} |\n" for k, v in s["summary"].items())
@@ -376,7 +385,8 @@ def main() -> int:
             results["sets"].update(part["sets"])
             results.setdefault("parts", []).append(
                 {"file": Path(path).name, "src": part["src"], "wall_s": part["wall_s"],
-                 "load_average": part.get("load_average")}
+                 "load_average": part.get("load_average"),
+                 "command": part.get("command", "-")}
             )  # fmt: skip
         args.scans = False
     for name, seeds in sets.items():
