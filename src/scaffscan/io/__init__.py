@@ -13,7 +13,7 @@ Every writer writes to a temporary file and moves it into place.
 """
 
 from scaffscan.io._common import PlanarCloudError
-from scaffscan.io._e57 import write_e57_stations
+from scaffscan.io._e57 import read_e57_poses, write_e57_stations
 from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
 from scaffscan.io._report import read_report, write_report
 from scaffscan.io._stations import read_stations, write_stations
@@ -24,6 +24,7 @@ __all__ = [
     "PlanarCloudError",
     "cloud_format",
     "read_cloud",
+    "read_e57_poses",
     "read_report",
     "read_stations",
     "read_toml",

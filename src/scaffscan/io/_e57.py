@@ -13,8 +13,12 @@ Fields: ``intensity`` and ``rgb`` where every scan has them, ``station`` = scan 
 it is silenced at the file-descriptor level so only scaffscan's one-line message is seen. Writing
 gives one scan per ``station`` value (one scan without it) with xyz, intensity and rgb; other
 fields are not written. pye57 stores coordinates in single precision, so each scan is written
-relative to the floor of its minimum with that offset as the scan's pose translation (readers
-apply it): sub-millimetre precision is kept at site-grid coordinates.
+relative to an origin that its pose translation carries (readers apply it), keeping
+sub-millimetre precision at site-grid coordinates: where the scanner positions are given
+(``write_cloud(..., stations=...)``), each scan's origin is its scanner's position, so the
+pose's translation is where the scanner stood, as E57 defines it; otherwise it is the floor of
+the scan's minimum, a point below every point of the scan, which :func:`read_e57_poses`'s
+callers never take for a scanner (a scanner stands above the lowest point it saw).
 """
 
 from __future__ import annotations
@@ -22,6 +26,7 @@ from __future__ import annotations
 import os
 import re
 import struct
+import xml.etree.ElementTree as ET
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -40,7 +45,14 @@ from scaffscan.io._common import (
     quiet_stderr,
 )
 
-__all__ = ["check_e57_header", "read_e57", "read_e57_rust", "write_e57", "write_e57_stations"]
+__all__ = [
+    "check_e57_header",
+    "read_e57",
+    "read_e57_poses",
+    "read_e57_rust",
+    "write_e57",
+    "write_e57_stations",
+]
 
 _COLOURS = ("colorRed", "colorGreen", "colorBlue")
 _SIGNATURE = b"ASTM-E57"
@@ -160,23 +172,138 @@ def read_e57_rust(path: Path, label: str, size: int) -> PointCloud:
     return build_cloud(label, xyz, fields)
 
 
-def write_e57(cloud: PointCloud, path: Path, label: str) -> None:
-    """Write xyz, intensity and rgb, one scan per station (see the module docstring)."""
+def _xml_section(path: Path, label: str) -> bytes:
+    """The E57 file's XML section, its pages' checksums left out."""
+    size = path.stat().st_size
+    check_e57_header(path, label, size)
+    with open(path, "rb") as f:
+        head = f.read(48)
+        _, offset, length, _ = struct.unpack_from("<QQQQ", head, 16)
+        out = bytearray()
+        pos = offset
+        while len(out) < length:
+            f.seek(pos)
+            page_end = (pos // _PAGE + 1) * _PAGE - 4  # the last 4 bytes of a page: checksum
+            chunk = f.read(min(page_end - pos, length - len(out)))
+            if not chunk:
+                break
+            out += chunk
+            pos = page_end + 4
+    return bytes(out)
+
+
+def _local(tag: str) -> str:
+    return tag.rsplit("}", 1)[-1]
+
+
+def _child(node: ET.Element, name: str) -> ET.Element | None:
+    return next((c for c in node if _local(c.tag) == name), None)
+
+
+def _numbers(node: ET.Element | None, names: str) -> list[float] | None:
+    if node is None:
+        return None
+    out = []
+    for n in names:
+        c = _child(node, n)
+        if c is None:
+            return None
+        try:  # an empty element holds the default, 0
+            out.append(float(c.text) if c.text and c.text.strip() else 0.0)
+        except ValueError:
+            return None
+    return out
+
+
+def read_e57_poses(path: str | os.PathLike[str]) -> list[RigidTransform | None]:
+    """Each scan's pose in an E57 file, in scan order: its frame to the file's (rotation from
+    the unit quaternion, translation in metres); ``None`` for a scan without a pose.
+
+    Only the XML section is read (the header checked against the file's size first), never the
+    points. E57 defines a scan's frame as the scanner's, so a pose's translation is where the
+    scanner stood, where the writer followed the standard (scaffscan does where it knows the
+    positions; see the module docstring).
+
+    Raises
+    ------
+    InvalidInputError
+        Not an E57 file, a header that disagrees with the file's size, or XML that does not
+        parse.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> from scaffscan.cloud import PointCloud
+    >>> from scaffscan.geometry import RigidTransform
+    >>> p = pathlib.Path(tempfile.mkdtemp()) / "two.e57"
+    >>> scans = [PointCloud(np.random.default_rng(0).normal(size=(50, 3))) for _ in range(2)]
+    >>> poses = [RigidTransform(translation=t) for t in ([10.0, 2.0, 1.5], [4.0, 0.0, 1.0])]
+    >>> _ = write_e57_stations(scans, poses, p)
+    >>> [pose.translation.tolist() for pose in read_e57_poses(p)]
+    [[10.0, 2.0, 1.5], [4.0, 0.0, 1.0]]
+    """
+    from scipy.spatial.transform import Rotation
+
+    from scaffscan.io._common import label_of
+
+    p = Path(path)
+    label = label_of(p)
+    if not p.is_file():
+        raise InvalidInputError(f"{label}: no such file; check the path")
+    try:
+        root = ET.fromstring(_xml_section(p, label).rstrip(b"\0 \n"))
+    except ET.ParseError as exc:
+        raise InvalidInputError(
+            f"{label}: the E57 file's XML does not parse ({exc}); the file is damaged, export "
+            "it again"
+        ) from exc
+    data3d = _child(root, "data3D")
+    out: list[RigidTransform | None] = []
+    for scan in [] if data3d is None else list(data3d):
+        pose = _child(scan, "pose")
+        t = _numbers(None if pose is None else _child(pose, "translation"), "xyz")
+        q = _numbers(None if pose is None else _child(pose, "rotation"), "wxyz")
+        if t is None or not np.isfinite(t).all():
+            out.append(None)
+            continue
+        w, x, y, z = q if q is not None and np.isfinite(q).all() else (1.0, 0.0, 0.0, 0.0)
+        rot = Rotation.from_quat([x, y, z, w]).as_matrix() if any((w, x, y, z)) else np.eye(3)
+        out.append(RigidTransform(rotation=rot, translation=np.asarray(t, dtype=np.float64)))
+    return out
+
+
+def write_e57(
+    cloud: PointCloud, path: Path, label: str, *, stations: npt.ArrayLike | None = None
+) -> None:
+    """Write xyz, intensity and rgb, one scan per station; ``stations`` (k, 3), row i the
+    scanner of the points whose ``station`` is i, become the poses' translations (see the
+    module docstring)."""
     import pye57
 
     if "station" in cloud and len(cloud):
         station = cloud["station"]
-        groups = [np.flatnonzero(station == s) for s in np.unique(station)]
+        values = np.unique(station)
+        groups = [np.flatnonzero(station == s) for s in values]
     else:
+        values = np.zeros(1, dtype=np.int64)
         groups = [np.arange(len(cloud))] if len(cloud) else []
+    heads = None if stations is None else np.asarray(stations, dtype=np.float64).reshape(-1, 3)
+    if heads is not None and (values.min() < 0 or values.max() >= len(heads)):
+        raise InvalidInputError(
+            f"{label}: {len(heads)} scanner positions given for station values "
+            f"{int(values.min())}..{int(values.max())}; give one position a station"
+        )
     path.unlink(missing_ok=True)  # libE57 will not write over the temporary file
     with quiet_stderr():
         e57 = pye57.E57(str(path), mode="w")
         try:
             for k, idx in enumerate(groups):
                 # pye57 stores coordinates in single precision: write them relative to the
-                # scan's lowest corner and put that corner in the pose, which readers apply
-                origin = np.floor(cloud.xyz[idx].min(axis=0))
+                # scanner (or, unknown, the scan's lowest corner) and put that in the pose
+                if heads is not None:
+                    origin = heads[int(values[k])]
+                else:
+                    origin = np.floor(cloud.xyz[idx].min(axis=0))
                 xyz = cloud.xyz[idx] - origin
                 data: dict[str, npt.NDArray[Any]] = {
                     "cartesianX": np.ascontiguousarray(xyz[:, 0]),

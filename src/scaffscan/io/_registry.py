@@ -42,6 +42,7 @@ from scaffscan.io._las import read_las, write_las
 from scaffscan.io._pcd import read_pcd, write_pcd
 from scaffscan.io._ply import read_ply, write_ply
 from scaffscan.io._text import read_text, write_text
+from scaffscan.typing import ArrayLike
 
 __all__ = ["SUPPORTED_FORMATS", "cloud_format", "read_cloud", "write_cloud"]
 
@@ -203,7 +204,11 @@ def _contained(reader: Reader, path: Path, label: str, size: int, fmt: str) -> P
 
 
 def write_cloud(
-    cloud: PointCloud, path: str | os.PathLike[str], *, format: str | None = None
+    cloud: PointCloud,
+    path: str | os.PathLike[str],
+    *,
+    format: str | None = None,
+    stations: ArrayLike | None = None,
 ) -> None:
     """Write a point cloud; the file appears only when it is complete.
 
@@ -219,6 +224,11 @@ def write_cloud(
         The target file; its folder must exist. An existing file is replaced.
     format : str, optional
         One of :data:`SUPPORTED_FORMATS`, to override the suffix.
+    stations : array_like of shape (k, 3), optional
+        Where the scanner stood, row i for the points whose ``station`` is i (same frame and
+        units): E57 stores each as its scan's pose translation, the scan's points in that
+        scanner's frame, as E57 defines a pose; the other formats have no place for it (write
+        a stations file beside, :func:`scaffscan.io.write_stations`).
 
     Raises
     ------
@@ -239,6 +249,8 @@ def write_cloud(
             f"{label}: the folder {str(p.parent)!r} does not exist; create it first"
         )
     writer = _FORMATS[fmt][1]
+    if stations is not None and fmt == "e57":
+        writer = partial(write_e57, stations=stations)
     try:
         with atomic_path(p) as tmp:
             writer(cloud, tmp, label)

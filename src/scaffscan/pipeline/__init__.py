@@ -37,7 +37,7 @@ from scaffscan.pipeline._outputs import (
     write_output,
     write_outputs,
 )
-from scaffscan.pipeline._register import register, station_scans
+from scaffscan.pipeline._register import register, registered_stations, station_scans
 from scaffscan.pipeline._segment import (
     SEGMENT_MODELS,
     TRAIN_SCENES,
@@ -57,6 +57,14 @@ from scaffscan.pipeline._simulate import (
     truth_path_for,
     write_synthetic,
 )
+from scaffscan.pipeline._stations import (
+    STATION_SOURCES,
+    StationSource,
+    carried_stations,
+    poses_path_for,
+    resolve_stations,
+    trajectory_stations,
+)
 
 __all__ = [
     "ALL_FORMATS",
@@ -65,6 +73,7 @@ __all__ = [
     "MIN_POINTS",
     "NEEDS_CLOUD",
     "SEGMENT_MODELS",
+    "STATION_SOURCES",
     "TRAIN_SCENES",
     "UNITS",
     "BevResult",
@@ -76,10 +85,12 @@ __all__ = [
     "Progress",
     "Scanner",
     "SegmentResult",
+    "StationSource",
     "SyntheticScan",
     "WatchUpdate",
     "bev",
     "bev_file",
+    "carried_stations",
     "check_out_dir",
     "classification_codes",
     "demo",
@@ -90,9 +101,12 @@ __all__ = [
     "inspect",
     "inspect_file",
     "parse_formats",
+    "poses_path_for",
     "read_design",
     "read_designs",
     "register",
+    "registered_stations",
+    "resolve_stations",
     "segment",
     "segment_file",
     "simulate",
@@ -101,6 +115,7 @@ __all__ = [
     "synth",
     "train_segmenter",
     "training_scene",
+    "trajectory_stations",
     "truth_path_for",
     "watch",
     "write_bev",

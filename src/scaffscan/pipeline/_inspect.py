@@ -69,6 +69,8 @@ from scaffscan.pipeline._design import (
     read_designs,
 )
 from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
+from scaffscan.pipeline._register import registered_stations
+from scaffscan.pipeline._stations import StationSource, resolve_stations, trajectory_stations
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
@@ -113,7 +115,7 @@ def inspect(
     design: DesignInput | PlannedDesign | None = None,
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
-    stations: ArrayLike | None = None,
+    stations: ArrayLike | StationSource | None = None,
     level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
@@ -142,13 +144,17 @@ def inspect(
     tolerances : ComplianceTolerances or mapping, optional
         Deviation tolerances and matching gates (see
         :class:`scaffscan.compliance.ComplianceTolerances`); unknown names are refused.
-    stations : array_like of shape (k, 3), optional
+    stations : array_like of shape (k, 3) or StationSource, optional
         Where the terrestrial scanner stood, in the cloud's frame and ``units``, row i the
         station of the points whose ``station`` field is i (see
-        :func:`scaffscan.io.read_stations`). A station standing on a lift is blind in a cone
-        below it: the deck and toe-boards across that disc are found whole, the disc recorded
-        as unseen (``attrs["unseen"]``; see :func:`scaffscan.detect.detect_platforms`). With a
-        design, a tube's place no station's beam reached is ``not_observed``, not ``missing``
+        :func:`scaffscan.io.read_stations`), or those a file carries
+        (:func:`scaffscan.pipeline.resolve_stations`); the report's ``metadata["stations"]``
+        says where they came from (``"inferred"`` where not given: the detector then infers
+        the stations that stood on a lift from the decks). A station standing on a lift is
+        blind in a cone below it: the deck and toe-boards across that disc are found whole,
+        the disc recorded as unseen (``attrs["unseen"]``; see
+        :func:`scaffscan.detect.detect_platforms`). With a design, a tube's place no station's
+        beam reached is ``not_observed``, not ``missing``
         (see docs/compliance.md).
     level : {"auto", "input", "structure"}
         Which vertical the scan is levelled on (see :func:`scaffscan.detect.level_cloud`):
@@ -179,7 +185,8 @@ def inspect(
     tol = design_tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
     cloud = _to_metres(cloud, units)
-    heads = _station_heads(stations, units)
+    source = _station_source(stations, cloud)
+    heads = _station_heads(source.positions, units)
     _check_scale(cloud, label)
     if len(cloud) < MIN_POINTS:
         return _too_few_points(cloud, label, input, pack, planned)
@@ -190,7 +197,7 @@ def inspect(
     wall_y = 0.0 if lev.masks["wall"].any() else None
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
-    notes = _extraction_notes(label, found) + _doubt_notes(label, found)
+    notes = [*source.notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
     unplaced = unplaced_uprights(
         lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
     )
@@ -203,6 +210,10 @@ def inspect(
         metadata={
             "n_tubes_fitted": len(found.tubes),
             "units": units,
+            "stations": {
+                **source.to_dict(),
+                "positions": None if heads is None else np.round(heads, 4).tolist(),
+            },
             **({"runs": found.by_run} if found.by_run else {}),
             **({"placed_bays": list(found.placed)} if found.placed else {}),
             **(
@@ -262,6 +273,16 @@ def _planned_design(
     if design is None or isinstance(design, PlannedDesign):
         return design
     return read_designs(design, units=design_units)
+
+
+def _station_source(stations: ArrayLike | StationSource | None, cloud: PointCloud) -> StationSource:
+    """The stations as a :class:`StationSource`: given as an array, or none (inferred from a
+    ``station`` field where the cloud has one)."""
+    if isinstance(stations, StationSource):
+        return stations
+    if stations is not None:
+        return StationSource(as_points(stations, min_count=1, name="stations"), "given")
+    return StationSource(None, "inferred" if "station" in cloud else "none")
 
 
 def _station_heads(stations: ArrayLike | None, units: str) -> FloatArray | None:
@@ -719,7 +740,7 @@ def _whole_once(findings: list[Finding], n_runs: int) -> tuple[Finding, ...]:
 
 
 def inspect_file(
-    path: str | os.PathLike[str],
+    path: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
     out_dir: str | os.PathLike[str],
     *,
     units: str = "m",
@@ -728,6 +749,7 @@ def inspect_file(
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
     stations: str | os.PathLike[str] | None = None,
+    trajectory: str | os.PathLike[str] | None = None,
     level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
@@ -735,26 +757,59 @@ def inspect_file(
     on_written: Callable[[str, Path, float], None] | None = None,
 ) -> tuple[Report, Path]:
     """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
-    the report and path. ``stations``: a text file of scanner positions (see
-    :func:`scaffscan.io.read_stations`). ``formats``: more files to write beside it (``html``,
-    ``ifc``, ``glb``, ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud
-    and the 3D view in metres.
+    the report and path. ``formats``: more files to write beside it (``html``, ``ifc``, ``glb``,
+    ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud and the 3D view in
+    metres.
+
+    Where the scanner stood, by precedence (:func:`scaffscan.pipeline.resolve_stations`):
+    ``stations``, a text file of scanner positions (:func:`scaffscan.io.read_stations`), or
+    ``trajectory``, a SLAM trajectory (TUM or CSV); then what the file carries (E57 scan poses;
+    LAS/LAZ ``point_source_id`` with the poses file ``scaffscan register --poses`` wrote
+    beside it); else inferred. The report's ``metadata["stations"]`` says which.
+
+    Several paths are station scans not yet registered, each in its scanner's frame: they are
+    registered first (:func:`scaffscan.register.register_stations`) and the merged cloud, in
+    the first placed station's frame, is inspected with the registered positions as its
+    stations. A station that cannot be placed is left out and named in the report's notes
+    (``metadata["stations"]["unplaced"]``); where none but one can be placed, nothing is
+    inspected.
 
     The rule pack, the tolerances, the design and the stations are read before the scan, so a
     bad one fails at once; nothing is written when anything fails.
     """
-    fmt = cloud_format(path)
+    paths = [path] if isinstance(path, str | os.PathLike) else list(path)
+    if not paths:
+        raise InvalidInputError("no scan given; give a scan file, or several station scans")
+    fmt = cloud_format(paths[0])
+    for p in paths[1:]:
+        cloud_format(p)
     _check_level(level)
     out = check_out_dir(out_dir)
     formats = parse_formats(formats) if formats else ()
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = None if design is None else read_designs(design, units=design_units)
     tol = design_tolerances(tolerances, planned)
-    heads = None if stations is None else read_stations(stations)
-    cloud = read_cloud(path)
-    if len(cloud) == 0:
-        raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
-    info = InputInfo(path=str(path), format=fmt, n_points=len(cloud))
+    if stations is not None and trajectory is not None:
+        raise InvalidInputError(
+            "give --stations or --trajectory, not both: a stations file for terrestrial "
+            "stations, a trajectory for a SLAM map"
+        )
+    given = None if stations is None else read_stations(stations)
+    track = None if trajectory is None else trajectory_stations(trajectory)
+    if len(paths) > 1:
+        cloud, source = registered_stations(paths)
+        if given is not None or track is not None:
+            cloud, source = resolve_stations(None, cloud, stations=given, trajectory=track)
+        label = f"{Path(paths[0]).name} and {len(paths) - 1} more station scans"
+    else:
+        cloud = read_cloud(paths[0])
+        if len(cloud) == 0:
+            raise InvalidInputError(f"{paths[0]}: the file holds no points; nothing to inspect")
+        cloud, source = resolve_stations(paths[0], cloud, stations=given, trajectory=track)
+        label = str(paths[0])
+    if source.source == "given" and stations is not None:
+        source = replace(source, source="stations file", file=str(stations))
+    info = InputInfo(path=label, format=fmt, n_points=len(cloud))
     report = inspect(
         cloud,
         input=info,
@@ -762,7 +817,7 @@ def inspect_file(
         rules=pack,
         design=planned,
         tolerances=tol,
-        stations=heads,
+        stations=source,
         level=level,
         rng=rng,
         progress=progress,

@@ -14,9 +14,10 @@ from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import cloud_format, read_cloud, write_cloud, write_e57_stations
 from scaffscan.pipeline._common import Progress
+from scaffscan.pipeline._stations import StationSource
 from scaffscan.register import Registration, StationParams, register_stations
 
-__all__ = ["register", "station_scans"]
+__all__ = ["register", "registered_stations", "station_scans"]
 
 
 def station_scans(paths: Sequence[str | os.PathLike[str]]) -> tuple[list[PointCloud], list[str]]:
@@ -38,6 +39,57 @@ def station_scans(paths: Sequence[str | os.PathLike[str]]) -> tuple[list[PointCl
         scans.append(cloud)
         names.append(label)
     return scans, names
+
+
+def registered_stations(
+    paths: Sequence[str | os.PathLike[str]],
+    *,
+    params: StationParams | None = None,
+    progress: Progress | None = None,
+) -> tuple[PointCloud, StationSource]:
+    """Register the station scans of ``paths`` and merge the placed ones: the merged cloud (in
+    the reference station's frame, ``station`` per point numbering the placed stations in
+    order) and the scanner positions (each station's frame origin, where its scanner stood),
+    with every station left out named (``unplaced``, and a note).
+
+    Raises
+    ------
+    InvalidInputError
+        Fewer than two scans, or no station placed beside the reference one (the message
+        names each and why).
+    """
+    scans, names = station_scans(paths)
+    if len(scans) < 2:
+        raise InvalidInputError(
+            f"{names[0] if names else 'no scan'}: registration needs two or more station "
+            "scans; give every station's file"
+        )
+    reg = register_stations(scans, params=params, progress=progress)
+    placed = [i for i, p in enumerate(reg.poses) if p is not None]
+    if len(placed) < 2:
+        why = "; ".join(f"{names[u.station]}: {u.reason}" for u in reg.unplaced)
+        raise InvalidInputError(
+            f"no station could be placed against another ({why}); scan with more overlap "
+            "between the stations, or register them elsewhere and inspect the merged cloud"
+        )
+    parts, heads = [], []
+    for k, i in enumerate(placed):
+        pose = reg.poses[i]
+        assert pose is not None  # placed
+        parts.append(
+            scans[i].transformed(pose).with_fields(station=np.full(len(scans[i]), k, np.int16))
+        )
+        heads.append(pose.translation)
+    unplaced = tuple(
+        {"station": u.station, "file": names[u.station], "reason": u.reason} for u in reg.unplaced
+    )
+    notes = tuple(
+        f"{u['file']}: not placed ({u['reason']}); its points are left out of the inspection, "
+        "and what only it saw is not observed"
+        for u in unplaced
+    )
+    source = StationSource(np.array(heads), "registration", notes=notes, unplaced=unplaced)
+    return PointCloud.concat(parts), source
 
 
 def _check_target(path: str | os.PathLike[str], what: str) -> Path:

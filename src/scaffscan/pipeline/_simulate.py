@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -30,6 +31,7 @@ from scaffscan.model import (
     ScaffoldModel,
 )
 from scaffscan.pipeline._common import Progress, Scanner
+from scaffscan.pipeline._stations import poses_path_for
 from scaffscan.synth import (
     DEFECTS,
     SCAN_PLANS,
@@ -215,22 +217,56 @@ def synth(out: str | os.PathLike[str], **options: Any) -> tuple[SyntheticScan, P
 def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[Path, Path]:
     """Write the cloud to ``path`` and its truth beside it; returns both paths. A terrestrial
     scan's stations go beside them too (:func:`stations_path_for`: x y z per line, row i the
-    station of the points whose ``station`` is i), for ``scaffscan inspect --stations``."""
+    station of the points whose ``station`` is i), for ``scaffscan inspect --stations``, and
+    into the file as a scanner's files carry them: an E57 file holds one scan a station in its
+    scanner's frame, the pose's translation where the scanner stood; a LAS/LAZ file holds
+    ``point_source_id`` (the station) per point and the poses file that ``scaffscan register``
+    writes beside it (``NAME.poses.json``, :func:`scaffscan.pipeline.poses_path_for`)."""
     fmt = cloud_format(path)
     out = Path(path)
     truth = truth_path_for(out)
-    write_cloud(scan.cloud, out)
+    heads = scan.truth.metadata.get("stations")
+    cloud = scan.cloud
+    tls = bool(heads) and "station" in cloud
+    if tls and fmt in ("las", "laz"):
+        cloud = cloud.with_fields(point_source_id=cloud["station"].astype(np.uint16))
+    write_cloud(cloud, out, stations=heads if tls else None)
     report = Report(
         model=scan.truth, input=InputInfo(path=str(out), format=fmt, n_points=len(scan.cloud))
     )
-    heads = scan.truth.metadata.get("stations")
     where = stations_path_for(out)
+    poses = poses_path_for(out)
     try:
         write_report(report, truth)
         if heads:
             write_stations(heads, where)
+        if heads and tls and fmt in ("las", "laz"):
+            _write_poses(heads, poses)
     except BaseException:
         out.unlink(missing_ok=True)  # nothing half-written
         truth.unlink(missing_ok=True)
+        where.unlink(missing_ok=True)
+        poses.unlink(missing_ok=True)
         raise
     return out, truth
+
+
+def _write_poses(heads: ArrayLike, path: Path) -> None:
+    """A poses file as ``scaffscan register --poses`` writes it, for scanners standing level
+    (no rotation) at ``heads`` (k, 3)."""
+    rows = []
+    for i, head in enumerate(np.asarray(heads, dtype=np.float64).reshape(-1, 3)):
+        pose = RigidTransform(translation=head)
+        rows.append(
+            {
+                "station": i,
+                "placed": True,
+                "matrix": pose.matrix.tolist(),
+                "position": head.tolist(),
+                "yaw_deg": 0.0,
+            }
+        )
+    doc = {"reference": 0, "stations": rows, "pairs": [], "unplaced": []}
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+    os.replace(tmp, path)
