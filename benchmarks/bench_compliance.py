@@ -56,6 +56,7 @@ import tempfile
 import time
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import replace
 from pathlib import Path
 from typing import Any
 
@@ -474,8 +475,33 @@ def _bad_run(site: ComplianceSite, fmt: str, cloud: Any, path: Path) -> dict[str
     return row
 
 
-def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
-    """Scan one site and inspect it against each of its designs; one row per design."""
+def station_files(cloud: Any, heads: Any, folder: Path, name: str) -> dict[str, Any]:
+    """The scan written as a scanner's files carry its stations, read back as ``scaffscan
+    inspect`` reads them (no stations file): ``e57``, one scan a station with its pose (the
+    translation where the scanner stood); ``las``, ``point_source_id`` per point (no
+    ``station`` field) and the poses file beside it. Each: (cloud, StationSource)."""
+    from scaffscan.io import read_cloud, write_cloud
+    from scaffscan.pipeline import poses_path_for, resolve_stations, write_poses
+
+    folder.mkdir(parents=True, exist_ok=True)
+    e57 = folder / f"{name}.e57"
+    write_cloud(cloud, e57, stations=heads)
+    las = folder / f"{name}.laz"
+    ids = np.asarray(cloud["station"]).astype(np.uint16)
+    write_cloud(cloud.without_fields("station").with_fields(point_source_id=ids), las)
+    write_poses(heads, poses_path_for(las))
+    return {
+        "e57": resolve_stations(e57, read_cloud(e57)),
+        "las": resolve_stations(las, read_cloud(las)),
+    }
+
+
+def run_site(
+    site: ComplianceSite, folder: Path, *, from_files: bool = False
+) -> list[dict[str, Any]]:
+    """Scan one site and inspect it against each of its designs; one row per design. With
+    ``from_files``, TLS runs are inspected again from the scan written as E57 and as LAS
+    (:func:`station_files`), the stations taken from the files."""
     from scaffscan.pipeline import inspect
 
     t0 = time.perf_counter()
@@ -490,6 +516,9 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
         i for e in expected if e["expect"] != "missing" for i in e["ids"]
         if counts.get(i, 0) < MIN_POINTS
     )  # fmt: skip
+    files = (
+        station_files(cloud, heads, folder, site.name) if from_files and heads is not None else {}
+    )
     scan_s = time.perf_counter() - t0
     base = {
         "site": site.name,
@@ -541,6 +570,23 @@ def run_site(site: ComplianceSite, folder: Path) -> list[dict[str, Any]]:
                         for c in s2["changes"]
                         if c["expect"] == "missing" and not c["reported"]
                     ],
+                }
+            for kind, (fcloud, src) in files.items():  # stations from the scan's files
+                t3 = time.perf_counter()
+                got = inspect(fcloud, design=str(path), rules=None, stations=src)
+                s3 = _score(got.extra["compliance"], id_map, ())
+                pos = np.asarray(src.positions) if src.positions is not None else None
+                row[f"from_{kind}"] = {
+                    "inspect_seconds": round(time.perf_counter() - t3, 2),
+                    "source": src.source,
+                    "n_stations": 0 if pos is None else len(pos),
+                    "position_error_m": None
+                    if pos is None or pos.shape != np.shape(heads)
+                    else round(float(np.abs(pos - heads).max()), 6),
+                    "removed": s3["removed"],
+                    "removed_missing": s3["removed_missing"],
+                    "removed_present": s3["removed_present"],
+                    "false_missing": s3["false_missing"],
                 }
             scored.append((row, comp, id_map))
             align = alignment_error(
@@ -763,6 +809,13 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
         "  the same TLS runs without the stations: false missing": sum(
             len(r["score"]["false_missing"]) for r in good if "with_stations" in r
         ),
+        **{
+            f"stations from the {label} (no stations file): runs": sum(
+                f"from_{kind}" in r for r in good
+            )
+            for kind, label in _FILE_KINDS.items()
+        },
+        **_file_figures(good),
         "extras": sum(len(r["score"]["extras"]) for r in good),
         "extras by kind": _by_kind(x for r in good for x in r["score"]["extras"]),
         "own share of present tubes beside boards, TLS (min / 5th percentile)": _spread(
@@ -784,6 +837,30 @@ def info_figures(rows: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
             (round(r["alignment"]["rotation_deg"], 4) for r in slam), default=None
         ),
     }
+
+
+_FILE_KINDS = {
+    "e57": "E57 scan poses",
+    "las": "LAS point_source_id and poses file",
+}
+
+
+def _file_figures(good: Sequence[Mapping[str, Any]]) -> dict[str, Any]:
+    """The figures of the runs inspected from the scan's files (``--from-files``)."""
+    out: dict[str, Any] = {}
+    for kind, label in _FILE_KINDS.items():
+        rows = [r[f"from_{kind}"] for r in good if f"from_{kind}" in r]
+        if not rows:
+            continue
+        errs = [x["position_error_m"] for x in rows if x["position_error_m"] is not None]
+        out[f"  {label}: false missing"] = sum(len(x["false_missing"]) for x in rows)
+        out[f"  {label}: removed reported missing"] = _ratio(
+            sum(x["removed_missing"] for x in rows), sum(x["removed"] for x in rows)
+        )
+        out[f"  {label}: removed reported present"] = sum(x["removed_present"] for x in rows)
+        out[f"  {label}: station position error, max (m)"] = max(errs) if errs else None
+        out[f"  {label}: sources"] = sorted({x["source"] for x in rows})
+    return out
 
 
 def _spread(values: Iterable[float]) -> str | None:
@@ -891,6 +968,19 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--quick", action="store_true", help="the quick sites only (no big site)")
     ap.add_argument("--sites", help="comma-separated site names (default: all)")
     ap.add_argument("--out", default=str(RESULTS), help="folder for the JSON and markdown")
+    ap.add_argument(
+        "--from-files",
+        action="store_true",
+        help="inspect TLS runs again from the scan written as E57 (scan poses) and LAS "
+        "(point_source_id and poses file), the stations read from the files",
+    )
+    ap.add_argument(
+        "--seed-offset",
+        type=int,
+        default=0,
+        help="add this to every site's seed: held-out scenes (other draws of every change)",
+    )
+    ap.add_argument("--no-big", action="store_true", help="leave out the big site")
     args = ap.parse_args(argv)
     chosen = [s for s in SITES if (s.quick if args.quick else True)]
     if args.sites:
@@ -903,13 +993,17 @@ def main(argv: list[str] | None = None) -> int:
             )
             return 2
         chosen = [BY_NAME[n] for n in names]
+    if args.no_big:
+        chosen = [s for s in chosen if not s.big]
+    if args.seed_offset:
+        chosen = [replace(s, seed=s.seed + args.seed_offset) for s in chosen]
     src_start = src_state()
     t0 = time.perf_counter()
     rows: list[dict[str, Any]] = []
     with tempfile.TemporaryDirectory(prefix="bench-compliance-") as tmp:
         for site in chosen:
             try:
-                rows += run_site(site, Path(tmp) / site.name)
+                rows += run_site(site, Path(tmp) / site.name, from_files=args.from_files)
             except Exception as exc:  # the scan itself failed
                 rows.append(
                     {
@@ -929,6 +1023,10 @@ def main(argv: list[str] | None = None) -> int:
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_compliance_quick" if (args.quick or args.sites) else "bench_compliance"
+    if args.from_files:
+        stem += "_files"
+    if args.seed_offset:
+        stem += f"_heldout{args.seed_offset}"
     doc = {
         "benchmark": "bench_compliance",
         "sites": [s.to_dict() for s in chosen],

@@ -194,6 +194,7 @@ def _summary(report: Report, path: Any, outputs: dict[str, str], seconds: float)
         "findings": len(report.findings),
         "outputs": outputs,
         "notes": list(report.extra.get("notes", [])),
+        "stations": report.model.metadata.get("stations"),
         "seconds": round(seconds, 2),
     }
 
@@ -212,6 +213,7 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             design_units=args.design_units,
             tolerances=_tolerance_args(args.tolerance),
             stations=args.stations,
+            trajectory=args.trajectory,
             level=args.level,
             rng=args.seed,
             progress=tick,
@@ -224,7 +226,10 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
         return 0
     con = _out()
     model = report.model
-    con.print(f"[bold]{args.scan}[/bold]: {len(model)} components, {len(model.bays)} bays")
+    name = args.scan[0] if len(args.scan) == 1 else report.input.path if report.input else ""
+    con.print(f"[bold]{name}[/bold]: {len(model)} components, {len(model.bays)} bays")
+    if model.metadata.get("stations"):
+        con.print(f"  {pipeline.stations_line(model.metadata['stations'])}")
     table = Table()
     table.add_column("component kind")
     table.add_column("found", justify="right")

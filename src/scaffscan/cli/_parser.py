@@ -147,7 +147,13 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "OUT/report.json (schema scaffscan.report/1, coordinates in the scan's frame) with the "
         "findings and each bay's status (safe, unsafe or not observed).",
     )
-    p.add_argument("scan", help="the point-cloud file")
+    p.add_argument(
+        "scan",
+        nargs="+",
+        metavar="SCAN",
+        help="the point-cloud file; several: station scans not yet registered, each in its "
+        "scanner's frame (registered first, as scaffscan register does)",
+    )
     p.add_argument("--out", required=True, help="output folder")
     p.add_argument(
         "--units",
@@ -189,7 +195,14 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         help="where the terrestrial scanner stood, a text file of x y z per line (scan frame "
         "and units): a deck or toe-board in a station's blind spot is found whole, the spot "
         "recorded as unseen; with --design, a place no station could see is not_observed, "
-        "never missing",
+        "never missing. Without it, the stations an E57 file's scan poses or a LAS file's "
+        "point_source_id and NAME.poses.json carry are used",
+    )
+    p.add_argument(
+        "--trajectory",
+        metavar="FILE",
+        help="a SLAM map's trajectory, TUM (t x y z qx qy qz qw) or CSV (t,x,y,z), scan frame "
+        "and units: its positions stand for the scanner's, as --stations does",
     )
     p.add_argument(
         "--formats",

@@ -63,7 +63,9 @@ from scaffscan.pipeline._stations import (
     carried_stations,
     poses_path_for,
     resolve_stations,
+    stations_line,
     trajectory_stations,
+    write_poses,
 )
 
 __all__ = [
@@ -111,6 +113,7 @@ __all__ = [
     "segment_file",
     "simulate",
     "station_scans",
+    "stations_line",
     "stations_path_for",
     "synth",
     "train_segmenter",
@@ -122,6 +125,7 @@ __all__ = [
     "write_changes",
     "write_output",
     "write_outputs",
+    "write_poses",
     "write_synthetic",
     "write_trained",
 ]

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import json
 import os
 from collections.abc import Sequence
 from dataclasses import dataclass, replace
@@ -31,7 +30,7 @@ from scaffscan.model import (
     ScaffoldModel,
 )
 from scaffscan.pipeline._common import Progress, Scanner
-from scaffscan.pipeline._stations import poses_path_for
+from scaffscan.pipeline._stations import poses_path_for, write_poses
 from scaffscan.synth import (
     DEFECTS,
     SCAN_PLANS,
@@ -241,7 +240,7 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
         if heads:
             write_stations(heads, where)
         if heads and tls and fmt in ("las", "laz"):
-            _write_poses(heads, poses)
+            write_poses(heads, poses)
     except BaseException:
         out.unlink(missing_ok=True)  # nothing half-written
         truth.unlink(missing_ok=True)
@@ -249,24 +248,3 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
         poses.unlink(missing_ok=True)
         raise
     return out, truth
-
-
-def _write_poses(heads: ArrayLike, path: Path) -> None:
-    """A poses file as ``scaffscan register --poses`` writes it, for scanners standing level
-    (no rotation) at ``heads`` (k, 3)."""
-    rows = []
-    for i, head in enumerate(np.asarray(heads, dtype=np.float64).reshape(-1, 3)):
-        pose = RigidTransform(translation=head)
-        rows.append(
-            {
-                "station": i,
-                "placed": True,
-                "matrix": pose.matrix.tolist(),
-                "position": head.tolist(),
-                "yaw_deg": 0.0,
-            }
-        )
-    doc = {"reference": 0, "stations": rows, "pairs": [], "unplaced": []}
-    tmp = path.with_name(f".{path.name}.tmp")
-    tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-    os.replace(tmp, path)

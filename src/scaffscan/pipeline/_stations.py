@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import json
 import os
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,7 +34,9 @@ __all__ = [
     "carried_stations",
     "poses_path_for",
     "resolve_stations",
+    "stations_line",
     "trajectory_stations",
+    "write_poses",
 ]
 
 STATION_SOURCES: tuple[str, ...] = (
@@ -100,23 +103,23 @@ class StationSource:
             doc["unplaced"] = [dict(u) for u in self.unplaced]
         return doc
 
-    def describe(self) -> str:
-        """One line for the terminal: how many stations, from where."""
-        n = 0 if self.positions is None else len(self.positions)
-        where = {
-            "stations file": f"the stations file {self.file}",
-            "trajectory": f"the trajectory {self.file} (every {TRAJECTORY_SPACING} m)",
-            "e57 poses": f"the E57 scan poses of {self.file}",
-            "poses file": f"point_source_id and the poses file {self.file}",
-            "registration": "the registration of the station files",
-            "given": "the positions given",
-        }.get(self.source)
-        if where is None:
-            return "stations: not known; those that stood on a lift inferred from the decks"
-        left = (
-            f"; not placed: {', '.join(u['file'] for u in self.unplaced)}" if self.unplaced else ""
-        )
-        return f"stations: {n} from {where}{left}"
+
+def stations_line(doc: Mapping[str, Any]) -> str:
+    """One line for the terminal from a report's ``metadata["stations"]`` (see
+    :meth:`StationSource.to_dict`): how many stations, from where, and any left out."""
+    n, file = doc.get("n", 0), doc.get("file")
+    where = {
+        "stations file": f"the stations file {file}",
+        "trajectory": f"the trajectory {file} (one every {TRAJECTORY_SPACING} m of its path)",
+        "e57 poses": f"the E57 scan poses of {file}",
+        "poses file": f"point_source_id and the poses file {file}",
+        "registration": "the registration of the station scans",
+        "given": "the positions given",
+    }.get(str(doc.get("source")))
+    if where is None:
+        return "stations: not known; any that stood on a lift inferred from its hole in the deck"
+    left = [u.get("file", "?") for u in doc.get("unplaced", [])]
+    return f"stations: {n} from {where}" + (f"; not placed: {', '.join(left)}" if left else "")
 
 
 def poses_path_for(cloud_path: str | os.PathLike[str]) -> Path:
@@ -124,6 +127,44 @@ def poses_path_for(cloud_path: str | os.PathLike[str]) -> Path:
     p = Path(cloud_path)
     stem = p.name[: -len(p.suffix)] if p.suffix else p.name
     return p.with_name(stem + ".poses.json")
+
+
+def write_poses(positions: ArrayLike, path: str | os.PathLike[str]) -> Path:
+    """Write a poses file as ``scaffscan register --poses`` writes it, for level scanners (no
+    rotation) at ``positions`` (k, 3), station i at row i, so that a LAS/LAZ cloud whose
+    ``point_source_id`` (or ``station``) names the stations carries them
+    (:func:`carried_stations`); returns the path. Written whole or not at all.
+
+    Examples
+    --------
+    >>> import tempfile, pathlib
+    >>> p = write_poses([[1.0, 2.0, 1.5]], pathlib.Path(tempfile.mkdtemp()) / "a.poses.json")
+    >>> json.loads(p.read_text())["stations"][0]["position"]
+    [1.0, 2.0, 1.5]
+    """
+    heads = as_points(positions, min_count=1, name="positions")
+    rows = []
+    for i, head in enumerate(heads):
+        matrix = np.eye(4)
+        matrix[:3, 3] = head
+        rows.append(
+            {
+                "station": i,
+                "placed": True,
+                "matrix": matrix.tolist(),
+                "position": head.tolist(),
+                "yaw_deg": 0.0,
+            }
+        )
+    doc = {"reference": 0, "stations": rows, "pairs": [], "unplaced": []}
+    out = Path(path)
+    tmp = out.with_name(f".{out.name}.tmp")
+    try:
+        tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
+        os.replace(tmp, out)
+    finally:
+        tmp.unlink(missing_ok=True)
+    return out
 
 
 def _head_above(cloud: PointCloud, tag: np.ndarray, i: int, head: FloatArray) -> bool:
