@@ -315,15 +315,30 @@ def truth_check(truth: ScaffoldModel) -> dict[str, Any]:
 # ---------------------------------------------------------------- child processes
 
 
-def _simulate_to(spec: dict[str, Any], folder: str) -> None:
-    """Child 1: simulate, write the blind cloud and the truth."""
+def _simulate_to(spec: dict[str, Any], folder: str, stations_from: str | None = None) -> None:
+    """Child 1: simulate, write the blind cloud and the truth. With ``stations_from``, a TLS
+    scan is written as a scanner's files carry its stations instead: ``e57``, one scan a
+    station with its pose; ``las``, ``point_source_id`` per point and the poses file beside."""
     site = SiteSpec.from_dict(spec)
     t0 = time.perf_counter()
     scan = site.simulate()
     seconds = time.perf_counter() - t0
     cloud = scan.cloud.without_fields(*(f for f in HIDDEN_FIELDS if f in scan.cloud))
     d = Path(folder)
-    np.savez(d / "cloud.npz", xyz=cloud.xyz, **dict(cloud.fields))
+    heads = scan.truth.metadata.get("stations")
+    if stations_from and heads and "station" in cloud:
+        from scaffscan.io import write_cloud
+        from scaffscan.pipeline import poses_path_for, write_poses
+
+        if stations_from == "e57":
+            write_cloud(cloud, d / "scan.e57", stations=heads)
+        else:
+            ids = np.asarray(cloud["station"]).astype(np.uint16)
+            las = d / "scan.laz"
+            write_cloud(cloud.without_fields("station").with_fields(point_source_id=ids), las)
+            write_poses(heads, poses_path_for(las))
+    else:
+        np.savez(d / "cloud.npz", xyz=cloud.xyz, **dict(cloud.fields))
     (d / "truth.json").write_text(json.dumps(Report(model=scan.truth).to_dict()))
     (d / "simulated.json").write_text(
         json.dumps({"simulate_seconds": seconds, "points": len(cloud)})
@@ -337,12 +352,23 @@ def _inspect_in(folder: str) -> None:
 
     d = Path(folder)
     try:
-        with np.load(d / "cloud.npz") as z:
-            arrays = {k: z[k] for k in z.files}
-        xyz = arrays.pop("xyz")
-        cloud = PointCloud(xyz, fields=arrays, copy=False)
+        files = [d / "scan.e57", d / "scan.laz"]
         t0 = time.perf_counter()
-        report = inspect(cloud)
+        if any(f.exists() for f in files):  # the stations the file carries, as inspect reads
+            from scaffscan.io import read_cloud
+            from scaffscan.pipeline import resolve_stations
+
+            path = next(f for f in files if f.exists())
+            cloud, src = resolve_stations(path, read_cloud(path))
+            t0 = time.perf_counter()
+            report = inspect(cloud, stations=src)
+        else:
+            with np.load(d / "cloud.npz") as z:
+                arrays = {k: z[k] for k in z.files}
+            xyz = arrays.pop("xyz")
+            cloud = PointCloud(xyz, fields=arrays, copy=False)
+            t0 = time.perf_counter()
+            report = inspect(cloud)
         seconds = time.perf_counter() - t0
         (d / "report.json").write_text(json.dumps(report.to_dict()))
         import scaffscan
@@ -370,7 +396,11 @@ def _run_child(target: Callable[..., None], *args: Any) -> int:
 
 
 def run_site(
-    site: SiteSpec, *, in_process: bool = False, save: Path | None = None
+    site: SiteSpec,
+    *,
+    in_process: bool = False,
+    save: Path | None = None,
+    stations_from: str | None = None,
 ) -> dict[str, Any]:
     """Simulate, inspect and score one site; returns its JSON record.
 
@@ -381,10 +411,10 @@ def run_site(
     with tempfile.TemporaryDirectory(prefix=f"bench-rules-{site.name}-") as tmp:
         d = Path(tmp)
         if in_process:
-            _simulate_to(site.to_dict(), tmp)
+            _simulate_to(site.to_dict(), tmp, stations_from)
             _inspect_in(tmp)
         else:
-            code = _run_child(_simulate_to, site.to_dict(), tmp)
+            code = _run_child(_simulate_to, site.to_dict(), tmp, stations_from)
             if code != 0 or not (d / "simulated.json").exists():
                 return rec | {"ok": False, "error": f"simulation child exited with {code}"}
             code = _run_child(_inspect_in, tmp)
@@ -722,6 +752,18 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument(
         "--live", action="store_true", help="no src snapshot: children import the live src"
     )
+    ap.add_argument(
+        "--stations-from",
+        choices=("e57", "las"),
+        help="write each TLS scan as E57 (scan poses) or LAS (point_source_id and the poses "
+        "file) and inspect it with the stations the file carries, no stations file",
+    )
+    ap.add_argument(
+        "--seed-offset",
+        type=int,
+        default=0,
+        help="add this to every site's seed: held-out scenes (other draws of every defect)",
+    )
     args = ap.parse_args(argv)
 
     chosen = list(SITES)
@@ -737,6 +779,8 @@ def main(argv: list[str] | None = None) -> int:
         chosen = [BY_NAME[n] for n in names]
     if args.quick:
         chosen = [s for s in chosen if s.quick]
+    if args.seed_offset:
+        chosen = [replace(s, seed=s.seed + args.seed_offset) for s in chosen]
 
     snap = None if args.live or args.rescore or args.in_process else snapshot_src()
     src_start = src_state()
@@ -748,7 +792,9 @@ def main(argv: list[str] | None = None) -> int:
             rec = rescore_site(site, Path(args.rescore))
         else:
             save = Path(args.save) if args.save else None
-            rec = run_site(site, in_process=args.in_process, save=save)
+            rec = run_site(
+                site, in_process=args.in_process, save=save, stations_from=args.stations_from
+            )
         records.append(rec)
         print(site_line(rec), flush=True)
     wall = time.perf_counter() - t0
@@ -789,12 +835,18 @@ def main(argv: list[str] | None = None) -> int:
             "measured_code_changed_during_run": changed,
         },
         "rescored_from": args.rescore,
+        "stations_from": args.stations_from,
+        "seed_offset": args.seed_offset,
         "sites": records,
         "machine": {"python": platform.python_version(), "cpus": _cpus()},
     }
     out = Path(args.out)
     out.mkdir(parents=True, exist_ok=True)
     stem = "bench_rules_quick" if args.quick or args.sites else "bench_rules"
+    if args.stations_from:
+        stem += f"_{args.stations_from}"
+    if args.seed_offset:
+        stem += f"_heldout{args.seed_offset}"
     (out / f"{stem}.json").write_text(json.dumps(result, indent=2, default=json_default) + "\n")
     md = markdown(pooled, targets, records)
     md += f"\nsrc {src_start['commit'] and src_start['commit'][:10]} digest {src_start['digest']}"
