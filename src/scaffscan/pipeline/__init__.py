@@ -58,7 +58,9 @@ from scaffscan.pipeline._simulate import (
     write_synthetic,
 )
 from scaffscan.pipeline._stations import (
+    MAX_TRAJECTORY_STATIONS,
     STATION_SOURCES,
+    TRAJECTORY_SPACING,
     StationSource,
     carried_stations,
     poses_path_for,
@@ -72,11 +74,13 @@ __all__ = [
     "ALL_FORMATS",
     "BEV_SCHEMA",
     "FILE_NAMES",
+    "MAX_TRAJECTORY_STATIONS",
     "MIN_POINTS",
     "NEEDS_CLOUD",
     "SEGMENT_MODELS",
     "STATION_SOURCES",
     "TRAIN_SCENES",
+    "TRAJECTORY_SPACING",
     "UNITS",
     "BevResult",
     "CloudSummary",
