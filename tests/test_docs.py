@@ -50,6 +50,7 @@ from scaffscan.synth import render_sheet, write_design_dxf
 
 scan = scaffscan.simulate(n_bays=2, n_lifts=1, resolution_deg=0.3, clutter=False, rng=2)
 pipeline.write_synthetic(scan, "site.las")
+pipeline.write_synthetic(scan, "site.e57")
 scaffscan.write_cloud(scan.cloud.with_xyz(scan.cloud.xyz * 1000.0), "site-mm.las")
 cv2.imwrite("sheet.png", render_sheet(scan.design).image)
 write_design_dxf(scan.design, "design.dxf")
