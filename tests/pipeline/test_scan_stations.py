@@ -20,6 +20,7 @@ from scaffscan.pipeline import (
     registered_stations,
     resolve_stations,
     simulate,
+    trajectory_path_for,
     trajectory_stations,
     write_poses,
     write_synthetic,
@@ -183,3 +184,23 @@ def test_station_scans_are_registered_and_the_unplaced_named(tmp_path):
     np.testing.assert_array_equal(np.unique(cloud["station"]), [0, 1, 2])
     with pytest.raises(InvalidInputError, match="no station could be placed"):
         registered_stations([paths[0], paths[3]])
+
+
+@pytest.mark.slow
+def test_a_slam_map_with_its_trajectory(tmp_path):
+    scan = simulate(n_bays=2, n_lifts=1, scanner="slam", resolution_deg=0.6, clutter=False, rng=3)
+    path, _ = write_synthetic(scan, tmp_path / "walk.laz")
+    track = trajectory_path_for(path)
+    walk = np.array(scan.truth.metadata["trajectory"])
+    src = trajectory_stations(track)
+    assert src.positions is not None
+    # every position the inspection takes lies on the sensor's path
+    seg_a, seg_b = walk[:-1], walk[1:]
+    for p in src.positions:
+        d = seg_b - seg_a
+        u = np.clip(np.einsum("ij,ij->i", p - seg_a, d) / np.einsum("ij,ij->i", d, d), 0, 1)
+        assert np.linalg.norm(seg_a + u[:, None] * d - p, axis=1).min() < 1e-3
+    cloud, src = resolve_stations(path, read_cloud(path), trajectory=track)
+    report = inspect(cloud, stations=src, rules=None)
+    assert report.model.metadata["stations"]["source"] == "trajectory"
+    assert report.model.metadata["stations"]["n"] == len(src.positions)

@@ -54,6 +54,7 @@ from scaffscan.pipeline._simulate import (
     simulate,
     stations_path_for,
     synth,
+    trajectory_path_for,
     truth_path_for,
     write_synthetic,
 )
@@ -122,6 +123,7 @@ __all__ = [
     "synth",
     "train_segmenter",
     "training_scene",
+    "trajectory_path_for",
     "trajectory_stations",
     "truth_path_for",
     "watch",

@@ -35,6 +35,7 @@ from scaffscan.synth import (
     DEFECTS,
     SCAN_PLANS,
     build_site,
+    default_path,
     default_stations,
     generate_scaffold,
     inject_defect,
@@ -156,7 +157,7 @@ def simulate(
         model, clutter=clutter, people=clutter, rng=gen, sheeted_bays=tuple(sheeted_bays)
     )
     opts: dict[str, Any] = {"rng": gen, "progress": progress}
-    heads = None
+    heads = walk = None
     if noise is not None:
         opts["range_noise"] = check_positive(noise, name="noise", allow_zero=True)
     if scanner == "tls":
@@ -172,7 +173,8 @@ def simulate(
     else:
         if resolution_deg is not None:
             opts["horizontal_resolution_deg"] = resolution_deg
-        cloud = scan_slam(site, **opts)
+        walk = default_path(site)
+        cloud = scan_slam(site, path=walk, **opts)
     transform = placement(yaw_deg=yaw_deg, tilt_deg=tilt_deg, offset=offset)
     cloud, truth = place(cloud, site.model, transform)
     meta = dict(truth.metadata)
@@ -184,8 +186,17 @@ def simulate(
     )
     if heads is not None:  # row i: where the points with ``station`` i were scanned from
         meta["stations"] = transform.apply(heads).tolist()
+    if walk is not None:  # the SLAM sensor's path (its waypoints), as its trajectory gives it
+        meta["trajectory"] = transform.apply(walk).tolist()
     truth = ScaffoldModel(truth.components, truth.bays, source=ModelSource.TRUTH, metadata=meta)
     return SyntheticScan(cloud=cloud, truth=truth, design=planned)
+
+
+def trajectory_path_for(cloud_path: str | os.PathLike[str]) -> Path:
+    """``walk.laz`` -> ``walk.trajectory.txt`` beside it (SLAM scans, TUM format)."""
+    p = Path(cloud_path)
+    stem = p.name[: -len(p.suffix)] if p.suffix else p.name
+    return p.with_name(stem + ".trajectory.txt")
 
 
 def truth_path_for(cloud_path: str | os.PathLike[str]) -> Path:
@@ -220,7 +231,9 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
     into the file as a scanner's files carry them: an E57 file holds one scan a station in its
     scanner's frame, the pose's translation where the scanner stood; a LAS/LAZ file holds
     ``point_source_id`` (the station) per point and the poses file that ``scaffscan register``
-    writes beside it (``NAME.poses.json``, :func:`scaffscan.pipeline.poses_path_for`)."""
+    writes beside it (``NAME.poses.json``, :func:`scaffscan.pipeline.poses_path_for`). A SLAM
+    scan's path goes beside it as a TUM trajectory (:func:`trajectory_path_for`: ``t x y z qx qy
+    qz qw``, t the distance along the path at 1 m/s), for ``scaffscan inspect --trajectory``."""
     fmt = cloud_format(path)
     out = Path(path)
     truth = truth_path_for(out)
@@ -235,16 +248,35 @@ def write_synthetic(scan: SyntheticScan, path: str | os.PathLike[str]) -> tuple[
     )
     where = stations_path_for(out)
     poses = poses_path_for(out)
+    track = trajectory_path_for(out)
     try:
         write_report(report, truth)
         if heads:
             write_stations(heads, where)
         if heads and tls and fmt in ("las", "laz"):
             write_poses(heads, poses)
+        if scan.truth.metadata.get("trajectory"):
+            _write_tum(scan.truth.metadata["trajectory"], track)
     except BaseException:
         out.unlink(missing_ok=True)  # nothing half-written
         truth.unlink(missing_ok=True)
         where.unlink(missing_ok=True)
         poses.unlink(missing_ok=True)
+        track.unlink(missing_ok=True)
         raise
     return out, truth
+
+
+def _write_tum(waypoints: ArrayLike, path: Path) -> None:
+    """Waypoints (m, 3) as a TUM trajectory, time the distance along them (1 m/s), no turn."""
+    xyz = np.asarray(waypoints, dtype=np.float64).reshape(-1, 3)
+    t = np.concatenate([[0.0], np.cumsum(np.linalg.norm(np.diff(xyz, axis=0), axis=1))])
+    lines = "".join(
+        f"{a:.4f} {x:.4f} {y:.4f} {z:.4f} 0 0 0 1\n" for a, (x, y, z) in zip(t, xyz, strict=True)
+    )
+    tmp = path.with_name(f".{path.name}.tmp")
+    try:
+        tmp.write_text("# t x y z qx qy qz qw\n" + lines, encoding="utf-8")
+        os.replace(tmp, path)
+    finally:
+        tmp.unlink(missing_ok=True)
