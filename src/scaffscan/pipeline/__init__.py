@@ -23,11 +23,8 @@ from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._describe import CloudSummary, describe_cloud
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
 from scaffscan.pipeline._evaluate import evaluate_report
-from scaffscan.pipeline._inspect import (
-    MIN_POINTS,
-    inspect,
-    inspect_file,
-)
+from scaffscan.pipeline._inspect import MIN_POINTS, inspect
+from scaffscan.pipeline._inspect_file import inspect_file
 from scaffscan.pipeline._outputs import (
     ALL_FORMATS,
     FILE_NAMES,

@@ -4,9 +4,8 @@ design."""
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,12 +43,6 @@ from scaffscan.detect import (
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
-from scaffscan.io import (
-    cloud_format,
-    read_cloud,
-    read_stations,
-    write_report,
-)
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -68,9 +61,7 @@ from scaffscan.pipeline._design import (
     design_tolerances,
     read_designs,
 )
-from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
-from scaffscan.pipeline._register import registered_stations
-from scaffscan.pipeline._stations import StationSource, resolve_stations, trajectory_stations
+from scaffscan.pipeline._stations import StationSource
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
@@ -83,7 +74,7 @@ ground under it (a base jack's reach on a slope or a step), metres; a foot highe
 something else."""
 
 
-def _to_metres(cloud: PointCloud, units: str) -> PointCloud:
+def to_metres(cloud: PointCloud, units: str) -> PointCloud:
     if units not in UNITS:
         raise InvalidInputError(f"unknown units {units!r}; expected one of {', '.join(UNITS)}")
     if UNITS[units] == 1.0:
@@ -179,12 +170,12 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
-    _check_level(level)
+    check_level(level)
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = _planned_design(design, design_units)
     tol = design_tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
-    cloud = _to_metres(cloud, units)
+    cloud = to_metres(cloud, units)
     source = _station_source(stations, cloud)
     heads = _station_heads(source.positions, units)
     _check_scale(cloud, label)
@@ -257,7 +248,7 @@ def inspect(
 
 
 # ------------------------------------------------------------------------------ inspect's steps
-def _check_level(level: str) -> None:
+def check_level(level: str) -> None:
     """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
     if level not in LEVEL_MODES:
         raise InvalidInputError(
@@ -737,95 +728,3 @@ def _whole_once(findings: list[Finding], n_runs: int) -> tuple[Finding, ...]:
         kept.add(key)
         out.append(f)
     return tuple(out)
-
-
-def inspect_file(
-    path: str | os.PathLike[str] | Sequence[str | os.PathLike[str]],
-    out_dir: str | os.PathLike[str],
-    *,
-    units: str = "m",
-    rules: str | os.PathLike[str] | RulePack | None = DEFAULT_PACK,
-    design: DesignInput | None = None,
-    design_units: str | None = None,
-    tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
-    stations: str | os.PathLike[str] | None = None,
-    trajectory: str | os.PathLike[str] | None = None,
-    level: str = "auto",
-    rng: RngLike = 0,
-    progress: Progress | None = None,
-    formats: Sequence[str] = (),
-    on_written: Callable[[str, Path, float], None] | None = None,
-) -> tuple[Report, Path]:
-    """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
-    the report and path. ``formats``: more files to write beside it (``html``, ``ifc``, ``glb``,
-    ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud and the 3D view in
-    metres.
-
-    Where the scanner stood, by precedence (:func:`scaffscan.pipeline.resolve_stations`):
-    ``stations``, a text file of scanner positions (:func:`scaffscan.io.read_stations`), or
-    ``trajectory``, a SLAM trajectory (TUM or CSV); then what the file carries (E57 scan poses;
-    LAS/LAZ ``point_source_id`` with the poses file ``scaffscan register --poses`` wrote
-    beside it); else inferred. The report's ``metadata["stations"]`` says which.
-
-    Several paths are station scans not yet registered, each in its scanner's frame: they are
-    registered first (:func:`scaffscan.register.register_stations`) and the merged cloud, in
-    the first placed station's frame, is inspected with the registered positions as its
-    stations. A station that cannot be placed is left out and named in the report's notes
-    (``metadata["stations"]["unplaced"]``); where none but one can be placed, nothing is
-    inspected.
-
-    The rule pack, the tolerances, the design and the stations are read before the scan, so a
-    bad one fails at once; nothing is written when anything fails.
-    """
-    paths = [path] if isinstance(path, str | os.PathLike) else list(path)
-    if not paths:
-        raise InvalidInputError("no scan given; give a scan file, or several station scans")
-    fmt = cloud_format(paths[0])
-    for p in paths[1:]:
-        cloud_format(p)
-    _check_level(level)
-    out = check_out_dir(out_dir)
-    formats = parse_formats(formats) if formats else ()
-    pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
-    planned = None if design is None else read_designs(design, units=design_units)
-    tol = design_tolerances(tolerances, planned)
-    if stations is not None and trajectory is not None:
-        raise InvalidInputError(
-            "give --stations or --trajectory, not both: a stations file for terrestrial "
-            "stations, a trajectory for a SLAM map"
-        )
-    given = None if stations is None else read_stations(stations)
-    track = None if trajectory is None else trajectory_stations(trajectory)
-    if len(paths) > 1:
-        cloud, source = registered_stations(paths)
-        if given is not None or track is not None:
-            cloud, source = resolve_stations(None, cloud, stations=given, trajectory=track)
-        label = f"{Path(paths[0]).name} and {len(paths) - 1} more station scans"
-    else:
-        cloud = read_cloud(paths[0])
-        if len(cloud) == 0:
-            raise InvalidInputError(f"{paths[0]}: the file holds no points; nothing to inspect")
-        cloud, source = resolve_stations(paths[0], cloud, stations=given, trajectory=track)
-        label = str(paths[0])
-    if source.source == "given" and stations is not None:
-        source = replace(source, source="stations file", file=str(stations))
-    info = InputInfo(path=label, format=fmt, n_points=len(cloud))
-    report = inspect(
-        cloud,
-        input=info,
-        units=units,
-        rules=pack,
-        design=planned,
-        tolerances=tol,
-        stations=source,
-        level=level,
-        rng=rng,
-        progress=progress,
-    )
-    out.mkdir(parents=True, exist_ok=True)
-    target = out / "report.json"
-    write_report(report, target)
-    if formats:
-        metres = _to_metres(cloud, units)
-        write_outputs(report, out, formats, cloud=metres, rng=rng, on_written=on_written)
-    return report, target
