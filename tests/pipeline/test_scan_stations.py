@@ -72,23 +72,27 @@ def test_point_source_id_and_the_poses_file(tmp_path):
     cloud, heads = _survey(3, 3)
     ids = np.asarray(cloud["station"]).astype(np.uint16)
     las = tmp_path / "merged.laz"
-    write_cloud(cloud.without_fields("station").with_fields(point_source_id=ids), las)
+    # numbered as registration software often does: from 1001 on
+    write_cloud(cloud.without_fields("station").with_fields(point_source_id=ids + 1001), las)
     _, bare = resolve_stations(las, read_cloud(las))  # told apart, not placed
     assert bare.source == "none"
     assert "3 stations apart" in bare.notes[0]
     write_poses(heads, poses_path_for(las))
+    doc = json.loads(poses_path_for(las).read_text())
+    for row in doc["stations"]:
+        row["station"] += 1001
+    poses_path_for(las).write_text(json.dumps(doc))
     got, src = resolve_stations(las, read_cloud(las))
     assert src.source == "poses file"
     assert src.file == str(tmp_path / "merged.poses.json")
     np.testing.assert_allclose(src.positions, heads, atol=1e-12)
     np.testing.assert_array_equal(got["station"], ids)
     # a station the poses file does not place: no positions, and says which
-    doc = json.loads(poses_path_for(las).read_text())
     doc["stations"][2]["placed"] = False
     poses_path_for(las).write_text(json.dumps(doc))
     _, src = resolve_stations(las, read_cloud(las))
     assert src.positions is None
-    assert "station 2 has no position" in src.notes[0]
+    assert "station 1003 has no position" in src.notes[0]
 
 
 def test_precedence_stations_file_then_trajectory_then_the_file(tmp_path):

@@ -168,9 +168,10 @@ def write_poses(positions: ArrayLike, path: str | os.PathLike[str]) -> Path:
 
 
 def _head_above(cloud: PointCloud, tag: np.ndarray, i: int, head: FloatArray) -> bool:
-    """A scanner stands above the lowest point it saw (the ground or deck it stands on)."""
+    """A scanner stands above the lowest point it saw (the ground or deck it stands on); a
+    scan with no point says nothing against its pose (no point refers to it)."""
     own = cloud.xyz[tag == i]
-    return bool(len(own)) and float(head[2]) > float(own[:, 2].min())
+    return not len(own) or float(head[2]) > float(own[:, 2].min())
 
 
 def _e57_stations(path: Path, cloud: PointCloud) -> tuple[PointCloud, StationSource]:
@@ -232,20 +233,21 @@ def _poses_file_stations(path: Path, cloud: PointCloud) -> tuple[PointCloud, Sta
         note = f"{path.name}: no station or point_source_id per point; {side.name} is not used"
         return cloud, StationSource(None, "none", notes=(note,))
     values = np.unique(tag)
-    missing = [int(v) for v in values if v not in rows or not rows[v].get("placed", True)]
+    missing = [
+        int(v)
+        for v in values
+        if v not in rows or not rows[v].get("placed", True) or "position" not in rows[v]
+    ]
     if missing:
         note = (
             f"{path.name}: station {missing[0]} has no position in {side.name}; the poses are "
             "not used as stations"
         )
         return cloud, StationSource(None, "none", notes=(note,))
-    k = int(values.max()) + 1
-    heads = np.zeros((k, 3))
-    for v in range(k):
-        if v in rows and "position" in rows[v]:
-            heads[v] = np.asarray(rows[v]["position"], dtype=np.float64)
-    if ids is not None:
-        cloud = cloud.with_fields(station=ids.astype(np.int16))
+    # the stations numbered 0.. in the order of their values, each with its position
+    heads = np.array([rows[int(v)]["position"] for v in values], dtype=np.float64).reshape(-1, 3)
+    if not np.array_equal(values, np.arange(len(values))) or ids is not None:
+        cloud = cloud.with_fields(station=np.searchsorted(values, tag).astype(np.int16))
     return cloud, StationSource(heads, "poses file", file=str(side))
 
 
@@ -257,9 +259,9 @@ def carried_stations(
 
     An E57 file: its scans' poses (the translations), where every scan has one standing above
     the lowest point of its scan. A LAS/LAZ file: ``point_source_id`` per station becomes the
-    ``station`` field (where the file has none), the positions those of the poses file beside
-    it (:func:`poses_path_for`); without one, the stations are told apart but not placed.
-    Otherwise none (``source`` ``"none"``).
+    ``station`` field (where the file has none; numbered 0.. in the order of the values), the
+    positions those of the poses file beside it (:func:`poses_path_for`); without one, the
+    stations are told apart but not placed. Otherwise none (``source`` ``"none"``).
     """
     p = Path(path)
     fmt = cloud_format(p)
@@ -271,7 +273,8 @@ def carried_stations(
             return got
         ids = _source_ids(cloud)
         if ids is not None and len(np.unique(ids)) > 1:
-            cloud = cloud.with_fields(station=ids.astype(np.int16))
+            ranks = np.unique(ids, return_inverse=True)[1]
+            cloud = cloud.with_fields(station=ranks.astype(np.int16))
             note = (
                 f"{p.name}: point_source_id tells {len(np.unique(ids))} stations apart, but no "
                 f"{poses_path_for(p).name} beside it says where they stood"
