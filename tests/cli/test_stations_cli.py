@@ -76,3 +76,27 @@ def test_station_scans_none_placed_is_refused(tmp_path, run_cli, capsys, error_l
     assert "no station could be placed" in line
     assert "st1.laz" in line
     assert not out.exists()
+
+
+@pytest.mark.slow
+def test_station_scans_are_registered_then_inspected(tmp_path, run_cli):
+    from scaffscan.synth import build_site, generate_scaffold, scan_survey
+
+    rng = np.random.default_rng(7)
+    site = build_site(generate_scaffold(n_bays=3, n_lifts=2, rng=rng), rng=rng)
+    survey = scan_survey(site, n_stations=3, angular_resolution_deg=0.25, rng=rng)
+    paths = []
+    for i, scan in enumerate(survey.scans):
+        paths.append(str(tmp_path / f"st{i}.laz"))
+        write_cloud(scan, paths[-1])
+    out = tmp_path / "out"
+    code, text = run_cli(["inspect", *paths, "--out", str(out)])
+    assert code == 0
+    assert "st0.laz and 2 more station scans" in text
+    assert "stations: 3 from the registration of the station scans" in text
+    doc = json.loads((out / "report.json").read_text())
+    meta = doc["metadata"]["stations"]
+    assert meta["source"] == "registration"
+    truth = [p.translation for p in survey.relative_poses(0)]
+    np.testing.assert_allclose(meta["positions"], truth, atol=0.01)  # metres
+    assert len(doc["bays"]) == len(site.model.bays)  # the stair bay too
