@@ -981,6 +981,9 @@ def main(argv: list[str] | None = None) -> int:
         help="add this to every site's seed: held-out scenes (other draws of every change)",
     )
     ap.add_argument("--no-big", action="store_true", help="leave out the big site")
+    ap.add_argument(
+        "--formats", help="comma-separated design formats to check against (default: each site's)"
+    )
     args = ap.parse_args(argv)
     chosen = [s for s in SITES if (s.quick if args.quick else True)]
     if args.sites:
@@ -995,6 +998,9 @@ def main(argv: list[str] | None = None) -> int:
         chosen = [BY_NAME[n] for n in names]
     if args.no_big:
         chosen = [s for s in chosen if not s.big]
+    if args.formats:
+        keep = {f.strip() for f in args.formats.split(",") if f.strip()}
+        chosen = [replace(s, formats=tuple(f for f in s.formats if f in keep)) for s in chosen]
     if args.seed_offset:
         chosen = [replace(s, seed=s.seed + args.seed_offset) for s in chosen]
     src_start = src_state()
