@@ -23,6 +23,7 @@ from scaffscan.detect._platforms import deck_coverage, detect_platforms, fill_li
 from scaffscan.detect._role_grid import facade_frame
 from scaffscan.detect._role_params import RoleParams
 from scaffscan.detect._roles import assign_roles
+from scaffscan.detect._scanner_position import ScannerParams, locate_scanner
 from scaffscan.detect._sheet_bays import SheetBayParams, SheetBays, bays_behind_sheets
 from scaffscan.detect._sheeting import sheeting_components
 from scaffscan.detect._stair_params import StairParams
@@ -49,6 +50,7 @@ __all__ = [
     "Levelled",
     "PlatformParams",
     "RoleParams",
+    "ScannerParams",
     "SheetBayParams",
     "SheetBays",
     "StairParams",
@@ -76,6 +78,7 @@ __all__ = [
     "ground_under",
     "infer_stations",
     "level_cloud",
+    "locate_scanner",
     "mask_surfaces",
     "observe_bays",
     "point_features",
