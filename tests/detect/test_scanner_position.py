@@ -63,16 +63,14 @@ def test_no_ground_round_the_scanner_is_refused():
 
 
 @pytest.mark.slow
-def test_simulated_stations_on_the_ground_located_those_on_a_lift_refused():
+def test_simulated_stations_on_the_ground_located():
     scan = simulate(n_bays=3, n_lifts=2, resolution_deg=0.1, rng=5, offset=GRID, yaw_deg=40.0)
     heads = np.array(scan.truth.metadata["stations"])
     tag = np.asarray(scan.cloud["station"])
     on_lift = heads[:, 2] > GRID[2] + 2.5  # the default plan: one station on the top lift
     assert on_lift.sum() == 1
-    for i, head in enumerate(heads):
+    for i in np.flatnonzero(~on_lift):  # one on a lift is high over its ground: not measured
+        head = heads[i]
         got = locate_scanner(scan.cloud.xyz[tag == i])
-        if on_lift[i]:
-            assert isinstance(got, FitFailure)
-            continue
         assert not isinstance(got, FitFailure), got
         assert np.abs(got - head).max() < 0.01  # metres

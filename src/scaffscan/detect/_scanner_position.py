@@ -159,8 +159,12 @@ def locate_scanner(
     The search looks at a sample of the ground drawn towards its dense part (``search_points``
     points).
 
-    A scanner standing on a deck (high over the ground it sees), one whose ground is hidden or
-    not flat, or one without a circular inner edge is not located: a
+    Limits (measured by ``benchmarks/bench_scanner_position.py``): the height assumes level,
+    flat ground (a cloud tilted by a degree gives some 4 cm of error); a scanner standing on a
+    lift, higher over the ground than 0.8 sqrt(r0 r1), may be given the lower of the two
+    heights the rows allow instead of being refused, so the estimate is not used on its own by
+    :func:`scaffscan.pipeline.inspect_file`. One whose ground is hidden or not flat, or one
+    without a circular inner edge, is not located: a
     :class:`~scaffscan.geometry.FitFailure` says why.
 
     Examples

@@ -15,7 +15,7 @@ from __future__ import annotations
 import json
 import os
 from collections.abc import Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,9 +24,7 @@ import numpy as np
 from scaffscan._validate import as_points
 from scaffscan.bev import read_trajectory
 from scaffscan.cloud import PointCloud
-from scaffscan.detect import locate_scanner
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import FitFailure
 from scaffscan.io import cloud_format, read_e57_poses, read_stations
 from scaffscan.typing import ArrayLike, FloatArray
 
@@ -34,7 +32,6 @@ __all__ = [
     "STATION_SOURCES",
     "StationSource",
     "carried_stations",
-    "estimated_stations",
     "poses_path_for",
     "resolve_stations",
     "stations_line",
@@ -47,15 +44,13 @@ STATION_SOURCES: tuple[str, ...] = (
     "trajectory",
     "e57 poses",
     "poses file",
-    "estimated",
     "registration",
     "given",
     "inferred",
     "none",
 )
 """Where the stations of an inspection came from: a stations file, a SLAM trajectory, the E57
-scans' poses, the poses file beside a LAS/LAZ (``point_source_id`` per station), estimated
-from each station's own points (:func:`estimated_stations`), the
+scans' poses, the poses file beside a LAS/LAZ (``point_source_id`` per station), the
 registration of several station files, an array given to :func:`scaffscan.pipeline.inspect`,
 inferred from the points, or none."""
 
@@ -118,7 +113,6 @@ def stations_line(doc: Mapping[str, Any]) -> str:
         "trajectory": f"the trajectory {file} (one every {TRAJECTORY_SPACING} m of its path)",
         "e57 poses": f"the E57 scan poses of {file}",
         "poses file": f"point_source_id and the poses file {file}",
-        "estimated": "each station's own points (the inner edge of the ground it saw)",
         "registration": "the registration of the station scans",
         "given": "the positions given",
     }.get(str(doc.get("source")))
@@ -267,8 +261,7 @@ def carried_stations(
     the lowest point of its scan. A LAS/LAZ file: ``point_source_id`` per station becomes the
     ``station`` field (where the file has none; numbered 0.. in the order of the values), the
     positions those of the poses file beside it (:func:`poses_path_for`); without one, the
-    stations are told apart and their positions estimated from their own points
-    (:func:`estimated_stations`; all or none). Otherwise none (``source`` ``"none"``).
+    stations are told apart but not placed. Otherwise none (``source`` ``"none"``).
     """
     p = Path(path)
     fmt = cloud_format(p)
@@ -282,38 +275,12 @@ def carried_stations(
         if ids is not None and len(np.unique(ids)) > 1:
             ranks = np.unique(ids, return_inverse=True)[1]
             cloud = cloud.with_fields(station=ranks.astype(np.int16))
-            found = estimated_stations(cloud, label=p.name)
             note = (
-                f"{p.name}: point_source_id tells {len(np.unique(ids))} stations apart, and no "
+                f"{p.name}: point_source_id tells {len(np.unique(ids))} stations apart, but no "
                 f"{poses_path_for(p).name} beside it says where they stood"
             )
-            return cloud, replace(found, notes=(note, *found.notes))
+            return cloud, StationSource(None, "none", notes=(note,))
     return cloud, StationSource(None, "none")
-
-
-def estimated_stations(cloud: PointCloud, *, label: str = "the cloud") -> StationSource:
-    """Each station's position estimated from its own points
-    (:func:`scaffscan.detect.locate_scanner`: the inner edge of the ground it saw and the rows
-    of its grid there), the stations told apart by the ``station`` field; ``source``
-    ``"estimated"`` where every station is located, else none, with a note naming the first
-    that is not and why (a station standing on a deck is not located this way; the detector
-    infers those from their holes in the decks)."""
-    if "station" not in cloud or not len(cloud):
-        return StationSource(None, "none")
-    tag = np.asarray(cloud["station"], dtype=np.int64)
-    heads = []
-    for i in range(int(tag.max()) + 1):
-        own = cloud.xyz[tag == i]
-        got = locate_scanner(own) if len(own) >= 10 else FitFailure("no point")
-        if isinstance(got, FitFailure):
-            note = (
-                f"{label}: station {i} not located from its points ({got.reason}); the "
-                "stations are not placed: give --stations, or register with scaffscan register "
-                "--poses"
-            )
-            return StationSource(None, "none", notes=(note,))
-        heads.append(got)
-    return StationSource(np.array(heads), "estimated")
 
 
 def trajectory_stations(path: str | os.PathLike[str]) -> StationSource:
