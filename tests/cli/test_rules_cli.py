@@ -107,7 +107,7 @@ def test_inspect_refuses_a_bad_pack_before_any_work(
     if rules == "bad.toml":
         (tmp_path / rules).write_text(CUSTOM.replace('unit = "mm"', ""), encoding="utf-8")
         rules = str(tmp_path / rules)
-    monkeypatch.setattr(pipeline._inspect, "read_cloud", _no_work)
+    monkeypatch.setattr(pipeline._inspect_file, "read_cloud", _no_work)
     monkeypatch.setattr(pipeline._inspect, "level_cloud", _no_work)
     out = tmp_path / "out"
     assert main(["inspect", str(site), "--out", str(out), "--rules", rules]) == 2

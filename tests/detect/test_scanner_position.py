@@ -37,7 +37,7 @@ def _grid_scan(head, *, step_deg, heading_deg, lowest_deg, noise, rng) -> np.nda
 
 @pytest.mark.parametrize(
     ("step_deg", "height", "heading", "lowest", "seed"),
-    [(0.1, 1.5, 17.0, -22.0, 1), (0.05, 1.62, 203.5, -60.0, 2), (0.2, 1.71, 311.0, -30.0, 3)],
+    [(0.1, 1.5, 17.0, -22.0, 1), (0.05, 1.62, 203.5, -45.0, 2), (0.2, 1.71, 311.0, -30.0, 3)],
 )
 def test_head_recovered_from_the_ground_rows(step_deg, height, heading, lowest, seed):
     rng = np.random.default_rng(seed)
@@ -50,6 +50,17 @@ def test_head_recovered_from_the_ground_rows(step_deg, height, heading, lowest, 
     err = got - head
     assert np.hypot(err[0], err[1]) < 0.005, err  # metres
     assert abs(err[2]) < 0.01, err
+
+
+def test_a_height_the_rows_cannot_tell_is_refused():
+    # a 300-degree field of view over a 1.62 m tripod: the edge 0.94 m out, and the rows out to
+    # 3 m beyond it tell heights apart only up to 0.8 sqrt(0.94 * 3.94) = 1.54 m
+    rng = np.random.default_rng(2)
+    head = GRID + [5.0, -7.0, 1.62]
+    pts = _grid_scan(head, step_deg=0.1, heading_deg=203.5, lowest_deg=-60.0, noise=0.002, rng=rng)
+    got = locate_scanner(pts)
+    assert isinstance(got, FitFailure)
+    assert "height" in got.reason
 
 
 def test_no_ground_round_the_scanner_is_refused():

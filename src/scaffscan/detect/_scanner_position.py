@@ -160,9 +160,10 @@ def locate_scanner(
     points).
 
     Limits (measured by ``benchmarks/bench_scanner_position.py``): the height assumes level,
-    flat ground (a cloud tilted by a degree gives some 4 cm of error); a scanner standing on a
+    flat, open ground (on the compliance sites, tilted by up to 1.5° and shadowed by the
+    scaffold, the height error is some 10 cm and the plan error up to 17 cm); a scanner on a
     lift, higher over the ground than 0.8 sqrt(r0 r1), may be given the lower of the two
-    heights the rows allow instead of being refused, so the estimate is not used on its own by
+    heights the rows allow instead of being refused. So the estimate is not used on its own by
     :func:`scaffscan.pipeline.inspect_file`. One whose ground is hidden or not flat, or one
     without a circular inner edge, is not located: a
     :class:`~scaffscan.geometry.FitFailure` says why.
