@@ -23,11 +23,8 @@ from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._describe import CloudSummary, describe_cloud
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
 from scaffscan.pipeline._evaluate import evaluate_report
-from scaffscan.pipeline._inspect import (
-    MIN_POINTS,
-    inspect,
-    inspect_file,
-)
+from scaffscan.pipeline._inspect import MIN_POINTS, inspect
+from scaffscan.pipeline._inspect_file import inspect_file
 from scaffscan.pipeline._outputs import (
     ALL_FORMATS,
     FILE_NAMES,
@@ -37,7 +34,7 @@ from scaffscan.pipeline._outputs import (
     write_output,
     write_outputs,
 )
-from scaffscan.pipeline._register import register, station_scans
+from scaffscan.pipeline._register import register, registered_stations, station_scans
 from scaffscan.pipeline._segment import (
     SEGMENT_MODELS,
     TRAIN_SCENES,
@@ -54,18 +51,34 @@ from scaffscan.pipeline._simulate import (
     simulate,
     stations_path_for,
     synth,
+    trajectory_path_for,
     truth_path_for,
     write_synthetic,
+)
+from scaffscan.pipeline._stations import (
+    MAX_TRAJECTORY_STATIONS,
+    STATION_SOURCES,
+    TRAJECTORY_SPACING,
+    StationSource,
+    carried_stations,
+    poses_path_for,
+    resolve_stations,
+    stations_line,
+    trajectory_stations,
+    write_poses,
 )
 
 __all__ = [
     "ALL_FORMATS",
     "BEV_SCHEMA",
     "FILE_NAMES",
+    "MAX_TRAJECTORY_STATIONS",
     "MIN_POINTS",
     "NEEDS_CLOUD",
     "SEGMENT_MODELS",
+    "STATION_SOURCES",
     "TRAIN_SCENES",
+    "TRAJECTORY_SPACING",
     "UNITS",
     "BevResult",
     "CloudSummary",
@@ -76,10 +89,12 @@ __all__ = [
     "Progress",
     "Scanner",
     "SegmentResult",
+    "StationSource",
     "SyntheticScan",
     "WatchUpdate",
     "bev",
     "bev_file",
+    "carried_stations",
     "check_out_dir",
     "classification_codes",
     "demo",
@@ -90,18 +105,24 @@ __all__ = [
     "inspect",
     "inspect_file",
     "parse_formats",
+    "poses_path_for",
     "read_design",
     "read_designs",
     "register",
+    "registered_stations",
     "report_scan",
+    "resolve_stations",
     "segment",
     "segment_file",
     "simulate",
     "station_scans",
+    "stations_line",
     "stations_path_for",
     "synth",
     "train_segmenter",
     "training_scene",
+    "trajectory_path_for",
+    "trajectory_stations",
     "truth_path_for",
     "watch",
     "with_changes",
@@ -109,6 +130,7 @@ __all__ = [
     "write_changes",
     "write_output",
     "write_outputs",
+    "write_poses",
     "write_synthetic",
     "write_trained",
 ]

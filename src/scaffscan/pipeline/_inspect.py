@@ -4,9 +4,8 @@ design."""
 from __future__ import annotations
 
 import os
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, replace
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -44,7 +43,6 @@ from scaffscan.detect import (
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
-from scaffscan.io import cloud_format, read_cloud, read_report, read_stations, write_report
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -56,7 +54,6 @@ from scaffscan.model import (
     Report,
     ScaffoldModel,
 )
-from scaffscan.pipeline._changes import with_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress
 from scaffscan.pipeline._design import (
     PlannedDesign,
@@ -64,7 +61,7 @@ from scaffscan.pipeline._design import (
     design_tolerances,
     read_designs,
 )
-from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
+from scaffscan.pipeline._stations import StationSource
 from scaffscan.rules import DEFAULT_PACK, RulePack, check_rules, load_rules
 from scaffscan.typing import ArrayLike, FloatArray, RngLike
 
@@ -77,7 +74,7 @@ ground under it (a base jack's reach on a slope or a step), metres; a foot highe
 something else."""
 
 
-def _to_metres(cloud: PointCloud, units: str) -> PointCloud:
+def to_metres(cloud: PointCloud, units: str) -> PointCloud:
     if units not in UNITS:
         raise InvalidInputError(f"unknown units {units!r}; expected one of {', '.join(UNITS)}")
     if UNITS[units] == 1.0:
@@ -109,7 +106,7 @@ def inspect(
     design: DesignInput | PlannedDesign | None = None,
     design_units: str | None = None,
     tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
-    stations: ArrayLike | None = None,
+    stations: ArrayLike | StationSource | None = None,
     level: str = "auto",
     rng: RngLike = 0,
     progress: Progress | None = None,
@@ -138,13 +135,17 @@ def inspect(
     tolerances : ComplianceTolerances or mapping, optional
         Deviation tolerances and matching gates (see
         :class:`scaffscan.compliance.ComplianceTolerances`); unknown names are refused.
-    stations : array_like of shape (k, 3), optional
+    stations : array_like of shape (k, 3) or StationSource, optional
         Where the terrestrial scanner stood, in the cloud's frame and ``units``, row i the
         station of the points whose ``station`` field is i (see
-        :func:`scaffscan.io.read_stations`). A station standing on a lift is blind in a cone
-        below it: the deck and toe-boards across that disc are found whole, the disc recorded
-        as unseen (``attrs["unseen"]``; see :func:`scaffscan.detect.detect_platforms`). With a
-        design, a tube's place no station's beam reached is ``not_observed``, not ``missing``
+        :func:`scaffscan.io.read_stations`), or those a file carries
+        (:func:`scaffscan.pipeline.resolve_stations`); the report's ``metadata["stations"]``
+        says where they came from (``"inferred"`` where not given: the detector then infers
+        the stations that stood on a lift from the decks). A station standing on a lift is
+        blind in a cone below it: the deck and toe-boards across that disc are found whole,
+        the disc recorded as unseen (``attrs["unseen"]``; see
+        :func:`scaffscan.detect.detect_platforms`). With a design, a tube's place no station's
+        beam reached is ``not_observed``, not ``missing``
         (see docs/compliance.md).
     level : {"auto", "input", "structure"}
         Which vertical the scan is levelled on (see :func:`scaffscan.detect.level_cloud`):
@@ -169,13 +170,14 @@ def inspect(
         overlap), or several designs disagree: nothing is forced.
     """
     label = input.path if input is not None else "the cloud"
-    _check_level(level)
+    check_level(level)
     pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
     planned = _planned_design(design, design_units)
     tol = design_tolerances(tolerances, planned)
     tick = progress or (lambda fraction: None)
-    cloud = _to_metres(cloud, units)
-    heads = _station_heads(stations, units)
+    cloud = to_metres(cloud, units)
+    source = _station_source(stations, cloud)
+    heads = _station_heads(source.positions, units)
     _check_scale(cloud, label)
     if len(cloud) < MIN_POINTS:
         return _too_few_points(cloud, label, input, pack, planned)
@@ -186,7 +188,7 @@ def inspect(
     wall_y = 0.0 if lev.masks["wall"].any() else None
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
-    notes = _extraction_notes(label, found) + _doubt_notes(label, found)
+    notes = [*source.notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
     unplaced = unplaced_uprights(
         lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
     )
@@ -199,6 +201,10 @@ def inspect(
         metadata={
             "n_tubes_fitted": len(found.tubes),
             "units": units,
+            "stations": {
+                **source.to_dict(),
+                "positions": None if heads is None else np.round(heads, 4).tolist(),
+            },
             **({"runs": found.by_run} if found.by_run else {}),
             **({"placed_bays": list(found.placed)} if found.placed else {}),
             **(
@@ -242,7 +248,7 @@ def inspect(
 
 
 # ------------------------------------------------------------------------------ inspect's steps
-def _check_level(level: str) -> None:
+def check_level(level: str) -> None:
     """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
     if level not in LEVEL_MODES:
         raise InvalidInputError(
@@ -258,6 +264,16 @@ def _planned_design(
     if design is None or isinstance(design, PlannedDesign):
         return design
     return read_designs(design, units=design_units)
+
+
+def _station_source(stations: ArrayLike | StationSource | None, cloud: PointCloud) -> StationSource:
+    """The stations as a :class:`StationSource`: given as an array, or none (inferred from a
+    ``station`` field where the cloud has one)."""
+    if isinstance(stations, StationSource):
+        return stations
+    if stations is not None:
+        return StationSource(as_points(stations, min_count=1, name="stations"), "given")
+    return StationSource(None, "inferred" if "station" in cloud else "none")
 
 
 def _station_heads(stations: ArrayLike | None, units: str) -> FloatArray | None:
@@ -712,68 +728,3 @@ def _whole_once(findings: list[Finding], n_runs: int) -> tuple[Finding, ...]:
         kept.add(key)
         out.append(f)
     return tuple(out)
-
-
-def inspect_file(
-    path: str | os.PathLike[str],
-    out_dir: str | os.PathLike[str],
-    *,
-    units: str = "m",
-    rules: str | os.PathLike[str] | RulePack | None = DEFAULT_PACK,
-    design: DesignInput | None = None,
-    design_units: str | None = None,
-    tolerances: ComplianceTolerances | Mapping[str, float] | None = None,
-    stations: str | os.PathLike[str] | None = None,
-    level: str = "auto",
-    rng: RngLike = 0,
-    progress: Progress | None = None,
-    formats: Sequence[str] = (),
-    on_written: Callable[[str, Path, float], None] | None = None,
-    previous: str | os.PathLike[str] | None = None,
-) -> tuple[Report, Path]:
-    """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
-    the report and path. ``stations``: a text file of scanner positions (see
-    :func:`scaffscan.io.read_stations`). ``formats``: more files to write beside it (``html``,
-    ``ifc``, ``glb``, ``dxf``, ``las``, ``bcf``; see :func:`write_outputs`), the labelled cloud
-    and the 3D view in metres. ``previous``: an earlier ``report.json`` of this scaffold; what
-    changed since is added as ``changes`` (see :func:`scaffscan.pipeline.with_changes`).
-
-    The rule pack, the tolerances, the design, the stations and the previous report are read
-    before the scan, so a bad one fails at once; nothing is written when anything fails.
-    """
-    fmt = cloud_format(path)
-    _check_level(level)
-    out = check_out_dir(out_dir)
-    formats = parse_formats(formats) if formats else ()
-    pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
-    planned = None if design is None else read_designs(design, units=design_units)
-    tol = design_tolerances(tolerances, planned)
-    heads = None if stations is None else read_stations(stations)
-    before = None if previous is None else read_report(previous)
-    cloud = read_cloud(path)
-    if len(cloud) == 0:
-        raise InvalidInputError(f"{path}: the file holds no points; nothing to inspect")
-    info = InputInfo(path=str(path), format=fmt, n_points=len(cloud))
-    report = inspect(
-        cloud,
-        input=info,
-        units=units,
-        rules=pack,
-        design=planned,
-        tolerances=tol,
-        stations=heads,
-        level=level,
-        rng=rng,
-        progress=progress,
-    )
-    if before is not None and previous is not None:
-        report = with_changes(
-            report, before, previous, cloud, units=units, stations=heads, cloud_path=path
-        )
-    out.mkdir(parents=True, exist_ok=True)
-    target = out / "report.json"
-    write_report(report, target)
-    if formats:
-        metres = _to_metres(cloud, units)
-        write_outputs(report, out, formats, cloud=metres, rng=rng, on_written=on_written)
-    return report, target
