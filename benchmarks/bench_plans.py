@@ -60,7 +60,9 @@ from scaffscan.report import verdict
 
 RESULTS = Path(__file__).resolve().parent / "results"
 RESOLUTION_DEG = 0.25
-NOTE = "outside every bay"
+NOTES = ("outside every bay", "no bay was modelled between")
+"""The notes that say a part of the scaffold was not modelled (uprights no bay holds, a gap
+between two bays)."""
 BAY_MATCH = 0.3
 """A true bay is in the report where a report bay's centre lies this close in plan, metres."""
 CORNER_REACH = 1.0
@@ -131,7 +133,7 @@ def run_case(case: Case) -> dict[str, Any]:
         if c.kind in TUBE_KINDS and c.attrs.get("run") == 2 and c.id not in unobservable
     ]
     side_missed = sum(1 for i in side_tubes if i in unmatched)
-    notes = [n for n in report.extra.get("notes", []) if NOTE in n]
+    notes = [n for n in report.extra.get("notes", []) if any(k in n for k in NOTES)]
     plat, toe = ev.scores["platform"], ev.scores["toe_board"]
     centres = np.array([b.centre[:2] for b in report.model.bays]).reshape(-1, 2)
     bays_found = sum(

@@ -65,6 +65,8 @@ def test_straight_run_has_no_such_note():
     _, report = _report("straight", 5)
     assert not [n for n in report.extra["notes"] if "outside every bay" in n]
     assert "unmodelled_uprights" not in report.extra["status"]["judged"]
+    assert "bay_gaps" not in report.extra["status"]["judged"]
+    assert not [n for n in report.extra["notes"] if "no bay was modelled between" in n]
 
 
 @pytest.mark.parametrize(

@@ -43,6 +43,16 @@ def test_uprights_outside_every_bay_are_never_safe(scene, statuses, word):
     assert verdict(r).verdict == word
 
 
+@pytest.mark.parametrize(
+    ("statuses", "word"), [(["safe", "safe"], "incomplete"), (["unsafe"], "unsafe")]
+)
+def test_a_gap_between_bays_is_never_safe(scene, statuses, word):
+    r = _with_status(scene.report, statuses)
+    status = {**r.extra["status"], "judged": {"bay_gaps": 1}}
+    r = replace(r, extra={**r.extra, "status": status})
+    assert verdict(r).verdict == word
+
+
 def test_without_rules_nothing_is_judged():
     assert verdict(Report(ScaffoldModel())).verdict == "not_checked"
 

@@ -53,7 +53,7 @@ from scaffscan.detect._param_check import check_params_type
 from scaffscan.model import Bay, Board, Component, ComponentKind, Lift, Tube
 from scaffscan.typing import FloatArray
 
-__all__ = ["GridCompletion", "complete_bays"]
+__all__ = ["BayGap", "GridCompletion", "bay_gaps", "complete_bays"]
 
 _CUT = (ComponentKind.LEDGER, ComponentKind.GUARDRAIL)
 """Members cut at a placed column (transoms run across and are not)."""
@@ -202,6 +202,51 @@ def _slot(bay: Bay, a: FloatArray, b: FloatArray, origin: FloatArray) -> _Slot:
     s = (q - origin) @ a
     ups = list(bay.uprights) if len(bay.uprights) == 4 else ["", "", "", ""]
     return _Slot(float((s[0] + s[3]) / 2), float((s[1] + s[2]) / 2), q, ups, bay, placed=False)
+
+
+@dataclass(frozen=True)
+class BayGap:
+    """A place along a run between two bays found where no bay was modelled (local frame).
+
+    ``before`` and ``after`` are the bays either side, ``length`` the gap along the run and
+    ``centre`` (2,) its plan centre, metres."""
+
+    before: str
+    after: str
+    length: float
+    centre: FloatArray
+
+
+def bay_gaps(bays: Sequence[Bay], *, min_gap: float = 0.3) -> tuple[BayGap, ...]:
+    """The gaps longer than ``min_gap`` (metres) between consecutive bays of one run.
+
+    A run's bays stand side by side, sharing their uprights; a gap between two of them is a
+    part of the scaffold no bay holds (its members unseen, too few to make a bay) or two
+    scaffolds apart. Either way nothing there was judged, and the report must say so.
+
+    Examples
+    --------
+    >>> from scaffscan.detect import detect_bays
+    >>> ups = [Component(f"U{i}", "upright", Tube([x, y, 0.15], [x, y, 4.0]))
+    ...        for i, (x, y) in enumerate([(x, y) for x in (0, 2.07, 4.14, 6.21)
+    ...                                    for y in (0.3, 1.03)])]
+    >>> found, _ = detect_bays(ups)
+    >>> bay_gaps(found)
+    ()
+    >>> [(g.before, g.after, round(g.length, 2)) for g in bay_gaps([found[0], found[2]])]
+    [('B1', 'B3', 2.07)]
+    """
+    if len(bays) < 2:
+        return ()
+    a, b, origin = _facade(bays)
+    slots = sorted((_slot(bay, a, b, origin) for bay in bays), key=lambda sl: sl.s0)
+    out = []
+    for prev, nxt in itertools.pairwise(slots):
+        length = nxt.s0 - prev.s1
+        if length > min_gap and prev.source is not None and nxt.source is not None:
+            ends = np.stack([prev.corners[1], prev.corners[2], nxt.corners[0], nxt.corners[3]])
+            out.append(BayGap(prev.source.id, nxt.source.id, float(length), ends.mean(axis=0)))
+    return tuple(out)
 
 
 def _regular_length(slots: Sequence[_Slot], share: float) -> float | None:

@@ -40,6 +40,7 @@ from scaffscan.detect import (
     stair_doubts,
     trim_to_foot,
 )
+from scaffscan.detect._bay_grid import BayGap, bay_gaps
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
@@ -193,6 +194,8 @@ def inspect(
         lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
     )
     notes += _unplaced_notes(label, unplaced, lev)
+    gaps = _gaps(found.bays, found.by_run)
+    notes += _gap_notes(label, gaps, lev)
     found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
@@ -239,6 +242,8 @@ def inspect(
             status["judged"]["hidden_by"] = sheets
         if len(unplaced):  # a part of the scaffold not modelled: never "safe" for the whole
             status["judged"]["unmodelled_uprights"] = len(unplaced)
+        if gaps:  # a place between two bays no bay holds: nothing judged there
+            status["judged"]["bay_gaps"] = len(gaps)
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(
@@ -592,6 +597,27 @@ def _extraction_notes(label: str, found: _Found) -> list[str]:
     if sheets:
         notes.append(f"{label}: {len(sheets)} sheet(s) found{hide}")
     return notes
+
+
+def _gaps(bays: Sequence[Bay], by_run: dict[str, list[str]] | None) -> list[BayGap]:
+    """The gaps between consecutive bays of each run (see :func:`bay_gaps`)."""
+    runs = list(by_run.values()) if by_run else [[b.id for b in bays]]
+    of = {b.id: b for b in bays}
+    return [g for ids in runs for g in bay_gaps([of[i] for i in ids if i in of])]
+
+
+def _gap_notes(label: str, gaps: Sequence[BayGap], lev: Levelled) -> list[str]:
+    """One note per gap between two bays: where, how long, and that nothing there is judged."""
+    out = []
+    for g in gaps:
+        x, y = lev.to_input.apply(np.r_[g.centre, 0.0][None, :])[0, :2]
+        out.append(
+            f"{label}: no bay was modelled between bays {g.before} and {g.after}, a gap of "
+            f"{g.length:.2f} m along the run centred at plan x {x:.2f} m, y {y:.2f} m (the input "
+            "frame): a bay whose members the scan did not show well enough, or two scaffolds "
+            "apart; it is not observed and nothing there is judged; inspect it in person"
+        )
+    return out
 
 
 def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> list[str]:

@@ -84,9 +84,12 @@ def verdict(report: Report) -> Verdict:
 
 
 def _unmodelled(status: Mapping[str, Any]) -> bool:
-    """Whether uprights were seen that no bay holds (a part of the scaffold not modelled)."""
+    """Whether uprights were seen that no bay holds, or a run has a gap between two bays (a
+    part of the scaffold not modelled)."""
     judged = status.get("judged")
-    return isinstance(judged, Mapping) and bool(judged.get("unmodelled_uprights"))
+    return isinstance(judged, Mapping) and bool(
+        judged.get("unmodelled_uprights") or judged.get("bay_gaps")
+    )
 
 
 def _compliance_items(report: Report) -> list[Mapping[str, Any]]:
