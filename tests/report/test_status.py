@@ -4,6 +4,8 @@ from dataclasses import replace
 
 import pytest
 
+from scaffscan.errors import ScaffscanError
+from scaffscan.io import read_report, write_report
 from scaffscan.model import Report, ScaffoldModel
 from scaffscan.report import component_statuses, places, verdict
 
@@ -51,6 +53,18 @@ def test_a_gap_between_bays_is_never_safe(scene, statuses, word):
     status = {**r.extra["status"], "judged": {"bay_gaps": 1}}
     r = replace(r, extra={**r.extra, "status": status})
     assert verdict(r).verdict == word
+
+
+def test_a_gap_count_is_in_the_schema(scene, tmp_path):
+    r = _with_status(scene.report, ["safe"])
+    summary = {"safe": 1, "unsafe": 0, "not_observed": 0}
+    extra = {"status": {**r.extra["status"], "summary": summary}}  # the fixture's are partial
+    r = replace(r, extra={**extra, "status": {**extra["status"], "judged": {"bay_gaps": 2}}})
+    write_report(r, tmp_path / "report.json")
+    assert read_report(tmp_path / "report.json").extra["status"]["judged"]["bay_gaps"] == 2
+    bad = replace(r, extra={**r.extra, "status": {**r.extra["status"], "judged": {"bay_gaps": 0}}})
+    with pytest.raises(ScaffscanError):
+        write_report(bad, tmp_path / "bad.json")
 
 
 def test_without_rules_nothing_is_judged():

@@ -395,6 +395,12 @@ def _print_findings(con: Console, report: Report) -> None:
             f"  [yellow]{unmodelled} upright(s) outside every bay[/yellow]: a part of the "
             "scaffold was not modelled and nothing there was judged (see the notes)"
         )
+    gaps = report.extra["status"].get("judged", {}).get("bay_gaps", 0)
+    if gaps:
+        con.print(
+            f"  [yellow]{gaps} gap(s) between bays[/yellow] that no bay holds: nothing there "
+            "was judged (see the notes)"
+        )
 
 
 def _cmd_rules(args: argparse.Namespace) -> int:
