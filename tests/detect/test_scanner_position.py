@@ -10,6 +10,8 @@ from scaffscan.detect import locate_scanner
 from scaffscan.geometry import FitFailure
 from scaffscan.pipeline import simulate
 
+pytestmark = pytest.mark.slow  # each case builds and scans its own scene: seconds
+
 GRID = np.array([612_400.0, 5_817_300.0, 54.0])
 
 
@@ -73,7 +75,6 @@ def test_no_ground_round_the_scanner_is_refused():
     assert not got
 
 
-@pytest.mark.slow
 def test_simulated_stations_on_the_ground_located():
     scan = simulate(n_bays=3, n_lifts=2, resolution_deg=0.1, rng=5, offset=GRID, yaw_deg=40.0)
     heads = np.array(scan.truth.metadata["stations"])
