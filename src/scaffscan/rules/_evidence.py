@@ -20,6 +20,7 @@ from scaffscan.rules._sides import side_name
 
 __all__ = [
     "behind_sheeting",
+    "not_checked",
     "part_unseen",
     "sheeted",
     "stair_doubt",
@@ -170,6 +171,20 @@ def part_unseen(
         return False  # truth or design: everything is known
     rest = 1.0 - min(shown, 1.0)
     return seen - min(shown, 1.0) < scene.params.rest_seen * rest
+
+
+def not_checked(rule: Rule, limit: Limit, bay: Bay, lift: int, z: float, why: str) -> Finding:
+    """The not-observed finding at a bay's lift (``z`` its deck level, metres) for a reason the
+    caller gives in ``why`` (the message after ``"bay B lift L: "``)."""
+    return finding(
+        rule,
+        limit,
+        defect="not_observed",
+        location=[*bay.centre[:2], z],
+        bay=bay.id,
+        lift=lift,
+        message=f"bay {bay.id} lift {lift}: {why}",
+    )
 
 
 def unseen_finding(

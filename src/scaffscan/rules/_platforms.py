@@ -16,7 +16,7 @@ import numpy as np
 
 from scaffscan.model import Board, Component, ComponentKind, Finding, Severity
 from scaffscan.rules._base import Rule, Scene, about, finding, register
-from scaffscan.rules._evidence import behind_sheeting, stair_doubt, unseen_finding
+from scaffscan.rules._evidence import behind_sheeting, not_checked, stair_doubt, unseen_finding
 from scaffscan.rules._limit import Limit
 
 __all__ = ["DeckGap", "PlatformPresent", "PlatformTilt", "PlatformWidth", "WallGap"]
@@ -60,34 +60,27 @@ class PlatformPresent(Rule):
                     yield unseen_finding(self, limit, scene, bay, lf.lift, "the platform")
                     continue
                 if behind_sheeting(scene, bay, lf.lift):
-                    yield finding(
+                    yield not_checked(
                         self,
                         limit,
-                        defect="not_observed",
-                        location=[*bay.centre[:2], lf.z],
-                        bay=bay.id,
-                        lift=lf.lift,
-                        message=(
-                            f"bay {bay.id} lift {lf.lift}: the platform not checked: sheeting "
-                            "hides the bay's outer side at the deck; inspect it in person"
-                        ),
+                        bay,
+                        lf.lift,
+                        lf.z,
+                        "the platform not checked: sheeting hides the bay's outer side at the "
+                        "deck; inspect it in person",
                     )
                     continue
                 doubt = stair_doubt(scene, bay.id)
                 if doubt is not None:  # a stair bay, perhaps: its stair serves it, not a deck
-                    yield finding(
+                    yield not_checked(
                         self,
                         limit,
-                        defect="not_observed",
-                        location=[*bay.centre[:2], lf.z],
-                        bay=bay.id,
-                        lift=lf.lift,
-                        message=(
-                            f"bay {bay.id} lift {lf.lift}: no platform, but points in the bay "
-                            f"fall like a stair's ({doubt['n_treads_seen']} of "
-                            f"{doubt['n_steps']} treads made out); not checked: rescan or "
-                            "inspect it in person"
-                        ),
+                        bay,
+                        lf.lift,
+                        lf.z,
+                        f"no platform, but points in the bay fall like a stair's "
+                        f"({doubt['n_treads_seen']} of {doubt['n_steps']} treads made out); "
+                        "not checked: rescan or inspect it in person",
                     )
                     continue
                 deck = scene.coverage(bay, lf.lift, "deck")
