@@ -7,10 +7,9 @@ import numpy as np
 import pytest
 
 from scaffscan.detect import locate_scanner
+from scaffscan.detect._scanner_position import ScannerParams, _edge, _score, _scores
 from scaffscan.geometry import FitFailure
 from scaffscan.pipeline import simulate
-
-pytestmark = pytest.mark.slow  # each case builds and scans its own scene: seconds
 
 GRID = np.array([612_400.0, 5_817_300.0, 54.0])
 
@@ -37,6 +36,7 @@ def _grid_scan(head, *, step_deg, heading_deg, lowest_deg, noise, rng) -> np.nda
     return head + d[keep] * t[:, None]
 
 
+@pytest.mark.slow  # a scan of millions of points: seconds
 @pytest.mark.parametrize(
     ("step_deg", "height", "heading", "lowest", "seed"),
     [(0.1, 1.5, 17.0, -22.0, 1), (0.05, 1.62, 203.5, -45.0, 2), (0.2, 1.71, 311.0, -30.0, 3)],
@@ -54,6 +54,7 @@ def test_head_recovered_from_the_ground_rows(step_deg, height, heading, lowest, 
     assert abs(err[2]) < 0.01, err
 
 
+@pytest.mark.slow  # a scan of millions of points: seconds
 def test_a_height_the_rows_cannot_tell_is_refused():
     # a 300-degree field of view over a 1.62 m tripod: the edge 0.94 m out, and the rows out to
     # 3 m beyond it tell heights apart only up to 0.8 sqrt(0.94 * 3.94) = 1.54 m
@@ -65,6 +66,7 @@ def test_a_height_the_rows_cannot_tell_is_refused():
     assert "height" in got.reason
 
 
+@pytest.mark.slow  # a scan of millions of points: seconds
 def test_no_ground_round_the_scanner_is_refused():
     rng = np.random.default_rng(4)
     head = GRID + [3.0, 4.0, 1.5]
@@ -75,6 +77,7 @@ def test_no_ground_round_the_scanner_is_refused():
     assert not got
 
 
+@pytest.mark.slow  # a scan of millions of points: seconds
 def test_simulated_stations_on_the_ground_located():
     scan = simulate(n_bays=3, n_lifts=2, resolution_deg=0.1, rng=5, offset=GRID, yaw_deg=40.0)
     heads = np.array(scan.truth.metadata["stations"])
@@ -86,3 +89,20 @@ def test_simulated_stations_on_the_ground_located():
         got = locate_scanner(scan.cloud.xyz[tag == i])
         assert not isinstance(got, FitFailure), got
         assert np.abs(got - head).max() < 0.01  # metres
+
+
+def test_the_batched_edge_score_is_the_one_centre_score():
+    # ground points on a ring of radius 2.3 m round (1.1, -0.4), a shadow cut out of it, and
+    # scattered points beyond; centres round the true one and far off
+    rng = np.random.default_rng(7)
+    a = rng.uniform(0, 2 * np.pi, 4000)
+    r = 2.3 + rng.exponential(1.5, 4000)
+    keep = ~((a > 1.0) & (a < 1.6))
+    pts = np.column_stack([1.1 + r * np.cos(a), -0.4 + r * np.sin(a)])[keep]
+    centres = np.vstack([[1.1, -0.4], rng.uniform(-4, 6, (300, 2)), [[40.0, 40.0]]])
+    p = ScannerParams()
+    got = _scores(pts, centres, np.radians(p.bin_deg), p)
+    want = np.array([_score(_edge(pts, c, np.radians(p.bin_deg))[0], p) for c in centres])
+    assert np.isfinite(want).sum() > 100
+    np.testing.assert_array_equal(got, want)
+    assert int(np.argmin(got)) == 0

@@ -60,16 +60,65 @@ class ScannerParams:
 
 
 def _edge(g: FloatArray, c: FloatArray, bin_rad: float) -> tuple[FloatArray, np.ndarray]:
-    """The nearest ground point's radius in each azimuth bin round ``c`` (bins with a point),
-    and the indices of those points in ``g``."""
+    """The nearest ground point's radius in each azimuth bin round ``c`` (bins with a point, in
+    bin order), and the indices of those points in ``g`` (the lowest index among equals)."""
     d = g[:, :2] - c
     rho = np.hypot(d[:, 0], d[:, 1])
-    b = np.floor(np.arctan2(d[:, 1], d[:, 0]) / bin_rad).astype(np.int64)
-    order = np.lexsort((rho, b))
-    first = np.ones(len(order), dtype=bool)
-    first[1:] = b[order][1:] != b[order][:-1]
-    idx = order[first]
+    k0 = int(np.floor(-np.pi / bin_rad))
+    b = np.floor(np.arctan2(d[:, 1], d[:, 0]) / bin_rad).astype(np.int64) - k0
+    near = np.full(int(b.max()) + 1, np.inf)
+    np.minimum.at(near, b, rho)
+    cand = np.flatnonzero(rho == near[b])
+    _, first = np.unique(b[cand], return_index=True)
+    idx = cand[first]
     return rho[idx], idx
+
+
+def _row_median(v: FloatArray, n: np.ndarray) -> FloatArray:
+    """The median of the first ``n[i]`` values of each row of ``v`` (m, k), sorted ascending
+    (rows with ``n`` 0 give nan): as ``np.median`` of those values."""
+    rows = np.arange(len(v))
+    lo = v[rows, np.maximum((n - 1) // 2, 0)]
+    hi = v[rows, np.maximum(n // 2, 0)]
+    out: FloatArray = np.where(n % 2 == 1, lo, (lo + hi) / 2)
+    return np.where(n > 0, out, np.nan)
+
+
+def _scores(
+    sample: FloatArray, centres: FloatArray, bin_rad: float, p: ScannerParams
+) -> FloatArray:
+    """:func:`_score` of the inner edge of ``sample`` (n, 2) round each of ``centres`` (m, 2),
+    in batches: the nearest point's radius per azimuth bin, its median and median absolute
+    deviation per centre."""
+    k0 = int(np.floor(-np.pi / bin_rad))
+    nb = int(np.floor(np.pi / bin_rad)) - k0 + 1
+    out = np.full(len(centres), np.inf)
+    batch = max(1, 1_000_000 // max(len(sample), 1))
+    for s in range(0, len(centres), batch):
+        c = centres[s : s + batch]
+        dx = sample[None, :, 0] - c[:, 0, None]
+        dy = sample[None, :, 1] - c[:, 1, None]
+        rho = np.hypot(dx, dy)
+        b = np.floor(np.arctan2(dy, dx) / bin_rad).astype(np.int64) - k0
+        near = np.full((len(c), nb), np.inf)
+        flat = (np.arange(len(c))[:, None] * nb + b).ravel()
+        np.minimum.at(near.reshape(-1), flat, rho.ravel())
+        near.sort(axis=1)
+        n = np.isfinite(near).sum(axis=1)
+        med = _row_median(near, n)
+        dev = np.abs(near - med[:, None])
+        dev[~np.isfinite(near)] = np.inf
+        dev.sort(axis=1)
+        spread = _row_median(dev, n) / med
+        ok = (n >= p.min_bins) & (med >= p.min_edge)
+        out[s : s + batch] = np.where(ok, spread, np.inf)
+    return out
+
+
+def _cell_keys(cells: np.ndarray, lo: np.ndarray, span: int) -> np.ndarray:
+    """One int64 per plan cell (n, 2), ordered as the rows are lexicographically."""
+    out: np.ndarray = (cells[:, 0] - lo[0]) * span + (cells[:, 1] - lo[1])
+    return out
 
 
 def _dense_sample(xy: FloatArray, inverse: np.ndarray, counts: np.ndarray, n: int) -> FloatArray:
@@ -190,8 +239,12 @@ def locate_scanner(
         return FitFailure(f"{len(g)} ground points; at least 500 are needed")
     bin_rad = np.radians(p.bin_deg)
     cells = np.floor(g[:, :2] / 0.1).astype(np.int64)
-    keys, inverse, counts = np.unique(cells, axis=0, return_inverse=True, return_counts=True)
-    densest = (keys[int(np.argmax(counts))] + 0.5) * 0.1
+    lo = cells.min(axis=0)
+    span = int(cells[:, 1].max() - lo[1]) + 1
+    _, first, inverse, counts = np.unique(
+        _cell_keys(cells, lo, span), return_index=True, return_inverse=True, return_counts=True
+    )
+    densest = (cells[first[int(np.argmax(counts))]] + 0.5) * 0.1
     sample = _dense_sample(g[:, :2], inverse.reshape(-1), counts, p.search_points)
     best, best_score = densest, float("inf")
     # coarse to fine: the whole search area, then round the best at a fifth of the step,
@@ -204,12 +257,20 @@ def locate_scanner(
     ):
         offsets = np.arange(-radius, radius + 1e-9, step)
         grid = (best + np.stack(np.meshgrid(offsets, offsets), axis=-1).reshape(-1, 2)).copy()
-        taken = set(map(tuple, np.floor(g[:, :2] / step).astype(np.int64).tolist()))
-        free = [c for c in grid if tuple(np.floor(c / step).astype(np.int64).tolist()) not in taken]
-        for c in free:
-            sc = _score(_edge(sample, c, bin_rad)[0], p)
-            if sc < best_score:
-                best, best_score = c, sc
+        mine = np.floor(grid / step).astype(np.int64)
+        lo_s, hi_s = mine.min(axis=0), mine.max(axis=0)
+        span_s = int(hi_s[1] - lo_s[1]) + 1
+        # the ground's cells among the grid's: a box round it, then the exact cell
+        box = ((g[:, :2] >= (lo_s - 1) * step) & (g[:, :2] < (hi_s + 2) * step)).all(axis=1)
+        taken = np.floor(g[box, :2] / step).astype(np.int64)
+        taken = taken[((taken >= lo_s) & (taken <= hi_s)).all(axis=1)]
+        occupied = np.isin(_cell_keys(mine, lo_s, span_s), _cell_keys(taken, lo_s, span_s))
+        free = grid[~occupied]
+        if len(free):
+            sc = _scores(sample, free, bin_rad, p)
+            k = int(np.argmin(sc))
+            if sc[k] < best_score:
+                best, best_score = free[k], float(sc[k])
     if best is None or not np.isfinite(best_score):
         return FitFailure("no circular inner edge in the ground: the scanner is not over it")
     centre = np.asarray(best, dtype=np.float64)
