@@ -54,8 +54,6 @@ pipeline.write_synthetic(scan, "site.e57")
 scaffscan.write_cloud(scan.cloud.with_xyz(scan.cloud.xyz * 1000.0), "site-mm.las")
 cv2.imwrite("sheet.png", render_sheet(scan.design).image)
 write_design_dxf(scan.design, "design.dxf")
-walk = scaffscan.simulate(n_bays=2, n_lifts=1, scanner="slam", resolution_deg=0.4, rng=2)
-scaffscan.write_cloud(walk.cloud, "walk.laz")
 """
 """The files the README's examples read (kept here: the README stays short)."""
 
