@@ -236,7 +236,9 @@ def inspect(
             )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
-        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes, found.runs)
+        findings, used, status = _check_safety(
+            local, pack, lev, wall_y, found.tubes, found.runs, unmodelled=unplaced.xy
+        )
         sheets = [c.id for c in found.parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
             status["judged"]["hidden_by"] = sheets
@@ -648,18 +650,24 @@ def _check_safety(
     wall_y: float | None,
     tubes: list[TubeFit],
     runs: Sequence[Run] = (),
+    *,
+    unmodelled: FloatArray,
 ) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
     """The rules over the as-built model: its findings in the input frame, the pack and the
     tolerances used (the report's ``rules``) and each bay's status (its ``status``). A model
     of several ``runs`` is checked run by run, each in its own frame (its outer side, its
-    wall, its real ends: the bays of the other runs close an end at a corner)."""
+    wall, its real ends: the bays of the other runs close an end at a corner). ``unmodelled``
+    (m, 2): the plan positions of uprights seen outside every bay, in the levelled frame (an
+    open side they stand beyond is not judged missing anything)."""
     # a value within the measurement's reach of its limit is not reported: twice the
     # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
     noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
     length_tol = max(0.01, 2.0 * noise)
     angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
     if len(runs) > 1:
-        findings, status = _check_runs(local, pack, lev, runs, length_tol, angle_tol)
+        findings, status = _check_runs(
+            local, pack, lev, runs, length_tol, angle_tol, unmodelled=unmodelled
+        )
     else:
         checked = check_rules(
             local,
@@ -668,6 +676,7 @@ def _check_safety(
             ground_z=lev.ground_z,
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
+            unmodelled=unmodelled,
         )
         findings = tuple(
             replace(f, location=lev.to_input.apply(f.location[None, :])[0])
@@ -690,10 +699,13 @@ def _check_runs(
     runs: Sequence[Run],
     length_tol: float,
     angle_tol: float,
+    *,
+    unmodelled: FloatArray,
 ) -> tuple[tuple[Finding, ...], dict[str, Any]]:
     """The rules run by run: each run's bays and components (and the corner standards its bays
     share with another run) in its own frame, the other runs' bays closing its ends at a
-    corner; the findings in the input frame and the merged status."""
+    corner, the uprights seen outside every bay (``unmodelled``, (m, 2) in the levelled
+    frame) carried into it; the findings in the input frame and the merged status."""
     by_run: dict[str, list[str]] = local.metadata.get("runs", {})
     findings: list[Finding] = []
     summary: dict[str, int] = {}
@@ -714,6 +726,7 @@ def _check_runs(
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
             neighbours=others,
+            unmodelled=run.to_run.apply(np.c_[unmodelled, np.zeros(len(unmodelled))])[:, :2],
         )
         back = lev.to_input @ run.to_run.inverse()
         findings += [

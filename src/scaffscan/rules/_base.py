@@ -107,6 +107,9 @@ class Scene:
         Bays of other runs of the scaffold (in the same frame), not judged here: an end of this
         run's bay lying along one of their sides (both its ends within ``shared_corner`` of
         that side) opens onto that run's deck at a corner and is not open.
+    unmodelled : (m, 2) array
+        Plan positions of uprights seen outside every bay (a part of the scaffold that was not
+        modelled), in the same frame; empty where there are none (:meth:`goes_on`).
 
     Derived once: ``sides`` (each bay's edges: outer, inner, end, and which are open), ``order``
     (bay ids along the façade) and ``horizontals`` (the level guardrails, ledgers and transoms,
@@ -123,6 +126,7 @@ class Scene:
     angle_tolerance_deg: float
     params: CheckParams = field(default_factory=CheckParams)
     neighbours: tuple[Bay, ...] = ()
+    unmodelled: FloatArray = field(default_factory=lambda: np.zeros((0, 2)))
     sides: Mapping[str, BaySides] = field(init=False)
     order: tuple[str, ...] = field(init=False)
     horizontals: tuple[tuple[Component, ...], FloatArray, FloatArray] = field(init=False)
@@ -178,6 +182,49 @@ class Scene:
             ) or any(_along_side(n.corners[:, :2], a, b, near) for n in self.neighbours)
             is_open.append(kind != "inner" and not shared)
         return BaySides(edges, tuple(kinds), tuple(is_open))
+
+    def goes_on(self, bay: Bay, a: FloatArray, b: FloatArray) -> bool:
+        """Whether an upright seen outside every bay (``unmodelled``) stands beyond the bay's
+        side ``a``-``b`` (plan points (2,)): outside the bay, within
+        ``params.unmodelled_reach`` of the side and across from it (its foot projects onto the
+        side, ``shared_corner`` beyond its ends at most). The scaffold goes on there, in a
+        part that was not modelled."""
+        if not len(self.unmodelled):
+            return False
+        a, b = np.asarray(a, dtype=np.float64), np.asarray(b, dtype=np.float64)
+        length = float(np.linalg.norm(b - a))
+        if length == 0.0:
+            return False
+        u = (b - a) / length
+        n = np.array([u[1], -u[0]])
+        if (bay.centre[:2] - a) @ n > 0:
+            n = -n  # away from the bay
+        w = self.unmodelled - a
+        off, t = w @ n, w @ u
+        near = self.params.shared_corner
+        hit = (off > -near) & (off <= self.params.unmodelled_reach)
+        hit &= (t >= -near) & (t <= length + near)
+        return bool(hit.any())
+
+    def spans_unmodelled(self, bay: Bay) -> bool:
+        """Whether an upright seen outside every bay (``unmodelled``) stands within the bay's
+        plan outline, more than ``shared_corner`` from each of its corners: the bay spans a
+        standard it does not list, so its outline (its length, its deck, its sides) is in
+        doubt."""
+        if not len(self.unmodelled):
+            return False
+        c = bay.corners[:, :2]
+        near = self.params.shared_corner
+        clear = np.linalg.norm(self.unmodelled[:, None, :] - c[None], axis=2).min(axis=1) > near
+        inside = np.ones(len(self.unmodelled), dtype=bool)
+        for k in range(4):  # within every edge's half-plane towards the centre, ``near`` grown
+            a, b = c[k], c[(k + 1) % 4]
+            u = (b - a) / max(float(np.linalg.norm(b - a)), 1e-9)
+            n = np.array([-u[1], u[0]])
+            if (bay.centre[:2] - a) @ n < 0:
+                n = -n
+            inside &= (self.unmodelled - a) @ n >= -near
+        return bool((clear & inside).any())
 
     def along(self) -> FloatArray:
         """Plan unit vector along the façade: ``outward`` turned clockwise (+x for +y out)."""

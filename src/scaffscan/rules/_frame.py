@@ -241,6 +241,19 @@ class BaseJackExtension(Rule):
             )
 
 
+def _goes_on_past(scene: Scene, run: list[Bay]) -> list[str]:
+    """The bays at the ends of the modelled run among ``run`` past whose open sides the
+    scaffold goes on in a part that was not modelled (:meth:`Scene.goes_on`)."""
+    ends = {scene.order[0], scene.order[-1]}
+    out = []
+    for bay in run[:1] if len(run) == 1 else (run[0], run[-1]):
+        if bay.id in ends and any(
+            scene.goes_on(bay, a, b) for _, a, b in scene.sides[bay.id].open_sides()
+        ):
+            out.append(bay.id)
+    return out
+
+
 @register
 class Bracing(Rule):
     id = "bracing"
@@ -285,6 +298,22 @@ class Bracing(Rule):
             b.id for b in run if not scene.observed(b, lift) or behind_sheeting(scene, b, lift)
         ]
         loc = [*np.mean([b.centre[:2] for b in run], axis=0), z - _BRACE_MARK]
+        beyond = [] if len(run) >= every else _goes_on_past(scene, run)
+        if beyond:  # fewer bays than the rule spans, and more scaffold past them, not modelled
+            return finding(
+                self,
+                limit,
+                defect="not_observed",
+                location=loc,
+                bay=mid.id,
+                bays=tuple(b.id for b in run),
+                lift=lift,
+                message=(
+                    f"bays {names} lift {lift}: no brace seen, but the scaffold goes on past "
+                    f"{', '.join(beyond)} in a part that was not modelled (uprights seen beyond "
+                    "it), where one may be; bracing not checked there"
+                ),
+            )
         if unseen:
             return finding(
                 self,

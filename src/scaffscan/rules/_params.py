@@ -38,6 +38,11 @@ class CheckParams:
     sheet_offset: float = 0.35
     """A ``sheeting`` component hides a bay side when it runs along it within this plan
     distance (sheets hang a little outside the uprights), m."""
+    unmodelled_reach: float = 3.2
+    """An upright seen outside every bay (a part of the scaffold not modelled) within this of a
+    bay's open side, beyond it in plan, may carry that side's protection or a brace: a rail,
+    toe-board or brace not found there is ``not_observed``, not missing, m (the longest system
+    bay, 3.07 m, and a margin)."""
     placed_seen: float = 0.8
     """A bay placed where sheeting hid its uprights is judged at a lift only where the scan saw
     at least this fraction of its frame there (netting lets it be seen), fraction."""

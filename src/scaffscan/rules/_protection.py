@@ -11,7 +11,7 @@ from __future__ import annotations
 from collections.abc import Iterator
 from typing import cast
 
-from scaffscan.model import Board, ComponentKind, Finding, Severity
+from scaffscan.model import Bay, Board, ComponentKind, Finding, Severity
 from scaffscan.rules._base import Rule, Scene, Side, about, finding, register
 from scaffscan.rules._evidence import (
     part_unseen,
@@ -28,6 +28,7 @@ from scaffscan.rules._sides import (
     toe_boards_along,
     top_and_mid,
 )
+from scaffscan.typing import FloatArray
 
 __all__ = [
     "GuardrailPresent",
@@ -41,6 +42,35 @@ __all__ = [
 _GUARDRAIL_MARK = 0.75
 """A missing-guardrail finding sits this high above the deck, at the middle of its side: between
 where a mid and a top rail would be, metres (a place to look, not a threshold)."""
+
+
+def _goes_on(
+    rule: Rule,
+    limit: Limit,
+    bay: Bay,
+    lift: int,
+    side: Side,
+    a: FloatArray,
+    b: FloatArray,
+    z: float,
+    what: str,
+) -> Finding:
+    """The not-observed finding for ``what`` not found on an open side beyond which the
+    scaffold goes on in a part that was not modelled (:meth:`Scene.goes_on`): that part may
+    carry it, or join this bay's deck there."""
+    return finding(
+        rule,
+        limit,
+        defect="not_observed",
+        location=side_point(bay, a, b, z),
+        bay=bay.id,
+        lift=lift,
+        message=(
+            f"bay {bay.id} lift {lift}: no {what} found on the {side_name(side)}, but "
+            "uprights seen beyond it belong to a part of the scaffold that was not modelled; "
+            "not checked there: inspect it in person"
+        ),
+    )
 
 
 @register
@@ -93,6 +123,10 @@ class GuardrailPresent(Rule):
                         continue
                     have = [r.component.id for r in (top, mid) if r is not None]
                     deck = scene.deck_z(bay, lf.lift)
+                    if scene.goes_on(bay, a, b):
+                        mark = deck + _GUARDRAIL_MARK
+                        yield _goes_on(self, limit, bay, lf.lift, side, a, b, mark, lacking)
+                        continue
                     yield finding(
                         self,
                         limit,
@@ -272,6 +306,10 @@ class ToeBoardPresent(Rule):
                             f"({doubt['n_treads_seen']} of {doubt['n_steps']} treads made out), "
                             "which needs none; not checked: rescan or inspect it in person",
                         )
+                        continue
+                    if scene.goes_on(bay, a, b):
+                        deck = scene.deck_z(bay, lf.lift)
+                        yield _goes_on(self, limit, bay, lf.lift, side, a, b, deck, "toe-board")
                         continue
                     yield finding(
                         self,

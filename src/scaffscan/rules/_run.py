@@ -3,17 +3,19 @@
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from enum import StrEnum
 from typing import Any
 
+import numpy as np
+
 from scaffscan._validate import as_vector, check_positive, check_range
 from scaffscan.errors import InvalidInputError
-from scaffscan.model import Bay, Finding, ScaffoldModel, Severity
+from scaffscan.model import Bay, Finding, ScaffoldModel, Severity, Tube
 from scaffscan.rules._base import RULES, Scene
 from scaffscan.rules._pack import RulePack
 from scaffscan.rules._params import CheckParams
-from scaffscan.typing import ArrayLike
+from scaffscan.typing import ArrayLike, FloatArray
 
 __all__ = ["Assessment", "BayStatus", "LiftStatus", "Status", "check_rules"]
 
@@ -150,6 +152,7 @@ def check_rules(
     angle_tolerance_deg: float = 0.3,
     params: CheckParams | None = None,
     neighbours: Sequence[Bay] = (),
+    unmodelled: ArrayLike | None = None,
 ) -> Assessment:
     """Run every rule of ``pack`` over ``model``; collect every finding; judge every bay.
 
@@ -176,6 +179,12 @@ def check_rules(
     neighbours : sequence of Bay, optional
         Bays of the scaffold's other runs, in the model's frame, that are not judged here: a
         bay end along one of their sides (a corner) is not an open end.
+    unmodelled : (m, 2) array_like, optional
+        Plan positions, metres, of uprights seen outside every bay of ``model`` (a part of
+        the scaffold that was not modelled, :func:`scaffscan.detect.unplaced_uprights`), in
+        the model's frame. A rail, toe-board or brace not found on an open side beyond which
+        one stands (within ``CheckParams.unmodelled_reach``) is ``not_observed``, not missing:
+        that part may carry it.
 
     Returns
     -------
@@ -216,6 +225,7 @@ def check_rules(
         angle_tolerance_deg=float(angle_tolerance_deg),
         params=params if params is not None else CheckParams(),
         neighbours=tuple(neighbours),
+        unmodelled=_plan_points(unmodelled),
     )
     findings: list[Finding] = []
     for rule_id, cls in RULES.items():
@@ -223,4 +233,83 @@ def check_rules(
         if limit is None:
             continue
         findings.extend(cls().check(scene, limit))
+    findings = _outline_in_doubt(findings, scene)
     return Assessment(tuple(findings), bay_status(findings, scene), pack)
+
+
+_FROM_OUTLINE = frozenset(
+    {"missing_platform", "missing_guardrail", "missing_toe_board", "missing_brace", "oversized_bay"}
+)
+"""The defects a bay's outline decides: a bay whose outline is in doubt is not judged on them."""
+
+
+def _outline_in_doubt(findings: list[Finding], scene: Scene) -> list[Finding]:
+    """``findings`` with those that uprights no bay holds (``Scene.unmodelled``) contradict
+    made ``not_observed``: each one of :data:`_FROM_OUTLINE` at a bay that spans such an
+    upright (:meth:`Scene.spans_unmodelled`: two bays taken for one, say), and a member too
+    long for the scaffold that runs past one (two members taken for one)."""
+    if not len(scene.unmodelled):
+        return findings
+    doubt = {b.id for b in scene.model.bays if scene.spans_unmodelled(b)}
+    out = []
+    for f in findings:
+        if f.defect == "oversized_bay" and f.bay is None and _passes_unmodelled(scene, f):
+            f = _unjudged(
+                f,
+                "it passes an upright seen there that no bay holds, so it may be two members "
+                "taken for one",
+            )
+        elif f.defect in _FROM_OUTLINE and ({f.bay, *f.bays} & doubt):
+            inside = next(b for b in (f.bay, *f.bays) if b in doubt)
+            f = _unjudged(
+                f,
+                f"an upright seen inside bay {inside} belongs to no bay, so the bay's outline "
+                "is in doubt",
+            )
+        out.append(f)
+    return out
+
+
+def _unjudged(f: Finding, why: str) -> Finding:
+    """``f`` as a not-observed finding, its message followed by ``why`` it is not judged."""
+    return replace(
+        f,
+        defect="not_observed",
+        severity=Severity.MAJOR,
+        measured=None,
+        limit=None,
+        unit=None,
+        message=f"{f.message}; but {why}: not judged, inspect it in person",
+    )
+
+
+def _plan_points(xy: ArrayLike | None) -> FloatArray:
+    """``xy`` as plan points (m, 2), metres; none where ``None``."""
+    if xy is None:
+        return np.zeros((0, 2))
+    pts = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    if not np.isfinite(pts).all():
+        raise InvalidInputError("unmodelled must hold finite plan points (m, 2), metres")
+    return pts
+
+
+def _passes_unmodelled(scene: Scene, f: Finding) -> bool:
+    """Whether a member of the finding ``f`` runs past an upright that no bay holds: within
+    ``CheckParams.edge_offset`` of its axis in plan, more than ``shared_corner`` from its
+    ends."""
+    near, clear = scene.params.edge_offset, scene.params.shared_corner
+    for cid in f.components:
+        shape = scene.model[cid].shape if cid in scene.model else None
+        if not isinstance(shape, Tube):
+            continue
+        a, b = shape.start[:2], shape.end[:2]
+        length = float(np.linalg.norm(b - a))
+        if length <= 2 * clear:
+            continue
+        u = (b - a) / length
+        w = scene.unmodelled - a
+        t = w @ u
+        off = np.abs(w @ np.array([-u[1], u[0]]))
+        if ((t > clear) & (t < length - clear) & (off < near)).any():
+            return True
+    return False
