@@ -43,6 +43,10 @@ def _measured(up, decks, ground) -> Measured:
         ((3.0, 40), (3.1, 42), "unlevelled_cloud", "ground"),  # all tilted alike
         ((4.0, 200), (4.6, 200), "unlevelled_cloud", "structure"),  # ground sloped a little
         ((2.0, 0), (5.0, 180), "leaning_structure", "input"),  # tilted apart: not a tilt
+        ((0.9, 0), (0.0, 0), "leaning_structure", "input"),  # past the lean limit, not relevelled
+        ((0.9, 0), (6.0, 0), "leaning_structure", "input"),  # as much on sloped ground
+        ((0.8, 120), (0.8, 120), "level", "input"),  # all alike within agree_deg: not a lean
+        ((0.3, 120), (0.0, 0), "level", "input"),  # within lean_deg
     ],
 )
 def test_the_situation_and_the_vertical(up, ground, situation, reference) -> None:

@@ -145,6 +145,11 @@ class LevelParams:
     ground's normal) agree where they are within this of each other, degrees. ``auto`` levels
     on the structure only where the structure and the ground agree with each other and
     disagree with the input by more than this."""
+    lean_deg: float = 0.5
+    """Where the vertical is kept, the structure is said to lean (``leaning_structure``) where
+    its vertical is more than this off the input's and off the ground's (or no ground is seen),
+    degrees: below ``agree_deg`` the cloud is not relevelled, but a frame leaning so far is
+    past the default pack's ``scaffold_lean`` limit (0.5 degrees) and its record says so."""
     ground_refine_deg: float = 0.3
     """Where the structure is chosen and the ground's normal is within this of it, the ground
     (the finer estimate: a plane over metres of points) gives the vertical, degrees."""

@@ -436,6 +436,16 @@ def choose_vertical(
                     f"the structure is {s_ang:.2f}° off the input's vertical and "
                     f"{sg:.2f}° off the ground"
                 )
+    if struct is not None and situation in ("level", "sloped_ground"):
+        # within agree_deg of the input: not relevelled, but a frame the uprights say leans
+        # past lean_deg against the input and the ground is a leaning frame
+        s_ang = angle_deg(struct, axis)
+        sg_ang = None if g is None else angle_deg(struct, g)
+        if s_ang > prm.lean_deg and (sg_ang is None or sg_ang > prm.lean_deg):
+            situation = "leaning_structure"
+            why = f"the structure is {s_ang:.2f}° off the input's vertical" + (
+                " (no ground seen)" if sg_ang is None else f" and {sg_ang:.2f}° off the ground"
+            )
     if mode == "input":
         use_structure = False
     elif mode == "structure":
