@@ -305,3 +305,28 @@ def test_a_noisy_slam_scan_of_a_level_scaffold_has_no_long_jack() -> None:
     low = [min(c.shape.start[2], c.shape.end[2]) for c in report.model.of_kind("upright")]
     ground = report.extra["frame"]["level"].get("ground_z", min(low))
     assert sum(z - ground < 0.5 for z in low) >= len(low) // 2  # feet near the ground
+
+
+@pytest.mark.slow
+def test_inspect_of_a_leaning_scaffold_finds_its_upper_lifts() -> None:
+    # a frame leaning 3 degrees away from the wall: its top lift stands 0.3 m off its feet in
+    # plan; the members there are found (in the structure's frame) and the lean is measured
+    # against gravity, once
+    from scaffscan import pipeline
+    from scaffscan.evaluate import evaluate, points_per_component
+    from scaffscan.synth import lean_scaffold
+
+    model = generate_scaffold(n_bays=3, n_lifts=3, stair=False, rng=7)
+    truth = lean_scaffold(model, lean_deg=3.0, azimuth_deg=90.0)
+    cloud = scan_tls(build_site(truth, rng=7), angular_resolution_deg=0.2, rng=7)
+    report = pipeline.inspect(cloud.without_fields("label", "component"))
+    level = report.extra["frame"]["level"]
+    assert level["situation"] == "leaning_structure"
+    assert level["reference"] == "input"
+    leans = [f for f in report.findings if f.defect == "scaffold_lean"]
+    assert len(leans) == 1
+    assert leans[0].measured == pytest.approx(3.0, abs=0.3)
+    assert not [f for f in report.findings if f.defect == "upright_out_of_plumb"]
+    ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
+    assert ev.scores["tube"].f1 >= 0.95
+    assert ev.scores["platform"].f1 >= 0.95

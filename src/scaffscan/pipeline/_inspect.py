@@ -184,19 +184,20 @@ def inspect(
         return _too_few_points(cloud, label, input, pack, planned)
 
     lev = level_cloud(cloud, rng=rng, reference=level)
+    det = _detection_frame(cloud, lev, rng)
     tick(0.3)
-    scaffold, surfaces, on_sheets = _scaffold_points(lev)
-    wall_y = 0.0 if lev.masks["wall"].any() else None
-    local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
-    found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
+    scaffold, surfaces, on_sheets = _scaffold_points(det)
+    wall_y = 0.0 if det.masks["wall"].any() else None
+    local_heads = None if heads is None else det.to_input.inverse().apply(heads)
+    found = _detect(scaffold, det, wall_y, rng, tick, surfaces, on_sheets, local_heads)
     notes = [*source.notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
     unplaced = unplaced_uprights(
-        lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
+        det.cloud.xyz, found.bays, above_ground=~det.masks["ground"], wall_y=wall_y
     )
-    notes += _unplaced_notes(label, unplaced, lev)
+    notes += _unplaced_notes(label, unplaced, det)
     gaps = _gaps(found.bays, found.by_run)
-    notes += _gap_notes(label, gaps, lev)
-    found, jacks = _with_jacks(found, lev)
+    notes += _gap_notes(label, gaps, det)
+    found, jacks = _with_jacks(found, det)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
@@ -221,7 +222,10 @@ def inspect(
             ),
         },
     )
-    model = local.transformed(lev.to_input)
+    model = local.transformed(det.to_input)
+    detected = local
+    if det is not lev:  # the rules measure against the vertical levelled on, not the frame's
+        local = model.transformed(lev.to_input.inverse())
     extra: dict[str, Any] = {
         "notes": notes,
         "frame": {"local_to_input": lev.to_input.matrix.tolist()},
@@ -247,12 +251,26 @@ def inspect(
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(
-            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
+            planned, detected, scaffold, det.cloud, det.to_input, det.ground_z, tol, heads
         )
     return Report(model, findings=findings, input=input, extra=extra)
 
 
 # ------------------------------------------------------------------------------ inspect's steps
+def _detection_frame(cloud: PointCloud, lev: Levelled, rng: RngLike) -> Levelled:
+    """The frame the detectors work in: ``lev``, but where the scaffold leans as a whole on a
+    levelled cloud (``leaning_structure``, the input's vertical kept), the cloud levelled on
+    the structure's vertical. The detectors find a system scaffold's members on a grid of
+    plumb uprights and level lifts; in a frame leaning 3° its top lift stands 0.35 m off its
+    feet in plan, and its members there were left out. In the structure's frame the scaffold
+    is plumb on ground sloping by the lean (as on a sloped site); the model found there is
+    turned back into the levelled frame before the rules measure it against gravity."""
+    rec = lev.level
+    if rec is None or rec.situation != "leaning_structure" or rec.reference != "input":
+        return lev
+    return level_cloud(cloud, rng=rng, reference="structure")
+
+
 def check_level(level: str) -> None:
     """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
     if level not in LEVEL_MODES:
