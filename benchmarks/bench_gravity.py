@@ -35,8 +35,9 @@ Scored per scene, against the simulator's truth:
 Seeds: the *tuned* set is what levelling was developed on (seed 3 of the reproduction and
 seed 5); the *held-out* set (101...) was never looked at while tuning. Each is reported apart.
 
-Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only] [--jobs N]``; ``--quick``
-runs one scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``). Writes
+Run: ``python benchmarks/bench_gravity.py [--quick] [--held-out-only | --tuned-only] [--jobs N]``;
+``--quick`` runs one scene of each kind per seed set (writes ``bench_gravity_quick.json``/``.md``),
+``--tuned-only`` the tuned seeds alone (``bench_gravity_tuned.json``/``.md``). Writes
 ``benchmarks/results/bench_gravity.json`` and ``.md`` and prints one summary line last.
 """
 
@@ -443,10 +444,15 @@ def main() -> int:
     ap.add_argument("--quick", action="store_true", help="one scene of each kind per seed set")
     ap.add_argument("--held-out-only", action="store_true", help="skip the tuned seeds")
     ap.add_argument(
+        "--tuned-only",
+        action="store_true",
+        help="only the tuned seeds (writes bench_gravity_tuned.json/.md): what tuning looks at",
+    )
+    ap.add_argument(
         "--jobs", type=int, default=1, help="scenes run in this many processes (default 1)"
     )
     args = ap.parse_args()
-    sets = {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
+    sets = {} if args.tuned_only else {"held_out": HELD_OUT[:1] if args.quick else HELD_OUT}
     if not args.held_out_only:
         sets = {"tuned": TUNED[:1] if args.quick else TUNED, **sets}
     results: dict[str, Any] = {"src": src_state(), "sets": {}}
@@ -455,6 +461,8 @@ def main() -> int:
         (name, sp) for name, seeds in sets.items() for sd in seeds for sp in scenes(sd, args.quick)
     ]
     stem = "bench_gravity_quick" if args.quick else "bench_gravity"
+    if args.tuned_only:
+        stem += "_tuned"
     done: dict[int, dict[str, Any]] = {}
     # the ground's scenes (flat, sloped, stepped) first; the results are written after every
     # scene, marked partial until all are in
