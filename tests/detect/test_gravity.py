@@ -330,3 +330,24 @@ def test_inspect_of_a_leaning_scaffold_finds_its_upper_lifts() -> None:
     ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
     assert ev.scores["tube"].f1 >= 0.95
     assert ev.scores["platform"].f1 >= 0.95
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_foot_is_found_to_the_point_not_the_slice(seed) -> None:
+    # a 38 mm jack stem under a 48.3 mm upright, seen from one side (a half arc, 1 mm noise),
+    # the foot at heights the 5 cm slice grid does not line up with: read within 1 cm (the
+    # slice's middle alone is up to 4.5 cm high)
+    from scaffscan.detect._level_jacks import _foot
+    from scaffscan.model import Tube
+
+    rng = np.random.default_rng(seed)
+    for foot in rng.uniform(0.12, 0.6, 6):
+        z = np.arange(0.0, foot + 1.5, 0.006)
+        r = np.where(z < foot, 0.019, 0.02415)
+        a = rng.uniform(-np.pi / 2, np.pi / 2, len(z))
+        rr = r + rng.normal(0, 0.001, len(z))
+        q = np.c_[rr * np.cos(a), rr * np.sin(a), z] + [1.0, 2.0, 0.0]
+        tube = Tube([1.0, 2.0, foot + 0.01], [1.0, 2.0, foot + 1.5], diameter=0.0483)
+        got = _foot(q, tube, 0.0, 2.5)
+        assert got is not None
+        assert got == pytest.approx(foot, abs=0.01)

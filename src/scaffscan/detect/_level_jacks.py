@@ -25,6 +25,10 @@ PLATE_THICKNESS = 0.006
 _SLICE = 0.05
 """Height of the slices the foot is looked for in, metres."""
 _FOOT_BOX = 0.2
+_FOOT_SPLIT_POINTS = 8
+"""Fewest points in the two slices round the foot for it to be placed between points."""
+_FOOT_SPLIT_MISFIT = 0.25
+"""...and the share of them at most on the wrong side of the split (else the slice's middle)."""
 """Half the side of the plan box round an upright's low end its foot is looked for in, metres."""
 
 
@@ -321,4 +325,28 @@ def _foot(xyz: np.ndarray, tube: Tube, ground_z: float, reach: float) -> float |
     above = [not thin_at[int(i)] for i in seen if i >= first]
     if len(below) < 2 or np.mean(below) < 0.6 or len(above) < 2 or np.mean(above) < 0.6:
         return None  # no clear stem under a clear tube: an axis a few mm off reads all thin
-    return foot
+    return _foot_between(q[:, 2], r, float(edges[first]), foot, lo_c, hi_c)
+
+
+def _foot_between(
+    z: FloatArray, r: FloatArray, bottom: float, mid: float, lo_c: float, hi_c: float
+) -> float:
+    """The foot to the point, not the slice: in the lowest tube slice and the slice under it
+    (``bottom`` is the tube slice's lower edge, ``mid`` its middle), the height splitting the
+    points most cleanly into thin (``r`` nearer ``lo_c``) below and thick above; ``mid`` where
+    too few points tell (the slice grid alone reads the foot up to a slice high: 4.5 cm on
+    every foot of a level frame on flat ground)."""
+    w = (z >= bottom - _SLICE) & (z < bottom + _SLICE)
+    if w.sum() < _FOOT_SPLIT_POINTS:
+        return mid
+    order = np.argsort(z[w])
+    zs = z[w][order]
+    thick = (np.abs(r[w][order] - hi_c) < np.abs(r[w][order] - lo_c)).astype(np.int64)
+    # misfits of a split before point k: thick points below it plus thin points from k on
+    below_thick = np.r_[0, np.cumsum(thick)]
+    from_thin = np.r_[np.cumsum((1 - thick)[::-1])[::-1], 0]
+    cost = below_thick + from_thin
+    k = int(np.argmin(cost[1:-1])) + 1  # a split with points on both sides
+    if cost[k] > _FOOT_SPLIT_MISFIT * len(zs):
+        return mid
+    return float((zs[k - 1] + zs[k]) / 2)
