@@ -330,6 +330,12 @@ def test_inspect_of_a_leaning_scaffold_finds_its_upper_lifts() -> None:
     ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
     assert ev.scores["tube"].f1 >= 0.95
     assert ev.scores["platform"].f1 >= 0.95
+    # every bay, and the side protection measured from its decks (in the frame's own frame:
+    # against gravity the decks' outer edges stand 2 cm under their middles)
+    assert len(report.model.bays) == len(truth.bays)
+    assert not report.model.of_kind("sheeting")
+    protection = ("missing_guardrail", "guardrail_height", "missing_toe_board", "toe_board_height")
+    assert not [f for f in report.findings if f.defect in protection]
 
 
 @pytest.mark.parametrize("seed", [0, 1, 2])

@@ -92,3 +92,50 @@ def test_long_base_jacks_are_found_per_upright() -> None:
     found = {f.components[0]: f.measured for f in _frame(a, "long_base_jack")}
     assert found == {k: pytest.approx(v) for k, v in ext.items() if v > top + 0.01}
     assert found  # the draw has long ones
+
+
+def _gravity_in_frame(lean: float, azimuth: float) -> np.ndarray:
+    """Gravity seen from the frame of a scaffold leaning ``lean`` degrees towards ``azimuth``
+    whose z is its uprights: tilted the other way."""
+    a, t = np.radians(azimuth), np.radians(lean)
+    return np.array([-np.sin(t) * np.cos(a), -np.sin(t) * np.sin(a), np.cos(t)])
+
+
+@pytest.mark.parametrize(("seed", "lean", "azimuth"), [(5, 3.0, 90.0), (6, 2.5, 0.0)])
+def test_a_model_levelled_on_its_leaning_uprights_is_judged_against_the_vertical_given(
+    seed, lean, azimuth
+) -> None:
+    # the model in its own frame (z along its uprights, decks level) with gravity given: the
+    # lean and the decks' slope measured against gravity, the rest (toe-boards, guardrails)
+    # as on the plumb scaffold
+    model = _scaffold(seed)
+    up = _gravity_in_frame(lean, azimuth)
+    plumb = check_rules(model, EN)
+    got = check_rules(model, EN, vertical=up)
+    leans = _frame(got, "scaffold_lean")
+    assert len(leans) == 1
+    assert leans[0].measured == pytest.approx(lean, abs=0.01)
+    assert _frame(got, "upright_out_of_plumb") == []
+    slopes = _frame(got, "tilted_platform")
+    assert len(slopes) == len(model.of_kind("platform"))
+    assert all(f.measured == pytest.approx(lean, abs=0.01) for f in slopes)
+    others = {(f.defect, f.bay, f.lift) for f in got.findings if f.defect not in FRAME}
+    assert others == {(f.defect, f.bay, f.lift) for f in plumb.findings if f.defect not in FRAME}
+    # default: the model's z is gravity, the frame plumb
+    assert not [f for f in plumb.findings if f.defect in FRAME]
+
+
+def test_the_gap_to_a_plumb_wall_is_measured_level_in_a_leaning_frame() -> None:
+    # decks 0.34 m off the wall at the uprights' feet (OSHA: at most 14 in, 0.356 m); a frame
+    # leaning 3 degrees away from the wall holds its decks at 2 m 0.45 m off it, at 4 m 0.55
+    osha = load_rules("osha")
+    model = _scaffold(5)
+    assert not [
+        f for f in check_rules(model, osha, wall=0.0).findings if f.defect == "platform_gap"
+    ]
+    got = check_rules(model, osha, wall=0.0, vertical=_gravity_in_frame(3.0, 90.0))
+    gaps = {f.components[0]: f.measured for f in got.findings if f.defect == "platform_gap"}
+    decks = {c.id: float(c.shape.centre[2]) for c in model.of_kind("platform")}
+    assert set(gaps) == set(decks)
+    for cid, gap in gaps.items():
+        assert gap == pytest.approx(0.34 + decks[cid] * np.tan(np.radians(3.0)), abs=0.02)

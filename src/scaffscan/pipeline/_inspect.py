@@ -44,6 +44,7 @@ from scaffscan.detect._bay_grid import BayGap, bay_gaps
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
+from scaffscan.geometry import RigidTransform, rotation_matrix
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -223,9 +224,9 @@ def inspect(
         },
     )
     model = local.transformed(det.to_input)
-    detected = local
-    if det is not lev:  # the rules measure against the vertical levelled on, not the frame's
-        local = model.transformed(lev.to_input.inverse())
+    # gravity (the vertical levelled on) in the detection frame: what plumb and slope are
+    # measured against where the detectors worked in the structure's frame
+    vertical = det.to_input.rotation.T @ (lev.to_input.rotation @ np.array([0.0, 0.0, 1.0]))
     extra: dict[str, Any] = {
         "notes": notes,
         "frame": {"local_to_input": lev.to_input.matrix.tolist()},
@@ -240,7 +241,9 @@ def inspect(
             )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
-        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes, found.runs)
+        findings, used, status = _check_safety(
+            local, pack, det, wall_y, found.tubes, found.runs, vertical
+        )
         sheets = [c.id for c in found.parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
             status["judged"]["hidden_by"] = sheets
@@ -251,7 +254,7 @@ def inspect(
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(
-            planned, detected, scaffold, det.cloud, det.to_input, det.ground_z, tol, heads
+            planned, local, scaffold, det.cloud, det.to_input, det.ground_z, tol, heads
         )
     return Report(model, findings=findings, input=input, extra=extra)
 
@@ -259,16 +262,36 @@ def inspect(
 # ------------------------------------------------------------------------------ inspect's steps
 def _detection_frame(cloud: PointCloud, lev: Levelled, rng: RngLike) -> Levelled:
     """The frame the detectors work in: ``lev``, but where the scaffold leans as a whole on a
-    levelled cloud (``leaning_structure``, the input's vertical kept), the cloud levelled on
-    the structure's vertical. The detectors find a system scaffold's members on a grid of
-    plumb uprights and level lifts; in a frame leaning 3° its top lift stands 0.35 m off its
-    feet in plan, and its members there were left out. In the structure's frame the scaffold
-    is plumb on ground sloping by the lean (as on a sloped site); the model found there is
-    turned back into the levelled frame before the rules measure it against gravity."""
+    levelled cloud (``leaning_structure``, the input's vertical kept), ``lev`` turned so the
+    uprights' common direction is +z (about the horizontal axis across it and the vertical,
+    through the origin; the masks, the wall's among them, are ``lev``'s). The detectors find a
+    system scaffold's members on a grid of plumb uprights and level lifts; in a frame leaning
+    3° its top lift stands 0.35 m off its feet in plan, and its members there were left out.
+    Turned, the scaffold is plumb on ground sloping by the lean (as on a sloped site); the
+    rules measure it there, its plumb, lean and decks' slope against gravity (the input's
+    vertical in that frame), its guardrails and toe-boards from its own decks."""
     rec = lev.level
     if rec is None or rec.situation != "leaning_structure" or rec.reference != "input":
         return lev
-    return level_cloud(cloud, rng=rng, reference="structure")
+    z = np.array([0.0, 0.0, 1.0])
+    on_structure = level_cloud(cloud, rng=rng, reference="structure")
+    up = lev.to_input.rotation.T @ (on_structure.to_input.rotation @ z)
+    axis = np.cross(up, z)
+    if float(np.linalg.norm(axis)) < 1e-9:
+        return lev
+    turn = RigidTransform(
+        rotation=rotation_matrix(axis, float(np.degrees(np.arccos(np.clip(up @ z, -1.0, 1.0)))))
+    )
+    plane = lev.ground_plane
+    if plane is not None:
+        n = turn.rotation @ np.asarray(plane[:3], dtype=np.float64)
+        plane = (float(n[0]), float(n[1]), float(n[2]), float(plane[3]))
+    return replace(
+        lev,
+        cloud=lev.cloud.with_xyz(turn.apply(lev.cloud.xyz)),
+        to_input=lev.to_input @ turn.inverse(),
+        ground_plane=plane,
+    )
 
 
 def check_level(level: str) -> None:
@@ -666,18 +689,20 @@ def _check_safety(
     wall_y: float | None,
     tubes: list[TubeFit],
     runs: Sequence[Run] = (),
+    vertical: FloatArray | None = None,
 ) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
     """The rules over the as-built model: its findings in the input frame, the pack and the
     tolerances used (the report's ``rules``) and each bay's status (its ``status``). A model
     of several ``runs`` is checked run by run, each in its own frame (its outer side, its
-    wall, its real ends: the bays of the other runs close an end at a corner)."""
+    wall, its real ends: the bays of the other runs close an end at a corner). ``vertical``
+    (3,): gravity in the model's frame (default its z)."""
     # a value within the measurement's reach of its limit is not reported: twice the
     # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
     noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
     length_tol = max(0.01, 2.0 * noise)
     angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
     if len(runs) > 1:
-        findings, status = _check_runs(local, pack, lev, runs, length_tol, angle_tol)
+        findings, status = _check_runs(local, pack, lev, runs, length_tol, angle_tol, vertical)
     else:
         checked = check_rules(
             local,
@@ -686,6 +711,7 @@ def _check_safety(
             ground_z=lev.ground_z,
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
+            vertical=vertical,
         )
         findings = tuple(
             replace(f, location=lev.to_input.apply(f.location[None, :])[0])
@@ -708,6 +734,7 @@ def _check_runs(
     runs: Sequence[Run],
     length_tol: float,
     angle_tol: float,
+    vertical: FloatArray | None = None,
 ) -> tuple[tuple[Finding, ...], dict[str, Any]]:
     """The rules run by run: each run's bays and components (and the corner standards its bays
     share with another run) in its own frame, the other runs' bays closing its ends at a
@@ -732,6 +759,7 @@ def _check_runs(
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
             neighbours=others,
+            vertical=None if vertical is None else run.to_run.rotation @ vertical,
         )
         back = lev.to_input @ run.to_run.inverse()
         findings += [

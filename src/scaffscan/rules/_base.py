@@ -107,6 +107,11 @@ class Scene:
         Bays of other runs of the scaffold (in the same frame), not judged here: an end of this
         run's bay lying along one of their sides (both its ends within ``shared_corner`` of
         that side) opens onto that run's deck at a corner and is not open.
+    vertical : (3,) array
+        Gravity in the model's frame (unit, up; default +z): what an upright's plumb, the
+        scaffold's lean and a platform's slope are measured against. A model levelled on its
+        own leaning uprights has z along them; the rest of the checks (heights above a deck,
+        along the frame) are measured in the model's own frame.
 
     Derived once: ``sides`` (each bay's edges: outer, inner, end, and which are open), ``order``
     (bay ids along the façade) and ``horizontals`` (the level guardrails, ledgers and transoms,
@@ -123,6 +128,7 @@ class Scene:
     angle_tolerance_deg: float
     params: CheckParams = field(default_factory=CheckParams)
     neighbours: tuple[Bay, ...] = ()
+    vertical: FloatArray = field(default_factory=lambda: np.array([0.0, 0.0, 1.0]))
     sides: Mapping[str, BaySides] = field(init=False)
     order: tuple[str, ...] = field(init=False)
     horizontals: tuple[tuple[Component, ...], FloatArray, FloatArray] = field(init=False)
@@ -131,6 +137,9 @@ class Scene:
     def __post_init__(self) -> None:
         out = np.asarray(self.outward, dtype=np.float64)
         object.__setattr__(self, "outward", out / np.linalg.norm(out))
+        up = np.asarray(self.vertical, dtype=np.float64)
+        up = up / np.linalg.norm(up)
+        object.__setattr__(self, "vertical", up if up[2] >= 0 else -up)
         object.__setattr__(self, "sides", {b.id: self._sides(b) for b in self.model.bays})
         order = sorted(self.model.bays, key=lambda b: float(b.centre[:2] @ self.along()))
         object.__setattr__(self, "order", tuple(b.id for b in order))
@@ -182,6 +191,27 @@ class Scene:
     def along(self) -> FloatArray:
         """Plan unit vector along the façade: ``outward`` turned clockwise (+x for +y out)."""
         return np.array([self.outward[1], -self.outward[0]])
+
+    def from_vertical_deg(self, direction: FloatArray) -> float:
+        """The angle between a direction (a tube's axis, a board's normal) and ``vertical``,
+        sign-free, degrees."""
+        d = np.asarray(direction, dtype=np.float64)
+        c = abs(float(d @ self.vertical)) / float(np.linalg.norm(d))
+        return float(np.degrees(np.arccos(min(1.0, c))))
+
+    def to_gravity(self) -> FloatArray:
+        """The rotation (3, 3) taking ``vertical`` onto +z, about the horizontal axis across
+        both (the identity where they agree): plan directions keep their sense."""
+        up = self.vertical
+        axis = np.cross(up, [0.0, 0.0, 1.0])
+        s = float(np.linalg.norm(axis))
+        if s < 1e-12:
+            return np.eye(3)
+        k = axis / s
+        c = float(up[2])
+        kx = np.array([[0, -k[2], k[1]], [k[2], 0, -k[0]], [-k[1], k[0], 0]])
+        out: FloatArray = np.eye(3) + s * kx + (1 - c) * (kx @ kx)
+        return out
 
     def bay_size(self, bay: Bay) -> tuple[float, float]:
         """(length along the façade, width across it), metres."""

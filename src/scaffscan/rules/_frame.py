@@ -57,8 +57,11 @@ def _owners(scene: Scene, c: Component, point: FloatArray) -> tuple[str, ...]:
 class FrameLean:
     """The uprights' common lean: ``vector`` (2,) the mean horizontal run per unit rise of the
     uprights that lean together (``components``), ``angle_deg`` its angle from the vertical,
-    ``tolerance_deg`` what the measurement cannot tell, ``n_checked`` the uprights measured."""
+    ``tolerance_deg`` what the measurement cannot tell, ``n_checked`` the uprights measured.
+    ``vector`` is taken in gravity's frame; ``to_model`` (3, 3) turns that frame into the
+    model's (the identity where the model's z is gravity)."""
 
+    to_model: FloatArray
     vector: FloatArray
     angle_deg: float
     tolerance_deg: float
@@ -66,15 +69,16 @@ class FrameLean:
     n_checked: int
 
     def direction(self) -> FloatArray:
-        """Unit (3,) direction of the common lean (up)."""
-        d = np.array([*self.vector, 1.0])
+        """Unit (3,) direction of the common lean (up), in the model's frame."""
+        d = self.to_model @ np.array([*self.vector, 1.0])
         out: FloatArray = d / np.linalg.norm(d)
         return out
 
 
-def _lean_of(tube: Tube) -> FloatArray:
-    """A tube's horizontal run per unit rise (2,), taken upwards."""
-    d = tube.end - tube.start
+def _lean_of(tube: Tube, to_gravity: FloatArray) -> FloatArray:
+    """A tube's horizontal run per unit rise (2,), taken upwards, against gravity (its axis
+    turned by ``to_gravity`` (3, 3), which takes the vertical onto +z)."""
+    d = to_gravity @ (tube.end - tube.start)
     if d[2] < 0:
         d = -d
     out: FloatArray = d[:2] / max(float(d[2]), 1e-9)
@@ -92,7 +96,8 @@ def frame_lean(scene: Scene) -> FrameLean | None:
     ]
     if len(ups) < prm.lean_min_uprights:
         return None
-    v = np.array([_lean_of(cast(Tube, c.shape)) for c in ups])
+    to_g = scene.to_gravity()
+    v = np.array([_lean_of(cast(Tube, c.shape), to_g) for c in ups])
     med = np.median(v, axis=0)
     agree = np.linalg.norm(v - med, axis=1) <= np.tan(np.radians(prm.lean_agree_deg))
     k = int(agree.sum())
@@ -101,6 +106,7 @@ def frame_lean(scene: Scene) -> FrameLean | None:
     mean = v[agree].mean(axis=0)
     tol = max(scene.angle_tolerance_deg / np.sqrt(k), prm.lean_tolerance_min_deg)
     return FrameLean(
+        to_model=to_g.T,
         vector=mean,
         angle_deg=float(np.degrees(np.arctan(np.linalg.norm(mean)))),
         tolerance_deg=float(tol),
@@ -137,7 +143,7 @@ class UprightPlumb(Rule):
             tube = cast(Tube, c.shape)
             if tube.length < scene.params.min_plumb_length:
                 continue
-            tilt = tube.tilt_deg
+            tilt = plumb = scene.from_vertical_deg(tube.direction)
             if frame is not None:
                 tilt = float(
                     np.degrees(np.arccos(min(1.0, abs(float(tube.direction @ frame.direction())))))
@@ -162,7 +168,7 @@ class UprightPlumb(Rule):
                     f"upright {c.id} leans {tilt:.1f}° ({lean_mm:.0f} mm per metre)"
                     + (
                         f" from the frame, which leans {frame.angle_deg:.1f}° as a whole "
-                        f"({tube.tilt_deg:.1f}° from the vertical)"
+                        f"({plumb:.1f}° from the vertical)"
                         if frame is not None
                         else ""
                     )

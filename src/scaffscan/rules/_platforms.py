@@ -159,7 +159,7 @@ class PlatformTilt(Rule):
     def check(self, scene: Scene, limit: Limit) -> Iterator[Finding]:
         top = cast(float, limit.max)
         for c, board in _platforms(scene):
-            tilt = board.tilt_deg
+            tilt = scene.from_vertical_deg(board.normal)
             if tilt > top + scene.angle_tolerance_deg:
                 yield finding(
                     self,
@@ -265,8 +265,10 @@ class WallGap(Rule):
         if scene.wall is None:
             return
         top = cast(float, limit.max)
+        to_g = scene.to_gravity()  # the wall stands plumb: the gap is level, against gravity
         for c, board in _platforms(scene):
-            gap = float((board.corners[:, :2] @ scene.outward).min() - scene.wall)
+            corners = board.corners @ to_g.T
+            gap = float((corners[:, :2] @ scene.outward).min() - scene.wall)
             if gap <= top + scene.length_tolerance:
                 continue
             unseen = _outline_unseen(self, limit, scene, c, board, "its gap to the wall")

@@ -7,6 +7,8 @@ from dataclasses import dataclass
 from enum import StrEnum
 from typing import Any
 
+import numpy as np
+
 from scaffscan._validate import as_vector, check_positive, check_range
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import Bay, Finding, ScaffoldModel, Severity
@@ -150,6 +152,7 @@ def check_rules(
     angle_tolerance_deg: float = 0.3,
     params: CheckParams | None = None,
     neighbours: Sequence[Bay] = (),
+    vertical: ArrayLike | None = None,
 ) -> Assessment:
     """Run every rule of ``pack`` over ``model``; collect every finding; judge every bay.
 
@@ -176,6 +179,11 @@ def check_rules(
     neighbours : sequence of Bay, optional
         Bays of the scaffold's other runs, in the model's frame, that are not judged here: a
         bay end along one of their sides (a corner) is not an open end.
+    vertical : (3,) array_like, optional
+        Gravity in the model's frame (default +z): an upright's plumb, the scaffold's lean and
+        a platform's slope are measured against it, everything else in the model's frame (a
+        model levelled on its leaning uprights, with gravity given, has its guardrails and
+        toe-boards measured from its decks and its lean against gravity).
 
     Returns
     -------
@@ -216,6 +224,11 @@ def check_rules(
         angle_tolerance_deg=float(angle_tolerance_deg),
         params=params if params is not None else CheckParams(),
         neighbours=tuple(neighbours),
+        vertical=(
+            np.array([0.0, 0.0, 1.0])
+            if vertical is None
+            else as_vector(vertical, dim=3, name="vertical")
+        ),
     )
     findings: list[Finding] = []
     for rule_id, cls in RULES.items():
