@@ -43,6 +43,10 @@ def _measured(up, decks, ground) -> Measured:
         ((3.0, 40), (3.1, 42), "unlevelled_cloud", "ground"),  # all tilted alike
         ((4.0, 200), (4.6, 200), "unlevelled_cloud", "structure"),  # ground sloped a little
         ((2.0, 0), (5.0, 180), "leaning_structure", "input"),  # tilted apart: not a tilt
+        ((0.9, 0), (0.0, 0), "leaning_structure", "input"),  # past the lean limit, not relevelled
+        ((0.9, 0), (6.0, 0), "leaning_structure", "input"),  # as much on sloped ground
+        ((0.8, 120), (0.8, 120), "level", "input"),  # all alike within agree_deg: not a lean
+        ((0.3, 120), (0.0, 0), "level", "input"),  # within lean_deg
     ],
 )
 def test_the_situation_and_the_vertical(up, ground, situation, reference) -> None:
@@ -301,3 +305,55 @@ def test_a_noisy_slam_scan_of_a_level_scaffold_has_no_long_jack() -> None:
     low = [min(c.shape.start[2], c.shape.end[2]) for c in report.model.of_kind("upright")]
     ground = report.extra["frame"]["level"].get("ground_z", min(low))
     assert sum(z - ground < 0.5 for z in low) >= len(low) // 2  # feet near the ground
+
+
+@pytest.mark.slow
+def test_inspect_of_a_leaning_scaffold_finds_its_upper_lifts() -> None:
+    # a frame leaning 3 degrees away from the wall: its top lift stands 0.3 m off its feet in
+    # plan; the members there are found (in the structure's frame) and the lean is measured
+    # against gravity, once
+    from scaffscan import pipeline
+    from scaffscan.evaluate import evaluate, points_per_component
+    from scaffscan.synth import lean_scaffold
+
+    model = generate_scaffold(n_bays=3, n_lifts=3, stair=False, rng=7)
+    truth = lean_scaffold(model, lean_deg=3.0, azimuth_deg=90.0)
+    cloud = scan_tls(build_site(truth, rng=7), angular_resolution_deg=0.2, rng=7)
+    report = pipeline.inspect(cloud.without_fields("label", "component"))
+    level = report.extra["frame"]["level"]
+    assert level["situation"] == "leaning_structure"
+    assert level["reference"] == "input"
+    leans = [f for f in report.findings if f.defect == "scaffold_lean"]
+    assert len(leans) == 1
+    assert leans[0].measured == pytest.approx(3.0, abs=0.3)
+    assert not [f for f in report.findings if f.defect == "upright_out_of_plumb"]
+    ev = evaluate(report.model, truth, truth_points=points_per_component(cloud, truth))
+    assert ev.scores["tube"].f1 >= 0.95
+    assert ev.scores["platform"].f1 >= 0.95
+    # every bay, and the side protection measured from its decks (in the frame's own frame:
+    # against gravity the decks' outer edges stand 2 cm under their middles)
+    assert len(report.model.bays) == len(truth.bays)
+    assert not report.model.of_kind("sheeting")
+    protection = ("missing_guardrail", "guardrail_height", "missing_toe_board", "toe_board_height")
+    assert not [f for f in report.findings if f.defect in protection]
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_a_foot_is_found_to_the_point_not_the_slice(seed) -> None:
+    # a 38 mm jack stem under a 48.3 mm upright, seen from one side (a half arc, 1 mm noise),
+    # the foot at heights the 5 cm slice grid does not line up with: read within 1 cm (the
+    # slice's middle alone is up to 4.5 cm high)
+    from scaffscan.detect._level_jacks import _foot
+    from scaffscan.model import Tube
+
+    rng = np.random.default_rng(seed)
+    for foot in rng.uniform(0.12, 0.6, 6):
+        z = np.arange(0.0, foot + 1.5, 0.006)
+        r = np.where(z < foot, 0.019, 0.02415)
+        a = rng.uniform(-np.pi / 2, np.pi / 2, len(z))
+        rr = r + rng.normal(0, 0.001, len(z))
+        q = np.c_[rr * np.cos(a), rr * np.sin(a), z] + [1.0, 2.0, 0.0]
+        tube = Tube([1.0, 2.0, foot + 0.01], [1.0, 2.0, foot + 1.5], diameter=0.0483)
+        got = _foot(q, tube, 0.0, 2.5)
+        assert got is not None
+        assert got == pytest.approx(foot, abs=0.01)

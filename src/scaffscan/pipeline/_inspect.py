@@ -44,6 +44,7 @@ from scaffscan.detect._bay_grid import BayGap, bay_gaps
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
+from scaffscan.geometry import RigidTransform, rotation_matrix
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -184,19 +185,20 @@ def inspect(
         return _too_few_points(cloud, label, input, pack, planned)
 
     lev = level_cloud(cloud, rng=rng, reference=level)
+    det = _detection_frame(cloud, lev, rng)
     tick(0.3)
-    scaffold, surfaces, on_sheets = _scaffold_points(lev)
-    wall_y = 0.0 if lev.masks["wall"].any() else None
-    local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
-    found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
+    scaffold, surfaces, on_sheets = _scaffold_points(det)
+    wall_y = 0.0 if det.masks["wall"].any() else None
+    local_heads = None if heads is None else det.to_input.inverse().apply(heads)
+    found = _detect(scaffold, det, wall_y, rng, tick, surfaces, on_sheets, local_heads)
     notes = [*source.notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
     unplaced = unplaced_uprights(
-        lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
+        det.cloud.xyz, found.bays, above_ground=~det.masks["ground"], wall_y=wall_y
     )
-    notes += _unplaced_notes(label, unplaced, lev)
+    notes += _unplaced_notes(label, unplaced, det)
     gaps = _gaps(found.bays, found.by_run)
-    notes += _gap_notes(label, gaps, lev)
-    found, jacks = _with_jacks(found, lev)
+    notes += _gap_notes(label, gaps, det)
+    found, jacks = _with_jacks(found, det)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
         bays=found.bays,
@@ -221,7 +223,10 @@ def inspect(
             ),
         },
     )
-    model = local.transformed(lev.to_input)
+    model = local.transformed(det.to_input)
+    # gravity (the vertical levelled on) in the detection frame: what plumb and slope are
+    # measured against where the detectors worked in the structure's frame
+    vertical = det.to_input.rotation.T @ (lev.to_input.rotation @ np.array([0.0, 0.0, 1.0]))
     extra: dict[str, Any] = {
         "notes": notes,
         "frame": {"local_to_input": lev.to_input.matrix.tolist()},
@@ -237,7 +242,14 @@ def inspect(
     findings: tuple[Finding, ...] = ()
     if pack is not None:
         findings, used, status = _check_safety(
-            local, pack, lev, wall_y, found.tubes, found.runs, unmodelled=unplaced.xy
+            local,
+            pack,
+            det,
+            wall_y,
+            found.tubes,
+            found.runs,
+            vertical,
+            unmodelled=unplaced.xy,
         )
         sheets = [c.id for c in found.parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
@@ -249,12 +261,46 @@ def inspect(
         extra.update(rules=used, status=status)
     if planned is not None and tol is not None:
         extra["compliance"] = check_against_design(
-            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
+            planned, local, scaffold, det.cloud, det.to_input, det.ground_z, tol, heads
         )
     return Report(model, findings=findings, input=input, extra=extra)
 
 
 # ------------------------------------------------------------------------------ inspect's steps
+def _detection_frame(cloud: PointCloud, lev: Levelled, rng: RngLike) -> Levelled:
+    """The frame the detectors work in: ``lev``, but where the scaffold leans as a whole on a
+    levelled cloud (``leaning_structure``, the input's vertical kept), ``lev`` turned so the
+    uprights' common direction is +z (about the horizontal axis across it and the vertical,
+    through the origin; the masks, the wall's among them, are ``lev``'s). The detectors find a
+    system scaffold's members on a grid of plumb uprights and level lifts; in a frame leaning
+    3° its top lift stands 0.35 m off its feet in plan, and its members there were left out.
+    Turned, the scaffold is plumb on ground sloping by the lean (as on a sloped site); the
+    rules measure it there, its plumb, lean and decks' slope against gravity (the input's
+    vertical in that frame), its guardrails and toe-boards from its own decks."""
+    rec = lev.level
+    if rec is None or rec.situation != "leaning_structure" or rec.reference != "input":
+        return lev
+    z = np.array([0.0, 0.0, 1.0])
+    on_structure = level_cloud(cloud, rng=rng, reference="structure")
+    up = lev.to_input.rotation.T @ (on_structure.to_input.rotation @ z)
+    axis = np.cross(up, z)
+    if float(np.linalg.norm(axis)) < 1e-9:
+        return lev
+    turn = RigidTransform(
+        rotation=rotation_matrix(axis, float(np.degrees(np.arccos(np.clip(up @ z, -1.0, 1.0)))))
+    )
+    plane = lev.ground_plane
+    if plane is not None:
+        n = turn.rotation @ np.asarray(plane[:3], dtype=np.float64)
+        plane = (float(n[0]), float(n[1]), float(n[2]), float(plane[3]))
+    return replace(
+        lev,
+        cloud=lev.cloud.with_xyz(turn.apply(lev.cloud.xyz)),
+        to_input=lev.to_input @ turn.inverse(),
+        ground_plane=plane,
+    )
+
+
 def check_level(level: str) -> None:
     """Refuse a ``level`` that is not one of :data:`scaffscan.detect.LEVEL_MODES`."""
     if level not in LEVEL_MODES:
@@ -650,15 +696,17 @@ def _check_safety(
     wall_y: float | None,
     tubes: list[TubeFit],
     runs: Sequence[Run] = (),
+    vertical: FloatArray | None = None,
     *,
     unmodelled: FloatArray,
 ) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
     """The rules over the as-built model: its findings in the input frame, the pack and the
     tolerances used (the report's ``rules``) and each bay's status (its ``status``). A model
     of several ``runs`` is checked run by run, each in its own frame (its outer side, its
-    wall, its real ends: the bays of the other runs close an end at a corner). ``unmodelled``
-    (m, 2): the plan positions of uprights seen outside every bay, in the levelled frame (an
-    open side they stand beyond is not judged missing anything)."""
+    wall, its real ends: the bays of the other runs close an end at a corner). ``vertical``
+    (3,): gravity in the model's frame (default its z). ``unmodelled`` (m, 2): the plan
+    positions of uprights seen outside every bay, in the levelled frame (an open side they
+    stand beyond is not judged missing anything)."""
     # a value within the measurement's reach of its limit is not reported: twice the
     # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
     noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
@@ -666,7 +714,7 @@ def _check_safety(
     angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
     if len(runs) > 1:
         findings, status = _check_runs(
-            local, pack, lev, runs, length_tol, angle_tol, unmodelled=unmodelled
+            local, pack, lev, runs, length_tol, angle_tol, vertical, unmodelled=unmodelled
         )
     else:
         checked = check_rules(
@@ -676,6 +724,7 @@ def _check_safety(
             ground_z=lev.ground_z,
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
+            vertical=vertical,
             unmodelled=unmodelled,
         )
         findings = tuple(
@@ -699,6 +748,7 @@ def _check_runs(
     runs: Sequence[Run],
     length_tol: float,
     angle_tol: float,
+    vertical: FloatArray | None = None,
     *,
     unmodelled: FloatArray,
 ) -> tuple[tuple[Finding, ...], dict[str, Any]]:
@@ -726,6 +776,7 @@ def _check_runs(
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
             neighbours=others,
+            vertical=None if vertical is None else run.to_run.rotation @ vertical,
             unmodelled=run.to_run.apply(np.c_[unmodelled, np.zeros(len(unmodelled))])[:, :2],
         )
         back = lev.to_input @ run.to_run.inverse()

@@ -153,6 +153,7 @@ def check_rules(
     params: CheckParams | None = None,
     neighbours: Sequence[Bay] = (),
     unmodelled: ArrayLike | None = None,
+    vertical: ArrayLike | None = None,
 ) -> Assessment:
     """Run every rule of ``pack`` over ``model``; collect every finding; judge every bay.
 
@@ -185,6 +186,11 @@ def check_rules(
         the model's frame. A rail, toe-board or brace not found on an open side beyond which
         one stands (within ``CheckParams.unmodelled_reach``) is ``not_observed``, not missing:
         that part may carry it.
+    vertical : (3,) array_like, optional
+        Gravity in the model's frame (default +z): an upright's plumb, the scaffold's lean and
+        a platform's slope are measured against it, everything else in the model's frame (a
+        model levelled on its leaning uprights, with gravity given, has its guardrails and
+        toe-boards measured from its decks and its lean against gravity).
 
     Returns
     -------
@@ -226,6 +232,11 @@ def check_rules(
         params=params if params is not None else CheckParams(),
         neighbours=tuple(neighbours),
         unmodelled=_plan_points(unmodelled),
+        vertical=(
+            np.array([0.0, 0.0, 1.0])
+            if vertical is None
+            else as_vector(vertical, dim=3, name="vertical")
+        ),
     )
     findings: list[Finding] = []
     for rule_id, cls in RULES.items():
