@@ -328,9 +328,21 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     # not split a bay
     cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol) if len(g) >= 2]
     near = p.bay_min / 2
+    frame = _Frame(image, rot, p)
+    tall = _tall_columns(image, p)
+    # bays hidden in part are inferred along the run: the grid's axis of the longer bay sides
+    # (a bay is longer than it is wide)
+    inferred_rows, inferred = [False] * len(rows), [False] * len(cols)
+    if _usual_gap(rows, p) > _usual_gap(cols, p):
+        across = _Frame(image, rot, p, swap=True)
+        rows, inferred_rows = _inferred_columns(rows, cols, across, tall, p)
+    else:
+        cols, inferred = _inferred_columns(cols, rows, frame, tall, p)
 
     def seen(u: float, v: float) -> bool:
-        return bool((np.hypot(uv[:, 0] - u, uv[:, 1] - v) < near).any())
+        if (np.hypot(uv[:, 0] - u, uv[:, 1] - v) < near).any():
+            return True
+        return frame.tall_at(tall, u, v)
 
     units: list[Unit] = []
     for j in range(len(rows) - 1):
@@ -342,11 +354,166 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
             quad = [(cols[i], rows[j]), (cols[i + 1], rows[j]), (cols[i + 1], rows[j + 1])]
             quad.append((cols[i], rows[j + 1]))
             n_seen = sum(seen(u, v) for u, v in quad)
-            if n_seen < 3:
+            placed = inferred[i] or inferred[i + 1] or inferred_rows[j] or inferred_rows[j + 1]
+            if n_seen < 3 and not placed:
                 continue
             corners = np.asarray(quad) @ rot
-            units.append(Unit(f"U{len(units) + 1}", corners, n_corners_seen=n_seen))
+            units.append(
+                Unit(
+                    f"U{len(units) + 1}",
+                    corners,
+                    n_corners_seen=n_seen,
+                    source="image, grid inferred" if placed else "image",
+                )
+            )
     return tuple(units)
+
+
+_RUN_ALONG = 0.6
+"""A gap in the grid's columns is filled with bays where points over this share of its length
+lie along a row line (ledgers, guard rails, decks, sheeting): a run hidden in part, not two runs
+with open ground between."""
+_END_REACH = 0.3
+"""A bay beyond a run's last column is inferred where the map shows scaffold (points at some
+height along both row lines) this far past the column, metres: a map that ends inside a bay,
+or bays whose uprights sheeting hides (a coupler or a base plate reaches 0.1 m past it)."""
+_MAX_END_BAYS = 8
+"""Bays inferred past either end of a run at most."""
+
+
+def _goes_on(
+    frame: _Frame, rows: Sequence[float], end: float, sign: float, bay: float, p: BevParams
+) -> bool:
+    """Whether points lie along every row line (or just inside it) from the column ``end``
+    ``_END_REACH`` on, in the direction ``sign``."""
+    lo, hi = min(rows), max(rows)
+    inset = min(p.inset, (hi - lo) / 4)
+    start = end + sign * 2 * frame.step
+    for v, inward in ((lo, inset), (hi, -inset)):
+        reach = 0.0
+        for line in (v, v + inward):
+            run = frame.along(line, start, start + sign * bay)
+            first_gap = np.flatnonzero(~run)
+            reach = max(reach, (first_gap[0] if len(first_gap) else len(run)) * frame.step)
+        if reach < _END_REACH:
+            return False
+    return True
+
+
+def _next_column(
+    frame: _Frame,
+    tall: npt.NDArray[np.bool_],
+    rows: Sequence[float],
+    end: float,
+    sign: float,
+    bay: float,
+    p: BevParams,
+) -> float:
+    """The distance from the column ``end`` to the next one in the direction ``sign``: the
+    middle of the first run of steps (``bay_min`` to ``bay_max`` on) where every row's node
+    stands tall (an upright in sheeting), else the run's common bay length."""
+    steps = np.arange(p.bay_min, p.bay_max + 1e-9, frame.image.grid.resolution)
+    hit = np.array([all(frame.tall_at(tall, end + sign * d, v) for v in rows) for d in steps])
+    if not hit.any():
+        return bay
+    i = int(np.argmax(hit))
+    j = i + int(np.argmax(~hit[i:])) if not hit[i:].all() else len(hit)
+    return float(steps[i:j].mean())
+
+
+class _Frame:
+    """Plan occupancy above the ground, read along the scaffold grid's axes (u along the
+    rows, v across them; ``swap``: the other way round)."""
+
+    def __init__(
+        self, image: BevImage, rot: FloatArray, p: BevParams, *, swap: bool = False
+    ) -> None:
+        self.image, self.rot, self.swap = image, rot, swap
+        reach = image.z0 + N_SLICES * image.slice_height
+        hit = image.occupied(_ground(image) + 0.3, reach).astype(np.uint8)
+        self.hit = cv2.dilate(hit, np.ones((3, 3), np.uint8)) if hit.size else hit
+        self.step = image.grid.resolution / 2
+
+    def _pixels(self, uv: FloatArray) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], Any]:
+        if self.swap:  # read across the rows: (v, u)
+            uv = uv[:, ::-1]
+        px = np.floor(self.image.grid.to_pixel(uv @ self.rot)).astype(np.intp)
+        rows, cols = self.image.grid.shape
+        ok = (px[:, 0] >= 0) & (px[:, 0] < cols) & (px[:, 1] >= 0) & (px[:, 1] < rows)
+        return px[:, 1], px[:, 0], ok
+
+    def along(self, v: float, u0: float, u1: float) -> npt.NDArray[np.bool_]:
+        """Whether each step of ``step`` metres from ``u0`` to ``u1`` on the line ``v``
+        holds points (off-raster steps hold none)."""
+        n = max(int(abs(u1 - u0) / self.step), 1)
+        u = u0 + (np.arange(n) + 0.5) * (u1 - u0) / n
+        r, c, ok = self._pixels(np.column_stack([u, np.full(n, v)]))
+        out = np.zeros(n, bool)
+        out[ok] = self.hit[r[ok], c[ok]] != 0
+        return out
+
+    def tall_at(self, tall: npt.NDArray[np.bool_], u: float, v: float) -> bool:
+        """Whether a pixel within two of the node ``(u, v)`` holds points up an upright's
+        height (an upright inside sheeting or against clutter, whose blob is not a pole's)."""
+        r, c, ok = self._pixels(np.array([[u, v]]))
+        if not ok[0] or tall.size == 0:
+            return False
+        rr, cc = int(r[0]), int(c[0])
+        return bool(tall[max(rr - 2, 0) : rr + 3, max(cc - 2, 0) : cc + 3].any())
+
+
+def _usual_gap(lines: Sequence[float], p: BevParams) -> float:
+    """The median spacing of grid lines that are a bay apart, metres (0 where none is)."""
+    gaps = np.diff(lines)
+    usual = gaps[(gaps >= p.bay_min) & (gaps <= p.bay_max)]
+    return float(np.median(usual)) if len(usual) else 0.0
+
+
+def _tall_columns(image: BevImage, p: BevParams) -> npt.NDArray[np.bool_]:
+    """Pixels whose points fill ``upright_min_height`` of slices above the ground."""
+    reach = image.z0 + N_SLICES * image.slice_height
+    tall: npt.NDArray[np.bool_] = image.filled(_ground(image) + 0.3, reach) >= int(
+        np.ceil(p.upright_min_height / image.slice_height)
+    )
+    return tall
+
+
+def _inferred_columns(
+    cols: list[float],
+    rows: Sequence[float],
+    frame: _Frame,
+    tall: npt.NDArray[np.bool_],
+    p: BevParams,
+) -> tuple[list[float], list[bool]]:
+    """The grid's columns with those the map implies but shows no upright of: in a gap of
+    about ``k`` bays (the run's common bay length) whose row lines hold points over
+    ``_RUN_ALONG`` of it (uprights hidden by sheeting or a shadow), and one bay past either end
+    where the map shows the scaffold going on (``_END_REACH``: a map cut inside a bay). Each
+    column comes with whether it was inferred."""
+    if len(cols) < 2 or len(rows) < 2:
+        return cols, [False] * len(cols)
+    bay = _usual_gap(cols, p)
+    if bay == 0.0:
+        return cols, [False] * len(cols)
+    out: list[tuple[float, bool]] = [(cols[0], False)]
+    for a, b in pairwise(cols):
+        k = round((b - a) / bay)
+        if b - a > p.bay_max and k >= 2 and abs((b - a) / k - bay) < 0.25 * bay:
+            cover = max(float(frame.along(v, a, b).mean()) for v in rows)
+            if cover >= _RUN_ALONG:
+                out.extend((a + (b - a) * i / k, True) for i in range(1, k))
+        out.append((b, False))
+    for sign in (-1.0, 1.0):
+        for _ in range(_MAX_END_BAYS):
+            end = out[0][0] if sign < 0 else out[-1][0]
+            if not _goes_on(frame, rows, end, sign, bay, p):
+                break
+            at = end + sign * _next_column(frame, tall, rows, end, sign, bay, p)
+            if sign < 0:
+                out.insert(0, (at, True))
+            else:
+                out.append((at, True))
+    return [c for c, _ in out], [f for _, f in out]
 
 
 # ------------------------------------------------------------------------------ verdicts
@@ -498,11 +665,13 @@ class _View:
     masks: _Masks
     covered: FloatArray
     seen: FloatArray
+    top: float = -np.inf
+    """The height its corner uprights reach (:func:`_unit_top`), metres."""
 
 
 def _view(image: BevImage, occ: npt.NDArray[np.uint64], unit: Unit, p: BevParams) -> _View:
     m = _unit_masks(image, unit, p)
-    return _View(m, *_pair_profiles(occ, m, p.cell_fill))
+    return _View(m, *_pair_profiles(occ, m, p.cell_fill), top=_unit_top(image, unit))
 
 
 def _ground(image: BevImage) -> float:
@@ -522,14 +691,21 @@ def site_levels(
     return _site_levels(image, [_view(image, occ, u, p) for u in units], p)
 
 
+_GUARD_ABOVE = 0.5
+"""A site level is a deck where some bay's uprights rise this far above it at least, metres
+(guard rails stand a metre above a deck; a roof sheet over a bay tops its uprights)."""
+
+
 def _site_levels(image: BevImage, views: Sequence[_View], p: BevParams) -> tuple[float, ...]:
     if not views:
         return ()
     best = np.zeros(N_SLICES - 1)
-    for v in views:
-        # a level holds a deck over much of some bay, and that bay's frame all round
-        best = np.maximum(best, np.where(v.seen >= p.frame_seen, v.covered, 0.0))
     zk = image.z0 + (np.arange(N_SLICES - 1) + 1.0) * image.slice_height
+    for v in views:
+        # a level holds a deck over much of some bay, and that bay's frame all round, with
+        # the bay's uprights (its guard rails) rising above it: a sheeting's roof is no deck
+        framed = (v.seen >= p.frame_seen) & (v.top >= zk + _GUARD_ABOVE)
+        best = np.maximum(best, np.where(framed, v.covered, 0.0))
     on = (best >= p.level_present) & (zk > _ground(image) + 1.0)
     levels: list[float] = []
     for k in np.flatnonzero(on).tolist():
