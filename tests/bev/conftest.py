@@ -32,18 +32,20 @@ def sample_site(
     density: float = 500.0,
     noise: float = 0.01,
     margin: float = 2.0,
+    sheeted_bays: Sequence[str] = (),
     rng: int = 0,
 ) -> Sampled:
     """Points on the site's surfaces within ``margin`` of the scaffold, ``density`` a square
     metre, with Gaussian noise of ``noise`` metres; ``drop_stair`` removes the stair flights
-    (the access missing) from the truth before the site is built."""
+    (the access missing) from the truth before the site is built; ``sheeted_bays`` are wrapped
+    in sheeting (its panels sampled like any surface)."""
     gen = np.random.default_rng(rng)
     model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen)
     for d in defects:
         model = inject_defect(model, d, rng=gen)
     if drop_stair:
         model = model.with_components(c for c in model if c.kind.value != "stair")
-    site = build_site(model, clutter=True, people=True, rng=gen)
+    site = build_site(model, clutter=True, people=True, rng=gen, sheeted_bays=sheeted_bays)
     mesh = trimesh.Trimesh(site.mesh.vertices, site.mesh.faces, process=False)
     corners = np.vstack([b.corners for b in model.bays])
     lo, hi = corners[:, :2].min(0) - margin, corners[:, :2].max(0) + margin

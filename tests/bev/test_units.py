@@ -108,6 +108,35 @@ def test_a_cut_map_leaves_the_cut_unit_not_observed_never_safe(sampler):
     assert all(by_bay[b.id].status is UnitStatus.SAFE for b in bays[:-1])
 
 
+def test_a_map_cut_inside_a_bay_gives_that_bay_a_unit_found_on_the_image(sampler):
+    s = sampler(n_bays=3, n_lifts=2, stair=False, rng=14)
+    bays = sorted(s.truth.bays, key=lambda b: b.centre[0])
+    cut_at = bays[-1].centre[0] + 0.6  # the last bay's far uprights are not mapped
+    img = render_bev(s.xyz[s.xyz[:, 0] < cut_at])
+    units = judge_units(img, detect_units(img))
+    matched = _match(units, bays)
+    assert set(matched) == {b.id for b in bays}
+    assert len(units) == len(bays)
+    assert matched[bays[-1].id].status is UnitStatus.NOT_OBSERVED
+    assert matched[bays[-1].id].n_corners_seen == 2
+    assert all(matched[b.id].status is UnitStatus.SAFE for b in bays[:-1])
+
+
+def test_a_sheeted_bay_and_its_neighbours_are_units_found_on_the_image(sampler):
+    # the sheets in the planes of the sheeted bay's columns hide its uprights' blobs
+    s = sampler(n_bays=4, n_lifts=2, stair=False, sheeted_bays=("B2",), rng=15)
+    img = render_bev(s.xyz)
+    ups = find_uprights(img)
+    xs = sorted({round(float(x), 2) for b in s.truth.bays for x in b.corners[:, 0]})
+    assert len(ups) < 2 * len(xs)  # some uprights are not seen as poles
+    units = judge_units(img, detect_units(img))
+    matched = _match(units, s.truth.bays)
+    assert set(matched) == {b.id for b in s.truth.bays}
+    assert len(units) == len(s.truth.bays)
+    for bay in ("B1", "B3", "B4"):
+        assert matched[bay].status is UnitStatus.SAFE
+
+
 def test_a_lift_the_map_does_not_show_is_not_observed(sampler):
     # nothing of the first bay above 3 m was mapped (sheeting, a blind spot)
     s = sampler(n_bays=2, n_lifts=2, stair=False, rng=11)
