@@ -7,7 +7,9 @@ access missing), built with clutter and people, scanned (SLAM walk or TLS statio
 simulator's scanners), placed at a yaw, and on *partial* sites cut short across a bay (the map
 so far) or with a bay sheeted. The cloud, without the simulator's fields, goes to the live path
 (:func:`scaffscan.bev.detect_units` on :func:`render_bev`, then :func:`judge_units`): units found
-on the image alone, no inspection. Each truth bay's expected verdict: ``unsafe`` where a
+on the image alone, no inspection; then the same units through the learned stage
+(:func:`scaffscan.bev.classify_units`, the shipped CNN on each lift's crop, the geometric
+verdict kept as the safety check), scored apart ("+ CNN"). Each truth bay's expected verdict: ``unsafe`` where a
 platform was removed or (the stair bay) its stair; ``not_observed`` where the map cuts the bay
 or sheeting hides it; ``safe`` otherwise. A unit is matched to the truth bay whose centre lies
 within ``MATCH_DIST`` of its own.
@@ -26,7 +28,8 @@ scanners).
 **Speed.** ``live``: a map of 5 M points growing by 100 k points an update (the target's 100 k
 points a second at one update a second): the seconds of one update (fold the new points in,
 find and judge the units, draw and write bev.png and units.json), the mean and worst of the
-last updates. ``big``: :func:`render_bev` and the judging of a 10 M-point scan.
+last updates (geometric verdicts: the live path runs no CNN). ``big``: :func:`render_bev`, the
+judging and the learned stage of a 10 M-point scan.
 
 Writes ``benchmarks/results/bench_bev.json`` and ``.md`` (``--quick``: ``bench_bev_quick.*``,
 three sites and 2 M / 1 M points), prints one line per site and a summary line.
@@ -52,6 +55,7 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from _provenance import command_line, json_default, report_header, src_state
 from scaffscan.bev import (
     BevParams,
+    classify_units,
     detect_units,
     judge_units,
     render_bev,
@@ -449,9 +453,15 @@ def simulate_site(site: BevSite) -> tuple[np.ndarray, dict[str, Any]]:
     return t.apply(xyz), {"bays": bays, "n_bays_all": len(built.model.bays)}
 
 
-def judge_map(xyz: np.ndarray, params: BevParams) -> tuple[Any, list[dict[str, Any]]]:
+def judge_map(
+    xyz: np.ndarray, params: BevParams, *, classify: bool = False
+) -> tuple[Any, list[dict[str, Any]]]:
+    """The units of a map found and judged on the image (and, with ``classify``, through the
+    learned stage too) as ``units.json`` writes them."""
     img = render_bev(xyz, params=params)
     units = judge_units(img, detect_units(img, params=params), params=params)
+    if classify:
+        units = classify_units(img, units, params=params)
     return img, [u.to_dict() for u in units]
 
 
@@ -568,6 +578,8 @@ def speed_big(n: int, params: BevParams) -> dict[str, Any]:
     t1 = time.perf_counter()
     units = judge_units(img, detect_units(img, params=params), params=params)
     t2 = time.perf_counter()
+    units = classify_units(img, units, params=params)
+    t25 = time.perf_counter()
     with tempfile.TemporaryDirectory() as out:
         write_bev(BevResult(img, units, params), out)
     t3 = time.perf_counter()
@@ -575,7 +587,8 @@ def speed_big(n: int, params: BevParams) -> dict[str, Any]:
         "n_points": n,
         "render_s": t1 - t0,
         "units_s": t2 - t1,
-        "write_s": t3 - t2,
+        "classify_s": t25 - t2,
+        "write_s": t3 - t25,
         "total_s": t3 - t0,
         "n_units": len(units),
         "raster": list(img.grid.shape),
@@ -598,6 +611,7 @@ def main(argv: list[str] | None = None) -> int:
     if args.sites:
         sites = [BY_NAME[n] for n in args.sites.split(",")]
     scored: dict[str, list[dict[str, Any]]] = {"tuned": [], "held_out": []}
+    scored_cnn: dict[str, list[dict[str, Any]]] = {"tuned": [], "held_out": []}
     per_site = []
     for site in sites:
         t0 = time.perf_counter()
@@ -605,23 +619,38 @@ def main(argv: list[str] | None = None) -> int:
         t1 = time.perf_counter()
         _, units = judge_map(xyz, params)
         t2 = time.perf_counter()
+        _, units_cnn = judge_map(xyz, params, classify=True)
+        t3 = time.perf_counter()
         s = score_site(truth, units)
         s["n_bays_all"] = truth["n_bays_all"]
         scored[site.split].append(s)
+        c = score_site(truth, units_cnn)
+        c["n_bays_all"] = truth["n_bays_all"]
+        c["disagreements"] = sum(
+            u["classifier"] is not None and u["classifier"]["status"] != u["geometric_status"]
+            for u in units_cnn
+        )
+        scored_cnn[site.split].append(c)
         wrong = [f"{r['bay']}:{r['want']}->{r['got']}" for r in s["bays"] if r["want"] != r["got"]]
+        wrong_c = [
+            f"{r['bay']}:{r['want']}->{r['got']}" for r in c["bays"] if r["want"] != r["got"]
+        ]
         per_site.append(
             {
                 "site": asdict(site),
                 "n_points": len(xyz),
                 "simulate_s": t1 - t0,
                 "bev_s": t2 - t1,
+                "bev_cnn_s": t3 - t2,
                 **s,
+                "with_cnn": c,
             }
         )
         print(
             f"{site.name}: {len(xyz):,} points (simulated in {t1 - t0:.0f} s), "
             f"{len(s['bays'])} bays, bev {t2 - t1:.2f} s, "
-            f"wrong {wrong or 'none'}, extra {s['extra_units'] or 'none'}",
+            f"wrong {wrong or 'none'}, extra {s['extra_units'] or 'none'}; with the CNN "
+            f"wrong {wrong_c or 'none'}, {c['disagreements']} disagreements",
             flush=True,
         )
     results: dict[str, Any] = {
@@ -635,6 +664,10 @@ def main(argv: list[str] | None = None) -> int:
     for split, rows in scored.items():
         if rows:
             results[split] = tally(rows)
+            results[f"{split}_cnn"] = tally(scored_cnn[split])
+            results[f"{split}_cnn"]["disagreements"] = sum(
+                r["disagreements"] for r in scored_cnn[split]
+            )
     if not args.no_speed:
         n_live, n_big = (2_000_000, 1_000_000) if args.quick else (5_000_000, 10_000_000)
         results["live"] = speed_live(n_live, 100_000, params)
@@ -648,7 +681,7 @@ def main(argv: list[str] | None = None) -> int:
         _markdown(results, command_line("bench_bev.py", argv or sys.argv[1:]))
     )
     parts = []
-    for split in ("tuned", "held_out"):
+    for split in ("tuned", "held_out", "tuned_cnn", "held_out_cnn"):
         if split in results:
             r = results[split]
             parts.append(
@@ -673,41 +706,61 @@ def _markdown(results: dict[str, Any], command: str) -> str:
         "`benchmarks/bench_bev.py`); the study's test figures beside.",
         command=command,
     )
-    text += "| split | class | precision | recall | study precision | study recall |\n"
-    text += "| --- | --- | --- | --- | --- | --- |\n"
-    for split in ("tuned", "held_out"):
-        if split not in results:
-            continue
-        r = results[split]
-        for cls in ("safe", "unsafe", "all"):
-            text += (
-                f"| {split} | {cls} | {_fmt(r[cls]['precision'])} | {_fmt(r[cls]['recall'])} | "
-                f"{STUDY[cls]['precision']} | {STUDY[cls]['recall']} |\n"
-            )
     text += (
-        "\n| split | unsafe called safe | unseen called safe | unseen answered not_observed "
-        "| missed bays | extra units | towers found | run bays found |\n"
+        "Stages: *geometric*, units found on the image and judged from the occupancy alone; "
+        "*+ CNN*, the same units through the learned stage as well (`classify_units`: the "
+        "classifier can make a unit less safe, never safer).\n\n"
     )
-    text += "| --- | --- | --- | --- | --- | --- | --- | --- |\n"
+    text += "| split | stage | class | precision | recall | study precision | study recall |\n"
+    text += "| --- | --- | --- | --- | --- | --- | --- |\n"
+    stages = (("geometric", ""), ("+ CNN", "_cnn"))
     for split in ("tuned", "held_out"):
-        if split in results:
-            r = results[split]
+        for stage, suffix in stages:
+            if split + suffix not in results:
+                continue
+            r = results[split + suffix]
+            for cls in ("safe", "unsafe", "all"):
+                text += (
+                    f"| {split} | {stage} | {cls} | {_fmt(r[cls]['precision'])} | "
+                    f"{_fmt(r[cls]['recall'])} | {STUDY[cls]['precision']} | "
+                    f"{STUDY[cls]['recall']} |\n"
+                )
+    text += (
+        "\n| split | stage | unsafe called safe | unseen called safe | unseen answered "
+        "not_observed | missed bays | extra units | towers found | run bays found | "
+        "geometry/CNN disagreements |\n"
+    )
+    text += "| --- | --- | --- | --- | --- | --- | --- | --- | --- | --- |\n"
+    for split in ("tuned", "held_out"):
+        for stage, suffix in stages:
+            if split + suffix not in results:
+                continue
+            r = results[split + suffix]
             text += (
-                f"| {split} | {r['unsafe_as_safe']} | {r['unseen_as_safe']} | "
+                f"| {split} | {stage} | {r['unsafe_as_safe']} | {r['unseen_as_safe']} | "
                 f"{r['unseen_answered_not_observed']} of {r['unseen']} | {r['missed_bays']} | "
                 f"{r['extra_units']} | {r['found_towers'][0]} of {r['found_towers'][1]} | "
-                f"{r['found_in_runs'][0]} of {r['found_in_runs'][1]} |\n"
+                f"{r['found_in_runs'][0]} of {r['found_in_runs'][1]} | "
+                f"{r.get('disagreements', '-')} |\n"
             )
-    text += "\n## Sites\n\n| site | split | points | bev s | wrong | extra units |\n"
-    text += "| --- | --- | --- | --- | --- | --- |\n"
+    text += (
+        "\n## Sites\n\n| site | split | points | bev s | wrong | extra units | wrong + CNN "
+        "| disagreements |\n"
+    )
+    text += "| --- | --- | --- | --- | --- | --- | --- | --- |\n"
     for s in results["sites"]:
         wrong = ", ".join(
             f"{r['bay']} {r['want']} as {r['got']}" for r in s["bays"] if r["want"] != r["got"]
         )
+        c = s["with_cnn"]
+        wrong_c = ", ".join(
+            f"{r['bay']} {r['want']} as {r['got']}" for r in c["bays"] if r["want"] != r["got"]
+        )
         text += (
             f"| {s['site']['name']} | {s['site']['split']} | {s['n_points']:,} | "
             f"{s['bev_s']:.2f} | "
-            f"{wrong or 'none'} | {', '.join(s['extra_units']) or 'none'} |\n"
+            f"{wrong or 'none'} | {', '.join(s['extra_units']) or 'none'} | "
+            f"{wrong_c or 'none'} | {c['disagreements']} |\n"
         )
     if "live" in results:
         lv, bg = results["live"], results["big"]
@@ -718,7 +771,8 @@ def _markdown(results: dict[str, Any], command: str) -> str:
             f"bev.png is encoded on a background thread meanwhile (waited on for "
             f"{lv['png_wait_s']:.3f} s after each update here)\n"
             f"- big: {bg['n_points']:,} points: render {bg['render_s']:.2f} s, units "
-            f"{bg['units_s']:.2f} s, write {bg['write_s']:.2f} s, total {bg['total_s']:.2f} s "
+            f"{bg['units_s']:.2f} s, CNN {bg.get('classify_s', 0.0):.2f} s, write "
+            f"{bg['write_s']:.2f} s, total {bg['total_s']:.2f} s "
             "(target 10 s)\n"
         )
     return text

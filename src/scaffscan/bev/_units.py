@@ -101,6 +101,11 @@ class Unit:
     lifts: tuple[LiftState, ...] = ()
     inspection_status: str | None = None
     inspection_findings: tuple[str, ...] = ()
+    geometric_status: UnitStatus | None = None
+    """The geometric judgement's verdict where the classifier ran (``status`` is then the
+    combined one, see :func:`scaffscan.bev.classify_units`)."""
+    classifier: Any = None
+    """The classifier's :class:`~scaffscan.bev.ClassifierVerdict`, where it ran."""
     extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
@@ -133,6 +138,10 @@ class Unit:
             "inspection_status": self.inspection_status,
             "inspection_findings": list(self.inspection_findings),
             "source": self.source,
+            "geometric_status": None
+            if self.geometric_status is None
+            else self.geometric_status.value,
+            "classifier": None if self.classifier is None else self.classifier.to_dict(),
             "corners": np.round(corners, 3).tolist(),
             "lifts": [
                 {

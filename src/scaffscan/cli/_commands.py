@@ -566,6 +566,7 @@ def _cmd_bev(args: argparse.Namespace) -> int:
             units=args.units,
             rules=args.rules,
             rng=args.seed,
+            classify=not args.no_classifier,
             progress=tick,
         )
     if args.json:
@@ -586,6 +587,11 @@ def _cmd_bev(args: argparse.Namespace) -> int:
         con.print(
             f"  [yellow]disagreement[/yellow] {d['unit']}: bev {d['bev']}, "
             f"inspection {d['inspection']} ({', '.join(d['inspection_findings']) or 'no finding'})"
+        )
+    for d in res.classifier_disagreements:
+        con.print(
+            f"  [yellow]disagreement[/yellow] {d['unit']}: geometry {d['geometric']}, "
+            f"classifier {d['classifier']} (p {d['classifier_score']:.2f}), unit {d['status']}"
         )
     for note in res.notes:
         con.print(f"  note: {note}")
@@ -669,6 +675,35 @@ def _cmd_train_segmenter(args: argparse.Namespace) -> int:
     _out().print(
         f"trained the classical segmenter on {args.scenes} simulated scans (seeds {args.seed}.."
         f"{args.seed + args.scenes - 1}, {seg.n_train_voxels_:,} voxels); wrote {path}"
+    )
+    return 0
+
+
+def _cmd_train_bev(args: argparse.Namespace) -> int:
+    lines: list[str] = []
+    with _progress("simulating units and training the bird's-eye classifier") as tick:
+
+        def say(line: str) -> None:
+            lines.append(line)
+            tick(min(0.95, len(lines) / (args.sites + args.epochs + 2)))
+
+        res = pipeline.train_bev(
+            args.out,
+            seed=args.seed,
+            n_sites=args.sites,
+            epochs=args.epochs,
+            max_steps=args.steps,
+            scanned=not args.surface_only,
+            progress=say,
+        )
+    con = _out()
+    for line in lines[-3:]:
+        con.print(f"  {line}")
+    acc = "-" if res.validate_accuracy is None else f"{res.validate_accuracy:.3f}"
+    con.print(
+        f"trained the unit classifier on {res.n_train:,} lifts of {res.n_sites} simulated sites "
+        f"(seed {res.seed}, {res.steps} steps, held-back accuracy {acc}); wrote {res.out} "
+        f"({res.model_bytes:,} bytes)"
     )
     return 0
 

@@ -20,6 +20,7 @@ from scaffscan.cli._commands import (
     _cmd_rules,
     _cmd_segment,
     _cmd_synth,
+    _cmd_train_bev,
     _cmd_train_segmenter,
     _cmd_watch,
 )
@@ -50,6 +51,7 @@ def _parser() -> argparse.ArgumentParser:
     _add_patrol(sub)
     _add_segment(sub)
     _add_train_segmenter(sub)
+    _add_train_bev(sub)
     return p
 
 
@@ -373,7 +375,9 @@ def _add_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "plan, all its lifts): unsafe where a lift lacks both a deck and a stair, not_observed "
         "where the map does not show enough, safe otherwise. Units are the as-built bays of "
         "the geometric inspection (whose verdict each unit also carries), or found on the "
-        "image where it finds none. Writes OUT/units.json and OUT/bev.png.",
+        "image where it finds none. A small CNN then classifies each unit's lifts from their "
+        "bird's-eye crops; it can make a unit less safe, never safer, and where its verdict "
+        "and the geometric one differ the unit is listed. Writes OUT/units.json and OUT/bev.png.",
     )
     p.add_argument("scan", help="the scan or map (LAS/LAZ, PLY, PCD, E57, XYZ)")
     p.add_argument("--out", required=True, help="output folder")
@@ -383,6 +387,11 @@ def _add_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
         "--no-inspect",
         action="store_true",
         help="skip the geometric inspection: find units on the image (the map's z must be up)",
+    )
+    p.add_argument(
+        "--no-classifier",
+        action="store_true",
+        help="skip the learned stage (the CNN on each unit's crop): geometric verdicts only",
     )
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--json", action="store_true", help="print units.json instead of a summary")
@@ -461,6 +470,30 @@ def _add_segment(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
     p.add_argument("--weights", help="a segmenter file from train-segmenter (default: shipped)")
     p.add_argument("--json", action="store_true", help="print one JSON object")
     p.set_defaults(func=_cmd_segment)
+
+
+def _add_train_bev(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:
+    """The ``train-bev`` subcommand and its arguments."""
+    p = sub.add_parser(
+        "train-bev",
+        help="train the bird's-eye unit classifier on simulated units (reproduces the shipped one)",
+        description="Simulate sites (towers to 6-bay runs, missing platforms and stairs, other "
+        "defects, sheeting, clutter, people, surface samples, SLAM and TLS maps, partial maps) "
+        "from SEED, train the small CNN that classifies each lift of a unit from its "
+        "bird's-eye crop, and write it as ONNX. Needs the train extra (torch). --seed 0 with "
+        "the defaults gives the shipped network.",
+    )
+    p.add_argument("--seed", type=int, default=0, help="every random draw (default: 0)")
+    p.add_argument("--sites", type=int, default=60, help="simulated sites (default: 60)")
+    p.add_argument("--epochs", type=int, default=30, help="passes over the crops (default: 30)")
+    p.add_argument("--steps", type=int, help="stop after this many optimiser steps")
+    p.add_argument(
+        "--surface-only",
+        action="store_true",
+        help="map the sites by surface sampling only (no ray-cast scanner: faster)",
+    )
+    p.add_argument("--out", required=True, help="the ONNX file to write")
+    p.set_defaults(func=_cmd_train_bev)
 
 
 def _add_train_segmenter(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -14,6 +14,7 @@ from scaffscan.pipeline._bev import (
     WatchUpdate,
     bev,
     bev_file,
+    train_bev,
     watch,
     write_bev,
 )
@@ -119,6 +120,7 @@ __all__ = [
     "stations_line",
     "stations_path_for",
     "synth",
+    "train_bev",
     "train_segmenter",
     "training_scene",
     "trajectory_path_for",

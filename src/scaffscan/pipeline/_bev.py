@@ -18,14 +18,19 @@ from scaffscan.bev import (
     BevAccumulator,
     BevImage,
     BevParams,
+    TrainResult,
     Unit,
+    UnitClassifier,
     UnitStatus,
+    classifier_disagreements,
+    classify_units,
     detect_units,
     draw_bev,
     is_bag,
     judge_units,
     latest_snapshot,
     read_bag_clouds,
+    train_unit_classifier,
     units_from_bays,
     write_atomic,
     write_png,
@@ -47,6 +52,7 @@ __all__ = [
     "WatchUpdate",
     "bev",
     "bev_file",
+    "train_bev",
     "watch",
     "write_bev",
 ]
@@ -62,7 +68,8 @@ class BevResult:
     ``image`` is in the raster frame (the levelled frame where the inspection ran, else the
     input's); ``image.grid.to_input`` takes it to the input frame, in which ``to_dict`` writes
     the units' ``x`` and ``y``. ``disagreements`` lists the units whose bird's-eye verdict and
-    inspection verdict are both decided and differ.
+    inspection verdict are both decided and differ; ``classifier_disagreements`` those whose
+    geometric and classifier verdicts differ (where the classifier ran).
     """
 
     image: BevImage
@@ -72,6 +79,8 @@ class BevResult:
     disagreements: tuple[dict[str, Any], ...] = ()
     notes: tuple[str, ...] = ()
     extra: dict[str, Any] = field(default_factory=dict)
+    classified: bool = False
+    classifier_disagreements: tuple[dict[str, Any], ...] = ()
 
     def summary(self) -> dict[str, int]:
         return {s.value: sum(1 for u in self.units if u.status is s) for s in UnitStatus}
@@ -87,7 +96,9 @@ class BevResult:
             "units": self.units_dicts(),
             "summary": self.summary(),
             "disagreements": list(self.disagreements),
+            "classifier_disagreements": list(self.classifier_disagreements),
             "inspected": self.inspected,
+            "classified": self.classified,
             "n_points": self.image.n_points,
             "grid": {
                 "x0": g.x0,
@@ -157,6 +168,8 @@ def bev(
     params: BevParams | None = None,
     input: InputInfo | None = None,
     rng: RngLike = 0,
+    classify: bool = True,
+    classifier: UnitClassifier | None = None,
     progress: Progress | None = None,
 ) -> BevResult:
     """The bird's-eye view of a scan and its units, judged safe, unsafe or not observed.
@@ -174,6 +187,11 @@ def bev(
     rules : str or None
         The inspection's rule pack.
     params : BevParams, optional
+    classify : bool
+        Run the learned stage on the judged units (:func:`scaffscan.bev.classify_units`:
+        the classifier can make a unit less safe, never safer).
+    classifier : UnitClassifier, optional
+        Default: the shipped network.
 
     Returns
     -------
@@ -204,13 +222,26 @@ def bev(
             notes.append("the inspection found no bay: units were found on the bird's-eye image")
         found = detect_units(image, params=p)
     judged = judge_units(image, found, params=p)
+    between: tuple[dict[str, Any], ...] = ()
+    if classify:
+        judged = classify_units(image, judged, classifier=classifier, params=p)
+        between = classifier_disagreements(judged)
     disagreements: tuple[dict[str, Any], ...] = ()
     if report is not None:
         judged, disagreements = _with_inspection(judged, report)
     if not judged:
         notes.append("no scaffold unit found in the map")
     tick(1.0)
-    return BevResult(image, judged, p, report is not None, disagreements, tuple(notes))
+    return BevResult(
+        image,
+        judged,
+        p,
+        report is not None,
+        disagreements,
+        tuple(notes),
+        classified=classify,
+        classifier_disagreements=between,
+    )
 
 
 def write_bev(result: BevResult, out_dir: str | os.PathLike[str]) -> tuple[Path, Path]:
@@ -234,6 +265,7 @@ def bev_file(
     rules: str | None = DEFAULT_PACK,
     params: BevParams | None = None,
     rng: RngLike = 0,
+    classify: bool = True,
     progress: Progress | None = None,
 ) -> tuple[BevResult, Path, Path]:
     """Read a scan, judge its units (see :func:`bev`) and write ``out_dir/units.json`` and
@@ -254,6 +286,7 @@ def bev_file(
         params=params,
         input=info,
         rng=rng,
+        classify=classify,
         progress=progress,
     )
     js, png = write_bev(res, out)
@@ -522,3 +555,27 @@ def _watch_folder(
     finally:
         live.close()
     return n_updates
+
+
+def train_bev(
+    out: str | os.PathLike[str],
+    *,
+    seed: int = 0,
+    n_sites: int = 60,
+    epochs: int = 30,
+    max_steps: int | None = None,
+    scanned: bool = True,
+    progress: Callable[[str], None] | None = None,
+) -> TrainResult:
+    """Train the bird's-eye unit classifier on simulated units and write it to ``out`` as ONNX
+    (:func:`scaffscan.bev.train_unit_classifier`; ``scaffscan train-bev``). The defaults with
+    ``seed=0`` give the shipped network."""
+    return train_unit_classifier(
+        out,
+        seed=seed,
+        n_sites=n_sites,
+        epochs=epochs,
+        max_steps=max_steps,
+        scanned=scanned,
+        progress=progress,
+    )
