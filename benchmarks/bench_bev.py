@@ -9,10 +9,10 @@ so far) or with a bay sheeted. The cloud, without the simulator's fields, goes t
 (:func:`scaffscan.bev.detect_units` on :func:`render_bev`, then :func:`judge_units`): units found
 on the image alone, no inspection; then the same units through the learned stage
 (:func:`scaffscan.bev.classify_units`, the shipped CNN on each lift's crop, the geometric
-verdict kept as the safety check), scored apart ("+ CNN"). Each truth bay's expected verdict: ``unsafe`` where a
-platform was removed or (the stair bay) its stair; ``not_observed`` where the map cuts the bay
-or sheeting hides it; ``safe`` otherwise. A unit is matched to the truth bay whose centre lies
-within ``MATCH_DIST`` of its own.
+verdict kept as the safety check), scored apart ("+ CNN"). Each truth bay's expected verdict:
+``unsafe`` where a platform was removed or (the stair bay) its stair; ``not_observed`` where the
+map cuts the bay or sheeting hides it; ``safe`` otherwise. A unit is matched to the truth bay
+whose centre lies within ``MATCH_DIST`` of its own.
 
 Per class (safe, unsafe): precision over the units predicted in that class (unmatched units
 count as wrong), recall over the truth bays of that class (a missed bay or a ``not_observed``

@@ -49,7 +49,8 @@ def test_crops_have_the_stated_shape_and_see_the_deck(two_bays_missing_platform)
     crops = lift_crops(img, bay.corners[:, :2], lifts)
     assert crops.shape == (len(lifts), N_CHANNELS, *CROP_SHAPE)
     assert crops.dtype == np.float32
-    assert 0.0 <= crops.min() and crops.max() <= 1.0
+    assert crops.min() >= 0.0
+    assert crops.max() <= 1.0
     inner = crops[:, 0, 6:-6, 8:-8].mean(axis=(1, 2))  # the deck window inside the bay
     for lf, share in zip(bay.lifts, inner, strict=True):
         assert (share > 0.8) if lf.platform is not None else (share < 0.4)
@@ -142,7 +143,7 @@ def test_unjudged_units_are_refused(two_bays_missing_platform):
 def test_a_file_that_is_no_network_is_refused_in_one_line(tmp_path):
     bad = tmp_path / "net.onnx"
     bad.write_bytes(b"not a network")
-    with pytest.raises(InvalidInputError, match="net.onnx: not an ONNX network") as e:
+    with pytest.raises(InvalidInputError, match=r"net\.onnx: not an ONNX network") as e:
         UnitClassifier(bad)
     assert "train-bev" in str(e.value)
 
