@@ -25,7 +25,7 @@ from scaffscan.bev import (
 )
 from scaffscan.errors import InvalidInputError
 
-SHIPPED_ACCURACY = 0.85
+SHIPPED_ACCURACY = 0.9
 """The shipped network's accuracy on lifts of sites simulated from seeds it was not trained on
 (surface samples, every class): stated in docs/bev.md."""
 
@@ -59,7 +59,7 @@ def test_crops_have_the_stated_shape_and_see_the_deck(two_bays_missing_platform)
 
 @pytest.mark.slow
 def test_the_shipped_network_classifies_seeded_lifts_within_its_stated_accuracy():
-    x, y, _ = simulated_lift_crops(n_sites=6, rng=20261222, scanned=False, copies=1)
+    x, y, _ = simulated_lift_crops(n_sites=16, rng=20261222, scanned=False, copies=1)
     assert len(set(y.tolist())) >= 3  # decks, stairs or missing, unseen among them
     pred = default_classifier().predict(x).argmax(axis=1)
     assert float((pred == y).mean()) >= SHIPPED_ACCURACY

@@ -102,6 +102,41 @@ def test_bev_bad_input_is_one_line_and_writes_nothing(run_cli, error_line, capsy
     assert not out.exists()
 
 
+def test_bev_units_carry_both_stages_and_no_classifier_leaves_the_geometric_ones(
+    run_cli, sampled_scan, tmp_path
+):
+    path, _, truth = sampled_scan
+    code, text = run_cli(["bev", str(path), "--out", str(tmp_path / "a"), "--no-inspect"])
+    assert code == 0, text
+    doc = json.loads((tmp_path / "a" / "units.json").read_text())
+    assert doc["classified"] is True
+    assert isinstance(doc["classifier_disagreements"], list)
+    for u in doc["units"]:
+        assert u["geometric_status"] in {"safe", "unsafe", "not_observed"}
+        assert u["classifier"]["status"] in {"safe", "unsafe", "not_observed"}
+        assert len(u["classifier"]["lifts"]) == len(u["lifts"])
+        if u["geometric_status"] != "safe":  # never made safer
+            assert u["status"] != "safe"
+    code, text = run_cli(
+        ["bev", str(path), "--out", str(tmp_path / "b"), "--no-inspect", "--no-classifier"]
+    )
+    assert code == 0, text
+    geo = json.loads((tmp_path / "b" / "units.json").read_text())
+    assert geo["classified"] is False
+    assert all(u["classifier"] is None for u in geo["units"])
+    assert [u["status"] for u in geo["units"]] == [u["geometric_status"] for u in doc["units"]]
+
+
+def test_train_bev_refuses_an_output_that_is_not_onnx_in_one_line(
+    run_cli, error_line, capsys, tmp_path
+):
+    pytest.importorskip("torch")  # the train extra
+    code, _ = run_cli(["train-bev", "--out", str(tmp_path / "net.pt"), "--sites", "1"])
+    assert code == 2
+    assert "net.pt" in error_line(capsys)
+    assert not list(tmp_path.iterdir())
+
+
 def _feed(folder: Path, xyz: np.ndarray, steps: int, pause: float) -> None:
     """A mapper: snapshots of a growing map written under a dot name, then renamed; one
     half-written snapshot left under a plain name first."""

@@ -15,8 +15,9 @@ unit less safe, never safer:
 - geometric ``safe`` stays ``safe`` only where the classifier also says ``safe``; where it says
   ``unsafe`` the unit becomes ``not_observed`` (the two disagree: look at it);
 - geometric ``not_observed`` becomes ``unsafe`` where the classifier finds a lift missing with
-  probability ``confident_p`` or more and the geometric judgement saw no deck there (the study's
-  blind spot: an unsafe unit with few points), else stays ``not_observed``.
+  probability ``confident_p`` or more, the geometric judgement saw no deck there, the map shows
+  the ground or a lower deck through the place (``SEEN_THROUGH``) and all four corners of the
+  unit (the study's blind spot: an unsafe unit with few points), else stays ``not_observed``.
 
 Every unit whose two verdicts differ is listed as a disagreement.
 """
@@ -33,7 +34,7 @@ from typing import Any
 import numpy as np
 import numpy.typing as npt
 
-from scaffscan.bev._crops import CROP_SHAPE, N_CHANNELS, lift_crops
+from scaffscan.bev._crops import CROP_MARGIN, CROP_SHAPE, N_CHANNELS, lift_crops
 from scaffscan.bev._params import BevParams
 from scaffscan.bev._raster import BevImage
 from scaffscan.bev._units import Unit, UnitStatus, _closed, _ground
@@ -167,7 +168,27 @@ def default_classifier() -> UnitClassifier:
     return _DEFAULT
 
 
-def _combine(unit: Unit, cv: ClassifierVerdict, clf: UnitClassifier) -> Unit:
+SEEN_THROUGH = 0.5
+"""The classifier may call a lift missing that the geometric check left undecided only where
+this share of the bay's interior shows points half a metre or more below the lift (the ground or
+a lower deck seen through the empty place): inside a sheeted bay the map shows nothing below."""
+
+
+def _seen_through(crops: npt.NDArray[np.float32]) -> npt.NDArray[np.float64]:
+    """For each lift's crop, the share of the bay's interior whose lowest point lies 0.5 m or
+    more below the lift (channel 5 under 0.375, see :func:`lift_crops`)."""
+    rows, cols = CROP_SHAPE
+    r = round(CROP_MARGIN / (0.73 + 2 * CROP_MARGIN) * rows)
+    c = round(CROP_MARGIN / (2.07 + 2 * CROP_MARGIN) * cols)
+    inner = crops[:, :, r : rows - r, c : cols - c]
+    low = (inner[:, 3] > 0) & (inner[:, 5] < 0.375)
+    out: npt.NDArray[np.float64] = low.mean(axis=(1, 2)).astype(np.float64)
+    return out
+
+
+def _combine(
+    unit: Unit, cv: ClassifierVerdict, clf: UnitClassifier, through: npt.NDArray[np.float64]
+) -> Unit:
     geo = unit.status
     out = replace(unit, geometric_status=geo, classifier=cv)
     if geo is UnitStatus.SAFE and cv.status is UnitStatus.UNSAFE:
@@ -182,8 +203,8 @@ def _combine(unit: Unit, cv: ClassifierVerdict, clf: UnitClassifier) -> Unit:
         # the lifts where the geometric check saw neither a deck nor a stair
         open_lifts = [
             (lf[LIFT_CLASSES.index("missing")], geo_lift.z)
-            for lf, geo_lift in zip(cv.lifts, unit.lifts, strict=True)
-            if geo_lift.state not in ("deck", "stair")
+            for lf, geo_lift, seen in zip(cv.lifts, unit.lifts, through, strict=True)
+            if geo_lift.state not in ("deck", "stair") and seen >= SEEN_THROUGH
         ]
         if open_lifts and unit.n_corners_seen == 4:
             p_miss, z = max(open_lifts)
@@ -236,9 +257,11 @@ def classify_units(
         crops.append(c)
     if not crops:
         return ()
-    probs = clf.predict(np.concatenate(crops))
+    x = np.concatenate(crops)
+    probs = clf.predict(x)
+    through = _seen_through(x)
     return tuple(
-        _combine(u, clf.verdict(probs[a : a + n]), clf)
+        _combine(u, clf.verdict(probs[a : a + n]), clf, through[a : a + n])
         for u, (a, n) in zip(units, spans, strict=True)
     )
 
