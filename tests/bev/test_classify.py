@@ -159,7 +159,7 @@ def test_a_few_training_steps_write_a_network_that_loads(tmp_path):
     from scaffscan.bev import train_unit_classifier
 
     res = train_unit_classifier(
-        tmp_path / "net.onnx", seed=3, n_sites=2, epochs=1, max_steps=3, scanned=False
+        tmp_path / "net.onnx", seed=3, n_sites=2, epochs=5, max_steps=3, scanned=False
     )
     assert res.steps == 3
     assert res.n_train > 0
