@@ -285,8 +285,12 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     the directions between near uprights, its lines from clustering the uprights across and
     along it; a unit is a cell of the grid between lines ``bay_min`` to ``bay_max`` apart with
     at least three of its four corner uprights seen (one corner unseen leaves it
-    ``not_observed``). One straight or rectangular grid a site: an L-shaped run at another
-    angle is not split out.
+    ``not_observed``). Columns whose uprights the map does not show as poles are inferred along
+    the run (:func:`_inferred_columns`: a gap a whole number of bays long whose rows hold
+    points, a run's end where the map goes on), and the cells beside them are units whatever
+    their corners; a corner counts as seen where its pixel column stands an upright's height
+    (an upright inside sheeting). One straight or rectangular grid a site: an L-shaped run at
+    another angle is not split out.
     """
     p = params or BevParams()
     ups = find_uprights(image, params=p)
