@@ -342,20 +342,19 @@ def detect_units(image: BevImage, *, params: BevParams | None = None) -> tuple[U
     cols = [float(uv[on_rows[g], 0].mean()) for g in _clusters(uv[on_rows, 0], tol) if len(g) >= 2]
     near = p.bay_min / 2
     frame = _Frame(image, rot, p)
-    tall = _tall_columns(image, p)
     # bays hidden in part are inferred along the run: the grid's axis of the longer bay sides
     # (a bay is longer than it is wide)
     inferred_rows, inferred = [False] * len(rows), [False] * len(cols)
     if _usual_gap(rows, p) > _usual_gap(cols, p):
         across = _Frame(image, rot, p, swap=True)
-        rows, inferred_rows = _inferred_columns(rows, cols, across, tall, p)
+        rows, inferred_rows = _inferred_columns(rows, cols, across, p)
     else:
-        cols, inferred = _inferred_columns(cols, rows, frame, tall, p)
+        cols, inferred = _inferred_columns(cols, rows, frame, p)
 
     def seen(u: float, v: float) -> bool:
         if (np.hypot(uv[:, 0] - u, uv[:, 1] - v) < near).any():
             return True
-        return frame.tall_at(tall, u, v)
+        return frame.tall_at(u, v)
 
     units: list[Unit] = []
     for j in range(len(rows) - 1):
@@ -415,7 +414,6 @@ def _goes_on(
 
 def _next_column(
     frame: _Frame,
-    tall: npt.NDArray[np.bool_],
     rows: Sequence[float],
     end: float,
     sign: float,
@@ -426,7 +424,7 @@ def _next_column(
     middle of the first run of steps (``bay_min`` to ``bay_max`` on) where every row's node
     stands tall (an upright in sheeting), else the run's common bay length."""
     steps = np.arange(p.bay_min, p.bay_max + 1e-9, frame.image.grid.resolution)
-    hit = np.array([all(frame.tall_at(tall, end + sign * d, v) for v in rows) for d in steps])
+    hit = np.array([all(frame.tall_at(end + sign * d, v) for v in rows) for d in steps])
     if not hit.any():
         return bay
     i = int(np.argmax(hit))
@@ -443,8 +441,9 @@ class _Frame:
     ) -> None:
         self.image, self.rot, self.swap = image, rot, swap
         reach = image.z0 + N_SLICES * image.slice_height
-        hit = image.occupied(_ground(image) + 0.3, reach).astype(np.uint8)
-        self.hit = cv2.dilate(hit, np.ones((3, 3), np.uint8)) if hit.size else hit
+        # read at the pixels asked for only (a live raster is large; few lines are read)
+        self.word = _band(image, _ground(image) + 0.3, reach)
+        self.need = int(np.ceil(p.upright_min_height / image.slice_height))
         self.step = image.grid.resolution / 2
 
     def _pixels(self, uv: FloatArray) -> tuple[npt.NDArray[np.intp], npt.NDArray[np.intp], Any]:
@@ -457,22 +456,31 @@ class _Frame:
 
     def along(self, v: float, u0: float, u1: float) -> npt.NDArray[np.bool_]:
         """Whether each step of ``step`` metres from ``u0`` to ``u1`` on the line ``v``
-        holds points (off-raster steps hold none)."""
+        holds points above the ground within a pixel (off-raster steps hold none)."""
         n = max(int(abs(u1 - u0) / self.step), 1)
         u = u0 + (np.arange(n) + 0.5) * (u1 - u0) / n
         r, c, ok = self._pixels(np.column_stack([u, np.full(n, v)]))
+        rows, cols = self.image.grid.shape
         out = np.zeros(n, bool)
-        out[ok] = self.hit[r[ok], c[ok]] != 0
+        if rows == 0 or cols == 0:
+            return out
+        occ = self.image.occupancy
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                rr, cc = np.clip(r + dr, 0, rows - 1), np.clip(c + dc, 0, cols - 1)
+                out |= ok & ((occ[rr, cc] & self.word) != 0)
         return out
 
-    def tall_at(self, tall: npt.NDArray[np.bool_], u: float, v: float) -> bool:
+    def tall_at(self, u: float, v: float) -> bool:
         """Whether a pixel within two of the node ``(u, v)`` holds points up an upright's
-        height (an upright inside sheeting or against clutter, whose blob is not a pole's)."""
+        height above the ground (an upright inside sheeting or against clutter, whose blob is
+        not a pole's)."""
         r, c, ok = self._pixels(np.array([[u, v]]))
-        if not ok[0] or tall.size == 0:
+        if not ok[0]:
             return False
         rr, cc = int(r[0]), int(c[0])
-        return bool(tall[max(rr - 2, 0) : rr + 3, max(cc - 2, 0) : cc + 3].any())
+        patch = self.image.occupancy[max(rr - 2, 0) : rr + 3, max(cc - 2, 0) : cc + 3]
+        return bool((np.bitwise_count(patch & self.word) >= self.need).any())
 
 
 def _usual_gap(lines: Sequence[float], p: BevParams) -> float:
@@ -482,20 +490,10 @@ def _usual_gap(lines: Sequence[float], p: BevParams) -> float:
     return float(np.median(usual)) if len(usual) else 0.0
 
 
-def _tall_columns(image: BevImage, p: BevParams) -> npt.NDArray[np.bool_]:
-    """Pixels whose points fill ``upright_min_height`` of slices above the ground."""
-    reach = image.z0 + N_SLICES * image.slice_height
-    tall: npt.NDArray[np.bool_] = image.filled(_ground(image) + 0.3, reach) >= int(
-        np.ceil(p.upright_min_height / image.slice_height)
-    )
-    return tall
-
-
 def _inferred_columns(
     cols: list[float],
     rows: Sequence[float],
     frame: _Frame,
-    tall: npt.NDArray[np.bool_],
     p: BevParams,
 ) -> tuple[list[float], list[bool]]:
     """The grid's columns with those the map implies but shows no upright of: in a gap of
@@ -521,7 +519,7 @@ def _inferred_columns(
             end = out[0][0] if sign < 0 else out[-1][0]
             if not _goes_on(frame, rows, end, sign, bay, p):
                 break
-            at = end + sign * _next_column(frame, tall, rows, end, sign, bay, p)
+            at = end + sign * _next_column(frame, rows, end, sign, bay, p)
             if sign < 0:
                 out.insert(0, (at, True))
             else:
