@@ -105,7 +105,7 @@ def test_bev_bad_input_is_one_line_and_writes_nothing(run_cli, error_line, capsy
 def test_bev_units_carry_both_stages_and_no_classifier_leaves_the_geometric_ones(
     run_cli, sampled_scan, tmp_path
 ):
-    path, _, truth = sampled_scan
+    path, _, _ = sampled_scan
     code, text = run_cli(["bev", str(path), "--out", str(tmp_path / "a"), "--no-inspect"])
     assert code == 0, text
     doc = json.loads((tmp_path / "a" / "units.json").read_text())
@@ -135,6 +135,20 @@ def test_train_bev_refuses_an_output_that_is_not_onnx_in_one_line(
     assert code == 2
     assert "net.pt" in error_line(capsys)
     assert not list(tmp_path.iterdir())
+
+
+@pytest.mark.slow
+def test_train_bev_writes_a_network_bev_can_load(run_cli, tmp_path):
+    pytest.importorskip("torch")  # the train extra
+    from scaffscan.bev import CROP_SHAPE, LIFT_CLASSES, N_CHANNELS, UnitClassifier
+
+    out = tmp_path / "net.onnx"
+    args = ["--sites", "2", "--epochs", "2", "--steps", "2", "--surface-only", "--seed", "5"]
+    code, text = run_cli(["train-bev", *args, "--out", str(out)])
+    assert code == 0, text
+    assert "wrote" in text
+    probs = UnitClassifier(out).predict(np.zeros((3, N_CHANNELS, *CROP_SHAPE), np.float32))
+    assert probs.shape == (3, len(LIFT_CLASSES))
 
 
 def _feed(folder: Path, xyz: np.ndarray, steps: int, pause: float) -> None:
