@@ -19,6 +19,7 @@ from scaffscan.bev._classify import (
 )
 from scaffscan.bev._crops import CROP_SHAPE, N_CHANNELS, lift_crops
 from scaffscan.bev._draw import STATUS_COLOURS, draw_bev, write_atomic, write_png
+from scaffscan.bev._find_units import detect_units, find_uprights
 from scaffscan.bev._grid import BevGrid
 from scaffscan.bev._params import BevParams
 from scaffscan.bev._patrol import (
@@ -45,8 +46,6 @@ from scaffscan.bev._units import (
     LiftState,
     Unit,
     UnitStatus,
-    detect_units,
-    find_uprights,
     judge_units,
     site_levels,
     units_from_bays,
