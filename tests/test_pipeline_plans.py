@@ -69,6 +69,22 @@ def test_straight_run_has_no_such_note():
     assert not [n for n in report.extra["notes"] if "no bay was modelled between" in n]
 
 
+@pytest.mark.slow
+def test_a_straight_run_seen_at_a_coarse_step_keeps_every_bay():
+    # 2 bays and a stair bay at 0.25 degrees, two stations 8 m out and one on the lift whose
+    # view along the run a person on the deck blocks: the standards at 2.07 m hold about 110
+    # and 150 points each (a narrow arc) and were missed, the first two bays one long bay with
+    # a note of 2 uprights outside it; fitted from the stations' side, every bay is there
+    scan = simulate(n_bays=2, n_lifts=1, plan="straight", clutter=True, resolution_deg=0.25, rng=5)
+    report = inspect(scan.cloud, stations=scan.truth.metadata["stations"])
+    centres = np.array([b.centre[:2] for b in report.model.bays])
+    assert len(centres) == len(scan.truth.bays) == 3
+    for b in scan.truth.bays:
+        assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
+    assert not [n for n in report.extra["notes"] if "outside every bay" in n]
+    assert len(report.model.of_kind("upright")) == 8
+
+
 @pytest.mark.parametrize(
     ("opts", "match"),
     [

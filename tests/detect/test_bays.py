@@ -167,6 +167,17 @@ def test_bay_params_foot_on_ground_decides_a_base() -> None:
         detect_bays(ups, params=0.5)  # type: ignore[arg-type]
 
 
+def test_a_near_plumb_part_seen_high_up_stands_under_its_low_end() -> None:
+    # a standard seen only from 1.77 m up, its fit 0.9 degrees off plumb (5 cm over 3.26 m):
+    # carried down to the ground its base is 6.7 cm off the frame's line and the bay is lost;
+    # under its low end (4 cm off) the bay stands; a lean beyond near_plumb_deg is followed
+    ups = _uprights([(0, 0.3), (2.07, 0.3), (2.07, 1.03)])
+    ups.append(Component("U9", ComponentKind.UPRIGHT, Tube([0.0, 1.07, 1.77], [0.0, 1.02, 5.03])))
+    (bay,), _ = detect_bays(ups)
+    assert np.linalg.norm(bay.corners[:, :2] - [0.0, 1.07], axis=1).min() < 1e-9
+    assert detect_bays(ups, params=BayParams(near_plumb_deg=0.5))[0] == ()
+
+
 def test_out_of_plumb_uprights_keep_their_feet() -> None:
     from scaffscan.synth import generate_scaffold, inject_defect
 

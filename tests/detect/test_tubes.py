@@ -816,3 +816,73 @@ def test_an_askew_fit_holds_a_flush_corridor_only_in_doubt(case: str, n_members:
         assert f.point[2] == pytest.approx(z_axis, abs=0.01)
         assert abs(f.point[0]) < 0.01
         assert abs(f.direction[1]) == pytest.approx(1.0)
+
+
+def _scanned_upright(
+    centre: np.ndarray, heads: np.ndarray, rng: np.random.Generator, *, step_deg: float = 0.25
+) -> PointCloud:
+    """A plumb tube (48.3 mm, 0.15 to 3.0 m) scanned from ``heads`` (k, 3) at ``step_deg``:
+    where each beam of the grid first meets it, 2 mm range noise, the ``station`` field set."""
+    r, pts, sid = 0.02415, [], []
+    for k, h in enumerate(heads):
+        to = centre - h[:2]
+        dist = float(np.linalg.norm(to))
+        az0 = np.arctan2(to[1], to[0])
+        half = np.arcsin(r / dist)
+        step = np.radians(step_deg)
+        az = az0 + np.arange(-half, half, step) + rng.uniform(0, step)
+        el = np.arange(np.arctan2(0.15 - h[2], dist), np.arctan2(3.0 - h[2], dist), step)
+        aa, ee = np.meshgrid(az, el)
+        d = np.stack([np.cos(ee) * np.cos(aa), np.cos(ee) * np.sin(aa), np.sin(ee)], -1)
+        d = d.reshape(-1, 3)
+        dp = d[:, :2] / np.linalg.norm(d[:, :2], axis=1, keepdims=True)
+        o = h[:2] - centre  # plan ray h + s dp meets the circle |x - centre| = r
+        b = dp @ o
+        disc = b**2 - (o @ o - r * r)
+        ok = disc > 0
+        s = -b[ok] - np.sqrt(disc[ok])  # plan distance to the near side
+        rng_ = s / np.cos(ee.ravel()[ok]) + rng.normal(0, 0.002, ok.sum())
+        pts.append(h + rng_[:, None] * d[ok])
+        sid.append(np.full(ok.sum(), k, dtype=np.int16))
+    cloud = PointCloud(np.concatenate(pts))
+    return cloud.with_fields(station=np.concatenate(sid))
+
+
+def test_an_upright_seen_by_a_few_scan_lines_is_found_with_the_stations() -> None:
+    # two stations 10 m off at 0.25 degrees: about 55 points on each, a narrow arc, one or two
+    # points per 5 cm slice; the slices' circles find nothing there, nor does the fit without
+    # the stations (the arc fits a circle on either side); with them the axis is within 3 mm
+    rng = np.random.default_rng(1)
+    heads = np.array([[-3.1, 10.3, 1.5], [9.8, 10.3, 1.5]])
+    centre = np.array([2.07, 0.3])
+    cloud = _scanned_upright(centre, heads, rng)
+    assert 80 < len(cloud) < 150
+    assert detect_tubes(cloud) == []
+    fits = detect_tubes(cloud, stations=heads)
+    assert len(fits) == 1
+    tube = fits[0].tube
+    assert tube.tilt_deg < 1.0
+    assert tube.length > 2.5
+    mid = tube.start + (1.5 - tube.start[2]) / tube.direction[2] * tube.direction
+    assert np.linalg.norm(mid[:2] - centre) < 0.003
+    # a station field that names no row of the stations: nothing to place it by
+    stray = cloud.with_fields(station=np.full(len(cloud), 7, dtype=np.int16))
+    assert detect_tubes(stray, stations=heads) == []
+
+
+@pytest.mark.parametrize("seed", [1, 2])
+def test_a_sparse_upright_fitted_centimetres_off_is_refitted_from_the_stations(seed: int) -> None:
+    # 8 m off: the slices' circles find the tube, its axis 1.9 to 3.1 cm off towards the
+    # stations (their narrow arcs); refitted from the stations' side, within 6 mm
+    rng = np.random.default_rng(seed)
+    heads = np.array([[-3.1, 8.3, 1.5], [9.8, 8.3, 1.5]])
+    centre = np.array([2.07, 0.3])
+    cloud = _scanned_upright(centre, heads, rng)
+
+    def mid(fits: list[TubeFit]) -> np.ndarray:
+        assert len(fits) == 1
+        t = fits[0].tube
+        return (t.start + (1.5 - t.start[2]) / t.direction[2] * t.direction)[:2]
+
+    assert np.linalg.norm(mid(detect_tubes(cloud)) - centre) > 0.015
+    assert np.linalg.norm(mid(detect_tubes(cloud, stations=heads)) - centre) < 0.006

@@ -3,7 +3,9 @@
 1. **Columns.** Uprights are grouped in plan by their axes extended to the ground (stacked
    standards and fragments of one column fall together). A column's base is the foot of its
    lowest tube where that is near the ground (within ``BayParams.foot_on_ground``: an
-   out-of-plumb upright is tilted about its foot), else the axis extended to the ground.
+   out-of-plumb upright is tilted about its foot), else the axis extended to the ground, or,
+   for a tube within ``BayParams.near_plumb_deg`` of plumb, its low end's plan position (a
+   part seen from afar is not known well enough in tilt to carry it down).
 2. **Rectangles.** The bases are triangulated (Delaunay); two triangles sharing an edge whose four
    corners make a rectangle (every angle within ``angle_tolerance_deg`` of 90°, opposite sides
    equal within ``side_tolerance`` or ``BayParams.side_share`` of a side, whichever is more) are
@@ -67,6 +69,11 @@ class BayParams:
     """A column's base is its lowest upright's own low end where that lies within this height of
     the ground (an out-of-plumb upright is tilted about its foot), else the axis extended to the
     ground, metres."""
+    near_plumb_deg: float = 1.5
+    """A column whose lowest upright's low end is higher than ``foot_on_ground`` stands under
+    that end where the upright is within this of plumb (degrees): a fit of a part seen from
+    afar is not known well enough in tilt to carry a degree down to the ground (1.8 m down,
+    5 cm in plan: a bay lost); a leaning upright beyond it is followed down its axis."""
     side_share: float = 0.05
     """Opposite sides of a bay may differ by this share of a side where that is more than
     ``side_tolerance`` (a long bay is allowed a larger error), fraction in (0, 1]."""
@@ -152,7 +159,11 @@ class _RectShape:
 
 
 def _columns(
-    uprights: list[Component], ground_z: float, eps: float, foot_on_ground: float
+    uprights: list[Component],
+    ground_z: float,
+    eps: float,
+    foot_on_ground: float,
+    near_plumb_deg: float = 90.0,
 ) -> tuple[FloatArray, list[str], list[str]]:
     """Column bases (m, 2), the id of each column's lowest upright, and its side attr."""
     ends = [_low(cast(Tube, c.shape)) for c in uprights]
@@ -160,6 +171,8 @@ def _columns(
     hi = np.array([e[1] for e in ends]).reshape(-1, 3)
     v = hi - lo
     foot = lo[:, :2] + v[:, :2] * ((ground_z - lo[:, 2]) / v[:, 2])[:, None]
+    lean = np.degrees(np.arctan2(np.linalg.norm(v[:, :2], axis=1), np.abs(v[:, 2])))
+    under = np.where((lean < near_plumb_deg)[:, None], lo[:, :2], foot)
     n = len(uprights)
     label = np.arange(n)
     for i in range(n):  # single linkage, few hundred uprights at most
@@ -169,7 +182,7 @@ def _columns(
     for g in np.unique(label):
         members = np.nonzero(label == g)[0]
         first = members[np.argmin(lo[members, 2])]
-        bases.append(lo[first, :2] if lo[first, 2] - ground_z <= foot_on_ground else foot[first])
+        bases.append(lo[first, :2] if lo[first, 2] - ground_z <= foot_on_ground else under[first])
         ids.append(uprights[first].id)
         sides.append(str(uprights[first].attrs.get("side", "")))
     return np.array(bases).reshape(-1, 2), ids, sides
@@ -300,7 +313,9 @@ def detect_bays(
     uprights = [c for c in comps if c.kind is ComponentKind.UPRIGHT and isinstance(c.shape, Tube)]
     if len(uprights) < 3:
         return (), comps
-    bases, col_ids, col_sides = _columns(uprights, ground_z, eps, p.foot_on_ground)
+    bases, col_ids, col_sides = _columns(
+        uprights, ground_z, eps, p.foot_on_ground, p.near_plumb_deg
+    )
     if len(bases) < 3:
         return (), comps
     try:

@@ -12,7 +12,7 @@ import numpy.typing as npt
 
 from scaffscan.detect._tube_base import _Fit, _Line
 from scaffscan.detect._tube_fits import _common_radius, _dedupe, _scan_radius
-from scaffscan.detect._tube_fixed import _fit_fixed
+from scaffscan.detect._tube_fixed import _ended_fit, _fit_fixed
 from scaffscan.detect._tube_nodes import (
     _between_uprights,
     _corridor,
@@ -34,7 +34,7 @@ from scaffscan.geometry._circle import (
 from scaffscan.geometry._lines import collinear_fraction
 from scaffscan.typing import FloatArray, IntArray
 
-__all__ = ["_sparse_members", "_straight_section", "_strips"]
+__all__ = ["_sparse_members", "_sparse_uprights", "_straight_section", "_strips"]
 
 
 def _strips(
@@ -82,6 +82,153 @@ def _strips(
             continue
         out.append(dataclasses.replace(f, radius=r_scan) if r_scan > 0 else f)
     return out
+
+
+def _sparse_uprights(
+    pts: FloatArray,
+    lines: list[_Line],
+    fits: list[_Fit],
+    r: float,
+    noise: float,
+    level: npt.NDArray[np.bool_],
+    heads: FloatArray,
+    *,
+    params: TubeParams,
+) -> list[_Fit]:
+    """``fits`` with the uprights seen by a few scan lines on a scan that is not noisy (+z up).
+
+    A standard seen from afar at a coarse angular step holds one or two points per 5 cm of its
+    height, from one or two stations: a linear fragment up the column, too few points in a
+    slice for its circle, and only the narrow arc facing the scanners (a strip, no radius of
+    its own); where the slices do find circles, the axis they give may be centimetres off.
+    The vertical ``lines`` (within ``vertical_deg`` of +z, at least ``upright_length`` long)
+    whose points no fit holds (``strip_held``), and the vertical fits holding fewer than
+    ``sparse_upright_density`` points per metre, are fitted from the scanners' side
+    (:func:`_station_side_fit`: the axis behind the visible arc, away from the scanner of
+    each point, ``heads`` (n, 3), NaN where unknown; a narrow arc fits a circle on either side
+    almost as well); a fit is kept where it is vertical and ``upright_length`` long, holds
+    little of any other fit's points (``strip_owned``) and few points of flat level surfaces
+    (``strip_level``: a deck's edge). A sparse fit gives way to the refit holding most of its
+    points; one not refitted is kept as it was.
+    """
+    p = params
+    cos_v = np.cos(np.radians(p.vertical_deg))
+    owners = np.zeros(len(pts), dtype=np.int64)
+    for f in _common_radius(fits, params=p):  # a fit off the scan's radius is dropped at the end
+        owners[f.index] += 1
+    sparse = [
+        k
+        for k, f in enumerate(fits)
+        if abs(f.direction[2]) > cos_v
+        and f.length >= p.upright_length
+        and len(f.index) < p.sparse_upright_density * f.length
+    ]
+    for k in sparse:  # a sparse fit's own points are not another's
+        owners[fits[k].index] = np.maximum(owners[fits[k].index] - 1, 0)
+    left = [
+        ln
+        for ln in lines
+        if abs(ln.direction[2]) > cos_v
+        and ln.t1 - ln.t0 >= p.upright_length
+        and (owners[ln.members] > 0).mean() < p.strip_held
+    ]
+    left += [_Line(fits[k].point, fits[k].direction, fits[k].t0, fits[k].t1, fits[k].index)
+             for k in sparse]  # fmt: skip
+    if not left:
+        return fits
+    noise = max(noise, p.noise_floor)
+    refits = [_station_side_fit(pts, ln, r, noise, heads, params=p) for ln in left]
+    out = [
+        f
+        for f in refits
+        if f is not None
+        and abs(f.direction[2]) > cos_v
+        and f.length >= p.upright_length
+        and (owners[f.index] > 0).mean() <= p.strip_owned
+        and level[f.index].mean() <= p.strip_level
+    ]
+    out = _dedupe(out, params=p)
+    # a sparse fit gives way to the refit holding most of its points
+    gone = set()
+    for k in sparse:
+        idx = fits[k].index
+        if any(np.isin(idx, g.index).mean() > 0.5 for g in out):
+            gone.add(k)
+    return [f for k, f in enumerate(fits) if k not in gone] + out
+
+
+def _station_side_fit(
+    pts: FloatArray, line: _Line, r: float, noise: float, heads: FloatArray, *, params: TubeParams
+) -> _Fit | None:
+    """The upright of radius ``r`` whose visible side the vertical ``line`` runs along, or
+    None: the points within the gate (``r`` plus :meth:`TubeParams.gate_pad`) of a circle of
+    radius ``r`` behind the line (away from each point's scanner, ``heads`` (n, 3)), fitted
+    by robust (Huber) Gauss-Newton of ``|distance - r|`` over the axis' plan offset and tilt;
+    kept where the inliers are ``fixed_inlier_share`` of the points in the gate, the shell
+    past it mostly empty (``max_shell``), the rms within ``fixed_rms_noise`` noise plus
+    ``fixed_rms_pad`` and the inliers mostly (``fixed_inlier_share``) nearer their scanner
+    than the axis. Ends as :func:`_fit_fixed`'s."""
+    p = params
+    d = line.direction if line.direction[2] > 0 else -line.direction
+    a0 = line.point + line.t0 * line.direction
+    a1 = line.point + line.t1 * line.direction
+    z_lo, z_hi = min(a0[2], a1[2]) - p.end_reach, max(a0[2], a1[2]) + p.end_reach
+    zm = 0.5 * (z_lo + z_hi)
+    base = line.point + (zm - line.point[2]) / d[2] * d  # the line at mid-height
+    slope = d[:2] / d[2]
+    gate = r + p.gate_pad(noise)
+    reach = 2 * r + gate + p.shell
+    near = np.flatnonzero((pts[:, 2] >= z_lo) & (pts[:, 2] <= z_hi))
+    dz = pts[near, 2] - zm
+    xy = pts[near, :2] - base[:2] - dz[:, None] * slope
+    near = near[np.hypot(xy[:, 0], xy[:, 1]) < reach]
+    h = heads[near]
+    seen = np.isfinite(h).all(axis=1)
+    near, h = near[seen], h[seen]
+    if len(near) < p.min_fit_points:
+        return None
+    dz = pts[near, 2] - zm
+    xy = pts[near, :2] - base[:2] - dz[:, None] * slope
+    close = np.hypot(xy[:, 0], xy[:, 1]) < gate  # the line is on the tube's visible side
+    if close.sum() < p.min_fit_points:
+        return None
+    away = pts[near, :2] - h[:, :2]
+    away /= np.maximum(np.linalg.norm(away, axis=1, keepdims=True), 1e-12)
+    c = (xy[close] + r * away[close]).mean(axis=0)
+    tilt = np.zeros(2)
+    scale = max(p.huber_noise * noise, p.huber_min)
+    for _ in range(p.fixed_iters):
+        v = xy - c - dz[:, None] * tilt
+        rho = np.maximum(np.hypot(v[:, 0], v[:, 1]), 1e-9)
+        e = rho - r
+        inside = rho < gate
+        w = np.where(np.abs(e) <= scale, 1.0, scale / np.maximum(np.abs(e), 1e-12)) * inside
+        jc = -v / rho[:, None]
+        jac = np.column_stack([jc, jc * dz[:, None]])
+        a = (jac * w[:, None]).T @ jac + np.eye(4) * 1e-9
+        step = -np.linalg.solve(a, (jac * w[:, None]).T @ e)
+        step = np.clip(step, -0.02, 0.02)
+        c, tilt = c + step[:2], tilt + step[2:]
+        if np.abs(step).max() < 1e-5:
+            break
+    v = xy - c - dz[:, None] * tilt
+    rho = np.hypot(v[:, 0], v[:, 1])
+    inside = rho < gate
+    inl = inside & (np.abs(rho - r) < p.inlier_tol(noise))
+    shell = (rho >= gate) & (rho < gate + p.shell)
+    if inl.sum() < max(p.min_fit_points, p.fixed_inlier_share * inside.sum()):
+        return None
+    if shell.sum() > p.max_shell * inside.sum():
+        return None
+    rms = float(np.sqrt(np.mean((rho[inl] - r) ** 2)))
+    behind = float(np.mean(np.sum(-v[inl] * away[inl], axis=1) > 0.0))
+    if rms > p.fixed_rms_noise * noise + p.fixed_rms_pad or behind < p.fixed_inlier_share:
+        return None
+    axis = np.array([*(slope + tilt), 1.0])
+    axis /= np.linalg.norm(axis)
+    point = np.array([*(base[:2] + c), zm])
+    t = (pts[near[inl]] - point) @ axis
+    return _ended_fit(point, axis, r, rms, t, near[inl], None, params=p)
 
 
 def _sparse_members(

@@ -80,7 +80,14 @@ steps live in ``_tube_fragments`` (1-2), ``_tube_fits`` (3-4), ``_tube_nodes`` (
    height (:func:`_flush_noisy`); a level fit more than 4° askew to the corridor holds it
    only in doubt (its points count as free there, and a member found replaces it).
    ``diameter`` is then the nominal one.
-8. Scans that are not noisy, after step 6: linear fragments (of the first and the second
+8. Scans that are not noisy, after step 6, with the stations (``stations`` and a ``station``
+   field): uprights seen by a few scan lines (vertical fragments no fit holds, and upright
+   fits under 60 points per metre) are fitted with the nominal radius from the scanners'
+   side: a narrow arc fits a circle on either side of it almost as well, and the axis lies
+   behind it, away from each point's scanner (robust Gauss-Newton over the plan offset and
+   tilt; kept where the points lie on the circle within the noise, the shell is empty and most
+   points face their scanner); a sparse fit gives way to its refit. Then linear fragments
+   (of the first and the second
    look) that no fit holds, at least 0.5 m long, are fitted as in 7; strips among them
    (a tube seen as one or two lines of points, no arc for a circle: an inner ledger seen by
    a mobile scanner over the outer one's top) are kept where they are level, run from one
@@ -107,7 +114,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from scaffscan._validate import check_positive
+from scaffscan._validate import as_points, check_positive
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._tube_base import _Fit, _Line
 from scaffscan.detect._tube_fits import _common_radius, _dedupe, _fit_all, _scan_radius
@@ -117,11 +124,16 @@ from scaffscan.detect._tube_nodes import _between_uprights, _joined, _split_at_u
 from scaffscan.detect._tube_noisy import _detect_noisy
 from scaffscan.detect._tube_params import TubeParams
 from scaffscan.detect._tube_projection import _projection_lines
-from scaffscan.detect._tube_sparse import _sparse_members, _straight_section, _strips
+from scaffscan.detect._tube_sparse import (
+    _sparse_members,
+    _sparse_uprights,
+    _straight_section,
+    _strips,
+)
 from scaffscan.detect._types import TubeFit
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_DIAMETER
-from scaffscan.typing import BoolArray, FloatArray, RngLike
+from scaffscan.typing import ArrayLike, BoolArray, FloatArray, RngLike
 
 __all__ = ["detect_tubes"]
 
@@ -132,6 +144,7 @@ def detect_tubes(
     diameter_range: tuple[float, float] = (0.035, 0.065),
     min_length: float = 0.25,
     projection: bool = True,
+    stations: ArrayLike | None = None,
     rng: RngLike = None,
     params: TubeParams | None = None,
 ) -> list[TubeFit]:
@@ -150,6 +163,10 @@ def detect_tubes(
         Also look for members along the scan's dominant axes by projection (see Notes, 6) and
         for strips (Notes, 8); assumes +z is up (the :func:`level_cloud` frame) for the deck
         rule, and on noisy scans x along the façade to move strips back (Notes, 7).
+    stations : array_like of shape (k, 3), optional
+        The scanner centres in the cloud's frame, row ``i`` where the points whose ``station``
+        field is ``i`` were scanned from: with them (and the field), uprights seen by a few
+        scan lines, a narrow arc facing the scanner, are fitted too (see Notes, 8).
     rng : seed or Generator
         Reserved; the result does not depend on it today.
     params : TubeParams, optional
@@ -202,8 +219,26 @@ def detect_tubes(
         fits = _projection_fits(pts, fits, r_lo, r_hi, min_length, params=p)
     fits = _merged_refits(pts, fits, r_lo, r_hi, projection=projection, params=p)
     if projection:  # level members between uprights: +z is up
-        fits = _sparse_fits(pts, lines + more, fits, r_nom, noise, level, sheer, params=p)
+        heads = _point_heads(cloud, stations, origin)
+        fits = _sparse_fits(
+            pts, lines + more, fits, r_nom, noise, level, sheer, heads=heads, params=p
+        )
     return _finish(pts, fits, origin, min_length, common=True, params=p)
+
+
+def _point_heads(
+    cloud: PointCloud, stations: ArrayLike | None, origin: FloatArray
+) -> FloatArray | None:
+    """Each point's scanner centre (n, 3), less ``origin``, from the ``station`` field and the
+    ``stations`` rows (NaN where the field names no row); None without either."""
+    if stations is None or "station" not in cloud.fields:
+        return None
+    heads = as_points(stations, name="stations")
+    sid = np.asarray(cloud["station"]).astype(np.int64)
+    known = (sid >= 0) & (sid < len(heads))
+    out = np.full((len(cloud), 3), np.nan)
+    out[known] = heads[sid[known]] - origin
+    return out
 
 
 def _checked_diameters(diameter_range: tuple[float, float]) -> tuple[float, float]:
@@ -367,6 +402,7 @@ def _sparse_fits(
     level: BoolArray,
     sheer: BoolArray,
     *,
+    heads: FloatArray | None = None,
     params: TubeParams,
 ) -> list[_Fit]:
     """Steps 8-9: ``fits`` with the strips among the linear fragments ``lines`` that no fit
@@ -374,6 +410,8 @@ def _sparse_fits(
     the scan's (:func:`_scan_noise`), ``level`` and ``sheer`` (n,) the flat level and upright
     surfaces (:func:`_flat_surfaces`)."""
     p = params
+    if heads is not None:
+        fits = _sparse_uprights(pts, lines, fits, r_nom, noise, level, heads, params=p)
     fits += _strips(pts, lines, fits, r_nom, noise, level, up=np.array([0.0, 0.0, 1.0]), params=p)
     r_scan, _tol = _scan_radius(fits, params=p)
     if r_scan > 0:

@@ -367,7 +367,7 @@ def _detect(
     toe-boards, base plates, stairs and sheeting; ``heads`` (k, 3), the stations in the levelled
     frame, tell the decks' blind spots (without them, those of the stations that stood on a
     lift are inferred from a ``station`` field)."""
-    tubes = detect_tubes(scaffold, rng=rng)
+    tubes = detect_tubes(scaffold, stations=heads, rng=rng)
     tick(0.6)
     wall = lev.cloud.xyz[lev.masks["wall"]][::_WALL_SAMPLE]
     runs = find_runs(tubes, wall=wall, wall_y=wall_y)
