@@ -1,15 +1,17 @@
 """Plans benchmark: scaffolds of several runs (an L round a building's external corner, a U
-round both, a closed plan round all four), each run modelled in its own frame, and whether the
-report says what it did not model.
+round both, a closed plan round all four, a run with a free-standing tower beside it), each run
+modelled in its own frame, and whether the report says what it did not model.
 
 Each L case is :func:`scaffscan.pipeline.simulate` with ``plan="L"`` (a front run of N bays, a
 side run of M bays at 90° sharing the corner standard, stations following the building round
 and one on the top lift of each run); each U case ``plan="U"`` (a side run of M bays at each
-end of the front), each O case ``plan="O"`` (a back run of N bays closing the U). Each is
+end of the front), each O case ``plan="O"`` (a back run of N bays closing the U), each T case
+``plan="T"`` (a run of N bays and a one-bay tower standing free 1.5 m past its end and 1 m
+farther out, railed on all four sides, a station on its top deck too). Each is
 inspected blind with the ``en`` pack and scored against the truth (figures pooled per plan):
 
 - ``tube_f1`` and ``tubes_found`` (true tubes matched / observable true tubes), pooled, and the
-  side run's (``run`` 2) true tubes missed;
+  side run's (``run`` 2: a T plan's tower) true tubes missed;
 - ``bays``: report bays / true bays;
 - role accuracy (matched tube pairs whose roles agree), platform and toe-board F1, pooled;
 - ``bays_found``: true bays with a report bay within ``BAY_MATCH`` of its centre in plan (every
@@ -73,7 +75,7 @@ OPEN_SIDE = ("missing_guardrail", "missing_toe_board")
 @dataclass(frozen=True)
 class Case:
     name: str
-    plan: str  # "L", "U", "O" or "straight"
+    plan: str  # "L", "U", "O", "T" or "straight"
     front: int
     side: int
     n_lifts: int
@@ -92,6 +94,8 @@ TUNED: tuple[Case, ...] = (
     Case("t-U-4+2x1", "U", 4, 2, 1, 1),
     Case("t-O-3+2x1", "O", 3, 2, 1, 21),
     Case("t-O-4+2x1", "O", 4, 2, 1, 121),
+    Case("t-T-3x1", "T", 3, 0, 1, 31),
+    Case("t-T-2x2", "T", 2, 0, 2, 32),
     Case("t-straight-3x1", "straight", 3, 0, 1, 2),
     Case("t-straight-2x1", "straight", 2, 0, 1, 5),
 )
@@ -102,6 +106,8 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-L-3+2x2-157", "L", 3, 2, 2, 104, bay_length=1.57),
     Case("h-U-5+2x1", "U", 5, 2, 1, 107),
     Case("h-O-4+3x1", "O", 4, 3, 1, 123),
+    Case("h-T-4x1", "T", 4, 0, 1, 131),
+    Case("h-T-3x2-157", "T", 3, 0, 2, 132, bay_length=1.57),
     Case("h-straight-4x2", "straight", 4, 0, 2, 105, quick=True),
     Case("h-straight-3x1-257", "straight", 3, 0, 1, 106, bay_length=2.57),
 )
@@ -190,7 +196,7 @@ def run_case(case: Case) -> dict[str, Any]:
     }
 
 
-PLANS = ("L", "U", "O", "straight")
+PLANS = ("L", "U", "O", "T", "straight")
 
 
 def _plan_stats(rs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -249,7 +255,9 @@ def markdown(
                 "Scaffolds of several runs: L plans round a building's external corner, U "
                 "plans round both and closed (O) plans round all four (stations following the "
                 "building round, one on the top lift "
-                "of each run), and straight controls, inspected blind with the `en` pack, "
+                "of each run), a run with a free-standing tower beside it (T: the run's "
+                "stations and one on the tower's top deck), and straight controls, "
+                "inspected blind with the `en` pack, "
                 f"{RESOLUTION_DEG} degrees; each run detected in its own frame. Pooled per plan: "
                 "tube F1, role accuracy, platform and toe-board F1, the true bays in the "
                 "report, open-side findings at a corner (each false: no defect is injected), "

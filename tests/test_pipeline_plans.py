@@ -85,6 +85,25 @@ def test_a_straight_run_seen_at_a_coarse_step_keeps_every_bay():
     assert len(report.model.of_kind("upright")) == 8
 
 
+@pytest.mark.slow
+def test_a_free_tower_beside_a_run_is_a_run_of_its_own():
+    # a one-bay tower 1.5 m past the run's end and 1 m farther out, railed on all four sides:
+    # its own run, its one lift (its inner rails are rails, not two more lifts), no open side
+    scan = simulate(n_bays=2, n_lifts=1, plan="T", clutter=False, resolution_deg=0.3, rng=3)
+    truth = scan.truth
+    report = inspect(scan.cloud, stations=truth.metadata["stations"])
+    runs = report.model.metadata["runs"]
+    assert sorted(len(v) for v in runs.values()) == [1, 2]
+    (tower_id,) = next(v for v in runs.values() if len(v) == 1)
+    tower = report.model.bays[[b.id for b in report.model.bays].index(tower_id)]
+    (true_tower,) = [b for b in truth.bays if b.id in truth.metadata["runs"]["2"]]
+    assert np.linalg.norm(tower.centre[:2] - true_tower.centre[:2]) < 0.05
+    assert [lf.lift for lf in tower.lifts] == [1]
+    assert tower.lifts[0].platform is not None
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
+    assert not [n for n in report.extra["notes"] if "outside every bay" in n]
+
+
 @pytest.mark.parametrize(
     ("opts", "match"),
     [

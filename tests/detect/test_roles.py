@@ -560,3 +560,25 @@ def test_end_to_end_on_a_tls_scan(scanned: Any) -> None:
             assert i not in got, (i, kind)
     assert n_all >= 10
     assert n_ok / n_all >= 0.9
+
+
+@pytest.mark.parametrize("n_lifts", [1, 2])
+def test_a_free_towers_inner_rails_are_rails_not_a_lift(n_lifts: int) -> None:
+    # a one-bay tower railed on all four sides: its inner line carries horizontals at the
+    # rails' heights and no inner column has a transom; those levels were ledger levels (a
+    # lift at 2.5 and one at 3.0 m), they are its rails, a rail height above its deck
+    from scaffscan.synth import tower_plan_scaffold
+
+    m = tower_plan_scaffold(front_bays=1, n_lifts=n_lifts)
+    tower = ScaffoldModel(tuple(c for c in m.components if c.attrs.get("run") == 2), ())
+    p = perturbed(tower, rng=4, yaw_deg=0.0, drop=0.0, n_false=0)
+    comps = assign_roles(p.tubes, cloud=p.xyz)
+    assert role_accuracy(p, comps) >= 0.98
+    # the base frame (lift 0) and the decks, no more
+    assert {c.lift for c in comps if c.kind is ComponentKind.LEDGER} == set(range(n_lifts + 1))
+    inner_rails = [
+        c
+        for c in p.truth.components
+        if c.kind is ComponentKind.GUARDRAIL and c.attrs["side"] == "inner"
+    ]
+    assert len(inner_rails) == 2 * n_lifts

@@ -10,6 +10,8 @@ from scaffscan.synth import (
     l_plan_scaffold,
     l_plan_stations,
     o_plan_scaffold,
+    tower_plan_scaffold,
+    tower_plan_stations,
     u_plan_scaffold,
 )
 
@@ -130,3 +132,37 @@ def test_a_closed_plan_has_a_run_on_every_face(front, side):
     heads = l_plan_stations(site)
     assert len(heads[heads[:, 1] < back_y - 5.0]) >= 2  # stations beyond the back run
     assert len(heads[heads[:, 2] > 2.5]) == 4  # one on each run's top lift
+
+
+@pytest.mark.parametrize("n_lifts", [1, 2])
+def test_a_free_tower_stands_apart_railed_on_every_side(n_lifts):
+    m = tower_plan_scaffold(front_bays=3, n_lifts=n_lifts)
+    assert sorted(m.metadata["runs"]) == ["1", "2"]
+    (tower,) = [b for b in m.bays if b.id in m.metadata["runs"]["2"]]
+    mine = [c for c in m.components if c.attrs.get("run") == 2]
+    ups = [c for c in mine if c.kind is ComponentKind.UPRIGHT]
+    assert len(ups) == 4
+    assert set(tower.uprights) == {c.id for c in ups}
+    # apart from the run: 1.5 m past its last column, 1 m farther out; no member joins them
+    run_feet = np.array(
+        [c.shape.start[:2] for c in m.of_kind(ComponentKind.UPRIGHT) if c.attrs["run"] == 1]
+    )
+    feet = np.array([c.shape.start[:2] for c in ups])
+    assert feet[:, 0].min() == pytest.approx(3 * 2.07 + 1.5)
+    assert feet[:, 1].min() == pytest.approx(0.3 + 1.0)
+    assert np.linalg.norm(run_feet[:, None] - feet[None], axis=2).min() > 1.4
+    # top and mid rails and a toe-board on each of its four sides, on every lift
+    rails = [c for c in mine if c.kind is ComponentKind.GUARDRAIL]
+    sides = {(c.attrs["side"], c.lift) for c in rails}
+    assert {s for s, _ in sides} == {"inner", "outer", "end"}
+    assert len(rails) == 4 * 2 * n_lifts
+    toes = [c for c in mine if c.kind is ComponentKind.TOE_BOARD]
+    assert len(toes) == 4 * n_lifts
+    assert not [c for c in mine if c.kind is ComponentKind.RAKER]
+    assert len({c.id for c in m.components}) == len(m.components)
+    site = build_site(m, clutter=False, people=False, rng=0)
+    heads = tower_plan_stations(site)
+    deck = heads[(heads[:, 2] > 2.5) & (heads[:, 0] > feet[:, 0].min())]
+    assert len(deck) == 1  # one on the tower's top deck
+    with pytest.raises(InvalidInputError, match="tower_plan_scaffold"):
+        tower_plan_stations(build_site(l_plan_scaffold(), clutter=False, people=False, rng=0))

@@ -109,13 +109,14 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument(
         "--plan",
-        choices=("straight", "L", "U", "O"),
+        choices=("straight", "L", "U", "O", "T"),
         default="straight",
         help="the scaffold's plan: one straight run, an L round the building's external "
         "corner (--bays along the front, --side-bays along the side, no stair bay), a U "
-        "round both its corners (--side-bays along each side) or O, closed round all four "
-        "faces (a back run of --bays too); stations follow the building round; default: "
-        "straight",
+        "round both its corners (--side-bays along each side), O, closed round all four "
+        "faces (a back run of --bays too), stations following the building round, or T, a run "
+        "of --bays and a free-standing one-bay tower beside it (a station on its deck too); "
+        "default: straight",
     )
     p.add_argument(
         "--side-bays",

@@ -2,8 +2,9 @@
 
 Horizontal tubes are clustered by height; only tubes on an upright line or column make a level,
 and a level just above one with more tube length on the grid is its shadow. A level is a ledger
-level where the inner line carries a horizontal or a tube crosses at an inner column; a level
-without either is a rail level when it lies a rail height above a ledger level. A ledger level
+level where a tube crosses at an inner column; a level without one is a rail level when it
+lies a rail height above a ledger level (the inner line carrying a horizontal there too: a
+free-standing tower's rails), else a ledger level. A ledger level
 is a deck (lift 1, 2, ... from below) when rails stand above it or it is high enough; lower
 ledger frames without rails are lift 0.
 """
@@ -149,10 +150,11 @@ def _ledger_levels(
 ) -> BoolArray:
     """Which levels (m,) are ledger levels.
 
-    The inner line carries a horizontal (guardrails run on the outer side only) or a tube
-    crosses between the lines at an inner column (end guardrails only stand at the end
-    columns); a level without either is a rail level when it lies a rail height above a ledger
-    level (those below judged first), else a ledger level.
+    A tube crosses between the lines at an inner column (end guardrails only stand at the end
+    columns); a level without one is a rail level when it lies a rail height above a ledger
+    level (those below judged first), else a ledger level when the inner line carries a
+    horizontal (guardrails run on the outer side only, but a free-standing tower's on its inner
+    side too) or it lies no rail height above one.
     """
     n_levels = len(level_z)
     inner_along = np.zeros(n_levels, dtype=bool)
@@ -163,7 +165,12 @@ def _ledger_levels(
         if orient == "across" and 0 < where < grid.n_cols - 1:
             inner_col_across[lev] = True
     is_ledger = inner_along | inner_col_across
-    for k in np.nonzero(~is_ledger & on_grid)[0].tolist():
+    # a free-standing tower has rails on its inner side too: a level whose only evidence is
+    # the inner line (no transom at an inner column) a rail height above a ledger level is
+    # a rail level (levels judged from below)
+    for k in np.argsort(level_z).tolist():
+        if not on_grid[k] or inner_col_across[k]:
+            continue
         below = level_z[is_ledger & (level_z < level_z[k])]
         off = level_z[k] - below.max() if len(below) else np.inf
         is_ledger[k] = not (mid_rail[0] <= off <= top_rail[1])

@@ -124,10 +124,10 @@ def _line_of(
 
 
 def _member_kind(grid: Grid, orient: str, where: int, ledger_level: bool) -> ComponentKind:
-    """Ledger or guardrail along the façade (rails on the outer line), transom or guardrail
-    across it."""
+    """Ledger or guardrail along the façade (rails on the outer line; on a rail level the inner
+    line's are rails too, a free-standing tower's), transom or guardrail across it."""
     if orient == "along":
-        if ledger_level or grid.side_of(where) != "outer":
+        if ledger_level or grid.side_of(where) not in ("outer", "inner"):
             return ComponentKind.LEDGER
         return ComponentKind.GUARDRAIL
     return ComponentKind.TRANSOM if ledger_level else ComponentKind.GUARDRAIL

@@ -25,12 +25,12 @@ them and gives every tube its trade role:
 3. **Levels.** Horizontal tubes are clustered by height; only tubes on the grid (an upright line or
    column) make a level, and a level within ``RoleParams.shadow_gap`` of one with more tube length
    on the grid is its shadow (a deck edge or toe-board fitted as a tube) and left out. A level is a
-   ledger level where the inner line carries a horizontal (guardrails run on the outer side only) or
-   where a tube crosses between the lines at an inner column (end guardrails only stand at the end
-   columns); a level without either is a rail level when it lies a rail height above a ledger level,
-   else a ledger level. A ledger level is a deck (lift 1, 2, ... from below) when rails stand above
-   it or it is at least ``min_deck_height`` above the ground; lower ledger frames without rails are
-   lift 0.
+   ledger level where a tube crosses between the lines at an inner column (end guardrails only
+   stand at the end columns); a level without one is a rail level when it lies a rail height above
+   a ledger level (even where the inner line carries a horizontal: a free-standing tower has rails
+   on its inner side too), else a ledger level. A ledger level is a deck (lift 1, 2, ... from
+   below) when rails stand above it or it is at least ``min_deck_height`` above the ground; lower
+   ledger frames without rails are lift 0.
 4. **Per-bay members.** A horizontal line is split at the upright columns it crosses (or, across, at
    the upright lines), as system members are: one member per bay, each ending at the upright
    centrelines. A sub-member is reported only where points show it: with ``cloud`` given, the tube's

@@ -46,6 +46,8 @@ from scaffscan.synth import (
     placement,
     scan_slam,
     scan_tls,
+    tower_plan_scaffold,
+    tower_plan_stations,
     u_plan_scaffold,
 )
 from scaffscan.typing import ArrayLike, RngLike
@@ -112,7 +114,7 @@ def simulate(
         standing on every working lift, each blind in a cone below it; see
         :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
         top lift, as before plans existed (the same scene for the same seed).
-    plan : {"straight", "L", "U", "O"}
+    plan : {"straight", "L", "U", "O", "T"}
         The scaffold's plan: one straight run along the façade, an L round the building's
         external corner (:func:`scaffscan.synth.l_plan_scaffold`: ``n_bays`` along the front,
         ``side_bays`` along the side face, no stair bay) or a U round both its corners
@@ -120,7 +122,10 @@ def simulate(
         closed plan round all four faces (:func:`scaffscan.synth.o_plan_scaffold`: a back run
         of ``n_bays`` too),
         scanned from stations that follow the building round
-        (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``).
+        (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``), or a
+        run of ``n_bays`` and a free-standing tower beside it
+        (:func:`scaffscan.synth.tower_plan_scaffold`, scanned from the run's stations and one
+        on the tower's top deck: :func:`scaffscan.synth.tower_plan_stations`).
     side_bays : int
         Bays of an L, U or O plan's side runs.
     rng : seed or Generator
@@ -138,16 +143,19 @@ def simulate(
             f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
             f"{scan_plan!r} with {scanner!r}"
         )
-    if plan not in ("straight", "L", "U", "O"):
-        raise InvalidInputError(f"plan must be 'straight', 'L', 'U' or 'O'; got {plan!r}")
+    if plan not in ("straight", "L", "U", "O", "T"):
+        raise InvalidInputError(f"plan must be 'straight', 'L', 'U', 'O' or 'T'; got {plan!r}")
     if plan != "straight" and (scanner != "tls" or scan_plan is not None):
         raise InvalidInputError(f"an {plan} plan is scanned with the tls scanner and no scan_plan")
     sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
+    one_length = bay_length is None or isinstance(bay_length, int | float)
+    if plan in ("L", "U", "O", "T") and not one_length:
+        raise InvalidInputError(f"an {plan} plan takes one bay_length for every bay")
     if plan in ("L", "U", "O"):
-        if bay_length is not None and not isinstance(bay_length, int | float):
-            raise InvalidInputError(f"an {plan} plan takes one bay_length for every bay")
         build = {"L": l_plan_scaffold, "U": u_plan_scaffold, "O": o_plan_scaffold}[plan]
         model = build(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
+    elif plan == "T":
+        model = tower_plan_scaffold(front_bays=n_bays, n_lifts=n_lifts, **sizes)
     else:
         model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
     planned = replace(
@@ -168,6 +176,8 @@ def simulate(
             opts["angular_resolution_deg"] = resolution_deg
         if plan in ("L", "U", "O"):
             heads = l_plan_stations(site)
+        elif plan == "T":
+            heads = tower_plan_stations(site)
         elif scan_plan is None:
             heads = default_stations(site)
         else:  # a stream of its own: the plan leaves every other draw of the scene unchanged

@@ -11,6 +11,8 @@ from scaffscan.synth._plan import (
     l_plan_scaffold,
     l_plan_stations,
     o_plan_scaffold,
+    tower_plan_scaffold,
+    tower_plan_stations,
     u_plan_scaffold,
 )
 from scaffscan.synth._scaffold import (
@@ -64,6 +66,8 @@ __all__ = [
     "stair_stringers",
     "stair_treads",
     "survey_stations",
+    "tower_plan_scaffold",
+    "tower_plan_stations",
     "u_plan_scaffold",
     "write_design_dxf",
     "write_design_ifc",

@@ -37,9 +37,17 @@ from scaffscan.model import Bay, Board, ComponentKind, ScaffoldModel
 from scaffscan.synth._scaffold import generate_scaffold
 from scaffscan.synth._scanner import RayCaster, clear_spot
 from scaffscan.synth._site import Site
+from scaffscan.synth._tls import default_stations
 from scaffscan.typing import FloatArray
 
-__all__ = ["l_plan_scaffold", "l_plan_stations", "o_plan_scaffold", "u_plan_scaffold"]
+__all__ = [
+    "l_plan_scaffold",
+    "l_plan_stations",
+    "o_plan_scaffold",
+    "tower_plan_scaffold",
+    "tower_plan_stations",
+    "u_plan_scaffold",
+]
 
 _STATION_DISTANCE = 7.0
 """Front and side stations stand this far beyond the run's outer face, metres."""
@@ -134,6 +142,109 @@ def o_plan_scaffold(
     return _plan_scaffold(
         front_bays, side_bays, side_bays, n_lifts, bay_length, bay_width, wall_gap, back=True
     )
+
+
+TOWER_GAP = 1.5
+"""A free tower stands this far past the run's last column along the façade, metres."""
+TOWER_SET_OUT = 1.0
+"""...and this much farther from the wall than the run's inner line, metres."""
+
+
+def tower_plan_scaffold(
+    *,
+    front_bays: int = 3,
+    n_lifts: int = 1,
+    bay_length: float = 2.07,
+    bay_width: float = 0.73,
+    wall_gap: float = 0.3,
+) -> ScaffoldModel:
+    """A straight run along the façade and a free-standing tower beside it, as a truth model.
+
+    The run is :func:`generate_scaffold`'s without a stair (``attrs["run"]`` 1). The tower is
+    one bay ``bay_length`` by ``bay_width`` and ``n_lifts`` lifts, no member joining it to the
+    run, standing :data:`TOWER_GAP` past the run's last column and :data:`TOWER_SET_OUT`
+    farther from the wall (its inner uprights at ``y = wall_gap + TOWER_SET_OUT``): nothing
+    protects its inner side, so it has top and mid rails and a toe-board there too, as on its
+    outer side (``attrs["side"]`` ``"inner"``); no raker (``attrs["run"]`` 2, bay
+    ``B{front_bays + 1}``). ``metadata["plan"]`` is ``{"kind": "T", "front_bays": ...,
+    "tower_x": ..., "tower_y": ...}`` (the tower's inner-start corner in plan).
+
+    Examples
+    --------
+    >>> m = tower_plan_scaffold(front_bays=2)
+    >>> m.counts()["upright"], len(m.bays), sorted(m.metadata["runs"])
+    (10, 3, ['1', '2'])
+    """
+    opts: dict[str, Any] = dict(
+        n_lifts=n_lifts, bay_length=bay_length, bay_width=bay_width, wall_gap=wall_gap, stair=False
+    )
+    front = generate_scaffold(n_bays=front_bays, **opts)
+    counts = _counts(front)
+    comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
+    bays = list(front.bays)
+    tower = generate_scaffold(n_bays=1, rakers=[], **opts)
+    y_mirror = 2.0 * float(wall_gap) + float(bay_width)  # outer line <-> inner line
+    inner = [
+        replace(
+            c,
+            id=f"{c.id.rstrip('0123456789')}{90000 + k}",
+            shape=_mirrored(c.shape, y_mirror),
+            attrs={**c.attrs, "side": "inner"},
+        )
+        for k, c in enumerate(tower.components)
+        if c.attrs.get("side") == "outer"
+        and c.kind in (ComponentKind.GUARDRAIL, ComponentKind.TOE_BOARD)
+    ]
+    tower = replace(tower, components=(*tower.components, *inner))
+    x0 = float(front_bays) * float(bay_length) + TOWER_GAP
+    tower = tower.transformed(RigidTransform(translation=np.array([x0, TOWER_SET_OUT, 0.0])))
+    new, new_bays, bay_ids, _ = _renumbered(tower, 2, {}, set(), counts, len(bays))
+    plan = {
+        "kind": "T",
+        "front_bays": int(front_bays),
+        "tower_x": x0,
+        "tower_y": float(wall_gap) + TOWER_SET_OUT,
+    }
+    meta = {
+        "generator": "scaffscan.synth.tower_plan_scaffold",
+        "spec": {"front": front.metadata["spec"], "tower": tower.metadata["spec"]},
+        "plan": plan,
+        "runs": {"1": [b.id for b in front.bays], "2": bay_ids},
+    }
+    return ScaffoldModel((*comps, *new), (*bays, *new_bays), source=front.source, metadata=meta)
+
+
+def _mirrored(shape: Any, y_mirror: float) -> Any:
+    """A tube or a board mirrored in the plane ``y = y_mirror / 2`` (outer line to inner)."""
+    if isinstance(shape, Board):
+        c = np.asarray(shape.corners, dtype=float).copy()
+        c[:, 1] = y_mirror - c[:, 1]
+        return replace(shape, corners=c[::-1])
+    a, b = np.asarray(shape.start, dtype=float).copy(), np.asarray(shape.end, dtype=float).copy()
+    a[1], b[1] = y_mirror - a[1], y_mirror - b[1]
+    return replace(shape, start=a, end=b)
+
+
+def tower_plan_stations(site: Site) -> FloatArray:
+    """Scanner positions for a run and a free tower, shape (k, 3), metres: the run's
+    (:func:`default_stations`: in front, 6 to 8 m out, and one on the top lift), and one on
+    the tower's top deck, head 1.5 m above it, moved clear of clutter and people."""
+    plan = site.model.metadata.get("plan")
+    if not isinstance(plan, dict) or plan.get("kind") != "T":
+        raise InvalidInputError("tower_plan_stations needs a site built from tower_plan_scaffold")
+    heads = [*default_stations(site)]
+    decks = [
+        c
+        for c in site.model.of_kind(ComponentKind.PLATFORM)
+        if c.lift is not None and c.attrs.get("run") == 2
+    ]
+    if decks:
+        top = max(decks, key=lambda c: c.lift or 0).shape
+        assert isinstance(top, Board)
+        centre = np.asarray(top.corners, dtype=float).mean(axis=0)
+        caster = RayCaster(site)
+        heads.append(clear_spot(caster, centre + np.array([0.0, 0.0, _HEAD])))
+    return np.array(heads, dtype=float)
 
 
 def _plan_scaffold(
