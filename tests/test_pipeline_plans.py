@@ -83,6 +83,9 @@ def test_a_straight_run_seen_at_a_coarse_step_keeps_every_bay():
         assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
     assert not [n for n in report.extra["notes"] if "outside every bay" in n]
     assert len(report.model.of_kind("upright")) == 8
+    # the first end's rails hold 15 and 19 points, too few to resolve, but points stand along
+    # 79 % of the end at mid-rail height: not observed, not missing (no defect was injected)
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
 
 
 @pytest.mark.slow

@@ -868,21 +868,3 @@ def test_an_upright_seen_by_a_few_scan_lines_is_found_with_the_stations() -> Non
     # a station field that names no row of the stations: nothing to place it by
     stray = cloud.with_fields(station=np.full(len(cloud), 7, dtype=np.int16))
     assert detect_tubes(stray, stations=heads) == []
-
-
-@pytest.mark.parametrize("seed", [1, 2])
-def test_a_sparse_upright_fitted_centimetres_off_is_refitted_from_the_stations(seed: int) -> None:
-    # 8 m off: the slices' circles find the tube, its axis 1.9 to 3.1 cm off towards the
-    # stations (their narrow arcs); refitted from the stations' side, within 6 mm
-    rng = np.random.default_rng(seed)
-    heads = np.array([[-3.1, 8.3, 1.5], [9.8, 8.3, 1.5]])
-    centre = np.array([2.07, 0.3])
-    cloud = _scanned_upright(centre, heads, rng)
-
-    def mid(fits: list[TubeFit]) -> np.ndarray:
-        assert len(fits) == 1
-        t = fits[0].tube
-        return (t.start + (1.5 - t.start[2]) / t.direction[2] * t.direction)[:2]
-
-    assert np.linalg.norm(mid(detect_tubes(cloud)) - centre) > 0.015
-    assert np.linalg.norm(mid(detect_tubes(cloud, stations=heads)) - centre) < 0.006

@@ -480,3 +480,29 @@ def test_a_stair_seen_too_little_to_report_makes_its_bay_not_observed_not_missin
     assert ("missing_toe_board", other) in {
         (f.defect, f.bay) for f in check_rules(hurt, PACKS["en"]).findings
     }
+
+
+@pytest.mark.parametrize(
+    ("side", "want"), [("end", "not_observed"), ("outer", "missing_guardrail")]
+)
+def test_points_along_most_of_a_short_open_end_show_a_rail_there(side, want):
+    # 11 of an end's 14 cells (79 %) hold points at top-rail height, no rail resolved: an end
+    # without its rail shows points at its two uprights only, so something stands there (not
+    # observed); on the long outer side a brace crossing the band can fill that much (missing)
+    model = inject_defect(_scaffold(2, 4, 2), "missing_guardrail", rng=2, rail="top", side=side)
+    rec = model.metadata["defects"][-1]
+    bay, lift = rec["bay"], rec["lift"]
+    zone = "top_rail" if side == "outer" else "top_rail_ends"
+    cov = {"frame": 0.9, "frame_outer": 0.9, "frame_ends": 0.9, "deck": 0.9, zone: 11 / 14}
+    bays = tuple(
+        replace(
+            b,
+            lifts=tuple(
+                replace(lf, coverage=cov if (b.id, lf.lift) == (bay, lift) else {"frame": 0.9})
+                for lf in b.lifts
+            ),
+        )
+        for b in model.bays
+    )
+    report = check_rules(replace(model, bays=bays), PACKS["en"])
+    assert [(f.defect, f.bay, f.lift) for f in report.findings] == [(want, bay, lift)]

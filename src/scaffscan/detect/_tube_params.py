@@ -327,10 +327,6 @@ class TubeParams:
     strip_level: float = 0.2
     """...and that lie on flat level surfaces (a plank seen at a grazing angle is a strip)."""
 
-    sparse_upright_density: float = 60.0
-    """An upright fit holding fewer points per metre than this is refitted from the stations'
-    side (see ``_sparse_uprights``): a standard seen from 8 m by two stations at 0.25 degrees
-    holds 35 to 45 per metre, one seen from nearer or from a lift hundreds."""
     # ---------------------------------------------------------------- sparse members (step 9)
     sparse_span: tuple[float, float] = (0.5, 3.2)
     """Plan distances (metres) between two uprights a level member may join: a transom to a

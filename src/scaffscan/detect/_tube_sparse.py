@@ -100,31 +100,20 @@ def _sparse_uprights(
     A standard seen from afar at a coarse angular step holds one or two points per 5 cm of its
     height, from one or two stations: a linear fragment up the column, too few points in a
     slice for its circle, and only the narrow arc facing the scanners (a strip, no radius of
-    its own); where the slices do find circles, the axis they give may be centimetres off.
-    The vertical ``lines`` (within ``vertical_deg`` of +z, at least ``upright_length`` long)
-    whose points no fit holds (``strip_held``), and the vertical fits holding fewer than
-    ``sparse_upright_density`` points per metre, are fitted from the scanners' side
+    its own). The vertical ``lines`` (within ``vertical_deg`` of +z, at least
+    ``upright_length`` long) whose points no fit holds (``strip_held``) are fitted from the
+    scanners' side
     (:func:`_station_side_fit`: the axis behind the visible arc, away from the scanner of
     each point, ``heads`` (n, 3), NaN where unknown; a narrow arc fits a circle on either side
     almost as well); a fit is kept where it is vertical and ``upright_length`` long, holds
-    little of any other fit's points (``strip_owned``) and few points of flat level surfaces
-    (``strip_level``: a deck's edge). A sparse fit gives way to the refit holding most of its
-    points; one not refitted is kept as it was.
+    little of any fit's points (``strip_owned``) and few points of flat level surfaces
+    (``strip_level``: a deck's edge).
     """
     p = params
     cos_v = np.cos(np.radians(p.vertical_deg))
     owners = np.zeros(len(pts), dtype=np.int64)
     for f in _common_radius(fits, params=p):  # a fit off the scan's radius is dropped at the end
         owners[f.index] += 1
-    sparse = [
-        k
-        for k, f in enumerate(fits)
-        if abs(f.direction[2]) > cos_v
-        and f.length >= p.upright_length
-        and len(f.index) < p.sparse_upright_density * f.length
-    ]
-    for k in sparse:  # a sparse fit's own points are not another's
-        owners[fits[k].index] = np.maximum(owners[fits[k].index] - 1, 0)
     left = [
         ln
         for ln in lines
@@ -132,8 +121,6 @@ def _sparse_uprights(
         and ln.t1 - ln.t0 >= p.upright_length
         and (owners[ln.members] > 0).mean() < p.strip_held
     ]
-    left += [_Line(fits[k].point, fits[k].direction, fits[k].t0, fits[k].t1, fits[k].index)
-             for k in sparse]  # fmt: skip
     if not left:
         return fits
     noise = max(noise, p.noise_floor)
@@ -147,14 +134,7 @@ def _sparse_uprights(
         and (owners[f.index] > 0).mean() <= p.strip_owned
         and level[f.index].mean() <= p.strip_level
     ]
-    out = _dedupe(out, params=p)
-    # a sparse fit gives way to the refit holding most of its points
-    gone = set()
-    for k in sparse:
-        idx = fits[k].index
-        if any(np.isin(idx, g.index).mean() > 0.5 for g in out):
-            gone.add(k)
-    return [f for k, f in enumerate(fits) if k not in gone] + out
+    return fits + _dedupe(out, params=p)
 
 
 def _station_side_fit(

@@ -81,12 +81,11 @@ steps live in ``_tube_fragments`` (1-2), ``_tube_fits`` (3-4), ``_tube_nodes`` (
    only in doubt (its points count as free there, and a member found replaces it).
    ``diameter`` is then the nominal one.
 8. Scans that are not noisy, after step 6, with the stations (``stations`` and a ``station``
-   field): uprights seen by a few scan lines (vertical fragments no fit holds, and upright
-   fits under 60 points per metre) are fitted with the nominal radius from the scanners'
-   side: a narrow arc fits a circle on either side of it almost as well, and the axis lies
-   behind it, away from each point's scanner (robust Gauss-Newton over the plan offset and
-   tilt; kept where the points lie on the circle within the noise, the shell is empty and most
-   points face their scanner); a sparse fit gives way to its refit. Then linear fragments
+   field): uprights seen by a few scan lines (vertical fragments no fit holds) are fitted with
+   the nominal radius from the scanners' side: a narrow arc fits a circle on either side of it
+   almost as well, and the axis lies behind it, away from each point's scanner (robust
+   Gauss-Newton over the plan offset and tilt; kept where the points lie on the circle within
+   the noise, the shell is empty and most points face their scanner). Then linear fragments
    (of the first and the second
    look) that no fit holds, at least 0.5 m long, are fitted as in 7; strips among them
    (a tube seen as one or two lines of points, no arc for a circle: an inner ledger seen by

@@ -103,7 +103,8 @@ def stands_there(scene: Scene, bay: Bay, lift: int, side: Side, zone: str) -> fl
     """
     name = zone if side == "outer" else f"{zone}_ends"
     got = scene.coverage(bay, lift, name)
-    return got if got is not None and got >= scene.params.evidence(zone) else None
+    least = scene.params.evidence(zone, end=side == "end")
+    return got if got is not None and got >= least else None
 
 
 def unresolved_finding(
@@ -126,7 +127,7 @@ def unresolved_finding(
         bay=bay.id,
         lift=lift,
         measured=cov,
-        limit=scene.params.evidence(zone),
+        limit=scene.params.evidence(zone, end=side == "end"),
         unit="fraction",
         message=(
             f"bay {bay.id} lift {lift}: points stand along {cov:.0%} of the {side_name(side)} "

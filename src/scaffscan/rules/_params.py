@@ -71,6 +71,11 @@ class CheckParams:
     """A top or mid rail zone whose cells hold points over at least this fraction shows
     something standing there: at rail height a brace or a stair's stringers cross half a bay's
     side."""
+    rail_evidence_ends: float = 0.7
+    """... on an open end this much: an end is short (a bay's width, 14 cells of 5 cm, where one
+    cell is 7 %), seen edge-on from the front (a rail there holds 15 to 20 points at 0.25
+    degrees from 8 m), no brace crosses it, and an end without its rail shows points only at
+    its two uprights (two or three cells)."""
     toe_board_evidence: float = 0.5
     """... and a toe-board zone this much: its narrow band holds only the toe-board (and, on
     noisy scans, seldom all of it)."""
@@ -114,12 +119,9 @@ class CheckParams:
     tread_seen: int = 20
     """Points a tread next to an empty one must show for the empty one to count as gone."""
 
-    def evidence(self, zone: str) -> float:
+    def evidence(self, zone: str, *, end: bool = False) -> float:
         """The coverage a ``top_rail``, ``mid_rail`` or ``toe_board`` zone must reach to show
-        something standing there."""
-        by_zone = {
-            "top_rail": self.rail_evidence,
-            "mid_rail": self.rail_evidence,
-            "toe_board": self.toe_board_evidence,
-        }
+        something standing there (``end``: on an open end)."""
+        rail = self.rail_evidence_ends if end else self.rail_evidence
+        by_zone = {"top_rail": rail, "mid_rail": rail, "toe_board": self.toe_board_evidence}
         return by_zone[zone]
