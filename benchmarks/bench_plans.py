@@ -7,7 +7,9 @@ side run of M bays at 90° sharing the corner standard, stations following the b
 and one on the top lift of each run); each U case ``plan="U"`` (a side run of M bays at each
 end of the front), each O case ``plan="O"`` (a back run of N bays closing the U), each T case
 ``plan="T"`` (a run of N bays and a one-bay tower standing free 1.5 m past its end and 1 m
-farther out, railed on all four sides, a station on its top deck too). Each is
+farther out, railed on all four sides, a station on its top deck too), each A case
+``plan="A"`` (a side run of M bays at 30 to 60 degrees to the front round an obtuse corner,
+sharing its first inner upright, stations beyond each run and on each top lift). Each is
 inspected blind with the ``en`` pack and scored against the truth (figures pooled per plan):
 
 - ``tube_f1`` and ``tubes_found`` (true tubes matched / observable true tubes), pooled, and the
@@ -75,12 +77,13 @@ OPEN_SIDE = ("missing_guardrail", "missing_toe_board")
 @dataclass(frozen=True)
 class Case:
     name: str
-    plan: str  # "L", "U", "O", "T" or "straight"
+    plan: str  # "L", "U", "O", "A", "T" or "straight"
     front: int
     side: int
     n_lifts: int
     seed: int
     bay_length: float = 2.07
+    angle_deg: float = 45.0
     quick: bool = False
 
 
@@ -94,6 +97,8 @@ TUNED: tuple[Case, ...] = (
     Case("t-U-4+2x1", "U", 4, 2, 1, 1),
     Case("t-O-3+2x1", "O", 3, 2, 1, 21),
     Case("t-O-4+2x1", "O", 4, 2, 1, 121),
+    Case("t-A-3+2x1-45", "A", 3, 2, 1, 41),
+    Case("t-A-2+3x1-30", "A", 2, 3, 1, 42, angle_deg=30.0),
     Case("t-T-3x1", "T", 3, 0, 1, 31),
     Case("t-T-2x2", "T", 2, 0, 2, 32),
     Case("t-straight-3x1", "straight", 3, 0, 1, 2),
@@ -106,6 +111,8 @@ HELD_OUT: tuple[Case, ...] = (
     Case("h-L-3+2x2-157", "L", 3, 2, 2, 104, bay_length=1.57),
     Case("h-U-5+2x1", "U", 5, 2, 1, 107),
     Case("h-O-4+3x1", "O", 4, 3, 1, 123),
+    Case("h-A-3+2x1-60", "A", 3, 2, 1, 141, angle_deg=60.0),
+    Case("h-A-4+2x2-40", "A", 4, 2, 2, 142, angle_deg=40.0),
     Case("h-T-4x1", "T", 4, 0, 1, 131),
     Case("h-T-3x2-157", "T", 3, 0, 2, 132, bay_length=1.57),
     Case("h-straight-4x2", "straight", 4, 0, 2, 105, quick=True),
@@ -121,6 +128,7 @@ def run_case(case: Case) -> dict[str, Any]:
         n_lifts=case.n_lifts,
         bay_length=case.bay_length,
         plan=case.plan,
+        side_angle_deg=case.angle_deg,
         clutter=True,
         resolution_deg=RESOLUTION_DEG,
         rng=case.seed,
@@ -196,7 +204,7 @@ def run_case(case: Case) -> dict[str, Any]:
     }
 
 
-PLANS = ("L", "U", "O", "T", "straight")
+PLANS = ("L", "U", "O", "A", "T", "straight")
 
 
 def _plan_stats(rs: list[dict[str, Any]]) -> dict[str, Any]:
@@ -255,7 +263,8 @@ def markdown(
                 "Scaffolds of several runs: L plans round a building's external corner, U "
                 "plans round both and closed (O) plans round all four (stations following the "
                 "building round, one on the top lift "
-                "of each run), a run with a free-standing tower beside it (T: the run's "
+                "of each run), two runs at 30-60 degrees round an obtuse corner (A), a run "
+                "with a free-standing tower beside it (T: the run's "
                 "stations and one on the tower's top deck), and straight controls, "
                 "inspected blind with the `en` pack, "
                 f"{RESOLUTION_DEG} degrees; each run detected in its own frame. Pooled per plan: "

@@ -6,6 +6,8 @@ import pytest
 from scaffscan.errors import InvalidInputError
 from scaffscan.model import TUBE_KINDS, ComponentKind
 from scaffscan.synth import (
+    angled_plan_scaffold,
+    angled_plan_stations,
     build_site,
     l_plan_scaffold,
     l_plan_stations,
@@ -166,3 +168,30 @@ def test_a_free_tower_stands_apart_railed_on_every_side(n_lifts):
     assert len(deck) == 1  # one on the tower's top deck
     with pytest.raises(InvalidInputError, match="tower_plan_scaffold"):
         tower_plan_stations(build_site(l_plan_scaffold(), clutter=False, people=False, rng=0))
+
+
+@pytest.mark.parametrize("angle", [30.0, 45.0, 60.0])
+def test_angled_runs_share_one_standard_round_an_obtuse_corner(angle):
+    m = angled_plan_scaffold(front_bays=3, side_bays=2, angle_deg=angle)
+    ups = m.of_kind(ComponentKind.UPRIGHT)
+    assert len(ups) == 2 * 4 + 2 * 3 - 1  # the side run's first inner upright is the front's
+    feet = np.array([c.shape.start[:2] for c in ups])
+    gaps = np.linalg.norm(feet[:, None] - feet[None], axis=2) + np.eye(len(feet)) * 9
+    # the nearest two: the runs' outer corner standards, a wedge 2 w sin(a / 2) apart
+    assert gaps.min() == pytest.approx(2 * 0.73 * np.sin(np.radians(angle) / 2))
+    side = [b for b in m.bays if b.id in m.metadata["runs"]["2"]]
+    front = [b for b in m.bays if b.id in m.metadata["runs"]["1"]]
+    shared = set(side[0].uprights) & set(front[-1].uprights)
+    assert len(shared) == 1
+    # the side run turns by the angle, away from the scaffold
+    d = side[0].corners[1, :2] - side[0].corners[0, :2]
+    assert np.degrees(np.arctan2(-d[1], d[0])) == pytest.approx(angle)
+    assert len(m.of_kind(ComponentKind.BASE_PLATE)) == len(ups)
+    site = build_site(m, clutter=False, people=False, rng=0)
+    (building,) = [o for o in site.metadata["background"] if o["name"] == "building"]
+    assert building["angle_deg"] == angle
+    heads = angled_plan_stations(site)
+    assert len(heads[heads[:, 2] > 2.5]) == 2  # one on each run's top lift
+    assert len(heads) >= 6
+    with pytest.raises(InvalidInputError, match="angle_deg"):
+        angled_plan_scaffold(angle_deg=90.0)

@@ -152,6 +152,7 @@ def _cmd_synth(args: argparse.Namespace) -> int:
             scan_plan=args.scan_plan,
             plan=args.plan,
             side_bays=args.side_bays,
+            side_angle_deg=args.side_angle,
             rng=args.seed,
             progress=tick,
         )

@@ -109,20 +109,27 @@ def _add_synth(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None
     )
     p.add_argument(
         "--plan",
-        choices=("straight", "L", "U", "O", "T"),
+        choices=("straight", "L", "U", "O", "T", "A"),
         default="straight",
         help="the scaffold's plan: one straight run, an L round the building's external "
         "corner (--bays along the front, --side-bays along the side, no stair bay), a U "
         "round both its corners (--side-bays along each side), O, closed round all four "
         "faces (a back run of --bays too), stations following the building round, or T, a run "
-        "of --bays and a free-standing one-bay tower beside it (a station on its deck too); "
-        "default: straight",
+        "of --bays and a free-standing one-bay tower beside it (a station on its deck too), "
+        "or A, two runs at --side-angle to each other round an obtuse corner; default: "
+        "straight",
     )
     p.add_argument(
         "--side-bays",
         type=int,
         default=2,
-        help="bays of an L, U or O plan's side runs (default: 2)",
+        help="bays of an L, U, O or A plan's side runs (default: 2)",
+    )
+    p.add_argument(
+        "--side-angle",
+        type=float,
+        default=45.0,
+        help="an A plan's angle between its runs, 30 to 60 degrees (default: 45)",
     )
     p.add_argument("--noise", type=float, help="range noise sigma, metres")
     p.add_argument("--resolution", type=float, help="angular step, degrees")

@@ -34,6 +34,8 @@ from scaffscan.pipeline._stations import poses_path_for, write_poses
 from scaffscan.synth import (
     DEFECTS,
     SCAN_PLANS,
+    angled_plan_scaffold,
+    angled_plan_stations,
     build_site,
     default_path,
     default_stations,
@@ -82,6 +84,7 @@ def simulate(
     scan_plan: str | None = None,
     plan: str = "straight",
     side_bays: int = 2,
+    side_angle_deg: float = 45.0,
     rng: RngLike = None,
     progress: Progress | None = None,
 ) -> SyntheticScan:
@@ -114,7 +117,7 @@ def simulate(
         standing on every working lift, each blind in a cone below it; see
         :func:`scaffscan.synth.default_stations`). ``None``: the front stations and one on the
         top lift, as before plans existed (the same scene for the same seed).
-    plan : {"straight", "L", "U", "O", "T"}
+    plan : {"straight", "L", "U", "O", "T", "A"}
         The scaffold's plan: one straight run along the façade, an L round the building's
         external corner (:func:`scaffscan.synth.l_plan_scaffold`: ``n_bays`` along the front,
         ``side_bays`` along the side face, no stair bay) or a U round both its corners
@@ -125,9 +128,15 @@ def simulate(
         (:func:`scaffscan.synth.l_plan_stations`; ``scan_plan`` must then be ``None``), or a
         run of ``n_bays`` and a free-standing tower beside it
         (:func:`scaffscan.synth.tower_plan_scaffold`, scanned from the run's stations and one
-        on the tower's top deck: :func:`scaffscan.synth.tower_plan_stations`).
+        on the tower's top deck: :func:`scaffscan.synth.tower_plan_stations`), or two runs
+        at ``side_angle_deg`` to each other round an obtuse corner
+        (:func:`scaffscan.synth.angled_plan_scaffold`, ``side_bays`` along the second face;
+        stations beyond each run and on each top lift:
+        :func:`scaffscan.synth.angled_plan_stations`).
     side_bays : int
-        Bays of an L, U or O plan's side runs.
+        Bays of an L, U, O or angled plan's side runs.
+    side_angle_deg : float
+        An angled plan's angle between its runs, 30 to 60 degrees.
     rng : seed or Generator
     """
     gen = np.random.default_rng(rng)
@@ -143,19 +152,27 @@ def simulate(
             f"scan_plan must be one of {', '.join(SCAN_PLANS)} with the tls scanner; got "
             f"{scan_plan!r} with {scanner!r}"
         )
-    if plan not in ("straight", "L", "U", "O", "T"):
-        raise InvalidInputError(f"plan must be 'straight', 'L', 'U', 'O' or 'T'; got {plan!r}")
+    if plan not in ("straight", "L", "U", "O", "T", "A"):
+        raise InvalidInputError(f"plan must be 'straight', 'L', 'U', 'O', 'T' or 'A'; got {plan!r}")
     if plan != "straight" and (scanner != "tls" or scan_plan is not None):
         raise InvalidInputError(f"an {plan} plan is scanned with the tls scanner and no scan_plan")
     sizes: dict[str, Any] = {} if bay_length is None else {"bay_length": bay_length}
     one_length = bay_length is None or isinstance(bay_length, int | float)
-    if plan in ("L", "U", "O", "T") and not one_length:
+    if plan in ("L", "U", "O", "T", "A") and not one_length:
         raise InvalidInputError(f"an {plan} plan takes one bay_length for every bay")
     if plan in ("L", "U", "O"):
         build = {"L": l_plan_scaffold, "U": u_plan_scaffold, "O": o_plan_scaffold}[plan]
         model = build(front_bays=n_bays, side_bays=side_bays, n_lifts=n_lifts, **sizes)
     elif plan == "T":
         model = tower_plan_scaffold(front_bays=n_bays, n_lifts=n_lifts, **sizes)
+    elif plan == "A":
+        model = angled_plan_scaffold(
+            front_bays=n_bays,
+            side_bays=side_bays,
+            angle_deg=side_angle_deg,
+            n_lifts=n_lifts,
+            **sizes,
+        )
     else:
         model = generate_scaffold(n_bays=n_bays, n_lifts=n_lifts, stair=stair, rng=gen, **sizes)
     planned = replace(
@@ -178,6 +195,8 @@ def simulate(
             heads = l_plan_stations(site)
         elif plan == "T":
             heads = tower_plan_stations(site)
+        elif plan == "A":
+            heads = angled_plan_stations(site)
         elif scan_plan is None:
             heads = default_stations(site)
         else:  # a stream of its own: the plan leaves every other draw of the scene unchanged

@@ -8,6 +8,8 @@ from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._plan import (
+    angled_plan_scaffold,
+    angled_plan_stations,
     l_plan_scaffold,
     l_plan_stations,
     o_plan_scaffold,
@@ -43,6 +45,8 @@ __all__ = [
     "Style",
     "ViewMap",
     "alter_scaffold",
+    "angled_plan_scaffold",
+    "angled_plan_stations",
     "build_site",
     "default_path",
     "default_stations",

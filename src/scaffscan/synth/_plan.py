@@ -41,6 +41,8 @@ from scaffscan.synth._tls import default_stations
 from scaffscan.typing import FloatArray
 
 __all__ = [
+    "angled_plan_scaffold",
+    "angled_plan_stations",
     "l_plan_scaffold",
     "l_plan_stations",
     "o_plan_scaffold",
@@ -142,6 +144,124 @@ def o_plan_scaffold(
     return _plan_scaffold(
         front_bays, side_bays, side_bays, n_lifts, bay_length, bay_width, wall_gap, back=True
     )
+
+
+def angled_plan_scaffold(
+    *,
+    front_bays: int = 3,
+    side_bays: int = 2,
+    angle_deg: float = 45.0,
+    n_lifts: int = 1,
+    bay_length: float = 2.07,
+    bay_width: float = 0.73,
+    wall_gap: float = 0.3,
+) -> ScaffoldModel:
+    """Two runs at ``angle_deg`` to each other round a building's obtuse external corner.
+
+    The front run is :func:`generate_scaffold`'s (façade along +x, no stair, a raker at its
+    first column). The building's face turns at the corner by ``angle_deg`` (30 to 60 degrees)
+    away from the scaffold: its second face runs from the corner along ``(cos a, -sin a)``. The
+    side run stands along that face, ``wall_gap`` from it, its first inner upright the front
+    run's last inner one (the shared standard; what its first column would double up there is
+    left out: the upright and its base plate), a raker at its last column. Between the two
+    runs' outer lines a wedge opens at the corner, closed by each run's end rails and
+    toe-boards; no filler deck is laid there. ``attrs["run"]`` 1 and 2, bays ``B1`` ..
+    ``B{front_bays}`` the front run's; ``metadata["plan"]`` ``{"kind": "A", "angle_deg": ...,
+    "corner": [x, y], "front_bays": ..., "side_bays": ...}`` (the building's corner in plan).
+
+    Examples
+    --------
+    >>> m = angled_plan_scaffold(front_bays=2, side_bays=2, angle_deg=45.0)
+    >>> m.counts()["upright"], len(m.bays), sorted(m.metadata["runs"])
+    (11, 4, ['1', '2'])
+    """
+    if not 30.0 <= float(angle_deg) <= 60.0:
+        raise InvalidInputError(f"angle_deg must be 30 to 60 degrees; got {angle_deg!r}")
+    if int(side_bays) != side_bays or side_bays < 1:
+        raise InvalidInputError(f"side_bays must be an integer >= 1; got {side_bays!r}")
+    opts: dict[str, Any] = dict(
+        n_lifts=n_lifts, bay_length=bay_length, bay_width=bay_width, wall_gap=wall_gap, stair=False
+    )
+    front = generate_scaffold(n_bays=front_bays, rakers=[1], **opts)
+    counts = _counts(front)
+    comps = [replace(c, attrs={**c.attrs, "run": 1}) for c in front.components]
+    bays = list(front.bays)
+    a = math.radians(float(angle_deg))
+    u = np.array([math.cos(a), -math.sin(a)])
+    n = np.array([math.sin(a), math.cos(a)])  # out from the second face
+    x_end = float(front_bays) * float(bay_length)
+    pivot = np.array([x_end, float(wall_gap)])  # the shared standard
+    # generate_scaffold's frame: façade along +x, inner line y = wall_gap; turned by -a about
+    # z and moved so that its first inner upright stands on the shared standard
+    rot = np.array([[u[0], n[0], 0.0], [u[1], n[1], 0.0], [0.0, 0.0, 1.0]])
+    start = np.array([0.0, float(wall_gap), 0.0])
+    side = generate_scaffold(n_bays=int(side_bays), rakers=[int(side_bays) + 1], **opts)
+    side = side.transformed(
+        RigidTransform(rotation=rot, translation=np.array([*pivot, 0.0]) - rot @ start)
+    )
+    shared = {_upright_at(side, column=1, side_="inner"): _upright_at(
+        front, column=int(front_bays) + 1, side_="inner"
+    )}  # fmt: skip
+    dropped = {
+        c.id
+        for c in side.components
+        if c.kind is ComponentKind.BASE_PLATE and c.attrs.get("upright") in shared
+    }
+    new, new_bays, bay_ids, _ = _renumbered(side, 2, shared, dropped, counts, len(bays))
+    # the building's corner: where the two faces (wall_gap behind each inner line) meet
+    back = float(wall_gap) * (1.0 - math.cos(a)) / math.sin(a)
+    corner = pivot - float(wall_gap) * n + back * u
+    plan = {
+        "kind": "A",
+        "angle_deg": float(angle_deg),
+        "corner": [float(corner[0]), float(corner[1])],
+        "front_bays": int(front_bays),
+        "side_bays": int(side_bays),
+    }
+    meta = {
+        "generator": "scaffscan.synth.angled_plan_scaffold",
+        "spec": {"front": front.metadata["spec"], "side": side.metadata["spec"]},
+        "plan": plan,
+        "runs": {"1": [b.id for b in front.bays], "2": bay_ids},
+    }
+    return ScaffoldModel((*comps, *new), (*bays, *new_bays), source=front.source, metadata=meta)
+
+
+def angled_plan_stations(site: Site) -> FloatArray:
+    """Scanner positions for :func:`angled_plan_scaffold`'s site, shape (k, 3), metres: 7 m
+    beyond each run's outer face (3 m past its ends, one for about every 6 m), and one on the
+    top lift of each run, on its middle bay's deck; head 1.5 m above the ground or the deck,
+    each moved clear of clutter and people."""
+    plan = site.model.metadata.get("plan")
+    if not isinstance(plan, dict) or plan.get("kind") != "A":
+        raise InvalidInputError("angled_plan_stations needs a site built from angled_plan_scaffold")
+    front = site.model.metadata["spec"]["front"]
+    wg, bw = float(front["wall_gap"]), float(front["bay_width"])
+    length = float(front["bay_length"][0])
+    a = math.radians(float(plan["angle_deg"]))
+    u = np.array([math.cos(a), -math.sin(a)])
+    n = np.array([math.sin(a), math.cos(a)])
+    x_end = int(plan["front_bays"]) * length
+    heads: list[FloatArray] = []
+    out = wg + bw + _STATION_DISTANCE
+    for x in np.linspace(-3.0, x_end + 3.0, max(2, math.ceil((x_end + 6) / _STATION_SPACING) + 1)):
+        heads.append(np.array([float(x), out, _HEAD]))
+    pivot = np.array([x_end, wg])
+    run = int(plan["side_bays"]) * length
+    for t in np.linspace(3.0, run + 3.0, max(2, math.ceil(run / _STATION_SPACING) + 1)):
+        xy = pivot + t * u + (bw + _STATION_DISTANCE) * n
+        heads.append(np.array([*xy, _HEAD]))
+    decks = [c for c in site.model.of_kind(ComponentKind.PLATFORM) if c.lift is not None]
+    top = max((c.lift for c in decks if c.lift is not None), default=None)
+    for r in (1, 2):
+        mine = [c for c in decks if c.lift == top and c.attrs.get("run") == r]
+        if mine:
+            board = mine[len(mine) // 2].shape
+            assert isinstance(board, Board)
+            centre = np.asarray(board.corners, dtype=float).mean(axis=0)
+            heads.append(centre + np.array([0.0, 0.0, _HEAD]))
+    caster = RayCaster(site)
+    return np.array([clear_spot(caster, h) for h in heads])
 
 
 TOWER_GAP = 1.5

@@ -131,6 +131,10 @@ def build_site(
                 None if back is None else float(back),
             )
         )
+    elif wall and isinstance(plan, Mapping) and plan.get("kind") == "A":
+        objects.append(
+            _angled_building(bg, lo, hi, np.asarray(plan["corner"]), float(plan["angle_deg"]))
+        )
     elif wall:
         objects.append(_wall(bg, lo, hi, z0=min(-0.3, foot - 0.3)))
     if clutter:
@@ -278,6 +282,31 @@ def _corner_building(
     hi3 = [corner_x, 0.0, hi[2] + 2.5]
     bg.slab(lo3, hi3)
     return {"name": "building", "bounds": [lo3, hi3], "corner_x": corner_x}
+
+
+def _angled_building(
+    bg: MeshParts, lo: FloatArray, hi: FloatArray, corner: FloatArray, angle_deg: float
+) -> dict[str, Any]:
+    """An angled plan's building: a block behind the front face y = 0 up to the ``corner``
+    (2,) and one behind the second face, which runs from the corner along ``(cos a, -sin a)``,
+    each 8 m deep and 2.5 m taller than the scaffold (the two solid together: an obtuse
+    external corner)."""
+    a = np.radians(angle_deg)
+    u = np.array([np.cos(a), -np.sin(a), 0.0])
+    n = np.array([np.sin(a), np.cos(a), 0.0])
+    top, depth = float(hi[2]) + 2.5, 8.0
+    x0 = float(lo[0]) - 4.0
+    bg.slab([x0, -depth, -0.3], [float(corner[0]), 0.0, top])
+    reach = float(np.linalg.norm(hi[:2] - lo[:2])) + 4.0
+    c = np.array([corner[0], corner[1], 0.0])
+    centre = c + u * reach / 2 - n * depth / 2 + np.array([0.0, 0.0, (top - 0.3) / 2])
+    half = [u * reach / 2, n * depth / 2, [0.0, 0.0, (top + 0.3) / 2]]
+    bg.box(centre, half, int(SemanticClass.BACKGROUND), -1)
+    return {
+        "name": "building",
+        "corner": [float(corner[0]), float(corner[1])],
+        "angle_deg": angle_deg,
+    }
 
 
 def _clutter(
