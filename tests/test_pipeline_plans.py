@@ -107,6 +107,28 @@ def test_a_free_tower_beside_a_run_is_a_run_of_its_own():
     assert not [n for n in report.extra["notes"] if "outside every bay" in n]
 
 
+@pytest.mark.slow
+def test_runs_at_45_degrees_round_an_obtuse_corner_are_each_modelled():
+    # the building's second face at 45 degrees to the levelled frame was left by the wall mask
+    # and read as two sheets (the second run's bays placed behind them, not observed); a face
+    # standing 2.5 m above the scaffold is the building's, and both runs come out whole
+    scan = simulate(
+        n_bays=3, side_bays=2, side_angle_deg=45.0, n_lifts=1, plan="A", clutter=True,
+        resolution_deg=0.25, rng=41,
+    )  # fmt: skip
+    truth = scan.truth
+    report = inspect(scan.cloud, stations=truth.metadata["stations"])
+    assert not report.model.of_kind("sheeting")
+    assert sorted(len(v) for v in report.model.metadata["runs"].values()) == [2, 3]
+    centres = np.array([b.centre[:2] for b in report.model.bays])
+    assert len(centres) == len(truth.bays)
+    for b in truth.bays:
+        assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
+    ev = evaluate(report.model, truth, truth_points=points_per_component(scan.cloud, truth))
+    assert ev.scores["tube"].f1 >= 0.98
+
+
 @pytest.mark.parametrize(
     ("opts", "match"),
     [

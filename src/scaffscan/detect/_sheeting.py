@@ -83,9 +83,10 @@ def sheeting_components(
         across = -across
     t_feet = feet @ across
     near = _member_samples(members)
+    top = max(float(max(cast(Tube, c.shape).start[2], cast(Tube, c.shape).end[2])) for c in ups)
     kept: list[tuple[Surface, str]] = []
     for sf in surfaces:
-        if sf.height < prm.sheet_min_height:
+        if sf.height < prm.sheet_min_height or sf.outline[:, 2].max() > top + prm.sheet_above:
             continue
         a, b = sf.outline[0, :2], sf.outline[1, :2]
         if _segment_distance(near, a, b).min() > prm.sheet_reach:

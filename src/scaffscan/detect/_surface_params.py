@@ -55,7 +55,12 @@ class SurfaceParams:
     passes within this plan distance of a member with a tube role, metres; others (a cabin, a
     hoarding across the site) are only masked."""
     sheet_min_height: float = 1.0
-    """...and stands at least this tall, metres (a stack of boards' side is no sheeting)."""
+    """...and stands at least this tall, metres (a stack of boards' side is no sheeting)..."""
+    sheet_above: float = 1.0
+    """...and reaches no more than this above the uprights' highest end, metres: sheeting hangs
+    on the scaffold (up to a little above its top rails); a surface standing higher is a
+    building's face (one the wall mask did not take: a face at an angle to the levelled
+    frame's), only masked."""
 
     def __post_init__(self) -> None:
         check_param_fields(self)
