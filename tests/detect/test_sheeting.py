@@ -97,7 +97,7 @@ def test_without_uprights_every_tall_surface_is_sheeting() -> None:
 def test_a_face_standing_well_above_the_scaffold_is_a_building_not_sheeting() -> None:
     # the uprights reach 4.0 m; a sheet on the inner face up to 4.2 m is sheeting, a face
     # just behind the inner line up to 6.5 m is a building's (one the wall mask left: at an
-    # angle to the levelled frame), masked but not reported
+    # angle to the levelled frame), masked but not reported; on the outer face it is sheeting
     gen = np.random.default_rng(5)
     for z1, want in ((4.2, ["inner"]), (6.5, [])):
         surfaces = find_surfaces(PointCloud(sheet_points(0.0, 4.14, 0.0, 0.0, z1, 40000, gen)))
@@ -106,3 +106,7 @@ def test_a_face_standing_well_above_the_scaffold_is_a_building_not_sheeting() ->
         assert [c.attrs["face"] for c in sheets] == want
     assert len(sheeting_components(surfaces, uprights([0.0, 2.07, 4.14]),
                                    params=SurfaceParams(sheet_above=3.0))) == 1  # fmt: skip
+    outer = find_surfaces(PointCloud(sheet_points(0.0, 4.14, 1.18, 0.0, 6.5, 40000, gen)))
+    assert [c.attrs["face"] for c in sheeting_components(outer, uprights([0.0, 2.07, 4.14]))] == [
+        "outer"
+    ]

@@ -86,12 +86,15 @@ def sheeting_components(
     top = max(float(max(cast(Tube, c.shape).start[2], cast(Tube, c.shape).end[2])) for c in ups)
     kept: list[tuple[Surface, str]] = []
     for sf in surfaces:
-        if sf.height < prm.sheet_min_height or sf.outline[:, 2].max() > top + prm.sheet_above:
+        if sf.height < prm.sheet_min_height:
             continue
         a, b = sf.outline[0, :2], sf.outline[1, :2]
         if _segment_distance(near, a, b).min() > prm.sheet_reach:
             continue
-        kept.append((sf, _face(sf, along, across, t_feet)))
+        face = _face(sf, along, across, t_feet)
+        if face != "outer" and sf.outline[:, 2].max() > top + prm.sheet_above:
+            continue  # a building's face, on the wall side or round its corner
+        kept.append((sf, face))
     return _components(kept, along)
 
 

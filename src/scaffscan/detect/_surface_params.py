@@ -57,10 +57,10 @@ class SurfaceParams:
     sheet_min_height: float = 1.0
     """...and stands at least this tall, metres (a stack of boards' side is no sheeting)..."""
     sheet_above: float = 1.0
-    """...and reaches no more than this above the uprights' highest end, metres: sheeting hangs
-    on the scaffold (up to a little above its top rails); a surface standing higher is a
-    building's face (one the wall mask did not take: a face at an angle to the levelled
-    frame's), only masked."""
+    """...and, off the outer face, reaches no more than this above the uprights' highest end,
+    metres: sheeting hangs on the scaffold (up to a little above its top rails); a surface on
+    the wall side or across an end standing higher is a building's face (one the wall mask
+    did not take: a face at an angle to the levelled frame's), only masked."""
 
     def __post_init__(self) -> None:
         check_param_fields(self)
