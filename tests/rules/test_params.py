@@ -49,7 +49,9 @@ def test_the_rules_run_in_the_order_of_their_ideas():
 
 def test_every_field_is_documented_frozen_and_has_a_default():
     fields = dataclasses.fields(CheckParams)
-    assert len(fields) == 28  # sheeting's placed_seen and sheet_offset, the lean's two
+    assert (
+        len(fields) == 29
+    )  # sheeting's placed_seen and sheet_offset, the lean's two, rail_evidence_ends
     params = CheckParams()
     for f in fields:
         assert f.default is not dataclasses.MISSING, f.name
