@@ -69,6 +69,66 @@ def test_straight_run_has_no_such_note():
     assert not [n for n in report.extra["notes"] if "no bay was modelled between" in n]
 
 
+@pytest.mark.slow
+def test_a_straight_run_seen_at_a_coarse_step_keeps_every_bay():
+    # 2 bays and a stair bay at 0.25 degrees, two stations 8 m out and one on the lift whose
+    # view along the run a person on the deck blocks: the standards at 2.07 m hold about 110
+    # and 150 points each (a narrow arc) and were missed, the first two bays one long bay with
+    # a note of 2 uprights outside it; fitted from the stations' side, every bay is there
+    scan = simulate(n_bays=2, n_lifts=1, plan="straight", clutter=True, resolution_deg=0.25, rng=5)
+    report = inspect(scan.cloud, stations=scan.truth.metadata["stations"])
+    centres = np.array([b.centre[:2] for b in report.model.bays])
+    assert len(centres) == len(scan.truth.bays) == 3
+    for b in scan.truth.bays:
+        assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
+    assert not [n for n in report.extra["notes"] if "outside every bay" in n]
+    assert len(report.model.of_kind("upright")) == 8
+    # the first end's rails hold 15 and 19 points, too few to resolve, but points stand along
+    # 79 % of the end at mid-rail height: not observed, not missing (no defect was injected)
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
+
+
+@pytest.mark.slow
+def test_a_free_tower_beside_a_run_is_a_run_of_its_own():
+    # a one-bay tower 1.5 m past the run's end and 1 m farther out, railed on all four sides:
+    # its own run, its one lift (its inner rails are rails, not two more lifts), no open side
+    scan = simulate(n_bays=2, n_lifts=1, plan="T", clutter=False, resolution_deg=0.3, rng=3)
+    truth = scan.truth
+    report = inspect(scan.cloud, stations=truth.metadata["stations"])
+    runs = report.model.metadata["runs"]
+    assert sorted(len(v) for v in runs.values()) == [1, 2]
+    (tower_id,) = next(v for v in runs.values() if len(v) == 1)
+    tower = report.model.bays[[b.id for b in report.model.bays].index(tower_id)]
+    (true_tower,) = [b for b in truth.bays if b.id in truth.metadata["runs"]["2"]]
+    assert np.linalg.norm(tower.centre[:2] - true_tower.centre[:2]) < 0.05
+    assert [lf.lift for lf in tower.lifts] == [1]
+    assert tower.lifts[0].platform is not None
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
+    assert not [n for n in report.extra["notes"] if "outside every bay" in n]
+
+
+@pytest.mark.slow
+def test_runs_at_45_degrees_round_an_obtuse_corner_are_each_modelled():
+    # the building's second face at 45 degrees to the levelled frame was left by the wall mask
+    # and read as two sheets (the second run's bays placed behind them, not observed); a face
+    # standing 2.5 m above the scaffold is the building's, and both runs come out whole
+    scan = simulate(
+        n_bays=3, side_bays=2, side_angle_deg=45.0, n_lifts=1, plan="A", clutter=True,
+        resolution_deg=0.25, rng=41,
+    )  # fmt: skip
+    truth = scan.truth
+    report = inspect(scan.cloud, stations=truth.metadata["stations"])
+    assert not report.model.of_kind("sheeting")
+    assert sorted(len(v) for v in report.model.metadata["runs"].values()) == [2, 3]
+    centres = np.array([b.centre[:2] for b in report.model.bays])
+    assert len(centres) == len(truth.bays)
+    for b in truth.bays:
+        assert np.linalg.norm(centres - b.centre[:2], axis=1).min() < 0.05, b.id
+    assert not [f for f in report.findings if f.defect.startswith("missing")]
+    ev = evaluate(report.model, truth, truth_points=points_per_component(scan.cloud, truth))
+    assert ev.scores["tube"].f1 >= 0.98
+
+
 @pytest.mark.parametrize(
     ("opts", "match"),
     [

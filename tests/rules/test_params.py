@@ -49,7 +49,8 @@ def test_the_rules_run_in_the_order_of_their_ideas():
 
 def test_every_field_is_documented_frozen_and_has_a_default():
     fields = dataclasses.fields(CheckParams)
-    assert len(fields) == 29  # with placed_seen, sheet_offset, the lean's two, unmodelled_reach
+    # with placed_seen, sheet_offset, the lean's two, unmodelled_reach, rail_evidence_ends
+    assert len(fields) == 30
     params = CheckParams()
     for f in fields:
         assert f.default is not dataclasses.MISSING, f.name

@@ -8,9 +8,13 @@ from scaffscan.synth._ground import ground_height, lean_scaffold, set_on_ground
 from scaffscan.synth._pdf import write_design_pdf, write_scanned_pdf
 from scaffscan.synth._place import place, placement
 from scaffscan.synth._plan import (
+    angled_plan_scaffold,
+    angled_plan_stations,
     l_plan_scaffold,
     l_plan_stations,
     o_plan_scaffold,
+    tower_plan_scaffold,
+    tower_plan_stations,
     u_plan_scaffold,
 )
 from scaffscan.synth._scaffold import (
@@ -41,6 +45,8 @@ __all__ = [
     "Style",
     "ViewMap",
     "alter_scaffold",
+    "angled_plan_scaffold",
+    "angled_plan_stations",
     "build_site",
     "default_path",
     "default_stations",
@@ -64,6 +70,8 @@ __all__ = [
     "stair_stringers",
     "stair_treads",
     "survey_stations",
+    "tower_plan_scaffold",
+    "tower_plan_stations",
     "u_plan_scaffold",
     "write_design_dxf",
     "write_design_ifc",
