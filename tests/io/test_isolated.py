@@ -247,6 +247,24 @@ def test_laz_of_many_chunks_reads_right(tmp_path: Path, monkeypatch: pytest.Monk
         np.testing.assert_array_equal(got[name], cloud[name])
 
 
+def test_a_relative_path_is_read_where_the_reader_stands_now(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """The decoder kept from a read in one folder reads a relative path given after the reader
+    changed folder from the reader's folder, not from the one it was forked in."""
+    first, second = tmp_path / "a", tmp_path / "b"
+    first.mkdir()
+    second.mkdir()
+    write_cloud(site_cloud(400, seed=1), first / "s.laz")
+    want = site_cloud(900, seed=2)
+    write_cloud(want, second / "s.laz")
+    monkeypatch.chdir(first)
+    assert len(read_cloud("s.laz")) == 400  # the decoder is forked here and kept
+    monkeypatch.chdir(second)
+    got = read_cloud("s.laz")
+    np.testing.assert_allclose(got.xyz, want.xyz, rtol=0, atol=1e-4)
+
+
 def test_laz_without_fork_reads_in_process(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
     cloud = site_cloud(300)
     p = tmp_path / "s.laz"

@@ -455,7 +455,7 @@ def _lazrs_chunks(
     per_chunk = max(1, min(n, _CHUNK, SLOT_BYTES // max(item_bytes, 1)))
     produce = partial(
         _decode_laz,
-        path=path,
+        path=path.absolute(),  # the decoder may have been forked in another working folder
         label=label,
         offset=layout.offset,
         record=record,
