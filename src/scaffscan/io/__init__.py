@@ -12,6 +12,7 @@ Every writer writes to a temporary file and moves it into place.
 ('ply', True)
 """
 
+from scaffscan.io._chunks import CHUNK_POINTS, read_chunks
 from scaffscan.io._common import PlanarCloudError
 from scaffscan.io._e57 import read_e57_poses, write_e57_stations
 from scaffscan.io._registry import SUPPORTED_FORMATS, cloud_format, read_cloud, write_cloud
@@ -20,9 +21,11 @@ from scaffscan.io._stations import read_stations, write_stations
 from scaffscan.io._toml import read_toml
 
 __all__ = [
+    "CHUNK_POINTS",
     "SUPPORTED_FORMATS",
     "PlanarCloudError",
     "cloud_format",
+    "read_chunks",
     "read_cloud",
     "read_e57_poses",
     "read_report",

@@ -307,6 +307,9 @@ class Component:
         The bay and lift it belongs to, where it belongs to one.
     attrs : mapping
         JSON-serialisable extras (e.g. ``{"side": "front"}``, ``{"defect": "missing_platform"}``).
+    scaffold : str or None
+        The scaffold it belongs to on a site of several (``"S1"``, ...), where the site was
+        split into scaffolds (a tiled inspection); ``None`` otherwise.
     """
 
     id: str
@@ -317,6 +320,7 @@ class Component:
     bay: str | None = None
     lift: int | None = None
     attrs: Mapping[str, Any] = field(default_factory=dict)
+    scaffold: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.id, str) or not self.id:

@@ -78,6 +78,8 @@ def component_to_dict(c: Component) -> dict[str, Any]:
             direction=_pt(s.direction),
         )
     d["attrs"] = dict(c.attrs)
+    if c.scaffold is not None:
+        d["scaffold"] = c.scaffold
     return d
 
 
@@ -104,12 +106,14 @@ def component_from_dict(d: Mapping[str, Any]) -> Component:
         bay=d.get("bay"),
         lift=d.get("lift"),
         attrs=d.get("attrs", {}),
+        scaffold=d.get("scaffold"),
     )
 
 
 def _bay_to_dict(b: Bay) -> dict[str, Any]:
     return {
         "id": b.id,
+        **({"scaffold": b.scaffold} if b.scaffold is not None else {}),
         "corners": _pts(b.corners),
         "uprights": list(b.uprights),
         "stair": b.stair,
@@ -134,6 +138,7 @@ def _bay_from_dict(d: Mapping[str, Any]) -> Bay:
         ),
         uprights=tuple(d.get("uprights", ())),
         stair=d.get("stair"),
+        scaffold=d.get("scaffold"),
     )
 
 

@@ -64,6 +64,9 @@ class Bay:
         Ids of the four uprights, in the order of ``corners`` (empty where unknown).
     stair : str or None
         Id of the stair the bay holds, where it is a stair bay.
+    scaffold : str or None
+        The scaffold it belongs to on a site of several (``"S1"``, ...), where the site was
+        split into scaffolds (a tiled inspection); ``None`` otherwise.
     """
 
     id: str
@@ -71,6 +74,7 @@ class Bay:
     lifts: tuple[Lift, ...] = ()
     uprights: tuple[str, ...] = ()
     stair: str | None = None
+    scaffold: str | None = None
 
     def __post_init__(self) -> None:
         c = as_points(self.corners, name=f"bay {self.id} corners").copy()

@@ -16,6 +16,7 @@ from scaffscan.compliance import ComplianceTolerances
 from scaffscan.detect import (
     LEVEL_MODES,
     Levelled,
+    LevelRecord,
     Surface,
     TubeFit,
     assign_roles,
@@ -44,6 +45,7 @@ from scaffscan.detect._bay_grid import BayGap, bay_gaps
 from scaffscan.detect._runs import Run, find_runs, merge_runs
 from scaffscan.detect._unplaced import UnplacedUprights, unplaced_uprights
 from scaffscan.errors import DesignMismatchError, InvalidInputError
+from scaffscan.geometry import RigidTransform
 from scaffscan.model import (
     TUBE_KINDS,
     Bay,
@@ -183,19 +185,70 @@ def inspect(
     if len(cloud) < MIN_POINTS:
         return _too_few_points(cloud, label, input, pack, planned)
 
+    ex, lev, scaffold = _extract(cloud, label, units, source, heads, level, rng, tick)
+    findings, extra = _assess(ex, label, pack)
+    if planned is not None and tol is not None:
+        extra["compliance"] = check_against_design(
+            planned, ex.local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
+        )
+    return Report(ex.local.transformed(ex.to_input), findings=findings, input=input, extra=extra)
+
+
+@dataclass(frozen=True, eq=False)
+class Extracted:
+    """What the detectors made of one cloud, in its levelled frame, before the rules: all an
+    inspection's report is built from (:func:`_assess`), and what a tile of a tiled inspection
+    sends back (small: no points)."""
+
+    local: ScaffoldModel
+    """The as-built model in the levelled frame (its metadata as the report's)."""
+    to_input: RigidTransform
+    """The levelled frame to the input's."""
+    ground_z: float
+    """The ground level in the levelled frame."""
+    wall_y: float | None
+    """The wall's face (y) in the levelled frame, where a wall was seen."""
+    tube_rms: FloatArray
+    """The fit residual of every tube fitted (the scan's noise), metres."""
+    runs: tuple[Run, ...]
+    """The runs, where the scaffold has more than one."""
+    source_notes: tuple[str, ...]
+    """What the stations' source says."""
+    grid_notes: tuple[str, ...]
+    """What the bay grid says about bays placed where sheeting hid their uprights."""
+    placed: tuple[str, ...]
+    """The ids of those bays."""
+    doubts: tuple[dict[str, Any], ...]
+    """Places with points like a stair's but too few to report one."""
+    unplaced: UnplacedUprights
+    """Uprights seen outside every bay (levelled frame)."""
+    level: LevelRecord | None
+    """Which vertical the cloud was levelled on."""
+    jacks: tuple[dict[str, Any], ...]
+    """The report's ``frame.level.base_jacks`` records."""
+
+
+def _extract(
+    cloud: PointCloud,
+    label: str,
+    units: str,
+    source: StationSource,
+    heads: FloatArray | None,
+    level: str,
+    rng: RngLike,
+    tick: Progress,
+) -> tuple[Extracted, Levelled, PointCloud]:
+    """Level the cloud, detect the scaffold; the extraction, the levelled scan and its
+    scaffold points (what the design check needs beside it)."""
     lev = level_cloud(cloud, rng=rng, reference=level)
     tick(0.3)
     scaffold, surfaces, on_sheets = _scaffold_points(lev)
     wall_y = 0.0 if lev.masks["wall"].any() else None
     local_heads = None if heads is None else lev.to_input.inverse().apply(heads)
     found = _detect(scaffold, lev, wall_y, rng, tick, surfaces, on_sheets, local_heads)
-    notes = [*source.notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
     unplaced = unplaced_uprights(
         lev.cloud.xyz, found.bays, above_ground=~lev.masks["ground"], wall_y=wall_y
     )
-    notes += _unplaced_notes(label, unplaced, lev)
-    gaps = _gaps(found.bays, found.by_run)
-    notes += _gap_notes(label, gaps, lev)
     found, jacks = _with_jacks(found, lev)
     local = ScaffoldModel(
         components=(*found.members, *found.parts),
@@ -221,35 +274,64 @@ def inspect(
             ),
         },
     )
-    model = local.transformed(lev.to_input)
+    ex = Extracted(
+        local=local,
+        to_input=lev.to_input,
+        ground_z=lev.ground_z,
+        wall_y=wall_y,
+        tube_rms=np.array([t.rms for t in found.tubes], dtype=np.float64),
+        runs=found.runs,
+        source_notes=tuple(source.notes),
+        grid_notes=found.grid_notes,
+        placed=found.placed,
+        doubts=found.doubts,
+        unplaced=unplaced,
+        level=lev.level,
+        jacks=tuple(jacks),
+    )
+    return ex, lev, scaffold
+
+
+def _assess(
+    ex: Extracted, label: str, pack: RulePack | None
+) -> tuple[tuple[Finding, ...], dict[str, Any]]:
+    """The findings and the report's ``notes``, ``frame``, ``rules`` and ``status`` of an
+    extraction."""
+    local = ex.local
+    members = [c for c in local.components if c.kind in TUBE_KINDS]
+    parts = tuple(c for c in local.components if c.kind not in TUBE_KINDS)
+    found = _Found([], members, local.bays, parts, ex.grid_notes, ex.placed, ex.doubts)
+    by_run: dict[str, list[str]] | None = local.metadata.get("runs")
+    notes = [*ex.source_notes, *_extraction_notes(label, found), *_doubt_notes(label, found)]
+    notes += _unplaced_notes(label, ex.unplaced, ex.to_input)
+    gaps = _gaps(local.bays, by_run)
+    notes += _gap_notes(label, gaps, ex.to_input)
     extra: dict[str, Any] = {
         "notes": notes,
-        "frame": {"local_to_input": lev.to_input.matrix.tolist()},
+        "frame": {"local_to_input": ex.to_input.matrix.tolist()},
     }
-    if lev.level is not None:
-        extra["frame"]["level"] = {**lev.level.to_dict(), "base_jacks": jacks}
-        if lev.level.reference != "input":
+    if ex.level is not None:
+        extra["frame"]["level"] = {**ex.level.to_dict(), "base_jacks": list(ex.jacks)}
+        if ex.level.reference != "input":
             notes.append(
-                f"{label}: the cloud was not levelled (its z is {lev.level.correction_deg:.1f}° "
+                f"{label}: the cloud was not levelled (its z is {ex.level.correction_deg:.1f}° "
                 f"off the scaffold's and the ground's vertical); levelled on the "
-                f"{lev.level.reference}: {lev.level.why}"
+                f"{ex.level.reference}: {ex.level.why}"
             )
     findings: tuple[Finding, ...] = ()
     if pack is not None:
-        findings, used, status = _check_safety(local, pack, lev, wall_y, found.tubes, found.runs)
-        sheets = [c.id for c in found.parts if c.kind == "sheeting"]
+        findings, used, status = _check_safety(
+            local, pack, ex.ground_z, ex.to_input, ex.wall_y, ex.tube_rms, ex.runs
+        )
+        sheets = [c.id for c in parts if c.kind == "sheeting"]
         if sheets:  # what nothing was judged behind: never an empty "safe"
             status["judged"]["hidden_by"] = sheets
-        if len(unplaced):  # a part of the scaffold not modelled: never "safe" for the whole
-            status["judged"]["unmodelled_uprights"] = len(unplaced)
+        if len(ex.unplaced):  # a part of the scaffold not modelled: never "safe" for the whole
+            status["judged"]["unmodelled_uprights"] = len(ex.unplaced)
         if gaps:  # a place between two bays no bay holds: nothing judged there
             status["judged"]["bay_gaps"] = len(gaps)
         extra.update(rules=used, status=status)
-    if planned is not None and tol is not None:
-        extra["compliance"] = check_against_design(
-            planned, local, scaffold, lev.cloud, lev.to_input, lev.ground_z, tol, heads
-        )
-    return Report(model, findings=findings, input=input, extra=extra)
+    return findings, extra
 
 
 # ------------------------------------------------------------------------------ inspect's steps
@@ -606,11 +688,11 @@ def _gaps(bays: Sequence[Bay], by_run: dict[str, list[str]] | None) -> list[BayG
     return [g for ids in runs for g in bay_gaps([of[i] for i in ids if i in of])]
 
 
-def _gap_notes(label: str, gaps: Sequence[BayGap], lev: Levelled) -> list[str]:
+def _gap_notes(label: str, gaps: Sequence[BayGap], to_input: RigidTransform) -> list[str]:
     """One note per gap between two bays: where, how long, and that nothing there is judged."""
     out = []
     for g in gaps:
-        x, y = lev.to_input.apply(np.r_[g.centre, 0.0][None, :])[0, :2]
+        x, y = to_input.apply(np.r_[g.centre, 0.0][None, :])[0, :2]
         out.append(
             f"{label}: no bay was modelled between bays {g.before} and {g.after}, a gap of "
             f"{g.length:.2f} m along the run centred at plan x {x:.2f} m, y {y:.2f} m (the input "
@@ -620,11 +702,11 @@ def _gap_notes(label: str, gaps: Sequence[BayGap], lev: Levelled) -> list[str]:
     return out
 
 
-def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> list[str]:
+def _unplaced_notes(label: str, unplaced: UnplacedUprights, to_input: RigidTransform) -> list[str]:
     """The note saying where uprights stand that no bay holds (none where there are none)."""
     if not len(unplaced):
         return []
-    xy = lev.to_input.apply(np.c_[unplaced.xy, np.zeros(len(unplaced))])[:, :2]
+    xy = to_input.apply(np.c_[unplaced.xy, np.zeros(len(unplaced))])[:, :2]
     lo, hi = xy.min(axis=0), xy.max(axis=0)
     turn = ""
     if unplaced.direction_deg is not None:
@@ -644,9 +726,10 @@ def _unplaced_notes(label: str, unplaced: UnplacedUprights, lev: Levelled) -> li
 def _check_safety(
     local: ScaffoldModel,
     pack: RulePack,
-    lev: Levelled,
+    ground_z: float,
+    to_input: RigidTransform,
     wall_y: float | None,
-    tubes: list[TubeFit],
+    tube_rms: FloatArray,
     runs: Sequence[Run] = (),
 ) -> tuple[tuple[Finding, ...], dict[str, Any], dict[str, Any]]:
     """The rules over the as-built model: its findings in the input frame, the pack and the
@@ -655,23 +738,22 @@ def _check_safety(
     wall, its real ends: the bays of the other runs close an end at a corner)."""
     # a value within the measurement's reach of its limit is not reported: twice the
     # scan's noise (the tubes' median fit residual), at least 1 cm and 0.3 degrees
-    noise = float(np.median([t.rms for t in tubes])) if tubes else 0.0
+    noise = float(np.median(tube_rms)) if len(tube_rms) else 0.0
     length_tol = max(0.01, 2.0 * noise)
     angle_tol = 0.3 + float(np.degrees(np.arctan(noise / 2.0)))
     if len(runs) > 1:
-        findings, status = _check_runs(local, pack, lev, runs, length_tol, angle_tol)
+        findings, status = _check_runs(local, pack, ground_z, to_input, runs, length_tol, angle_tol)
     else:
         checked = check_rules(
             local,
             pack,
             wall=wall_y,
-            ground_z=lev.ground_z,
+            ground_z=ground_z,
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
         )
         findings = tuple(
-            replace(f, location=lev.to_input.apply(f.location[None, :])[0])
-            for f in checked.findings
+            replace(f, location=to_input.apply(f.location[None, :])[0]) for f in checked.findings
         )
         status = checked.status_dict()
     used = pack.to_dict()
@@ -686,7 +768,8 @@ def _check_safety(
 def _check_runs(
     local: ScaffoldModel,
     pack: RulePack,
-    lev: Levelled,
+    ground_z: float,
+    to_input: RigidTransform,
     runs: Sequence[Run],
     length_tol: float,
     angle_tol: float,
@@ -710,12 +793,12 @@ def _check_runs(
             sub,
             pack,
             wall=run.wall,
-            ground_z=lev.ground_z,
+            ground_z=ground_z,
             length_tolerance=length_tol,
             angle_tolerance_deg=angle_tol,
             neighbours=others,
         )
-        back = lev.to_input @ run.to_run.inverse()
+        back = to_input @ run.to_run.inverse()
         findings += [
             replace(f, location=back.apply(f.location[None, :])[0]) for f in checked.findings
         ]

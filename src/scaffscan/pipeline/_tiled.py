@@ -1,0 +1,765 @@
+"""Tiled inspection of large sites: the cloud read in chunks, found to hold one or several
+scaffolds (clusters of tall structure in plan), cut into overlapping tiles along each, every tile
+inspected on its own (in this process or as Dask tasks), and the tiles merged into one report.
+
+Memory is bounded by a tile: a first pass over the file's chunks builds a coarse plan grid (the
+height each 0.5 m cell's points span), a second routes each chunk's points into the tiles that
+hold them, spilled to one file per tile; a tile is then read alone. A tile is a rectangle along
+its scaffold's long axis: its *core* (the tiles of a scaffold partition its length) widened by
+the overlap on both sides, so a bay or a component whose centre lies in a core is seen whole, with
+its neighbours, by that core's tile. Each component and bay is kept from the tile whose core
+holds its centre, so one that crosses a tile border is reported exactly once; the references
+between them (a component's bay, a bay's uprights and platforms, a base plate's upright) are
+matched across tiles by position. The rules are then run once over each merged scaffold, in the
+levelled frame of its tile holding the most bays, as an untiled inspection runs them.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import re
+import shutil
+import tempfile
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from dataclasses import dataclass, replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from scipy import ndimage
+
+from scaffscan.cloud import PointCloud
+from scaffscan.detect._unplaced import UnplacedUprights
+from scaffscan.errors import InvalidInputError
+from scaffscan.io import cloud_format, read_chunks, read_stations
+from scaffscan.model import (
+    TUBE_KINDS,
+    Bay,
+    Component,
+    Finding,
+    InputInfo,
+    Lift,
+    ModelSource,
+    Report,
+    ScaffoldModel,
+    Tube,
+)
+from scaffscan.pipeline._common import UNITS
+from scaffscan.pipeline._inspect import (
+    MIN_POINTS,
+    Extracted,
+    _assess,
+    _extract,
+    _station_heads,
+    check_level,
+)
+from scaffscan.pipeline._stations import StationSource
+from scaffscan.rules import DEFAULT_PACK, RulePack, load_rules
+from scaffscan.typing import FloatArray, RngLike
+
+__all__ = [
+    "PLAN_CELL",
+    "TILE_OVERLAP",
+    "Tile",
+    "TileJob",
+    "inspect_tile",
+    "inspect_tiled",
+    "plan_tiles",
+]
+
+PLAN_CELL = 0.5
+"""Edge of the plan grid the first pass builds, metres."""
+TALL = 2.0
+"""A plan cell whose points span at least this height holds tall structure (a scaffold, its
+wall), metres."""
+SCAFFOLD_GAP = 3.0
+"""Tall cells closer than this in plan belong to one scaffold, metres; two scaffolds further
+apart are found and reported apart."""
+MIN_SCAFFOLD_LENGTH = 2.0
+"""A cluster of tall cells shorter than this along its long axis (a post, a tree, a person on a
+ladder) is no scaffold, metres."""
+TILE_OVERLAP = 4.0
+"""How far a tile reaches past its core on each side along the scaffold, metres: at least a bay
+(the longest system bays are 3.07 m) and the reach of its members beyond its uprights, so that a
+bay whose centre lies in a core stands whole, with its neighbours, in the tile."""
+TILE_MARGIN = 4.0
+"""How far a tile reaches across its scaffold beyond the tall cells, and beyond its ends: the
+ground either side (the levelling and the base plates look at it), metres."""
+MATCH_COMPONENT = 0.15
+"""Two tiles' components of one kind whose centres lie this close are the same one, metres."""
+MATCH_BAY = 0.5
+"""Two tiles' bays whose centres lie this close are the same bay, metres."""
+
+
+# ------------------------------------------------------------------------------ tiles
+@dataclass(frozen=True)
+class Tile:
+    """One tile of a scaffold: a plan rectangle along the scaffold's long axis.
+
+    ``origin`` (2,) and the unit ``direction`` (2,) set the scaffold's axis; ``core`` is the
+    interval along it the tile owns (the ends of a scaffold's first and last tiles are open),
+    ``reach`` the interval it holds points of, ``across`` the interval across the axis (to the
+    left of ``direction``) it holds points of, metres in the input's plan.
+    """
+
+    scaffold: str
+    index: int
+    origin: tuple[float, float]
+    direction: tuple[float, float]
+    core: tuple[float, float]
+    reach: tuple[float, float]
+    across: tuple[float, float]
+
+    def _along_across(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
+        d = xy[:, :2] - np.asarray(self.origin)
+        ux, uy = self.direction
+        return d[:, 0] * ux + d[:, 1] * uy, d[:, 1] * ux - d[:, 0] * uy
+
+    def holds(self, xyz: FloatArray) -> np.ndarray:
+        """Which points (n,) of ``xyz`` (n, 2 or 3) lie in the tile's rectangle."""
+        a, b = self._along_across(xyz)
+        out: np.ndarray = (
+            (a >= self.reach[0])
+            & (a <= self.reach[1])
+            & (b >= self.across[0])
+            & (b <= self.across[1])
+        )
+        return out
+
+    def owns(self, xy: FloatArray) -> np.ndarray:
+        """Which plan positions (n,) of ``xy`` (n, 2 or 3) lie in the tile's core."""
+        a, _ = self._along_across(np.atleast_2d(xy))
+        out: np.ndarray = (a >= self.core[0]) & (a < self.core[1])
+        return out
+
+    def to_dict(self) -> dict[str, Any]:
+        def num(v: float) -> float | None:
+            return None if not math.isfinite(v) else round(v, 4)
+
+        return {
+            "scaffold": self.scaffold,
+            "index": self.index,
+            "origin": [round(v, 4) for v in self.origin],
+            "direction": [round(v, 6) for v in self.direction],
+            "core": [num(v) for v in self.core],
+            "reach": [round(v, 4) for v in self.reach],
+            "across": [round(v, 4) for v in self.across],
+        }
+
+
+def _plan_grid(chunks: Iterable[PointCloud], scale: float) -> tuple[np.ndarray, np.ndarray]:
+    """The occupied plan cells (k, 2) of ``PLAN_CELL`` and the height their points span (k,),
+    from one pass over the chunks (coordinates times ``scale``: metres)."""
+    keys: list[np.ndarray] = []
+    lo: list[np.ndarray] = []
+    hi: list[np.ndarray] = []
+
+    def reduce(k: np.ndarray, zl: np.ndarray, zh: np.ndarray) -> tuple[np.ndarray, ...]:
+        u, inv = np.unique(k, axis=0, return_inverse=True)
+        inv = inv.ravel()
+        zmin = np.full(len(u), np.inf)
+        zmax = np.full(len(u), -np.inf)
+        np.minimum.at(zmin, inv, zl)
+        np.maximum.at(zmax, inv, zh)
+        return u, zmin, zmax
+
+    for c in chunks:
+        xyz = c.xyz * scale
+        cell = np.floor(xyz[:, :2] / PLAN_CELL).astype(np.int64)
+        u, zl, zh = reduce(cell, xyz[:, 2], xyz[:, 2])
+        keys.append(u)
+        lo.append(zl)
+        hi.append(zh)
+        if len(keys) > 8:  # keep the running grid small
+            u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
+            keys, lo, hi = [u], [zl], [zh]
+    if not keys:
+        return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
+    u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
+    return u, zh - zl
+
+
+def plan_tiles(
+    chunks: Iterable[PointCloud],
+    *,
+    tile_length: float | None = None,
+    overlap: float = TILE_OVERLAP,
+    scale: float = 1.0,
+) -> list[Tile]:
+    """Find the scaffolds in plan and cut each into overlapping tiles along its long axis.
+
+    Parameters
+    ----------
+    chunks : iterable of PointCloud
+        The cloud, in chunks (see :func:`scaffscan.io.read_chunks`), read once.
+    tile_length : float, optional
+        The length of a tile's core along its scaffold, metres; ``None``: one tile per
+        scaffold.
+    overlap : float
+        How far each tile reaches past its core on both sides, metres; at least a bay.
+    scale : float
+        The chunks' coordinates times this are metres.
+
+    Returns
+    -------
+    list of Tile
+        Scaffold by scaffold (``"S1"``, ``"S2"``, ... ordered by the plan position of their
+        centre, x then y), each one's tiles in order along its axis; empty where the cloud
+        holds no tall structure.
+
+    Examples
+    --------
+    >>> rng = np.random.default_rng(0)
+    >>> wall = np.c_[rng.uniform(0, 20, 5000), rng.uniform(0, 1, 5000), rng.uniform(0, 6, 5000)]
+    >>> tiles = plan_tiles([PointCloud(wall)], tile_length=8.0)
+    >>> [(t.scaffold, t.index) for t in tiles]
+    [('S1', 0), ('S1', 1), ('S1', 2)]
+    """
+    if tile_length is not None and not tile_length > 0:
+        raise InvalidInputError(f"--tile must be a length in metres > 0; got {tile_length!r}")
+    if not overlap >= 0:
+        raise InvalidInputError(f"the tiles' overlap must be >= 0 m; got {overlap!r}")
+    cells, height = _plan_grid(chunks, scale)
+    tall = cells[height >= TALL]
+    if not len(tall):
+        return []
+    lo = tall.min(axis=0)
+    grid = np.zeros(tuple(tall.max(axis=0) - lo + 1), dtype=bool)
+    grid[tuple((tall - lo).T)] = True
+    reach = math.ceil(SCAFFOLD_GAP / PLAN_CELL / 2)
+    joined = ndimage.binary_dilation(grid, structure=np.ones((2 * reach + 1,) * 2, dtype=bool))
+    labels, n = ndimage.label(joined)
+    of_cell = labels[tuple((tall - lo).T)]
+    clusters = []
+    for k in range(1, n + 1):
+        xy = (tall[of_cell == k] + 0.5) * PLAN_CELL
+        if len(xy) < 2:
+            continue
+        centre = xy.mean(axis=0)
+        w, v = np.linalg.eigh(np.cov((xy - centre).T))
+        u = v[:, int(np.argmax(w))]
+        if u[0] < -1e-9 or (abs(u[0]) <= 1e-9 and u[1] < 0):
+            u = -u
+        a = (xy - centre) @ u
+        b = (xy - centre) @ np.array([-u[1], u[0]])
+        half = PLAN_CELL / 2
+        a0, a1 = float(a.min() - half), float(a.max() + half)
+        if a1 - a0 < MIN_SCAFFOLD_LENGTH:
+            continue
+        b0, b1 = float(b.min() - half), float(b.max() + half)
+        clusters.append((centre, u, a0, a1, b0, b1))
+    clusters.sort(key=lambda c: (round(float(c[0][0]), 1), round(float(c[0][1]), 1)))
+    tiles: list[Tile] = []
+    for i, (centre, u, a0, a1, b0, b1) in enumerate(clusters):
+        n_tiles = 1 if tile_length is None else max(1, math.ceil((a1 - a0) / tile_length))
+        edges = np.linspace(a0, a1, n_tiles + 1)
+        for k in range(n_tiles):
+            core = (
+                -math.inf if k == 0 else float(edges[k]),
+                math.inf if k == n_tiles - 1 else float(edges[k + 1]),
+            )
+            tiles.append(
+                Tile(
+                    scaffold=f"S{i + 1}",
+                    index=k,
+                    origin=(float(centre[0]), float(centre[1])),
+                    direction=(float(u[0]), float(u[1])),
+                    core=core,
+                    reach=(
+                        float(a0 - TILE_MARGIN if k == 0 else edges[k] - overlap),
+                        float(a1 + TILE_MARGIN if k == n_tiles - 1 else edges[k + 1] + overlap),
+                    ),
+                    across=(b0 - TILE_MARGIN, b1 + TILE_MARGIN),
+                )
+            )
+    return tiles
+
+
+# ------------------------------------------------------------------------------ points to tiles
+_SPILL_FIELDS = ("station",)
+"""The fields a tile's points carry (the rest of the file's are not needed to inspect it)."""
+
+
+def split_to_tiles(
+    chunks: Iterable[PointCloud], tiles: Sequence[Tile], folder: Path, *, scale: float = 1.0
+) -> list[int]:
+    """Route each chunk's points into the tiles that hold them, appended to one file per tile
+    and field in ``folder`` (``tile-K.xyz`` float64 in metres, ``tile-K.FIELD``); the number of
+    points of each tile."""
+    folder.mkdir(parents=True, exist_ok=True)
+    counts = [0] * len(tiles)
+    handles: dict[tuple[int, str], Any] = {}
+    try:
+        for c in chunks:
+            xyz = c.xyz * scale
+            for k, t in enumerate(tiles):
+                m = t.holds(xyz)
+                if not m.any():
+                    continue
+                counts[k] += int(m.sum())
+                for name, arr in (("xyz", xyz), *((f, c[f]) for f in _SPILL_FIELDS if f in c)):
+                    h = handles.get((k, name))
+                    if h is None:
+                        h = handles[(k, name)] = open(folder / f"tile-{k}.{name}", "wb")  # noqa: SIM115
+                        if name != "xyz":
+                            (folder / f"tile-{k}.{name}.dtype").write_text(arr.dtype.str)
+                    np.ascontiguousarray(arr[m]).tofile(h)
+    finally:
+        for h in handles.values():
+            h.close()
+    return counts
+
+
+def _read_tile(folder: Path, k: int) -> PointCloud:
+    """The points a tile's files hold (see :func:`split_to_tiles`)."""
+    path = folder / f"tile-{k}.xyz"
+    xyz = np.fromfile(path, dtype=np.float64).reshape(-1, 3) if path.exists() else np.zeros((0, 3))
+    fields = {}
+    for f in _SPILL_FIELDS:
+        p = folder / f"tile-{k}.{f}"
+        if p.exists():
+            fields[f] = np.fromfile(p, dtype=np.dtype((folder / f"tile-{k}.{f}.dtype").read_text()))
+    return PointCloud(xyz, fields, copy=False)
+
+
+# ------------------------------------------------------------------------------ one tile
+@dataclass(frozen=True)
+class TileJob:
+    """What a worker needs to inspect one tile: where its points are, and the options."""
+
+    tile: Tile
+    folder: str
+    """The folder :func:`split_to_tiles` wrote the tile's points to (shared with the workers)."""
+    position: int
+    """The tile's number among the site's tiles (its files' name)."""
+    label: str
+    level: str = "auto"
+    rng: RngLike = 0
+    stations: tuple[tuple[float, float, float], ...] | None = None
+    """The scanner stations in metres, in the input frame, where given."""
+
+
+def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
+    """Inspect one tile: its extraction (``None`` where it holds too few points) and its point
+    count. Runs in this process or on a Dask worker: it reads the tile's points from its files
+    and returns no points."""
+    cloud = _read_tile(Path(job.folder), job.position)
+    if len(cloud) < MIN_POINTS:
+        return None, len(cloud)
+    heads = None if job.stations is None else np.asarray(job.stations, dtype=np.float64)
+    source = (
+        StationSource(heads, "given")
+        if heads is not None
+        else StationSource(None, "inferred" if "station" in cloud else "none")
+    )
+    ex, _, _ = _extract(cloud, job.label, "m", source, heads, job.level, job.rng, lambda f: None)
+    return ex, len(cloud)
+
+
+# ------------------------------------------------------------------------------ merging
+def _centre(c: Component) -> FloatArray:
+    s = c.shape
+    if isinstance(s, Tube):
+        return s.centre
+    return np.asarray(s.corners.mean(axis=0))
+
+
+def _prefix(cid: str) -> str:
+    m = re.match(r"[A-Za-z]+", cid)
+    return m.group(0) if m else "C"
+
+
+class _Ids:
+    """Site-wide ids: one counter per id prefix (``U``, ``L``, ``B``, ...)."""
+
+    def __init__(self) -> None:
+        self.n: dict[str, int] = {}
+
+    def next(self, prefix: str) -> str:
+        self.n[prefix] = self.n.get(prefix, 0) + 1
+        return f"{prefix}{self.n[prefix]}"
+
+
+def _match(
+    xy: FloatArray, kind: str, pool: Sequence[tuple[str, str, FloatArray]], tol: float
+) -> str | None:
+    """The id in ``pool`` (kind, id, centre) of the nearest of ``kind`` within ``tol``."""
+    best, best_d = None, tol
+    for k, gid, c in pool:
+        if k != kind:
+            continue
+        d = float(np.linalg.norm(c - xy))
+        if d <= best_d:
+            best, best_d = gid, d
+    return best
+
+
+def merge_tiles(
+    scaffold: str, parts: Sequence[tuple[Tile, Extracted]], ids: _Ids
+) -> Extracted | None:
+    """One scaffold's extraction from its tiles': every component and bay kept from the tile
+    whose core holds its centre, renumbered site-wide (``ids``), its references matched across
+    tiles; the merged model in the levelled frame of the tile holding the most bays."""
+    parts = [(t, ex) for t, ex in parts if ex is not None]
+    if not parts:
+        return None
+    ref = max(parts, key=lambda p: (len(p[1].local.bays), -p[0].index))[1]
+    to_ref = ref.to_input.inverse()
+    xaxis = ref.to_input.rotation[:2, 0]
+    models = [(t, ex, ex.local.transformed(ex.to_input)) for t, ex in parts]
+    # the bays each tile owns, in order along the reference frame's x
+    owned_bays = [
+        (float(b.centre[:2] @ xaxis), i, b)
+        for i, (t, _, m) in enumerate(models)
+        for b in m.bays
+        if t.owns(b.centre[None, :2])[0]
+    ]
+    owned_bays.sort(key=lambda x: x[0])
+    bay_id: list[dict[str, str]] = [{} for _ in models]
+    bay_pool: list[tuple[str, str, FloatArray]] = []
+    for _, i, b in owned_bays:
+        gid = ids.next("B")
+        bay_id[i][b.id] = gid
+        bay_pool.append(("bay", gid, b.centre[:2]))
+    comp_id: list[dict[str, str]] = [{} for _ in models]
+    pool: list[tuple[str, str, FloatArray]] = []
+    members: list[tuple[int, Component]] = []
+    others: list[tuple[int, Component]] = []
+    for i, (t, _, m) in enumerate(models):
+        for c in m.components:
+            if t.owns(_centre(c)[None, :2])[0]:
+                (members if c.kind in TUBE_KINDS else others).append((i, c))
+    others.sort(key=lambda x: _PART_ORDER.get(x[1].kind.value, 9))
+    for i, c in (*members, *others):
+        gid = ids.next(_prefix(c.id))
+        comp_id[i][c.id] = gid
+        pool.append((c.kind.value, gid, _centre(c)))
+    # what a tile sees but does not own: the same component or bay another tile owns
+    for i, (_, _, m) in enumerate(models):
+        for b in m.bays:
+            if b.id not in bay_id[i]:
+                got = _match(b.centre[:2], "bay", bay_pool, MATCH_BAY)
+                if got is not None:
+                    bay_id[i][b.id] = got
+        for c in m.components:
+            if c.id not in comp_id[i]:
+                got = _match(_centre(c), c.kind.value, pool, MATCH_COMPONENT)
+                if got is not None:
+                    comp_id[i][c.id] = got
+
+    def component(i: int, c: Component) -> Component:
+        attrs = dict(c.attrs)
+        if "upright" in attrs:
+            attrs["upright"] = comp_id[i].get(str(attrs["upright"]), "")
+        return replace(
+            c,
+            id=comp_id[i][c.id],
+            bay=None if c.bay is None else bay_id[i].get(c.bay),
+            attrs=attrs,
+            scaffold=scaffold,
+        )
+
+    def bay(i: int, b: Bay) -> Bay:
+        return replace(
+            b,
+            id=bay_id[i][b.id],
+            uprights=tuple(comp_id[i].get(u, "") for u in b.uprights),
+            stair=None if b.stair is None else comp_id[i].get(b.stair),
+            lifts=tuple(
+                Lift(
+                    lf.lift,
+                    lf.z,
+                    None if lf.platform is None else comp_id[i].get(lf.platform),
+                    lf.coverage,
+                )
+                for lf in b.lifts
+            ),
+            scaffold=scaffold,
+        )
+
+    comps = tuple(component(i, c).transformed(to_ref) for i, c in (*members, *others))
+    bays = tuple(bay(i, b).transformed(to_ref) for _, i, b in owned_bays)
+    mine_bays = [{b.id for _, j, b in owned_bays if j == i} for i in range(len(models))]
+    mine_comps = [{c.id for j, c in (*members, *others) if j == i} for i in range(len(models))]
+    placed = tuple(
+        bay_id[i][p] for i, (_, ex, _) in enumerate(models) for p in ex.placed if p in mine_bays[i]
+    )
+    doubts = tuple(
+        {**d, "bay": bay_id[i][d["bay"]]}
+        for i, (_, ex, _) in enumerate(models)
+        for d in ex.doubts
+        if d["bay"] in mine_bays[i]
+    )
+    grid_notes = tuple(
+        _renamed(n, bay_id[i])
+        for i, (_, ex, _) in enumerate(models)
+        for n in ex.grid_notes
+        if _tokens(n) & mine_bays[i]
+    )
+    unplaced_xy, unplaced_h = [], []
+    for t, ex, _ in models:
+        if not len(ex.unplaced):
+            continue
+        xy = ex.to_input.apply(np.c_[ex.unplaced.xy, np.zeros(len(ex.unplaced))])
+        mine = t.owns(xy[:, :2])
+        unplaced_xy.append(to_ref.apply(xy[mine])[:, :2])
+        unplaced_h.append(ex.unplaced.height[mine])
+    uxy = np.concatenate(unplaced_xy) if unplaced_xy else np.zeros((0, 2))
+    unplaced = UnplacedUprights(
+        uxy,
+        np.concatenate(unplaced_h) if unplaced_h else np.zeros(0),
+        ref.unplaced.direction_deg if len(uxy) >= 3 else None,
+    )
+    jacks = tuple(
+        {**j, "upright": comp_id[i][j["upright"]]}
+        for i, (_, ex, _) in enumerate(models)
+        for j in ex.jacks
+        if j["upright"] in mine_comps[i]
+    )
+    meta = {
+        **{k: v for k, v in ref.local.metadata.items() if k not in _TILE_ONLY},
+        "n_tubes_fitted": sum(int(ex.local.metadata.get("n_tubes_fitted", 0)) for _, ex in parts),
+        **({"placed_bays": list(placed)} if placed else {}),
+        **({"stair_doubts": list(doubts)} if doubts else {}),
+    }
+    return replace(
+        ref,
+        local=ScaffoldModel(comps, bays, source=ModelSource.AS_BUILT, metadata=meta),
+        tube_rms=np.concatenate([ex.tube_rms for _, ex in parts]),
+        runs=(),
+        grid_notes=grid_notes,
+        placed=placed,
+        doubts=doubts,
+        unplaced=unplaced,
+        jacks=jacks,
+    )
+
+
+_PART_ORDER = {"base_plate": 0, "platform": 1, "toe_board": 2, "stair": 3}
+"""The order of the parts in a merged model, as in one tile's: base plates, platforms,
+toe-boards, stairs, then sheeting."""
+_TILE_ONLY = ("runs", "placed_bays", "stair_doubts", "n_tubes_fitted")
+"""Metadata of one tile's model that the merge recomputes."""
+
+
+def _tokens(text: str) -> set[str]:
+    return set(re.findall(r"\b[A-Z]+\d+\b", text))
+
+
+def _renamed(text: str, names: dict[str, str]) -> str:
+    return re.sub(r"\b[A-Z]+\d+\b", lambda m: names.get(m.group(0), m.group(0)), text)
+
+
+# ------------------------------------------------------------------------------ the site
+def site_report(
+    merged: Sequence[tuple[str, Extracted, list[Tile]]],
+    *,
+    label: str,
+    pack: RulePack | None,
+    info: InputInfo | None,
+    notes: Sequence[str] = (),
+) -> Report:
+    """The report of a site of one or several merged scaffolds: each scaffold's rules run in
+    its own frame; components, bays and findings one after another, the status added up, and
+    ``metadata.scaffolds`` saying each one's bays, tiles and frame."""
+    components: list[Component] = []
+    bays: list[Bay] = []
+    findings: list[Finding] = []
+    all_notes = list(notes)
+    status: dict[str, Any] | None = None
+    scaffolds = []
+    extra: dict[str, Any] = {}
+    for sid, ex, tiles in merged:
+        f, e = _assess(ex, label, pack)
+        model = ex.local.transformed(ex.to_input)
+        components += model.components
+        bays += model.bays
+        offset = len(findings)
+        findings += f
+        all_notes += [n for n in e["notes"] if n not in all_notes]
+        if not extra:
+            extra = {k: v for k, v in e.items() if k not in ("notes", "status")}
+        if "status" in e:
+            status = _add_status(status, e["status"], offset)
+        scaffolds.append(
+            {
+                "id": sid,
+                "bays": [b.id for b in model.bays],
+                "n_components": len(model.components),
+                "tiles": [t.to_dict() for t in tiles],
+                "frame": e["frame"],
+                **({"tolerance": e["rules"]["tolerance"]} if "rules" in e else {}),
+            }
+        )
+    meta = dict(merged[0][1].local.metadata) if merged else {}
+    meta["scaffolds"] = scaffolds
+    if len(merged) > 1:
+        meta["n_tubes_fitted"] = sum(
+            int(ex.local.metadata.get("n_tubes_fitted", 0)) for _, ex, _ in merged
+        )
+    model = ScaffoldModel(
+        tuple(components), tuple(bays), source=ModelSource.AS_BUILT, metadata=meta
+    )
+    extra["notes"] = all_notes
+    if status is not None:
+        extra["status"] = status
+    elif pack is not None:
+        extra["status"] = _empty_status()
+        extra["rules"] = pack.to_dict()
+    return Report(model, findings=tuple(findings), input=info, extra=extra)
+
+
+def _empty_status() -> dict[str, Any]:
+    return {
+        "summary": {"safe": 0, "unsafe": 0, "not_observed": 0},
+        "judged": {"bays": 0, "judged": 0, "not_judged": 0, "not_judged_bays": []},
+        "bays": [],
+    }
+
+
+def _add_status(total: dict[str, Any] | None, st: dict[str, Any], offset: int) -> dict[str, Any]:
+    """Two scaffolds' ``status`` as one (the second's finding indices moved by ``offset``)."""
+    moved = [
+        {
+            **b,
+            "findings": [i + offset for i in b["findings"]],
+            "lifts": [
+                {**lf, "findings": [i + offset for i in lf["findings"]]} for lf in b["lifts"]
+            ],
+        }
+        for b in st["bays"]
+    ]
+    if total is None:
+        return {**st, "bays": moved}
+    out = {**total, "bays": total["bays"] + moved}
+    out["summary"] = {
+        k: total["summary"].get(k, 0) + st["summary"].get(k, 0)
+        for k in {*total["summary"], *st["summary"]}
+    }
+    judged = dict(total["judged"])
+    for k, v in st["judged"].items():
+        if isinstance(v, list):
+            judged[k] = [*judged.get(k, []), *v]
+        else:
+            judged[k] = judged.get(k, 0) + v
+    out["judged"] = judged
+    return out
+
+
+# ------------------------------------------------------------------------------ the job
+Runner = Callable[[Sequence[TileJob]], list[tuple[Extracted | None, int]]]
+"""Runs the tile jobs (in this process, or as Dask tasks) and returns their results in order."""
+
+
+def run_here(jobs: Sequence[TileJob]) -> list[tuple[Extracted | None, int]]:
+    """The tile jobs one after another in this process."""
+    return [inspect_tile(j) for j in jobs]
+
+
+def inspect_tiled(
+    source: str | os.PathLike[str] | PointCloud,
+    *,
+    tile: float | None = None,
+    overlap: float = TILE_OVERLAP,
+    units: str = "m",
+    rules: str | os.PathLike[str] | RulePack | None = DEFAULT_PACK,
+    stations: str | os.PathLike[str] | None = None,
+    level: str = "auto",
+    rng: RngLike = 0,
+    chunk_points: int | None = None,
+    spill: str | os.PathLike[str] | None = None,
+    runner: Runner | None = None,
+    input: InputInfo | None = None,
+) -> Report:
+    """Inspect a site in tiles, with memory bounded by a tile: see the module's description.
+
+    Parameters
+    ----------
+    source : path or PointCloud
+        A cloud file (read twice, in chunks: :func:`scaffscan.io.read_chunks`), or a cloud.
+    tile : float, optional
+        The length of a tile's core along its scaffold, metres; ``None``: one tile per scaffold
+        (a site of several scaffolds, each inspected on its own).
+    overlap : float
+        How far a tile reaches past its core on each side, metres (at least a bay).
+    units, rules, level, rng
+        As for :func:`scaffscan.pipeline.inspect`; every tile is inspected with them.
+    stations : path, optional
+        A text file of scanner positions (``x y z`` lines, the cloud's frame and units).
+    chunk_points : int, optional
+        Points per chunk read (default :data:`scaffscan.io.CHUNK_POINTS`).
+    spill : path, optional
+        The folder the tiles' points are written to, one file per tile (a temporary folder,
+        removed after, where not given). A Dask cluster's workers must be able to read it.
+    runner : callable, optional
+        Runs the tile jobs: :func:`run_here` (default) or a Dask client's
+        (:func:`scaffscan.pipeline.dask_runner`).
+    input : InputInfo, optional
+        Where the cloud came from, recorded in the report.
+
+    Returns
+    -------
+    Report
+        Like :func:`scaffscan.pipeline.inspect`'s, every component and bay carrying its
+        ``scaffold``; ``metadata.scaffolds`` lists each scaffold's bays, tiles and levelled
+        frame (``frame`` is the first scaffold's).
+    """
+    check_level(level)
+    if units not in UNITS:
+        raise InvalidInputError(f"unknown units {units!r}; expected one of {', '.join(UNITS)}")
+    pack = None if rules is None else rules if isinstance(rules, RulePack) else load_rules(rules)
+    scale = UNITS[units]
+    heads = None if stations is None else _station_heads(read_stations(stations), units)
+    label = input.path if input is not None else "the cloud"
+    chunk = chunk_points or 2_000_000
+
+    def chunks() -> Iterator[PointCloud]:
+        if isinstance(source, PointCloud):
+            for s in range(0, len(source), chunk):
+                sl = slice(s, s + chunk)
+                yield PointCloud(
+                    source.xyz[sl],
+                    {f: source[f][sl] for f in _SPILL_FIELDS if f in source},
+                    copy=False,
+                )
+        else:
+            yield from read_chunks(source, chunk_points=chunk, fields=_SPILL_FIELDS)
+
+    if not isinstance(source, PointCloud):
+        cloud_format(source)
+    tiles = plan_tiles(chunks(), tile_length=tile, overlap=overlap, scale=scale)
+    folder = Path(spill) if spill is not None else Path(tempfile.mkdtemp(prefix="scaffscan-tiles-"))
+    try:
+        split_to_tiles(chunks(), tiles, folder, scale=scale)
+        jobs = [
+            TileJob(
+                tile=t,
+                folder=str(folder),
+                position=k,
+                label=f"{label} (scaffold {t.scaffold}, tile {t.index + 1})",
+                level=level,
+                rng=rng,
+                stations=None if heads is None else tuple(map(tuple, heads.tolist())),
+            )
+            for k, t in enumerate(tiles)
+        ]
+        results = (runner or run_here)(jobs)
+    finally:
+        if spill is None:
+            shutil.rmtree(folder, ignore_errors=True)
+    ids = _Ids()
+    merged = []
+    notes = []
+    for sid in dict.fromkeys(t.scaffold for t in tiles):
+        mine = [(t, r[0]) for t, r in zip(tiles, results, strict=True) if t.scaffold == sid]
+        ex = merge_tiles(sid, [(t, e) for t, e in mine if e is not None], ids)
+        if ex is None or not ex.local.components:
+            notes.append(
+                f"{label}: tall structure in plan (scaffold {sid}) held no scaffold component"
+            )
+            continue
+        merged.append((sid, ex, [t for t, _ in mine]))
+    if not tiles:
+        notes.append(f"{label}: no tall structure in plan, so no scaffold was extracted")
+    return site_report(merged, label=label, pack=pack, info=input, notes=notes)
