@@ -220,6 +220,11 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
             formats=formats,
             on_written=_written(quiet),
             previous=args.previous,
+            tile=args.tile,
+            overlap=args.overlap,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            spill=args.spill,
         )
     outputs = {f: str(path.parent / pipeline.FILE_NAMES[f]) for f in formats}
     if args.json:
@@ -231,6 +236,12 @@ def _cmd_inspect(args: argparse.Namespace) -> int:
     con.print(f"[bold]{name}[/bold]: {len(model)} components, {len(model.bays)} bays")
     if model.metadata.get("stations"):
         con.print(f"  {pipeline.stations_line(model.metadata['stations'])}")
+    if model.metadata.get("scaffolds"):
+        parts = [
+            f"{s['id']} ({len(s['bays'])} bays, {len(s['tiles'])} tiles)"
+            for s in model.metadata["scaffolds"]
+        ]
+        con.print(f"  {len(parts)} scaffold(s), inspected in tiles: {', '.join(parts)}")
     table = Table()
     table.add_column("component kind")
     table.add_column("found", justify="right")

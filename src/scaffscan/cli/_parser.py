@@ -230,6 +230,40 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "the report's frame.level says which was used and why)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    t = p.add_argument_group(
+        "large sites", "a tiled inspection: memory bounded by a tile (see docs/large_sites.md)"
+    )
+    t.add_argument(
+        "--tile",
+        type=float,
+        metavar="M",
+        help="cut each scaffold of the site into tiles M metres long along it, read the scan in "
+        "chunks and inspect each tile on its own (components crossing a border kept once)",
+    )
+    t.add_argument(
+        "--overlap",
+        type=float,
+        metavar="M",
+        help="how far each tile reaches past its ends, metres, at least a bay (default: 4)",
+    )
+    t.add_argument(
+        "--workers",
+        type=int,
+        metavar="N",
+        help="inspect the tiles on a local Dask cluster of N worker processes",
+    )
+    t.add_argument(
+        "--scheduler",
+        metavar="ADDRESS",
+        help="inspect the tiles on a running Dask scheduler, e.g. tcp://HOST:8786 (its workers "
+        "read --spill)",
+    )
+    t.add_argument(
+        "--spill",
+        metavar="DIR",
+        help="folder for the tiles' points (default: a temporary folder; with --scheduler, one "
+        "the workers read at the same path)",
+    )
     p.set_defaults(func=_cmd_inspect)
 
 

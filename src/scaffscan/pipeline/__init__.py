@@ -3,8 +3,8 @@
 Each function here is a job a user runs; the CLI is a thin shell over them. One module a job:
 simulated scans (``_simulate``), designs (``_design``), inspection (``_inspect``), the
 bird's-eye monitor (``_bev``), change since the last inspection (``_changes``), station scans
-registered into one cloud (``_register``) and the
-built-in example (``_demo``).
+registered into one cloud (``_register``), large sites in tiles (``_tiled``; on Dask:
+``_dask``) and the built-in example (``_demo``).
 """
 
 from scaffscan.pipeline._bev import (
@@ -19,6 +19,7 @@ from scaffscan.pipeline._bev import (
 )
 from scaffscan.pipeline._changes import diff, report_scan, with_changes, write_changes
 from scaffscan.pipeline._common import UNITS, DesignInput, Progress, Scanner
+from scaffscan.pipeline._dask import dask_runner
 from scaffscan.pipeline._demo import DemoResult, demo
 from scaffscan.pipeline._describe import CloudSummary, describe_cloud
 from scaffscan.pipeline._design import PlannedDesign, design, read_design, read_designs
@@ -67,6 +68,15 @@ from scaffscan.pipeline._stations import (
     trajectory_stations,
     write_poses,
 )
+from scaffscan.pipeline._tiled import (
+    TILE_OVERLAP,
+    Tile,
+    TileJob,
+    inspect_tile,
+    inspect_tiled,
+    plan_tiles,
+    run_here,
+)
 
 __all__ = [
     "ALL_FORMATS",
@@ -77,6 +87,7 @@ __all__ = [
     "NEEDS_CLOUD",
     "SEGMENT_MODELS",
     "STATION_SOURCES",
+    "TILE_OVERLAP",
     "TRAIN_SCENES",
     "TRAJECTORY_SPACING",
     "UNITS",
@@ -91,12 +102,15 @@ __all__ = [
     "SegmentResult",
     "StationSource",
     "SyntheticScan",
+    "Tile",
+    "TileJob",
     "WatchUpdate",
     "bev",
     "bev_file",
     "carried_stations",
     "check_out_dir",
     "classification_codes",
+    "dask_runner",
     "demo",
     "describe_cloud",
     "design",
@@ -104,7 +118,10 @@ __all__ = [
     "evaluate_report",
     "inspect",
     "inspect_file",
+    "inspect_tile",
+    "inspect_tiled",
     "parse_formats",
+    "plan_tiles",
     "poses_path_for",
     "read_design",
     "read_designs",
@@ -112,6 +129,7 @@ __all__ = [
     "registered_stations",
     "report_scan",
     "resolve_stations",
+    "run_here",
     "segment",
     "segment_file",
     "simulate",

@@ -14,11 +14,13 @@ from scaffscan.io import cloud_format, read_cloud, read_report, read_stations, w
 from scaffscan.model import InputInfo, Report
 from scaffscan.pipeline._changes import with_changes
 from scaffscan.pipeline._common import DesignInput, Progress
+from scaffscan.pipeline._dask import dask_runner
 from scaffscan.pipeline._design import design_tolerances, read_designs
 from scaffscan.pipeline._inspect import check_level, inspect, to_metres
 from scaffscan.pipeline._outputs import check_out_dir, parse_formats, write_outputs
 from scaffscan.pipeline._register import registered_stations
 from scaffscan.pipeline._stations import resolve_stations, trajectory_stations
+from scaffscan.pipeline._tiled import TILE_OVERLAP, inspect_tiled
 from scaffscan.rules import DEFAULT_PACK, RulePack, load_rules
 from scaffscan.typing import RngLike
 
@@ -42,6 +44,11 @@ def inspect_file(
     formats: Sequence[str] = (),
     on_written: Callable[[str, Path, float], None] | None = None,
     previous: str | os.PathLike[str] | None = None,
+    tile: float | None = None,
+    overlap: float | None = None,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    spill: str | os.PathLike[str] | None = None,
 ) -> tuple[Report, Path]:
     """Read a scan, inspect it (see :func:`inspect`) and write ``out_dir/report.json``; returns
     the report and path. ``formats``: more files to write beside it (``html``, ``ifc``, ``glb``,
@@ -62,6 +69,14 @@ def inspect_file(
     stations. A station that cannot be placed is left out and named in the report's notes
     (``metadata["stations"]["unplaced"]``); where none but one can be placed, nothing is
     inspected.
+
+    ``tile`` (metres), ``workers`` or ``scheduler``: a tiled inspection
+    (:func:`scaffscan.pipeline.inspect_tiled`): the file read in chunks, cut into tiles along
+    each scaffold it holds (``tile`` long, ``overlap`` past each end; one tile per scaffold
+    where ``tile`` is not given), the tiles inspected in this process, on a local Dask cluster
+    of ``workers`` processes, or on the Dask ``scheduler`` at that address; ``spill``: the folder
+    the tiles' points go to (a temporary one where not given; a cluster's workers must read it).
+    A tiled inspection takes one scan file and no design, trajectory or previous report.
 
     The rule pack, the tolerances, the design, the stations and the previous report are read
     before the scan, so a bad one fails at once; nothing is written when anything fails.
@@ -86,6 +101,50 @@ def inspect_file(
     given = None if stations is None else read_stations(stations)
     track = None if trajectory is None else trajectory_stations(trajectory)
     before = None if previous is None else read_report(previous)
+    if tile is not None or workers is not None or scheduler is not None:
+        refused = [
+            name
+            for name, given_ in (
+                ("--design", planned),
+                ("--trajectory", trajectory),
+                ("--previous", previous),
+                ("several scans", paths[1:] or None),
+            )
+            if given_ is not None
+        ]
+        if refused:
+            raise InvalidInputError(
+                f"a tiled inspection (--tile, --workers, --scheduler) takes one scan and no "
+                f"{', '.join(refused)}; inspect without tiles for those"
+            )
+        if "las" in formats:
+            raise InvalidInputError(
+                "--formats las: a tiled inspection does not hold the whole scan to label; "
+                "leave las out, or inspect without tiles"
+            )
+        runner = (
+            None
+            if workers is None and scheduler is None
+            else dask_runner(workers=workers, scheduler=scheduler)
+        )
+        report = inspect_tiled(
+            paths[0],
+            tile=tile,
+            overlap=TILE_OVERLAP if overlap is None else overlap,
+            units=units,
+            rules=pack,
+            stations=stations,
+            level=level,
+            rng=rng,
+            spill=spill,
+            runner=runner,
+        )
+        out.mkdir(parents=True, exist_ok=True)
+        target = out / "report.json"
+        write_report(report, target)
+        if formats:
+            write_outputs(report, out, formats, cloud=None, rng=rng, on_written=on_written)
+        return report, target
     if len(paths) > 1:
         cloud, source = registered_stations(paths)
         if given is not None or track is not None:

@@ -32,6 +32,7 @@ from scipy import ndimage
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._unplaced import UnplacedUprights
 from scaffscan.errors import InvalidInputError
+from scaffscan.geometry import RigidTransform
 from scaffscan.io import cloud_format, read_chunks, read_stations
 from scaffscan.model import (
     TUBE_KINDS,
@@ -148,9 +149,12 @@ class Tile:
         }
 
 
-def _plan_grid(chunks: Iterable[PointCloud], scale: float) -> tuple[np.ndarray, np.ndarray]:
+def _plan_grid(
+    chunks: Iterable[PointCloud], scale: float, counted: list[Any] | None = None
+) -> tuple[np.ndarray, np.ndarray]:
     """The occupied plan cells (k, 2) of ``PLAN_CELL`` and the height their points span (k,),
-    from one pass over the chunks (coordinates times ``scale``: metres)."""
+    from one pass over the chunks (coordinates times ``scale``: metres); the points counted
+    and their lowest corner (3,) are appended to ``counted``."""
     keys: list[np.ndarray] = []
     lo: list[np.ndarray] = []
     hi: list[np.ndarray] = []
@@ -164,8 +168,13 @@ def _plan_grid(chunks: Iterable[PointCloud], scale: float) -> tuple[np.ndarray, 
         np.maximum.at(zmax, inv, zh)
         return u, zmin, zmax
 
+    n = 0
+    corner = np.full(3, np.inf)
     for c in chunks:
+        n += len(c)
         xyz = c.xyz * scale
+        if len(xyz):
+            corner = np.minimum(corner, xyz.min(axis=0))
         cell = np.floor(xyz[:, :2] / PLAN_CELL).astype(np.int64)
         u, zl, zh = reduce(cell, xyz[:, 2], xyz[:, 2])
         keys.append(u)
@@ -174,6 +183,8 @@ def _plan_grid(chunks: Iterable[PointCloud], scale: float) -> tuple[np.ndarray, 
         if len(keys) > 8:  # keep the running grid small
             u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
             keys, lo, hi = [u], [zl], [zh]
+    if counted is not None:
+        counted += [n, corner]
     if not keys:
         return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
     u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
@@ -186,6 +197,7 @@ def plan_tiles(
     tile_length: float | None = None,
     overlap: float = TILE_OVERLAP,
     scale: float = 1.0,
+    counted: list[Any] | None = None,
 ) -> list[Tile]:
     """Find the scaffolds in plan and cut each into overlapping tiles along its long axis.
 
@@ -200,6 +212,8 @@ def plan_tiles(
         How far each tile reaches past its core on both sides, metres; at least a bay.
     scale : float
         The chunks' coordinates times this are metres.
+    counted : list, optional
+        The number of points read and their lowest corner (3,) are appended to it.
 
     Returns
     -------
@@ -220,7 +234,7 @@ def plan_tiles(
         raise InvalidInputError(f"--tile must be a length in metres > 0; got {tile_length!r}")
     if not overlap >= 0:
         raise InvalidInputError(f"the tiles' overlap must be >= 0 m; got {overlap!r}")
-    cells, height = _plan_grid(chunks, scale)
+    cells, height = _plan_grid(chunks, scale, counted)
     tall = cells[height >= TALL]
     if not len(tall):
         return []
@@ -338,6 +352,16 @@ class TileJob:
     rng: RngLike = 0
     stations: tuple[tuple[float, float, float], ...] | None = None
     """The scanner stations in metres, in the input frame, where given."""
+    grid: tuple[float, float, float] | None = None
+    """The whole cloud's lowest corner: the tile is moved by under a voxel so that its
+    thinning grid is the whole cloud's (see :data:`GRID_VOXEL`)."""
+
+
+GRID_VOXEL = 0.01
+"""The edge of the voxel grid an inspection first thins the cloud to (``level_cloud``'s
+``voxel``, anchored at the cloud's lowest corner), metres: a tile moved by under this so that its
+lowest corner falls on the whole cloud's grid keeps the very points the whole cloud's thinning
+keeps there, in the same order."""
 
 
 def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
@@ -347,13 +371,19 @@ def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
     cloud = _read_tile(Path(job.folder), job.position)
     if len(cloud) < MIN_POINTS:
         return None, len(cloud)
-    heads = None if job.stations is None else np.asarray(job.stations, dtype=np.float64)
+    shift = np.zeros(3)
+    if job.grid is not None:
+        shift = np.mod(np.asarray(job.grid) - cloud.xyz.min(axis=0), GRID_VOXEL)
+        cloud = cloud.with_xyz(cloud.xyz + shift)
+    heads = None if job.stations is None else np.asarray(job.stations, dtype=np.float64) + shift
     source = (
         StationSource(heads, "given")
         if heads is not None
         else StationSource(None, "inferred" if "station" in cloud else "none")
     )
     ex, _, _ = _extract(cloud, job.label, "m", source, heads, job.level, job.rng, lambda f: None)
+    if shift.any():
+        ex = replace(ex, to_input=RigidTransform(translation=-shift) @ ex.to_input)
     return ex, len(cloud)
 
 
@@ -696,7 +726,8 @@ def inspect_tiled(
         Runs the tile jobs: :func:`run_here` (default) or a Dask client's
         (:func:`scaffscan.pipeline.dask_runner`).
     input : InputInfo, optional
-        Where the cloud came from, recorded in the report.
+        Where the cloud came from, recorded in the report (a file's path, format and point
+        count where not given).
 
     Returns
     -------
@@ -726,9 +757,12 @@ def inspect_tiled(
         else:
             yield from read_chunks(source, chunk_points=chunk, fields=_SPILL_FIELDS)
 
-    if not isinstance(source, PointCloud):
-        cloud_format(source)
-    tiles = plan_tiles(chunks(), tile_length=tile, overlap=overlap, scale=scale)
+    fmt = None if isinstance(source, PointCloud) else cloud_format(source)
+    counted: list[Any] = []
+    tiles = plan_tiles(chunks(), tile_length=tile, overlap=overlap, scale=scale, counted=counted)
+    if input is None and fmt is not None:
+        input = InputInfo(path=str(source), format=fmt, n_points=counted[0])
+        label = input.path
     folder = Path(spill) if spill is not None else Path(tempfile.mkdtemp(prefix="scaffscan-tiles-"))
     try:
         split_to_tiles(chunks(), tiles, folder, scale=scale)
@@ -741,6 +775,7 @@ def inspect_tiled(
                 level=level,
                 rng=rng,
                 stations=None if heads is None else tuple(map(tuple, heads.tolist())),
+                grid=(float(counted[1][0]), float(counted[1][1]), float(counted[1][2])),
             )
             for k, t in enumerate(tiles)
         ]
