@@ -16,6 +16,7 @@ levelled frame of its tile holding the most bays, as an untiled inspection runs 
 
 from __future__ import annotations
 
+import collections
 import math
 import os
 import re
@@ -547,8 +548,11 @@ def merge_tiles(
         for j in ex.jacks
         if j["upright"] in mine_comps[i]
     )
+    runs: dict[str, list[str]] = ref.local.metadata.get("runs") or {}
+    one = len(parts) == 1 and bool(runs)  # a scaffold of several runs in one tile keeps them
     meta = {
         **{k: v for k, v in ref.local.metadata.items() if k not in _TILE_ONLY},
+        **({"runs": {r: [bay_id[0][b] for b in v] for r, v in runs.items()}} if one else {}),
         "n_tubes_fitted": sum(int(ex.local.metadata.get("n_tubes_fitted", 0)) for _, ex in parts),
         **({"placed_bays": list(placed)} if placed else {}),
         **({"stair_doubts": list(doubts)} if doubts else {}),
@@ -557,7 +561,7 @@ def merge_tiles(
         ref,
         local=ScaffoldModel(comps, bays, source=ModelSource.AS_BUILT, metadata=meta),
         tube_rms=np.concatenate([ex.tube_rms for _, ex in parts]),
-        runs=(),
+        runs=ref.runs if one else (),
         grid_notes=grid_notes,
         placed=placed,
         doubts=doubts,
@@ -764,29 +768,61 @@ def inspect_tiled(
         input = InputInfo(path=str(source), format=fmt, n_points=counted[0])
         label = input.path
     folder = Path(spill) if spill is not None else Path(tempfile.mkdtemp(prefix="scaffscan-tiles-"))
-    try:
-        split_to_tiles(chunks(), tiles, folder, scale=scale)
+    corner = (float(counted[1][0]), float(counted[1][1]), float(counted[1][2]))
+
+    def run(these: Sequence[Tile], where: Path) -> list[tuple[Extracted | None, int]]:
+        split_to_tiles(chunks(), these, where, scale=scale)
         jobs = [
             TileJob(
                 tile=t,
-                folder=str(folder),
+                folder=str(where),
                 position=k,
                 label=f"{label} (scaffold {t.scaffold}, tile {t.index + 1})",
                 level=level,
                 rng=rng,
                 stations=None if heads is None else tuple(map(tuple, heads.tolist())),
-                grid=(float(counted[1][0]), float(counted[1][1]), float(counted[1][2])),
+                grid=corner,
             )
-            for k, t in enumerate(tiles)
+            for k, t in enumerate(these)
         ]
-        results = (runner or run_here)(jobs)
+        return (runner or run_here)(jobs)
+
+    notes = []
+    try:
+        results = run(tiles, folder)
+        # a tile holding several runs (a corner): its scaffold is judged run by run in one tile
+        cornered = {
+            t.scaffold
+            for t, (ex, _) in zip(tiles, results, strict=True)
+            if ex is not None and len(ex.runs) > 1
+        }
+        split = collections.Counter(t.scaffold for t in tiles)
+        cornered = {sid for sid in cornered if split[sid] > 1}
+        if cornered:
+            whole = [
+                t
+                for t in plan_tiles(chunks(), tile_length=None, overlap=overlap, scale=scale)
+                if t.scaffold in cornered
+            ]
+            again = dict(
+                zip((t.scaffold for t in whole), run(whole, folder / "whole"), strict=True)
+            )
+            kept = [
+                (t, r) for t, r in zip(tiles, results, strict=True) if t.scaffold not in cornered
+            ]
+            tiles = [*(t for t, _ in kept), *whole]
+            results = [*(r for _, r in kept), *(again[t.scaffold] for t in whole)]
+            notes += [
+                f"{label}: scaffold {sid} turns a corner (several runs in one tile); it was "
+                "inspected as one tile, so that each run is judged in its own frame"
+                for sid in sorted(cornered)
+            ]
     finally:
         if spill is None:
             shutil.rmtree(folder, ignore_errors=True)
     ids = _Ids()
     merged = []
-    notes = []
-    for sid in dict.fromkeys(t.scaffold for t in tiles):
+    for sid in sorted(dict.fromkeys(t.scaffold for t in tiles), key=lambda x: int(x[1:])):
         mine = [(t, r[0]) for t, r in zip(tiles, results, strict=True) if t.scaffold == sid]
         ex = merge_tiles(sid, [(t, e) for t, e in mine if e is not None], ids)
         if ex is None or not ex.local.components:
