@@ -22,6 +22,7 @@ nav:
   - Design compliance: compliance.md
   - Change since the last inspection: changes.md
   - Registering station scans: registration.md
+  - "Large sites: tiles and Dask": large_sites.md
   - "Bird's-eye monitor": bev.md
   - "Semantic segmentation": segment.md
   - For researchers:
@@ -36,6 +37,7 @@ nav:
       - "Results: reader fuzzing": benchmarks/bench_fuzz.md
       - "Results: semantic segmentation": benchmarks/bench_segment.md
       - "Results: registration": benchmarks/bench_register.md
+      - "Results: large sites": benchmarks/bench_large.md
   - API reference: api.md
 validation:
   omitted_files: warn

@@ -26,6 +26,7 @@ BENCHMARKS = (
     "bench_fuzz",
     "bench_segment",
     "bench_register",
+    "bench_large",
 )
 """The benchmarks whose result tables are published (each writes ``results/NAME.md``)."""
 HELP_COLUMNS = "100"

@@ -33,7 +33,6 @@ from scipy import ndimage
 from scaffscan.cloud import PointCloud
 from scaffscan.detect._unplaced import UnplacedUprights
 from scaffscan.errors import InvalidInputError
-from scaffscan.geometry import RigidTransform
 from scaffscan.io import cloud_format, read_chunks, read_stations
 from scaffscan.model import (
     TUBE_KINDS,
@@ -151,11 +150,11 @@ class Tile:
 
 
 def _plan_grid(
-    chunks: Iterable[PointCloud], scale: float, counted: list[Any] | None = None
+    chunks: Iterable[PointCloud], scale: float, counted: list[int] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
     """The occupied plan cells (k, 2) of ``PLAN_CELL`` and the height their points span (k,),
     from one pass over the chunks (coordinates times ``scale``: metres); the points counted
-    and their lowest corner (3,) are appended to ``counted``."""
+    are appended to ``counted``."""
     keys: list[np.ndarray] = []
     lo: list[np.ndarray] = []
     hi: list[np.ndarray] = []
@@ -170,12 +169,9 @@ def _plan_grid(
         return u, zmin, zmax
 
     n = 0
-    corner = np.full(3, np.inf)
     for c in chunks:
         n += len(c)
         xyz = c.xyz * scale
-        if len(xyz):
-            corner = np.minimum(corner, xyz.min(axis=0))
         cell = np.floor(xyz[:, :2] / PLAN_CELL).astype(np.int64)
         u, zl, zh = reduce(cell, xyz[:, 2], xyz[:, 2])
         keys.append(u)
@@ -185,7 +181,7 @@ def _plan_grid(
             u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
             keys, lo, hi = [u], [zl], [zh]
     if counted is not None:
-        counted += [n, corner]
+        counted.append(n)
     if not keys:
         return np.zeros((0, 2), dtype=np.int64), np.zeros(0)
     u, zl, zh = reduce(np.concatenate(keys), np.concatenate(lo), np.concatenate(hi))
@@ -198,7 +194,7 @@ def plan_tiles(
     tile_length: float | None = None,
     overlap: float = TILE_OVERLAP,
     scale: float = 1.0,
-    counted: list[Any] | None = None,
+    counted: list[int] | None = None,
 ) -> list[Tile]:
     """Find the scaffolds in plan and cut each into overlapping tiles along its long axis.
 
@@ -214,7 +210,7 @@ def plan_tiles(
     scale : float
         The chunks' coordinates times this are metres.
     counted : list, optional
-        The number of points read and their lowest corner (3,) are appended to it.
+        The number of points read is appended to it.
 
     Returns
     -------
@@ -353,16 +349,6 @@ class TileJob:
     rng: RngLike = 0
     stations: tuple[tuple[float, float, float], ...] | None = None
     """The scanner stations in metres, in the input frame, where given."""
-    grid: tuple[float, float, float] | None = None
-    """The whole cloud's lowest corner: the tile is moved by under a voxel so that its
-    thinning grid is the whole cloud's (see :data:`GRID_VOXEL`)."""
-
-
-GRID_VOXEL = 0.01
-"""The edge of the voxel grid an inspection first thins the cloud to (``level_cloud``'s
-``voxel``, anchored at the cloud's lowest corner), metres: a tile moved by under this so that its
-lowest corner falls on the whole cloud's grid keeps the very points the whole cloud's thinning
-keeps there, in the same order."""
 
 
 def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
@@ -372,19 +358,13 @@ def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
     cloud = _read_tile(Path(job.folder), job.position)
     if len(cloud) < MIN_POINTS:
         return None, len(cloud)
-    shift = np.zeros(3)
-    if job.grid is not None:
-        shift = np.mod(np.asarray(job.grid) - cloud.xyz.min(axis=0), GRID_VOXEL)
-        cloud = cloud.with_xyz(cloud.xyz + shift)
-    heads = None if job.stations is None else np.asarray(job.stations, dtype=np.float64) + shift
+    heads = None if job.stations is None else np.asarray(job.stations, dtype=np.float64)
     source = (
         StationSource(heads, "given")
         if heads is not None
         else StationSource(None, "inferred" if "station" in cloud else "none")
     )
     ex, _, _ = _extract(cloud, job.label, "m", source, heads, job.level, job.rng, lambda f: None)
-    if shift.any():
-        ex = replace(ex, to_input=RigidTransform(translation=-shift) @ ex.to_input)
     return ex, len(cloud)
 
 
@@ -481,8 +461,9 @@ def merge_tiles(
 
     def component(i: int, c: Component) -> Component:
         attrs = dict(c.attrs)
-        if "upright" in attrs:
-            attrs["upright"] = comp_id[i].get(str(attrs["upright"]), "")
+        for key in _ID_ATTRS:
+            if isinstance(attrs.get(key), str):
+                attrs[key] = comp_id[i].get(attrs[key], "")
         return replace(
             c,
             id=comp_id[i][c.id],
@@ -573,6 +554,8 @@ def merge_tiles(
 _PART_ORDER = {"base_plate": 0, "platform": 1, "toe_board": 2, "stair": 3}
 """The order of the parts in a merged model, as in one tile's: base plates, platforms,
 toe-boards, stairs, then sheeting."""
+_ID_ATTRS = ("upright", "platform")
+"""The attrs that name another component (a base plate's upright, a toe-board's platform)."""
 _TILE_ONLY = ("runs", "placed_bays", "stair_doubts", "n_tubes_fitted")
 """Metadata of one tile's model that the merge recomputes."""
 
@@ -762,13 +745,12 @@ def inspect_tiled(
             yield from read_chunks(source, chunk_points=chunk, fields=_SPILL_FIELDS)
 
     fmt = None if isinstance(source, PointCloud) else cloud_format(source)
-    counted: list[Any] = []
+    counted: list[int] = []
     tiles = plan_tiles(chunks(), tile_length=tile, overlap=overlap, scale=scale, counted=counted)
     if input is None and fmt is not None:
         input = InputInfo(path=str(source), format=fmt, n_points=counted[0])
         label = input.path
     folder = Path(spill) if spill is not None else Path(tempfile.mkdtemp(prefix="scaffscan-tiles-"))
-    corner = (float(counted[1][0]), float(counted[1][1]), float(counted[1][2]))
 
     def run(these: Sequence[Tile], where: Path) -> list[tuple[Extracted | None, int]]:
         split_to_tiles(chunks(), these, where, scale=scale)
@@ -781,7 +763,6 @@ def inspect_tiled(
                 level=level,
                 rng=rng,
                 stations=None if heads is None else tuple(map(tuple, heads.tolist())),
-                grid=corner,
             )
             for k, t in enumerate(these)
         ]
