@@ -39,7 +39,7 @@ from scaffscan.pipeline import simulate
 
 HERE = Path(__file__).resolve().parent
 RESULTS = HERE / "results"
-POINTS_PER_SCAFFOLD = 10e6
+POINTS_PER_SCAFFOLD = 2.5e6
 """About this many points per scaffold: a site of N points holds ceil(N / this) scaffolds."""
 REFERENCE = (19.18e6, 0.05)
 """An 8 x 2 scaffold's scan: this many points at this angular step (degrees); points go as the
@@ -138,7 +138,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
     ap.add_argument("--sizes", default="10,25,50", help="site sizes, millions of points")
     ap.add_argument("--workers", default="1,2", help="Dask worker counts to run")
-    ap.add_argument("--tile", type=float, default=20.0, help="tile length, metres")
+    ap.add_argument("--tile", type=float, default=30.0, help="tile length, metres")
     ap.add_argument("--seed", type=int, default=100)
     ap.add_argument("--quick", action="store_true", help="10 M points only")
     ap.add_argument("--out", default=str(RESULTS / "bench_large"), help="output stem")
