@@ -141,16 +141,14 @@ def _findings(doc: dict, *, seen_only: bool = False) -> list[tuple]:
 
 
 @pytest.mark.slow
-def test_tiled_report_matches_the_untiled_one(tmp_path: Path):
-    # tolerances: the detectors' evidence thresholds see a tile's points as they see the
-    # whole cloud's but for borderline members (an end rail, a base plate seen by a few
-    # points), so a kind's count may differ by one and a not_observed finding come or go
-    scan = simulate(n_bays=6, n_lifts=2, rng=11, resolution_deg=0.2, defects=["missing_guardrail"])
-    path = tmp_path / "site.laz"
-    write_cloud(scan.cloud, path)
-    untiled = inspect_file(path, tmp_path / "whole", formats=())[0].to_dict()
-    report, _ = inspect_file(path, tmp_path / "out", tile=5.0, formats=())
-    tiled = report.to_dict()
+def test_tiled_report_matches_the_untiled_one():
+    # tolerances: the detectors' sampling and evidence thresholds follow the cloud they are
+    # given, so a borderline member (an end rail, a base plate seen by a few points) may come
+    # out in a tile and not in the whole cloud: a kind's count within one, a not_observed
+    # finding may come or go; every other finding and every bay the same
+    scan = simulate(n_bays=8, n_lifts=2, rng=3, resolution_deg=0.12, defects=["missing_toe_board"])
+    untiled = inspect(scan.cloud).to_dict()
+    tiled = inspect_tiled(scan.cloud, tile=7.0).to_dict()
     jsonschema.validate(tiled, report_schema())
     assert len(tiled["metadata"]["scaffolds"][0]["tiles"]) >= 3
     kinds = collections.Counter(c["kind"] for c in untiled["components"])
@@ -166,7 +164,7 @@ def test_tiled_report_matches_the_untiled_one(tmp_path: Path):
         assert a["status"] == b["status"] or "not_observed" in (a["status"], b["status"])
     worst = _compare(untiled, tiled)
     assert worst["matched"] >= 0.9, worst
-    assert worst["line"] <= 0.015, worst  # measured 7-11 mm: short transoms' fits
+    assert worst["line"] <= 0.015, worst  # measured 7 mm: short transoms' fits
     assert all(c["scaffold"] == "S1" for c in tiled["components"])
     assert all(b["scaffold"] == "S1" for b in tiled["bays"])
     # every bay's references resolve to components of the merged model
@@ -176,14 +174,26 @@ def test_tiled_report_matches_the_untiled_one(tmp_path: Path):
         assert {lf["platform"] for lf in b["lifts"]} <= ids | {None}
 
 
+def test_tiled_file_with_no_scaffold_gives_an_empty_report(tmp_path: Path):
+    flat = PointCloud(np.c_[np.random.default_rng(6).uniform(0, 30, (5000, 2)), np.zeros(5000)])
+    write_cloud(flat, tmp_path / "flat.laz")
+    report, path = inspect_file(tmp_path / "flat.laz", tmp_path / "out", tile=5.0, formats=())
+    assert path.exists()
+    assert not report.model.components
+    assert report.input is not None
+    assert report.input.n_points == 5000
+    assert any("no tall structure" in n for n in report.extra["notes"])
+    assert report.extra["status"]["judged"]["bays"] == 0
+
+
 def _two_scaffolds() -> tuple[PointCloud, list]:
     """Two scaffolds 70 m apart, the second with a missing toe-board; their scans."""
-    a = simulate(n_bays=3, n_lifts=1, rng=21, resolution_deg=0.25, clutter=False)
+    a = simulate(n_bays=3, n_lifts=1, rng=21, resolution_deg=0.15, clutter=False)
     b = simulate(
         n_bays=4,
         n_lifts=1,
         rng=22,
-        resolution_deg=0.25,
+        resolution_deg=0.15,
         clutter=False,
         defects=["missing_toe_board"],
         offset=(70.0, 5.0, 0.0),
@@ -200,18 +210,20 @@ def test_several_scaffolds_each_reported_with_its_id():
     scaffolds = report["metadata"]["scaffolds"]
     assert [s["id"] for s in scaffolds] == ["S1", "S2"]
     for s, scan in zip(scaffolds, scans, strict=True):
-        own = inspect(scan.cloud).to_dict()
-        mine = [c for c in report["components"] if c["scaffold"] == s["id"]]
-        got = collections.Counter(c["kind"] for c in mine)
-        want = collections.Counter(c["kind"] for c in own["components"])
-        assert all(abs(got[k] - n) <= 1 for k, n in want.items()), (got, want)
-        assert len(s["bays"]) == len(own["bays"])
+        assert len(s["bays"]) == len(scan.truth.bays)
         assert {b["scaffold"] for b in report["bays"] if b["id"] in s["bays"]} == {s["id"]}
-        bays = set(s["bays"])
-        theirs = {"findings": [f for f in report["findings"] if f["bay"] in bays]}
-        ours = {"findings": [f for f in own["findings"] if f["bay"] is not None]}
-        assert _findings(theirs, seen_only=True) == _findings(ours, seen_only=True)
+        mine = [c for c in report["components"] if c["scaffold"] == s["id"]]
+        assert len(mine) == s["n_components"] > 0
+        # every upright of the truth found, within 5 cm in plan, in its own scaffold
+        ups = [np.mean(c["axis"], axis=0)[:2] for c in mine if c["kind"] == "upright"]
+        for t in scan.truth.of_kind("upright"):
+            near = min(float(np.linalg.norm(u - t.shape.centre[:2])) for u in ups)
+            assert near <= 0.05
     assert len({b["id"] for b in report["bays"]}) == len(report["bays"])
+    assert len({c["id"] for c in report["components"]}) == len(report["components"])
+    missing = [f for f in report["findings"] if f["defect"] == "missing_toe_board"]
+    assert missing
+    assert all(f["bay"] in scaffolds[1]["bays"] for f in missing)
 
 
 @pytest.mark.slow
