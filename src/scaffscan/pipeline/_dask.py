@@ -53,7 +53,7 @@ def dask_runner(*, workers: int | None = None, scheduler: str | None = None) -> 
         dd = _distributed()
         if workers is not None:
             cluster = dd.LocalCluster(
-                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=None
+                n_workers=workers, threads_per_worker=1, processes=True, dashboard_address=":0"
             )
             client = dd.Client(cluster)
         else:
