@@ -240,6 +240,12 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         "the report's frame.level says which was used and why)",
     )
     p.add_argument("--seed", type=int, default=0, help="random seed (default: 0)")
+    _add_tiling(p)
+    p.set_defaults(func=_cmd_inspect)
+
+
+def _add_tiling(p: argparse.ArgumentParser) -> None:
+    """The ``inspect`` options of a tiled inspection (large sites, Dask)."""
     t = p.add_argument_group(
         "large sites", "a tiled inspection: memory bounded by a tile (see docs/large_sites.md)"
     )
@@ -274,7 +280,6 @@ def _add_inspect(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> No
         help="folder for the tiles' points (default: a temporary folder; with --scheduler, one "
         "the workers read at the same path)",
     )
-    p.set_defaults(func=_cmd_inspect)
 
 
 def _add_export(sub: argparse._SubParsersAction[argparse.ArgumentParser]) -> None:

@@ -102,26 +102,7 @@ def inspect_file(
     track = None if trajectory is None else trajectory_stations(trajectory)
     before = None if previous is None else read_report(previous)
     if tile is not None or workers is not None or scheduler is not None:
-        refused = [
-            name
-            for name, given_ in (
-                ("--design", planned),
-                ("--trajectory", trajectory),
-                ("--previous", previous),
-                ("several scans", paths[1:] or None),
-            )
-            if given_ is not None
-        ]
-        if refused:
-            raise InvalidInputError(
-                f"a tiled inspection (--tile, --workers, --scheduler) takes one scan and no "
-                f"{', '.join(refused)}; inspect without tiles for those"
-            )
-        if "las" in formats:
-            raise InvalidInputError(
-                "--formats las: a tiled inspection does not hold the whole scan to label; "
-                "leave las out, or inspect without tiles"
-            )
+        _check_tiled(planned, trajectory, previous, paths, formats)
         runner = (
             None
             if workers is None and scheduler is None
@@ -188,3 +169,34 @@ def inspect_file(
         metres = to_metres(cloud, units)
         write_outputs(report, out, formats, cloud=metres, rng=rng, on_written=on_written)
     return report, target
+
+
+def _check_tiled(
+    planned: object,
+    trajectory: object,
+    previous: object,
+    paths: Sequence[object],
+    formats: Sequence[str],
+) -> None:
+    """Refuse what a tiled inspection does not take: a design, a trajectory, a previous report,
+    several station scans, a labelled cloud."""
+    refused = [
+        name
+        for name, given_ in (
+            ("--design", planned),
+            ("--trajectory", trajectory),
+            ("--previous", previous),
+            ("several scans", list(paths[1:]) or None),
+        )
+        if given_ is not None
+    ]
+    if refused:
+        raise InvalidInputError(
+            f"a tiled inspection (--tile, --workers, --scheduler) takes one scan and no "
+            f"{', '.join(refused)}; inspect without tiles for those"
+        )
+    if "las" in formats:
+        raise InvalidInputError(
+            "--formats las: a tiled inspection does not hold the whole scan to label; "
+            "leave las out, or inspect without tiles"
+        )

@@ -19,11 +19,10 @@ from __future__ import annotations
 import collections
 import math
 import os
-import re
 import shutil
 import tempfile
 from collections.abc import Callable, Iterable, Iterator, Sequence
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -31,20 +30,16 @@ import numpy as np
 from scipy import ndimage
 
 from scaffscan.cloud import PointCloud
-from scaffscan.detect._unplaced import UnplacedUprights
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import cloud_format, read_chunks, read_stations
 from scaffscan.model import (
-    TUBE_KINDS,
     Bay,
     Component,
     Finding,
     InputInfo,
-    Lift,
     ModelSource,
     Report,
     ScaffoldModel,
-    Tube,
 )
 from scaffscan.pipeline._common import UNITS
 from scaffscan.pipeline._inspect import (
@@ -56,8 +51,10 @@ from scaffscan.pipeline._inspect import (
     check_level,
 )
 from scaffscan.pipeline._stations import StationSource
+from scaffscan.pipeline._tile import Tile
+from scaffscan.pipeline._tile_merge import _Ids, merge_tiles
 from scaffscan.rules import DEFAULT_PACK, RulePack, load_rules
-from scaffscan.typing import FloatArray, RngLike
+from scaffscan.typing import RngLike
 
 __all__ = [
     "PLAN_CELL",
@@ -87,68 +84,9 @@ bay whose centre lies in a core stands whole, with its neighbours, in the tile."
 TILE_MARGIN = 4.0
 """How far a tile reaches across its scaffold beyond the tall cells, and beyond its ends: the
 ground either side (the levelling and the base plates look at it), metres."""
-MATCH_COMPONENT = 0.15
-"""Two tiles' components of one kind whose centres lie this close are the same one, metres."""
-MATCH_BAY = 0.5
-"""Two tiles' bays whose centres lie this close are the same bay, metres."""
 
 
 # ------------------------------------------------------------------------------ tiles
-@dataclass(frozen=True)
-class Tile:
-    """One tile of a scaffold: a plan rectangle along the scaffold's long axis.
-
-    ``origin`` (2,) and the unit ``direction`` (2,) set the scaffold's axis; ``core`` is the
-    interval along it the tile owns (the ends of a scaffold's first and last tiles are open),
-    ``reach`` the interval it holds points of, ``across`` the interval across the axis (to the
-    left of ``direction``) it holds points of, metres in the input's plan.
-    """
-
-    scaffold: str
-    index: int
-    origin: tuple[float, float]
-    direction: tuple[float, float]
-    core: tuple[float, float]
-    reach: tuple[float, float]
-    across: tuple[float, float]
-
-    def _along_across(self, xy: FloatArray) -> tuple[FloatArray, FloatArray]:
-        d = xy[:, :2] - np.asarray(self.origin)
-        ux, uy = self.direction
-        return d[:, 0] * ux + d[:, 1] * uy, d[:, 1] * ux - d[:, 0] * uy
-
-    def holds(self, xyz: FloatArray) -> np.ndarray:
-        """Which points (n,) of ``xyz`` (n, 2 or 3) lie in the tile's rectangle."""
-        a, b = self._along_across(xyz)
-        out: np.ndarray = (
-            (a >= self.reach[0])
-            & (a <= self.reach[1])
-            & (b >= self.across[0])
-            & (b <= self.across[1])
-        )
-        return out
-
-    def owns(self, xy: FloatArray) -> np.ndarray:
-        """Which plan positions (n,) of ``xy`` (n, 2 or 3) lie in the tile's core."""
-        a, _ = self._along_across(np.atleast_2d(xy))
-        out: np.ndarray = (a >= self.core[0]) & (a < self.core[1])
-        return out
-
-    def to_dict(self) -> dict[str, Any]:
-        def num(v: float) -> float | None:
-            return None if not math.isfinite(v) else round(v, 4)
-
-        return {
-            "scaffold": self.scaffold,
-            "index": self.index,
-            "origin": [round(v, 4) for v in self.origin],
-            "direction": [round(v, 6) for v in self.direction],
-            "core": [num(v) for v in self.core],
-            "reach": [round(v, 4) for v in self.reach],
-            "across": [round(v, 4) for v in self.across],
-        }
-
-
 def _plan_grid(
     chunks: Iterable[PointCloud], scale: float, counted: list[int] | None = None
 ) -> tuple[np.ndarray, np.ndarray]:
@@ -366,206 +304,6 @@ def inspect_tile(job: TileJob) -> tuple[Extracted | None, int]:
     )
     ex, _, _ = _extract(cloud, job.label, "m", source, heads, job.level, job.rng, lambda f: None)
     return ex, len(cloud)
-
-
-# ------------------------------------------------------------------------------ merging
-def _centre(c: Component) -> FloatArray:
-    s = c.shape
-    if isinstance(s, Tube):
-        return s.centre
-    return np.asarray(s.corners.mean(axis=0))
-
-
-def _prefix(cid: str) -> str:
-    m = re.match(r"[A-Za-z]+", cid)
-    return m.group(0) if m else "C"
-
-
-class _Ids:
-    """Site-wide ids: one counter per id prefix (``U``, ``L``, ``B``, ...)."""
-
-    def __init__(self) -> None:
-        self.n: dict[str, int] = {}
-
-    def next(self, prefix: str) -> str:
-        self.n[prefix] = self.n.get(prefix, 0) + 1
-        return f"{prefix}{self.n[prefix]}"
-
-
-def _match(
-    xy: FloatArray, kind: str, pool: Sequence[tuple[str, str, FloatArray]], tol: float
-) -> str | None:
-    """The id in ``pool`` (kind, id, centre) of the nearest of ``kind`` within ``tol``."""
-    best, best_d = None, tol
-    for k, gid, c in pool:
-        if k != kind:
-            continue
-        d = float(np.linalg.norm(c - xy))
-        if d <= best_d:
-            best, best_d = gid, d
-    return best
-
-
-def merge_tiles(
-    scaffold: str, parts: Sequence[tuple[Tile, Extracted]], ids: _Ids
-) -> Extracted | None:
-    """One scaffold's extraction from its tiles': every component and bay kept from the tile
-    whose core holds its centre, renumbered site-wide (``ids``), its references matched across
-    tiles; the merged model in the levelled frame of the tile holding the most bays."""
-    parts = [(t, ex) for t, ex in parts if ex is not None]
-    if not parts:
-        return None
-    ref = max(parts, key=lambda p: (len(p[1].local.bays), -p[0].index))[1]
-    to_ref = ref.to_input.inverse()
-    xaxis = ref.to_input.rotation[:2, 0]
-    models = [(t, ex, ex.local.transformed(ex.to_input)) for t, ex in parts]
-    # the bays each tile owns, in order along the reference frame's x
-    owned_bays = [
-        (float(b.centre[:2] @ xaxis), i, b)
-        for i, (t, _, m) in enumerate(models)
-        for b in m.bays
-        if t.owns(b.centre[None, :2])[0]
-    ]
-    owned_bays.sort(key=lambda x: x[0])
-    bay_id: list[dict[str, str]] = [{} for _ in models]
-    bay_pool: list[tuple[str, str, FloatArray]] = []
-    for _, i, b in owned_bays:
-        gid = ids.next("B")
-        bay_id[i][b.id] = gid
-        bay_pool.append(("bay", gid, b.centre[:2]))
-    comp_id: list[dict[str, str]] = [{} for _ in models]
-    pool: list[tuple[str, str, FloatArray]] = []
-    members: list[tuple[int, Component]] = []
-    others: list[tuple[int, Component]] = []
-    for i, (t, _, m) in enumerate(models):
-        for c in m.components:
-            if t.owns(_centre(c)[None, :2])[0]:
-                (members if c.kind in TUBE_KINDS else others).append((i, c))
-    others.sort(key=lambda x: _PART_ORDER.get(x[1].kind.value, 9))
-    for i, c in (*members, *others):
-        gid = ids.next(_prefix(c.id))
-        comp_id[i][c.id] = gid
-        pool.append((c.kind.value, gid, _centre(c)))
-    # what a tile sees but does not own: the same component or bay another tile owns
-    for i, (_, _, m) in enumerate(models):
-        for b in m.bays:
-            if b.id not in bay_id[i]:
-                got = _match(b.centre[:2], "bay", bay_pool, MATCH_BAY)
-                if got is not None:
-                    bay_id[i][b.id] = got
-        for c in m.components:
-            if c.id not in comp_id[i]:
-                got = _match(_centre(c), c.kind.value, pool, MATCH_COMPONENT)
-                if got is not None:
-                    comp_id[i][c.id] = got
-
-    def component(i: int, c: Component) -> Component:
-        attrs = dict(c.attrs)
-        for key in _ID_ATTRS:
-            if isinstance(attrs.get(key), str):
-                attrs[key] = comp_id[i].get(attrs[key], "")
-        return replace(
-            c,
-            id=comp_id[i][c.id],
-            bay=None if c.bay is None else bay_id[i].get(c.bay),
-            attrs=attrs,
-            scaffold=scaffold,
-        )
-
-    def bay(i: int, b: Bay) -> Bay:
-        return replace(
-            b,
-            id=bay_id[i][b.id],
-            uprights=tuple(comp_id[i].get(u, "") for u in b.uprights),
-            stair=None if b.stair is None else comp_id[i].get(b.stair),
-            lifts=tuple(
-                Lift(
-                    lf.lift,
-                    lf.z,
-                    None if lf.platform is None else comp_id[i].get(lf.platform),
-                    lf.coverage,
-                )
-                for lf in b.lifts
-            ),
-            scaffold=scaffold,
-        )
-
-    comps = tuple(component(i, c).transformed(to_ref) for i, c in (*members, *others))
-    bays = tuple(bay(i, b).transformed(to_ref) for _, i, b in owned_bays)
-    mine_bays = [{b.id for _, j, b in owned_bays if j == i} for i in range(len(models))]
-    mine_comps = [{c.id for j, c in (*members, *others) if j == i} for i in range(len(models))]
-    placed = tuple(
-        bay_id[i][p] for i, (_, ex, _) in enumerate(models) for p in ex.placed if p in mine_bays[i]
-    )
-    doubts = tuple(
-        {**d, "bay": bay_id[i][d["bay"]]}
-        for i, (_, ex, _) in enumerate(models)
-        for d in ex.doubts
-        if d["bay"] in mine_bays[i]
-    )
-    grid_notes = tuple(
-        _renamed(n, bay_id[i])
-        for i, (_, ex, _) in enumerate(models)
-        for n in ex.grid_notes
-        if _tokens(n) & mine_bays[i]
-    )
-    unplaced_xy, unplaced_h = [], []
-    for t, ex, _ in models:
-        if not len(ex.unplaced):
-            continue
-        xy = ex.to_input.apply(np.c_[ex.unplaced.xy, np.zeros(len(ex.unplaced))])
-        mine = t.owns(xy[:, :2])
-        unplaced_xy.append(to_ref.apply(xy[mine])[:, :2])
-        unplaced_h.append(ex.unplaced.height[mine])
-    uxy = np.concatenate(unplaced_xy) if unplaced_xy else np.zeros((0, 2))
-    unplaced = UnplacedUprights(
-        uxy,
-        np.concatenate(unplaced_h) if unplaced_h else np.zeros(0),
-        ref.unplaced.direction_deg if len(uxy) >= 3 else None,
-    )
-    jacks = tuple(
-        {**j, "upright": comp_id[i][j["upright"]]}
-        for i, (_, ex, _) in enumerate(models)
-        for j in ex.jacks
-        if j["upright"] in mine_comps[i]
-    )
-    runs: dict[str, list[str]] = ref.local.metadata.get("runs") or {}
-    one = len(parts) == 1 and bool(runs)  # a scaffold of several runs in one tile keeps them
-    meta = {
-        **{k: v for k, v in ref.local.metadata.items() if k not in _TILE_ONLY},
-        **({"runs": {r: [bay_id[0][b] for b in v] for r, v in runs.items()}} if one else {}),
-        "n_tubes_fitted": sum(int(ex.local.metadata.get("n_tubes_fitted", 0)) for _, ex in parts),
-        **({"placed_bays": list(placed)} if placed else {}),
-        **({"stair_doubts": list(doubts)} if doubts else {}),
-    }
-    return replace(
-        ref,
-        local=ScaffoldModel(comps, bays, source=ModelSource.AS_BUILT, metadata=meta),
-        tube_rms=np.concatenate([ex.tube_rms for _, ex in parts]),
-        runs=ref.runs if one else (),
-        grid_notes=grid_notes,
-        placed=placed,
-        doubts=doubts,
-        unplaced=unplaced,
-        jacks=jacks,
-    )
-
-
-_PART_ORDER = {"base_plate": 0, "platform": 1, "toe_board": 2, "stair": 3}
-"""The order of the parts in a merged model, as in one tile's: base plates, platforms,
-toe-boards, stairs, then sheeting."""
-_ID_ATTRS = ("upright", "platform")
-"""The attrs that name another component (a base plate's upright, a toe-board's platform)."""
-_TILE_ONLY = ("runs", "placed_bays", "stair_doubts", "n_tubes_fitted")
-"""Metadata of one tile's model that the merge recomputes."""
-
-
-def _tokens(text: str) -> set[str]:
-    return set(re.findall(r"\b[A-Z]+\d+\b", text))
-
-
-def _renamed(text: str, names: dict[str, str]) -> str:
-    return re.sub(r"\b[A-Z]+\d+\b", lambda m: names.get(m.group(0), m.group(0)), text)
 
 
 # ------------------------------------------------------------------------------ the site
