@@ -117,6 +117,14 @@ class RasterParams:
     hatch_close: int = 9
     """Pixels over which a hatch's lines are closed into one fill (the hatch's pitch and
     more)."""
+    outline_weight: float = 2.5
+    """A colour board drawn with lines no thicker than this (pixels) is an outline: the paper
+    inside it is filled in (its board's colour along at least :attr:`outline_share` of its
+    border, at most :attr:`outline_max_area` of the view)."""
+    outline_share: float = 0.3
+    """See :attr:`outline_weight`."""
+    outline_max_area: float = 0.25
+    """See :attr:`outline_weight`."""
     stair_excess: tuple[int, int] = (90, 90)
     """Grey levels of red over green and over blue above which a pixel is stair ink."""
     bluer_below: int = 160

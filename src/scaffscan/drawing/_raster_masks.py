@@ -71,6 +71,7 @@ class Masks:
     # its typical value on the tube lines' middles (for :func:`ring_closure`)
     darkness: npt.NDArray[np.float32] | None = None
     line_dark: float = 0.0
+    grey: BoolImage | None = None  # colour: base plate grey, its thin lines too (outlines)
 
     def lines(self) -> BoolImage:
         """The drawn lines (H, W): tube, black and stair ink."""
@@ -128,9 +129,9 @@ def _colour_masks(
     if not _is_sharp(img, np.asarray(mn, np.uint8), p):
         line = _add_faded_lines(img, bgr, mn, tube, stair, p)
     saturation, brightest, darkest = p.base_grey
-    grey = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
+    grey_px = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
     # a base plate is a fill, not the thin greyish seam blur leaves along a line
-    grey = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+    grey = cv2.morphologyEx(grey_px.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
     base = grey & ~tube
     brightest, saturation = p.black_below
     black = (mx < brightest) & (sat < saturation)
@@ -140,7 +141,8 @@ def _colour_masks(
     dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
     core = tube & (line | pure)
     ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
-    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
+    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core,
+                 grey=grey_px & ~tube)  # fmt: skip
 
 
 def _unhatched(mask: BoolImage, p: RasterParams) -> BoolImage:
@@ -537,4 +539,5 @@ def crop_masks(m: Masks, box: tuple[int, int, int, int]) -> Masks:
         m.ink[sl], None if m.solid is None else m.solid[sl],
         None if m.core is None else m.core[sl],
         None if m.darkness is None else m.darkness[sl], m.line_dark,
+        None if m.grey is None else m.grey[sl],
     )  # fmt: skip

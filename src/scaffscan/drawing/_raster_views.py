@@ -218,21 +218,90 @@ def tube_drawing(mask: BoolImage, width_px: float, params: RasterParams) -> str:
     return "centre" if paired / total < params.paired_ink else "outline"
 
 
+def _bars(filled: BoolImage, width_px: float) -> BoolImage:
+    """The outlines (H, W) of filled tube bars ``filled`` (H, W) a tube ``width_px`` wide,
+    each bar outlined in full as an outline drawing draws it: the bars along the rows and
+    along the columns (the runs of four tube widths or more) outlined apart, their lines on
+    through the bars they cross (where the fill hides where one tube ends on another); the
+    rest of the fill (inclined bars, end-on discs) by its own border."""
+    m8 = filled.astype(np.uint8)
+    k3 = np.ones((3, 3), np.uint8)
+    run = max(9, round(4 * width_px))
+    edge = m8.astype(bool) & ~(cv2.erode(m8, k3) > 0)
+    for kernel in ((1, run), (run, 1)):
+        bars = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones(kernel, np.uint8))
+        edge |= (bars > 0) & ~(cv2.erode(bars, k3) > 0)
+    return edge
+
+
 def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
     """A view's tube lines (``m.tube``, ``m.core``, in place) drawn as outlines: the edges of
-    filled bars (their ink ``m.ink`` too); single centre lines widened to a tube's width
-    first (their ink kept: a tube seen end on is drawn as a circle of its radius, which
-    :func:`~scaffscan.drawing._raster_tubes.ring_ratio` finds as it finds an outline's)."""
+    filled bars (their ink ``m.ink`` too, :func:`_bars`); single centre lines widened to a
+    tube's width first (their ink kept: a tube seen end on is drawn as a circle of its
+    radius, which :func:`~scaffscan.drawing._raster_tubes.ring_ratio` finds as it finds an
+    outline's)."""
     tube = m.tube.astype(np.uint8)
     if kind == "centre":
         d = max(3, round(width_px) | 1)
         disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
         tube = np.asarray(cv2.dilate(tube, disc), dtype=np.uint8)
-    edge = (tube > 0) & ~(cv2.erode(tube, np.ones((3, 3), np.uint8)) > 0)
+    edge = _bars(tube > 0, width_px)
     m.tube = edge
     m.core = edge
-    if kind == "filled":
-        m.ink = np.where(edge, np.float32(1.0), np.float32(0.0)).astype(np.float32)
+
+
+def _fill_outlines(m: Masks, params: RasterParams) -> None:
+    """A colour view's boards drawn as outlines only (``m.platform``, ``m.toe``, ``m.base``,
+    in place): each board's lines of at most :attr:`RasterParams.outline_weight` pixels, the
+    paper they enclose (with the tube lines drawn over their borders) filled in. A piece of
+    paper is a board's inside where at least :attr:`RasterParams.outline_share` of its border
+    is that board's colour (the rest the tubes, or another board, drawn over it); the paper
+    round the drawing and between tubes is bordered by tube lines."""
+    boards = {"platform": m.platform, "toe": m.toe, "base": m.base}
+    thin = [k for k, b in boards.items() if b.any() and line_weight(b) <= params.outline_weight]
+    if m.grey is not None and m.grey.any() and line_weight(m.grey) <= params.outline_weight:
+        # base plates' outlines, thin grey lines (a fill's mask keeps none): closed over the
+        # tube lines drawn across them, each piece's box filled (a corner may be drawn over)
+        k = 2 * max(1, round(line_weight(m.tube))) + 3
+        closed = cv2.morphologyEx(
+            m.grey.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8)
+        )
+        n, _, stats = label_components(closed, connectivity=8)
+        m.base = m.base.copy()
+        for bu, bv, bw, bh, _area in stats[1:]:
+            if min(bw, bh) >= 4 and max(bw, bh) <= 1.5 * min(bw, bh):
+                m.base[bv : bv + bh, bu : bu + bw] = True
+        thin = [k for k in thin if k != "base"]
+    if not thin:
+        return
+    ink = m.tube | m.platform | m.toe | m.stair | m.base | m.black
+    paper = (~ink).astype(np.uint8)
+    n, lab, stats = label_components(paper, connectivity=4)
+    if n <= 1:
+        return
+    k3 = np.ones((3, 3), np.uint8)
+    border = (paper > 0) & (cv2.dilate((~(paper > 0)).astype(np.uint8), k3) > 0)
+    h, w = paper.shape
+    at = lab[border]
+    n_border = np.bincount(at, minlength=n).astype(float)
+    shares = {
+        k: np.bincount(at[(cv2.dilate(boards[k].astype(np.uint8), k3) > 0)[border]], minlength=n)
+        / np.maximum(n_border, 1.0)
+        for k in thin
+    }
+    big = stats[:, 4] > params.outline_max_area * h * w
+    edge = (stats[:, 0] == 0) | (stats[:, 1] == 0)
+    edge |= (stats[:, 0] + stats[:, 2] >= w) | (stats[:, 1] + stats[:, 3] >= h)
+    best = np.stack([shares[k] for k in thin])
+    pick = np.argmax(best, axis=0)
+    if "platform" in thin:  # a deck's inside, whatever toe-board or plate lines it has too
+        pick[shares["platform"] >= params.outline_share] = thin.index("platform")
+    for j, k in enumerate(thin):
+        sel = (pick == j) & (best[j] >= params.outline_share) & ~big & ~edge
+        sel[0] = False
+        if sel.any():
+            grown = boards[k] | sel[lab]
+            setattr(m, k, grown)
 
 
 def read_view(v: ImageView, params: RasterParams) -> None:
@@ -241,9 +310,11 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     centreline end or board corner: the view's origin). Tubes drawn as filled bars or as
     centre lines (:func:`tube_drawing`) are read as their outlines."""
     m = v.masks
+    kind = "outline"
     if not m.colour:
         _classify_mono_fills(v, params)
     else:
+        _fill_outlines(m, params)
         kind = tube_drawing(m.tube, TUBE_DIAMETER / v.s, params)
         if kind != "outline":
             _as_outlines(m, kind, TUBE_DIAMETER / v.s)
@@ -265,7 +336,8 @@ def read_view(v: ImageView, params: RasterParams) -> None:
         v.fills_px = m.platform | m.toe | m.stair
     # in plan the boards lie on their faces, edge to edge with the tubes beside them (in the
     # front and side views most fill borders are a board's end or top, at no tube's edge)
-    plan_borders = borders if v.name == "plan" else None
+    # (bars and centre lines are drawn whole over the fills: their borders add nothing)
+    plan_borders = borders if v.name == "plan" and kind == "outline" else None
     px = centrelines(m.tube, wpx, v.weight, params, borders=plan_borders)
     v.fills = _board_fills(m, v.weight)
     v.treads = _tread_fills(m, v.weight)
