@@ -231,7 +231,7 @@ def _bars(filled: BoolImage, width_px: float) -> BoolImage:
     for kernel in ((1, run), (run, 1)):
         bars = cv2.morphologyEx(m8, cv2.MORPH_OPEN, np.ones(kernel, np.uint8))
         edge |= (bars > 0) & ~(cv2.erode(bars, k3) > 0)
-    return edge
+    return np.asarray(edge, dtype=bool)
 
 
 def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
@@ -262,16 +262,16 @@ def _fill_outlines(m: Masks, params: RasterParams) -> None:
     if m.grey is not None and m.grey.any() and line_weight(m.grey) <= params.outline_weight:
         # base plates' outlines, thin grey lines (a fill's mask keeps none): closed over the
         # tube lines drawn across them, each piece's box filled (a corner may be drawn over)
-        k = 2 * max(1, round(line_weight(m.tube))) + 3
+        kc = 2 * max(1, round(line_weight(m.tube))) + 3
         closed = cv2.morphologyEx(
-            m.grey.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, k), np.uint8)
+            m.grey.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((kc, kc), np.uint8)
         )
         n, _, stats = label_components(closed, connectivity=8)
         m.base = m.base.copy()
         for bu, bv, bw, bh, _area in stats[1:]:
             if min(bw, bh) >= 4 and max(bw, bh) <= 1.5 * min(bw, bh):
                 m.base[bv : bv + bh, bu : bu + bw] = True
-        thin = [k for k in thin if k != "base"]
+        thin = [b for b in thin if b != "base"]
     if not thin:
         return
     ink = m.tube | m.platform | m.toe | m.stair | m.base | m.black
@@ -296,12 +296,11 @@ def _fill_outlines(m: Masks, params: RasterParams) -> None:
     pick = np.argmax(best, axis=0)
     if "platform" in thin:  # a deck's inside, whatever toe-board or plate lines it has too
         pick[shares["platform"] >= params.outline_share] = thin.index("platform")
-    for j, k in enumerate(thin):
+    for j, name in enumerate(thin):
         sel = (pick == j) & (best[j] >= params.outline_share) & ~big & ~edge
         sel[0] = False
         if sel.any():
-            grown = boards[k] | sel[lab]
-            setattr(m, k, grown)
+            setattr(m, name, boards[name] | sel[lab])
 
 
 def read_view(v: ImageView, params: RasterParams) -> None:
