@@ -125,6 +125,9 @@ class RasterParams:
     """See :attr:`outline_weight`."""
     outline_max_area: float = 0.25
     """See :attr:`outline_weight`."""
+    outline_toe_width: float = 0.06
+    """A piece of paper between a toe-board's and a deck's outlines at most this wide
+    (metres) is the toe-board's, a wider one the deck's."""
     stair_excess: tuple[int, int] = (90, 90)
     """Grey levels of red over green and over blue above which a pixel is stair ink."""
     bluer_below: int = 160

@@ -18,6 +18,8 @@ __all__ = ["base_plates", "platforms", "stairs", "toe_boards"]
 Rect = tuple[float, float, float, float]
 _BASE_PLATE_THICKNESS = 0.006
 """A base plate's thickness (metres): a sheet shows no more than its top."""
+PLATFORM_THICKNESS = 0.05
+"""A platform's thickness (metres) where no view shows its edge (a plank's)."""
 
 
 def base_plates(
@@ -64,6 +66,8 @@ def platforms(
     level, each confirmed by a plan fill; a front fill with none is a problem."""
     side_p = [sd.rect(r) for r in sd.fills["platform"]]
     items: list[Item] = []
+    if not any(r[2] - r[0] >= params.min_board_length for r in map(fr.rect, fr.fills["platform"])):
+        return _hidden_platforms(fr, pl, frame, tol, params)
     for fa0, fb0, fa1, fb1, inplan in _platform_pieces(fr, pl, problems, params):
         level = [r for r in side_p if abs(r[3] - fb1) <= tol]
         if level:
@@ -73,6 +77,33 @@ def platforms(
         z = snap(fb1, frame.decks, tol)
         corners = [[fa0, b0, z], [fa1, b0, z], [fa1, b1, z], [fa0, b1, z]]
         items.append((ComponentKind.PLATFORM, Board(as_floats(corners), thickness=fb1 - fb0), {}))
+    return items
+
+
+def _hidden_platforms(
+    fr: ImageView, pl: ImageView, frame: TubeFrame, tol: float, params: RasterParams
+) -> list[Item]:
+    """Platforms where the front view shows no deck edge (hidden under the ledgers' filled
+    bars or outlines): each plan fill at every deck with a toe-board standing on it in the
+    front view (a front toe-board fill's foot at the deck), or, with no toe-board drawn,
+    at every deck above the lowest frame level; :data:`PLATFORM_THICKNESS` thick."""
+    plan_p = [
+        r for r in map(pl.rect, pl.fills["platform"]) if r[2] - r[0] >= params.min_board_length
+    ]
+    decks = sorted(frame.decks)
+    if not plan_p or not decks:
+        return []
+    toes = [r for r in map(fr.rect, fr.fills["toe"]) if r[2] - r[0] >= params.min_board_length]
+    if toes:
+        levels = [d for d in decks if any(abs(r[1] - d) <= 2 * tol for r in toes)]
+    else:
+        levels = decks[1:]
+    items: list[Item] = []
+    for z in levels:
+        for a0, b0, a1, b1 in plan_p:
+            corners = [[a0, b0, z], [a1, b0, z], [a1, b1, z], [a0, b1, z]]
+            board = Board(as_floats(corners), thickness=PLATFORM_THICKNESS)
+            items.append((ComponentKind.PLATFORM, board, {}))
     return items
 
 

@@ -9,6 +9,7 @@ from dataclasses import dataclass, field
 
 import cv2
 import numpy as np
+import numpy.typing as npt
 
 from scaffscan.drawing._params import RasterParams
 from scaffscan.drawing._raster_lines import (
@@ -250,13 +251,14 @@ def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
     m.core = edge
 
 
-def _fill_outlines(m: Masks, params: RasterParams) -> None:
+def _fill_outlines(m: Masks, s: float, plan: bool, params: RasterParams) -> None:
     """A colour view's boards drawn as outlines only (``m.platform``, ``m.toe``, ``m.base``,
     in place): each board's lines of at most :attr:`RasterParams.outline_weight` pixels, the
     paper they enclose (with the tube lines drawn over their borders) filled in. A piece of
     paper is a board's inside where at least :attr:`RasterParams.outline_share` of its border
     is that board's colour (the rest the tubes, or another board, drawn over it); the paper
-    round the drawing and between tubes is bordered by tube lines."""
+    round the drawing and between tubes is bordered by tube lines. ``s``: metres per
+    pixel; ``plan``: whether the view is the plan."""
     boards = {"platform": m.platform, "toe": m.toe, "base": m.base}
     thin = [k for k, b in boards.items() if b.any() and line_weight(b) <= params.outline_weight]
     if m.grey is not None and m.grey.any() and line_weight(m.grey) <= params.outline_weight:
@@ -292,15 +294,55 @@ def _fill_outlines(m: Masks, params: RasterParams) -> None:
     big = stats[:, 4] > params.outline_max_area * h * w
     edge = (stats[:, 0] == 0) | (stats[:, 1] == 0)
     edge |= (stats[:, 0] + stats[:, 2] >= w) | (stats[:, 1] + stats[:, 3] >= h)
-    best = np.stack([shares[k] for k in thin])
-    pick = np.argmax(best, axis=0)
-    if "platform" in thin:  # a deck's inside, whatever toe-board or plate lines it has too
-        pick[shares["platform"] >= params.outline_share] = thin.index("platform")
-    for j, name in enumerate(thin):
-        sel = (pick == j) & (best[j] >= params.outline_share) & ~big & ~edge
-        sel[0] = False
-        if sel.any():
-            setattr(m, name, boards[name] | sel[lab])
+    best = np.stack([shares[k] for k in thin]).max(axis=0)
+    cand = np.flatnonzero((best >= params.outline_share) & ~big & ~edge)
+    near = {k: cv2.dilate(b.astype(np.uint8), k3) > 0 for k, b in boards.items()}
+    others = {k: np.logical_or.reduce([b for o, b in near.items() if o != k]) for k in thin}
+    picked: dict[str, list[int]] = {k: [] for k in thin}
+    # in the front and side views a toe-board stands on a deck, its foot on a tube's line
+    under = None if plan else cv2.dilate(m.tube.astype(np.uint8), k3) > 0
+    for i in cand[cand > 0]:
+        # a toe-board lies on a deck: a thin piece between their lines is the toe-board's,
+        # a wide one the deck's
+        thin_piece = min(stats[i, 2], stats[i, 3]) * s <= params.outline_toe_width
+        first = ("toe", "platform") if thin_piece else ("platform", "toe")
+        order = sorted(thin, key=(*first, "base").index)
+        scores = [_between(near[k], others[k], stats[i], under if k == "toe" else None)
+                  for k in order]  # fmt: skip
+        if max(scores) > 0:
+            picked[order[int(np.argmax(scores))]].append(int(i))
+    for name, ids in picked.items():
+        if ids:
+            setattr(m, name, boards[name] | np.isin(lab, ids))
+
+
+def _between(
+    own: BoolImage, other: BoolImage, stat: npt.NDArray[np.int32], under: BoolImage | None
+) -> int:
+    """How a piece of paper (its ``stat``: box u, v, width, height) lies between a board's
+    lines: 2 where the board's (``own`` (H, W): within a pixel of its lines) run along most
+    of two opposite sides of its box (its top and bottom, or its left and right), 1 where
+    one side is the board's, the other another board's drawn over it (``other``) or, its
+    bottom, a line of ``under`` (H, W) where given, else 0."""
+    bu, bv, bw, bh = (int(x) for x in stat[:4])
+    h, w = own.shape
+
+    def along(mask: BoolImage, row: int | None = None, col: int | None = None) -> bool:
+        if row is not None:
+            return 0 <= row < h and float(mask[row, bu : bu + bw].mean()) >= 0.5
+        assert col is not None
+        return 0 <= col < w and float(mask[bv : bv + bh, col].mean()) >= 0.5
+
+    best = 0
+    for a, b in (({"row": bv - 1}, {"row": bv + bh}), ({"col": bu - 1}, {"col": bu + bw})):
+        own_a, own_b = along(own, **a), along(own, **b)
+        if own_a and own_b:
+            return 2
+        if (own_a and along(other, **b)) or (own_b and along(other, **a)):
+            best = 1
+        if under is not None and "row" in b and own_a and along(under, **b):
+            best = 1
+    return best
 
 
 def read_view(v: ImageView, params: RasterParams) -> None:
@@ -313,7 +355,7 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     if not m.colour:
         _classify_mono_fills(v, params)
     else:
-        _fill_outlines(m, params)
+        _fill_outlines(m, v.s, v.name == "plan", params)
         kind = tube_drawing(m.tube, TUBE_DIAMETER / v.s, params)
         if kind != "outline":
             _as_outlines(m, kind, TUBE_DIAMETER / v.s)
