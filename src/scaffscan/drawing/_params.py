@@ -251,6 +251,9 @@ class RasterParams:
     node_tol: float = 0.03
     """A brace's line passes within this (metres) of its nodes; a base plate's centre lies
     within it of its upright."""
+    lift_rise: float = 1.2
+    """Where the views cannot show which face a member lies on (filled bars), a level this
+    far (metres) or more above the frame level below is a frame level too."""
     top_rail_height: float = 0.75
     """A guardrail more than this (metres) above the deck below is the top rail."""
     base_plate_size: tuple[float, float] = (0.04, 0.6)

@@ -240,6 +240,15 @@ class _ThirdView:
         closed = ring_closure(m.darkness, view.uv(ab), r_px)
         return closed >= self.params.ring_closed * m.line_dark
 
+    def hidden(self, view: ImageView, ab: FloatArray) -> bool:
+        """Whether ``view`` draws its tubes as filled bars and one covers ``ab`` (view
+        metres): a tube seen end on there, a disc of the bar's width, would not show."""
+        if view.drawn != "filled":
+            return False
+        u, v = (round(float(c)) for c in view.uv(ab))
+        ink = view.masks.ink[max(v - 1, 0) : v + 2, max(u - 1, 0) : u + 2]
+        return bool(ink.size and float(ink.mean()) > 0.9)
+
     def cover(self, view: ImageView, p: FloatArray, q: FloatArray) -> bool:
         """Whether ``view`` draws a tube's two edges along ``p`` to ``q`` (view metres)."""
         share = edges_cover(self.lines[view.name], view.uv(p), view.uv(q), self.r_px)
@@ -273,13 +282,16 @@ def assemble_tubes(
         items.append(
             (ComponentKind.UPRIGHT, Tube(as_floats([x, y, z0]), as_floats([x, y, z1])), {})
         )
-    along_x, along_y = _horizontals(fr, sd, pl, check, xs, ys)
+    along_x, along_y, unseen = _horizontals(fr, sd, pl, check, xs, ys)
     levels = cluster_centres([z for *_, z in along_x] + [z for *_, z in along_y], tol)
     frame_z = [
         lv
         for lv in levels
         if len(cluster_centres([y for *_, y, z in along_x if abs(z - lv) <= tol], tol)) >= 2
     ]
+    if unseen:
+        frame_z = _frame_levels(levels, fr, tol, params)
+        along_x, along_y = _rails_outside(along_x, along_y, frame_z, xs, ys, tol)
     decks = sorted(z + _RADIUS for z in frame_z)
     items += _horizontal_items(along_x, along_y, frame_z, decks, tol, params.top_rail_height)
     zs = sorted(set(levels))
@@ -328,18 +340,21 @@ def _horizontals(
     check: _ThirdView,
     xs: Sequence[float],
     ys: Sequence[float],
-) -> tuple[list[tuple[Any, Any, float, float]], list[tuple[float, Any, Any, float]]]:
+) -> tuple[list[tuple[Any, Any, float, float]], list[tuple[float, Any, Any, float]], bool]:
     """The horizontal members, split at the upright grid's nodes: along x (x0, x1, y, z), a
     front horizontal x a plan horizontal with a ring in the side view; along y (x, y0, y1, z),
-    a side horizontal x a plan vertical with a ring in the front view."""
+    a side horizontal x a plan vertical with a ring in the front view; and whether a view
+    could not show a ring for one (:meth:`_ThirdView.hidden`)."""
     tol = check.tol
     along_x = []
+    unseen = False
     for f in (t for t in fr.tubes if t.orient == "h"):
         for g in (t for t in pl.tubes if t.orient == "h"):
             x0, x1 = overlap((f.p[0], f.q[0]), (g.p[0], g.q[0]))
             if x1 - x0 < check.params.member_overlap:
                 continue
             y, z = float(g.p[1]), float(f.p[1])
+            unseen |= check.hidden(sd, np.array([y, z]))
             if check.ring(sd, np.array([y, z])):
                 along_x += [(a, b, y, z) for a, b in _pieces_between(x0, x1, xs, tol)]
     along_y = []
@@ -349,9 +364,50 @@ def _horizontals(
             if y1 - y0 < check.params.member_overlap:
                 continue
             x, z = float(g.p[0]), float(f.p[1])
+            unseen |= check.hidden(fr, np.array([x, z]))
             if check.ring(fr, np.array([x, z])):
                 along_y += [(x, a, b, z) for a, b in _pieces_between(y0, y1, ys, tol)]
-    return along_x, along_y
+    return along_x, along_y, unseen
+
+
+def _frame_levels(
+    levels: Sequence[float], fr: ImageView, tol: float, params: RasterParams
+) -> list[float]:
+    """The frame's levels where the views cannot show which face a member lies on (tubes
+    drawn as filled bars hide the discs of those seen end on): the lowest level, each level
+    with a toe-board standing on it in the front view, and each at least
+    :attr:`RasterParams.lift_rise` above the frame level below (the guardrails lie between)."""
+    zs = sorted(levels)
+    toes = [fr.rect(r) for r in fr.fills.get("toe", [])]
+    out: list[float] = []
+    for z in zs:
+        boarded = any(abs(t[1] - (z + _RADIUS)) <= 2 * tol for t in toes)
+        if not out or boarded or z - out[-1] >= params.lift_rise:
+            out.append(z)
+    return out
+
+
+def _rails_outside(
+    along_x: list[tuple[Any, Any, float, float]],
+    along_y: list[tuple[float, Any, Any, float]],
+    frame_z: list[float],
+    xs: Sequence[float],
+    ys: Sequence[float],
+    tol: float,
+) -> tuple[list[tuple[Any, Any, float, float]], list[tuple[float, Any, Any, float]]]:
+    """Where the views cannot show which face a member lies on: the members between the
+    frame levels ``frame_z`` (the guardrails) on the outer face (the largest y, away from
+    the building) and at the ends (the smallest and largest x) only."""
+
+    def rail(z: float) -> bool:
+        return not any(abs(z - fz) <= tol for fz in frame_z)
+
+    if not xs or not ys:
+        return along_x, along_y
+    y_out, x_ends = max(ys), (min(xs), max(xs))
+    ax = [m for m in along_x if not rail(m[3]) or abs(m[2] - y_out) <= tol]
+    ay = [m for m in along_y if not rail(m[3]) or min(abs(m[0] - x) for x in x_ends) <= tol]
+    return ax, ay
 
 
 def _horizontal_items(

@@ -65,6 +65,7 @@ class ImageView:
     stair_px: list[tuple[FloatArray, FloatArray]] = field(default_factory=list)
     image: int = 0
     weight: float = 1.0  # line weight of the tube outlines, pixels
+    drawn: str = "outline"  # how its tubes are drawn (:func:`tube_drawing`)
     fills_px: BoolImage | None = None  # colour: the boards' and treads' fills (crop pixels)
 
     def ab(self, uv: FloatArray) -> FloatArray:
@@ -357,6 +358,7 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     else:
         _fill_outlines(m, v.s, v.name == "plan", params)
         kind = tube_drawing(m.tube, TUBE_DIAMETER / v.s, params)
+        v.drawn = kind
         if kind != "outline":
             _as_outlines(m, kind, TUBE_DIAMETER / v.s)
     # the line weight: of the lines' cores where known (a blurred line's mask is wider)
