@@ -382,7 +382,8 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     # (bars and centre lines are drawn whole over the fills: their borders add nothing)
     plan_borders = borders if v.name == "plan" and kind == "outline" else None
     px = centrelines(m.tube, wpx, v.weight, params, borders=plan_borders)
-    v.fills = _board_fills(m, v.weight)
+    # filled bars across a base plate: bridged as wide as they are
+    v.fills = _board_fills(m, v.weight, wpx if kind == "filled" else v.weight)
     v.treads = _tread_fills(m, v.weight)
     stair_px = centrelines(m.stair, params.stringer_width / v.s, 1.0, params)
     # the view's frame: origin at its minimum centreline end / board corner
@@ -399,12 +400,14 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     v.stair_px = stair_px
 
 
-def _board_fills(m: Masks, weight: float) -> dict[str, list[tuple[float, float, float, float]]]:
+def _board_fills(
+    m: Masks, weight: float, across: float
+) -> dict[str, list[tuple[float, float, float, float]]]:
     """A view's board fills (pixel rectangles), by kind: ``platform``, ``base``, ``toe`` and
     the toe-boards along the rows (``toe_h``) and the columns (``toe_v``); a colour sheet's
     fills out to the middle of the lines drawn over their borders (``weight`` pixels)."""
     lines = m.lines()
-    k_base = int(2 * weight) + 5  # bridge the tube lines drawn over a base plate
+    k_base = int(2 * across) + 5  # bridge the tube lines (``across`` px) over a base plate
     nl = max(1, round((weight + 1) / 2)) if m.colour else 0
     return {
         "platform": fill_rects(m.platform, lines | m.black, layers=nl),
