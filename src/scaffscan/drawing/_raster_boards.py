@@ -224,7 +224,14 @@ def stairs(fr: ImageView, pl: ImageView, problems: list[str], params: RasterPara
         if len(cur) >= 2:
             step = cur[-1][0] - cur[-2][0]
             dz = cur[-1][1] - cur[-2][1]
-            same = np.sign(t[0] - cur[-1][0]) == np.sign(step) and t[1] - cur[-1][1] < 1.5 * dz
+            # a tread hidden under a tube drawn over it (a filled bar) leaves a gap of a step
+            gap = (t[1] - cur[-1][1]) / dz if dz > 0 else 0.0
+            steps = (t[0] - cur[-1][0]) / step if step else 0.0
+            same = (
+                np.sign(t[0] - cur[-1][0]) == np.sign(step)
+                and gap < 2.5
+                and (gap < 1.5 or abs(steps - gap) < 0.3)
+            )
         else:
             same = t[1] - cur[-1][1] < 0.4 and abs(t[0] - cur[-1][0]) < 0.6
         if same:
@@ -236,12 +243,13 @@ def stairs(fr: ImageView, pl: ImageView, problems: list[str], params: RasterPara
         if len(fl) < 2:
             problems.append(f"a stair tread at z {fl[0][1]:.2f} m belongs to no flight")
             continue
-        k = np.arange(1, len(fl) + 1, dtype=np.float64)
         x = np.array([t[0] for t in fl])
         z = np.array([t[1] for t in fl])
+        rise = float(np.median(np.diff(z)))
+        k = 1.0 + np.round((z - z[0]) / rise) if rise > 0 else np.arange(1.0, len(fl) + 1)
         bx, ax_ = np.polyfit(k, x, 1)
         bz, az = np.polyfit(k, z, 1)
-        n = len(fl)
+        n = int(k[-1])
         foot_x, head_x = ax_, ax_ + (n + 1) * bx
         zf, zh = az, az + (n + 1) * bz
         lo, hi = sorted((foot_x, head_x))

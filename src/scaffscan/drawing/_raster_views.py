@@ -384,7 +384,7 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     px = centrelines(m.tube, wpx, v.weight, params, borders=plan_borders)
     # filled bars across a base plate: bridged as wide as they are
     v.fills = _board_fills(m, v.weight, wpx if kind == "filled" else v.weight)
-    v.treads = _tread_fills(m, v.weight)
+    v.treads = _tread_fills(m, v.weight, params.stringer_width / v.s if kind == "filled" else 0)
     stair_px = centrelines(m.stair, params.stringer_width / v.s, 1.0, params)
     # the view's frame: origin at its minimum centreline end / board corner
     feats = [np.array(p) for seg in px for p in seg]
@@ -426,11 +426,19 @@ def _board_fills(
     }
 
 
-def _tread_fills(m: Masks, weight: float) -> list[tuple[float, float, float, float]]:
+def _tread_fills(
+    m: Masks, weight: float, stringer_px: float
+) -> list[tuple[float, float, float, float]]:
     """A view's stair treads (pixel rectangles): a tread crossed by a rail's outline (lines
-    ``weight`` pixels thick) is still one tread, the lines across it bridged."""
+    ``weight`` pixels thick) is still one tread, the lines across it bridged; stringers drawn
+    as filled bars ``stringer_px`` wide (0: as lines) dropped first (the treads are the
+    stair's runs along the rows three stringer widths long or more)."""
+    stair = m.stair.astype(np.uint8)
+    if stringer_px > 0:
+        run = max(9, round(3 * stringer_px))
+        stair = cv2.morphologyEx(stair, cv2.MORPH_OPEN, np.ones((1, run), np.uint8))
     k = int(2 * weight) + 3
-    treads = cv2.morphologyEx(m.stair.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
+    treads = cv2.morphologyEx(stair, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
     tread_m = cv2.morphologyEx(treads, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
     return fill_rects(tread_m.astype(bool), np.zeros_like(m.stair), min_area=30)
 
