@@ -436,7 +436,9 @@ def _tread_fills(
     stair = m.stair.astype(np.uint8)
     if stringer_px > 0:
         run = max(9, round(3 * stringer_px))
-        stair = cv2.morphologyEx(stair, cv2.MORPH_OPEN, np.ones((1, run), np.uint8))
+        stair = np.asarray(
+            cv2.morphologyEx(stair, cv2.MORPH_OPEN, np.ones((1, run), np.uint8)), np.uint8
+        )
     k = int(2 * weight) + 3
     treads = cv2.morphologyEx(stair, cv2.MORPH_CLOSE, np.ones((k, 1), np.uint8))
     tread_m = cv2.morphologyEx(treads, cv2.MORPH_OPEN, np.ones((5, 5), np.uint8))
