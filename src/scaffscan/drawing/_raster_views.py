@@ -236,6 +236,60 @@ def _bars(filled: BoolImage, width_px: float) -> BoolImage:
     return np.asarray(edge, dtype=bool)
 
 
+def _inclined_outlines(lines: BoolImage, width_px: float) -> BoolImage:
+    """The outlines (H, W) of inclined single centre lines ``lines`` (H, W) drawn as tubes
+    ``width_px`` wide: each straight line (the longest a Hough transform finds in a piece,
+    its pixels within 1.5 px of it, their principal axis and extreme ends; then the next in
+    what is left) outlined as an outline drawing draws a tube, its two edges and its ends;
+    lines no longer than three tube widths (a tube's end-on circle) left out."""
+    out = np.zeros(lines.shape, np.uint8)
+    bridged = cv2.dilate(lines.astype(np.uint8), np.ones((3, 3), np.uint8))
+    n, lab, stats = label_components(bridged, connectivity=8)
+    r = width_px / 2
+    least = 3 * width_px
+    for i in range(1, n):
+        bu, bv, bw, bh = (int(x) for x in stats[i, :4])
+        if max(bw, bh) <= least:
+            continue
+        left = (lab[bv : bv + bh, bu : bu + bw] == i) & lines[bv : bv + bh, bu : bu + bw]
+        for _ in range(8):
+            if int(left.sum()) < least:
+                break
+            found = cv2.HoughLinesP(
+                left.astype(np.uint8), 1, np.pi / 360, threshold=max(8, round(least / 2)),
+                minLineLength=least, maxLineGap=3,
+            )  # fmt: skip
+            if found is None:
+                break
+            segs = np.asarray(found, np.float64).reshape(-1, 4)
+            if not len(segs):
+                break
+            u0, v0, u1, v1 = segs[
+                np.argmax(np.hypot(segs[:, 2] - segs[:, 0], segs[:, 3] - segs[:, 1]))
+            ]
+            d = np.array([u1 - u0, v1 - v0]) / max(float(np.hypot(u1 - u0, v1 - v0)), 1e-9)
+            vv, uu = np.nonzero(left)
+            pts = np.stack([uu, vv], axis=1).astype(np.float64)
+            rel = pts - np.array([u0, v0])
+            off = np.abs(rel @ np.array([-d[1], d[0]]))
+            along = rel @ d
+            span = float(np.hypot(u1 - u0, v1 - v0))
+            on = (off <= 1.5) & (along >= -3) & (along <= span + 3)
+            if int(on.sum()) < least:
+                break
+            left[vv[on], uu[on]] = False
+            q = pts[on]
+            c = q.mean(axis=0)
+            _, _, vt = np.linalg.svd(q - c, full_matrices=False)
+            dd = vt[0]
+            t = (q - c) @ dd
+            a, b = c + t.min() * dd, c + t.max() * dd
+            e = np.array([-dd[1], dd[0]]) * r
+            poly = np.array([a + e, b + e, b - e, a - e]) + np.array([bu, bv])
+            cv2.polylines(out, [np.round(poly).astype(np.int32)], True, 1, 1, cv2.LINE_8)
+    return out > 0
+
+
 def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
     """A view's tube lines (``m.tube``, ``m.core``, in place) drawn as outlines: the edges of
     filled bars (their ink ``m.ink`` too, :func:`_bars`); single centre lines widened to a
@@ -243,11 +297,25 @@ def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
     radius, which :func:`~scaffscan.drawing._raster_tubes.ring_ratio` finds as it finds an
     outline's)."""
     tube = m.tube.astype(np.uint8)
+    k3 = np.ones((3, 3), np.uint8)
     if kind == "centre":
+        # the lines along the columns widened across only (an upright's ends stay where
+        # drawn), those along the rows all round (a member drawn from the node it ends on
+        # reaches the far edge of the upright there, as an outline drawing draws it), the
+        # inclined ones outlined from their ends; each outlined apart
         d = max(3, round(width_px) | 1)
-        disc = cv2.getStructuringElement(cv2.MORPH_ELLIPSE, (d, d))
-        tube = np.asarray(cv2.dilate(tube, disc), dtype=np.uint8)
-    edge = _bars(tube > 0, width_px)
+        run = max(9, 2 * d)
+        rows = cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((1, run), np.uint8))
+        cols = cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((run, 1), np.uint8))
+        rest = (tube > 0) & ~((rows | cols) > 0)
+        edge = _inclined_outlines(rest, width_px)
+        for bar in (
+            cv2.dilate(rows, np.ones((d, d), np.uint8)),
+            cv2.dilate(cols, np.ones((1, d), np.uint8)),
+        ):
+            edge |= (bar > 0) & ~(cv2.erode(bar, k3) > 0)
+    else:
+        edge = _bars(tube > 0, width_px)
     m.tube = edge
     m.core = edge
 
