@@ -305,9 +305,9 @@ def _as_outlines(m: Masks, kind: str, width_px: float) -> None:
         # inclined ones outlined from their ends; each outlined apart
         d = max(3, round(width_px) | 1)
         run = max(9, 2 * d)
-        rows = cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((1, run), np.uint8))
-        cols = cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((run, 1), np.uint8))
-        rest = (tube > 0) & ~((rows | cols) > 0)
+        rows = np.asarray(cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((1, run), np.uint8)))
+        cols = np.asarray(cv2.morphologyEx(tube, cv2.MORPH_OPEN, np.ones((run, 1), np.uint8)))
+        rest = (tube > 0) & ~((rows > 0) | (cols > 0))
         edge = _inclined_outlines(rest, width_px)
         for bar in (
             cv2.dilate(rows, np.ones((d, d), np.uint8)),
