@@ -353,6 +353,39 @@ def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
     assert set(told.values()) == {TOLD_BY.get(name, "caption")}
 
 
+DRAWN = {
+    # name: style choices, mean tube length and position error, largest board centre error
+    "tubes_filled": ({"tube": "filled"}, 0.006, 0.003, 0.07),
+    "tubes_centre": ({"tube": "centre"}, 0.007, 0.003, 0.01),
+    "boards_outline": ({"board": "outline"}, 0.003, 0.003, 0.07),
+}
+"""Tubes drawn as filled bars or single centre lines, boards as outlines only: read as their
+outlines, the tolerances each allows (a bar hides where a tube ends on another and the discs of
+the tubes seen end on; a deck's outline in the front view is hidden under the ledger's)."""
+
+
+@pytest.mark.slow  # each sheet read back takes seconds
+@pytest.mark.parametrize("name", list(DRAWN))
+def test_tubes_and_boards_drawn_otherwise_are_read(tmp_path, name):
+    from scaffscan.synth import Style
+
+    choices, length_tol, position_tol, board_tol = DRAWN[name]
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    spec = {"n_bays": int(rng.integers(2, 4)), "n_lifts": 2, "stair": True, "rng": 3}
+    truth = _truth(generate_scaffold(**spec))
+    sheet = render_sheet(truth, style=Style(**choices), rng=1)
+    paths = write_sheet(sheet, tmp_path / "sheet.png")
+    res = read_raster_design([str(p) for p in paths])
+    assert res.problems == ()
+    assert res.model.counts() == truth.counts()
+    m, tubes, boards = _errors(truth, res.model)
+    assert m.unmatched_detected == ()
+    assert m.unmatched_truth == ()
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= length_tol
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= position_tol
+    assert max(abs(p.deviations["centre"]) for p in boards) <= board_tol
+
+
 @pytest.mark.parametrize("tube", ["outline", "filled", "centre"])
 def test_how_tubes_are_drawn_is_told_from_their_ink(tube):
     from scaffscan.drawing._params import RasterParams
