@@ -334,9 +334,7 @@ def _fill_outlines(m: Masks, s: float, plan: bool, params: RasterParams) -> None
         # base plates' outlines, thin grey lines (a fill's mask keeps none): closed over the
         # tube lines drawn across them, each piece's box filled (a corner may be drawn over)
         kc = 2 * max(1, round(line_weight(m.tube))) + 3
-        closed = cv2.morphologyEx(
-            m.grey.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((kc, kc), np.uint8)
-        )
+        closed = _closed(m.grey, kc).astype(np.uint8)
         n, _, stats = label_components(closed, connectivity=8)
         m.base = m.base.copy()
         for bu, bv, bw, bh, _area in stats[1:]:
@@ -468,6 +466,14 @@ def read_view(v: ImageView, params: RasterParams) -> None:
     v.stair_px = stair_px
 
 
+def _closed(mask: BoolImage, k: int) -> BoolImage:
+    """A mask (H, W) closed over ``k`` x ``k`` pixels, nothing closed onto its border (OpenCV
+    erodes as if the image went on beyond it)."""
+    padded = np.pad(mask.astype(np.uint8), k)
+    out = cv2.morphologyEx(padded, cv2.MORPH_CLOSE, np.ones((k, k), np.uint8))
+    return np.ascontiguousarray(out[k:-k, k:-k] > 0)
+
+
 def _board_fills(
     m: Masks, weight: float, across: float
 ) -> dict[str, list[tuple[float, float, float, float]]]:
@@ -480,10 +486,7 @@ def _board_fills(
     return {
         "platform": fill_rects(m.platform, lines | m.black, layers=nl),
         "base": fill_rects(
-            cv2.morphologyEx(
-                m.base.astype(np.uint8), cv2.MORPH_CLOSE, np.ones((k_base, k_base), np.uint8)
-            )
-            > 0,
+            _closed(m.base, k_base),
             lines,
             min_area=40,
             solid=0.5,
