@@ -358,6 +358,7 @@ DRAWN = {
     "tubes_filled": ({"tube": "filled"}, 0.006, 0.003, 0.07),
     "tubes_centre": ({"tube": "centre"}, 0.007, 0.003, 0.01),
     "boards_outline": ({"board": "outline"}, 0.003, 0.003, 0.07),
+    "filled_outline": ({"tube": "filled", "board": "outline"}, 0.006, 0.003, 0.07),
 }
 """Tubes drawn as filled bars or single centre lines, boards as outlines only: read as their
 outlines, the tolerances each allows (a bar hides where a tube ends on another and the discs of
