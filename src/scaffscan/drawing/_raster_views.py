@@ -330,15 +330,19 @@ def _fill_outlines(m: Masks, s: float, plan: bool, params: RasterParams) -> None
     pixel; ``plan``: whether the view is the plan."""
     boards = {"platform": m.platform, "toe": m.toe, "base": m.base}
     thin = [k for k, b in boards.items() if b.any() and line_weight(b) <= params.outline_weight]
-    if m.grey is not None and m.grey.any() and line_weight(m.grey) <= params.outline_weight:
-        # base plates' outlines, thin grey lines (a fill's mask keeps none): closed over the
-        # tube lines drawn across them, each piece's box filled (a corner may be drawn over)
+    if m.grey is not None and m.grey.any():
+        # base plates' outlines or hatches, thin grey lines (a fill's mask keeps none):
+        # closed over the tube lines drawn across them, each square piece's box filled (a
+        # corner may be drawn over; a fill's squares stay as they are)
         kc = 2 * max(1, round(line_weight(m.tube))) + 3
         closed = _closed(m.grey, kc).astype(np.uint8)
         n, _, stats = label_components(closed, connectivity=8)
         m.base = m.base.copy()
-        for bu, bv, bw, bh, _area in stats[1:]:
-            if min(bw, bh) >= 4 and max(bw, bh) <= 1.5 * min(bw, bh):
+        least, most = (x / s for x in params.base_plate_size)
+        for bu, bv, bw, bh, area in stats[1:]:
+            side = min(bw, bh)
+            square = max(bw, bh) <= 1.5 * side and least <= side <= most
+            if square and area >= 2 * (bw + bh):  # its outline drawn all round, at least
                 m.base[bv : bv + bh, bu : bu + bw] = True
         thin = [b for b in thin if b != "base"]
     if not thin:
