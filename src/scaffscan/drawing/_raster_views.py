@@ -342,7 +342,7 @@ def _fill_outlines(m: Masks, s: float, plan: bool, params: RasterParams) -> None
         for bu, bv, bw, bh, area in stats[1:]:
             side = min(bw, bh)
             square = max(bw, bh) <= 1.5 * side and least <= side <= most
-            if square and area >= 2 * (bw + bh):  # its outline drawn all round, at least
+            if square and area >= bw + bh:  # half its outline drawn, at least
                 m.base[bv : bv + bh, bu : bu + bw] = True
         thin = [b for b in thin if b != "base"]
     if not thin:
