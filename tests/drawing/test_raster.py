@@ -320,8 +320,8 @@ STYLES = {
     "views_above": {"separate": True, "caption": "above"},
     "views_bare": {"separate": True, "caption": "absent"},
 }
-"""Style choices the reader reads exactly (docs/drawings.md lists those it does not: tubes as
-filled bars or centre lines, boards hatched or outlined, monochrome one view per image)."""
+"""Style choices the reader reads exactly (tubes as filled bars or centre lines and boards as
+outlines: :data:`DRAWN`; docs/drawings.md lists those it does not read)."""
 TOLD_BY = {
     "caption_absent": "third-angle layout",
     "first_angle_absent": "first-angle layout",
