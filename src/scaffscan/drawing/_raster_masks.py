@@ -71,7 +71,7 @@ class Masks:
     # its typical value on the tube lines' middles (for :func:`ring_closure`)
     darkness: npt.NDArray[np.float32] | None = None
     line_dark: float = 0.0
-    grey: BoolImage | None = None  # colour: base plate grey, its thin lines too (outlines)
+    grey: BoolImage | None = None  # sharp colour: base plate grey, its thin lines too
 
     def lines(self) -> BoolImage:
         """The drawn lines (H, W): tube, black and stair ink."""
@@ -126,7 +126,8 @@ def _colour_masks(
     red_over_green, red_over_blue = p.stair_excess
     stair = (cv2.subtract(r, g) > red_over_green) & (cv2.subtract(r, b) > red_over_blue)
     line = np.zeros(tube.shape, bool)
-    if not _is_sharp(img, np.asarray(mn, np.uint8), p):
+    sharp = _is_sharp(img, np.asarray(mn, np.uint8), p)
+    if not sharp:
         line = _add_faded_lines(img, bgr, mn, tube, stair, p)
     saturation, brightest, darkest = p.base_grey
     grey_px = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
@@ -141,8 +142,10 @@ def _colour_masks(
     dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
     core = tube & (line | pure)
     ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
-    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core,
-                 grey=grey_px & ~tube)  # fmt: skip
+    # the thin grey lines of base plates outlined or hatched, on a sheet as drawn (blur and
+    # JPEG leave grey seams along every line)
+    grey_lines = grey_px & ~tube if sharp else None
+    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core, grey=grey_lines)
 
 
 def _unhatched(mask: BoolImage, p: RasterParams) -> BoolImage:

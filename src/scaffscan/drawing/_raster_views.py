@@ -342,8 +342,10 @@ def _fill_outlines(m: Masks, s: float, plan: bool, params: RasterParams) -> None
         for bu, bv, bw, bh, area in stats[1:]:
             side = min(bw, bh)
             square = max(bw, bh) <= 1.5 * side and least <= side <= most
-            if square and area >= bw + bh:  # half its outline drawn, at least
-                m.base[bv : bv + bh, bu : bu + bw] = True
+            box = m.base[bv : bv + bh, bu : bu + bw]
+            # half its outline drawn, at least; a filled square (its fill read) as it is
+            if square and area >= bw + bh and float(box.mean()) < 0.5:
+                box[:] = True
         thin = [b for b in thin if b != "base"]
     if not thin:
         return
