@@ -320,8 +320,8 @@ STYLES = {
     "views_above": {"separate": True, "caption": "above"},
     "views_bare": {"separate": True, "caption": "absent"},
 }
-"""Style choices the reader reads exactly (docs/drawings.md lists those it does not: tubes as
-filled bars or centre lines, boards hatched or outlined, monochrome one view per image)."""
+"""Style choices the reader reads exactly (tubes as filled bars or centre lines and boards as
+outlines: :data:`DRAWN`; docs/drawings.md lists those it does not read)."""
 TOLD_BY = {
     "caption_absent": "third-angle layout",
     "first_angle_absent": "first-angle layout",
@@ -351,6 +351,40 @@ def test_a_sheet_in_another_style_reads_as_the_projects_own(tmp_path, name):
     assert max(abs(p.deviations["centre"]) for p in boards) <= 0.02
     told = res.model.metadata["views_told_by"]
     assert set(told.values()) == {TOLD_BY.get(name, "caption")}
+
+
+DRAWN = {
+    # name: style choices, mean tube length and position error, largest board centre error
+    "tubes_filled": ({"tube": "filled"}, 0.006, 0.003, 0.07),
+    "tubes_centre": ({"tube": "centre"}, 0.007, 0.003, 0.01),
+    "boards_outline": ({"board": "outline"}, 0.003, 0.003, 0.07),
+    "filled_outline": ({"tube": "filled", "board": "outline"}, 0.006, 0.003, 0.07),
+}
+"""Tubes drawn as filled bars or single centre lines, boards as outlines only: read as their
+outlines, the tolerances each allows (a bar hides where a tube ends on another and the discs of
+the tubes seen end on; a deck's outline in the front view is hidden under the ledger's)."""
+
+
+@pytest.mark.slow  # each sheet read back takes seconds
+@pytest.mark.parametrize("name", list(DRAWN))
+def test_tubes_and_boards_drawn_otherwise_are_read(tmp_path, name):
+    from scaffscan.synth import Style
+
+    choices, length_tol, position_tol, board_tol = DRAWN[name]
+    rng = np.random.default_rng(zlib.crc32(name.encode()))
+    spec = {"n_bays": int(rng.integers(2, 4)), "n_lifts": 2, "stair": True, "rng": 3}
+    truth = _truth(generate_scaffold(**spec))
+    sheet = render_sheet(truth, style=Style(**choices), rng=1)
+    paths = write_sheet(sheet, tmp_path / "sheet.png")
+    res = read_raster_design([str(p) for p in paths])
+    assert res.problems == ()
+    assert res.model.counts() == truth.counts()
+    m, tubes, boards = _errors(truth, res.model)
+    assert m.unmatched_detected == ()
+    assert m.unmatched_truth == ()
+    assert np.mean([abs(p.deviations["length"]) for p in tubes]) <= length_tol
+    assert np.mean([abs(p.deviations["position"]) for p in tubes]) <= position_tol
+    assert max(abs(p.deviations["centre"]) for p in boards) <= board_tol
 
 
 @pytest.mark.parametrize("tube", ["outline", "filled", "centre"])

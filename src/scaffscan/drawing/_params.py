@@ -117,6 +117,17 @@ class RasterParams:
     hatch_close: int = 9
     """Pixels over which a hatch's lines are closed into one fill (the hatch's pitch and
     more)."""
+    outline_weight: float = 2.5
+    """A colour board drawn with lines no thicker than this (pixels) is an outline: the paper
+    inside it is filled in (its board's colour along at least :attr:`outline_share` of its
+    border, at most :attr:`outline_max_area` of the view)."""
+    outline_share: float = 0.3
+    """See :attr:`outline_weight`."""
+    outline_max_area: float = 0.25
+    """See :attr:`outline_weight`."""
+    outline_toe_width: float = 0.06
+    """A piece of paper between a toe-board's and a deck's outlines at most this wide
+    (metres) is the toe-board's, a wider one the deck's."""
     stair_excess: tuple[int, int] = (90, 90)
     """Grey levels of red over green and over blue above which a pixel is stair ink."""
     bluer_below: int = 160
@@ -240,6 +251,9 @@ class RasterParams:
     node_tol: float = 0.03
     """A brace's line passes within this (metres) of its nodes; a base plate's centre lies
     within it of its upright."""
+    lift_rise: float = 1.2
+    """Where the views cannot show which face a member lies on (filled bars), a level this
+    far (metres) or more above the frame level below is a frame level too."""
     top_rail_height: float = 0.75
     """A guardrail more than this (metres) above the deck below is the top rail."""
     base_plate_size: tuple[float, float] = (0.04, 0.6)

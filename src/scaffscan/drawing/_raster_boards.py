@@ -18,6 +18,8 @@ __all__ = ["base_plates", "platforms", "stairs", "toe_boards"]
 Rect = tuple[float, float, float, float]
 _BASE_PLATE_THICKNESS = 0.006
 """A base plate's thickness (metres): a sheet shows no more than its top."""
+PLATFORM_THICKNESS = 0.05
+"""A platform's thickness (metres) where no view shows its edge (a plank's)."""
 
 
 def base_plates(
@@ -64,6 +66,8 @@ def platforms(
     level, each confirmed by a plan fill; a front fill with none is a problem."""
     side_p = [sd.rect(r) for r in sd.fills["platform"]]
     items: list[Item] = []
+    if not any(r[2] - r[0] >= params.min_board_length for r in map(fr.rect, fr.fills["platform"])):
+        return _hidden_platforms(fr, pl, frame, tol, params)
     for fa0, fb0, fa1, fb1, inplan in _platform_pieces(fr, pl, problems, params):
         level = [r for r in side_p if abs(r[3] - fb1) <= tol]
         if level:
@@ -73,6 +77,33 @@ def platforms(
         z = snap(fb1, frame.decks, tol)
         corners = [[fa0, b0, z], [fa1, b0, z], [fa1, b1, z], [fa0, b1, z]]
         items.append((ComponentKind.PLATFORM, Board(as_floats(corners), thickness=fb1 - fb0), {}))
+    return items
+
+
+def _hidden_platforms(
+    fr: ImageView, pl: ImageView, frame: TubeFrame, tol: float, params: RasterParams
+) -> list[Item]:
+    """Platforms where the front view shows no deck edge (hidden under the ledgers' filled
+    bars or outlines): each plan fill at every deck with a toe-board standing on it in the
+    front view (a front toe-board fill's foot at the deck), or, with no toe-board drawn,
+    at every deck above the lowest frame level; :data:`PLATFORM_THICKNESS` thick."""
+    plan_p = [
+        r for r in map(pl.rect, pl.fills["platform"]) if r[2] - r[0] >= params.min_board_length
+    ]
+    decks = sorted(frame.decks)
+    if not plan_p or not decks:
+        return []
+    toes = [r for r in map(fr.rect, fr.fills["toe"]) if r[2] - r[0] >= params.min_board_length]
+    if toes:
+        levels = [d for d in decks if any(abs(r[1] - d) <= 2 * tol for r in toes)]
+    else:
+        levels = decks[1:]
+    items: list[Item] = []
+    for z in levels:
+        for a0, b0, a1, b1 in plan_p:
+            corners = [[a0, b0, z], [a1, b0, z], [a1, b1, z], [a0, b1, z]]
+            board = Board(as_floats(corners), thickness=PLATFORM_THICKNESS)
+            items.append((ComponentKind.PLATFORM, board, {}))
     return items
 
 
@@ -193,7 +224,14 @@ def stairs(fr: ImageView, pl: ImageView, problems: list[str], params: RasterPara
         if len(cur) >= 2:
             step = cur[-1][0] - cur[-2][0]
             dz = cur[-1][1] - cur[-2][1]
-            same = np.sign(t[0] - cur[-1][0]) == np.sign(step) and t[1] - cur[-1][1] < 1.5 * dz
+            # a tread hidden under a tube drawn over it (a filled bar) leaves a gap of a step
+            gap = (t[1] - cur[-1][1]) / dz if dz > 0 else 0.0
+            steps = (t[0] - cur[-1][0]) / step if step else 0.0
+            same = (
+                np.sign(t[0] - cur[-1][0]) == np.sign(step)
+                and gap < 2.5
+                and (gap < 1.5 or abs(steps - gap) < 0.3)
+            )
         else:
             same = t[1] - cur[-1][1] < 0.4 and abs(t[0] - cur[-1][0]) < 0.6
         if same:
@@ -205,12 +243,13 @@ def stairs(fr: ImageView, pl: ImageView, problems: list[str], params: RasterPara
         if len(fl) < 2:
             problems.append(f"a stair tread at z {fl[0][1]:.2f} m belongs to no flight")
             continue
-        k = np.arange(1, len(fl) + 1, dtype=np.float64)
         x = np.array([t[0] for t in fl])
         z = np.array([t[1] for t in fl])
+        rise = float(np.median(np.diff(z)))
+        k = 1.0 + np.round((z - z[0]) / rise) if rise > 0 else np.arange(1.0, len(fl) + 1)
         bx, ax_ = np.polyfit(k, x, 1)
         bz, az = np.polyfit(k, z, 1)
-        n = len(fl)
+        n = int(k[-1])
         foot_x, head_x = ax_, ax_ + (n + 1) * bx
         zf, zh = az, az + (n + 1) * bz
         lo, hi = sorted((foot_x, head_x))

@@ -71,6 +71,7 @@ class Masks:
     # its typical value on the tube lines' middles (for :func:`ring_closure`)
     darkness: npt.NDArray[np.float32] | None = None
     line_dark: float = 0.0
+    grey: BoolImage | None = None  # sharp colour: base plate grey, its thin lines too
 
     def lines(self) -> BoolImage:
         """The drawn lines (H, W): tube, black and stair ink."""
@@ -125,12 +126,13 @@ def _colour_masks(
     red_over_green, red_over_blue = p.stair_excess
     stair = (cv2.subtract(r, g) > red_over_green) & (cv2.subtract(r, b) > red_over_blue)
     line = np.zeros(tube.shape, bool)
-    if not _is_sharp(img, np.asarray(mn, np.uint8), p):
+    sharp = _is_sharp(img, np.asarray(mn, np.uint8), p)
+    if not sharp:
         line = _add_faded_lines(img, bgr, mn, tube, stair, p)
     saturation, brightest, darkest = p.base_grey
-    grey = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
+    grey_px = _unhatched((sat < saturation) & (mx < brightest) & (mn > darkest), p)
     # a base plate is a fill, not the thin greyish seam blur leaves along a line
-    grey = cv2.morphologyEx(grey.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
+    grey = cv2.morphologyEx(grey_px.astype(np.uint8), cv2.MORPH_OPEN, np.ones((3, 3), np.uint8)) > 0
     base = grey & ~tube
     brightest, saturation = p.black_below
     black = (mx < brightest) & (sat < saturation)
@@ -140,7 +142,10 @@ def _colour_masks(
     dark = 255.0 - cv2.cvtColor(img, cv2.COLOR_BGR2GRAY).astype(np.float32)
     core = tube & (line | pure)
     ink = np.where(core, dark / 255.0, 0.0).astype(np.float32)
-    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core)
+    # the thin grey lines of base plates outlined or hatched, on a sheet as drawn (blur and
+    # JPEG leave grey seams along every line)
+    grey_lines = grey_px & ~tube if sharp else None
+    return Masks(tube, platform, toe, stair, base, black, True, ink, core=core, grey=grey_lines)
 
 
 def _unhatched(mask: BoolImage, p: RasterParams) -> BoolImage:
@@ -537,4 +542,5 @@ def crop_masks(m: Masks, box: tuple[int, int, int, int]) -> Masks:
         m.ink[sl], None if m.solid is None else m.solid[sl],
         None if m.core is None else m.core[sl],
         None if m.darkness is None else m.darkness[sl], m.line_dark,
+        None if m.grey is None else m.grey[sl],
     )  # fmt: skip
