@@ -4,20 +4,11 @@ from dataclasses import replace
 
 import numpy as np
 
-from scaffscan.model import Bay, ScaffoldModel
+from scaffscan.model import Bay
 from scaffscan.rules import check_rules, load_rules
 from scaffscan.synth import generate_scaffold
 
-
-def _without_first_end(model: ScaffoldModel) -> ScaffoldModel:
-    """The scaffold less the guardrails and toe-boards across its first end (column 1)."""
-    drop = {
-        c.id
-        for c in model.components
-        if c.attrs.get("side") == "end" and c.attrs.get("column") == 1
-    }
-    assert drop  # the generator puts end protection there
-    return replace(model, components=tuple(c for c in model.components if c.id not in drop))
+from .conftest import without_first_end
 
 
 def _open_end_findings(assessment, bay="B1"):
@@ -29,12 +20,12 @@ def _open_end_findings(assessment, bay="B1"):
 
 
 def test_an_end_without_protection_is_open():
-    model = _without_first_end(generate_scaffold(n_bays=2, n_lifts=1, stair=False))
+    model = without_first_end(generate_scaffold(n_bays=2, n_lifts=1, stair=False))
     assert _open_end_findings(check_rules(model, load_rules("en")))
 
 
 def test_an_end_along_another_runs_bay_is_closed():
-    model = _without_first_end(generate_scaffold(n_bays=2, n_lifts=1, stair=False))
+    model = without_first_end(generate_scaffold(n_bays=2, n_lifts=1, stair=False))
     b1 = next(b for b in model.bays if b.id == "B1")
     x0 = float(b1.corners[:, 0].min())
     y0, y1 = float(b1.corners[:, 1].min()), float(b1.corners[:, 1].max())

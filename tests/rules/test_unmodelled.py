@@ -10,18 +10,9 @@ from scaffscan.model import ScaffoldModel
 from scaffscan.rules import check_rules, load_rules
 from scaffscan.synth import generate_scaffold, inject_defect
 
+from .conftest import without_first_end
+
 _END = ("missing_guardrail", "missing_toe_board")
-
-
-def _without_first_end(model: ScaffoldModel) -> ScaffoldModel:
-    """The scaffold less the guardrails and toe-boards across its first end (column 1)."""
-    drop = {
-        c.id
-        for c in model.components
-        if c.attrs.get("side") == "end" and c.attrs.get("column") == 1
-    }
-    assert drop  # the generator puts end protection there
-    return replace(model, components=tuple(c for c in model.components if c.id not in drop))
 
 
 def _first_end(model: ScaffoldModel) -> tuple[float, float, float]:
@@ -33,7 +24,7 @@ def _first_end(model: ScaffoldModel) -> tuple[float, float, float]:
 @pytest.mark.parametrize("seed", [3, 11, 29])
 def test_an_open_end_with_uprights_seen_beyond_it_is_not_observed(seed):
     rng = np.random.default_rng(seed)
-    model = _without_first_end(generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=seed))
+    model = without_first_end(generate_scaffold(n_bays=3, n_lifts=2, stair=False, rng=seed))
     x0, y0, y1 = _first_end(model)
     pack = load_rules("en")
     bare = check_rules(model, pack)
@@ -52,7 +43,7 @@ def test_an_open_end_with_uprights_seen_beyond_it_is_not_observed(seed):
 
 
 def test_uprights_beyond_reach_or_behind_the_building_change_nothing():
-    model = _without_first_end(generate_scaffold(n_bays=3, n_lifts=1, stair=False, rng=5))
+    model = without_first_end(generate_scaffold(n_bays=3, n_lifts=1, stair=False, rng=5))
     x0, y0, y1 = _first_end(model)
     pack = load_rules("en")
     want = [(f.defect, f.bay, f.lift) for f in check_rules(model, pack).findings]

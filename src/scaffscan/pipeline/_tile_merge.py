@@ -22,36 +22,12 @@ from scaffscan.model import (
     ScaffoldModel,
     Tube,
 )
-from scaffscan.pipeline._inspect import (
-    Extracted,
-)
+from scaffscan.pipeline._inspect import Extracted
 from scaffscan.pipeline._tile import Tile
 from scaffscan.typing import FloatArray
 
 __all__ = ["MATCH_BAY", "MATCH_COMPONENT", "merge_tiles"]
 
-PLAN_CELL = 0.5
-"""Edge of the plan grid the first pass builds, metres."""
-TALL = 2.0
-"""A plan cell whose points span at least this height holds tall structure (a scaffold, its
-wall), metres."""
-SCAFFOLD_GAP = 3.0
-"""Tall cells closer than this in plan belong to one scaffold, metres; two scaffolds further
-apart are found and reported apart."""
-MIN_SCAFFOLD_LENGTH = 2.0
-"""A cluster of tall cells shorter than this along its long axis (a post, a tree, a person on a
-ladder) is no scaffold, metres."""
-TILE_OVERLAP = 4.0
-"""How far a tile reaches past its core on each side along the scaffold, metres: at least a bay
-(the longest system bays are 3.07 m) and the reach of its members beyond its uprights, so that a
-bay whose centre lies in a core stands whole, with its neighbours, in the tile."""
-TILE_MARGIN = 4.0
-"""How far a tile reaches across its scaffold beyond the tall cells, and beyond its ends: the
-ground either side (the levelling and the base plates look at it), metres."""
-MATCH_COMPONENT = 0.15
-"""Two tiles' components of one kind whose centres lie this close are the same one, metres."""
-MATCH_BAY = 0.5
-"""Two tiles' bays whose centres lie this close are the same bay, metres."""
 MATCH_COMPONENT = 0.15
 """Two tiles' components of one kind whose centres lie this close are the same one, metres."""
 MATCH_BAY = 0.5

@@ -305,7 +305,15 @@ class Bracing(Rule):
         ]
         loc = [*np.mean([b.centre[:2] for b in run], axis=0), z - _BRACE_MARK]
         beyond = [] if len(run) >= every else _goes_on_past(scene, run)
-        if beyond:  # fewer bays than the rule spans, and more scaffold past them, not modelled
+        why = (  # fewer bays than the rule spans, and more scaffold past them, not modelled
+            f"the scaffold goes on past {', '.join(beyond)} in a part that was not modelled "
+            "(uprights seen beyond it), where one may be"
+            if beyond
+            else f"the scan did not cover {', '.join(unseen)}"
+            if unseen
+            else None
+        )
+        if why is not None:
             return finding(
                 self,
                 limit,
@@ -314,25 +322,8 @@ class Bracing(Rule):
                 bay=mid.id,
                 bays=tuple(b.id for b in run),
                 lift=lift,
-                message=(
-                    f"bays {names} lift {lift}: no brace seen, but the scaffold goes on past "
-                    f"{', '.join(beyond)} in a part that was not modelled (uprights seen beyond "
-                    "it), where one may be; bracing not checked there"
-                ),
-            )
-        if unseen:
-            return finding(
-                self,
-                limit,
-                defect="not_observed",
-                location=loc,
-                bay=mid.id,
-                bays=tuple(b.id for b in run),
-                lift=lift,
-                message=(
-                    f"bays {names} lift {lift}: no brace seen, but the scan did not cover "
-                    f"{', '.join(unseen)}; bracing not checked there"
-                ),
+                message=f"bays {names} lift {lift}: no brace seen, but {why}; bracing not "
+                "checked there",
             )
         return finding(
             self,
