@@ -226,12 +226,31 @@ def test_several_scaffolds_each_reported_with_its_id():
     assert all(f["bay"] in scaffolds[1]["bays"] for f in missing)
 
 
+def _same(a: object, b: object, where: str = "report") -> None:
+    """``a`` and ``b`` alike: the same keys, lengths, strings and integers, floats within
+    1e-9 (relative, and absolute near zero)."""
+    if isinstance(a, dict) and isinstance(b, dict):
+        assert a.keys() == b.keys(), where
+        for k in a:
+            _same(a[k], b[k], f"{where}.{k}")
+    elif isinstance(a, list) and isinstance(b, list):
+        assert len(a) == len(b), where
+        for k, (x, y) in enumerate(zip(a, b, strict=True)):
+            _same(x, y, f"{where}[{k}]")
+    elif isinstance(a, float) and isinstance(b, float):
+        assert abs(a - b) <= 1e-9 * max(1.0, abs(a), abs(b)), (where, a, b)
+    else:
+        assert a == b, (where, a, b)
+
+
 @pytest.mark.slow
 def test_dask_local_cluster_gives_the_single_process_report():
+    # Dask's workers run their numerical libraries on one thread each: sums may round apart
+    # from this process's in the last bits, so floats are compared to 1e-9
     cloud, _ = _two_scaffolds()
     here = inspect_tiled(cloud, tile=None, runner=run_here).to_dict()
     on_dask = inspect_tiled(cloud, tile=None, runner=dask_runner(workers=2)).to_dict()
-    assert on_dask == here
+    _same(on_dask, here)
 
 
 def test_tiled_refuses_what_it_cannot_do(tmp_path: Path):
