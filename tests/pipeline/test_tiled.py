@@ -202,10 +202,17 @@ def _two_scaffolds() -> tuple[PointCloud, list]:
     return PointCloud.concat([a.cloud, b.cloud]), [a, b]
 
 
-@pytest.mark.slow
-def test_several_scaffolds_each_reported_with_its_id():
+@pytest.fixture(scope="module")
+def two_scaffolds() -> tuple[PointCloud, list, dict]:
+    """The two scaffolds' cloud, their scans and their tiled report (one tile each, inspected in
+    this process), built once for the tests that read them."""
     cloud, scans = _two_scaffolds()
-    report = inspect_tiled(cloud, tile=None).to_dict()
+    return cloud, scans, inspect_tiled(cloud, tile=None, runner=run_here).to_dict()
+
+
+@pytest.mark.slow
+def test_several_scaffolds_each_reported_with_its_id(two_scaffolds):
+    _, scans, report = two_scaffolds
     jsonschema.validate(report, report_schema())
     scaffolds = report["metadata"]["scaffolds"]
     assert [s["id"] for s in scaffolds] == ["S1", "S2"]
@@ -244,11 +251,10 @@ def _same(a: object, b: object, where: str = "report") -> None:
 
 
 @pytest.mark.slow
-def test_dask_local_cluster_gives_the_single_process_report():
+def test_dask_local_cluster_gives_the_single_process_report(two_scaffolds):
     # Dask's workers run their numerical libraries on one thread each: sums may round apart
     # from this process's in the last bits, so floats are compared to 1e-9
-    cloud, _ = _two_scaffolds()
-    here = inspect_tiled(cloud, tile=None, runner=run_here).to_dict()
+    cloud, _, here = two_scaffolds
     on_dask = inspect_tiled(cloud, tile=None, runner=dask_runner(workers=2)).to_dict()
     _same(on_dask, here)
 
