@@ -45,6 +45,7 @@ import numpy.typing as npt
 
 from scaffscan.bev._classify import LIFT_CLASSES
 from scaffscan.bev._crops import CROP_MARGIN, CROP_SHAPE, N_CHANNELS, lift_crops
+from scaffscan.bev._draw import write_atomic
 from scaffscan.bev._params import BevParams
 from scaffscan.bev._raster import _slice_mask, render_bev
 from scaffscan.bev._units import Unit, _closed, _segments_seen, _unit_masks
@@ -378,9 +379,7 @@ def _export(torch: Any, net: Any, out: Path) -> int:
             opset_version=17,
         )
     data = buf.getvalue()
-    tmp = out.with_name(f".{out.name}.part")
-    tmp.write_bytes(data)
-    os.replace(tmp, out)
+    write_atomic(out, data)
     return len(data)
 
 

@@ -5,7 +5,6 @@ from __future__ import annotations
 
 import json
 import os
-import tempfile
 from dataclasses import replace
 from pathlib import Path
 
@@ -17,6 +16,7 @@ from scaffscan.io import read_cloud, read_report, read_stations
 from scaffscan.model import Report
 from scaffscan.pipeline._simulate import stations_path_for
 from scaffscan.register import AlignmentFailure
+from scaffscan.report import write_text_atomic
 from scaffscan.typing import FloatArray
 
 __all__ = ["diff", "report_scan", "with_changes", "write_changes"]
@@ -74,14 +74,7 @@ def write_changes(changes: Changes, path: str | os.PathLike[str]) -> Path:
     if not out.parent.is_dir():
         raise InvalidInputError(f"{out}: its folder {out.parent} does not exist; create it first")
     doc = json.dumps(changes.to_dict(), indent=2, allow_nan=False) + "\n"
-    fd, tmp = tempfile.mkstemp(dir=out.parent, prefix=f".{out.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            fh.write(doc)
-        os.replace(tmp, out)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    write_text_atomic(out, doc)
     return out
 
 

@@ -26,6 +26,7 @@ from scaffscan.bev import read_trajectory
 from scaffscan.cloud import PointCloud
 from scaffscan.errors import InvalidInputError
 from scaffscan.io import cloud_format, read_e57_poses, read_stations
+from scaffscan.report import write_text_atomic
 from scaffscan.typing import ArrayLike, FloatArray
 
 __all__ = [
@@ -158,12 +159,7 @@ def write_poses(positions: ArrayLike, path: str | os.PathLike[str]) -> Path:
         )
     doc = {"reference": 0, "stations": rows, "pairs": [], "unplaced": []}
     out = Path(path)
-    tmp = out.with_name(f".{out.name}.tmp")
-    try:
-        tmp.write_text(json.dumps(doc, indent=2) + "\n", encoding="utf-8")
-        os.replace(tmp, out)
-    finally:
-        tmp.unlink(missing_ok=True)
+    write_text_atomic(out, json.dumps(doc, indent=2) + "\n")
     return out
 
 
