@@ -170,3 +170,21 @@ def scene() -> Scene:
 def scene_factory():
     """:func:`make_scene`: ``scene_factory(seed)`` builds the scene of another seed."""
     return make_scene
+
+
+def boxes_scan(seed: int) -> PointCloud:
+    """A scan of somewhere else, no scaffold in it: a ground plane 1.5 m under its scanner and a
+    few boxes' faces around it (50,000 points, 2 mm noise)."""
+    rng = np.random.default_rng(seed)
+    parts = [np.column_stack([rng.uniform(-20, 20, (20000, 2)), np.full(20000, -1.5)])]
+    for _ in range(6):
+        p = rng.uniform(-0.5, 0.5, (5000, 3))
+        p[np.arange(5000), rng.integers(0, 3, 5000)] = rng.choice([-0.5, 0.5], 5000)
+        parts.append(rng.uniform(-12, 12, 3) * [1, 1, 0.2] + p * rng.uniform(0.5, 4, 3))
+    return PointCloud(np.concatenate(parts) + rng.normal(0, 0.002, (50000, 3)))
+
+
+@pytest.fixture(scope="session")
+def boxes():
+    """:func:`boxes_scan`: ``boxes(seed)`` is a scan with no scaffold in it."""
+    return boxes_scan

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from scaffscan import pipeline
-from scaffscan.cloud import PointCloud
 from scaffscan.io import write_cloud
 
 
@@ -52,23 +51,12 @@ def test_stations_and_trajectory_together_are_refused(tmp_path, run_cli, capsys,
     assert not (tmp_path / "o").exists()
 
 
-def _boxes(seed: int) -> PointCloud:
-    """A scan of nowhere in particular: a ground plane and a few boxes around its scanner."""
-    rng = np.random.default_rng(seed)
-    parts = [np.column_stack([rng.uniform(-20, 20, (20000, 2)), np.full(20000, -1.5)])]
-    for _ in range(6):
-        p = rng.uniform(-0.5, 0.5, (5000, 3))
-        p[np.arange(5000), rng.integers(0, 3, 5000)] = rng.choice([-0.5, 0.5], 5000)
-        parts.append(rng.uniform(-12, 12, 3) * [1, 1, 0.2] + p * rng.uniform(0.5, 4, 3))
-    return PointCloud(np.concatenate(parts) + rng.normal(0, 0.002, (50000, 3)))
-
-
 @pytest.mark.slow
-def test_station_scans_none_placed_is_refused(tmp_path, run_cli, capsys, error_line):
+def test_station_scans_none_placed_is_refused(tmp_path, run_cli, capsys, error_line, boxes):
     paths = []
     for i in range(2):
         paths.append(tmp_path / f"st{i}.laz")
-        write_cloud(_boxes(10 + i), paths[-1])
+        write_cloud(boxes(10 + i), paths[-1])
     out = tmp_path / "out"
     code, _ = run_cli(["inspect", *map(str, paths), "--out", str(out)])
     assert code == 2

@@ -158,22 +158,11 @@ def _station_scans(seed: int, n: int) -> tuple[list[PointCloud], np.ndarray]:
     return list(survey.scans), np.array([p.translation for p in rel])
 
 
-def _elsewhere(seed: int) -> PointCloud:
-    """A scan of somewhere else: a few boxes' faces and a ground plane around its scanner."""
-    rng = np.random.default_rng(seed)
-    parts = [np.column_stack([rng.uniform(-20, 20, (20000, 2)), np.full(20000, -1.5)])]
-    for _ in range(6):
-        p = rng.uniform(-0.5, 0.5, (5000, 3))
-        p[np.arange(5000), rng.integers(0, 3, 5000)] = rng.choice([-0.5, 0.5], 5000)
-        parts.append(rng.uniform(-12, 12, 3) * [1, 1, 0.2] + p * rng.uniform(0.5, 4, 3))
-    return PointCloud(np.concatenate(parts) + rng.normal(0, 0.002, (50000, 3)))
-
-
 @pytest.mark.slow
-def test_station_scans_are_registered_and_the_unplaced_named(tmp_path):
+def test_station_scans_are_registered_and_the_unplaced_named(tmp_path, boxes):
     scans, truth = _station_scans(7, 3)
     paths = []
-    for i, scan in enumerate([*scans, _elsewhere(5)]):
+    for i, scan in enumerate([*scans, boxes(5)]):
         paths.append(tmp_path / f"st{i}.laz")
         write_cloud(scan, paths[-1])
     cloud, src = registered_stations(paths)
