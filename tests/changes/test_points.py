@@ -72,16 +72,22 @@ def _by(ch: Changes) -> dict[str, set[str]]:
 
 
 @pytest.mark.slow
-def test_a_detectors_miss_is_no_change(visits: tuple[Visit, Visit]) -> None:
-    old, new = visits
-    rail = _one(new.model, ComponentKind.GUARDRAIL, side="outer")
-    new_model = _without(new.model, rail.id)  # the new detector missed it
-    with_points = compare_reports(
+def _with_points(old: Visit, new: Visit, new_model: ScaffoldModel) -> object:
+    """The changes from the old visit's report to ``new_model``, judged with both scans'
+    points."""
+    return compare_reports(
         Report(old.model),
         Report(new_model),
         old_scan=_scan(old, old.model),
         new_scan=_scan(new, new_model),
     )
+
+
+def test_a_detectors_miss_is_no_change(visits: tuple[Visit, Visit]) -> None:
+    old, new = visits
+    rail = _one(new.model, ComponentKind.GUARDRAIL, side="outer")
+    new_model = _without(new.model, rail.id)  # the new detector missed it
+    with_points = _with_points(old, new, new_model)
     assert isinstance(with_points, Changes)
     assert not with_points.changes
     assert with_points.evidence["n_confirmed"] == 1
@@ -140,12 +146,7 @@ def test_a_ledger_reset_higher_is_found_moved_in_the_points(scaffold: ScaffoldMo
     old = _visit(scaffold, 11, RigidTransform())
     new = _visit(later, 12, T)
     new_model = _without(new.model, ledger.id)  # the new detector did not find it
-    ch = compare_reports(
-        Report(old.model),
-        Report(new_model),
-        old_scan=_scan(old, old.model),
-        new_scan=_scan(new, new_model),
-    )
+    ch = _with_points(old, new, new_model)
     assert isinstance(ch, Changes)
     assert _by(ch) == {"moved": {ledger.id}}
     (c,) = ch.changes
@@ -165,12 +166,7 @@ def test_an_addition_its_own_points_do_not_show_is_no_change(
         shape=Tube(start=[0.0, -3.0, 1.0], end=[2.0, -3.0, 1.0]),
     ).transformed(RigidTransform.from_yaw_deg(YAW, translation=SHIFT))
     new_model = replace(new.model, components=(*new.model.components, ghost))
-    ch = compare_reports(
-        Report(old.model),
-        Report(new_model),
-        old_scan=_scan(old, old.model),
-        new_scan=_scan(new, new_model),
-    )
+    ch = _with_points(old, new, new_model)
     assert isinstance(ch, Changes)
     assert "G99" not in {c.new_id for c in ch.changes if c.change == "added"}
 
